@@ -91,7 +91,9 @@ class GaitParams:
     torso_mid_ratio : float
         Torso angle at th3 = 0 over torso angle at impact [-].
     friction : float
-        Coulomb friction coefficient used to check the ground reactions and impulses [-].
+        Coulomb friction coefficient used to check the ground reactions and impulses [-]; the
+        default, infinity, is the paper's no-slip assumption (the friction each gait needs is
+        reported instead).
     """
 
     step_angle: float = 0.24
@@ -100,7 +102,7 @@ class GaitParams:
     stance_extension: float = 0.01
     swing_retraction: float = 0.02
     torso_mid_ratio: float = 1.1
-    friction: float = 0.8
+    friction: float = float("inf")
 
     def replace(self, **changes) -> "GaitParams":
         return GaitParams(**{**asdict(self), **changes})

@@ -1,0 +1,87 @@
+"""Stability study (paper Figs 8–9): design the gait, then read its analytic Poincaré map.
+
+One point = one (robot, gait). The row holds the map's coefficients, the fixed point and its case,
+the lower basin edge, and what the impact needed (its case, the friction it requires).
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..analysis.poincare import DEFAULT_NODES, poincare_map
+from ..control.reference import design_reference
+from ..model.biped import Biped
+from ..model.params import GaitParams, RobotParams
+
+#: Recorded in the provenance of every table this study writes.
+SOLVER_SETTINGS = {"quadrature": "Chebyshev interpolation + exact integration",
+                   "chebyshev_nodes": DEFAULT_NODES}
+
+#: Columns with their units (documentation and the report's tables).
+COLUMNS = {
+    "radius": "foot radius R [m]",
+    "leg_length": "leg length at impact [m]",
+    "step_angle": "interlink angle at impact [rad]",
+    "torso_angle": "absolute torso angle at impact [rad]",
+    "th3_i": "stance-leg angle just after impact [rad]",
+    "th3_f": "stance-leg angle just before impact [rad]",
+    "delta_ss": "delta_ss(th3_f): single-support factor of the map [-]",
+    "delta_sigma": "angular-momentum ratio across the impact [-]",
+    "delta2": "slope of the Poincaré map, delta_ss^2 delta_sigma^2 [-]",
+    "delta_th3": "th3' after / before impact [-]",
+    "V": "V(th3_f) [(kg m^2/s)^2]",
+    "xi_c": "fixed point of the map, pre-impact xi of the cycle [(kg m^2/s)^2]",
+    "case": "stable | neutral | unstable | no_cycle",
+    "xi_min": "lower basin edge, pre-impact xi [(kg m^2/s)^2]",
+    "xi_min_start": "lower basin edge as xi just after impact (eq. 45) [(kg m^2/s)^2]",
+    "th3_crest": "where -V/delta_ss^2 peaks along the step [rad]",
+    "I_sigma_i": "I_sigma(th3_i) [kg m^2]",
+    "I_sigma_f": "I_sigma(th3_f) [kg m^2]",
+    "contact_distance": "d = 2 (l - R) sin(h1/2), eq. 46 [m]",
+    "impact_case": "both_stay | lift_off",
+    "friction_required": "Coulomb coefficient the impact needs [-]",
+    "stance_impulse_share": "old stance foot's share of the vertical impulse [-]",
+    "status": "ok, or why the point could not be analysed",
+}
+
+
+def run_point(robot: RobotParams, gait: GaitParams) -> dict:
+    """One stability point: reference-path design + analytic Poincaré map -> one row."""
+    biped = Biped(robot)
+    path = design_reference(biped, gait)
+    imp = path.impact
+    iy = imp.impulses[:, 1]
+    row = {
+        "radius": robot.radius,
+        "leg_length": robot.leg_length,
+        "step_angle": gait.step_angle,
+        "torso_angle": gait.torso_angle,
+        "th3_i": path.th3_i,
+        "th3_f": path.th3_f,
+        "delta_th3": path.delta_th3,
+        "contact_distance": 2.0 * (robot.leg_length - robot.radius) * math.sin(gait.step_angle / 2.0),
+        "impact_case": imp.case,
+        "friction_required": imp.friction_required,
+        "stance_impulse_share": float(iy[0] / iy.sum()) if iy.sum() != 0 else math.nan,
+    }
+    if not imp.admissible:
+        row["status"] = "impact_inadmissible"
+        row["reason"] = imp.reason
+        return row
+    pm = poincare_map(biped, path)
+    row.update({
+        "delta_ss": pm.delta_ss,
+        "delta_sigma": pm.delta_sigma,
+        "delta2": pm.delta2,
+        "V": pm.V,
+        "xi_c": pm.xi_c,
+        "case": pm.case,
+        "xi_min": pm.xi_min,
+        "xi_min_start": pm.xi_min_start,
+        "th3_crest": pm.th3_crest,
+        "I_sigma_i": float(pm.zd.I_sigma(path.th3_i)),
+        "I_sigma_f": float(pm.zd.I_sigma(path.th3_f)),
+        "status": "ok",
+        "reason": "",
+    })
+    return row

@@ -214,7 +214,8 @@ class Biped:
             if reason:
                 break
         if not reason and case == "lift_off" and lift_speed <= 0.0:
-            reason = "impact: the old stance foot would lift off but moves down"
+            reason = ("impact: neither case is consistent (held, the old stance foot would be pulled "
+                      "down; released, it would move into the ground)")
 
         dq_plus = dqe_plus[:5]
         return ImpactResult(

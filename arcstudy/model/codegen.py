@@ -30,12 +30,12 @@ def cache_dir() -> Path:
 
 
 def derivation_hash() -> str:
-    import sympy
+    from importlib.metadata import version  # not ``import sympy``: a warm start must not pay for it
 
     h = hashlib.sha256()
     for name in ("derivation.py", "codegen.py", "params.py"):
         h.update((_HERE / name).read_bytes())
-    h.update(sympy.__version__.encode())
+    h.update(version("sympy").encode())
     return h.hexdigest()[:16]
 
 

@@ -1,0 +1,32 @@
+"""The report: figure functions (one per paper figure, matplotlib ``Figure`` objects, no pyplot
+state) and one self-contained HTML page over result directories.
+
+>>> from arcstudy.report import build_report
+>>> build_report(["out/paper/fig08-stability"], "out/report.html")  # doctest: +SKIP
+"""
+
+from .build import ReportError, build_report, figure_to_svg, read_manifest, read_tables
+from .registry import (
+    FigureSpec,
+    caption,
+    figures_for,
+    generic_figure,
+    paper_figure,
+    paper_key,
+    registered,
+)
+
+__all__ = [
+    "FigureSpec",
+    "ReportError",
+    "build_report",
+    "caption",
+    "figure_to_svg",
+    "figures_for",
+    "generic_figure",
+    "paper_figure",
+    "paper_key",
+    "read_manifest",
+    "read_tables",
+    "registered",
+]

@@ -1,0 +1,361 @@
+"""One self-contained HTML report over result directories.
+
+Flow: manifest.json + tables -> the registered figure functions -> inline SVG -> jinja2 template
+(autoescaped) -> one HTML file that needs no network.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import io
+import json
+import re
+import warnings
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import jinja2
+import numpy as np
+import pandas as pd
+import yaml
+from markupsafe import Markup, escape
+from matplotlib.figure import Figure
+
+from .. import __version__
+from . import figures as _figures  # noqa: F401  (registers the figure functions)
+from .findings import failure_sentence
+from .plotting import figure_style
+from .registry import FigureSpec, figures_for
+
+#: Tables up to this size are shown whole; larger ones are summarised.
+MAX_FULL_ROWS = 40
+MAX_FULL_COLUMNS = 16
+HEAD_ROWS = 5
+
+
+class ReportError(RuntimeError):
+    """A result directory cannot be read (no manifest, unreadable manifest)."""
+
+
+def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path | str, *,
+                 title: str = "arcstudy report") -> Path:
+    """Write one self-contained HTML report over result directories.
+
+    Parameters
+    ----------
+    result_dirs : list of path
+        Directories written by a sweep, each with a ``manifest.json`` and the table files it names.
+        A single path is accepted too.
+    html_path : path
+        The HTML file to write (parent directories are created).
+    title : str
+        Page title.
+
+    Returns
+    -------
+    Path
+        ``html_path``.
+
+    Raises
+    ------
+    ReportError
+        If a directory has no readable ``manifest.json``. A figure or caption function that fails, or
+        a missing table file, does not stop the report: the page says what went wrong there.
+
+    Notes
+    -----
+    Figures are chosen by :func:`arcstudy.report.registry.figures_for`: the paper figure registered
+    for the config name's prefix (``fig08-…`` -> Fig. 8), else the generic figures of the study kind.
+    """
+    if isinstance(result_dirs, (str, Path)):
+        result_dirs = [result_dirs]
+    used_ids: set[str] = set()
+    sections = [_section(Path(d), i, used_ids) for i, d in enumerate(result_dirs, start=1)]
+    html = _environment().get_template("report.html").render(
+        title=title,
+        sections=sections,
+        version=__version__,
+        built=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+    )
+    html_path = Path(html_path)
+    html_path.parent.mkdir(parents=True, exist_ok=True)
+    html_path.write_text(html, encoding="utf-8")
+    return html_path
+
+
+def _environment() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.PackageLoader("arcstudy.report", "templates"),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+
+
+# --------------------------------------------------------------------------------------------------
+# reading a result directory
+
+def read_manifest(result_dir: Path) -> dict:
+    """The parsed ``manifest.json`` of a result directory."""
+    path = result_dir / "manifest.json"
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ReportError(f"{result_dir}: no manifest.json (is this a result directory?)") from None
+    except (OSError, json.JSONDecodeError) as error:
+        raise ReportError(f"{path}: cannot read the manifest: {error}") from error
+
+
+def read_tables(result_dir: Path, manifest: Mapping) -> tuple[dict[str, pd.DataFrame], dict[str, str]]:
+    """Tables named in the manifest, and an error message per table that could not be read."""
+    tables, errors = {}, {}
+    for name, file_name in (manifest.get("tables") or {}).items():
+        path = result_dir / str(file_name)
+        try:
+            if path.suffix == ".csv":
+                tables[name] = pd.read_csv(path)
+            else:
+                tables[name] = pd.read_parquet(path)
+        except Exception as error:  # a missing or corrupt table is reported, not fatal
+            errors[name] = f"cannot read {path.name}: {type(error).__name__}: {error}"
+    return tables, errors
+
+
+# --------------------------------------------------------------------------------------------------
+# one result directory -> one section
+
+@dataclass
+class _Item:
+    id: str
+    title: str
+    shows: str = ""
+    paper: str = ""
+    finding: str = ""
+    failures: str = ""
+    svg: Markup | None = None
+    table: Markup | None = None
+    error: str = ""
+    caption_error: str = ""
+
+
+def _section(result_dir: Path, index: int, used_ids: set[str]) -> dict:
+    manifest = read_manifest(result_dir)
+    name = str(manifest.get("name") or result_dir.name)
+    section_id = _unique_id(f"d{index}-{_slug(name)}", used_ids)
+    tables, table_errors = read_tables(result_dir, manifest)
+    notes = []
+    specs = figures_for(manifest)
+    if not specs:
+        notes.append(f"No figure is registered for config “{name}” or study “{manifest.get('study')}”; "
+                     "the tables and provenance follow.")
+    failures = " ".join(s for s in (failure_sentence(t) for t in tables.values()) if s)
+    items = [_figure_item(spec, tables, manifest, f"{section_id}-{spec.slug}", used_ids, failures)
+             for spec in specs]
+    table_sections = [_table_section(t, tables.get(t), manifest, table_errors.get(t),
+                                     _unique_id(f"{section_id}-table-{_slug(t)}", used_ids))
+                      for t in (manifest.get("tables") or {})]
+    return {
+        "id": section_id,
+        "title": name,
+        "study": str(manifest.get("study", "—")),
+        "path": str(result_dir),
+        "notes": notes,
+        "figures": items,
+        "tables": table_sections,
+        "provenance_id": _unique_id(f"{section_id}-provenance", used_ids),
+        "provenance": _provenance(manifest),
+        "versions": _versions_table(manifest.get("versions")),
+        "config": _config_text(manifest.get("config")),
+    }
+
+
+def _figure_item(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest: Mapping,
+                 item_id: str, used_ids: set[str], failures: str) -> _Item:
+    item = _Item(id=_unique_id(item_id, used_ids), title=spec.title, shows=spec.shows,
+                 paper=spec.paper, failures=failures)
+    try:
+        with figure_style():
+            drawn = spec.draw(tables, manifest)
+            if isinstance(drawn, Figure):
+                item.svg = figure_to_svg(drawn, id_prefix=item.id, label=spec.title)
+            elif isinstance(drawn, pd.DataFrame):
+                item.table = dataframe_html(drawn)
+            else:
+                raise TypeError(f"{spec.draw.__name__} returned {type(drawn).__name__}, "
+                                "not a Figure or DataFrame")
+    except Exception as error:  # one broken figure must not cost the whole report
+        item.error = f"{type(error).__name__}: {error}"
+        warnings.warn(f"{spec.title}: {item.error}", RuntimeWarning, stacklevel=2)
+    if spec.caption is not None:
+        try:
+            item.finding = spec.caption(tables, manifest)
+        except Exception as error:
+            item.caption_error = f"{type(error).__name__}: {error}"
+            warnings.warn(f"{spec.title} caption: {item.caption_error}", RuntimeWarning, stacklevel=2)
+    return item
+
+
+# --------------------------------------------------------------------------------------------------
+# figures -> inline SVG
+
+_SVG_ID = re.compile(r'(\bid="|href="#|url\(#)([^")]+)')
+
+
+def figure_to_svg(fig: Figure, *, id_prefix: str = "", label: str = "") -> Markup:
+    """A matplotlib Figure as an inline ``<svg>`` element (no XML prolog, no metadata block).
+
+    Element ids are prefixed with ``id_prefix`` so that several figures in one page never share an
+    id (matplotlib names clip paths and glyphs by content hash, which repeats across figures).
+    """
+    buffer = io.StringIO()
+    with figure_style():
+        fig.savefig(buffer, format="svg", metadata={"Date": None})
+    svg = buffer.getvalue()
+    svg = svg[svg.index("<svg"):]
+    svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.DOTALL)
+    # matplotlib's stylesheet says "*{...}"; inline in a page that would select every element.
+    svg = svg.replace("<style type=\"text/css\">*{", "<style type=\"text/css\">svg *{")
+    if id_prefix:
+        ids = set(re.findall(r'\bid="([^"]+)"', svg))
+        svg = _SVG_ID.sub(lambda m: m[1] + f"{id_prefix}-{m[2]}" if m[2] in ids else m[0], svg)
+    if label:
+        svg = svg.replace("<svg ", f'<svg role="img" aria-label="{escape(label)}" ', 1)
+    return Markup(svg.strip())
+
+
+# --------------------------------------------------------------------------------------------------
+# tables -> HTML
+
+def _float(value: float) -> str:
+    return f"{value:.6g}"
+
+
+def dataframe_html(frame: pd.DataFrame, *, index: bool = False) -> Markup:
+    """A DataFrame as an HTML table; cell and header text are escaped by pandas."""
+    with pd.option_context("display.max_colwidth", 80):
+        html = frame.to_html(index=index, escape=True, na_rep="—", float_format=_float,
+                             border=0, classes="data", justify="center")
+    return Markup(html)
+
+
+def summarise_table(frame: pd.DataFrame) -> pd.DataFrame:
+    """One row per column: type, valid values, and min / median / max or the commonest values."""
+    rows = []
+    for name in frame.columns:
+        values = frame[name]
+        row = {"column": str(name), "type": str(values.dtype), "valid": int(values.notna().sum())}
+        if pd.api.types.is_numeric_dtype(values) and not pd.api.types.is_bool_dtype(values):
+            finite = values[np.isfinite(values.astype(float))]
+            row.update(min=finite.min() if len(finite) else np.nan,
+                       median=finite.median() if len(finite) else np.nan,
+                       max=finite.max() if len(finite) else np.nan, values="")
+        else:
+            text = values[values.notna()].astype(str)
+            counts = text.where(text.str.strip() != "", "(empty)").value_counts()
+            shown = ", ".join(f"{k} ({v})" for k, v in counts.head(4).items())
+            more = f", … {len(counts) - 4} more" if len(counts) > 4 else ""
+            row.update(min=np.nan, median=np.nan, max=np.nan, values=shown + more)
+        rows.append(row)
+    return pd.DataFrame(rows, columns=["column", "type", "valid", "min", "median", "max", "values"])
+
+
+def _table_section(name: str, frame: pd.DataFrame | None, manifest: Mapping, error: str | None,
+                   table_id: str) -> dict:
+    file_name = str((manifest.get("tables") or {}).get(name, ""))
+    section = {"id": table_id, "name": name, "file": file_name, "error": error or ""}
+    if frame is None:
+        section["error"] = section["error"] or "table not found"
+        return section
+    section.update(rows=len(frame), columns=len(frame.columns))
+    if len(frame) <= MAX_FULL_ROWS and len(frame.columns) <= MAX_FULL_COLUMNS:
+        section.update(summarised=False, html=dataframe_html(frame))
+    else:
+        section.update(summarised=True, head_rows=min(HEAD_ROWS, len(frame)),
+                       summary=dataframe_html(summarise_table(frame)),
+                       head=dataframe_html(frame.head(HEAD_ROWS)))
+    return section
+
+
+# --------------------------------------------------------------------------------------------------
+# provenance
+
+def _provenance(manifest: Mapping) -> list[tuple[str, str]]:
+    failed = manifest.get("failed") or {}
+    n_failed = sum(int(v) for v in failed.values()) if isinstance(failed, Mapping) else 0
+    failed_text = (", ".join(f"{k}: {v}" for k, v in failed.items()) if n_failed else "none")
+    fields = [
+        ("name", manifest.get("name")),
+        ("study", manifest.get("study")),
+        ("config hash", manifest.get("config_hash")),
+        ("arcstudy version", manifest.get("arcstudy_version")),
+        ("git commit", _commit(manifest)),
+        ("points", manifest.get("points")),
+        ("failed points", f"{n_failed} ({failed_text})" if n_failed else "none"),
+        ("wall time", _duration(manifest.get("wall_time_s"))),
+        ("created", manifest.get("created")),
+        ("solver", _inline(manifest.get("solver"))),
+    ]
+    return [(k, "—" if v is None or v == "" else str(v)) for k, v in fields]
+
+
+def _commit(manifest: Mapping) -> str | None:
+    commit = manifest.get("git_commit")
+    dirty = manifest.get("git_dirty")
+    if commit is None:
+        return None
+    return f"{commit} (uncommitted changes in the tree)" if dirty else str(commit)
+
+
+def _inline(settings) -> str | None:
+    """``{"rtol": 1e-9, "method": "LSODA"}`` -> ``"rtol = 1e-09, method = LSODA"``."""
+    if isinstance(settings, Mapping):
+        return ", ".join(f"{k} = {v}" for k, v in settings.items()) or None
+    return None if settings is None else str(settings)
+
+
+def _duration(seconds) -> str | None:
+    try:
+        seconds = float(seconds)
+    except (TypeError, ValueError):
+        return None
+    if seconds < 60:
+        return f"{seconds:.1f} s"
+    minutes, rest = divmod(seconds, 60)
+    if minutes < 60:
+        return f"{int(minutes)} min {rest:.0f} s"
+    hours, minutes = divmod(minutes, 60)
+    return f"{int(hours)} h {int(minutes)} min"
+
+
+def _versions_table(versions) -> Markup | None:
+    if not isinstance(versions, Mapping) or not versions:
+        return None
+    frame = pd.DataFrame({"library": list(map(str, versions)), "version": list(map(str, versions.values()))})
+    return dataframe_html(frame)
+
+
+def _config_text(config) -> str:
+    if not config:
+        return ""
+    try:
+        return yaml.safe_dump(config, sort_keys=False, allow_unicode=True, default_flow_style=None)
+    except yaml.YAMLError:
+        return json.dumps(config, indent=2, default=str)
+
+
+# --------------------------------------------------------------------------------------------------
+# ids
+
+def _slug(text: str) -> str:
+    slug = re.sub(r"[^a-z0-9]+", "-", str(text).lower()).strip("-")
+    return slug or "x"
+
+
+def _unique_id(candidate: str, used: set[str]) -> str:
+    unique, n = candidate, 2
+    while unique in used:
+        unique, n = f"{candidate}-{n}", n + 1
+    used.add(unique)
+    return unique

@@ -1,0 +1,125 @@
+"""Numbers the captions quote, computed from the tables: level crossings, case intervals, failures.
+
+Pure functions of arrays and DataFrames; no plotting here, so the captions can be tested alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from .tables import failure_counts, first_error
+
+
+def crossings(x: Sequence[float], y: Sequence[float], level: float = 0.0) -> list[float]:
+    """Abscissae where ``y`` crosses ``level``, by linear interpolation between samples.
+
+    Parameters
+    ----------
+    x, y : sequence of float
+        Samples of a curve; NaN pairs are dropped and the rest sorted by ``x``.
+    level : float
+        The level to cross (1 for delta^2, 0 for V).
+
+    Returns
+    -------
+    list of float
+        Increasing crossing abscissae. A sample lying exactly on the level counts once, and a curve
+        that touches the level without changing side does not count (so a run of exact hits
+        followed by a return to the same side is not a crossing).
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float) - level
+    keep = np.isfinite(x) & np.isfinite(y)
+    order = np.argsort(x[keep], kind="stable")
+    x, y = x[keep][order], y[keep][order]
+    found: list[float] = []
+    side_x, side = None, 0.0  # last sample off the level, and its sign
+    for i in range(len(x)):
+        sign = np.sign(y[i])
+        if sign == 0:
+            continue
+        if side != 0 and sign != side:
+            j = i - 1
+            if y[j] == 0:
+                # Exact hits between side_x and x[i]: report the middle of the zero run.
+                zeros = x[(x > side_x) & (x < x[i]) & (y == 0)]
+                found.append(float(0.5 * (zeros[0] + zeros[-1])))
+            else:
+                found.append(float(x[j] - y[j] * (x[i] - x[j]) / (y[i] - y[j])))
+        side, side_x = sign, x[i]
+    return found
+
+
+def case_intervals(x: Sequence[float], cases: Sequence[str]) -> list[tuple[str, float, float]]:
+    """Runs of equal case along ``x``, as ``(case, first x, last x)``, in increasing x.
+
+    Samples with a missing case (NaN / None) break a run and are not reported.
+    """
+    frame = pd.DataFrame({"x": np.asarray(x, dtype=float), "case": list(cases)})
+    frame = frame[np.isfinite(frame["x"])].sort_values("x", kind="stable")
+    runs: list[tuple[str, float, float]] = []
+    for value, case in zip(frame["x"], frame["case"]):
+        if not isinstance(case, str):
+            runs.append(("", value, value))
+            continue
+        if runs and runs[-1][0] == case:
+            runs[-1] = (case, runs[-1][1], value)
+        else:
+            runs.append((case, value, value))
+    return [run for run in runs if run[0]]
+
+
+def case_counts(cases: Sequence[str]) -> dict[str, int]:
+    """Number of points per case, in the order stable, neutral, unstable, no_cycle, then others."""
+    counts = pd.Series([c for c in cases if isinstance(c, str)], dtype=object).value_counts()
+    order = [c for c in CASE_ORDER if c in counts.index] + sorted(set(counts.index) - set(CASE_ORDER))
+    return {c: int(counts[c]) for c in order}
+
+
+CASE_ORDER = ("stable", "neutral", "unstable", "no_cycle")
+CASE_WORDS = {"stable": "stable", "neutral": "neutral", "unstable": "unstable", "no_cycle": "no cycle"}
+
+
+def describe_counts(counts: dict[str, int]) -> str:
+    """``{"stable": 3, "no_cycle": 1}`` -> ``"3 stable, 1 no cycle"``."""
+    return ", ".join(f"{n} {CASE_WORDS.get(c, c.replace('_', ' '))}" for c, n in counts.items())
+
+
+def describe_interval(name: str, lo: float, hi: float, unit: str, digits: int = 2) -> str:
+    """``"R = 0.80 m"`` for a single point, ``"R from 0.00 to 0.75 m"`` for a run."""
+    if np.isclose(lo, hi):
+        return f"{name} = {lo:.{digits}f} {unit}"
+    return f"{name} from {lo:.{digits}f} to {hi:.{digits}f} {unit}"
+
+
+def join_words(items: Sequence[str]) -> str:
+    """``["a", "b", "c"]`` -> ``"a, b and c"``."""
+    items = list(items)
+    if len(items) <= 1:
+        return "".join(items)
+    return ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def failure_sentence(table: pd.DataFrame, what: str = "points") -> str:
+    """How many rows failed and why, e.g. ``"1 of 84 points failed (impact_inadmissible: ...)."``.
+
+    Returns an empty string when nothing failed.
+    """
+    counts = failure_counts(table)
+    if not counts:
+        return ""
+    reasons = []
+    for status, n in counts.items():
+        error = first_error(table, status)
+        reasons.append(f"{n} {status}" + (f" — e.g. “{_shorten(error)}”" if error else ""))
+    total = sum(counts.values())
+    return (f"{total} of {len(table)} {what} failed and are not plotted "
+            f"({'; '.join(reasons)}).")
+
+
+def _shorten(text: str, limit: int = 120) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 1] + "…"

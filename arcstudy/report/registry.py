@@ -1,0 +1,144 @@
+"""Which figure functions a result directory gets.
+
+A result directory's manifest names its config (``"fig08-stability"``) and its study kind
+(``"stability"``). Paper figures are registered by the config name prefix (``fig08``, ``table02``);
+a directory whose name matches no paper figure gets the generic figures of its study kind, so a
+user's own sweep still gets a plot.
+
+Adding a figure::
+
+    @paper_figure("fig10", study="basin", title="Fig. 10 — Basin of attraction",
+                  shows="xi_min, xi_max and xi_c against R.",
+                  paper="The basin widens as R grows.")
+    def fig10_basin(tables, manifest) -> Figure: ...
+
+    @caption("fig10")
+    def fig10_finding(tables, manifest) -> str: ...
+
+A figure function takes ``(tables: dict[str, DataFrame], manifest: dict)`` and returns a
+``matplotlib.figure.Figure`` (build it with ``Figure()``, never pyplot), or a ``DataFrame`` for a
+paper table (Tables 1–2), which the report shows as an HTML table. A caption function takes the same
+arguments and returns the finding as plain text (it is escaped in the page). Several functions may
+be registered under one key; they appear in registration order.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+
+import pandas as pd
+from matplotlib.figure import Figure
+
+Tables = Mapping[str, pd.DataFrame]
+Manifest = Mapping
+DrawFunction = Callable[[Tables, Manifest], "Figure | pd.DataFrame"]
+CaptionFunction = Callable[[Tables, Manifest], str]
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One registered figure (or paper table).
+
+    Attributes
+    ----------
+    key : str
+        ``"fig08"``-style paper key, or the study kind for a generic figure.
+    title : str
+        Heading in the report, e.g. ``"Fig. 8 — Slope of the Poincaré return map"``.
+    shows : str
+        What the figure shows (axes, lines, marks), one or two sentences.
+    paper : str
+        What the paper reports for it; empty for generic figures.
+    draw : callable
+        ``(tables, manifest) -> Figure | DataFrame``.
+    caption : callable or None
+        ``(tables, manifest) -> str``: what the tool finds, computed from the data.
+    study : str or None
+        The study kind whose tables the function reads (documentation, and a guard).
+    """
+
+    key: str
+    title: str
+    shows: str
+    paper: str
+    draw: DrawFunction
+    caption: CaptionFunction | None = None
+    study: str | None = None
+
+    @property
+    def slug(self) -> str:
+        """A fragment usable in an HTML id: the figure function's name."""
+        return re.sub(r"[^a-z0-9]+", "-", self.draw.__name__.lower()).strip("-")
+
+
+_PAPER: dict[str, list[FigureSpec]] = {}
+_GENERIC: dict[str, list[FigureSpec]] = {}
+
+_PAPER_KEY = re.compile(r"^(?P<kind>fig|table)[-_ ]?0*(?P<number>\d+)", re.IGNORECASE)
+
+
+def paper_key(name: str) -> str | None:
+    """``"fig08-stability"`` / ``"paper/fig8_x"`` -> ``"fig08"``; ``"table2"`` -> ``"table02"``."""
+    base = re.split(r"[\\/]", str(name).strip())[-1]
+    match = _PAPER_KEY.match(base)
+    if not match:
+        return None
+    return f"{match['kind'].lower()}{int(match['number']):02d}"
+
+
+def _register(store: dict[str, list[FigureSpec]], key: str, **fields) -> Callable[[DrawFunction], DrawFunction]:
+    def decorator(draw: DrawFunction) -> DrawFunction:
+        specs = store.setdefault(key, [])
+        # Re-registering the same function (module reload) replaces it instead of duplicating it.
+        specs[:] = [s for s in specs if s.draw.__qualname__ != draw.__qualname__]
+        specs.append(FigureSpec(key=key, draw=draw, **fields))
+        return draw
+    return decorator
+
+
+def paper_figure(key: str, *, title: str, shows: str, paper: str, study: str | None = None):
+    """Register a paper figure (or table) function under a config name prefix such as ``"fig08"``."""
+    normal = paper_key(key)
+    if normal is None:
+        raise ValueError(f"paper figure key {key!r} must look like 'fig08' or 'table02'")
+    return _register(_PAPER, normal, title=title, shows=shows, paper=paper, study=study)
+
+
+def generic_figure(study: str, *, title: str, shows: str):
+    """Register a figure drawn for any result directory of this study kind with no paper figure."""
+    return _register(_GENERIC, study, title=title, shows=shows, paper="", study=study)
+
+
+def caption(key: str, *, generic: bool = False) -> Callable[[CaptionFunction], CaptionFunction]:
+    """Attach a caption (finding) function to the figures already registered under ``key``.
+
+    With several figures under one key, the caption goes to the last one registered.
+    """
+    store = _GENERIC if generic else _PAPER
+    normal = key if generic else paper_key(key)
+
+    def decorator(function: CaptionFunction) -> CaptionFunction:
+        specs = store.get(normal or "")
+        if not specs:
+            raise KeyError(f"no figure registered under {key!r} to attach a caption to")
+        specs[-1] = replace(specs[-1], caption=function)
+        return function
+    return decorator
+
+
+def figures_for(manifest: Manifest) -> list[FigureSpec]:
+    """The figures of a result directory: its paper figures, else its study's generic figures."""
+    key = paper_key(str(manifest.get("name", "")))
+    if key is not None and key in _PAPER:
+        return list(_PAPER[key])
+    return list(_GENERIC.get(str(manifest.get("study", "")), []))
+
+
+def registered() -> dict[str, list[str]]:
+    """Registered keys -> function names, paper figures first (for docs and debugging)."""
+    return {
+        **{k: [s.draw.__name__ for s in v] for k, v in sorted(_PAPER.items())},
+        **{f"generic:{k}": [s.draw.__name__ for s in v] for k, v in sorted(_GENERIC.items())},
+    }

@@ -85,6 +85,10 @@ class Simulator:
         Trajectory samples per simulated second [Hz] (0 = record no trajectory).
     max_step_time : float
         A step that lasts longer is stopped as ``step_timeout`` [s].
+    ground_tolerance : float
+        Depth the swing foot may dip below the ground before the run stops [m].
+    torque_free : bool
+        Apply no torques (the unforced robot: for checking conservation of energy).
     """
 
     biped: Biped
@@ -95,6 +99,8 @@ class Simulator:
     atol: float = DEFAULT_ATOL
     sample_rate: float = 200.0
     max_step_time: float = 10.0
+    ground_tolerance: float = GROUND_TOLERANCE
+    torque_free: bool = False
 
     def __post_init__(self):
         self.controller = TrackingController(self.biped, self.path, self.gains)
@@ -105,7 +111,7 @@ class Simulator:
         """(torques, q'', ground reaction) at a state: the controller, then the plant."""
         D = self.biped.mass_matrix(q)
         H = self.biped.bias(q, dq)
-        torques, _ = self.controller.torques(q, dq, D, H)
+        torques = np.zeros(4) if self.torque_free else self.controller.torques(q, dq, D, H)[0]
         ddq = np.linalg.solve(D, B @ torques - H)
         return torques, ddq, self.biped.ground_reaction(q, dq, ddq)
 
@@ -211,7 +217,7 @@ class Simulator:
                                           x_pre[9], stats["tracking"], stats["min_ry"], stats["max_ratio"],
                                           "", x_origin, status, reason))
                 break
-            if stats["min_height"] < -GROUND_TOLERANCE:
+            if stats["min_height"] < -self.ground_tolerance:
                 status, reason = "swing_foot_below_ground", (
                     f"the swing foot went {-stats['min_height']:.2e} m below the ground")
                 records.append(StepRecord(k, t, pieces[-1].t[-1] - t, xi_start, math.nan, x_pre[4],

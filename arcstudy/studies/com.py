@@ -1,0 +1,27 @@
+"""CoM studies (paper Figs 5–6): CoM path over a step and its velocity across the impact."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..analysis.cycle import impact_com_velocities
+from ..analysis.poincare import path_quantities
+from ..model.params import GaitParams, RobotParams
+from .common import PointFailure, base_row, failure_rows, prepare
+
+
+def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
+    """Tables ``com_path`` (x_G, y_G over th3) and ``com`` (velocities before/after impact)."""
+    try:
+        g = prepare(robot, gait, options.calibrate_xi)
+    except PointFailure as f:
+        return failure_rows("com", robot, gait, f)
+    base = base_row(g)
+    th3 = np.linspace(g.path.th3_i, g.path.th3_f, options.points)
+    pq = path_quantities(g.biped, g.path, th3)
+    path_rows = [{**base, "th3": float(t), "x_G": float(x), "y_G": float(y), "status": "ok", "reason": ""}
+                 for t, x, y in zip(th3, pq["x_G"], pq["y_G"])]
+    pre, post = impact_com_velocities(g.biped, g.path, options.xi)
+    row = {**base, "xi": options.xi, "vx_pre": pre[0], "vy_pre": pre[1], "vx_post": post[0],
+           "vy_post": post[1], "impact_case": g.path.impact.case, "status": "ok", "reason": ""}
+    return {"com": [row], "com_path": path_rows}

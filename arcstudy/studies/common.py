@@ -1,0 +1,70 @@
+"""What every study does first: calibrate the torso angle if asked, design the path, read the map."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..analysis.calibration import CalibrationError, calibrate_torso_angle
+from ..analysis.poincare import PoincareMap, poincare_map
+from ..control.reference import ReferencePath, design_reference
+from ..model.biped import Biped
+from ..model.params import GaitParams, RobotParams
+
+
+class PointFailure(Exception):
+    """A point that cannot be studied for a physical reason: becomes a row with this status."""
+
+    def __init__(self, status: str, reason: str):
+        super().__init__(reason)
+        self.status, self.reason = status, reason
+
+
+@dataclass
+class Gait:
+    """A designed gait: the robot, the (possibly calibrated) gait, its path and its map."""
+
+    robot: RobotParams
+    gait: GaitParams
+    biped: Biped
+    path: ReferencePath
+    map: PoincareMap
+    calibrated: bool
+
+
+def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = None,
+            require_admissible: bool = True) -> Gait:
+    """Design the gait; with ``calibrate_xi`` the torso angle is chosen so that xi_c equals it.
+
+    Raises
+    ------
+    PointFailure
+        ``calibration_failed`` or ``impact_inadmissible``.
+    """
+    calibrated = False
+    if calibrate_xi is not None and math.isfinite(calibrate_xi):
+        try:
+            torso = calibrate_torso_angle(robot, gait, calibrate_xi)
+        except CalibrationError as exc:
+            if require_admissible:
+                raise PointFailure("calibration_failed", str(exc)) from None
+        else:
+            gait = gait.replace(torso_angle=torso)
+            calibrated = True
+    biped = Biped(robot)
+    path = design_reference(biped, gait)
+    if require_admissible and not path.impact.admissible:
+        raise PointFailure("impact_inadmissible", path.impact.reason)
+    return Gait(robot, gait, biped, path, poincare_map(biped, path), calibrated)
+
+
+def base_row(g: Gait) -> dict:
+    """Columns every study's rows start with."""
+    return {"radius": g.robot.radius, "step_angle": g.gait.step_angle,
+            "torso_angle": g.gait.torso_angle, "leg_length": g.robot.leg_length}
+
+
+def failure_rows(table: str, robot: RobotParams, gait: GaitParams, failure: PointFailure) -> dict:
+    row = {"radius": robot.radius, "step_angle": gait.step_angle, "torso_angle": gait.torso_angle,
+           "leg_length": robot.leg_length, "status": failure.status, "reason": failure.reason}
+    return {table: [row]}

@@ -19,6 +19,7 @@ import os
 import sys
 import tempfile
 import time
+from functools import lru_cache
 from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
@@ -29,6 +30,7 @@ def cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "arcstudy"
 
 
+@lru_cache(maxsize=1)
 def derivation_hash() -> str:
     from importlib.metadata import version  # not ``import sympy``: a warm start must not pay for it
 

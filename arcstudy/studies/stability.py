@@ -81,8 +81,8 @@ def run_point(robot: RobotParams, gait: GaitParams) -> dict:
         "xi_min_start": pm.xi_min_start,
         "cycle_completes": bool(pm.xi_c > pm.xi_min) if math.isfinite(pm.xi_c) else False,
         "th3_crest": pm.th3_crest,
-        "I_sigma_i": float(pm.zd.I_sigma(path.th3_i)),
-        "I_sigma_f": float(pm.zd.I_sigma(path.th3_f)),
+        "I_sigma_i": pm.I_sigma_i,
+        "I_sigma_f": pm.I_sigma_f,
         "status": "ok",
         "reason": "",
     })

@@ -1,0 +1,258 @@
+"""The ``arcstudy`` command: a thin shell over ``arcstudy.sweep`` and ``arcstudy.report``.
+
+Each command parses its arguments, calls one library function and turns library errors into
+``error: <file>: <key path>: <message>`` on stderr with exit status 2 (no traceback). Exit status 1
+from ``sweep`` means the sweeps ran but some points did not give status "ok".
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import click
+
+from arcstudy import __version__
+
+EXIT_FAILED_POINTS = 1
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class CliError(click.ClickException):
+    """A user error: printed as ``error: ...`` lines on stderr, exit status 2."""
+
+    exit_code = EXIT_USAGE
+
+    def __init__(self, lines: str | Sequence[str]):
+        self.lines = [lines] if isinstance(lines, str) else list(lines)
+        super().__init__("\n".join(self.lines))
+
+    def show(self, file=None) -> None:
+        for line in self.lines:
+            click.echo(f"error: {line}", err=True)
+
+
+def _load_all(paths: Sequence[Path]) -> list:
+    """Every config, validated; CliError listing the errors of all of them if any is invalid."""
+    from arcstudy.sweep.config import ConfigError, load_config
+
+    loaded, errors = [], []
+    for path in paths:
+        try:
+            loaded.append((path, load_config(path)))
+        except ConfigError as exc:
+            errors.extend(exc.lines())
+    names: dict[str, Path] = {}
+    for path, config in loaded:
+        if config.name in names:
+            errors.append(f"{path}: name: {config.name!r} is also the name of {names[config.name]}; "
+                          "both would write to the same folder")
+        names.setdefault(config.name, path)
+    if errors:
+        raise CliError(errors)
+    return loaded
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(__version__, prog_name="arcstudy")
+def main() -> None:
+    """Foot-shape studies of a planar five-link biped with circular-arc feet.
+
+    Configs (YAML) name a study and sweep robot or gait parameters; `sweep` runs them into parquet
+    tables under OUT/<name>/, `report` turns result folders into one HTML page.
+
+    Example:
+
+    \b
+        arcstudy sweep configs/paper/*.yaml --out out/paper --workers 2
+        arcstudy report out/paper/* --html reports/index.html
+    """
+
+
+@main.command()
+@click.argument("configs", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("out"),
+              show_default=True, help="Parent folder; each config writes to OUT/<name>/.")
+@click.option("--workers", "-j", type=click.IntRange(min=1), default=None,
+              help="Worker processes  [default: run.workers of the config, else 1]")
+@click.option("--batch-size", type=click.IntRange(min=1), default=None,
+              help="Points per task and per part file  [default: run.batch_size of the config, else automatic]")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+@click.option("--force", is_flag=True, help="Discard earlier parts or results in OUT/<name>/, even of another config.")
+@click.option("--backend", type=click.Choice(["loky", "dask"]), default=None,
+              help="Where points run  [default: dask if --scheduler is given, else loky]")
+@click.option("--scheduler", metavar="ADDR", default=None, help="dask scheduler address (tcp://host:8786).")
+def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_size: int | None, quiet: bool,
+          force: bool, backend: str | None, scheduler: str | None) -> None:
+    """Run the sweep of each CONFIG; write OUT/<name>/<table>.parquet and manifest.json.
+
+    All configs are validated first: if one is invalid, nothing runs. Finished points are saved as
+    they come (OUT/<name>/.parts/); after an interruption, the same command resumes where it stopped
+    and gives the same table. A folder holding results of a different config is refused unless
+    --force. Prints one line per config. Exit status: 0 if every point has status "ok", 1 if some
+    have another status (counted per status), 2 on a config or usage error.
+
+    Example:
+
+    \b
+        arcstudy sweep configs/paper/fig09-stability.yaml --out out/paper --workers 2
+    """
+    from arcstudy.sweep.runner import SweepError, SweepInterrupted, check_output, run_sweep
+
+    if scheduler and backend == "loky":
+        raise CliError("--scheduler needs --backend dask")
+    backend = backend or ("dask" if scheduler else "loky")
+    loaded = _load_all(configs)
+    try:
+        for _, config in loaded:
+            check_output(config, out_dir, force=force)
+    except SweepError as exc:
+        raise CliError(str(exc)) from None
+
+    any_failed = False
+    for _, config in loaded:
+        try:
+            result = run_sweep(config, out_dir, workers=workers, backend=backend, scheduler=scheduler,
+                               progress=not quiet, force=force, batch_size=batch_size)
+        except SweepInterrupted as exc:
+            click.echo(f"interrupted: {exc.out_dir}: {exc.done} of {exc.total} points saved; "
+                       "run the same command again to resume", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+        except SweepError as exc:
+            raise CliError(str(exc)) from None
+        any_failed |= not result.ok
+        failures = ", ".join(f"{status}: {count}" for status, count in result.failures.items())
+        resumed = f" ({result.resumed} resumed)" if result.resumed else ""
+        click.echo(f"{result.name}: {result.points} points{resumed}, {result.failed} failed"
+                   f"{f' ({failures})' if failures else ''}, {result.wall_time:.1f} s -> {result.table_path}")
+    sys.exit(EXIT_FAILED_POINTS if any_failed else 0)
+
+
+@main.command()
+@click.argument("configs", nargs=-1, required=True, type=click.Path(path_type=Path))
+def validate(configs: tuple[Path, ...]) -> None:
+    """Check each CONFIG (every key and every point of its sweep) without running anything.
+
+    Prints the number of points of each; exit status 2 if any config is invalid, with one
+    `error: <file>: <key path>: <message>` line per problem.
+
+    Example:
+
+    \b
+        arcstudy validate configs/paper/*.yaml
+    """
+    for path, config in _load_all(configs):
+        axes = " x ".join(f"{key}[{len(values)}]" for key, values in config.sweep.items()) or "no sweep"
+        click.echo(f"{path}: ok: {config.name} ({config.study}), {config.num_points} points ({axes})")
+
+
+@main.command()
+@click.option("--output", "-o", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write to this file instead of stdout.")
+def schema(output: Path | None) -> None:
+    """Print the documented config keys (key path, type, default, range, description with unit).
+
+    Generated from the pydantic models as Markdown; docs/config.md is this output (`make docs`).
+
+    Example:
+
+    \b
+        arcstudy schema -o docs/config.md
+    """
+    from arcstudy.sweep.schema import schema_markdown
+
+    text = schema_markdown()
+    if output is None:
+        click.echo(text, nl=False)
+    else:
+        output.parent.mkdir(parents=True, exist_ok=True)
+        output.write_text(text, encoding="utf-8")
+        click.echo(f"wrote {output}")
+
+
+def _info_lines(folder: Path, manifest: dict) -> list[str]:
+    counts = manifest.get("status_counts") or {}
+    failed = manifest.get("failed") or {}
+    versions = manifest.get("versions") or {}
+    dirty = {True: " (uncommitted changes)", False: ""}.get(manifest.get("git_dirty"), "")
+    n_failed = sum(failed.values())
+    lines = [
+        ("folder", str(folder)),
+        ("name", manifest.get("name")),
+        ("study", manifest.get("study")),
+        ("points", f"{manifest.get('points')} ({', '.join(f'{k}: {v}' for k, v in counts.items())})"),
+        ("failed", f"{n_failed}" + (f" ({', '.join(f'{k}: {v}' for k, v in failed.items())})" if n_failed else "")),
+        ("tables", ", ".join(str(v) for v in (manifest.get("tables") or {}).values())),
+        ("created", manifest.get("created")),
+        ("wall time", f"{manifest.get('wall_time_s')} s on {manifest.get('workers')} worker(s), "
+                      f"{manifest.get('backend')}"),
+        ("config hash", manifest.get("config_hash")),
+        ("commit", f"{manifest.get('git_commit')}{dirty}"),
+        ("arcstudy", manifest.get("arcstudy_version")),
+        ("versions", ", ".join(f"{k} {v}" for k, v in versions.items())),
+        ("solver", json.dumps(manifest.get("solver") or {})),
+    ]
+    return [f"{key + ':':<13}{value}" for key, value in lines]
+
+
+@main.command()
+@click.argument("directory", type=click.Path(path_type=Path))
+@click.option("--json", "as_json", is_flag=True, help="Print manifest.json as it is.")
+def info(directory: Path, as_json: bool) -> None:
+    """Show what a sweep folder holds: name, study, points, failures, versions, commit, config hash.
+
+    Reads DIRECTORY/manifest.json (an unfinished sweep has none: its saved points are counted).
+
+    Example:
+
+    \b
+        arcstudy info out/paper/fig08-stability
+    """
+    from arcstudy.sweep.store import MANIFEST_FILE, PartStore
+
+    manifest_path = directory / MANIFEST_FILE
+    if not manifest_path.exists():
+        store = PartStore(directory)
+        if store.read_identity() is not None:
+            raise CliError(f"{directory}: unfinished sweep ({len(store.load_rows())} points saved); "
+                           "rerun its `arcstudy sweep` command to finish it")
+        raise CliError(f"{directory}: no {MANIFEST_FILE} (not a sweep folder)")
+    try:
+        manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise CliError(f"{manifest_path}: cannot read: {exc}") from None
+    if as_json:
+        click.echo(json.dumps(manifest, indent=2))
+        return
+    click.echo("\n".join(_info_lines(directory, manifest)))
+
+
+@main.command()
+@click.argument("directories", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--html", "html_path", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="The HTML file to write (self-contained, no network needed).")
+def report(directories: tuple[Path, ...], html_path: Path) -> None:
+    """Build one HTML report (figures, tables, provenance) from sweep folders.
+
+    Each DIRECTORY is a sweep's OUT/<name>/ folder (with its manifest.json).
+
+    Example:
+
+    \b
+        arcstudy report out/paper/* --html reports/index.html
+    """
+    import arcstudy.report as report_module
+
+    report_error = getattr(report_module, "ReportError", None) or RuntimeError
+    try:
+        written = report_module.build_report(list(directories), html_path)
+    except report_error as exc:
+        raise CliError(str(exc)) from None
+    click.echo(f"wrote {written or html_path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,616 @@
+"""Experiment configs: YAML -> validated pydantic models -> a list of sweep points.
+
+A config names a study, sets the robot and gait (every parameter has a default), and sweeps any
+scalar of either over a list or a ``{start, stop, num}`` range. The sweep is the Cartesian product
+of its axes, in the order the keys are written, last key fastest. Every point is validated as a
+full config before anything runs, and every error names the file and the key path.
+
+Example
+-------
+>>> config = load_config("configs/paper/fig09-stability.yaml")   # doctest: +SKIP
+>>> points = expand(config)                                       # doctest: +SKIP
+>>> points[3].coords, points[3].robot.radius                      # doctest: +SKIP
+({'radius': 0.06}, 0.06)
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import itertools
+import json
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import yaml
+from pydantic import (
+    AllowInfNan,
+    BaseModel,
+    ConfigDict,
+    Field,
+    Strict,
+    StringConstraints,
+    ValidationError,
+    model_validator,
+)
+
+from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.sweep.registry import StudySpec, available_studies
+
+#: A finite real number; YAML strings and booleans are refused rather than coerced.
+Real = Annotated[float, Strict(), AllowInfNan(False)]
+Count = Annotated[int, Strict()]
+#: Also the name of the output folder, hence no path separators.
+Name = Annotated[str, StringConstraints(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$", max_length=128)]
+
+#: Refuse sweeps that are certainly typos (a million points of 50 ms is 14 CPU-hours).
+MAX_POINTS = 1_000_000
+
+_ROBOT = RobotParams()
+_GAIT = GaitParams()
+
+
+class ConfigError(Exception):
+    """An invalid config: the file, the key path and what was expected.
+
+    Parameters
+    ----------
+    file : str or None
+        The config file (as given by the user), or None for a config built in memory.
+    key : str
+        Dotted key path (``robot.torso.mass``, ``sweep.radius[2]``); ``""`` for the whole file.
+    message : str
+        What is wrong and what was expected.
+    more : list of (key, message), optional
+        Further errors found in the same file.
+    """
+
+    def __init__(self, file: str | None, key: str, message: str, more: Sequence[tuple[str, str]] = ()):
+        self.file = file
+        self.key = key
+        self.message = message
+        self.errors = [(key, message), *more]
+        super().__init__(self.lines()[0])
+
+    def lines(self) -> list[str]:
+        """One ``<file>: <key path>: <message>`` line per error."""
+        return [": ".join(part for part in (self.file, key, message) if part) for key, message in self.errors]
+
+    def __str__(self) -> str:
+        return "\n".join(self.lines())
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class TorsoConfig(_Section):
+    """The torso (one rigid link above the hip)."""
+
+    mass: Real = Field(_ROBOT.torso_mass, gt=0, description="torso mass m_T [kg]")
+    inertia: Real = Field(_ROBOT.torso_inertia, ge=0, description="torso inertia about its own CoM I_T [kg m^2]")
+    com: Real = Field(_ROBOT.torso_com, ge=0, description="distance hip -> torso CoM, up the torso, S [m]")
+
+
+class ThighConfig(_Section):
+    """One thigh (both legs are identical)."""
+
+    mass: Real = Field(_ROBOT.thigh_mass, gt=0, description="thigh mass m_f [kg]")
+    inertia: Real = Field(_ROBOT.thigh_inertia, ge=0, description="thigh inertia about its own CoM I_f [kg m^2]")
+    com: Real = Field(_ROBOT.thigh_com, ge=0, description="distance hip -> thigh CoM, down the leg, f [m]")
+
+
+class ShankConfig(_Section):
+    """One shank with its arc foot (both legs are identical)."""
+
+    mass: Real = Field(_ROBOT.shank_mass, gt=0, description="shank + foot mass m_s [kg]")
+    inertia: Real = Field(_ROBOT.shank_inertia, ge=0, description="shank inertia about its own CoM I_s [kg m^2]")
+    com: Real = Field(_ROBOT.shank_com, ge=0, description="distance leg tip -> shank CoM, up the leg, s [m]")
+
+
+class RobotConfig(_Section):
+    """The machine; every default is ``RobotParams()``'s (MODEL.md §1)."""
+
+    radius: Real = Field(_ROBOT.radius, ge=0, description="foot radius R [m]; 0 is a point foot")
+    leg_length: Real = Field(_ROBOT.leg_length, gt=0, description="leg length, hip to leg tip, at impact [m]")
+    gravity: Real = Field(_ROBOT.gravity, gt=0, description="gravitational acceleration g [m s^-2]")
+    torso: TorsoConfig = Field(default_factory=TorsoConfig, description="torso link")
+    thigh: ThighConfig = Field(default_factory=ThighConfig, description="thigh link (each leg)")
+    shank: ShankConfig = Field(default_factory=ShankConfig, description="shank + foot link (each leg)")
+
+    def to_params(self) -> RobotParams:
+        """The physics' parameter object (links flattened to ``torso_mass`` …)."""
+        flat: dict[str, float] = {}
+        for name, value in self.model_dump().items():
+            if isinstance(value, dict):
+                flat.update({f"{name}_{sub}": sub_value for sub, sub_value in value.items()})
+            else:
+                flat[name] = value
+        return RobotParams(**flat)
+
+
+class GaitConfig(_Section):
+    """The reference path's design data (MODEL.md §3) and the contact model."""
+
+    step_angle: Real = Field(_GAIT.step_angle, gt=0, lt=math.pi, description="angle between the legs at impact, h1 [rad]")
+    torso_angle: Real = Field(
+        _GAIT.torso_angle, gt=-math.pi / 2, lt=math.pi / 2,
+        description="absolute torso angle at impact [rad]; negative leans forward",
+    )
+    final_slopes: tuple[Real, Real, Real, Real] = Field(
+        tuple(_GAIT.final_slopes),
+        description="dh_d/dth3 just before impact for (h1, h2, l1, l2) [rad/rad, rad/rad, m/rad, m/rad]",
+    )
+    stance_extension: Real = Field(
+        _GAIT.stance_extension, gt=-1, lt=1, description="stance leg length at th3 = 0 minus leg length at impact [m]",
+    )
+    swing_retraction: Real = Field(
+        _GAIT.swing_retraction, gt=-1, lt=1, description="leg length at impact minus swing leg length at th3 = 0 [m]",
+    )
+    torso_mid_ratio: Real = Field(
+        _GAIT.torso_mid_ratio, description="torso angle at th3 = 0 over torso angle at impact [-]",
+    )
+    friction: Annotated[float, Strict()] = Field(
+        _GAIT.friction, gt=0,
+        description="Coulomb friction coefficient at the feet [-]; .inf (default) = no slip, the need is reported",
+    )
+
+    def to_params(self) -> GaitParams:
+        """The physics' parameter object."""
+        return GaitParams(**self.model_dump())
+
+
+class RunConfig(_Section):
+    """How to run (not part of the science: excluded from the config hash)."""
+
+    workers: Count | None = Field(None, ge=1, description="worker processes [-]; `--workers` overrides; default 1")
+    batch_size: Count | None = Field(
+        None, ge=1, description="points per task and per part file [-]; `--batch-size` overrides; default automatic",
+    )
+
+
+class SweepRange(_Section):
+    """``num`` evenly spaced values from ``start`` to ``stop`` inclusive (``numpy.linspace``)."""
+
+    start: Real = Field(description="first value [unit of the swept key]")
+    stop: Real = Field(description="last value, >= start [unit of the swept key]")
+    num: Count = Field(ge=1, le=MAX_POINTS, description="number of values [-]")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "SweepRange":
+        if self.stop < self.start:
+            raise ValueError(f"reversed range: stop ({self.stop}) < start ({self.start})")
+        if self.num > 1 and self.stop == self.start:
+            raise ValueError(f"empty range: start == stop ({self.start}) with num = {self.num} repeats one value")
+        return self
+
+    def values(self) -> list[float]:
+        return [float(v) for v in np.linspace(self.start, self.stop, self.num)]
+
+
+class ExperimentConfig(_Section):
+    """A validated experiment: one study over the points of a sweep.
+
+    ``sweep`` is already resolved: canonical keys (``radius``, ``torso.mass``) to the tuple of
+    values, ranges expanded. Build one with ``load_config`` or ``parse_config``.
+    """
+
+    name: Name = Field(description="output folder OUT/<name>/ [-]; default: the config file's stem")
+    study: str = Field(description="study kind, one of the registry's (`stability`) [-]")
+    robot: RobotConfig = Field(default_factory=RobotConfig, description="the machine")
+    gait: GaitConfig = Field(default_factory=GaitConfig, description="the gait and contact model")
+    sweep: dict[str, tuple[Real, ...]] = Field(
+        default_factory=dict, description="swept keys -> values (resolved); see the sweep section",
+    )
+    run: RunConfig = Field(default_factory=RunConfig, description="how to run")
+    options: BaseModel | None = Field(None, exclude=True, description="the study's own section, validated")
+
+    @property
+    def spec(self) -> StudySpec:
+        return available_studies()[self.study]
+
+    @property
+    def num_points(self) -> int:
+        return math.prod(len(values) for values in self.sweep.values())
+
+
+@dataclass(frozen=True)
+class Point:
+    """One point of a sweep: its index, its sweep coordinates and the resolved parameters."""
+
+    index: int
+    coords: dict[str, float] = field(hash=False)
+    robot: RobotParams
+    gait: GaitParams
+
+
+# --- sweep keys -----------------------------------------------------------------------------------
+
+def _is_real(annotation: Any) -> bool:
+    return annotation is float
+
+
+def _sweep_keys() -> dict[str, tuple[str, tuple[str, ...]]]:
+    """Canonical sweep key -> (section, path inside the section), from the models' scalar fields."""
+    keys: dict[str, tuple[str, tuple[str, ...]]] = {}
+    for section, model in (("robot", RobotConfig), ("gait", GaitConfig)):
+        for name, info in model.model_fields.items():
+            annotation = info.annotation
+            if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+                for sub, sub_info in annotation.model_fields.items():
+                    if _is_real(sub_info.annotation):
+                        keys[f"{name}.{sub}"] = (section, (name, sub))
+            elif _is_real(annotation):
+                keys[name] = (section, (name,))
+    return keys
+
+
+#: Every key a sweep may name: ``radius``, ``torso.mass``, ``step_angle`` … (also accepted with a
+#: ``robot.`` or ``gait.`` prefix).
+SWEEP_KEYS = _sweep_keys()
+
+
+def canonical_sweep_key(key: str) -> str | None:
+    """``robot.torso.mass`` / ``torso.mass`` -> ``torso.mass``; None if not sweepable."""
+    if key in SWEEP_KEYS:
+        return key
+    section, _, rest = key.partition(".")
+    if rest in SWEEP_KEYS and SWEEP_KEYS[rest][0] == section:
+        return rest
+    return None
+
+
+# --- pydantic errors -> key paths -----------------------------------------------------------------
+
+def _key_path(loc: Sequence[str | int]) -> str:
+    path = ""
+    for part in loc:
+        path += f"[{part}]" if isinstance(part, int) else (f".{part}" if path else str(part))
+    return path
+
+
+def _field_at(model: type[BaseModel], loc: Sequence[str | int]):
+    """(model holding the last named field, its FieldInfo or None), walking ``loc`` from ``model``."""
+    current: Any = model
+    info = None
+    holder = model
+    for part in loc:
+        if isinstance(part, int) or not (isinstance(current, type) and issubclass(current, BaseModel)):
+            continue
+        info = current.model_fields.get(part)
+        if info is None:
+            return current, None
+        holder = current
+        current = info.annotation
+    return holder, info
+
+
+def _message(error: dict, model: type[BaseModel], loc: Sequence[str | int], extra_keys: Sequence[str] = ()) -> str:
+    kind = error["type"]
+    if kind == "extra_forbidden":
+        holder, parent = _field_at(model, loc[:-1])
+        if parent is not None and isinstance(parent.annotation, type) and issubclass(parent.annotation, BaseModel):
+            holder = parent.annotation
+        allowed = [name for name in holder.model_fields if name != "options"]
+        if holder is model:
+            allowed += list(extra_keys)
+        unknown = str(loc[-1])
+        close = difflib.get_close_matches(unknown, allowed, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        return f"unknown key {unknown!r}{hint}; expected one of: {', '.join(allowed)}"
+    if kind == "missing" and loc and isinstance(loc[-1], int):
+        _, info = _field_at(model, loc[:-1])
+        count = len(getattr(info.annotation, "__args__", ())) if info is not None else 0
+        return f"too few values: expected {count}" + (f" [{info.description}]" if info is not None else "")
+    if kind == "missing":
+        _, info = _field_at(model, loc)
+        what = f" ({info.description})" if info is not None and info.description else ""
+        return f"required key is missing{what}"
+    message = error["msg"].removeprefix("Value error, ")
+    if "input" in error and not isinstance(error["input"], Mapping):
+        value = error["input"]
+        shown = f"{value!r}" if not isinstance(value, (dict, list)) else type(value).__name__
+        message += f", got {shown}"
+    _, info = _field_at(model, [p for p in loc if not isinstance(p, int)])
+    if info is not None and info.description:
+        message += f" [{info.description}]"
+    return message
+
+
+def _raise_validation(exc: ValidationError, model: type[BaseModel], file: str | None,
+                      prefix: Sequence[str | int] = (), extra_keys: Sequence[str] = ()) -> None:
+    errors = _validation_errors(exc, model, prefix, extra_keys)
+    raise ConfigError(file, errors[0][0], errors[0][1], errors[1:]) from None
+
+
+def _validation_errors(exc: ValidationError, model: type[BaseModel], prefix: Sequence[str | int] = (),
+                       extra_keys: Sequence[str] = ()) -> list[tuple[str, str]]:
+    errors: list[tuple[str, str]] = []
+    for error in exc.errors():
+        loc = tuple(error["loc"])
+        if error["type"] == "missing" and loc and isinstance(loc[-1], int):
+            loc = loc[:-1]  # one message for a short tuple, not one per missing item
+        entry = (_key_path((*prefix, *loc)), _message(error, model, tuple(error["loc"]), extra_keys))
+        if entry not in errors:
+            errors.append(entry)
+    return errors
+
+
+# --- parsing --------------------------------------------------------------------------------------
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing duplicate keys and reading ``1e-5`` as a float."""
+
+
+def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = False):
+    seen: set = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", key_node.start_mark,
+            )
+        seen.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+# YAML 1.1 reads 1e-5 and 1.0e5 as strings; scientists write them as numbers.
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def _read_yaml(path: Path, file: str) -> Any:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(file, "", "no such file") from None
+    except IsADirectoryError:
+        raise ConfigError(file, "", "is a directory, not a config file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(file, "", f"cannot read: {exc}") from None
+    try:
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 -- _Loader is a SafeLoader
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ConfigError(file, where, f"malformed YAML: {problem}") from None
+
+
+def _parse_sweep(raw: Any, file: str | None) -> dict[str, tuple[float, ...]]:
+    if raw is None:
+        return {}
+    if not isinstance(raw, Mapping):
+        raise ConfigError(file, "sweep", f"expected a mapping key -> list or {{start, stop, num}}, got {type(raw).__name__}")
+    axes: dict[str, tuple[float, ...]] = {}
+    for key, spec in raw.items():
+        path = f"sweep.{key}"
+        canonical = canonical_sweep_key(key) if isinstance(key, str) else None
+        if canonical is None:
+            close = [k for k in SWEEP_KEYS if k.endswith(f".{key}")] or difflib.get_close_matches(
+                str(key), list(SWEEP_KEYS), n=3)
+            hint = f" (did you mean {' or '.join(map(repr, close))}?)" if close else ""
+            raise ConfigError(file, path, f"unknown sweep key {key!r}{hint}; sweepable keys: {', '.join(SWEEP_KEYS)}")
+        if canonical in axes:
+            raise ConfigError(file, path, f"sweeps {canonical!r} twice")
+        if isinstance(spec, Mapping):
+            try:
+                values = SweepRange.model_validate(dict(spec)).values()
+            except ValidationError as exc:
+                _raise_validation(exc, SweepRange, file, prefix=("sweep", key))
+        elif isinstance(spec, list):
+            if not spec:
+                raise ConfigError(file, path, "empty list: give at least one value")
+            for i, value in enumerate(spec):
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                    raise ConfigError(file, f"{path}[{i}]", f"expected a finite number, got {value!r}")
+            values = [float(value) for value in spec]
+        else:
+            raise ConfigError(
+                file, path,
+                f"expected a list of values or a mapping {{start, stop, num}}, got {spec!r}; "
+                f"to fix a value without sweeping it, set it under {SWEEP_KEYS[canonical][0]}:",
+            )
+        axes[canonical] = tuple(values)
+    return axes
+
+
+def parse_config(data: Any, file: str | None = None, default_name: str | None = None) -> ExperimentConfig:
+    """Validate a config already read into Python objects.
+
+    Parameters
+    ----------
+    data : mapping
+        The config as YAML would give it (sweep axes as lists or ranges).
+    file : str, optional
+        Shown in error messages.
+    default_name : str, optional
+        The name to use when ``data`` has none (``load_config`` passes the file's stem); else the
+        study's name.
+
+    Returns
+    -------
+    ExperimentConfig
+
+    Raises
+    ------
+    ConfigError
+        On any invalid key or value, and when some point of the sweep is invalid.
+    """
+    if data is None:
+        raise ConfigError(file, "", "empty config: expected at least `study:`")
+    if not isinstance(data, Mapping):
+        raise ConfigError(file, "(top level)", f"expected a mapping of keys (study, robot, gait, sweep), got {type(data).__name__}")
+    data = dict(data)
+    studies = available_studies()
+    study = data.get("study")
+    if study is None:
+        raise ConfigError(file, "study", f"required key is missing; expected one of: {', '.join(sorted(studies))}")
+    if not isinstance(study, str) or study not in studies:
+        raise ConfigError(file, "study", f"unknown study {study!r}; expected one of: {', '.join(sorted(studies))}")
+    spec = studies[study]
+
+    options = None
+    extra_keys = [spec.options_section] if spec.options_section else []
+    if "options" in data:
+        raise ConfigError(file, "options", "unknown key 'options'; a study's options go in its own section"
+                          + (f" `{spec.options_section}:`" if spec.options_section else " (this study has none)"))
+    if spec.options_section and spec.options_model is not None:
+        section = data.pop(spec.options_section, None)
+        try:
+            options = spec.options_model.model_validate({} if section is None else section)
+        except ValidationError as exc:
+            _raise_validation(exc, spec.options_model, file, prefix=(spec.options_section,))
+    errors: list[tuple[str, str]] = []
+    try:
+        sweep = _parse_sweep(data.pop("sweep", None), file)
+    except ConfigError as exc:
+        errors, sweep = exc.errors, {}
+    data.setdefault("name", default_name or study)
+    for key in ("robot", "gait", "run"):
+        if data.get(key, ...) is None:  # an empty section in YAML (`robot:`) means all defaults
+            data.pop(key)
+    try:
+        config = ExperimentConfig.model_validate({**data, "sweep": sweep, "options": options})
+    except ValidationError as exc:
+        errors = _validation_errors(exc, ExperimentConfig, extra_keys=extra_keys) + errors
+    if errors:
+        raise ConfigError(file, errors[0][0], errors[0][1], errors[1:])
+    if config.num_points > MAX_POINTS:
+        raise ConfigError(file, "sweep", f"{config.num_points} points is more than the limit of {MAX_POINTS}")
+    _validate_sweep_values(config, file)
+    expand(config, file=file)
+    return config
+
+
+def load_config(path: str | Path) -> ExperimentConfig:
+    """Read and validate a YAML config (safe loader only).
+
+    Parameters
+    ----------
+    path : str or Path
+        The config file. Its stem is the default ``name``.
+
+    Returns
+    -------
+    ExperimentConfig
+
+    Raises
+    ------
+    ConfigError
+        Missing file, malformed YAML, or any invalid key or value (with the key path).
+    """
+    path = Path(path)
+    data = _read_yaml(path, str(path))
+    return parse_config(data, file=str(path), default_name=path.stem)
+
+
+# --- points ---------------------------------------------------------------------------------------
+
+def _with_values(config: ExperimentConfig, coords: Mapping[str, float]) -> tuple[dict, dict]:
+    sections = {"robot": config.robot.model_dump(), "gait": config.gait.model_dump()}
+    for key, value in coords.items():
+        section, path = SWEEP_KEYS[key]
+        target = sections[section]
+        for part in path[:-1]:
+            target = target[part]
+        target[path[-1]] = value
+    return sections["robot"], sections["gait"]
+
+
+def _validate_sweep_values(config: ExperimentConfig, file: str | None) -> None:
+    """Each swept value against its field, so an error names the axis and the value."""
+    for key, values in config.sweep.items():
+        section, path = SWEEP_KEYS[key]
+        model = RobotConfig if section == "robot" else GaitConfig
+        for i, value in enumerate(values):
+            robot, gait = _with_values(config, {key: value})
+            try:
+                model.model_validate(robot if section == "robot" else gait)
+            except ValidationError as exc:
+                error = exc.errors()[0]
+                raise ConfigError(
+                    file, f"sweep.{key}[{i}]",
+                    f"value {value!r} is invalid for {section}.{'.'.join(path)}: {_message(error, model, error['loc'])}",
+                ) from None
+
+
+def expand(config: ExperimentConfig, file: str | None = None) -> list[Point]:
+    """The sweep's points: the Cartesian product of its axes, last axis fastest.
+
+    Parameters
+    ----------
+    config : ExperimentConfig
+    file : str, optional
+        Shown in error messages.
+
+    Returns
+    -------
+    list of Point
+        ``index`` 0..n-1 in that order; a config without sweep has one point.
+
+    Raises
+    ------
+    ConfigError
+        If a point is not a valid config.
+    """
+    keys = list(config.sweep)
+    points = []
+    for index, values in enumerate(itertools.product(*(config.sweep[key] for key in keys))):
+        coords = dict(zip(keys, values))
+        robot, gait = _with_values(config, coords)
+        try:
+            robot_params = RobotConfig.model_validate(robot).to_params()
+            gait_params = GaitConfig.model_validate(gait).to_params()
+        except ValidationError as exc:
+            error = exc.errors()[0]
+            raise ConfigError(file, "sweep", f"point {index} {coords}: {error['msg']}") from None
+        points.append(Point(index=index, coords=coords, robot=robot_params, gait=gait_params))
+    return points
+
+
+# --- identity -------------------------------------------------------------------------------------
+
+def resolved_config(config: ExperimentConfig) -> dict:
+    """The config with every default filled in and ranges expanded, as plain JSON-able data.
+
+    ``parse_config(resolved_config(c))`` gives back ``c`` (less the ``run`` section, which says how
+    to run, not what).
+    """
+    resolved = {
+        "name": config.name,
+        "study": config.study,
+        "robot": config.robot.model_dump(),
+        "gait": _lists(config.gait.model_dump()),
+        "sweep": {key: list(values) for key, values in config.sweep.items()},
+    }
+    spec = config.spec
+    if config.options is not None and spec.options_section:
+        resolved[spec.options_section] = _lists(config.options.model_dump())
+    return resolved
+
+
+def _lists(data: dict) -> dict:
+    """Tuples as lists, so that the resolved config equals its JSON round trip."""
+    return {key: list(value) if isinstance(value, tuple) else value for key, value in data.items()}
+
+
+def canonical_json(data: Any) -> str:
+    """Sorted keys, no whitespace, floats by ``repr`` (exact); ``friction: .inf`` is ``Infinity``."""
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+
+
+def config_hash(config: ExperimentConfig) -> str:
+    """sha256 of the canonical JSON of the resolved config (the sweep's key order kept)."""
+    resolved = resolved_config(config)
+    resolved["sweep"] = [[key, values] for key, values in resolved["sweep"].items()]
+    return hashlib.sha256(canonical_json(resolved).encode()).hexdigest()

@@ -1,0 +1,135 @@
+"""The kinds of study a config can name, and how to run one point of each.
+
+A study is a function ``run(robot, gait, options) -> dict`` that maps one point of a sweep to one
+row of scalars (it must include ``status``: ``"ok"`` or a named failure reason). The sweep layer
+owns everything else (configs, expansion, parallel running, resume, storage).
+
+Adding a study kind is one entry in ``STUDIES``: a module-level wrapper that imports the study
+lazily (so ``arcstudy --help`` and ``validate`` never import the physics), and, if the study takes
+options, a pydantic model for its config section::
+
+    "simulation": StudySpec(
+        name="simulation", table="simulation", run=_run_simulation,
+        options_section="simulation", options_model=SimulationOptions,
+        solver_module="arcstudy.studies.simulation",
+        description="Full-order hybrid simulation over many steps.",
+    ),
+
+Tests and plug-ins can register more studies without editing this file: the environment variable
+``ARCSTUDY_EXTRA_STUDIES`` holds comma-separated ``module:attr`` references, each naming a
+``StudySpec`` or a mapping ``name -> StudySpec``. It is read again whenever it changes, so a worker
+process that inherits the variable sees the same studies as its parent.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from pydantic import BaseModel
+
+from arcstudy.model.params import GaitParams, RobotParams
+
+#: Signature of a study's point function: (robot, gait, options or None) -> row of scalars.
+RunPoint = Callable[[RobotParams, GaitParams, Any], Mapping[str, Any]]
+
+EXTRA_STUDIES_ENV = "ARCSTUDY_EXTRA_STUDIES"
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """How the sweep layer runs one kind of study.
+
+    Parameters
+    ----------
+    name : str
+        The value of ``study:`` in a config.
+    table : str
+        Stem of the parquet file the rows go to (``OUT/<name>/<table>.parquet``).
+    run : callable
+        ``run(robot, gait, options) -> dict``; a module-level function, so that it pickles by
+        reference into worker processes. Should import its physics lazily.
+    options_section : str or None
+        Name of the config section holding this study's options (``simulation:``), if any.
+    options_model : type of pydantic.BaseModel or None
+        Model validating that section (``extra="forbid"``, units in descriptions). When given, the
+        section is optional and defaults to the model's defaults.
+    solver_module : str or None
+        Module whose optional ``SOLVER_SETTINGS`` dict (quadrature nodes, tolerances…) is recorded
+        in the provenance of every table.
+    description : str
+        One line for ``arcstudy schema``.
+    """
+
+    name: str
+    table: str
+    run: RunPoint
+    options_section: str | None = None
+    options_model: type[BaseModel] | None = None
+    solver_module: str | None = None
+    description: str = ""
+
+    def solver_settings(self) -> dict:
+        """The study module's ``SOLVER_SETTINGS`` (a dict; ``{}`` when absent)."""
+        if self.solver_module is None:
+            return {}
+        module = importlib.import_module(self.solver_module)
+        return dict(getattr(module, "SOLVER_SETTINGS", {}) or {})
+
+
+def _run_stability(robot: RobotParams, gait: GaitParams, options: Any = None) -> Mapping[str, Any]:
+    """Analytic Poincaré-map stability of the cyclic gait at one (robot, gait) point."""
+    from arcstudy.studies.stability import run_point
+
+    return run_point(robot, gait)
+
+
+STUDIES: dict[str, StudySpec] = {
+    "stability": StudySpec(
+        name="stability",
+        table="stability",
+        run=_run_stability,
+        solver_module="arcstudy.studies.stability",
+        description="Analytic Poincaré map: delta_ss, delta_sigma, delta^2, V, xi_c, case, basin edge.",
+    ),
+}
+
+_extra_cache: tuple[str, dict[str, StudySpec]] = ("", {})
+
+
+def _extra_studies() -> dict[str, StudySpec]:
+    """Studies named by ``ARCSTUDY_EXTRA_STUDIES`` (cached per value of the variable)."""
+    global _extra_cache
+    value = os.environ.get(EXTRA_STUDIES_ENV, "").strip()
+    if value == _extra_cache[0]:
+        return _extra_cache[1]
+    found: dict[str, StudySpec] = {}
+    for reference in filter(None, (part.strip() for part in value.split(","))):
+        module_name, _, attr = reference.partition(":")
+        if not attr:
+            raise ValueError(f"{EXTRA_STUDIES_ENV}: {reference!r} is not of the form module:attr")
+        target = getattr(importlib.import_module(module_name), attr)
+        specs = [target] if isinstance(target, StudySpec) else list(dict(target).values())
+        for spec in specs:
+            if not isinstance(spec, StudySpec):
+                raise TypeError(f"{EXTRA_STUDIES_ENV}: {reference!r} holds {type(spec).__name__}, not StudySpec")
+            found[spec.name] = spec
+    _extra_cache = (value, found)
+    return found
+
+
+def available_studies() -> dict[str, StudySpec]:
+    """All registered studies: the built-in ones, then those from ``ARCSTUDY_EXTRA_STUDIES``."""
+    return {**STUDIES, **_extra_studies()}
+
+
+def get_study(name: str) -> StudySpec:
+    """The study called ``name``; ``KeyError`` naming the known ones if there is none."""
+    studies = available_studies()
+    try:
+        return studies[name]
+    except KeyError:
+        raise KeyError(f"unknown study {name!r}; expected one of: {', '.join(sorted(studies))}") from None

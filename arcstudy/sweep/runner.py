@@ -1,0 +1,355 @@
+"""Run a sweep: points in parallel, each batch committed as it finishes, resumable, reproducible.
+
+The table a sweep writes depends only on its config: rows are sorted by point index, and each
+point's row is a pure function of its parameters, whatever the number of workers, the batching or
+the interruptions on the way.
+
+Example
+-------
+>>> from arcstudy.sweep import load_config, run_sweep
+>>> result = run_sweep(load_config("configs/paper/fig09-stability.yaml"), "out/paper", workers=2)  # doctest: +SKIP
+>>> result.table_path, result.status_counts                                                       # doctest: +SKIP
+(PosixPath('out/paper/fig09-stability/stability.parquet'), {'ok': 71})
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+import subprocess
+import sys
+import time
+from collections import Counter
+from collections.abc import Iterator, Sequence
+from contextlib import closing
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from joblib import Parallel, delayed, parallel_config
+from tqdm import tqdm
+
+import arcstudy
+from arcstudy.sweep.config import ExperimentConfig, Point, config_hash, expand, resolved_config
+from arcstudy.sweep.registry import RunPoint
+from arcstudy.sweep.store import MANIFEST_FILE, PartStore, read_json, rows_to_frame, scalar, write_json, write_table
+
+BACKENDS = ("loky", "dask")
+#: Libraries whose versions go into the provenance.
+VERSIONED = ("numpy", "scipy", "sympy", "pandas", "pyarrow", "joblib", "pydantic")
+
+
+class SweepError(Exception):
+    """A sweep that cannot start (output folder conflict, missing backend…)."""
+
+
+class OutputConflictError(SweepError):
+    """The output folder holds results or parts of a different config."""
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a sweep; the finished points are saved and a rerun resumes.
+
+    Attributes
+    ----------
+    out_dir : Path
+    done, total : int
+        Points saved so far, and in the sweep.
+    """
+
+    def __init__(self, out_dir: Path, done: int, total: int):
+        super().__init__(f"{out_dir}: interrupted with {done} of {total} points saved")
+        self.out_dir, self.done, self.total = out_dir, done, total
+
+
+@dataclass
+class SweepResult:
+    """What a sweep wrote and how it went (``ok`` is False if any point's status is not "ok")."""
+
+    name: str
+    study: str
+    out_dir: Path
+    table_path: Path
+    manifest_path: Path
+    points: int
+    computed: int
+    resumed: int
+    status_counts: dict[str, int]
+    wall_time: float
+    workers: int
+    config_hash: str
+    manifest: dict = field(repr=False, default_factory=dict)
+
+    @property
+    def failed(self) -> int:
+        return sum(count for status, count in self.status_counts.items() if status != "ok")
+
+    @property
+    def failures(self) -> dict[str, int]:
+        """Counts of the rows whose status is not "ok", by status."""
+        return {status: count for status, count in self.status_counts.items() if status != "ok"}
+
+    @property
+    def ok(self) -> bool:
+        return self.failed == 0
+
+    def read_table(self) -> pd.DataFrame:
+        return pd.read_parquet(self.table_path)
+
+
+# --- provenance -----------------------------------------------------------------------------------
+
+def _git(*args: str) -> str | None:
+    try:
+        done = subprocess.run(
+            ["git", *args], cwd=Path(arcstudy.__file__).resolve().parent,
+            capture_output=True, text=True, timeout=10, check=False,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return done.stdout.strip() if done.returncode == 0 else None
+
+
+def code_identity() -> dict[str, Any]:
+    """arcstudy's version and git commit (``"unknown"`` outside a repository), and whether the tree is dirty."""
+    commit = _git("rev-parse", "HEAD")
+    status = _git("status", "--porcelain", "--untracked-files=no") if commit else None
+    return {
+        "arcstudy_version": arcstudy.__version__,
+        "git_commit": commit or "unknown",
+        "git_dirty": None if status is None else bool(status),
+    }
+
+
+def library_versions() -> dict[str, str]:
+    """Versions of Python and of the numerical libraries (without importing them)."""
+    versions = {"python": platform.python_version()}
+    for name in VERSIONED:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def provenance(config: ExperimentConfig) -> dict[str, Any]:
+    """What made a table: resolved config and its hash, code, library versions, solver settings."""
+    return {
+        "config_hash": config_hash(config),
+        "config": resolved_config(config),
+        **code_identity(),
+        "versions": library_versions(),
+        "solver": config.spec.solver_settings(),
+    }
+
+
+# --- running --------------------------------------------------------------------------------------
+
+def run_point_row(run: RunPoint, options: Any, point: Point) -> dict[str, Any]:
+    """One point's row: ``point``, its coordinates, the study's values, ``status`` and ``error``.
+
+    A study that raises gives a row with ``status="error"`` and ``error="<Type>: <message>"``: a
+    failed point is a result, and the sweep goes on.
+    """
+    row: dict[str, Any] = {"point": point.index, **point.coords}
+    try:
+        values = {str(key): scalar(value) for key, value in dict(run(point.robot, point.gait, options)).items()}
+    except Exception as exc:  # noqa: BLE001 -- any failure of the physics is data
+        return {**row, "status": "error", "error": f"{type(exc).__name__}: {exc}"}
+    for key, value in values.items():
+        row.setdefault(key, value)  # the sweep's own coordinates win over the study's echo of them
+    row["status"] = str(values.get("status", "ok"))
+    row["error"] = str(values.get("error") or "")
+    return row
+
+
+def _run_batch(run: RunPoint, options: Any, points: Sequence[Point]) -> list[dict[str, Any]]:
+    return [run_point_row(run, options, point) for point in points]
+
+
+def _batches(points: Sequence[Point], size: int) -> list[list[Point]]:
+    return [list(points[i:i + size]) for i in range(0, len(points), size)]
+
+
+def _auto_batch_size(missing: int, workers: int) -> int:
+    # ~8 tasks per worker balances the load; at most 16 points per task keeps the work an
+    # interruption loses small (16 x 50 ms).
+    return max(1, min(16, math.ceil(missing / (workers * 8))))
+
+
+def _check_output(store: PartStore, manifest_path: Path, digest: str, force: bool) -> None:
+    identity = store.read_identity()
+    if identity is not None and identity.get("config_hash") != digest:
+        if not force:
+            raise OutputConflictError(
+                f"{store.out_dir}: holds unfinished parts of a different config "
+                f"(hash {identity.get('config_hash', '?')[:12]}, this one {digest[:12]}); "
+                "rerun with --force to discard them, or choose another --out or name"
+            )
+    if manifest_path.exists() and not force:
+        try:
+            old = read_json(manifest_path).get("config_hash")
+        except ValueError:
+            old = None
+        if old != digest:
+            raise OutputConflictError(
+                f"{store.out_dir}: holds results of a different config "
+                f"(hash {str(old)[:12]}, this one {digest[:12]}); "
+                "rerun with --force to overwrite them, or choose another --out or name"
+            )
+
+
+def check_output(config: ExperimentConfig, out_dir: str | Path, force: bool = False) -> Path:
+    """The sweep's folder ``out_dir/<name>``; OutputConflictError if it holds another config's results."""
+    folder = Path(out_dir) / config.name
+    _check_output(PartStore(folder), folder / MANIFEST_FILE, config_hash(config), force)
+    return folder
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise SweepError(
+            "backend 'dask' needs the 'distributed' package: pip install 'arcstudy[dask]'"
+        ) from None
+    return distributed
+
+
+def _results(batches: list[list[Point]], run: RunPoint, options: Any, workers: int, backend: str,
+             scheduler: str | None) -> Iterator[list[dict[str, Any]]]:
+    """Rows of each batch as it finishes (in no particular order)."""
+    if not batches:
+        return
+    tasks = (delayed(_run_batch)(run, options, batch) for batch in batches)
+    if backend == "loky":
+        yield from Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered")(tasks)
+        return
+    distributed = _distributed()
+    client = distributed.Client(scheduler) if scheduler else distributed.Client(
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+    )
+    try:
+        with parallel_config("dask"):
+            yield from Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
+    finally:
+        client.close()
+        if not scheduler and client.cluster is not None:
+            client.cluster.close()
+
+
+def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None = None,
+              backend: str = "loky", scheduler: str | None = None, progress: bool = True,
+              force: bool = False, batch_size: int | None = None) -> SweepResult:
+    """Run every point of ``config`` and write its table and manifest under ``out_dir/<name>/``.
+
+    Parameters
+    ----------
+    config : ExperimentConfig
+        From ``load_config``.
+    out_dir : str or Path
+        Parent folder; the sweep writes to ``out_dir/<config.name>/``.
+    workers : int, optional
+        Worker processes; default ``config.run.workers`` or 1. With 1, points run in this process.
+    backend : {"loky", "dask"}
+        ``"dask"`` runs on a dask.distributed cluster (``scheduler`` address, or a local one with
+        ``workers`` processes); needs the ``distributed`` package.
+    scheduler : str, optional
+        Address of a running dask scheduler (``tcp://host:8786``).
+    progress : bool
+        Show a progress bar on stderr (only when stderr is a terminal).
+    force : bool
+        Discard parts and results of this folder, whatever config made them, and start afresh.
+    batch_size : int, optional
+        Points per task and per part file; default ``config.run.batch_size`` or automatic.
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    OutputConflictError
+        The folder holds parts or results of a different config and ``force`` is False.
+    SweepInterrupted
+        On Ctrl-C; the finished points are saved, and the same call resumes.
+
+    Notes
+    -----
+    Each finished batch is committed at once as ``.parts/part-*.json`` (atomic rename). A rerun with
+    the same config reads them back and runs only the missing points; the final parquet is the same
+    as that of an uninterrupted run. The parts are removed once the table is written.
+    """
+    if backend not in BACKENDS:
+        raise SweepError(f"unknown backend {backend!r}; expected one of: {', '.join(BACKENDS)}")
+    if backend == "dask":
+        _distributed()  # fail before anything is written
+    workers = workers or config.run.workers or 1
+    if workers < 1:
+        raise SweepError(f"workers must be >= 1, got {workers}")
+    started = time.perf_counter()
+    spec = config.spec
+    points = expand(config)
+    digest = config_hash(config)
+    folder = Path(out_dir) / config.name
+    store = PartStore(folder)
+    manifest_path = folder / MANIFEST_FILE
+    table_path = folder / f"{spec.table}.parquet"
+
+    _check_output(store, manifest_path, digest, force)
+    if force:
+        store.clear()
+    identity = {"config_hash": digest, "config": resolved_config(config), **code_identity()}
+    if store.read_identity() is None:
+        store.write_identity(identity)
+
+    finished = store.load_rows()
+    missing = [point for point in points if point.index not in finished]
+    resumed = len(points) - len(missing)
+    size = batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers)
+    bar = tqdm(total=len(points), initial=resumed, desc=config.name, unit="pt", file=sys.stderr,
+               disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
+    try:
+        with bar:
+            results = _results(_batches(missing, size), spec.run, config.options, workers, backend, scheduler)
+            with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
+                for rows in results:
+                    store.write_part(rows)
+                    finished.update((row["point"], row) for row in rows)
+                    bar.update(len(rows))
+    except KeyboardInterrupt:
+        raise SweepInterrupted(folder, len(store.load_rows()), len(points)) from None
+
+    frame = rows_to_frame(finished.values(), ["point", *config.sweep])
+    info = provenance(config)
+    write_table(table_path, frame, info)
+    counts = Counter(frame["status"])
+    status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}
+    wall_time = time.perf_counter() - started
+    manifest = {
+        "name": config.name,
+        "study": config.study,
+        "tables": {spec.table: table_path.name},
+        "points": len(points),
+        "failed": {status: count for status, count in status_counts.items() if status != "ok"},
+        "status_counts": status_counts,
+        "computed": len(missing),
+        "resumed": resumed,
+        "wall_time_s": round(wall_time, 3),
+        "workers": workers,
+        "batch_size": size,
+        "backend": backend,
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        **info,
+    }
+    write_json(manifest_path, manifest)
+    store.clear()
+    return SweepResult(
+        name=config.name, study=config.study, out_dir=folder, table_path=table_path,
+        manifest_path=manifest_path, points=len(points), computed=len(missing), resumed=resumed,
+        status_counts=status_counts, wall_time=wall_time, workers=workers, config_hash=digest,
+        manifest=manifest,
+    )

@@ -1,0 +1,168 @@
+"""Where a sweep's results live on disk, and how they get there without ever being half-written.
+
+Layout of one sweep, ``OUT/<name>/``::
+
+    .parts/config.json      identity of the run in progress (config hash, resolved config)
+    .parts/part-*.json      finished points, one file per batch, each written atomically
+    <table>.parquet         the final table, rows sorted by point (written atomically)
+    manifest.json           what the report reads: counts, provenance, table names
+
+Every file is written to a temporary name in the same folder and moved into place with
+``os.replace``, so an interrupted run leaves either the old file or the new one, never a torn one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+PARTS_DIR = ".parts"
+IDENTITY_FILE = "config.json"
+MANIFEST_FILE = "manifest.json"
+#: Key of the provenance JSON in the parquet schema metadata (beside pandas' own ``pandas`` key).
+METADATA_KEY = b"arcstudy"
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+#: mkstemp creates files 0600; results are meant to be read by others, as ``open`` would allow.
+_FILE_MODE = 0o666 & ~_umask()
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        os.chmod(tmp, _FILE_MODE)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json(path: Path, data: Any) -> None:
+    """Atomically write ``data`` as indented JSON (``Infinity``/``NaN`` allowed, as Python reads them)."""
+    atomic_write_bytes(path, (json.dumps(data, indent=2, sort_keys=False) + "\n").encode())
+
+
+def read_json(path: Path) -> Any:
+    return json.loads(Path(path).read_text(encoding="utf-8"))
+
+
+class PartStore:
+    """The ``.parts/`` folder of one sweep: finished points, committed batch by batch.
+
+    Parameters
+    ----------
+    out_dir : Path
+        The sweep's folder ``OUT/<name>/``.
+    """
+
+    def __init__(self, out_dir: Path):
+        self.out_dir = Path(out_dir)
+        self.parts_dir = self.out_dir / PARTS_DIR
+
+    @property
+    def identity_path(self) -> Path:
+        return self.parts_dir / IDENTITY_FILE
+
+    def read_identity(self) -> dict | None:
+        """The identity of the interrupted run whose parts are here, or None."""
+        return read_json(self.identity_path) if self.identity_path.exists() else None
+
+    def write_identity(self, identity: Mapping[str, Any]) -> None:
+        write_json(self.identity_path, dict(identity))
+
+    def part_files(self) -> list[Path]:
+        return sorted(self.parts_dir.glob("part-*.json")) if self.parts_dir.exists() else []
+
+    def load_rows(self) -> dict[int, dict]:
+        """Rows of the finished points, by point index."""
+        rows: dict[int, dict] = {}
+        for part in self.part_files():
+            for row in read_json(part):
+                rows[int(row["point"])] = row
+        return rows
+
+    def write_part(self, rows: list[dict]) -> Path:
+        """Commit one batch of finished rows (each with its ``point`` index)."""
+        indices = [row["point"] for row in rows]
+        path = self.parts_dir / f"part-{min(indices):07d}-{max(indices):07d}.json"
+        atomic_write_bytes(path, json.dumps(rows).encode())
+        return path
+
+    def clear(self) -> None:
+        """Remove the parts folder (after the table is written, or on ``force``)."""
+        shutil.rmtree(self.parts_dir, ignore_errors=True)
+
+
+def rows_to_frame(rows: Iterable[Mapping[str, Any]], leading: list[str]) -> pd.DataFrame:
+    """The table: rows sorted by ``point``; columns ``leading``, then the study's, then status, error.
+
+    The study's columns come in the order of the first row that is not an error row, so that the
+    layout does not depend on which point failed.
+    """
+    rows = sorted(rows, key=lambda row: row["point"])
+    tail = ["status", "error"]
+    columns = list(leading)
+    for row in sorted(rows, key=lambda row: row.get("status") == "error"):
+        columns.extend(key for key in row if key not in columns and key not in tail)
+    columns.extend(tail)
+    frame = pd.DataFrame.from_records(rows, columns=columns)
+    frame["point"] = frame["point"].astype("int64")
+    frame["status"] = frame["status"].astype(str)
+    frame["error"] = frame["error"].fillna("").astype(str)
+    return frame
+
+
+def write_table(path: Path, frame: pd.DataFrame, provenance: Mapping[str, Any]) -> None:
+    """Write ``frame`` as parquet, atomically, with ``provenance`` under the ``arcstudy`` key."""
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    metadata = dict(table.schema.metadata or {})
+    metadata[METADATA_KEY] = json.dumps(provenance).encode()
+    table = table.replace_schema_metadata(metadata)
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        os.chmod(tmp, _FILE_MODE)
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_provenance(path: Path) -> dict:
+    """The ``arcstudy`` provenance stored in a table's parquet schema metadata."""
+    metadata = pq.read_schema(path).metadata or {}
+    return json.loads(metadata[METADATA_KEY])
+
+
+def scalar(value: Any) -> Any:
+    """A study's value as a plain Python scalar (numpy scalars unwrapped); TypeError otherwise."""
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    item = getattr(value, "item", None)
+    if item is not None and getattr(value, "ndim", 1) == 0:
+        return scalar(item())
+    raise TypeError(f"a row value must be a scalar (float, int, str, bool), got {type(value).__name__}")

@@ -1,0 +1,77 @@
+"""Stand-in studies for the sweep tests: cheap, deterministic functions of the point.
+
+Controlled through the environment so that they behave the same in loky workers and in a
+``python -m arcstudy.cli`` subprocess (registered there by ``ARCSTUDY_EXTRA_STUDIES``):
+``ARCSTUDY_FAKE_LOG`` (append one line per call), ``ARCSTUDY_FAKE_SLEEP`` (seconds per call),
+``ARCSTUDY_FAKE_INTERRUPT`` (raise KeyboardInterrupt at this radius, as Ctrl-C would).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from arcstudy.sweep.registry import StudySpec
+
+#: The point of this radius raises (a failed point must become an error row).
+FAIL_RADIUS = 0.3
+#: The point of this radius reports a named physics failure, as the stability study can.
+INADMISSIBLE_RADIUS = 0.9
+#: Recorded as the study's solver settings in the provenance.
+SOLVER_SETTINGS = {"nodes": 7}
+
+
+class FakeOptions(BaseModel):
+    """Options of the fake study (its ``fake:`` config section)."""
+
+    model_config = ConfigDict(extra="forbid")
+    scale: float = Field(1.0, gt=0, description="scale of the value [-]")
+
+
+def _log(robot, gait) -> None:
+    path = os.environ.get("ARCSTUDY_FAKE_LOG")
+    if path:
+        with open(path, "a", encoding="utf-8") as handle:
+            handle.write(f"{robot.radius!r} {gait.step_angle!r}\n")
+
+
+def fake_point(robot, gait, options=None) -> dict:
+    """A deterministic row; raises at FAIL_RADIUS, status impact_inadmissible at INADMISSIBLE_RADIUS."""
+    _log(robot, gait)
+    delay = float(os.environ.get("ARCSTUDY_FAKE_SLEEP") or 0)
+    if delay:
+        time.sleep(delay)
+    trap = os.environ.get("ARCSTUDY_FAKE_INTERRUPT")
+    if trap and math.isclose(robot.radius, float(trap)):
+        raise KeyboardInterrupt
+    if math.isclose(robot.radius, FAIL_RADIUS):
+        raise ValueError(f"no gait at radius {robot.radius}")
+    scale = options.scale if options is not None else 1.0
+    value = scale * math.sin(3.0 * robot.radius + 1.0) * gait.step_angle * robot.torso_mass
+    return {
+        "radius": robot.radius,
+        "step_angle": gait.step_angle,
+        "value": np.float64(value),          # numpy scalars must be stored as plain numbers
+        "steps": np.int64(round(10 * robot.radius)),
+        "case": "stable" if value > 0 else "unstable",
+        "status": "impact_inadmissible" if math.isclose(robot.radius, INADMISSIBLE_RADIUS) else "ok",
+    }
+
+
+def clean_point(robot, gait, options=None) -> dict:
+    """Never fails."""
+    _log(robot, gait)
+    return {"value": robot.radius * gait.step_angle + robot.leg_length, "status": "ok"}
+
+
+FAKE_STUDIES = {
+    "fake": StudySpec(
+        name="fake", table="fake", run=fake_point, options_section="fake", options_model=FakeOptions,
+        solver_module="_fake_study", description="test stand-in",
+    ),
+    "fake_clean": StudySpec(name="fake_clean", table="clean", run=clean_point, description="test stand-in"),
+}

@@ -1,0 +1,41 @@
+"""Shared test setup: ``tests/`` is importable (for ``_fake_study``), here and in subprocesses."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+TESTS_DIR = Path(__file__).resolve().parent
+REPO_ROOT = TESTS_DIR.parent
+
+if str(TESTS_DIR) not in sys.path:
+    sys.path.insert(0, str(TESTS_DIR))
+
+
+def subprocess_env(**extra: str) -> dict[str, str]:
+    """The environment for a ``python -m arcstudy.cli`` child that sees the fake studies."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO_ROOT), str(TESTS_DIR), env.get("PYTHONPATH")]))
+    env["ARCSTUDY_EXTRA_STUDIES"] = "_fake_study:FAKE_STUDIES"
+    env.update(extra)
+    return env
+
+
+@pytest.fixture
+def fake_studies(monkeypatch):
+    """Register the stand-in studies of ``_fake_study`` in the registry for one test."""
+    import _fake_study
+
+    from arcstudy.sweep import registry
+
+    for name, spec in _fake_study.FAKE_STUDIES.items():
+        monkeypatch.setitem(registry.STUDIES, name, spec)
+    # Worker processes import the study function by reference: they need tests/ on their path too.
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, [str(TESTS_DIR), os.environ.get("PYTHONPATH")])))
+    monkeypatch.delenv("ARCSTUDY_FAKE_SLEEP", raising=False)
+    monkeypatch.delenv("ARCSTUDY_FAKE_LOG", raising=False)
+    monkeypatch.delenv("ARCSTUDY_FAKE_INTERRUPT", raising=False)
+    return _fake_study

@@ -13,6 +13,7 @@ from .registry import (
     generic_figure,
     paper_figure,
     paper_key,
+    paper_keys,
     registered,
 )
 
@@ -26,6 +27,7 @@ __all__ = [
     "generic_figure",
     "paper_figure",
     "paper_key",
+    "paper_keys",
     "read_manifest",
     "read_tables",
     "registered",

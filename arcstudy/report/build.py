@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 
 from .. import __version__
 from . import figures as _figures  # noqa: F401  (registers the figure functions)
+from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style
 from .registry import FigureSpec, figures_for
@@ -67,14 +68,19 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     -----
     Figures are chosen by :func:`arcstudy.report.registry.figures_for`: the paper figure registered
     for the config name's prefix (``fig08-…`` -> Fig. 8), else the generic figures of the study kind.
+    Near the top, a "Paper vs arcstudy" table (:func:`arcstudy.report.claims.claims_table`) grades
+    each of the paper's claims against the directories given; claims none of them measures say so.
     """
     if isinstance(result_dirs, (str, Path)):
         result_dirs = [result_dirs]
     used_ids: set[str] = set()
     sections = [_section(Path(d), i, used_ids) for i, d in enumerate(result_dirs, start=1)]
+    claims = claims_table([(s.pop("_manifest"), s.pop("_tables")) for s in sections])
     html = _environment().get_template("report.html").render(
         title=title,
         sections=sections,
+        claims=dataframe_html(claims),
+        claims_id=_unique_id("paper-vs-arcstudy", used_ids),
         version=__version__,
         built=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
     )
@@ -168,6 +174,9 @@ def _section(result_dir: Path, index: int, used_ids: set[str]) -> dict:
         "provenance": _provenance(manifest),
         "versions": _versions_table(manifest.get("versions")),
         "config": _config_text(manifest.get("config")),
+        # read once here, for the claims table; removed before rendering
+        "_manifest": manifest,
+        "_tables": tables,
     }
 
 

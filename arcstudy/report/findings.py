@@ -123,3 +123,98 @@ def failure_sentence(table: pd.DataFrame, what: str = "points") -> str:
 def _shorten(text: str, limit: int = 120) -> str:
     text = " ".join(text.split())
     return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+# --------------------------------------------------------------------------------------------------
+# per-step convergence, values at chosen abscissae, trends (Figs 10-12 and the claims table)
+
+def step_ratio(xi: Sequence[float], xi_c: float | None = None, *, floor: float = 1e-9) -> tuple[float, int]:
+    """Geometric-mean factor by which the deviation of ``xi`` shrinks (< 1) or grows (> 1) per step.
+
+    Parameters
+    ----------
+    xi : sequence of float
+        Pre-impact xi of successive steps [(kg m^2 s^-1)^2].
+    xi_c : float, optional
+        The cycle's value. Given (finite), deviations are ``xi_k - xi_c``; otherwise the successive
+        differences ``xi_{k+1} - xi_k`` are used, which for the affine map ``xi_{k+1} = delta2 xi_k + V``
+        scale by exactly ``delta2`` too, and need no reference value.
+    floor : float
+        Deviations below ``floor * max(1, |xi|)`` are round-off and are not used.
+
+    Returns
+    -------
+    (ratio, pairs) : (float, int)
+        The factor (NaN when fewer than one usable pair) and the number of step pairs used.
+    """
+    xi = np.asarray(xi, dtype=float)
+    xi = xi[np.isfinite(xi)]
+    if xi_c is not None and np.isfinite(xi_c):
+        deviation = xi - float(xi_c)
+    else:
+        deviation = np.diff(xi)
+    scale = floor * max(1.0, float(np.max(np.abs(xi))) if xi.size else 1.0)
+    a, b = deviation[:-1], deviation[1:]
+    keep = (np.abs(a) > scale) & (np.abs(b) > scale)
+    if not keep.any():
+        return float("nan"), 0
+    logs = np.log(np.abs(b[keep]) / np.abs(a[keep]))
+    return float(np.exp(np.mean(logs))), int(keep.sum())
+
+
+#: |ratio - 1| below which a run is called neutral (deviation changes by < 0.5 % per step).
+NEUTRAL_RATIO_TOL = 0.005
+
+
+def ratio_word(ratio: float, tol: float = NEUTRAL_RATIO_TOL) -> str:
+    """``"converging"``, ``"neutral"``, ``"diverging"`` or ``"not measured"`` for a per-step factor."""
+    if not np.isfinite(ratio):
+        return "not measured"
+    if abs(ratio - 1.0) <= tol:
+        return "neutral"
+    return "converging" if ratio < 1.0 else "diverging"
+
+
+def value_near(x: Sequence[float], y: Sequence[float], at: float, *, tol: float | None = None) -> tuple[float, float]:
+    """``(x_k, y_k)`` of the finite sample nearest ``at``; ``(nan, nan)`` if none or none within ``tol``."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    keep = np.isfinite(x) & np.isfinite(y)
+    if not keep.any():
+        return float("nan"), float("nan")
+    x, y = x[keep], y[keep]
+    k = int(np.argmin(np.abs(x - at)))
+    if tol is not None and abs(x[k] - at) > tol:
+        return float("nan"), float("nan")
+    return float(x[k]), float(y[k])
+
+
+def monotone_share(x: Sequence[float], y: Sequence[float], *, lo: float = -np.inf, hi: float = np.inf,
+                   rising: bool = True, tol: float = 0.0) -> tuple[int, int]:
+    """How many successive steps of ``y`` (sorted by ``x`` within [lo, hi]) go the given way.
+
+    Returns ``(n_that_way, n_steps)``; a step counts when ``dy > -tol`` (rising) or ``dy < tol``.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    keep = np.isfinite(x) & np.isfinite(y) & (x >= lo - 1e-12) & (x <= hi + 1e-12)
+    order = np.argsort(x[keep], kind="stable")
+    dy = np.diff(y[keep][order])
+    good = (dy > -tol) if rising else (dy < tol)
+    return int(good.sum()), int(dy.size)
+
+
+def run_convergence(xi: Sequence[float], xi_c: float | None = None) -> tuple[float, str]:
+    """The per-step factor of a run (:func:`step_ratio`) and its word.
+
+    A run with no cycle value whose xi never moves is ``"neutral (ξ stays where it starts)"``: the
+    map's ``delta2 = 1, V = 0`` case, where every motion is cyclic.
+    """
+    ratio, _ = step_ratio(xi, xi_c)
+    if np.isfinite(ratio):
+        return ratio, ratio_word(ratio)
+    values = np.asarray(xi, dtype=float)
+    values = values[np.isfinite(values)]
+    if (xi_c is None or not np.isfinite(xi_c)) and values.size >= 2:
+        return ratio, "neutral (ξ stays where it starts)"
+    return ratio, "not measured"

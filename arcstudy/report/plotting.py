@@ -171,3 +171,109 @@ def symmetric_limits(ax: Axes, values, *, margin: float = 1.1, floor: float = 1e
 def no_data(ax: Axes, message: str = "no valid points") -> None:
     """Write a message in an empty panel instead of leaving it blank."""
     ax.text(0.5, 0.5, message, transform=ax.transAxes, ha="center", va="center", color="0.4")
+
+
+# --------------------------------------------------------------------------------------------------
+# colour by foot radius, arrows, stick figures
+
+#: Colour map of the foot radius R wherever lines or points are coloured by it (Figs 5-7, 11).
+RADIUS_CMAP = "viridis"
+#: Stick diagram colours: stance leg dark, swing leg light, torso, contact point.
+STANCE_COLOUR = "#1b3a5c"
+SWING_COLOUR = "#7fa7d1"
+TORSO_COLOUR = "0.15"
+CONTACT_COLOUR = "#c23b22"
+#: Colours of the basin-grid fates (Fig. 10).
+FATE_COLOURS = {
+    "converges": "#1a9850",
+    "rocks_back": "#f28e2b",
+    "lifts_off": "#8e44ad",
+    "diverges": "#d62728",
+    "leaves_basin": "0.45",
+}
+
+
+def radius_norm(radii):
+    """A colour normalisation over the radii shown [m] (a single radius gets a unit-wide range)."""
+    from matplotlib.colors import Normalize
+
+    radii = np.asarray(radii, dtype=float)
+    radii = radii[np.isfinite(radii)]
+    lo, hi = (float(radii.min()), float(radii.max())) if radii.size else (0.0, 1.0)
+    if hi <= lo:
+        lo, hi = lo - 0.5, hi + 0.5
+    return Normalize(vmin=lo, vmax=hi)
+
+
+def radius_colour(norm, radius: float):
+    """The colour of foot radius ``radius`` [m] under ``norm`` (the upper 15 % of the map is unused,
+    as in :func:`line_colours`, so the lightest line stays readable)."""
+    return matplotlib.colormaps[RADIUS_CMAP](0.85 * float(np.clip(norm(radius), 0.0, 1.0)))
+
+
+def radius_colorbar(fig, axes, norm, label: str = r"foot radius $R$ [m]"):
+    """One colorbar of the foot radius for ``axes`` (a list shares it)."""
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import ListedColormap
+
+    base = matplotlib.colormaps[RADIUS_CMAP]
+    cmap = ListedColormap(base(np.linspace(0.0, 0.85, 256)))
+    bar = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=axes, pad=0.01, fraction=0.04, aspect=30)
+    bar.set_label(label)
+    bar.outline.set_linewidth(0.5)
+    return bar
+
+
+def arrow(ax: Axes, start, delta, colour, *, width: float = 1.1, head: float = 6.0) -> None:
+    """An arrow from ``start`` along ``delta`` in data coordinates (so it stays tangent to a path
+    drawn in the same axes, whatever the aspect ratio)."""
+    x, y = float(start[0]), float(start[1])
+    # annotations do not count for autoscaling: add both ends to the data limits
+    ax.update_datalim([(x, y), (x + float(delta[0]), y + float(delta[1]))])
+    ax.autoscale_view()
+    ax.annotate("", xy=(x + float(delta[0]), y + float(delta[1])), xytext=(x, y),
+                arrowprops={"arrowstyle": f"-|>,head_length={head / 10:.2f},head_width={head / 20:.2f}",
+                            "color": colour, "linewidth": width, "shrinkA": 0, "shrinkB": 0},
+                annotation_clip=False, zorder=4)
+
+
+def draw_stick_figure(ax: Axes, segments: dict, *, alpha: float = 1.0, linewidth: float = 1.1) -> None:
+    """Draw one configuration from :func:`arcstudy.model.drawing.stick_segments`.
+
+    Stance leg dark, swing leg light; thigh drawn thicker than the shank; feet as arcs; the stance
+    contact point as a small dot.
+    """
+    for leg, colour, z in zip(segments["legs"], (STANCE_COLOUR, SWING_COLOUR), (3, 2)):
+        ax.plot(*leg["thigh"].T, color=colour, linewidth=linewidth * 1.6, alpha=alpha, zorder=z,
+                solid_capstyle="round")
+        ax.plot(*leg["shank"].T, color=colour, linewidth=linewidth, alpha=alpha, zorder=z)
+        ax.plot(*leg["foot_arc"].T, color=colour, linewidth=linewidth * 1.2, alpha=alpha, zorder=z)
+    ax.plot(*segments["torso"].T, color=TORSO_COLOUR, linewidth=linewidth * 1.8, alpha=alpha, zorder=4,
+            solid_capstyle="round")
+    ax.plot(*segments["hip"], marker="o", markersize=2.2, color=TORSO_COLOUR, alpha=alpha, zorder=5)
+    ax.plot(*segments["contact"], marker="o", markersize=2.6, color=CONTACT_COLOUR, alpha=alpha,
+            linestyle="none", zorder=5)
+
+
+def stick_legend_handles() -> list[Line2D]:
+    """Legend entries of :func:`draw_stick_figure`."""
+    return [
+        Line2D([], [], color=STANCE_COLOUR, linewidth=1.8, label="stance leg"),
+        Line2D([], [], color=SWING_COLOUR, linewidth=1.8, label="swing leg"),
+        Line2D([], [], color=TORSO_COLOUR, linewidth=2.0, label="torso (drawn 0.6 m)"),
+        Line2D([], [], color=CONTACT_COLOUR, marker="o", markersize=3, linestyle="none",
+               label="stance contact point"),
+        Line2D([], [], color="0.5", linewidth=0.8, label="ground"),
+    ]
+
+
+def ensure_span(ax: Axes, values, span: float) -> None:
+    """Widen the y-limits to at least ``span`` around the data's middle (no-op if already wider)."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    if not values.size:
+        return
+    lo, hi = float(values.min()), float(values.max())
+    if hi - lo < span:
+        middle = 0.5 * (lo + hi)
+        ax.set_ylim(middle - 0.55 * span, middle + 0.55 * span)

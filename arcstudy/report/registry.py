@@ -15,6 +15,12 @@ Adding a figure::
     @caption("fig10")
     def fig10_finding(tables, manifest) -> str: ...
 
+One result directory may serve several paper figures: a name that lists further numbers after the
+first key (``"fig05-06-com"`` -> Figs 5 and 6; ``"fig03-04-simulation"`` -> Figs 3 and 4;
+``"fig03-table01-sim"`` -> Fig. 3 and Table 1) gets the figures of every key it lists, in that order
+(see :func:`paper_keys`). A bare follow-up number keeps the kind of the key before it, and has at most
+two digits, so ``"fig09-2024"`` is Fig. 9 only.
+
 A figure function takes ``(tables: dict[str, DataFrame], manifest: dict)`` and returns a
 ``matplotlib.figure.Figure`` (build it with ``Figure()``, never pyplot), or a ``DataFrame`` for a
 paper table (Tables 1–2), which the report shows as an HTML table. A caption function takes the same
@@ -88,6 +94,32 @@ def paper_key(name: str) -> str | None:
     return f"{match['kind'].lower()}{int(match['number']):02d}"
 
 
+_FOLLOW_KEY = re.compile(r"^[-_ ](?:(?P<kind>fig|table)[-_ ]?)?0*(?P<number>\d{1,2})(?=$|[^0-9])",
+                         re.IGNORECASE)
+
+
+def paper_keys(name: str) -> list[str]:
+    """Every paper key a config name lists: ``"fig05-06-com"`` -> ``["fig05", "fig06"]``.
+
+    The first key is :func:`paper_key`'s; it may be followed by ``-NN`` (same kind) or
+    ``-figNN`` / ``-tableNN`` keys. A name with no paper key gives ``[]``.
+    """
+    base = re.split(r"[\\/]", str(name).strip())[-1]
+    match = _PAPER_KEY.match(base)
+    if not match:
+        return []
+    kind = match["kind"].lower()
+    keys = [f"{kind}{int(match['number']):02d}"]
+    rest = base[match.end():]
+    while (follow := _FOLLOW_KEY.match(rest)) is not None:
+        kind = (follow["kind"] or kind).lower()
+        key = f"{kind}{int(follow['number']):02d}"
+        if key not in keys:
+            keys.append(key)
+        rest = rest[follow.end():]
+    return keys
+
+
 def _register(store: dict[str, list[FigureSpec]], key: str, **fields) -> Callable[[DrawFunction], DrawFunction]:
     def decorator(draw: DrawFunction) -> DrawFunction:
         specs = store.setdefault(key, [])
@@ -129,10 +161,14 @@ def caption(key: str, *, generic: bool = False) -> Callable[[CaptionFunction], C
 
 
 def figures_for(manifest: Manifest) -> list[FigureSpec]:
-    """The figures of a result directory: its paper figures, else its study's generic figures."""
-    key = paper_key(str(manifest.get("name", "")))
-    if key is not None and key in _PAPER:
-        return list(_PAPER[key])
+    """The figures of a result directory: its paper figures, else its study's generic figures.
+
+    A name listing several keys (``"fig05-06-com"``) gets the figures of each registered key, in
+    the order listed.
+    """
+    specs = [spec for key in paper_keys(str(manifest.get("name", ""))) for spec in _PAPER.get(key, [])]
+    if specs:
+        return specs
     return list(_GENERIC.get(str(manifest.get("study", "")), []))
 
 

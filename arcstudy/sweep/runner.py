@@ -148,26 +148,45 @@ def provenance(config: ExperimentConfig) -> dict[str, Any]:
 
 # --- running --------------------------------------------------------------------------------------
 
-def run_point_row(run: RunPoint, options: Any, point: Point) -> dict[str, Any]:
-    """One point's row: ``point``, its coordinates, the study's values, ``status`` and ``error``.
-
-    A study that raises gives a row with ``status="error"`` and ``error="<Type>: <message>"``: a
-    failed point is a result, and the sweep goes on.
-    """
-    row: dict[str, Any] = {"point": point.index, **point.coords}
-    try:
-        values = {str(key): scalar(value) for key, value in dict(run(point.robot, point.gait, options)).items()}
-    except Exception as exc:  # noqa: BLE001 -- any failure of the physics is data
-        return {**row, "status": "error", "error": f"{type(exc).__name__}: {exc}"}
+def _normalise(row: dict[str, Any], prefix: dict[str, Any]) -> dict[str, Any]:
+    values = {str(key): scalar(value) for key, value in row.items()}
+    out = dict(prefix)
     for key, value in values.items():
-        row.setdefault(key, value)  # the sweep's own coordinates win over the study's echo of them
-    row["status"] = str(values.get("status", "ok"))
-    row["error"] = str(values.get("error") or "")
-    return row
+        out.setdefault(key, value)  # the sweep's own coordinates win over the study's echo of them
+    out["status"] = str(values.get("status", "ok"))
+    out["error"] = str(values.get("error") or "")
+    return out
 
 
-def _run_batch(run: RunPoint, options: Any, points: Sequence[Point]) -> list[dict[str, Any]]:
-    return [run_point_row(run, options, point) for point in points]
+def run_point_tables(run: RunPoint, options: Any, point: Point, tables: Sequence[str]) -> dict[str, Any]:
+    """One point's record: ``{"point": i, "status": s, "tables": {table: [row, ...]}}``.
+
+    A study returns either one row (a mapping of scalars) for its main table, or
+    ``{table: [row, ...]}`` for several. Each row starts with ``point`` and the sweep coordinates
+    and ends with ``status`` and ``error``. A study that raises gives one main-table row with
+    ``status="error"`` and ``error="<Type>: <message>"``: a failed point is a result, and the sweep
+    goes on. The point's status is that of its first main-table row.
+    """
+    prefix: dict[str, Any] = {"point": point.index, **point.coords}
+    main = tables[0]
+    try:
+        result = dict(run(point.robot, point.gait, options))
+        if result and all(isinstance(v, list) for v in result.values()):
+            unknown = set(result) - set(tables)
+            if unknown:
+                raise ValueError(f"study returned unknown tables {sorted(unknown)}")
+            out = {name: [_normalise(dict(r), prefix) for r in rows] for name, rows in result.items()}
+        else:
+            out = {main: [_normalise(result, prefix)]}
+        if not out.get(main):
+            raise ValueError(f"study returned no row for its main table {main!r}")
+    except Exception as exc:  # noqa: BLE001 -- any failure of the physics is data
+        out = {main: [{**prefix, "status": "error", "error": f"{type(exc).__name__}: {exc}"}]}
+    return {"point": point.index, "status": out[main][0]["status"], "tables": out}
+
+
+def _run_batch(run: RunPoint, options: Any, points: Sequence[Point], tables: Sequence[str]) -> list[dict[str, Any]]:
+    return [run_point_tables(run, options, point, tables) for point in points]
 
 
 def _batches(points: Sequence[Point], size: int) -> list[list[Point]]:
@@ -219,12 +238,12 @@ def _distributed():
     return distributed
 
 
-def _results(batches: list[list[Point]], run: RunPoint, options: Any, workers: int, backend: str,
-             scheduler: str | None) -> Iterator[list[dict[str, Any]]]:
-    """Rows of each batch as it finishes (in no particular order)."""
+def _results(batches: list[list[Point]], run: RunPoint, options: Any, tables: Sequence[str], workers: int,
+             backend: str, scheduler: str | None) -> Iterator[list[dict[str, Any]]]:
+    """Records of each batch as it finishes (in no particular order)."""
     if not batches:
         return
-    tasks = (delayed(_run_batch)(run, options, batch) for batch in batches)
+    tasks = (delayed(_run_batch)(run, options, batch, tables) for batch in batches)
     if backend == "loky":
         yield from Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered")(tasks)
         return
@@ -297,7 +316,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     folder = Path(out_dir) / config.name
     store = PartStore(folder)
     manifest_path = folder / MANIFEST_FILE
-    table_path = folder / f"{spec.table}.parquet"
+    table_names = spec.table_names()
+    table_path = folder / f"{table_names[0]}.parquet"
 
     _check_output(store, manifest_path, digest, force)
     if force:
@@ -314,25 +334,30 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
                disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
     try:
         with bar:
-            results = _results(_batches(missing, size), spec.run, config.options, workers, backend, scheduler)
+            results = _results(_batches(missing, size), spec.run, config.options, table_names, workers,
+                               backend, scheduler)
             with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
-                for rows in results:
-                    store.write_part(rows)
-                    finished.update((row["point"], row) for row in rows)
-                    bar.update(len(rows))
+                for records in results:
+                    store.write_part(records)
+                    finished.update((record["point"], record) for record in records)
+                    bar.update(len(records))
     except KeyboardInterrupt:
         raise SweepInterrupted(folder, len(store.load_rows()), len(points)) from None
 
-    frame = rows_to_frame(finished.values(), ["point", *config.sweep])
     info = provenance(config)
-    write_table(table_path, frame, info)
-    counts = Counter(frame["status"])
+    written = {}
+    for name in table_names:
+        rows = [row for point in sorted(finished) for row in finished[point]["tables"].get(name, [])]
+        if rows or name == table_names[0]:
+            write_table(folder / f"{name}.parquet", rows_to_frame(rows, ["point", *config.sweep]), info)
+            written[name] = f"{name}.parquet"
+    counts = Counter(record["status"] for record in finished.values())
     status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}
     wall_time = time.perf_counter() - started
     manifest = {
         "name": config.name,
         "study": config.study,
-        "tables": {spec.table: table_path.name},
+        "tables": written,
         "points": len(points),
         "failed": {status: count for status, count in status_counts.items() if status != "ok"},
         "status_counts": status_counts,

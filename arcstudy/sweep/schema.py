@@ -166,7 +166,7 @@ def schema_markdown(studies: dict | None = None) -> str:
         "",
         "| study | table | options section | description |",
         "|---|---|---|---|",
-        *[f"| `{spec.name}` | `{spec.table}.parquet` | {f'`{spec.options_section}`' if spec.options_section else '—'} "
+        *[f"| `{spec.name}` | {', '.join(f'`{t}.parquet`' for t in spec.table_names())} | {f'`{spec.options_section}`' if spec.options_section else '—'} "
           f"| {spec.description} |" for spec in sorted(studies.values(), key=lambda s: s.name)],
     ]
     for spec in sorted(studies.values(), key=lambda s: s.name):

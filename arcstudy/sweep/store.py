@@ -96,7 +96,7 @@ class PartStore:
         return sorted(self.parts_dir.glob("part-*.json")) if self.parts_dir.exists() else []
 
     def load_rows(self) -> dict[int, dict]:
-        """Rows of the finished points, by point index."""
+        """Records of the finished points (``{"point", "status", "tables"}``), by point index."""
         rows: dict[int, dict] = {}
         for part in self.part_files():
             for row in read_json(part):
@@ -104,7 +104,7 @@ class PartStore:
         return rows
 
     def write_part(self, rows: list[dict]) -> Path:
-        """Commit one batch of finished rows (each with its ``point`` index)."""
+        """Commit one batch of finished point records (each with its ``point`` index)."""
         indices = [row["point"] for row in rows]
         path = self.parts_dir / f"part-{min(indices):07d}-{max(indices):07d}.json"
         atomic_write_bytes(path, json.dumps(rows).encode())

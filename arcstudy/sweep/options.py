@@ -1,0 +1,90 @@
+"""The config sections of the studies that take options (``calibration:``, ``simulation:``, …).
+
+Each model is strict (``extra="forbid"``), every field typed, ranged and described with its unit;
+``arcstudy schema`` documents them from here.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict
+
+Real = Annotated[float, Strict(), AllowInfNan(False)]
+Count = Annotated[int, Strict()]
+
+#: The paper's common cyclic xi for Table 2 and Figs 8-12 [(kg m^2/s)^2].
+PAPER_XI_C = 16.27
+
+
+class _Options(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class _Calibrated(_Options):
+    calibrate_xi: Real | None = Field(
+        PAPER_XI_C, gt=0,
+        description="choose the torso angle at impact so that the cycle's xi_c equals this "
+                    "(as the paper does for Figs 8-12); null keeps gait.torso_angle [(kg m^2/s)^2]")
+
+
+class CalibrationOptions(_Options):
+    """``calibration:`` section (Table 2)."""
+
+    xi_c: Real = Field(PAPER_XI_C, gt=0, description="target pre-impact xi of the cycle [(kg m^2/s)^2]")
+    search: tuple[Real, Real] = Field((-0.3, 0.3), description="torso angles searched, [low, high] [rad]")
+
+
+class ProfileOptions(_Calibrated):
+    """``profile:`` section (Fig 7)."""
+
+    points: Count = Field(61, ge=3, le=5001, description="th3 samples over the step [-]")
+
+
+class EnergyOptions(_Calibrated):
+    """``energy:`` section (Fig 12)."""
+
+    points: Count = Field(4001, ge=101, le=100001, description="th3 samples for the work integrals [-]")
+
+
+class ComOptions(_Calibrated):
+    """``com:`` section (Figs 5-6)."""
+
+    points: Count = Field(61, ge=3, le=5001, description="th3 samples of the CoM path [-]")
+    xi: Real = Field(PAPER_XI_C, gt=0, description="pre-impact xi at which the impact velocities are taken [(kg m^2/s)^2]")
+
+
+class BasinOptions(_Calibrated):
+    """``basin:`` section (Fig 10)."""
+
+    grid: Count = Field(40, ge=2, le=10000, description="initial pre-impact xi values iterated with the map [-]")
+    max_steps: Count = Field(300, ge=1, le=100000, description="map iterations per initial xi [-]")
+    check: bool = Field(True, description="re-check both sides of each edge with the full simulation")
+    check_margin: Real = Field(0.02, gt=0, lt=0.5, description="relative distance from an edge of the checked points [-]")
+
+
+class _Simulated(_Calibrated):
+    omega: Real = Field(50.0, gt=0, description="critically damped PD bandwidth: Kp = omega^2, Kd = 2 omega [rad/s]")
+    kp: tuple[Real, Real, Real, Real] | None = Field(None, description="Kp for (h1, h2, l1, l2), overrides omega [s^-2]")
+    kd: tuple[Real, Real, Real, Real] | None = Field(None, description="Kd for (h1, h2, l1, l2), overrides omega [s^-1]")
+
+
+class SimulationOptions(_Simulated):
+    """``simulation:`` section (Figs 3, 4, 11)."""
+
+    steps: Count = Field(20, ge=1, le=100000, description="steps to simulate [-]")
+    xi_pre: Real | None = Field(None, gt=0, description="pre-impact xi before the first step; default: the cycle's xi_c [(kg m^2/s)^2]")
+    xi_scale: Real = Field(1.0, gt=0, description="multiplies the starting xi (a speed perturbation) [-]")
+    h_error: tuple[Real, Real, Real, Real] = Field((0.0, 0.0, 0.0, 0.0), description="initial error added to h = (h1, h2, l1, l2) [rad, rad, m, m]")
+    dh_error: tuple[Real, Real, Real, Real] = Field((0.0, 0.0, 0.0, 0.0), description="initial error added to h' [rad/s, rad/s, m/s, m/s]")
+    rtol: Real = Field(1e-10, gt=0, lt=1e-3, description="relative tolerance of the integration [-]")
+    atol: Real = Field(1e-10, gt=0, lt=1e-3, description="absolute tolerance of the integration [-]")
+    sample_rate: Real = Field(100.0, ge=0, le=1e5, description="trajectory samples per simulated second; 0 records none [Hz]")
+    max_step_time: Real = Field(10.0, gt=0, description="a step lasting longer ends the run as step_timeout [s]")
+
+
+class FloquetOptions(_Simulated):
+    """``floquet:`` section."""
+
+    eps: Real = Field(1e-6, gt=0, lt=1e-2, description="relative central-difference step of the Jacobian [-]")
+    rtol: Real = Field(1e-12, gt=0, lt=1e-6, description="integration tolerance (relative and absolute) [-]")

@@ -52,7 +52,8 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                           "status": "ok", "reason": ""})
     checks = []
     if options.check:
-        sim = Simulator(g.biped, g.path, sample_rate=0.0, friction=g.gait.friction)
+        # just above the lower edge the robot creeps over the crest: give the step time to finish
+        sim = Simulator(g.biped, g.path, sample_rate=0.0, friction=g.gait.friction, max_step_time=120.0)
         margin = options.check_margin
         edges = [("lower", pm.xi_min)] + ([("upper", xi_max)] if math.isfinite(xi_max) else [])
         for edge, value in edges:

@@ -787,12 +787,12 @@ def _xi_runs(simulation: pd.DataFrame, point: int) -> tuple[pd.DataFrame, float 
            "motion stays where it starts) and R = 1.3 m diverges."),
 )
 def fig11_convergence(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
-    """Fig. 11: th3(t), phase portraits, xi per step (simulation vs map) and its deviation."""
+    """Fig. 11: th3' at each impact, phase portraits, xi per step (simulation vs map) and its deviation."""
     simulation, chosen = _fig11_points(tables)
     trajectory = tables.get("trajectory")
     fig = Figure(figsize=(11, 3.4), layout="constrained")
     axes = fig.subplots(1, 4)
-    titles = [r"(a) $\theta_3(t)$", r"(b) phase portrait", r"(c) pre-impact $\xi$ per step",
+    titles = [r"(a) $\dot\theta_3$ just before each impact", r"(b) phase portrait", r"(c) pre-impact $\xi$ per step",
               r"(d) deviation per step"]
     for ax, title in zip(axes, titles):
         ax.set_title(title, loc="left")
@@ -802,11 +802,14 @@ def fig11_convergence(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> 
         status = _status_of(simulation, point)
         label = f"R = {r:.2f} m" + ("" if status == "ok" else f" ({status})")
         handles.append(Line2D([], [], color=colour, label=label))
+        runs_a = simulation[simulation["point"] == point].sort_values("step")
+        if {"t_start", "duration", "dth3_pre"} <= set(runs_a.columns):
+            # 100 overlaid swings of th3(t) are unreadable; the rate at each impact shows the trend
+            axes[0].plot((runs_a["t_start"] + runs_a["duration"]).to_numpy(float),
+                         runs_a["dth3_pre"].to_numpy(float), color=colour, linewidth=0.9,
+                         marker="o", markersize=1.5)
         if trajectory is not None and point in set(trajectory["point"]):
             rows = trajectory[trajectory["point"] == point].sort_values("t")
-            take = _stride(len(rows))
-            axes[0].plot(rows["t"].to_numpy(float)[take], rows["q_th3"].to_numpy(float)[take],
-                         color=colour, linewidth=0.7)
             for _, part in rows.groupby("step"):
                 take = _stride(len(part), max(20, MAX_LINE_SAMPLES // max(rows["step"].nunique(), 1)))
                 axes[1].plot(part["q_th3"].to_numpy(float)[take], part["dq_th3"].to_numpy(float)[take],
@@ -829,10 +832,9 @@ def fig11_convergence(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> 
         for ax in axes:
             no_data(ax)
     if trajectory is None:
-        no_data(axes[0], "no trajectory")
         no_data(axes[1], "no trajectory")
-    axes[0].set_xlabel("time [s]")
-    axes[0].set_ylabel(r"$\theta_3$ [rad]")
+    axes[0].set_xlabel("time of impact [s]")
+    axes[0].set_ylabel(r"$\dot\theta_{3f}$ [rad/s]")
     axes[1].set_xlabel(r"$\theta_3$ [rad]")
     axes[1].set_ylabel(r"$\dot\theta_3$ [rad/s]")
     axes[1].invert_xaxis()

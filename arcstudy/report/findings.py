@@ -108,6 +108,8 @@ def failure_sentence(table: pd.DataFrame, what: str = "points") -> str:
 
     Returns an empty string when nothing failed.
     """
+    if "point" in table.columns and table["point"].duplicated().any():
+        table = table.drop_duplicates("point")  # several rows per point (steps): count points
     counts = failure_counts(table)
     if not counts:
         return ""
@@ -116,8 +118,7 @@ def failure_sentence(table: pd.DataFrame, what: str = "points") -> str:
         error = first_error(table, status)
         reasons.append(f"{n} {status}" + (f" — e.g. “{_shorten(error)}”" if error else ""))
     total = sum(counts.values())
-    return (f"{total} of {len(table)} {what} failed and are not plotted "
-            f"({'; '.join(reasons)}).")
+    return f"{total} of {len(table)} {what} failed ({'; '.join(reasons)})."
 
 
 def _shorten(text: str, limit: int = 120) -> str:

@@ -129,14 +129,18 @@ def failure_counts(table: pd.DataFrame) -> dict[str, int]:
 
 
 def first_error(table: pd.DataFrame, status: str) -> str | None:
-    """The first non-empty ``error`` message of the rows with this ``status``, if any."""
-    status_column, error_column = find_column(table, "status"), find_column(table, "error")
-    if status_column is None or error_column is None:
+    """The first non-empty ``error`` (else ``reason``) message of the rows with this ``status``."""
+    status_column = find_column(table, "status")
+    if status_column is None:
         return None
-    errors = table.loc[table[status_column].astype(str) == status, error_column]
-    for message in errors:
-        if isinstance(message, str) and message.strip():
-            return message.strip()
+    rows = table[table[status_column].astype(str) == status]
+    for name in ("error", "reason"):
+        column = find_column(table, name)
+        if column is None:
+            continue
+        for message in rows[column]:
+            if isinstance(message, str) and message.strip():
+                return message.strip()
     return None
 
 

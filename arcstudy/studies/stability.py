@@ -46,8 +46,8 @@ COLUMNS = {
 }
 
 
-def run_point(robot: RobotParams, gait: GaitParams) -> dict:
-    """One stability point: reference-path design + analytic Poincaré map -> one row."""
+def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
+    """One stability point: reference-path design + analytic Poincaré map -> one row (no options)."""
     biped = Biped(robot)
     path = design_reference(biped, gait)
     imp = path.impact

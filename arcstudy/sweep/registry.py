@@ -89,57 +89,22 @@ class StudySpec:
         return dict(getattr(module, "SOLVER_SETTINGS", {}) or {})
 
 
-def _run_stability(robot: RobotParams, gait: GaitParams, options: Any = None) -> Mapping[str, Any]:
-    """Analytic Poincaré-map stability of the cyclic gait at one (robot, gait) point."""
-    from arcstudy.studies.stability import run_point
+@dataclass(frozen=True)
+class LazyStudy:
+    """``arcstudy.studies.<module>.run_point(robot, gait, options)``, imported on first call.
 
-    return run_point(robot, gait)
+    A frozen dataclass pickles by value (just the module name), so worker processes import the
+    physics themselves, and ``arcstudy --help`` and ``validate`` never do.
+    """
 
+    module: str
 
-def _run_calibration(robot, gait, options=None):
-    """Torso angle at impact giving a target xi_c (Table 2)."""
-    from arcstudy.studies.calibration import run_point
-    return run_point(robot, gait, options)
-
-
-def _run_profile(robot, gait, options=None):
-    """Analytic solution over the step (Fig 7)."""
-    from arcstudy.studies.profile import run_point
-    return run_point(robot, gait, options)
+    def __call__(self, robot: RobotParams, gait: GaitParams, options: Any = None) -> Mapping[str, Any]:
+        return importlib.import_module(f"arcstudy.studies.{self.module}").run_point(robot, gait, options)
 
 
-def _run_energy(robot, gait, options=None):
-    """Actuator work per cyclic step (Fig 12)."""
-    from arcstudy.studies.energy import run_point
-    return run_point(robot, gait, options)
-
-
-def _run_com(robot, gait, options=None):
-    """CoM path and impact velocities (Figs 5-6)."""
-    from arcstudy.studies.com import run_point
-    return run_point(robot, gait, options)
-
-
-def _run_basin(robot, gait, options=None):
-    """Basin of attraction (Fig 10)."""
-    from arcstudy.studies.basin import run_point
-    return run_point(robot, gait, options)
-
-
-def _run_simulation(robot, gait, options=None):
-    """Full-order hybrid simulation (Figs 3, 4, 11)."""
-    from arcstudy.studies.simulation import run_point
-    return run_point(robot, gait, options)
-
-
-def _run_floquet(robot, gait, options=None):
-    """Floquet multipliers of the full-order step map."""
-    from arcstudy.studies.floquet import run_point
-    return run_point(robot, gait, options)
-
-
-def _spec(name, run, options_model, tables, description):
-    return StudySpec(name=name, table=tables[0], run=run, options_section=name,
+def _spec(name, options_model, tables, description):
+    return StudySpec(name=name, table=tables[0], run=LazyStudy(name), options_section=name,
                      options_model=options_model, solver_module=f"arcstudy.studies.{name}",
                      description=description, tables=tuple(tables))
 
@@ -148,23 +113,23 @@ STUDIES: dict[str, StudySpec] = {
     "stability": StudySpec(
         name="stability",
         table="stability",
-        run=_run_stability,
+        run=LazyStudy("stability"),
         solver_module="arcstudy.studies.stability",
         description="Analytic Poincaré map: delta_ss, delta_sigma, delta^2, V, xi_c, case, basin edge.",
     ),
-    "calibration": _spec("calibration", _run_calibration, options.CalibrationOptions, ["calibration"],
+    "calibration": _spec("calibration", options.CalibrationOptions, ["calibration"],
                          "Torso angle at impact that gives the cycle a target xi_c (Table 2)."),
-    "profile": _spec("profile", _run_profile, options.ProfileOptions, ["profile"],
+    "profile": _spec("profile", options.ProfileOptions, ["profile"],
                      "delta_ss, V, I_sigma and xi over one step (Fig 7)."),
-    "energy": _spec("energy", _run_energy, options.EnergyOptions, ["energy"],
+    "energy": _spec("energy", options.EnergyOptions, ["energy"],
                     "Actuator work per cyclic step, net and absolute, cost of transport (Fig 12)."),
-    "com": _spec("com", _run_com, options.ComOptions, ["com", "com_path"],
+    "com": _spec("com", options.ComOptions, ["com", "com_path"],
                  "CoM path over a step and CoM velocity across the impact (Figs 5-6)."),
-    "basin": _spec("basin", _run_basin, options.BasinOptions, ["basin", "basin_grid", "basin_checks"],
+    "basin": _spec("basin", options.BasinOptions, ["basin", "basin_grid", "basin_checks"],
                    "Basin of attraction: xi_min, xi_max, map iterations, simulation checks (Fig 10)."),
-    "simulation": _spec("simulation", _run_simulation, options.SimulationOptions, ["simulation", "trajectory"],
+    "simulation": _spec("simulation", options.SimulationOptions, ["simulation", "trajectory"],
                         "Full-order hybrid simulation, step by step against the analytic map (Figs 3, 4, 11)."),
-    "floquet": _spec("floquet", _run_floquet, options.FloquetOptions, ["floquet"],
+    "floquet": _spec("floquet", options.FloquetOptions, ["floquet"],
                      "Eigenvalues of the full-order step map at the cycle, against delta2."),
 }
 

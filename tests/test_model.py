@@ -92,7 +92,8 @@ def unforced(biped):
 
 @pytest.mark.parametrize("radius", [0.0, 0.5, 1.2])
 def test_unforced_model_conserves_energy(radius):
-    """No torques, no impacts: E = T + V is constant. Measured drift ~1e-10 J over 1.5 s (rtol 1e-12)."""
+    """No torques, no impacts: E = T + V is constant. Measured drift 6e-11 to 3e-9 J over 1.5 s
+    (E ~ 159 J, rtol 1e-12), against a bound of 1e-8 x max(1, T0)."""
     biped = Biped(RobotParams(radius=radius))
     x0 = np.array([0.8, 0.78, np.pi + 0.1, np.pi - 0.15, 0.12, 0.3, -0.2, 0.5, -1.0, -0.9])
     sol = solve_ivp(unforced(biped), (0.0, 1.5), x0, method="DOP853", rtol=1e-12, atol=1e-12,

@@ -31,7 +31,7 @@ test: $(STAMP) ## run the test suite
 # A sweep exits 1 when some points have a status other than "ok": those are results, reported.
 report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html
 	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) --out out/paper --workers $(WORKERS) || test $$? -eq 1
-	$(BIN)/arcstudy report $(PAPER_RESULTS) --html reports/index.html
+	$(BIN)/arcstudy report $(PAPER_RESULTS) --html reports/index.html --bench reports/bench.json
 
 sweep: $(STAMP) ## run one config: make sweep CONFIG=configs/examples/heavy-torso.yaml [OUT=out] [WORKERS=2]
 	@test -n "$(CONFIG)" || { echo "usage: make sweep CONFIG=path/to/config.yaml [OUT=out] [WORKERS=2]"; exit 2; }

@@ -234,7 +234,9 @@ def info(directory: Path, as_json: bool) -> None:
 @click.argument("directories", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--html", "html_path", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="The HTML file to write (self-contained, no network needed).")
-def report(directories: tuple[Path, ...], html_path: Path) -> None:
+@click.option("--bench", "bench_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="A bench.json from `make bench`: adds a performance section (skipped if absent).")
+def report(directories: tuple[Path, ...], html_path: Path, bench_path: Path | None) -> None:
     """Build one HTML report (figures, tables, provenance) from sweep folders.
 
     Each DIRECTORY is a sweep's OUT/<name>/ folder (with its manifest.json).
@@ -242,13 +244,13 @@ def report(directories: tuple[Path, ...], html_path: Path) -> None:
     Example:
 
     \b
-        arcstudy report out/paper/* --html reports/index.html
+        arcstudy report out/paper/* --html reports/index.html --bench reports/bench.json
     """
     import arcstudy.report as report_module
 
     report_error = getattr(report_module, "ReportError", None) or RuntimeError
     try:
-        written = report_module.build_report(list(directories), html_path)
+        written = report_module.build_report(list(directories), html_path, bench=bench_path)
     except report_error as exc:
         raise CliError(str(exc)) from None
     click.echo(f"wrote {written or html_path}")

@@ -40,7 +40,7 @@ class ReportError(RuntimeError):
 
 
 def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path | str, *,
-                 title: str = "arcstudy report") -> Path:
+                 title: str = "arcstudy report", bench: Path | str | None = None) -> Path:
     """Write one self-contained HTML report over result directories.
 
     Parameters
@@ -52,6 +52,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         The HTML file to write (parent directories are created).
     title : str
         Page title.
+    bench : path, optional
+        A ``bench.json`` written by ``make bench``: adds a "Performance" section.
 
     Returns
     -------
@@ -76,7 +78,13 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     used_ids: set[str] = set()
     sections = [_section(Path(d), i, used_ids) for i, d in enumerate(result_dirs, start=1)]
     claims = claims_table([(s.pop("_manifest"), s.pop("_tables")) for s in sections])
+    perf = performance_section(Path(bench)) if bench is not None else {}
     html = _environment().get_template("report.html").render(
+        performance=dataframe_html(perf["table"]) if perf else None,
+        performance_id=_unique_id("performance", used_ids),
+        performance_source=perf.get("source", ""),
+        performance_date=perf.get("date", ""),
+        performance_machine=perf.get("machine", ""),
         title=title,
         sections=sections,
         claims=dataframe_html(claims),
@@ -88,6 +96,41 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     html_path.parent.mkdir(parents=True, exist_ok=True)
     html_path.write_text(html, encoding="utf-8")
     return html_path
+
+
+#: The benchmark figures the report shows: (key, what it is, unit).
+BENCH_FIGURES = (
+    ("real_time_factor", "full-order simulation, simulated s per wall s (R = 0.5, cycle)", "-"),
+    ("reference_real_time_factor", "the same with the scipy reference simulator", "-"),
+    ("rhs_us", "one closed-loop right-hand side", "µs"),
+    ("stability_point_ms", "one stability point (path design + analytic map)", "ms"),
+    ("map_speedup_vs_simulation", "simulating one step / one stability point", "-"),
+    ("parallel_efficiency_2_workers", "2-worker sweep speed-up / 2", "-"),
+    ("sweep_points_per_s", "stability sweep throughput, 1 worker", "points/s"),
+    ("grid_4x_time_ratio", "wall time of a 4x grid / base grid", "-"),
+    ("derivation_cold_s", "symbolic derivation, empty cache, fresh process", "s"),
+    ("import_warm_s", "loading the model, warm cache, fresh process", "s"),
+    ("jit_compile_s", "numba compilation of the fast simulator, cold", "s"),
+)
+
+
+def performance_section(path: Path) -> dict:
+    """The report's performance table from ``bench.json`` ({} when the file is absent)."""
+    if not path.exists():
+        return {}
+    data = json.loads(path.read_text(encoding="utf-8"))
+    targets, met = data.get("targets", {}), data.get("targets_met", {})
+    rows = []
+    for key, what, unit in BENCH_FIGURES:
+        if key not in data:
+            continue
+        value = data[key]
+        rows.append({"figure": key, "what": what, "measured": f"{value:.4g} {unit}".replace(" -", ""),
+                     "target": targets.get(key, "—"),
+                     "met": {True: "yes", False: "no"}.get(met.get(key), "—")})
+    machine = data.get("machine", {})
+    return {"table": pd.DataFrame(rows), "source": str(path), "date": machine.get("date", "?"),
+            "machine": f"{machine.get('cpu_count', '?')} cores, Python {machine.get('python', '?')}"}
 
 
 def _environment() -> jinja2.Environment:

@@ -1,0 +1,292 @@
+"""Benchmarks: ``python -m arcstudy.bench`` (``make bench``) writes ``reports/bench.json``.
+
+Everything is measured in one run on this machine (a few minutes): the compiled simulator and, for
+the record, the reference scipy one; the analytic map's stability point; sweeps through the library
+runner (``run_sweep``) with 1 and 2 workers and on a grid 4x larger; the symbolic derivation and
+the warm import, and numba's compile and cache-load times, each in a fresh subprocess with its own
+cache directory. Timings are the best of a few repeats (the machine is shared), except sweeps and
+subprocesses, which run once. Speed is measured here, never asserted by tests.
+
+Example
+-------
+    .venv/bin/python -m arcstudy.bench                 # -> reports/bench.json
+    .venv/bin/python -m arcstudy.bench -o /tmp/b.json --quick
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import datetime, timezone
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+XI_CYCLE = 16.27  # the paper's common xi_c (Table 2), the cyclic gait of the benchmarks
+RADIUS = 0.5
+
+
+def _best(fn, repeats: int) -> float:
+    """Smallest wall time of ``repeats`` calls [s]."""
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def _subprocess_seconds(code: str, cache: Path) -> tuple[float, str]:
+    """Wall time of ``python -c code`` in a fresh process with ARCSTUDY_CACHE_DIR=cache, and its stdout."""
+    env = dict(os.environ, ARCSTUDY_CACHE_DIR=str(cache))
+    root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return time.perf_counter() - start, done.stdout.strip()
+
+
+def machine_info() -> dict:
+    versions = {}
+    for name in ("numpy", "scipy", "sympy", "numba", "llvmlite", "joblib"):
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return {
+        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "cpu_count": os.cpu_count(),
+        "cpu": platform.processor() or platform.machine(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        **versions,
+    }
+
+
+def startup_figures(tmp: Path) -> dict:
+    """Derivation (cold cache), warm import, numba compile (cold) and cache load (warm), each in a
+    fresh subprocess with a cache directory of its own."""
+    cold = tmp / "cache-cold"
+    cold.mkdir()
+    derive = "from arcstudy.model.codegen import load_generated; load_generated()"
+    derivation_cold, _ = _subprocess_seconds(derive, cold)
+    warm_import, _ = _subprocess_seconds("import arcstudy.model.biped; " + derive, cold)
+    # numba: the same derived model, no compiled kernels yet; then a second process loads them
+    jit_code = "from arcstudy.model.jit import warm_up; print(warm_up())"
+    jit_cold_wall, jit_cold = _subprocess_seconds(jit_code, cold)
+    jit_warm_wall, jit_warm = _subprocess_seconds(jit_code, cold)
+    return {
+        "derivation_cold_s": round(derivation_cold, 3),
+        "import_warm_s": round(warm_import, 3),
+        "jit_compile_s": round(float(jit_cold), 3),
+        "jit_compile_process_s": round(jit_cold_wall, 3),
+        "jit_load_warm_s": round(float(jit_warm), 3),
+        "jit_load_warm_process_s": round(jit_warm_wall, 3),
+    }
+
+
+def simulation_figures(quick: bool) -> dict:
+    """RHS cost and real-time factor of both simulators on the cyclic gait at R = 0.5."""
+    from .analysis.calibration import calibrate_torso_angle
+    from .model.jit import warm_up
+    from .model.params import GaitParams, RobotParams
+    from .sim.fast import FastSimulator
+    from .sim.hybrid import Simulator, cycle_start_state
+    from .studies.common import prepare
+    from .studies.stability import run_point
+    from .sweep.options import SimulationOptions
+
+    jit_in_process = warm_up()
+    robot = RobotParams(radius=RADIUS)
+    gait = GaitParams()
+    gait = gait.replace(torso_angle=calibrate_torso_angle(robot, gait, XI_CYCLE))
+    g = prepare(robot, gait)
+    study = SimulationOptions()  # the simulation study's settings: tolerances and sample rate
+    settings = {"rtol": study.rtol, "atol": study.atol, "sample_rate": study.sample_rate}
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    x0 = np.concatenate([q0, dq0])
+
+    fast = FastSimulator(g.biped, g.path, **settings)
+    ref = Simulator(g.biped, g.path, **settings)
+    kern = fast._kern
+    repeats = 20_000 if quick else 200_000
+    args = (x0, fast._p, fast._coeffs, fast._kp, fast._kd, fast._settings)
+    kern.repeat_closed_loop(*args, 10)
+    rhs_s = _best(lambda: kern.repeat_closed_loop(*args, repeats), 5) / repeats
+    rhs_py = _best(lambda: [fast.rhs(0.0, x0) for _ in range(2000)], 3) / 2000
+    ref_rhs = _best(lambda: [ref.rhs(0.0, x0) for _ in range(200)], 3) / 200
+
+    steps = 20
+    fast_runs = []
+    for record in (True, False):
+        result = {}
+
+        def run(record=record):
+            fast.nfev = 0
+            result["r"] = fast.run(q0, dq0, steps, record=record)
+        wall = _best(run, 3)
+        res = result["r"]
+        simulated = sum(s.duration for s in res.steps)
+        fast_runs.append((wall, simulated, res))
+    wall, simulated, res = fast_runs[0]
+    assert res.status == "ok", res.reason
+    tracking = max(s.tracking_error for s in res.steps)
+    xi = np.array([s.xi_pre for s in res.steps])
+
+    ref_steps = 1 if quick else 2
+    ref_box = {}
+
+    def ref_run():
+        ref_box["r"] = ref.run(q0, dq0, ref_steps, record=True)
+    ref_wall = _best(ref_run, 1 if quick else 2)
+    ref_simulated = sum(s.duration for s in ref_box["r"].steps)
+
+    point_repeats = 50 if quick else 300
+    run_point(robot, gait)
+    times = []
+    for _ in range(point_repeats):
+        start = time.perf_counter()
+        run_point(robot, gait)
+        times.append(time.perf_counter() - start)
+    point_s = float(np.median(times))
+    step_s = wall / steps
+
+    return {
+        "real_time_factor": round(simulated / wall, 1),
+        "real_time_factor_no_record": round(fast_runs[1][1] / fast_runs[1][0], 1),
+        "simulation_settings": {**settings, "steps": steps, "radius": RADIUS,
+                                "torso_angle": gait.torso_angle, "xi_c": g.map.xi_c,
+                                "record": True},
+        "tracking_error_max": tracking,
+        "xi_pre_deviation_from_xi_c_max_rel": float(np.max(np.abs(xi / g.map.xi_c - 1))),
+        "simulated_step_s": simulated / steps,
+        "wall_per_step_ms": round(step_s * 1e3, 4),
+        "rhs_us": round(rhs_s * 1e6, 4),
+        "rhs_python_call_us": round(rhs_py * 1e6, 3),
+        "rhs_evaluations_per_step": round(res.rhs_evaluations / steps),
+        "stability_point_ms": round(point_s * 1e3, 4),
+        "stability_point_ms_min": round(min(times) * 1e3, 4),
+        "map_speedup_vs_simulation": round(step_s / point_s, 2),
+        "reference_real_time_factor": round(ref_simulated / ref_wall, 3),
+        "reference_rhs_us": round(ref_rhs * 1e6, 2),
+        "reference_wall_per_step_ms": round(ref_wall / ref_steps * 1e3, 2),
+        "reference_map_speedup_vs_simulation": round(ref_wall / ref_steps / point_s, 1),
+        "speedup_fast_vs_reference": round((ref_wall / ref_steps) / step_s, 1),
+        "jit_warm_up_in_bench_s": round(jit_in_process, 3),
+    }
+
+
+def _stability_config(name: str, radii: int, angles: int):
+    from .sweep.config import parse_config
+
+    return parse_config({
+        "name": name,
+        "study": "stability",
+        "gait": {"step_angle": 0.24, "torso_angle": -0.018},
+        "sweep": {"radius": {"start": 0.0, "stop": 1.4, "num": radii},
+                  "step_angle": {"start": 0.04, "stop": 0.40, "num": angles}},
+    })
+
+
+def sweep_figures(tmp: Path, quick: bool) -> dict:
+    """Stability sweeps through ``run_sweep``: 1 vs 2 workers, and a grid 4x larger (1 worker)."""
+    from .sweep.runner import run_sweep
+
+    out = tmp / "sweeps"
+    base = (25, 40) if quick else (50, 80)        # radius x step_angle
+    # ~25 s on one worker: the ~1.5 s of starting two loky workers (spawn, imports) stays small
+    long = (50, 80) if quick else (150, 200)
+    big = (2 * base[0], 2 * base[1])
+
+    def timed(config, workers):
+        result = run_sweep(config, out / f"w{workers}", workers=workers, progress=False, force=True)
+        return result.wall_time, result.points, result.status_counts
+
+    # 1 worker before and after the 2-worker run: the machine is shared, its load drifts
+    t1a, n_long, counts = timed(_stability_config("bench-long", *long), 1)
+    t2, _, _ = timed(_stability_config("bench-long", *long), 2)
+    t1b, _, _ = timed(_stability_config("bench-long", *long), 1)
+    t1 = 0.5 * (t1a + t1b)
+    tb, n_base, _ = timed(_stability_config("bench-base", *base), 1)
+    t4, n_big, _ = timed(_stability_config("bench-big", *big), 1)
+    return {
+        "parallel_efficiency_2_workers": round(t1 / t2 / 2.0, 3),
+        "sweep_points_per_s": round(n_long / t1, 1),
+        "sweep_points_per_s_2_workers": round(n_long / t2, 1),
+        "grid_4x_time_ratio": round(t4 / tb, 3),
+        "sweep_details": {
+            "long_points": n_long, "long_1_worker_s": [round(t1a, 3), round(t1b, 3)], "long_2_workers_s": round(t2, 3),
+            "long_status_counts": counts,
+            "note": "the 2-worker time includes starting the loky workers (cold executor)",
+            "base_points": n_base, "base_s": round(tb, 3), "big_points": n_big, "big_s": round(t4, 3),
+        },
+    }
+
+
+TARGETS = {
+    "real_time_factor": (">=", 100.0),
+    "rhs_us": ("<=", 10.0),
+    "stability_point_ms": ("<=", 1.0),
+    "parallel_efficiency_2_workers": (">=", 0.8),
+    "import_warm_s": ("<=", 1.0),
+    "derivation_cold_s": ("<=", 10.0),
+    "grid_4x_time_ratio": ("<=", 4.4),
+}
+
+
+def check_targets(report: dict) -> dict:
+    met = {}
+    for key, (op, bound) in TARGETS.items():
+        value = report.get(key)
+        met[key] = None if value is None else (value >= bound if op == ">=" else value <= bound)
+    return met
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        json.dump(data, fh, indent=2, sort_keys=False, default=float)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m arcstudy.bench", description=__doc__.splitlines()[0])
+    parser.add_argument("-o", "--output", default="reports/bench.json", help="where to write the JSON")
+    parser.add_argument("--quick", action="store_true", help="smaller sweeps and fewer repeats (a smoke run)")
+    args = parser.parse_args(argv)
+    started = time.perf_counter()
+    report = {"machine": machine_info(), "quick": args.quick}
+    tmp = Path(tempfile.mkdtemp(prefix="arcstudy-bench-"))
+    try:
+        report.update(startup_figures(tmp))
+        report.update(simulation_figures(args.quick))
+        report.update(sweep_figures(tmp, args.quick))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    report["targets"] = {k: f"{op} {bound:g}" for k, (op, bound) in TARGETS.items()}
+    report["targets_met"] = check_targets(report)
+    report["bench_wall_s"] = round(time.perf_counter() - started, 1)
+    write_json_atomic(Path(args.output), report)
+    for key in ("real_time_factor", "rhs_us", "stability_point_ms", "map_speedup_vs_simulation",
+                "parallel_efficiency_2_workers", "derivation_cold_s", "import_warm_s",
+                "jit_compile_s", "jit_load_warm_s", "sweep_points_per_s", "grid_4x_time_ratio",
+                "reference_real_time_factor", "reference_rhs_us"):
+        met = report["targets_met"].get(key)
+        mark = "" if met is None else ("  ok" if met else "  MISSED")
+        print(f"{key:32s} {report[key]}{mark}")
+    print(f"wrote {args.output} ({report['bench_wall_s']} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,758 @@
+"""Compiled kernels of the fast simulator: closed loop, DOP853 with events, dense sampling.
+
+This file is *source text*, not a module to import on its own: ``arcstudy.model.jit`` compiles it
+together with the generated model functions (``mass_matrix_into``, ``bias_into``,
+``com_jacobian_into``, ``com_accel_bias_into``, ``swing_foot_into``, ``com_into``, which fill flat
+float arrays) into one module in the cache directory, whose numba cache (``cache=True``) then sits
+next to it. A change of the model or of this file gives a new module name, so numba never reuses
+machine code built from stale source.
+
+Conventions: a state ``x = [q, q']`` (10), ``q = [l1, l2, th1, th2, th3]`` [m, m, rad, rad, rad];
+``p`` the model parameter vector (``RobotParams.vector()``); ``coeffs`` the (4, 5) reference-path
+coefficients; ``kp``, ``kd`` the PD gains [s^-2, s^-1]. Everything is allocation-free inside the
+integration loop: scratch arrays live in a ``work`` vector (offsets below).
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Every kernel: cached on disk; numpy's error model (a division by zero gives inf/NaN, which fails
+#: the integration as data, instead of raising ZeroDivisionError out of the simulator).
+kernel = njit(cache=True, error_model="numpy")
+
+# --- offsets into the work vector ------------------------------------------------------------------
+W_D = 0        # D(q), 5x5 row-major
+W_H = 25       # H(q, q'), 5
+W_TAU = 30     # torques Gamma, 4 [N, N, N m, N m]
+W_E = 34       # output errors e, 4
+W_L = 38       # Cholesky factor of D, 5x5
+W_RHS = 63     # B Gamma - H, 5
+W_J = 68       # CoM Jacobian, 2x5
+W_A = 78       # CoM acceleration bias, 2
+W_R = 80       # ground reaction (R_x, R_y) [N]
+W_FOOT = 82    # swing foot (x, height) [m]
+W_COM = 84     # CoM (x_G, y_G) [m]
+W_SIZE = 86
+
+# --- settings vector ---------------------------------------------------------------------------------
+S_TORQUE_FREE = 0   # 1.0: apply no torques
+S_FRICTION = 1      # Coulomb coefficient (inf: no slip test) [-]
+S_MASS = 2          # total mass M [kg]
+S_GRAVITY = 3       # g [m s^-2]
+S_TH3_GUARD = 4     # th3 where the touchdown test is switched on [rad]
+S_TH3_OVERSHOOT = 5 # th3 past which a step counts as missed_touchdown [rad]
+S_RTOL = 6
+S_ATOL = 7
+S_SIZE = 8
+
+# --- outcomes of integrate_step (the event index when an event ended the step) -------------------------
+EV_ROCKED_BACK = 0
+EV_LIFT_OFF = 1
+EV_SLIP = 2
+EV_TOUCHDOWN = 3    # the guard in phase 0
+EV_MISSED = 4
+OUT_TIMEOUT = 5
+OUT_FAILED = 6
+N_EVENTS = 5
+#: Direction of each event (scipy's convention: +1 upward crossings only, -1 downward only).
+EVENT_DIRECTIONS = (1.0, -1.0, -1.0, -1.0, -1.0)
+
+# scipy's step-size control (scipy.integrate._ivp.rk)
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+ERROR_EXPONENT = -1.0 / 8.0   # DOP853: error estimator of order 7
+N_STAGES = 12
+
+
+@kernel
+def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
+    """f = [q', q''] of the closed loop at x; leaves D, H, the torques and e in ``work``.
+
+    The controller is ``TrackingController.torques`` (eqs. 17, 21, 22); the plant is then solved,
+    ``D q'' = B Gamma - H``, by a Cholesky factorisation (D is symmetric positive definite).
+    """
+    q = x[:5]
+    dq = x[5:]
+    D = work[W_D:W_D + 25]
+    H = work[W_H:W_H + 5]
+    mass_matrix_into(q, p, D)  # noqa: F821 -- supplied by the compiled module
+    bias_into(q, dq, p, H)  # noqa: F821
+    l1, l2, th1, th2, th3 = x[0], x[1], x[2], x[3], x[4]
+    dl1, dl2, dth1, dth2, w = x[5], x[6], x[7], x[8], x[9]
+    # h_d and its th3-derivatives, inline (Horner)
+    hd0 = hd1 = hd2 = hd3 = 0.0
+    s0 = s1 = s2 = s3 = 0.0
+    c0 = c1 = c2 = c3 = 0.0
+    for i in range(4):
+        a0, a1, a2, a3, a4 = coeffs[i, 0], coeffs[i, 1], coeffs[i, 2], coeffs[i, 3], coeffs[i, 4]
+        v = a0 + th3 * (a1 + th3 * (a2 + th3 * (a3 + th3 * a4)))
+        s = a1 + th3 * (2.0 * a2 + th3 * (3.0 * a3 + th3 * 4.0 * a4))
+        c = 2.0 * a2 + th3 * (6.0 * a3 + th3 * 12.0 * a4)
+        if i == 0:
+            hd0, s0, c0 = v, s, c
+        elif i == 1:
+            hd1, s1, c1 = v, s, c
+        elif i == 2:
+            hd2, s2, c2 = v, s, c
+        else:
+            hd3, s3, c3 = v, s, c
+    # e = h - h_d, e' = h' - h_d' th3'  with h = [th2 - th1, th3 - th1 + pi, l1, l2]
+    e0 = th2 - th1 - hd0
+    e1 = th3 - th1 + math.pi - hd1
+    e2 = l1 - hd2
+    e3 = l2 - hd3
+    work[W_E + 0] = e0
+    work[W_E + 1] = e1
+    work[W_E + 2] = e2
+    work[W_E + 3] = e3
+    rhs = work[W_RHS:W_RHS + 5]
+    if torque_free:
+        for i in range(4):
+            work[W_TAU + i] = 0.0
+            rhs[i] = -H[i]
+        rhs[4] = -H[4]
+    else:
+        de0 = dth2 - dth1 - s0 * w
+        de1 = w - dth1 - s1 * w
+        de2 = dl1 - s2 * w
+        de3 = dl2 - s3 * w
+        ww = w * w
+        v0 = c0 * ww - kp[0] * e0 - kd[0] * de0
+        v1 = c1 * ww - kp[1] * e1 - kd[1] * de1
+        v2 = c2 * ww - kp[2] * e2 - kd[2] * de2
+        v3 = c3 * ww - kp[3] * e3 - kd[3] * de3
+        # c = Q_H dh_d/dth3 + Q_TH3 and Q_H v, for q = [l1, l2, th1, th2, th3]
+        cq0, cq1, cq2, cq3, cq4 = s2, s3, 1.0 - s1, 1.0 + s0 - s1, 1.0
+        vq0, vq1, vq2, vq3, vq4 = v2, v3, -v1, v0 - v1, 0.0
+        num = D[20] * vq0 + D[21] * vq1 + D[22] * vq2 + D[23] * vq3 + D[24] * vq4 + H[4]
+        den = D[20] * cq0 + D[21] * cq1 + D[22] * cq2 + D[23] * cq3 + D[24] * cq4
+        ddth3 = -num / den
+        a0 = cq0 * ddth3 + vq0
+        a1 = cq1 * ddth3 + vq1
+        a2 = cq2 * ddth3 + vq2
+        a3 = cq3 * ddth3 + vq3
+        a4 = cq4 * ddth3 + vq4
+        for i in range(4):
+            r = 5 * i
+            tau = D[r] * a0 + D[r + 1] * a1 + D[r + 2] * a2 + D[r + 3] * a3 + D[r + 4] * a4 + H[i]
+            work[W_TAU + i] = tau
+            rhs[i] = tau - H[i]
+        rhs[4] = -H[4]
+    # plant: D q'' = B Gamma - H (Cholesky, D = L L^T)
+    L = work[W_L:W_L + 25]
+    for j in range(5):
+        s = D[5 * j + j]
+        for k in range(j):
+            s -= L[5 * j + k] * L[5 * j + k]
+        d = math.sqrt(s)
+        L[5 * j + j] = d
+        for i in range(j + 1, 5):
+            s = D[5 * i + j]
+            for k in range(j):
+                s -= L[5 * i + k] * L[5 * j + k]
+            L[5 * i + j] = s / d
+    for i in range(5):  # L z = rhs
+        s = rhs[i]
+        for k in range(i):
+            s -= L[5 * i + k] * f[5 + k]
+        f[5 + i] = s / L[5 * i + i]
+    for i in range(4, -1, -1):  # L^T q'' = z
+        s = f[5 + i]
+        for k in range(i + 1, 5):
+            s -= L[5 * k + i] * f[5 + k]
+        f[5 + i] = s / L[5 * i + i]
+    for i in range(5):
+        f[i] = dq[i]
+
+
+@kernel
+def ground_reaction(x, f, p, mass, gravity, work):
+    """Stance-foot reaction (R_x, R_y) = M (x_G'', y_G'' + g) [N] into work[W_R:W_R+2] (eq. 60)."""
+    q = x[:5]
+    J = work[W_J:W_J + 10]
+    A = work[W_A:W_A + 2]
+    com_jacobian_into(q, p, J)  # noqa: F821
+    com_accel_bias_into(q, x[5:], p, A)  # noqa: F821
+    ax = A[0]
+    ay = A[1]
+    for k in range(5):
+        ax += J[k] * f[5 + k]
+        ay += J[5 + k] * f[5 + k]
+    work[W_R] = mass * ax
+    work[W_R + 1] = mass * (ay + gravity)
+
+
+@kernel
+def event_values(phase, x, f, p, settings, work, g):
+    """The five event functions at (x, f) into g (disabled ones are held at +1).
+
+    0 th3' (rocked_back, upward), 1 R_y (lift_off), 2 mu R_y - |R_x| (slip), 3 phase 0: th3 minus
+    the guard angle / phase 1: swing-foot height (touchdown), 4 th3 minus the overshoot angle.
+    """
+    ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+    rx = work[W_R]
+    ry = work[W_R + 1]
+    g[0] = x[9]
+    g[1] = ry
+    mu = settings[S_FRICTION]
+    g[2] = mu * ry - abs(rx) if math.isfinite(mu) else 1.0
+    if phase == 0:
+        g[3] = x[4] - settings[S_TH3_GUARD]
+        g[4] = 1.0
+    else:
+        foot = work[W_FOOT:W_FOOT + 2]
+        swing_foot_into(x[:5], p, foot)  # noqa: F821
+        g[3] = foot[1]
+        g[4] = x[4] - settings[S_TH3_OVERSHOOT]
+
+
+@kernel
+def event_value(k, phase, x, f, p, settings, work, g):
+    event_values(phase, x, f, p, settings, work, g)
+    return g[k]
+
+
+@kernel
+def rk_step(t, y, f, h, A, B, C, K, y_new, ytmp, p, coeffs, kp, kd, torque_free, work):
+    """One DOP853 step of size h (scipy's ``rk_step``): y_new, and K[12] = f(y_new)."""
+    n = 10
+    for i in range(n):
+        K[0, i] = f[i]
+    for s in range(1, N_STAGES):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += K[j, i] * A[s, j]
+            ytmp[i] = y[i] + acc * h
+        closed_loop(ytmp, p, coeffs, kp, kd, torque_free, work, K[s])
+    for i in range(n):
+        acc = 0.0
+        for j in range(N_STAGES):
+            acc += K[j, i] * B[j]
+        y_new[i] = y[i] + h * acc
+    closed_loop(y_new, p, coeffs, kp, kd, torque_free, work, K[N_STAGES])
+
+
+@kernel
+def error_norm(K, h, y, y_new, rtol, atol, E3, E5):
+    """scipy's DOP853 ``_estimate_error_norm``."""
+    n = 10
+    e5 = 0.0
+    e3 = 0.0
+    for i in range(n):
+        scale = atol + max(abs(y[i]), abs(y_new[i])) * rtol
+        a5 = 0.0
+        a3 = 0.0
+        for j in range(N_STAGES + 1):
+            a5 += K[j, i] * E5[j]
+            a3 += K[j, i] * E3[j]
+        a5 /= scale
+        a3 /= scale
+        e5 += a5 * a5
+        e3 += a3 * a3
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    denom = e5 + 0.01 * e3
+    return abs(h) * e5 / math.sqrt(denom * n)
+
+
+@kernel
+def initial_step(t0, y0, f0, t_bound, rtol, atol, p, coeffs, kp, kd, torque_free, work, ytmp, ftmp):
+    """scipy's ``select_initial_step`` for an error estimator of order 7."""
+    n = 10
+    interval = abs(t_bound - t0)
+    if interval == 0.0:
+        return 0.0
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(n):
+        scale = atol + abs(y0[i]) * rtol
+        d0 += (y0[i] / scale) ** 2
+        d1 += (f0[i] / scale) ** 2
+    d0 = math.sqrt(d0 / n)
+    d1 = math.sqrt(d1 / n)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, interval)
+    for i in range(n):
+        ytmp[i] = y0[i] + h0 * f0[i]
+    closed_loop(ytmp, p, coeffs, kp, kd, torque_free, work, ftmp)
+    d2 = 0.0
+    for i in range(n):
+        scale = atol + abs(y0[i]) * rtol
+        d2 += ((ftmp[i] - f0[i]) / scale) ** 2
+    d2 = math.sqrt(d2 / n) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+    return min(100.0 * h0, h1, interval)
+
+
+@kernel
+def hermite(t0, x0, f0, t1, x1, f1, t, out):
+    """Quintic Hermite interpolation of q (from q, q', q'' at both ends) and its derivative for q'.
+
+    Exact at the nodes; error O(h^6) in q and O(h^5) in q' between them. Only the first guess of an
+    event's time comes from it (``refine_event`` does the rest).
+    """
+    h = t1 - t0
+    s = (t - t0) / h if h != 0.0 else 0.0
+    s2 = s * s
+    s3 = s2 * s
+    s4 = s3 * s
+    s5 = s4 * s
+    b0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5
+    b1 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5
+    b2 = 0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5
+    b3 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5
+    b4 = -4.0 * s3 + 7.0 * s4 - 3.0 * s5
+    b5 = 0.5 * s3 - s4 + 0.5 * s5
+    d0 = -30.0 * s2 + 60.0 * s3 - 30.0 * s4
+    d1 = 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4
+    d2 = s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4
+    d3 = -d0
+    d4 = -12.0 * s2 + 28.0 * s3 - 15.0 * s4
+    d5 = 1.5 * s2 - 4.0 * s3 + 2.5 * s4
+    hh = h * h
+    for i in range(5):
+        out[i] = (b0 * x0[i] + h * b1 * x0[5 + i] + hh * b2 * f0[5 + i]
+                  + b3 * x1[i] + h * b4 * x1[5 + i] + hh * b5 * f1[5 + i])
+        if h != 0.0:
+            out[5 + i] = (d0 * x0[i] + h * d1 * x0[5 + i] + hh * d2 * f0[5 + i]
+                          + d3 * x1[i] + h * d4 * x1[5 + i] + hh * d5 * f1[5 + i]) / h
+        else:
+            out[5 + i] = x0[5 + i]
+
+
+#: Nodes per dense interpolant: Hermite on 6 neighbouring nodes (values and derivatives), degree 11.
+#: Measured against a 1e-13 solution: ~2e-12 in the tracking transient (DOP853's own dense output
+#: ~1e-11; a 4-node Hermite ~4e-10, a one-interval quintic ~1e-7), and energy kept to ~4e-9 J where a
+#: torque-free robot collapses (4 nodes: 5e-7 J).
+DENSE_NODES = 6
+
+
+@kernel
+def dense_coefficients(node_t, node_x, node_f, n, seg, z, coef):
+    """Newton coefficients of the Hermite interpolant of x (values x, derivatives f) on the nodes
+    around segment ``seg`` (up to DENSE_NODES of them); returns the number of terms."""
+    m = min(DENSE_NODES, n)
+    first = min(max(seg - (m - 2) // 2, 0), n - m)
+    terms = 2 * m
+    for a in range(m):
+        z[2 * a] = node_t[first + a]
+        z[2 * a + 1] = node_t[first + a]
+    for a in range(m):
+        for i in range(10):
+            coef[2 * a, i] = node_x[first + a, i]
+            coef[2 * a + 1, i] = node_x[first + a, i]
+    for j in range(1, terms):
+        for r in range(terms - 1, j - 1, -1):
+            if j == 1 and r % 2 == 1:
+                for i in range(10):
+                    coef[r, i] = node_f[first + r // 2, i]
+            else:
+                inv = 1.0 / (z[r] - z[r - j])
+                for i in range(10):
+                    coef[r, i] = (coef[r, i] - coef[r - 1, i]) * inv
+    return terms
+
+
+@kernel
+def dense_value(z, coef, terms, t, out):
+    """The Hermite interpolant (Newton form) at t."""
+    for i in range(10):
+        v = coef[terms - 1, i]
+        for r in range(terms - 2, -1, -1):
+            v = v * (t - z[r]) + coef[r, i]
+        out[i] = v
+
+
+@kernel
+def _interp_event(k, phase, t, y, f, t_new, y_new, f_new, tau, p, coeffs, kp, kd, settings, work,
+                  xs, fs, g):
+    hermite(t, y, f, t_new, y_new, f_new, t + tau, xs)
+    if k == EV_LIFT_OFF or k == EV_SLIP:
+        closed_loop(xs, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, fs)
+    else:
+        for i in range(10):
+            fs[i] = 0.0
+    return event_value(k, phase, xs, fs, p, settings, work, g)
+
+
+@kernel
+def interpolant_root(k, phase, t, y, f, t_new, y_new, f_new, g_lo, g_hi, p, coeffs, kp, kd,
+                     settings, work, xs, fs, g):
+    """Root in [0, h] of event k along the Hermite interpolant (Illinois false position).
+
+    Returns (tau, slope): the root's offset from t and dg/dt there (a secant of the last bracket).
+    """
+    h = t_new - t
+    a, b = 0.0, h
+    fa, fb = g_lo, g_hi
+    side = 0
+    tau = 0.5 * h
+    for _ in range(60):
+        if fb == fa:
+            tau = 0.5 * (a + b)
+        else:
+            tau = (a * fb - b * fa) / (fb - fa)
+        if not (a < tau < b):
+            tau = 0.5 * (a + b)
+        ft = _interp_event(k, phase, t, y, f, t_new, y_new, f_new, tau, p, coeffs, kp, kd,
+                           settings, work, xs, fs, g)
+        if ft == 0.0:
+            a = b = tau
+            break
+        if (ft > 0.0) == (fb > 0.0):
+            b, fb = tau, ft
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        else:
+            a, fa = tau, ft
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        if b - a <= 1e-10 * h:
+            break
+    slope = (fb - fa) / (b - a) if b > a else (g_hi - g_lo) / h
+    return tau, slope
+
+
+@kernel
+def refine_event(k, phase, t, y, f, h, g_lo, g_hi, tau0, slope, A, B, C, K, y_e, ytmp, f_e,
+                 p, coeffs, kp, kd, settings, work, g):
+    """The event time to full accuracy: redo the step from (t, y) with size tau, secant on tau.
+
+    ``g(tau) = g_k(RK(y, tau))`` is a smooth function of the step size, with g(0) = g_lo and
+    g(h) = g_hi of opposite signs; iterate until |g| <= 1e-12 of the bracket's scale. Leaves the
+    state at the event in y_e and its derivative in f_e. Returns (tau, evaluations).
+    """
+    torque_free = settings[S_TORQUE_FREE] != 0.0
+    gtol = 1e-12 * max(abs(g_lo), abs(g_hi))
+    lo, hi = 0.0, h
+    g_lo_b, g_hi_b = g_lo, g_hi
+    tau = tau0
+    if not (lo < tau < hi):
+        tau = 0.5 * (lo + hi)
+    prev_tau = math.nan
+    prev_g = math.nan
+    nfev = 0
+    for it in range(16):
+        rk_step(t, y, f, tau, A, B, C, K, y_e, ytmp, p, coeffs, kp, kd, torque_free, work)
+        nfev += N_STAGES
+        for i in range(10):
+            f_e[i] = K[N_STAGES, i]
+        gt = event_value(k, phase, y_e, f_e, p, settings, work, g)
+        if abs(gt) <= gtol:
+            break
+        if (gt > 0.0) == (g_hi_b > 0.0):
+            hi, g_hi_b = tau, gt
+        else:
+            lo, g_lo_b = tau, gt
+        if it == 0 or prev_g == gt:
+            new = tau - gt / slope if slope != 0.0 else 0.5 * (lo + hi)
+        else:
+            new = tau - gt * (tau - prev_tau) / (gt - prev_g)
+        if not (lo < new < hi):
+            new = (lo * g_hi_b - hi * g_lo_b) / (g_hi_b - g_lo_b)
+            if not (lo < new < hi):
+                new = 0.5 * (lo + hi)
+        if abs(new - tau) <= 4e-16 * (abs(t) + abs(tau)):
+            break
+        prev_tau, prev_g = tau, gt
+        tau = new
+    return tau, nfev
+
+
+@kernel
+def _store(n, node_t, node_x, node_f, t, x, f):
+    """Append a node, doubling the buffers when full; returns the (possibly new) buffers."""
+    if n == node_t.shape[0]:
+        cap = 2 * n
+        nt = np.empty(cap)
+        nx = np.empty((cap, 10))
+        nf = np.empty((cap, 10))
+        nt[:n] = node_t[:n]
+        nx[:n] = node_x[:n]
+        nf[:n] = node_f[:n]
+        node_t, node_x, node_f = nt, nx, nf
+    node_t[n] = t
+    for i in range(10):
+        node_x[n, i] = x[i]
+        node_f[n, i] = f[i]
+    return node_t, node_x, node_f
+
+
+@kernel
+def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5):
+    """Integrate one single-support phase from x0 at t0 until an event or t_bound.
+
+    Two phases, as ``Simulator.step``: until th3 passes the guard angle (no touchdown test), then
+    until the swing foot comes down to the ground. Every accepted step is a node (t, x, f) for
+    dense sampling; an event's time is found to full accuracy (``refine_event``) and its state is
+    the last node.
+
+    Returns
+    -------
+    outcome : int
+        The event index (EV_*), OUT_TIMEOUT or OUT_FAILED.
+    n : int
+        Number of nodes.
+    node_t, node_x, node_f : arrays
+        Nodes (only the first n rows are valid).
+    guard_node : int
+        Index of the node where the touchdown phase starts (-1 if it never did).
+    nfev : int
+        Closed-loop evaluations of the integration.
+    """
+    torque_free = settings[S_TORQUE_FREE] != 0.0
+    rtol = settings[S_RTOL]
+    atol = settings[S_ATOL]
+    work = np.empty(W_SIZE)
+    K = np.empty((N_STAGES + 1, 10))
+    y = np.empty(10)
+    f = np.empty(10)
+    y_new = np.empty(10)
+    f_new = np.empty(10)
+    ytmp = np.empty(10)
+    ftmp = np.empty(10)
+    y_e = np.empty(10)
+    f_e = np.empty(10)
+    g_old = np.empty(N_EVENTS)
+    g_new = np.empty(N_EVENTS)
+    g = np.empty(N_EVENTS)
+    cap = 256
+    node_t = np.empty(cap)
+    node_x = np.empty((cap, 10))
+    node_f = np.empty((cap, 10))
+
+    for i in range(10):
+        y[i] = x0[i]
+    t = t0
+    closed_loop(y, p, coeffs, kp, kd, torque_free, work, f)
+    nfev = 1
+    h_abs = initial_step(t, y, f, t_bound, rtol, atol, p, coeffs, kp, kd, torque_free, work, ytmp, ftmp)
+    nfev += 1
+    phase = 0
+    guard_node = -1
+    event_values(phase, y, f, p, settings, work, g_old)
+    n = 0
+    node_t, node_x, node_f = _store(n, node_t, node_x, node_f, t, y, f)
+    n += 1
+    while True:
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs < min_step:
+            h_abs = min_step
+        accepted = False
+        rejected = False
+        h = 0.0
+        t_new = t
+        while not accepted:
+            if h_abs < min_step:
+                return OUT_FAILED, n, node_t, node_x, node_f, guard_node, nfev
+            t_new = t + h_abs
+            if t_new > t_bound:
+                t_new = t_bound
+            h = t_new - t
+            h_abs = abs(h)
+            rk_step(t, y, f, h, A, B, C, K, y_new, ytmp, p, coeffs, kp, kd, torque_free, work)
+            nfev += N_STAGES
+            err = error_norm(K, h, y, y_new, rtol, atol, E3, E5)
+            if err < 1.0:
+                if err == 0.0:
+                    factor = MAX_FACTOR
+                else:
+                    factor = min(MAX_FACTOR, SAFETY * err ** ERROR_EXPONENT)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_abs *= factor
+                accepted = True
+            else:
+                shrink = SAFETY * err ** ERROR_EXPONENT
+                # a NaN error (a state where the model breaks down) shrinks the step as scipy does
+                h_abs *= shrink if shrink > MIN_FACTOR else MIN_FACTOR
+                rejected = True
+        for i in range(10):
+            f_new[i] = K[N_STAGES, i]
+        event_values(phase, y_new, f_new, p, settings, work, g_new)
+        # scipy's find_active_events, then the earliest root along the interpolant
+        first = -1
+        first_tau = math.inf
+        first_slope = 0.0
+        for k in range(N_EVENTS):
+            up = g_old[k] <= 0.0 and g_new[k] >= 0.0
+            down = g_old[k] >= 0.0 and g_new[k] <= 0.0
+            direction = EVENT_DIRECTIONS[k]
+            if (up and direction > 0.0) or (down and direction < 0.0):
+                tau, slope = interpolant_root(k, phase, t, y, f, t_new, y_new, f_new, g_old[k],
+                                              g_new[k], p, coeffs, kp, kd, settings, work, ytmp,
+                                              ftmp, g)
+                if tau < first_tau:
+                    first, first_tau, first_slope = k, tau, slope
+        if first >= 0:
+            tau, evals = refine_event(first, phase, t, y, f, h, g_old[first], g_new[first],
+                                      first_tau, first_slope, A, B, C, K, y_e, ytmp, f_e, p,
+                                      coeffs, kp, kd, settings, work, g)
+            nfev += evals
+            if t + tau == node_t[n - 1]:
+                n -= 1  # an event at the step's start instant replaces that node
+            node_t, node_x, node_f = _store(n, node_t, node_x, node_f, t + tau, y_e, f_e)
+            n += 1
+            if phase == 0 and first == EV_TOUCHDOWN:
+                # the guard: switch the touchdown test on and go on from the guard state
+                phase = 1
+                guard_node = n - 1
+                t = t + tau
+                for i in range(10):
+                    y[i] = y_e[i]
+                    f[i] = f_e[i]
+                event_values(phase, y, f, p, settings, work, g_old)
+                continue
+            return first, n, node_t, node_x, node_f, guard_node, nfev
+        node_t, node_x, node_f = _store(n, node_t, node_x, node_f, t_new, y_new, f_new)
+        n += 1
+        t = t_new
+        for i in range(10):
+            y[i] = y_new[i]
+            f[i] = f_new[i]
+        for k in range(N_EVENTS):
+            g_old[k] = g_new[k]
+        if t == t_bound:
+            return OUT_TIMEOUT, n, node_t, node_x, node_f, guard_node, nfev
+
+
+#: Columns of sample_step's rows (hybrid.TRAJECTORY_COLUMNS, with com_x and contact_x shifted).
+N_COLUMNS = 26
+
+
+@kernel
+def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_index, x_origin,
+                p, coeffs, kp, kd, settings):
+    """Per-step statistics on ``n_grid + 1`` equispaced instants, and trajectory rows.
+
+    States at the instants come from the degree-11 Hermite interpolant of the nodes (``dense_value``).
+
+    The instants and statistics are those of ``Simulator._step_statistics``: the largest output
+    error, the smallest R_y, the largest |R_x| / R_y (where R_y > 0) and the lowest swing-foot
+    height away from both ends of the step. Every ``stride``-th instant and the last one become a
+    row (``stride`` 0: none).
+
+    Returns
+    -------
+    stats : (tracking, min_ry, max_ratio, min_height)
+    rows : ndarray (m, 26)
+    """
+    torque_free = settings[S_TORQUE_FREE] != 0.0
+    mass = settings[S_MASS]
+    gravity = settings[S_GRAVITY]
+    radius = p[0]
+    work = np.empty(W_SIZE)
+    xs = np.empty(10)
+    fs = np.empty(10)
+    n_rows = 0
+    if stride > 0:
+        for j in range(n_grid + 1):
+            if j % stride == 0 or j == n_grid:
+                n_rows += 1
+    rows = np.empty((n_rows, N_COLUMNS))
+    tracking = 0.0
+    min_ry = math.inf
+    max_ratio = 0.0
+    min_height = math.inf
+    z = np.empty(2 * DENSE_NODES)
+    coef = np.empty((2 * DENSE_NODES, 10))
+    seg = 0
+    terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef)
+    step = (t_hi - t_lo) / n_grid
+    r = 0
+    for j in range(n_grid + 1):
+        ti = t_lo + j * step if j < n_grid else t_hi
+        moved = False
+        while seg < n - 2 and node_t[seg + 1] < ti:
+            seg += 1
+            moved = True
+        if moved:
+            terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef)
+        dense_value(z, coef, terms, ti, xs)
+        closed_loop(xs, p, coeffs, kp, kd, torque_free, work, fs)
+        ground_reaction(xs, fs, p, mass, gravity, work)
+        rx = work[W_R]
+        ry = work[W_R + 1]
+        for i in range(4):
+            tracking = max(tracking, abs(work[W_E + i]))
+        min_ry = min(min_ry, ry)
+        if ry > 0.0:
+            max_ratio = max(max_ratio, abs(rx) / ry)
+        foot = work[W_FOOT:W_FOOT + 2]
+        swing_foot_into(xs[:5], p, foot)  # noqa: F821
+        height = foot[1]
+        if 0 < j < n_grid:
+            min_height = min(min_height, height)
+        if stride > 0 and (j % stride == 0 or j == n_grid):
+            com = work[W_COM:W_COM + 2]
+            com_into(xs[:5], p, com)  # noqa: F821
+            row = rows[r]
+            row[0] = ti
+            row[1] = step_index
+            for i in range(10):
+                row[2 + i] = xs[i]
+            for i in range(4):
+                row[12 + i] = work[W_TAU + i]
+            row[16] = com[0] + x_origin
+            row[17] = com[1]
+            row[18] = -radius * xs[4] + x_origin
+            row[19] = rx
+            row[20] = ry
+            row[21] = height
+            for i in range(4):
+                row[22 + i] = work[W_E + i]
+            r += 1
+    return (tracking, min_ry, max_ratio, min_height), rows
+
+
+@kernel
+def interpolate(node_t, node_x, node_f, n, ts):
+    """States at the (sorted) times ts from the nodes, (len(ts), 10)."""
+    out = np.empty((ts.shape[0], 10))
+    z = np.empty(2 * DENSE_NODES)
+    coef = np.empty((2 * DENSE_NODES, 10))
+    seg = 0
+    terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef)
+    for j in range(ts.shape[0]):
+        moved = False
+        while seg < n - 2 and node_t[seg + 1] < ts[j]:
+            seg += 1
+            moved = True
+        if moved:
+            terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef)
+        dense_value(z, coef, terms, ts[j], out[j])
+    return out
+
+
+@kernel
+def closed_loop_outputs(x, p, coeffs, kp, kd, settings):
+    """(torques, q'', (R_x, R_y)) at one state, for Python callers."""
+    work = np.empty(W_SIZE)
+    f = np.empty(10)
+    closed_loop(x, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, f)
+    ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+    return work[W_TAU:W_TAU + 4].copy(), f[5:].copy(), work[W_R:W_R + 2].copy()
+
+
+@kernel
+def repeat_closed_loop(x, p, coeffs, kp, kd, settings, repeats):
+    """Evaluate the closed loop ``repeats`` times at slightly different states (for timing)."""
+    work = np.empty(W_SIZE)
+    f = np.empty(10)
+    xs = x.copy()
+    total = 0.0
+    torque_free = settings[S_TORQUE_FREE] != 0.0
+    for r in range(repeats):
+        xs[9] = x[9] * (1.0 + 1e-9 * r)
+        closed_loop(xs, p, coeffs, kp, kd, torque_free, work, f)
+        total += f[9]
+    return total

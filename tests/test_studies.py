@@ -1,12 +1,12 @@
 """The paper's studies (MODEL.md §6) at the level of one point: calibration, basin, energy, CoM."""
 
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.studies import basin, calibration, com, energy, profile
+from arcstudy.sweep.options import (BasinOptions, CalibrationOptions, ComOptions, EnergyOptions,
+                                    ProfileOptions)
 
 XI_TABLE2 = 16.27
 #: Paper Table 2: torso angle at impact [rad] giving xi_c = 16.27 for each foot radius [m].
@@ -15,7 +15,7 @@ TABLE2 = {0.0: -0.060, 0.1: -0.051, 0.2: -0.043, 0.3: -0.034, 0.4: -0.026, 0.5: 
 
 
 def calibrate(radius, search=(-0.3, 0.3)):
-    opts = SimpleNamespace(xi_c=XI_TABLE2, search=search)
+    opts = CalibrationOptions(xi_c=XI_TABLE2, search=search)
     return calibration.run_point(RobotParams(radius=radius), GaitParams(), opts)["calibration"][0]
 
 
@@ -43,7 +43,7 @@ def test_calibration_failure_is_a_named_result():
     assert row["status"] == "calibration_failed" and "no torso angle" in row["reason"]
 
 
-BASIN_OPTS = SimpleNamespace(calibrate_xi=XI_TABLE2, grid=25, max_steps=300, check=True, check_margin=0.02)
+BASIN_OPTS = BasinOptions(calibrate_xi=XI_TABLE2, grid=25, max_steps=300, check=True, check_margin=0.02)
 
 
 @pytest.mark.parametrize("radius", [0.0, 0.5])
@@ -65,10 +65,10 @@ def test_basin_edges_hold_in_the_full_simulation(radius):
 
 def test_paper_trends_energy_falls_and_basin_widens_with_radius():
     radii = [0.0, 0.25, 0.5, 0.7, 0.75]
-    opts = SimpleNamespace(calibrate_xi=XI_TABLE2, points=2001)
+    opts = EnergyOptions(calibrate_xi=XI_TABLE2, points=2001)
     work = [energy.run_point(RobotParams(radius=r), GaitParams(), opts)["energy"][0]["work_abs"] for r in radii]
     assert np.all(np.diff(work) < 0), work
-    b_opts = SimpleNamespace(**{**vars(BASIN_OPTS), "check": False})
+    b_opts = BASIN_OPTS.model_copy(update={"check": False})
     width = []
     for r in radii[:-1]:
         e = basin.run_point(RobotParams(radius=r), GaitParams(), b_opts)["basin"][0]
@@ -77,14 +77,15 @@ def test_paper_trends_energy_falls_and_basin_widens_with_radius():
 
 
 def test_com_and_profile_studies():
-    opts = SimpleNamespace(calibrate_xi=XI_TABLE2, xi=XI_TABLE2, points=41)
+    opts = ComOptions(calibrate_xi=XI_TABLE2, xi=XI_TABLE2, points=41)
     for r in (0.0, 0.5, 0.8):
         out = com.run_point(RobotParams(radius=r), GaitParams(), opts)
         row = out["com"][0]
         assert row["vy_pre"] < 0  # the paper's Fig 6: pre-impact CoM velocity always downward
         assert row["vx_pre"] > 0 and row["vx_post"] > 0
         assert len(out["com_path"]) == 41
-    prof = profile.run_point(RobotParams(radius=0.5), GaitParams(), opts)["profile"]
+    prof = profile.run_point(RobotParams(radius=0.5), GaitParams(),
+                             ProfileOptions(calibrate_xi=XI_TABLE2, points=41))["profile"]
     xi = np.array([p["xi"] for p in prof])
     assert xi[-1] == pytest.approx(XI_TABLE2, rel=1e-6)  # the cycle ends at xi_c
     assert np.all(xi > 0)

@@ -299,6 +299,16 @@ def _stack(samples):
     return {c: arr[:, i] for i, c in enumerate(TRAJECTORY_COLUMNS)}
 
 
+def simulator_class(engine: str = "fast"):
+    """``Simulator`` (scipy reference) or ``FastSimulator`` (numba), by name."""
+    if engine == "reference":
+        return Simulator
+    if engine == "fast":
+        from .fast import FastSimulator  # imports numba: only when asked for
+        return FastSimulator
+    raise ValueError(f"unknown simulation engine {engine!r}; expected 'fast' or 'reference'")
+
+
 def cycle_start_state(biped: Biped, path: ReferencePath, xi_pre: float,
                       xi_scale: float = 1.0, h_error=None, dh_error=None):
     """A state just after impact on (or near) the path.

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..analysis.cycle import path_profile, upper_edge
 from ..model.params import GaitParams, RobotParams
-from ..sim.hybrid import Simulator, cycle_start_state
+from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import PointFailure, base_row, failure_rows, prepare
 
 SOLVER_SETTINGS = {"upper_edge": "min over 401 th3 points of the affine ground-reaction bound"}
@@ -53,7 +53,8 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     checks = []
     if options.check:
         # just above the lower edge the robot creeps over the crest: give the step time to finish
-        sim = Simulator(g.biped, g.path, sample_rate=0.0, friction=g.gait.friction, max_step_time=120.0)
+        sim = simulator_class(options.engine)(
+            g.biped, g.path, sample_rate=0.0, friction=g.gait.friction, max_step_time=120.0)
         margin = options.check_margin
         edges = [("lower", pm.xi_min)] + ([("upper", xi_max)] if math.isfinite(xi_max) else [])
         for edge, value in edges:

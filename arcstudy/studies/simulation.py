@@ -9,10 +9,13 @@ import numpy as np
 
 from ..control.tracking import Gains
 from ..model.params import GaitParams, RobotParams
-from ..sim.hybrid import DEFAULT_ATOL, DEFAULT_RTOL, Simulator, cycle_start_state
+from ..sim.hybrid import DEFAULT_ATOL, DEFAULT_RTOL, cycle_start_state, simulator_class
 from .common import PointFailure, base_row, failure_rows, prepare
 
-SOLVER_SETTINGS = {"integrator": "scipy solve_ivp DOP853", "rtol": DEFAULT_RTOL, "atol": DEFAULT_ATOL}
+SOLVER_SETTINGS = {"integrator": "DOP853: numba-compiled with scipy's tableau and step control (engine "
+                                 "'fast', default) or scipy solve_ivp (engine 'reference')",
+                   "events": "terminal, direction-aware; refined to |g| <= 1e-12 of its scale",
+                   "default_rtol": DEFAULT_RTOL, "default_atol": DEFAULT_ATOL}
 
 
 def gains_from(options) -> Gains:
@@ -40,7 +43,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     except PointFailure as f:
         return failure_rows("simulation", robot, gait, f)
     pm, base = g.map, base_row(g)
-    sim = Simulator(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
+    sim = simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
                     rtol=options.rtol, atol=options.atol, sample_rate=options.sample_rate,
                     max_step_time=options.max_step_time)
     q0, dq0 = cycle_start_state(g.biped, g.path, xi0, h_error=options.h_error, dh_error=options.dh_error)
@@ -48,7 +51,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     rows, previous = [], None
     for rec in result.steps:
         xi_map = float(pm.step(previous)) if previous is not None else float(pm.zd.xi(g.path.th3_f, rec.xi_start))
-        rows.append({**base, "step": rec.step, "t_start": rec.t_start, "duration": rec.duration,
+        rows.append({**base, "engine": options.engine, "step": rec.step, "t_start": rec.t_start, "duration": rec.duration,
                      "xi_start": rec.xi_start, "xi_sim": rec.xi_pre, "xi_map": xi_map, "xi_c": pm.xi_c,
                      "delta2": pm.delta2, "th3_pre": rec.th3_pre, "dth3_pre": rec.dth3_pre,
                      "tracking_error": rec.tracking_error, "min_normal_force": rec.min_normal_force,

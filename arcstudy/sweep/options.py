@@ -6,7 +6,7 @@ Each model is strict (``extra="forbid"``), every field typed, ranged and describ
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict
 
@@ -15,6 +15,11 @@ Count = Annotated[int, Strict()]
 
 #: The paper's common cyclic xi for Table 2 and Figs 8-12 [(kg m^2/s)^2].
 PAPER_XI_C = 16.27
+
+
+Engine = Literal["fast", "reference"]
+ENGINE_HELP = ("simulator: 'fast' (numba-compiled DOP853, events refined on the step size) or "
+               "'reference' (scipy solve_ivp DOP853); they agree to ~1e-12 [-]")
 
 
 class _Options(BaseModel):
@@ -61,9 +66,11 @@ class BasinOptions(_Calibrated):
     max_steps: Count = Field(300, ge=1, le=100000, description="map iterations per initial xi [-]")
     check: bool = Field(True, description="re-check both sides of each edge with the full simulation")
     check_margin: Real = Field(0.02, gt=0, lt=0.5, description="relative distance from an edge of the checked points [-]")
+    engine: Engine = Field("fast", description=ENGINE_HELP)
 
 
 class _Simulated(_Calibrated):
+    engine: Engine = Field("fast", description=ENGINE_HELP)
     omega: Real = Field(50.0, gt=0, description="critically damped PD bandwidth: Kp = omega^2, Kd = 2 omega [rad/s]")
     kp: tuple[Real, Real, Real, Real] | None = Field(None, description="Kp for (h1, h2, l1, l2), overrides omega [s^-2]")
     kd: tuple[Real, Real, Real, Real] | None = Field(None, description="Kd for (h1, h2, l1, l2), overrides omega [s^-1]")

@@ -194,9 +194,11 @@ def _batches(points: Sequence[Point], size: int) -> list[list[Point]]:
 
 
 def _auto_batch_size(missing: int, workers: int) -> int:
-    # ~8 tasks per worker balances the load; at most 16 points per task keeps the work an
-    # interruption loses small (16 x 50 ms).
-    return max(1, min(16, math.ceil(missing / (workers * 8))))
+    # ~8 tasks per worker balances the load. At most 256 points per task: a stability point takes
+    # ~0.5 ms, so smaller tasks spend their time on dispatch and on committing part files (16 per
+    # task gave a 2-worker efficiency of 0.75-0.78); what an interruption loses stays small
+    # (256 x 0.5 ms), and slow studies have few points, hence small tasks anyway.
+    return max(1, min(256, math.ceil(missing / (workers * 8))))
 
 
 def _check_output(store: PartStore, manifest_path: Path, digest: str, force: bool) -> None:

@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from arcstudy.sweep.store import write_json
+
 XI_CYCLE = 16.27  # the paper's common xi_c (Table 2), the cyclic gait of the benchmarks
 RADIUS = 0.5
 
@@ -250,15 +252,6 @@ def check_targets(report: dict) -> dict:
     return met
 
 
-def write_json_atomic(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2, sort_keys=False, default=float)
-        fh.write("\n")
-    os.replace(tmp, path)
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m arcstudy.bench", description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", default="reports/bench.json", help="where to write the JSON")
@@ -276,7 +269,7 @@ def main(argv=None) -> int:
     report["targets"] = {k: f"{op} {bound:g}" for k, (op, bound) in TARGETS.items()}
     report["targets_met"] = check_targets(report)
     report["bench_wall_s"] = round(time.perf_counter() - started, 1)
-    write_json_atomic(Path(args.output), report)
+    write_json(Path(args.output), report)
     for key in ("real_time_factor", "rhs_us", "stability_point_ms", "map_speedup_vs_simulation",
                 "parallel_efficiency_2_workers", "derivation_cold_s", "import_warm_s",
                 "jit_compile_s", "jit_load_warm_s", "sweep_points_per_s", "grid_4x_time_ratio",

@@ -128,40 +128,6 @@ def test_torque_free_fast_simulator_conserves_energy(gaits):
     np.testing.assert_allclose(piece.sol(piece.t[-1]), x_end, rtol=0, atol=1e-14)
 
 
-def start(g, xi):
-    return cycle_start_state(g.biped, g.path, xi)
-
-
-@pytest.mark.parametrize("case, expected", [
-    ("too_slow", "rocked_back"),
-    ("too_fast", "lift_off"),
-    ("low_friction", "slip"),
-    ("impact_friction", "impact_inadmissible"),
-    ("swing_leg_long", "swing_foot_below_ground"),
-    ("short_budget", "step_timeout"),
-])
-def test_each_failure_is_named_by_the_fast_simulator(gaits, case, expected):
-    """The cases of tests/test_simulation.py::test_each_failure_is_named, same statuses."""
-    g = gaits(0.5)
-    kwargs, (q0, dq0) = {}, start(g, g.map.xi_c)
-    if case == "too_slow":
-        q0, dq0 = start(g, 0.9 * g.map.xi_min)
-    elif case == "too_fast":
-        q0, dq0 = start(g, 20.0 * g.map.xi_c)
-    elif case == "low_friction":
-        kwargs["friction"] = 0.01
-    elif case == "impact_friction":
-        kwargs["friction"] = 0.5  # the stance foot needs ~0.06, the landing impact ~0.9
-    elif case == "swing_leg_long":
-        q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c, h_error=[0, 0, 0, 0.01])
-    elif case == "short_budget":
-        kwargs["max_step_time"] = 0.05
-    res = FastSimulator(g.biped, g.path, sample_rate=0.0, **kwargs).run(q0, dq0, 3, record=False)
-    assert res.status == expected, (res.status, res.reason)
-    assert res.reason
-    assert res.steps and res.steps[-1].status == expected
-    if expected != "impact_inadmissible":
-        assert math.isnan(res.steps[-1].xi_pre)
 
 
 def test_fast_rhs_is_the_reference_closed_loop(gaits):
@@ -180,7 +146,7 @@ def test_compiled_kernels_are_cached_beside_the_generated_model(gaits):
     """numba's cache index files sit in the cache directory's __pycache__, one per kernel."""
     g = gaits(0.5)
     sim = FastSimulator(g.biped, g.path, sample_rate=0.0)
-    sim.run(*start(g, g.map.xi_c), 1, record=False)
+    sim.run(*cycle_start_state(g.biped, g.path, g.map.xi_c), 1, record=False)
     module = Path(sim.kernel_info["path"])
     index = {p.name.split(".")[1].split("-")[0] for p in (module.parent / "__pycache__").glob(module.stem + ".*.nbi")}
     assert {"integrate_step", "sample_step", "closed_loop", "mass_matrix", "bias"} <= index

@@ -7,7 +7,7 @@ import pytest
 
 from arcstudy.analysis.cycle import cycle_energy
 from arcstudy.analysis.floquet import floquet_multipliers
-from arcstudy.sim.hybrid import Simulator, cycle_start_state
+from arcstudy.sim.hybrid import Simulator, cycle_start_state, simulator_class
 from arcstudy.studies.common import prepare
 from arcstudy.model.params import GaitParams, RobotParams
 
@@ -70,6 +70,7 @@ def start(g, xi):
     return cycle_start_state(g.biped, g.path, xi)
 
 
+@pytest.mark.parametrize("engine", ["reference", "fast"])
 @pytest.mark.parametrize("case, expected", [
     ("too_slow", "rocked_back"),
     ("too_fast", "lift_off"),
@@ -78,8 +79,9 @@ def start(g, xi):
     ("swing_leg_long", "swing_foot_below_ground"),
     ("short_budget", "step_timeout"),
 ])
-def test_each_failure_is_named(case, expected):
-    """Each reason, from a case built to trigger it; a failure is a result, never an exception."""
+def test_each_failure_is_named(case, expected, engine):
+    """Each reason, from a case built to trigger it, with both engines; a failure is a result,
+    never an exception."""
     g = calibrated(0.5)
     kwargs, q0, dq0 = {}, *start(g, g.map.xi_c)
     if case == "too_slow":
@@ -94,11 +96,13 @@ def test_each_failure_is_named(case, expected):
         q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c, h_error=[0, 0, 0, 0.01])
     elif case == "short_budget":
         kwargs["max_step_time"] = 0.05
-    sim = Simulator(g.biped, g.path, sample_rate=0.0, **kwargs)
+    sim = simulator_class(engine)(g.biped, g.path, sample_rate=0.0, **kwargs)
     res = sim.run(q0, dq0, 3, record=False)
     assert res.status == expected, (res.status, res.reason)
     assert res.reason
     assert res.steps and res.steps[-1].status == expected
+    if expected != "impact_inadmissible":
+        assert math.isnan(res.steps[-1].xi_pre)  # the step never reached its impact
 
 
 def test_energy_along_the_path_matches_simulated_power_and_impact_loss():

@@ -221,7 +221,7 @@ def test_provenance_in_parquet_and_manifest(tmp_path, fake_studies):
     assert PROVENANCE_KEYS <= set(stored)
     assert stored["config_hash"] == config_hash(config)
     assert stored["config"]["sweep"] == {"radius": RADII, "step_angle": [0.12, 0.24]}
-    assert stored["config"]["gait"]["friction"] == math.inf
+    assert stored["config"]["gait"]["friction"] is None  # no limit; strict JSON, no Infinity
     assert stored["solver"] == {"nodes": 7}
     assert {"python", "numpy", "scipy", "sympy", "pandas", "pyarrow"} <= set(stored["versions"])
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True, text=True).stdout.strip()

@@ -15,6 +15,9 @@ Example
 
 from __future__ import annotations
 
+import types
+import typing
+
 import difflib
 import hashlib
 import itertools
@@ -155,14 +158,18 @@ class GaitConfig(_Section):
     torso_mid_ratio: Real = Field(
         _GAIT.torso_mid_ratio, description="torso angle at th3 = 0 over torso angle at impact [-]",
     )
-    friction: Annotated[float, Strict()] = Field(
-        _GAIT.friction, gt=0,
-        description="Coulomb friction coefficient at the feet [-]; .inf (default) = no slip, the need is reported",
+    friction: Real | None = Field(
+        None, gt=0,
+        description="Coulomb friction coefficient at the feet [-]; null (default) = no limit, the paper's "
+                    "no-slip assumption: the friction each gait needs is reported instead",
     )
 
     def to_params(self) -> GaitParams:
-        """The physics' parameter object."""
-        return GaitParams(**self.model_dump())
+        """The physics' parameter object (``friction: null`` is an infinite coefficient)."""
+        values = self.model_dump()
+        if values["friction"] is None:
+            values["friction"] = math.inf
+        return GaitParams(**values)
 
 
 class RunConfig(_Section):
@@ -232,6 +239,12 @@ class Point:
 # --- sweep keys -----------------------------------------------------------------------------------
 
 def _is_real(annotation: Any) -> bool:
+    """A float field, or an optional one (``friction: float | None``)."""
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(annotation) if a is not type(None)]
+        return len(args) == 1 and _is_real(args[0])
+    if typing.get_origin(annotation) is typing.Annotated:
+        return typing.get_args(annotation)[0] is float
     return annotation is float
 
 
@@ -605,7 +618,7 @@ def _lists(data: dict) -> dict:
 
 
 def canonical_json(data: Any) -> str:
-    """Sorted keys, no whitespace, floats by ``repr`` (exact); ``friction: .inf`` is ``Infinity``."""
+    """Sorted keys, no whitespace, floats by ``repr`` (exact)."""
     return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
 
 

@@ -15,7 +15,7 @@ gait:
   stance_extension: 0.01       # [m]
   swing_retraction: 0.02       # [m]
   torso_mid_ratio: 1.1         # [-]
-  friction: .inf               # Coulomb coefficient [-]; .inf = no slip (the need is reported)
+  friction: null               # Coulomb coefficient [-]; null = no limit (the need is reported)
 run:
   workers: 2                   # --workers overrides
 sweep:

@@ -1232,7 +1232,7 @@ def fig12_energy(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figur
     ax.set_ylabel("work per step [J]")
     ax_cot.set_ylabel("cost of transport [-]", color="#b3470c")
     ax_cot.tick_params(axis="y", colors="#b3470c")
-    fig.legend(handles=handles, loc="outside upper center", ncol=len(handles))
+    fig.legend(handles=handles, loc="outside upper center", ncol=2)  # four entries do not fit a 7-inch row
     return fig
 
 

@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from arcstudy.analysis.floquet import floquet_multipliers
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.fast import FastSimulator
 from arcstudy.sim.hybrid import TRAJECTORY_COLUMNS, Simulator, cycle_start_state
@@ -96,21 +95,6 @@ def test_fast_simulation_follows_the_analytic_map(gaits, radius, perturbed):
         assert xi[0] == pytest.approx(g.map.zd.xi(g.path.th3_f, res.steps[0].xi_start), rel=1e-6)
     deviation = np.abs(xi - g.map.xi_c)
     assert deviation[-1] == pytest.approx(deviation[1] * g.map.delta2 ** 18, rel=1e-3)
-
-
-def test_fast_zero_dynamics_floquet_multiplier_is_delta2(gaits):
-    """Central differences (eps = 1e-6) of the fast step map: the zero-dynamics multiplier equals
-    the analytic delta2 to 1e-6 (measured ~3e-9); the others vanish (measured ~3e-8)."""
-    g = gaits(0.5)
-    sim = FastSimulator(g.biped, g.path, sample_rate=0.0, rtol=1e-12, atol=1e-12, ground_tolerance=1e-4)
-    x_star = np.concatenate(cycle_start_state(g.biped, g.path, g.map.xi_c))
-    fr = floquet_multipliers(sim, x_star, g.map.delta2)
-    assert fr.fixed_point_residual < 1e-11
-    zd = fr.multipliers[fr.zero_dynamics_index]
-    assert abs(zd.imag) < 1e-9
-    assert abs(zd - g.map.delta2) < 1e-6
-    others = np.delete(np.abs(fr.multipliers), fr.zero_dynamics_index)
-    assert others.max() < 1e-5
 
 
 def test_torque_free_fast_simulator_conserves_energy(gaits):

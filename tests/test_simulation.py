@@ -38,16 +38,24 @@ def test_simulation_follows_the_analytic_map_from_a_perturbed_start(radius):
     assert deviation[-1] <= deviation[1] * g.map.delta2 ** 18 * 1.01
 
 
-def test_zero_dynamics_floquet_multiplier_is_delta2_and_the_others_vanish():
+@pytest.mark.parametrize("engine, residual, agreement, others_bound", [
+    ("reference", 1e-9, 1e-3, 1e-3),  # the issue's 1e-3
+    ("fast", 1e-11, 1e-6, 1e-5),      # events refined to round-off: measured ~3e-9 and ~3e-8
+])
+def test_zero_dynamics_floquet_multiplier_is_delta2_and_the_others_vanish(engine, residual, agreement,
+                                                                          others_bound):
+    """Central differences (eps = 1e-6) of the full-order step map at the cycle, R = 0.5."""
     g = calibrated(0.5)
-    sim = Simulator(g.biped, g.path, sample_rate=0.0, rtol=1e-12, atol=1e-12, ground_tolerance=1e-4)
+    sim = simulator_class(engine)(g.biped, g.path, sample_rate=0.0, rtol=1e-12, atol=1e-12,
+                                  ground_tolerance=1e-4)
     x_star = np.concatenate(cycle_start_state(g.biped, g.path, g.map.xi_c))
     fr = floquet_multipliers(sim, x_star, g.map.delta2)
-    assert fr.fixed_point_residual < 1e-9
+    assert fr.fixed_point_residual < residual
     zd = fr.multipliers[fr.zero_dynamics_index]
-    assert abs(zd - g.map.delta2) < 1e-3
+    assert abs(zd.imag) < 1e-9
+    assert abs(zd - g.map.delta2) < agreement
     others = np.delete(np.abs(fr.multipliers), fr.zero_dynamics_index)
-    assert others.max() < 1e-3  # measured ~1e-8 with the default gains
+    assert others.max() < others_bound  # measured ~1e-8 with the default gains
 
 
 def test_torque_free_simulator_conserves_energy():

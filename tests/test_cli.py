@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -63,7 +62,7 @@ def test_sweep_exit_status_and_summary(runner, tmp_path, fake_studies):
 
     ok = runner.invoke(main, ["sweep", str(clean), "--out", str(out), "--quiet"])
     assert ok.exit_code == 0, ok.output
-    assert ok.stdout.startswith(f"clean: 3 points, 0 failed, ")
+    assert ok.stdout.startswith("clean: 3 points, 0 failed, ")
     assert ok.stdout.rstrip().endswith(str(out / "clean" / "clean.parquet"))
 
     some_failed = runner.invoke(main, ["sweep", str(clean), str(failing), "--out", str(out), "-q"])

@@ -5,7 +5,6 @@ The first test of a fresh cache directory compiles the kernels (about 20 s); num
 serves every later process.
 """
 
-import math
 from pathlib import Path
 
 import numpy as np

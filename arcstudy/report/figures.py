@@ -460,7 +460,7 @@ def stability_overview_finding(tables: Mapping[str, pd.DataFrame], manifest: Map
             clauses.append(f"at {name} = {_crossing_text(where, unit or '')}{group}")
         else:
             clauses.append(f"nowhere{group}")
-    sentences = [f"δ² crosses 1 " + "; ".join(clauses) + "."]
+    sentences = ["δ² crosses 1 " + "; ".join(clauses) + "."]
     if (case := find_column(table, "case")) is not None:
         sentences.append(f"Cases over the valid points: {describe_counts(case_counts(valid[case]))}.")
     if second and len(np.unique(valid[second].astype(float).round(9))) > MAX_LINES:

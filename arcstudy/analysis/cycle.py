@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import chebyshev as C
 
-from ..control.reference import ReferencePath
+from ..control.reference import ReferencePath, state_on_path
 from ..model.biped import Biped
-from .poincare import PoincareMap, path_quantities
+from .poincare import DEFAULT_NODES, PoincareMap, path_quantities, spectral_operators
 
 
 @dataclass
@@ -46,14 +46,12 @@ def path_profile(biped: Biped, path: ReferencePath, pm: PoincareMap, points: int
     """Sample the path's functions; CoM and I_sigma derivatives by Chebyshev differentiation."""
     th3 = np.linspace(path.th3_i, path.th3_f, points)
     pq = path_quantities(biped, path, th3)
-    domain = [path.th3_f, path.th3_i]
-    nodes = 48
-    x = C.chebpts1(nodes)
-    th_n = 0.5 * (path.th3_i + path.th3_f) + 0.5 * (path.th3_i - path.th3_f) * x
+    ops = spectral_operators(DEFAULT_NODES, 2)
+    th_n = 0.5 * (path.th3_i + path.th3_f) + 0.5 * (path.th3_i - path.th3_f) * ops["x"]
     pn = path_quantities(biped, path, th_n)
 
     def series(name):
-        return C.Chebyshev(C.chebfit(x, pn[name], nodes - 1), domain=domain)
+        return C.Chebyshev(ops["to_coeffs"] @ pn[name], domain=[path.th3_f, path.th3_i])
 
     xs, ys, Is = series("x_G"), series("y_G"), series("I_sigma")
     zd = pm.zd
@@ -153,9 +151,6 @@ def cycle_energy(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: flo
 
 def impact_com_velocities(biped: Biped, path: ReferencePath, xi_pre: float):
     """CoM velocity just before and just after the impact for pre-impact ``xi_pre`` [m/s]."""
-    q_f = path.q(path.th3_f)
-    c_f = path.dq_dth3(path.th3_f)
-    I_f = float(biped.momentum_row(q_f) @ c_f)
-    dq_f = c_f * (-np.sqrt(2.0 * xi_pre) / I_f)
+    q_f, dq_f = state_on_path(biped, path, path.th3_f, xi_pre)
     imp = biped.impact(q_f, dq_f)
     return biped.com_velocity(q_f, dq_f), biped.com_velocity(imp.q, imp.dq)

@@ -142,3 +142,15 @@ def design_reference(biped: Biped, gait: GaitParams) -> ReferencePath:
     coeffs = np.linalg.solve(lhs, rhs).T
     conditions = {"h_f": h_f, "s_f": s_f, "h_m": h_m, "h_i": h_i, "s_i": s_i}
     return ReferencePath(coeffs, th3_i, th3_f, delta_th3, impact, s_f, s_i, conditions)
+
+
+def path_inertia(biped: Biped, path: ReferencePath, th3: float) -> float:
+    """I_sigma(th3) = S(q) dq/dth3 on the path: sigma = I_sigma th3' about the contact point [kg m^2]."""
+    return float(biped.momentum_row(path.q(th3)) @ path.dq_dth3(th3))
+
+
+def state_on_path(biped: Biped, path: ReferencePath, th3: float, xi: float):
+    """(q, q') on the path at ``th3``, moving forward (th3' < 0) with ``xi = sigma^2 / 2``
+    [(kg m^2/s)^2]."""
+    w = -np.sqrt(2.0 * xi) / path_inertia(biped, path, th3)
+    return path.q(th3), path.dq_dth3(th3) * w

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..control.reference import Q_H, Q_TH3, ReferencePath, configuration
+from ..control.reference import Q_H, Q_TH3, ReferencePath, configuration, path_inertia
 from ..control.tracking import Gains, TrackingController
 from ..model.biped import B, Biped
 
@@ -323,11 +323,8 @@ def cycle_start_state(biped: Biped, path: ReferencePath, xi_pre: float,
         Added to the outputs [rad, rad, m, m] and their rates, an off-path perturbation.
     """
     th3 = path.th3_i
-    q_on = path.q(th3)
-    c = path.dq_dth3(th3)
-    I_sigma = float(biped.momentum_row(q_on) @ c)
-    I_f = float(biped.momentum_row(path.q(path.th3_f)) @ path.dq_dth3(path.th3_f))
-    delta_sigma = I_sigma * path.delta_th3 / I_f
+    I_sigma = path_inertia(biped, path, th3)
+    delta_sigma = I_sigma * path.delta_th3 / path_inertia(biped, path, path.th3_f)
     xi_start = xi_scale * delta_sigma ** 2 * xi_pre
     w = -math.sqrt(2.0 * xi_start) / I_sigma
     h = path.h(th3) + (np.zeros(4) if h_error is None else np.asarray(h_error, float))

@@ -1,0 +1,221 @@
+"""One declaration of every parameter and every table column; the other views are derived from it.
+
+This module sits below every layer (it imports nothing of arcstudy, and pyarrow only when a schema
+is asked for), so the model can declare its parameters here and the studies their tables, while the
+sweep layer derives the pydantic config sections, the sweepable keys and ``docs/config.md``, the
+store derives the explicit pyarrow schema of each table (units in the field metadata), and the
+report derives its axis labels and column descriptions.
+
+Example
+-------
+>>> STABILITY = Table("stability", "Analytic Poincaré map per point", (
+...     Column("delta2", "float64", "-", "slope of the Poincaré map, delta_ss^2 delta_sigma^2"),
+...     Column("case", "string", "-", "stable | neutral | unstable | no_cycle"),
+... ))
+>>> STABILITY.column("delta2").label
+'delta2 [-]'
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+#: The dtypes a column may have, as pyarrow / pandas name them.
+DTYPES = ("float64", "int64", "bool", "string")
+
+
+class RowSchemaError(ValueError):
+    """A study row that breaks its table's declaration (unknown column, wrong type, no status)."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One physical or design parameter: its config key, attribute, unit, bounds and default.
+
+    Parameters
+    ----------
+    key : str
+        Dotted key inside its config section (``"torso.mass"``, ``"step_angle"``).
+    attr : str
+        Attribute of the parameter object the physics reads (``RobotParams.torso_mass``).
+    unit : str
+        SI unit, as shown in brackets (``"kg m^2"``, ``"rad"``, ``"-"``).
+    default : float or tuple or None
+        Default value.
+    description : str
+        One line, without the unit.
+    gt, ge, lt, le : float, optional
+        Bounds (exclusive, inclusive).
+    sweepable : bool
+        Whether a sweep may name it (scalars only).
+    nullable : bool
+        Whether ``null`` is a valid value (for example ``friction: null`` = no limit).
+    """
+
+    key: str
+    attr: str
+    unit: str
+    default: Any
+    description: str
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    sweepable: bool = True
+    nullable: bool = False
+
+    @property
+    def label(self) -> str:
+        """``"torso mass [kg]"``-style axis label (the key when the description is long)."""
+        return f"{self.key} [{self.unit}]"
+
+    def bounds(self) -> dict[str, float]:
+        """The bounds that are set, as pydantic ``Field`` keyword arguments."""
+        return {name: value for name in ("gt", "ge", "lt", "le")
+                if (value := getattr(self, name)) is not None}
+
+    def check(self, value: float) -> str | None:
+        """Why ``value`` is out of bounds, or None."""
+        for name, ok, symbol in (("gt", value.__gt__, ">"), ("ge", value.__ge__, ">="),
+                                 ("lt", value.__lt__, "<"), ("le", value.__le__, "<=")):
+            bound = getattr(self, name)
+            if bound is not None and not ok(bound):
+                return f"{self.key} must be {symbol} {bound:g} [{self.unit}], got {value!r}"
+        return None
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a table: name, dtype, unit and what it holds.
+
+    Parameters
+    ----------
+    name : str
+        Column name in the parquet file.
+    dtype : {"float64", "int64", "bool", "string"}
+    unit : str
+        SI unit (``"-"`` for dimensionless or categorical).
+    description : str
+        One line, without the unit.
+    """
+
+    name: str
+    dtype: str
+    unit: str = "-"
+    description: str = ""
+
+    def __post_init__(self):
+        if self.dtype not in DTYPES:
+            raise ValueError(f"column {self.name!r}: dtype {self.dtype!r} is not one of {DTYPES}")
+
+    @property
+    def label(self) -> str:
+        """Axis label: ``"xi_c [(kg m^2/s)^2]"``."""
+        return f"{self.name} [{self.unit}]"
+
+    def arrow_field(self):
+        """The pyarrow field, with ``unit`` and ``description`` in its metadata."""
+        import pyarrow as pa
+
+        types = {"float64": pa.float64(), "int64": pa.int64(), "bool": pa.bool_(), "string": pa.string()}
+        return pa.field(self.name, types[self.dtype], nullable=True,
+                        metadata={b"unit": self.unit.encode(), b"description": self.description.encode()})
+
+    def coerce(self, value: Any) -> Any:
+        """``value`` as this column's Python type; RowSchemaError when it is not one."""
+        if value is None:
+            return None
+        item = getattr(value, "item", None)
+        if item is not None and getattr(value, "ndim", 1) == 0:
+            value = item()
+        if self.dtype == "float64" and isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+        if self.dtype == "int64" and isinstance(value, int) and not isinstance(value, bool):
+            return int(value)
+        if self.dtype == "int64" and isinstance(value, float) and value.is_integer():
+            return int(value)
+        if self.dtype == "bool" and isinstance(value, bool):
+            return value
+        if self.dtype == "string" and isinstance(value, str):
+            return value
+        raise RowSchemaError(f"column {self.name!r} is {self.dtype}, got {type(value).__name__} {value!r}")
+
+
+#: Every table ends with these two: ``status`` is "ok" or the named outcome, ``error`` the
+#: traceback's last line when ``status`` is "error".
+STATUS = Column("status", "string", "-", "ok, a named physical outcome (rocked_back, lift_off, ...), or error")
+ERROR = Column("error", "string", "-", "for status 'error': the exception, Type: message")
+POINT = Column("point", "int64", "-", "index of the sweep point (the Cartesian product, last key fastest)")
+
+
+@dataclass(frozen=True)
+class Table:
+    """One table a study writes: its name and its columns (``point``, the sweep coordinates, then
+    these, then ``status`` and ``error``).
+
+    Parameters
+    ----------
+    name : str
+        Stem of the parquet file (``OUT/<sweep>/<name>.parquet``).
+    description : str
+        What one row is.
+    columns : tuple of Column
+        The study's columns, in order (without point, coordinates, status, error).
+    """
+
+    name: str
+    description: str
+    columns: tuple[Column, ...] = field(default_factory=tuple)
+
+    def __post_init__(self):
+        names = [c.name for c in self.columns]
+        duplicated = {n for n in names if names.count(n) > 1}
+        if duplicated:
+            raise ValueError(f"table {self.name!r} declares {sorted(duplicated)} twice")
+
+    def column(self, name: str) -> Column:
+        for column in (*self.columns, STATUS, ERROR, POINT):
+            if column.name == name:
+                return column
+        raise KeyError(f"table {self.name!r} has no column {name!r}")
+
+    def names(self) -> list[str]:
+        return [c.name for c in self.columns]
+
+    def full_columns(self, coords: Iterable[Column] = ()) -> list[Column]:
+        """``point``, the sweep coordinates, the study's columns, ``status``, ``error``."""
+        coords = [c for c in coords if c.name not in self.names()]
+        return [POINT, *coords, *self.columns, STATUS, ERROR]
+
+    def arrow_schema(self, coords: Iterable[Column] = ()):
+        """Explicit pyarrow schema of the table, with units and descriptions in the field metadata."""
+        import pyarrow as pa
+
+        return pa.schema([c.arrow_field() for c in self.full_columns(coords)])
+
+    def conform(self, row: Mapping[str, Any]) -> dict[str, Any]:
+        """A row checked against the declaration: every key declared, every value of its dtype,
+        ``status`` present; missing columns become None (null). RowSchemaError otherwise."""
+        if "status" not in row:
+            raise RowSchemaError(f"table {self.name!r}: a row has no 'status'")
+        known = {c.name: c for c in (*self.columns, STATUS, ERROR)}
+        unknown = [key for key in row if key not in known]
+        if unknown:
+            raise RowSchemaError(f"table {self.name!r}: undeclared columns {unknown}")
+        return {name: column.coerce(row.get(name)) for name, column in known.items()}
+
+
+def table_of(name: str, description: str, *columns: tuple) -> Table:
+    """Shorthand: ``table_of("energy", "...", ("work_abs", "float64", "J", "absolute work"), ...)``."""
+    return Table(name, description, tuple(Column(*spec) for spec in columns))
+
+
+def merge_columns(*groups: Iterable[Column]) -> tuple[Column, ...]:
+    """Concatenate column groups (shared leading columns, then a study's own)."""
+    out: list[Column] = []
+    for group in groups:
+        out.extend(group)
+    return tuple(out)
+

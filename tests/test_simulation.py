@@ -84,8 +84,8 @@ def start(g, xi):
     ("too_fast", "lift_off"),
     ("low_friction", "slip"),
     ("impact_friction", "impact_inadmissible"),
-    ("swing_leg_long", "swing_foot_below_ground"),
-    ("short_budget", "step_timeout"),
+    ("swing_leg_long", "trip"),         # scuffs the ground it leaves
+    ("short_budget", "no_touchdown"),   # no touchdown within max_step_time
 ])
 def test_each_failure_is_named(case, expected, engine):
     """Each reason, from a case built to trigger it, with both engines; a failure is a result,

@@ -132,7 +132,6 @@ def warm_up() -> float:
     settings[kern.S_MASS] = 19.0
     settings[kern.S_GRAVITY] = 9.81
     settings[kern.S_TH3_GUARD] = -1.0
-    settings[kern.S_TH3_OVERSHOOT] = -2.0
     settings[kern.S_RTOL] = settings[kern.S_ATOL] = 1e-6
     x0 = np.array([0.8, 0.8, np.pi, np.pi, 0.0, 0.0, 0.0, 0.0, 0.0, -0.5])
     coefs = dop853_arrays(dop)

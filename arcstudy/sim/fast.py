@@ -10,7 +10,7 @@ and a DOP853 integrator with scipy's coefficients and step-size control run as n
 Events are those of ``Simulator.step``: a guard phase until th3 has gone ``GUARD_FRACTION`` of the
 way through the step, then touchdown (swing-foot height crossing zero downward); terminal everywhere:
 th3' crossing zero upward (rocked_back), R_y crossing zero downward (lift_off), the friction cone
-(slip, with finite friction), th3 far past the impact angle (missed_touchdown), and the time budget.
+(slip, with finite friction), |th3| past pi/2 or the swing foot turning upward (no_touchdown), and the time budget.
 An event's time is not read off an interpolant: the step is redone from its start with the step
 size that puts the event function at zero (secant iteration to 1e-12 of its scale), so the
 pre-impact state is a genuine eighth-order step.
@@ -28,13 +28,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.jit import dop853_arrays, load_kernels
-from .hybrid import (GUARD_FRACTION, TRAJECTORY_COLUMNS, SimulationResult, Simulator, StepRecord,
-                     _REASONS)
+from .hybrid import (FLAT, GUARD_FRACTION, TRAJECTORY_COLUMNS, SimulationResult, Simulator, StepRecord,
+                     failure_reason, ground_levels, scuff_reason)
 
 __all__ = ["FastSimulator", "FastStep", "SimulationResult", "StepRecord", "TRAJECTORY_COLUMNS"]
 
-_OUTCOMES = ("rocked_back", "lift_off", "slip", "touchdown", "missed_touchdown", "step_timeout",
-             "integration_failed")
+_OUTCOMES = ("rocked_back", "lift_off", "slip", "touchdown", "no_touchdown", "no_touchdown", "no_touchdown",
+             "integration_failed", "trip")
 
 
 @dataclass
@@ -99,7 +99,6 @@ class FastSimulator(Simulator):
         settings[k.S_MASS] = self.biped.total_mass
         settings[k.S_GRAVITY] = self.biped.robot.gravity
         settings[k.S_TH3_GUARD] = path.th3_i - GUARD_FRACTION * span
-        settings[k.S_TH3_OVERSHOOT] = path.th3_f - 0.5 * span
         settings[k.S_RTOL] = self.rtol
         settings[k.S_ATOL] = self.atol
         self._settings = settings
@@ -120,15 +119,23 @@ class FastSimulator(Simulator):
         return np.concatenate([np.asarray(x[5:], float), ddq])
 
     # --- one step ------------------------------------------------------------------------------
-    def _integrate(self, x0, t0):
+    def _set_levels(self, levels):
+        k, settings = self._kern, self._settings
+        settings[k.S_TH3_GUARD] = levels.th3_arm(self.path)
+        settings[k.S_LANDING] = levels.landing
+        settings[k.S_BEHIND] = levels.behind
+        settings[k.S_TRIP_CHECK] = 1.0 if levels.trip_checked else 0.0
+
+    def _integrate(self, x0, t0, levels=FLAT):
         x0 = np.ascontiguousarray(x0, float)
+        self._set_levels(levels)
         out = self._kern.integrate_step(x0, float(t0), float(t0) + self.max_step_time, self._p,
                                         self._coeffs, self._kp, self._kd, self._settings, *self._dop)
         code, n, node_t, node_x, node_f, guard, nfev = out
         self.nfev += nfev
         return code, n, node_t, node_x, node_f, guard, nfev
 
-    def step(self, x0, t0=0.0):
+    def step(self, x0, t0=0.0, levels=None):
         """Integrate one single-support phase from x0 (step frame).
 
         Returns
@@ -142,65 +149,70 @@ class FastSimulator(Simulator):
         pieces : list of one FastStep
             The accepted steps, for sampling (``pieces[-1].t[-1]`` is the end time, as in hybrid).
         """
-        code, n, node_t, node_x, node_f, guard, nfev = self._integrate(x0, t0)
+        levels = FLAT if levels is None else levels
+        code, n, node_t, node_x, node_f, guard, nfev = self._integrate(x0, t0, levels)
         piece = FastStep(node_t[:n], node_x[:n].T, node_f[:n].T, guard, nfev, self._kern)
-        outcome = _OUTCOMES[code]
-        message = ""
-        if outcome == "step_timeout":
-            message = f"the step lasted more than {self.max_step_time:g} s"
-        elif outcome == "integration_failed":
-            message = "Required step size is less than spacing between numbers."
-        return outcome, message, node_x[n - 1].copy(), [piece]
+        x_end = node_x[n - 1].copy()
+        return _OUTCOMES[code], self._message(code, levels, x_end), x_end, [piece]
+
+    def _message(self, code, levels, x_end):
+        k = self._kern
+        if code == k.OUT_TIMEOUT:
+            return f"no touchdown within max_step_time = {self.max_step_time:g} s"
+        if code == k.OUT_FAILED:
+            return "Required step size is less than spacing between numbers."
+        if code == k.OUT_TRIP:
+            return levels.trip_reason(float(self.biped.swing_foot(x_end[:5])[1]))
+        if code == k.EV_FOOT_RISES:
+            return levels.rise_reason(float(self.biped.swing_foot(x_end[:5])[1]))
+        return ""
 
     # --- many steps ----------------------------------------------------------------------------
-    def run(self, q0, dq0, steps: int, record=True) -> SimulationResult:
-        """Simulate up to ``steps`` steps from a state just after an impact (step frame)."""
+    def run(self, q0, dq0, steps: int, record=True, ground=None) -> SimulationResult:
+        """Simulate up to ``steps`` steps from a state just after an impact (step frame); the
+        arguments are those of ``hybrid.Simulator.run``."""
         x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
-        t, x_origin = 0.0, 0.0
+        t, x_origin, y_origin = 0.0, 0.0, 0.0
         records, blocks = [], []
         status, reason = "ok", ""
         biped = self.biped
         R = biped.robot.radius
+        levels = FLAT
         for k in range(steps):
+            levels = ground_levels(ground, k, levels)
             xi_start = self.xi(x[:5], x[5:])
-            code, n, node_t, node_x, node_f, _guard, _ = self._integrate(x, t)
+            code, n, node_t, node_x, node_f, _guard, _ = self._integrate(x, t, levels)
             outcome = _OUTCOMES[code]
             x_pre = node_x[n - 1].copy()
             t_next = float(node_t[n - 1])
             stats, rows = self._statistics(node_t, node_x, node_f, n, k, x_origin, record)
             if rows is not None and len(rows):
                 blocks.append(rows)
+            failure = None
             if outcome != "touchdown":
-                status = outcome
-                if outcome == "step_timeout":
-                    reason = f"the step lasted more than {self.max_step_time:g} s"
-                elif outcome == "integration_failed":
-                    reason = "Required step size is less than spacing between numbers."
-                elif outcome == "rocked_back":
-                    reason = f"th3' reversed at th3 = {x_pre[4]:.4f} rad: the step is not completed"
-                else:
-                    reason = _REASONS.get(outcome, outcome)
+                failure = outcome, failure_reason(outcome, self._message(code, levels, x_pre), x_pre)
+            elif stats[3] < -self.ground_tolerance:
+                failure = "trip", scuff_reason(stats[3])
+            if failure is not None:
+                status, reason = failure
                 records.append(StepRecord(k, t, t_next - t, xi_start, math.nan, x_pre[4], x_pre[9],
-                                          stats[0], stats[1], stats[2], "", x_origin, status, reason))
-                break
-            if stats[3] < -self.ground_tolerance:
-                status, reason = "swing_foot_below_ground", (
-                    f"the swing foot went {-stats[3]:.2e} m below the ground")
-                records.append(StepRecord(k, t, t_next - t, xi_start, math.nan, x_pre[4], x_pre[9],
-                                          stats[0], stats[1], stats[2], "", x_origin, status, reason))
+                                          stats[0], stats[1], stats[2], "", x_origin, status, reason,
+                                          levels.landing, y_origin))
                 break
             q_pre, dq_pre = x_pre[:5], x_pre[5:]
             xi_pre = self.xi(q_pre, dq_pre)
             imp = biped.impact(q_pre, dq_pre, friction=self.friction)
             records.append(StepRecord(k, t, t_next - t, xi_start, xi_pre, q_pre[4], dq_pre[4],
                                       stats[0], stats[1], stats[2], imp.case, x_origin,
-                                      "ok" if imp.admissible else "impact_inadmissible", imp.reason))
+                                      "ok" if imp.admissible else "impact_inadmissible", imp.reason,
+                                      levels.landing, y_origin))
             if not imp.admissible:
                 status, reason = "impact_inadmissible", imp.reason
                 break
-            # new frame: the new contact point sits at -R th3_new
+            # new frame: the new contact point sits at -R th3_new, on the level just landed on
             contact_new = biped.swing_foot(q_pre)[0]
             x_origin += contact_new + R * imp.q[4]
+            y_origin += levels.landing
             x = np.concatenate([imp.q, imp.dq])
             t = t_next
         trajectory = {}

@@ -34,7 +34,8 @@ W_A = 78       # CoM acceleration bias, 2
 W_R = 80       # ground reaction (R_x, R_y) [N]
 W_FOOT = 82    # swing foot (x, height) [m]
 W_COM = 84     # CoM (x_G, y_G) [m]
-W_SIZE = 86
+W_SJ = 86      # swing-foot Jacobian, 2x5
+W_SIZE = 96
 
 # --- settings vector ---------------------------------------------------------------------------------
 S_TORQUE_FREE = 0   # 1.0: apply no torques
@@ -42,22 +43,29 @@ S_FRICTION = 1      # Coulomb coefficient (inf: no slip test) [-]
 S_MASS = 2          # total mass M [kg]
 S_GRAVITY = 3       # g [m s^-2]
 S_TH3_GUARD = 4     # th3 where the touchdown test is switched on [rad]
-S_TH3_OVERSHOOT = 5 # th3 past which a step counts as missed_touchdown [rad]
+S_LANDING = 5       # height of the level the swing foot lands on [m]
 S_RTOL = 6
 S_ATOL = 7
-S_SIZE = 8
+S_BEHIND = 8        # height of the ground under the swing foot while th3 > 0 [m]
+S_TRIP_CHECK = 9    # 1.0: at the guard the swing foot must be above S_LANDING (else OUT_TRIP)
+S_SIZE = 10
+
+#: |th3| past which a step without touchdown is given up [rad].
+TH3_LIMIT = 0.5 * math.pi
 
 # --- outcomes of integrate_step (the event index when an event ended the step) -------------------------
 EV_ROCKED_BACK = 0
 EV_LIFT_OFF = 1
 EV_SLIP = 2
 EV_TOUCHDOWN = 3    # the guard in phase 0
-EV_MISSED = 4
-OUT_TIMEOUT = 5
-OUT_FAILED = 6
-N_EVENTS = 5
+EV_BEYOND_RANGE = 4 # |th3| passed TH3_LIMIT
+EV_FOOT_RISES = 5   # phase 1: the swing foot's height passed a minimum above the landing level
+OUT_TIMEOUT = 6
+OUT_FAILED = 7
+OUT_TRIP = 8        # at the guard the swing foot was below the level it is to land on
+N_EVENTS = 6
 #: Direction of each event (scipy's convention: +1 upward crossings only, -1 downward only).
-EVENT_DIRECTIONS = (1.0, -1.0, -1.0, -1.0, -1.0)
+EVENT_DIRECTIONS = (1.0, -1.0, -1.0, -1.0, -1.0, 1.0)
 
 # scipy's step-size control (scipy.integrate._ivp.rk)
 SAFETY = 0.9
@@ -190,7 +198,9 @@ def event_values(phase, x, f, p, settings, work, g):
     """The five event functions at (x, f) into g (disabled ones are held at +1).
 
     0 th3' (rocked_back, upward), 1 R_y (lift_off), 2 mu R_y - |R_x| (slip), 3 phase 0: th3 minus
-    the guard angle / phase 1: swing-foot height (touchdown), 4 th3 minus the overshoot angle.
+    the guard angle / phase 1: swing-foot height above the landing level (touchdown),
+    4 TH3_LIMIT - |th3| (beyond the range), 5 phase 1: the swing foot's vertical speed (upward:
+    a lowest point above the landing level).
     """
     ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
     rx = work[W_R]
@@ -201,12 +211,18 @@ def event_values(phase, x, f, p, settings, work, g):
     g[2] = mu * ry - abs(rx) if math.isfinite(mu) else 1.0
     if phase == 0:
         g[3] = x[4] - settings[S_TH3_GUARD]
-        g[4] = 1.0
+        g[5] = 1.0
     else:
         foot = work[W_FOOT:W_FOOT + 2]
         swing_foot_into(x[:5], p, foot)  # noqa: F821
-        g[3] = foot[1]
-        g[4] = x[4] - settings[S_TH3_OVERSHOOT]
+        g[3] = foot[1] - settings[S_LANDING]
+        J = work[W_SJ:W_SJ + 10]
+        swing_foot_jacobian_into(x[:5], p, J)  # noqa: F821
+        vy = 0.0
+        for k in range(5):
+            vy += J[5 + k] * x[5 + k]
+        g[5] = vy
+    g[4] = TH3_LIMIT - abs(x[4])
 
 
 @kernel
@@ -499,7 +515,7 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
     Returns
     -------
     outcome : int
-        The event index (EV_*), OUT_TIMEOUT or OUT_FAILED.
+        The event index (EV_*), OUT_TIMEOUT, OUT_FAILED or OUT_TRIP.
     n : int
         Number of nodes.
     node_t, node_x, node_f : arrays
@@ -604,6 +620,11 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
             n += 1
             if phase == 0 and first == EV_TOUCHDOWN:
                 # the guard: switch the touchdown test on and go on from the guard state
+                if settings[S_TRIP_CHECK] != 0.0:
+                    foot = work[W_FOOT:W_FOOT + 2]
+                    swing_foot_into(y_e[:5], p, foot)  # noqa: F821
+                    if foot[1] < settings[S_LANDING]:
+                        return OUT_TRIP, n, node_t, node_x, node_f, guard_node, nfev
                 phase = 1
                 guard_node = n - 1
                 t = t + tau
@@ -638,7 +659,7 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
 
     The instants and statistics are those of ``Simulator._step_statistics``: the largest output
     error, the smallest R_y, the largest |R_x| / R_y (where R_y > 0) and the lowest swing-foot
-    height away from both ends of the step. Every ``stride``-th instant and the last one become a
+    height above the ground under it away from both ends of the step. Every ``stride``-th instant and the last one become a
     row (``stride`` 0: none).
 
     Returns
@@ -691,7 +712,8 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
         swing_foot_into(xs[:5], p, foot)  # noqa: F821
         height = foot[1]
         if 0 < j < n_grid:
-            min_height = min(min_height, height)
+            under = settings[S_BEHIND] if xs[4] > 0.0 else settings[S_LANDING]
+            min_height = min(min_height, height - under)
         if stride > 0 and (j % stride == 0 or j == n_grid):
             com = work[W_COM:W_COM + 2]
             com_into(xs[:5], p, com)  # noqa: F821

@@ -2,15 +2,17 @@
 
 Each step is integrated with ``scipy.integrate.solve_ivp`` in two phases: first until th3 has gone
 ``GUARD_FRACTION`` of the way through the step, with no touchdown event (the swing foot leaves the
-ground at the start of a step and grazes it: MODEL.md §3); then until the swing foot's lowest point
-comes down to the ground (a terminal event with direction). What a real robot would run into ends
-the run with a named reason; a failed run is a result (``SimulationResult.status``), never an
-exception.
+ground at the start of a step and grazes it); then until the swing foot's lowest point comes down
+to the level it lands on (a terminal event with direction). Step k may land on ground ``h_k`` above
+its stance foot's (``run(..., ground=...)``, ``GroundLevels``); the frame moves with the stance
+foot. What a real robot would run into ends the run with a named reason; a failed run is a result
+(``SimulationResult.status``), never an exception.
 
 Failure reasons: ``rocked_back`` (th3' reverses: the step is not completed), ``lift_off`` (vertical
-ground reaction <= 0), ``slip`` (friction cone left), ``impact_inadmissible``,
-``swing_foot_below_ground``, ``missed_touchdown`` (th3 runs far past the impact angle),
-``step_timeout`` and ``integration_failed``.
+ground reaction <= 0), ``slip`` (friction cone left, finite friction only), ``trip`` (the swing foot
+below the level it is about to land on at th3 = 0, or below the ground under it during the step),
+``no_touchdown`` (none within ``max_step_time``, |th3| past pi/2, or the swing foot turning upward
+above its level), ``impact_inadmissible``, and ``integration_failed`` (the model broke down).
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ from ..control.tracking import Gains, TrackingController
 from ..model.biped import B, Biped
 
 GUARD_FRACTION = 0.3
+#: |th3| past which a step without touchdown is given up as ``no_touchdown`` [rad].
+TH3_LIMIT = 0.5 * math.pi
 #: Depth the swing foot may dip below the ground before it counts as scuffing [m].
 GROUND_TOLERANCE = 1e-6
 #: Default integration tolerances (DOP853); the map agreement tests need 1e-10.
@@ -51,6 +55,10 @@ class StepRecord:
     x_origin: float
     status: str
     reason: str = ""
+    #: Height of the level this step lands on, relative to its stance foot's ground [m].
+    ground_height: float = 0.0
+    #: Height of this step's stance ground above the first step's [m] (x_origin's companion).
+    y_origin: float = 0.0
 
 
 @dataclass
@@ -84,7 +92,7 @@ class Simulator:
     sample_rate : float
         Trajectory samples per simulated second [Hz] (0 = record no trajectory).
     max_step_time : float
-        A step that lasts longer is stopped as ``step_timeout`` [s].
+        A step that lasts longer is stopped as ``no_touchdown`` [s].
     ground_tolerance : float
         Depth the swing foot may dip below the ground before the run stops [m].
     torque_free : bool
@@ -126,9 +134,9 @@ class Simulator:
         return 0.5 * float(self.biped.momentum_row(q) @ dq) ** 2
 
     # --- one step ------------------------------------------------------------------------------
-    def _events(self, phase):
+    def _events(self, phase, levels):
         path, biped = self.path, self.biped
-        span = path.th3_i - path.th3_f
+        landing = levels.landing
         events = {}
 
         def rock_back(_t, x):
@@ -148,104 +156,146 @@ class Simulator:
             slip.terminal, slip.direction = True, -1
             events["slip"] = slip
 
+        def beyond_range(_t, x):
+            return TH3_LIMIT - abs(x[4])
+        beyond_range.terminal, beyond_range.direction = True, -1
+        events["no_touchdown"] = beyond_range
+
         if phase == "guard":
+            th3_arm = levels.th3_arm(path)
+
             def guard(_t, x):
-                return x[4] - (path.th3_i - GUARD_FRACTION * span)
+                return x[4] - th3_arm
             guard.terminal, guard.direction = True, -1
             events["guard"] = guard
         else:
             def touchdown(_t, x):
-                return biped.swing_foot(x[:5])[1]
+                return biped.swing_foot(x[:5])[1] - landing
             touchdown.terminal, touchdown.direction = True, -1
             events["touchdown"] = touchdown
 
-            def overshoot(_t, x):
-                return x[4] - (path.th3_f - 0.5 * span)
-            overshoot.terminal, overshoot.direction = True, -1
-            events["missed_touchdown"] = overshoot
+            def foot_rises(_t, x):
+                return biped.swing_foot_velocity(x[:5], x[5:])[1]
+            foot_rises.terminal, foot_rises.direction = True, 1
+            events["foot_rises"] = foot_rises
         return events
 
-    def _phase(self, t0, x0, phase, t_end):
-        events = self._events(phase)
+    def _phase(self, t0, x0, phase, t_end, levels):
+        events = self._events(phase, levels)
         names = list(events)
         sol = solve_ivp(self.rhs, (t0, t_end), x0, method="DOP853", rtol=self.rtol, atol=self.atol,
                         events=[events[n] for n in names], dense_output=True)
         if sol.status == -1:
             return sol, "integration_failed", sol.message
         if sol.status == 0:
-            return sol, "step_timeout", f"the step lasted more than {self.max_step_time:g} s"
+            return sol, "no_touchdown", f"no touchdown within max_step_time = {self.max_step_time:g} s"
         fired = [n for n, te in zip(names, sol.t_events) if len(te)]
         return sol, fired[0], ""
 
-    def step(self, x0, t0=0.0):
+    def step(self, x0, t0=0.0, levels=None):
         """Integrate one single-support phase from x0 (step frame).
+
+        Parameters
+        ----------
+        x0 : array_like (10,)
+            State just after the previous impact.
+        t0 : float
+            Start time [s].
+        levels : GroundLevels, optional
+            The ground the swing foot leaves and lands on (default: flat).
 
         Returns
         -------
         outcome : str
             ``"touchdown"`` or a failure reason.
+        message : str
+            Why the step stopped, when the outcome's name does not say it all (else "").
         x_pre : ndarray (10,)
             The state at the end.
         pieces : list of OdeSolution-bearing results, for sampling.
         """
+        levels = FLAT if levels is None else levels
         t_end = t0 + self.max_step_time
         pieces = []
-        sol, outcome, message = self._phase(t0, np.asarray(x0, float), "guard", t_end)
+        sol, outcome, message = self._phase(t0, np.asarray(x0, float), "guard", t_end, levels)
         pieces.append(sol)
         if outcome == "guard":
-            sol, outcome, message = self._phase(sol.t[-1], sol.y[:, -1], "touch", t_end)
+            if levels.trip_checked:
+                height = float(self.biped.swing_foot(sol.y[:5, -1])[1])
+                if height < levels.landing:
+                    return "trip", levels.trip_reason(height), sol.y[:, -1], pieces
+            sol, outcome, message = self._phase(sol.t[-1], sol.y[:, -1], "touch", t_end, levels)
             pieces.append(sol)
+            if outcome == "foot_rises":
+                height = float(self.biped.swing_foot(sol.y[:5, -1])[1])
+                outcome, message = "no_touchdown", levels.rise_reason(height)
         return outcome, message, sol.y[:, -1], pieces
 
     # --- many steps ----------------------------------------------------------------------------
-    def run(self, q0, dq0, steps: int, record=True) -> SimulationResult:
-        """Simulate up to ``steps`` steps from a state just after an impact (step frame)."""
+    def run(self, q0, dq0, steps: int, record=True, ground=None) -> SimulationResult:
+        """Simulate up to ``steps`` steps from a state just after an impact (step frame).
+
+        Parameters
+        ----------
+        q0, dq0 : array_like (5,)
+            State just after an impact [m, m, rad, rad, rad] and its rates.
+        steps : int
+            Steps to simulate.
+        record : bool
+            Sample the trajectory (at ``sample_rate``).
+        ground : sequence of float, optional
+            Step k lands on flat ground at height ``ground[k]`` above its stance foot's ground [m]
+            (> 0 a step up); steps after the list land on level ground.
+        """
         x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
-        t, x_origin = 0.0, 0.0
+        t, x_origin, y_origin = 0.0, 0.0, 0.0
         records, samples = [], []
         status, reason = "ok", ""
+        levels = FLAT
         for k in range(steps):
+            levels = ground_levels(ground, k, levels)
             xi_start = self.xi(x[:5], x[5:])
-            outcome, message, x_pre, pieces = self.step(x, t)
-            stats = self._step_statistics(pieces, k, x_origin, samples if record else None)
+            outcome, message, x_pre, pieces = self.step(x, t, levels)
+            stats = self._step_statistics(pieces, k, x_origin, samples if record else None, levels)
+            t_end = pieces[-1].t[-1]
+            failure = None
             if outcome != "touchdown":
-                status = outcome
-                reason = message or _REASONS.get(outcome, outcome)
-                if outcome == "rocked_back":
-                    reason = f"th3' reversed at th3 = {x_pre[4]:.4f} rad: the step is not completed"
-                records.append(StepRecord(k, t, pieces[-1].t[-1] - t, xi_start, math.nan, x_pre[4],
-                                          x_pre[9], stats["tracking"], stats["min_ry"], stats["max_ratio"],
-                                          "", x_origin, status, reason))
-                break
-            if stats["min_height"] < -self.ground_tolerance:
-                status, reason = "swing_foot_below_ground", (
-                    f"the swing foot went {-stats['min_height']:.2e} m below the ground")
-                records.append(StepRecord(k, t, pieces[-1].t[-1] - t, xi_start, math.nan, x_pre[4],
-                                          x_pre[9], stats["tracking"], stats["min_ry"], stats["max_ratio"],
-                                          "", x_origin, status, reason))
+                failure = outcome, failure_reason(outcome, message, x_pre)
+            elif stats["min_height"] < -self.ground_tolerance:
+                failure = "trip", scuff_reason(stats["min_height"])
+            if failure is not None:
+                status, reason = failure
+                records.append(StepRecord(k, t, t_end - t, xi_start, math.nan, x_pre[4], x_pre[9],
+                                          stats["tracking"], stats["min_ry"], stats["max_ratio"], "",
+                                          x_origin, status, reason, levels.landing, y_origin))
                 break
             q_pre, dq_pre = x_pre[:5], x_pre[5:]
             xi_pre = self.xi(q_pre, dq_pre)
             imp = self.biped.impact(q_pre, dq_pre, friction=self.friction)
-            t_next = pieces[-1].t[-1]
-            records.append(StepRecord(k, t, t_next - t, xi_start, xi_pre, q_pre[4], dq_pre[4],
+            records.append(StepRecord(k, t, t_end - t, xi_start, xi_pre, q_pre[4], dq_pre[4],
                                       stats["tracking"], stats["min_ry"], stats["max_ratio"], imp.case,
                                       x_origin, "ok" if imp.admissible else "impact_inadmissible",
-                                      imp.reason))
+                                      imp.reason, levels.landing, y_origin))
             if not imp.admissible:
                 status, reason = "impact_inadmissible", imp.reason
                 break
-            # new frame: the new contact point sits at -R th3_new
+            # new frame: the new contact point sits at -R th3_new, on the level just landed on
             R = self.biped.robot.radius
             contact_new = self.biped.swing_foot(q_pre)[0]
             x_origin += contact_new + R * imp.q[4]
+            y_origin += levels.landing
             x = np.concatenate([imp.q, imp.dq])
-            t = t_next
+            t = t_end
         trajectory = _stack(samples) if record else {}
         return SimulationResult(records, trajectory, status, reason, (x[:5], x[5:]), self.nfev)
 
-    def _step_statistics(self, pieces, k, x_origin, samples):
-        """Tracking error, ground reaction extremes and swing-foot clearance over a step."""
+    def _step_statistics(self, pieces, k, x_origin, samples, levels=None):
+        """Tracking error, ground reaction extremes and swing-foot clearance over a step.
+
+        The clearance is the swing foot's height above the ground under it (``levels``), lowest
+        over the step away from its two ends [m].
+        """
+        levels = FLAT if levels is None else levels
         t_lo, t_hi = pieces[0].t[0], pieces[-1].t[-1]
         check_rate = max(self.sample_rate, 200.0)
         n = max(int((t_hi - t_lo) * check_rate), 20)
@@ -269,7 +319,7 @@ class Simulator:
             # skip the first instants, where the old stance foot leaves the ground from height 0,
             # and the touchdown instant itself
             if 0 < j < n:
-                min_height = min(min_height, float(height))
+                min_height = min(min_height, float(height) - levels.under(q[4]))
             if samples is not None and stride and (j % stride == 0 or j == n):
                 com = biped.com(q)
                 samples.append((ti, k, *q, *dq, *torques, com[0] + x_origin, com[1],
@@ -280,8 +330,76 @@ class Simulator:
 _REASONS = {
     "lift_off": "the vertical ground reaction fell to zero: the stance foot lifts off",
     "slip": "the ground reaction left the friction cone: the stance foot slips",
-    "missed_touchdown": "th3 ran past the impact angle without touchdown",
+    "no_touchdown": "|th3| passed pi/2 without touchdown",
 }
+
+
+def failure_reason(outcome: str, message: str, x_end) -> str:
+    """The reason of a step that ended without touchdown, in words."""
+    if message:
+        return message
+    if outcome == "rocked_back":
+        return f"th3' reversed at th3 = {x_end[4]:.4f} rad: the step is not completed"
+    return _REASONS.get(outcome, outcome)
+
+
+def scuff_reason(clearance: float) -> str:
+    return f"the swing foot went {-clearance:.2e} m below the ground"
+
+
+@dataclass(frozen=True)
+class GroundLevels:
+    """The ground of one step, relative to its stance foot's ground [m].
+
+    The swing foot leaves level ``takeoff`` (minus the previous step's height) and lands on level
+    ``landing``. Up to th3 = 0 (the swing foot passing the stance leg, where the next level begins)
+    it travels over the lower of the level it left and the stance level: after a step down the foot
+    leaves the upper level over its edge, after a step up it comes from below (docs/decisions.md).
+    """
+
+    takeoff: float = 0.0
+    landing: float = 0.0
+
+    @property
+    def behind(self) -> float:
+        """Height of the ground under the swing foot while th3 > 0 [m]."""
+        return min(self.takeoff, 0.0)
+
+    @property
+    def trip_checked(self) -> bool:
+        """Landing above the ground the foot travels over: touchdown is armed at th3 = 0 at the
+        earliest, and the foot must be above the landing level there (else ``trip``)."""
+        return self.landing > self.behind
+
+    def th3_arm(self, path) -> float:
+        """th3 at which the touchdown test is switched on [rad]."""
+        guard = path.th3_i - GUARD_FRACTION * (path.th3_i - path.th3_f)
+        return min(guard, 0.0) if self.trip_checked else guard
+
+    def under(self, th3: float) -> float:
+        """Height of the ground under the swing foot at th3 [m]."""
+        return self.behind if th3 > 0.0 else self.landing
+
+    def rise_reason(self, height: float) -> str:
+        return (f"the swing foot turned upward {height - self.landing:.3g} m above the level it is "
+                f"about to land on ({self.landing:+.3g} m)")
+
+    def trip_reason(self, height: float) -> str:
+        return (f"at th3 = 0 the swing foot is {self.landing - height:.3g} m below the level it is "
+                f"about to land on ({self.landing:+.3g} m)")
+
+
+FLAT = GroundLevels()
+
+
+def ground_levels(ground, k: int, previous: GroundLevels) -> GroundLevels:
+    """The levels of step k: it lands on ``ground[k]`` (0 past the list) and leaves the level the
+    previous step landed on (seen from the new stance foot, minus that step's height)."""
+    landing = float(ground[k]) if ground is not None and k < len(ground) else 0.0
+    takeoff = -previous.landing if k > 0 else 0.0
+    if landing == 0.0 and takeoff == 0.0:
+        return FLAT
+    return GroundLevels(takeoff, landing)
 
 TRAJECTORY_COLUMNS = (
     ["t", "step"] + [f"q_{n}" for n in ("l1", "l2", "th1", "th2", "th3")]

@@ -47,7 +47,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                     rtol=options.rtol, atol=options.atol, sample_rate=options.sample_rate,
                     max_step_time=options.max_step_time)
     q0, dq0 = cycle_start_state(g.biped, g.path, xi0, h_error=options.h_error, dh_error=options.dh_error)
-    result = sim.run(q0, dq0, options.steps, record=options.sample_rate > 0)
+    result = sim.run(q0, dq0, options.steps, record=options.sample_rate > 0, ground=options.ground)
     rows, previous = [], None
     for rec in result.steps:
         xi_map = float(pm.step(previous)) if previous is not None else float(pm.zd.xi(g.path.th3_f, rec.xi_start))
@@ -56,7 +56,8 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                      "delta2": pm.delta2, "th3_pre": rec.th3_pre, "dth3_pre": rec.dth3_pre,
                      "tracking_error": rec.tracking_error, "min_normal_force": rec.min_normal_force,
                      "max_friction_ratio": rec.max_friction_ratio, "impact_case": rec.impact_case,
-                     "x_origin": rec.x_origin, "step_status": rec.status, "status": result.status,
+                     "x_origin": rec.x_origin, "ground_height": rec.ground_height, "y_origin": rec.y_origin,
+                     "step_status": rec.status, "status": result.status,
                      "reason": rec.reason or result.reason})
         previous = rec.xi_pre
     traj = result.trajectory

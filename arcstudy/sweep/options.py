@@ -87,7 +87,11 @@ class SimulationOptions(_Simulated):
     rtol: Real = Field(1e-10, gt=0, lt=1e-3, description="relative tolerance of the integration [-]")
     atol: Real = Field(1e-10, gt=0, lt=1e-3, description="absolute tolerance of the integration [-]")
     sample_rate: Real = Field(100.0, ge=0, le=1e5, description="trajectory samples per simulated second; 0 records none [Hz]")
-    max_step_time: Real = Field(10.0, gt=0, description="a step lasting longer ends the run as step_timeout [s]")
+    max_step_time: Real = Field(10.0, gt=0, description="a step lasting longer ends the run as no_touchdown [s]")
+    ground: tuple[Annotated[Real, Field(ge=-0.5, le=0.5)], ...] = Field(
+        (), max_length=100000,
+        description="height of the level each step lands on, relative to its stance foot's ground, one per "
+                    "step, each within +-0.5 (> 0 a step up; steps after the list are level) [m]")
 
 
 class FloquetOptions(_Simulated):

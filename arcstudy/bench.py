@@ -81,7 +81,7 @@ def startup_figures(tmp: Path) -> dict:
     derivation_cold, _ = _subprocess_seconds(derive, cold)
     warm_import, _ = _subprocess_seconds("import arcstudy.model.biped; " + derive, cold)
     # numba: the same derived model, no compiled kernels yet; then a second process loads them
-    jit_code = "from arcstudy.model.jit import warm_up; print(warm_up())"
+    jit_code = "from arcstudy.sim.compile import warm_up; print(warm_up())"
     jit_cold_wall, jit_cold = _subprocess_seconds(jit_code, cold)
     jit_warm_wall, jit_warm = _subprocess_seconds(jit_code, cold)
     return {
@@ -97,9 +97,8 @@ def startup_figures(tmp: Path) -> dict:
 def simulation_figures(quick: bool) -> dict:
     """RHS cost and real-time factor of both simulators on the cyclic gait at R = 0.5."""
     from .analysis.calibration import calibrate_torso_angle
-    from .model.jit import warm_up
     from .model.params import GaitParams, RobotParams
-    from .sim.fast import FastSimulator
+    from .sim.compile import warm_up
     from .sim.hybrid import Simulator, cycle_start_state
     from .studies.common import prepare
     from .studies.stability import run_point
@@ -115,13 +114,11 @@ def simulation_figures(quick: bool) -> dict:
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
     x0 = np.concatenate([q0, dq0])
 
-    fast = FastSimulator(g.biped, g.path, **settings)
-    ref = Simulator(g.biped, g.path, **settings)
-    kern = fast._kern
+    fast = Simulator(g.biped, g.path, engine="fast", **settings)
+    ref = Simulator(g.biped, g.path, engine="reference", **settings)
     repeats = 20_000 if quick else 200_000
-    args = (x0, fast._p, fast._coeffs, fast._kp, fast._kd, fast._settings)
-    kern.repeat_closed_loop(*args, 10)
-    rhs_s = _best(lambda: kern.repeat_closed_loop(*args, repeats), 5) / repeats
+    fast.integrator.repeat_closed_loop(x0, 10)
+    rhs_s = _best(lambda: fast.integrator.repeat_closed_loop(x0, repeats), 5) / repeats
     rhs_py = _best(lambda: [fast.rhs(0.0, x0) for _ in range(2000)], 3) / 2000
     ref_rhs = _best(lambda: [ref.rhs(0.0, x0) for _ in range(200)], 3) / 200
 

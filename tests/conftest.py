@@ -1,15 +1,23 @@
-"""Shared test setup: ``tests/`` is importable (for ``_fake_study``), here and in subprocesses."""
+"""Shared test setup: ``tests/`` is importable (for ``_fake_study``), here and in subprocesses;
+the derived model and the compiled kernels are cached in a temporary directory, never in the
+user's ``~/.cache/arcstudy``."""
 
 from __future__ import annotations
 
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
 
 TESTS_DIR = Path(__file__).resolve().parent
 REPO_ROOT = TESTS_DIR.parent
+
+# Set at import, before anything reads it, and inherited by every subprocess the tests start. An
+# explicit ARCSTUDY_CACHE_DIR is kept; otherwise one directory per user under the system's temp
+# directory, kept between sessions so that only the first session compiles (~20 s).
+os.environ.setdefault("ARCSTUDY_CACHE_DIR", str(Path(tempfile.gettempdir()) / f"arcstudy-tests-{os.getuid()}"))
 
 if str(TESTS_DIR) not in sys.path:
     sys.path.insert(0, str(TESTS_DIR))

@@ -1,4 +1,4 @@
-"""The compiled simulator (``sim.fast``) against the reference simulator, the analytic map and the
+"""The compiled engine (``sim.fast``) against the reference simulator, the analytic map and the
 Floquet multipliers; each named failure. No timing assertions (speed is measured by ``arcstudy.bench``).
 
 The first test of a fresh cache directory compiles the kernels (about 20 s); numba's on-disk cache
@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from arcstudy.model.params import GaitParams, RobotParams
-from arcstudy.sim.fast import FastSimulator
-from arcstudy.sim.hybrid import TRAJECTORY_COLUMNS, Simulator, cycle_start_state
+from arcstudy.sim.hybrid import TRAJECTORY_COLUMNS, Simulator, cycle_start_state, simulator_class
 from arcstudy.studies.common import prepare
 
+FastSimulator = simulator_class("fast")
 XI_TABLE2 = 16.27  # the paper's common xi_c for Table 2 and Figs 8-12
 #: The perturbed start of tests/test_simulation.py: off the path in all four outputs.
 H_ERROR = [0.0, 2e-3, -1e-3, -2e-3]
@@ -130,6 +130,6 @@ def test_compiled_kernels_are_cached_beside_the_generated_model(gaits):
     g = gaits(0.5)
     sim = FastSimulator(g.biped, g.path, sample_rate=0.0)
     sim.run(*cycle_start_state(g.biped, g.path, g.map.xi_c), 1, record=False)
-    module = Path(sim.kernel_info["path"])
+    module = Path(sim.integrator.kernel_info["path"])
     index = {p.name.split(".")[1].split("-")[0] for p in (module.parent / "__pycache__").glob(module.stem + ".*.nbi")}
     assert {"integrate_step", "sample_step", "closed_loop", "mass_matrix", "bias"} <= index

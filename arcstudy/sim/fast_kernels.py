@@ -1,11 +1,12 @@
 """Compiled kernels of the fast simulator: closed loop, DOP853 with events, dense sampling.
 
-This file is *source text*, not a module to import on its own: ``arcstudy.model.jit`` compiles it
-together with the generated model functions (``mass_matrix_into``, ``bias_into``,
-``com_jacobian_into``, ``com_accel_bias_into``, ``swing_foot_into``, ``com_into``, which fill flat
-float arrays) into one module in the cache directory, whose numba cache (``cache=True``) then sits
-next to it. A change of the model or of this file gives a new module name, so numba never reuses
-machine code built from stale source.
+This file is *source text*, not a module to import on its own: ``arcstudy.sim.compile`` compiles
+it together with the generated model functions (``mass_matrix_into``, ``bias_into``,
+``com_jacobian_into``, ``com_accel_bias_into``, ``swing_foot_into``, ``swing_foot_jacobian_into``,
+``com_into``, which fill flat float arrays) and the outcome codes of ``arcstudy.sim.outcomes``
+(``OUTCOME_<NAME>``, ``TH3_LIMIT``) into one module in the cache directory, whose numba cache
+(``cache=True``) then sits next to it. A change of the model, the outcome table or this file gives
+a new module name, so numba never reuses machine code built from stale source.
 
 Conventions: a state ``x = [q, q']`` (10), ``q = [l1, l2, th1, th2, th3]`` [m, m, rad, rad, rad];
 ``p`` the model parameter vector (``RobotParams.vector()``); ``coeffs`` the (4, 5) reference-path
@@ -47,25 +48,22 @@ S_LANDING = 5       # height of the level the swing foot lands on [m]
 S_RTOL = 6
 S_ATOL = 7
 S_BEHIND = 8        # height of the ground under the swing foot while th3 > 0 [m]
-S_TRIP_CHECK = 9    # 1.0: at the guard the swing foot must be above S_LANDING (else OUT_TRIP)
+S_TRIP_CHECK = 9    # 1.0: at the guard the swing foot must be above S_LANDING (else OUTCOME_TRIP)
 S_SIZE = 10
 
-#: |th3| past which a step without touchdown is given up [rad].
-TH3_LIMIT = 0.5 * math.pi
-
-# --- outcomes of integrate_step (the event index when an event ended the step) -------------------------
+# --- events of integrate_step --------------------------------------------------------------------------
 EV_ROCKED_BACK = 0
 EV_LIFT_OFF = 1
 EV_SLIP = 2
 EV_TOUCHDOWN = 3    # the guard in phase 0
 EV_BEYOND_RANGE = 4 # |th3| passed TH3_LIMIT
 EV_FOOT_RISES = 5   # phase 1: the swing foot's height passed a minimum above the landing level
-OUT_TIMEOUT = 6
-OUT_FAILED = 7
-OUT_TRIP = 8        # at the guard the swing foot was below the level it is to land on
 N_EVENTS = 6
 #: Direction of each event (scipy's convention: +1 upward crossings only, -1 downward only).
 EVENT_DIRECTIONS = (1.0, -1.0, -1.0, -1.0, -1.0, 1.0)
+#: The outcome (code of ``sim.outcomes.OUTCOMES``) of a step that event k ends.
+EVENT_OUTCOMES = (OUTCOME_ROCKED_BACK, OUTCOME_LIFT_OFF, OUTCOME_SLIP,  # noqa: F821
+                  OUTCOME_TOUCHDOWN, OUTCOME_NO_TOUCHDOWN, OUTCOME_NO_TOUCHDOWN)  # noqa: F821
 
 # scipy's step-size control (scipy.integrate._ivp.rk)
 SAFETY = 0.9
@@ -222,7 +220,7 @@ def event_values(phase, x, f, p, settings, work, g):
         for k in range(5):
             vy += J[5 + k] * x[5 + k]
         g[5] = vy
-    g[4] = TH3_LIMIT - abs(x[4])
+    g[4] = TH3_LIMIT - abs(x[4])  # noqa: F821
 
 
 @kernel
@@ -515,7 +513,9 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
     Returns
     -------
     outcome : int
-        The event index (EV_*), OUT_TIMEOUT, OUT_FAILED or OUT_TRIP.
+        Its code in ``sim.outcomes.OUTCOMES`` (``OUTCOME_*``): the outcome of the event that ended
+        the step, ``OUTCOME_TRIP`` (at the guard the swing foot was below the landing level),
+        ``OUTCOME_NO_TOUCHDOWN`` (t_bound reached) or ``OUTCOME_INTEGRATION_FAILED``.
     n : int
         Number of nodes.
     node_t, node_x, node_f : arrays
@@ -569,7 +569,7 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
         t_new = t
         while not accepted:
             if h_abs < min_step:
-                return OUT_FAILED, n, node_t, node_x, node_f, guard_node, nfev
+                return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev  # noqa: F821
             t_new = t + h_abs
             if t_new > t_bound:
                 t_new = t_bound
@@ -624,7 +624,7 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
                     foot = work[W_FOOT:W_FOOT + 2]
                     swing_foot_into(y_e[:5], p, foot)  # noqa: F821
                     if foot[1] < settings[S_LANDING]:
-                        return OUT_TRIP, n, node_t, node_x, node_f, guard_node, nfev
+                        return OUTCOME_TRIP, n, node_t, node_x, node_f, guard_node, nfev  # noqa: F821
                 phase = 1
                 guard_node = n - 1
                 t = t + tau
@@ -633,7 +633,7 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
                     f[i] = f_e[i]
                 event_values(phase, y, f, p, settings, work, g_old)
                 continue
-            return first, n, node_t, node_x, node_f, guard_node, nfev
+            return EVENT_OUTCOMES[first], n, node_t, node_x, node_f, guard_node, nfev
         node_t, node_x, node_f = _store(n, node_t, node_x, node_f, t_new, y_new, f_new)
         n += 1
         t = t_new
@@ -643,7 +643,7 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
         for k in range(N_EVENTS):
             g_old[k] = g_new[k]
         if t == t_bound:
-            return OUT_TIMEOUT, n, node_t, node_x, node_f, guard_node, nfev
+            return OUTCOME_NO_TOUCHDOWN, n, node_t, node_x, node_f, guard_node, nfev  # noqa: F821
 
 
 #: Columns of sample_step's rows (hybrid.TRAJECTORY_COLUMNS, with com_x and contact_x shifted).

@@ -1,18 +1,22 @@
 """Full-order hybrid simulation of the controlled biped (five DoF, impacts, leg swap).
 
-Each step is integrated with ``scipy.integrate.solve_ivp`` in two phases: first until th3 has gone
-``GUARD_FRACTION`` of the way through the step, with no touchdown event (the swing foot leaves the
-ground at the start of a step and grazes it); then until the swing foot's lowest point comes down
-to the level it lands on (a terminal event with direction). Step k may land on ground ``h_k`` above
-its stance foot's (``run(..., ground=...)``, ``GroundLevels``); the frame moves with the stance
-foot. What a real robot would run into ends the run with a named reason; a failed run is a result
-(``SimulationResult.status``), never an exception.
+``Simulator`` is the one step loop of both engines: it integrates a single-support phase with its
+integrator (``engine``: ``"reference"``, scipy's ``solve_ivp`` calling the closed loop in Python,
+``sim.scipy_integrator``; or ``"fast"``, the same closed loop and DOP853 compiled with numba,
+``sim.fast``), checks the swing foot's clearance, applies the impact map and moves the frame to the
+new stance foot. Each step is integrated in two phases: until th3 reaches the arming angle
+(``GUARD_FRACTION`` of the step, or th3 = 0 on a step up), with no touchdown test (the swing foot
+leaves the ground at the start of a step and grazes it); then until the swing foot's lowest point
+comes down to the level it lands on. Step k may land on ground ``h_k`` above its stance foot's
+(``run(..., ground=...)``, ``sim.ground``); the frame moves with the stance foot.
 
-Failure reasons: ``rocked_back`` (th3' reverses: the step is not completed), ``lift_off`` (vertical
-ground reaction <= 0), ``slip`` (friction cone left, finite friction only), ``trip`` (the swing foot
-below the level it is about to land on at th3 = 0, or below the ground under it during the step),
-``no_touchdown`` (none within ``max_step_time``, |th3| past pi/2, or the swing foot turning upward
-above its level), ``impact_inadmissible``, and ``integration_failed`` (the model broke down).
+What a real robot would run into ends the run with a named outcome (``sim.outcomes``): a failed run
+is a result (``SimulationResult.status``), never an exception. ``rocked_back`` (th3' reverses: the
+step is not completed), ``lift_off`` (vertical ground reaction <= 0), ``slip`` (friction cone left,
+finite friction only), ``trip`` (the swing foot below the level it is about to land on at th3 = 0,
+or below the ground under it during the step), ``no_touchdown`` (none within ``max_step_time``,
+|th3| past pi/2, or the swing foot turning upward above its level), ``impact_inadmissible``, and
+``integration_failed`` (the model broke down).
 """
 
 from __future__ import annotations
@@ -21,20 +25,27 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..control.reference import Q_H, Q_TH3, ReferencePath, configuration, path_inertia
 from ..control.tracking import Gains, TrackingController
-from ..model.biped import B, Biped
+from ..model.biped import Biped
+from .ground import FLAT, GUARD_FRACTION, GroundLevels, ground_levels
+from .outcomes import OK, reason, scuff_reason
+from .scipy_integrator import ScipyIntegrator
 
-GUARD_FRACTION = 0.3
-#: |th3| past which a step without touchdown is given up as ``no_touchdown`` [rad].
-TH3_LIMIT = 0.5 * math.pi
+__all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "ENGINES", "GUARD_FRACTION", "GROUND_TOLERANCE", "GroundLevels",
+           "SimulationResult", "Simulator", "StepRecord", "TRAJECTORY_COLUMNS", "cycle_start_state",
+           "simulator_class"]
+
 #: Depth the swing foot may dip below the ground before it counts as scuffing [m].
 GROUND_TOLERANCE = 1e-6
 #: Default integration tolerances (DOP853); the map agreement tests need 1e-10.
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-10
+#: Engines by name.
+ENGINES = ("fast", "reference")
+#: Rate of the instants the per-step statistics are taken on, at least [Hz].
+CHECK_RATE = 200.0
 
 
 @dataclass
@@ -74,7 +85,16 @@ class SimulationResult:
 
     @property
     def success(self) -> bool:
-        return self.status == "ok"
+        return self.status == OK
+
+
+def _integrator(engine: str):
+    if engine == "reference":
+        return ScipyIntegrator
+    if engine == "fast":
+        from .fast import CompiledIntegrator  # imports numba: only when asked for
+        return CompiledIntegrator
+    raise ValueError(f"unknown simulation engine {engine!r}; expected one of {', '.join(ENGINES)}")
 
 
 @dataclass
@@ -94,9 +114,11 @@ class Simulator:
     max_step_time : float
         A step that lasts longer is stopped as ``no_touchdown`` [s].
     ground_tolerance : float
-        Depth the swing foot may dip below the ground before the run stops [m].
+        Depth the swing foot may dip below the ground before the run stops as ``trip`` [m].
     torque_free : bool
         Apply no torques (the unforced robot: for checking conservation of energy).
+    engine : {"reference", "fast"}
+        The integrator: scipy's ``solve_ivp`` on the Python closed loop, or the compiled kernels.
     """
 
     biped: Biped
@@ -109,89 +131,35 @@ class Simulator:
     max_step_time: float = 10.0
     ground_tolerance: float = GROUND_TOLERANCE
     torque_free: bool = False
+    engine: str = "reference"
 
     def __post_init__(self):
         self.controller = TrackingController(self.biped, self.path, self.gains)
-        self.nfev = 0
+        self.integrator = _integrator(self.engine)(self.biped, self.path, self.controller, self.friction,
+                                                   self.rtol, self.atol, self.torque_free)
 
-    # --- closed loop ------------------------------------------------------------------------
+    @property
+    def nfev(self) -> int:
+        """Closed-loop evaluations so far."""
+        return self.integrator.nfev
+
+    @nfev.setter
+    def nfev(self, value: int):
+        self.integrator.nfev = value
+
     def closed_loop(self, q, dq):
         """(torques, q'', ground reaction) at a state: the controller, then the plant."""
-        D = self.biped.mass_matrix(q)
-        H = self.biped.bias(q, dq)
-        torques = np.zeros(4) if self.torque_free else self.controller.torques(q, dq, D, H)[0]
-        ddq = np.linalg.solve(D, B @ torques - H)
-        return torques, ddq, self.biped.ground_reaction(q, dq, ddq)
+        return self.integrator.closed_loop(q, dq)
 
-    def rhs(self, _t, x):
-        self.nfev += 1
-        q, dq = x[:5], x[5:]
-        _, ddq, _ = self.closed_loop(q, dq)
-        return np.concatenate([dq, ddq])
+    def rhs(self, t, x):
+        """[q', q''] of the closed loop."""
+        return self.integrator.rhs(t, x)
 
     def xi(self, q, dq):
         """xi = sigma^2 / 2, sigma = angular momentum about the stance contact point."""
         return 0.5 * float(self.biped.momentum_row(q) @ dq) ** 2
 
     # --- one step ------------------------------------------------------------------------------
-    def _events(self, phase, levels):
-        path, biped = self.path, self.biped
-        landing = levels.landing
-        events = {}
-
-        def rock_back(_t, x):
-            return x[9]
-        rock_back.terminal, rock_back.direction = True, 1
-        events["rocked_back"] = rock_back
-
-        def lift_off(_t, x):
-            return self.closed_loop(x[:5], x[5:])[2][1]
-        lift_off.terminal, lift_off.direction = True, -1
-        events["lift_off"] = lift_off
-
-        if math.isfinite(self.friction):
-            def slip(_t, x):
-                r = self.closed_loop(x[:5], x[5:])[2]
-                return self.friction * r[1] - abs(r[0])
-            slip.terminal, slip.direction = True, -1
-            events["slip"] = slip
-
-        def beyond_range(_t, x):
-            return TH3_LIMIT - abs(x[4])
-        beyond_range.terminal, beyond_range.direction = True, -1
-        events["no_touchdown"] = beyond_range
-
-        if phase == "guard":
-            th3_arm = levels.th3_arm(path)
-
-            def guard(_t, x):
-                return x[4] - th3_arm
-            guard.terminal, guard.direction = True, -1
-            events["guard"] = guard
-        else:
-            def touchdown(_t, x):
-                return biped.swing_foot(x[:5])[1] - landing
-            touchdown.terminal, touchdown.direction = True, -1
-            events["touchdown"] = touchdown
-
-            def foot_rises(_t, x):
-                return biped.swing_foot_velocity(x[:5], x[5:])[1]
-            foot_rises.terminal, foot_rises.direction = True, 1
-            events["foot_rises"] = foot_rises
-        return events
-
-    def _phase(self, t0, x0, phase, t_end, levels):
-        events = self._events(phase, levels)
-        names = list(events)
-        sol = solve_ivp(self.rhs, (t0, t_end), x0, method="DOP853", rtol=self.rtol, atol=self.atol,
-                        events=[events[n] for n in names], dense_output=True)
-        if sol.status == -1:
-            return sol, "integration_failed", sol.message
-        if sol.status == 0:
-            return sol, "no_touchdown", f"no touchdown within max_step_time = {self.max_step_time:g} s"
-        fired = [n for n, te in zip(names, sol.t_events) if len(te)]
-        return sol, fired[0], ""
-
     def step(self, x0, t0=0.0, levels=None):
         """Integrate one single-support phase from x0 (step frame).
 
@@ -202,34 +170,26 @@ class Simulator:
         t0 : float
             Start time [s].
         levels : GroundLevels, optional
-            The ground the swing foot leaves and lands on (default: flat).
+            The ground the swing foot leaves and lands on (default: level).
 
         Returns
         -------
         outcome : str
-            ``"touchdown"`` or a failure reason.
+            ``"touchdown"`` or a failure (a name of ``sim.outcomes.OUTCOMES``).
         message : str
-            Why the step stopped, when the outcome's name does not say it all (else "").
-        x_pre : ndarray (10,)
+            Why the step ended, in words ("" for touchdown).
+        x_end : ndarray (10,)
             The state at the end.
-        pieces : list of OdeSolution-bearing results, for sampling.
+        pieces : list
+            The integrated phases (``.t``, ``.sol(t)``), for sampling.
         """
         levels = FLAT if levels is None else levels
-        t_end = t0 + self.max_step_time
-        pieces = []
-        sol, outcome, message = self._phase(t0, np.asarray(x0, float), "guard", t_end, levels)
-        pieces.append(sol)
-        if outcome == "guard":
-            if levels.trip_checked:
-                height = float(self.biped.swing_foot(sol.y[:5, -1])[1])
-                if height < levels.landing:
-                    return "trip", levels.trip_reason(height), sol.y[:, -1], pieces
-            sol, outcome, message = self._phase(sol.t[-1], sol.y[:, -1], "touch", t_end, levels)
-            pieces.append(sol)
-            if outcome == "foot_rises":
-                height = float(self.biped.swing_foot(sol.y[:5, -1])[1])
-                outcome, message = "no_touchdown", levels.rise_reason(height)
-        return outcome, message, sol.y[:, -1], pieces
+        outcome, x_end, pieces = self.integrator.integrate(x0, t0, t0 + self.max_step_time, levels)
+        message = ""
+        if outcome != "touchdown":
+            message = reason(outcome, x_end, pieces[-1].t[-1] - t0, self.max_step_time,
+                             float(self.biped.swing_foot(x_end[:5])[1]), levels)
+        return outcome, message, x_end, pieces
 
     # --- many steps ----------------------------------------------------------------------------
     def run(self, q0, dq0, steps: int, record=True, ground=None) -> SimulationResult:
@@ -249,157 +209,59 @@ class Simulator:
         """
         x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
         t, x_origin, y_origin = 0.0, 0.0, 0.0
-        records, samples = [], []
-        status, reason = "ok", ""
+        records, blocks = [], []
+        status, why = OK, ""
         levels = FLAT
+        R = self.biped.robot.radius
         for k in range(steps):
             levels = ground_levels(ground, k, levels)
             xi_start = self.xi(x[:5], x[5:])
-            outcome, message, x_pre, pieces = self.step(x, t, levels)
-            stats = self._step_statistics(pieces, k, x_origin, samples if record else None, levels)
+            outcome, message, x_end, pieces = self.step(x, t, levels)
+            stats, rows = self._statistics(pieces, k, x_origin, record, levels)
+            if rows is not None and len(rows):
+                blocks.append(rows)
+            tracking, min_ry, max_ratio, clearance = stats
             t_end = pieces[-1].t[-1]
             failure = None
             if outcome != "touchdown":
-                failure = outcome, failure_reason(outcome, message, x_pre)
-            elif stats["min_height"] < -self.ground_tolerance:
-                failure = "trip", scuff_reason(stats["min_height"])
+                failure = outcome, message
+            elif clearance < -self.ground_tolerance:
+                failure = "trip", scuff_reason(clearance)
             if failure is not None:
-                status, reason = failure
-                records.append(StepRecord(k, t, t_end - t, xi_start, math.nan, x_pre[4], x_pre[9],
-                                          stats["tracking"], stats["min_ry"], stats["max_ratio"], "",
-                                          x_origin, status, reason, levels.landing, y_origin))
+                status, why = failure
+                records.append(StepRecord(k, t, t_end - t, xi_start, math.nan, x_end[4], x_end[9], tracking,
+                                          min_ry, max_ratio, "", x_origin, status, why, levels.landing, y_origin))
                 break
-            q_pre, dq_pre = x_pre[:5], x_pre[5:]
+            q_pre, dq_pre = x_end[:5], x_end[5:]
             xi_pre = self.xi(q_pre, dq_pre)
             imp = self.biped.impact(q_pre, dq_pre, friction=self.friction)
-            records.append(StepRecord(k, t, t_end - t, xi_start, xi_pre, q_pre[4], dq_pre[4],
-                                      stats["tracking"], stats["min_ry"], stats["max_ratio"], imp.case,
-                                      x_origin, "ok" if imp.admissible else "impact_inadmissible",
+            records.append(StepRecord(k, t, t_end - t, xi_start, xi_pre, q_pre[4], dq_pre[4], tracking, min_ry,
+                                      max_ratio, imp.case, x_origin, OK if imp.admissible else "impact_inadmissible",
                                       imp.reason, levels.landing, y_origin))
             if not imp.admissible:
-                status, reason = "impact_inadmissible", imp.reason
+                status, why = "impact_inadmissible", imp.reason
                 break
             # new frame: the new contact point sits at -R th3_new, on the level just landed on
-            R = self.biped.robot.radius
             contact_new = self.biped.swing_foot(q_pre)[0]
             x_origin += contact_new + R * imp.q[4]
             y_origin += levels.landing
             x = np.concatenate([imp.q, imp.dq])
             t = t_end
-        trajectory = _stack(samples) if record else {}
-        return SimulationResult(records, trajectory, status, reason, (x[:5], x[5:]), self.nfev)
+        trajectory = {}
+        if record:
+            rows = np.concatenate(blocks) if blocks else np.empty((0, len(TRAJECTORY_COLUMNS)))
+            trajectory = {c: rows[:, i].copy() for i, c in enumerate(TRAJECTORY_COLUMNS)}
+        return SimulationResult(records, trajectory, status, why, (x[:5], x[5:]), self.nfev)
 
-    def _step_statistics(self, pieces, k, x_origin, samples, levels=None):
-        """Tracking error, ground reaction extremes and swing-foot clearance over a step.
-
-        The clearance is the swing foot's height above the ground under it (``levels``), lowest
-        over the step away from its two ends [m].
-        """
-        levels = FLAT if levels is None else levels
+    def _statistics(self, pieces, k, x_origin, record, levels):
+        """Tracking error, ground reaction extremes and swing-foot clearance over a step (on
+        ``max(sample_rate, CHECK_RATE)`` instants, at least 20), and its trajectory rows."""
         t_lo, t_hi = pieces[0].t[0], pieces[-1].t[-1]
-        check_rate = max(self.sample_rate, 200.0)
+        check_rate = max(self.sample_rate, CHECK_RATE)
         n = max(int((t_hi - t_lo) * check_rate), 20)
-        ts = np.linspace(t_lo, t_hi, n + 1)
-        stride = max(1, int(round(check_rate / self.sample_rate))) if self.sample_rate > 0 else 0
-        tracking, min_ry, max_ratio, min_height = 0.0, math.inf, 0.0, math.inf
-        guard_end = pieces[0].t[-1]
-        biped = self.biped
-        R = biped.robot.radius
-        for j, ti in enumerate(ts):
-            sol = pieces[0] if (ti <= guard_end or len(pieces) == 1) else pieces[1]
-            xi = sol.sol(ti)
-            q, dq = xi[:5], xi[5:]
-            e, _ = self.controller.errors(q, dq)
-            tracking = max(tracking, float(np.max(np.abs(e))))
-            torques, ddq, reaction = self.closed_loop(q, dq)
-            min_ry = min(min_ry, float(reaction[1]))
-            if reaction[1] > 0:
-                max_ratio = max(max_ratio, abs(reaction[0]) / reaction[1])
-            height = biped.swing_foot(q)[1]
-            # skip the first instants, where the old stance foot leaves the ground from height 0,
-            # and the touchdown instant itself
-            if 0 < j < n:
-                min_height = min(min_height, float(height) - levels.under(q[4]))
-            if samples is not None and stride and (j % stride == 0 or j == n):
-                com = biped.com(q)
-                samples.append((ti, k, *q, *dq, *torques, com[0] + x_origin, com[1],
-                                -R * q[4] + x_origin, reaction[0], reaction[1], height, *e))
-        return {"tracking": tracking, "min_ry": min_ry, "max_ratio": max_ratio, "min_height": min_height}
+        stride = max(1, int(round(check_rate / self.sample_rate))) if (record and self.sample_rate > 0) else 0
+        return self.integrator.statistics(pieces, (t_lo, t_hi, n), stride, k, x_origin, levels)
 
-
-_REASONS = {
-    "lift_off": "the vertical ground reaction fell to zero: the stance foot lifts off",
-    "slip": "the ground reaction left the friction cone: the stance foot slips",
-    "no_touchdown": "|th3| passed pi/2 without touchdown",
-}
-
-
-def failure_reason(outcome: str, message: str, x_end) -> str:
-    """The reason of a step that ended without touchdown, in words."""
-    if message:
-        return message
-    if outcome == "rocked_back":
-        return f"th3' reversed at th3 = {x_end[4]:.4f} rad: the step is not completed"
-    return _REASONS.get(outcome, outcome)
-
-
-def scuff_reason(clearance: float) -> str:
-    return f"the swing foot went {-clearance:.2e} m below the ground"
-
-
-@dataclass(frozen=True)
-class GroundLevels:
-    """The ground of one step, relative to its stance foot's ground [m].
-
-    The swing foot leaves level ``takeoff`` (minus the previous step's height) and lands on level
-    ``landing``. Up to th3 = 0 (the swing foot passing the stance leg, where the next level begins)
-    it travels over the lower of the level it left and the stance level: after a step down the foot
-    leaves the upper level over its edge, after a step up it comes from below (docs/decisions.md).
-    """
-
-    takeoff: float = 0.0
-    landing: float = 0.0
-
-    @property
-    def behind(self) -> float:
-        """Height of the ground under the swing foot while th3 > 0 [m]."""
-        return min(self.takeoff, 0.0)
-
-    @property
-    def trip_checked(self) -> bool:
-        """Landing above the ground the foot travels over: touchdown is armed at th3 = 0 at the
-        earliest, and the foot must be above the landing level there (else ``trip``)."""
-        return self.landing > self.behind
-
-    def th3_arm(self, path) -> float:
-        """th3 at which the touchdown test is switched on [rad]."""
-        guard = path.th3_i - GUARD_FRACTION * (path.th3_i - path.th3_f)
-        return min(guard, 0.0) if self.trip_checked else guard
-
-    def under(self, th3: float) -> float:
-        """Height of the ground under the swing foot at th3 [m]."""
-        return self.behind if th3 > 0.0 else self.landing
-
-    def rise_reason(self, height: float) -> str:
-        return (f"the swing foot turned upward {height - self.landing:.3g} m above the level it is "
-                f"about to land on ({self.landing:+.3g} m)")
-
-    def trip_reason(self, height: float) -> str:
-        return (f"at th3 = 0 the swing foot is {self.landing - height:.3g} m below the level it is "
-                f"about to land on ({self.landing:+.3g} m)")
-
-
-FLAT = GroundLevels()
-
-
-def ground_levels(ground, k: int, previous: GroundLevels) -> GroundLevels:
-    """The levels of step k: it lands on ``ground[k]`` (0 past the list) and leaves the level the
-    previous step landed on (seen from the new stance foot, minus that step's height)."""
-    landing = float(ground[k]) if ground is not None and k < len(ground) else 0.0
-    takeoff = -previous.landing if k > 0 else 0.0
-    if landing == 0.0 and takeoff == 0.0:
-        return FLAT
-    return GroundLevels(takeoff, landing)
 
 TRAJECTORY_COLUMNS = (
     ["t", "step"] + [f"q_{n}" for n in ("l1", "l2", "th1", "th2", "th3")]
@@ -410,21 +272,14 @@ TRAJECTORY_COLUMNS = (
 )
 
 
-def _stack(samples):
-    if not samples:
-        return {c: np.empty(0) for c in TRAJECTORY_COLUMNS}
-    arr = np.array(samples, float)
-    return {c: arr[:, i] for i, c in enumerate(TRAJECTORY_COLUMNS)}
-
-
 def simulator_class(engine: str = "fast"):
-    """``Simulator`` (scipy reference) or ``FastSimulator`` (numba), by name."""
-    if engine == "reference":
-        return Simulator
-    if engine == "fast":
-        from .fast import FastSimulator  # imports numba: only when asked for
-        return FastSimulator
-    raise ValueError(f"unknown simulation engine {engine!r}; expected 'fast' or 'reference'")
+    """A constructor of ``Simulator`` with the given engine (``"fast"`` or ``"reference"``)."""
+    if engine not in ENGINES:
+        raise ValueError(f"unknown simulation engine {engine!r}; expected one of {', '.join(ENGINES)}")
+
+    def make(*args, **kwargs) -> Simulator:
+        return Simulator(*args, engine=engine, **kwargs)
+    return make
 
 
 def cycle_start_state(biped: Biped, path: ReferencePath, xi_pre: float,

@@ -332,6 +332,10 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     missing = [point for point in points if point.index not in finished]
     resumed = len(points) - len(missing)
     size = batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers)
+    if missing and getattr(config.options, "engine", None) == "fast":
+        from arcstudy.sim.compile import warm_up  # numba: only for studies that use it
+
+        warm_up()  # compile (or load) the kernels once here, not in every cold worker
     bar = tqdm(total=len(points), initial=resumed, desc=config.name, unit="pt", file=sys.stderr,
                disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
     try:

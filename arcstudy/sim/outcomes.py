@@ -1,0 +1,86 @@
+"""How a simulated step can end: the one vocabulary of both engines.
+
+``OUTCOMES`` is the single table of names and integer codes. The compiled kernel does not spell
+the codes itself: ``sim.compile`` writes ``OUTCOME_<NAME> = <code>`` from this table into the
+compiled module's source, and the kernel returns those constants; Python turns them back into names
+with ``OUTCOMES[code]``. ``touchdown`` is the normal end of a step; every other name ends the run
+and becomes its ``status``. The reasons in words are made here too, from the state where the step
+ended, so both engines say the same thing.
+"""
+
+from __future__ import annotations
+
+import math
+
+#: Outcome names, indexed by their integer code.
+OUTCOMES = (
+    "touchdown",            # the swing foot came down to the level it lands on
+    "rocked_back",          # th3' reversed: the step is not completed
+    "lift_off",             # the stance foot's normal force reached zero
+    "slip",                 # the ground reaction left the friction cone (finite friction only)
+    "trip",                 # the swing foot below the level it lands on at th3 = 0, or scuffing
+    "no_touchdown",         # none within max_step_time, |th3| past pi/2, or the foot turning upward
+    "impact_inadmissible",  # the impact needs an impulse the contact cannot give (D5)
+    "integration_failed",   # the model broke down (the step size underflowed): not a fall
+)
+CODES = {name: code for code, name in enumerate(OUTCOMES)}
+#: The run's status when every step ended in touchdown and an admissible impact.
+OK = "ok"
+
+#: |th3| past which a step without touchdown is given up as ``no_touchdown`` [rad].
+TH3_LIMIT = 0.5 * math.pi
+
+
+def constants_source() -> str:
+    """``OUTCOME_<NAME> = <code>`` lines for the compiled module (and ``TH3_LIMIT``)."""
+    lines = [f"OUTCOME_{name.upper()} = {code}" for code, name in enumerate(OUTCOMES)]
+    lines.append(f"TH3_LIMIT = {TH3_LIMIT!r}")
+    return "\n".join(lines)
+
+
+def reason(outcome: str, x_end, duration: float, max_step_time: float, swing_height: float,
+           levels) -> str:
+    """Why a step ended without touchdown, in words.
+
+    Parameters
+    ----------
+    outcome : str
+        A name of ``OUTCOMES`` other than ``touchdown``.
+    x_end : array_like (10,)
+        The state where the step ended (step frame).
+    duration : float
+        How long the step lasted [s].
+    max_step_time : float
+        The simulator's time budget per step [s].
+    swing_height : float
+        The swing foot's lowest point at ``x_end`` above the stance ground [m].
+    levels : GroundLevels
+        The step's ground.
+    """
+    th3 = float(x_end[4])
+    if outcome == "rocked_back":
+        return f"th3' reversed at th3 = {th3:.4f} rad: the step is not completed"
+    if outcome == "lift_off":
+        return "the vertical ground reaction fell to zero: the stance foot lifts off"
+    if outcome == "slip":
+        return "the ground reaction left the friction cone: the stance foot slips"
+    if outcome == "trip":
+        return (f"at th3 = 0 the swing foot is {levels.landing - swing_height:.3g} m below the level it "
+                f"is about to land on ({levels.landing:+.3g} m)")
+    if outcome == "no_touchdown":
+        # the events put th3 on the limit to ~1e-12; the step's end time is t0 + max_step_time,
+        # whose difference with t0 is max_step_time only to round-off
+        if abs(th3) >= TH3_LIMIT * (1.0 - 1e-9):
+            return "|th3| passed pi/2 without touchdown"
+        if duration >= max_step_time * (1.0 - 1e-6):
+            return f"no touchdown within max_step_time = {max_step_time:g} s"
+        return (f"the swing foot turned upward {swing_height - levels.landing:.3g} m above the level "
+                f"it is about to land on ({levels.landing:+.3g} m)")
+    if outcome == "integration_failed":
+        return "the integration failed: required step size is less than spacing between numbers"
+    raise ValueError(f"no reason for outcome {outcome!r}")
+
+
+def scuff_reason(clearance: float) -> str:
+    """The reason of a ``trip`` found after the step: the foot went below the ground under it."""
+    return f"the swing foot went {-clearance:.2e} m below the ground"

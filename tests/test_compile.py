@@ -1,0 +1,63 @@
+"""Building and caching the compiled kernels (``sim.compile``): one outcome table shared with
+Python, and concurrent cold processes that compile once."""
+
+from __future__ import annotations
+
+import ast
+import json
+import os
+import subprocess
+import sys
+
+from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.sim.compile import KERNELS_SOURCE, load_kernels
+from arcstudy.sim.hybrid import cycle_start_state, simulator_class
+from arcstudy.sim.outcomes import CODES, OUTCOMES
+from arcstudy.studies.common import prepare
+
+from conftest import REPO_ROOT
+
+
+def test_the_kernel_and_python_share_one_outcome_table():
+    """The compiled module's OUTCOME_* constants are written from ``sim.outcomes.OUTCOMES``; the
+    kernel source defines none of its own, and maps each event to a name of the table."""
+    kern, _ = load_kernels()
+    constants = {name: getattr(kern, name) for name in dir(kern) if name.startswith("OUTCOME_")}
+    assert constants == {f"OUTCOME_{name.upper()}": code for name, code in CODES.items()}
+    assert [OUTCOMES[code] for code in kern.EVENT_OUTCOMES] == [
+        "rocked_back", "lift_off", "slip", "touchdown", "no_touchdown", "no_touchdown"]
+    assigned = {target.id for node in ast.walk(ast.parse(KERNELS_SOURCE.read_text()))
+                if isinstance(node, ast.Assign) for target in node.targets if isinstance(target, ast.Name)}
+    assert not {name for name in assigned if name.startswith("OUTCOME_") or name == "TH3_LIMIT"}
+
+
+CHILD = """
+import json
+from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.sim.hybrid import cycle_start_state, simulator_class
+from arcstudy.studies.common import prepare
+g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+res = simulator_class("fast")(g.biped, g.path, sample_rate=0.0).run(
+    *cycle_start_state(g.biped, g.path, 1.1 * g.map.xi_c), 2, record=False)
+print(json.dumps([res.status, [s.xi_pre for s in res.steps]]))
+"""
+
+
+def test_two_cold_processes_compile_once(tmp_path):
+    """Both started at once on an empty cache directory: both give this process's numbers (same
+    code, same machine: bitwise), and exactly one of them compiled the kernels."""
+    env = {**os.environ, "ARCSTUDY_CACHE_DIR": str(tmp_path / "cache"),
+           "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO_ROOT), os.environ.get("PYTHONPATH")]))}
+    children = [subprocess.Popen([sys.executable, "-c", CHILD], env=env, stdout=subprocess.PIPE,
+                                 stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    outputs = [child.communicate(timeout=600) for child in children]
+    for child, (out, err) in zip(children, outputs):
+        assert child.returncode == 0, err
+    g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+    here = simulator_class("fast")(g.biped, g.path, sample_rate=0.0).run(
+        *cycle_start_state(g.biped, g.path, 1.1 * g.map.xi_c), 2, record=False)
+    for out, _ in outputs:
+        assert json.loads(out) == ["ok", [s.xi_pre for s in here.steps]]
+    logs = list((tmp_path / "cache").glob("fast_*.compiled"))
+    assert len(logs) == 1
+    assert len(logs[0].read_text().splitlines()) == 1  # one line per compilation

@@ -10,26 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import TRAJECTORY_COLUMNS, Simulator, cycle_start_state, simulator_class
-from arcstudy.studies.common import prepare
 
 FastSimulator = simulator_class("fast")
-XI_TABLE2 = 16.27  # the paper's common xi_c for Table 2 and Figs 8-12
 #: The perturbed start of tests/test_simulation.py: off the path in all four outputs.
 H_ERROR = [0.0, 2e-3, -1e-3, -2e-3]
 DH_ERROR = [0.0, 0.02, 0.0, 0.0]
-
-
-@pytest.fixture(scope="module")
-def gaits():
-    cache = {}
-
-    def get(radius):
-        if radius not in cache:
-            cache[radius] = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=XI_TABLE2)
-        return cache[radius]
-    return get
 
 
 def perturbed_start(g):

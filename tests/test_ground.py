@@ -12,22 +12,9 @@ import pytest
 
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import cycle_start_state, simulator_class
-from arcstudy.studies.common import prepare
 
-XI_TABLE2 = 16.27  # the paper's common xi_c for Table 2 and Figs 8-12
 JOINTS = ("l1", "l2", "th1", "th2", "th3")
 ACTUATED = (("l1", "knee1"), ("l2", "knee2"), ("th1", "hip1"), ("th2", "hip2"))
-
-
-@pytest.fixture(scope="module")
-def gaits():
-    cache = {}
-
-    def get(radius):
-        if radius not in cache:
-            cache[radius] = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=XI_TABLE2)
-        return cache[radius]
-    return get
 
 
 def on_cycle(g):

@@ -234,6 +234,9 @@ class Point:
     coords: dict[str, float] = field(hash=False)
     robot: RobotParams
     gait: GaitParams
+    #: The study's options at this point, when the sweep sets some of them (``option_sweep_keys``);
+    #: None: the config's.
+    options: Any = field(default=None, hash=False)
 
 
 # --- sweep keys -----------------------------------------------------------------------------------
@@ -276,6 +279,24 @@ def canonical_sweep_key(key: str) -> str | None:
     if rest in SWEEP_KEYS and SWEEP_KEYS[rest][0] == section:
         return rest
     return None
+
+
+def option_sweep_keys(spec: StudySpec) -> tuple[str, ...]:
+    """The fields of a study's options a sweep may name: those its options model lists in a
+    ``SWEEPABLE`` class attribute (``PassiveOptions.SWEEPABLE = ("slope",)``); accepted bare
+    (``slope``) or with the section's prefix (``passive.slope``)."""
+    model = spec.options_model
+    return tuple(getattr(model, "SWEEPABLE", ())) if model is not None else ()
+
+
+def _canonical_option_key(key: str, spec: StudySpec | None) -> str | None:
+    if spec is None:
+        return None
+    keys = option_sweep_keys(spec)
+    if key in keys:
+        return key
+    section, _, rest = key.partition(".")
+    return rest if section == spec.options_section and rest in keys else None
 
 
 # --- pydantic errors -> key paths -----------------------------------------------------------------
@@ -399,7 +420,7 @@ def _read_yaml(path: Path, file: str) -> Any:
         raise ConfigError(file, where, f"malformed YAML: {problem}") from None
 
 
-def _parse_sweep(raw: Any, file: str | None) -> dict[str, tuple[float, ...]]:
+def _parse_sweep(raw: Any, file: str | None, study: StudySpec | None = None) -> dict[str, tuple[float, ...]]:
     if raw is None:
         return {}
     if not isinstance(raw, Mapping):
@@ -408,6 +429,8 @@ def _parse_sweep(raw: Any, file: str | None) -> dict[str, tuple[float, ...]]:
     for key, spec in raw.items():
         path = f"sweep.{key}"
         canonical = canonical_sweep_key(key) if isinstance(key, str) else None
+        if canonical is None and isinstance(key, str):
+            canonical = _canonical_option_key(key, study)
         if canonical is None:
             close = [k for k in SWEEP_KEYS if k.endswith(f".{key}")] or difflib.get_close_matches(
                 str(key), list(SWEEP_KEYS), n=3)
@@ -431,7 +454,8 @@ def _parse_sweep(raw: Any, file: str | None) -> dict[str, tuple[float, ...]]:
             raise ConfigError(
                 file, path,
                 f"expected a list of values or a mapping {{start, stop, num}}, got {spec!r}; "
-                f"to fix a value without sweeping it, set it under {SWEEP_KEYS[canonical][0]}:",
+                f"to fix a value without sweeping it, set it under "
+                f"{SWEEP_KEYS[canonical][0] if canonical in SWEEP_KEYS else study.options_section}:",
             )
         axes[canonical] = tuple(values)
     return axes
@@ -485,7 +509,7 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
             _raise_validation(exc, spec.options_model, file, prefix=(spec.options_section,))
     errors: list[tuple[str, str]] = []
     try:
-        sweep = _parse_sweep(data.pop("sweep", None), file)
+        sweep = _parse_sweep(data.pop("sweep", None), file, spec)
     except ConfigError as exc:
         errors, sweep = exc.errors, {}
     data.setdefault("name", default_name or study)
@@ -532,6 +556,8 @@ def load_config(path: str | Path) -> ExperimentConfig:
 def _with_values(config: ExperimentConfig, coords: Mapping[str, float]) -> tuple[dict, dict]:
     sections = {"robot": config.robot.model_dump(), "gait": config.gait.model_dump()}
     for key, value in coords.items():
+        if key not in SWEEP_KEYS:
+            continue  # a study option (_options_at)
         section, path = SWEEP_KEYS[key]
         target = sections[section]
         for part in path[:-1]:
@@ -540,9 +566,31 @@ def _with_values(config: ExperimentConfig, coords: Mapping[str, float]) -> tuple
     return sections["robot"], sections["gait"]
 
 
+def _options_at(config: ExperimentConfig, coords: Mapping[str, float]):
+    """The study's options with the swept option fields of ``coords`` set (None if it sweeps none);
+    pydantic's ValidationError if a value is out of its field's bounds."""
+    changes = {key: value for key, value in coords.items() if key not in SWEEP_KEYS}
+    if not changes:
+        return None
+    return config.spec.options_model.model_validate({**config.options.model_dump(), **changes})
+
+
 def _validate_sweep_values(config: ExperimentConfig, file: str | None) -> None:
     """Each swept value against its field, so an error names the axis and the value."""
     for key, values in config.sweep.items():
+        if key not in SWEEP_KEYS:
+            spec = config.spec
+            for i, value in enumerate(values):
+                try:
+                    _options_at(config, {key: value})
+                except ValidationError as exc:
+                    error = exc.errors()[0]
+                    raise ConfigError(
+                        file, f"sweep.{key}[{i}]",
+                        f"value {value!r} is invalid for {spec.options_section}.{key}: "
+                        f"{_message(error, spec.options_model, error['loc'])}",
+                    ) from None
+            continue
         section, path = SWEEP_KEYS[key]
         model = RobotConfig if section == "robot" else GaitConfig
         for i, value in enumerate(values):
@@ -584,10 +632,11 @@ def expand(config: ExperimentConfig, file: str | None = None) -> list[Point]:
         try:
             robot_params = RobotConfig.model_validate(robot).to_params()
             gait_params = GaitConfig.model_validate(gait).to_params()
+            options = _options_at(config, coords)
         except ValidationError as exc:
             error = exc.errors()[0]
             raise ConfigError(file, "sweep", f"point {index} {coords}: {error['msg']}") from None
-        points.append(Point(index=index, coords=coords, robot=robot_params, gait=gait_params))
+        points.append(Point(index=index, coords=coords, robot=robot_params, gait=gait_params, options=options))
     return points
 
 

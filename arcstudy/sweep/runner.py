@@ -170,7 +170,7 @@ def run_point_tables(run: RunPoint, options: Any, point: Point, tables: Sequence
     prefix: dict[str, Any] = {"point": point.index, **point.coords}
     main = tables[0]
     try:
-        result = dict(run(point.robot, point.gait, options))
+        result = dict(run(point.robot, point.gait, options if point.options is None else point.options))
         if result and all(isinstance(v, list) for v in result.values()):
             unknown = set(result) - set(tables)
             if unknown:

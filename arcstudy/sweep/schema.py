@@ -24,6 +24,7 @@ from arcstudy.sweep.config import (
     RobotConfig,
     RunConfig,
     SweepRange,
+    option_sweep_keys,
 )
 from arcstudy.sweep.registry import available_studies
 
@@ -173,4 +174,9 @@ def schema_markdown(studies: dict | None = None) -> str:
         if spec.options_section and spec.options_model is not None:
             lines += ["", f"## {spec.options_section} (study `{spec.name}`)", "",
                       *_table(_rows(spec.options_model, f"{spec.options_section}."))]
+            sweepable = option_sweep_keys(spec)
+            if sweepable:
+                lines += ["", f"With `study: {spec.name}` a sweep may also name: "
+                          + ", ".join(f"`{key}`" for key in sweepable)
+                          + f" (bare or as `{spec.options_section}.<key>`)."]
     return "\n".join(lines) + "\n"

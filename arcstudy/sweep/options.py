@@ -6,7 +6,7 @@ Each model is strict (``extra="forbid"``), every field typed, ranged and describ
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, ClassVar, Literal
 
 from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict
 
@@ -95,3 +95,20 @@ class FloquetOptions(_Simulated):
 
     eps: Real = Field(1e-6, gt=0, lt=1e-2, description="relative central-difference step of the Jacobian [-]")
     rtol: Real = Field(1e-12, gt=0, lt=1e-6, description="integration tolerance (relative and absolute) [-]")
+
+
+class PassiveOptions(_Options):
+    """``passive:`` section (the passive compass-gait walker with arc feet; ``robot.radius`` is its
+    foot radius and ``robot.gravity`` its g; the biped's other robot and gait keys do not apply)."""
+
+    #: Fields a sweep may name (``sweep: {slope: [0.01, 0.002]}``), as ``slope`` or ``passive.slope``.
+    SWEEPABLE: ClassVar[tuple[str, ...]] = ("slope", "hip_mass", "leg_mass", "leg_com", "leg_inertia", "leg_length")
+
+    slope: Real = Field(0.01, gt=0, lt=0.5, description="slope angle gamma, downhill positive [rad]")
+    hip_mass: Real = Field(10.0, gt=0, description="point mass at the hip [kg]")
+    leg_mass: Real = Field(5.0, gt=0, description="mass of each leg [kg]")
+    leg_com: Real = Field(0.5, ge=0, description="distance hip -> leg CoM, down the leg [m]")
+    leg_inertia: Real = Field(0.0, ge=0, description="each leg's inertia about its CoM [kg m^2]")
+    leg_length: Real = Field(1.0, gt=0, description="hip to the bottom of the foot, l [m]")
+    basin: bool = Field(True, description="also find the basin in the scaled initial stance rate (costs ~100 steps per edge) [-]")
+    basin_steps: Count = Field(50, ge=1, le=10000, description="steps a start must survive, ending closer to the gait, to be in the basin [-]")

@@ -131,6 +131,8 @@ STUDIES: dict[str, StudySpec] = {
                         "Full-order hybrid simulation, step by step against the analytic map (Figs 3, 4, 11)."),
     "floquet": _spec("floquet", options.FloquetOptions, ["floquet"],
                      "Eigenvalues of the full-order step map at the cycle, against delta2."),
+    "passive": _spec("passive", options.PassiveOptions, ["passive"],
+                     "Passive compass gait with arc feet on a slope: gait, speed and totter modes, basin."),
 }
 
 _extra_cache: tuple[str, dict[str, StudySpec]] = ("", {})

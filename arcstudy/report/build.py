@@ -24,10 +24,11 @@ from matplotlib.figure import Figure
 
 from .. import __version__
 from . import figures as _figures  # noqa: F401  (registers the figure functions)
+from . import figures_passive as _figures_passive  # noqa: F401  (registers the passive walker's)
 from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style
-from .registry import FigureSpec, figures_for
+from .registry import FigureSpec, figures_for, reporting
 
 #: Tables up to this size are shown whole; larger ones are summarised.
 MAX_FULL_ROWS = 40
@@ -76,7 +77,10 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     if isinstance(result_dirs, (str, Path)):
         result_dirs = [result_dirs]
     used_ids: set[str] = set()
-    sections = [_section(Path(d), i, used_ids) for i, d in enumerate(result_dirs, start=1)]
+    result_dirs = [Path(d) for d in result_dirs]
+    loaded = [_read_dir(d) for d in result_dirs]
+    with reporting((manifest, tables) for manifest, tables, _ in loaded):
+        sections = [_section(d, i, used_ids, loaded[i - 1]) for i, d in enumerate(result_dirs, start=1)]
     claims = claims_table([(s.pop("_manifest"), s.pop("_tables")) for s in sections])
     perf = performance_section(Path(bench)) if bench is not None else {}
     html = _environment().get_template("report.html").render(
@@ -189,11 +193,16 @@ class _Item:
     caption_error: str = ""
 
 
-def _section(result_dir: Path, index: int, used_ids: set[str]) -> dict:
+def _read_dir(result_dir: Path) -> tuple[dict, dict, dict]:
+    """(manifest, tables, table errors) of one result directory."""
     manifest = read_manifest(result_dir)
+    return (manifest, *read_tables(result_dir, manifest))
+
+
+def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | None = None) -> dict:
+    manifest, tables, table_errors = loaded if loaded is not None else _read_dir(result_dir)
     name = str(manifest.get("name") or result_dir.name)
     section_id = _unique_id(f"d{index}-{_slug(name)}", used_ids)
-    tables, table_errors = read_tables(result_dir, manifest)
     notes = []
     specs = figures_for(manifest)
     if not specs:

@@ -293,6 +293,16 @@ def _floquet(data: Data):
     return text, holds
 
 
+def _passive_check(name: str):
+    """The passive-walking check ``name`` of ``figures_passive`` (imported when it runs)."""
+    def check(data: Data):
+        from . import figures_passive
+
+        return getattr(figures_passive, name)(data)
+    check.__name__ = name
+    return check
+
+
 CLAIMS: tuple[Claim, ...] = (
     Claim("Table 2: torso angle at impact giving ξ_c = 16.27",
           "−0.060 rad at R = 0 rising to +0.002 at R = 0.8 m", _table2),
@@ -314,6 +324,15 @@ CLAIMS: tuple[Claim, ...] = (
           "always directed downward", _com_down),
     Claim("Zero-dynamics Floquet multiplier = δ², the others near 0",
           "the 'speed mode' is the zero dynamics; the others depend on the gains and are small", _floquet),
+    Claim("Passive walking: the speed mode rises to 1 as R -> l, as δ² does (§6.2, McGeer)",
+          "δ² agrees with McGeer's speed mode, whose eigenvalue comes to 1 as R approaches l",
+          _passive_check("speed_mode_claim")),
+    Claim("Passive walking: rising speed and falling totter modes cross, where depends on the slope (§6.2, Wisse)",
+          "crossing at 14 % of the leg length, changing with the slope and the walker",
+          _passive_check("crossing_claim")),
+    Claim("Passive walking: the basin widens with R, as the controlled one does (§6.3, Wisse)",
+          "the basin's dependence on R is analogous to passive dynamic walking",
+          _passive_check("basin_claim")),
 )
 
 

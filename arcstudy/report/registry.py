@@ -31,7 +31,9 @@ be registered under one key; they appear in registration order.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, replace
 
 import pandas as pd
@@ -178,3 +180,26 @@ def registered() -> dict[str, list[str]]:
         **{k: [s.draw.__name__ for s in v] for k, v in sorted(_PAPER.items())},
         **{f"generic:{k}": [s.draw.__name__ for s in v] for k, v in sorted(_GENERIC.items())},
     }
+
+
+# --- the other result directories of the report being built ----------------------------------------
+
+_REPORT_DATA: ContextVar[tuple] = ContextVar("arcstudy_report_data", default=())
+
+
+def report_data() -> tuple:
+    """Every result directory of the report being built, as ``(manifest, tables)`` pairs (empty
+    outside ``build_report``): a figure that sets its study beside another one (the passive walker
+    beside the controlled biped) finds that one's tables here, e.g. with ``claims.find_table``."""
+    return _REPORT_DATA.get()
+
+
+@contextmanager
+def reporting(data) -> Iterator[None]:
+    """Make ``data`` (``(manifest, tables)`` pairs) what ``report_data()`` returns inside the block."""
+    token = _REPORT_DATA.set(tuple(data))
+    try:
+        yield
+    finally:
+        _REPORT_DATA.reset(token)
+

@@ -31,6 +31,7 @@ test: $(STAMP) ## run the test suite
 # A sweep exits 1 when some points have a status other than "ok": those are results, reported.
 report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html
 	$(BIN)/python -c "from arcstudy.model.jit import warm_up; warm_up()"  # compile once, not per worker
+	$(BIN)/python -c "from arcstudy.analysis.passive import warm_up; warm_up()"  # the passive walker's kernels too
 	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) --out out/paper --workers $(WORKERS) || test $$? -eq 1
 	$(BIN)/arcstudy report $(PAPER_RESULTS) --html reports/index.html --bench reports/bench.json
 

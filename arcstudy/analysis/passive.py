@@ -445,7 +445,7 @@ def basin_edges(gait: Gait, steps: int) -> tuple[float, float]:
     tol = SOLVER_SETTINGS["basin_tol"]
 
     def edge(direction: float, limit: float) -> float:
-        good, distance = 1.0, 0.01
+        good, distance = 1.0, 0.02
         while True:
             trial = 1.0 + direction * distance
             if direction * (trial - limit) >= 0:
@@ -466,3 +466,16 @@ def basin_edges(gait: Gait, steps: int) -> tuple[float, float]:
         return good
 
     return edge(-1.0, 0.0), edge(+1.0, SOLVER_SETTINGS["basin_max_scale"])
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) the passive walker's kernels; seconds taken.
+
+    ``make report`` calls it once before the workers start, so that they do not all compile.
+    """
+    import time
+
+    start = time.perf_counter()
+    params = PassiveParams()
+    step_map(params, _small_slope_guess(params))
+    return time.perf_counter() - start

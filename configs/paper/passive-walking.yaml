@@ -9,4 +9,4 @@ passive:
   basin_steps: 50
 sweep:
   slope: [0.01, 0.002]                       # slope angle [rad]
-  radius: {start: 0.0, stop: 0.96, num: 25}  # foot radius R [m] (l = 1 m)
+  radius: {start: 0.0, stop: 0.95, num: 20}  # foot radius R [m] (l = 1 m): R/l = 0, 0.05, ..., 0.95

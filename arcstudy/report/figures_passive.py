@@ -239,11 +239,23 @@ def speed_mode_claim(data: Sequence):
     beyond = x >= (cross if cross is not None else 0.0)
     up_beyond, n_beyond = monotone_share(x[beyond], speed[beyond], rising=True)
     slope = float(rows["slope"].iloc[0])
-    text = (f"slope {slope:g}: speed mode {speed[0]:.3f} at R/l = {x[0]:.2f}, {speed[-1]:.3f} at the branch end "
-            f"R/l = {x[-1]:.2f}; rises at {up} of {n} steps ({up_beyond} of {n_beyond} beyond the crossing)")
-    # holds: rises at every step and gets within 0.05 of 1; partly: rises beyond the crossing
-    # (below it the best-aligned eigenvector is a complex pair's) and ends above 0.9
-    holds = ("yes" if up == n and speed[-1] > 0.95 else
+    text = (f"passive, slope {slope:g}: speed mode {speed[0]:.3f} at R/l = {x[0]:.2f}, {speed[-1]:.3f} at the last "
+            f"gait swept (R/l = {x[-1]:.2f}); rises at {up} of {n} steps ({up_beyond} of {n_beyond} beyond the crossing)")
+    with_d2 = True
+    stability = find_table(data, "stability", keys=("fig08", "fig09"), studies=("stability",))
+    if stability is not None:
+        frame, manifest = stability
+        if "step_angle" in frame:
+            angles = frame["step_angle"].astype(float)
+            frame = frame[np.isclose(angles, angles.iloc[(angles - BIPED_STEP_ANGLE).abs().argmin()])]
+        rx = frame["radius"].to_numpy(float) / leg_length(manifest)
+        d2_up, d2_n = monotone_share(rx, frame["delta2"].to_numpy(float), lo=0.0, hi=1.0, rising=True)
+        text += f"; controlled δ² rises at {d2_up} of {d2_n} steps over R/l in [0, 1]"
+        with_d2 = d2_up == d2_n
+    # yes: rises at every step and gets within 0.05 of 1 (and delta^2 rises too); partly: rises at
+    # every step beyond the crossing (below it the best-aligned eigenvector is a complex pair's,
+    # docs D64) and ends above 0.9
+    holds = ("yes" if up == n and speed[-1] > 0.95 and with_d2 else
              "partly" if up_beyond == n_beyond and speed[-1] > 0.9 else "no")
     return text, holds
 
@@ -281,5 +293,15 @@ def basin_claim(data: Sequence):
     low_down, n_low = monotone_share(x, rows["basin_low"].to_numpy(float), rising=False)
     text = (f"passive (slope {float(rows['slope'].iloc[0]):g}): width {width[0]:.3f} at R/l = {x[0]:.2f}, "
             f"{width[-1]:.3f} at {x[-1]:.2f}, grows at {up} of {n} steps; lower edge falls at {low_down} of {n_low}")
-    holds = "yes" if up == n else "partly" if width[-1] > width[0] else "no"
+    controlled_grows = True
+    basin = find_table(data, "basin", keys=("fig10",), studies=("basin",))
+    if basin is not None:
+        frame = basin[0].sort_values("radius")
+        xi_c = frame["xi_c"].astype(float).to_numpy()
+        span = np.sqrt(frame["xi_max"].astype(float).to_numpy() / xi_c) - np.sqrt(frame["xi_min"].astype(float).to_numpy() / xi_c)
+        c_up, c_n = monotone_share(frame["radius"].to_numpy(float), span, rising=True)
+        text += f"; controlled (speed scale): {span[0]:.2f} to {span[-1]:.2f}, grows at {c_up} of {c_n} steps"
+        controlled_grows = c_up == c_n
+    # yes: both widths grow at every radius; partly: the passive one is wider at the end than at R = 0
+    holds = "yes" if up == n and controlled_grows else "partly" if width[-1] > width[0] else "no"
     return text, holds

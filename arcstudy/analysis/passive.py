@@ -16,8 +16,8 @@ Example
 -------
 >>> from arcstudy.model.passive import PassiveParams
 >>> gait = gait_at(PassiveParams(radius=0.3))                  # doctest: +SKIP
->>> gait.found, modes(gait).speed_mode                          # doctest: +SKIP
-(True, 0.5...)
+>>> gait.found, abs(modes(gait).speed_mode)                     # doctest: +SKIP
+(True, 0.6889...)
 """
 
 from __future__ import annotations

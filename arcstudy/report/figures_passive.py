@@ -186,8 +186,10 @@ def passive_summary(frame: pd.DataFrame) -> list[dict]:
         for at in (0.0, 0.5, 0.8):
             if len(rows):
                 i = int(np.argmin(np.abs(rows["radius_ratio"].to_numpy(float) - at)))
-                entry["speed"][at] = (float(rows["radius_ratio"].iloc[i]), float(rows["speed_mode"].iloc[i]),
-                                      float(rows[["eig1_abs", "eig2_abs", "eig3_abs"]].iloc[i].min()))
+                speed, totter = float(rows["speed_mode"].iloc[i]), float(rows["totter_mode"].iloc[i])
+                third = float(rows[["eig1_abs", "eig2_abs", "eig3_abs"]].iloc[i].sum()) - speed - totter
+                paired = abs(speed - totter) <= PAIR_TOL * max(speed, 1e-300)
+                entry["speed"][at] = (float(rows["radius_ratio"].iloc[i]), speed, third if paired else None)
         out.append(entry)
     return out
 
@@ -196,7 +198,9 @@ def _describe(entry: dict) -> str:
     cross = entry["crossing"]
     crossing = (f"the rising and falling modes cross at R/l = {cross:.3f}" if cross is not None
                 else "no crossing on the branch (the speed mode is the largest from R = 0)")
-    speeds = ", ".join(f"{v:.3f} at R/l = {r:.2f}" for r, v, _ in entry["speed"].values())
+    speeds = ", ".join(f"{v:.3f} at R/l = {r:.2f}" + (
+        f" (a complex pair's modulus; the third, real eigenvalue {third:.3f})" if third is not None else "")
+        for r, v, third in entry["speed"].values())
     end = (f"the gait branch ends between R/l = {entry['last']:.2f} and {entry['beyond']:.2f} (rows beyond: no_gait)"
            if entry["beyond"] is not None else "the branch reaches the last radius swept")
     return f"slope {entry['slope']:g} rad: {crossing}; speed mode {speeds}; {end}"

@@ -194,3 +194,20 @@ def test_basin_contains_the_gait_and_its_edges_bracket_a_failure(gaits):
     assert walk.survives(gait, low, 20)
     assert high == walk.SOLVER_SETTINGS["basin_max_scale"] or walk.survives(gait, high, 20)
     assert not walk.survives(gait, low - 2 * walk.SOLVER_SETTINGS["basin_tol"], 20)
+
+
+def test_a_gait_does_not_depend_on_what_was_computed_before():
+    # sweep points run in any order on any worker: the continuation path is fixed by the point
+    target = DEFAULT.replace(radius=0.33)
+
+    def clear():
+        for cached in (walk._seed, walk._on_slope, walk._radius_node):
+            cached.cache_clear()
+
+    clear()
+    fresh = walk.gait_at(target).state
+    clear()
+    walk.gait_at(DEFAULT.replace(radius=0.5))
+    walk.gait_at(DEFAULT.replace(radius=0.1, slope=0.004))
+    after_others = walk.gait_at(target).state
+    np.testing.assert_array_equal(fresh, after_others)

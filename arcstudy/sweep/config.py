@@ -286,7 +286,11 @@ def option_sweep_keys(spec: StudySpec) -> tuple[str, ...]:
     ``SWEEPABLE`` class attribute (``PassiveOptions.SWEEPABLE = ("slope",)``); accepted bare
     (``slope``) or with the section's prefix (``passive.slope``)."""
     model = spec.options_model
-    return tuple(getattr(model, "SWEEPABLE", ())) if model is not None else ()
+    keys = tuple(getattr(model, "SWEEPABLE", ())) if model is not None else ()
+    clash = [key for key in keys if key in SWEEP_KEYS]
+    if clash:  # a sweep coordinate names one value; robot/gait keys own their bare names
+        raise ValueError(f"{model.__name__}.SWEEPABLE: {clash} are robot/gait sweep keys already")
+    return keys
 
 
 def _canonical_option_key(key: str, spec: StudySpec | None) -> str | None:

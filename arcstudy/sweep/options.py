@@ -101,8 +101,9 @@ class PassiveOptions(_Options):
     """``passive:`` section (the passive compass-gait walker with arc feet; ``robot.radius`` is its
     foot radius and ``robot.gravity`` its g; the biped's other robot and gait keys do not apply)."""
 
-    #: Fields a sweep may name (``sweep: {slope: [0.01, 0.002]}``), as ``slope`` or ``passive.slope``.
-    SWEEPABLE: ClassVar[tuple[str, ...]] = ("slope", "hip_mass", "leg_mass", "leg_com", "leg_inertia", "leg_length")
+    #: Fields a sweep may name (``sweep: {slope: [0.01, 0.002]}``), as ``slope`` or ``passive.slope``;
+    #: not ``leg_length``, whose bare name is the robot's (``robot.leg_length``) in a sweep.
+    SWEEPABLE: ClassVar[tuple[str, ...]] = ("slope", "hip_mass", "leg_mass", "leg_com", "leg_inertia")
 
     slope: Real = Field(0.01, gt=0, lt=0.5, description="slope angle gamma, downhill positive [rad]")
     hip_mass: Real = Field(10.0, gt=0, description="point mass at the hip [kg]")

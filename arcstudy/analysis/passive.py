@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 
@@ -49,22 +48,15 @@ SOLVER_SETTINGS = {
     "basin_max_scale": 3.0,
 }
 
-_KERNELS = Path(__file__).resolve().parent.parent / "sim" / "passive_kernels.py"
-
 #: What a failed step is called in a row's status.
 OUTCOMES = {0: "ok", 1: "fell_backward", 2: "fell_forward", 3: "lift_off", 4: "step_timeout", 5: "integration_failed"}
 
 
 def kernels():
     """The compiled module (model functions + kernels), from the numba cache after the first call."""
-    return _kernels()
+    from arcstudy.sim.passive_compile import load_passive_kernels
 
-
-@lru_cache(maxsize=1)
-def _kernels():
-    from arcstudy.model.jit import compile_with_kernels
-
-    return compile_with_kernels("passive", _KERNELS, "passive")[0]
+    return load_passive_kernels()
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ def _into_source(name: str, args: tuple, size: int) -> str:
     return "\n".join(lines)
 
 
-def compose_source(model_source: str, model, kernels: Path = _KERNELS) -> str:
+def compose_source(model_source: str, model) -> str:
     """The compiled module's source: generated model + njit + ``_into`` wrappers + kernels."""
     import inspect
 
@@ -55,8 +55,8 @@ def compose_source(model_source: str, model, kernels: Path = _KERNELS) -> str:
         parts.append(f"{name} = njit({MODEL_JIT_OPTIONS})({name})")
         parts.append(_into_source(name, args, size))
         parts.append("")
-    parts.append(f"# --- arcstudy/sim/{kernels.name} ---------------------------------------------")
-    parts.append(kernels.read_text())
+    parts.append("# --- arcstudy/sim/fast_kernels.py ---------------------------------------------")
+    parts.append(_KERNELS.read_text())
     return "\n".join(parts)
 
 
@@ -79,47 +79,27 @@ def load_kernels():
         The module, and ``{"path", "key", "seconds"}`` (time to write and import it; numba compiles
         or loads each kernel lazily, on its first call: see ``warm_up``).
     """
-    return compile_with_kernels("derivation", _KERNELS, "fast")
-
-
-def compile_with_kernels(derivation: str, kernels: Path, prefix: str):
-    """A derivation's generated functions, njit-compiled together with a kernels source file.
-
-    Parameters
-    ----------
-    derivation : str
-        Module of ``arcstudy.model`` holding the derivation (``codegen.load_generated``).
-    kernels : Path
-        Source text of the kernels (``arcstudy/sim/*_kernels.py``), compiled in the same module.
-    prefix : str
-        Stem of the module file in the cache directory (``<prefix>_<hash>.py``).
-
-    Returns
-    -------
-    module, dict
-        As ``load_kernels``.
-    """
-    model, info = load_generated(derivation=derivation)
+    model, info = load_generated()
     model_path = Path(info["path"])
     model_source = model_path.read_text()
     h = hashlib.sha256()
     h.update(model_source.encode())
-    h.update(kernels.read_bytes())
+    h.update(_KERNELS.read_bytes())
     h.update(Path(__file__).read_bytes())
     h.update(_numba_version().encode())
     key = h.hexdigest()[:16]
     if key in _LOADED:
         return _LOADED[key]
     start = time.perf_counter()
-    path = cache_dir() / f"{prefix}_{key}.py"
+    path = cache_dir() / f"fast_{key}.py"
     if not path.exists():
-        source = compose_source(model_source, model, kernels)
+        source = compose_source(model_source, model)
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
         with os.fdopen(fd, "w") as fh:
             fh.write(source)
         os.replace(tmp, path)
-    name = f"arcstudy_{prefix}_{key}"
+    name = f"arcstudy_fast_{key}"
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module  # numba's cache looks functions up by module

@@ -1,6 +1,6 @@
 """Compiled kernels of the passive walker: single support (RK4, heel-strike event) and the impact.
 
-Source text, not a module to import on its own: ``arcstudy.model.jit.compile_with_kernels`` compiles
+Source text, not a module to import on its own: ``arcstudy.sim.passive_compile`` compiles
 it with the generated functions of ``arcstudy.model.passive`` (``mass_matrix_into``, ``bias_into``,
 ``com_jacobian_into``, ``com_accel_bias_into``, ``hip_jacobian_into``, ``mass_matrix_ext_into``,
 ``contact_jacobians_ext_into``) into one module in the cache directory.

@@ -48,11 +48,13 @@ def derivation_hash(derivation: str = BIPED) -> str:
     return h.hexdigest()[:16]
 
 
-def _emit_function(name, arg_groups, exprs, printer, vector, arg_names):
+def _emit_function(name, arg_groups, exprs, printer, vector, arg_names, into=False):
+    """One function's source; ``into``: ``<name>(args..., out)`` fills a flat float array instead
+    of returning a tuple (for numba kernels: no tuples mixing floats and integer zeros)."""
     import sympy as sp
 
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
-    lines = [f"def {name}({', '.join(arg_groups)}):"]
+    lines = [f"def {name}({', '.join((*arg_groups, 'out') if into else arg_groups)}):"]
     for group in arg_groups:
         names = arg_names[group]
         lines.append(f"    {', '.join(names)}{',' if len(names) == 1 else ''} = {group}")
@@ -67,7 +69,10 @@ def _emit_function(name, arg_groups, exprs, printer, vector, arg_names):
     if vector:
         first = arg_names[arg_groups[0]][-1]
         lines.insert(1 + len(arg_groups), f"    _zero = 0.0 * {first}")
-    lines.append(f"    return ({', '.join(outs)},)")
+    if into:
+        lines += [f"    out[{i}] = {text}" for i, text in enumerate(outs)]
+    else:
+        lines.append(f"    return ({', '.join(outs)},)")
     return "\n".join(lines)
 
 
@@ -77,7 +82,8 @@ def generate_source(derivation: str = BIPED) -> str:
     Parameters
     ----------
     derivation : str
-        Module of ``arcstudy.model`` with ``derive()`` and ``ARG_NAMES`` (default: the biped's).
+        Module of ``arcstudy.model`` with ``derive()`` and ``ARG_NAMES`` (default: the biped's);
+        with ``EMIT_INTO = True`` it also gets an ``<name>_into(args..., out)`` flavour.
     """
     import importlib
 
@@ -102,14 +108,34 @@ def generate_source(derivation: str = BIPED) -> str:
         vec = _emit_function(name + "_vec", args, exprs, vector_printer, True, module.ARG_NAMES)
         parts.append(vec)
         parts.append("")
+        if getattr(module, "EMIT_INTO", False):
+            parts.append(_emit_function(name + "_into", args, exprs, scalar_printer, False, module.ARG_NAMES, into=True))
+            parts.append("")
     return "\n".join(parts) + "\n"
 
 
 def _load(path: Path, key: str):
-    spec = importlib.util.spec_from_file_location(f"arcstudy_model_{key}", path)
+    return import_file(path, f"arcstudy_model_{key}")
+
+
+def import_file(path: Path, name: str, register: bool = False):
+    """Import the Python file ``path`` as module ``name`` (in ``sys.modules`` if ``register``:
+    numba's cache looks functions up by module)."""
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
+    if register:
+        sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` by a temporary file and a rename, so racing workers never read half."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
 
 
 _LOADED = {}
@@ -138,12 +164,7 @@ def load_generated(force: bool = False, derivation: str = BIPED):
     path = cache_dir() / f"{stem}_{key}.py"
     cold = force or not path.exists()
     if cold:
-        source = generate_source(derivation)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(source)
-        os.replace(tmp, path)
+        write_atomic(path, generate_source(derivation))
     module = _load(path, key)
     info = {"cold": cold, "seconds": time.perf_counter() - start, "path": str(path), "hash": key}
     _LOADED[key] = (module, info)

@@ -31,6 +31,8 @@ import numpy as np
 
 #: Bump when the derivation changes meaning without its source text changing (it is hashed too).
 DERIVATION_VERSION = 1
+#: Also generate ``<name>_into(args..., out)`` for the numba kernels (``sim/passive_compile.py``).
+EMIT_INTO = True
 
 #: Order of the parameters in the compiled functions.
 PASSIVE_PARAMETERS = (

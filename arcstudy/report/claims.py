@@ -21,13 +21,13 @@ import numpy as np
 import pandas as pd
 
 from .findings import crossings, monotone_share, run_convergence, value_near
+from .lookup import Data, find_table
 from .registry import paper_keys
 from .tables import find_column, leg_length, ok_rows
 
 NOT_MEASURED = "not measured"
 COLUMNS = ["claim", "paper", "arcstudy", "holds"]
 
-Data = Sequence[tuple[Mapping, Mapping[str, pd.DataFrame]]]
 
 
 @dataclass(frozen=True)
@@ -40,24 +40,6 @@ class Claim:
     claim: str
     paper: str
     check: Callable[[Data], "tuple[str, str] | None"]
-
-
-def find_table(data: Data, table: str, *, keys: Sequence[str] = (), studies: Sequence[str] = (),
-               valid_only: bool = True) -> tuple[pd.DataFrame, Mapping] | None:
-    """The first ``table`` with valid rows: from a directory listing one of ``keys`` (in that
-    order of preference), else from one of study kind ``studies``. Returns ``(valid rows, manifest)``
-    (all rows with ``valid_only=False``: a diverging run that ends in a failure is still a result)."""
-    candidates = []
-    for key in keys:
-        candidates += [(m, t) for m, t in data if key in paper_keys(str(m.get("name", "")))]
-    candidates += [(m, t) for m, t in data if str(m.get("study", "")) in studies]
-    for manifest, tables in candidates:
-        frame = tables.get(table)
-        if frame is None and table == "stability" and len(tables) == 1:
-            frame = next(iter(tables.values()))
-        if frame is not None and len(ok_rows(frame)):
-            return (ok_rows(frame) if valid_only else frame), manifest
-    return None
 
 
 def _col(frame: pd.DataFrame, name: str) -> pd.Series:
@@ -293,6 +275,16 @@ def _floquet(data: Data):
     return text, holds
 
 
+def _passive_check(name: str):
+    """The passive-walking check ``name`` of ``figures_passive`` (imported when it runs)."""
+    def check(data: Data):
+        from . import figures_passive
+
+        return getattr(figures_passive, name)(data)
+    check.__name__ = name
+    return check
+
+
 CLAIMS: tuple[Claim, ...] = (
     Claim("Table 2: torso angle at impact giving ξ_c = 16.27",
           "−0.060 rad at R = 0 rising to +0.002 at R = 0.8 m", _table2),
@@ -314,6 +306,15 @@ CLAIMS: tuple[Claim, ...] = (
           "always directed downward", _com_down),
     Claim("Zero-dynamics Floquet multiplier = δ², the others near 0",
           "the 'speed mode' is the zero dynamics; the others depend on the gains and are small", _floquet),
+    Claim("Passive walking: the speed mode rises to 1 as R -> l, as δ² does (§6.2, McGeer)",
+          "δ² agrees with McGeer's speed mode, whose eigenvalue comes to 1 as R approaches l",
+          _passive_check("speed_mode_claim")),
+    Claim("Passive walking: rising speed and falling totter modes cross, where depends on the slope (§6.2, Wisse)",
+          "crossing at 14 % of the leg length, changing with the slope and the walker",
+          _passive_check("crossing_claim")),
+    Claim("Passive walking: the basin widens with R, as the controlled one does (§6.3, Wisse)",
+          "the basin's dependence on R is analogous to passive dynamic walking",
+          _passive_check("basin_claim")),
 )
 
 

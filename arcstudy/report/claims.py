@@ -22,8 +22,7 @@ import pandas as pd
 
 from .findings import crossings, monotone_share, run_convergence, value_near
 from .lookup import Data, find_table
-from .registry import paper_keys
-from .tables import find_column, leg_length, ok_rows
+from .tables import find_column, leg_length
 
 NOT_MEASURED = "not measured"
 COLUMNS = ["claim", "paper", "arcstudy", "holds"]

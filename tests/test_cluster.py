@@ -1,0 +1,59 @@
+"""A dask cluster that loses a worker in the middle of a sweep loses no work: the scheduler re-runs
+the lost worker's tasks elsewhere, and the table equals a clean local run's (no point lost, none
+duplicated)."""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+
+import pandas as pd
+import pytest
+
+from arcstudy.sweep import parse_config, run_sweep
+
+RADII = [round(0.02 * i, 3) for i in range(40)]
+
+
+def _calls(log) -> int:
+    return len(log.read_text().splitlines()) if log.exists() else 0
+
+
+def test_killed_dask_worker_loses_no_point(tmp_path, fake_studies, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    config = parse_config({"study": "fake_clean", "sweep": {"radius": RADII}, "run": {"batch_size": 2}},
+                          default_name="cluster")
+    clean = run_sweep(config, tmp_path / "clean", workers=1, progress=False).read_table()
+
+    log = tmp_path / "calls.log"
+    monkeypatch.setenv("ARCSTUDY_FAKE_LOG", str(log))
+    monkeypatch.setenv("ARCSTUDY_FAKE_SLEEP", "0.1")  # 40 points x 0.1 s: the kill lands mid-sweep
+    killed: dict = {}
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        pids = client.run(os.getpid)
+        victim = sorted(pids)[0]
+
+        def kill_when_started():
+            deadline = time.monotonic() + 60
+            while _calls(log) < 10 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            killed["calls_before"] = _calls(log)
+            os.kill(pids[victim], 9)  # SIGKILL: no clean shutdown, its running task is lost
+            killed["at"] = time.monotonic()
+
+        killer = threading.Thread(target=kill_when_started, daemon=True)
+        killer.start()
+        result = run_sweep(config, tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address,
+                           progress=False)
+        finished = time.monotonic()
+        killer.join(timeout=5)
+
+    assert "at" in killed and killed["at"] < finished, "the worker must die while the sweep runs"
+    assert killed["calls_before"] < len(RADII)
+    pd.testing.assert_frame_equal(result.read_table(), clean)
+    assert result.points == len(RADII) and result.computed == len(RADII)
+    # The lost batch ran again elsewhere: at least every point once, and never a row twice.
+    assert _calls(log) >= len(RADII)
+    assert result.read_table()["point"].is_unique

@@ -35,14 +35,14 @@ class CliError(click.ClickException):
             click.echo(f"error: {line}", err=True)
 
 
-def _load_all(paths: Sequence[Path]) -> list:
+def _load_all(paths: Sequence[Path], robot_file: Path | None = None, overrides: Sequence[str] = ()) -> list:
     """Every config, validated; CliError listing the errors of all of them if any is invalid."""
     from arcstudy.sweep.config import ConfigError, load_config
 
     loaded, errors = [], []
     for path in paths:
         try:
-            loaded.append((path, load_config(path)))
+            loaded.append((path, load_config(path, robot_file=robot_file, overrides=overrides)))
         except ConfigError as exc:
             errors.extend(exc.lines())
     names: dict[str, Path] = {}
@@ -85,27 +85,35 @@ def main() -> None:
 @click.option("--backend", type=click.Choice(["loky", "dask"]), default=None,
               help="Where points run  [default: dask if --scheduler is given, else loky]")
 @click.option("--scheduler", metavar="ADDR", default=None, help="dask scheduler address (tcp://host:8786).")
+@click.option("--robot", "robot_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="A robot file (robots/NAME.yaml) replacing each config's robot: section.")
+@click.option("--set", "overrides", metavar="KEY=VALUE", multiple=True,
+              help="Set a config value (dotted key, YAML value), e.g. --set robot.torso.mass=20; repeatable.")
 def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_size: int | None, quiet: bool,
-          force: bool, backend: str | None, scheduler: str | None) -> None:
+          force: bool, backend: str | None, scheduler: str | None, robot_file: Path | None = None,
+          overrides: tuple[str, ...] = ()) -> None:
     """Run the sweep of each CONFIG; write OUT/<name>/<table>.parquet and manifest.json.
 
     All configs are validated first: if one is invalid, nothing runs. Finished points are saved as
     they come (OUT/<name>/.parts/); after an interruption, the same command resumes where it stopped
     and gives the same table. A folder holding results of a different config is refused unless
     --force. Prints one line per config. Exit status: 0 if every point has status "ok", 1 if some
-    have another status (counted per status), 2 on a config or usage error.
+    have another status (counted per status), 2 on a config or usage error. --robot and --set are
+    part of the resolved config (its hash and provenance), as if written in the file.
 
     Example:
 
     \b
         arcstudy sweep configs/paper/fig09-stability.yaml --out out/paper --workers 2
+        arcstudy sweep configs/paper/*.yaml --robot robots/heavy-torso.yaml --out out/heavy-torso
+        arcstudy sweep configs/paper/fig12-energy.yaml --set robot.torso.mass=20 --set gait.step_angle=0.2
     """
     from arcstudy.sweep.runner import SweepError, SweepInterrupted, check_output, run_sweep
 
     if scheduler and backend == "loky":
         raise CliError("--scheduler needs --backend dask")
     backend = backend or ("dask" if scheduler else "loky")
-    loaded = _load_all(configs)
+    loaded = _load_all(configs, robot_file, overrides)
     try:
         for _, config in loaded:
             check_output(config, out_dir, force=force)
@@ -133,7 +141,11 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
 
 @main.command()
 @click.argument("configs", nargs=-1, required=True, type=click.Path(path_type=Path))
-def validate(configs: tuple[Path, ...]) -> None:
+@click.option("--robot", "robot_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="A robot file (robots/NAME.yaml) replacing each config's robot: section.")
+@click.option("--set", "overrides", metavar="KEY=VALUE", multiple=True,
+              help="Set a config value (dotted key, YAML value), e.g. --set robot.torso.mass=20; repeatable.")
+def validate(configs: tuple[Path, ...], robot_file: Path | None = None, overrides: tuple[str, ...] = ()) -> None:
     """Check each CONFIG (every key and every point of its sweep) without running anything.
 
     Prints the number of points of each; exit status 2 if any config is invalid, with one
@@ -144,7 +156,7 @@ def validate(configs: tuple[Path, ...]) -> None:
     \b
         arcstudy validate configs/paper/*.yaml
     """
-    for path, config in _load_all(configs):
+    for path, config in _load_all(configs, robot_file, overrides):
         axes = " x ".join(f"{key}[{len(values)}]" for key, values in config.sweep.items()) or "no sweep"
         click.echo(f"{path}: ok: {config.name} ({config.study}), {config.num_points} points ({axes})")
 

@@ -34,7 +34,7 @@ def iterate_map(pm, xi0: float, xi_max: float, max_steps: int, tol: float = 1e-6
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``basin`` (edges), ``basin_grid`` (map iterations) and ``basin_checks`` (simulation)."""
     try:
-        g = prepare(robot, gait, options.calibrate_xi)
+        g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
     except PointFailure as f:
         return failure_rows("basin", robot, gait, f)
     pm, base = g.map, base_row(g)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..analysis.calibration import CalibrationError, calibrate_torso_angle
+from ..analysis.speed import calibrate_torso_for_speed, cycle_speed
 from ..model.params import GaitParams, RobotParams
 from .common import prepare
 
@@ -15,15 +16,18 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     Above the leg length the root found is an unstable cycle (delta2 > 1 with V < 0: a torso
     leaning back); ``case`` says which.
     """
-    target = options.xi_c
-    row = {"radius": robot.radius, "step_angle": gait.step_angle, "xi_target": target}
+    speed = getattr(options, "calibrate_speed", None)
+    target = options.xi_c if speed is None else float("nan")
+    row = {"radius": robot.radius, "step_angle": gait.step_angle, "xi_target": target,
+           "speed_target": float("nan") if speed is None else speed}
     try:
-        torso = calibrate_torso_angle(robot, gait, target, search=tuple(options.search))
+        torso = (calibrate_torso_angle(robot, gait, target, search=tuple(options.search)) if speed is None
+                 else calibrate_torso_for_speed(robot, gait, speed, search=tuple(options.search)))
     except CalibrationError as exc:
-        row.update(torso_angle=float("nan"), xi_c=float("nan"), case="", status="calibration_failed",
-                   reason=str(exc))
+        row.update(torso_angle=float("nan"), xi_c=float("nan"), case="", speed=float("nan"),
+                   status="calibration_failed", reason=str(exc))
         return {"calibration": [row]}
     g = prepare(robot, gait.replace(torso_angle=torso))
     row.update(torso_angle=torso, xi_c=g.map.xi_c, case=g.map.case, delta2=g.map.delta2,
-               status="ok", reason="")
+               speed=cycle_speed(g.biped, g.path, g.map), status="ok", reason="")
     return {"calibration": [row]}

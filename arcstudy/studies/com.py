@@ -13,7 +13,7 @@ from .common import PointFailure, base_row, failure_rows, prepare
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``com_path`` (x_G, y_G over th3) and ``com`` (velocities before/after impact)."""
     try:
-        g = prepare(robot, gait, options.calibrate_xi)
+        g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
     except PointFailure as f:
         return failure_rows("com", robot, gait, f)
     base = base_row(g)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from ..analysis.calibration import CalibrationError, calibrate_torso_angle
 from ..analysis.poincare import PoincareMap, poincare_map
+from ..analysis.speed import calibrate_torso_for_speed
 from ..control.reference import ReferencePath, design_reference
 from ..model.biped import Biped
 from ..model.params import GaitParams, RobotParams
@@ -33,8 +34,11 @@ class Gait:
 
 
 def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = None,
-            require_admissible: bool = True) -> Gait:
+            require_admissible: bool = True, calibrate_speed: float | None = None) -> Gait:
     """Design the gait; with ``calibrate_xi`` the torso angle is chosen so that xi_c equals it.
+
+    With ``calibrate_speed`` [m/s] (which wins over ``calibrate_xi``) it is chosen so that the
+    cycle's average walking speed equals it.
 
     Raises
     ------
@@ -42,9 +46,10 @@ def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = N
         ``calibration_failed`` or ``impact_inadmissible``.
     """
     calibrated = False
-    if calibrate_xi is not None and math.isfinite(calibrate_xi):
+    if calibrate_speed is not None or (calibrate_xi is not None and math.isfinite(calibrate_xi)):
         try:
-            torso = calibrate_torso_angle(robot, gait, calibrate_xi)
+            torso = (calibrate_torso_for_speed(robot, gait, calibrate_speed) if calibrate_speed is not None
+                     else calibrate_torso_angle(robot, gait, calibrate_xi))
         except CalibrationError as exc:
             if require_admissible:
                 raise PointFailure("calibration_failed", str(exc)) from None

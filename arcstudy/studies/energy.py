@@ -14,7 +14,7 @@ SOLVER_SETTINGS = {"method": "evaluation along the path on the cycle, trapezoid 
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """One row: ``work_abs`` (consumed, int |power| dt), ``work_net``, cost of transport, ..."""
     try:
-        g = prepare(robot, gait, options.calibrate_xi)
+        g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
     except PointFailure as f:
         return failure_rows("energy", robot, gait, f)
     pm = g.map

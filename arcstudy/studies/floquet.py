@@ -16,7 +16,7 @@ from .simulation import gains_from
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Table ``floquet``: one row per multiplier (index by decreasing modulus)."""
     try:
-        g = prepare(robot, gait, options.calibrate_xi)
+        g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
         if not math.isfinite(g.map.xi_c):
             raise PointFailure("no_cycle", "the analytic map has no cycle to linearise about")
         sim = simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,

@@ -13,7 +13,7 @@ from .common import PointFailure, base_row, failure_rows, prepare
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Rows over th3: ``delta_ss, V, I_sigma, xi`` (on the cycle; NaN without one), K1, K2."""
     try:
-        g = prepare(robot, gait, options.calibrate_xi)
+        g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
     except PointFailure as f:
         return failure_rows("profile", robot, gait, f)
     zd, pm = g.map.zd, g.map

@@ -38,7 +38,7 @@ def start_xi(g, options) -> float:
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``simulation`` (one row per step) and ``trajectory`` (time series)."""
     try:
-        g = prepare(robot, gait, options.calibrate_xi)
+        g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
         xi0 = start_xi(g, options)
     except PointFailure as f:
         return failure_rows("simulation", robot, gait, f)

@@ -216,6 +216,8 @@ class ExperimentConfig(_Section):
     )
     run: RunConfig = Field(default_factory=RunConfig, description="how to run")
     options: BaseModel | None = Field(None, exclude=True, description="the study's own section, validated")
+    origin: dict = Field(default_factory=dict, exclude=True,
+                         description="what the config was composed from (robot file, --set); not hashed")
 
     @property
     def spec(self) -> StudySpec:
@@ -505,13 +507,18 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
     return config
 
 
-def load_config(path: str | Path) -> ExperimentConfig:
+def load_config(path: str | Path, robot_file: str | Path | None = None,
+                overrides: Sequence[str] = ()) -> ExperimentConfig:
     """Read and validate a YAML config (safe loader only).
 
     Parameters
     ----------
     path : str or Path
         The config file. Its stem is the default ``name``.
+    robot_file : str or Path, optional
+        A robot file replacing the config's ``robot:`` section (``--robot``).
+    overrides : sequence of str
+        ``KEY=VALUE`` overrides (``--set``); see ``arcstudy.sweep.compose``.
 
     Returns
     -------
@@ -522,9 +529,9 @@ def load_config(path: str | Path) -> ExperimentConfig:
     ConfigError
         Missing file, malformed YAML, or any invalid key or value (with the key path).
     """
-    path = Path(path)
-    data = _read_yaml(path, str(path))
-    return parse_config(data, file=str(path), default_name=path.stem)
+    from .compose import load_composed  # composition works on the raw data, above this module
+
+    return load_composed(path, robot_file=robot_file, overrides=overrides)
 
 
 # --- points ---------------------------------------------------------------------------------------

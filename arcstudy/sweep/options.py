@@ -31,6 +31,10 @@ class _Calibrated(_Options):
         PAPER_XI_C, gt=0,
         description="choose the torso angle at impact so that the cycle's xi_c equals this "
                     "(as the paper does for Figs 8-12); null keeps gait.torso_angle [(kg m^2/s)^2]")
+    calibrate_speed: Real | None = Field(
+        None, gt=0,
+        description="instead of calibrate_xi, choose the torso angle at impact so that the cycle's average "
+                    "walking speed (step length / step duration) equals this; a robot file sets it [m/s]")
 
 
 class CalibrationOptions(_Options):
@@ -38,6 +42,10 @@ class CalibrationOptions(_Options):
 
     xi_c: Real = Field(PAPER_XI_C, gt=0, description="target pre-impact xi of the cycle [(kg m^2/s)^2]")
     search: tuple[Real, Real] = Field((-0.3, 0.3), description="torso angles searched, [low, high] [rad]")
+    calibrate_speed: Real | None = Field(
+        None, gt=0,
+        description="instead of xi_c, find the torso angle whose cycle walks at this average speed "
+                    "(step length / step duration); a robot file sets it [m/s]")
 
 
 class ProfileOptions(_Calibrated):

@@ -140,6 +140,8 @@ def provenance(config: ExperimentConfig) -> dict[str, Any]:
     return {
         "config_hash": config_hash(config),
         "config": resolved_config(config),
+        # The robot file and --set overrides a config was composed from (their values are in "config").
+        **({"composed_from": config.origin} if config.origin else {}),
         **code_identity(),
         "versions": library_versions(),
         "solver": config.spec.solver_settings(),

@@ -1,0 +1,37 @@
+# The paper's robot: Table 1 ("Physical parameters for the dynamic model") of the arc-foot biped
+# paper, read from a scan in which some entries are illegible. Two identical legs; each leg is a
+# thigh hinged at the hip and a shank sliding in it (prismatic knee) that carries the arc foot.
+#
+# Use:  arcstudy sweep configs/paper/*.yaml --robot robots/paper.yaml --out out/paper-robot
+#       arcstudy robot robots/paper.yaml
+# Every key is optional (a missing one takes the same default as here); see docs/config.md.
+#
+# No calibrate_speed: the studies then calibrate to this robot's own speed on its calibrated cycle
+# (R = 0.5 m, xi_c = 16.27), which is what xi_c = 16.27 means for it.
+
+radius: 0.5          # foot radius R [m]. Table 1 gives the range "R 0~1.0 [m]" that the studies
+                     # sweep; 0.5 m is the radius of the paper's time responses (Fig. 4).
+leg_length: 0.8      # hip to leg tip at impact [m]. Table 1: "l1 0.8~0.85 [m]", "l2 0.75~0.8 [m]"
+                     # over a step; both legs are 0.8 m at impact, where the paths are designed.
+gravity: 9.81        # [m s^-2]; not in Table 1 (standard gravity).
+
+torso:
+  mass: 15.0         # m_T [kg]: Table 1 "15[kg]", legible.
+  inertia: 0.3       # I_T [kg m^2]: ILLEGIBLE in Table 1 (the entry scans as "3Bk"). Read as 0.3:
+                     # a 15 kg torso about 0.5 m tall (a uniform rod: m h^2 / 12 = 0.31).
+                     # Nothing was fitted to the paper's results; Table 2's torso angles move by
+                     # a few mrad with it.
+  com: 0.1           # S [m]: Table 1 "S 0.1[m]", legible; taken from the hip, up the torso.
+
+thigh:
+  mass: 1.0          # m_f [kg]: Table 1 "1[kg]", legible.
+  inertia: 0.01      # I_f [kg m^2]: ILLEGIBLE in Table 1 (scans as "0.0%" followed by smudge):
+                     # the first two digits "0.0" are legible, the next is not; read as 0.01,
+                     # a 1 kg link of about 0.35 m (m L^2 / 12 = 0.010).
+  com: 0.2           # f [m]: Table 1 "0.2[m]", legible; taken from the hip, down the leg.
+
+shank:
+  mass: 1.0          # m_s [kg] (shank + foot): Table 1 "1[kg]", legible.
+  inertia: 0.05      # I_s [kg m^2]: Table 1 reads "0.05", legible (a smudge follows it).
+  com: 0.4           # s [m]: Table 1 "0.4[m]", legible; taken from the leg tip, up the leg (the
+                     # shank slides in the thigh, so its CoM moves with the tip).

@@ -1,0 +1,137 @@
+"""Config composition: robot files (`robot: {from: ...}`, `--robot`) and `--set` overrides."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+from conftest import REPO_ROOT
+
+from arcstudy.cli import main
+from arcstudy.sweep.compose import read_robot_file
+from arcstudy.sweep.config import ConfigError, config_hash, load_config
+
+STABILITY = "study: stability\ngait: {step_angle: 0.24, torso_angle: -0.018}\nsweep: {radius: [0.3, 0.5]}\n"
+
+
+@pytest.fixture
+def runner() -> CliRunner:
+    return CliRunner()
+
+
+@pytest.mark.parametrize("override, key", [
+    ("robot.torso.mass=abc", "robot.torso.mass"),   # a value of the wrong type
+    ("robot.nose=1", "robot.nose"),                  # a key the robot does not have
+    ("radius", "radius"),                            # no value at all
+])
+def test_bad_set_exits_2_naming_the_key(runner, tmp_path, override, key):
+    path = tmp_path / "c.yaml"
+    path.write_text(STABILITY)
+    result = runner.invoke(main, ["sweep", str(path), "--out", str(tmp_path / "out"), "-q", "--set", override])
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    error = result.stderr
+    assert error.startswith("error: ") and key in error, error
+    assert "--set" in error
+    assert not (tmp_path / "out").exists()  # nothing ran
+
+
+def test_set_and_file_give_the_same_hash_and_tables(runner, tmp_path):
+    """An override is part of the resolved config: same hash, same provenance config, same table."""
+    in_file = tmp_path / "in-file" / "c.yaml"
+    in_file.parent.mkdir()
+    in_file.write_text(STABILITY.replace("gait:", "robot: {torso: {mass: 20.0}}\ngait:").replace("0.24", "0.2"))
+    by_set = tmp_path / "by-set" / "c.yaml"
+    by_set.parent.mkdir()
+    by_set.write_text(STABILITY)
+    overrides = ["robot.torso.mass=20", "gait.step_angle=0.2"]
+    assert config_hash(load_config(in_file)) == config_hash(load_config(by_set, overrides=overrides))
+    assert config_hash(load_config(by_set)) != config_hash(load_config(by_set, overrides=overrides))
+
+    tables = []
+    for path, extra in ((in_file, []), (by_set, [a for o in overrides for a in ("--set", o)])):
+        out = path.parent / "out"
+        result = runner.invoke(main, ["sweep", str(path), "--out", str(out), "-q", *extra])
+        assert result.exit_code in (0, 1), result.output
+        manifest = json.loads((out / "c" / "manifest.json").read_text())
+        tables.append((pd.read_parquet(out / "c" / "stability.parquet"), manifest))
+    (a, ma), (b, mb) = tables
+    pd.testing.assert_frame_equal(a, b)
+    assert ma["config_hash"] == mb["config_hash"] and ma["config"] == mb["config"]
+    assert mb["composed_from"]["overrides"] == overrides  # recorded, outside the hash
+    assert b["step_angle"].eq(0.2).all()
+
+    # The refuse-a-different-config check sees overrides: the same folder with another value is refused.
+    out = by_set.parent / "out"
+    refused = runner.invoke(main, ["sweep", str(by_set), "--out", str(out), "-q", "--set", "robot.torso.mass=21"])
+    assert refused.exit_code == 2, refused.output
+
+
+def test_robot_from_file_resolves_against_the_config_and_keys_beside_it_win(tmp_path):
+    robots = tmp_path / "robots"
+    robots.mkdir()
+    (robots / "mine.yaml").write_text("leg_length: 0.9\ntorso: {mass: 30.0, com: 0.2}\ncalibrate_speed: 0.4\n")
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    path = configs / "energy.yaml"
+    path.write_text("study: energy\nrobot: {from: ../robots/mine.yaml, torso: {mass: 25.0}}\n"
+                    "sweep: {radius: [0.2]}\n")
+    config = load_config(path)
+    assert config.robot.leg_length == 0.9
+    assert (config.robot.torso.mass, config.robot.torso.com) == (25.0, 0.2)  # beside `from` wins, per key
+    assert config.options.calibrate_speed == 0.4  # the robot's speed goes to the calibrated study
+    assert config.origin["robot"]["name"] == "mine"
+
+    written = configs / "written.yaml"
+    written.write_text("study: energy\nrobot: {leg_length: 0.9, torso: {mass: 25.0, com: 0.2}}\n"
+                       "energy: {calibrate_speed: 0.4}\nsweep: {radius: [0.2]}\nname: energy\n")
+    assert config_hash(load_config(written)) == config_hash(config)
+
+
+def test_robot_option_replaces_the_robot_and_keeps_an_explicit_null_calibration(tmp_path):
+    robot = tmp_path / "r.yaml"
+    robot.write_text("torso: {mass: 18.0}\ncalibrate_speed: 0.35\n")
+    config = load_config(REPO_ROOT / "configs" / "paper" / "fig12-energy.yaml", robot_file=robot)
+    assert config.robot.torso.mass == 18.0 and config.options.calibrate_speed == 0.35
+    fixed = tmp_path / "fixed.yaml"
+    fixed.write_text("study: energy\nenergy: {calibrate_xi: null}\n")
+    assert load_config(fixed, robot_file=robot).options.calibrate_speed is None  # keeps the fixed torso
+    stability = load_config(REPO_ROOT / "configs" / "paper" / "fig08-stability.yaml", robot_file=robot)
+    assert stability.robot.torso.mass == 18.0  # a study without calibration just takes the robot
+
+
+def test_robot_file_errors_name_the_robot_file_and_key(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("torso: {mass: -1}\nnose: 2\ncalibrate_speed: fast\n")
+    with pytest.raises(ConfigError) as caught:
+        read_robot_file(bad)
+    assert caught.value.file == str(bad) and caught.value.key == "calibrate_speed"
+    bad.write_text("torso: {mass: -1}\nnose: 2\n")
+    with pytest.raises(ConfigError) as caught:
+        read_robot_file(bad)
+    assert {key for key, _ in caught.value.errors} == {"torso.mass", "nose"}
+    config = tmp_path / "c.yaml"
+    config.write_text("study: stability\nrobot: {from: missing.yaml}\n")
+    with pytest.raises(ConfigError) as caught:
+        load_config(config)
+    assert str(tmp_path / "missing.yaml") in str(caught.value) and "no such file" in str(caught.value)
+
+
+@pytest.mark.parametrize("robot", sorted((REPO_ROOT / "robots").glob("*.yaml")), ids=lambda p: p.stem)
+def test_shipped_robot_files_are_valid_and_every_value_explained(robot):
+    values, speed = read_robot_file(robot)
+    assert speed is None or speed > 0
+    for line in robot.read_text().splitlines():
+        stripped = line.split("#")[0].strip()
+        if ":" in stripped and not stripped.endswith(":"):
+            assert "#" in line, f"{robot.name}: no comment on {line!r}"
+
+
+def test_paper_robot_file_is_the_default_robot():
+    """robots/paper.yaml states exactly the defaults every config takes (no silent divergence)."""
+    from arcstudy.sweep.config import RobotConfig
+
+    values, _ = read_robot_file(REPO_ROOT / "robots" / "paper.yaml")
+    assert RobotConfig.model_validate(values) == RobotConfig()

@@ -8,6 +8,7 @@ STAMP   := $(VENV)/.stamp
 WORKERS ?= 2
 OUT     ?= out
 CONFIG  ?=
+ROBOT   ?=
 
 PAPER_CONFIGS := $(wildcard configs/paper/*.yaml)
 PAPER_RESULTS := $(patsubst configs/paper/%.yaml,out/paper/%,$(PAPER_CONFIGS))
@@ -29,10 +30,19 @@ test: $(STAMP) ## run the test suite
 	$(BIN)/python -m pytest -q
 
 # A sweep exits 1 when some points have a status other than "ok": those are results, reported.
-report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html
+# With ROBOT=robots/NAME.yaml every paper study runs for that robot into out/NAME/ -> reports/NAME.html.
+ifeq ($(strip $(ROBOT)),)
+report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html [ROBOT=robots/NAME.yaml]
 	$(BIN)/python -c "from arcstudy.model.jit import warm_up; warm_up()"  # compile once, not per worker
 	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) --out out/paper --workers $(WORKERS) || test $$? -eq 1
 	$(BIN)/arcstudy report $(PAPER_RESULTS) --html reports/index.html --bench reports/bench.json
+else
+ROBOT_NAME := $(basename $(notdir $(ROBOT)))
+report: $(STAMP)
+	$(BIN)/python -c "from arcstudy.model.jit import warm_up; warm_up()"  # compile once, not per worker
+	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) --robot $(ROBOT) --out out/$(ROBOT_NAME) --workers $(WORKERS) || test $$? -eq 1
+	$(BIN)/arcstudy report $(patsubst configs/paper/%.yaml,out/$(ROBOT_NAME)/%,$(PAPER_CONFIGS)) --html reports/$(ROBOT_NAME).html
+endif
 
 sweep: $(STAMP) ## run one config: make sweep CONFIG=configs/examples/heavy-torso.yaml [OUT=out] [WORKERS=2]
 	@test -n "$(CONFIG)" || { echo "usage: make sweep CONFIG=path/to/config.yaml [OUT=out] [WORKERS=2]"; exit 2; }

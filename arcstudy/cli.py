@@ -268,5 +268,31 @@ def report(directories: tuple[Path, ...], html_path: Path, bench_path: Path | No
     click.echo(f"wrote {written or html_path}")
 
 
+@main.command()
+@click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
+def robot(robot_file: Path) -> None:
+    """Check a robot file: total mass, standing CoM height, leg inertia, pendulum frequency.
+
+    Also lists the keys the file leaves at their defaults, and warns (on stderr, exit status 0)
+    about implausible values: a CoM outside its link, a link 10x heavier than the torso. Exit
+    status 2 if the file is invalid.
+
+    Example:
+
+    \b
+        arcstudy robot robots/heavy-torso.yaml
+    """
+    from arcstudy.sweep.config import ConfigError
+    from arcstudy.sweep.robot_check import check_robot
+
+    try:
+        summary = check_robot(robot_file)
+    except ConfigError as exc:
+        raise CliError(exc.lines()) from None
+    click.echo("\n".join(summary.lines()))
+    for warning in summary.warnings:
+        click.echo(f"warning: {robot_file}: {warning}", err=True)
+
+
 if __name__ == "__main__":
     main()

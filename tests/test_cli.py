@@ -12,7 +12,7 @@ from conftest import REPO_ROOT
 from arcstudy.cli import main
 from arcstudy.sweep.schema import schema_markdown
 
-COMMANDS = ["sweep", "validate", "schema", "info", "report"]
+COMMANDS = ["sweep", "validate", "schema", "info", "report", "robot"]
 PAPER_CONFIGS = sorted((REPO_ROOT / "configs" / "paper").glob("*.yaml"))
 EXAMPLE_CONFIGS = sorted((REPO_ROOT / "configs" / "examples").glob("*.yaml"))
 

@@ -119,7 +119,7 @@ def calibrate_torso_for_speed(robot: RobotParams, gait: GaitParams, speed: float
                 return root
     finite = values[np.isfinite(values)] + speed
     seen = (f"cycle speeds range over [{finite.min():.4g}, {finite.max():.4g}] m/s" if finite.any()
-            else "no torso angle gives a cycle")
+            else "no torso angle gives an admissible impact")
     raise CalibrationError(
         f"no torso angle in [{search[0]:g}, {search[1]:g}] rad gives a cycle at {speed:g} m/s "
         f"at R = {robot.radius:g} m ({seen})")

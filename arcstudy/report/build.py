@@ -28,6 +28,7 @@ from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style
 from .registry import FigureSpec, figures_for
+from .robots import report_robot, robot_provenance
 
 #: Tables up to this size are shown whole; larger ones are summarised.
 MAX_FULL_ROWS = 40
@@ -77,7 +78,10 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         result_dirs = [result_dirs]
     used_ids: set[str] = set()
     sections = [_section(Path(d), i, used_ids) for i, d in enumerate(result_dirs, start=1)]
-    claims = claims_table([(s.pop("_manifest"), s.pop("_tables")) for s in sections])
+    data = [(s.pop("_manifest"), s.pop("_tables")) for s in sections]
+    robot = report_robot(m for m, _ in data)
+    title = robot.title(title)
+    claims = claims_table(data)
     perf = performance_section(Path(bench)) if bench is not None else {}
     html = _environment().get_template("report.html").render(
         performance=dataframe_html(perf["table"]) if perf else None,
@@ -86,6 +90,7 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         performance_date=perf.get("date", ""),
         performance_machine=perf.get("machine", ""),
         title=title,
+        robot_note=robot.note(),
         sections=sections,
         claims=dataframe_html(claims),
         claims_id=_unique_id("paper-vs-arcstudy", used_ids),
@@ -348,6 +353,7 @@ def _provenance(manifest: Mapping) -> list[tuple[str, str]]:
         ("wall time", _duration(manifest.get("wall_time_s"))),
         ("created", manifest.get("created")),
         ("solver", _inline(manifest.get("solver"))),
+        ("robot", robot_provenance(manifest) or "the paper's (Table 1)"),
     ]
     return [(k, "—" if v is None or v == "" else str(v)) for k, v in fields]
 

@@ -7,7 +7,9 @@ or a short statement from it, and grades the claim:
 * ``yes`` — the measurement agrees with the claim;
 * ``partly`` — it agrees in part (some step angles, a weaker inequality, a looser tolerance);
 * ``no`` — it contradicts the claim;
-* ``not measured`` — no result directory has the table (or it has no valid rows).
+* ``not measured`` — no result directory has the table (or it has no valid rows);
+* ``paper's robot only`` — the claim compares with numbers the paper computed for its own robot
+  (Table 2's torso angles, eq. 59), and this report is about another robot.
 
 The thresholds are in the claim functions, next to the number they grade, with the reason.
 """
@@ -25,6 +27,8 @@ from .registry import paper_keys
 from .tables import find_column, leg_length, ok_rows
 
 NOT_MEASURED = "not measured"
+#: The grade of a claim about the paper's own numbers when the report is about another robot.
+PAPER_ROBOT_ONLY = "paper's robot only"
 COLUMNS = ["claim", "paper", "arcstudy", "holds"]
 
 Data = Sequence[tuple[Mapping, Mapping[str, pd.DataFrame]]]
@@ -40,6 +44,10 @@ class Claim:
     claim: str
     paper: str
     check: Callable[[Data], "tuple[str, str] | None"]
+    #: It compares with numbers the paper computed for its own robot; on another robot it is
+    #: marked PAPER_ROBOT_ONLY, with ``other_robot(data)`` (or the check's text) as what was measured.
+    paper_robot_only: bool = False
+    other_robot: "Callable[[Data], str | None] | None" = None
 
 
 def find_table(data: Data, table: str, *, keys: Sequence[str] = (), studies: Sequence[str] = (),
@@ -111,6 +119,20 @@ def _table2(data: Data):
     same_order = bool((np.diff(frame["torso angle found [rad]"].to_numpy(float)) > 0).all())
     holds = "yes" if worst <= 0.002 else "partly" if worst <= 0.01 and same_order else "no"
     return text, holds
+
+
+def _table2_other_robot(data: Data):
+    """Table 2 for another robot: its own calibrated torso angles (nothing to compare them with)."""
+    found = find_table(data, "calibration", keys=("table02",), studies=("calibration",))
+    if found is None:
+        return None
+    frame = found[0].sort_values("radius")
+    r, torso = _col(frame, "radius"), _col(frame, "torso_angle")
+    text = (f"this robot: {torso.iloc[0]:+.4f} rad at R = {r.iloc[0]:.2f} m to {torso.iloc[-1]:+.4f} at "
+            f"R = {r.iloc[-1]:.2f} m over {len(frame)} radii")
+    if "speed_target" in frame and frame["speed_target"].notna().any():
+        text += f", calibrated to {float(frame['speed_target'].dropna().iloc[0]):.4g} m/s"
+    return text
 
 
 def _delta_sigma(data: Data):
@@ -295,7 +317,8 @@ def _floquet(data: Data):
 
 CLAIMS: tuple[Claim, ...] = (
     Claim("Table 2: torso angle at impact giving ξ_c = 16.27",
-          "−0.060 rad at R = 0 rising to +0.002 at R = 0.8 m", _table2),
+          "−0.060 rad at R = 0 rising to +0.002 at R = 0.8 m", _table2,
+          paper_robot_only=True, other_robot=_table2_other_robot),
     Claim("Impact ratio δ_σ against the leg length l (eqs. 54–56)",
           "δ_σ < 1 for R < l, = 1 at R = l, > 1 for R > l", _delta_sigma),
     Claim("Stability edge δ² = 1 at R = l for every step angle (Fig. 8)",
@@ -305,7 +328,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("Convergence slows as R grows (Fig. 8)",
           "δ² increases with R towards 1", _slower_convergence),
     Claim("Simulated runs: R = 0, 0.5 converge, 0.8 neutral, 1.3 diverges (Fig. 11)",
-          "converging, converging slower, neutral, diverging", _simulated_convergence),
+          "converging, converging slower, neutral, diverging", _simulated_convergence,
+          paper_robot_only=True),  # its radii are placed around the paper's 0.8 m legs
     Claim("The basin of attraction widens with R over 0–0.7 m (Fig. 10)",
           "the larger the radius in the stable domain, the wider the basin", _basin),
     Claim("Energy per cyclic step falls with R over 0–0.75 m (Fig. 12)",
@@ -335,11 +359,18 @@ def claims_table(result_dirs_data: Iterable[tuple[Mapping, Mapping[str, pd.DataF
         (``yes`` / ``no`` / ``partly`` / ``not measured``). A claim whose check fails on malformed
         data is reported as not measured, with the error as its text.
     """
+    from .robots import is_paper_robot
+
     data = [(m, t) for m, t in result_dirs_data]
+    other_robot = any(not is_paper_robot(m) for m, _ in data)
     rows = []
     for claim in claims:
         try:
             result = claim.check(data)
+            if other_robot and (claim.paper_robot_only or "eq. 59" in claim.claim):
+                text = claim.other_robot(data) if claim.other_robot is not None else None
+                text = text or (f"on this robot: {result[0]}" if result is not None else "—")
+                result = (text, PAPER_ROBOT_ONLY)
         except (KeyError, ValueError, TypeError, IndexError) as error:
             result = (f"could not be computed: {type(error).__name__}: {error}", NOT_MEASURED)
         text, holds = result if result is not None else ("—", NOT_MEASURED)

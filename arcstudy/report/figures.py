@@ -1330,17 +1330,37 @@ def calibration_comparison(calibration: pd.DataFrame) -> pd.DataFrame:
            "0.2 → −0.043, 0.3 → −0.034, 0.4 → −0.026, 0.5 → −0.018, 0.6 → −0.011, 0.7 → −0.004, 0.8 → +0.002."),
 )
 def table02_calibration(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> pd.DataFrame:
-    """Table 2: the calibrated torso angles against the paper's."""
-    return calibration_comparison(table_named(tables, "calibration"))
+    """Table 2: the calibrated torso angles against the paper's (for the paper's robot only)."""
+    from .robots import is_paper_robot
+
+    calibration = table_named(tables, "calibration")
+    frame = calibration_comparison(calibration)
+    if not is_paper_robot(manifest):
+        frame = frame.drop(columns=["paper's torso angle [rad]", "difference [rad]"])
+    if "speed" in calibration:
+        frame["cycle speed [m/s]"] = ok_rows(calibration).sort_values("radius")["speed"].astype(float).to_numpy()
+    return frame
 
 
 @caption("table02")
 def table02_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """Largest difference from the paper's torso angles, the target and the xi_c reached."""
+    from .robots import is_paper_robot
+
     calibration = table_named(tables, "calibration")
     frame = calibration_comparison(calibration)
     if frame.empty:
         return "No calibrated radii."
+    if not is_paper_robot(manifest):
+        torso = frame["torso angle found [rad]"]
+        text = (f"Another robot than the paper's: its torso angles run from {torso.iloc[0]:+.4f} rad at "
+                f"R = {frame['radius [m]'].iloc[0]:.2f} m to {torso.iloc[-1]:+.4f} rad at "
+                f"R = {frame['radius [m]'].iloc[-1]:.2f} m; the paper's Table 2 is for its own robot and "
+                "is not compared.")
+        speed = calibration["speed_target"].astype(float).dropna() if "speed_target" in calibration else []
+        if len(speed):
+            text += f" Target: a cycle walking at {speed.iloc[0]:.4g} m/s."
+        return text
     diff = frame["difference [rad]"].abs()
     target = calibration["xi_target"].astype(float).dropna() if "xi_target" in calibration else pd.Series(dtype=float)
     xi = frame.iloc[:, -1]

@@ -1,0 +1,123 @@
+"""Which robot a report is about: the paper's, or one from a robot file (``make report ROBOT=...``).
+
+Read from the manifests: the resolved config's ``robot`` section (what was simulated) and the
+``composed_from`` record of the sweep (the robot file's name and the speed its calibrated studies
+walk at, with where that speed came from). The report's title, its provenance, the Table 2 figure
+and the claims table use it: the claims that compare with the paper's own numbers only mean
+something for the paper's robot.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+from ..model.params import RobotParams
+
+#: The robot keys compared with Table 1's (the foot radius is what the studies sweep).
+COMPARED = ("leg_length", "gravity", "torso_mass", "torso_inertia", "torso_com", "thigh_mass", "thigh_inertia",
+            "thigh_com", "shank_mass", "shank_inertia", "shank_com")
+#: Where the paper robot's reference speed is taken (``arcstudy.analysis.speed.paper_speed``).
+PAPER_SPEED_SOURCE = "the paper robot's speed on its calibrated cycle (R = 0.5 m, ξ_c = 16.27)"
+
+
+def robot_values(manifest: Mapping) -> dict[str, float]:
+    """The manifest's robot as flat ``RobotParams`` names (``torso_mass``); defaults where absent."""
+    section = (manifest.get("config") or {}).get("robot") or {}
+    values = {name: getattr(RobotParams(), name) for name in COMPARED}
+    for key in ("leg_length", "gravity"):
+        if isinstance(section.get(key), (int, float)):
+            values[key] = float(section[key])
+    for link in ("torso", "thigh", "shank"):
+        for field, value in (section.get(link) or {}).items():
+            if f"{link}_{field}" in values and isinstance(value, (int, float)):
+                values[f"{link}_{field}"] = float(value)
+    return values
+
+
+def is_paper_robot(manifest: Mapping) -> bool:
+    """Whether the result directory's robot is Table 1's (any foot radius)."""
+    default = RobotParams()
+    return all(abs(value - getattr(default, name)) <= 1e-12 * max(1.0, abs(value))
+               for name, value in robot_values(manifest).items())
+
+
+@dataclass(frozen=True)
+class ReportRobot:
+    """The robot of a whole report.
+
+    Attributes
+    ----------
+    name : str
+        The robot file's stem (``heavy-torso``), ``"paper"`` for Table 1's robot, else ``"custom"``.
+    file : str or None
+        The robot file, when the sweeps were composed from one.
+    is_paper : bool
+        Every result directory has Table 1's robot.
+    speed : float or None
+        The speed [m/s] the calibrated studies walk at, when they calibrated to a speed.
+    speed_source : str
+        Where that speed came from (the robot file, or the paper robot's cycle).
+    """
+
+    name: str
+    file: str | None
+    is_paper: bool
+    speed: float | None
+    speed_source: str
+
+    def title(self, default: str) -> str:
+        """The report title: the default for the paper's robot, else naming the robot."""
+        return default if self.is_paper and self.file is None else f"{default}: robot {self.name}"
+
+    def note(self) -> str:
+        """One sentence for the page header; empty for the paper's robot run without a robot file."""
+        if self.is_paper and self.file is None:
+            return ""
+        text = f"Robot {self.name}" + (f" (from {self.file})" if self.file else "")
+        text += "." if not self.is_paper else ": Table 1's values."
+        if self.speed is not None:
+            source = ("stated by the robot file" if self.speed_source == "robot file"
+                      else f"{PAPER_SPEED_SOURCE}, since the robot file states none")
+            text += (f" Calibrated studies choose the torso angle at impact so that the cycle walks at "
+                     f"{self.speed:.4g} m/s, {source}, instead of ξ_c = 16.27.")
+        if not self.is_paper:
+            text += " Claims that compare with the paper's own numbers are marked “paper's robot only”."
+        return text
+
+
+def composed_robot(manifest: Mapping) -> Mapping:
+    """The ``composed_from.robot`` record of a manifest ({} when the sweep had no robot file)."""
+    origin = manifest.get("composed_from") or {}
+    robot = origin.get("robot") if isinstance(origin, Mapping) else None
+    return robot if isinstance(robot, Mapping) else {}
+
+
+def report_robot(manifests: Iterable[Mapping]) -> ReportRobot:
+    """The robot of the report's result directories (the first robot file named wins)."""
+    manifests = list(manifests)
+    records = [composed_robot(m) for m in manifests]
+    named = next((r for r in records if r.get("name")), {})
+    is_paper = all(is_paper_robot(m) for m in manifests)
+    speeds = [r for r in records if r.get("calibrate_speed") is not None]
+    speed = speeds[0] if speeds else {}
+    name = str(named.get("name") or ("paper" if is_paper else "custom"))
+    return ReportRobot(name=name, file=named.get("file"), is_paper=is_paper,
+                       speed=speed.get("calibrate_speed"), speed_source=str(speed.get("speed_source", "")))
+
+
+def robot_provenance(manifest: Mapping) -> str | None:
+    """The provenance line: robot file, its speed and the --set overrides; None when neither."""
+    origin = manifest.get("composed_from") or {}
+    robot = composed_robot(manifest)
+    parts = []
+    if robot:
+        parts.append(f"{robot.get('name')} ({robot.get('file')})")
+        if robot.get("calibrate_speed") is not None:
+            parts.append(f"calibrated to {robot['calibrate_speed']:.4g} m/s ({robot.get('speed_source')})")
+    overrides = origin.get("overrides") if isinstance(origin, Mapping) else None
+    if overrides:
+        parts.append("--set " + " --set ".join(map(str, overrides)))
+    if not parts and not is_paper_robot(manifest):
+        parts.append("custom robot: see Table 1 / the config below")
+    return "; ".join(parts) or None

@@ -1,0 +1,68 @@
+"""The whole chain for a robot of the user's own: robot file -> paper sweeps -> report naming it."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+from conftest import REPO_ROOT
+
+from arcstudy.cli import main
+
+#: A reduced set of the paper configs (their radius sweep cut to two radii by --set) keeps it fast.
+CONFIGS = ["table02-calibration", "fig08-stability", "fig07-profile"]
+ROBOT = """\
+leg_length: 0.85
+torso: {mass: 18.5, com: 0.15}
+thigh: {mass: 1.25}
+calibrate_speed: 0.33
+"""
+
+
+@pytest.fixture(scope="module")
+def robot_report(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("robot-report")
+    robot = tmp / "my-biped.yaml"
+    robot.write_text(ROBOT)
+    out = tmp / "out" / "my-biped"
+    runner = CliRunner()
+    configs = [str(REPO_ROOT / "configs" / "paper" / f"{name}.yaml") for name in CONFIGS]
+    swept = runner.invoke(main, ["sweep", *configs, "--robot", str(robot), "--out", str(out), "-q",
+                                 "--set", "sweep.radius=[0.2, 0.4]"])
+    assert swept.exit_code in (0, 1), swept.output
+    html = tmp / "my-biped.html"
+    built = runner.invoke(main, ["report", *(str(out / name) for name in CONFIGS), "--html", str(html)])
+    assert built.exit_code == 0, built.output
+    return out, html.read_text(encoding="utf-8")
+
+
+def test_tables_and_provenance_carry_the_robots_parameters(robot_report):
+    out, _ = robot_report
+    for name in CONFIGS:
+        manifest = json.loads((out / name / "manifest.json").read_text())
+        robot = manifest["config"]["robot"]
+        assert (robot["leg_length"], robot["torso"]["mass"], robot["torso"]["com"], robot["thigh"]["mass"]) == \
+            (0.85, 18.5, 0.15, 1.25)
+        assert robot["shank"]["mass"] == 1.0  # not in the file: the default
+        assert manifest["composed_from"]["robot"]["name"] == "my-biped"
+        for table in manifest["tables"].values():
+            frame = pd.read_parquet(out / name / table)
+            if "leg_length" in frame:
+                assert frame["leg_length"].eq(0.85).all(), name
+    calibration = pd.read_parquet(out / "table02-calibration" / "calibration.parquet")
+    ok = calibration[calibration["status"] == "ok"]
+    assert len(ok) == 2 and ok["speed_target"].eq(0.33).all()
+    assert ok["speed"].sub(0.33).abs().max() < 1e-6  # calibrated to the robot file's speed, not xi_c
+
+
+def test_report_names_the_robot_and_marks_paper_only_claims(robot_report):
+    _, html = robot_report
+    assert "<title>arcstudy report: robot my-biped</title>" in html
+    assert "walks at 0.33 m/s, stated by the robot file" in html
+    assert "paper&#39;s robot only" in html or "paper's robot only" in html
+    assert "18.5" in html  # Table 1 from the resolved config
+    assert "paper&#39;s torso angle" not in html  # Table 2 is not compared with the paper's robot
+    assert 'class="error"' not in html  # every figure and caption rendered
+    assert html.count("<svg") >= 2  # Figs 8 and 7 are drawn

@@ -22,7 +22,8 @@ def test_calibrated_speed_is_the_simulated_speed(robot, speed):
 
     The simulation integrates the full 10-state closed loop with impacts, an independent route
     to the map's quadrature of I_sigma / sqrt(2 xi); on the cycle the step repeats, so every step
-    walks at the cycle's speed. 1e-6 relative: the DOP853 tolerance 1e-10 and event location.
+    walks at the cycle's speed. Measured: 4e-14 (paper robot) and 2e-12 (heavy torso) relative;
+    1e-9 leaves room for the integrator's tolerance (1e-10) and event location.
     """
     g = prepare(robot, GaitParams(), calibrate_speed=speed)
     assert g.calibrated and np.isclose(cycle_speed(g.biped, g.path, g.map), speed, rtol=1e-9)
@@ -33,15 +34,16 @@ def test_calibrated_speed_is_the_simulated_speed(robot, speed):
     origins = np.array([s.x_origin for s in result.steps])
     durations = np.array([s.duration for s in result.steps])
     lengths = np.diff(origins)
-    np.testing.assert_allclose(lengths / durations[:-1], speed, rtol=1e-6)
-    np.testing.assert_allclose(durations, step_duration(g.map, g.map.xi_c), rtol=1e-6)
+    np.testing.assert_allclose(lengths / durations[:-1], speed, rtol=1e-9)
+    np.testing.assert_allclose(durations, step_duration(g.map, g.map.xi_c), rtol=1e-9)
 
 
 def test_spectral_duration_matches_the_trapezoid_of_the_energy_study():
-    """Two quadratures of the same integral (48 Chebyshev nodes vs 4001-point trapezoid): 1e-6."""
+    """Two quadratures of the same integral (48 Chebyshev nodes vs 4001-point trapezoid): measured
+    1e-8 relative, the trapezoid's O(h^2) error; 1e-7 allowed."""
     g = prepare(RobotParams(radius=0.2), GaitParams(), calibrate_xi=16.27)
     energy = cycle_energy(g.biped, g.path, g.map, g.map.xi_c)
-    assert step_duration(g.map, g.map.xi_c) == pytest.approx(energy["duration"], rel=1e-6)
+    assert step_duration(g.map, g.map.xi_c) == pytest.approx(energy["duration"], rel=1e-7)
     assert step_duration(g.map, 0.5 * g.map.xi_min) == np.inf  # below the basin: the step is not completed
 
 

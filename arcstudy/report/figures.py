@@ -815,7 +815,7 @@ def fig11_convergence(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> 
                 axes[1].plot(part["q_th3"].to_numpy(float)[take], part["dq_th3"].to_numpy(float)[take],
                              color=colour, linewidth=0.6, alpha=0.8)
         runs, xi_c = _xi_runs(simulation, point)
-        k = runs["step"].to_numpy(int)
+        k = runs["step"].to_numpy(float)  # NaN for a point that failed before its first step
         xi = runs["xi_sim"].to_numpy(float)
         axes[2].plot(k, xi, color=colour, linewidth=1.0, marker="o", markersize=1.8)
         if "xi_map" in runs:
@@ -1079,8 +1079,13 @@ def fig07_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     sentences = []
     xi_f = finals["xi"].astype(float) if "xi" in finals else pd.Series(dtype=float)
     if xi_f.notna().any():
+        from .robots import calibrated_speed
+
+        speed = calibrated_speed(manifest)
+        target = (f"calibrated to a walking speed of {speed:.4g} m/s, not to the paper's ξ_c" if speed is not None
+                  else f"paper: {PAPER_XI_C} for all R")
         sentences.append(f"ξ(θ3f) on the cycle is {xi_f.min():.2f} to {xi_f.max():.2f} "
-                         f"(paper: {PAPER_XI_C} for all R) over {int(xi_f.notna().sum())} radii with a cycle"
+                         f"({target}) over {int(xi_f.notna().sum())} radii with a cycle"
                          + (f"; {int(xi_f.isna().sum())} without a cycle" if xi_f.isna().any() else "") + ".")
     d = finals["delta_ss"].astype(float)
     sentences.append(f"δ_ss(θ3f) runs from {d.min():.5f} to {d.max():.5f}.")
@@ -1156,10 +1161,21 @@ def fig10_basin(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure
     if basin.empty:
         no_data(ax)
     mark_leg_length(ax, leg_length(manifest), label=False)
+    handles += _mark_failed_radii(ax, table_named(tables, "basin"))
     ax.set_xlabel(LABELS["radius"])
     ax.set_ylabel(r"pre-impact $\xi(\theta_{3f})$ " + f"[{XI_UNIT_TEX}]")
     fig.legend(handles=handles, loc="outside right upper")
     return fig
+
+
+def _mark_failed_radii(ax, table: pd.DataFrame) -> list:
+    """Crosses at the radii whose point failed (a gap in the curves is otherwise silent); their
+    legend handle, or none."""
+    failed = table.drop(ok_rows(table).index) if table is not None and "radius" in table else pd.DataFrame()
+    if failed.empty:
+        return []
+    mark_failed(ax, failed["radius"])
+    return [failed_handle()]
 
 
 @caption("fig10")
@@ -1228,6 +1244,7 @@ def fig12_energy(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figur
     reference_line(ax, 0.0)
     mark_leg_length(ax, leg_length(manifest))
     handles.append(ax.get_lines()[-1])
+    handles += _mark_failed_radii(ax, table_named(tables, "energy"))
     ax.set_xlabel(LABELS["radius"])
     ax.set_ylabel("work per step [J]")
     ax_cot.set_ylabel("cost of transport [-]", color="#b3470c")

@@ -86,6 +86,14 @@ class ReportRobot:
         return text
 
 
+def calibrated_speed(manifest: Mapping) -> float | None:
+    """The ``calibrate_speed`` [m/s] of the study's options in the resolved config, if any."""
+    config = manifest.get("config") or {}
+    section = config.get(str(manifest.get("study", ""))) if isinstance(config, Mapping) else None
+    value = section.get("calibrate_speed") if isinstance(section, Mapping) else None
+    return float(value) if isinstance(value, (int, float)) else None
+
+
 def composed_robot(manifest: Mapping) -> Mapping:
     """The ``composed_from.robot`` record of a manifest ({} when the sweep had no robot file)."""
     origin = manifest.get("composed_from") or {}

@@ -20,7 +20,6 @@ from numpy.polynomial import chebyshev as C
 
 from ..control.reference import ReferencePath, state_on_path
 from ..model.biped import Biped
-from . import speed
 from .poincare import DEFAULT_NODES, PoincareMap, path_quantities, spectral_operators
 
 
@@ -140,7 +139,7 @@ def cycle_energy(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: flo
     duration = integrate(dt_dth3)
     work_net = integrate(power * dt_dth3)
     work_abs = integrate(np.abs(power) * dt_dth3)
-    step_length = speed.step_length(biped, path)
+    step_length = float(biped.swing_foot(path.q(path.th3_f))[0] + biped.robot.radius * path.th3_i)
     weight = biped.total_mass * biped.robot.gravity
     return {
         "work_abs": work_abs, "work_net": work_net, "duration": duration,

@@ -107,18 +107,17 @@ def calibrate_torso_for_speed(robot: RobotParams, gait: GaitParams, speed: float
 
     angles = np.linspace(search[0], search[1], samples)
     values = np.array([miss(a) for a in angles])
-    for k in range(samples - 1):
-        a, b, fa, fb = angles[k], angles[k + 1], values[k], values[k + 1]
-        if np.isfinite(fa) and np.isfinite(fb) and fa * fb <= 0.0:
-            if fa == 0.0:
-                return float(a)
-            root = float(brentq(miss, a, b, xtol=xtol))
-            # A bracket across delta2 = 1 (xi_c jumps from +inf to -inf) is a sign change without
-            # a root: keep looking.
-            if abs(miss(root)) <= 1e-6 * speed:
-                return root
+    if np.any(values == 0.0):
+        return float(angles[np.flatnonzero(values == 0.0)[0]])
+    brackets = np.flatnonzero(np.isfinite(values[:-1]) & np.isfinite(values[1:]) & (values[:-1] * values[1:] < 0))
+    for k in brackets:
+        root = float(brentq(miss, angles[k], angles[k + 1], xtol=xtol))
+        # A bracket across delta2 = 1 (xi_c jumps from +inf to -inf) is a sign change without
+        # a root: keep looking.
+        if abs(miss(root)) <= 1e-6 * speed:
+            return root
     finite = values[np.isfinite(values)] + speed
-    seen = (f"cycle speeds range over [{finite.min():.4g}, {finite.max():.4g}] m/s" if finite.any()
+    seen = (f"cycle speeds range over [{finite.min():.4g}, {finite.max():.4g}] m/s" if finite.size
             else "no torso angle gives an admissible impact")
     raise CalibrationError(
         f"no torso angle in [{search[0]:g}, {search[1]:g}] rad gives a cycle at {speed:g} m/s "

@@ -98,6 +98,8 @@ def test_robot_option_replaces_the_robot_and_keeps_an_explicit_null_calibration(
     fixed = tmp_path / "fixed.yaml"
     fixed.write_text("study: energy\nenergy: {calibrate_xi: null}\n")
     assert load_config(fixed, robot_file=robot).options.calibrate_speed is None  # keeps the fixed torso
+    com = load_config(REPO_ROOT / "configs" / "paper" / "fig05-06-com.yaml", robot_file=robot)
+    assert com.options.xi is None  # impact velocities at the robot's own cycle, not at the paper's xi = 16.27
     stability = load_config(REPO_ROOT / "configs" / "paper" / "fig08-stability.yaml", robot_file=robot)
     assert stability.robot.torso.mass == 18.0  # a study without calibration just takes the robot
 

@@ -21,7 +21,11 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     pq = path_quantities(g.biped, g.path, th3)
     path_rows = [{**base, "th3": float(t), "x_G": float(x), "y_G": float(y), "status": "ok", "reason": ""}
                  for t, x, y in zip(th3, pq["x_G"], pq["y_G"])]
-    pre, post = impact_com_velocities(g.biped, g.path, options.xi)
-    row = {**base, "xi": options.xi, "vx_pre": pre[0], "vy_pre": pre[1], "vx_post": post[0],
+    xi = options.xi if options.xi is not None else g.map.xi_c
+    if not np.isfinite(xi):
+        return failure_rows("com", robot, gait, PointFailure("no_cycle", "no cycle whose xi_c to take the "
+                                                                         "impact velocities at: set com.xi"))
+    pre, post = impact_com_velocities(g.biped, g.path, xi)
+    row = {**base, "xi": xi, "vx_pre": pre[0], "vy_pre": pre[1], "vx_post": post[0],
            "vy_post": post[1], "impact_case": g.path.impact.case, "status": "ok", "reason": ""}
     return {"com": [row], "com_path": path_rows}

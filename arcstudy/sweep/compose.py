@@ -16,7 +16,8 @@ A robot file holds at its top level the keys of a config's ``robot:`` section (`
 ``calibrate_speed`` [m/s]. Any config composed with a robot file calibrates its torso angle to
 that speed (the ``calibrate_speed`` option of the calibrated studies) instead of to xi_c = 16.27,
 a number that only means something for the paper's robot; a file that states no speed gets the
-paper robot's speed on its calibrated cycle (``arcstudy.analysis.speed.paper_speed``).
+paper robot's speed on its calibrated cycle (``arcstudy.analysis.speed.paper_speed``), and the
+CoM study takes its impact velocities at the robot's own cycle (``com.xi: null``).
 
 Example
 -------
@@ -293,6 +294,8 @@ def _calibrate_to_speed(data: dict, robot_origin: dict, speed_default) -> None:
         speed = float(speed_default())
         robot_origin["calibrate_speed"] = speed
     section[SPEED_OPTION] = speed
+    if "xi" in spec.options_model.model_fields:
+        section["xi"] = None  # the CoM study's impact velocities: at the robot's own cycle, not xi = 16.27
     data[spec.options_section] = section
 
 

@@ -88,7 +88,8 @@ def main() -> None:
 @click.option("--robot", "robot_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="A robot file (robots/NAME.yaml) replacing each config's robot: section.")
 @click.option("--set", "overrides", metavar="KEY=VALUE", multiple=True,
-              help="Set a config value (dotted key, YAML value), e.g. --set robot.torso.mass=20; repeatable.")
+              help="Set a config value (dotted key, YAML value), e.g. --set robot.torso.mass=20; repeatable. "
+                   "Like --robot, part of the resolved config: its hash and provenance.")
 def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_size: int | None, quiet: bool,
           force: bool, backend: str | None, scheduler: str | None, robot_file: Path | None = None,
           overrides: tuple[str, ...] = ()) -> None:
@@ -98,8 +99,7 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
     they come (OUT/<name>/.parts/); after an interruption, the same command resumes where it stopped
     and gives the same table. A folder holding results of a different config is refused unless
     --force. Prints one line per config. Exit status: 0 if every point has status "ok", 1 if some
-    have another status (counted per status), 2 on a config or usage error. --robot and --set are
-    part of the resolved config (its hash and provenance), as if written in the file.
+    have another status (counted per status), 2 on a config or usage error.
 
     Example:
 
@@ -144,7 +144,8 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
 @click.option("--robot", "robot_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="A robot file (robots/NAME.yaml) replacing each config's robot: section.")
 @click.option("--set", "overrides", metavar="KEY=VALUE", multiple=True,
-              help="Set a config value (dotted key, YAML value), e.g. --set robot.torso.mass=20; repeatable.")
+              help="Set a config value (dotted key, YAML value), e.g. --set robot.torso.mass=20; repeatable. "
+                   "Like --robot, part of the resolved config: its hash and provenance.")
 def validate(configs: tuple[Path, ...], robot_file: Path | None = None, overrides: tuple[str, ...] = ()) -> None:
     """Check each CONFIG (every key and every point of its sweep) without running anything.
 

@@ -78,11 +78,10 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         result_dirs = [result_dirs]
     used_ids: set[str] = set()
     sections = [_section(Path(d), i, used_ids) for i, d in enumerate(result_dirs, start=1)]
-    data = [(s.pop("_manifest"), s.pop("_tables")) for s in sections]
-    robot = report_robot(m for m, _ in data)
-    title = robot.title(title)
-    claims = claims_table(data)
+    claims = claims_table([(s.pop("_manifest"), s.pop("_tables")) for s in sections])
     perf = performance_section(Path(bench)) if bench is not None else {}
+    robot = report_robot(read_manifest(Path(s["path"])) for s in sections)  # another robot is named
+    title = robot.title(title)
     html = _environment().get_template("report.html").render(
         performance=dataframe_html(perf["table"]) if perf else None,
         performance_id=_unique_id("performance", used_ids),

@@ -137,3 +137,18 @@ def test_paper_robot_file_is_the_default_robot():
 
     values, _ = read_robot_file(REPO_ROOT / "robots" / "paper.yaml")
     assert RobotConfig.model_validate(values) == RobotConfig()
+
+
+def test_robot_file_without_speed_calibrates_to_the_paper_robots_speed(tmp_path):
+    from arcstudy.analysis.speed import paper_speed
+    from arcstudy.report.robots import report_robot
+
+    robot = tmp_path / "plain.yaml"
+    robot.write_text("torso: {mass: 17.0}\n")
+    config = load_config(REPO_ROOT / "configs" / "paper" / "fig12-energy.yaml", robot_file=robot)
+    assert config.options.calibrate_speed == paper_speed()
+    assert config.origin["robot"] == {"name": "plain", "file": str(robot), "calibrate_speed": paper_speed(),
+                                      "speed_source": "paper robot"}
+    manifest = {"config": {"robot": config.robot.model_dump()}, "composed_from": config.origin}
+    note = report_robot([manifest]).note()  # the report says where the speed came from
+    assert "the paper robot's speed on its calibrated cycle" in note and "states none" in note

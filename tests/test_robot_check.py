@@ -35,8 +35,9 @@ def test_unset_keys_are_listed_and_implausible_values_warn_with_exit_0(tmp_path)
     path = tmp_path / "odd.yaml"
     path.write_text("leg_length: 0.8\nthigh: {mass: 160.0, com: 0.9}\nshank: {com: 0.85}\n")
     summary = check_robot(path)
-    assert ("torso.mass", 15.0) in summary.defaults and ("gravity", 9.81) in summary.defaults
-    assert "thigh.mass" not in dict(summary.defaults)
+    defaults = {key: (value, unit) for key, value, unit in summary.defaults}
+    assert defaults["torso.mass"] == (15.0, "kg") and defaults["gravity"] == (9.81, "m s^-2")
+    assert "thigh.mass" not in defaults and "leg_length" not in defaults
     result = CliRunner().invoke(main, ["robot", str(path)])
     assert result.exit_code == 0, result.output
     assert "total mass M:" in result.stdout and "defaults taken:" in result.stdout

@@ -315,11 +315,8 @@ def load_composed(path: str | Path, *, robot_file: str | Path | None = None,
         keys = [parse_override(text)[0] for text in overrides]
         lines = []
         for key, message in exc.errors:
-            if any(key == k or key.startswith(k + ".") or key.startswith(k + "[") for k in keys):
-                lines.append((f"--set {key}", message))
-            elif (robot_file is not None or "robot" in origin) and key.startswith("robot"):
-                lines.append((f"{key} (robot file {origin['robot']['file']})", message))
-            else:
-                lines.append((key, message))
+            # (A robot file's own values were validated when it was read: what is left is the config's.)
+            overridden = any(key == k or key.startswith(k + ".") or key.startswith(k + "[") for k in keys)
+            lines.append((f"--set {key}" if overridden else key, message))
         raise ConfigError(str(path), lines[0][0], lines[0][1], lines[1:]) from None
     return config.model_copy(update={"origin": origin}) if origin else config

@@ -13,6 +13,7 @@ Example
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,7 +37,7 @@ class RobotSummary:
     com_height: float
     leg_inertia_hip: float
     pendulum_frequency: float
-    defaults: list[tuple[str, float]] = field(default_factory=list)
+    defaults: list[tuple[str, float, str]] = field(default_factory=list)  # (key path, default, unit)
     warnings: list[str] = field(default_factory=list)
 
     def lines(self) -> list[str]:
@@ -55,20 +56,22 @@ class RobotSummary:
             ("calibrate_speed", f"{self.calibrate_speed:g} m/s" if self.calibrate_speed is not None else
              "not set: calibrated studies walk at the paper robot's speed on its calibrated cycle "
              "(R = 0.5 m, xi_c = 16.27)"),
-            ("defaults taken", ", ".join(f"{k} = {v:g}" for k, v in self.defaults) or "none (every key set)"),
+            ("defaults taken", ", ".join(f"{k} = {v:g} {unit}".rstrip() for k, v, unit in self.defaults)
+             or "none (every key set)"),
         ]
         return [f"{key + ':':<23}{value}" for key, value in rows]
 
 
-def _unset(given: dict, model: type, prefix: str = "") -> list[tuple[str, float]]:
-    """Key paths (and default values) of the model's scalars that ``given`` does not set."""
+def _unset(given: dict, model: type, prefix: str = "") -> list[tuple[str, float, str]]:
+    """Key paths, default values and units of the model's scalars that ``given`` does not set."""
     missing = []
     for name, info in model.model_fields.items():
         annotation = info.annotation
         if isinstance(annotation, type) and issubclass(annotation, BaseModel):
             missing += _unset(given.get(name) or {}, annotation, f"{prefix}{name}.")
         elif name not in given:
-            missing.append((f"{prefix}{name}", info.default))
+            units = re.findall(r"\[([^\]]+)\]", info.description or "")  # "... [m]; 0 is a point foot"
+            missing.append((f"{prefix}{name}", info.default, units[-1] if units else ""))
     return missing
 
 

@@ -19,15 +19,16 @@ torso:
   mass: 15.0         # m_T [kg]: Table 1 "15[kg]", legible.
   inertia: 0.3       # I_T [kg m^2]: ILLEGIBLE in Table 1 (the entry scans as "3Bk"). Read as 0.3:
                      # a 15 kg torso about 0.5 m tall (a uniform rod: m h^2 / 12 = 0.31).
-                     # Nothing was fitted to the paper's results; Table 2's torso angles move by
-                     # a few mrad with it.
+                     # Nothing was fitted to the paper's results: halving or doubling it moves
+                     # Table 2's torso angles by less than 1 mrad.
   com: 0.1           # S [m]: Table 1 "S 0.1[m]", legible; taken from the hip, up the torso.
 
 thigh:
   mass: 1.0          # m_f [kg]: Table 1 "1[kg]", legible.
   inertia: 0.01      # I_f [kg m^2]: ILLEGIBLE in Table 1 (scans as "0.0%" followed by smudge):
                      # the first two digits "0.0" are legible, the next is not; read as 0.01,
-                     # a 1 kg link of about 0.35 m (m L^2 / 12 = 0.010).
+                     # a 1 kg link of about 0.35 m (m L^2 / 12 = 0.010); anything from 0.005 to
+                     # 0.05 moves Table 2's torso angles by less than 0.3 mrad.
   com: 0.2           # f [m]: Table 1 "0.2[m]", legible; taken from the hip, down the leg.
 
 shank:

@@ -62,7 +62,8 @@ def test_report_names_the_robot_and_marks_paper_only_claims(robot_report):
     assert "<title>arcstudy report: robot my-biped</title>" in html
     assert "walks at 0.33 m/s, stated by the robot file" in html
     assert "paper&#39;s robot only" in html or "paper's robot only" in html
-    assert "18.5" in html  # Table 1 from the resolved config
+    header = html.split('<nav class="contents"')[0]  # the robot's Table 1 above the contents
+    assert "whole robot (M)" in header and "<td>18.5</td>" in header and "<td>23</td>" in header  # 18.5 + 2 (1.25 + 1)
     assert "paper&#39;s torso angle" not in html  # Table 2 is not compared with the paper's robot
     assert 'class="error"' not in html  # every figure and caption rendered
     assert html.count("<svg") >= 2  # Figs 8 and 7 are drawn

@@ -80,7 +80,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     sections = [_section(Path(d), i, used_ids) for i, d in enumerate(result_dirs, start=1)]
     claims = claims_table([(s.pop("_manifest"), s.pop("_tables")) for s in sections])
     perf = performance_section(Path(bench)) if bench is not None else {}
-    robot = report_robot(read_manifest(Path(s["path"])) for s in sections)  # another robot is named
+    manifests = [read_manifest(Path(s["path"])) for s in sections]
+    robot = report_robot(manifests)  # another robot than the paper's is named, its Table 1 shown on top
     title = robot.title(title)
     html = _environment().get_template("report.html").render(
         performance=dataframe_html(perf["table"]) if perf else None,
@@ -90,6 +91,7 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         performance_machine=perf.get("machine", ""),
         title=title,
         robot_note=robot.note(),
+        robot_table=dataframe_html(_figures.table01_parameters({}, manifests[0])) if robot.note() else None,
         sections=sections,
         claims=dataframe_html(claims),
         claims_id=_unique_id("paper-vs-arcstudy", used_ids),

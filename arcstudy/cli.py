@@ -37,12 +37,13 @@ class CliError(click.ClickException):
 
 def _load_all(paths: Sequence[Path], robot_file: Path | None = None, overrides: Sequence[str] = ()) -> list:
     """Every config, validated; CliError listing the errors of all of them if any is invalid."""
-    from arcstudy.sweep.config import ConfigError, load_config
+    from arcstudy.sweep.compose import load_composed
+    from arcstudy.sweep.config import ConfigError
 
     loaded, errors = [], []
     for path in paths:
         try:
-            loaded.append((path, load_config(path, robot_file=robot_file, overrides=overrides)))
+            loaded.append((path, load_composed(path, robot_file=robot_file, overrides=overrides)))
         except ConfigError as exc:
             errors.extend(exc.lines())
     names: dict[str, Path] = {}

@@ -10,7 +10,7 @@ from click.testing import CliRunner
 from conftest import REPO_ROOT
 
 from arcstudy.cli import main
-from arcstudy.sweep.compose import read_robot_file
+from arcstudy.sweep.compose import load_composed, read_robot_file
 from arcstudy.sweep.config import ConfigError, config_hash, load_config
 
 STABILITY = "study: stability\ngait: {step_angle: 0.24, torso_angle: -0.018}\nsweep: {radius: [0.3, 0.5]}\n"
@@ -47,8 +47,8 @@ def test_set_and_file_give_the_same_hash_and_tables(runner, tmp_path):
     by_set.parent.mkdir()
     by_set.write_text(STABILITY)
     overrides = ["robot.torso.mass=20", "gait.step_angle=0.2"]
-    assert config_hash(load_config(in_file)) == config_hash(load_config(by_set, overrides=overrides))
-    assert config_hash(load_config(by_set)) != config_hash(load_config(by_set, overrides=overrides))
+    assert config_hash(load_config(in_file)) == config_hash(load_composed(by_set, overrides=overrides))
+    assert config_hash(load_config(by_set)) != config_hash(load_composed(by_set, overrides=overrides))
 
     tables = []
     for path, extra in ((in_file, []), (by_set, [a for o in overrides for a in ("--set", o)])):
@@ -93,14 +93,14 @@ def test_robot_from_file_resolves_against_the_config_and_keys_beside_it_win(tmp_
 def test_robot_option_replaces_the_robot_and_keeps_an_explicit_null_calibration(tmp_path):
     robot = tmp_path / "r.yaml"
     robot.write_text("torso: {mass: 18.0}\ncalibrate_speed: 0.35\n")
-    config = load_config(REPO_ROOT / "configs" / "paper" / "fig12-energy.yaml", robot_file=robot)
+    config = load_composed(REPO_ROOT / "configs" / "paper" / "fig12-energy.yaml", robot_file=robot)
     assert config.robot.torso.mass == 18.0 and config.options.calibrate_speed == 0.35
     fixed = tmp_path / "fixed.yaml"
     fixed.write_text("study: energy\nenergy: {calibrate_xi: null}\n")
-    assert load_config(fixed, robot_file=robot).options.calibrate_speed is None  # keeps the fixed torso
-    com = load_config(REPO_ROOT / "configs" / "paper" / "fig05-06-com.yaml", robot_file=robot)
+    assert load_composed(fixed, robot_file=robot).options.calibrate_speed is None  # keeps the fixed torso
+    com = load_composed(REPO_ROOT / "configs" / "paper" / "fig05-06-com.yaml", robot_file=robot)
     assert com.options.xi is None  # impact velocities at the robot's own cycle, not at the paper's xi = 16.27
-    stability = load_config(REPO_ROOT / "configs" / "paper" / "fig08-stability.yaml", robot_file=robot)
+    stability = load_composed(REPO_ROOT / "configs" / "paper" / "fig08-stability.yaml", robot_file=robot)
     assert stability.robot.torso.mass == 18.0  # a study without calibration just takes the robot
 
 
@@ -145,7 +145,7 @@ def test_robot_file_without_speed_calibrates_to_the_paper_robots_speed(tmp_path)
 
     robot = tmp_path / "plain.yaml"
     robot.write_text("torso: {mass: 17.0}\n")
-    config = load_config(REPO_ROOT / "configs" / "paper" / "fig12-energy.yaml", robot_file=robot)
+    config = load_composed(REPO_ROOT / "configs" / "paper" / "fig12-energy.yaml", robot_file=robot)
     assert config.options.calibrate_speed == paper_speed()
     assert config.origin["robot"] == {"name": "plain", "file": str(robot), "calibrate_speed": paper_speed(),
                                       "speed_source": "paper robot"}

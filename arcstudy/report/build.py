@@ -28,7 +28,6 @@ from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style
 from .registry import FigureSpec, figures_for
-from .robots import report_robot, robot_provenance
 
 #: Tables up to this size are shown whole; larger ones are summarised.
 MAX_FULL_ROWS = 40
@@ -80,6 +79,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     sections = [_section(Path(d), i, used_ids) for i, d in enumerate(result_dirs, start=1)]
     claims = claims_table([(s.pop("_manifest"), s.pop("_tables")) for s in sections])
     perf = performance_section(Path(bench)) if bench is not None else {}
+    from .robots import report_robot
+
     manifests = [read_manifest(Path(s["path"])) for s in sections]
     robot = report_robot(manifests)  # another robot than the paper's is named, its Table 1 shown on top
     title = robot.title(title)
@@ -340,6 +341,8 @@ def _table_section(name: str, frame: pd.DataFrame | None, manifest: Mapping, err
 # provenance
 
 def _provenance(manifest: Mapping) -> list[tuple[str, str]]:
+    from .robots import robot_provenance
+
     failed = manifest.get("failed") or {}
     n_failed = sum(int(v) for v in failed.values()) if isinstance(failed, Mapping) else 0
     failed_text = (", ".join(f"{k}: {v}" for k, v in failed.items()) if n_failed else "none")

@@ -507,18 +507,13 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
     return config
 
 
-def load_config(path: str | Path, robot_file: str | Path | None = None,
-                overrides: Sequence[str] = ()) -> ExperimentConfig:
+def load_config(path: str | Path) -> ExperimentConfig:
     """Read and validate a YAML config (safe loader only).
 
     Parameters
     ----------
     path : str or Path
         The config file. Its stem is the default ``name``.
-    robot_file : str or Path, optional
-        A robot file replacing the config's ``robot:`` section (``--robot``).
-    overrides : sequence of str
-        ``KEY=VALUE`` overrides (``--set``); see ``arcstudy.sweep.compose``.
 
     Returns
     -------
@@ -529,9 +524,9 @@ def load_config(path: str | Path, robot_file: str | Path | None = None,
     ConfigError
         Missing file, malformed YAML, or any invalid key or value (with the key path).
     """
-    from .compose import load_composed  # composition works on the raw data, above this module
+    from .compose import load_composed  # `robot: {from: FILE}`: composition works on the raw data
 
-    return load_composed(path, robot_file=robot_file, overrides=overrides)
+    return load_composed(path)
 
 
 # --- points ---------------------------------------------------------------------------------------

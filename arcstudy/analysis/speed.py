@@ -116,12 +116,14 @@ def calibrate_torso_for_speed(robot: RobotParams, gait: GaitParams, speed: float
         # a root: keep looking.
         if abs(miss(root)) <= 1e-6 * speed:
             return root
-    finite = values[np.isfinite(values)] + speed
-    seen = (f"cycle speeds range over [{finite.min():.4g}, {finite.max():.4g}] m/s" if finite.size
-            else "no torso angle gives an admissible impact")
-    raise CalibrationError(
-        f"no torso angle in [{search[0]:g}, {search[1]:g}] rad gives a cycle at {speed:g} m/s "
-        f"at R = {robot.radius:g} m ({seen})")
+    reached = values[np.isfinite(values)] + speed
+    if reached.size:
+        seen = f"cycle speeds range over [{reached.min():.4g}, {reached.max():.4g}] m/s"
+    else:
+        seen = "no torso angle gives an admissible impact"
+    where = f"[{search[0]:g}, {search[1]:g}] rad"
+    raise CalibrationError(f"no torso angle in {where} gives a cycle at {speed:g} m/s at R = {robot.radius:g} m "
+                           f"({seen})")
 
 
 def _speed_or_halt(biped: Biped, gait: GaitParams) -> float:

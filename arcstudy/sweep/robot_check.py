@@ -92,7 +92,8 @@ def check_robot(path: str | Path) -> RobotSummary:
     leg_inertia = f.inertia + f.mass * f.com ** 2 + s.inertia + s.mass * (leg - s.com) ** 2
     summary = RobotSummary(file=str(path), robot=robot, calibrate_speed=speed, total_mass=total,
                            com_height=com, leg_inertia_hip=leg_inertia,
-                           pendulum_frequency=math.sqrt(robot.gravity / com) if com > 0 else math.nan, defaults=_unset(given, RobotConfig))
+                           pendulum_frequency=math.sqrt(robot.gravity / com) if com > 0 else math.nan,
+                           defaults=_unset(given, RobotConfig))
     warn = summary.warnings.append
     if com <= 0:
         warn(f"the standing CoM is {com:.3g} m, at or below the ground: no pendulum frequency")

@@ -8,6 +8,7 @@ STAMP   := $(VENV)/.stamp
 WORKERS ?= 2
 OUT     ?= out
 CONFIG  ?=
+ROBOT   ?=
 
 PAPER_CONFIGS := $(wildcard configs/paper/*.yaml)
 PAPER_RESULTS := $(patsubst configs/paper/%.yaml,out/paper/%,$(PAPER_CONFIGS))
@@ -28,11 +29,26 @@ $(STAMP): pyproject.toml
 test: $(STAMP) ## run the test suite
 	$(BIN)/python -m pytest -q
 
-# A sweep exits 1 when some points have a status other than "ok": those are results, reported.
-report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html
-	$(BIN)/python -c "from arcstudy.analysis.passive import warm_up; warm_up()"  # the passive walker's kernels too
-	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) --out out/paper --workers $(WORKERS) || test $$? -eq 1
-	$(BIN)/arcstudy report $(PAPER_RESULTS) --html reports/index.html --bench reports/bench.json
+# With ROBOT=robots/NAME.yaml every paper study runs for that robot into out/NAME/ -> reports/NAME.html.
+ifeq ($(strip $(ROBOT)),)
+REPORT_OUT  := out/paper
+REPORT_HTML := reports/index.html
+REPORT_ARGS := --bench reports/bench.json
+ROBOT_ARGS  :=
+else
+ROBOT_NAME  := $(basename $(notdir $(ROBOT)))
+REPORT_OUT  := out/$(ROBOT_NAME)
+REPORT_HTML := reports/$(ROBOT_NAME).html
+REPORT_ARGS :=
+ROBOT_ARGS  := --robot $(ROBOT)
+endif
+
+# A sweep exits 1 when some points have a physical outcome other than "ok": those are results,
+# reported. 2 (a bad config) and 3 (a point raised: a bug) stop the report.
+report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html [ROBOT=robots/NAME.yaml]
+	$(BIN)/python -c "from arcstudy.analysis.passive import warm_up; warm_up()"  # the passive walker's kernels
+	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) $(ROBOT_ARGS) --out $(REPORT_OUT) --workers $(WORKERS) || test $$? -eq 1
+	$(BIN)/arcstudy report $(patsubst configs/paper/%.yaml,$(REPORT_OUT)/%,$(PAPER_CONFIGS)) --html $(REPORT_HTML) $(REPORT_ARGS)
 
 sweep: $(STAMP) ## run one config: make sweep CONFIG=configs/examples/heavy-torso.yaml [OUT=out] [WORKERS=2]
 	@test -n "$(CONFIG)" || { echo "usage: make sweep CONFIG=path/to/config.yaml [OUT=out] [WORKERS=2]"; exit 2; }

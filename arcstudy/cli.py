@@ -35,14 +35,15 @@ class CliError(click.ClickException):
             click.echo(f"error: {line}", err=True)
 
 
-def _load_all(paths: Sequence[Path]) -> list:
+def _load_all(paths: Sequence[Path], robot_file: Path | None = None, overrides: Sequence[str] = ()) -> list:
     """Every config, validated; CliError listing the errors of all of them if any is invalid."""
-    from arcstudy.sweep.config import ConfigError, load_config
+    from arcstudy.sweep.compose import load_composed
+    from arcstudy.sweep.config import ConfigError
 
     loaded, errors = [], []
     for path in paths:
         try:
-            loaded.append((path, load_config(path)))
+            loaded.append((path, load_composed(path, robot_file=robot_file, overrides=overrides)))
         except ConfigError as exc:
             errors.extend(exc.lines())
     names: dict[str, Path] = {}
@@ -85,8 +86,14 @@ def main() -> None:
 @click.option("--backend", type=click.Choice(["loky", "dask"]), default=None,
               help="Where points run  [default: dask if --scheduler is given, else loky]")
 @click.option("--scheduler", metavar="ADDR", default=None, help="dask scheduler address (tcp://host:8786).")
+@click.option("--robot", "robot_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="A robot file (robots/NAME.yaml) replacing each config's robot: section.")
+@click.option("--set", "overrides", metavar="KEY=VALUE", multiple=True,
+              help="Set a config value (dotted key, YAML value), e.g. --set robot.torso.mass=20; repeatable. "
+                   "Like --robot, part of the resolved config: its hash and provenance.")
 def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_size: int | None, quiet: bool,
-          force: bool, backend: str | None, scheduler: str | None) -> None:
+          force: bool, backend: str | None, scheduler: str | None, robot_file: Path | None = None,
+          overrides: tuple[str, ...] = ()) -> None:
     """Run the sweep of each CONFIG; write OUT/<name>/<table>.parquet and manifest.json.
 
     All configs are validated first: if one is invalid, nothing runs. Finished points are saved as
@@ -99,13 +106,15 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
 
     \b
         arcstudy sweep configs/paper/fig09-stability.yaml --out out/paper --workers 2
+        arcstudy sweep configs/paper/*.yaml --robot robots/heavy-torso.yaml --out out/heavy-torso
+        arcstudy sweep configs/paper/fig12-energy.yaml --set robot.torso.mass=20 --set gait.step_angle=0.2
     """
     from arcstudy.sweep.runner import SweepError, SweepInterrupted, check_output, run_sweep
 
     if scheduler and backend == "loky":
         raise CliError("--scheduler needs --backend dask")
     backend = backend or ("dask" if scheduler else "loky")
-    loaded = _load_all(configs)
+    loaded = _load_all(configs, robot_file, overrides)
     try:
         for _, config in loaded:
             check_output(config, out_dir, force=force)
@@ -133,7 +142,12 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
 
 @main.command()
 @click.argument("configs", nargs=-1, required=True, type=click.Path(path_type=Path))
-def validate(configs: tuple[Path, ...]) -> None:
+@click.option("--robot", "robot_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="A robot file (robots/NAME.yaml) replacing each config's robot: section.")
+@click.option("--set", "overrides", metavar="KEY=VALUE", multiple=True,
+              help="Set a config value (dotted key, YAML value), e.g. --set robot.torso.mass=20; repeatable. "
+                   "Like --robot, part of the resolved config: its hash and provenance.")
+def validate(configs: tuple[Path, ...], robot_file: Path | None = None, overrides: tuple[str, ...] = ()) -> None:
     """Check each CONFIG (every key and every point of its sweep) without running anything.
 
     Prints the number of points of each; exit status 2 if any config is invalid, with one
@@ -144,7 +158,7 @@ def validate(configs: tuple[Path, ...]) -> None:
     \b
         arcstudy validate configs/paper/*.yaml
     """
-    for path, config in _load_all(configs):
+    for path, config in _load_all(configs, robot_file, overrides):
         axes = " x ".join(f"{key}[{len(values)}]" for key, values in config.sweep.items()) or "no sweep"
         click.echo(f"{path}: ok: {config.name} ({config.study}), {config.num_points} points ({axes})")
 
@@ -254,6 +268,32 @@ def report(directories: tuple[Path, ...], html_path: Path, bench_path: Path | No
     except report_error as exc:
         raise CliError(str(exc)) from None
     click.echo(f"wrote {written or html_path}")
+
+
+@main.command()
+@click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
+def robot(robot_file: Path) -> None:
+    """Check a robot file: total mass, standing CoM height, leg inertia, pendulum frequency.
+
+    Also lists the keys the file leaves at their defaults, and warns (on stderr, exit status 0)
+    about implausible values: a CoM outside its link, a link 10x heavier than the torso. Exit
+    status 2 if the file is invalid.
+
+    Example:
+
+    \b
+        arcstudy robot robots/heavy-torso.yaml
+    """
+    from arcstudy.sweep.config import ConfigError
+    from arcstudy.sweep.robot_check import check_robot
+
+    try:
+        summary = check_robot(robot_file)
+    except ConfigError as exc:
+        raise CliError(exc.lines()) from None
+    click.echo("\n".join(summary.lines()))
+    for warning in summary.warnings:
+        click.echo(f"warning: {robot_file}: {warning}", err=True)
 
 
 if __name__ == "__main__":

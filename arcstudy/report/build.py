@@ -83,6 +83,11 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         sections = [_section(d, i, used_ids, loaded[i - 1]) for i, d in enumerate(result_dirs, start=1)]
     claims = claims_table([(s.pop("_manifest"), s.pop("_tables")) for s in sections])
     perf = performance_section(Path(bench)) if bench is not None else {}
+    from .robots import report_robot
+
+    manifests = [read_manifest(Path(s["path"])) for s in sections]
+    robot = report_robot(manifests)  # another robot than the paper's is named, its Table 1 shown on top
+    title = robot.title(title)
     html = _environment().get_template("report.html").render(
         performance=dataframe_html(perf["table"]) if perf else None,
         performance_id=_unique_id("performance", used_ids),
@@ -90,6 +95,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         performance_date=perf.get("date", ""),
         performance_machine=perf.get("machine", ""),
         title=title,
+        robot_note=robot.note(),
+        robot_table=dataframe_html(_figures.table01_parameters({}, manifests[0])) if robot.note() else None,
         sections=sections,
         claims=dataframe_html(claims),
         claims_id=_unique_id("paper-vs-arcstudy", used_ids),
@@ -343,6 +350,8 @@ def _table_section(name: str, frame: pd.DataFrame | None, manifest: Mapping, err
 # provenance
 
 def _provenance(manifest: Mapping) -> list[tuple[str, str]]:
+    from .robots import robot_provenance
+
     failed = manifest.get("failed") or {}
     n_failed = sum(int(v) for v in failed.values()) if isinstance(failed, Mapping) else 0
     failed_text = (", ".join(f"{k}: {v}" for k, v in failed.items()) if n_failed else "none")
@@ -357,6 +366,7 @@ def _provenance(manifest: Mapping) -> list[tuple[str, str]]:
         ("wall time", _duration(manifest.get("wall_time_s"))),
         ("created", manifest.get("created")),
         ("solver", _inline(manifest.get("solver"))),
+        ("robot", robot_provenance(manifest) or "the paper's (Table 1)"),
     ]
     return [(k, "—" if v is None or v == "" else str(v)) for k, v in fields]
 

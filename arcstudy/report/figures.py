@@ -815,7 +815,7 @@ def fig11_convergence(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> 
                 axes[1].plot(part["q_th3"].to_numpy(float)[take], part["dq_th3"].to_numpy(float)[take],
                              color=colour, linewidth=0.6, alpha=0.8)
         runs, xi_c = _xi_runs(simulation, point)
-        k = runs["step"].to_numpy(int)
+        k = runs["step"].to_numpy(float)  # NaN for a point that failed before its first step
         xi = runs["xi_sim"].to_numpy(float)
         axes[2].plot(k, xi, color=colour, linewidth=1.0, marker="o", markersize=1.8)
         if "xi_map" in runs:
@@ -1079,8 +1079,13 @@ def fig07_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     sentences = []
     xi_f = finals["xi"].astype(float) if "xi" in finals else pd.Series(dtype=float)
     if xi_f.notna().any():
+        from .robots import calibrated_speed
+
+        speed = calibrated_speed(manifest)
+        target = (f"calibrated to a walking speed of {speed:.4g} m/s, not to the paper's ξ_c" if speed is not None
+                  else f"paper: {PAPER_XI_C} for all R")
         sentences.append(f"ξ(θ3f) on the cycle is {xi_f.min():.2f} to {xi_f.max():.2f} "
-                         f"(paper: {PAPER_XI_C} for all R) over {int(xi_f.notna().sum())} radii with a cycle"
+                         f"({target}) over {int(xi_f.notna().sum())} radii with a cycle"
                          + (f"; {int(xi_f.isna().sum())} without a cycle" if xi_f.isna().any() else "") + ".")
     d = finals["delta_ss"].astype(float)
     sentences.append(f"δ_ss(θ3f) runs from {d.min():.5f} to {d.max():.5f}.")
@@ -1156,10 +1161,21 @@ def fig10_basin(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure
     if basin.empty:
         no_data(ax)
     mark_leg_length(ax, leg_length(manifest), label=False)
+    handles += _mark_failed_radii(ax, table_named(tables, "basin"))
     ax.set_xlabel(LABELS["radius"])
     ax.set_ylabel(r"pre-impact $\xi(\theta_{3f})$ " + f"[{XI_UNIT_TEX}]")
     fig.legend(handles=handles, loc="outside right upper")
     return fig
+
+
+def _mark_failed_radii(ax, table: pd.DataFrame) -> list:
+    """Crosses at the radii whose point failed (a gap in the curves is otherwise silent); their
+    legend handle, or none."""
+    failed = table.drop(ok_rows(table).index) if table is not None and "radius" in table else pd.DataFrame()
+    if failed.empty:
+        return []
+    mark_failed(ax, failed["radius"])
+    return [failed_handle()]
 
 
 @caption("fig10")
@@ -1228,6 +1244,7 @@ def fig12_energy(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figur
     reference_line(ax, 0.0)
     mark_leg_length(ax, leg_length(manifest))
     handles.append(ax.get_lines()[-1])
+    handles += _mark_failed_radii(ax, table_named(tables, "energy"))
     ax.set_xlabel(LABELS["radius"])
     ax.set_ylabel("work per step [J]")
     ax_cot.set_ylabel("cost of transport [-]", color="#b3470c")
@@ -1330,17 +1347,37 @@ def calibration_comparison(calibration: pd.DataFrame) -> pd.DataFrame:
            "0.2 → −0.043, 0.3 → −0.034, 0.4 → −0.026, 0.5 → −0.018, 0.6 → −0.011, 0.7 → −0.004, 0.8 → +0.002."),
 )
 def table02_calibration(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> pd.DataFrame:
-    """Table 2: the calibrated torso angles against the paper's."""
-    return calibration_comparison(table_named(tables, "calibration"))
+    """Table 2: the calibrated torso angles against the paper's (for the paper's robot only)."""
+    from .robots import is_paper_robot
+
+    calibration = table_named(tables, "calibration")
+    frame = calibration_comparison(calibration)
+    if not is_paper_robot(manifest):
+        frame = frame.drop(columns=["paper's torso angle [rad]", "difference [rad]"])
+    if "speed" in calibration:
+        frame["cycle speed [m/s]"] = ok_rows(calibration).sort_values("radius")["speed"].astype(float).to_numpy()
+    return frame
 
 
 @caption("table02")
 def table02_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """Largest difference from the paper's torso angles, the target and the xi_c reached."""
+    from .robots import is_paper_robot
+
     calibration = table_named(tables, "calibration")
     frame = calibration_comparison(calibration)
     if frame.empty:
         return "No calibrated radii."
+    if not is_paper_robot(manifest):
+        torso = frame["torso angle found [rad]"]
+        text = (f"Another robot than the paper's: its torso angles run from {torso.iloc[0]:+.4f} rad at "
+                f"R = {frame['radius [m]'].iloc[0]:.2f} m to {torso.iloc[-1]:+.4f} rad at "
+                f"R = {frame['radius [m]'].iloc[-1]:.2f} m; the paper's Table 2 is for its own robot and "
+                "is not compared.")
+        speed = calibration["speed_target"].astype(float).dropna() if "speed_target" in calibration else []
+        if len(speed):
+            text += f" Target: a cycle walking at {speed.iloc[0]:.4g} m/s."
+        return text
     diff = frame["difference [rad]"].abs()
     target = calibration["xi_target"].astype(float).dropna() if "xi_target" in calibration else pd.Series(dtype=float)
     xi = frame.iloc[:, -1]

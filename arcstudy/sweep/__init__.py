@@ -13,7 +13,8 @@ from importlib import import_module
 # (the runner pulls in pandas, pyarrow and joblib).
 _EXPORTS = {
     "config": ("SWEEP_KEYS", "ConfigError", "ExperimentConfig", "Point", "config_hash", "expand",
-               "load_config", "parse_config", "resolved_config"),
+               "parse_config", "resolved_config"),
+    "compose": ("load_composed", "load_config"),
     "registry": ("STUDIES", "StudySpec", "available_studies", "get_study"),
     "runner": ("OutputConflictError", "SweepError", "SweepInterrupted", "SweepResult", "check_output",
                "provenance", "run_sweep"),

@@ -216,6 +216,8 @@ class ExperimentConfig(_Section):
     )
     run: RunConfig = Field(default_factory=RunConfig, description="how to run")
     options: BaseModel | None = Field(None, exclude=True, description="the study's own section, validated")
+    origin: dict = Field(default_factory=dict, exclude=True,
+                         description="what the config was composed from (robot file, --set); not hashed")
 
     @property
     def spec(self) -> StudySpec:
@@ -362,11 +364,11 @@ def _message(error: dict, model: type[BaseModel], loc: Sequence[str | int], extr
 
 def _raise_validation(exc: ValidationError, model: type[BaseModel], file: str | None,
                       prefix: Sequence[str | int] = (), extra_keys: Sequence[str] = ()) -> None:
-    errors = _validation_errors(exc, model, prefix, extra_keys)
+    errors = validation_errors(exc, model, prefix, extra_keys)
     raise ConfigError(file, errors[0][0], errors[0][1], errors[1:]) from None
 
 
-def _validation_errors(exc: ValidationError, model: type[BaseModel], prefix: Sequence[str | int] = (),
+def validation_errors(exc: ValidationError, model: type[BaseModel], prefix: Sequence[str | int] = (),
                        extra_keys: Sequence[str] = ()) -> list[tuple[str, str]]:
     errors: list[tuple[str, str]] = []
     for error in exc.errors():
@@ -381,11 +383,11 @@ def _validation_errors(exc: ValidationError, model: type[BaseModel], prefix: Seq
 
 # --- parsing --------------------------------------------------------------------------------------
 
-class _Loader(yaml.SafeLoader):
+class YamlLoader(yaml.SafeLoader):
     """PyYAML's safe loader, refusing duplicate keys and reading ``1e-5`` as a float."""
 
 
-def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = False):
+def _construct_mapping(loader: YamlLoader, node: yaml.MappingNode, deep: bool = False):
     seen: set = set()
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=True)
@@ -397,16 +399,16 @@ def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = Fal
     return loader.construct_mapping(node, deep=deep)
 
 
-_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+YamlLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 # YAML 1.1 reads 1e-5 and 1.0e5 as strings; scientists write them as numbers.
-_Loader.add_implicit_resolver(
+YamlLoader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
     list("-+0123456789."),
 )
 
 
-def _read_yaml(path: Path, file: str) -> Any:
+def read_yaml(path: Path, file: str) -> Any:
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -416,7 +418,7 @@ def _read_yaml(path: Path, file: str) -> Any:
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(file, "", f"cannot read: {exc}") from None
     try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 -- _Loader is a SafeLoader
+        return yaml.load(text, Loader=YamlLoader)  # noqa: S506 -- YamlLoader is a SafeLoader
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
@@ -523,7 +525,7 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
     try:
         config = ExperimentConfig.model_validate({**data, "sweep": sweep, "options": options})
     except ValidationError as exc:
-        errors = _validation_errors(exc, ExperimentConfig, extra_keys=extra_keys) + errors
+        errors = validation_errors(exc, ExperimentConfig, extra_keys=extra_keys) + errors
     if errors:
         raise ConfigError(file, errors[0][0], errors[0][1], errors[1:])
     if config.num_points > MAX_POINTS:
@@ -531,28 +533,6 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
     _validate_sweep_values(config, file)
     expand(config, file=file)
     return config
-
-
-def load_config(path: str | Path) -> ExperimentConfig:
-    """Read and validate a YAML config (safe loader only).
-
-    Parameters
-    ----------
-    path : str or Path
-        The config file. Its stem is the default ``name``.
-
-    Returns
-    -------
-    ExperimentConfig
-
-    Raises
-    ------
-    ConfigError
-        Missing file, malformed YAML, or any invalid key or value (with the key path).
-    """
-    path = Path(path)
-    data = _read_yaml(path, str(path))
-    return parse_config(data, file=str(path), default_name=path.stem)
 
 
 # --- points ---------------------------------------------------------------------------------------

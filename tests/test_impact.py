@@ -26,6 +26,10 @@ def test_impact_never_creates_energy_and_stops_the_new_stance_foot(radius, step,
     assert imp.kinetic_after <= imp.kinetic_before * (1 + 1e-12) + 1e-12
     qe = np.concatenate([q, biped.hip(q)])
     J1, J2 = biped.contact_jacobians_ext(qe)
+    if imp.modes[0] == "lift":
+        # the swing foot was moving up: no impact, the state is unchanged (test_friction_impact.py)
+        assert (J2 @ biped.extended_state(q, dq)[1])[1] > 0 and not imp.admissible
+        return
     np.testing.assert_allclose(J2 @ imp.dqe_plus, 0.0, atol=1e-10)
     if imp.case == "both_stay":
         np.testing.assert_allclose(J1 @ imp.dqe_plus, 0.0, atol=1e-10)
@@ -60,7 +64,9 @@ def test_angular_momentum_conserved_when_radius_equals_leg_length(step):
     biped = Biped(robot)
     q = double_support_configuration(step, -0.02)
     dq = np.array([0.3, -0.5, 0.4, -1.5, -1.0])
-    imp = biped.impact(q, dq)
+    # this velocity moves the swing foot up; hold the landing foot anyway (any impulse at the
+    # common contact point conserves sigma about it)
+    imp = biped.impact(q, dq, landing=("stick",))
     sigma_before = biped.momentum_row(q) @ dq
     sigma_after = biped.momentum_row(imp.q) @ imp.dq
     assert sigma_after == pytest.approx(sigma_before, rel=1e-12)
@@ -82,4 +88,7 @@ def test_friction_cone_is_checked():
     loose = biped.impact(q, dq, friction=np.inf)
     assert loose.admissible
     tight = biped.impact(q, dq, friction=0.5 * loose.friction_required)
-    assert not tight.admissible and "friction cone" in tight.reason
+    # outside the cone the held case is not used: a foot slides (the landing one: a slip failure)
+    assert loose.modes == ("stick", "stick") and "slide" in tight.modes
+    assert tight.admissible == (tight.modes[0] == "stick")
+    assert tight.failure == ("slip" if tight.modes[0] == "slide" else "")

@@ -115,37 +115,14 @@ def cycle_energy(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: flo
     ``step_length`` [m] (advance of the contact point per step), ``speed`` [m/s],
     ``cost_of_transport`` (work_abs / (M g step_length)) and ``cost_of_transport_net`` [-].
     """
-    prof = path_profile(biped, path, pm, points)
-    xi = prof.delta_ss ** 2 * pm.delta_sigma ** 2 * xi_pre + prof.V
-    if np.any(xi <= 0):
-        raise ValueError("the step is not completed from this xi")
-    w, ddth3, w2 = speeds(prof, xi)
-    th3 = prof.th3
-    q = path.q(th3)
-    c = path.dq_dth3(th3)
-    c2 = path.d2q_dth3(th3)
-    dq = c * w
-    ddq = c * ddth3 + c2 * w2
-    power = np.empty_like(th3)
-    for k in range(th3.size):
-        D = biped.mass_matrix(q[:, k])
-        H = biped.bias(q[:, k], dq[:, k])
-        torques = D[:4] @ ddq[:, k] + H[:4]
-        power[k] = dq[:4, k] @ torques
-    dt_dth3 = 1.0 / np.abs(w)  # th3 decreases: dt = -dth3 / th3' > 0 as th3 runs from th3_i down
-    span = -np.diff(th3)  # positive spacings
-    def integrate(f):
-        return float(np.sum(0.5 * (f[1:] + f[:-1]) * span))
-    duration = integrate(dt_dth3)
-    work_net = integrate(power * dt_dth3)
-    work_abs = integrate(np.abs(power) * dt_dth3)
-    step_length = float(biped.swing_foot(path.q(path.th3_f))[0] + biped.robot.radius * path.th3_i)
-    weight = biped.total_mass * biped.robot.gravity
+    from .limits import stance_limits  # limits builds on this module's profile functions
+
+    lim = stance_limits(biped, path, pm, xi_pre, points=points, clearance_points=2)
     return {
-        "work_abs": work_abs, "work_net": work_net, "duration": duration,
-        "step_length": step_length, "speed": step_length / duration,
-        "cost_of_transport": work_abs / (weight * step_length),
-        "cost_of_transport_net": work_net / (weight * step_length),
+        "work_abs": lim.work_abs, "work_net": lim.work_net, "duration": lim.duration,
+        "step_length": lim.step_length, "speed": lim.speed,
+        "cost_of_transport": lim.cost_of_transport,
+        "cost_of_transport_net": lim.cost_of_transport_net,
     }
 
 

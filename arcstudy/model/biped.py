@@ -28,6 +28,20 @@ LEG_SWAP = np.array([
 ])
 
 
+#: Contact modes of one foot at impact: held (no slip), sliding (the tangential impulse is
+#: -mu Iy sign(v_x+)), or lifting (no impulse, the foot moves up).
+CONTACT_MODES = ("stick", "slide", "lift")
+
+#: Order of preference when several mode pairs are consistent. The trailing foot lifting (no
+#: impulse) comes before sliding: as mu -> inf a slide with a vanishing normal impulse and a finite
+#: tangential one becomes consistent next to the lift-off, and the no-slip model's choice is the lift.
+TRAILING_ORDER = ("stick", "lift", "slide")
+
+#: Legacy names of the two cases the frictionless-limit model had (landing foot held, trailing foot
+#: held or lifting); every other mode pair is named "landing/trailing" (``"stick/slide"``).
+LEGACY_CASES = {("stick", "stick"): "both_stay", ("stick", "lift"): "lift_off"}
+
+
 @dataclass
 class ImpactResult:
     """Outcome of the impact map for one pre-impact state.
@@ -41,18 +55,28 @@ class ImpactResult:
     dqe_plus : ndarray (7,)
         Post-impact velocity of the 7-coordinate model (before the swap).
     case : str
-        ``"both_stay"`` (both feet stay on the ground) or ``"lift_off"`` (the old stance foot takes off).
+        ``"both_stay"`` (both feet held), ``"lift_off"`` (landing foot held, the old stance foot
+        takes off), else the mode pair ``"landing/trailing"`` (for example ``"stick/slide"``).
     impulses : ndarray (2, 2)
         Ground impulses [[Ix1, Iy1], [Ix2, Iy2]] on the old stance (1) and swing (2) foot [N s].
     admissible : bool
-        Whether an admissible case was found (positive vertical impulses, friction cones, lift-off
-        foot leaving the ground).
+        Whether a consistent mode pair was found and the landing foot holds.
     reason : str
         ``""`` when admissible, else why not.
     kinetic_before, kinetic_after : float
         Kinetic energy [J].
     old_stance_lift_speed : float
         Vertical speed of the old stance foot's contact point after the impact [m/s].
+    modes : tuple of str
+        (landing foot's mode, trailing foot's mode), each one of ``CONTACT_MODES``.
+    consistent : tuple
+        Every consistent mode pair found (the one used is the first in the order of preference:
+        landing foot stick, slide, lift; then trailing foot stick, lift, slide).
+    failure : str
+        ``""``, ``"slip"`` (the landing foot slides: the new stance foot would slip) or
+        ``"impact_inadmissible"`` (no consistent mode pair).
+    contact_velocities : ndarray (2, 2)
+        Post-impact velocities of the contact points [[vx1, vy1], [vx2, vy2]] [m/s].
     """
 
     q: np.ndarray
@@ -66,13 +90,40 @@ class ImpactResult:
     kinetic_before: float
     kinetic_after: float
     old_stance_lift_speed: float
+    modes: tuple = ("stick", "stick")
+    consistent: tuple = ()
+    failure: str = ""
+    contact_velocities: np.ndarray = None
 
     @property
     def friction_required(self) -> float:
-        """Smallest Coulomb coefficient that keeps every foot on the ground from slipping [-]."""
-        legs = (0, 1) if self.case == "both_stay" else (1,)
-        ratios = [abs(ix) / iy if iy > 0 else float("inf") for ix, iy in self.impulses[list(legs)]]
+        """Smallest Coulomb coefficient that keeps every *held* foot from slipping [-].
+
+        The same as before friction at impact was modelled: the maximum over the held feet (both
+        for ``both_stay``, the landing foot for ``lift_off``); a sliding foot does not count.
+        """
+        legs = [leg for leg, mode in ((1, self.modes[0]), (0, self.modes[1])) if mode == "stick"]
+        if not legs:
+            return 0.0
+        ratios = [_ratio(*self.impulses[leg]) for leg in sorted(legs)]
         return float(max(ratios))
+
+    @property
+    def friction_landing(self) -> float:
+        """|Ix|/Iy of the landing (swing) foot's impulse [-]."""
+        return _ratio(*self.impulses[1])
+
+    @property
+    def friction_trailing(self) -> float:
+        """|Ix|/Iy of the trailing (old stance) foot's impulse [-]; 0 when it lifts."""
+        return _ratio(*self.impulses[0])
+
+
+def _ratio(ix: float, iy: float) -> float:
+    """|Ix|/Iy; 0 for a zero impulse, inf when the vertical impulse is not positive."""
+    if ix == 0.0 and iy == 0.0:
+        return 0.0
+    return abs(ix) / iy if iy > 0 else float("inf")
 
 
 class Biped:
@@ -162,72 +213,163 @@ class Biped:
         J = np.array(self.gen.contact_jacobians_ext(qe, self.p)).reshape(4, 7)
         return J[:2], J[2:]
 
-    def impact(self, q, dq, friction: float = float("inf")) -> ImpactResult:
-        """Inelastic, non-slipping impact of the swing foot, then the leg swap (``MODEL.md`` §2).
+    def impact(self, q, dq, friction: float = float("inf"), landing: tuple = CONTACT_MODES) -> ImpactResult:
+        """Inelastic impact of the swing foot with Coulomb friction at both feet, then the leg swap.
 
-        Tries the case where both feet stay on the ground; if the old stance foot's vertical
-        impulse comes out negative, uses the case where it lifts off (its impulse is zero). The
-        case is admissible when the vertical impulses of the feet on the ground are positive,
-        inside the friction cone, and a lifting foot moves upward.
+        Each foot sticks (its contact point stops, its impulse inside the cone ``|Ix| <= mu Iy``),
+        slides (it stops vertically, ``Ix = -mu Iy sign(vx+)``, moving the way the impulse opposes)
+        or lifts (zero impulse, moving up). Every mode pair is solved as one linear system and
+        checked for consistency; the first consistent pair in the order of preference is used
+        (``ImpactResult.consistent`` lists them all). With ``friction = inf`` no foot slides and the result is the held
+        impact with the old stance foot released when it would be pulled down (``MODEL.md`` §2).
 
         Parameters
         ----------
         q, dq : array_like (5,)
             Pre-impact state in the old single-support coordinates.
-        friction : float
-            Coulomb coefficient for the friction-cone test [-].
+        friction : float or (float, float)
+            Coulomb coefficient of both feet, or (landing, trailing) [-].
+        landing : tuple of str
+            Modes allowed for the landing foot (``("stick",)`` gives the impulse a held landing
+            needs even when it leaves the cone: what a gait designer constrains).
         """
         qe, dqe = self.extended_state(q, dq)
         De = self.mass_matrix_ext(qe)
         J1, J2 = self.contact_jacobians_ext(qe)
         kinetic_before = 0.5 * dqe @ De @ dqe
+        mu_landing, mu_trailing = _friction_pair(friction)
+        mus = (mu_trailing, mu_landing)  # by leg: 0 = old stance (trailing), 1 = landing
+        scale_v = max(float(np.max(np.abs(dqe))), 1e-12)
+        scale_i = max(float(np.max(np.abs(De @ dqe))), 1e-12)
+        tol_v, tol_i = 1e-10 * scale_v, 1e-10 * scale_i
 
-        def solve(J):
-            m = J.shape[0]
-            kkt = np.zeros((7 + m, 7 + m))
-            kkt[:7, :7] = De
-            kkt[:7, 7:] = -J.T
-            kkt[7:, :7] = J
-            rhs = np.concatenate([De @ dqe, np.zeros(m)])
-            sol = np.linalg.solve(kkt, rhs)
-            return sol[:7], sol[7:]
+        def options(mode, mu):
+            if mode != "slide":
+                return [(mode, 0.0)]
+            return [(mode, 1.0), (mode, -1.0)] if np.isfinite(mu) else []
 
-        dqe_both, imp_both = solve(np.vstack([J1, J2]))
-        impulses = imp_both.reshape(2, 2)
-        case = "both_stay"
-        dqe_plus = dqe_both
-        if impulses[0, 1] < 0.0:
-            dqe_plus, imp2 = solve(J2)
-            impulses = np.array([[0.0, 0.0], imp2])
-            case = "lift_off"
-        lift_speed = float((J1 @ dqe_plus)[1])
-
-        reason = ""
-        on_ground = (0, 1) if case == "both_stay" else (1,)
-        for leg in on_ground:
-            ix, iy = impulses[leg]
-            if iy <= 0.0:
-                reason = f"impact: vertical impulse of foot {leg + 1} is not positive ({iy:.3g} N s)"
-            elif abs(ix) > friction * iy:
-                reason = (f"impact: impulse of foot {leg + 1} leaves the friction cone "
-                          f"(|Ix|/Iy = {abs(ix) / iy:.3g} > {friction:g})")
-            if reason:
-                break
-        if not reason and case == "lift_off" and lift_speed <= 0.0:
-            reason = ("impact: neither case is consistent (held, the old stance foot would be pulled "
-                      "down; released, it would move into the ground)")
-
+        solutions = []
+        for mode2 in (m for m in CONTACT_MODES if m in landing):
+            for mode1 in TRAILING_ORDER:
+                for opt2 in options(mode2, mu_landing):
+                    for opt1 in options(mode1, mu_trailing):
+                        sol = _solve_modes(De, dqe, ((J1, opt1), (J2, opt2)), mus)
+                        if sol is None:
+                            continue
+                        dqe_plus, impulses = sol
+                        v = np.array([J1 @ dqe_plus, J2 @ dqe_plus])
+                        if all(_consistent(opt, impulses[leg], v[leg], mus[leg], tol_v, tol_i)
+                               for leg, opt in ((0, opt1), (1, opt2))):
+                            solutions.append(((mode2, mode1), dqe_plus, impulses, v))
+        consistent = tuple(s[0] for s in solutions)
+        failure, reason = "", ""
+        if solutions:
+            modes, dqe_plus, impulses, v = solutions[0]
+            if modes[0] == "slide":
+                failure = "slip"
+                reason = (f"impact: the landing foot slides (it needs |Ix|/Iy > {mu_landing:g}): the new "
+                          "stance foot slips")
+            elif modes[0] == "lift":
+                failure = "impact_inadmissible"
+                reason = "impact: the landing foot bounces off (no impulse, moving up)"
+        else:
+            # no consistent pair: report the held impact (the released one when held pulls the old
+            # stance foot down), as the frictionless-limit model did
+            held = ((J1, ("stick", 0.0)), (J2, ("stick", 0.0)))
+            dqe_plus, impulses = _solve_modes(De, dqe, held, mus)
+            reason = _no_mode_reason(impulses, max(mus))
+            modes = ("stick", "stick")
+            if impulses[0, 1] < 0.0:
+                modes = ("stick", "lift")
+                dqe_plus, impulses = _solve_modes(De, dqe, ((J1, ("lift", 0.0)), held[1]), mus)
+            v = np.array([J1 @ dqe_plus, J2 @ dqe_plus])
+            failure = "impact_inadmissible"
         dq_plus = dqe_plus[:5]
         return ImpactResult(
             q=LEG_SWAP @ np.asarray(q, float),
             dq=LEG_SWAP @ dq_plus,
             dq_unswapped=dq_plus,
             dqe_plus=dqe_plus,
-            case=case,
+            case=LEGACY_CASES.get(modes, "/".join(modes)),
             impulses=impulses,
-            admissible=not reason,
+            admissible=not failure,
             reason=reason,
             kinetic_before=float(kinetic_before),
             kinetic_after=float(0.5 * dqe_plus @ De @ dqe_plus),
-            old_stance_lift_speed=lift_speed,
+            old_stance_lift_speed=float(v[0, 1]),
+            modes=modes,
+            consistent=consistent,
+            failure=failure,
+            contact_velocities=v,
         )
+
+
+def _friction_pair(friction):
+    """(landing, trailing) Coulomb coefficients from one number or a pair [-]."""
+    if np.ndim(friction) == 0:
+        return float(friction), float(friction)
+    landing, trailing = (float(f) for f in friction)
+    return landing, trailing
+
+
+def _solve_modes(De, dqe, feet, mus):
+    """Post-impact velocity and impulses [[Ix1, Iy1], [Ix2, Iy2]] for one mode per foot.
+
+    ``feet`` = ((J1, (mode, direction)), (J2, (mode, direction))); a sliding foot's impulse acts
+    along ``e_y - direction mu e_x`` (direction = sign of its post-impact slip); ``mus`` are the
+    feet's coefficients. Returns None when the system is singular.
+    """
+    columns, rows, unpack = [], [], []
+    for (J, (mode, direction)), mu in zip(feet, mus):
+        if mode == "stick":
+            columns += [J[0], J[1]]
+            rows += [J[0], J[1]]
+            unpack.append(("stick", len(columns) - 2))
+        elif mode == "slide":
+            columns.append(J[1] - direction * mu * J[0])
+            rows.append(J[1])
+            unpack.append(("slide", len(columns) - 1, direction * mu))
+        else:
+            unpack.append(("lift",))
+    m = len(columns)
+    kkt = np.zeros((7 + m, 7 + m))
+    kkt[:7, :7] = De
+    if m:
+        kkt[:7, 7:] = -np.array(columns).T
+        kkt[7:, :7] = np.array(rows)
+    rhs = np.concatenate([De @ dqe, np.zeros(m)])
+    try:
+        sol = np.linalg.solve(kkt, rhs)
+    except np.linalg.LinAlgError:
+        return None
+    lam = sol[7:]
+    impulses = np.zeros((2, 2))
+    for leg, item in enumerate(unpack):
+        if item[0] == "stick":
+            impulses[leg] = lam[item[1]:item[1] + 2]
+        elif item[0] == "slide":
+            iy = lam[item[1]]
+            impulses[leg] = (-item[2] * iy, iy)
+    return sol[:7], impulses
+
+
+def _consistent(option, impulse, velocity, mu, tol_v, tol_i) -> bool:
+    """Whether one foot's impulse and post-impact contact velocity fit its mode (Coulomb, inelastic)."""
+    mode, direction = option
+    ix, iy = impulse
+    if mode == "stick":
+        if np.isinf(mu):
+            return iy >= -tol_i
+        return iy >= -tol_i and abs(ix) <= mu * iy + tol_i
+    if mode == "slide":
+        return iy >= -tol_i and direction * velocity[0] > tol_v
+    return velocity[1] > tol_v
+
+
+def _no_mode_reason(held_impulses, mu) -> str:
+    (ix1, iy1), (ix2, iy2) = held_impulses
+    if np.isinf(mu):
+        return ("impact: neither case is consistent (held, the old stance foot would be pulled down; "
+                "released, it would move into the ground)")
+    return (f"impact: no consistent combination of stick, slide and lift at mu = {mu:g} (held: Iy1 = "
+            f"{iy1:.3g}, Iy2 = {iy2:.3g} N s)")

@@ -12,6 +12,7 @@ from ..analysis.poincare import DEFAULT_NODES, poincare_map
 from ..control.reference import design_reference
 from ..model.biped import Biped
 from ..model.params import GaitParams, RobotParams
+from .limits import IMPACT_COLUMNS, STANCE_COLUMNS, impact_columns, stance_columns
 
 #: Recorded in the provenance of every table this study writes.
 SOLVER_SETTINGS = {"quadrature": "Chebyshev interpolation + exact integration",
@@ -39,8 +40,8 @@ COLUMNS = {
     "I_sigma_i": "I_sigma(th3_i) [kg m^2]",
     "I_sigma_f": "I_sigma(th3_f) [kg m^2]",
     "contact_distance": "d = 2 (l - R) sin(h1/2), eq. 46 [m]",
-    "impact_case": "both_stay | lift_off",
-    "friction_required": "Coulomb coefficient the impact needs [-]",
+    "impact_case": "both_stay | lift_off (held landing; trailing foot held or lifting), else the mode pair",
+    "friction_required": "Coulomb coefficient the impact's held feet need [-]",
     "stance_impulse_share": "old stance foot's share of the vertical impulse [-]",
     "status": "ok, or why the point could not be analysed",
 }
@@ -65,8 +66,9 @@ def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
         "friction_required": imp.friction_required,
         "stance_impulse_share": float(iy[0] / iy.sum()) if iy.sum() != 0 else math.nan,
     }
+    row.update(impact_columns(imp))  # issue 11
     if not imp.admissible:
-        row["status"] = "impact_inadmissible"
+        row["status"] = imp.failure or "impact_inadmissible"
         row["reason"] = imp.reason
         return row
     pm = poincare_map(biped, path)
@@ -86,4 +88,10 @@ def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
         "status": "ok",
         "reason": "",
     })
+    row.update(stance_columns(biped, path, pm, pm.xi_c))  # issue 11: limits along the cycle
     return row
+
+
+# --- issue 11: friction at impact and limits along the stance (additive block) -------------------
+COLUMNS.update(IMPACT_COLUMNS)
+COLUMNS.update(STANCE_COLUMNS)

@@ -1,0 +1,54 @@
+"""Limits along the stance, evaluated on the path, against the model's own dynamics at sampled states
+(an independent route: q'' from D^-1 (B Gamma - H) and R from the CoM acceleration) and between the
+two quadratures."""
+
+import numpy as np
+import pytest
+
+from arcstudy.analysis.limits import stance_limits
+from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.studies.common import prepare
+
+
+@pytest.fixture(scope="module", params=[0.0, 0.5])
+def gait(request):
+    return prepare(RobotParams(radius=request.param), GaitParams(), calibrate_xi=16.27)
+
+
+def test_torques_and_reaction_reproduce_the_dynamics(gait):
+    g = gait
+    lim = stance_limits(g.biped, g.path, g.map, g.map.xi_c, points=51)
+    for k in (0, 17, 33, 50):
+        th3 = lim.th3[k]
+        w = -np.sqrt(2 * lim.xi[k]) / g.map.zd.I_sigma(th3)
+        q, dq = g.path.q(th3), g.path.dq_dth3(th3) * w
+        ddq = g.biped.accelerations(q, dq, lim.torques[:, k])
+        # on the path the motion stays on it: q'' = c th3'' + c' th3'^2 with th3'' from the zero dynamics
+        np.testing.assert_allclose(ddq[:4] - g.path.d2q_dth3(th3)[:4] * w ** 2,
+                                   g.path.dq_dth3(th3)[:4] * ddq[4], atol=1e-6)
+        np.testing.assert_allclose(g.biped.ground_reaction(q, dq, ddq), lim.reaction[:, k], rtol=1e-6, atol=1e-6)
+        assert lim.power[k] == pytest.approx(dq[:4] @ lim.torques[:, k], rel=1e-12)
+
+
+def test_chebyshev_and_uniform_grids_agree(gait):
+    """Spectral evaluation (the optimiser's) vs 4001-point trapezoid (the energy study's). The
+    absolute power has kinks, so its spectral integral converges slowly: 2e-3 relative; maxima
+    over 48 nodes miss a peak between them by up to ~5e-3 relative."""
+    g = gait
+    fine = stance_limits(g.biped, g.path, g.map, g.map.xi_c, points=4001)
+    nodes = stance_limits(g.biped, g.path, g.map, g.map.xi_c, grid="chebyshev")
+    assert nodes.speed == pytest.approx(fine.speed, rel=1e-6)
+    assert nodes.work_net == pytest.approx(fine.work_net, rel=1e-4, abs=1e-4)
+    assert nodes.cost_of_transport == pytest.approx(fine.cost_of_transport, rel=2e-3)
+    assert nodes.friction_ratio == pytest.approx(fine.friction_ratio, rel=5e-3)
+    assert nodes.normal_force == pytest.approx(fine.normal_force, rel=1e-3)
+    np.testing.assert_allclose(nodes.max_torques, fine.max_torques, rtol=5e-3)
+
+
+def test_clearance_is_the_swing_height_in_the_middle_of_the_step(gait):
+    g = gait
+    lim = stance_limits(g.biped, g.path, g.map, g.map.xi_c)
+    th3 = np.linspace(0.8 * g.path.th3_i, 0.8 * g.path.th3_f, 7)
+    heights = [g.biped.swing_foot(g.path.q(t))[1] for t in th3]
+    assert lim.clearance <= min(heights) + 1e-12
+    assert lim.clearance > 0

@@ -116,7 +116,7 @@ def _node_operators(nodes: int):
     return x, D1, D2, -ops["int_end"]
 
 
-def _node_profile(biped: Biped, path: ReferencePath, pm: PoincareMap) -> tuple[PathProfile, np.ndarray]:
+def node_profile(biped: Biped, path: ReferencePath, pm: PoincareMap) -> tuple[PathProfile, np.ndarray]:
     """The path's functions at the map's Chebyshev nodes (no interpolation: derivatives by the
     differentiation matrices, delta_ss and V from the map's own node values), and the quadrature
     weights over th3 in [th3_f, th3_i]."""
@@ -155,7 +155,7 @@ def stance_limits(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: fl
         When xi(th3) reaches zero: the step is not completed from this xi.
     """
     if grid == "chebyshev":
-        prof, weights = _node_profile(biped, path, pm)
+        prof, weights = node_profile(biped, path, pm)
 
         def integrate(f):
             return float(weights @ f)

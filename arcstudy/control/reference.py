@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.biped import Biped, ImpactResult
+from ..model.biped import CONTACT_MODES, Biped, ImpactResult
 from ..model.params import GaitParams
 
 #: dq/dh and dq/dth3 (eq. 10-11) for q = [l1, l2, th1, th2, th3].
@@ -113,13 +113,15 @@ class ReferencePath:
         return Q_H @ self.h(th3, 2)
 
 
-def design_reference(biped: Biped, gait: GaitParams) -> ReferencePath:
+def design_reference(biped: Biped, gait: GaitParams, landing: tuple = CONTACT_MODES) -> ReferencePath:
     """Design the reference path for one robot and gait (20 conditions, 20 coefficients).
 
     The double-support configuration at impact has both legs of length ``leg_length`` and the
     interlink angle ``step_angle``; with equal legs and both feet on flat ground the legs are
     symmetric about the vertical, so ``th3_f = -step_angle / 2`` and ``th3_i = +step_angle / 2``.
 
+    ``landing`` restricts the landing foot's contact modes at impact (``("stick",)``: the impulse a
+    held landing needs, even outside the friction cone, which a gait optimiser constrains).
     Raises nothing on an inadmissible impact: the returned path's ``impact.admissible`` says so.
     """
     L = biped.robot.leg_length
@@ -129,7 +131,7 @@ def design_reference(biped: Biped, gait: GaitParams) -> ReferencePath:
     s_f = np.asarray(gait.final_slopes, float)
     q_f = configuration(h_f, th3_f)
     dq_f = -(Q_H @ s_f + Q_TH3)  # th3'_f = -1 rad/s: the robot walks forward
-    impact = biped.impact(q_f, dq_f, friction=gait.friction)
+    impact = biped.impact(q_f, dq_f, friction=gait.friction, landing=landing)
     th3_i = float(impact.q[4])
     h_i = outputs(impact.q)
     delta_th3 = float(impact.dq[4] / dq_f[4])

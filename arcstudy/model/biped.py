@@ -230,14 +230,17 @@ class Biped:
         friction : float or (float, float)
             Coulomb coefficient of both feet, or (landing, trailing) [-].
         landing : tuple of str
-            Modes allowed for the landing foot (``("stick",)`` gives the impulse a held landing
-            needs even when it leaves the cone: what a gait designer constrains).
+            Modes allowed for the landing foot. Without ``"slide"`` the landing foot's cone is not
+            enforced: ``("stick",)`` gives the impulse a held landing needs even outside the cone,
+            which is what a gait designer constrains.
         """
         qe, dqe = self.extended_state(q, dq)
         De = self.mass_matrix_ext(qe)
         J1, J2 = self.contact_jacobians_ext(qe)
         kinetic_before = 0.5 * dqe @ De @ dqe
         mu_landing, mu_trailing = _friction_pair(friction)
+        if "slide" not in landing:
+            mu_landing = np.inf  # a landing that may not slide is held whatever impulse it needs
         mus = (mu_trailing, mu_landing)  # by leg: 0 = old stance (trailing), 1 = landing
         scale_v = max(float(np.max(np.abs(dqe))), 1e-12)
         scale_i = max(float(np.max(np.abs(De @ dqe))), 1e-12)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict
+from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, model_validator
 
 Real = Annotated[float, Strict(), AllowInfNan(False)]
 Count = Annotated[int, Strict()]
@@ -95,3 +95,57 @@ class FloquetOptions(_Simulated):
 
     eps: Real = Field(1e-6, gt=0, lt=1e-2, description="relative central-difference step of the Jacobian [-]")
     rtol: Real = Field(1e-12, gt=0, lt=1e-6, description="integration tolerance (relative and absolute) [-]")
+
+
+# --- issue 11: gait optimisation ----------------------------------------------------------------
+FreeParameter = Literal["final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio",
+                        "torso_angle", "step_angle"]
+
+
+class OptimizeOptions(_Options):
+    """``optimize:`` section: the best reference path under friction, force, clearance, torque and
+    speed limits (SLSQP or trust-constr from several starts), then a full-order check."""
+
+    free: tuple[FreeParameter, ...] = Field(
+        ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle"),
+        min_length=1, description="path parameters that vary (final_slopes is four numbers) [-]")
+    objective: Literal["cost_of_transport", "torque_squared", "delta2", "basin_width"] = Field(
+        "cost_of_transport", description="what is minimised (basin_width: maximised, relative to xi_c) [-]")
+    friction: Real | None = Field(
+        0.6, ge=0, description="Coulomb coefficient at both feet, at impact and along the stance; "
+                               "null = no limit [-]")
+    delta2_max: Real = Field(0.99, gt=0, lt=1, description="largest slope of the Poincaré map [-]")
+    min_normal_force: Real = Field(0.1, ge=0, lt=1, description="smallest vertical ground reaction along the stance, "
+                                                                "as a fraction of M g [-]")
+    clearance: Real = Field(0.01, ge=0, lt=0.2, description="smallest swing-foot height over th3 in "
+                                                            "[0.8 th3_f, 0.8 th3_i] [m]")
+    torque_max: Real | tuple[Real, Real, Real, Real] | None = Field(
+        None, gt=0, description="largest |torque| per joint (knee 1, knee 2, hip 1, hip 2; one number "
+                                "for all); null = no limit [N, N, N m, N m]")
+    speed: tuple[Real, Real] | None = Field(None, description="average walking speed range [low, high]; "
+                                                              "null = free [m/s]")
+    xi_c: Real | tuple[Real, Real] = Field(
+        PAPER_XI_C, description="the cycle's pre-impact xi, or a [low, high] range [(kg m^2/s)^2]")
+    method: Literal["SLSQP", "trust-constr"] = Field("SLSQP", description="scipy.optimize.minimize method [-]")
+    starts: Count = Field(2, ge=1, le=100, description="starts: the paper's design, then seeded perturbations [-]")
+    seed: Count = Field(0, ge=0, description="seed of the perturbed starts [-]")
+    perturbation: Real = Field(0.1, gt=0, le=1, description="standard deviation of a perturbed start, "
+                                                            "as a fraction of each parameter's range [-]")
+    max_iterations: Count = Field(80, ge=1, le=10000, description="solver iterations per start [-]")
+    simulate: bool = Field(True, description="check the optimum with the full-order simulation")
+    steps: Count = Field(20, ge=1, le=1000, description="simulated steps of the check [-]")
+    engine: Engine = Field("fast", description=ENGINE_HELP)
+    sample_rate: Real = Field(500.0, gt=0, le=1e5, description="samples per second of the check's limits [Hz]")
+    path_points: Count = Field(41, ge=3, le=2001, description="th3 samples of optimize_path [-]")
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        xi = (self.xi_c, self.xi_c) if isinstance(self.xi_c, float) else self.xi_c
+        if not 0 < xi[0] <= xi[1]:
+            raise ValueError(f"xi_c: expected a positive value or [low, high] with 0 < low <= high, got {self.xi_c}")
+        if self.speed is not None and not 0 <= self.speed[0] < self.speed[1]:
+            raise ValueError(f"speed: expected [low, high] with 0 <= low < high [m/s], got {list(self.speed)}")
+        torques = self.torque_max if isinstance(self.torque_max, tuple) else (self.torque_max,)
+        if self.torque_max is not None and min(torques) <= 0:
+            raise ValueError(f"torque_max: expected positive limits, got {self.torque_max}")
+        return self

@@ -131,6 +131,9 @@ STUDIES: dict[str, StudySpec] = {
                         "Full-order hybrid simulation, step by step against the analytic map (Figs 3, 4, 11)."),
     "floquet": _spec("floquet", options.FloquetOptions, ["floquet"],
                      "Eigenvalues of the full-order step map at the cycle, against delta2."),
+    "optimize": _spec("optimize", options.OptimizeOptions, ["optimize", "optimize_path"],
+                      "Optimised reference path under friction, force, clearance, torque and speed "
+                      "limits, checked by the full simulation (issue 11)."),
 }
 
 _extra_cache: tuple[str, dict[str, StudySpec]] = ("", {})

@@ -1,0 +1,426 @@
+"""Optimised reference paths: the best gait for one robot under friction, force, clearance, torque
+and speed limits, from the analytic map and the along-path evaluation only (no simulation).
+
+The design variables are parameters of the reference path (``GaitParams``), scaled to [0, 1] by
+their bounds. The cycle is imposed rather than found: every quantity is evaluated at a pre-impact
+``xi_pre`` (the target xi_c, or a variable inside a range) and the equality
+``V - (1 - delta2) xi_pre = 0`` makes it the map's fixed point. This keeps every function defined
+and smooth where the map has no cycle, so the solver can cross such regions.
+
+Solver: ``scipy.optimize.minimize`` (SLSQP or trust-constr) with forward-difference gradients of
+the objective and every constraint (one evaluation per variable, shared through a cache), from
+several starts (the given design, then seeded perturbations of it).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize, nnls
+
+from ..control.reference import design_reference
+from ..model.biped import Biped
+from ..model.params import GaitParams, RobotParams
+from .cycle import upper_edge
+from .limits import node_profile, stance_limits
+from .poincare import poincare_map
+
+#: Path parameters that may vary: group name -> [(variable name, GaitParams field, index, low, high)].
+#: The bounds are wide boxes around the paper's design (eq. 59) that keep the quartic path sane.
+FREE_GROUPS = {
+    "final_slopes": [
+        ("final_slope_h1", "final_slopes", 0, -5.0, 1.0),
+        ("final_slope_torso", "final_slopes", 1, -2.0, 2.0),
+        ("final_slope_l1", "final_slopes", 2, -1.0, 1.0),
+        ("final_slope_l2", "final_slopes", 3, -1.5, 1.5),
+    ],
+    "stance_extension": [("stance_extension", "stance_extension", None, -0.05, 0.06)],
+    "swing_retraction": [("swing_retraction", "swing_retraction", None, -0.02, 0.12)],
+    "torso_mid_ratio": [("torso_mid_ratio", "torso_mid_ratio", None, -4.0, 6.0)],
+    "torso_angle": [("torso_angle", "torso_angle", None, -0.3, 0.3)],
+    "step_angle": [("step_angle", "step_angle", None, 0.1, 0.5)],
+}
+#: Every variable, in order (one column of the optimize table each).
+VARIABLES = tuple(v for group in FREE_GROUPS.values() for v in group)
+OBJECTIVES = ("cost_of_transport", "torque_squared", "delta2", "basin_width")
+
+#: Design margins: the optimiser enforces each limit slightly inside it, because it sees the
+#: stance only at the map's 48 Chebyshev nodes while the check samples it finely and simulates.
+MARGIN_FRICTION = 0.01      # relative: |R_x| <= 0.99 mu R_y, |Ix| <= 0.99 mu Iy
+MARGIN_NORMAL = 0.005       # absolute, in M g
+MARGIN_CLEARANCE = 2e-4     # [m]
+MARGIN_TORQUE = 0.01        # relative
+#: xi along the step stays above this fraction of xi_pre (the step is completed with a margin).
+MIN_XI_FRACTION = 0.05
+#: A constraint within this of its bound counts as active; a point within it is feasible.
+ACTIVE_TOL = 1e-6
+#: A scaled variable this close to 0 or 1 sits on its bound.
+BOUND_TOL = 1e-4
+#: Forward-difference step in the scaled variables (each spans [0, 1]).
+FD_STEP = 1e-7
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What the gait must respect.
+
+    Attributes
+    ----------
+    friction : float
+        Coulomb coefficient at both feet at impact and along the stance (inf = none) [-].
+    delta2_max : float
+        Largest slope of the map [-].
+    min_normal_force : float
+        Smallest vertical ground reaction along the stance, in M g [-].
+    clearance : float
+        Smallest swing-foot height over the middle of the step [m].
+    torque_max : tuple of 4 float or None
+        Largest |torque| per joint (knee 1, knee 2, hip 1, hip 2) [N, N, N m, N m].
+    speed : tuple (low, high) or None
+        Average walking speed range [m/s].
+    xi_c : tuple (low, high)
+        The cycle's pre-impact xi; low == high fixes it [(kg m^2/s)^2].
+    """
+
+    friction: float = 0.6
+    delta2_max: float = 0.99
+    min_normal_force: float = 0.1
+    clearance: float = 0.01
+    torque_max: tuple | None = None
+    speed: tuple | None = None
+    xi_c: tuple = (16.27, 16.27)
+
+
+@dataclass
+class Evaluation:
+    """One design evaluated: objective, constraints (eq = 0, ineq >= 0) and what was measured."""
+
+    ok: bool
+    objective: float
+    eq: np.ndarray
+    ineq: np.ndarray
+    groups: list  # constraint group name of each ineq entry
+    reason: str = ""
+    metrics: dict = field(default_factory=dict)
+
+
+class GaitProblem:
+    """The optimisation problem of one robot's reference path.
+
+    Parameters
+    ----------
+    robot : RobotParams
+    gait : GaitParams
+        The start design (its values of the fixed parameters are kept).
+    free : sequence of str
+        Keys of ``FREE_GROUPS``.
+    objective : str
+        One of ``OBJECTIVES``.
+    limits : Limits
+    """
+
+    def __init__(self, robot: RobotParams, gait: GaitParams, free, objective: str, limits: Limits):
+        unknown = [f for f in free if f not in FREE_GROUPS]
+        if unknown or objective not in OBJECTIVES:
+            raise ValueError(f"unknown free parameters {unknown} or objective {objective!r}")
+        self.robot, self.gait0, self.limits, self.objective_name = robot, gait, limits, objective
+        self.biped = Biped(robot)
+        self.variables = [v for group in free for v in FREE_GROUPS[group]]
+        lo, hi = limits.xi_c
+        self.xi_free = hi > lo
+        self.lower = np.array([v[3] for v in self.variables] + ([lo] if self.xi_free else []))
+        self.upper = np.array([v[4] for v in self.variables] + ([hi] if self.xi_free else []))
+        self.names = [v[0] for v in self.variables] + (["xi_pre"] if self.xi_free else [])
+        self._cache: dict = {}
+        self.evaluations = 0
+        x0 = np.array([self._value(gait, v) for v in self.variables] + ([0.5 * (lo + hi)] if self.xi_free else []))
+        self.z0 = np.clip(self.scale(x0), 0.0, 1.0)
+        start = self.evaluate(self.z0)
+        self.f_scale = abs(start.objective) if start.ok and start.objective != 0 else 1.0
+
+    # --- variables ------------------------------------------------------------------------------
+    @staticmethod
+    def _value(gait, variable):
+        _, attr, index, _, _ = variable
+        value = getattr(gait, attr)
+        return float(value[index] if index is not None else value)
+
+    def scale(self, x):
+        return (np.asarray(x, float) - self.lower) / (self.upper - self.lower)
+
+    def unscale(self, z):
+        return self.lower + np.asarray(z, float) * (self.upper - self.lower)
+
+    def gait_at(self, z) -> tuple[GaitParams, float]:
+        """(GaitParams, xi_pre) of a scaled design vector; the gait's friction is the limit's."""
+        x = self.unscale(z)
+        changes, slopes = {}, list(self.gait0.final_slopes)
+        for value, (_, attr, index, _, _) in zip(x, self.variables):
+            if index is None:
+                changes[attr] = float(value)
+            else:
+                slopes[index] = float(value)
+        gait = self.gait0.replace(**changes, final_slopes=tuple(slopes), friction=self.limits.friction)
+        return gait, (float(x[-1]) if self.xi_free else float(self.limits.xi_c[0]))
+
+    # --- evaluation -----------------------------------------------------------------------------
+    def evaluate(self, z) -> Evaluation:
+        key = np.asarray(z, float).tobytes()
+        if key not in self._cache:
+            self.evaluations += 1
+            try:
+                self._cache[key] = self._evaluate(np.asarray(z, float))
+            except (ValueError, np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError) as exc:
+                self._cache[key] = self._invalid(str(exc))
+            if len(self._cache) > 4096:
+                self._cache.pop(next(iter(self._cache)))
+        return self._cache[key]
+
+    def _invalid(self, reason):
+        n_ineq = getattr(self, "_n_ineq", None)
+        groups = getattr(self, "_groups", [])
+        ineq = -np.ones(n_ineq if n_ineq else 1)
+        return Evaluation(False, 10.0 * getattr(self, "f_scale", 1.0), np.array([-1.0]), ineq, groups, reason)
+
+    def _evaluate(self, z) -> Evaluation:
+        lim = self.limits
+        gait, xi_pre = self.gait_at(z)
+        biped = self.biped
+        path = design_reference(biped, gait, landing=("stick",))
+        imp = path.impact
+        if imp.failure:
+            return self._invalid(imp.reason)
+        pm = poincare_map(biped, path)
+        stance = stance_limits(biped, path, pm, xi_pre, clearance_points=21, grid="chebyshev")
+        weight = stance.weight
+        mu = lim.friction
+        rx, ry = stance.reaction
+        ineq, groups = [], []
+
+        def add(name, values):
+            values = np.atleast_1d(np.asarray(values, float))
+            ineq.append(values)
+            groups.extend([name] * values.size)
+
+        add("delta2", lim.delta2_max - pm.delta2)
+        add("completes", np.min(stance.xi) / xi_pre - MIN_XI_FRACTION)
+        ix2, iy2 = imp.impulses[1]
+        size = math.hypot(ix2, iy2)
+        add("impact_normal", iy2 / size)
+        if math.isfinite(mu):
+            mu_eff = mu * (1.0 - MARGIN_FRICTION)
+            add("impact_friction", (mu_eff * iy2 - abs(ix2)) / size)
+            add("stance_friction", np.concatenate([mu_eff * ry - rx, mu_eff * ry + rx]) / weight)
+        add("normal_force", ry / weight - (lim.min_normal_force + MARGIN_NORMAL))
+        add("clearance", (stance.swing_height - (lim.clearance + MARGIN_CLEARANCE)) / 0.01)
+        if lim.torque_max is not None:
+            tmax = np.asarray(lim.torque_max, float)[:, None]
+            room = tmax * (1.0 - MARGIN_TORQUE)
+            add("torque", np.concatenate([((room - stance.torques) / tmax).ravel(),
+                                          ((room + stance.torques) / tmax).ravel()]))
+        if lim.speed is not None:
+            lo, hi = lim.speed
+            add("speed", [(stance.speed - lo) / max(lo, 1e-3), (hi - stance.speed) / hi])
+        ineq = np.concatenate(ineq)
+        self._n_ineq, self._groups = ineq.size, groups
+        eq = np.array([(pm.V - (1.0 - pm.delta2) * xi_pre) / xi_pre])
+
+        metrics = {"delta2": pm.delta2, "xi_pre": xi_pre, "cost_of_transport": stance.cost_of_transport,
+                   "torque_squared": stance.torque_squared, "speed": stance.speed}
+        if self.objective_name == "cost_of_transport":
+            f = stance.cost_of_transport
+        elif self.objective_name == "torque_squared":
+            f = stance.torque_squared
+        elif self.objective_name == "delta2":
+            f = pm.delta2
+        else:
+            f = -basin_width(biped, path, pm, xi_pre, mu)
+        return Evaluation(True, float(f), eq, ineq, groups, metrics=metrics)
+
+    # --- derivatives ------------------------------------------------------------------------------
+    def derivatives(self, z):
+        """Forward-difference gradient of the objective and Jacobians of eq and ineq (scaled z)."""
+        z = np.asarray(z, float)
+        base = self.evaluate(z)
+        n = z.size
+        grad = np.zeros(n)
+        J_eq = np.zeros((base.eq.size, n))
+        J_in = np.zeros((base.ineq.size, n))
+        for j in range(n):
+            # step inwards at the upper bound, so the design stays inside the box
+            h = FD_STEP if z[j] + FD_STEP <= 1.0 else -FD_STEP
+            zj = z.copy()
+            zj[j] += h
+            ev = self.evaluate(zj)
+            if not ev.ok or ev.ineq.size != base.ineq.size:
+                continue
+            grad[j] = (ev.objective - base.objective) / h
+            J_eq[:, j] = (ev.eq - base.eq) / h
+            J_in[:, j] = (ev.ineq - base.ineq) / h
+        return grad, J_eq, J_in
+
+
+def basin_width(biped, path, pm, xi_pre: float, friction: float = math.inf) -> float:
+    """(xi_max - xi_min) / xi_pre: the relative width of the basin of a cycle at xi_pre [-]
+    (xi_max capped at 100 xi_pre where no reaction limit binds)."""
+    prof, _ = node_profile(biped, path, pm)
+    xi_max, _ = upper_edge(biped, pm, prof, friction=friction)
+    return (min(xi_max, 100.0 * xi_pre) - pm.xi_min) / xi_pre
+
+
+@dataclass
+class OptimizationResult:
+    """The best design found over every start.
+
+    Attributes
+    ----------
+    gait : GaitParams
+        The optimised gait (friction = the limit's).
+    xi_pre : float
+        Its cycle's pre-impact xi [(kg m^2/s)^2].
+    values : dict
+        Variable name -> optimised value.
+    objective : float
+        Objective at the optimum (unscaled) [objective's unit].
+    feasible, converged : bool
+        Every constraint holds (to ACTIVE_TOL); the solver reported success at that start.
+    iterations, evaluations : int
+        Solver iterations of the winning start; design evaluations over all starts.
+    active : list of str
+        Constraint groups (and variable bounds) active at the optimum.
+    kkt_residual : float
+        ||grad f - sum lambda grad c||_inf / ||grad f||_inf with the multipliers fitted by
+        non-negative least squares over the active constraints [-].
+    max_violation : float
+        Largest constraint violation (scaled units) [-].
+    best_start : int
+        Which start won (0 = the given design).
+    starts : list of dict
+        Per start: objective, feasible, converged, iterations.
+    seconds : float
+        Wall time of the whole optimisation [s].
+    """
+
+    gait: GaitParams
+    xi_pre: float
+    values: dict
+    objective: float
+    feasible: bool
+    converged: bool
+    iterations: int
+    evaluations: int
+    active: list
+    kkt_residual: float
+    max_violation: float
+    best_start: int
+    starts: list
+    seconds: float
+    reason: str = ""
+
+
+def violation(ev: Evaluation) -> float:
+    """Largest violation of an evaluation's constraints (inf when it could not be evaluated)."""
+    if not ev.ok:
+        return math.inf
+    return float(max(np.max(np.abs(ev.eq)), np.max(-ev.ineq, initial=0.0), 0.0))
+
+
+def kkt(problem: GaitProblem, z) -> tuple[float, list]:
+    """KKT residual and the active constraint groups at a scaled design ``z``."""
+    ev = problem.evaluate(z)
+    grad, J_eq, J_in = problem.derivatives(z)
+    grad = grad / problem.f_scale
+    active_rows = np.flatnonzero(ev.ineq <= ACTIVE_TOL)
+    columns = [J_eq.T, -J_eq.T, J_in[active_rows].T]
+    names = sorted({ev.groups[i] for i in active_rows})
+    n = z.size
+    at_lower = np.flatnonzero(z <= BOUND_TOL)
+    at_upper = np.flatnonzero(z >= 1.0 - BOUND_TOL)
+    if at_lower.size:
+        columns.append(np.eye(n)[:, at_lower])
+    if at_upper.size:
+        columns.append(-np.eye(n)[:, at_upper])
+    names += [f"bound:{problem.names[i]}" for i in (*at_lower, *at_upper)]
+    A = np.hstack(columns)
+    lam, _ = nnls(A, grad)
+    residual = float(np.max(np.abs(A @ lam - grad)) / max(np.max(np.abs(grad)), 1e-12))
+    return residual, names
+
+
+def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturbation: float = 0.1,
+                  method: str = "SLSQP", max_iterations: int = 100) -> OptimizationResult:
+    """Run the solver from ``starts`` designs: the problem's start, then ``starts - 1`` seeded
+    perturbations of it (normal, ``perturbation`` of each variable's range). Deterministic for a
+    seed. The best feasible design found wins (the start itself counts, when it is feasible)."""
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    n = problem.z0.size
+    initial = [problem.z0] + [np.clip(problem.z0 + perturbation * rng.standard_normal(n), 0.0, 1.0)
+                              for _ in range(starts - 1)]
+    fs = problem.f_scale
+
+    def fun(z):
+        return problem.evaluate(z).objective / fs
+
+    def jac(z):
+        return problem.derivatives(z)[0] / fs
+
+    constraints = [
+        {"type": "eq", "fun": lambda z: problem.evaluate(z).eq, "jac": lambda z: problem.derivatives(z)[1]},
+        {"type": "ineq", "fun": lambda z: problem.evaluate(z).ineq, "jac": lambda z: problem.derivatives(z)[2]},
+    ]
+    bounds = [(0.0, 1.0)] * n
+    runs = []
+    start_ev = problem.evaluate(problem.z0)
+    if violation(start_ev) <= ACTIVE_TOL:
+        runs.append((-1, problem.z0, False, 0))  # the given design, unchanged
+    summaries = []
+    for k, z_start in enumerate(initial):
+        if not problem.evaluate(z_start).ok:
+            summaries.append({"start": k, "objective": math.nan, "feasible": False, "converged": False,
+                              "iterations": 0})
+            continue
+        if method == "SLSQP":
+            res = minimize(fun, z_start, jac=jac, method="SLSQP", bounds=bounds, constraints=constraints,
+                           options={"maxiter": max_iterations, "ftol": 1e-10})
+        else:
+            from scipy.optimize import Bounds, NonlinearConstraint
+
+            nl = [NonlinearConstraint(lambda z: problem.evaluate(z).eq, 0.0, 0.0,
+                                      jac=lambda z: problem.derivatives(z)[1]),
+                  NonlinearConstraint(lambda z: problem.evaluate(z).ineq, 0.0, np.inf,
+                                      jac=lambda z: problem.derivatives(z)[2])]
+            res = minimize(fun, z_start, jac=jac, method="trust-constr", bounds=Bounds(0.0, 1.0),
+                           constraints=nl, options={"maxiter": max_iterations, "gtol": 1e-8, "xtol": 1e-10})
+        z = np.clip(res.x, 0.0, 1.0)
+        ev = problem.evaluate(z)
+        feasible = violation(ev) <= ACTIVE_TOL
+        iterations = int(getattr(res, "nit", 0) or 0)
+        summaries.append({"start": k, "objective": ev.objective, "feasible": feasible,
+                          "converged": bool(res.success), "iterations": iterations})
+        runs.append((k, z, bool(res.success), iterations))
+
+    def rank(run):
+        ev = problem.evaluate(run[1])
+        v = violation(ev)
+        return (0 if v <= ACTIVE_TOL else 1, ev.objective if v <= ACTIVE_TOL else v)
+
+    if not runs:
+        gait, xi_pre = problem.gait_at(problem.z0)
+        return OptimizationResult(gait, xi_pre, {}, math.nan, False, False, 0, problem.evaluations, [],
+                                  math.nan, math.inf, -1, summaries, time.perf_counter() - t0,
+                                  start_ev.reason or "no start could be evaluated")
+    best = min(runs, key=rank)
+    k, z, converged, iterations = best
+    ev = problem.evaluate(z)
+    residual, active = kkt(problem, z)
+    gait, xi_pre = problem.gait_at(z)
+    values = dict(zip(problem.names, problem.unscale(z).tolist()))
+    v = violation(ev)
+    reason = "" if v <= ACTIVE_TOL else f"no feasible design found (largest violation {v:.3g})"
+    return OptimizationResult(gait, xi_pre, values, ev.objective, v <= ACTIVE_TOL, converged, iterations,
+                              problem.evaluations, active, residual, v, k, summaries,
+                              time.perf_counter() - t0, reason)

@@ -1,0 +1,93 @@
+"""Declarations of the optimize study's tables (no physics imported: ``arcstudy --help`` stays fast)."""
+
+from __future__ import annotations
+
+from ..declare import Column, Table
+
+#: Design variables, one column each (the optimum's value, fixed or free) [unit].
+VARIABLE_UNITS = {
+    "final_slope_h1": ("rad/rad", "dh1/dth3 just before impact (interlink angle)"),
+    "final_slope_torso": ("rad/rad", "dh2/dth3 just before impact (torso angle)"),
+    "final_slope_l1": ("m/rad", "dl1/dth3 just before impact (stance leg)"),
+    "final_slope_l2": ("m/rad", "dl2/dth3 just before impact (swing leg)"),
+    "stance_extension": ("m", "stance leg length at th3 = 0 minus leg length at impact"),
+    "swing_retraction": ("m", "leg length at impact minus swing leg length at th3 = 0"),
+    "torso_mid_ratio": ("-", "torso angle at th3 = 0 over torso angle at impact"),
+    "torso_angle": ("rad", "absolute torso angle at impact"),
+    "step_angle": ("rad", "interlink angle at impact"),
+}
+
+_METRICS = (
+    ("cost_of_transport", "-", "int |q'^T B Gamma| dt / (M g step length) on the cycle (4001 th3 points)"),
+    ("delta2", "-", "slope of the Poincaré map"),
+    ("xi_c", "(kg m^2/s)^2", "pre-impact xi of the cycle"),
+    ("basin_width", "-", "(xi_max - xi_min) / xi_c: relative width of the basin"),
+    ("friction_landing", "-", "|Ix|/Iy of the landing foot's impulse"),
+    ("friction_trailing", "-", "|Ix|/Iy of the trailing foot's impulse (0 when it lifts)"),
+    ("impact_modes", "-", "contact modes at impact, landing/trailing: stick | slide | lift"),
+    ("stance_friction", "-", "max |R_x|/R_y along the cyclic step"),
+    ("stance_normal_force", "-", "min R_y / (M g) along the cyclic step"),
+    ("clearance", "m", "min swing-foot height over th3 in [0.8 th3_f, 0.8 th3_i]"),
+    ("torque_knee1", "N", "max |force| of the stance knee actuator"),
+    ("torque_knee2", "N", "max |force| of the swing knee actuator"),
+    ("torque_hip1", "N m", "max |torque| of hip 1"),
+    ("torque_hip2", "N m", "max |torque| of hip 2"),
+    ("speed", "m/s", "average walking speed"),
+)
+
+
+def _metric_columns(prefix: str, what: str) -> tuple:
+    return tuple(Column(prefix + name, "string" if name == "impact_modes" else "float64", unit,
+                        f"{what}: {text}") for name, unit, text in _METRICS)
+
+
+OPTIMIZE = Table("optimize", "One optimised reference path per point, next to the paper's path", (
+    Column("radius", "float64", "m", "foot radius R"),
+    Column("step_angle", "float64", "rad", "interlink angle at impact of the optimum"),
+    Column("torso_angle", "float64", "rad", "absolute torso angle at impact of the optimum"),
+    Column("leg_length", "float64", "m", "leg length at impact"),
+    Column("friction", "float64", "-", "Coulomb coefficient imposed (inf = no limit)"),
+    Column("objective", "string", "-", "what was minimised"),
+    Column("objective_value", "float64", "-", "objective at the optimum (optimiser's quadrature)"),
+    *_metric_columns("", "optimum"),
+    *_metric_columns("paper_", "paper's path (calibrated torso)"),
+    Column("paper_feasible", "bool", "-", "the paper's path respects every limit"),
+    Column("paper_violations", "string", "-", "the limits the paper's path violates, comma-separated"),
+    # step_angle and torso_angle are the leading columns
+    *(Column(name, "float64", unit, f"optimum: {text}") for name, (unit, text) in VARIABLE_UNITS.items()
+      if name not in ("step_angle", "torso_angle")),
+    Column("free", "string", "-", "the free parameter groups, comma-separated"),
+    Column("converged", "bool", "-", "the solver reported success for the winning start"),
+    Column("iterations", "int64", "-", "solver iterations of the winning start"),
+    Column("evaluations", "int64", "-", "design evaluations over every start"),
+    Column("starts", "int64", "-", "starts run"),
+    Column("starts_feasible", "int64", "-", "starts that ended feasible"),
+    Column("best_start", "int64", "-", "winning start (0 = the paper's design, -1 = it, unchanged)"),
+    Column("active_constraints", "string", "-", "constraints (and bounds) active at the optimum"),
+    Column("kkt_residual", "float64", "-", "||grad f - sum lambda grad c|| / ||grad f||, multipliers by NNLS"),
+    Column("max_violation", "float64", "-", "largest constraint violation (scaled) at the optimum"),
+    Column("seconds", "float64", "s", "wall time of the optimisation"),
+    Column("sim_checked", "bool", "-", "the full simulation agrees with the map and respects every limit"),
+    Column("sim_status", "string", "-", "how the check's simulation ended"),
+    Column("sim_steps", "int64", "-", "steps simulated"),
+    Column("sim_map_error", "float64", "-", "max |xi_sim - xi_c| / xi_c over the simulated steps"),
+    Column("sim_max_friction", "float64", "-", "max friction ratio over every sample and the impact"),
+    Column("sim_min_normal_force", "float64", "-", "min R_y / (M g) over every sample"),
+    Column("sim_min_clearance", "float64", "m", "min swing-foot height over the clearance window, every step"),
+    Column("reason", "string", "-", "why the point is not ok, or what the check found"),
+))
+
+OPTIMIZE_PATH = Table("optimize_path", "h_d(th3) of the optimum and of the paper's path", (
+    Column("radius", "float64", "m", "foot radius R"),
+    Column("friction", "float64", "-", "Coulomb coefficient imposed (inf = no limit)"),
+    Column("path", "string", "-", "optimum | paper"),
+    Column("th3", "float64", "rad", "stance-leg angle"),
+    Column("h1", "float64", "rad", "interlink angle th2 - th1"),
+    Column("torso", "float64", "rad", "absolute torso angle"),
+    Column("l1", "float64", "m", "stance leg length"),
+    Column("l2", "float64", "m", "swing leg length"),
+    Column("swing_height", "float64", "m", "swing foot's lowest point above the ground"),
+    Column("reason", "string", "-", "why the point is not ok"),
+))
+
+TABLES = (OPTIMIZE, OPTIMIZE_PATH)

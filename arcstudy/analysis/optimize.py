@@ -35,10 +35,10 @@ FREE_GROUPS = {
         ("final_slope_h1", "final_slopes", 0, -5.0, 1.0),
         ("final_slope_torso", "final_slopes", 1, -2.0, 2.0),
         ("final_slope_l1", "final_slopes", 2, -1.0, 1.0),
-        ("final_slope_l2", "final_slopes", 3, -1.5, 1.5),
+        ("final_slope_l2", "final_slopes", 3, -3.0, 3.0),
     ],
     "stance_extension": [("stance_extension", "stance_extension", None, -0.05, 0.06)],
-    "swing_retraction": [("swing_retraction", "swing_retraction", None, -0.02, 0.12)],
+    "swing_retraction": [("swing_retraction", "swing_retraction", None, -0.02, 0.2)],
     "torso_mid_ratio": [("torso_mid_ratio", "torso_mid_ratio", None, -4.0, 6.0)],
     "torso_angle": [("torso_angle", "torso_angle", None, -0.3, 0.3)],
     "step_angle": [("step_angle", "step_angle", None, 0.1, 0.5)],
@@ -55,8 +55,11 @@ MARGIN_CLEARANCE = 2e-4     # [m]
 MARGIN_TORQUE = 0.01        # relative
 #: xi along the step stays above this fraction of xi_pre (the step is completed with a margin).
 MIN_XI_FRACTION = 0.05
-#: A constraint within this of its bound counts as active; a point within it is feasible.
-ACTIVE_TOL = 1e-6
+#: A design whose constraints (scaled: friction and forces in M g, clearance in cm, xi_c relative)
+#: are violated by at most this is feasible.
+ACTIVE_TOL = 1e-5
+#: Constraints this close to their bound enter the KKT fit (SLSQP stops a little inside them).
+KKT_ACTIVE_TOL = 1e-5
 #: A scaled variable this close to 0 or 1 sits on its bound.
 BOUND_TOL = 1e-4
 #: Forward-difference step in the scaled variables (each spans [0, 1]).
@@ -292,8 +295,9 @@ class OptimizationResult:
     active : list of str
         Constraint groups (and variable bounds) active at the optimum.
     kkt_residual : float
-        ||grad f - sum lambda grad c||_inf / ||grad f||_inf with the multipliers fitted by
-        non-negative least squares over the active constraints [-].
+        ||grad f - sum lambda grad c||_inf of the scaled problem (objective over the start's,
+        variables over their ranges), the multipliers fitted by non-negative least squares over
+        the active constraints and bounds [-].
     max_violation : float
         Largest constraint violation (scaled units) [-].
     best_start : int
@@ -333,7 +337,7 @@ def kkt(problem: GaitProblem, z) -> tuple[float, list]:
     ev = problem.evaluate(z)
     grad, J_eq, J_in = problem.derivatives(z)
     grad = grad / problem.f_scale
-    active_rows = np.flatnonzero(ev.ineq <= ACTIVE_TOL)
+    active_rows = np.flatnonzero(ev.ineq <= KKT_ACTIVE_TOL)
     columns = [J_eq.T, -J_eq.T, J_in[active_rows].T]
     names = sorted({ev.groups[i] for i in active_rows})
     n = z.size
@@ -346,7 +350,7 @@ def kkt(problem: GaitProblem, z) -> tuple[float, list]:
     names += [f"bound:{problem.names[i]}" for i in (*at_lower, *at_upper)]
     A = np.hstack(columns)
     lam, _ = nnls(A, grad)
-    residual = float(np.max(np.abs(A @ lam - grad)) / max(np.max(np.abs(grad)), 1e-12))
+    residual = float(np.max(np.abs(A @ lam - grad)))
     return residual, names
 
 

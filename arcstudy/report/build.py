@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 
 from .. import __version__
 from . import figures as _figures  # noqa: F401  (registers the figure functions)
+from . import figures_optimize as _figures_optimize  # noqa: F401  (issue 11: choosing the foot radius)
 from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..analysis.cycle import path_profile, upper_edge
 from ..analysis.limits import CLEARANCE_WINDOW, stance_limits
-from ..analysis.optimize import VARIABLES, GaitProblem, Limits, optimize_gait
+from ..analysis.optimize import ACTIVE_TOL, VARIABLES, GaitProblem, Limits, optimize_gait
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import Gait, PointFailure, prepare
@@ -66,7 +66,7 @@ def violations(m: dict, limits: Limits) -> list:
         value = m.get(key, math.nan)
         return not (value <= bound)
 
-    if over("delta2", limits.delta2_max):
+    if over("delta2", limits.delta2_max + ACTIVE_TOL):  # the solver's feasibility tolerance
         bad.append("delta2")
     if not m.get("cost_of_transport", math.nan) == m.get("cost_of_transport", math.nan):
         bad.append("no_cycle")

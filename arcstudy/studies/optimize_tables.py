@@ -64,7 +64,7 @@ OPTIMIZE = Table("optimize", "One optimised reference path per point, next to th
     Column("starts_feasible", "int64", "-", "starts that ended feasible"),
     Column("best_start", "int64", "-", "winning start (0 = the paper's design, -1 = it, unchanged)"),
     Column("active_constraints", "string", "-", "constraints (and bounds) active at the optimum"),
-    Column("kkt_residual", "float64", "-", "||grad f - sum lambda grad c|| / ||grad f||, multipliers by NNLS"),
+    Column("kkt_residual", "float64", "-", "||grad f - sum lambda grad c||_inf of the scaled problem, multipliers by NNLS"),
     Column("max_violation", "float64", "-", "largest constraint violation (scaled) at the optimum"),
     Column("seconds", "float64", "s", "wall time of the optimisation"),
     Column("sim_checked", "bool", "-", "the full simulation agrees with the map and respects every limit"),
@@ -79,6 +79,7 @@ OPTIMIZE = Table("optimize", "One optimised reference path per point, next to th
 
 OPTIMIZE_PATH = Table("optimize_path", "h_d(th3) of the optimum and of the paper's path", (
     Column("radius", "float64", "m", "foot radius R"),
+    Column("leg_length", "float64", "m", "leg length at impact"),
     Column("friction", "float64", "-", "Coulomb coefficient imposed (inf = no limit)"),
     Column("path", "string", "-", "optimum | paper"),
     Column("th3", "float64", "rad", "stance-leg angle"),

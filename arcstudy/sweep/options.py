@@ -131,12 +131,15 @@ class OptimizeOptions(_Options):
     seed: Count = Field(0, ge=0, description="seed of the perturbed starts [-]")
     perturbation: Real = Field(0.1, gt=0, le=1, description="standard deviation of a perturbed start, "
                                                             "as a fraction of each parameter's range [-]")
-    max_iterations: Count = Field(80, ge=1, le=10000, description="solver iterations per start [-]")
+    max_iterations: Count = Field(100, ge=1, le=10000, description="solver iterations per start [-]")
     simulate: bool = Field(True, description="check the optimum with the full-order simulation")
     steps: Count = Field(20, ge=1, le=1000, description="simulated steps of the check [-]")
     engine: Engine = Field("fast", description=ENGINE_HELP)
     sample_rate: Real = Field(500.0, gt=0, le=1e5, description="samples per second of the check's limits [Hz]")
     path_points: Count = Field(41, ge=3, le=2001, description="th3 samples of optimize_path [-]")
+    weights: tuple[Real, Real, Real] = Field(
+        (1.0, 1.0, 1.0), description="weights of (cost of transport, delta2, basin width) with which the "
+                                     "report recommends a foot radius, each normalised over the radii swept [-]")
 
     @model_validator(mode="after")
     def _ranges(self):

@@ -1,0 +1,205 @@
+"""Report section "Choosing the foot radius" (issue 11): the paper's path against the optimised
+path at each radius, the Pareto-optimal radii and a recommended radius under the config's weights.
+
+Every ``optimize`` result directory gets these figures (one section per robot / friction).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from .plotting import line_colours
+from .registry import caption, generic_figure
+
+#: McGeer's radius for a passive walker: a third of the leg length [-, times l].
+MCGEER_FRACTION = 1.0 / 3.0
+#: The paper's recommendation (§6.5): between a half and three quarters of the leg length.
+PAPER_BAND = (0.5, 0.75)
+#: The three criteria of the decision: column, better when ("low" | "high"), label.
+CRITERIA = (("cost_of_transport", "low", "cost of transport"),
+            ("delta2", "low", "δ²"),
+            ("basin_width", "high", "basin width"))
+
+
+def _optimum_rows(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
+    table = tables.get("optimize")
+    if table is None or table.empty:
+        return pd.DataFrame()
+    return table[table["status"] == "ok"].sort_values("radius")
+
+
+def _config(manifest: Mapping) -> dict:
+    config = manifest.get("config") or {}
+    return config if isinstance(config, dict) else {}
+
+
+def _leg(manifest: Mapping) -> float:
+    robot = _config(manifest).get("robot") or {}
+    return float(robot.get("leg_length", 0.8)) if isinstance(robot, dict) else 0.8
+
+
+def _weights(manifest: Mapping) -> tuple:
+    options = _config(manifest).get("optimize") or {}
+    weights = options.get("weights") if isinstance(options, dict) else None
+    return tuple(float(w) for w in weights) if weights else (1.0, 1.0, 1.0)
+
+
+#: Values of a criterion within this relative difference are ties (an optimum's delta2 sits on
+#: its bound at every radius, to the solver's tolerance).
+TIE = 1e-3
+
+
+def _criteria(rows: pd.DataFrame) -> np.ndarray:
+    """Criteria as columns to minimise, rounded to ties."""
+    out = []
+    for column, sense, _ in CRITERIA:
+        v = rows[column].to_numpy(float) * (1.0 if sense == "low" else -1.0)
+        scale = TIE * max(float(np.nanmax(np.abs(v))), 1e-300)
+        out.append(np.round(v / scale) * scale)
+    return np.column_stack(out)
+
+
+def pareto_radii(rows: pd.DataFrame) -> list:
+    """Radii no other radius beats on every criterion (lower CoT, lower δ², wider basin) [m];
+    differences below TIE are ties."""
+    values = _criteria(rows)
+    keep = []
+    for i in range(len(rows)):
+        dominated = any(np.all(values[j] <= values[i]) and np.any(values[j] < values[i])
+                        for j in range(len(rows)) if j != i)
+        if not dominated:
+            keep.append(float(rows["radius"].iloc[i]))
+    return keep
+
+
+def recommend_radius(rows: pd.DataFrame, weights=(1.0, 1.0, 1.0)) -> tuple[float, pd.Series]:
+    """Radius with the lowest weighted score; each criterion normalised to [0, 1] over the radii
+    (0 = the best radius on it; ties within TIE count as equal). Returns (radius [m], score per
+    radius)."""
+    score = np.zeros(len(rows))
+    for w, v in zip(weights, _criteria(rows).T):
+        span = np.nanmax(v) - np.nanmin(v)
+        score += w * ((v - np.nanmin(v)) / span if span > 0 else np.zeros_like(v))
+    scores = pd.Series(score, index=rows["radius"].to_numpy(float))
+    return float(scores.idxmin()), scores
+
+
+def _friction_text(rows: pd.DataFrame) -> str:
+    mu = float(rows["friction"].iloc[0]) if len(rows) else math.inf
+    return "μ = ∞ (no limit)" if not math.isfinite(mu) else f"μ = {mu:g}"
+
+
+@generic_figure(
+    "optimize",
+    title="Choosing the foot radius — the paper's path against the optimised path",
+    shows=("Per foot radius R: (a) cost of transport (log scale), (b) δ², (c) relative basin width "
+           "(ξ_max − ξ_min)/ξ_c, for the paper's hand-picked path (open circles, dashed) and the path "
+           "optimised for the cost of transport under the limits (filled, solid). Shaded: the paper's "
+           "'between a half and three quarters' of the leg length; dotted: McGeer's l/3; star: the "
+           "radius recommended under the config's weights."),
+)
+def radius_choice(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
+    table = tables.get("optimize", pd.DataFrame()).sort_values("radius")
+    ok = _optimum_rows(tables)
+    leg = _leg(manifest)
+    fig = Figure(figsize=(9.0, 3.1), layout="constrained")
+    axes = fig.subplots(1, 3, sharex=True)
+    labels = [("cost_of_transport", "(a) cost of transport [-]"), ("delta2", "(b) δ² [-]"),
+              ("basin_width", "(c) basin width (ξ_max − ξ_min)/ξ_c [-]")]
+    best = recommend_radius(ok, _weights(manifest))[0] if len(ok) >= 2 else None
+    for ax, (column, title) in zip(axes, labels):
+        ax.set_title(title, loc="left")
+        ax.set_xlabel("foot radius R [m]")
+        ax.axvspan(PAPER_BAND[0] * leg, PAPER_BAND[1] * leg, color="0.92", zorder=0)
+        ax.axvline(MCGEER_FRACTION * leg, color="0.4", linestyle=":", linewidth=0.9)
+        paper = table[["radius", f"paper_{column}"]].dropna()
+        ax.plot(paper["radius"], paper[f"paper_{column}"], "o--", mfc="white", color="#2166ac",
+                label="paper's path")
+        ax.plot(ok["radius"], ok[column], "o-", color="#b2182b", label="optimised path")
+        if best is not None:
+            ax.plot([best], ok.loc[ok["radius"] == best, column], "*", color="#b2182b", markersize=11)
+        failed = table[table["status"] != "ok"]
+        for r in failed["radius"]:
+            ax.axvline(r, color="#b2182b", alpha=0.3, linewidth=4)
+    axes[0].set_yscale("log")
+    axes[0].set_ylabel("[-]")
+    axes[0].legend(loc="best")
+    fig.suptitle(f"{_friction_text(table)}; shaded: R in [l/2, 3l/4], dotted: l/3 (l = {leg:g} m)",
+                 fontsize=8.5)
+    return fig
+
+
+@caption("optimize", generic=True)
+def radius_choice_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
+    table = tables.get("optimize", pd.DataFrame()).sort_values("radius")
+    ok = _optimum_rows(tables)
+    if ok.empty:
+        return "No radius has a feasible optimised gait."
+    leg = _leg(manifest)
+    pairs = ", ".join(f"R = {r:g}: {p:.3g} → {o:.3g}" for r, p, o in
+                      zip(ok["radius"], ok["paper_cost_of_transport"], ok["cost_of_transport"]))
+    text = [f"{_friction_text(table)}. Cost of transport, paper's path → optimised: {pairs}."]
+    failed = table[table["status"] != "ok"]
+    if len(failed):
+        text.append("No feasible optimum at R = " + ", ".join(f"{r:g}" for r in failed["radius"])
+                    + f" ({'; '.join(sorted(set(failed['reason'].astype(str))))[:200]}).")
+    checked = int(ok["sim_checked"].sum())
+    text.append(f"{checked} of {len(ok)} optima pass the 20-step full-order check (simulation vs map to 1e-6, "
+                "friction, normal force and clearance at every sample).")
+    paper_trend = np.sign(np.diff(table["paper_cost_of_transport"].dropna().to_numpy()))
+    opt_trend = np.sign(np.diff(ok["cost_of_transport"].to_numpy()))
+    if len(paper_trend) and len(opt_trend):
+        text.append("The paper's path gets cheaper as R grows" if np.all(paper_trend < 0) else
+                    "The paper's path's cost does not fall monotonically with R")
+        text[-1] += ("; so does the optimised path." if np.all(opt_trend < 0) else
+                     "; the optimised path's does not fall monotonically: part of the paper's trade-off "
+                     "was the path's.")
+    if len(ok) >= 2:
+        front = pareto_radii(ok)
+        weights = _weights(manifest)
+        best, _ = recommend_radius(ok, weights)
+        text.append("Pareto-optimal radii (cost of transport, δ², basin width): "
+                    + ", ".join(f"{r:g}" for r in front) + " m.")
+        text.append(f"Recommended under weights {tuple(weights)}: R = {best:g} m = {best / leg:.2f} l "
+                    f"(McGeer: l/3 = {leg / 3:.3g} m; the paper: {PAPER_BAND[0] * leg:g}–{PAPER_BAND[1] * leg:g} m).")
+    return " ".join(text)
+
+
+@generic_figure(
+    "optimize",
+    title="Choosing the foot radius — the reference paths",
+    shows=("h_d(θ3) over the step at each radius: interlink angle, torso angle, stance and swing leg "
+           "lengths, and the swing foot's height; dashed: the paper's path, solid: the optimised one."),
+)
+def radius_choice_paths(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
+    paths = tables.get("optimize_path", pd.DataFrame())
+    fig = Figure(figsize=(9.0, 5.0), layout="constrained")
+    axes = fig.subplots(2, 3, sharex=True).ravel()
+    quantities = [("h1", "interlink angle h1 [rad]"), ("torso", "torso angle [rad]"),
+                  ("l1", "stance leg l1 [m]"), ("l2", "swing leg l2 [m]"),
+                  ("swing_height", "swing-foot height [m]")]
+    radii = sorted(paths["radius"].unique()) if len(paths) else []
+    colours = line_colours(len(radii))
+    for ax, (column, label) in zip(axes, quantities):
+        ax.set_title(label, loc="left")
+        for colour, r in zip(colours, radii):
+            for kind, style in (("paper", "--"), ("optimum", "-")):
+                rows = paths[(paths["radius"] == r) & (paths["path"] == kind)]
+                if len(rows):
+                    ax.plot(rows["th3"], rows[column], style, color=colour,
+                            label=f"R = {r:g} m" if kind == "optimum" else None)
+    for ax in axes[3:5]:
+        ax.set_xlabel("θ3 [rad]")
+    axes[2].set_xlabel("θ3 [rad]")
+    axes[5].axis("off")
+    handles, labels = axes[0].get_legend_handles_labels()
+    from matplotlib.lines import Line2D
+    handles += [Line2D([], [], color="0.3", linestyle="--", label="paper's path"),
+                Line2D([], [], color="0.3", linestyle="-", label="optimised path")]
+    axes[5].legend(handles=handles, loc="center")
+    return fig

@@ -1,0 +1,17 @@
+# Choosing the foot radius for the heavy-torso example robot (configs/examples/heavy-torso.yaml:
+# a 25 kg torso) on real ground, mu = 0.6. The paper's path is calibrated to the same xi_c.
+name: radius-choice-heavy-torso
+study: optimize
+robot:
+  torso: {mass: 25.0}        # [kg]
+optimize:
+  objective: cost_of_transport
+  friction: 0.6              # [-]
+  delta2_max: 0.99           # [-]
+  min_normal_force: 0.1      # fraction of M g [-]
+  clearance: 0.01            # [m]
+  xi_c: 50.0                 # heavier robot, larger xi: at 16.27 the paper's path does not complete
+                             # its step for R <= 0.25 (xi_min 37 and 24) [(kg m^2/s)^2]
+  starts: 1
+sweep:
+  radius: [0.0, 0.25, 0.5, 0.75]   # [m]

@@ -1,0 +1,15 @@
+# Choosing the foot radius (paper §6.5, issue 11): the best gait per radius for the paper's robot
+# on real ground (Coulomb mu = 0.6 at both feet, at impact and along the stance), next to the
+# paper's hand-picked path. Each optimum is simulated for 20 steps.
+name: radius-choice-paper
+study: optimize
+optimize:
+  objective: cost_of_transport
+  friction: 0.6              # [-]
+  delta2_max: 0.99           # [-]
+  min_normal_force: 0.1      # fraction of M g [-]
+  clearance: 0.01            # [m]
+  xi_c: 16.27                # the paper's cycle [(kg m^2/s)^2]
+  starts: 2
+sweep:
+  radius: [0.0, 0.25, 0.5, 0.75]   # [m]

@@ -1,0 +1,118 @@
+"""Gait optimisation: derivatives against finite differences, KKT at the solution, determinism,
+the paper's path as a feasible start, and the optimum against the full-order simulation."""
+
+import math
+
+import numpy as np
+import pytest
+
+from arcstudy.analysis.optimize import GaitProblem, Limits, optimize_gait, violation
+from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.studies import optimize as study
+from arcstudy.studies.common import prepare
+from arcstudy.studies.optimize_tables import OPTIMIZE, OPTIMIZE_PATH
+from arcstudy.sweep.options import OptimizeOptions
+
+FREE = ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle")
+#: Limits the paper's path meets (its clearance is ~2.6 mm, its delta2 0.946 at R = 0.5).
+NO_SLIP = Limits(friction=math.inf, delta2_max=0.999, clearance=0.002)
+
+
+@pytest.fixture(scope="module")
+def paper_gait():
+    return prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+
+
+def central(problem, z, j, h):
+    """Fourth-order central difference of (objective, eq, ineq) along scaled variable j."""
+    def at(step):
+        zz = z.copy()
+        zz[j] += step
+        ev = problem.evaluate(zz)
+        return np.concatenate([[ev.objective], ev.eq, ev.ineq])
+    return (-at(2 * h) + 8 * at(h) - 8 * at(-h) + at(-2 * h)) / (12 * h)
+
+
+@pytest.mark.parametrize("friction", [math.inf, 0.6])
+def test_gradient_matches_finite_differences(paper_gait, friction):
+    """The solver's forward differences (step 1e-7) against a fourth-order central difference
+    (step 1e-4, truncation ~1e-12): they agree to 1e-4 of each row's scale (forward-difference
+    truncation h f''/2 and round-off eps/h ~ 1e-9 relative; the rest is the kinks of max/abs)."""
+    limits = Limits(friction=friction)
+    problem = GaitProblem(paper_gait.robot, paper_gait.gait, FREE, "cost_of_transport", limits)
+    z = problem.z0
+    grad, J_eq, J_in = problem.derivatives(z)
+    forward = np.vstack([grad[None, :], J_eq, J_in])
+    reference = np.column_stack([central(problem, z, j, 1e-4) for j in range(z.size)])
+    scale = np.maximum(np.max(np.abs(reference), axis=1, keepdims=True), 1e-8)
+    error = np.abs(forward - reference) / scale
+    assert np.max(error[0]) < 1e-4  # the objective's gradient
+    assert np.median(error) < 1e-5 and np.max(error) < 1e-2
+
+
+def test_small_problem_converges_with_small_kkt_residual(paper_gait):
+    problem = GaitProblem(paper_gait.robot, paper_gait.gait, ("stance_extension", "torso_angle"),
+                          "cost_of_transport", NO_SLIP)
+    res = optimize_gait(problem, starts=1, max_iterations=60)
+    assert res.feasible and res.converged
+    assert res.kkt_residual < 1e-3
+    assert abs(problem.evaluate(problem.scale(list(res.values.values()))).eq[0]) < 1e-6
+
+
+def test_deterministic_for_a_seed(paper_gait):
+    def run(seed):
+        problem = GaitProblem(paper_gait.robot, paper_gait.gait, FREE, "cost_of_transport", Limits())
+        return optimize_gait(problem, starts=2, seed=seed, max_iterations=4)
+    a, b, c = run(3), run(3), run(4)
+    assert a.values == b.values and a.starts == b.starts
+    assert a.starts[1] != c.starts[1]  # another seed, another perturbed start
+
+
+def test_paper_path_is_a_feasible_start_and_the_optimum_is_no_worse(paper_gait):
+    problem = GaitProblem(paper_gait.robot, paper_gait.gait, FREE, "cost_of_transport", NO_SLIP)
+    start = problem.evaluate(problem.z0)
+    assert violation(start) <= 1e-9
+    res = optimize_gait(problem, starts=1, max_iterations=40)
+    assert res.feasible and res.objective <= start.objective
+
+
+def test_optimum_passes_the_full_order_check_under_friction():
+    """mu = 0.6: the paper's path needs ~0.93 at the landing foot; the optimum respects 0.6, and its
+    20 simulated steps agree with the map and respect every limit at every sample."""
+    options = OptimizeOptions(starts=1, max_iterations=60)
+    tables = study.run_point(RobotParams(radius=0.5), GaitParams(), options)
+    row = tables["optimize"][0]
+    OPTIMIZE.conform(row)
+    for r in tables["optimize_path"]:
+        OPTIMIZE_PATH.conform(r)
+    assert row["status"] == "ok" and row["reason"] == ""
+    assert row["paper_friction_landing"] > 0.6 and not row["paper_feasible"]
+    assert "impact_friction" in row["paper_violations"]
+    assert row["sim_checked"] and row["sim_steps"] == 20 and row["sim_map_error"] <= 1e-6
+    assert row["sim_max_friction"] <= 0.6 and row["friction_landing"] <= 0.6
+    assert row["sim_min_normal_force"] >= 0.1 and row["sim_min_clearance"] >= 0.01
+    assert row["xi_c"] == pytest.approx(16.27, rel=1e-6)
+    assert row["impact_modes"].startswith("stick/")
+    # the overrides describe the same gait: designing it again gives the same cycle
+    again = prepare(RobotParams(radius=0.5), GaitParams(**{
+        **study.gait_overrides(row), "final_slopes": tuple(study.gait_overrides(row)["final_slopes"]),
+        "friction": 0.6}))
+    assert again.map.xi_c == pytest.approx(row["xi_c"], rel=1e-9)
+
+
+def test_pareto_and_recommendation_on_a_made_up_table():
+    """Hand-made rows: R = 0.5 is beaten by 0.25 on everything; delta2 ties within 1e-3 do not
+    decide; equal weights pick the radius best on the other two."""
+    import pandas as pd
+
+    from arcstudy.report.figures_optimize import pareto_radii, recommend_radius
+
+    rows = pd.DataFrame({"radius": [0.0, 0.25, 0.5, 0.75],
+                         "cost_of_transport": [0.006, 0.004, 0.005, 0.002],
+                         "delta2": [0.99, 0.99 - 1e-7, 0.99, 0.99 + 1e-7],
+                         "basin_width": [30.0, 40.0, 35.0, 3.0]})
+    assert pareto_radii(rows) == [0.25, 0.75]
+    best, scores = recommend_radius(rows, (1.0, 1.0, 1.0))
+    assert best == 0.25
+    assert recommend_radius(rows, (1.0, 0.0, 0.0))[0] == 0.75
+    assert scores[0.5] > scores[0.25]

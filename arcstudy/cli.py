@@ -256,5 +256,33 @@ def report(directories: tuple[Path, ...], html_path: Path, bench_path: Path | No
     click.echo(f"wrote {written or html_path}")
 
 
+@main.command()
+@click.argument("table", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("--point", "-p", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Sweep point of the optimum.")
+def gait(table: Path, point: int) -> None:
+    """Print an optimum of an optimize.parquet as a YAML `gait:` section (issue 11), to paste into
+    any config so that another study simulates or sweeps the optimised gait."""
+    import pandas as pd
+    import yaml
+
+    from .studies.optimize_tables import gait_overrides
+
+    try:
+        frame = pd.read_parquet(table)
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is a usage error
+        raise click.UsageError(f"{table}: not a readable parquet table ({exc})") from None
+    rows = frame[frame["point"] == point] if "point" in frame.columns else frame.iloc[point:point + 1]
+    if rows.empty or "final_slope_h1" not in frame.columns:
+        raise click.UsageError(f"{table}: no optimize row for point {point}")
+    row = rows.iloc[0].to_dict()
+    if row.get("status") != "ok":
+        raise click.UsageError(f"{table}: point {point} has no optimum (status {row.get('status')}: "
+                               f"{row.get('reason', '')})")
+    click.echo(f"# optimum of {table}, point {point} (R = {row['radius']:g} m, "
+               f"cost of transport {row['cost_of_transport']:.4g})")
+    click.echo(yaml.safe_dump({"gait": gait_overrides(row)}, sort_keys=False).rstrip())
+
+
 if __name__ == "__main__":
     main()

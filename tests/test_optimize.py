@@ -116,3 +116,45 @@ def test_pareto_and_recommendation_on_a_made_up_table():
     assert best == 0.25
     assert recommend_radius(rows, (1.0, 0.0, 0.0))[0] == 0.75
     assert scores[0.5] > scores[0.25]
+
+
+def test_smooth_objective_reaches_a_kkt_point(paper_gait):
+    """int sum Gamma^2 dt is smooth: the solution satisfies KKT to round-off of the differences.
+    (The cost of transport, int |power| dt, is not: its optimum sits on kinks where the power is
+    zero, and forward and central differences there disagree; its residual is reported, not tested.)"""
+    problem = GaitProblem(paper_gait.robot, paper_gait.gait, FREE, "torque_squared", NO_SLIP)
+    res = optimize_gait(problem, starts=1, max_iterations=100)
+    assert res.feasible and res.converged
+    assert res.kkt_residual < 1e-4
+    assert "delta2" in res.active or "clearance" in res.active
+
+
+def test_cli_writes_the_optimum_as_gait_overrides_another_study_reproduces(tmp_path):
+    """optimize row -> `arcstudy gait` YAML -> a simulation config: the simulated cycle is the
+    optimum's (xi_c, impact modes)."""
+    import pandas as pd
+    import yaml
+    from click.testing import CliRunner
+
+    from arcstudy.cli import main
+
+    options = OptimizeOptions(starts=1, max_iterations=30, simulate=False, friction=None, clearance=0.002,
+                              delta2_max=0.999)
+    row = study.run_point(RobotParams(radius=0.5), GaitParams(), options)["optimize"][0]
+    table = tmp_path / "optimize.parquet"
+    pd.DataFrame([{**row, "point": 0}]).to_parquet(table)
+    result = CliRunner().invoke(main, ["gait", str(table), "--point", "0"])
+    assert result.exit_code == 0, result.output
+    section = yaml.safe_load(result.output)["gait"]
+    assert section["friction"] is None
+    config = {"study": "simulation", "robot": {"radius": 0.5}, "gait": section,
+              "simulation": {"calibrate_xi": None, "steps": 3, "sample_rate": 0.0}}
+    (tmp_path / "sim.yaml").write_text(yaml.safe_dump(config))
+    out = CliRunner().invoke(main, ["sweep", str(tmp_path / "sim.yaml"), "--out", str(tmp_path / "out"),
+                                    "--quiet", "--workers", "1"])
+    assert out.exit_code == 0, out.output
+    sim = pd.read_parquet(tmp_path / "out" / "sim" / "simulation.parquet")
+    assert (sim["status"] == "ok").all()
+    np.testing.assert_allclose(sim["xi_sim"], row["xi_c"], rtol=1e-8)
+    bad = CliRunner().invoke(main, ["gait", str(table), "--point", "7"])
+    assert bad.exit_code == 2 and "no optimize row" in bad.output

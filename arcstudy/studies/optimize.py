@@ -20,7 +20,7 @@ from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import Gait, PointFailure, prepare
 from .limits import JOINTS
-from .optimize_tables import TABLES  # noqa: F401  (the declaration the sweep layer reads)
+from .optimize_tables import TABLES, gait_overrides  # noqa: F401  (declarations; re-exported)
 
 SOLVER_SETTINGS = {
     "optimiser": "scipy.optimize.minimize, forward differences (step 1e-7 of each scaled range)",
@@ -197,15 +197,3 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         row["sim_checked"] = False
     row.update(status="ok", reason="; ".join(reasons))
     return {"optimize": [row], "optimize_path": rows_path}
-
-
-def gait_overrides(row: dict) -> dict:
-    """The ``gait:`` section (YAML-ready) of an optimize row: any other study can then simulate or
-    sweep the optimised gait (``friction: null`` for an unlimited coefficient)."""
-    slopes = [float(row[f"final_slope_{k}"]) for k in ("h1", "torso", "l1", "l2")]
-    mu = float(row["friction"])
-    return {"step_angle": float(row["step_angle"]), "torso_angle": float(row["torso_angle"]),
-            "final_slopes": slopes, "stance_extension": float(row["stance_extension"]),
-            "swing_retraction": float(row["swing_retraction"]),
-            "torso_mid_ratio": float(row["torso_mid_ratio"]),
-            "friction": mu if math.isfinite(mu) else None}

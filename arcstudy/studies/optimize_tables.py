@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from ..declare import Column, Table
 
 #: Design variables, one column each (the optimum's value, fixed or free) [unit].
@@ -92,3 +94,15 @@ OPTIMIZE_PATH = Table("optimize_path", "h_d(th3) of the optimum and of the paper
 ))
 
 TABLES = (OPTIMIZE, OPTIMIZE_PATH)
+
+
+def gait_overrides(row: dict) -> dict:
+    """The ``gait:`` section (YAML-ready) of an optimize row: any other study can then simulate or
+    sweep the optimised gait (``friction: null`` for an unlimited coefficient)."""
+    slopes = [float(row[f"final_slope_{k}"]) for k in ("h1", "torso", "l1", "l2")]
+    mu = float(row["friction"])
+    return {"step_angle": float(row["step_angle"]), "torso_angle": float(row["torso_angle"]),
+            "final_slopes": slopes, "stance_extension": float(row["stance_extension"]),
+            "swing_retraction": float(row["swing_retraction"]),
+            "torso_mid_ratio": float(row["torso_mid_ratio"]),
+            "friction": mu if math.isfinite(mu) else None}

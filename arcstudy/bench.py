@@ -243,6 +243,23 @@ TARGETS = {
 }
 
 
+def optimize_figures(quick: bool) -> dict:
+    """One gait optimisation (issue 11): paper's robot, R = 0.5, mu = 0.6, one start (SLSQP)."""
+    from .analysis.optimize import GaitProblem, Limits, optimize_gait
+    from .model.params import GaitParams, RobotParams
+    from .studies.common import prepare
+
+    g = prepare(RobotParams(radius=RADIUS), GaitParams(), calibrate_xi=16.27)
+    free = ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle")
+    start = time.perf_counter()
+    problem = GaitProblem(g.robot, g.gait, free, "cost_of_transport", Limits(friction=0.6))
+    result = optimize_gait(problem, starts=1, max_iterations=20 if quick else 100)
+    wall = time.perf_counter() - start
+    return {"optimize_point_s": round(wall, 3), "optimize_evaluations": result.evaluations,
+            "optimize_evaluation_ms": round(wall / result.evaluations * 1e3, 3),
+            "optimize_iterations": result.iterations}
+
+
 def check_targets(report: dict) -> dict:
     met = {}
     for key, (op, bound) in TARGETS.items():
@@ -263,6 +280,7 @@ def main(argv=None) -> int:
         report.update(startup_figures(tmp))
         report.update(simulation_figures(args.quick))
         report.update(sweep_figures(tmp, args.quick))
+        report.update(optimize_figures(args.quick))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     report["targets"] = {k: f"{op} {bound:g}" for k, (op, bound) in TARGETS.items()}

@@ -112,6 +112,7 @@ BENCH_FIGURES = (
     ("derivation_cold_s", "symbolic derivation, empty cache, fresh process", "s"),
     ("import_warm_s", "loading the model, warm cache, fresh process", "s"),
     ("jit_compile_s", "numba compilation of the fast simulator, cold", "s"),
+    ("optimize_point_s", "one gait optimisation (R = 0.5, mu = 0.6, one SLSQP start)", "s"),
 )
 
 

@@ -293,6 +293,36 @@ def _floquet(data: Data):
     return text, holds
 
 
+# --- issue 11: the foot-radius decision with optimised gaits -------------------------------------
+def _radius_choice(data: Data):
+    """Recommended radius of the paper's robot with optimised gaits, against l/2 .. 3l/4."""
+    from .figures_optimize import PAPER_BAND, pareto_radii, recommend_radius
+
+    candidates = [(m, t) for m, t in data if str(m.get("study", "")) == "optimize"
+                  and "optimize" in t and len(ok_rows(t["optimize"])) >= 2]
+    # the paper's robot on real ground first: a name saying "paper", a finite friction
+    candidates.sort(key=lambda mt: ("paper" not in str(mt[0].get("name", "")),
+                                    not np.isfinite(mt[1]["optimize"]["friction"].astype(float)).all()))
+    if not candidates:
+        return None
+    manifest, tables = candidates[0]
+    rows = ok_rows(tables["optimize"]).sort_values("radius")
+    leg = _leg(rows, manifest)
+    options = (manifest.get("config") or {}).get("optimize") or {}
+    weights = tuple(options.get("weights") or (1.0, 1.0, 1.0))
+    best, _ = recommend_radius(rows, weights)
+    front = pareto_radii(rows)
+    lo, hi = PAPER_BAND[0] * leg, PAPER_BAND[1] * leg
+    mu = float(rows["friction"].iloc[0])
+    text = (f"optimised gaits ({manifest.get('name', '')}, μ = {mu:g}): recommended R = {best:g} m "
+            f"= {best / leg:.2f} l under weights {weights}; Pareto radii "
+            + ", ".join(f"{r:g}" for r in front) + " m")
+    inside = [r for r in front if lo - 1e-9 <= r <= hi + 1e-9]
+    holds = "yes" if lo - 1e-9 <= best <= hi + 1e-9 else ("partly" if inside else "no")
+    return text, holds
+
+
+
 CLAIMS: tuple[Claim, ...] = (
     Claim("Table 2: torso angle at impact giving ξ_c = 16.27",
           "−0.060 rad at R = 0 rising to +0.002 at R = 0.8 m", _table2),
@@ -314,6 +344,8 @@ CLAIMS: tuple[Claim, ...] = (
           "always directed downward", _com_down),
     Claim("Zero-dynamics Floquet multiplier = δ², the others near 0",
           "the 'speed mode' is the zero dynamics; the others depend on the gains and are small", _floquet),
+    Claim("A foot radius between a half and three quarters of l is the best compromise (§6.5)",
+          "R in [l/2, 3l/4] trades energy against convergence and basin best", _radius_choice),
 )
 
 
@@ -345,3 +377,4 @@ def claims_table(result_dirs_data: Iterable[tuple[Mapping, Mapping[str, pd.DataF
         text, holds = result if result is not None else ("—", NOT_MEASURED)
         rows.append({"claim": claim.claim, "paper": claim.paper, "arcstudy": text, "holds": holds})
     return pd.DataFrame(rows, columns=COLUMNS)
+

@@ -33,7 +33,8 @@ def test_impact_never_creates_energy_and_stops_the_new_stance_foot(radius, step,
     np.testing.assert_allclose(J2 @ imp.dqe_plus, 0.0, atol=1e-10)
     if imp.case == "both_stay":
         np.testing.assert_allclose(J1 @ imp.dqe_plus, 0.0, atol=1e-10)
-        assert imp.impulses[0, 1] >= 0.0
+        # zero to round-off counts as held (R = l, zero dq: both contact points coincide)
+        assert imp.impulses[0, 1] >= -1e-12 * max(1.0, np.abs(imp.impulses).max())
     else:
         np.testing.assert_allclose(imp.impulses[0], 0.0)
     # after the leg swap, the new single-support model sees the same hip velocity: the new stance

@@ -52,3 +52,26 @@ def test_clearance_is_the_swing_height_in_the_middle_of_the_step(gait):
     heights = [g.biped.swing_foot(g.path.q(t))[1] for t in th3]
     assert lim.clearance <= min(heights) + 1e-12
     assert lim.clearance > 0
+
+
+@pytest.mark.parametrize("radius, torso", [(0.0, -0.0534), (0.5, -0.018)])  # torso: a cycle exists (D12)
+def test_stability_rows_carry_the_limit_columns(radius, torso):
+    from arcstudy.declare import Table
+    from arcstudy.studies.optimize_tables import STABILITY_LIMIT_COLUMNS
+    from arcstudy.studies.stability import run_point
+
+    row = run_point(RobotParams(radius=radius), GaitParams(torso_angle=torso))
+    declared = Table("limits", "", STABILITY_LIMIT_COLUMNS)
+    declared.conform({k: row[k] for k in declared.names()} | {"status": row["status"]})
+    assert row["impact_modes"] == {"both_stay": "stick/stick", "lift_off": "stick/lift"}[row["impact_case"]]
+    assert row["impact_solutions"] == 1
+    assert 0 < row["stance_friction"] < row["friction_landing"] and row["clearance"] > 0
+
+
+def test_stability_names_a_landing_slip():
+    """gait.friction = 0.6: the paper's landing foot needs ~0.93, so the impact slips (D51)."""
+    from arcstudy.studies.stability import run_point
+
+    row = run_point(RobotParams(radius=0.5), GaitParams(friction=0.6))
+    assert row["status"] == "slip" and "landing foot slides" in row["reason"]
+    assert row["impact_modes"].startswith("slide/")

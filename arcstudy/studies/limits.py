@@ -7,25 +7,15 @@ import math
 
 from ..analysis.limits import stance_limits
 from ..model.biped import ImpactResult
+from .optimize_tables import STABILITY_LIMIT_COLUMNS
 
 #: Joint names of the torque columns, in the order of the input matrix B.
 JOINTS = ("knee1", "knee2", "hip1", "hip2")
 
-#: Column -> description with unit (the stability study's COLUMNS style).
-IMPACT_COLUMNS = {
-    "impact_modes": "contact modes at impact, landing/trailing foot: stick | slide | lift each",
-    "impact_solutions": "number of consistent mode pairs (1 = unique; 0 = none) [-]",
-    "friction_landing": "|Ix|/Iy of the landing foot's impulse [-]",
-    "friction_trailing": "|Ix|/Iy of the trailing (old stance) foot's impulse; 0 when it lifts [-]",
-}
-STANCE_COLUMNS = {
-    "stance_friction": "max |R_x|/R_y along the cyclic step [-]",
-    "stance_normal_force": "min R_y / (M g) along the cyclic step [-]",
-    "clearance": "min swing-foot height over th3 in [0.8 th3_f, 0.8 th3_i] [m]",
-    **{f"torque_{j}": f"max |torque| of the {j[:-1]} {j[-1]} actuator along the cyclic step "
-                      f"[{'N' if j.startswith('knee') else 'N m'}]" for j in JOINTS},
-    "speed": "average walking speed of the cyclic step [m/s]",
-}
+#: Column -> description with unit (the stability study's COLUMNS style), from the declarations.
+_DESCRIBED = {c.name: f"{c.description} [{c.unit}]" for c in STABILITY_LIMIT_COLUMNS}
+IMPACT_COLUMNS = {k: v for k, v in _DESCRIBED.items() if k.startswith(("impact_", "friction_"))}
+STANCE_COLUMNS = {k: v for k, v in _DESCRIBED.items() if k not in IMPACT_COLUMNS}
 
 
 def impact_columns(imp: ImpactResult) -> dict:

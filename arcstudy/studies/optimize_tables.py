@@ -95,6 +95,22 @@ OPTIMIZE_PATH = Table("optimize_path", "h_d(th3) of the optimum and of the paper
 
 TABLES = (OPTIMIZE, OPTIMIZE_PATH)
 
+#: The columns issue 11 adds to the stability table (friction at impact, limits along the cycle).
+STABILITY_LIMIT_COLUMNS = (
+    Column("impact_modes", "string", "-", "contact modes at impact, landing/trailing foot: stick | slide | lift each"),
+    Column("impact_solutions", "int64", "-", "number of consistent mode pairs (1 = unique; 0 = none)"),
+    Column("friction_landing", "float64", "-", "|Ix|/Iy of the landing foot's impulse"),
+    Column("friction_trailing", "float64", "-", "|Ix|/Iy of the trailing (old stance) foot's impulse; 0 when it lifts"),
+    Column("stance_friction", "float64", "-", "max |R_x|/R_y along the cyclic step"),
+    Column("stance_normal_force", "float64", "-", "min R_y / (M g) along the cyclic step"),
+    Column("clearance", "float64", "m", "min swing-foot height over th3 in [0.8 th3_f, 0.8 th3_i]"),
+    Column("torque_knee1", "float64", "N", "max |force| of the stance knee actuator along the cyclic step"),
+    Column("torque_knee2", "float64", "N", "max |force| of the swing knee actuator along the cyclic step"),
+    Column("torque_hip1", "float64", "N m", "max |torque| of hip 1 along the cyclic step"),
+    Column("torque_hip2", "float64", "N m", "max |torque| of hip 2 along the cyclic step"),
+    Column("speed", "float64", "m/s", "average walking speed of the cyclic step"),
+)
+
 
 def gait_overrides(row: dict) -> dict:
     """The ``gait:`` section (YAML-ready) of an optimize row: any other study can then simulate or

@@ -98,6 +98,16 @@ def test_optimum_passes_the_full_order_check_under_friction():
         **study.gait_overrides(row), "final_slopes": tuple(study.gait_overrides(row)["final_slopes"]),
         "friction": 0.6}))
     assert again.map.xi_c == pytest.approx(row["xi_c"], rel=1e-9)
+    # energy balance of the optimised cycle (D17): the net actuator work per step is the kinetic
+    # energy the impact removes (which is what makes its small cost of transport credible)
+    from arcstudy.analysis.limits import stance_limits
+    from arcstudy.control.reference import state_on_path
+
+    lim = stance_limits(again.biped, again.path, again.map, again.map.xi_c, points=4001)
+    imp = again.biped.impact(*state_on_path(again.biped, again.path, again.path.th3_f, again.map.xi_c),
+                             friction=0.6)
+    assert lim.work_net == pytest.approx(imp.kinetic_before - imp.kinetic_after, rel=1e-4)
+    assert lim.work_abs >= lim.work_net > 0
 
 
 def test_pareto_and_recommendation_on_a_made_up_table():

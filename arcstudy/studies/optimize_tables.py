@@ -43,12 +43,16 @@ def _metric_columns(prefix: str, what: str) -> tuple:
                         f"{what}: {text}") for name, unit, text in _METRICS)
 
 
+RADIUS = Column("radius", "float64", "m", "foot radius R")
+LEG_LENGTH = Column("leg_length", "float64", "m", "leg length at impact")
+FRICTION = Column("friction", "float64", "-", "Coulomb coefficient imposed (inf = no limit)")
+
 OPTIMIZE = Table("optimize", "One optimised reference path per point, next to the paper's path", (
-    Column("radius", "float64", "m", "foot radius R"),
+    RADIUS,
     Column("step_angle", "float64", "rad", "interlink angle at impact of the optimum"),
     Column("torso_angle", "float64", "rad", "absolute torso angle at impact of the optimum"),
-    Column("leg_length", "float64", "m", "leg length at impact"),
-    Column("friction", "float64", "-", "Coulomb coefficient imposed (inf = no limit)"),
+    LEG_LENGTH,
+    FRICTION,
     Column("objective", "string", "-", "what was minimised"),
     Column("objective_value", "float64", "-", "objective at the optimum (optimiser's quadrature)"),
     *_metric_columns("", "optimum"),
@@ -80,9 +84,7 @@ OPTIMIZE = Table("optimize", "One optimised reference path per point, next to th
 ))
 
 OPTIMIZE_PATH = Table("optimize_path", "h_d(th3) of the optimum and of the paper's path", (
-    Column("radius", "float64", "m", "foot radius R"),
-    Column("leg_length", "float64", "m", "leg length at impact"),
-    Column("friction", "float64", "-", "Coulomb coefficient imposed (inf = no limit)"),
+    RADIUS, LEG_LENGTH, FRICTION,
     Column("path", "string", "-", "optimum | paper"),
     Column("th3", "float64", "rad", "stance-leg angle"),
     Column("h1", "float64", "rad", "interlink angle th2 - th1"),

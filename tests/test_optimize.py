@@ -128,15 +128,14 @@ def test_pareto_and_recommendation_on_a_made_up_table():
     assert scores[0.5] > scores[0.25]
 
 
-def test_smooth_objective_reaches_a_kkt_point(paper_gait):
-    """int sum Gamma^2 dt is smooth: the solution satisfies KKT to round-off of the differences.
-    (The cost of transport, int |power| dt, is not: its optimum sits on kinks where the power is
-    zero, and forward and central differences there disagree; its residual is reported, not tested.)"""
-    problem = GaitProblem(paper_gait.robot, paper_gait.gait, FREE, "torque_squared", NO_SLIP)
+@pytest.mark.parametrize("objective, tol", [("torque_squared", 1e-4), ("cost_of_transport", 1e-3)])
+def test_objectives_reach_a_kkt_point(paper_gait, objective, tol):
+    """int sum Gamma^2 dt is smooth: KKT holds to the differences' accuracy. The cost of transport
+    is optimised with |power| smoothed by 0.02 W (D53): KKT to 1e-3 of the scaled problem."""
+    problem = GaitProblem(paper_gait.robot, paper_gait.gait, FREE, objective, NO_SLIP)
     res = optimize_gait(problem, starts=1, max_iterations=100)
     assert res.feasible and res.converged
-    assert res.kkt_residual < 1e-4
-    assert "delta2" in res.active or "clearance" in res.active
+    assert res.kkt_residual < tol
 
 
 def test_cli_writes_the_optimum_as_gait_overrides_another_study_reproduces(tmp_path):

@@ -135,7 +135,8 @@ def node_profile(biped: Biped, path: ReferencePath, pm: PoincareMap) -> tuple[Pa
 
 
 def stance_limits(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: float,
-                  points: int = 401, clearance_points: int = 41, grid: str = "uniform") -> StanceLimits:
+                  points: int = 401, clearance_points: int = 41, grid: str = "uniform",
+                  smooth_power: float = 0.0) -> StanceLimits:
     """Evaluate the step after an impact from pre-impact ``xi_pre`` [(kg m^2/s)^2] along the path.
 
     Parameters
@@ -148,6 +149,10 @@ def stance_limits(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: fl
         ``"chebyshev"`` evaluates at the map's own Chebyshev nodes and integrates spectrally: about
         3x faster and smooth in the design parameters (what the optimiser uses); ``points`` is
         then ignored.
+    smooth_power : float
+        When > 0, ``work_abs`` integrates sqrt(power^2 + smooth_power^2) instead of |power|: a
+        smooth stand-in (larger by at most smooth_power x duration) an optimiser can differentiate
+        where the power changes sign [W].
 
     Raises
     ------
@@ -191,6 +196,7 @@ def stance_limits(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: fl
     return StanceLimits(
         th3=th3, xi=xi, reaction=reaction, torques=torques, power=power, th3_clearance=th3_c,
         swing_height=height, weight=M * g, duration=duration, step_length=step_length,
-        speed=step_length / duration, work_abs=integrate(np.abs(power) * dt_dth3),
+        speed=step_length / duration,
+        work_abs=integrate((np.hypot(power, smooth_power) if smooth_power > 0 else np.abs(power)) * dt_dth3),
         work_net=integrate(power * dt_dth3),
         torque_squared=integrate(np.sum(torques ** 2, axis=0) * dt_dth3))

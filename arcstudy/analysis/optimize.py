@@ -62,6 +62,10 @@ ACTIVE_TOL = 1e-5
 KKT_ACTIVE_TOL = 1e-5
 #: A scaled variable this close to 0 or 1 sits on its bound.
 BOUND_TOL = 1e-4
+#: The cost of transport's |power| is replaced by sqrt(power^2 + SMOOTH_POWER^2) while optimising
+#: (int |power| dt is kinked where the power changes sign, and its optimum lies on kinks); the
+#: optimum is then re-measured with |power| [W].
+SMOOTH_POWER = 0.02
 #: Forward-difference step in the scaled variables (each spans [0, 1]).
 FD_STEP = 1e-7
 
@@ -197,7 +201,8 @@ class GaitProblem:
         if imp.failure:
             return self._invalid(imp.reason)
         pm = poincare_map(biped, path)
-        stance = stance_limits(biped, path, pm, xi_pre, clearance_points=21, grid="chebyshev")
+        stance = stance_limits(biped, path, pm, xi_pre, clearance_points=21, grid="chebyshev",
+                               smooth_power=SMOOTH_POWER)
         weight = stance.weight
         mu = lim.friction
         rx, ry = stance.reaction

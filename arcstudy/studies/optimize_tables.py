@@ -54,7 +54,7 @@ OPTIMIZE = Table("optimize", "One optimised reference path per point, next to th
     LEG_LENGTH,
     FRICTION,
     Column("objective", "string", "-", "what was minimised"),
-    Column("objective_value", "float64", "-", "objective at the optimum (optimiser's quadrature)"),
+    Column("objective_value", "float64", "-", "objective at the optimum as the optimiser saw it (48 nodes; |power| smoothed by 0.02 W)"),
     *_metric_columns("", "optimum"),
     *_metric_columns("paper_", "paper's path (calibrated torso)"),
     Column("paper_feasible", "bool", "-", "the paper's path respects every limit"),

@@ -68,7 +68,10 @@ def test_deterministic_for_a_seed(paper_gait):
     assert a.starts[1] != c.starts[1]  # another seed, another perturbed start
 
 
-def test_paper_path_is_a_feasible_start_and_the_optimum_is_no_worse(paper_gait):
+@pytest.mark.parametrize("radius", [0.0, 0.25, 0.5, 0.75])
+def test_paper_path_is_a_feasible_start_and_the_optimum_is_no_worse(radius):
+    """mu = inf and limits the paper's path meets (D54): the optimum cannot cost more."""
+    paper_gait = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)
     problem = GaitProblem(paper_gait.robot, paper_gait.gait, FREE, "cost_of_transport", NO_SLIP)
     start = problem.evaluate(problem.z0)
     assert violation(start) <= 1e-9
@@ -76,11 +79,12 @@ def test_paper_path_is_a_feasible_start_and_the_optimum_is_no_worse(paper_gait):
     assert res.feasible and res.objective <= start.objective
 
 
-def test_optimum_passes_the_full_order_check_under_friction():
-    """mu = 0.6: the paper's path needs ~0.93 at the landing foot; the optimum respects 0.6, and its
+@pytest.mark.parametrize("radius", [0.0, 0.5])  # the trailing foot lifts / slides (D51)
+def test_optimum_passes_the_full_order_check_under_friction(radius):
+    """mu = 0.6: the paper's path needs ~0.9 at the landing foot; the optimum respects 0.6, and its
     20 simulated steps agree with the map and respect every limit at every sample."""
     options = OptimizeOptions(starts=1, max_iterations=60)
-    tables = study.run_point(RobotParams(radius=0.5), GaitParams(), options)
+    tables = study.run_point(RobotParams(radius=radius), GaitParams(), options)
     row = tables["optimize"][0]
     OPTIMIZE.conform(row)
     for r in tables["optimize_path"]:
@@ -94,7 +98,7 @@ def test_optimum_passes_the_full_order_check_under_friction():
     assert row["xi_c"] == pytest.approx(16.27, rel=1e-6)
     assert row["impact_modes"].startswith("stick/")
     # the overrides describe the same gait: designing it again gives the same cycle
-    again = prepare(RobotParams(radius=0.5), GaitParams(**{
+    again = prepare(RobotParams(radius=radius), GaitParams(**{
         **study.gait_overrides(row), "final_slopes": tuple(study.gait_overrides(row)["final_slopes"]),
         "friction": 0.6}))
     assert again.map.xi_c == pytest.approx(row["xi_c"], rel=1e-9)

@@ -171,3 +171,19 @@ def test_cli_writes_the_optimum_as_gait_overrides_another_study_reproduces(tmp_p
     np.testing.assert_allclose(sim["xi_sim"], row["xi_c"], rtol=1e-8)
     bad = CliRunner().invoke(main, ["gait", str(table), "--point", "7"])
     assert bad.exit_code == 2 and "no optimize row" in bad.output
+
+
+def test_torque_speed_and_xi_range_limits_hold_at_the_optimum():
+    """Every optional limit at once: torques per joint, a speed range and a xi_c range (xi_pre is
+    then a variable). The re-measured optimum (4001 points) respects each one."""
+    options = OptimizeOptions(starts=1, max_iterations=80, friction=None, clearance=0.002,
+                              delta2_max=0.999, torque_max=(200.0, 30.0, 10.0, 10.0),
+                              speed=(0.30, 0.34), xi_c=(12.0, 20.0), simulate=True, steps=5)
+    row = study.run_point(RobotParams(radius=0.5), GaitParams(), options)["optimize"][0]
+    assert row["status"] == "ok", row["reason"]
+    assert row["reason"] == "" and row["sim_checked"]
+    # the paper's knee needs ~225 N: its path violates the torque limit
+    assert "torque" in row["paper_violations"]
+    assert row["torque_knee1"] <= 200.0 and row["torque_hip1"] <= 10.0
+    assert 0.30 <= row["speed"] <= 0.34
+    assert 12.0 - 1e-4 <= row["xi_c"] <= 20.0 + 1e-4

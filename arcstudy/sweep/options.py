@@ -120,7 +120,7 @@ class OptimizeOptions(_Options):
     clearance: Real = Field(0.01, ge=0, lt=0.2, description="smallest swing-foot height over th3 in "
                                                             "[0.8 th3_f, 0.8 th3_i] [m]")
     torque_max: Real | tuple[Real, Real, Real, Real] | None = Field(
-        None, gt=0, description="largest |torque| per joint (knee 1, knee 2, hip 1, hip 2; one number "
+        None, description="largest |torque| per joint (knee 1, knee 2, hip 1, hip 2; one number "
                                 "for all); null = no limit [N, N, N m, N m]")
     speed: tuple[Real, Real] | None = Field(None, description="average walking speed range [low, high]; "
                                                               "null = free [m/s]")

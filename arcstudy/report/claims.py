@@ -297,6 +297,7 @@ def _floquet(data: Data):
 def _radius_choice(data: Data):
     """Recommended radius of the paper's robot with optimised gaits, against l/2 .. 3l/4."""
     from .figures_optimize import PAPER_BAND, pareto_radii, recommend_radius
+    from .tables import ok_rows  # local: the module's import lines are rewritten by other branches
 
     candidates = [(m, t) for m, t in data if str(m.get("study", "")) == "optimize"
                   and "optimize" in t and len(ok_rows(t["optimize"])) >= 2]

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from arcstudy.analysis.cycle import cycle_energy
+from arcstudy.analysis.limits import cycle_energy
 from arcstudy.analysis.floquet import floquet_multipliers
 from arcstudy.sim.hybrid import Simulator, cycle_start_state, simulator_class
 from arcstudy.studies.common import prepare

@@ -7,7 +7,7 @@ import pytest
 from test_model import OTHER_ROBOT
 
 from arcstudy.analysis.calibration import CalibrationError
-from arcstudy.analysis.cycle import cycle_energy
+from arcstudy.analysis.limits import cycle_energy
 from arcstudy.analysis.speed import calibrate_torso_for_speed, cycle_speed, paper_speed, step_duration
 from arcstudy.control.tracking import Gains
 from arcstudy.model.params import GaitParams, RobotParams

@@ -25,6 +25,7 @@ from matplotlib.figure import Figure
 from .. import __version__
 from . import figures as _figures  # noqa: F401  (registers the figure functions)
 from . import figures_passive as _figures_passive  # noqa: F401  (registers the passive walker's)
+from . import figures_optimize as _figures_optimize  # noqa: F401  (issue 11: choosing the foot radius)
 from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style
@@ -122,6 +123,7 @@ BENCH_FIGURES = (
     ("derivation_cold_s", "symbolic derivation, empty cache, fresh process", "s"),
     ("import_warm_s", "loading the model, warm cache, fresh process", "s"),
     ("jit_compile_s", "numba compilation of the fast simulator, cold", "s"),
+    ("optimize_point_s", "one gait optimisation (R = 0.5, mu = 0.6, one SLSQP start)", "s"),
 )
 
 

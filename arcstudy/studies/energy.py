@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ..analysis.cycle import cycle_energy
+from ..analysis.limits import cycle_energy
 from ..model.params import GaitParams, RobotParams
 from .common import PointFailure, base_row, failure_rows, prepare
 

@@ -133,6 +133,9 @@ STUDIES: dict[str, StudySpec] = {
                      "Eigenvalues of the full-order step map at the cycle, against delta2."),
     "passive": _spec("passive", options.PassiveOptions, ["passive"],
                      "Passive compass gait with arc feet on a slope: gait, speed and totter modes, basin."),
+    "optimize": _spec("optimize", options.OptimizeOptions, ["optimize", "optimize_path"],
+                      "Optimised reference path under friction, force, clearance, torque and speed "
+                      "limits, checked by the full simulation (issue 11)."),
 }
 
 _extra_cache: tuple[str, dict[str, StudySpec]] = ("", {})

@@ -95,3 +95,44 @@ class FloquetOptions(_Simulated):
 
     eps: Real = Field(1e-6, gt=0, lt=1e-2, description="relative central-difference step of the Jacobian [-]")
     rtol: Real = Field(1e-12, gt=0, lt=1e-6, description="integration tolerance (relative and absolute) [-]")
+
+
+class _Rough(_Simulated):
+    rtol: Real = Field(1e-10, gt=0, lt=1e-3, description="relative tolerance of the integration [-]")
+    atol: Real = Field(1e-10, gt=0, lt=1e-3, description="absolute tolerance of the integration [-]")
+    max_step_time: Real = Field(10.0, gt=0, description="a step lasting longer ends the run as no_touchdown [s]")
+    max_height: Real = Field(0.08, gt=0, le=0.5, description="largest step height searched, up or down [m]")
+
+
+class StepHeightOptions(_Rough):
+    """``step_height:`` section: the largest single step down and up that the cycle survives."""
+
+    survive_steps: Count = Field(30, ge=0, le=10000, description="level steps after the step that must complete [-]")
+    tolerance: Real = Field(2e-4, gt=0, lt=0.1, description="bisection tolerance of each limit [m]")
+
+
+Roughness = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.1)]
+
+
+class TerrainOptions(_Rough):
+    """``terrain:`` section: Monte Carlo walks on random ground, the Markov chain, the GSN."""
+
+    height_std: Roughness | tuple[Roughness, ...] = Field(
+        (0.0, 0.002, 0.004), description="standard deviation of each step's landing height; a list gives "
+                                          "one row per value on the same mesh [m]")
+    distribution: Literal["normal", "uniform"] = Field(
+        "normal", description="distribution of the heights (uniform: on +-sqrt(3) height_std) [-]")
+    runs: Count = Field(100, ge=1, le=1000000, description="Monte Carlo walks per roughness [-]")
+    max_steps: Count = Field(300, ge=1, le=1000000, description="a walk that reaches this many steps is censored [-]")
+    seed: Count = Field(0, ge=0, description="seed of the random streams; run r draws from (seed, point, roughness, r) [-]")
+    markov: bool = Field(True, description="build the Markov chain of the step map (mfpt_markov, lambda2) [-]")
+    mesh_xi: Count = Field(9, ge=2, le=200, description="xi nodes of the mesh [-]")
+    mesh_heights: Count = Field(9, ge=2, le=200, description="landing-height nodes of the mesh [-]")
+    mesh_xi_span_sigmas: Real = Field(
+        4.0, gt=0, description="half-width of the mesh's xi range in stationary standard deviations of "
+                               "xi (GSN's xi part x the largest height_std) [-]")
+    mesh_tolerance: Real = Field(5e-4, gt=0, lt=0.05, description="bisection tolerance of the mesh's fall boundaries [m]")
+    cache_mesh: bool = Field(True, description="keep the mesh's one-step simulations in the cache directory "
+                                               "($ARCSTUDY_CACHE_DIR/terrain-mesh) and reuse them [-]")
+    gsn_eps: Real = Field(1e-3, gt=0, lt=0.05, description="height of the +- single steps of the GSN's central difference [m]")
+    gsn_steps: Count = Field(30, ge=1, le=10000, description="steps of the GSN's impulse responses (a geometric tail follows) [-]")

@@ -131,6 +131,10 @@ STUDIES: dict[str, StudySpec] = {
                         "Full-order hybrid simulation, step by step against the analytic map (Figs 3, 4, 11)."),
     "floquet": _spec("floquet", options.FloquetOptions, ["floquet"],
                      "Eigenvalues of the full-order step map at the cycle, against delta2."),
+    "step_height": _spec("step_height", options.StepHeightOptions, ["step_height"],
+                         "Largest single step down and up that the cycle survives (rough ground)."),
+    "terrain": _spec("terrain", options.TerrainOptions, ["terrain", "terrain_runs", "terrain_survival"],
+                     "Steps to a fall on random ground: Monte Carlo, Markov chain, gait sensitivity norm."),
 }
 
 _extra_cache: tuple[str, dict[str, StudySpec]] = ("", {})

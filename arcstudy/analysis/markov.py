@@ -1,0 +1,196 @@
+"""A Markov chain of the step-to-step map on random ground, with the fall as its absorbing state.
+
+The reduced state is the pre-impact pair (xi, h): the zero-dynamics energy just before touchdown
+and the height of the ground the swing foot lands on (relative to the stance foot's). Both are
+needed: at the same xi, the impact after a step down loses more (the legs are spread wider), so
+the next step starts slower. The rest of the state is on the path at touchdown because the
+tracking errors the impact causes die out within the step.
+
+A mesh holds, for every state (xi_i, h_j) and every next height g_m of a fixed grid, the next
+pre-impact xi after one step of the full simulation landing on g_m (or NaN for a fall), and the
+heights that split the real line into the cells of the g_m: midway between two nodes with the same
+fate, and at the bisected fall boundary between a node that survives and one that falls. The mass
+of a height distribution over each surviving cell goes to the state (xi', g_m), spread linearly
+between the two xi nodes around xi'; what is left falls. Then
+
+- ``mfpt = (I - Q)^-1 1`` at the starting state: the expected number of steps until the fall, the
+  falling step included (the MFPT of Byl & Tedrake's metastable walkers);
+- ``lambda2`` = the spectral radius of Q, the per-step survival of the quasi-stationary
+  distribution, so MFPT ~ 1 / (1 - lambda2) after the first steps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import norm
+
+DISTRIBUTIONS = ("normal", "uniform")
+
+
+def height_cdf(x: np.ndarray, std: float, distribution: str) -> np.ndarray:
+    """CDF of a step height of zero mean and standard deviation ``std`` [m] at heights ``x`` [m].
+
+    ``uniform`` is uniform on [-sqrt(3) std, sqrt(3) std]. A zero ``std`` is a step at 0.
+    """
+    x = np.asarray(x, float)
+    if std == 0.0:
+        return (x >= 0.0).astype(float)
+    if distribution == "normal":
+        return norm.cdf(x / std)
+    if distribution == "uniform":
+        half = math.sqrt(3.0) * std
+        return np.clip((x + half) / (2.0 * half), 0.0, 1.0)
+    raise ValueError(f"unknown height distribution {distribution!r}; expected one of {DISTRIBUTIONS}")
+
+
+@dataclass
+class StepMesh:
+    """The one-step map of the full simulation on a mesh of (xi, h) states and next heights.
+
+    Attributes
+    ----------
+    xi : ndarray (n_xi, n_h)
+        Pre-impact xi of each state [(kg m^2/s)^2], increasing along each height column (each column
+        has its own nodes); NaN for a state that cannot be reached (its row falls).
+    heights : ndarray (n_h,)
+        Height nodes, increasing [m]: the landing heights of the states and of the next step.
+    next_xi : ndarray (n_xi, n_h, n_h)
+        Pre-impact xi after one step from state (i, j) landing on ``heights[m]``; NaN for a fall.
+    edges : ndarray (n_xi, n_h, n_h + 1)
+        Cell m of state (i, j) is [edges[i, j, m], edges[i, j, m + 1]] [m]; the outer edges are the
+        fall boundaries beyond the grid (+-inf when none was found up to the search limit).
+    failure : ndarray (n_xi, n_h, n_h) of str
+        "ok" or the named fall of each one-step simulation.
+    """
+
+    xi: np.ndarray
+    heights: np.ndarray
+    next_xi: np.ndarray
+    edges: np.ndarray
+    failure: np.ndarray
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.xi.shape
+
+    def column(self, m: int) -> tuple[np.ndarray, np.ndarray]:
+        """(state indices i, their xi) of height column m, valid ones only, increasing in xi."""
+        values = self.xi[:, m]
+        index = np.nonzero(np.isfinite(values))[0]
+        order = np.argsort(values[index])
+        return index[order], values[index][order]
+
+    def cell_masses(self, std: float, distribution: str) -> np.ndarray:
+        """(n_xi, n_h, n_h) probability of landing in each surviving cell (0 for falling nodes)."""
+        cdf = height_cdf(self.edges, std, distribution)
+        mass = np.diff(cdf, axis=-1)
+        return np.where(np.isfinite(self.next_xi), np.clip(mass, 0.0, 1.0), 0.0)
+
+
+def interpolation_weights(grid: np.ndarray, x: float) -> list[tuple[int, float]]:
+    """Linear weights of ``x`` on the increasing ``grid`` (clamped at the ends)."""
+    n = len(grid)
+    if n == 1 or x <= grid[0]:
+        return [(0, 1.0)]
+    if x >= grid[-1]:
+        return [(n - 1, 1.0)]
+    k = int(np.searchsorted(grid, x)) - 1
+    w = (x - grid[k]) / (grid[k + 1] - grid[k])
+    return [(k, 1.0 - w), (k + 1, w)]
+
+
+@dataclass(frozen=True)
+class ChainResult:
+    """What the chain says about one height distribution.
+
+    Attributes
+    ----------
+    mfpt : float
+        Expected steps until the fall from the start state, the falling step included [steps];
+        ``inf`` when no state can fall.
+    lambda2 : float
+        Largest eigenvalue of the transient block Q (per-step survival at quasi-stationarity) [-].
+    survival : ndarray
+        P(no fall in the first k steps), k = 0..horizon [-].
+    fall_per_step : float
+        Fall probability per step of the start state [-].
+    """
+
+    mfpt: float
+    lambda2: float
+    survival: np.ndarray
+    fall_per_step: float
+
+
+def transition_matrix(mesh: StepMesh, std: float, distribution: str) -> np.ndarray:
+    """Q[s, s'] between transient states s = i * n_h + j (the fall is what each row lacks of 1)."""
+    n_xi, n_h = mesh.shape
+    masses = mesh.cell_masses(std, distribution)
+    columns = [mesh.column(m) for m in range(n_h)]
+    Q = np.zeros((n_xi * n_h, n_xi * n_h))
+    for i in range(n_xi):
+        for j in range(n_h):
+            if not math.isfinite(mesh.xi[i, j]):
+                continue
+            row = i * n_h + j
+            for m in range(n_h):
+                index, values = columns[m]
+                if masses[i, j, m] <= 0.0 or not len(index):
+                    continue
+                for k, w in interpolation_weights(values, float(mesh.next_xi[i, j, m])):
+                    Q[row, index[k] * n_h + m] += w * masses[i, j, m]
+    return Q
+
+
+def start_distribution(mesh: StepMesh, xi0: float, h0: float = 0.0) -> np.ndarray:
+    """The state (xi0, h0) as weights on the mesh nodes (bilinear)."""
+    n_xi, n_h = mesh.shape
+    pi0 = np.zeros(n_xi * n_h)
+    for j, wj in interpolation_weights(mesh.heights, h0):
+        index, values = mesh.column(j)
+        if not len(index):
+            continue
+        for k, wi in interpolation_weights(values, xi0):
+            pi0[index[k] * n_h + j] += wi * wj
+    return pi0
+
+
+def analyse_chain(mesh: StepMesh, std: float, distribution: str, xi0: float, horizon: int) -> ChainResult:
+    """MFPT, lambda2 and the survival curve of the chain for one height distribution.
+
+    Parameters
+    ----------
+    mesh : StepMesh
+    std : float
+        Standard deviation of the step heights [m].
+    distribution : {"normal", "uniform"}
+    xi0 : float
+        Pre-impact xi of the start (the cycle's xi_c) [(kg m^2/s)^2]; the start lands at h = 0.
+    horizon : int
+        Last step of the survival curve.
+    """
+    Q = transition_matrix(mesh, std, distribution)
+    pi0 = start_distribution(mesh, xi0)
+    leak = 1.0 - Q.sum(axis=1)
+    fall_per_step = float(pi0 @ leak)
+    if np.all(leak <= 1e-15):
+        mfpt = math.inf
+    else:
+        # (I - Q) is singular only when some states can never fall: then the MFPT is infinite.
+        try:
+            steps = np.linalg.solve(np.eye(len(Q)) - Q, np.ones(len(Q)))
+            mfpt = float(pi0 @ steps)
+            if not math.isfinite(mfpt) or mfpt < 0 or mfpt > 1e12:
+                mfpt = math.inf
+        except np.linalg.LinAlgError:
+            mfpt = math.inf
+    lambda2 = float(np.max(np.abs(np.linalg.eigvals(Q)))) if Q.size else 0.0
+    survival = np.empty(horizon + 1)
+    dist = pi0.copy()
+    for k in range(horizon + 1):
+        survival[k] = dist.sum()
+        dist = dist @ Q
+    return ChainResult(mfpt, lambda2, survival, fall_per_step)

@@ -1,0 +1,81 @@
+"""The tables of the rough-ground studies (``step_height``, ``terrain``), declared once.
+
+Imports nothing of the physics, so ``arcstudy --help`` and ``validate`` stay fast.
+"""
+
+from __future__ import annotations
+
+from ..declare import Column, Table
+
+XI = "(kg m^2/s)^2"
+
+_POINT = (
+    Column("radius", "float64", "m", "foot radius R"),
+    Column("step_angle", "float64", "rad", "angle between the legs at impact"),
+    Column("torso_angle", "float64", "rad", "absolute torso angle at impact (calibrated)"),
+    Column("leg_length", "float64", "m", "leg length at impact"),
+)
+_REASON = Column("reason", "string", "-", "why the status is not ok, in words")
+
+STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cycle survives, per point", (
+    *_POINT,
+    Column("step_down_max", "float64", "m", "largest single step down followed by survive_steps level steps"),
+    Column("step_down_failure", "string", "-", "the fall just beyond the step-down limit, ok if max_height survives"),
+    Column("step_up_max", "float64", "m", "largest single step up followed by survive_steps level steps"),
+    Column("step_up_failure", "string", "-", "the fall just beyond the step-up limit, ok if max_height survives"),
+    Column("xi_c", "float64", XI, "pre-impact xi of the cycle"),
+    Column("delta2", "float64", "-", "slope of the analytic Poincaré map"),
+    Column("xi_min", "float64", XI, "lower basin edge (pre-impact)"),
+    Column("engine", "string", "-", "simulator engine"),
+    _REASON,
+))
+
+_FALL_COUNTS = tuple(
+    Column(f"falls_{name}", "int64", "-", f"runs that ended with {name}")
+    for name in ("rocked_back", "lift_off", "slip", "trip", "no_touchdown", "impact_inadmissible", "other"))
+
+TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roughness", (
+    *_POINT,
+    Column("height_std", "float64", "m", "standard deviation of the landing heights"),
+    Column("distribution", "string", "-", "normal or uniform"),
+    Column("runs", "int64", "-", "Monte Carlo walks"),
+    Column("max_steps", "int64", "-", "steps after which a walk is censored"),
+    Column("falls", "int64", "-", "walks that fell before max_steps"),
+    Column("steps_total", "int64", "-", "steps completed without a fall, all walks"),
+    Column("mfpt_mc", "float64", "steps", "Monte Carlo MFPT (geometric MLE, censoring included; inf: no fall)"),
+    Column("mfpt_mc_low", "float64", "steps", "95 % profile-likelihood interval, low end"),
+    Column("mfpt_mc_high", "float64", "steps", "95 % profile-likelihood interval, high end (inf: unbounded)"),
+    Column("mfpt_markov", "float64", "steps", "expected steps to the fall of the meshed Markov chain"),
+    Column("lambda2", "float64", "-", "largest eigenvalue of the chain's transient block"),
+    Column("fall_per_step_markov", "float64", "-", "the chain's fall probability of the first step"),
+    Column("gsn", "float64", "1/m", "gait sensitivity norm, indicators xi/xi_c and duration/T_c"),
+    Column("gsn_xi", "float64", "1/m", "the GSN's xi part"),
+    Column("step_time", "float64", "s", "duration of the cycle's step T_c"),
+    Column("xi_c", "float64", XI, "pre-impact xi of the cycle"),
+    Column("delta2", "float64", "-", "slope of the analytic Poincaré map"),
+    Column("xi_min", "float64", XI, "lower basin edge (pre-impact)"),
+    *_FALL_COUNTS,
+    Column("mesh_states", "int64", "-", "reachable states of the chain's mesh"),
+    Column("engine", "string", "-", "simulator engine"),
+    _REASON,
+))
+
+TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
+    *_POINT,
+    Column("height_std", "float64", "m", "standard deviation of the landing heights"),
+    Column("run", "int64", "-", "index of the walk (its random stream is (seed, point, roughness, run))"),
+    Column("steps", "int64", "steps", "steps completed without a fall"),
+    Column("failure", "string", "-", "the fall that ended the walk, ok if censored"),
+    Column("censored", "bool", "-", "the walk reached max_steps"),
+    _REASON,
+))
+
+TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", (
+    *_POINT,
+    Column("height_std", "float64", "m", "standard deviation of the landing heights"),
+    Column("step", "int64", "steps", "k"),
+    Column("survival_mc", "float64", "-", "Kaplan-Meier estimate from the walks"),
+    Column("survival_markov", "float64", "-", "the Markov chain's"),
+))
+
+TABLES: tuple[Table, ...] = (STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL)

@@ -1,0 +1,91 @@
+"""Step-height study: the largest single step down and up the gait survives, starting on its cycle.
+
+One step lands on level ground at height h relative to its stance foot (h > 0 a step up), every
+later step on level ground; the gait survives h when the full simulation then completes
+``survive_steps`` more steps. Each limit is bracketed by bisection between 0 (level ground, which
+the cycle survives) and ``max_height``; the fall just beyond it is named.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from ..model.params import GaitParams, RobotParams
+from ..sim.hybrid import cycle_start_state, simulator_class
+from .common import PointFailure, base_row, failure_rows, prepare
+from .simulation import gains_from
+
+SOLVER_SETTINGS = {"limits": "bisection on the single step's height between 0 and max_height, to tolerance"}
+
+
+def make_simulator(g, options):
+    """The study's simulator for a designed gait: no trajectory samples, the options' gains and tolerances."""
+    return simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
+                                           rtol=options.rtol, atol=options.atol, sample_rate=0.0,
+                                           max_step_time=options.max_step_time)
+
+
+def bisect_limit(fate: Callable[[float], str], direction: float, max_height: float,
+                 tolerance: float) -> tuple[float, str]:
+    """Largest |h| (in ``direction``, +1 up or -1 down) with ``fate(h) == "ok"``, by bisection.
+
+    Parameters
+    ----------
+    fate : callable
+        Height [m] -> "ok" or the name of the fall; ``fate(0)`` is assumed "ok".
+    direction : {+1, -1}
+    max_height : float
+        Largest |h| tried [m].
+    tolerance : float
+        Width of the final bracket [m].
+
+    Returns
+    -------
+    limit : float
+        The largest |h| found to survive [m] (``max_height`` when it survives).
+    failure : str
+        The fall at the bracket's failing end, or "ok" when ``max_height`` survives.
+    """
+    failure = fate(direction * max_height)
+    if failure == "ok":
+        return max_height, "ok"
+    low, high = 0.0, max_height
+    while high - low > tolerance:
+        middle = 0.5 * (low + high)
+        outcome = fate(direction * middle)
+        if outcome == "ok":
+            low = middle
+        else:
+            high, failure = middle, outcome
+    return low, failure
+
+
+def single_step_fate(sim, q0, dq0, survive_steps: int) -> Callable[[float], str]:
+    """h -> "ok" if one step onto height h and ``survive_steps`` level steps after it complete."""
+    def fate(height: float) -> str:
+        return sim.run(q0, dq0, 1 + survive_steps, record=False, ground=[height]).status
+    return fate
+
+
+def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
+    """Table ``step_height``: one row per point."""
+    try:
+        g = prepare(robot, gait, options.calibrate_xi)
+        if not math.isfinite(g.map.xi_c):
+            raise PointFailure("no_cycle", "the analytic map has no cycle to start from")
+    except PointFailure as f:
+        return failure_rows("step_height", robot, gait, f)
+    sim = make_simulator(g, options)
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    fate = single_step_fate(sim, q0, dq0, options.survive_steps)
+    level = fate(0.0)
+    if level != "ok":
+        return failure_rows("step_height", robot, gait, PointFailure(
+            level, f"the cycle does not survive {1 + options.survive_steps} steps on level ground"))
+    down, down_failure = bisect_limit(fate, -1.0, options.max_height, options.tolerance)
+    up, up_failure = bisect_limit(fate, +1.0, options.max_height, options.tolerance)
+    return {"step_height": [{**base_row(g), "step_down_max": down, "step_down_failure": down_failure,
+                             "step_up_max": up, "step_up_failure": up_failure, "xi_c": g.map.xi_c,
+                             "delta2": g.map.delta2, "xi_min": g.map.xi_min, "engine": options.engine,
+                             "status": "ok", "reason": ""}]}

@@ -1,0 +1,192 @@
+"""Terrain study: how many steps each gait walks on random ground before it falls.
+
+Per point (one robot and gait) and per roughness ``height_std``:
+
+- **Monte Carlo**: ``runs`` walks from the cycle, each step landing on a height drawn from the
+  distribution, until a fall or ``max_steps``; the MFPT is the geometric MLE with its 95 %
+  profile-likelihood interval, censored runs included (``analysis.first_passage``). Run r of a
+  point draws from ``numpy.random.SeedSequence(seed, spawn_key=(point key, roughness key, r))``,
+  the point key a hash of the robot and gait, so a run's heights never depend on workers, batches
+  or backend.
+- **Markov chain**: the step-to-step map meshed over the pre-impact state (xi, h) with one-step
+  full simulations (``terrain_mesh``, cached on disk), turned into transition probabilities by the
+  height distribution (``analysis.markov``): ``mfpt_markov`` from the cycle and ``lambda2``.
+- **Gait sensitivity norm** (Hobbelen & Wisse): the impulse responses of the gait indicators
+  (pre-impact xi / xi_c and step duration / T_c) to one step of unit height, by central
+  differences of two simulations, their squares summed (the tail beyond ``gsn_steps`` as the
+  geometric series of ratio delta2^2, the zero dynamics' decay).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections import Counter
+
+import numpy as np
+
+from ..analysis.first_passage import geometric_mfpt, survival_curve
+from ..analysis.markov import analyse_chain
+from ..model.params import GaitParams, RobotParams
+from ..sim.hybrid import cycle_start_state
+from .common import PointFailure, base_row, failure_rows, prepare
+from .step_height import bisect_limit, make_simulator
+from .terrain_mesh import build_mesh
+
+SOLVER_SETTINGS = {
+    "mfpt_mc": "geometric MLE falls / (falls + completed steps); 95 % profile-likelihood interval",
+    "mfpt_markov": "(I - Q) m = 1 on the mesh of pre-impact (xi, h), linear in xi, fall absorbing",
+    "gsn": "central differences of +-gsn_eps single steps, indicators xi/xi_c and duration/T_c",
+    "random_streams": "SeedSequence(seed, spawn_key=(hash(robot, gait), roughness index, run))",
+}
+
+#: The falls a run can end with (counted per point in ``terrain``); anything else is ``falls_other``.
+FAILURES = ("rocked_back", "lift_off", "slip", "trip", "no_touchdown", "impact_inadmissible")
+
+
+def roughnesses(options) -> tuple[float, ...]:
+    """``height_std`` as a tuple (a number or a list in the config) [m]."""
+    value = options.height_std
+    return tuple(value) if isinstance(value, (tuple, list)) else (float(value),)
+
+
+def point_key(robot: RobotParams, gait: GaitParams) -> int:
+    """A 32-bit integer of the robot's and gait's parameters (the point's part of the seed)."""
+    text = repr((robot.vector().tolist(), sorted((k, repr(v)) for k, v in vars(gait).items())))
+    return int.from_bytes(hashlib.sha256(text.encode()).digest()[:4], "little")
+
+
+def draw_heights(rng: np.random.Generator, std: float, distribution: str, n: int) -> np.ndarray:
+    """``n`` step heights of zero mean and standard deviation ``std`` [m]."""
+    if std == 0.0:
+        return np.zeros(n)
+    if distribution == "normal":
+        return rng.normal(0.0, std, n)
+    half = math.sqrt(3.0) * std
+    return rng.uniform(-half, half, n)
+
+
+def run_stream(seed: int, key: int, roughness_index: int, run: int) -> np.random.Generator:
+    """The random stream of one run: independent of every other (seed, point, roughness, run)."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(key, roughness_index, run)))
+
+
+def walk(sim, q0, dq0, heights) -> tuple[int, str]:
+    """(steps completed without a fall, "ok" if none happened or the fall's name)."""
+    result = sim.run(q0, dq0, len(heights), record=False, ground=list(heights))
+    completed = sum(1 for rec in result.steps if rec.status == "ok")
+    if result.status == "ok":
+        completed = len(heights)
+    return completed, result.status
+
+
+def gait_sensitivity(sim, q0, dq0, xi_c: float, delta2: float, eps: float, steps: int) -> dict:
+    """Gait sensitivity norm to one step of height (xi/xi_c and duration/T_c as indicators).
+
+    Returns
+    -------
+    dict
+        ``gsn`` [1/m], ``gsn_xi`` (the xi part alone) [1/m], ``step_time`` T_c [s]; NaNs when a
+        perturbed walk falls.
+    """
+    level = sim.run(q0, dq0, 1, record=False)
+    up = sim.run(q0, dq0, steps, record=False, ground=[eps])
+    down = sim.run(q0, dq0, steps, record=False, ground=[-eps])
+    if not (level.success and up.success and down.success):
+        return {"gsn": math.nan, "gsn_xi": math.nan, "step_time": math.nan}
+    period = level.steps[0].duration
+    r_xi = np.array([(a.xi_pre - b.xi_pre) for a, b in zip(up.steps, down.steps)]) / (2 * eps * xi_c)
+    r_t = np.array([(a.duration - b.duration) for a, b in zip(up.steps, down.steps)]) / (2 * eps * period)
+    rho2 = min(delta2 * delta2, 0.999999) ** 2
+    tail = rho2 / (1.0 - rho2)  # the responses decay like delta2^k beyond the simulated steps
+    sum_xi = float(np.sum(r_xi ** 2) + r_xi[-1] ** 2 * tail)
+    sum_t = float(np.sum(r_t ** 2) + r_t[-1] ** 2 * tail)
+    return {"gsn": math.sqrt(sum_xi + sum_t), "gsn_xi": math.sqrt(sum_xi), "step_time": period}
+
+
+def mesh_grids(sim, g, options, q0, dq0, spread: float) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh's xi starts and height grid.
+
+    Heights: from the largest single step down to the largest step up that the cycle survives
+    *for one step* (the states the walk can be in). xi: the cycle's xi_c +- a relative half-span of
+    ``mesh_xi_span_sigmas`` stationary standard deviations of xi (the GSN's xi part times the
+    largest roughness), at least 2 %, inside the basin.
+    """
+    def fate(height):
+        return sim.run(q0, dq0, 1, record=False, ground=[height]).status
+    down, _ = bisect_limit(fate, -1.0, options.max_height, options.mesh_tolerance)
+    up, _ = bisect_limit(fate, +1.0, options.max_height, options.mesh_tolerance)
+    heights = np.linspace(-down, up, options.mesh_heights)
+    half = min(max(0.02, options.mesh_xi_span_sigmas * spread), 0.6)
+    xi_c = g.map.xi_c
+    low = max(xi_c * (1.0 - half), 1.001 * g.map.xi_min if math.isfinite(g.map.xi_min) else 0.0)
+    xi_starts = np.linspace(low, xi_c * (1.0 + half), options.mesh_xi)
+    return xi_starts, heights
+
+
+def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
+    """Tables ``terrain`` (one row per roughness), ``terrain_runs`` (one per run) and
+    ``terrain_survival`` (P(no fall by step k), Monte Carlo and chain)."""
+    try:
+        g = prepare(robot, gait, options.calibrate_xi)
+        if not math.isfinite(g.map.xi_c):
+            raise PointFailure("no_cycle", "the analytic map has no cycle to start from")
+    except PointFailure as f:
+        return failure_rows("terrain", robot, gait, f)
+    base = base_row(g)
+    sim = make_simulator(g, options)
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    stds = roughnesses(options)
+    sens = gait_sensitivity(sim, q0, dq0, g.map.xi_c, g.map.delta2, options.gsn_eps, options.gsn_steps)
+    mesh = None
+    if options.markov and any(s > 0 for s in stds):
+        spread = (sens["gsn_xi"] if math.isfinite(sens["gsn_xi"]) else 10.0) * max(stds)
+        xi_starts, heights = mesh_grids(sim, g, options, q0, dq0, spread)
+        mesh = build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh)
+
+    key = point_key(g.robot, g.gait)
+    rows, run_rows, survival_rows = [], [], []
+    for s_index, std in enumerate(stds):
+        steps, failures = np.zeros(options.runs, int), []
+        degenerate = None  # with no disturbance every run is the same deterministic walk
+        for r in range(options.runs):
+            if std == 0.0 and degenerate is not None:
+                completed, failure = degenerate
+            else:
+                heights_r = draw_heights(run_stream(options.seed, key, s_index, r), std,
+                                         options.distribution, options.max_steps)
+                completed, failure = walk(sim, q0, dq0, heights_r)
+                if std == 0.0:
+                    degenerate = (completed, failure)
+            steps[r] = completed
+            failures.append(failure)
+            run_rows.append({**base, "height_std": std, "run": r, "steps": completed, "failure": failure,
+                             "censored": failure == "ok", "status": "ok", "reason": ""})
+        fell = np.array([f != "ok" for f in failures])
+        estimate = geometric_mfpt(int(fell.sum()), int(steps.sum()))
+        counts = Counter(f for f in failures if f != "ok")
+        chain = None
+        if mesh is not None and std > 0:
+            chain = analyse_chain(mesh, std, options.distribution, g.map.xi_c, options.max_steps)
+        elif options.markov and std == 0:
+            chain = None  # level ground: the cycle never falls (checked by the Monte Carlo)
+        rows.append({**base, "height_std": std, "distribution": options.distribution, "runs": options.runs,
+                     "max_steps": options.max_steps, "falls": int(fell.sum()),
+                     "steps_total": int(steps.sum()),
+                     "mfpt_mc": estimate.mfpt, "mfpt_mc_low": estimate.low, "mfpt_mc_high": estimate.high,
+                     "mfpt_markov": chain.mfpt if chain else (math.inf if std == 0 and options.markov else math.nan),
+                     "lambda2": chain.lambda2 if chain else (1.0 if std == 0 and options.markov else math.nan),
+                     "fall_per_step_markov": chain.fall_per_step if chain else math.nan,
+                     "gsn": sens["gsn"], "gsn_xi": sens["gsn_xi"], "step_time": sens["step_time"],
+                     "xi_c": g.map.xi_c, "delta2": g.map.delta2, "xi_min": g.map.xi_min,
+                     **{f"falls_{name}": int(counts.get(name, 0)) for name in FAILURES},
+                     "falls_other": int(sum(c for f, c in counts.items() if f not in FAILURES)),
+                     "mesh_states": int(np.isfinite(mesh.xi).sum()) if mesh is not None else 0,
+                     "engine": options.engine, "status": "ok", "reason": ""})
+        mc_survival = survival_curve(steps, fell, options.max_steps)
+        stride = max(1, options.max_steps // 100)
+        for k in range(0, options.max_steps + 1, stride):
+            survival_rows.append({**base, "height_std": std, "step": k, "survival_mc": float(mc_survival[k]),
+                                  "survival_markov": float(chain.survival[k]) if chain else math.nan,
+                                  "status": "ok"})
+    return {"terrain": rows, "terrain_runs": run_rows, "terrain_survival": survival_rows}

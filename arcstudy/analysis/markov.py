@@ -8,10 +8,12 @@ tracking errors the impact causes die out within the step.
 
 A mesh holds, for every state (xi_i, h_j) and every next height g_m of a fixed grid, the next
 pre-impact xi after one step of the full simulation landing on g_m (or NaN for a fall), and the
-heights that split the real line into the cells of the g_m: midway between two nodes with the same
-fate, and at the bisected fall boundary between a node that survives and one that falls. The mass
-of a height distribution over each surviving cell goes to the state (xi', g_m), spread linearly
-between the two xi nodes around xi'; what is left falls. Then
+bisected fall boundaries between nodes that survive and nodes that fall. The probability of the
+next height is shared between the surviving nodes linearly in g (hat functions: a height between
+two nodes is interpolated, not rounded to one, which matters because the fall risk of the step
+after grows steeply with the height just landed on); a node's share goes to the state
+(xi'(g_m), g_m), spread linearly between the two xi nodes of that column around xi'. What is
+left falls. Then
 
 - ``mfpt = (I - Q)^-1 1`` at the starting state: the expected number of steps until the fall, the
   falling step included (the MFPT of Byl & Tedrake's metastable walkers);
@@ -60,8 +62,9 @@ class StepMesh:
     next_xi : ndarray (n_xi, n_h, n_h)
         Pre-impact xi after one step from state (i, j) landing on ``heights[m]``; NaN for a fall.
     edges : ndarray (n_xi, n_h, n_h + 1)
-        Cell m of state (i, j) is [edges[i, j, m], edges[i, j, m + 1]] [m]; the outer edges are the
-        fall boundaries beyond the grid (+-inf when none was found up to the search limit).
+        edges[i, j, m], 0 < m < n_h: the fall boundary between nodes m - 1 and m where one survives
+        and the other falls (else their midpoint, unused); edges[i, j, 0] and edges[i, j, n_h]: the
+        fall boundaries beyond the end nodes (+-inf when none was found up to the search limit) [m].
     failure : ndarray (n_xi, n_h, n_h) of str
         "ok" or the named fall of each one-step simulation.
     """
@@ -83,11 +86,55 @@ class StepMesh:
         order = np.argsort(values[index])
         return index[order], values[index][order]
 
-    def cell_masses(self, std: float, distribution: str) -> np.ndarray:
-        """(n_xi, n_h, n_h) probability of landing in each surviving cell (0 for falling nodes)."""
-        cdf = height_cdf(self.edges, std, distribution)
-        mass = np.diff(cdf, axis=-1)
-        return np.where(np.isfinite(self.next_xi), np.clip(mass, 0.0, 1.0), 0.0)
+    def landing_weights(self, std: float, distribution: str) -> np.ndarray:
+        """(n_xi, n_h, n_h) probability that state (i, j) survives its next step and lands "at" node m.
+
+        A next height g between two surviving nodes is shared between them linearly (the hat
+        functions of the height grid), so the next state's height is interpolated, not rounded;
+        between a surviving and a falling node, the heights up to the bisected boundary go to the
+        surviving one, and so do the heights beyond a surviving end node up to its boundary.
+        """
+        n_xi, n_h = self.shape
+        G = self.heights
+        weights = np.zeros((n_xi, n_h, n_h))
+        alive = np.isfinite(self.next_xi)
+        for i in range(n_xi):
+            for j in range(n_h):
+                e, ok, w = self.edges[i, j], alive[i, j], weights[i, j]
+                if ok[0]:
+                    w[0] += height_moments(e[0], G[0], std, distribution)[0]
+                if ok[-1]:
+                    w[-1] += height_moments(G[-1], e[-1], std, distribution)[0]
+                for m in range(n_h - 1):
+                    if ok[m] and ok[m + 1]:
+                        mass, first = height_moments(G[m], G[m + 1], std, distribution)
+                        width = G[m + 1] - G[m]
+                        w[m] += (G[m + 1] * mass - first) / width
+                        w[m + 1] += (first - G[m] * mass) / width
+                    elif ok[m]:
+                        w[m] += height_moments(G[m], e[m + 1], std, distribution)[0]
+                    elif ok[m + 1]:
+                        w[m + 1] += height_moments(e[m + 1], G[m + 1], std, distribution)[0]
+        return np.clip(weights, 0.0, 1.0)
+
+
+def height_moments(a: float, b: float, std: float, distribution: str) -> tuple[float, float]:
+    """(P(a < h < b), E[h; a < h < b]) for a step height of zero mean and deviation ``std`` [m]."""
+    if not b > a:
+        return 0.0, 0.0
+    if std == 0.0:
+        return (1.0, 0.0) if a < 0.0 <= b else (0.0, 0.0)
+    if distribution == "normal":
+        za, zb = a / std, b / std
+        mass = float(norm.cdf(zb) - norm.cdf(za)) if zb <= 0 else float(norm.sf(za) - norm.sf(zb))
+        return mass, float(std * (norm.pdf(za) - norm.pdf(zb)))
+    if distribution == "uniform":
+        half = math.sqrt(3.0) * std
+        lo, hi = max(a, -half), min(b, half)
+        if hi <= lo:
+            return 0.0, 0.0
+        return (hi - lo) / (2.0 * half), (hi * hi - lo * lo) / (4.0 * half)
+    raise ValueError(f"unknown height distribution {distribution!r}; expected one of {DISTRIBUTIONS}")
 
 
 def interpolation_weights(grid: np.ndarray, x: float) -> list[tuple[int, float]]:
@@ -128,7 +175,7 @@ class ChainResult:
 def transition_matrix(mesh: StepMesh, std: float, distribution: str) -> np.ndarray:
     """Q[s, s'] between transient states s = i * n_h + j (the fall is what each row lacks of 1)."""
     n_xi, n_h = mesh.shape
-    masses = mesh.cell_masses(std, distribution)
+    masses = mesh.landing_weights(std, distribution)
     columns = [mesh.column(m) for m in range(n_h)]
     Q = np.zeros((n_xi * n_h, n_xi * n_h))
     for i in range(n_xi):

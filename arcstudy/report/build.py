@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 
 from .. import __version__
 from . import figures as _figures  # noqa: F401  (registers the figure functions)
+from . import figures_terrain as _figures_terrain  # noqa: F401  (rough-ground figures)
 from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style

@@ -1,0 +1,251 @@
+"""Figures of "Walking on rough ground": step-height limits, MFPT, survival curves, failure modes.
+
+Generic figures of the ``step_height`` and ``terrain`` studies (any result directory of those kinds
+gets them; ``configs/paper/rough-ground-*.yaml`` make the report's section). Each caption computes
+its finding from the tables.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from .plotting import line_colours, mark_leg_length, no_data, radius_colour, radius_norm
+from .registry import caption, generic_figure
+from .tables import leg_length, ok_rows
+
+#: The falls a walk can end with, in the order the failure-mode bars stack them.
+FALLS = ("rocked_back", "lift_off", "slip", "trip", "no_touchdown", "impact_inadmissible", "other")
+FALL_COLOURS = ("#4575b4", "#d73027", "#fdae61", "#1a9850", "#762a83", "#8c510a", "0.6")
+FALL_MARKERS = {"ok": "*", "rocked_back": "v", "lift_off": "^", "slip": "s", "trip": "D",
+                "no_touchdown": "X", "impact_inadmissible": "P"}
+
+
+def _radius_label(radius: float) -> str:
+    return f"R = {radius:.2g} m"
+
+
+# --- step height ----------------------------------------------------------------------------------
+
+@generic_figure(
+    "step_height",
+    title="Walking on rough ground — the largest single step the gait survives",
+    shows=("The largest step down and step up (one step onto a new level, then 30 level steps without "
+           "a fall, starting on the cycle) against the foot radius R; the marker names the fall just "
+           "beyond each limit."),
+)
+def step_height_limits(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
+    table = ok_rows(tables.get("step_height", pd.DataFrame())).sort_values("radius") \
+        if "step_height" in tables else pd.DataFrame()
+    fig = Figure(figsize=(6.4, 3.3), layout="constrained")
+    ax = fig.subplots()
+    ax.set_xlabel(r"foot radius $R$ [m]")
+    ax.set_ylabel("largest single step [cm]")
+    if table.empty:
+        no_data(ax)
+        return fig
+    for key, fail_key, colour, label in (("step_down_max", "step_down_failure", "#2166ac", "step down |h|"),
+                                         ("step_up_max", "step_up_failure", "#b2182b", "step up h")):
+        ax.plot(table["radius"], 100 * table[key], color=colour, label=label, zorder=2)
+        for failure, rows in table.groupby(fail_key):
+            ax.plot(rows["radius"], 100 * rows[key], linestyle="none", color=colour,
+                    marker=FALL_MARKERS.get(failure, "o"), markersize=6, zorder=3)
+    mark_leg_length(ax, leg_length(manifest))
+    ax.set_ylim(bottom=0)
+    failures = sorted(set(table["step_down_failure"]) | set(table["step_up_failure"]))
+    handles = ax.get_legend_handles_labels()[0] + [
+        Line2D([], [], linestyle="none", marker=FALL_MARKERS.get(f, "o"), color="0.3", label=f"fails by {f}"
+               if f != "ok" else "max_height survived") for f in failures]
+    fig.legend(handles=handles, loc="outside right upper")
+    return fig
+
+
+def _value_at(table: pd.DataFrame, radius: float, key: str) -> float | None:
+    rows = table[np.isclose(table["radius"], radius)]
+    return float(rows[key].iloc[0]) if len(rows) else None
+
+
+@caption("step_height", generic=True)
+def step_height_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
+    table = ok_rows(tables.get("step_height", pd.DataFrame()))
+    if table.empty:
+        return "No valid points."
+    table = table.sort_values("radius")
+    parts = []
+    for radius in table["radius"]:
+        down, up = _value_at(table, radius, "step_down_max"), _value_at(table, radius, "step_up_max")
+        row = table[np.isclose(table["radius"], radius)].iloc[0]
+        parts.append(f"R = {radius:.2g} m: down {100 * down:.2f} cm ({row['step_down_failure']} beyond), "
+                     f"up {100 * up:.2f} cm ({row['step_up_failure']} beyond)")
+    best_up = table.loc[table["step_up_max"].idxmax()]
+    best_down = table.loc[table["step_down_max"].idxmax()]
+    return ("Largest single steps survived: " + "; ".join(parts) + f". The largest step up is taken at "
+            f"R = {best_up['radius']:.2g} m, the largest step down at R = {best_down['radius']:.2g} m. "
+            "A step up is always the tighter limit: landing early on a raised level brakes the robot "
+            "and it rocks back or trips, while a step down adds M g |h| of energy.")
+
+
+# --- terrain --------------------------------------------------------------------------------------
+
+def _terrain(tables) -> pd.DataFrame:
+    table = tables.get("terrain")
+    if table is None or table.empty:
+        return pd.DataFrame()
+    return ok_rows(table).sort_values(["height_std", "radius"])
+
+
+@generic_figure(
+    "terrain",
+    title="Walking on rough ground — mean first passage time against the foot radius",
+    shows=("(a) Expected steps before a fall (MFPT, log axis) against R, one colour per roughness "
+           "(standard deviation of the landing heights): Monte Carlo MLE with its 95 % interval (dots "
+           "and bars; censored walks included), the Markov chain of the meshed step map (dashed, open "
+           "squares). A triangle at the top marks no fall at all (the Monte Carlo lower bound). "
+           "(b) How the walks fell at each R, at the largest roughness."),
+)
+def terrain_mfpt(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
+    table = _terrain(tables)
+    fig = Figure(figsize=(8.6, 3.5), layout="constrained")
+    ax, bar_ax = fig.subplots(1, 2, width_ratios=(1.5, 1.0))
+    ax.set_xlabel(r"foot radius $R$ [m]")
+    ax.set_ylabel("MFPT [steps]")
+    bar_ax.set_xlabel(r"foot radius $R$ [m]")
+    bar_ax.set_ylabel("walks [-]")
+    if table.empty:
+        no_data(ax)
+        no_data(bar_ax)
+        return fig
+    ax.set_yscale("log")
+    stds = sorted(table["height_std"].unique())
+    colours = line_colours(len(stds))
+    finite = table["mfpt_mc"].replace(np.inf, np.nan)
+    top = np.nanmax(np.concatenate([finite.to_numpy(float), table["mfpt_markov"].replace(np.inf, np.nan).to_numpy(float),
+                                    table["mfpt_mc_low"].to_numpy(float), [10.0]]))
+    ceiling = 10 ** math.ceil(math.log10(top) + 0.3)
+    offsets = np.linspace(-0.008, 0.008, len(stds)) if len(stds) > 1 else [0.0]
+    for colour, std, dx in zip(colours, stds, offsets):
+        rows = table[table["height_std"] == std].sort_values("radius")
+        label = f"σ = {1000 * std:.3g} mm"
+        fell = np.isfinite(rows["mfpt_mc"].to_numpy(float))
+        r = rows["radius"].to_numpy(float) + dx
+        mc, low, high = (rows[k].to_numpy(float) for k in ("mfpt_mc", "mfpt_mc_low", "mfpt_mc_high"))
+        if fell.any():
+            ax.errorbar(r[fell], mc[fell], yerr=[mc[fell] - low[fell], np.minimum(high[fell], ceiling) - mc[fell]],
+                        fmt="o", color=colour, capsize=2.5, label=f"{label} Monte Carlo", zorder=3)
+        if (~fell).any():
+            ax.plot(r[~fell], np.full((~fell).sum(), ceiling), linestyle="none", marker="^", color=colour,
+                    markersize=6, zorder=3, label=f"{label}: no fall (MFPT > {np.nanmin(low[~fell]):.3g})")
+        markov = rows["mfpt_markov"].to_numpy(float)
+        shown = np.isfinite(markov)
+        if shown.any():
+            ax.plot(r[shown], markov[shown], linestyle="--", marker="s", markerfacecolor="none", color=colour,
+                    label=f"{label} Markov chain", zorder=2)
+    ax.set_ylim(top=ceiling * 1.6)
+    ax.legend(loc="lower left", fontsize=7, ncol=1)
+    worst = table[table["height_std"] == stds[-1]].sort_values("radius")
+    bottom = np.zeros(len(worst))
+    for fall, colour in zip(FALLS, FALL_COLOURS):
+        counts = worst[f"falls_{fall}"].to_numpy(float) if f"falls_{fall}" in worst else np.zeros(len(worst))
+        if counts.any():
+            bar_ax.bar(worst["radius"], counts, bottom=bottom, width=0.6 * _spacing(worst["radius"]),
+                       color=colour, label=fall.replace("_", " "))
+        bottom += counts
+    censored = worst["runs"].to_numpy(float) - bottom
+    bar_ax.bar(worst["radius"], censored, bottom=bottom, width=0.6 * _spacing(worst["radius"]), color="none",
+               edgecolor="0.5", hatch="//", label="no fall (censored)")
+    bar_ax.set_title(f"(b) falls at σ = {1000 * stds[-1]:.3g} mm", loc="left")
+    ax.set_title("(a) MFPT, Monte Carlo and Markov chain", loc="left")
+    bar_ax.legend(loc="outside right upper" if False else "upper right", fontsize=7)
+    return fig
+
+
+def _spacing(values) -> float:
+    values = np.unique(np.asarray(values, float))
+    return float(np.min(np.diff(values))) if len(values) > 1 else 0.2
+
+
+def agreement(table: pd.DataFrame, widen: float = 0.25, low: float = 20.0, high: float = 2000.0) -> pd.DataFrame:
+    """Rows with a finite MC MFPT in [low, high]; ``agrees`` when the chain's MFPT lies in the MC
+    interval widened by ``widen`` (each end moved away from the estimate by that share)."""
+    rows = table[np.isfinite(table["mfpt_mc"]) & (table["mfpt_mc"] >= low) & (table["mfpt_mc"] <= high)].copy()
+    lo = rows["mfpt_mc"] - (1 + widen) * (rows["mfpt_mc"] - rows["mfpt_mc_low"])
+    hi = rows["mfpt_mc"] + (1 + widen) * (rows["mfpt_mc_high"] - rows["mfpt_mc"])
+    rows["agrees"] = (rows["mfpt_markov"] >= lo) & (rows["mfpt_markov"] <= hi)
+    return rows
+
+
+@caption("terrain", generic=True)
+def terrain_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
+    table = _terrain(tables)
+    if table.empty:
+        return "No valid points."
+    sentences = []
+    flat = table[table["height_std"] == 0]
+    if len(flat):
+        walks = int(flat["runs"].sum())
+        falls = int(flat["falls"].sum())
+        sentences.append(f"On level ground {falls} of {walks} walks fell within {int(flat['max_steps'].max())} steps.")
+    for std in sorted(table["height_std"].unique()):
+        if std == 0:
+            continue
+        rows = table[table["height_std"] == std].sort_values("radius")
+        key = rows["mfpt_mc"].replace(np.inf, 1e300)
+        best = rows.loc[key.idxmax()]
+        worst = rows.loc[key.idxmin()]
+        text = "no fall" if not np.isfinite(best["mfpt_mc"]) else f"MFPT {best['mfpt_mc']:.3g} steps"
+        sentences.append(
+            f"At σ = {1000 * std:.3g} mm the radius that walks longest is R = {best['radius']:.2g} m ({text}; "
+            f"δ² = {best['delta2']:.3f}, basin (xi_c - xi_min)/xi_c = {(best['xi_c'] - best['xi_min']) / best['xi_c']:.2f}), "
+            f"the shortest R = {worst['radius']:.2g} m (MFPT {worst['mfpt_mc']:.3g}; δ² = {worst['delta2']:.3f}, "
+            f"basin {(worst['xi_c'] - worst['xi_min']) / worst['xi_c']:.2f}).")
+    monotone = []
+    for radius, rows in table.groupby("radius"):
+        values = rows.sort_values("height_std")["mfpt_mc"].replace(np.inf, 1e300).to_numpy()
+        monotone.append(bool(np.all(np.diff(values) <= 0)))
+    sentences.append(f"The Monte Carlo MFPT falls with the roughness at {sum(monotone)} of {len(monotone)} radii.")
+    agree = agreement(table)
+    if len(agree):
+        sentences.append(f"Markov chain and Monte Carlo agree (chain within the MC 95 % interval widened by 25 %) "
+                         f"at {int(agree['agrees'].sum())} of the {len(agree)} settings with an MFPT of 20-2000 steps.")
+    return " ".join(sentences)
+
+
+@generic_figure(
+    "terrain",
+    title="Walking on rough ground — survival curves",
+    shows=("P(no fall in the first k steps) against k for each foot radius at the roughest ground that "
+           "lets some walks fall: Kaplan-Meier estimate of the Monte Carlo walks (solid) and the Markov "
+           "chain's (dashed)."),
+)
+def terrain_survival(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
+    table = tables.get("terrain_survival")
+    fig = Figure(figsize=(6.4, 3.3), layout="constrained")
+    ax = fig.subplots()
+    ax.set_xlabel("step k [-]")
+    ax.set_ylabel("P(no fall in the first k steps) [-]")
+    if table is None or table.empty:
+        no_data(ax)
+        return fig
+    table = ok_rows(table)
+    falling = table.groupby("height_std")["survival_mc"].min()
+    falling = falling[falling < 1.0]
+    std = float(falling.index.max()) if len(falling) else float(table["height_std"].max())
+    rows = table[table["height_std"] == std]
+    norm = radius_norm(rows["radius"].unique())
+    for radius, curve in rows.groupby("radius"):
+        curve = curve.sort_values("step")
+        colour = radius_colour(norm, radius)
+        ax.plot(curve["step"], curve["survival_mc"], color=colour, label=_radius_label(radius), drawstyle="steps-post")
+        if curve["survival_markov"].notna().any():
+            ax.plot(curve["step"], curve["survival_markov"], color=colour, linestyle="--", linewidth=1.0)
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(f"σ = {1000 * std:.3g} mm", loc="left")
+    handles = ax.get_legend_handles_labels()[0] + [
+        Line2D([], [], color="0.3", label="Monte Carlo"), Line2D([], [], color="0.3", linestyle="--", label="Markov chain")]
+    fig.legend(handles=handles, loc="outside right upper")
+    return fig

@@ -104,23 +104,51 @@ def gait_sensitivity(sim, q0, dq0, xi_c: float, delta2: float, eps: float, steps
     return {"gsn": math.sqrt(sum_xi + sum_t), "gsn_xi": math.sqrt(sum_xi), "step_time": period}
 
 
+def _with_node(low: float, node: float, high: float, n: int, spacing) -> np.ndarray:
+    """``n`` increasing values from ``low`` to ``high`` with ``node`` among them, ``spacing`` a
+    monotone map of [0, 1] onto the values (so the start state is a mesh node, not interpolated)."""
+    if n < 3 or not low < node < high:
+        return np.array([spacing(t) for t in np.linspace(0.0, 1.0, n)])
+    share = float(np.clip(round((n - 1) * _inverse(spacing, node, low, high)), 1, n - 2))
+    below = np.linspace(0.0, 1.0, int(share) + 1)
+    above = np.linspace(0.0, 1.0, n - int(share))
+    u_node = _inverse(spacing, node, low, high)
+    values = np.concatenate([[spacing(u_node * t) for t in below[:-1]],
+                             [spacing(u_node + (1.0 - u_node) * t) for t in above]])
+    values[len(below) - 1] = node
+    return values
+
+
+def _inverse(spacing, value: float, low: float, high: float) -> float:
+    a, b = 0.0, 1.0
+    for _ in range(60):
+        c = 0.5 * (a + b)
+        a, b = (c, b) if spacing(c) < value else (a, c)
+    return 0.5 * (a + b)
+
+
 def mesh_grids(sim, g, options, q0, dq0, spread: float) -> tuple[np.ndarray, np.ndarray]:
     """The mesh's xi starts and height grid.
 
     Heights: from the largest single step down to the largest step up that the cycle survives
-    *for one step* (the states the walk can be in). xi: the cycle's xi_c +- a relative half-span of
-    ``mesh_xi_span_sigmas`` stationary standard deviations of xi (the GSN's xi part times the
-    largest roughness), at least 2 %, inside the basin.
+    *for one step* (the states the walk can be in), with 0 a node. xi: from the basin's lower edge
+    (or ``mesh_xi_span_sigmas`` stationary standard deviations of xi below xi_c, the GSN's xi part
+    times the largest roughness, if that is higher) to as many above, with xi_c a node, spaced
+    geometrically in the distance from just below the lower edge: the risk of rocking back grows
+    steeply towards that edge, so that is where the mesh needs its nodes.
     """
     def fate(height):
         return sim.run(q0, dq0, 1, record=False, ground=[height]).status
     down, _ = bisect_limit(fate, -1.0, options.max_height, options.mesh_tolerance)
     up, _ = bisect_limit(fate, +1.0, options.max_height, options.mesh_tolerance)
-    heights = np.linspace(-down, up, options.mesh_heights)
+    heights = _with_node(-down, 0.0, up, options.mesh_heights, lambda t: -down + t * (up + down))
     half = min(max(0.02, options.mesh_xi_span_sigmas * spread), 0.6)
-    xi_c = g.map.xi_c
-    low = max(xi_c * (1.0 - half), 1.001 * g.map.xi_min if math.isfinite(g.map.xi_min) else 0.0)
-    xi_starts = np.linspace(low, xi_c * (1.0 + half), options.mesh_xi)
+    xi_c, xi_min = g.map.xi_c, g.map.xi_min
+    edge = 1.001 * xi_min if math.isfinite(xi_min) and xi_min > 0 else 0.0
+    low, high = max(xi_c * (1.0 - half), edge), xi_c * (1.0 + half)
+    origin = low - 0.1 * (xi_c - low) if low == edge else low - (xi_c - low)
+    ratio = (high - origin) / (low - origin)
+    xi_starts = _with_node(low, xi_c, high, options.mesh_xi, lambda t: origin + (low - origin) * ratio ** t)
     return xi_starts, heights
 
 

@@ -2,8 +2,12 @@
 
 A state is the pre-impact pair (xi, h): xi just before touchdown and the height h of the level the
 foot lands on. The mesh simulates, for each state and each next height g of the grid, the *next*
-step with the full simulator: a run of two steps, the first landing on h (which puts the robot in
-the state exactly as a Monte Carlo walk would), the second on g. The state's xi is the first
+step with the full simulator: a run of three steps, the first landing on h (which puts the robot in
+the state exactly as a Monte Carlo walk would), the second on g, the third on level ground only to
+see whether the state the second leads to is doomed (it rocks back or lifts off in its next step,
+which does not depend on where that step lands): such a g counts as a fall. Without this the fall
+risk, which jumps from 0 to 1 across a curve in (xi, h), would be smeared over a mesh cell by the
+interpolation and the chain would fall too early. The state's xi is the first
 step's pre-impact xi, so each height column has its own xi nodes (close to the starting values,
 shifted by the landing). Between two next heights with different fates the fall boundary is
 bisected; beyond the grid's ends it is searched up to ``max_height``.
@@ -30,6 +34,9 @@ import numpy as np
 from ..analysis.markov import StepMesh
 from ..model.codegen import cache_dir
 from ..sim.hybrid import cycle_start_state
+
+#: Falls of the step after that happen wherever that step lands (before it reaches the new level).
+DOOMED = ("rocked_back", "lift_off")
 
 #: Source folders whose code decides a mesh (a change invalidates cached meshes).
 _SOURCES = ("sim", "model", "control", "analysis")
@@ -78,12 +85,17 @@ def _state_row(sim, q0, dq0, h_prev, heights, tolerance, max_height):
     n = len(heights)
 
     def fate(g):
-        result = sim.run(q0, dq0, 2, record=False, ground=[h_prev, g])
+        # the state's landing, the step onto g, and one level step that only checks that the state
+        # it leads to is not doomed (rocking back or lifting off does not depend on where the step
+        # lands): so the fall boundary cuts the heights that fall one step later too
+        result = sim.run(q0, dq0, 3, record=False, ground=[h_prev, g, 0.0])
         steps = result.steps
         if len(steps) < 1 or steps[0].status != "ok":
             return "state_unreachable", math.nan
-        if result.status != "ok":
+        if len(steps) < 2 or steps[1].status != "ok":
             return result.status, math.nan
+        if result.status in DOOMED:
+            return f"{result.status}_next", math.nan
         return "ok", float(steps[1].xi_pre)
 
     first = sim.run(q0, dq0, 1, record=False, ground=[h_prev])

@@ -102,8 +102,9 @@ class FloquetOptions(_Simulated):
 
 
 class _Rough(_Simulated):
-    rtol: Real = Field(1e-10, gt=0, lt=1e-3, description="relative tolerance of the integration [-]")
-    atol: Real = Field(1e-10, gt=0, lt=1e-3, description="absolute tolerance of the integration [-]")
+    # 1e-8: 200 steps on random ground end within 1e-10 of 1e-10's xi, at two thirds of the cost
+    rtol: Real = Field(1e-8, gt=0, lt=1e-3, description="relative tolerance of the integration [-]")
+    atol: Real = Field(1e-8, gt=0, lt=1e-3, description="absolute tolerance of the integration [-]")
     max_step_time: Real = Field(10.0, gt=0, description="a step lasting longer ends the run as no_touchdown [s]")
     max_height: Real = Field(0.08, gt=0, le=0.5, description="largest step height searched, up or down [m]")
 
@@ -122,7 +123,7 @@ class TerrainOptions(_Rough):
     """``terrain:`` section: Monte Carlo walks on random ground, the Markov chain, the GSN."""
 
     height_std: Roughness | tuple[Roughness, ...] = Field(
-        (0.0, 0.002, 0.004), description="standard deviation of each step's landing height; a list gives "
+        (0.0, 0.008, 0.012), description="standard deviation of each step's landing height; a list gives "
                                           "one row per value on the same mesh [m]")
     distribution: Literal["normal", "uniform"] = Field(
         "normal", description="distribution of the heights (uniform: on +-sqrt(3) height_std) [-]")
@@ -130,7 +131,7 @@ class TerrainOptions(_Rough):
     max_steps: Count = Field(300, ge=1, le=1000000, description="a walk that reaches this many steps is censored [-]")
     seed: Count = Field(0, ge=0, description="seed of the random streams; run r draws from (seed, point, roughness, r) [-]")
     markov: bool = Field(True, description="build the Markov chain of the step map (mfpt_markov, lambda2) [-]")
-    mesh_xi: Count = Field(9, ge=2, le=200, description="xi nodes of the mesh [-]")
+    mesh_xi: Count = Field(13, ge=2, le=200, description="xi nodes of the mesh [-]")
     mesh_heights: Count = Field(9, ge=2, le=200, description="landing-height nodes of the mesh [-]")
     mesh_xi_span_sigmas: Real = Field(
         4.0, gt=0, description="half-width of the mesh's xi range in stationary standard deviations of "

@@ -1,0 +1,175 @@
+"""Rough ground: step-height limits, Monte Carlo walks and the Markov chain of the step map.
+
+The checks go through independent routes: the step-height study's limits against plain
+simulation-study runs on a one-step ground profile; the chain (one-step simulations on a mesh,
+then linear algebra) against the Monte Carlo walks (many-step simulations, then statistics); the
+GSN's decay against the analytic map's delta2.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.sim.hybrid import cycle_start_state
+from arcstudy.studies import simulation, step_height, terrain
+from arcstudy.studies.common import prepare
+from arcstudy.studies.rough_ground_tables import STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL
+from arcstudy.studies.terrain_mesh import build_mesh
+from arcstudy.sweep.options import SimulationOptions, StepHeightOptions, TerrainOptions
+
+XI_TABLE2 = 16.27  # the paper's common xi_c
+
+
+@pytest.fixture(scope="module")
+def gaits():
+    cache = {}
+
+    def get(radius):
+        if radius not in cache:
+            cache[radius] = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=XI_TABLE2)
+        return cache[radius]
+    return get
+
+
+@pytest.mark.parametrize("radius", [0.0, 0.5])
+def test_a_single_step_through_simulation_matches_step_height_on_both_sides_of_each_limit(radius):
+    options = StepHeightOptions(survive_steps=10, tolerance=2e-4)
+    row = step_height.run_point(RobotParams(radius=radius), GaitParams(), options)["step_height"][0]
+    assert row["status"] == "ok"
+    for limit, failure, sign in ((row["step_down_max"], row["step_down_failure"], -1.0),
+                                 (row["step_up_max"], row["step_up_failure"], +1.0)):
+        assert failure != "ok", "both limits lie below max_height for the paper's robot"
+        # just inside the limit (it survives) and one tolerance beyond the bracket (it falls, by the
+        # named fall): what the simulation study gives for a one-step ground profile
+        for height, expected in ((sign * limit, "ok"), (sign * (limit + 2 * options.tolerance), failure)):
+            sim_options = SimulationOptions(steps=1 + options.survive_steps, sample_rate=0.0, ground=(height,),
+                                            rtol=options.rtol, atol=options.atol)
+            rows = simulation.run_point(RobotParams(radius=radius), GaitParams(), sim_options)["simulation"]
+            assert rows[-1]["status"] == expected, (height, rows[-1]["reason"])
+
+
+def test_step_up_limit_is_the_swing_foot_clearance_at_mid_step(gaits):
+    # A trip is defined at th3 = 0 (the swing foot below the level it is about to land on), and on
+    # the path the foot's height there is the design's clearance: the step-up limit is that height
+    # to the bisection tolerance, whatever the radius.
+    g = gaits(0.5)
+    clearance = float(g.biped.swing_foot(g.path.q(0.0))[1])
+    options = StepHeightOptions(survive_steps=5, tolerance=1e-4)
+    row = step_height.run_point(RobotParams(radius=0.5), GaitParams(), options)["step_height"][0]
+    assert row["step_up_failure"] == "trip"
+    assert abs(row["step_up_max"] - clearance) <= 2e-4
+
+
+def test_pre_impact_xi_and_landing_height_determine_the_next_step(gaits):
+    """The chain's reduced state: from a state of a Monte Carlo walk, rebuilt as (xi, h) only (a
+    level step with the xi that lands on h with that xi), the next step ends with the walk's xi to
+    1e-6 relative: the tracking errors of earlier impacts have died out by touchdown."""
+    from scipy.optimize import brentq
+
+    g = gaits(0.0)
+    sim = step_height.make_simulator(g, TerrainOptions(rtol=1e-10, atol=1e-10))
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    heights = np.random.default_rng(3).normal(0.0, 0.005, 12)
+    walk = sim.run(q0, dq0, len(heights), record=False, ground=list(heights))
+    assert walk.status == "ok"
+    for k in (2, 5, 9):
+        xi_k, h_k, h_next = walk.steps[k].xi_pre, heights[k], heights[k + 1]
+
+        def landing(xi_start):
+            q, dq = cycle_start_state(g.biped, g.path, xi_start)
+            result = sim.run(q, dq, 1, record=False, ground=[h_k])
+            if not result.success:  # too slow (rocked back) or too fast (lifted off)
+                return xi_k if result.status == "lift_off" else -xi_k
+            return result.steps[0].xi_pre - xi_k
+        xi_start = brentq(landing, 0.5 * xi_k, 2.5 * xi_k, xtol=1e-10)
+        q, dq = cycle_start_state(g.biped, g.path, xi_start)
+        rebuilt = sim.run(q, dq, 2, record=False, ground=[h_k, h_next])
+        assert rebuilt.steps[1].xi_pre == pytest.approx(walk.steps[k + 1].xi_pre, rel=1e-6)
+
+
+def test_gsn_responses_decay_at_the_analytic_maps_delta2(gaits):
+    # After the disturbed step the robot is back on the path, so the xi response is the zero
+    # dynamics' and shrinks by delta2 per step (analytic map vs full simulation; 1e-3 measured
+    # 2e-5 at R = 0.5 with 1 mm steps, the rest is the map's curvature).
+    g = gaits(0.5)
+    sim = step_height.make_simulator(g, TerrainOptions())
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    up = sim.run(q0, dq0, 8, record=False, ground=[1e-3])
+    down = sim.run(q0, dq0, 8, record=False, ground=[-1e-3])
+    response = np.array([a.xi_pre - b.xi_pre for a, b in zip(up.steps, down.steps)])
+    ratios = response[2:] / response[1:-1]
+    assert ratios == pytest.approx(g.map.delta2, rel=1e-3)
+    sens = terrain.gait_sensitivity(sim, q0, dq0, g.map.xi_c, g.map.delta2, 1e-3, 20)
+    assert sens["gsn_xi"] <= sens["gsn"] and sens["gsn"] > 0
+
+
+@pytest.fixture(scope="module")
+def rough_point():
+    """R = 0.5 on level ground and two roughnesses whose MFPT lies between 20 and 2000 steps."""
+    options = TerrainOptions(height_std=(0.0, 0.012, 0.014), runs=40, max_steps=300, seed=7, mesh_xi=11,
+                             mesh_heights=9, cache_mesh=False)
+    return options, terrain.run_point(RobotParams(radius=0.5), GaitParams(), options)
+
+
+def test_level_ground_never_falls(rough_point):
+    options, tables = rough_point
+    flat = [r for r in tables["terrain_runs"] if r["height_std"] == 0.0]
+    assert len(flat) == options.runs
+    assert all(r["censored"] and r["steps"] == options.max_steps for r in flat)
+
+
+def test_markov_chain_agrees_with_monte_carlo_and_mfpt_falls_with_roughness(rough_point):
+    options, tables = rough_point
+    rows = {r["height_std"]: r for r in tables["terrain"]}
+    for std in (0.012, 0.014):
+        row = rows[std]
+        assert 20 <= row["mfpt_mc"] <= 2000
+        widened_low = row["mfpt_mc"] - 1.25 * (row["mfpt_mc"] - row["mfpt_mc_low"])
+        widened_high = row["mfpt_mc"] + 1.25 * (row["mfpt_mc_high"] - row["mfpt_mc"])
+        assert widened_low <= row["mfpt_markov"] <= widened_high, row
+        # the quasi-stationary relation of Byl & Tedrake, within the chain's own transient
+        assert row["mfpt_markov"] == pytest.approx(1 / (1 - row["lambda2"]), rel=0.05)
+    assert math.isinf(rows[0.0]["mfpt_mc"]) and rows[0.0]["falls"] == 0
+    assert rows[0.0]["mfpt_mc"] > rows[0.012]["mfpt_mc"] > rows[0.014]["mfpt_mc"]
+    assert rows[0.012]["mfpt_markov"] > rows[0.014]["mfpt_markov"]
+
+
+def test_rows_conform_to_the_declared_tables(rough_point):
+    _, tables = rough_point
+    declared = {t.name: t for t in (TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL)}
+    for name, rows in tables.items():
+        for row in rows:
+            declared[name].conform(row)
+    row = step_height.run_point(RobotParams(radius=0.8), GaitParams(), StepHeightOptions(survive_steps=2,
+                                tolerance=2e-3))["step_height"][0]
+    STEP_HEIGHT.conform(row)
+
+
+def test_runs_do_not_depend_on_how_many_are_drawn():
+    # Run r's stream is keyed by (seed, point, roughness, r): the first runs of a longer experiment
+    # are the runs of a shorter one.
+    few = TerrainOptions(height_std=0.004, runs=2, max_steps=5, markov=False)
+    more = TerrainOptions(height_std=0.004, runs=4, max_steps=5, markov=False)
+    a = terrain.run_point(RobotParams(radius=0.5), GaitParams(), few)["terrain_runs"]
+    b = terrain.run_point(RobotParams(radius=0.5), GaitParams(), more)["terrain_runs"]
+    heights = [terrain.draw_heights(terrain.run_stream(0, 1, 0, r), 0.004, "normal", 5) for r in range(2)]
+    assert not np.allclose(heights[0], heights[1])
+    assert [r["steps"] for r in a] == [r["steps"] for r in b[:2]]
+
+
+def test_mesh_cache_gives_back_what_was_simulated(gaits, tmp_path, monkeypatch):
+    monkeypatch.setenv("ARCSTUDY_CACHE_DIR", str(tmp_path))
+    g = gaits(0.5)
+    options = TerrainOptions(mesh_tolerance=5e-3)
+    sim = step_height.make_simulator(g, options)
+    xi_starts, heights = np.array([15.0, 17.0]), np.array([-0.01, 0.0, 0.02])
+    fresh = build_mesh(sim, g, options, xi_starts, heights, use_cache=True)
+    assert len(list((tmp_path / "terrain-mesh").rglob("state-*.npz"))) == 6
+    cached = build_mesh(sim, g, options, xi_starts, heights, use_cache=True)
+    for name in ("xi", "next_xi", "edges"):
+        np.testing.assert_array_equal(getattr(fresh, name), getattr(cached, name))
+    assert (fresh.failure == cached.failure).all()

@@ -76,18 +76,23 @@ def step_height_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -
     if table.empty:
         return "No valid points."
     table = table.sort_values("radius")
-    parts = []
-    for radius in table["radius"]:
-        down, up = _value_at(table, radius, "step_down_max"), _value_at(table, radius, "step_up_max")
-        row = table[np.isclose(table["radius"], radius)].iloc[0]
-        parts.append(f"R = {radius:.2g} m: down {100 * down:.2f} cm ({row['step_down_failure']} beyond), "
-                     f"up {100 * up:.2f} cm ({row['step_up_failure']} beyond)")
-    best_up = table.loc[table["step_up_max"].idxmax()]
-    best_down = table.loc[table["step_down_max"].idxmax()]
-    return ("Largest single steps survived: " + "; ".join(parts) + f". The largest step up is taken at "
-            f"R = {best_up['radius']:.2g} m, the largest step down at R = {best_down['radius']:.2g} m. "
-            "A step up is always the tighter limit: landing early on a raised level brakes the robot "
-            "and it rocks back or trips, while a step down adds M g |h| of energy.")
+    first, last = table.iloc[0], table.iloc[-1]
+    sentences = [f"The largest single step down grows from {100 * first['step_down_max']:.2f} cm at "
+                 f"R = {first['radius']:.2g} m ({first['step_down_failure']} beyond it) to "
+                 f"{100 * last['step_down_max']:.2f} cm at R = {last['radius']:.2g} m ({last['step_down_failure']})."]
+    up = table["step_up_max"]
+    if up.max() - up.min() <= 2e-3 * max(up.max(), 1e-9) + 4e-4:
+        sentences.append(f"The largest step up is {100 * up.mean():.2f} cm at every radius, beyond it the robot "
+                         f"{' / '.join(sorted(set(table['step_up_failure'])))}s: that is the swing foot's clearance at "
+                         "mid-step, set by the path design, not by the foot.")
+    else:
+        best = table.loc[up.idxmax()]
+        sentences.append(f"The largest step up ranges over {100 * up.min():.2f}-{100 * up.max():.2f} cm, "
+                         f"largest at R = {best['radius']:.2g} m.")
+    tighter = table[table["step_down_max"] < table["step_up_max"]]["radius"]
+    if len(tighter):
+        sentences.append(f"Stepping down is the tighter limit for R <= {tighter.max():.2g} m.")
+    return " ".join(sentences)
 
 
 # --- terrain --------------------------------------------------------------------------------------
@@ -123,44 +128,45 @@ def terrain_mfpt(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figur
     ax.set_yscale("log")
     stds = sorted(table["height_std"].unique())
     colours = line_colours(len(stds))
-    finite = table["mfpt_mc"].replace(np.inf, np.nan)
-    top = np.nanmax(np.concatenate([finite.to_numpy(float), table["mfpt_markov"].replace(np.inf, np.nan).to_numpy(float),
-                                    table["mfpt_mc_low"].to_numpy(float), [10.0]]))
-    ceiling = 10 ** math.ceil(math.log10(top) + 0.3)
+    values = np.concatenate([table[k].to_numpy(float) for k in ("mfpt_mc", "mfpt_mc_low", "mfpt_markov")])
+    values = values[np.isfinite(values)]
+    ceiling = 10 ** math.ceil(math.log10(max(values.max() if values.size else 10.0, 10.0)) + 0.2)
     offsets = np.linspace(-0.008, 0.008, len(stds)) if len(stds) > 1 else [0.0]
+    handles = []
     for colour, std, dx in zip(colours, stds, offsets):
         rows = table[table["height_std"] == std].sort_values("radius")
-        label = f"σ = {1000 * std:.3g} mm"
-        fell = np.isfinite(rows["mfpt_mc"].to_numpy(float))
         r = rows["radius"].to_numpy(float) + dx
         mc, low, high = (rows[k].to_numpy(float) for k in ("mfpt_mc", "mfpt_mc_low", "mfpt_mc_high"))
+        fell = np.isfinite(mc)
         if fell.any():
             ax.errorbar(r[fell], mc[fell], yerr=[mc[fell] - low[fell], np.minimum(high[fell], ceiling) - mc[fell]],
-                        fmt="o", color=colour, capsize=2.5, label=f"{label} Monte Carlo", zorder=3)
-        if (~fell).any():
-            ax.plot(r[~fell], np.full((~fell).sum(), ceiling), linestyle="none", marker="^", color=colour,
-                    markersize=6, zorder=3, label=f"{label}: no fall (MFPT > {np.nanmin(low[~fell]):.3g})")
+                        fmt="o", color=colour, capsize=2.5, zorder=3)
+        if (~fell).any():  # no fall: only the lower end of the interval exists
+            ax.plot(r[~fell], low[~fell], linestyle="none", marker="^", color=colour, markersize=6, zorder=3)
         markov = rows["mfpt_markov"].to_numpy(float)
         shown = np.isfinite(markov)
         if shown.any():
             ax.plot(r[shown], markov[shown], linestyle="--", marker="s", markerfacecolor="none", color=colour,
-                    label=f"{label} Markov chain", zorder=2)
-    ax.set_ylim(top=ceiling * 1.6)
-    ax.legend(loc="lower left", fontsize=7, ncol=1)
+                    zorder=2)
+        handles.append(Line2D([], [], color=colour, linewidth=4, label=f"σ = {1000 * std:.3g} mm"))
+    handles += [Line2D([], [], color="0.3", marker="o", linestyle="none", label="Monte Carlo, 95 % interval"),
+                Line2D([], [], color="0.3", marker="s", markerfacecolor="none", linestyle="--", label="Markov chain"),
+                Line2D([], [], color="0.3", marker="^", linestyle="none", label="no fall: MFPT above this")]
+    ax.set_ylim(top=ceiling)
     worst = table[table["height_std"] == stds[-1]].sort_values("radius")
     bottom = np.zeros(len(worst))
+    width = 0.6 * _spacing(worst["radius"])
     for fall, colour in zip(FALLS, FALL_COLOURS):
         counts = worst[f"falls_{fall}"].to_numpy(float) if f"falls_{fall}" in worst else np.zeros(len(worst))
         if counts.any():
-            bar_ax.bar(worst["radius"], counts, bottom=bottom, width=0.6 * _spacing(worst["radius"]),
-                       color=colour, label=fall.replace("_", " "))
+            bar_ax.bar(worst["radius"], counts, bottom=bottom, width=width, color=colour, label=fall.replace("_", " "))
         bottom += counts
     censored = worst["runs"].to_numpy(float) - bottom
-    bar_ax.bar(worst["radius"], censored, bottom=bottom, width=0.6 * _spacing(worst["radius"]), color="none",
-               edgecolor="0.5", hatch="//", label="no fall (censored)")
-    bar_ax.set_title(f"(b) falls at σ = {1000 * stds[-1]:.3g} mm", loc="left")
+    bar_ax.bar(worst["radius"], censored, bottom=bottom, width=width, color="none", edgecolor="0.5", hatch="//",
+               label="no fall (censored)")
+    bar_ax.set_title(f"(b) how the walks ended, σ = {1000 * stds[-1]:.3g} mm", loc="left")
     ax.set_title("(a) MFPT, Monte Carlo and Markov chain", loc="left")
-    bar_ax.legend(loc="outside right upper" if False else "upper right", fontsize=7)
+    fig.legend(handles=handles + bar_ax.get_legend_handles_labels()[0], loc="outside right upper", fontsize=7)
     return fig
 
 
@@ -197,12 +203,29 @@ def terrain_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
         key = rows["mfpt_mc"].replace(np.inf, 1e300)
         best = rows.loc[key.idxmax()]
         worst = rows.loc[key.idxmin()]
+        tied = rows[(rows.index != best.name) & (rows["mfpt_mc_high"] >= best["mfpt_mc_low"])]["radius"]
         text = "no fall" if not np.isfinite(best["mfpt_mc"]) else f"MFPT {best['mfpt_mc']:.3g} steps"
+        tie = (f", its interval overlapping that of R = {', '.join(f'{r:.2g}' for r in tied)} m" if len(tied) else "")
         sentences.append(
-            f"At σ = {1000 * std:.3g} mm the radius that walks longest is R = {best['radius']:.2g} m ({text}; "
-            f"δ² = {best['delta2']:.3f}, basin (xi_c - xi_min)/xi_c = {(best['xi_c'] - best['xi_min']) / best['xi_c']:.2f}), "
-            f"the shortest R = {worst['radius']:.2g} m (MFPT {worst['mfpt_mc']:.3g}; δ² = {worst['delta2']:.3f}, "
-            f"basin {(worst['xi_c'] - worst['xi_min']) / worst['xi_c']:.2f}).")
+            f"At σ = {1000 * std:.3g} mm the radius that walks longest is R = {best['radius']:.2g} m ({text}{tie}); "
+            f"the shortest is R = {worst['radius']:.2g} m (MFPT {worst['mfpt_mc']:.3g}).")
+    roughest = table[table["height_std"] == table["height_std"].max()].sort_values("radius")
+    basin = (roughest["xi_c"] - roughest["xi_min"]) / roughest["xi_c"]
+    order = np.argsort(roughest["radius"].to_numpy())
+    parts = [f"R = {r:.2g} m: δ² {d:.3f}, basin {w:.2f}, MFPT {m:.3g}, {100 * t / max(f, 1):.0f} % of falls trips"
+             for r, d, w, m, t, f in zip(roughest["radius"].to_numpy()[order], roughest["delta2"].to_numpy()[order],
+                                         basin.to_numpy()[order], roughest["mfpt_mc"].to_numpy()[order],
+                                         roughest["falls_trip"].to_numpy()[order], roughest["falls"].to_numpy()[order])]
+    mfpt = roughest["mfpt_mc"].replace(np.inf, 1e300).to_numpy()
+    by_basin = np.argsort(basin.to_numpy())
+    grows = bool(np.all(np.diff(mfpt[by_basin]) >= 0))
+    slowest = roughest.loc[roughest["delta2"].idxmax()]
+    best = roughest.loc[roughest["mfpt_mc"].replace(np.inf, 1e300).idxmax()]
+    costs = "costs no steps (its MFPT is the longest or within the longest's interval)" \
+        if slowest["mfpt_mc_high"] >= best["mfpt_mc_low"] else "shortens the walk"
+    sentences.append("At the roughest ground (" + "; ".join(parts) + "; basin = (xi_c - xi_min)/xi_c) the MFPT "
+                     + ("grows" if grows else "does not grow monotonically") + " with the basin width, "
+                     f"and the slowest convergence (δ² = {slowest['delta2']:.3f} at R = {slowest['radius']:.2g} m) {costs}.")
     monotone = []
     for radius, rows in table.groupby("radius"):
         values = rows.sort_values("height_std")["mfpt_mc"].replace(np.inf, 1e300).to_numpy()

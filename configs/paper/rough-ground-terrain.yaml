@@ -7,10 +7,10 @@ study: terrain
 terrain:
   height_std: [0.0, 0.008, 0.010, 0.012]   # [m]
   distribution: normal
-  runs: 40
+  runs: 50
   max_steps: 200
   seed: 2009
   mesh_xi: 13
   mesh_heights: 9
 sweep:
-  radius: [0.0, 0.5, 0.8]
+  radius: [0.0, 0.2, 0.5, 0.8]

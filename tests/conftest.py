@@ -39,3 +39,18 @@ def fake_studies(monkeypatch):
     monkeypatch.delenv("ARCSTUDY_FAKE_LOG", raising=False)
     monkeypatch.delenv("ARCSTUDY_FAKE_INTERRUPT", raising=False)
     return _fake_study
+
+
+@pytest.fixture(scope="module")
+def gaits():
+    """radius -> the paper's gait at that foot radius, torso calibrated to xi_c = 16.27 (cached)."""
+    from arcstudy.model.params import GaitParams, RobotParams
+    from arcstudy.studies.common import prepare
+
+    cache = {}
+
+    def get(radius):
+        if radius not in cache:
+            cache[radius] = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)
+        return cache[radius]
+    return get

@@ -16,23 +16,10 @@ import pytest
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import cycle_start_state
 from arcstudy.studies import simulation, step_height, terrain
-from arcstudy.studies.common import prepare
 from arcstudy.studies.rough_ground_tables import STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL
 from arcstudy.studies.terrain_mesh import build_mesh
 from arcstudy.sweep.options import SimulationOptions, StepHeightOptions, TerrainOptions
 
-XI_TABLE2 = 16.27  # the paper's common xi_c
-
-
-@pytest.fixture(scope="module")
-def gaits():
-    cache = {}
-
-    def get(radius):
-        if radius not in cache:
-            cache[radius] = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=XI_TABLE2)
-        return cache[radius]
-    return get
 
 
 @pytest.mark.parametrize("radius", [0.0, 0.5])
@@ -173,3 +160,31 @@ def test_mesh_cache_gives_back_what_was_simulated(gaits, tmp_path, monkeypatch):
     for name in ("xi", "next_xi", "edges"):
         np.testing.assert_array_equal(getattr(fresh, name), getattr(cached, name))
     assert (fresh.failure == cached.failure).all()
+
+
+def test_sweeps_write_the_tables_and_the_report_draws_them(tmp_path):
+    # End to end on a tiny scale: both studies through the sweep runner (parquet with inf, NaN and
+    # bool columns), then the report's generic figures and captions for both result directories.
+    from arcstudy.report.build import build_report
+    from arcstudy.report.registry import figures_for
+    from arcstudy.sweep import parse_config, run_sweep
+
+    configs = [
+        parse_config({"name": "tiny-step-height", "study": "step_height", "sweep": {"radius": [0.0, 0.5]},
+                      "step_height": {"survive_steps": 2, "tolerance": 4e-3}}),
+        parse_config({"name": "tiny-terrain", "study": "terrain", "sweep": {"radius": [0.5]},
+                      "terrain": {"height_std": [0.0, 0.02], "runs": 3, "max_steps": 6, "markov": False}}),
+    ]
+    folders = []
+    for config in configs:
+        result = run_sweep(config, tmp_path, workers=1, progress=False)
+        assert result.ok, result.status_counts
+        folders.append(result.out_dir)
+    terrain_table = run_sweep(configs[1], tmp_path, workers=1, progress=False).read_table()
+    assert list(terrain_table["height_std"]) == [0.0, 0.02]
+    assert math.isinf(terrain_table["mfpt_mc"].iloc[0]) and math.isnan(terrain_table["mfpt_markov"].iloc[1])
+    for folder, study in zip(folders, ("step_height", "terrain")):
+        assert figures_for({"name": folder.name, "study": study}), study
+    html = build_report(folders, tmp_path / "report.html").read_text()
+    assert "Walking on rough ground" in html
+    assert "could not be drawn" not in html and "could not be computed" not in html

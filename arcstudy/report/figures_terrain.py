@@ -15,12 +15,12 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from ..studies.rough_ground_tables import FALLS
 from .plotting import line_colours, mark_leg_length, no_data, radius_colour, radius_norm
 from .registry import caption, generic_figure
 from .tables import leg_length, ok_rows
 
-#: The falls a walk can end with, in the order the failure-mode bars stack them.
-FALLS = ("rocked_back", "lift_off", "slip", "trip", "no_touchdown", "impact_inadmissible", "other")
+#: Colours of the falls (``FALLS``, in the order the failure-mode bars stack them).
 FALL_COLOURS = ("#4575b4", "#d73027", "#fdae61", "#1a9850", "#762a83", "#8c510a", "0.6")
 FALL_MARKERS = {"ok": "*", "rocked_back": "v", "lift_off": "^", "slip": "s", "trip": "D",
                 "no_touchdown": "X", "impact_inadmissible": "P"}
@@ -63,11 +63,6 @@ def step_height_limits(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
                if f != "ok" else "max_height survived") for f in failures]
     fig.legend(handles=handles, loc="outside right upper")
     return fig
-
-
-def _value_at(table: pd.DataFrame, radius: float, key: str) -> float | None:
-    rows = table[np.isclose(table["radius"], radius)]
-    return float(rows[key].iloc[0]) if len(rows) else None
 
 
 @caption("step_height", generic=True)

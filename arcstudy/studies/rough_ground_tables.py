@@ -16,6 +16,7 @@ _POINT = (
     Column("leg_length", "float64", "m", "leg length at impact"),
 )
 _REASON = Column("reason", "string", "-", "why the status is not ok, in words")
+_HEIGHT_STD = Column("height_std", "float64", "m", "standard deviation of the landing heights")
 
 STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cycle survives, per point", (
     *_POINT,
@@ -30,13 +31,14 @@ STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cyc
     _REASON,
 ))
 
-_FALL_COUNTS = tuple(
-    Column(f"falls_{name}", "int64", "-", f"runs that ended with {name}")
-    for name in ("rocked_back", "lift_off", "slip", "trip", "no_touchdown", "impact_inadmissible", "other"))
+#: The falls a walk can end with, counted per point in ``terrain`` (``other``: anything else).
+FALLS = ("rocked_back", "lift_off", "slip", "trip", "no_touchdown", "impact_inadmissible", "other")
+
+_FALL_COUNTS = tuple(Column(f"falls_{name}", "int64", "-", f"runs that ended with {name}") for name in FALLS)
 
 TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roughness", (
     *_POINT,
-    Column("height_std", "float64", "m", "standard deviation of the landing heights"),
+    _HEIGHT_STD,
     Column("distribution", "string", "-", "normal or uniform"),
     Column("runs", "int64", "-", "Monte Carlo walks"),
     Column("max_steps", "int64", "-", "steps after which a walk is censored"),
@@ -62,7 +64,7 @@ TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roug
 
 TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
     *_POINT,
-    Column("height_std", "float64", "m", "standard deviation of the landing heights"),
+    _HEIGHT_STD,
     Column("run", "int64", "-", "index of the walk (its random stream is (seed, point, roughness, run))"),
     Column("steps", "int64", "steps", "steps completed without a fall"),
     Column("failure", "string", "-", "the fall that ended the walk, ok if censored"),
@@ -72,7 +74,7 @@ TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
 
 TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", (
     *_POINT,
-    Column("height_std", "float64", "m", "standard deviation of the landing heights"),
+    _HEIGHT_STD,
     Column("step", "int64", "steps", "k"),
     Column("survival_mc", "float64", "-", "Kaplan-Meier estimate from the walks"),
     Column("survival_markov", "float64", "-", "the Markov chain's"),

@@ -68,12 +68,18 @@ def single_step_fate(sim, q0, dq0, survive_steps: int) -> Callable[[float], str]
     return fate
 
 
+def prepare_cycle(robot: RobotParams, gait: GaitParams, options):
+    """The designed gait, which must have a cycle to start from (PointFailure otherwise)."""
+    g = prepare(robot, gait, options.calibrate_xi)
+    if not math.isfinite(g.map.xi_c):
+        raise PointFailure("no_cycle", "the analytic map has no cycle to start from")
+    return g
+
+
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Table ``step_height``: one row per point."""
     try:
-        g = prepare(robot, gait, options.calibrate_xi)
-        if not math.isfinite(g.map.xi_c):
-            raise PointFailure("no_cycle", "the analytic map has no cycle to start from")
+        g = prepare_cycle(robot, gait, options)
     except PointFailure as f:
         return failure_rows("step_height", robot, gait, f)
     sim = make_simulator(g, options)

@@ -29,8 +29,9 @@ from ..analysis.first_passage import geometric_mfpt, survival_curve
 from ..analysis.markov import analyse_chain
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state
-from .common import PointFailure, base_row, failure_rows, prepare
-from .step_height import bisect_limit, make_simulator
+from .common import PointFailure, base_row, failure_rows
+from .rough_ground_tables import FALLS
+from .step_height import bisect_limit, make_simulator, prepare_cycle
 from .terrain_mesh import build_mesh
 
 SOLVER_SETTINGS = {
@@ -40,8 +41,8 @@ SOLVER_SETTINGS = {
     "random_streams": "SeedSequence(seed, spawn_key=(hash(robot, gait), roughness index, run))",
 }
 
-#: The falls a run can end with (counted per point in ``terrain``); anything else is ``falls_other``.
-FAILURES = ("rocked_back", "lift_off", "slip", "trip", "no_touchdown", "impact_inadmissible")
+#: The falls counted by name in ``terrain``; anything else is ``falls_other``.
+FAILURES = tuple(name for name in FALLS if name != "other")
 
 
 def roughnesses(options) -> tuple[float, ...]:
@@ -156,9 +157,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``terrain`` (one row per roughness), ``terrain_runs`` (one per run) and
     ``terrain_survival`` (P(no fall by step k), Monte Carlo and chain)."""
     try:
-        g = prepare(robot, gait, options.calibrate_xi)
-        if not math.isfinite(g.map.xi_c):
-            raise PointFailure("no_cycle", "the analytic map has no cycle to start from")
+        g = prepare_cycle(robot, gait, options)
     except PointFailure as f:
         return failure_rows("terrain", robot, gait, f)
     base = base_row(g)
@@ -194,10 +193,8 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         estimate = geometric_mfpt(int(fell.sum()), int(steps.sum()))
         counts = Counter(f for f in failures if f != "ok")
         chain = None
-        if mesh is not None and std > 0:
+        if mesh is not None and std > 0:  # level ground: no chain, the cycle never falls
             chain = analyse_chain(mesh, std, options.distribution, g.map.xi_c, options.max_steps)
-        elif options.markov and std == 0:
-            chain = None  # level ground: the cycle never falls (checked by the Monte Carlo)
         rows.append({**base, "height_std": std, "distribution": options.distribution, "runs": options.runs,
                      "max_steps": options.max_steps, "falls": int(fell.sum()),
                      "steps_total": int(steps.sum()),

@@ -1,15 +1,23 @@
-"""Shared test setup: ``tests/`` is importable (for ``_fake_study``), here and in subprocesses."""
+"""Shared test setup: ``tests/`` is importable (for ``_fake_study``), here and in subprocesses;
+the derived model and the compiled kernels are cached in a temporary directory, never in the
+user's ``~/.cache/arcstudy``."""
 
 from __future__ import annotations
 
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
 
 TESTS_DIR = Path(__file__).resolve().parent
 REPO_ROOT = TESTS_DIR.parent
+
+# Set at import, before anything reads it, and inherited by every subprocess the tests start. An
+# explicit ARCSTUDY_CACHE_DIR is kept; otherwise one directory per user under the system's temp
+# directory, kept between sessions so that only the first session compiles (~20 s).
+os.environ.setdefault("ARCSTUDY_CACHE_DIR", str(Path(tempfile.gettempdir()) / f"arcstudy-tests-{os.getuid()}"))
 
 if str(TESTS_DIR) not in sys.path:
     sys.path.insert(0, str(TESTS_DIR))
@@ -41,9 +49,10 @@ def fake_studies(monkeypatch):
     return _fake_study
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def gaits():
-    """radius -> the paper's gait at that foot radius, torso calibrated to xi_c = 16.27 (cached)."""
+    """``gaits(radius)``: the paper's robot at that foot radius, torso calibrated to xi_c = 16.27
+    (Table 2), prepared once per session."""
     from arcstudy.model.params import GaitParams, RobotParams
     from arcstudy.studies.common import prepare
 

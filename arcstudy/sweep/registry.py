@@ -136,6 +136,10 @@ STUDIES: dict[str, StudySpec] = {
     "optimize": _spec("optimize", options.OptimizeOptions, ["optimize", "optimize_path"],
                       "Optimised reference path under friction, force, clearance, torque and speed "
                       "limits, checked by the full simulation (issue 11)."),
+    "step_height": _spec("step_height", options.StepHeightOptions, ["step_height"],
+                         "Largest single step down and up that the cycle survives (rough ground)."),
+    "terrain": _spec("terrain", options.TerrainOptions, ["terrain", "terrain_runs", "terrain_survival"],
+                     "Steps to a fall on random ground: Monte Carlo, Markov chain, gait sensitivity norm."),
 }
 
 _extra_cache: tuple[str, dict[str, StudySpec]] = ("", {})

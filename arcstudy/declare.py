@@ -51,7 +51,10 @@ class Param:
     sweepable : bool
         Whether a sweep may name it (scalars only).
     nullable : bool
-        Whether ``null`` is a valid value (for example ``friction: null`` = no limit).
+        Whether ``null`` is a valid value (for example ``friction: null`` = no limit); in a config,
+        ``null`` then stands for ``default``.
+    symbol : str
+        Name for axis labels (matplotlib mathtext allowed, ``r"foot radius $R$"``); default: the key.
     """
 
     key: str
@@ -65,11 +68,16 @@ class Param:
     le: float | None = None
     sweepable: bool = True
     nullable: bool = False
+    symbol: str = ""
 
     @property
     def label(self) -> str:
-        """``"torso mass [kg]"``-style axis label (the key when the description is long)."""
-        return f"{self.key} [{self.unit}]"
+        """Axis label with its unit: ``"foot radius $R$ [m]"``, or ``"torso.mass [kg]"`` without a symbol."""
+        return f"{self.symbol or self.key} [{pretty_unit(self.unit)}]"
+
+    def column(self) -> "Column":
+        """The table column of this parameter as a sweep coordinate (named by its key)."""
+        return Column(self.key, "float64", self.unit, self.description, self.symbol)
 
     def bounds(self) -> dict[str, float]:
         """The bounds that are set, as pydantic ``Field`` keyword arguments."""
@@ -99,12 +107,15 @@ class Column:
         SI unit (``"-"`` for dimensionless or categorical).
     description : str
         One line, without the unit.
+    symbol : str
+        Name for axis labels (matplotlib mathtext allowed, ``r"$\\delta_{ss}$"``); default: the name.
     """
 
     name: str
     dtype: str
     unit: str = "-"
     description: str = ""
+    symbol: str = ""
 
     def __post_init__(self):
         if self.dtype not in DTYPES:
@@ -112,8 +123,8 @@ class Column:
 
     @property
     def label(self) -> str:
-        """Axis label: ``"xi_c [(kg m^2/s)^2]"``."""
-        return f"{self.name} [{self.unit}]"
+        """Axis label: ``"xi_c [(kg m²/s)²]"`` (the symbol, when declared, instead of the name)."""
+        return f"{self.symbol or self.name} [{pretty_unit(self.unit)}]"
 
     def arrow_field(self):
         """The pyarrow field, with ``unit`` and ``description`` in its metadata."""
@@ -185,9 +196,14 @@ class Table:
         return [c.name for c in self.columns]
 
     def full_columns(self, coords: Iterable[Column] = ()) -> list[Column]:
-        """``point``, the sweep coordinates, the study's columns, ``status``, ``error``."""
-        coords = [c for c in coords if c.name not in self.names()]
-        return [POINT, *coords, *self.columns, STATUS, ERROR]
+        """``point``, the sweep coordinates, the study's other columns, ``status``, ``error``.
+
+        A coordinate the study also declares (``radius``) comes first, as a coordinate, with the
+        study's declaration of it.
+        """
+        coords = [self.column(c.name) if c.name in self.names() else c for c in coords]
+        swept = {c.name for c in coords}
+        return [POINT, *coords, *(c for c in self.columns if c.name not in swept), STATUS, ERROR]
 
     def arrow_schema(self, coords: Iterable[Column] = ()):
         """Explicit pyarrow schema of the table, with units and descriptions in the field metadata."""
@@ -205,6 +221,16 @@ class Table:
         if unknown:
             raise RowSchemaError(f"table {self.name!r}: undeclared columns {unknown}")
         return {name: column.coerce(row.get(name)) for name, column in known.items()}
+
+
+_SUPERSCRIPTS = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+
+
+def pretty_unit(unit: str) -> str:
+    """``"kg m^2 s^-1"`` -> ``"kg m² s⁻¹"`` (exponents as superscripts, for labels)."""
+    import re
+
+    return re.sub(r"\^(-?[0-9]+)", lambda m: m[1].translate(_SUPERSCRIPTS), unit)
 
 
 def table_of(name: str, description: str, *columns: tuple) -> Table:

@@ -15,6 +15,7 @@ import time
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from arcstudy.declare import table_of
 from arcstudy.sweep.registry import StudySpec
 
 #: The point of this radius raises (a failed point must become an error row).
@@ -52,26 +53,34 @@ def fake_point(robot, gait, options=None) -> dict:
         raise ValueError(f"no gait at radius {robot.radius}")
     scale = options.scale if options is not None else 1.0
     value = scale * math.sin(3.0 * robot.radius + 1.0) * gait.step_angle * robot.torso_mass
-    return {
+    return {"fake": [{
         "radius": robot.radius,
         "step_angle": gait.step_angle,
         "value": np.float64(value),          # numpy scalars must be stored as plain numbers
         "steps": np.int64(round(10 * robot.radius)),
         "case": "stable" if value > 0 else "unstable",
         "status": "impact_inadmissible" if math.isclose(robot.radius, INADMISSIBLE_RADIUS) else "ok",
-    }
+    }]}
 
 
 def clean_point(robot, gait, options=None) -> dict:
     """Never fails."""
     _log(robot, gait)
-    return {"value": robot.radius * gait.step_angle + robot.leg_length, "status": "ok"}
+    return {"clean": [{"value": robot.radius * gait.step_angle + robot.leg_length, "status": "ok"}]}
+
+
+FAKE = table_of("fake", "a deterministic stand-in row",
+                ("radius", "float64", "m", "foot radius"), ("step_angle", "float64", "rad", "step angle"),
+                ("value", "float64", "-", "a smooth function of the point"),
+                ("steps", "int64", "-", "an integer column"), ("case", "string", "-", "stable | unstable"))
+CLEAN = table_of("clean", "a row that never fails", ("value", "float64", "m", "radius x step angle + leg length"))
 
 
 FAKE_STUDIES = {
     "fake": StudySpec(
         name="fake", table="fake", run=fake_point, options_section="fake", options_model=FakeOptions,
-        solver_module="_fake_study", description="test stand-in",
+        solver_module="_fake_study", description="test stand-in", tables=(FAKE,),
     ),
-    "fake_clean": StudySpec(name="fake_clean", table="clean", run=clean_point, description="test stand-in"),
+    "fake_clean": StudySpec(name="fake_clean", table="clean", run=clean_point, description="test stand-in",
+                            tables=(CLEAN,)),
 }

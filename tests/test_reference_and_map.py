@@ -137,7 +137,7 @@ def test_stability_edge_sits_at_the_leg_length(robot, step):
     """delta_sigma < 1 below R = l, = 1 at it, > 1 above; delta2 crosses 1 within 0.05 m of l."""
     L = robot.leg_length
     radii = np.round(np.concatenate([np.linspace(0.0, L, 9)[:-1], [L], L + np.array([0.05, 0.2, 0.4])]), 12)
-    rows = [run_point(robot.replace(radius=r), GaitParams(step_angle=step)) for r in radii]
+    rows = [run_point(robot.replace(radius=r), GaitParams(step_angle=step))["stability"][0] for r in radii]
     # a gait whose impact has no consistent case is a result, not a counter-example: the law is
     # about the impacts that happen; most points must be usable all the same
     ok = np.array([r["status"] == "ok" for r in rows])
@@ -150,7 +150,7 @@ def test_stability_edge_sits_at_the_leg_length(robot, step):
     assert d_sigma[at][0] == pytest.approx(1.0, abs=1e-12)
     assert np.all(d_sigma[above] > 1.0)
     fine = np.linspace(L - 0.1, L + 0.1, 21)
-    delta2 = np.array([run_point(robot.replace(radius=r), GaitParams(step_angle=step))["delta2"] for r in fine])
+    delta2 = np.array([run_point(robot.replace(radius=r), GaitParams(step_angle=step))["stability"][0]["delta2"] for r in fine])
     edge = crossing_radius(fine, delta2)
     # at R = l, delta_sigma = 1 exactly and delta_ss < 1, so the edge lies just above l
     assert edge > L

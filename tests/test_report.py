@@ -26,7 +26,7 @@ LEG = 0.8
 XI_C = 16.27
 STEP_ANGLES = (0.04, 0.12, 0.24, 0.40)
 RADII = np.round(np.linspace(0.0, 1.0, 21), 10)
-FAILED = {"radius [m]": 0.35, "step_angle [rad]": 0.12}
+FAILED = {"radius": 0.35, "step_angle": 0.12}
 CONFIG_HASH = "3f9c2a7e5b1d4c08"
 
 
@@ -42,15 +42,15 @@ def stability_table(step_angles=STEP_ANGLES, radii=RADII, torso_angles=(-0.018,)
                 v = XI_C * (1.0 - d2)
                 case = "stable" if d2 < 1 and v > 0 else "unstable" if d2 > 1 and v < 0 else "no_cycle"
                 rows.append({
-                    "point": point, "radius [m]": r, "step_angle [rad]": a, "torso_angle [rad]": torso,
+                    "point": point, "radius": r, "step_angle": a, "torso_angle": torso,
                     "delta_ss": d_ss, "delta_sigma": d_sigma, "delta2": d2, "V": v, "xi_c": XI_C,
                     "case": case, "xi_min": 0.1 * XI_C, "status": "ok", "error": "",
                 })
                 point += 1
     table = pd.DataFrame(rows)
     if fail:
-        bad = np.isclose(table["radius [m]"], FAILED["radius [m]"]) & np.isclose(
-            table["step_angle [rad]"], FAILED["step_angle [rad]"])
+        bad = np.isclose(table["radius"], FAILED["radius"]) & np.isclose(
+            table["step_angle"], FAILED["step_angle"])
         assert bad.sum() == 1
         for name in ("delta_ss", "delta_sigma", "delta2", "V", "xi_c", "xi_min"):
             table.loc[bad, name] = np.nan
@@ -68,7 +68,7 @@ def write_result_dir(root: Path, name: str, table: pd.DataFrame, *, study: str =
     failed = table.loc[table["status"] != "ok", "status"].value_counts().to_dict()
     manifest = {
         "name": name, "study": study,
-        "config": {"name": name, "study": study, "robot": {"leg_length": LEG, "torso_mass": 15.0},
+        "config": {"name": name, "study": study, "robot": {"leg_length": LEG, "torso": {"mass": 15.0}},
                    "sweep": sweep or {"radius": list(RADII), "step_angle": list(STEP_ANGLES)}},
         "config_hash": config_hash, "arcstudy_version": "0.1.0", "git_commit": "614286d",
         "versions": {"numpy": np.__version__, "pandas": pd.__version__},
@@ -82,9 +82,9 @@ def write_result_dir(root: Path, name: str, table: pd.DataFrame, *, study: str =
 
 def expected_crossing(table: pd.DataFrame, step_angle: float) -> float:
     """delta2 = 1 by np.interp (delta2 increases with R here): an independent route to the caption."""
-    rows = table[np.isclose(table["step_angle [rad]"], step_angle) & (table["status"] == "ok")]
-    rows = rows.sort_values("radius [m]")
-    return float(np.interp(1.0, rows["delta2"], rows["radius [m]"]))
+    rows = table[np.isclose(table["step_angle"], step_angle) & (table["status"] == "ok")]
+    rows = rows.sort_values("radius")
+    return float(np.interp(1.0, rows["delta2"], rows["radius"]))
 
 
 class _Page(HTMLParser):
@@ -213,7 +213,7 @@ def test_small_table_shown_whole_and_manifest_text_escaped(tmp_path):
 
 
 def test_broken_figure_is_reported_not_fatal(tmp_path):
-    table = stability_table().drop(columns=["radius [m]"])
+    table = stability_table().drop(columns=["radius"])
     result_dir = write_result_dir(tmp_path, "fig08-broken", table)
     with pytest.warns(RuntimeWarning):
         html = build_report([result_dir], tmp_path / "r.html").read_text()
@@ -295,10 +295,9 @@ def test_svg_is_reproducible_and_has_no_prolog_or_metadata():
 
 
 def test_columns_as_the_sweep_writes_them(tmp_path):
-    """The sweep names coordinate columns by sweep key, without a unit (``radius``); the step angle
-    may be fixed in the config's gait section instead of swept."""
+    """The step angle may be fixed in the config's gait section instead of swept (and its column absent)."""
     table = stability_table(step_angles=(0.24,), fail=False)
-    table = table.rename(columns={"radius [m]": "radius"}).drop(columns=["step_angle [rad]"])
+    table = table.drop(columns=["step_angle"])
     result_dir = write_result_dir(tmp_path, "fig09-stability", table, sweep={"radius": list(RADII)})
     manifest_path = result_dir / "manifest.json"
     manifest = json.loads(manifest_path.read_text())

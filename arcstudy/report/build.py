@@ -163,10 +163,7 @@ def read_tables(result_dir: Path, manifest: Mapping) -> tuple[dict[str, pd.DataF
     for name, file_name in (manifest.get("tables") or {}).items():
         path = result_dir / str(file_name)
         try:
-            if path.suffix == ".csv":
-                tables[name] = pd.read_csv(path)
-            else:
-                tables[name] = pd.read_parquet(path)
+            tables[name] = pd.read_parquet(path)
         except Exception as error:  # a missing or corrupt table is reported, not fatal
             errors[name] = f"cannot read {path.name}: {type(error).__name__}: {error}"
     return tables, errors

@@ -23,7 +23,7 @@ from matplotlib.lines import Line2D
 
 from ..analysis.simple_model import simple_model_step
 from ..model.drawing import stick_segments
-from ..model.params import RobotParams
+from ..model.params import RobotParams, robot_from_config
 from .findings import (
     CASE_WORDS,
     NEUTRAL_RATIO_TOL,
@@ -72,7 +72,6 @@ from .tables import (
     leg_length,
     ok_rows,
     sorted_valid,
-    split_unit,
     sweep_axes,
     unit_of,
 )
@@ -423,10 +422,10 @@ def stability_overview(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
             if case is not None:
                 mark_cases(ax, rows[x], rows[quantity], rows[case], colour)
         reference_line(ax, level)
-        if split_unit(x)[0] == "radius":
+        if x == "radius":
             mark_leg_length(ax, leg_length(manifest), label=ax is axes[0])
     lines, _ = axes[0].get_legend_handles_labels()
-    header = [legend_header(split_unit(second)[0].replace("_", " ") + ":")] if second else []
+    header = [legend_header(second.replace("_", " ") + ":")] if second else []
     handles = header + lines
     if case is not None:
         handles += case_marker_handles(set(valid[case].dropna()))
@@ -448,9 +447,8 @@ def stability_overview_finding(tables: Mapping[str, pd.DataFrame], manifest: Map
     d2 = find_column(table, "delta2")
     if valid.empty or d2 is None:
         return "No valid points."
-    name, unit = split_unit(x)[0], unit_of(x)
-    name = SYMBOLS.get(name, name.replace("_", " "))
-    second_name, second_unit = (split_unit(second)[0], unit_of(second)) if second else (None, None)
+    name, unit = SYMBOLS.get(x, x.replace("_", " ")), unit_of(x)
+    second_name, second_unit = (second, unit_of(second)) if second else (None, None)
     clauses = []
     for value, rows in _groups(valid, second):
         where = crossings(rows[x], rows[d2], level=1.0)
@@ -497,20 +495,10 @@ def table_named(tables: Mapping[str, pd.DataFrame], name: str) -> pd.DataFrame:
 def robot_for(manifest: Mapping, radius: float | None = None) -> RobotParams:
     """The robot of a result directory, from its resolved config's ``robot`` section.
 
-    Missing keys keep ``RobotParams``' defaults; ``radius`` [m] overrides the config's.
+    Missing keys keep their declared defaults; ``radius`` [m] overrides the config's.
     """
-    section = (manifest.get("config") or {}).get("robot") or {}
-    flat = {}
-    for key in ("radius", "leg_length", "gravity"):
-        if isinstance(section.get(key), (int, float)):
-            flat[key] = float(section[key])
-    for link in ("torso", "thigh", "shank"):
-        for field, value in (section.get(link) or {}).items():
-            if f"{link}_{field}" in RobotParams.__dataclass_fields__ and isinstance(value, (int, float)):
-                flat[f"{link}_{field}"] = float(value)
-    if radius is not None:
-        flat["radius"] = float(radius)
-    return RobotParams(**flat)
+    section = (manifest.get("config") or {}).get("robot")
+    return robot_from_config(section) if radius is None else robot_from_config(section, radius=float(radius))
 
 
 def _points_near(frame: pd.DataFrame, targets) -> list[tuple[int, float]]:

@@ -1,52 +1,61 @@
-"""Reading a study's tables for the report: columns by name, units, valid rows, sweep axes.
+"""Reading a study's tables for the report: columns by name, units and labels, valid rows, sweep axes.
 
-The studies name their columns ``"name [unit]"`` (``"radius [m]"``) or just ``"name"`` for
-dimensionless quantities and strings (``"delta2"``, ``"case"``). The report looks columns up by the
-bare name so that a study may add or change a unit suffix without breaking a figure.
+The report reads only what the sweep writes: tables whose columns are declared (``arcstudy.declare``;
+the built-in studies' in ``arcstudy.studies.tables``), named exactly as declared, with the sweep's
+coordinates named by their sweep key (``radius``, ``torso.mass``). Units and axis labels come from
+those declarations and from the parameters' (``arcstudy.model.params``), never from the column name.
 """
 
 from __future__ import annotations
 
-import re
-from collections.abc import Mapping, Sequence
+import os
+from collections.abc import Mapping
+from functools import lru_cache
 
 import numpy as np
 import pandas as pd
 
-_UNIT_SUFFIX = re.compile(r"^\s*(?P<name>.*?)\s*\[(?P<unit>[^\]]*)\]\s*$")
+from ..declare import Column, pretty_unit
+from ..model.params import GAIT, ROBOT, robot_from_config
+from ..studies import tables as declared
+from ..sweep.registry import EXTRA_STUDIES_ENV, available_studies
 
 #: Pseudo-potential V, xi = sigma^2 / 2 and its fixed point share this unit (sigma in kg m^2 s^-1).
-XI_UNIT = "(kg m² s⁻¹)²"
+XI_UNIT = pretty_unit(declared.XI)
 XI_UNIT_TEX = r"(kg m$^2$ s$^{-1}$)$^2$"
 
-#: Axis labels (matplotlib mathtext) for the quantities the studies write; unit always included.
-LABELS: dict[str, str] = {
-    "radius": r"foot radius $R$ [m]",
-    "step_angle": r"step angle $h_1(\theta_{3f})$ [rad]",
-    "torso_angle": r"torso angle at impact [rad]",
-    "leg_length": r"leg length at impact $l$ [m]",
-    "delta_ss": r"$\delta_{ss}$ [-]",
-    "delta_sigma": r"$\delta_{\sigma}$ [-]",
-    "delta2": r"$\delta^2=\delta_{ss}^2\,\delta_{\sigma}^2$ [-]",
-    "delta2_minus_1": r"$\delta^2-1$ [-]",
-    "V": r"$V(\theta_{3f})$ " + f"[{XI_UNIT_TEX}]",
-    "xi_c": r"$\xi_c(\theta_{3f})$ " + f"[{XI_UNIT_TEX}]",
-    "xi_min": r"$\xi_{min}$ " + f"[{XI_UNIT_TEX}]",
-    "xi_max": r"$\xi_{max}$ " + f"[{XI_UNIT_TEX}]",
-}
+#: A quantity the report derives itself (Fig 9 plots it).
+DELTA2_MINUS_1 = Column("delta2_minus_1", "float64", "-", "distance of delta^2 from the neutral 1", r"$\delta^2-1$")
 
-#: Units of the sweepable parameters, for coordinate columns the sweep writes without a unit suffix
-#: (its columns are the sweep keys: ``radius``, ``torso.mass`` …). ``"-"`` = dimensionless.
-PARAMETER_UNITS: dict[str, str] = {
-    "radius": "m", "leg_length": "m", "gravity": "m s⁻²",
-    **{f"{link}.mass": "kg" for link in ("torso", "thigh", "shank")},
-    **{f"{link}.inertia": "kg m²" for link in ("torso", "thigh", "shank")},
-    **{f"{link}.com": "m" for link in ("torso", "thigh", "shank")},
-    "step_angle": "rad", "torso_angle": "rad", "stance_extension": "m", "swing_retraction": "m",
-    "torso_mid_ratio": "-", "friction": "-",
-    "delta_ss": "-", "delta_sigma": "-", "delta2": "-", "delta_th3": "-",
-    "V": XI_UNIT, "xi_c": XI_UNIT, "xi_min": XI_UNIT, "xi_max": XI_UNIT,
-}
+
+def _catalog() -> dict[str, Column]:
+    return _catalog_for(os.environ.get(EXTRA_STUDIES_ENV, ""))
+
+
+@lru_cache(maxsize=4)
+def _catalog_for(extra_studies: str) -> dict[str, Column]:
+    """Every declared column by name: the parameters (by sweep key), then every study's tables.
+
+    A name declared by several tables keeps its first declaration (the parameters', then the
+    built-in studies' in ``arcstudy.studies.tables`` order, then any registered study's).
+    """
+    columns: dict[str, Column] = {}
+    for param in (*ROBOT, *GAIT):
+        columns.setdefault(param.key, param.column())
+    for table in declared.TABLES.values():
+        for column in table.columns:
+            columns.setdefault(column.name, column)
+    for spec in available_studies().values():
+        for name in spec.table_names():
+            table = spec.declaration(name)
+            for column in (table.columns if table is not None else ()):
+                columns.setdefault(column.name, column)
+    columns.setdefault(DELTA2_MINUS_1.name, DELTA2_MINUS_1)
+    return columns
+
+
+#: Axis labels (matplotlib mathtext) of the declared quantities, unit always included.
+LABELS: dict[str, str] = {name: column.label for name, column in _catalog().items()}
 
 #: Short names for legends and captions (plain text, no unit).
 SYMBOLS: dict[str, str] = {
@@ -56,67 +65,47 @@ SYMBOLS: dict[str, str] = {
     "leg_length": "l",
 }
 
-#: Columns that are results, never sweep coordinates.
-RESULT_COLUMNS = frozenset(
-    {"point", "delta_ss", "delta_sigma", "delta2", "V", "xi_c", "xi_min", "xi_max", "case",
-     "status", "error", "delta_th3"}
-)
 
-
-def split_unit(column: str) -> tuple[str, str | None]:
-    """``"radius [m]"`` -> ``("radius", "m")``; ``"delta2"`` -> ``("delta2", None)``."""
-    match = _UNIT_SUFFIX.match(column)
-    if match:
-        return match["name"], match["unit"]
-    return column.strip(), None
+def declared_column(name: str) -> Column | None:
+    """The declaration of the column (or sweep coordinate) called ``name``, or None."""
+    return _catalog().get(name)
 
 
 def find_column(table: pd.DataFrame, name: str) -> str | None:
-    """The column of ``table`` whose bare name is ``name`` (unit suffix ignored), or None."""
-    for column in table.columns:
-        if split_unit(str(column))[0] == name:
-            return column
-    return None
+    """``name`` if ``table`` has that column, else None."""
+    return name if name in table.columns else None
 
 
 def column(table: pd.DataFrame, name: str) -> pd.Series:
-    """The column named ``name`` (with or without its unit suffix).
+    """The column named ``name``.
 
     Raises
     ------
     KeyError
         Naming the missing column and the columns the table has.
     """
-    found = find_column(table, name)
-    if found is None:
+    if name not in table.columns:
         raise KeyError(f"table has no column {name!r} (columns: {list(table.columns)})")
-    return table[found]
+    return table[name]
 
 
-def unit_of(table_column: str) -> str | None:
-    """The unit of a column: its ``[unit]`` suffix, else the known unit of the parameter, else None."""
-    name, unit = split_unit(table_column)
-    return unit if unit is not None else PARAMETER_UNITS.get(name.removeprefix("robot.").removeprefix("gait."))
+def unit_of(name: str) -> str | None:
+    """The declared unit of a column or sweep coordinate (superscripts for exponents), or None."""
+    found = declared_column(name)
+    return pretty_unit(found.unit) if found is not None else None
 
 
-def axis_label(table_column: str) -> str:
-    """An axis label with its unit: the known label, else the column name and its unit.
-
-    A column whose unit is unknown gets ``[?]`` rather than a guess.
-    """
-    name, _ = split_unit(table_column)
-    if name in LABELS:
-        return LABELS[name]
-    unit = unit_of(table_column)
-    return f"{name.replace('_', ' ')} [{unit if unit is not None else '?'}]"
+def axis_label(name: str) -> str:
+    """The declared axis label of a column, with its unit; ``[?]`` for an undeclared one."""
+    found = declared_column(name)
+    return found.label if found is not None else f"{name.replace('_', ' ')} [?]"
 
 
 def ok_rows(table: pd.DataFrame) -> pd.DataFrame:
     """Rows whose ``status`` is ``"ok"`` (all rows if the table has no status column)."""
-    status = find_column(table, "status")
-    if status is None:
+    if "status" not in table.columns:
         return table
-    return table[table[status].astype(str) == "ok"]
+    return table[table["status"].astype(str) == "ok"]
 
 
 def failure_counts(table: pd.DataFrame) -> dict[str, int]:
@@ -145,29 +134,13 @@ def first_error(table: pd.DataFrame, status: str) -> str | None:
 
 
 def sweep_axes(table: pd.DataFrame, config: Mapping | None = None) -> list[str]:
-    """The table columns that are sweep coordinates, outermost first.
+    """The sweep's coordinates that vary in ``table``, outermost first.
 
-    Taken from the config's sweep section when it names them (``config["sweep"]`` as a mapping
-    ``name -> values`` or a list of names, or ``config["sweep"]["axes"]``); otherwise inferred: the
-    columns that are not results, are numeric and take more than one value, in table order.
+    ``config`` is the resolved config the sweep stored in its manifest, whose ``sweep`` maps each
+    swept key (also the coordinate's column name) to its values.
     """
-    names: Sequence[str] = ()
-    sweep = (config or {}).get("sweep")
-    if isinstance(sweep, Mapping):
-        axes = sweep.get("axes", sweep)
-        names = list(axes.keys()) if isinstance(axes, Mapping) else list(axes or ())
-    elif isinstance(sweep, (list, tuple)):
-        names = [a if isinstance(a, str) else a.get("name", "") for a in sweep]
-    from_config = [find_column(table, str(n)) for n in names]
-    from_config = [c for c in from_config if c is not None and table[c].nunique(dropna=True) > 1]
-    if from_config:
-        return from_config
-    return [
-        c for c in table.columns
-        if split_unit(str(c))[0] not in RESULT_COLUMNS
-        and pd.api.types.is_numeric_dtype(table[c])
-        and table[c].nunique(dropna=True) > 1
-    ]
+    sweep = (config or {}).get("sweep") or {}
+    return [key for key in sweep if key in table.columns and table[key].nunique(dropna=True) > 1]
 
 
 def config_value(manifest: Mapping, section: str, key: str):
@@ -177,17 +150,9 @@ def config_value(manifest: Mapping, section: str, key: str):
     return part.get(key) if isinstance(part, Mapping) else None
 
 
-def leg_length(manifest: Mapping, default: float = 0.8) -> float:
-    """Leg length at impact [m] from the resolved config (``robot.leg_length``), else ``default``."""
-    config = manifest.get("config") or {}
-    for section in ("robot", "gait"):
-        value = (config.get(section) or {}).get("leg_length") if isinstance(config, Mapping) else None
-        if value is not None:
-            try:
-                return float(value)
-            except (TypeError, ValueError):
-                pass
-    return default
+def leg_length(manifest: Mapping) -> float:
+    """Leg length at impact [m] of the resolved config's robot (its declared default if absent)."""
+    return robot_from_config((manifest.get("config") or {}).get("robot")).leg_length
 
 
 def sorted_valid(x: pd.Series, y: pd.Series) -> tuple[np.ndarray, np.ndarray]:

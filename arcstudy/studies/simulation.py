@@ -68,6 +68,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         x_origin = np.array([origins.get(k, np.nan) for k in step_idx])
         cols = {k: v for k, v in traj.items()}
         cols["x_origin"] = x_origin
-        tables["trajectory"] = [{**base, **{k: (int(v[i]) if k == "step" else float(v[i])) for k, v in cols.items()}}
-                                for i in range(n)]
+        # each sample is a valid state of the run: the run's outcome is the simulation table's status
+        tables["trajectory"] = [{**base, **{k: (int(v[i]) if k == "step" else float(v[i])) for k, v in cols.items()},
+                                 "status": "ok"} for i in range(n)]
     return tables

@@ -17,37 +17,11 @@ from ..model.params import GaitParams, RobotParams
 SOLVER_SETTINGS = {"quadrature": "Chebyshev interpolation + exact integration",
                    "chebyshev_nodes": DEFAULT_NODES}
 
-#: Columns with their units (documentation and the report's tables).
-COLUMNS = {
-    "radius": "foot radius R [m]",
-    "leg_length": "leg length at impact [m]",
-    "step_angle": "interlink angle at impact [rad]",
-    "torso_angle": "absolute torso angle at impact [rad]",
-    "th3_i": "stance-leg angle just after impact [rad]",
-    "th3_f": "stance-leg angle just before impact [rad]",
-    "delta_ss": "delta_ss(th3_f): single-support factor of the map [-]",
-    "delta_sigma": "angular-momentum ratio across the impact [-]",
-    "delta2": "slope of the Poincaré map, delta_ss^2 delta_sigma^2 [-]",
-    "delta_th3": "th3' after / before impact [-]",
-    "V": "V(th3_f) [(kg m^2/s)^2]",
-    "xi_c": "fixed point of the map, pre-impact xi of the cycle [(kg m^2/s)^2]",
-    "case": "stable | neutral | unstable | no_cycle",
-    "xi_min": "lower basin edge, pre-impact xi [(kg m^2/s)^2]",
-    "xi_min_start": "lower basin edge as xi just after impact (eq. 45) [(kg m^2/s)^2]",
-    "cycle_completes": "xi_c > xi_min: the cycle's own steps are completed",
-    "th3_crest": "where -V/delta_ss^2 peaks along the step [rad]",
-    "I_sigma_i": "I_sigma(th3_i) [kg m^2]",
-    "I_sigma_f": "I_sigma(th3_f) [kg m^2]",
-    "contact_distance": "d = 2 (l - R) sin(h1/2), eq. 46 [m]",
-    "impact_case": "both_stay | lift_off",
-    "friction_required": "Coulomb coefficient the impact needs [-]",
-    "stance_impulse_share": "old stance foot's share of the vertical impulse [-]",
-    "status": "ok, or why the point could not be analysed",
-}
-
-
 def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
-    """One stability point: reference-path design + analytic Poincaré map -> one row (no options)."""
+    """One stability point: reference-path design + analytic Poincaré map -> ``{"stability": [row]}``.
+
+    The columns are declared in ``arcstudy.studies.tables.STABILITY`` (units there). No options.
+    """
     biped = Biped(robot)
     path = design_reference(biped, gait)
     imp = path.impact
@@ -68,7 +42,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
     if not imp.admissible:
         row["status"] = "impact_inadmissible"
         row["reason"] = imp.reason
-        return row
+        return {"stability": [row]}
     pm = poincare_map(biped, path)
     row.update({
         "delta_ss": pm.delta_ss,
@@ -86,4 +60,4 @@ def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
         "status": "ok",
         "reason": "",
     })
-    return row
+    return {"stability": [row]}

@@ -15,9 +15,6 @@ Example
 
 from __future__ import annotations
 
-import types
-import typing
-
 import difflib
 import hashlib
 import itertools
@@ -39,10 +36,20 @@ from pydantic import (
     Strict,
     StringConstraints,
     ValidationError,
+    create_model,
     model_validator,
 )
 
-from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.declare import Column, Param
+from arcstudy.model.params import (
+    GAIT,
+    ROBOT,
+    ROBOT_GROUPS,
+    GaitParams,
+    RobotParams,
+    gait_from_config,
+    robot_from_config,
+)
 from arcstudy.sweep.registry import StudySpec, available_studies
 
 #: A finite real number; YAML strings and booleans are refused rather than coerced.
@@ -53,9 +60,6 @@ Name = Annotated[str, StringConstraints(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$",
 
 #: Refuse sweeps that are certainly typos (a million points of 50 ms is 14 CPU-hours).
 MAX_POINTS = 1_000_000
-
-_ROBOT = RobotParams()
-_GAIT = GaitParams()
 
 
 class ConfigError(Exception):
@@ -92,84 +96,46 @@ class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class TorsoConfig(_Section):
-    """The torso (one rigid link above the hip)."""
-
-    mass: Real = Field(_ROBOT.torso_mass, gt=0, description="torso mass m_T [kg]")
-    inertia: Real = Field(_ROBOT.torso_inertia, ge=0, description="torso inertia about its own CoM I_T [kg m^2]")
-    com: Real = Field(_ROBOT.torso_com, ge=0, description="distance hip -> torso CoM, up the torso, S [m]")
-
-
-class ThighConfig(_Section):
-    """One thigh (both legs are identical)."""
-
-    mass: Real = Field(_ROBOT.thigh_mass, gt=0, description="thigh mass m_f [kg]")
-    inertia: Real = Field(_ROBOT.thigh_inertia, ge=0, description="thigh inertia about its own CoM I_f [kg m^2]")
-    com: Real = Field(_ROBOT.thigh_com, ge=0, description="distance hip -> thigh CoM, down the leg, f [m]")
+def _field(param: Param) -> tuple[Any, Any]:
+    """(annotation, pydantic Field) of one declared parameter: its default, bounds, description [unit]."""
+    description = f"{param.description} [{param.unit}]"
+    if isinstance(param.default, tuple):
+        return tuple[(Real,) * len(param.default)], Field(tuple(param.default), description=description)
+    if param.nullable:  # null stands for the declared default (friction: null = no limit)
+        return Real | None, Field(None, description=description, **param.bounds())
+    return Real, Field(param.default, description=description, **param.bounds())
 
 
-class ShankConfig(_Section):
-    """One shank with its arc foot (both legs are identical)."""
-
-    mass: Real = Field(_ROBOT.shank_mass, gt=0, description="shank + foot mass m_s [kg]")
-    inertia: Real = Field(_ROBOT.shank_inertia, ge=0, description="shank inertia about its own CoM I_s [kg m^2]")
-    com: Real = Field(_ROBOT.shank_com, ge=0, description="distance leg tip -> shank CoM, up the leg, s [m]")
-
-
-class RobotConfig(_Section):
-    """The machine; every default is ``RobotParams()``'s (MODEL.md §1)."""
-
-    radius: Real = Field(_ROBOT.radius, ge=0, description="foot radius R [m]; 0 is a point foot")
-    leg_length: Real = Field(_ROBOT.leg_length, gt=0, description="leg length, hip to leg tip, at impact [m]")
-    gravity: Real = Field(_ROBOT.gravity, gt=0, description="gravitational acceleration g [m s^-2]")
-    torso: TorsoConfig = Field(default_factory=TorsoConfig, description="torso link")
-    thigh: ThighConfig = Field(default_factory=ThighConfig, description="thigh link (each leg)")
-    shank: ShankConfig = Field(default_factory=ShankConfig, description="shank + foot link (each leg)")
-
-    def to_params(self) -> RobotParams:
-        """The physics' parameter object (links flattened to ``torso_mass`` …)."""
-        flat: dict[str, float] = {}
-        for name, value in self.model_dump().items():
-            if isinstance(value, dict):
-                flat.update({f"{name}_{sub}": sub_value for sub, sub_value in value.items()})
-            else:
-                flat[name] = value
-        return RobotParams(**flat)
+def _section_model(name: str, params: tuple[Param, ...], groups: Mapping[str, str], doc: str) -> type[_Section]:
+    """A strict pydantic section with one field per ``Param`` (dotted keys -> sub-sections), in order."""
+    fields: dict[str, Any] = {}
+    nested: dict[str, dict[str, Any]] = {}
+    for param in params:
+        head, _, rest = param.key.partition(".")
+        if rest:
+            if head not in fields:
+                nested[head] = {}
+                fields[head] = None  # keeps the place of the sub-section among the fields
+            nested[head][rest] = _field(param)
+        else:
+            fields[head] = _field(param)
+    for head, sub_fields in nested.items():
+        sub = create_model(f"{head.capitalize()}Config", __base__=_Section, __module__=__name__,
+                           __doc__=groups[head].capitalize() + ".", **sub_fields)
+        globals()[sub.__name__] = sub  # TorsoConfig …: module attributes, so that they pickle
+        fields[head] = (sub, Field(default_factory=sub, description=groups[head]))
+    return create_model(name, __base__=_Section, __module__=__name__, __doc__=doc, **fields)
 
 
-class GaitConfig(_Section):
-    """The reference path's design data (MODEL.md §3) and the contact model."""
-
-    step_angle: Real = Field(_GAIT.step_angle, gt=0, lt=math.pi, description="angle between the legs at impact, h1 [rad]")
-    torso_angle: Real = Field(
-        _GAIT.torso_angle, gt=-math.pi / 2, lt=math.pi / 2,
-        description="absolute torso angle at impact [rad]; negative leans forward",
-    )
-    final_slopes: tuple[Real, Real, Real, Real] = Field(
-        tuple(_GAIT.final_slopes),
-        description="dh_d/dth3 just before impact for (h1, h2, l1, l2) [rad/rad, rad/rad, m/rad, m/rad]",
-    )
-    stance_extension: Real = Field(
-        _GAIT.stance_extension, gt=-1, lt=1, description="stance leg length at th3 = 0 minus leg length at impact [m]",
-    )
-    swing_retraction: Real = Field(
-        _GAIT.swing_retraction, gt=-1, lt=1, description="leg length at impact minus swing leg length at th3 = 0 [m]",
-    )
-    torso_mid_ratio: Real = Field(
-        _GAIT.torso_mid_ratio, description="torso angle at th3 = 0 over torso angle at impact [-]",
-    )
-    friction: Real | None = Field(
-        None, gt=0,
-        description="Coulomb friction coefficient at the feet [-]; null (default) = no limit, the paper's "
-                    "no-slip assumption: the friction each gait needs is reported instead",
-    )
-
-    def to_params(self) -> GaitParams:
-        """The physics' parameter object (``friction: null`` is an infinite coefficient)."""
-        values = self.model_dump()
-        if values["friction"] is None:
-            values["friction"] = math.inf
-        return GaitParams(**values)
+#: ``robot:`` and ``gait:``, generated from the declarations in ``arcstudy.model.params``.
+RobotConfig = _section_model("RobotConfig", ROBOT, ROBOT_GROUPS,
+                             "The machine; every default is ``RobotParams()``'s (docs/model.md §1).")
+GaitConfig = _section_model("GaitConfig", GAIT, {},
+                            "The reference path's design data (docs/model.md §3) and the contact model.")
+RobotConfig.to_params = lambda self: robot_from_config(self.model_dump())
+RobotConfig.to_params.__doc__ = "The physics' parameter object (``RobotParams``)."
+GaitConfig.to_params = lambda self: gait_from_config(self.model_dump())
+GaitConfig.to_params.__doc__ = "The physics' parameter object (``friction: null`` is its default, no limit)."
 
 
 class RunConfig(_Section):
@@ -238,29 +204,19 @@ class Point:
 
 # --- sweep keys -----------------------------------------------------------------------------------
 
-def _is_real(annotation: Any) -> bool:
-    """A float field, or an optional one (``friction: float | None``)."""
-    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(annotation) if a is not type(None)]
-        return len(args) == 1 and _is_real(args[0])
-    if typing.get_origin(annotation) is typing.Annotated:
-        return typing.get_args(annotation)[0] is float
-    return annotation is float
-
-
 def _sweep_keys() -> dict[str, tuple[str, tuple[str, ...]]]:
-    """Canonical sweep key -> (section, path inside the section), from the models' scalar fields."""
-    keys: dict[str, tuple[str, tuple[str, ...]]] = {}
-    for section, model in (("robot", RobotConfig), ("gait", GaitConfig)):
-        for name, info in model.model_fields.items():
-            annotation = info.annotation
-            if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-                for sub, sub_info in annotation.model_fields.items():
-                    if _is_real(sub_info.annotation):
-                        keys[f"{name}.{sub}"] = (section, (name, sub))
-            elif _is_real(annotation):
-                keys[name] = (section, (name,))
-    return keys
+    """Canonical sweep key -> (section, path inside the section), from the declared scalars."""
+    return {param.key: (section, tuple(param.key.split(".")))
+            for section, params in (("robot", ROBOT), ("gait", GAIT)) for param in params if param.sweepable}
+
+
+#: The declared parameter of every sweepable key.
+SWEEP_PARAMS: dict[str, Param] = {param.key: param for param in (*ROBOT, *GAIT) if param.sweepable}
+
+
+def coordinate_columns(config: "ExperimentConfig") -> list[Column]:
+    """The sweep's coordinates as table columns (named by their key, with the parameter's unit)."""
+    return [SWEEP_PARAMS[key].column() for key in config.sweep]
 
 
 #: Every key a sweep may name: ``radius``, ``torso.mass``, ``step_angle`` … (also accepted with a

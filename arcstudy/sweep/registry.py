@@ -1,19 +1,18 @@
-"""The kinds of study a config can name, and how to run one point of each.
+"""The kinds of study a config can name, the tables each writes, and how to run one point.
 
-A study is a function ``run(robot, gait, options) -> dict`` that maps one point of a sweep to one
-row of scalars (it must include ``status``: ``"ok"`` or a named failure reason). The sweep layer
-owns everything else (configs, expansion, parallel running, resume, storage).
+A study is a function ``run(robot, gait, options) -> {table: [row, ...]}`` that maps one point of a
+sweep to rows of its declared tables; every row has ``status`` (``"ok"`` or a named physical
+outcome). Each table is declared once as an ``arcstudy.declare.Table`` (the built-in ones in the
+physics-free ``arcstudy.studies.tables``): the runner checks every row against it, the store writes
+it with that explicit schema, ``arcstudy schema`` documents it. The sweep layer owns everything else
+(configs, expansion, parallel running, resume, storage).
 
-Adding a study kind is one entry in ``STUDIES``: a module-level wrapper that imports the study
-lazily (so ``arcstudy --help`` and ``validate`` never import the physics), and, if the study takes
-options, a pydantic model for its config section::
+Adding a study kind is one entry in ``STUDIES``: a ``LazyStudy`` naming its module (imported on
+first call, so ``arcstudy --help`` and ``validate`` never import the physics), its tables and, if it
+takes options, a pydantic model for its config section::
 
-    "simulation": StudySpec(
-        name="simulation", table="simulation", run=_run_simulation,
-        options_section="simulation", options_model=SimulationOptions,
-        solver_module="arcstudy.studies.simulation",
-        description="Full-order hybrid simulation over many steps.",
-    ),
+    "energy": _spec("energy", options.EnergyOptions, [tables.ENERGY],
+                    "Actuator work per cyclic step (Fig 12)."),
 
 Tests and plug-ins can register more studies without editing this file: the environment variable
 ``ARCSTUDY_EXTRA_STUDIES`` holds comma-separated ``module:attr`` references, each naming a
@@ -31,10 +30,12 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from arcstudy.declare import Table
 from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.studies import tables
 from arcstudy.sweep import options
 
-#: Signature of a study's point function: (robot, gait, options or None) -> row of scalars.
+#: Signature of a study's point function: (robot, gait, options or None) -> {table: [row, ...]}.
 RunPoint = Callable[[RobotParams, GaitParams, Any], Mapping[str, Any]]
 
 EXTRA_STUDIES_ENV = "ARCSTUDY_EXTRA_STUDIES"
@@ -49,10 +50,10 @@ class StudySpec:
     name : str
         The value of ``study:`` in a config.
     table : str
-        Stem of the parquet file the rows go to (``OUT/<name>/<table>.parquet``).
+        Stem of the parquet file of its main table (``OUT/<name>/<table>.parquet``).
     run : callable
-        ``run(robot, gait, options) -> dict``; a module-level function, so that it pickles by
-        reference into worker processes. Should import its physics lazily.
+        ``run(robot, gait, options) -> {table: [row, ...]}``; a module-level function or a
+        ``LazyStudy``, so that it pickles by reference into worker processes.
     options_section : str or None
         Name of the config section holding this study's options (``simulation:``), if any.
     options_model : type of pydantic.BaseModel or None
@@ -63,9 +64,10 @@ class StudySpec:
         in the provenance of every table.
     description : str
         One line for ``arcstudy schema``.
-    tables : tuple of str
-        All the tables a study writes, when more than one; its ``run`` then returns
-        ``{table: [row, ...]}`` and the first table's first row carries the point's status.
+    tables : tuple of Table (or str)
+        The declarations of every table the study writes, its main one first (the first row of
+        the main table carries the point's status). A bare name (a study not yet declared) is
+        written with the columns its rows happen to have, unchecked.
     """
 
     name: str
@@ -75,11 +77,15 @@ class StudySpec:
     options_model: type[BaseModel] | None = None
     solver_module: str | None = None
     description: str = ""
-    tables: tuple[str, ...] = ()
+    tables: tuple[Table | str, ...] = ()
 
     def table_names(self) -> tuple[str, ...]:
         """Every table the study writes; the first is its main one (one status per point)."""
-        return self.tables or (self.table,)
+        return tuple(t.name if isinstance(t, Table) else t for t in self.tables) or (self.table,)
+
+    def declaration(self, table: str) -> Table | None:
+        """The declared ``Table`` called ``table``, or None for an undeclared one."""
+        return next((t for t in self.tables if isinstance(t, Table) and t.name == table), None)
 
     def solver_settings(self) -> dict:
         """The study module's ``SOLVER_SETTINGS`` (a dict; ``{}`` when absent)."""
@@ -99,14 +105,15 @@ class LazyStudy:
 
     module: str
 
-    def __call__(self, robot: RobotParams, gait: GaitParams, options: Any = None) -> Mapping[str, Any]:
+    def __call__(self, robot: RobotParams, gait: GaitParams, options: Any = None) -> Mapping[str, list]:
         return importlib.import_module(f"arcstudy.studies.{self.module}").run_point(robot, gait, options)
 
 
-def _spec(name, options_model, tables, description):
-    return StudySpec(name=name, table=tables[0], run=LazyStudy(name), options_section=name,
+def _spec(name, options_model, declared, description):
+    first = declared[0].name if isinstance(declared[0], Table) else declared[0]
+    return StudySpec(name=name, table=first, run=LazyStudy(name), options_section=name,
                      options_model=options_model, solver_module=f"arcstudy.studies.{name}",
-                     description=description, tables=tuple(tables))
+                     description=description, tables=tuple(declared))
 
 
 STUDIES: dict[str, StudySpec] = {
@@ -115,21 +122,22 @@ STUDIES: dict[str, StudySpec] = {
         table="stability",
         run=LazyStudy("stability"),
         solver_module="arcstudy.studies.stability",
+        tables=(tables.STABILITY,),
         description="Analytic Poincaré map: delta_ss, delta_sigma, delta^2, V, xi_c, case, basin edge.",
     ),
-    "calibration": _spec("calibration", options.CalibrationOptions, ["calibration"],
+    "calibration": _spec("calibration", options.CalibrationOptions, [tables.CALIBRATION],
                          "Torso angle at impact that gives the cycle a target xi_c (Table 2)."),
-    "profile": _spec("profile", options.ProfileOptions, ["profile"],
+    "profile": _spec("profile", options.ProfileOptions, [tables.PROFILE],
                      "delta_ss, V, I_sigma and xi over one step (Fig 7)."),
-    "energy": _spec("energy", options.EnergyOptions, ["energy"],
+    "energy": _spec("energy", options.EnergyOptions, [tables.ENERGY],
                     "Actuator work per cyclic step, net and absolute, cost of transport (Fig 12)."),
-    "com": _spec("com", options.ComOptions, ["com", "com_path"],
+    "com": _spec("com", options.ComOptions, [tables.COM, tables.COM_PATH],
                  "CoM path over a step and CoM velocity across the impact (Figs 5-6)."),
-    "basin": _spec("basin", options.BasinOptions, ["basin", "basin_grid", "basin_checks"],
+    "basin": _spec("basin", options.BasinOptions, [tables.BASIN, tables.BASIN_GRID, tables.BASIN_CHECKS],
                    "Basin of attraction: xi_min, xi_max, map iterations, simulation checks (Fig 10)."),
-    "simulation": _spec("simulation", options.SimulationOptions, ["simulation", "trajectory"],
+    "simulation": _spec("simulation", options.SimulationOptions, [tables.SIMULATION, tables.TRAJECTORY],
                         "Full-order hybrid simulation, step by step against the analytic map (Figs 3, 4, 11)."),
-    "floquet": _spec("floquet", options.FloquetOptions, ["floquet"],
+    "floquet": _spec("floquet", options.FloquetOptions, [tables.FLOQUET],
                      "Eigenvalues of the full-order step map at the cycle, against delta2."),
 }
 

@@ -19,8 +19,9 @@ import platform
 import subprocess
 import sys
 import time
+import traceback
 from collections import Counter
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import closing
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -33,13 +34,24 @@ from joblib import Parallel, delayed, parallel_config
 from tqdm import tqdm
 
 import arcstudy
-from arcstudy.sweep.config import ExperimentConfig, Point, config_hash, expand, resolved_config
-from arcstudy.sweep.registry import RunPoint
-from arcstudy.sweep.store import MANIFEST_FILE, PartStore, read_json, rows_to_frame, scalar, write_json, write_table
+from arcstudy.declare import RowSchemaError, Table
+from arcstudy.sweep.config import (
+    ExperimentConfig,
+    Point,
+    config_hash,
+    coordinate_columns,
+    expand,
+    resolved_config,
+)
+from arcstudy.sweep.registry import StudySpec
+from arcstudy.sweep.store import MANIFEST_FILE, PartStore, read_json, scalar, write_json, write_rows
+
+#: The status of a point whose study raised (a bug), as opposed to a named physical outcome.
+ERROR_STATUS = "error"
 
 BACKENDS = ("loky", "dask")
 #: Libraries whose versions go into the provenance.
-VERSIONED = ("numpy", "scipy", "sympy", "pandas", "pyarrow", "joblib", "pydantic")
+VERSIONED = ("numpy", "scipy", "sympy", "numba", "llvmlite", "pandas", "pyarrow", "joblib", "pydantic")
 
 
 class SweepError(Exception):
@@ -96,6 +108,11 @@ class SweepResult:
     def ok(self) -> bool:
         return self.failed == 0
 
+    @property
+    def errors(self) -> int:
+        """Points whose study raised (status "error"): bugs, not physical outcomes."""
+        return self.status_counts.get(ERROR_STATUS, 0)
+
     def read_table(self) -> pd.DataFrame:
         return pd.read_parquet(self.table_path)
 
@@ -148,45 +165,79 @@ def provenance(config: ExperimentConfig) -> dict[str, Any]:
 
 # --- running --------------------------------------------------------------------------------------
 
-def _normalise(row: dict[str, Any], prefix: dict[str, Any]) -> dict[str, Any]:
+def _legacy_row(row: Mapping[str, Any], prefix: dict[str, Any]) -> dict[str, Any]:
+    """A row of an undeclared table: plain scalars, unchecked columns (studies not yet declared)."""
     values = {str(key): scalar(value) for key, value in row.items()}
     out = dict(prefix)
     for key, value in values.items():
         out.setdefault(key, value)  # the sweep's own coordinates win over the study's echo of them
-    out["status"] = str(values.get("status", "ok"))
-    out["error"] = str(values.get("error") or "")
+    out["error"] = ""
     return out
 
 
-def run_point_tables(run: RunPoint, options: Any, point: Point, tables: Sequence[str]) -> dict[str, Any]:
+def _declared_row(table: Table, row: Mapping[str, Any], prefix: dict[str, Any]) -> dict[str, Any]:
+    """A row checked against its table's declaration (RowSchemaError if it breaks it)."""
+    conformed = table.conform(row)
+    out = dict(prefix)
+    for key, value in conformed.items():
+        out.setdefault(key, value)  # the sweep's own coordinates win over the study's echo of them
+    out["error"] = ""
+    return out
+
+
+def conform_result(result: Any, spec: StudySpec, prefix: dict[str, Any]) -> dict[str, list[dict[str, Any]]]:
+    """A study's ``{table: [row, ...]}``, each row checked against its table's declaration.
+
+    Raises
+    ------
+    RowSchemaError
+        The study returned something else, a table it does not declare, a row without ``status``,
+        an undeclared column or a value of the wrong type, or no row for its main table.
+    """
+    names = spec.table_names()
+    if not isinstance(result, Mapping) or not all(isinstance(rows, list) for rows in result.values()):
+        raise RowSchemaError(f"study {spec.name!r} must return {{table: [row, ...]}}, got {type(result).__name__}")
+    unknown = set(result) - set(names)
+    if unknown:
+        raise RowSchemaError(f"study {spec.name!r} returned undeclared tables {sorted(unknown)}")
+    out: dict[str, list[dict[str, Any]]] = {}
+    for name, rows in result.items():
+        table = spec.declaration(name)
+        checked = []
+        for row in rows:
+            if not isinstance(row, Mapping) or "status" not in row:
+                raise RowSchemaError(f"table {name!r}: a row has no 'status'")
+            checked.append(_declared_row(table, row, prefix) if table is not None else _legacy_row(row, prefix))
+        out[name] = checked
+    if not out.get(names[0]):
+        raise RowSchemaError(f"study {spec.name!r} returned no row for its main table {names[0]!r}")
+    return out
+
+
+def run_point_tables(spec: StudySpec, options: Any, point: Point) -> dict[str, Any]:
     """One point's record: ``{"point": i, "status": s, "tables": {table: [row, ...]}}``.
 
-    A study returns either one row (a mapping of scalars) for its main table, or
-    ``{table: [row, ...]}`` for several. Each row starts with ``point`` and the sweep coordinates
-    and ends with ``status`` and ``error``. A study that raises gives one main-table row with
-    ``status="error"`` and ``error="<Type>: <message>"``: a failed point is a result, and the sweep
-    goes on. The point's status is that of its first main-table row.
+    The study returns ``{table: [row, ...]}``; each row starts with ``point`` and the sweep
+    coordinates and ends with ``status`` and ``error``. A physical outcome (rocked back, lift-off…)
+    is the row's ``status``. An exception, or a result that breaks the declaration, is a bug, not
+    physics: one main-table row with ``status="error"`` and ``error="<Type>: <message>"``, and the
+    record keeps the traceback for the manifest; the sweep goes on. The point's status is that of
+    its first main-table row.
     """
     prefix: dict[str, Any] = {"point": point.index, **point.coords}
-    main = tables[0]
+    main = spec.table_names()[0]
+    record: dict[str, Any] = {"point": point.index}
     try:
-        result = dict(run(point.robot, point.gait, options))
-        if result and all(isinstance(v, list) for v in result.values()):
-            unknown = set(result) - set(tables)
-            if unknown:
-                raise ValueError(f"study returned unknown tables {sorted(unknown)}")
-            out = {name: [_normalise(dict(r), prefix) for r in rows] for name, rows in result.items()}
-        else:
-            out = {main: [_normalise(result, prefix)]}
-        if not out.get(main):
-            raise ValueError(f"study returned no row for its main table {main!r}")
-    except Exception as exc:  # noqa: BLE001 -- any failure of the physics is data
-        out = {main: [{**prefix, "status": "error", "error": f"{type(exc).__name__}: {exc}"}]}
-    return {"point": point.index, "status": out[main][0]["status"], "tables": out}
+        out = conform_result(spec.run(point.robot, point.gait, options), spec, prefix)
+    except Exception as exc:  # noqa: BLE001 -- a bug: recorded as status "error", never as physics
+        out = {main: [{**prefix, "status": ERROR_STATUS, "error": f"{type(exc).__name__}: {exc}"}]}
+        record["traceback"] = traceback.format_exc()
+    record.update(status=out[main][0]["status"], tables=out)
+    return record
 
 
-def _run_batch(run: RunPoint, options: Any, points: Sequence[Point], tables: Sequence[str]) -> list[dict[str, Any]]:
-    return [run_point_tables(run, options, point, tables) for point in points]
+def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point]) -> list[dict[str, Any]]:
+    return [run_point_tables(spec, options, point) for point in points]
 
 
 def _batches(points: Sequence[Point], size: int) -> list[list[Point]]:
@@ -240,12 +291,12 @@ def _distributed():
     return distributed
 
 
-def _results(batches: list[list[Point]], run: RunPoint, options: Any, tables: Sequence[str], workers: int,
+def _results(batches: list[list[Point]], spec: StudySpec, options: Any, workers: int,
              backend: str, scheduler: str | None) -> Iterator[list[dict[str, Any]]]:
     """Records of each batch as it finishes (in no particular order)."""
     if not batches:
         return
-    tasks = (delayed(_run_batch)(run, options, batch, tables) for batch in batches)
+    tasks = (delayed(_run_batch)(spec, options, batch) for batch in batches)
     if backend == "loky":
         yield from Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered")(tasks)
         return
@@ -336,8 +387,7 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
                disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
     try:
         with bar:
-            results = _results(_batches(missing, size), spec.run, config.options, table_names, workers,
-                               backend, scheduler)
+            results = _results(_batches(missing, size), spec, config.options, workers, backend, scheduler)
             with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
                 for records in results:
                     store.write_part(records)
@@ -347,11 +397,12 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         raise SweepInterrupted(folder, len(store.load_rows()), len(points)) from None
 
     info = provenance(config)
+    coords = coordinate_columns(config)
     written = {}
     for name in table_names:
         rows = [row for point in sorted(finished) for row in finished[point]["tables"].get(name, [])]
         if rows or name == table_names[0]:
-            write_table(folder / f"{name}.parquet", rows_to_frame(rows, ["point", *config.sweep]), info)
+            write_rows(folder / f"{name}.parquet", rows, spec.declaration(name), coords, info)
             written[name] = f"{name}.parquet"
     counts = Counter(record["status"] for record in finished.values())
     status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}
@@ -363,6 +414,9 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         "points": len(points),
         "failed": {status: count for status, count in status_counts.items() if status != "ok"},
         "status_counts": status_counts,
+        "errors": [{"point": index, "coords": points[index].coords, "error": finished[index]["tables"][table_names[0]][0]["error"],
+                    "traceback": finished[index]["traceback"]}
+                   for index in sorted(finished) if "traceback" in finished[index]],
         "computed": len(missing),
         "resumed": resumed,
         "wall_time_s": round(wall_time, 3),

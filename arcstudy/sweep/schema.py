@@ -173,4 +173,24 @@ def schema_markdown(studies: dict | None = None) -> str:
         if spec.options_section and spec.options_model is not None:
             lines += ["", f"## {spec.options_section} (study `{spec.name}`)", "",
                       *_table(_rows(spec.options_model, f"{spec.options_section}."))]
+    lines += _tables_markdown(studies)
     return "\n".join(lines) + "\n"
+
+
+def _tables_markdown(studies: dict) -> list[str]:
+    """The declared columns of every table, as the store writes them (dtype and unit in the schema)."""
+    lines = ["", "## Tables", "",
+             "Every table starts with `point` (int64) and the sweep's coordinates (float64, named by",
+             "their sweep key, with the unit above) and ends with `status` (string: `ok`, a named",
+             "physical outcome, or `error` for a point that raised) and `error` (string: the exception).",
+             "Each parquet file carries these units and descriptions in its field metadata."]
+    for spec in sorted(studies.values(), key=lambda s: s.name):
+        for name in spec.table_names():
+            table = spec.declaration(name)
+            if table is None:
+                continue
+            lines += ["", f"### `{name}.parquet` (study `{spec.name}`)", "", table.description + ".", "",
+                      "| column | dtype | unit | description |", "|---|---|---|---|",
+                      *(f"| `{c.name}` | {c.dtype} | {c.unit} | {c.description.replace('|', chr(92) + '|')} |"
+                        for c in table.columns)]
+    return lines

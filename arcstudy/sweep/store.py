@@ -17,13 +17,15 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+from arcstudy.declare import Column, Table
 
 PARTS_DIR = ".parts"
 IDENTITY_FILE = "config.json"
@@ -134,9 +136,34 @@ def rows_to_frame(rows: Iterable[Mapping[str, Any]], leading: list[str]) -> pd.D
     return frame
 
 
-def write_table(path: Path, frame: pd.DataFrame, provenance: Mapping[str, Any]) -> None:
-    """Write ``frame`` as parquet, atomically, with ``provenance`` under the ``arcstudy`` key."""
-    table = pa.Table.from_pandas(frame, preserve_index=False)
+def rows_to_arrow(rows: Iterable[Mapping[str, Any]], table: Table, coords: Sequence[Column] = ()) -> pa.Table:
+    """The declared table: rows sorted by ``point``, columns and types exactly as declared.
+
+    Units and descriptions travel in the field metadata; a value that does not fit its column's
+    type raises (the runner has already checked every row, so that would be a bug here).
+    NaN of a float column is stored as null, as pandas would.
+    """
+    rows = sorted(rows, key=lambda row: row["point"])
+    schema = table.arrow_schema(coords)
+    arrays = [pa.array([row.get(field.name) for row in rows], type=field.type, from_pandas=True)
+              for field in schema]
+    table_ = pa.Table.from_arrays(arrays, schema=schema)
+    # through pandas once more, for its metadata key (dtypes restored on read), same schema and values
+    return pa.Table.from_pandas(table_.to_pandas(), schema=schema, preserve_index=False)
+
+
+def write_rows(path: Path, rows: Sequence[Mapping[str, Any]], table: Table | None, coords: Sequence[Column],
+               provenance: Mapping[str, Any]) -> None:
+    """Write one table of a sweep: with its declared schema, or (undeclared) as its rows come."""
+    if table is None:
+        write_table(path, rows_to_frame(rows, ["point", *(c.name for c in coords)]), provenance)
+    else:
+        write_table(path, rows_to_arrow(rows, table, coords), provenance)
+
+
+def write_table(path: Path, frame: pd.DataFrame | pa.Table, provenance: Mapping[str, Any]) -> None:
+    """Write a table as parquet, atomically, with ``provenance`` under the ``arcstudy`` key."""
+    table = frame if isinstance(frame, pa.Table) else pa.Table.from_pandas(frame, preserve_index=False)
     metadata = dict(table.schema.metadata or {})
     metadata[METADATA_KEY] = json.dumps(provenance).encode()
     table = table.replace_schema_metadata(metadata)

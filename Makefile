@@ -10,7 +10,8 @@ OUT     ?= out
 CONFIG  ?=
 
 PAPER_CONFIGS := $(wildcard configs/paper/*.yaml)
-PAPER_RESULTS := $(patsubst configs/paper/%.yaml,out/paper/%,$(PAPER_CONFIGS))
+PAPER_OUT     ?= out/paper
+PAPER_RESULTS := $(patsubst configs/paper/%.yaml,$(PAPER_OUT)/%,$(PAPER_CONFIGS))
 
 .DEFAULT_GOAL := help
 .PHONY: help setup test report sweep docs bench clean distclean
@@ -28,10 +29,11 @@ $(STAMP): pyproject.toml
 test: $(STAMP) ## run the test suite
 	$(BIN)/python -m pytest -q
 
-# A sweep exits 1 when some points have a status other than "ok": those are results, reported.
+# A sweep exits 1 when some points have a physical outcome other than "ok": those are results,
+# reported. It exits 3 when some point raised (a bug) and 2 on a bad config: both stop here.
 report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html
 	$(BIN)/python -c "from arcstudy.model.jit import warm_up; warm_up()"  # compile once, not per worker
-	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) --out out/paper --workers $(WORKERS) || test $$? -eq 1
+	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) --out $(PAPER_OUT) --workers $(WORKERS) || test $$? -eq 1
 	$(BIN)/arcstudy report $(PAPER_RESULTS) --html reports/index.html --bench reports/bench.json
 
 sweep: $(STAMP) ## run one config: make sweep CONFIG=configs/examples/heavy-torso.yaml [OUT=out] [WORKERS=2]

@@ -1,8 +1,9 @@
 """The ``arcstudy`` command: a thin shell over ``arcstudy.sweep`` and ``arcstudy.report``.
 
 Each command parses its arguments, calls one library function and turns library errors into
-``error: <file>: <key path>: <message>`` on stderr with exit status 2 (no traceback). Exit status 1
-from ``sweep`` means the sweeps ran but some points did not give status "ok".
+``error: <file>: <key path>: <message>`` on stderr with exit status 2 (no traceback). From
+``sweep``, exit status 1 means the sweeps ran but some points had a physical outcome other than
+"ok" (results), and 3 means some point raised (a bug: status "error", traceback in the manifest).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from arcstudy import __version__
 
 EXIT_FAILED_POINTS = 1
 EXIT_USAGE = 2
+EXIT_POINT_RAISED = 3
 EXIT_INTERRUPTED = 130
 
 
@@ -93,7 +95,8 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
     they come (OUT/<name>/.parts/); after an interruption, the same command resumes where it stopped
     and gives the same table. A folder holding results of a different config is refused unless
     --force. Prints one line per config. Exit status: 0 if every point has status "ok", 1 if some
-    have another status (counted per status), 2 on a config or usage error.
+    have a physical outcome instead (counted per status), 2 on a config or usage error, 3 if some
+    point raised (status "error": a bug; the tracebacks are in OUT/<name>/manifest.json).
 
     Example:
 
@@ -112,7 +115,7 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
     except SweepError as exc:
         raise CliError(str(exc)) from None
 
-    any_failed = False
+    any_failed = any_raised = False
     for _, config in loaded:
         try:
             result = run_sweep(config, out_dir, workers=workers, backend=backend, scheduler=scheduler,
@@ -124,11 +127,15 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         except SweepError as exc:
             raise CliError(str(exc)) from None
         any_failed |= not result.ok
+        any_raised |= result.errors > 0
         failures = ", ".join(f"{status}: {count}" for status, count in result.failures.items())
         resumed = f" ({result.resumed} resumed)" if result.resumed else ""
         click.echo(f"{result.name}: {result.points} points{resumed}, {result.failed} failed"
                    f"{f' ({failures})' if failures else ''}, {result.wall_time:.1f} s -> {result.table_path}")
-    sys.exit(EXIT_FAILED_POINTS if any_failed else 0)
+        if result.errors:
+            click.echo(f"error: {result.name}: {result.errors} point(s) raised (a bug, not a result); "
+                       f"tracebacks in {result.manifest_path}", err=True)
+    sys.exit(EXIT_POINT_RAISED if any_raised else EXIT_FAILED_POINTS if any_failed else 0)
 
 
 @main.command()

@@ -16,6 +16,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from arcstudy.declare import table_of
+from arcstudy.studies.tables import STABILITY
 from arcstudy.sweep.registry import StudySpec
 
 #: The point of this radius raises (a failed point must become an error row).
@@ -76,6 +77,21 @@ FAKE = table_of("fake", "a deterministic stand-in row",
 CLEAN = table_of("clean", "a row that never fails", ("value", "float64", "m", "radius x step angle + leg length"))
 
 
+#: Above this radius the "typo" study hits its injected bug.
+TYPO_RADIUS = 0.5
+
+
+def typo_point(robot, gait, options=None) -> dict:
+    """The real stability study with a bug injected above TYPO_RADIUS (a float plus a str)."""
+    from arcstudy.studies import stability
+
+    result = stability.run_point(robot, gait)
+    row = result["stability"][0]
+    if robot.radius > TYPO_RADIUS:
+        row["xi_c"] = float(row["xi_c"]) + " (kg m^2/s)^2"  # TypeError: the kind of bug a refactor leaves
+    return result
+
+
 FAKE_STUDIES = {
     "fake": StudySpec(
         name="fake", table="fake", run=fake_point, options_section="fake", options_model=FakeOptions,
@@ -83,4 +99,6 @@ FAKE_STUDIES = {
     ),
     "fake_clean": StudySpec(name="fake_clean", table="clean", run=clean_point, description="test stand-in",
                             tables=(CLEAN,)),
+    "typo": StudySpec(name="typo", table="stability", run=typo_point, description="test: an injected bug",
+                      tables=(STABILITY,)),
 }

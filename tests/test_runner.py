@@ -141,11 +141,11 @@ def test_resume_after_sigint_of_the_cli(tmp_path):
 
     rerun = subprocess.run([*command, "--out", str(out)], cwd=REPO_ROOT, capture_output=True, text=True,
                            env=subprocess_env(ARCSTUDY_FAKE_LOG=str(second_log)), timeout=120)
-    assert rerun.returncode == 1, rerun.stderr  # the fake study fails some points on purpose
+    assert rerun.returncode == 3, rerun.stderr  # the fake study raises at some points on purpose
     assert f"({len(saved)} resumed)" in rerun.stdout
     clean = subprocess.run([*command, "--out", str(clean_out)], cwd=REPO_ROOT, capture_output=True, text=True,
                            env=subprocess_env(), timeout=120)
-    assert clean.returncode == 1, clean.stderr
+    assert clean.returncode == 3, clean.stderr
 
     resumed_table = pd.read_parquet(folder / "fake.parquet")
     pd.testing.assert_frame_equal(resumed_table, pd.read_parquet(clean_out / "slow" / "fake.parquet"))

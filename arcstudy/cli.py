@@ -83,7 +83,8 @@ def main() -> None:
 @click.option("--batch-size", type=click.IntRange(min=1), default=None,
               help="Points per task and per part file  [default: run.batch_size of the config, else automatic]")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
-@click.option("--force", is_flag=True, help="Discard earlier parts or results in OUT/<name>/, even of another config.")
+@click.option("--force", is_flag=True, help="Overwrite another config's parts or results in OUT/<name>/; resume this "
+              "config's saved points even if other code computed them.")
 @click.option("--backend", type=click.Choice(["loky", "dask"]), default=None,
               help="Where points run  [default: dask if --scheduler is given, else loky]")
 @click.option("--scheduler", metavar="ADDR", default=None, help="dask scheduler address (tcp://host:8786).")
@@ -93,10 +94,13 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
 
     All configs are validated first: if one is invalid, nothing runs. Finished points are saved as
     they come (OUT/<name>/.parts/); after an interruption, the same command resumes where it stopped
-    and gives the same table. A folder holding results of a different config is refused unless
-    --force. Prints one line per config. Exit status: 0 if every point has status "ok", 1 if some
-    have a physical outcome instead (counted per status), 2 on a config or usage error, 3 if some
-    point raised (status "error": a bug; the tracebacks are in OUT/<name>/manifest.json).
+    and gives the same table. A folder holding results of a different config, or saved points that
+    other code computed (another git commit, edited package sources, another model derivation), is
+    refused unless --force; the message names what changed. Prints one line per config.
+
+    Exit status: 0 if every point has status "ok", 1 if some have a physical outcome instead
+    (counted per status), 2 on a config or usage error, 3 if some point raised (status "error": a
+    bug; the tracebacks are in OUT/<name>/manifest.json).
 
     Example:
 

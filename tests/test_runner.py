@@ -207,7 +207,8 @@ def test_changed_config_refused_through_cli(tmp_path, fake_studies):
     assert list(pd.read_parquet(out / "cfg" / "clean.parquet")["radius"]) == [0.1, 0.3]
 
 
-PROVENANCE_KEYS = {"config", "config_hash", "arcstudy_version", "git_commit", "git_dirty", "versions", "solver"}
+PROVENANCE_KEYS = {"config", "config_hash", "arcstudy_version", "git_commit", "git_dirty", "source_hash",
+                   "derivation_hash", "versions", "solver"}
 
 
 def test_provenance_in_parquet_and_manifest(tmp_path, fake_studies):

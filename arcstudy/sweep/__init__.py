@@ -15,7 +15,7 @@ _EXPORTS = {
     "config": ("SWEEP_KEYS", "ConfigError", "ExperimentConfig", "Point", "config_hash", "expand",
                "load_config", "parse_config", "resolved_config"),
     "registry": ("STUDIES", "StudySpec", "available_studies", "get_study"),
-    "runner": ("OutputConflictError", "SweepError", "SweepInterrupted", "SweepResult", "check_output",
+    "runner": ("CodeChangedError", "OutputConflictError", "SweepError", "SweepInterrupted", "SweepResult", "check_output",
                "provenance", "run_sweep"),
     "store": ("read_provenance",),
 }

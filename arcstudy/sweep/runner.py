@@ -14,6 +14,8 @@ Example
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import platform
 import subprocess
@@ -130,15 +132,66 @@ def _git(*args: str) -> str | None:
     return done.stdout.strip() if done.returncode == 0 else None
 
 
-def code_identity() -> dict[str, Any]:
-    """arcstudy's version and git commit (``"unknown"`` outside a repository), and whether the tree is dirty."""
+#: The package whose sources identify the code that computed a sweep (tests point it at a copy).
+SOURCE_ROOT = Path(arcstudy.__file__).resolve().parent
+#: The files of the package that count as its source.
+SOURCE_SUFFIXES = (".py", ".html", ".css", ".js")
+
+
+def source_digests(root: Path | None = None) -> dict[str, str]:
+    """sha256 (16 hex digits) of every source file of the package, by path relative to it.
+
+    Read from the files themselves, so uncommitted changes count.
+    """
+    root = SOURCE_ROOT if root is None else Path(root)
+    return {path.relative_to(root).as_posix(): hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+            for path in sorted(root.rglob("*"))
+            if path.suffix in SOURCE_SUFFIXES and path.is_file() and "__pycache__" not in path.parts}
+
+
+def _digest_of(digests: Mapping[str, str]) -> str:
+    return hashlib.sha256(json.dumps(dict(digests), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def code_identity(with_files: bool = False) -> dict[str, Any]:
+    """What identifies the code: version, git commit (``"unknown"`` outside a repository), whether the
+    tree is dirty, a hash of the package sources and the model-derivation hash.
+
+    ``with_files`` adds the per-file digests (kept with an unfinished sweep's parts, so that a
+    refused resume can name the files that changed).
+    """
+    from arcstudy.model.codegen import derivation_hash  # hashes files; does not import sympy
+
     commit = _git("rev-parse", "HEAD")
     status = _git("status", "--porcelain", "--untracked-files=no") if commit else None
-    return {
+    digests = source_digests()
+    identity = {
         "arcstudy_version": arcstudy.__version__,
         "git_commit": commit or "unknown",
         "git_dirty": None if status is None else bool(status),
+        "source_hash": _digest_of(digests),
+        "derivation_hash": derivation_hash(),
     }
+    if with_files:
+        identity["source_files"] = digests
+    return identity
+
+
+def code_changes(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:
+    """What differs between the code of two identities, in words (empty when it is the same code)."""
+    changes = []
+    if old.get("git_commit") != new.get("git_commit"):
+        changes.append(f"git commit {str(old.get('git_commit'))[:12]} -> {str(new.get('git_commit'))[:12]}")
+    if old.get("source_hash") != new.get("source_hash"):
+        before, after = old.get("source_files") or {}, new.get("source_files") or {}
+        files = sorted([f"{name} (edited)" for name in before.keys() & after.keys() if before[name] != after[name]]
+                       + [f"{name} (added)" for name in after.keys() - before.keys()]
+                       + [f"{name} (removed)" for name in before.keys() - after.keys()])
+        changes.append("package sources changed" + (f": {', '.join(files)}" if files else
+                                                      f" (hash {old.get('source_hash')} -> {new.get('source_hash')})"))
+    if old.get("derivation_hash") != new.get("derivation_hash"):
+        changes.append(f"model derivation hash {old.get('derivation_hash')} -> {new.get('derivation_hash')}")
+    return changes
 
 
 def library_versions() -> dict[str, str]:
@@ -252,6 +305,10 @@ def _auto_batch_size(missing: int, workers: int) -> int:
     return max(1, min(256, math.ceil(missing / (workers * 8))))
 
 
+class CodeChangedError(OutputConflictError):
+    """The unfinished parts of this config were computed by other code (commit, sources, model)."""
+
+
 def _check_output(store: PartStore, manifest_path: Path, digest: str, force: bool) -> None:
     identity = store.read_identity()
     if identity is not None and identity.get("config_hash") != digest:
@@ -260,6 +317,14 @@ def _check_output(store: PartStore, manifest_path: Path, digest: str, force: boo
                 f"{store.out_dir}: holds unfinished parts of a different config "
                 f"(hash {identity.get('config_hash', '?')[:12]}, this one {digest[:12]}); "
                 "rerun with --force to discard them, or choose another --out or name"
+            )
+    elif identity is not None and not force:
+        changes = code_changes(identity, code_identity(with_files=True))
+        if changes:
+            raise CodeChangedError(
+                f"{store.out_dir}: its saved points were computed by other code ({'; '.join(changes)}); "
+                "resuming would mix two versions in one table. Rerun with --force to resume anyway "
+                f"(the manifest records both), or delete {store.parts_dir} to start afresh"
             )
     if manifest_path.exists() and not force:
         try:
@@ -334,7 +399,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     progress : bool
         Show a progress bar on stderr (only when stderr is a terminal).
     force : bool
-        Discard parts and results of this folder, whatever config made them, and start afresh.
+        Discard the parts and results of another config in this folder; resume the parts of this
+        config even when other code computed them (the manifest then lists what changed).
     batch_size : int, optional
         Points per task and per part file; default ``config.run.batch_size`` or automatic.
 
@@ -346,13 +412,16 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     ------
     OutputConflictError
         The folder holds parts or results of a different config and ``force`` is False.
+    CodeChangedError
+        Its unfinished parts were computed with another git commit, other package sources (a
+        dirty tree counts) or another model derivation, and ``force`` is False.
     SweepInterrupted
         On Ctrl-C; the finished points are saved, and the same call resumes.
 
     Notes
     -----
     Each finished batch is committed at once as ``.parts/part-*.json`` (atomic rename). A rerun with
-    the same config reads them back and runs only the missing points; the final parquet is the same
+    the same config and the same code reads them back and runs only the missing points; the final parquet is the same
     as that of an uninterrupted run. The parts are removed once the table is written.
     """
     if backend not in BACKENDS:
@@ -373,11 +442,15 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     table_path = folder / f"{table_names[0]}.parquet"
 
     _check_output(store, manifest_path, digest, force)
-    if force:
+    saved = store.read_identity()
+    if saved is not None and saved.get("config_hash") != digest:  # --force: another config's parts
         store.clear()
-    identity = {"config_hash": digest, "config": resolved_config(config), **code_identity()}
-    if store.read_identity() is None:
-        store.write_identity(identity)
+        saved = None
+    current = code_identity(with_files=True)
+    # with --force, the parts of this config are resumed even when other code computed them
+    mixed = code_changes(saved, current) if saved is not None else []
+    if saved is None:
+        store.write_identity({"config_hash": digest, "config": resolved_config(config), **current})
 
     finished = store.load_rows()
     missing = [point for point in points if point.index not in finished]
@@ -426,6 +499,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         **info,
     }
+    if mixed:
+        manifest["resumed_across_code_changes"] = mixed
     write_json(manifest_path, manifest)
     store.clear()
     return SweepResult(

@@ -1,7 +1,7 @@
 """Invariants of the single-support model that no parameter choice can tune away.
 
 The independent route: positions of the five links written again here, in numpy, straight from the
-geometry of MODEL.md §1, differentiated by central differences. The generated code must agree.
+geometry of docs/model.md §1, differentiated by central differences. The generated code must agree.
 """
 
 import numpy as np

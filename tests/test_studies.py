@@ -1,4 +1,4 @@
-"""The paper's studies (MODEL.md §6) at the level of one point: calibration, basin, energy, CoM."""
+"""The paper's studies (docs/model.md §7-8) at the level of one point: calibration, basin, energy, CoM."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""The analytic Poincaré map of the zero dynamics (``MODEL.md`` §4, paper §5).
+"""The analytic Poincaré map of the zero dynamics (``docs/model.md`` §5, paper §5).
 
 On the constraint surface h = h_d(th3) the robot is a one-DoF "virtual pendulum". With the angular
 momentum about the moving contact point, ``sigma = I_sigma(th3) th3'``, and ``xi = sigma^2 / 2``:
@@ -31,7 +31,8 @@ from numpy.polynomial import chebyshev as C
 from ..control.reference import ReferencePath
 from ..model.biped import Biped
 
-#: Number of Chebyshev nodes along the step (spectral accuracy: see tests/test_poincare.py).
+#: Number of Chebyshev nodes along the step (spectral accuracy: see
+#: tests/test_reference_and_map.py::test_chebyshev_quadrature_has_converged).
 DEFAULT_NODES = 48
 #: |delta2 - 1| below which a cycle is called neutral (with |V| small relative to its scale).
 NEUTRAL_TOL = 1e-9

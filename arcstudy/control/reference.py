@@ -1,4 +1,4 @@
-"""Controlled outputs and the reference path h_d(th3) (``MODEL.md`` §3, paper §6.1).
+"""Controlled outputs and the reference path h_d(th3) (``docs/model.md`` §4, paper §6.1).
 
 Outputs ``h = [th2 - th1, th3 - th1 + pi, l1, l2]``: the interlink angle, the absolute torso angle
 and the two leg lengths. With th3 they fix the configuration (eq. 10):

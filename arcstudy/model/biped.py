@@ -163,7 +163,7 @@ class Biped:
         return J[:2], J[2:]
 
     def impact(self, q, dq, friction: float = float("inf")) -> ImpactResult:
-        """Inelastic, non-slipping impact of the swing foot, then the leg swap (``MODEL.md`` §2).
+        """Inelastic, non-slipping impact of the swing foot, then the leg swap (``docs/model.md`` §3).
 
         Tries the case where both feet stay on the ground; if the old stance foot's vertical
         impulse comes out negative, uses the case where it lifts off (its impulse is zero). The

@@ -1,4 +1,4 @@
-"""Symbolic derivation of the biped model (``MODEL.md`` §1–2), done once and compiled by ``codegen``.
+"""Symbolic derivation of the biped model (``docs/model.md`` §1, §3), done once and compiled by ``codegen``.
 
 Conventions (see ``docs/decisions.md``):
 

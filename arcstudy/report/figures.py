@@ -479,7 +479,7 @@ STICK_FRAMES = 8
 #: Most samples drawn per line of a long time series (evenly strided; keeps the SVG small).
 MAX_LINE_SAMPLES = 3000
 #: Table 2 of the paper: torso angle at impact [rad] per foot radius [m], chosen so that every
-#: cycle has xi_c(th3_f) = 16.27 (MODEL.md §6).
+#: cycle has xi_c(th3_f) = 16.27 (docs/model.md §8).
 PAPER_TABLE2 = {0.0: -0.060, 0.1: -0.051, 0.2: -0.043, 0.3: -0.034, 0.4: -0.026,
                 0.5: -0.018, 0.6: -0.011, 0.7: -0.004, 0.8: 0.002}
 PAPER_XI_C = 16.27
@@ -1278,7 +1278,7 @@ def table01_parameters(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
 
 @caption("table01")
 def table01_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
-    """Which values differ from the paper's legible Table 1 entries and the readings of MODEL.md."""
+    """Which values differ from the paper's legible Table 1 entries and the readings of docs/model.md §1."""
     robot = robot_for(manifest)
     default = RobotParams()
     changed = [name for name in ("torso_mass", "torso_inertia", "torso_com", "thigh_mass", "thigh_inertia",

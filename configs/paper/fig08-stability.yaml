@@ -1,5 +1,5 @@
 # Paper Fig. 8: delta_ss, delta_sigma, delta^2 (and V) against the foot radius R, one curve per
-# step angle. Gait and robot are the paper's (MODEL.md §1, §3); torso angle of Table 2 at R = 0.5.
+# step angle. Gait and robot are the paper's (docs/model.md §1, §4); torso angle of Table 2 at R = 0.5.
 name: fig08-stability
 study: stability
 gait:

@@ -151,6 +151,24 @@ def test_contents_links_resolve_and_ids_are_unique(report):
             assert value[1:] in page.ids, value
 
 
+def test_summary_first_then_each_study_with_its_tables_folded(report):
+    html = report["html"]
+    claims, findings = html.index("Paper vs arcstudy</h2>"), html.index("Key findings</h2>")
+    first_study = html.index('<section id="d1-')
+    assert claims < findings < first_study
+    # one key finding per figure with a finding, each linking to its figure
+    summary = html[findings:first_study]
+    assert summary.count("<li>") == 3 and summary.count('<a href="#d') == 3
+    assert "δ² crosses 1" in summary or "δ² − 1 changes sign" in summary
+    # every table sits in a closed <details>, after its section's figures
+    sections = re.split(r'<section id="d\d+-[a-z0-9-]+">\s*<h2>', html)[1:]
+    assert len(sections) == 3
+    for section in sections:
+        assert section.count('<details class="table"') == 1 and "<details class=\"table\" open" not in section
+        assert section.index("</figure>") < section.index('<details class="table"')
+    assert "position: sticky" in html  # the contents stay in view (checked in a browser: test_report_browser)
+
+
 def test_page_fetches_nothing(report):
     html = report["html"]
     for attribute, value in report["page"].links:

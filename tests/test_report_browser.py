@@ -23,6 +23,13 @@ document.body.insertAdjacentHTML('beforeend', '<pre id="svg-check">' + JSON.stri
   [...document.querySelectorAll('figure svg, svg.figure, section svg')].map(s => {
     const r = s.getBoundingClientRect(); return [r.width, r.height, s.querySelectorAll('path').length];
   })) + '</pre>');
+// the contents sidebar stays in view when the reader is at the end of the page
+window.scrollTo(0, document.documentElement.scrollHeight);
+const nav = document.querySelector('nav.contents').getBoundingClientRect();
+document.body.insertAdjacentHTML('beforeend', '<pre id="nav-check">' + JSON.stringify(
+  {top: nav.top, bottom: nav.bottom, scrolled: window.scrollY, viewport: window.innerHeight,
+   tables: document.querySelectorAll('details.table').length,
+   open: document.querySelectorAll('details.table[open]').length}) + '</pre>');
 </script>"""
 
 
@@ -55,7 +62,7 @@ def test_report_renders_in_headless_chromium(tmp_path):
         [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0",
-         "--virtual-time-budget=5000", "--dump-dom", probe.as_uri()],
+         "--virtual-time-budget=5000", "--window-size=1400,1000", "--dump-dom", probe.as_uri()],
         capture_output=True, text=True, timeout=120,
     )
     assert done.returncode == 0, done.stderr[-2000:]
@@ -66,6 +73,10 @@ def test_report_renders_in_headless_chromium(tmp_path):
     assert len(sizes) == n_figures
     for width, height, paths in sizes:
         assert width > 100 and height > 50 and paths > 0  # laid out, and something drawn in it
+    nav = json.loads(re.findall(r'<pre id="nav-check">(\{.*?\})</pre>', done.stdout, re.S)[-1])
+    assert nav["scrolled"] > 2 * nav["viewport"], nav  # the page is long enough to scroll away...
+    assert nav["top"] == 0 and nav["bottom"] > 0, nav  # ...and the contents are still at the top of the view
+    assert nav["tables"] == 3 and nav["open"] == 0, nav  # each study's tables folded under its figures
     console = [line for line in done.stderr.splitlines() if "CONSOLE" in line]
     assert not console, console
     assert "net::ERR" not in done.stderr  # nothing tried to load from anywhere

@@ -89,6 +89,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         sections=sections,
         claims=dataframe_html(claims),
         claims_id=_unique_id("paper-vs-arcstudy", used_ids),
+        findings=key_findings(sections),
+        findings_id=_unique_id("key-findings", used_ids),
         version=__version__,
         built=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
     )
@@ -96,6 +98,20 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     html_path.parent.mkdir(parents=True, exist_ok=True)
     html_path.write_text(html, encoding="utf-8")
     return html_path
+
+
+_SENTENCE_END = re.compile(r"(?<=[.!?])\s+(?=[A-Z(])")
+
+
+def key_findings(sections: list[dict]) -> list[dict]:
+    """For the summary: the first sentence of every figure's finding, with a link to the figure."""
+    found = []
+    for section in sections:
+        for item in section["figures"]:
+            if item.finding:
+                found.append({"id": item.id, "title": item.title, "section": section["title"],
+                              "text": _SENTENCE_END.split(item.finding.strip(), maxsplit=1)[0]})
+    return found
 
 
 #: The benchmark figures the report shows: (key, what it is, unit).

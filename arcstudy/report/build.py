@@ -28,6 +28,7 @@ from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style
 from .registry import FigureSpec, figures_for
+from .tables import NoValidPoints
 
 #: Tables up to this size are shown whole; larger ones are summarised.
 MAX_FULL_ROWS = 40
@@ -256,6 +257,8 @@ def _figure_item(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest:
     if spec.caption is not None:
         try:
             item.finding = spec.caption(tables, manifest)
+        except NoValidPoints:
+            item.finding = "No valid points."
         except Exception as error:
             item.caption_error = f"{type(error).__name__}: {error}"
             warnings.warn(f"{spec.title} caption: {item.caption_error}", RuntimeWarning, stacklevel=2)

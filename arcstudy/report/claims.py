@@ -85,6 +85,14 @@ def _stability(data: Data, prefer: Sequence[str] = ("fig08",)):
     return find_table(data, "stability", keys=prefer, studies=("stability",))
 
 
+def _stability_leg(data: Data, needs: str | None = None):
+    """(valid stability rows, manifest, leg length at impact [m]), or None without such a table."""
+    found = _stability(data)
+    if found is None or (needs is not None and find_column(found[0], needs) is None):
+        return None
+    return (*found, _leg(*found))
+
+
 # --------------------------------------------------------------------------------------------------
 # the claims
 
@@ -114,11 +122,9 @@ def _table2(data: Data):
 
 
 def _delta_sigma(data: Data):
-    found = _stability(data)
-    if found is None or find_column(found[0], "delta_sigma") is None:
+    if (found := _stability_leg(data, needs="delta_sigma")) is None:
         return None
-    frame, manifest = found
-    leg = _leg(frame, manifest)
+    frame, manifest, leg = found
     r, ds = _col(frame, "radius"), _col(frame, "delta_sigma")
     tol = 1e-6
     below, above = r < leg - tol, r > leg + tol
@@ -139,11 +145,9 @@ EDGE_TOLERANCE = 0.05
 
 
 def _delta2_edge(data: Data):
-    found = _stability(data)
-    if found is None:
+    if (found := _stability_leg(data)) is None:
         return None
-    frame, manifest = found
-    leg = _leg(frame, manifest)
+    frame, manifest, leg = found
     first, missing = [], []
     for value, rows in _groups(frame, "step_angle"):
         where = crossings(_col(rows, "radius"), _col(rows, "delta2"), 1.0)
@@ -186,11 +190,9 @@ def _above_edge(data: Data):
 
 
 def _slower_convergence(data: Data):
-    found = _stability(data)
-    if found is None:
+    if (found := _stability_leg(data)) is None:
         return None
-    frame, manifest = found
-    leg = _leg(frame, manifest)
+    frame, manifest, leg = found
     up = n = 0
     for _, rows in _groups(frame, "step_angle"):
         a, b = monotone_share(_col(rows, "radius"), _col(rows, "delta2"), lo=0.0, hi=leg, rising=True)
@@ -227,6 +229,17 @@ def _simulated_convergence(data: Data):
     return text, "yes" if right == len(words) == 4 else "partly" if right else "no"
 
 
+def _trend(r: pd.Series, y: pd.Series, hi: float, rising: bool):
+    """(R, y) nearest R = 0 and R = ``hi`` [m], and at how many of n steps of R in between y moves
+    the claimed way; None when either end or every step is missing."""
+    r0, y0 = value_near(r, y, 0.0, tol=NEAR)
+    r1, y1 = value_near(r, y, hi, tol=NEAR)
+    moved, n = monotone_share(r, y, lo=0.0, hi=hi, rising=rising)
+    if not n or not np.isfinite(y0) or not np.isfinite(y1):
+        return None
+    return r0, y0, r1, y1, moved, n
+
+
 def _basin(data: Data):
     found = find_table(data, "basin", keys=("fig10",), studies=("basin",))
     if found is None:
@@ -234,12 +247,9 @@ def _basin(data: Data):
     from .figures import basin_widths
 
     basin = basin_widths(found[0])
-    r, width = basin["radius"], basin["width"]
-    r0, w0 = value_near(r, width, 0.0, tol=NEAR)
-    r1, w1 = value_near(r, width, 0.7, tol=NEAR)
-    up, n = monotone_share(r, width, lo=0.0, hi=0.7, rising=True)
-    if not n or not np.isfinite(w0) or not np.isfinite(w1):
+    if (trend := _trend(basin["radius"], basin["width"], 0.7, rising=True)) is None:
         return None
+    r0, w0, r1, w1, up, n = trend
     text = f"width {w0:.3g} at R = {r0:.2f} m, {w1:.3g} at R = {r1:.2f} m; grows at {up} of {n} steps"
     return text, "yes" if up == n else "partly" if w1 > w0 else "no"
 
@@ -249,12 +259,9 @@ def _energy(data: Data):
     if found is None:
         return None
     frame, _ = found
-    r, work = _col(frame, "radius"), _col(frame, "work_abs")
-    r0, w0 = value_near(r, work, 0.0, tol=NEAR)
-    r1, w1 = value_near(r, work, 0.75, tol=NEAR)
-    down, n = monotone_share(r, work, lo=0.0, hi=0.75, rising=False)
-    if not n or not np.isfinite(w0) or not np.isfinite(w1):
+    if (trend := _trend(_col(frame, "radius"), _col(frame, "work_abs"), 0.75, rising=False)) is None:
         return None
+    r0, w0, r1, w1, down, n = trend
     text = f"absolute work {w0:.3g} J at R = {r0:.2f} m, {w1:.3g} J at R = {r1:.2f} m; falls at {down} of {n} steps"
     return text, "yes" if down == n else "partly" if w1 < w0 else "no"
 

@@ -73,6 +73,7 @@ from .tables import (
     ok_rows,
     sorted_valid,
     sweep_axes,
+    valid_rows,
     unit_of,
 )
 
@@ -1000,9 +1001,7 @@ def fig06_com_velocity(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
 @caption("fig06")
 def fig06_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """Sign of the pre-impact vertical CoM velocity at every R; the range of the jump."""
-    com = ok_rows(table_named(tables, "com"))
-    if com.empty:
-        return "No valid points."
+    com = valid_rows(tables, "com")
     vy = com["vy_pre"].astype(float)
     r = com["radius"].astype(float)
     down = int((vy < 0).sum())
@@ -1060,9 +1059,7 @@ def fig07_profiles(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Fig
 @caption("fig07")
 def fig07_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """xi at th3_f on each cycle, delta_ss at th3_f, and the range of I_sigma."""
-    profile = ok_rows(table_named(tables, "profile"))
-    if profile.empty:
-        return "No valid points."
+    profile = valid_rows(tables, "profile")
     finals = profile.loc[profile.groupby(profile["radius"].astype(float).round(9))["th3"].idxmin()]
     sentences = []
     xi_f = finals["xi"].astype(float) if "xi" in finals else pd.Series(dtype=float)
@@ -1227,9 +1224,7 @@ def fig12_energy(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figur
 @caption("fig12")
 def fig12_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """Absolute work at R = 0 and 0.75 m, and whether it falls over 0..0.75."""
-    energy = ok_rows(table_named(tables, "energy"))
-    if energy.empty:
-        return "No valid points."
+    energy = valid_rows(tables, "energy")
     r, work = energy["radius"].astype(float), energy["work_abs"].astype(float)
     r0, w0 = value_near(r, work, 0.0)
     r1, w1 = value_near(r, work, 0.75)

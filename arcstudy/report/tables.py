@@ -101,6 +101,20 @@ def axis_label(name: str) -> str:
     return found.label if found is not None else f"{name.replace('_', ' ')} [?]"
 
 
+class NoValidPoints(LookupError):
+    """A caption has no valid row to describe: the report says "No valid points." instead."""
+
+
+def valid_rows(tables: Mapping[str, pd.DataFrame], name: str) -> pd.DataFrame:
+    """The rows of ``tables[name]`` whose status is "ok"; NoValidPoints when there are none."""
+    if name not in tables:
+        raise KeyError(f"no {name!r} table among {sorted(tables)}")
+    rows = ok_rows(tables[name])
+    if rows.empty:
+        raise NoValidPoints(name)
+    return rows
+
+
 def ok_rows(table: pd.DataFrame) -> pd.DataFrame:
     """Rows whose ``status`` is ``"ok"`` (all rows if the table has no status column)."""
     if "status" not in table.columns:

@@ -17,189 +17,204 @@ from ..declare import Column, Table
 XI = "(kg m^2 s^-1)^2"
 
 
-def _c(name: str, dtype: str, unit: str, description: str, symbol: str = "") -> Column:
-    return Column(name, dtype, unit, description, symbol)
+def columns(spec: str, symbols: dict[str, str] | None = None) -> tuple[Column, ...]:
+    """Columns from a text table, one per line: ``name | dtype | unit | description``.
+
+    The description is the rest of the line (it may hold ``|``); ``symbols`` gives axis-label names
+    (matplotlib mathtext) by column name.
+    """
+    symbols = symbols or {}
+    out = []
+    for line in filter(None, (line.strip() for line in spec.splitlines())):
+        name, dtype, unit, description = (part.strip() for part in line.split("|", 3))
+        out.append(Column(name, dtype, XI if unit == "XI" else unit, description, symbols.get(name, "")))
+    return tuple(out)
+
+
+def _table(name: str, description: str, *parts: Column | tuple[Column, ...] | str,
+           symbols: dict[str, str] | None = None) -> Table:
+    """A table from shared columns and text-table specs (``columns``), in order."""
+    cols: list[Column] = []
+    for part in parts:
+        cols.extend(columns(part, symbols) if isinstance(part, str) else (part,) if isinstance(part, Column) else part)
+    return Table(name, description, tuple(cols))
 
 
 #: Columns every study's rows start with: the point's robot and gait as the physics saw them.
-BASE = (
-    _c("radius", "float64", "m", "foot radius R", r"foot radius $R$"),
-    _c("step_angle", "float64", "rad", "angle between the legs at impact h1", r"step angle $h_1(\theta_{3f})$"),
-    _c("torso_angle", "float64", "rad", "absolute torso angle at impact (calibrated when the study calibrates it)",
-       "torso angle at impact"),
-    _c("leg_length", "float64", "m", "leg length at impact l", r"leg length at impact $l$"),
-)
+BASE = columns("""
+    radius      | float64 | m   | foot radius R
+    step_angle  | float64 | rad | angle between the legs at impact h1
+    torso_angle | float64 | rad | absolute torso angle at impact (calibrated when the study calibrates it)
+    leg_length  | float64 | m   | leg length at impact l
+""", {"radius": r"foot radius $R$", "step_angle": r"step angle $h_1(\theta_{3f})$",
+      "torso_angle": "torso angle at impact", "leg_length": r"leg length at impact $l$"})
+
+#: Columns several tables share, by name (``XI`` is the unit of xi).
+SHARED = {column.name: column for column in columns("""
+    reason      | string  | -  | why the status is not ok, in words; empty when it is
+    delta_ss    | float64 | -  | single-support factor of the map delta_ss(th3_f)
+    delta_sigma | float64 | -  | angular-momentum ratio across the impact
+    delta2      | float64 | -  | slope of the Poincaré map, delta_ss^2 delta_sigma^2
+    V           | float64 | XI | V(th3_f), the map's offset
+    xi_c        | float64 | XI | fixed point of the map: pre-impact xi of the cycle
+    xi_min      | float64 | XI | lower basin edge, pre-impact xi (below it the step is not finished)
+    case        | string  | -  | stable | neutral | unstable | no_cycle
+    impact_case | string  | -  | both_stay | lift_off: which impact case is admissible
+    engine      | string  | -  | simulator: fast (compiled) or reference (scipy)
+""", {"delta_ss": r"$\delta_{ss}$", "delta_sigma": r"$\delta_{\sigma}$",
+      "delta2": r"$\delta^2=\delta_{ss}^2\,\delta_{\sigma}^2$", "V": r"$V(\theta_{3f})$",
+      "xi_c": r"$\xi_c(\theta_{3f})$", "xi_min": r"$\xi_{min}$"})}
 #: Why a row's status is not "ok" (a physical outcome), or "" when it is.
-REASON = _c("reason", "string", "-", "why the status is not ok, in words; empty when it is")
+REASON = SHARED["reason"]
+_S = SHARED
 
-_DELTA_SS = _c("delta_ss", "float64", "-", "single-support factor of the map delta_ss(th3_f)", r"$\delta_{ss}$")
-_DELTA_SIGMA = _c("delta_sigma", "float64", "-", "angular-momentum ratio across the impact",
-                  r"$\delta_{\sigma}$")
-_DELTA2 = _c("delta2", "float64", "-", "slope of the Poincaré map, delta_ss^2 delta_sigma^2",
-             r"$\delta^2=\delta_{ss}^2\,\delta_{\sigma}^2$")
-_V = _c("V", "float64", XI, "V(th3_f), the map's offset", r"$V(\theta_{3f})$")
-_XI_C = _c("xi_c", "float64", XI, "fixed point of the map: pre-impact xi of the cycle", r"$\xi_c(\theta_{3f})$")
-_XI_MIN = _c("xi_min", "float64", XI, "lower basin edge, pre-impact xi (below it the step is not finished)",
-             r"$\xi_{min}$")
-_CASE = _c("case", "string", "-", "stable | neutral | unstable | no_cycle")
-_IMPACT_CASE = _c("impact_case", "string", "-", "both_stay | lift_off: which impact case is admissible")
-_ENGINE = _c("engine", "string", "-", "simulator: fast (compiled) or reference (scipy)")
+STABILITY = _table(
+    "stability", "One (robot, gait): the reference path's impact and its analytic Poincaré map",
+    BASE[0], BASE[3], BASE[1], BASE[2], """
+    th3_i                | float64 | rad | stance-leg angle just after impact
+    th3_f                | float64 | rad | stance-leg angle just before impact
+    delta_th3            | float64 | -   | th3' after / before impact
+    contact_distance     | float64 | m   | distance between the contact points at impact, d = 2 (l - R) sin(h1/2)
+    """, _S["impact_case"], """
+    friction_required    | float64 | -   | Coulomb coefficient the impact needs
+    stance_impulse_share | float64 | -   | old stance foot's share of the vertical impulse
+    """, *(_S[n] for n in ("delta_ss", "delta_sigma", "delta2", "V", "xi_c", "case", "xi_min")), """
+    xi_min_start         | float64 | XI  | lower basin edge as xi just after impact (eq. 45)
+    cycle_completes      | bool    | -   | xi_c > xi_min: the cycle's own steps are completed
+    th3_crest            | float64 | rad | where -V/delta_ss^2 peaks along the step
+    I_sigma_i            | float64 | kg m^2 | inertia about the contact point just after impact, I_sigma(th3_i)
+    I_sigma_f            | float64 | kg m^2 | inertia about the contact point just before impact, I_sigma(th3_f)
+    """, REASON)
 
-STABILITY = Table("stability", "One (robot, gait): the reference path's impact and its analytic Poincaré map", (
-    BASE[0], BASE[3], BASE[1], BASE[2],
-    _c("th3_i", "float64", "rad", "stance-leg angle just after impact"),
-    _c("th3_f", "float64", "rad", "stance-leg angle just before impact"),
-    _c("delta_th3", "float64", "-", "th3' after / before impact"),
-    _c("contact_distance", "float64", "m", "distance between the contact points at impact, d = 2 (l - R) sin(h1/2)"),
-    _IMPACT_CASE,
-    _c("friction_required", "float64", "-", "Coulomb coefficient the impact needs"),
-    _c("stance_impulse_share", "float64", "-", "old stance foot's share of the vertical impulse"),
-    _DELTA_SS, _DELTA_SIGMA, _DELTA2, _V, _XI_C, _CASE, _XI_MIN,
-    _c("xi_min_start", "float64", XI, "lower basin edge as xi just after impact (eq. 45)"),
-    _c("cycle_completes", "bool", "-", "xi_c > xi_min: the cycle's own steps are completed"),
-    _c("th3_crest", "float64", "rad", "where -V/delta_ss^2 peaks along the step"),
-    _c("I_sigma_i", "float64", "kg m^2", "inertia about the contact point just after impact, I_sigma(th3_i)"),
-    _c("I_sigma_f", "float64", "kg m^2", "inertia about the contact point just before impact, I_sigma(th3_f)"),
-    REASON,
-))
+CALIBRATION = _table(
+    "calibration", "One robot: the torso angle at impact that gives the cycle a target xi_c",
+    BASE[0], BASE[1], """
+    xi_target   | float64 | XI  | the xi_c asked for
+    torso_angle | float64 | rad | torso angle at impact found (NaN when none)
+    xi_c        | float64 | XI  | xi_c of the calibrated gait
+    """, _S["case"], _S["delta2"], REASON,
+    symbols={"torso_angle": "torso angle at impact", "xi_c": r"$\xi_c(\theta_{3f})$"})
 
-CALIBRATION = Table("calibration", "One robot: the torso angle at impact that gives the cycle a target xi_c", (
-    BASE[0], BASE[1],
-    _c("xi_target", "float64", XI, "the xi_c asked for"),
-    _c("torso_angle", "float64", "rad", "torso angle at impact found (NaN when none)", "torso angle at impact"),
-    _c("xi_c", "float64", XI, "xi_c of the calibrated gait", r"$\xi_c(\theta_{3f})$"),
-    _CASE, _DELTA2, REASON,
-))
+PROFILE = _table(
+    "profile", "One th3 sample of the analytic solution over the step of the cycle", BASE, """
+    th3      | float64 | rad          | stance-leg angle
+    delta_ss | float64 | -            | delta_ss(th3) from the start of the step
+    V        | float64 | XI           | V(th3) from the start of the step
+    I_sigma  | float64 | kg m^2       | inertia about the contact point
+    xi       | float64 | XI           | xi(th3) on the cycle (NaN without one)
+    K1       | float64 | kg^2 m^4 s^-2 | dxi/dth3 = K1 + 2 K2 xi: gravity term
+    K2       | float64 | -            | dxi/dth3 = K1 + 2 K2 xi: rolling term
+    """, _S["case"], REASON,
+    symbols={"th3": r"$\theta_3$", "delta_ss": r"$\delta_{ss}(\theta_3)$", "V": r"$V(\theta_3)$",
+             "I_sigma": r"$I_\sigma(\theta_3)$", "xi": r"$\xi(\theta_3)$"})
 
-PROFILE = Table("profile", "One th3 sample of the analytic solution over the step of the cycle", (
-    *BASE,
-    _c("th3", "float64", "rad", "stance-leg angle", r"$\theta_3$"),
-    _c("delta_ss", "float64", "-", "delta_ss(th3) from the start of the step", r"$\delta_{ss}(\theta_3)$"),
-    _c("V", "float64", XI, "V(th3) from the start of the step", r"$V(\theta_3)$"),
-    _c("I_sigma", "float64", "kg m^2", "inertia about the contact point", r"$I_\sigma(\theta_3)$"),
-    _c("xi", "float64", XI, "xi(th3) on the cycle (NaN without one)", r"$\xi(\theta_3)$"),
-    _c("K1", "float64", "kg^2 m^4 s^-2", "dxi/dth3 = K1 + 2 K2 xi: gravity term"),
-    _c("K2", "float64", "-", "dxi/dth3 = K1 + 2 K2 xi: rolling term"),
-    _CASE, REASON,
-))
+ENERGY = _table(
+    "energy", "One cyclic step: actuator work and cost of transport", BASE, _S["xi_c"], _S["case"], """
+    work_abs              | float64 | J      | absolute actuator work over the step, int |q'^T B Gamma| dt (consumed)
+    work_net              | float64 | J      | net actuator work over the step, int q'^T B Gamma dt
+    duration              | float64 | s      | duration of the step
+    step_length           | float64 | m      | distance travelled by the hip over the step
+    speed                 | float64 | m s^-1 | mean forward speed
+    cost_of_transport     | float64 | -      | work_abs / (M g step_length)
+    cost_of_transport_net | float64 | -      | work_net / (M g step_length)
+    """, REASON)
 
-ENERGY = Table("energy", "One cyclic step: actuator work and cost of transport", (
-    *BASE, _XI_C, _CASE,
-    _c("work_abs", "float64", "J", "absolute actuator work over the step, int |q'^T B Gamma| dt (consumed)"),
-    _c("work_net", "float64", "J", "net actuator work over the step, int q'^T B Gamma dt"),
-    _c("duration", "float64", "s", "duration of the step"),
-    _c("step_length", "float64", "m", "distance travelled by the hip over the step"),
-    _c("speed", "float64", "m s^-1", "mean forward speed"),
-    _c("cost_of_transport", "float64", "-", "work_abs / (M g step_length)"),
-    _c("cost_of_transport_net", "float64", "-", "work_net / (M g step_length)"),
-    REASON,
-))
+COM = _table("com", "One gait: CoM velocity just before and after the impact", BASE, """
+    xi      | float64 | XI     | pre-impact xi at which the velocities are taken
+    vx_pre  | float64 | m s^-1 | CoM horizontal velocity just before impact
+    vy_pre  | float64 | m s^-1 | CoM vertical velocity just before impact
+    vx_post | float64 | m s^-1 | CoM horizontal velocity just after impact
+    vy_post | float64 | m s^-1 | CoM vertical velocity just after impact
+    """, _S["impact_case"], REASON)
 
-COM = Table("com", "One gait: CoM velocity just before and after the impact", (
-    *BASE,
-    _c("xi", "float64", XI, "pre-impact xi at which the velocities are taken"),
-    _c("vx_pre", "float64", "m s^-1", "CoM horizontal velocity just before impact"),
-    _c("vy_pre", "float64", "m s^-1", "CoM vertical velocity just before impact"),
-    _c("vx_post", "float64", "m s^-1", "CoM horizontal velocity just after impact"),
-    _c("vy_post", "float64", "m s^-1", "CoM vertical velocity just after impact"),
-    _IMPACT_CASE, REASON,
-))
+COM_PATH = _table("com_path", "One th3 sample of the CoM path over a step", BASE, """
+    th3 | float64 | rad | stance-leg angle
+    x_G | float64 | m   | CoM horizontal position, from the step's origin
+    y_G | float64 | m   | CoM height
+    """, REASON, symbols={"th3": r"$\theta_3$", "x_G": "$x_G$", "y_G": "$y_G$"})
 
-COM_PATH = Table("com_path", "One th3 sample of the CoM path over a step", (
-    *BASE,
-    _c("th3", "float64", "rad", "stance-leg angle", r"$\theta_3$"),
-    _c("x_G", "float64", "m", "CoM horizontal position, from the step's origin", r"$x_G$"),
-    _c("y_G", "float64", "m", "CoM height", r"$y_G$"),
-    REASON,
-))
+BASIN = _table("basin", "One gait: the basin of attraction's edges from the analytic map", BASE, _S["xi_min"], """
+    xi_max        | float64 | XI | upper basin edge, pre-impact xi (above it the feet lift off)
+    """, _S["xi_c"], """
+    xi_max_reason | string  | -  | what sets the upper edge
+    """, _S["case"], _S["delta2"], REASON, symbols={"xi_max": r"$\xi_{max}$"})
 
-BASIN = Table("basin", "One gait: the basin of attraction's edges from the analytic map", (
-    *BASE, _XI_MIN,
-    _c("xi_max", "float64", XI, "upper basin edge, pre-impact xi (above it the feet lift off)", r"$\xi_{max}$"),
-    _XI_C,
-    _c("xi_max_reason", "string", "-", "what sets the upper edge"),
-    _CASE, _DELTA2, REASON,
-))
+BASIN_GRID = _table("basin_grid", "One initial pre-impact xi iterated with the analytic map", BASE, """
+    xi0      | float64 | XI | initial pre-impact xi
+    fate     | string  | -  | converges | rocks_back | lifts_off | diverges
+    steps    | int64   | -  | map iterations until the fate was known
+    xi_final | float64 | XI | pre-impact xi at the last iteration
+    """, REASON)
 
-BASIN_GRID = Table("basin_grid", "One initial pre-impact xi iterated with the analytic map", (
-    *BASE,
-    _c("xi0", "float64", XI, "initial pre-impact xi"),
-    _c("fate", "string", "-", "converges | rocks_back | lifts_off | diverges"),
-    _c("steps", "int64", "-", "map iterations until the fate was known"),
-    _c("xi_final", "float64", XI, "pre-impact xi at the last iteration"),
-    REASON,
-))
+BASIN_CHECKS = _table("basin_checks", "One full simulation just inside or outside a basin edge", BASE, """
+    xi0        | float64 | XI | pre-impact xi of the step before the simulated one
+    edge       | string  | -  | lower | upper
+    side       | string  | -  | inside | outside
+    predicted  | string  | -  | what the map predicts: completes | fails
+    sim_status | string  | -  | the simulated step's status
+    agrees     | bool    | -  | the simulation agrees with the map's prediction
+    """, REASON)
 
-BASIN_CHECKS = Table("basin_checks", "One full simulation just inside or outside a basin edge", (
-    *BASE,
-    _c("xi0", "float64", XI, "pre-impact xi of the step before the simulated one"),
-    _c("edge", "string", "-", "lower | upper"),
-    _c("side", "string", "-", "inside | outside"),
-    _c("predicted", "string", "-", "what the map predicts: completes | fails"),
-    _c("sim_status", "string", "-", "the simulated step's status"),
-    _c("agrees", "bool", "-", "the simulation agrees with the map's prediction"),
-    REASON,
-))
+SIMULATION = _table(
+    "simulation", "One simulated step of the full-order closed loop, against the analytic map",
+    BASE, _S["engine"], """
+    step               | int64   | -        | step number, from 0
+    t_start            | float64 | s        | time at the start of the step
+    duration           | float64 | s        | duration of the step
+    xi_start           | float64 | XI       | xi just after the impact that starts the step
+    xi_sim             | float64 | XI       | pre-impact xi at the end of the step, simulated
+    xi_map             | float64 | XI       | pre-impact xi at the end of the step, analytic map
+    """, _S["xi_c"], _S["delta2"], """
+    th3_pre            | float64 | rad      | th3 just before the impact that ends the step
+    dth3_pre           | float64 | rad s^-1 | th3' just before the impact that ends the step
+    tracking_error     | float64 | -        | largest |h - h_d| over the step (rad and m mixed: a size, not a unit)
+    min_normal_force   | float64 | N        | smallest vertical ground reaction over the step
+    max_friction_ratio | float64 | -        | largest |R_x / R_y| over the step
+    """, _S["impact_case"], """
+    x_origin           | float64 | m        | world x of the step's origin
+    step_status        | string  | -        | ok, or how this step ended
+    """, REASON, symbols={"xi_sim": r"$\xi$ simulated", "xi_map": r"$\xi$ map"})
 
-SIMULATION = Table("simulation", "One simulated step of the full-order closed loop, against the analytic map", (
-    *BASE, _ENGINE,
-    _c("step", "int64", "-", "step number, from 0"),
-    _c("t_start", "float64", "s", "time at the start of the step"),
-    _c("duration", "float64", "s", "duration of the step"),
-    _c("xi_start", "float64", XI, "xi just after the impact that starts the step"),
-    _c("xi_sim", "float64", XI, "pre-impact xi at the end of the step, simulated", r"$\xi$ simulated"),
-    _c("xi_map", "float64", XI, "pre-impact xi at the end of the step, analytic map", r"$\xi$ map"),
-    _XI_C, _DELTA2,
-    _c("th3_pre", "float64", "rad", "th3 just before the impact that ends the step"),
-    _c("dth3_pre", "float64", "rad s^-1", "th3' just before the impact that ends the step"),
-    _c("tracking_error", "float64", "-", "largest |h - h_d| over the step (rad and m mixed: a size, not a unit)"),
-    _c("min_normal_force", "float64", "N", "smallest vertical ground reaction over the step"),
-    _c("max_friction_ratio", "float64", "-", "largest |R_x / R_y| over the step"),
-    _IMPACT_CASE,
-    _c("x_origin", "float64", "m", "world x of the step's origin"),
-    _c("step_status", "string", "-", "ok, or how this step ended"),
-    REASON,
-))
+TRAJECTORY = _table("trajectory", "One time sample of the simulated closed loop", BASE, """
+    t            | float64 | s        | time
+    step         | int64   | -        | step number, from 0
+    q_l1         | float64 | m        | stance leg length
+    q_l2         | float64 | m        | swing leg length
+    q_th1        | float64 | rad      | torso-to-stance-leg angle
+    q_th2        | float64 | rad      | torso-to-swing-leg angle
+    q_th3        | float64 | rad      | stance-leg angle from the vertical
+    dq_l1        | float64 | m s^-1   | rate of the stance leg length
+    dq_l2        | float64 | m s^-1   | rate of the swing leg length
+    dq_th1       | float64 | rad s^-1 | rate of the torso-to-stance-leg angle
+    dq_th2       | float64 | rad s^-1 | rate of the torso-to-swing-leg angle
+    dq_th3       | float64 | rad s^-1 | rate of the stance-leg angle
+    torque_knee1 | float64 | N        | stance knee force
+    torque_knee2 | float64 | N        | swing knee force
+    torque_hip1  | float64 | N m      | stance hip torque
+    torque_hip2  | float64 | N m      | swing hip torque
+    com_x        | float64 | m        | CoM horizontal position (world)
+    com_y        | float64 | m        | CoM height
+    contact_x    | float64 | m        | stance contact point (world)
+    reaction_x   | float64 | N        | horizontal ground reaction
+    reaction_y   | float64 | N        | vertical ground reaction
+    swing_height | float64 | m        | swing leg tip height
+    err_h1       | float64 | rad      | tracking error of the interlink angle
+    err_h2       | float64 | rad      | tracking error of the torso angle
+    err_h3       | float64 | m        | tracking error of the stance leg length
+    err_h4       | float64 | m        | tracking error of the swing leg length
+    x_origin     | float64 | m        | world x of the step's origin
+""")
 
-_Q = (("l1", "m", "stance leg length"), ("l2", "m", "swing leg length"),
-      ("th1", "rad", "torso-to-stance-leg angle"), ("th2", "rad", "torso-to-swing-leg angle"),
-      ("th3", "rad", "stance-leg angle from the vertical"))
-
-TRAJECTORY = Table("trajectory", "One time sample of the simulated closed loop", (
-    *BASE,
-    _c("t", "float64", "s", "time"),
-    _c("step", "int64", "-", "step number, from 0"),
-    *(_c(f"q_{n}", "float64", unit, what) for n, unit, what in _Q),
-    *(_c(f"dq_{n}", "float64", f"{unit} s^-1", f"rate of the {what}") for n, unit, what in _Q),
-    _c("torque_knee1", "float64", "N", "stance knee force"),
-    _c("torque_knee2", "float64", "N", "swing knee force"),
-    _c("torque_hip1", "float64", "N m", "stance hip torque"),
-    _c("torque_hip2", "float64", "N m", "swing hip torque"),
-    _c("com_x", "float64", "m", "CoM horizontal position (world)"),
-    _c("com_y", "float64", "m", "CoM height"),
-    _c("contact_x", "float64", "m", "stance contact point (world)"),
-    _c("reaction_x", "float64", "N", "horizontal ground reaction"),
-    _c("reaction_y", "float64", "N", "vertical ground reaction"),
-    _c("swing_height", "float64", "m", "swing leg tip height"),
-    _c("err_h1", "float64", "rad", "tracking error of the interlink angle"),
-    _c("err_h2", "float64", "rad", "tracking error of the torso angle"),
-    _c("err_h3", "float64", "m", "tracking error of the stance leg length"),
-    _c("err_h4", "float64", "m", "tracking error of the swing leg length"),
-    _c("x_origin", "float64", "m", "world x of the step's origin"),
-))
-
-FLOQUET = Table("floquet", "One eigenvalue of the full-order step map at the cycle", (
-    *BASE,
-    _c("index", "int64", "-", "rank by decreasing modulus"),
-    _c("modulus", "float64", "-", "|multiplier|"),
-    _c("real", "float64", "-", "real part"),
-    _c("imag", "float64", "-", "imaginary part"),
-    _c("is_zero_dynamics", "bool", "-", "the multiplier that matches the analytic delta2"),
-    _DELTA2, _XI_C,
-    _c("fixed_point_residual", "float64", "-", "relative distance of one simulated step from the fixed point"),
-    _c("eps", "float64", "-", "relative step of the central differences"),
-    _ENGINE, REASON,
-))
+FLOQUET = _table("floquet", "One eigenvalue of the full-order step map at the cycle", BASE, """
+    index                | int64   | - | rank by decreasing modulus
+    modulus              | float64 | - | |multiplier|
+    real                 | float64 | - | real part
+    imag                 | float64 | - | imaginary part
+    is_zero_dynamics     | bool    | - | the multiplier that matches the analytic delta2
+    """, _S["delta2"], _S["xi_c"], """
+    fixed_point_residual | float64 | - | relative distance of one simulated step from the fixed point
+    eps                  | float64 | - | relative step of the central differences
+    """, _S["engine"], REASON)
 
 #: Every table of every built-in study, by name.
 TABLES: dict[str, Table] = {t.name: t for t in (

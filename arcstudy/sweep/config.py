@@ -462,21 +462,10 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
 
 
 def load_config(path: str | Path) -> ExperimentConfig:
-    """Read and validate a YAML config (safe loader only).
+    """Read a YAML config (safe loader only) and validate it with ``parse_config``.
 
-    Parameters
-    ----------
-    path : str or Path
-        The config file. Its stem is the default ``name``.
-
-    Returns
-    -------
-    ExperimentConfig
-
-    Raises
-    ------
-    ConfigError
-        Missing file, malformed YAML, or any invalid key or value (with the key path).
+    ``path`` (str or Path) is the config file; its stem is the default ``name``. A missing file and
+    malformed YAML are ``ConfigError`` too, like every invalid key or value (with the key path).
     """
     path = Path(path)
     data = _read_yaml(path, str(path))

@@ -228,7 +228,7 @@ def info(directory: Path, as_json: bool) -> None:
     if not manifest_path.exists():
         store = PartStore(directory)
         if store.read_identity() is not None:
-            raise CliError(f"{directory}: unfinished sweep ({len(store.load_rows())} points saved); "
+            raise CliError(f"{directory}: unfinished sweep ({len(store.load_index())} points saved); "
                            "rerun its `arcstudy sweep` command to finish it")
         raise CliError(f"{directory}: no {MANIFEST_FILE} (not a sweep folder)")
     try:

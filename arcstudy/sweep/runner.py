@@ -36,7 +36,7 @@ from joblib import Parallel, delayed, parallel_config
 from tqdm import tqdm
 
 import arcstudy
-from arcstudy.declare import RowSchemaError, Table
+from arcstudy.declare import Column, RowSchemaError, Table
 from arcstudy.sweep.config import (
     ExperimentConfig,
     Point,
@@ -289,8 +289,33 @@ def run_point_tables(spec: StudySpec, options: Any, point: Point) -> dict[str, A
     return record
 
 
-def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point]) -> list[dict[str, Any]]:
-    return [run_point_tables(spec, options, point) for point in points]
+#: A worker commits its finished points at least this often [s], whatever the batch size, so that
+#: an interruption loses at most this much work per worker.
+COMMIT_SECONDS = 2.0
+
+
+def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point], folder: Path, coords: Sequence[Column],
+               commit_seconds: float) -> list[dict[str, Any]]:
+    """Run a batch in a worker, committing a part every ``commit_seconds`` of work and at its end.
+
+    Returns the ``{"point", "status"}`` of each point (the rows are in the part files).
+    """
+    store = PartStore(folder)
+    tables = [(name, spec.declaration(name)) for name in spec.table_names()]
+    done, pending = [], []
+    started = time.monotonic()
+    try:
+        for point in points:
+            pending.append(run_point_tables(spec, options, point))
+            if time.monotonic() - started >= commit_seconds:
+                store.write_part(pending, tables, coords)
+                done += pending
+                pending, started = [], time.monotonic()
+    finally:  # also on Ctrl-C in this process: what is finished is kept
+        if pending:
+            store.write_part(pending, tables, coords)
+            done += pending
+    return [{"point": record["point"], "status": record["status"]} for record in done]
 
 
 def _batches(points: Sequence[Point], size: int) -> list[list[Point]]:
@@ -356,12 +381,13 @@ def _distributed():
     return distributed
 
 
-def _results(batches: list[list[Point]], spec: StudySpec, options: Any, workers: int,
-             backend: str, scheduler: str | None) -> Iterator[list[dict[str, Any]]]:
-    """Records of each batch as it finishes (in no particular order)."""
+def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: Path, coords: Sequence[Column],
+             workers: int, backend: str, scheduler: str | None) -> Iterator[list[dict[str, Any]]]:
+    """``{"point", "status"}`` of each batch's points as the batch finishes (in no particular order);
+    the workers commit the parts themselves."""
     if not batches:
         return
-    tasks = (delayed(_run_batch)(spec, options, batch) for batch in batches)
+    tasks = (delayed(_run_batch)(spec, options, batch, folder, coords, COMMIT_SECONDS) for batch in batches)
     if backend == "loky":
         yield from Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered")(tasks)
         return
@@ -420,9 +446,11 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
 
     Notes
     -----
-    Each finished batch is committed at once as ``.parts/part-*.json`` (atomic rename). A rerun with
-    the same config and the same code reads them back and runs only the missing points; the final parquet is the same
-    as that of an uninterrupted run. The parts are removed once the table is written.
+    Each worker commits its finished points as a part (``.parts/part-A-B.<table>.parquet``, then the
+    index ``part-A-B.json``; atomic renames) at the end of each batch and at least every
+    ``COMMIT_SECONDS`` of work. A rerun with the same config and the same code reads them back and
+    runs only the missing points. The final tables are streamed from the parts in point order and
+    are the same as those of an uninterrupted run; the parts are removed once they are written.
     """
     if backend not in BACKENDS:
         raise SweepError(f"unknown backend {backend!r}; expected one of: {', '.join(BACKENDS)}")
@@ -452,7 +480,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     if saved is None:
         store.write_identity({"config_hash": digest, "config": resolved_config(config), **current})
 
-    finished = store.load_rows()
+    coords = coordinate_columns(config)
+    finished = store.load_index()
     missing = [point for point in points if point.index not in finished]
     resumed = len(points) - len(missing)
     size = batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers)
@@ -460,22 +489,27 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
                disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
     try:
         with bar:
-            results = _results(_batches(missing, size), spec, config.options, workers, backend, scheduler)
+            results = _results(_batches(missing, size), spec, config.options, folder, coords, workers,
+                               backend, scheduler)
             with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
-                for records in results:
-                    store.write_part(records)
-                    finished.update((record["point"], record) for record in records)
-                    bar.update(len(records))
+                for summaries in results:
+                    bar.update(len(summaries))
     except KeyboardInterrupt:
-        raise SweepInterrupted(folder, len(store.load_rows()), len(points)) from None
+        raise SweepInterrupted(folder, len(store.load_index()), len(points)) from None
 
+    finished = store.load_index()
     info = provenance(config)
-    coords = coordinate_columns(config)
     written = {}
     for name in table_names:
-        rows = [row for point in sorted(finished) for row in finished[point]["tables"].get(name, [])]
+        declared = spec.declaration(name)
+        if declared is not None:
+            if name == table_names[0] or store.table_parts(name):
+                store.stream_table(folder / f"{name}.parquet", name, declared, coords, info)
+                written[name] = f"{name}.parquet"
+            continue
+        rows = [row for point in sorted(finished) for row in finished[point].get("tables", {}).get(name, [])]
         if rows or name == table_names[0]:
-            write_rows(folder / f"{name}.parquet", rows, spec.declaration(name), coords, info)
+            write_rows(folder / f"{name}.parquet", rows, None, coords, info)
             written[name] = f"{name}.parquet"
     counts = Counter(record["status"] for record in finished.values())
     status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}
@@ -487,7 +521,7 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         "points": len(points),
         "failed": {status: count for status, count in status_counts.items() if status != "ok"},
         "status_counts": status_counts,
-        "errors": [{"point": index, "coords": points[index].coords, "error": finished[index]["tables"][table_names[0]][0]["error"],
+        "errors": [{"point": index, "coords": points[index].coords, "error": finished[index]["error"],
                     "traceback": finished[index]["traceback"]}
                    for index in sorted(finished) if "traceback" in finished[index]],
         "computed": len(missing),

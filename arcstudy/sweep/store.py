@@ -2,10 +2,13 @@
 
 Layout of one sweep, ``OUT/<name>/``::
 
-    .parts/config.json      identity of the run in progress (config hash, resolved config)
-    .parts/part-*.json      finished points, one file per batch, each written atomically
-    <table>.parquet         the final table, rows sorted by point (written atomically)
-    manifest.json           what the report reads: counts, provenance, table names
+    .parts/config.json               identity of the run in progress (config hash, code, resolved config)
+    .parts/part-A-B.<table>.parquet  rows of points A..B of one declared table (Arrow, explicit schema)
+    .parts/part-A-B.json             index of those points (status, traceback): written last, it is
+                                     what makes the part count
+    <table>.parquet                  the final table, rows sorted by point, streamed from the parts
+                                     (never held whole in memory; written atomically)
+    manifest.json                    what the report reads: counts, provenance, table names
 
 Every file is written to a temporary name in the same folder and moved into place with
 ``os.replace``, so an interrupted run leaves either the old file or the new one, never a torn one.
@@ -95,22 +98,96 @@ class PartStore:
         write_json(self.identity_path, dict(identity))
 
     def part_files(self) -> list[Path]:
+        """The index files of the committed parts."""
         return sorted(self.parts_dir.glob("part-*.json")) if self.parts_dir.exists() else []
 
-    def load_rows(self) -> dict[int, dict]:
-        """Records of the finished points (``{"point", "status", "tables"}``), by point index."""
-        rows: dict[int, dict] = {}
-        for part in self.part_files():
-            for row in read_json(part):
-                rows[int(row["point"])] = row
-        return rows
+    def load_index(self) -> dict[int, dict]:
+        """The finished points' index entries (``{"point", "status"[, "error", "traceback"][, "tables"]}``).
 
-    def write_part(self, rows: list[dict]) -> Path:
-        """Commit one batch of finished point records (each with its ``point`` index)."""
-        indices = [row["point"] for row in rows]
-        path = self.parts_dir / f"part-{min(indices):07d}-{max(indices):07d}.json"
-        atomic_write_bytes(path, json.dumps(rows).encode())
+        ``tables`` holds the rows of undeclared tables, which have no parquet part.
+        """
+        entries: dict[int, dict] = {}
+        for part in self.part_files():
+            for entry in read_json(part):
+                entries[int(entry["point"])] = entry
+        return entries
+
+    def write_part(self, records: Sequence[Mapping[str, Any]], tables: Sequence[tuple[str, Table | None]],
+                   coords: Sequence[Column] = ()) -> Path:
+        """Commit finished points: each declared table's rows as a parquet part, then the index.
+
+        Parameters
+        ----------
+        records : list of dict
+            ``{"point", "status", "tables": {table: [row, ...]}[, "traceback"]}`` per point.
+        tables : list of (name, Table or None)
+            The study's tables, its main one first; None for an undeclared one (kept in the index).
+        coords : list of Column
+            The sweep's coordinate columns.
+        """
+        indices = [record["point"] for record in records]
+        stem = f"part-{min(indices):07d}-{max(indices):07d}"
+        self.parts_dir.mkdir(parents=True, exist_ok=True)
+        for name, table in tables:
+            rows = [row for record in records for row in record["tables"].get(name, [])]
+            if table is not None and rows:
+                write_table(self.parts_dir / f"{stem}.{name}.parquet", rows_to_arrow(rows, table, coords))
+        main = tables[0][0]
+        index = []
+        for record in records:
+            entry: dict[str, Any] = {"point": record["point"], "status": record["status"]}
+            if "traceback" in record:
+                entry.update(error=record["tables"][main][0]["error"], traceback=record["traceback"])
+            undeclared = {name: record["tables"][name] for name, table in tables
+                          if table is None and name in record["tables"]}
+            if undeclared:
+                entry["tables"] = undeclared
+            index.append(entry)
+        path = self.parts_dir / f"{stem}.json"
+        atomic_write_bytes(path, json.dumps(index).encode())
         return path
+
+    def table_parts(self, name: str, committed: set[int] | None = None) -> list[tuple[int, int, Path]]:
+        """(first point, last point, path) of the parquet parts of table ``name`` whose index exists."""
+        found = []
+        for path in sorted(self.parts_dir.glob(f"part-*.{name}.parquet")) if self.parts_dir.exists() else []:
+            first, last = (int(n) for n in path.name.split(".")[0].split("-")[1:3])
+            if (self.parts_dir / f"part-{first:07d}-{last:07d}.json").exists():
+                found.append((first, last, path))
+        return sorted(found)
+
+    def stream_table(self, path: Path, name: str, table: Table, coords: Sequence[Column],
+                     provenance: Mapping[str, Any]) -> None:
+        """Write the final table from its parts, in point order, one part (or one group of parts
+        whose point ranges interleave, as after a resume) in memory at a time; atomically."""
+        parts = self.table_parts(name)
+        groups: list[list[Path]] = []
+        reach = -1
+        for first, last, part in parts:
+            if first > reach:
+                groups.append([])
+            groups[-1].append(part)
+            reach = max(reach, last)
+        first_part = pq.read_schema(parts[0][2]) if parts else rows_to_arrow([], table, coords).schema
+        metadata = {**(first_part.metadata or {}), METADATA_KEY: json.dumps(provenance).encode()}
+        schema = table.arrow_schema(coords).with_metadata(metadata)
+        path = Path(path)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+        try:
+            os.chmod(tmp, _FILE_MODE)
+            with pq.ParquetWriter(tmp, schema) as writer:
+                for group in groups:
+                    chunk = pa.concat_tables([pq.read_table(part) for part in group])
+                    if len(group) > 1:
+                        chunk = chunk.sort_by("point")  # stable: a point's rows keep their order
+                    writer.write_table(chunk.replace_schema_metadata(metadata))
+                if not groups:
+                    writer.write_table(rows_to_arrow([], table, coords).replace_schema_metadata(metadata))
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
 
     def clear(self) -> None:
         """Remove the parts folder (after the table is written, or on ``force``)."""
@@ -161,12 +238,13 @@ def write_rows(path: Path, rows: Sequence[Mapping[str, Any]], table: Table | Non
         write_table(path, rows_to_arrow(rows, table, coords), provenance)
 
 
-def write_table(path: Path, frame: pd.DataFrame | pa.Table, provenance: Mapping[str, Any]) -> None:
-    """Write a table as parquet, atomically, with ``provenance`` under the ``arcstudy`` key."""
+def write_table(path: Path, frame: pd.DataFrame | pa.Table, provenance: Mapping[str, Any] | None = None) -> None:
+    """Write a table as parquet, atomically, with ``provenance`` (if any) under the ``arcstudy`` key."""
     table = frame if isinstance(frame, pa.Table) else pa.Table.from_pandas(frame, preserve_index=False)
-    metadata = dict(table.schema.metadata or {})
-    metadata[METADATA_KEY] = json.dumps(provenance).encode()
-    table = table.replace_schema_metadata(metadata)
+    if provenance is not None:
+        metadata = dict(table.schema.metadata or {})
+        metadata[METADATA_KEY] = json.dumps(provenance).encode()
+        table = table.replace_schema_metadata(metadata)
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)

@@ -172,6 +172,8 @@ SIMULATION = _table(
     max_friction_ratio | float64 | -        | largest |R_x / R_y| over the step
     """, _S["impact_case"], """
     x_origin           | float64 | m        | world x of the step's origin
+    ground_height      | float64 | m        | height of the level this step lands on, above its stance foot's ground
+    y_origin           | float64 | m        | height of the stance foot's ground above the first step's
     step_status        | string  | -        | ok, or how this step ended
     """, REASON, symbols={"xi_sim": r"$\xi$ simulated", "xi_map": r"$\xi$ map"})
 

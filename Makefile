@@ -32,6 +32,7 @@ test: $(STAMP) ## run the test suite
 # A sweep exits 1 when some points have a physical outcome other than "ok": those are results,
 # reported. It exits 3 when some point raised (a bug) and 2 on a bad config: both stop here.
 report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html
+	$(BIN)/python -c "from arcstudy.analysis.passive import warm_up; warm_up()"  # the passive walker's kernels too
 	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) --out $(PAPER_OUT) --workers $(WORKERS) || test $$? -eq 1
 	$(BIN)/arcstudy report $(PAPER_RESULTS) --html reports/index.html --bench reports/bench.json
 

@@ -281,7 +281,7 @@ def run_point_tables(spec: StudySpec, options: Any, point: Point) -> dict[str, A
     main = spec.table_names()[0]
     record: dict[str, Any] = {"point": point.index}
     try:
-        out = conform_result(spec.run(point.robot, point.gait, options), spec, prefix)
+        out = conform_result(spec.run(point.robot, point.gait, options if point.options is None else point.options), spec, prefix)
     except Exception as exc:  # noqa: BLE001 -- a bug: recorded as status "error", never as physics
         out = {main: [{**prefix, "status": ERROR_STATUS, "error": f"{type(exc).__name__}: {exc}"}]}
         record["traceback"] = traceback.format_exc()

@@ -66,7 +66,9 @@ def test_a_swept_coordinate_column_carries_its_unit(tmp_path):
 def test_every_study_declares_its_tables():
     for spec in STUDIES.values():
         for name in spec.table_names():
-            assert spec.declaration(name) is tables.TABLES[name], (spec.name, name)
+            declared = spec.declaration(name)
+            assert declared is not None and declared.name == name, (spec.name, name)
+            assert name not in tables.TABLES or declared is tables.TABLES[name]
 
 
 def test_same_column_name_means_the_same_unit_in_every_table():

@@ -32,6 +32,7 @@ from pydantic import BaseModel
 
 from arcstudy.declare import Table
 from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.studies import passive as passive_study  # its table only: the physics loads per point
 from arcstudy.studies import tables
 from arcstudy.sweep import options
 
@@ -139,7 +140,7 @@ STUDIES: dict[str, StudySpec] = {
                         "Full-order hybrid simulation, step by step against the analytic map (Figs 3, 4, 11)."),
     "floquet": _spec("floquet", options.FloquetOptions, [tables.FLOQUET],
                      "Eigenvalues of the full-order step map at the cycle, against delta2."),
-    "passive": _spec("passive", options.PassiveOptions, ["passive"],
+    "passive": _spec("passive", options.PassiveOptions, [passive_study.PASSIVE],
                      "Passive compass gait with arc feet on a slope: gait, speed and totter modes, basin."),
 }
 

@@ -4,7 +4,6 @@ a physical outcome (impact_inadmissible, lift_off, ...) is a result, exit 1, whi
 from __future__ import annotations
 
 import json
-import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -62,7 +61,7 @@ def _make_report_sweep_command(config: Path, out: Path) -> str:
         ["make", "-n", "-s", "report", f"PAPER_CONFIGS={config}", f"PAPER_OUT={out}", f"BIN={bin_dir}"],
         cwd=REPO_ROOT, capture_output=True, text=True, check=True, timeout=60,
     ).stdout
-    lines = [line for line in shown.splitlines() if shlex.split(line)[1:2] == ["sweep"]]
+    lines = [line for line in shown.splitlines() if line.split()[1:2] == ["sweep"]]
     assert len(lines) == 1, shown
     return lines[0]
 

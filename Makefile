@@ -11,7 +11,7 @@ CONFIG  ?=
 ROBOT   ?=
 
 PAPER_CONFIGS := $(wildcard configs/paper/*.yaml)
-PAPER_RESULTS := $(patsubst configs/paper/%.yaml,out/paper/%,$(PAPER_CONFIGS))
+PAPER_OUT     ?= out/paper
 
 .DEFAULT_GOAL := help
 .PHONY: help setup test report sweep docs bench clean distclean
@@ -31,7 +31,7 @@ test: $(STAMP) ## run the test suite
 
 # With ROBOT=robots/NAME.yaml every paper study runs for that robot into out/NAME/ -> reports/NAME.html.
 ifeq ($(strip $(ROBOT)),)
-REPORT_OUT  := out/paper
+REPORT_OUT  := $(PAPER_OUT)
 REPORT_HTML := reports/index.html
 REPORT_ARGS := --bench reports/bench.json
 ROBOT_ARGS  :=

@@ -1,8 +1,9 @@
 """The ``arcstudy`` command: a thin shell over ``arcstudy.sweep`` and ``arcstudy.report``.
 
 Each command parses its arguments, calls one library function and turns library errors into
-``error: <file>: <key path>: <message>`` on stderr with exit status 2 (no traceback). Exit status 1
-from ``sweep`` means the sweeps ran but some points did not give status "ok".
+``error: <file>: <key path>: <message>`` on stderr with exit status 2 (no traceback). From
+``sweep``, exit status 1 means the sweeps ran but some points had a physical outcome other than
+"ok" (results), and 3 means some point raised (a bug: status "error", traceback in the manifest).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from arcstudy import __version__
 
 EXIT_FAILED_POINTS = 1
 EXIT_USAGE = 2
+EXIT_POINT_RAISED = 3
 EXIT_INTERRUPTED = 130
 
 
@@ -82,7 +84,8 @@ def main() -> None:
 @click.option("--batch-size", type=click.IntRange(min=1), default=None,
               help="Points per task and per part file  [default: run.batch_size of the config, else automatic]")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
-@click.option("--force", is_flag=True, help="Discard earlier parts or results in OUT/<name>/, even of another config.")
+@click.option("--force", is_flag=True, help="Overwrite another config's parts or results in OUT/<name>/; resume this "
+              "config's saved points even if other code computed them.")
 @click.option("--backend", type=click.Choice(["loky", "dask"]), default=None,
               help="Where points run  [default: dask if --scheduler is given, else loky]")
 @click.option("--scheduler", metavar="ADDR", default=None, help="dask scheduler address (tcp://host:8786).")
@@ -98,9 +101,13 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
 
     All configs are validated first: if one is invalid, nothing runs. Finished points are saved as
     they come (OUT/<name>/.parts/); after an interruption, the same command resumes where it stopped
-    and gives the same table. A folder holding results of a different config is refused unless
-    --force. Prints one line per config. Exit status: 0 if every point has status "ok", 1 if some
-    have another status (counted per status), 2 on a config or usage error.
+    and gives the same table. A folder holding results of a different config, or saved points that
+    other code computed (another git commit, edited package sources, another model derivation), is
+    refused unless --force; the message names what changed. Prints one line per config.
+
+    Exit status: 0 if every point has status "ok", 1 if some have a physical outcome instead
+    (counted per status), 2 on a config or usage error, 3 if some point raised (status "error": a
+    bug; the tracebacks are in OUT/<name>/manifest.json).
 
     Example:
 
@@ -121,7 +128,7 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
     except SweepError as exc:
         raise CliError(str(exc)) from None
 
-    any_failed = False
+    any_failed = any_raised = False
     for _, config in loaded:
         try:
             result = run_sweep(config, out_dir, workers=workers, backend=backend, scheduler=scheduler,
@@ -133,11 +140,15 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         except SweepError as exc:
             raise CliError(str(exc)) from None
         any_failed |= not result.ok
+        any_raised |= result.errors > 0
         failures = ", ".join(f"{status}: {count}" for status, count in result.failures.items())
         resumed = f" ({result.resumed} resumed)" if result.resumed else ""
         click.echo(f"{result.name}: {result.points} points{resumed}, {result.failed} failed"
                    f"{f' ({failures})' if failures else ''}, {result.wall_time:.1f} s -> {result.table_path}")
-    sys.exit(EXIT_FAILED_POINTS if any_failed else 0)
+        if result.errors:
+            click.echo(f"error: {result.name}: {result.errors} point(s) raised (a bug, not a result); "
+                       f"tracebacks in {result.manifest_path}", err=True)
+    sys.exit(EXIT_POINT_RAISED if any_raised else EXIT_FAILED_POINTS if any_failed else 0)
 
 
 @main.command()
@@ -231,7 +242,7 @@ def info(directory: Path, as_json: bool) -> None:
     if not manifest_path.exists():
         store = PartStore(directory)
         if store.read_identity() is not None:
-            raise CliError(f"{directory}: unfinished sweep ({len(store.load_rows())} points saved); "
+            raise CliError(f"{directory}: unfinished sweep ({len(store.load_index())} points saved); "
                            "rerun its `arcstudy sweep` command to finish it")
         raise CliError(f"{directory}: no {MANIFEST_FILE} (not a sweep folder)")
     try:

@@ -59,10 +59,12 @@ def test_stability_rows_carry_the_limit_columns(radius, torso):
     from arcstudy.declare import Table
     from arcstudy.studies.optimize_tables import STABILITY_LIMIT_COLUMNS
     from arcstudy.studies.stability import run_point
+    from arcstudy.studies.tables import STABILITY
 
-    row = run_point(RobotParams(radius=radius), GaitParams(torso_angle=torso))
+    row = run_point(RobotParams(radius=radius), GaitParams(torso_angle=torso))["stability"][0]
     declared = Table("limits", "", STABILITY_LIMIT_COLUMNS)
     declared.conform({k: row[k] for k in declared.names()} | {"status": row["status"]})
+    STABILITY.conform(row)  # and the whole row fits the stability table's declaration
     assert row["impact_modes"] == {"both_stay": "stick/stick", "lift_off": "stick/lift"}[row["impact_case"]]
     assert row["impact_solutions"] == 1
     assert 0 < row["stance_friction"] < row["friction_landing"] and row["clearance"] > 0
@@ -72,6 +74,6 @@ def test_stability_names_a_landing_slip():
     """gait.friction = 0.6: the paper's landing foot needs ~0.93, so the impact slips (D51)."""
     from arcstudy.studies.stability import run_point
 
-    row = run_point(RobotParams(radius=0.5), GaitParams(friction=0.6))
+    row = run_point(RobotParams(radius=0.5), GaitParams(friction=0.6))["stability"][0]
     assert row["status"] == "slip" and "landing foot slides" in row["reason"]
     assert row["impact_modes"].startswith("slide/")

@@ -141,11 +141,11 @@ def test_resume_after_sigint_of_the_cli(tmp_path):
 
     rerun = subprocess.run([*command, "--out", str(out)], cwd=REPO_ROOT, capture_output=True, text=True,
                            env=subprocess_env(ARCSTUDY_FAKE_LOG=str(second_log)), timeout=120)
-    assert rerun.returncode == 1, rerun.stderr  # the fake study fails some points on purpose
+    assert rerun.returncode == 3, rerun.stderr  # the fake study raises at some points on purpose
     assert f"({len(saved)} resumed)" in rerun.stdout
     clean = subprocess.run([*command, "--out", str(clean_out)], cwd=REPO_ROOT, capture_output=True, text=True,
                            env=subprocess_env(), timeout=120)
-    assert clean.returncode == 1, clean.stderr
+    assert clean.returncode == 3, clean.stderr
 
     resumed_table = pd.read_parquet(folder / "fake.parquet")
     pd.testing.assert_frame_equal(resumed_table, pd.read_parquet(clean_out / "slow" / "fake.parquet"))
@@ -207,7 +207,8 @@ def test_changed_config_refused_through_cli(tmp_path, fake_studies):
     assert list(pd.read_parquet(out / "cfg" / "clean.parquet")["radius"]) == [0.1, 0.3]
 
 
-PROVENANCE_KEYS = {"config", "config_hash", "arcstudy_version", "git_commit", "git_dirty", "versions", "solver"}
+PROVENANCE_KEYS = {"config", "config_hash", "arcstudy_version", "git_commit", "git_dirty", "source_hash",
+                   "derivation_hash", "versions", "solver"}
 
 
 def test_provenance_in_parquet_and_manifest(tmp_path, fake_studies):

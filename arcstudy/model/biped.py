@@ -214,7 +214,7 @@ class Biped:
         return J[:2], J[2:]
 
     def impact(self, q, dq, friction: float = float("inf"), landing: tuple = CONTACT_MODES) -> ImpactResult:
-        """Inelastic impact of the swing foot with Coulomb friction at both feet, then the leg swap.
+        """Inelastic impact of the swing foot with Coulomb friction at both feet, then the leg swap (``docs/model.md`` §3).
 
         Each foot sticks (its contact point stops, its impulse inside the cone ``|Ix| <= mu Iy``),
         slides (it stops vertically, ``Ix = -mu Iy sign(vx+)``, moving the way the impulse opposes)

@@ -31,6 +31,7 @@ from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style
 from .registry import FigureSpec, figures_for, reporting
+from .tables import NoValidPoints
 
 #: Tables up to this size are shown whole; larger ones are summarised.
 MAX_FULL_ROWS = 40
@@ -102,6 +103,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         sections=sections,
         claims=dataframe_html(claims),
         claims_id=_unique_id("paper-vs-arcstudy", used_ids),
+        findings=key_findings(sections),
+        findings_id=_unique_id("key-findings", used_ids),
         version=__version__,
         built=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
     )
@@ -109,6 +112,20 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     html_path.parent.mkdir(parents=True, exist_ok=True)
     html_path.write_text(html, encoding="utf-8")
     return html_path
+
+
+_SENTENCE_END = re.compile(r"(?<=[.!?])\s+(?=[A-Z(])")
+
+
+def key_findings(sections: list[dict]) -> list[dict]:
+    """For the summary: the first sentence of every figure's finding, with a link to the figure."""
+    found = []
+    for section in sections:
+        for item in section["figures"]:
+            if item.finding:
+                found.append({"id": item.id, "title": item.title, "section": section["title"],
+                              "text": _SENTENCE_END.split(item.finding.strip(), maxsplit=1)[0]})
+    return found
 
 
 #: The benchmark figures the report shows: (key, what it is, unit).
@@ -177,10 +194,7 @@ def read_tables(result_dir: Path, manifest: Mapping) -> tuple[dict[str, pd.DataF
     for name, file_name in (manifest.get("tables") or {}).items():
         path = result_dir / str(file_name)
         try:
-            if path.suffix == ".csv":
-                tables[name] = pd.read_csv(path)
-            else:
-                tables[name] = pd.read_parquet(path)
+            tables[name] = pd.read_parquet(path)
         except Exception as error:  # a missing or corrupt table is reported, not fatal
             errors[name] = f"cannot read {path.name}: {type(error).__name__}: {error}"
     return tables, errors
@@ -262,6 +276,8 @@ def _figure_item(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest:
     if spec.caption is not None:
         try:
             item.finding = spec.caption(tables, manifest)
+        except NoValidPoints:
+            item.finding = "No valid points."
         except Exception as error:
             item.caption_error = f"{type(error).__name__}: {error}"
             warnings.warn(f"{spec.title} caption: {item.caption_error}", RuntimeWarning, stacklevel=2)

@@ -23,7 +23,7 @@ from matplotlib.lines import Line2D
 
 from ..analysis.simple_model import simple_model_step
 from ..model.drawing import stick_segments
-from ..model.params import RobotParams
+from ..model.params import RobotParams, robot_from_config
 from .findings import (
     CASE_WORDS,
     NEUTRAL_RATIO_TOL,
@@ -72,8 +72,8 @@ from .tables import (
     leg_length,
     ok_rows,
     sorted_valid,
-    split_unit,
     sweep_axes,
+    valid_rows,
     unit_of,
 )
 
@@ -423,10 +423,10 @@ def stability_overview(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
             if case is not None:
                 mark_cases(ax, rows[x], rows[quantity], rows[case], colour)
         reference_line(ax, level)
-        if split_unit(x)[0] == "radius":
+        if x == "radius":
             mark_leg_length(ax, leg_length(manifest), label=ax is axes[0])
     lines, _ = axes[0].get_legend_handles_labels()
-    header = [legend_header(split_unit(second)[0].replace("_", " ") + ":")] if second else []
+    header = [legend_header(second.replace("_", " ") + ":")] if second else []
     handles = header + lines
     if case is not None:
         handles += case_marker_handles(set(valid[case].dropna()))
@@ -448,9 +448,8 @@ def stability_overview_finding(tables: Mapping[str, pd.DataFrame], manifest: Map
     d2 = find_column(table, "delta2")
     if valid.empty or d2 is None:
         return "No valid points."
-    name, unit = split_unit(x)[0], unit_of(x)
-    name = SYMBOLS.get(name, name.replace("_", " "))
-    second_name, second_unit = (split_unit(second)[0], unit_of(second)) if second else (None, None)
+    name, unit = SYMBOLS.get(x, x.replace("_", " ")), unit_of(x)
+    second_name, second_unit = (second, unit_of(second)) if second else (None, None)
     clauses = []
     for value, rows in _groups(valid, second):
         where = crossings(rows[x], rows[d2], level=1.0)
@@ -481,7 +480,7 @@ STICK_FRAMES = 8
 #: Most samples drawn per line of a long time series (evenly strided; keeps the SVG small).
 MAX_LINE_SAMPLES = 3000
 #: Table 2 of the paper: torso angle at impact [rad] per foot radius [m], chosen so that every
-#: cycle has xi_c(th3_f) = 16.27 (MODEL.md §6).
+#: cycle has xi_c(th3_f) = 16.27 (docs/model.md §8).
 PAPER_TABLE2 = {0.0: -0.060, 0.1: -0.051, 0.2: -0.043, 0.3: -0.034, 0.4: -0.026,
                 0.5: -0.018, 0.6: -0.011, 0.7: -0.004, 0.8: 0.002}
 PAPER_XI_C = 16.27
@@ -497,20 +496,10 @@ def table_named(tables: Mapping[str, pd.DataFrame], name: str) -> pd.DataFrame:
 def robot_for(manifest: Mapping, radius: float | None = None) -> RobotParams:
     """The robot of a result directory, from its resolved config's ``robot`` section.
 
-    Missing keys keep ``RobotParams``' defaults; ``radius`` [m] overrides the config's.
+    Missing keys keep their declared defaults; ``radius`` [m] overrides the config's.
     """
-    section = (manifest.get("config") or {}).get("robot") or {}
-    flat = {}
-    for key in ("radius", "leg_length", "gravity"):
-        if isinstance(section.get(key), (int, float)):
-            flat[key] = float(section[key])
-    for link in ("torso", "thigh", "shank"):
-        for field, value in (section.get(link) or {}).items():
-            if f"{link}_{field}" in RobotParams.__dataclass_fields__ and isinstance(value, (int, float)):
-                flat[f"{link}_{field}"] = float(value)
-    if radius is not None:
-        flat["radius"] = float(radius)
-    return RobotParams(**flat)
+    section = (manifest.get("config") or {}).get("robot")
+    return robot_from_config(section) if radius is None else robot_from_config(section, radius=float(radius))
 
 
 def _points_near(frame: pd.DataFrame, targets) -> list[tuple[int, float]]:
@@ -1012,9 +1001,7 @@ def fig06_com_velocity(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
 @caption("fig06")
 def fig06_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """Sign of the pre-impact vertical CoM velocity at every R; the range of the jump."""
-    com = ok_rows(table_named(tables, "com"))
-    if com.empty:
-        return "No valid points."
+    com = valid_rows(tables, "com")
     vy = com["vy_pre"].astype(float)
     r = com["radius"].astype(float)
     down = int((vy < 0).sum())
@@ -1072,9 +1059,7 @@ def fig07_profiles(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Fig
 @caption("fig07")
 def fig07_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """xi at th3_f on each cycle, delta_ss at th3_f, and the range of I_sigma."""
-    profile = ok_rows(table_named(tables, "profile"))
-    if profile.empty:
-        return "No valid points."
+    profile = valid_rows(tables, "profile")
     finals = profile.loc[profile.groupby(profile["radius"].astype(float).round(9))["th3"].idxmin()]
     sentences = []
     xi_f = finals["xi"].astype(float) if "xi" in finals else pd.Series(dtype=float)
@@ -1256,9 +1241,7 @@ def fig12_energy(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figur
 @caption("fig12")
 def fig12_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """Absolute work at R = 0 and 0.75 m, and whether it falls over 0..0.75."""
-    energy = ok_rows(table_named(tables, "energy"))
-    if energy.empty:
-        return "No valid points."
+    energy = valid_rows(tables, "energy")
     r, work = energy["radius"].astype(float), energy["work_abs"].astype(float)
     r0, w0 = value_near(r, work, 0.0)
     r1, w1 = value_near(r, work, 0.75)
@@ -1307,7 +1290,7 @@ def table01_parameters(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
 
 @caption("table01")
 def table01_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
-    """Which values differ from the paper's legible Table 1 entries and the readings of MODEL.md."""
+    """Which values differ from the paper's legible Table 1 entries and the readings of docs/model.md §1."""
     robot = robot_for(manifest)
     default = RobotParams()
     changed = [name for name in ("torso_mass", "torso_inertia", "torso_com", "thigh_mass", "thigh_inertia",

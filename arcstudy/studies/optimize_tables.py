@@ -22,7 +22,7 @@ VARIABLE_UNITS = {
 _METRICS = (
     ("cost_of_transport", "-", "int |q'^T B Gamma| dt / (M g step length) on the cycle (4001 th3 points)"),
     ("delta2", "-", "slope of the Poincaré map"),
-    ("xi_c", "(kg m^2/s)^2", "pre-impact xi of the cycle"),
+    ("xi_c", "(kg m^2 s^-1)^2", "pre-impact xi of the cycle"),
     ("basin_width", "-", "(xi_max - xi_min) / xi_c: relative width of the basin"),
     ("friction_landing", "-", "|Ix|/Iy of the landing foot's impulse"),
     ("friction_trailing", "-", "|Ix|/Iy of the trailing foot's impulse (0 when it lifts)"),
@@ -34,7 +34,7 @@ _METRICS = (
     ("torque_knee2", "N", "max |force| of the swing knee actuator"),
     ("torque_hip1", "N m", "max |torque| of hip 1"),
     ("torque_hip2", "N m", "max |torque| of hip 2"),
-    ("speed", "m/s", "average walking speed"),
+    ("speed", "m s^-1", "average walking speed"),
 )
 
 
@@ -110,7 +110,7 @@ STABILITY_LIMIT_COLUMNS = (
     Column("torque_knee2", "float64", "N", "max |force| of the swing knee actuator along the cyclic step"),
     Column("torque_hip1", "float64", "N m", "max |torque| of hip 1 along the cyclic step"),
     Column("torque_hip2", "float64", "N m", "max |torque| of hip 2 along the cyclic step"),
-    Column("speed", "float64", "m/s", "average walking speed of the cyclic step"),
+    Column("speed", "float64", "m s^-1", "average walking speed of the cyclic step"),
 )
 
 

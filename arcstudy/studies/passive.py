@@ -21,7 +21,7 @@ PASSIVE = Table("passive", "One passive walker (radius, slope, masses): its peri
     Column("gait_found", "bool", "-", "whether the gait branch from R = 0 reaches this point"),
     Column("step_length", "float64", "m", "distance between successive contact points along the slope"),
     Column("step_period", "float64", "s", "duration of a step"),
-    Column("speed", "float64", "m/s", "step_length / step_period"),
+    Column("speed", "float64", "m s^-1", "step_length / step_period"),
     Column("eig1_abs", "float64", "-", "largest modulus of the eigenvalues of the linearised map"),
     Column("eig2_abs", "float64", "-", "second modulus"),
     Column("eig3_abs", "float64", "-", "smallest modulus"),

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from ..declare import Column, Table
 
-XI = "(kg m^2/s)^2"
+XI = "(kg m^2 s^-1)^2"
 
 _POINT = (
     Column("radius", "float64", "m", "foot radius R"),
@@ -66,7 +66,7 @@ TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
     *_POINT,
     _HEIGHT_STD,
     Column("run", "int64", "-", "index of the walk (its random stream is (seed, point, roughness, run))"),
-    Column("steps", "int64", "steps", "steps completed without a fall"),
+    Column("steps", "int64", "-", "steps completed without a fall"),
     Column("failure", "string", "-", "the fall that ended the walk, ok if censored"),
     Column("censored", "bool", "-", "the walk reached max_steps"),
     _REASON,
@@ -75,7 +75,7 @@ TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
 TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", (
     *_POINT,
     _HEIGHT_STD,
-    Column("step", "int64", "steps", "k"),
+    Column("step", "int64", "-", "k"),
     Column("survival_mc", "float64", "-", "Kaplan-Meier estimate from the walks"),
     Column("survival_markov", "float64", "-", "the Markov chain's"),
 ))

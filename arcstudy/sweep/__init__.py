@@ -16,7 +16,7 @@ _EXPORTS = {
                "parse_config", "resolved_config"),
     "compose": ("load_composed", "load_config"),
     "registry": ("STUDIES", "StudySpec", "available_studies", "get_study"),
-    "runner": ("OutputConflictError", "SweepError", "SweepInterrupted", "SweepResult", "check_output",
+    "runner": ("CodeChangedError", "OutputConflictError", "SweepError", "SweepInterrupted", "SweepResult", "check_output",
                "provenance", "run_sweep"),
     "store": ("read_provenance",),
 }

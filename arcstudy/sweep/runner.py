@@ -14,13 +14,16 @@ Example
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import platform
 import subprocess
 import sys
 import time
+import traceback
 from collections import Counter
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import closing
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -33,13 +36,24 @@ from joblib import Parallel, delayed, parallel_config
 from tqdm import tqdm
 
 import arcstudy
-from arcstudy.sweep.config import ExperimentConfig, Point, config_hash, expand, resolved_config
-from arcstudy.sweep.registry import RunPoint
-from arcstudy.sweep.store import MANIFEST_FILE, PartStore, read_json, rows_to_frame, scalar, write_json, write_table
+from arcstudy.declare import Column, RowSchemaError, Table
+from arcstudy.sweep.config import (
+    ExperimentConfig,
+    Point,
+    config_hash,
+    coordinate_columns,
+    expand,
+    resolved_config,
+)
+from arcstudy.sweep.registry import StudySpec
+from arcstudy.sweep.store import MANIFEST_FILE, PartStore, read_json, scalar, write_json, write_rows
+
+#: The status of a point whose study raised (a bug), as opposed to a named physical outcome.
+ERROR_STATUS = "error"
 
 BACKENDS = ("loky", "dask")
 #: Libraries whose versions go into the provenance.
-VERSIONED = ("numpy", "scipy", "sympy", "pandas", "pyarrow", "joblib", "pydantic")
+VERSIONED = ("numpy", "scipy", "sympy", "numba", "llvmlite", "pandas", "pyarrow", "joblib", "pydantic")
 
 
 class SweepError(Exception):
@@ -96,6 +110,11 @@ class SweepResult:
     def ok(self) -> bool:
         return self.failed == 0
 
+    @property
+    def errors(self) -> int:
+        """Points whose study raised (status "error"): bugs, not physical outcomes."""
+        return self.status_counts.get(ERROR_STATUS, 0)
+
     def read_table(self) -> pd.DataFrame:
         return pd.read_parquet(self.table_path)
 
@@ -113,15 +132,66 @@ def _git(*args: str) -> str | None:
     return done.stdout.strip() if done.returncode == 0 else None
 
 
-def code_identity() -> dict[str, Any]:
-    """arcstudy's version and git commit (``"unknown"`` outside a repository), and whether the tree is dirty."""
+#: The package whose sources identify the code that computed a sweep (tests point it at a copy).
+SOURCE_ROOT = Path(arcstudy.__file__).resolve().parent
+#: The files of the package that count as its source.
+SOURCE_SUFFIXES = (".py", ".html", ".css", ".js")
+
+
+def source_digests(root: Path | None = None) -> dict[str, str]:
+    """sha256 (16 hex digits) of every source file of the package, by path relative to it.
+
+    Read from the files themselves, so uncommitted changes count.
+    """
+    root = SOURCE_ROOT if root is None else Path(root)
+    return {path.relative_to(root).as_posix(): hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+            for path in sorted(root.rglob("*"))
+            if path.suffix in SOURCE_SUFFIXES and path.is_file() and "__pycache__" not in path.parts}
+
+
+def _digest_of(digests: Mapping[str, str]) -> str:
+    return hashlib.sha256(json.dumps(dict(digests), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def code_identity(with_files: bool = False) -> dict[str, Any]:
+    """What identifies the code: version, git commit (``"unknown"`` outside a repository), whether the
+    tree is dirty, a hash of the package sources and the model-derivation hash.
+
+    ``with_files`` adds the per-file digests (kept with an unfinished sweep's parts, so that a
+    refused resume can name the files that changed).
+    """
+    from arcstudy.model.codegen import derivation_hash  # hashes files; does not import sympy
+
     commit = _git("rev-parse", "HEAD")
     status = _git("status", "--porcelain", "--untracked-files=no") if commit else None
-    return {
+    digests = source_digests()
+    identity = {
         "arcstudy_version": arcstudy.__version__,
         "git_commit": commit or "unknown",
         "git_dirty": None if status is None else bool(status),
+        "source_hash": _digest_of(digests),
+        "derivation_hash": derivation_hash(),
     }
+    if with_files:
+        identity["source_files"] = digests
+    return identity
+
+
+def code_changes(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:
+    """What differs between the code of two identities, in words (empty when it is the same code)."""
+    changes = []
+    if old.get("git_commit") != new.get("git_commit"):
+        changes.append(f"git commit {str(old.get('git_commit'))[:12]} -> {str(new.get('git_commit'))[:12]}")
+    if old.get("source_hash") != new.get("source_hash"):
+        before, after = old.get("source_files") or {}, new.get("source_files") or {}
+        files = sorted([f"{name} (edited)" for name in before.keys() & after.keys() if before[name] != after[name]]
+                       + [f"{name} (added)" for name in after.keys() - before.keys()]
+                       + [f"{name} (removed)" for name in before.keys() - after.keys()])
+        changes.append("package sources changed" + (f": {', '.join(files)}" if files else
+                                                      f" (hash {old.get('source_hash')} -> {new.get('source_hash')})"))
+    if old.get("derivation_hash") != new.get("derivation_hash"):
+        changes.append(f"model derivation hash {old.get('derivation_hash')} -> {new.get('derivation_hash')}")
+    return changes
 
 
 def library_versions() -> dict[str, str]:
@@ -150,45 +220,104 @@ def provenance(config: ExperimentConfig) -> dict[str, Any]:
 
 # --- running --------------------------------------------------------------------------------------
 
-def _normalise(row: dict[str, Any], prefix: dict[str, Any]) -> dict[str, Any]:
+def _legacy_row(row: Mapping[str, Any], prefix: dict[str, Any]) -> dict[str, Any]:
+    """A row of an undeclared table: plain scalars, unchecked columns (studies not yet declared)."""
     values = {str(key): scalar(value) for key, value in row.items()}
     out = dict(prefix)
     for key, value in values.items():
         out.setdefault(key, value)  # the sweep's own coordinates win over the study's echo of them
-    out["status"] = str(values.get("status", "ok"))
-    out["error"] = str(values.get("error") or "")
+    out["error"] = ""
     return out
 
 
-def run_point_tables(run: RunPoint, options: Any, point: Point, tables: Sequence[str]) -> dict[str, Any]:
+def _declared_row(table: Table, row: Mapping[str, Any], prefix: dict[str, Any]) -> dict[str, Any]:
+    """A row checked against its table's declaration (RowSchemaError if it breaks it)."""
+    conformed = table.conform(row)
+    out = dict(prefix)
+    for key, value in conformed.items():
+        out.setdefault(key, value)  # the sweep's own coordinates win over the study's echo of them
+    out["error"] = ""
+    return out
+
+
+def conform_result(result: Any, spec: StudySpec, prefix: dict[str, Any]) -> dict[str, list[dict[str, Any]]]:
+    """A study's ``{table: [row, ...]}``, each row checked against its table's declaration.
+
+    Raises
+    ------
+    RowSchemaError
+        The study returned something else, a table it does not declare, a row without ``status``,
+        an undeclared column or a value of the wrong type, or no row for its main table.
+    """
+    names = spec.table_names()
+    if not isinstance(result, Mapping) or not all(isinstance(rows, list) for rows in result.values()):
+        raise RowSchemaError(f"study {spec.name!r} must return {{table: [row, ...]}}, got {type(result).__name__}")
+    unknown = set(result) - set(names)
+    if unknown:
+        raise RowSchemaError(f"study {spec.name!r} returned undeclared tables {sorted(unknown)}")
+    out: dict[str, list[dict[str, Any]]] = {}
+    for name, rows in result.items():
+        table = spec.declaration(name)
+        checked = []
+        for row in rows:
+            if not isinstance(row, Mapping) or "status" not in row:
+                raise RowSchemaError(f"table {name!r}: a row has no 'status'")
+            checked.append(_declared_row(table, row, prefix) if table is not None else _legacy_row(row, prefix))
+        out[name] = checked
+    if not out.get(names[0]):
+        raise RowSchemaError(f"study {spec.name!r} returned no row for its main table {names[0]!r}")
+    return out
+
+
+def run_point_tables(spec: StudySpec, options: Any, point: Point) -> dict[str, Any]:
     """One point's record: ``{"point": i, "status": s, "tables": {table: [row, ...]}}``.
 
-    A study returns either one row (a mapping of scalars) for its main table, or
-    ``{table: [row, ...]}`` for several. Each row starts with ``point`` and the sweep coordinates
-    and ends with ``status`` and ``error``. A study that raises gives one main-table row with
-    ``status="error"`` and ``error="<Type>: <message>"``: a failed point is a result, and the sweep
-    goes on. The point's status is that of its first main-table row.
+    The study returns ``{table: [row, ...]}``; each row starts with ``point`` and the sweep
+    coordinates and ends with ``status`` and ``error``. A physical outcome (rocked back, lift-off…)
+    is the row's ``status``. An exception, or a result that breaks the declaration, is a bug, not
+    physics: one main-table row with ``status="error"`` and ``error="<Type>: <message>"``, and the
+    record keeps the traceback for the manifest; the sweep goes on. The point's status is that of
+    its first main-table row.
     """
     prefix: dict[str, Any] = {"point": point.index, **point.coords}
-    main = tables[0]
+    main = spec.table_names()[0]
+    record: dict[str, Any] = {"point": point.index}
     try:
-        result = dict(run(point.robot, point.gait, options if point.options is None else point.options))
-        if result and all(isinstance(v, list) for v in result.values()):
-            unknown = set(result) - set(tables)
-            if unknown:
-                raise ValueError(f"study returned unknown tables {sorted(unknown)}")
-            out = {name: [_normalise(dict(r), prefix) for r in rows] for name, rows in result.items()}
-        else:
-            out = {main: [_normalise(result, prefix)]}
-        if not out.get(main):
-            raise ValueError(f"study returned no row for its main table {main!r}")
-    except Exception as exc:  # noqa: BLE001 -- any failure of the physics is data
-        out = {main: [{**prefix, "status": "error", "error": f"{type(exc).__name__}: {exc}"}]}
-    return {"point": point.index, "status": out[main][0]["status"], "tables": out}
+        out = conform_result(spec.run(point.robot, point.gait, options if point.options is None else point.options), spec, prefix)
+    except Exception as exc:  # noqa: BLE001 -- a bug: recorded as status "error", never as physics
+        out = {main: [{**prefix, "status": ERROR_STATUS, "error": f"{type(exc).__name__}: {exc}"}]}
+        record["traceback"] = traceback.format_exc()
+    record.update(status=out[main][0]["status"], tables=out)
+    return record
 
 
-def _run_batch(run: RunPoint, options: Any, points: Sequence[Point], tables: Sequence[str]) -> list[dict[str, Any]]:
-    return [run_point_tables(run, options, point, tables) for point in points]
+#: A worker commits its finished points at least this often [s], whatever the batch size, so that
+#: an interruption loses at most this much work per worker.
+COMMIT_SECONDS = 2.0
+
+
+def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point], folder: Path, coords: Sequence[Column],
+               commit_seconds: float) -> list[dict[str, Any]]:
+    """Run a batch in a worker, committing a part every ``commit_seconds`` of work and at its end.
+
+    Returns the ``{"point", "status"}`` of each point (the rows are in the part files).
+    """
+    store = PartStore(folder)
+    tables = [(name, spec.declaration(name)) for name in spec.table_names()]
+    done, pending = [], []
+    started = time.monotonic()
+    try:
+        for point in points:
+            pending.append(run_point_tables(spec, options, point))
+            if time.monotonic() - started >= commit_seconds:
+                store.write_part(pending, tables, coords)
+                done += pending
+                pending, started = [], time.monotonic()
+    finally:  # also on Ctrl-C in this process: what is finished is kept
+        if pending:
+            store.write_part(pending, tables, coords)
+            done += pending
+    return [{"point": record["point"], "status": record["status"]} for record in done]
 
 
 def _batches(points: Sequence[Point], size: int) -> list[list[Point]]:
@@ -203,6 +332,10 @@ def _auto_batch_size(missing: int, workers: int) -> int:
     return max(1, min(256, math.ceil(missing / (workers * 8))))
 
 
+class CodeChangedError(OutputConflictError):
+    """The unfinished parts of this config were computed by other code (commit, sources, model)."""
+
+
 def _check_output(store: PartStore, manifest_path: Path, digest: str, force: bool) -> None:
     identity = store.read_identity()
     if identity is not None and identity.get("config_hash") != digest:
@@ -211,6 +344,14 @@ def _check_output(store: PartStore, manifest_path: Path, digest: str, force: boo
                 f"{store.out_dir}: holds unfinished parts of a different config "
                 f"(hash {identity.get('config_hash', '?')[:12]}, this one {digest[:12]}); "
                 "rerun with --force to discard them, or choose another --out or name"
+            )
+    elif identity is not None and not force:
+        changes = code_changes(identity, code_identity(with_files=True))
+        if changes:
+            raise CodeChangedError(
+                f"{store.out_dir}: its saved points were computed by other code ({'; '.join(changes)}); "
+                "resuming would mix two versions in one table. Rerun with --force to resume anyway "
+                f"(the manifest records both), or delete {store.parts_dir} to start afresh"
             )
     if manifest_path.exists() and not force:
         try:
@@ -242,12 +383,13 @@ def _distributed():
     return distributed
 
 
-def _results(batches: list[list[Point]], run: RunPoint, options: Any, tables: Sequence[str], workers: int,
-             backend: str, scheduler: str | None) -> Iterator[list[dict[str, Any]]]:
-    """Records of each batch as it finishes (in no particular order)."""
+def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: Path, coords: Sequence[Column],
+             workers: int, backend: str, scheduler: str | None) -> Iterator[list[dict[str, Any]]]:
+    """``{"point", "status"}`` of each batch's points as the batch finishes (in no particular order);
+    the workers commit the parts themselves."""
     if not batches:
         return
-    tasks = (delayed(_run_batch)(run, options, batch, tables) for batch in batches)
+    tasks = (delayed(_run_batch)(spec, options, batch, folder, coords, COMMIT_SECONDS) for batch in batches)
     if backend == "loky":
         yield from Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered")(tasks)
         return
@@ -285,7 +427,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     progress : bool
         Show a progress bar on stderr (only when stderr is a terminal).
     force : bool
-        Discard parts and results of this folder, whatever config made them, and start afresh.
+        Discard the parts and results of another config in this folder; resume the parts of this
+        config even when other code computed them (the manifest then lists what changed).
     batch_size : int, optional
         Points per task and per part file; default ``config.run.batch_size`` or automatic.
 
@@ -297,14 +440,19 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     ------
     OutputConflictError
         The folder holds parts or results of a different config and ``force`` is False.
+    CodeChangedError
+        Its unfinished parts were computed with another git commit, other package sources (a
+        dirty tree counts) or another model derivation, and ``force`` is False.
     SweepInterrupted
         On Ctrl-C; the finished points are saved, and the same call resumes.
 
     Notes
     -----
-    Each finished batch is committed at once as ``.parts/part-*.json`` (atomic rename). A rerun with
-    the same config reads them back and runs only the missing points; the final parquet is the same
-    as that of an uninterrupted run. The parts are removed once the table is written.
+    Each worker commits its finished points as a part (``.parts/part-A-B.<table>.parquet``, then the
+    index ``part-A-B.json``; atomic renames) at the end of each batch and at least every
+    ``COMMIT_SECONDS`` of work. A rerun with the same config and the same code reads them back and
+    runs only the missing points. The final tables are streamed from the parts in point order and
+    are the same as those of an uninterrupted run; the parts are removed once they are written.
     """
     if backend not in BACKENDS:
         raise SweepError(f"unknown backend {backend!r}; expected one of: {', '.join(BACKENDS)}")
@@ -324,13 +472,18 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     table_path = folder / f"{table_names[0]}.parquet"
 
     _check_output(store, manifest_path, digest, force)
-    if force:
+    saved = store.read_identity()
+    if saved is not None and saved.get("config_hash") != digest:  # --force: another config's parts
         store.clear()
-    identity = {"config_hash": digest, "config": resolved_config(config), **code_identity()}
-    if store.read_identity() is None:
-        store.write_identity(identity)
+        saved = None
+    current = code_identity(with_files=True)
+    # with --force, the parts of this config are resumed even when other code computed them
+    mixed = code_changes(saved, current) if saved is not None else []
+    if saved is None:
+        store.write_identity({"config_hash": digest, "config": resolved_config(config), **current})
 
-    finished = store.load_rows()
+    coords = coordinate_columns(config)
+    finished = store.load_index()
     missing = [point for point in points if point.index not in finished]
     resumed = len(points) - len(missing)
     size = batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers)
@@ -342,22 +495,27 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
                disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
     try:
         with bar:
-            results = _results(_batches(missing, size), spec.run, config.options, table_names, workers,
+            results = _results(_batches(missing, size), spec, config.options, folder, coords, workers,
                                backend, scheduler)
             with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
-                for records in results:
-                    store.write_part(records)
-                    finished.update((record["point"], record) for record in records)
-                    bar.update(len(records))
+                for summaries in results:
+                    bar.update(len(summaries))
     except KeyboardInterrupt:
-        raise SweepInterrupted(folder, len(store.load_rows()), len(points)) from None
+        raise SweepInterrupted(folder, len(store.load_index()), len(points)) from None
 
+    finished = store.load_index()
     info = provenance(config)
     written = {}
     for name in table_names:
-        rows = [row for point in sorted(finished) for row in finished[point]["tables"].get(name, [])]
+        declared = spec.declaration(name)
+        if declared is not None:
+            if name == table_names[0] or store.table_parts(name):
+                store.stream_table(folder / f"{name}.parquet", name, declared, coords, info)
+                written[name] = f"{name}.parquet"
+            continue
+        rows = [row for point in sorted(finished) for row in finished[point].get("tables", {}).get(name, [])]
         if rows or name == table_names[0]:
-            write_table(folder / f"{name}.parquet", rows_to_frame(rows, ["point", *config.sweep]), info)
+            write_rows(folder / f"{name}.parquet", rows, None, coords, info)
             written[name] = f"{name}.parquet"
     counts = Counter(record["status"] for record in finished.values())
     status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}
@@ -369,6 +527,9 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         "points": len(points),
         "failed": {status: count for status, count in status_counts.items() if status != "ok"},
         "status_counts": status_counts,
+        "errors": [{"point": index, "coords": points[index].coords, "error": finished[index]["error"],
+                    "traceback": finished[index]["traceback"]}
+                   for index in sorted(finished) if "traceback" in finished[index]],
         "computed": len(missing),
         "resumed": resumed,
         "wall_time_s": round(wall_time, 3),
@@ -378,6 +539,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         **info,
     }
+    if mixed:
+        manifest["resumed_across_code_changes"] = mixed
     write_json(manifest_path, manifest)
     store.clear()
     return SweepResult(

@@ -67,3 +67,15 @@ def test_report_names_the_robot_and_marks_paper_only_claims(robot_report):
     assert "paper&#39;s torso angle" not in html  # Table 2 is not compared with the paper's robot
     assert 'class="error"' not in html  # every figure and caption rendered
     assert html.count("<svg") >= 2  # Figs 8 and 7 are drawn
+
+
+def test_an_extra_study_of_another_robot_does_not_make_the_report_another_robots():
+    """The paper's report holds the radius-choice study of the heavy-torso robot beside the paper's
+    figures: the report stays the paper robot's, and its paper-only claims stay graded."""
+    from arcstudy.report.robots import report_robot
+
+    paper = {"name": "fig08-stability", "config": {"robot": {"torso": {"mass": 15.0}}}}
+    extra = {"name": "radius-choice-heavy-torso", "config": {"robot": {"torso": {"mass": 25.0}}}}
+    assert report_robot([paper, extra]).is_paper
+    assert not report_robot([{**paper, "config": extra["config"]}, extra]).is_paper
+    assert not report_robot([extra]).is_paper  # no paper figure: every directory decides

@@ -397,10 +397,10 @@ def claims_table(result_dirs_data: Iterable[tuple[Mapping, Mapping[str, pd.DataF
         (``yes`` / ``no`` / ``partly`` / ``not measured``). A claim whose check fails on malformed
         data is reported as not measured, with the error as its text.
     """
-    from .robots import is_paper_robot
+    from .robots import report_robot
 
     data = [(m, t) for m, t in result_dirs_data]
-    other_robot = any(not is_paper_robot(m) for m, _ in data)
+    other_robot = not report_robot(m for m, _ in data).is_paper
     rows = []
     for claim in claims:
         try:

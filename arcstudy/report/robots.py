@@ -13,6 +13,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 from ..model.params import RobotParams
+from .registry import paper_keys
 
 #: The robot keys compared with Table 1's (the foot radius is what the studies sweep).
 COMPARED = ("leg_length", "gravity", "torso_mass", "torso_inertia", "torso_com", "thigh_mass", "thigh_inertia",
@@ -101,9 +102,21 @@ def composed_robot(manifest: Mapping) -> Mapping:
     return robot if isinstance(robot, Mapping) else {}
 
 
-def report_robot(manifests: Iterable[Mapping]) -> ReportRobot:
-    """The robot of the report's result directories (the first robot file named wins)."""
+def deciding_manifests(manifests: Iterable[Mapping]) -> list[Mapping]:
+    """The directories whose robot is the report's: those of the paper's figures and tables.
+
+    A report may hold extra studies of another robot beside the paper's (the radius-choice
+    comparison of the heavy-torso robot): they do not make the whole report another robot's. With
+    no paper figure among them, every directory decides.
+    """
     manifests = list(manifests)
+    paper = [m for m in manifests if paper_keys(str(m.get("name", "")))]
+    return paper or manifests
+
+
+def report_robot(manifests: Iterable[Mapping]) -> ReportRobot:
+    """The robot of the report's paper-figure directories (the first robot file named wins)."""
+    manifests = deciding_manifests(manifests)
     records = [composed_robot(m) for m in manifests]
     named = next((r for r in records if r.get("name")), {})
     is_paper = all(is_paper_robot(m) for m in manifests)

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arcstudy.bench_scale import SCALE_TARGETS, scale_figures
 from arcstudy.sweep.store import write_json
 
 XI_CYCLE = 16.27  # the paper's common xi_c (Table 2), the cyclic gait of the benchmarks
@@ -257,6 +258,9 @@ def optimize_figures(quick: bool) -> dict:
             "optimize_iterations": result.iterations}
 
 
+TARGETS.update(SCALE_TARGETS)
+
+
 def check_targets(report: dict) -> dict:
     met = {}
     for key, (op, bound) in TARGETS.items():
@@ -277,6 +281,7 @@ def main(argv=None) -> int:
         report.update(startup_figures(tmp))
         report.update(simulation_figures(args.quick))
         report.update(sweep_figures(tmp, args.quick))
+        report.update(scale_figures(tmp, args.quick))
         report.update(optimize_figures(args.quick))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -287,10 +292,11 @@ def main(argv=None) -> int:
     for key in ("real_time_factor", "rhs_us", "stability_point_ms", "map_speedup_vs_simulation",
                 "parallel_efficiency_2_workers", "derivation_cold_s", "import_warm_s",
                 "jit_compile_s", "jit_load_warm_s", "sweep_points_per_s", "grid_4x_time_ratio",
-                "reference_real_time_factor", "reference_rhs_us"):
+                "reference_real_time_factor", "reference_rhs_us", *SCALE_TARGETS,
+                "peak_rss_mb_mc_1k", "mc_runs_per_s"):
         met = report["targets_met"].get(key)
         mark = "" if met is None else ("  ok" if met else "  MISSED")
-        print(f"{key:32s} {report[key]}{mark}")
+        print(f"{key:32s} {report.get(key)}{mark}")
     print(f"wrote {args.output} ({report['bench_wall_s']} s)")
     return 0
 

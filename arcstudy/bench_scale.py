@@ -1,0 +1,165 @@
+"""Benchmark figures of studies at scale (issue 13): the sweep layer's cost on simulations, the
+memory of a large Monte Carlo sweep, resume overhead, Monte Carlo throughput.
+
+Called by ``python -m arcstudy.bench`` (``make bench``); every figure is measured through the
+library runner (``run_sweep``) exactly as ``arcstudy sweep`` runs a config.
+
+- ``sweep_simulation_efficiency``: steps per second of a ``simulation`` sweep (1 worker, no
+  trajectory recording) over those of the bare simulator on the same gaits (target >= 0.85).
+- ``peak_rss_mb_mc_1k`` / ``peak_rss_mb_mc_10k``: peak resident memory of a child process running
+  a ``terrain`` Monte Carlo sweep of 10^3 / 10^4 short walks (target <= 400 MB, flat in the runs).
+- ``resume_overhead``: wall time of resuming a sweep interrupted (SIGINT) half-way, over the
+  clean run's time for the points that were left (target <= 1.1).
+- ``mc_runs_per_s``: Monte Carlo walks of 100 steps per second on one worker.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+#: The simulation sweep of the efficiency and resume figures: the paper's calibrated gaits.
+SIM_RADII = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
+
+
+def _simulation_config(name: str, steps: int, radii=SIM_RADII):
+    from .sweep.config import parse_config
+
+    return parse_config({"name": name, "study": "simulation",
+                         "simulation": {"steps": steps, "sample_rate": 0.0},
+                         "sweep": {"radius": list(radii)}})
+
+
+def sweep_simulation_efficiency(tmp: Path, quick: bool) -> dict:
+    """Steps/s of a simulation sweep (1 worker, no recording) over the bare simulator's."""
+    from .sim.hybrid import Simulator, cycle_start_state
+    from .studies.common import prepare
+    from .sweep.config import expand
+    from .sweep.options import PAPER_XI_C
+    from .sweep.runner import run_sweep
+
+    steps = 20 if quick else 100
+    config = _simulation_config("bench-sim-eff", steps)
+    run_sweep(config, tmp / "eff-warm", progress=False, force=True)  # kernels loaded, caches warm
+    result = run_sweep(config, tmp / "eff", progress=False, force=True)
+    table = result.read_table()
+    sweep_steps = int(len(table))
+    sweep_rate = sweep_steps / result.wall_time
+
+    bare_time, bare_steps = 0.0, 0
+    for point in expand(config):
+        g = prepare(point.robot, point.gait, PAPER_XI_C)
+        sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0)
+        q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+        start = time.perf_counter()
+        run = sim.run(q0, dq0, steps, record=False)
+        bare_time += time.perf_counter() - start
+        bare_steps += len(run.steps)
+    bare_rate = bare_steps / bare_time
+    return {"sweep_simulation_efficiency": round(sweep_rate / bare_rate, 3),
+            "sweep_simulation_details": {"points": result.points, "steps": sweep_steps,
+                                         "sweep_s": round(result.wall_time, 3),
+                                         "bare_simulator_s": round(bare_time, 3),
+                                         "note": "the sweep includes each point's path design and calibration"}}
+
+
+_MC_CHILD = """
+import sys
+from arcstudy.sweep.config import parse_config
+from arcstudy.sweep.runner import run_sweep
+runs, steps, out = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+config = parse_config({"name": "bench-mc", "study": "terrain",
+                       "terrain": {"height_std": 0.008, "runs": runs, "max_steps": steps,
+                                   "markov": False, "seed": 1},
+                       "sweep": {"radius": [0.5]}})
+result = run_sweep(config, out, progress=False, force=True)
+print(result.wall_time)
+"""
+
+
+def _child_peak_rss_mb(args: list[str]) -> tuple[float, float]:
+    """(peak RSS [MB], stdout as float) of ``python -c _MC_CHILD args`` in its own process."""
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
+    child = subprocess.Popen([sys.executable, "-c", _MC_CHILD, *args], env=env,
+                             stdout=subprocess.PIPE, text=True)
+    out = child.stdout.read()
+    _, status, usage = os.wait4(child.pid, 0)
+    child.returncode = os.waitstatus_to_exitcode(status)
+    if child.returncode != 0:
+        raise RuntimeError(f"Monte Carlo bench child failed with exit status {child.returncode}")
+    return usage.ru_maxrss / 1024.0, float(out.strip().splitlines()[-1])
+
+
+def monte_carlo_figures(tmp: Path, quick: bool) -> dict:
+    """Peak RSS of Monte Carlo sweeps of 10^3 and 10^4 short walks, and walks of 100 steps per s."""
+    short = 2
+    rss_1k, t_1k = _child_peak_rss_mb(["1000", str(short), str(tmp / "mc1k")])
+    figures = {"peak_rss_mb_mc_1k": round(rss_1k, 1)}
+    if not quick:
+        rss_10k, t_10k = _child_peak_rss_mb(["10000", str(short), str(tmp / "mc10k")])
+        figures["peak_rss_mb_mc_10k"] = round(rss_10k, 1)
+    runs = 10 if quick else 40
+    _, t_100 = _child_peak_rss_mb([str(runs), "100", str(tmp / "mc100")])
+    figures["mc_runs_per_s"] = round(runs / t_100, 2)
+    figures["monte_carlo_details"] = {"short_walk_steps": short, "mc_1k_s": round(t_1k, 2),
+                                      **({"mc_10k_s": round(t_10k, 2)} if not quick else {}),
+                                      "walks_of_100_steps": runs, "walks_of_100_steps_s": round(t_100, 2),
+                                      "note": "height_std 0.008 m at R = 0.5 m, no Markov chain; the "
+                                              "sweep's time includes loading the kernels (~1 s)"}
+    return figures
+
+
+def resume_overhead(tmp: Path, quick: bool) -> dict:
+    """Resume time of a sweep interrupted half-way, over the clean time of the points left."""
+    from .sweep.runner import SweepInterrupted, run_sweep
+
+    steps = 20 if quick else 60
+    radii = tuple(round(0.02 * i, 2) for i in range(20 if quick else 36))
+    config = _simulation_config("bench-resume", steps, radii)
+    clean = run_sweep(config, tmp / "resume-clean", progress=False, force=True)
+    per_point = clean.wall_time / clean.points
+
+    main = threading.main_thread().ident
+    for attempt, fraction in enumerate((0.5, 0.35, 0.2)):  # a SIGINT that lands after the end is retried
+        folder = tmp / f"resume-{attempt}"
+        timer = threading.Timer(fraction * clean.wall_time, lambda: signal.pthread_kill(main, signal.SIGINT))
+        timer.start()
+        try:
+            run_sweep(config, folder, progress=False, force=True)
+            continue
+        except SweepInterrupted:
+            pass
+        finally:
+            timer.cancel()
+        start = time.perf_counter()
+        resumed = run_sweep(config, folder, progress=False)
+        resume_s = time.perf_counter() - start
+        left = resumed.computed
+        return {"resume_overhead": round(resume_s / (left * per_point), 3),
+                "resume_details": {"points": clean.points, "left_after_interrupt": left,
+                                   "clean_s": round(clean.wall_time, 3), "resume_s": round(resume_s, 3)}}
+    return {"resume_details": {"note": "no interruption landed before the sweep finished"}}
+
+
+#: Targets of issue 13's figures (merged into the bench's TARGETS).
+SCALE_TARGETS = {
+    "sweep_simulation_efficiency": (">=", 0.85),
+    "peak_rss_mb_mc_10k": ("<=", 400.0),
+    "resume_overhead": ("<=", 1.1),
+}
+
+
+def scale_figures(tmp: Path, quick: bool) -> dict:
+    """Every figure of this module."""
+    figures = {}
+    figures.update(sweep_simulation_efficiency(tmp, quick))
+    figures.update(resume_overhead(tmp, quick))
+    figures.update(monte_carlo_figures(tmp, quick))
+    return figures

@@ -142,6 +142,11 @@ BENCH_FIGURES = (
     ("import_warm_s", "loading the model, warm cache, fresh process", "s"),
     ("jit_compile_s", "numba compilation of the fast simulator, cold", "s"),
     ("optimize_point_s", "one gait optimisation (R = 0.5, mu = 0.6, one SLSQP start)", "s"),
+    ("sweep_simulation_efficiency", "simulation sweep steps/s (1 worker, no recording) / bare simulator's", "-"),
+    ("resume_overhead", "resuming a sweep interrupted half-way / clean time of the points left", "-"),
+    ("peak_rss_mb_mc_1k", "peak memory of a Monte Carlo sweep of 10^3 short walks", "MB"),
+    ("peak_rss_mb_mc_10k", "peak memory of a Monte Carlo sweep of 10^4 short walks", "MB"),
+    ("mc_runs_per_s", "Monte Carlo walks of 100 steps per second, 1 worker", "walks/s"),
 )
 
 

@@ -221,7 +221,7 @@ class Biped:
         or lifts (zero impulse, moving up). Every mode pair is solved as one linear system and
         checked for consistency; the first consistent pair in the order of preference is used
         (``ImpactResult.consistent`` lists them all). With ``friction = inf`` no foot slides and the result is the held
-        impact with the old stance foot released when it would be pulled down (``MODEL.md`` §2).
+        impact with the old stance foot released when it would be pulled down (``docs/model.md`` §3).
 
         Parameters
         ----------

@@ -46,7 +46,6 @@ endif
 # A sweep exits 1 when some points have a physical outcome other than "ok": those are results,
 # reported. 2 (a bad config) and 3 (a point raised: a bug) stop the report.
 report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html [ROBOT=robots/NAME.yaml]
-	$(BIN)/python -c "from arcstudy.analysis.passive import warm_up; warm_up()"  # the passive walker's kernels
 	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) $(ROBOT_ARGS) --out $(REPORT_OUT) --workers $(WORKERS) || test $$? -eq 1
 	$(BIN)/arcstudy report $(patsubst configs/paper/%.yaml,$(REPORT_OUT)/%,$(PAPER_CONFIGS)) --html $(REPORT_HTML) $(REPORT_ARGS)
 

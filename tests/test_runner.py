@@ -270,3 +270,17 @@ def test_dask_backend_matches_local_run(tmp_path, fake_studies):
                            progress=False)
     pd.testing.assert_frame_equal(result.read_table(), local)
     assert result.manifest["backend"] == "dask"
+
+
+def test_run_sweep_warms_a_studys_kernels_once_before_its_workers(tmp_path, fake_studies, monkeypatch):
+    import dataclasses
+
+    from arcstudy.sweep import registry
+
+    calls = []
+    monkeypatch.setattr(fake_studies, "warm_kernels", lambda: calls.append("warm"), raising=False)
+    spec = dataclasses.replace(fake_studies.FAKE_STUDIES["fake_clean"], warm_up="_fake_study:warm_kernels")
+    monkeypatch.setitem(registry.STUDIES, "fake_clean", spec)
+    config = parse_config({"study": "fake_clean", "sweep": {"radius": RADII}}, default_name="warm")
+    run_sweep(config, tmp_path, workers=2, progress=False)
+    assert calls == ["warm"]  # once, in this process, whatever the workers

@@ -463,7 +463,8 @@ def basin_edges(gait: Gait, steps: int) -> tuple[float, float]:
 def warm_up() -> float:
     """Compile (or load from numba's cache) the passive walker's kernels; seconds taken.
 
-    ``make report`` calls it once before the workers start, so that they do not all compile.
+    ``run_sweep`` calls it once before the workers start (the passive study's ``warm_up``), so that
+    they do not all compile.
     """
     import time
 

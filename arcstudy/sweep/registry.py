@@ -69,6 +69,9 @@ class StudySpec:
         The declarations of every table the study writes, its main one first (the first row of
         the main table carries the point's status). A bare name (a study not yet declared) is
         written with the columns its rows happen to have, unchecked.
+    warm_up : str or None
+        ``"module:function"`` that compiles (or loads) the study's numba kernels; the runner calls it
+        once before starting workers, so that cold workers do not each compile them.
     """
 
     name: str
@@ -79,6 +82,7 @@ class StudySpec:
     solver_module: str | None = None
     description: str = ""
     tables: tuple[Table | str, ...] = ()
+    warm_up: str | None = None
 
     def table_names(self) -> tuple[str, ...]:
         """Every table the study writes; the first is its main one (one status per point)."""
@@ -110,11 +114,11 @@ class LazyStudy:
         return importlib.import_module(f"arcstudy.studies.{self.module}").run_point(robot, gait, options)
 
 
-def _spec(name, options_model, declared, description):
+def _spec(name, options_model, declared, description, warm_up=None):
     first = declared[0].name if isinstance(declared[0], Table) else declared[0]
     return StudySpec(name=name, table=first, run=LazyStudy(name), options_section=name,
                      options_model=options_model, solver_module=f"arcstudy.studies.{name}",
-                     description=description, tables=tuple(declared))
+                     description=description, tables=tuple(declared), warm_up=warm_up)
 
 
 STUDIES: dict[str, StudySpec] = {
@@ -141,7 +145,8 @@ STUDIES: dict[str, StudySpec] = {
     "floquet": _spec("floquet", options.FloquetOptions, [tables.FLOQUET],
                      "Eigenvalues of the full-order step map at the cycle, against delta2."),
     "passive": _spec("passive", options.PassiveOptions, [passive_study.PASSIVE],
-                     "Passive compass gait with arc feet on a slope: gait, speed and totter modes, basin."),
+                     "Passive compass gait with arc feet on a slope: gait, speed and totter modes, basin.",
+                     warm_up="arcstudy.analysis.passive:warm_up"),
     "optimize": _spec("optimize", options.OptimizeOptions, list(optimize_tables.TABLES),
                       "Optimised reference path under friction, force, clearance, torque and speed "
                       "limits, checked by the full simulation (issue 11)."),

@@ -15,6 +15,7 @@ Example
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import math
 import platform
@@ -406,6 +407,17 @@ def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: 
             client.cluster.close()
 
 
+def _warm_up(spec: StudySpec, options: Any) -> None:
+    """Compile (or load) the numba kernels a study uses, once here rather than in every cold worker."""
+    if getattr(options, "engine", None) == "fast":
+        from arcstudy.sim.compile import warm_up  # numba: only for studies that use it
+
+        warm_up()
+    if spec.warm_up:
+        module, _, function = spec.warm_up.partition(":")
+        getattr(importlib.import_module(module), function)()
+
+
 def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None = None,
               backend: str = "loky", scheduler: str | None = None, progress: bool = True,
               force: bool = False, batch_size: int | None = None) -> SweepResult:
@@ -487,10 +499,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     missing = [point for point in points if point.index not in finished]
     resumed = len(points) - len(missing)
     size = batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers)
-    if missing and getattr(config.options, "engine", None) == "fast":
-        from arcstudy.sim.compile import warm_up  # numba: only for studies that use it
-
-        warm_up()  # compile (or load) the kernels once here, not in every cold worker
+    if missing:
+        _warm_up(spec, config.options)
     bar = tqdm(total=len(points), initial=resumed, desc=config.name, unit="pt", file=sys.stderr,
                disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
     try:

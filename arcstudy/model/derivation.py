@@ -150,6 +150,9 @@ def derive():
         "energy": (("q", "dq", "p"), [kinetic, potential], (2,)),
         "mass_matrix_ext": (("qe", "p"), flat(De), (7, 7)),
         "contact_jacobians_ext": (("qe", "p"), flat(contact_jac[0]) + flat(contact_jac[1]), (4, 7)),
+        # the unactuated row of D q'' + H = B Gamma (D[4, :], H[4]) under one cse: all that the
+        # computed-torque closed loop needs to find q'' (the compiled integrator's hot path)
+        "zero_dynamics_row": (("q", "dq", "p"), [D[4, j] for j in range(5)] + [H[4]], (6,)),
     }
 
 

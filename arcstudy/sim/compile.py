@@ -160,6 +160,7 @@ def exercise(kern) -> float:
     kern.interpolate(out[2], out[3], out[4], n, np.array([0.0]))
     kern.closed_loop_outputs(x0, p, coeffs, gains, gains, settings)
     kern.repeat_closed_loop(x0, p, coeffs, gains, gains, settings, 1)
+    kern.integrator_rhs(x0, p, coeffs, gains, gains, settings)
     return time.perf_counter() - start
 
 

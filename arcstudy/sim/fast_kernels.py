@@ -36,7 +36,10 @@ W_R = 80       # ground reaction (R_x, R_y) [N]
 W_FOOT = 82    # swing foot (x, height) [m]
 W_COM = 84     # CoM (x_G, y_G) [m]
 W_SJ = 86      # swing-foot Jacobian, 2x5
-W_SIZE = 96
+W_Z = 96       # the unactuated row of the dynamics: D[4, :], H[4]
+W_CQ = 102     # q'' = cq th3'' + vq under the tracking law: cq, 5
+W_VQ = 107     # and vq, 5
+W_SIZE = 112
 
 # --- settings vector ---------------------------------------------------------------------------------
 S_TORQUE_FREE = 0   # 1.0: apply no torques
@@ -74,18 +77,14 @@ N_STAGES = 12
 
 
 @kernel
-def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
-    """f = [q', q''] of the closed loop at x; leaves D, H, the torques and e in ``work``.
+def tracking_terms(x, coeffs, kp, kd, work):
+    """The tracking law's part of the closed loop at x, which does not involve the dynamics.
 
-    The controller is ``TrackingController.torques`` (eqs. 17, 21, 22); the plant is then solved,
-    ``D q'' = B Gamma - H``, by a Cholesky factorisation (D is symmetric positive definite).
+    Writes the output errors e (eq. 17) to ``work[W_E:]`` and, for the torques of eqs. 21-22
+    (the outputs' accelerations e'' = v = -Kp e - Kd e'), the affine map q'' = cq th3'' + vq to
+    ``work[W_CQ:]`` and ``work[W_VQ:]`` (q = [l1, l2, th1, th2, th3], h = [th2 - th1,
+    th3 - th1 + pi, l1, l2], h_d(th3) the path polynomials).
     """
-    q = x[:5]
-    dq = x[5:]
-    D = work[W_D:W_D + 25]
-    H = work[W_H:W_H + 5]
-    mass_matrix_into(q, p, D)  # noqa: F821 -- supplied by the compiled module
-    bias_into(q, dq, p, H)  # noqa: F821
     l1, l2, th1, th2, th3 = x[0], x[1], x[2], x[3], x[4]
     dl1, dl2, dth1, dth2, w = x[5], x[6], x[7], x[8], x[9]
     # h_d and its th3-derivatives, inline (Horner)
@@ -114,40 +113,97 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
     work[W_E + 1] = e1
     work[W_E + 2] = e2
     work[W_E + 3] = e3
-    rhs = work[W_RHS:W_RHS + 5]
+    de0 = dth2 - dth1 - s0 * w
+    de1 = w - dth1 - s1 * w
+    de2 = dl1 - s2 * w
+    de3 = dl2 - s3 * w
+    ww = w * w
+    v0 = c0 * ww - kp[0] * e0 - kd[0] * de0
+    v1 = c1 * ww - kp[1] * e1 - kd[1] * de1
+    v2 = c2 * ww - kp[2] * e2 - kd[2] * de2
+    v3 = c3 * ww - kp[3] * e3 - kd[3] * de3
+    # c = Q_H dh_d/dth3 + Q_TH3 and Q_H v, for q = [l1, l2, th1, th2, th3]
+    work[W_CQ + 0] = s2
+    work[W_CQ + 1] = s3
+    work[W_CQ + 2] = 1.0 - s1
+    work[W_CQ + 3] = 1.0 + s0 - s1
+    work[W_CQ + 4] = 1.0
+    work[W_VQ + 0] = v2
+    work[W_VQ + 1] = v3
+    work[W_VQ + 2] = -v1
+    work[W_VQ + 3] = v0 - v1
+    work[W_VQ + 4] = 0.0
+
+
+@kernel
+def tracked_accelerations(row, h4, work, f):
+    """q'' of the tracked closed loop into f[5:], from the unactuated row of the dynamics.
+
+    With the outputs' accelerations imposed (q'' = cq th3'' + vq, ``tracking_terms``) the four
+    actuated rows of D q'' + H = B Gamma only define the torques; the unactuated one,
+    row . q'' + h4 = 0, gives th3'' = -(row . vq + h4) / (row . cq). So q'' needs neither the
+    rest of D nor a solve: it is the full plant's solution, exactly (to round-off).
+    """
+    cq = work[W_CQ:W_CQ + 5]
+    vq = work[W_VQ:W_VQ + 5]
+    num = row[0] * vq[0] + row[1] * vq[1] + row[2] * vq[2] + row[3] * vq[3] + row[4] * vq[4] + h4
+    den = row[0] * cq[0] + row[1] * cq[1] + row[2] * cq[2] + row[3] * cq[3] + row[4] * cq[4]
+    ddth3 = -num / den
+    for i in range(5):
+        f[5 + i] = cq[i] * ddth3 + vq[i]
+
+
+@kernel
+def accelerations(x, p, coeffs, kp, kd, torque_free, work, f):
+    """f = [q', q''] of the closed loop at x, the integrator's right-hand side.
+
+    With torques, by the zero dynamics (``tracked_accelerations``: one generated row of the
+    dynamics, ``zero_dynamics_row``, instead of all of D and H and a Cholesky solve); torque-free,
+    by ``closed_loop``. Leaves e in ``work`` (not the torques).
+    """
     if torque_free:
-        for i in range(4):
-            work[W_TAU + i] = 0.0
-            rhs[i] = -H[i]
-        rhs[4] = -H[4]
-    else:
-        de0 = dth2 - dth1 - s0 * w
-        de1 = w - dth1 - s1 * w
-        de2 = dl1 - s2 * w
-        de3 = dl2 - s3 * w
-        ww = w * w
-        v0 = c0 * ww - kp[0] * e0 - kd[0] * de0
-        v1 = c1 * ww - kp[1] * e1 - kd[1] * de1
-        v2 = c2 * ww - kp[2] * e2 - kd[2] * de2
-        v3 = c3 * ww - kp[3] * e3 - kd[3] * de3
-        # c = Q_H dh_d/dth3 + Q_TH3 and Q_H v, for q = [l1, l2, th1, th2, th3]
-        cq0, cq1, cq2, cq3, cq4 = s2, s3, 1.0 - s1, 1.0 + s0 - s1, 1.0
-        vq0, vq1, vq2, vq3, vq4 = v2, v3, -v1, v0 - v1, 0.0
-        num = D[20] * vq0 + D[21] * vq1 + D[22] * vq2 + D[23] * vq3 + D[24] * vq4 + H[4]
-        den = D[20] * cq0 + D[21] * cq1 + D[22] * cq2 + D[23] * cq3 + D[24] * cq4
-        ddth3 = -num / den
-        a0 = cq0 * ddth3 + vq0
-        a1 = cq1 * ddth3 + vq1
-        a2 = cq2 * ddth3 + vq2
-        a3 = cq3 * ddth3 + vq3
-        a4 = cq4 * ddth3 + vq4
+        closed_loop(x, p, coeffs, kp, kd, True, work, f)
+        return
+    Z = work[W_Z:W_Z + 6]
+    zero_dynamics_row_into(x[:5], x[5:], p, Z)  # noqa: F821 -- supplied by the compiled module
+    tracking_terms(x, coeffs, kp, kd, work)
+    tracked_accelerations(Z, Z[5], work, f)
+    for i in range(5):
+        f[i] = x[5 + i]
+
+
+@kernel
+def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
+    """f = [q', q''] of the closed loop at x; leaves D, H, the torques and e in ``work``.
+
+    The controller is ``TrackingController.torques`` (eqs. 17, 21, 22). With torques, q'' is the
+    one the tracking law imposes (``tracked_accelerations``, with D's last row) and the torques are
+    Gamma_i = D_i q'' + H_i; torque-free, the plant ``D q'' = -H`` is solved by a Cholesky
+    factorisation (D is symmetric positive definite).
+    """
+    q = x[:5]
+    dq = x[5:]
+    D = work[W_D:W_D + 25]
+    H = work[W_H:W_H + 5]
+    mass_matrix_into(q, p, D)  # noqa: F821 -- supplied by the compiled module
+    bias_into(q, dq, p, H)  # noqa: F821
+    tracking_terms(x, coeffs, kp, kd, work)
+    for i in range(5):
+        f[i] = dq[i]
+    if not torque_free:
+        tracked_accelerations(D[20:25], H[4], work, f)
         for i in range(4):
             r = 5 * i
-            tau = D[r] * a0 + D[r + 1] * a1 + D[r + 2] * a2 + D[r + 3] * a3 + D[r + 4] * a4 + H[i]
+            tau = (D[r] * f[5] + D[r + 1] * f[6] + D[r + 2] * f[7] + D[r + 3] * f[8]
+                   + D[r + 4] * f[9] + H[i])
             work[W_TAU + i] = tau
-            rhs[i] = tau - H[i]
-        rhs[4] = -H[4]
-    # plant: D q'' = B Gamma - H (Cholesky, D = L L^T)
+        return
+    for i in range(4):
+        work[W_TAU + i] = 0.0
+    rhs = work[W_RHS:W_RHS + 5]
+    for i in range(5):
+        rhs[i] = -H[i]
+    # plant: D q'' = -H (Cholesky, D = L L^T)
     L = work[W_L:W_L + 25]
     for j in range(5):
         s = D[5 * j + j]
@@ -170,8 +226,6 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
         for k in range(i + 1, 5):
             s -= L[5 * k + i] * f[5 + k]
         f[5 + i] = s / L[5 * i + i]
-    for i in range(5):
-        f[i] = dq[i]
 
 
 @kernel
@@ -241,13 +295,13 @@ def rk_step(t, y, f, h, A, B, C, K, y_new, ytmp, p, coeffs, kp, kd, torque_free,
             for j in range(s):
                 acc += K[j, i] * A[s, j]
             ytmp[i] = y[i] + acc * h
-        closed_loop(ytmp, p, coeffs, kp, kd, torque_free, work, K[s])
+        accelerations(ytmp, p, coeffs, kp, kd, torque_free, work, K[s])
     for i in range(n):
         acc = 0.0
         for j in range(N_STAGES):
             acc += K[j, i] * B[j]
         y_new[i] = y[i] + h * acc
-    closed_loop(y_new, p, coeffs, kp, kd, torque_free, work, K[N_STAGES])
+    accelerations(y_new, p, coeffs, kp, kd, torque_free, work, K[N_STAGES])
 
 
 @kernel
@@ -292,7 +346,7 @@ def initial_step(t0, y0, f0, t_bound, rtol, atol, p, coeffs, kp, kd, torque_free
     h0 = min(h0, interval)
     for i in range(n):
         ytmp[i] = y0[i] + h0 * f0[i]
-    closed_loop(ytmp, p, coeffs, kp, kd, torque_free, work, ftmp)
+    accelerations(ytmp, p, coeffs, kp, kd, torque_free, work, ftmp)
     d2 = 0.0
     for i in range(n):
         scale = atol + abs(y0[i]) * rtol
@@ -389,7 +443,7 @@ def _interp_event(k, phase, t, y, f, t_new, y_new, f_new, tau, p, coeffs, kp, kd
                   xs, fs, g):
     hermite(t, y, f, t_new, y_new, f_new, t + tau, xs)
     if k == EV_LIFT_OFF or k == EV_SLIP:
-        closed_loop(xs, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, fs)
+        accelerations(xs, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, fs)
     else:
         for i in range(10):
             fs[i] = 0.0
@@ -549,7 +603,7 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
     for i in range(10):
         y[i] = x0[i]
     t = t0
-    closed_loop(y, p, coeffs, kp, kd, torque_free, work, f)
+    accelerations(y, p, coeffs, kp, kd, torque_free, work, f)
     nfev = 1
     h_abs = initial_step(t, y, f, t_bound, rtol, atol, p, coeffs, kp, kd, torque_free, work, ytmp, ftmp)
     nfev += 1
@@ -775,6 +829,15 @@ def repeat_closed_loop(x, p, coeffs, kp, kd, settings, repeats):
     torque_free = settings[S_TORQUE_FREE] != 0.0
     for r in range(repeats):
         xs[9] = x[9] * (1.0 + 1e-9 * r)
-        closed_loop(xs, p, coeffs, kp, kd, torque_free, work, f)
+        accelerations(xs, p, coeffs, kp, kd, torque_free, work, f)
         total += f[9]
     return total
+
+
+@kernel
+def integrator_rhs(x, p, coeffs, kp, kd, settings):
+    """[q', q''] at one state as the integrator computes it (``accelerations``), for Python callers."""
+    work = np.empty(W_SIZE)
+    f = np.empty(10)
+    accelerations(x, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, f)
+    return f

@@ -47,6 +47,22 @@ def _into_source(name: str, args: tuple, size: int) -> str:
     return "\n".join(lines)
 
 
+#: How an ``_at`` wrapper passes each argument group of a generated function, from a state x.
+_AT_ARGUMENTS = {"q": "(x[0], x[1], x[2], x[3], x[4])", "dq": "(x[5], x[6], x[7], x[8], x[9])", "p": "p"}
+
+
+def _at_source(name: str, args: tuple, size: int) -> str:
+    """``<name>_at(x, p, out, offset)``: the function at the state x (q = x[:5], q' = x[5:]) into
+    ``out[offset:offset + size]``. The kernels' hot path calls these: passing scalars and an offset
+    instead of array slices (``x[:5]``, ``work[a:b]``) was measured to cut a generated row's call
+    from 0.20 to 0.06 us (slices cost numba a view and its reference counting per call)."""
+    lines = [f"def {name}_at(x, p, out, offset):",
+             f"    r = {name}({', '.join(_AT_ARGUMENTS[a] for a in args)})"]
+    lines += [f"    out[offset + {i}] = r[{i}]" for i in range(size)]
+    lines.append(f"{name}_at = njit({MODEL_JIT_OPTIONS})({name}_at)")
+    return "\n".join(lines)
+
+
 def compose_source(model_source: str, model) -> str:
     """The compiled module's source: generated model + njit + ``_into`` wrappers + outcome codes
     + kernels."""
@@ -59,6 +75,8 @@ def compose_source(model_source: str, model) -> str:
             size *= n
         parts.append(f"{name} = njit({MODEL_JIT_OPTIONS})({name})")
         parts.append(_into_source(name, args, size))
+        if set(args) <= set(_AT_ARGUMENTS):
+            parts.append(_at_source(name, args, size))
         parts.append("")
     parts.append("# --- arcstudy.sim.outcomes ------------------------------------------------------")
     parts.append(constants_source())

@@ -1,9 +1,10 @@
 """Compiled kernels of the fast simulator: closed loop, DOP853 with events, dense sampling.
 
 This file is *source text*, not a module to import on its own: ``arcstudy.sim.compile`` compiles
-it together with the generated model functions (``mass_matrix_into``, ``bias_into``,
-``com_jacobian_into``, ``com_accel_bias_into``, ``swing_foot_into``, ``swing_foot_jacobian_into``,
-``com_into``, which fill flat float arrays) and the outcome codes of ``arcstudy.sim.outcomes``
+it together with the generated model functions (``<name>_into(args..., out)`` and, for functions of q, q' and p,
+``<name>_at(x, p, out, offset)``, which fill flat float arrays: ``mass_matrix``, ``bias``,
+``zero_dynamics_row``, ``com_jacobian``, ``com_accel_bias``, ``swing_foot``,
+``swing_foot_jacobian``, ``com``) and the outcome codes of ``arcstudy.sim.outcomes``
 (``OUTCOME_<NAME>``, ``TH3_LIMIT``) into one module in the cache directory, whose numba cache
 (``cache=True``) then sits next to it. A change of the model, the outcome table or this file gives
 a new module name, so numba never reuses machine code built from stale source.
@@ -136,21 +137,23 @@ def tracking_terms(x, coeffs, kp, kd, work):
 
 
 @kernel
-def tracked_accelerations(row, h4, work, f):
+def tracked_accelerations(work, row, h4, f):
     """q'' of the tracked closed loop into f[5:], from the unactuated row of the dynamics.
 
     With the outputs' accelerations imposed (q'' = cq th3'' + vq, ``tracking_terms``) the four
     actuated rows of D q'' + H = B Gamma only define the torques; the unactuated one,
     row . q'' + h4 = 0, gives th3'' = -(row . vq + h4) / (row . cq). So q'' needs neither the
-    rest of D nor a solve: it is the full plant's solution, exactly (to round-off).
+    rest of D nor a solve: it is the full plant's solution, exactly (to round-off). The row is
+    ``work[row:row + 5]`` and h4 ``work[h4]`` (offsets, not slices: see ``sim.compile._at_source``).
     """
-    cq = work[W_CQ:W_CQ + 5]
-    vq = work[W_VQ:W_VQ + 5]
-    num = row[0] * vq[0] + row[1] * vq[1] + row[2] * vq[2] + row[3] * vq[3] + row[4] * vq[4] + h4
-    den = row[0] * cq[0] + row[1] * cq[1] + row[2] * cq[2] + row[3] * cq[3] + row[4] * cq[4]
+    num = work[h4]
+    den = 0.0
+    for j in range(5):
+        num += work[row + j] * work[W_VQ + j]
+        den += work[row + j] * work[W_CQ + j]
     ddth3 = -num / den
     for i in range(5):
-        f[5 + i] = cq[i] * ddth3 + vq[i]
+        f[5 + i] = work[W_CQ + i] * ddth3 + work[W_VQ + i]
 
 
 @kernel
@@ -164,10 +167,9 @@ def accelerations(x, p, coeffs, kp, kd, torque_free, work, f):
     if torque_free:
         closed_loop(x, p, coeffs, kp, kd, True, work, f)
         return
-    Z = work[W_Z:W_Z + 6]
-    zero_dynamics_row_into(x[:5], x[5:], p, Z)  # noqa: F821 -- supplied by the compiled module
+    zero_dynamics_row_at(x, p, work, W_Z)  # noqa: F821 -- supplied by the compiled module
     tracking_terms(x, coeffs, kp, kd, work)
-    tracked_accelerations(Z, Z[5], work, f)
+    tracked_accelerations(work, W_Z, W_Z + 5, f)
     for i in range(5):
         f[i] = x[5 + i]
 
@@ -181,23 +183,21 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
     Gamma_i = D_i q'' + H_i; torque-free, the plant ``D q'' = -H`` is solved by a Cholesky
     factorisation (D is symmetric positive definite).
     """
-    q = x[:5]
-    dq = x[5:]
-    D = work[W_D:W_D + 25]
-    H = work[W_H:W_H + 5]
-    mass_matrix_into(q, p, D)  # noqa: F821 -- supplied by the compiled module
-    bias_into(q, dq, p, H)  # noqa: F821
+    mass_matrix_at(x, p, work, W_D)  # noqa: F821 -- supplied by the compiled module
+    bias_at(x, p, work, W_H)  # noqa: F821
     tracking_terms(x, coeffs, kp, kd, work)
     for i in range(5):
-        f[i] = dq[i]
+        f[i] = x[5 + i]
     if not torque_free:
-        tracked_accelerations(D[20:25], H[4], work, f)
+        tracked_accelerations(work, W_D + 20, W_H + 4, f)  # D's last row, H[4]
         for i in range(4):
-            r = 5 * i
-            tau = (D[r] * f[5] + D[r + 1] * f[6] + D[r + 2] * f[7] + D[r + 3] * f[8]
-                   + D[r + 4] * f[9] + H[i])
+            tau = work[W_H + i]
+            for j in range(5):
+                tau += work[W_D + 5 * i + j] * f[5 + j]
             work[W_TAU + i] = tau
         return
+    D = work[W_D:W_D + 25]
+    H = work[W_H:W_H + 5]
     for i in range(4):
         work[W_TAU + i] = 0.0
     rhs = work[W_RHS:W_RHS + 5]
@@ -231,16 +231,13 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
 @kernel
 def ground_reaction(x, f, p, mass, gravity, work):
     """Stance-foot reaction (R_x, R_y) = M (x_G'', y_G'' + g) [N] into work[W_R:W_R+2] (eq. 60)."""
-    q = x[:5]
-    J = work[W_J:W_J + 10]
-    A = work[W_A:W_A + 2]
-    com_jacobian_into(q, p, J)  # noqa: F821
-    com_accel_bias_into(q, x[5:], p, A)  # noqa: F821
-    ax = A[0]
-    ay = A[1]
+    com_jacobian_at(x, p, work, W_J)  # noqa: F821
+    com_accel_bias_at(x, p, work, W_A)  # noqa: F821
+    ax = work[W_A]
+    ay = work[W_A + 1]
     for k in range(5):
-        ax += J[k] * f[5 + k]
-        ay += J[5 + k] * f[5 + k]
+        ax += work[W_J + k] * f[5 + k]
+        ay += work[W_J + 5 + k] * f[5 + k]
     work[W_R] = mass * ax
     work[W_R + 1] = mass * (ay + gravity)
 
@@ -265,14 +262,12 @@ def event_values(phase, x, f, p, settings, work, g):
         g[3] = x[4] - settings[S_TH3_GUARD]
         g[5] = 1.0
     else:
-        foot = work[W_FOOT:W_FOOT + 2]
-        swing_foot_into(x[:5], p, foot)  # noqa: F821
-        g[3] = foot[1] - settings[S_LANDING]
-        J = work[W_SJ:W_SJ + 10]
-        swing_foot_jacobian_into(x[:5], p, J)  # noqa: F821
+        swing_foot_at(x, p, work, W_FOOT)  # noqa: F821
+        g[3] = work[W_FOOT + 1] - settings[S_LANDING]
+        swing_foot_jacobian_at(x, p, work, W_SJ)  # noqa: F821
         vy = 0.0
         for k in range(5):
-            vy += J[5 + k] * x[5 + k]
+            vy += work[W_SJ + 5 + k] * x[5 + k]
         g[5] = vy
     g[4] = TH3_LIMIT - abs(x[4])  # noqa: F821
 
@@ -762,15 +757,14 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
         min_ry = min(min_ry, ry)
         if ry > 0.0:
             max_ratio = max(max_ratio, abs(rx) / ry)
-        foot = work[W_FOOT:W_FOOT + 2]
-        swing_foot_into(xs[:5], p, foot)  # noqa: F821
-        height = foot[1]
+        swing_foot_at(xs, p, work, W_FOOT)  # noqa: F821
+        height = work[W_FOOT + 1]
         if 0 < j < n_grid:
             under = settings[S_BEHIND] if xs[4] > 0.0 else settings[S_LANDING]
             min_height = min(min_height, height - under)
         if stride > 0 and (j % stride == 0 or j == n_grid):
+            com_at(xs, p, work, W_COM)  # noqa: F821
             com = work[W_COM:W_COM + 2]
-            com_into(xs[:5], p, com)  # noqa: F821
             row = rows[r]
             row[0] = ti
             row[1] = step_index

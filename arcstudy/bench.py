@@ -68,6 +68,8 @@ def machine_info() -> dict:
         "cpu": platform.processor() or platform.machine(),
         "platform": platform.platform(),
         "python": platform.python_version(),
+        # the machine is shared: the load when the bench started says how far to trust a timing
+        "load_average_1min": round(os.getloadavg()[0], 2),
         **versions,
     }
 
@@ -156,6 +158,8 @@ def simulation_figures(quick: bool) -> dict:
         times.append(time.perf_counter() - start)
     point_s = float(np.median(times))
     step_s = wall / steps
+    batch_s, batch_points = _stability_batch_seconds(quick)
+    profile = _step_profile(fast, q0, dq0, steps)
 
     return {
         "real_time_factor": round(simulated / wall, 1),
@@ -178,8 +182,59 @@ def simulation_figures(quick: bool) -> dict:
         "reference_wall_per_step_ms": round(ref_wall / ref_steps * 1e3, 2),
         "reference_map_speedup_vs_simulation": round(ref_wall / ref_steps / point_s, 1),
         "speedup_fast_vs_reference": round((ref_wall / ref_steps) / step_s, 1),
+        # issue 13's name for it: the fast engine over ``engine: reference``, the same run
+        "peer_ratio_simulation": round((ref_wall / ref_steps) / step_s, 1),
+        "stability_point_ms_batched": round(batch_s / batch_points * 1e3, 4),
+        "stability_batch_points": batch_points,
+        "step_profile_ms": profile,
         "jit_warm_up_in_bench_s": round(jit_in_process, 3),
     }
+
+
+def _stability_batch_seconds(quick: bool) -> tuple[float, int]:
+    """Best wall time of ``stability_batch`` on the stability sweep's grid (Figs 8-9 ranges), and
+    its number of points."""
+    from .model.params import GaitParams, RobotParams
+    from .studies.stability_batch import stability_batch
+
+    radii, angles = (25, 40) if quick else (50, 40)
+    points = [(RobotParams(radius=float(r)), GaitParams(step_angle=float(a), torso_angle=-0.018))
+              for r in np.linspace(0.0, 1.4, radii) for a in np.linspace(0.04, 0.40, angles)]
+    stability_batch(points[:8])
+    return _best(lambda: stability_batch(points), 3), len(points)
+
+
+def _step_profile(sim, q0, dq0, steps: int) -> dict:
+    """CPU time per simulated step [ms] (``time.process_time``, best of 5 runs of ``steps`` steps)
+    split into the integration kernel, the per-step statistics kernel and the Python step loop."""
+    integ = sim.integrator
+    spent = {"integrate": 0.0, "statistics": 0.0}
+    originals = integ.integrate, integ.statistics
+
+    def timed(name, fn):
+        def call(*args, **kwargs):
+            start = time.process_time()
+            out = fn(*args, **kwargs)
+            spent[name] += time.process_time() - start
+            return out
+        return call
+    integ.integrate, integ.statistics = timed("integrate", originals[0]), timed("statistics", originals[1])
+    try:
+        best = None
+        for _ in range(5):
+            spent["integrate"] = spent["statistics"] = 0.0
+            start = time.process_time()
+            sim.run(q0, dq0, steps, record=True)
+            total = time.process_time() - start
+            if best is None or total < best[0]:
+                best = (total, spent["integrate"], spent["statistics"])
+    finally:
+        integ.integrate, integ.statistics = originals
+    total, integrate, statistics = best
+    per = 1e3 / steps
+    return {"total": round(total * per, 4), "integration_kernel": round(integrate * per, 4),
+            "statistics_kernel": round(statistics * per, 4),
+            "python_step_loop": round((total - integrate - statistics) * per, 4)}
 
 
 def _stability_config(name: str, radii: int, angles: int):
@@ -230,7 +285,9 @@ def sweep_figures(tmp: Path, quick: bool) -> dict:
 
 
 TARGETS = {
-    "real_time_factor": (">=", 100.0),
+    "real_time_factor": (">=", 1000.0),  # issue 13 (wave 1: >= 100)
+    "peer_ratio_simulation": (">=", 200.0),
+    "stability_point_ms_batched": ("<=", 0.1),
     "rhs_us": ("<=", 10.0),
     "stability_point_ms": ("<=", 1.0),
     "parallel_efficiency_2_workers": (">=", 0.8),
@@ -244,7 +301,7 @@ def check_targets(report: dict) -> dict:
     met = {}
     for key, (op, bound) in TARGETS.items():
         value = report.get(key)
-        met[key] = None if value is None else (value >= bound if op == ">=" else value <= bound)
+        met[key] = None if value is None else bool(value >= bound if op == ">=" else value <= bound)
     return met
 
 
@@ -266,7 +323,8 @@ def main(argv=None) -> int:
     report["targets_met"] = check_targets(report)
     report["bench_wall_s"] = round(time.perf_counter() - started, 1)
     write_json(Path(args.output), report)
-    for key in ("real_time_factor", "rhs_us", "stability_point_ms", "map_speedup_vs_simulation",
+    for key in ("real_time_factor", "peer_ratio_simulation", "rhs_us", "stability_point_ms",
+                "stability_point_ms_batched", "map_speedup_vs_simulation",
                 "parallel_efficiency_2_workers", "derivation_cold_s", "import_warm_s",
                 "jit_compile_s", "jit_load_warm_s", "sweep_points_per_s", "grid_4x_time_ratio",
                 "reference_real_time_factor", "reference_rhs_us"):

@@ -111,6 +111,8 @@ BENCH_FIGURES = (
     ("derivation_cold_s", "symbolic derivation, empty cache, fresh process", "s"),
     ("import_warm_s", "loading the model, warm cache, fresh process", "s"),
     ("jit_compile_s", "numba compilation of the fast simulator, cold", "s"),
+    ("peer_ratio_simulation", "fast simulator / scipy reference simulator, same run", "-"),
+    ("stability_point_ms_batched", "one stability point in a batch of 2000 (stability_batch)", "ms"),
 )
 
 

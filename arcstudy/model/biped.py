@@ -102,6 +102,29 @@ def impact_reason(case: str, impulses, friction: float, lift_speed: float) -> st
     return ""
 
 
+def impact_result(q, dqe_plus, case: str, impulses, friction: float, lift_speed: float,
+                  kinetic_before: float, kinetic_after: float) -> ImpactResult:
+    """The ``ImpactResult`` of an impact solved for one case (the leg swap, the admissibility test).
+
+    Parameters
+    ----------
+    q : array_like (5,)
+        Pre-impact configuration.
+    dqe_plus : ndarray (7,)
+        Post-impact velocity of the 7-coordinate model.
+    case, impulses, friction, lift_speed
+        As ``impact_reason``.
+    kinetic_before, kinetic_after : float
+        Kinetic energy [J].
+    """
+    reason = impact_reason(case, impulses, friction, lift_speed)
+    dq_plus = dqe_plus[:5]
+    return ImpactResult(q=LEG_SWAP @ np.asarray(q, float), dq=LEG_SWAP @ dq_plus, dq_unswapped=dq_plus,
+                        dqe_plus=dqe_plus, case=case, impulses=impulses, admissible=not reason,
+                        reason=reason, kinetic_before=kinetic_before, kinetic_after=kinetic_after,
+                        old_stance_lift_speed=lift_speed)
+
+
 class Biped:
     """The planar five-link biped with circular-arc feet, for one ``RobotParams``.
 
@@ -228,19 +251,5 @@ class Biped:
             impulses = np.array([[0.0, 0.0], imp2])
             case = "lift_off"
         lift_speed = float((J1 @ dqe_plus)[1])
-
-        reason = impact_reason(case, impulses, friction, lift_speed)
-        dq_plus = dqe_plus[:5]
-        return ImpactResult(
-            q=LEG_SWAP @ np.asarray(q, float),
-            dq=LEG_SWAP @ dq_plus,
-            dq_unswapped=dq_plus,
-            dqe_plus=dqe_plus,
-            case=case,
-            impulses=impulses,
-            admissible=not reason,
-            reason=reason,
-            kinetic_before=float(kinetic_before),
-            kinetic_after=float(0.5 * dqe_plus @ De @ dqe_plus),
-            old_stance_lift_speed=lift_speed,
-        )
+        return impact_result(q, dqe_plus, case, impulses, friction, lift_speed, float(kinetic_before),
+                             float(0.5 * dqe_plus @ De @ dqe_plus))

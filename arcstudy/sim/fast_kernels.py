@@ -196,36 +196,33 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
                 tau += work[W_D + 5 * i + j] * f[5 + j]
             work[W_TAU + i] = tau
         return
-    D = work[W_D:W_D + 25]
-    H = work[W_H:W_H + 5]
+    # plant: D q'' = -H (Cholesky, D = L L^T), indexing the work vector by offset (no slices:
+    # a slice anywhere in this function was measured to double the cost of ``accelerations``)
     for i in range(4):
         work[W_TAU + i] = 0.0
-    rhs = work[W_RHS:W_RHS + 5]
     for i in range(5):
-        rhs[i] = -H[i]
-    # plant: D q'' = -H (Cholesky, D = L L^T)
-    L = work[W_L:W_L + 25]
+        work[W_RHS + i] = -work[W_H + i]
     for j in range(5):
-        s = D[5 * j + j]
+        s = work[W_D + 5 * j + j]
         for k in range(j):
-            s -= L[5 * j + k] * L[5 * j + k]
+            s -= work[W_L + 5 * j + k] * work[W_L + 5 * j + k]
         d = math.sqrt(s)
-        L[5 * j + j] = d
+        work[W_L + 5 * j + j] = d
         for i in range(j + 1, 5):
-            s = D[5 * i + j]
+            s = work[W_D + 5 * i + j]
             for k in range(j):
-                s -= L[5 * i + k] * L[5 * j + k]
-            L[5 * i + j] = s / d
+                s -= work[W_L + 5 * i + k] * work[W_L + 5 * j + k]
+            work[W_L + 5 * i + j] = s / d
     for i in range(5):  # L z = rhs
-        s = rhs[i]
+        s = work[W_RHS + i]
         for k in range(i):
-            s -= L[5 * i + k] * f[5 + k]
-        f[5 + i] = s / L[5 * i + i]
+            s -= work[W_L + 5 * i + k] * f[5 + k]
+        f[5 + i] = s / work[W_L + 5 * i + i]
     for i in range(4, -1, -1):  # L^T q'' = z
         s = f[5 + i]
         for k in range(i + 1, 5):
-            s -= L[5 * k + i] * f[5 + k]
-        f[5 + i] = s / L[5 * i + i]
+            s -= work[W_L + 5 * k + i] * f[5 + k]
+        f[5 + i] = s / work[W_L + 5 * i + i]
 
 
 @kernel
@@ -748,7 +745,11 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
         if moved:
             terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef)
         dense_value(z, coef, terms, ti, xs)
-        closed_loop(xs, p, coeffs, kp, kd, torque_free, work, fs)
+        is_row = stride > 0 and (j % stride == 0 or j == n_grid)
+        if is_row:  # the torques are only recorded: D and H in full only where a row is written
+            closed_loop(xs, p, coeffs, kp, kd, torque_free, work, fs)
+        else:
+            accelerations(xs, p, coeffs, kp, kd, torque_free, work, fs)
         ground_reaction(xs, fs, p, mass, gravity, work)
         rx = work[W_R]
         ry = work[W_R + 1]
@@ -762,7 +763,7 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
         if 0 < j < n_grid:
             under = settings[S_BEHIND] if xs[4] > 0.0 else settings[S_LANDING]
             min_height = min(min_height, height - under)
-        if stride > 0 and (j % stride == 0 or j == n_grid):
+        if is_row:
             com_at(xs, p, work, W_COM)  # noqa: F821
             com = work[W_COM:W_COM + 2]
             row = rows[r]
@@ -835,3 +836,98 @@ def integrator_rhs(x, p, coeffs, kp, kd, settings):
     f = np.empty(10)
     accelerations(x, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, f)
     return f
+
+
+@kernel
+def _impact_solve(De, J, m, momentum):
+    """Post-impact (qe', impulses) for the contacts in the first m rows of J: the KKT system
+    [[De, -J^T], [J, 0]] [qe'+, I] = [De qe'-, 0] (as ``Biped.impact``)."""
+    size = 7 + m
+    kkt = np.empty((size, size))
+    rhs = np.empty(size)
+    for a in range(size):
+        rhs[a] = momentum[a] if a < 7 else 0.0
+        for b in range(size):
+            if a < 7 and b < 7:
+                kkt[a, b] = De[a, b]
+            elif a < 7:
+                kkt[a, b] = -J[b - 7, a]
+            elif b < 7:
+                kkt[a, b] = J[a - 7, b]
+            else:
+                kkt[a, b] = 0.0
+    return np.linalg.solve(kkt, rhs)
+
+
+@kernel
+def impact_map(x, p):
+    """``Biped.impact``'s numbers for the pre-impact state x (10): the impact of the swing foot
+    with both feet held, or, when the old stance foot would be pulled down, with it released.
+
+    Returns
+    -------
+    lifted : bool
+        The "lift_off" case (else "both_stay").
+    dqe_plus : ndarray (7,)
+        Post-impact velocity of the 7-coordinate model.
+    impulses : ndarray (2, 2)
+        [[Ix1, Iy1], [Ix2, Iy2]] [N s].
+    lift_speed, kinetic_before, kinetic_after : float
+        Vertical speed of the old stance foot after the impact [m/s]; kinetic energy [J].
+    """
+    work = np.empty(89)  # hip 0-1, its Jacobian 2-11, De 12-60, contact Jacobians 61-88
+    qe = np.empty(7)
+    dqe = np.empty(7)
+    hip_at(x, p, work, 0)  # noqa: F821
+    hip_jacobian_at(x, p, work, 2)  # noqa: F821
+    for i in range(5):
+        qe[i] = x[i]
+        dqe[i] = x[5 + i]
+    for r in range(2):
+        qe[5 + r] = work[r]
+        v = 0.0
+        for k in range(5):
+            v += work[2 + 5 * r + k] * x[5 + k]
+        dqe[5 + r] = v
+    mass_matrix_ext_at(qe, p, work, 12)  # noqa: F821
+    contact_jacobians_ext_at(qe, p, work, 61)  # noqa: F821
+    De = np.empty((7, 7))
+    for a in range(7):
+        for b in range(7):
+            De[a, b] = work[12 + 7 * a + b]
+    J = np.empty((4, 7))
+    for a in range(4):
+        for b in range(7):
+            J[a, b] = work[61 + 7 * a + b]
+    momentum = np.empty(7)
+    kinetic_before = 0.0
+    for a in range(7):
+        v = 0.0
+        for b in range(7):
+            v += De[a, b] * dqe[b]
+        momentum[a] = v
+        kinetic_before += dqe[a] * v
+    kinetic_before *= 0.5
+    sol = _impact_solve(De, J, 4, momentum)
+    impulses = np.zeros((2, 2))
+    lifted = sol[7 + 1] < 0.0
+    if lifted:
+        sol = _impact_solve(De, J[2:], 2, momentum)
+        impulses[1, 0] = sol[7]
+        impulses[1, 1] = sol[8]
+    else:
+        impulses[0, 0] = sol[7]
+        impulses[0, 1] = sol[8]
+        impulses[1, 0] = sol[9]
+        impulses[1, 1] = sol[10]
+    dqe_plus = sol[:7].copy()
+    lift_speed = 0.0
+    for b in range(7):
+        lift_speed += J[1, b] * dqe_plus[b]
+    kinetic_after = 0.0
+    for a in range(7):
+        v = 0.0
+        for b in range(7):
+            v += De[a, b] * dqe_plus[b]
+        kinetic_after += dqe_plus[a] * v
+    return lifted, dqe_plus, impulses, lift_speed, kinetic_before, 0.5 * kinetic_after

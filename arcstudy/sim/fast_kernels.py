@@ -667,9 +667,8 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
             if phase == 0 and first == EV_TOUCHDOWN:
                 # the guard: switch the touchdown test on and go on from the guard state
                 if settings[S_TRIP_CHECK] != 0.0:
-                    foot = work[W_FOOT:W_FOOT + 2]
-                    swing_foot_into(y_e[:5], p, foot)  # noqa: F821
-                    if foot[1] < settings[S_LANDING]:
+                    swing_foot_at(y_e, p, work, W_FOOT)  # noqa: F821
+                    if work[W_FOOT + 1] < settings[S_LANDING]:
                         return OUTCOME_TRIP, n, node_t, node_x, node_f, guard_node, nfev  # noqa: F821
                 phase = 1
                 guard_node = n - 1

@@ -855,7 +855,41 @@ def _impact_solve(De, J, m, momentum):
                 kkt[a, b] = J[a - 7, b]
             else:
                 kkt[a, b] = 0.0
-    return np.linalg.solve(kkt, rhs)
+    return gauss_solve(kkt, rhs)
+
+
+@kernel
+def gauss_solve(a, b):
+    """x with a x = b (a, b overwritten), by Gaussian elimination with partial pivoting, as LAPACK's
+    gesv does for these small systems; written out because numba's np.linalg.solve was measured to
+    add ~4.5 s to the cold compilation."""
+    n = b.shape[0]
+    for c in range(n):
+        piv = c
+        for r in range(c + 1, n):
+            if abs(a[r, c]) > abs(a[piv, c]):
+                piv = r
+        if piv != c:
+            for k in range(n):
+                tmp = a[c, k]
+                a[c, k] = a[piv, k]
+                a[piv, k] = tmp
+            tmp = b[c]
+            b[c] = b[piv]
+            b[piv] = tmp
+        inv = 1.0 / a[c, c]
+        for r in range(c + 1, n):
+            m = a[r, c] * inv
+            for k in range(c, n):
+                a[r, k] -= m * a[c, k]
+            b[r] -= m * b[c]
+    x = np.empty(n)
+    for r in range(n - 1, -1, -1):
+        s = b[r]
+        for k in range(r + 1, n):
+            s -= a[r, k] * x[k]
+        x[r] = s / a[r, r]
+    return x
 
 
 @kernel

@@ -46,29 +46,3 @@ def test_zero_dynamics_right_hand_side_is_the_plant_solution(gaits, radius, torq
         if torque_free:
             np.testing.assert_array_equal(torques, 0.0)
 
-
-@pytest.mark.parametrize("radius", [0.0, 0.5, 1.2])
-def test_compiled_impact_map_is_the_model_impact(gaits, radius):
-    """The compiled impact (``fast_kernels.impact_map``) against ``Biped.impact``: the same KKT
-    systems, so the same case, admissibility and, to round-off (1e-12 of the largest entry), the
-    same post-impact velocities, impulses and energies (measured ~1e-14). Near the designed impact
-    the paper's gait lands lift_off at R = 0 and both_stay at R = 0.5 and 1.2; with friction 0.3
-    some impacts are inadmissible, so both outcomes of the test are exercised too."""
-    g = gaits(radius)
-    integ = simulator_class("fast")(g.biped, g.path).integrator
-    rng = np.random.default_rng(7)
-    outcomes = set()
-    for _ in range(10):
-        q = g.path.q(g.path.th3_f) + rng.normal(0.0, 0.01, 5)
-        dq = g.path.dq_dth3(g.path.th3_f) * -rng.uniform(0.5, 2.0) + rng.normal(0.0, 0.05, 5)
-        for friction in (float("inf"), 0.3):
-            want = g.biped.impact(q, dq, friction=friction)
-            got = integ.impact(q, dq, friction)
-            outcomes.add(want.admissible)
-            assert (got.case, got.admissible, got.reason == "") == (want.case, want.admissible, want.reason == "")
-            for name in ("q", "dq", "dqe_plus", "impulses"):
-                a, b = getattr(got, name), getattr(want, name)
-                assert np.max(np.abs(a - b)) <= 1e-12 * max(1.0, np.max(np.abs(b))), name
-            for name in ("kinetic_before", "kinetic_after", "old_stance_lift_speed"):
-                assert abs(getattr(got, name) - getattr(want, name)) <= 1e-12 * max(1.0, abs(getattr(want, name)))
-    assert outcomes == {True, False}

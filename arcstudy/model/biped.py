@@ -75,56 +75,6 @@ class ImpactResult:
         return float(max(ratios))
 
 
-def impact_reason(case: str, impulses, friction: float, lift_speed: float) -> str:
-    """Why an impact case is not admissible ("" when it is; ``Biped.impact``'s test).
-
-    Parameters
-    ----------
-    case : {"both_stay", "lift_off"}
-    impulses : ndarray (2, 2)
-        [[Ix1, Iy1], [Ix2, Iy2]] on the old stance and swing foot [N s].
-    friction : float
-        Coulomb coefficient [-].
-    lift_speed : float
-        Vertical speed of the old stance foot after the impact [m/s].
-    """
-    on_ground = (0, 1) if case == "both_stay" else (1,)
-    for leg in on_ground:
-        ix, iy = impulses[leg]
-        if iy <= 0.0:
-            return f"impact: vertical impulse of foot {leg + 1} is not positive ({iy:.3g} N s)"
-        if abs(ix) > friction * iy:
-            return (f"impact: impulse of foot {leg + 1} leaves the friction cone "
-                    f"(|Ix|/Iy = {abs(ix) / iy:.3g} > {friction:g})")
-    if case == "lift_off" and lift_speed <= 0.0:
-        return ("impact: neither case is consistent (held, the old stance foot would be pulled "
-                "down; released, it would move into the ground)")
-    return ""
-
-
-def impact_result(q, dqe_plus, case: str, impulses, friction: float, lift_speed: float,
-                  kinetic_before: float, kinetic_after: float) -> ImpactResult:
-    """The ``ImpactResult`` of an impact solved for one case (the leg swap, the admissibility test).
-
-    Parameters
-    ----------
-    q : array_like (5,)
-        Pre-impact configuration.
-    dqe_plus : ndarray (7,)
-        Post-impact velocity of the 7-coordinate model.
-    case, impulses, friction, lift_speed
-        As ``impact_reason``.
-    kinetic_before, kinetic_after : float
-        Kinetic energy [J].
-    """
-    reason = impact_reason(case, impulses, friction, lift_speed)
-    dq_plus = dqe_plus[:5]
-    return ImpactResult(q=LEG_SWAP @ np.asarray(q, float), dq=LEG_SWAP @ dq_plus, dq_unswapped=dq_plus,
-                        dqe_plus=dqe_plus, case=case, impulses=impulses, admissible=not reason,
-                        reason=reason, kinetic_before=kinetic_before, kinetic_after=kinetic_after,
-                        old_stance_lift_speed=lift_speed)
-
-
 class Biped:
     """The planar five-link biped with circular-arc feet, for one ``RobotParams``.
 
@@ -251,5 +201,33 @@ class Biped:
             impulses = np.array([[0.0, 0.0], imp2])
             case = "lift_off"
         lift_speed = float((J1 @ dqe_plus)[1])
-        return impact_result(q, dqe_plus, case, impulses, friction, lift_speed, float(kinetic_before),
-                             float(0.5 * dqe_plus @ De @ dqe_plus))
+
+        reason = ""
+        on_ground = (0, 1) if case == "both_stay" else (1,)
+        for leg in on_ground:
+            ix, iy = impulses[leg]
+            if iy <= 0.0:
+                reason = f"impact: vertical impulse of foot {leg + 1} is not positive ({iy:.3g} N s)"
+            elif abs(ix) > friction * iy:
+                reason = (f"impact: impulse of foot {leg + 1} leaves the friction cone "
+                          f"(|Ix|/Iy = {abs(ix) / iy:.3g} > {friction:g})")
+            if reason:
+                break
+        if not reason and case == "lift_off" and lift_speed <= 0.0:
+            reason = ("impact: neither case is consistent (held, the old stance foot would be pulled "
+                      "down; released, it would move into the ground)")
+
+        dq_plus = dqe_plus[:5]
+        return ImpactResult(
+            q=LEG_SWAP @ np.asarray(q, float),
+            dq=LEG_SWAP @ dq_plus,
+            dq_unswapped=dq_plus,
+            dqe_plus=dqe_plus,
+            case=case,
+            impulses=impulses,
+            admissible=not reason,
+            reason=reason,
+            kinetic_before=float(kinetic_before),
+            kinetic_after=float(0.5 * dqe_plus @ De @ dqe_plus),
+            old_stance_lift_speed=lift_speed,
+        )

@@ -48,8 +48,7 @@ def _into_source(name: str, args: tuple, size: int) -> str:
 
 
 #: How an ``_at`` wrapper passes each argument group of a generated function, from a state x.
-_AT_ARGUMENTS = {"q": "(x[0], x[1], x[2], x[3], x[4])", "dq": "(x[5], x[6], x[7], x[8], x[9])", "p": "p",
-                 "qe": "(x[0], x[1], x[2], x[3], x[4], x[5], x[6])"}
+_AT_ARGUMENTS = {"q": "(x[0], x[1], x[2], x[3], x[4])", "dq": "(x[5], x[6], x[7], x[8], x[9])", "p": "p"}
 
 
 def _at_source(name: str, args: tuple, size: int) -> str:
@@ -180,7 +179,6 @@ def exercise(kern) -> float:
     kern.closed_loop_outputs(x0, p, coeffs, gains, gains, settings)
     kern.repeat_closed_loop(x0, p, coeffs, gains, gains, settings, 1)
     kern.integrator_rhs(x0, p, coeffs, gains, gains, settings)
-    kern.impact_map(x0, p)
     return time.perf_counter() - start
 
 

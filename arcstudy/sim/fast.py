@@ -24,7 +24,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.biped import impact_result
 from .compile import dop853_arrays, load_kernels
 from .ground import GUARD_FRACTION
 from .outcomes import OUTCOMES
@@ -97,14 +96,6 @@ class CompiledIntegrator:
                           np.ascontiguousarray(controller.kp, float), np.ascontiguousarray(controller.kd, float),
                           settings)
         self.nfev = 0
-
-    def impact(self, q, dq, friction):
-        """The impact map at a pre-impact state, as ``Biped.impact`` (the same equations, solved in
-        the compiled kernel ``impact_map``; equal to round-off)."""
-        x = np.concatenate([np.asarray(q, float), np.asarray(dq, float)])
-        lifted, dqe_plus, impulses, lift_speed, before, after = self.kernels.impact_map(x, self.arguments[0])
-        return impact_result(q, dqe_plus, "lift_off" if lifted else "both_stay", impulses, friction,
-                             lift_speed, before, after)
 
     def closed_loop(self, q, dq):
         """(torques, q'', ground reaction) at a state, from the compiled kernel."""

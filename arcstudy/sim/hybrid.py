@@ -3,8 +3,8 @@
 ``Simulator`` is the one step loop of both engines: it integrates a single-support phase with its
 integrator (``engine``: ``"reference"``, scipy's ``solve_ivp`` calling the closed loop in Python,
 ``sim.scipy_integrator``; or ``"fast"``, the same closed loop and DOP853 compiled with numba,
-``sim.fast``), checks the swing foot's clearance, applies the impact map (the integrator's
-``impact``: ``Biped.impact`` or its compiled twin) and moves the frame to the new stance foot. Each step is integrated in two phases: until th3 reaches the arming angle
+``sim.fast``), checks the swing foot's clearance, applies the impact map and moves the frame to the
+new stance foot. Each step is integrated in two phases: until th3 reaches the arming angle
 (``GUARD_FRACTION`` of the step, or th3 = 0 on a step up), with no touchdown test (the swing foot
 leaves the ground at the start of a step and grazes it); then until the swing foot's lowest point
 comes down to the level it lands on. Step k may land on ground ``h_k`` above its stance foot's
@@ -234,7 +234,7 @@ class Simulator:
                 break
             q_pre, dq_pre = x_end[:5], x_end[5:]
             xi_pre = self.xi(q_pre, dq_pre)
-            imp = self.integrator.impact(q_pre, dq_pre, self.friction)
+            imp = self.biped.impact(q_pre, dq_pre, friction=self.friction)
             records.append(StepRecord(k, t, t_end - t, xi_start, xi_pre, q_pre[4], dq_pre[4], tracking, min_ry,
                                       max_ratio, imp.case, x_origin, OK if imp.admissible else "impact_inadmissible",
                                       imp.reason, levels.landing, y_origin))

@@ -39,10 +39,6 @@ class ScipyIntegrator:
         self.friction, self.rtol, self.atol, self.torque_free = friction, rtol, atol, torque_free
         self.nfev = 0
 
-    def impact(self, q, dq, friction):
-        """The impact map at a pre-impact state (``Biped.impact``)."""
-        return self.biped.impact(q, dq, friction=friction)
-
     def closed_loop(self, q, dq):
         """(torques, q'', ground reaction) at a state: the controller, then the plant."""
         D = self.biped.mass_matrix(q)

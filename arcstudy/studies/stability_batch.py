@@ -20,7 +20,7 @@ import numpy as np
 
 from ..analysis.poincare import DEFAULT_NODES, classify, spectral_operators
 from ..control.reference import H_0, H_Q, Q_0, Q_H, Q_TH3
-from ..model.biped import LEG_SWAP, ImpactResult, impact_reason
+from ..model.biped import LEG_SWAP, ImpactResult
 from ..model.codegen import load_generated
 
 __all__ = ["stability_batch"]
@@ -54,6 +54,24 @@ def _rows(values, shape):
     """A generated ``*_vec`` function's tuple of outputs as an array (..., *shape)."""
     out = np.stack(np.broadcast_arrays(*values), axis=-1)
     return out.reshape(out.shape[:-1] + shape)
+
+
+def _impact_reason(case, impulses, friction, lift_speed):
+    """``Biped.impact``'s admissibility test of the two-case impact, "" when admissible.
+
+    A copy, on purpose: ``tests/test_stability_batch.py`` checks it against ``run_point`` (and
+    will say so when the model's impact changes)."""
+    for leg in ((0, 1) if case == "both_stay" else (1,)):
+        ix, iy = impulses[leg]
+        if iy <= 0.0:
+            return f"impact: vertical impulse of foot {leg + 1} is not positive ({iy:.3g} N s)"
+        if abs(ix) > friction * iy:
+            return (f"impact: impulse of foot {leg + 1} leaves the friction cone "
+                    f"(|Ix|/Iy = {abs(ix) / iy:.3g} > {friction:g})")
+    if case == "lift_off" and lift_speed <= 0.0:
+        return ("impact: neither case is consistent (held, the old stance foot would be pulled "
+                "down; released, it would move into the ground)")
+    return ""
 
 
 def _impacts(gen, P, q, dq, friction):
@@ -90,7 +108,7 @@ def _impacts(gen, P, q, dq, friction):
     results = []
     for k in range(q.shape[0]):
         case = "lift_off" if lift[k] else "both_stay"
-        reason = impact_reason(case, impulses[k], friction[k], float(lift_speed[k]))
+        reason = _impact_reason(case, impulses[k], friction[k], float(lift_speed[k]))
         dq_plus = dqe_plus[k, :5]
         results.append(ImpactResult(q=LEG_SWAP @ q[k], dq=LEG_SWAP @ dq_plus, dq_unswapped=dq_plus,
                                     dqe_plus=dqe_plus[k], case=case, impulses=impulses[k],

@@ -147,6 +147,8 @@ BENCH_FIGURES = (
     ("peak_rss_mb_mc_1k", "peak memory of a Monte Carlo sweep of 10^3 short walks", "MB"),
     ("peak_rss_mb_mc_10k", "peak memory of a Monte Carlo sweep of 10^4 short walks", "MB"),
     ("mc_runs_per_s", "Monte Carlo walks of 100 steps per second, 1 worker", "walks/s"),
+    ("peer_ratio_simulation", "fast simulator / scipy reference simulator, same run", "-"),
+    ("stability_point_ms_batched", "one stability point in a batch of 2000 (stability_batch)", "ms"),
 )
 
 

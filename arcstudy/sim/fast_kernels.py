@@ -1,9 +1,10 @@
 """Compiled kernels of the fast simulator: closed loop, DOP853 with events, dense sampling.
 
 This file is *source text*, not a module to import on its own: ``arcstudy.sim.compile`` compiles
-it together with the generated model functions (``mass_matrix_into``, ``bias_into``,
-``com_jacobian_into``, ``com_accel_bias_into``, ``swing_foot_into``, ``swing_foot_jacobian_into``,
-``com_into``, which fill flat float arrays) and the outcome codes of ``arcstudy.sim.outcomes``
+it together with the generated model functions (``<name>_into(args..., out)`` and, for functions of q, q' and p,
+``<name>_at(x, p, out, offset)``, which fill flat float arrays: ``mass_matrix``, ``bias``,
+``zero_dynamics_row``, ``com_jacobian``, ``com_accel_bias``, ``swing_foot``,
+``swing_foot_jacobian``, ``com``) and the outcome codes of ``arcstudy.sim.outcomes``
 (``OUTCOME_<NAME>``, ``TH3_LIMIT``) into one module in the cache directory, whose numba cache
 (``cache=True``) then sits next to it. A change of the model, the outcome table or this file gives
 a new module name, so numba never reuses machine code built from stale source.
@@ -36,7 +37,10 @@ W_R = 80       # ground reaction (R_x, R_y) [N]
 W_FOOT = 82    # swing foot (x, height) [m]
 W_COM = 84     # CoM (x_G, y_G) [m]
 W_SJ = 86      # swing-foot Jacobian, 2x5
-W_SIZE = 96
+W_Z = 96       # the unactuated row of the dynamics: D[4, :], H[4]
+W_CQ = 102     # q'' = cq th3'' + vq under the tracking law: cq, 5
+W_VQ = 107     # and vq, 5
+W_SIZE = 112
 
 # --- settings vector ---------------------------------------------------------------------------------
 S_TORQUE_FREE = 0   # 1.0: apply no torques
@@ -74,18 +78,14 @@ N_STAGES = 12
 
 
 @kernel
-def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
-    """f = [q', q''] of the closed loop at x; leaves D, H, the torques and e in ``work``.
+def tracking_terms(x, coeffs, kp, kd, work):
+    """The tracking law's part of the closed loop at x, which does not involve the dynamics.
 
-    The controller is ``TrackingController.torques`` (eqs. 17, 21, 22); the plant is then solved,
-    ``D q'' = B Gamma - H``, by a Cholesky factorisation (D is symmetric positive definite).
+    Writes the output errors e (eq. 17) to ``work[W_E:]`` and, for the torques of eqs. 21-22
+    (the outputs' accelerations e'' = v = -Kp e - Kd e'), the affine map q'' = cq th3'' + vq to
+    ``work[W_CQ:]`` and ``work[W_VQ:]`` (q = [l1, l2, th1, th2, th3], h = [th2 - th1,
+    th3 - th1 + pi, l1, l2], h_d(th3) the path polynomials).
     """
-    q = x[:5]
-    dq = x[5:]
-    D = work[W_D:W_D + 25]
-    H = work[W_H:W_H + 5]
-    mass_matrix_into(q, p, D)  # noqa: F821 -- supplied by the compiled module
-    bias_into(q, dq, p, H)  # noqa: F821
     l1, l2, th1, th2, th3 = x[0], x[1], x[2], x[3], x[4]
     dl1, dl2, dth1, dth2, w = x[5], x[6], x[7], x[8], x[9]
     # h_d and its th3-derivatives, inline (Horner)
@@ -114,79 +114,127 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
     work[W_E + 1] = e1
     work[W_E + 2] = e2
     work[W_E + 3] = e3
-    rhs = work[W_RHS:W_RHS + 5]
-    if torque_free:
-        for i in range(4):
-            work[W_TAU + i] = 0.0
-            rhs[i] = -H[i]
-        rhs[4] = -H[4]
-    else:
-        de0 = dth2 - dth1 - s0 * w
-        de1 = w - dth1 - s1 * w
-        de2 = dl1 - s2 * w
-        de3 = dl2 - s3 * w
-        ww = w * w
-        v0 = c0 * ww - kp[0] * e0 - kd[0] * de0
-        v1 = c1 * ww - kp[1] * e1 - kd[1] * de1
-        v2 = c2 * ww - kp[2] * e2 - kd[2] * de2
-        v3 = c3 * ww - kp[3] * e3 - kd[3] * de3
-        # c = Q_H dh_d/dth3 + Q_TH3 and Q_H v, for q = [l1, l2, th1, th2, th3]
-        cq0, cq1, cq2, cq3, cq4 = s2, s3, 1.0 - s1, 1.0 + s0 - s1, 1.0
-        vq0, vq1, vq2, vq3, vq4 = v2, v3, -v1, v0 - v1, 0.0
-        num = D[20] * vq0 + D[21] * vq1 + D[22] * vq2 + D[23] * vq3 + D[24] * vq4 + H[4]
-        den = D[20] * cq0 + D[21] * cq1 + D[22] * cq2 + D[23] * cq3 + D[24] * cq4
-        ddth3 = -num / den
-        a0 = cq0 * ddth3 + vq0
-        a1 = cq1 * ddth3 + vq1
-        a2 = cq2 * ddth3 + vq2
-        a3 = cq3 * ddth3 + vq3
-        a4 = cq4 * ddth3 + vq4
-        for i in range(4):
-            r = 5 * i
-            tau = D[r] * a0 + D[r + 1] * a1 + D[r + 2] * a2 + D[r + 3] * a3 + D[r + 4] * a4 + H[i]
-            work[W_TAU + i] = tau
-            rhs[i] = tau - H[i]
-        rhs[4] = -H[4]
-    # plant: D q'' = B Gamma - H (Cholesky, D = L L^T)
-    L = work[W_L:W_L + 25]
+    de0 = dth2 - dth1 - s0 * w
+    de1 = w - dth1 - s1 * w
+    de2 = dl1 - s2 * w
+    de3 = dl2 - s3 * w
+    ww = w * w
+    v0 = c0 * ww - kp[0] * e0 - kd[0] * de0
+    v1 = c1 * ww - kp[1] * e1 - kd[1] * de1
+    v2 = c2 * ww - kp[2] * e2 - kd[2] * de2
+    v3 = c3 * ww - kp[3] * e3 - kd[3] * de3
+    # c = Q_H dh_d/dth3 + Q_TH3 and Q_H v, for q = [l1, l2, th1, th2, th3]
+    work[W_CQ + 0] = s2
+    work[W_CQ + 1] = s3
+    work[W_CQ + 2] = 1.0 - s1
+    work[W_CQ + 3] = 1.0 + s0 - s1
+    work[W_CQ + 4] = 1.0
+    work[W_VQ + 0] = v2
+    work[W_VQ + 1] = v3
+    work[W_VQ + 2] = -v1
+    work[W_VQ + 3] = v0 - v1
+    work[W_VQ + 4] = 0.0
+
+
+@kernel
+def tracked_accelerations(work, row, h4, f):
+    """q'' of the tracked closed loop into f[5:], from the unactuated row of the dynamics.
+
+    With the outputs' accelerations imposed (q'' = cq th3'' + vq, ``tracking_terms``) the four
+    actuated rows of D q'' + H = B Gamma only define the torques; the unactuated one,
+    row . q'' + h4 = 0, gives th3'' = -(row . vq + h4) / (row . cq). So q'' needs neither the
+    rest of D nor a solve: it is the full plant's solution, exactly (to round-off). The row is
+    ``work[row:row + 5]`` and h4 ``work[h4]`` (offsets, not slices: see ``sim.compile._at_source``).
+    """
+    num = work[h4]
+    den = 0.0
     for j in range(5):
-        s = D[5 * j + j]
+        num += work[row + j] * work[W_VQ + j]
+        den += work[row + j] * work[W_CQ + j]
+    ddth3 = -num / den
+    for i in range(5):
+        f[5 + i] = work[W_CQ + i] * ddth3 + work[W_VQ + i]
+
+
+@kernel
+def accelerations(x, p, coeffs, kp, kd, torque_free, work, f):
+    """f = [q', q''] of the closed loop at x, the integrator's right-hand side.
+
+    With torques, by the zero dynamics (``tracked_accelerations``: one generated row of the
+    dynamics, ``zero_dynamics_row``, instead of all of D and H and a Cholesky solve); torque-free,
+    by ``closed_loop``. Leaves e in ``work`` (not the torques).
+    """
+    if torque_free:
+        closed_loop(x, p, coeffs, kp, kd, True, work, f)
+        return
+    zero_dynamics_row_at(x, p, work, W_Z)  # noqa: F821 -- supplied by the compiled module
+    tracking_terms(x, coeffs, kp, kd, work)
+    tracked_accelerations(work, W_Z, W_Z + 5, f)
+    for i in range(5):
+        f[i] = x[5 + i]
+
+
+@kernel
+def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
+    """f = [q', q''] of the closed loop at x; leaves D, H, the torques and e in ``work``.
+
+    The controller is ``TrackingController.torques`` (eqs. 17, 21, 22). With torques, q'' is the
+    one the tracking law imposes (``tracked_accelerations``, with D's last row) and the torques are
+    Gamma_i = D_i q'' + H_i; torque-free, the plant ``D q'' = -H`` is solved by a Cholesky
+    factorisation (D is symmetric positive definite).
+    """
+    mass_matrix_at(x, p, work, W_D)  # noqa: F821 -- supplied by the compiled module
+    bias_at(x, p, work, W_H)  # noqa: F821
+    tracking_terms(x, coeffs, kp, kd, work)
+    for i in range(5):
+        f[i] = x[5 + i]
+    if not torque_free:
+        tracked_accelerations(work, W_D + 20, W_H + 4, f)  # D's last row, H[4]
+        for i in range(4):
+            tau = work[W_H + i]
+            for j in range(5):
+                tau += work[W_D + 5 * i + j] * f[5 + j]
+            work[W_TAU + i] = tau
+        return
+    # plant: D q'' = -H (Cholesky, D = L L^T), indexing the work vector by offset (no slices:
+    # a slice anywhere in this function was measured to double the cost of ``accelerations``)
+    for i in range(4):
+        work[W_TAU + i] = 0.0
+    for i in range(5):
+        work[W_RHS + i] = -work[W_H + i]
+    for j in range(5):
+        s = work[W_D + 5 * j + j]
         for k in range(j):
-            s -= L[5 * j + k] * L[5 * j + k]
+            s -= work[W_L + 5 * j + k] * work[W_L + 5 * j + k]
         d = math.sqrt(s)
-        L[5 * j + j] = d
+        work[W_L + 5 * j + j] = d
         for i in range(j + 1, 5):
-            s = D[5 * i + j]
+            s = work[W_D + 5 * i + j]
             for k in range(j):
-                s -= L[5 * i + k] * L[5 * j + k]
-            L[5 * i + j] = s / d
+                s -= work[W_L + 5 * i + k] * work[W_L + 5 * j + k]
+            work[W_L + 5 * i + j] = s / d
     for i in range(5):  # L z = rhs
-        s = rhs[i]
+        s = work[W_RHS + i]
         for k in range(i):
-            s -= L[5 * i + k] * f[5 + k]
-        f[5 + i] = s / L[5 * i + i]
+            s -= work[W_L + 5 * i + k] * f[5 + k]
+        f[5 + i] = s / work[W_L + 5 * i + i]
     for i in range(4, -1, -1):  # L^T q'' = z
         s = f[5 + i]
         for k in range(i + 1, 5):
-            s -= L[5 * k + i] * f[5 + k]
-        f[5 + i] = s / L[5 * i + i]
-    for i in range(5):
-        f[i] = dq[i]
+            s -= work[W_L + 5 * k + i] * f[5 + k]
+        f[5 + i] = s / work[W_L + 5 * i + i]
 
 
 @kernel
 def ground_reaction(x, f, p, mass, gravity, work):
     """Stance-foot reaction (R_x, R_y) = M (x_G'', y_G'' + g) [N] into work[W_R:W_R+2] (eq. 60)."""
-    q = x[:5]
-    J = work[W_J:W_J + 10]
-    A = work[W_A:W_A + 2]
-    com_jacobian_into(q, p, J)  # noqa: F821
-    com_accel_bias_into(q, x[5:], p, A)  # noqa: F821
-    ax = A[0]
-    ay = A[1]
+    com_jacobian_at(x, p, work, W_J)  # noqa: F821
+    com_accel_bias_at(x, p, work, W_A)  # noqa: F821
+    ax = work[W_A]
+    ay = work[W_A + 1]
     for k in range(5):
-        ax += J[k] * f[5 + k]
-        ay += J[5 + k] * f[5 + k]
+        ax += work[W_J + k] * f[5 + k]
+        ay += work[W_J + 5 + k] * f[5 + k]
     work[W_R] = mass * ax
     work[W_R + 1] = mass * (ay + gravity)
 
@@ -211,14 +259,12 @@ def event_values(phase, x, f, p, settings, work, g):
         g[3] = x[4] - settings[S_TH3_GUARD]
         g[5] = 1.0
     else:
-        foot = work[W_FOOT:W_FOOT + 2]
-        swing_foot_into(x[:5], p, foot)  # noqa: F821
-        g[3] = foot[1] - settings[S_LANDING]
-        J = work[W_SJ:W_SJ + 10]
-        swing_foot_jacobian_into(x[:5], p, J)  # noqa: F821
+        swing_foot_at(x, p, work, W_FOOT)  # noqa: F821
+        g[3] = work[W_FOOT + 1] - settings[S_LANDING]
+        swing_foot_jacobian_at(x, p, work, W_SJ)  # noqa: F821
         vy = 0.0
         for k in range(5):
-            vy += J[5 + k] * x[5 + k]
+            vy += work[W_SJ + 5 + k] * x[5 + k]
         g[5] = vy
     g[4] = TH3_LIMIT - abs(x[4])  # noqa: F821
 
@@ -241,13 +287,13 @@ def rk_step(t, y, f, h, A, B, C, K, y_new, ytmp, p, coeffs, kp, kd, torque_free,
             for j in range(s):
                 acc += K[j, i] * A[s, j]
             ytmp[i] = y[i] + acc * h
-        closed_loop(ytmp, p, coeffs, kp, kd, torque_free, work, K[s])
+        accelerations(ytmp, p, coeffs, kp, kd, torque_free, work, K[s])
     for i in range(n):
         acc = 0.0
         for j in range(N_STAGES):
             acc += K[j, i] * B[j]
         y_new[i] = y[i] + h * acc
-    closed_loop(y_new, p, coeffs, kp, kd, torque_free, work, K[N_STAGES])
+    accelerations(y_new, p, coeffs, kp, kd, torque_free, work, K[N_STAGES])
 
 
 @kernel
@@ -292,7 +338,7 @@ def initial_step(t0, y0, f0, t_bound, rtol, atol, p, coeffs, kp, kd, torque_free
     h0 = min(h0, interval)
     for i in range(n):
         ytmp[i] = y0[i] + h0 * f0[i]
-    closed_loop(ytmp, p, coeffs, kp, kd, torque_free, work, ftmp)
+    accelerations(ytmp, p, coeffs, kp, kd, torque_free, work, ftmp)
     d2 = 0.0
     for i in range(n):
         scale = atol + abs(y0[i]) * rtol
@@ -389,7 +435,7 @@ def _interp_event(k, phase, t, y, f, t_new, y_new, f_new, tau, p, coeffs, kp, kd
                   xs, fs, g):
     hermite(t, y, f, t_new, y_new, f_new, t + tau, xs)
     if k == EV_LIFT_OFF or k == EV_SLIP:
-        closed_loop(xs, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, fs)
+        accelerations(xs, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, fs)
     else:
         for i in range(10):
             fs[i] = 0.0
@@ -549,7 +595,7 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
     for i in range(10):
         y[i] = x0[i]
     t = t0
-    closed_loop(y, p, coeffs, kp, kd, torque_free, work, f)
+    accelerations(y, p, coeffs, kp, kd, torque_free, work, f)
     nfev = 1
     h_abs = initial_step(t, y, f, t_bound, rtol, atol, p, coeffs, kp, kd, torque_free, work, ytmp, ftmp)
     nfev += 1
@@ -621,9 +667,8 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
             if phase == 0 and first == EV_TOUCHDOWN:
                 # the guard: switch the touchdown test on and go on from the guard state
                 if settings[S_TRIP_CHECK] != 0.0:
-                    foot = work[W_FOOT:W_FOOT + 2]
-                    swing_foot_into(y_e[:5], p, foot)  # noqa: F821
-                    if foot[1] < settings[S_LANDING]:
+                    swing_foot_at(y_e, p, work, W_FOOT)  # noqa: F821
+                    if work[W_FOOT + 1] < settings[S_LANDING]:
                         return OUTCOME_TRIP, n, node_t, node_x, node_f, guard_node, nfev  # noqa: F821
                 phase = 1
                 guard_node = n - 1
@@ -699,7 +744,11 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
         if moved:
             terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef)
         dense_value(z, coef, terms, ti, xs)
-        closed_loop(xs, p, coeffs, kp, kd, torque_free, work, fs)
+        is_row = stride > 0 and (j % stride == 0 or j == n_grid)
+        if is_row:  # the torques are only recorded: D and H in full only where a row is written
+            closed_loop(xs, p, coeffs, kp, kd, torque_free, work, fs)
+        else:
+            accelerations(xs, p, coeffs, kp, kd, torque_free, work, fs)
         ground_reaction(xs, fs, p, mass, gravity, work)
         rx = work[W_R]
         ry = work[W_R + 1]
@@ -708,15 +757,14 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
         min_ry = min(min_ry, ry)
         if ry > 0.0:
             max_ratio = max(max_ratio, abs(rx) / ry)
-        foot = work[W_FOOT:W_FOOT + 2]
-        swing_foot_into(xs[:5], p, foot)  # noqa: F821
-        height = foot[1]
+        swing_foot_at(xs, p, work, W_FOOT)  # noqa: F821
+        height = work[W_FOOT + 1]
         if 0 < j < n_grid:
             under = settings[S_BEHIND] if xs[4] > 0.0 else settings[S_LANDING]
             min_height = min(min_height, height - under)
-        if stride > 0 and (j % stride == 0 or j == n_grid):
+        if is_row:
+            com_at(xs, p, work, W_COM)  # noqa: F821
             com = work[W_COM:W_COM + 2]
-            com_into(xs[:5], p, com)  # noqa: F821
             row = rows[r]
             row[0] = ti
             row[1] = step_index
@@ -775,6 +823,16 @@ def repeat_closed_loop(x, p, coeffs, kp, kd, settings, repeats):
     torque_free = settings[S_TORQUE_FREE] != 0.0
     for r in range(repeats):
         xs[9] = x[9] * (1.0 + 1e-9 * r)
-        closed_loop(xs, p, coeffs, kp, kd, torque_free, work, f)
+        accelerations(xs, p, coeffs, kp, kd, torque_free, work, f)
         total += f[9]
     return total
+
+
+@kernel
+def integrator_rhs(x, p, coeffs, kp, kd, settings):
+    """[q', q''] at one state as the integrator computes it (``accelerations``), for Python callers."""
+    work = np.empty(W_SIZE)
+    f = np.empty(10)
+    accelerations(x, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, f)
+    return f
+

@@ -22,7 +22,6 @@ def _points():
             for torso in (-0.018, 0.2):
                 points.append((RobotParams(radius=float(radius)),
                                GaitParams(step_angle=float(step_angle), torso_angle=torso)))
-    points.append((RobotParams(radius=0.5), GaitParams(friction=0.05)))
     return points
 
 
@@ -31,10 +30,10 @@ def test_batch_rows_equal_the_per_point_rows():
     batch = stability_batch(points)
     statuses = set()
     for (robot, gait), got in zip(points, batch):
-        want = run_point(robot, gait)
-        assert set(got) == set(want)
+        want = run_point(robot, gait)["stability"][0]
+        assert set(got) <= set(want)  # the wave-1 columns; the stance limits are run_point's only
         statuses.add((want["status"], want.get("case")))
-        for key, value in want.items():
+        for key, value in ((k, want[k]) for k in got):
             if isinstance(value, float) and not (isinstance(value, bool)):
                 if math.isnan(value):
                     assert math.isnan(got[key]), key
@@ -45,6 +44,13 @@ def test_batch_rows_equal_the_per_point_rows():
                 assert got[key] == value, key
     # the grid really crosses several regions
     assert len(statuses) >= 3, statuses
+
+
+def test_finite_friction_is_refused_not_answered_with_the_no_slip_impact():
+    import pytest
+
+    with pytest.raises(ValueError, match="finite friction"):
+        stability_batch([(RobotParams(radius=0.5), GaitParams(friction=0.6))])
 
 
 def test_empty_batch():

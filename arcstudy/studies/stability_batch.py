@@ -76,7 +76,7 @@ def _impact_reason(case, impulses, friction, lift_speed):
 
 def _impacts(gen, P, q, dq, friction):
     """``Biped.impact`` for a batch: q, dq (N, 5) pre-impact; P (11, N) parameters."""
-    qT, dqT = q.T, dq.T
+    qT = q.T
     hip = _rows(gen.hip_vec(qT, P), (2,))
     dhip = np.einsum("nij,nj->ni", _rows(gen.hip_jacobian_vec(qT, P), (2, 5)), dq)
     qe = np.concatenate([q, hip], axis=1)
@@ -131,11 +131,23 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
     Returns
     -------
     list of dict
-        One row per point, in order, with the keys of ``run_point`` (``status`` "ok" or
-        "impact_inadmissible").
+        One row per point, in order, with the wave-1 keys of ``run_point`` (``status`` "ok" or
+        "impact_inadmissible"); the limits along the stance and the per-foot friction columns
+        (issue 11) are ``run_point``'s only.
+
+    Raises
+    ------
+    ValueError
+        For a gait with a finite friction coefficient: the batch solves the no-slip impact (both
+        feet held, or the trailing foot lifting), which is ``run_point``'s Coulomb impact only at
+        ``friction = inf``.
     """
     if not points:
         return []
+    finite = [i for i, (_, g) in enumerate(points) if np.isfinite(g.friction)]
+    if finite:
+        raise ValueError(f"stability_batch covers the no-slip impact only (gait.friction = inf); "
+                         f"points {finite[:5]} have a finite friction: use studies.stability.run_point")
     gen, _ = load_generated()
     robots = [r for r, _ in points]
     gaits = [g for _, g in points]

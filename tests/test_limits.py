@@ -61,7 +61,10 @@ def test_stability_rows_carry_the_limit_columns(radius, torso):
     from arcstudy.studies.stability import run_point
     from arcstudy.studies.tables import STABILITY
 
-    row = run_point(RobotParams(radius=radius), GaitParams(torso_angle=torso))["stability"][0]
+    from arcstudy.sweep.options import StabilityOptions
+
+    row = run_point(RobotParams(radius=radius), GaitParams(torso_angle=torso),
+                    StabilityOptions(limits=True))["stability"][0]
     declared = Table("limits", "", STABILITY_LIMIT_COLUMNS)
     declared.conform({k: row[k] for k in declared.names()} | {"status": row["status"]})
     STABILITY.conform(row)  # and the whole row fits the stability table's declaration

@@ -21,7 +21,8 @@ SOLVER_SETTINGS = {"quadrature": "Chebyshev interpolation + exact integration",
 def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
     """One stability point: reference-path design + analytic Poincaré map -> ``{"stability": [row]}``.
 
-    The columns are declared in ``arcstudy.studies.tables.STABILITY`` (units there). No options.
+    The columns are declared in ``arcstudy.studies.tables.STABILITY`` (units there). ``options``
+    (``StabilityOptions``, optional): ``limits`` adds the limits along the cycle's stance.
     """
     biped = Biped(robot)
     path = design_reference(biped, gait)
@@ -62,5 +63,6 @@ def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
         "status": "ok",
         "reason": "",
     })
-    row.update(stance_columns(biped, path, pm, pm.xi_c))  # issue 11: limits along the cycle
+    if options is not None and options.limits:  # issue 11: limits along the cycle (opt-in: ~5x the map's cost)
+        row.update(stance_columns(biped, path, pm, pm.xi_c))
     return {"stability": [row]}

@@ -37,6 +37,15 @@ class _Calibrated(_Options):
                     "walking speed (step length / step duration) equals this; a robot file sets it [m/s]")
 
 
+class StabilityOptions(_Options):
+    """``stability:`` section (Figs 8-9)."""
+
+    limits: bool = Field(
+        False, description="also evaluate the limits along the cycle's stance (friction ratio, normal force, "
+                           "swing-foot clearance, joint torques, speed); about 3 ms more per point, "
+                           "against 0.6 ms for the map itself [-]")
+
+
 class CalibrationOptions(_Options):
     """``calibration:`` section (Table 2)."""
 

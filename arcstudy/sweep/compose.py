@@ -323,20 +323,7 @@ def load_composed(path: str | Path, *, robot_file: str | Path | None = None,
 
 
 def load_config(path: str | Path) -> ExperimentConfig:
-    """Read and validate a YAML config (safe loader only).
-
-    Parameters
-    ----------
-    path : str or Path
-        The config file. Its stem is the default ``name``.
-
-    Returns
-    -------
-    ExperimentConfig
-
-    Raises
-    ------
-    ConfigError
-        Missing file, malformed YAML, or any invalid key or value (with the key path).
-    """
+    """Read and validate a YAML config (safe loader only): ``load_composed`` with no ``--robot`` and
+    no ``--set``. The file's stem is the default ``name``; a missing file, malformed YAML or any
+    invalid key or value is a ``ConfigError`` naming the file and the key path."""
     return load_composed(path)  # `robot: {from: FILE}`: composition works on the raw data

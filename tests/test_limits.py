@@ -57,7 +57,7 @@ def test_clearance_is_the_swing_height_in_the_middle_of_the_step(gait):
 @pytest.mark.parametrize("radius, torso", [(0.0, -0.0534), (0.5, -0.018)])  # torso: a cycle exists (D12)
 def test_stability_rows_carry_the_limit_columns(radius, torso):
     from arcstudy.declare import Table
-    from arcstudy.studies.optimize_tables import STABILITY_LIMIT_COLUMNS
+    from arcstudy.studies.tables import STABILITY_LIMIT_COLUMNS
     from arcstudy.studies.stability import run_point
     from arcstudy.studies.tables import STABILITY
 

@@ -7,15 +7,13 @@ import math
 
 from ..analysis.limits import stance_limits
 from ..model.biped import ImpactResult
-from .optimize_tables import STABILITY_LIMIT_COLUMNS
+from .tables import STABILITY_LIMIT_COLUMNS
 
 #: Joint names of the torque columns, in the order of the input matrix B.
 JOINTS = ("knee1", "knee2", "hip1", "hip2")
 
-#: Column -> description with unit (the stability study's COLUMNS style), from the declarations.
-_DESCRIBED = {c.name: f"{c.description} [{c.unit}]" for c in STABILITY_LIMIT_COLUMNS}
-IMPACT_COLUMNS = {k: v for k, v in _DESCRIBED.items() if k.startswith(("impact_", "friction_"))}
-STANCE_COLUMNS = {k: v for k, v in _DESCRIBED.items() if k not in IMPACT_COLUMNS}
+#: The limits along the stance (the declared limit columns but the impact's own).
+STANCE_COLUMNS = tuple(c.name for c in STABILITY_LIMIT_COLUMNS if not c.name.startswith(("impact_", "friction_")))
 
 
 def impact_columns(imp: ImpactResult) -> dict:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from ..declare import Column, Table
+from .tables import STABILITY_LIMIT_COLUMNS, XI
 
 #: Design variables, one column each (the optimum's value, fixed or free) [unit].
 VARIABLE_UNITS = {
@@ -19,28 +20,22 @@ VARIABLE_UNITS = {
     "step_angle": ("rad", "interlink angle at impact"),
 }
 
+#: The optimum's metrics: four of the map and basin, then the stability table's limit columns
+#: (declared once, in ``studies.tables``), in this order.
+_LIMITS = {column.name: column for column in STABILITY_LIMIT_COLUMNS}
 _METRICS = (
-    ("cost_of_transport", "-", "int |q'^T B Gamma| dt / (M g step length) on the cycle (4001 th3 points)"),
-    ("delta2", "-", "slope of the Poincaré map"),
-    ("xi_c", "(kg m^2 s^-1)^2", "pre-impact xi of the cycle"),
-    ("basin_width", "-", "(xi_max - xi_min) / xi_c: relative width of the basin"),
-    ("friction_landing", "-", "|Ix|/Iy of the landing foot's impulse"),
-    ("friction_trailing", "-", "|Ix|/Iy of the trailing foot's impulse (0 when it lifts)"),
-    ("impact_modes", "-", "contact modes at impact, landing/trailing: stick | slide | lift"),
-    ("stance_friction", "-", "max |R_x|/R_y along the cyclic step"),
-    ("stance_normal_force", "-", "min R_y / (M g) along the cyclic step"),
-    ("clearance", "m", "min swing-foot height over th3 in [0.8 th3_f, 0.8 th3_i]"),
-    ("torque_knee1", "N", "max |force| of the stance knee actuator"),
-    ("torque_knee2", "N", "max |force| of the swing knee actuator"),
-    ("torque_hip1", "N m", "max |torque| of hip 1"),
-    ("torque_hip2", "N m", "max |torque| of hip 2"),
-    ("speed", "m s^-1", "average walking speed"),
+    Column("cost_of_transport", "float64", "-", "int |q'^T B Gamma| dt / (M g step length) on the cycle (4001 th3 points)"),
+    Column("delta2", "float64", "-", "slope of the Poincaré map"),
+    Column("xi_c", "float64", XI, "pre-impact xi of the cycle"),
+    Column("basin_width", "float64", "-", "(xi_max - xi_min) / xi_c: relative width of the basin"),
+    *(_LIMITS[name] for name in ("friction_landing", "friction_trailing", "impact_modes", "stance_friction",
+                                 "stance_normal_force", "clearance", "torque_knee1", "torque_knee2",
+                                 "torque_hip1", "torque_hip2", "speed")),
 )
 
 
 def _metric_columns(prefix: str, what: str) -> tuple:
-    return tuple(Column(prefix + name, "string" if name == "impact_modes" else "float64", unit,
-                        f"{what}: {text}") for name, unit, text in _METRICS)
+    return tuple(Column(prefix + c.name, c.dtype, c.unit, f"{what}: {c.description}") for c in _METRICS)
 
 
 RADIUS = Column("radius", "float64", "m", "foot radius R")
@@ -96,23 +91,6 @@ OPTIMIZE_PATH = Table("optimize_path", "h_d(th3) of the optimum and of the paper
 ))
 
 TABLES = (OPTIMIZE, OPTIMIZE_PATH)
-
-#: The columns issue 11 adds to the stability table (friction at impact, limits along the cycle).
-STABILITY_LIMIT_COLUMNS = (
-    Column("impact_modes", "string", "-", "contact modes at impact, landing/trailing foot: stick | slide | lift each"),
-    Column("impact_solutions", "int64", "-", "number of consistent mode pairs (1 = unique; 0 = none)"),
-    Column("friction_landing", "float64", "-", "|Ix|/Iy of the landing foot's impulse"),
-    Column("friction_trailing", "float64", "-", "|Ix|/Iy of the trailing (old stance) foot's impulse; 0 when it lifts"),
-    Column("stance_friction", "float64", "-", "max |R_x|/R_y along the cyclic step"),
-    Column("stance_normal_force", "float64", "-", "min R_y / (M g) along the cyclic step"),
-    Column("clearance", "float64", "m", "min swing-foot height over th3 in [0.8 th3_f, 0.8 th3_i]"),
-    Column("torque_knee1", "float64", "N", "max |force| of the stance knee actuator along the cyclic step"),
-    Column("torque_knee2", "float64", "N", "max |force| of the swing knee actuator along the cyclic step"),
-    Column("torque_hip1", "float64", "N m", "max |torque| of hip 1 along the cyclic step"),
-    Column("torque_hip2", "float64", "N m", "max |torque| of hip 2 along the cyclic step"),
-    Column("speed", "float64", "m s^-1", "average walking speed of the cyclic step"),
-)
-
 
 def gait_overrides(row: dict) -> dict:
     """The ``gait:`` section (YAML-ready) of an optimize row: any other study can then simulate or

@@ -6,8 +6,7 @@ Imports nothing of the physics, so ``arcstudy --help`` and ``validate`` stay fas
 from __future__ import annotations
 
 from ..declare import Column, Table
-
-XI = "(kg m^2 s^-1)^2"
+from .tables import XI
 
 _POINT = (
     Column("radius", "float64", "m", "foot radius R"),

@@ -12,7 +12,6 @@ Every table also gets ``point`` and the sweep coordinates first and ``status``, 
 from __future__ import annotations
 
 from ..declare import Column, Table
-from .optimize_tables import STABILITY_LIMIT_COLUMNS
 
 #: Unit of xi = sigma^2 / 2, of V and of the fixed point (sigma, angular momentum, in kg m^2 s^-1).
 XI = "(kg m^2 s^-1)^2"
@@ -68,6 +67,22 @@ SHARED = {column.name: column for column in columns("""
 #: Why a row's status is not "ok" (a physical outcome), or "" when it is.
 REASON = SHARED["reason"]
 _S = SHARED
+
+#: The columns issue 11 adds to the stability table (friction at impact, limits along the cycle).
+STABILITY_LIMIT_COLUMNS = (
+    Column("impact_modes", "string", "-", "contact modes at impact, landing/trailing foot: stick | slide | lift each"),
+    Column("impact_solutions", "int64", "-", "number of consistent mode pairs (1 = unique; 0 = none)"),
+    Column("friction_landing", "float64", "-", "|Ix|/Iy of the landing foot's impulse"),
+    Column("friction_trailing", "float64", "-", "|Ix|/Iy of the trailing (old stance) foot's impulse; 0 when it lifts"),
+    Column("stance_friction", "float64", "-", "max |R_x|/R_y along the cyclic step"),
+    Column("stance_normal_force", "float64", "-", "min R_y / (M g) along the cyclic step"),
+    Column("clearance", "float64", "m", "min swing-foot height over th3 in [0.8 th3_f, 0.8 th3_i]"),
+    Column("torque_knee1", "float64", "N", "max |force| of the stance knee actuator along the cyclic step"),
+    Column("torque_knee2", "float64", "N", "max |force| of the swing knee actuator along the cyclic step"),
+    Column("torque_hip1", "float64", "N m", "max |torque| of hip 1 along the cyclic step"),
+    Column("torque_hip2", "float64", "N m", "max |torque| of hip 2 along the cyclic step"),
+    Column("speed", "float64", "m s^-1", "average walking speed of the cyclic step"),
+)
 
 STABILITY = _table(
     "stability", "One (robot, gait): the reference path's impact and its analytic Poincaré map",

@@ -19,6 +19,7 @@ from ..control.reference import ReferencePath
 from ..model.biped import Biped
 from .cycle import PathProfile, ground_reaction_coefficients, path_profile, speeds
 from .poincare import PoincareMap, path_quantities, spectral_operators
+from .speed import step_length
 
 #: The swing foot's clearance is the minimum height over th3 in [0.8 th3_f, 0.8 th3_i]: the middle
 #: of the step, away from lift-off and touchdown where the foot is on the ground by design.
@@ -190,13 +191,13 @@ def stance_limits(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: fl
     dt_dth3 = 1.0 / np.abs(w)  # th3 decreases: dt = -dth3 / th3' > 0
 
     duration = integrate(dt_dth3)
-    step_length = float(biped.swing_foot(path.q(path.th3_f))[0] + biped.robot.radius * path.th3_i)
+    length = step_length(biped, path)
     th3_c = np.linspace(CLEARANCE_WINDOW * path.th3_i, CLEARANCE_WINDOW * path.th3_f, clearance_points)
     height = np.asarray(biped.gen.swing_foot_vec(path.q(th3_c), biped.p)[1], float)
     return StanceLimits(
         th3=th3, xi=xi, reaction=reaction, torques=torques, power=power, th3_clearance=th3_c,
-        swing_height=height, weight=M * g, duration=duration, step_length=step_length,
-        speed=step_length / duration,
+        swing_height=height, weight=M * g, duration=duration, step_length=length,
+        speed=length / duration,
         work_abs=integrate((np.hypot(power, smooth_power) if smooth_power > 0 else np.abs(power)) * dt_dth3),
         work_net=integrate(power * dt_dth3),
         torque_squared=integrate(np.sum(torques ** 2, axis=0) * dt_dth3))

@@ -221,21 +221,12 @@ def provenance(config: ExperimentConfig) -> dict[str, Any]:
 
 # --- running --------------------------------------------------------------------------------------
 
-def _legacy_row(row: Mapping[str, Any], prefix: dict[str, Any]) -> dict[str, Any]:
-    """A row of an undeclared table: plain scalars, unchecked columns (studies not yet declared)."""
-    values = {str(key): scalar(value) for key, value in row.items()}
+def _table_row(table: Table | None, row: Mapping[str, Any], prefix: dict[str, Any]) -> dict[str, Any]:
+    """A row with the point's prefix: checked against its table's declaration (RowSchemaError if it
+    breaks it), or, for an undeclared table, as plain scalars in unchecked columns."""
+    values = table.conform(row) if table is not None else {str(key): scalar(value) for key, value in row.items()}
     out = dict(prefix)
     for key, value in values.items():
-        out.setdefault(key, value)  # the sweep's own coordinates win over the study's echo of them
-    out["error"] = ""
-    return out
-
-
-def _declared_row(table: Table, row: Mapping[str, Any], prefix: dict[str, Any]) -> dict[str, Any]:
-    """A row checked against its table's declaration (RowSchemaError if it breaks it)."""
-    conformed = table.conform(row)
-    out = dict(prefix)
-    for key, value in conformed.items():
         out.setdefault(key, value)  # the sweep's own coordinates win over the study's echo of them
     out["error"] = ""
     return out
@@ -263,7 +254,7 @@ def conform_result(result: Any, spec: StudySpec, prefix: dict[str, Any]) -> dict
         for row in rows:
             if not isinstance(row, Mapping) or "status" not in row:
                 raise RowSchemaError(f"table {name!r}: a row has no 'status'")
-            checked.append(_declared_row(table, row, prefix) if table is not None else _legacy_row(row, prefix))
+            checked.append(_table_row(table, row, prefix))
         out[name] = checked
     if not out.get(names[0]):
         raise RowSchemaError(f"study {spec.name!r} returned no row for its main table {names[0]!r}")

@@ -23,7 +23,8 @@ from scipy.optimize import minimize, nnls
 
 from ..control.reference import design_reference
 from ..model.biped import Biped
-from ..model.params import GaitParams, RobotParams
+from ..model.params import MAX_PATH_DEGREE, PATH_OUTPUTS, GaitParams, RobotParams
+from ..sim.ground import GUARD_FRACTION
 from .cycle import upper_edge
 from .limits import node_profile, stance_limits
 from .poincare import poincare_map
@@ -45,6 +46,35 @@ FREE_GROUPS = {
 }
 #: Every variable, in order (one column of the optimize table each).
 VARIABLES = tuple(v for group in FREE_GROUPS.values() for v in group)
+#: The group of the path's higher-degree terms (``gait.extra_coefficients``): its variables depend
+#: on the degree (``extra_variables``).
+EXTRA_GROUP = "extra_coefficients"
+#: Per output (PATH_OUTPUTS order): each extra coefficient varies in [-bound, bound] [rad, rad, m, m]. A
+#: coefficient is the size of its term over the step (``control.reference.extra_terms``); the
+#: bounds are a few times what the quartic's own mid-step values do (h1 spans 0.24 rad, the legs
+#: move by 1-2 cm), so the box holds sane paths and each variable scales to [0, 1] like the others.
+EXTRA_BOUNDS = (0.2, 0.1, 0.05, 0.1)
+
+
+def extra_variables(degree: int) -> list:
+    """The variables of ``extra_coefficients`` at a path degree: ``extra_<output>_<k>``, k = 1 ...
+    degree - 4, output-major (index (output, k - 1) of ``GaitParams.extra_coefficients``)."""
+    return [(f"extra_{name}_{k + 1}", EXTRA_GROUP, (i, k), -bound, bound)
+            for i, ((name, _, _), bound) in enumerate(zip(PATH_OUTPUTS, EXTRA_BOUNDS))
+            for k in range(degree - 4)]
+
+
+def free_variables(free, degree: int = 4) -> list:
+    """The variables of the free groups, in order; ValueError for an unknown group, or for
+    ``extra_coefficients`` at degree 4 (nothing to vary)."""
+    unknown = [f for f in free if f not in FREE_GROUPS and f != EXTRA_GROUP]
+    if unknown:
+        raise ValueError(f"unknown free parameters {unknown}; expected some of "
+                         f"{[*FREE_GROUPS, EXTRA_GROUP]}")
+    if EXTRA_GROUP in free and not 4 < degree <= MAX_PATH_DEGREE:
+        raise ValueError(f"free {EXTRA_GROUP} needs a path degree in 5 ... {MAX_PATH_DEGREE}, got {degree}")
+    return [v for group in free
+            for v in (extra_variables(degree) if group == EXTRA_GROUP else FREE_GROUPS[group])]
 OBJECTIVES = ("cost_of_transport", "torque_squared", "delta2", "basin_width")
 
 #: Design margins: the optimiser enforces each limit slightly inside it, because it sees the
@@ -53,6 +83,14 @@ MARGIN_FRICTION = 0.01      # relative: |R_x| <= 0.99 mu R_y, |Ix| <= 0.99 mu Iy
 MARGIN_NORMAL = 0.005       # absolute, in M g
 MARGIN_CLEARANCE = 2e-4     # [m]
 MARGIN_TORQUE = 0.01        # relative
+#: A path of degree > 4 keeps its swing foot coming down once it does, after the touchdown guard
+#: (``GaitProblem._descent``, DESCENT_POINTS samples each side of the highest point). A quartic path
+#: does at every optimum found; the constraint is not imposed on it, so that degree-4 optimisations
+#: stay what they were.
+DESCENT_POINTS = 31
+#: The slope may fall to 0 at the highest point no faster than a parabola of this curvature
+#: [m/rad^2] (the paper's path: ~6 m/rad^2 there).
+MIN_DESCENT_CURVATURE = 0.5
 #: xi along the step stays above this fraction of xi_pre (the step is completed with a margin).
 MIN_XI_FRACTION = 0.05
 #: A design whose constraints (scaled: friction and forces in M g, clearance in cm, xi_c relative)
@@ -123,19 +161,29 @@ class GaitProblem:
     gait : GaitParams
         The start design (its values of the fixed parameters are kept).
     free : sequence of str
-        Keys of ``FREE_GROUPS``.
+        Keys of ``FREE_GROUPS``, or ``EXTRA_GROUP``.
     objective : str
         One of ``OBJECTIVES``.
     limits : Limits
+    degree : int
+        Polynomial degree of the path when ``extra_coefficients`` is free (5 ... MAX_PATH_DEGREE;
+        the start's own terms, if any, are its first values, the others start at 0) [-].
     """
 
-    def __init__(self, robot: RobotParams, gait: GaitParams, free, objective: str, limits: Limits):
-        unknown = [f for f in free if f not in FREE_GROUPS]
-        if unknown or objective not in OBJECTIVES:
-            raise ValueError(f"unknown free parameters {unknown} or objective {objective!r}")
+    def __init__(self, robot: RobotParams, gait: GaitParams, free, objective: str, limits: Limits,
+                 degree: int = 4):
+        if objective not in OBJECTIVES:
+            raise ValueError(f"unknown objective {objective!r}; expected one of {OBJECTIVES}")
+        variables = free_variables(free, degree)
+        if EXTRA_GROUP in free:
+            if gait.degree > degree:
+                raise ValueError(f"the start gait has degree {gait.degree} > the optimised degree {degree}")
+            extra = np.zeros((4, degree - 4))
+            extra[:, :gait.degree - 4] = np.reshape(gait.extra_coefficients, (4, -1)) if gait.extra_coefficients else 0.0
+            gait = gait.replace(extra_coefficients=extra.tolist())
         self.robot, self.gait0, self.limits, self.objective_name = robot, gait, limits, objective
         self.biped = Biped(robot)
-        self.variables = [v for group in free for v in FREE_GROUPS[group]]
+        self.variables = variables
         lo, hi = limits.xi_c
         self.xi_free = hi > lo
         self.lower = np.array([v[3] for v in self.variables] + ([lo] if self.xi_free else []))
@@ -153,6 +201,8 @@ class GaitProblem:
     def _value(gait, variable):
         _, attr, index, _, _ = variable
         value = getattr(gait, attr)
+        if isinstance(index, tuple):  # (output, k) of extra_coefficients
+            return float(value[index[0]][index[1]])
         return float(value[index] if index is not None else value)
 
     def scale(self, x):
@@ -165,12 +215,16 @@ class GaitProblem:
         """(GaitParams, xi_pre) of a scaled design vector; the gait's friction is the limit's."""
         x = self.unscale(z)
         changes, slopes = {}, list(self.gait0.final_slopes)
+        extra = [list(row) for row in self.gait0.extra_coefficients]
         for value, (_, attr, index, _, _) in zip(x, self.variables):
             if index is None:
                 changes[attr] = float(value)
+            elif isinstance(index, tuple):
+                extra[index[0]][index[1]] = float(value)
             else:
                 slopes[index] = float(value)
-        gait = self.gait0.replace(**changes, final_slopes=tuple(slopes), friction=self.limits.friction)
+        gait = self.gait0.replace(**changes, final_slopes=tuple(slopes), extra_coefficients=extra,
+                                  friction=self.limits.friction)
         return gait, (float(x[-1]) if self.xi_free else float(self.limits.xi_c[0]))
 
     # --- evaluation -----------------------------------------------------------------------------
@@ -224,6 +278,8 @@ class GaitProblem:
             add("stance_friction", np.concatenate([mu_eff * ry - rx, mu_eff * ry + rx]) / weight)
         add("normal_force", ry / weight - (lim.min_normal_force + MARGIN_NORMAL))
         add("clearance", (stance.swing_height - (lim.clearance + MARGIN_CLEARANCE)) / 0.01)
+        if path.degree > 4:
+            add("descent", self._descent(path))
         if lim.torque_max is not None:
             tmax = np.asarray(lim.torque_max, float)[:, None]
             room = tmax * (1.0 - MARGIN_TORQUE)
@@ -247,6 +303,37 @@ class GaitProblem:
         else:
             f = -basin_width(biped, path, pm, xi_pre, mu)
         return Evaluation(True, float(f), eq, ineq, groups, metrics=metrics)
+
+    def _descent(self, path) -> np.ndarray:
+        """How far the swing-foot height is from having a lowest point above the ground after the
+        simulator's touchdown guard (which ends the simulated step as no_touchdown): between
+        DESCENT_POINTS samples from the impact up to the height's highest point after the guard,
+        the slope d(height)/dth3 must be positive, and between that point and the guard negative,
+        each by at least MIN_DESCENT_CURVATURE times the distance to the highest point, so that
+        no plateau can hide a lowest point between the samples [m/rad, over 0.1 m/rad]. The
+        highest point is the best of 101 samples refined by a parabola, so the samples move
+        smoothly with the design (docs/decisions.md D103)."""
+        guard = path.th3_i - GUARD_FRACTION * (path.th3_i - path.th3_f)
+        dense = np.linspace(path.th3_f, guard, 101)
+        height = self._swing_height(path, dense)
+        k = int(np.clip(np.argmax(height), 1, dense.size - 2))
+        y0, y1, y2 = height[k - 1:k + 2]
+        curvature = y0 - 2.0 * y1 + y2
+        shift = 0.5 * (y0 - y2) / curvature if curvature < 0 else 0.0
+        top = float(np.clip(dense[k] + np.clip(shift, -1.0, 1.0) * (dense[1] - dense[0]), dense[1], guard))
+        margins = []
+        for low, high, sign in ((path.th3_f, top, 1.0), (top, guard, -1.0)):
+            if high - low < 1e-6:  # the highest point is the guard: the foot only comes down
+                margins.append(np.ones(DESCENT_POINTS - 1))
+                continue
+            th3 = np.linspace(low, high, DESCENT_POINTS)
+            slope = np.diff(self._swing_height(path, th3)) / np.diff(th3)
+            middle = 0.5 * (th3[1:] + th3[:-1])
+            margins.append((sign * slope - MIN_DESCENT_CURVATURE * np.abs(top - middle)) / 0.1)
+        return np.concatenate(margins)
+
+    def _swing_height(self, path, th3):
+        return self.biped.gen.swing_foot_vec(path.q(th3), self.biped.p)[1]
 
     # --- derivatives ------------------------------------------------------------------------------
     def derivatives(self, z):

@@ -8,6 +8,10 @@ The reference is a quartic in th3 per output, ``h_d(th3) = a @ [1, th3, th3^2, t
 fixed by five conditions each: value and slope just before impact (th3_f), value at th3 = 0 (the
 intermediate configuration) and value and slope just after impact (th3_i), the last two from the
 impact map and the leg swap (eqs. 23–24), so that the post-impact state lies on the path.
+
+``gait.extra_coefficients`` raises the degree to 4 + n with terms that keep those five conditions
+(``extra_terms``, docs/decisions.md D100); the path is still stored and evaluated as monomial
+coefficients, ``a`` of shape (4, degree + 1).
 """
 
 from __future__ import annotations
@@ -53,11 +57,11 @@ def configuration(h, th3):
     return Q_H @ h + np.outer(Q_TH3, th3) + Q_0[:, None]
 
 
-def _basis(th3, derivative=0):
-    """[1, t, t^2, t^3, t^4] or its derivatives, as (5,) for a scalar or (5, N) for an array."""
+def _basis(th3, derivative=0, degree=4):
+    """[1, t, ..., t^degree] or its derivatives, as (degree+1,) for a scalar or (degree+1, N)."""
     t = np.asarray(th3, float)
-    powers = np.arange(5)
-    coeff = np.ones(5)
+    powers = np.arange(degree + 1)
+    coeff = np.ones(degree + 1)
     for k in range(derivative):
         coeff = coeff * np.clip(powers - k, 0, None)
     exps = np.clip(powers - derivative, 0, None)
@@ -66,14 +70,46 @@ def _basis(th3, derivative=0):
     return coeff[:, None] * t[None, :] ** exps[:, None]
 
 
+#: Peak of |x (x^2 - 1)^2| over [-1, 1] (at x = 1/sqrt 5): the bump below is divided by it.
+BUMP_PEAK = 16.0 / (25.0 * np.sqrt(5.0))
+
+
+def extra_terms(th3_f: float, th3_i: float, n: int) -> np.ndarray:
+    """Monomial coefficients (n, n + 5) of the higher-degree basis B_0 ... B_{n-1} of the path.
+
+    ``B_k(t) = b(t) T_k(x)``, with ``x = (2 t - th3_i - th3_f) / (th3_i - th3_f)`` mapping the
+    step onto [-1, 1], T_k the Chebyshev polynomial and ``b(t) = t (t - th3_f)^2 (t - th3_i)^2 /
+    (BUMP_PEAK w^5)`` (w the half-width of the step), which vanishes at th3 = 0 and with its slope
+    at both ends of the step: adding any B_k leaves the 20 design conditions as they were. Each B_k
+    is dimensionless and at most ~1 in magnitude over the step (exactly 1 for B_0 on a symmetric
+    step), so a coefficient is the size of its term in the output's unit [rad or m]. Row k holds
+    B_k's coefficients of [1, t, ..., t^(k+5)], zero-padded to n + 5 columns.
+    """
+    P = np.polynomial.Polynomial
+    half = 0.5 * (th3_i - th3_f)
+    bump = P([0.0, 1.0]) * P([-th3_f, 1.0]) ** 2 * P([-th3_i, 1.0]) ** 2 / (BUMP_PEAK * half ** 5)
+    out = np.zeros((n, n + 5))
+    for k in range(n):
+        term = bump * np.polynomial.Chebyshev.basis(k, domain=[th3_f, th3_i]).convert(kind=P)
+        out[k, :k + 6] = term.coef
+    return out
+
+
+def extra_path_terms(extra_coefficients, th3_f: float, th3_i: float) -> np.ndarray:
+    """Monomial coefficients (4, 5 + n) that ``gait.extra_coefficients`` (4 x n) add to the path:
+    output i gains sum_k c[i][k] B_k(th3) (``extra_terms``)."""
+    extra = np.asarray(extra_coefficients, float)
+    return extra @ extra_terms(th3_f, th3_i, extra.shape[1])
+
+
 @dataclass
 class ReferencePath:
     """A designed reference path and the impact it was designed through.
 
     Attributes
     ----------
-    coeffs : ndarray (4, 5)
-        ``a`` with ``h_d(th3) = a @ [1, th3, ..., th3^4]``.
+    coeffs : ndarray (4, degree + 1)
+        ``a`` with ``h_d(th3) = a @ [1, th3, ..., th3^degree]`` (degree 4 without extra terms).
     th3_i, th3_f : float
         Stance-leg angle just after / just before impact [rad] (``th3_i > th3_f``).
     delta_th3 : float
@@ -98,7 +134,12 @@ class ReferencePath:
 
     def h(self, th3, derivative=0):
         """h_d or its th3-derivatives at th3 (scalar -> (4,), array -> (4, N))."""
-        return self.coeffs @ _basis(th3, derivative)
+        return self.coeffs @ _basis(th3, derivative, self.degree)
+
+    @property
+    def degree(self) -> int:
+        """Polynomial degree of h_d [-]."""
+        return self.coeffs.shape[1] - 1
 
     def q(self, th3):
         """Configuration on the path."""
@@ -114,7 +155,8 @@ class ReferencePath:
 
 
 def design_reference(biped: Biped, gait: GaitParams, landing: tuple = CONTACT_MODES) -> ReferencePath:
-    """Design the reference path for one robot and gait (20 conditions, 20 coefficients).
+    """Design the reference path for one robot and gait (20 conditions, 20 coefficients, plus the
+    ``gait.extra_coefficients`` terms, which keep them).
 
     The double-support configuration at impact has both legs of length ``leg_length`` and the
     interlink angle ``step_angle``; with equal legs and both feet on flat ground the legs are
@@ -142,6 +184,9 @@ def design_reference(biped: Biped, gait: GaitParams, landing: tuple = CONTACT_MO
     lhs = np.vstack([_basis(th3_f), _basis(th3_f, 1), _basis(0.0), _basis(th3_i), _basis(th3_i, 1)])
     rhs = np.vstack([h_f, s_f, h_m, h_i, s_i])
     coeffs = np.linalg.solve(lhs, rhs).T
+    if gait.extra_coefficients:  # terms that keep the 20 conditions (none: today's quartic, as it was)
+        extra = extra_path_terms(gait.extra_coefficients, th3_f, th3_i)
+        coeffs = np.pad(coeffs, ((0, 0), (0, extra.shape[1] - 5))) + extra
     conditions = {"h_f": h_f, "s_f": s_f, "h_m": h_m, "h_i": h_i, "s_i": s_i}
     return ReferencePath(coeffs, th3_i, th3_f, delta_th3, impact, s_f, s_i, conditions)
 

@@ -12,6 +12,7 @@ Every default is the paper's (Table 1 and its reading, ``docs/model.md`` §1); S
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping
 from dataclasses import asdict, field, make_dataclass
 from typing import Any
@@ -63,10 +64,62 @@ GAIT: tuple[Param, ...] = (
     Param("swing_retraction", "swing_retraction", "m", 0.02,
           "leg length at impact minus swing leg length at th3 = 0", gt=-1, lt=1),
     Param("torso_mid_ratio", "torso_mid_ratio", "-", 1.1, "torso angle at th3 = 0 over torso angle at impact"),
+    Param("extra_coefficients", "extra_coefficients", "rad, rad, m, m", (),
+          "higher-degree terms of the path: 4 lists (h1, torso, l1, l2) of n <= 4 coefficients (degree "
+          "4 + n), of terms that keep the impact and th3 = 0 conditions (control.reference.extra_terms); "
+          "[] = the paper's quartic", sweepable=False),
     Param("friction", "friction", "-", math.inf,
           "Coulomb friction coefficient at the feet; null (default) = no limit, the paper's no-slip "
           "assumption: the friction each gait needs is reported instead", gt=0, nullable=True),
 )
+
+#: The four controlled outputs of the path, in order: (name in column names, unit, what it is).
+PATH_OUTPUTS = (("h1", "rad", "interlink angle"), ("torso", "rad", "absolute torso angle"),
+                ("l1", "m", "stance leg length"), ("l2", "m", "swing leg length"))
+
+#: Highest polynomial degree of the reference path (``extra_coefficients`` of length <= 4): a
+#: degree-8 monomial path over |th3| <= 0.25 rad still evaluates to ~1e-15 (docs/decisions.md D100).
+MAX_PATH_DEGREE = 8
+
+
+def extra_coefficients_problem(value: Any) -> str | None:
+    """Why ``value`` is not a valid ``extra_coefficients`` (4 equal-length lists of finite numbers,
+    at most ``MAX_PATH_DEGREE - 4`` each, or empty), or None."""
+    try:
+        rows = [list(row) for row in value]
+    except TypeError:
+        return "expected a list of 4 lists of numbers (h1, torso, l1, l2), or []"
+    if not rows:
+        return None
+    if len(rows) != 4:
+        return f"expected 4 lists (h1, torso, l1, l2) or [], not {len(rows)}"
+    lengths = [len(row) for row in rows]
+    if len(set(lengths)) != 1:
+        return f"expected 4 lists of equal length (n = degree - 4), not of lengths {lengths}"
+    if lengths[0] > MAX_PATH_DEGREE - 4:
+        return (f"expected at most {MAX_PATH_DEGREE - 4} coefficients per output (path degree <= "
+                f"{MAX_PATH_DEGREE}), not {lengths[0]}")
+    if not all(isinstance(c, numbers.Real) and not isinstance(c, bool) and math.isfinite(c)
+               for row in rows for c in row):
+        return "expected finite numbers"
+    return None
+
+
+def _gait_post_init(self) -> None:
+    """``extra_coefficients`` as a tuple of 4 tuples of floats (or ()), checked."""
+    extra = self.extra_coefficients
+    problem = extra_coefficients_problem(extra)
+    if problem is not None:
+        raise ValueError(f"gait.extra_coefficients: {problem}")
+    rows = tuple(tuple(float(c) for c in row) for row in extra)
+    # four empty lists are the quartic too: one value, so equal gaits compare (and hash) equal
+    object.__setattr__(self, "extra_coefficients", rows if rows and rows[0] else ())
+
+
+def _path_degree(self) -> int:
+    """Polynomial degree of the reference path [-] (4: the paper's quartic)."""
+    return 4 + (len(self.extra_coefficients[0]) if self.extra_coefficients else 0)
+
 
 #: Order of the physical parameters in the compiled functions (leg_length is not a dynamic parameter).
 MODEL_PARAMETERS = (
@@ -116,7 +169,8 @@ RobotParams = _declared_dataclass(
     {"total_mass": property(_total_mass), "vector": _vector})
 
 GaitParams = _declared_dataclass(
-    "GaitParams", GAIT, "The reference path's design data and the contact model.", {})
+    "GaitParams", GAIT, "The reference path's design data and the contact model.",
+    {"__post_init__": _gait_post_init, "degree": property(_path_degree)})
 
 
 def params_from_sections(params: tuple[Param, ...], section: Mapping[str, Any] | None, cls: type,

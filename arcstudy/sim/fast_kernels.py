@@ -10,9 +10,10 @@ it together with the generated model functions (``<name>_into(args..., out)`` an
 a new module name, so numba never reuses machine code built from stale source.
 
 Conventions: a state ``x = [q, q']`` (10), ``q = [l1, l2, th1, th2, th3]`` [m, m, rad, rad, rad];
-``p`` the model parameter vector (``RobotParams.vector()``); ``coeffs`` the (4, 5) reference-path
-coefficients; ``kp``, ``kd`` the PD gains [s^-2, s^-1]. Everything is allocation-free inside the
-integration loop: scratch arrays live in a ``work`` vector (offsets below).
+``p`` the model parameter vector (``RobotParams.vector()``); ``coeffs`` the (4, degree + 1)
+monomial reference-path coefficients (degree 4: the paper's quartic); ``kp``, ``kd`` the PD gains
+[s^-2, s^-1]. Everything is allocation-free inside the integration loop: scratch arrays live in a
+``work`` vector (offsets below).
 """
 
 import math
@@ -88,15 +89,26 @@ def tracking_terms(x, coeffs, kp, kd, work):
     """
     l1, l2, th1, th2, th3 = x[0], x[1], x[2], x[3], x[4]
     dl1, dl2, dth1, dth2, w = x[5], x[6], x[7], x[8], x[9]
-    # h_d and its th3-derivatives, inline (Horner)
+    # h_d and its th3-derivatives by Horner at any degree n >= 3 (coeffs (4, n + 1)). The top two
+    # terms are taken in the order of the quartic's a0 + t (a1 + t (2 a2 + t (3 a3 + (t 4) a4)))...,
+    # so that degree 4 rounds exactly as it always did (docs/decisions.md D101).
+    n = coeffs.shape[1] - 1
     hd0 = hd1 = hd2 = hd3 = 0.0
     s0 = s1 = s2 = s3 = 0.0
     c0 = c1 = c2 = c3 = 0.0
     for i in range(4):
-        a0, a1, a2, a3, a4 = coeffs[i, 0], coeffs[i, 1], coeffs[i, 2], coeffs[i, 3], coeffs[i, 4]
-        v = a0 + th3 * (a1 + th3 * (a2 + th3 * (a3 + th3 * a4)))
-        s = a1 + th3 * (2.0 * a2 + th3 * (3.0 * a3 + th3 * 4.0 * a4))
-        c = 2.0 * a2 + th3 * (6.0 * a3 + th3 * 12.0 * a4)
+        top, below = coeffs[i, n], coeffs[i, n - 1]
+        v = below + th3 * top
+        s = (n - 1) * below + (th3 * n) * top
+        c = ((n - 1) * (n - 2)) * below + (th3 * (n * (n - 1))) * top
+        for k in range(n - 2, 1, -1):
+            a = coeffs[i, k]
+            v = a + th3 * v
+            s = k * a + th3 * s
+            c = (k * (k - 1)) * a + th3 * c
+        a = coeffs[i, 1]  # the last two terms without branches in the loop
+        v = coeffs[i, 0] + th3 * (a + th3 * v)
+        s = a + th3 * s
         if i == 0:
             hd0, s0, c0 = v, s, c
         elif i == 1:

@@ -20,7 +20,7 @@ from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import Gait, PointFailure, prepare
 from .limits import JOINTS
-from .optimize_tables import TABLES, gait_overrides  # noqa: F401  (declarations; re-exported)
+from .optimize_tables import TABLES, extra_columns, gait_overrides  # noqa: F401  (declarations; re-exported)
 
 SOLVER_SETTINGS = {
     "optimiser": "scipy.optimize.minimize, forward differences (step 1e-7 of each scaled range)",
@@ -158,7 +158,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         rows_path += path_rows(paper, "paper", options.path_points, base)
 
     problem = GaitProblem(robot, paper.gait if paper is not None else gait, options.free, options.objective,
-                          limits)
+                          limits, degree=options.degree)
     res = optimize_gait(problem, starts=options.starts, seed=options.seed, perturbation=options.perturbation,
                         method=options.method, max_iterations=options.max_iterations)
     row.update(converged=res.converged, iterations=res.iterations, evaluations=res.evaluations,
@@ -171,6 +171,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         if name not in ("step_angle", "torso_angle"):
             value = getattr(res.gait, attr)
             row[name] = float(value[index] if index is not None else value)
+    row.update(degree=res.gait.degree, **extra_columns(res.gait.extra_coefficients))
     if not res.feasible:
         row.update(sim_checked=False, status="infeasible", reason=res.reason)
         return {"optimize": [row], "optimize_path": rows_path}

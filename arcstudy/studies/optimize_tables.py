@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from ..declare import Column, Table
+from ..model.params import MAX_PATH_DEGREE, PATH_OUTPUTS
 from .tables import STABILITY_LIMIT_COLUMNS, XI
 
 #: Design variables, one column each (the optimum's value, fixed or free) [unit].
@@ -19,6 +20,12 @@ VARIABLE_UNITS = {
     "torso_angle": ("rad", "absolute torso angle at impact"),
     "step_angle": ("rad", "interlink angle at impact"),
 }
+#: The path's higher-degree coefficients, one column each up to the largest degree (NaN when the
+#: path has fewer): ``extra_<output>_<k>`` is ``gait.extra_coefficients[output][k - 1]``.
+EXTRA_COLUMNS = tuple(
+    Column(f"extra_{name}_{k}", "float64", unit,
+           f"optimum: coefficient of the degree-{k + 4} term B_{k - 1} of the {what} path (NaN: none)")
+    for name, unit, what in PATH_OUTPUTS for k in range(1, MAX_PATH_DEGREE - 3))
 
 #: The optimum's metrics: four of the map and basin, then the stability table's limit columns
 #: (declared once, in ``studies.tables``), in this order.
@@ -57,6 +64,8 @@ OPTIMIZE = Table("optimize", "One optimised reference path per point, next to th
     # step_angle and torso_angle are the leading columns
     *(Column(name, "float64", unit, f"optimum: {text}") for name, (unit, text) in VARIABLE_UNITS.items()
       if name not in ("step_angle", "torso_angle")),
+    Column("degree", "int64", "-", "polynomial degree of the optimum's path (4: quartic)"),
+    *EXTRA_COLUMNS,
     Column("free", "string", "-", "the free parameter groups, comma-separated"),
     Column("converged", "bool", "-", "the solver reported success for the winning start"),
     Column("iterations", "int64", "-", "solver iterations of the winning start"),
@@ -101,4 +110,26 @@ def gait_overrides(row: dict) -> dict:
             "final_slopes": slopes, "stance_extension": float(row["stance_extension"]),
             "swing_retraction": float(row["swing_retraction"]),
             "torso_mid_ratio": float(row["torso_mid_ratio"]),
+            "extra_coefficients": extra_coefficients(row),
             "friction": mu if math.isfinite(mu) else None}
+
+
+def _extra_name(output: int, k: int) -> str:
+    """Column of ``extra_coefficients[output][k]`` (k from 0)."""
+    return f"extra_{PATH_OUTPUTS[output][0]}_{k + 1}"
+
+
+def extra_columns(extra) -> dict:
+    """The ``EXTRA_COLUMNS`` of a gait's ``extra_coefficients`` (NaN past its degree)."""
+    return {_extra_name(i, k): (float(extra[i][k]) if extra and k < len(extra[i]) else math.nan)
+            for i in range(len(PATH_OUTPUTS)) for k in range(MAX_PATH_DEGREE - 4)}
+
+
+def extra_coefficients(row: dict) -> list:
+    """``gait.extra_coefficients`` of an optimize row (``extra_columns`` inverted): 4 lists (h1,
+    torso, l1, l2), or [] for a quartic (or a table written before these columns existed)."""
+    rows = []
+    for i in range(len(PATH_OUTPUTS)):
+        values = [row.get(_extra_name(i, k)) for k in range(MAX_PATH_DEGREE - 4)]
+        rows.append([float(v) for v in values if v is not None and not math.isnan(float(v))])
+    return rows if rows[0] else []

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from ..analysis.poincare import DEFAULT_NODES, classify, spectral_operators
-from ..control.reference import H_0, H_Q, Q_0, Q_H, Q_TH3
+from ..control.reference import H_0, H_Q, Q_0, Q_H, Q_TH3, extra_path_terms
 from ..model.biped import LEG_SWAP, ImpactResult
 from ..model.codegen import load_generated
 
@@ -29,19 +29,20 @@ __all__ = ["stability_batch"]
 DENSE = 241
 
 
-def _basis(th3, derivative=0):
-    """[1, t, ..., t^4] (or a derivative) along a new last axis: th3 (...,) -> (..., 5)."""
+def _basis(th3, derivative=0, degree=4):
+    """[1, t, ..., t^degree] (or a derivative) along a new last axis: th3 (...,) -> (..., degree + 1)."""
     t = np.asarray(th3, float)
-    powers = np.empty(t.shape + (5,))
+    size = degree + 1
+    powers = np.empty(t.shape + (size,))
     powers[..., 0] = 1.0
-    for k in range(1, 5):  # by products, not float powers (a third of the batch's time)
+    for k in range(1, size):  # by products, not float powers (a third of the batch's time)
         powers[..., k] = powers[..., k - 1] * t
-    coeff = np.ones(5)
-    exps = np.arange(5)
+    coeff = np.ones(size)
+    exps = np.arange(size)
     for k in range(derivative):
         coeff = coeff * np.clip(exps - k, 0, None)
     shifted = np.zeros_like(powers)
-    shifted[..., derivative:] = powers[..., :5 - derivative]
+    shifted[..., derivative:] = powers[..., :size - derivative]
     return coeff * shifted
 
 
@@ -181,6 +182,13 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
     rhs = np.stack([h_f, s_f, h_m, h_i, s_i], axis=1)                  # (N, 5, 4)
     with np.errstate(all="ignore"):
         coeffs = np.transpose(np.linalg.solve(lhs, rhs), (0, 2, 1))    # (N, 4, 5)
+        degree = max(g.degree for g in gaits)
+        if degree > 4:  # the higher-degree terms, point by point; a lower-degree path is zero-padded
+            coeffs = np.concatenate([coeffs, np.zeros((len(gaits), 4, degree - 4))], axis=2)
+            for k, g in enumerate(gaits):
+                if g.extra_coefficients:
+                    extra = extra_path_terms(g.extra_coefficients, th3_f[k], th3_i[k])
+                    coeffs[k, :, :extra.shape[1]] += extra
 
         # --- the map (analysis.poincare.poincare_map) -------------------------------------------
         ops = spectral_operators(nodes, DENSE)
@@ -188,8 +196,8 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
         mid = 0.5 * (th3_i + th3_f)
         th3 = np.concatenate([mid[:, None] + half[:, None] * ops["x"], th3_i[:, None], th3_f[:, None]],
                              axis=1)                                   # (N, nodes + 2)
-        h = np.einsum("nij,nmj->nmi", coeffs, _basis(th3))
-        dh = np.einsum("nij,nmj->nmi", coeffs, _basis(th3, 1))
+        h = np.einsum("nij,nmj->nmi", coeffs, _basis(th3, 0, degree))
+        dh = np.einsum("nij,nmj->nmi", coeffs, _basis(th3, 1, degree))
         q = _configuration(h, th3)                                     # (N, M, 5)
         dq = dh @ Q_H.T + Q_TH3
         qT = np.moveaxis(q, -1, 0)

@@ -29,6 +29,7 @@ from typing import Annotated, Any
 import numpy as np
 import yaml
 from pydantic import (
+    AfterValidator,
     AllowInfNan,
     BaseModel,
     ConfigDict,
@@ -47,6 +48,7 @@ from arcstudy.model.params import (
     ROBOT_GROUPS,
     GaitParams,
     RobotParams,
+    extra_coefficients_problem,
     gait_from_config,
     robot_from_config,
 )
@@ -96,9 +98,19 @@ class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+def _checked_extra_coefficients(value: tuple) -> tuple:
+    problem = extra_coefficients_problem(value)
+    if problem is not None:
+        raise ValueError(problem)
+    return value
+
+
 def _field(param: Param) -> tuple[Any, Any]:
     """(annotation, pydantic Field) of one declared parameter: its default, bounds, description [unit]."""
     description = f"{param.description} [{param.unit}]"
+    if param.default == ():  # a list of per-output lists (gait.extra_coefficients), checked whole
+        return (Annotated[tuple[tuple[Real, ...], ...], AfterValidator(_checked_extra_coefficients)],
+                Field((), description=description))
     if isinstance(param.default, tuple):
         return tuple[(Real,) * len(param.default)], Field(tuple(param.default), description=description)
     if param.nullable:  # null stands for the declared default (friction: null = no limit)
@@ -612,7 +624,11 @@ def resolved_config(config: ExperimentConfig) -> dict:
 
 def _lists(data: dict) -> dict:
     """Tuples as lists, so that the resolved config equals its JSON round trip."""
-    return {key: list(value) if isinstance(value, tuple) else value for key, value in data.items()}
+    return {key: _list(value) if isinstance(value, tuple) else value for key, value in data.items()}
+
+
+def _list(value: tuple) -> list:
+    return [_list(item) if isinstance(item, tuple) else item for item in value]
 
 
 def canonical_json(data: Any) -> str:

@@ -10,6 +10,8 @@ from typing import Annotated, ClassVar, Literal
 
 from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, model_validator
 
+from ..model.params import MAX_PATH_DEGREE
+
 Real = Annotated[float, Strict(), AllowInfNan(False)]
 Count = Annotated[int, Strict()]
 
@@ -137,7 +139,7 @@ class PassiveOptions(_Options):
     basin_steps: Count = Field(50, ge=1, le=10000, description="steps a start must survive, ending closer to the gait, to be in the basin [-]")
 # --- issue 11: gait optimisation ----------------------------------------------------------------
 FreeParameter = Literal["final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio",
-                        "torso_angle", "step_angle"]
+                        "torso_angle", "step_angle", "extra_coefficients"]
 
 
 class OptimizeOptions(_Options):
@@ -178,6 +180,10 @@ class OptimizeOptions(_Options):
     weights: tuple[Real, Real, Real] = Field(
         (1.0, 1.0, 1.0), description="weights of (cost of transport, delta2, basin width) with which the "
                                      "report recommends a foot radius, each normalised over the radii swept [-]")
+    degree: Count = Field(4, ge=4, le=MAX_PATH_DEGREE,
+                          description="polynomial degree of the path when extra_coefficients is free: "
+                                      "degree - 4 terms per output that keep the impact conditions; 4 = the "
+                                      "paper's quartic [-]")
 
     @model_validator(mode="after")
     def _ranges(self):
@@ -189,6 +195,9 @@ class OptimizeOptions(_Options):
         torques = self.torque_max if isinstance(self.torque_max, tuple) else (self.torque_max,)
         if self.torque_max is not None and min(torques) <= 0:
             raise ValueError(f"torque_max: expected positive limits, got {self.torque_max}")
+        if ("extra_coefficients" in self.free) != (self.degree > 4):
+            raise ValueError(f"degree: expected 5 ... {MAX_PATH_DEGREE} with extra_coefficients in free and "
+                             f"4 without (got degree {self.degree}, free {list(self.free)})")
         return self
 
 

@@ -175,6 +175,15 @@ def test_optimize_degree_errors(options, expected):
     assert expected in str(err.value) and str(err.value).startswith("bad.yaml: optimize")
 
 
+def test_the_degree_6_study_config_is_valid():
+    from pathlib import Path
+
+    from arcstudy.sweep import load_config
+
+    config = load_config(Path(__file__).parents[1] / "configs" / "studies" / "radius-choice-paper-degree6.yaml")
+    assert config.options.degree == 6 and "extra_coefficients" in config.options.free
+
+
 def test_library_refuses_a_bad_degree_too():
     with pytest.raises(ValueError, match="equal length"):
         GaitParams(extra_coefficients=[[0.1], [0.1, 0.2], [0.1], [0.1]])

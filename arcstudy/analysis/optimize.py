@@ -49,8 +49,8 @@ VARIABLES = tuple(v for group in FREE_GROUPS.values() for v in group)
 #: The group of the path's higher-degree terms (``gait.extra_coefficients``): its variables depend
 #: on the degree (``extra_variables``).
 EXTRA_GROUP = "extra_coefficients"
-#: Per output (PATH_OUTPUTS order): each extra coefficient varies in [-bound, bound] [rad, rad, m, m]. A
-#: coefficient is the size of its term over the step (``control.reference.extra_terms``); the
+#: Per output (PATH_OUTPUTS order): each extra coefficient varies in [-bound, bound] [rad, rad, m,
+#: m]. A coefficient is the size of its term over the step (``control.reference.extra_terms``); the
 #: bounds are a few times what the quartic's own mid-step values do (h1 spans 0.24 rad, the legs
 #: move by 1-2 cm), so the box holds sane paths and each variable scales to [0, 1] like the others.
 EXTRA_BOUNDS = (0.2, 0.1, 0.05, 0.1)
@@ -75,6 +75,8 @@ def free_variables(free, degree: int = 4) -> list:
         raise ValueError(f"free {EXTRA_GROUP} needs a path degree in 5 ... {MAX_PATH_DEGREE}, got {degree}")
     return [v for group in free
             for v in (extra_variables(degree) if group == EXTRA_GROUP else FREE_GROUPS[group])]
+
+
 OBJECTIVES = ("cost_of_transport", "torque_squared", "delta2", "basin_width")
 
 #: Design margins: the optimiser enforces each limit slightly inside it, because it sees the
@@ -84,9 +86,9 @@ MARGIN_NORMAL = 0.005       # absolute, in M g
 MARGIN_CLEARANCE = 2e-4     # [m]
 MARGIN_TORQUE = 0.01        # relative
 #: A path of degree > 4 keeps its swing foot coming down once it does, after the touchdown guard
-#: (``GaitProblem._descent``, DESCENT_POINTS samples each side of the highest point). A quartic path
-#: does at every optimum found; the constraint is not imposed on it, so that degree-4 optimisations
-#: stay what they were.
+#: (``GaitProblem._descent``, DESCENT_POINTS samples each side of the highest point). Not imposed on
+#: a quartic path, whose optima (and the paper's path) keep to it anyway, so that degree-4
+#: optimisations stay what they were.
 DESCENT_POINTS = 31
 #: The slope may fall to 0 at the highest point no faster than a parabola of this curvature
 #: [m/rad^2] (the paper's path: ~6 m/rad^2 there).
@@ -178,8 +180,9 @@ class GaitProblem:
         if EXTRA_GROUP in free:
             if gait.degree > degree:
                 raise ValueError(f"the start gait has degree {gait.degree} > the optimised degree {degree}")
-            extra = np.zeros((4, degree - 4))
-            extra[:, :gait.degree - 4] = np.reshape(gait.extra_coefficients, (4, -1)) if gait.extra_coefficients else 0.0
+            extra = np.zeros((4, degree - 4))  # the start's own terms, then zeros
+            if gait.extra_coefficients:
+                extra[:, :gait.degree - 4] = gait.extra_coefficients
             gait = gait.replace(extra_coefficients=extra.tolist())
         self.robot, self.gait0, self.limits, self.objective_name = robot, gait, limits, objective
         self.biped = Biped(robot)

@@ -192,12 +192,22 @@ def test_library_refuses_a_bad_degree_too():
 
 
 def test_batched_stability_rows_at_mixed_degrees():
-    """stability_batch pads a batch's paths to its largest degree: rows equal the per-point ones."""
-    from test_stability_batch import assert_batch_matches_run_point
+    """stability_batch pads a batch's paths to its largest degree: the map's coefficients equal the
+    per-point route's to 1e-9 relative, as tests/test_stability_batch.py asks at degree 4."""
+    from arcstudy.studies.stability import run_point
+    from arcstudy.studies.stability_batch import stability_batch
 
     points = [(RobotParams(radius=r), GaitParams(extra_coefficients=e))
               for r in (0.0, 0.5, 1.0) for e in ([], random_extra(4), random_extra(5, 4))]
-    assert_batch_matches_run_point(points)
+    cases = set()
+    for (robot, gait), got in zip(points, stability_batch(points)):
+        want = run_point(robot, gait)["stability"][0]
+        assert (got["status"], got.get("case")) == (want["status"], want.get("case"))
+        cases.add(want.get("case"))
+        for key in ("th3_i", "delta_th3", "delta2", "V", "xi_min", "I_sigma_f"):
+            if key in want:
+                assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-12), key
+    assert "stable" in cases
 
 
 # --- the optimiser ------------------------------------------------------------------------------

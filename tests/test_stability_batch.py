@@ -25,8 +25,8 @@ def _points():
     return points
 
 
-def assert_batch_matches_run_point(points) -> set:
-    """Every batched row against run_point's; the (status, case) pairs met."""
+def test_batch_rows_equal_the_per_point_rows():
+    points = _points()
     batch = stability_batch(points)
     statuses = set()
     for (robot, gait), got in zip(points, batch):
@@ -42,11 +42,6 @@ def assert_batch_matches_run_point(points) -> set:
                 assert abs(got[key] - value) <= rtol * max(abs(value), 1e-6), (key, got[key], value)
             else:
                 assert got[key] == value, key
-    return statuses
-
-
-def test_batch_rows_equal_the_per_point_rows():
-    statuses = assert_batch_matches_run_point(_points())
     # the grid really crosses several regions
     assert len(statuses) >= 3, statuses
 

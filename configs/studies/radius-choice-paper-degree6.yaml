@@ -1,7 +1,7 @@
 # The foot-radius choice of configs/paper/radius-choice-paper.yaml with a path of degree 6: two
 # extra terms per output that keep the impact and mid-step conditions (docs/decisions.md D100-D104),
-# free with the paper's five groups. Not run by `make report` (~20 s per radius on one core):
-#   arcstudy run configs/studies/radius-choice-paper-degree6.yaml
+# free with the paper's five groups. Not run by `make report` (74 s for the 4 radii on one core):
+#   arcstudy sweep configs/studies/radius-choice-paper-degree6.yaml --out out/studies
 name: radius-choice-paper-degree6
 study: optimize
 optimize:
@@ -14,5 +14,6 @@ optimize:
   clearance: 0.01            # [m]
   xi_c: 16.27                # the paper's cycle [(kg m^2/s)^2]
   starts: 2
+  max_iterations: 400        # degree 6 needs ~130 SLSQP iterations (D104)
 sweep:
   radius: [0.0, 0.25, 0.5, 0.75]   # [m]

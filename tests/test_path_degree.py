@@ -263,3 +263,29 @@ def test_degree_6_optimum_passes_the_full_order_check_and_round_trips():
     assert again.path.degree == 6
     assert again.map.delta2 == pytest.approx(row["delta2"], rel=1e-12)
     assert again.map.xi_c == pytest.approx(row["xi_c"], rel=1e-9)
+
+
+@pytest.mark.parametrize("friction", [math.inf, 0.6])
+def test_gradient_of_the_extra_terms_and_the_descent_constraint_matches_finite_differences(friction):
+    """tests/test_optimize.py's check at degree 6, at a design with extra terms (so the descent
+    constraint's highest point moves): the solver's forward differences against a fourth-order
+    central difference, to the same bounds."""
+    from test_optimize import central
+
+    paper = prepare(RobotParams(radius=0.5), GaitParams(extra_coefficients=random_extra(1)), calibrate_xi=16.27)
+    problem = GaitProblem(paper.robot, paper.gait, ("final_slopes", "extra_coefficients"), "cost_of_transport",
+                          Limits(friction=friction), degree=6)
+    z = problem.z0
+    assert "descent" in problem.evaluate(z).groups
+    grad, J_eq, J_in = problem.derivatives(z)
+    forward = np.vstack([grad[None, :], J_eq, J_in])
+    reference = np.column_stack([central(problem, z, j, 1e-4) for j in range(z.size)])
+    # rows that no variable moves (the swing foot's clearance at th3 = 0, where the mid-step
+    # conditions fix the configuration) are compared on an absolute 1e-4: a forward difference of
+    # step 1e-7 of an O(1) value with ~1e-14 of round-off (the design's solves) reads ~1e-7 there
+    scale = np.maximum(np.max(np.abs(reference), axis=1, keepdims=True), 1e-4)
+    error = np.abs(forward - reference) / scale
+    assert np.max(error[0]) < 1e-4
+    assert np.median(error) < 1e-5 and np.max(error) < 1e-2
+    descent = [2 + k for k, g in enumerate(problem.evaluate(z).groups) if g == "descent"]
+    assert np.max(error[descent]) < 1e-3  # the moving samples of the descent constraint are smooth

@@ -52,8 +52,11 @@ def roughnesses(options) -> tuple[float, ...]:
 
 
 def point_key(robot: RobotParams, gait: GaitParams) -> int:
-    """A 32-bit integer of the robot's and gait's parameters (the point's part of the seed)."""
-    text = repr((robot.vector().tolist(), sorted((k, repr(v)) for k, v in vars(gait).items())))
+    """A 32-bit integer of the robot's and gait's parameters (the point's part of the seed).
+
+    Parameters at an empty default (``extra_coefficients: []``, the quartic path) are left out, so
+    that a parameter added later does not move the random streams of every existing point."""
+    text = repr((robot.vector().tolist(), sorted((k, repr(v)) for k, v in vars(gait).items() if v != ())))
     return int.from_bytes(hashlib.sha256(text.encode()).digest()[:4], "little")
 
 

@@ -77,8 +77,8 @@ GAIT: tuple[Param, ...] = (
 PATH_OUTPUTS = (("h1", "rad", "interlink angle"), ("torso", "rad", "absolute torso angle"),
                 ("l1", "m", "stance leg length"), ("l2", "m", "swing leg length"))
 
-#: Highest polynomial degree of the reference path (``extra_coefficients`` of length <= 4): a
-#: degree-8 monomial path over |th3| <= 0.25 rad still evaluates to ~1e-15 (docs/decisions.md D100).
+#: Highest polynomial degree of the reference path (``extra_coefficients`` of length <= 4): there
+#: its monomial coefficients still evaluate to ~1e-14 per unit coefficient (docs/decisions.md D100).
 MAX_PATH_DEGREE = 8
 
 

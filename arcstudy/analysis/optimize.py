@@ -45,7 +45,14 @@ FREE_GROUPS = {
 }
 #: Every variable, in order (one column of the optimize table each).
 VARIABLES = tuple(v for group in FREE_GROUPS.values() for v in group)
-OBJECTIVES = ("cost_of_transport", "torque_squared", "delta2", "basin_width")
+OBJECTIVES = ("cost_of_transport", "torque_squared", "delta2", "basin_width", "mfpt")
+#: Objectives that the caller computes (``GaitProblem(external_objective=...)``): ``mfpt`` needs
+#: the Markov chain of the full simulation, which lives above this layer.
+EXTERNAL_OBJECTIVES = ("mfpt",)
+#: Forward-difference step of an external objective, in the scaled variables. The Markov chain's
+#: fall boundaries are bisected to 0.5 mm, so it is piecewise constant at FD_STEP's scale: the
+#: step must move the boundaries by many bisection tolerances to see their slope.
+EXTERNAL_FD_STEP = 0.02
 
 #: Design margins: the optimiser enforces each limit slightly inside it, because it sees the
 #: stance only at the map's 48 Chebyshev nodes while the check samples it finely and simulates.
@@ -127,13 +134,22 @@ class GaitProblem:
     objective : str
         One of ``OBJECTIVES``.
     limits : Limits
+    external_objective : callable, optional
+        ``(GaitParams, xi_pre) -> float`` to minimise, for an objective of ``EXTERNAL_OBJECTIVES``
+        (required for those, evaluated only at the designs the solver and its objective gradient
+        visit, not at the constraints' difference steps).
     """
 
-    def __init__(self, robot: RobotParams, gait: GaitParams, free, objective: str, limits: Limits):
+    def __init__(self, robot: RobotParams, gait: GaitParams, free, objective: str, limits: Limits,
+                 external_objective=None):
         unknown = [f for f in free if f not in FREE_GROUPS]
         if unknown or objective not in OBJECTIVES:
             raise ValueError(f"unknown free parameters {unknown} or objective {objective!r}")
+        if (objective in EXTERNAL_OBJECTIVES) != (external_objective is not None):
+            raise ValueError(f"objective {objective!r}: external_objective is needed for (only) {EXTERNAL_OBJECTIVES}")
         self.robot, self.gait0, self.limits, self.objective_name = robot, gait, limits, objective
+        self.external = external_objective
+        self._external_cache: dict = {}
         self.biped = Biped(robot)
         self.variables = [v for group in free for v in FREE_GROUPS[group]]
         lo, hi = limits.xi_c
@@ -146,7 +162,8 @@ class GaitProblem:
         x0 = np.array([self._value(gait, v) for v in self.variables] + ([0.5 * (lo + hi)] if self.xi_free else []))
         self.z0 = np.clip(self.scale(x0), 0.0, 1.0)
         start = self.evaluate(self.z0)
-        self.f_scale = abs(start.objective) if start.ok and start.objective != 0 else 1.0
+        f0 = self.objective(self.z0)
+        self.f_scale = abs(f0) if start.ok and f0 != 0 and math.isfinite(f0) else 1.0
 
     # --- variables ------------------------------------------------------------------------------
     @staticmethod
@@ -185,6 +202,16 @@ class GaitProblem:
             if len(self._cache) > 4096:
                 self._cache.pop(next(iter(self._cache)))
         return self._cache[key]
+
+    def objective(self, z) -> float:
+        """The objective at a scaled design (an external one computed once per design)."""
+        if self.external is None:
+            return self.evaluate(z).objective
+        key = np.asarray(z, float).tobytes()
+        if key not in self._external_cache:
+            gait, xi_pre = self.gait_at(z)
+            self._external_cache[key] = float(self.external(gait, xi_pre))
+        return self._external_cache[key]
 
     def _invalid(self, reason):
         n_ineq = getattr(self, "_n_ineq", None)
@@ -244,6 +271,8 @@ class GaitProblem:
             f = stance.torque_squared
         elif self.objective_name == "delta2":
             f = pm.delta2
+        elif self.external is not None:
+            f = math.nan  # self.objective(z) computes it, only where it is needed
         else:
             f = -basin_width(biped, path, pm, xi_pre, mu)
         return Evaluation(True, float(f), eq, ineq, groups, metrics=metrics)
@@ -265,9 +294,17 @@ class GaitProblem:
             ev = self.evaluate(zj)
             if not ev.ok or ev.ineq.size != base.ineq.size:
                 continue
-            grad[j] = (ev.objective - base.objective) / h
+            if self.external is None:
+                grad[j] = (ev.objective - base.objective) / h
             J_eq[:, j] = (ev.eq - base.eq) / h
             J_in[:, j] = (ev.ineq - base.ineq) / h
+        if self.external is not None:
+            f0 = self.objective(z)
+            for j in range(n):
+                h = EXTERNAL_FD_STEP if z[j] + EXTERNAL_FD_STEP <= 1.0 else -EXTERNAL_FD_STEP
+                zj = z.copy()
+                zj[j] += h
+                grad[j] = (self.objective(zj) - f0) / h
         return grad, J_eq, J_in
 
 
@@ -372,7 +409,7 @@ def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturba
     fs = problem.f_scale
 
     def fun(z):
-        return problem.evaluate(z).objective / fs
+        return problem.objective(z) / fs
 
     def jac(z):
         return problem.derivatives(z)[0] / fs
@@ -408,14 +445,14 @@ def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturba
         ev = problem.evaluate(z)
         feasible = violation(ev) <= ACTIVE_TOL
         iterations = int(getattr(res, "nit", 0) or 0)
-        summaries.append({"start": k, "objective": ev.objective, "feasible": feasible,
+        summaries.append({"start": k, "objective": problem.objective(z), "feasible": feasible,
                           "converged": bool(res.success), "iterations": iterations})
         runs.append((k, z, bool(res.success), iterations))
 
     def rank(run):
         ev = problem.evaluate(run[1])
         v = violation(ev)
-        return (0 if v <= ACTIVE_TOL else 1, ev.objective if v <= ACTIVE_TOL else v)
+        return (0 if v <= ACTIVE_TOL else 1, problem.objective(run[1]) if v <= ACTIVE_TOL else v)
 
     if not runs:
         gait, xi_pre = problem.gait_at(problem.z0)
@@ -430,6 +467,6 @@ def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturba
     values = dict(zip(problem.names, problem.unscale(z).tolist()))
     v = violation(ev)
     reason = "" if v <= ACTIVE_TOL else f"no feasible design found (largest violation {v:.3g})"
-    return OptimizationResult(gait, xi_pre, values, ev.objective, v <= ACTIVE_TOL, converged, iterations,
+    return OptimizationResult(gait, xi_pre, values, problem.objective(z), v <= ACTIVE_TOL, converged, iterations,
                               problem.evaluations, active, residual, v, k, summaries,
                               time.perf_counter() - t0, reason)

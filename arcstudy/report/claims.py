@@ -314,7 +314,7 @@ def _passive_check(name: str):
 # --- issue 11: the foot-radius decision with optimised gaits -------------------------------------
 def _radius_choice(data: Data):
     """Recommended radius of the paper's robot with optimised gaits, against l/2 .. 3l/4."""
-    from .figures_optimize import PAPER_BAND, pareto_radii, recommend_radius
+    from .figures_optimize import PAPER_BAND, decision_weights, pareto_radii, recommend_radius
     from .tables import ok_rows  # local: the module's import lines are rewritten by other branches
 
     candidates = [(m, t) for m, t in data if str(m.get("study", "")) == "optimize"
@@ -327,10 +327,9 @@ def _radius_choice(data: Data):
     manifest, tables = candidates[0]
     rows = ok_rows(tables["optimize"]).sort_values("radius")
     leg = _leg(rows, manifest)
-    options = (manifest.get("config") or {}).get("optimize") or {}
-    weights = tuple(options.get("weights") or (1.0, 1.0, 1.0))
+    weights = decision_weights(manifest)  # with optimize.mfpt: the MFPT's weight too
     best, _ = recommend_radius(rows, weights)
-    front = pareto_radii(rows)
+    front = pareto_radii(rows, weights)
     lo, hi = PAPER_BAND[0] * leg, PAPER_BAND[1] * leg
     mu = float(rows["friction"].iloc[0])
     text = (f"optimised gaits ({manifest.get('name', '')}, μ = {mu:g}): recommended R = {best:g} m "

@@ -20,10 +20,13 @@ from .registry import caption, generic_figure
 MCGEER_FRACTION = 1.0 / 3.0
 #: The paper's recommendation (§6.5): between a half and three quarters of the leg length.
 PAPER_BAND = (0.5, 0.75)
-#: The three criteria of the decision: column, better when ("low" | "high"), label.
+#: The criteria of the decision: column, better when ("low" | "high"), label. The fourth, the
+#: MFPT on the config's roughness (``optimize.mfpt``), counts only where every row has it, and on
+#: a log scale (it spans decades: ten times longer counts the same anywhere, D106).
 CRITERIA = (("cost_of_transport", "low", "cost of transport"),
             ("delta2", "low", "δ²"),
-            ("basin_width", "high", "basin width"))
+            ("basin_width", "high", "basin width"),
+            ("mfpt", "high", "MFPT"))
 
 
 def _optimum_rows(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
@@ -49,25 +52,47 @@ def _weights(manifest: Mapping) -> tuple:
     return tuple(float(w) for w in weights) if weights else (1.0, 1.0, 1.0)
 
 
+def decision_weights(manifest: Mapping) -> tuple:
+    """The config's weights of the criteria: ``optimize.weights`` (three), then ``optimize.mfpt.weight``
+    (default 1) when the config computes the MFPT."""
+    options = _config(manifest).get("optimize") or {}
+    mfpt = options.get("mfpt") if isinstance(options, dict) else None
+    if not isinstance(mfpt, dict):
+        return _weights(manifest)
+    return _weights(manifest) + (float(mfpt.get("weight", 1.0)),)
+
+
+def _has_mfpt(rows: pd.DataFrame) -> bool:
+    return len(rows) > 0 and "mfpt" in rows and bool(np.all(np.isfinite(rows["mfpt"].to_numpy(float))))
+
+
+def criteria_of(rows: pd.DataFrame, weights=None) -> tuple:
+    """The criteria ``rows`` are judged on: the first three, and the MFPT when every row has one
+    and ``weights`` (if given) has a fourth entry."""
+    use_mfpt = _has_mfpt(rows) and (weights is None or len(weights) > 3)
+    return CRITERIA if use_mfpt else CRITERIA[:3]
+
+
 #: Values of a criterion within this relative difference are ties (an optimum's delta2 sits on
 #: its bound at every radius, to the solver's tolerance).
 TIE = 1e-3
 
 
-def _criteria(rows: pd.DataFrame) -> np.ndarray:
-    """Criteria as columns to minimise, rounded to ties."""
+def _criteria(rows: pd.DataFrame, criteria=CRITERIA[:3]) -> np.ndarray:
+    """Criteria as columns to minimise, rounded to ties (the MFPT as log10)."""
     out = []
-    for column, sense, _ in CRITERIA:
-        v = rows[column].to_numpy(float) * (1.0 if sense == "low" else -1.0)
+    for column, sense, _ in criteria:
+        v = rows[column].to_numpy(float)
+        v = (np.log10(v) if column == "mfpt" else v) * (1.0 if sense == "low" else -1.0)
         scale = TIE * max(float(np.nanmax(np.abs(v))), 1e-300)
         out.append(np.round(v / scale) * scale)
     return np.column_stack(out)
 
 
-def pareto_radii(rows: pd.DataFrame) -> list:
-    """Radii no other radius beats on every criterion (lower CoT, lower δ², wider basin) [m];
-    differences below TIE are ties."""
-    values = _criteria(rows)
+def pareto_radii(rows: pd.DataFrame, weights=None) -> list:
+    """Radii no other radius beats on every criterion (lower CoT, lower δ², wider basin, and a
+    longer MFPT where ``criteria_of(rows, weights)`` has it) [m]; differences below TIE are ties."""
+    values = _criteria(rows, criteria_of(rows, weights))
     keep = []
     for i in range(len(rows)):
         dominated = any(np.all(values[j] <= values[i]) and np.any(values[j] < values[i])
@@ -79,10 +104,10 @@ def pareto_radii(rows: pd.DataFrame) -> list:
 
 def recommend_radius(rows: pd.DataFrame, weights=(1.0, 1.0, 1.0)) -> tuple[float, pd.Series]:
     """Radius with the lowest weighted score; each criterion normalised to [0, 1] over the radii
-    (0 = the best radius on it; ties within TIE count as equal). Returns (radius [m], score per
-    radius)."""
+    (0 = the best radius on it; ties within TIE count as equal). Four weights add the MFPT (log10)
+    when every row has it. Returns (radius [m], score per radius)."""
     score = np.zeros(len(rows))
-    for w, v in zip(weights, _criteria(rows).T):
+    for w, v in zip(weights, _criteria(rows, criteria_of(rows, weights)).T):
         span = np.nanmax(v) - np.nanmin(v)
         score += w * ((v - np.nanmin(v)) / span if span > 0 else np.zeros_like(v))
     scores = pd.Series(score, index=rows["radius"].to_numpy(float))
@@ -98,8 +123,10 @@ def _friction_text(rows: pd.DataFrame) -> str:
     "optimize",
     title="Choosing the foot radius — the paper's path against the optimised path",
     shows=("Per foot radius R: (a) cost of transport (log scale), (b) δ², (c) relative basin width "
-           "(ξ_max − ξ_min)/ξ_c, for the paper's hand-picked path (open circles, dashed) and the path "
-           "optimised for the cost of transport under the limits (filled, solid). Shaded: the paper's "
+           "(ξ_max − ξ_min)/ξ_c and, where the config computes it (optimize.mfpt), (d) the mean first "
+           "passage time on random ground (Markov chain, log scale), for the paper's hand-picked path "
+           "(open circles, dashed) and the path "
+           "optimised under the limits (filled, solid). Shaded: the paper's "
            "'between a half and three quarters' of the leg length; dotted: McGeer's l/3; star: the "
            "radius recommended under the config's weights."),
 )
@@ -107,11 +134,18 @@ def radius_choice(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figu
     table = tables.get("optimize", pd.DataFrame()).sort_values("radius")
     ok = _optimum_rows(tables)
     leg = _leg(manifest)
-    fig = Figure(figsize=(9.0, 3.1), layout="constrained")
-    axes = fig.subplots(1, 3, sharex=True)
     labels = [("cost_of_transport", "(a) cost of transport [-]"), ("delta2", "(b) δ² [-]"),
               ("basin_width", "(c) basin width (ξ_max − ξ_min)/ξ_c [-]")]
-    best = recommend_radius(ok, _weights(manifest))[0] if len(ok) >= 2 else None
+    if "mfpt" in table and table["mfpt"].notna().any():
+        sigma = 1e3 * float(table["height_std"].dropna().iloc[0])
+        labels.append(("mfpt", f"(d) steps to a fall (MFPT), σ_h = {sigma:g} mm [steps]"))
+    if len(labels) > 3:  # two rows of two: four titles do not fit in one row
+        fig = Figure(figsize=(9.0, 5.6), layout="constrained")
+        axes = fig.subplots(2, 2, sharex=True).ravel()
+    else:
+        fig = Figure(figsize=(9.0, 3.1), layout="constrained")
+        axes = fig.subplots(1, 3, sharex=True)
+    best = recommend_radius(ok, decision_weights(manifest))[0] if len(ok) >= 2 else None
     for ax, (column, title) in zip(axes, labels):
         ax.set_title(title, loc="left")
         ax.set_xlabel("foot radius R [m]")
@@ -127,6 +161,8 @@ def radius_choice(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figu
         for r in failed["radius"]:
             ax.axvline(r, color="#b2182b", alpha=0.3, linewidth=4)
     axes[0].set_yscale("log")
+    if len(labels) > 3:
+        axes[3].set_yscale("log")
     axes[0].set_ylabel("[-]")
     axes[0].legend(loc="best")
     fig.suptitle(f"{_friction_text(table)}; shaded: R in [l/2, 3l/4], dotted: l/3 (l = {leg:g} m)",
@@ -159,14 +195,24 @@ def radius_choice_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
         text[-1] += ("; so does the optimised path." if np.all(opt_trend < 0) else
                      "; the optimised path's does not fall monotonically: part of the paper's trade-off "
                      "was the path's.")
+    if "mfpt" in ok and ok["mfpt"].notna().any():
+        sigma = 1e3 * float(ok["height_std"].dropna().iloc[0])
+        text.append(f"Mean first passage time on random ground (σ_h = {sigma:g} mm, Markov chain), paper's path "
+                    "→ optimised: " + ", ".join(f"R = {r:g}: {p:.3g} → {o:.3g}" for r, p, o in
+                                                zip(ok["radius"], ok["paper_mfpt"], ok["mfpt"])) + " steps.")
     if len(ok) >= 2:
-        front = pareto_radii(ok)
-        weights = _weights(manifest)
+        weights = decision_weights(manifest)
+        criteria = criteria_of(ok, weights)
+        front = pareto_radii(ok, weights)
         best, _ = recommend_radius(ok, weights)
-        text.append("Pareto-optimal radii (cost of transport, δ², basin width): "
+        text.append(f"Pareto-optimal radii ({', '.join(c[2] for c in criteria)}): "
                     + ", ".join(f"{r:g}" for r in front) + " m.")
         text.append(f"Recommended under weights {tuple(weights)}: R = {best:g} m = {best / leg:.2f} l "
                     f"(McGeer: l/3 = {leg / 3:.3g} m; the paper: {PAPER_BAND[0] * leg:g}–{PAPER_BAND[1] * leg:g} m).")
+        if len(criteria) > 3:
+            without, _ = recommend_radius(ok, weights[:3])
+            text.append(f"Without the MFPT: R = {without:g} m = {without / leg:.2f} l"
+                        + (" — the MFPT moves the choice." if without != best else " — the same."))
     return " ".join(text)
 
 

@@ -20,6 +20,7 @@ from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import Gait, PointFailure, prepare
 from .limits import JOINTS
+from .optimize_mfpt import mfpt_columns, mfpt_objective
 from .optimize_tables import TABLES, gait_overrides  # noqa: F401  (declarations; re-exported)
 
 SOLVER_SETTINGS = {
@@ -156,9 +157,15 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         bad = violations(pm, limits)
         row.update(paper_feasible=not bad, paper_violations=",".join(bad))
         rows_path += path_rows(paper, "paper", options.path_points, base)
+    mfpt_reasons = []
+    if options.mfpt is not None:
+        columns, why = mfpt_columns(paper, options, "paper_")
+        row.update(columns, height_std=options.mfpt.height_std)
+        mfpt_reasons += [f"paper path MFPT: {why}"] if why else []
 
+    external = mfpt_objective(robot, options) if options.objective == "mfpt" else None
     problem = GaitProblem(robot, paper.gait if paper is not None else gait, options.free, options.objective,
-                          limits)
+                          limits, external_objective=external)
     res = optimize_gait(problem, starts=options.starts, seed=options.seed, perturbation=options.perturbation,
                         method=options.method, max_iterations=options.max_iterations)
     row.update(converged=res.converged, iterations=res.iterations, evaluations=res.evaluations,
@@ -195,5 +202,10 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
             reasons.append("full-order check: " + failed)
     else:
         row["sim_checked"] = False
+    if options.mfpt is not None:
+        columns, why = mfpt_columns(opt, options)
+        row.update(columns)
+        mfpt_reasons += [f"MFPT: {why}"] if why else []
+    reasons += mfpt_reasons
     row.update(status="ok", reason="; ".join(reasons))
     return {"optimize": [row], "optimize_path": rows_path}

@@ -38,6 +38,16 @@ def _metric_columns(prefix: str, what: str) -> tuple:
     return tuple(Column(prefix + c.name, c.dtype, c.unit, f"{what}: {c.description}") for c in _METRICS)
 
 
+#: With ``optimize.mfpt``: each gait's mean first passage time on that roughness (terrain's chain).
+_MFPT = (
+    Column("height_std", "float64", "m", "standard deviation of the landing heights of the MFPT columns"),
+    Column("mfpt", "float64", "steps", "optimum: expected steps to a fall on random ground (Markov chain; 1e12: never)"),
+    Column("lambda2", "float64", "-", "optimum: largest eigenvalue of the chain's transient block"),
+    Column("paper_mfpt", "float64", "steps", "paper's path (the gait's own friction): expected steps to a fall"),
+    Column("paper_lambda2", "float64", "-", "paper's path: largest eigenvalue of the chain's transient block"),
+    Column("mfpt_seconds", "float64", "s", "wall time of the optimum's Markov chain (mesh and solve)"),
+)
+
 RADIUS = Column("radius", "float64", "m", "foot radius R")
 LEG_LENGTH = Column("leg_length", "float64", "m", "leg length at impact")
 FRICTION = Column("friction", "float64", "-", "Coulomb coefficient imposed (inf = no limit)")
@@ -54,6 +64,7 @@ OPTIMIZE = Table("optimize", "One optimised reference path per point, next to th
     *_metric_columns("paper_", "paper's path (calibrated torso)"),
     Column("paper_feasible", "bool", "-", "the paper's path respects every limit"),
     Column("paper_violations", "string", "-", "the limits the paper's path violates, comma-separated"),
+    *_MFPT,
     # step_angle and torso_angle are the leading columns
     *(Column(name, "float64", unit, f"optimum: {text}") for name, (unit, text) in VARIABLE_UNITS.items()
       if name not in ("step_angle", "torso_angle")),

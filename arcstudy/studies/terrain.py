@@ -26,7 +26,7 @@ from collections import Counter
 import numpy as np
 
 from ..analysis.first_passage import geometric_mfpt, survival_curve
-from ..analysis.markov import analyse_chain
+from ..analysis.markov import ChainResult, StepMesh, analyse_chain
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state
 from .common import PointFailure, base_row, failure_rows
@@ -153,6 +153,58 @@ def mesh_grids(sim, g, options, q0, dq0, spread: float) -> tuple[np.ndarray, np.
     return xi_starts, heights
 
 
+def cycle_mesh(sim, g, options, q0, dq0, stds) -> tuple[dict, StepMesh | None]:
+    """The gait sensitivity of a cycle and the mesh of its step map sized for the roughnesses ``stds``.
+
+    Parameters
+    ----------
+    sim : Simulator or FastSimulator
+        ``make_simulator(g, options)``.
+    g : Gait
+        The designed gait, with a cycle.
+    options : TerrainOptions
+    q0, dq0 : ndarray
+        The cycle's state just after impact.
+    stds : sequence of float
+        Roughnesses the chain will be asked about [m].
+
+    Returns
+    -------
+    sens : dict
+        ``gait_sensitivity``'s.
+    mesh : StepMesh or None
+        None when ``options.markov`` is off or every roughness is 0.
+    """
+    sens = gait_sensitivity(sim, q0, dq0, g.map.xi_c, g.map.delta2, options.gsn_eps, options.gsn_steps)
+    if not (options.markov and any(s > 0 for s in stds)):
+        return sens, None
+    spread = (sens["gsn_xi"] if math.isfinite(sens["gsn_xi"]) else 10.0) * max(stds)
+    xi_starts, heights = mesh_grids(sim, g, options, q0, dq0, spread)
+    return sens, build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh)
+
+
+def cycle_chain(g, options, std: float) -> ChainResult:
+    """The Markov chain of a designed gait's cycle on ground of roughness ``std`` [m] (> 0).
+
+    What the terrain study computes per point and roughness (its ``mfpt_markov`` and ``lambda2``),
+    for callers that need only the chain (the optimize study's MFPT criterion and objective).
+
+    Raises
+    ------
+    PointFailure
+        ``no_cycle`` or the fall's name when the cycle does not complete a step on level ground.
+    """
+    if not math.isfinite(g.map.xi_c):
+        raise PointFailure("no_cycle", "the analytic map has no cycle to start from")
+    sim = make_simulator(g, options)
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    level = sim.run(q0, dq0, 1, record=False)
+    if level.status != "ok":
+        raise PointFailure(level.status, f"the cycle's step ends '{level.status}' on level ground")
+    _, mesh = cycle_mesh(sim, g, options, q0, dq0, (std,))
+    return analyse_chain(mesh, std, options.distribution, g.map.xi_c, 0)
+
+
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``terrain`` (one row per roughness), ``terrain_runs`` (one per run) and
     ``terrain_survival`` (P(no fall by step k), Monte Carlo and chain)."""
@@ -164,12 +216,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     sim = make_simulator(g, options)
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
     stds = roughnesses(options)
-    sens = gait_sensitivity(sim, q0, dq0, g.map.xi_c, g.map.delta2, options.gsn_eps, options.gsn_steps)
-    mesh = None
-    if options.markov and any(s > 0 for s in stds):
-        spread = (sens["gsn_xi"] if math.isfinite(sens["gsn_xi"]) else 10.0) * max(stds)
-        xi_starts, heights = mesh_grids(sim, g, options, q0, dq0, spread)
-        mesh = build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh)
+    sens, mesh = cycle_mesh(sim, g, options, q0, dq0, stds)
 
     key = point_key(g.robot, g.gait)
     rows, run_rows, survival_rows = [], [], []

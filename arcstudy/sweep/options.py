@@ -140,6 +140,28 @@ FreeParameter = Literal["final_slopes", "stance_extension", "swing_retraction", 
                         "torso_angle", "step_angle"]
 
 
+class MfptOptions(_Options):
+    """``optimize.mfpt:`` the roughness on which each optimum's (and the paper path's) mean first
+    passage time is computed, with the terrain study's Markov chain (its simulator and mesh
+    settings are the terrain study's defaults, the engine the optimize study's)."""
+
+    height_std: Real = Field(0.01, gt=0, le=0.1, description="standard deviation of each step's landing height [m]")
+    distribution: Literal["normal", "uniform"] = Field(
+        "normal", description="distribution of the heights (uniform: on +-sqrt(3) height_std) [-]")
+    mesh_xi: Count = Field(7, ge=2, le=200, description="xi nodes of the chain's mesh (7 x 5 is within "
+                                                        "~1 % of the terrain study's 13 x 9) [-]")
+    mesh_heights: Count = Field(5, ge=2, le=200, description="landing-height nodes of the chain's mesh [-]")
+    cache_mesh: bool = Field(True, description="keep the mesh's one-step simulations in the cache directory [-]")
+    weight: Real = Field(1.0, ge=0, description="weight of log10 MFPT next to optimize.weights in the report's "
+                                                "recommended radius [-]")
+
+    def terrain(self, engine: str = "fast") -> "TerrainOptions":
+        """The terrain study's options that build this chain (its defaults for everything else)."""
+        return TerrainOptions(calibrate_xi=None, height_std=self.height_std, distribution=self.distribution,
+                              mesh_xi=self.mesh_xi, mesh_heights=self.mesh_heights, cache_mesh=self.cache_mesh,
+                              engine=engine, markov=True)
+
+
 class OptimizeOptions(_Options):
     """``optimize:`` section: the best reference path under friction, force, clearance, torque and
     speed limits (SLSQP or trust-constr from several starts), then a full-order check."""
@@ -147,8 +169,10 @@ class OptimizeOptions(_Options):
     free: tuple[FreeParameter, ...] = Field(
         ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle"),
         min_length=1, description="path parameters that vary (final_slopes is four numbers) [-]")
-    objective: Literal["cost_of_transport", "torque_squared", "delta2", "basin_width"] = Field(
-        "cost_of_transport", description="what is minimised (basin_width: maximised, relative to xi_c) [-]")
+    objective: Literal["cost_of_transport", "torque_squared", "delta2", "basin_width", "mfpt"] = Field(
+        "cost_of_transport", description="what is minimised (basin_width: maximised, relative to xi_c; "
+                                         "mfpt: -log MFPT on optimize.mfpt's roughness, one Markov chain per "
+                                         "evaluation, about 1 s each: opt-in) [-]")
     friction: Real | None = Field(
         0.6, ge=0, description="Coulomb coefficient at both feet, at impact and along the stance; "
                                "null = no limit [-]")
@@ -178,10 +202,15 @@ class OptimizeOptions(_Options):
     weights: tuple[Real, Real, Real] = Field(
         (1.0, 1.0, 1.0), description="weights of (cost of transport, delta2, basin width) with which the "
                                      "report recommends a foot radius, each normalised over the radii swept [-]")
+    mfpt: MfptOptions | None = Field(
+        None, description="compute each optimum's and the paper path's MFPT (columns mfpt, paper_mfpt) on this "
+                          "roughness, a fourth criterion of the foot-radius decision; null = off [-]")
 
     @model_validator(mode="after")
     def _ranges(self):
         xi = (self.xi_c, self.xi_c) if isinstance(self.xi_c, float) else self.xi_c
+        if self.objective == "mfpt" and self.mfpt is None:
+            raise ValueError("objective: mfpt needs the roughness: give optimize.mfpt (e.g. {height_std: 0.01})")
         if not 0 < xi[0] <= xi[1]:
             raise ValueError(f"xi_c: expected a positive value or [low, high] with 0 < low <= high, got {self.xi_c}")
         if self.speed is not None and not 0 <= self.speed[0] < self.speed[1]:

@@ -97,6 +97,10 @@ def _rows(model: type[BaseModel], prefix: str) -> Iterator[tuple[str, str, str, 
             yield from _rows(annotation, f"{prefix}{name}.")
             continue
         yield f"`{prefix}{name}`", _type_name(annotation), _default(info), _range(info), info.description or ""
+        # an optional section (``Model | None``): its own row, then its keys
+        for arg in typing.get_args(annotation):
+            if isinstance(arg, type) and issubclass(arg, BaseModel):
+                yield from _rows(arg, f"{prefix}{name}.")
 
 
 def _table(rows) -> list[str]:

@@ -13,5 +13,7 @@ optimize:
   xi_c: 50.0                 # heavier robot, larger xi: at 16.27 the paper's path does not complete
                              # its step for R <= 0.25 (xi_min 37 and 24) [(kg m^2/s)^2]
   starts: 1
+  mfpt:                      # each optimum's and the paper path's MFPT on random ground, a fourth
+    height_std: 0.01         # criterion of the radius decision (~1 s per gait) [m]
 sweep:
   radius: [0.0, 0.25, 0.5, 0.75]   # [m]

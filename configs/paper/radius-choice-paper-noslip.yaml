@@ -11,5 +11,7 @@ optimize:
   clearance: 0.002           # [m]
   xi_c: 16.27                # [(kg m^2/s)^2]
   starts: 1                  # the paper's path is a feasible start here
+  mfpt:                      # each optimum's and the paper path's MFPT on random ground [m]
+    height_std: 0.01
 sweep:
   radius: [0.0, 0.25, 0.5, 0.75]   # [m]

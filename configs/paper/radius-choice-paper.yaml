@@ -11,5 +11,7 @@ optimize:
   clearance: 0.01            # [m]
   xi_c: 16.27                # the paper's cycle [(kg m^2/s)^2]
   starts: 2
+  mfpt:                      # each optimum's and the paper path's MFPT on random ground, a fourth
+    height_std: 0.01         # criterion of the radius decision (~1 s per gait) [m]
 sweep:
   radius: [0.0, 0.25, 0.5, 0.75]   # [m]

@@ -1,0 +1,102 @@
+"""The MFPT in the optimize study: the criterion of the radius decision, and the objective, each
+checked against an independent route (Monte Carlo walks of the full simulation)."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from arcstudy.analysis.first_passage import geometric_mfpt
+from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.report.figures_optimize import decision_weights, pareto_radii, recommend_radius
+from arcstudy.sim.hybrid import cycle_start_state
+from arcstudy.studies import optimize as study
+from arcstudy.studies import terrain
+from arcstudy.studies.common import prepare
+from arcstudy.studies.optimize_tables import OPTIMIZE, gait_overrides
+from arcstudy.sweep.options import OptimizeOptions
+
+
+def monte_carlo(g, options, runs: int, max_steps: int, seed: int):
+    """The terrain study's Monte Carlo walks of a designed gait from its cycle: (estimate, falls)."""
+    sim = terrain.make_simulator(g, options)
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    key = terrain.point_key(g.robot, g.gait)
+    falls = completed = 0
+    for r in range(runs):
+        heights = terrain.draw_heights(terrain.run_stream(seed, key, 0, r), options.height_std,
+                                       options.distribution, max_steps)
+        steps, failure = terrain.walk(sim, q0, dq0, heights)
+        completed += steps
+        falls += failure != "ok"
+    return geometric_mfpt(falls, completed)
+
+
+def gait_of(row: dict) -> GaitParams:
+    overrides = gait_overrides(row)
+    overrides["final_slopes"] = tuple(overrides["final_slopes"])
+    overrides["friction"] = math.inf if overrides["friction"] is None else overrides["friction"]
+    return GaitParams().replace(**overrides)
+
+
+def test_mfpt_criterion_on_a_made_up_table():
+    """The MFPT is a fourth criterion, on a log scale, only with a fourth weight and only where every
+    radius has it: R = 0.75, worst on cost and basin but walking 1000 times longer, becomes
+    Pareto-optimal and, with the MFPT weighted, the recommendation."""
+    rows = pd.DataFrame({"radius": [0.0, 0.25, 0.5, 0.75],
+                         "cost_of_transport": [0.006, 0.004, 0.005, 0.03],
+                         "delta2": [0.99, 0.99, 0.99, 0.99],
+                         "basin_width": [30.0, 40.0, 35.0, 3.0],
+                         "mfpt": [2.0, 2.5, 8.0, 2500.0]})
+    assert pareto_radii(rows, (1.0, 1.0, 1.0)) == [0.25]  # three weights: the criteria of before
+    assert pareto_radii(rows) == pareto_radii(rows, (1.0, 1.0, 1.0, 1.0)) == [0.25, 0.5, 0.75]
+    assert recommend_radius(rows, (1.0, 1.0, 1.0))[0] == 0.25
+    assert recommend_radius(rows, (1.0, 1.0, 1.0, 3.0))[0] == 0.75
+    # log scale: 2.5 -> 8 steps is half a decade, so R = 0.5 beats 0.25 once the MFPT weighs 2
+    assert recommend_radius(rows, (1.0, 1.0, 1.0, 2.0))[0] == 0.5
+    missing = rows.assign(mfpt=[2.0, np.nan, 8.0, 2500.0])
+    assert recommend_radius(missing, (1.0, 1.0, 1.0, 3.0))[0] == 0.25  # judged without the MFPT
+    manifest = {"config": {"optimize": {"weights": [1, 2, 3], "mfpt": {"height_std": 0.01}}}}
+    assert decision_weights(manifest) == (1.0, 2.0, 3.0, 1.0)
+    assert decision_weights({"config": {"optimize": {}}}) == (1.0, 1.0, 1.0)
+
+
+def test_objective_mfpt_needs_a_roughness():
+    with pytest.raises(ValueError, match="optimize.mfpt"):
+        OptimizeOptions(objective="mfpt")
+
+
+@pytest.fixture(scope="module")
+def optimum_with_mfpt():
+    """The cost-of-transport optimum at R = 0.5, mu = 0.6, with its MFPT on 10 mm roughness."""
+    options = OptimizeOptions(friction=0.6, starts=1, simulate=False, mfpt={"height_std": 0.01})
+    robot = RobotParams(radius=0.5)
+    out = study.run_point(robot, GaitParams(), options)
+    return robot, options, OPTIMIZE.conform(out["optimize"][0])
+
+
+def test_optimum_mfpt_agrees_with_monte_carlo(optimum_with_mfpt):
+    """The chain's MFPT of the optimised gait (about 8 steps on 10 mm roughness, D105) lies in the
+    95 % interval of 300 Monte Carlo walks of the full simulation on random ground with the same
+    friction (the terrain study's walks: an independent route through the same simulator)."""
+    robot, options, row = optimum_with_mfpt
+    assert row["status"] == "ok"
+    assert 1.0 < row["mfpt"] < 1e3 and 0.0 < row["lambda2"] < 1.0
+    assert row["height_std"] == 0.01
+    g = prepare(robot, gait_of(row))
+    assert g.gait.friction == 0.6
+    terrain_options = options.mfpt.terrain(options.engine)
+    estimate = monte_carlo(g, terrain_options, runs=300, max_steps=200, seed=11)
+    assert estimate.falls > 100  # the interval is informative
+    assert estimate.low <= row["mfpt"] <= estimate.high, (row["mfpt"], estimate)
+
+
+def test_paper_path_mfpt_is_the_terrain_studys(optimum_with_mfpt):
+    """paper_mfpt is the terrain study's chain for the same gait (torso calibrated to xi_c = 16.27,
+    no friction limit) and mesh: the two studies are wired to the same gait and ground."""
+    robot, options, row = optimum_with_mfpt
+    t_options = options.mfpt.terrain(options.engine).model_copy(
+        update={"calibrate_xi": 16.27, "height_std": (0.01,), "runs": 1, "max_steps": 1})
+    terrain_row = terrain.run_point(robot, GaitParams(), t_options)["terrain"][0]
+    assert row["paper_mfpt"] == pytest.approx(terrain_row["mfpt_markov"], rel=1e-9)

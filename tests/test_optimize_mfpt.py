@@ -100,3 +100,28 @@ def test_paper_path_mfpt_is_the_terrain_studys(optimum_with_mfpt):
         update={"calibrate_xi": 16.27, "height_std": (0.01,), "runs": 1, "max_steps": 1})
     terrain_row = terrain.run_point(robot, GaitParams(), t_options)["terrain"][0]
     assert row["paper_mfpt"] == pytest.approx(terrain_row["mfpt_markov"], rel=1e-9)
+
+
+def test_objective_mfpt_raises_the_mfpt_and_the_chain_agrees_with_monte_carlo():
+    """objective: mfpt at R = 0 on 12 mm roughness, the cycle's xi free in [12, 20.54] (the paper's
+    16.27 in the middle) and the torso angle free, no friction limit, 8 COBYQA iterations (~1 s
+    each, one Markov chain per evaluation; D107). The point foot falls mostly by rocking back, so a
+    faster cycle walks longer. The optimum's chain MFPT is not below the start's (the paper's path,
+    the solver's start), and lies in the 95 % interval of 150 Monte Carlo walks of the full
+    simulation of the optimised gait (an independent route: no mesh, no interpolation)."""
+    robot = RobotParams(radius=0.0)
+    options = OptimizeOptions(objective="mfpt", method="COBYQA", free=("torso_angle",), xi_c=(12.0, 20.54),
+                              friction=None, delta2_max=0.999, clearance=0.002, starts=1, max_iterations=8,
+                              mfpt={"height_std": 0.012})
+    row = OPTIMIZE.conform(study.run_point(robot, GaitParams(), options)["optimize"][0])
+    assert row["status"] == "ok" and row["sim_checked"], row["reason"]
+    assert row["paper_xi_c"] == pytest.approx(16.27, rel=1e-9)
+    assert row["mfpt"] >= row["paper_mfpt"]
+    assert row["objective_value"] == pytest.approx(-math.log(row["mfpt"]), rel=1e-9)
+    g = prepare(robot, gait_of(row))
+    assert g.map.xi_c == pytest.approx(row["xi_c"], rel=1e-9)
+    estimate = monte_carlo(g, options.mfpt.terrain(options.engine), runs=150, max_steps=300, seed=5)
+    print(f"start {row['paper_mfpt']:.4g}, optimum {row['mfpt']:.4g} (xi_c {row['xi_c']:.4g}), "
+          f"Monte Carlo {estimate.mfpt:.4g} [{estimate.low:.4g}, {estimate.high:.4g}], {estimate.falls} falls")
+    assert estimate.falls >= 50
+    assert estimate.low <= row["mfpt"] <= estimate.high

@@ -49,10 +49,15 @@ OBJECTIVES = ("cost_of_transport", "torque_squared", "delta2", "basin_width", "m
 #: Objectives that the caller computes (``GaitProblem(external_objective=...)``): ``mfpt`` needs
 #: the Markov chain of the full simulation, which lives above this layer.
 EXTERNAL_OBJECTIVES = ("mfpt",)
-#: Forward-difference step of an external objective, in the scaled variables. The Markov chain's
-#: fall boundaries are bisected to 0.5 mm, so it is piecewise constant at FD_STEP's scale: the
-#: step must move the boundaries by many bisection tolerances to see their slope.
+#: Forward-difference step of an external objective, in the scaled variables (for its KKT residual
+#: only: such an objective is solved derivative-free, by COBYQA). The Markov chain's fall
+#: boundaries and mesh are bisected to 0.5 mm, so it is piecewise constant at FD_STEP's scale: the
+#: step must move them by many bisection tolerances to see a slope.
 EXTERNAL_FD_STEP = 0.02
+#: COBYQA's first and last trust-region radius, in the scaled variables (each spans [0, 1]): the
+#: first moves the design by a few per cent of each range, the last stops well above the chain's
+#: bisection noise.
+COBYQA_RADIUS = (0.05, 1e-3)
 
 #: Design margins: the optimiser enforces each limit slightly inside it, because it sees the
 #: stance only at the map's 48 Chebyshev nodes while the check samples it finely and simulates.
@@ -212,6 +217,10 @@ class GaitProblem:
             gait, xi_pre = self.gait_at(z)
             self._external_cache[key] = float(self.external(gait, xi_pre))
         return self._external_cache[key]
+
+    def visited_external(self) -> list:
+        """Keys (``z.tobytes()``) of the designs whose external objective has been computed."""
+        return list(self._external_cache)
 
     def _invalid(self, reason):
         n_ineq = getattr(self, "_n_ineq", None)
@@ -432,6 +441,24 @@ def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturba
         if method == "SLSQP":
             res = minimize(fun, z_start, jac=jac, method="SLSQP", bounds=bounds, constraints=constraints,
                            options={"maxiter": max_iterations, "ftol": 1e-10})
+        elif method == "COBYQA":  # derivative-free: one objective evaluation per iteration
+            from scipy.optimize import Bounds, NonlinearConstraint
+
+            nl = [NonlinearConstraint(lambda z: problem.evaluate(z).eq, 0.0, 0.0),
+                  NonlinearConstraint(lambda z: problem.evaluate(z).ineq, 0.0, np.inf)]
+            res = minimize(fun, z_start, method="COBYQA", bounds=Bounds(0.0, 1.0), constraints=nl,
+                           options={"maxiter": max_iterations, "initial_tr_radius": COBYQA_RADIUS[0],
+                                    "final_tr_radius": COBYQA_RADIUS[1],
+                                    # its default sqrt(eps) would count the designs it reaches on the
+                                    # cycle's equality (~1e-6 off) infeasible and return the start
+                                    "feasibility_tol": ACTIVE_TOL})
+            # a noisy objective: the best feasible design it visited, which need not be where it stopped
+            visited = [np.frombuffer(key) for key in problem.visited_external()]
+            feasible_visited = [v for v in visited if violation(problem.evaluate(v)) <= ACTIVE_TOL]
+            if feasible_visited:
+                best_seen = min(feasible_visited, key=problem.objective)
+                if problem.objective(best_seen) < problem.objective(np.clip(res.x, 0.0, 1.0)):
+                    res.x = best_seen
         else:
             from scipy.optimize import Bounds, NonlinearConstraint
 

@@ -188,7 +188,9 @@ class OptimizeOptions(_Options):
                                                               "null = free [m/s]")
     xi_c: Real | tuple[Real, Real] = Field(
         PAPER_XI_C, description="the cycle's pre-impact xi, or a [low, high] range [(kg m^2/s)^2]")
-    method: Literal["SLSQP", "trust-constr"] = Field("SLSQP", description="scipy.optimize.minimize method [-]")
+    method: Literal["SLSQP", "trust-constr", "COBYQA"] = Field(
+        "SLSQP", description="scipy.optimize.minimize method; COBYQA (derivative-free) is the one for "
+                             "objective mfpt [-]")
     starts: Count = Field(2, ge=1, le=100, description="starts: the paper's design, then seeded perturbations [-]")
     seed: Count = Field(0, ge=0, description="seed of the perturbed starts [-]")
     perturbation: Real = Field(0.1, gt=0, le=1, description="standard deviation of a perturbed start, "
@@ -211,6 +213,9 @@ class OptimizeOptions(_Options):
         xi = (self.xi_c, self.xi_c) if isinstance(self.xi_c, float) else self.xi_c
         if self.objective == "mfpt" and self.mfpt is None:
             raise ValueError("objective: mfpt needs the roughness: give optimize.mfpt (e.g. {height_std: 0.01})")
+        if self.objective == "mfpt" and self.method != "COBYQA":
+            raise ValueError("objective: mfpt needs method: COBYQA (derivative-free: the Markov chain is "
+                             "piecewise constant at a gradient's difference step)")
         if not 0 < xi[0] <= xi[1]:
             raise ValueError(f"xi_c: expected a positive value or [low, high] with 0 < low <= high, got {self.xi_c}")
         if self.speed is not None and not 0 <= self.speed[0] < self.speed[1]:

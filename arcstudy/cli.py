@@ -313,23 +313,18 @@ def robot(robot_file: Path) -> None:
               help="Sweep point of the optimum.")
 def gait(table: Path, point: int) -> None:
     """Print an optimum of an optimize.parquet as a YAML `gait:` section (issue 11), to paste into
-    any config so that another study simulates or sweeps the optimised gait."""
-    import pandas as pd
+    any config so that another study simulates or sweeps the optimised gait (or name it in a
+    config: `gait: {path: {from: TABLE, point: K}}`)."""
     import yaml
 
     from .studies.optimize_tables import gait_overrides
+    from .sweep.config import ConfigError
+    from .sweep.gait_source import optimum_row
 
     try:
-        frame = pd.read_parquet(table)
-    except Exception as exc:  # noqa: BLE001 - any unreadable file is a usage error
-        raise click.UsageError(f"{table}: not a readable parquet table ({exc})") from None
-    rows = frame[frame["point"] == point] if "point" in frame.columns else frame.iloc[point:point + 1]
-    if rows.empty or "final_slope_h1" not in frame.columns:
-        raise click.UsageError(f"{table}: no optimize row for point {point}")
-    row = rows.iloc[0].to_dict()
-    if row.get("status") != "ok":
-        raise click.UsageError(f"{table}: point {point} has no optimum (status {row.get('status')}: "
-                               f"{row.get('reason', '')})")
+        row = optimum_row(table, point, str(table), key="--point")
+    except ConfigError as exc:
+        raise click.UsageError(str(exc)) from None
     click.echo(f"# optimum of {table}, point {point} (R = {row['radius']:g} m, "
                f"cost of transport {row['cost_of_transport']:.4g})")
     click.echo(yaml.safe_dump({"gait": gait_overrides(row)}, sort_keys=False).rstrip())

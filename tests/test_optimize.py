@@ -170,7 +170,7 @@ def test_cli_writes_the_optimum_as_gait_overrides_another_study_reproduces(tmp_p
     assert (sim["status"] == "ok").all()
     np.testing.assert_allclose(sim["xi_sim"], row["xi_c"], rtol=1e-8)
     bad = CliRunner().invoke(main, ["gait", str(table), "--point", "7"])
-    assert bad.exit_code == 2 and "no optimize row" in bad.output
+    assert bad.exit_code == 2 and "has no point 7" in bad.output
 
 
 def test_torque_speed_and_xi_range_limits_hold_at_the_optimum():

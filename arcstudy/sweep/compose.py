@@ -4,12 +4,14 @@ A config is composed before it is validated, so the composed result is validated
 recorded exactly like a config written out by hand: a sweep run with ``--set robot.torso.mass=20``
 and one whose file says ``torso: {mass: 20}`` have the same config hash and the same tables.
 
-Three sources, applied in this order:
+Four sources, applied in this order:
 
 1. ``robot: {from: robots/NAME.yaml, ...}`` in a config: the robot file's values, then the keys
    written beside ``from`` (they win). A relative path resolves against the config file.
 2. ``--robot FILE`` (``robot_file=``): replaces each config's ``robot:`` section by the file.
-3. ``--set KEY=VALUE`` (``overrides=``): dotted keys, any config value; the value is read as YAML.
+3. ``gait: {path: {from: OUT/NAME/optimize.parquet, point: K}}``: an optimum's gait
+   (``gait_source``), keys beside ``path`` winning; relative to the config file.
+4. ``--set KEY=VALUE`` (``overrides=``): dotted keys, any config value; the value is read as YAML.
 
 A robot file holds at its top level the keys of a config's ``robot:`` section (``leg_length``,
 ``radius``, ``torso``, ``thigh``, ``shank``, ``gravity``, each optional) and, optionally,
@@ -46,6 +48,7 @@ from .config import (
     canonical_sweep_key,
     parse_config,
 )
+from .gait_source import compose_gait_path
 from .registry import available_studies
 
 #: The key of a config's robot section that names a robot file.
@@ -229,6 +232,7 @@ def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path
     data = copy.deepcopy(dict(data))
     shown = None if file is None else str(file)
     origin: dict[str, Any] = {}
+    written_section = _options_section(data)  # as written, before a robot file's speed goes in
     robot_origin = None
     if robot_file is not None:
         robot_path = Path(robot_file)
@@ -249,6 +253,12 @@ def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path
     if robot_origin is not None:
         origin["robot"] = robot_origin
         _calibrate_to_speed(data, robot_origin, speed_default)
+    spec = available_studies().get(data.get("study")) if isinstance(data.get("study"), str) else None
+    gait_origin = compose_gait_path(  # gait: {path: {from: optimize.parquet, point: K}}
+        data, file, written_section, spec.options_section if spec else None,
+        bool(spec and spec.options_model is not None and SPEED_OPTION in spec.options_model.model_fields))
+    if gait_origin is not None:
+        origin["gait"] = gait_origin
     applied = []
     for text in overrides:
         key, value = parse_override(text)
@@ -261,6 +271,14 @@ def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path
     if applied:
         origin["overrides"] = applied
     return data, origin
+
+
+def _options_section(data: Mapping) -> dict | None:
+    """The study's options section as the config wrote it (a copy), or None."""
+    spec = available_studies().get(data.get("study")) if isinstance(data.get("study"), str) else None
+    if spec is None or not spec.options_section or not isinstance(data.get(spec.options_section), Mapping):
+        return None
+    return copy.deepcopy(dict(data[spec.options_section]))
 
 
 def _swept(data: Mapping) -> set[str]:

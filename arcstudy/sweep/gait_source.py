@@ -1,0 +1,140 @@
+"""A config's gait taken from an optimum: ``gait: {path: {from: OUT/NAME/optimize.parquet, point: K}}``.
+
+The optimize study's row K becomes the ``gait:`` section (``studies.optimize_tables.gait_overrides``),
+before validation, so the composed config is validated, hashed and recorded like one whose gait was
+written out by hand (the values are in the config; where they came from is in the manifest's
+``composed_from.gait``). Keys written beside ``path`` win, as keys beside a robot file's ``from``
+do. Also:
+
+- ``robot.radius`` and ``robot.leg_length`` are the optimum's when the config states neither (the
+  gait was optimised for that foot; a config that sweeps the radius sweeps the optimum's gait);
+- a calibrated study keeps the optimum's torso angle (``calibrate_xi: null``) unless its section
+  states ``calibrate_xi`` or ``calibrate_speed`` itself: the optimum's cycle is part of the design.
+
+A relative path resolves against the config file's folder, as a robot file's does.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from .config import ConfigError, canonical_sweep_key
+
+#: The key of a config's gait section that names an optimum.
+PATH_KEY = "path"
+#: The columns an optimize table has and a gait needs (besides the design variables).
+_NEEDED = ("point", "status", "radius", "leg_length", "friction", "step_angle", "torso_angle", "final_slope_h1")
+
+
+def optimum_row(path: Path, point: Any, shown: str, key: str = "gait.path") -> dict:
+    """Row ``point`` of an optimize table, which must be ok.
+
+    Parameters
+    ----------
+    path : Path
+        The ``optimize.parquet``.
+    point : int
+        Its ``point`` column's value.
+    shown : str
+        The file named in errors (the config, or the table itself).
+    key : str
+        The key path named in errors.
+
+    Raises
+    ------
+    ConfigError
+        ``shown: key.from: ...`` for a missing or unreadable file or a table that is not an optimize
+        table; ``shown: key.point: ...`` for a missing point or one without an optimum.
+    """
+    if isinstance(point, bool) or not isinstance(point, int) or point < 0:
+        raise ConfigError(shown, f"{key}.point", f"expected the sweep point of the optimum (an integer >= 0), "
+                                                f"got {point!r}")
+    if not path.is_file():
+        raise ConfigError(shown, f"{key}.from", f"no such file: {path} (an optimize study's optimize.parquet)")
+    import pandas as pd
+
+    try:
+        frame = pd.read_parquet(path)
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is a config error
+        raise ConfigError(shown, f"{key}.from", f"{path} is not a readable parquet table ({exc})") from None
+    missing = [c for c in _NEEDED if c not in frame.columns]
+    if missing:
+        raise ConfigError(shown, f"{key}.from", f"{path} is not an optimize table (no column "
+                                                f"{', '.join(missing)}): expected OUT/NAME/optimize.parquet")
+    rows = frame[frame["point"] == point]
+    if rows.empty:
+        raise ConfigError(shown, f"{key}.point", f"{path} has no point {point}; it has points "
+                                                 f"{', '.join(str(int(p)) for p in frame['point'])}")
+    row = rows.iloc[0].to_dict()
+    if row["status"] != "ok":
+        reason = str(row.get("reason") or "")
+        raise ConfigError(shown, f"{key}.point", f"point {point} of {path} has no optimum (status "
+                                                 f"{row['status']!r}{': ' + reason[:200] if reason else ''})")
+    return row
+
+
+def compose_gait_path(data: dict, file: str | Path | None, raw_section: Mapping | None,
+                      options_section: str | None, calibrated: bool) -> dict | None:
+    """Replace ``gait.path`` in ``data`` (in place) by the optimum's gait; returns its origin.
+
+    Parameters
+    ----------
+    data : dict
+        The config's raw data, robot files already composed.
+    file : path, optional
+        The config file (relative paths resolve against its folder; named in errors).
+    raw_section : mapping or None
+        The study's options section as the config wrote it (before any composition).
+    options_section : str or None
+        The study's options section name.
+    calibrated : bool
+        The study takes ``calibrate_xi`` / ``calibrate_speed``.
+
+    Returns
+    -------
+    dict or None
+        None when the gait names no optimum; else the provenance: file, point, the optimum's radius,
+        objective and check.
+    """
+    gait = data.get("gait")
+    if not (isinstance(gait, Mapping) and PATH_KEY in gait):
+        return None
+    from ..studies.optimize_tables import gait_overrides
+
+    shown = str(file) if file is not None else "config"
+    spec = gait[PATH_KEY]
+    if not isinstance(spec, Mapping) or set(spec) != {"from", "point"}:
+        raise ConfigError(shown, f"gait.{PATH_KEY}", "expected {from: OUT/NAME/optimize.parquet, point: K}, "
+                                                    f"got {spec!r}")
+    named = spec["from"]
+    if not isinstance(named, str) or not named:
+        raise ConfigError(shown, f"gait.{PATH_KEY}.from", f"expected the path of an optimize.parquet, got {named!r}")
+    table = Path(named)
+    if not table.is_absolute() and file is not None:
+        table = Path(file).parent / table
+    row = optimum_row(table, spec["point"], shown)
+    beside = {k: v for k, v in gait.items() if k != PATH_KEY}
+    data["gait"] = {**gait_overrides(row), **beside}
+    robot = dict(data.get("robot") or {})
+    sweep = data.get("sweep") if isinstance(data.get("sweep"), Mapping) else {}
+    swept = {canonical_sweep_key(k) for k in sweep if isinstance(k, str)}
+    adopted = {}
+    for name in ("radius", "leg_length"):
+        if name not in robot and canonical_sweep_key(name) not in swept:
+            robot[name] = adopted[name] = float(row[name])
+    data["robot"] = robot
+    if calibrated and options_section:
+        written = dict(raw_section) if isinstance(raw_section, Mapping) else {}
+        if "calibrate_xi" not in written and "calibrate_speed" not in written:
+            section = dict(data.get(options_section) or {})
+            section.pop("calibrate_speed", None)  # a robot file's speed: the optimum has its own cycle
+            section["calibrate_xi"] = None
+            data[options_section] = section
+    mu = float(row["friction"])
+    return {"file": str(table), "point": int(row["point"]), "radius": float(row["radius"]),
+            "objective": str(row.get("objective", "")), "xi_c": float(row.get("xi_c", math.nan)),
+            "friction": mu if math.isfinite(mu) else None, "sim_checked": bool(row.get("sim_checked", False)),
+            "robot_adopted": adopted}

@@ -1,0 +1,98 @@
+"""``gait: {path: {from: OUT/NAME/optimize.parquet, point: K}}``: another study runs an optimum's gait.
+
+The check is the physics, not the copied numbers: the full simulation of the composed config walks
+the optimum's cycle (its xi equals the optimum's analytic xi_c to the map-vs-simulation tolerance of
+the optimize study's check) and the optimum's step duration.
+"""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from arcstudy.cli import main
+from arcstudy.studies.optimize import SIM_MAP_TOL
+from arcstudy.sweep.compose import load_config
+from arcstudy.sweep.config import config_hash
+
+
+def sweep(config: dict, folder, name: str):
+    path = folder / f"{name}.yaml"
+    path.write_text(yaml.safe_dump({"name": name, **config}))
+    return CliRunner().invoke(main, ["sweep", str(path), "--out", str(folder / "out"), "--quiet", "--workers", "1"])
+
+
+@pytest.fixture(scope="module")
+def optimum(tmp_path_factory):
+    """One optimised point (R = 0.5, no friction limit, two free groups) run by the CLI into OUT."""
+    folder = tmp_path_factory.mktemp("gait-path")
+    result = sweep({"study": "optimize", "robot": {"radius": 0.5},
+                    "optimize": {"free": ["stance_extension", "torso_angle"], "friction": None,
+                                 "clearance": 0.002, "delta2_max": 0.999, "starts": 1, "simulate": False},
+                    "sweep": {"torso.mass": [15.0]}}, folder, "opt")
+    assert result.exit_code == 0, result.output
+    table = folder / "out" / "opt" / "optimize.parquet"
+    row = pd.read_parquet(table).iloc[0]
+    assert row["status"] == "ok"
+    return folder, table, row
+
+
+def test_a_simulation_from_gait_path_walks_the_optimum(optimum):
+    folder, table, row = optimum
+    # relative to the config file's folder, as a robot file's path; no robot.radius: the optimum's
+    result = sweep({"study": "simulation", "gait": {"path": {"from": "out/opt/optimize.parquet", "point": 0}},
+                    "simulation": {"steps": 4, "sample_rate": 0.0}}, folder, "sim")
+    assert result.exit_code == 0, result.output
+    sim = pd.read_parquet(folder / "out" / "sim" / "simulation.parquet")
+    assert (sim["status"] == "ok").all() and len(sim) == 4
+    assert (sim["radius"] == row["radius"]).all()
+    # the torso angle is the optimum's, not recalibrated, and the cycle is the optimum's
+    np.testing.assert_allclose(sim["torso_angle"], row["torso_angle"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sim["xi_sim"], row["xi_c"], rtol=SIM_MAP_TOL)
+    # the optimum's step duration: its step length over its average speed (the optimize study's
+    # speed is from the along-path quadrature, an independent route to the simulated duration)
+    step_length = sim["x_origin"].diff().dropna().to_numpy()
+    np.testing.assert_allclose(step_length / sim["duration"].to_numpy()[:-1], row["speed"], rtol=1e-6)
+    manifest = json.loads((folder / "out" / "sim" / "manifest.json").read_text())
+    came = manifest["composed_from"]["gait"]
+    assert came["point"] == 0 and came["file"].endswith("out/opt/optimize.parquet")
+    assert came["robot_adopted"] == {"radius": row["radius"], "leg_length": row["leg_length"]}
+    assert manifest["config"]["simulation"]["calibrate_xi"] is None
+
+
+def test_keys_beside_path_win_and_the_gait_is_in_the_hash(optimum):
+    folder, table, row = optimum
+    base = {"study": "simulation", "gait": {"path": {"from": str(table), "point": 0}}}
+    (folder / "a.yaml").write_text(yaml.safe_dump(base))
+    (folder / "b.yaml").write_text(yaml.safe_dump({**base, "gait": {**base["gait"], "step_angle": 0.2}}))
+    (folder / "c.yaml").write_text(yaml.safe_dump({**base, "simulation": {"calibrate_xi": 16.27}}))
+    a, b, c = (load_config(folder / f"{n}.yaml") for n in "abc")
+    assert a.gait.torso_angle == row["torso_angle"] and a.gait.stance_extension == row["stance_extension"]
+    assert b.gait.step_angle == 0.2 and b.gait.torso_angle == row["torso_angle"]
+    assert config_hash(a) != config_hash(b)
+    assert c.options.calibrate_xi == 16.27  # a calibration the config states is kept
+
+
+@pytest.mark.parametrize("spec, key, words", [
+    ({"from": "missing.parquet", "point": 0}, "gait.path.from", "no such file"),
+    ({"from": "out/opt/optimize.parquet", "point": 5}, "gait.path.point", "has no point 5"),
+    ({"from": "out/sim/simulation.parquet", "point": 0}, "gait.path.from", "not an optimize table"),
+    ({"from": "bad.parquet", "point": 0}, "gait.path.point", "has no optimum (status 'infeasible'"),
+    ({"from": "out/opt/optimize.parquet"}, "gait.path", "expected {from:"),
+    ({"from": "out/opt/optimize.parquet", "point": "two"}, "gait.path.point", "an integer"),
+])
+def test_bad_gait_paths_are_config_errors(optimum, spec, key, words):
+    folder, table, row = optimum
+    if not (folder / "out" / "sim" / "simulation.parquet").exists():
+        assert sweep({"study": "simulation", "robot": {"radius": 0.5}, "simulation": {"steps": 1}},
+                     folder, "sim").exit_code == 0
+    bad = pd.read_parquet(table)
+    bad["status"] = "infeasible"
+    bad.to_parquet(folder / "bad.parquet")
+    result = sweep({"study": "simulation", "gait": {"path": spec}}, folder, "broken")
+    assert result.exit_code == 2, result.output
+    assert f"broken.yaml: {key}: " in result.output and words in result.output
+    assert "Traceback" not in result.output

@@ -146,9 +146,10 @@ def radius_choice(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figu
         fig = Figure(figsize=(9.0, 3.1), layout="constrained")
         axes = fig.subplots(1, 3, sharex=True)
     best = recommend_radius(ok, decision_weights(manifest))[0] if len(ok) >= 2 else None
-    for ax, (column, title) in zip(axes, labels):
+    for k, (ax, (column, title)) in enumerate(zip(axes, labels)):
         ax.set_title(title, loc="left")
-        ax.set_xlabel("foot radius R [m]")
+        if len(labels) <= 3 or k >= 2:  # two rows share the bottom row's axis label
+            ax.set_xlabel("foot radius R [m]")
         ax.axvspan(PAPER_BAND[0] * leg, PAPER_BAND[1] * leg, color="0.92", zorder=0)
         ax.axvline(MCGEER_FRACTION * leg, color="0.4", linestyle=":", linewidth=0.9)
         paper = table[["radius", f"paper_{column}"]].dropna()
@@ -200,6 +201,10 @@ def radius_choice_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
         text.append(f"Mean first passage time on random ground (σ_h = {sigma:g} mm, Markov chain), paper's path "
                     "→ optimised: " + ", ".join(f"R = {r:g}: {p:.3g} → {o:.3g}" for r, p, o in
                                                 zip(ok["radius"], ok["paper_mfpt"], ok["mfpt"])) + " steps.")
+        ratio = (ok["paper_mfpt"] / ok["mfpt"]).to_numpy(float)
+        if np.all(ratio > 1):
+            text.append(f"At every radius the optimised path falls sooner than the paper's ({np.min(ratio):.3g} to "
+                        f"{np.max(ratio):.3g} times fewer steps): what it saves in energy it pays in robustness.")
     if len(ok) >= 2:
         weights = decision_weights(manifest)
         criteria = criteria_of(ok, weights)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from ..declare import Column, Table
+from .rough_ground_tables import TERRAIN
 from .tables import STABILITY_LIMIT_COLUMNS, XI
 
 #: Design variables, one column each (the optimum's value, fixed or free) [unit].
@@ -38,13 +39,15 @@ def _metric_columns(prefix: str, what: str) -> tuple:
     return tuple(Column(prefix + c.name, c.dtype, c.unit, f"{what}: {c.description}") for c in _METRICS)
 
 
-#: With ``optimize.mfpt``: each gait's mean first passage time on that roughness (terrain's chain).
+#: With ``optimize.mfpt``: each gait's mean first passage time on that roughness, by the terrain
+#: study's chain (its ``height_std`` and ``lambda2`` declarations).
+_TERRAIN = {column.name: column for column in TERRAIN.columns}
 _MFPT = (
-    Column("height_std", "float64", "m", "standard deviation of the landing heights of the MFPT columns"),
+    _TERRAIN["height_std"],
     Column("mfpt", "float64", "steps", "optimum: expected steps to a fall on random ground (Markov chain; 1e12: never)"),
-    Column("lambda2", "float64", "-", "optimum: largest eigenvalue of the chain's transient block"),
+    _TERRAIN["lambda2"],
     Column("paper_mfpt", "float64", "steps", "paper's path (the gait's own friction): expected steps to a fall"),
-    Column("paper_lambda2", "float64", "-", "paper's path: largest eigenvalue of the chain's transient block"),
+    Column("paper_lambda2", "float64", "-", f"paper's path: {_TERRAIN['lambda2'].description}"),
     Column("mfpt_seconds", "float64", "s", "wall time of the optimum's Markov chain (mesh and solve)"),
 )
 

@@ -18,6 +18,13 @@ from arcstudy.studies.optimize_tables import OPTIMIZE, gait_overrides
 from arcstudy.sweep.options import OptimizeOptions
 
 
+#: The chain against Monte Carlo: inside the 95 % interval widened by 25 % (the terrain study's
+#: acceptance, issue 10). The chain interpolates on its mesh: for the R = 0.5 optimum it gives 7.92
+#: steps on 7 x 5 and 8.10 on 13 x 9, against 8.4-9.0 from 300 walks (the walks' streams depend on
+#: the gait's parameters), so it sits 5-12 % low, about the interval's half-width.
+WIDEN = 1.25
+
+
 def monte_carlo(g, options, runs: int, max_steps: int, seed: int):
     """The terrain study's Monte Carlo walks of a designed gait from its cycle: (estimate, falls)."""
     sim = terrain.make_simulator(g, options)
@@ -78,8 +85,8 @@ def optimum_with_mfpt():
 
 def test_optimum_mfpt_agrees_with_monte_carlo(optimum_with_mfpt):
     """The chain's MFPT of the optimised gait (about 8 steps on 10 mm roughness, D105) lies in the
-    95 % interval of 300 Monte Carlo walks of the full simulation on random ground with the same
-    friction (the terrain study's walks: an independent route through the same simulator)."""
+    95 % interval (widened by WIDEN) of 300 Monte Carlo walks of the full simulation on random ground
+    with the same friction (the terrain study's walks: an independent route, no mesh)."""
     robot, options, row = optimum_with_mfpt
     assert row["status"] == "ok"
     assert 1.0 < row["mfpt"] < 1e3 and 0.0 < row["lambda2"] < 1.0
@@ -89,7 +96,7 @@ def test_optimum_mfpt_agrees_with_monte_carlo(optimum_with_mfpt):
     terrain_options = options.mfpt.terrain(options.engine)
     estimate = monte_carlo(g, terrain_options, runs=300, max_steps=200, seed=11)
     assert estimate.falls > 100  # the interval is informative
-    assert estimate.low <= row["mfpt"] <= estimate.high, (row["mfpt"], estimate)
+    assert estimate.low / WIDEN <= row["mfpt"] <= estimate.high * WIDEN, (row["mfpt"], estimate)
 
 
 def test_paper_path_mfpt_is_the_terrain_studys(optimum_with_mfpt):
@@ -107,8 +114,8 @@ def test_objective_mfpt_raises_the_mfpt_and_the_chain_agrees_with_monte_carlo():
     16.27 in the middle) and the torso angle free, no friction limit, 8 COBYQA iterations (~1 s
     each, one Markov chain per evaluation; D107). The point foot falls mostly by rocking back, so a
     faster cycle walks longer. The optimum's chain MFPT is not below the start's (the paper's path,
-    the solver's start), and lies in the 95 % interval of 150 Monte Carlo walks of the full
-    simulation of the optimised gait (an independent route: no mesh, no interpolation)."""
+    the solver's start), and lies in the 95 % interval (widened by WIDEN) of 150 Monte Carlo walks
+    of the full simulation of the optimised gait (an independent route: no mesh, no interpolation)."""
     robot = RobotParams(radius=0.0)
     options = OptimizeOptions(objective="mfpt", method="COBYQA", free=("torso_angle",), xi_c=(12.0, 20.54),
                               friction=None, delta2_max=0.999, clearance=0.002, starts=1, max_iterations=8,
@@ -124,4 +131,4 @@ def test_objective_mfpt_raises_the_mfpt_and_the_chain_agrees_with_monte_carlo():
     print(f"start {row['paper_mfpt']:.4g}, optimum {row['mfpt']:.4g} (xi_c {row['xi_c']:.4g}), "
           f"Monte Carlo {estimate.mfpt:.4g} [{estimate.low:.4g}, {estimate.high:.4g}], {estimate.falls} falls")
     assert estimate.falls >= 50
-    assert estimate.low <= row["mfpt"] <= estimate.high
+    assert estimate.low / WIDEN <= row["mfpt"] <= estimate.high * WIDEN

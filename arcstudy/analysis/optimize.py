@@ -77,7 +77,19 @@ def free_variables(free, degree: int = 4) -> list:
             for v in (extra_variables(degree) if group == EXTRA_GROUP else FREE_GROUPS[group])]
 
 
-OBJECTIVES = ("cost_of_transport", "torque_squared", "delta2", "basin_width")
+OBJECTIVES = ("cost_of_transport", "torque_squared", "delta2", "basin_width", "mfpt")
+#: Objectives that the caller computes (``GaitProblem(external_objective=...)``): ``mfpt`` needs
+#: the Markov chain of the full simulation, which lives above this layer.
+EXTERNAL_OBJECTIVES = ("mfpt",)
+#: Forward-difference step of an external objective, in the scaled variables (for its KKT residual
+#: only: such an objective is solved derivative-free, by COBYQA). The Markov chain's fall
+#: boundaries and mesh are bisected to 0.5 mm, so it is piecewise constant at FD_STEP's scale: the
+#: step must move them by many bisection tolerances to see a slope.
+EXTERNAL_FD_STEP = 0.02
+#: COBYQA's first and last trust-region radius, in the scaled variables (each spans [0, 1]): the
+#: first moves the design by a few per cent of each range, the last stops well above the chain's
+#: bisection noise.
+COBYQA_RADIUS = (0.05, 1e-3)
 
 #: Design margins: the optimiser enforces each limit slightly inside it, because it sees the
 #: stance only at the map's 48 Chebyshev nodes while the check samples it finely and simulates.
@@ -170,12 +182,18 @@ class GaitProblem:
     degree : int
         Polynomial degree of the path when ``extra_coefficients`` is free (5 ... MAX_PATH_DEGREE;
         the start's own terms, if any, are its first values, the others start at 0) [-].
+    external_objective : callable, optional
+        ``(GaitParams, xi_pre) -> float`` to minimise, for an objective of ``EXTERNAL_OBJECTIVES``
+        (required for those, evaluated only at the designs the solver and its objective gradient
+        visit, not at the constraints' difference steps).
     """
 
     def __init__(self, robot: RobotParams, gait: GaitParams, free, objective: str, limits: Limits,
-                 degree: int = 4):
+                 degree: int = 4, external_objective=None):
         if objective not in OBJECTIVES:
             raise ValueError(f"unknown objective {objective!r}; expected one of {OBJECTIVES}")
+        if (objective in EXTERNAL_OBJECTIVES) != (external_objective is not None):
+            raise ValueError(f"objective {objective!r}: external_objective is needed for (only) {EXTERNAL_OBJECTIVES}")
         variables = free_variables(free, degree)
         if EXTRA_GROUP in free:
             if gait.degree > degree:
@@ -185,6 +203,8 @@ class GaitProblem:
                 extra[:, :gait.degree - 4] = gait.extra_coefficients
             gait = gait.replace(extra_coefficients=extra.tolist())
         self.robot, self.gait0, self.limits, self.objective_name = robot, gait, limits, objective
+        self.external = external_objective
+        self._external_cache: dict = {}
         self.biped = Biped(robot)
         self.variables = variables
         lo, hi = limits.xi_c
@@ -197,7 +217,8 @@ class GaitProblem:
         x0 = np.array([self._value(gait, v) for v in self.variables] + ([0.5 * (lo + hi)] if self.xi_free else []))
         self.z0 = np.clip(self.scale(x0), 0.0, 1.0)
         start = self.evaluate(self.z0)
-        self.f_scale = abs(start.objective) if start.ok and start.objective != 0 else 1.0
+        f0 = self.objective(self.z0)
+        self.f_scale = abs(f0) if start.ok and f0 != 0 and math.isfinite(f0) else 1.0
 
     # --- variables ------------------------------------------------------------------------------
     @staticmethod
@@ -242,6 +263,20 @@ class GaitProblem:
             if len(self._cache) > 4096:
                 self._cache.pop(next(iter(self._cache)))
         return self._cache[key]
+
+    def objective(self, z) -> float:
+        """The objective at a scaled design (an external one computed once per design)."""
+        if self.external is None:
+            return self.evaluate(z).objective
+        key = np.asarray(z, float).tobytes()
+        if key not in self._external_cache:
+            gait, xi_pre = self.gait_at(z)
+            self._external_cache[key] = float(self.external(gait, xi_pre))
+        return self._external_cache[key]
+
+    def visited_external(self) -> list:
+        """Keys (``z.tobytes()``) of the designs whose external objective has been computed."""
+        return list(self._external_cache)
 
     def _invalid(self, reason):
         n_ineq = getattr(self, "_n_ineq", None)
@@ -303,6 +338,8 @@ class GaitProblem:
             f = stance.torque_squared
         elif self.objective_name == "delta2":
             f = pm.delta2
+        elif self.external is not None:
+            f = math.nan  # self.objective(z) computes it, only where it is needed
         else:
             f = -basin_width(biped, path, pm, xi_pre, mu)
         return Evaluation(True, float(f), eq, ineq, groups, metrics=metrics)
@@ -355,9 +392,17 @@ class GaitProblem:
             ev = self.evaluate(zj)
             if not ev.ok or ev.ineq.size != base.ineq.size:
                 continue
-            grad[j] = (ev.objective - base.objective) / h
+            if self.external is None:
+                grad[j] = (ev.objective - base.objective) / h
             J_eq[:, j] = (ev.eq - base.eq) / h
             J_in[:, j] = (ev.ineq - base.ineq) / h
+        if self.external is not None:
+            f0 = self.objective(z)
+            for j in range(n):
+                h = EXTERNAL_FD_STEP if z[j] + EXTERNAL_FD_STEP <= 1.0 else -EXTERNAL_FD_STEP
+                zj = z.copy()
+                zj[j] += h
+                grad[j] = (self.objective(zj) - f0) / h
         return grad, J_eq, J_in
 
 
@@ -462,7 +507,7 @@ def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturba
     fs = problem.f_scale
 
     def fun(z):
-        return problem.evaluate(z).objective / fs
+        return problem.objective(z) / fs
 
     def jac(z):
         return problem.derivatives(z)[0] / fs
@@ -485,6 +530,24 @@ def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturba
         if method == "SLSQP":
             res = minimize(fun, z_start, jac=jac, method="SLSQP", bounds=bounds, constraints=constraints,
                            options={"maxiter": max_iterations, "ftol": 1e-10})
+        elif method == "COBYQA":  # derivative-free: one objective evaluation per iteration
+            from scipy.optimize import Bounds, NonlinearConstraint
+
+            nl = [NonlinearConstraint(lambda z: problem.evaluate(z).eq, 0.0, 0.0),
+                  NonlinearConstraint(lambda z: problem.evaluate(z).ineq, 0.0, np.inf)]
+            res = minimize(fun, z_start, method="COBYQA", bounds=Bounds(0.0, 1.0), constraints=nl,
+                           options={"maxiter": max_iterations, "initial_tr_radius": COBYQA_RADIUS[0],
+                                    "final_tr_radius": COBYQA_RADIUS[1],
+                                    # its default sqrt(eps) would count the designs it reaches on the
+                                    # cycle's equality (~1e-6 off) infeasible and return the start
+                                    "feasibility_tol": ACTIVE_TOL})
+            # a noisy objective: the best feasible design it visited, which need not be where it stopped
+            visited = [np.frombuffer(key) for key in problem.visited_external()]
+            feasible_visited = [v for v in visited if violation(problem.evaluate(v)) <= ACTIVE_TOL]
+            if feasible_visited:
+                best_seen = min(feasible_visited, key=problem.objective)
+                if problem.objective(best_seen) < problem.objective(np.clip(res.x, 0.0, 1.0)):
+                    res.x = best_seen
         else:
             from scipy.optimize import Bounds, NonlinearConstraint
 
@@ -498,14 +561,14 @@ def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturba
         ev = problem.evaluate(z)
         feasible = violation(ev) <= ACTIVE_TOL
         iterations = int(getattr(res, "nit", 0) or 0)
-        summaries.append({"start": k, "objective": ev.objective, "feasible": feasible,
+        summaries.append({"start": k, "objective": problem.objective(z), "feasible": feasible,
                           "converged": bool(res.success), "iterations": iterations})
         runs.append((k, z, bool(res.success), iterations))
 
     def rank(run):
         ev = problem.evaluate(run[1])
         v = violation(ev)
-        return (0 if v <= ACTIVE_TOL else 1, ev.objective if v <= ACTIVE_TOL else v)
+        return (0 if v <= ACTIVE_TOL else 1, problem.objective(run[1]) if v <= ACTIVE_TOL else v)
 
     if not runs:
         gait, xi_pre = problem.gait_at(problem.z0)
@@ -520,6 +583,6 @@ def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturba
     values = dict(zip(problem.names, problem.unscale(z).tolist()))
     v = violation(ev)
     reason = "" if v <= ACTIVE_TOL else f"no feasible design found (largest violation {v:.3g})"
-    return OptimizationResult(gait, xi_pre, values, ev.objective, v <= ACTIVE_TOL, converged, iterations,
+    return OptimizationResult(gait, xi_pre, values, problem.objective(z), v <= ACTIVE_TOL, converged, iterations,
                               problem.evaluations, active, residual, v, k, summaries,
                               time.perf_counter() - t0, reason)

@@ -6,6 +6,7 @@ import math
 
 from ..declare import Column, Table
 from ..model.params import MAX_PATH_DEGREE, PATH_OUTPUTS
+from .rough_ground_tables import TERRAIN
 from .tables import STABILITY_LIMIT_COLUMNS, XI
 
 #: Design variables, one column each (the optimum's value, fixed or free) [unit].
@@ -45,6 +46,18 @@ def _metric_columns(prefix: str, what: str) -> tuple:
     return tuple(Column(prefix + c.name, c.dtype, c.unit, f"{what}: {c.description}") for c in _METRICS)
 
 
+#: With ``optimize.mfpt``: each gait's mean first passage time on that roughness, by the terrain
+#: study's chain (its ``height_std`` and ``lambda2`` declarations).
+_TERRAIN = {column.name: column for column in TERRAIN.columns}
+_MFPT = (
+    _TERRAIN["height_std"],
+    Column("mfpt", "float64", "steps", "optimum: expected steps to a fall on random ground (Markov chain; 1e12: never)"),
+    _TERRAIN["lambda2"],
+    Column("paper_mfpt", "float64", "steps", "paper's path (the gait's own friction): expected steps to a fall"),
+    Column("paper_lambda2", "float64", "-", f"paper's path: {_TERRAIN['lambda2'].description}"),
+    Column("mfpt_seconds", "float64", "s", "wall time of the optimum's Markov chain (mesh and solve)"),
+)
+
 RADIUS = Column("radius", "float64", "m", "foot radius R")
 LEG_LENGTH = Column("leg_length", "float64", "m", "leg length at impact")
 FRICTION = Column("friction", "float64", "-", "Coulomb coefficient imposed (inf = no limit)")
@@ -61,6 +74,7 @@ OPTIMIZE = Table("optimize", "One optimised reference path per point, next to th
     *_metric_columns("paper_", "paper's path (calibrated torso)"),
     Column("paper_feasible", "bool", "-", "the paper's path respects every limit"),
     Column("paper_violations", "string", "-", "the limits the paper's path violates, comma-separated"),
+    *_MFPT,
     # step_angle and torso_angle are the leading columns
     *(Column(name, "float64", unit, f"optimum: {text}") for name, (unit, text) in VARIABLE_UNITS.items()
       if name not in ("step_angle", "torso_angle")),

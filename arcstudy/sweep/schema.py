@@ -97,6 +97,10 @@ def _rows(model: type[BaseModel], prefix: str) -> Iterator[tuple[str, str, str, 
             yield from _rows(annotation, f"{prefix}{name}.")
             continue
         yield f"`{prefix}{name}`", _type_name(annotation), _default(info), _range(info), info.description or ""
+        # an optional section (``Model | None``): its own row, then its keys
+        for arg in typing.get_args(annotation):
+            if isinstance(arg, type) and issubclass(arg, BaseModel):
+                yield from _rows(arg, f"{prefix}{name}.")
 
 
 def _table(rows) -> list[str]:
@@ -144,6 +148,12 @@ def schema_markdown(studies: dict | None = None) -> str:
         "## gait",
         "",
         *_table(_rows(GaitConfig, "gait.")),
+        "",
+        "`gait: {path: {from: OUT/NAME/optimize.parquet, point: K}}` takes the gait of an optimize study's",
+        "point K (the path relative to the config file; keys written beside `path` win). `robot.radius` and",
+        "`robot.leg_length` are the optimum's unless the config states or sweeps them, and a calibrated study",
+        "keeps the optimum's torso angle unless its section states `calibrate_xi` or `calibrate_speed`;",
+        "the manifest's `composed_from.gait` records the table and point.",
         "",
         "## run",
         "",

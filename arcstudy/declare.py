@@ -153,6 +153,51 @@ class Column:
             return value
         raise RowSchemaError(f"column {self.name!r} is {self.dtype}, got {type(value).__name__} {value!r}")
 
+    def coerce_array(self, values: Any, n: int) -> Any:
+        """``values`` (an array of ``n``, or one value for every row) as this column's type, the
+        rule of ``coerce`` applied to a whole column: a numpy array of float64, int64, bool or object
+        (str), or a pyarrow array of the declared type; None for a column that is all null.
+        RowSchemaError when it does not fit."""
+        import numpy as np
+
+        if values is None:
+            return None
+        if _is_arrow(values):
+            return self._coerce_arrow(values)
+        if np.ndim(values) == 0:  # one value for every row (a base column, the status)
+            value = self.coerce(values)
+            if value is None:
+                return None
+            kind = {"float64": np.float64, "int64": np.int64, "bool": np.bool_, "string": object}[self.dtype]
+            return np.full(n, value, dtype=kind)
+        array = np.asarray(values)
+        if array.ndim != 1:
+            raise RowSchemaError(f"column {self.name!r}: expected a 1-d array, got shape {array.shape}")
+        kind = array.dtype.kind
+        if self.dtype == "float64" and kind in "fiu":
+            return array.astype(np.float64, copy=False)
+        if self.dtype == "int64" and kind in "iu":
+            return array.astype(np.int64, copy=False)
+        if self.dtype == "int64" and kind == "f" and bool(np.all(np.isfinite(array) & (array == np.round(array)))):
+            return array.astype(np.int64)
+        if self.dtype == "bool" and kind == "b":
+            return array
+        if self.dtype == "string" and kind == "U":
+            return array.astype(object)
+        if kind == "O":  # mixed Python objects (None among numbers, str): value by value
+            return np.array([self.coerce(value) for value in array], dtype=object)
+        raise RowSchemaError(f"column {self.name!r} is {self.dtype}, got an array of {array.dtype}")
+
+    def _coerce_arrow(self, values: Any) -> Any:
+        import pyarrow as pa
+
+        checks = {"float64": lambda t: pa.types.is_floating(t) or pa.types.is_integer(t),
+                  "int64": pa.types.is_integer, "bool": pa.types.is_boolean,
+                  "string": lambda t: pa.types.is_string(t) or pa.types.is_large_string(t)}
+        if not (checks[self.dtype](values.type) or pa.types.is_null(values.type)):
+            raise RowSchemaError(f"column {self.name!r} is {self.dtype}, got an Arrow array of {values.type}")
+        return values.cast(self.arrow_field().type)
+
 
 #: Every table ends with these two: ``status`` is "ok" or the named outcome, ``error`` the
 #: traceback's last line when ``status`` is "error".
@@ -221,6 +266,83 @@ class Table:
         if unknown:
             raise RowSchemaError(f"table {self.name!r}: undeclared columns {unknown}")
         return {name: column.coerce(row.get(name)) for name, column in known.items()}
+
+    def conform_columns(self, columns: Any) -> tuple[int, dict[str, Any]]:
+        """Columns checked against the declaration column-wise, as ``conform`` checks a row.
+
+        Parameters
+        ----------
+        columns : mapping of str to array, or a pyarrow Table / RecordBatch
+            Equal-length arrays (numpy, lists, Arrow), one per column; a single value (not an
+            array) stands for the same value in every row. ``status`` is required.
+
+        Returns
+        -------
+        (int, dict)
+            The number of rows, and every declared column (status and error included) as
+            ``Column.coerce_array`` gives it (None: all null).
+
+        Raises
+        ------
+        RowSchemaError
+            No ``status``, an undeclared column, arrays of unequal lengths, no array at all (then
+            the number of rows is unknown), or a column whose values do not fit its dtype.
+        """
+        if _is_arrow_table(columns):
+            columns = {name: columns.column(name) for name in columns.column_names}
+        if not isinstance(columns, Mapping):
+            raise RowSchemaError(f"table {self.name!r}: columns must be a mapping of arrays or an Arrow "
+                                 f"table, got {type(columns).__name__}")
+        if "status" not in columns:
+            raise RowSchemaError(f"table {self.name!r}: the columns have no 'status'")
+        known = {c.name: c for c in (*self.columns, STATUS, ERROR)}
+        unknown = [key for key in columns if key not in known]
+        if unknown:
+            raise RowSchemaError(f"table {self.name!r}: undeclared columns {unknown}")
+        lengths = {key: len(value) for key, value in columns.items() if _sized(value)}
+        if not lengths:
+            raise RowSchemaError(f"table {self.name!r}: no column is an array, so the number of rows is unknown")
+        if len(set(lengths.values())) > 1:
+            raise RowSchemaError(f"table {self.name!r}: columns of unequal lengths {lengths}")
+        n = next(iter(lengths.values()))
+        try:
+            return n, {name: column.coerce_array(columns.get(name), n) for name, column in known.items()}
+        except RowSchemaError as exc:
+            raise RowSchemaError(f"table {self.name!r}: {exc}") from None
+
+
+def _sized(value: Any) -> bool:
+    return value is not None and not isinstance(value, (str, bytes)) and hasattr(value, "__len__")
+
+
+def as_rows(table: Any) -> list[dict[str, Any]]:
+    """A study's table as a list of row dicts, whether it came as rows or as columns (a mapping of
+    arrays with single values for every row, or an Arrow table): for notebooks and tests."""
+    if isinstance(table, list):
+        return table
+    if _is_arrow_table(table):
+        return table.to_pylist()
+    lengths = [len(value) for value in table.values() if _sized(value)]
+    n = lengths[0] if lengths else 0
+    columns = {}
+    for key, value in table.items():
+        if not _sized(value):
+            columns[key] = [value] * n
+        elif _is_arrow(value):
+            columns[key] = value.to_pylist()
+        else:
+            columns[key] = value.tolist() if hasattr(value, "tolist") else list(value)
+    return [{key: column[i] for key, column in columns.items()} for i in range(n)]
+
+
+def _is_arrow(values: Any) -> bool:
+    """Whether ``values`` is a pyarrow Array or ChunkedArray (without importing pyarrow)."""
+    return type(values).__module__.startswith("pyarrow") and hasattr(values, "cast")
+
+
+def _is_arrow_table(values: Any) -> bool:
+    """Whether ``values`` is a pyarrow Table or RecordBatch (without importing pyarrow)."""
+    return type(values).__module__.startswith("pyarrow") and hasattr(values, "column_names")
 
 
 _SUPERSCRIPTS = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")

@@ -102,3 +102,72 @@ FAKE_STUDIES = {
     "typo": StudySpec(name="typo", table="stability", run=typo_point, description="test: an injected bug",
                       tables=(STABILITY,)),
 }
+
+
+# --- columns and batches (issue 13) ---------------------------------------------------------------
+
+SERIES = table_of("series", "a time series of one point, many rows",
+                  ("t", "float64", "s", "time"), ("y", "float64", "m", "a smooth signal"),
+                  ("k", "int64", "-", "sample index"), ("phase", "string", "-", "rise | fall"),
+                  ("up", "bool", "-", "whether y grows"))
+
+
+def _series(robot, gait):
+    t = np.linspace(0.0, 1.0, 40)
+    y = np.sin(7.0 * t * (1.0 + robot.radius)) * gait.step_angle
+    y[5] = np.nan  # a missing sample: null, in rows and in columns alike
+    up = np.gradient(np.nan_to_num(y)) > 0
+    return t, y, up
+
+
+def rows_point(robot, gait, options=None) -> dict:
+    """The fake row and a 40-row series, as lists of row dicts."""
+    t, y, up = _series(robot, gait)
+    series = [{"t": float(t[i]), "y": float(y[i]), "k": i,
+               "phase": "rise" if up[i] else "fall", "up": bool(up[i]), "status": "ok"} for i in range(t.size)]
+    return {"fake": fake_point(robot, gait, options)["fake"], "series": series}
+
+
+def columns_point(robot, gait, options=None) -> dict:
+    """``rows_point``'s tables, as columns (a mapping of arrays, and an Arrow table)."""
+    import pyarrow as pa
+
+    row = fake_point(robot, gait, options)["fake"][0]
+    t, y, up = _series(robot, gait)
+    series = {"t": t, "y": y, "k": np.arange(t.size),
+              "phase": np.where(up, "rise", "fall"), "up": up, "status": "ok"}
+    return {"fake": pa.table({key: [value] for key, value in row.items()}), "series": series}
+
+
+class BatchOptions(BaseModel):
+    """Options of the batched fake study."""
+
+    model_config = ConfigDict(extra="forbid")
+    batched: bool = Field(True, description="use run_batch [-]")
+
+
+def batch_point(robot, gait, options=None) -> dict:
+    return fake_point(robot, gait)
+
+
+def fake_batch(pairs, options=None) -> dict:
+    """``fake_point`` for many points in one call; raises when one of them does (as a vectorised
+    evaluation would), so that the runner falls back to the points one by one."""
+    path = os.environ.get("ARCSTUDY_FAKE_LOG")
+    if path:
+        with open(path, "a", encoding="utf-8") as handle:
+            handle.write(f"batch {len(pairs)}\n")
+    rows = [fake_point(robot, gait)["fake"][0] for robot, gait in pairs]
+    columns = {key: [row[key] for row in rows] for key in rows[0]}
+    return {"fake": {**columns, "value": np.array(columns["value"], float), "batch_index": np.arange(len(rows))}}
+
+
+FAKE_STUDIES.update({
+    "fake_rows": StudySpec(name="fake_rows", table="fake", run=rows_point, description="test: rows",
+                           tables=(FAKE, SERIES)),
+    "fake_columns": StudySpec(name="fake_columns", table="fake", run=columns_point, description="test: columns",
+                              tables=(FAKE, SERIES)),
+    "fake_batched": StudySpec(name="fake_batched", table="fake", run=batch_point, options_section="fake_batched",
+                              options_model=BatchOptions, description="test: batched", tables=(FAKE,),
+                              run_batch=fake_batch),
+})

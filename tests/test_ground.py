@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from arcstudy.declare import as_rows
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import cycle_start_state, simulator_class
 
@@ -121,7 +122,7 @@ def test_the_simulation_study_takes_a_ground_profile():
     from arcstudy.sweep.options import SimulationOptions
 
     opts = SimulationOptions(steps=3, sample_rate=0.0, ground=(-0.01,))
-    rows = simulation.run_point(RobotParams(radius=0.5), GaitParams(), opts)["simulation"]
+    rows = as_rows(simulation.run_point(RobotParams(radius=0.5), GaitParams(), opts)["simulation"])
     assert [r["status"] for r in rows] == ["ok"] * 3
     assert [r["ground_height"] for r in rows] == [-0.01, 0.0, 0.0]
     assert [r["y_origin"] for r in rows] == [0.0, -0.01, -0.01]

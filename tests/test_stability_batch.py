@@ -25,25 +25,52 @@ def _points():
     return points
 
 
+def _impact_points():
+    """Gaits whose impact takes every branch of the no-slip Coulomb impact: both feet held, the
+    trailing foot lifting, two consistent pairs, the landing foot bouncing off, no consistent pair
+    (steep final slopes of the stance knee, large torso angles)."""
+    return [(RobotParams(radius=radius), GaitParams(step_angle=step, torso_angle=torso, final_slopes=(slope, 0.0, 0.0, 0.0)))
+            for radius in (0.0, 0.5, 1.2) for step in (0.05, 0.3, 0.7) for torso in (-0.3, 0.0, 0.4)
+            for slope in (-2.0, 0.0, 3.0)]
+
+
+def test_batch_impacts_follow_the_coulomb_impact_at_infinite_friction():
+    _, modes = _assert_batch_equals_run_point(_impact_points())
+    assert {"stick/stick", "stick/lift", "lift/stick"} <= {m for m, _ in modes}, modes
+    assert {("stick/lift", 2), ("stick/stick", 0)} <= modes, modes
+
+
 def test_batch_rows_equal_the_per_point_rows():
-    points = _points()
+    statuses, _ = _assert_batch_equals_run_point(_points())
+    # the grid really crosses several regions
+    assert len(statuses) >= 3, statuses
+
+
+def _assert_batch_equals_run_point(points):
+    """Every row of the batch against run_point's; returns the (status, case) and (impact_modes,
+    impact_solutions) pairs met."""
     batch = stability_batch(points)
+    modes = set()
     statuses = set()
     for (robot, gait), got in zip(points, batch):
         want = run_point(robot, gait)["stability"][0]
-        assert set(got) <= set(want)  # the wave-1 columns; the stance limits are run_point's only
+        assert set(got) == set(want)  # every column of run_point without the (opt-in) stance limits
         statuses.add((want["status"], want.get("case")))
+        modes.add((want["impact_modes"], want["impact_solutions"]))
         for key, value in ((k, want[k]) for k in got):
+            if key.startswith("friction_") and want["impact_modes"].startswith("lift"):
+                continue  # the landing foot bounces: both impulses are 0 to round-off (1e-16 N s), |Ix|/Iy is 0/0
             if isinstance(value, float) and not (isinstance(value, bool)):
-                if math.isnan(value):
-                    assert math.isnan(got[key]), key
+                if math.isnan(value) or math.isinf(value):
+                    assert got[key] == value or math.isnan(got[key]) and math.isnan(value), (key, got[key], value)
                     continue
                 rtol = 1e-9 if key != "xi_c" else 1e-9 / max(1e-3, abs(1.0 - want["delta2"]))
-                assert abs(got[key] - value) <= rtol * max(abs(value), 1e-6), (key, got[key], value)
+                # the crest's th3 is an angle on a step of ~0.1-1 rad: near th3 = 0 its error is absolute
+                floor = abs(want["th3_i"] - want["th3_f"]) if key == "th3_crest" else 1e-6
+                assert abs(got[key] - value) <= rtol * max(abs(value), floor), (key, got[key], value)
             else:
                 assert got[key] == value, key
-    # the grid really crosses several regions
-    assert len(statuses) >= 3, statuses
+    return statuses, modes
 
 
 def test_finite_friction_is_refused_not_answered_with_the_no_slip_impact():

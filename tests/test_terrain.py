@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from arcstudy.declare import as_rows
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import cycle_start_state
 from arcstudy.studies import simulation, step_height, terrain
@@ -35,7 +36,7 @@ def test_a_single_step_through_simulation_matches_step_height_on_both_sides_of_e
         for height, expected in ((sign * limit, "ok"), (sign * (limit + 2 * options.tolerance), failure)):
             sim_options = SimulationOptions(steps=1 + options.survive_steps, sample_rate=0.0, ground=(height,),
                                             rtol=options.rtol, atol=options.atol)
-            rows = simulation.run_point(RobotParams(radius=radius), GaitParams(), sim_options)["simulation"]
+            rows = as_rows(simulation.run_point(RobotParams(radius=radius), GaitParams(), sim_options)["simulation"])
             assert rows[-1]["status"] == expected, (height, rows[-1]["reason"])
 
 
@@ -104,7 +105,7 @@ def rough_point():
 
 def test_level_ground_never_falls(rough_point):
     options, tables = rough_point
-    flat = [r for r in tables["terrain_runs"] if r["height_std"] == 0.0]
+    flat = [r for r in as_rows(tables["terrain_runs"]) if r["height_std"] == 0.0]
     assert len(flat) == options.runs
     assert all(r["censored"] and r["steps"] == options.max_steps for r in flat)
 
@@ -129,8 +130,11 @@ def test_rows_conform_to_the_declared_tables(rough_point):
     _, tables = rough_point
     declared = {t.name: t for t in (TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL)}
     for name, rows in tables.items():
-        for row in rows:
-            declared[name].conform(row)
+        if isinstance(rows, list):
+            for row in rows:
+                declared[name].conform(row)
+        else:
+            declared[name].conform_columns(rows)
     row = step_height.run_point(RobotParams(radius=0.8), GaitParams(), StepHeightOptions(survive_steps=2,
                                 tolerance=2e-3))["step_height"][0]
     STEP_HEIGHT.conform(row)
@@ -141,8 +145,8 @@ def test_runs_do_not_depend_on_how_many_are_drawn():
     # are the runs of a shorter one.
     few = TerrainOptions(height_std=0.004, runs=2, max_steps=5, markov=False)
     more = TerrainOptions(height_std=0.004, runs=4, max_steps=5, markov=False)
-    a = terrain.run_point(RobotParams(radius=0.5), GaitParams(), few)["terrain_runs"]
-    b = terrain.run_point(RobotParams(radius=0.5), GaitParams(), more)["terrain_runs"]
+    a = as_rows(terrain.run_point(RobotParams(radius=0.5), GaitParams(), few)["terrain_runs"])
+    b = as_rows(terrain.run_point(RobotParams(radius=0.5), GaitParams(), more)["terrain_runs"])
     heights = [terrain.draw_heights(terrain.run_stream(0, 1, 0, r), 0.004, "normal", 5) for r in range(2)]
     assert not np.allclose(heights[0], heights[1])
     assert [r["steps"] for r in a] == [r["steps"] for r in b[:2]]
@@ -188,3 +192,21 @@ def test_sweeps_write_the_tables_and_the_report_draws_them(tmp_path):
     html = build_report(folders, tmp_path / "report.html").read_text()
     assert "Walking on rough ground" in html
     assert "could not be drawn" not in html and "could not be computed" not in html
+
+
+def test_record_keeps_every_step_of_every_walk_and_they_add_up_to_the_runs():
+    """``record: true`` writes ``terrain_steps``; off (the default) there is no such table. Each
+    walk's steps agree with its run row: as many ok steps as steps completed, and the last step's
+    status is the fall that ended the walk (two routes through the same walks)."""
+    options = TerrainOptions(height_std=0.012, runs=6, max_steps=40, markov=False, seed=3, record=True)
+    tables = terrain.run_point(RobotParams(radius=0.5), GaitParams(), options)
+    assert "terrain_steps" not in terrain.run_point(RobotParams(radius=0.5), GaitParams(),
+                                                    options.model_copy(update={"record": False}))
+    steps = as_rows(tables["terrain_steps"])
+    for run in as_rows(tables["terrain_runs"]):
+        walk = [row for row in steps if row["run"] == run["run"]]
+        assert [row["step"] for row in walk] == list(range(len(walk)))
+        assert sum(row["step_status"] == "ok" for row in walk) == run["steps"]
+        assert walk[-1]["step_status"] == run["failure"]
+        assert len({row["ground_height"] for row in walk}) > 1  # the landing heights were drawn
+    assert any(not run["censored"] for run in as_rows(tables["terrain_runs"]))

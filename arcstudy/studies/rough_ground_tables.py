@@ -79,4 +79,15 @@ TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", 
     Column("survival_markov", "float64", "-", "the Markov chain's"),
 ))
 
-TABLES: tuple[Table, ...] = (STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL)
+TERRAIN_STEPS = Table("terrain_steps", "One step of a Monte Carlo walk (written with terrain.record: true)", (
+    *_POINT,
+    _HEIGHT_STD,
+    Column("run", "int64", "-", "index of the walk"),
+    Column("step", "int64", "-", "index of the step in the walk"),
+    Column("ground_height", "float64", "m", "height of the level the step lands on, relative to its stance ground"),
+    Column("xi_pre", "float64", XI, "xi just before the step's impact"),
+    Column("duration", "float64", "s", "duration of the step"),
+    Column("step_status", "string", "-", "ok, or the fall that ended the walk in this step"),
+))
+
+TABLES: tuple[Table, ...] = (STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL, TERRAIN_STEPS)

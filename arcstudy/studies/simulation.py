@@ -48,28 +48,23 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                     max_step_time=options.max_step_time)
     q0, dq0 = cycle_start_state(g.biped, g.path, xi0, h_error=options.h_error, dh_error=options.dh_error)
     result = sim.run(q0, dq0, options.steps, record=options.sample_rate > 0, ground=options.ground)
-    rows, previous = [], None
-    for rec in result.steps:
-        xi_map = float(pm.step(previous)) if previous is not None else float(pm.zd.xi(g.path.th3_f, rec.xi_start))
-        rows.append({**base, "engine": options.engine, "step": rec.step, "t_start": rec.t_start, "duration": rec.duration,
-                     "xi_start": rec.xi_start, "xi_sim": rec.xi_pre, "xi_map": xi_map, "xi_c": pm.xi_c,
-                     "delta2": pm.delta2, "th3_pre": rec.th3_pre, "dth3_pre": rec.dth3_pre,
-                     "tracking_error": rec.tracking_error, "min_normal_force": rec.min_normal_force,
-                     "max_friction_ratio": rec.max_friction_ratio, "impact_case": rec.impact_case,
-                     "x_origin": rec.x_origin, "ground_height": rec.ground_height, "y_origin": rec.y_origin,
-                     "step_status": rec.status, "status": result.status,
-                     "reason": rec.reason or result.reason})
+    steps, previous, xi_map = result.steps, None, []
+    for rec in steps:
+        xi_map.append(float(pm.step(previous)) if previous is not None else float(pm.zd.xi(g.path.th3_f, rec.xi_start)))
         previous = rec.xi_pre
+    # columns, not a dict per step: the runner checks and writes them column-wise
+    per_step = ("step", "t_start", "duration", "xi_start", "th3_pre", "dth3_pre", "tracking_error",
+                "min_normal_force", "max_friction_ratio", "impact_case", "x_origin", "ground_height", "y_origin")
+    columns = {**base, "engine": options.engine, **{name: [getattr(rec, name) for rec in steps] for name in per_step},
+               "xi_sim": [rec.xi_pre for rec in steps], "xi_map": xi_map, "xi_c": pm.xi_c, "delta2": pm.delta2,
+               "step_status": [rec.status for rec in steps], "status": result.status,
+               "reason": [rec.reason or result.reason for rec in steps]}
     traj = result.trajectory
-    tables = {"simulation": rows}
+    tables = {"simulation": columns}
     if traj:
-        n = len(traj["t"])
-        origins = {rec.step: rec.x_origin for rec in result.steps}
+        origins = {rec.step: rec.x_origin for rec in steps}
         step_idx = traj["step"].astype(int)
-        x_origin = np.array([origins.get(k, np.nan) for k in step_idx])
-        cols = {k: v for k, v in traj.items()}
-        cols["x_origin"] = x_origin
         # each sample is a valid state of the run: the run's outcome is the simulation table's status
-        tables["trajectory"] = [{**base, **{k: (int(v[i]) if k == "step" else float(v[i])) for k, v in cols.items()},
-                                 "status": "ok"} for i in range(n)]
+        tables["trajectory"] = {**base, **traj, "step": step_idx,
+                                "x_origin": np.array([origins.get(k, np.nan) for k in step_idx]), "status": "ok"}
     return tables

@@ -66,3 +66,24 @@ def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
     if options is not None and options.limits:  # issue 11: limits along the cycle (opt-in: ~5x the map's cost)
         row.update(stance_columns(biped, path, pm, pm.xi_c))
     return {"stability": [row]}
+
+
+def run_batch(pairs, options=None) -> dict:
+    """The stability table of many points at once (``stability: {batched: true}``), as columns.
+
+    ``studies.stability_batch`` evaluates the map for the whole chunk (equal to ``run_point`` to
+    round-off, not bitwise); each declared column comes as one Arrow array (its type checked by
+    pyarrow's conversion), with ``batch_index`` naming each row's point (one row per point).
+    """
+    import numpy as np
+    import pyarrow as pa
+
+    from .stability_batch import stability_batch
+    from .tables import STABILITY
+
+    rows = stability_batch(pairs)
+    present = set().union(*rows) if rows else set()
+    columns = {column.name: pa.array([row.get(column.name) for row in rows], type=column.arrow_field().type,
+                                     from_pandas=True)
+               for column in (*STABILITY.columns, STABILITY.column("status")) if column.name in present}
+    return {"stability": {**columns, "batch_index": np.arange(len(rows))}}

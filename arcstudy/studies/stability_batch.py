@@ -20,8 +20,9 @@ import numpy as np
 
 from ..analysis.poincare import DEFAULT_NODES, classify, spectral_operators
 from ..control.reference import H_0, H_Q, Q_0, Q_H, Q_TH3
-from ..model.biped import LEG_SWAP, ImpactResult
+from ..model.biped import LEGACY_CASES, LEG_SWAP, ImpactResult
 from ..model.codegen import load_generated
+from .limits import impact_columns
 
 __all__ = ["stability_batch"]
 
@@ -56,26 +57,22 @@ def _rows(values, shape):
     return out.reshape(out.shape[:-1] + shape)
 
 
-def _impact_reason(case, impulses, friction, lift_speed):
-    """``Biped.impact``'s admissibility test of the two-case impact, "" when admissible.
-
-    A copy, on purpose: ``tests/test_stability_batch.py`` checks it against ``run_point`` (and
-    will say so when the model's impact changes)."""
-    for leg in ((0, 1) if case == "both_stay" else (1,)):
-        ix, iy = impulses[leg]
-        if iy <= 0.0:
-            return f"impact: vertical impulse of foot {leg + 1} is not positive ({iy:.3g} N s)"
-        if abs(ix) > friction * iy:
-            return (f"impact: impulse of foot {leg + 1} leaves the friction cone "
-                    f"(|Ix|/Iy = {abs(ix) / iy:.3g} > {friction:g})")
-    if case == "lift_off" and lift_speed <= 0.0:
-        return ("impact: neither case is consistent (held, the old stance foot would be pulled "
-                "down; released, it would move into the ground)")
-    return ""
+#: Mode pairs (landing, trailing) of ``Biped.impact`` at friction = inf, in its order of preference
+#: (no foot slides without a finite coefficient).
+_PAIRS = (("stick", "stick"), ("stick", "lift"), ("lift", "stick"), ("lift", "lift"))
+_BOUNCE = "impact: the landing foot bounces off (no impulse, moving up)"
+_NO_MODE = ("impact: neither case is consistent (held, the old stance foot would be pulled down; "
+            "released, it would move into the ground)")
 
 
-def _impacts(gen, P, q, dq, friction):
-    """``Biped.impact`` for a batch: q, dq (N, 5) pre-impact; P (11, N) parameters."""
+def _impacts(gen, P, q, dq):
+    """``Biped.impact`` at friction = inf for a batch: q, dq (N, 5) pre-impact; P (11, N) parameters.
+
+    Every mode pair is solved for the whole batch and checked as ``Biped.impact`` checks it (the
+    same tolerances), and the first consistent pair in its order of preference is used; with none,
+    the held impact is reported (released when held pulls the old stance foot down).
+    """
+    n = q.shape[0]
     qT = q.T
     hip = _rows(gen.hip_vec(qT, P), (2,))
     dhip = np.einsum("nij,nj->ni", _rows(gen.hip_jacobian_vec(qT, P), (2, 5)), dq)
@@ -85,9 +82,11 @@ def _impacts(gen, P, q, dq, friction):
     J = _rows(gen.contact_jacobians_ext_vec(qe.T, P), (4, 7))
     J1, J2 = J[:, :2], J[:, 2:]
     momentum = np.einsum("nij,nj->ni", De, dqe)
+    tol_v = 1e-10 * np.maximum(np.max(np.abs(dqe), axis=1), 1e-12)
+    tol_i = 1e-10 * np.maximum(np.max(np.abs(momentum), axis=1), 1e-12)
 
     def solve(Jc):
-        n, m = Jc.shape[0], Jc.shape[1]
+        m = Jc.shape[1]
         kkt = np.zeros((n, 7 + m, 7 + m))
         kkt[:, :7, :7] = De
         kkt[:, :7, 7:] = -np.transpose(Jc, (0, 2, 1))
@@ -96,26 +95,46 @@ def _impacts(gen, P, q, dq, friction):
         sol = np.linalg.solve(kkt, rhs[..., None])[..., 0]
         return sol[:, :7], sol[:, 7:]
 
-    dqe_both, imp_both = solve(J)
-    dqe_lift, imp_lift = solve(J2)
-    lift = imp_both[:, 1] < 0.0
-    dqe_plus = np.where(lift[:, None], dqe_lift, dqe_both)
-    impulses = np.where(lift[:, None, None],
-                        np.stack([np.zeros_like(imp_lift), imp_lift], axis=1), imp_both.reshape(-1, 2, 2))
-    lift_speed = np.einsum("nj,nj->n", J1[:, 1], dqe_plus)
+    zero = np.zeros((n, 2))
+    dqe_ss, imp_ss = solve(J)
+    dqe_sl, imp_sl = solve(J2)   # landing held, trailing released
+    dqe_ls, imp_ls = solve(J1)   # trailing held, landing released
+    solutions = {                # (dqe+, impulses (N, 2, 2) by leg: 0 trailing, 1 landing)
+        ("stick", "stick"): (dqe_ss, imp_ss.reshape(n, 2, 2)),
+        ("stick", "lift"): (dqe_sl, np.stack([zero, imp_sl], axis=1)),
+        ("lift", "stick"): (dqe_ls, np.stack([imp_ls, zero], axis=1)),
+        ("lift", "lift"): (dqe, np.zeros((n, 2, 2))),
+    }
+    velocity = {pair: np.stack([np.einsum("nj,nj->n", J1[:, k], v) for k in (0, 1)] +
+                               [np.einsum("nj,nj->n", J2[:, k], v) for k in (0, 1)], axis=1).reshape(n, 2, 2)
+                for pair, (v, _) in solutions.items()}
+
+    def fits(mode, leg, pair):  # Biped's _consistent at mu = inf
+        if mode == "stick":
+            return solutions[pair][1][:, leg, 1] >= -tol_i
+        return velocity[pair][:, leg, 1] > tol_v
+
+    consistent = {pair: fits(pair[1], 0, pair) & fits(pair[0], 1, pair) for pair in _PAIRS}
     kinetic_before = 0.5 * np.einsum("ni,ni->n", dqe, momentum)
-    kinetic_after = 0.5 * np.einsum("ni,nij,nj->n", dqe_plus, De, dqe_plus)
     results = []
-    for k in range(q.shape[0]):
-        case = "lift_off" if lift[k] else "both_stay"
-        reason = _impact_reason(case, impulses[k], friction[k], float(lift_speed[k]))
-        dq_plus = dqe_plus[k, :5]
+    for k in range(n):
+        found = tuple(pair for pair in _PAIRS if consistent[pair][k])
+        if found:
+            modes = found[0]
+            failure, reason = ("impact_inadmissible", _BOUNCE) if modes[0] == "lift" else ("", "")
+        else:
+            modes = ("stick", "lift") if imp_ss[k, 1] < 0.0 else ("stick", "stick")
+            failure, reason = "impact_inadmissible", _NO_MODE
+        dqe_plus, impulses = solutions[modes][0][k], solutions[modes][1][k]
+        v = velocity[modes][k]
+        dq_plus = dqe_plus[:5]
         results.append(ImpactResult(q=LEG_SWAP @ q[k], dq=LEG_SWAP @ dq_plus, dq_unswapped=dq_plus,
-                                    dqe_plus=dqe_plus[k], case=case, impulses=impulses[k],
-                                    admissible=not reason, reason=reason,
+                                    dqe_plus=dqe_plus, case=LEGACY_CASES.get(modes, "/".join(modes)),
+                                    impulses=impulses, admissible=not failure, reason=reason,
                                     kinetic_before=float(kinetic_before[k]),
-                                    kinetic_after=float(kinetic_after[k]),
-                                    old_stance_lift_speed=float(lift_speed[k])))
+                                    kinetic_after=float(0.5 * dqe_plus @ De[k] @ dqe_plus),
+                                    old_stance_lift_speed=float(v[0, 1]), modes=modes, consistent=found,
+                                    failure=failure, contact_velocities=v))
     return results
 
 
@@ -158,7 +177,6 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
     gravity = np.array([r.gravity for r in robots])
     step = np.array([g.step_angle for g in gaits])
     torso = np.array([g.torso_angle for g in gaits])
-    friction = np.array([g.friction for g in gaits])
     s_f = np.array([np.asarray(g.final_slopes, float) for g in gaits])  # (N, 4)
 
     # --- the path design (control.reference.design_reference) --------------------------------
@@ -166,7 +184,7 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
     h_f = np.stack([step, torso, L, L], axis=1)
     q_f = _configuration(h_f, th3_f)
     dq_f = -(s_f @ Q_H.T + Q_TH3)
-    impacts = _impacts(gen, P, q_f, dq_f, friction)
+    impacts = _impacts(gen, P, q_f, dq_f)
     q_i = np.array([imp.q for imp in impacts])
     dq_i = np.array([imp.dq for imp in impacts])
     th3_i = q_i[:, 4]
@@ -219,9 +237,6 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
 
     impulses = np.array([imp.impulses for imp in impacts])          # (N, 2, 2)
     iy_all = impulses[..., 1]
-    ratio = np.where(iy_all > 0, np.abs(impulses[..., 0]) / np.where(iy_all > 0, iy_all, 1.0), np.inf)
-    lifted = np.array([imp.case == "lift_off" for imp in impacts])
-    friction_required = np.where(lifted, ratio[:, 1], np.max(ratio, axis=1)).tolist()  # ImpactResult's
     iy_sum = iy_all.sum(axis=1)
     share = np.where(iy_sum != 0, iy_all[:, 0] / np.where(iy_sum != 0, iy_sum, 1.0), np.nan).tolist()
     th3_i_l, th3_f_l, delta_th3_l = th3_i.tolist(), th3_f.tolist(), delta_th3.tolist()
@@ -242,11 +257,12 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
             "delta_th3": delta_th3_l[k],
             "contact_distance": 2.0 * (robot.leg_length - robot.radius) * math.sin(gait.step_angle / 2.0),
             "impact_case": imp.case,
-            "friction_required": friction_required[k],
+            "friction_required": imp.friction_required,
             "stance_impulse_share": share[k],
+            **impact_columns(imp),
         }
         if not imp.admissible:
-            row["status"] = "impact_inadmissible"
+            row["status"] = imp.failure
             row["reason"] = imp.reason
             rows.append(row)
             continue

@@ -74,11 +74,25 @@ def run_stream(seed: int, key: int, roughness_index: int, run: int) -> np.random
 
 def walk(sim, q0, dq0, heights) -> tuple[int, str]:
     """(steps completed without a fall, "ok" if none happened or the fall's name)."""
+    completed, failure, _ = _walk(sim, q0, dq0, heights)
+    return completed, failure
+
+
+def _walk(sim, q0, dq0, heights) -> tuple[int, str, list]:
+    """``walk``'s answer and the walk's step records."""
     result = sim.run(q0, dq0, len(heights), record=False, ground=list(heights))
     completed = sum(1 for rec in result.steps if rec.status == "ok")
     if result.status == "ok":
         completed = len(heights)
-    return completed, result.status
+    return completed, result.status, result.steps
+
+
+def _step_columns(std: float, run: int, records: list) -> dict:
+    """The ``terrain_steps`` columns of one walk."""
+    return {"height_std": np.full(len(records), std), "run": np.full(len(records), run, np.int64),
+            "step": [rec.step for rec in records], "ground_height": [rec.ground_height for rec in records],
+            "xi_pre": [rec.xi_pre for rec in records], "duration": [rec.duration for rec in records],
+            "step_status": [rec.status for rec in records]}
 
 
 def gait_sensitivity(sim, q0, dq0, xi_c: float, delta2: float, eps: float, steps: int) -> dict:
@@ -172,23 +186,25 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         mesh = build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh)
 
     key = point_key(g.robot, g.gait)
-    rows, run_rows, survival_rows = [], [], []
+    rows, runs, survival, walks = [], [], [], []  # runs, survival, walks: columns, one dict per roughness
     for s_index, std in enumerate(stds):
         steps, failures = np.zeros(options.runs, int), []
         degenerate = None  # with no disturbance every run is the same deterministic walk
         for r in range(options.runs):
             if std == 0.0 and degenerate is not None:
-                completed, failure = degenerate
+                completed, failure, records = degenerate
             else:
                 heights_r = draw_heights(run_stream(options.seed, key, s_index, r), std,
                                          options.distribution, options.max_steps)
-                completed, failure = walk(sim, q0, dq0, heights_r)
+                completed, failure, records = _walk(sim, q0, dq0, heights_r)
                 if std == 0.0:
-                    degenerate = (completed, failure)
+                    degenerate = (completed, failure, records)
             steps[r] = completed
             failures.append(failure)
-            run_rows.append({**base, "height_std": std, "run": r, "steps": completed, "failure": failure,
-                             "censored": failure == "ok", "status": "ok", "reason": ""})
+            if options.record:
+                walks.append(_step_columns(std, r, records))
+        runs.append({"height_std": np.full(options.runs, std), "run": np.arange(options.runs),
+                     "steps": steps.copy(), "failure": failures})
         fell = np.array([f != "ok" for f in failures])
         estimate = geometric_mfpt(int(fell.sum()), int(steps.sum()))
         counts = Counter(f for f in failures if f != "ok")
@@ -210,8 +226,21 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                      "engine": options.engine, "status": "ok", "reason": ""})
         mc_survival = survival_curve(steps, fell, options.max_steps)
         stride = max(1, options.max_steps // 100)
-        for k in range(0, options.max_steps + 1, stride):
-            survival_rows.append({**base, "height_std": std, "step": k, "survival_mc": float(mc_survival[k]),
-                                  "survival_markov": float(chain.survival[k]) if chain else math.nan,
-                                  "status": "ok"})
-    return {"terrain": rows, "terrain_runs": run_rows, "terrain_survival": survival_rows}
+        ks = np.arange(0, options.max_steps + 1, stride)
+        survival.append({"height_std": np.full(ks.size, std), "step": ks,
+                         "survival_mc": np.asarray(mc_survival, float)[ks],
+                         "survival_markov": np.asarray(chain.survival, float)[ks] if chain else np.full(ks.size, math.nan)})
+    tables = {"terrain": rows,
+              "terrain_runs": {**base, **_joined(runs), "censored": np.array([f == "ok" for r in runs for f in r["failure"]]),
+                               "status": "ok", "reason": ""},
+              "terrain_survival": {**base, **_joined(survival), "status": "ok"}}
+    if options.record:
+        tables["terrain_steps"] = {**base, **_joined(walks), "status": "ok"}
+    return tables
+
+
+def _joined(parts: list[dict]) -> dict:
+    """Column dicts with the same keys, concatenated (one per roughness or walk)."""
+    if not parts:
+        return {}
+    return {name: np.concatenate([np.asarray(part[name]) for part in parts]) for name in parts[0]}

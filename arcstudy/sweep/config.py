@@ -586,6 +586,12 @@ def expand(config: ExperimentConfig, file: str | None = None) -> list[Point]:
             error = exc.errors()[0]
             raise ConfigError(file, "sweep", f"point {index} {coords}: {error['msg']}") from None
         points.append(Point(index=index, coords=coords, robot=robot_params, gait=gait_params, options=options))
+    spec = config.spec
+    if spec.batch_refusal is not None and spec.batched(config.options):
+        for point in points:
+            why = spec.batch_refusal(point.robot, point.gait)
+            if why:
+                raise ConfigError(file, f"{spec.options_section}.batched", f"point {point.index} {point.coords}: {why}")
     return points
 
 

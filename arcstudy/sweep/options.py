@@ -44,6 +44,17 @@ class StabilityOptions(_Options):
         False, description="also evaluate the limits along the cycle's stance (friction ratio, normal force, "
                            "swing-foot clearance, joint torques, speed); about 3 ms more per point, "
                            "against 0.6 ms for the map itself [-]")
+    batched: bool = Field(
+        False, description="evaluate the map for chunks of points at once (vectorised; ~0.05 ms a point "
+                           "against ~0.5): equal to the point-by-point map to ~1e-12, not bitwise; needs "
+                           "gait.friction null (no slip) and limits false [-]")
+
+    @model_validator(mode="after")
+    def _batched_without_limits(self) -> "StabilityOptions":
+        if self.batched and self.limits:
+            raise ValueError("batched: true computes the map only; the limits along the stance need "
+                             "batched: false")
+        return self
 
 
 class CalibrationOptions(_Options):
@@ -233,3 +244,5 @@ class TerrainOptions(_Rough):
                                                "($ARCSTUDY_CACHE_DIR/terrain-mesh) and reuse them [-]")
     gsn_eps: Real = Field(1e-3, gt=0, lt=0.05, description="height of the +- single steps of the GSN's central difference [m]")
     gsn_steps: Count = Field(30, ge=1, le=10000, description="steps of the GSN's impulse responses (a geometric tail follows) [-]")
+    record: bool = Field(False, description="also keep every step of every walk (landing height, pre-impact xi, "
+                                            "duration) in the table terrain_steps; off, a walk leaves one row [-]")

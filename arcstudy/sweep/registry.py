@@ -23,6 +23,7 @@ process that inherits the variable sees the same studies as its parent.
 from __future__ import annotations
 
 import importlib
+import math
 import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -72,6 +73,15 @@ class StudySpec:
     warm_up : str or None
         ``"module:function"`` that compiles (or loads) the study's numba kernels; the runner calls it
         once before starting workers, so that cold workers do not each compile them.
+    run_batch : callable or None
+        ``run_batch([(robot, gait), ...], options) -> {table: columns}``: many points in one call
+        (a ``LazyBatch``), used by the runner for chunks of points when the study's options say
+        ``batched: true``. Each table's columns carry ``batch_index``, the position in the chunk of
+        the point a row belongs to (non-decreasing; every point has a main-table row). If the call
+        raises or breaks the declaration, the runner runs the chunk point by point instead.
+    batch_refusal : callable or None
+        ``batch_refusal(robot, gait) -> str or None``: why a point cannot take the batched route
+        (physics-free; checked when the config is expanded, so a refusal is a config error).
     """
 
     name: str
@@ -83,6 +93,12 @@ class StudySpec:
     description: str = ""
     tables: tuple[Table | str, ...] = ()
     warm_up: str | None = None
+    run_batch: Callable[..., Mapping[str, Any]] | None = None
+    batch_refusal: Callable[[RobotParams, GaitParams], str | None] | None = None
+
+    def batched(self, options: Any) -> bool:
+        """Whether the runner evaluates chunks of points with ``run_batch`` (``batched: true``)."""
+        return self.run_batch is not None and bool(getattr(options, "batched", False))
 
     def table_names(self) -> tuple[str, ...]:
         """Every table the study writes; the first is its main one (one status per point)."""
@@ -114,6 +130,24 @@ class LazyStudy:
         return importlib.import_module(f"arcstudy.studies.{self.module}").run_point(robot, gait, options)
 
 
+@dataclass(frozen=True)
+class LazyBatch:
+    """``arcstudy.studies.<module>.run_batch(pairs, options)``, imported on first call (pickles by name)."""
+
+    module: str
+
+    def __call__(self, pairs: list, options: Any = None) -> Mapping[str, Any]:
+        return importlib.import_module(f"arcstudy.studies.{self.module}").run_batch(pairs, options)
+
+
+def _no_slip_only(robot: RobotParams, gait: GaitParams) -> str | None:
+    """The batched stability map solves the impact without slip: gait.friction must be null (inf)."""
+    if math.isfinite(gait.friction):
+        return (f"the batched map covers the no-slip impact only (gait.friction: null), this point has "
+                f"friction {gait.friction:g}; set batched: false")
+    return None
+
+
 def _spec(name, options_model, declared, description, warm_up=None):
     first = declared[0].name if isinstance(declared[0], Table) else declared[0]
     return StudySpec(name=name, table=first, run=LazyStudy(name), options_section=name,
@@ -131,6 +165,8 @@ STUDIES: dict[str, StudySpec] = {
         solver_module="arcstudy.studies.stability",
         tables=(tables.STABILITY,),
         description="Analytic Poincaré map: delta_ss, delta_sigma, delta^2, V, xi_c, case, basin edge.",
+        run_batch=LazyBatch("stability"),
+        batch_refusal=_no_slip_only,
     ),
     "calibration": _spec("calibration", options.CalibrationOptions, [tables.CALIBRATION],
                          "Torso angle at impact that gives the cycle a target xi_c (Table 2)."),
@@ -155,7 +191,8 @@ STUDIES: dict[str, StudySpec] = {
     "step_height": _spec("step_height", options.StepHeightOptions, [rough_ground_tables.STEP_HEIGHT],
                          "Largest single step down and up that the cycle survives (rough ground)."),
     "terrain": _spec("terrain", options.TerrainOptions,
-                     [rough_ground_tables.TERRAIN, rough_ground_tables.TERRAIN_RUNS, rough_ground_tables.TERRAIN_SURVIVAL],
+                     [rough_ground_tables.TERRAIN, rough_ground_tables.TERRAIN_RUNS, rough_ground_tables.TERRAIN_SURVIVAL,
+                      rough_ground_tables.TERRAIN_STEPS],
                      "Steps to a fall on random ground: Monte Carlo, Markov chain, gait sensitivity norm."),
 }
 

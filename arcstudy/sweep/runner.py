@@ -32,6 +32,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed, parallel_config
 from tqdm import tqdm
@@ -47,7 +48,7 @@ from arcstudy.sweep.config import (
     resolved_config,
 )
 from arcstudy.sweep.registry import StudySpec
-from arcstudy.sweep.store import MANIFEST_FILE, PartStore, read_json, scalar, write_json, write_rows
+from arcstudy.sweep.store import MANIFEST_FILE, Columns, PartStore, read_json, scalar, write_json, write_rows
 
 #: The status of a point whose study raised (a bug), as opposed to a named physical outcome.
 ERROR_STATUS = "error"
@@ -232,8 +233,18 @@ def _table_row(table: Table | None, row: Mapping[str, Any], prefix: dict[str, An
     return out
 
 
-def conform_result(result: Any, spec: StudySpec, prefix: dict[str, Any]) -> dict[str, list[dict[str, Any]]]:
-    """A study's ``{table: [row, ...]}``, each row checked against its table's declaration.
+def _is_columns(value: Any) -> bool:
+    """Whether a study handed a table as columns (a mapping of arrays, an Arrow table or batch)."""
+    return isinstance(value, Mapping) or hasattr(value, "column_names")
+
+
+def conform_result(result: Any, spec: StudySpec, prefix: dict[str, Any]) -> dict[str, list[dict[str, Any]] | Columns]:
+    """A study's ``{table: rows}``, checked against each table's declaration.
+
+    ``rows`` is a list of row dicts (each checked by ``Table.conform``) or, for a declared table,
+    columns: a mapping of equal-length arrays (a single value stands for every row) or a pyarrow
+    Table / RecordBatch, checked column-wise by ``Table.conform_columns`` with the same guarantees
+    and kept as ``Columns``, never turned into row dicts.
 
     Raises
     ------
@@ -242,23 +253,35 @@ def conform_result(result: Any, spec: StudySpec, prefix: dict[str, Any]) -> dict
         an undeclared column or a value of the wrong type, or no row for its main table.
     """
     names = spec.table_names()
-    if not isinstance(result, Mapping) or not all(isinstance(rows, list) for rows in result.values()):
-        raise RowSchemaError(f"study {spec.name!r} must return {{table: [row, ...]}}, got {type(result).__name__}")
+    if not isinstance(result, Mapping) or not all(isinstance(rows, list) or _is_columns(rows) for rows in result.values()):
+        raise RowSchemaError(f"study {spec.name!r} must return {{table: [row, ...] or columns}}, "
+                             f"got {type(result).__name__}")
     unknown = set(result) - set(names)
     if unknown:
         raise RowSchemaError(f"study {spec.name!r} returned undeclared tables {sorted(unknown)}")
-    out: dict[str, list[dict[str, Any]]] = {}
+    out: dict[str, list[dict[str, Any]] | Columns] = {}
     for name, rows in result.items():
         table = spec.declaration(name)
+        if not isinstance(rows, list):
+            if table is None:
+                raise RowSchemaError(f"table {name!r} is not declared: its rows must be a list of dicts, not columns")
+            n, values = table.conform_columns(rows)
+            values["error"] = None  # the runner's, as in a row: empty
+            out[name] = Columns(n, values, prefix)
+            continue
         checked = []
         for row in rows:
             if not isinstance(row, Mapping) or "status" not in row:
                 raise RowSchemaError(f"table {name!r}: a row has no 'status'")
             checked.append(_table_row(table, row, prefix))
         out[name] = checked
-    if not out.get(names[0]):
+    if not len(out.get(names[0], ())):
         raise RowSchemaError(f"study {spec.name!r} returned no row for its main table {names[0]!r}")
     return out
+
+
+def _first_status(rows: list[dict[str, Any]] | Columns) -> str:
+    return rows.first("status") if isinstance(rows, Columns) else rows[0]["status"]
 
 
 def run_point_tables(spec: StudySpec, options: Any, point: Point) -> dict[str, Any]:
@@ -279,8 +302,72 @@ def run_point_tables(spec: StudySpec, options: Any, point: Point) -> dict[str, A
     except Exception as exc:  # noqa: BLE001 -- a bug: recorded as status "error", never as physics
         out = {main: [{**prefix, "status": ERROR_STATUS, "error": f"{type(exc).__name__}: {exc}"}]}
         record["traceback"] = traceback.format_exc()
-    record.update(status=out[main][0]["status"], tables=out)
+    record.update(status=_first_status(out[main]), tables=out)
     return record
+
+
+#: Column of a ``run_batch`` result naming the position in the chunk of each row's point.
+BATCH_INDEX = "batch_index"
+
+
+def conform_batch(result: Any, spec: StudySpec, points: Sequence[Point]) -> list[dict[str, Any]]:
+    """The records of a chunk of points from one ``run_batch`` result ``{table: columns}``.
+
+    Each table is checked column-wise (``Table.conform_columns``) once for the chunk; its
+    ``batch_index`` column maps rows to points. The rows of the whole chunk go with its first
+    record (they are written to the same part); every record carries its point's status.
+
+    Raises
+    ------
+    RowSchemaError
+        An undeclared table, a table without ``batch_index`` or with one out of order, a point
+        without a main-table row, or anything ``conform_columns`` refuses.
+    """
+    names = spec.table_names()
+    if not isinstance(result, Mapping) or names[0] not in result:
+        raise RowSchemaError(f"study {spec.name!r}: run_batch must return {{table: columns}} with its main table")
+    indices = np.array([point.index for point in points], dtype=np.int64)
+    coord_values = {key: np.array([point.coords[key] for point in points]) for key in points[0].coords}
+    tables: dict[str, Columns] = {}
+    status = None
+    for name, columns in result.items():
+        table = spec.declaration(name)
+        if table is None or not _is_columns(columns):
+            raise RowSchemaError(f"study {spec.name!r}: run_batch returned {name!r}, not columns of a declared table")
+        columns = {key: columns.column(key) for key in columns.column_names} if hasattr(columns, "column_names") else dict(columns)
+        if BATCH_INDEX not in columns:
+            raise RowSchemaError(f"table {name!r}: run_batch's columns have no {BATCH_INDEX!r}")
+        position = np.asarray(columns.pop(BATCH_INDEX), dtype=np.int64)
+        if position.size and (position.min() < 0 or position.max() >= len(points) or np.any(np.diff(position) < 0)):
+            raise RowSchemaError(f"table {name!r}: {BATCH_INDEX} must be non-decreasing positions in the chunk")
+        n, values = table.conform_columns(columns)
+        if n != position.size:
+            raise RowSchemaError(f"table {name!r}: {BATCH_INDEX} has {position.size} rows, the columns {n}")
+        values["error"] = None
+        prefix = {"point": indices[position], **{key: value[position] for key, value in coord_values.items()}}
+        tables[name] = Columns(n, values, prefix)
+        if name == names[0]:
+            starts = np.searchsorted(position, np.arange(len(points)))
+            if not np.array_equal(np.unique(position), np.arange(len(points))):
+                raise RowSchemaError(f"study {spec.name!r}: run_batch gave some points no {name!r} row")
+            column = values["status"]
+            status = [column[int(k)].as_py() if hasattr(column, "cast") else str(column[int(k)]) for k in starts]
+    records = [{"point": int(index), "status": status[k], "tables": {}} for k, index in enumerate(indices)]
+    records[0]["tables"] = tables
+    return records
+
+
+def run_chunk(spec: StudySpec, options: Any, points: Sequence[Point]) -> list[dict[str, Any]]:
+    """The records of a chunk of points: one ``run_batch`` call when the study batches with these
+    options, else (or if the batch raises or breaks the declaration) point by point, so that a
+    raising point is an error row of its own and the others are still results."""
+    if len(points) > 1 and spec.batched(options) and all(point.options is None for point in points):
+        try:
+            return conform_batch(spec.run_batch([(point.robot, point.gait) for point in points], options),
+                                 spec, points)
+        except Exception:  # noqa: BLE001 -- the point-by-point route says which point it was
+            pass
+    return [run_point_tables(spec, options, point) for point in points]
 
 
 #: A worker commits its finished points at least this often [s], whatever the batch size, so that
@@ -298,9 +385,10 @@ def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point], folder: P
     tables = [(name, spec.declaration(name)) for name in spec.table_names()]
     done, pending = [], []
     started = time.monotonic()
+    chunk = BATCH_CHUNK if spec.batched(options) else 1
     try:
-        for point in points:
-            pending.append(run_point_tables(spec, options, point))
+        for first in range(0, len(points), chunk):
+            pending += run_chunk(spec, options, points[first:first + chunk])
             if time.monotonic() - started >= commit_seconds:
                 store.write_part(pending, tables, coords)
                 done += pending
@@ -312,16 +400,22 @@ def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point], folder: P
     return [{"point": record["point"], "status": record["status"]} for record in done]
 
 
+#: Points per ``run_batch`` call of a batched study (~25 ms of vectorised work for the stability
+#: map: long enough to amortise the call, short against ``COMMIT_SECONDS``).
+BATCH_CHUNK = 512
+
+
 def _batches(points: Sequence[Point], size: int) -> list[list[Point]]:
     return [list(points[i:i + size]) for i in range(0, len(points), size)]
 
 
-def _auto_batch_size(missing: int, workers: int) -> int:
+def _auto_batch_size(missing: int, workers: int, cap: int = 256) -> int:
     # ~8 tasks per worker balances the load. At most 256 points per task: a stability point takes
     # ~0.5 ms, so smaller tasks spend their time on dispatch and on committing part files (16 per
     # task gave a 2-worker efficiency of 0.75-0.78); what an interruption loses stays small
-    # (256 x 0.5 ms), and slow studies have few points, hence small tasks anyway.
-    return max(1, min(256, math.ceil(missing / (workers * 8))))
+    # (256 x 0.5 ms), and slow studies have few points, hence small tasks anyway. A batched study
+    # (~0.05 ms a point) takes ``cap`` = 8 chunks per task, for the same reasons.
+    return max(1, min(cap, math.ceil(missing / (workers * 8))))
 
 
 class CodeChangedError(OutputConflictError):
@@ -489,7 +583,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     finished = store.load_index()
     missing = [point for point in points if point.index not in finished]
     resumed = len(points) - len(missing)
-    size = batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers)
+    cap = 8 * BATCH_CHUNK if spec.batched(config.options) else 256
+    size = batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers, cap)
     if missing:
         _warm_up(spec, config.options)
     bar = tqdm(total=len(points), initial=resumed, desc=config.name, unit="pt", file=sys.stderr,

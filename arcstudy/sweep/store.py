@@ -20,10 +20,12 @@ import json
 import os
 import shutil
 import tempfile
+from dataclasses import dataclass
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -119,7 +121,9 @@ class PartStore:
         Parameters
         ----------
         records : list of dict
-            ``{"point", "status", "tables": {table: [row, ...]}[, "traceback"]}`` per point.
+            ``{"point", "status", "tables": {table: rows}[, "traceback"]}`` per point, in point
+            order; ``rows`` is a list of checked row dicts or ``Columns``. A batched evaluation's
+            ``Columns`` hold the rows of several consecutive points, given with the first of them.
         tables : list of (name, Table or None)
             The study's tables, its main one first; None for an undeclared one (kept in the index).
         coords : list of Column
@@ -129,9 +133,11 @@ class PartStore:
         stem = f"part-{min(indices):07d}-{max(indices):07d}"
         self.parts_dir.mkdir(parents=True, exist_ok=True)
         for name, table in tables:
-            rows = [row for record in records for row in record["tables"].get(name, [])]
-            if table is not None and rows:
-                write_table(self.parts_dir / f"{stem}.{name}.parquet", rows_to_arrow(rows, table, coords))
+            if table is None:
+                continue
+            chunks = [record["tables"][name] for record in records if len(record["tables"].get(name, ()))]
+            if chunks:
+                write_table(self.parts_dir / f"{stem}.{name}.parquet", part_table(chunks, table, coords))
         main = tables[0][0]
         index = []
         for record in records:
@@ -168,9 +174,10 @@ class PartStore:
                 groups.append([])
             groups[-1].append(part)
             reach = max(reach, last)
-        first_part = pq.read_schema(parts[0][2]) if parts else rows_to_arrow([], table, coords).schema
-        metadata = {**(first_part.metadata or {}), METADATA_KEY: json.dumps(provenance).encode()}
-        schema = table.arrow_schema(coords).with_metadata(metadata)
+        schema = table.arrow_schema(coords)
+        # pandas' key (how to restore its dtypes), for the schema rather than for one part's data
+        metadata = {**(pandas_metadata(schema) or {}), METADATA_KEY: json.dumps(provenance).encode()}
+        schema = schema.with_metadata(metadata)
         path = Path(path)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         os.close(fd)
@@ -178,7 +185,7 @@ class PartStore:
             os.chmod(tmp, _FILE_MODE)
             with pq.ParquetWriter(tmp, schema) as writer:
                 for group in groups:
-                    chunk = pa.concat_tables([pq.read_table(part) for part in group])
+                    chunk = pa.concat_tables(_first_copies([pq.read_table(part) for part in group]))
                     if len(group) > 1:
                         chunk = chunk.sort_by("point")  # stable: a point's rows keep their order
                     writer.write_table(chunk.replace_schema_metadata(metadata))
@@ -192,6 +199,21 @@ class PartStore:
     def clear(self) -> None:
         """Remove the parts folder (after the table is written, or on ``force``)."""
         shutil.rmtree(self.parts_dir, ignore_errors=True)
+
+
+def _first_copies(parts: Sequence[pa.Table]) -> list[pa.Table]:
+    """The parts without the rows of points an earlier part already holds (a batch that dask ran
+    again after losing its worker commits its points a second time; both copies are the same)."""
+    if len(parts) < 2:
+        return list(parts)
+    kept, seen = [], np.empty(0, np.int64)
+    for part in parts:
+        points = part.column("point").to_numpy()
+        if seen.size:
+            part = part.filter(pa.array(~np.isin(points, seen)))
+        kept.append(part)
+        seen = np.union1d(seen, points)
+    return kept
 
 
 def rows_to_frame(rows: Iterable[Mapping[str, Any]], leading: list[str]) -> pd.DataFrame:
@@ -227,6 +249,97 @@ def rows_to_arrow(rows: Iterable[Mapping[str, Any]], table: Table, coords: Seque
     table_ = pa.Table.from_arrays(arrays, schema=schema)
     # through pandas once more, for its metadata key (dtypes restored on read), same schema and values
     return pa.Table.from_pandas(table_.to_pandas(), schema=schema, preserve_index=False)
+
+
+def _rows_arrow(rows: Sequence[Mapping[str, Any]], schema: pa.Schema) -> pa.Table:
+    """Checked row dicts as an Arrow table of ``schema`` (NaN of a float column as null)."""
+    return pa.Table.from_arrays([pa.array([row.get(field.name) for row in rows], type=field.type, from_pandas=True)
+                                 for field in schema], schema=schema)
+
+
+@dataclass
+class Columns:
+    """Checked columns of one declared table (``Table.conform_columns``), with the sweep's prefix.
+
+    ``prefix`` holds ``point`` and the coordinates: one value each, or arrays of ``n`` when the
+    rows belong to several points (a batched evaluation). Turned into Arrow by ``columns_table``
+    when the part is written, never into row dicts.
+    """
+
+    n: int
+    values: dict[str, Any]
+    prefix: dict[str, Any]
+
+    def __len__(self) -> int:
+        return self.n
+
+    def first(self, name: str) -> Any:
+        """The value of column ``name`` in the first row (as a Python scalar)."""
+        value = self.prefix.get(name, self.values.get(name))
+        if value is None:
+            return None
+        if isinstance(value, (pa.Array, pa.ChunkedArray)):
+            return value[0].as_py()
+        item = value if np.ndim(value) == 0 else value[0]
+        return item.item() if hasattr(item, "item") else item
+
+
+def pandas_metadata(schema: pa.Schema) -> dict:
+    """The ``pandas`` schema metadata pyarrow writes for a frame of ``schema`` (data-independent)."""
+    frame = schema.empty_table().to_pandas()
+    return dict(pa.Table.from_pandas(frame, schema=schema, preserve_index=False).schema.metadata or {})
+
+
+def columns_table(n: int, values: Mapping[str, Any], table: Table, coords: Sequence[Column],
+                  prefix: Mapping[str, Any]) -> pa.Table:
+    """A declared table's rows from checked columns (``Table.conform_columns``), without a row dict.
+
+    Parameters
+    ----------
+    n : int
+        Number of rows.
+    values : dict
+        The study's columns, status and error included, as ``Table.conform_columns`` returns them.
+    table : Table
+    coords : list of Column
+        The sweep's coordinate columns.
+    prefix : dict
+        ``point`` and the coordinates: one value for every row, or an array of ``n`` (the rows of
+        several points at once). They win over a study's echo of a coordinate, as in a row.
+    """
+    arrays = []
+    for field in table.arrow_schema(coords):
+        value = prefix[field.name] if field.name in prefix else values.get(field.name)
+        if field.name == "error" and value is None:
+            value = ""
+        if value is None:
+            arrays.append(pa.nulls(n, field.type))
+        elif isinstance(value, (pa.Array, pa.ChunkedArray)):
+            arrays.append(value)
+        elif np.ndim(value) == 0:
+            arrays.append(pa.array(np.full(n, value, dtype=object if isinstance(value, str) else None),
+                                   type=field.type, from_pandas=True))
+        else:
+            arrays.append(pa.array(value, type=field.type, from_pandas=True))
+    return pa.Table.from_arrays(arrays, schema=table.arrow_schema(coords))
+
+
+def part_table(chunks: Sequence[Any], table: Table, coords: Sequence[Column]) -> pa.Table:
+    """One part of a declared table from its points' chunks (lists of checked rows, or ``Columns``),
+    in order; consecutive row lists become one Arrow table at once."""
+    schema = table.arrow_schema(coords)
+    pieces, rows = [], []
+    for chunk in chunks:
+        if isinstance(chunk, Columns):
+            if rows:
+                pieces.append(_rows_arrow(rows, schema))
+                rows = []
+            pieces.append(columns_table(chunk.n, chunk.values, table, coords, chunk.prefix))
+        else:
+            rows.extend(chunk)
+    if rows:
+        pieces.append(_rows_arrow(rows, schema))
+    return pa.concat_tables(pieces).combine_chunks() if len(pieces) > 1 else pieces[0]
 
 
 def write_rows(path: Path, rows: Sequence[Mapping[str, Any]], table: Table | None, coords: Sequence[Column],

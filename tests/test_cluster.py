@@ -11,7 +11,7 @@ import time
 import pandas as pd
 import pytest
 
-from arcstudy.sweep import parse_config, run_sweep
+from arcstudy.sweep import parse_config, run_sweep, runner
 
 RADII = [round(0.02 * i, 3) for i in range(40)]
 
@@ -21,8 +21,12 @@ def _calls(log) -> int:
 
 
 def test_killed_dask_worker_loses_no_point(tmp_path, fake_studies, monkeypatch):
+    """Batches of 8 points of 0.1 s, committed every 0.15 s of work: the killed worker's batch had
+    committed some of its points before it died, and its rerun commits them again; each is written
+    once."""
     distributed = pytest.importorskip("distributed")
-    config = parse_config({"study": "fake_clean", "sweep": {"radius": RADII}, "run": {"batch_size": 2}},
+    monkeypatch.setattr(runner, "COMMIT_SECONDS", 0.15)  # read when a batch is submitted
+    config = parse_config({"study": "fake_clean", "sweep": {"radius": RADII}, "run": {"batch_size": 8}},
                           default_name="cluster")
     clean = run_sweep(config, tmp_path / "clean", workers=1, progress=False).read_table()
 
@@ -55,5 +59,23 @@ def test_killed_dask_worker_loses_no_point(tmp_path, fake_studies, monkeypatch):
     pd.testing.assert_frame_equal(result.read_table(), clean)
     assert result.points == len(RADII) and result.computed == len(RADII)
     # The lost batch ran again elsewhere: at least every point once, and never a row twice.
-    assert _calls(log) >= len(RADII)
+    assert _calls(log) > len(RADII), log.read_text()
     assert result.read_table()["point"].is_unique
+
+
+def test_dask_runs_the_monte_carlo_and_gives_the_loky_table(tmp_path):
+    """The terrain study (columns, four tables with record: true) on a LocalCluster of 2 workers:
+    every table equals the one-process run's, value by value."""
+    distributed = pytest.importorskip("distributed")
+    config = parse_config({"study": "terrain", "terrain": {"height_std": [0.0, 0.012], "runs": 3, "max_steps": 12,
+                                                           "markov": False, "gsn_steps": 3, "record": True},
+                           "sweep": {"radius": [0.2, 0.5, 0.8]}, "run": {"batch_size": 1}}, default_name="mc")
+    local = run_sweep(config, tmp_path / "local", workers=1, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        dask = run_sweep(config, tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address,
+                         progress=False)
+    assert set(dask.manifest["tables"]) == {"terrain", "terrain_runs", "terrain_survival", "terrain_steps"}
+    for name, file in local.manifest["tables"].items():
+        pd.testing.assert_frame_equal(pd.read_parquet(dask.out_dir / file), pd.read_parquet(local.out_dir / file),
+                                      check_exact=True)

@@ -574,14 +574,28 @@ def expand(config: ExperimentConfig, file: str | None = None) -> list[Point]:
         If a point is not a valid config.
     """
     keys = list(config.sweep)
+    # A point's robot depends only on the swept robot keys, its gait on the gait keys, its options on
+    # the option keys: each is validated once per distinct value (a 150 x 200 grid has 150 robots and
+    # 200 gaits), the same objects shared by the points (they are frozen). Validating each point's
+    # own took ~0.1 ms a point, in the parent, before any worker started.
+    groups = {"robot": [], "gait": [], "options": []}
+    for key in keys:
+        groups[SWEEP_KEYS[key][0] if key in SWEEP_KEYS else "options"].append(key)
+    made: dict[tuple, Any] = {}
+
+    def once(kind, coords, make):
+        subset = tuple(coords[key] for key in groups[kind])
+        if (kind, subset) not in made:
+            made[kind, subset] = make({key: coords[key] for key in groups[kind]})
+        return made[kind, subset]
+
     points = []
     for index, values in enumerate(itertools.product(*(config.sweep[key] for key in keys))):
         coords = dict(zip(keys, values))
-        robot, gait = _with_values(config, coords)
         try:
-            robot_params = RobotConfig.model_validate(robot).to_params()
-            gait_params = GaitConfig.model_validate(gait).to_params()
-            options = _options_at(config, coords)
+            robot_params = once("robot", coords, lambda sub: RobotConfig.model_validate(_with_values(config, sub)[0]).to_params())
+            gait_params = once("gait", coords, lambda sub: GaitConfig.model_validate(_with_values(config, sub)[1]).to_params())
+            options = once("options", coords, lambda sub: _options_at(config, sub))
         except ValidationError as exc:
             error = exc.errors()[0]
             raise ConfigError(file, "sweep", f"point {index} {coords}: {error['msg']}") from None

@@ -23,6 +23,7 @@ import subprocess
 import sys
 import time
 import traceback
+import uuid
 from collections import Counter
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import closing
@@ -34,7 +35,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed, parallel_config
+from joblib import Parallel, delayed
 from tqdm import tqdm
 
 import arcstudy
@@ -475,18 +476,28 @@ def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: 
     the workers commit the parts themselves."""
     if not batches:
         return
-    tasks = (delayed(_run_batch)(spec, options, batch, folder, coords, COMMIT_SECONDS) for batch in batches)
     if backend == "loky":
+        tasks = (delayed(_run_batch)(spec, options, batch, folder, coords, COMMIT_SECONDS) for batch in batches)
         yield from Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered")(tasks)
         return
     distributed = _distributed()
     client = distributed.Client(scheduler) if scheduler else distributed.Client(
         n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
     )
+    futures = []
     try:
-        with parallel_config("dask"):
-            yield from Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
+        # One future per batch, followed as each finishes: the progress bar moves per batch, and a
+        # batch whose worker is lost is rerun by the scheduler on another worker (its future then
+        # completes there; points it had committed before are written once, see store). The
+        # arguments go with each task, not scattered: scattered data dies with its worker.
+        futures = [client.submit(_run_batch, spec, options, batch, folder, coords, COMMIT_SECONDS,
+                                 key=f"arcstudy-batch-{batch[0].index}-{uuid.uuid4().hex[:8]}")
+                   for batch in batches]
+        for future in distributed.as_completed(futures, loop=client.loop):  # not the default client's
+            yield future.result()
     finally:
+        if futures:
+            client.cancel(futures)
         client.close()
         if not scheduler and client.cluster is not None:
             client.cluster.close()

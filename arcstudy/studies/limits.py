@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 
-from ..analysis.limits import stance_limits
 from ..model.biped import ImpactResult
 from .tables import STABILITY_LIMIT_COLUMNS
 
@@ -24,6 +23,8 @@ def impact_columns(imp: ImpactResult) -> dict:
 
 def stance_columns(biped, path, pm, xi_pre: float, points: int = 401) -> dict:
     """Limits along the step after pre-impact ``xi_pre``; NaN when there is no completed step."""
+    from ..analysis.limits import stance_limits  # scipy.optimize: ~0.4 s of every worker's start, for an opt-in
+
     if not (math.isfinite(xi_pre) and xi_pre > pm.xi_min):
         return {name: math.nan for name in STANCE_COLUMNS}
     lim = stance_limits(biped, path, pm, xi_pre, points=points)

@@ -31,10 +31,9 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 from joblib import Parallel, delayed
 from tqdm import tqdm
 
@@ -50,6 +49,9 @@ from arcstudy.sweep.config import (
 )
 from arcstudy.sweep.registry import StudySpec
 from arcstudy.sweep.store import MANIFEST_FILE, Columns, PartStore, read_json, scalar, write_json, write_rows
+
+if TYPE_CHECKING:  # pandas is imported where a frame is made: a worker never needs it (~0.2 s of its start)
+    import pandas as pd
 
 #: The status of a point whose study raised (a bug), as opposed to a named physical outcome.
 ERROR_STATUS = "error"
@@ -119,6 +121,8 @@ class SweepResult:
         return self.status_counts.get(ERROR_STATUS, 0)
 
     def read_table(self) -> pd.DataFrame:
+        import pandas as pd
+
         return pd.read_parquet(self.table_path)
 
 

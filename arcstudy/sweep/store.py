@@ -20,17 +20,19 @@ import json
 import os
 import shutil
 import tempfile
-from dataclasses import dataclass
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from arcstudy.declare import Column, Table
+
+if TYPE_CHECKING:  # pandas is imported where a frame is made: a worker never needs it (~0.2 s of its start)
+    import pandas as pd
 
 PARTS_DIR = ".parts"
 IDENTITY_FILE = "config.json"
@@ -222,6 +224,8 @@ def rows_to_frame(rows: Iterable[Mapping[str, Any]], leading: list[str]) -> pd.D
     The study's columns come in the order of the first row that is not an error row, so that the
     layout does not depend on which point failed.
     """
+    import pandas as pd
+
     rows = sorted(rows, key=lambda row: row["point"])
     tail = ["status", "error"]
     columns = list(leading)

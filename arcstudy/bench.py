@@ -238,13 +238,14 @@ def _step_profile(sim, q0, dq0, steps: int) -> dict:
             "python_step_loop": round((total - integrate - statistics) * per, 4)}
 
 
-def _stability_config(name: str, radii: int, angles: int):
+def _stability_config(name: str, radii: int, angles: int, batched: bool = False):
     from .sweep.config import parse_config
 
     return parse_config({
         "name": name,
         "study": "stability",
         "gait": {"step_angle": 0.24, "torso_angle": -0.018},
+        **({"stability": {"batched": True}} if batched else {}),
         "sweep": {"radius": {"start": 0.0, "stop": 1.4, "num": radii},
                   "step_angle": {"start": 0.04, "stop": 0.40, "num": angles}},
     })
@@ -256,8 +257,8 @@ def sweep_figures(tmp: Path, quick: bool) -> dict:
 
     out = tmp / "sweeps"
     base = (25, 40) if quick else (50, 80)        # radius x step_angle
-    # ~25 s on one worker: the ~1.5 s of starting two loky workers (spawn, imports) stays small
-    long = (50, 80) if quick else (150, 200)
+    # >= 30 s on one worker (issue 13: "on a sweep of at least 30 s"), ~0.5 ms a point
+    long = (50, 80) if quick else (250, 280)
     big = (2 * base[0], 2 * base[1])
 
     def timed(config, workers):
@@ -265,22 +266,37 @@ def sweep_figures(tmp: Path, quick: bool) -> dict:
         return result.wall_time, result.points, result.status_counts
 
     # 1 worker before and after the 2-worker run: the machine is shared, its load drifts
+    loads = [round(os.getloadavg()[0], 2)]
     t1a, n_long, counts = timed(_stability_config("bench-long", *long), 1)
+    loads.append(round(os.getloadavg()[0], 2))
     t2, _, _ = timed(_stability_config("bench-long", *long), 2)
+    loads.append(round(os.getloadavg()[0], 2))
     t1b, _, _ = timed(_stability_config("bench-long", *long), 1)
+    loads.append(round(os.getloadavg()[0], 2))
     t1 = 0.5 * (t1a + t1b)
     tb, n_base, _ = timed(_stability_config("bench-base", *base), 1)
     t4, n_big, _ = timed(_stability_config("bench-big", *big), 1)
+    timed(_stability_config("bench-batched-warm", 10, 10, batched=True), 1)
+    t_batched, n_batched, batched_counts = timed(_stability_config("bench-batched", *long, batched=True), 1)
     return {
         "parallel_efficiency_2_workers": round(t1 / t2 / 2.0, 3),
         "sweep_points_per_s": round(n_long / t1, 1),
         "sweep_points_per_s_2_workers": round(n_long / t2, 1),
         "grid_4x_time_ratio": round(t4 / tb, 3),
+        # issue 13: the batched map (stability: {batched: true}) through the whole runner
+        "stability_point_ms_sweep_batched": round(t_batched / n_batched * 1e3, 4),
         "sweep_details": {
             "long_points": n_long, "long_1_worker_s": [round(t1a, 3), round(t1b, 3)], "long_2_workers_s": round(t2, 3),
             "long_status_counts": counts,
-            "note": "the 2-worker time includes starting the loky workers (cold executor)",
+            "load_average_1min_before_during_after": loads,
+            "note": "run_sweep's wall time, everything included: expanding the points, starting the two loky "
+                    "workers (cold executor: spawn and imports), the tasks, the part commits, streaming the "
+                    "final table and the manifest; efficiency = mean of the 1-worker runs before and after / "
+                    "(2 x the 2-worker run)",
             "base_points": n_base, "base_s": round(tb, 3), "big_points": n_big, "big_s": round(t4, 3),
+            "batched_points": n_batched, "batched_s": round(t_batched, 3), "batched_status_counts": batched_counts,
+            "batched_note": "1 worker, run_sweep's wall time over the points (expand, chunks of 512 points "
+                            "through stability_batch, parts, final table), after a small warm-up sweep",
         },
     }
 
@@ -289,6 +305,7 @@ TARGETS = {
     "real_time_factor": (">=", 1000.0),  # issue 13 (wave 1: >= 100)
     "peer_ratio_simulation": (">=", 200.0),
     "stability_point_ms_batched": ("<=", 0.1),
+    "stability_point_ms_sweep_batched": ("<=", 0.1),  # issue 13: amortised in a sweep
     "rhs_us": ("<=", 10.0),
     "stability_point_ms": ("<=", 1.0),
     "parallel_efficiency_2_workers": (">=", 0.9),  # issue 13 (wave 1: >= 0.8)
@@ -347,7 +364,7 @@ def main(argv=None) -> int:
     report["bench_wall_s"] = round(time.perf_counter() - started, 1)
     write_json(Path(args.output), report)
     for key in ("real_time_factor", "peer_ratio_simulation", "rhs_us", "stability_point_ms",
-                "stability_point_ms_batched", "map_speedup_vs_simulation",
+                "stability_point_ms_batched", "stability_point_ms_sweep_batched", "map_speedup_vs_simulation",
                 "parallel_efficiency_2_workers", "derivation_cold_s", "import_warm_s",
                 "jit_compile_s", "jit_load_warm_s", "sweep_points_per_s", "grid_4x_time_ratio",
                 "reference_real_time_factor", "reference_rhs_us", *SCALE_TARGETS,

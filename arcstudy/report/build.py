@@ -149,6 +149,8 @@ BENCH_FIGURES = (
     ("mc_runs_per_s", "Monte Carlo walks of 100 steps per second, 1 worker", "walks/s"),
     ("peer_ratio_simulation", "fast simulator / scipy reference simulator, same run", "-"),
     ("stability_point_ms_batched", "one stability point in a batch of 2000 (stability_batch)", "ms"),
+    ("stability_point_ms_sweep_batched", "one stability point in a batched sweep (stability: {batched: true}), "
+                                         "1 worker, everything included", "ms"),
 )
 
 

@@ -2,7 +2,9 @@
 
 A study is a function ``run(robot, gait, options) -> {table: [row, ...]}`` that maps one point of a
 sweep to rows of its declared tables; every row has ``status`` (``"ok"`` or a named physical
-outcome). Each table is declared once as an ``arcstudy.declare.Table`` (the built-in ones in the
+outcome). A table with many rows may come as columns instead (a mapping of equal-length arrays, a
+single value standing for every row, or a pyarrow Table / RecordBatch): the runner checks them
+column-wise against the declaration and writes them without a dict per row. Each table is declared once as an ``arcstudy.declare.Table`` (the built-in ones in the
 physics-free ``arcstudy.studies.tables``): the runner checks every row against it, the store writes
 it with that explicit schema, ``arcstudy schema`` documents it. The sweep layer owns everything else
 (configs, expansion, parallel running, resume, storage).

@@ -72,18 +72,18 @@ def run_batch(pairs, options=None) -> dict:
     """The stability table of many points at once (``stability: {batched: true}``), as columns.
 
     ``studies.stability_batch`` evaluates the map for the whole chunk (equal to ``run_point`` to
-    round-off, not bitwise); each declared column comes as one Arrow array (its type checked by
-    pyarrow's conversion), with ``batch_index`` naming each row's point (one row per point).
+    round-off, not bitwise); each declared column comes as one Arrow array (the map's null where
+    the impact is inadmissible, as ``run_point`` leaves them), with ``batch_index`` naming each
+    row's point (one row per point).
     """
     import numpy as np
     import pyarrow as pa
 
-    from .stability_batch import stability_batch
+    from .stability_batch import MAP_COLUMNS, stability_columns
     from .tables import STABILITY
 
-    rows = stability_batch(pairs)
-    present = set().union(*rows) if rows else set()
-    columns = {column.name: pa.array([row.get(column.name) for row in rows], type=column.arrow_field().type,
-                                     from_pandas=True)
-               for column in (*STABILITY.columns, STABILITY.column("status")) if column.name in present}
-    return {"stability": {**columns, "batch_index": np.arange(len(rows))}}
+    values, admissible = stability_columns(pairs)
+    columns = {column.name: pa.array(values[column.name], type=column.arrow_field().type, from_pandas=True,
+                                     mask=~admissible if column.name in MAP_COLUMNS else None)
+               for column in (*STABILITY.columns, STABILITY.column("status")) if column.name in values}
+    return {"stability": {**columns, "batch_index": np.arange(len(pairs))}}

@@ -14,15 +14,12 @@ this is an opt-in for large sweeps; the sweep runner can hand it a chunk of poin
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..analysis.poincare import DEFAULT_NODES, classify, spectral_operators
 from ..control.reference import H_0, H_Q, Q_0, Q_H, Q_TH3
-from ..model.biped import LEGACY_CASES, LEG_SWAP, ImpactResult
+from ..model.biped import LEGACY_CASES, LEG_SWAP
 from ..model.codegen import load_generated
-from .limits import impact_columns
 
 __all__ = ["stability_batch"]
 
@@ -114,28 +111,45 @@ def _impacts(gen, P, q, dq):
             return solutions[pair][1][:, leg, 1] >= -tol_i
         return velocity[pair][:, leg, 1] > tol_v
 
-    consistent = {pair: fits(pair[1], 0, pair) & fits(pair[0], 1, pair) for pair in _PAIRS}
-    kinetic_before = 0.5 * np.einsum("ni,ni->n", dqe, momentum)
-    results = []
-    for k in range(n):
-        found = tuple(pair for pair in _PAIRS if consistent[pair][k])
-        if found:
-            modes = found[0]
-            failure, reason = ("impact_inadmissible", _BOUNCE) if modes[0] == "lift" else ("", "")
-        else:
-            modes = ("stick", "lift") if imp_ss[k, 1] < 0.0 else ("stick", "stick")
-            failure, reason = "impact_inadmissible", _NO_MODE
-        dqe_plus, impulses = solutions[modes][0][k], solutions[modes][1][k]
-        v = velocity[modes][k]
-        dq_plus = dqe_plus[:5]
-        results.append(ImpactResult(q=LEG_SWAP @ q[k], dq=LEG_SWAP @ dq_plus, dq_unswapped=dq_plus,
-                                    dqe_plus=dqe_plus, case=LEGACY_CASES.get(modes, "/".join(modes)),
-                                    impulses=impulses, admissible=not failure, reason=reason,
-                                    kinetic_before=float(kinetic_before[k]),
-                                    kinetic_after=float(0.5 * dqe_plus @ De[k] @ dqe_plus),
-                                    old_stance_lift_speed=float(v[0, 1]), modes=modes, consistent=found,
-                                    failure=failure, contact_velocities=v))
-    return results
+    consistent = np.stack([fits(pair[1], 0, pair) & fits(pair[0], 1, pair) for pair in _PAIRS], axis=1)  # (N, 4)
+    found = consistent.any(axis=1)
+    # the first consistent pair; with none, the held impact (released when held pulls the old
+    # stance foot down), which is inadmissible
+    chosen = np.where(found, np.argmax(consistent, axis=1), np.where(imp_ss[:, 1] < 0.0, 1, 0))
+    rows = np.arange(n)
+    dqe_plus = np.stack([solutions[pair][0] for pair in _PAIRS])[chosen, rows]
+    impulses = np.stack([solutions[pair][1] for pair in _PAIRS])[chosen, rows]
+    v = np.stack([velocity[pair] for pair in _PAIRS])[chosen, rows]
+    bounce = found & (chosen >= 2)  # the landing foot lifts
+    modes = np.array(["/".join(pair) for pair in _PAIRS], dtype=object)[chosen]
+    trailing, landing = _ratio(impulses[:, 0]), _ratio(impulses[:, 1])
+    held_trailing, held_landing = np.isin(chosen, (0, 2)), np.isin(chosen, (0, 1))
+    return {
+        "q": q @ LEG_SWAP.T, "dq": dqe_plus[:, :5] @ LEG_SWAP.T, "impulses": impulses,
+        "admissible": found & ~bounce,
+        "reason": np.where(found, np.where(bounce, _BOUNCE, ""), _NO_MODE).astype(object),
+        "case": np.array([LEGACY_CASES.get(pair, "/".join(pair)) for pair in _PAIRS], dtype=object)[chosen],
+        "impact_modes": modes, "impact_solutions": consistent.sum(axis=1).astype(np.int64),
+        "friction_landing": landing, "friction_trailing": trailing,
+        # ImpactResult.friction_required: the largest ratio of the held feet, 0 with none held
+        "friction_required": np.where(held_trailing & held_landing, np.maximum(trailing, landing),
+                                      np.where(held_landing, landing, np.where(held_trailing, trailing, 0.0))),
+        "lift_speed": v[:, 0, 1],
+    }
+
+
+def _ratio(impulse):
+    """``model.biped._ratio`` for (N, 2) impulses [Ix, Iy]: |Ix|/Iy, 0 for a zero impulse, inf
+    when Iy is not positive."""
+    ix, iy = impulse[:, 0], impulse[:, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(iy > 0, np.abs(ix) / np.where(iy > 0, iy, 1.0), np.inf)
+    return np.where((ix == 0.0) & (iy == 0.0), 0.0, out)
+
+
+#: The map's columns, null where the impact is inadmissible (``run_point`` stops before the map).
+MAP_COLUMNS = ("delta_ss", "delta_sigma", "delta2", "V", "xi_c", "case", "xi_min", "xi_min_start",
+               "cycle_completes", "th3_crest", "I_sigma_i", "I_sigma_f")
 
 
 def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
@@ -150,19 +164,36 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
     Returns
     -------
     list of dict
-        One row per point, in order, with the wave-1 keys of ``run_point`` (``status`` "ok" or
-        "impact_inadmissible"); the limits along the stance and the per-foot friction columns
-        (issue 11) are ``run_point``'s only.
+        One row per point, in order, with the keys of ``run_point`` without the (opt-in) limits
+        along the stance: no map columns where the impact is inadmissible.
 
     Raises
     ------
     ValueError
-        For a gait with a finite friction coefficient: the batch solves the no-slip impact (both
-        feet held, or the trailing foot lifting), which is ``run_point``'s Coulomb impact only at
-        ``friction = inf``.
+        For a gait with a finite friction coefficient: the batch solves the no-slip impact, which
+        is ``run_point``'s Coulomb impact only at ``friction = inf``.
+    """
+    columns, ok = stability_columns(points, nodes)
+    keys = list(columns)
+    values = [columns[key].tolist() for key in keys]
+    rows = []
+    for k in range(len(ok)):
+        row = {key: value[k] for key, value in zip(keys, values)}
+        if not ok[k]:
+            for key in MAP_COLUMNS:
+                del row[key]
+        rows.append(row)
+    return rows
+
+
+def stability_columns(points, nodes: int = DEFAULT_NODES) -> tuple[dict, np.ndarray]:
+    """``stability_batch`` as columns: ({column: array (N,)}, admissible impact (N,) bool).
+
+    The map's columns hold the map of every point; where the impact is inadmissible (the second
+    array False) ``run_point`` has none, and a table must store them as null.
     """
     if not points:
-        return []
+        return {}, np.zeros(0, bool)
     finite = [i for i, (_, g) in enumerate(points) if np.isfinite(g.friction)]
     if finite:
         raise ValueError(f"stability_batch covers the no-slip impact only (gait.friction = inf); "
@@ -170,7 +201,11 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
     gen, _ = load_generated()
     robots = [r for r, _ in points]
     gaits = [g for _, g in points]
-    P = np.array([r.vector() for r in robots]).T                      # (11, N)
+    vectors: dict[int, np.ndarray] = {}  # a sweep's points share their robot objects
+    for r in robots:
+        if id(r) not in vectors:
+            vectors[id(r)] = r.vector()
+    P = np.array([vectors[id(r)] for r in robots]).T                  # (11, N)
     radius = np.array([r.radius for r in robots])
     L = np.array([r.leg_length for r in robots])
     mass = np.array([r.total_mass for r in robots])
@@ -184,9 +219,8 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
     h_f = np.stack([step, torso, L, L], axis=1)
     q_f = _configuration(h_f, th3_f)
     dq_f = -(s_f @ Q_H.T + Q_TH3)
-    impacts = _impacts(gen, P, q_f, dq_f)
-    q_i = np.array([imp.q for imp in impacts])
-    dq_i = np.array([imp.dq for imp in impacts])
+    imp = _impacts(gen, P, q_f, dq_f)
+    q_i, dq_i = imp["q"], imp["dq"]
     th3_i = q_i[:, 4]
     h_i = q_i @ H_Q.T + H_0
     delta_th3 = dq_i[:, 4] / dq_f[:, 4]
@@ -235,59 +269,30 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
         crest_th3 = mid[:, None] + half[:, None] * ops["x_dense"]
         xi_min_start, th3_crest = _crests(-W_dense, crest_th3)
 
-    impulses = np.array([imp.impulses for imp in impacts])          # (N, 2, 2)
-    iy_all = impulses[..., 1]
-    iy_sum = iy_all.sum(axis=1)
-    share = np.where(iy_sum != 0, iy_all[:, 0] / np.where(iy_sum != 0, iy_sum, 1.0), np.nan).tolist()
-    th3_i_l, th3_f_l, delta_th3_l = th3_i.tolist(), th3_f.tolist(), delta_th3.tolist()
-    delta2_l, V_l, v_scale_l = delta2.tolist(), V.tolist(), v_scale.tolist()
-    delta_ss_l, delta_sigma_l = delta_ss.tolist(), delta_sigma.tolist()
-    xi_min_start_l, th3_crest_l = xi_min_start.tolist(), th3_crest.tolist()
-    I_i_l, I_f_l = I_i.tolist(), I_f.tolist()
-    rows = []
-    for k, (robot, gait) in enumerate(points):
-        imp = impacts[k]
-        row = {
-            "radius": robot.radius,
-            "leg_length": robot.leg_length,
-            "step_angle": gait.step_angle,
-            "torso_angle": gait.torso_angle,
-            "th3_i": th3_i_l[k],
-            "th3_f": th3_f_l[k],
-            "delta_th3": delta_th3_l[k],
-            "contact_distance": 2.0 * (robot.leg_length - robot.radius) * math.sin(gait.step_angle / 2.0),
-            "impact_case": imp.case,
-            "friction_required": imp.friction_required,
-            "stance_impulse_share": share[k],
-            **impact_columns(imp),
-        }
-        if not imp.admissible:
-            row["status"] = imp.failure
-            row["reason"] = imp.reason
-            rows.append(row)
-            continue
-        d2, v = delta2_l[k], V_l[k]
-        case = classify(d2, v, v_scale_l[k])
-        xi_c = v / (1.0 - d2) if case in ("stable", "unstable") else float("nan")
-        xi_min = xi_min_start_l[k] / delta_sigma_l[k] ** 2
-        row.update({
-            "delta_ss": delta_ss_l[k],
-            "delta_sigma": delta_sigma_l[k],
-            "delta2": d2,
-            "V": v,
-            "xi_c": xi_c,
-            "case": case,
-            "xi_min": xi_min,
-            "xi_min_start": xi_min_start_l[k],
-            "cycle_completes": bool(xi_c > xi_min) if math.isfinite(xi_c) else False,
-            "th3_crest": th3_crest_l[k],
-            "I_sigma_i": I_i_l[k],
-            "I_sigma_f": I_f_l[k],
-            "status": "ok",
-            "reason": "",
-        })
-        rows.append(row)
-    return rows
+    iy = imp["impulses"][..., 1]
+    iy_sum = iy.sum(axis=1)
+    with np.errstate(all="ignore"):
+        share = np.where(iy_sum != 0, iy[:, 0] / np.where(iy_sum != 0, iy_sum, 1.0), np.nan)
+        case = np.array([classify(d2, v, scale) for d2, v, scale in zip(delta2.tolist(), V.tolist(),
+                                                                         v_scale.tolist())], dtype=object)
+        cycle = (case == "stable") | (case == "unstable")
+        xi_c = np.where(cycle, V / (1.0 - delta2), np.nan)
+        xi_min = xi_min_start / delta_sigma ** 2
+    columns = {
+        "radius": radius, "leg_length": L, "step_angle": step, "torso_angle": torso,
+        "th3_i": th3_i, "th3_f": th3_f, "delta_th3": delta_th3,
+        "contact_distance": 2.0 * (L - radius) * np.sin(step / 2.0),
+        "impact_case": imp["case"], "friction_required": imp["friction_required"], "stance_impulse_share": share,
+        "impact_modes": imp["impact_modes"], "impact_solutions": imp["impact_solutions"],
+        "friction_landing": imp["friction_landing"], "friction_trailing": imp["friction_trailing"],
+        "delta_ss": delta_ss, "delta_sigma": delta_sigma, "delta2": delta2, "V": V, "xi_c": xi_c, "case": case,
+        "xi_min": xi_min, "xi_min_start": xi_min_start,
+        "cycle_completes": np.isfinite(xi_c) & (xi_c > xi_min), "th3_crest": th3_crest,
+        "I_sigma_i": I_i, "I_sigma_f": I_f,
+        "status": np.where(imp["admissible"], "ok", "impact_inadmissible").astype(object),
+        "reason": imp["reason"],
+    }
+    return columns, imp["admissible"]
 
 
 def _crests(values, th3):

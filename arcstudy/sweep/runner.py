@@ -212,14 +212,19 @@ def library_versions() -> dict[str, str]:
     return versions
 
 
-def provenance(config: ExperimentConfig) -> dict[str, Any]:
-    """What made a table: resolved config and its hash, code, library versions, solver settings."""
+def provenance(config: ExperimentConfig, identity: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """What made a table: resolved config and its hash, code, library versions, solver settings.
+
+    ``identity`` is the ``code_identity`` taken when the sweep started (the code its workers ran);
+    taken now when None.
+    """
+    code = {key: value for key, value in (identity or code_identity()).items() if key != "source_files"}
     return {
         "config_hash": config_hash(config),
         "config": resolved_config(config),
         # The robot file and --set overrides a config was composed from (their values are in "config").
         **({"composed_from": config.origin} if config.origin else {}),
-        **code_identity(),
+        **code,
         "versions": library_versions(),
         "solver": config.spec.solver_settings(),
     }
@@ -615,7 +620,7 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         raise SweepInterrupted(folder, len(store.load_index()), len(points)) from None
 
     finished = store.load_index()
-    info = provenance(config)
+    info = provenance(config, current)  # git and the source hashes once a sweep, not again at its end
     written = {}
     for name in table_names:
         declared = spec.declaration(name)

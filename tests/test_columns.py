@@ -149,3 +149,20 @@ def test_a_point_committed_twice_is_written_once(tmp_path, fake_studies):
         got = pd.read_parquet(tmp_path / "twice" / f"{name}.parquet")
         pd.testing.assert_frame_equal(got, pd.read_parquet(clean.out_dir / f"{name}.parquet"), check_exact=True)
     assert math.isfinite(len(store.load_index()))
+
+
+def test_an_interrupted_batched_sweep_resumes_to_the_clean_table(tmp_path, fake_studies, monkeypatch):
+    """Ctrl-C inside a batch (at radius 0.4): the chunks finished before it are committed, the
+    rerun computes only the rest, and the table equals a clean run's."""
+    monkeypatch.setattr(runner, "BATCH_CHUNK", 2)
+    monkeypatch.setattr(runner, "COMMIT_SECONDS", 0.0)  # a part after every chunk
+    monkeypatch.setenv("ARCSTUDY_FAKE_INTERRUPT", "0.4")
+    config = _config("fake_batched")
+    with pytest.raises(runner.SweepInterrupted) as caught:
+        run_sweep(config, tmp_path, progress=False, batch_size=12)
+    assert 0 < caught.value.done < len(RADII) * 2
+    monkeypatch.delenv("ARCSTUDY_FAKE_INTERRUPT")
+    resumed = run_sweep(config, tmp_path, progress=False, batch_size=12)
+    assert (resumed.resumed, resumed.computed) == (caught.value.done, len(RADII) * 2 - caught.value.done)
+    clean = run_sweep(config, tmp_path / "clean", progress=False)
+    pd.testing.assert_frame_equal(resumed.read_table(), clean.read_table(), check_exact=True)

@@ -259,13 +259,19 @@ class Table:
     def conform(self, row: Mapping[str, Any]) -> dict[str, Any]:
         """A row checked against the declaration: every key declared, every value of its dtype,
         ``status`` present; missing columns become None (null). RowSchemaError otherwise."""
-        if "status" not in row:
-            raise RowSchemaError(f"table {self.name!r}: a row has no 'status'")
+        known = self._known(row, "a row has")
+        return {name: column.coerce(row.get(name)) for name, column in known.items()}
+
+    def _known(self, keys: Mapping[str, Any], what: str) -> dict[str, Column]:
+        """The declared columns (status and error included), after checking that ``keys`` has a
+        ``status`` and nothing undeclared."""
+        if "status" not in keys:
+            raise RowSchemaError(f"table {self.name!r}: {what} no 'status'")
         known = {c.name: c for c in (*self.columns, STATUS, ERROR)}
-        unknown = [key for key in row if key not in known]
+        unknown = [key for key in keys if key not in known]
         if unknown:
             raise RowSchemaError(f"table {self.name!r}: undeclared columns {unknown}")
-        return {name: column.coerce(row.get(name)) for name, column in known.items()}
+        return known
 
     def conform_columns(self, columns: Any) -> tuple[int, dict[str, Any]]:
         """Columns checked against the declaration column-wise, as ``conform`` checks a row.
@@ -293,12 +299,7 @@ class Table:
         if not isinstance(columns, Mapping):
             raise RowSchemaError(f"table {self.name!r}: columns must be a mapping of arrays or an Arrow "
                                  f"table, got {type(columns).__name__}")
-        if "status" not in columns:
-            raise RowSchemaError(f"table {self.name!r}: the columns have no 'status'")
-        known = {c.name: c for c in (*self.columns, STATUS, ERROR)}
-        unknown = [key for key in columns if key not in known]
-        if unknown:
-            raise RowSchemaError(f"table {self.name!r}: undeclared columns {unknown}")
+        known = self._known(columns, "the columns have")
         lengths = {key: len(value) for key, value in columns.items() if _sized(value)}
         if not lengths:
             raise RowSchemaError(f"table {self.name!r}: no column is an array, so the number of rows is unknown")

@@ -16,6 +16,7 @@ Example
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import shutil
@@ -347,21 +348,40 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m arcstudy.bench", description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", default="reports/bench.json", help="where to write the JSON")
     parser.add_argument("--quick", action="store_true", help="smaller sweeps and fewer repeats (a smoke run)")
+    parser.add_argument("--only", choices=("sweeps",),
+                        help="measure only this group of figures and update them in the existing output, "
+                             "which then lists the partial run (date, load) under 'partial_runs'")
     args = parser.parse_args(argv)
     started = time.perf_counter()
-    report = {"machine": machine_info(), "quick": args.quick}
     tmp = Path(tempfile.mkdtemp(prefix="arcstudy-bench-"))
-    try:
-        report.update(startup_figures(tmp))
-        report.update(simulation_figures(args.quick))
-        report.update(sweep_figures(tmp, args.quick))
-        report.update(scale_figures(tmp, args.quick))
-        report.update(optimize_figures(args.quick))
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    if args.only:
+        report = json.loads(Path(args.output).read_text(encoding="utf-8"))
+        run = {"group": args.only, **machine_info(), "quick": args.quick}
+        try:
+            figures = sweep_figures(tmp, args.quick)
+            batch_s, batch_points = _stability_batch_seconds(args.quick)  # the same map, outside the runner
+            figures.update(stability_point_ms_batched=round(batch_s / batch_points * 1e3, 4),
+                           stability_batch_points=batch_points)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        report.update(figures)
+        run["figures"] = sorted(figures)
+        run["wall_s"] = round(time.perf_counter() - started, 1)
+        report.setdefault("partial_runs", []).append(run)
+    else:
+        report = {"machine": machine_info(), "quick": args.quick}
+        try:
+            report.update(startup_figures(tmp))
+            report.update(simulation_figures(args.quick))
+            report.update(sweep_figures(tmp, args.quick))
+            report.update(scale_figures(tmp, args.quick))
+            report.update(optimize_figures(args.quick))
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
     report["targets"] = {k: f"{op} {bound:g}" for k, (op, bound) in TARGETS.items()}
     report["targets_met"] = check_targets(report)
-    report["bench_wall_s"] = round(time.perf_counter() - started, 1)
+    if not args.only:
+        report["bench_wall_s"] = round(time.perf_counter() - started, 1)
     write_json(Path(args.output), report)
     for key in ("real_time_factor", "peer_ratio_simulation", "rhs_us", "stability_point_ms",
                 "stability_point_ms_batched", "stability_point_ms_sweep_batched", "map_speedup_vs_simulation",
@@ -372,7 +392,7 @@ def main(argv=None) -> int:
         met = report["targets_met"].get(key)
         mark = "" if met is None else ("  ok" if met else "  MISSED")
         print(f"{key:32s} {report.get(key)}{mark}")
-    print(f"wrote {args.output} ({report['bench_wall_s']} s)")
+    print(f"wrote {args.output} ({round(time.perf_counter() - started, 1)} s)")
     return 0
 
 

@@ -295,7 +295,7 @@ def _first_status(rows: list[dict[str, Any]] | Columns) -> str:
 
 
 def run_point_tables(spec: StudySpec, options: Any, point: Point) -> dict[str, Any]:
-    """One point's record: ``{"point": i, "status": s, "tables": {table: [row, ...]}}``.
+    """One point's record: ``{"point": i, "status": s, "tables": {table: [row, ...] or Columns}}``.
 
     The study returns ``{table: [row, ...]}``; each row starts with ``point`` and the sweep
     coordinates and ends with ``status`` and ``error``. A physical outcome (rocked back, lift-off…)

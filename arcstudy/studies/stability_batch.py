@@ -14,13 +14,11 @@ this is an opt-in for large sweeps; the sweep runner can hand it a chunk of poin
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..analysis.poincare import DEFAULT_NODES, classify, spectral_operators
 from ..control.reference import H_0, H_Q, Q_0, Q_H, Q_TH3, extra_path_terms
-from ..model.biped import LEG_SWAP, ImpactResult
+from ..model.biped import LEGACY_CASES, LEG_SWAP
 from ..model.codegen import load_generated
 
 __all__ = ["stability_batch"]
@@ -57,26 +55,22 @@ def _rows(values, shape):
     return out.reshape(out.shape[:-1] + shape)
 
 
-def _impact_reason(case, impulses, friction, lift_speed):
-    """``Biped.impact``'s admissibility test of the two-case impact, "" when admissible.
-
-    A copy, on purpose: ``tests/test_stability_batch.py`` checks it against ``run_point`` (and
-    will say so when the model's impact changes)."""
-    for leg in ((0, 1) if case == "both_stay" else (1,)):
-        ix, iy = impulses[leg]
-        if iy <= 0.0:
-            return f"impact: vertical impulse of foot {leg + 1} is not positive ({iy:.3g} N s)"
-        if abs(ix) > friction * iy:
-            return (f"impact: impulse of foot {leg + 1} leaves the friction cone "
-                    f"(|Ix|/Iy = {abs(ix) / iy:.3g} > {friction:g})")
-    if case == "lift_off" and lift_speed <= 0.0:
-        return ("impact: neither case is consistent (held, the old stance foot would be pulled "
-                "down; released, it would move into the ground)")
-    return ""
+#: Mode pairs (landing, trailing) of ``Biped.impact`` at friction = inf, in its order of preference
+#: (no foot slides without a finite coefficient).
+_PAIRS = (("stick", "stick"), ("stick", "lift"), ("lift", "stick"), ("lift", "lift"))
+_BOUNCE = "impact: the landing foot bounces off (no impulse, moving up)"
+_NO_MODE = ("impact: neither case is consistent (held, the old stance foot would be pulled down; "
+            "released, it would move into the ground)")
 
 
-def _impacts(gen, P, q, dq, friction):
-    """``Biped.impact`` for a batch: q, dq (N, 5) pre-impact; P (11, N) parameters."""
+def _impacts(gen, P, q, dq):
+    """``Biped.impact`` at friction = inf for a batch: q, dq (N, 5) pre-impact; P (11, N) parameters.
+
+    Every mode pair is solved for the whole batch and checked as ``Biped.impact`` checks it (the
+    same tolerances), and the first consistent pair in its order of preference is used; with none,
+    the held impact is reported (released when held pulls the old stance foot down).
+    """
+    n = q.shape[0]
     qT = q.T
     hip = _rows(gen.hip_vec(qT, P), (2,))
     dhip = np.einsum("nij,nj->ni", _rows(gen.hip_jacobian_vec(qT, P), (2, 5)), dq)
@@ -86,9 +80,11 @@ def _impacts(gen, P, q, dq, friction):
     J = _rows(gen.contact_jacobians_ext_vec(qe.T, P), (4, 7))
     J1, J2 = J[:, :2], J[:, 2:]
     momentum = np.einsum("nij,nj->ni", De, dqe)
+    tol_v = 1e-10 * np.maximum(np.max(np.abs(dqe), axis=1), 1e-12)
+    tol_i = 1e-10 * np.maximum(np.max(np.abs(momentum), axis=1), 1e-12)
 
     def solve(Jc):
-        n, m = Jc.shape[0], Jc.shape[1]
+        m = Jc.shape[1]
         kkt = np.zeros((n, 7 + m, 7 + m))
         kkt[:, :7, :7] = De
         kkt[:, :7, 7:] = -np.transpose(Jc, (0, 2, 1))
@@ -97,27 +93,64 @@ def _impacts(gen, P, q, dq, friction):
         sol = np.linalg.solve(kkt, rhs[..., None])[..., 0]
         return sol[:, :7], sol[:, 7:]
 
-    dqe_both, imp_both = solve(J)
-    dqe_lift, imp_lift = solve(J2)
-    lift = imp_both[:, 1] < 0.0
-    dqe_plus = np.where(lift[:, None], dqe_lift, dqe_both)
-    impulses = np.where(lift[:, None, None],
-                        np.stack([np.zeros_like(imp_lift), imp_lift], axis=1), imp_both.reshape(-1, 2, 2))
-    lift_speed = np.einsum("nj,nj->n", J1[:, 1], dqe_plus)
-    kinetic_before = 0.5 * np.einsum("ni,ni->n", dqe, momentum)
-    kinetic_after = 0.5 * np.einsum("ni,nij,nj->n", dqe_plus, De, dqe_plus)
-    results = []
-    for k in range(q.shape[0]):
-        case = "lift_off" if lift[k] else "both_stay"
-        reason = _impact_reason(case, impulses[k], friction[k], float(lift_speed[k]))
-        dq_plus = dqe_plus[k, :5]
-        results.append(ImpactResult(q=LEG_SWAP @ q[k], dq=LEG_SWAP @ dq_plus, dq_unswapped=dq_plus,
-                                    dqe_plus=dqe_plus[k], case=case, impulses=impulses[k],
-                                    admissible=not reason, reason=reason,
-                                    kinetic_before=float(kinetic_before[k]),
-                                    kinetic_after=float(kinetic_after[k]),
-                                    old_stance_lift_speed=float(lift_speed[k])))
-    return results
+    zero = np.zeros((n, 2))
+    dqe_ss, imp_ss = solve(J)
+    dqe_sl, imp_sl = solve(J2)   # landing held, trailing released
+    dqe_ls, imp_ls = solve(J1)   # trailing held, landing released
+    solutions = {                # (dqe+, impulses (N, 2, 2) by leg: 0 trailing, 1 landing)
+        ("stick", "stick"): (dqe_ss, imp_ss.reshape(n, 2, 2)),
+        ("stick", "lift"): (dqe_sl, np.stack([zero, imp_sl], axis=1)),
+        ("lift", "stick"): (dqe_ls, np.stack([imp_ls, zero], axis=1)),
+        ("lift", "lift"): (dqe, np.zeros((n, 2, 2))),
+    }
+    velocity = {pair: np.stack([np.einsum("nj,nj->n", J1[:, k], v) for k in (0, 1)] +
+                               [np.einsum("nj,nj->n", J2[:, k], v) for k in (0, 1)], axis=1).reshape(n, 2, 2)
+                for pair, (v, _) in solutions.items()}
+
+    def fits(mode, leg, pair):  # Biped's _consistent at mu = inf
+        if mode == "stick":
+            return solutions[pair][1][:, leg, 1] >= -tol_i
+        return velocity[pair][:, leg, 1] > tol_v
+
+    consistent = np.stack([fits(pair[1], 0, pair) & fits(pair[0], 1, pair) for pair in _PAIRS], axis=1)  # (N, 4)
+    found = consistent.any(axis=1)
+    # the first consistent pair; with none, the held impact (released when held pulls the old
+    # stance foot down), which is inadmissible
+    chosen = np.where(found, np.argmax(consistent, axis=1), np.where(imp_ss[:, 1] < 0.0, 1, 0))
+    rows = np.arange(n)
+    dqe_plus = np.stack([solutions[pair][0] for pair in _PAIRS])[chosen, rows]
+    impulses = np.stack([solutions[pair][1] for pair in _PAIRS])[chosen, rows]
+    v = np.stack([velocity[pair] for pair in _PAIRS])[chosen, rows]
+    bounce = found & (chosen >= 2)  # the landing foot lifts
+    modes = np.array(["/".join(pair) for pair in _PAIRS], dtype=object)[chosen]
+    trailing, landing = _ratio(impulses[:, 0]), _ratio(impulses[:, 1])
+    held_trailing, held_landing = np.isin(chosen, (0, 2)), np.isin(chosen, (0, 1))
+    return {
+        "q": q @ LEG_SWAP.T, "dq": dqe_plus[:, :5] @ LEG_SWAP.T, "impulses": impulses,
+        "admissible": found & ~bounce,
+        "reason": np.where(found, np.where(bounce, _BOUNCE, ""), _NO_MODE).astype(object),
+        "case": np.array([LEGACY_CASES.get(pair, "/".join(pair)) for pair in _PAIRS], dtype=object)[chosen],
+        "impact_modes": modes, "impact_solutions": consistent.sum(axis=1).astype(np.int64),
+        "friction_landing": landing, "friction_trailing": trailing,
+        # ImpactResult.friction_required: the largest ratio of the held feet, 0 with none held
+        "friction_required": np.where(held_trailing & held_landing, np.maximum(trailing, landing),
+                                      np.where(held_landing, landing, np.where(held_trailing, trailing, 0.0))),
+        "lift_speed": v[:, 0, 1],
+    }
+
+
+def _ratio(impulse):
+    """``model.biped._ratio`` for (N, 2) impulses [Ix, Iy]: |Ix|/Iy, 0 for a zero impulse, inf
+    when Iy is not positive."""
+    ix, iy = impulse[:, 0], impulse[:, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(iy > 0, np.abs(ix) / np.where(iy > 0, iy, 1.0), np.inf)
+    return np.where((ix == 0.0) & (iy == 0.0), 0.0, out)
+
+
+#: The map's columns, null where the impact is inadmissible (``run_point`` stops before the map).
+MAP_COLUMNS = ("delta_ss", "delta_sigma", "delta2", "V", "xi_c", "case", "xi_min", "xi_min_start",
+               "cycle_completes", "th3_crest", "I_sigma_i", "I_sigma_f")
 
 
 def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
@@ -132,19 +165,36 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
     Returns
     -------
     list of dict
-        One row per point, in order, with the wave-1 keys of ``run_point`` (``status`` "ok" or
-        "impact_inadmissible"); the limits along the stance and the per-foot friction columns
-        (issue 11) are ``run_point``'s only.
+        One row per point, in order, with the keys of ``run_point`` without the (opt-in) limits
+        along the stance: no map columns where the impact is inadmissible.
 
     Raises
     ------
     ValueError
-        For a gait with a finite friction coefficient: the batch solves the no-slip impact (both
-        feet held, or the trailing foot lifting), which is ``run_point``'s Coulomb impact only at
-        ``friction = inf``.
+        For a gait with a finite friction coefficient: the batch solves the no-slip impact, which
+        is ``run_point``'s Coulomb impact only at ``friction = inf``.
+    """
+    columns, ok = stability_columns(points, nodes)
+    keys = list(columns)
+    values = [columns[key].tolist() for key in keys]
+    rows = []
+    for k in range(len(ok)):
+        row = {key: value[k] for key, value in zip(keys, values)}
+        if not ok[k]:
+            for key in MAP_COLUMNS:
+                del row[key]
+        rows.append(row)
+    return rows
+
+
+def stability_columns(points, nodes: int = DEFAULT_NODES) -> tuple[dict, np.ndarray]:
+    """``stability_batch`` as columns: ({column: array (N,)}, admissible impact (N,) bool).
+
+    The map's columns hold the map of every point; where the impact is inadmissible (the second
+    array False) ``run_point`` has none, and a table must store them as null.
     """
     if not points:
-        return []
+        return {}, np.zeros(0, bool)
     finite = [i for i, (_, g) in enumerate(points) if np.isfinite(g.friction)]
     if finite:
         raise ValueError(f"stability_batch covers the no-slip impact only (gait.friction = inf); "
@@ -152,14 +202,17 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
     gen, _ = load_generated()
     robots = [r for r, _ in points]
     gaits = [g for _, g in points]
-    P = np.array([r.vector() for r in robots]).T                      # (11, N)
+    vectors: dict[int, np.ndarray] = {}  # a sweep's points share their robot objects
+    for r in robots:
+        if id(r) not in vectors:
+            vectors[id(r)] = r.vector()
+    P = np.array([vectors[id(r)] for r in robots]).T                  # (11, N)
     radius = np.array([r.radius for r in robots])
     L = np.array([r.leg_length for r in robots])
     mass = np.array([r.total_mass for r in robots])
     gravity = np.array([r.gravity for r in robots])
     step = np.array([g.step_angle for g in gaits])
     torso = np.array([g.torso_angle for g in gaits])
-    friction = np.array([g.friction for g in gaits])
     s_f = np.array([np.asarray(g.final_slopes, float) for g in gaits])  # (N, 4)
 
     # --- the path design (control.reference.design_reference) --------------------------------
@@ -167,9 +220,8 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
     h_f = np.stack([step, torso, L, L], axis=1)
     q_f = _configuration(h_f, th3_f)
     dq_f = -(s_f @ Q_H.T + Q_TH3)
-    impacts = _impacts(gen, P, q_f, dq_f, friction)
-    q_i = np.array([imp.q for imp in impacts])
-    dq_i = np.array([imp.dq for imp in impacts])
+    imp = _impacts(gen, P, q_f, dq_f)
+    q_i, dq_i = imp["q"], imp["dq"]
     th3_i = q_i[:, 4]
     h_i = q_i @ H_Q.T + H_0
     delta_th3 = dq_i[:, 4] / dq_f[:, 4]
@@ -225,61 +277,30 @@ def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
         crest_th3 = mid[:, None] + half[:, None] * ops["x_dense"]
         xi_min_start, th3_crest = _crests(-W_dense, crest_th3)
 
-    impulses = np.array([imp.impulses for imp in impacts])          # (N, 2, 2)
-    iy_all = impulses[..., 1]
-    ratio = np.where(iy_all > 0, np.abs(impulses[..., 0]) / np.where(iy_all > 0, iy_all, 1.0), np.inf)
-    lifted = np.array([imp.case == "lift_off" for imp in impacts])
-    friction_required = np.where(lifted, ratio[:, 1], np.max(ratio, axis=1)).tolist()  # ImpactResult's
-    iy_sum = iy_all.sum(axis=1)
-    share = np.where(iy_sum != 0, iy_all[:, 0] / np.where(iy_sum != 0, iy_sum, 1.0), np.nan).tolist()
-    th3_i_l, th3_f_l, delta_th3_l = th3_i.tolist(), th3_f.tolist(), delta_th3.tolist()
-    delta2_l, V_l, v_scale_l = delta2.tolist(), V.tolist(), v_scale.tolist()
-    delta_ss_l, delta_sigma_l = delta_ss.tolist(), delta_sigma.tolist()
-    xi_min_start_l, th3_crest_l = xi_min_start.tolist(), th3_crest.tolist()
-    I_i_l, I_f_l = I_i.tolist(), I_f.tolist()
-    rows = []
-    for k, (robot, gait) in enumerate(points):
-        imp = impacts[k]
-        row = {
-            "radius": robot.radius,
-            "leg_length": robot.leg_length,
-            "step_angle": gait.step_angle,
-            "torso_angle": gait.torso_angle,
-            "th3_i": th3_i_l[k],
-            "th3_f": th3_f_l[k],
-            "delta_th3": delta_th3_l[k],
-            "contact_distance": 2.0 * (robot.leg_length - robot.radius) * math.sin(gait.step_angle / 2.0),
-            "impact_case": imp.case,
-            "friction_required": friction_required[k],
-            "stance_impulse_share": share[k],
-        }
-        if not imp.admissible:
-            row["status"] = "impact_inadmissible"
-            row["reason"] = imp.reason
-            rows.append(row)
-            continue
-        d2, v = delta2_l[k], V_l[k]
-        case = classify(d2, v, v_scale_l[k])
-        xi_c = v / (1.0 - d2) if case in ("stable", "unstable") else float("nan")
-        xi_min = xi_min_start_l[k] / delta_sigma_l[k] ** 2
-        row.update({
-            "delta_ss": delta_ss_l[k],
-            "delta_sigma": delta_sigma_l[k],
-            "delta2": d2,
-            "V": v,
-            "xi_c": xi_c,
-            "case": case,
-            "xi_min": xi_min,
-            "xi_min_start": xi_min_start_l[k],
-            "cycle_completes": bool(xi_c > xi_min) if math.isfinite(xi_c) else False,
-            "th3_crest": th3_crest_l[k],
-            "I_sigma_i": I_i_l[k],
-            "I_sigma_f": I_f_l[k],
-            "status": "ok",
-            "reason": "",
-        })
-        rows.append(row)
-    return rows
+    iy = imp["impulses"][..., 1]
+    iy_sum = iy.sum(axis=1)
+    with np.errstate(all="ignore"):
+        share = np.where(iy_sum != 0, iy[:, 0] / np.where(iy_sum != 0, iy_sum, 1.0), np.nan)
+        case = np.array([classify(d2, v, scale) for d2, v, scale in zip(delta2.tolist(), V.tolist(),
+                                                                         v_scale.tolist())], dtype=object)
+        cycle = (case == "stable") | (case == "unstable")
+        xi_c = np.where(cycle, V / (1.0 - delta2), np.nan)
+        xi_min = xi_min_start / delta_sigma ** 2
+    columns = {
+        "radius": radius, "leg_length": L, "step_angle": step, "torso_angle": torso,
+        "th3_i": th3_i, "th3_f": th3_f, "delta_th3": delta_th3,
+        "contact_distance": 2.0 * (L - radius) * np.sin(step / 2.0),
+        "impact_case": imp["case"], "friction_required": imp["friction_required"], "stance_impulse_share": share,
+        "impact_modes": imp["impact_modes"], "impact_solutions": imp["impact_solutions"],
+        "friction_landing": imp["friction_landing"], "friction_trailing": imp["friction_trailing"],
+        "delta_ss": delta_ss, "delta_sigma": delta_sigma, "delta2": delta2, "V": V, "xi_c": xi_c, "case": case,
+        "xi_min": xi_min, "xi_min_start": xi_min_start,
+        "cycle_completes": np.isfinite(xi_c) & (xi_c > xi_min), "th3_crest": th3_crest,
+        "I_sigma_i": I_i, "I_sigma_f": I_f,
+        "status": np.where(imp["admissible"], "ok", "impact_inadmissible").astype(object),
+        "reason": imp["reason"],
+    }
+    return columns, imp["admissible"]
 
 
 def _crests(values, th3):

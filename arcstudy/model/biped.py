@@ -265,46 +265,80 @@ class Biped:
                                for leg, opt in ((0, opt1), (1, opt2))):
                             solutions.append(((mode2, mode1), dqe_plus, impulses, v))
         consistent = tuple(s[0] for s in solutions)
-        failure, reason = "", ""
+        held_impulses = None
         if solutions:
             modes, dqe_plus, impulses, v = solutions[0]
-            if modes[0] == "slide":
-                failure = "slip"
-                reason = (f"impact: the landing foot slides (it needs |Ix|/Iy > {mu_landing:g}): the new "
-                          "stance foot slips")
-            elif modes[0] == "lift":
-                failure = "impact_inadmissible"
-                reason = "impact: the landing foot bounces off (no impulse, moving up)"
         else:
             # no consistent pair: report the held impact (the released one when held pulls the old
             # stance foot down), as the frictionless-limit model did
             held = ((J1, ("stick", 0.0)), (J2, ("stick", 0.0)))
-            dqe_plus, impulses = _solve_modes(De, dqe, held, mus)
-            reason = _no_mode_reason(impulses, max(mus))
+            dqe_plus, held_impulses = _solve_modes(De, dqe, held, mus)
+            impulses = held_impulses
             modes = ("stick", "stick")
-            if impulses[0, 1] < 0.0:
+            if held_impulses[0, 1] < 0.0:
                 modes = ("stick", "lift")
                 dqe_plus, impulses = _solve_modes(De, dqe, ((J1, ("lift", 0.0)), held[1]), mus)
             v = np.array([J1 @ dqe_plus, J2 @ dqe_plus])
-            failure = "impact_inadmissible"
-        dq_plus = dqe_plus[:5]
-        return ImpactResult(
-            q=LEG_SWAP @ np.asarray(q, float),
-            dq=LEG_SWAP @ dq_plus,
-            dq_unswapped=dq_plus,
-            dqe_plus=dqe_plus,
-            case=LEGACY_CASES.get(modes, "/".join(modes)),
-            impulses=impulses,
-            admissible=not failure,
-            reason=reason,
-            kinetic_before=float(kinetic_before),
-            kinetic_after=float(0.5 * dqe_plus @ De @ dqe_plus),
-            old_stance_lift_speed=float(v[0, 1]),
-            modes=modes,
-            consistent=consistent,
-            failure=failure,
-            contact_velocities=v,
-        )
+        return impact_result(LEG_SWAP @ np.asarray(q, float), LEG_SWAP @ dqe_plus[:5], dqe_plus, impulses, v,
+                             modes, consistent, held_impulses, mus, kinetic_before,
+                             0.5 * dqe_plus @ De @ dqe_plus)
+
+
+def impact_result(q_plus, dq_plus, dqe_plus, impulses, velocities, modes, consistent, held_impulses, mus,
+                  kinetic_before, kinetic_after) -> ImpactResult:
+    """The ``ImpactResult`` of a solved impact, with its failure and reason (one verdict for
+    ``Biped.impact`` and the compiled impact of the fast engine).
+
+    Parameters
+    ----------
+    q_plus, dq_plus : array_like (5,)
+        Post-impact state after the leg swap.
+    dqe_plus : array_like (7,)
+        Post-impact velocity of the 7-coordinate model.
+    impulses, velocities : array_like (2, 2)
+        Impulses [N s] and post-impact contact-point velocities [m/s], by leg (0 = old stance).
+    modes : (str, str)
+        (landing, trailing) modes used.
+    consistent : tuple
+        Every consistent mode pair; empty when none was.
+    held_impulses : array_like (2, 2) or None
+        The held impact's impulses when no pair was consistent (for the reason).
+    mus : (float, float)
+        (trailing, landing) Coulomb coefficients [-].
+    kinetic_before, kinetic_after : float
+        Kinetic energy [J].
+    """
+    failure, reason = "", ""
+    mu_landing = mus[1]
+    if not consistent:
+        reason = _no_mode_reason(held_impulses, max(mus))
+        failure = "impact_inadmissible"
+    elif modes[0] == "slide":
+        failure = "slip"
+        reason = (f"impact: the landing foot slides (it needs |Ix|/Iy > {mu_landing:g}): the new "
+                  "stance foot slips")
+    elif modes[0] == "lift":
+        failure = "impact_inadmissible"
+        reason = "impact: the landing foot bounces off (no impulse, moving up)"
+    velocities = np.asarray(velocities, float)
+    dqe_plus = np.asarray(dqe_plus, float)
+    return ImpactResult(
+        q=np.asarray(q_plus, float),
+        dq=np.asarray(dq_plus, float),
+        dq_unswapped=dqe_plus[:5],
+        dqe_plus=dqe_plus,
+        case=LEGACY_CASES.get(tuple(modes), "/".join(modes)),
+        impulses=np.asarray(impulses, float),
+        admissible=not failure,
+        reason=reason,
+        kinetic_before=float(kinetic_before),
+        kinetic_after=float(kinetic_after),
+        old_stance_lift_speed=float(velocities[0, 1]),
+        modes=tuple(modes),
+        consistent=tuple(consistent),
+        failure=failure,
+        contact_velocities=velocities,
+    )
 
 
 def _friction_pair(friction):

@@ -48,7 +48,8 @@ def _into_source(name: str, args: tuple, size: int) -> str:
 
 
 #: How an ``_at`` wrapper passes each argument group of a generated function, from a state x.
-_AT_ARGUMENTS = {"q": "(x[0], x[1], x[2], x[3], x[4])", "dq": "(x[5], x[6], x[7], x[8], x[9])", "p": "p"}
+_AT_ARGUMENTS = {"q": "(x[0], x[1], x[2], x[3], x[4])", "dq": "(x[5], x[6], x[7], x[8], x[9])", "p": "p",
+                 "qe": "(x[0], x[1], x[2], x[3], x[4], x[5], x[6])"}
 
 
 def _at_source(name: str, args: tuple, size: int) -> str:
@@ -80,10 +81,22 @@ def compose_source(model_source: str, model) -> str:
         parts.append("")
     parts.append("# --- arcstudy.sim.outcomes ------------------------------------------------------")
     parts.append(constants_source())
+    parts.append(impact_constants_source())
     parts.append("")
     parts.append("# --- arcstudy/sim/fast_kernels.py ---------------------------------------------")
     parts.append(KERNELS_SOURCE.read_text())
     return "\n".join(parts)
+
+
+def impact_constants_source() -> str:
+    """``MODE_<NAME> = <code>`` for ``model.biped.CONTACT_MODES`` and the orders the compiled impact
+    tries them in (``LANDING_ORDER``, ``TRAILING_ORDER_CODES``), from the model's own tables."""
+    from ..model.biped import CONTACT_MODES, TRAILING_ORDER
+
+    lines = [f"MODE_{name.upper()} = {code}" for code, name in enumerate(CONTACT_MODES)]
+    lines.append(f"LANDING_ORDER = {tuple(range(len(CONTACT_MODES)))!r}")
+    lines.append(f"TRAILING_ORDER_CODES = {tuple(CONTACT_MODES.index(m) for m in TRAILING_ORDER)!r}")
+    return "\n".join(lines)
 
 
 @lru_cache(maxsize=1)
@@ -179,6 +192,10 @@ def exercise(kern) -> float:
     kern.closed_loop_outputs(x0, p, coeffs, gains, gains, settings)
     kern.repeat_closed_loop(x0, p, coeffs, gains, gains, settings, 1)
     kern.integrator_rhs(x0, p, coeffs, gains, gains, settings)
+    pair = np.empty((2, 2))
+    kern.impact_coulomb(x0, p, 1.0, 1.0, np.empty(5), np.empty(5), np.empty(7), pair, pair.copy(),
+                        pair.copy(), np.empty((kern.MAX_MODE_PAIRS, 2), np.int64))
+    kern.run_steps(x0, 1, np.zeros(0), 1e-3, 200.0, 1, 1e-6, -1.0, p, coeffs, gains, gains, settings, *coefs)
     return time.perf_counter() - start
 
 

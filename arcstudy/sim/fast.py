@@ -24,8 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.biped import CONTACT_MODES, impact_result
 from .compile import dop853_arrays, load_kernels
-from .ground import GUARD_FRACTION
+from .ground import FLAT, GUARD_FRACTION
 from .outcomes import OUTCOMES
 
 
@@ -66,6 +67,34 @@ class FastStep:
         return out[0] if np.ndim(t) == 0 else out.T
 
 
+def compiled_impact(biped, q, dq, friction=float("inf")):
+    """``biped.impact(q, dq, friction)`` solved by the compiled kernel ``impact_coulomb``: the same
+    mode pairs, order of preference and consistency tests, and the same ``ImpactResult`` (equal to
+    round-off: Gaussian elimination with partial pivoting, as LAPACK's; ``tests/test_compiled_loop.py``).
+
+    Parameters
+    ----------
+    biped : Biped
+    q, dq : array_like (5,)
+        Pre-impact state in the old single-support coordinates [m, rad; m/s, rad/s].
+    friction : float or (float, float)
+        Coulomb coefficient of both feet, or (landing, trailing) [-]; every landing mode is allowed.
+    """
+    k, _ = load_kernels()
+    mu_landing, mu_trailing = (float(friction),) * 2 if np.ndim(friction) == 0 else map(float, friction)
+    x = np.concatenate([np.asarray(q, float), np.asarray(dq, float)])
+    q_plus, dq_plus, dqe_plus = np.empty(5), np.empty(5), np.empty(7)
+    impulses, velocities, held = np.empty((2, 2)), np.empty((2, 2)), np.empty((2, 2))
+    pairs = np.empty((k.MAX_MODE_PAIRS, 2), np.int64)
+    n_found, landing, trailing, found, before, after = k.impact_coulomb(
+        x, np.ascontiguousarray(biped.p, float), mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus,
+        impulses, velocities, held, pairs)
+    consistent = tuple((CONTACT_MODES[a], CONTACT_MODES[b]) for a, b in pairs[:n_found])
+    return impact_result(q_plus, dq_plus, dqe_plus, impulses, velocities,
+                         (CONTACT_MODES[landing], CONTACT_MODES[trailing]), consistent,
+                         None if found else held, (mu_trailing, mu_landing), before, after)
+
+
 class CompiledIntegrator:
     """Integrates single-support phases with the compiled kernels; the arguments are those of
     ``ScipyIntegrator``.
@@ -96,6 +125,27 @@ class CompiledIntegrator:
                           np.ascontiguousarray(controller.kp, float), np.ascontiguousarray(controller.kd, float),
                           settings)
         self.nfev = 0
+
+    def impact(self, q, dq):
+        """The impact at a pre-impact state with the simulator's friction at both feet, as
+        ``Biped.impact(q, dq, friction)`` (``compiled_impact``)."""
+        return compiled_impact(self.biped, q, dq, self.arguments[4][self.kernels.S_FRICTION])
+
+    def xi(self, x) -> float:
+        """xi = sigma^2 / 2 at the state x, from the compiled kernel (as ``run_steps`` computes it)."""
+        return self.kernels.momentum_xi(np.ascontiguousarray(x, float), self.arguments[0], np.empty(5))
+
+    def run_steps(self, x0, steps, ground, max_step_time, check_rate, stride, ground_tolerance):
+        """``fast_kernels.run_steps`` from x0 (step frame): every step of a run in one call.
+
+        Returns the kernel's (n, floats, ints, x_end, x, rows); adds its evaluations to ``nfev``.
+        """
+        ground = np.zeros(0) if ground is None else np.ascontiguousarray(ground, float).ravel()
+        n, floats, ints, x_end, x, rows, nfev = self.kernels.run_steps(
+            np.ascontiguousarray(x0, float), int(steps), ground, float(max_step_time), float(check_rate),
+            int(stride), float(ground_tolerance), FLAT.th3_arm(self.path), *self.arguments, *self.dop)
+        self.nfev += nfev
+        return n, floats, ints, x_end, x, rows
 
     def closed_loop(self, q, dq):
         """(torques, q'', ground reaction) at a state, from the compiled kernel."""

@@ -836,3 +836,415 @@ def integrator_rhs(x, p, coeffs, kp, kd, settings):
     accelerations(x, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, f)
     return f
 
+
+
+# --- the impact map: Coulomb friction at both feet, every mode pair ---------------------------------
+# Mode codes and orders (``MODE_STICK``, ``MODE_SLIDE``, ``MODE_LIFT``, ``LANDING_ORDER``,
+# ``TRAILING_ORDER_CODES``) are written into the compiled module by ``sim.compile`` from
+# ``model.biped.CONTACT_MODES`` and ``TRAILING_ORDER``: one table for both engines.
+
+#: At most this many consistent mode pairs (3 x 3 pairs, a sliding foot in either direction).
+MAX_MODE_PAIRS = 16
+#: Floats of the impact's scratch vector: hip 0-1, its Jacobian 2-11, De 12-60, contact Jacobians 61-88.
+IMPACT_WORK = 89
+
+
+@kernel
+def gauss_solve(a, b, n):
+    """Solve a[:n, :n] x = b[:n] in place (x in b) by Gaussian elimination with partial pivoting,
+    the algorithm of LAPACK's gesv (``np.linalg.solve``) for these small systems, so the answers
+    agree to round-off; written out because numba's ``np.linalg.solve`` adds seconds to the cold
+    compilation. Returns False when a pivot is exactly zero (where gesv reports a singular matrix)."""
+    for c in range(n):
+        piv = c
+        for r in range(c + 1, n):
+            if abs(a[r, c]) > abs(a[piv, c]):
+                piv = r
+        if a[piv, c] == 0.0:
+            return False
+        if piv != c:
+            for k in range(n):
+                tmp = a[c, k]
+                a[c, k] = a[piv, k]
+                a[piv, k] = tmp
+            tmp = b[c]
+            b[c] = b[piv]
+            b[piv] = tmp
+        inv = 1.0 / a[c, c]
+        for r in range(c + 1, n):
+            m = a[r, c] * inv
+            if m != 0.0:
+                for k in range(c, n):
+                    a[r, k] -= m * a[c, k]
+                b[r] -= m * b[c]
+    for r in range(n - 1, -1, -1):
+        s = b[r]
+        for k in range(r + 1, n):
+            s -= a[r, k] * b[k]
+        b[r] = s / a[r, r]
+    return True
+
+
+@kernel
+def impact_modes_solve(De, momentum, J, mode1, dir1, mode2, dir2, mu1, mu2, cols, rws, kkt, sol, imp):
+    """Post-impact velocity (``sol[:7]``) and impulses ``imp`` [[Ix1, Iy1], [Ix2, Iy2]] for one mode
+    per foot, as ``model.biped._solve_modes``: the KKT system [[De, -C^T], [R, 0]] [qe'+, I] =
+    [De qe'-, 0] with a stuck foot's two contact rows, a sliding foot's vertical row (its impulse
+    along e_y - direction mu e_x) and nothing for a lifting foot. Leg 0 is the old stance
+    (trailing) foot, J's rows 0-1; leg 1 the landing foot, rows 2-3. False when singular."""
+    m = 0
+    for leg in range(2):
+        mode = mode1 if leg == 0 else mode2
+        slope = (dir1 * mu1) if leg == 0 else (dir2 * mu2)
+        jx = 2 * leg
+        jy = jx + 1
+        if mode == MODE_STICK:  # noqa: F821 -- supplied by sim.compile
+            for b in range(7):
+                cols[m, b] = J[jx, b]
+                rws[m, b] = J[jx, b]
+                cols[m + 1, b] = J[jy, b]
+                rws[m + 1, b] = J[jy, b]
+            m += 2
+        elif mode == MODE_SLIDE:  # noqa: F821
+            for b in range(7):
+                cols[m, b] = J[jy, b] - slope * J[jx, b]
+                rws[m, b] = J[jy, b]
+            m += 1
+    size = 7 + m
+    for a in range(size):
+        sol[a] = momentum[a] if a < 7 else 0.0
+        for b in range(size):
+            if a < 7 and b < 7:
+                kkt[a, b] = De[a, b]
+            elif a < 7:
+                kkt[a, b] = -cols[b - 7, a]
+            elif b < 7:
+                kkt[a, b] = rws[a - 7, b]
+            else:
+                kkt[a, b] = 0.0
+    if not gauss_solve(kkt, sol, size):
+        return False
+    c = 7
+    for leg in range(2):
+        mode = mode1 if leg == 0 else mode2
+        slope = (dir1 * mu1) if leg == 0 else (dir2 * mu2)
+        if mode == MODE_STICK:  # noqa: F821
+            imp[leg, 0] = sol[c]
+            imp[leg, 1] = sol[c + 1]
+            c += 2
+        elif mode == MODE_SLIDE:  # noqa: F821
+            iy = sol[c]
+            imp[leg, 0] = -slope * iy
+            imp[leg, 1] = iy
+            c += 1
+        else:
+            imp[leg, 0] = 0.0
+            imp[leg, 1] = 0.0
+    return True
+
+
+@kernel
+def _contact_velocities(J, dqe, v):
+    for r in range(4):
+        s = 0.0
+        for b in range(7):
+            s += J[r, b] * dqe[b]
+        v[r // 2, r % 2] = s
+
+
+@kernel
+def _mode_consistent(mode, direction, ix, iy, vx, vy, mu, tol_v, tol_i):
+    """``model.biped._consistent``: one foot's impulse and post-impact contact velocity fit its mode."""
+    if mode == MODE_STICK:  # noqa: F821
+        if math.isinf(mu):
+            return iy >= -tol_i
+        return iy >= -tol_i and abs(ix) <= mu * iy + tol_i
+    if mode == MODE_SLIDE:  # noqa: F821
+        return iy >= -tol_i and direction * vx > tol_v
+    return vy > tol_v
+
+
+@kernel
+def impact_coulomb(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp, v, held, consistent):
+    """``Biped.impact`` at the pre-impact state x (10), every landing mode allowed: each mode pair
+    in the order of preference (landing stick, slide, lift; trailing stick, lift, slide; a sliding
+    foot +1 then -1) solved and checked, the first consistent one used; with none, the held impact
+    (released when it pulls the old stance foot down).
+
+    Fills the swapped post-impact state ``q_plus``, ``dq_plus`` (5 each, the leg swap of
+    ``model.biped.LEG_SWAP``), ``dqe_plus`` (7), ``imp`` and ``v`` (2, 2: impulses [N s] and contact
+    velocities [m/s] by leg, 0 = trailing), ``held`` (2, 2: the held impulses, when no pair is
+    consistent) and ``consistent`` (MAX_MODE_PAIRS, 2: the consistent (landing, trailing) pairs).
+
+    Returns
+    -------
+    (n_consistent, landing_mode, trailing_mode, found, kinetic_before, kinetic_after)
+    """
+    work = np.empty(IMPACT_WORK)
+    qe = np.empty(7)
+    dqe = np.empty(7)
+    hip_at(x, p, work, 0)  # noqa: F821
+    hip_jacobian_at(x, p, work, 2)  # noqa: F821
+    for i in range(5):
+        qe[i] = x[i]
+        dqe[i] = x[5 + i]
+    for r in range(2):
+        qe[5 + r] = work[r]
+        s = 0.0
+        for k in range(5):
+            s += work[2 + 5 * r + k] * x[5 + k]
+        dqe[5 + r] = s
+    mass_matrix_ext_at(qe, p, work, 12)  # noqa: F821
+    contact_jacobians_ext_at(qe, p, work, 61)  # noqa: F821
+    De = np.empty((7, 7))
+    J = np.empty((4, 7))
+    for a in range(7):
+        for b in range(7):
+            De[a, b] = work[12 + 7 * a + b]
+    for a in range(4):
+        for b in range(7):
+            J[a, b] = work[61 + 7 * a + b]
+    momentum = np.empty(7)
+    kinetic_before = 0.0
+    scale_v = 1e-12
+    scale_i = 1e-12
+    for a in range(7):
+        s = 0.0
+        for b in range(7):
+            s += De[a, b] * dqe[b]
+        momentum[a] = s
+        kinetic_before += dqe[a] * s
+        scale_v = max(scale_v, abs(dqe[a]))
+        scale_i = max(scale_i, abs(s))
+    kinetic_before *= 0.5
+    tol_v = 1e-10 * scale_v
+    tol_i = 1e-10 * scale_i
+    cols = np.empty((4, 7))
+    rws = np.empty((4, 7))
+    kkt = np.empty((11, 11))
+    sol = np.empty(11)
+    imp_try = np.empty((2, 2))
+    v_try = np.empty((2, 2))
+    n_found = 0
+    first2 = -1
+    first1 = -1
+    for a2 in range(3):
+        mode2 = LANDING_ORDER[a2]  # noqa: F821
+        for a1 in range(3):
+            mode1 = TRAILING_ORDER_CODES[a1]  # noqa: F821
+            n2 = 1 if mode2 != MODE_SLIDE else (2 if math.isfinite(mu_landing) else 0)  # noqa: F821
+            n1 = 1 if mode1 != MODE_SLIDE else (2 if math.isfinite(mu_trailing) else 0)  # noqa: F821
+            for o2 in range(n2):
+                dir2 = 0.0 if mode2 != MODE_SLIDE else (1.0 if o2 == 0 else -1.0)  # noqa: F821
+                for o1 in range(n1):
+                    dir1 = 0.0 if mode1 != MODE_SLIDE else (1.0 if o1 == 0 else -1.0)  # noqa: F821
+                    if not impact_modes_solve(De, momentum, J, mode1, dir1, mode2, dir2, mu_trailing,
+                                              mu_landing, cols, rws, kkt, sol, imp_try):
+                        continue
+                    _contact_velocities(J, sol, v_try)
+                    if (_mode_consistent(mode1, dir1, imp_try[0, 0], imp_try[0, 1], v_try[0, 0],
+                                         v_try[0, 1], mu_trailing, tol_v, tol_i)
+                            and _mode_consistent(mode2, dir2, imp_try[1, 0], imp_try[1, 1], v_try[1, 0],
+                                                 v_try[1, 1], mu_landing, tol_v, tol_i)):
+                        consistent[n_found, 0] = mode2
+                        consistent[n_found, 1] = mode1
+                        if n_found == 0:
+                            first2, first1 = mode2, mode1
+                            for b in range(7):
+                                dqe_plus[b] = sol[b]
+                            for leg in range(2):
+                                for c in range(2):
+                                    imp[leg, c] = imp_try[leg, c]
+                        n_found += 1
+    found = n_found > 0
+    if not found:
+        # the held impact, released when held pulls the old stance foot down (Biped.impact)
+        impact_modes_solve(De, momentum, J, MODE_STICK, 0.0, MODE_STICK, 0.0, mu_trailing,  # noqa: F821
+                           mu_landing, cols, rws, kkt, sol, imp)
+        for leg in range(2):
+            for c in range(2):
+                held[leg, c] = imp[leg, c]
+        first2, first1 = MODE_STICK, MODE_STICK  # noqa: F821
+        if imp[0, 1] < 0.0:
+            first1 = MODE_LIFT  # noqa: F821
+            impact_modes_solve(De, momentum, J, MODE_LIFT, 0.0, MODE_STICK, 0.0, mu_trailing,  # noqa: F821
+                               mu_landing, cols, rws, kkt, sol, imp)
+        for b in range(7):
+            dqe_plus[b] = sol[b]
+    _contact_velocities(J, dqe_plus, v)
+    kinetic_after = 0.0
+    for a in range(7):
+        s = 0.0
+        for b in range(7):
+            s += De[a, b] * dqe_plus[b]
+        kinetic_after += dqe_plus[a] * s
+    # the leg swap (model.biped.LEG_SWAP): the swing leg becomes the stance leg
+    for src, dst in ((0, 1), (1, 0), (2, 3), (3, 2)):
+        q_plus[dst] = x[src]
+        dq_plus[dst] = dqe_plus[src]
+    q_plus[4] = x[4] - x[2] + x[3]
+    dq_plus[4] = dqe_plus[4] - dqe_plus[2] + dqe_plus[3]
+    return n_found, first2, first1, found, kinetic_before, 0.5 * kinetic_after
+
+
+# --- many steps without Python: integration, statistics, impact and the frame, per step ------------
+#: Columns of run_steps' per-step float records.
+R_T_START = 0
+R_DURATION = 1
+R_XI_START = 2
+R_XI_PRE = 3
+R_TH3_PRE = 4
+R_DTH3_PRE = 5
+R_TRACKING = 6
+R_MIN_RY = 7
+R_MAX_RATIO = 8
+R_X_ORIGIN = 9
+R_LANDING = 10
+R_Y_ORIGIN = 11
+R_CLEARANCE = 12
+R_SIZE = 13
+#: Columns of its integer records: the integration's outcome code, how the step ended (below), the
+#: impact's (landing, trailing) mode codes and whether its mode pair was consistent.
+I_OUTCOME = 0
+I_END = 1
+I_LANDING_MODE = 2
+I_TRAILING_MODE = 3
+I_SIZE = 4
+END_NEXT = 0      # touchdown and an admissible impact: the run goes on
+END_OUTCOME = 1   # the integration ended the step otherwise (the outcome code says how)
+END_SCUFF = 2     # touchdown, but the swing foot went below the ground during the step (trip)
+END_IMPACT = 3    # the impact is not admissible
+
+
+@kernel
+def momentum_xi(x, p, work):
+    """xi = sigma^2 / 2 at x, sigma = S(q) q' the angular momentum about the contact point."""
+    momentum_row_at(x, p, work, 0)  # noqa: F821
+    s = 0.0
+    for i in range(5):
+        s += work[i] * x[5 + i]
+    return 0.5 * s * s
+
+
+@kernel
+def _append_rows(buf, n_buf, rows):
+    """Append rows to a doubling buffer; returns the (possibly new) buffer."""
+    need = n_buf + rows.shape[0]
+    if need > buf.shape[0]:
+        cap = max(2 * buf.shape[0], need)
+        grown = np.empty((cap, buf.shape[1]))
+        grown[:n_buf] = buf[:n_buf]
+        buf = grown
+    buf[n_buf:need] = rows
+    return buf
+
+
+@kernel
+def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_tolerance, th3_guard,
+              p, coeffs, kp, kd, settings, A, B, C, E3, E5):
+    """``Simulator.run``'s step loop in one call: for each step its ground levels
+    (``sim.ground.ground_levels``: step k lands on ``ground[k]``, 0 past the array), xi at its start,
+    ``integrate_step``, ``sample_step`` (on ``max(int(duration check_rate), 20)`` instants, every
+    ``stride``-th a trajectory row, 0: none), the scuff test, xi before the impact,
+    ``impact_coulomb`` with ``settings[S_FRICTION]`` at both feet, and the new frame; until
+    ``steps`` steps or the first that ends the run. ``settings``' ground levels are overwritten.
+
+    Returns
+    -------
+    n : int
+        Steps recorded (the last one ended the run unless it is ``END_NEXT``).
+    floats : ndarray (n, R_SIZE), ints : ndarray (n, I_SIZE)
+        Per-step records (columns ``R_*``, ``I_*``).
+    x_end : ndarray (10,)
+        The state where the last recorded step's integration ended (step frame).
+    x : ndarray (10,)
+        The state after the last admissible impact (x0 when there was none).
+    rows : ndarray (m, N_COLUMNS)
+        Trajectory rows of every step.
+    nfev : int
+        Closed-loop evaluations.
+    """
+    radius = p[0]
+    mu = settings[S_FRICTION]
+    floats = np.full((steps, R_SIZE), np.nan)
+    ints = np.zeros((steps, I_SIZE), np.int64)
+    work = np.empty(W_SIZE)
+    x = x0.copy()
+    x_end = x0.copy()
+    q_plus = np.empty(5)
+    dq_plus = np.empty(5)
+    dqe_plus = np.empty(7)
+    imp = np.empty((2, 2))
+    v = np.empty((2, 2))
+    held = np.empty((2, 2))
+    consistent = np.empty((MAX_MODE_PAIRS, 2), np.int64)
+    buf = np.empty((256 if stride > 0 else 0, N_COLUMNS))
+    n_buf = 0
+    t = 0.0
+    x_origin = 0.0
+    y_origin = 0.0
+    landing_before = 0.0
+    nfev = 0
+    n = 0
+    for k in range(steps):
+        # sim.ground.ground_levels and GroundLevels' properties
+        landing = ground[k] if k < ground.shape[0] else 0.0
+        takeoff = -landing_before if k > 0 else 0.0
+        behind = min(takeoff, 0.0)
+        trip_checked = landing > behind
+        settings[S_TH3_GUARD] = min(th3_guard, 0.0) if trip_checked else th3_guard
+        settings[S_LANDING] = landing
+        settings[S_BEHIND] = behind
+        settings[S_TRIP_CHECK] = 1.0 if trip_checked else 0.0
+        rec = floats[k]
+        rec[R_T_START] = t
+        rec[R_XI_START] = momentum_xi(x, p, work)
+        rec[R_X_ORIGIN] = x_origin
+        rec[R_LANDING] = landing
+        rec[R_Y_ORIGIN] = y_origin
+        code, nn, node_t, node_x, node_f, _, evals = integrate_step(
+            x, t, t + max_step_time, p, coeffs, kp, kd, settings, A, B, C, E3, E5)
+        nfev += evals
+        n = k + 1
+        t_lo = node_t[0]
+        t_hi = node_t[nn - 1]
+        n_grid = max(int((t_hi - t_lo) * check_rate), 20)
+        stats, rows = sample_step(node_t, node_x, node_f, nn, t_lo, t_hi, n_grid, stride, k, x_origin,
+                                  p, coeffs, kp, kd, settings)
+        if stride > 0:
+            buf = _append_rows(buf, n_buf, rows)
+            n_buf += rows.shape[0]
+        for i in range(10):
+            x_end[i] = node_x[nn - 1, i]
+        rec[R_DURATION] = t_hi - t
+        rec[R_TH3_PRE] = x_end[4]
+        rec[R_DTH3_PRE] = x_end[9]
+        rec[R_TRACKING] = stats[0]
+        rec[R_MIN_RY] = stats[1]
+        rec[R_MAX_RATIO] = stats[2]
+        rec[R_CLEARANCE] = stats[3]
+        ints[k, I_OUTCOME] = code
+        if code != OUTCOME_TOUCHDOWN:  # noqa: F821
+            ints[k, I_END] = END_OUTCOME
+            break
+        if stats[3] < -ground_tolerance:
+            ints[k, I_END] = END_SCUFF
+            break
+        rec[R_XI_PRE] = momentum_xi(x_end, p, work)
+        n_found, mode2, mode1, found, _, _ = impact_coulomb(x_end, p, mu, mu, q_plus, dq_plus, dqe_plus,
+                                                            imp, v, held, consistent)
+        ints[k, I_LANDING_MODE] = mode2
+        ints[k, I_TRAILING_MODE] = mode1
+        if not found or mode2 != MODE_STICK:  # noqa: F821 -- a landing foot that slides or lifts
+            ints[k, I_END] = END_IMPACT
+            break
+        # new frame: the new contact point sits at -R th3_new, on the level just landed on
+        swing_foot_at(x_end, p, work, W_FOOT)  # noqa: F821
+        x_origin += work[W_FOOT] + radius * q_plus[4]
+        y_origin += landing
+        landing_before = landing
+        for i in range(5):
+            x[i] = q_plus[i]
+            x[5 + i] = dq_plus[i]
+        t = t_hi
+    return n, floats[:n], ints[:n], x_end, x, buf[:n_buf], nfev

@@ -28,9 +28,9 @@ import numpy as np
 
 from ..control.reference import Q_H, Q_TH3, ReferencePath, configuration, path_inertia
 from ..control.tracking import Gains, TrackingController
-from ..model.biped import Biped
+from ..model.biped import CONTACT_MODES, LEGACY_CASES, Biped
 from .ground import FLAT, GUARD_FRACTION, GroundLevels, ground_levels
-from .outcomes import OK, reason, scuff_reason
+from .outcomes import OK, OUTCOMES, reason, scuff_reason
 from .scipy_integrator import ScipyIntegrator
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "ENGINES", "GUARD_FRACTION", "GROUND_TOLERANCE", "GroundLevels",
@@ -119,6 +119,10 @@ class Simulator:
         Apply no torques (the unforced robot: for checking conservation of energy).
     engine : {"reference", "fast"}
         The integrator: scipy's ``solve_ivp`` on the Python closed loop, or the compiled kernels.
+    python_loop : bool
+        Run the step loop in Python even where the integrator has a compiled one (the fast
+        engine's ``run_steps``, which runs every step of ``run`` in one call); the two give the
+        same run (``tests/test_compiled_loop.py``). Only for checking one against the other.
     """
 
     biped: Biped
@@ -132,6 +136,7 @@ class Simulator:
     ground_tolerance: float = GROUND_TOLERANCE
     torque_free: bool = False
     engine: str = "reference"
+    python_loop: bool = False
 
     def __post_init__(self):
         self.controller = TrackingController(self.biped, self.path, self.gains)
@@ -208,6 +213,8 @@ class Simulator:
             (> 0 a step up); steps after the list land on level ground.
         """
         x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
+        if not self.python_loop and hasattr(self.integrator, "run_steps"):
+            return self._run_compiled(x, steps, record, ground)
         t, x_origin, y_origin = 0.0, 0.0, 0.0
         records, blocks = [], []
         status, why = OK, ""
@@ -215,7 +222,7 @@ class Simulator:
         R = self.biped.robot.radius
         for k in range(steps):
             levels = ground_levels(ground, k, levels)
-            xi_start = self.xi(x[:5], x[5:])
+            xi_start = self.integrator.xi(x)
             outcome, message, x_end, pieces = self.step(x, t, levels)
             stats, rows = self._statistics(pieces, k, x_origin, record, levels)
             if rows is not None and len(rows):
@@ -233,8 +240,8 @@ class Simulator:
                                           min_ry, max_ratio, "", x_origin, status, why, levels.landing, y_origin))
                 break
             q_pre, dq_pre = x_end[:5], x_end[5:]
-            xi_pre = self.xi(q_pre, dq_pre)
-            imp = self.biped.impact(q_pre, dq_pre, friction=self.friction)
+            xi_pre = self.integrator.xi(x_end)
+            imp = self.integrator.impact(q_pre, dq_pre)
             records.append(StepRecord(k, t, t_end - t, xi_start, xi_pre, q_pre[4], dq_pre[4], tracking, min_ry,
                                       max_ratio, imp.case, x_origin, OK if imp.admissible else "impact_inadmissible",
                                       imp.reason, levels.landing, y_origin))
@@ -250,16 +257,58 @@ class Simulator:
         trajectory = {}
         if record:
             rows = np.concatenate(blocks) if blocks else np.empty((0, len(TRAJECTORY_COLUMNS)))
-            trajectory = {c: rows[:, i].copy() for i, c in enumerate(TRAJECTORY_COLUMNS)}
+            trajectory = _trajectory(rows)
         return SimulationResult(records, trajectory, status, why, (x[:5], x[5:]), self.nfev)
+
+    def _stride(self, record) -> tuple:
+        """(rate of the statistics' instants [Hz], every how many of them a trajectory row is; 0: none)."""
+        check_rate = max(self.sample_rate, CHECK_RATE)
+        stride = max(1, int(round(check_rate / self.sample_rate))) if (record and self.sample_rate > 0) else 0
+        return check_rate, stride
+
+    def _run_compiled(self, x, steps, record, ground) -> SimulationResult:
+        """``run`` by the integrator's compiled step loop: the same steps, records and outcomes as
+        the Python loop below; only the reasons in words are made here, for the step that ended
+        the run."""
+        check_rate, stride = self._stride(record)
+        n, floats, ints, x_end, x_last, rows = self.integrator.run_steps(
+            x, steps, ground, self.max_step_time, check_rate, stride, self.ground_tolerance)
+        k_ = self.integrator.kernels
+        records = []
+        status, why = OK, ""
+        levels = FLAT
+        for k in range(n):
+            levels = ground_levels(ground, k, levels)
+            f, i = floats[k], ints[k]
+            end = i[k_.I_END]
+            case, step_status, step_reason = "", OK, ""
+            if end == k_.END_NEXT:
+                modes = (CONTACT_MODES[i[k_.I_LANDING_MODE]], CONTACT_MODES[i[k_.I_TRAILING_MODE]])
+                case = LEGACY_CASES.get(modes, "/".join(modes))
+            elif end == k_.END_IMPACT:
+                imp = self.integrator.impact(x_end[:5], x_end[5:])
+                case, step_status, step_reason = imp.case, "impact_inadmissible", imp.reason
+            elif end == k_.END_SCUFF:
+                step_status, step_reason = "trip", scuff_reason(f[k_.R_CLEARANCE])
+            else:
+                step_status = OUTCOMES[i[k_.I_OUTCOME]]
+                step_reason = reason(step_status, x_end, f[k_.R_DURATION], self.max_step_time,
+                                     float(self.biped.swing_foot(x_end[:5])[1]), levels)
+            if end != k_.END_NEXT:
+                status, why = step_status, step_reason
+            records.append(StepRecord(k, f[k_.R_T_START], f[k_.R_DURATION], f[k_.R_XI_START], f[k_.R_XI_PRE],
+                                      f[k_.R_TH3_PRE], f[k_.R_DTH3_PRE], f[k_.R_TRACKING], f[k_.R_MIN_RY],
+                                      f[k_.R_MAX_RATIO], case, f[k_.R_X_ORIGIN], step_status, step_reason,
+                                      levels.landing, f[k_.R_Y_ORIGIN]))
+        trajectory = _trajectory(rows) if record else {}
+        return SimulationResult(records, trajectory, status, why, (x_last[:5], x_last[5:]), self.nfev)
 
     def _statistics(self, pieces, k, x_origin, record, levels):
         """Tracking error, ground reaction extremes and swing-foot clearance over a step (on
         ``max(sample_rate, CHECK_RATE)`` instants, at least 20), and its trajectory rows."""
         t_lo, t_hi = pieces[0].t[0], pieces[-1].t[-1]
-        check_rate = max(self.sample_rate, CHECK_RATE)
+        check_rate, stride = self._stride(record)
         n = max(int((t_hi - t_lo) * check_rate), 20)
-        stride = max(1, int(round(check_rate / self.sample_rate))) if (record and self.sample_rate > 0) else 0
         return self.integrator.statistics(pieces, (t_lo, t_hi, n), stride, k, x_origin, levels)
 
 
@@ -270,6 +319,11 @@ TRAJECTORY_COLUMNS = (
     + ["com_x", "com_y", "contact_x", "reaction_x", "reaction_y", "swing_height"]
     + ["err_h1", "err_h2", "err_h3", "err_h4"]
 )
+
+
+def _trajectory(rows) -> dict:
+    """The trajectory's columns from its rows (m, len(TRAJECTORY_COLUMNS))."""
+    return {c: rows[:, i].copy() for i, c in enumerate(TRAJECTORY_COLUMNS)}
 
 
 def simulator_class(engine: str = "fast"):

@@ -39,6 +39,14 @@ class ScipyIntegrator:
         self.friction, self.rtol, self.atol, self.torque_free = friction, rtol, atol, torque_free
         self.nfev = 0
 
+    def impact(self, q, dq):
+        """``Biped.impact`` with the simulator's friction at both feet."""
+        return self.biped.impact(q, dq, friction=self.friction)
+
+    def xi(self, x) -> float:
+        """xi = sigma^2 / 2 at the state x [(kg m^2/s)^2]."""
+        return 0.5 * float(self.biped.momentum_row(x[:5]) @ x[5:]) ** 2
+
     def closed_loop(self, q, dq):
         """(torques, q'', ground reaction) at a state: the controller, then the plant."""
         D = self.biped.mass_matrix(q)

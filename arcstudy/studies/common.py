@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..analysis.calibration import CalibrationError, calibrate_torso_angle
+from ..analysis.calibration import CalibrationError, calibrate_torso_design
 from ..analysis.poincare import PoincareMap, poincare_map
 from ..analysis.speed import calibrate_torso_for_speed
 from ..control.reference import ReferencePath, design_reference
@@ -46,21 +46,25 @@ def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = N
         ``calibration_failed`` or ``impact_inadmissible``.
     """
     calibrated = False
+    biped = path = pm = None
     if calibrate_speed is not None or (calibrate_xi is not None and math.isfinite(calibrate_xi)):
         try:
-            torso = (calibrate_torso_for_speed(robot, gait, calibrate_speed) if calibrate_speed is not None
-                     else calibrate_torso_angle(robot, gait, calibrate_xi))
+            if calibrate_speed is not None:
+                torso = calibrate_torso_for_speed(robot, gait, calibrate_speed)
+            else:  # the calibration's own design of the gait it found: not designed again
+                torso, biped, path, pm = calibrate_torso_design(robot, gait, calibrate_xi)
         except CalibrationError as exc:
             if require_admissible:
                 raise PointFailure("calibration_failed", str(exc)) from None
         else:
             gait = gait.replace(torso_angle=torso)
             calibrated = True
-    biped = Biped(robot)
-    path = design_reference(biped, gait)
+    if path is None:
+        biped = Biped(robot)
+        path = design_reference(biped, gait)
     if require_admissible and not path.impact.admissible:
         raise PointFailure("impact_inadmissible", path.impact.reason)
-    return Gait(robot, gait, biped, path, poincare_map(biped, path), calibrated)
+    return Gait(robot, gait, biped, path, poincare_map(biped, path) if pm is None else pm, calibrated)
 
 
 def base_row(g: Gait) -> dict:

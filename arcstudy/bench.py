@@ -206,11 +206,19 @@ def _stability_batch_seconds(quick: bool) -> tuple[float, int]:
 
 
 def _step_profile(sim, q0, dq0, steps: int) -> dict:
-    """CPU time per simulated step [ms] (``time.process_time``, best of 5 runs of ``steps`` steps)
-    split into the integration kernel, the per-step statistics kernel and the Python step loop."""
-    integ = sim.integrator
-    spent = {"integrate": 0.0, "statistics": 0.0}
-    originals = integ.integrate, integ.statistics
+    """CPU time per simulated step [ms] (``time.process_time``, best of 5 runs of ``steps`` steps).
+
+    ``total`` is the run as the studies make it: the compiled step loop, one ``run_steps`` kernel
+    call (``run_steps_kernel``) and the Python that turns its arrays into records
+    (``records``). Inside the kernel, the split comes from the same run by the Python step loop
+    (``python_loop=True``: the same kernels one step at a time, bitwise the same run), timing each
+    kernel call: ``integration_kernel``, ``statistics_kernel``, ``impact_kernel``;
+    ``python_loop_total`` is that run's own total (what the compiled loop saves)."""
+    from .sim.hybrid import Simulator
+
+    py = Simulator(sim.biped, sim.path, engine="fast", rtol=sim.rtol, atol=sim.atol,
+                   sample_rate=sim.sample_rate, python_loop=True)
+    spent = {"integrate": 0.0, "statistics": 0.0, "impact": 0.0, "run_steps": 0.0}
 
     def timed(name, fn):
         def call(*args, **kwargs):
@@ -219,23 +227,35 @@ def _step_profile(sim, q0, dq0, steps: int) -> dict:
             spent[name] += time.process_time() - start
             return out
         return call
-    integ.integrate, integ.statistics = timed("integrate", originals[0]), timed("statistics", originals[1])
-    try:
+    for name in ("integrate", "statistics", "impact"):
+        setattr(py.integrator, name, timed(name, getattr(py.integrator, name)))
+    original = sim.integrator.run_steps
+    sim.integrator.run_steps = timed("run_steps", original)
+
+    def best_total(simulator):
         best = None
         for _ in range(5):
-            spent["integrate"] = spent["statistics"] = 0.0
+            for name in spent:
+                spent[name] = 0.0
             start = time.process_time()
-            sim.run(q0, dq0, steps, record=True)
+            simulator.run(q0, dq0, steps, record=True)
             total = time.process_time() - start
             if best is None or total < best[0]:
-                best = (total, spent["integrate"], spent["statistics"])
+                best = (total, dict(spent))
+        return best
+    try:
+        compiled_total, compiled_parts = best_total(sim)
     finally:
-        integ.integrate, integ.statistics = originals
-    total, integrate, statistics = best
+        sim.integrator.run_steps = original
+    python_total, parts = best_total(py)
     per = 1e3 / steps
-    return {"total": round(total * per, 4), "integration_kernel": round(integrate * per, 4),
-            "statistics_kernel": round(statistics * per, 4),
-            "python_step_loop": round((total - integrate - statistics) * per, 4)}
+    return {"total": round(compiled_total * per, 4),
+            "run_steps_kernel": round(compiled_parts["run_steps"] * per, 4),
+            "records": round((compiled_total - compiled_parts["run_steps"]) * per, 4),
+            "integration_kernel": round(parts["integrate"] * per, 4),
+            "statistics_kernel": round(parts["statistics"] * per, 4),
+            "impact_kernel": round(parts["impact"] * per, 4),
+            "python_loop_total": round(python_total * per, 4)}
 
 
 def _stability_config(name: str, radii: int, angles: int):

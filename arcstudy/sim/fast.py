@@ -67,7 +67,7 @@ class FastStep:
         return out[0] if np.ndim(t) == 0 else out.T
 
 
-def compiled_impact(biped, q, dq, friction=float("inf")):
+def compiled_impact(biped, q, dq, friction=float("inf"), kernels=None):
     """``biped.impact(q, dq, friction)`` solved by the compiled kernel ``impact_coulomb``: the same
     mode pairs, order of preference and consistency tests, and the same ``ImpactResult`` (equal to
     round-off: Gaussian elimination with partial pivoting, as LAPACK's; ``tests/test_compiled_loop.py``).
@@ -79,8 +79,11 @@ def compiled_impact(biped, q, dq, friction=float("inf")):
         Pre-impact state in the old single-support coordinates [m, rad; m/s, rad/s].
     friction : float or (float, float)
         Coulomb coefficient of both feet, or (landing, trailing) [-]; every landing mode is allowed.
+    kernels : module, optional
+        The compiled module (``load_kernels()``, which hashes the kernels' source on every call,
+        when not given).
     """
-    k, _ = load_kernels()
+    k = load_kernels()[0] if kernels is None else kernels
     mu_landing, mu_trailing = (float(friction),) * 2 if np.ndim(friction) == 0 else map(float, friction)
     x = np.concatenate([np.asarray(q, float), np.asarray(dq, float)])
     q_plus, dq_plus, dqe_plus = np.empty(5), np.empty(5), np.empty(7)
@@ -129,7 +132,7 @@ class CompiledIntegrator:
     def impact(self, q, dq):
         """The impact at a pre-impact state with the simulator's friction at both feet, as
         ``Biped.impact(q, dq, friction)`` (``compiled_impact``)."""
-        return compiled_impact(self.biped, q, dq, self.arguments[4][self.kernels.S_FRICTION])
+        return compiled_impact(self.biped, q, dq, self.arguments[4][self.kernels.S_FRICTION], self.kernels)
 
     def xi(self, x) -> float:
         """xi = sigma^2 / 2 at the state x, from the compiled kernel (as ``run_steps`` computes it)."""

@@ -196,6 +196,7 @@ def exercise(kern) -> float:
     kern.impact_coulomb(x0, p, 1.0, 1.0, np.empty(5), np.empty(5), np.empty(7), pair, pair.copy(),
                         pair.copy(), np.empty((kern.MAX_MODE_PAIRS, 2), np.int64))
     kern.run_steps(x0, 1, np.zeros(0), 1e-3, 200.0, 1, 1e-6, -1.0, p, coeffs, gains, gains, settings, *coefs)
+    kern.momentum_xi(x0, p, np.empty(5))
     return time.perf_counter() - start
 
 

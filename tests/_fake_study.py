@@ -3,7 +3,8 @@
 Controlled through the environment so that they behave the same in loky workers and in a
 ``python -m arcstudy.cli`` subprocess (registered there by ``ARCSTUDY_EXTRA_STUDIES``):
 ``ARCSTUDY_FAKE_LOG`` (append one line per call), ``ARCSTUDY_FAKE_SLEEP`` (seconds per call),
-``ARCSTUDY_FAKE_INTERRUPT`` (raise KeyboardInterrupt at this radius, as Ctrl-C would).
+``ARCSTUDY_FAKE_INTERRUPT`` (raise KeyboardInterrupt at this radius, as Ctrl-C would; with
+``ARCSTUDY_FAKE_INTERRUPT_IN_KERNEL`` set, as the SystemError a Ctrl-C inside a numba kernel becomes).
 """
 
 from __future__ import annotations
@@ -49,6 +50,12 @@ def fake_point(robot, gait, options=None) -> dict:
         time.sleep(delay)
     trap = os.environ.get("ARCSTUDY_FAKE_INTERRUPT")
     if trap and math.isclose(robot.radius, float(trap)):
+        if os.environ.get("ARCSTUDY_FAKE_INTERRUPT_IN_KERNEL"):
+            # what a SIGINT during a numba kernel looks like when the kernel returns
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt:
+                raise SystemError("CPUDispatcher(<function run_steps>) returned a result with an exception set")
         raise KeyboardInterrupt
     if math.isclose(robot.radius, FAIL_RADIUS):
         raise ValueError(f"no gait at radius {robot.radius}")

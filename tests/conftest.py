@@ -46,6 +46,7 @@ def fake_studies(monkeypatch):
     monkeypatch.delenv("ARCSTUDY_FAKE_SLEEP", raising=False)
     monkeypatch.delenv("ARCSTUDY_FAKE_LOG", raising=False)
     monkeypatch.delenv("ARCSTUDY_FAKE_INTERRUPT", raising=False)
+    monkeypatch.delenv("ARCSTUDY_FAKE_INTERRUPT_IN_KERNEL", raising=False)
     return _fake_study
 
 

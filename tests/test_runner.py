@@ -91,9 +91,16 @@ def test_study_options_reach_the_study(tmp_path, fake_studies):
     pd.testing.assert_series_equal(scaled["value"], 2.0 * base["value"])
 
 
-def test_resume_after_interrupt_in_process(tmp_path, fake_studies, monkeypatch):
-    """Ctrl-C (here raised by the study at radius 0.5) keeps finished points; a rerun does the rest."""
+@pytest.mark.parametrize("in_kernel", [False, True], ids=["python", "numba-kernel"])
+def test_resume_after_interrupt_in_process(tmp_path, fake_studies, monkeypatch, in_kernel):
+    """Ctrl-C (here raised by the study at radius 0.5) keeps finished points; a rerun does the rest.
+
+    ``numba-kernel``: the Ctrl-C arrives as the SystemError a numba kernel returns it as; it must
+    still stop the sweep, not become an "error" row of that point.
+    """
     config = fake_config()
+    if in_kernel:
+        monkeypatch.setenv("ARCSTUDY_FAKE_INTERRUPT_IN_KERNEL", "1")
     clean = run_sweep(config, tmp_path / "clean", progress=False).read_table()
 
     log = tmp_path / "calls.log"
@@ -284,3 +291,4 @@ def test_run_sweep_warms_a_studys_kernels_once_before_its_workers(tmp_path, fake
     config = parse_config({"study": "fake_clean", "sweep": {"radius": RADII}}, default_name="warm")
     run_sweep(config, tmp_path, workers=2, progress=False)
     assert calls == ["warm"]  # once, in this process, whatever the workers
+

@@ -294,6 +294,21 @@ def _first_status(rows: list[dict[str, Any]] | Columns) -> str:
     return rows.first("status") if isinstance(rows, Columns) else rows[0]["status"]
 
 
+def reraise_interrupt(exc: BaseException) -> None:
+    """Raise KeyboardInterrupt if ``exc`` is a Ctrl-C in disguise.
+
+    A SIGINT that arrives while a numba kernel runs comes back as ``SystemError: CPUDispatcher(...)
+    returned a result with an exception set``, with the KeyboardInterrupt as its context. Caught as
+    an ordinary exception it would become an "error" row and the sweep would go on instead of
+    stopping to be resumed.
+    """
+    seen = exc
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            raise KeyboardInterrupt from exc
+        seen = seen.__cause__ or seen.__context__
+
+
 def run_point_tables(spec: StudySpec, options: Any, point: Point) -> dict[str, Any]:
     """One point's record: ``{"point": i, "status": s, "tables": {table: [row, ...] or Columns}}``.
 
@@ -310,6 +325,7 @@ def run_point_tables(spec: StudySpec, options: Any, point: Point) -> dict[str, A
     try:
         out = conform_result(spec.run(point.robot, point.gait, options if point.options is None else point.options), spec, prefix)
     except Exception as exc:  # noqa: BLE001 -- a bug: recorded as status "error", never as physics
+        reraise_interrupt(exc)
         out = {main: [{**prefix, "status": ERROR_STATUS, "error": f"{type(exc).__name__}: {exc}"}]}
         record["traceback"] = traceback.format_exc()
     record.update(status=_first_status(out[main]), tables=out)
@@ -375,8 +391,8 @@ def run_chunk(spec: StudySpec, options: Any, points: Sequence[Point]) -> list[di
         try:
             return conform_batch(spec.run_batch([(point.robot, point.gait) for point in points], options),
                                  spec, points)
-        except Exception:  # noqa: BLE001 -- the point-by-point route says which point it was
-            pass
+        except Exception as exc:  # noqa: BLE001 -- the point-by-point route says which point it was
+            reraise_interrupt(exc)
     return [run_point_tables(spec, options, point) for point in points]
 
 

@@ -134,7 +134,9 @@ def simulation_figures(quick: bool) -> dict:
         def run(record=record):
             fast.nfev = 0
             result["r"] = fast.run(q0, dq0, steps, record=record)
-        wall = _best(run, 3)
+        # a run is ~12 ms: the best of 15 spread over ~0.2 s, because this shared host's speed
+        # drifts by tens of per cent from one second to the next (rhs_us 0.18-0.25 between runs)
+        wall = _best(run, 15)
         res = result["r"]
         simulated = sum(s.duration for s in res.steps)
         fast_runs.append((wall, simulated, res))

@@ -138,9 +138,12 @@ def test_resume_after_sigint_of_the_cli(tmp_path):
     deadline = time.monotonic() + 60
     while len(_saved_points(folder)) < 6 and time.monotonic() < deadline and child.poll() is None:
         time.sleep(0.02)
+    running = child.poll() is None
+    saved_before = len(_saved_points(folder))
     child.send_signal(signal.SIGINT)
     _, stderr = child.communicate(timeout=60)
-    assert child.returncode == 130, stderr
+    assert running, f"the sweep ended before the SIGINT ({saved_before} points saved): {stderr}"
+    assert child.returncode == 130, f"{saved_before} points saved at the SIGINT; {stderr}"
     assert "interrupted" in stderr and "Traceback" not in stderr
     saved = _saved_points(folder)
     assert 6 <= len(saved) < 40

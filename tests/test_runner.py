@@ -132,9 +132,15 @@ def test_resume_after_sigint_of_the_cli(tmp_path):
     folder = out / "slow"
     first_log, second_log = tmp_path / "first.log", tmp_path / "second.log"
 
+    # A child inherits its parent's signal mask and ignored signals: whatever earlier tests left in
+    # this process (loky blocks SIGINT around a spawn), the CLI must start as a terminal would start it.
+    inherited = (signal.getsignal(signal.SIGINT), signal.pthread_sigmask(signal.SIG_BLOCK, []))
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     child = subprocess.Popen([*command, "--out", str(out), "--workers", "2"], cwd=REPO_ROOT,
                              env=subprocess_env(ARCSTUDY_FAKE_SLEEP="0.2", ARCSTUDY_FAKE_LOG=str(first_log)),
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    signal.signal(signal.SIGINT, previous)
     deadline = time.monotonic() + 60
     while len(_saved_points(folder)) < 6 and time.monotonic() < deadline and child.poll() is None:
         time.sleep(0.02)
@@ -143,7 +149,8 @@ def test_resume_after_sigint_of_the_cli(tmp_path):
     child.send_signal(signal.SIGINT)
     _, stderr = child.communicate(timeout=60)
     assert running, f"the sweep ended before the SIGINT ({saved_before} points saved): {stderr}"
-    assert child.returncode == 130, f"{saved_before} points saved at the SIGINT; {stderr}"
+    assert child.returncode == 130, (f"{saved_before} points saved at the SIGINT; this process's SIGINT "
+                                     f"handler and blocked signals were {inherited}; {stderr}")
     assert "interrupted" in stderr and "Traceback" not in stderr
     saved = _saved_points(folder)
     assert 6 <= len(saved) < 40

@@ -20,7 +20,8 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -51,21 +52,29 @@ def _umask() -> int:
 _FILE_MODE = 0o666 & ~_umask()
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
+@contextmanager
+def replacing(path: Path) -> Iterator[str]:
+    """A temporary file in ``path``'s folder, moved onto ``path`` by ``os.replace`` when the block
+    ends and deleted if it raises (Ctrl-C included): readers see the old file or the whole new one."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
     try:
         os.chmod(tmp, _FILE_MODE)
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
+        yield tmp
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
+    with replacing(path) as tmp, open(tmp, "wb") as handle:
+        handle.write(data)
+        handle.flush()
+        os.fsync(handle.fileno())
 
 
 def write_json(path: Path, data: Any) -> None:
@@ -180,23 +189,14 @@ class PartStore:
         # pandas' key (how to restore its dtypes), for the schema rather than for one part's data
         metadata = {**(pandas_metadata(schema) or {}), METADATA_KEY: json.dumps(provenance).encode()}
         schema = schema.with_metadata(metadata)
-        path = Path(path)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        os.close(fd)
-        try:
-            os.chmod(tmp, _FILE_MODE)
-            with pq.ParquetWriter(tmp, schema) as writer:
-                for group in groups:
-                    chunk = pa.concat_tables(_first_copies([pq.read_table(part) for part in group]))
-                    if len(group) > 1:
-                        chunk = chunk.sort_by("point")  # stable: a point's rows keep their order
-                    writer.write_table(chunk.replace_schema_metadata(metadata))
-                if not groups:
-                    writer.write_table(rows_to_arrow([], table, coords).replace_schema_metadata(metadata))
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with replacing(path) as tmp, pq.ParquetWriter(tmp, schema) as writer:
+            for group in groups:
+                chunk = pa.concat_tables(_first_copies([pq.read_table(part) for part in group]))
+                if len(group) > 1:
+                    chunk = chunk.sort_by("point")  # stable: a point's rows keep their order
+                writer.write_table(chunk.replace_schema_metadata(metadata))
+            if not groups:
+                writer.write_table(rows_to_arrow([], table, coords).replace_schema_metadata(metadata))
 
     def clear(self) -> None:
         """Remove the parts folder (after the table is written, or on ``force``)."""
@@ -362,16 +362,8 @@ def write_table(path: Path, frame: pd.DataFrame | pa.Table, provenance: Mapping[
         metadata = dict(table.schema.metadata or {})
         metadata[METADATA_KEY] = json.dumps(provenance).encode()
         table = table.replace_schema_metadata(metadata)
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        os.chmod(tmp, _FILE_MODE)
+    with replacing(path) as tmp:
         pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def read_provenance(path: Path) -> dict:

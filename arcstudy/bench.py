@@ -7,10 +7,18 @@ the warm import, and numba's compile and cache-load times, each in a fresh subpr
 cache directory. Timings are the best of a few repeats (the machine is shared), except sweeps and
 subprocesses, which run once. Speed is measured here, never asserted by tests.
 
+The JSON says where and when: ``machine`` (CPU model, cores, library versions), ``date`` and
+``commit`` (``+dirty`` with uncommitted edits), and ``load_average_1min``: per figure, the load
+average [before, after] its measurement. ``real_time_factor`` is measured three times, minutes
+apart (``real_time_factor_runs``), and is the smallest. The run prints each figure beside its
+target, MISSED where it is not met. ``--only test_suite`` adds ``test_suite_s`` (the whole suite
+from a cold cache, minutes), which a full run leaves out.
+
 Example
 -------
     .venv/bin/python -m arcstudy.bench                 # -> reports/bench.json
     .venv/bin/python -m arcstudy.bench -o /tmp/b.json --quick
+    .venv/bin/python -m arcstudy.bench --only test_suite  # -> test_suite_s in reports/bench.json
 """
 
 from __future__ import annotations
@@ -57,6 +65,35 @@ def _subprocess_seconds(code: str, cache: Path) -> tuple[float, str]:
     return time.perf_counter() - start, done.stdout.strip()
 
 
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``; ``platform.processor()`` elsewhere)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def code_commit() -> str:
+    """``git describe``-like identity of the code measured: the commit, ``+dirty`` with local edits."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                                text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return commit + ("+dirty" if dirty else "")
+
+
+def load_average() -> float:
+    """The 1-minute load average (the machine is shared: it says how far to trust a timing)."""
+    return round(os.getloadavg()[0], 2)
+
+
 def machine_info() -> dict:
     versions = {}
     for name in ("numpy", "scipy", "sympy", "numba", "llvmlite", "joblib"):
@@ -67,11 +104,12 @@ def machine_info() -> dict:
     return {
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "cpu_count": os.cpu_count(),
+        "cpu_model": cpu_model(),
         "cpu": platform.processor() or platform.machine(),
         "platform": platform.platform(),
         "python": platform.python_version(),
         # the machine is shared: the load when the bench started says how far to trust a timing
-        "load_average_1min": round(os.getloadavg()[0], 2),
+        "load_average_1min": load_average(),
         **versions,
     }
 
@@ -98,24 +136,63 @@ def startup_figures(tmp: Path) -> dict:
     }
 
 
-def simulation_figures(quick: bool) -> dict:
-    """RHS cost and real-time factor of both simulators on the cyclic gait at R = 0.5."""
+def _cyclic_gait():
+    """(gait, simulation settings, q0, dq0): the calibrated cyclic gait at R = 0.5 and the
+    simulation study's settings (tolerances, sample rate), the run every real-time factor is of."""
     from .analysis.calibration import calibrate_torso_angle
     from .model.params import GaitParams, RobotParams
-    from .sim.compile import warm_up
-    from .sim.hybrid import Simulator, cycle_start_state
+    from .sim.hybrid import cycle_start_state
     from .studies.common import prepare
-    from .studies.stability import run_point
     from .sweep.options import SimulationOptions
 
-    jit_in_process = warm_up()
     robot = RobotParams(radius=RADIUS)
     gait = GaitParams()
     gait = gait.replace(torso_angle=calibrate_torso_angle(robot, gait, XI_CYCLE))
     g = prepare(robot, gait)
-    study = SimulationOptions()  # the simulation study's settings: tolerances and sample rate
+    study = SimulationOptions()
     settings = {"rtol": study.rtol, "atol": study.atol, "sample_rate": study.sample_rate}
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    return g, settings, q0, dq0
+
+
+RTF_STEPS = 20
+
+
+def _real_time_run(fast, q0, dq0, record: bool):
+    """(best wall time, simulated time, result) of RTF_STEPS steps of ``fast`` from (q0, dq0)."""
+    result = {}
+
+    def run():
+        fast.nfev = 0
+        result["r"] = fast.run(q0, dq0, RTF_STEPS, record=record)
+    # a run is ~12 ms: the best of 15 spread over ~0.2 s, because this shared host's speed
+    # drifts by tens of per cent from one second to the next (rhs_us 0.18-0.25 between runs)
+    wall = _best(run, 15)
+    res = result["r"]
+    return wall, sum(s.duration for s in res.steps), res
+
+
+def real_time_factor_run() -> dict:
+    """One more measurement of ``real_time_factor`` (the run of ``simulation_figures``), with the
+    load average before and after: the bench takes three, spread over its run."""
+    from .sim.hybrid import Simulator
+
+    g, settings, q0, dq0 = _cyclic_gait()
+    fast = Simulator(g.biped, g.path, engine="fast", **settings)
+    before = load_average()
+    wall, simulated, _ = _real_time_run(fast, q0, dq0, record=True)
+    return {"real_time_factor": round(simulated / wall, 1), "load_average_1min": [before, load_average()]}
+
+
+def simulation_figures(quick: bool) -> dict:
+    """RHS cost and real-time factor of both simulators on the cyclic gait at R = 0.5."""
+    from .sim.compile import warm_up
+    from .sim.hybrid import Simulator
+    from .studies.stability import run_point
+
+    jit_in_process = warm_up()
+    g, settings, q0, dq0 = _cyclic_gait()
+    robot, gait = g.robot, g.gait
     x0 = np.concatenate([q0, dq0])
 
     fast = Simulator(g.biped, g.path, engine="fast", **settings)
@@ -126,20 +203,10 @@ def simulation_figures(quick: bool) -> dict:
     rhs_py = _best(lambda: [fast.rhs(0.0, x0) for _ in range(2000)], 3) / 2000
     ref_rhs = _best(lambda: [ref.rhs(0.0, x0) for _ in range(200)], 3) / 200
 
-    steps = 20
-    fast_runs = []
-    for record in (True, False):
-        result = {}
-
-        def run(record=record):
-            fast.nfev = 0
-            result["r"] = fast.run(q0, dq0, steps, record=record)
-        # a run is ~12 ms: the best of 15 spread over ~0.2 s, because this shared host's speed
-        # drifts by tens of per cent from one second to the next (rhs_us 0.18-0.25 between runs)
-        wall = _best(run, 15)
-        res = result["r"]
-        simulated = sum(s.duration for s in res.steps)
-        fast_runs.append((wall, simulated, res))
+    steps = RTF_STEPS
+    before = load_average()
+    fast_runs = [_real_time_run(fast, q0, dq0, record) for record in (True, False)]
+    rtf_load = [before, load_average()]
     wall, simulated, res = fast_runs[0]
     assert res.status == "ok", res.reason
     tracking = max(s.tracking_error for s in res.steps)
@@ -167,6 +234,7 @@ def simulation_figures(quick: bool) -> dict:
 
     return {
         "real_time_factor": round(simulated / wall, 1),
+        "real_time_factor_runs": [{"real_time_factor": round(simulated / wall, 1), "load_average_1min": rtf_load}],
         "real_time_factor_no_record": round(fast_runs[1][1] / fast_runs[1][0], 1),
         "simulation_settings": {**settings, "steps": steps, "radius": RADIUS,
                                 "torso_angle": gait.torso_angle, "xi_c": g.map.xi_c,
@@ -356,6 +424,12 @@ def optimize_figures(quick: bool) -> dict:
 
 
 TARGETS.update(SCALE_TARGETS)
+#: Issue 23's targets ("fast enough to design for robustness").
+TARGETS.update({
+    "mc_steps_per_s": (">=", 10000.0),  # terrain Monte Carlo, one core
+    "cold_start_s": ("<=", 15.0),       # a stability sweep on an empty cache (issue 18)
+    "test_suite_s": ("<=", 360.0),      # idle 2-core machine, cold cache (--only test_suite)
+})
 
 
 def check_targets(report: dict) -> dict:
@@ -366,54 +440,136 @@ def check_targets(report: dict) -> dict:
     return met
 
 
+def test_suite_figures(tmp: Path, quick: bool) -> dict:
+    """Wall time of the whole test suite (``pytest tests``) in a fresh process whose kernel cache is
+    an empty directory (cold: the derivation and every kernel compiled inside the run). Minutes:
+    measured only when asked (``--only test_suite``)."""
+    cache = tmp / "cache-tests"
+    cache.mkdir()
+    root = Path(__file__).resolve().parent.parent
+    env = dict(os.environ, ARCSTUDY_CACHE_DIR=str(cache))
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root), env.get("PYTHONPATH")]))
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "tests"],
+                          cwd=root, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    summary = (done.stdout.strip().splitlines() or [""])[-1]
+    return {"test_suite_s": round(wall, 1),
+            "test_suite_details": {"exit_status": done.returncode, "summary": summary,
+                                   "cache": "cold: an empty ARCSTUDY_CACHE_DIR (derivation and kernels compiled in the run)"}}
+
+
+#: Figures measured only when asked (``--only NAME``), and the groups ``--only`` can re-measure
+#: into an existing bench.json.
+ON_REQUEST = {"test_suite": test_suite_figures}
+
+
+def _sweeps_only(tmp: Path, quick: bool) -> dict:
+    figures = sweep_figures(tmp, quick)
+    batch_s, batch_points = _stability_batch_seconds(quick)  # the same map, outside the runner
+    figures.update(stability_point_ms_batched=round(batch_s / batch_points * 1e3, 4),
+                   stability_batch_points=batch_points)
+    return figures
+
+
+GROUPS = {"sweeps": _sweeps_only, "startup": lambda tmp, quick: startup_figures(tmp),
+          "simulation": lambda tmp, quick: simulation_figures(quick), "scale": scale_figures,
+          "optimize": lambda tmp, quick: optimize_figures(quick), **ON_REQUEST}
+
+
+def _measure(report: dict, loads: dict, group, tmp: Path, quick: bool) -> dict:
+    """Run one group of figures into ``report``; each figure's load average [before, after] into ``loads``."""
+    before = load_average()
+    figures = group(tmp, quick)
+    after = load_average()
+    report.update(figures)
+    loads.update({key: [before, after] for key in figures})
+    return figures
+
+
+def _record_real_time_factor(report: dict, loads: dict) -> None:
+    """Add a run to ``real_time_factor_runs``; ``real_time_factor`` is the smallest (the target
+    holds in each run), its load the range over the runs."""
+    runs = report.setdefault("real_time_factor_runs", [])
+    if len(runs) < 3:
+        runs.append(real_time_factor_run())
+    report["real_time_factor"] = min(r["real_time_factor"] for r in runs)
+    span = [x for r in runs for x in r["load_average_1min"]]
+    loads["real_time_factor"] = [min(span), max(span)]
+
+
+#: Figures printed without a target, for context.
+SHOWN = ("map_speedup_vs_simulation", "jit_compile_s", "jit_load_warm_s", "sweep_points_per_s",
+         "reference_real_time_factor", "reference_rhs_us", "peak_rss_mb_mc_1k", "mc_runs_per_s")
+
+
+def summary_lines(report: dict) -> list[str]:
+    """One line per figure: its value, target, whether it is met (MISSED when not) and the load
+    average [before, after] it was measured at."""
+    loads = report.get("load_average_1min", {})
+    lines = [f"{'figure':34s} {'measured':>12s}  {'target':12s} {'':12s} load before-after"]
+    for key in (*TARGETS, *(k for k in SHOWN if k not in TARGETS)):
+        value = report.get(key)
+        target = f"{TARGETS[key][0]} {TARGETS[key][1]:g}" if key in TARGETS else ""
+        met = report.get("targets_met", {}).get(key)
+        mark = "not measured" if value is None else ("" if met is None else ("ok" if met else "MISSED"))
+        load = loads.get(key)
+        shown = "-" if value is None else f"{value:.5g}" if isinstance(value, float) else str(value)
+        lines.append(f"{key:34s} {shown:>12s}  {target:12s} {mark:12s} {'-'.join(map(str, load)) if load else ''}")
+    if report.get("real_time_factor_runs"):
+        lines.append("real_time_factor in each run: " + ", ".join(
+            f"{r['real_time_factor']:g} (load {'-'.join(map(str, r['load_average_1min']))})"
+            for r in report["real_time_factor_runs"]))
+    return lines
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m arcstudy.bench", description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", default="reports/bench.json", help="where to write the JSON")
     parser.add_argument("--quick", action="store_true", help="smaller sweeps and fewer repeats (a smoke run)")
-    parser.add_argument("--only", choices=("sweeps",),
+    parser.add_argument("--only", choices=tuple(GROUPS),
                         help="measure only this group of figures and update them in the existing output, "
-                             "which then lists the partial run (date, load) under 'partial_runs'")
+                             "which then lists the partial run (date, load, commit) under 'partial_runs'; "
+                             f"{', '.join(ON_REQUEST)} run{'s' if len(ON_REQUEST) == 1 else ''} only this way "
+                             "(minutes)")
     args = parser.parse_args(argv)
     started = time.perf_counter()
     tmp = Path(tempfile.mkdtemp(prefix="arcstudy-bench-"))
-    if args.only:
-        report = json.loads(Path(args.output).read_text(encoding="utf-8"))
-        run = {"group": args.only, **machine_info(), "quick": args.quick}
-        try:
-            figures = sweep_figures(tmp, args.quick)
-            batch_s, batch_points = _stability_batch_seconds(args.quick)  # the same map, outside the runner
-            figures.update(stability_point_ms_batched=round(batch_s / batch_points * 1e3, 4),
-                           stability_batch_points=batch_points)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
-        report.update(figures)
-        run["figures"] = sorted(figures)
-        run["wall_s"] = round(time.perf_counter() - started, 1)
-        report.setdefault("partial_runs", []).append(run)
-    else:
-        report = {"machine": machine_info(), "quick": args.quick}
-        try:
-            report.update(startup_figures(tmp))
-            report.update(simulation_figures(args.quick))
-            report.update(sweep_figures(tmp, args.quick))
-            report.update(scale_figures(tmp, args.quick))
-            report.update(optimize_figures(args.quick))
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        if args.only:
+            path = Path(args.output)
+            report = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
+            loads = report.setdefault("load_average_1min", {})
+            if not isinstance(loads, dict):  # a bench.json from before the loads were kept per figure
+                loads = report["load_average_1min"] = {}
+            run = {"group": args.only, **machine_info(), "commit": code_commit(), "quick": args.quick}
+            if args.only == "simulation":
+                report.pop("real_time_factor_runs", None)
+            figures = _measure(report, loads, GROUPS[args.only], tmp, args.quick)
+            if args.only == "simulation":
+                for _ in range(2):
+                    _record_real_time_factor(report, loads)
+            run["figures"] = sorted(figures)
+            run["wall_s"] = round(time.perf_counter() - started, 1)
+            report.setdefault("partial_runs", []).append(run)
+        else:
+            report = {"machine": machine_info(), "date": None, "commit": code_commit(), "quick": args.quick,
+                      "load_average_1min": {}}
+            report["date"] = report["machine"]["date"]
+            loads = report["load_average_1min"]
+            for name in ("startup", "simulation", "sweeps", "scale", "optimize"):
+                group = (lambda tmp, quick: sweep_figures(tmp, quick)) if name == "sweeps" else GROUPS[name]
+                _measure(report, loads, group, tmp, args.quick)
+                if name in ("sweeps", "optimize"):  # the 2nd and 3rd real-time factor, minutes apart
+                    _record_real_time_factor(report, loads)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     report["targets"] = {k: f"{op} {bound:g}" for k, (op, bound) in TARGETS.items()}
     report["targets_met"] = check_targets(report)
     if not args.only:
         report["bench_wall_s"] = round(time.perf_counter() - started, 1)
     write_json(Path(args.output), report)
-    for key in ("real_time_factor", "peer_ratio_simulation", "rhs_us", "stability_point_ms",
-                "stability_point_ms_batched", "stability_point_ms_sweep_batched", "map_speedup_vs_simulation",
-                "parallel_efficiency_2_workers", "derivation_cold_s", "import_warm_s",
-                "jit_compile_s", "jit_load_warm_s", "sweep_points_per_s", "grid_4x_time_ratio",
-                "reference_real_time_factor", "reference_rhs_us", *SCALE_TARGETS,
-                "peak_rss_mb_mc_1k", "mc_runs_per_s"):
-        met = report["targets_met"].get(key)
-        mark = "" if met is None else ("  ok" if met else "  MISSED")
-        print(f"{key:32s} {report.get(key)}{mark}")
+    print("\n".join(summary_lines(report)))
     print(f"wrote {args.output} ({round(time.perf_counter() - started, 1)} s)")
     return 0
 

@@ -1,0 +1,30 @@
+"""``make bench``'s summary and metadata (no timing is asserted: speed is measured, not tested)."""
+
+from __future__ import annotations
+
+import re
+
+from arcstudy import bench
+
+
+def test_summary_prints_each_target_and_marks_a_missed_one():
+    report = {"real_time_factor": 812.5, "rhs_us": 0.2, "load_average_1min": {"real_time_factor": [1.5, 1.75]},
+              "real_time_factor_runs": [{"real_time_factor": 812.5, "load_average_1min": [1.5, 1.75]}]}
+    report["targets_met"] = bench.check_targets(report)
+    printed = bench.summary_lines(report)
+    lines = {line.split()[0]: line for line in printed if not line.startswith("real_time_factor in")}
+    assert re.search(r"812\.5\s+>= 1000\s+MISSED\s+1\.5-1\.75", lines["real_time_factor"])
+    assert re.search(r"0\.2\s+<= 10\s+ok", lines["rhs_us"])
+    assert "not measured" in lines["cold_start_s"] and "<= 15" in lines["cold_start_s"]
+    assert printed[-1] == "real_time_factor in each run: 812.5 (load 1.5-1.75)"
+
+
+def test_every_issue_23_figure_has_a_target():
+    for key in ("real_time_factor", "mc_steps_per_s", "cold_start_s", "test_suite_s"):
+        assert key in bench.TARGETS
+
+
+def test_metadata_names_the_machine_and_the_commit():
+    info = bench.machine_info()
+    assert info["cpu_model"] and info["cpu_count"] >= 1
+    assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?|unknown", bench.code_commit())

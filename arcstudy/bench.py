@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from arcstudy.bench_scale import SCALE_TARGETS, scale_figures
+from arcstudy.bench_scale import SCALE_TARGETS, monte_carlo_steps, scale_figures
 from arcstudy.sweep.store import write_json
 
 XI_CYCLE = 16.27  # the paper's common xi_c (Table 2), the cyclic gait of the benchmarks
@@ -182,6 +182,42 @@ def real_time_factor_run() -> dict:
     before = load_average()
     wall, simulated, _ = _real_time_run(fast, q0, dq0, record=True)
     return {"real_time_factor": round(simulated / wall, 1), "load_average_1min": [before, load_average()]}
+
+
+def _cold_sweep(config: str, cache: Path, out: Path) -> tuple[float, float | None, list[str]]:
+    """``arcstudy sweep config`` in a fresh process on the cache directory ``cache``: (wall time,
+    seconds to its first line on stderr or None, the stderr lines)."""
+    env = dict(os.environ, ARCSTUDY_CACHE_DIR=str(cache))
+    root = Path(__file__).resolve().parent.parent
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root), env.get("PYTHONPATH")]))
+    start = time.perf_counter()
+    child = subprocess.Popen([sys.executable, "-m", "arcstudy.cli", "sweep", config, "--out", str(out), "--force"],
+                             cwd=root, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    first, lines = None, []
+    for line in child.stderr:
+        first = time.perf_counter() - start if first is None else first
+        lines.append(line.rstrip())
+    if child.wait() != 0:
+        raise RuntimeError(f"cold sweep of {config} failed: {lines[-3:]}")
+    return time.perf_counter() - start, first, lines
+
+
+def cold_start_figures(tmp: Path) -> dict:
+    """``cold_start_s``: the stability sweep of Fig. 8 from the CLI on an empty cache directory
+    (derivation included; it compiles no kernel); and a one-point simulation sweep on another
+    empty cache (derivation and ``run_steps``), for what a simulating study waits for once."""
+    stability_s, first, lines = _cold_sweep("configs/paper/fig08-stability.yaml", tmp / "cold-stability", tmp / "o1")
+    sim_config = tmp / "cold-simulation.yaml"
+    sim_config.write_text("name: cold-simulation\nstudy: simulation\nsimulation: {steps: 2, sample_rate: 0.0}\n")
+    simulation_s, sim_first, sim_lines = _cold_sweep(str(sim_config), tmp / "cold-simulation", tmp / "o2")
+    return {"cold_start_s": round(stability_s, 2),
+            "cold_start_details": {"config": "configs/paper/fig08-stability.yaml (204 points, 1 worker)",
+                                   "first_message_s": None if first is None else round(first, 2),
+                                   "messages": [line for line in lines if line.startswith("arcstudy:")],
+                                   "simulation_sweep_s": round(simulation_s, 2),
+                                   "simulation_first_message_s": None if sim_first is None else round(sim_first, 2),
+                                   "simulation_messages": [line for line in sim_lines if line.startswith("arcstudy:")],
+                                   "note": "each in a fresh process on an empty ARCSTUDY_CACHE_DIR"}}
 
 
 def simulation_figures(quick: bool) -> dict:
@@ -429,6 +465,7 @@ TARGETS.update({
     "mc_steps_per_s": (">=", 10000.0),  # terrain Monte Carlo, one core
     "cold_start_s": ("<=", 15.0),       # a stability sweep on an empty cache (issue 18)
     "test_suite_s": ("<=", 360.0),      # idle 2-core machine, cold cache (--only test_suite)
+    "cluster_efficiency_2_workers": (">=", 0.85),  # 10^5 walks on a LocalCluster (--only cluster)
 })
 
 
@@ -459,9 +496,47 @@ def test_suite_figures(tmp: Path, quick: bool) -> dict:
                                    "cache": "cold: an empty ARCSTUDY_CACHE_DIR (derivation and kernels compiled in the run)"}}
 
 
+CLUSTER_CONFIG = "configs/studies/terrain-cluster.yaml"
+
+
+def cluster_figures(tmp: Path, quick: bool) -> dict:
+    """``cluster_efficiency_2_workers``: the terrain sweep of ``CLUSTER_CONFIG`` (10^5 walks; with
+    ``--quick`` a tenth of the runs) through ``run_sweep`` on a dask LocalCluster of 1, then 2
+    single-threaded worker processes; efficiency = t1 / (2 t2), and whether the two tables are equal.
+    Tens of minutes: measured only when asked (``--only cluster``), on an idle machine to mean anything."""
+    import pandas as pd
+
+    import yaml
+
+    from .sweep.config import parse_config
+    from .sweep.runner import run_sweep
+
+    path = Path(__file__).resolve().parent.parent / CLUSTER_CONFIG
+    data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    if quick:
+        data["terrain"]["runs"] //= 10
+    config = parse_config(data, file=str(path))
+    walls, tables, loads = {}, {}, {}
+    for workers in (1, 2):
+        before = load_average()
+        result = run_sweep(config, tmp / f"cluster-{workers}", workers=workers, backend="dask", progress=False,
+                           force=True)
+        loads[workers] = [before, load_average()]
+        walls[workers] = result.wall_time
+        tables[workers] = pd.read_parquet(result.table_path)
+    runs = pd.read_parquet(result.table_path.with_name("terrain_runs.parquet"))
+    equal = bool(tables[1].equals(tables[2]))
+    return {"cluster_efficiency_2_workers": round(walls[1] / walls[2] / 2.0, 3),
+            "cluster_details": {"config": CLUSTER_CONFIG, "quick": quick, "points": int(len(tables[1])),
+                                "walks": int(len(runs)), "steps": int(runs["steps"].sum()),
+                                "wall_1_worker_s": round(walls[1], 1), "wall_2_workers_s": round(walls[2], 1),
+                                "tables_equal": equal, "load_average_1min": loads,
+                                "note": "run_sweep's wall time, LocalCluster start included"}}
+
+
 #: Figures measured only when asked (``--only NAME``), and the groups ``--only`` can re-measure
 #: into an existing bench.json.
-ON_REQUEST = {"test_suite": test_suite_figures}
+ON_REQUEST = {"test_suite": test_suite_figures, "cluster": cluster_figures}
 
 
 def _sweeps_only(tmp: Path, quick: bool) -> dict:
@@ -473,6 +548,8 @@ def _sweeps_only(tmp: Path, quick: bool) -> dict:
 
 
 GROUPS = {"sweeps": _sweeps_only, "startup": lambda tmp, quick: startup_figures(tmp),
+          "cold_start": lambda tmp, quick: cold_start_figures(tmp),
+          "monte_carlo": lambda tmp, quick: monte_carlo_steps(quick),
           "simulation": lambda tmp, quick: simulation_figures(quick), "scale": scale_figures,
           "optimize": lambda tmp, quick: optimize_figures(quick), **ON_REQUEST}
 
@@ -499,7 +576,8 @@ def _record_real_time_factor(report: dict, loads: dict) -> None:
 
 
 #: Figures printed without a target, for context.
-SHOWN = ("map_speedup_vs_simulation", "jit_compile_s", "jit_load_warm_s", "sweep_points_per_s",
+SHOWN = ("mc_steps_per_s_default_tolerance", "map_speedup_vs_simulation", "jit_compile_s", "jit_load_warm_s",
+         "sweep_points_per_s",
          "reference_real_time_factor", "reference_rhs_us", "peak_rss_mb_mc_1k", "mc_runs_per_s")
 
 
@@ -530,7 +608,7 @@ def main(argv=None) -> int:
     parser.add_argument("--only", choices=tuple(GROUPS),
                         help="measure only this group of figures and update them in the existing output, "
                              "which then lists the partial run (date, load, commit) under 'partial_runs'; "
-                             f"{', '.join(ON_REQUEST)} run{'s' if len(ON_REQUEST) == 1 else ''} only this way "
+                             f"{' and '.join(ON_REQUEST)} run{'s' if len(ON_REQUEST) == 1 else ''} only this way "
                              "(minutes)")
     args = parser.parse_args(argv)
     started = time.perf_counter()
@@ -557,7 +635,7 @@ def main(argv=None) -> int:
                       "load_average_1min": {}}
             report["date"] = report["machine"]["date"]
             loads = report["load_average_1min"]
-            for name in ("startup", "simulation", "sweeps", "scale", "optimize"):
+            for name in ("startup", "cold_start", "simulation", "sweeps", "scale", "optimize"):
                 group = (lambda tmp, quick: sweep_figures(tmp, quick)) if name == "sweeps" else GROUPS[name]
                 _measure(report, loads, group, tmp, args.quick)
                 if name in ("sweeps", "optimize"):  # the 2nd and 3rd real-time factor, minutes apart

@@ -11,6 +11,9 @@ library runner (``run_sweep``) exactly as ``arcstudy sweep`` runs a config.
 - ``resume_overhead``: wall time of resuming a sweep interrupted (SIGINT) half-way, over the
   clean run's time for the points that were left (target <= 1.1).
 - ``mc_runs_per_s``: Monte Carlo walks of 100 steps per second on one worker.
+- ``mc_steps_per_s``: simulated steps per second of the terrain Monte Carlo in one process, at the
+  Monte Carlo tolerance (``mc_steps_per_s_default_tolerance``: at the study's default), target
+  >= 10 000 per core.
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ import threading
 import time
 from pathlib import Path
 
+#: The Monte Carlo tolerance of the large terrain configs (docs/decisions/D170).
+MC_RTOL = 1e-6
 #: The simulation sweep of the efficiency and resume figures: the paper's calibrated gaits.
 SIM_RADII = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 
@@ -148,6 +153,44 @@ def resume_overhead(tmp: Path, quick: bool) -> dict:
     return {"resume_details": {"note": "no interruption landed before the sweep finished"}}
 
 
+#: The terrain Monte Carlo of ``mc_steps_per_s``: R = 0.5, roughness, walks, steps per walk.
+MC_RADIUS, MC_STD, MC_WALKS, MC_STEPS = 0.5, 0.010, 200, 100
+
+
+def monte_carlo_steps(quick: bool) -> dict:
+    """Steps per second of the terrain study's Monte Carlo on one core (``terrain.monte_carlo``:
+    walks from the cycle, many per compiled call) at the Monte Carlo tolerance of the large
+    configs (``MC_RTOL``) and at the study's default tolerance, wall and CPU time."""
+    from .model.params import GaitParams, RobotParams
+    from .sim.hybrid import cycle_start_state
+    from .studies import terrain
+    from .studies.step_height import prepare_cycle
+    from .sweep.options import TerrainOptions
+
+    walks = 50 if quick else MC_WALKS
+    figures, details = {}, {"radius": MC_RADIUS, "height_std": MC_STD, "walks": walks, "max_steps": MC_STEPS}
+    for name, mc_rtol in (("", MC_RTOL), ("_default_tolerance", None)):
+        options = TerrainOptions(height_std=MC_STD, runs=walks, max_steps=MC_STEPS, markov=False, seed=1,
+                                 mc_rtol=mc_rtol)
+        g = prepare_cycle(RobotParams(radius=MC_RADIUS), GaitParams(), options)
+        q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+        walker = terrain.walk_simulator(g, options)
+        key = terrain.point_key(g.robot, g.gait)
+        terrain.monte_carlo(walker, q0, dq0, options.model_copy(update={"runs": 2}), key, 0, MC_STD)  # warm
+        wall, cpu = time.perf_counter(), time.process_time()
+        steps, failures = terrain.monte_carlo(walker, q0, dq0, options, key, 0, MC_STD)
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+        simulated = int(steps.sum()) + sum(f != "ok" for f in failures)  # the falling step is simulated too
+        figures[f"mc_steps_per_s{name}"] = round(simulated / wall, 1)
+        details[f"rtol{name}"] = walker.rtol
+        details[f"steps{name}"] = simulated
+        details[f"falls{name}"] = sum(f != "ok" for f in failures)
+        details[f"steps_per_cpu_s{name}"] = round(simulated / cpu, 1)
+    details["note"] = ("one process, terrain.monte_carlo (the study's Monte Carlo loop: heights drawn per walk, "
+                       "walks in compiled blocks); steps include each walk's falling step")
+    return {**figures, "mc_steps_details": details}
+
+
 #: Targets of issue 13's figures (merged into the bench's TARGETS).
 SCALE_TARGETS = {
     "sweep_simulation_efficiency": (">=", 0.85),
@@ -162,4 +205,5 @@ def scale_figures(tmp: Path, quick: bool) -> dict:
     figures.update(sweep_simulation_efficiency(tmp, quick))
     figures.update(resume_overhead(tmp, quick))
     figures.update(monte_carlo_figures(tmp, quick))
+    figures.update(monte_carlo_steps(quick))
     return figures

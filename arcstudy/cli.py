@@ -116,8 +116,10 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         arcstudy sweep configs/paper/*.yaml --robot robots/heavy-torso.yaml --out out/heavy-torso
         arcstudy sweep configs/paper/fig12-energy.yaml --set robot.torso.mass=20 --set gait.step_angle=0.2
     """
-    from arcstudy.sweep.runner import SweepError, SweepInterrupted, check_output, run_sweep
+    from arcstudy.sweep.runner import SweepError, SweepInterrupted, check_output, print_cold_start, run_sweep
 
+    if not quiet:
+        print_cold_start()  # from here on: a cold cache's derivation and compilation say so as they start
     if scheduler and backend == "loky":
         raise CliError("--scheduler needs --backend dask")
     backend = backend or ("dask" if scheduler else "loky")

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import logging
 import os
 import sys
 import tempfile
@@ -139,6 +140,8 @@ def write_atomic(path: Path, text: str) -> None:
 
 
 _LOADED = {}
+#: Logger of the one-off work of a cold cache (``run_sweep`` and the CLI print it).
+log = logging.getLogger("arcstudy.cold_start")
 
 
 def load_generated(force: bool = False, derivation: str = BIPED):
@@ -164,7 +167,10 @@ def load_generated(force: bool = False, derivation: str = BIPED):
     path = cache_dir() / f"{stem}_{key}.py"
     cold = force or not path.exists()
     if cold:
+        log.info("deriving the %s model's equations with sympy (once per cache directory, %s)",
+                 "biped" if derivation == BIPED else derivation, cache_dir())
         write_atomic(path, generate_source(derivation))
+        log.info("  derived in %.1f s", time.perf_counter() - start)
     module = _load(path, key)
     info = {"cold": cold, "seconds": time.perf_counter() - start, "path": str(path), "hash": key}
     _LOADED[key] = (module, info)

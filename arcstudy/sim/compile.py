@@ -10,9 +10,13 @@ it) can never hand back machine code built from another model, kernel or outcome
 
 Concurrent cold processes compile once: the first to take the cache's file lock writes the module
 (never rewriting one that exists: numba keys its cache on the source file's time stamp) and
-compiles every kernel; the others wait for the lock and load the machine code from the cache. Each
-compilation appends a line to ``fast_<key>.compiled``. Importing this module does not import numba;
-loading the kernels does (the reference integrator and the analytic map never do).
+compiles the entry points it needs (``load_kernels(kernels)``: a study's simulations need
+``run_steps`` alone; each entry point carries its callees through LLVM again, so every one left
+out is seconds saved); the others wait for the
+lock and load the machine code from the cache. Each compilation appends a line naming its entry
+points to ``fast_<key>.compiled``, and is logged (logger ``arcstudy.cold_start``: ``run_sweep``
+prints it, so a cold cache's first sweep says what it is waiting for). Importing this module does
+not import numba; loading the kernels does (the reference integrator and the analytic map never do).
 """
 
 from __future__ import annotations
@@ -21,9 +25,11 @@ import fcntl
 import hashlib
 import importlib.util
 import inspect
+import logging
 import os
 import sys
 import tempfile
+import threading
 import time
 from contextlib import contextmanager
 from functools import lru_cache
@@ -119,97 +125,183 @@ def _locked(path: Path):
 
 _LOADED: dict = {}
 
+#: Logger of the one-off work of a cold cache (the kernels' compilation); ``run_sweep`` prints it.
+log = logging.getLogger("arcstudy.cold_start")
 
-def load_kernels():
-    """The compiled module, every kernel compiled (or loaded from numba's cache).
+#: The kernels Python calls (their callees are compiled with them), in the order ``warm_up``
+#: compiles them.
+ENTRY_POINTS = ("run_steps", "impact_coulomb", "momentum_xi", "integrate_step", "sample_step",
+                "interpolate", "closed_loop_outputs", "repeat_closed_loop", "integrator_rhs")
+#: What a study's simulations need: ``Simulator.run`` by the compiled step loop (the rest compiles
+#: on first use, e.g. ``impact_coulomb`` to name an inadmissible impact).
+STUDY_KERNELS = ("run_steps",)
+#: Seconds between the "still compiling" lines of a long compilation.
+HEARTBEAT_SECONDS = 10.0
+
+
+def _module(key: str, source: str):
+    """Write (once) and import the compiled module of ``key``; no kernel is compiled yet."""
+    directory = cache_dir()
+    path = directory / f"fast_{key}.py"
+    if not path.exists():
+        fd, tmp = tempfile.mkstemp(dir=directory, prefix=path.name, suffix=".tmp")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(source)
+        os.replace(tmp, path)  # under the lock: nobody else writes it
+    name = f"arcstudy_fast_{key}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # numba's cache looks functions up by module
+    spec.loader.exec_module(module)
+    return module, path
+
+
+def compiled_kernels(log_path: Path) -> set:
+    """The entry points a cache directory's log says were compiled (their machine code is cached)."""
+    try:
+        lines = log_path.read_text().splitlines()
+    except FileNotFoundError:
+        return set()
+    return {name for line in lines for name in line.partition(": ")[2].split()}
+
+
+def load_kernels(kernels=STUDY_KERNELS):
+    """The compiled module, with the entry points ``kernels`` compiled (or loaded from numba's cache).
+
+    Under the cache's file lock: an entry point the log (``fast_<key>.compiled``) does not list is
+    compiled here (``exercise``), and the log gets a line; concurrent cold processes wait and load
+    it. Other entry points compile on first call.
 
     Returns
     -------
     module, dict
         The module, and ``{"path", "key", "seconds", "compiled"}``: seconds to write, import and
-        (when the cache was cold) compile it; ``compiled`` says whether this process compiled.
+        compile or load ``kernels``; ``compiled``: the entry points this process compiled.
     """
     model, info = load_generated()
     source = compose_source(Path(info["path"]).read_text(), model)
     key = hashlib.sha256((source + _numba_version()).encode()).hexdigest()[:16]
-    if key in _LOADED:
+    wanted = tuple(kernels)
+    if key in _LOADED and set(wanted) <= _LOADED[key][1]["ready"]:
         return _LOADED[key]
     start = time.perf_counter()
     directory = cache_dir()
     directory.mkdir(parents=True, exist_ok=True)
-    path = directory / f"fast_{key}.py"
-    log = directory / f"fast_{key}.compiled"
-    compiled = False
+    log_path = directory / f"fast_{key}.compiled"
+    compiled = []
     with _locked(directory / f"fast_{key}.lock"):
-        if not path.exists():
-            fd, tmp = tempfile.mkstemp(dir=directory, prefix=path.name, suffix=".tmp")
-            with os.fdopen(fd, "w") as fh:
-                fh.write(source)
-            os.replace(tmp, path)  # under the lock: nobody else writes it
-        name = f"arcstudy_fast_{key}"
-        spec = importlib.util.spec_from_file_location(name, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module  # numba's cache looks functions up by module
-        spec.loader.exec_module(module)
-        if not log.exists():
-            seconds = exercise(module)
-            with open(log, "a") as fh:
-                fh.write(f"pid {os.getpid()} compiled in {seconds:.1f} s\n")
-            compiled = True
-    result = (module, {"path": str(path), "key": key, "seconds": time.perf_counter() - start,
-                       "compiled": compiled})
+        module = _LOADED[key][0] if key in _LOADED else _module(key, source)[0]
+        cold = [name for name in wanted if name not in compiled_kernels(log_path)]
+        for i, name in enumerate(cold, 1):
+            seconds = exercise(module, [name], announce=(i, len(cold)))
+            with open(log_path, "a") as fh:  # per entry point: an interrupted warm-up keeps what it compiled
+                fh.write(f"pid {os.getpid()} compiled in {seconds:.1f} s: {name}\n")
+            compiled.append(name)
+    ready = set(wanted) | (_LOADED[key][1]["ready"] if key in _LOADED else set())
+    result = (module, {"path": str(directory / f"fast_{key}.py"), "key": key,
+                       "seconds": time.perf_counter() - start, "compiled": compiled, "ready": ready})
     _LOADED[key] = result
     return result
 
 
-def exercise(kern) -> float:
-    """Call every kernel once on a dummy state of the default robot, with the argument types of
-    real use (so numba compiles, or loads from its cache, exactly what a simulation needs);
-    seconds taken."""
+def _dummy_arguments(kern) -> dict:
+    """Arguments of the kernels' real types on a dummy state of the default robot."""
     import numpy as np
 
     from ..model.params import RobotParams
 
-    start = time.perf_counter()
-    p = RobotParams().vector()
     coeffs = np.zeros((4, 5))
     coeffs[1, 0] = np.pi
     coeffs[2, 0] = coeffs[3, 0] = 0.8
-    gains = np.full(4, 100.0)
     settings = np.zeros(kern.S_SIZE)
     settings[kern.S_FRICTION] = 1.0
     settings[kern.S_MASS] = 19.0
     settings[kern.S_GRAVITY] = 9.81
     settings[kern.S_TH3_GUARD] = -1.0
     settings[kern.S_RTOL] = settings[kern.S_ATOL] = 1e-6
-    x0 = np.array([0.8, 0.8, np.pi, np.pi, 0.0, 0.0, 0.0, 0.0, 0.0, -0.5])
-    coefs = dop853_arrays()
-    out = kern.integrate_step(x0, 0.0, 1e-3, p, coeffs, gains, gains, settings, *coefs)
-    n = out[1]
-    kern.sample_step(out[2], out[3], out[4], n, 0.0, float(out[2][n - 1]), 20, 1, 0, 0.0,
-                     p, coeffs, gains, gains, settings)
-    kern.interpolate(out[2], out[3], out[4], n, np.array([0.0]))
-    kern.closed_loop_outputs(x0, p, coeffs, gains, gains, settings)
-    kern.repeat_closed_loop(x0, p, coeffs, gains, gains, settings, 1)
-    kern.integrator_rhs(x0, p, coeffs, gains, gains, settings)
-    pair = np.empty((2, 2))
-    kern.impact_coulomb(x0, p, 1.0, 1.0, np.empty(5), np.empty(5), np.empty(7), pair, pair.copy(),
-                        pair.copy(), np.empty((kern.MAX_MODE_PAIRS, 2), np.int64))
-    kern.run_steps(x0, 1, np.zeros(0), 1e-3, 200.0, 1, 1e-6, -1.0, p, coeffs, gains, gains, settings, *coefs)
-    kern.momentum_xi(x0, p, np.empty(5))
+    gains = np.full(4, 100.0)
+    return {"p": RobotParams().vector(), "coeffs": coeffs, "gains": gains, "settings": settings,
+            "x0": np.array([0.8, 0.8, np.pi, np.pi, 0.0, 0.0, 0.0, 0.0, 0.0, -0.5]), "dop": dop853_arrays()}
+
+
+def _call(kern, name: str, a: dict) -> None:
+    """One call of entry point ``name`` with the argument types of real use."""
+    import numpy as np
+
+    p, coeffs, gains, settings, x0, dop = a["p"], a["coeffs"], a["gains"], a["settings"], a["x0"], a["dop"]
+    model = (p, coeffs, gains, gains, settings)
+    if name == "run_steps":
+        kern.run_steps(x0, 1, np.zeros(0), 1e-3, 200.0, 1, 1e-6, -1.0, *model, *dop)
+    elif name == "impact_coulomb":
+        pair = np.empty((2, 2))
+        kern.impact_coulomb(x0, p, 1.0, 1.0, np.empty(5), np.empty(5), np.empty(7), pair, pair.copy(),
+                            pair.copy(), np.empty((kern.MAX_MODE_PAIRS, 2), np.int64))
+    elif name == "momentum_xi":
+        kern.momentum_xi(x0, p, np.empty(5))
+    elif name in ("integrate_step", "sample_step", "interpolate"):
+        out = kern.integrate_step(x0, 0.0, 1e-3, *model, *dop)
+        n = out[1]
+        if name == "sample_step":
+            kern.sample_step(out[2], out[3], out[4], n, 0.0, float(out[2][n - 1]), 20, 1, 0, 0.0, *model)
+        if name == "interpolate":
+            kern.interpolate(out[2], out[3], out[4], n, np.array([0.0]))
+    elif name == "closed_loop_outputs":
+        kern.closed_loop_outputs(x0, *model)
+    elif name == "repeat_closed_loop":
+        kern.repeat_closed_loop(x0, *model, 1)
+    elif name == "integrator_rhs":
+        kern.integrator_rhs(x0, *model)
+    else:
+        raise ValueError(f"unknown kernel {name!r}; expected one of {', '.join(ENTRY_POINTS)}")
+
+
+def exercise(kern, kernels=ENTRY_POINTS, announce: tuple[int, int] | None = None) -> float:
+    """Call each entry point of ``kernels`` once on a dummy state of the default robot, with the
+    argument types of real use (so numba compiles, or loads from its cache, exactly what a
+    simulation needs); seconds taken. ``announce``: (number, of how many) of a single entry point
+    being compiled, logged (``log``) with its time, for a cold cache's first run."""
+    a = _dummy_arguments(kern)
+    start = time.perf_counter()
+    for name in kernels:
+        if announce is None:
+            _call(kern, name, a)
+            continue
+        log.info("compiling numba kernel %d/%d %s (once per cache directory, %s)", *announce, name, cache_dir())
+        began = time.perf_counter()
+        with _heartbeat(name, began):
+            _call(kern, name, a)
+        log.info("  %s ready in %.1f s", name, time.perf_counter() - began)
     return time.perf_counter() - start
 
 
-def warm_up() -> float:
-    """Compile (or load from numba's cache) every kernel the fast integrator calls; seconds taken.
+@contextmanager
+def _heartbeat(name: str, began: float, every: float = HEARTBEAT_SECONDS):
+    """Log ``still compiling`` every ``every`` seconds while the block runs (a compilation is
+    one call that gives no progress of its own)."""
+    done = threading.Event()
+
+    def beat():
+        while not done.wait(every):
+            log.info("  ... still compiling %s (%.0f s)", name, time.perf_counter() - began)
+    thread = threading.Thread(target=beat, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()
+
+
+def warm_up(kernels=ENTRY_POINTS) -> float:
+    """Compile (or load from numba's cache) the entry points ``kernels`` (default: all); seconds taken.
 
     Call it once before starting worker processes: they then load machine code instead of each
-    compiling it (``run_sweep`` does, for studies that use the fast engine).
+    compiling it (``run_sweep`` does, with the kernels its study needs: ``STUDY_KERNELS`` or the
+    study module's ``KERNELS``).
     """
     start = time.perf_counter()
-    kern, info = load_kernels()
-    if not info["compiled"]:
-        exercise(kern)
+    kern, info = load_kernels(kernels)
+    exercise(kern, [name for name in kernels if name not in info["compiled"]])  # loaded: bind them here
     return time.perf_counter() - start
 
 

@@ -293,18 +293,27 @@ def rk_step(t, y, f, h, A, B, C, K, y_new, ytmp, p, coeffs, kp, kd, torque_free,
     n = 10
     for i in range(n):
         K[0, i] = f[i]
+    # Each component's sum over the stages runs in the stages' order (so every value is the
+    # plain loop's, bitwise), but with the components innermost: ten independent sums that the
+    # compiler vectorises, instead of one chain of dependent additions per component.
     for s in range(1, N_STAGES):
         for i in range(n):
-            acc = 0.0
-            for j in range(s):
-                acc += K[j, i] * A[s, j]
-            ytmp[i] = y[i] + acc * h
+            ytmp[i] = 0.0
+        for j in range(s):
+            a = A[s, j]
+            for i in range(n):
+                ytmp[i] += K[j, i] * a
+        for i in range(n):
+            ytmp[i] = y[i] + ytmp[i] * h
         accelerations(ytmp, p, coeffs, kp, kd, torque_free, work, K[s])
     for i in range(n):
-        acc = 0.0
-        for j in range(N_STAGES):
-            acc += K[j, i] * B[j]
-        y_new[i] = y[i] + h * acc
+        y_new[i] = 0.0
+    for j in range(N_STAGES):
+        b = B[j]
+        for i in range(n):
+            y_new[i] += K[j, i] * b
+    for i in range(n):
+        y_new[i] = y[i] + h * y_new[i]
     accelerations(y_new, p, coeffs, kp, kd, torque_free, work, K[N_STAGES])
 
 
@@ -407,9 +416,10 @@ DENSE_NODES = 6
 
 
 @kernel
-def dense_coefficients(node_t, node_x, node_f, n, seg, z, coef):
+def dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, width=10):
     """Newton coefficients of the Hermite interpolant of x (values x, derivatives f) on the nodes
-    around segment ``seg`` (up to DENSE_NODES of them); returns the number of terms."""
+    around segment ``seg`` (up to DENSE_NODES of them); returns the number of terms. ``width``:
+    only the first components of x (each is computed on its own: the same values)."""
     m = min(DENSE_NODES, n)
     first = min(max(seg - (m - 2) // 2, 0), n - m)
     terms = 2 * m
@@ -417,29 +427,31 @@ def dense_coefficients(node_t, node_x, node_f, n, seg, z, coef):
         z[2 * a] = node_t[first + a]
         z[2 * a + 1] = node_t[first + a]
     for a in range(m):
-        for i in range(10):
+        for i in range(width):
             coef[2 * a, i] = node_x[first + a, i]
             coef[2 * a + 1, i] = node_x[first + a, i]
     for j in range(1, terms):
         for r in range(terms - 1, j - 1, -1):
             if j == 1 and r % 2 == 1:
-                for i in range(10):
+                for i in range(width):
                     coef[r, i] = node_f[first + r // 2, i]
             else:
                 inv = 1.0 / (z[r] - z[r - j])
-                for i in range(10):
+                for i in range(width):
                     coef[r, i] = (coef[r, i] - coef[r - 1, i]) * inv
     return terms
 
 
 @kernel
-def dense_value(z, coef, terms, t, out):
-    """The Hermite interpolant (Newton form) at t."""
-    for i in range(10):
-        v = coef[terms - 1, i]
-        for r in range(terms - 2, -1, -1):
-            v = v * (t - z[r]) + coef[r, i]
-        out[i] = v
+def dense_value(z, coef, terms, t, out, width=10):
+    """The Hermite interpolant (Newton form) at t (its first ``width`` components), by Horner's
+    rule with the components innermost (vectorised; each the same operations as on its own)."""
+    for i in range(width):
+        out[i] = coef[terms - 1, i]
+    for r in range(terms - 2, -1, -1):
+        d = t - z[r]
+        for i in range(width):
+            out[i] = out[i] * d + coef[r, i]
 
 
 @kernel
@@ -978,6 +990,14 @@ def _mode_consistent(mode, direction, ix, iy, vx, vy, mu, tol_v, tol_i):
 
 @kernel
 def impact_coulomb(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp, v, held, consistent):
+    """``impact_modes`` with every consistent mode pair listed (``first_only`` False)."""
+    return impact_modes(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp, v, held, consistent,
+                        False)
+
+
+@kernel
+def impact_modes(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp, v, held, consistent,
+                 first_only):
     """``Biped.impact`` at the pre-impact state x (10), every landing mode allowed: each mode pair
     in the order of preference (landing stick, slide, lift; trailing stick, lift, slide; a sliding
     foot +1 then -1) solved and checked, the first consistent one used; with none, the held impact
@@ -987,6 +1007,8 @@ def impact_coulomb(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp
     ``model.biped.LEG_SWAP``), ``dqe_plus`` (7), ``imp`` and ``v`` (2, 2: impulses [N s] and contact
     velocities [m/s] by leg, 0 = trailing), ``held`` (2, 2: the held impulses, when no pair is
     consistent) and ``consistent`` (MAX_MODE_PAIRS, 2: the consistent (landing, trailing) pairs).
+    ``first_only``: stop at the first consistent pair (the one used, so the impact is the same;
+    ``n_consistent`` is then 1 and ``consistent`` holds that pair alone).
 
     Returns
     -------
@@ -1046,9 +1068,13 @@ def impact_coulomb(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp
             mode1 = TRAILING_ORDER_CODES[a1]  # noqa: F821
             n2 = 1 if mode2 != MODE_SLIDE else (2 if math.isfinite(mu_landing) else 0)  # noqa: F821
             n1 = 1 if mode1 != MODE_SLIDE else (2 if math.isfinite(mu_trailing) else 0)  # noqa: F821
+            if first_only and n_found > 0:
+                n2 = 0
             for o2 in range(n2):
                 dir2 = 0.0 if mode2 != MODE_SLIDE else (1.0 if o2 == 0 else -1.0)  # noqa: F821
                 for o1 in range(n1):
+                    if first_only and n_found > 0:
+                        break
                     dir1 = 0.0 if mode1 != MODE_SLIDE else (1.0 if o1 == 0 else -1.0)  # noqa: F821
                     if not impact_modes_solve(De, momentum, J, mode1, dir1, mode2, dir2, mu_trailing,
                                               mu_landing, cols, rws, kkt, sol, imp_try):
@@ -1157,7 +1183,8 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
     """``Simulator.run``'s step loop in one call: for each step its ground levels
     (``sim.ground.ground_levels``: step k lands on ``ground[k]``, 0 past the array), xi at its start,
     ``integrate_step``, ``sample_step`` (on ``max(int(duration check_rate), 20)`` instants, every
-    ``stride``-th a trajectory row, 0: none), the scuff test, xi before the impact,
+    ``stride``-th a trajectory row, 0: none; -1: no statistics, only the scuff test's clearance,
+    ``step_clearance``, and no rows), the scuff test, xi before the impact,
     ``impact_coulomb`` with ``settings[S_FRICTION]`` at both feet, and the new frame; until
     ``steps`` steps or the first that ends the run. ``settings``' ground levels are overwritten.
 
@@ -1221,8 +1248,13 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
         t_lo = node_t[0]
         t_hi = node_t[nn - 1]
         n_grid = max(int((t_hi - t_lo) * check_rate), 20)
-        stats, rows = sample_step(node_t, node_x, node_f, nn, t_lo, t_hi, n_grid, stride, k, x_origin,
-                                  p, coeffs, kp, kd, settings)
+        if stride >= 0:
+            stats, rows = sample_step(node_t, node_x, node_f, nn, t_lo, t_hi, n_grid, stride, k, x_origin,
+                                      p, coeffs, kp, kd, settings)
+        else:  # Simulator.walks: the scuff test's clearance alone, on the same instants
+            stats = (math.nan, math.nan, math.nan, step_clearance(node_t, node_x, node_f, nn, t_lo, t_hi,
+                                                                  n_grid, p, settings))
+            rows = np.empty((0, N_COLUMNS))
         if stride > 0:
             buf = _append_rows(buf, n_buf, rows)
             n_buf += rows.shape[0]
@@ -1243,8 +1275,9 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
             ints[k, I_END] = END_SCUFF
             break
         rec[R_XI_PRE] = momentum_xi(x_end, p, work)
-        n_found, mode2, mode1, found, _, _ = impact_coulomb(x_end, p, mu, mu, q_plus, dq_plus, dqe_plus,
-                                                            imp, v, held, consistent)
+        # the first consistent mode pair is the impact (the others are only listed: not needed here)
+        _, mode2, mode1, found, _, _ = impact_modes(x_end, p, mu, mu, q_plus, dq_plus, dqe_plus,
+                                                    imp, v, held, consistent, True)
         ints[k, I_LANDING_MODE] = mode2
         ints[k, I_TRAILING_MODE] = mode1
         if not found or mode2 != MODE_STICK:  # noqa: F821 -- a landing foot that slides or lifts
@@ -1260,3 +1293,32 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
             x[5 + i] = dq_plus[i]
         t = t_hi
     return n, floats[:n], ints[:n], x_end, x, buf[:n_buf], nfev
+
+
+# --- Monte Carlo: a walk's step without statistics ----------------------------------------------------------
+@kernel
+def step_clearance(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, settings):
+    """``sample_step``'s lowest swing-foot height above the ground under it (its ``min_height``, on
+    the same instants from the same interpolant, so equal to it bitwise), without the other
+    statistics: the one a walk's outcome needs (the scuff test) [m]."""
+    work = np.empty(W_SIZE)
+    xs = np.zeros(10)
+    min_height = math.inf
+    z = np.empty(2 * DENSE_NODES)
+    coef = np.empty((2 * DENSE_NODES, 10))
+    seg = 0
+    terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, 5)
+    step = (t_hi - t_lo) / n_grid
+    for j in range(1, n_grid):  # sample_step skips both ends of the step for the clearance
+        ti = t_lo + j * step
+        moved = False
+        while seg < n - 2 and node_t[seg + 1] < ti:
+            seg += 1
+            moved = True
+        if moved:
+            terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, 5)
+        dense_value(z, coef, terms, ti, xs, 5)  # the swing foot's position needs q alone
+        swing_foot_at(xs, p, work, W_FOOT)  # noqa: F821
+        under = settings[S_BEHIND] if xs[4] > 0.0 else settings[S_LANDING]
+        min_height = min(min_height, work[W_FOOT + 1] - under)
+    return min_height

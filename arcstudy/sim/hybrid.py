@@ -46,6 +46,8 @@ DEFAULT_ATOL = 1e-10
 ENGINES = ("fast", "reference")
 #: Rate of the instants the per-step statistics are taken on, at least [Hz].
 CHECK_RATE = 200.0
+#: ``run_steps``' stride that asks for no statistics but the clearance (and no trajectory).
+NO_STATISTICS = -1
 
 
 @dataclass
@@ -259,6 +261,50 @@ class Simulator:
             rows = np.concatenate(blocks) if blocks else np.empty((0, len(TRAJECTORY_COLUMNS)))
             trajectory = _trajectory(rows)
         return SimulationResult(records, trajectory, status, why, (x[:5], x[5:]), self.nfev)
+
+    def walks(self, q0, dq0, ground) -> tuple[np.ndarray, list]:
+        """Walks from one state, each ending as ``run(q0, dq0, steps, record=False,
+        ground=ground[w])`` ends, ``steps = ground.shape[1]``: the Monte Carlo's walks.
+
+        The fast engine runs each walk as one ``run_steps`` call with no statistics but the scuff
+        test's clearance and builds no step records (what a walk's outcome needs, and the same
+        steps and outcomes); the reference engine one ``run`` each.
+
+        Parameters
+        ----------
+        q0, dq0 : array_like (5,)
+            State just after an impact (step frame) [m, m, rad, rad, rad] and its rates.
+        ground : array_like (n_walks, steps)
+            Walk w's step k lands on flat ground at height ``ground[w, k]`` above its stance foot [m].
+
+        Returns
+        -------
+        completed : ndarray (n_walks,) of int
+            Steps each walk completed without a fall (all ``steps`` when it did not fall).
+        status : list of str
+            "ok", or the outcome of the step that ended the walk.
+        """
+        ground = np.atleast_2d(np.asarray(ground, float))
+        steps = ground.shape[1]
+        completed, status = np.empty(len(ground), int), []
+        if self.python_loop or not hasattr(self.integrator, "run_steps"):
+            for w, heights in enumerate(ground):
+                result = self.run(q0, dq0, steps, record=False, ground=list(heights))
+                ok = sum(1 for rec in result.steps if rec.status == OK)
+                completed[w] = steps if result.status == OK else ok
+                status.append(result.status)
+            return completed, status
+        x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
+        check_rate, _ = self._stride(False)
+        k_ = self.integrator.kernels
+        ends = {k_.END_IMPACT: "impact_inadmissible", k_.END_SCUFF: "trip"}
+        for w, heights in enumerate(ground):
+            n, _, ints, _, _, _ = self.integrator.run_steps(x, steps, heights, self.max_step_time, check_rate,
+                                                            NO_STATISTICS, self.ground_tolerance)
+            end = ints[n - 1, k_.I_END]
+            completed[w] = steps if end == k_.END_NEXT else n - 1
+            status.append(OK if end == k_.END_NEXT else ends.get(end) or OUTCOMES[ints[n - 1, k_.I_OUTCOME]])
+        return completed, status
 
     def _stride(self, record) -> tuple:
         """(rate of the statistics' instants [Hz], every how many of them a trajectory row is; 0: none)."""

@@ -39,6 +39,7 @@ SOLVER_SETTINGS = {
     "mfpt_markov": "(I - Q) m = 1 on the mesh of pre-impact (xi, h), linear in xi, fall absorbing",
     "gsn": "central differences of +-gsn_eps single steps, indicators xi/xi_c and duration/T_c",
     "random_streams": "SeedSequence(seed, spawn_key=(hash(robot, gait), roughness index, run))",
+    "monte_carlo_tolerance": "terrain.mc_rtol (rtol = atol of the walks) when set, else terrain.rtol, terrain.atol",
 }
 
 #: The falls counted by name in ``terrain``; anything else is ``falls_other``.
@@ -88,6 +89,36 @@ def _walk(sim, q0, dq0, heights) -> tuple[int, str, list]:
     if result.status == "ok":
         completed = len(heights)
     return completed, result.status, result.steps
+
+
+#: Walks drawn at once by the Monte Carlo (bounds the heights held: 512 x max_steps).
+WALK_CHUNK = 512
+
+
+def walk_simulator(g, options, sim=None):
+    """The Monte Carlo's simulator: ``sim`` (``make_simulator(g, options)``), or one at
+    ``options.mc_rtol`` (relative and absolute) when that is set."""
+    if options.mc_rtol is None:
+        return sim if sim is not None else make_simulator(g, options)
+    return make_simulator(g, options.model_copy(update={"rtol": options.mc_rtol, "atol": options.mc_rtol}))
+
+
+def monte_carlo(walker, q0, dq0, options, key: int, s_index: int, std: float) -> tuple[np.ndarray, list]:
+    """Steps completed and outcome of each of ``options.runs`` walks from (q0, dq0) on roughness
+    ``std``, run r on the heights of ``run_stream(options.seed, key, s_index, r)``, by
+    ``Simulator.walks`` (no step records). With no disturbance every run is the same walk: one is run."""
+    if std == 0.0:
+        completed, status = walker.walks(q0, dq0, np.zeros((1, options.max_steps)))
+        return np.full(options.runs, completed[0]), status * options.runs
+    steps, failures = np.zeros(options.runs, int), []
+    for first in range(0, options.runs, WALK_CHUNK):
+        block = range(first, min(first + WALK_CHUNK, options.runs))
+        heights = np.array([draw_heights(run_stream(options.seed, key, s_index, r), std, options.distribution,
+                                         options.max_steps) for r in block])
+        completed, status = walker.walks(q0, dq0, heights)
+        steps[block.start:block.stop] = completed
+        failures.extend(status)
+    return steps, failures
 
 
 def _step_columns(std: float, run: int, records: list) -> dict:
@@ -236,23 +267,23 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     sens, mesh = cycle_mesh(sim, g, options, q0, dq0, stds)
 
     key = point_key(g.robot, g.gait)
+    walker = walk_simulator(g, options, sim)
     rows, runs, survival, walks = [], [], [], []  # runs, survival, walks: columns, one dict per roughness
     for s_index, std in enumerate(stds):
-        steps, failures = np.zeros(options.runs, int), []
-        degenerate = None  # with no disturbance every run is the same deterministic walk
-        for r in range(options.runs):
-            if std == 0.0 and degenerate is not None:
-                completed, failure, records = degenerate
-            else:
-                heights_r = draw_heights(run_stream(options.seed, key, s_index, r), std,
-                                         options.distribution, options.max_steps)
-                completed, failure, records = _walk(sim, q0, dq0, heights_r)
-                if std == 0.0:
-                    degenerate = (completed, failure, records)
-            steps[r] = completed
-            failures.append(failure)
-            if options.record:
+        if options.record:
+            steps, failures = np.zeros(options.runs, int), []
+            degenerate = None  # with no disturbance every run is the same deterministic walk
+            for r in range(options.runs):
+                if degenerate is None:
+                    heights_r = draw_heights(run_stream(options.seed, key, s_index, r), std,
+                                             options.distribution, options.max_steps)
+                    walk_r = _walk(walker, q0, dq0, heights_r)
+                    degenerate = walk_r if std == 0.0 else None
+                steps[r], failure, records = degenerate or walk_r
+                failures.append(failure)
                 walks.append(_step_columns(std, r, records))
+        else:
+            steps, failures = monte_carlo(walker, q0, dq0, options, key, s_index, std)
         runs.append({"height_std": np.full(options.runs, std), "run": np.arange(options.runs),
                      "steps": steps.copy(), "failure": failures})
         fell = np.array([f != "ok" for f in failures])

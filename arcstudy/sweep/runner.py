@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import importlib
 import json
+import logging
 import math
 import platform
 import subprocess
@@ -26,7 +27,7 @@ import traceback
 import uuid
 from collections import Counter
 from collections.abc import Iterator, Mapping, Sequence
-from contextlib import closing
+from contextlib import closing, contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from importlib import metadata
@@ -529,14 +530,44 @@ def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: 
 
 
 def _warm_up(spec: StudySpec, options: Any) -> None:
-    """Compile (or load) the numba kernels a study uses, once here rather than in every cold worker."""
+    """Compile (or load) the numba kernels a study uses, once here rather than in every cold worker:
+    ``STUDY_KERNELS``, or the study module's ``KERNELS`` when it names them."""
     if getattr(options, "engine", None) == "fast":
-        from arcstudy.sim.compile import warm_up  # numba: only for studies that use it
-
-        warm_up()
+        compile_module = importlib.import_module("arcstudy.sim.compile")  # numba: only for studies that use it
+        kernels = getattr(importlib.import_module(spec.solver_module), "KERNELS", compile_module.STUDY_KERNELS)
+        compile_module.warm_up(kernels)
     if spec.warm_up:
         module, _, function = spec.warm_up.partition(":")
         getattr(importlib.import_module(module), function)()
+
+
+#: The logger of a cold cache's one-off work (``model.codegen``'s derivation, ``sim.compile``'s kernels).
+COLD_START_LOGGER = "arcstudy.cold_start"
+
+
+def print_cold_start() -> logging.Handler | None:
+    """Print a cold cache's one-off work (the model's derivation, each kernel's compilation, as
+    each starts) on stderr from now on; nothing when the logger already has a handler. Returns the
+    handler added (or None)."""
+    logger = logging.getLogger(COLD_START_LOGGER)
+    if logger.handlers:
+        return None
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("arcstudy: %(message)s"))
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    return handler
+
+
+@contextmanager
+def cold_start_messages(enabled: bool = True):
+    """``print_cold_start`` for the block (``run_sweep``'s, with progress on)."""
+    handler = print_cold_start() if enabled else None
+    try:
+        yield
+    finally:
+        if handler is not None:
+            logging.getLogger(COLD_START_LOGGER).removeHandler(handler)
 
 
 def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None = None,
@@ -622,7 +653,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     cap = 8 * BATCH_CHUNK if spec.batched(config.options) else 256
     size = batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers, cap)
     if missing:
-        _warm_up(spec, config.options)
+        with cold_start_messages(progress):
+            _warm_up(spec, config.options)
     bar = tqdm(total=len(points), initial=resumed, desc=config.name, unit="pt", file=sys.stderr,
                disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
     try:

@@ -14,7 +14,7 @@ PAPER_CONFIGS := $(wildcard configs/paper/*.yaml)
 PAPER_OUT     ?= out/paper
 
 .DEFAULT_GOAL := help
-.PHONY: help setup test report sweep docs bench clean distclean
+.PHONY: help setup test test-fast lint report sweep docs bench clean distclean
 
 help: ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -28,6 +28,12 @@ $(STAMP): pyproject.toml
 
 test: $(STAMP) ## run the test suite
 	$(BIN)/python -m pytest -q
+
+test-fast: $(STAMP) ## run the tests not marked slow (the development loop)
+	$(BIN)/python -m pytest -q -m "not slow"
+
+lint: $(STAMP) ## check the code with ruff (rules in pyproject.toml)
+	$(BIN)/ruff check .
 
 # With ROBOT=robots/NAME.yaml every paper study runs for that robot into out/NAME/ -> reports/NAME.html.
 ifeq ($(strip $(ROBOT)),)
@@ -64,7 +70,7 @@ bench: $(STAMP) ## run the benchmarks (python -m arcstudy.bench), once they exis
 	fi
 
 clean: ## remove results, reports and caches (keeps .venv)
-	rm -rf out reports/*.html .pytest_cache .hypothesis build
+	rm -rf out reports/*.html .pytest_cache .hypothesis .ruff_cache build dist
 	find . -path ./$(VENV) -prune -o -type d \( -name __pycache__ -o -name '*.egg-info' \) -print | xargs rm -rf
 
 distclean: clean ## clean, and remove .venv too

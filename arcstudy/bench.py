@@ -131,7 +131,7 @@ def simulation_figures(quick: bool) -> dict:
     for record in (True, False):
         result = {}
 
-        def run(record=record):
+        def run(record=record, result=result):
             fast.nfev = 0
             result["r"] = fast.run(q0, dq0, steps, record=record)
         # a run is ~12 ms: the best of 15 spread over ~0.2 s, because this shared host's speed

@@ -55,7 +55,8 @@ def fake_point(robot, gait, options=None) -> dict:
             try:
                 raise KeyboardInterrupt
             except KeyboardInterrupt:
-                raise SystemError("CPUDispatcher(<function run_steps>) returned a result with an exception set")
+                # the KeyboardInterrupt must stay the __context__, as numba leaves it
+                raise SystemError("CPUDispatcher(<function run_steps>) returned a result with an exception set")  # noqa: B904
         raise KeyboardInterrupt
     if math.isclose(robot.radius, FAIL_RADIUS):
         raise ValueError(f"no gait at radius {robot.radius}")

@@ -76,6 +76,6 @@ def test_dask_runs_the_monte_carlo_and_gives_the_loky_table(tmp_path):
         dask = run_sweep(config, tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address,
                          progress=False)
     assert set(dask.manifest["tables"]) == {"terrain", "terrain_runs", "terrain_survival", "terrain_steps"}
-    for name, file in local.manifest["tables"].items():
+    for file in local.manifest["tables"].values():
         pd.testing.assert_frame_equal(pd.read_parquet(dask.out_dir / file), pd.read_parquet(local.out_dir / file),
                                       check_exact=True)

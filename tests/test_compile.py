@@ -51,7 +51,7 @@ def test_two_cold_processes_compile_once(tmp_path):
     children = [subprocess.Popen([sys.executable, "-c", CHILD], env=env, stdout=subprocess.PIPE,
                                  stderr=subprocess.PIPE, text=True) for _ in range(2)]
     outputs = [child.communicate(timeout=600) for child in children]
-    for child, (out, err) in zip(children, outputs):
+    for child, (_out, err) in zip(children, outputs):
         assert child.returncode == 0, err
     g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
     here = simulator_class("fast")(g.biped, g.path, sample_rate=0.0).run(

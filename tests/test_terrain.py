@@ -67,7 +67,7 @@ def test_pre_impact_xi_and_landing_height_determine_the_next_step(gaits):
     for k in (2, 5, 9):
         xi_k, h_k, h_next = walk.steps[k].xi_pre, heights[k], heights[k + 1]
 
-        def landing(xi_start):
+        def landing(xi_start, h_k=h_k, xi_k=xi_k):
             q, dq = cycle_start_state(g.biped, g.path, xi_start)
             result = sim.run(q, dq, 1, record=False, ground=[h_k])
             if not result.success:  # too slow (rocked back) or too fast (lifted off)

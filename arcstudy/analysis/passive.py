@@ -209,7 +209,7 @@ def _seed(params: PassiveParams) -> tuple | None:
     """The gait at R = 0 on the reference slope: iterate the map until it settles, then Newton."""
     base = params.replace(radius=0.0, slope=SOLVER_SETTINGS["reference_slope"])
     s = _small_slope_guess(base)
-    for i in range(SOLVER_SETTINGS["seed_iterations"]):
+    for _ in range(SOLVER_SETTINGS["seed_iterations"]):
         step = step_map(base, s)
         if not step.ok:
             return None

@@ -222,7 +222,7 @@ def terrain_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
                      + ("grows" if grows else "does not grow monotonically") + " with the basin width, "
                      f"and the slowest convergence (δ² = {slowest['delta2']:.3f} at R = {slowest['radius']:.2g} m) {costs}.")
     monotone = []
-    for radius, rows in table.groupby("radius"):
+    for _radius, rows in table.groupby("radius"):
         values = rows.sort_values("height_std")["mfpt_mc"].replace(np.inf, 1e300).to_numpy()
         monotone.append(bool(np.all(np.diff(values) <= 0)))
     sentences.append(f"The Monte Carlo MFPT falls with the roughness at {sum(monotone)} of {len(monotone)} radii.")

@@ -22,7 +22,8 @@ _EXPORTS = {
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 
-__all__ = sorted(_WHERE)
+# a list built from _EXPORTS, which static checkers cannot read
+__all__ = sorted(_WHERE)  # noqa: PLE0605
 
 
 def __getattr__(name: str):

@@ -1,12 +1,18 @@
 """Shared test setup: ``tests/`` is importable (for ``_fake_study``), here and in subprocesses;
 the derived model and the compiled kernels are cached in a temporary directory, never in the
-user's ``~/.cache/arcstudy``."""
+user's ``~/.cache/arcstudy``, and made ready once before the first test (``warm_kernels``), so that
+``--durations`` charges each test its own time, not the compilation of whichever came first.
+
+Tests that take more than ~5 s on an idle 2-core machine are marked ``slow``; ``make test-fast``
+(``pytest -m "not slow"``) leaves them out.
+"""
 
 from __future__ import annotations
 
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import pytest
@@ -21,6 +27,30 @@ os.environ.setdefault("ARCSTUDY_CACHE_DIR", str(Path(tempfile.gettempdir()) / f"
 
 if str(TESTS_DIR) not in sys.path:
     sys.path.insert(0, str(TESTS_DIR))
+
+
+_WARM_UP = {}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def warm_kernels():
+    """Derive the models and compile (or load from the cache) every numba kernel once, before the
+    first test: the biped's and the passive walker's (seconds, in the summary)."""
+    from arcstudy.analysis.passive import warm_up as warm_passive
+    from arcstudy.model.codegen import load_generated
+    from arcstudy.sim.compile import warm_up as warm_fast
+
+    start = time.perf_counter()
+    load_generated()
+    _WARM_UP["model_s"] = time.perf_counter() - start
+    _WARM_UP["fast_kernels_s"] = warm_fast()
+    _WARM_UP["passive_kernels_s"] = warm_passive()
+
+
+def pytest_terminal_summary(terminalreporter):
+    if _WARM_UP:
+        parts = ", ".join(f"{name[:-2].replace('_', ' ')} {seconds:.1f} s" for name, seconds in _WARM_UP.items())
+        terminalreporter.write_line(f"warm-up before the first test (in its setup time): {parts}")
 
 
 def subprocess_env(**extra: str) -> dict[str, str]:

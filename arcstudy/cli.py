@@ -84,8 +84,9 @@ def main() -> None:
 @click.option("--batch-size", type=click.IntRange(min=1), default=None,
               help="Points per task and per part file  [default: run.batch_size of the config, else automatic]")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
-@click.option("--force", is_flag=True, help="Overwrite another config's parts or results in OUT/<name>/; resume this "
-              "config's saved points even if other code computed them.")
+@click.option("--force", is_flag=True, help="Recompute even when OUT/<name>/ holds this config's complete, current "
+              "results; overwrite another config's parts or results; resume this config's saved points even if "
+              "other code computed them.")
 @click.option("--backend", type=click.Choice(["loky", "dask"]), default=None,
               help="Where points run  [default: dask if --scheduler is given, else loky]")
 @click.option("--scheduler", metavar="ADDR", default=None, help="dask scheduler address (tcp://host:8786).")
@@ -99,9 +100,11 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
           overrides: tuple[str, ...] = ()) -> None:
     """Run the sweep of each CONFIG; write OUT/<name>/<table>.parquet and manifest.json.
 
-    All configs are validated first: if one is invalid, nothing runs. Finished points are saved as
-    they come (OUT/<name>/.parts/); after an interruption, the same command resumes where it stopped
-    and gives the same table. A folder holding results of a different config, or saved points that
+    All configs are validated first: if one is invalid, nothing runs. A folder that already holds
+    this config's complete results, computed by the same code (the package's study, model and sweep
+    sources) and libraries, is reused, and says so; --force recomputes it. Finished points are saved
+    as they come (OUT/<name>/.parts/); after an interruption, the same command resumes where it
+    stopped and gives the same table. A folder holding results of a different config, or saved points that
     other code computed (another git commit, edited package sources, another model derivation), is
     refused unless --force; the message names what changed. Prints one line per config.
 
@@ -142,9 +145,15 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         any_failed |= not result.ok
         any_raised |= result.errors > 0
         failures = ", ".join(f"{status}: {count}" for status, count in result.failures.items())
-        resumed = f" ({result.resumed} resumed)" if result.resumed else ""
-        click.echo(f"{result.name}: {result.points} points{resumed}, {result.failed} failed"
-                   f"{f' ({failures})' if failures else ''}, {result.wall_time:.1f} s -> {result.table_path}")
+        failed = f"{result.failed} failed{f' ({failures})' if failures else ''}"
+        if result.reused:
+            click.echo(f"{result.name}: reused, config, robot and code unchanged since "
+                       f"{result.manifest.get('created', '?')} ({result.points} points, {failed}) -> {result.table_path}")
+        else:
+            resumed = f" ({result.resumed} resumed)" if result.resumed else ""
+            rerun = f" (rerun: {result.rerun_reason})" if result.rerun_reason else ""
+            click.echo(f"{result.name}: {result.points} points{resumed}, {failed}, {result.wall_time:.1f} s{rerun} "
+                       f"-> {result.table_path}")
         if result.errors:
             click.echo(f"error: {result.name}: {result.errors} point(s) raised (a bug, not a result); "
                        f"tracebacks in {result.manifest_path}", err=True)

@@ -48,6 +48,7 @@ from arcstudy.sweep.config import (
     resolved_config,
 )
 from arcstudy.sweep.registry import StudySpec
+from arcstudy.sweep.reuse import RESULT_SOURCES_KEY, result_sources, why_not_current
 from arcstudy.sweep.store import MANIFEST_FILE, Columns, PartStore, read_json, scalar, write_json, write_rows
 
 if TYPE_CHECKING:  # pandas is imported where a frame is made: a worker never needs it (~0.2 s of its start)
@@ -101,6 +102,10 @@ class SweepResult:
     workers: int
     config_hash: str
     manifest: dict = field(repr=False, default_factory=dict)
+    #: True when the folder's results were current and complete, and nothing ran (``reuse``).
+    reused: bool = False
+    #: Why an earlier result in the folder was not reused ("" when there was none, or it was).
+    rerun_reason: str = ""
 
     @property
     def failed(self) -> int:
@@ -541,7 +546,7 @@ def _warm_up(spec: StudySpec, options: Any) -> None:
 
 def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None = None,
               backend: str = "loky", scheduler: str | None = None, progress: bool = True,
-              force: bool = False, batch_size: int | None = None) -> SweepResult:
+              force: bool = False, batch_size: int | None = None, reuse: bool = True) -> SweepResult:
     """Run every point of ``config`` and write its table and manifest under ``out_dir/<name>/``.
 
     Parameters
@@ -564,6 +569,10 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         config even when other code computed them (the manifest then lists what changed).
     batch_size : int, optional
         Points per task and per part file; default ``config.run.batch_size`` or automatic.
+    reuse : bool
+        Return the folder's results without running anything when they are complete and current
+        (same config and robot, same code and libraries: ``sweep.reuse.why_not_current``); never
+        with ``force``.
 
     Returns
     -------
@@ -605,11 +614,20 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     table_path = folder / f"{table_names[0]}.parquet"
 
     _check_output(store, manifest_path, digest, force)
+    current = code_identity(with_files=True)
+    stale = why_not_current(config, folder, current, library_versions()) if reuse and not force else None
+    if reuse and not force and stale is None:
+        manifest = read_json(manifest_path)
+        return SweepResult(
+            name=config.name, study=config.study, out_dir=folder, table_path=table_path,
+            manifest_path=manifest_path, points=manifest["points"], computed=0, resumed=0,
+            status_counts=manifest["status_counts"], wall_time=time.perf_counter() - started,
+            workers=manifest.get("workers", 0), config_hash=digest, manifest=manifest, reused=True,
+        )
     saved = store.read_identity()
     if saved is not None and saved.get("config_hash") != digest:  # --force: another config's parts
         store.clear()
         saved = None
-    current = code_identity(with_files=True)
     # with --force, the parts of this config are resumed even when other code computed them
     mixed = code_changes(saved, current) if saved is not None else []
     if saved is None:
@@ -670,6 +688,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         "backend": backend,
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         **info,
+        # what a later run compares to reuse these results (sweep.reuse)
+        RESULT_SOURCES_KEY: result_sources(current["source_files"]),
     }
     if mixed:
         manifest["resumed_across_code_changes"] = mixed
@@ -679,5 +699,5 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         name=config.name, study=config.study, out_dir=folder, table_path=table_path,
         manifest_path=manifest_path, points=len(points), computed=len(missing), resumed=resumed,
         status_counts=status_counts, wall_time=wall_time, workers=workers, config_hash=digest,
-        manifest=manifest,
+        manifest=manifest, rerun_reason="" if stale in (None, "no earlier result") else stale,
     )

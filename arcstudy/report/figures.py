@@ -370,42 +370,75 @@ def fig09_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
 # --------------------------------------------------------------------------------------------------
 # generic: any stability sweep
 
-#: At most this many lines for the second sweep coordinate (evenly picked among its values).
+#: At most this many lines (combinations of the other sweep coordinates, evenly picked).
 MAX_LINES = 8
 
 
-def _generic_axes(table: pd.DataFrame, manifest: Mapping) -> tuple[str, str | None, list[float] | None]:
+def _generic_axes(table: pd.DataFrame, manifest: Mapping) -> tuple[str, list[str]]:
+    """The x axis of a generic figure and the other swept coordinates (one line per combination).
+
+    x is the foot radius when it is swept (what every study here is about), else the coordinate
+    with the most values; the others, outermost first, label the lines.
+    """
     axes = sweep_axes(table, manifest.get("config"))
     if not axes:
-        axes = [find_column(table, "radius") or table.columns[0]]
-    x, second = axes[0], (axes[1] if len(axes) > 1 else None)
-    shown = None
-    if second is not None:
-        values = np.unique(table[second].astype(float).round(9).dropna())
-        if len(values) > MAX_LINES:
-            values = values[np.linspace(0, len(values) - 1, MAX_LINES).round().astype(int)]
-        shown = [float(v) for v in values]
-    return x, second, shown
+        return find_column(table, "radius") or table.columns[0], []
+    x = "radius" if "radius" in axes else max(axes, key=lambda a: table[a].nunique(dropna=True))
+    return x, [a for a in axes if a != x]
+
+
+def _coordinate_name(name: str) -> str:
+    """``"torso.mass"`` -> ``"torso mass"``."""
+    return name.replace("_", " ").replace(".", " ")
+
+
+def _line_label(others: list[str], values: tuple, names: bool = True) -> str | None:
+    """``"leg length 0.7 m, torso mass 10 kg"`` (``names=False``: ``"0.7 m, 10 kg"``, for a legend
+    whose header names the coordinates) for one combination of the other coordinates."""
+    if not others:
+        return None
+    parts = []
+    for name, value in zip(others, values):
+        unit = unit_of(name)
+        parts.append((f"{_coordinate_name(name)} " if names else "") + f"{value:.3g}"
+                     + (f" {unit}" if unit not in (None, "-") else ""))
+    return ", ".join(parts)
+
+
+def _line_groups(table: pd.DataFrame, others: list[str], limit: int | None = MAX_LINES, names: bool = True
+                 ) -> tuple[list[tuple[str | None, pd.DataFrame]], int]:
+    """The rows of each combination of the other coordinates (rounded, so 0.24 and 0.24000000001
+    are one value) with its label, at most ``limit`` of them evenly picked, and how many
+    combinations there are."""
+    if not others:
+        return [(None, table)], 1
+    keys = [table[name].astype(float).round(9) for name in others]
+    groups = [(_line_label(others, key if isinstance(key, tuple) else (key,), names), rows)
+              for key, rows in table.groupby(keys, sort=True)]
+    total = len(groups)
+    if limit is not None and total > limit:
+        groups = [groups[i] for i in np.linspace(0, total - 1, limit).round().astype(int)]
+    return groups, total
 
 
 @generic_figure(
     "stability",
     title="Stability of the cyclic motion",
     shows=("δ² (the slope of the Poincaré return map; the cycle is stable where δ² < 1 and V > 0) "
-           "and V(θ3f) against the first sweep coordinate, one line per value of the second."),
+           "and V(θ3f) against the foot radius (or the sweep coordinate with the most values), one "
+           "line per combination of the other swept coordinates."),
 )
 def stability_overview(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
-    """delta2 and V against the first sweep coordinate, one line per value of the second."""
+    """delta2 and V against one sweep coordinate, one line per combination of the others."""
     table = stability_table(tables)
     valid = ok_rows(table)
-    x, second, shown = _generic_axes(table, manifest)
+    x, others = _generic_axes(table, manifest)
     case = find_column(table, "case")
-    groups = _groups(valid, second)
-    if shown is not None:
-        groups = [(k, g) for k, g in groups if np.isclose(k, shown).any()]
+    groups, _ = _line_groups(valid, others, names=False)
     colours = line_colours(len(groups))
-    fig = Figure(figsize=(8.0, 3.3), layout="constrained")
+    fig = Figure(figsize=(8.6 if others else 8.0, 3.3), layout="constrained")
     axes = fig.subplots(1, 2, sharex=True)
+    legs = sorted({round(float(v), 9) for v in valid["leg_length"]}) if "leg_length" in valid else []
     for ax, (name, level), title in zip(axes, [("delta2", 1.0), ("V", 0.0)],
                                          [r"(a) $\delta^2$", r"(b) $V(\theta_{3f})$"]):
         quantity = find_column(table, name)
@@ -415,19 +448,24 @@ def stability_overview(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
         if quantity is None or valid.empty:
             no_data(ax)
             continue
-        for colour, (value, rows) in zip(colours, groups):
+        for colour, (label, rows) in zip(colours, groups):
             rows = rows.sort_values(x)
-            unit = unit_of(second) if second else None
-            label = f"{value:.3g}" + (f" {unit}" if unit not in (None, "-") else "") if value is not None else None
             ax.plot(rows[x], rows[quantity], color=colour, label=label, zorder=2)
             if case is not None:
                 mark_cases(ax, rows[x], rows[quantity], rows[case], colour)
         reference_line(ax, level)
         if x == "radius":
-            mark_leg_length(ax, leg_length(manifest), label=ax is axes[0])
+            if len(legs) > 1:  # each line's own leg length, unlabelled: the legend names the lines
+                for leg in legs:
+                    mark_leg_length(ax, leg, label=False)
+            else:
+                mark_leg_length(ax, leg_length(manifest), label=ax is axes[0])
     lines, _ = axes[0].get_legend_handles_labels()
-    header = [legend_header(second.replace("_", " ") + ":")] if second else []
+    header = [legend_header(", ".join(_coordinate_name(o) for o in others) + ":")] if others else []
     handles = header + lines
+    if x == "radius" and len(legs) > 1:
+        handles.append(Line2D([], [], color="0.25", linestyle="--", linewidth=0.9,
+                              label="$l$: each line's leg length at impact"))
     if case is not None:
         handles += case_marker_handles(set(valid[case].dropna()))
     failed = table.drop(valid.index)
@@ -441,29 +479,33 @@ def stability_overview(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
 
 @caption("stability", generic=True)
 def stability_overview_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
-    """Where delta2 crosses 1 along the first coordinate, per value of the second; case counts."""
+    """Where delta2 crosses 1 along the x coordinate, per combination of the others; case counts."""
     table = stability_table(tables)
     valid = ok_rows(table)
-    x, second, _ = _generic_axes(table, manifest)
+    x, others = _generic_axes(table, manifest)
     d2 = find_column(table, "delta2")
     if valid.empty or d2 is None:
         return "No valid points."
     name, unit = SYMBOLS.get(x, x.replace("_", " ")), unit_of(x)
-    second_name, second_unit = (second, unit_of(second)) if second else (None, None)
+    groups, total = _line_groups(valid, others, limit=None)
     clauses = []
-    for value, rows in _groups(valid, second):
+    for label, rows in groups:
         where = crossings(rows[x], rows[d2], level=1.0)
-        group = (f" for {second_name.replace('_', ' ')} {_fmt(value)}{' ' + second_unit if second_unit not in (None, '-') else ''}"
-                 if value is not None else "")
-        if where:
-            clauses.append(f"at {name} = {_crossing_text(where, unit or '')}{group}")
-        else:
-            clauses.append(f"nowhere{group}")
+        group = f" for {label}" if label else ""
+        clauses.append(f"at {name} = {_crossing_text(where, unit or '')}{group}" if where else f"nowhere{group}")
     sentences = ["δ² crosses 1 " + "; ".join(clauses) + "."]
+    if x == "radius" and "leg_length" in others:
+        edge = [(float(rows["leg_length"].iloc[0]), crossings(rows[x], rows[d2], level=1.0)) for _, rows in groups]
+        above = [where[0] - leg for leg, where in edge if where]
+        if above:
+            sentences.append(f"The first crossing lies {_fmt(min(above))} to {_fmt(max(above))} m above the leg "
+                             "length of its line." if not np.isclose(min(above), max(above)) else
+                             f"The first crossing lies {_fmt(above[0])} m above the leg length of its line.")
     if (case := find_column(table, "case")) is not None:
         sentences.append(f"Cases over the valid points: {describe_counts(case_counts(valid[case]))}.")
-    if second and len(np.unique(valid[second].astype(float).round(9))) > MAX_LINES:
-        sentences.append(f"The figure shows {MAX_LINES} of the values of {second_name}.")
+    if total > MAX_LINES:
+        sentences.append(f"The figure shows {MAX_LINES} of the {total} combinations of "
+                         f"{join_words([_coordinate_name(o) for o in others])}.")
     return " ".join(sentences)
 
 

@@ -3,8 +3,8 @@ the derived model and the compiled kernels are cached in a temporary directory, 
 user's ``~/.cache/arcstudy``, and made ready once before the first test (``warm_kernels``), so that
 ``--durations`` charges each test its own time, not the compilation of whichever came first.
 
-Tests that take more than ~5 s on an idle 2-core machine are marked ``slow``; ``make test-fast``
-(``pytest -m "not slow"``) leaves them out.
+Tests of many seconds (about 10 s or more on a loaded 2-core host, measured with ``--durations``)
+are marked ``slow``; ``make test-fast`` (``pytest -m "not slow"``) leaves them out.
 """
 
 from __future__ import annotations

@@ -14,6 +14,7 @@ from arcstudy.sweep.options import CalibrationOptions
 POLE_SEARCH = (0.1, 0.3)
 
 
+@pytest.mark.slow
 def test_a_bracket_across_the_pole_is_no_root():
     robot = RobotParams(radius=0.8)
     with pytest.raises(CalibrationError, match="pole delta2 = 1"):

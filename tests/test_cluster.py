@@ -20,6 +20,7 @@ def _calls(log) -> int:
     return len(log.read_text().splitlines()) if log.exists() else 0
 
 
+@pytest.mark.slow
 def test_killed_dask_worker_loses_no_point(tmp_path, fake_studies, monkeypatch):
     """Batches of 8 points of 0.1 s, committed every 0.15 s of work: the killed worker's batch had
     committed some of its points before it died, and its rerun commits them again; each is written
@@ -63,6 +64,7 @@ def test_killed_dask_worker_loses_no_point(tmp_path, fake_studies, monkeypatch):
     assert result.read_table()["point"].is_unique
 
 
+@pytest.mark.slow
 def test_dask_runs_the_monte_carlo_and_gives_the_loky_table(tmp_path):
     """The terrain study (columns, four tables with record: true) on a LocalCluster of 2 workers:
     every table equals the one-process run's, value by value."""

@@ -9,6 +9,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.compile import KERNELS_SOURCE, load_kernels
 from arcstudy.sim.hybrid import cycle_start_state, simulator_class
@@ -43,6 +45,7 @@ print(json.dumps([res.status, [s.xi_pre for s in res.steps]]))
 """
 
 
+@pytest.mark.slow
 def test_two_cold_processes_compile_once(tmp_path):
     """Both started at once on an empty cache directory: both give this process's numbers (same
     code, same machine: bitwise), and exactly one of them compiled the kernels."""

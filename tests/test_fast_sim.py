@@ -23,6 +23,7 @@ def perturbed_start(g):
 
 
 @pytest.mark.parametrize("radius", [0.0, 0.5, 0.8])
+@pytest.mark.slow
 def test_fast_simulator_agrees_with_the_reference_step_by_step(gaits, radius):
     """Both integrate to rtol = atol = 1e-10; measured agreement ~1e-12 in xi and in durations."""
     g = gaits(radius)

@@ -24,6 +24,7 @@ def on_cycle(g):
 
 @pytest.mark.parametrize("radius", [0.0, 0.5])
 @pytest.mark.parametrize("ground", [[0.01], [-0.01], [0.0, 0.01, -0.01]])
+@pytest.mark.slow
 def test_both_engines_agree_on_steps_up_and_down(gaits, radius, ground):
     """The tolerance of the flat-ground agreement test (tests/test_fast_sim.py): 1e-8; measured
     ~1e-13 in xi, durations and th3 at impact. After a step the robot is off the path (the step
@@ -104,6 +105,7 @@ def test_each_ground_failure_is_named(gaits, engine, ground, expected, words):
 
 
 @pytest.mark.parametrize("engine", ["reference", "fast"])
+@pytest.mark.slow
 def test_level_ground_lists_give_the_flat_results_bitwise(gaits, engine):
     g = gaits(0.5)
     q0, dq0 = cycle_start_state(g.biped, g.path, 1.1 * g.map.xi_c, h_error=[0.0, 2e-3, -1e-3, -2e-3])

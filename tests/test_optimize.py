@@ -173,6 +173,7 @@ def test_cli_writes_the_optimum_as_gait_overrides_another_study_reproduces(tmp_p
     assert bad.exit_code == 2 and "has no point 7" in bad.output
 
 
+@pytest.mark.slow
 def test_torque_speed_and_xi_range_limits_hold_at_the_optimum():
     """Every optional limit at once: torques per joint, a speed range and a xi_c range (xi_pre is
     then a variable). The re-measured optimum (4001 points) respects each one."""

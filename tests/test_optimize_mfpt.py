@@ -83,6 +83,7 @@ def optimum_with_mfpt():
     return robot, options, OPTIMIZE.conform(out["optimize"][0])
 
 
+@pytest.mark.slow
 def test_optimum_mfpt_agrees_with_monte_carlo(optimum_with_mfpt):
     """The chain's MFPT of the optimised gait (about 8 steps on 10 mm roughness, D105) lies in the
     95 % interval (widened by WIDEN) of 300 Monte Carlo walks of the full simulation on random ground
@@ -99,6 +100,7 @@ def test_optimum_mfpt_agrees_with_monte_carlo(optimum_with_mfpt):
     assert estimate.low / WIDEN <= row["mfpt"] <= estimate.high * WIDEN, (row["mfpt"], estimate)
 
 
+@pytest.mark.slow
 def test_paper_path_mfpt_is_the_terrain_studys(optimum_with_mfpt):
     """paper_mfpt is the terrain study's chain for the same gait (torso calibrated to xi_c = 16.27,
     no friction limit) and mesh: the two studies are wired to the same gait and ground."""
@@ -109,6 +111,7 @@ def test_paper_path_mfpt_is_the_terrain_studys(optimum_with_mfpt):
     assert row["paper_mfpt"] == pytest.approx(terrain_row["mfpt_markov"], rel=1e-9)
 
 
+@pytest.mark.slow
 def test_objective_mfpt_raises_the_mfpt_and_the_chain_agrees_with_monte_carlo():
     """objective: mfpt at R = 0 on 12 mm roughness, the cycle's xi free in [12, 20.54] (the paper's
     16.27 in the middle) and the torso angle free, no friction limit, 8 COBYQA iterations (~1 s

@@ -115,6 +115,7 @@ def test_compiled_closed_loop_is_the_reference_one_at_any_degree(degree):
     np.testing.assert_allclose(fast.rhs(0.0, x), ref.rhs(0.0, x), rtol=1e-11, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_compiled_and_reference_engines_agree_step_by_step_at_degree_6():
     """5 steps from a perturbed start, as the degree-4 test: xi, durations, origins to 1e-8."""
     g = calibrated(0.5, random_extra(1))
@@ -227,6 +228,7 @@ def quartic_and_sextic():
     return (quartic, optimize_gait(quartic, starts=2)), (sextic, optimize_gait(sextic, starts=2))
 
 
+@pytest.mark.slow
 def test_degree_6_optimum_is_never_worse_than_the_quartic_one(quartic_and_sextic):
     """The quartic's optimum is a degree-6 design (zero extra terms, same impact): the degree-6
     optimum from the same starts is at most the quartic's (to the solver's feasibility tolerance,
@@ -243,6 +245,7 @@ def test_degree_6_optimum_is_never_worse_than_the_quartic_one(quartic_and_sextic
     assert any(abs(c) > 1e-4 for row in s.gait.extra_coefficients for c in row)
 
 
+@pytest.mark.slow
 def test_degree_6_optimum_passes_the_full_order_check_and_round_trips():
     """The study's check (20 simulated steps, map to 1e-6, every limit at every sample) on the
     degree-6 optimum, and ``gait_overrides`` of its row designs the same path."""

@@ -256,6 +256,7 @@ def test_directories_get_their_paper_figures(name):
     assert [s.key for s in figures_for({"name": name, "study": study})] == keys
 
 
+@pytest.mark.slow
 def test_each_new_figure_renders_one_svg_or_table_with_a_finding(paper_report):
     html = paper_report["html"]
     assert "could not be drawn" not in html and "could not be computed" not in html
@@ -268,12 +269,14 @@ def test_each_new_figure_renders_one_svg_or_table_with_a_finding(paper_report):
         assert 'class="found"' in block, key
 
 
+@pytest.mark.slow
 def test_fig04_caption_quotes_tracking_errors(paper_report):
     block = _figure_block(paper_report["html"], "Fig. 4")
     assert "R = 0.50 m, steps 1 and 2" in block
     assert "interlink angle 1e-07 rad" in block and "torso angle 2e-07 rad" in block
 
 
+@pytest.mark.slow
 def test_fig11_caption_measures_convergence_per_radius(paper_report):
     block = _figure_block(paper_report["html"], "Fig. 11")
     for r in (0.0, 0.5):
@@ -283,6 +286,7 @@ def test_fig11_caption_measures_convergence_per_radius(paper_report):
     assert "convergence slows as R grows" in block
 
 
+@pytest.mark.slow
 def test_fig06_fig10_fig12_table02_captions_quote_the_data(paper_report):
     html = paper_report["html"]
     assert "downward at 11 of 11 radii" in _figure_block(html, "Fig. 6")
@@ -296,6 +300,7 @@ def test_fig06_fig10_fig12_table02_captions_quote_the_data(paper_report):
     assert "by at most 0.0010 rad" in _figure_block(html, "Table 2")
 
 
+@pytest.mark.slow
 def test_claims_section_near_the_top(paper_report):
     html = paper_report["html"]
     claims = html.index("Paper vs arcstudy</h2>")

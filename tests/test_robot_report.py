@@ -38,6 +38,7 @@ def robot_report(tmp_path_factory):
     return out, html.read_text(encoding="utf-8")
 
 
+@pytest.mark.slow
 def test_tables_and_provenance_carry_the_robots_parameters(robot_report):
     out, _ = robot_report
     for name in CONFIGS:
@@ -57,6 +58,7 @@ def test_tables_and_provenance_carry_the_robots_parameters(robot_report):
     assert ok["speed"].sub(0.33).abs().max() < 1e-6  # calibrated to the robot file's speed, not xi_c
 
 
+@pytest.mark.slow
 def test_report_names_the_robot_and_marks_paper_only_claims(robot_report):
     _, html = robot_report
     assert "<title>arcstudy report: robot my-biped</title>" in html

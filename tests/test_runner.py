@@ -74,6 +74,7 @@ def test_failed_point_is_an_error_row(tmp_path, fake_studies):
     assert not (result.out_dir / PARTS_DIR).exists()
 
 
+@pytest.mark.slow
 def test_same_table_for_any_workers_and_batching(tmp_path, fake_studies):
     config = fake_config()
     one = run_sweep(config, tmp_path / "w1", workers=1, progress=False).read_table()
@@ -122,6 +123,7 @@ def test_resume_after_interrupt_in_process(tmp_path, fake_studies, monkeypatch, 
     pd.testing.assert_frame_equal(result.read_table(), clean)
 
 
+@pytest.mark.slow
 def test_resume_after_sigint_of_the_cli(tmp_path):
     """SIGINT to a real `arcstudy sweep` process; the rerun computes only the points not saved."""
     config_path = tmp_path / "slow.yaml"
@@ -277,6 +279,7 @@ def test_extra_studies_from_environment(monkeypatch):
     assert set(registry.available_studies()) == set(registry.STUDIES)
 
 
+@pytest.mark.slow
 def test_dask_backend_matches_local_run(tmp_path, fake_studies):
     distributed = pytest.importorskip("distributed")
     config = fake_config()

@@ -19,6 +19,7 @@ def calibrated(radius, **gait):
 
 
 @pytest.mark.parametrize("radius", [0.0, 0.5, 0.8])
+@pytest.mark.slow
 def test_simulation_follows_the_analytic_map_from_a_perturbed_start(radius):
     """20 steps from xi 10 % above the cycle and off the path in all four outputs."""
     g = calibrated(radius)
@@ -39,7 +40,7 @@ def test_simulation_follows_the_analytic_map_from_a_perturbed_start(radius):
 
 
 @pytest.mark.parametrize("engine, residual, agreement, others_bound", [
-    ("reference", 1e-9, 1e-3, 1e-3),  # the issue's 1e-3
+    pytest.param("reference", 1e-9, 1e-3, 1e-3, marks=pytest.mark.slow),  # the issue's 1e-3
     ("fast", 1e-11, 1e-6, 1e-5),      # events refined to round-off: measured ~3e-9 and ~3e-8
 ])
 def test_zero_dynamics_floquet_multiplier_is_delta2_and_the_others_vanish(engine, residual, agreement,
@@ -113,6 +114,7 @@ def test_each_failure_is_named(case, expected, engine):
         assert math.isnan(res.steps[-1].xi_pre)  # the step never reached its impact
 
 
+@pytest.mark.slow
 def test_energy_along_the_path_matches_simulated_power_and_impact_loss():
     """Net actuator work over a cyclic step = kinetic energy lost at the impact; the work from the
     along-path evaluation equals the integral of q'ᵀ B Γ over the simulated step."""

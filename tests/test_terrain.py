@@ -166,6 +166,7 @@ def test_mesh_cache_gives_back_what_was_simulated(gaits, tmp_path, monkeypatch):
     assert (fresh.failure == cached.failure).all()
 
 
+@pytest.mark.slow
 def test_sweeps_write_the_tables_and_the_report_draws_them(tmp_path):
     # End to end on a tiny scale: both studies through the sweep runner (parquet with inf, NaN and
     # bool columns), then the report's generic figures and captions for both result directories.

@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from arcstudy.report.figures import stability_overview, stability_overview_finding
+from arcstudy.report.findings import value_span
 
 LEGS = (0.7, 0.8, 0.9)
 MASSES = (10.0, 25.0)
@@ -52,4 +53,10 @@ def test_the_finding_gives_each_lines_crossing():
         for mass in MASSES:
             assert f"at R = {leg:.2f} m for leg length {leg:g} m, torso mass {mass:g} kg" in found, found
     assert "δ² crosses 1 at l =" not in found
-    assert "The first crossing lies 0.00 m above the leg length of its line." in found
+    assert "The first crossing lies 0 mm above the leg length of its line." in found
+
+
+def test_a_range_whose_ends_print_alike_is_one_value():
+    assert value_span(16.2700001, 16.27, ".4g") == "16.27"
+    assert value_span(3.449, 3.451, ".3g") == "3.45"
+    assert value_span(0.18, 0.36, ".2f", "m/s") == "0.18 to 0.36 m/s"

@@ -272,7 +272,7 @@ def test_each_new_figure_renders_one_svg_or_table_with_a_finding(paper_report):
 @pytest.mark.slow
 def test_fig04_caption_quotes_tracking_errors(paper_report):
     block = _figure_block(paper_report["html"], "Fig. 4")
-    assert "R = 0.50 m, steps 1 and 2" in block
+    assert "R = 0.50 m, steps 2 and 3 of the run (counted from 1)" in block  # the table's steps 1 and 2
     assert "interlink angle 1e-07 rad" in block and "torso angle 2e-07 rad" in block
 
 
@@ -281,7 +281,10 @@ def test_fig11_caption_measures_convergence_per_radius(paper_report):
     block = _figure_block(paper_report["html"], "Fig. 11")
     for r in (0.0, 0.5):
         assert f"R = {r:.2f} m: the deviation of ξ changes by a factor {d2_of(r):.4f} per step (converging" in block
-    assert "R = 1.30 m: the deviation of ξ changes by a factor 1.0625 per step (diverging; 30 steps, ended “lifts_off”)" in block
+    assert ("R = 1.30 m: the deviation of ξ changes by a factor 1.0625 per step (diverging; 30 steps, ended "
+            "“lifts_off”, as a diverging run above the leg length does: the outcome the paper expects)") in block
+    # the outcome the paper expects above the leg length is not a failed point
+    assert "Failed points" not in block
     assert "R = 0.80 m: neutral (ξ stays where it starts) (30 steps)" in block
     assert "convergence slows as R grows" in block
 

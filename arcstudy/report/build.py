@@ -241,8 +241,7 @@ def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | N
     if not specs:
         notes.append(f"No figure is registered for config “{name}” or study “{manifest.get('study')}”; "
                      "the tables and provenance follow.")
-    failures = " ".join(s for s in (failure_sentence(t) for t in tables.values()) if s)
-    items = [_figure_item(spec, tables, manifest, f"{section_id}-{spec.slug}", used_ids, failures)
+    items = [_figure_item(spec, tables, manifest, f"{section_id}-{spec.slug}", used_ids, _failures(spec, tables, manifest))
              for spec in specs]
     table_sections = [_table_section(t, tables.get(t), manifest, table_errors.get(t),
                                      _unique_id(f"{section_id}-table-{_slug(t)}", used_ids))
@@ -263,6 +262,13 @@ def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | N
         "_manifest": manifest,
         "_tables": tables,
     }
+
+
+def _failures(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
+    """The failed points of the tables, less those whose outcome the figure expects (``spec.expected``)."""
+    expected = set(spec.expected(tables, manifest)) if spec.expected is not None else set()
+    shown = {name: t[~t["point"].isin(expected)] if expected and "point" in t else t for name, t in tables.items()}
+    return " ".join(s for s in (failure_sentence(t) for t in shown.values()) if s)
 
 
 def _figure_item(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest: Mapping,

@@ -36,6 +36,7 @@ from .findings import (
     monotone_share,
     run_convergence,
     value_near,
+    value_span,
 )
 from .plotting import (
     FAILED_COLOUR,
@@ -59,7 +60,7 @@ from .plotting import (
     stick_legend_handles,
     symmetric_limits,
 )
-from .registry import caption, generic_figure, paper_figure
+from .registry import caption, expected_outcome, generic_figure, paper_figure
 from .tables import (
     LABELS,
     SYMBOLS,
@@ -498,9 +499,9 @@ def stability_overview_finding(tables: Mapping[str, pd.DataFrame], manifest: Map
         edge = [(float(rows["leg_length"].iloc[0]), crossings(rows[x], rows[d2], level=1.0)) for _, rows in groups]
         above = [where[0] - leg for leg, where in edge if where]
         if above:
-            sentences.append(f"The first crossing lies {_fmt(min(above))} to {_fmt(max(above))} m above the leg "
-                             "length of its line." if not np.isclose(min(above), max(above)) else
-                             f"The first crossing lies {_fmt(above[0])} m above the leg length of its line.")
+            mm = [round(1e3 * value, 3) + 0.0 for value in (min(above), max(above))]  # + 0.0: no "-0"
+            sentences.append(f"The first crossing lies {value_span(*mm, '.2g', 'mm')} above the leg length of "
+                             "its line.")
     if (case := find_column(table, "case")) is not None:
         sentences.append(f"Cases over the valid points: {describe_counts(case_counts(valid[case]))}.")
     if total > MAX_LINES:
@@ -572,6 +573,14 @@ def _status_of(frame: pd.DataFrame, point: int) -> str:
     return str(bad.iloc[0]) if len(bad) else "ok"
 
 
+_ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth", "tenth")
+
+
+def step_words(step: int) -> str:
+    """The tables number steps from 0: step 1 is ``"the second step"`` (``"step 12"`` past ten)."""
+    return f"the {_ORDINALS[step]} step" if 0 <= step < len(_ORDINALS) else f"step {step + 1}"
+
+
 def _step_of(rows: pd.DataFrame, preferred: int = 1) -> int:
     steps = np.unique(rows["step"].astype(int))
     return preferred if preferred in steps else int(steps.min())
@@ -634,7 +643,7 @@ def fig03_stick_diagrams(tables: Mapping[str, pd.DataFrame], manifest: Mapping) 
         ax.set_xlabel("x (world) [m]")
         ax.set_ylabel("height [m]")
         status = _status_of(trajectory, point)
-        ax.set_title(f"R = {r:.2f} m, step {step}" + ("" if status == "ok" else f" ({status})"),
+        ax.set_title(f"R = {r:.2f} m, {step_words(step)}" + ("" if status == "ok" else f" ({status})"),
                      loc="left")
     # Same scale in every panel: a common width, each panel centred on its own step.
     half = 0.5 * max(hi - lo for lo, hi in spans) + 0.06
@@ -660,7 +669,7 @@ def fig03_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
         step = _step_of(rows)
         rows = rows[rows["step"] == step]
         duration = float(rows["t"].max() - rows["t"].min())
-        text = f"R = {r:.2f} m: step {step} lasts {duration:.3f} s"
+        text = f"R = {r:.2f} m: {step_words(step)} lasts {duration:.3f} s"
         if "contact_x" in rows:
             advance = float(rows["contact_x"].max() - rows["contact_x"].min())
             text += f", the stance contact point rolls {advance * 100:.1f} cm"
@@ -772,7 +781,7 @@ def fig04_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     rows, r, point = _fig04_rows(trajectory)
     steps = sorted(np.unique(rows["step"].astype(int)))
     errors = [c for c in ("err_h1", "err_h2", "err_h3", "err_h4") if c in rows]
-    parts = [f"R = {r:.2f} m, steps {join_words([str(s) for s in steps])}"]
+    parts = [f"R = {r:.2f} m, steps {join_words([str(s + 1) for s in steps])} of the run (counted from 1)"]
     if errors:
         worst = {c: float(np.nanmax(np.abs(rows[c].to_numpy(float)))) for c in errors}
         names = {"err_h1": "interlink angle", "err_h2": "torso angle", "err_h3": "stance leg length",
@@ -782,7 +791,7 @@ def fig04_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
             f"{names[c]} {worst[c]:.2g} {units[c]}" for c in errors))
     durations = rows.groupby("step")["t"].agg(lambda s: s.max() - s.min())
     parts.append(f"step durations {_fmt_list(durations.to_numpy(float), 3, 's')}")
-    parts.append(f"torso angle from {rows['torso'].min():.4f} to {rows['torso'].max():.4f} rad")
+    parts.append(f"torso angle {value_span(rows['torso'].min(), rows['torso'].max(), '.4f', 'rad')}")
     sentence = "; ".join(parts) + "."
     if "simulation" in tables and "tracking_error" in tables["simulation"]:
         sim = tables["simulation"]
@@ -807,6 +816,32 @@ def _xi_runs(simulation: pd.DataFrame, point: int) -> tuple[pd.DataFrame, float 
     return rows, (float(xi_c.iloc[0]) if len(xi_c) else None)
 
 
+def _diverging_above_leg(simulation: pd.DataFrame, chosen: list[tuple[int, float]], manifest: Mapping) -> set[int]:
+    """The runs above the leg length whose ξ deviation grows step after step: what the paper
+    expects there (R = 1.3 m diverges), whatever ends them (the speed-up makes the stance foot
+    lift off)."""
+    leg = leg_length(manifest)
+    found = set()
+    for point, r in chosen:
+        if r > leg:
+            runs, xi_c = _xi_runs(simulation, point)
+            ratio, _ = run_convergence(runs["xi_sim"].to_numpy(float), xi_c)
+            if np.isfinite(ratio) and ratio > 1 + NEUTRAL_RATIO_TOL:
+                found.add(int(point))
+    return found
+
+
+def _zoom_to(ax, pieces: list[np.ndarray], axis: str = "y", margin: float = 0.08) -> None:
+    """Limit one axis to the range of ``pieces`` (the runs that stay in view) plus a margin."""
+    values = np.concatenate([np.asarray(p, float).ravel() for p in pieces]) if pieces else np.array([])
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return
+    lo, hi = float(values.min()), float(values.max())
+    pad = margin * (hi - lo) if hi > lo else 0.05 * max(abs(hi), 1e-9)
+    (ax.set_ylim if axis == "y" else ax.set_xlim)(lo - pad, hi + pad)
+
+
 @paper_figure(
     "fig11", study="simulation",
     title="Fig. 11 — Convergence of the full-order simulation from a perturbed start",
@@ -829,25 +864,38 @@ def fig11_convergence(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> 
         ax.set_title(title, loc="left")
     colours = line_colours(len(chosen), "plasma")
     handles = []
+    # A diverging run (above the leg length) would squash the others: panels (a)-(c) are scaled to
+    # the runs that stay bounded, and the diverging one leaves them, with a note where it does.
+    diverging = _diverging_above_leg(simulation, chosen, manifest)
+    kept: dict[int, list[np.ndarray]] = {0: [], 1: [], 2: []}
     for colour, (point, r) in zip(colours, chosen):
         status = _status_of(simulation, point)
         label = f"R = {r:.2f} m" + ("" if status == "ok" else f" ({status})")
+        if point in diverging:
+            label = f"R = {r:.2f} m (diverges out of view in a–c" + ("" if status == "ok" else f", then {status}") + ")"
         handles.append(Line2D([], [], color=colour, label=label))
+        bounded = point not in diverging
         runs_a = simulation[simulation["point"] == point].sort_values("step")
         if {"t_start", "duration", "dth3_pre"} <= set(runs_a.columns):
             # 100 overlaid swings of th3(t) are unreadable; the rate at each impact shows the trend
-            axes[0].plot((runs_a["t_start"] + runs_a["duration"]).to_numpy(float),
-                         runs_a["dth3_pre"].to_numpy(float), color=colour, linewidth=0.9,
-                         marker="o", markersize=1.5)
+            rate = runs_a["dth3_pre"].to_numpy(float)
+            axes[0].plot((runs_a["t_start"] + runs_a["duration"]).to_numpy(float), rate, color=colour,
+                         linewidth=0.9, marker="o", markersize=1.5)
+            if bounded:
+                kept[0].append(rate)
         if trajectory is not None and point in set(trajectory["point"]):
             rows = trajectory[trajectory["point"] == point].sort_values("t")
             for _, part in rows.groupby("step"):
                 take = _stride(len(part), max(20, MAX_LINE_SAMPLES // max(rows["step"].nunique(), 1)))
                 axes[1].plot(part["q_th3"].to_numpy(float)[take], part["dq_th3"].to_numpy(float)[take],
                              color=colour, linewidth=0.6, alpha=0.8)
+            if bounded:
+                kept[1].append(rows["dq_th3"].to_numpy(float))
         runs, xi_c = _xi_runs(simulation, point)
         k = runs["step"].to_numpy(float)  # NaN for a point that failed before its first step
         xi = runs["xi_sim"].to_numpy(float)
+        if bounded:
+            kept[2].append(xi)
         axes[2].plot(k, xi, color=colour, linewidth=1.0, marker="o", markersize=1.8)
         if "xi_map" in runs:
             axes[2].plot(k, runs["xi_map"].to_numpy(float), linestyle="none", marker="o", markersize=4,
@@ -864,6 +912,9 @@ def fig11_convergence(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> 
             no_data(ax)
     if trajectory is None:
         no_data(axes[1], "no trajectory")
+    if diverging:
+        for ax, pieces in zip(axes[:3], kept.values()):
+            _zoom_to(ax, pieces)
     axes[0].set_xlabel("time of impact [s]")
     axes[0].set_ylabel(r"$\dot\theta_{3f}$ [rad/s]")
     axes[1].set_xlabel(r"$\theta_3$ [rad]")
@@ -882,6 +933,13 @@ def fig11_convergence(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> 
     return fig
 
 
+@expected_outcome("fig11")
+def fig11_expected(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> set[int]:
+    """The runs above the leg length that diverge: the outcome the paper expects, not a failure."""
+    simulation, chosen = _fig11_points(tables)
+    return _diverging_above_leg(simulation, chosen, manifest)
+
+
 @caption("fig11")
 def fig11_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """Per-step factor of the xi deviation per radius, its trend with R, map agreement, statuses."""
@@ -896,6 +954,8 @@ def fig11_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
         ratios.append((r, ratio))
         status = _status_of(simulation, point)
         run = f"{len(runs)} steps" + ("" if status == "ok" else f", ended “{status}”")
+        if status != "ok" and point in _diverging_above_leg(simulation, [(point, r)], manifest):
+            run += ", as a diverging run above the leg length does: the outcome the paper expects"
         text = (f"R = {r:.2f} m: the deviation of ξ changes by a factor {ratio:.4f} per step ({word}; "
                 f"{run})" if np.isfinite(ratio) else f"R = {r:.2f} m: {word} ({run})")
         parts.append(text)
@@ -1111,11 +1171,11 @@ def fig07_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
         speed = calibrated_speed(manifest)
         target = (f"calibrated to a walking speed of {speed:.4g} m/s, not to the paper's ξ_c" if speed is not None
                   else f"paper: {PAPER_XI_C} for all R")
-        sentences.append(f"ξ(θ3f) on the cycle is {xi_f.min():.2f} to {xi_f.max():.2f} "
+        sentences.append(f"ξ(θ3f) on the cycle is {value_span(xi_f.min(), xi_f.max(), '.2f')} "
                          f"({target}) over {int(xi_f.notna().sum())} radii with a cycle"
                          + (f"; {int(xi_f.isna().sum())} without a cycle" if xi_f.isna().any() else "") + ".")
     d = finals["delta_ss"].astype(float)
-    sentences.append(f"δ_ss(θ3f) runs from {d.min():.5f} to {d.max():.5f}.")
+    sentences.append(f"δ_ss(θ3f) is {value_span(d.min(), d.max(), '.5f')}.")
     if "I_sigma" in profile:
         i_sigma = profile["I_sigma"].astype(float)
         spread = profile.groupby(profile["radius"].astype(float).round(9))["I_sigma"].agg(
@@ -1296,10 +1356,10 @@ def fig12_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     else:
         sentences[0] += "."
     net = energy["work_net"].astype(float)
-    sentences.append(f"Net work runs from {net.min():.3g} to {net.max():.3g} J")
+    sentences.append(f"Net work is {value_span(net.min(), net.max(), '.3g', 'J')}")
     if "cost_of_transport" in energy:
         cot = energy["cost_of_transport"].astype(float)
-        sentences[-1] += f"; cost of transport from {cot.min():.3g} to {cot.max():.3g}"
+        sentences[-1] += f"; cost of transport {value_span(cot.min(), cot.max(), '.3g')}"
     sentences[-1] += "."
     return " ".join(sentences)
 
@@ -1416,5 +1476,5 @@ def table02_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
         sentences.append("Like the paper's, they " + ("increase" if (trend > 0).all() else "do not all increase")
                          + " with R.")
     if len(target):
-        sentences.append(f"Target ξ_c = {target.iloc[0]:.4g}; reached {xi.min():.4g} to {xi.max():.4g}.")
+        sentences.append(f"Target ξ_c = {target.iloc[0]:.4g}; reached {value_span(xi.min(), xi.max(), '.4g')}.")
     return " ".join(sentences)

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from .findings import value_span
 from .plotting import line_colours
 from .registry import caption, generic_figure
 
@@ -203,8 +204,9 @@ def radius_choice_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
                                                 zip(ok["radius"], ok["paper_mfpt"], ok["mfpt"])) + " steps.")
         ratio = (ok["paper_mfpt"] / ok["mfpt"]).to_numpy(float)
         if np.all(ratio > 1):
-            text.append(f"At every radius the optimised path falls sooner than the paper's ({np.min(ratio):.3g} to "
-                        f"{np.max(ratio):.3g} times fewer steps): what it saves in energy it pays in robustness.")
+            text.append(f"At every radius the optimised path falls sooner than the paper's (the paper's path walks "
+                        f"{value_span(np.min(ratio), np.max(ratio))} times as many steps): what it saves in energy it "
+                        "pays in robustness.")
     if len(ok) >= 2:
         weights = decision_weights(manifest)
         criteria = criteria_of(ok, weights)

@@ -95,6 +95,14 @@ def describe_interval(name: str, lo: float, hi: float, unit: str, digits: int = 
     return f"{name} from {lo:.{digits}f} to {hi:.{digits}f} {unit}"
 
 
+def value_span(lo: float, hi: float, spec: str = ".3g", unit: str = "") -> str:
+    """``"0.18 to 0.36 m/s"``, or one value, ``"16.27"``, when both ends print the same: a range
+    never reads "16.27 to 16.27"."""
+    first, last = format(float(lo), spec), format(float(hi), spec)
+    text = first if first == last else f"{first} to {last}"
+    return f"{text} {unit}".rstrip()
+
+
 def join_words(items: Sequence[str]) -> str:
     """``["a", "b", "c"]`` -> ``"a, b and c"``."""
     items = list(items)

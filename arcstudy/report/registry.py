@@ -31,7 +31,7 @@ be registered under one key; they appear in registration order.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, replace
@@ -65,6 +65,10 @@ class FigureSpec:
         ``(tables, manifest) -> str``: what the tool finds, computed from the data.
     study : str or None
         The study kind whose tables the function reads (documentation, and a guard).
+    expected : callable or None
+        ``(tables, manifest) -> points``: the points whose status other than "ok" is the outcome
+        the figure is about (Fig. 11's run above the leg length diverges until its stance foot
+        lifts off); the caption reports them, and they are not listed as failed points.
     """
 
     key: str
@@ -74,6 +78,7 @@ class FigureSpec:
     draw: DrawFunction
     caption: CaptionFunction | None = None
     study: str | None = None
+    expected: Callable[[Tables, Manifest], Iterable[int]] | None = None
 
     @property
     def slug(self) -> str:
@@ -158,6 +163,19 @@ def caption(key: str, *, generic: bool = False) -> Callable[[CaptionFunction], C
         if not specs:
             raise KeyError(f"no figure registered under {key!r} to attach a caption to")
         specs[-1] = replace(specs[-1], caption=function)
+        return function
+    return decorator
+
+
+def expected_outcome(key: str) -> Callable[[Callable], Callable]:
+    """Attach an ``expected`` function (see ``FigureSpec``) to the last paper figure under ``key``."""
+    normal = paper_key(key)
+
+    def decorator(function: Callable) -> Callable:
+        specs = _PAPER.get(normal or "")
+        if not specs:
+            raise KeyError(f"no figure registered under {key!r} to attach expected outcomes to")
+        specs[-1] = replace(specs[-1], expected=function)
         return function
     return decorator
 

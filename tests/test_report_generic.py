@@ -60,3 +60,27 @@ def test_a_range_whose_ends_print_alike_is_one_value():
     assert value_span(16.2700001, 16.27, ".4g") == "16.27"
     assert value_span(3.449, 3.451, ".3g") == "3.45"
     assert value_span(0.18, 0.36, ".2f", "m/s") == "0.18 to 0.36 m/s"
+
+
+def test_the_floquet_study_has_a_figure_and_its_finding_quotes_the_match():
+    from matplotlib.figure import Figure
+
+    from arcstudy.report.figures_floquet import floquet_finding, floquet_multipliers
+    from arcstudy.report.registry import figures_for
+
+    rows = []
+    for point, (radius, d2) in enumerate(((0.0, 0.83), (0.5, 0.95))):
+        values = [d2 * (1 + 1e-9)] + [1e-9 * (k + 1) for k in range(9)] if point else [d2] + [0.0] * 9
+        for k, lam in enumerate(values):
+            rows.append({"point": point, "radius": radius, "index": k, "modulus": abs(lam), "real": lam,
+                         "imag": 0.0, "is_zero_dynamics": k == 0, "delta2": d2, "status": "ok"})
+    tables = {"floquet": pd.DataFrame(rows)}
+    manifest = {"name": "floquet-multipliers", "study": "floquet", "config": {"sweep": {"radius": [0.0, 0.5]}}}
+    assert [spec.draw for spec in figures_for(manifest)] == [floquet_multipliers]
+    fig = floquet_multipliers(tables, manifest)
+    assert isinstance(fig, Figure)
+    for ax in fig.axes:
+        assert "[" in ax.get_xlabel() and "[" in ax.get_ylabel()
+    found = floquet_finding(tables, manifest)
+    assert "equals the analytic δ² (0.8300 to 0.9500) to 1e-09 relative at worst" in found, found
+    assert "moduli below 9e-09" in found, found

@@ -101,6 +101,7 @@ STABILITY_COLUMNS = {"point", "radius", "step_angle", "torso_angle", "delta_ss",
                      "xi_c", "case", "xi_min", "status", "error"}
 
 
+@pytest.mark.slow
 def test_real_stability_sweep_and_report(runner, tmp_path):
     """The real physics end to end: 3 radii through `arcstudy sweep`, then `arcstudy report`."""
     path = tmp_path / "small-stability.yaml"

@@ -46,6 +46,7 @@ def random_impacts(count, seed=7):
         yield biped, q, dq, mus
 
 
+@pytest.mark.slow
 def test_compiled_impact_is_biped_impact_in_every_mode_pair():
     chosen, no_pair = set(), 0
     for biped, q, dq, mus in random_impacts(1500):

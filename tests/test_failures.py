@@ -71,6 +71,7 @@ def _make_report_sweep_command(config: Path, out: Path) -> str:
     ("fake", "[0.2, 0.9]", True),   # impact_inadmissible at 0.9: a result, reported
     ("fake_clean", "[0.2]", True),
 ])
+@pytest.mark.slow
 def test_make_report_refuses_a_sweep_where_a_point_raised(tmp_path, study, radii, accepted):
     config = _config(tmp_path, study, f"study: {study}\nsweep: {{radius: {radii}}}\n")
     command = _make_report_sweep_command(config, tmp_path / "out").replace("--workers 2", "--workers 1")

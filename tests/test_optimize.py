@@ -80,6 +80,7 @@ def test_paper_path_is_a_feasible_start_and_the_optimum_is_no_worse(radius):
 
 
 @pytest.mark.parametrize("radius", [0.0, 0.5])  # the trailing foot lifts / slides (D51)
+@pytest.mark.slow
 def test_optimum_passes_the_full_order_check_under_friction(radius):
     """mu = 0.6: the paper's path needs ~0.9 at the landing foot; the optimum respects 0.6, and its
     20 simulated steps agree with the map and respect every limit at every sample."""
@@ -133,6 +134,7 @@ def test_pareto_and_recommendation_on_a_made_up_table():
 
 
 @pytest.mark.parametrize("objective, tol", [("torque_squared", 1e-4), ("cost_of_transport", 1e-3)])
+@pytest.mark.slow
 def test_objectives_reach_a_kkt_point(paper_gait, objective, tol):
     """int sum Gamma^2 dt is smooth: KKT holds to the differences' accuracy. The cost of transport
     is optimised with |power| smoothed by 0.02 W (D53): KKT to 1e-3 of the scaled problem."""

@@ -321,6 +321,7 @@ def test_claims_section_near_the_top(paper_report):
     ("fig05", "com", com_tables), ("fig06", "com", com_tables), ("fig07", "profile", profile_table),
     ("fig10", "basin", basin_tables), ("fig12", "energy", energy_table),
 ])
+@pytest.mark.slow
 def test_new_figures_have_units_on_every_axis(key, study, make, tmp_path):
     (spec,) = _PAPER[key]
     with figure_style():

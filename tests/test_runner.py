@@ -292,6 +292,7 @@ def test_dask_backend_matches_local_run(tmp_path, fake_studies):
     assert result.manifest["backend"] == "dask"
 
 
+@pytest.mark.slow
 def test_run_sweep_warms_a_studys_kernels_once_before_its_workers(tmp_path, fake_studies, monkeypatch):
     import dataclasses
 

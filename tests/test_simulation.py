@@ -88,6 +88,7 @@ def start(g, xi):
     ("swing_leg_long", "trip"),         # scuffs the ground it leaves
     ("short_budget", "no_touchdown"),   # no touchdown within max_step_time
 ])
+@pytest.mark.slow
 def test_each_failure_is_named(case, expected, engine):
     """Each reason, from a case built to trigger it, with both engines; a failure is a result,
     never an exception."""

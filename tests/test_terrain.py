@@ -103,6 +103,7 @@ def rough_point():
     return options, terrain.run_point(RobotParams(radius=0.5), GaitParams(), options)
 
 
+@pytest.mark.slow
 def test_level_ground_never_falls(rough_point):
     options, tables = rough_point
     flat = [r for r in as_rows(tables["terrain_runs"]) if r["height_std"] == 0.0]
@@ -110,6 +111,7 @@ def test_level_ground_never_falls(rough_point):
     assert all(r["censored"] and r["steps"] == options.max_steps for r in flat)
 
 
+@pytest.mark.slow
 def test_markov_chain_agrees_with_monte_carlo_and_mfpt_falls_with_roughness(rough_point):
     options, tables = rough_point
     rows = {r["height_std"]: r for r in tables["terrain"]}
@@ -126,6 +128,7 @@ def test_markov_chain_agrees_with_monte_carlo_and_mfpt_falls_with_roughness(roug
     assert rows[0.012]["mfpt_markov"] > rows[0.014]["mfpt_markov"]
 
 
+@pytest.mark.slow
 def test_rows_conform_to_the_declared_tables(rough_point):
     _, tables = rough_point
     declared = {t.name: t for t in (TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL)}

@@ -57,19 +57,40 @@ def _subprocess_seconds(code: str, cache: Path) -> tuple[float, str]:
     return time.perf_counter() - start, done.stdout.strip()
 
 
+def _cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``; the architecture where there is none)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def machine_info() -> dict:
+    """Where and when the figures were measured, and with which code (the report's performance
+    section quotes it)."""
+    from .sweep.runner import code_identity
+
     versions = {}
     for name in ("numpy", "scipy", "sympy", "numba", "llvmlite", "joblib"):
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = "not installed"
+    code = code_identity()
     return {
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "host": platform.node(),
+        "cpu_model": _cpu_model(),
         "cpu_count": os.cpu_count(),
         "cpu": platform.processor() or platform.machine(),
         "platform": platform.platform(),
         "python": platform.python_version(),
+        "git_commit": code["git_commit"],
+        "git_dirty": code["git_dirty"],
+        "arcstudy_version": code["arcstudy_version"],
         # the machine is shared: the load when the bench started says how far to trust a timing
         "load_average_1min": round(os.getloadavg()[0], 2),
         **versions,

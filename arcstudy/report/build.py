@@ -98,6 +98,7 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         performance_source=perf.get("source", ""),
         performance_date=perf.get("date", ""),
         performance_machine=perf.get("machine", ""),
+        performance_commit=perf.get("commit", ""),
         title=title,
         robot_note=robot.note(),
         robot_table=dataframe_html(_figures.table01_parameters({}, manifests[0])) if robot.note() else None,
@@ -171,7 +172,29 @@ def performance_section(path: Path) -> dict:
                      "met": {True: "yes", False: "no"}.get(met.get(key), "—")})
     machine = data.get("machine", {})
     return {"table": pd.DataFrame(rows), "source": str(path), "date": machine.get("date", "?"),
-            "machine": f"{machine.get('cpu_count', '?')} cores, Python {machine.get('python', '?')}"}
+            "machine": bench_machine(machine), "commit": bench_commit(machine)}
+
+
+def bench_machine(machine: Mapping) -> str:
+    """``"AMD EPYC (host vm), 2 cores, Linux-6.18-x86_64, Python 3.11.7, load 0.95"`` from bench.json's
+    ``machine`` record (fields a bench.json of before this record had are left out)."""
+    cpu = machine.get("cpu_model") or machine.get("cpu") or "an unnamed CPU"
+    host = f" (host {machine['host']})" if machine.get("host") else ""
+    parts = [f"{cpu}{host}", f"{machine.get('cpu_count', '?')} cores"]
+    if machine.get("platform"):
+        parts.append(str(machine["platform"]))
+    parts.append(f"Python {machine.get('python', '?')}")
+    if machine.get("load_average_1min") is not None:
+        parts.append(f"load average {machine['load_average_1min']} when it started")
+    return ", ".join(parts)
+
+
+def bench_commit(machine: Mapping) -> str:
+    """Which code the bench measured: ``"commit 4984759f9e78"`` (``" with uncommitted changes"``)."""
+    commit = machine.get("git_commit")
+    if not commit:
+        return "a commit it did not record"
+    return f"commit {str(commit)[:12]}" + (" with uncommitted changes" if machine.get("git_dirty") else "")
 
 
 def _environment() -> jinja2.Environment:

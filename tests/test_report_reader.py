@@ -1,9 +1,12 @@
-"""The generic stability figure of a sweep over several coordinates (``configs/examples/heavy-torso.yaml``:
-leg length x torso mass x radius) draws one line per combination of the other coordinates against
-the radius, and its finding gives the crossing of each line, not artefacts of joining lines.
+"""The report as a reader meets it: figures and phrases that say what the data say.
 
-The table is synthetic: delta2 = 1 + (R - l) / 2 crosses 1 exactly at R = l for every line, the
-mass shifts V only, so each line's crossing is known in closed form.
+- The generic stability figure of a sweep over several coordinates (``configs/examples/heavy-torso.yaml``:
+  leg length x torso mass x radius) draws one line per combination of the other coordinates against
+  the radius, and its finding gives the crossing of each line, not artefacts of joining lines. The
+  table is synthetic: delta2 = 1 + (R - l) / 2 crosses 1 exactly at R = l for every line, the mass
+  shifts V only, so each line's crossing is known in closed form.
+- A range whose ends print alike is one value; the Floquet study has a figure; the performance
+  section says on which machine, when and with which code its figures were measured.
 """
 
 from __future__ import annotations
@@ -84,3 +87,17 @@ def test_the_floquet_study_has_a_figure_and_its_finding_quotes_the_match():
     found = floquet_finding(tables, manifest)
     assert "equals the analytic δ² (0.8300 to 0.9500) to 1e-09 relative at worst" in found, found
     assert "moduli below 9e-09" in found, found
+
+
+def test_the_performance_section_names_the_machine_the_date_and_the_commit():
+    from arcstudy.report.build import bench_commit, bench_machine
+
+    machine = {"date": "2026-12-17T10:51:30+00:00", "host": "vm", "cpu_model": "AMD EPYC", "cpu_count": 2,
+               "platform": "Linux-6.18-x86_64", "python": "3.11.7", "load_average_1min": 0.95,
+               "git_commit": "4984759f9e78adc5fb6d08eadecd7e6e141d9644", "git_dirty": True}
+    assert bench_machine(machine) == ("AMD EPYC (host vm), 2 cores, Linux-6.18-x86_64, Python 3.11.7, "
+                                      "load average 0.95 when it started")
+    assert bench_commit(machine) == "commit 4984759f9e78 with uncommitted changes"
+    older = {"date": "2026-12-15", "cpu_count": 2, "cpu": "x86_64", "python": "3.11.7"}  # before these fields
+    assert bench_machine(older) == "x86_64, 2 cores, Python 3.11.7"
+    assert bench_commit(older) == "a commit it did not record"

@@ -66,9 +66,9 @@ def test_a_part_without_its_index_does_not_count(tmp_path, fake_studies):
     config = _config([0.0, 0.1], name="torn")
     spec, points = config.spec, expand(config)
     store = PartStore(tmp_path / "torn")
-    store.write_part([run_point_tables(spec, None, p) for p in points[:2]],
-                     [(n, spec.declaration(n)) for n in spec.table_names()], coordinate_columns(config))
-    (store.parts_dir / "part-0000000-0000001.json").unlink()
+    index = store.write_part([run_point_tables(spec, None, p) for p in points[:2]],
+                             [(n, spec.declaration(n)) for n in spec.table_names()], coordinate_columns(config))
+    index.unlink()
     assert store.load_index() == {} and store.table_parts("fake") == []
     result = run_sweep(config, tmp_path, progress=False)
     assert (result.resumed, result.computed) == (0, 4)

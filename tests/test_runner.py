@@ -44,7 +44,10 @@ def _logged(path: Path) -> list[tuple[float, float]]:
 def _saved_points(folder: Path) -> set[int]:
     points = set()
     for part in (folder / PARTS_DIR).glob("part-*.json"):
-        points.update(row["point"] for row in json.loads(part.read_text()))
+        try:
+            points.update(json.loads(part.read_text())["points"])
+        except (OSError, ValueError):
+            pass  # discarded meanwhile
     return points
 
 

@@ -18,15 +18,18 @@ import hashlib
 import importlib
 import json
 import math
+import os
 import platform
+import signal
 import subprocess
 import sys
+import threading
 import time
 import traceback
 import uuid
 from collections import Counter
-from collections.abc import Iterator, Mapping, Sequence
-from contextlib import closing
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import closing, contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from importlib import metadata
@@ -48,7 +51,18 @@ from arcstudy.sweep.config import (
     resolved_config,
 )
 from arcstudy.sweep.registry import StudySpec
-from arcstudy.sweep.store import MANIFEST_FILE, Columns, PartStore, read_json, scalar, write_json, write_rows
+from arcstudy.sweep.store import (
+    MANIFEST_FILE,
+    Columns,
+    CorruptPart,
+    FolderLock,
+    FolderLocked,
+    PartStore,
+    read_json,
+    scalar,
+    staged,
+    write_rows,
+)
 
 if TYPE_CHECKING:  # pandas is imported where a frame is made: a worker never needs it (~0.2 s of its start)
     import pandas as pd
@@ -69,19 +83,73 @@ class OutputConflictError(SweepError):
     """The output folder holds results or parts of a different config."""
 
 
+class FolderBusyError(SweepError):
+    """Another sweep holds the output folder's lock (``FolderLock``)."""
+
+
+class EnvironmentFault(SweepError):
+    """The environment stops the sweep, not its config: a dask scheduler that cannot be reached,
+    a store that cannot be repaired. (Disk full, read-only folders: ``OSError`` as raised.)"""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (from ``timeout``, SLURM, systemd, ``kill``), raised where Ctrl-C would be so that
+    the sweep stops the same way: finished points saved, resumable. See ``handle_sigterm``."""
+
+    signum = signal.SIGTERM
+
+
+def handle_sigterm() -> None:
+    """Make SIGTERM raise ``Terminated`` in the main thread (the CLI calls this; a notebook need not)."""
+    def _raise(signum, frame):
+        raise Terminated()
+
+    signal.signal(signal.SIGTERM, _raise)
+
+
 class SweepInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a sweep; the finished points are saved and a rerun resumes.
+    """Ctrl-C (or SIGTERM) during a sweep; the finished points are saved and a rerun resumes.
 
     Attributes
     ----------
     out_dir : Path
     done, total : int
         Points saved so far, and in the sweep.
+    signum : int
+        The signal: SIGINT (Ctrl-C) or SIGTERM.
     """
 
-    def __init__(self, out_dir: Path, done: int, total: int):
+    def __init__(self, out_dir: Path, done: int, total: int, signum: int = signal.SIGINT):
         super().__init__(f"{out_dir}: interrupted with {done} of {total} points saved")
-        self.out_dir, self.done, self.total = out_dir, done, total
+        self.out_dir, self.done, self.total, self.signum = out_dir, done, total, signum
+
+
+def _signum(exc: BaseException) -> int:
+    return getattr(exc, "signum", signal.SIGINT)
+
+
+@contextmanager
+def deferred_signals() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back while the block runs (a few renames that must happen together),
+    then deliver the first one that came. Only in the main thread (elsewhere, a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+    for signum in previous:
+        signal.signal(signum, lambda number, frame: caught.append(number))
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        if caught:
+            handler = previous[caught[0]]
+            if callable(handler):
+                handler(caught[0], None)
+            elif handler == signal.SIG_DFL:
+                os.kill(os.getpid(), caught[0])
 
 
 @dataclass
@@ -309,7 +377,50 @@ def reraise_interrupt(exc: BaseException) -> None:
         seen = seen.__cause__ or seen.__context__
 
 
-def run_point_tables(spec: StudySpec, options: Any, point: Point) -> dict[str, Any]:
+#: The status of a point that ran past ``run.point_timeout``: a result (exit 1), not a bug.
+TIMEOUT_STATUS = "timeout"
+
+
+class PointTimeout(BaseException):
+    """A point ran past its time limit (a BaseException, so that a study's ``except Exception``
+    cannot swallow it and carry on)."""
+
+
+@contextmanager
+def point_time_limit(seconds: float | None) -> Iterator[None]:
+    """Raise ``PointTimeout`` in the block once it has run ``seconds`` (SIGALRM; main thread only).
+
+    The limit is checked whenever the point's code is in Python: a single compiled kernel call is
+    not cut short, the point stops when it returns. Elsewhere than in a main thread (a dask
+    worker's thread pool), no limit applies.
+    """
+    if not seconds or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def _expired(signum, frame):
+        raise PointTimeout(seconds)
+
+    previous = signal.signal(signal.SIGALRM, _expired)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _timed_out(exc: BaseException) -> bool:
+    """Whether ``exc`` is a ``PointTimeout``, or carries one (a numba kernel's SystemError)."""
+    seen = exc
+    while seen is not None:
+        if isinstance(seen, PointTimeout):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    return False
+
+
+def run_point_tables(spec: StudySpec, options: Any, point: Point, timeout: float | None = None) -> dict[str, Any]:
     """One point's record: ``{"point": i, "status": s, "tables": {table: [row, ...] or Columns}}``.
 
     The study returns ``{table: [row, ...]}``; each row starts with ``point`` and the sweep
@@ -323,7 +434,17 @@ def run_point_tables(spec: StudySpec, options: Any, point: Point) -> dict[str, A
     main = spec.table_names()[0]
     record: dict[str, Any] = {"point": point.index}
     try:
-        out = conform_result(spec.run(point.robot, point.gait, options if point.options is None else point.options), spec, prefix)
+        try:
+            with point_time_limit(timeout):
+                result = spec.run(point.robot, point.gait, options if point.options is None else point.options)
+        except Exception as exc:
+            if _timed_out(exc):  # through a numba kernel, as a SystemError
+                raise PointTimeout(timeout) from None
+            raise
+        out = conform_result(result, spec, prefix)
+    except PointTimeout:
+        out = {main: [{**prefix, "status": TIMEOUT_STATUS,
+                       "error": f"ran past run.point_timeout = {timeout:g} s and was stopped"}]}
     except Exception as exc:  # noqa: BLE001 -- a bug: recorded as status "error", never as physics
         reraise_interrupt(exc)
         out = {main: [{**prefix, "status": ERROR_STATUS, "error": f"{type(exc).__name__}: {exc}"}]}
@@ -383,17 +504,21 @@ def conform_batch(result: Any, spec: StudySpec, points: Sequence[Point]) -> list
     return records
 
 
-def run_chunk(spec: StudySpec, options: Any, points: Sequence[Point]) -> list[dict[str, Any]]:
+def run_chunk(spec: StudySpec, options: Any, points: Sequence[Point], timeout: float | None = None) -> list[dict[str, Any]]:
     """The records of a chunk of points: one ``run_batch`` call when the study batches with these
-    options, else (or if the batch raises or breaks the declaration) point by point, so that a
-    raising point is an error row of its own and the others are still results."""
+    options, else (or if the batch raises, breaks the declaration or runs past ``timeout`` per
+    point) point by point, so that a raising point is an error row of its own, a slow one a
+    ``timeout`` row, and the others are still results."""
     if len(points) > 1 and spec.batched(options) and all(point.options is None for point in points):
         try:
-            return conform_batch(spec.run_batch([(point.robot, point.gait) for point in points], options),
-                                 spec, points)
+            with point_time_limit(timeout and timeout * len(points)):
+                result = spec.run_batch([(point.robot, point.gait) for point in points], options)
+            return conform_batch(result, spec, points)
+        except PointTimeout:
+            pass
         except Exception as exc:  # noqa: BLE001 -- the point-by-point route says which point it was
             reraise_interrupt(exc)
-    return [run_point_tables(spec, options, point) for point in points]
+    return [run_point_tables(spec, options, point, timeout) for point in points]
 
 
 #: A worker commits its finished points at least this often [s], whatever the batch size, so that
@@ -401,20 +526,52 @@ def run_chunk(spec: StudySpec, options: Any, points: Sequence[Point]) -> list[di
 COMMIT_SECONDS = 2.0
 
 
+#: How often a worker checks that the sweep that started it is alive [s].
+WATCH_SECONDS = 0.5
+_watched: set[int] = set()
+
+
+def watch_parent(parent: int | None) -> None:
+    """In a worker process started by the sweep process ``parent``: end this process as soon as
+    ``parent`` is gone (killed, SIGKILL included), from a daemon thread polling ``os.getppid``.
+
+    A no-op in the sweep's own process (one worker), and where the parent is someone else (a dask
+    worker's nanny, a remote cluster): there the lock token stops what an orphan would commit.
+    A point inside one compiled kernel call holds the interpreter until the call returns; the
+    process ends then.
+    """
+    if parent is None or parent == os.getpid() or os.getppid() != parent or parent in _watched:
+        return
+    _watched.add(parent)
+
+    def _watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(WATCH_SECONDS)
+        os._exit(70)  # the sweep is gone: its work is nobody's
+
+    threading.Thread(target=_watch, name="arcstudy-parent-watch", daemon=True).start()
+
+
 def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point], folder: Path, coords: Sequence[Column],
-               commit_seconds: float) -> list[dict[str, Any]]:
+               commit_seconds: float, owner: tuple[str | None, str | None] = (None, None),
+               parent: int | None = None, timeout: float | None = None) -> list[dict[str, Any]]:
     """Run a batch in a worker, committing a part every ``commit_seconds`` of work and at its end.
+
+    ``owner`` is (config hash, lock token) of the sweep: the parts carry them, and are committed
+    only while that sweep holds the folder's lock. ``parent``: the sweep's process id (the worker
+    ends with it, ``watch_parent``). ``timeout``: seconds per point (``run.point_timeout``).
 
     Returns the ``{"point", "status"}`` of each point (the rows are in the part files).
     """
-    store = PartStore(folder)
+    watch_parent(parent)
+    store = PartStore(folder, *owner)
     tables = [(name, spec.declaration(name)) for name in spec.table_names()]
     done, pending = [], []
     started = time.monotonic()
     chunk = BATCH_CHUNK if spec.batched(options) else 1
     try:
         for first in range(0, len(points), chunk):
-            pending += run_chunk(spec, options, points[first:first + chunk])
+            pending += run_chunk(spec, options, points[first:first + chunk], timeout)
             if time.monotonic() - started >= commit_seconds:
                 store.write_part(pending, tables, coords)
                 done += pending
@@ -449,12 +606,15 @@ class CodeChangedError(OutputConflictError):
 
 
 def _check_output(store: PartStore, manifest_path: Path, digest: str, force: bool) -> None:
-    identity = store.read_identity()
+    try:
+        identity = store.read_identity()
+    except ValueError:
+        identity = None  # torn: run_sweep says so and starts the parts afresh
     if identity is not None and identity.get("config_hash") != digest:
         if not force:
             raise OutputConflictError(
                 f"{store.out_dir}: holds unfinished parts of a different config "
-                f"(hash {identity.get('config_hash', '?')[:12]}, this one {digest[:12]}); "
+                f"(hash {str(identity.get('config_hash', '?'))[:12]}, this one {digest[:12]}); "
                 "rerun with --force to discard them, or choose another --out or name"
             )
     elif identity is not None and not force:
@@ -468,7 +628,7 @@ def _check_output(store: PartStore, manifest_path: Path, digest: str, force: boo
     if manifest_path.exists() and not force:
         try:
             old = read_json(manifest_path).get("config_hash")
-        except ValueError:
+        except (ValueError, AttributeError):
             old = None
         if old != digest:
             raise OutputConflictError(
@@ -495,27 +655,38 @@ def _distributed():
     return distributed
 
 
+def _dask_client(scheduler: str | None, workers: int):
+    """A dask client: of the scheduler at ``scheduler``, or of a local cluster of ``workers``
+    processes. EnvironmentFault if the scheduler cannot be reached (before anything is written)."""
+    distributed = _distributed()
+    if not scheduler:
+        return distributed.Client(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    try:
+        return distributed.Client(scheduler)
+    except (OSError, TimeoutError) as exc:
+        raise EnvironmentFault(f"cannot reach the dask scheduler at {scheduler} ({type(exc).__name__}: {exc}); "
+                               "start it, or check the address given to --scheduler") from None
+
+
 def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: Path, coords: Sequence[Column],
-             workers: int, backend: str, scheduler: str | None) -> Iterator[list[dict[str, Any]]]:
+             workers: int, backend: str, client: Any, task: Mapping[str, Any]) -> Iterator[list[dict[str, Any]]]:
     """``{"point", "status"}`` of each batch's points as the batch finishes (in no particular order);
-    the workers commit the parts themselves."""
+    the workers commit the parts themselves. ``task``: the keyword arguments of ``_run_batch``
+    beyond the batch (owner, parent, timeout)."""
     if not batches:
         return
     if backend == "loky":
-        tasks = (delayed(_run_batch)(spec, options, batch, folder, coords, COMMIT_SECONDS) for batch in batches)
+        tasks = (delayed(_run_batch)(spec, options, batch, folder, coords, COMMIT_SECONDS, **task) for batch in batches)
         yield from Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered")(tasks)
         return
     distributed = _distributed()
-    client = distributed.Client(scheduler) if scheduler else distributed.Client(
-        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-    )
     futures = []
     try:
         # One future per batch, followed as each finishes: the progress bar moves per batch, and a
         # batch whose worker is lost is rerun by the scheduler on another worker (its future then
         # completes there; points it had committed before are written once, see store). The
         # arguments go with each task, not scattered: scattered data dies with its worker.
-        futures = [client.submit(_run_batch, spec, options, batch, folder, coords, COMMIT_SECONDS,
+        futures = [client.submit(_run_batch, spec, options, batch, folder, coords, COMMIT_SECONDS, **task,
                                  key=f"arcstudy-batch-{batch[0].index}-{uuid.uuid4().hex[:8]}")
                    for batch in batches]
         for future in distributed.as_completed(futures, loop=client.loop):  # not the default client's
@@ -523,9 +694,6 @@ def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: 
     finally:
         if futures:
             client.cancel(futures)
-        client.close()
-        if not scheduler and client.cluster is not None:
-            client.cluster.close()
 
 
 def _warm_up(spec: StudySpec, options: Any) -> None:
@@ -539,9 +707,19 @@ def _warm_up(spec: StudySpec, options: Any) -> None:
         getattr(importlib.import_module(module), function)()
 
 
+def _say(line: str) -> None:
+    print(f"warning: {line}", file=sys.stderr, flush=True)
+
+
+#: A part whose data is found corrupt while the final table streams is discarded and its points run
+#: again; after this many rounds the store is beyond repair (EnvironmentFault).
+REPAIR_ROUNDS = 3
+
+
 def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None = None,
               backend: str = "loky", scheduler: str | None = None, progress: bool = True,
-              force: bool = False, batch_size: int | None = None) -> SweepResult:
+              force: bool = False, batch_size: int | None = None, wait: bool = False,
+              point_timeout: float | None = None, say: Callable[[str], None] | None = None) -> SweepResult:
     """Run every point of ``config`` and write its table and manifest under ``out_dir/<name>/``.
 
     Parameters
@@ -564,6 +742,13 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         config even when other code computed them (the manifest then lists what changed).
     batch_size : int, optional
         Points per task and per part file; default ``config.run.batch_size`` or automatic.
+    wait : bool
+        If another sweep holds the folder's lock, wait for it instead of raising FolderBusyError.
+    point_timeout : float, optional
+        Seconds one point may run before it becomes a ``timeout`` row; default
+        ``config.run.point_timeout``.
+    say : callable, optional
+        Receives one line per repair (a part discarded, and why); default: a warning on stderr.
 
     Returns
     -------
@@ -571,21 +756,32 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
 
     Raises
     ------
+    FolderBusyError
+        Another process is sweeping into this folder (and ``wait`` is False).
     OutputConflictError
         The folder holds parts or results of a different config and ``force`` is False.
     CodeChangedError
         Its unfinished parts were computed with another git commit, other package sources (a
         dirty tree counts) or another model derivation, and ``force`` is False.
+    EnvironmentFault
+        The dask scheduler cannot be reached, or the store cannot be repaired.
+    OSError
+        The folder cannot be written (disk full, read-only, permissions); the points committed
+        before are kept and a rerun resumes.
     SweepInterrupted
-        On Ctrl-C; the finished points are saved, and the same call resumes.
+        On Ctrl-C (or SIGTERM, see ``handle_sigterm``) at any stage; the finished points are saved,
+        no final table or manifest is half-written, and the same call resumes.
 
     Notes
     -----
-    Each worker commits its finished points as a part (``.parts/part-A-B.<table>.parquet``, then the
-    index ``part-A-B.json``; atomic renames) at the end of each batch and at least every
-    ``COMMIT_SECONDS`` of work. A rerun with the same config and the same code reads them back and
-    runs only the missing points. The final tables are streamed from the parts in point order and
-    are the same as those of an uninterrupted run; the parts are removed once they are written.
+    Each worker commits its finished points as a part (data files, then the index that describes
+    them: config hash, run token, points, row counts, CRC-32; atomic renames) at the end of each
+    batch and at least every ``COMMIT_SECONDS`` of work. A rerun with the same config and the same
+    code checks the parts it finds (a stat each; the CRC when the table streams them), discards
+    foreign, torn or incomplete ones with one line each, and runs only the points missing. The
+    final tables are streamed from the parts in point order and are the same as those of an
+    uninterrupted run; they and the manifest are put in place together (the manifest last), and
+    the parts are removed once they are.
     """
     if backend not in BACKENDS:
         raise SweepError(f"unknown backend {backend!r}; expected one of: {', '.join(BACKENDS)}")
@@ -594,90 +790,199 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     workers = workers or config.run.workers or 1
     if workers < 1:
         raise SweepError(f"workers must be >= 1, got {workers}")
+    say = say or _say
+    point_timeout = point_timeout if point_timeout is not None else getattr(config.run, "point_timeout", None)
     started = time.perf_counter()
+    folder = Path(out_dir) / config.name
+    digest = config_hash(config)
+    _check_output(PartStore(folder), folder / MANIFEST_FILE, digest, force)  # before a dask cluster starts
+    client = _dask_client(scheduler, workers) if backend == "dask" else None
+    lock = FolderLock(folder)
+    try:
+        try:
+            lock.acquire(wait=wait)
+        except FolderLocked as exc:
+            raise FolderBusyError(str(exc)) from None
+        with lock:
+            return _run_locked(config, folder, digest, lock.token, workers, backend, client, progress, force,
+                               batch_size, point_timeout, say, started)
+    finally:
+        if client is not None:
+            cluster = client.cluster if not scheduler else None
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+def _discard(store: PartStore, found: Sequence[tuple[Path, str]], say: Callable[[str], None]) -> None:
+    for path, reason in found:
+        points = ""
+        try:
+            listed = read_json(path)["points"]
+            points = f"; its points {min(listed)}-{max(listed)} will be computed again"
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
+        say(f"{path}: {reason}: discarded{points}")
+        store.discard(path)
+
+
+def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str, workers: int, backend: str,
+                client: Any, progress: bool, force: bool, batch_size: int | None, point_timeout: float | None,
+                say: Callable[[str], None], started: float) -> SweepResult:
+    """``run_sweep`` once the folder's lock is held."""
     spec = config.spec
     points = expand(config)
-    digest = config_hash(config)
-    folder = Path(out_dir) / config.name
-    store = PartStore(folder)
+    store = PartStore(folder, digest, token)
     manifest_path = folder / MANIFEST_FILE
     table_names = spec.table_names()
     table_path = folder / f"{table_names[0]}.parquet"
-
-    _check_output(store, manifest_path, digest, force)
-    saved = store.read_identity()
-    if saved is not None and saved.get("config_hash") != digest:  # --force: another config's parts
-        store.clear()
-        saved = None
-    current = code_identity(with_files=True)
-    # with --force, the parts of this config are resumed even when other code computed them
-    mixed = code_changes(saved, current) if saved is not None else []
-    if saved is None:
-        store.write_identity({"config_hash": digest, "config": resolved_config(config), **current})
-
-    coords = coordinate_columns(config)
-    finished = store.load_index()
-    missing = [point for point in points if point.index not in finished]
-    resumed = len(points) - len(missing)
-    cap = 8 * BATCH_CHUNK if spec.batched(config.options) else 256
-    size = batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers, cap)
-    if missing:
-        _warm_up(spec, config.options)
-    bar = tqdm(total=len(points), initial=resumed, desc=config.name, unit="pt", file=sys.stderr,
-               disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
     try:
-        with bar:
-            results = _results(_batches(missing, size), spec, config.options, folder, coords, workers,
-                               backend, scheduler)
-            with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
-                for summaries in results:
-                    bar.update(len(summaries))
-    except KeyboardInterrupt:
-        raise SweepInterrupted(folder, len(store.load_index()), len(points)) from None
+        _check_output(store, manifest_path, digest, force)  # again: the folder may have changed while we waited
+        try:
+            saved = store.read_identity()
+        except ValueError as exc:
+            say(f"{store.identity_path}: unreadable ({exc}); the saved points are discarded and computed again")
+            store.clear()
+            saved = None
+        if saved is not None and saved.get("config_hash") != digest:  # --force: another config's parts
+            store.clear()
+            saved = None
+        current = code_identity(with_files=True)
+        # with --force, the parts of this config are resumed even when other code computed them
+        mixed = code_changes(saved, current) if saved is not None else []
+        store.prepare()
+        if saved is None:
+            store.write_identity({"config_hash": digest, "config": resolved_config(config), **current})
 
-    finished = store.load_index()
-    info = provenance(config, current)  # git and the source hashes once a sweep, not again at its end
-    written = {}
-    for name in table_names:
-        declared = spec.declaration(name)
-        if declared is not None:
-            if name == table_names[0] or store.table_parts(name):
-                store.stream_table(folder / f"{name}.parquet", name, declared, coords, info)
-                written[name] = f"{name}.parquet"
-            continue
-        rows = [row for point in sorted(finished) for row in finished[point].get("tables", {}).get(name, [])]
-        if rows or name == table_names[0]:
-            write_rows(folder / f"{name}.parquet", rows, None, coords, info)
-            written[name] = f"{name}.parquet"
+        coords = coordinate_columns(config)
+        scan = store.scan()
+        _discard(store, scan.discarded, say)
+        store.remove_orphans(scan.parts)
+        accepted = {part.index_path for part in scan.parts}  # the parts found now, and this run's own
+        resumed = len(scan.index())
+        computed = 0
+        info = provenance(config, current)  # git and the source hashes once a sweep, not again at its end
+        task = {"owner": (digest, token), "parent": os.getpid(), "timeout": point_timeout}
+        bar = tqdm(total=len(points), initial=resumed, desc=config.name, unit="pt", file=sys.stderr,
+                   disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
+        size = None
+        with bar:
+            for _ in range(REPAIR_ROUNDS):
+                finished = scan.index()
+                missing = [point for point in points if point.index not in finished]
+                computed += len(missing)
+                cap = 8 * BATCH_CHUNK if spec.batched(config.options) else 256
+                size = size or batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers, cap)
+                if missing:
+                    _warm_up(spec, config.options)
+                    results = _results(_batches(missing, size), spec, config.options, folder, coords, workers,
+                                       backend, client, task)
+                    with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
+                        for summaries in results:
+                            bar.update(len(summaries))
+                scan = store.scan(accept=accepted, tokens={token})
+                _discard(store, scan.discarded, say)  # written by an orphan of an ended sweep
+                try:
+                    staged_tables, rows = _stage_tables(store, scan, folder, spec, coords, info)
+                    break
+                except CorruptPart as exc:
+                    say(f"{exc.part.index_path}: {exc.reason}: discarded; its points "
+                        f"{exc.part.first}-{exc.part.last} will be computed again")
+                    store.discard(exc.part.index_path)
+                    accepted.discard(exc.part.index_path)
+                    scan = store.scan(accept=accepted, tokens={token})
+                    bar.update(-len(exc.part.points))
+            else:
+                raise EnvironmentFault(f"{store.parts_dir}: parts keep failing their checksums after "
+                                       f"{REPAIR_ROUNDS} rounds of repair (a failing disk?); delete the folder "
+                                       "and rerun")
+        finished = scan.index()
+    except KeyboardInterrupt as exc:
+        done = len(store.scan(accept=None).index()) if store.parts_dir.exists() else 0
+        raise SweepInterrupted(folder, min(done, len(points)), len(points), _signum(exc)) from None
+
     counts = Counter(record["status"] for record in finished.values())
     status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}
     wall_time = time.perf_counter() - started
+    written = {name: f"{name}.parquet" for name in staged_tables}
     manifest = {
         "name": config.name,
         "study": config.study,
         "tables": written,
+        "rows": rows,
         "points": len(points),
         "failed": {status: count for status, count in status_counts.items() if status != "ok"},
         "status_counts": status_counts,
         "errors": [{"point": index, "coords": points[index].coords, "error": finished[index]["error"],
                     "traceback": finished[index]["traceback"]}
                    for index in sorted(finished) if "traceback" in finished[index]],
-        "computed": len(missing),
+        "computed": computed,
         "resumed": resumed,
         "wall_time_s": round(wall_time, 3),
         "workers": workers,
         "batch_size": size,
         "backend": backend,
+        "point_timeout_s": point_timeout,
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         **info,
     }
     if mixed:
         manifest["resumed_across_code_changes"] = mixed
-    write_json(manifest_path, manifest)
-    store.clear()
+    _publish(folder, staged_tables, manifest, store)
     return SweepResult(
         name=config.name, study=config.study, out_dir=folder, table_path=table_path,
-        manifest_path=manifest_path, points=len(points), computed=len(missing), resumed=resumed,
+        manifest_path=manifest_path, points=len(points), computed=computed, resumed=resumed,
         status_counts=status_counts, wall_time=wall_time, workers=workers, config_hash=digest,
         manifest=manifest,
     )
+
+
+def _stage_tables(store: PartStore, scan, folder: Path, spec: StudySpec, coords: Sequence[Column],
+                  info: Mapping[str, Any]) -> tuple[dict[str, str], dict[str, int]]:
+    """Every final table written under a temporary name beside its place: ({table: temporary
+    file}, {table: rows}). On any exception (a corrupt part, Ctrl-C) the temporary files are removed."""
+    table_names = spec.table_names()
+    finished = scan.index()
+    staged_tables: dict[str, str] = {}
+    rows: dict[str, int] = {}
+    try:
+        for name in table_names:
+            declared = spec.declaration(name)
+            target = folder / f"{name}.parquet"
+            if declared is not None:
+                if name == table_names[0] or store.table_parts(name, scan.parts):
+                    staged_tables[name], rows[name] = store.stream_table(target, name, declared, coords, info,
+                                                                         scan.parts, replace=False)
+                continue
+            found = [row for point in sorted(finished) for row in finished[point].get("tables", {}).get(name, [])]
+            if found or name == table_names[0]:
+                with staged(target, replace=False) as tmp:
+                    write_rows(Path(tmp), found, None, coords, info)
+                staged_tables[name], rows[name] = tmp, len(found)
+    except BaseException:
+        for tmp in staged_tables.values():
+            Path(tmp).unlink(missing_ok=True)
+        raise
+    return staged_tables, rows
+
+
+def _publish(folder: Path, staged_tables: Mapping[str, str], manifest: Mapping[str, Any], store: PartStore) -> None:
+    """Put the staged tables and the manifest in place together: the manifest written aside, then,
+    with SIGINT and SIGTERM held back, the old manifest removed, the tables renamed, the manifest
+    renamed last (a reader that finds a manifest finds its tables), and the parts removed."""
+    manifest_path = folder / MANIFEST_FILE
+    try:
+        with staged(manifest_path, replace=False) as manifest_tmp, open(manifest_tmp, "w", encoding="utf-8") as handle:
+            handle.write(json.dumps(manifest, indent=2, sort_keys=False) + "\n")
+            handle.flush()
+            os.fsync(handle.fileno())
+    except BaseException:
+        for tmp in staged_tables.values():
+            Path(tmp).unlink(missing_ok=True)
+        raise
+    with deferred_signals():
+        manifest_path.unlink(missing_ok=True)
+        for name, tmp in staged_tables.items():
+            os.replace(tmp, folder / f"{name}.parquet")
+        os.replace(manifest_tmp, manifest_path)
+        store.clear()

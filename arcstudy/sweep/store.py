@@ -16,10 +16,16 @@ Every file is written to a temporary name in the same folder and moved into plac
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import json
 import os
 import shutil
+import socket
 import tempfile
+import time
+import uuid
+import zlib
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -38,6 +44,8 @@ if TYPE_CHECKING:  # pandas is imported where a frame is made: a worker never ne
 PARTS_DIR = ".parts"
 IDENTITY_FILE = "config.json"
 MANIFEST_FILE = "manifest.json"
+#: The lock file of a sweep folder (never deleted: deleting a lock file races with its next taker).
+LOCK_FILE = ".lock"
 #: Key of the provenance JSON in the parquet schema metadata (beside pandas' own ``pandas`` key).
 METADATA_KEY = b"arcstudy"
 
@@ -53,28 +61,51 @@ _FILE_MODE = 0o666 & ~_umask()
 
 
 @contextmanager
-def replacing(path: Path) -> Iterator[str]:
-    """A temporary file in ``path``'s folder, moved onto ``path`` by ``os.replace`` when the block
-    ends and deleted if it raises (Ctrl-C included): readers see the old file or the whole new one."""
+def staged(path: Path, replace: bool = True, make_parents: bool = True) -> Iterator[str]:
+    """A temporary file in ``path``'s folder, deleted if the block raises (Ctrl-C included). With
+    ``replace`` it is moved onto ``path`` by ``os.replace`` when the block ends (readers see the
+    old file or the whole new one); otherwise it is left for the caller to move."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if make_parents:
+        path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         os.chmod(tmp, _FILE_MODE)
         yield tmp
-        os.replace(tmp, path)
+        if replace:
+            os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
+def replacing(path: Path, make_parents: bool = True):
+    """``staged`` with ``replace``: the file appears whole at ``path`` when the block ends."""
+    return staged(path, True, make_parents)
+
+
+def atomic_write_bytes(path: Path, data: bytes, make_parents: bool = True) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
-    with replacing(path) as tmp, open(tmp, "wb") as handle:
+    with replacing(path, make_parents) as tmp, open(tmp, "wb") as handle:
         handle.write(data)
         handle.flush()
         os.fsync(handle.fileno())
+    _fsync_dir(Path(path).parent)
+
+
+def _fsync_dir(folder: Path) -> None:
+    """Make a rename in ``folder`` durable (where the filesystem allows a directory to be synced)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
 
 
 def write_json(path: Path, data: Any) -> None:
@@ -86,44 +117,286 @@ def read_json(path: Path) -> Any:
     return json.loads(Path(path).read_text(encoding="utf-8"))
 
 
+class FolderLocked(Exception):
+    """Another live process holds the lock of a sweep folder.
+
+    Attributes
+    ----------
+    folder : Path
+    holder : dict
+        What the holder wrote in the lock file (``pid``, ``host``, ``started``), possibly empty.
+    """
+
+    def __init__(self, folder: Path, holder: Mapping[str, Any]):
+        self.folder, self.holder = Path(folder), dict(holder)
+        who = f"pid {holder.get('pid', '?')}" + (f" on {holder['host']}" if holder.get("host") else "")
+        since = f", since {holder['started']}" if holder.get("started") else ""
+        super().__init__(f"{folder}: another sweep ({who}{since}) is writing to this folder; "
+                         "wait for it to end, or rerun with --wait to queue behind it")
+
+
+class FolderLock:
+    """One writer per sweep folder: an exclusive ``flock`` on ``OUT/<name>/.lock``.
+
+    The kernel releases the lock when its holder dies (SIGKILL included), so a stale lock cannot
+    outlive its process. The file's content names the holder (pid, host, start) and the run's
+    ``token``; a worker checks the token before it commits a part (``PartStore.write_part``), so a
+    worker that outlived its sweep writes nothing into the next one's folder.
+
+    The descriptor is not inherited by child processes (Python's default), so a worker never holds
+    its parent's lock.
+    """
+
+    def __init__(self, folder: Path):
+        self.folder = Path(folder)
+        self.path = self.folder / LOCK_FILE
+        self.token = uuid.uuid4().hex
+        self._fd: int | None = None
+
+    def holder(self) -> dict:
+        """What the lock file says about its holder ({} if unreadable)."""
+        try:
+            return json.loads(self.path.read_text(encoding="utf-8") or "{}")
+        except (OSError, ValueError):
+            return {}
+
+    def acquire(self, wait: bool = False, poll: float = 0.5) -> FolderLock:
+        """Take the lock; FolderLocked if another process holds it (or, with ``wait``, block until free)."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, _FILE_MODE)
+        try:
+            while True:
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    break
+                except OSError as exc:
+                    if exc.errno not in (errno.EAGAIN, errno.EACCES):
+                        raise
+                    if not wait:
+                        raise FolderLocked(self.folder, self.holder()) from None
+                    time.sleep(poll)
+            record = {"pid": os.getpid(), "host": socket.gethostname(), "token": self.token,
+                      "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, json.dumps(record).encode(), 0)
+        except BaseException:
+            os.close(fd)
+            raise
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        """Give the lock up (the file stays; its content is cleared so that no token stays valid)."""
+        if self._fd is None:
+            return
+        try:
+            os.ftruncate(self._fd, 0)
+        except OSError:
+            pass
+        finally:
+            os.close(self._fd)  # closing the descriptor releases the flock
+            self._fd = None
+
+    def __enter__(self) -> FolderLock:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def lock_token(folder: Path) -> str | None:
+    """The token of the run that holds (or last held) the lock of ``folder``; None if none."""
+    try:
+        return json.loads((Path(folder) / LOCK_FILE).read_text(encoding="utf-8") or "{}").get("token")
+    except (OSError, ValueError):
+        return None
+
+
+class SweepAbandoned(Exception):
+    """A worker's sweep has ended (its folder is gone or another run holds its lock): commit nothing."""
+
+
+class CorruptPart(Exception):
+    """A part whose data file does not match its index (checksum, size or rows), found while streaming."""
+
+    def __init__(self, part: Part, reason: str):
+        super().__init__(f"{part.index_path}: {reason}")
+        self.part, self.reason = part, reason
+
+
+@dataclass
+class Part:
+    """A committed part, as its index describes it (checked against the files by ``PartStore.scan``)."""
+
+    index_path: Path
+    token: str
+    points: list[int]
+    entries: list[dict]
+    files: dict[str, dict]  # table -> {"file", "rows", "bytes", "crc32"}
+
+    @property
+    def first(self) -> int:
+        return min(self.points)
+
+    @property
+    def last(self) -> int:
+        return max(self.points)
+
+
+@dataclass
+class Scan:
+    """What ``PartStore.scan`` found: the usable parts, and the discarded ones with the reason."""
+
+    parts: list[Part]
+    discarded: list[tuple[Path, str]]
+
+    def index(self) -> dict[int, dict]:
+        """The finished points' index entries by point (``{"point", "status"[, "error", "traceback"][, "tables"]}``)."""
+        entries: dict[int, dict] = {}
+        for part in self.parts:
+            for entry in part.entries:
+                entries[int(entry["point"])] = entry
+        return entries
+
+
+#: Version of the part index layout (an index of another version is discarded, its points rerun).
+PART_FORMAT = 2
+#: Key of a data part's own description in its parquet schema metadata.
+PART_METADATA_KEY = b"arcstudy_part"
+
+
 class PartStore:
     """The ``.parts/`` folder of one sweep: finished points, committed batch by batch.
+
+    A part is self-describing: its index ``part-A-B-<token>.json`` names the config hash and the
+    run (``token``) that wrote it, its points with their status, and each data file with its row
+    count, size and CRC-32; each data file carries the config hash, token and point range in its
+    parquet metadata too. The data files are written first and the index last, each atomically:
+    a part counts once its index exists and its files match it.
 
     Parameters
     ----------
     out_dir : Path
         The sweep's folder ``OUT/<name>/``.
+    config_hash : str, optional
+        The config whose parts are written and read; parts of another config are foreign.
+    token : str, optional
+        The run that writes (``FolderLock.token``). With a token, ``write_part`` commits only while
+        that run holds the folder's lock, and never creates the parts folder (a sweep that has been
+        removed stays removed). Without one (a notebook, a test), it creates the folder.
     """
 
-    def __init__(self, out_dir: Path):
+    def __init__(self, out_dir: Path, config_hash: str | None = None, token: str | None = None):
         self.out_dir = Path(out_dir)
         self.parts_dir = self.out_dir / PARTS_DIR
+        self.config_hash, self.token = config_hash, token
 
     @property
     def identity_path(self) -> Path:
         return self.parts_dir / IDENTITY_FILE
 
     def read_identity(self) -> dict | None:
-        """The identity of the interrupted run whose parts are here, or None."""
-        return read_json(self.identity_path) if self.identity_path.exists() else None
+        """The identity of the interrupted run whose parts are here, or None; ValueError if torn."""
+        try:
+            identity = read_json(self.identity_path)
+        except FileNotFoundError:
+            return None
+        if not isinstance(identity, dict):
+            raise ValueError(f"{self.identity_path}: not a JSON object")  # noqa: TRY004 -- torn, as a JSON error
+        return identity
 
     def write_identity(self, identity: Mapping[str, Any]) -> None:
         write_json(self.identity_path, dict(identity))
+
+    def prepare(self) -> None:
+        """Create the parts folder and remove what interrupted writes left (``*.tmp``)."""
+        self.parts_dir.mkdir(parents=True, exist_ok=True)
+        for leftover in self.parts_dir.glob(".*.tmp"):
+            leftover.unlink(missing_ok=True)
 
     def part_files(self) -> list[Path]:
         """The index files of the committed parts."""
         return sorted(self.parts_dir.glob("part-*.json")) if self.parts_dir.exists() else []
 
-    def load_index(self) -> dict[int, dict]:
-        """The finished points' index entries (``{"point", "status"[, "error", "traceback"][, "tables"]}``).
+    def scan(self, accept: set[Path] | None = None, tokens: set[str] | None = None) -> Scan:
+        """The usable parts, each index checked against its files by a stat (no data is read: the
+        CRC is checked as the final table streams them, ``stream_table``).
 
-        ``tables`` holds the rows of undeclared tables, which have no parquet part.
+        A part is discarded (with the reason) if its index is unreadable or of another layout, of
+        another config (``config_hash``), or if one of its data files is missing or of another size.
+        ``accept``/``tokens``: only those index files, or the parts of those runs, count (the
+        parts found when a sweep started, and its own); others are discarded as written by a
+        sweep that had ended.
         """
-        entries: dict[int, dict] = {}
-        for part in self.part_files():
-            for entry in read_json(part):
-                entries[int(entry["point"])] = entry
-        return entries
+        parts, discarded = [], []
+        for path in self.part_files():
+            try:
+                data = read_json(path)
+                if not isinstance(data, dict) or data.get("format") != PART_FORMAT:
+                    raise ValueError("not a part index of this version")
+                part = Part(path, str(data["token"]), [int(p) for p in data["points"]], list(data["entries"]),
+                            dict(data["files"]))
+                if not part.points or len(part.entries) != len(part.points):
+                    raise ValueError("no points, or not one entry per point")
+            except FileNotFoundError:
+                continue  # discarded meanwhile
+            except (OSError, ValueError, KeyError, TypeError) as exc:
+                discarded.append((path, f"unreadable index ({type(exc).__name__}: {exc})"))
+                continue
+            if self.config_hash is not None and data.get("config_hash") != self.config_hash:
+                discarded.append((path, (f"foreign: written for config {str(data.get('config_hash'))[:12]}, "
+                                         f"this one is {self.config_hash[:12]}")))
+                continue
+            if not ((accept is None and tokens is None) or (accept is not None and path in accept)
+                    or (tokens is not None and part.token in tokens)):
+                discarded.append((path, "written by a sweep that had already ended"))
+                continue
+            problem = None
+            for name, described in part.files.items():
+                try:
+                    size = (self.parts_dir / described["file"]).stat().st_size
+                except FileNotFoundError:
+                    problem = f"its {name} data file {described['file']} is missing"
+                    break
+                if size != described["bytes"]:
+                    problem = f"its {name} data file {described['file']} is torn ({size} bytes, {described['bytes']} written)"
+                    break
+            if problem:
+                discarded.append((path, problem))
+                continue
+            parts.append(part)
+        return Scan(parts, discarded)
+
+    def discard(self, path: Path) -> None:
+        """Remove a part: its index first (so that it stops counting), then the data files it names."""
+        try:
+            data = read_json(path)
+            names = [d["file"] for d in data["files"].values()] if isinstance(data, dict) else []
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            names = []
+        Path(path).unlink(missing_ok=True)
+        for name in names:
+            (self.parts_dir / Path(name).name).unlink(missing_ok=True)
+
+    def remove_orphans(self, parts: Sequence[Part]) -> None:
+        """Delete data files no usable index names (a commit interrupted between data and index)."""
+        named = {described["file"] for part in parts for described in part.files.values()}
+        for path in self.parts_dir.glob("part-*.parquet") if self.parts_dir.exists() else []:
+            if path.name not in named:
+                path.unlink(missing_ok=True)
+
+    def load_index(self) -> dict[int, dict]:
+        """The finished points' index entries of the usable parts (``Scan.index``)."""
+        return self.scan().index()
+
+    def _check_owner(self) -> None:
+        if self.token is None:
+            self.parts_dir.mkdir(parents=True, exist_ok=True)
+            return
+        if not self.parts_dir.is_dir():
+            raise SweepAbandoned(f"{self.parts_dir} is gone: its sweep has ended")
+        if lock_token(self.out_dir) != self.token:
+            raise SweepAbandoned(f"{self.out_dir}: its sweep has ended (another run, or none, holds the lock)")
 
     def write_part(self, records: Sequence[Mapping[str, Any]], tables: Sequence[tuple[str, Table | None]],
                    coords: Sequence[Column] = ()) -> Path:
@@ -139,18 +412,36 @@ class PartStore:
             The study's tables, its main one first; None for an undeclared one (kept in the index).
         coords : list of Column
             The sweep's coordinate columns.
+
+        Raises
+        ------
+        SweepAbandoned
+            The store has a token and its sweep no longer holds the folder's lock.
         """
-        indices = [record["point"] for record in records]
-        stem = f"part-{min(indices):07d}-{max(indices):07d}"
-        self.parts_dir.mkdir(parents=True, exist_ok=True)
+        self._check_owner()
+        indices = [int(record["point"]) for record in records]
+        token = self.token or uuid.uuid4().hex
+        stem = f"part-{min(indices):07d}-{max(indices):07d}-{token[:8]}"
+        described = {"config_hash": self.config_hash, "token": token, "first": min(indices), "last": max(indices)}
+        files = {}
         for name, table in tables:
             if table is None:
                 continue
             chunks = [record["tables"][name] for record in records if len(record["tables"].get(name, ()))]
-            if chunks:
-                write_table(self.parts_dir / f"{stem}.{name}.parquet", part_table(chunks, table, coords))
+            if not chunks:
+                continue
+            data = part_table(chunks, table, coords)
+            data = data.replace_schema_metadata({**(data.schema.metadata or {}),
+                                                 PART_METADATA_KEY: json.dumps(described).encode()})
+            sink = pa.BufferOutputStream()
+            pq.write_table(data, sink)
+            payload = sink.getvalue().to_pybytes()
+            file_name = f"{stem}.{name}.parquet"
+            atomic_write_bytes(self.parts_dir / file_name, payload, make_parents=False)
+            files[name] = {"file": file_name, "rows": data.num_rows, "bytes": len(payload),
+                           "crc32": zlib.crc32(payload)}
         main = tables[0][0]
-        index = []
+        entries = []
         for record in records:
             entry: dict[str, Any] = {"point": record["point"], "status": record["status"]}
             if "traceback" in record:
@@ -159,44 +450,79 @@ class PartStore:
                           if table is None and name in record["tables"]}
             if undeclared:
                 entry["tables"] = undeclared
-            index.append(entry)
+            entries.append(entry)
+        index = {"format": PART_FORMAT, "config_hash": self.config_hash, "token": token, "points": indices,
+                 "files": files, "entries": entries}
         path = self.parts_dir / f"{stem}.json"
-        atomic_write_bytes(path, json.dumps(index).encode())
+        self._check_owner()  # the lock may have changed hands while the data was written
+        atomic_write_bytes(path, json.dumps(index).encode(), make_parents=False)
         return path
 
-    def table_parts(self, name: str, committed: set[int] | None = None) -> list[tuple[int, int, Path]]:
-        """(first point, last point, path) of the parquet parts of table ``name`` whose index exists."""
-        found = []
-        for path in sorted(self.parts_dir.glob(f"part-*.{name}.parquet")) if self.parts_dir.exists() else []:
-            first, last = (int(n) for n in path.name.split(".")[0].split("-")[1:3])
-            if (self.parts_dir / f"part-{first:07d}-{last:07d}.json").exists():
-                found.append((first, last, path))
-        return sorted(found)
+    def table_parts(self, name: str, parts: Sequence[Part] | None = None) -> list[Part]:
+        """The usable parts that hold rows of table ``name``, by their first point."""
+        parts = self.scan().parts if parts is None else parts
+        return sorted((part for part in parts if name in part.files), key=lambda part: (part.first, part.last))
+
+    def read_part(self, part: Part, name: str) -> pa.Table:
+        """The rows of table ``name`` in ``part``, after checking the file's size, CRC-32 and row count
+        against the index (``CorruptPart`` otherwise): one read of the file, decoded from memory."""
+        described = part.files[name]
+        try:
+            payload = (self.parts_dir / described["file"]).read_bytes()
+        except FileNotFoundError:
+            raise CorruptPart(part, f"its {name} data file {described['file']} is missing") from None
+        if len(payload) != described["bytes"] or zlib.crc32(payload) != described["crc32"]:
+            raise CorruptPart(part, f"its {name} data file {described['file']} does not match its checksum")
+        try:
+            data = pq.read_table(pa.BufferReader(payload))
+        except (pa.ArrowException, OSError) as exc:
+            raise CorruptPart(part, f"its {name} data file {described['file']} cannot be decoded: {exc}") from None
+        if data.num_rows != described["rows"]:
+            raise CorruptPart(part, f"its {name} data file holds {data.num_rows} rows, {described['rows']} written")
+        return data
 
     def stream_table(self, path: Path, name: str, table: Table, coords: Sequence[Column],
-                     provenance: Mapping[str, Any]) -> None:
+                     provenance: Mapping[str, Any], parts: Sequence[Part] | None = None,
+                     replace: bool = True) -> tuple[str, int]:
         """Write the final table from its parts, in point order, one part (or one group of parts
-        whose point ranges interleave, as after a resume) in memory at a time; atomically."""
-        parts = self.table_parts(name)
-        groups: list[list[Path]] = []
+        whose point ranges interleave, as after a resume) in memory at a time.
+
+        With ``replace`` (default) the table is moved onto ``path`` when complete; otherwise it is
+        left under a temporary name, returned, for the caller to move (several tables together).
+
+        Returns
+        -------
+        (str, int)
+            The file written (``path``, or the temporary name), and its number of rows.
+
+        Raises
+        ------
+        CorruptPart
+            A data file does not match its index; nothing is written (the caller discards the part
+            and runs its points again).
+        """
+        groups: list[list[Part]] = []
         reach = -1
-        for first, last, part in parts:
-            if first > reach:
+        for part in self.table_parts(name, parts):
+            if part.first > reach:
                 groups.append([])
             groups[-1].append(part)
-            reach = max(reach, last)
+            reach = max(reach, part.last)
         schema = table.arrow_schema(coords)
         # pandas' key (how to restore its dtypes), for the schema rather than for one part's data
         metadata = {**(pandas_metadata(schema) or {}), METADATA_KEY: json.dumps(provenance).encode()}
         schema = schema.with_metadata(metadata)
-        with replacing(path) as tmp, pq.ParquetWriter(tmp, schema) as writer:
+        rows = 0
+        with staged(path, replace) as tmp, pq.ParquetWriter(tmp, schema) as writer:
             for group in groups:
-                chunk = pa.concat_tables(_first_copies([pq.read_table(part) for part in group]))
+                chunk = pa.concat_tables(_first_copies([self.read_part(part, name) for part in group]))
                 if len(group) > 1:
                     chunk = chunk.sort_by("point")  # stable: a point's rows keep their order
                 writer.write_table(chunk.replace_schema_metadata(metadata))
+                rows += chunk.num_rows
             if not groups:
                 writer.write_table(rows_to_arrow([], table, coords).replace_schema_metadata(metadata))
+        return (str(path) if replace else tmp), rows
 
     def clear(self) -> None:
         """Remove the parts folder (after the table is written, or on ``force``)."""

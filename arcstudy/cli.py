@@ -1,15 +1,26 @@
 """The ``arcstudy`` command: a thin shell over ``arcstudy.sweep`` and ``arcstudy.report``.
 
-Each command parses its arguments, calls one library function and turns library errors into
-``error: <file>: <key path>: <message>`` on stderr with exit status 2 (no traceback). From
-``sweep``, exit status 1 means the sweeps ran but some points had a physical outcome other than
-"ok" (results), and 3 means some point raised (a bug: status "error", traceback in the manifest).
+Each command parses its arguments, calls one library function and turns library errors into one
+``error: ...`` line on stderr (no traceback; ``--debug`` shows it) with an exit status that says
+what kind of failure it was:
+
+====  ==========================================================================================
+0     ok
+1     some points are not "ok": a physical outcome (results, in the table)
+2     bad config or usage (a key path named), a folder held by another sweep or another config
+3     a point raised (a bug: status "error", traceback in the manifest); a report figure raised
+4     environment or I/O: disk full, read-only folder, dask scheduler unreachable, store beyond repair
+130   interrupted by SIGINT (Ctrl-C); 143 by SIGTERM. Finished points are saved: rerun to resume.
+====  ==========================================================================================
 """
 
 from __future__ import annotations
 
+import errno
 import json
+import signal
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -20,7 +31,84 @@ from arcstudy import __version__
 EXIT_FAILED_POINTS = 1
 EXIT_USAGE = 2
 EXIT_POINT_RAISED = 3
+EXIT_ENVIRONMENT = 4
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
+
+#: The exit codes, as ``sweep --help`` and ``report --help`` print them.
+EXIT_CODES_HELP = """Exit status:
+
+\b
+  0    ok
+  1    some points are not "ok": a physical outcome (counted per status; a result)
+  2    bad config or usage; the folder is held by another sweep (--wait queues) or another config
+  3    some point raised (status "error": a bug; tracebacks in OUT/<name>/manifest.json)
+  4    environment or I/O: disk full, read-only folder, dask scheduler unreachable, a store
+       beyond repair
+  130  interrupted by SIGINT (Ctrl-C), 143 by SIGTERM: the finished points are saved; the same
+       command resumes
+
+Each failure is one `error:` line on stderr; --debug adds the traceback."""
+
+_DEBUG = {"on": False}
+
+#: What an OSError's errno means for the user, and what to do.
+_IO_HINTS = {
+    errno.ENOSPC: "the disk is full; free some space",
+    errno.EDQUOT: "the disk quota is exceeded; free some space",
+    errno.EROFS: "the file system is read-only; choose another --out",
+    errno.EACCES: "permission denied; choose another --out or fix the folder's permissions",
+    errno.EPERM: "permission denied; choose another --out or fix the folder's permissions",
+}
+
+
+def _interrupted_exit(signum: int) -> int:
+    return EXIT_TERMINATED if signum == signal.SIGTERM else EXIT_INTERRUPTED
+
+
+def _io_line(exc: OSError, resumable: bool = True) -> str:
+    where = f"{exc.filename}: " if exc.filename else ""
+    hint = _IO_HINTS.get(exc.errno, "check the folder and the disk")
+    then = ", then rerun the same command to resume" if resumable else ", then rerun"
+    return f"{where}{exc.strerror or exc} (errno {exc.errno}): {hint}{then}"
+
+
+def _fail(code: int, line: str) -> None:
+    if _DEBUG["on"]:
+        traceback.print_exc()
+    click.echo(f"error: {line}", err=True)
+    sys.exit(code)
+
+
+class _Main(click.Group):
+    """The command group: a Ctrl-C or SIGTERM anywhere (loading, start-up) is exit 130 / 143 with one
+    line, and an unexpected exception one line (exit 3, a bug; 4 for an OSError), not a traceback."""
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt as exc:
+            from arcstudy.sweep.runner import _signum
+
+            click.echo("interrupted: nothing was running yet (no points saved)", err=True)
+            sys.exit(_interrupted_exit(_signum(exc)))
+        except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit):
+            raise
+        except OSError as exc:
+            _fail(EXIT_ENVIRONMENT, _io_line(exc, resumable=False))
+        except Exception as exc:  # noqa: BLE001 -- a bug of arcstudy itself: one line, the traceback on --debug
+            _fail(EXIT_POINT_RAISED, f"internal error: {type(exc).__name__}: {exc} (a bug; rerun with --debug "
+                                     "for the traceback)")
+
+
+def _debug_option(function):
+    def _set(ctx, param, value):
+        if value:
+            _DEBUG["on"] = True
+        return value
+
+    return click.option("--debug", is_flag=True, expose_value=False, callback=_set, is_eager=True,
+                        help="On a failure, print the traceback too.")(function)
 
 
 class CliError(click.ClickException):
@@ -59,8 +147,9 @@ def _load_all(paths: Sequence[Path], robot_file: Path | None = None, overrides: 
     return loaded
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.group(cls=_Main, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="arcstudy")
+@_debug_option
 def main() -> None:
     """Foot-shape studies of a planar five-link biped with circular-arc feet.
 
@@ -75,7 +164,7 @@ def main() -> None:
     """
 
 
-@main.command()
+@main.command(epilog=EXIT_CODES_HELP)
 @click.argument("configs", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("out"),
               show_default=True, help="Parent folder; each config writes to OUT/<name>/.")
@@ -83,9 +172,14 @@ def main() -> None:
               help="Worker processes  [default: run.workers of the config, else 1]")
 @click.option("--batch-size", type=click.IntRange(min=1), default=None,
               help="Points per task and per part file  [default: run.batch_size of the config, else automatic]")
+@click.option("--point-timeout", type=click.FloatRange(min=0, min_open=True), default=None, metavar="SECONDS",
+              help="Stop a point after this long; it becomes a row of status `timeout` (exit 1)  "
+                   "[default: run.point_timeout of the config, 600 s]")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
 @click.option("--force", is_flag=True, help="Overwrite another config's parts or results in OUT/<name>/; resume this "
               "config's saved points even if other code computed them.")
+@click.option("--wait", is_flag=True, help="If another sweep is writing to OUT/<name>/, wait for it to end "
+              "(default: refuse, exit 2).")
 @click.option("--backend", type=click.Choice(["loky", "dask"]), default=None,
               help="Where points run  [default: dask if --scheduler is given, else loky]")
 @click.option("--scheduler", metavar="ADDR", default=None, help="dask scheduler address (tcp://host:8786).")
@@ -94,20 +188,20 @@ def main() -> None:
 @click.option("--set", "overrides", metavar="KEY=VALUE", multiple=True,
               help="Set a config value (dotted key, YAML value), e.g. --set robot.torso.mass=20; repeatable. "
                    "Like --robot, part of the resolved config: its hash and provenance.")
+@_debug_option
 def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_size: int | None, quiet: bool,
           force: bool, backend: str | None, scheduler: str | None, robot_file: Path | None = None,
-          overrides: tuple[str, ...] = ()) -> None:
+          overrides: tuple[str, ...] = (), wait: bool = False, point_timeout: float | None = None) -> None:
     """Run the sweep of each CONFIG; write OUT/<name>/<table>.parquet and manifest.json.
 
     All configs are validated first: if one is invalid, nothing runs. Finished points are saved as
-    they come (OUT/<name>/.parts/); after an interruption, the same command resumes where it stopped
-    and gives the same table. A folder holding results of a different config, or saved points that
-    other code computed (another git commit, edited package sources, another model derivation), is
-    refused unless --force; the message names what changed. Prints one line per config.
-
-    Exit status: 0 if every point has status "ok", 1 if some have a physical outcome instead
-    (counted per status), 2 on a config or usage error, 3 if some point raised (status "error": a
-    bug; the tracebacks are in OUT/<name>/manifest.json).
+    they come (OUT/<name>/.parts/); after an interruption (Ctrl-C, SIGTERM, a crash), the same
+    command resumes where it stopped and gives the same table. Saved points that are foreign, torn
+    or missing are discarded and computed again, one warning line each. One sweep at a time writes
+    to a folder: a second is refused (or waits, --wait). A folder holding results of a different
+    config, or saved points that other code computed (another git commit, edited package sources,
+    another model derivation), is refused unless --force; the message names what changed. Prints
+    one line per config.
 
     Example:
 
@@ -116,29 +210,47 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         arcstudy sweep configs/paper/*.yaml --robot robots/heavy-torso.yaml --out out/heavy-torso
         arcstudy sweep configs/paper/fig12-energy.yaml --set robot.torso.mass=20 --set gait.step_angle=0.2
     """
-    from arcstudy.sweep.runner import SweepError, SweepInterrupted, check_output, run_sweep
+    from arcstudy.sweep.runner import (
+        EnvironmentFault,
+        SweepError,
+        SweepInterrupted,
+        check_output,
+        handle_sigterm,
+        run_sweep,
+    )
 
+    handle_sigterm()
     if scheduler and backend == "loky":
         raise CliError("--scheduler needs --backend dask")
     backend = backend or ("dask" if scheduler else "loky")
-    loaded = _load_all(configs, robot_file, overrides)
     try:
+        loaded = _load_all(configs, robot_file, overrides)
         for _, config in loaded:
             check_output(config, out_dir, force=force)
     except SweepError as exc:
         raise CliError(str(exc)) from None
+    except KeyboardInterrupt as exc:
+        from arcstudy.sweep.runner import _signum
+
+        click.echo("interrupted: while loading the configs; no points saved", err=True)
+        sys.exit(_interrupted_exit(_signum(exc)))
 
     any_failed = any_raised = False
     for _, config in loaded:
         try:
             result = run_sweep(config, out_dir, workers=workers, backend=backend, scheduler=scheduler,
-                               progress=not quiet, force=force, batch_size=batch_size)
+                               progress=not quiet, force=force, batch_size=batch_size, wait=wait,
+                               point_timeout=point_timeout)
         except SweepInterrupted as exc:
-            click.echo(f"interrupted: {exc.out_dir}: {exc.done} of {exc.total} points saved; "
+            click.echo(f"interrupted: {exc.done} of {exc.total} points saved in {exc.out_dir}; "
                        "run the same command again to resume", err=True)
-            sys.exit(EXIT_INTERRUPTED)
+            sys.exit(_interrupted_exit(exc.signum))
+        except EnvironmentFault as exc:
+            _fail(EXIT_ENVIRONMENT, str(exc))
         except SweepError as exc:
             raise CliError(str(exc)) from None
+        except OSError as exc:
+            _fail(EXIT_ENVIRONMENT, _io_line(exc))
         any_failed |= not result.ok
         any_raised |= result.errors > 0
         failures = ", ".join(f"{status}: {count}" for status, count in result.failures.items())
@@ -255,16 +367,20 @@ def info(directory: Path, as_json: bool) -> None:
     click.echo("\n".join(_info_lines(directory, manifest)))
 
 
-@main.command()
+@main.command(epilog=EXIT_CODES_HELP.replace("some points are not", "(sweep only) some points are not"))
 @click.argument("directories", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--html", "html_path", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="The HTML file to write (self-contained, no network needed).")
 @click.option("--bench", "bench_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="A bench.json from `make bench`: adds a performance section (skipped if absent).")
+@_debug_option
 def report(directories: tuple[Path, ...], html_path: Path, bench_path: Path | None) -> None:
     """Build one HTML report (figures, tables, provenance) from sweep folders.
 
-    Each DIRECTORY is a sweep's OUT/<name>/ folder (with its manifest.json).
+    Each DIRECTORY is a sweep's OUT/<name>/ folder (with its manifest.json). A folder without a
+    readable manifest, a table that is missing, empty, unreadable, of another config or of another
+    row count than its manifest says, or an --html whose folder's parent does not exist (one
+    folder level is created, never a chain): exit 2, naming the file. A figure or caption that raises: exit 3, naming it; no HTML is written then.
 
     Example:
 
@@ -273,11 +389,20 @@ def report(directories: tuple[Path, ...], html_path: Path, bench_path: Path | No
     """
     import arcstudy.report as report_module
 
-    report_error = getattr(report_module, "ReportError", None) or RuntimeError
+    from arcstudy.report.build import FigureError, ReportError
+
     try:
         written = report_module.build_report(list(directories), html_path, bench=bench_path)
-    except report_error as exc:
+    except FigureError as exc:
+        if _DEBUG["on"]:
+            click.echo("\n".join(exc.tracebacks), err=True)
+        for line in exc.lines:
+            click.echo(f"error: {line}", err=True)
+        _fail(EXIT_POINT_RAISED, f"{len(exc.lines)} figure(s) raised (a bug); no report written")
+    except ReportError as exc:
         raise CliError(str(exc)) from None
+    except OSError as exc:
+        _fail(EXIT_ENVIRONMENT, _io_line(exc, resumable=False))
     click.echo(f"wrote {written or html_path}")
 
 

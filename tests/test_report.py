@@ -230,13 +230,18 @@ def test_small_table_shown_whole_and_manifest_text_escaped(tmp_path):
     assert html.count("<svg") == 1
 
 
-def test_broken_figure_is_reported_not_fatal(tmp_path):
+def test_broken_figure_stops_the_report_naming_it(tmp_path):
+    """A figure that raises is a bug: FigureError names the folder and the figure; nothing is written."""
+    from arcstudy.report.build import FigureError
+
     table = stability_table().drop(columns=["radius"])
     result_dir = write_result_dir(tmp_path, "fig08-broken", table)
-    with pytest.warns(RuntimeWarning):
-        html = build_report([result_dir], tmp_path / "r.html").read_text()
-    assert "could not be drawn" in html
-    assert CONFIG_HASH in html
+    with pytest.raises(FigureError) as caught:
+        build_report([result_dir], tmp_path / "r.html")
+    assert all(line.startswith(f"{result_dir}: ") for line in caught.value.lines)
+    assert any(": Fig. 8" in line and "KeyError" in line for line in caught.value.lines), caught.value.lines
+    assert "Traceback" in caught.value.tracebacks[0]
+    assert not (tmp_path / "r.html").exists()
 
 
 def test_unknown_study_gets_tables_and_provenance_only(tmp_path):

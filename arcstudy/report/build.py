@@ -10,7 +10,7 @@ import datetime as _dt
 import io
 import json
 import re
-import warnings
+import traceback
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,7 +40,17 @@ HEAD_ROWS = 5
 
 
 class ReportError(RuntimeError):
-    """A result directory cannot be read (no manifest, unreadable manifest)."""
+    """A result directory cannot be read: no manifest or an unreadable one, a table missing, empty,
+    unreadable, of another config or of another row count than the manifest says (exit 2)."""
+
+
+class FigureError(RuntimeError):
+    """Figure or caption functions raised (a bug, exit 3): ``lines`` names each, ``tracebacks`` has
+    their tracebacks. No report is written."""
+
+    def __init__(self, lines: list[str], tracebacks: list[str]):
+        super().__init__("; ".join(lines))
+        self.lines, self.tracebacks = lines, tracebacks
 
 
 def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path | str, *,
@@ -53,7 +63,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         Directories written by a sweep, each with a ``manifest.json`` and the table files it names.
         A single path is accepted too.
     html_path : path
-        The HTML file to write (parent directories are created).
+        The HTML file to write, atomically. Its folder is created if that folder's parent exists;
+        no chain of folders is created.
     title : str
         Page title.
     bench : path, optional
@@ -67,8 +78,11 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     Raises
     ------
     ReportError
-        If a directory has no readable ``manifest.json``. A figure or caption function that fails, or
-        a missing table file, does not stop the report: the page says what went wrong there.
+        A directory has no readable ``manifest.json``; a table it names is missing, empty,
+        unreadable, written for another config (its provenance's config hash) or holds another
+        number of rows than the manifest records; neither the folder of ``html_path`` nor its parent exists.
+    FigureError
+        A figure or caption function raised (each is named). Nothing is written.
 
     Notes
     -----
@@ -79,11 +93,20 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     """
     if isinstance(result_dirs, (str, Path)):
         result_dirs = [result_dirs]
+    html_path = Path(html_path)
+    if not html_path.parent.is_dir() and not html_path.parent.parent.is_dir():
+        raise ReportError(f"{html_path}: neither its folder nor that folder's parent exists (create them first)")
     used_ids: set[str] = set()
     result_dirs = [Path(d) for d in result_dirs]
     loaded = [_read_dir(d) for d in result_dirs]
     with reporting((manifest, tables) for manifest, tables, _ in loaded):
         sections = [_section(d, i, used_ids, loaded[i - 1]) for i, d in enumerate(result_dirs, start=1)]
+    broken = [(f"{s['path']}: {item.title}: {problem}", trace) for s in sections for item in s["figures"]
+              for problem, trace in ((item.error, item.error_traceback),
+                                     (item.caption_error and f"caption: {item.caption_error}", item.caption_traceback))
+              if problem]
+    if broken:
+        raise FigureError([line for line, _ in broken], [trace for _, trace in broken])
     claims = claims_table([(s.pop("_manifest"), s.pop("_tables")) for s in sections])
     perf = performance_section(Path(bench)) if bench is not None else {}
     from .robots import report_robot
@@ -108,9 +131,10 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         version=__version__,
         built=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
     )
-    html_path = Path(html_path)
-    html_path.parent.mkdir(parents=True, exist_ok=True)
-    html_path.write_text(html, encoding="utf-8")
+    from ..sweep.store import atomic_write_bytes
+
+    html_path.parent.mkdir(exist_ok=True)  # one level, as `mkdir` would: never a chain of folders
+    atomic_write_bytes(html_path, html.encode("utf-8"), make_parents=False)
     return html_path
 
 
@@ -198,15 +222,42 @@ def read_manifest(result_dir: Path) -> dict:
 
 
 def read_tables(result_dir: Path, manifest: Mapping) -> tuple[dict[str, pd.DataFrame], dict[str, str]]:
-    """Tables named in the manifest, and an error message per table that could not be read."""
-    tables, errors = {}, {}
+    """Tables named in the manifest (and, for the report's template, an empty dict of errors).
+
+    ReportError, naming the file, if a table is missing, empty, unreadable, carries the provenance
+    of another config than the manifest's, or holds another number of rows than the manifest's
+    ``rows`` (sweeps record it) says.
+    """
+    import pyarrow.parquet as pq
+
+    tables = {}
+    counts = manifest.get("rows") or {}
     for name, file_name in (manifest.get("tables") or {}).items():
         path = result_dir / str(file_name)
         try:
+            if path.stat().st_size == 0:
+                raise ReportError(f"{path}: empty file (the sweep did not finish writing it?); rerun the sweep")
+            metadata = pq.read_schema(path).metadata or {}
             tables[name] = pd.read_parquet(path)
-        except Exception as error:  # a missing or corrupt table is reported, not fatal
-            errors[name] = f"cannot read {path.name}: {type(error).__name__}: {error}"
-    return tables, errors
+        except FileNotFoundError:
+            raise ReportError(f"{path}: missing (named by {result_dir / 'manifest.json'}); rerun the sweep") from None
+        except ReportError:
+            raise
+        except Exception as error:  # noqa: BLE001 -- whatever pyarrow raises for a corrupt file
+            raise ReportError(f"{path}: cannot read it ({type(error).__name__}: {error}); rerun the sweep") from None
+        provenance = metadata.get(b"arcstudy")
+        if provenance is not None and manifest.get("config_hash") is not None:
+            try:
+                digest = json.loads(provenance).get("config_hash")
+            except (ValueError, AttributeError):
+                digest = None
+            if digest != manifest["config_hash"]:
+                raise ReportError(f"{path}: written for another config (hash {str(digest)[:12]}, the manifest's "
+                                  f"{str(manifest['config_hash'])[:12]}); rerun the sweep")
+        if name in counts and counts[name] != len(tables[name]):
+            raise ReportError(f"{path}: {len(tables[name])} rows, the manifest records {counts[name]}; "
+                              "rerun the sweep")
+    return tables, {}
 
 
 # --------------------------------------------------------------------------------------------------
@@ -224,6 +275,8 @@ class _Item:
     table: Markup | None = None
     error: str = ""
     caption_error: str = ""
+    error_traceback: str = ""
+    caption_traceback: str = ""
 
 
 def _read_dir(result_dir: Path) -> tuple[dict, dict, dict]:
@@ -279,17 +332,17 @@ def _figure_item(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest:
             else:
                 raise TypeError(f"{spec.draw.__name__} returned {type(drawn).__name__}, "
                                 "not a Figure or DataFrame")
-    except Exception as error:  # one broken figure must not cost the whole report
+    except Exception as error:  # noqa: BLE001 -- collected: build_report names every broken figure
         item.error = f"{type(error).__name__}: {error}"
-        warnings.warn(f"{spec.title}: {item.error}", RuntimeWarning, stacklevel=2)
+        item.error_traceback = traceback.format_exc()
     if spec.caption is not None:
         try:
             item.finding = spec.caption(tables, manifest)
         except NoValidPoints:
             item.finding = "No valid points."
-        except Exception as error:
+        except Exception as error:  # noqa: BLE001 -- collected, as a figure's
             item.caption_error = f"{type(error).__name__}: {error}"
-            warnings.warn(f"{spec.title} caption: {item.caption_error}", RuntimeWarning, stacklevel=2)
+            item.caption_traceback = traceback.format_exc()
     return item
 
 

@@ -157,6 +157,10 @@ class RunConfig(_Section):
     batch_size: Count | None = Field(
         None, ge=1, description="points per task and per part file [-]; `--batch-size` overrides; default automatic",
     )
+    point_timeout: Annotated[float, AllowInfNan(False)] | None = Field(
+        600.0, gt=0, description="seconds one point may run before it is stopped and becomes a row of status "
+                                 "`timeout` (a result, exit 1) [s]; `--point-timeout` overrides; null for no limit",
+    )
 
 
 class SweepRange(_Section):

@@ -66,8 +66,8 @@ def _interrupted_exit(signum: int) -> int:
     return EXIT_TERMINATED if signum == signal.SIGTERM else EXIT_INTERRUPTED
 
 
-def _io_line(exc: OSError, resumable: bool = True) -> str:
-    where = f"{exc.filename}: " if exc.filename else ""
+def _io_line(exc: OSError, resumable: bool = True, folder: Path | None = None) -> str:
+    where = f"{exc.filename}: " if exc.filename else f"{folder}: " if folder else ""
     hint = _IO_HINTS.get(exc.errno, "check the folder and the disk")
     then = ", then rerun the same command to resume" if resumable else ", then rerun"
     return f"{where}{exc.strerror or exc} (errno {exc.errno}): {hint}{then}"
@@ -226,7 +226,7 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
     try:
         loaded = _load_all(configs, robot_file, overrides)
         for _, config in loaded:
-            check_output(config, out_dir, force=force)
+            check_output(config, out_dir, force=force, wait=wait)
     except SweepError as exc:
         raise CliError(str(exc)) from None
     except KeyboardInterrupt as exc:
@@ -242,15 +242,19 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
                                progress=not quiet, force=force, batch_size=batch_size, wait=wait,
                                point_timeout=point_timeout)
         except SweepInterrupted as exc:
-            click.echo(f"interrupted: {exc.done} of {exc.total} points saved in {exc.out_dir}; "
-                       "run the same command again to resume", err=True)
+            if exc.complete:
+                click.echo(f"interrupted: {exc.done} of {exc.total} points saved in {exc.out_dir}, its table and "
+                           "manifest complete; the configs after it did not run", err=True)
+            else:
+                click.echo(f"interrupted: {exc.done} of {exc.total} points saved in {exc.out_dir}; "
+                           "run the same command again to resume", err=True)
             sys.exit(_interrupted_exit(exc.signum))
         except EnvironmentFault as exc:
             _fail(EXIT_ENVIRONMENT, str(exc))
         except SweepError as exc:
             raise CliError(str(exc)) from None
         except OSError as exc:
-            _fail(EXIT_ENVIRONMENT, _io_line(exc))
+            _fail(EXIT_ENVIRONMENT, _io_line(exc, folder=out_dir / config.name))
         any_failed |= not result.ok
         any_raised |= result.errors > 0
         failures = ", ".join(f"{status}: {count}" for status, count in result.failures.items())

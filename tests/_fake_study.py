@@ -4,7 +4,8 @@ Controlled through the environment so that they behave the same in loky workers 
 ``python -m arcstudy.cli`` subprocess (registered there by ``ARCSTUDY_EXTRA_STUDIES``):
 ``ARCSTUDY_FAKE_LOG`` (append one line per call), ``ARCSTUDY_FAKE_SLEEP`` (seconds per call),
 ``ARCSTUDY_FAKE_INTERRUPT`` (raise KeyboardInterrupt at this radius, as Ctrl-C would; with
-``ARCSTUDY_FAKE_INTERRUPT_IN_KERNEL`` set, as the SystemError a Ctrl-C inside a numba kernel becomes).
+``ARCSTUDY_FAKE_INTERRUPT_IN_KERNEL`` set, as the SystemError a Ctrl-C inside a numba kernel becomes),
+``ARCSTUDY_FAKE_HANG`` (the point of this radius runs for a minute, as a point that never converges).
 """
 
 from __future__ import annotations
@@ -40,6 +41,11 @@ def _log(robot, gait) -> None:
     if path:
         with open(path, "a", encoding="utf-8") as handle:
             handle.write(f"{robot.radius!r} {gait.step_angle!r}\n")
+    hang = os.environ.get("ARCSTUDY_FAKE_HANG")
+    if hang and math.isclose(robot.radius, float(hang)):
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline:  # busy, in Python, as an iteration that never converges
+            sum(range(1000))
 
 
 def fake_point(robot, gait, options=None) -> dict:

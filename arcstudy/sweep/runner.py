@@ -52,6 +52,7 @@ from arcstudy.sweep.config import (
 )
 from arcstudy.sweep.registry import StudySpec
 from arcstudy.sweep.store import (
+    LOCK_FILE,
     MANIFEST_FILE,
     Columns,
     CorruptPart,
@@ -117,11 +118,14 @@ class SweepInterrupted(KeyboardInterrupt):
         Points saved so far, and in the sweep.
     signum : int
         The signal: SIGINT (Ctrl-C) or SIGTERM.
+
+    complete : bool
+        The signal came as the sweep put its tables in place: they and the manifest are complete.
     """
 
-    def __init__(self, out_dir: Path, done: int, total: int, signum: int = signal.SIGINT):
+    def __init__(self, out_dir: Path, done: int, total: int, signum: int = signal.SIGINT, complete: bool = False):
         super().__init__(f"{out_dir}: interrupted with {done} of {total} points saved")
-        self.out_dir, self.done, self.total, self.signum = out_dir, done, total, signum
+        self.out_dir, self.done, self.total, self.signum, self.complete = out_dir, done, total, signum, complete
 
 
 def _signum(exc: BaseException) -> int:
@@ -638,11 +642,24 @@ def _check_output(store: PartStore, manifest_path: Path, digest: str, force: boo
             )
 
 
-def check_output(config: ExperimentConfig, out_dir: str | Path, force: bool = False) -> Path:
-    """The sweep's folder ``out_dir/<name>``; OutputConflictError if it holds another config's results."""
+def check_output(config: ExperimentConfig, out_dir: str | Path, force: bool = False, wait: bool = False) -> Path:
+    """The sweep's folder ``out_dir/<name>``; OutputConflictError if it holds another config's results,
+    FolderBusyError if another sweep is writing to it (unless ``wait``)."""
     folder = Path(out_dir) / config.name
+    if not wait:
+        _probe_lock(folder)
     _check_output(PartStore(folder), folder / MANIFEST_FILE, config_hash(config), force)
     return folder
+
+
+def _probe_lock(folder: Path) -> None:
+    """FolderBusyError if another process holds the folder's lock (taken and given back at once)."""
+    if not (folder / LOCK_FILE).exists():
+        return
+    try:
+        FolderLock(folder).acquire().release()
+    except FolderLocked as exc:
+        raise FolderBusyError(str(exc)) from None
 
 
 def _distributed():
@@ -795,6 +812,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     started = time.perf_counter()
     folder = Path(out_dir) / config.name
     digest = config_hash(config)
+    if not wait:
+        _probe_lock(folder)  # "busy" rather than what a running sweep's folder looks like
     _check_output(PartStore(folder), folder / MANIFEST_FILE, digest, force)  # before a dask cluster starts
     client = _dask_client(scheduler, workers) if backend == "dask" else None
     lock = FolderLock(folder)
@@ -889,7 +908,9 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                     say(f"{exc.part.index_path}: {exc.reason}: discarded; its points "
                         f"{exc.part.first}-{exc.part.last} will be computed again")
                     store.discard(exc.part.index_path)
-                    accepted.discard(exc.part.index_path)
+                    if exc.part.index_path in accepted:
+                        resumed -= len(set(exc.part.points))
+                        accepted.discard(exc.part.index_path)
                     scan = store.scan(accept=accepted, tokens={token})
                     bar.update(-len(exc.part.points))
             else:
@@ -928,7 +949,10 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
     }
     if mixed:
         manifest["resumed_across_code_changes"] = mixed
-    _publish(folder, staged_tables, manifest, store)
+    try:
+        _publish(folder, staged_tables, manifest, store)
+    except KeyboardInterrupt as exc:  # held back until the tables and the manifest were in place
+        raise SweepInterrupted(folder, len(points), len(points), _signum(exc), complete=True) from None
     return SweepResult(
         name=config.name, study=config.study, out_dir=folder, table_path=table_path,
         manifest_path=manifest_path, points=len(points), computed=computed, resumed=resumed,

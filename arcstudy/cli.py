@@ -176,8 +176,9 @@ def main() -> None:
               help="Stop a point after this long; it becomes a row of status `timeout` (exit 1)  "
                    "[default: run.point_timeout of the config, 600 s]")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
-@click.option("--force", is_flag=True, help="Overwrite another config's parts or results in OUT/<name>/; resume this "
-              "config's saved points even if other code computed them.")
+@click.option("--force", is_flag=True, help="Recompute even when OUT/<name>/ holds this config's complete, current "
+              "results; overwrite another config's parts or results; resume this config's saved points even if "
+              "other code computed them.")
 @click.option("--wait", is_flag=True, help="If another sweep is writing to OUT/<name>/, wait for it to end "
               "(default: refuse, exit 2).")
 @click.option("--backend", type=click.Choice(["loky", "dask"]), default=None,
@@ -194,8 +195,10 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
           overrides: tuple[str, ...] = (), wait: bool = False, point_timeout: float | None = None) -> None:
     """Run the sweep of each CONFIG; write OUT/<name>/<table>.parquet and manifest.json.
 
-    All configs are validated first: if one is invalid, nothing runs. Finished points are saved as
-    they come (OUT/<name>/.parts/); after an interruption (Ctrl-C, SIGTERM, a crash), the same
+    All configs are validated first: if one is invalid, nothing runs. A folder that already holds
+    this config's complete results, computed by the same code (the package's study, model and sweep
+    sources) and libraries, is reused, and says so; --force recomputes it. Finished points are saved
+    as they come (OUT/<name>/.parts/); after an interruption (Ctrl-C, SIGTERM, a crash), the same
     command resumes where it stopped and gives the same table. Saved points that are foreign, torn
     or missing are discarded and computed again, one warning line each. One sweep at a time writes
     to a folder: a second is refused (or waits, --wait). A folder holding results of a different
@@ -258,9 +261,15 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         any_failed |= not result.ok
         any_raised |= result.errors > 0
         failures = ", ".join(f"{status}: {count}" for status, count in result.failures.items())
-        resumed = f" ({result.resumed} resumed)" if result.resumed else ""
-        click.echo(f"{result.name}: {result.points} points{resumed}, {result.failed} failed"
-                   f"{f' ({failures})' if failures else ''}, {result.wall_time:.1f} s -> {result.table_path}")
+        failed = f"{result.failed} failed{f' ({failures})' if failures else ''}"
+        if result.reused:
+            click.echo(f"{result.name}: reused, config, robot and code unchanged since "
+                       f"{result.manifest.get('created', '?')} ({result.points} points, {failed}) -> {result.table_path}")
+        else:
+            resumed = f" ({result.resumed} resumed)" if result.resumed else ""
+            rerun = f" (rerun: {result.rerun_reason})" if result.rerun_reason else ""
+            click.echo(f"{result.name}: {result.points} points{resumed}, {failed}, {result.wall_time:.1f} s{rerun} "
+                       f"-> {result.table_path}")
         if result.errors:
             click.echo(f"error: {result.name}: {result.errors} point(s) raised (a bug, not a result); "
                        f"tracebacks in {result.manifest_path}", err=True)

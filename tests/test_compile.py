@@ -9,6 +9,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.compile import KERNELS_SOURCE, load_kernels
 from arcstudy.sim.hybrid import cycle_start_state, simulator_class
@@ -43,6 +45,7 @@ print(json.dumps([res.status, [s.xi_pre for s in res.steps]]))
 """
 
 
+@pytest.mark.slow
 def test_two_cold_processes_compile_once(tmp_path):
     """Both started at once on an empty cache directory: both give this process's numbers (same
     code, same machine: bitwise), and exactly one of them compiled the kernels."""
@@ -51,7 +54,7 @@ def test_two_cold_processes_compile_once(tmp_path):
     children = [subprocess.Popen([sys.executable, "-c", CHILD], env=env, stdout=subprocess.PIPE,
                                  stderr=subprocess.PIPE, text=True) for _ in range(2)]
     outputs = [child.communicate(timeout=600) for child in children]
-    for child, (out, err) in zip(children, outputs):
+    for child, (_out, err) in zip(children, outputs):
         assert child.returncode == 0, err
     g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
     here = simulator_class("fast")(g.biped, g.path, sample_rate=0.0).run(

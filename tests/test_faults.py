@@ -35,7 +35,7 @@ from conftest import REPO_ROOT, subprocess_env
 from arcstudy.cli import main
 from arcstudy.sweep import runner
 from arcstudy.sweep.config import parse_config
-from arcstudy.sweep.runner import FolderBusyError, SweepInterrupted, run_sweep
+from arcstudy.sweep.runner import FolderBusyError, run_sweep
 from arcstudy.sweep.store import LOCK_FILE, PARTS_DIR, FolderLock, PartStore, SweepAbandoned
 
 RADII = "{start: 0.0, stop: 0.95, num: 20}"

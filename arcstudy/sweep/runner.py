@@ -51,6 +51,7 @@ from arcstudy.sweep.config import (
     resolved_config,
 )
 from arcstudy.sweep.registry import StudySpec
+from arcstudy.sweep.reuse import RESULT_SOURCES_KEY, result_sources, why_not_current
 from arcstudy.sweep.store import (
     LOCK_FILE,
     MANIFEST_FILE,
@@ -173,6 +174,10 @@ class SweepResult:
     workers: int
     config_hash: str
     manifest: dict = field(repr=False, default_factory=dict)
+    #: True when the folder's results were current and complete, and nothing ran (``reuse``).
+    reused: bool = False
+    #: Why an earlier result in the folder was not reused ("" when there was none, or it was).
+    rerun_reason: str = ""
 
     @property
     def failed(self) -> int:
@@ -735,7 +740,7 @@ REPAIR_ROUNDS = 3
 
 def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None = None,
               backend: str = "loky", scheduler: str | None = None, progress: bool = True,
-              force: bool = False, batch_size: int | None = None, wait: bool = False,
+              force: bool = False, batch_size: int | None = None, reuse: bool = True, wait: bool = False,
               point_timeout: float | None = None, say: Callable[[str], None] | None = None) -> SweepResult:
     """Run every point of ``config`` and write its table and manifest under ``out_dir/<name>/``.
 
@@ -759,6 +764,10 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         config even when other code computed them (the manifest then lists what changed).
     batch_size : int, optional
         Points per task and per part file; default ``config.run.batch_size`` or automatic.
+    reuse : bool
+        Return the folder's results without running anything when they are complete and current
+        (same config and robot, same code and libraries: ``sweep.reuse.why_not_current``); never
+        with ``force``.
     wait : bool
         If another sweep holds the folder's lock, wait for it instead of raising FolderBusyError.
     point_timeout : float, optional
@@ -824,7 +833,7 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
             raise FolderBusyError(str(exc)) from None
         with lock:
             return _run_locked(config, folder, digest, lock.token, workers, backend, client, progress, force,
-                               batch_size, point_timeout, say, started)
+                               batch_size, point_timeout, say, started, reuse)
     finally:
         if client is not None:
             cluster = client.cluster if not scheduler else None
@@ -847,7 +856,7 @@ def _discard(store: PartStore, found: Sequence[tuple[Path, str]], say: Callable[
 
 def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str, workers: int, backend: str,
                 client: Any, progress: bool, force: bool, batch_size: int | None, point_timeout: float | None,
-                say: Callable[[str], None], started: float) -> SweepResult:
+                say: Callable[[str], None], started: float, reuse: bool = True) -> SweepResult:
     """``run_sweep`` once the folder's lock is held."""
     spec = config.spec
     points = expand(config)
@@ -857,6 +866,16 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
     table_path = folder / f"{table_names[0]}.parquet"
     try:
         _check_output(store, manifest_path, digest, force)  # again: the folder may have changed while we waited
+        current = code_identity(with_files=True)
+        stale = why_not_current(config, folder, current, library_versions()) if reuse and not force else None
+        if reuse and not force and stale is None:
+            manifest = read_json(manifest_path)
+            return SweepResult(
+                name=config.name, study=config.study, out_dir=folder, table_path=table_path,
+                manifest_path=manifest_path, points=manifest["points"], computed=0, resumed=0,
+                status_counts=manifest["status_counts"], wall_time=time.perf_counter() - started,
+                workers=manifest.get("workers", 0), config_hash=digest, manifest=manifest, reused=True,
+            )
         try:
             saved = store.read_identity()
         except ValueError as exc:
@@ -866,7 +885,6 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         if saved is not None and saved.get("config_hash") != digest:  # --force: another config's parts
             store.clear()
             saved = None
-        current = code_identity(with_files=True)
         # with --force, the parts of this config are resumed even when other code computed them
         mixed = code_changes(saved, current) if saved is not None else []
         store.prepare()
@@ -946,6 +964,8 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         "point_timeout_s": point_timeout,
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         **info,
+        # what a later run compares to reuse these results (sweep.reuse)
+        RESULT_SOURCES_KEY: result_sources(current["source_files"]),
     }
     if mixed:
         manifest["resumed_across_code_changes"] = mixed
@@ -957,7 +977,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         name=config.name, study=config.study, out_dir=folder, table_path=table_path,
         manifest_path=manifest_path, points=len(points), computed=computed, resumed=resumed,
         status_counts=status_counts, wall_time=wall_time, workers=workers, config_hash=digest,
-        manifest=manifest,
+        manifest=manifest, rerun_reason="" if stale in (None, "no earlier result") else stale,
     )
 
 

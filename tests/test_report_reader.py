@@ -101,3 +101,69 @@ def test_the_performance_section_names_the_machine_the_date_and_the_commit():
     older = {"date": "2026-12-15", "cpu_count": 2, "cpu": "x86_64", "python": "3.11.7"}  # before these fields
     assert bench_machine(older) == "x86_64, 2 cores, Python 3.11.7"
     assert bench_commit(older) == "a commit it did not record"
+
+
+def _manifest(name, study, **config):
+    return {"name": name, "study": study, "config": {"name": name, "study": study, **config}}
+
+
+PAPER_REPORT = [  # make report's folders, in the alphabetical order `out/paper/*` gives them
+    _manifest("fig03-04-simulation", "simulation"), _manifest("fig05-06-com", "com"),
+    _manifest("fig07-profile", "profile"), _manifest("fig08-stability", "stability"),
+    _manifest("fig09-stability", "stability"), _manifest("fig10-basin", "basin"),
+    _manifest("fig11-simulation", "simulation"), _manifest("fig12-energy", "energy"),
+    _manifest("floquet-multipliers", "floquet"), _manifest("passive-walking", "passive"),
+    _manifest("radius-choice-heavy-torso", "optimize", robot={"torso": {"mass": 25.0}},
+              optimize={"friction": 0.6, "delta2_max": 0.99, "clearance": 0.01}),
+    _manifest("radius-choice-paper-noslip", "optimize",
+              optimize={"friction": None, "delta2_max": 0.999, "clearance": 0.002}),
+    _manifest("radius-choice-paper", "optimize", optimize={"friction": 0.6, "delta2_max": 0.99, "clearance": 0.01}),
+    _manifest("rough-ground-step-height", "step_height"), _manifest("rough-ground-terrain", "terrain"),
+    _manifest("table02-calibration", "calibration"),
+]
+
+
+def test_sections_follow_the_readers_questions_with_unique_titles():
+    from arcstudy.report.sections import PARTS, placement, unique_titles
+
+    places = [placement(m) for m in PAPER_REPORT]
+    order = sorted(range(len(places)), key=lambda i: (places[i].part, places[i].order, i))
+    parts = [PARTS[places[i].part] for i in order]
+    names = [PAPER_REPORT[i]["name"] for i in order]
+    # the paper reproduced (its order: Table 2, Figs 3-12, then the Floquet check), then the radius,
+    # rough ground, passive walking
+    assert parts == sorted(parts, key=PARTS.index)
+    assert names[:10] == ["table02-calibration", "fig03-04-simulation", "fig05-06-com", "fig07-profile",
+                          "fig08-stability", "fig09-stability", "fig10-basin", "fig11-simulation",
+                          "fig12-energy", "floquet-multipliers"]
+    assert set(names[10:13]) == {"radius-choice-heavy-torso", "radius-choice-paper-noslip", "radius-choice-paper"}
+    assert names[13:] == ["rough-ground-step-height", "rough-ground-terrain", "passive-walking"]
+    titles = unique_titles([p.title for p in places], [m["name"] for m in PAPER_REPORT])
+    assert len(set(titles)) == len(titles)
+    assert all(t.endswith("?") or t.endswith(")") for t in titles)  # questions, with the paper's figure numbers
+    by_name = dict(zip((m["name"] for m in PAPER_REPORT), titles))
+    assert by_name["fig03-04-simulation"].endswith("(Figs 3–4)")
+    assert by_name["table02-calibration"].endswith("(Table 2)")
+    assert "torso mass 25 kg, μ = 0.6" in by_name["radius-choice-heavy-torso"]
+    assert "the paper's robot, no slip (μ = ∞), δ² ≤ 0.999, 2 mm clearance" in by_name["radius-choice-paper-noslip"]
+
+
+def test_the_page_reads_in_that_order_with_the_provenance_in_one_appendix(tmp_path):
+    import re
+
+    from test_report import stability_table, write_result_dir
+
+    from arcstudy.report import build_report
+
+    dirs = [write_result_dir(tmp_path, name, stability_table(fail=False), study=study)
+            for name, study in (("my-sweep", "stability"), ("fig09-stability", "stability"),
+                                ("fig08-stability", "stability"))]
+    html = build_report(dirs, tmp_path / "report.html").read_text(encoding="utf-8")
+    headings = re.findall(r'<section id="d\d+-[a-z0-9-]+">\s*<h2>(.*?)</h2>', html)
+    assert [h.split(" (")[-1] for h in headings] == ["Fig. 8)", "Fig. 9)", "my-sweep)"]
+    at = [html.index(f"<h2>{h}</h2>") for h in headings]
+    assert html.index("Part 1.</span> The paper reproduced") < at[0] < at[1]
+    assert at[1] < html.index("Part 2.</span> Other result folders") < at[2]
+    appendix = html.index('<h2>Appendix: provenance</h2>')
+    assert html.count("<dt>config hash</dt>") == 3 and html.index("<dt>config hash</dt>") > appendix
+    assert "All 3 were computed by arcstudy 0.1.0 at commit 614286d." in html

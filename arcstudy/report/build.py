@@ -11,7 +11,7 @@ import io
 import json
 import re
 import traceback
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +32,7 @@ from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style
 from .registry import FigureSpec, figures_for, reporting
+from .sections import PARTS, placement, unique_titles
 from .tables import NoValidPoints
 
 #: Tables up to this size are shown whole; larger ones are summarised.
@@ -100,8 +101,18 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     used_ids: set[str] = set()
     result_dirs = [Path(d) for d in result_dirs]
     loaded = [_read_dir(d) for d in result_dirs]
+    # sections in reading order (the paper, then the radius, rough ground, passive walking, the rest),
+    # each titled by the question it answers
+    places = [placement(manifest) for manifest, _, _ in loaded]
+    order = sorted(range(len(loaded)), key=lambda i: (places[i].part, places[i].order, i))
+    result_dirs, loaded, places = ([result_dirs[i] for i in order], [loaded[i] for i in order],
+                                   [places[i] for i in order])
     with reporting((manifest, tables) for manifest, tables, _ in loaded):
         sections = [_section(d, i, used_ids, loaded[i - 1]) for i, d in enumerate(result_dirs, start=1)]
+    titles = unique_titles([p.title for p in places], [s["name"] for s in sections])
+    present = sorted({p.part for p in places})
+    for section, place, heading in zip(sections, places, titles):
+        section.update(title=heading, part=PARTS[place.part], part_number=present.index(place.part) + 1)
     broken = [(f"{s['path']}: {item.title}: {problem}", trace) for s in sections for item in s["figures"]
               for problem, trace in ((item.error, item.error_traceback),
                                      (item.caption_error and f"caption: {item.caption_error}", item.caption_traceback))
@@ -130,6 +141,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         claims_id=_unique_id("paper-vs-arcstudy", used_ids),
         findings=key_findings(sections),
         findings_id=_unique_id("key-findings", used_ids),
+        appendix_id=_unique_id("appendix-provenance", used_ids),
+        appendix_summary=_code_summary(manifests),
         version=__version__,
         built=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
     )
@@ -326,6 +339,7 @@ def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | N
     return {
         "id": section_id,
         "title": name,
+        "name": name,
         "study": str(manifest.get("study", "—")),
         "path": str(result_dir),
         "notes": notes,
@@ -480,6 +494,25 @@ def _provenance(manifest: Mapping) -> list[tuple[str, str]]:
         ("robot", robot_provenance(manifest) or "the paper's (Table 1)"),
     ]
     return [(k, "—" if v is None or v == "" else str(v)) for k, v in fields]
+
+
+def _code_summary(manifests: Sequence[Mapping]) -> str:
+    """One sentence on the code behind every directory: ``"All 16 were computed by arcstudy 0.1.0 at
+    commit 4984759f9e78."``, or the commits they span."""
+    def commit(m: Mapping) -> str:
+        value = m.get("git_commit")
+        if not value:
+            return "an unrecorded commit"
+        return str(value)[:12] + (" (uncommitted changes in the tree)" if m.get("git_dirty") else "")
+
+    codes = sorted({(str(m.get("arcstudy_version")), commit(m)) for m in manifests})
+    if not codes:
+        return ""
+    if len(codes) == 1:
+        version, commit = codes[0]
+        return f"All {len(manifests)} were computed by arcstudy {version} at commit {commit}."
+    return (f"They were computed by {len(codes)} versions of the code: "
+            + "; ".join(f"arcstudy {v} at commit {c}" for v, c in codes) + ".")
 
 
 def _commit(manifest: Mapping) -> str | None:

@@ -47,7 +47,7 @@ def _per_point(table: pd.DataFrame) -> pd.DataFrame:
 
 @generic_figure(
     "floquet",
-    title="Does the full-order step map's slow multiplier equal the analytic δ²?",
+    title="Floquet multipliers of the full-order step map against δ²",
     shows=("(a) δ² of the analytic Poincaré map (line) and the zero-dynamics multiplier of the full-order "
            "step map at the cycle, from central differences of simulated steps (open circles), against R. "
            "(b) The modulus of every multiplier on a log scale (one colour per R): the zero-dynamics one "

@@ -51,9 +51,20 @@ endif
 
 # A sweep exits 1 when some points have a physical outcome other than "ok": those are results,
 # reported. 2 (a bad config) and 3 (a point raised: a bug) stop the report.
+# A sweep whose config, robot, code and libraries are unchanged is reused and leaves its manifest
+# alone (D162); the page is then rebuilt only if a manifest, the package or bench.json is newer.
+REPORT_MANIFESTS := $(patsubst configs/paper/%.yaml,$(REPORT_OUT)/%/manifest.json,$(PAPER_CONFIGS))
+REPORT_INPUTS    := $(shell find arcstudy -name '*.py' -o -name '*.html') $(filter reports/bench.json,$(REPORT_ARGS))
+
 report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html [ROBOT=robots/NAME.yaml]
 	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) $(ROBOT_ARGS) --out $(REPORT_OUT) --workers $(WORKERS) || test $$? -eq 1
+	@$(MAKE) --no-print-directory $(REPORT_HTML)
+
+$(REPORT_HTML): $(REPORT_MANIFESTS) $(REPORT_INPUTS)
 	$(BIN)/arcstudy report $(patsubst configs/paper/%.yaml,$(REPORT_OUT)/%,$(PAPER_CONFIGS)) --html $(REPORT_HTML) $(REPORT_ARGS)
+
+# written by the sweep above; a missing one is the report's error to name, not make's
+$(REPORT_MANIFESTS): ;
 
 sweep: $(STAMP) ## run one config: make sweep CONFIG=configs/examples/heavy-torso.yaml [OUT=out] [WORKERS=2]
 	@test -n "$(CONFIG)" || { echo "usage: make sweep CONFIG=path/to/config.yaml [OUT=out] [WORKERS=2]"; exit 2; }

@@ -56,6 +56,9 @@ def _load_all(paths: Sequence[Path], robot_file: Path | None = None, overrides: 
         names.setdefault(config.name, path)
     if errors:
         raise CliError(errors)
+    for path, config in loaded:
+        for warning in config.warnings:
+            click.echo(f"warning: {path}: {warning}", err=True)
     return loaded
 
 

@@ -39,6 +39,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from .config import (
+    INTERNAL_FIELDS,
     ConfigError,
     ExperimentConfig,
     RobotConfig,
@@ -46,9 +47,11 @@ from .config import (
     read_yaml,
     validation_errors,
     canonical_sweep_key,
+    dotted_keys,
     parse_config,
+    study_reads,
 )
-from .gait_source import compose_gait_path
+from .gait_source import PATH_KEY, compose_gait_path
 from .registry import available_studies
 
 #: The key of a config's robot section that names a robot file.
@@ -79,8 +82,10 @@ def read_robot_file(path: str | Path, shown: str | None = None) -> tuple[dict, f
     """
     shown = str(path) if shown is None else shown
     data = read_yaml(Path(path), shown)
-    if data is None:
-        data = {}
+    if data is None or data == {}:  # a wrong or unsaved file would otherwise be the paper's robot
+        raise ConfigError(shown, "(top level)", "empty robot file: expected at least one of leg_length, radius, "
+                                                f"torso, thigh, shank, gravity, {SPEED_KEY} (the paper's robot "
+                                                "is robots/paper.yaml)")
     if not isinstance(data, Mapping):
         raise ConfigError(shown, "(top level)", "expected a mapping of robot keys (leg_length, radius, torso, "
                                                 f"thigh, shank, gravity, {SPEED_KEY}), got {type(data).__name__}")
@@ -146,7 +151,7 @@ def _model_at(model: type[BaseModel], parts: Sequence[str], prefix: Sequence[str
             continue
         if not (isinstance(current, type) and issubclass(current, BaseModel)):
             return f"{'.'.join(parts[:depth])} is a value, not a section: it has no key {part!r}"
-        fields = [name for name in current.model_fields if name not in ("options", "origin")]
+        fields = [name for name in current.model_fields if name not in INTERNAL_FIELDS]
         if part not in fields:
             close = difflib.get_close_matches(part, fields, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
@@ -233,12 +238,13 @@ def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path
     shown = None if file is None else str(file)
     origin: dict[str, Any] = {}
     written_section = _options_section(data)  # as written, before a robot file's speed goes in
+    spec = available_studies().get(data.get("study")) if isinstance(data.get("study"), str) else None
     robot_origin = None
     if robot_file is not None:
         robot_path = Path(robot_file)
         robot, speed = read_robot_file(robot_path, str(robot_file))
-        data["robot"] = robot
         robot_origin = _robot_origin(robot_path, str(robot_file), speed)
+        data["robot"] = _only_read(robot, spec, robot_origin)
     elif isinstance(data.get("robot"), Mapping) and FROM_KEY in data["robot"]:
         section = dict(data["robot"])
         named = section.pop(FROM_KEY)
@@ -248,19 +254,29 @@ def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path
         if not robot_path.is_absolute() and file is not None:
             robot_path = Path(file).parent / robot_path
         robot, speed = read_robot_file(robot_path, str(robot_path))
-        data["robot"] = _merge(robot, section)
         robot_origin = _robot_origin(robot_path, str(robot_path), speed)
+        data["robot"] = _merge(_only_read(robot, spec, robot_origin), section)
     if robot_origin is not None:
         origin["robot"] = robot_origin
         _calibrate_to_speed(data, robot_origin, speed_default)
-    spec = available_studies().get(data.get("study")) if isinstance(data.get("study"), str) else None
-    gait_origin = compose_gait_path(  # gait: {path: {from: optimize.parquet, point: K}}
-        data, file, written_section, spec.options_section if spec else None,
-        bool(spec and spec.options_model is not None and SPEED_OPTION in spec.options_model.model_fields))
+    _refuse_unread_gait_path(data, shown, spec)
+    gait_overrides = [text for text in overrides if parse_override(text)[0].split(".")[:2] == ["gait", PATH_KEY]]
+    if gait_overrides:
+        _apply_gait_path_overrides(data, gait_overrides, spec)
+    try:
+        gait_origin = compose_gait_path(  # gait: {path: {from: optimize.parquet, point: K}}
+            data, file, written_section, spec.options_section if spec else None,
+            bool(spec and spec.options_model is not None and SPEED_OPTION in spec.options_model.model_fields))
+    except ConfigError as exc:
+        if not gait_overrides:
+            raise
+        raise ConfigError("--set", exc.key, exc.message) from None  # the path was given on the command line
     if gait_origin is not None:
         origin["gait"] = gait_origin
-    applied = []
+    applied = list(gait_overrides)
     for text in overrides:
+        if text in gait_overrides:
+            continue
         key, value = parse_override(text)
         check_override_key(key, data.get("study"))
         if key.split(".")[0] in ("robot", "gait") and canonical_sweep_key(key) in _swept(data):
@@ -271,6 +287,69 @@ def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path
     if applied:
         origin["overrides"] = applied
     return data, origin
+
+
+def _only_read(robot: Mapping, spec, where: dict) -> dict:
+    """A robot file's values less the keys the study never reads (the passive walker reads its
+    radius and gravity only), named in ``where["ignored"]``: a warning, not an error, as one robot
+    file serves every study (``make report ROBOT=...``). Keys written beside ``from`` are not the
+    file's: they stay, and are refused if unread."""
+    reads = study_reads(spec) if spec is not None else None
+    if reads is None:
+        return dict(robot)
+
+    def keep(section: Mapping, prefix: str) -> dict:
+        kept = {}
+        for key, value in section.items():
+            path = f"{prefix}.{key}"
+            if path in reads:
+                kept[key] = value
+            elif isinstance(value, Mapping) and any(r.startswith(path + ".") for r in reads):
+                kept[key] = keep(value, path)
+        return kept
+
+    kept = keep(robot, "robot")
+    ignored = [key for key in dotted_keys(robot, "robot") if key not in dotted_keys(kept, "robot")]
+    if ignored:
+        where["ignored"] = ignored
+        where["ignored_because"] = f"the {spec.name} study reads only {', '.join(reads)}"
+    return kept
+
+
+def _refuse_unread_gait_path(data: Mapping, shown: str | None, spec) -> None:
+    gait = data.get("gait")
+    reads = study_reads(spec) if spec is not None else None
+    if reads is None or not (isinstance(gait, Mapping) and PATH_KEY in gait):
+        return
+    if not any(key.startswith("gait.") for key in reads):
+        raise ConfigError(shown, f"gait.{PATH_KEY}", f"the {spec.name} study reads only {', '.join(reads)} of "
+                                                    "the robot and gait: an optimum's gait would change nothing")
+
+
+def _apply_gait_path_overrides(data: dict, texts: Sequence[str], spec) -> None:
+    """``--set gait.path={from: T, point: K}`` or ``--set gait.path.from=T --set gait.path.point=K``,
+    applied before the optimum is read; a relative table path is the working directory's, as
+    ``--robot``'s is (the config's own ``gait.path.from`` is relative to the config)."""
+    for text in texts:
+        key, value = parse_override(text)
+        parts = key.split(".")
+        if len(parts) > 3 or (len(parts) == 3 and parts[2] not in ("from", "point")):
+            raise ConfigError("--set", key, f"expected --set gait.{PATH_KEY}={{from: OUT/NAME/optimize.parquet, "
+                                            f"point: K}}, or gait.{PATH_KEY}.from=... and gait.{PATH_KEY}.point=...")
+        if len(parts) == 2:
+            if not isinstance(value, Mapping):
+                raise ConfigError("--set", key, f"expected a YAML mapping {{from: OUT/NAME/optimize.parquet, "
+                                                f"point: K}}, got {value!r}")
+            value = dict(value)
+        else:
+            value = {parts[2]: value}
+        if isinstance(value.get("from"), str) and value["from"] and not Path(value["from"]).is_absolute():
+            value["from"] = str(Path.cwd() / value["from"])
+        gait = dict(data.get("gait") or {}) if isinstance(data.get("gait"), Mapping) else {}
+        section = gait.get(PATH_KEY) if len(parts) == 3 and isinstance(gait.get(PATH_KEY), Mapping) else {}
+        gait[PATH_KEY] = {**section, **value}
+        data["gait"] = gait
+    _refuse_unread_gait_path(data, "--set", spec)
 
 
 def _options_section(data: Mapping) -> dict | None:
@@ -337,7 +416,10 @@ def load_composed(path: str | Path, *, robot_file: str | Path | None = None,
             overridden = any(key == k or key.startswith(k + ".") or key.startswith(k + "[") for k in keys)
             lines.append((f"--set {key}" if overridden else key, message))
         raise ConfigError(str(path), lines[0][0], lines[0][1], lines[1:]) from None
-    return config.model_copy(update={"origin": origin}) if origin else config
+    robot = origin.get("robot") or {}
+    warnings = tuple(f"{robot['file']}: {robot['ignored_because']}; it ignores {', '.join(robot['ignored'])}"
+                     for _ in [0] if robot.get("ignored"))
+    return config.model_copy(update={"origin": origin, "warnings": warnings}) if origin else config
 
 
 def load_config(path: str | Path) -> ExperimentConfig:

@@ -21,6 +21,8 @@ import itertools
 import json
 import math
 import re
+import types
+import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -196,6 +198,8 @@ class ExperimentConfig(_Section):
     options: BaseModel | None = Field(None, exclude=True, description="the study's own section, validated")
     origin: dict = Field(default_factory=dict, exclude=True,
                          description="what the config was composed from (robot file, --set); not hashed")
+    warnings: tuple[str, ...] = Field((), exclude=True,
+                                      description="what composition found odd but not wrong; not hashed")
 
     @property
     def spec(self) -> StudySpec:
@@ -313,7 +317,7 @@ def _message(error: dict, model: type[BaseModel], loc: Sequence[str | int], extr
         holder, parent = _field_at(model, loc[:-1])
         if parent is not None and isinstance(parent.annotation, type) and issubclass(parent.annotation, BaseModel):
             holder = parent.annotation
-        allowed = [name for name in holder.model_fields if name != "options"]
+        allowed = [name for name in holder.model_fields if name not in INTERNAL_FIELDS]
         if holder is model:
             allowed += list(extra_keys)
         unknown = str(loc[-1])
@@ -322,16 +326,23 @@ def _message(error: dict, model: type[BaseModel], loc: Sequence[str | int], extr
         return f"unknown key {unknown!r}{hint}; expected one of: {', '.join(allowed)}"
     if kind == "missing" and loc and isinstance(loc[-1], int):
         _, info = _field_at(model, loc[:-1])
-        count = len(getattr(info.annotation, "__args__", ())) if info is not None else 0
-        return f"too few values: expected {count}" + (f" [{info.description}]" if info is not None else "")
+        count = _tuple_length(info.annotation) if info is not None else None
+        return (f"too few values: expected {count}" if count else "too few values") + (
+            f" [{info.description}]" if info is not None else "")
     if kind == "missing":
         _, info = _field_at(model, loc)
         what = f" ({info.description})" if info is not None and info.description else ""
         return f"required key is missing{what}"
-    message = error["msg"].removeprefix("Value error, ")
-    if "input" in error and not isinstance(error["input"], Mapping):
+    if kind in ("too_short", "too_long") and isinstance(error.get("input"), (list, tuple)):
+        context = error.get("ctx") or {}
+        bound = context.get("min_length") if kind == "too_short" else context.get("max_length")
+        message = (f"{'too few' if kind == 'too_short' else 'too many'} values: expected "
+                   f"{'at least' if kind == 'too_short' else 'at most'} {bound}, got {len(error['input'])}")
+    else:
+        message = error["msg"].removeprefix("Value error, ").replace("a valid tuple", "a list")
+    if "input" in error and not isinstance(error["input"], Mapping) and kind not in ("too_short", "too_long"):
         value = error["input"]
-        shown = f"{value!r}" if not isinstance(value, (dict, list)) else type(value).__name__
+        shown = f"{value!r}" if not isinstance(value, (dict, list)) or not value else type(value).__name__
         message += f", got {shown}"
     _, info = _field_at(model, [p for p in loc if not isinstance(p, int)])
     if info is not None and info.description:
@@ -345,14 +356,110 @@ def _raise_validation(exc: ValidationError, model: type[BaseModel], file: str | 
     raise ConfigError(file, errors[0][0], errors[0][1], errors[1:]) from None
 
 
+def _bare(annotation: Any) -> Any:
+    while typing.get_origin(annotation) is Annotated:
+        annotation = typing.get_args(annotation)[0]
+    return annotation
+
+
+def _members(annotation: Any) -> list | None:
+    """The members of a union annotation other than None (None if it is not a union)."""
+    annotation = _bare(annotation)
+    if typing.get_origin(annotation) not in (typing.Union, types.UnionType):
+        return None
+    return [_bare(arg) for arg in typing.get_args(annotation) if arg is not type(None)]
+
+
+def _tuple_length(annotation: Any) -> int | None:
+    """The length of the fixed-length tuple an annotation is or has among its union members."""
+    for member in _members(annotation) or [_bare(annotation)]:
+        args = typing.get_args(member)
+        if typing.get_origin(member) is tuple and args and args[-1] is not Ellipsis:
+            return len(args)
+    return None
+
+
+def _untagged(model: type[BaseModel], loc: Sequence[str | int]) -> tuple[tuple[str | int, ...], int | None, str]:
+    """``loc`` without pydantic's union-member tags (``height_std.constrained-float``), the length
+    of the key path at which a tag was dropped (None when there was none), and that tag."""
+    current: Any = model
+    clean: list[str | int] = []
+    tagged, tag = None, ""
+    for part in loc:
+        members = _members(current) if current is not None else None
+        if members is not None and len(members) == 1:
+            current = members[0]  # X | None: pydantic tags no member
+        elif members is not None and isinstance(part, str):
+            if tagged is None:
+                tagged, tag = len(clean), part
+            current = next((m for m in members if _is_list(m) == _is_list_tag(part)), None)
+            continue
+        clean.append(part)
+        current = _bare(current)
+        if isinstance(part, int):
+            args = typing.get_args(current) if typing.get_origin(current) is tuple else ()
+            current = args[0] if len(args) == 2 and args[1] is Ellipsis else (args[part] if part < len(args) else None)
+        elif isinstance(current, type) and issubclass(current, BaseModel):
+            info = current.model_fields.get(part)
+            current = info.annotation if info is not None else None
+        else:
+            current = None
+    return tuple(clean), tagged, tag
+
+
+def _is_list(member: Any) -> bool:
+    return typing.get_origin(_bare(member)) is tuple
+
+
+def _is_list_tag(tag: str) -> bool:
+    """Whether a union-member tag of pydantic's names a list (tuple) member."""
+    return "tuple[" in tag
+
+
+def _alternatives(errors: Sequence[dict]) -> str:
+    """One message for a value that fits no member of a union: what each member expected."""
+    wanted = []
+    for error in errors:
+        text = error["msg"].removeprefix("Input should be ").replace("a valid tuple", "a list")
+        if text not in wanted:
+            wanted.append(text)
+    return "Input should be " + " or ".join(wanted)
+
+
 def validation_errors(exc: ValidationError, model: type[BaseModel], prefix: Sequence[str | int] = (),
                        extra_keys: Sequence[str] = ()) -> list[tuple[str, str]]:
+    """``(key path, message)`` of each error, naming keys as a config writes them.
+
+    pydantic reports a value that fits no member of a union (``height_std: 0.01`` or a list) once
+    per member, each under the member's tag; a key path shows no tag. When the value took the form
+    of one member (a list, with an item out of range), only that member's errors are kept; when it
+    fits none, one message says what each member expected.
+    """
+    located = [(error, *_untagged(model, tuple(error["loc"]))) for error in exc.errors()]
+    unions: dict[tuple, list] = {}
+    for error, clean, tagged, tag in located:
+        if tagged is not None:
+            unions.setdefault(clean[:tagged], []).append((error, len(clean) > tagged, tag))
     errors: list[tuple[str, str]] = []
-    for error in exc.errors():
-        loc = tuple(error["loc"])
+    for error, clean, tagged, tag in located:
+        if tagged is not None:
+            # The value has the form of one member (a list, or a number): that member's errors say
+            # what is wrong with it. A value of no member's type gets one message for all.
+            group = unions[clean[:tagged]]
+            listed = any(_is_list_tag(t) and (deeper or isinstance(e.get("input"), (list, tuple)))
+                         for e, deeper, t in group)
+            mistyped = not listed and any(e["type"].endswith(("_type", "_parsing")) for e, _, t in group
+                                          if not _is_list_tag(t))
+            if mistyped:
+                if error is not group[0][0]:
+                    continue
+                error = {**error, "type": "union", "msg": _alternatives([e for e, _, _ in group])}
+            elif _is_list_tag(tag) != listed:
+                continue
+        loc = clean
         if error["type"] == "missing" and loc and isinstance(loc[-1], int):
             loc = loc[:-1]  # one message for a short tuple, not one per missing item
-        entry = (_key_path((*prefix, *loc)), _message(error, model, tuple(error["loc"]), extra_keys))
+        entry = (_key_path((*prefix, *loc)), _message(error, model, clean, extra_keys))
         if entry not in errors:
             errors.append(entry)
     return errors
@@ -484,6 +591,10 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
     if "options" in data:
         raise ConfigError(file, "options", "unknown key 'options'; a study's options go in its own section"
                           + (f" `{spec.options_section}:`" if spec.options_section else " (this study has none)"))
+    for key in INTERNAL_FIELDS:
+        if key in data:  # set by composition only: a config cannot state its own provenance
+            allowed = [name for name in ExperimentConfig.model_fields if name not in INTERNAL_FIELDS]
+            raise ConfigError(file, key, f"unknown key {key!r}; expected one of: {', '.join(allowed + extra_keys)}")
     if spec.options_section and spec.options_model is not None:
         section = data.pop(spec.options_section, None)
         try:
@@ -503,6 +614,7 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
         config = ExperimentConfig.model_validate({**data, "sweep": sweep, "options": options})
     except ValidationError as exc:
         errors = validation_errors(exc, ExperimentConfig, extra_keys=extra_keys) + errors
+    errors += _unread_keys(spec, data, sweep)
     if errors:
         raise ConfigError(file, errors[0][0], errors[0][1], errors[1:])
     if config.num_points > MAX_POINTS:
@@ -510,6 +622,47 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
     _validate_sweep_values(config, file)
     expand(config, file=file)
     return config
+
+
+#: Fields of ``ExperimentConfig`` that parsing and composition fill in; never read from a config.
+INTERNAL_FIELDS = ("options", "origin", "warnings")
+
+
+def study_reads(spec: StudySpec) -> tuple[str, ...] | None:
+    """The robot and gait keys a study reads (``robot.radius`` …), from its options model's
+    ``APPLIES``; None: all of them."""
+    applies = getattr(spec.options_model, "APPLIES", None) if spec.options_model is not None else None
+    return None if applies is None else tuple(applies)
+
+
+def dotted_keys(section: Any, prefix: str) -> list[str]:
+    """``{"torso": {"mass": 20}, "radius": 0.5}`` -> ``["robot.torso.mass", "robot.radius"]``."""
+    if not isinstance(section, Mapping):
+        return []
+    keys = []
+    for key, value in section.items():
+        if isinstance(value, Mapping) and value:
+            keys += dotted_keys(value, f"{prefix}.{key}")
+        else:
+            keys.append(f"{prefix}.{key}")
+    return keys
+
+
+def _unread_keys(spec: StudySpec, data: Mapping, sweep: Mapping) -> list[tuple[str, str]]:
+    """The robot and gait keys a config sets or sweeps that its study never reads: every point
+    would give the rows of the defaults, so such a key is an error."""
+    reads = study_reads(spec)
+    if reads is None:
+        return []
+    what = (f"the {spec.name} study reads only {', '.join(reads)} of the robot and gait"
+            + (f" (and its `{spec.options_section}:` section)" if spec.options_section else ""))
+    errors = [(key, f"{what}: this key would change nothing; remove it")
+              for section in ("robot", "gait") for key in dotted_keys(data.get(section), section)
+              if key not in reads]
+    for key in sweep:
+        if key in SWEEP_KEYS and f"{SWEEP_KEYS[key][0]}.{key}" not in reads:
+            errors.append((f"sweep.{key}", f"{what}: every point of this axis would give the same rows"))
+    return errors
 
 
 # --- points ---------------------------------------------------------------------------------------

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from typing import Annotated, ClassVar, Literal
 
-from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, model_validator
+from pydantic import (AfterValidator, AllowInfNan, BaseModel, ConfigDict, Field, Strict, field_validator,
+                      model_validator)
 
 from ..model.params import MAX_PATH_DEGREE
 
@@ -124,6 +125,14 @@ class SimulationOptions(_Simulated):
         description="height of the level each step lands on, relative to its stance foot's ground, one per "
                     "step, each within +-0.5 (> 0 a step up; steps after the list are level) [m]")
 
+    @model_validator(mode="after")
+    def _ground_within_steps(self) -> "SimulationOptions":
+        if len(self.ground) > self.steps:
+            raise ValueError(f"ground: {len(self.ground)} heights for {self.steps} steps; the heights after "
+                             f"step {self.steps} would never be walked on (give at most steps heights, "
+                             "or raise steps)")
+        return self
+
 
 class FloquetOptions(_Simulated):
     """``floquet:`` section."""
@@ -139,6 +148,9 @@ class PassiveOptions(_Options):
     #: Fields a sweep may name (``sweep: {slope: [0.01, 0.002]}``), as ``slope`` or ``passive.slope``;
     #: not ``leg_length``, whose bare name is the robot's (``robot.leg_length``) in a sweep.
     SWEEPABLE: ClassVar[tuple[str, ...]] = ("slope", "hip_mass", "leg_mass", "leg_com", "leg_inertia")
+    #: The only robot and gait keys the walker reads (a study without ``APPLIES`` reads them all):
+    #: a config that sets or sweeps another is refused, since it would change nothing.
+    APPLIES: ClassVar[tuple[str, ...]] = ("robot.radius", "robot.gravity")
 
     slope: Real = Field(0.01, gt=0, lt=0.5, description="slope angle gamma, downhill positive [rad]")
     hip_mass: Real = Field(10.0, gt=0, description="point mass at the hip [kg]")
@@ -173,6 +185,9 @@ class MfptOptions(_Options):
         return TerrainOptions(calibrate_xi=None, height_std=self.height_std, distribution=self.distribution,
                               mesh_xi=self.mesh_xi, mesh_heights=self.mesh_heights, cache_mesh=self.cache_mesh,
                               engine=engine, markov=True)
+
+
+Weight = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0)]
 
 
 class OptimizeOptions(_Options):
@@ -214,7 +229,7 @@ class OptimizeOptions(_Options):
     engine: Engine = Field("fast", description=ENGINE_HELP)
     sample_rate: Real = Field(500.0, gt=0, le=1e5, description="samples per second of the check's limits [Hz]")
     path_points: Count = Field(41, ge=3, le=2001, description="th3 samples of optimize_path [-]")
-    weights: tuple[Real, Real, Real] = Field(
+    weights: tuple[Weight, Weight, Weight] = Field(
         (1.0, 1.0, 1.0), description="weights of (cost of transport, delta2, basin width) with which the "
                                      "report recommends a foot radius, each normalised over the radii swept [-]")
     degree: Count = Field(4, ge=4, le=MAX_PATH_DEGREE,
@@ -225,9 +240,20 @@ class OptimizeOptions(_Options):
         None, description="compute each optimum's and the paper path's MFPT (columns mfpt, paper_mfpt) on this "
                           "roughness, a fourth criterion of the foot-radius decision; null = off [-]")
 
+    @field_validator("free")
+    @classmethod
+    def _each_once(cls, free: tuple) -> tuple:
+        repeated = sorted({name for name in free if free.count(name) > 1})
+        if repeated:
+            raise ValueError(f"{', '.join(repeated)} named more than once; name each variable once")
+        return free
+
     @model_validator(mode="after")
     def _ranges(self):
         xi = (self.xi_c, self.xi_c) if isinstance(self.xi_c, float) else self.xi_c
+        if max(self.weights) == 0 and (self.mfpt is None or self.mfpt.weight == 0):
+            raise ValueError("weights: all zero, so no criterion would choose the foot radius; give at least "
+                             "one positive weight (or optimize.mfpt.weight > 0)")
         if self.objective == "mfpt" and self.mfpt is None:
             raise ValueError("objective: mfpt needs the roughness: give optimize.mfpt (e.g. {height_std: 0.01})")
         if self.objective == "mfpt" and self.method != "COBYQA":
@@ -265,10 +291,16 @@ class StepHeightOptions(_Rough):
 Roughness = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.1)]
 
 
+def _not_empty(values: tuple) -> tuple:
+    if not values:
+        raise ValueError("empty list: give at least one value")
+    return values
+
+
 class TerrainOptions(_Rough):
     """``terrain:`` section: Monte Carlo walks on random ground, the Markov chain, the GSN."""
 
-    height_std: Roughness | tuple[Roughness, ...] = Field(
+    height_std: Roughness | Annotated[tuple[Roughness, ...], AfterValidator(_not_empty)] = Field(
         (0.0, 0.008, 0.012), description="standard deviation of each step's landing height; a list gives "
                                           "one row per value on the same mesh [m]")
     distribution: Literal["normal", "uniform"] = Field(

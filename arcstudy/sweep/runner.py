@@ -49,6 +49,7 @@ from arcstudy.sweep.config import (
 )
 from arcstudy.sweep.registry import StudySpec
 from arcstudy.sweep.store import MANIFEST_FILE, Columns, PartStore, read_json, scalar, write_json, write_rows
+from arcstudy.sweep.threads import one_blas_thread
 
 if TYPE_CHECKING:  # pandas is imported where a frame is made: a worker never needs it (~0.2 s of its start)
     import pandas as pd
@@ -414,7 +415,8 @@ def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point], folder: P
     chunk = BATCH_CHUNK if spec.batched(options) else 1
     try:
         for first in range(0, len(points), chunk):
-            pending += run_chunk(spec, options, points[first:first + chunk])
+            with one_blas_thread():  # the same results in-process and in any worker (sweep.threads)
+                pending += run_chunk(spec, options, points[first:first + chunk])
             if time.monotonic() - started >= commit_seconds:
                 store.write_part(pending, tables, coords)
                 done += pending

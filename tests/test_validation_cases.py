@@ -94,6 +94,7 @@ def optimum(tmp_path_factory):
     return folder, table, row
 
 
+@pytest.mark.slow  # an optimisation (~15 s on an idle machine)
 def test_case8_set_gait_path_composes_the_config_the_file_would(optimum, tmp_path, monkeypatch):
     folder, table, row = optimum
     # keys beside the path win, whichever way the path is given
@@ -114,6 +115,7 @@ def test_case8_set_gait_path_composes_the_config_the_file_would(optimum, tmp_pat
         assert result.exit_code == 0, result.output
 
 
+@pytest.mark.slow  # an optimisation (~15 s on an idle machine)
 @pytest.mark.parametrize("override, key, words", [
     ("gait.path=out/opt/optimize.parquet", "gait.path", ["{from: OUT/NAME/optimize.parquet, point: K}"]),
     ("gait.path={from: out/missing.parquet, point: 0}", "gait.path.from", ["no such file"]),
@@ -246,7 +248,7 @@ def blas_study(monkeypatch):
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, [TESTS_DIR, os.environ.get("PYTHONPATH")])))
 
 
-@pytest.mark.parametrize("workers", [1, 2])
+@pytest.mark.parametrize("workers", [pytest.param(1), pytest.param(2, marks=pytest.mark.slow)])
 def test_case12_every_point_runs_on_one_blas_thread(tmp_path, blas_study, workers):
     """The cause of case 12: in-process points had the machine's BLAS threads, loky's workers one
     each. (The parent is set to 2 threads, as a 2-core machine has by default.)"""
@@ -260,6 +262,7 @@ def test_case12_every_point_runs_on_one_blas_thread(tmp_path, blas_study, worker
     assert list(table["threads"]) == [1, 1, 1]
 
 
+@pytest.mark.slow  # an optimisation (~15 s on an idle machine)
 def test_case12_an_optimum_is_bitwise_the_same_whatever_the_workers_and_batches(tmp_path):
     """The issue's reproduction, smaller: an SLSQP optimum of the paper's path under friction (19
     iterations at R = 0.5), in-process with 2 BLAS threads and in 2 loky workers, batch sizes 1 and 2."""

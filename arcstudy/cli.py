@@ -323,23 +323,33 @@ def robot(robot_file: Path) -> None:
 @click.argument("table", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("--point", "-p", type=click.IntRange(min=0), default=0, show_default=True,
               help="Sweep point of the optimum.")
-def gait(table: Path, point: int) -> None:
-    """Print an optimum of an optimize.parquet as a YAML `gait:` section (issue 11), to paste into
-    any config so that another study simulates or sweeps the optimised gait (or name it in a
-    config: `gait: {path: {from: TABLE, point: K}}`)."""
+@click.option("--study", "-s", metavar="KIND", default=None,
+              help="The study the sections are for: one that calibrates its torso angle also gets "
+                   "`<section>: {calibrate_xi: null}`, to keep the optimum's.")
+def gait(table: Path, point: int, study: str | None) -> None:
+    """Print an optimum of an optimize.parquet as YAML config sections (`robot:` with the optimum's
+    radius and leg length, `gait:`) that reproduce it when pasted into another config, so that
+    another study simulates or sweeps the optimised gait (or name it in a config:
+    `gait: {path: {from: TABLE, point: K}}`).
+
+    Example: arcstudy gait out/paper/radius-choice-paper/optimize.parquet --point 2 --study simulation
+    """
     import yaml
 
-    from .studies.optimize_tables import gait_overrides
     from .sweep.config import ConfigError
-    from .sweep.gait_source import optimum_row
+    from .sweep.gait_source import optimum_row, pasted_optimum
 
     try:
-        row = optimum_row(table, point, str(table), key="--point")
+        sections = pasted_optimum(table, point, study, shown=str(table))
+        row = optimum_row(table, point, str(table), "TABLE", "--point")
     except ConfigError as exc:
-        raise click.UsageError(str(exc)) from None
+        raise CliError(exc.lines()) from None
     click.echo(f"# optimum of {table}, point {point} (R = {row['radius']:g} m, "
                f"cost of transport {row['cost_of_transport']:.4g})")
-    click.echo(yaml.safe_dump({"gait": gait_overrides(row)}, sort_keys=False).rstrip())
+    if study is None:
+        click.echo("# a study that calibrates its torso angle also needs `<its section>: {calibrate_xi: null}` "
+                   "to keep the optimum's (or run with --study KIND)")
+    click.echo(yaml.safe_dump(sections, sort_keys=False).rstrip())
 
 
 if __name__ == "__main__":

@@ -96,3 +96,50 @@ def test_bad_gait_paths_are_config_errors(optimum, spec, key, words):
     assert result.exit_code == 2, result.output
     assert f"broken.yaml: {key}: " in result.output and words in result.output
     assert "Traceback" not in result.output
+
+
+# --- arcstudy gait: sections to paste (issue 18) ----------------------------------------------------
+
+@pytest.mark.slow
+def test_the_pasted_sections_of_arcstudy_gait_reproduce_the_optimum(optimum, tmp_path):
+    """What `arcstudy gait` prints, pasted into a config, composes what `gait.path` does (radius and
+    calibration included), and the stability study of it walks the optimum's cycle."""
+    from arcstudy.studies.stability import run_point
+
+    folder, table, row = optimum
+    printed = CliRunner().invoke(main, ["gait", str(table), "--point", "0", "--study", "simulation"])
+    assert printed.exit_code == 0, printed.output
+    pasted = yaml.safe_load(printed.stdout)
+    assert pasted["robot"]["radius"] == row["radius"] and pasted["simulation"] == {"calibrate_xi": None}
+    (tmp_path / "pasted.yaml").write_text(yaml.safe_dump({"name": "g", "study": "simulation", **pasted}))
+    (tmp_path / "named.yaml").write_text(yaml.safe_dump(
+        {"name": "g", "study": "simulation", "gait": {"path": {"from": str(table), "point": 0}}}))
+    a, b = load_config(tmp_path / "pasted.yaml"), load_config(tmp_path / "named.yaml")
+    assert config_hash(a) == config_hash(b)
+    # Without --study, the sections for a study that does not calibrate: stability's map at them is
+    # the optimum's cycle (the optimize study's xi_c and delta2 come from the same design route).
+    plain = yaml.safe_load(CliRunner().invoke(main, ["gait", str(table)]).stdout)
+    (tmp_path / "stability.yaml").write_text(yaml.safe_dump({"study": "stability", **plain}))
+    config = load_config(tmp_path / "stability.yaml")
+    cycle = run_point(config.robot.to_params(), config.gait.to_params())["stability"][0]
+    np.testing.assert_allclose([cycle["xi_c"], cycle["delta2"]], [row["xi_c"], row["delta2"]], rtol=1e-12)
+
+
+@pytest.mark.parametrize("args, key, words", [
+    (["--point", "5"], "--point", "has no point 5"),
+    (["--study", "nope"], "--study", "unknown study 'nope'"),
+    (["--study", "passive"], "--study", "uses no gait"),
+])
+def test_arcstudy_gait_errors_name_its_own_argument(optimum, args, key, words):
+    folder, table, row = optimum
+    result = CliRunner().invoke(main, ["gait", str(table), *args])
+    assert result.exit_code == 2, result.output
+    assert result.stderr.startswith(f"error: {table}: {key}: ") and words in result.stderr
+    assert "--point." not in result.stderr and "Traceback" not in result.output
+
+
+def test_arcstudy_gait_names_the_table_argument_for_a_file_that_is_not_one(tmp_path):
+    path = tmp_path / "not.parquet"
+    path.write_text("no")
+    result = CliRunner().invoke(main, ["gait", str(path)])
+    assert result.exit_code == 2 and result.stderr.startswith(f"error: {path}: TABLE: ")

@@ -29,7 +29,8 @@ PATH_KEY = "path"
 _NEEDED = ("point", "status", "radius", "leg_length", "friction", "step_angle", "torso_angle", "final_slope_h1")
 
 
-def optimum_row(path: Path, point: Any, shown: str, key: str = "gait.path") -> dict:
+def optimum_row(path: Path, point: Any, shown: str, from_key: str = "gait.path.from",
+                point_key: str = "gait.path.point") -> dict:
     """Row ``point`` of an optimize table, which must be ok.
 
     Parameters
@@ -40,40 +41,124 @@ def optimum_row(path: Path, point: Any, shown: str, key: str = "gait.path") -> d
         Its ``point`` column's value.
     shown : str
         The file named in errors (the config, or the table itself).
-    key : str
-        The key path named in errors.
+    from_key, point_key : str
+        The keys named in errors about the table and about the point (``arcstudy gait`` names its
+        argument and option).
 
     Raises
     ------
     ConfigError
-        ``shown: key.from: ...`` for a missing or unreadable file or a table that is not an optimize
-        table; ``shown: key.point: ...`` for a missing point or one without an optimum.
+        ``shown: from_key: ...`` for a missing or unreadable file or a table that is not an optimize
+        table; ``shown: point_key: ...`` for a missing point or one without an optimum.
     """
     if isinstance(point, bool) or not isinstance(point, int) or point < 0:
-        raise ConfigError(shown, f"{key}.point", f"expected the sweep point of the optimum (an integer >= 0), "
-                                                f"got {point!r}")
+        raise ConfigError(shown, point_key, f"expected the sweep point of the optimum (an integer >= 0), "
+                                            f"got {point!r}")
     if not path.is_file():
-        raise ConfigError(shown, f"{key}.from", f"no such file: {path} (an optimize study's optimize.parquet)")
+        raise ConfigError(shown, from_key, f"no such file: {path} (an optimize study's optimize.parquet)")
     import pandas as pd
 
     try:
         frame = pd.read_parquet(path)
     except Exception as exc:  # noqa: BLE001 - any unreadable file is a config error
-        raise ConfigError(shown, f"{key}.from", f"{path} is not a readable parquet table ({exc})") from None
+        raise ConfigError(shown, from_key, f"{path} is not a readable parquet table ({exc})") from None
     missing = [c for c in _NEEDED if c not in frame.columns]
     if missing:
-        raise ConfigError(shown, f"{key}.from", f"{path} is not an optimize table (no column "
-                                                f"{', '.join(missing)}): expected OUT/NAME/optimize.parquet")
+        raise ConfigError(shown, from_key, f"{path} is not an optimize table (no column "
+                                           f"{', '.join(missing)}): expected OUT/NAME/optimize.parquet")
     rows = frame[frame["point"] == point]
     if rows.empty:
-        raise ConfigError(shown, f"{key}.point", f"{path} has no point {point}; it has points "
-                                                 f"{', '.join(str(int(p)) for p in frame['point'])}")
+        raise ConfigError(shown, point_key, f"{path} has no point {point}; it has points "
+                                            f"{', '.join(str(int(p)) for p in frame['point'])}")
     row = rows.iloc[0].to_dict()
     if row["status"] != "ok":
         reason = str(row.get("reason") or "")
-        raise ConfigError(shown, f"{key}.point", f"point {point} of {path} has no optimum (status "
-                                                 f"{row['status']!r}{': ' + reason[:200] if reason else ''})")
+        raise ConfigError(shown, point_key, f"point {point} of {path} has no optimum (status "
+                                            f"{row['status']!r}{': ' + reason[:200] if reason else ''})")
     return row
+
+
+def optimum_robot(path: Path, row: Mapping) -> dict:
+    """The robot an optimum was found for, as a ``robot:`` section: its radius and leg length, and
+    every other value of the optimize config's robot (with that point's swept values) that is not
+    the default. Read from the table's provenance; radius and leg length alone for a table without."""
+    from .config import SWEEP_KEYS, RobotConfig, dotted_keys
+    from .store import read_provenance
+
+    try:
+        config = read_provenance(path).get("config") or {}
+    except (KeyError, ValueError, OSError):
+        config = {}
+    robot = dict(config.get("robot") or {})
+    for key in config.get("sweep") or {}:
+        canonical = canonical_sweep_key(key)
+        if canonical in SWEEP_KEYS and SWEEP_KEYS[canonical][0] == "robot" and canonical in row:
+            *heads, last = SWEEP_KEYS[canonical][1]
+            target = robot
+            for head in heads:
+                target = target.setdefault(head, {})
+            target[last] = float(row[canonical])
+    defaults = RobotConfig().model_dump()
+
+    def value(section: Mapping, dotted: str):
+        for part in dotted.split(".")[1:]:
+            section = section.get(part, {}) if isinstance(section, Mapping) else {}
+        return section
+
+    section: dict[str, Any] = {"radius": float(row["radius"]), "leg_length": float(row["leg_length"])}
+    for dotted in dotted_keys(robot, "robot"):
+        mine = value(robot, dotted)
+        if dotted in ("robot.radius", "robot.leg_length") or mine == value(defaults, dotted):
+            continue
+        *heads, last = dotted.split(".")[1:]
+        target = section
+        for head in heads:
+            target = target.setdefault(head, {})
+        target[last] = mine
+    return section
+
+
+def pasted_optimum(path: Path, point: Any, study: str | None = None, shown: str | None = None,
+                   from_key: str = "TABLE", point_key: str = "--point") -> dict:
+    """The config sections that reproduce an optimum when pasted into a config (``arcstudy gait``).
+
+    Parameters
+    ----------
+    path : Path
+        The ``optimize.parquet``.
+    point : int
+        The optimum's sweep point.
+    study : str, optional
+        The study the sections are for: one that calibrates its torso angle gets
+        ``<section>: {calibrate_xi: null}``, so that it keeps the optimum's (as ``gait.path`` does).
+    shown, from_key, point_key : str
+        Named in errors (default: the table, its argument and ``--point``).
+
+    Returns
+    -------
+    dict
+        ``{"robot": ..., "gait": ...}`` and, for a calibrated study, its section: a config with these
+        sections composes what ``gait: {path: {from: path, point: point}}`` does (for a robot that
+        differs from the default, it also carries the optimize config's robot).
+    """
+    from ..studies.optimize_tables import gait_overrides
+    from .config import study_reads
+    from .registry import available_studies
+
+    row = optimum_row(path, point, str(path) if shown is None else shown, from_key, point_key)
+    sections = {"robot": optimum_robot(path, row), "gait": gait_overrides(row)}
+    if study is not None:
+        spec = available_studies().get(study)
+        if spec is None:
+            raise ConfigError(shown or str(path), "--study", f"unknown study {study!r}; expected one of: "
+                                                            f"{', '.join(sorted(available_studies()))}")
+        reads = study_reads(spec)
+        if reads is not None and not any(key.startswith("gait.") for key in reads):
+            raise ConfigError(shown or str(path), "--study", f"the {study} study uses no gait (it reads only "
+                                                            f"{', '.join(reads)} of the robot and gait)")
+        if spec.options_model is not None and "calibrate_xi" in spec.options_model.model_fields:
+            sections[spec.options_section] = {"calibrate_xi": None}
+    return sections
 
 
 def compose_gait_path(data: dict, file: str | Path | None, raw_section: Mapping | None,
@@ -115,7 +200,7 @@ def compose_gait_path(data: dict, file: str | Path | None, raw_section: Mapping 
     table = Path(named)
     if not table.is_absolute() and file is not None:
         table = Path(file).parent / table
-    row = optimum_row(table, spec["point"], shown)
+    row = optimum_row(table, spec["point"], shown, f"gait.{PATH_KEY}.from", f"gait.{PATH_KEY}.point")
     beside = {k: v for k, v in gait.items() if k != PATH_KEY}
     data["gait"] = {**gait_overrides(row), **beside}
     robot = dict(data.get("robot") or {})

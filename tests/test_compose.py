@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import pandas as pd
 import pytest
@@ -143,13 +144,36 @@ def test_paper_robot_file_is_the_default_robot():
 def test_robot_file_without_speed_calibrates_to_the_paper_robots_speed(tmp_path):
     from arcstudy.analysis.speed import paper_speed
     from arcstudy.report.robots import report_robot
+    from arcstudy.studies.energy import run_point
 
     robot = tmp_path / "plain.yaml"
     robot.write_text("torso: {mass: 17.0}\n")
     config = load_composed(REPO_ROOT / "configs" / "paper" / "fig12-energy.yaml", robot_file=robot)
-    assert config.options.calibrate_speed == paper_speed()
-    assert config.origin["robot"] == {"name": "plain", "file": str(robot), "calibrate_speed": paper_speed(),
+    # composed without physics: the study resolves `paper` to the paper robot's speed (D194)
+    assert config.options.calibrate_speed == "paper"
+    assert config.origin["robot"] == {"name": "plain", "file": str(robot), "calibrate_speed": None,
                                       "speed_source": "paper robot"}
+    robot_params, gait = config.robot.to_params().replace(radius=0.3), config.gait.to_params()
+    by_symbol = run_point(robot_params, gait, config.options)["energy"][0]
+    by_number = run_point(robot_params, gait, config.options.model_copy(
+        update={"calibrate_speed": paper_speed()}))["energy"][0]
+    assert by_symbol == by_number and by_symbol["status"] == "ok"
     manifest = {"config": {"robot": config.robot.model_dump()}, "composed_from": config.origin}
     note = report_robot([manifest]).note()  # the report says where the speed came from
     assert "the paper robot's speed on its calibrated cycle" in note and "states none" in note
+
+
+def test_a_config_is_composed_without_physics():
+    """Composing a config with a robot file that states no speed loads no physics module: the
+    speed target is resolved by the study that calibrates (issue 18)."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from arcstudy.sweep.compose import load_composed; "
+            "c = load_composed('configs/paper/fig12-energy.yaml', robot_file='robots/heavy-torso.yaml'); "
+            "print(c.options.calibrate_speed); "
+            "print(sorted(m for m in sys.modules if m.startswith(('arcstudy.analysis', 'arcstudy.sim', "
+            "'arcstudy.control', 'arcstudy.model.biped', 'scipy'))))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO_ROOT, capture_output=True, text=True, check=True,
+                         env={**os.environ, "PYTHONPATH": str(REPO_ROOT)})
+    assert out.stdout.split("\n")[:2] == ["paper", "[]"], out.stdout + out.stderr

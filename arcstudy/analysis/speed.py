@@ -24,14 +24,9 @@ from scipy.optimize import brentq
 
 from ..control.reference import ReferencePath, design_reference
 from ..model.biped import Biped
-from ..model.params import GaitParams, RobotParams
+from ..model.params import PAPER_SPEED, PAPER_SPEED_RADIUS, PAPER_XI_C, GaitParams, RobotParams
 from .calibration import CalibrationError, calibrate_torso_angle
 from .poincare import PoincareMap, poincare_map, spectral_operators
-
-#: The paper's cyclic xi for Table 2 and Figs 8-12 [(kg m^2/s)^2].
-PAPER_XI_C = 16.27
-#: Where the paper robot's reference speed is taken: its nominal foot radius [m].
-PAPER_SPEED_RADIUS = 0.5
 
 
 def step_length(biped: Biped, path: ReferencePath) -> float:
@@ -138,6 +133,12 @@ def _speed_or_halt(biped: Biped, gait: GaitParams) -> float:
         return 0.0
     speed = cycle_speed(biped, path, pm)
     return 0.0 if not math.isfinite(speed) else speed
+
+
+def speed_target(calibrate_speed: float | str | None) -> float | None:
+    """A ``calibrate_speed`` option as a speed [m/s]: ``"paper"`` (PAPER_SPEED) is ``paper_speed()``;
+    a number or None is itself."""
+    return paper_speed() if calibrate_speed == PAPER_SPEED else calibrate_speed
 
 
 @lru_cache(maxsize=1)

@@ -23,7 +23,7 @@ from matplotlib.lines import Line2D
 
 from ..analysis.simple_model import simple_model_step
 from ..model.drawing import stick_segments
-from ..model.params import RobotParams, robot_from_config
+from ..model.params import PAPER_XI_C, RobotParams, robot_from_config
 from .findings import (
     CASE_WORDS,
     NEUTRAL_RATIO_TOL,
@@ -483,7 +483,6 @@ MAX_LINE_SAMPLES = 3000
 #: cycle has xi_c(th3_f) = 16.27 (docs/model.md §8).
 PAPER_TABLE2 = {0.0: -0.060, 0.1: -0.051, 0.2: -0.043, 0.3: -0.034, 0.4: -0.026,
                 0.5: -0.018, 0.6: -0.011, 0.7: -0.004, 0.8: 0.002}
-PAPER_XI_C = 16.27
 
 
 def table_named(tables: Mapping[str, pd.DataFrame], name: str) -> pd.DataFrame:
@@ -1064,11 +1063,12 @@ def fig07_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     sentences = []
     xi_f = finals["xi"].astype(float) if "xi" in finals else pd.Series(dtype=float)
     if xi_f.notna().any():
-        from .robots import calibrated_speed
+        from .robots import calibrated_speed, calibrated_to_paper_speed
 
         speed = calibrated_speed(manifest)
         target = (f"calibrated to a walking speed of {speed:.4g} m/s, not to the paper's ξ_c" if speed is not None
-                  else f"paper: {PAPER_XI_C} for all R")
+                  else "calibrated to the paper robot's walking speed, not to the paper's ξ_c"
+                  if calibrated_to_paper_speed(manifest) else f"paper: {PAPER_XI_C} for all R")
         sentences.append(f"ξ(θ3f) on the cycle is {xi_f.min():.2f} to {xi_f.max():.2f} "
                          f"({target}) over {int(xi_f.notna().sum())} radii with a cycle"
                          + (f"; {int(xi_f.isna().sum())} without a cycle" if xi_f.isna().any() else "") + ".")

@@ -12,13 +12,13 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
-from ..model.params import RobotParams
+from ..model.params import PAPER_SPEED, RobotParams
 from .registry import paper_keys
 
 #: The robot keys compared with Table 1's (the foot radius is what the studies sweep).
 COMPARED = ("leg_length", "gravity", "torso_mass", "torso_inertia", "torso_com", "thigh_mass", "thigh_inertia",
             "thigh_com", "shank_mass", "shank_inertia", "shank_com")
-#: Where the paper robot's reference speed is taken (``arcstudy.analysis.speed.paper_speed``).
+#: Where the paper robot's reference speed is taken (``calibrate_speed: paper``, ``analysis.speed.paper_speed``).
 PAPER_SPEED_SOURCE = "the paper robot's speed on its calibrated cycle (R = 0.5 m, ξ_c = 16.27)"
 
 
@@ -78,10 +78,11 @@ class ReportRobot:
         text = f"Robot {self.name}" + (f" (from {self.file})" if self.file else "")
         text += "." if not self.is_paper else ": Table 1's values."
         if self.speed is not None:
-            source = ("stated by the robot file" if self.speed_source == "robot file"
-                      else f"{PAPER_SPEED_SOURCE}, since the robot file states none")
             text += (f" Calibrated studies choose the torso angle at impact so that the cycle walks at "
-                     f"{self.speed:.4g} m/s, {source}, instead of ξ_c = 16.27.")
+                     f"{self.speed:.4g} m/s, stated by the robot file, instead of ξ_c = 16.27.")
+        elif self.speed_source == "paper robot":  # `calibrate_speed: paper`, resolved by each study
+            text += (f" Calibrated studies choose the torso angle at impact so that the cycle walks at "
+                     f"{PAPER_SPEED_SOURCE}, since the robot file states none, instead of ξ_c = 16.27.")
         if not self.is_paper:
             text += " Claims that compare with the paper's own numbers are marked “paper's robot only”."
         return text
@@ -92,7 +93,14 @@ def calibrated_speed(manifest: Mapping) -> float | None:
     config = manifest.get("config") or {}
     section = config.get(str(manifest.get("study", ""))) if isinstance(config, Mapping) else None
     value = section.get("calibrate_speed") if isinstance(section, Mapping) else None
-    return float(value) if isinstance(value, (int, float)) else None
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
+
+
+def calibrated_to_paper_speed(manifest: Mapping) -> bool:
+    """Whether the study's options say ``calibrate_speed: paper`` (the paper robot's speed)."""
+    config = manifest.get("config") or {}
+    section = config.get(str(manifest.get("study", ""))) if isinstance(config, Mapping) else None
+    return isinstance(section, Mapping) and section.get("calibrate_speed") == PAPER_SPEED
 
 
 def composed_robot(manifest: Mapping) -> Mapping:
@@ -120,7 +128,7 @@ def report_robot(manifests: Iterable[Mapping]) -> ReportRobot:
     records = [composed_robot(m) for m in manifests]
     named = next((r for r in records if r.get("name")), {})
     is_paper = all(is_paper_robot(m) for m in manifests)
-    speeds = [r for r in records if r.get("calibrate_speed") is not None]
+    speeds = [r for r in records if r.get("calibrate_speed") is not None or r.get("speed_source") == "paper robot"]
     speed = speeds[0] if speeds else {}
     name = str(named.get("name") or ("paper" if is_paper else "custom"))
     return ReportRobot(name=name, file=named.get("file"), is_paper=is_paper,
@@ -136,6 +144,8 @@ def robot_provenance(manifest: Mapping) -> str | None:
         parts.append(f"{robot.get('name')} ({robot.get('file')})")
         if robot.get("calibrate_speed") is not None:
             parts.append(f"calibrated to {robot['calibrate_speed']:.4g} m/s ({robot.get('speed_source')})")
+        elif robot.get("speed_source") == "paper robot":
+            parts.append(f"calibrated to {PAPER_SPEED_SOURCE}")
     overrides = origin.get("overrides") if isinstance(origin, Mapping) else None
     if overrides:
         parts.append("--set " + " --set ".join(map(str, overrides)))

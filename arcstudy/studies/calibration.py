@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..analysis.calibration import CalibrationError, calibrate_torso_angle
-from ..analysis.speed import calibrate_torso_for_speed, cycle_speed
+from ..analysis.speed import calibrate_torso_for_speed, cycle_speed, speed_target
 from ..model.params import GaitParams, RobotParams
 from .common import prepare
 
@@ -16,7 +16,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     Above the leg length the root found is an unstable cycle (delta2 > 1 with V < 0: a torso
     leaning back); ``case`` says which.
     """
-    speed = getattr(options, "calibrate_speed", None)
+    speed = speed_target(getattr(options, "calibrate_speed", None))
     target = options.xi_c if speed is None else float("nan")
     row = {"radius": robot.radius, "step_angle": gait.step_angle, "xi_target": target,
            "speed_target": float("nan") if speed is None else speed}

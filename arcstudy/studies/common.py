@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from ..analysis.calibration import CalibrationError, calibrate_torso_design
 from ..analysis.poincare import PoincareMap, poincare_map
-from ..analysis.speed import calibrate_torso_for_speed
+from ..analysis.speed import calibrate_torso_for_speed, speed_target
 from ..control.reference import ReferencePath, design_reference
 from ..model.biped import Biped
 from ..model.params import GaitParams, RobotParams
@@ -34,11 +34,12 @@ class Gait:
 
 
 def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = None,
-            require_admissible: bool = True, calibrate_speed: float | None = None) -> Gait:
+            require_admissible: bool = True, calibrate_speed: float | str | None = None) -> Gait:
     """Design the gait; with ``calibrate_xi`` the torso angle is chosen so that xi_c equals it.
 
     With ``calibrate_speed`` [m/s] (which wins over ``calibrate_xi``) it is chosen so that the
-    cycle's average walking speed equals it.
+    cycle's average walking speed equals it; ``"paper"`` is the paper robot's speed
+    (``arcstudy.analysis.speed.speed_target``).
 
     Raises
     ------
@@ -47,6 +48,7 @@ def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = N
     """
     calibrated = False
     biped = path = pm = None
+    calibrate_speed = speed_target(calibrate_speed)
     if calibrate_speed is not None or (calibrate_xi is not None and math.isfinite(calibrate_xi)):
         try:
             if calibrate_speed is not None:

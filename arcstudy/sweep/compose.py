@@ -17,9 +17,10 @@ A robot file holds at its top level the keys of a config's ``robot:`` section (`
 ``radius``, ``torso``, ``thigh``, ``shank``, ``gravity``, each optional) and, optionally,
 ``calibrate_speed`` [m/s]. Any config composed with a robot file calibrates its torso angle to
 that speed (the ``calibrate_speed`` option of the calibrated studies) instead of to xi_c = 16.27,
-a number that only means something for the paper's robot; a file that states no speed gets the
-paper robot's speed on its calibrated cycle (``arcstudy.analysis.speed.paper_speed``), and the
-CoM study takes its impact velocities at the robot's own cycle (``com.xi: null``).
+a number that only means something for the paper's robot; a file that states no speed gets
+``calibrate_speed: paper``, the paper robot's speed on its calibrated cycle, which the study
+resolves (composition runs no physics), and the CoM study takes its impact velocities at the
+robot's own cycle (``com.xi: null``).
 
 Example
 -------
@@ -51,6 +52,7 @@ from .config import (
     parse_config,
     study_reads,
 )
+from ..model.params import PAPER_SPEED
 from .gait_source import PATH_KEY, compose_gait_path
 from .registry import available_studies
 
@@ -204,7 +206,7 @@ def apply_override(data: dict, key: str, value: Any) -> None:
 # --- composition ----------------------------------------------------------------------------------
 
 def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path | None = None,
-            overrides: Sequence[str] = (), speed_default=None) -> tuple[Any, dict]:
+            overrides: Sequence[str] = ()) -> tuple[Any, dict]:
     """Apply robot files and overrides to a config's raw data.
 
     Parameters
@@ -217,9 +219,6 @@ def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path
         Replaces the config's ``robot:`` section (``--robot``), relative to the working directory.
     overrides : sequence of str
         ``KEY=VALUE`` strings (``--set``), applied last.
-    speed_default : callable, optional
-        Returns the speed [m/s] for a robot file that states none; default
-        ``arcstudy.analysis.speed.paper_speed`` (called only when needed).
 
     Returns
     -------
@@ -258,7 +257,7 @@ def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path
         data["robot"] = _merge(_only_read(robot, spec, robot_origin), section)
     if robot_origin is not None:
         origin["robot"] = robot_origin
-        _calibrate_to_speed(data, robot_origin, speed_default)
+        _calibrate_to_speed(data, robot_origin)
     _refuse_unread_gait_path(data, shown, spec)
     gait_overrides = [text for text in overrides if parse_override(text)[0].split(".")[:2] == ["gait", PATH_KEY]]
     if gait_overrides:
@@ -367,8 +366,9 @@ def _swept(data: Mapping) -> set[str]:
     return {canonical_sweep_key(k) for k in sweep if isinstance(k, str)} - {None}
 
 
-def _calibrate_to_speed(data: dict, robot_origin: dict, speed_default) -> None:
-    """Point a calibrated study at the robot's speed instead of the paper's xi_c.
+def _calibrate_to_speed(data: dict, robot_origin: dict) -> None:
+    """Point a calibrated study at the robot's speed instead of the paper's xi_c: the robot file's,
+    or ``paper`` (the paper robot's, which the study computes: composing a config runs no physics).
 
     Only where the study calibrates (its section does not say ``calibrate_xi: null``) and the
     config does not already name a speed.
@@ -385,12 +385,7 @@ def _calibrate_to_speed(data: dict, robot_origin: dict, speed_default) -> None:
     if "calibrate_xi" in section and section["calibrate_xi"] is None:
         return
     speed = robot_origin["calibrate_speed"]
-    if speed is None:
-        if speed_default is None:
-            from ..analysis.speed import paper_speed as speed_default
-        speed = float(speed_default())
-        robot_origin["calibrate_speed"] = speed
-    section[SPEED_OPTION] = speed
+    section[SPEED_OPTION] = PAPER_SPEED if speed is None else speed
     if "xi" in spec.options_model.model_fields:
         section["xi"] = None  # the CoM study's impact velocities: at the robot's own cycle, not xi = 16.27
     data[spec.options_section] = section

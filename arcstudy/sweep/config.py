@@ -416,6 +416,11 @@ def _is_list_tag(tag: str) -> bool:
     return "tuple[" in tag
 
 
+def _mismatch(error: dict) -> bool:
+    """Whether an error says only that the value is not of a member's type."""
+    return error["type"].endswith(("_type", "_parsing")) or error["type"] == "literal_error"
+
+
 def _alternatives(errors: Sequence[dict]) -> str:
     """One message for a value that fits no member of a union: what each member expected."""
     wanted = []
@@ -441,20 +446,21 @@ def validation_errors(exc: ValidationError, model: type[BaseModel], prefix: Sequ
         if tagged is not None:
             unions.setdefault(clean[:tagged], []).append((error, len(clean) > tagged, tag))
     errors: list[tuple[str, str]] = []
-    for error, clean, tagged, tag in located:
+    for error, clean, tagged, _ in located:
         if tagged is not None:
-            # The value has the form of one member (a list, or a number): that member's errors say
-            # what is wrong with it. A value of no member's type gets one message for all.
+            # The value has the form of one member (a list, or a number): what that member says
+            # of it is the message (a list's item out of range; a number out of range, not that it
+            # is no list nor `paper`). A value of no member's type gets one message for all.
             group = unions[clean[:tagged]]
             listed = any(_is_list_tag(t) and (deeper or isinstance(e.get("input"), (list, tuple)))
                          for e, deeper, t in group)
-            mistyped = not listed and any(e["type"].endswith(("_type", "_parsing")) for e, _, t in group
-                                          if not _is_list_tag(t))
-            if mistyped:
+            telling = [e for e, deeper, t in group
+                       if _is_list_tag(t) == listed and (deeper or not _mismatch(e))]
+            if not telling:
                 if error is not group[0][0]:
                     continue
                 error = {**error, "type": "union", "msg": _alternatives([e for e, _, _ in group])}
-            elif _is_list_tag(tag) != listed:
+            elif not any(error is e for e in telling):
                 continue
         loc = clean
         if error["type"] == "missing" and loc and isinstance(loc[-1], int):

@@ -11,13 +11,14 @@ from typing import Annotated, ClassVar, Literal
 from pydantic import (AfterValidator, AllowInfNan, BaseModel, ConfigDict, Field, Strict, field_validator,
                       model_validator)
 
-from ..model.params import MAX_PATH_DEGREE
+from ..model.params import MAX_PATH_DEGREE, PAPER_SPEED, PAPER_XI_C
 
 Real = Annotated[float, Strict(), AllowInfNan(False)]
 Count = Annotated[int, Strict()]
-
-#: The paper's common cyclic xi for Table 2 and Figs 8-12 [(kg m^2/s)^2].
-PAPER_XI_C = 16.27
+#: A walking speed to calibrate to [m/s], or ``paper``: the paper robot's (resolved by the study).
+SpeedTarget = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0)] | Literal[PAPER_SPEED]
+SPEED_HELP = (f"or {PAPER_SPEED}: the paper robot's speed on its calibrated cycle (R = 0.5 m, xi_c = "
+              f"{PAPER_XI_C:g}), what a robot file that states no speed gives; a robot file sets it [m/s]")
 
 
 Engine = Literal["fast", "reference"]
@@ -34,10 +35,10 @@ class _Calibrated(_Options):
         PAPER_XI_C, gt=0,
         description="choose the torso angle at impact so that the cycle's xi_c equals this "
                     "(as the paper does for Figs 8-12); null keeps gait.torso_angle [(kg m^2/s)^2]")
-    calibrate_speed: Real | None = Field(
-        None, gt=0,
+    calibrate_speed: SpeedTarget | None = Field(
+        None,
         description="instead of calibrate_xi, choose the torso angle at impact so that the cycle's average "
-                    "walking speed (step length / step duration) equals this; a robot file sets it [m/s]")
+                    f"walking speed (step length / step duration) equals this, {SPEED_HELP}")
 
 
 class StabilityOptions(_Options):
@@ -65,10 +66,10 @@ class CalibrationOptions(_Options):
 
     xi_c: Real = Field(PAPER_XI_C, gt=0, description="target pre-impact xi of the cycle [(kg m^2/s)^2]")
     search: tuple[Real, Real] = Field((-0.3, 0.3), description="torso angles searched, [low, high] [rad]")
-    calibrate_speed: Real | None = Field(
-        None, gt=0,
+    calibrate_speed: SpeedTarget | None = Field(
+        None,
         description="instead of xi_c, find the torso angle whose cycle walks at this average speed "
-                    "(step length / step duration); a robot file sets it [m/s]")
+                    f"(step length / step duration), {SPEED_HELP}")
 
 
 class ProfileOptions(_Calibrated):

@@ -46,6 +46,8 @@ def _type_name(annotation) -> str:
         return "list"
     if origin is typing.Annotated:
         return _type_name(args[0])
+    if origin is typing.Literal:
+        return " or ".join(f"`{value}`" for value in args)
     return {float: "float", int: "int", str: "string", bool: "bool"}.get(annotation, getattr(annotation, "__name__", str(annotation)))
 
 
@@ -64,7 +66,12 @@ def _exact(value) -> str:
 def _range(info: FieldInfo) -> str:
     parts = []
     finite = False
-    for item in info.metadata:
+    items = list(info.metadata)
+    for member in typing.get_args(info.annotation):  # a number's bounds in `float or paper`
+        if typing.get_origin(member) is typing.Annotated and typing.get_args(member)[0] is float:
+            for extra in typing.get_args(member)[1:]:
+                items += getattr(extra, "metadata", [extra])
+    for item in items:
         if isinstance(item, AllowInfNan):
             finite = not item.allow_inf_nan
         for kind, attr, symbol in _BOUNDS:
@@ -75,7 +82,7 @@ def _range(info: FieldInfo) -> str:
             parts.append(f"matches `{pattern}`")
     if _type_name(info.annotation) in ("float",) and not finite:
         parts.append(".inf allowed")
-    return ", ".join(parts)
+    return ", ".join(dict.fromkeys(parts))
 
 
 def _default(info: FieldInfo) -> str:

@@ -31,9 +31,10 @@ from pathlib import Path
 import numpy as np
 
 from arcstudy.bench_scale import SCALE_TARGETS, scale_figures
+from arcstudy.model.params import PAPER_XI_C
 from arcstudy.sweep.store import write_json
 
-XI_CYCLE = 16.27  # the paper's common xi_c (Table 2), the cyclic gait of the benchmarks
+XI_CYCLE = PAPER_XI_C  # the cyclic gait of the benchmarks: the paper's common xi_c (Table 2)
 RADIUS = 0.5
 
 
@@ -344,7 +345,7 @@ def optimize_figures(quick: bool) -> dict:
     from .model.params import GaitParams, RobotParams
     from .studies.common import prepare
 
-    g = prepare(RobotParams(radius=RADIUS), GaitParams(), calibrate_xi=16.27)
+    g = prepare(RobotParams(radius=RADIUS), GaitParams(), calibrate_xi=XI_CYCLE)
     free = ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle")
     start = time.perf_counter()
     problem = GaitProblem(g.robot, g.gait, free, "cost_of_transport", Limits(friction=0.6))

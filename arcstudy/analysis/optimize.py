@@ -23,7 +23,7 @@ from scipy.optimize import minimize, nnls
 
 from ..control.reference import design_reference
 from ..model.biped import Biped
-from ..model.params import MAX_PATH_DEGREE, PATH_OUTPUTS, GaitParams, RobotParams
+from ..model.params import MAX_PATH_DEGREE, PAPER_XI_C, PATH_OUTPUTS, GaitParams, RobotParams
 from ..sim.ground import GUARD_FRACTION
 from .cycle import upper_edge
 from .limits import node_profile, stance_limits
@@ -150,7 +150,7 @@ class Limits:
     clearance: float = 0.01
     torque_max: tuple | None = None
     speed: tuple | None = None
-    xi_c: tuple = (16.27, 16.27)
+    xi_c: tuple = (PAPER_XI_C, PAPER_XI_C)
 
 
 @dataclass

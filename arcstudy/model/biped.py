@@ -28,6 +28,13 @@ LEG_SWAP = np.array([
 ])
 
 
+#: Tolerance of the impact's mode checks (a held foot's separating velocity, a normal impulse, the
+#: friction cone), relative to the largest |q'e| and the largest momentum |De q'e| [-]; the floor
+#: keeps those scales positive at rest. The batched map (studies.stability_batch) uses the same;
+#: the compiled kernel (sim/fast_kernels.py) still writes the numbers out.
+IMPACT_TOLERANCE = 1e-10
+IMPACT_SCALE_FLOOR = 1e-12
+
 #: Contact modes of one foot at impact: held (no slip), sliding (the tangential impulse is
 #: -mu Iy sign(v_x+)), or lifting (no impulse, the foot moves up).
 CONTACT_MODES = ("stick", "slide", "lift")
@@ -242,9 +249,9 @@ class Biped:
         if "slide" not in landing:
             mu_landing = np.inf  # a landing that may not slide is held whatever impulse it needs
         mus = (mu_trailing, mu_landing)  # by leg: 0 = old stance (trailing), 1 = landing
-        scale_v = max(float(np.max(np.abs(dqe))), 1e-12)
-        scale_i = max(float(np.max(np.abs(De @ dqe))), 1e-12)
-        tol_v, tol_i = 1e-10 * scale_v, 1e-10 * scale_i
+        scale_v = max(float(np.max(np.abs(dqe))), IMPACT_SCALE_FLOOR)
+        scale_i = max(float(np.max(np.abs(De @ dqe))), IMPACT_SCALE_FLOOR)
+        tol_v, tol_i = IMPACT_TOLERANCE * scale_v, IMPACT_TOLERANCE * scale_i
 
         def options(mode, mu):
             if mode != "slide":

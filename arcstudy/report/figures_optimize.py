@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ..model.params import RobotParams
 from .plotting import line_colours
 from .registry import caption, generic_figure
 
@@ -43,7 +44,8 @@ def _config(manifest: Mapping) -> dict:
 
 def _leg(manifest: Mapping) -> float:
     robot = _config(manifest).get("robot") or {}
-    return float(robot.get("leg_length", 0.8)) if isinstance(robot, dict) else 0.8
+    default = RobotParams().leg_length  # a config that states none has the default robot's
+    return float(robot.get("leg_length", default)) if isinstance(robot, dict) else default
 
 
 def _weights(manifest: Mapping) -> tuple:

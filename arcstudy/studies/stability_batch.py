@@ -18,7 +18,7 @@ import numpy as np
 
 from ..analysis.poincare import DEFAULT_NODES, classify, spectral_operators
 from ..control.reference import H_0, H_Q, Q_0, Q_H, Q_TH3, extra_path_terms
-from ..model.biped import LEGACY_CASES, LEG_SWAP
+from ..model.biped import IMPACT_SCALE_FLOOR, IMPACT_TOLERANCE, LEGACY_CASES, LEG_SWAP
 from ..model.codegen import load_generated
 
 __all__ = ["stability_batch"]
@@ -80,8 +80,8 @@ def _impacts(gen, P, q, dq):
     J = _rows(gen.contact_jacobians_ext_vec(qe.T, P), (4, 7))
     J1, J2 = J[:, :2], J[:, 2:]
     momentum = np.einsum("nij,nj->ni", De, dqe)
-    tol_v = 1e-10 * np.maximum(np.max(np.abs(dqe), axis=1), 1e-12)
-    tol_i = 1e-10 * np.maximum(np.max(np.abs(momentum), axis=1), 1e-12)
+    tol_v = IMPACT_TOLERANCE * np.maximum(np.max(np.abs(dqe), axis=1), IMPACT_SCALE_FLOOR)
+    tol_i = IMPACT_TOLERANCE * np.maximum(np.max(np.abs(momentum), axis=1), IMPACT_SCALE_FLOOR)
 
     def solve(Jc):
         m = Jc.shape[1]

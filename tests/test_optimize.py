@@ -184,6 +184,6 @@ def test_torque_speed_and_xi_range_limits_hold_at_the_optimum():
     assert row["reason"] == "" and row["sim_checked"]
     # the paper's knee needs ~225 N: its path violates the torque limit
     assert "torque" in row["paper_violations"]
-    assert row["torque_knee1"] <= 200.0 and row["torque_hip1"] <= 10.0
+    assert row["max_torque_knee1"] <= 200.0 and row["max_torque_hip1"] <= 10.0
     assert 0.30 <= row["speed"] <= 0.34
     assert 12.0 - 1e-4 <= row["xi_c"] <= 20.0 + 1e-4

@@ -79,7 +79,7 @@ def simulated_run(point: int, r: float, steps: int, xi0: float, samples: int = 2
                 "point": point, "radius": r, "t": t[j], "step": k,
                 **{f"q_{n}": q[i, j] for i, n in enumerate(("l1", "l2", "th1", "th2", "th3"))},
                 "dq_l1": 0.0, "dq_l2": 0.0, "dq_th1": 2 * dth3, "dq_th2": -0.0 * dth3, "dq_th3": dth3,
-                "torque_knee1": 0.0, "torque_knee2": 0.0, "torque_hip1": 0.0, "torque_hip2": 0.0,
+                "max_torque_knee1": 0.0, "max_torque_knee2": 0.0, "max_torque_hip1": 0.0, "max_torque_hip2": 0.0,
                 "com_x": seg["hip"][0], "com_y": seg["hip"][1] - 0.05, "contact_x": seg["contact"][0],
                 "reaction_x": 0.0, "reaction_y": 190.0,
                 "swing_height": seg["legs"][1]["lowest"][1],
@@ -155,7 +155,7 @@ def basin_tables(widening=True):
     for i, (rr, lo, hi) in enumerate(zip(r, xi_min, xi_max)):
         for xi0 in np.geomspace(0.5, 100, 12):
             fate = "rocks_back" if xi0 < lo else "lifts_off" if xi0 > hi else "converges"
-            grid.append({"point": i, "radius": rr, "xi0": xi0, "fate": fate, "steps": 20, "xi_final": XI_C})
+            grid.append({"point": i, "radius": rr, "xi0": xi0, "fate": fate, "map_iterations": 20, "xi_final": XI_C})
     checks = []
     for i, (rr, lo, hi) in enumerate(zip(r[::3], xi_min[::3], xi_max[::3])):
         for edge, value in (("lower", lo), ("upper", hi)):

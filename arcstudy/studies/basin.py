@@ -48,7 +48,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     grid_rows = []
     for xi0 in grid:
         fate, steps, final = iterate_map(pm, float(xi0), xi_max, options.max_steps)
-        grid_rows.append({**base, "xi0": float(xi0), "fate": fate, "steps": steps, "xi_final": final,
+        grid_rows.append({**base, "xi0": float(xi0), "fate": fate, "map_iterations": steps, "xi_final": final,
                           "status": "ok", "reason": ""})
     checks = []
     if options.check:

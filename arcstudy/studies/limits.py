@@ -30,5 +30,5 @@ def stance_columns(biped, path, pm, xi_pre: float, points: int = 401) -> dict:
     lim = stance_limits(biped, path, pm, xi_pre, points=points)
     return {"stance_friction": lim.friction_ratio, "stance_normal_force": lim.normal_force,
             "clearance": lim.clearance,
-            **{f"torque_{j}": float(t) for j, t in zip(JOINTS, lim.max_torques)},
+            **{f"max_torque_{j}": float(t) for j, t in zip(JOINTS, lim.max_torques)},
             "speed": lim.speed}

@@ -55,7 +55,7 @@ def measure(g: Gait, xi_pre: float, mu: float) -> dict:
     out.update(cost_of_transport=lim.cost_of_transport, stance_friction=lim.friction_ratio,
                stance_normal_force=lim.normal_force, clearance=lim.clearance, speed=lim.speed,
                basin_width=(min(xi_max, 100.0 * xi_pre) - pm.xi_min) / xi_pre,
-               **{f"torque_{j}": float(t) for j, t in zip(JOINTS, lim.max_torques)})
+               **{f"max_torque_{j}": float(t) for j, t in zip(JOINTS, lim.max_torques)})
     return out
 
 
@@ -81,7 +81,7 @@ def violations(m: dict, limits: Limits) -> list:
     if not m["clearance"] >= limits.clearance:
         bad.append("clearance")
     if limits.torque_max is not None and any(
-            m[f"torque_{j}"] > t for j, t in zip(JOINTS, limits.torque_max)):
+            m[f"max_torque_{j}"] > t for j, t in zip(JOINTS, limits.torque_max)):
         bad.append("torque")
     if limits.speed is not None and not limits.speed[0] <= m["speed"] <= limits.speed[1]:
         bad.append("speed")

@@ -7,7 +7,8 @@ import math
 from ..declare import Column, Table
 from ..model.params import MAX_PATH_DEGREE, PATH_OUTPUTS
 from .rough_ground_tables import TERRAIN
-from .tables import STABILITY_LIMIT_COLUMNS, XI
+from .quantities import quantity
+from .tables import STABILITY_LIMIT_COLUMNS
 
 #: Design variables, one column each (the optimum's value, fixed or free) [unit].
 VARIABLE_UNITS = {
@@ -32,13 +33,13 @@ EXTRA_COLUMNS = tuple(
 #: (declared once, in ``studies.tables``), in this order.
 _LIMITS = {column.name: column for column in STABILITY_LIMIT_COLUMNS}
 _METRICS = (
-    Column("cost_of_transport", "float64", "-", "int |q'^T B Gamma| dt / (M g step length) on the cycle (4001 th3 points)"),
-    Column("delta2", "float64", "-", "slope of the Poincaré map"),
-    Column("xi_c", "float64", XI, "pre-impact xi of the cycle"),
+    quantity("cost_of_transport", "int |q'^T B Gamma| dt / (M g step length) on the cycle (4001 th3 points)"),
+    quantity("delta2", "slope of the Poincaré map"),
+    quantity("xi_c", "pre-impact xi of the cycle"),
     Column("basin_width", "float64", "-", "(xi_max - xi_min) / xi_c: relative width of the basin"),
     *(_LIMITS[name] for name in ("friction_landing", "friction_trailing", "impact_modes", "stance_friction",
-                                 "stance_normal_force", "clearance", "torque_knee1", "torque_knee2",
-                                 "torque_hip1", "torque_hip2", "speed")),
+                                 "stance_normal_force", "clearance", "max_torque_knee1", "max_torque_knee2",
+                                 "max_torque_hip1", "max_torque_hip2", "speed")),
 )
 
 
@@ -58,14 +59,14 @@ _MFPT = (
     Column("mfpt_seconds", "float64", "s", "wall time of the optimum's Markov chain (mesh and solve)"),
 )
 
-RADIUS = Column("radius", "float64", "m", "foot radius R")
-LEG_LENGTH = Column("leg_length", "float64", "m", "leg length at impact")
-FRICTION = Column("friction", "float64", "-", "Coulomb coefficient imposed (inf = no limit)")
+RADIUS = quantity("radius")
+LEG_LENGTH = quantity("leg_length", "leg length at impact")
+FRICTION = quantity("friction")
 
 OPTIMIZE = Table("optimize", "One optimised reference path per point, next to the paper's path", (
     RADIUS,
-    Column("step_angle", "float64", "rad", "interlink angle at impact of the optimum"),
-    Column("torso_angle", "float64", "rad", "absolute torso angle at impact of the optimum"),
+    quantity("step_angle", "interlink angle at impact of the optimum"),
+    quantity("torso_angle", "absolute torso angle at impact of the optimum"),
     LEG_LENGTH,
     FRICTION,
     Column("objective", "string", "-", "what was minimised"),
@@ -92,25 +93,25 @@ OPTIMIZE = Table("optimize", "One optimised reference path per point, next to th
     Column("max_violation", "float64", "-", "largest constraint violation (scaled) at the optimum"),
     Column("seconds", "float64", "s", "wall time of the optimisation"),
     Column("sim_checked", "bool", "-", "the full simulation agrees with the map and respects every limit"),
-    Column("sim_status", "string", "-", "how the check's simulation ended"),
+    quantity("sim_status", "how the check's simulation ended"),
     Column("sim_steps", "int64", "-", "steps simulated"),
     Column("sim_map_error", "float64", "-", "max |xi_sim - xi_c| / xi_c over the simulated steps"),
     Column("sim_max_friction", "float64", "-", "max friction ratio over every sample and the impact"),
     Column("sim_min_normal_force", "float64", "-", "min R_y / (M g) over every sample"),
     Column("sim_min_clearance", "float64", "m", "min swing-foot height over the clearance window, every step"),
-    Column("reason", "string", "-", "why the point is not ok, or what the check found"),
+    quantity("reason", "why the point is not ok, or what the check found"),
 ))
 
 OPTIMIZE_PATH = Table("optimize_path", "h_d(th3) of the optimum and of the paper's path", (
     RADIUS, LEG_LENGTH, FRICTION,
     Column("path", "string", "-", "optimum | paper"),
-    Column("th3", "float64", "rad", "stance-leg angle"),
+    quantity("th3", "stance-leg angle"),
     Column("h1", "float64", "rad", "interlink angle th2 - th1"),
     Column("torso", "float64", "rad", "absolute torso angle"),
     Column("l1", "float64", "m", "stance leg length"),
     Column("l2", "float64", "m", "swing leg length"),
-    Column("swing_height", "float64", "m", "swing foot's lowest point above the ground"),
-    Column("reason", "string", "-", "why the point is not ok"),
+    quantity("swing_height", "swing foot's lowest point above the ground"),
+    quantity("reason", "why the point is not ok"),
 ))
 
 TABLES = (OPTIMIZE, OPTIMIZE_PATH)

@@ -13,15 +13,16 @@ from __future__ import annotations
 import math
 
 from arcstudy.declare import Column, Table
+from arcstudy.studies.quantities import quantity
 
 PASSIVE = Table("passive", "One passive walker (radius, slope, masses): its period-one gait and its modes", (
-    Column("radius", "float64", "m", "foot radius R"),
+    quantity("radius"),
     Column("radius_ratio", "float64", "-", "R / l"),
     Column("slope", "float64", "rad", "slope angle gamma"),
     Column("gait_found", "bool", "-", "whether the gait branch from R = 0 reaches this point"),
-    Column("step_length", "float64", "m", "distance between successive contact points along the slope"),
+    quantity("step_length", "distance between successive contact points along the slope"),
     Column("step_period", "float64", "s", "duration of a step"),
-    Column("speed", "float64", "m s^-1", "step_length / step_period"),
+    quantity("speed", "step_length / step_period"),
     Column("eig1_abs", "float64", "-", "largest modulus of the eigenvalues of the linearised map"),
     Column("eig2_abs", "float64", "-", "second modulus"),
     Column("eig3_abs", "float64", "-", "smallest modulus"),

@@ -6,16 +6,13 @@ Imports nothing of the physics, so ``arcstudy --help`` and ``validate`` stay fas
 from __future__ import annotations
 
 from ..declare import Column, Table
-from .tables import XI
+from .quantities import XI, quantity
 
-_POINT = (
-    Column("radius", "float64", "m", "foot radius R"),
-    Column("step_angle", "float64", "rad", "angle between the legs at impact"),
-    Column("torso_angle", "float64", "rad", "absolute torso angle at impact (calibrated)"),
-    Column("leg_length", "float64", "m", "leg length at impact"),
-)
-_REASON = Column("reason", "string", "-", "why the status is not ok, in words")
-_HEIGHT_STD = Column("height_std", "float64", "m", "standard deviation of the landing heights")
+_POINT = (quantity("radius"), quantity("step_angle", "angle between the legs at impact"),
+          quantity("torso_angle", "absolute torso angle at impact (calibrated)"),
+          quantity("leg_length", "leg length at impact"))
+_REASON = quantity("reason", "why the status is not ok, in words")
+_HEIGHT_STD = quantity("height_std")
 
 STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cycle survives, per point", (
     *_POINT,
@@ -23,10 +20,10 @@ STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cyc
     Column("step_down_failure", "string", "-", "the fall just beyond the step-down limit, ok if max_height survives"),
     Column("step_up_max", "float64", "m", "largest single step up followed by survive_steps level steps"),
     Column("step_up_failure", "string", "-", "the fall just beyond the step-up limit, ok if max_height survives"),
-    Column("xi_c", "float64", XI, "pre-impact xi of the cycle"),
-    Column("delta2", "float64", "-", "slope of the analytic Poincaré map"),
-    Column("xi_min", "float64", XI, "lower basin edge (pre-impact)"),
-    Column("engine", "string", "-", "simulator engine"),
+    quantity("xi_c", "pre-impact xi of the cycle"),
+    quantity("delta2", "slope of the analytic Poincaré map"),
+    quantity("xi_min", "lower basin edge (pre-impact)"),
+    quantity("engine", "simulator engine"),
     _REASON,
 ))
 
@@ -47,25 +44,25 @@ TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roug
     Column("mfpt_mc_low", "float64", "steps", "95 % profile-likelihood interval, low end"),
     Column("mfpt_mc_high", "float64", "steps", "95 % profile-likelihood interval, high end (inf: unbounded)"),
     Column("mfpt_markov", "float64", "steps", "expected steps to the fall of the meshed Markov chain"),
-    Column("lambda2", "float64", "-", "largest eigenvalue of the chain's transient block"),
+    quantity("lambda2", "largest eigenvalue of the chain's transient block"),
     Column("fall_per_step_markov", "float64", "-", "the chain's fall probability of the first step"),
     Column("gsn", "float64", "1/m", "gait sensitivity norm, indicators xi/xi_c and duration/T_c"),
     Column("gsn_xi", "float64", "1/m", "the GSN's xi part"),
     Column("step_time", "float64", "s", "duration of the cycle's step T_c"),
-    Column("xi_c", "float64", XI, "pre-impact xi of the cycle"),
-    Column("delta2", "float64", "-", "slope of the analytic Poincaré map"),
-    Column("xi_min", "float64", XI, "lower basin edge (pre-impact)"),
+    quantity("xi_c", "pre-impact xi of the cycle"),
+    quantity("delta2", "slope of the analytic Poincaré map"),
+    quantity("xi_min", "lower basin edge (pre-impact)"),
     *_FALL_COUNTS,
     Column("mesh_states", "int64", "-", "reachable states of the chain's mesh"),
-    Column("engine", "string", "-", "simulator engine"),
+    quantity("engine", "simulator engine"),
     _REASON,
 ))
 
 TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
     *_POINT,
     _HEIGHT_STD,
-    Column("run", "int64", "-", "index of the walk (its random stream is (seed, point, roughness, run))"),
-    Column("steps", "int64", "-", "steps completed without a fall"),
+    quantity("run", "index of the walk (its random stream is (seed, point, roughness, run))"),
+    quantity("steps", "steps completed without a fall"),
     Column("failure", "string", "-", "the fall that ended the walk, ok if censored"),
     Column("censored", "bool", "-", "the walk reached max_steps"),
     _REASON,
@@ -74,7 +71,7 @@ TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
 TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", (
     *_POINT,
     _HEIGHT_STD,
-    Column("step", "int64", "-", "k"),
+    quantity("step", "k"),
     Column("survival_mc", "float64", "-", "Kaplan-Meier estimate from the walks"),
     Column("survival_markov", "float64", "-", "the Markov chain's"),
 ))
@@ -82,12 +79,12 @@ TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", 
 TERRAIN_STEPS = Table("terrain_steps", "One step of a Monte Carlo walk (written with terrain.record: true)", (
     *_POINT,
     _HEIGHT_STD,
-    Column("run", "int64", "-", "index of the walk"),
-    Column("step", "int64", "-", "index of the step in the walk"),
-    Column("ground_height", "float64", "m", "height of the level the step lands on, relative to its stance ground"),
+    quantity("run", "index of the walk"),
+    quantity("step", "index of the step in the walk"),
+    quantity("ground_height", "height of the level the step lands on, relative to its stance ground"),
     Column("xi_pre", "float64", XI, "xi just before the step's impact"),
-    Column("duration", "float64", "s", "duration of the step"),
-    Column("step_status", "string", "-", "ok, or the fall that ended the walk in this step"),
+    quantity("duration", "duration of the step"),
+    quantity("step_status", "ok, or the fall that ended the walk in this step"),
 ))
 
 TABLES: tuple[Table, ...] = (STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL, TERRAIN_STEPS)

@@ -6,15 +6,14 @@ to refuse a row that breaks it, ``arcstudy schema`` documents them, and the repo
 labels from them, all without importing the physics.
 
 Every table also gets ``point`` and the sweep coordinates first and ``status``, ``error`` last
-(``arcstudy.declare.Table.full_columns``).
+(``arcstudy.declare.Table.full_columns``). A column that several tables hold is a declared quantity
+(``studies.quantities``): a spec here may reword its description, never its unit or dtype.
 """
 
 from __future__ import annotations
 
 from ..declare import Column, Table
-
-#: Unit of xi = sigma^2 / 2, of V and of the fixed point (sigma, angular momentum, in kg m^2 s^-1).
-XI = "(kg m^2 s^-1)^2"
+from .quantities import QUANTITIES, XI, as_declared, quantity
 
 
 def columns(spec: str, symbols: dict[str, str] | None = None) -> tuple[Column, ...]:
@@ -27,7 +26,7 @@ def columns(spec: str, symbols: dict[str, str] | None = None) -> tuple[Column, .
     out = []
     for line in filter(None, (line.strip() for line in spec.splitlines())):
         name, dtype, unit, description = (part.strip() for part in line.split("|", 3))
-        out.append(Column(name, dtype, XI if unit == "XI" else unit, description, symbols.get(name, "")))
+        out.append(as_declared(Column(name, dtype, XI if unit == "XI" else unit, description, symbols.get(name, ""))))
     return tuple(out)
 
 
@@ -40,48 +39,24 @@ def _table(name: str, description: str, *parts: Column | tuple[Column, ...] | st
     return Table(name, description, tuple(cols))
 
 
-#: Columns every study's rows start with: the point's robot and gait as the physics saw them.
-BASE = columns("""
-    radius      | float64 | m   | foot radius R
-    step_angle  | float64 | rad | angle between the legs at impact h1
-    torso_angle | float64 | rad | absolute torso angle at impact (calibrated when the study calibrates it)
-    leg_length  | float64 | m   | leg length at impact l
-""", {"radius": r"foot radius $R$", "step_angle": r"step angle $h_1(\theta_{3f})$",
-      "torso_angle": "torso angle at impact", "leg_length": r"leg length at impact $l$"})
+#: Columns every study's rows start with: the point's robot and gait as the physics saw them
+#: (their parameters' ``Param.column()``).
+BASE = tuple(quantity(name) for name in ("radius", "step_angle", "torso_angle", "leg_length"))
 
-#: Columns several tables share, by name (``XI`` is the unit of xi).
-SHARED = {column.name: column for column in columns("""
-    reason      | string  | -  | why the status is not ok, in words; empty when it is
-    delta_ss    | float64 | -  | single-support factor of the map delta_ss(th3_f)
-    delta_sigma | float64 | -  | angular-momentum ratio across the impact
-    delta2      | float64 | -  | slope of the Poincaré map, delta_ss^2 delta_sigma^2
-    V           | float64 | XI | V(th3_f), the map's offset
-    xi_c        | float64 | XI | fixed point of the map: pre-impact xi of the cycle
-    xi_min      | float64 | XI | lower basin edge, pre-impact xi (below it the step is not finished)
-    case        | string  | -  | stable | neutral | unstable | no_cycle
-    impact_case | string  | -  | both_stay | lift_off (held landing foot; trailing foot held or lifting), else the landing/trailing mode pair
-    engine      | string  | -  | simulator: fast (compiled) or reference (scipy)
-""", {"delta_ss": r"$\delta_{ss}$", "delta_sigma": r"$\delta_{\sigma}$",
-      "delta2": r"$\delta^2=\delta_{ss}^2\,\delta_{\sigma}^2$", "V": r"$V(\theta_{3f})$",
-      "xi_c": r"$\xi_c(\theta_{3f})$", "xi_min": r"$\xi_{min}$"})}
+#: Columns several tables share, by name: the declared quantities.
+SHARED = QUANTITIES
 #: Why a row's status is not "ok" (a physical outcome), or "" when it is.
 REASON = SHARED["reason"]
 _S = SHARED
 
 #: The columns issue 11 adds to the stability table (friction at impact, limits along the cycle).
 STABILITY_LIMIT_COLUMNS = (
-    Column("impact_modes", "string", "-", "contact modes at impact, landing/trailing foot: stick | slide | lift each"),
+    quantity("impact_modes"),
     Column("impact_solutions", "int64", "-", "number of consistent mode pairs (1 = unique; 0 = none)"),
-    Column("friction_landing", "float64", "-", "|Ix|/Iy of the landing foot's impulse"),
-    Column("friction_trailing", "float64", "-", "|Ix|/Iy of the trailing (old stance) foot's impulse; 0 when it lifts"),
-    Column("stance_friction", "float64", "-", "max |R_x|/R_y along the cyclic step"),
-    Column("stance_normal_force", "float64", "-", "min R_y / (M g) along the cyclic step"),
-    Column("clearance", "float64", "m", "min swing-foot height over th3 in [0.8 th3_f, 0.8 th3_i]"),
-    Column("torque_knee1", "float64", "N", "max |force| of the stance knee actuator along the cyclic step"),
-    Column("torque_knee2", "float64", "N", "max |force| of the swing knee actuator along the cyclic step"),
-    Column("torque_hip1", "float64", "N m", "max |torque| of hip 1 along the cyclic step"),
-    Column("torque_hip2", "float64", "N m", "max |torque| of hip 2 along the cyclic step"),
-    Column("speed", "float64", "m s^-1", "average walking speed of the cyclic step"),
+    quantity("friction_landing"), quantity("friction_trailing"), quantity("stance_friction"),
+    quantity("stance_normal_force"), quantity("clearance"),
+    *(quantity(f"max_torque_{joint}") for joint in ("knee1", "knee2", "hip1", "hip2")),
+    quantity("speed", "average walking speed of the cyclic step"),
 )
 
 STABILITY = _table(
@@ -160,7 +135,7 @@ BASIN = _table("basin", "One gait: the basin of attraction's edges from the anal
 BASIN_GRID = _table("basin_grid", "One initial pre-impact xi iterated with the analytic map", BASE, """
     xi0      | float64 | XI | initial pre-impact xi
     fate     | string  | -  | converges | rocks_back | lifts_off | diverges
-    steps    | int64   | -  | map iterations until the fate was known
+    map_iterations | int64 | -  | map iterations until the fate was known
     xi_final | float64 | XI | pre-impact xi at the last iteration
     """, REASON)
 

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from arcstudy.bench_scale import SCALE_TARGETS, scale_figures
-from arcstudy.model.params import PAPER_XI_C
+from arcstudy.model.paper import PAPER_XI_C
 from arcstudy.sweep.store import write_json
 
 XI_CYCLE = PAPER_XI_C  # the cyclic gait of the benchmarks: the paper's common xi_c (Table 2)

@@ -40,7 +40,7 @@ def sweep_simulation_efficiency(tmp: Path, quick: bool) -> dict:
     from .sim.hybrid import Simulator, cycle_start_state
     from .studies.common import prepare
     from .sweep.config import expand
-    from .model.params import PAPER_XI_C
+    from .model.paper import PAPER_XI_C
     from .sweep.runner import run_sweep
 
     steps = 20 if quick else 100

@@ -23,7 +23,8 @@ from scipy.optimize import minimize, nnls
 
 from ..control.reference import design_reference
 from ..model.biped import Biped
-from ..model.params import MAX_PATH_DEGREE, PAPER_XI_C, PATH_OUTPUTS, GaitParams, RobotParams
+from ..model.paper import PAPER_XI_C
+from ..model.params import MAX_PATH_DEGREE, PATH_OUTPUTS, GaitParams, RobotParams
 from ..sim.ground import GUARD_FRACTION
 from .cycle import upper_edge
 from .limits import node_profile, stance_limits

@@ -24,7 +24,8 @@ from scipy.optimize import brentq
 
 from ..control.reference import ReferencePath, design_reference
 from ..model.biped import Biped
-from ..model.params import PAPER_SPEED, PAPER_SPEED_RADIUS, PAPER_XI_C, GaitParams, RobotParams
+from ..model.paper import PAPER_SPEED, PAPER_SPEED_RADIUS, PAPER_XI_C
+from ..model.params import GaitParams, RobotParams
 from .calibration import CalibrationError, calibrate_torso_angle
 from .poincare import PoincareMap, poincare_map, spectral_operators
 

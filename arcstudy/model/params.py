@@ -21,16 +21,6 @@ import numpy as np
 
 from ..declare import Param
 
-#: The paper's common cyclic xi, xi_c(th3_f), of Table 2 and Figs 8-12 [(kg m^2/s)^2]: the one home of
-#: the number (studies calibrate to it by default; docs/model.md §8).
-PAPER_XI_C = 16.27
-#: The paper robot's nominal foot radius, at which its reference walking speed is taken [m].
-PAPER_SPEED_RADIUS = 0.5
-#: ``calibrate_speed: paper``: the paper robot's average speed on its calibrated cycle (Table 1's
-#: robot and gait at PAPER_SPEED_RADIUS, xi_c = PAPER_XI_C; D73), resolved by the study that
-#: calibrates (``arcstudy.analysis.speed.speed_target``), not when a config is composed.
-PAPER_SPEED = "paper"
-
 #: Slopes dh_d/dth3 of the four outputs just before impact, read off the paper's eq. 59 at th3 = -0.12
 #: (interlink angle, torso angle, stance leg length, swing leg length) [rad/rad, rad/rad, m/rad, m/rad].
 PAPER_FINAL_SLOPES = (-1.959028, -1.024e-5, 0.2013856, -0.476356)

@@ -23,7 +23,8 @@ from matplotlib.lines import Line2D
 
 from ..analysis.simple_model import simple_model_step
 from ..model.drawing import stick_segments
-from ..model.params import PAPER_XI_C, RobotParams, robot_from_config
+from ..model.paper import PAPER_XI_C
+from ..model.params import RobotParams, robot_from_config
 from .findings import (
     CASE_WORDS,
     NEUTRAL_RATIO_TOL,

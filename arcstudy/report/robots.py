@@ -12,7 +12,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
-from ..model.params import PAPER_SPEED, RobotParams
+from ..model.paper import PAPER_SPEED
+from ..model.params import RobotParams
 from .registry import paper_keys
 
 #: The robot keys compared with Table 1's (the foot radius is what the studies sweep).

@@ -52,7 +52,7 @@ from .config import (
     parse_config,
     study_reads,
 )
-from ..model.params import PAPER_SPEED
+from ..model.paper import PAPER_SPEED
 from .gait_source import PATH_KEY, compose_gait_path
 from .registry import available_studies
 

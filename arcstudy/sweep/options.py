@@ -11,7 +11,8 @@ from typing import Annotated, ClassVar, Literal
 from pydantic import (AfterValidator, AllowInfNan, BaseModel, ConfigDict, Field, Strict, field_validator,
                       model_validator)
 
-from ..model.params import MAX_PATH_DEGREE, PAPER_SPEED, PAPER_XI_C
+from ..model.paper import PAPER_SPEED, PAPER_XI_C
+from ..model.params import MAX_PATH_DEGREE
 
 Real = Annotated[float, Strict(), AllowInfNan(False)]
 Count = Annotated[int, Strict()]

@@ -29,6 +29,23 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..declare import Param
+from .params import ROBOT
+
+#: The walker's own parameters, declared once: the defaults of ``PassiveParams`` and the fields of
+#: the ``passive:`` config section (``sweep.options.PassiveOptions``). Its foot radius and gravity
+#: are the robot's (``robot.radius``, ``robot.gravity``). Goswami et al. (1998)'s compass gait.
+PASSIVE: tuple[Param, ...] = (
+    Param("slope", "slope", "rad", 0.01, "slope angle gamma, downhill positive", gt=0, lt=0.5),
+    Param("hip_mass", "hip_mass", "kg", 10.0, "point mass at the hip", gt=0),
+    Param("leg_mass", "leg_mass", "kg", 5.0, "mass of each leg", gt=0),
+    Param("leg_com", "leg_com", "m", 0.5, "distance hip -> leg CoM, down the leg", ge=0),
+    Param("leg_inertia", "leg_inertia", "kg m^2", 0.0, "each leg's inertia about its CoM", ge=0),
+    Param("leg_length", "leg_length", "m", 1.0, "hip to the bottom of the foot, l", gt=0),
+)
+_DEFAULT = {param.attr: param.default for param in PASSIVE}
+_GRAVITY = next(param.default for param in ROBOT if param.attr == "gravity")
+
 #: Bump when the derivation changes meaning without its source text changing (it is hashed too).
 DERIVATION_VERSION = 1
 #: Also generate ``<name>_into(args..., out)`` for the numba kernels (``sim/passive_compile.py``).
@@ -64,14 +81,14 @@ class PassiveParams:
         Slope angle gamma, downhill positive [rad].
     """
 
-    radius: float = 0.0
-    leg_length: float = 1.0
-    hip_mass: float = 10.0
-    leg_mass: float = 5.0
-    leg_com: float = 0.5
-    leg_inertia: float = 0.0
-    gravity: float = 9.81
-    slope: float = 0.01
+    radius: float = 0.0  # the compass gait's point foot (a config's is robot.radius)
+    leg_length: float = _DEFAULT["leg_length"]
+    hip_mass: float = _DEFAULT["hip_mass"]
+    leg_mass: float = _DEFAULT["leg_mass"]
+    leg_com: float = _DEFAULT["leg_com"]
+    leg_inertia: float = _DEFAULT["leg_inertia"]
+    gravity: float = _GRAVITY
+    slope: float = _DEFAULT["slope"]
 
     @property
     def total_mass(self) -> float:

@@ -8,11 +8,12 @@ from __future__ import annotations
 
 from typing import Annotated, ClassVar, Literal
 
-from pydantic import (AfterValidator, AllowInfNan, BaseModel, ConfigDict, Field, Strict, field_validator,
-                      model_validator)
+from pydantic import (AfterValidator, AllowInfNan, BaseModel, ConfigDict, Field, Strict, create_model,
+                      field_validator, model_validator)
 
 from ..model.paper import PAPER_SPEED, PAPER_XI_C
 from ..model.params import MAX_PATH_DEGREE
+from ..model.passive import PASSIVE
 
 Real = Annotated[float, Strict(), AllowInfNan(False)]
 Count = Annotated[int, Strict()]
@@ -143,7 +144,17 @@ class FloquetOptions(_Simulated):
     rtol: Real = Field(1e-12, gt=0, lt=1e-6, description="integration tolerance (relative and absolute) [-]")
 
 
-class PassiveOptions(_Options):
+def _declared_field(param):
+    """(annotation, pydantic Field) of a declared parameter: its default, bounds, description [unit]."""
+    return Real, Field(param.default, description=f"{param.description} [{param.unit}]", **param.bounds())
+
+
+#: The walker's parameters as config fields, from their one declaration (``model.passive.PASSIVE``).
+_PassiveWalker = create_model("_PassiveWalker", __base__=_Options, __module__=__name__,
+                              **{param.key: _declared_field(param) for param in PASSIVE})
+
+
+class PassiveOptions(_PassiveWalker):
     """``passive:`` section (the passive compass-gait walker with arc feet; ``robot.radius`` is its
     foot radius and ``robot.gravity`` its g; the biped's other robot and gait keys do not apply)."""
 
@@ -154,12 +165,6 @@ class PassiveOptions(_Options):
     #: a config that sets or sweeps another is refused, since it would change nothing.
     APPLIES: ClassVar[tuple[str, ...]] = ("robot.radius", "robot.gravity")
 
-    slope: Real = Field(0.01, gt=0, lt=0.5, description="slope angle gamma, downhill positive [rad]")
-    hip_mass: Real = Field(10.0, gt=0, description="point mass at the hip [kg]")
-    leg_mass: Real = Field(5.0, gt=0, description="mass of each leg [kg]")
-    leg_com: Real = Field(0.5, ge=0, description="distance hip -> leg CoM, down the leg [m]")
-    leg_inertia: Real = Field(0.0, ge=0, description="each leg's inertia about its CoM [kg m^2]")
-    leg_length: Real = Field(1.0, gt=0, description="hip to the bottom of the foot, l [m]")
     basin: bool = Field(True, description="also find the basin in the scaled initial stance rate (costs ~100 steps per edge) [-]")
     basin_steps: Count = Field(50, ge=1, le=10000, description="steps a start must survive, ending closer to the gait, to be in the basin [-]")
 # --- issue 11: gait optimisation ----------------------------------------------------------------

@@ -8,15 +8,19 @@ from __future__ import annotations
 
 from typing import Annotated, ClassVar, Literal
 
-from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, model_validator
+from pydantic import (AfterValidator, AllowInfNan, BaseModel, ConfigDict, Field, Strict, create_model,
+                      field_validator, model_validator)
 
+from ..model.paper import PAPER_SPEED, PAPER_XI_C
 from ..model.params import MAX_PATH_DEGREE
+from ..model.passive import PASSIVE
 
 Real = Annotated[float, Strict(), AllowInfNan(False)]
 Count = Annotated[int, Strict()]
-
-#: The paper's common cyclic xi for Table 2 and Figs 8-12 [(kg m^2/s)^2].
-PAPER_XI_C = 16.27
+#: A walking speed to calibrate to [m/s], or ``paper``: the paper robot's (resolved by the study).
+SpeedTarget = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0)] | Literal[PAPER_SPEED]
+SPEED_HELP = (f"or {PAPER_SPEED}: the paper robot's speed on its calibrated cycle (R = 0.5 m, xi_c = "
+              f"{PAPER_XI_C:g}), what a robot file that states no speed gives; a robot file sets it [m/s]")
 
 
 Engine = Literal["fast", "reference"]
@@ -33,10 +37,10 @@ class _Calibrated(_Options):
         PAPER_XI_C, gt=0,
         description="choose the torso angle at impact so that the cycle's xi_c equals this "
                     "(as the paper does for Figs 8-12); null keeps gait.torso_angle [(kg m^2/s)^2]")
-    calibrate_speed: Real | None = Field(
-        None, gt=0,
+    calibrate_speed: SpeedTarget | None = Field(
+        None,
         description="instead of calibrate_xi, choose the torso angle at impact so that the cycle's average "
-                    "walking speed (step length / step duration) equals this; a robot file sets it [m/s]")
+                    f"walking speed (step length / step duration) equals this, {SPEED_HELP}")
 
 
 class StabilityOptions(_Options):
@@ -64,10 +68,10 @@ class CalibrationOptions(_Options):
 
     xi_c: Real = Field(PAPER_XI_C, gt=0, description="target pre-impact xi of the cycle [(kg m^2/s)^2]")
     search: tuple[Real, Real] = Field((-0.3, 0.3), description="torso angles searched, [low, high] [rad]")
-    calibrate_speed: Real | None = Field(
-        None, gt=0,
+    calibrate_speed: SpeedTarget | None = Field(
+        None,
         description="instead of xi_c, find the torso angle whose cycle walks at this average speed "
-                    "(step length / step duration); a robot file sets it [m/s]")
+                    f"(step length / step duration), {SPEED_HELP}")
 
 
 class ProfileOptions(_Calibrated):
@@ -124,6 +128,14 @@ class SimulationOptions(_Simulated):
         description="height of the level each step lands on, relative to its stance foot's ground, one per "
                     "step, each within +-0.5 (> 0 a step up; steps after the list are level) [m]")
 
+    @model_validator(mode="after")
+    def _ground_within_steps(self) -> "SimulationOptions":
+        if len(self.ground) > self.steps:
+            raise ValueError(f"ground: {len(self.ground)} heights for {self.steps} steps; the heights after "
+                             f"step {self.steps} would never be walked on (give at most steps heights, "
+                             "or raise steps)")
+        return self
+
 
 class FloquetOptions(_Simulated):
     """``floquet:`` section."""
@@ -132,20 +144,27 @@ class FloquetOptions(_Simulated):
     rtol: Real = Field(1e-12, gt=0, lt=1e-6, description="integration tolerance (relative and absolute) [-]")
 
 
-class PassiveOptions(_Options):
+def _declared_field(param):
+    """(annotation, pydantic Field) of a declared parameter: its default, bounds, description [unit]."""
+    return Real, Field(param.default, description=f"{param.description} [{param.unit}]", **param.bounds())
+
+
+#: The walker's parameters as config fields, from their one declaration (``model.passive.PASSIVE``).
+_PassiveWalker = create_model("_PassiveWalker", __base__=_Options, __module__=__name__,
+                              **{param.key: _declared_field(param) for param in PASSIVE})
+
+
+class PassiveOptions(_PassiveWalker):
     """``passive:`` section (the passive compass-gait walker with arc feet; ``robot.radius`` is its
     foot radius and ``robot.gravity`` its g; the biped's other robot and gait keys do not apply)."""
 
     #: Fields a sweep may name (``sweep: {slope: [0.01, 0.002]}``), as ``slope`` or ``passive.slope``;
     #: not ``leg_length``, whose bare name is the robot's (``robot.leg_length``) in a sweep.
     SWEEPABLE: ClassVar[tuple[str, ...]] = ("slope", "hip_mass", "leg_mass", "leg_com", "leg_inertia")
+    #: The only robot and gait keys the walker reads (a study without ``APPLIES`` reads them all):
+    #: a config that sets or sweeps another is refused, since it would change nothing.
+    APPLIES: ClassVar[tuple[str, ...]] = ("robot.radius", "robot.gravity")
 
-    slope: Real = Field(0.01, gt=0, lt=0.5, description="slope angle gamma, downhill positive [rad]")
-    hip_mass: Real = Field(10.0, gt=0, description="point mass at the hip [kg]")
-    leg_mass: Real = Field(5.0, gt=0, description="mass of each leg [kg]")
-    leg_com: Real = Field(0.5, ge=0, description="distance hip -> leg CoM, down the leg [m]")
-    leg_inertia: Real = Field(0.0, ge=0, description="each leg's inertia about its CoM [kg m^2]")
-    leg_length: Real = Field(1.0, gt=0, description="hip to the bottom of the foot, l [m]")
     basin: bool = Field(True, description="also find the basin in the scaled initial stance rate (costs ~100 steps per edge) [-]")
     basin_steps: Count = Field(50, ge=1, le=10000, description="steps a start must survive, ending closer to the gait, to be in the basin [-]")
 # --- issue 11: gait optimisation ----------------------------------------------------------------
@@ -173,6 +192,9 @@ class MfptOptions(_Options):
         return TerrainOptions(calibrate_xi=None, height_std=self.height_std, distribution=self.distribution,
                               mesh_xi=self.mesh_xi, mesh_heights=self.mesh_heights, cache_mesh=self.cache_mesh,
                               engine=engine, markov=True)
+
+
+Weight = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0)]
 
 
 class OptimizeOptions(_Options):
@@ -214,7 +236,7 @@ class OptimizeOptions(_Options):
     engine: Engine = Field("fast", description=ENGINE_HELP)
     sample_rate: Real = Field(500.0, gt=0, le=1e5, description="samples per second of the check's limits [Hz]")
     path_points: Count = Field(41, ge=3, le=2001, description="th3 samples of optimize_path [-]")
-    weights: tuple[Real, Real, Real] = Field(
+    weights: tuple[Weight, Weight, Weight] = Field(
         (1.0, 1.0, 1.0), description="weights of (cost of transport, delta2, basin width) with which the "
                                      "report recommends a foot radius, each normalised over the radii swept [-]")
     degree: Count = Field(4, ge=4, le=MAX_PATH_DEGREE,
@@ -225,9 +247,20 @@ class OptimizeOptions(_Options):
         None, description="compute each optimum's and the paper path's MFPT (columns mfpt, paper_mfpt) on this "
                           "roughness, a fourth criterion of the foot-radius decision; null = off [-]")
 
+    @field_validator("free")
+    @classmethod
+    def _each_once(cls, free: tuple) -> tuple:
+        repeated = sorted({name for name in free if free.count(name) > 1})
+        if repeated:
+            raise ValueError(f"{', '.join(repeated)} named more than once; name each variable once")
+        return free
+
     @model_validator(mode="after")
     def _ranges(self):
         xi = (self.xi_c, self.xi_c) if isinstance(self.xi_c, float) else self.xi_c
+        if max(self.weights) == 0 and (self.mfpt is None or self.mfpt.weight == 0):
+            raise ValueError("weights: all zero, so no criterion would choose the foot radius; give at least "
+                             "one positive weight (or optimize.mfpt.weight > 0)")
         if self.objective == "mfpt" and self.mfpt is None:
             raise ValueError("objective: mfpt needs the roughness: give optimize.mfpt (e.g. {height_std: 0.01})")
         if self.objective == "mfpt" and self.method != "COBYQA":
@@ -265,10 +298,16 @@ class StepHeightOptions(_Rough):
 Roughness = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.1)]
 
 
+def _not_empty(values: tuple) -> tuple:
+    if not values:
+        raise ValueError("empty list: give at least one value")
+    return values
+
+
 class TerrainOptions(_Rough):
     """``terrain:`` section: Monte Carlo walks on random ground, the Markov chain, the GSN."""
 
-    height_std: Roughness | tuple[Roughness, ...] = Field(
+    height_std: Roughness | Annotated[tuple[Roughness, ...], AfterValidator(_not_empty)] = Field(
         (0.0, 0.008, 0.012), description="standard deviation of each step's landing height; a list gives "
                                           "one row per value on the same mesh [m]")
     distribution: Literal["normal", "uniform"] = Field(

@@ -308,6 +308,36 @@ def robot(robot_file: Path) -> None:
 
 
 @main.command()
+@click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--format", "fmt", type=click.Choice(["mjcf", "urdf"]), required=True,
+              help="mjcf: MuJoCo's model (loads in the mujoco bindings); urdf: for ROS tools.")
+@click.option("--output", "-o", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write to this file instead of stdout.")
+def export(robot_file: Path, fmt: str, output: Path | None) -> None:
+    """Export a robot file as MJCF or URDF: planar floating base at the hip, hinged hips, sliding
+    knees with motors, arc feet as cylinders of radius R (joint conventions: arcstudy.export).
+
+    \b
+        arcstudy export robots/paper.yaml --format mjcf -o paper.xml
+    """
+    from arcstudy.export import export_robot
+    from arcstudy.model.params import robot_from_config
+    from arcstudy.sweep.compose import read_robot_file
+    from arcstudy.sweep.config import ConfigError
+
+    try:
+        given, _ = read_robot_file(robot_file)
+    except ConfigError as exc:
+        raise CliError(exc.lines()) from None
+    text = export_robot(robot_from_config(given), fmt, name=robot_file.stem)
+    if output is None:
+        click.echo(text, nl=False)
+    else:
+        output.write_text(text)
+        click.echo(f"wrote {output}", err=True)
+
+
+@main.command()
 @click.argument("table", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("--point", "-p", type=click.IntRange(min=0), default=0, show_default=True,
               help="Sweep point of the optimum.")

@@ -22,7 +22,8 @@ LEG_OFFSET = 0.06
 
 @dataclass(frozen=True)
 class MujocoContact:
-    """MuJoCo's contact and integration settings (the defaults are MuJoCo's own, but the cone).
+    """MuJoCo's contact and integration settings; the defaults are ``simulation.mujoco``'s (a stiffer
+    contact and a finer step than MuJoCo's own 0.02 s and 0.002 s, and Coulomb's elliptic cone).
 
     Attributes
     ----------
@@ -40,8 +41,8 @@ class MujocoContact:
     integrator : {"Euler", "implicitfast", "RK4"}
     """
 
-    timestep: float = 0.002
-    solref: tuple = (0.02, 1.0)
+    timestep: float = 1e-4
+    solref: tuple = (0.002, 1.0)
     solimp: tuple = (0.9, 0.95, 0.001, 0.5, 2.0)
     friction: float = 1.0
     cone: str = "elliptic"

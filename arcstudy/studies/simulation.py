@@ -37,6 +37,9 @@ def start_xi(g, options) -> float:
 
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``simulation`` (one row per step) and ``trajectory`` (time series)."""
+    if options.engine == "mujoco":  # the same controller on MuJoCo's plant (issue 24)
+        from .mujoco_simulation import run_point as run_on_mujoco
+        return run_on_mujoco(robot, gait, options)
     try:
         g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
         xi0 = start_xi(g, options)

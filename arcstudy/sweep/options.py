@@ -11,6 +11,7 @@ from typing import Annotated, ClassVar, Literal
 from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, model_validator
 
 from ..model.params import MAX_PATH_DEGREE
+from .mujoco_options import SIMULATION_ENGINE_HELP, MujocoOptions, SimulationEngine, mujoco_missing
 
 Real = Annotated[float, Strict(), AllowInfNan(False)]
 Count = Annotated[int, Strict()]
@@ -123,6 +124,15 @@ class SimulationOptions(_Simulated):
         (), max_length=100000,
         description="height of the level each step lands on, relative to its stance foot's ground, one per "
                     "step, each within +-0.5 (> 0 a step up; steps after the list are level) [m]")
+    engine: SimulationEngine = Field("fast", description=SIMULATION_ENGINE_HELP)
+    mujoco: MujocoOptions = Field(default_factory=MujocoOptions,
+                                  description="MuJoCo's plant, with engine: mujoco (arcstudy.sim.mujoco_sim) [-]")
+
+    @model_validator(mode="after")
+    def _mujoco_installed(self) -> "SimulationOptions":
+        if self.engine == "mujoco" and mujoco_missing():
+            raise ValueError(mujoco_missing())
+        return self
 
 
 class FloquetOptions(_Simulated):

@@ -36,8 +36,8 @@ from pydantic import BaseModel
 from arcstudy.declare import Table
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.studies import passive as passive_study  # its table only: the physics loads per point
-from arcstudy.studies import optimize_tables, rough_ground_tables, tables
-from arcstudy.sweep import options
+from arcstudy.studies import optimize_tables, rough_ground_tables, soft_contact_tables, tables
+from arcstudy.sweep import options, soft_contact_options
 
 #: Signature of a study's point function: (robot, gait, options or None) -> {table: [row, ...]}.
 RunPoint = Callable[[RobotParams, GaitParams, Any], Mapping[str, Any]]
@@ -196,6 +196,8 @@ STUDIES: dict[str, StudySpec] = {
                      [rough_ground_tables.TERRAIN, rough_ground_tables.TERRAIN_RUNS, rough_ground_tables.TERRAIN_SURVIVAL,
                       rough_ground_tables.TERRAIN_STEPS],
                      "Steps to a fall on random ground: Monte Carlo, Markov chain, gait sensitivity norm."),
+    "soft_contact": _spec("soft_contact", soft_contact_options.SoftContactOptions, list(soft_contact_tables.TABLES),
+                          "The same gait on MuJoCo's soft-contact plant: cycle, period, speed, delta2 (issue 24)."),
 }
 
 _extra_cache: tuple[str, dict[str, StudySpec]] = ("", {})

@@ -64,7 +64,8 @@ def soft_contact_comparison(tables: Mapping[str, pd.DataFrame], manifest: Mappin
             column = f"{key}_{engine}"
             if column not in table or table[column].isna().all():
                 continue
-            ax.plot(x, table[column], color=colour, linestyle=style, marker=marker, markersize=4, label=name)
+            wide = dict(linewidth=3.5, alpha=0.45) if engine == "map" else {}  # visible under the rigid line
+            ax.plot(x, table[column], color=colour, linestyle=style, marker=marker, markersize=4, label=name, **wide)
         if key == "xi" and "xi_cycle_mujoco" in table and table["xi_cycle_mujoco"].notna().any():
             ax.plot(x, table["xi_cycle_mujoco"], color="#b2182b", linestyle=":", marker="^", markersize=4,
                     label="MuJoCo's cycle (fit)")

@@ -42,8 +42,14 @@ def _decay(nominal, perturbed) -> float:
     return float(np.exp(np.polyfit(k[keep], np.log(d[keep]), 1)[0]))
 
 
+#: Smallest 1 - a for which the fitted cycle b / (1 - a) is reported: nearer a = 1 the fixed point
+#: is an extrapolation many times the runs' length, and the fit's error is amplified by 1 / (1 - a).
+FIT_MIN_CONTRACTION = 0.03
+
+
 def _fixed_point(runs) -> float:
-    """b / (1 - a) of the affine fit xi_k+1 = a xi_k + b over consecutive steps of the runs."""
+    """b / (1 - a) of the affine fit xi_k+1 = a xi_k + b over consecutive steps of the runs (NaN when
+    1 - a < ``FIT_MIN_CONTRACTION``)."""
     x, y = [], []
     for xs in runs:
         xs = [v for v in xs if math.isfinite(v)]
@@ -52,7 +58,7 @@ def _fixed_point(runs) -> float:
     if len(x) < 2 or np.ptp(x) == 0:
         return math.nan
     a, b = np.polyfit(x, y, 1)
-    return float(b / (1 - a)) if a != 1 else math.nan
+    return float(b / (1 - a)) if 1 - a >= FIT_MIN_CONTRACTION else math.nan
 
 
 def _speed(origins, starts) -> float:

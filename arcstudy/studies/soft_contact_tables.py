@@ -33,7 +33,7 @@ SOFT_CONTACT = Table("soft_contact", "The same gait on MuJoCo's soft-contact pla
     Column("xi_rigid", "float64", XI, "mean pre-impact xi of the rigid simulation's nominal run"),
     Column("xi_mujoco", "float64", XI, "mean pre-impact xi of MuJoCo's nominal run"),
     Column("xi_cycle_mujoco", "float64", XI, "MuJoCo's cycle: fixed point of the affine fit xi_k+1 = a xi_k + b "
-                                             "over both runs"),
+                                             "over both runs (NaN for a > 0.97: too far an extrapolation)"),
     Column("xi_diff", "float64", "-", "xi_mujoco / xi_rigid - 1"),
     Column("period_map", "float64", "s", "step duration on the map's cycle"),
     Column("period_rigid", "float64", "s", "mean step duration, rigid simulation"),

@@ -4,7 +4,6 @@ determinism, falls under the tool's outcome names, steps as boxes, and the optio
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pandas as pd

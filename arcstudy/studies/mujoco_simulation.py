@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from ..analysis.speed import step_length
 from ..sim.hybrid import cycle_start_state, simulator_class

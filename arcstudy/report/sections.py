@@ -39,6 +39,7 @@ PAPER_QUESTIONS = {
 #: A study's question (its part, its question) when its folder names no paper figure.
 STUDY_QUESTIONS = {
     "floquet": (0, "Is the map's δ² the full model's slow multiplier?"),
+    "soft_contact": (0, "Does the same gait walk alike on a soft-contact engine (MuJoCo)?"),
     "optimize": (1, "Which foot radius, once the gait is optimised?"),
     "step_height": (2, "How high a step up or down does each foot radius survive?"),
     "terrain": (2, "Which foot radius walks longest on random ground?"),

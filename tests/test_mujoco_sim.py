@@ -61,6 +61,7 @@ def test_xi_is_the_plants_own_angular_momentum(gait):
         assert sim.xi(model, data, stance, 0.0) == pytest.approx(expected, rel=1e-10)
 
 
+@pytest.mark.slow
 def test_stiffer_contact_comes_closer_to_the_rigid_step(gait):
     """One step from the cycle: the pre-impact xi and the duration approach the rigid model's as the
     contact stiffens and the timestep shrinks; at the stiffest both agree within 0.1 %."""
@@ -79,6 +80,7 @@ def _options(**mj):
     return SimulationOptions(engine="mujoco", steps=2, sample_rate=20.0, mujoco=MujocoOptions(**mj))
 
 
+@pytest.mark.slow
 def test_same_run_twice_is_bitwise_identical():
     options = _options(timestep=2e-4, solref=(0.004, 1.0))
     first = mujoco_simulation.run_point(RobotParams(radius=0.5), GaitParams(), options)
@@ -99,6 +101,7 @@ def test_a_slow_start_rocks_back_in_both(gait):
     assert soft.status in OUTCOMES
 
 
+@pytest.mark.slow
 def test_a_step_up_on_boxes():
     """5 mm up at R = 0.25: the plant lands on the box placed from the rigid footholds, with the
     rigid model's pre-impact xi within 1 %; 8 cm up it does not walk (a named outcome)."""

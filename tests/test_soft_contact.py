@@ -41,6 +41,7 @@ def result():
     return run_point(RobotParams(radius=0.5), GaitParams(), options)
 
 
+@pytest.mark.slow
 def test_paper_gait_on_mujoco_matches_the_rigid_model(result):
     row = result["soft_contact"][0]
     assert row["status"] == "ok" and row["mujoco_steps"] == 3
@@ -54,6 +55,7 @@ def test_paper_gait_on_mujoco_matches_the_rigid_model(result):
     assert runs == {("rigid", "nominal"), ("rigid", "perturbed"), ("mujoco", "nominal"), ("mujoco", "perturbed")}
 
 
+@pytest.mark.slow
 def test_the_report_section_reads_the_table(result):
     table = pd.DataFrame(result["soft_contact"])
     text = soft_contact_text(table)
@@ -63,6 +65,7 @@ def test_the_report_section_reads_the_table(result):
     assert shown["Δξ [%]"].iloc[0] == pytest.approx(100 * table["xi_diff"].iloc[0], abs=1e-3)
 
 
+@pytest.mark.slow
 def test_the_same_study_twice_is_bitwise_identical():
     options = SoftContactOptions(steps=3, perturb=False,
                                  settings=(MujocoOptions(timestep=2e-4, solref=(0.004, 1.0)),))

@@ -118,8 +118,8 @@ def soft_contact_text(table: pd.DataFrame) -> str:
         ok = ordered[ordered["status"].astype(str) == "ok"]
         shrinks = len(ok) >= 3 and all(np.all(np.diff(np.abs(ok[c].to_numpy())) < 0) for c in ("xi_diff", "period_diff"))
         if len(ok) >= 3:
-            parts.append("From the softest to the stiffest setting both differences "
-                         + ("shrink at every step." if shrinks else "do not shrink monotonically."))
+            parts.append("Ordered from the softest contact to the stiffest (then by timestep), both differences "
+                         + ("shrink at every step." if shrinks else "do not shrink at every step."))
         if stiff["status"] == "ok":
             agree = max(abs(stiff["xi_diff"]), abs(stiff["period_diff"])) < 0.02
             parts.append(f"At the stiffest setting MuJoCo and the rigid model {'agree' if agree else 'differ by more than'}"

@@ -471,7 +471,10 @@ def export(robot_file: Path, fmt: str, output: Path | None) -> None:
     if output is None:
         click.echo(text, nl=False)
     else:
-        output.write_text(text)
+        try:
+            output.write_text(text)
+        except OSError as exc:
+            raise CliError(f"{output}: cannot write: {exc.strerror or exc}") from None
         click.echo(f"wrote {output}", err=True)
 
 

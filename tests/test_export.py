@@ -154,3 +154,9 @@ def test_cli_export_bad_robot_file(tmp_path):
     assert "bad.yaml" in result.output and "torso.mass" in result.output and "Traceback" not in result.output
     result = CliRunner().invoke(main, ["export", str(bad), "--format", "sdf"])
     assert result.exit_code == 2
+
+
+def test_cli_export_unwritable_output(tmp_path):
+    result = CliRunner().invoke(main, ["export", str(REPO / "robots/paper.yaml"), "--format", "mjcf",
+                                       "-o", str(tmp_path / "missing" / "robot.xml")])
+    assert result.exit_code == 2 and "cannot write" in result.output and "Traceback" not in result.output

@@ -412,8 +412,8 @@ def load_composed(path: str | Path, *, robot_file: str | Path | None = None,
             lines.append((f"--set {key}" if overridden else key, message))
         raise ConfigError(str(path), lines[0][0], lines[0][1], lines[1:]) from None
     robot = origin.get("robot") or {}
-    warnings = tuple(f"{robot['file']}: {robot['ignored_because']}; it ignores {', '.join(robot['ignored'])}"
-                     for _ in [0] if robot.get("ignored"))
+    warnings = tuple(f"robot file {robot['file']}: {robot['ignored_because']}; it ignores "
+                     f"{', '.join(robot['ignored'])}" for _ in [0] if robot.get("ignored"))
     return config.model_copy(update={"origin": origin, "warnings": warnings}) if origin else config
 
 

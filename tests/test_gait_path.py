@@ -143,3 +143,32 @@ def test_arcstudy_gait_names_the_table_argument_for_a_file_that_is_not_one(tmp_p
     path.write_text("no")
     result = CliRunner().invoke(main, ["gait", str(path)])
     assert result.exit_code == 2 and result.stderr.startswith(f"error: {path}: TABLE: ")
+
+
+def test_the_pasted_robot_carries_the_optimize_configs_robot(optimum, tmp_path):
+    """An optimum found for another robot is pasted with that robot: the values of the optimize
+    config's robot (and of its swept robot keys, at that point) that are not the defaults."""
+    import json as json_module
+
+    import pyarrow.parquet as pq
+
+    from arcstudy.sweep.gait_source import pasted_optimum
+    from arcstudy.sweep.store import METADATA_KEY
+
+    folder, table, row = optimum
+    arrow = pq.read_table(table)
+    provenance = json_module.loads(arrow.schema.metadata[METADATA_KEY])
+    provenance["config"]["robot"]["torso"]["mass"] = 25.0
+    provenance["config"]["sweep"] = {"thigh.com": [0.15]}
+    arrow = arrow.append_column("thigh.com", pa_array([0.15] * arrow.num_rows))
+    arrow = arrow.replace_schema_metadata({**arrow.schema.metadata, METADATA_KEY: json_module.dumps(provenance)})
+    pq.write_table(arrow, tmp_path / "optimize.parquet")
+    sections = pasted_optimum(tmp_path / "optimize.parquet", 0, "simulation")
+    assert sections["robot"] == {"radius": row["radius"], "leg_length": row["leg_length"],
+                                 "torso": {"mass": 25.0}, "thigh": {"com": 0.15}}
+
+
+def pa_array(values):
+    import pyarrow as pa
+
+    return pa.array(values, type=pa.float64())

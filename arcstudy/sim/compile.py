@@ -90,12 +90,15 @@ def compose_source(model_source: str, model) -> str:
 
 def impact_constants_source() -> str:
     """``MODE_<NAME> = <code>`` for ``model.biped.CONTACT_MODES`` and the orders the compiled impact
-    tries them in (``LANDING_ORDER``, ``TRAILING_ORDER_CODES``), from the model's own tables."""
-    from ..model.biped import CONTACT_MODES, TRAILING_ORDER
+    tries them in (``LANDING_ORDER``, ``TRAILING_ORDER_CODES``), and the tolerance of its mode checks
+    (``IMPACT_TOLERANCE``, ``IMPACT_SCALE_FLOOR``), from the model's own tables."""
+    from ..model.biped import CONTACT_MODES, IMPACT_SCALE_FLOOR, IMPACT_TOLERANCE, TRAILING_ORDER
 
     lines = [f"MODE_{name.upper()} = {code}" for code, name in enumerate(CONTACT_MODES)]
     lines.append(f"LANDING_ORDER = {tuple(range(len(CONTACT_MODES)))!r}")
     lines.append(f"TRAILING_ORDER_CODES = {tuple(CONTACT_MODES.index(m) for m in TRAILING_ORDER)!r}")
+    lines.append(f"IMPACT_TOLERANCE = {IMPACT_TOLERANCE!r}")
+    lines.append(f"IMPACT_SCALE_FLOOR = {IMPACT_SCALE_FLOOR!r}")
     return "\n".join(lines)
 
 

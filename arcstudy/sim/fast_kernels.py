@@ -1018,8 +1018,8 @@ def impact_coulomb(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp
             J[a, b] = work[61 + 7 * a + b]
     momentum = np.empty(7)
     kinetic_before = 0.0
-    scale_v = 1e-12
-    scale_i = 1e-12
+    scale_v = IMPACT_SCALE_FLOOR  # noqa: F821 -- supplied by sim.compile (model.biped's)
+    scale_i = IMPACT_SCALE_FLOOR  # noqa: F821
     for a in range(7):
         s = 0.0
         for b in range(7):
@@ -1029,8 +1029,8 @@ def impact_coulomb(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp
         scale_v = max(scale_v, abs(dqe[a]))
         scale_i = max(scale_i, abs(s))
     kinetic_before *= 0.5
-    tol_v = 1e-10 * scale_v
-    tol_i = 1e-10 * scale_i
+    tol_v = IMPACT_TOLERANCE * scale_v  # noqa: F821
+    tol_i = IMPACT_TOLERANCE * scale_i  # noqa: F821
     cols = np.empty((4, 7))
     rws = np.empty((4, 7))
     kkt = np.empty((11, 11))

@@ -76,6 +76,10 @@ MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 ERROR_EXPONENT = -1.0 / 8.0   # DOP853: error estimator of order 7
 N_STAGES = 12
+#: Rejected tries in a row after which a step is given up as OUTCOME_INTEGRATION_FAILED. Each try
+#: shrinks the step by at least SAFETY (0.9), so 100 tries take it down by 4e-5 at least: past what
+#: any tolerance asks of a smooth closed loop, short of what the min_step floor would let run on.
+MAX_REJECTED = 100
 
 
 @kernel
@@ -607,27 +611,44 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
     for i in range(10):
         y[i] = x0[i]
     t = t0
+    n = 0
+    node_t, node_x, node_f = _store(n, node_t, node_x, node_f, t, y, y)
+    n += 1
+    guard_node = -1
+    # Every test below that lets the integration go on is written so that NaN fails it: a state,
+    # step size or error estimate that is not a number ends the step as OUTCOME_INTEGRATION_FAILED
+    # instead of trying again forever (a NaN step never falls below min_step).
+    finite = math.isfinite(t0) and math.isfinite(t_bound)
+    for i in range(10):
+        finite = finite and math.isfinite(x0[i])
+    if not finite:
+        return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, 0  # noqa: F821
     accelerations(y, p, coeffs, kp, kd, torque_free, work, f)
     nfev = 1
+    for i in range(10):
+        node_f[0, i] = f[i]
+        finite = finite and math.isfinite(f[i])
+    if not finite:
+        return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev  # noqa: F821
     h_abs = initial_step(t, y, f, t_bound, rtol, atol, p, coeffs, kp, kd, torque_free, work, ytmp, ftmp)
     nfev += 1
+    if not (h_abs >= 0.0 and h_abs < math.inf):
+        return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev  # noqa: F821
     phase = 0
-    guard_node = -1
     event_values(phase, y, f, p, settings, work, g_old)
-    n = 0
-    node_t, node_x, node_f = _store(n, node_t, node_x, node_f, t, y, f)
-    n += 1
     while True:
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
         if h_abs < min_step:
             h_abs = min_step
         accepted = False
-        rejected = False
+        rejected = 0
         h = 0.0
         t_new = t
         while not accepted:
-            if h_abs < min_step:
+            if not (h_abs >= min_step and rejected < MAX_REJECTED):
                 return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev  # noqa: F821
+            if not (t < t_bound):  # the step-time budget, inside the retries too
+                return OUTCOME_NO_TOUCHDOWN, n, node_t, node_x, node_f, guard_node, nfev  # noqa: F821
             t_new = t + h_abs
             if t_new > t_bound:
                 t_new = t_bound
@@ -636,20 +657,22 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
             rk_step(t, y, f, h, A, B, C, K, y_new, ytmp, p, coeffs, kp, kd, torque_free, work)
             nfev += N_STAGES
             err = error_norm(K, h, y, y_new, rtol, atol, E3, E5)
+            if not (err >= 0.0 and err < math.inf):
+                # an estimate that is not a number: the closed loop broke down within the try
+                return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev  # noqa: F821
             if err < 1.0:
                 if err == 0.0:
                     factor = MAX_FACTOR
                 else:
                     factor = min(MAX_FACTOR, SAFETY * err ** ERROR_EXPONENT)
-                if rejected:
+                if rejected > 0:
                     factor = min(1.0, factor)
                 h_abs *= factor
                 accepted = True
             else:
                 shrink = SAFETY * err ** ERROR_EXPONENT
-                # a NaN error (a state where the model breaks down) shrinks the step as scipy does
                 h_abs *= shrink if shrink > MIN_FACTOR else MIN_FACTOR
-                rejected = True
+                rejected += 1
         for i in range(10):
             f_new[i] = K[N_STAGES, i]
         event_values(phase, y_new, f_new, p, settings, work, g_new)

@@ -30,7 +30,7 @@ from ..control.reference import Q_H, Q_TH3, ReferencePath, configuration, path_i
 from ..control.tracking import Gains, TrackingController
 from ..model.biped import CONTACT_MODES, LEGACY_CASES, Biped
 from .ground import FLAT, GUARD_FRACTION, GroundLevels, ground_levels
-from .outcomes import OK, OUTCOMES, reason, scuff_reason
+from .outcomes import OK, OUTCOMES, not_finite_reason, reason, scuff_reason
 from .scipy_integrator import ScipyIntegrator
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "ENGINES", "GUARD_FRACTION", "GROUND_TOLERANCE", "GroundLevels",
@@ -213,6 +213,8 @@ class Simulator:
             (> 0 a step up); steps after the list land on level ground.
         """
         x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
+        if not np.all(np.isfinite(x)):
+            return self._refused(x)
         if not self.python_loop and hasattr(self.integrator, "run_steps"):
             return self._run_compiled(x, steps, record, ground)
         t, x_origin, y_origin = 0.0, 0.0, 0.0
@@ -259,6 +261,14 @@ class Simulator:
             rows = np.concatenate(blocks) if blocks else np.empty((0, len(TRAJECTORY_COLUMNS)))
             trajectory = _trajectory(rows)
         return SimulationResult(records, trajectory, status, why, (x[:5], x[5:]), self.nfev)
+
+    def _refused(self, x) -> SimulationResult:
+        """The run from a state that is not finite (as scipy's ``solve_ivp`` refuses one): one
+        ``integration_failed`` step that never started, nothing integrated."""
+        why = not_finite_reason(x)
+        record = StepRecord(0, 0.0, 0.0, math.nan, math.nan, float(x[4]), float(x[9]), math.nan, math.nan,
+                            math.nan, "", 0.0, "integration_failed", why)
+        return SimulationResult([record], {}, "integration_failed", why, (x[:5], x[5:]), self.nfev)
 
     def _stride(self, record) -> tuple:
         """(rate of the statistics' instants [Hz], every how many of them a trajectory row is; 0: none)."""

@@ -21,7 +21,8 @@ OUTCOMES = (
     "trip",                 # the swing foot below the level it lands on at th3 = 0, or scuffing
     "no_touchdown",         # none within max_step_time, |th3| past pi/2, or the foot turning upward
     "impact_inadmissible",  # the impact needs an impulse the contact cannot give (D5)
-    "integration_failed",   # the model broke down (the step size underflowed): not a fall
+    "integration_failed",   # the model broke down (a state, step or error that is not a number, the
+                            # step size underflowed or every try rejected): not a fall
 )
 CODES = {name: code for code, name in enumerate(OUTCOMES)}
 #: The run's status when every step ended in touchdown and an admissible impact.
@@ -77,10 +78,20 @@ def reason(outcome: str, x_end, duration: float, max_step_time: float, swing_hei
         return (f"the swing foot turned upward {swing_height - levels.landing:.3g} m above the level "
                 f"it is about to land on ({levels.landing:+.3g} m)")
     if outcome == "integration_failed":
-        return "the integration failed: required step size is less than spacing between numbers"
+        if not all(math.isfinite(float(v)) for v in x_end):
+            return not_finite_reason(x_end)
+        return ("the integration failed: the step size fell below the spacing of numbers, the error "
+                "estimate was not a number, or too many tries in a row were rejected")
     raise ValueError(f"no reason for outcome {outcome!r}")
 
 
 def scuff_reason(clearance: float) -> str:
     """The reason of a ``trip`` found after the step: the foot went below the ground under it."""
     return f"the swing foot went {-clearance:.2e} m below the ground"
+
+
+def not_finite_reason(x) -> str:
+    """The reason of an ``integration_failed`` at a state with NaN or infinite components."""
+    names = ("l1", "l2", "th1", "th2", "th3", "dl1", "dl2", "dth1", "dth2", "dth3")
+    bad = [name for name, v in zip(names, x) if not math.isfinite(float(v))]
+    return f"the integration failed: the state is not finite ({', '.join(bad)})"

@@ -17,6 +17,21 @@ from ..model.biped import B
 from .outcomes import TH3_LIMIT
 
 
+class _NotFinite(Exception):
+    """The closed loop returned NaN or inf (raised through ``solve_ivp``, caught by ``_phase``)."""
+
+
+class _Constant:
+    """A piece that never started: one instant, the state it was given (``OdeResult``'s ``.t``,
+    ``.y``, ``.sol``)."""
+
+    def __init__(self, t0, x0):
+        self.t, self.y = np.array([float(t0)]), np.asarray(x0, float).reshape(10, 1)
+
+    def sol(self, t):
+        return self.y[:, 0].copy() if np.ndim(t) == 0 else np.repeat(self.y, np.size(t), axis=1)
+
+
 class ScipyIntegrator:
     """Integrates single-support phases of one simulator's closed loop.
 
@@ -59,7 +74,12 @@ class ScipyIntegrator:
         self.nfev += 1
         q, dq = x[:5], x[5:]
         _, ddq, _ = self.closed_loop(q, dq)
-        return np.concatenate([dq, ddq])
+        out = np.concatenate([dq, ddq])
+        if not np.all(np.isfinite(out)):
+            # solve_ivp would shrink the step on a NaN error estimate forever when its step size is
+            # NaN too: end the step, as the compiled integrator does (``fast_kernels.integrate_step``)
+            raise _NotFinite
+        return out
 
     def _events(self, phase, levels):
         biped = self.biped
@@ -111,8 +131,11 @@ class ScipyIntegrator:
     def _phase(self, t0, x0, phase, t_bound, levels):
         events = self._events(phase, levels)
         names = list(events)
-        sol = solve_ivp(self.rhs, (t0, t_bound), x0, method="DOP853", rtol=self.rtol, atol=self.atol,
-                        events=[events[n] for n in names], dense_output=True)
+        try:
+            sol = solve_ivp(self.rhs, (t0, t_bound), x0, method="DOP853", rtol=self.rtol, atol=self.atol,
+                            events=[events[n] for n in names], dense_output=True)
+        except _NotFinite:  # what was integrated of the phase is lost: the piece is its start
+            return _Constant(t0, x0), "integration_failed"
         if sol.status == -1:
             return sol, "integration_failed"
         if sol.status == 0:
@@ -131,8 +154,11 @@ class ScipyIntegrator:
         pieces : list of OdeResult
             The phases integrated (``.t``, ``.sol``), for sampling.
         """
+        x0 = np.asarray(x0, float)
+        if not np.all(np.isfinite(x0)):  # solve_ivp would raise: a state that is not finite ends the step
+            return "integration_failed", x0.copy(), [_Constant(t0, x0)]
         pieces = []
-        sol, outcome = self._phase(t0, np.asarray(x0, float), "guard", t_bound, levels)
+        sol, outcome = self._phase(t0, x0, "guard", t_bound, levels)
         pieces.append(sol)
         if outcome == "guard":
             if levels.trip_checked and self.biped.swing_foot(sol.y[:5, -1])[1] < levels.landing:

@@ -10,7 +10,7 @@ import numpy as np
 from ..analysis.cycle import path_profile, upper_edge
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
-from .common import PointFailure, base_row, failure_rows, prepare
+from .common import PointFailure, base_row, failure_rows, prepare, require_walkable_cycle
 
 SOLVER_SETTINGS = {"upper_edge": "min over 401 th3 points of the affine ground-reaction bound"}
 
@@ -35,6 +35,11 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``basin`` (edges), ``basin_grid`` (map iterations) and ``basin_checks`` (simulation)."""
     try:
         g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
+        require_walkable_cycle(g)
+        # just above the lower edge the robot creeps over the crest: give the step time to finish
+        sim = simulator_class(options.engine)(
+            g.biped, g.path, sample_rate=0.0, friction=g.gait.friction, max_step_time=120.0)
+        require_walkable_cycle(g, sim)
     except PointFailure as f:
         return failure_rows("basin", robot, gait, f)
     pm, base = g.map, base_row(g)
@@ -52,9 +57,6 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                           "status": "ok", "reason": ""})
     checks = []
     if options.check:
-        # just above the lower edge the robot creeps over the crest: give the step time to finish
-        sim = simulator_class(options.engine)(
-            g.biped, g.path, sample_rate=0.0, friction=g.gait.friction, max_step_time=120.0)
         margin = options.check_margin
         edges = [("lower", pm.xi_min)] + ([("upper", xi_max)] if math.isfinite(xi_max) else [])
         for edge, value in edges:

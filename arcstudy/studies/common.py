@@ -67,6 +67,40 @@ def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = N
     return Gait(robot, gait, biped, path, poincare_map(biped, path) if pm is None else pm, calibrated)
 
 
+def require_walkable_cycle(g: Gait, sim=None) -> None:
+    """Check that the gait's cycle can be started from: it exists, xi_c lies above the lower basin
+    edge xi_min (below it the step from the cycle is not completed), and, with ``sim``, one level
+    step from the cycle's state completes in the full simulation.
+
+    What every study that starts from the cycle does first, so that a cycle that cannot walk is a
+    row saying so instead of a mesh, a bisection or a walk built on a step that never ends.
+
+    Parameters
+    ----------
+    g : Gait
+    sim : Simulator, optional
+        The study's simulator (its gains, tolerances and friction decide the level step).
+
+    Raises
+    ------
+    PointFailure
+        ``no_cycle``; ``rocked_back`` (xi_c <= xi_min); or the level step's outcome.
+    """
+    xi_c, xi_min = g.map.xi_c, g.map.xi_min
+    if not math.isfinite(xi_c):
+        raise PointFailure("no_cycle", "the analytic map has no cycle to start from")
+    if not xi_c > xi_min:
+        raise PointFailure("rocked_back", f"the cycle's xi_c = {xi_c:.4g} is not above the lower basin edge "
+                                          f"xi_min = {xi_min:.4g}: its first level step is not completed")
+    if sim is None:
+        return
+    from ..sim.hybrid import cycle_start_state  # the physics of the step, only where one is simulated
+    q0, dq0 = cycle_start_state(g.biped, g.path, xi_c)
+    level = sim.run(q0, dq0, 1, record=False)
+    if level.status != "ok":
+        raise PointFailure(level.status, f"the cycle does not complete a level step: {level.reason}")
+
+
 def base_row(g: Gait) -> dict:
     """Columns every study's rows start with."""
     return {"radius": g.robot.radius, "step_angle": g.gait.step_angle,

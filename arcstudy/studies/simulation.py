@@ -10,7 +10,7 @@ import numpy as np
 from ..control.tracking import Gains
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import DEFAULT_ATOL, DEFAULT_RTOL, cycle_start_state, simulator_class
-from .common import PointFailure, base_row, failure_rows, prepare
+from .common import PointFailure, base_row, failure_rows, prepare, require_walkable_cycle
 
 SOLVER_SETTINGS = {"integrator": "DOP853: numba-compiled with scipy's tableau and step control (engine "
                                  "'fast', default) or scipy solve_ivp (engine 'reference')",
@@ -40,12 +40,16 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     try:
         g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
         xi0 = start_xi(g, options)
+        if options.xi_pre is None:  # a run from (near) the cycle: the cycle must walk
+            require_walkable_cycle(g)
+        sim = simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
+                                              rtol=options.rtol, atol=options.atol, sample_rate=options.sample_rate,
+                                              max_step_time=options.max_step_time)
+        if options.xi_pre is None:
+            require_walkable_cycle(g, sim)
     except PointFailure as f:
         return failure_rows("simulation", robot, gait, f)
     pm, base = g.map, base_row(g)
-    sim = simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
-                    rtol=options.rtol, atol=options.atol, sample_rate=options.sample_rate,
-                    max_step_time=options.max_step_time)
     q0, dq0 = cycle_start_state(g.biped, g.path, xi0, h_error=options.h_error, dh_error=options.dh_error)
     result = sim.run(q0, dq0, options.steps, record=options.sample_rate > 0, ground=options.ground)
     steps, previous, xi_map = result.steps, None, []

@@ -8,12 +8,11 @@ the cycle survives) and ``max_height``; the fall just beyond it is named.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
-from .common import PointFailure, base_row, failure_rows, prepare
+from .common import PointFailure, base_row, failure_rows, prepare, require_walkable_cycle
 from .simulation import gains_from
 
 SOLVER_SETTINGS = {"limits": "bisection on the single step's height between 0 and max_height, to tolerance"}
@@ -69,20 +68,29 @@ def single_step_fate(sim, q0, dq0, survive_steps: int) -> Callable[[float], str]
 
 
 def prepare_cycle(robot: RobotParams, gait: GaitParams, options):
-    """The designed gait, which must have a cycle to start from (PointFailure otherwise)."""
-    g = prepare(robot, gait, options.calibrate_xi)
-    if not math.isfinite(g.map.xi_c):
-        raise PointFailure("no_cycle", "the analytic map has no cycle to start from")
-    return g
+    """The designed gait, calibrated as the options say (``calibrate_speed``, which a robot file
+    sets, or ``calibrate_xi``), and the study's simulator; the cycle must complete a level step
+    (``require_walkable_cycle``: PointFailure otherwise).
+
+    Returns
+    -------
+    g : Gait
+    sim : Simulator
+        ``make_simulator(g, options)``.
+    """
+    g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
+    require_walkable_cycle(g)
+    sim = make_simulator(g, options)
+    require_walkable_cycle(g, sim)
+    return g, sim
 
 
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Table ``step_height``: one row per point."""
     try:
-        g = prepare_cycle(robot, gait, options)
+        g, sim = prepare_cycle(robot, gait, options)
     except PointFailure as f:
         return failure_rows("step_height", robot, gait, f)
-    sim = make_simulator(g, options)
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
     fate = single_step_fate(sim, q0, dq0, options.survive_steps)
     level = fate(0.0)

@@ -29,7 +29,7 @@ from ..analysis.first_passage import geometric_mfpt, survival_curve
 from ..analysis.markov import ChainResult, StepMesh, analyse_chain
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state
-from .common import PointFailure, base_row, failure_rows
+from .common import PointFailure, base_row, failure_rows, require_walkable_cycle
 from .rough_ground_tables import FALLS
 from .step_height import bisect_limit, make_simulator, prepare_cycle
 from .terrain_mesh import build_mesh
@@ -154,9 +154,17 @@ def mesh_grids(sim, g, options, q0, dq0, spread: float) -> tuple[np.ndarray, np.
     times the largest roughness, if that is higher) to as many above, with xi_c a node, spaced
     geometrically in the distance from just below the lower edge: the risk of rocking back grows
     steeply towards that edge, so that is where the mesh needs its nodes.
+
+    The grids are checked before anything is meshed on them (PointFailure ``no_mesh`` with the
+    reason otherwise): the level step from the cycle completes (the height grid's bisections start
+    from it), origin < low < xi_c < high, and both grids are finite and increasing.
     """
     def fate(height):
         return sim.run(q0, dq0, 1, record=False, ground=[height]).status
+    level = fate(0.0)
+    if level != "ok":
+        raise PointFailure("no_mesh", f"the level step from the cycle ends '{level}': no height grid "
+                                      "can be bracketed from it")
     down, _ = bisect_limit(fate, -1.0, options.max_height, options.mesh_tolerance)
     up, _ = bisect_limit(fate, +1.0, options.max_height, options.mesh_tolerance)
     heights = _with_node(-down, 0.0, up, options.mesh_heights, lambda t: -down + t * (up + down))
@@ -164,9 +172,16 @@ def mesh_grids(sim, g, options, q0, dq0, spread: float) -> tuple[np.ndarray, np.
     xi_c, xi_min = g.map.xi_c, g.map.xi_min
     edge = 1.001 * xi_min if math.isfinite(xi_min) and xi_min > 0 else 0.0
     low, high = max(xi_c * (1.0 - half), edge), xi_c * (1.0 + half)
+    if not low < xi_c < high:
+        raise PointFailure("no_mesh", f"the mesh's xi range [{low:.4g}, {high:.4g}] (its low end above the "
+                                      f"lower basin edge {xi_min:.4g}) does not contain xi_c = {xi_c:.4g}")
     origin = low - 0.1 * (xi_c - low) if low == edge else low - (xi_c - low)
     ratio = (high - origin) / (low - origin)
     xi_starts = _with_node(low, xi_c, high, options.mesh_xi, lambda t: origin + (low - origin) * ratio ** t)
+    for name, grid in (("xi", xi_starts), ("height", heights)):
+        if not (np.all(np.isfinite(grid)) and np.all(np.diff(grid) > 0)):
+            raise PointFailure("no_mesh", f"the mesh's {name} grid is not finite and increasing: "
+                                          f"{np.array2string(np.asarray(grid), precision=4)}")
     return xi_starts, heights
 
 
@@ -190,14 +205,19 @@ def cycle_mesh(sim, g, options, q0, dq0, stds) -> tuple[dict, StepMesh | None]:
     sens : dict
         ``gait_sensitivity``'s.
     mesh : StepMesh or None
-        None when ``options.markov`` is off or every roughness is 0.
+        None when ``options.markov`` is off, every roughness is 0, or the mesh cannot be built.
+    failure : PointFailure or None
+        Why the mesh cannot be built (``mesh_grids``'s checks), None when it was or was not asked for.
     """
     sens = gait_sensitivity(sim, q0, dq0, g.map.xi_c, g.map.delta2, options.gsn_eps, options.gsn_steps)
     if not (options.markov and any(s > 0 for s in stds)):
-        return sens, None
+        return sens, None, None
     spread = (sens["gsn_xi"] if math.isfinite(sens["gsn_xi"]) else 10.0) * max(stds)
-    xi_starts, heights = mesh_grids(sim, g, options, q0, dq0, spread)
-    return sens, build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh)
+    try:
+        xi_starts, heights = mesh_grids(sim, g, options, q0, dq0, spread)
+    except PointFailure as failure:
+        return sens, None, failure
+    return sens, build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh), None
 
 
 def cycle_chain(g, options, std: float) -> ChainResult:
@@ -209,16 +229,16 @@ def cycle_chain(g, options, std: float) -> ChainResult:
     Raises
     ------
     PointFailure
-        ``no_cycle`` or the fall's name when the cycle does not complete a step on level ground.
+        ``no_cycle``, ``rocked_back`` or the fall's name when the cycle does not complete a step on
+        level ground (``require_walkable_cycle``); ``no_mesh`` when the mesh cannot be built.
     """
-    if not math.isfinite(g.map.xi_c):
-        raise PointFailure("no_cycle", "the analytic map has no cycle to start from")
+    require_walkable_cycle(g)
     sim = make_simulator(g, options)
+    require_walkable_cycle(g, sim)
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
-    level = sim.run(q0, dq0, 1, record=False)
-    if level.status != "ok":
-        raise PointFailure(level.status, f"the cycle's step ends '{level.status}' on level ground")
-    _, mesh = cycle_mesh(sim, g, options, q0, dq0, (std,))
+    _, mesh, failure = cycle_mesh(sim, g, options, q0, dq0, (std,))
+    if failure is not None:
+        raise failure
     return analyse_chain(mesh, std, options.distribution, g.map.xi_c, 0)
 
 
@@ -226,14 +246,15 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``terrain`` (one row per roughness), ``terrain_runs`` (one per run) and
     ``terrain_survival`` (P(no fall by step k), Monte Carlo and chain)."""
     try:
-        g = prepare_cycle(robot, gait, options)
+        g, sim = prepare_cycle(robot, gait, options)
     except PointFailure as f:
         return failure_rows("terrain", robot, gait, f)
     base = base_row(g)
-    sim = make_simulator(g, options)
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
     stds = roughnesses(options)
-    sens, mesh = cycle_mesh(sim, g, options, q0, dq0, stds)
+    sens, mesh, mesh_failure = cycle_mesh(sim, g, options, q0, dq0, stds)
+    # the walks stand without the chain: a mesh that cannot be built leaves its columns NaN and says why
+    status, reason = ("ok", "") if mesh_failure is None else (mesh_failure.status, mesh_failure.reason)
 
     key = point_key(g.robot, g.gait)
     rows, runs, survival, walks = [], [], [], []  # runs, survival, walks: columns, one dict per roughness
@@ -273,7 +294,8 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                      **{f"falls_{name}": int(counts.get(name, 0)) for name in FAILURES},
                      "falls_other": int(sum(c for f, c in counts.items() if f not in FAILURES)),
                      "mesh_states": int(np.isfinite(mesh.xi).sum()) if mesh is not None else 0,
-                     "engine": options.engine, "status": "ok", "reason": ""})
+                     "engine": options.engine, "status": status if std > 0 else "ok",
+                     "reason": reason if std > 0 else ""})
         mc_survival = survival_curve(steps, fell, options.max_steps)
         stride = max(1, options.max_steps // 100)
         ks = np.arange(0, options.max_steps + 1, stride)

@@ -14,7 +14,7 @@ PAPER_CONFIGS := $(wildcard configs/paper/*.yaml)
 PAPER_OUT     ?= out/paper
 
 .DEFAULT_GOAL := help
-.PHONY: help setup test report sweep docs bench clean distclean
+.PHONY: help setup test test-fast lint report sweep docs bench clean distclean
 
 help: ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -28,6 +28,12 @@ $(STAMP): pyproject.toml
 
 test: $(STAMP) ## run the test suite
 	$(BIN)/python -m pytest -q
+
+test-fast: $(STAMP) ## run the tests not marked slow (the development loop)
+	$(BIN)/python -m pytest -q -m "not slow"
+
+lint: $(STAMP) ## check the code with ruff (rules in pyproject.toml)
+	$(BIN)/ruff check .
 
 # With ROBOT=robots/NAME.yaml every paper study runs for that robot into out/NAME/ -> reports/NAME.html.
 ifeq ($(strip $(ROBOT)),)
@@ -45,9 +51,20 @@ endif
 
 # A sweep exits 1 when some points have a physical outcome other than "ok": those are results,
 # reported. 2 (a bad config) and 3 (a point raised: a bug) stop the report.
+# A sweep whose config, robot, code and libraries are unchanged is reused and leaves its manifest
+# alone (D162); the page is then rebuilt only if a manifest, the package or bench.json is newer.
+REPORT_MANIFESTS := $(patsubst configs/paper/%.yaml,$(REPORT_OUT)/%/manifest.json,$(PAPER_CONFIGS))
+REPORT_INPUTS    := $(shell find arcstudy -name '*.py' -o -name '*.html') $(filter reports/bench.json,$(REPORT_ARGS))
+
 report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html [ROBOT=robots/NAME.yaml]
 	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) $(ROBOT_ARGS) --out $(REPORT_OUT) --workers $(WORKERS) || test $$? -eq 1
+	@$(MAKE) --no-print-directory $(REPORT_HTML)
+
+$(REPORT_HTML): $(REPORT_MANIFESTS) $(REPORT_INPUTS)
 	$(BIN)/arcstudy report $(patsubst configs/paper/%.yaml,$(REPORT_OUT)/%,$(PAPER_CONFIGS)) --html $(REPORT_HTML) $(REPORT_ARGS)
+
+# written by the sweep above; a missing one is the report's error to name, not make's
+$(REPORT_MANIFESTS): ;
 
 sweep: $(STAMP) ## run one config: make sweep CONFIG=configs/examples/heavy-torso.yaml [OUT=out] [WORKERS=2]
 	@test -n "$(CONFIG)" || { echo "usage: make sweep CONFIG=path/to/config.yaml [OUT=out] [WORKERS=2]"; exit 2; }
@@ -64,7 +81,7 @@ bench: $(STAMP) ## run the benchmarks (python -m arcstudy.bench), once they exis
 	fi
 
 clean: ## remove results, reports and caches (keeps .venv)
-	rm -rf out reports/*.html .pytest_cache .hypothesis build
+	rm -rf out reports/*.html .pytest_cache .hypothesis .ruff_cache build dist
 	find . -path ./$(VENV) -prune -o -type d \( -name __pycache__ -o -name '*.egg-info' \) -print | xargs rm -rf
 
 distclean: clean ## clean, and remove .venv too

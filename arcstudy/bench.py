@@ -39,9 +39,10 @@ from pathlib import Path
 import numpy as np
 
 from arcstudy.bench_scale import SCALE_TARGETS, monte_carlo_steps, scale_figures
+from arcstudy.model.paper import PAPER_XI_C
 from arcstudy.sweep.store import write_json
 
-XI_CYCLE = 16.27  # the paper's common xi_c (Table 2), the cyclic gait of the benchmarks
+XI_CYCLE = PAPER_XI_C  # the cyclic gait of the benchmarks: the paper's common xi_c (Table 2)
 RADIUS = 0.5
 
 
@@ -65,28 +66,20 @@ def _subprocess_seconds(code: str, cache: Path) -> tuple[float, str]:
     return time.perf_counter() - start, done.stdout.strip()
 
 
-def cpu_model() -> str:
-    """The CPU's model name (``/proc/cpuinfo``; ``platform.processor()`` elsewhere)."""
+def _cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``; the architecture where there is none)."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
+            if line.lower().startswith("model name"):
                 return line.split(":", 1)[1].strip()
     except OSError:
         pass
     return platform.processor() or platform.machine()
 
 
-def code_commit() -> str:
-    """``git describe``-like identity of the code measured: the commit, ``+dirty`` with local edits."""
-    root = Path(__file__).resolve().parent.parent
-    try:
-        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
-                                text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return commit + ("+dirty" if dirty else "")
+def commit_of(machine: dict) -> str:
+    """The commit measured, ``+dirty`` when the tree had uncommitted edits (from ``machine_info``)."""
+    return f"{machine.get('git_commit')}{'+dirty' if machine.get('git_dirty') else ''}"
 
 
 def load_average() -> float:
@@ -95,19 +88,28 @@ def load_average() -> float:
 
 
 def machine_info() -> dict:
+    """Where and when the figures were measured, and with which code (the report's performance
+    section quotes it)."""
+    from .sweep.runner import code_identity
+
     versions = {}
     for name in ("numpy", "scipy", "sympy", "numba", "llvmlite", "joblib"):
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = "not installed"
+    code = code_identity()
     return {
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "host": platform.node(),
+        "cpu_model": _cpu_model(),
         "cpu_count": os.cpu_count(),
-        "cpu_model": cpu_model(),
         "cpu": platform.processor() or platform.machine(),
         "platform": platform.platform(),
         "python": platform.python_version(),
+        "git_commit": code["git_commit"],
+        "git_dirty": code["git_dirty"],
+        "arcstudy_version": code["arcstudy_version"],
         # the machine is shared: the load when the bench started says how far to trust a timing
         "load_average_1min": load_average(),
         **versions,
@@ -448,7 +450,7 @@ def optimize_figures(quick: bool) -> dict:
     from .model.params import GaitParams, RobotParams
     from .studies.common import prepare
 
-    g = prepare(RobotParams(radius=RADIUS), GaitParams(), calibrate_xi=16.27)
+    g = prepare(RobotParams(radius=RADIUS), GaitParams(), calibrate_xi=XI_CYCLE)
     free = ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle")
     start = time.perf_counter()
     problem = GaitProblem(g.robot, g.gait, free, "cost_of_transport", Limits(friction=0.6))
@@ -620,7 +622,7 @@ def main(argv=None) -> int:
             loads = report.setdefault("load_average_1min", {})
             if not isinstance(loads, dict):  # a bench.json from before the loads were kept per figure
                 loads = report["load_average_1min"] = {}
-            run = {"group": args.only, **machine_info(), "commit": code_commit(), "quick": args.quick}
+            run = {"group": args.only, **machine_info(), "quick": args.quick}
             if args.only == "simulation":
                 report.pop("real_time_factor_runs", None)
             figures = _measure(report, loads, GROUPS[args.only], tmp, args.quick)
@@ -631,9 +633,9 @@ def main(argv=None) -> int:
             run["wall_s"] = round(time.perf_counter() - started, 1)
             report.setdefault("partial_runs", []).append(run)
         else:
-            report = {"machine": machine_info(), "date": None, "commit": code_commit(), "quick": args.quick,
+            machine = machine_info()
+            report = {"machine": machine, "date": machine["date"], "commit": commit_of(machine), "quick": args.quick,
                       "load_average_1min": {}}
-            report["date"] = report["machine"]["date"]
             loads = report["load_average_1min"]
             for name in ("startup", "cold_start", "simulation", "sweeps", "scale", "optimize"):
                 group = (lambda tmp, quick: sweep_figures(tmp, quick)) if name == "sweeps" else GROUPS[name]

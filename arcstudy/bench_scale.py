@@ -45,7 +45,7 @@ def sweep_simulation_efficiency(tmp: Path, quick: bool) -> dict:
     from .sim.hybrid import Simulator, cycle_start_state
     from .studies.common import prepare
     from .sweep.config import expand
-    from .sweep.options import PAPER_XI_C
+    from .model.paper import PAPER_XI_C
     from .sweep.runner import run_sweep
 
     steps = 20 if quick else 100
@@ -172,7 +172,7 @@ def monte_carlo_steps(quick: bool) -> dict:
     for name, mc_rtol in (("", MC_RTOL), ("_default_tolerance", None)):
         options = TerrainOptions(height_std=MC_STD, runs=walks, max_steps=MC_STEPS, markov=False, seed=1,
                                  mc_rtol=mc_rtol)
-        g = prepare_cycle(RobotParams(radius=MC_RADIUS), GaitParams(), options)
+        g, _ = prepare_cycle(RobotParams(radius=MC_RADIUS), GaitParams(), options)
         q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
         walker = terrain.walk_simulator(g, options)
         key = terrain.point_key(g.robot, g.gait)

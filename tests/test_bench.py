@@ -27,4 +27,4 @@ def test_every_issue_23_figure_has_a_target():
 def test_metadata_names_the_machine_and_the_commit():
     info = bench.machine_info()
     assert info["cpu_model"] and info["cpu_count"] >= 1
-    assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?|unknown", bench.code_commit())
+    assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", bench.commit_of(info)), bench.commit_of(info)

@@ -24,7 +24,7 @@ from arcstudy.sweep.options import TerrainOptions
 @pytest.fixture(scope="module")
 def cycle():
     options = TerrainOptions(markov=False)
-    g = prepare_cycle(RobotParams(radius=0.5), GaitParams(), options)
+    g, _ = prepare_cycle(RobotParams(radius=0.5), GaitParams(), options)
     return g, options, cycle_start_state(g.biped, g.path, g.map.xi_c)
 
 
@@ -50,6 +50,7 @@ def test_walks_end_as_each_walk_run_with_its_records(cycle):
     assert list(zip(*python.walks(q0, dq0, heights[:4]))) == alone[:4]
 
 
+@pytest.mark.slow
 def test_monte_carlo_does_not_depend_on_how_walks_are_grouped(monkeypatch):
     """The run rows are the same with the heights drawn 3 walks at a time as with the default, and
     as with ``record: true`` (one ``run`` per walk, every step kept)."""
@@ -63,6 +64,7 @@ def test_monte_carlo_does_not_depend_on_how_walks_are_grouped(monkeypatch):
     assert any(not r["censored"] for r in default)
 
 
+@pytest.mark.slow
 def test_mfpt_at_the_monte_carlo_tolerance_lies_in_the_interval_at_rtol_1e10(cycle):
     """D170's tolerance: on the same 120 walks (R = 0.5, height_std 12 mm, up to 60 steps), the
     MFPT at mc_rtol = 1e-6 lies inside the 95 % interval of the MFPT at rtol = atol = 1e-10, and

@@ -10,8 +10,8 @@ import datetime as _dt
 import io
 import json
 import re
-import warnings
-from collections.abc import Iterable, Mapping
+import traceback
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,10 +27,13 @@ from . import figures as _figures  # noqa: F401  (registers the figure functions
 from . import figures_passive as _figures_passive  # noqa: F401  (registers the passive walker's)
 from . import figures_optimize as _figures_optimize  # noqa: F401  (issue 11: choosing the foot radius)
 from . import figures_terrain as _figures_terrain  # noqa: F401  (rough-ground figures)
+from . import figures_floquet as _figures_floquet  # noqa: F401  (the Floquet multipliers)
+from . import figures_soft_contact as _figures_soft_contact  # noqa: F401  (the soft-contact engine)
 from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style
 from .registry import FigureSpec, figures_for, reporting
+from .sections import PARTS, placement, unique_titles
 from .tables import NoValidPoints
 
 #: Tables up to this size are shown whole; larger ones are summarised.
@@ -40,7 +43,17 @@ HEAD_ROWS = 5
 
 
 class ReportError(RuntimeError):
-    """A result directory cannot be read (no manifest, unreadable manifest)."""
+    """A result directory cannot be read: no manifest or an unreadable one, a table missing, empty,
+    unreadable, of another config or of another row count than the manifest says (exit 2)."""
+
+
+class FigureError(RuntimeError):
+    """Figure or caption functions raised (a bug, exit 3): ``lines`` names each, ``tracebacks`` has
+    their tracebacks. No report is written."""
+
+    def __init__(self, lines: list[str], tracebacks: list[str]):
+        super().__init__("; ".join(lines))
+        self.lines, self.tracebacks = lines, tracebacks
 
 
 def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path | str, *,
@@ -53,7 +66,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         Directories written by a sweep, each with a ``manifest.json`` and the table files it names.
         A single path is accepted too.
     html_path : path
-        The HTML file to write (parent directories are created).
+        The HTML file to write, atomically. Its folder is created if that folder's parent exists;
+        no chain of folders is created.
     title : str
         Page title.
     bench : path, optional
@@ -67,8 +81,11 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     Raises
     ------
     ReportError
-        If a directory has no readable ``manifest.json``. A figure or caption function that fails, or
-        a missing table file, does not stop the report: the page says what went wrong there.
+        A directory has no readable ``manifest.json``; a table it names is missing, empty,
+        unreadable, written for another config (its provenance's config hash) or holds another
+        number of rows than the manifest records; neither the folder of ``html_path`` nor its parent exists.
+    FigureError
+        A figure or caption function raised (each is named). Nothing is written.
 
     Notes
     -----
@@ -79,11 +96,30 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     """
     if isinstance(result_dirs, (str, Path)):
         result_dirs = [result_dirs]
+    html_path = Path(html_path)
+    if not html_path.parent.is_dir() and not html_path.parent.parent.is_dir():
+        raise ReportError(f"{html_path}: neither its folder nor that folder's parent exists (create them first)")
     used_ids: set[str] = set()
     result_dirs = [Path(d) for d in result_dirs]
     loaded = [_read_dir(d) for d in result_dirs]
+    # sections in reading order (the paper, then the radius, rough ground, passive walking, the rest),
+    # each titled by the question it answers
+    places = [placement(manifest) for manifest, _, _ in loaded]
+    order = sorted(range(len(loaded)), key=lambda i: (places[i].part, places[i].order, i))
+    result_dirs, loaded, places = ([result_dirs[i] for i in order], [loaded[i] for i in order],
+                                   [places[i] for i in order])
     with reporting((manifest, tables) for manifest, tables, _ in loaded):
         sections = [_section(d, i, used_ids, loaded[i - 1]) for i, d in enumerate(result_dirs, start=1)]
+    titles = unique_titles([p.title for p in places], [s["name"] for s in sections])
+    present = sorted({p.part for p in places})
+    for section, place, heading in zip(sections, places, titles):
+        section.update(title=heading, part=PARTS[place.part], part_number=present.index(place.part) + 1)
+    broken = [(f"{s['path']}: {item.title}: {problem}", trace) for s in sections for item in s["figures"]
+              for problem, trace in ((item.error, item.error_traceback),
+                                     (item.caption_error and f"caption: {item.caption_error}", item.caption_traceback))
+              if problem]
+    if broken:
+        raise FigureError([line for line, _ in broken], [trace for _, trace in broken])
     claims = claims_table([(s.pop("_manifest"), s.pop("_tables")) for s in sections])
     perf = performance_section(Path(bench)) if bench is not None else {}
     from .robots import report_robot
@@ -97,6 +133,7 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         performance_source=perf.get("source", ""),
         performance_date=perf.get("date", ""),
         performance_machine=perf.get("machine", ""),
+        performance_commit=perf.get("commit", ""),
         title=title,
         robot_note=robot.note(),
         robot_table=dataframe_html(_figures.table01_parameters({}, manifests[0])) if robot.note() else None,
@@ -105,12 +142,15 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         claims_id=_unique_id("paper-vs-arcstudy", used_ids),
         findings=key_findings(sections),
         findings_id=_unique_id("key-findings", used_ids),
+        appendix_id=_unique_id("appendix-provenance", used_ids),
+        appendix_summary=_code_summary(manifests),
         version=__version__,
         built=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
     )
-    html_path = Path(html_path)
-    html_path.parent.mkdir(parents=True, exist_ok=True)
-    html_path.write_text(html, encoding="utf-8")
+    from ..sweep.store import atomic_write_bytes
+
+    html_path.parent.mkdir(exist_ok=True)  # one level, as `mkdir` would: never a chain of folders
+    atomic_write_bytes(html_path, html.encode("utf-8"), make_parents=False)
     return html_path
 
 
@@ -170,7 +210,29 @@ def performance_section(path: Path) -> dict:
                      "met": {True: "yes", False: "no"}.get(met.get(key), "—")})
     machine = data.get("machine", {})
     return {"table": pd.DataFrame(rows), "source": str(path), "date": machine.get("date", "?"),
-            "machine": f"{machine.get('cpu_count', '?')} cores, Python {machine.get('python', '?')}"}
+            "machine": bench_machine(machine), "commit": bench_commit(machine)}
+
+
+def bench_machine(machine: Mapping) -> str:
+    """``"AMD EPYC (host vm), 2 cores, Linux-6.18-x86_64, Python 3.11.7, load 0.95"`` from bench.json's
+    ``machine`` record (fields a bench.json of before this record had are left out)."""
+    cpu = machine.get("cpu_model") or machine.get("cpu") or "an unnamed CPU"
+    host = f" (host {machine['host']})" if machine.get("host") else ""
+    parts = [f"{cpu}{host}", f"{machine.get('cpu_count', '?')} cores"]
+    if machine.get("platform"):
+        parts.append(str(machine["platform"]))
+    parts.append(f"Python {machine.get('python', '?')}")
+    if machine.get("load_average_1min") is not None:
+        parts.append(f"load average {machine['load_average_1min']} when it started")
+    return ", ".join(parts)
+
+
+def bench_commit(machine: Mapping) -> str:
+    """Which code the bench measured: ``"commit 4984759f9e78"`` (``" with uncommitted changes"``)."""
+    commit = machine.get("git_commit")
+    if not commit:
+        return "a commit it did not record"
+    return f"commit {str(commit)[:12]}" + (" with uncommitted changes" if machine.get("git_dirty") else "")
 
 
 def _environment() -> jinja2.Environment:
@@ -198,15 +260,42 @@ def read_manifest(result_dir: Path) -> dict:
 
 
 def read_tables(result_dir: Path, manifest: Mapping) -> tuple[dict[str, pd.DataFrame], dict[str, str]]:
-    """Tables named in the manifest, and an error message per table that could not be read."""
-    tables, errors = {}, {}
+    """Tables named in the manifest (and, for the report's template, an empty dict of errors).
+
+    ReportError, naming the file, if a table is missing, empty, unreadable, carries the provenance
+    of another config than the manifest's, or holds another number of rows than the manifest's
+    ``rows`` (sweeps record it) says.
+    """
+    import pyarrow.parquet as pq
+
+    tables = {}
+    counts = manifest.get("rows") or {}
     for name, file_name in (manifest.get("tables") or {}).items():
         path = result_dir / str(file_name)
         try:
+            if path.stat().st_size == 0:
+                raise ReportError(f"{path}: empty file (the sweep did not finish writing it?); rerun the sweep")
+            metadata = pq.read_schema(path).metadata or {}
             tables[name] = pd.read_parquet(path)
-        except Exception as error:  # a missing or corrupt table is reported, not fatal
-            errors[name] = f"cannot read {path.name}: {type(error).__name__}: {error}"
-    return tables, errors
+        except FileNotFoundError:
+            raise ReportError(f"{path}: missing (named by {result_dir / 'manifest.json'}); rerun the sweep") from None
+        except ReportError:
+            raise
+        except Exception as error:  # noqa: BLE001 -- whatever pyarrow raises for a corrupt file
+            raise ReportError(f"{path}: cannot read it ({type(error).__name__}: {error}); rerun the sweep") from None
+        provenance = metadata.get(b"arcstudy")
+        if provenance is not None and manifest.get("config_hash") is not None:
+            try:
+                digest = json.loads(provenance).get("config_hash")
+            except (ValueError, AttributeError):
+                digest = None
+            if digest != manifest["config_hash"]:
+                raise ReportError(f"{path}: written for another config (hash {str(digest)[:12]}, the manifest's "
+                                  f"{str(manifest['config_hash'])[:12]}); rerun the sweep")
+        if name in counts and counts[name] != len(tables[name]):
+            raise ReportError(f"{path}: {len(tables[name])} rows, the manifest records {counts[name]}; "
+                              "rerun the sweep")
+    return tables, {}
 
 
 # --------------------------------------------------------------------------------------------------
@@ -224,6 +313,8 @@ class _Item:
     table: Markup | None = None
     error: str = ""
     caption_error: str = ""
+    error_traceback: str = ""
+    caption_traceback: str = ""
 
 
 def _read_dir(result_dir: Path) -> tuple[dict, dict, dict]:
@@ -241,8 +332,7 @@ def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | N
     if not specs:
         notes.append(f"No figure is registered for config “{name}” or study “{manifest.get('study')}”; "
                      "the tables and provenance follow.")
-    failures = " ".join(s for s in (failure_sentence(t) for t in tables.values()) if s)
-    items = [_figure_item(spec, tables, manifest, f"{section_id}-{spec.slug}", used_ids, failures)
+    items = [_figure_item(spec, tables, manifest, f"{section_id}-{spec.slug}", used_ids, _failures(spec, tables, manifest))
              for spec in specs]
     table_sections = [_table_section(t, tables.get(t), manifest, table_errors.get(t),
                                      _unique_id(f"{section_id}-table-{_slug(t)}", used_ids))
@@ -250,6 +340,7 @@ def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | N
     return {
         "id": section_id,
         "title": name,
+        "name": name,
         "study": str(manifest.get("study", "—")),
         "path": str(result_dir),
         "notes": notes,
@@ -263,6 +354,13 @@ def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | N
         "_manifest": manifest,
         "_tables": tables,
     }
+
+
+def _failures(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
+    """The failed points of the tables, less those whose outcome the figure expects (``spec.expected``)."""
+    expected = set(spec.expected(tables, manifest)) if spec.expected is not None else set()
+    shown = {name: t[~t["point"].isin(expected)] if expected and "point" in t else t for name, t in tables.items()}
+    return " ".join(s for s in (failure_sentence(t) for t in shown.values()) if s)
 
 
 def _figure_item(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest: Mapping,
@@ -279,17 +377,17 @@ def _figure_item(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest:
             else:
                 raise TypeError(f"{spec.draw.__name__} returned {type(drawn).__name__}, "
                                 "not a Figure or DataFrame")
-    except Exception as error:  # one broken figure must not cost the whole report
+    except Exception as error:  # noqa: BLE001 -- collected: build_report names every broken figure
         item.error = f"{type(error).__name__}: {error}"
-        warnings.warn(f"{spec.title}: {item.error}", RuntimeWarning, stacklevel=2)
+        item.error_traceback = traceback.format_exc()
     if spec.caption is not None:
         try:
             item.finding = spec.caption(tables, manifest)
         except NoValidPoints:
             item.finding = "No valid points."
-        except Exception as error:
+        except Exception as error:  # noqa: BLE001 -- collected, as a figure's
             item.caption_error = f"{type(error).__name__}: {error}"
-            warnings.warn(f"{spec.title} caption: {item.caption_error}", RuntimeWarning, stacklevel=2)
+            item.caption_traceback = traceback.format_exc()
     return item
 
 
@@ -397,6 +495,25 @@ def _provenance(manifest: Mapping) -> list[tuple[str, str]]:
         ("robot", robot_provenance(manifest) or "the paper's (Table 1)"),
     ]
     return [(k, "—" if v is None or v == "" else str(v)) for k, v in fields]
+
+
+def _code_summary(manifests: Sequence[Mapping]) -> str:
+    """One sentence on the code behind every directory: ``"All 16 were computed by arcstudy 0.1.0 at
+    commit 4984759f9e78."``, or the commits they span."""
+    def commit(m: Mapping) -> str:
+        value = m.get("git_commit")
+        if not value:
+            return "an unrecorded commit"
+        return str(value)[:12] + (" (uncommitted changes in the tree)" if m.get("git_dirty") else "")
+
+    codes = sorted({(str(m.get("arcstudy_version")), commit(m)) for m in manifests})
+    if not codes:
+        return ""
+    if len(codes) == 1:
+        version, commit = codes[0]
+        return f"All {len(manifests)} were computed by arcstudy {version} at commit {commit}."
+    return (f"They were computed by {len(codes)} versions of the code: "
+            + "; ".join(f"arcstudy {v} at commit {c}" for v, c in codes) + ".")
 
 
 def _commit(manifest: Mapping) -> str | None:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from ..analysis.calibration import CalibrationError, calibrate_torso_design
 from ..analysis.poincare import PoincareMap, poincare_map
-from ..analysis.speed import calibrate_torso_for_speed
+from ..analysis.speed import calibrate_torso_for_speed, speed_target
 from ..control.reference import ReferencePath, design_reference
 from ..model.biped import Biped
 from ..model.params import GaitParams, RobotParams
@@ -34,11 +34,12 @@ class Gait:
 
 
 def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = None,
-            require_admissible: bool = True, calibrate_speed: float | None = None) -> Gait:
+            require_admissible: bool = True, calibrate_speed: float | str | None = None) -> Gait:
     """Design the gait; with ``calibrate_xi`` the torso angle is chosen so that xi_c equals it.
 
     With ``calibrate_speed`` [m/s] (which wins over ``calibrate_xi``) it is chosen so that the
-    cycle's average walking speed equals it.
+    cycle's average walking speed equals it; ``"paper"`` is the paper robot's speed
+    (``arcstudy.analysis.speed.speed_target``).
 
     Raises
     ------
@@ -47,6 +48,7 @@ def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = N
     """
     calibrated = False
     biped = path = pm = None
+    calibrate_speed = speed_target(calibrate_speed)
     if calibrate_speed is not None or (calibrate_xi is not None and math.isfinite(calibrate_xi)):
         try:
             if calibrate_speed is not None:
@@ -65,6 +67,40 @@ def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = N
     if require_admissible and not path.impact.admissible:
         raise PointFailure("impact_inadmissible", path.impact.reason)
     return Gait(robot, gait, biped, path, poincare_map(biped, path) if pm is None else pm, calibrated)
+
+
+def require_walkable_cycle(g: Gait, sim=None) -> None:
+    """Check that the gait's cycle can be started from: it exists, xi_c lies above the lower basin
+    edge xi_min (below it the step from the cycle is not completed), and, with ``sim``, one level
+    step from the cycle's state completes in the full simulation.
+
+    What every study that starts from the cycle does first, so that a cycle that cannot walk is a
+    row saying so instead of a mesh, a bisection or a walk built on a step that never ends.
+
+    Parameters
+    ----------
+    g : Gait
+    sim : Simulator, optional
+        The study's simulator (its gains, tolerances and friction decide the level step).
+
+    Raises
+    ------
+    PointFailure
+        ``no_cycle``; ``rocked_back`` (xi_c <= xi_min); or the level step's outcome.
+    """
+    xi_c, xi_min = g.map.xi_c, g.map.xi_min
+    if not math.isfinite(xi_c):
+        raise PointFailure("no_cycle", "the analytic map has no cycle to start from")
+    if not xi_c > xi_min:
+        raise PointFailure("rocked_back", f"the cycle's xi_c = {xi_c:.4g} is not above the lower basin edge "
+                                          f"xi_min = {xi_min:.4g}: its first level step is not completed")
+    if sim is None:
+        return
+    from ..sim.hybrid import cycle_start_state  # the physics of the step, only where one is simulated
+    q0, dq0 = cycle_start_state(g.biped, g.path, xi_c)
+    level = sim.run(q0, dq0, 1, record=False)
+    if level.status != "ok":
+        raise PointFailure(level.status, f"the cycle does not complete a level step: {level.reason}")
 
 
 def base_row(g: Gait) -> dict:

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import click
 
-from arcstudy import __version__
+from arcstudy import __version__, print_cold_start
 
 EXIT_FAILED_POINTS = 1
 EXIT_USAGE = 2
@@ -216,19 +216,18 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         arcstudy sweep configs/paper/*.yaml --robot robots/heavy-torso.yaml --out out/heavy-torso
         arcstudy sweep configs/paper/fig12-energy.yaml --set robot.torso.mass=20 --set gait.step_angle=0.2
     """
+    if not quiet:
+        print_cold_start()  # first: a cold cache's derivation and compilation say so as they start
     from arcstudy.sweep.runner import (
         EnvironmentFault,
         SweepError,
         SweepInterrupted,
         check_output,
         handle_sigterm,
-        print_cold_start,
         run_sweep,
     )
 
     handle_sigterm()
-    if not quiet:
-        print_cold_start()  # from here on: a cold cache's derivation and compilation say so as they start
     if scheduler and backend == "loky":
         raise CliError("--scheduler needs --backend dask")
     backend = backend or ("dask" if scheduler else "loky")

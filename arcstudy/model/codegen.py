@@ -25,6 +25,8 @@ import time
 from functools import lru_cache
 from pathlib import Path
 
+from .. import COLD_START_LOGGER
+
 _HERE = Path(__file__).resolve().parent
 
 
@@ -141,7 +143,7 @@ def write_atomic(path: Path, text: str) -> None:
 
 _LOADED = {}
 #: Logger of the one-off work of a cold cache (``run_sweep`` and the CLI print it).
-log = logging.getLogger("arcstudy.cold_start")
+log = logging.getLogger(COLD_START_LOGGER)
 
 
 def load_generated(force: bool = False, derivation: str = BIPED):

@@ -11,8 +11,7 @@ it) can never hand back machine code built from another model, kernel or outcome
 Concurrent cold processes compile once: the first to take the cache's file lock writes the module
 (never rewriting one that exists: numba keys its cache on the source file's time stamp) and
 compiles the entry points it needs (``load_kernels(kernels)``: a study's simulations need
-``run_steps`` alone; each entry point carries its callees through LLVM again, so every one left
-out is seconds saved); the others wait for the
+``run_steps`` alone, which compiles most of the others as its callees); the others wait for the
 lock and load the machine code from the cache. Each compilation appends a line naming its entry
 points to ``fast_<key>.compiled``, and is logged (logger ``arcstudy.cold_start``: ``run_sweep``
 prints it, so a cold cache's first sweep says what it is waiting for). Importing this module does
@@ -35,6 +34,7 @@ from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
 
+from .. import COLD_START_LOGGER
 from ..model.codegen import cache_dir, load_generated
 from .outcomes import constants_source
 
@@ -129,7 +129,7 @@ def _locked(path: Path):
 _LOADED: dict = {}
 
 #: Logger of the one-off work of a cold cache (the kernels' compilation); ``run_sweep`` prints it.
-log = logging.getLogger("arcstudy.cold_start")
+log = logging.getLogger(COLD_START_LOGGER)
 
 #: The kernels Python calls (their callees are compiled with them), in the order ``warm_up``
 #: compiles them.

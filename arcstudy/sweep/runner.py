@@ -725,42 +725,24 @@ def _warm_up(spec: StudySpec, options: Any) -> None:
     """Compile (or load) the numba kernels a study uses, once here rather than in every cold worker:
     ``STUDY_KERNELS``, or the study module's ``KERNELS`` when it names them."""
     if getattr(options, "engine", None) == "fast":
-        compile_module = importlib.import_module("arcstudy.sim.compile")  # numba: only for studies that use it
+        from arcstudy.sim.compile import STUDY_KERNELS, warm_up  # numba: only for studies that use it
+
         module = importlib.import_module(spec.solver_module) if spec.solver_module else None
-        kernels = getattr(module, "KERNELS", compile_module.STUDY_KERNELS)
-        compile_module.warm_up(kernels)
+        warm_up(getattr(module, "KERNELS", STUDY_KERNELS))
     if spec.warm_up:
         module, _, function = spec.warm_up.partition(":")
         getattr(importlib.import_module(module), function)()
 
 
-#: The logger of a cold cache's one-off work (``model.codegen``'s derivation, ``sim.compile``'s kernels).
-COLD_START_LOGGER = "arcstudy.cold_start"
-
-
-def print_cold_start() -> logging.Handler | None:
-    """Print a cold cache's one-off work (the model's derivation, each kernel's compilation, as
-    each starts) on stderr from now on; nothing when the logger already has a handler. Returns the
-    handler added (or None)."""
-    logger = logging.getLogger(COLD_START_LOGGER)
-    if logger.handlers:
-        return None
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("arcstudy: %(message)s"))
-    logger.addHandler(handler)
-    logger.setLevel(logging.INFO)
-    return handler
-
-
 @contextmanager
 def cold_start_messages(enabled: bool = True):
-    """``print_cold_start`` for the block (``run_sweep``'s, with progress on)."""
-    handler = print_cold_start() if enabled else None
+    """``arcstudy.print_cold_start`` for the block (``run_sweep``'s, with progress on)."""
+    handler = arcstudy.print_cold_start() if enabled else None
     try:
         yield
     finally:
         if handler is not None:
-            logging.getLogger(COLD_START_LOGGER).removeHandler(handler)
+            logging.getLogger(arcstudy.COLD_START_LOGGER).removeHandler(handler)
 
 
 def _say(line: str) -> None:

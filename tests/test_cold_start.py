@@ -1,0 +1,59 @@
+"""A cold cache's first sweep says what it waits for, and compiles only what its study needs."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO_ROOT, subprocess_env
+
+STABILITY = """name: cold
+study: stability
+sweep:
+  radius: [0.0, 0.5]
+"""
+
+
+@pytest.mark.slow
+def test_a_stability_sweep_on_an_empty_cache_says_it_derives_once_and_compiles_nothing(tmp_path):
+    config = tmp_path / "cold.yaml"
+    config.write_text(STABILITY)
+    cache = tmp_path / "cache"
+    env = subprocess_env(ARCSTUDY_CACHE_DIR=str(cache))
+    command = [sys.executable, "-m", "arcstudy.cli", "sweep", str(config), "--out", str(tmp_path / "out")]
+    cold = subprocess.run(command, env=env, cwd=REPO_ROOT, capture_output=True, text=True)
+    assert cold.returncode == 0, cold.stderr
+    said = [line for line in cold.stderr.splitlines() if line.startswith("arcstudy:")]
+    assert said and said[0].startswith("arcstudy: deriving the biped model's equations") and str(cache) in said[0]
+    assert any("derived in" in line for line in said)
+    assert not any("compiling" in line for line in said)  # the analytic map needs no kernel
+    assert not list(cache.glob("fast_*"))
+    warm = subprocess.run(command + ["--force"], env=env, cwd=REPO_ROOT, capture_output=True, text=True)
+    assert warm.returncode == 0, warm.stderr
+    assert not [line for line in warm.stderr.splitlines() if line.startswith("arcstudy:")]  # once
+
+
+def test_compilation_is_logged_as_each_kernel_starts(monkeypatch, caplog):
+    """``exercise`` with ``announce`` logs each entry point before its call and its time after
+    (a stand-in module: the real ones take minutes to compile cold)."""
+    import logging
+
+    from arcstudy.sim import compile as compile_module
+
+    calls = []
+    monkeypatch.setattr(compile_module, "_dummy_arguments", lambda kern: {})
+    monkeypatch.setattr(compile_module, "_call", lambda kern, name, a: calls.append(name))
+    with caplog.at_level(logging.INFO, logger="arcstudy.cold_start"):
+        compile_module.exercise(object(), ["run_steps"], announce=(1, 2))
+    messages = [r.getMessage() for r in caplog.records]
+    assert calls == ["run_steps"]
+    assert messages[0].startswith("compiling numba kernel 1/2 run_steps (once per cache directory")
+    assert messages[-1].startswith("  run_steps ready in")
+
+
+def test_a_study_compiles_only_run_steps_unless_it_names_more():
+    from arcstudy.sim.compile import ENTRY_POINTS, STUDY_KERNELS
+
+    assert STUDY_KERNELS == ("run_steps",) and set(STUDY_KERNELS) < set(ENTRY_POINTS)

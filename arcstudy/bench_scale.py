@@ -186,8 +186,10 @@ def monte_carlo_steps(quick: bool) -> dict:
         details[f"steps{name}"] = simulated
         details[f"falls{name}"] = sum(f != "ok" for f in failures)
         details[f"steps_per_cpu_s{name}"] = round(simulated / cpu, 1)
-    details["note"] = ("one process, terrain.monte_carlo (the study's Monte Carlo loop: heights drawn per walk, "
-                       "walks in compiled blocks); steps include each walk's falling step")
+    details["note"] = ("one process, terrain.monte_carlo (the study's Monte Carlo loop: heights drawn per walk in "
+                       "blocks of 512, one run_steps call per walk, no step records); steps include each walk's "
+                       "falling step; steps_per_cpu_s is the same over the process's CPU time (a loaded host's "
+                       "wall time measures the other processes)")
     return {**figures, "mc_steps_details": details}
 
 

@@ -26,8 +26,10 @@ def test_a_stability_sweep_on_an_empty_cache_says_it_derives_once_and_compiles_n
     cold = subprocess.run(command, env=env, cwd=REPO_ROOT, capture_output=True, text=True)
     assert cold.returncode == 0, cold.stderr
     said = [line for line in cold.stderr.splitlines() if line.startswith("arcstudy:")]
-    assert said and said[0].startswith("arcstudy: deriving the biped model's equations") and str(cache) in said[0]
-    assert any("derived in" in line for line in said)
+    # first of all (before the imports and the validation), then as the derivation starts and ends
+    assert said[0].startswith(f"arcstudy: empty cache {cache}: this first run derives")
+    assert said[1].startswith("arcstudy: deriving the biped model's equations") and str(cache) in said[1]
+    assert "derived in" in said[2]
     assert not any("compiling" in line for line in said)  # the analytic map needs no kernel
     assert not list(cache.glob("fast_*"))
     warm = subprocess.run(command + ["--force"], env=env, cwd=REPO_ROOT, capture_output=True, text=True)

@@ -146,6 +146,12 @@ _LOADED = {}
 log = logging.getLogger(COLD_START_LOGGER)
 
 
+def generated_path(derivation: str = BIPED) -> Path:
+    """Where the cache keeps a derivation's generated module (it exists once derived)."""
+    stem = "model" if derivation == BIPED else derivation
+    return cache_dir() / f"{stem}_{derivation_hash(derivation)}.py"
+
+
 def load_generated(force: bool = False, derivation: str = BIPED):
     """The generated module of a derivation, from the disk cache (derived and written there on a miss).
 
@@ -165,8 +171,7 @@ def load_generated(force: bool = False, derivation: str = BIPED):
     if key in _LOADED and not force:
         return _LOADED[key]
     start = time.perf_counter()
-    stem = "model" if derivation == BIPED else derivation
-    path = cache_dir() / f"{stem}_{key}.py"
+    path = generated_path(derivation)
     cold = force or not path.exists()
     if cold:
         log.info("deriving the %s model's equations with sympy (once per cache directory, %s)",

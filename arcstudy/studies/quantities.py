@@ -82,7 +82,7 @@ QUANTITIES: dict[str, Column] = {
     ground_height       | float64 | m        | height of the level a step lands on, above its stance foot's ground
     step_status         | string  | -        | ok, or how this step ended
     sim_status          | string  | -        | how the simulation ended
-    swing_height        | float64 | m        | height of the swing leg above the ground
+    swing_height        | float64 | m        | height of the swing foot's lowest point above the ground
     height_std          | float64 | m        | standard deviation of the landing heights
     lambda2             | float64 | -        | largest eigenvalue of the chain's transient block
     run                 | int64   | -        | index of the walk (its random stream is (seed, point, roughness, run))

@@ -192,7 +192,7 @@ TRAJECTORY = _table("trajectory", "One time sample of the simulated closed loop"
     contact_x    | float64 | m        | stance contact point (world)
     reaction_x   | float64 | N        | horizontal ground reaction
     reaction_y   | float64 | N        | vertical ground reaction
-    swing_height | float64 | m        | swing leg tip height
+    swing_height | float64 | m        | swing foot's lowest point above the ground (the leg tip when the leg is vertical)
     err_h1       | float64 | rad      | tracking error of the interlink angle
     err_h2       | float64 | rad      | tracking error of the torso angle
     err_h3       | float64 | m        | tracking error of the stance leg length

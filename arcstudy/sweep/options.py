@@ -14,6 +14,7 @@ from pydantic import (AfterValidator, AllowInfNan, BaseModel, ConfigDict, Field,
 from ..model.paper import PAPER_SPEED, PAPER_XI_C
 from ..model.params import MAX_PATH_DEGREE
 from ..model.passive import PASSIVE
+from .mujoco_options import SIMULATION_ENGINE_HELP, MujocoOptions, SimulationEngine, mujoco_missing
 
 Real = Annotated[float, Strict(), AllowInfNan(False)]
 Count = Annotated[int, Strict()]
@@ -127,6 +128,15 @@ class SimulationOptions(_Simulated):
         (), max_length=100000,
         description="height of the level each step lands on, relative to its stance foot's ground, one per "
                     "step, each within +-0.5 (> 0 a step up; steps after the list are level) [m]")
+    engine: SimulationEngine = Field("fast", description=SIMULATION_ENGINE_HELP)
+    mujoco: MujocoOptions = Field(default_factory=MujocoOptions,
+                                  description="MuJoCo's plant, with engine: mujoco (arcstudy.sim.mujoco_sim) [-]")
+
+    @model_validator(mode="after")
+    def _mujoco_installed(self) -> "SimulationOptions":
+        if self.engine == "mujoco" and mujoco_missing():
+            raise ValueError(mujoco_missing())
+        return self
 
     @model_validator(mode="after")
     def _ground_within_steps(self) -> "SimulationOptions":

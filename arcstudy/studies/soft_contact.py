@@ -91,7 +91,7 @@ def run_point(robot, gait, options) -> dict:
     rows, step_rows = [], []
     for run, result in rigid.items():
         for rec in result.steps:
-            step_rows.append({**base, "setting": -1, "engine": "rigid", "run": run, "step": rec.step,
+            step_rows.append({**base, "setting": -1, "engine": "rigid", "run_kind": run, "step": rec.step,
                               "xi_pre": rec.xi_pre, "duration": rec.duration, "x_origin": rec.x_origin,
                               "double_support": 0.0, "slip": 0.0, "step_status": rec.status, "status": "ok"})
     r_nom = rigid["nominal"].steps
@@ -109,7 +109,7 @@ def run_point(robot, gait, options) -> dict:
         soft = {run: sim.run(*state, options.steps) for run, state in starts.items()}
         for run, result in soft.items():
             for rec in result.steps:
-                step_rows.append({**base, "setting": index, "engine": "mujoco", "run": run, "step": rec.step,
+                step_rows.append({**base, "setting": index, "engine": "mujoco", "run_kind": run, "step": rec.step,
                                   "xi_pre": rec.xi_pre, "duration": rec.duration, "x_origin": rec.x_origin,
                                   "double_support": rec.double_support, "slip": rec.slip, "step_status": rec.status,
                                   "status": "ok"})

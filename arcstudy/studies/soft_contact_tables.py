@@ -58,7 +58,7 @@ SOFT_CONTACT_STEPS = Table("soft_contact_steps", "One step of a run of the soft_
     *_POINT,
     Column("setting", "int64", "-", "index of the MuJoCo setting"),
     Column("engine", "string", "-", "rigid (the tool's simulation) or mujoco"),
-    Column("run", "string", "-", "nominal (from the map's cycle) or perturbed (xi scaled by 1 + perturbation)"),
+    Column("run_kind", "string", "-", "nominal (from the map's cycle) or perturbed (xi scaled by 1 + perturbation)"),
     Column("step", "int64", "-", "step number, from 0"),
     Column("xi_pre", "float64", XI, "pre-impact xi at the end of the step"),
     Column("duration", "float64", "s", "duration of the step"),

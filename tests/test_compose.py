@@ -141,6 +141,7 @@ def test_paper_robot_file_is_the_default_robot():
     assert RobotConfig.model_validate(values) == RobotConfig()
 
 
+@pytest.mark.slow
 def test_robot_file_without_speed_calibrates_to_the_paper_robots_speed(tmp_path):
     from arcstudy.analysis.speed import paper_speed
     from arcstudy.report.robots import report_robot
@@ -163,6 +164,7 @@ def test_robot_file_without_speed_calibrates_to_the_paper_robots_speed(tmp_path)
     assert "the paper robot's speed on its calibrated cycle" in note and "states none" in note
 
 
+@pytest.mark.slow
 def test_a_config_is_composed_without_physics():
     """Composing a config with a robot file that states no speed loads no physics module: the
     speed target is resolved by the study that calibrates (issue 18)."""

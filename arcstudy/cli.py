@@ -88,10 +88,10 @@ class _Main(click.Group):
         try:
             return super().invoke(ctx)
         except KeyboardInterrupt as exc:
-            from arcstudy.sweep.runner import _signum
+            from arcstudy.sweep.runner import signal_number
 
             click.echo("interrupted: nothing was running yet (no points saved)", err=True)
-            sys.exit(_interrupted_exit(_signum(exc)))
+            sys.exit(_interrupted_exit(signal_number(exc)))
         except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit):
             raise
         except OSError as exc:
@@ -236,10 +236,10 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
     except SweepError as exc:
         raise CliError(str(exc)) from None
     except KeyboardInterrupt as exc:
-        from arcstudy.sweep.runner import _signum
+        from arcstudy.sweep.runner import signal_number
 
         click.echo("interrupted: while loading the configs; no points saved", err=True)
-        sys.exit(_interrupted_exit(_signum(exc)))
+        sys.exit(_interrupted_exit(signal_number(exc)))
 
     any_failed = any_raised = False
     for _, config in loaded:

@@ -1,7 +1,8 @@
 """The package's layers only point down, and nothing imports in a circle.
 
 Walks every module of ``arcstudy`` with ``ast``, imports inside functions included (a lazy import
-is still a dependency). Layers, lowest first: declare (and the package's ``__init__``) < model <
+is still a dependency). Layers, lowest first: declare (and the package's ``__init__``) < model, export
+(the robot as MJCF/URDF text, beside the model it describes: it imports neither) <
 control < sim, analysis < studies < sweep < report < cli, bench (bench_scale, its scale figures, one level below). sim and analysis sit at the same
 level; analysis may use sim (the Floquet map runs the simulator), sim never uses analysis.
 """
@@ -12,7 +13,7 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "arcstudy"
-LEVELS = {"": 0, "declare": 0, "model": 1, "control": 2, "sim": 3, "analysis": 3, "studies": 4,
+LEVELS = {"": 0, "declare": 0, "model": 1, "export": 1, "control": 2, "sim": 3, "analysis": 3, "studies": 4,
           "sweep": 5, "report": 6, "cli": 7, "bench": 7, "bench_scale": 6}
 #: Imports between packages of one level, allowed in this direction only.
 SIDEWAYS = {("analysis", "sim")}

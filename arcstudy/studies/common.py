@@ -9,6 +9,7 @@ from ..analysis.calibration import CalibrationError, calibrate_torso_design
 from ..analysis.poincare import PoincareMap, poincare_map
 from ..analysis.speed import calibrate_torso_for_speed, speed_target
 from ..control.reference import ReferencePath, design_reference
+from ..control.tracking import Gains
 from ..model.biped import Biped
 from ..model.params import GaitParams, RobotParams
 
@@ -113,3 +114,21 @@ def failure_rows(table: str, robot: RobotParams, gait: GaitParams, failure: Poin
     row = {"radius": robot.radius, "step_angle": gait.step_angle, "torso_angle": gait.torso_angle,
            "leg_length": robot.leg_length, "status": failure.status, "reason": failure.reason}
     return {table: [row]}
+
+
+def gains_from(options) -> Gains:
+    """The tracking gains of a walking section: ``kp``/``kd`` where given, else critically damped at ``omega``."""
+    if options.kp is not None or options.kd is not None:
+        omega = options.omega
+        kp = tuple(options.kp) if options.kp is not None else (omega ** 2,) * 4
+        kd = tuple(options.kd) if options.kd is not None else (2 * omega,) * 4
+        return Gains(kp=kp, kd=kd)
+    return Gains.critically_damped(options.omega)
+
+
+def start_xi(g, options) -> float:
+    """Pre-impact xi of the step before the first: the cycle's xi_c (or ``xi_pre``), times ``xi_scale``."""
+    xi = options.xi_pre if options.xi_pre is not None else g.map.xi_c
+    if xi is None or not math.isfinite(xi):
+        raise PointFailure("no_start", "no cycle to start from: set simulation.xi_pre")
+    return options.xi_scale * xi

@@ -10,7 +10,7 @@ from ..analysis.floquet import FloquetError, floquet_multipliers
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import PointFailure, base_row, failure_rows, prepare
-from .simulation import gains_from
+from .common import gains_from
 
 
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:

@@ -9,7 +9,7 @@ import math
 from ..analysis.speed import step_length
 from ..sim.hybrid import cycle_start_state, simulator_class
 from ..sim.mujoco_sim import MujocoSimulator, terrain_boxes
-from .common import PointFailure, base_row, failure_rows, prepare
+from .common import PointFailure, base_row, failure_rows, gains_from, prepare, start_xi
 
 #: The simulation table's ``impact_case`` of a step on the soft-contact plant.
 SOFT_IMPACT = "soft"
@@ -17,8 +17,6 @@ SOFT_IMPACT = "soft"
 
 def mujoco_simulator(g, options) -> MujocoSimulator:
     """The MuJoCo simulator of a prepared gait with a simulation section's settings."""
-    from .simulation import gains_from
-
     mj = options.mujoco
     return MujocoSimulator(g.biped, g.path, gains=gains_from(options), contact=mj.contact(g.gait.friction),
                            control_rate=mj.control_rate, slip_tolerance=mj.slip_tolerance,
@@ -37,8 +35,6 @@ def ground_boxes(g, options, q0, dq0):
 
 def run_point(robot, gait, options) -> dict:
     """Tables ``simulation`` and ``trajectory`` of the run on MuJoCo's plant."""
-    from .simulation import start_xi
-
     try:
         g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
         xi0 = start_xi(g, options)

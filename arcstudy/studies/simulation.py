@@ -3,36 +3,17 @@ against the analytic map."""
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
-from ..control.tracking import Gains
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import DEFAULT_ATOL, DEFAULT_RTOL, cycle_start_state, simulator_class
-from .common import PointFailure, base_row, failure_rows, prepare, require_walkable_cycle
+from .common import PointFailure, base_row, failure_rows, gains_from, prepare, require_walkable_cycle, start_xi
 
 SOLVER_SETTINGS = {"integrator": "DOP853: numba-compiled with scipy's tableau and step control (engine "
                                  "'fast', default) or scipy solve_ivp (engine 'reference')",
                    "events": "terminal, direction-aware; refined to |g| <= 1e-12 of its scale",
                    "default_rtol": DEFAULT_RTOL, "default_atol": DEFAULT_ATOL}
-
-
-def gains_from(options) -> Gains:
-    if options.kp is not None or options.kd is not None:
-        omega = options.omega
-        kp = tuple(options.kp) if options.kp is not None else (omega ** 2,) * 4
-        kd = tuple(options.kd) if options.kd is not None else (2 * omega,) * 4
-        return Gains(kp=kp, kd=kd)
-    return Gains.critically_damped(options.omega)
-
-
-def start_xi(g, options) -> float:
-    """Pre-impact xi of the step before the first: the cycle's xi_c (or ``xi_pre``), times ``xi_scale``."""
-    xi = options.xi_pre if options.xi_pre is not None else g.map.xi_c
-    if xi is None or not math.isfinite(xi):
-        raise PointFailure("no_start", "no cycle to start from: set simulation.xi_pre")
-    return options.xi_scale * xi
 
 
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:

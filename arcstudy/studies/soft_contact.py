@@ -19,7 +19,7 @@ from ..analysis.speed import cycle_speed, step_duration
 from ..sim.hybrid import cycle_start_state, simulator_class
 from ..sim.mujoco_sim import MujocoSimulator
 from .common import PointFailure, base_row, failure_rows, prepare
-from .simulation import gains_from
+from .common import gains_from
 
 SOLVER_SETTINGS = {"rigid": "the tool's simulation (DOP853, rtol = atol = 1e-10)",
                    "mujoco": "MuJoCo's plant of the exported MJCF (arcstudy.export), the tool's controller at "

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import PointFailure, base_row, failure_rows, prepare, require_walkable_cycle
-from .simulation import gains_from
+from .common import gains_from
 
 SOLVER_SETTINGS = {"limits": "bisection on the single step's height between 0 and max_height, to tolerance"}
 

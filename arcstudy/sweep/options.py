@@ -112,6 +112,10 @@ class _Simulated(_Calibrated):
     kd: tuple[Real, Real, Real, Real] | None = Field(None, description="Kd for (h1, h2, l1, l2), overrides omega [s^-1]")
 
 
+#: The base of a walking study's section, for the sections declared in other modules.
+SimulatedSection = _Simulated
+
+
 class SimulationOptions(_Simulated):
     """``simulation:`` section (Figs 3, 4, 11)."""
 

@@ -130,7 +130,7 @@ class SweepInterrupted(KeyboardInterrupt):
         self.out_dir, self.done, self.total, self.signum, self.complete = out_dir, done, total, signum, complete
 
 
-def _signum(exc: BaseException) -> int:
+def signal_number(exc: BaseException) -> int:
     return getattr(exc, "signum", signal.SIGINT)
 
 
@@ -940,7 +940,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         finished = scan.index()
     except KeyboardInterrupt as exc:
         done = len(store.scan(accept=None).index()) if store.parts_dir.exists() else 0
-        raise SweepInterrupted(folder, min(done, len(points)), len(points), _signum(exc)) from None
+        raise SweepInterrupted(folder, min(done, len(points)), len(points), signal_number(exc)) from None
 
     counts = Counter(record["status"] for record in finished.values())
     status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}
@@ -974,7 +974,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
     try:
         _publish(folder, staged_tables, manifest, store)
     except KeyboardInterrupt as exc:  # held back until the tables and the manifest were in place
-        raise SweepInterrupted(folder, len(points), len(points), _signum(exc), complete=True) from None
+        raise SweepInterrupted(folder, len(points), len(points), signal_number(exc), complete=True) from None
     return SweepResult(
         name=config.name, study=config.study, out_dir=folder, table_path=table_path,
         manifest_path=manifest_path, points=len(points), computed=computed, resumed=resumed,

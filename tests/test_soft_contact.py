@@ -51,7 +51,7 @@ def test_paper_gait_on_mujoco_matches_the_rigid_model(result):
     assert abs(row["xi_diff"]) < 0.01 and abs(row["period_diff"]) < 0.01
     assert row["delta2_mujoco"] == pytest.approx(row["delta2_map"], abs=0.01)
     assert row["double_support"] > 0 and row["penetration"] > 0
-    runs = {(r["engine"], r["run"]) for r in result["soft_contact_steps"]}
+    runs = {(r["engine"], r["start"]) for r in result["soft_contact_steps"]}
     assert runs == {("rigid", "nominal"), ("rigid", "perturbed"), ("mujoco", "nominal"), ("mujoco", "perturbed")}
 
 

@@ -19,6 +19,7 @@ from .registry import caption, generic_figure
 
 TITLE = "The same gait on a soft-contact engine"
 
+#: (column suffix, label, colour, line style, marker); the map's xi is the column xi_c
 _ENGINES = (("map", "analytic map", "0.3", "-", None), ("rigid", "rigid simulation", "#2166ac", "--", "o"),
             ("mujoco", "MuJoCo", "#b2182b", "-", "s"))
 
@@ -61,7 +62,7 @@ def soft_contact_comparison(tables: Mapping[str, pd.DataFrame], manifest: Mappin
     for ax, key, label in zip(axes, ("xi", "period", "delta2"),
                               (r"pre-impact $\xi$ [(kg m$^2$ s$^{-1}$)$^2$]", "step period [s]", r"$\delta^2$ [-]")):
         for engine, name, colour, style, marker in _ENGINES:
-            column = f"{key}_{engine}"
+            column = "xi_c" if (key, engine) == ("xi", "map") else f"{key}_{engine}"
             if column not in table or table[column].isna().all():
                 continue
             wide = dict(linewidth=3.5, alpha=0.45) if engine == "map" else {}  # visible under the rigid line
@@ -105,7 +106,7 @@ def soft_contact_text(table: pd.DataFrame) -> str:
                          f"{100 * row['period_diff']:+.2f} %, δ² {row['delta2_mujoco']:.4f} against the map's "
                          f"{row['delta2_map']:.4f}" + (f"; MuJoCo's own cycle (fit over both runs) at ξ = "
                                                        f"{row['xi_cycle_mujoco']:.2f} ("
-                                                       f"{100 * (row['xi_cycle_mujoco'] / row['xi_map'] - 1):+.1f} % "
+                                                       f"{100 * (row['xi_cycle_mujoco'] / row['xi_c'] - 1):+.1f} % "
                                                        "from the map's)" if np.isfinite(row["xi_cycle_mujoco"]) else "")
                          + ".")
     else:

@@ -91,12 +91,12 @@ def run_point(robot, gait, options) -> dict:
     rows, step_rows = [], []
     for run, result in rigid.items():
         for rec in result.steps:
-            step_rows.append({**base, "setting": -1, "engine": "rigid", "run": run, "step": rec.step,
+            step_rows.append({**base, "setting": -1, "engine": "rigid", "start": run, "step": rec.step,
                               "xi_pre": rec.xi_pre, "duration": rec.duration, "x_origin": rec.x_origin,
                               "double_support": 0.0, "slip": 0.0, "step_status": rec.status, "status": "ok"})
     r_nom = rigid["nominal"].steps
     r_ok = [s for s in r_nom if s.status == "ok"]
-    common = {"xi_map": pm.xi_c, "period_map": step_duration(pm, pm.xi_c), "speed_map": cycle_speed(g.biped, g.path, pm),
+    common = {"xi_c": pm.xi_c, "period_map": step_duration(pm, pm.xi_c), "speed_map": cycle_speed(g.biped, g.path, pm),
               "delta2_map": pm.delta2, "xi_rigid": _mean([s.xi_pre for s in r_ok]),
               "period_rigid": _mean([s.duration for s in r_ok]),
               "speed_rigid": _speed([s.x_origin for s in r_nom], [s.t_start for s in r_nom]),
@@ -109,7 +109,7 @@ def run_point(robot, gait, options) -> dict:
         soft = {run: sim.run(*state, options.steps) for run, state in starts.items()}
         for run, result in soft.items():
             for rec in result.steps:
-                step_rows.append({**base, "setting": index, "engine": "mujoco", "run": run, "step": rec.step,
+                step_rows.append({**base, "setting": index, "engine": "mujoco", "start": run, "step": rec.step,
                                   "xi_pre": rec.xi_pre, "duration": rec.duration, "x_origin": rec.x_origin,
                                   "double_support": rec.double_support, "slip": rec.slip, "step_status": rec.status,
                                   "status": "ok"})
@@ -122,7 +122,7 @@ def run_point(robot, gait, options) -> dict:
             status, reason = soft["perturbed"].status, f"perturbed run: {soft['perturbed'].reason}"
         rows.append({**base, "setting": index, "timestep": setting.timestep, "solref_time": setting.solref[0],
                      "solref_damping": setting.solref[1], "solimp_d0": setting.solimp[0],
-                     "friction": sim.contact.friction, "steps": options.steps, "mujoco_steps": len(ok),
+                     "friction": sim.contact.friction, "steps_per_run": options.steps, "mujoco_steps": len(ok),
                      **common, "xi_mujoco": xi_mujoco,
                      "xi_cycle_mujoco": _fixed_point([xi_nom, _xis(soft.get("perturbed"))]),
                      "xi_diff": xi_mujoco / common["xi_rigid"] - 1.0,

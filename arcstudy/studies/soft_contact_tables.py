@@ -27,9 +27,9 @@ _REASON = Column("reason", "string", "-", "why the status is not ok, in words")
 SOFT_CONTACT = Table("soft_contact", "The same gait on MuJoCo's soft-contact plant and on the rigid model, per "
                      "point and MuJoCo setting", (
     *_POINT, *_SETTING,
-    Column("steps", "int64", "-", "steps of each run (nominal and perturbed)"),
+    Column("steps_per_run", "int64", "-", "steps of each run (nominal and perturbed)"),
     Column("mujoco_steps", "int64", "-", "steps the nominal MuJoCo run completed"),
-    Column("xi_map", "float64", XI, "pre-impact xi of the map's cycle (xi_c)"),
+    Column("xi_c", "float64", XI, "pre-impact xi of the map's cycle"),
     Column("xi_rigid", "float64", XI, "mean pre-impact xi of the rigid simulation's nominal run"),
     Column("xi_mujoco", "float64", XI, "mean pre-impact xi of MuJoCo's nominal run"),
     Column("xi_cycle_mujoco", "float64", XI, "MuJoCo's cycle: fixed point of the affine fit xi_k+1 = a xi_k + b "
@@ -58,7 +58,7 @@ SOFT_CONTACT_STEPS = Table("soft_contact_steps", "One step of a run of the soft_
     *_POINT,
     Column("setting", "int64", "-", "index of the MuJoCo setting"),
     Column("engine", "string", "-", "rigid (the tool's simulation) or mujoco"),
-    Column("run", "string", "-", "nominal (from the map's cycle) or perturbed (xi scaled by 1 + perturbation)"),
+    Column("start", "string", "-", "nominal (from the map's cycle) or perturbed (xi scaled by 1 + perturbation)"),
     Column("step", "int64", "-", "step number, from 0"),
     Column("xi_pre", "float64", XI, "pre-impact xi at the end of the step"),
     Column("duration", "float64", "s", "duration of the step"),

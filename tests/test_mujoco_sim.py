@@ -63,17 +63,22 @@ def test_xi_is_the_plants_own_angular_momentum(gait):
 
 @pytest.mark.slow
 def test_stiffer_contact_comes_closer_to_the_rigid_step(gait):
-    """One step from the cycle: the pre-impact xi and the duration approach the rigid model's as the
-    contact stiffens and the timestep shrinks; at the stiffest both agree within 0.1 %."""
+    """One step from the cycle, three settings: the pre-impact xi approaches the rigid model's at
+    every stiffening of the contact (with the timestep shrunk); at the stiffest xi and the step's
+    duration agree within 0.1 %."""
     rigid = _rigid(gait, 1).steps[0]
     q0, dq0 = cycle_start_state(gait.biped, gait.path, gait.map.xi_c)
     errors = []
-    for contact in (MujocoContact(timestep=2e-4, solref=(0.005, 1.0)), STIFF):
+    for contact in (MujocoContact(timestep=2e-4, solref=(0.005, 1.0)), MujocoContact(), STIFF):
         step = MujocoSimulator(gait.biped, gait.path, contact=contact).run(q0, dq0, 1).steps[0]
         assert step.status == "ok"
         errors.append((abs(step.xi_pre / rigid.xi_pre - 1), abs(step.duration / rigid.duration - 1)))
-    assert errors[1][0] < errors[0][0] and errors[1][1] <= errors[0][1]
-    assert errors[1][0] < 1e-3 and errors[1][1] < 1e-3
+    # xi at every stiffening; one step's duration is quantised by the timestep (2e-4 s of 0.6 s), so
+    # only its value at the stiffest is checked (the period's convergence over ten steps is the
+    # soft-contact-convergence config's)
+    for softer, stiffer in zip(errors, errors[1:]):
+        assert stiffer[0] < softer[0]
+    assert errors[-1][0] < 1e-3 and errors[-1][1] < 1e-3
 
 
 def _options(**mj):

@@ -74,8 +74,8 @@ if TYPE_CHECKING:  # pandas is imported where a frame is made: a worker never ne
 ERROR_STATUS = "error"
 
 BACKENDS = ("loky", "dask")
-#: Libraries whose versions go into the provenance.
-VERSIONED = ("numpy", "scipy", "sympy", "numba", "llvmlite", "pandas", "pyarrow", "joblib", "pydantic")
+#: Libraries whose versions go into the provenance (and must match for a result to be reused, D162).
+VERSIONED = ("numpy", "scipy", "sympy", "numba", "llvmlite", "pandas", "pyarrow", "joblib", "pydantic", "mujoco")
 
 
 class SweepError(Exception):

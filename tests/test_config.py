@@ -210,6 +210,7 @@ def _manifest(out: Path, name: str) -> dict:
     return json.loads((out / name / "manifest.json").read_text())
 
 
+@pytest.mark.slow
 def test_precedence_command_line_over_yaml_over_default(tmp_path, fake_studies):
     runner = CliRunner()
     default = tmp_path / "default.yaml"

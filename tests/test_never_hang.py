@@ -138,6 +138,7 @@ def test_the_mesh_refuses_grids_it_cannot_build(gaits, long_legs_at_paper_xi):
     assert caught.value.status == "no_mesh" and "does not contain xi_c" in caught.value.reason
 
 
+@pytest.mark.slow
 def test_the_issues_reproduction_finishes_with_named_outcomes(tmp_path):
     """rough-ground-terrain at R = 0.2 with the 1.0 m-leg robot file (no calibrate_speed: the
     paper robot's speed), through the CLI with one worker: it ran for more than 15 minutes before.

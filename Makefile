@@ -53,7 +53,8 @@ endif
 # reported. 2 (a bad config) and 3 (a point raised: a bug) stop the report.
 # A sweep whose config, robot, code and libraries are unchanged is reused and leaves its manifest
 # alone (D162); the page is then rebuilt only if a manifest, the package or bench.json is newer.
-REPORT_MANIFESTS := $(patsubst configs/paper/%.yaml,$(REPORT_OUT)/%/manifest.json,$(PAPER_CONFIGS))
+REPORT_DIRS      := $(foreach config,$(PAPER_CONFIGS),$(REPORT_OUT)/$(basename $(notdir $(config))))
+REPORT_MANIFESTS := $(addsuffix /manifest.json,$(REPORT_DIRS))
 REPORT_INPUTS    := $(shell find arcstudy -name '*.py' -o -name '*.html') $(filter reports/bench.json,$(REPORT_ARGS))
 
 report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html [ROBOT=robots/NAME.yaml]
@@ -61,7 +62,7 @@ report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index
 	@$(MAKE) --no-print-directory $(REPORT_HTML)
 
 $(REPORT_HTML): $(REPORT_MANIFESTS) $(REPORT_INPUTS)
-	$(BIN)/arcstudy report $(patsubst configs/paper/%.yaml,$(REPORT_OUT)/%,$(PAPER_CONFIGS)) --html $(REPORT_HTML) $(REPORT_ARGS)
+	$(BIN)/arcstudy report $(REPORT_DIRS) --html $(REPORT_HTML) $(REPORT_ARGS)
 
 # written by the sweep above; a missing one is the report's error to name, not make's
 $(REPORT_MANIFESTS): ;

@@ -123,3 +123,31 @@ def test_the_cli_says_it_reused_in_one_line(tmp_path):
     assert lines[0].endswith(str(out / "cli-reuse" / "stability.parquet"))
     forced = runner.invoke(main, ["sweep", str(path), "--out", str(out), "-q", "--force"])
     assert forced.exit_code == 0 and ": reused," not in forced.stdout
+
+
+def test_make_report_rebuilds_the_page_only_when_a_manifest_or_the_code_is_newer(tmp_path):
+    """The Makefile's page target (make -q: exit 0 when up to date, 1 when it would be rebuilt)."""
+    import subprocess
+    import time
+
+    from conftest import REPO_ROOT
+
+    config = tmp_path / "tiny.yaml"
+    config.write_text("study: stability\nsweep: {radius: [0.0]}\n")
+    manifest = tmp_path / "out" / "tiny" / "manifest.json"
+    manifest.parent.mkdir(parents=True)
+    manifest.write_text("{}")
+    page = tmp_path / "index.html"
+    page.write_text("<html></html>")  # newer than the package and the manifest
+    args = ["make", "-q", str(page), f"PAPER_CONFIGS={config}", f"PAPER_OUT={tmp_path / 'out'}",
+            f"REPORT_HTML={page}"]
+
+    def up_to_date():
+        done = subprocess.run(args, cwd=REPO_ROOT, capture_output=True, text=True, timeout=60)
+        assert done.returncode in (0, 1), done.stderr
+        return done.returncode == 0
+
+    assert up_to_date()
+    time.sleep(0.01)
+    manifest.touch()  # a sweep that ran again rewrote its manifest
+    assert not up_to_date()

@@ -156,7 +156,7 @@ def test_analytic_map_agrees_with_the_full_simulation_at_degree_6(radius):
     ({"extra_coefficients": [[0.01], [0.0, 0.1], [0.0], [0.0]]}, "gait.extra_coefficients", "equal length"),
     ({"extra_coefficients": [[0.0] * 5] * 4}, "gait.extra_coefficients", "path degree <= 8"),
     ({"extra_coefficients": [["a"], [0.0], [0.0], [0.0]]}, "gait.extra_coefficients[0][0]", "valid number"),
-    ({"extra_coefficients": 0.1}, "gait.extra_coefficients", "valid tuple"),
+    ({"extra_coefficients": 0.1}, "gait.extra_coefficients", "should be a list"),
 ])
 def test_bad_extra_coefficients_are_config_errors(gait, key, expected):
     with pytest.raises(ConfigError) as err:

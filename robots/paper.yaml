@@ -36,3 +36,27 @@ shank:
   inertia: 0.05      # I_s [kg m^2]: Table 1 reads "0.05", legible (a smudge follows it).
   com: 0.4           # s [m]: Table 1 "0.4[m]", legible; taken from the leg tip, up the leg (the
                      # shank slides in the thigh, so its CoM moves with the tip).
+
+# The motors of the electrical energy measure (cost_of_transport's `electrical`). The paper names
+# none; without this section the studies use exactly these defaults for the electrical columns,
+# and the gait optimiser minimises positive work. Uncomment it (or write your own) and the
+# optimiser minimises the electrical energy instead. Each value is of a plausible class for a
+# 20 kg biped, not a measured part of the paper's robot:
+#
+# actuators:
+#   knee:                    # each prismatic knee: a brushless motor driving a ball screw
+#     torque_constant: 0.0404  # [N m/A] maxon EC 45 flat 70 W, 24 V winding (catalogue data
+#                              # sheet, part 651614, line 12)
+#     resistance: 0.573        # [Ohm] the same motor, terminal resistance phase to phase (line 10)
+#     lead: 0.004              # [m] a 4 mm lead ball screw (one motor revolution, 4 mm of shank
+#                              # travel): the stance knee's ~180 N is then 0.11 N m at the motor,
+#                              # within the motor's 0.134 N m continuous torque (line 5)
+#     efficiency: 0.9          # [-] ball screws run at 90 % or more (rolling, not sliding, contact)
+#   hip:                     # each hip: the same motor and a strain-wave gear
+#     torque_constant: 0.0404  # [N m/A] as the knee's
+#     resistance: 0.573        # [Ohm] as the knee's
+#     gear_ratio: 100.0        # [-] a 100:1 harmonic drive, a common ratio for legged robots' hips
+#     efficiency: 0.8          # [-] strain-wave gears: 70-85 % at rated load and speed
+#   regeneration: 0.0          # [-] energy a generating motor returns to the battery: none (a
+#                              # drive that dumps it in a brake resistor); 0.6-0.8 with a
+#                              # regenerative drive

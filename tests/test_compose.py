@@ -153,3 +153,31 @@ def test_robot_file_without_speed_calibrates_to_the_paper_robots_speed(tmp_path)
     manifest = {"config": {"robot": config.robot.model_dump()}, "composed_from": config.origin}
     note = report_robot([manifest]).note()  # the report says where the speed came from
     assert "the paper robot's speed on its calibrated cycle" in note and "states none" in note
+
+
+def test_robot_file_actuators_reach_the_energy_studies(tmp_path):
+    """A robot file's ``actuators:`` go to the study's section; a bad value names the file and key."""
+    robot = tmp_path / "r.yaml"
+    robot.write_text("torso: {mass: 18.0}\nactuators:\n  knee: {torque_constant: 0.05, resistance: 1.0, "
+                     "efficiency: 0.9, lead: 0.005}\n  regeneration: 0.5\n")
+    config = load_composed(REPO_ROOT / "configs" / "paper" / "radius-choice-paper.yaml", robot_file=robot)
+    assert config.options.actuators.knee.lead == 0.005 and config.options.actuators.regeneration == 0.5
+    assert config.options.actuators.hip.gear_ratio == 100.0  # the hip keeps its default
+    stability = load_composed(REPO_ROOT / "configs" / "paper" / "fig08-stability.yaml", robot_file=robot)
+    assert stability.robot.torso.mass == 18.0  # a study without the option just takes the robot
+    robot.write_text("actuators:\n  knee: {torque_constant: 0.05, resistance: 1.0, efficiency: 1.5, lead: 0.005}\n")
+    with pytest.raises(ConfigError) as caught:
+        read_robot_file(robot)
+    assert caught.value.file == str(robot) and caught.value.key == "actuators.knee.efficiency"
+
+
+def test_paper_robot_file_states_the_actuator_defaults():
+    """robots/paper.yaml's commented actuators: section, uncommented, is exactly the code's defaults."""
+    import yaml
+
+    from arcstudy.sweep.options import ActuatorOptions
+
+    lines = (REPO_ROOT / "robots" / "paper.yaml").read_text().splitlines()
+    start = lines.index("# actuators:")
+    block = "\n".join(line[2:] for line in lines[start:] if line.startswith("# "))
+    assert ActuatorOptions.model_validate(yaml.safe_load(block)["actuators"]) == ActuatorOptions()

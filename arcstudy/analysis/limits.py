@@ -17,6 +17,7 @@ from numpy.polynomial import chebyshev as C
 
 from ..control.reference import ReferencePath
 from ..model.biped import Biped
+from .energy import cost_columns, work_measures
 from .cycle import PathProfile, ground_reaction_coefficients, path_profile, speeds
 from .poincare import PoincareMap, path_quantities, spectral_operators
 from .speed import step_length
@@ -42,6 +43,10 @@ class StanceLimits:
         Joint torques (knee 1, knee 2, hip 1, hip 2) [N, N, N m, N m] (the knees are prismatic).
     power : ndarray (N,)
         Actuator power q'^T B Gamma [W].
+    joint_power : ndarray (4, N)
+        Each actuator's power q'_j Gamma_j (knee 1, knee 2, hip 1, hip 2) [W].
+    dt_weights : ndarray (N,)
+        Quadrature weights in time: int f dt = dt_weights @ f over the step [s].
     th3_clearance, swing_height : ndarray (C,)
         Swing-foot height over the clearance window [rad, m].
     weight : float
@@ -59,6 +64,8 @@ class StanceLimits:
     reaction: np.ndarray
     torques: np.ndarray
     power: np.ndarray
+    joint_power: np.ndarray
+    dt_weights: np.ndarray
     th3_clearance: np.ndarray
     swing_height: np.ndarray
     weight: float
@@ -101,6 +108,15 @@ class StanceLimits:
     def cost_of_transport_net(self) -> float:
         """work_net / (M g step_length) [-]."""
         return self.work_net / (self.weight * self.step_length)
+
+    def works(self, actuators=None, regeneration: float = 0.0, smooth: float = 0.0) -> dict:
+        """Every energy measure's work over the step (``analysis.energy.work_measures``) [J];
+        ``work_total_power`` and ``work_net`` are this step's ``work_abs`` and ``work_net`` (the
+        same integrals, by the grid's own rule, smoothed as ``stance_limits`` was asked to)."""
+        out = work_measures(self.joint_power, self.torques, lambda f: float(self.dt_weights @ f), actuators,
+                            regeneration, smooth)
+        out.update(work_total_power=self.work_abs, work_net=self.work_net)
+        return out
 
 
 @lru_cache(maxsize=4)
@@ -168,6 +184,9 @@ def stance_limits(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: fl
     else:
         prof = path_profile(biped, path, pm, points)
         span = -np.diff(prof.th3)  # the grid runs from th3_i down: positive spacings
+        weights = np.zeros(prof.th3.size)  # the trapezoid rule as weights (dt_weights)
+        weights[1:] += 0.5 * span
+        weights[:-1] += 0.5 * span
 
         def integrate(f):
             return float(np.sum(0.5 * (f[1:] + f[:-1]) * span))
@@ -187,7 +206,8 @@ def stance_limits(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: fl
     D = np.array(biped.gen.mass_matrix_vec(q, biped.p)).reshape(5, 5, th3.size)
     H = np.array(biped.gen.bias_vec(q, dq, biped.p))
     torques = np.einsum("ijn,jn->in", D[:4], ddq) + H[:4]
-    power = np.sum(dq[:4] * torques, axis=0)
+    joint_power = dq[:4] * torques
+    power = np.sum(joint_power, axis=0)
     dt_dth3 = 1.0 / np.abs(w)  # th3 decreases: dt = -dth3 / th3' > 0
 
     duration = integrate(dt_dth3)
@@ -195,7 +215,8 @@ def stance_limits(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: fl
     th3_c = np.linspace(CLEARANCE_WINDOW * path.th3_i, CLEARANCE_WINDOW * path.th3_f, clearance_points)
     height = np.asarray(biped.gen.swing_foot_vec(path.q(th3_c), biped.p)[1], float)
     return StanceLimits(
-        th3=th3, xi=xi, reaction=reaction, torques=torques, power=power, th3_clearance=th3_c,
+        th3=th3, xi=xi, reaction=reaction, torques=torques, power=power, joint_power=joint_power,
+        dt_weights=weights * dt_dth3, th3_clearance=th3_c,
         swing_height=height, weight=M * g, duration=duration, step_length=length,
         speed=length / duration,
         work_abs=integrate((np.hypot(power, smooth_power) if smooth_power > 0 else np.abs(power)) * dt_dth3),
@@ -203,18 +224,24 @@ def stance_limits(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: fl
         torque_squared=integrate(np.sum(torques ** 2, axis=0) * dt_dth3))
 
 
-def cycle_energy(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: float, points: int = 4001):
+def cycle_energy(biped: Biped, path: ReferencePath, pm: PoincareMap, xi_pre: float, points: int = 4001,
+                 measure: str = "total_power", actuators=None, regeneration: float = 0.0):
     """Actuator work over one step that starts after an impact from pre-impact ``xi_pre``.
 
     Returns a dict: ``work_abs`` = int |q'^T B Gamma| dt (the paper's "consumed" energy, eq. 61
     with absolute power), ``work_net`` = int q'^T B Gamma dt [J], ``duration`` [s],
     ``step_length`` [m] (advance of the contact point per step), ``speed`` [m/s],
-    ``cost_of_transport`` (work_abs / (M g step_length)) and ``cost_of_transport_net`` [-].
+    ``cost_of_transport_net`` [-], and every energy measure's work and cost of transport
+    (``analysis.energy.cost_columns``: ``cost_of_transport`` is ``measure``'s, named in
+    ``energy_measure``; the default ``total_power`` is work_abs / (M g step_length)).
     """
     lim = stance_limits(biped, path, pm, xi_pre, points=points, clearance_points=2)
-    return {
+    out = {
         "work_abs": lim.work_abs, "work_net": lim.work_net, "duration": lim.duration,
         "step_length": lim.step_length, "speed": lim.speed,
-        "cost_of_transport": lim.cost_of_transport,
         "cost_of_transport_net": lim.cost_of_transport_net,
     }
+    out.update(cost_columns(lim.works(actuators, regeneration), lim.weight, lim.step_length, measure))
+    if measure == "total_power":  # the paper's figure: the same number as before, bit for bit
+        out["cost_of_transport"] = out["cot_total_power"] = lim.cost_of_transport
+    return out

@@ -26,6 +26,7 @@ from ..model.biped import Biped
 from ..model.params import MAX_PATH_DEGREE, PATH_OUTPUTS, GaitParams, RobotParams
 from ..sim.ground import GUARD_FRACTION
 from .cycle import upper_edge
+from .energy import measure_work
 from .limits import node_profile, stance_limits
 from .poincare import poincare_map
 
@@ -77,7 +78,10 @@ def free_variables(free, degree: int = 4) -> list:
             for v in (extra_variables(degree) if group == EXTRA_GROUP else FREE_GROUPS[group])]
 
 
-OBJECTIVES = ("cost_of_transport", "torque_squared", "delta2", "basin_width", "mfpt")
+#: Costs of transport (``analysis.energy.MEASURES``) the optimiser can minimise; ``total_power`` is
+#: the paper's eq. 61 (``cost_of_transport``, its old name here, still means it).
+ENERGY_OBJECTIVES = ("positive_work", "electrical", "actuator_abs", "total_power")
+OBJECTIVES = (*ENERGY_OBJECTIVES, "cost_of_transport", "torque_squared", "delta2", "basin_width", "mfpt")
 #: Objectives that the caller computes (``GaitProblem(external_objective=...)``): ``mfpt`` needs
 #: the Markov chain of the full simulation, which lives above this layer.
 EXTERNAL_OBJECTIVES = ("mfpt",)
@@ -186,10 +190,14 @@ class GaitProblem:
         ``(GaitParams, xi_pre) -> float`` to minimise, for an objective of ``EXTERNAL_OBJECTIVES``
         (required for those, evaluated only at the designs the solver and its objective gradient
         visit, not at the constraints' difference steps).
+    actuators : analysis.energy.Actuators, optional
+        The motors of the ``electrical`` objective (required for it).
+    regeneration : float
+        Efficiency crediting negative work in the ``positive_work`` objective [-].
     """
 
     def __init__(self, robot: RobotParams, gait: GaitParams, free, objective: str, limits: Limits,
-                 degree: int = 4, external_objective=None):
+                 degree: int = 4, external_objective=None, actuators=None, regeneration: float = 0.0):
         if objective not in OBJECTIVES:
             raise ValueError(f"unknown objective {objective!r}; expected one of {OBJECTIVES}")
         if (objective in EXTERNAL_OBJECTIVES) != (external_objective is not None):
@@ -202,6 +210,11 @@ class GaitProblem:
             if gait.extra_coefficients:
                 extra[:, :gait.degree - 4] = gait.extra_coefficients
             gait = gait.replace(extra_coefficients=extra.tolist())
+        if objective == "electrical" and actuators is None:
+            raise ValueError("objective 'electrical' needs the actuators")
+        if objective == "cost_of_transport":
+            objective = "total_power"
+        self.actuators, self.regeneration = actuators, regeneration
         self.robot, self.gait0, self.limits, self.objective_name = robot, gait, limits, objective
         self.external = external_objective
         self._external_cache: dict = {}
@@ -332,8 +345,11 @@ class GaitProblem:
 
         metrics = {"delta2": pm.delta2, "xi_pre": xi_pre, "cost_of_transport": stance.cost_of_transport,
                    "torque_squared": stance.torque_squared, "speed": stance.speed}
-        if self.objective_name == "cost_of_transport":
+        if self.objective_name == "total_power":
             f = stance.cost_of_transport
+        elif self.objective_name in ENERGY_OBJECTIVES:
+            works = stance.works(self.actuators, self.regeneration, smooth=SMOOTH_POWER)
+            f = measure_work(works, self.objective_name) / (weight * stance.step_length)
         elif self.objective_name == "torque_squared":
             f = stance.torque_squared
         elif self.objective_name == "delta2":

@@ -12,7 +12,8 @@ SOLVER_SETTINGS = {"method": "evaluation along the path on the cycle, trapezoid 
 
 
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
-    """One row: ``work_abs`` (consumed, int |power| dt), ``work_net``, cost of transport, ..."""
+    """One row: ``work_abs`` (consumed, int |power| dt), ``work_net``, every energy measure's work
+    and cost of transport (``cost_of_transport``: ``options.measure``'s), ..."""
     try:
         g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
     except PointFailure as f:
@@ -24,6 +25,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                    reason="no cyclic step to measure" if not math.isfinite(pm.xi_c)
                    else f"xi_c = {pm.xi_c:.4g} is below the lower basin edge {pm.xi_min:.4g}")
         return {"energy": [row]}
-    row.update(cycle_energy(g.biped, g.path, pm, pm.xi_c, points=options.points))
+    row.update(cycle_energy(g.biped, g.path, pm, pm.xi_c, points=options.points, measure=options.measure,
+                            actuators=options.actuator_model(), regeneration=options.regeneration))
     row.update(status="ok", reason="")
     return {"energy": [row]}

@@ -14,6 +14,8 @@ import math
 import numpy as np
 
 from ..analysis.cycle import path_profile, upper_edge
+from ..analysis.energy import JOINTS as ENERGY_JOINTS
+from ..analysis.energy import cost_columns, sampled_works
 from ..analysis.limits import CLEARANCE_WINDOW, stance_limits
 from ..analysis.optimize import ACTIVE_TOL, VARIABLES, GaitProblem, Limits, optimize_gait
 from ..model.params import GaitParams, RobotParams
@@ -43,8 +45,9 @@ def limits_from(options) -> Limits:
                   speed=tuple(options.speed) if options.speed is not None else None, xi_c=xi)
 
 
-def measure(g: Gait, xi_pre: float, mu: float) -> dict:
-    """The metrics of one designed gait on its cycle at pre-impact ``xi_pre`` (fine grids)."""
+def measure(g: Gait, xi_pre: float, mu: float, options=None) -> dict:
+    """The metrics of one designed gait on its cycle at pre-impact ``xi_pre`` (fine grids); with the
+    study's ``options``, every energy measure (``cost_of_transport``: ``options.energy_measure``'s)."""
     pm, imp = g.map, g.path.impact
     out = {"delta2": pm.delta2, "xi_c": pm.xi_c, "friction_landing": imp.friction_landing,
            "friction_trailing": imp.friction_trailing, "impact_modes": "/".join(imp.modes)}
@@ -52,7 +55,14 @@ def measure(g: Gait, xi_pre: float, mu: float) -> dict:
         return out
     lim = stance_limits(g.biped, g.path, pm, xi_pre, points=4001)
     xi_max, _ = upper_edge(g.biped, pm, path_profile(g.biped, g.path, pm), friction=mu)
-    out.update(cost_of_transport=lim.cost_of_transport, stance_friction=lim.friction_ratio,
+    if options is not None:
+        works = lim.works(options.actuator_model(), options.regeneration)
+        out.update(cost_columns(works, lim.weight, lim.step_length, options.energy_measure))
+        out.update({f"work_{sign}_{j}": works[f"work_{sign}_{j}"] for j in ENERGY_JOINTS
+                    for sign in ("positive", "negative")})
+    else:
+        out["cost_of_transport"] = lim.cost_of_transport
+    out.update(stance_friction=lim.friction_ratio,
                stance_normal_force=lim.normal_force, clearance=lim.clearance, speed=lim.speed,
                basin_width=(min(xi_max, 100.0 * xi_pre) - pm.xi_min) / xi_pre,
                **{f"torque_{j}": float(t) for j, t in zip(JOINTS, lim.max_torques)})
@@ -121,9 +131,29 @@ def simulate_check(g: Gait, xi_c: float, limits: Limits, options) -> dict:
         failed.append(f"normal force {out['sim_min_normal_force']:.4g} M g < {limits.min_normal_force:g}")
     if not out["sim_min_clearance"] >= limits.clearance:
         failed.append(f"clearance {out['sim_min_clearance']:.4g} m < {limits.clearance:g}")
+    out.update(simulated_works(g, xi_c, limits, options))
     out["sim_checked"] = not failed
     out["_failed"] = "; ".join(failed)
     return out
+
+
+#: Samples per second of the one-step simulation whose works check the analytic ones (the trapezoid
+#: rule on it is good to ~1e-5 of the work).
+WORK_SAMPLE_RATE = 5000.0
+
+
+def simulated_works(g: Gait, xi_c: float, limits: Limits, options) -> dict:
+    """One full-order step from the cycle, sampled at WORK_SAMPLE_RATE: its per-actuator absolute
+    work (``sim_work_actuator_abs`` [J]), to compare with the analytic ``work_actuator_abs``."""
+    sim = simulator_class(options.engine)(g.biped, g.path, friction=limits.friction, sample_rate=WORK_SAMPLE_RATE)
+    result = sim.run(*cycle_start_state(g.biped, g.path, xi_c), 1, record=True)
+    traj = result.trajectory
+    if result.status != "ok" or not traj:
+        return {"sim_work_actuator_abs": math.nan}
+    rates = np.array([traj[f"dq_{n}"] for n in ("l1", "l2", "th1", "th2")])
+    torques = np.array([traj[f"torque_{n}"] for n in ENERGY_JOINTS])
+    works = sampled_works(traj["t"], rates, torques, None)
+    return {"sim_work_actuator_abs": works["work_actuator_abs"]}
 
 
 def path_rows(g: Gait, label: str, points: int, base: dict) -> list:
@@ -141,7 +171,8 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     mu = limits.friction
     xi_target = 0.5 * (limits.xi_c[0] + limits.xi_c[1])
     base = {"radius": robot.radius, "leg_length": robot.leg_length, "friction": mu}
-    row = {**base, "objective": options.objective, "free": ",".join(options.free),
+    objective = options.resolved_objective
+    row = {**base, "objective": objective, "free": ",".join(options.free),
            "step_angle": gait.step_angle, "torso_angle": gait.torso_angle}
     rows_path = []
 
@@ -152,7 +183,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         paper = None
         row.update(paper_feasible=False, paper_violations=f.status)
     if paper is not None:
-        pm = measure(paper, paper.map.xi_c, mu)
+        pm = measure(paper, paper.map.xi_c, mu, options)
         row.update({f"paper_{k}": v for k, v in pm.items()})
         bad = violations(pm, limits)
         row.update(paper_feasible=not bad, paper_violations=",".join(bad))
@@ -163,9 +194,10 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         row.update(columns, height_std=options.mfpt.height_std)
         mfpt_reasons += [f"paper path MFPT: {why}"] if why else []
 
-    external = mfpt_objective(robot, options) if options.objective == "mfpt" else None
-    problem = GaitProblem(robot, paper.gait if paper is not None else gait, options.free, options.objective,
-                          limits, degree=options.degree, external_objective=external)
+    external = mfpt_objective(robot, options) if objective == "mfpt" else None
+    problem = GaitProblem(robot, paper.gait if paper is not None else gait, options.free, objective,
+                          limits, degree=options.degree, external_objective=external,
+                          actuators=options.actuator_model(), regeneration=options.regeneration)
     res = optimize_gait(problem, starts=options.starts, seed=options.seed, perturbation=options.perturbation,
                         method=options.method, max_iterations=options.max_iterations)
     row.update(converged=res.converged, iterations=res.iterations, evaluations=res.evaluations,
@@ -188,7 +220,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         why = opt.path.impact.reason or f"the optimum has no cycle ({opt.map.case})"
         row.update(sim_checked=False, status=opt.path.impact.failure or "no_cycle", reason=why)
         return {"optimize": [row], "optimize_path": rows_path}
-    m = measure(opt, opt.map.xi_c, mu)
+    m = measure(opt, opt.map.xi_c, mu, options)
     row.update(m)
     rows_path += path_rows(opt, "optimum", options.path_points, base)
     reasons = []

@@ -6,6 +6,7 @@ import math
 
 from ..declare import Column, Table
 from ..model.params import MAX_PATH_DEGREE, PATH_OUTPUTS
+from .energy_tables import COST_OF_TRANSPORT, ENERGY_MEASURE_COLUMNS, JOINT_WORK_COLUMNS
 from .rough_ground_tables import TERRAIN
 from .tables import STABILITY_LIMIT_COLUMNS, XI
 
@@ -32,7 +33,9 @@ EXTRA_COLUMNS = tuple(
 #: (declared once, in ``studies.tables``), in this order.
 _LIMITS = {column.name: column for column in STABILITY_LIMIT_COLUMNS}
 _METRICS = (
-    Column("cost_of_transport", "float64", "-", "int |q'^T B Gamma| dt / (M g step length) on the cycle (4001 th3 points)"),
+    Column(COST_OF_TRANSPORT.name, "float64", "-", COST_OF_TRANSPORT.description + " on the cycle (4001 th3 points)"),
+    *ENERGY_MEASURE_COLUMNS,
+    *JOINT_WORK_COLUMNS,
     Column("delta2", "float64", "-", "slope of the Poincaré map"),
     Column("xi_c", "float64", XI, "pre-impact xi of the cycle"),
     Column("basin_width", "float64", "-", "(xi_max - xi_min) / xi_c: relative width of the basin"),
@@ -98,6 +101,8 @@ OPTIMIZE = Table("optimize", "One optimised reference path per point, next to th
     Column("sim_max_friction", "float64", "-", "max friction ratio over every sample and the impact"),
     Column("sim_min_normal_force", "float64", "-", "min R_y / (M g) over every sample"),
     Column("sim_min_clearance", "float64", "m", "min swing-foot height over the clearance window, every step"),
+    Column("sim_work_actuator_abs", "float64", "J", "sum_j int |P_j| dt of one simulated step from the cycle "
+                                                    "(5 kHz samples): the analytic work_actuator_abs, independently"),
     Column("reason", "string", "-", "why the point is not ok, or what the check found"),
 ))
 

@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 
+from ..analysis.energy import cost_columns, sampled_works
+from ..analysis.speed import step_length
 from ..control.tracking import Gains
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import DEFAULT_ATOL, DEFAULT_RTOL, cycle_start_state, simulator_class
@@ -35,6 +37,41 @@ def start_xi(g, options) -> float:
     return options.xi_scale * xi
 
 
+#: The energy measures' columns of a step (NaN without trajectory samples).
+_ENERGY_COLUMNS = ("work_total_power", "work_actuator_abs", "work_positive", "work_negative", "work_electrical",
+                   "cot_total_power", "cot_actuator_abs", "cot_positive_work", "cot_electrical",
+                   "cost_of_transport")
+
+
+def step_energies(g, steps, traj: dict, options) -> dict:
+    """Per step: its length and every energy measure (``analysis.energy``), integrated by the trapezoid
+    rule over the step's trajectory samples (``sample_rate``: at 100 Hz the works are good to about
+    1e-2, at 5 kHz to about 1e-5; NaN when no trajectory is recorded).
+
+    A step's length is the next step's origin minus its own; the last step's is the path's (its
+    length on level ground)."""
+    origins = [rec.x_origin for rec in steps]
+    lengths = [b - a for a, b in zip(origins, origins[1:])] + ([step_length(g.biped, g.path)] if steps else [])
+    out = {name: [math.nan] * len(steps) for name in _ENERGY_COLUMNS}
+    out["step_length"] = lengths
+    out["energy_measure"] = [options.measure] * len(steps)
+    if not traj or not steps:
+        return out
+    actuators, weight = options.actuator_model(), g.biped.total_mass * g.biped.robot.gravity
+    index = traj["step"].astype(int)
+    rates = np.array([traj[f"dq_{n}"] for n in ("l1", "l2", "th1", "th2")])
+    torques = np.array([traj[f"torque_{n}"] for n in ("knee1", "knee2", "hip1", "hip2")])
+    for k, rec in enumerate(steps):
+        rows = np.flatnonzero(index == rec.step)
+        if rows.size < 2 or rec.status != "ok":
+            continue
+        works = sampled_works(traj["t"][rows], rates[:, rows], torques[:, rows], actuators, options.regeneration)
+        for name, value in cost_columns(works, weight, lengths[k], options.measure).items():
+            if name in out:
+                out[name][k] = value
+    return out
+
+
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``simulation`` (one row per step) and ``trajectory`` (time series)."""
     try:
@@ -60,6 +97,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                "step_status": [rec.status for rec in steps], "status": result.status,
                "reason": [rec.reason or result.reason for rec in steps]}
     traj = result.trajectory
+    columns.update(step_energies(g, steps, traj, options))
     tables = {"simulation": columns}
     if traj:
         origins = {rec.step: rec.x_origin for rec in steps}

@@ -12,6 +12,7 @@ Every table also gets ``point`` and the sweep coordinates first and ``status``, 
 from __future__ import annotations
 
 from ..declare import Column, Table
+from .energy_tables import COST_OF_TRANSPORT, ENERGY_MEASURE_COLUMNS
 
 #: Unit of xi = sigma^2 / 2, of V and of the fixed point (sigma, angular momentum, in kg m^2 s^-1).
 XI = "(kg m^2 s^-1)^2"
@@ -133,9 +134,9 @@ ENERGY = _table(
     duration              | float64 | s      | duration of the step
     step_length           | float64 | m      | distance travelled by the hip over the step
     speed                 | float64 | m s^-1 | mean forward speed
-    cost_of_transport     | float64 | -      | work_abs / (M g step_length)
+    cost_of_transport     | float64 | -      | the measure in use (energy_measure; default total_power = work_abs / (M g step_length))
     cost_of_transport_net | float64 | -      | work_net / (M g step_length)
-    """, REASON)
+    """, ENERGY_MEASURE_COLUMNS, REASON)
 
 COM = _table("com", "One gait: CoM velocity just before and after the impact", BASE, """
     xi      | float64 | XI     | pre-impact xi at which the velocities are taken
@@ -193,7 +194,8 @@ SIMULATION = _table(
     ground_height      | float64 | m        | height of the level this step lands on, above its stance foot's ground
     y_origin           | float64 | m        | height of the stance foot's ground above the first step's
     step_status        | string  | -        | ok, or how this step ended
-    """, REASON, symbols={"xi_sim": r"$\xi$ simulated", "xi_map": r"$\xi$ map"})
+    step_length        | float64 | m        | advance of the contact point over the step (the next step's x_origin minus this one's; the last step: the path's)
+    """, COST_OF_TRANSPORT, ENERGY_MEASURE_COLUMNS, REASON, symbols={"xi_sim": r"$\xi$ simulated", "xi_map": r"$\xi$ map"})
 
 TRAJECTORY = _table("trajectory", "One time sample of the simulated closed loop", BASE, """
     t            | float64 | s        | time

@@ -55,14 +55,17 @@ from .registry import available_studies
 FROM_KEY = "from"
 #: The robot file's own key beside the robot section's.
 SPEED_KEY = "calibrate_speed"
+#: The robot file's motors (the electrical energy measure), which go to the study's option of that name.
+ACTUATORS_KEY = "actuators"
 #: The study option a robot's speed goes to.
 SPEED_OPTION = "calibrate_speed"
 
 
 # --- robot files ----------------------------------------------------------------------------------
 
-def read_robot_file(path: str | Path, shown: str | None = None) -> tuple[dict, float | None]:
-    """A robot file's ``robot:`` values and its ``calibrate_speed`` (None when it states none).
+def read_robot_file(path: str | Path, shown: str | None = None, with_actuators: bool = False) -> tuple:
+    """A robot file's ``robot:`` values and its ``calibrate_speed`` (None when it states none), and
+    with ``with_actuators`` its ``actuators:`` section (None when it has none) third.
 
     Parameters
     ----------
@@ -86,6 +89,14 @@ def read_robot_file(path: str | Path, shown: str | None = None) -> tuple[dict, f
                                                 f"thigh, shank, gravity, {SPEED_KEY}), got {type(data).__name__}")
     robot = dict(data)
     speed = robot.pop(SPEED_KEY, None)
+    actuators = robot.pop(ACTUATORS_KEY, None)
+    if actuators is not None:
+        from .options import ActuatorOptions
+        try:
+            ActuatorOptions.model_validate(actuators)
+        except ValidationError as exc:
+            errors = validation_errors(exc, ActuatorOptions)
+            raise ConfigError(shown, f"{ACTUATORS_KEY}.{errors[0][0]}", errors[0][1]) from None
     if speed is not None and (isinstance(speed, bool) or not isinstance(speed, (int, float)) or not speed > 0
                               or speed == float("inf")):
         raise ConfigError(shown, SPEED_KEY, f"expected a positive number of metres per second, got {speed!r} "
@@ -93,9 +104,10 @@ def read_robot_file(path: str | Path, shown: str | None = None) -> tuple[dict, f
     try:
         RobotConfig.model_validate(robot)
     except ValidationError as exc:
-        errors = validation_errors(exc, RobotConfig, extra_keys=[SPEED_KEY])
+        errors = validation_errors(exc, RobotConfig, extra_keys=[SPEED_KEY, ACTUATORS_KEY])
         raise ConfigError(shown, errors[0][0], errors[0][1], errors[1:]) from None
-    return robot, (None if speed is None else float(speed))
+    speed = None if speed is None else float(speed)
+    return (robot, speed, actuators) if with_actuators else (robot, speed)
 
 
 def _merge(base: Mapping, top: Mapping) -> dict:
@@ -236,7 +248,7 @@ def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path
     robot_origin = None
     if robot_file is not None:
         robot_path = Path(robot_file)
-        robot, speed = read_robot_file(robot_path, str(robot_file))
+        robot, speed, actuators = read_robot_file(robot_path, str(robot_file), with_actuators=True)
         data["robot"] = robot
         robot_origin = _robot_origin(robot_path, str(robot_file), speed)
     elif isinstance(data.get("robot"), Mapping) and FROM_KEY in data["robot"]:
@@ -247,12 +259,13 @@ def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path
         robot_path = Path(named)
         if not robot_path.is_absolute() and file is not None:
             robot_path = Path(file).parent / robot_path
-        robot, speed = read_robot_file(robot_path, str(robot_path))
+        robot, speed, actuators = read_robot_file(robot_path, str(robot_path), with_actuators=True)
         data["robot"] = _merge(robot, section)
         robot_origin = _robot_origin(robot_path, str(robot_path), speed)
     if robot_origin is not None:
         origin["robot"] = robot_origin
         _calibrate_to_speed(data, robot_origin, speed_default)
+        _give_actuators(data, actuators, robot_origin)
     spec = available_studies().get(data.get("study")) if isinstance(data.get("study"), str) else None
     gait_origin = compose_gait_path(  # gait: {path: {from: optimize.parquet, point: K}}
         data, file, written_section, spec.options_section if spec else None,
@@ -286,6 +299,24 @@ def _swept(data: Mapping) -> set[str]:
     if not isinstance(sweep, Mapping):
         return set()
     return {canonical_sweep_key(k) for k in sweep if isinstance(k, str)} - {None}
+
+
+def _give_actuators(data: dict, actuators, robot_origin: dict) -> None:
+    """Put a robot file's ``actuators:`` into the study's section, where the study has that option
+    and the config names none itself."""
+    if actuators is None:
+        return
+    spec = available_studies().get(data.get("study")) if isinstance(data.get("study"), str) else None
+    if spec is None or not spec.options_section or spec.options_model is None:
+        return
+    if ACTUATORS_KEY not in spec.options_model.model_fields:
+        return
+    section = data.get(spec.options_section)
+    section = dict(section) if isinstance(section, Mapping) else {}
+    if section.get(ACTUATORS_KEY) is None:
+        section[ACTUATORS_KEY] = copy.deepcopy(actuators)
+        robot_origin["actuators"] = "robot file"
+    data[spec.options_section] = section
 
 
 def _calibrate_to_speed(data: dict, robot_origin: dict, speed_default) -> None:

@@ -6,6 +6,7 @@ Each model is strict (``extra="forbid"``), every field typed, ranged and describ
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, ClassVar, Literal
 
 from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, model_validator
@@ -37,6 +38,74 @@ class _Calibrated(_Options):
         None, gt=0,
         description="instead of calibrate_xi, choose the torso angle at impact so that the cycle's average "
                     "walking speed (step length / step duration) equals this; a robot file sets it [m/s]")
+
+
+# --- issue 20: what the actuators pay ---------------------------------------------------------------
+EnergyMeasure = Literal["total_power", "actuator_abs", "positive_work", "electrical"]
+ENERGY_MEASURE_HELP = ("total_power: int |sum_j P_j| dt, the paper's eq. 61; actuator_abs: sum_j int |P_j| dt; "
+                       "positive_work: sum_j int max(P_j, 0) dt (minus regeneration x the negative work); "
+                       "electrical: the actuators' motors (Joule losses, transmission, regeneration) [-]")
+
+
+class _Motor(_Options):
+    torque_constant: Real = Field(gt=0, description="motor torque per ampere k [N m/A]")
+    resistance: Real = Field(ge=0, description="winding resistance, terminal to terminal [Ohm]")
+    efficiency: Real = Field(gt=0, le=1, description="transmission efficiency, each way [-]")
+
+
+class KneeActuator(_Motor):
+    """A prismatic knee: a motor driving a screw."""
+
+    lead: Real = Field(gt=0, description="screw lead: shank travel per motor revolution [m]")
+
+    def ratio(self) -> float:
+        return 2.0 * math.pi / self.lead
+
+
+class HipActuator(_Motor):
+    """A hip: a motor and a gear."""
+
+    gear_ratio: Real = Field(gt=0, description="motor revolutions per joint revolution [-]")
+
+    def ratio(self) -> float:
+        return self.gear_ratio
+
+
+class ActuatorOptions(_Options):
+    """``actuators:`` of a robot file (or of a study's section): one motor and transmission per joint
+    (both legs alike), for the electrical energy measure. The defaults (robots/paper.yaml says where
+    each comes from): a 70 W flat brushless motor, a 4 mm ball screw at the knees, a 100:1
+    harmonic drive at the hips, no regeneration."""
+
+    knee: KneeActuator = Field(default_factory=lambda: KneeActuator(
+        torque_constant=0.0404, resistance=0.573, efficiency=0.9, lead=0.004), description="each knee")
+    hip: HipActuator = Field(default_factory=lambda: HipActuator(
+        torque_constant=0.0404, resistance=0.573, efficiency=0.8, gear_ratio=100.0), description="each hip")
+    regeneration: Real = Field(0.0, ge=0, le=1, description="fraction of the electrical power a generating "
+                                                            "motor returns to the supply (0: none) [-]")
+
+    def to_model(self):
+        """The physics' ``analysis.energy.Actuators``."""
+        from ..analysis.energy import Actuator, Actuators
+        knee, hip = self.knee, self.hip
+        return Actuators(knee=Actuator(knee.torque_constant, knee.resistance, knee.ratio(), knee.efficiency),
+                         hip=Actuator(hip.torque_constant, hip.resistance, hip.ratio(), hip.efficiency),
+                         regeneration=self.regeneration)
+
+
+class _Energetic(_Options):
+    """What the energy measures need (the energy, optimize and simulation studies)."""
+
+    regeneration: Real = Field(0.0, ge=0, le=1, description="efficiency eta crediting negative mechanical "
+                                                            "work in positive_work: W+ - eta W- [-]")
+    actuators: ActuatorOptions | None = Field(
+        None, description="the motors of the electrical measure (a robot file's actuators: section lands "
+                          "here); null = ActuatorOptions' defaults, and the optimiser's default objective "
+                          "stays positive_work [-]")
+
+    def actuator_model(self):
+        """``analysis.energy.Actuators``: the given motors, or the defaults."""
+        return (self.actuators or ActuatorOptions()).to_model()
 
 
 class StabilityOptions(_Options):
@@ -76,10 +145,12 @@ class ProfileOptions(_Calibrated):
     points: Count = Field(61, ge=3, le=5001, description="th3 samples over the step [-]")
 
 
-class EnergyOptions(_Calibrated):
+class EnergyOptions(_Calibrated, _Energetic):
     """``energy:`` section (Fig 12)."""
 
     points: Count = Field(4001, ge=101, le=100001, description="th3 samples for the work integrals [-]")
+    measure: EnergyMeasure = Field("total_power", description="the measure of cost_of_transport (Fig 12 plots "
+                                                              "the paper's, total_power): " + ENERGY_MEASURE_HELP)
 
 
 class ComOptions(_Calibrated):
@@ -107,9 +178,11 @@ class _Simulated(_Calibrated):
     kd: tuple[Real, Real, Real, Real] | None = Field(None, description="Kd for (h1, h2, l1, l2), overrides omega [s^-1]")
 
 
-class SimulationOptions(_Simulated):
+class SimulationOptions(_Simulated, _Energetic):
     """``simulation:`` section (Figs 3, 4, 11)."""
 
+    measure: EnergyMeasure = Field("positive_work", description="the measure of each step's cost_of_transport: "
+                                                                + ENERGY_MEASURE_HELP)
     steps: Count = Field(20, ge=1, le=100000, description="steps to simulate [-]")
     xi_pre: Real | None = Field(None, gt=0, description="pre-impact xi before the first step; default: the cycle's xi_c [(kg m^2/s)^2]")
     xi_scale: Real = Field(1.0, gt=0, description="multiplies the starting xi (a speed perturbation) [-]")
@@ -175,17 +248,21 @@ class MfptOptions(_Options):
                               engine=engine, markov=True)
 
 
-class OptimizeOptions(_Options):
+class OptimizeOptions(_Energetic):
     """``optimize:`` section: the best reference path under friction, force, clearance, torque and
     speed limits (SLSQP or trust-constr from several starts), then a full-order check."""
 
     free: tuple[FreeParameter, ...] = Field(
         ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle"),
         min_length=1, description="path parameters that vary (final_slopes is four numbers) [-]")
-    objective: Literal["cost_of_transport", "torque_squared", "delta2", "basin_width", "mfpt"] = Field(
-        "cost_of_transport", description="what is minimised (basin_width: maximised, relative to xi_c; "
-                                         "mfpt: -log MFPT on optimize.mfpt's roughness, one Markov chain per "
-                                         "evaluation, about 1 s each: opt-in) [-]")
+    objective: Literal["positive_work", "electrical", "actuator_abs", "total_power", "cost_of_transport",
+                       "torque_squared", "delta2", "basin_width", "mfpt"] | None = Field(
+        None, description="what is minimised: a cost of transport (positive_work, electrical, actuator_abs, or "
+                          "total_power, the paper's eq. 61, which lets one motor's negative work pay for another's "
+                          "positive work; cost_of_transport is its old name), torque_squared, delta2, basin_width "
+                          "(maximised, relative to xi_c) or mfpt (-log MFPT on optimize.mfpt's roughness, one Markov "
+                          "chain per evaluation, about 1 s each: opt-in); null = positive_work, or electrical when "
+                          "the robot file gives actuators [-]")
     friction: Real | None = Field(
         0.6, ge=0, description="Coulomb coefficient at both feet, at impact and along the stance; "
                                "null = no limit [-]")
@@ -224,6 +301,23 @@ class OptimizeOptions(_Options):
     mfpt: MfptOptions | None = Field(
         None, description="compute each optimum's and the paper path's MFPT (columns mfpt, paper_mfpt) on this "
                           "roughness, a fourth criterion of the foot-radius decision; null = off [-]")
+
+    @property
+    def resolved_objective(self) -> str:
+        """The objective minimised: the one named (``cost_of_transport`` read as ``total_power``), or
+        by default ``electrical`` when actuators are given, else ``positive_work``."""
+        if self.objective is None:
+            return "electrical" if self.actuators is not None else "positive_work"
+        return "total_power" if self.objective == "cost_of_transport" else self.objective
+
+    @property
+    def energy_measure(self) -> str:
+        """The measure of the ``cost_of_transport`` columns: the objective's when it is one, else the
+        default objective's."""
+        objective = self.resolved_objective
+        if objective in ("positive_work", "electrical", "actuator_abs", "total_power"):
+            return objective
+        return "electrical" if self.actuators is not None else "positive_work"
 
     @model_validator(mode="after")
     def _ranges(self):

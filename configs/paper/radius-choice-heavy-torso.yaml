@@ -5,7 +5,7 @@ study: optimize
 robot:
   torso: {mass: 25.0}        # [kg]
 optimize:
-  objective: cost_of_transport
+  objective: positive_work    # sum_j int max(P_j, 0) dt per (M g step length); total_power is the paper's eq. 61
   friction: 0.6              # [-]
   delta2_max: 0.99           # [-]
   min_normal_force: 0.1      # fraction of M g [-]

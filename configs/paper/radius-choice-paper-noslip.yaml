@@ -4,7 +4,7 @@
 name: radius-choice-paper-noslip
 study: optimize
 optimize:
-  objective: cost_of_transport
+  objective: total_power      # the paper's measure, eq. 61: int |sum_j P_j| dt
   friction: null             # no limit [-]
   delta2_max: 0.999          # [-]
   min_normal_force: 0.1      # fraction of M g [-]

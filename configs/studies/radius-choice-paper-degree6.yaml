@@ -7,7 +7,7 @@ study: optimize
 optimize:
   free: [final_slopes, stance_extension, swing_retraction, torso_mid_ratio, torso_angle, extra_coefficients]
   degree: 6                  # [-]
-  objective: cost_of_transport
+  objective: positive_work    # sum_j int max(P_j, 0) dt per (M g step length); total_power is the paper's eq. 61
   friction: 0.6              # [-]
   delta2_max: 0.99           # [-]
   min_normal_force: 0.1      # fraction of M g [-]

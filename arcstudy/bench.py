@@ -355,6 +355,35 @@ def optimize_figures(quick: bool) -> dict:
             "optimize_iterations": result.iterations}
 
 
+def mfpt_eval_figures(quick: bool) -> dict:
+    """One gait's MFPT by the smooth surrogate chain (issues 20, 23): the paper's robot and path at
+    R = 0.5, sigma = 1 cm, best of several calls [ms]."""
+    from .analysis.mfpt_surrogate import surrogate_mfpt
+    from .model.params import GaitParams, RobotParams
+    from .studies.common import prepare
+
+    g = prepare(RobotParams(radius=RADIUS), GaitParams(), calibrate_xi=16.27)
+    seconds = _best(lambda: surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.01), 3 if quick else 20)
+    return {"mfpt_eval_ms": round(seconds * 1e3, 3)}
+
+
+def optimize_front_figures(quick: bool) -> dict:
+    """A 6-point front of cost against MFPT at one radius (issue 20): the paper's robot, R = 0.5,
+    mu = 0.6, sigma = 1 cm, the study's defaults, Monte Carlo checks included, one core [s]."""
+    from .model.params import GaitParams, RobotParams
+    from .studies import optimize as study
+    from .sweep.options import OptimizeOptions, RequireOptions
+
+    required = (10.0, 100.0) if quick else (10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0)
+    options = OptimizeOptions(starts=1, steps=3, require=RequireOptions(mfpt=required, height_std=0.01))
+    start = time.perf_counter()
+    rows = study.run_point(RobotParams(radius=RADIUS), GaitParams(), options)["optimize_front"]
+    return {"optimize_front_s": round(time.perf_counter() - start, 2), "optimize_front_points": len(rows),
+            "optimize_front_ok": sum(r["status"] == "ok" for r in rows)}
+
+
+TARGETS["mfpt_eval_ms"] = ("<=", 20.0)       # issue 23
+TARGETS["optimize_front_s"] = ("<=", 60.0)   # issue 23, a 6-point front at one radius
 TARGETS.update(SCALE_TARGETS)
 
 
@@ -398,6 +427,8 @@ def main(argv=None) -> int:
             report.update(sweep_figures(tmp, args.quick))
             report.update(scale_figures(tmp, args.quick))
             report.update(optimize_figures(args.quick))
+            report.update(mfpt_eval_figures(args.quick))
+            report.update(optimize_front_figures(args.quick))
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
     report["targets"] = {k: f"{op} {bound:g}" for k, (op, bound) in TARGETS.items()}
@@ -410,7 +441,7 @@ def main(argv=None) -> int:
                 "parallel_efficiency_2_workers", "derivation_cold_s", "import_warm_s",
                 "jit_compile_s", "jit_load_warm_s", "sweep_points_per_s", "grid_4x_time_ratio",
                 "reference_real_time_factor", "reference_rhs_us", *SCALE_TARGETS,
-                "peak_rss_mb_mc_1k", "mc_runs_per_s"):
+                "peak_rss_mb_mc_1k", "mc_runs_per_s", "mfpt_eval_ms", "optimize_front_s"):
         met = report["targets_met"].get(key)
         mark = "" if met is None else ("  ok" if met else "  MISSED")
         print(f"{key:32s} {report.get(key)}{mark}")

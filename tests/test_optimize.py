@@ -152,7 +152,7 @@ def test_cli_writes_the_optimum_as_gait_overrides_another_study_reproduces(tmp_p
     from arcstudy.cli import main
 
     options = OptimizeOptions(starts=1, max_iterations=30, simulate=False, friction=None, clearance=0.002,
-                              delta2_max=0.999)
+                              delta2_max=0.999, objective="total_power")
     row = study.run_point(RobotParams(radius=0.5), GaitParams(), options)["optimize"][0]
     table = tmp_path / "optimize.parquet"
     pd.DataFrame([{**row, "point": 0}]).to_parquet(table)
@@ -176,7 +176,7 @@ def test_cli_writes_the_optimum_as_gait_overrides_another_study_reproduces(tmp_p
 def test_torque_speed_and_xi_range_limits_hold_at_the_optimum():
     """Every optional limit at once: torques per joint, a speed range and a xi_c range (xi_pre is
     then a variable). The re-measured optimum (4001 points) respects each one."""
-    options = OptimizeOptions(starts=1, max_iterations=80, friction=None, clearance=0.002,
+    options = OptimizeOptions(starts=1, max_iterations=80, friction=None, clearance=0.002, objective="total_power",
                               delta2_max=0.999, torque_max=(200.0, 30.0, 10.0, 10.0),
                               speed=(0.30, 0.34), xi_c=(12.0, 20.0), simulate=True, steps=5)
     row = study.run_point(RobotParams(radius=0.5), GaitParams(), options)["optimize"][0]

@@ -28,6 +28,7 @@ from ..sim.ground import GUARD_FRACTION
 from .cycle import upper_edge
 from .energy import measure_work
 from .limits import node_profile, stance_limits
+from .mfpt_surrogate import surrogate_mfpt
 from .poincare import poincare_map
 
 #: Path parameters that may vary: group name -> [(variable name, GaitParams field, index, low, high)].
@@ -146,6 +147,11 @@ class Limits:
         Average walking speed range [m/s].
     xi_c : tuple (low, high)
         The cycle's pre-impact xi; low == high fixes it [(kg m^2/s)^2].
+    mfpt : float or None
+        Smallest mean first passage time on random ground of deviation ``height_std``, by the
+        smooth surrogate chain (``analysis.mfpt_surrogate``) [steps]; None: no requirement.
+    height_std : float
+        Roughness of that requirement [m].
     """
 
     friction: float = 0.6
@@ -155,6 +161,13 @@ class Limits:
     torque_max: tuple | None = None
     speed: tuple | None = None
     xi_c: tuple = (16.27, 16.27)
+    mfpt: float | None = None
+    height_std: float = 0.01
+
+
+#: The MFPT requirement is imposed as log10(MFPT / required) >= 0, with the surrogate's MFPT capped
+#: here (a gait that never falls meets any requirement) [steps].
+MFPT_CEILING = 1e9
 
 
 @dataclass
@@ -339,12 +352,16 @@ class GaitProblem:
         if lim.speed is not None:
             lo, hi = lim.speed
             add("speed", [(stance.speed - lo) / max(lo, 1e-3), (hi - stance.speed) / hi])
+        mfpt = math.nan
+        if lim.mfpt is not None:
+            mfpt = surrogate_mfpt(biped, path, xi_pre, lim.height_std, friction=mu).mfpt
+            add("mfpt", math.log10(min(max(mfpt, 1.0), MFPT_CEILING) / lim.mfpt))
         ineq = np.concatenate(ineq)
         self._n_ineq, self._groups = ineq.size, groups
         eq = np.array([(pm.V - (1.0 - pm.delta2) * xi_pre) / xi_pre])
 
         metrics = {"delta2": pm.delta2, "xi_pre": xi_pre, "cost_of_transport": stance.cost_of_transport,
-                   "torque_squared": stance.torque_squared, "speed": stance.speed}
+                   "torque_squared": stance.torque_squared, "speed": stance.speed, "mfpt_surrogate": mfpt}
         if self.objective_name == "total_power":
             f = stance.cost_of_transport
         elif self.objective_name in ENERGY_OBJECTIVES:

@@ -314,7 +314,7 @@ def _passive_check(name: str):
 # --- issue 11: the foot-radius decision with optimised gaits -------------------------------------
 def _radius_choice(data: Data):
     """Recommended radius of the paper's robot with optimised gaits, against l/2 .. 3l/4."""
-    from .figures_optimize import PAPER_BAND, decision_weights, pareto_radii, recommend_radius
+    from .figures_optimize import PAPER_BAND
     from .tables import ok_rows  # local: the module's import lines are rewritten by other branches
 
     candidates = [(m, t) for m, t in data if str(m.get("study", "")) == "optimize"
@@ -327,13 +327,25 @@ def _radius_choice(data: Data):
     manifest, tables = candidates[0]
     rows = ok_rows(tables["optimize"]).sort_values("radius")
     leg = _leg(rows, manifest)
-    weights = decision_weights(manifest)  # with optimize.mfpt: the MFPT's weight too
-    best, _ = recommend_radius(rows, weights)
-    front = pareto_radii(rows, weights)
     lo, hi = PAPER_BAND[0] * leg, PAPER_BAND[1] * leg
     mu = float(rows["friction"].iloc[0])
-    text = (f"optimised gaits ({manifest.get('name', '')}, μ = {mu:g}): recommended R = {best:g} m "
-            f"= {best / leg:.2f} l under weights {weights}; Pareto radii "
+    decision = tables.get("decision")
+    if decision is not None and len(decision) and decision["radius"].notna().any():
+        # the study's decision table: the cheapest radius that meets each required MFPT
+        chosen = decision.dropna(subset=["radius"]).sort_values("required_mfpt")
+        text = (f"optimised gaits ({manifest.get('name', '')}, μ = {mu:g}), cheapest radius meeting each required "
+                f"MFPT on σ = {1e3 * float(chosen['height_std'].iloc[0]):g} mm: "
+                + ", ".join(f"N = {n:g}: R = {r:g} m" for n, r in zip(chosen["required_mfpt"], chosen["radius"])))
+        inside = [r for r in chosen["radius"] if lo - 1e-9 <= r <= hi + 1e-9]
+        holds = "yes" if len(inside) == len(chosen) else ("partly" if inside else "no")
+        return text, holds
+    scores = tables.get("radius_scores")
+    if scores is None or scores.empty:
+        return None
+    best = float(scores.loc[scores["recommended"].astype(bool), "radius"].iloc[0])
+    front = [float(r) for r in scores.loc[scores["pareto"].astype(bool), "radius"]]
+    text = (f"optimised gaits ({manifest.get('name', '')}, μ = {mu:g}): lowest weighted score at R = {best:g} m "
+            f"= {best / leg:.2f} l under weights {scores['weights'].iloc[0]}; Pareto radii "
             + ", ".join(f"{r:g}" for r in front) + " m")
     inside = [r for r in front if lo - 1e-9 <= r <= hi + 1e-9]
     holds = "yes" if lo - 1e-9 <= best <= hi + 1e-9 else ("partly" if inside else "no")

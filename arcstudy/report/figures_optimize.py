@@ -20,13 +20,9 @@ from .registry import caption, generic_figure
 MCGEER_FRACTION = 1.0 / 3.0
 #: The paper's recommendation (§6.5): between a half and three quarters of the leg length.
 PAPER_BAND = (0.5, 0.75)
-#: The criteria of the decision: column, better when ("low" | "high"), label. The fourth, the
-#: MFPT on the config's roughness (``optimize.mfpt``), counts only where every row has it, and on
-#: a log scale (it spans decades: ten times longer counts the same anywhere, D106).
-CRITERIA = (("cost_of_transport", "low", "cost of transport"),
-            ("delta2", "low", "δ²"),
-            ("basin_width", "high", "basin width"),
-            ("mfpt", "high", "MFPT"))
+#: The weighted score and the decision are the study's (``studies.optimize_front``): the report
+#: reads the tables ``radius_scores`` and ``decision``; these names stay importable from here.
+from ..studies.optimize_front import CRITERIA, TIE, criteria_of, pareto_radii, recommend_radius  # noqa: E402,F401
 
 
 def _optimum_rows(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
@@ -62,61 +58,147 @@ def decision_weights(manifest: Mapping) -> tuple:
     return _weights(manifest) + (float(mfpt.get("weight", 1.0)),)
 
 
-def _has_mfpt(rows: pd.DataFrame) -> bool:
-    return len(rows) > 0 and "mfpt" in rows and bool(np.all(np.isfinite(rows["mfpt"].to_numpy(float))))
+#: What each energy measure is, in words.
+MEASURE_WORDS = {"total_power": "the paper's eq. 61, ∫|Σ_j P_j| dt",
+                 "actuator_abs": "Σ_j ∫|P_j| dt, per actuator",
+                 "positive_work": "positive actuator work Σ_j ∫max(P_j, 0) dt",
+                 "electrical": "the motors' electrical energy"}
+#: The limits the paper's path can violate: violation name -> (its measured column, the option
+#: holding the limit, "max" | "min", unit, words).
+_PAPER_LIMITS = {
+    "impact_friction": ("paper_friction_landing", "friction", "max", "", "friction needed by the landing foot at impact"),
+    "stance_friction": ("paper_stance_friction", "friction", "max", "", "friction needed along the stance"),
+    "clearance": ("paper_clearance", "clearance", "min", " m", "swing-foot clearance over mid-step"),
+    "normal_force": ("paper_stance_normal_force", "min_normal_force", "min", " M g", "smallest normal force"),
+    "delta2": ("paper_delta2", "delta2_max", "max", "", "δ²"),
+}
 
 
-def criteria_of(rows: pd.DataFrame, weights=None) -> tuple:
-    """The criteria ``rows`` are judged on: the first three, and the MFPT when every row has one
-    and ``weights`` (if given) has a fourth entry."""
-    use_mfpt = _has_mfpt(rows) and (weights is None or len(weights) > 3)
-    return CRITERIA if use_mfpt else CRITERIA[:3]
-
-
-#: Values of a criterion within this relative difference are ties (an optimum's delta2 sits on
-#: its bound at every radius, to the solver's tolerance).
-TIE = 1e-3
-
-
-def _criteria(rows: pd.DataFrame, criteria=CRITERIA[:3]) -> np.ndarray:
-    """Criteria as columns to minimise, rounded to ties (the MFPT as log10)."""
-    out = []
-    for column, sense, _ in criteria:
-        v = rows[column].to_numpy(float)
-        v = (np.log10(v) if column == "mfpt" else v) * (1.0 if sense == "low" else -1.0)
-        scale = TIE * max(float(np.nanmax(np.abs(v))), 1e-300)
-        out.append(np.round(v / scale) * scale)
-    return np.column_stack(out)
-
-
-def pareto_radii(rows: pd.DataFrame, weights=None) -> list:
-    """Radii no other radius beats on every criterion (lower CoT, lower δ², wider basin, and a
-    longer MFPT where ``criteria_of(rows, weights)`` has it) [m]; differences below TIE are ties."""
-    values = _criteria(rows, criteria_of(rows, weights))
-    keep = []
-    for i in range(len(rows)):
-        dominated = any(np.all(values[j] <= values[i]) and np.any(values[j] < values[i])
-                        for j in range(len(rows)) if j != i)
-        if not dominated:
-            keep.append(float(rows["radius"].iloc[i]))
-    return keep
-
-
-def recommend_radius(rows: pd.DataFrame, weights=(1.0, 1.0, 1.0)) -> tuple[float, pd.Series]:
-    """Radius with the lowest weighted score; each criterion normalised to [0, 1] over the radii
-    (0 = the best radius on it; ties within TIE count as equal). Four weights add the MFPT (log10)
-    when every row has it. Returns (radius [m], score per radius)."""
-    score = np.zeros(len(rows))
-    for w, v in zip(weights, _criteria(rows, criteria_of(rows, weights)).T):
-        span = np.nanmax(v) - np.nanmin(v)
-        score += w * ((v - np.nanmin(v)) / span if span > 0 else np.zeros_like(v))
-    scores = pd.Series(score, index=rows["radius"].to_numpy(float))
-    return float(scores.idxmin()), scores
+def paper_infeasibility(table: pd.DataFrame, manifest: Mapping) -> str:
+    """In words: at which radii the paper's own path breaks the limits, which limit, by how much."""
+    options = _config(manifest).get("optimize") or {}
+    if "paper_feasible" not in table or not len(table):
+        return ""
+    bad = table[~table["paper_feasible"].astype(bool)]
+    if bad.empty:
+        return "The paper's own path meets every limit at every radius."
+    parts = []
+    for _, row in bad.iterrows():
+        items = []
+        for name in str(row.get("paper_violations", "")).split(","):
+            if name not in _PAPER_LIMITS:
+                if name:
+                    items.append(name)
+                continue
+            column, option, sense, unit, words = _PAPER_LIMITS[name]
+            limit = options.get(option)
+            value = row.get(column, math.nan)
+            if limit is None or not math.isfinite(float(value)):
+                items.append(words)
+                continue
+            items.append(f"{words} {float(value):.3g}{unit} against {'at most' if sense == 'max' else 'at least'} "
+                         f"{float(limit):g}{unit}")
+        parts.append(f"R = {row['radius']:g}: " + "; ".join(items))
+    every = " at every radius" if len(bad) == len(table) else ""
+    return f"The paper's own path is infeasible under these limits{every} — " + ". ".join(parts) + "."
 
 
 def _friction_text(rows: pd.DataFrame) -> str:
     mu = float(rows["friction"].iloc[0]) if len(rows) else math.inf
     return "μ = ∞ (no limit)" if not math.isfinite(mu) else f"μ = {mu:g}"
+
+
+@generic_figure(
+    "optimize",
+    title="Choosing the foot radius — cost against the steps it must walk",
+    shows=("Per foot radius R: the cost of transport of the cheapest gait whose mean first passage time on "
+           "random ground (normal landing heights of deviation σ_h) is at least the required number of "
+           "steps, against that number (log axis): the front of cost against robustness "
+           "(optimize.require; table optimize_front). Crosses: front points the Monte Carlo check does not "
+           "confirm. The table below it is the decision: per requirement, the cheapest radius."),
+)
+def radius_fronts(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
+    front = tables.get("optimize_front", pd.DataFrame())
+    fig = Figure(figsize=(6.4, 3.8), layout="constrained")
+    ax = fig.subplots()
+    if front.empty:
+        ax.text(0.5, 0.5, "no front: the config sets no optimize.require", ha="center", va="center",
+                transform=ax.transAxes)
+        ax.set_axis_off()
+        return fig
+    radii = sorted(front["radius"].unique())
+    for colour, r in zip(line_colours(len(radii)), radii):
+        rows = front[(front["radius"] == r) & (front["status"] == "ok")].sort_values("required_mfpt")
+        ax.plot(rows["required_mfpt"], rows["cost_of_transport"], "o-", color=colour, label=f"R = {r:g} m")
+        doubt = rows[rows["reason"].astype(str).str.contains("Monte Carlo interval")]
+        ax.plot(doubt["required_mfpt"], doubt["cost_of_transport"], "x", color="k", markersize=8)
+    ax.set_xscale("log")
+    measure = str(front["energy_measure"].dropna().iloc[0]) if front["energy_measure"].notna().any() else ""
+    ax.set_xlabel(f"required mean first passage time, σ_h = {1e3 * float(front['height_std'].iloc[0]):g} mm [steps]")
+    ax.set_ylabel(f"cost of transport ({measure}) [-]")
+    ax.legend(loc="best")
+    return fig
+
+
+def decision_sentence(decision: pd.DataFrame, robot: str = "this kind") -> str:
+    """The section's first sentence, from the decision table: the choice at the middle requirement,
+    then where it changes."""
+    rows = decision.sort_values("required_mfpt")
+    if rows.empty:
+        return ""
+    sigma = 1e3 * float(rows["height_std"].iloc[0])
+    middle = rows.iloc[len(rows) // 2]
+
+    def choice(row):
+        if not math.isfinite(float(row["radius"])):
+            return "no radius meets it"
+        return f"R = {float(row['radius']):g} m (cost of transport {float(row['cost_of_transport']):.3g})"
+
+    text = (f"For a robot of {robot} that must walk {float(middle['required_mfpt']):g} steps on average before "
+            f"it falls on ground of σ = {sigma:g} mm roughness, choose {choice(middle)}")
+    others = [(float(r["required_mfpt"]), choice(r)) for _, r in rows.iterrows()
+              if choice(r) != choice(middle)]
+    below = [f"{n:g} steps: {c}" for n, c in others if n < float(middle["required_mfpt"])]
+    above = [f"{n:g} steps: {c}" for n, c in others if n > float(middle["required_mfpt"])]
+    if below or above:
+        text += "; the choice changes " + "; ".join(
+            ([f"below (at {', '.join(below)})"] if below else []) + ([f"above (at {', '.join(above)})"] if above else []))
+    else:
+        text += f", at every requirement from {float(rows['required_mfpt'].min()):g} to {float(rows['required_mfpt'].max()):g} steps"
+    return text + "."
+
+
+@caption("optimize", generic=True)
+def radius_fronts_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
+    decision = tables.get("decision", pd.DataFrame())
+    front = tables.get("optimize_front", pd.DataFrame())
+    if decision.empty:
+        return "No decision: the config sets no optimize.require."
+    name = str((manifest.get("origin") or {}).get("robot", {}).get("name", "")) if isinstance(
+        manifest.get("origin"), dict) else ""
+    text = [decision_sentence(decision, f"this kind ({name or manifest.get('name', '')})")]
+    text.append("Per requirement, the cost of every radius: " + " | ".join(
+        f"N = {float(r['required_mfpt']):g}: {r['costs']}" for _, r in decision.sort_values("required_mfpt").iterrows())
+        + ".")
+    if len(front):
+        doubts = front[front["reason"].astype(str) != ""]
+        if len(doubts):
+            text.append(f"{len(doubts)} of {len(front)} front points carry a note: " + "; ".join(
+                f"R = {r['radius']:g}, N = {r['required_mfpt']:g}: {str(r['reason'])[:160]}" for _, r in doubts.iterrows())
+                + ".")
+    return " ".join(text)
+
+
+@generic_figure(
+    "optimize",
+    title="Choosing the foot radius — the decision",
+    shows=("Table decision: per required MFPT and roughness, the cheapest radius whose gait meets the "
+           "requirement (by the surrogate chain the optimiser constrains, not contradicted by Monte Carlo), "
+           "its cost of transport and MFPT, the runner-up and every radius's cost."),
+)
+def radius_decision_table(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> pd.DataFrame:
+    decision = tables.get("decision", pd.DataFrame())
+    return decision.sort_values("required_mfpt") if len(decision) else pd.DataFrame({"decision": ["none"]})
 
 
 @generic_figure(
@@ -145,7 +227,9 @@ def radius_choice(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figu
     else:
         fig = Figure(figsize=(9.0, 3.1), layout="constrained")
         axes = fig.subplots(1, 3, sharex=True)
-    best = recommend_radius(ok, decision_weights(manifest))[0] if len(ok) >= 2 else None
+    scores = tables.get("radius_scores", pd.DataFrame())
+    recommended = scores[scores["recommended"].astype(bool)] if len(scores) else scores
+    best = float(recommended["radius"].iloc[0]) if len(recommended) else None
     for k, (ax, (column, title)) in enumerate(zip(axes, labels)):
         ax.set_title(title, loc="left")
         if len(labels) <= 3 or k >= 2:  # two rows share the bottom row's axis label
@@ -180,11 +264,21 @@ def radius_choice_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
     leg = _leg(manifest)
     pairs = ", ".join(f"R = {r:g}: {p:.3g} → {o:.3g}" for r, p, o in
                       zip(ok["radius"], ok["paper_cost_of_transport"], ok["cost_of_transport"]))
-    text = [f"{_friction_text(table)}. Cost of transport, paper's path → optimised: {pairs}."]
+    measure = str(ok["energy_measure"].iloc[0]) if "energy_measure" in ok else "total_power"
+    text = [f"{_friction_text(table)}. Cost of transport ({MEASURE_WORDS.get(measure, measure)}), paper's path → "
+            f"optimised: {pairs}."]
+    if "cot_total_power" in ok and measure != "total_power":
+        text.append("By the paper's measure (eq. 61, |Σ P_j|, which lets one motor's negative work pay for another's "
+                    "positive work): " + ", ".join(f"R = {r:g}: {p:.3g} → {o:.3g}" for r, p, o in
+                                                    zip(ok["radius"], ok["paper_cot_total_power"], ok["cot_total_power"]))
+                    + "; per actuator (Σ_j ∫|P_j|): " + ", ".join(
+                        f"R = {r:g}: {p:.3g} → {o:.3g}" for r, p, o in
+                        zip(ok["radius"], ok["paper_cot_actuator_abs"], ok["cot_actuator_abs"])) + ".")
     failed = table[table["status"] != "ok"]
     if len(failed):
         text.append("No feasible optimum at R = " + ", ".join(f"{r:g}" for r in failed["radius"])
                     + f" ({'; '.join(sorted(set(failed['reason'].astype(str))))[:200]}).")
+    text.append(paper_infeasibility(table, manifest))
     checked = int(ok["sim_checked"].sum())
     text.append(f"{checked} of {len(ok)} optima pass the 20-step full-order check (simulation vs map to 1e-6, "
                 "friction, normal force and clearance at every sample).")
@@ -205,19 +299,15 @@ def radius_choice_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
         if np.all(ratio > 1):
             text.append(f"At every radius the optimised path falls sooner than the paper's ({np.min(ratio):.3g} to "
                         f"{np.max(ratio):.3g} times fewer steps): what it saves in energy it pays in robustness.")
-    if len(ok) >= 2:
-        weights = decision_weights(manifest)
-        criteria = criteria_of(ok, weights)
-        front = pareto_radii(ok, weights)
-        best, _ = recommend_radius(ok, weights)
-        text.append(f"Pareto-optimal radii ({', '.join(c[2] for c in criteria)}): "
-                    + ", ".join(f"{r:g}" for r in front) + " m.")
-        text.append(f"Recommended under weights {tuple(weights)}: R = {best:g} m = {best / leg:.2f} l "
-                    f"(McGeer: l/3 = {leg / 3:.3g} m; the paper: {PAPER_BAND[0] * leg:g}–{PAPER_BAND[1] * leg:g} m).")
-        if len(criteria) > 3:
-            without, _ = recommend_radius(ok, weights[:3])
-            text.append(f"Without the MFPT: R = {without:g} m = {without / leg:.2f} l"
-                        + (" — the MFPT moves the choice." if without != best else " — the same."))
+    scores = tables.get("radius_scores", pd.DataFrame())
+    if len(scores):
+        best = scores[scores["recommended"].astype(bool)]
+        text.append(f"Weighted score (an option, weights {scores['weights'].iloc[0]} nobody chose, each criterion "
+                    f"normalised over the radii swept: {scores['criteria'].iloc[0]}; 0 is best): "
+                    + ", ".join(f"R = {r:g}: {v:.2f}" for r, v in zip(scores["radius"], scores["score"]))
+                    + (f"; lowest at R = {float(best['radius'].iloc[0]):g} m" if len(best) else "")
+                    + "; Pareto-optimal: " + ", ".join(f"{r:g}" for r in scores.loc[scores["pareto"].astype(bool), "radius"])
+                    + " m. The decision above does not use it.")
     return " ".join(text)
 
 
@@ -254,3 +344,29 @@ def radius_choice_paths(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -
                 Line2D([], [], color="0.3", linestyle="-", label="optimised path")]
     axes[5].legend(handles=handles, loc="center")
     return fig
+
+
+@generic_figure(
+    "optimize",
+    title="Choosing the foot radius — per-actuator work, the paper's path beside the optimum",
+    shows=("Per radius, the positive and the negative work [J] over one cyclic step of each actuator "
+           "(stance knee, swing knee, stance hip, swing hip), for the paper's path and the optimum (table "
+           "optimize: work_positive_<joint>, work_negative_<joint>), and each measure's cost of transport."),
+)
+def per_actuator_work(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> pd.DataFrame:
+    table = tables.get("optimize", pd.DataFrame()).sort_values("radius")
+    joints = (("knee1", "stance knee"), ("knee2", "swing knee"), ("hip1", "stance hip"), ("hip2", "swing hip"))
+    rows = []
+    for _, row in table.iterrows():
+        for prefix, label in (("paper_", "paper's path"), ("", "optimum")):
+            if f"{prefix}work_positive_knee1" not in row or not math.isfinite(float(row[f"{prefix}work_positive_knee1"])):
+                continue
+            out = {"R [m]": row["radius"], "path": label}
+            for joint, words in joints:
+                out[f"{words} + [J]"] = round(float(row[f"{prefix}work_positive_{joint}"]), 3)
+                out[f"{words} − [J]"] = round(float(row[f"{prefix}work_negative_{joint}"]), 3)
+            for column, words in (("cot_total_power", "CoT eq. 61"), ("cot_actuator_abs", "CoT Σ|P_j|"),
+                                  ("cot_positive_work", "CoT positive"), ("cot_electrical", "CoT electrical")):
+                out[words] = round(float(row.get(prefix + column, math.nan)), 4)
+            rows.append(out)
+    return pd.DataFrame(rows)

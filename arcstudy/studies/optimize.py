@@ -17,11 +17,12 @@ from ..analysis.cycle import path_profile, upper_edge
 from ..analysis.energy import JOINTS as ENERGY_JOINTS
 from ..analysis.energy import cost_columns, sampled_works
 from ..analysis.limits import CLEARANCE_WINDOW, stance_limits
-from ..analysis.optimize import ACTIVE_TOL, VARIABLES, GaitProblem, Limits, optimize_gait
+from ..analysis.optimize import ACTIVE_TOL, ENERGY_OBJECTIVES, VARIABLES, GaitProblem, Limits, optimize_gait
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import Gait, PointFailure, prepare
 from .limits import JOINTS
+from .optimize_front import front_rows
 from .optimize_mfpt import mfpt_columns, mfpt_objective
 from .optimize_tables import TABLES, extra_columns, gait_overrides  # noqa: F401  (declarations; re-exported)
 
@@ -166,7 +167,34 @@ def path_rows(g: Gait, label: str, points: int, base: dict) -> list:
 
 
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
-    """Tables ``optimize`` (one row) and ``optimize_path`` (h_d of the optimum and the paper's path)."""
+    """Tables ``optimize`` (one row: the optimum without an MFPT requirement), ``optimize_path`` (h_d
+    of the optimum and the paper's path) and, with ``options.require``, ``optimize_front`` (one row
+    per required MFPT)."""
+    tables = _run_point(robot, gait, options)
+    if options.require is not None:
+        row = tables["optimize"][0]
+        start = gait
+        if row["status"] == "ok":  # from the optimum without the requirement: it meets the limits
+            overrides = gait_overrides(row)
+            start = gait.replace(**{**overrides, "final_slopes": tuple(overrides["final_slopes"]),
+                                    "friction": gait.friction})
+        tables["optimize_front"] = front(robot, start, options)
+    return tables
+
+
+def front(robot: RobotParams, start: GaitParams, options) -> list:
+    """The ``optimize_front`` rows of one robot (``studies.optimize_front``), from ``start``."""
+    limits = limits_from(options)
+    base = {"radius": robot.radius, "leg_length": robot.leg_length, "friction": limits.friction}
+    objective = options.resolved_objective
+    if objective not in ENERGY_OBJECTIVES:
+        objective = options.energy_measure  # the front is of a cost against the MFPT
+    args = {"free": options.free, "objective": objective, "limits": limits, "degree": options.degree,
+            "actuators": options.actuator_model(), "regeneration": options.regeneration}
+    return front_rows(robot, start, args, options, measure, violations, base)
+
+
+def _run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     limits = limits_from(options)
     mu = limits.friction
     xi_target = 0.5 * (limits.xi_c[0] + limits.xi_c[1])
@@ -195,9 +223,10 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         mfpt_reasons += [f"paper path MFPT: {why}"] if why else []
 
     external = mfpt_objective(robot, options) if objective == "mfpt" else None
-    problem = GaitProblem(robot, paper.gait if paper is not None else gait, options.free, objective,
-                          limits, degree=options.degree, external_objective=external,
-                          actuators=options.actuator_model(), regeneration=options.regeneration)
+    problem_args = {"free": options.free, "objective": objective, "limits": limits, "degree": options.degree,
+                    "actuators": options.actuator_model(), "regeneration": options.regeneration}
+    start = paper.gait if paper is not None else gait
+    problem = GaitProblem(robot, start, **problem_args, external_objective=external)
     res = optimize_gait(problem, starts=options.starts, seed=options.seed, perturbation=options.perturbation,
                         method=options.method, max_iterations=options.max_iterations)
     row.update(converged=res.converged, iterations=res.iterations, evaluations=res.evaluations,

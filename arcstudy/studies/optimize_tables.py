@@ -118,7 +118,60 @@ OPTIMIZE_PATH = Table("optimize_path", "h_d(th3) of the optimum and of the paper
     Column("reason", "string", "-", "why the point is not ok"),
 ))
 
-TABLES = (OPTIMIZE, OPTIMIZE_PATH)
+_BY_NAME = {c.name: c for c in _METRICS}
+#: The front's metric columns (``studies.optimize_front.FRONT_METRICS``, in that order).
+_FRONT_METRICS = ("cost_of_transport", "energy_measure", "work_total_power", "work_actuator_abs", "work_positive",
+                  "work_negative", "work_electrical", "cot_total_power", "cot_actuator_abs", "cot_positive_work",
+                  "cot_electrical", "delta2", "xi_c", "basin_width", "friction_landing", "friction_trailing",
+                  "impact_modes", "stance_friction", "stance_normal_force", "clearance", "torque_knee1",
+                  "torque_knee2", "torque_hip1", "torque_hip2", "speed")
+REQUIRED_MFPT = Column("required_mfpt", "float64", "steps", "the MFPT the gait was required to reach (optimize.require.mfpt)")
+ROUGHNESS = Column("height_std", "float64", "m", "standard deviation of the landing heights of the requirement")
+
+OPTIMIZE_FRONT = Table("optimize_front", "Per radius and required MFPT: the cheapest gait that meets it, checked by Monte Carlo", (
+    RADIUS, LEG_LENGTH, FRICTION, REQUIRED_MFPT, ROUGHNESS,
+    Column("mfpt_markov", "float64", "steps", "the gait's MFPT by the smooth surrogate chain the optimiser constrains "
+                                              "(analysis.mfpt_surrogate)"),
+    Column("mfpt_mc", "float64", "steps", "Monte Carlo MFPT of the gait (optimize.require.runs walks; inf: none fell)"),
+    Column("mfpt_mc_low", "float64", "steps", "lower end of its 95 % profile-likelihood interval"),
+    Column("mfpt_mc_high", "float64", "steps", "upper end of its 95 % interval (inf: only a lower bound)"),
+    Column("mc_falls", "int64", "-", "Monte Carlo walks that fell"),
+    Column("mc_steps", "int64", "-", "steps the Monte Carlo walks completed"),
+    Column("mc_failures", "string", "-", "the falls the Monte Carlo saw, name:count"),
+    *(_BY_NAME[name] for name in _FRONT_METRICS),
+    Column("converged", "bool", "-", "the solver reported success"),
+    Column("iterations", "int64", "-", "solver iterations"),
+    Column("max_violation", "float64", "-", "largest constraint violation (scaled) at the optimum"),
+    Column("active_constraints", "string", "-", "constraints (and bounds) active at the optimum"),
+    Column("seconds", "float64", "s", "wall time of the optimisation"),
+    Column("reason", "string", "-", "why the point is not ok, or what its checks found"),
+))
+
+#: Written once per sweep from ``optimize_front`` (``studies.optimize_front.decision``), not per point.
+DECISION = Table("decision", "Per required MFPT and roughness: the cheapest foot radius whose gait meets it", (
+    REQUIRED_MFPT, ROUGHNESS,
+    Column("energy_measure", "string", "-", "the measure of cost_of_transport"),
+    Column("radius", "float64", "m", "the cheapest radius that meets the requirement (NaN: none does)"),
+    Column("cost_of_transport", "float64", "-", "its cost of transport"),
+    Column("mfpt_markov", "float64", "steps", "its gait's MFPT by the surrogate chain"),
+    Column("mfpt_mc", "float64", "steps", "its gait's MFPT by Monte Carlo"),
+    Column("runner_up_radius", "float64", "m", "the next cheapest radius that meets it"),
+    Column("runner_up_cost", "float64", "-", "its cost of transport"),
+    Column("feasible_radii", "int64", "-", "radii that meet the requirement"),
+    Column("costs", "string", "-", "every radius's cost of transport at this requirement (or why it has none)"),
+))
+
+#: Written once per sweep from ``optimize`` (``studies.optimize_front.radius_scores``).
+RADIUS_SCORES = Table("radius_scores", "The weighted score of each radius (an option: weights nobody chose)", (
+    RADIUS,
+    Column("score", "float64", "-", "sum of weight x criterion normalised to [0, 1] over the radii (0 = best)"),
+    Column("pareto", "bool", "-", "no other radius beats it on every criterion"),
+    Column("recommended", "bool", "-", "the lowest score"),
+    Column("weights", "string", "-", "the weights (optimize.weights, then optimize.mfpt.weight)"),
+    Column("criteria", "string", "-", "the criteria scored"),
+))
+
+TABLES = (OPTIMIZE, OPTIMIZE_PATH, OPTIMIZE_FRONT)
 
 def gait_overrides(row: dict) -> dict:
     """The ``gait:`` section (YAML-ready) of an optimize row: any other study can then simulate or

@@ -248,6 +248,28 @@ class MfptOptions(_Options):
                               engine=engine, markov=True)
 
 
+class RequireOptions(_Options):
+    """``optimize.require:`` robustness as a requirement (an epsilon-constraint): minimise the cost
+    subject to a mean first passage time of at least ``mfpt`` steps on roughness ``height_std``, by
+    the smooth surrogate chain (``analysis.mfpt_surrogate``); a list of ``mfpt`` gives, per radius,
+    the front of cost against MFPT (table ``optimize_front``), each point checked by Monte Carlo."""
+
+    mfpt: Annotated[float, Field(ge=1, le=1e8)] | tuple[Annotated[float, Field(ge=1, le=1e8)], ...] = Field(
+        description="required mean first passage time, or a list (the front) [steps]")
+    height_std: Real = Field(0.01, gt=0, le=0.1, description="standard deviation of each step's landing height [m]")
+    runs: Count = Field(10, ge=1, le=100000, description="Monte Carlo walks of each front point [-]")
+    max_steps: Count = Field(300, ge=1, le=1000000, description="a Monte Carlo walk that reaches this many "
+                                                                "steps is censored [-]")
+    seed: Count = Field(0, ge=0, description="seed of the Monte Carlo's random streams [-]")
+    max_iterations: Count = Field(40, ge=1, le=10000, description="solver iterations per front point (each "
+                                                                  "starts from the one before) [-]")
+
+    def required(self) -> tuple[float, ...]:
+        """The required MFPTs, increasing [steps]."""
+        values = self.mfpt if isinstance(self.mfpt, tuple) else (self.mfpt,)
+        return tuple(sorted(float(v) for v in values))
+
+
 class OptimizeOptions(_Energetic):
     """``optimize:`` section: the best reference path under friction, force, clearance, torque and
     speed limits (SLSQP or trust-constr from several starts), then a full-order check."""
@@ -300,7 +322,12 @@ class OptimizeOptions(_Energetic):
                                       "paper's quartic [-]")
     mfpt: MfptOptions | None = Field(
         None, description="compute each optimum's and the paper path's MFPT (columns mfpt, paper_mfpt) on this "
-                          "roughness, a fourth criterion of the foot-radius decision; null = off [-]")
+                          "roughness, a fourth criterion of the weighted foot-radius score; null = off [-]")
+    require: RequireOptions | None = Field(
+        None, description="robustness as a requirement: the cheapest gait with MFPT >= require.mfpt on "
+                          "require.height_std (a single value constrains the optimum of table optimize; a list "
+                          "gives the front, table optimize_front, and the decision table per required MFPT); "
+                          "null = none [-]")
 
     @property
     def resolved_objective(self) -> str:

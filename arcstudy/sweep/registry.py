@@ -84,6 +84,10 @@ class StudySpec:
     batch_refusal : callable or None
         ``batch_refusal(robot, gait) -> str or None``: why a point cannot take the batched route
         (physics-free; checked when the config is expanded, so a refusal is a config error).
+    summarize : str or None
+        ``"module:function"``, ``function(folder, options) -> {table: DataFrame}``: tables over the
+        whole sweep (the optimize study's decision), made from the written tables after the sweep
+        and written beside them; each must be declared in ``tables`` (and no point returns it).
     """
 
     name: str
@@ -97,6 +101,7 @@ class StudySpec:
     warm_up: str | None = None
     run_batch: Callable[..., Mapping[str, Any]] | None = None
     batch_refusal: Callable[[RobotParams, GaitParams], str | None] | None = None
+    summarize: str | None = None
 
     def batched(self, options: Any) -> bool:
         """Whether the runner evaluates chunks of points with ``run_batch`` (``batched: true``)."""
@@ -150,11 +155,11 @@ def _no_slip_only(robot: RobotParams, gait: GaitParams) -> str | None:
     return None
 
 
-def _spec(name, options_model, declared, description, warm_up=None):
+def _spec(name, options_model, declared, description, warm_up=None, summarize=None):
     first = declared[0].name if isinstance(declared[0], Table) else declared[0]
     return StudySpec(name=name, table=first, run=LazyStudy(name), options_section=name,
                      options_model=options_model, solver_module=f"arcstudy.studies.{name}",
-                     description=description, tables=tuple(declared), warm_up=warm_up)
+                     description=description, tables=tuple(declared), warm_up=warm_up, summarize=summarize)
 
 
 STUDIES: dict[str, StudySpec] = {
@@ -187,9 +192,11 @@ STUDIES: dict[str, StudySpec] = {
     "passive": _spec("passive", options.PassiveOptions, [passive_study.PASSIVE],
                      "Passive compass gait with arc feet on a slope: gait, speed and totter modes, basin.",
                      warm_up="arcstudy.analysis.passive:warm_up"),
-    "optimize": _spec("optimize", options.OptimizeOptions, list(optimize_tables.TABLES),
+    "optimize": _spec("optimize", options.OptimizeOptions, [*optimize_tables.TABLES, optimize_tables.DECISION, optimize_tables.RADIUS_SCORES],
                       "Optimised reference path under friction, force, clearance, torque and speed "
-                      "limits, checked by the full simulation (issue 11)."),
+                      "limits, checked by the full simulation (issue 11); with require: the front of cost "
+                      "against MFPT and the decision (issue 20).",
+                      summarize="arcstudy.studies.optimize_front:summarize"),
     "step_height": _spec("step_height", options.StepHeightOptions, [rough_ground_tables.STEP_HEIGHT],
                          "Largest single step down and up that the cycle survives (rough ground)."),
     "terrain": _spec("terrain", options.TerrainOptions,

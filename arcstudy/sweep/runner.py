@@ -48,7 +48,7 @@ from arcstudy.sweep.config import (
     resolved_config,
 )
 from arcstudy.sweep.registry import StudySpec
-from arcstudy.sweep.store import MANIFEST_FILE, Columns, PartStore, read_json, scalar, write_json, write_rows
+from arcstudy.sweep.store import MANIFEST_FILE, Columns, PartStore, read_json, scalar, write_json, write_rows, write_table
 
 if TYPE_CHECKING:  # pandas is imported where a frame is made: a worker never needs it (~0.2 s of its start)
     import pandas as pd
@@ -648,6 +648,11 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         rows = [row for point in sorted(finished) for row in finished[point].get("tables", {}).get(name, [])]
         if rows or name == table_names[0]:
             write_rows(folder / f"{name}.parquet", rows, None, coords, info)
+            written[name] = f"{name}.parquet"
+    if spec.summarize is not None:  # tables over the whole sweep, from the ones just written
+        module, function = spec.summarize.split(":")
+        for name, frame in getattr(importlib.import_module(module), function)(folder, config.options).items():
+            write_table(folder / f"{name}.parquet", frame, info)
             written[name] = f"{name}.parquet"
     counts = Counter(record["status"] for record in finished.values())
     status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}

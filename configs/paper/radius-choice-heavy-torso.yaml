@@ -13,7 +13,11 @@ optimize:
   xi_c: 50.0                 # heavier robot, larger xi: at 16.27 the paper's path does not complete
                              # its step for R <= 0.25 (xi_min 37 and 24) [(kg m^2/s)^2]
   starts: 1
-  mfpt:                      # each optimum's and the paper path's MFPT on random ground, a fourth
-    height_std: 0.01         # criterion of the radius decision (~1 s per gait) [m]
+  require:                   # robustness as a requirement: per radius, the cheapest gait that walks
+    mfpt: [10, 100, 1000]    # at least this many steps on average before a fall [steps]
+    height_std: 0.01         # on landing heights of this standard deviation [m]
+    runs: 10                 # Monte Carlo walks checking each front point [-]
+    max_steps: 300           # each censored there [-]
+    max_iterations: 30       # solver iterations per front point [-]
 sweep:
   radius: [0.0, 0.25, 0.5, 0.75]   # [m]

@@ -11,7 +11,11 @@ optimize:
   clearance: 0.01            # [m]
   xi_c: 16.27                # the paper's cycle [(kg m^2/s)^2]
   starts: 2
-  mfpt:                      # each optimum's and the paper path's MFPT on random ground, a fourth
-    height_std: 0.01         # criterion of the radius decision (~1 s per gait) [m]
+  require:                   # robustness as a requirement: per radius, the cheapest gait that walks
+    mfpt: [10, 100, 1000]    # at least this many steps on average before a fall [steps]
+    height_std: 0.01         # on landing heights of this standard deviation [m]
+    runs: 10                 # Monte Carlo walks checking each front point [-]
+    max_steps: 300           # each censored there [-]
+    max_iterations: 30       # solver iterations per front point [-]
 sweep:
   radius: [0.0, 0.25, 0.5, 0.75]   # [m]

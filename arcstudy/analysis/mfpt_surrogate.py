@@ -1,0 +1,320 @@
+"""A smooth, fast mean first passage time: the step-to-step map on random ground from the analytic
+zero dynamics and the impact map, integrated over Gaussian landing heights on a fixed grid.
+
+The terrain study's chain (``analysis.markov`` over ``studies.terrain_mesh``) meshes the full
+simulation's step map; it is accurate but costs ~0.7 s per gait and is piecewise constant in the
+gait's parameters (its fall boundaries are bisected). Inside an optimiser the MFPT must be cheap
+and smooth. This surrogate makes the same chain from the model's own pieces, under the chain's own
+assumption (the state is on the path at every touchdown: the tracking errors an impact causes die
+out within the step):
+
+- **Touchdown.** A step landing on ground ``g`` above its stance foot ends where the path's swing
+  foot comes down to ``g``: th3_td(g) on the descending branch of the swing-foot height y(th3)
+  (the path's polynomial continued past th3_f for a step down). A step up must clear the landing
+  level where the touchdown test is armed (th3 = 0, ``sim.ground``): g > y(0) is a trip, a fall,
+  whatever the state (exactly the simulator's rule).
+- **Impact.** At q(th3_td), with the path's velocity: the impact map (``Biped.impact``, the gait's
+  friction) gives the post-impact state; its angular momentum about the new contact point
+  sigma+ (``momentum_row``) and its stance angle th3_new. Both are linear in the pre-impact rate,
+  so xi_start = D(g) xi_pre with D(g) = (sigma+ / sigma-)^2; at g = 0 it is the map's delta_sigma^2
+  and th3_new = th3_i. An impact that finds no admissible mode is a fall.
+- **Stance.** From (th3_new, xi_start) the zero dynamics dxi/dth3 = K1 + 2 K2 xi (``docs/model.md``
+  §5) on a fine th3 grid spanning every touchdown, in closed form: xi(t) = exp(2 (G(t) - G(t0)))
+  xi0 + exp(2 G(t)) (W(t) - W(t0)), G = int K2, W = int K1 exp(-2 G). The step rocks back (a
+  fall) when xi reaches 0 before th3_td: xi_start below exp(2 G(t0)) max_t (W(t0) - W(t)).
+- **Chain.** States (xi_pre, h): the pre-impact xi and the height just landed on, on a fixed grid
+  (xi around xi_c, h on +-4 sigma). The next height's probability is shared between the height
+  nodes by hat functions (``analysis.markov``'s rule), cut at the trip height; the next xi by hat
+  functions in xi; rocking back removes, per state cell, the fraction of the cell below its
+  critical xi (a continuous fraction, not a node's all-or-nothing). MFPT = (I - Q)^-1 1 from
+  (xi_c, 0).
+
+Every piece is a smooth function of the gait's parameters at a fixed grid, so the MFPT is
+continuous in them and differentiable between the grid's hat-function kinks, and it costs a few
+milliseconds. What it leaves out (tested against the landed chain and Monte Carlo, D140s): the
+tracking transients after an off-nominal impact, lift-off and slipping along the stance, scuffing
+at mid-swing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy import sparse
+from scipy.sparse.linalg import spsolve
+from scipy.special import ndtr
+
+from ..control.reference import ReferencePath
+from ..model.biped import Biped
+
+#: th3 samples of the zero dynamics over the extended step [-].
+GRID_POINTS = 121
+#: The extended step reaches past th3_f by this fraction of the step angle (a step down lands later)
+#: and past th3_i by as much (after a step down the new stance leg starts further back) [-].
+EXTENSION = 0.6
+#: State heights on +-HEIGHT_SIGMAS standard deviations [-].
+HEIGHT_SIGMAS = 4.0
+#: Defaults of the grid: xi nodes (around xi_c) and height nodes (odd: 0 is one) [-].
+XI_NODES, HEIGHT_NODES = 15, 9
+#: Samples of the stance over which the crest (where xi is lowest) is found [-].
+CREST_POINTS = 41
+#: Landing heights at which the impact map is evaluated (Chebyshev points over the height grid;
+#: D(h) and th3_new(h) are smooth, a polynomial through them serves every height) [-].
+IMPACT_NODES = 5
+#: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
+#: causes (checked: the stationary distribution's mass at the grid's ends is reported).
+XI_SPAN = 0.5
+
+
+@dataclass(frozen=True)
+class SurrogateResult:
+    """The surrogate chain of one gait on one roughness.
+
+    Attributes
+    ----------
+    mfpt : float
+        Expected steps to a fall from the cycle (xi_c, level), the falling step counted [steps].
+    fall_per_step : float
+        Probability that the cycle's next step falls [-].
+    trip_height : float
+        Swing-foot height at th3 = 0: a landing above it trips [m].
+    edge_mass : float
+        Fraction of the one-step-ahead xi mass that the xi grid clamps at its ends [-].
+    """
+
+    mfpt: float
+    fall_per_step: float
+    trip_height: float
+    edge_mass: float
+
+
+class StepModel:
+    """The analytic step-to-step map of one designed gait on ground of any height."""
+
+    def __init__(self, biped: Biped, path: ReferencePath, friction: float = math.inf):
+        self.biped, self.path, self.friction = biped, path, friction
+        step = path.th3_i - path.th3_f
+        t = np.linspace(path.th3_i + EXTENSION * step, path.th3_f - EXTENSION * step, GRID_POINTS)  # descending
+        q = path.q(t)
+        dq = path.dq_dth3(t)
+        gen, p = biped.gen, biped.p
+        x_g, _ = gen.com_vec(q, p)
+        J = gen.com_jacobian_vec(q, p)
+        dy_g = sum(J[5 + k] * dq[k] for k in range(5))
+        S = gen.momentum_row_vec(q, p)
+        I_sigma = sum(S[k] * dq[k] for k in range(5))
+        M, grav, R = biped.total_mass, biped.robot.gravity, biped.robot.radius
+        K1 = -M * grav * (x_g + R * t) * I_sigma
+        K2 = M * R * dy_g / I_sigma
+        ascending = t[::-1]
+        G = CubicSpline(ascending, K2[::-1]).antiderivative()
+        G0 = G(path.th3_i)
+        g_values = G(ascending) - G0
+        W = CubicSpline(ascending, (K1 * np.exp(-2.0 * (G(t) - G0)))[::-1]).antiderivative()
+        self._G = lambda x: G(x) - G0
+        self._W = lambda x: W(x) - W(path.th3_i)
+        self._t, self._g_values = ascending, g_values
+        self._I = CubicSpline(ascending, I_sigma[::-1])
+        height = np.asarray(gen.swing_foot_vec(q, p)[1], float)[::-1]   # ascending th3
+        self.trip_height = float(CubicSpline(ascending, height)(0.0))
+        # the descending branch: from the highest point before th3 = 0 down to the lowest point past
+        # th3_f (beyond it the continued polynomial turns up again: a deeper step is never reached)
+        past = ascending <= path.th3_f
+        low = int(np.argmin(np.where(past, height, np.inf)))
+        top = int(np.argmax(np.where((ascending <= 0.0) & (np.arange(ascending.size) >= low), height, -np.inf)))
+        h_branch, t_branch = height[low:top + 1], ascending[low:top + 1]
+        keep = np.concatenate([[True], np.diff(h_branch) > 0])  # strictly increasing for the inverse
+        h_branch, t_branch = h_branch[keep], t_branch[keep]
+        self._touchdown = CubicSpline(h_branch, t_branch)
+        self.lowest_landing = float(h_branch[0])
+
+    # --- pieces --------------------------------------------------------------------------------
+    def touchdown(self, g):
+        """th3 where the swing foot comes down to ground ``g`` [m] (array) [rad]."""
+        return self._touchdown(np.asarray(g, float))
+
+    def impact(self, g: float) -> tuple[float, float, bool, float]:
+        """(D, th3_new, admissible, friction ratio needed at the landing foot) of the held impact
+        landing on ``g``: xi_start = D xi_pre."""
+        t = float(self.touchdown(g))
+        q = self.path.q(t)
+        dq = -self.path.dq_dth3(t)  # th3' = -1 (the impact is linear in the rate)
+        try:
+            imp = self.biped.impact(q, dq, friction=self.friction, landing=("stick",))
+        except (TypeError, ValueError, np.linalg.LinAlgError):  # no mode pair solves: not admissible
+            return math.nan, math.nan, False, math.nan
+        if not imp.admissible:
+            return math.nan, math.nan, False, math.nan
+        sigma_minus = -float(self._I(t))
+        sigma_plus = float(self.biped.momentum_row(imp.q) @ imp.dq)
+        return (sigma_plus / sigma_minus) ** 2, float(imp.q[4]), bool(imp.admissible), float(imp.friction_landing)
+
+    def propagate(self, t0, xi0, t):
+        """xi at th3 = t from xi0 at th3 = t0 along the zero dynamics (broadcasting)."""
+        G0, Gt = self._G(t0), self._G(t)
+        with np.errstate(over="ignore", invalid="ignore"):  # far outside the step: a fall anyway
+            return np.exp(2.0 * (Gt - G0)) * xi0 + np.exp(2.0 * Gt) * (self._W(t) - self._W(t0))
+
+    def critical_start(self, t0: np.ndarray, t_end: np.ndarray) -> np.ndarray:
+        """Smallest xi at th3 = t0 that reaches th3 = t_end without xi reaching 0 (broadcasting
+        arrays of starts and ends) [(kg m^2/s)^2]."""
+        t0, t_end = np.broadcast_arrays(np.asarray(t0, float), np.asarray(t_end, float))
+        u = np.linspace(0.0, 1.0, CREST_POINTS)
+        t = t_end[..., None] + (t0 - t_end)[..., None] * u
+        gap = self._W(t0)[..., None] - self._W(t)
+        k = np.clip(np.argmax(gap, axis=-1), 1, CREST_POINTS - 2)
+        y0, y1, y2 = (np.take_along_axis(gap, (k + d)[..., None], axis=-1)[..., 0] for d in (-1, 0, 1))
+        curvature = y0 - 2.0 * y1 + y2
+        # the crest refined by the parabola through the best sample and its neighbours, so that it
+        # moves smoothly with the gait rather than in steps of the samples
+        refined = np.where(curvature < 0, y1 - 0.125 * (y0 - y2) ** 2 / np.where(curvature < 0, curvature, -1.0), y1)
+        best = np.maximum(np.max(gap, axis=-1), refined)
+        return np.exp(2.0 * self._G(t0)) * np.maximum(best, 0.0)
+
+
+def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The polynomial through (nodes, values) at x (Lagrange's form: a handful of nodes)."""
+    out = np.zeros_like(np.asarray(x, float))
+    for i, (xi_, yi) in enumerate(zip(nodes, values)):
+        basis = np.ones_like(out)
+        for j, xj in enumerate(nodes):
+            if j != i:
+                basis *= (x - xj) / (xi_ - xj)
+        out += yi * basis
+    return out
+
+
+def _hat_masses(nodes: np.ndarray, std: float, bottom: float, top: float) -> np.ndarray:
+    """Probability of a N(0, std^2) height shared between ``nodes`` by hat functions, the heights
+    outside (bottom, top) (falls) removed, the tails beyond the end nodes clamped to them."""
+    n = nodes.size
+
+    def cdf(x):
+        return ndtr(np.asarray(x, float) / std)
+
+    def first(x):  # int_-inf^x h pdf(h) dh
+        z = np.asarray(x, float) / std
+        return -std * np.exp(-0.5 * z * z) / math.sqrt(2.0 * math.pi)
+
+    w = np.zeros(n)
+    if bottom < nodes[0]:
+        w[0] += cdf(min(nodes[0], top)) - cdf(bottom)      # below the first node
+    if top > nodes[-1]:
+        w[-1] += cdf(top) - cdf(max(nodes[-1], bottom))    # above the last node
+    for m in range(n - 1):
+        a, b = max(nodes[m], bottom), min(nodes[m + 1], top)
+        if b <= a:
+            continue
+        mass, mom = cdf(b) - cdf(a), first(b) - first(a)
+        width = nodes[m + 1] - nodes[m]
+        w[m] += (nodes[m + 1] * mass - mom) / width
+        w[m + 1] += (mom - nodes[m] * mass) / width
+    return np.clip(w, 0.0, 1.0)
+
+
+def _admissible_range(nodes: np.ndarray, ratio: np.ndarray, friction: float, lo: float, hi: float) -> tuple:
+    """The interval around 0 of landing heights whose impact needs at most ``friction`` (the ratio
+    |Ix| / Iy of the landing foot, interpolated through its values at ``nodes``), within [lo, hi]."""
+    if not math.isfinite(friction):
+        return lo, hi
+    h = np.linspace(lo, hi, 201)
+    margin = friction - _lagrange(nodes, ratio, h)
+    k0 = int(np.argmin(np.abs(h)))
+    if margin[k0] <= 0:
+        return 0.0, 0.0
+    bottom, top = lo, hi
+    for k in range(k0, 0, -1):
+        if margin[k - 1] <= 0:
+            bottom = h[k] - margin[k] * (h[k] - h[k - 1]) / (margin[k] - margin[k - 1])
+            break
+    for k in range(k0, h.size - 1):
+        if margin[k + 1] <= 0:
+            top = h[k] + margin[k] * (h[k + 1] - h[k]) / (margin[k] - margin[k + 1])
+            break
+    return float(bottom), float(top)
+
+
+def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, friction: float = math.inf,
+                   xi_nodes: int = XI_NODES, height_nodes: int = HEIGHT_NODES,
+                   model: StepModel | None = None) -> SurrogateResult:
+    """The surrogate chain's MFPT of a gait's cycle on normal landing heights of deviation ``std`` [m].
+
+    Parameters
+    ----------
+    biped, path : Biped, ReferencePath
+        The designed gait.
+    xi_c : float
+        Its cycle's pre-impact xi [(kg m^2/s)^2].
+    std : float
+        Standard deviation of the landing heights [m] (> 0).
+    friction : float
+        Coulomb coefficient at the impacts (inf: none) [-].
+    xi_nodes, height_nodes : int
+        The chain's grid [-].
+    """
+    if not std > 0:
+        raise ValueError(f"std must be > 0, got {std}")
+    m = model if model is not None else StepModel(biped, path, friction)
+    heights = std * np.linspace(-HEIGHT_SIGMAS, HEIGHT_SIGMAS, height_nodes)
+    if xi_nodes % 2 == 0 or height_nodes % 2 == 0:
+        raise ValueError("xi_nodes and height_nodes must be odd (xi_c and level ground are nodes)")
+    xi = xi_c * (1.0 + XI_SPAN * np.linspace(-1.0, 1.0, xi_nodes))
+    n_xi, n_h = xi.size, heights.size
+    top = m.trip_height
+    lowest = m.lowest_landing
+    # the impact at IMPACT_NODES Chebyshev points over the heights that can be landed on (held:
+    # whether the landing foot holds is the friction's cut below), a polynomial through them
+    lo, hi = max(lowest, float(heights[0])), min(top, float(heights[-1]))
+    if not hi > lo:
+        return SurrogateResult(1.0, 1.0, top, 0.0)
+    cheb = 0.5 * (lo + hi) + 0.5 * (hi - lo) * np.cos(np.pi * (np.arange(IMPACT_NODES) + 0.5) / IMPACT_NODES)
+    impacts = np.array([m.impact(float(h)) for h in cheb], dtype=float)
+    if not np.all(impacts[:, 2] > 0):  # a held impact that cannot be solved: its side of the grid falls
+        keep = impacts[:, 2] > 0
+        if keep.sum() < 2:
+            return SurrogateResult(1.0, 1.0, top, 0.0)
+        lo, hi = float(cheb[keep].min()), float(cheb[keep].max())
+        cheb, impacts = cheb[keep], impacts[keep]
+    bottom, top_cut = _admissible_range(cheb, impacts[:, 3], m.friction, min(lo, 0.0), max(hi, 0.0))
+    bottom, top_cut = max(bottom, lowest), min(top_cut, top)
+    masses = _hat_masses(heights, std, bottom, top_cut)    # P(next height at node m, no fall at landing)
+    alive = (heights >= lo - 1e-12) & (heights <= hi + 1e-12) | (masses > 0)
+    landing = np.clip(heights, lo, hi)
+    D = _lagrange(cheb, impacts[:, 0], landing)
+    th3_new = _lagrange(cheb, impacts[:, 1], landing)
+    t_td = m.touchdown(landing)
+    # cell edges of the xi nodes: a node stands for its cell
+    edges = np.concatenate([[xi[0] - 0.5 * (xi[1] - xi[0])], 0.5 * (xi[1:] + xi[:-1]),
+                            [xi[-1] + 0.5 * (xi[-1] - xi[-2])]])
+    # (j: height landed on, k: next height) -> the next step from th3_new[j] to t_td[k]
+    crit = m.critical_start(th3_new[:, None], t_td[None, :])                      # (n_h, n_h)
+    start_edges = D[:, None] * edges[None, :]                                      # (n_h, n_xi + 1)
+    survive = np.clip((start_edges[:, 1:, None] - crit[:, None, :])
+                      / (start_edges[:, 1:] - start_edges[:, :-1])[:, :, None], 0.0, 1.0)  # (n_h, n_xi, n_h)
+    survive = survive * survive * (3.0 - 2.0 * survive)  # smoothstep: C1 where the crest crosses a cell's edge
+    nxt = m.propagate(th3_new[:, None, None], (D[:, None] * xi[None, :])[:, :, None], t_td[None, None, :])
+    clamped = float(np.mean((nxt[n_h // 2] < xi[0]) | (nxt[n_h // 2] > xi[-1])))
+    # each next xi shared between three xi nodes by quadratic B-spline weights (C1 in xi, so the
+    # MFPT has a continuous gradient; hat functions would kink it wherever a next xi crosses a node)
+    spacing = xi[1] - xi[0]
+    u = np.clip((nxt - xi[0]) / spacing, 0.0, n_xi - 1.0)
+    centre = np.clip(np.floor(u + 0.5).astype(int), 0, n_xi - 1)
+    f = u + 0.5 - np.floor(u + 0.5)
+    spline = ((centre - 1, 0.5 * (1.0 - f) ** 2), (centre, 0.5 * (1.0 + 2.0 * f * (1.0 - f))), (centre + 1, 0.5 * f * f))
+    mass = masses[None, None, :] * survive * alive[:, None, None]                  # (n_h, n_xi, n_h)
+    jj, ii, kk = np.meshgrid(np.arange(n_h), np.arange(n_xi), np.arange(n_h), indexing="ij")
+    rows = np.concatenate([(ii * n_h + jj).ravel()] * 3)
+    cols = np.concatenate([(np.clip(node, 0, n_xi - 1) * n_h + kk).ravel() for node, _ in spline])
+    data = np.concatenate([(mass * weight).ravel() for _, weight in spline])
+    n = n_xi * n_h
+    Q = sparse.csc_matrix((data, (rows, cols)), shape=(n, n))  # duplicates are summed
+    steps = spsolve(sparse.identity(n, format="csc") - Q, np.ones(n))
+    start_weights = np.zeros((n_xi, n_h))
+    start_weights[(xi_nodes - 1) // 2, n_h // 2] = 1.0  # xi_c is the middle node
+    pi0 = start_weights.ravel()
+    mfpt = float(pi0 @ steps)
+    fall = float(1.0 - pi0 @ np.asarray(Q.sum(axis=1)).ravel())
+    return SurrogateResult(mfpt if mfpt > 0 else math.inf, fall, top, clamped)

@@ -1,0 +1,112 @@
+"""The smooth surrogate chain of the MFPT (issue 20): its pieces against the analytic map they
+generalise, its smoothness in the gait's parameters, and the decision made from a front."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from arcstudy.analysis.mfpt_surrogate import StepModel, surrogate_mfpt
+from arcstudy.control.reference import design_reference
+from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.studies.common import prepare
+from arcstudy.studies.optimize_front import decision
+
+
+@pytest.fixture(scope="module", params=[0.0, 0.5])
+def gait(request):
+    return prepare(RobotParams(radius=request.param), GaitParams(), calibrate_xi=16.27)
+
+
+def test_level_landing_is_the_analytic_map(gait):
+    """Landing on level ground the pieces are the map's: the touchdown at th3_f, the impact's
+    delta_sigma^2 and th3_i, the stance's xi_c and its lower basin edge."""
+    g, pm = gait, gait.map
+    m = StepModel(g.biped, g.path)
+    assert float(m.touchdown(0.0)) == pytest.approx(g.path.th3_f, abs=1e-6)
+    D, th3_new, ok, _ = m.impact(0.0)
+    assert ok and D == pytest.approx(pm.delta_sigma ** 2, rel=1e-6)
+    assert th3_new == pytest.approx(g.path.th3_i, abs=1e-6)
+    start = pm.delta_sigma ** 2 * pm.xi_c
+    assert float(m.propagate(g.path.th3_i, start, g.path.th3_f)) == pytest.approx(pm.xi_c, rel=1e-5)
+    assert float(m.critical_start(g.path.th3_i, g.path.th3_f)) / pm.delta_sigma ** 2 == pytest.approx(pm.xi_min, rel=1e-4)
+    # a step up trips where the simulator arms the touchdown: the foot's height at th3 = 0
+    assert m.trip_height == pytest.approx(float(g.biped.swing_foot(g.path.q(0.0))[1]), rel=1e-6)
+
+
+def test_agrees_with_monte_carlo_of_the_full_simulation():
+    """The paper's path at R = 0 on sigma = 2 cm (it rocks back, trips, lifts off: MFPT ~4): the
+    surrogate lies in the Monte Carlo's 95 % interval widened by 25 % (the front's own check)."""
+    from arcstudy.studies.optimize_front import MC_WIDEN, monte_carlo
+
+    g = prepare(RobotParams(radius=0.0), GaitParams(), calibrate_xi=16.27)
+    mc = monte_carlo(g, 0.02, 200, 100, seed=3)
+    chain = surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.02).mfpt
+    assert mc["mc_falls"] > 150
+    assert (1 - MC_WIDEN) * mc["mfpt_mc_low"] <= chain <= (1 + MC_WIDEN) * mc["mfpt_mc_high"]
+
+
+def test_smooth_in_the_gait_parameters():
+    """Forward differences agree with central ones at two step sizes (what a gradient-based
+    optimiser needs; the landed chain is piecewise constant at these steps)."""
+    robot = RobotParams(radius=0.5)
+    base = prepare(robot, GaitParams(), calibrate_xi=16.27)
+
+    def log_mfpt(extension):
+        gait = base.gait.replace(stance_extension=extension)
+        g = prepare(robot, gait)
+        return math.log(surrogate_mfpt(g.biped, g.path, base.map.xi_c, 0.015).mfpt)
+
+    x0 = base.gait.stance_extension
+    f0 = log_mfpt(x0)
+    for h in (1e-5, 1e-6):
+        forward = (log_mfpt(x0 + h) - f0) / h
+        central = (log_mfpt(x0 + h) - log_mfpt(x0 - h)) / (2 * h)
+        assert forward == pytest.approx(central, rel=2e-2, abs=1e-3)
+        assert abs(central) > 0.1  # it does move
+
+
+def test_rougher_ground_falls_sooner(gait):
+    g = gait
+    values = [surrogate_mfpt(g.biped, g.path, g.map.xi_c, s).mfpt for s in (0.008, 0.01, 0.015, 0.02)]
+    assert all(a > b for a, b in zip(values, values[1:]))
+    assert values[-1] >= 1.0
+
+
+def test_decision_picks_the_cheapest_radius_that_meets_it():
+    """Made-up front: R = 0.5 is cheapest at N = 10; at N = 100 its Monte Carlo contradicts the chain
+    (upper end x 1.25 below N), so R = 0.25 is chosen; at N = 1000 nothing is ok."""
+    rows = []
+    for r, costs, mc_high in ((0.25, (0.05, 0.06, None), (50, 400, None)), (0.5, (0.04, 0.05, 0.07), (60, 40, 900))):
+        for n, c, hi in zip((10.0, 100.0, 1000.0), costs, mc_high):
+            rows.append({"radius": r, "required_mfpt": n, "height_std": 0.01, "energy_measure": "positive_work",
+                         "status": "ok" if c is not None else "infeasible",
+                         "cost_of_transport": c if c is not None else math.nan,
+                         "mfpt_markov": n * 1.01 if c is not None else math.nan,
+                         "mfpt_mc": math.nan, "mfpt_mc_high": hi if hi is not None else math.nan})
+    rows[-1]["mfpt_markov"] = 500.0  # R = 0.5 at N = 1000: the chain says it falls short
+    table = decision(pd.DataFrame(rows)).set_index("required_mfpt")
+    assert table.loc[10.0, "radius"] == 0.5 and table.loc[10.0, "runner_up_radius"] == 0.25
+    assert table.loc[100.0, "radius"] == 0.25 and table.loc[100.0, "feasible_radii"] == 1
+    assert np.isnan(table.loc[1000.0, "radius"]) and table.loc[1000.0, "feasible_radii"] == 0
+    assert "R=0.25: infeasible" in table.loc[1000.0, "costs"]
+
+
+def test_decision_sentence_names_the_choice_and_where_it_changes():
+    from arcstudy.report.figures_optimize import decision_sentence
+
+    table = pd.DataFrame({"required_mfpt": [10.0, 100.0, 1000.0], "height_std": 0.01,
+                          "radius": [0.5, 0.5, 0.75], "cost_of_transport": [0.03, 0.04, 0.08]})
+    text = decision_sentence(table, "this kind")
+    assert text.startswith("For a robot of this kind that must walk 100 steps")
+    assert "choose R = 0.5 m (cost of transport 0.04)" in text and "above (at 1000 steps: R = 0.75 m" in text
+
+
+def test_design_path_with_stick_landing_is_what_the_optimiser_sees():
+    """The optimiser designs with a held landing; the surrogate at mu = inf agrees on such a path."""
+    g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+    path = design_reference(g.biped, g.gait, landing=("stick",))
+    a = surrogate_mfpt(g.biped, path, g.map.xi_c, 0.015).mfpt
+    b = surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.015).mfpt
+    assert a == pytest.approx(b, rel=1e-6)

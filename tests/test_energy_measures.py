@@ -113,6 +113,7 @@ def test_paper_measure_unchanged_and_columns_consistent(gait):
         (other["work_positive"] - 0.5 * other["work_negative"]) / (lim.weight * lim.step_length), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_simulated_step_has_the_analytic_works():
     g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
     sim = Simulator(g.biped, g.path, sample_rate=5000.0)

@@ -35,6 +35,7 @@ def test_level_landing_is_the_analytic_map(gait):
     assert m.trip_height == pytest.approx(float(g.biped.swing_foot(g.path.q(0.0))[1]), rel=1e-6)
 
 
+@pytest.mark.slow
 def test_agrees_with_monte_carlo_of_the_full_simulation():
     """The paper's path at R = 0 on sigma = 2 cm (it rocks back, trips, lifts off: MFPT ~4): the
     surrogate lies in the Monte Carlo's 95 % interval widened by 25 % (the front's own check)."""
@@ -47,6 +48,7 @@ def test_agrees_with_monte_carlo_of_the_full_simulation():
     assert (1 - MC_WIDEN) * mc["mfpt_mc_low"] <= chain <= (1 + MC_WIDEN) * mc["mfpt_mc_high"]
 
 
+@pytest.mark.slow
 def test_smooth_in_the_gait_parameters():
     """Forward differences agree with central ones at two step sizes (what a gradient-based
     optimiser needs; the landed chain is piecewise constant at these steps)."""
@@ -67,6 +69,7 @@ def test_smooth_in_the_gait_parameters():
         assert abs(central) > 0.1  # it does move
 
 
+@pytest.mark.slow
 def test_rougher_ground_falls_sooner(gait):
     g = gait
     values = [surrogate_mfpt(g.biped, g.path, g.map.xi_c, s).mfpt for s in (0.008, 0.01, 0.015, 0.02)]

@@ -21,6 +21,7 @@ def test_default_objective_is_physical():
     assert OptimizeOptions(objective="delta2").energy_measure == "positive_work"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("radius", [0.0, 0.25, 0.5, 0.75])
 def test_optimum_is_cheaper_than_the_paper_path_and_the_simulation_agrees(radius):
     """mu = 0.6: each optimum's positive work is no more than the paper path's (which violates the
@@ -40,6 +41,7 @@ def test_optimum_is_cheaper_than_the_paper_path_and_the_simulation_agrees(radius
         assert per_joint == pytest.approx(row[prefix + "work_positive"], rel=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("objective", ["positive_work", "electrical", "actuator_abs"])
 def test_energy_objectives_have_consistent_gradients(objective):
     """The smoothed measures are smooth: forward differences at the solver's step agree with a

@@ -167,18 +167,15 @@ def decision(front: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def summarize(folder, options) -> dict:
-    """The optimize study's tables over the whole sweep: ``decision`` from ``optimize_front`` (with
-    ``optimize.require``) and ``radius_scores``, the weighted score, from ``optimize``."""
-    from pathlib import Path
-
+def summarize(paths, options) -> dict:
+    """The optimize study's tables over the whole sweep, from its written tables (``paths``: table
+    name -> parquet file): ``decision`` from ``optimize_front`` (with ``optimize.require``) and
+    ``radius_scores``, the weighted score, from ``optimize``."""
     out = {}
-    main = Path(folder) / "optimize.parquet"
-    if options is not None and main.exists():
-        out["radius_scores"] = radius_scores(pd.read_parquet(main), options)
-    path = Path(folder) / "optimize_front.parquet"
-    if options is not None and options.require is not None and path.exists():
-        out["decision"] = decision(pd.read_parquet(path))
+    if options is not None and "optimize" in paths:
+        out["radius_scores"] = radius_scores(pd.read_parquet(paths["optimize"]), options)
+    if options is not None and options.require is not None and "optimize_front" in paths:
+        out["decision"] = decision(pd.read_parquet(paths["optimize_front"]))
     return out
 
 

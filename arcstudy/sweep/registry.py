@@ -85,9 +85,10 @@ class StudySpec:
         ``batch_refusal(robot, gait) -> str or None``: why a point cannot take the batched route
         (physics-free; checked when the config is expanded, so a refusal is a config error).
     summarize : str or None
-        ``"module:function"``, ``function(folder, options) -> {table: DataFrame}``: tables over the
-        whole sweep (the optimize study's decision), made from the written tables after the sweep
-        and written beside them; each must be declared in ``tables`` (and no point returns it).
+        ``"module:function"``, ``function({table: parquet file}, options) -> {table: DataFrame}``:
+        tables over the whole sweep (the optimize study's decision), made from the staged tables
+        after the sweep and published with them; each is declared in ``tables`` and no point
+        returns it.
     """
 
     name: str

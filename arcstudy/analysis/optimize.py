@@ -165,9 +165,12 @@ class Limits:
     height_std: float = 0.01
 
 
-#: The MFPT requirement is imposed as log10(MFPT / required) >= 0, with the surrogate's MFPT capped
-#: here (a gait that never falls meets any requirement) [steps].
+#: The MFPT requirement is imposed as log10(MFPT / required) / MFPT_SCALE >= 0, with the
+#: surrogate's MFPT capped here (a gait that never falls meets any requirement) [steps].
 MFPT_CEILING = 1e9
+#: Decades per unit of the MFPT constraint: the feasibility tolerance ACTIVE_TOL is then 1e-3 of a
+#: decade (0.2 % of the MFPT), far below what the MFPT itself is good to [-].
+MFPT_SCALE = 100.0
 
 
 @dataclass
@@ -355,7 +358,7 @@ class GaitProblem:
         mfpt = math.nan
         if lim.mfpt is not None:
             mfpt = surrogate_mfpt(biped, path, xi_pre, lim.height_std, friction=mu).mfpt
-            add("mfpt", math.log10(min(max(mfpt, 1.0), MFPT_CEILING) / lim.mfpt))
+            add("mfpt", math.log10(min(max(mfpt, 1.0), MFPT_CEILING) / lim.mfpt) / MFPT_SCALE)
         ineq = np.concatenate(ineq)
         self._n_ineq, self._groups = ineq.size, groups
         eq = np.array([(pm.V - (1.0 - pm.delta2) * xi_pre) / xi_pre])

@@ -130,9 +130,11 @@ def radius_fronts(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figu
     radii = sorted(front["radius"].unique())
     for colour, r in zip(line_colours(len(radii)), radii):
         rows = front[(front["radius"] == r) & (front["status"] == "ok")].sort_values("required_mfpt")
-        ax.plot(rows["required_mfpt"], rows["cost_of_transport"], "o-", color=colour, label=f"R = {r:g} m")
+        label = f"R = {r:g} m" + ("" if len(rows) else " (no gait meets any)")
+        ax.plot(rows["required_mfpt"], rows["cost_of_transport"], "o-", color=colour, label=label)
         doubt = rows[rows["reason"].astype(str).str.contains("Monte Carlo interval")]
-        ax.plot(doubt["required_mfpt"], doubt["cost_of_transport"], "x", color="k", markersize=8)
+        ax.plot(doubt["required_mfpt"], doubt["cost_of_transport"], "x", color="k", markersize=8,
+                label="Monte Carlo disagrees" if len(doubt) and r == radii[-1] else None)
     ax.set_xscale("log")
     measure = str(front["energy_measure"].dropna().iloc[0]) if front["energy_measure"].notna().any() else ""
     ax.set_xlabel(f"required mean first passage time, σ_h = {1e3 * float(front['height_std'].iloc[0]):g} mm [steps]")
@@ -157,15 +159,20 @@ def decision_sentence(decision: pd.DataFrame, robot: str = "this kind") -> str:
 
     text = (f"For a robot of {robot} that must walk {float(middle['required_mfpt']):g} steps on average before "
             f"it falls on ground of σ = {sigma:g} mm roughness, choose {choice(middle)}")
-    others = [(float(r["required_mfpt"]), choice(r)) for _, r in rows.iterrows()
-              if choice(r) != choice(middle)]
+
+    def radius(row):
+        return float(row["radius"]) if math.isfinite(float(row["radius"])) else None
+
+    others = [(float(r["required_mfpt"]), choice(r)) for _, r in rows.iterrows() if radius(r) != radius(middle)]
     below = [f"{n:g} steps: {c}" for n, c in others if n < float(middle["required_mfpt"])]
     above = [f"{n:g} steps: {c}" for n, c in others if n > float(middle["required_mfpt"])]
     if below or above:
         text += "; the choice changes " + "; ".join(
             ([f"below (at {', '.join(below)})"] if below else []) + ([f"above (at {', '.join(above)})"] if above else []))
     else:
-        text += f", at every requirement from {float(rows['required_mfpt'].min()):g} to {float(rows['required_mfpt'].max()):g} steps"
+        costs = rows["cost_of_transport"].to_numpy(float)
+        text += (f", at every requirement from {float(rows['required_mfpt'].min()):g} to "
+                 f"{float(rows['required_mfpt'].max()):g} steps (cost {value_span(np.nanmin(costs), np.nanmax(costs))})")
     return text + "."
 
 

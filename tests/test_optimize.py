@@ -80,6 +80,7 @@ def test_paper_path_is_a_feasible_start_and_the_optimum_is_no_worse(radius):
 
 
 @pytest.mark.parametrize("radius", [0.0, 0.5])  # the trailing foot lifts / slides (D51)
+@pytest.mark.slow
 def test_optimum_passes_the_full_order_check_under_friction(radius):
     """mu = 0.6: the paper's path needs ~0.9 at the landing foot; the optimum respects 0.6, and its
     20 simulated steps agree with the map and respect every limit at every sample."""
@@ -133,6 +134,7 @@ def test_pareto_and_recommendation_on_a_made_up_table():
 
 
 @pytest.mark.parametrize("objective, tol", [("torque_squared", 1e-4), ("cost_of_transport", 1e-3)])
+@pytest.mark.slow
 def test_objectives_reach_a_kkt_point(paper_gait, objective, tol):
     """int sum Gamma^2 dt is smooth: KKT holds to the differences' accuracy. The cost of transport
     is optimised with |power| smoothed by 0.02 W (D53): KKT to 1e-3 of the scaled problem."""
@@ -185,6 +187,6 @@ def test_torque_speed_and_xi_range_limits_hold_at_the_optimum():
     assert row["reason"] == "" and row["sim_checked"]
     # the paper's knee needs ~225 N: its path violates the torque limit
     assert "torque" in row["paper_violations"]
-    assert row["torque_knee1"] <= 200.0 and row["torque_hip1"] <= 10.0
+    assert row["max_torque_knee1"] <= 200.0 and row["max_torque_hip1"] <= 10.0
     assert 0.30 <= row["speed"] <= 0.34
     assert 12.0 - 1e-4 <= row["xi_c"] <= 20.0 + 1e-4

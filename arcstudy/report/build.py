@@ -11,7 +11,7 @@ import io
 import json
 import re
 import traceback
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,10 +28,12 @@ from . import figures_passive as _figures_passive  # noqa: F401  (registers the 
 from . import figures_optimize as _figures_optimize  # noqa: F401  (issue 11: choosing the foot radius)
 from . import figures_terrain as _figures_terrain  # noqa: F401  (rough-ground figures)
 from . import figures_floquet as _figures_floquet  # noqa: F401  (the Floquet multipliers)
+from . import figures_soft_contact as _figures_soft_contact  # noqa: F401  (the soft-contact engine)
 from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style
 from .registry import FigureSpec, figures_for, reporting
+from .sections import PARTS, placement, unique_titles
 from .tables import NoValidPoints
 
 #: Tables up to this size are shown whole; larger ones are summarised.
@@ -100,8 +102,18 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     used_ids: set[str] = set()
     result_dirs = [Path(d) for d in result_dirs]
     loaded = [_read_dir(d) for d in result_dirs]
+    # sections in reading order (the paper, then the radius, rough ground, passive walking, the rest),
+    # each titled by the question it answers
+    places = [placement(manifest) for manifest, _, _ in loaded]
+    order = sorted(range(len(loaded)), key=lambda i: (places[i].part, places[i].order, i))
+    result_dirs, loaded, places = ([result_dirs[i] for i in order], [loaded[i] for i in order],
+                                   [places[i] for i in order])
     with reporting((manifest, tables) for manifest, tables, _ in loaded):
         sections = [_section(d, i, used_ids, loaded[i - 1]) for i, d in enumerate(result_dirs, start=1)]
+    titles = unique_titles([p.title for p in places], [s["name"] for s in sections])
+    present = sorted({p.part for p in places})
+    for section, place, heading in zip(sections, places, titles):
+        section.update(title=heading, part=PARTS[place.part], part_number=present.index(place.part) + 1)
     broken = [(f"{s['path']}: {item.title}: {problem}", trace) for s in sections for item in s["figures"]
               for problem, trace in ((item.error, item.error_traceback),
                                      (item.caption_error and f"caption: {item.caption_error}", item.caption_traceback))
@@ -121,6 +133,7 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         performance_source=perf.get("source", ""),
         performance_date=perf.get("date", ""),
         performance_machine=perf.get("machine", ""),
+        performance_commit=perf.get("commit", ""),
         title=title,
         robot_note=robot.note(),
         robot_table=dataframe_html(_figures.table01_parameters({}, manifests[0])) if robot.note() else None,
@@ -129,6 +142,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         claims_id=_unique_id("paper-vs-arcstudy", used_ids),
         findings=key_findings(sections),
         findings_id=_unique_id("key-findings", used_ids),
+        appendix_id=_unique_id("appendix-provenance", used_ids),
+        appendix_summary=_code_summary(manifests),
         version=__version__,
         built=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
     )
@@ -195,7 +210,29 @@ def performance_section(path: Path) -> dict:
                      "met": {True: "yes", False: "no"}.get(met.get(key), "—")})
     machine = data.get("machine", {})
     return {"table": pd.DataFrame(rows), "source": str(path), "date": machine.get("date", "?"),
-            "machine": f"{machine.get('cpu_count', '?')} cores, Python {machine.get('python', '?')}"}
+            "machine": bench_machine(machine), "commit": bench_commit(machine)}
+
+
+def bench_machine(machine: Mapping) -> str:
+    """``"AMD EPYC (host vm), 2 cores, Linux-6.18-x86_64, Python 3.11.7, load 0.95"`` from bench.json's
+    ``machine`` record (fields a bench.json of before this record had are left out)."""
+    cpu = machine.get("cpu_model") or machine.get("cpu") or "an unnamed CPU"
+    host = f" (host {machine['host']})" if machine.get("host") else ""
+    parts = [f"{cpu}{host}", f"{machine.get('cpu_count', '?')} cores"]
+    if machine.get("platform"):
+        parts.append(str(machine["platform"]))
+    parts.append(f"Python {machine.get('python', '?')}")
+    if machine.get("load_average_1min") is not None:
+        parts.append(f"load average {machine['load_average_1min']} when it started")
+    return ", ".join(parts)
+
+
+def bench_commit(machine: Mapping) -> str:
+    """Which code the bench measured: ``"commit 4984759f9e78"`` (``" with uncommitted changes"``)."""
+    commit = machine.get("git_commit")
+    if not commit:
+        return "a commit it did not record"
+    return f"commit {str(commit)[:12]}" + (" with uncommitted changes" if machine.get("git_dirty") else "")
 
 
 def _environment() -> jinja2.Environment:
@@ -303,6 +340,7 @@ def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | N
     return {
         "id": section_id,
         "title": name,
+        "name": name,
         "study": str(manifest.get("study", "—")),
         "path": str(result_dir),
         "notes": notes,
@@ -457,6 +495,25 @@ def _provenance(manifest: Mapping) -> list[tuple[str, str]]:
         ("robot", robot_provenance(manifest) or "the paper's (Table 1)"),
     ]
     return [(k, "—" if v is None or v == "" else str(v)) for k, v in fields]
+
+
+def _code_summary(manifests: Sequence[Mapping]) -> str:
+    """One sentence on the code behind every directory: ``"All 16 were computed by arcstudy 0.1.0 at
+    commit 4984759f9e78."``, or the commits they span."""
+    def commit(m: Mapping) -> str:
+        value = m.get("git_commit")
+        if not value:
+            return "an unrecorded commit"
+        return str(value)[:12] + (" (uncommitted changes in the tree)" if m.get("git_dirty") else "")
+
+    codes = sorted({(str(m.get("arcstudy_version")), commit(m)) for m in manifests})
+    if not codes:
+        return ""
+    if len(codes) == 1:
+        version, commit = codes[0]
+        return f"All {len(manifests)} were computed by arcstudy {version} at commit {commit}."
+    return (f"They were computed by {len(codes)} versions of the code: "
+            + "; ".join(f"arcstudy {v} at commit {c}" for v, c in codes) + ".")
 
 
 def _commit(manifest: Mapping) -> str | None:

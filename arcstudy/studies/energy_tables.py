@@ -40,3 +40,23 @@ COST_OF_TRANSPORT = Column("cost_of_transport", "float64", "-",
 def prefixed(columns, prefix: str, what: str) -> tuple:
     """The columns renamed ``prefix + name``, their descriptions led by ``what``."""
     return tuple(Column(prefix + c.name, c.dtype, c.unit, f"{what}: {c.description}") for c in columns)
+
+
+#: The other quantities issue 20's tables share (optimize, optimize_front, decision, terrain):
+#: registered in ``studies.quantities`` with the energy measures above.
+SHARED_COLUMNS = (
+    Column("basin_width", "float64", "-", "(xi_max - xi_min) / xi_c: relative width of the basin"),
+    Column("converged", "bool", "-", "the solver reported success"),
+    Column("iterations", "int64", "-", "solver iterations"),
+    Column("active_constraints", "string", "-", "constraints (and bounds) active at the optimum"),
+    Column("max_violation", "float64", "-", "largest constraint violation (scaled) at the optimum"),
+    Column("seconds", "float64", "s", "wall time of the optimisation"),
+    Column("required_mfpt", "float64", "steps", "the MFPT the gait was required to reach (optimize.require.mfpt)"),
+    Column("mfpt_markov", "float64", "steps", "expected steps to a fall by a Markov chain of the step map"),
+    Column("mfpt_mc", "float64", "steps", "Monte Carlo MFPT (geometric MLE, censoring included; inf: no fall)"),
+    Column("mfpt_mc_low", "float64", "steps", "95 % profile-likelihood interval of mfpt_mc, low end"),
+    Column("mfpt_mc_high", "float64", "steps", "95 % profile-likelihood interval of mfpt_mc, high end (inf: unbounded)"),
+)
+
+#: Every quantity declared here, for ``studies.quantities``.
+ISSUE20_QUANTITIES = (*ENERGY_MEASURE_COLUMNS, *JOINT_WORK_COLUMNS, *SHARED_COLUMNS)

@@ -130,8 +130,8 @@ FRONT_METRICS = (
     "cost_of_transport", "energy_measure", "work_total_power", "work_actuator_abs", "work_positive",
     "work_negative", "work_electrical", "cot_total_power", "cot_actuator_abs", "cot_positive_work",
     "cot_electrical", "delta2", "xi_c", "basin_width", "friction_landing", "friction_trailing", "impact_modes",
-    "stance_friction", "stance_normal_force", "clearance", "torque_knee1", "torque_knee2", "torque_hip1",
-    "torque_hip2", "speed")
+    "stance_friction", "stance_normal_force", "clearance", "max_torque_knee1", "max_torque_knee2",
+    "max_torque_hip1", "max_torque_hip2", "speed")
 
 
 def decision(front: pd.DataFrame) -> pd.DataFrame:

@@ -31,24 +31,24 @@ MC_WIDEN = 0.25
 FRONT_TOL = 1e-3
 
 
-def monte_carlo(g: Gait, std: float, runs: int, max_steps: int, seed: int, engine: str = "fast") -> dict:
+def monte_carlo(g: Gait, std: float, runs: int, max_steps: int, seed: int, terrain) -> dict:
     """Monte Carlo MFPT of a designed gait's cycle on normal landing heights (the terrain study's
-    walks: its simulator, streams and censoring-aware estimate). NaNs when the cycle does not walk."""
+    walks: its simulator, streams and censoring-aware estimate; ``terrain`` the terrain study's
+    options that set the simulator). NaNs when the cycle does not walk."""
     from .step_height import make_simulator
-    from .terrain import _walk, draw_heights, point_key, run_stream
-    from ..sweep.options import TerrainOptions
+    from .terrain import draw_heights, point_key, run_stream, walk
 
     out = {"mfpt_mc": math.nan, "mfpt_mc_low": math.nan, "mfpt_mc_high": math.nan, "mc_falls": 0, "mc_steps": 0,
            "mc_failures": ""}
     if not math.isfinite(g.map.xi_c):
         return out
-    sim = make_simulator(g, TerrainOptions(calibrate_xi=None, engine=engine))
+    sim = make_simulator(g, terrain)
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
     key = point_key(g.robot, g.gait)
     steps, failures = [], []
     for r in range(runs):
         heights = draw_heights(run_stream(seed, key, 0, r), std, "normal", max_steps)
-        completed, failure, _ = _walk(sim, q0, dq0, heights)
+        completed, failure = walk(sim, q0, dq0, heights)
         steps.append(completed)
         failures.append(failure)
     fell = sum(f != "ok" for f in failures)
@@ -107,7 +107,7 @@ def front_rows(robot: RobotParams, start: GaitParams, problem_args: dict, option
         row.update({k: v for k, v in m.items() if k in FRONT_METRICS})
         row["mfpt_markov"] = surrogate_mfpt(opt.biped, opt.path, opt.map.xi_c, req.height_std,
                                             friction=limits.friction).mfpt
-        row.update(monte_carlo(opt, req.height_std, req.runs, req.max_steps, req.seed, options.engine))
+        row.update(monte_carlo(opt, req.height_std, req.runs, req.max_steps, req.seed, req.terrain(options.engine)))
         reasons = []
         bad = violations(m, limits)
         if bad:

@@ -300,6 +300,10 @@ class RequireOptions(_Options):
     max_iterations: Count = Field(40, ge=1, le=10000, description="solver iterations per front point (each "
                                                                   "starts from the one before) [-]")
 
+    def terrain(self, engine: str = "fast") -> "TerrainOptions":
+        """The terrain study's options whose simulator walks the Monte Carlo (its defaults)."""
+        return TerrainOptions(calibrate_xi=None, height_std=self.height_std, engine=engine)
+
     def required(self) -> tuple[float, ...]:
         """The required MFPTs, increasing [steps]."""
         values = self.mfpt if isinstance(self.mfpt, tuple) else (self.mfpt,)

@@ -61,7 +61,7 @@ QUANTITIES: dict[str, Column] = {
     speed               | float64 | m s^-1   | average walking speed: step length / step duration
     step_length         | float64 | m        | advance over one step (of the contact point, equally of the hip, on a cycle)
     duration            | float64 | s        | duration of the step
-    cost_of_transport   | float64 | -        | absolute actuator work over the step / (M g step length)
+    cost_of_transport   | float64 | -        | work of the energy measure in use (energy_measure) over the step / (M g step length)
     impact_modes        | string  | -        | contact modes at impact, landing/trailing foot: stick | slide | lift each
     friction_landing    | float64 | -        | |Ix|/Iy of the landing foot's impulse
     friction_trailing   | float64 | -        | |Ix|/Iy of the trailing (old stance) foot's impulse; 0 when it lifts
@@ -119,3 +119,14 @@ def as_declared(column: Column) -> Column:
                          f"{declared.dtype} [{declared.unit}] ({declared.description}); rename the column "
                          "if it is another quantity")
     return replace(column, symbol=column.symbol or declared.symbol)
+
+
+def _register_issue20() -> None:
+    """The energy measures and the front's quantities (declared together in ``studies.energy_tables``)."""
+    from .energy_tables import ISSUE20_QUANTITIES
+
+    for column in ISSUE20_QUANTITIES:
+        QUANTITIES.setdefault(column.name, column)
+
+
+_register_issue20()

@@ -64,6 +64,7 @@ from arcstudy.sweep.store import (
     scalar,
     staged,
     write_rows,
+    write_table,
 )
 from arcstudy.sweep.threads import one_blas_thread
 
@@ -922,7 +923,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                 scan = store.scan(accept=accepted, tokens={token})
                 _discard(store, scan.discarded, say)  # written by an orphan of an ended sweep
                 try:
-                    staged_tables, rows = _stage_tables(store, scan, folder, spec, coords, info)
+                    staged_tables, rows = _stage_tables(store, scan, folder, spec, coords, info, config.options)
                     break
                 except CorruptPart as exc:
                     say(f"{exc.part.index_path}: {exc.reason}: discarded; its points "
@@ -984,7 +985,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
 
 
 def _stage_tables(store: PartStore, scan, folder: Path, spec: StudySpec, coords: Sequence[Column],
-                  info: Mapping[str, Any]) -> tuple[dict[str, str], dict[str, int]]:
+                  info: Mapping[str, Any], options: Any = None) -> tuple[dict[str, str], dict[str, int]]:
     """Every final table written under a temporary name beside its place: ({table: temporary
     file}, {table: rows}). On any exception (a corrupt part, Ctrl-C) the temporary files are removed."""
     table_names = spec.table_names()
@@ -1005,6 +1006,14 @@ def _stage_tables(store: PartStore, scan, folder: Path, spec: StudySpec, coords:
                 with staged(target, replace=False) as tmp:
                     write_rows(Path(tmp), found, None, coords, info)
                 staged_tables[name], rows[name] = tmp, len(found)
+        if spec.summarize is not None:  # tables over the whole sweep, from the ones just staged
+            module, function = spec.summarize.split(":")
+            made = getattr(importlib.import_module(module), function)(
+                {name: Path(tmp) for name, tmp in staged_tables.items()}, options)
+            for name, frame in made.items():
+                with staged(folder / f"{name}.parquet", replace=False) as tmp:
+                    write_table(Path(tmp), frame, info)
+                staged_tables[name], rows[name] = tmp, len(frame)
     except BaseException:
         for tmp in staged_tables.values():
             Path(tmp).unlink(missing_ok=True)

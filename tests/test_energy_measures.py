@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from arcstudy.analysis.energy import Actuator, Actuators, sampled_works, work_measures
+from arcstudy.analysis.energy import Actuator, Actuators, sampled_works
 from arcstudy.analysis.limits import cycle_energy, stance_limits
 from arcstudy.control.reference import path_inertia
 from arcstudy.model.params import GaitParams, RobotParams

@@ -271,7 +271,6 @@ def radius_choice_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
     ok = _optimum_rows(tables)
     if ok.empty:
         return "No radius has a feasible optimised gait."
-    leg = _leg(manifest)
     pairs = ", ".join(f"R = {r:g}: {p:.3g} → {o:.3g}" for r, p, o in
                       zip(ok["radius"], ok["paper_cost_of_transport"], ok["cost_of_transport"]))
     measure = str(ok["energy_measure"].iloc[0]) if "energy_measure" in ok else "total_power"

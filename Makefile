@@ -9,6 +9,9 @@ WORKERS ?= 2
 OUT     ?= out
 CONFIG  ?=
 ROBOT   ?=
+# Extra options for the sweeps, e.g. SWEEP_ARGS=--force after editing a paper config (a folder of
+# another config is refused, never overwritten silently).
+SWEEP_ARGS ?=
 
 PAPER_CONFIGS := $(wildcard configs/paper/*.yaml)
 PAPER_OUT     ?= out/paper
@@ -53,15 +56,16 @@ endif
 # reported. 2 (a bad config) and 3 (a point raised: a bug) stop the report.
 # A sweep whose config, robot, code and libraries are unchanged is reused and leaves its manifest
 # alone (D162); the page is then rebuilt only if a manifest, the package or bench.json is newer.
-REPORT_MANIFESTS := $(patsubst configs/paper/%.yaml,$(REPORT_OUT)/%/manifest.json,$(PAPER_CONFIGS))
+REPORT_DIRS      := $(foreach config,$(PAPER_CONFIGS),$(REPORT_OUT)/$(basename $(notdir $(config))))
+REPORT_MANIFESTS := $(addsuffix /manifest.json,$(REPORT_DIRS))
 REPORT_INPUTS    := $(shell find arcstudy -name '*.py' -o -name '*.html') $(filter reports/bench.json,$(REPORT_ARGS))
 
-report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html [ROBOT=robots/NAME.yaml]
-	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) $(ROBOT_ARGS) --out $(REPORT_OUT) --workers $(WORKERS) || test $$? -eq 1
+report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html [ROBOT=robots/NAME.yaml] [SWEEP_ARGS=--force]
+	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) $(ROBOT_ARGS) --out $(REPORT_OUT) --workers $(WORKERS) $(SWEEP_ARGS) || test $$? -eq 1
 	@$(MAKE) --no-print-directory $(REPORT_HTML)
 
 $(REPORT_HTML): $(REPORT_MANIFESTS) $(REPORT_INPUTS)
-	$(BIN)/arcstudy report $(patsubst configs/paper/%.yaml,$(REPORT_OUT)/%,$(PAPER_CONFIGS)) --html $(REPORT_HTML) $(REPORT_ARGS)
+	$(BIN)/arcstudy report $(REPORT_DIRS) --html $(REPORT_HTML) $(REPORT_ARGS)
 
 # written by the sweep above; a missing one is the report's error to name, not make's
 $(REPORT_MANIFESTS): ;

@@ -461,6 +461,35 @@ def optimize_figures(quick: bool) -> dict:
             "optimize_iterations": result.iterations}
 
 
+def mfpt_eval_figures(quick: bool) -> dict:
+    """One gait's MFPT by the smooth surrogate chain (issues 20, 23): the paper's robot and path at
+    R = 0.5, sigma = 1 cm, best of several calls [ms]."""
+    from .analysis.mfpt_surrogate import surrogate_mfpt
+    from .model.params import GaitParams, RobotParams
+    from .studies.common import prepare
+
+    g = prepare(RobotParams(radius=RADIUS), GaitParams(), calibrate_xi=16.27)
+    seconds = _best(lambda: surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.01), 3 if quick else 20)
+    return {"mfpt_eval_ms": round(seconds * 1e3, 3)}
+
+
+def optimize_front_figures(quick: bool) -> dict:
+    """A 6-point front of cost against MFPT at one radius (issue 20): the paper's robot, R = 0.5,
+    mu = 0.6, sigma = 1 cm, the study's defaults, Monte Carlo checks included, one core [s]."""
+    from .model.params import GaitParams, RobotParams
+    from .studies import optimize as study
+    from .sweep.options import OptimizeOptions, RequireOptions
+
+    required = (10.0, 100.0) if quick else (10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0)
+    options = OptimizeOptions(starts=1, steps=3, require=RequireOptions(mfpt=required, height_std=0.01))
+    start = time.perf_counter()
+    rows = study.run_point(RobotParams(radius=RADIUS), GaitParams(), options)["optimize_front"]
+    return {"optimize_front_s": round(time.perf_counter() - start, 2), "optimize_front_points": len(rows),
+            "optimize_front_ok": sum(r["status"] == "ok" for r in rows)}
+
+
+TARGETS["mfpt_eval_ms"] = ("<=", 20.0)       # issue 23
+TARGETS["optimize_front_s"] = ("<=", 60.0)   # issue 23, a 6-point front at one radius
 TARGETS.update(SCALE_TARGETS)
 #: Issue 23's targets ("fast enough to design for robustness").
 TARGETS.update({
@@ -553,7 +582,9 @@ GROUPS = {"sweeps": _sweeps_only, "startup": lambda tmp, quick: startup_figures(
           "cold_start": lambda tmp, quick: cold_start_figures(tmp),
           "monte_carlo": lambda tmp, quick: monte_carlo_steps(quick),
           "simulation": lambda tmp, quick: simulation_figures(quick), "scale": scale_figures,
-          "optimize": lambda tmp, quick: optimize_figures(quick), **ON_REQUEST}
+          "optimize": lambda tmp, quick: optimize_figures(quick),
+          "mfpt_eval": lambda tmp, quick: mfpt_eval_figures(quick),
+          "optimize_front": lambda tmp, quick: optimize_front_figures(quick), **ON_REQUEST}
 
 
 def _measure(report: dict, loads: dict, group, tmp: Path, quick: bool) -> dict:
@@ -637,7 +668,8 @@ def main(argv=None) -> int:
             report = {"machine": machine, "date": machine["date"], "commit": commit_of(machine), "quick": args.quick,
                       "load_average_1min": {}}
             loads = report["load_average_1min"]
-            for name in ("startup", "cold_start", "simulation", "sweeps", "scale", "optimize"):
+            for name in ("startup", "cold_start", "simulation", "sweeps", "scale", "optimize", "mfpt_eval",
+                         "optimize_front"):
                 group = (lambda tmp, quick: sweep_figures(tmp, quick)) if name == "sweeps" else GROUPS[name]
                 _measure(report, loads, group, tmp, args.quick)
                 if name in ("sweeps", "optimize"):  # the 2nd and 3rd real-time factor, minutes apart

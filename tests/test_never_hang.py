@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from arcstudy.analysis.speed import cycle_speed, paper_speed
+from arcstudy.analysis.speed import cycle_speed, paper_speed, speed_target
 from arcstudy.control.tracking import Gains
 from arcstudy.declare import as_rows
 from arcstudy.model.params import GaitParams, RobotParams
@@ -138,6 +138,7 @@ def test_the_mesh_refuses_grids_it_cannot_build(gaits, long_legs_at_paper_xi):
     assert caught.value.status == "no_mesh" and "does not contain xi_c" in caught.value.reason
 
 
+@pytest.mark.slow
 def test_the_issues_reproduction_finishes_with_named_outcomes(tmp_path):
     """rough-ground-terrain at R = 0.2 with the 1.0 m-leg robot file (no calibrate_speed: the
     paper robot's speed), through the CLI with one worker: it ran for more than 15 minutes before.
@@ -180,8 +181,9 @@ def heavy_configs():
 def test_the_rough_ground_studies_calibrate_the_heavy_torso_robot_to_its_speed_and_walk_level_ground(heavy_configs):
     speed = paper_speed()
     for name, config in heavy_configs.items():
-        options = config.options
-        assert options.calibrate_speed == pytest.approx(speed, rel=1e-12), name
+        options = config.options  # the paper robot's speed, named and resolved by the studies (D194)
+        assert options.calibrate_speed == "paper", name
+        assert speed_target(options.calibrate_speed) == pytest.approx(speed, rel=1e-12), name
     terrain_options = heavy_configs["rough-ground-terrain"].options.model_copy(
         update={"height_std": (0.0,), "runs": 2, "max_steps": 60, "markov": False})
     step_options = heavy_configs["rough-ground-step-height"].options.model_copy(

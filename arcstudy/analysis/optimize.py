@@ -27,7 +27,9 @@ from ..model.paper import PAPER_XI_C
 from ..model.params import MAX_PATH_DEGREE, PATH_OUTPUTS, GaitParams, RobotParams
 from ..sim.ground import GUARD_FRACTION
 from .cycle import upper_edge
+from .energy import measure_work
 from .limits import node_profile, stance_limits
+from .mfpt_surrogate import surrogate_mfpt
 from .poincare import poincare_map
 
 #: Path parameters that may vary: group name -> [(variable name, GaitParams field, index, low, high)].
@@ -78,7 +80,10 @@ def free_variables(free, degree: int = 4) -> list:
             for v in (extra_variables(degree) if group == EXTRA_GROUP else FREE_GROUPS[group])]
 
 
-OBJECTIVES = ("cost_of_transport", "torque_squared", "delta2", "basin_width", "mfpt")
+#: Costs of transport (``analysis.energy.MEASURES``) the optimiser can minimise; ``total_power`` is
+#: the paper's eq. 61 (``cost_of_transport``, its old name here, still means it).
+ENERGY_OBJECTIVES = ("positive_work", "electrical", "actuator_abs", "total_power")
+OBJECTIVES = (*ENERGY_OBJECTIVES, "cost_of_transport", "torque_squared", "delta2", "basin_width", "mfpt")
 #: Objectives that the caller computes (``GaitProblem(external_objective=...)``): ``mfpt`` needs
 #: the Markov chain of the full simulation, which lives above this layer.
 EXTERNAL_OBJECTIVES = ("mfpt",)
@@ -143,6 +148,11 @@ class Limits:
         Average walking speed range [m/s].
     xi_c : tuple (low, high)
         The cycle's pre-impact xi; low == high fixes it [(kg m^2/s)^2].
+    mfpt : float or None
+        Smallest mean first passage time on random ground of deviation ``height_std``, by the
+        smooth surrogate chain (``analysis.mfpt_surrogate``) [steps]; None: no requirement.
+    height_std : float
+        Roughness of that requirement [m].
     """
 
     friction: float = 0.6
@@ -152,6 +162,16 @@ class Limits:
     torque_max: tuple | None = None
     speed: tuple | None = None
     xi_c: tuple = (PAPER_XI_C, PAPER_XI_C)
+    mfpt: float | None = None
+    height_std: float = 0.01
+
+
+#: The MFPT requirement is imposed as log10(MFPT / required) / MFPT_SCALE >= 0, with the
+#: surrogate's MFPT capped here (a gait that never falls meets any requirement) [steps].
+MFPT_CEILING = 1e9
+#: Decades per unit of the MFPT constraint: the feasibility tolerance ACTIVE_TOL is then 1e-3 of a
+#: decade (0.2 % of the MFPT), far below what the MFPT itself is good to [-].
+MFPT_SCALE = 100.0
 
 
 @dataclass
@@ -187,10 +207,14 @@ class GaitProblem:
         ``(GaitParams, xi_pre) -> float`` to minimise, for an objective of ``EXTERNAL_OBJECTIVES``
         (required for those, evaluated only at the designs the solver and its objective gradient
         visit, not at the constraints' difference steps).
+    actuators : analysis.energy.Actuators, optional
+        The motors of the ``electrical`` objective (required for it).
+    regeneration : float
+        Efficiency crediting negative work in the ``positive_work`` objective [-].
     """
 
     def __init__(self, robot: RobotParams, gait: GaitParams, free, objective: str, limits: Limits,
-                 degree: int = 4, external_objective=None):
+                 degree: int = 4, external_objective=None, actuators=None, regeneration: float = 0.0):
         if objective not in OBJECTIVES:
             raise ValueError(f"unknown objective {objective!r}; expected one of {OBJECTIVES}")
         if (objective in EXTERNAL_OBJECTIVES) != (external_objective is not None):
@@ -203,6 +227,11 @@ class GaitProblem:
             if gait.extra_coefficients:
                 extra[:, :gait.degree - 4] = gait.extra_coefficients
             gait = gait.replace(extra_coefficients=extra.tolist())
+        if objective == "electrical" and actuators is None:
+            raise ValueError("objective 'electrical' needs the actuators")
+        if objective == "cost_of_transport":
+            objective = "total_power"
+        self.actuators, self.regeneration = actuators, regeneration
         self.robot, self.gait0, self.limits, self.objective_name = robot, gait, limits, objective
         self.external = external_objective
         self._external_cache: dict = {}
@@ -327,14 +356,21 @@ class GaitProblem:
         if lim.speed is not None:
             lo, hi = lim.speed
             add("speed", [(stance.speed - lo) / max(lo, 1e-3), (hi - stance.speed) / hi])
+        mfpt = math.nan
+        if lim.mfpt is not None:
+            mfpt = surrogate_mfpt(biped, path, xi_pre, lim.height_std, friction=mu).mfpt
+            add("mfpt", math.log10(min(max(mfpt, 1.0), MFPT_CEILING) / lim.mfpt) / MFPT_SCALE)
         ineq = np.concatenate(ineq)
         self._n_ineq, self._groups = ineq.size, groups
         eq = np.array([(pm.V - (1.0 - pm.delta2) * xi_pre) / xi_pre])
 
         metrics = {"delta2": pm.delta2, "xi_pre": xi_pre, "cost_of_transport": stance.cost_of_transport,
-                   "torque_squared": stance.torque_squared, "speed": stance.speed}
-        if self.objective_name == "cost_of_transport":
+                   "torque_squared": stance.torque_squared, "speed": stance.speed, "mfpt_surrogate": mfpt}
+        if self.objective_name == "total_power":
             f = stance.cost_of_transport
+        elif self.objective_name in ENERGY_OBJECTIVES:
+            works = stance.works(self.actuators, self.regeneration, smooth=SMOOTH_POWER)
+            f = measure_work(works, self.objective_name) / (weight * stance.step_length)
         elif self.objective_name == "torque_squared":
             f = stance.torque_squared
         elif self.objective_name == "delta2":

@@ -61,7 +61,7 @@ QUANTITIES: dict[str, Column] = {
     speed               | float64 | m s^-1   | average walking speed: step length / step duration
     step_length         | float64 | m        | advance over one step (of the contact point, equally of the hip, on a cycle)
     duration            | float64 | s        | duration of the step
-    cost_of_transport   | float64 | -        | absolute actuator work over the step / (M g step length)
+    cost_of_transport   | float64 | -        | work of the energy measure in use (energy_measure) over the step / (M g step length)
     impact_modes        | string  | -        | contact modes at impact, landing/trailing foot: stick | slide | lift each
     friction_landing    | float64 | -        | |Ix|/Iy of the landing foot's impulse
     friction_trailing   | float64 | -        | |Ix|/Iy of the trailing (old stance) foot's impulse; 0 when it lifts
@@ -82,12 +82,17 @@ QUANTITIES: dict[str, Column] = {
     ground_height       | float64 | m        | height of the level a step lands on, above its stance foot's ground
     step_status         | string  | -        | ok, or how this step ended
     sim_status          | string  | -        | how the simulation ended
-    swing_height        | float64 | m        | height of the swing leg above the ground
+    swing_height        | float64 | m        | height of the swing foot's lowest point above the ground
     height_std          | float64 | m        | standard deviation of the landing heights
     lambda2             | float64 | -        | largest eigenvalue of the chain's transient block
     run                 | int64   | -        | index of the walk (its random stream is (seed, point, roughness, run))
     steps               | int64   | -        | steps completed without a fall
     map_iterations      | int64   | -        | iterations of the analytic map
+    xi_pre              | float64 | XI       | pre-impact xi at the end of a step
+    max_friction_ratio  | float64 | -        | largest |R_x / R_y| of the stance foot's ground reaction
+    setting             | int64   | -        | index of the MuJoCo setting in soft_contact.settings
+    double_support      | float64 | s        | time both feet touch after a touchdown (MuJoCo's soft contact; 0 in the rigid model)
+    slip                | float64 | m        | largest slip of the stance foot from rolling within a step (MuJoCo)
     """),
 }
 _SYMBOLS = {"delta_ss": r"$\delta_{ss}$", "delta_sigma": r"$\delta_{\sigma}$",
@@ -114,3 +119,14 @@ def as_declared(column: Column) -> Column:
                          f"{declared.dtype} [{declared.unit}] ({declared.description}); rename the column "
                          "if it is another quantity")
     return replace(column, symbol=column.symbol or declared.symbol)
+
+
+def _register_issue20() -> None:
+    """The energy measures and the front's quantities (declared together in ``studies.energy_tables``)."""
+    from .energy_tables import ISSUE20_QUANTITIES
+
+    for column in ISSUE20_QUANTITIES:
+        QUANTITIES.setdefault(column.name, column)
+
+
+_register_issue20()

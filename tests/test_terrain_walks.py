@@ -34,6 +34,7 @@ def _heights(g, std, walks, steps, seed=11):
                      for r in range(walks)])
 
 
+@pytest.mark.slow
 def test_walks_end_as_each_walk_run_with_its_records(cycle):
     """Steps completed and the fall, walk by walk, equal to ``run`` of each walk, on ground rough
     enough for several kinds of fall, and a level walk that does not fall."""
@@ -50,7 +51,6 @@ def test_walks_end_as_each_walk_run_with_its_records(cycle):
     assert list(zip(*python.walks(q0, dq0, heights[:4]))) == alone[:4]
 
 
-@pytest.mark.slow
 def test_monte_carlo_does_not_depend_on_how_walks_are_grouped(monkeypatch):
     """The run rows are the same with the heights drawn 3 walks at a time as with the default, and
     as with ``record: true`` (one ``run`` per walk, every step kept)."""

@@ -8,8 +8,9 @@ library runner (``run_sweep``) exactly as ``arcstudy sweep`` runs a config.
   trajectory recording) over those of the bare simulator on the same gaits (target >= 0.85).
 - ``peak_rss_mb_mc_1k`` / ``peak_rss_mb_mc_10k``: peak resident memory of a child process running
   a ``terrain`` Monte Carlo sweep of 10^3 / 10^4 short walks (target <= 400 MB, flat in the runs).
-- ``resume_overhead``: wall time of resuming a sweep interrupted (SIGINT) half-way, over the
-  clean run's time for the points that were left (target <= 1.1).
+- ``resume_overhead``: wall time of resuming a >= 20 s sweep interrupted (SIGINT) half-way, over
+  the clean run's time for the points that were left (target <= 1.2), with
+  ``resume_fixed_cost_s``, the resume's time beyond its share of the work.
 - ``mc_runs_per_s``: Monte Carlo walks of 100 steps per second on one worker.
 """
 
@@ -19,7 +20,6 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -116,35 +116,81 @@ def monte_carlo_figures(tmp: Path, quick: bool) -> dict:
     return figures
 
 
+#: The resume figure's sweep (issue 26): 160 simulations of 100 steps, trajectories recorded (the
+#: study's default), ~23 s on an idle 2-core machine with 2 workers. ``quick``: 40 radii.
+RESUME_CONFIG = """name: bench-resume
+study: simulation
+gait: {step_angle: 0.24, torso_angle: -0.018}
+simulation: {steps: 100, xi_scale: 1.05}
+sweep:
+  radius: {start: 0.0, stop: 0.75, num: NUM}
+"""
+
+
+def _cli_sweep(config: Path, out: Path, interrupt_at: int | None = None) -> tuple[float, int, str]:
+    """(wall time [s], exit status, stderr) of ``arcstudy sweep CONFIG --out OUT -j2 -q`` in a child
+    process, as a user runs it; with ``interrupt_at``, SIGINT to its process group (Ctrl-C at a
+    terminal) once that many points are saved."""
+    import json
+
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
+    command = [sys.executable, "-m", "arcstudy.cli", "sweep", str(config), "--out", str(out), "-j2", "-q"]
+    parts = out / config.stem / ".parts"
+
+    def saved() -> int:
+        count = 0
+        for index in parts.glob("part-*.json") if parts.exists() else []:
+            try:
+                count += len(json.loads(index.read_text())["points"])
+            except (OSError, ValueError, KeyError):
+                pass
+        return count
+
+    start = time.perf_counter()
+    child = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                             start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    if interrupt_at is not None:
+        while child.poll() is None and saved() < interrupt_at:
+            time.sleep(0.05)
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGINT)
+    _, stderr = child.communicate()
+    return time.perf_counter() - start, child.returncode, stderr
+
+
 def resume_overhead(tmp: Path, quick: bool) -> dict:
-    """Resume time of a sweep interrupted half-way, over the clean time of the points left."""
-    from .sweep.runner import SweepInterrupted, run_sweep
-
-    steps = 20 if quick else 60
-    radii = tuple(round(0.02 * i, 2) for i in range(20 if quick else 36))
-    config = _simulation_config("bench-resume", steps, radii)
-    clean = run_sweep(config, tmp / "resume-clean", progress=False, force=True)
-    per_point = clean.wall_time / clean.points
-
-    main = threading.main_thread().ident
-    for attempt, fraction in enumerate((0.5, 0.35, 0.2)):  # a SIGINT that lands after the end is retried
+    """Resume time of a sweep interrupted half-way, over the clean time of the points left
+    (issue 26): ``arcstudy sweep`` as a user runs it (a fresh process each time, 2 workers), a
+    clean run of >= 20 s, then a run that gets Ctrl-C once half its points are saved, and the
+    resume. ``resume_overhead`` = resume s / (clean s x fraction of points left);
+    ``resume_fixed_cost_s`` = resume s - clean s x fraction left, what a resume costs beyond its
+    share of the work."""
+    num = 40 if quick else 160
+    config = tmp / "bench-resume.yaml"
+    config.write_text(RESUME_CONFIG.replace("NUM", str(num)))
+    clean_s, status, stderr = _cli_sweep(config, tmp / "resume-clean")
+    if status != 0:
+        return {"resume_details": {"note": f"the clean run failed (exit {status}): {stderr.strip()[-300:]}"}}
+    for attempt in range(3):  # a SIGINT that lands after the end is retried
         folder = tmp / f"resume-{attempt}"
-        timer = threading.Timer(fraction * clean.wall_time, lambda: signal.pthread_kill(main, signal.SIGINT))
-        timer.start()
-        try:
-            run_sweep(config, folder, progress=False, force=True)
+        _, status, _ = _cli_sweep(config, folder, interrupt_at=num // 2)
+        if status != 130:
             continue
-        except SweepInterrupted:
-            pass
-        finally:
-            timer.cancel()
-        start = time.perf_counter()
-        resumed = run_sweep(config, folder, progress=False)
-        resume_s = time.perf_counter() - start
-        left = resumed.computed
-        return {"resume_overhead": round(resume_s / (left * per_point), 3),
-                "resume_details": {"points": clean.points, "left_after_interrupt": left,
-                                   "clean_s": round(clean.wall_time, 3), "resume_s": round(resume_s, 3)}}
+        resume_s, status, stderr = _cli_sweep(config, folder)
+        if status != 0:
+            return {"resume_details": {"note": f"the resume failed (exit {status}): {stderr.strip()[-300:]}"}}
+        import json
+
+        manifest = json.loads((folder / "bench-resume" / "manifest.json").read_text())
+        left = manifest["computed"] / manifest["points"]
+        return {"resume_overhead": round(resume_s / (clean_s * left), 3),
+                "resume_fixed_cost_s": round(resume_s - clean_s * left, 2),
+                "resume_details": {"points": manifest["points"], "left_after_interrupt": manifest["computed"],
+                                   "clean_s": round(clean_s, 2), "resume_s": round(resume_s, 2),
+                                   "note": "arcstudy sweep in a fresh process, 2 workers, trajectories recorded; "
+                                           "wall times include start-up"}}
     return {"resume_details": {"note": "no interruption landed before the sweep finished"}}
 
 
@@ -152,7 +198,7 @@ def resume_overhead(tmp: Path, quick: bool) -> dict:
 SCALE_TARGETS = {
     "sweep_simulation_efficiency": (">=", 0.85),
     "peak_rss_mb_mc_10k": ("<=", 400.0),
-    "resume_overhead": ("<=", 1.1),
+    "resume_overhead": ("<=", 1.2),
 }
 
 

@@ -218,6 +218,7 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         SweepError,
         SweepInterrupted,
         check_output,
+        code_identity,
         handle_sigterm,
         run_sweep,
     )
@@ -228,8 +229,9 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
     backend = backend or ("dask" if scheduler else "loky")
     try:
         loaded = _load_all(configs, robot_file, overrides)
+        identity = code_identity(with_files=True)  # the code this command runs: git and file hashes once
         for _, config in loaded:
-            check_output(config, out_dir, force=force, wait=wait)
+            check_output(config, out_dir, force=force, wait=wait, identity=identity)
     except SweepError as exc:
         raise CliError(str(exc)) from None
     except KeyboardInterrupt as exc:
@@ -243,7 +245,7 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         try:
             result = run_sweep(config, out_dir, workers=workers, backend=backend, scheduler=scheduler,
                                progress=not quiet, force=force, batch_size=batch_size, wait=wait,
-                               point_timeout=point_timeout)
+                               point_timeout=point_timeout, identity=identity)
         except SweepInterrupted as exc:
             if exc.complete:
                 click.echo(f"interrupted: {exc.done} of {exc.total} points saved in {exc.out_dir}, its table and "

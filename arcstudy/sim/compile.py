@@ -162,6 +162,15 @@ def load_kernels():
     return result
 
 
+def is_compiled() -> bool:
+    """Whether the kernels of the current model and numba are compiled in the cache already, so that
+    a process would load rather than compile them (~0.05 s: the key, not the kernels)."""
+    model, info = load_generated()
+    source = compose_source(Path(info["path"]).read_text(), model)
+    key = hashlib.sha256((source + _numba_version()).encode()).hexdigest()[:16]
+    return key in _LOADED or (cache_dir() / f"fast_{key}.compiled").exists()
+
+
 def exercise(kern) -> float:
     """Call every kernel once on a dummy state of the default robot, with the argument types of
     real use (so numba compiles, or loads from its cache, exactly what a simulation needs);

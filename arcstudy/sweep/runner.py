@@ -14,6 +14,7 @@ Example
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import json
@@ -60,6 +61,7 @@ from arcstudy.sweep.store import (
     FolderLock,
     FolderLocked,
     PartStore,
+    prefetch_pandas_metadata,
     read_json,
     scalar,
     staged,
@@ -279,7 +281,12 @@ def code_changes(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:
 
 
 def library_versions() -> dict[str, str]:
-    """Versions of Python and of the numerical libraries (without importing them)."""
+    """Versions of Python and of the numerical libraries (without importing them; read once a process)."""
+    return dict(_library_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def _library_versions() -> dict[str, str]:
     versions = {"python": platform.python_version()}
     for name in VERSIONED:
         try:
@@ -598,7 +605,16 @@ BATCH_CHUNK = 512
 
 
 def _batches(points: Sequence[Point], size: int) -> list[list[Point]]:
-    return [list(points[i:i + size]) for i in range(0, len(points), size)]
+    """Batches of at most ``size`` points, each a run of consecutive point indices: after a resume
+    the missing points have gaps, and a batch across a gap would write a part whose range
+    interleaves with saved parts, which the final table must then merge and sort, not stream."""
+    batches: list[list[Point]] = []
+    for point in points:
+        if batches and len(batches[-1]) < size and batches[-1][-1].index + 1 == point.index:
+            batches[-1].append(point)
+        else:
+            batches.append([point])
+    return batches
 
 
 def _auto_batch_size(missing: int, workers: int, cap: int = 256) -> int:
@@ -614,7 +630,10 @@ class CodeChangedError(OutputConflictError):
     """The unfinished parts of this config were computed by other code (commit, sources, model)."""
 
 
-def _check_output(store: PartStore, manifest_path: Path, digest: str, force: bool) -> None:
+def _check_output(store: PartStore, manifest_path: Path, digest: str, force: bool,
+                  current_code: Mapping[str, Any] | None = None) -> None:
+    """OutputConflictError or CodeChangedError if the folder holds another config's results or parts,
+    or parts of other code than ``current_code`` (``code_identity(with_files=True)``, taken if None)."""
     try:
         identity = store.read_identity()
     except ValueError:
@@ -627,7 +646,7 @@ def _check_output(store: PartStore, manifest_path: Path, digest: str, force: boo
                 "rerun with --force to discard them, or choose another --out or name"
             )
     elif identity is not None and not force:
-        changes = code_changes(identity, code_identity(with_files=True))
+        changes = code_changes(identity, current_code if current_code is not None else code_identity(with_files=True))
         if changes:
             raise CodeChangedError(
                 f"{store.out_dir}: its saved points were computed by other code ({'; '.join(changes)}); "
@@ -647,13 +666,15 @@ def _check_output(store: PartStore, manifest_path: Path, digest: str, force: boo
             )
 
 
-def check_output(config: ExperimentConfig, out_dir: str | Path, force: bool = False, wait: bool = False) -> Path:
+def check_output(config: ExperimentConfig, out_dir: str | Path, force: bool = False, wait: bool = False,
+                 identity: Mapping[str, Any] | None = None) -> Path:
     """The sweep's folder ``out_dir/<name>``; OutputConflictError if it holds another config's results,
-    FolderBusyError if another sweep is writing to it (unless ``wait``)."""
+    FolderBusyError if another sweep is writing to it (unless ``wait``). ``identity``: the
+    ``code_identity(with_files=True)`` to compare saved parts with (taken if None)."""
     folder = Path(out_dir) / config.name
     if not wait:
         _probe_lock(folder)
-    _check_output(PartStore(folder), folder / MANIFEST_FILE, config_hash(config), force)
+    _check_output(PartStore(folder), folder / MANIFEST_FILE, config_hash(config), force, identity)
     return folder
 
 
@@ -718,12 +739,18 @@ def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: 
             client.cancel(futures)
 
 
-def _warm_up(spec: StudySpec, options: Any) -> None:
-    """Compile (or load) the numba kernels a study uses, once here rather than in every cold worker."""
-    if getattr(options, "engine", None) == "fast":
-        from arcstudy.sim.compile import warm_up  # numba: only for studies that use it
+def _warm_up(spec: StudySpec, options: Any, workers: int = 1) -> None:
+    """Compile (or load) the numba kernels a study uses, once here rather than in every cold worker.
 
-        warm_up()
+    With several workers and the kernels compiled in the cache already, this process (which runs
+    no point) does not load them: each worker loads them anyway, and loading them here too cost ~2 s
+    of CPU before the workers could start, at every sweep and every resume (issue 26).
+    """
+    if getattr(options, "engine", None) == "fast":
+        from arcstudy.sim.compile import is_compiled, warm_up  # numba: only for studies that use it
+
+        if workers == 1 or not is_compiled():
+            warm_up()
     if spec.warm_up:
         module, _, function = spec.warm_up.partition(":")
         getattr(importlib.import_module(module), function)()
@@ -741,7 +768,8 @@ REPAIR_ROUNDS = 3
 def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None = None,
               backend: str = "loky", scheduler: str | None = None, progress: bool = True,
               force: bool = False, batch_size: int | None = None, reuse: bool = True, wait: bool = False,
-              point_timeout: float | None = None, say: Callable[[str], None] | None = None) -> SweepResult:
+              point_timeout: float | None = None, say: Callable[[str], None] | None = None,
+              identity: Mapping[str, Any] | None = None) -> SweepResult:
     """Run every point of ``config`` and write its table and manifest under ``out_dir/<name>/``.
 
     Parameters
@@ -775,6 +803,9 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
         ``config.run.point_timeout``.
     say : callable, optional
         Receives one line per repair (a part discarded, and why); default: a warning on stderr.
+    identity : mapping, optional
+        ``code_identity(with_files=True)`` of the running code, if the caller has it (the CLI takes
+        it once for all its configs); taken here otherwise.
 
     Returns
     -------
@@ -823,7 +854,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     digest = config_hash(config)
     if not wait:
         _probe_lock(folder)  # "busy" rather than what a running sweep's folder looks like
-    _check_output(PartStore(folder), folder / MANIFEST_FILE, digest, force)  # before a dask cluster starts
+    current = dict(identity) if identity is not None else code_identity(with_files=True)  # once: git, file hashes
+    _check_output(PartStore(folder), folder / MANIFEST_FILE, digest, force, current)  # before a dask cluster starts
     client = _dask_client(scheduler, workers) if backend == "dask" else None
     lock = FolderLock(folder)
     try:
@@ -833,7 +865,7 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
             raise FolderBusyError(str(exc)) from None
         with lock:
             return _run_locked(config, folder, digest, lock.token, workers, backend, client, progress, force,
-                               batch_size, point_timeout, say, started, reuse)
+                               batch_size, point_timeout, say, started, reuse, current)
     finally:
         if client is not None:
             cluster = client.cluster if not scheduler else None
@@ -856,7 +888,7 @@ def _discard(store: PartStore, found: Sequence[tuple[Path, str]], say: Callable[
 
 def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str, workers: int, backend: str,
                 client: Any, progress: bool, force: bool, batch_size: int | None, point_timeout: float | None,
-                say: Callable[[str], None], started: float, reuse: bool = True) -> SweepResult:
+                say: Callable[[str], None], started: float, reuse: bool, current: dict[str, Any]) -> SweepResult:
     """``run_sweep`` once the folder's lock is held."""
     spec = config.spec
     points = expand(config)
@@ -865,8 +897,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
     table_names = spec.table_names()
     table_path = folder / f"{table_names[0]}.parquet"
     try:
-        _check_output(store, manifest_path, digest, force)  # again: the folder may have changed while we waited
-        current = code_identity(with_files=True)
+        _check_output(store, manifest_path, digest, force, current)  # again: it may have changed while we waited
         stale = why_not_current(config, folder, current, library_versions()) if reuse and not force else None
         if reuse and not force and stale is None:
             manifest = read_json(manifest_path)
@@ -899,6 +930,8 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         resumed = len(scan.index())
         computed = 0
         info = provenance(config, current)  # git and the source hashes once a sweep, not again at its end
+        prefetch_pandas_metadata([spec.declaration(name).arrow_schema(coords) for name in table_names
+                                  if spec.declaration(name) is not None])
         task = {"owner": (digest, token), "parent": os.getpid(), "timeout": point_timeout}
         bar = tqdm(total=len(points), initial=resumed, desc=config.name, unit="pt", file=sys.stderr,
                    disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
@@ -911,7 +944,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                 cap = 8 * BATCH_CHUNK if spec.batched(config.options) else 256
                 size = size or batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers, cap)
                 if missing:
-                    _warm_up(spec, config.options)
+                    _warm_up(spec, config.options, workers)
                     results = _results(_batches(missing, size), spec, config.options, folder, coords, workers,
                                        backend, client, task)
                     with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now

@@ -2,16 +2,19 @@
 
 Layout of one sweep, ``OUT/<name>/``::
 
-    .parts/config.json               identity of the run in progress (config hash, code, resolved config)
-    .parts/part-A-B.<table>.parquet  rows of points A..B of one declared table (Arrow, explicit schema)
-    .parts/part-A-B.json             index of those points (status, traceback): written last, it is
-                                     what makes the part count
-    <table>.parquet                  the final table, rows sorted by point, streamed from the parts
-                                     (never held whole in memory; written atomically)
-    manifest.json                    what the report reads: counts, provenance, table names
+    .lock                                   one writer at a time (``FolderLock``: flock, pid, run token)
+    .parts/config.json                      identity of the run in progress (config hash, code, resolved config)
+    .parts/part-A-B-<tok>.<table>.parquet   rows of points A..B of one declared table (Arrow, explicit schema)
+    .parts/part-A-B-<tok>.json              index of those points: config hash, run token, each point's
+                                            status (traceback), each data file's rows, bytes and CRC-32;
+                                            written last, it is what makes the part count
+    <table>.parquet                         the final table, rows sorted by point, streamed from the parts
+                                            (never held whole in memory)
+    manifest.json                           what the report reads: counts, rows per table, provenance
 
 Every file is written to a temporary name in the same folder and moved into place with
 ``os.replace``, so an interrupted run leaves either the old file or the new one, never a torn one.
+What the folder promises as a whole, and how it is tested: docs/reliability.md.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import os
 import shutil
 import socket
 import tempfile
+import threading
 import time
 import uuid
 import zlib
@@ -115,6 +119,17 @@ def write_json(path: Path, data: Any) -> None:
 
 def read_json(path: Path) -> Any:
     return json.loads(Path(path).read_text(encoding="utf-8"))
+
+
+def parquet_options(schema: pa.Schema) -> dict[str, Any]:
+    """How a sweep's tables and parts are encoded: dictionary pages only for the columns that repeat
+    (the point, its coordinates, integers, strings, booleans), plain pages for the study's floats.
+
+    Trying a dictionary on a float column of a trajectory (one distinct value per row) and falling
+    back is most of the cost of writing and reading it: restricted, a 1.1-million-row trajectory
+    table writes ~6x and reads ~8x faster in CPU, and comes out smaller. The values are unchanged.
+    """
+    return {"use_dictionary": [field.name for field in schema if not pa.types.is_floating(field.type)]}
 
 
 class FolderLocked(Exception):
@@ -259,6 +274,9 @@ class Scan:
         return entries
 
 
+#: Compression of the parts (temporary files, read once by the final table): LZ4 is as small as
+#: snappy on these tables and decodes in about half the CPU time (the final tables keep snappy).
+PART_COMPRESSION = "lz4"
 #: Version of the part index layout (an index of another version is discarded, its points rerun).
 PART_FORMAT = 2
 #: Key of a data part's own description in its parquet schema metadata.
@@ -434,7 +452,7 @@ class PartStore:
             data = data.replace_schema_metadata({**(data.schema.metadata or {}),
                                                  PART_METADATA_KEY: json.dumps(described).encode()})
             sink = pa.BufferOutputStream()
-            pq.write_table(data, sink)
+            pq.write_table(data, sink, **parquet_options(data.schema), compression=PART_COMPRESSION)
             payload = sink.getvalue().to_pybytes()
             file_name = f"{stem}.{name}.parquet"
             atomic_write_bytes(self.parts_dir / file_name, payload, make_parents=False)
@@ -474,7 +492,7 @@ class PartStore:
         if len(payload) != described["bytes"] or zlib.crc32(payload) != described["crc32"]:
             raise CorruptPart(part, f"its {name} data file {described['file']} does not match its checksum")
         try:
-            data = pq.read_table(pa.BufferReader(payload))
+            data = pq.read_table(pa.BufferReader(payload), use_threads=False)  # threads: more CPU, no faster
         except (pa.ArrowException, OSError) as exc:
             raise CorruptPart(part, f"its {name} data file {described['file']} cannot be decoded: {exc}") from None
         if data.num_rows != described["rows"]:
@@ -513,7 +531,7 @@ class PartStore:
         metadata = {**(pandas_metadata(schema) or {}), METADATA_KEY: json.dumps(provenance).encode()}
         schema = schema.with_metadata(metadata)
         rows = 0
-        with staged(path, replace) as tmp, pq.ParquetWriter(tmp, schema) as writer:
+        with staged(path, replace) as tmp, pq.ParquetWriter(tmp, schema, **parquet_options(schema)) as writer:
             for group in groups:
                 chunk = pa.concat_tables(_first_copies([self.read_part(part, name) for part in group]))
                 if len(group) > 1:
@@ -614,10 +632,35 @@ class Columns:
         return item.item() if hasattr(item, "item") else item
 
 
+_PANDAS_METADATA: dict[bytes, dict] = {}
+
+
 def pandas_metadata(schema: pa.Schema) -> dict:
-    """The ``pandas`` schema metadata pyarrow writes for a frame of ``schema`` (data-independent)."""
-    frame = schema.empty_table().to_pandas()
-    return dict(pa.Table.from_pandas(frame, schema=schema, preserve_index=False).schema.metadata or {})
+    """The ``pandas`` schema metadata pyarrow writes for a frame of ``schema`` (data-independent;
+    kept per schema: the first call imports pandas, ~0.5-1 s, which ``prefetch_pandas_metadata``
+    can take off the critical path)."""
+    key = schema.remove_metadata().serialize().to_pybytes()
+    if key not in _PANDAS_METADATA:
+        frame = schema.empty_table().to_pandas()
+        _PANDAS_METADATA[key] = dict(pa.Table.from_pandas(frame, schema=schema, preserve_index=False).schema.metadata
+                                     or {})
+    return dict(_PANDAS_METADATA[key])
+
+
+def prefetch_pandas_metadata(schemas: Sequence[pa.Schema]) -> threading.Thread:
+    """Compute ``pandas_metadata`` of ``schemas`` in a daemon thread (started, returned): while a
+    sweep's workers compute, its own process is idle, and the final tables then need not wait for
+    the import of pandas."""
+    def _work() -> None:
+        for schema in schemas:
+            try:
+                pandas_metadata(schema)
+            except Exception:  # noqa: BLE001,S110 -- only a head start: stream_table computes it again if needed
+                pass
+
+    thread = threading.Thread(target=_work, name="arcstudy-pandas-metadata", daemon=True)
+    thread.start()
+    return thread
 
 
 def columns_table(n: int, values: Mapping[str, Any], table: Table, coords: Sequence[Column],
@@ -689,7 +732,7 @@ def write_table(path: Path, frame: pd.DataFrame | pa.Table, provenance: Mapping[
         metadata[METADATA_KEY] = json.dumps(provenance).encode()
         table = table.replace_schema_metadata(metadata)
     with replacing(path) as tmp:
-        pq.write_table(table, tmp)
+        pq.write_table(table, tmp, **parquet_options(table.schema))
 
 
 def read_provenance(path: Path) -> dict:

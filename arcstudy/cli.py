@@ -90,7 +90,7 @@ class _Main(click.Group):
         except KeyboardInterrupt as exc:
             from arcstudy.sweep.runner import _signum
 
-            click.echo("interrupted: nothing was running yet (no points saved)", err=True)
+            click.echo(f"interrupted: {ctx.invoked_subcommand or 'arcstudy'} stopped before it wrote anything", err=True)
             sys.exit(_interrupted_exit(_signum(exc)))
         except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit):
             raise
@@ -103,7 +103,9 @@ class _Main(click.Group):
 
 def _debug_option(function):
     def _set(ctx, param, value):
-        if value:
+        if ctx.parent is None:  # the group's option: every command starts from it
+            _DEBUG["on"] = bool(value)
+        elif value:
             _DEBUG["on"] = True
         return value
 
@@ -368,7 +370,11 @@ def info(directory: Path, as_json: bool) -> None:
     manifest_path = directory / MANIFEST_FILE
     if not manifest_path.exists():
         store = PartStore(directory)
-        if store.read_identity() is not None:
+        try:
+            unfinished = store.read_identity() is not None
+        except ValueError:  # torn: the next sweep discards it, saying so
+            unfinished = True
+        if unfinished:
             raise CliError(f"{directory}: unfinished sweep ({len(store.load_index())} points saved); "
                            "rerun its `arcstudy sweep` command to finish it")
         raise CliError(f"{directory}: no {MANIFEST_FILE} (not a sweep folder)")

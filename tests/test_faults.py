@@ -528,3 +528,19 @@ def test_report_into_a_folder_chain_that_does_not_exist_is_exit_2_and_creates_no
                                        str(tmp_path / "no" / "such" / "r.html")])
     assert result.exit_code == 2, result.output
     assert not (tmp_path / "no").exists()
+
+
+def test_a_broken_report_figure_is_exit_3_naming_it_and_debug_shows_the_traceback(tmp_path, fake_studies):
+    """A figure that raises: exit 3, one line naming the folder and the figure, no traceback and no
+    HTML; with --debug, the traceback as well."""
+    from test_report import stability_table, write_result_dir
+
+    folder = write_result_dir(tmp_path, "fig08-broken", stability_table().drop(columns=["radius"]))
+    html = tmp_path / "r.html"
+    plain = CliRunner().invoke(main, ["report", str(folder), "--html", str(html)])
+    assert plain.exit_code == 3, plain.output
+    lines = _one_line_errors(plain.stderr)
+    assert any(str(folder) in line and "Fig. 8" in line for line in lines), lines
+    assert not html.exists()
+    debug = CliRunner().invoke(main, ["report", str(folder), "--html", str(html), "--debug"])
+    assert debug.exit_code == 3 and "Traceback (most recent call last)" in debug.stderr

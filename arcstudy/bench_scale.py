@@ -127,10 +127,11 @@ sweep:
 """
 
 
-def _cli_sweep(config: Path, out: Path, interrupt_at: int | None = None) -> tuple[float, int, str]:
-    """(wall time [s], exit status, stderr) of ``arcstudy sweep CONFIG --out OUT -j2 -q`` in a child
-    process, as a user runs it; with ``interrupt_at``, SIGINT to its process group (Ctrl-C at a
-    terminal) once that many points are saved."""
+def _cli_sweep(config: Path, out: Path, interrupt_at: int | None = None) -> tuple[float, int, str, float]:
+    """(wall time [s], exit status, stderr, CPU time [s]) of ``arcstudy sweep CONFIG --out OUT -j2 -q``
+    in a child process, as a user runs it; with ``interrupt_at``, SIGINT to its process group
+    (Ctrl-C at a terminal) once that many points are saved. The CPU time is the child's and its
+    workers' (user + system), a figure that a loaded machine disturbs less than the wall time."""
     import json
 
     env = dict(os.environ)
@@ -156,8 +157,10 @@ def _cli_sweep(config: Path, out: Path, interrupt_at: int | None = None) -> tupl
             time.sleep(0.05)
         if child.poll() is None:
             os.killpg(child.pid, signal.SIGINT)
-    _, stderr = child.communicate()
-    return time.perf_counter() - start, child.returncode, stderr
+    stderr = child.stderr.read()
+    _, status, usage = os.wait4(child.pid, 0)
+    child.returncode = os.waitstatus_to_exitcode(status)
+    return time.perf_counter() - start, child.returncode, stderr, usage.ru_utime + usage.ru_stime
 
 
 def resume_overhead(tmp: Path, quick: bool) -> dict:
@@ -170,15 +173,15 @@ def resume_overhead(tmp: Path, quick: bool) -> dict:
     num = 40 if quick else 160
     config = tmp / "bench-resume.yaml"
     config.write_text(RESUME_CONFIG.replace("NUM", str(num)))
-    clean_s, status, stderr = _cli_sweep(config, tmp / "resume-clean")
+    clean_s, status, stderr, clean_cpu = _cli_sweep(config, tmp / "resume-clean")
     if status != 0:
         return {"resume_details": {"note": f"the clean run failed (exit {status}): {stderr.strip()[-300:]}"}}
     for attempt in range(3):  # a SIGINT that lands after the end is retried
         folder = tmp / f"resume-{attempt}"
-        _, status, _ = _cli_sweep(config, folder, interrupt_at=num // 2)
+        _, status, _, _ = _cli_sweep(config, folder, interrupt_at=num // 2)
         if status != 130:
             continue
-        resume_s, status, stderr = _cli_sweep(config, folder)
+        resume_s, status, stderr, resume_cpu = _cli_sweep(config, folder)
         if status != 0:
             return {"resume_details": {"note": f"the resume failed (exit {status}): {stderr.strip()[-300:]}"}}
         import json
@@ -189,6 +192,9 @@ def resume_overhead(tmp: Path, quick: bool) -> dict:
                 "resume_fixed_cost_s": round(resume_s - clean_s * left, 2),
                 "resume_details": {"points": manifest["points"], "left_after_interrupt": manifest["computed"],
                                    "clean_s": round(clean_s, 2), "resume_s": round(resume_s, 2),
+                                   "clean_cpu_s": round(clean_cpu, 2), "resume_cpu_s": round(resume_cpu, 2),
+                                   "cpu_overhead": round(resume_cpu / (clean_cpu * left), 3),
+                                   "cpu_fixed_cost_s": round(resume_cpu - clean_cpu * left, 2),
                                    "note": "arcstudy sweep in a fresh process, 2 workers, trajectories recorded; "
                                            "wall times include start-up"}}
     return {"resume_details": {"note": "no interruption landed before the sweep finished"}}

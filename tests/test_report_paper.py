@@ -79,7 +79,7 @@ def simulated_run(point: int, r: float, steps: int, xi0: float, samples: int = 2
                 "point": point, "radius": r, "t": t[j], "step": k,
                 **{f"q_{n}": q[i, j] for i, n in enumerate(("l1", "l2", "th1", "th2", "th3"))},
                 "dq_l1": 0.0, "dq_l2": 0.0, "dq_th1": 2 * dth3, "dq_th2": -0.0 * dth3, "dq_th3": dth3,
-                "torque_knee1": 0.0, "torque_knee2": 0.0, "torque_hip1": 0.0, "torque_hip2": 0.0,
+                "max_torque_knee1": 0.0, "max_torque_knee2": 0.0, "max_torque_hip1": 0.0, "max_torque_hip2": 0.0,
                 "com_x": seg["hip"][0], "com_y": seg["hip"][1] - 0.05, "contact_x": seg["contact"][0],
                 "reaction_x": 0.0, "reaction_y": 190.0,
                 "swing_height": seg["legs"][1]["lowest"][1],
@@ -155,7 +155,7 @@ def basin_tables(widening=True):
     for i, (rr, lo, hi) in enumerate(zip(r, xi_min, xi_max)):
         for xi0 in np.geomspace(0.5, 100, 12):
             fate = "rocks_back" if xi0 < lo else "lifts_off" if xi0 > hi else "converges"
-            grid.append({"point": i, "radius": rr, "xi0": xi0, "fate": fate, "steps": 20, "xi_final": XI_C})
+            grid.append({"point": i, "radius": rr, "xi0": xi0, "fate": fate, "map_iterations": 20, "xi_final": XI_C})
     checks = []
     for i, (rr, lo, hi) in enumerate(zip(r[::3], xi_min[::3], xi_max[::3])):
         for edge, value in (("lower", lo), ("upper", hi)):
@@ -272,7 +272,7 @@ def test_each_new_figure_renders_one_svg_or_table_with_a_finding(paper_report):
 @pytest.mark.slow
 def test_fig04_caption_quotes_tracking_errors(paper_report):
     block = _figure_block(paper_report["html"], "Fig. 4")
-    assert "R = 0.50 m, steps 1 and 2" in block
+    assert "R = 0.50 m, steps 2 and 3 of the run (counted from 1)" in block  # the table's steps 1 and 2
     assert "interlink angle 1e-07 rad" in block and "torso angle 2e-07 rad" in block
 
 
@@ -281,7 +281,10 @@ def test_fig11_caption_measures_convergence_per_radius(paper_report):
     block = _figure_block(paper_report["html"], "Fig. 11")
     for r in (0.0, 0.5):
         assert f"R = {r:.2f} m: the deviation of ξ changes by a factor {d2_of(r):.4f} per step (converging" in block
-    assert "R = 1.30 m: the deviation of ξ changes by a factor 1.0625 per step (diverging; 30 steps, ended “lifts_off”)" in block
+    assert ("R = 1.30 m: the deviation of ξ changes by a factor 1.0625 per step (diverging; 30 steps, ended "
+            "“lifts_off”, as a diverging run above the leg length does: the outcome the paper expects)") in block
+    # the outcome the paper expects above the leg length is not a failed point
+    assert "Failed points" not in block
     assert "R = 0.80 m: neutral (ξ stays where it starts) (30 steps)" in block
     assert "convergence slows as R grows" in block
 
@@ -318,6 +321,7 @@ def test_claims_section_near_the_top(paper_report):
     ("fig05", "com", com_tables), ("fig06", "com", com_tables), ("fig07", "profile", profile_table),
     ("fig10", "basin", basin_tables), ("fig12", "energy", energy_table),
 ])
+@pytest.mark.slow
 def test_new_figures_have_units_on_every_axis(key, study, make, tmp_path):
     (spec,) = _PAPER[key]
     with figure_style():

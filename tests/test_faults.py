@@ -150,6 +150,7 @@ def _wait_for(condition, child: subprocess.Popen | None = None, timeout: float =
 
 # --- case 1: one writer per folder ----------------------------------------------------------------
 
+@pytest.mark.slow  # real processes: ~30 s on the loaded host
 def test_a_second_sweep_into_a_busy_folder_is_refused_naming_the_first(tmp_path, fake_studies):
     """A sweep is running (another process); a second into the same folder exits 2 naming its pid,
     and the first one's table is complete. With --wait the second runs once the first has ended."""
@@ -179,6 +180,7 @@ def test_a_second_sweep_into_a_busy_folder_is_refused_naming_the_first(tmp_path,
     pd.testing.assert_frame_equal(_table(out, "busy"), clean)
 
 
+@pytest.mark.slow  # real processes: ~30 s on the loaded host
 def test_the_lock_is_released_when_its_holder_dies(tmp_path, fake_studies):
     """The kernel drops an flock with its process: a SIGKILLed sweep leaves no stale lock."""
     config = _write_config(tmp_path, "stale")
@@ -197,6 +199,7 @@ def test_the_lock_is_released_when_its_holder_dies(tmp_path, fake_studies):
 
 # --- case 2: workers die with their sweep ---------------------------------------------------------
 
+@pytest.mark.slow  # a real 2-worker sweep and a 10 s watch: ~50 s on the loaded host
 @pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
 def test_workers_end_with_a_killed_sweep(tmp_path, fake_studies, signum):
     """The main process of a 2-worker sweep is killed (SIGTERM: `timeout`, SLURM, systemd); 10 s
@@ -484,7 +487,7 @@ def test_a_folder_locked_in_this_process_is_refused_by_the_library(tmp_path, fak
 
 # --- case 11: a point without end ----------------------------------------------------------------
 
-@pytest.mark.parametrize("workers", [1, 2])
+@pytest.mark.parametrize("workers", [1, pytest.param(2, marks=pytest.mark.slow)])
 def test_a_point_past_its_time_limit_is_a_timeout_row_and_the_sweep_goes_on(tmp_path, fake_studies, monkeypatch,
                                                                              workers):
     """The point at radius 0.4 would run a minute; with --point-timeout 1 it becomes a row of status

@@ -225,11 +225,31 @@ def warm_up() -> float:
     return time.perf_counter() - start
 
 
+@lru_cache(maxsize=1)
+def _dop853_tableau():
+    """scipy's DOP853 tableau module, loaded from its file alone: importing it as
+    ``scipy.integrate._ivp.dop853_coefficients`` runs ``scipy.integrate``'s ``__init__`` (scipy.special,
+    sparse, optimize...), ~1 s of every worker's start for a module of constants (issue 26)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("scipy")
+    for root in spec.submodule_search_locations or ():
+        path = Path(root) / "integrate" / "_ivp" / "dop853_coefficients.py"
+        if path.is_file():
+            tableau = importlib.util.spec_from_file_location("_arcstudy_dop853_coefficients", path)
+            module = importlib.util.module_from_spec(tableau)
+            tableau.loader.exec_module(module)
+            return module
+    from scipy.integrate._ivp import dop853_coefficients  # another layout: the ordinary import
+
+    return dop853_coefficients
+
+
 def dop853_arrays():
     """(A, B, C, E3, E5) of DOP853, from scipy's tableau, as contiguous float arrays."""
     import numpy as np
-    from scipy.integrate._ivp import dop853_coefficients as dop
 
+    dop = _dop853_tableau()
     n = dop.N_STAGES
     return (np.ascontiguousarray(dop.A[:n, :n], float), np.ascontiguousarray(dop.B, float),
             np.ascontiguousarray(dop.C[:n], float), np.ascontiguousarray(dop.E3, float),

@@ -31,7 +31,6 @@ from ..control.tracking import Gains, TrackingController
 from ..model.biped import CONTACT_MODES, LEGACY_CASES, Biped
 from .ground import FLAT, GUARD_FRACTION, GroundLevels, ground_levels
 from .outcomes import OK, OUTCOMES, not_finite_reason, reason, scuff_reason
-from .scipy_integrator import ScipyIntegrator
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "ENGINES", "GUARD_FRACTION", "GROUND_TOLERANCE", "GroundLevels",
            "SimulationResult", "Simulator", "StepRecord", "TRAJECTORY_COLUMNS", "cycle_start_state",
@@ -90,6 +89,8 @@ class SimulationResult:
 
 def _integrator(engine: str):
     if engine == "reference":
+        from .scipy_integrator import ScipyIntegrator  # imports scipy.integrate (~1 s): only when asked for
+
         return ScipyIntegrator
     if engine == "fast":
         from .fast import CompiledIntegrator  # imports numba: only when asked for

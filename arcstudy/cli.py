@@ -90,7 +90,7 @@ class _Main(click.Group):
         except KeyboardInterrupt as exc:
             from arcstudy.sweep.runner import signal_number
 
-            click.echo("interrupted: nothing was running yet (no points saved)", err=True)
+            click.echo(f"interrupted: {ctx.invoked_subcommand or 'arcstudy'} stopped before it wrote anything", err=True)
             sys.exit(_interrupted_exit(signal_number(exc)))
         except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit):
             raise
@@ -103,7 +103,9 @@ class _Main(click.Group):
 
 def _debug_option(function):
     def _set(ctx, param, value):
-        if value:
+        if ctx.parent is None:  # the group's option: every command starts from it
+            _DEBUG["on"] = bool(value)
+        elif value:
             _DEBUG["on"] = True
         return value
 
@@ -239,6 +241,7 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         SweepError,
         SweepInterrupted,
         check_output,
+        code_identity,
         handle_sigterm,
         run_sweep,
     )
@@ -249,8 +252,9 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
     backend = backend or ("dask" if scheduler else "loky")
     try:
         loaded = _load_all(configs, robot_file, overrides)
+        identity = code_identity(with_files=True)  # the code this command runs: git and file hashes once
         for _, config in loaded:
-            check_output(config, out_dir, force=force, wait=wait)
+            check_output(config, out_dir, force=force, wait=wait, identity=identity)
     except SweepError as exc:
         raise CliError(str(exc)) from None
     except KeyboardInterrupt as exc:
@@ -264,7 +268,7 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         try:
             result = run_sweep(config, out_dir, workers=workers, backend=backend, scheduler=scheduler,
                                progress=not quiet, force=force, batch_size=batch_size, wait=wait,
-                               point_timeout=point_timeout)
+                               point_timeout=point_timeout, identity=identity)
         except SweepInterrupted as exc:
             if exc.complete:
                 click.echo(f"interrupted: {exc.done} of {exc.total} points saved in {exc.out_dir}, its table and "
@@ -387,7 +391,11 @@ def info(directory: Path, as_json: bool) -> None:
     manifest_path = directory / MANIFEST_FILE
     if not manifest_path.exists():
         store = PartStore(directory)
-        if store.read_identity() is not None:
+        try:
+            unfinished = store.read_identity() is not None
+        except ValueError:  # torn: the next sweep discards it, saying so
+            unfinished = True
+        if unfinished:
             raise CliError(f"{directory}: unfinished sweep ({len(store.load_index())} points saved); "
                            "rerun its `arcstudy sweep` command to finish it")
         raise CliError(f"{directory}: no {MANIFEST_FILE} (not a sweep folder)")

@@ -150,7 +150,7 @@ def _wait_for(condition, child: subprocess.Popen | None = None, timeout: float =
 
 # --- case 1: one writer per folder ----------------------------------------------------------------
 
-@pytest.mark.slow
+@pytest.mark.slow  # real processes: ~30 s on the loaded host
 def test_a_second_sweep_into_a_busy_folder_is_refused_naming_the_first(tmp_path, fake_studies):
     """A sweep is running (another process); a second into the same folder exits 2 naming its pid,
     and the first one's table is complete. With --wait the second runs once the first has ended."""
@@ -180,7 +180,7 @@ def test_a_second_sweep_into_a_busy_folder_is_refused_naming_the_first(tmp_path,
     pd.testing.assert_frame_equal(_table(out, "busy"), clean)
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # real processes: ~30 s on the loaded host
 def test_the_lock_is_released_when_its_holder_dies(tmp_path, fake_studies):
     """The kernel drops an flock with its process: a SIGKILLed sweep leaves no stale lock."""
     config = _write_config(tmp_path, "stale")
@@ -199,8 +199,8 @@ def test_the_lock_is_released_when_its_holder_dies(tmp_path, fake_studies):
 
 # --- case 2: workers die with their sweep ---------------------------------------------------------
 
+@pytest.mark.slow  # a real 2-worker sweep and a 10 s watch: ~50 s on the loaded host
 @pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
-@pytest.mark.slow
 def test_workers_end_with_a_killed_sweep(tmp_path, fake_studies, signum):
     """The main process of a 2-worker sweep is killed (SIGTERM: `timeout`, SLURM, systemd); 10 s
     later none of its workers is alive, no part appeared after its end, and the rerun resumes to
@@ -487,8 +487,7 @@ def test_a_folder_locked_in_this_process_is_refused_by_the_library(tmp_path, fak
 
 # --- case 11: a point without end ----------------------------------------------------------------
 
-@pytest.mark.parametrize("workers", [1, 2])
-@pytest.mark.slow
+@pytest.mark.parametrize("workers", [1, pytest.param(2, marks=pytest.mark.slow)])
 def test_a_point_past_its_time_limit_is_a_timeout_row_and_the_sweep_goes_on(tmp_path, fake_studies, monkeypatch,
                                                                              workers):
     """The point at radius 0.4 would run a minute; with --point-timeout 1 it becomes a row of status
@@ -532,3 +531,19 @@ def test_report_into_a_folder_chain_that_does_not_exist_is_exit_2_and_creates_no
                                        str(tmp_path / "no" / "such" / "r.html")])
     assert result.exit_code == 2, result.output
     assert not (tmp_path / "no").exists()
+
+
+def test_a_broken_report_figure_is_exit_3_naming_it_and_debug_shows_the_traceback(tmp_path, fake_studies):
+    """A figure that raises: exit 3, one line naming the folder and the figure, no traceback and no
+    HTML; with --debug, the traceback as well."""
+    from test_report import stability_table, write_result_dir
+
+    folder = write_result_dir(tmp_path, "fig08-broken", stability_table().drop(columns=["radius"]))
+    html = tmp_path / "r.html"
+    plain = CliRunner().invoke(main, ["report", str(folder), "--html", str(html)])
+    assert plain.exit_code == 3, plain.output
+    lines = _one_line_errors(plain.stderr)
+    assert any(str(folder) in line and "Fig. 8" in line for line in lines), lines
+    assert not html.exists()
+    debug = CliRunner().invoke(main, ["report", str(folder), "--html", str(html), "--debug"])
+    assert debug.exit_code == 3 and "Traceback (most recent call last)" in debug.stderr

@@ -207,6 +207,17 @@ def load_kernels(kernels=STUDY_KERNELS):
     return result
 
 
+def is_compiled(kernels=STUDY_KERNELS) -> bool:
+    """Whether the entry points ``kernels`` of the current model and numba are compiled in the cache
+    already, so that a process would load rather than compile them (~0.05 s: the key, not the kernels)."""
+    model, info = load_generated()
+    source = compose_source(Path(info["path"]).read_text(), model)
+    key = hashlib.sha256((source + _numba_version()).encode()).hexdigest()[:16]
+    if key in _LOADED and set(kernels) <= _LOADED[key][1]["ready"]:
+        return True
+    return set(kernels) <= compiled_kernels(cache_dir() / f"fast_{key}.compiled")
+
+
 def _dummy_arguments(kern) -> dict:
     """Arguments of the kernels' real types on a dummy state of the default robot."""
     import numpy as np
@@ -308,11 +319,31 @@ def warm_up(kernels=ENTRY_POINTS) -> float:
     return time.perf_counter() - start
 
 
+@lru_cache(maxsize=1)
+def _dop853_tableau():
+    """scipy's DOP853 tableau module, loaded from its file alone: importing it as
+    ``scipy.integrate._ivp.dop853_coefficients`` runs ``scipy.integrate``'s ``__init__`` (scipy.special,
+    sparse, optimize...), ~1 s of every worker's start for a module of constants (issue 26)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("scipy")
+    for root in spec.submodule_search_locations or ():
+        path = Path(root) / "integrate" / "_ivp" / "dop853_coefficients.py"
+        if path.is_file():
+            tableau = importlib.util.spec_from_file_location("_arcstudy_dop853_coefficients", path)
+            module = importlib.util.module_from_spec(tableau)
+            tableau.loader.exec_module(module)
+            return module
+    from scipy.integrate._ivp import dop853_coefficients  # another layout: the ordinary import
+
+    return dop853_coefficients
+
+
 def dop853_arrays():
     """(A, B, C, E3, E5) of DOP853, from scipy's tableau, as contiguous float arrays."""
     import numpy as np
-    from scipy.integrate._ivp import dop853_coefficients as dop
 
+    dop = _dop853_tableau()
     n = dop.N_STAGES
     return (np.ascontiguousarray(dop.A[:n, :n], float), np.ascontiguousarray(dop.B, float),
             np.ascontiguousarray(dop.C[:n], float), np.ascontiguousarray(dop.E3, float),

@@ -70,6 +70,12 @@ def _basis(th3, derivative=0, degree=4):
     return coeff[:, None] * t[None, :] ** exps[:, None]
 
 
+def basis(th3, derivative=0, degree=4):
+    """[1, t, ..., t^degree] or its ``derivative``-th derivative at th3: the rows of the path's
+    design conditions (a scalar gives (degree+1,), an array (degree+1, N))."""
+    return _basis(th3, derivative, degree)
+
+
 #: Peak of |x (x^2 - 1)^2| over [-1, 1] (at x = 1/sqrt 5): the bump below is divided by it.
 BUMP_PEAK = 16.0 / (25.0 * np.sqrt(5.0))
 

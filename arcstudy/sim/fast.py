@@ -129,6 +129,12 @@ class CompiledIntegrator:
                           settings)
         self.nfev = 0
 
+    def use_path(self, path):
+        """Track ``path`` from now on (its coefficients in the kernels' arguments); the events keep
+        ``self.path``, the designed path."""
+        p, _, kp, kd, settings = self.arguments
+        self.arguments = (p, np.ascontiguousarray(path.coeffs, float), kp, kd, settings)
+
     def impact(self, q, dq):
         """The impact at a pre-impact state with the simulator's friction at both feet, as
         ``Biped.impact(q, dq, friction)`` (``compiled_impact``)."""

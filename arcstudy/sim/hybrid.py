@@ -82,6 +82,8 @@ class SimulationResult:
     reason: str
     final_state: tuple = None
     rhs_evaluations: int = 0
+    #: The step controller's log, one entry per step begun (``analysis.stepping``); [] without one.
+    control: list = field(default_factory=list)
 
     @property
     def success(self) -> bool:
@@ -123,6 +125,9 @@ class Simulator:
         Run the step loop in Python even where the integrator has a compiled one (the fast
         engine's ``run_steps``, which runs every step of ``run`` in one call); the two give the
         same run (``tests/test_compiled_loop.py``). Only for checking one against the other.
+    step_control : StepController, optional
+        Chooses the path of each step at the start and after each impact (``analysis.stepping``:
+        re-timed paths, event feedback); the run then takes the Python step loop.
     """
 
     biped: Biped
@@ -137,6 +142,7 @@ class Simulator:
     torque_free: bool = False
     engine: str = "reference"
     python_loop: bool = False
+    step_control: object = None
 
     def __post_init__(self):
         self.controller = TrackingController(self.biped, self.path, self.gains)
@@ -159,6 +165,18 @@ class Simulator:
     def rhs(self, t, x):
         """[q', q''] of the closed loop."""
         return self.integrator.rhs(t, x)
+
+    def use_path(self, path: ReferencePath) -> None:
+        """Track ``path`` from now on (the tracking controller and the compiled kernels' arguments).
+
+        The integrator keeps the designed path for its events: the touchdown test arms where the
+        designed step arms it (a re-timed step that starts further back would arm it before its
+        swing foot has passed its highest point, docs/decisions D185)."""
+        if path is self.controller.path:
+            return
+        self.controller.path = path
+        if hasattr(self.integrator, "use_path"):
+            self.integrator.use_path(path)
 
     def xi(self, q, dq):
         """xi = sigma^2 / 2, sigma = angular momentum about the stance contact point."""
@@ -213,8 +231,11 @@ class Simulator:
             (> 0 a step up); steps after the list land on level ground.
         """
         x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
-        if not self.python_loop and hasattr(self.integrator, "run_steps"):
+        control = self.step_control
+        if control is None and not self.python_loop and hasattr(self.integrator, "run_steps"):
             return self._run_compiled(x, steps, record, ground)
+        if control is not None:
+            self.use_path(control.start(x[:5], x[5:], _height(ground, 0)))
         t, x_origin, y_origin = 0.0, 0.0, 0.0
         records, blocks = [], []
         status, why = OK, ""
@@ -254,11 +275,14 @@ class Simulator:
             y_origin += levels.landing
             x = np.concatenate([imp.q, imp.dq])
             t = t_end
+            if control is not None and k + 1 < steps:
+                self.use_path(control.after_impact(imp.q, imp.dq, _height(ground, k + 1)))
         trajectory = {}
         if record:
             rows = np.concatenate(blocks) if blocks else np.empty((0, len(TRAJECTORY_COLUMNS)))
             trajectory = _trajectory(rows)
-        return SimulationResult(records, trajectory, status, why, (x[:5], x[5:]), self.nfev)
+        return SimulationResult(records, trajectory, status, why, (x[:5], x[5:]), self.nfev,
+                                list(control.log) if control is not None else [])
 
     def _stride(self, record) -> tuple:
         """(rate of the statistics' instants [Hz], every how many of them a trajectory row is; 0: none)."""
@@ -319,6 +343,11 @@ TRAJECTORY_COLUMNS = (
     + ["com_x", "com_y", "contact_x", "reaction_x", "reaction_y", "swing_height"]
     + ["err_h1", "err_h2", "err_h3", "err_h4"]
 )
+
+
+def _height(ground, k: int) -> float:
+    """The level step k lands on (0 past the list) [m]: what a controller with preview knows."""
+    return float(ground[k]) if ground is not None and k < len(ground) else 0.0
 
 
 def _trajectory(rows) -> dict:

@@ -58,6 +58,14 @@ TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roug
     *_FALL_COUNTS,
     Column("mesh_states", "int64", "-", "reachable states of the chain's mesh"),
     Column("engine", "string", "-", "simulator engine"),
+    Column("controller", "string", "-", "how each step's path is chosen: fixed (the designed path), renormalised "
+                                        "(re-timed from the post-impact state) or event (feedback; control:)"),
+    Column("information", "string", "-", "what the event law knows: none, proprioceptive or preview (the "
+                                         "height of the step it plans)"),
+    Column("parameter_low", "float64", "-", "smallest value of the event law's parameter over the walks, in its unit"),
+    Column("parameter_high", "float64", "-", "largest value of the event law's parameter over the walks, in its unit"),
+    Column("saturated_share", "float64", "-", "share of the walks' steps whose parameter was clipped to its "
+                                              "feasible range"),
     _REASON,
 ))
 

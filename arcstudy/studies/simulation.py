@@ -11,6 +11,7 @@ from ..control.tracking import Gains
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import DEFAULT_ATOL, DEFAULT_RTOL, cycle_start_state, simulator_class
 from .common import PointFailure, base_row, failure_rows, prepare
+from .control import controller_name, log_columns, step_controller
 
 SOLVER_SETTINGS = {"integrator": "DOP853: numba-compiled with scipy's tableau and step control (engine "
                                  "'fast', default) or scipy solve_ivp (engine 'reference')",
@@ -45,7 +46,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     pm, base = g.map, base_row(g)
     sim = simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
                     rtol=options.rtol, atol=options.atol, sample_rate=options.sample_rate,
-                    max_step_time=options.max_step_time)
+                    max_step_time=options.max_step_time, step_control=step_controller(g, options.control))
     q0, dq0 = cycle_start_state(g.biped, g.path, xi0, h_error=options.h_error, dh_error=options.dh_error)
     result = sim.run(q0, dq0, options.steps, record=options.sample_rate > 0, ground=options.ground)
     steps, previous, xi_map = result.steps, None, []
@@ -60,6 +61,8 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                "step_status": [rec.status for rec in steps], "status": result.status,
                "reason": [rec.reason or result.reason for rec in steps]}
     traj = result.trajectory
+    if options.control is not None and options.control.active:
+        columns.update(controller=controller_name(options.control), **log_columns(result.control, len(steps)))
     tables = {"simulation": columns}
     if traj:
         origins = {rec.step: rec.x_origin for rec in steps}

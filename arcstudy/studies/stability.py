@@ -65,6 +65,12 @@ def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
     })
     if options is not None and options.limits:  # issue 11: limits along the cycle (opt-in: ~5x the map's cost)
         row.update(stance_columns(biped, path, pm, pm.xi_c))
+    control = getattr(options, "control", None)
+    if control is not None and control.active:  # issue 21: the closed loop's multipliers
+        from .common import Gait
+        from .control import stability_columns
+
+        row.update(stability_columns(Gait(robot, gait, biped, path, pm, False), control))
     return {"stability": [row]}
 
 

@@ -14,16 +14,19 @@ from collections.abc import Callable
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import PointFailure, base_row, failure_rows, prepare
+from .control import step_controller
 from .simulation import gains_from
 
 SOLVER_SETTINGS = {"limits": "bisection on the single step's height between 0 and max_height, to tolerance"}
 
 
 def make_simulator(g, options):
-    """The study's simulator for a designed gait: no trajectory samples, the options' gains and tolerances."""
+    """The study's simulator for a designed gait: no trajectory samples, the options' gains and
+    tolerances, and the ``control:`` section's step controller (if any)."""
     return simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
                                            rtol=options.rtol, atol=options.atol, sample_rate=0.0,
-                                           max_step_time=options.max_step_time)
+                                           max_step_time=options.max_step_time,
+                                           step_control=step_controller(g, getattr(options, "control", None)))
 
 
 def bisect_limit(fate: Callable[[float], str], direction: float, max_height: float,

@@ -100,7 +100,17 @@ STABILITY = _table(
     th3_crest            | float64 | rad | where -V/delta_ss^2 peaks along the step
     I_sigma_i            | float64 | kg m^2 | inertia about the contact point just after impact, I_sigma(th3_i)
     I_sigma_f            | float64 | kg m^2 | inertia about the contact point just before impact, I_sigma(th3_f)
-    """, REASON, STABILITY_LIMIT_COLUMNS)
+    """, REASON, STABILITY_LIMIT_COLUMNS, """
+    controller            | string  | -   | with a control: section, fixed, renormalised or event; else null
+    closed_loop_map       | float64 | -   | d xi_k+1 / d xi_k of the controlled loop at the cycle, analytic map (control: only)
+    closed_loop_parameter | float64 | -   | the closed loop's other eigenvalue, of the event law's parameter (control.event only)
+    closed_loop_sim       | float64 | -   | d xi_1 / d xi_0 of the controlled full simulation (control: only)
+    parameter_low         | float64 | -   | smallest value the event law chooses over the basin (pre-impact xi_min ... 2 xi_c), in its unit
+    parameter_high        | float64 | -   | largest value the event law chooses over the basin, in its unit
+    saturated_share       | float64 | -   | share of those xi whose value is clipped to the feasible range
+    feasible_low          | float64 | -   | low end of the parameter's feasible range (the limits along the cyclic stance), in its unit
+    feasible_high         | float64 | -   | high end of the parameter's feasible range, in its unit
+    """)
 
 CALIBRATION = _table(
     "calibration", "One robot: the torso angle at impact that gives the cycle a target xi_c",
@@ -193,6 +203,11 @@ SIMULATION = _table(
     ground_height      | float64 | m        | height of the level this step lands on, above its stance foot's ground
     y_origin           | float64 | m        | height of the stance foot's ground above the first step's
     step_status        | string  | -        | ok, or how this step ended
+    controller         | string  | -        | with a control: section, fixed, renormalised or event; else null
+    retimed            | bool    | -        | the step's path was re-timed from its post-impact state (control: only)
+    parameter          | float64 | -        | the value the event law chose for the step's path parameter, in its unit (control.event only)
+    saturated          | bool    | -        | the law's value was clipped to the feasible range (control.event only)
+    xi_predicted       | float64 | XI       | the law's predicted pre-impact xi (of the step after, with preview) (control.event only)
     """, REASON, symbols={"xi_sim": r"$\xi$ simulated", "xi_map": r"$\xi$ map"})
 
 TRAJECTORY = _table("trajectory", "One time sample of the simulated closed loop", BASE, """

@@ -30,6 +30,7 @@ from ..analysis.markov import ChainResult, StepMesh, analyse_chain
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state
 from .common import PointFailure, base_row, failure_rows
+from .control import ControlTally
 from .rough_ground_tables import FALLS
 from .step_height import bisect_limit, make_simulator, prepare_cycle
 from .terrain_mesh import build_mesh
@@ -236,9 +237,11 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     sens, mesh = cycle_mesh(sim, g, options, q0, dq0, stds)
 
     key = point_key(g.robot, g.gait)
+    control = getattr(options, "control", None)
     rows, runs, survival, walks = [], [], [], []  # runs, survival, walks: columns, one dict per roughness
     for s_index, std in enumerate(stds):
         steps, failures = np.zeros(options.runs, int), []
+        chosen = ControlTally()
         degenerate = None  # with no disturbance every run is the same deterministic walk
         for r in range(options.runs):
             if std == 0.0 and degenerate is not None:
@@ -247,6 +250,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                 heights_r = draw_heights(run_stream(options.seed, key, s_index, r), std,
                                          options.distribution, options.max_steps)
                 completed, failure, records = _walk(sim, q0, dq0, heights_r)
+                chosen.add(sim.step_control)
                 if std == 0.0:
                     degenerate = (completed, failure, records)
             steps[r] = completed
@@ -273,7 +277,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                      **{f"falls_{name}": int(counts.get(name, 0)) for name in FAILURES},
                      "falls_other": int(sum(c for f, c in counts.items() if f not in FAILURES)),
                      "mesh_states": int(np.isfinite(mesh.xi).sum()) if mesh is not None else 0,
-                     "engine": options.engine, "status": "ok", "reason": ""})
+                     "engine": options.engine, **chosen.columns(control), "status": "ok", "reason": ""})
         mc_survival = survival_curve(steps, fell, options.max_steps)
         stride = max(1, options.max_steps // 100)
         ks = np.arange(0, options.max_steps + 1, stride)

@@ -64,6 +64,9 @@ def mesh_key(g, options, xi_starts, heights) -> str:
         "xi_starts": [float(x) for x in xi_starts], "heights": [float(h) for h in heights],
         "code": _source_fingerprint(),
     }
+    control = getattr(options, "control", None)
+    if control is not None and control.active:  # absent: the key (and the cached meshes) as before
+        what["control"] = control.model_dump()
     text = json.dumps(what, sort_keys=True, default=str, allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
@@ -158,6 +161,9 @@ def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True) -> S
     next_xi = np.full((n_xi, n_h, n_h), math.nan)
     edges = np.full((n_xi, n_h, n_h + 1), math.nan)
     failure = np.empty((n_xi, n_h, n_h), dtype=object)
+    control = getattr(sim, "step_control", None)
+    if control is not None:  # the states' own step on the designed path: they keep their spread in xi
+        control.hold_first = True
     for i, xi_start in enumerate(xi_starts):
         q0, dq0 = cycle_start_state(g.biped, g.path, float(xi_start))
         for j, h_prev in enumerate(heights):
@@ -172,5 +178,7 @@ def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True) -> S
                     _save(path, xi=np.array(row[0]), next_xi=row[1], edges=row[2],
                           failure=np.asarray(row[3], dtype=str))
             xi[i, j], next_xi[i, j], edges[i, j], failure[i, j] = row[0], row[1], row[2], row[3]
+    if control is not None:
+        control.hold_first = False
     return StepMesh(xi=xi, heights=np.asarray(heights, float), next_xi=next_xi, edges=edges,
                     failure=failure.astype(str))

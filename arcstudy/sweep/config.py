@@ -52,6 +52,7 @@ from arcstudy.model.params import (
     gait_from_config,
     robot_from_config,
 )
+from arcstudy.sweep.options import CONTROL_FIELD, ControlOptions
 from arcstudy.sweep.registry import StudySpec, available_studies
 
 #: A finite real number; YAML strings and booleans are refused rather than coerced.
@@ -481,15 +482,23 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
 
     options = None
     extra_keys = [spec.options_section] if spec.options_section else []
+    if spec.options_model is not None and CONTROL_FIELD in spec.options_model.model_fields:
+        extra_keys.append(CONTROL_FIELD)
     if "options" in data:
         raise ConfigError(file, "options", "unknown key 'options'; a study's options go in its own section"
                           + (f" `{spec.options_section}:`" if spec.options_section else " (this study has none)"))
+    control = _parse_control(data.pop("control", None), file, spec)
     if spec.options_section and spec.options_model is not None:
         section = data.pop(spec.options_section, None)
+        if isinstance(section, Mapping) and CONTROL_FIELD in section:
+            raise ConfigError(file, f"{spec.options_section}.{CONTROL_FIELD}",
+                              "the controller is the top-level `control:` section, not a key of the study's")
         try:
             options = spec.options_model.model_validate({} if section is None else section)
         except ValidationError as exc:
             _raise_validation(exc, spec.options_model, file, prefix=(spec.options_section,))
+        if control is not None:
+            options = options.model_copy(update={CONTROL_FIELD: control})
     errors: list[tuple[str, str]] = []
     try:
         sweep = _parse_sweep(data.pop("sweep", None), file, spec)
@@ -510,6 +519,29 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
     _validate_sweep_values(config, file)
     expand(config, file=file)
     return config
+
+
+def _parse_control(raw: Any, file: str | None, spec: StudySpec) -> ControlOptions | None:
+    """The top-level ``control:`` section, validated; None when absent or null."""
+    if raw is None:
+        return None
+    model = spec.options_model
+    if model is None or CONTROL_FIELD not in model.model_fields:
+        walking = sorted(name for name, s in available_studies().items()
+                         if s.options_model is not None and CONTROL_FIELD in s.options_model.model_fields)
+        raise ConfigError(file, "control", f"study {spec.name!r} does not walk: a controller applies to "
+                                           f"{', '.join(walking)}")
+    if not isinstance(raw, Mapping):
+        raise ConfigError(file, "control", f"expected a mapping (phase, event), got {type(raw).__name__}")
+    try:
+        return ControlOptions.model_validate(dict(raw))
+    except ValidationError as exc:
+        _raise_validation(exc, ControlOptions, file, prefix=("control",))
+
+
+def control_of(config: "ExperimentConfig") -> ControlOptions | None:
+    """The config's ``control:`` section (None: absent)."""
+    return getattr(config.options, CONTROL_FIELD, None)
 
 
 # --- points ---------------------------------------------------------------------------------------
@@ -533,6 +565,9 @@ def _options_at(config: ExperimentConfig, coords: Mapping[str, float]):
     changes = {key: value for key, value in coords.items() if key not in SWEEP_KEYS}
     if not changes:
         return None
+    control = control_of(config)
+    if control is not None:  # excluded from the dump: carried over as it is
+        changes[CONTROL_FIELD] = control
     return config.spec.options_model.model_validate({**config.options.model_dump(), **changes})
 
 
@@ -639,7 +674,17 @@ def resolved_config(config: ExperimentConfig) -> dict:
     spec = config.spec
     if config.options is not None and spec.options_section:
         resolved[spec.options_section] = _lists(config.options.model_dump())
+    control = control_of(config)
+    if control is not None:  # absent: the config and its hash are what they were before control existed
+        resolved["control"] = _nested_lists(control.model_dump())
     return resolved
+
+
+def _nested_lists(data: Any) -> Any:
+    """``_lists`` through nested sections."""
+    if isinstance(data, dict):
+        return {key: _nested_lists(value) for key, value in data.items()}
+    return _list(data) if isinstance(data, tuple) else data
 
 
 def _lists(data: dict) -> dict:

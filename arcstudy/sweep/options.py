@@ -28,6 +28,82 @@ class _Options(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+# --- issue 21: step-to-step control ------------------------------------------------------------------
+ControlParameter = Literal["torso_mid", "torso_mid_ratio", "stance_extension", "swing_retraction",
+                           "torso_angle", "step_angle"]
+
+
+class EventOptions(_Options):
+    """``control.event:`` one path parameter of each step chosen at the impact that starts it."""
+
+    parameter: ControlParameter = Field(
+        "torso_mid", description="the path parameter the law sets: torso_mid (absolute torso angle at the "
+                                 "middle condition, rad), torso_mid_ratio, stance_extension, swing_retraction "
+                                 "(the middle condition: the impact that ends the step stays the designed one), "
+                                 "torso_angle or step_angle (the final conditions) [-]")
+    law: Literal["deadbeat", "linear"] = Field(
+        "deadbeat", description="deadbeat: the value whose re-timed path the analytic map says ends the step at "
+                                "xi_c; linear: that law linearised at the cycle, times gain [-]")
+    gain: Real = Field(1.0, ge=0, le=2, description="linear law: fraction of the linearised deadbeat correction "
+                                                    "(closed-loop multiplier (1 - gain) delta2) [-]")
+    preview: bool = Field(False, description="the law also knows the height the step lands on and aims the step "
+                                             "after it at xi_c [-]")
+    bounds: tuple[Real, Real] | None = Field(
+        None, description="[low, high] the parameter may take, intersected with the values whose cyclic path keeps "
+                          "the limits below; null: the designed value +- span [unit of the parameter]")
+    span: Real = Field(0.25, gt=0, le=2, description="half-width of the values searched for feasibility around "
+                                                     "the designed one [unit of the parameter]")
+    friction: Real | None = Field(0.6, ge=0, description="largest friction ratio |R_x|/R_y along the stance a "
+                                                         "feasible value may need (or the designed path's, if "
+                                                         "higher); null = no limit [-]")
+    min_normal_force: Real = Field(0.1, ge=0, lt=1, description="smallest vertical reaction along the stance, "
+                                                                "fraction of M g (or the designed path's, if lower) [-]")
+    clearance: Real = Field(0.01, ge=0, lt=0.2, description="smallest swing-foot height over the middle of the "
+                                                            "step (or the designed path's, if lower) [m]")
+    torque_max: Real | None = Field(None, gt=0, description="largest |torque| of any joint along the stance; "
+                                                            "null = no limit [N or N m]")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "EventOptions":
+        if self.bounds is not None and not self.bounds[0] < self.bounds[1]:
+            raise ValueError(f"bounds: expected [low, high] with low < high, got {list(self.bounds)}")
+        return self
+
+
+class ControlOptions(_Options):
+    """The top-level ``control:`` section: how each step's path is chosen, for every study that walks
+    (simulation, step_height, terrain, basin; stability reports the closed loop's multipliers).
+    Absent, every step tracks the designed path, as the paper does."""
+
+    phase: Literal["fixed", "renormalised"] = Field(
+        "fixed", description="fixed: the designed path in th3; renormalised: at each impact the path is "
+                             "re-designed in the normalised phase from the actual post-impact th3 to th3_f, "
+                             "starting on the actual outputs and their slopes [-]")
+    event: EventOptions | None = Field(None, description="step-to-step feedback on one path parameter; "
+                                                         "null = none [-]")
+
+    @model_validator(mode="after")
+    def _event_needs_retiming(self) -> "ControlOptions":
+        if self.event is not None and self.phase != "renormalised":
+            raise ValueError("event feedback changes the next step's path, which then starts off the designed "
+                             "one: it needs phase: renormalised")
+        return self
+
+    @property
+    def active(self) -> bool:
+        """Whether any step's path differs from the designed one's."""
+        return self.phase != "fixed" or self.event is not None
+
+
+#: The field a walking study's options carry: the top-level ``control:`` section, placed there by the
+#: config parser (never written in the study's own section, not part of its dump or its hash).
+CONTROL_FIELD = "control"
+
+
+def _control_field():
+    return Field(None, exclude=True, description="set by the top-level control: section [-]")
+
+
 class _Calibrated(_Options):
     calibrate_xi: Real | None = Field(
         PAPER_XI_C, gt=0,
@@ -42,6 +118,7 @@ class _Calibrated(_Options):
 class StabilityOptions(_Options):
     """``stability:`` section (Figs 8-9)."""
 
+    control: ControlOptions | None = _control_field()
     limits: bool = Field(
         False, description="also evaluate the limits along the cycle's stance (friction ratio, normal force, "
                            "swing-foot clearance, joint torques, speed); about 3 ms more per point, "
@@ -53,6 +130,9 @@ class StabilityOptions(_Options):
 
     @model_validator(mode="after")
     def _batched_without_limits(self) -> "StabilityOptions":
+        if self.batched and self.control is not None and self.control.active:
+            raise ValueError("batched: true computes the map only; the closed loop of a control: section needs "
+                             "batched: false")
         if self.batched and self.limits:
             raise ValueError("batched: true computes the map only; the limits along the stance need "
                              "batched: false")
@@ -98,9 +178,11 @@ class BasinOptions(_Calibrated):
     check: bool = Field(True, description="re-check both sides of each edge with the full simulation")
     check_margin: Real = Field(0.02, gt=0, lt=0.5, description="relative distance from an edge of the checked points [-]")
     engine: Engine = Field("fast", description=ENGINE_HELP)
+    control: ControlOptions | None = _control_field()
 
 
 class _Simulated(_Calibrated):
+    control: ControlOptions | None = _control_field()
     engine: Engine = Field("fast", description=ENGINE_HELP)
     omega: Real = Field(50.0, gt=0, description="critically damped PD bandwidth: Kp = omega^2, Kd = 2 omega [rad/s]")
     kp: tuple[Real, Real, Real, Real] | None = Field(None, description="Kp for (h1, h2, l1, l2), overrides omega [s^-2]")
@@ -289,3 +371,4 @@ class TerrainOptions(_Rough):
     gsn_steps: Count = Field(30, ge=1, le=10000, description="steps of the GSN's impulse responses (a geometric tail follows) [-]")
     record: bool = Field(False, description="also keep every step of every walk (landing height, pre-impact xi, "
                                             "duration) in the table terrain_steps; off, a walk leaves one row [-]")
+

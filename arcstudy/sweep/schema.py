@@ -26,6 +26,7 @@ from arcstudy.sweep.config import (
     SweepRange,
     option_sweep_keys,
 )
+from arcstudy.sweep.options import ControlOptions
 from arcstudy.sweep.registry import available_studies
 
 _BOUNDS = ((annotated_types.Gt, "gt", ">"), (annotated_types.Ge, "ge", ">="),
@@ -92,6 +93,8 @@ def _default(info: FieldInfo) -> str:
 
 def _rows(model: type[BaseModel], prefix: str) -> Iterator[tuple[str, str, str, str, str]]:
     for name, info in model.model_fields.items():
+        if info.exclude:  # set from elsewhere (a walking study's control: the top-level section)
+            continue
         annotation = info.annotation
         if isinstance(annotation, type) and issubclass(annotation, BaseModel):
             yield from _rows(annotation, f"{prefix}{name}.")
@@ -139,6 +142,8 @@ def schema_markdown(studies: dict | None = None) -> str:
             ("`gait`", "mapping", "", "", "the gait and contact model (below)"),
             ("`sweep`", "mapping", "{} (one point)", "", "swept keys (below)"),
             ("`run`", "mapping", "", "", "how to run (below)"),
+            ("`control`", "mapping", "null (the designed path)", "", "step-to-step control of the walking "
+             "studies (below)"),
         ]),
         "",
         "## robot",
@@ -160,6 +165,12 @@ def schema_markdown(studies: dict | None = None) -> str:
         "Not part of the science: excluded from the config hash. Command-line options override these.",
         "",
         *_table(_rows(RunConfig, "run.")),
+        "",
+        "## control",
+        "",
+        ControlOptions.__doc__.strip().replace("``", "`"),
+        "",
+        *_table(_rows(ControlOptions, "control.")),
         "",
         "## sweep",
         "",

@@ -1,0 +1,253 @@
+"""The ``control:`` section made physics: the step controller of a designed gait, its feasible
+parameter range, and what the studies that walk report about it.
+
+``step_controller(g, control)`` is what every walking study attaches to its simulator; None (no
+section, or ``phase: fixed`` without feedback) leaves the simulator exactly as it was, so the
+tables of a config without ``control:`` are what they were.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..analysis.limits import stance_limits
+from ..analysis.poincare import poincare_map
+from ..control.retiming import retimed_path
+from ..analysis.stepping import UNITS, EventLaw, StepController, parameter_value
+
+SOLVER_SETTINGS = {
+    "retiming": "quartic (or the gait's degree) in the phase s from the actual post-impact th3 to th3_f; "
+                "kept as designed within 1e-7 of the designed start",
+    "deadbeat": "secant iteration on the re-timed path's analytic map, 24 Chebyshev nodes, to 1e-11 of xi_c",
+    "feasible_range": "21 values across +-span; the contiguous run around the designed value whose cyclic "
+                      "path keeps the friction, normal-force, clearance and torque limits",
+}
+
+#: Slack of the limits that the designed path meets only by its own value [-; 1e-2 of it in m].
+SLACK = 1e-6
+#: Values of the parameter tried for the feasible range [-].
+RANGE_SAMPLES = 21
+
+
+def controller_name(control) -> str:
+    """``fixed``, ``renormalised`` or ``event`` (the ``controller`` column)."""
+    if control is None or not control.active:
+        return "fixed"
+    return "event" if control.event is not None else control.phase
+
+
+def information(control) -> str:
+    """``none``, ``proprioceptive`` or ``preview`` (the ``information`` column)."""
+    if control is None or control.event is None:
+        return "none"
+    return "preview" if control.event.preview else "proprioceptive"
+
+
+def _cycle_path(controller: StepController, value: float):
+    """The cyclic path with the parameter at ``value``: re-timed from the designed start state of
+    the gait with that value (for a middle parameter, the designed gait's)."""
+    end = controller.end(value)
+    designed = end.designed
+    return retimed_path(end, designed.th3_i, designed.conditions["h_i"], designed.conditions["s_i"])
+
+
+def feasible_range(controller: StepController, event, xi_c: float) -> tuple[float, float]:
+    """The values of the parameter whose cyclic path keeps ``event``'s limits (each no tighter than
+    the designed path's own value), the contiguous run of ``RANGE_SAMPLES`` values across
+    ``event.span`` around the designed value that contains it, intersected with ``event.bounds``."""
+    p0 = controller.nominal_value
+    biped = controller.biped
+    lo, hi = p0 - event.span, p0 + event.span
+    if event.bounds is not None:
+        lo, hi = max(lo, event.bounds[0]), min(hi, event.bounds[1])
+    if not lo < p0 < hi:
+        return (min(lo, p0), max(hi, p0)) if event.bounds is None else (event.bounds[0], event.bounds[1])
+
+    def demands(value):
+        try:
+            path = _cycle_path(controller, value)
+            if path is None:
+                return None
+            # the step from xi_c: what the feedback asks of the path near the cycle
+            lim = stance_limits(biped, path, poincare_map(biped, path), xi_c, points=101,
+                                            clearance_points=21)
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        return lim.friction_ratio, lim.normal_force, lim.clearance, float(np.max(lim.max_torques))
+
+    own = demands(p0)
+    if own is None:
+        return p0, p0
+    friction = max(event.friction, own[0]) if event.friction is not None else math.inf
+    normal = min(event.min_normal_force, own[1])
+    clearance = min(event.clearance, own[2])
+    torque = max(event.torque_max, own[3]) if event.torque_max is not None else math.inf
+
+    def feasible(value):
+        d = demands(value)
+        # the designed path's own values pass (SLACK: the round-off of re-designing it)
+        return (d is not None and d[0] <= friction + SLACK and d[1] >= normal - SLACK and d[2] >= clearance - SLACK * 1e-2
+                and d[3] <= torque * (1 + SLACK))
+
+    values = np.linspace(lo, hi, RANGE_SAMPLES)
+    low, high = p0, p0
+    for v in values[values < p0][::-1]:
+        if not feasible(float(v)):
+            break
+        low = float(v)
+    for v in values[values > p0]:
+        if not feasible(float(v)):
+            break
+        high = float(v)
+    return low, high
+
+
+def step_controller(g, control, friction: float | None = None) -> StepController | None:
+    """The step controller of the designed gait ``g`` for the ``control:`` section (None: none)."""
+    if control is None or not control.active:
+        return None
+    mu = g.gait.friction if friction is None else friction
+    if control.event is None:
+        return StepController(g.biped, g.gait, g.path, None, mu)
+    event = control.event
+    law = EventLaw(event.parameter, event.law, event.gain, event.preview, (-math.inf, math.inf), g.map.xi_c)
+    unbounded = StepController(g.biped, g.gait, g.path, law, mu)
+    bounds = feasible_range(unbounded, event, g.map.xi_c)
+    law = EventLaw(event.parameter, event.law, event.gain, event.preview, bounds, g.map.xi_c)
+    return StepController(g.biped, g.gait, g.path, law, mu)
+
+
+def log_columns(log: list, n: int) -> dict:
+    """Per-step columns of a run's controller log (``n`` steps; NaN/False past the log)."""
+    pad = [{"retimed": False, "parameter": math.nan, "saturated": False, "xi_predicted": math.nan}] * max(0, n - len(log))
+    rows = (log + pad)[:n]
+    return {"retimed": [bool(r["retimed"]) for r in rows], "parameter": [float(r["parameter"]) for r in rows],
+            "saturated": [bool(r["saturated"]) for r in rows],
+            "xi_predicted": [float(r["xi_predicted"]) for r in rows]}
+
+
+class ControlTally:
+    """The event law's values over many walks: the ``terrain`` table's control columns."""
+
+    def __init__(self):
+        self.values, self.saturated = [], 0
+
+    def add(self, controller) -> None:
+        """The log of the walk ``controller`` (a StepController or None) has just run."""
+        if controller is None or controller.law is None:
+            return
+        self.values += [entry["parameter"] for entry in controller.log]
+        self.saturated += sum(1 for entry in controller.log if entry["saturated"])
+
+    def columns(self, control) -> dict:
+        values = np.asarray(self.values, float)
+        values = values[np.isfinite(values)]
+        event = control is not None and control.event is not None
+        return {"controller": controller_name(control), "information": information(control),
+                "parameter_low": float(values.min()) if event and values.size else math.nan,
+                "parameter_high": float(values.max()) if event and values.size else math.nan,
+                "saturated_share": self.saturated / len(self.values) if event and self.values else math.nan}
+
+
+def parameter_unit(control) -> str:
+    return UNITS[control.event.parameter] if control is not None and control.event is not None else "-"
+
+
+__all__ = ["ControlTally", "controller_name", "feasible_range", "information", "log_columns", "parameter_value", "step_controller"]
+
+
+# --- the closed loop's step-to-step multipliers (the stability study) ----------------------------------
+
+def _closed_step(controller: StepController, xi_pre: float, value: float | None = None) -> tuple[float, float]:
+    """(next pre-impact xi, the parameter chosen) by the analytic map, from the pre-impact ``xi_pre``
+    at the end of a step whose parameter was ``value`` (default: the designed one), on level ground."""
+    from ..sim.hybrid import cycle_start_state
+
+    end = controller.nominal_end if value is None else controller.end(value)
+    q, dq = cycle_start_state(controller.biped, end.designed, xi_pre)
+    if controller.law is None:
+        return controller.predict(controller.nominal_end, q, dq), math.nan
+    chosen, _, _ = controller.choose(q, dq, 0.0)
+    return controller.predict(controller.end(chosen), q, dq), chosen
+
+
+def closed_loop_multipliers(controller: StepController, xi_c: float, eps: float = 1e-4) -> dict:
+    """Eigenvalues of the closed loop's step-to-step map at the cycle, by the analytic map.
+
+    The state is the pre-impact xi and, for a parameter of the final conditions (which moves the
+    impact that starts the next step), the last step's parameter p: the map (xi_k, p_k) ->
+    (xi_k+1, p_k+1) is differentiated by central differences. For a middle parameter p_k does not
+    act on the next step and the second eigenvalue is 0.
+
+    Returns
+    -------
+    dict
+        ``closed_loop_map`` (the multiplier of xi, d xi_k+1 / d xi_k) and ``closed_loop_parameter``
+        (the other eigenvalue of the 2 x 2 map; NaN without an event law) [-].
+    """
+    h = eps * xi_c
+    up, p_up = _closed_step(controller, xi_c + h)
+    down, p_down = _closed_step(controller, xi_c - h)
+    d_xi = (up - down) / (2 * h)
+    if controller.law is None:
+        return {"closed_loop_map": d_xi, "closed_loop_parameter": math.nan}
+    p0 = controller.nominal_value
+    dp = 1e-4 * max(1.0, abs(p0))
+    xi_a, p_a = _closed_step(controller, xi_c, p0 + dp)
+    xi_b, p_b = _closed_step(controller, xi_c, p0 - dp)
+    J = np.array([[d_xi, (xi_a - xi_b) / (2 * dp)],
+                  [(p_up - p_down) / (2 * h), (p_a - p_b) / (2 * dp)]])
+    eig = np.linalg.eigvals(J)
+    eig = eig[np.argsort(-np.abs(eig))]
+    k = int(np.argmin(np.abs(eig - d_xi)))  # the eigenvalue that is xi's (J is near triangular)
+    return {"closed_loop_map": float(np.real(eig[k])), "closed_loop_parameter": float(np.real(eig[1 - k]))}
+
+
+def simulated_multiplier(sim, controller: StepController, path, xi_c: float, eps: float = 1e-3) -> float:
+    """d xi_1 / d xi_0 of the full simulation with the controller: one step from the post-impact
+    states of pre-impact xi_c (1 +- eps) on the designed path [-]; NaN if either step falls."""
+    from ..sim.hybrid import cycle_start_state
+
+    out = []
+    for sign in (1.0, -1.0):
+        q, dq = cycle_start_state(controller.biped, path, xi_c * (1 + sign * eps))
+        run = sim.run(q, dq, 1, record=False)
+        out.append(run.steps[0].xi_pre if run.success else math.nan)
+    return (out[0] - out[1]) / (2 * eps * xi_c)
+
+
+def basin_parameter_range(controller: StepController, pm, samples: int = 15) -> dict:
+    """The event law's values over the open-loop basin: pre-impact xi from just above xi_min (or
+    0.2 xi_c) to 2 xi_c, each from the designed cycle's post-impact state."""
+    from ..sim.hybrid import cycle_start_state
+
+    if controller.law is None:
+        return {"parameter_low": math.nan, "parameter_high": math.nan, "saturated_share": math.nan}
+    low = max(1.001 * pm.xi_min, 0.2 * pm.xi_c) if math.isfinite(pm.xi_min) else 0.2 * pm.xi_c
+    values, saturated = [], 0
+    for xi in np.linspace(low, 2.0 * pm.xi_c, samples):
+        q, dq = cycle_start_state(controller.biped, controller.path, float(xi))
+        p, sat, _ = controller.choose(q, dq, 0.0)
+        values.append(p)
+        saturated += bool(sat)
+    return {"parameter_low": float(min(values)), "parameter_high": float(max(values)),
+            "saturated_share": saturated / samples}
+
+
+def stability_columns(g, control) -> dict:
+    """The stability table's closed-loop columns of the designed gait ``g`` under ``control``."""
+    from ..sim.hybrid import Simulator
+
+    controller = step_controller(g, control)
+    if controller is None or not math.isfinite(g.map.xi_c):
+        return {}
+    sim = Simulator(g.biped, g.path, friction=g.gait.friction, sample_rate=0.0, engine="fast",
+                    step_control=controller)
+    out = {"controller": controller_name(control), **closed_loop_multipliers(controller, g.map.xi_c),
+           "closed_loop_sim": simulated_multiplier(sim, controller, g.path, g.map.xi_c),
+           **basin_parameter_range(controller, g.map)}
+    if controller.law is not None:
+        out["feasible_low"], out["feasible_high"] = controller.law.bounds
+    return out

@@ -1,0 +1,207 @@
+"""Step-to-step control (issue 21): the re-timed path and event feedback, checked as physics.
+
+- the re-timed path meets its conditions (starts on the measured outputs and slopes, ends on the
+  designed final conditions) and, from the designed start, is the designed path;
+- on flat ground a re-timed run is the fixed run bitwise (the acceptance test of part 1);
+- deadbeat feedback at R = 0.5 brings a 20 % perturbation of xi back within 1e-3 of xi_c in at most
+  two steps of the *full* simulation, with a closed-loop multiplier below 0.05 on the map and in
+  the simulation (part 2);
+- the linear law's simulated multiplier is (1 - gain) delta2, the map's linearisation (an
+  independent route: finite differences of the full simulation against the analytic map);
+- a config without ``control:`` hashes and resolves as before; with one it is validated, hashed
+  and recorded.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from arcstudy.control.retiming import post_impact_outputs, retimed_path, step_end
+from arcstudy.analysis.stepping import EventLaw, StepController
+from arcstudy.model.params import GaitParams, RobotParams
+from arcstudy.sim.hybrid import Simulator, cycle_start_state
+from arcstudy.studies.common import prepare
+from arcstudy.studies.control import closed_loop_multipliers, simulated_multiplier, step_controller
+from arcstudy.sweep.config import ConfigError, config_hash, parse_config, resolved_config
+from arcstudy.sweep.options import ControlOptions, EventOptions
+
+
+@pytest.fixture(scope="module")
+def gait05():
+    return prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+
+
+def test_retimed_path_meets_its_conditions(gait05):
+    g = gait05
+    end = step_end(g.path)
+    th3, h, s = 0.19, g.path.h(0.12) + np.array([0.05, -0.02, 0.01, -0.015]), np.array([-1.2, 0.3, 0.2, -0.4])
+    path = retimed_path(end, th3, h, s)
+    assert np.allclose(path.h(th3), h, atol=1e-12) and np.allclose(path.h(th3, 1), s, atol=1e-11)
+    assert np.allclose(path.h(g.path.th3_f), g.path.h(g.path.th3_f), atol=1e-12)
+    assert np.allclose(path.h(g.path.th3_f, 1), g.path.h(g.path.th3_f, 1), atol=1e-11)
+    # the middle condition sits at the designed phase of th3 = 0: s_m = th3_i / (th3_i - th3_f)
+    s_m = g.path.th3_i / (g.path.th3_i - g.path.th3_f)
+    assert np.allclose(path.h(th3 - s_m * (th3 - g.path.th3_f)), g.path.h(0.0), atol=1e-12)
+    # from the designed start it is the designed path
+    c = g.path.conditions
+    same = retimed_path(end, g.path.th3_i, c["h_i"], c["s_i"])
+    assert np.allclose(same.coeffs, g.path.coeffs, rtol=1e-9, atol=1e-9)
+
+
+def test_retimed_path_with_extra_terms_keeps_them_on_the_designed_step():
+    g = prepare(RobotParams(radius=0.3), GaitParams(extra_coefficients=((0.02, -0.01), (0.0, 0.01),
+                                                                         (0.003, 0.0), (-0.002, 0.001))),
+                calibrate_xi=16.27)
+    c = g.path.conditions
+    same = retimed_path(step_end(g.path, g.gait.extra_coefficients), g.path.th3_i, c["h_i"], c["s_i"])
+    assert same.coeffs.shape == g.path.coeffs.shape
+    assert np.allclose(same.coeffs, g.path.coeffs, rtol=1e-9, atol=1e-9)
+
+
+def test_renormalised_equals_fixed_bitwise_on_flat_ground(gait05):
+    g = gait05
+    q0, dq0 = cycle_start_state(g.biped, g.path, 1.2 * g.map.xi_c)  # on the path, off the cycle
+    fixed = Simulator(g.biped, g.path, engine="fast", sample_rate=100.0).run(q0, dq0, 6)
+    controller = StepController(g.biped, g.gait, g.path)
+    retimed = Simulator(g.biped, g.path, engine="fast", sample_rate=100.0, step_control=controller).run(q0, dq0, 6)
+    assert fixed.status == retimed.status == "ok"
+    assert [s.xi_pre for s in fixed.steps] == [s.xi_pre for s in retimed.steps]
+    assert all(np.array_equal(fixed.trajectory[k], retimed.trajectory[k]) for k in fixed.trajectory)
+    assert not any(entry["retimed"] for entry in retimed.control)
+
+
+def test_after_a_step_down_the_retimed_step_starts_on_its_path(gait05):
+    """The fixed path starts the step after a drop with an output error; the re-timed one without."""
+    g = gait05
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    controller = StepController(g.biped, g.gait, g.path)
+    sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0, step_control=controller)
+    run = sim.run(q0, dq0, 2, record=False, ground=[-0.02])
+    assert run.status == "ok" and run.control[1]["retimed"]
+    q, dq = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    first = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0).run(q, dq, 1, record=False, ground=[-0.02])
+    q_plus, dq_plus = first.final_state
+    th3, h, s = post_impact_outputs(q_plus, dq_plus)
+    assert th3 > g.path.th3_i + 0.02  # the drop spreads the legs: the next step starts behind th3_i
+    assert np.max(np.abs(h - g.path.h(th3))) > 1e-2  # the fixed path's error there
+    sim.use_path(controller.after_impact(q_plus, dq_plus))
+    tracked = sim.controller.path
+    assert np.max(np.abs(h - tracked.h(th3))) < 1e-12
+    assert np.max(np.abs(s - tracked.h(th3, 1))) < 1e-10
+    errors, rates = sim.controller.errors(q_plus, dq_plus)
+    assert np.max(np.abs(errors)) < 1e-12 and np.max(np.abs(rates)) < 1e-9
+
+
+def _deadbeat(g, parameter="torso_mid", **law):
+    control = ControlOptions(phase="renormalised", event=EventOptions(parameter=parameter, **law))
+    return step_controller(g, control)
+
+
+def test_deadbeat_feedback_recovers_in_two_steps(gait05):
+    """Acceptance: R = 0.5, flat ground, 20 % perturbation of xi: the full simulation's pre-impact xi
+    within 1e-3 of xi_c after at most 2 steps; closed-loop multiplier below 0.05 (map and simulation)."""
+    g = gait05
+    controller = _deadbeat(g)
+    sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0, step_control=controller)
+    for scale in (1.2, 0.8):
+        q0, dq0 = cycle_start_state(g.biped, g.path, scale * g.map.xi_c)
+        run = sim.run(q0, dq0, 4, record=False)
+        assert run.status == "ok"
+        errors = [abs(s.xi_pre - g.map.xi_c) / g.map.xi_c for s in run.steps]
+        assert errors[1] < 1e-3 and max(errors[1:]) < 1e-3, errors
+        # the open loop is still 20 % x delta2 away after one step
+        open_loop = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0).run(q0, dq0, 2, record=False)
+        assert abs(open_loop.steps[1].xi_pre - g.map.xi_c) / g.map.xi_c > 0.1
+    m = closed_loop_multipliers(controller, g.map.xi_c)
+    assert abs(m["closed_loop_map"]) < 0.05 and abs(m["closed_loop_parameter"]) < 0.05
+    assert abs(simulated_multiplier(sim, controller, g.path, g.map.xi_c)) < 0.05
+    lo, hi = controller.law.bounds
+    assert lo < controller.nominal_value < hi
+
+
+@pytest.mark.parametrize("gain", [0.5, 1.0])
+def test_linear_law_multiplier_is_one_minus_gain_times_delta2(gait05, gain):
+    g = gait05
+    controller = _deadbeat(g, law="linear", gain=gain)
+    sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0, step_control=controller)
+    simulated = simulated_multiplier(sim, controller, g.path, g.map.xi_c, eps=1e-4)
+    expected = (1.0 - gain) * g.map.delta2
+    assert simulated == pytest.approx(expected, abs=5e-3)
+    assert closed_loop_multipliers(controller, g.map.xi_c)["closed_loop_map"] == pytest.approx(expected, abs=1e-3)
+
+
+def test_a_final_parameter_leaves_a_parameter_mode(gait05):
+    """Feedback on the torso angle at impact moves the impact that starts the next step: xi is still
+    deadbeat, but the parameter has a mode of its own, which the map reports and the simulation shows."""
+    g = gait05
+    # without limits: the torso angle at impact is at its feasible range's end on this cycle
+    controller = _deadbeat(g, "torso_angle", friction=None, min_normal_force=0.0, clearance=0.0)
+    m = closed_loop_multipliers(controller, g.map.xi_c)
+    assert abs(m["closed_loop_map"]) < 0.05
+    assert 0.1 < abs(m["closed_loop_parameter"]) < 1.0
+    sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0, step_control=controller)
+    q0, dq0 = cycle_start_state(g.biped, g.path, 1.1 * g.map.xi_c)
+    run = sim.run(q0, dq0, 6, record=False)
+    p = np.array([entry["parameter"] for entry in run.control]) - controller.nominal_value
+    ratios = p[2:] / p[1:-1]
+    assert np.allclose(ratios, m["closed_loop_parameter"], atol=0.1), (ratios, m)
+
+
+CONFIG = {"study": "simulation", "robot": {"radius": 0.5}, "simulation": {"steps": 3}}
+
+
+def test_control_section_is_validated_hashed_and_recorded():
+    plain = parse_config(CONFIG)
+    assert "control" not in resolved_config(plain)
+    fixed = parse_config({**CONFIG, "control": {"phase": "fixed"}})
+    controlled = parse_config({**CONFIG, "control": {"phase": "renormalised", "event": {"parameter": "torso_mid"}}})
+    assert resolved_config(controlled)["control"]["event"]["parameter"] == "torso_mid"
+    assert len({config_hash(plain), config_hash(fixed), config_hash(controlled)}) == 3
+    again = parse_config(resolved_config(controlled))
+    assert config_hash(again) == config_hash(controlled) and again.options.control == controlled.options.control
+    with pytest.raises(ConfigError, match="control.event.law"):
+        parse_config({**CONFIG, "control": {"phase": "renormalised", "event": {"law": "pid"}}}, file="c.yaml")
+    with pytest.raises(ConfigError, match="needs phase: renormalised"):
+        parse_config({**CONFIG, "control": {"event": {}}})
+    with pytest.raises(ConfigError, match="does not walk"):
+        parse_config({"study": "energy", "control": {"phase": "renormalised"}})
+    with pytest.raises(ConfigError, match="top-level"):
+        parse_config({**CONFIG, "simulation": {"control": {}}})
+
+
+def _tables(config):
+    from arcstudy.sweep.config import expand
+
+    point = expand(config)[0]
+    return config.spec.run(point.robot, point.gait, config.options)
+
+
+@pytest.mark.parametrize("study, section", [
+    ("simulation", {"steps": 4, "xi_scale": 1.15, "sample_rate": 50.0}),
+    ("terrain", {"runs": 2, "max_steps": 4, "height_std": 0.0, "markov": False, "gsn_steps": 3}),
+])
+def test_flat_ground_tables_are_those_without_control(study, section):
+    """The paper configs' studies on flat ground: a re-timed path gives the table without control:
+    value for value (the columns the control section adds aside)."""
+    base = {"study": study, "robot": {"radius": 0.5}, study: section}
+    plain = _tables(parse_config(base))
+    retimed = _tables(parse_config({**base, "control": {"phase": "renormalised"}}))
+    added = {"controller", "retimed", "parameter", "saturated", "xi_predicted", "information",
+             "parameter_low", "parameter_high", "saturated_share",
+             "gsn", "gsn_xi"}  # the GSN steps +-1 mm: not flat ground, so the re-timing acts there
+    for name, table in plain.items():
+        from arcstudy.declare import as_rows
+
+        rows_a, rows_b = as_rows(table), as_rows(retimed[name])
+        assert len(rows_a) == len(rows_b) > 0
+        for a, b in zip(rows_a, rows_b):
+            differ = [k for k in set(a) - added if not _same(a[k], b[k])]
+            assert not differ, (name, differ)
+
+
+def _same(a, b) -> bool:
+    """Equal, NaN equal to NaN (bitwise for floats)."""
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (a != a and b != b)
+    return a == b

@@ -205,3 +205,19 @@ def _same(a, b) -> bool:
     if isinstance(a, float) and isinstance(b, float):
         return a == b or (a != a and b != b)
     return a == b
+
+
+def test_feedback_lowers_the_basin_edge_and_the_simulation_agrees(gait05):
+    """The basin under deadbeat feedback: its lower edge (the map of the feedback-chosen path) is
+    below the open loop's, and the full simulation completes the step just inside it and rocks back
+    just outside."""
+    from arcstudy.studies.control import closed_loop_lower_edge
+
+    g = gait05
+    controller = _deadbeat(g)
+    edge = closed_loop_lower_edge(controller, g.map)
+    assert edge < 0.95 * g.map.xi_min
+    sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0, max_step_time=60.0, step_control=controller)
+    for factor, expected in ((1.03, "ok"), (0.97, "rocked_back")):
+        q0, dq0 = cycle_start_state(g.biped, g.path, factor * edge)
+        assert sim.run(q0, dq0, 1, record=False).status == expected

@@ -11,6 +11,7 @@ from ..analysis.cycle import path_profile, upper_edge
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import PointFailure, base_row, failure_rows, prepare
+from .control import closed_loop_fate, closed_loop_lower_edge, step_controller
 
 SOLVER_SETTINGS = {"upper_edge": "min over 401 th3 points of the affine ground-reaction bound"}
 
@@ -46,17 +47,30 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     lo = max(pm.xi_min, 1e-3 * hi)
     grid = np.geomspace(lo / 2.0, hi * 1.5, options.grid)
     grid_rows = []
+    control = options.control if options.control is not None and options.control.event is not None else None
+    controller = step_controller(g, control) if control is not None else None
+    if controller is not None:  # issue 21: the basin under feedback (a re-timed path alone is the map's)
+        xi_min_closed = closed_loop_lower_edge(controller, pm)
+        basin.update(controller="event", xi_min_closed=xi_min_closed)
     for xi0 in grid:
-        fate, steps, final = iterate_map(pm, float(xi0), xi_max, options.max_steps)
+        if controller is not None:
+            fate, steps, final = closed_loop_fate(controller, float(xi0), pm.xi_c, xi_max, options.max_steps)
+        else:
+            fate, steps, final = iterate_map(pm, float(xi0), xi_max, options.max_steps)
         grid_rows.append({**base, "xi0": float(xi0), "fate": fate, "steps": steps, "xi_final": final,
                           "status": "ok", "reason": ""})
     checks = []
     if options.check:
         # just above the lower edge the robot creeps over the crest: give the step time to finish
         sim = simulator_class(options.engine)(
-            g.biped, g.path, sample_rate=0.0, friction=g.gait.friction, max_step_time=120.0)
+            g.biped, g.path, sample_rate=0.0, friction=g.gait.friction, max_step_time=120.0,
+            step_control=controller)
         margin = options.check_margin
-        edges = [("lower", pm.xi_min)] + ([("upper", xi_max)] if math.isfinite(xi_max) else [])
+        lower = pm.xi_min if controller is None else basin["xi_min_closed"]
+        # under feedback the upper edge is not re-derived (the lift-off bound of each chosen path):
+        # only the lower edge, the controlled loop's, is checked
+        upper = math.isfinite(xi_max) and controller is None
+        edges = [("lower", lower)] + ([("upper", xi_max)] if upper else [])
         for edge, value in edges:
             if value <= 0:
                 continue

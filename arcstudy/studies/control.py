@@ -251,3 +251,56 @@ def stability_columns(g, control) -> dict:
     if controller.law is not None:
         out["feasible_low"], out["feasible_high"] = controller.law.bounds
     return out
+
+
+# --- the basin under feedback (the basin study) ----------------------------------------------------------
+
+def completes_step(controller: StepController, xi_pre: float) -> tuple[bool, float]:
+    """(whether the step after pre-impact ``xi_pre`` completes, its pre-impact xi) under the
+    controller, by the analytic map of the step's re-timed, feedback-chosen path: xi(th3) must stay
+    positive over the whole step (the lower edge of docs/model.md §5, for that path)."""
+    from ..analysis.poincare import zero_dynamics
+    from ..control.retiming import retime
+    from ..sim.hybrid import cycle_start_state
+
+    q, dq = cycle_start_state(controller.biped, controller.path, xi_pre)
+    end = controller.nominal_end
+    if controller.law is not None:
+        end = controller.end(controller.choose(q, dq, 0.0)[0])
+    path, _ = retime(end, q, dq)
+    zd = zero_dynamics(controller.biped, path)
+    xi_plus = 0.5 * float(controller.biped.momentum_row(q) @ dq) ** 2
+    along = zd.xi(np.linspace(path.th3_i, path.th3_f, 241), xi_plus)
+    return bool(np.all(along > 0)), float(along[-1])
+
+
+def closed_loop_lower_edge(controller: StepController, pm, tolerance: float = 1e-4) -> float:
+    """The smallest pre-impact xi whose next step completes under the controller (bisected between
+    a small xi and the open loop's edge, relative ``tolerance``) [(kg m^2/s)^2]; the open loop's
+    ``xi_min`` when the controller does not lower it."""
+    high = max(pm.xi_min, 1e-6) * (1 + 1e-3)
+    if not completes_step(controller, high)[0]:
+        return pm.xi_min
+    low = 1e-3 * max(pm.xi_c, 1.0)
+    if completes_step(controller, low)[0]:
+        return low
+    while high - low > tolerance * high:
+        mid = 0.5 * (low + high)
+        low, high = (low, mid) if completes_step(controller, mid)[0] else (mid, high)
+    return high
+
+
+def closed_loop_fate(controller: StepController, xi0: float, xi_c: float, xi_max: float, max_steps: int,
+                     tol: float = 1e-6) -> tuple[str, int, float]:
+    """``basin.iterate_map`` for the controlled loop: (fate, steps, final xi) by the analytic map of
+    each step's feedback-chosen path."""
+    xi = xi0
+    for k in range(max_steps):
+        if xi >= xi_max:
+            return "lifts_off", k, xi
+        if abs(xi - xi_c) <= tol * xi_c:
+            return "converges", k, xi
+        ok, xi = completes_step(controller, xi)
+        if not ok:
+            return "rocks_back", k, xi
+    return "diverges", max_steps, xi

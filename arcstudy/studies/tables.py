@@ -165,7 +165,10 @@ BASIN = _table("basin", "One gait: the basin of attraction's edges from the anal
     xi_max        | float64 | XI | upper basin edge, pre-impact xi (above it the feet lift off)
     """, _S["xi_c"], """
     xi_max_reason | string  | -  | what sets the upper edge
-    """, _S["case"], _S["delta2"], REASON, symbols={"xi_max": r"$\xi_{max}$"})
+    """, _S["case"], _S["delta2"], REASON, """
+    controller    | string  | -  | with control.event: event (the basin_grid fates and the lower edge's checks are then the controlled loop's); else null
+    xi_min_closed | float64 | XI | lower basin edge under the event feedback: the smallest pre-impact xi whose next (feedback-chosen) step completes (control.event only)
+    """, symbols={"xi_max": r"$\xi_{max}$"})
 
 BASIN_GRID = _table("basin_grid", "One initial pre-impact xi iterated with the analytic map", BASE, """
     xi0      | float64 | XI | initial pre-impact xi

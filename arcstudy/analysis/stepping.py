@@ -307,8 +307,10 @@ class StepController:
             return self.path
         return self._next(q, dq, height)
 
-    def after_impact(self, q, dq, height: float = 0.0) -> ReferencePath:
-        """The path of the step that starts at the post-impact state (q, dq) and lands on ``height``."""
+    def after_impact(self, q, dq, height: float = 0.0, xi_pre: float = math.nan, landed: float = 0.0) -> ReferencePath:
+        """The path of the step that starts at the post-impact state (q, dq) and lands on ``height``
+        (``xi_pre`` and ``landed``, the pre-impact xi and the level of the impact, are for
+        controllers that read them: this one reads the post-impact state)."""
         return self._next(q, dq, height)
 
     def _next(self, q, dq, height: float) -> ReferencePath:

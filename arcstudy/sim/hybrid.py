@@ -276,7 +276,8 @@ class Simulator:
             x = np.concatenate([imp.q, imp.dq])
             t = t_end
             if control is not None and k + 1 < steps:
-                self.use_path(control.after_impact(imp.q, imp.dq, _height(ground, k + 1)))
+                self.use_path(control.after_impact(imp.q, imp.dq, _height(ground, k + 1), xi_pre=xi_pre,
+                                                   landed=levels.landing))
         trajectory = {}
         if record:
             rows = np.concatenate(blocks) if blocks else np.empty((0, len(TRAJECTORY_COLUMNS)))

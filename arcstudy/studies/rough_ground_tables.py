@@ -98,4 +98,19 @@ TERRAIN_STEPS = Table("terrain_steps", "One step of a Monte Carlo walk (written 
     Column("step_status", "string", "-", "ok, or the fall that ended the walk in this step"),
 ))
 
-TABLES: tuple[Table, ...] = (STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL, TERRAIN_STEPS)
+POLICY = Table("policy", "One state of a gait library's controlled Markov chain and the gait its policy takes "
+               "(written with control.library)", (
+    *_POINT,
+    _HEIGHT_STD,
+    Column("information", "string", "-", "proprioceptive or preview"),
+    Column("gait_before", "string", "-", "the library gait of the step that ended in this state"),
+    Column("xi", "float64", XI, "pre-impact xi of the state (a mesh node)"),
+    Column("height", "float64", "m", "level the state's step landed on, relative to its stance foot's ground"),
+    Column("next_height", "float64", "m", "preview: the node of the next step's height the choice is for; else NaN"),
+    Column("gait", "string", "-", "the library gait the policy takes for the next step"),
+    Column("mfpt", "float64", "steps", "expected steps to the fall from the state under the policy (the chain's)"),
+    Column("mfpt_fixed", "float64", "steps", "the same when the library's first (fixed) gait is always taken"),
+    _REASON,
+))
+
+TABLES: tuple[Table, ...] = (STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL, TERRAIN_STEPS, POLICY)

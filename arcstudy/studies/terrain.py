@@ -225,7 +225,13 @@ def cycle_chain(g, options, std: float) -> ChainResult:
 
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``terrain`` (one row per roughness), ``terrain_runs`` (one per run) and
-    ``terrain_survival`` (P(no fall by step k), Monte Carlo and chain)."""
+    ``terrain_survival`` (P(no fall by step k), Monte Carlo and chain); with ``control.library``
+    those of ``terrain_policy`` (the gait library's controlled chain and its policy)."""
+    control = getattr(options, "control", None)
+    if control is not None and control.library is not None:
+        from .terrain_policy import run_library_point
+
+        return run_library_point(robot, gait, options)
     try:
         g = prepare_cycle(robot, gait, options)
     except PointFailure as f:
@@ -237,7 +243,6 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     sens, mesh = cycle_mesh(sim, g, options, q0, dq0, stds)
 
     key = point_key(g.robot, g.gait)
-    control = getattr(options, "control", None)
     rows, runs, survival, walks = [], [], [], []  # runs, survival, walks: columns, one dict per roughness
     for s_index, std in enumerate(stds):
         steps, failures = np.zeros(options.runs, int), []

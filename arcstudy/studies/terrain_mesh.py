@@ -53,8 +53,8 @@ def _source_fingerprint() -> str:
     return digest.hexdigest()
 
 
-def mesh_key(g, options, xi_starts, heights) -> str:
-    """Hash of what a mesh depends on."""
+def mesh_key(g, options, xi_starts, heights, extra=None) -> str:
+    """Hash of what a mesh depends on (``extra``: what else a caller's simulator depends on)."""
     what = {
         "robot": asdict(g.robot), "gait": {k: (v.tolist() if hasattr(v, "tolist") else v)
                                            for k, v in asdict(g.gait).items()},
@@ -66,7 +66,10 @@ def mesh_key(g, options, xi_starts, heights) -> str:
     }
     control = getattr(options, "control", None)
     if control is not None and control.active:  # absent: the key (and the cached meshes) as before
-        what["control"] = control.model_dump()
+        # what the steps simulated depend on: not the library policy's information, which only reads them
+        what["control"] = control.model_dump(exclude={"information", "policy"})
+    if extra is not None:
+        what["extra"] = extra
     text = json.dumps(what, sort_keys=True, default=str, allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
@@ -140,7 +143,7 @@ def _state_row(sim, q0, dq0, h_prev, heights, tolerance, max_height):
     return xi_state, next_xi, edges, failure
 
 
-def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True) -> StepMesh:
+def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True, key_extra=None) -> StepMesh:
     """Fill the mesh: states (xi start i, height j) x next heights, from the cache where present.
 
     Parameters
@@ -154,9 +157,11 @@ def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True) -> S
         Height grid [m].
     use_cache : bool
         Read and write the cache folder.
+    key_extra : JSON-able, optional
+        What else the simulator depends on, for the cache key (a gait library's next gait).
     """
     n_xi, n_h = len(xi_starts), len(heights)
-    folder = cache_dir() / "terrain-mesh" / mesh_key(g, options, xi_starts, heights)
+    folder = cache_dir() / "terrain-mesh" / mesh_key(g, options, xi_starts, heights, key_extra)
     xi = np.full((n_xi, n_h), math.nan)
     next_xi = np.full((n_xi, n_h, n_h), math.nan)
     edges = np.full((n_xi, n_h, n_h + 1), math.nan)

@@ -534,9 +534,21 @@ def _parse_control(raw: Any, file: str | None, spec: StudySpec) -> ControlOption
     if not isinstance(raw, Mapping):
         raise ConfigError(file, "control", f"expected a mapping (phase, event), got {type(raw).__name__}")
     try:
-        return ControlOptions.model_validate(dict(raw))
+        control = ControlOptions.model_validate(dict(raw))
     except ValidationError as exc:
         _raise_validation(exc, ControlOptions, file, prefix=("control",))
+    if control.library is not None and spec.name != "terrain":
+        raise ConfigError(file, "control.library", f"a gait library is switched on the terrain study's Markov chain, "
+                                                   f"not in study {spec.name!r}")
+    for k, entry in enumerate(control.library or ()):
+        if "path" in entry:
+            raise ConfigError(file, f"control.library[{k}].path", "an optimize row as a library gait is not "
+                                                                "supported yet: give its gait keys")
+        try:
+            GaitConfig.model_validate(entry)
+        except ValidationError as exc:
+            _raise_validation(exc, GaitConfig, file, prefix=("control", "library", k))
+    return control
 
 
 def control_of(config: "ExperimentConfig") -> ControlOptions | None:

@@ -81,18 +81,35 @@ class ControlOptions(_Options):
                              "starting on the actual outputs and their slopes [-]")
     event: EventOptions | None = Field(None, description="step-to-step feedback on one path parameter; "
                                                          "null = none [-]")
+    library: tuple[dict, ...] | None = Field(
+        None, min_length=1, max_length=3,
+        description="terrain study: gaits the next step may switch to, each a partial gait: section over the "
+                    "point's gait (which is the library's first, fixed gait; an entry without torso_angle is "
+                    "calibrated as the study calibrates), chosen at each impact by a policy on the controlled "
+                    "Markov chain; null = none [-]")
+    policy: Literal["value_iteration"] = Field(
+        "value_iteration", description="how the library's policy is found: value iteration for the largest MFPT on "
+                                       "the chain, from the fixed gait's MFPT, then exact policy evaluation [-]")
+    information: Literal["proprioceptive", "preview"] = Field(
+        "proprioceptive", description="what the library's policy knows: the state (pre-impact xi, the level "
+                                      "landed on, the gait), and with preview the height of the next step [-]")
 
     @model_validator(mode="after")
     def _event_needs_retiming(self) -> "ControlOptions":
         if self.event is not None and self.phase != "renormalised":
             raise ValueError("event feedback changes the next step's path, which then starts off the designed "
                              "one: it needs phase: renormalised")
+        if self.library is not None and self.phase != "renormalised":
+            raise ValueError("switching gaits starts a step off the new gait's designed path: a library needs "
+                             "phase: renormalised")
+        if self.library is not None and self.event is not None:
+            raise ValueError("library and event are two controllers: give one of them")
         return self
 
     @property
     def active(self) -> bool:
         """Whether any step's path differs from the designed one's."""
-        return self.phase != "fixed" or self.event is not None
+        return self.phase != "fixed" or self.event is not None or self.library is not None
 
 
 #: The field a walking study's options carry: the top-level ``control:`` section, placed there by the

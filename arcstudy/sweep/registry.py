@@ -194,7 +194,7 @@ STUDIES: dict[str, StudySpec] = {
                          "Largest single step down and up that the cycle survives (rough ground)."),
     "terrain": _spec("terrain", options.TerrainOptions,
                      [rough_ground_tables.TERRAIN, rough_ground_tables.TERRAIN_RUNS, rough_ground_tables.TERRAIN_SURVIVAL,
-                      rough_ground_tables.TERRAIN_STEPS],
+                      rough_ground_tables.TERRAIN_STEPS, rough_ground_tables.POLICY],
                      "Steps to a fall on random ground: Monte Carlo, Markov chain, gait sensitivity norm."),
 }
 

@@ -67,7 +67,7 @@ def test_pre_impact_xi_and_landing_height_determine_the_next_step(gaits):
     for k in (2, 5, 9):
         xi_k, h_k, h_next = walk.steps[k].xi_pre, heights[k], heights[k + 1]
 
-        def landing(xi_start):
+        def landing(xi_start, h_k=h_k, xi_k=xi_k):
             q, dq = cycle_start_state(g.biped, g.path, xi_start)
             result = sim.run(q, dq, 1, record=False, ground=[h_k])
             if not result.success:  # too slow (rocked back) or too fast (lifted off)
@@ -166,6 +166,7 @@ def test_mesh_cache_gives_back_what_was_simulated(gaits, tmp_path, monkeypatch):
     assert (fresh.failure == cached.failure).all()
 
 
+@pytest.mark.slow
 def test_sweeps_write_the_tables_and_the_report_draws_them(tmp_path):
     # End to end on a tiny scale: both studies through the sweep runner (parquet with inf, NaN and
     # bool columns), then the report's generic figures and captions for both result directories.

@@ -221,3 +221,35 @@ def test_feedback_lowers_the_basin_edge_and_the_simulation_agrees(gait05):
     for factor, expected in ((1.03, "ok"), (0.97, "rocked_back")):
         q0, dq0 = cycle_start_state(g.biped, g.path, factor * edge)
         assert sim.run(q0, dq0, 1, record=False).status == expected
+
+
+def test_a_list_of_controllers_is_the_terrain_study_s_only():
+    terrain = {"study": "terrain", "terrain": {"runs": 2}}
+    config = parse_config({**terrain, "control": [{"phase": "fixed"}, {"phase": "renormalised"}]})
+    assert [c.phase for c in config.options.control] == ["fixed", "renormalised"]
+    assert [c["phase"] for c in resolved_config(config)["control"]] == ["fixed", "renormalised"]
+    with pytest.raises(ConfigError, match=r"control\[1\]\.phase"):
+        parse_config({**terrain, "control": [{"phase": "fixed"}, {"phase": "retimed"}]})
+    with pytest.raises(ConfigError, match="terrain study"):
+        parse_config({**CONFIG, "control": [{"phase": "fixed"}]})
+    with pytest.raises(ConfigError, match="library"):
+        parse_config({**CONFIG, "control": {"phase": "renormalised", "library": [{"step_angle": 0.2}]}})
+    with pytest.raises(ConfigError, match=r"control\.library\[0\]"):
+        parse_config({**terrain, "control": {"phase": "renormalised", "library": [{"step_angel": 0.2}]}})
+
+
+def test_walk_work_is_the_energy_study_s_on_the_cycle(gait05):
+    """The actuator work the terrain study measures along a walk, on level ground from the cycle,
+    against the energy study's integral along the path (an independent route: the simulated
+    trajectory against the analytic cycle)."""
+    from arcstudy.analysis.limits import stance_limits
+    from arcstudy.studies.control import walk_work
+
+    g = gait05
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0)
+    _, work, distance, steps = walk_work(sim, q0, dq0, np.zeros(4))
+    cycle = stance_limits(g.biped, g.path, g.map, g.map.xi_c, points=4001)
+    assert steps == 3
+    assert work / steps == pytest.approx(cycle.work_abs, rel=0.02)
+    assert distance / steps == pytest.approx(cycle.step_length, rel=1e-6)

@@ -67,6 +67,7 @@ def library_runs():
     return {information: _library_rows(information) for information in ("proprioceptive", "preview")}
 
 
+@pytest.mark.slow
 def test_library_policy_orderings_on_the_chain(library_runs):
     for information, (rows, policy) in library_runs.items():
         fixed, library = rows["renormalised"], rows["library"]
@@ -82,6 +83,7 @@ def test_library_policy_orderings_on_the_chain(library_runs):
         library_runs["proprioceptive"][0]["renormalised"]["mfpt_markov"], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_monte_carlo_with_the_policy_agrees_with_the_chain(library_runs):
     for rows, _ in library_runs.values():
         for row in rows.values():

@@ -140,6 +140,16 @@ def paper_figure(key: str, *, title: str, shows: str, paper: str, study: str | N
     return _register(_PAPER, normal, title=title, shows=shows, paper=paper, study=study)
 
 
+_NAMED: dict[str, list[FigureSpec]] = {}
+
+
+def named_figure(prefix: str, *, title: str, shows: str, study: str | None = None):
+    """Register a figure for the result directories whose config name starts with ``prefix`` (a
+    section of the report that is not one of the paper's figures, ``"feedback"``); they get these
+    instead of their study's generic figures."""
+    return _register(_NAMED, prefix, title=title, shows=shows, paper="", study=study)
+
+
 def generic_figure(study: str, *, title: str, shows: str):
     """Register a figure drawn for any result directory of this study kind with no paper figure."""
     return _register(_GENERIC, study, title=title, shows=shows, paper="", study=study)
@@ -150,8 +160,8 @@ def caption(key: str, *, generic: bool = False) -> Callable[[CaptionFunction], C
 
     With several figures under one key, the caption goes to the last one registered.
     """
-    store = _GENERIC if generic else _PAPER
-    normal = key if generic else paper_key(key)
+    store = _GENERIC if generic else (_NAMED if key in _NAMED else _PAPER)
+    normal = key if generic or key in _NAMED else paper_key(key)
 
     def decorator(function: CaptionFunction) -> CaptionFunction:
         specs = store.get(normal or "")
@@ -168,9 +178,13 @@ def figures_for(manifest: Manifest) -> list[FigureSpec]:
     A name listing several keys (``"fig05-06-com"``) gets the figures of each registered key, in
     the order listed.
     """
-    specs = [spec for key in paper_keys(str(manifest.get("name", ""))) for spec in _PAPER.get(key, [])]
+    name = str(manifest.get("name", ""))
+    specs = [spec for key in paper_keys(name) for spec in _PAPER.get(key, [])]
     if specs:
         return specs
+    named = [spec for prefix, found in _NAMED.items() if name.startswith(prefix) for spec in found]
+    if named:
+        return named
     return list(_GENERIC.get(str(manifest.get("study", "")), []))
 
 
@@ -178,6 +192,7 @@ def registered() -> dict[str, list[str]]:
     """Registered keys -> function names, paper figures first (for docs and debugging)."""
     return {
         **{k: [s.draw.__name__ for s in v] for k, v in sorted(_PAPER.items())},
+        **{f"named:{k}": [s.draw.__name__ for s in v] for k, v in sorted(_NAMED.items())},
         **{f"generic:{k}": [s.draw.__name__ for s in v] for k, v in sorted(_GENERIC.items())},
     }
 

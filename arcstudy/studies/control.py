@@ -128,11 +128,55 @@ def log_columns(log: list, n: int) -> dict:
             "xi_predicted": [float(r["xi_predicted"]) for r in rows]}
 
 
-class ControlTally:
-    """The event law's values over many walks: the ``terrain`` table's control columns."""
+#: Trajectory rate of a walk whose actuator work is measured [Hz] (the rate of the step statistics'
+#: instants, so the walk is the same run as without recording).
+WORK_RATE = 200.0
 
-    def __init__(self):
+
+def walk_work(sim, q0, dq0, heights) -> tuple[object, float, float, int]:
+    """One walk, its actuator work measured: (result, absolute work over its completed steps [J],
+    distance the stance foot advanced over them [m], steps measured).
+
+    The work is int |q'^T B Gamma| dt (the energy study's ``work_abs`` along the walk), from the
+    trajectory sampled at ``WORK_RATE`` (trapezoids within each step)."""
+    rate = sim.sample_rate
+    sim.sample_rate = WORK_RATE
+    try:
+        result = sim.run(q0, dq0, len(heights), record=True, ground=list(heights))
+    finally:
+        sim.sample_rate = rate
+    tr = result.trajectory
+    done = [rec.step for rec in result.steps if rec.status == "ok"]
+    if len(done) < 2 or not tr:
+        return result, math.nan, math.nan, 0
+    power = np.abs(sum(tr[f"torque_{j}"] * tr[f"dq_{c}"] for j, c in (
+        ("knee1", "l1"), ("knee2", "l2"), ("hip1", "th1"), ("hip2", "th2"))))
+    work = 0.0
+    measured = done[:-1]  # the step lengths: between the origins of consecutive steps
+    for k in measured:
+        sel = tr["step"] == k
+        t, p = tr["t"][sel], power[sel]
+        if t.size > 1:
+            work += float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t)))
+    origins = {rec.step: rec.x_origin for rec in result.steps}
+    distance = origins[measured[-1] + 1] - origins[measured[0]]
+    return result, work, float(distance), len(measured)
+
+
+class ControlTally:
+    """The event law's values and the actuator work over many walks: the ``terrain`` table's
+    control and energy columns."""
+
+    def __init__(self, weight: float = math.nan):
         self.values, self.saturated = [], 0
+        self.work, self.distance, self.steps = 0.0, 0.0, 0
+        self.weight = weight  # M g [N]
+
+    def add_work(self, work: float, distance: float, steps: int) -> None:
+        if steps and math.isfinite(work):
+            self.work += work
+            self.distance += distance
+            self.steps += steps
 
     def add(self, controller) -> None:
         """The log of the walk ``controller`` (a StepController or None) has just run."""
@@ -146,16 +190,36 @@ class ControlTally:
         values = values[np.isfinite(values)]
         event = control is not None and control.event is not None
         return {"controller": controller_name(control), "information": information(control),
+                "work_per_step": self.work / self.steps if self.steps else math.nan,
+                "cost_of_transport": self.work / (self.weight * self.distance) if self.steps and self.distance > 0
+                else math.nan,
                 "parameter_low": float(values.min()) if event and values.size else math.nan,
                 "parameter_high": float(values.max()) if event and values.size else math.nan,
                 "saturated_share": self.saturated / len(self.values) if event and self.values else math.nan}
+
+
+def compare_controllers(run_point, robot, gait, options) -> dict:
+    """The terrain study for each controller of a ``control:`` list, its tables concatenated, every
+    row naming its ``controller`` and ``information``."""
+    from ..declare import as_rows
+
+    merged: dict = {}
+    for control in options.control:
+        tables = run_point(robot, gait, options.model_copy(update={"control": control}))
+        label = {"controller": controller_name(control), "information": information(control)}
+        if control.library is not None:
+            label = {}  # the library's rows name their controllers themselves
+        for name, table in tables.items():
+            merged.setdefault(name, []).extend({**row, **label, **({} if "controller" in row else label)}
+                                               for row in as_rows(table))
+    return merged
 
 
 def parameter_unit(control) -> str:
     return UNITS[control.event.parameter] if control is not None and control.event is not None else "-"
 
 
-__all__ = ["ControlTally", "controller_name", "feasible_range", "information", "log_columns", "parameter_value", "step_controller"]
+__all__ = ["ControlTally", "walk_work", "controller_name", "feasible_range", "information", "log_columns", "parameter_value", "step_controller"]
 
 
 # --- the closed loop's step-to-step multipliers (the stability study) ----------------------------------

@@ -66,12 +66,18 @@ TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roug
     Column("parameter_high", "float64", "-", "largest value of the event law's parameter over the walks, in its unit"),
     Column("saturated_share", "float64", "-", "share of the walks' steps whose parameter was clipped to its "
                                               "feasible range"),
+    Column("work_per_step", "float64", "J", "with a control: section, the walks' absolute actuator work "
+                                            "int |q'^T B Gamma| dt per completed step (else null)"),
+    Column("cost_of_transport", "float64", "-", "with a control: section, the walks' absolute actuator work over "
+                                                "M g times the distance walked (else null)"),
     _REASON,
 ))
 
 TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
     *_POINT,
     _HEIGHT_STD,
+    Column("controller", "string", "-", "with a list of controllers in control:, the one of this row (else null)"),
+    Column("information", "string", "-", "with a list of controllers in control:, what its law knows (else null)"),
     Column("run", "int64", "-", "index of the walk (its random stream is (seed, point, roughness, run))"),
     Column("steps", "int64", "-", "steps completed without a fall"),
     Column("failure", "string", "-", "the fall that ended the walk, ok if censored"),
@@ -82,6 +88,8 @@ TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
 TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", (
     *_POINT,
     _HEIGHT_STD,
+    Column("controller", "string", "-", "with a list of controllers in control:, the one of this row (else null)"),
+    Column("information", "string", "-", "with a list of controllers in control:, what its law knows (else null)"),
     Column("step", "int64", "-", "k"),
     Column("survival_mc", "float64", "-", "Kaplan-Meier estimate from the walks"),
     Column("survival_markov", "float64", "-", "the Markov chain's"),

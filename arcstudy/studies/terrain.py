@@ -30,7 +30,7 @@ from ..analysis.markov import ChainResult, StepMesh, analyse_chain
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state
 from .common import PointFailure, base_row, failure_rows
-from .control import ControlTally
+from .control import ControlTally, walk_work
 from .rough_ground_tables import FALLS
 from .step_height import bisect_limit, make_simulator, prepare_cycle
 from .terrain_mesh import build_mesh
@@ -88,6 +88,14 @@ def _walk(sim, q0, dq0, heights) -> tuple[int, str, list]:
     completed = sum(1 for rec in result.steps if rec.status == "ok")
     if result.status == "ok":
         completed = len(heights)
+    return completed, result.status, result.steps
+
+
+def _walk_measured(sim, q0, dq0, heights, tally) -> tuple[int, str, list]:
+    """``_walk``, with the walk's actuator work added to ``tally`` (``control.walk_work``)."""
+    result, work, distance, steps = walk_work(sim, q0, dq0, heights)
+    tally.add_work(work, distance, steps)
+    completed = len(heights) if result.status == "ok" else sum(1 for rec in result.steps if rec.status == "ok")
     return completed, result.status, result.steps
 
 
@@ -228,6 +236,10 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     ``terrain_survival`` (P(no fall by step k), Monte Carlo and chain); with ``control.library``
     those of ``terrain_policy`` (the gait library's controlled chain and its policy)."""
     control = getattr(options, "control", None)
+    if isinstance(control, tuple):  # several controllers compared: each one's tables, concatenated
+        from .control import compare_controllers
+
+        return compare_controllers(run_point, robot, gait, options)
     if control is not None and control.library is not None:
         from .terrain_policy import run_library_point
 
@@ -246,7 +258,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     rows, runs, survival, walks = [], [], [], []  # runs, survival, walks: columns, one dict per roughness
     for s_index, std in enumerate(stds):
         steps, failures = np.zeros(options.runs, int), []
-        chosen = ControlTally()
+        chosen = ControlTally(g.biped.total_mass * g.robot.gravity)
         degenerate = None  # with no disturbance every run is the same deterministic walk
         for r in range(options.runs):
             if std == 0.0 and degenerate is not None:
@@ -254,7 +266,10 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
             else:
                 heights_r = draw_heights(run_stream(options.seed, key, s_index, r), std,
                                          options.distribution, options.max_steps)
-                completed, failure, records = _walk(sim, q0, dq0, heights_r)
+                if control is None:
+                    completed, failure, records = _walk(sim, q0, dq0, heights_r)
+                else:  # issue 21: with a control section the walks' actuator work is measured too
+                    completed, failure, records = _walk_measured(sim, q0, dq0, heights_r, chosen)
                 chosen.add(sim.step_control)
                 if std == 0.0:
                     degenerate = (completed, failure, records)

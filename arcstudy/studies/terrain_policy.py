@@ -25,7 +25,8 @@ from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import PointFailure, base_row, failure_rows
 from .simulation import gains_from
 from .step_height import make_simulator, prepare_cycle
-from .terrain import FAILURES, _walk, draw_heights, gait_sensitivity, mesh_grids, point_key, roughnesses, run_stream
+from .control import ControlTally
+from .terrain import FAILURES, _walk_measured, draw_heights, gait_sensitivity, mesh_grids, point_key, roughnesses, run_stream
 from .terrain_mesh import build_mesh
 
 _EMPTY_LOG = {"retimed": False, "parameter": math.nan, "saturated": False, "xi_predicted": math.nan}
@@ -134,11 +135,11 @@ def library_meshes(gaits, options, stds):
     return meshes, heights, ends, grids[0][1]
 
 
-def _mc(sim, q0, dq0, options, key, s_index, std):
+def _mc(sim, q0, dq0, options, key, s_index, std, tally):
     steps, failures = np.zeros(options.runs, int), []
     for r in range(options.runs):
         heights = draw_heights(run_stream(options.seed, key, s_index, r), std, options.distribution, options.max_steps)
-        completed, failure, _ = _walk(sim, q0, dq0, heights)
+        completed, failure, _ = _walk_measured(sim, q0, dq0, heights, tally)
         steps[r] = completed
         failures.append(failure)
     return steps, failures
@@ -174,7 +175,9 @@ def run_library_point(robot, gait, options) -> dict:
         for name, sim, information, values in (
                 ("renormalised", fixed_sim, "none", chain.fixed_values if chain else None),
                 ("library", policy_sim, control.information, chain.values if chain else None)):
-            steps, failures = _mc(sim, q0, dq0, options, key, s_index, std)
+            tally = ControlTally(g0.biped.total_mass * g0.robot.gravity)
+            steps, failures = _mc(sim, q0, dq0, options, key, s_index, std, tally)
+            energy = tally.columns(None)
             fell = np.array([f != "ok" for f in failures])
             estimate = geometric_mfpt(int(fell.sum()), int(steps.sum()))
             counts = Counter(f for f in failures if f != "ok")
@@ -191,6 +194,7 @@ def run_library_point(robot, gait, options) -> dict:
                          "mesh_states": int(sum(np.isfinite(meshes[a][a].xi).sum() for a in range(len(gaits)))),
                          "engine": options.engine, "controller": name, "information": information,
                          "parameter_low": math.nan, "parameter_high": math.nan, "saturated_share": math.nan,
+                         "work_per_step": energy["work_per_step"], "cost_of_transport": energy["cost_of_transport"],
                          "status": "ok", "reason": ""})
             if name == "library":
                 runs.append({"height_std": np.full(options.runs, std), "run": np.arange(options.runs),

@@ -521,8 +521,9 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
     return config
 
 
-def _parse_control(raw: Any, file: str | None, spec: StudySpec) -> ControlOptions | None:
-    """The top-level ``control:`` section, validated; None when absent or null."""
+def _parse_control(raw: Any, file: str | None, spec: StudySpec):
+    """The top-level ``control:`` section, validated: a ``ControlOptions``, or (terrain study) a
+    tuple of them, one per controller compared; None when absent or null."""
     if raw is None:
         return None
     model = spec.options_model
@@ -531,23 +532,35 @@ def _parse_control(raw: Any, file: str | None, spec: StudySpec) -> ControlOption
                          if s.options_model is not None and CONTROL_FIELD in s.options_model.model_fields)
         raise ConfigError(file, "control", f"study {spec.name!r} does not walk: a controller applies to "
                                            f"{', '.join(walking)}")
+    if isinstance(raw, list):
+        if spec.name != "terrain":
+            raise ConfigError(file, "control", f"a list of controllers is compared by the terrain study, not "
+                                               f"study {spec.name!r}: give one mapping")
+        if not raw:
+            raise ConfigError(file, "control", "empty list: give at least one controller")
+        return tuple(_one_control(entry, file, spec, ("control", k)) for k, entry in enumerate(raw))
+    return _one_control(raw, file, spec, ("control",))
+
+
+def _one_control(raw: Any, file: str | None, spec: StudySpec, prefix: tuple) -> ControlOptions:
+    where = _key_path(prefix)
     if not isinstance(raw, Mapping):
-        raise ConfigError(file, "control", f"expected a mapping (phase, event), got {type(raw).__name__}")
+        raise ConfigError(file, where, f"expected a mapping (phase, event, library), got {type(raw).__name__}")
     try:
         control = ControlOptions.model_validate(dict(raw))
     except ValidationError as exc:
-        _raise_validation(exc, ControlOptions, file, prefix=("control",))
+        _raise_validation(exc, ControlOptions, file, prefix=prefix)
     if control.library is not None and spec.name != "terrain":
-        raise ConfigError(file, "control.library", f"a gait library is switched on the terrain study's Markov chain, "
-                                                   f"not in study {spec.name!r}")
+        raise ConfigError(file, f"{where}.library", f"a gait library is switched on the terrain study's Markov "
+                                                    f"chain, not in study {spec.name!r}")
     for k, entry in enumerate(control.library or ()):
         if "path" in entry:
-            raise ConfigError(file, f"control.library[{k}].path", "an optimize row as a library gait is not "
-                                                                "supported yet: give its gait keys")
+            raise ConfigError(file, f"{where}.library[{k}].path", "an optimize row as a library gait is not "
+                                                                  "supported yet: give its gait keys")
         try:
             GaitConfig.model_validate(entry)
         except ValidationError as exc:
-            _raise_validation(exc, GaitConfig, file, prefix=("control", "library", k))
+            _raise_validation(exc, GaitConfig, file, prefix=(*prefix, "library", k))
     return control
 
 
@@ -688,7 +701,8 @@ def resolved_config(config: ExperimentConfig) -> dict:
         resolved[spec.options_section] = _lists(config.options.model_dump())
     control = control_of(config)
     if control is not None:  # absent: the config and its hash are what they were before control existed
-        resolved["control"] = _nested_lists(control.model_dump())
+        resolved["control"] = ([_nested_lists(c.model_dump()) for c in control] if isinstance(control, tuple)
+                               else _nested_lists(control.model_dump()))
     return resolved
 
 

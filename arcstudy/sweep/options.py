@@ -135,7 +135,7 @@ class _Calibrated(_Options):
 class StabilityOptions(_Options):
     """``stability:`` section (Figs 8-9)."""
 
-    control: ControlOptions | None = _control_field()
+    control: ControlOptions | tuple[ControlOptions, ...] | None = _control_field()
     limits: bool = Field(
         False, description="also evaluate the limits along the cycle's stance (friction ratio, normal force, "
                            "swing-foot clearance, joint torques, speed); about 3 ms more per point, "
@@ -195,11 +195,11 @@ class BasinOptions(_Calibrated):
     check: bool = Field(True, description="re-check both sides of each edge with the full simulation")
     check_margin: Real = Field(0.02, gt=0, lt=0.5, description="relative distance from an edge of the checked points [-]")
     engine: Engine = Field("fast", description=ENGINE_HELP)
-    control: ControlOptions | None = _control_field()
+    control: ControlOptions | tuple[ControlOptions, ...] | None = _control_field()
 
 
 class _Simulated(_Calibrated):
-    control: ControlOptions | None = _control_field()
+    control: ControlOptions | tuple[ControlOptions, ...] | None = _control_field()
     engine: Engine = Field("fast", description=ENGINE_HELP)
     omega: Real = Field(50.0, gt=0, description="critically damped PD bandwidth: Kp = omega^2, Kd = 2 omega [rad/s]")
     kp: tuple[Real, Real, Real, Real] | None = Field(None, description="Kp for (h1, h2, l1, l2), overrides omega [s^-2]")

@@ -1,0 +1,25 @@
+# Does the foot still matter under feedback? (issue 21): on the same random ground, per foot radius
+# and roughness, the fixed path, the re-timed path, deadbeat event feedback on the middle torso angle
+# (proprioceptive and with preview of the next step's height) and a library of two gaits switched by
+# the Markov chain's optimal policy (proprioceptive and preview). Sized for `make report` (a few
+# minutes cold on 2 cores, the meshes cached after); configs/examples/feedback-foot-radius-large.yaml
+# is the same comparison with more radii, walks and mesh nodes.
+name: feedback-foot-radius
+study: terrain
+control:
+  - {phase: fixed}
+  - {phase: renormalised}
+  - {phase: renormalised, event: {parameter: torso_mid, law: deadbeat}}
+  - {phase: renormalised, event: {parameter: torso_mid, law: deadbeat, preview: true}}
+  - {phase: renormalised, library: [{swing_retraction: 0.04}], information: proprioceptive}
+  - {phase: renormalised, library: [{swing_retraction: 0.04}], information: preview}
+terrain:
+  height_std: [0.010, 0.015]   # [m]
+  runs: 12
+  max_steps: 60
+  seed: 2021
+  mesh_xi: 4
+  mesh_heights: 4
+  gsn_steps: 5
+sweep:
+  radius: [0.0, 0.5, 0.8]

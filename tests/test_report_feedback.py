@@ -1,0 +1,43 @@
+"""The report's section "Does the foot still matter under feedback?" (issue 21): its figure, table
+and finding from a terrain table of several controllers (made here, not from a run)."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from arcstudy.report.figures_feedback import feedback_finding, feedback_mfpt, feedback_numbers
+from arcstudy.report.registry import figures_for
+
+
+def _table():
+    rows = []
+    for radius, base in ((0.0, 10.0), (0.5, 30.0), (0.8, 20.0)):
+        for std, scale in ((0.01, 3.0), (0.015, 1.0)):
+            for (controller, information), gain in ((("fixed", "none"), 1.0), (("renormalised", "none"), 0.8),
+                                                    (("event", "proprioceptive"), 1.1), (("library", "preview"), 2.0)):
+                m = base * scale * gain * (1.5 if controller == "library" and radius == 0.0 else 1.0)
+                rows.append({"radius": radius, "height_std": std, "controller": controller, "information": information,
+                             "mfpt_markov": m, "mfpt_mc": 1.1 * m, "mfpt_mc_low": 0.7 * m, "mfpt_mc_high": 1.8 * m,
+                             "work_per_step": 6.0 - radius, "cost_of_transport": 0.2, "status": "ok"})
+    return pd.DataFrame(rows)
+
+
+def test_the_feedback_section_draws_and_says_what_feedback_changes():
+    tables = {"terrain": _table()}
+    manifest = {"name": "feedback-foot-radius", "study": "terrain"}
+    assert [spec.draw for spec in figures_for(manifest)] == [feedback_mfpt, feedback_numbers]
+    fig = feedback_mfpt(tables, manifest)
+    assert len(fig.axes) == 2 and all(ax.get_yscale() == "log" for ax in fig.axes)
+    numbers = feedback_numbers(tables, manifest)
+    assert len(numbers) == 24 and "MFPT Monte Carlo [steps]" in numbers
+    text = feedback_finding(tables, manifest)
+    # the best controller at the roughest ground is the library with preview, longest at R = 0.5
+    assert text.startswith("Under feedback the choice of radius stays")
+    assert "gait library + preview" in text.split(".")[0] + text.split(".")[1]
+    assert "R = 0.5 m" in text.split(";")[0] + text
+    assert "at 24 of 24 settings" in text
+
+
+def test_the_other_terrain_results_keep_their_generic_figures():
+    names = [spec.draw.__name__ for spec in figures_for({"name": "rough-ground-terrain", "study": "terrain"})]
+    assert "feedback_mfpt" not in names and names

@@ -74,10 +74,15 @@ def feedback_mfpt(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figu
             x = part["radius"].to_numpy(float) + shift
             ax.plot(x, part["mfpt_markov"], color=colour, linewidth=1.4)
             mc = part["mfpt_mc"].to_numpy(float)
-            low = np.clip(mc - part["mfpt_mc_low"].to_numpy(float), 0, None)
-            high = np.clip(part["mfpt_mc_high"].to_numpy(float) - mc, 0, None)
+            finite = np.isfinite(mc)
+            with np.errstate(invalid="ignore"):
+                low = np.clip(mc - part["mfpt_mc_low"].to_numpy(float), 0, None)
+                high = np.clip(part["mfpt_mc_high"].to_numpy(float) - mc, 0, None)
             high = np.where(np.isfinite(high), high, 10 * mc)
-            ax.errorbar(x, mc, yerr=[low, high], fmt="o", color=colour, markersize=3.5, capsize=2, linewidth=0.8)
+            ax.errorbar(x[finite], mc[finite], yerr=[low[finite], high[finite]], fmt="o", color=colour,
+                        markersize=3.5, capsize=2, linewidth=0.8)
+            # no walk fell: the interval's low end, pointing up
+            ax.plot(x[~finite], part["mfpt_mc_low"].to_numpy(float)[~finite], "^", color=colour, markersize=5)
             if ax is axes[0]:
                 handles.append(Line2D([], [], color=colour, marker="o", markersize=3.5, label=label))
         ax.set_yscale("log")
@@ -86,7 +91,8 @@ def feedback_mfpt(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figu
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("MFPT [steps]")
     handles += [Line2D([], [], color="0.4", label="Markov chain"),
-                Line2D([], [], color="0.4", marker="o", linestyle="none", label="Monte Carlo, 95 % interval")]
+                Line2D([], [], color="0.4", marker="o", linestyle="none", label="Monte Carlo, 95 % interval"),
+                Line2D([], [], color="0.4", marker="^", linestyle="none", label="no fall: interval's low end")]
     fig.legend(handles=handles, loc="outside right upper", fontsize=7)
     return fig
 

@@ -91,7 +91,7 @@ def _walk(sim, q0, dq0, heights) -> tuple[int, str, list]:
     return completed, result.status, result.steps
 
 
-def _walk_measured(sim, q0, dq0, heights, tally) -> tuple[int, str, list]:
+def walk_measured(sim, q0, dq0, heights, tally) -> tuple[int, str, list]:
     """``_walk``, with the walk's actuator work added to ``tally`` (``control.walk_work``)."""
     result, work, distance, steps = walk_work(sim, q0, dq0, heights)
     tally.add_work(work, distance, steps)
@@ -233,17 +233,9 @@ def cycle_chain(g, options, std: float) -> ChainResult:
 
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``terrain`` (one row per roughness), ``terrain_runs`` (one per run) and
-    ``terrain_survival`` (P(no fall by step k), Monte Carlo and chain); with ``control.library``
-    those of ``terrain_policy`` (the gait library's controlled chain and its policy)."""
+    ``terrain_survival`` (P(no fall by step k), Monte Carlo and chain); a gait library or a list of
+    controllers is ``terrain_controlled``'s."""
     control = getattr(options, "control", None)
-    if isinstance(control, tuple):  # several controllers compared: each one's tables, concatenated
-        from .control import compare_controllers
-
-        return compare_controllers(run_point, robot, gait, options)
-    if control is not None and control.library is not None:
-        from .terrain_policy import run_library_point
-
-        return run_library_point(robot, gait, options)
     try:
         g = prepare_cycle(robot, gait, options)
     except PointFailure as f:
@@ -269,7 +261,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                 if control is None:
                     completed, failure, records = _walk(sim, q0, dq0, heights_r)
                 else:  # issue 21: with a control section the walks' actuator work is measured too
-                    completed, failure, records = _walk_measured(sim, q0, dq0, heights_r, chosen)
+                    completed, failure, records = walk_measured(sim, q0, dq0, heights_r, chosen)
                 chosen.add(sim.step_control)
                 if std == 0.0:
                     degenerate = (completed, failure, records)

@@ -26,7 +26,7 @@ from .common import PointFailure, base_row, failure_rows
 from .simulation import gains_from
 from .step_height import make_simulator, prepare_cycle
 from .control import ControlTally
-from .terrain import FAILURES, _walk_measured, draw_heights, gait_sensitivity, mesh_grids, point_key, roughnesses, run_stream
+from .terrain import FAILURES, walk_measured, draw_heights, gait_sensitivity, mesh_grids, point_key, roughnesses, run_stream
 from .terrain_mesh import build_mesh
 
 _EMPTY_LOG = {"retimed": False, "parameter": math.nan, "saturated": False, "xi_predicted": math.nan}
@@ -139,7 +139,7 @@ def _mc(sim, q0, dq0, options, key, s_index, std, tally):
     steps, failures = np.zeros(options.runs, int), []
     for r in range(options.runs):
         heights = draw_heights(run_stream(options.seed, key, s_index, r), std, options.distribution, options.max_steps)
-        completed, failure, _ = _walk_measured(sim, q0, dq0, heights, tally)
+        completed, failure, _ = walk_measured(sim, q0, dq0, heights, tally)
         steps[r] = completed
         failures.append(failure)
     return steps, failures
@@ -206,11 +206,9 @@ def run_library_point(robot, gait, options) -> dict:
         if chain is not None:
             policy_rows += _policy_rows(base, std, control.information, meshes, heights, names, chain)
     tables = {"terrain": rows, "policy": policy_rows or [{**base, "status": "ok", "reason": "no roughness > 0"}]}
-    from .terrain import _joined
-
-    tables["terrain_runs"] = {**base, **_joined(runs), "censored": np.array([f == "ok" for r in runs for f in r["failure"]]),
+    tables["terrain_runs"] = {**base, **_concatenated(runs), "censored": np.array([f == "ok" for r in runs for f in r["failure"]]),
                               "status": "ok", "reason": ""}
-    tables["terrain_survival"] = {**base, **_joined(survival), "status": "ok"}
+    tables["terrain_survival"] = {**base, **_concatenated(survival), "status": "ok"}
     return tables
 
 
@@ -243,3 +241,10 @@ def _policy_rows(base, std, information, meshes, heights, names, chain) -> list:
                                  "gait": names[int(b)], "mfpt": float(chain.values[s]),
                                  "mfpt_fixed": float(chain.fixed_values[s]), "status": "ok", "reason": ""})
     return rows
+
+
+def _concatenated(parts: list[dict]) -> dict:
+    """Column dicts with the same keys, concatenated (one per roughness)."""
+    if not parts:
+        return {}
+    return {name: np.concatenate([np.asarray(part[name]) for part in parts]) for name in parts[0]}

@@ -150,9 +150,9 @@ def _no_slip_only(robot: RobotParams, gait: GaitParams) -> str | None:
     return None
 
 
-def _spec(name, options_model, declared, description, warm_up=None):
+def _spec(name, options_model, declared, description, warm_up=None, run=None):
     first = declared[0].name if isinstance(declared[0], Table) else declared[0]
-    return StudySpec(name=name, table=first, run=LazyStudy(name), options_section=name,
+    return StudySpec(name=name, table=first, run=LazyStudy(run or name), options_section=name,
                      options_model=options_model, solver_module=f"arcstudy.studies.{name}",
                      description=description, tables=tuple(declared), warm_up=warm_up)
 
@@ -195,7 +195,8 @@ STUDIES: dict[str, StudySpec] = {
     "terrain": _spec("terrain", options.TerrainOptions,
                      [rough_ground_tables.TERRAIN, rough_ground_tables.TERRAIN_RUNS, rough_ground_tables.TERRAIN_SURVIVAL,
                       rough_ground_tables.TERRAIN_STEPS, rough_ground_tables.POLICY],
-                     "Steps to a fall on random ground: Monte Carlo, Markov chain, gait sensitivity norm."),
+                     "Steps to a fall on random ground: Monte Carlo, Markov chain, gait sensitivity norm.",
+                     run="terrain_controlled"),  # a controller list or a gait library first
 }
 
 _extra_cache: tuple[str, dict[str, StudySpec]] = ("", {})

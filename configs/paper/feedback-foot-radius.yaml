@@ -15,10 +15,10 @@ control:
   - {phase: renormalised, library: [{swing_retraction: 0.04}], information: preview}
 terrain:
   height_std: [0.010, 0.015]   # [m]
-  runs: 12
-  max_steps: 60
+  runs: 8
+  max_steps: 40
   seed: 2021
-  mesh_xi: 4
+  mesh_xi: 3
   mesh_heights: 4
   gsn_steps: 5
 sweep:

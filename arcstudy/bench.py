@@ -31,9 +31,10 @@ from pathlib import Path
 import numpy as np
 
 from arcstudy.bench_scale import SCALE_TARGETS, scale_figures
+from arcstudy.model.paper import PAPER_XI_C
 from arcstudy.sweep.store import write_json
 
-XI_CYCLE = 16.27  # the paper's common xi_c (Table 2), the cyclic gait of the benchmarks
+XI_CYCLE = PAPER_XI_C  # the cyclic gait of the benchmarks: the paper's common xi_c (Table 2)
 RADIUS = 0.5
 
 
@@ -57,19 +58,40 @@ def _subprocess_seconds(code: str, cache: Path) -> tuple[float, str]:
     return time.perf_counter() - start, done.stdout.strip()
 
 
+def _cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``; the architecture where there is none)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def machine_info() -> dict:
+    """Where and when the figures were measured, and with which code (the report's performance
+    section quotes it)."""
+    from .sweep.runner import code_identity
+
     versions = {}
     for name in ("numpy", "scipy", "sympy", "numba", "llvmlite", "joblib"):
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = "not installed"
+    code = code_identity()
     return {
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "host": platform.node(),
+        "cpu_model": _cpu_model(),
         "cpu_count": os.cpu_count(),
         "cpu": platform.processor() or platform.machine(),
         "platform": platform.platform(),
         "python": platform.python_version(),
+        "git_commit": code["git_commit"],
+        "git_dirty": code["git_dirty"],
+        "arcstudy_version": code["arcstudy_version"],
         # the machine is shared: the load when the bench started says how far to trust a timing
         "load_average_1min": round(os.getloadavg()[0], 2),
         **versions,
@@ -344,7 +366,7 @@ def optimize_figures(quick: bool) -> dict:
     from .model.params import GaitParams, RobotParams
     from .studies.common import prepare
 
-    g = prepare(RobotParams(radius=RADIUS), GaitParams(), calibrate_xi=16.27)
+    g = prepare(RobotParams(radius=RADIUS), GaitParams(), calibrate_xi=XI_CYCLE)
     free = ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle")
     start = time.perf_counter()
     problem = GaitProblem(g.robot, g.gait, free, "cost_of_transport", Limits(friction=0.6))

@@ -44,7 +44,10 @@ def _logged(path: Path) -> list[tuple[float, float]]:
 def _saved_points(folder: Path) -> set[int]:
     points = set()
     for part in (folder / PARTS_DIR).glob("part-*.json"):
-        points.update(row["point"] for row in json.loads(part.read_text()))
+        try:
+            points.update(json.loads(part.read_text())["points"])
+        except (OSError, ValueError):
+            pass  # discarded meanwhile
     return points
 
 
@@ -292,6 +295,7 @@ def test_dask_backend_matches_local_run(tmp_path, fake_studies):
     assert result.manifest["backend"] == "dask"
 
 
+@pytest.mark.slow
 def test_run_sweep_warms_a_studys_kernels_once_before_its_workers(tmp_path, fake_studies, monkeypatch):
     import dataclasses
 

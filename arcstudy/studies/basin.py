@@ -10,7 +10,7 @@ import numpy as np
 from ..analysis.cycle import path_profile, upper_edge
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
-from .common import PointFailure, base_row, failure_rows, prepare
+from .common import PointFailure, base_row, failure_rows, prepare, require_walkable_cycle
 from .control import closed_loop_fate, closed_loop_lower_edge, step_controller
 
 SOLVER_SETTINGS = {"upper_edge": "min over 401 th3 points of the affine ground-reaction bound"}
@@ -36,6 +36,11 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     """Tables ``basin`` (edges), ``basin_grid`` (map iterations) and ``basin_checks`` (simulation)."""
     try:
         g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
+        require_walkable_cycle(g)
+        # just above the lower edge the robot creeps over the crest: give the step time to finish
+        sim = simulator_class(options.engine)(
+            g.biped, g.path, sample_rate=0.0, friction=g.gait.friction, max_step_time=120.0)
+        require_walkable_cycle(g, sim)
     except PointFailure as f:
         return failure_rows("basin", robot, gait, f)
     pm, base = g.map, base_row(g)
@@ -50,21 +55,17 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     control = options.control if options.control is not None and options.control.event is not None else None
     controller = step_controller(g, control) if control is not None else None
     if controller is not None:  # issue 21: the basin under feedback (a re-timed path alone is the map's)
-        xi_min_closed = closed_loop_lower_edge(controller, pm)
-        basin.update(controller="event", xi_min_closed=xi_min_closed)
+        basin.update(controller="event", xi_min_closed=closed_loop_lower_edge(controller, pm))
+        sim.step_control = controller  # the checks below: the controlled loop's
     for xi0 in grid:
         if controller is not None:
             fate, steps, final = closed_loop_fate(controller, float(xi0), pm.xi_c, xi_max, options.max_steps)
         else:
             fate, steps, final = iterate_map(pm, float(xi0), xi_max, options.max_steps)
-        grid_rows.append({**base, "xi0": float(xi0), "fate": fate, "steps": steps, "xi_final": final,
+        grid_rows.append({**base, "xi0": float(xi0), "fate": fate, "map_iterations": steps, "xi_final": final,
                           "status": "ok", "reason": ""})
     checks = []
     if options.check:
-        # just above the lower edge the robot creeps over the crest: give the step time to finish
-        sim = simulator_class(options.engine)(
-            g.biped, g.path, sample_rate=0.0, friction=g.gait.friction, max_step_time=120.0,
-            step_control=controller)
         margin = options.check_margin
         lower = pm.xi_min if controller is None else basin["xi_min_closed"]
         # under feedback the upper edge is not re-derived (the lift-off bound of each chosen path):

@@ -100,12 +100,12 @@ def gait_name(entry: dict | None) -> str:
 def library_gaits(robot, gait, options) -> tuple[list, list]:
     """The designed gaits of the library (the point's first) and their names."""
     control = options.control
-    gaits, names = [prepare_cycle(robot, gait, options)], [gait_name(None)]
+    gaits, names = [prepare_cycle(robot, gait, options)[0]], [gait_name(None)]
     for entry in control.library:
         opts = options
         if "torso_angle" in entry:
             opts = options.model_copy(update={"calibrate_xi": None, "calibrate_speed": None})
-        gaits.append(prepare_cycle(robot, _entry_gait(gait, entry), opts))
+        gaits.append(prepare_cycle(robot, _entry_gait(gait, entry), opts)[0])
         names.append(gait_name(entry))
     return gaits, names
 

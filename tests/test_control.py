@@ -188,7 +188,7 @@ def test_flat_ground_tables_are_those_without_control(study, section):
     plain = _tables(parse_config(base))
     retimed = _tables(parse_config({**base, "control": {"phase": "renormalised"}}))
     added = {"controller", "retimed", "parameter", "saturated", "xi_predicted", "information",
-             "parameter_low", "parameter_high", "saturated_share",
+             "parameter_low", "parameter_high", "saturated_share", "work_per_step", "cost_of_transport",
              "gsn", "gsn_xi"}  # the GSN steps +-1 mm: not flat ground, so the re-timing acts there
     for name, table in plain.items():
         from arcstudy.declare import as_rows

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from ..declare import Column, Table
 from .quantities import QUANTITIES, XI, as_declared, quantity
+from .energy_tables import COST_OF_TRANSPORT, ENERGY_MEASURE_COLUMNS
 
 
 def columns(spec: str, symbols: dict[str, str] | None = None) -> tuple[Column, ...]:
@@ -118,9 +119,9 @@ ENERGY = _table(
     duration              | float64 | s      | duration of the step
     step_length           | float64 | m      | distance travelled by the hip over the step
     speed                 | float64 | m s^-1 | mean forward speed
-    cost_of_transport     | float64 | -      | work_abs / (M g step_length)
+    cost_of_transport     | float64 | -      | the measure in use (energy_measure; default total_power = work_abs / (M g step_length))
     cost_of_transport_net | float64 | -      | work_net / (M g step_length)
-    """, REASON)
+    """, ENERGY_MEASURE_COLUMNS, REASON)
 
 COM = _table("com", "One gait: CoM velocity just before and after the impact", BASE, """
     xi      | float64 | XI     | pre-impact xi at which the velocities are taken
@@ -186,7 +187,8 @@ SIMULATION = _table(
     parameter          | float64 | -        | the value the event law chose for the step's path parameter, in its unit (control.event only)
     saturated          | bool    | -        | the law's value was clipped to the feasible range (control.event only)
     xi_predicted       | float64 | XI       | the law's predicted pre-impact xi (of the step after, with preview) (control.event only)
-    """, REASON, symbols={"xi_sim": r"$\xi$ simulated", "xi_map": r"$\xi$ map"})
+    step_length        | float64 | m        | advance of the contact point over the step (the next step's x_origin minus this one's; the last step: the path's)
+    """, COST_OF_TRANSPORT, ENERGY_MEASURE_COLUMNS, REASON, symbols={"xi_sim": r"$\xi$ simulated", "xi_map": r"$\xi$ map"})
 
 TRAJECTORY = _table("trajectory", "One time sample of the simulated closed loop", BASE, """
     t            | float64 | s        | time
@@ -210,7 +212,7 @@ TRAJECTORY = _table("trajectory", "One time sample of the simulated closed loop"
     contact_x    | float64 | m        | stance contact point (world)
     reaction_x   | float64 | N        | horizontal ground reaction
     reaction_y   | float64 | N        | vertical ground reaction
-    swing_height | float64 | m        | swing leg tip height
+    swing_height | float64 | m        | swing foot's lowest point above the ground (the leg tip when the leg is vertical)
     err_h1       | float64 | rad      | tracking error of the interlink angle
     err_h2       | float64 | rad      | tracking error of the torso angle
     err_h3       | float64 | m        | tracking error of the stance leg length

@@ -22,8 +22,7 @@ from ..analysis.first_passage import geometric_mfpt, survival_curve
 from ..analysis.policy import action_transitions, nearest_state, policy_matrix, start_weights, value_iteration
 from ..control.retiming import retime, step_end
 from ..sim.hybrid import cycle_start_state, simulator_class
-from .common import PointFailure, base_row, failure_rows
-from .simulation import gains_from
+from .common import PointFailure, base_row, failure_rows, gains_from
 from .step_height import make_simulator, prepare_cycle
 from .control import ControlTally
 from .terrain import FAILURES, walk_measured, draw_heights, gait_sensitivity, mesh_grids, point_key, roughnesses, run_stream

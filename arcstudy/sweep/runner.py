@@ -64,6 +64,7 @@ from arcstudy.sweep.store import (
     scalar,
     staged,
     write_rows,
+    write_table,
 )
 from arcstudy.sweep.threads import one_blas_thread
 
@@ -74,8 +75,8 @@ if TYPE_CHECKING:  # pandas is imported where a frame is made: a worker never ne
 ERROR_STATUS = "error"
 
 BACKENDS = ("loky", "dask")
-#: Libraries whose versions go into the provenance.
-VERSIONED = ("numpy", "scipy", "sympy", "numba", "llvmlite", "pandas", "pyarrow", "joblib", "pydantic")
+#: Libraries whose versions go into the provenance (and must match for a result to be reused, D162).
+VERSIONED = ("numpy", "scipy", "sympy", "numba", "llvmlite", "pandas", "pyarrow", "joblib", "pydantic", "mujoco")
 
 
 class SweepError(Exception):
@@ -130,7 +131,7 @@ class SweepInterrupted(KeyboardInterrupt):
         self.out_dir, self.done, self.total, self.signum, self.complete = out_dir, done, total, signum, complete
 
 
-def _signum(exc: BaseException) -> int:
+def signal_number(exc: BaseException) -> int:
     return getattr(exc, "signum", signal.SIGINT)
 
 
@@ -922,7 +923,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                 scan = store.scan(accept=accepted, tokens={token})
                 _discard(store, scan.discarded, say)  # written by an orphan of an ended sweep
                 try:
-                    staged_tables, rows = _stage_tables(store, scan, folder, spec, coords, info)
+                    staged_tables, rows = _stage_tables(store, scan, folder, spec, coords, info, config.options)
                     break
                 except CorruptPart as exc:
                     say(f"{exc.part.index_path}: {exc.reason}: discarded; its points "
@@ -940,7 +941,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         finished = scan.index()
     except KeyboardInterrupt as exc:
         done = len(store.scan(accept=None).index()) if store.parts_dir.exists() else 0
-        raise SweepInterrupted(folder, min(done, len(points)), len(points), _signum(exc)) from None
+        raise SweepInterrupted(folder, min(done, len(points)), len(points), signal_number(exc)) from None
 
     counts = Counter(record["status"] for record in finished.values())
     status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}
@@ -974,7 +975,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
     try:
         _publish(folder, staged_tables, manifest, store)
     except KeyboardInterrupt as exc:  # held back until the tables and the manifest were in place
-        raise SweepInterrupted(folder, len(points), len(points), _signum(exc), complete=True) from None
+        raise SweepInterrupted(folder, len(points), len(points), signal_number(exc), complete=True) from None
     return SweepResult(
         name=config.name, study=config.study, out_dir=folder, table_path=table_path,
         manifest_path=manifest_path, points=len(points), computed=computed, resumed=resumed,
@@ -984,7 +985,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
 
 
 def _stage_tables(store: PartStore, scan, folder: Path, spec: StudySpec, coords: Sequence[Column],
-                  info: Mapping[str, Any]) -> tuple[dict[str, str], dict[str, int]]:
+                  info: Mapping[str, Any], options: Any = None) -> tuple[dict[str, str], dict[str, int]]:
     """Every final table written under a temporary name beside its place: ({table: temporary
     file}, {table: rows}). On any exception (a corrupt part, Ctrl-C) the temporary files are removed."""
     table_names = spec.table_names()
@@ -1005,6 +1006,14 @@ def _stage_tables(store: PartStore, scan, folder: Path, spec: StudySpec, coords:
                 with staged(target, replace=False) as tmp:
                     write_rows(Path(tmp), found, None, coords, info)
                 staged_tables[name], rows[name] = tmp, len(found)
+        if spec.summarize is not None:  # tables over the whole sweep, from the ones just staged
+            module, function = spec.summarize.split(":")
+            made = getattr(importlib.import_module(module), function)(
+                {name: Path(tmp) for name, tmp in staged_tables.items()}, options)
+            for name, frame in made.items():
+                with staged(folder / f"{name}.parquet", replace=False) as tmp:
+                    write_table(Path(tmp), frame, info)
+                staged_tables[name], rows[name] = tmp, len(frame)
     except BaseException:
         for tmp in staged_tables.values():
             Path(tmp).unlink(missing_ok=True)

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from arcstudy.control.retiming import post_impact_outputs, retimed_path, step_end
-from arcstudy.analysis.stepping import EventLaw, StepController
+from arcstudy.analysis.stepping import StepController
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
 from arcstudy.studies.common import prepare

@@ -196,7 +196,8 @@ def value_iteration(T: np.ndarray, fixed: int, information: str = "proprioceptiv
     cap = MFPT_INFINITE
     V = np.minimum(fixed_values, cap)
     iterations = 0
-    for iterations in range(1, max_iterations + 1):
+    while iterations < max_iterations:
+        iterations += 1
         per_height = np.einsum("bsmt,t->bsm", T, V)  # (n, size, n_h)
         if information == "preview":
             best = per_height.max(axis=0).sum(axis=1)

@@ -117,7 +117,6 @@ def _simulator(g, options, controller):
 
 def library_meshes(gaits, options, stds):
     """meshes[a][b] on a common height grid (the fixed gait's), each gait's own xi nodes."""
-    g0 = gaits[0]
     ends = [step_end(g.path, g.gait.extra_coefficients) for g in gaits]
     grids = []
     for a, g in enumerate(gaits):

@@ -2,9 +2,9 @@
 # and roughness, the fixed path, the re-timed path, deadbeat event feedback on the middle torso angle
 # (proprioceptive and with preview of the next step's height) and a library of two gaits switched by
 # the Markov chain's optimal policy (proprioceptive and preview). The smallest run that still has
-# both roughnesses, three radii and every controller: 997 s wall on the shared 2-core host at load ~16
-# (the meshes cached after; ~5 min estimated unloaded, above the one-minute aim: the controlled walks
-# take the Python step loop); configs/examples/feedback-foot-radius-large.yaml is the same comparison
+# both roughnesses, three radii and every controller: 187 s wall cold with 2 workers on the shared
+# 2-core host at load ~4 (997 s at load ~16), above the one-minute aim (the controlled walks take the
+# Python step loop); the meshes are cached after; configs/examples/feedback-foot-radius-large.yaml is the same comparison
 # with more radii, walks and mesh nodes, the run to draw conclusions from.
 name: feedback-foot-radius
 study: terrain

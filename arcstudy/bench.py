@@ -7,10 +7,18 @@ the warm import, and numba's compile and cache-load times, each in a fresh subpr
 cache directory. Timings are the best of a few repeats (the machine is shared), except sweeps and
 subprocesses, which run once. Speed is measured here, never asserted by tests.
 
+The JSON says where and when: ``machine`` (CPU model, cores, library versions), ``date`` and
+``commit`` (``+dirty`` with uncommitted edits), and ``load_average_1min``: per figure, the load
+average [before, after] its measurement. ``real_time_factor`` is measured three times, minutes
+apart (``real_time_factor_runs``), and is the smallest. The run prints each figure beside its
+target, MISSED where it is not met. ``--only test_suite`` adds ``test_suite_s`` (the whole suite
+from a cold cache, minutes), which a full run leaves out.
+
 Example
 -------
     .venv/bin/python -m arcstudy.bench                 # -> reports/bench.json
     .venv/bin/python -m arcstudy.bench -o /tmp/b.json --quick
+    .venv/bin/python -m arcstudy.bench --only test_suite  # -> test_suite_s in reports/bench.json
 """
 
 from __future__ import annotations
@@ -30,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from arcstudy.bench_scale import SCALE_TARGETS, scale_figures
+from arcstudy.bench_scale import SCALE_TARGETS, monte_carlo_steps, scale_figures
 from arcstudy.model.paper import PAPER_XI_C
 from arcstudy.sweep.store import write_json
 
@@ -69,6 +77,16 @@ def _cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
+def commit_of(machine: dict) -> str:
+    """The commit measured, ``+dirty`` when the tree had uncommitted edits (from ``machine_info``)."""
+    return f"{machine.get('git_commit')}{'+dirty' if machine.get('git_dirty') else ''}"
+
+
+def load_average() -> float:
+    """The 1-minute load average (the machine is shared: it says how far to trust a timing)."""
+    return round(os.getloadavg()[0], 2)
+
+
 def machine_info() -> dict:
     """Where and when the figures were measured, and with which code (the report's performance
     section quotes it)."""
@@ -93,7 +111,7 @@ def machine_info() -> dict:
         "git_dirty": code["git_dirty"],
         "arcstudy_version": code["arcstudy_version"],
         # the machine is shared: the load when the bench started says how far to trust a timing
-        "load_average_1min": round(os.getloadavg()[0], 2),
+        "load_average_1min": load_average(),
         **versions,
     }
 
@@ -120,24 +138,99 @@ def startup_figures(tmp: Path) -> dict:
     }
 
 
-def simulation_figures(quick: bool) -> dict:
-    """RHS cost and real-time factor of both simulators on the cyclic gait at R = 0.5."""
+def _cyclic_gait():
+    """(gait, simulation settings, q0, dq0): the calibrated cyclic gait at R = 0.5 and the
+    simulation study's settings (tolerances, sample rate), the run every real-time factor is of."""
     from .analysis.calibration import calibrate_torso_angle
     from .model.params import GaitParams, RobotParams
-    from .sim.compile import warm_up
-    from .sim.hybrid import Simulator, cycle_start_state
+    from .sim.hybrid import cycle_start_state
     from .studies.common import prepare
-    from .studies.stability import run_point
     from .sweep.options import SimulationOptions
 
-    jit_in_process = warm_up()
     robot = RobotParams(radius=RADIUS)
     gait = GaitParams()
     gait = gait.replace(torso_angle=calibrate_torso_angle(robot, gait, XI_CYCLE))
     g = prepare(robot, gait)
-    study = SimulationOptions()  # the simulation study's settings: tolerances and sample rate
+    study = SimulationOptions()
     settings = {"rtol": study.rtol, "atol": study.atol, "sample_rate": study.sample_rate}
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    return g, settings, q0, dq0
+
+
+RTF_STEPS = 20
+
+
+def _real_time_run(fast, q0, dq0, record: bool):
+    """(best wall time, simulated time, result) of RTF_STEPS steps of ``fast`` from (q0, dq0)."""
+    result = {}
+
+    def run():
+        fast.nfev = 0
+        result["r"] = fast.run(q0, dq0, RTF_STEPS, record=record)
+    # a run is ~12 ms: the best of 15 spread over ~0.2 s, because this shared host's speed
+    # drifts by tens of per cent from one second to the next (rhs_us 0.18-0.25 between runs)
+    wall = _best(run, 15)
+    res = result["r"]
+    return wall, sum(s.duration for s in res.steps), res
+
+
+def real_time_factor_run() -> dict:
+    """One more measurement of ``real_time_factor`` (the run of ``simulation_figures``), with the
+    load average before and after: the bench takes three, spread over its run."""
+    from .sim.hybrid import Simulator
+
+    g, settings, q0, dq0 = _cyclic_gait()
+    fast = Simulator(g.biped, g.path, engine="fast", **settings)
+    before = load_average()
+    wall, simulated, _ = _real_time_run(fast, q0, dq0, record=True)
+    return {"real_time_factor": round(simulated / wall, 1), "load_average_1min": [before, load_average()]}
+
+
+def _cold_sweep(config: str, cache: Path, out: Path) -> tuple[float, float | None, list[str]]:
+    """``arcstudy sweep config`` in a fresh process on the cache directory ``cache``: (wall time,
+    seconds to its first line on stderr or None, the stderr lines)."""
+    env = dict(os.environ, ARCSTUDY_CACHE_DIR=str(cache))
+    root = Path(__file__).resolve().parent.parent
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root), env.get("PYTHONPATH")]))
+    start = time.perf_counter()
+    child = subprocess.Popen([sys.executable, "-m", "arcstudy.cli", "sweep", config, "--out", str(out), "--force"],
+                             cwd=root, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    first, lines = None, []
+    for line in child.stderr:
+        first = time.perf_counter() - start if first is None else first
+        lines.append(line.rstrip())
+    if child.wait() != 0:
+        raise RuntimeError(f"cold sweep of {config} failed: {lines[-3:]}")
+    return time.perf_counter() - start, first, lines
+
+
+def cold_start_figures(tmp: Path) -> dict:
+    """``cold_start_s``: the stability sweep of Fig. 8 from the CLI on an empty cache directory
+    (derivation included; it compiles no kernel); and a one-point simulation sweep on another
+    empty cache (derivation and ``run_steps``), for what a simulating study waits for once."""
+    stability_s, first, lines = _cold_sweep("configs/paper/fig08-stability.yaml", tmp / "cold-stability", tmp / "o1")
+    sim_config = tmp / "cold-simulation.yaml"
+    sim_config.write_text("name: cold-simulation\nstudy: simulation\nsimulation: {steps: 2, sample_rate: 0.0}\n")
+    simulation_s, sim_first, sim_lines = _cold_sweep(str(sim_config), tmp / "cold-simulation", tmp / "o2")
+    return {"cold_start_s": round(stability_s, 2),
+            "cold_start_details": {"config": "configs/paper/fig08-stability.yaml (204 points, 1 worker)",
+                                   "first_message_s": None if first is None else round(first, 2),
+                                   "messages": [line for line in lines if line.startswith("arcstudy:")],
+                                   "simulation_sweep_s": round(simulation_s, 2),
+                                   "simulation_first_message_s": None if sim_first is None else round(sim_first, 2),
+                                   "simulation_messages": [line for line in sim_lines if line.startswith("arcstudy:")],
+                                   "note": "each in a fresh process on an empty ARCSTUDY_CACHE_DIR"}}
+
+
+def simulation_figures(quick: bool) -> dict:
+    """RHS cost and real-time factor of both simulators on the cyclic gait at R = 0.5."""
+    from .sim.compile import warm_up
+    from .sim.hybrid import Simulator
+    from .studies.stability import run_point
+
+    jit_in_process = warm_up()
+    g, settings, q0, dq0 = _cyclic_gait()
+    robot, gait = g.robot, g.gait
     x0 = np.concatenate([q0, dq0])
 
     fast = Simulator(g.biped, g.path, engine="fast", **settings)
@@ -148,20 +241,10 @@ def simulation_figures(quick: bool) -> dict:
     rhs_py = _best(lambda: [fast.rhs(0.0, x0) for _ in range(2000)], 3) / 2000
     ref_rhs = _best(lambda: [ref.rhs(0.0, x0) for _ in range(200)], 3) / 200
 
-    steps = 20
-    fast_runs = []
-    for record in (True, False):
-        result = {}
-
-        def run(record=record, result=result):
-            fast.nfev = 0
-            result["r"] = fast.run(q0, dq0, steps, record=record)
-        # a run is ~12 ms: the best of 15 spread over ~0.2 s, because this shared host's speed
-        # drifts by tens of per cent from one second to the next (rhs_us 0.18-0.25 between runs)
-        wall = _best(run, 15)
-        res = result["r"]
-        simulated = sum(s.duration for s in res.steps)
-        fast_runs.append((wall, simulated, res))
+    steps = RTF_STEPS
+    before = load_average()
+    fast_runs = [_real_time_run(fast, q0, dq0, record) for record in (True, False)]
+    rtf_load = [before, load_average()]
     wall, simulated, res = fast_runs[0]
     assert res.status == "ok", res.reason
     tracking = max(s.tracking_error for s in res.steps)
@@ -189,6 +272,7 @@ def simulation_figures(quick: bool) -> dict:
 
     return {
         "real_time_factor": round(simulated / wall, 1),
+        "real_time_factor_runs": [{"real_time_factor": round(simulated / wall, 1), "load_average_1min": rtf_load}],
         "real_time_factor_no_record": round(fast_runs[1][1] / fast_runs[1][0], 1),
         "simulation_settings": {**settings, "steps": steps, "radius": RADIUS,
                                 "torso_angle": gait.torso_angle, "xi_c": g.map.xi_c,
@@ -407,6 +491,13 @@ def optimize_front_figures(quick: bool) -> dict:
 TARGETS["mfpt_eval_ms"] = ("<=", 20.0)       # issue 23
 TARGETS["optimize_front_s"] = ("<=", 60.0)   # issue 23, a 6-point front at one radius
 TARGETS.update(SCALE_TARGETS)
+#: Issue 23's targets ("fast enough to design for robustness").
+TARGETS.update({
+    "mc_steps_per_s": (">=", 10000.0),  # terrain Monte Carlo, one core
+    "cold_start_s": ("<=", 15.0),       # a stability sweep on an empty cache (issue 18)
+    "test_suite_s": ("<=", 360.0),      # idle 2-core machine, cold cache (--only test_suite)
+    "cluster_efficiency_2_workers": (">=", 0.85),  # 10^5 walks on a LocalCluster (--only cluster)
+})
 
 
 def check_targets(report: dict) -> dict:
@@ -417,56 +508,180 @@ def check_targets(report: dict) -> dict:
     return met
 
 
+def test_suite_figures(tmp: Path, quick: bool) -> dict:
+    """Wall time of the whole test suite (``pytest tests``) in a fresh process whose kernel cache is
+    an empty directory (cold: the derivation and every kernel compiled inside the run). Minutes:
+    measured only when asked (``--only test_suite``)."""
+    cache = tmp / "cache-tests"
+    cache.mkdir()
+    root = Path(__file__).resolve().parent.parent
+    env = dict(os.environ, ARCSTUDY_CACHE_DIR=str(cache))
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root), env.get("PYTHONPATH")]))
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "tests"],
+                          cwd=root, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    summary = (done.stdout.strip().splitlines() or [""])[-1]
+    return {"test_suite_s": round(wall, 1),
+            "test_suite_details": {"exit_status": done.returncode, "summary": summary,
+                                   "cache": "cold: an empty ARCSTUDY_CACHE_DIR (derivation and kernels compiled in the run)"}}
+
+
+CLUSTER_CONFIG = "configs/studies/terrain-cluster.yaml"
+
+
+def cluster_figures(tmp: Path, quick: bool) -> dict:
+    """``cluster_efficiency_2_workers``: the terrain sweep of ``CLUSTER_CONFIG`` (10^5 walks; with
+    ``--quick`` a tenth of the runs) through ``run_sweep`` on a dask LocalCluster of 1, then 2
+    single-threaded worker processes; efficiency = t1 / (2 t2), and whether the two tables are equal.
+    Tens of minutes: measured only when asked (``--only cluster``), on an idle machine to mean anything."""
+    import pandas as pd
+
+    import yaml
+
+    from .sweep.config import parse_config
+    from .sweep.runner import run_sweep
+
+    path = Path(__file__).resolve().parent.parent / CLUSTER_CONFIG
+    data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    if quick:
+        data["terrain"]["runs"] //= 10
+    config = parse_config(data, file=str(path))
+    walls, tables, loads = {}, {}, {}
+    for workers in (1, 2):
+        before = load_average()
+        result = run_sweep(config, tmp / f"cluster-{workers}", workers=workers, backend="dask", progress=False,
+                           force=True)
+        loads[workers] = [before, load_average()]
+        walls[workers] = result.wall_time
+        tables[workers] = pd.read_parquet(result.table_path)
+    runs = pd.read_parquet(result.table_path.with_name("terrain_runs.parquet"))
+    equal = bool(tables[1].equals(tables[2]))
+    return {"cluster_efficiency_2_workers": round(walls[1] / walls[2] / 2.0, 3),
+            "cluster_details": {"config": CLUSTER_CONFIG, "quick": quick, "points": int(len(tables[1])),
+                                "walks": int(len(runs)), "steps": int(runs["steps"].sum()),
+                                "wall_1_worker_s": round(walls[1], 1), "wall_2_workers_s": round(walls[2], 1),
+                                "tables_equal": equal, "load_average_1min": loads,
+                                "note": "run_sweep's wall time, LocalCluster start included"}}
+
+
+#: Figures measured only when asked (``--only NAME``), and the groups ``--only`` can re-measure
+#: into an existing bench.json.
+ON_REQUEST = {"test_suite": test_suite_figures, "cluster": cluster_figures}
+
+
+def _sweeps_only(tmp: Path, quick: bool) -> dict:
+    figures = sweep_figures(tmp, quick)
+    batch_s, batch_points = _stability_batch_seconds(quick)  # the same map, outside the runner
+    figures.update(stability_point_ms_batched=round(batch_s / batch_points * 1e3, 4),
+                   stability_batch_points=batch_points)
+    return figures
+
+
+GROUPS = {"sweeps": _sweeps_only, "startup": lambda tmp, quick: startup_figures(tmp),
+          "cold_start": lambda tmp, quick: cold_start_figures(tmp),
+          "monte_carlo": lambda tmp, quick: monte_carlo_steps(quick),
+          "simulation": lambda tmp, quick: simulation_figures(quick), "scale": scale_figures,
+          "optimize": lambda tmp, quick: optimize_figures(quick),
+          "mfpt_eval": lambda tmp, quick: mfpt_eval_figures(quick),
+          "optimize_front": lambda tmp, quick: optimize_front_figures(quick), **ON_REQUEST}
+
+
+def _measure(report: dict, loads: dict, group, tmp: Path, quick: bool) -> dict:
+    """Run one group of figures into ``report``; each figure's load average [before, after] into ``loads``."""
+    before = load_average()
+    figures = group(tmp, quick)
+    after = load_average()
+    report.update(figures)
+    loads.update({key: [before, after] for key in figures})
+    return figures
+
+
+def _record_real_time_factor(report: dict, loads: dict) -> None:
+    """Add a run to ``real_time_factor_runs``; ``real_time_factor`` is the smallest (the target
+    holds in each run), its load the range over the runs."""
+    runs = report.setdefault("real_time_factor_runs", [])
+    if len(runs) < 3:
+        runs.append(real_time_factor_run())
+    report["real_time_factor"] = min(r["real_time_factor"] for r in runs)
+    span = [x for r in runs for x in r["load_average_1min"]]
+    loads["real_time_factor"] = [min(span), max(span)]
+
+
+#: Figures printed without a target, for context.
+SHOWN = ("mc_steps_per_s_default_tolerance", "map_speedup_vs_simulation", "jit_compile_s", "jit_load_warm_s",
+         "sweep_points_per_s",
+         "reference_real_time_factor", "reference_rhs_us", "peak_rss_mb_mc_1k", "mc_runs_per_s")
+
+
+def summary_lines(report: dict) -> list[str]:
+    """One line per figure: its value, target, whether it is met (MISSED when not) and the load
+    average [before, after] it was measured at."""
+    loads = report.get("load_average_1min", {})
+    lines = [f"{'figure':34s} {'measured':>12s}  {'target':12s} {'':12s} load before-after"]
+    for key in (*TARGETS, *(k for k in SHOWN if k not in TARGETS)):
+        value = report.get(key)
+        target = f"{TARGETS[key][0]} {TARGETS[key][1]:g}" if key in TARGETS else ""
+        met = report.get("targets_met", {}).get(key)
+        mark = "not measured" if value is None else ("" if met is None else ("ok" if met else "MISSED"))
+        load = loads.get(key)
+        shown = "-" if value is None else f"{value:.5g}" if isinstance(value, float) else str(value)
+        lines.append(f"{key:34s} {shown:>12s}  {target:12s} {mark:12s} {'-'.join(map(str, load)) if load else ''}")
+    if report.get("real_time_factor_runs"):
+        lines.append("real_time_factor in each run: " + ", ".join(
+            f"{r['real_time_factor']:g} (load {'-'.join(map(str, r['load_average_1min']))})"
+            for r in report["real_time_factor_runs"]))
+    return lines
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m arcstudy.bench", description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", default="reports/bench.json", help="where to write the JSON")
     parser.add_argument("--quick", action="store_true", help="smaller sweeps and fewer repeats (a smoke run)")
-    parser.add_argument("--only", choices=("sweeps",),
+    parser.add_argument("--only", choices=tuple(GROUPS),
                         help="measure only this group of figures and update them in the existing output, "
-                             "which then lists the partial run (date, load) under 'partial_runs'")
+                             "which then lists the partial run (date, load, commit) under 'partial_runs'; "
+                             f"{' and '.join(ON_REQUEST)} run{'s' if len(ON_REQUEST) == 1 else ''} only this way "
+                             "(minutes)")
     args = parser.parse_args(argv)
     started = time.perf_counter()
     tmp = Path(tempfile.mkdtemp(prefix="arcstudy-bench-"))
-    if args.only:
-        report = json.loads(Path(args.output).read_text(encoding="utf-8"))
-        run = {"group": args.only, **machine_info(), "quick": args.quick}
-        try:
-            figures = sweep_figures(tmp, args.quick)
-            batch_s, batch_points = _stability_batch_seconds(args.quick)  # the same map, outside the runner
-            figures.update(stability_point_ms_batched=round(batch_s / batch_points * 1e3, 4),
-                           stability_batch_points=batch_points)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
-        report.update(figures)
-        run["figures"] = sorted(figures)
-        run["wall_s"] = round(time.perf_counter() - started, 1)
-        report.setdefault("partial_runs", []).append(run)
-    else:
-        report = {"machine": machine_info(), "quick": args.quick}
-        try:
-            report.update(startup_figures(tmp))
-            report.update(simulation_figures(args.quick))
-            report.update(sweep_figures(tmp, args.quick))
-            report.update(scale_figures(tmp, args.quick))
-            report.update(optimize_figures(args.quick))
-            report.update(mfpt_eval_figures(args.quick))
-            report.update(optimize_front_figures(args.quick))
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        if args.only:
+            path = Path(args.output)
+            report = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
+            loads = report.setdefault("load_average_1min", {})
+            if not isinstance(loads, dict):  # a bench.json from before the loads were kept per figure
+                loads = report["load_average_1min"] = {}
+            run = {"group": args.only, **machine_info(), "quick": args.quick}
+            if args.only == "simulation":
+                report.pop("real_time_factor_runs", None)
+            figures = _measure(report, loads, GROUPS[args.only], tmp, args.quick)
+            if args.only == "simulation":
+                for _ in range(2):
+                    _record_real_time_factor(report, loads)
+            run["figures"] = sorted(figures)
+            run["wall_s"] = round(time.perf_counter() - started, 1)
+            report.setdefault("partial_runs", []).append(run)
+        else:
+            machine = machine_info()
+            report = {"machine": machine, "date": machine["date"], "commit": commit_of(machine), "quick": args.quick,
+                      "load_average_1min": {}}
+            loads = report["load_average_1min"]
+            for name in ("startup", "cold_start", "simulation", "sweeps", "scale", "optimize", "mfpt_eval",
+                         "optimize_front"):
+                group = (lambda tmp, quick: sweep_figures(tmp, quick)) if name == "sweeps" else GROUPS[name]
+                _measure(report, loads, group, tmp, args.quick)
+                if name in ("sweeps", "optimize"):  # the 2nd and 3rd real-time factor, minutes apart
+                    _record_real_time_factor(report, loads)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     report["targets"] = {k: f"{op} {bound:g}" for k, (op, bound) in TARGETS.items()}
     report["targets_met"] = check_targets(report)
     if not args.only:
         report["bench_wall_s"] = round(time.perf_counter() - started, 1)
     write_json(Path(args.output), report)
-    for key in ("real_time_factor", "peer_ratio_simulation", "rhs_us", "stability_point_ms",
-                "stability_point_ms_batched", "stability_point_ms_sweep_batched", "map_speedup_vs_simulation",
-                "parallel_efficiency_2_workers", "derivation_cold_s", "import_warm_s",
-                "jit_compile_s", "jit_load_warm_s", "sweep_points_per_s", "grid_4x_time_ratio",
-                "reference_real_time_factor", "reference_rhs_us", *SCALE_TARGETS,
-                "peak_rss_mb_mc_1k", "mc_runs_per_s", "mfpt_eval_ms", "optimize_front_s"):
-        met = report["targets_met"].get(key)
-        mark = "" if met is None else ("  ok" if met else "  MISSED")
-        print(f"{key:32s} {report.get(key)}{mark}")
+    print("\n".join(summary_lines(report)))
     print(f"wrote {args.output} ({round(time.perf_counter() - started, 1)} s)")
     return 0
 

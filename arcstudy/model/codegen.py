@@ -17,12 +17,15 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import logging
 import os
 import sys
 import tempfile
 import time
 from functools import lru_cache
 from pathlib import Path
+
+from .. import COLD_START_LOGGER
 
 _HERE = Path(__file__).resolve().parent
 
@@ -139,6 +142,14 @@ def write_atomic(path: Path, text: str) -> None:
 
 
 _LOADED = {}
+#: Logger of the one-off work of a cold cache (``run_sweep`` and the CLI print it).
+log = logging.getLogger(COLD_START_LOGGER)
+
+
+def generated_path(derivation: str = BIPED) -> Path:
+    """Where the cache keeps a derivation's generated module (it exists once derived)."""
+    stem = "model" if derivation == BIPED else derivation
+    return cache_dir() / f"{stem}_{derivation_hash(derivation)}.py"
 
 
 def load_generated(force: bool = False, derivation: str = BIPED):
@@ -160,11 +171,13 @@ def load_generated(force: bool = False, derivation: str = BIPED):
     if key in _LOADED and not force:
         return _LOADED[key]
     start = time.perf_counter()
-    stem = "model" if derivation == BIPED else derivation
-    path = cache_dir() / f"{stem}_{key}.py"
+    path = generated_path(derivation)
     cold = force or not path.exists()
     if cold:
+        log.info("deriving the %s model's equations with sympy (once per cache directory, %s)",
+                 "biped" if derivation == BIPED else derivation, cache_dir())
         write_atomic(path, generate_source(derivation))
+        log.info("  derived in %.1f s", time.perf_counter() - start)
     module = _load(path, key)
     info = {"cold": cold, "seconds": time.perf_counter() - start, "path": str(path), "hash": key}
     _LOADED[key] = (module, info)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import importlib
 import json
+import logging
 import math
 import os
 import platform
@@ -722,14 +723,27 @@ def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: 
 
 
 def _warm_up(spec: StudySpec, options: Any) -> None:
-    """Compile (or load) the numba kernels a study uses, once here rather than in every cold worker."""
+    """Compile (or load) the numba kernels a study uses, once here rather than in every cold worker:
+    ``STUDY_KERNELS``, or the study module's ``KERNELS`` when it names them."""
     if getattr(options, "engine", None) == "fast":
-        from arcstudy.sim.compile import warm_up  # numba: only for studies that use it
+        from arcstudy.sim.compile import STUDY_KERNELS, warm_up  # numba: only for studies that use it
 
-        warm_up()
+        module = importlib.import_module(spec.solver_module) if spec.solver_module else None
+        warm_up(getattr(module, "KERNELS", STUDY_KERNELS))
     if spec.warm_up:
         module, _, function = spec.warm_up.partition(":")
         getattr(importlib.import_module(module), function)()
+
+
+@contextmanager
+def cold_start_messages(enabled: bool = True):
+    """``arcstudy.print_cold_start`` for the block (``run_sweep``'s, with progress on)."""
+    handler = arcstudy.print_cold_start() if enabled else None
+    try:
+        yield
+    finally:
+        if handler is not None:
+            logging.getLogger(arcstudy.COLD_START_LOGGER).removeHandler(handler)
 
 
 def _say(line: str) -> None:
@@ -914,7 +928,8 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                 cap = 8 * BATCH_CHUNK if spec.batched(config.options) else 256
                 size = size or batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers, cap)
                 if missing:
-                    _warm_up(spec, config.options)
+                    with cold_start_messages(progress):
+                        _warm_up(spec, config.options)
                     results = _results(_batches(missing, size), spec, config.options, folder, coords, workers,
                                        backend, client, task)
                     with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now

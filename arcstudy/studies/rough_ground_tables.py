@@ -55,12 +55,27 @@ TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roug
     *_FALL_COUNTS,
     Column("mesh_states", "int64", "-", "reachable states of the chain's mesh"),
     quantity("engine", "simulator engine"),
+    Column("controller", "string", "-", "how each step's path is chosen: fixed (the designed path), renormalised "
+                                        "(re-timed from the post-impact state), event (feedback) or library (gait "
+                                        "switching; control:)"),
+    Column("information", "string", "-", "what the controller knows: none, proprioceptive or preview (the "
+                                         "height of the step it plans)"),
+    Column("parameter_low", "float64", "-", "smallest value of the event law's parameter over the walks, in its unit"),
+    Column("parameter_high", "float64", "-", "largest value of the event law's parameter over the walks, in its unit"),
+    Column("saturated_share", "float64", "-", "share of the walks' steps whose parameter was clipped to its "
+                                              "feasible range"),
+    Column("work_per_step", "float64", "J", "with a control: section, the walks' absolute actuator work "
+                                            "int |q'^T B Gamma| dt per completed step (else null)"),
+    Column("cost_of_transport", "float64", "-", "with a control: section, the walks' absolute actuator work over "
+                                                "M g times the distance walked (else null)"),
     _REASON,
 ))
 
 TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
     *_POINT,
     _HEIGHT_STD,
+    Column("controller", "string", "-", "with a list of controllers in control:, the one of this row (else null)"),
+    Column("information", "string", "-", "with a list of controllers in control:, what it knows (else null)"),
     quantity("run", "index of the walk (its random stream is (seed, point, roughness, run))"),
     quantity("steps", "steps completed without a fall"),
     Column("failure", "string", "-", "the fall that ended the walk, ok if censored"),
@@ -71,6 +86,8 @@ TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
 TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", (
     *_POINT,
     _HEIGHT_STD,
+    Column("controller", "string", "-", "with a list of controllers in control:, the one of this row (else null)"),
+    Column("information", "string", "-", "with a list of controllers in control:, what it knows (else null)"),
     quantity("step", "k"),
     Column("survival_mc", "float64", "-", "Kaplan-Meier estimate from the walks"),
     Column("survival_markov", "float64", "-", "the Markov chain's"),
@@ -87,4 +104,19 @@ TERRAIN_STEPS = Table("terrain_steps", "One step of a Monte Carlo walk (written 
     quantity("step_status", "ok, or the fall that ended the walk in this step"),
 ))
 
-TABLES: tuple[Table, ...] = (STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL, TERRAIN_STEPS)
+POLICY = Table("policy", "One state of a gait library's controlled Markov chain and the gait its policy takes "
+               "(written with control.library)", (
+    *_POINT,
+    _HEIGHT_STD,
+    Column("information", "string", "-", "proprioceptive or preview"),
+    Column("gait_before", "string", "-", "the library gait of the step that ended in this state"),
+    Column("xi", "float64", XI, "pre-impact xi of the state (a mesh node)"),
+    Column("height", "float64", "m", "level the state's step landed on, relative to its stance foot's ground"),
+    Column("next_height", "float64", "m", "preview: the node of the next step's height the choice is for; else NaN"),
+    Column("gait", "string", "-", "the library gait the policy takes for the next step"),
+    Column("mfpt", "float64", "steps", "expected steps to the fall from the state under the policy (the chain's)"),
+    Column("mfpt_fixed", "float64", "steps", "the same when the library's first (fixed) gait is always taken"),
+    _REASON,
+))
+
+TABLES: tuple[Table, ...] = (STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL, TERRAIN_STEPS, POLICY)

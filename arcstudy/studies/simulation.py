@@ -13,6 +13,7 @@ from ..analysis.speed import step_length
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import DEFAULT_ATOL, DEFAULT_RTOL, cycle_start_state, simulator_class
 from .common import PointFailure, base_row, failure_rows, gains_from, prepare, require_walkable_cycle, start_xi
+from .control import controller_name, log_columns, step_controller
 
 SOLVER_SETTINGS = {"integrator": "DOP853: numba-compiled with scipy's tableau and step control (engine "
                                  "'fast', default) or scipy solve_ivp (engine 'reference')",
@@ -67,7 +68,8 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
             require_walkable_cycle(g)
         sim = simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
                                               rtol=options.rtol, atol=options.atol, sample_rate=options.sample_rate,
-                                              max_step_time=options.max_step_time)
+                                              max_step_time=options.max_step_time,
+                                              step_control=step_controller(g, options.control))
         if options.xi_pre is None:
             require_walkable_cycle(g, sim)
     except PointFailure as f:
@@ -86,6 +88,8 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                "xi_sim": [rec.xi_pre for rec in steps], "xi_map": xi_map, "xi_c": pm.xi_c, "delta2": pm.delta2,
                "step_status": [rec.status for rec in steps], "status": result.status,
                "reason": [rec.reason or result.reason for rec in steps]}
+    if options.control is not None and options.control.active:
+        columns.update(controller=controller_name(options.control), **log_columns(result.control, len(steps)))
     traj = result.trajectory
     columns.update(step_energies(g, steps, traj, options))
     tables = {"simulation": columns}

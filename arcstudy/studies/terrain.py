@@ -30,6 +30,7 @@ from ..analysis.markov import ChainResult, StepMesh, analyse_chain
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state
 from .common import PointFailure, base_row, failure_rows, require_walkable_cycle
+from .control import ControlTally, walk_work
 from .rough_ground_tables import FALLS
 from .step_height import bisect_limit, make_simulator, prepare_cycle
 from .terrain_mesh import build_mesh
@@ -119,6 +120,14 @@ def monte_carlo(walker, q0, dq0, options, key: int, s_index: int, std: float) ->
         steps[block.start:block.stop] = completed
         failures.extend(status)
     return steps, failures
+
+
+def walk_measured(sim, q0, dq0, heights, tally) -> tuple[int, str, list]:
+    """``_walk``, with the walk's actuator work added to ``tally`` (``control.walk_work``)."""
+    result, work, distance, steps = walk_work(sim, q0, dq0, heights)
+    tally.add_work(work, distance, steps)
+    completed = len(heights) if result.status == "ok" else sum(1 for rec in result.steps if rec.status == "ok")
+    return completed, result.status, result.steps
 
 
 def _step_columns(std: float, run: int, records: list) -> dict:
@@ -290,8 +299,18 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     key = point_key(g.robot, g.gait)
     walker = walk_simulator(g, options, sim)
     rows, runs, survival, walks = [], [], [], []  # runs, survival, walks: columns, one dict per roughness
+    control = getattr(options, "control", None)
     for s_index, std in enumerate(stds):
-        if options.record:
+        chosen = ControlTally(g.biped.total_mass * g.robot.gravity)
+        if control is not None and not options.record:  # issue 21: the walks' actuator work measured too
+            steps, failures = np.zeros(options.runs, int), []
+            for r in range(options.runs):
+                heights_r = draw_heights(run_stream(options.seed, key, s_index, r), std, options.distribution,
+                                         options.max_steps)
+                steps[r], failure, _ = walk_measured(walker, q0, dq0, heights_r, chosen)
+                chosen.add(walker.step_control)
+                failures.append(failure)
+        elif options.record:
             steps, failures = np.zeros(options.runs, int), []
             degenerate = None  # with no disturbance every run is the same deterministic walk
             for r in range(options.runs):
@@ -325,7 +344,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                      **{f"falls_{name}": int(counts.get(name, 0)) for name in FAILURES},
                      "falls_other": int(sum(c for f, c in counts.items() if f not in FAILURES)),
                      "mesh_states": int(np.isfinite(mesh.xi).sum()) if mesh is not None else 0,
-                     "engine": options.engine, "status": status if std > 0 else "ok",
+                     "engine": options.engine, **chosen.columns(control), "status": status if std > 0 else "ok",
                      "reason": reason if std > 0 else ""})
         mc_survival = survival_curve(steps, fell, options.max_steps)
         stride = max(1, options.max_steps // 100)

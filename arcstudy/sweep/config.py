@@ -54,6 +54,7 @@ from arcstudy.model.params import (
     gait_from_config,
     robot_from_config,
 )
+from arcstudy.sweep.options import CONTROL_FIELD, ControlOptions
 from arcstudy.sweep.registry import StudySpec, available_studies
 
 #: A finite real number; YAML strings and booleans are refused rather than coerced.
@@ -598,6 +599,8 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
 
     options = None
     extra_keys = [spec.options_section] if spec.options_section else []
+    if spec.options_model is not None and CONTROL_FIELD in spec.options_model.model_fields:
+        extra_keys.append(CONTROL_FIELD)
     if "options" in data:
         raise ConfigError(file, "options", "unknown key 'options'; a study's options go in its own section"
                           + (f" `{spec.options_section}:`" if spec.options_section else " (this study has none)"))
@@ -605,12 +608,18 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
         if key in data:  # set by composition only: a config cannot state its own provenance
             allowed = [name for name in ExperimentConfig.model_fields if name not in INTERNAL_FIELDS]
             raise ConfigError(file, key, f"unknown key {key!r}; expected one of: {', '.join(allowed + extra_keys)}")
+    control = _parse_control(data.pop("control", None), file, spec)
     if spec.options_section and spec.options_model is not None:
         section = data.pop(spec.options_section, None)
+        if isinstance(section, Mapping) and CONTROL_FIELD in section:
+            raise ConfigError(file, f"{spec.options_section}.{CONTROL_FIELD}",
+                              "the controller is the top-level `control:` section, not a key of the study's")
         try:
             options = spec.options_model.model_validate({} if section is None else section)
         except ValidationError as exc:
             _raise_validation(exc, spec.options_model, file, prefix=(spec.options_section,))
+        if control is not None:
+            options = options.model_copy(update={CONTROL_FIELD: control})
     errors: list[tuple[str, str]] = []
     try:
         sweep = _parse_sweep(data.pop("sweep", None), file, spec)
@@ -675,6 +684,54 @@ def _unread_keys(spec: StudySpec, data: Mapping, sweep: Mapping) -> list[tuple[s
     return errors
 
 
+def _parse_control(raw: Any, file: str | None, spec: StudySpec):
+    """The top-level ``control:`` section, validated: a ``ControlOptions``, or (terrain study) a
+    tuple of them, one per controller compared; None when absent or null."""
+    if raw is None:
+        return None
+    model = spec.options_model
+    if model is None or CONTROL_FIELD not in model.model_fields:
+        walking = sorted(name for name, s in available_studies().items()
+                         if s.options_model is not None and CONTROL_FIELD in s.options_model.model_fields)
+        raise ConfigError(file, "control", f"study {spec.name!r} does not walk: a controller applies to "
+                                           f"{', '.join(walking)}")
+    if isinstance(raw, list):
+        if spec.name != "terrain":
+            raise ConfigError(file, "control", f"a list of controllers is compared by the terrain study, not "
+                                               f"study {spec.name!r}: give one mapping")
+        if not raw:
+            raise ConfigError(file, "control", "empty list: give at least one controller")
+        return tuple(_one_control(entry, file, spec, ("control", k)) for k, entry in enumerate(raw))
+    return _one_control(raw, file, spec, ("control",))
+
+
+def _one_control(raw: Any, file: str | None, spec: StudySpec, prefix: tuple) -> ControlOptions:
+    where = _key_path(prefix)
+    if not isinstance(raw, Mapping):
+        raise ConfigError(file, where, f"expected a mapping (phase, event, library), got {type(raw).__name__}")
+    try:
+        control = ControlOptions.model_validate(dict(raw))
+    except ValidationError as exc:
+        _raise_validation(exc, ControlOptions, file, prefix=prefix)
+    if control.library is not None and spec.name != "terrain":
+        raise ConfigError(file, f"{where}.library", f"a gait library is switched on the terrain study's Markov "
+                                                    f"chain, not in study {spec.name!r}")
+    for k, entry in enumerate(control.library or ()):
+        if "path" in entry:
+            raise ConfigError(file, f"{where}.library[{k}].path", "an optimize row as a library gait is not "
+                                                                  "supported yet: give its gait keys")
+        try:
+            GaitConfig.model_validate(entry)
+        except ValidationError as exc:
+            _raise_validation(exc, GaitConfig, file, prefix=(*prefix, "library", k))
+    return control
+
+
+def control_of(config: "ExperimentConfig") -> ControlOptions | None:
+    """The config's ``control:`` section (None: absent)."""
+    return getattr(config.options, CONTROL_FIELD, None)
+
+
 # --- points ---------------------------------------------------------------------------------------
 
 def _with_values(config: ExperimentConfig, coords: Mapping[str, float]) -> tuple[dict, dict]:
@@ -696,6 +753,9 @@ def _options_at(config: ExperimentConfig, coords: Mapping[str, float]):
     changes = {key: value for key, value in coords.items() if key not in SWEEP_KEYS}
     if not changes:
         return None
+    control = control_of(config)
+    if control is not None:  # excluded from the dump: carried over as it is
+        changes[CONTROL_FIELD] = control
     return config.spec.options_model.model_validate({**config.options.model_dump(), **changes})
 
 
@@ -802,7 +862,18 @@ def resolved_config(config: ExperimentConfig) -> dict:
     spec = config.spec
     if config.options is not None and spec.options_section:
         resolved[spec.options_section] = _lists(config.options.model_dump())
+    control = control_of(config)
+    if control is not None:  # absent: the config and its hash are what they were before control existed
+        resolved["control"] = ([_nested_lists(c.model_dump()) for c in control] if isinstance(control, tuple)
+                               else _nested_lists(control.model_dump()))
     return resolved
+
+
+def _nested_lists(data: Any) -> Any:
+    """``_lists`` through nested sections."""
+    if isinstance(data, dict):
+        return {key: _nested_lists(value) for key, value in data.items()}
+    return _list(data) if isinstance(data, tuple) else data
 
 
 def _lists(data: dict) -> dict:

@@ -156,9 +156,9 @@ def _no_slip_only(robot: RobotParams, gait: GaitParams) -> str | None:
     return None
 
 
-def _spec(name, options_model, declared, description, warm_up=None, summarize=None):
+def _spec(name, options_model, declared, description, warm_up=None, summarize=None, run=None):
     first = declared[0].name if isinstance(declared[0], Table) else declared[0]
-    return StudySpec(name=name, table=first, run=LazyStudy(name), options_section=name,
+    return StudySpec(name=name, table=first, run=LazyStudy(run or name), options_section=name,
                      options_model=options_model, solver_module=f"arcstudy.studies.{name}",
                      description=description, tables=tuple(declared), warm_up=warm_up, summarize=summarize)
 
@@ -202,8 +202,9 @@ STUDIES: dict[str, StudySpec] = {
                          "Largest single step down and up that the cycle survives (rough ground)."),
     "terrain": _spec("terrain", options.TerrainOptions,
                      [rough_ground_tables.TERRAIN, rough_ground_tables.TERRAIN_RUNS, rough_ground_tables.TERRAIN_SURVIVAL,
-                      rough_ground_tables.TERRAIN_STEPS],
-                     "Steps to a fall on random ground: Monte Carlo, Markov chain, gait sensitivity norm."),
+                      rough_ground_tables.TERRAIN_STEPS, rough_ground_tables.POLICY],
+                     "Steps to a fall on random ground: Monte Carlo, Markov chain, gait sensitivity norm.",
+                     run="terrain_controlled"),  # a controller list or a gait library first
     "soft_contact": _spec("soft_contact", soft_contact_options.SoftContactOptions, list(soft_contact_tables.TABLES),
                           "The same gait on MuJoCo's soft-contact plant: cycle, period, speed, delta2 (issue 24)."),
 }

@@ -96,6 +96,14 @@ def test_same_run_twice_is_bitwise_identical():
         numeric = a.select_dtypes("number").to_numpy()
         assert np.array_equal(numeric, b.select_dtypes("number").to_numpy(), equal_nan=True)
     assert list(first["simulation"]["step_status"]) == ["ok", "ok"]
+    # the first step's length is the contact's advance on the plant: the rigid path's within 2 %
+    # (the soft foot creeps by millimetres a step, D154); the last is the path's by definition
+    from arcstudy.analysis.speed import step_length
+    from arcstudy.studies.common import prepare
+
+    g = prepare(RobotParams(radius=0.5), GaitParams(), options.calibrate_xi)
+    lengths = first["simulation"]["step_length"]
+    assert lengths[0] == pytest.approx(step_length(g.biped, g.path), rel=0.02)
 
 
 def test_a_slow_start_rocks_back_in_both(gait):

@@ -132,3 +132,12 @@ def start_xi(g, options) -> float:
     if xi is None or not math.isfinite(xi):
         raise PointFailure("no_start", "no cycle to start from: set simulation.xi_pre")
     return options.xi_scale * xi
+
+
+def step_lengths(g, steps) -> list:
+    """Per step record, the advance of the contact point [m]: the next step's origin minus its own;
+    the last step's is the path's (its length on level ground)."""
+    from ..analysis.speed import step_length
+
+    origins = [rec.x_origin for rec in steps]
+    return [b - a for a, b in zip(origins, origins[1:])] + ([step_length(g.biped, g.path)] if steps else [])

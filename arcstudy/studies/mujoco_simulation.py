@@ -9,7 +9,7 @@ import math
 from ..analysis.speed import step_length
 from ..sim.hybrid import cycle_start_state, simulator_class
 from ..sim.mujoco_sim import MujocoSimulator, terrain_boxes
-from .common import PointFailure, base_row, failure_rows, gains_from, prepare, start_xi
+from .common import PointFailure, base_row, failure_rows, gains_from, prepare, start_xi, step_lengths
 
 #: The simulation table's ``impact_case`` of a step on the soft-contact plant.
 SOFT_IMPACT = "soft"
@@ -58,7 +58,7 @@ def run_point(robot, gait, options) -> dict:
                "max_friction_ratio": [r.max_friction_ratio for r in steps],
                "impact_case": [SOFT_IMPACT if r.status == "ok" else "" for r in steps],
                "x_origin": [r.x_origin for r in steps], "ground_height": [r.ground_height for r in steps],
-               "y_origin": [r.y_origin for r in steps],
+               "y_origin": [r.y_origin for r in steps], "step_length": step_lengths(g, steps),
                "xi_sim": [r.xi_pre for r in steps], "xi_map": xi_map, "xi_c": pm.xi_c, "delta2": pm.delta2,
                "step_status": [r.status for r in steps], "status": result.status,
                "reason": [r.reason or result.reason for r in steps]}

@@ -9,10 +9,10 @@ import math
 import numpy as np
 
 from ..analysis.energy import cost_columns, sampled_works
-from ..analysis.speed import step_length
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import DEFAULT_ATOL, DEFAULT_RTOL, cycle_start_state, simulator_class
-from .common import PointFailure, base_row, failure_rows, gains_from, prepare, require_walkable_cycle, start_xi
+from .common import (PointFailure, base_row, failure_rows, gains_from, prepare, require_walkable_cycle, start_xi,
+                     step_lengths)
 from .control import controller_name, log_columns, step_controller
 
 SOLVER_SETTINGS = {"integrator": "DOP853: numba-compiled with scipy's tableau and step control (engine "
@@ -34,8 +34,7 @@ def step_energies(g, steps, traj: dict, options) -> dict:
 
     A step's length is the next step's origin minus its own; the last step's is the path's (its
     length on level ground)."""
-    origins = [rec.x_origin for rec in steps]
-    lengths = [b - a for a, b in zip(origins, origins[1:])] + ([step_length(g.biped, g.path)] if steps else [])
+    lengths = step_lengths(g, steps)
     out = {name: [math.nan] * len(steps) for name in _ENERGY_COLUMNS}
     out["step_length"] = lengths
     out["energy_measure"] = [options.measure] * len(steps)

@@ -93,6 +93,12 @@ QUANTITIES: dict[str, Column] = {
     setting             | int64   | -        | index of the MuJoCo setting in soft_contact.settings
     double_support      | float64 | s        | time both feet touch after a touchdown (MuJoCo's soft contact; 0 in the rigid model)
     slip                | float64 | m        | largest slip of the stance foot from rolling within a step (MuJoCo)
+    controller          | string  | -        | how each step's path is chosen (control:): fixed, renormalised (re-timed), event (feedback) or library (gait switching); null without a control: section
+    information         | string  | -        | what the controller knows: none, proprioceptive or preview (the height of the step it plans)
+    parameter_low       | float64 | -        | smallest value the event law's parameter takes, in its own unit
+    parameter_high      | float64 | -        | largest value the event law's parameter takes, in its own unit
+    saturated_share     | float64 | -        | share of the event law's updates clipped to the parameter's feasible range
+    mfpt                | float64 | steps    | expected steps to a fall on random ground (Markov chain)
     """),
 }
 _SYMBOLS = {"delta_ss": r"$\delta_{ss}$", "delta_sigma": r"$\delta_{\sigma}$",

@@ -130,11 +130,11 @@ def test_compiled_loop_is_the_python_loop_on_the_cycle(gaits, radius):
     ("too_fast", "lift_off"),
     ("low_friction", "slip"),
     ("impact_friction", "impact_inadmissible"),
-    ("swing_leg_long", "trip"),
+    ("swing_leg_long", "scuff"),
     ("short_budget", "no_touchdown"),
     ("step_up", "trip"),
     ("steps", "ok"),
-    ("deep_step_down", "no_touchdown"),
+    ("deep_step_down", "fell_forward"),
     ("torque_free", None),
 ])
 def test_compiled_loop_ends_every_run_as_the_python_loop(gaits, case, expected):

@@ -92,7 +92,7 @@ def test_a_step_down_releases_m_g_h(gaits):
 @pytest.mark.parametrize("engine", ["reference", "fast"])
 @pytest.mark.parametrize("ground, expected, words", [
     ([0.1], "trip", "at th3 = 0"),                   # 10 cm up: the foot clears 3 cm at mid-step
-    ([-0.2], "no_touchdown", "turned upward"),      # 20 cm down: the extended path never gets there
+    ([-0.2], "fell_forward", "turned upward"),      # 20 cm down: the extended path never gets there
 ])
 def test_each_ground_failure_is_named(gaits, engine, ground, expected, words):
     g = gaits(0.5)

@@ -84,7 +84,7 @@ def start(g, xi):
     ("too_fast", "lift_off"),
     ("low_friction", "slip"),
     ("impact_friction", "impact_inadmissible"),
-    ("swing_leg_long", "trip"),         # scuffs the ground it leaves
+    ("swing_leg_long", "scuff"),        # grazes the ground it leaves
     ("short_budget", "no_touchdown"),   # no touchdown within max_step_time
 ])
 def test_each_failure_is_named(case, expected, engine):

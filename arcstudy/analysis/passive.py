@@ -67,7 +67,8 @@ class Step:
     ----------
     status : str
         "ok", or why the step did not end in an admissible heel strike (``fell_backward``,
-        ``fell_forward``, ``lift_off``, ``step_timeout``, ``impact_pulls``: the landing foot would
+        ``fell_forward`` (past the fall angle, or the normal force vanishing with the stance leg past
+        the normal and the swing leg never ahead of it), ``lift_off`` (before that), ``step_timeout``, ``impact_pulls``: the landing foot would
         need a negative normal impulse, ``trailing_foot_held``: the trailing foot would not leave the
         slope).
     next : ndarray (3,)
@@ -119,6 +120,10 @@ def step_map(params: PassiveParams, s) -> Step:
     """One step of the Poincaré map from section state s."""
     status, period, pre = single_support(params, full_state(s))
     nan3 = np.full(3, np.nan)
+    if status == "lift_off" and pre[0] < 0.0 and pre[0] + pre[1] < 0.0:
+        # the stance leg past the normal and the swing leg never ahead of its mirror image (a heel
+        # strike is th1 + th2 crossing zero downwards): the walker topples over its stance foot
+        status = "fell_forward"
     if status != "ok":
         return Step(status, nan3, pre, period)
     after = heel_strike(params, pre)

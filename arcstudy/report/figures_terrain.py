@@ -21,9 +21,9 @@ from .registry import caption, generic_figure
 from .tables import leg_length, ok_rows
 
 #: Colours of the falls (``FALLS``, in the order the failure-mode bars stack them).
-FALL_COLOURS = ("#4575b4", "#d73027", "#fdae61", "#1a9850", "#762a83", "#8c510a", "0.6")
-FALL_MARKERS = {"ok": "*", "rocked_back": "v", "lift_off": "^", "slip": "s", "trip": "D",
-                "no_touchdown": "X", "impact_inadmissible": "P"}
+FALL_COLOURS = ("#4575b4", "#d73027", "#f46d43", "#fdae61", "#1a9850", "#66bd63", "#762a83", "#8c510a", "0.6")
+FALL_MARKERS = {"ok": "*", "rocked_back": "v", "lift_off": "^", "fell_forward": ">", "slip": "s", "trip": "D",
+                "scuff": "d", "no_touchdown": "X", "impact_inadmissible": "P"}
 
 
 def _radius_label(radius: float) -> str:
@@ -37,7 +37,8 @@ def _radius_label(radius: float) -> str:
     title="Walking on rough ground — the largest single step the gait survives",
     shows=("The largest step down and step up (one step onto a new level, then 30 level steps without "
            "a fall, starting on the cycle) against the foot radius R; the marker names the fall just "
-           "beyond each limit."),
+           "beyond each limit. Solid: any graze of the swing foot is a fall (scuff); dashed: a graze up "
+           "to the scuff allowance is not."),
 )
 def step_height_limits(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
     table = ok_rows(tables.get("step_height", pd.DataFrame())).sort_values("radius") \
@@ -55,9 +56,18 @@ def step_height_limits(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
         for failure, rows in table.groupby(fail_key):
             ax.plot(rows["radius"], 100 * rows[key], linestyle="none", color=colour,
                     marker=FALL_MARKERS.get(failure, "o"), markersize=6, zorder=3)
+        allowed = f"{key}_allowed"
+        if allowed in table and not np.allclose(table[allowed], table[key], rtol=0, atol=1e-9):
+            mm = 1000 * float(table["scuff_allowance"].iloc[0])
+            ax.plot(table["radius"], 100 * table[allowed], color=colour, linestyle="--", zorder=2,
+                    label=f"{label}, grazes <= {mm:.3g} mm allowed")
+            for failure, rows in table.groupby(f"{fail_key}_allowed"):
+                ax.plot(rows["radius"], 100 * rows[allowed], linestyle="none", color=colour, markerfacecolor="none",
+                        marker=FALL_MARKERS.get(failure, "o"), markersize=6, zorder=3)
     mark_leg_length(ax, leg_length(manifest))
     ax.set_ylim(bottom=0)
-    failures = sorted(set(table["step_down_failure"]) | set(table["step_up_failure"]))
+    failures = sorted(set(table["step_down_failure"]) | set(table["step_up_failure"])
+                      | set(table.get("step_down_failure_allowed", ())) | set(table.get("step_up_failure_allowed", ())))
     handles = ax.get_legend_handles_labels()[0] + [
         Line2D([], [], linestyle="none", marker=FALL_MARKERS.get(f, "o"), color="0.3", label=f"fails by {f}"
                if f != "ok" else "max_height survived") for f in failures]
@@ -87,6 +97,17 @@ def step_height_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -
     tighter = table[table["step_down_max"] < table["step_up_max"]]["radius"]
     if len(tighter):
         sentences.append(f"Stepping down is the tighter limit for R <= {tighter.max():.2g} m.")
+    if "step_down_max_allowed" in table:
+        moved = table[table["step_down_max_allowed"] > table["step_down_max"] + 1e-9]
+        mm = 1000 * float(table["scuff_allowance"].iloc[0])
+        if len(moved):
+            sentences.append(
+                f"A graze of the swing foot sets the step-down limit at R = {', '.join(f'{r:.2g}' for r in moved['radius'])} m: "
+                f"allowing grazes up to {mm:.3g} mm deep moves it to "
+                + ", ".join(f"{100 * v:.2f} cm" for v in moved["step_down_max_allowed"])
+                + f" ({' / '.join(sorted(set(moved['step_down_failure_allowed'])))} beyond).")
+        else:
+            sentences.append(f"No step-down limit is set by a graze: allowing grazes up to {mm:.3g} mm deep moves none.")
     return " ".join(sentences)
 
 
@@ -207,10 +228,13 @@ def terrain_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
     roughest = table[table["height_std"] == table["height_std"].max()].sort_values("radius")
     basin = (roughest["xi_c"] - roughest["xi_min"]) / roughest["xi_c"]
     order = np.argsort(roughest["radius"].to_numpy())
-    parts = [f"R = {r:.2g} m: δ² {d:.3f}, basin {w:.2f}, MFPT {m:.3g}, {100 * t / max(f, 1):.0f} % of falls trips"
-             for r, d, w, m, t, f in zip(roughest["radius"].to_numpy()[order], roughest["delta2"].to_numpy()[order],
-                                         basin.to_numpy()[order], roughest["mfpt_mc"].to_numpy()[order],
-                                         roughest["falls_trip"].to_numpy()[order], roughest["falls"].to_numpy()[order])]
+    grazes = roughest["falls_scuff"] if "falls_scuff" in roughest else 0 * roughest["falls"]
+    parts = [f"R = {r:.2g} m: δ² {d:.3f}, basin {w:.2f}, MFPT {m:.3g}, {100 * t / max(f, 1):.0f} % of falls trips, "
+             f"{100 * c / max(f, 1):.0f} % scuffs"
+             for r, d, w, m, t, c, f in zip(roughest["radius"].to_numpy()[order], roughest["delta2"].to_numpy()[order],
+                                            basin.to_numpy()[order], roughest["mfpt_mc"].to_numpy()[order],
+                                            roughest["falls_trip"].to_numpy()[order], grazes.to_numpy()[order],
+                                            roughest["falls"].to_numpy()[order])]
     mfpt = roughest["mfpt_mc"].replace(np.inf, 1e300).to_numpy()
     by_basin = np.argsort(basin.to_numpy())
     grows = bool(np.all(np.diff(mfpt[by_basin]) >= 0))

@@ -403,6 +403,94 @@ def hermite(t0, x0, f0, t1, x1, f1, t, out):
             out[5 + i] = x0[5 + i]
 
 
+@kernel
+def hermite_accelerations(t0, x0, f0, t1, x1, f1, t, out, fout):
+    """``hermite``'s state at t into ``out`` and its time derivative [q', q''] into ``fout``, q''
+    from the quintic's second derivative (error O(h^4) between the nodes): the contact forces
+    along a step without evaluating the closed loop."""
+    hermite(t0, x0, f0, t1, x1, f1, t, out)
+    h = t1 - t0
+    if h == 0.0:
+        for i in range(10):
+            fout[i] = f0[i]
+        return
+    s = (t - t0) / h
+    s2 = s * s
+    s3 = s2 * s
+    a0 = -60.0 * s + 180.0 * s2 - 120.0 * s3
+    a1 = -36.0 * s + 96.0 * s2 - 60.0 * s3
+    a2 = 1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3
+    a3 = -a0
+    a4 = -24.0 * s + 84.0 * s2 - 60.0 * s3
+    a5 = 3.0 * s - 12.0 * s2 + 10.0 * s3
+    hh = h * h
+    for i in range(5):
+        fout[i] = out[5 + i]
+        fout[5 + i] = (a0 * x0[i] + h * a1 * x0[5 + i] + hh * a2 * f0[5 + i]
+                       + a3 * x1[i] + h * a4 * x1[5 + i] + hh * a5 * f1[5 + i]) / hh
+
+
+@kernel
+def contact_margins(x, f, p, settings, work):
+    """(R_y, mu R_y - |R_x|) at (x, f) [N]: the normal force and the friction cone's margin (+1
+    with infinite friction), event functions 1 and 2 of ``event_values``."""
+    ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+    rx = work[W_R]
+    ry = work[W_R + 1]
+    mu = settings[S_FRICTION]
+    return ry, (mu * ry - abs(rx) if math.isfinite(mu) else 1.0)
+
+
+#: Interior instants of each accepted step at which the contact inequalities are sampled on the
+#: step's interpolant (``contact_dip``), besides its two ends.
+N_DIP = 4
+
+
+@kernel
+def contact_dip(k, t, y, f, t_new, y_new, f_new, g_lo, g_hi, p, settings, work, xs, fs, vals):
+    """The earliest bracket of [t, t_new] in which contact inequality k (EV_LIFT_OFF or EV_SLIP)
+    goes below zero on the step's interpolant although it is positive at both ends: a dip between
+    two accepted steps, which a sign change at the steps' ends misses.
+
+    The inequality is sampled at N_DIP interior instants (the state and q'' from the quintic
+    Hermite, ``hermite_accelerations``); the first sample at or below zero closes the bracket.
+    Otherwise the lowest interior sample, where it is a local minimum, is refined by the parabola
+    through it and its neighbours, and the vertex closes the bracket if it is at or below zero.
+    ``vals`` is scratch (N_DIP + 2).
+
+    Returns
+    -------
+    (a, b) : offsets from t [s] of a bracket [a, b] with the inequality positive at a and at or
+        below zero at b on the interpolant; (-1, -1) when there is no dip.
+    """
+    h = t_new - t
+    step = h / (N_DIP + 1)
+    vals[0] = g_lo
+    vals[N_DIP + 1] = g_hi
+    j_low = 0
+    for j in range(1, N_DIP + 1):
+        hermite_accelerations(t, y, f, t_new, y_new, f_new, t + j * step, xs, fs)
+        margins = contact_margins(xs, fs, p, settings, work)
+        v = margins[0] if k == EV_LIFT_OFF else margins[1]
+        if not (v > 0.0):
+            return (j - 1) * step, j * step
+        vals[j] = v
+        if j_low == 0 or v < vals[j_low]:
+            j_low = j
+    before, low, after = vals[j_low - 1], vals[j_low], vals[j_low + 1]
+    curvature = before - 2.0 * low + after
+    if not (low <= before and low <= after and curvature > 0.0):
+        return -1.0, -1.0
+    shift = 0.5 * (before - after) / curvature  # the vertex, in samples from j_low (|shift| <= 1/2)
+    at = (j_low + shift) * step
+    hermite_accelerations(t, y, f, t_new, y_new, f_new, t + at, xs, fs)
+    margins = contact_margins(xs, fs, p, settings, work)
+    v = margins[0] if k == EV_LIFT_OFF else margins[1]
+    if not (v > 0.0):
+        return (j_low - 1) * step, at
+    return -1.0, -1.0
+
+
 #: Nodes per dense interpolant: Hermite on 6 neighbouring nodes (values and derivatives), degree 11.
 #: Measured against a 1e-13 solution: ~2e-12 in the tracking transient (DOP853's own dense output
 #: ~1e-11; a 4-node Hermite ~4e-10, a one-interval quintic ~1e-7), and energy kept to ~4e-9 J where a
@@ -465,8 +553,19 @@ def interpolant_root(k, phase, t, y, f, t_new, y_new, f_new, g_lo, g_hi, p, coef
 
     Returns (tau, slope): the root's offset from t and dg/dt there (a secant of the last bracket).
     """
-    h = t_new - t
-    a, b = 0.0, h
+    return bracket_root(k, phase, t, y, f, t_new, y_new, f_new, 0.0, t_new - t, g_lo, g_hi, p, coeffs,
+                        kp, kd, settings, work, xs, fs, g)
+
+
+@kernel
+def bracket_root(k, phase, t, y, f, t_new, y_new, f_new, a, b, g_lo, g_hi, p, coeffs, kp, kd,
+                 settings, work, xs, fs, g):
+    """Root in [a, b] (offsets from t, g_lo and g_hi the event's values there, of opposite signs)
+    of event k along the Hermite interpolant of the step [t, t_new] (Illinois false position).
+
+    Returns (tau, slope): the root's offset from t and dg/dt there (a secant of the last bracket).
+    """
+    h = b - a
     fa, fb = g_lo, g_hi
     side = 0
     tau = 0.5 * h
@@ -603,6 +702,7 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
     g_old = np.empty(N_EVENTS)
     g_new = np.empty(N_EVENTS)
     g = np.empty(N_EVENTS)
+    dip_vals = np.empty(N_DIP + 2)
     cap = 256
     node_t = np.empty(cap)
     node_x = np.empty((cap, 10))
@@ -680,6 +780,8 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
         first = -1
         first_tau = math.inf
         first_slope = 0.0
+        first_end = h          # the bracket of the event's root: [0, first_end] from t
+        first_g_end = 0.0
         for k in range(N_EVENTS):
             up = g_old[k] <= 0.0 and g_new[k] >= 0.0
             down = g_old[k] >= 0.0 and g_new[k] <= 0.0
@@ -689,9 +791,33 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
                                               g_new[k], p, coeffs, kp, kd, settings, work, ytmp,
                                               ftmp, g)
                 if tau < first_tau:
-                    first, first_tau, first_slope = k, tau, slope
+                    first, first_tau, first_slope, first_end, first_g_end = k, tau, slope, h, g_new[k]
+        # the contact inequalities between the ends: a dip below zero within the step
+        for k in range(EV_LIFT_OFF, EV_SLIP + 1):
+            if k == EV_SLIP and not math.isfinite(settings[S_FRICTION]):
+                continue
+            if not (g_old[k] > 0.0 and g_new[k] > 0.0):
+                continue  # a crossing at the ends is found above
+            a, b = contact_dip(k, t, y, f, t_new, y_new, f_new, g_old[k], g_new[k], p, settings,
+                               work, ytmp, ftmp, dip_vals)
+            if not (b > 0.0 and b < first_tau):
+                continue
+            fa = g_old[k]
+            if a > 0.0:
+                fa = _interp_event(k, phase, t, y, f, t_new, y_new, f_new, a, p, coeffs, kp, kd,
+                                   settings, work, ytmp, ftmp, g)
+            fb = _interp_event(k, phase, t, y, f, t_new, y_new, f_new, b, p, coeffs, kp, kd,
+                               settings, work, ytmp, ftmp, g)
+            if not (fa > 0.0):  # the closed loop's value is below zero already at a
+                a, b, fa, fb = 0.0, a, g_old[k], fa
+            elif not (fb <= 0.0):
+                continue  # a dip of the interpolant's q'' only, not of the closed loop's
+            tau, slope = bracket_root(k, phase, t, y, f, t_new, y_new, f_new, a, b, fa, fb, p, coeffs,
+                                      kp, kd, settings, work, ytmp, ftmp, g)
+            if tau < first_tau:
+                first, first_tau, first_slope, first_end, first_g_end = k, tau, slope, b, fb
         if first >= 0:
-            tau, evals = refine_event(first, phase, t, y, f, h, g_old[first], g_new[first],
+            tau, evals = refine_event(first, phase, t, y, f, first_end, g_old[first], first_g_end,
                                       first_tau, first_slope, A, B, C, K, y_e, ytmp, f_e, p,
                                       coeffs, kp, kd, settings, work, g)
             nfev += evals
@@ -738,13 +864,14 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
     States at the instants come from the degree-11 Hermite interpolant of the nodes (``dense_value``).
 
     The instants and statistics are those of ``Simulator._step_statistics``: the largest output
-    error, the smallest R_y, the largest |R_x| / R_y (where R_y > 0) and the lowest swing-foot
-    height above the ground under it away from both ends of the step. Every ``stride``-th instant and the last one become a
-    row (``stride`` 0: none).
+    error, the smallest R_y, the largest |R_x| / R_y (where R_y > 0), the lowest swing-foot
+    height above the ground under it away from both ends of the step, and how long it was below
+    that ground (between instants by linear interpolation of the height). Every ``stride``-th
+    instant and the last one become a row (``stride`` 0: none).
 
     Returns
     -------
-    stats : (tracking, min_ry, max_ratio, min_height)
+    stats : (tracking, min_ry, max_ratio, min_height, below_time)
     rows : ndarray (m, 26)
     """
     torque_free = settings[S_TORQUE_FREE] != 0.0
@@ -764,6 +891,8 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
     min_ry = math.inf
     max_ratio = 0.0
     min_height = math.inf
+    below = 0.0
+    previous = math.nan  # the height over the ground at the last instant inside the step
     z = np.empty(2 * DENSE_NODES)
     coef = np.empty((2 * DENSE_NODES, 10))
     seg = 0
@@ -796,7 +925,16 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
         height = work[W_FOOT + 1]
         if 0 < j < n_grid:
             under = settings[S_BEHIND] if xs[4] > 0.0 else settings[S_LANDING]
-            min_height = min(min_height, height - under)
+            over = height - under
+            min_height = min(min_height, over)
+            if j > 1 and (over < 0.0 or previous < 0.0):
+                if over < 0.0 and previous < 0.0:
+                    below += step
+                elif over < 0.0:
+                    below += step * over / (over - previous)
+                else:
+                    below += step * previous / (previous - over)
+            previous = over
         if is_row:
             com_at(xs, p, work, W_COM)  # noqa: F821
             com = work[W_COM:W_COM + 2]
@@ -816,7 +954,7 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
             for i in range(4):
                 row[22 + i] = work[W_E + i]
             r += 1
-    return (tracking, min_ry, max_ratio, min_height), rows
+    return (tracking, min_ry, max_ratio, min_height, below), rows
 
 
 @kernel
@@ -1137,7 +1275,8 @@ R_X_ORIGIN = 9
 R_LANDING = 10
 R_Y_ORIGIN = 11
 R_CLEARANCE = 12
-R_SIZE = 13
+R_BELOW = 13      # time the swing foot spent below the ground under it [s]
+R_SIZE = 14
 #: Columns of its integer records: the integration's outcome code, how the step ended (below), the
 #: impact's (landing, trailing) mode codes and whether its mode pair was consistent.
 I_OUTCOME = 0
@@ -1147,7 +1286,7 @@ I_TRAILING_MODE = 3
 I_SIZE = 4
 END_NEXT = 0      # touchdown and an admissible impact: the run goes on
 END_OUTCOME = 1   # the integration ended the step otherwise (the outcome code says how)
-END_SCUFF = 2     # touchdown, but the swing foot went below the ground during the step (trip)
+END_SCUFF = 2     # touchdown, but the swing foot went below the ground during the step (scuff)
 END_IMPACT = 3    # the impact is not admissible
 
 
@@ -1258,6 +1397,7 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
         rec[R_MIN_RY] = stats[1]
         rec[R_MAX_RATIO] = stats[2]
         rec[R_CLEARANCE] = stats[3]
+        rec[R_BELOW] = stats[4]
         ints[k, I_OUTCOME] = code
         if code != OUTCOME_TOUCHDOWN:  # noqa: F821
             ints[k, I_END] = END_OUTCOME

@@ -12,9 +12,12 @@ comes down to the level it lands on. Step k may land on ground ``h_k`` above its
 
 What a real robot would run into ends the run with a named outcome (``sim.outcomes``): a failed run
 is a result (``SimulationResult.status``), never an exception. ``rocked_back`` (th3' reverses: the
-step is not completed), ``lift_off`` (vertical ground reaction <= 0), ``slip`` (friction cone left,
-finite friction only), ``trip`` (the swing foot below the level it is about to land on at th3 = 0,
-or below the ground under it during the step), ``no_touchdown`` (none within ``max_step_time``,
+step is not completed), ``lift_off`` (vertical ground reaction <= 0, found between the integrator's
+samples too), ``fell_forward`` (the same, or |th3| past pi/2, with the stance leg past the cycle's
+step end th3_f), ``slip`` (friction cone left, finite friction only), ``trip`` (the swing foot
+below the level it is about to land on at th3 = 0: it strikes the riser ahead), ``scuff`` (the
+swing foot below the ground under or behind it during the step, deeper than ``ground_tolerance``,
+the studies' ``scuff_tolerance``), ``no_touchdown`` (none within ``max_step_time``,
 |th3| past pi/2, or the swing foot turning upward above its level), ``impact_inadmissible``, and
 ``integration_failed`` (the model broke down).
 """
@@ -30,7 +33,7 @@ from ..control.reference import Q_H, Q_TH3, ReferencePath, configuration, path_i
 from ..control.tracking import Gains, TrackingController
 from ..model.biped import CONTACT_MODES, LEGACY_CASES, Biped
 from .ground import FLAT, GUARD_FRACTION, GroundLevels, ground_levels
-from .outcomes import OK, OUTCOMES, not_finite_reason, reason, scuff_reason
+from .outcomes import OK, OUTCOMES, fell_forward, fell_forward_reason, not_finite_reason, reason, scuff_reason
 from .scipy_integrator import ScipyIntegrator
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "ENGINES", "GUARD_FRACTION", "GROUND_TOLERANCE", "GroundLevels",
@@ -70,6 +73,10 @@ class StepRecord:
     ground_height: float = 0.0
     #: Height of this step's stance ground above the first step's [m] (x_origin's companion).
     y_origin: float = 0.0
+    #: Deepest dip of the swing foot below the ground under it during the step (0: none) [m].
+    scuff_depth: float = 0.0
+    #: How long the swing foot was below the ground under it during the step [s].
+    scuff_duration: float = 0.0
 
 
 @dataclass
@@ -114,7 +121,8 @@ class Simulator:
     max_step_time : float
         A step that lasts longer is stopped as ``no_touchdown`` [s].
     ground_tolerance : float
-        Depth the swing foot may dip below the ground before the run stops as ``trip`` [m].
+        Depth the swing foot may dip below the ground under it (a graze) before the run stops as
+        ``scuff`` [m]; the studies' ``scuff_tolerance``.
     torque_free : bool
         Apply no torques (the unforced robot: for checking conservation of energy).
     engine : {"reference", "fast"}
@@ -192,9 +200,18 @@ class Simulator:
         outcome, x_end, pieces = self.integrator.integrate(x0, t0, t0 + self.max_step_time, levels)
         message = ""
         if outcome != "touchdown":
-            message = reason(outcome, x_end, pieces[-1].t[-1] - t0, self.max_step_time,
-                             float(self.biped.swing_foot(x_end[:5])[1]), levels)
+            outcome, message = self._named(outcome, x_end, pieces[-1].t[-1] - t0, levels)
         return outcome, message, x_end, pieces
+
+    def _named(self, outcome: str, x_end, duration: float, levels) -> tuple[str, str]:
+        """(name, reason) of a step the integrator ended without touchdown: its outcome, or
+        ``fell_forward`` where the stance leg was past the cycle's step end (``outcomes.fell_forward``)."""
+        why = reason(outcome, x_end, duration, self.max_step_time, float(self.biped.swing_foot(x_end[:5])[1]),
+                     levels)
+        th3 = float(x_end[4])
+        if fell_forward(outcome, th3, self.path.th3_f, duration, self.max_step_time):
+            return "fell_forward", fell_forward_reason(why, th3, self.path.th3_f)
+        return outcome, why
 
     # --- many steps ----------------------------------------------------------------------------
     def run(self, q0, dq0, steps: int, record=True, ground=None) -> SimulationResult:
@@ -229,24 +246,26 @@ class Simulator:
             stats, rows = self._statistics(pieces, k, x_origin, record, levels)
             if rows is not None and len(rows):
                 blocks.append(rows)
-            tracking, min_ry, max_ratio, clearance = stats
+            tracking, min_ry, max_ratio, clearance, below = stats
+            depth = max(0.0, -clearance) if math.isfinite(clearance) else 0.0
             t_end = pieces[-1].t[-1]
             failure = None
             if outcome != "touchdown":
                 failure = outcome, message
             elif clearance < -self.ground_tolerance:
-                failure = "trip", scuff_reason(clearance)
+                failure = "scuff", scuff_reason(clearance, below, self.ground_tolerance)
             if failure is not None:
                 status, why = failure
                 records.append(StepRecord(k, t, t_end - t, xi_start, math.nan, x_end[4], x_end[9], tracking,
-                                          min_ry, max_ratio, "", x_origin, status, why, levels.landing, y_origin))
+                                          min_ry, max_ratio, "", x_origin, status, why, levels.landing, y_origin,
+                                          depth, below))
                 break
             q_pre, dq_pre = x_end[:5], x_end[5:]
             xi_pre = self.integrator.xi(x_end)
             imp = self.integrator.impact(q_pre, dq_pre)
             records.append(StepRecord(k, t, t_end - t, xi_start, xi_pre, q_pre[4], dq_pre[4], tracking, min_ry,
                                       max_ratio, imp.case, x_origin, OK if imp.admissible else "impact_inadmissible",
-                                      imp.reason, levels.landing, y_origin))
+                                      imp.reason, levels.landing, y_origin, depth, below))
             if not imp.admissible:
                 status, why = "impact_inadmissible", imp.reason
                 break
@@ -299,17 +318,17 @@ class Simulator:
                 imp = self.integrator.impact(x_end[:5], x_end[5:])
                 case, step_status, step_reason = imp.case, "impact_inadmissible", imp.reason
             elif end == k_.END_SCUFF:
-                step_status, step_reason = "trip", scuff_reason(f[k_.R_CLEARANCE])
+                step_status, step_reason = "scuff", scuff_reason(f[k_.R_CLEARANCE], f[k_.R_BELOW], self.ground_tolerance)
             else:
-                step_status = OUTCOMES[i[k_.I_OUTCOME]]
-                step_reason = reason(step_status, x_end, f[k_.R_DURATION], self.max_step_time,
-                                     float(self.biped.swing_foot(x_end[:5])[1]), levels)
+                step_status, step_reason = self._named(OUTCOMES[i[k_.I_OUTCOME]], x_end, f[k_.R_DURATION], levels)
             if end != k_.END_NEXT:
                 status, why = step_status, step_reason
             records.append(StepRecord(k, f[k_.R_T_START], f[k_.R_DURATION], f[k_.R_XI_START], f[k_.R_XI_PRE],
                                       f[k_.R_TH3_PRE], f[k_.R_DTH3_PRE], f[k_.R_TRACKING], f[k_.R_MIN_RY],
                                       f[k_.R_MAX_RATIO], case, f[k_.R_X_ORIGIN], step_status, step_reason,
-                                      levels.landing, f[k_.R_Y_ORIGIN]))
+                                      levels.landing, f[k_.R_Y_ORIGIN],
+                                      max(0.0, -f[k_.R_CLEARANCE]) if math.isfinite(f[k_.R_CLEARANCE]) else 0.0,
+                                      f[k_.R_BELOW]))
         trajectory = _trajectory(rows) if record else {}
         return SimulationResult(records, trajectory, status, why, (x_last[:5], x_last[5:]), self.nfev)
 

@@ -18,11 +18,13 @@ OUTCOMES = (
     "rocked_back",          # th3' reversed: the step is not completed
     "lift_off",             # the stance foot's normal force reached zero
     "slip",                 # the ground reaction left the friction cone (finite friction only)
-    "trip",                 # the swing foot below the level it lands on at th3 = 0, or scuffing
+    "trip",                 # the swing foot strikes the ground ahead: below the level it lands on at th3 = 0
     "no_touchdown",         # none within max_step_time, |th3| past pi/2, or the foot turning upward
     "impact_inadmissible",  # the impact needs an impulse the contact cannot give (D5)
     "integration_failed",   # the model broke down (a state, step or error that is not a number, the
                             # step size underflowed or every try rejected): not a fall
+    "scuff",                # the swing foot grazed the ground under or behind it deeper than allowed
+    "fell_forward",         # lift-off or |th3| past pi/2 with the stance leg past the cycle's end
 )
 CODES = {name: code for code, name in enumerate(OUTCOMES)}
 #: The run's status when every step ended in touchdown and an admissible impact.
@@ -85,9 +87,22 @@ def reason(outcome: str, x_end, duration: float, max_step_time: float, swing_hei
     raise ValueError(f"no reason for outcome {outcome!r}")
 
 
-def scuff_reason(clearance: float) -> str:
-    """The reason of a ``trip`` found after the step: the foot went below the ground under it."""
-    return f"the swing foot went {-clearance:.2e} m below the ground"
+def scuff_reason(clearance: float, duration: float, tolerance: float) -> str:
+    """The reason of a ``scuff`` found after the step: the foot went below the ground under it."""
+    return (f"the swing foot grazed the ground {-clearance:.2e} m deep for {duration * 1e3:.3g} ms "
+            f"(scuff_tolerance {tolerance:.2g} m)")
+
+
+def fell_forward(outcome: str, th3: float, th3_f: float, duration: float, max_step_time: float) -> bool:
+    """Whether a step that ended without touchdown is a fall forward: the stance leg already past
+    the angle at which the cycle's step ends (th3 < th3_f) with the swing foot in the air, when the
+    normal force vanished, |th3| passed pi/2, or the swing foot turned upward above the level it
+    was to land on (after a drop deeper than the leg reaches): the robot topples over its stance
+    foot. A lift-off before th3_f comes from speed (the CoM's vertical acceleration) and stays
+    ``lift_off``; a step that ran out of ``max_step_time`` stays ``no_touchdown``."""
+    if not th3 < th3_f:
+        return False
+    return outcome == "lift_off" or (outcome == "no_touchdown" and duration < max_step_time * (1.0 - 1e-6))
 
 
 def not_finite_reason(x) -> str:
@@ -95,3 +110,9 @@ def not_finite_reason(x) -> str:
     names = ("l1", "l2", "th1", "th2", "th3", "dl1", "dl2", "dth1", "dth2", "dth3")
     bad = [name for name, v in zip(names, x) if not math.isfinite(float(v))]
     return f"the integration failed: the state is not finite ({', '.join(bad)})"
+
+
+def fell_forward_reason(cause: str, th3: float, th3_f: float) -> str:
+    """The reason of a ``fell_forward``: what ended the step (``reason``'s words), and why it is a fall."""
+    return (f"{cause}, with the stance leg past the step's end (th3 = {th3:.4f} < th3_f = {th3_f:.4f} rad) "
+            "and the swing foot in the air: the robot falls forward")

@@ -13,8 +13,74 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from scipy.optimize import brentq
+
 from ..model.biped import B
 from .outcomes import TH3_LIMIT
+
+#: Interior instants of each accepted step at which the contact inequalities are sampled between its
+#: ends, as the compiled kernel's ``N_DIP`` (``fast_kernels.contact_dip``).
+N_DIP = 4
+
+
+def hermite_state(t0, x0, f0, t1, x1, f1, t):
+    """The quintic Hermite of q through (q, q', q'') at both ends, at t: the state [q, q'] and its
+    derivative [q', q''] (``fast_kernels.hermite_accelerations``)."""
+    h = t1 - t0
+    s = (t - t0) / h
+    s2, s3 = s * s, s * s * s
+    s4, s5 = s3 * s, s3 * s2
+    q0, v0, a0 = x0[:5], x0[5:], f0[5:]
+    q1, v1, a1 = x1[:5], x1[5:], f1[5:]
+    b = (1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5, s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5,
+         0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5, 10.0 * s3 - 15.0 * s4 + 6.0 * s5,
+         -4.0 * s3 + 7.0 * s4 - 3.0 * s5, 0.5 * s3 - s4 + 0.5 * s5)
+    d = (-30.0 * s2 + 60.0 * s3 - 30.0 * s4, 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
+         s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4, 30.0 * s2 - 60.0 * s3 + 30.0 * s4,
+         -12.0 * s2 + 28.0 * s3 - 15.0 * s4, 1.5 * s2 - 4.0 * s3 + 2.5 * s4)
+    c = (-60.0 * s + 180.0 * s2 - 120.0 * s3, -36.0 * s + 96.0 * s2 - 60.0 * s3,
+         1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3, 60.0 * s - 180.0 * s2 + 120.0 * s3,
+         -24.0 * s + 84.0 * s2 - 60.0 * s3, 3.0 * s - 12.0 * s2 + 10.0 * s3)
+    hh = h * h
+
+    def combine(w, scale):
+        return (w[0] * q0 + h * w[1] * v0 + hh * w[2] * a0 + w[3] * q1 + h * w[4] * v1 + hh * w[5] * a1) / scale
+    q, dq, ddq = combine(b, 1.0), combine(d, h), combine(c, hh)
+    return np.concatenate([q, dq]), np.concatenate([dq, ddq])
+
+
+def dip_bracket(margin, t0, t1, g0, g1):
+    """The earliest bracket of [t0, t1] where ``margin(t)`` (sampled on the step's quintic Hermite)
+    goes to or below zero, positive at both ends: N_DIP interior samples, then the parabola through
+    the lowest one and its neighbours (``fast_kernels.contact_dip``). (a, b) or None."""
+    step = (t1 - t0) / (N_DIP + 1)
+    vals = [g0]
+    for j in range(1, N_DIP + 1):
+        v = margin(t0 + j * step)
+        if not v > 0.0:
+            return t0 + (j - 1) * step, t0 + j * step
+        vals.append(v)
+    vals.append(g1)
+    j = 1 + int(np.argmin(vals[1:N_DIP + 1]))
+    before, low, after = vals[j - 1], vals[j], vals[j + 1]
+    curvature = before - 2.0 * low + after
+    if not (low <= before and low <= after and curvature > 0.0):
+        return None
+    at = t0 + (j + 0.5 * (before - after) / curvature) * step
+    if not margin(at) > 0.0:
+        return t0 + (j - 1) * step, at
+    return None
+
+
+class _Truncated:
+    """A phase cut short at ``t_end`` (a contact inequality's root between two accepted steps)."""
+
+    def __init__(self, sol, t_end):
+        keep = sol.t < t_end
+        self.t = np.append(sol.t[keep], t_end)
+        self.y = np.column_stack([sol.y[:, keep], sol.sol(t_end)])
+        self.sol = sol.sol
+        self.status = 1
 
 
 class _NotFinite(Exception):
@@ -81,6 +147,50 @@ class ScipyIntegrator:
             raise _NotFinite
         return out
 
+    def _margins(self, x, dx=None):
+        """(R_y, mu R_y - |R_x|) at the state x [N]: from the closed loop, or with dx = [q', q'']
+        given (an interpolant's); the second is +1 with infinite friction."""
+        q, dq = x[:5], x[5:]
+        r = self.closed_loop(q, dq)[2] if dx is None else self.biped.ground_reaction(q, dq, dx[5:])
+        return r[1], (self.friction * r[1] - abs(r[0]) if math.isfinite(self.friction) else 1.0)
+
+    def _first_dip(self, sol):
+        """(time, outcome) of the earliest root of a contact inequality (lift_off, slip) between two
+        accepted steps of ``sol`` that a sign change at their ends does not show, or None; the
+        root is found on the dense output (``fast_kernels.integrate_step`` does the same)."""
+        kinds = ((0, "lift_off"),) + (((1, "slip"),) if math.isfinite(self.friction) else ())
+        ts, ys = sol.t, sol.y
+        fs = [np.concatenate([y[5:], self.closed_loop(y[:5], y[5:])[1]]) for y in ys.T]
+        gs = [self._margins(y) for y in ys.T]
+        for i in range(len(ts) - 1):
+            found = []
+            for k, name in kinds:
+                if not (gs[i][k] > 0.0 and gs[i + 1][k] > 0.0):
+                    continue
+
+                def sampled(t, k=k, i=i):
+                    x, dx = hermite_state(ts[i], ys[:, i], fs[i], ts[i + 1], ys[:, i + 1], fs[i + 1], t)
+                    return self._margins(x, dx)[k]
+
+                bracket = dip_bracket(sampled, ts[i], ts[i + 1], gs[i][k], gs[i + 1][k])
+                if bracket is None:
+                    continue
+
+                def exact(t, k=k):
+                    return self._margins(sol.sol(t))[k]
+                a, b = bracket
+                fa = gs[i][k] if a == ts[i] else exact(a)
+                fb = exact(b)
+                if not fa > 0.0:
+                    a, b, fa, fb = ts[i], a, gs[i][k], fa
+                elif not fb <= 0.0:
+                    continue
+                root = b if fb == 0.0 else brentq(exact, a, b, xtol=1e-15, rtol=1e-15)
+                found.append((root, name))
+            if found:
+                return min(found)
+        return None
+
     def _events(self, phase, levels):
         biped = self.biped
         landing = levels.landing
@@ -136,6 +246,9 @@ class ScipyIntegrator:
                             events=[events[n] for n in names], dense_output=True)
         except _NotFinite:  # what was integrated of the phase is lost: the piece is its start
             return _Constant(t0, x0), "integration_failed"
+        dip = self._first_dip(sol)
+        if dip is not None:
+            return _Truncated(sol, dip[0]), dip[1]
         if sol.status == -1:
             return sol, "integration_failed"
         if sol.status == 0:
@@ -173,11 +286,12 @@ class ScipyIntegrator:
 
         Returns
         -------
-        (tracking, min_normal_force, max_friction_ratio, clearance), rows (m, 26) or None
+        (tracking, min_normal_force, max_friction_ratio, clearance, below_time), rows (m, 26) or None
         """
         t_lo, t_hi, n = grid
         ts = np.linspace(t_lo, t_hi, n + 1)
-        tracking, min_ry, max_ratio, min_height = 0.0, math.inf, 0.0, math.inf
+        tracking, min_ry, max_ratio, min_height, below, previous = 0.0, math.inf, 0.0, math.inf, 0.0, math.nan
+        step = (t_hi - t_lo) / n
         guard_end = pieces[0].t[-1]
         biped = self.biped
         R = biped.robot.radius
@@ -196,9 +310,18 @@ class ScipyIntegrator:
             # skip the first instants, where the old stance foot leaves the ground from height 0,
             # and the touchdown instant itself
             if 0 < j < n:
-                min_height = min(min_height, float(height) - levels.under(q[4]))
+                over = float(height) - levels.under(q[4])
+                min_height = min(min_height, over)
+                if j > 1 and (over < 0.0 or previous < 0.0):  # as fast_kernels.sample_step
+                    if over < 0.0 and previous < 0.0:
+                        below += step
+                    elif over < 0.0:
+                        below += step * over / (over - previous)
+                    else:
+                        below += step * previous / (previous - over)
+                previous = over
             if stride and (j % stride == 0 or j == n):
                 com = biped.com(q)
                 rows.append((ti, step_index, *q, *dq, *torques, com[0] + x_origin, com[1],
                              -R * q[4] + x_origin, reaction[0], reaction[1], height, *e))
-        return (tracking, min_ry, max_ratio, min_height), (np.array(rows, float) if stride else None)
+        return (tracking, min_ry, max_ratio, min_height, below), (np.array(rows, float) if stride else None)

@@ -23,6 +23,14 @@ STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cyc
     Column("step_down_failure", "string", "-", "the fall just beyond the step-down limit, ok if max_height survives"),
     Column("step_up_max", "float64", "m", "largest single step up followed by survive_steps level steps"),
     Column("step_up_failure", "string", "-", "the fall just beyond the step-up limit, ok if max_height survives"),
+    Column("step_down_scuff_depth", "float64", "m", "deepest graze of the swing foot in the fall just beyond "
+                                                     "the step-down limit, when it is a scuff (NaN otherwise)"),
+    Column("step_down_scuff_duration", "float64", "s", "how long that graze lasted (NaN when the fall is not a scuff)"),
+    Column("scuff_allowance", "float64", "m", "the scuff_tolerance of the *_allowed limits"),
+    Column("step_down_max_allowed", "float64", "m", "largest single step down, a graze up to scuff_allowance deep allowed"),
+    Column("step_down_failure_allowed", "string", "-", "the fall just beyond step_down_max_allowed"),
+    Column("step_up_max_allowed", "float64", "m", "largest single step up, a graze up to scuff_allowance deep allowed"),
+    Column("step_up_failure_allowed", "string", "-", "the fall just beyond step_up_max_allowed"),
     Column("xi_c", "float64", XI, "pre-impact xi of the cycle"),
     Column("delta2", "float64", "-", "slope of the analytic Poincaré map"),
     Column("xi_min", "float64", XI, "lower basin edge (pre-impact)"),
@@ -31,7 +39,8 @@ STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cyc
 ))
 
 #: The falls a walk can end with, counted per point in ``terrain`` (``other``: anything else).
-FALLS = ("rocked_back", "lift_off", "slip", "trip", "no_touchdown", "impact_inadmissible", "other")
+FALLS = ("rocked_back", "lift_off", "fell_forward", "slip", "trip", "scuff", "no_touchdown", "impact_inadmissible",
+         "other")
 
 _FALL_COUNTS = tuple(Column(f"falls_{name}", "int64", "-", f"runs that ended with {name}") for name in FALLS)
 
@@ -67,6 +76,8 @@ TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
     Column("run", "int64", "-", "index of the walk (its random stream is (seed, point, roughness, run))"),
     Column("steps", "int64", "-", "steps completed without a fall"),
     Column("failure", "string", "-", "the fall that ended the walk, ok if censored"),
+    Column("scuff_depth", "float64", "m", "deepest graze of the swing foot below the ground under it in the walk (0: none)"),
+    Column("scuff_duration", "float64", "s", "how long the swing foot was below the ground in that graze's step"),
     Column("censored", "bool", "-", "the walk reached max_steps"),
     _REASON,
 ))

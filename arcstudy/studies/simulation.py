@@ -44,7 +44,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
             require_walkable_cycle(g)
         sim = simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
                                               rtol=options.rtol, atol=options.atol, sample_rate=options.sample_rate,
-                                              max_step_time=options.max_step_time)
+                                              max_step_time=options.max_step_time, ground_tolerance=options.scuff_tolerance)
         if options.xi_pre is None:
             require_walkable_cycle(g, sim)
     except PointFailure as f:
@@ -58,7 +58,8 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
         previous = rec.xi_pre
     # columns, not a dict per step: the runner checks and writes them column-wise
     per_step = ("step", "t_start", "duration", "xi_start", "th3_pre", "dth3_pre", "tracking_error",
-                "min_normal_force", "max_friction_ratio", "impact_case", "x_origin", "ground_height", "y_origin")
+                "min_normal_force", "max_friction_ratio", "scuff_depth", "scuff_duration", "impact_case",
+                "x_origin", "ground_height", "y_origin")
     columns = {**base, "engine": options.engine, **{name: [getattr(rec, name) for rec in steps] for name in per_step},
                "xi_sim": [rec.xi_pre for rec in steps], "xi_map": xi_map, "xi_c": pm.xi_c, "delta2": pm.delta2,
                "step_status": [rec.status for rec in steps], "status": result.status,

@@ -188,6 +188,8 @@ SIMULATION = _table(
     tracking_error     | float64 | -        | largest |h - h_d| over the step (rad and m mixed: a size, not a unit)
     min_normal_force   | float64 | N        | smallest vertical ground reaction over the step
     max_friction_ratio | float64 | -        | largest |R_x / R_y| over the step
+    scuff_depth        | float64 | m        | deepest dip of the swing foot below the ground under it (0: none)
+    scuff_duration     | float64 | s        | how long the swing foot was below the ground under it
     """, _S["impact_case"], """
     x_origin           | float64 | m        | world x of the step's origin
     ground_height      | float64 | m        | height of the level this step lands on, above its stance foot's ground

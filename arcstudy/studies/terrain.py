@@ -259,7 +259,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     key = point_key(g.robot, g.gait)
     rows, runs, survival, walks = [], [], [], []  # runs, survival, walks: columns, one dict per roughness
     for s_index, std in enumerate(stds):
-        steps, failures = np.zeros(options.runs, int), []
+        steps, failures, depths, durations = np.zeros(options.runs, int), [], [], []
         degenerate = None  # with no disturbance every run is the same deterministic walk
         for r in range(options.runs):
             if std == 0.0 and degenerate is not None:
@@ -272,10 +272,14 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                     degenerate = (completed, failure, records)
             steps[r] = completed
             failures.append(failure)
+            deepest = max(records, key=lambda rec: rec.scuff_depth, default=None)
+            depths.append(deepest.scuff_depth if deepest is not None else 0.0)
+            durations.append(deepest.scuff_duration if deepest is not None else 0.0)
             if options.record:
                 walks.append(_step_columns(std, r, records))
         runs.append({"height_std": np.full(options.runs, std), "run": np.arange(options.runs),
-                     "steps": steps.copy(), "failure": failures})
+                     "steps": steps.copy(), "failure": failures, "scuff_depth": np.array(depths),
+                     "scuff_duration": np.array(durations)})
         fell = np.array([f != "ok" for f in failures])
         estimate = geometric_mfpt(int(fell.sum()), int(steps.sum()))
         counts = Counter(f for f in failures if f != "ok")

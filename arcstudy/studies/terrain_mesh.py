@@ -60,6 +60,7 @@ def mesh_key(g, options, xi_starts, heights) -> str:
                                            for k, v in asdict(g.gait).items()},
         "engine": options.engine, "omega": options.omega, "kp": options.kp, "kd": options.kd,
         "rtol": options.rtol, "atol": options.atol, "max_step_time": options.max_step_time,
+        "scuff_tolerance": options.scuff_tolerance,
         "tolerance": options.mesh_tolerance, "max_height": options.max_height,
         "xi_starts": [float(x) for x in xi_starts], "heights": [float(h) for h in heights],
         "code": _source_fingerprint(),

@@ -100,6 +100,13 @@ class BasinOptions(_Calibrated):
     engine: Engine = Field("fast", description=ENGINE_HELP)
 
 
+def _scuff_tolerance():
+    return Field(1e-6, gt=0, lt=0.05,
+                 description="depth the swing foot may graze the ground under or behind it before the run "
+                             "ends as scuff; strict by default (1e-6: round-off, any graze counts); a stub of "
+                             "a real foot that brushes the ground is a few mm [m]")
+
+
 class _Simulated(_Calibrated):
     engine: Engine = Field("fast", description=ENGINE_HELP)
     omega: Real = Field(50.0, gt=0, description="critically damped PD bandwidth: Kp = omega^2, Kd = 2 omega [rad/s]")
@@ -119,6 +126,7 @@ class SimulationOptions(_Simulated):
     atol: Real = Field(1e-10, gt=0, lt=1e-3, description="absolute tolerance of the integration [-]")
     sample_rate: Real = Field(100.0, ge=0, le=1e5, description="trajectory samples per simulated second; 0 records none [Hz]")
     max_step_time: Real = Field(10.0, gt=0, description="a step lasting longer ends the run as no_touchdown [s]")
+    scuff_tolerance: Real = _scuff_tolerance()
     ground: tuple[Annotated[Real, Field(ge=-0.5, le=0.5)], ...] = Field(
         (), max_length=100000,
         description="height of the level each step lands on, relative to its stance foot's ground, one per "
@@ -253,6 +261,7 @@ class _Rough(_Simulated):
     atol: Real = Field(1e-8, gt=0, lt=1e-3, description="absolute tolerance of the integration [-]")
     max_step_time: Real = Field(10.0, gt=0, description="a step lasting longer ends the run as no_touchdown [s]")
     max_height: Real = Field(0.08, gt=0, le=0.5, description="largest step height searched, up or down [m]")
+    scuff_tolerance: Real = _scuff_tolerance()
 
 
 class StepHeightOptions(_Rough):
@@ -260,6 +269,10 @@ class StepHeightOptions(_Rough):
 
     survive_steps: Count = Field(30, ge=0, le=10000, description="level steps after the step that must complete [-]")
     tolerance: Real = Field(2e-4, gt=0, lt=0.1, description="bisection tolerance of each limit [m]")
+    scuff_allowance: Real = Field(
+        1e-3, gt=0, lt=0.05,
+        description="the second pair of limits (step_down_max_allowed, step_up_max_allowed) is found with "
+                    "this scuff_tolerance: a graze up to this deep is not a fall [m]")
 
 
 Roughness = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.1)]

@@ -67,7 +67,7 @@ def test_pre_impact_xi_and_landing_height_determine_the_next_step(gaits):
     for k in (2, 5, 9):
         xi_k, h_k, h_next = walk.steps[k].xi_pre, heights[k], heights[k + 1]
 
-        def landing(xi_start):
+        def landing(xi_start, h_k=h_k, xi_k=xi_k):
             q, dq = cycle_start_state(g.biped, g.path, xi_start)
             result = sim.run(q, dq, 1, record=False, ground=[h_k])
             if not result.success:  # too slow (rocked back) or too fast (lifted off)
@@ -103,6 +103,7 @@ def rough_point():
     return options, terrain.run_point(RobotParams(radius=0.5), GaitParams(), options)
 
 
+@pytest.mark.slow
 def test_level_ground_never_falls(rough_point):
     options, tables = rough_point
     flat = [r for r in as_rows(tables["terrain_runs"]) if r["height_std"] == 0.0]
@@ -110,6 +111,7 @@ def test_level_ground_never_falls(rough_point):
     assert all(r["censored"] and r["steps"] == options.max_steps for r in flat)
 
 
+@pytest.mark.slow
 def test_markov_chain_agrees_with_monte_carlo_and_mfpt_falls_with_roughness(rough_point):
     options, tables = rough_point
     rows = {r["height_std"]: r for r in tables["terrain"]}
@@ -126,6 +128,7 @@ def test_markov_chain_agrees_with_monte_carlo_and_mfpt_falls_with_roughness(roug
     assert rows[0.012]["mfpt_markov"] > rows[0.014]["mfpt_markov"]
 
 
+@pytest.mark.slow
 def test_rows_conform_to_the_declared_tables(rough_point):
     _, tables = rough_point
     declared = {t.name: t for t in (TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL)}
@@ -166,6 +169,7 @@ def test_mesh_cache_gives_back_what_was_simulated(gaits, tmp_path, monkeypatch):
     assert (fresh.failure == cached.failure).all()
 
 
+@pytest.mark.slow
 def test_sweeps_write_the_tables_and_the_report_draws_them(tmp_path):
     # End to end on a tiny scale: both studies through the sweep runner (parquet with inf, NaN and
     # bool columns), then the report's generic figures and captions for both result directories.

@@ -13,6 +13,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ..model.params import RobotParams
+from .findings import value_span
 from .plotting import line_colours
 from .registry import caption, generic_figure
 
@@ -43,7 +45,8 @@ def _config(manifest: Mapping) -> dict:
 
 def _leg(manifest: Mapping) -> float:
     robot = _config(manifest).get("robot") or {}
-    return float(robot.get("leg_length", 0.8)) if isinstance(robot, dict) else 0.8
+    default = RobotParams().leg_length  # a config that states none has the default robot's
+    return float(robot.get("leg_length", default)) if isinstance(robot, dict) else default
 
 
 def _weights(manifest: Mapping) -> tuple:
@@ -203,8 +206,9 @@ def radius_choice_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
                                                 zip(ok["radius"], ok["paper_mfpt"], ok["mfpt"])) + " steps.")
         ratio = (ok["paper_mfpt"] / ok["mfpt"]).to_numpy(float)
         if np.all(ratio > 1):
-            text.append(f"At every radius the optimised path falls sooner than the paper's ({np.min(ratio):.3g} to "
-                        f"{np.max(ratio):.3g} times fewer steps): what it saves in energy it pays in robustness.")
+            text.append(f"At every radius the optimised path falls sooner than the paper's (the paper's path walks "
+                        f"{value_span(np.min(ratio), np.max(ratio))} times as many steps): what it saves in energy it "
+                        "pays in robustness.")
     if len(ok) >= 2:
         weights = decision_weights(manifest)
         criteria = criteria_of(ok, weights)

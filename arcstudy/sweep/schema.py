@@ -46,6 +46,8 @@ def _type_name(annotation) -> str:
         return "list"
     if origin is typing.Annotated:
         return _type_name(args[0])
+    if origin is typing.Literal:
+        return " or ".join(f"`{value}`" for value in args)
     return {float: "float", int: "int", str: "string", bool: "bool"}.get(annotation, getattr(annotation, "__name__", str(annotation)))
 
 
@@ -64,7 +66,12 @@ def _exact(value) -> str:
 def _range(info: FieldInfo) -> str:
     parts = []
     finite = False
-    for item in info.metadata:
+    items = list(info.metadata)
+    for member in typing.get_args(info.annotation):  # a number's bounds in `float or paper`
+        if typing.get_origin(member) is typing.Annotated and typing.get_args(member)[0] is float:
+            for extra in typing.get_args(member)[1:]:
+                items += getattr(extra, "metadata", [extra])
+    for item in items:
         if isinstance(item, AllowInfNan):
             finite = not item.allow_inf_nan
         for kind, attr, symbol in _BOUNDS:
@@ -75,7 +82,7 @@ def _range(info: FieldInfo) -> str:
             parts.append(f"matches `{pattern}`")
     if _type_name(info.annotation) in ("float",) and not finite:
         parts.append(".inf allowed")
-    return ", ".join(parts)
+    return ", ".join(dict.fromkeys(parts))
 
 
 def _default(info: FieldInfo) -> str:
@@ -153,7 +160,9 @@ def schema_markdown(studies: dict | None = None) -> str:
         "point K (the path relative to the config file; keys written beside `path` win). `robot.radius` and",
         "`robot.leg_length` are the optimum's unless the config states or sweeps them, and a calibrated study",
         "keeps the optimum's torso angle unless its section states `calibrate_xi` or `calibrate_speed`;",
-        "the manifest's `composed_from.gait` records the table and point.",
+        "the manifest's `composed_from.gait` records the table and point. On the command line:",
+        "`--set gait.path={from: TABLE, point: K}` (or `--set gait.path.from=TABLE --set gait.path.point=K`),",
+        "the path relative to the working directory.",
         "",
         "## run",
         "",

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from arcstudy.analysis.speed import cycle_speed, paper_speed
+from arcstudy.analysis.speed import cycle_speed, paper_speed, speed_target
 from arcstudy.control.tracking import Gains
 from arcstudy.declare import as_rows
 from arcstudy.model.params import GaitParams, RobotParams
@@ -181,7 +181,7 @@ def test_the_rough_ground_studies_calibrate_the_heavy_torso_robot_to_its_speed_a
     speed = paper_speed()
     for name, config in heavy_configs.items():
         options = config.options
-        assert options.calibrate_speed == pytest.approx(speed, rel=1e-12), name
+        assert speed_target(options.calibrate_speed) == pytest.approx(speed, rel=1e-12), name
     terrain_options = heavy_configs["rough-ground-terrain"].options.model_copy(
         update={"height_std": (0.0,), "runs": 2, "max_steps": 60, "markov": False})
     step_options = heavy_configs["rough-ground-step-height"].options.model_copy(

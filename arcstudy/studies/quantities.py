@@ -90,6 +90,11 @@ QUANTITIES: dict[str, Column] = {
     map_iterations      | int64   | -        | iterations of the analytic map
     scuff_depth         | float64 | m        | deepest dip of the swing foot below the ground under it in a step (0: none)
     scuff_duration      | float64 | s        | how long the swing foot was below the ground under it in that step
+    xi_pre              | float64 | XI       | pre-impact xi at the end of a step
+    max_friction_ratio  | float64 | -        | largest |R_x / R_y| of the stance foot's ground reaction
+    setting             | int64   | -        | index of the MuJoCo setting in soft_contact.settings
+    double_support      | float64 | s        | time both feet touch after a touchdown (MuJoCo's soft contact; 0 in the rigid model)
+    slip                | float64 | m        | largest slip of the stance foot from rolling within a step (MuJoCo)
     """),
 }
 _SYMBOLS = {"delta_ss": r"$\delta_{ss}$", "delta_sigma": r"$\delta_{\sigma}$",

@@ -181,7 +181,8 @@ def heavy_configs():
 def test_the_rough_ground_studies_calibrate_the_heavy_torso_robot_to_its_speed_and_walk_level_ground(heavy_configs):
     speed = paper_speed()
     for name, config in heavy_configs.items():
-        options = config.options
+        options = config.options  # the paper robot's speed, named and resolved by the studies (D194)
+        assert options.calibrate_speed == "paper", name
         assert speed_target(options.calibrate_speed) == pytest.approx(speed, rel=1e-12), name
     terrain_options = heavy_configs["rough-ground-terrain"].options.model_copy(
         update={"height_std": (0.0,), "runs": 2, "max_steps": 60, "markov": False})

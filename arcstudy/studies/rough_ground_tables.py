@@ -73,8 +73,6 @@ TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
     quantity("run", "index of the walk (its random stream is (seed, point, roughness, run))"),
     quantity("steps", "steps completed without a fall"),
     Column("failure", "string", "-", "the fall that ended the walk, ok if censored"),
-    quantity("scuff_depth", "deepest graze of the swing foot below the ground under it in the walk (0: none)"),
-    quantity("scuff_duration", "how long the swing foot was below the ground in that graze's step"),
     Column("censored", "bool", "-", "the walk reached max_steps"),
     _REASON,
 ))

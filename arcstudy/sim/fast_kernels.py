@@ -1415,7 +1415,7 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
                                       p, coeffs, kp, kd, settings)
         else:  # Simulator.walks: the scuff test's clearance alone, on the same instants
             stats = (math.nan, math.nan, math.nan, step_clearance(node_t, node_x, node_f, nn, t_lo, t_hi,
-                                                                  n_grid, p, settings))
+                                                                  n_grid, p, settings), math.nan)
             rows = np.empty((0, N_COLUMNS))
         if stride > 0:
             buf = _append_rows(buf, n_buf, rows)

@@ -88,6 +88,8 @@ QUANTITIES: dict[str, Column] = {
     run                 | int64   | -        | index of the walk (its random stream is (seed, point, roughness, run))
     steps               | int64   | -        | steps completed without a fall
     map_iterations      | int64   | -        | iterations of the analytic map
+    scuff_depth         | float64 | m        | deepest dip of the swing foot below the ground under it in a step (0: none)
+    scuff_duration      | float64 | s        | how long the swing foot was below the ground under it in that step
     xi_pre              | float64 | XI       | pre-impact xi at the end of a step
     max_friction_ratio  | float64 | -        | largest |R_x / R_y| of the stance foot's ground reaction
     setting             | int64   | -        | index of the MuJoCo setting in soft_contact.settings

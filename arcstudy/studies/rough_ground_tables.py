@@ -20,6 +20,14 @@ STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cyc
     Column("step_down_failure", "string", "-", "the fall just beyond the step-down limit, ok if max_height survives"),
     Column("step_up_max", "float64", "m", "largest single step up followed by survive_steps level steps"),
     Column("step_up_failure", "string", "-", "the fall just beyond the step-up limit, ok if max_height survives"),
+    Column("step_down_scuff_depth", "float64", "m", "deepest graze of the swing foot in the fall just beyond "
+                                                     "the step-down limit, when it is a scuff (NaN otherwise)"),
+    Column("step_down_scuff_duration", "float64", "s", "how long that graze lasted (NaN when the fall is not a scuff)"),
+    Column("scuff_allowance", "float64", "m", "the scuff_tolerance of the *_allowed limits"),
+    Column("step_down_max_allowed", "float64", "m", "largest single step down, a graze up to scuff_allowance deep allowed"),
+    Column("step_down_failure_allowed", "string", "-", "the fall just beyond step_down_max_allowed"),
+    Column("step_up_max_allowed", "float64", "m", "largest single step up, a graze up to scuff_allowance deep allowed"),
+    Column("step_up_failure_allowed", "string", "-", "the fall just beyond step_up_max_allowed"),
     quantity("xi_c", "pre-impact xi of the cycle"),
     quantity("delta2", "slope of the analytic Poincaré map"),
     quantity("xi_min", "lower basin edge (pre-impact)"),
@@ -28,7 +36,8 @@ STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cyc
 ))
 
 #: The falls a walk can end with, counted per point in ``terrain`` (``other``: anything else).
-FALLS = ("rocked_back", "lift_off", "slip", "trip", "no_touchdown", "impact_inadmissible", "other")
+FALLS = ("rocked_back", "lift_off", "fell_forward", "slip", "trip", "scuff", "no_touchdown", "impact_inadmissible",
+         "other")
 
 _FALL_COUNTS = tuple(Column(f"falls_{name}", "int64", "-", f"runs that ended with {name}") for name in FALLS)
 

@@ -43,6 +43,7 @@ STUDY_QUESTIONS = {
     "optimize": (1, "Which foot radius, once the gait is optimised?"),
     "step_height": (2, "How high a step up or down does each foot radius survive?"),
     "terrain": (2, "Which foot radius walks longest on random ground?"),
+    "terrain_controlled": (2, "Does the foot still matter under feedback?"),
     "passive": (3, "What do arc feet do for a passive walker on a slope?"),
 }
 _PAPER_ORDER = tuple(PAPER_QUESTIONS)
@@ -118,6 +119,9 @@ def placement(manifest: Mapping) -> Placement:
     """The part, the order within it and the question-title of a result folder's section."""
     name = str(manifest.get("name", ""))
     study = str(manifest.get("study", ""))
+    config = manifest.get("config")
+    if study == "terrain" and isinstance(config, Mapping) and config.get("control"):
+        study = "terrain_controlled"  # the controllers compared: its own question
     keys = [k for k in paper_keys(name) if k in PAPER_QUESTIONS]
     if keys:
         question = PAPER_QUESTIONS[keys[0]]

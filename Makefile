@@ -9,8 +9,8 @@ WORKERS ?= 2
 OUT     ?= out
 CONFIG  ?=
 ROBOT   ?=
-# Extra options for the sweeps, e.g. SWEEP_ARGS=--force after editing a paper config (a folder of
-# another config is refused, never overwritten silently).
+# Extra options for the report's sweeps, e.g. SWEEP_ARGS=--force to recompute everything. A folder that
+# holds another config's results (an edited config, a new option) is replaced (--replace) and says so.
 SWEEP_ARGS ?=
 
 PAPER_CONFIGS := $(wildcard configs/paper/*.yaml)
@@ -61,7 +61,7 @@ REPORT_MANIFESTS := $(addsuffix /manifest.json,$(REPORT_DIRS))
 REPORT_INPUTS    := $(shell find arcstudy -name '*.py' -o -name '*.html') $(filter reports/bench.json,$(REPORT_ARGS))
 
 report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html [ROBOT=robots/NAME.yaml] [SWEEP_ARGS=--force]
-	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) $(ROBOT_ARGS) --out $(REPORT_OUT) --workers $(WORKERS) $(SWEEP_ARGS) || test $$? -eq 1
+	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) $(ROBOT_ARGS) --out $(REPORT_OUT) --workers $(WORKERS) --replace $(SWEEP_ARGS) || test $$? -eq 1
 	@$(MAKE) --no-print-directory $(REPORT_HTML)
 
 $(REPORT_HTML): $(REPORT_MANIFESTS) $(REPORT_INPUTS)

@@ -199,6 +199,10 @@ def _announce_cold_cache() -> None:
 @click.option("--force", is_flag=True, help="Recompute even when OUT/<name>/ holds this config's complete, current "
               "results; overwrite another config's parts or results; resume this config's saved points even if "
               "other code computed them.")
+@click.option("--replace", is_flag=True, help="Where OUT/<name>/ holds another config's results or parts (the config "
+              "was edited, or a new version added an option), recompute and replace them instead of refusing "
+              "(make report does); a current folder is still reused, and parts of this config by other code "
+              "are still refused.")
 @click.option("--wait", is_flag=True, help="If another sweep is writing to OUT/<name>/, wait for it to end "
               "(default: refuse, exit 2).")
 @click.option("--backend", type=click.Choice(["loky", "dask"]), default=None,
@@ -212,7 +216,8 @@ def _announce_cold_cache() -> None:
 @_debug_option
 def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_size: int | None, quiet: bool,
           force: bool, backend: str | None, scheduler: str | None, robot_file: Path | None = None,
-          overrides: tuple[str, ...] = (), wait: bool = False, point_timeout: float | None = None) -> None:
+          overrides: tuple[str, ...] = (), wait: bool = False, point_timeout: float | None = None,
+          replace: bool = False) -> None:
     """Run the sweep of each CONFIG; write OUT/<name>/<table>.parquet and manifest.json.
 
     All configs are validated first: if one is invalid, nothing runs. A folder that already holds
@@ -237,7 +242,9 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         print_cold_start()  # first: a cold cache's derivation and compilation say so as they start
         _announce_cold_cache()
     from arcstudy.sweep.runner import (
+        CodeChangedError,
         EnvironmentFault,
+        OutputConflictError,
         SweepError,
         SweepInterrupted,
         check_output,
@@ -253,8 +260,17 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
     try:
         loaded = _load_all(configs, robot_file, overrides)
         identity = code_identity(with_files=True)  # the code this command runs: git and file hashes once
+        forced = {}  # per config: --force, or --replace of another config's folder
         for _, config in loaded:
-            check_output(config, out_dir, force=force, wait=wait, identity=identity)
+            try:
+                check_output(config, out_dir, force=force, wait=wait, identity=identity)
+                forced[config.name] = force
+            except OutputConflictError as exc:
+                if not replace or isinstance(exc, CodeChangedError):
+                    raise
+                click.echo(f"{config.name}: {out_dir / config.name} holds another config's results: "
+                           "recomputing and replacing them (--replace)", err=True)
+                forced[config.name] = True
     except SweepError as exc:
         raise CliError(str(exc)) from None
     except KeyboardInterrupt as exc:
@@ -267,7 +283,7 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
     for _, config in loaded:
         try:
             result = run_sweep(config, out_dir, workers=workers, backend=backend, scheduler=scheduler,
-                               progress=not quiet, force=force, batch_size=batch_size, wait=wait,
+                               progress=not quiet, force=forced[config.name], batch_size=batch_size, wait=wait,
                                point_timeout=point_timeout, identity=identity)
         except SweepInterrupted as exc:
             if exc.complete:

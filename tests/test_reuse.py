@@ -125,6 +125,25 @@ def test_the_cli_says_it_reused_in_one_line(tmp_path):
     assert forced.exit_code == 0 and ": reused," not in forced.stdout
 
 
+def test_an_edited_config_is_refused_unless_replace_which_recomputes_it(tmp_path):
+    path = tmp_path / "cli-edit.yaml"
+    path.write_text("study: stability\nsweep: {radius: [0.0, 0.5]}\n")
+    out = tmp_path / "out"
+    runner = CliRunner()
+    assert runner.invoke(main, ["sweep", str(path), "--out", str(out), "-q"]).exit_code == 0
+    path.write_text("study: stability\nsweep: {radius: [0.0, 0.25, 0.5]}\n")  # edited: another config
+    refused = runner.invoke(main, ["sweep", str(path), "--out", str(out), "-q"])
+    assert refused.exit_code == 2 and "holds results of a different config" in refused.output
+    assert pq.read_table(out / "cli-edit" / "stability.parquet").num_rows == 2  # untouched
+    replaced = runner.invoke(main, ["sweep", str(path), "--out", str(out), "-q", "--replace"])
+    assert replaced.exit_code == 0, replaced.output
+    assert "recomputing and replacing them (--replace)" in replaced.output
+    table = pq.read_table(out / "cli-edit" / "stability.parquet").to_pandas()
+    assert sorted(table["radius"]) == [0.0, 0.25, 0.5]
+    again = runner.invoke(main, ["sweep", str(path), "--out", str(out), "-q", "--replace"])
+    assert again.exit_code == 0 and ": reused," in again.stdout  # current now: --replace reuses it
+
+
 def test_make_report_rebuilds_the_page_only_when_a_manifest_or_the_code_is_newer(tmp_path):
     """The Makefile's page target (make -q: exit 0 when up to date, 1 when it would be rebuilt)."""
     import subprocess

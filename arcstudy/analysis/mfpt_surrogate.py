@@ -49,6 +49,7 @@ from scipy.special import ndtr
 
 from ..control.reference import ReferencePath
 from ..model.biped import Biped
+from .poincare import path_quantities
 
 #: th3 samples of the zero dynamics over the extended step [-].
 GRID_POINTS = 121
@@ -99,16 +100,9 @@ class StepModel:
         step = path.th3_i - path.th3_f
         t = np.linspace(path.th3_i + EXTENSION * step, path.th3_f - EXTENSION * step, GRID_POINTS)  # descending
         q = path.q(t)
-        dq = path.dq_dth3(t)
         gen, p = biped.gen, biped.p
-        x_g, _ = gen.com_vec(q, p)
-        J = gen.com_jacobian_vec(q, p)
-        dy_g = sum(J[5 + k] * dq[k] for k in range(5))
-        S = gen.momentum_row_vec(q, p)
-        I_sigma = sum(S[k] * dq[k] for k in range(5))
-        M, grav, R = biped.total_mass, biped.robot.gravity, biped.robot.radius
-        K1 = -M * grav * (x_g + R * t) * I_sigma
-        K2 = M * R * dy_g / I_sigma
+        along = path_quantities(biped, path, t)  # the analytic map's own K1, K2 (eq. of poincare_map)
+        I_sigma, K1, K2 = along["I_sigma"], along["K1"], along["K2"]
         ascending = t[::-1]
         G = CubicSpline(ascending, K2[::-1]).antiderivative()
         G0 = G(path.th3_i)

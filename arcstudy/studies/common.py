@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from ..analysis.calibration import CalibrationError, calibrate_torso_design
 from ..analysis.poincare import PoincareMap, poincare_map
-from ..analysis.speed import calibrate_torso_for_speed, speed_target
+from ..analysis.speed import calibrate_torso_for_speed, speed_target, step_length
 from ..control.reference import ReferencePath, design_reference
 from ..control.tracking import Gains
 from ..model.biped import Biped
@@ -137,7 +137,5 @@ def start_xi(g, options) -> float:
 def step_lengths(g, steps) -> list:
     """Per step record, the advance of the contact point [m]: the next step's origin minus its own;
     the last step's is the path's (its length on level ground)."""
-    from ..analysis.speed import step_length
-
     origins = [rec.x_origin for rec in steps]
     return [b - a for a, b in zip(origins, origins[1:])] + ([step_length(g.biped, g.path)] if steps else [])

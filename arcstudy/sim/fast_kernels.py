@@ -451,53 +451,82 @@ def contact_margins(x, f, p, settings, work):
 
 
 #: Interior instants of each accepted step at which the contact inequalities are sampled on the
-#: step's interpolant (``contact_dip``), besides its two ends.
+#: step's interpolant (``contact_dips``), besides its two ends.
 N_DIP = 4
 
 
 @kernel
-def contact_dip(k, t, y, f, t_new, y_new, f_new, g_lo, g_hi, p, settings, work, xs, fs, vals):
-    """The earliest bracket of [t, t_new] in which contact inequality k (EV_LIFT_OFF or EV_SLIP)
-    goes below zero on the step's interpolant although it is positive at both ends: a dip between
-    two accepted steps, which a sign change at the steps' ends misses.
+def contact_dips(lift, slip, t, y, f, t_new, y_new, f_new, g_old, g_new, p, settings, work, xs, fs, vals,
+                 dips):
+    """For each contact inequality asked (``lift``: EV_LIFT_OFF, ``slip``: EV_SLIP), positive at
+    both ends of the step [t, t_new] (``g_old``, ``g_new``: the events' values there), the earliest
+    bracket in which it goes below zero on the step's interpolant: a dip between two accepted
+    steps, which a sign change at the steps' ends misses.
 
-    The inequality is sampled at N_DIP interior instants (the state and q'' from the quintic
-    Hermite, ``hermite_accelerations``); the first sample at or below zero closes the bracket.
-    Otherwise the lowest interior sample, where it is a local minimum, is refined by the parabola
+    Each inequality is sampled at N_DIP interior instants (the state and q'' from the quintic
+    Hermite, ``hermite_accelerations``); the first sample at or below zero closes its bracket.
+    Otherwise its lowest interior sample, where it is a local minimum, is refined by the parabola
     through it and its neighbours, and the vertex closes the bracket if it is at or below zero.
-    ``vals`` is scratch (N_DIP + 2).
+    Both inequalities come from one ground reaction per instant (``contact_margins``), so asking
+    for both costs one sampling, not two; each one's bracket is the one it has alone.
+    ``vals`` is scratch (2, N_DIP + 2).
 
-    Returns
-    -------
-    (a, b) : offsets from t [s] of a bracket [a, b] with the inequality positive at a and at or
-        below zero at b on the interpolant; (-1, -1) when there is no dip.
+    Fills ``dips`` (4): [a, b] for lift-off, then for slip, offsets from t [s] of a bracket with
+    the inequality positive at a and at or below zero at b on the interpolant; (-1, -1) where
+    there is no dip or the inequality was not asked.
     """
     h = t_new - t
     step = h / (N_DIP + 1)
-    vals[0] = g_lo
-    vals[N_DIP + 1] = g_hi
-    j_low = 0
+    for i in range(4):
+        dips[i] = -1.0
+    # per inequality c (0 lift-off, 1 slip): 0 not asked or done, 1 still sampling
+    open0 = 1 if lift else 0
+    open1 = 1 if slip else 0
+    vals[0, 0] = g_old[EV_LIFT_OFF]
+    vals[0, N_DIP + 1] = g_new[EV_LIFT_OFF]
+    vals[1, 0] = g_old[EV_SLIP]
+    vals[1, N_DIP + 1] = g_new[EV_SLIP]
+    low0 = 0
+    low1 = 0
     for j in range(1, N_DIP + 1):
+        if open0 == 0 and open1 == 0:
+            return
         hermite_accelerations(t, y, f, t_new, y_new, f_new, t + j * step, xs, fs)
+        m_lift, m_slip = contact_margins(xs, fs, p, settings, work)
+        if open0 == 1:
+            if not (m_lift > 0.0):
+                dips[0] = (j - 1) * step
+                dips[1] = j * step
+                open0 = 0
+            else:
+                vals[0, j] = m_lift
+                if low0 == 0 or m_lift < vals[0, low0]:
+                    low0 = j
+        if open1 == 1:
+            if not (m_slip > 0.0):
+                dips[2] = (j - 1) * step
+                dips[3] = j * step
+                open1 = 0
+            else:
+                vals[1, j] = m_slip
+                if low1 == 0 or m_slip < vals[1, low1]:
+                    low1 = j
+    for c in range(2):
+        if (open0 if c == 0 else open1) == 0:
+            continue
+        j_low = low0 if c == 0 else low1
+        before, low, after = vals[c, j_low - 1], vals[c, j_low], vals[c, j_low + 1]
+        curvature = before - 2.0 * low + after
+        if not (low <= before and low <= after and curvature > 0.0):
+            continue
+        shift = 0.5 * (before - after) / curvature  # the vertex, in samples from j_low (|shift| <= 1/2)
+        at = (j_low + shift) * step
+        hermite_accelerations(t, y, f, t_new, y_new, f_new, t + at, xs, fs)
         margins = contact_margins(xs, fs, p, settings, work)
-        v = margins[0] if k == EV_LIFT_OFF else margins[1]
+        v = margins[0] if c == 0 else margins[1]
         if not (v > 0.0):
-            return (j - 1) * step, j * step
-        vals[j] = v
-        if j_low == 0 or v < vals[j_low]:
-            j_low = j
-    before, low, after = vals[j_low - 1], vals[j_low], vals[j_low + 1]
-    curvature = before - 2.0 * low + after
-    if not (low <= before and low <= after and curvature > 0.0):
-        return -1.0, -1.0
-    shift = 0.5 * (before - after) / curvature  # the vertex, in samples from j_low (|shift| <= 1/2)
-    at = (j_low + shift) * step
-    hermite_accelerations(t, y, f, t_new, y_new, f_new, t + at, xs, fs)
-    margins = contact_margins(xs, fs, p, settings, work)
-    v = margins[0] if k == EV_LIFT_OFF else margins[1]
-    if not (v > 0.0):
-        return (j_low - 1) * step, at
-    return -1.0, -1.0
+            dips[2 * c] = (j_low - 1) * step
+            dips[2 * c + 1] = at
 
 
 #: Nodes per dense interpolant: Hermite on 6 neighbouring nodes (values and derivatives), degree 11.
@@ -714,7 +743,8 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
     g_old = np.empty(N_EVENTS)
     g_new = np.empty(N_EVENTS)
     g = np.empty(N_EVENTS)
-    dip_vals = np.empty(N_DIP + 2)
+    dip_vals = np.empty((2, N_DIP + 2))
+    dips = np.empty(4)
     cap = 256
     node_t = np.empty(cap)
     node_x = np.empty((cap, 10))
@@ -804,14 +834,18 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
                                               ftmp, g)
                 if tau < first_tau:
                     first, first_tau, first_slope, first_end, first_g_end = k, tau, slope, h, g_new[k]
-        # the contact inequalities between the ends: a dip below zero within the step
+        # the contact inequalities between the ends: a dip below zero within the step (a
+        # crossing at the ends is found above); both sampled at once, each then as on its own
+        slip_checked = math.isfinite(settings[S_FRICTION])
+        lift_open = g_old[EV_LIFT_OFF] > 0.0 and g_new[EV_LIFT_OFF] > 0.0
+        slip_open = slip_checked and g_old[EV_SLIP] > 0.0 and g_new[EV_SLIP] > 0.0
+        if lift_open or slip_open:
+            contact_dips(lift_open, slip_open, t, y, f, t_new, y_new, f_new, g_old, g_new, p, settings,
+                         work, ytmp, ftmp, dip_vals, dips)
         for k in range(EV_LIFT_OFF, EV_SLIP + 1):
-            if k == EV_SLIP and not math.isfinite(settings[S_FRICTION]):
+            if not (lift_open if k == EV_LIFT_OFF else slip_open):
                 continue
-            if not (g_old[k] > 0.0 and g_new[k] > 0.0):
-                continue  # a crossing at the ends is found above
-            a, b = contact_dip(k, t, y, f, t_new, y_new, f_new, g_old[k], g_new[k], p, settings,
-                               work, ytmp, ftmp, dip_vals)
+            a, b = dips[2 * (k - EV_LIFT_OFF)], dips[2 * (k - EV_LIFT_OFF) + 1]
             if not (b > 0.0 and b < first_tau):
                 continue
             fa = g_old[k]

@@ -19,7 +19,7 @@ from ..model.biped import B
 from .outcomes import TH3_LIMIT
 
 #: Interior instants of each accepted step at which the contact inequalities are sampled between its
-#: ends, as the compiled kernel's ``N_DIP`` (``fast_kernels.contact_dip``).
+#: ends, as the compiled kernel's ``N_DIP`` (``fast_kernels.contact_dips``).
 N_DIP = 4
 
 
@@ -52,7 +52,7 @@ def hermite_state(t0, x0, f0, t1, x1, f1, t):
 def dip_bracket(margin, t0, t1, g0, g1):
     """The earliest bracket of [t0, t1] where ``margin(t)`` (sampled on the step's quintic Hermite)
     goes to or below zero, positive at both ends: N_DIP interior samples, then the parabola through
-    the lowest one and its neighbours (``fast_kernels.contact_dip``). (a, b) or None."""
+    the lowest one and its neighbours (``fast_kernels.contact_dips``). (a, b) or None."""
     step = (t1 - t0) / (N_DIP + 1)
     vals = [g0]
     for j in range(1, N_DIP + 1):

@@ -145,7 +145,7 @@ def _cyclic_gait():
     from .model.params import GaitParams, RobotParams
     from .sim.hybrid import cycle_start_state
     from .studies.common import prepare
-    from .sweep.options import SimulationOptions
+    from .studies.options import SimulationOptions
 
     robot = RobotParams(radius=RADIUS)
     gait = GaitParams()
@@ -226,7 +226,7 @@ def simulation_figures(quick: bool) -> dict:
     """RHS cost and real-time factor of both simulators on the cyclic gait at R = 0.5."""
     from .sim.compile import warm_up
     from .sim.hybrid import Simulator
-    from .studies.stability import run_point
+    from .studies.stability.point import run_point
 
     jit_in_process = warm_up()
     g, settings, q0, dq0 = _cyclic_gait()
@@ -305,7 +305,7 @@ def _stability_batch_seconds(quick: bool) -> tuple[float, int]:
     """Best wall time of ``stability_batch`` on the stability sweep's grid (Figs 8-9 ranges), and
     its number of points."""
     from .model.params import GaitParams, RobotParams
-    from .studies.stability_batch import stability_batch
+    from .studies.stability.batch import stability_batch
 
     radii, angles = (25, 40) if quick else (50, 40)
     points = [(RobotParams(radius=float(r)), GaitParams(step_angle=float(a), torso_angle=-0.018))
@@ -477,8 +477,8 @@ def optimize_front_figures(quick: bool) -> dict:
     """A 6-point front of cost against MFPT at one radius (issue 20): the paper's robot, R = 0.5,
     mu = 0.6, sigma = 1 cm, the study's defaults, Monte Carlo checks included, one core [s]."""
     from .model.params import GaitParams, RobotParams
-    from .studies import optimize as study
-    from .sweep.options import OptimizeOptions, RequireOptions
+    from .studies.optimize import point as study
+    from .studies.options import OptimizeOptions, RequireOptions
 
     required = (10.0, 100.0) if quick else (10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0)
     options = OptimizeOptions(starts=1, steps=3, require=RequireOptions(mfpt=required, height_std=0.01))

@@ -215,9 +215,9 @@ def monte_carlo_steps(quick: bool) -> dict:
     configs (``MC_RTOL``) and at the study's default tolerance, wall and CPU time."""
     from .model.params import GaitParams, RobotParams
     from .sim.hybrid import cycle_start_state
-    from .studies import terrain
-    from .studies.step_height import prepare_cycle
-    from .sweep.options import TerrainOptions
+    from .studies.terrain import point as terrain
+    from .studies.step_height.point import prepare_cycle
+    from .studies.options import TerrainOptions
 
     walks = 50 if quick else MC_WALKS
     figures, details = {}, {"radius": MC_RADIUS, "height_std": MC_STD, "walks": walks, "max_steps": MC_STEPS}

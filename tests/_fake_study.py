@@ -97,7 +97,7 @@ TYPO_RADIUS = 0.5
 
 def typo_point(robot, gait, options=None) -> dict:
     """The real stability study with a bug injected above TYPO_RADIUS (a float plus a str)."""
-    from arcstudy.studies import stability
+    from arcstudy.studies.stability import point as stability
 
     result = stability.run_point(robot, gait)
     row = result["stability"][0]

@@ -145,7 +145,7 @@ def test_paper_robot_file_is_the_default_robot():
 def test_robot_file_without_speed_calibrates_to_the_paper_robots_speed(tmp_path):
     from arcstudy.analysis.speed import paper_speed
     from arcstudy.report.robots import report_robot
-    from arcstudy.studies.energy import run_point
+    from arcstudy.studies.energy.point import run_point
 
     robot = tmp_path / "plain.yaml"
     robot.write_text("torso: {mass: 17.0}\n")
@@ -184,7 +184,7 @@ def test_paper_robot_file_states_the_actuator_defaults():
     """robots/paper.yaml's commented actuators: section, uncommented, is exactly the code's defaults."""
     import yaml
 
-    from arcstudy.sweep.options import ActuatorOptions
+    from arcstudy.studies.options import ActuatorOptions
 
     lines = (REPO_ROOT / "robots" / "paper.yaml").read_text().splitlines()
     start = lines.index("# actuators:")

@@ -24,7 +24,7 @@ from arcstudy.sim.hybrid import Simulator, cycle_start_state
 from arcstudy.studies.common import prepare
 from arcstudy.studies.control import closed_loop_multipliers, simulated_multiplier, step_controller
 from arcstudy.sweep.config import ConfigError, config_hash, parse_config, resolved_config
-from arcstudy.sweep.options import ControlOptions, EventOptions
+from arcstudy.studies.options import ControlOptions, EventOptions
 
 
 @pytest.fixture(scope="module")

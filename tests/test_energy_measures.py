@@ -13,7 +13,7 @@ from arcstudy.control.reference import path_inertia
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
 from arcstudy.studies.common import prepare
-from arcstudy.sweep.options import ActuatorOptions
+from arcstudy.studies.options import ActuatorOptions
 
 
 def _energy(g, q, dq):

@@ -14,7 +14,7 @@ import yaml
 from click.testing import CliRunner
 
 from arcstudy.cli import main
-from arcstudy.studies.optimize import SIM_MAP_TOL
+from arcstudy.studies.optimize.point import SIM_MAP_TOL
 from arcstudy.sweep.compose import load_config
 from arcstudy.sweep.config import config_hash
 
@@ -104,7 +104,7 @@ def test_bad_gait_paths_are_config_errors(optimum, spec, key, words):
 def test_the_pasted_sections_of_arcstudy_gait_reproduce_the_optimum(optimum, tmp_path):
     """What `arcstudy gait` prints, pasted into a config, composes what `gait.path` does (radius and
     calibration included), and the stability study of it walks the optimum's cycle."""
-    from arcstudy.studies.stability import run_point
+    from arcstudy.studies.stability.point import run_point
 
     folder, table, row = optimum
     printed = CliRunner().invoke(main, ["gait", str(table), "--point", "0", "--study", "simulation"])

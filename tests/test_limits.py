@@ -58,10 +58,10 @@ def test_clearance_is_the_swing_height_in_the_middle_of_the_step(gait):
 def test_stability_rows_carry_the_limit_columns(radius, torso):
     from arcstudy.declare import Table
     from arcstudy.studies.tables import STABILITY_LIMIT_COLUMNS
-    from arcstudy.studies.stability import run_point
+    from arcstudy.studies.stability.point import run_point
     from arcstudy.studies.tables import STABILITY
 
-    from arcstudy.sweep.options import StabilityOptions
+    from arcstudy.studies.options import StabilityOptions
 
     row = run_point(RobotParams(radius=radius), GaitParams(torso_angle=torso),
                     StabilityOptions(limits=True))["stability"][0]
@@ -75,7 +75,7 @@ def test_stability_rows_carry_the_limit_columns(radius, torso):
 
 def test_stability_names_a_landing_slip():
     """gait.friction = 0.6: the paper's landing foot needs ~0.93, so the impact slips (D51)."""
-    from arcstudy.studies.stability import run_point
+    from arcstudy.studies.stability.point import run_point
 
     row = run_point(RobotParams(radius=0.5), GaitParams(friction=0.6))["stability"][0]
     assert row["status"] == "slip" and "landing foot slides" in row["reason"]

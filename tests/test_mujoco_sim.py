@@ -15,15 +15,15 @@ from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
 from arcstudy.sim.outcomes import OUTCOMES
 from arcstudy.studies.common import prepare
-from arcstudy.sweep.options import SimulationOptions
+from arcstudy.studies.options import SimulationOptions
 
 mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (pip install 'arcstudy[mujoco]')")
 
 from arcstudy.export.coordinates import qpos_from_tool, rolling_jacobian  # noqa: E402
 from arcstudy.export.mjcf import MujocoContact  # noqa: E402
 from arcstudy.sim.mujoco_sim import MujocoSimulator, terrain_boxes  # noqa: E402
-from arcstudy.studies import mujoco_simulation  # noqa: E402
-from arcstudy.sweep.mujoco_options import MujocoOptions  # noqa: E402
+from arcstudy.studies.simulation import mujoco as mujoco_simulation  # noqa: E402
+from arcstudy.studies.mujoco_options import MujocoOptions  # noqa: E402
 
 STIFF = MujocoContact(timestep=2e-5, solref=(4e-4, 1.0))
 

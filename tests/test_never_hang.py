@@ -23,9 +23,12 @@ from arcstudy.declare import as_rows
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.ground import FLAT
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
-from arcstudy.studies import basin, simulation, step_height, terrain
+from arcstudy.studies.basin import point as basin
+from arcstudy.studies.simulation import point as simulation
+from arcstudy.studies.step_height import point as step_height
+from arcstudy.studies.terrain import point as terrain
 from arcstudy.studies.common import PointFailure, prepare
-from arcstudy.sweep.options import (BasinOptions, SimulationOptions, StepHeightOptions,
+from arcstudy.studies.options import (BasinOptions, SimulationOptions, StepHeightOptions,
                                     TerrainOptions)
 from conftest import REPO_ROOT, subprocess_env
 

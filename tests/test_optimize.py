@@ -8,10 +8,10 @@ import pytest
 
 from arcstudy.analysis.optimize import GaitProblem, Limits, optimize_gait, violation
 from arcstudy.model.params import GaitParams, RobotParams
-from arcstudy.studies import optimize as study
+from arcstudy.studies.optimize import point as study
 from arcstudy.studies.common import prepare
-from arcstudy.studies.optimize_tables import OPTIMIZE, OPTIMIZE_PATH
-from arcstudy.sweep.options import OptimizeOptions
+from arcstudy.studies.optimize.tables import OPTIMIZE, OPTIMIZE_PATH
+from arcstudy.studies.options import OptimizeOptions
 
 FREE = ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle")
 #: Limits the paper's path meets (its clearance is ~2.6 mm, its delta2 0.946 at R = 0.5).

@@ -6,10 +6,10 @@ import pytest
 
 from arcstudy.analysis.optimize import GaitProblem, Limits
 from arcstudy.model.params import GaitParams, RobotParams
-from arcstudy.studies import optimize as study
+from arcstudy.studies.optimize import point as study
 from arcstudy.studies.common import prepare
-from arcstudy.studies.optimize_tables import OPTIMIZE
-from arcstudy.sweep.options import ActuatorOptions, OptimizeOptions
+from arcstudy.studies.optimize.tables import OPTIMIZE
+from arcstudy.studies.options import ActuatorOptions, OptimizeOptions
 
 FREE = ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle")
 

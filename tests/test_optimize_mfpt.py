@@ -11,11 +11,11 @@ from arcstudy.analysis.first_passage import geometric_mfpt
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.report.figures_optimize import decision_weights, pareto_radii, recommend_radius
 from arcstudy.sim.hybrid import cycle_start_state
-from arcstudy.studies import optimize as study
-from arcstudy.studies import terrain
+from arcstudy.studies.optimize import point as study
+from arcstudy.studies.terrain import point as terrain
 from arcstudy.studies.common import prepare
-from arcstudy.studies.optimize_tables import OPTIMIZE, gait_overrides
-from arcstudy.sweep.options import OptimizeOptions
+from arcstudy.studies.optimize.tables import OPTIMIZE, gait_overrides
+from arcstudy.studies.options import OptimizeOptions
 
 
 #: The chain against Monte Carlo: inside the 95 % interval widened by 25 % (the terrain study's

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from arcstudy.studies.passive import PASSIVE, TABLES, run_point
+from arcstudy.studies.passive.point import PASSIVE, TABLES, run_point
 from arcstudy.sweep.config import ConfigError, expand, parse_config
 
 

@@ -195,8 +195,8 @@ def test_library_refuses_a_bad_degree_too():
 def test_batched_stability_rows_at_mixed_degrees():
     """stability_batch pads a batch's paths to its largest degree: the map's coefficients equal the
     per-point route's to 1e-9 relative, as tests/test_stability_batch.py asks at degree 4."""
-    from arcstudy.studies.stability import run_point
-    from arcstudy.studies.stability_batch import stability_batch
+    from arcstudy.studies.stability.point import run_point
+    from arcstudy.studies.stability.batch import stability_batch
 
     points = [(RobotParams(radius=r), GaitParams(extra_coefficients=e))
               for r in (0.0, 0.5, 1.0) for e in ([], random_extra(4), random_extra(5, 4))]
@@ -249,8 +249,8 @@ def test_degree_6_optimum_is_never_worse_than_the_quartic_one(quartic_and_sextic
 def test_degree_6_optimum_passes_the_full_order_check_and_round_trips():
     """The study's check (20 simulated steps, map to 1e-6, every limit at every sample) on the
     degree-6 optimum, and ``gait_overrides`` of its row designs the same path."""
-    from arcstudy.studies import optimize as study
-    from arcstudy.sweep.options import OptimizeOptions
+    from arcstudy.studies.optimize import point as study
+    from arcstudy.studies.options import OptimizeOptions
 
     options = OptimizeOptions(free=("final_slopes", "extra_coefficients"), degree=6, friction=None,
                               delta2_max=0.999, clearance=0.002, starts=2)

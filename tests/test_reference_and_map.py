@@ -8,7 +8,7 @@ from arcstudy.analysis.poincare import poincare_map, zero_dynamics
 from arcstudy.control.reference import H_Q, design_reference, outputs
 from arcstudy.model.biped import Biped
 from arcstudy.model.params import PAPER_FINAL_SLOPES, GaitParams, RobotParams
-from arcstudy.studies.stability import run_point
+from arcstudy.studies.stability.point import run_point
 
 from test_model import OTHER_ROBOT
 

@@ -39,20 +39,20 @@ def test_resume_after_a_source_change_is_refused_and_force_resumes(tmp_path, fak
         run_sweep(config, tmp_path / "out", batch_size=1, progress=False)
     monkeypatch.delenv("ARCSTUDY_FAKE_INTERRUPT")
 
-    edited = package_copy / "studies" / "stability.py"
+    edited = package_copy / "studies" / "stability" / "point.py"
     edited.write_text(edited.read_text() + "\n# an edit after the interruption\n")
     with pytest.raises(CodeChangedError) as refused:
         run_sweep(config, tmp_path / "out", progress=False)
-    assert "package sources changed: studies/stability.py (edited)" in str(refused.value)
+    assert "package sources changed: studies/stability/point.py (edited)" in str(refused.value)
     assert "--force" in str(refused.value)
 
     cli = CliRunner().invoke(main, ["sweep", str(config_path), "--out", str(tmp_path / "out"), "-q"])
-    assert cli.exit_code == 2 and "studies/stability.py (edited)" in cli.stderr and "Traceback" not in cli.output
+    assert cli.exit_code == 2 and "studies/stability/point.py (edited)" in cli.stderr and "Traceback" not in cli.output
 
     result = run_sweep(config, tmp_path / "out", progress=False, force=True)
     assert (result.resumed, result.computed) == (3, 2)  # points 0..2 were saved before the radius 0.5
     manifest = json.loads(result.manifest_path.read_text())
-    assert manifest["resumed_across_code_changes"] == ["package sources changed: studies/stability.py (edited)"]
+    assert manifest["resumed_across_code_changes"] == ["package sources changed: studies/stability/point.py (edited)"]
 
 
 def test_unchanged_code_resumes_without_force(tmp_path, fake_studies, monkeypatch, package_copy):

@@ -60,9 +60,9 @@ def test_a_study_source_change_reruns_a_report_change_does_not(finished):
     config, result = finished
     identity = code_identity(with_files=True)
     files = identity["source_files"]
-    assert "studies/stability.py" in files and "report/build.py" in files
+    assert "studies/stability/point.py" in files and "report/build.py" in files
     for edited, expected in (("report/build.py", None), ("cli.py", None),
-                             ("studies/stability.py", "code changed: studies/stability.py edited"),
+                             ("studies/stability/point.py", "code changed: studies/stability/point.py edited"),
                              ("model/biped.py", "code changed: model/biped.py edited")):
         changed = copy.deepcopy(identity)
         changed["source_files"][edited] = "0" * 16

@@ -19,9 +19,9 @@ from arcstudy.report.figures_soft_contact import (  # noqa: E402
     soft_contact_table,
     soft_contact_text,
 )
-from arcstudy.studies.soft_contact import _decay, _fixed_point, run_point  # noqa: E402
-from arcstudy.sweep.mujoco_options import MujocoOptions  # noqa: E402
-from arcstudy.sweep.soft_contact_options import SoftContactOptions  # noqa: E402
+from arcstudy.studies.soft_contact.point import _decay, _fixed_point, run_point  # noqa: E402
+from arcstudy.studies.mujoco_options import MujocoOptions  # noqa: E402
+from arcstudy.studies.soft_contact.options import SoftContactOptions  # noqa: E402
 
 
 def test_decay_and_fixed_point_of_an_affine_map():

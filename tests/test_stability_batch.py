@@ -19,8 +19,8 @@ import numpy as np
 from arcstudy.control.reference import design_reference
 from arcstudy.model.biped import Biped
 from arcstudy.model.params import GaitParams, RobotParams
-from arcstudy.studies.stability import run_point
-from arcstudy.studies.stability_batch import stability_batch
+from arcstudy.studies.stability.point import run_point
+from arcstudy.studies.stability.batch import stability_batch
 
 
 def _points():

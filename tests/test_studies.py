@@ -4,8 +4,12 @@ import numpy as np
 import pytest
 
 from arcstudy.model.params import GaitParams, RobotParams
-from arcstudy.studies import basin, calibration, com, energy, profile
-from arcstudy.sweep.options import (BasinOptions, CalibrationOptions, ComOptions, EnergyOptions,
+from arcstudy.studies.basin import point as basin
+from arcstudy.studies.calibration import point as calibration
+from arcstudy.studies.com import point as com
+from arcstudy.studies.energy import point as energy
+from arcstudy.studies.profile import point as profile
+from arcstudy.studies.options import (BasinOptions, CalibrationOptions, ComOptions, EnergyOptions,
                                     ProfileOptions)
 
 XI_TABLE2 = 16.27

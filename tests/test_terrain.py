@@ -16,10 +16,12 @@ import pytest
 from arcstudy.declare import as_rows
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import cycle_start_state
-from arcstudy.studies import simulation, step_height, terrain
-from arcstudy.studies.rough_ground_tables import STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL
-from arcstudy.studies.terrain_mesh import build_mesh
-from arcstudy.sweep.options import SimulationOptions, StepHeightOptions, TerrainOptions
+from arcstudy.studies.simulation import point as simulation
+from arcstudy.studies.step_height import point as step_height
+from arcstudy.studies.terrain import point as terrain
+from arcstudy.studies.terrain.tables import STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL
+from arcstudy.studies.terrain.mesh import build_mesh
+from arcstudy.studies.options import SimulationOptions, StepHeightOptions, TerrainOptions
 
 
 

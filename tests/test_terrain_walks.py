@@ -15,10 +15,10 @@ from arcstudy.analysis.first_passage import geometric_mfpt
 from arcstudy.declare import as_rows
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
-from arcstudy.studies import terrain
-from arcstudy.studies.simulation import gains_from
-from arcstudy.studies.step_height import make_simulator, prepare_cycle
-from arcstudy.sweep.options import TerrainOptions
+from arcstudy.studies.terrain import point as terrain
+from arcstudy.studies.simulation.point import gains_from
+from arcstudy.studies.step_height.point import make_simulator, prepare_cycle
+from arcstudy.studies.options import TerrainOptions
 
 
 @pytest.fixture(scope="module")

@@ -24,7 +24,7 @@ MCGEER_FRACTION = 1.0 / 3.0
 PAPER_BAND = (0.5, 0.75)
 #: The weighted score and the decision are the study's (``studies.optimize_front``): the report
 #: reads the tables ``radius_scores`` and ``decision``; these names stay importable from here.
-from ..studies.optimize_front import CRITERIA, TIE, criteria_of, pareto_radii, recommend_radius  # noqa: E402,F401
+from ..studies.optimize.front import CRITERIA, TIE, criteria_of, pareto_radii, recommend_radius  # noqa: E402,F401
 
 
 def _optimum_rows(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:

@@ -15,7 +15,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..studies.rough_ground_tables import FALLS
+from ..studies.terrain.tables import FALLS
 from .plotting import line_colours, mark_leg_length, no_data, radius_colour, radius_norm
 from .registry import caption, generic_figure
 from .tables import leg_length, ok_rows

@@ -98,7 +98,7 @@ def read_robot_file(path: str | Path, shown: str | None = None, with_actuators: 
     speed = robot.pop(SPEED_KEY, None)
     actuators = robot.pop(ACTUATORS_KEY, None)
     if actuators is not None:
-        from .options import ActuatorOptions
+        from ..studies.options import ActuatorOptions
         try:
             ActuatorOptions.model_validate(actuators)
         except ValidationError as exc:

@@ -54,7 +54,7 @@ from arcstudy.model.params import (
     gait_from_config,
     robot_from_config,
 )
-from arcstudy.sweep.options import CONTROL_FIELD, ControlOptions
+from arcstudy.studies.options import CONTROL_FIELD, ControlOptions
 from arcstudy.sweep.registry import StudySpec, available_studies
 
 #: A finite real number; YAML strings and booleans are refused rather than coerced.

@@ -141,7 +141,7 @@ def pasted_optimum(path: Path, point: Any, study: str | None = None, shown: str 
         sections composes what ``gait: {path: {from: path, point: point}}`` does (for a robot that
         differs from the default, it also carries the optimize config's robot).
     """
-    from ..studies.optimize_tables import gait_overrides
+    from ..studies.optimize.tables import gait_overrides
     from .config import study_reads
     from .registry import available_studies
 
@@ -187,7 +187,7 @@ def compose_gait_path(data: dict, file: str | Path | None, raw_section: Mapping 
     gait = data.get("gait")
     if not (isinstance(gait, Mapping) and PATH_KEY in gait):
         return None
-    from ..studies.optimize_tables import gait_overrides
+    from ..studies.optimize.tables import gait_overrides
 
     shown = str(file) if file is not None else "config"
     spec = gait[PATH_KEY]

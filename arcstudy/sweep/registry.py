@@ -35,9 +35,13 @@ from pydantic import BaseModel
 
 from arcstudy.declare import Table
 from arcstudy.model.params import GaitParams, RobotParams
-from arcstudy.studies import passive as passive_study  # its table only: the physics loads per point
-from arcstudy.studies import optimize_tables, rough_ground_tables, soft_contact_tables, tables
-from arcstudy.sweep import options, soft_contact_options
+from arcstudy.studies.passive import point as passive_study  # its table only: the physics loads per point
+from arcstudy.studies.optimize import tables as optimize_tables
+from arcstudy.studies.terrain import tables as rough_ground_tables
+from arcstudy.studies.soft_contact import tables as soft_contact_tables
+from arcstudy.studies import tables
+from arcstudy.studies import options
+from arcstudy.studies.soft_contact import options as soft_contact_options
 
 #: Signature of a study's point function: (robot, gait, options or None) -> {table: [row, ...]}.
 RunPoint = Callable[[RobotParams, GaitParams, Any], Mapping[str, Any]]
@@ -158,8 +162,8 @@ def _no_slip_only(robot: RobotParams, gait: GaitParams) -> str | None:
 
 def _spec(name, options_model, declared, description, warm_up=None, summarize=None, run=None):
     first = declared[0].name if isinstance(declared[0], Table) else declared[0]
-    return StudySpec(name=name, table=first, run=LazyStudy(run or name), options_section=name,
-                     options_model=options_model, solver_module=f"arcstudy.studies.{name}",
+    return StudySpec(name=name, table=first, run=LazyStudy(run or f"{name}.point"), options_section=name,
+                     options_model=options_model, solver_module=f"arcstudy.studies.{name}.point",
                      description=description, tables=tuple(declared), warm_up=warm_up, summarize=summarize)
 
 
@@ -167,13 +171,13 @@ STUDIES: dict[str, StudySpec] = {
     "stability": StudySpec(
         name="stability",
         table="stability",
-        run=LazyStudy("stability"),
+        run=LazyStudy("stability.point"),
         options_section="stability",
         options_model=options.StabilityOptions,
-        solver_module="arcstudy.studies.stability",
+        solver_module="arcstudy.studies.stability.point",
         tables=(tables.STABILITY,),
         description="Analytic Poincaré map: delta_ss, delta_sigma, delta^2, V, xi_c, case, basin edge.",
-        run_batch=LazyBatch("stability"),
+        run_batch=LazyBatch("stability.point"),
         batch_refusal=_no_slip_only,
     ),
     "calibration": _spec("calibration", options.CalibrationOptions, [tables.CALIBRATION],
@@ -197,14 +201,14 @@ STUDIES: dict[str, StudySpec] = {
                       "Optimised reference path under friction, force, clearance, torque and speed "
                       "limits, checked by the full simulation (issue 11); with require: the front of cost "
                       "against MFPT and the decision (issue 20).",
-                      summarize="arcstudy.studies.optimize_front:summarize"),
+                      summarize="arcstudy.studies.optimize.front:summarize"),
     "step_height": _spec("step_height", options.StepHeightOptions, [rough_ground_tables.STEP_HEIGHT],
                          "Largest single step down and up that the cycle survives (rough ground)."),
     "terrain": _spec("terrain", options.TerrainOptions,
                      [rough_ground_tables.TERRAIN, rough_ground_tables.TERRAIN_RUNS, rough_ground_tables.TERRAIN_SURVIVAL,
                       rough_ground_tables.TERRAIN_STEPS, rough_ground_tables.POLICY],
                      "Steps to a fall on random ground: Monte Carlo, Markov chain, gait sensitivity norm.",
-                     run="terrain_controlled"),  # a controller list or a gait library first
+                     run="terrain.controlled"),  # a controller list or a gait library first
     "soft_contact": _spec("soft_contact", soft_contact_options.SoftContactOptions, list(soft_contact_tables.TABLES),
                           "The same gait on MuJoCo's soft-contact plant: cycle, period, speed, delta2 (issue 24)."),
 }

@@ -26,7 +26,7 @@ from arcstudy.sweep.config import (
     SweepRange,
     option_sweep_keys,
 )
-from arcstudy.sweep.options import ControlOptions
+from arcstudy.studies.options import ControlOptions
 from arcstudy.sweep.registry import available_studies
 
 _BOUNDS = ((annotated_types.Gt, "gt", ">"), (annotated_types.Ge, "ge", ">="),

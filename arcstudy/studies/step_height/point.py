@@ -1,0 +1,148 @@
+"""Step-height study: the largest single step down and up the gait survives, starting on its cycle.
+
+One step lands on level ground at height h relative to its stance foot (h > 0 a step up), every
+later step on level ground; the gait survives h when the full simulation then completes
+``survive_steps`` more steps. Each limit is bracketed by bisection between 0 (level ground, which
+the cycle survives) and ``max_height``; the fall just beyond it is named.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from ...model.params import GaitParams, RobotParams
+from ...sim.hybrid import cycle_start_state, simulator_class
+from ..common import PointFailure, base_row, failure_rows, gains_from, prepare, require_walkable_cycle
+from ..control import step_controller
+
+SOLVER_SETTINGS = {"limits": "bisection on the single step's height between 0 and max_height, to tolerance"}
+
+
+def make_simulator(g, options, scuff_tolerance: float | None = None):
+    """The study's simulator for a designed gait: no trajectory samples, the options' gains,
+    tolerances and ``scuff_tolerance`` (or the one given), and the ``control:`` section's step
+    controller (if any)."""
+    tolerance = options.scuff_tolerance if scuff_tolerance is None else scuff_tolerance
+    return simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
+                                           rtol=options.rtol, atol=options.atol, sample_rate=0.0,
+                                           max_step_time=options.max_step_time, ground_tolerance=tolerance,
+                                           step_control=step_controller(g, getattr(options, "control", None)))
+
+
+def bisect_limit(fate: Callable[[float], str], direction: float, max_height: float,
+                 tolerance: float, low: float = 0.0) -> tuple[float, str]:
+    """Largest |h| (in ``direction``, +1 up or -1 down) with ``fate(h) == "ok"``, by bisection.
+
+    Parameters
+    ----------
+    fate : callable
+        Height [m] -> "ok" or the name of the fall; ``fate(0)`` is assumed "ok".
+    direction : {+1, -1}
+    max_height : float
+        Largest |h| tried [m].
+    tolerance : float
+        Width of the final bracket [m].
+    low : float
+        A |h| known to survive, where the bracket starts (default 0, level ground) [m].
+
+    Returns
+    -------
+    limit : float
+        The largest |h| found to survive [m] (``max_height`` when it survives).
+    failure : str
+        The fall at the bracket's failing end, or "ok" when ``max_height`` survives.
+    """
+    failure = fate(direction * max_height)
+    if failure == "ok":
+        return max_height, "ok"
+    high = max_height
+    while high - low > tolerance:
+        middle = 0.5 * (low + high)
+        outcome = fate(direction * middle)
+        if outcome == "ok":
+            low = middle
+        else:
+            high, failure = middle, outcome
+    return low, failure
+
+
+def single_step_fate(sim, q0, dq0, survive_steps: int, runs: dict | None = None) -> Callable[[float], str]:
+    """h -> "ok" if one step onto height h and ``survive_steps`` level steps after it complete
+    (each run's result kept in ``runs`` by height, when given)."""
+    def fate(height: float) -> str:
+        result = sim.run(q0, dq0, 1 + survive_steps, record=False, ground=[height])
+        if runs is not None:
+            runs[height] = result
+        return result.status
+    return fate
+
+
+def _scuff_of(result) -> tuple[float, float]:
+    """(deepest graze [m], its step's time below the ground [s]) of a run that ended as ``scuff``;
+    NaNs otherwise."""
+    if result is None or result.status != "scuff":
+        return math.nan, math.nan
+    last = result.steps[-1]
+    return last.scuff_depth, last.scuff_duration
+
+
+def prepare_cycle(robot: RobotParams, gait: GaitParams, options):
+    """The designed gait, calibrated as the options say (``calibrate_speed``, which a robot file
+    sets, or ``calibrate_xi``), and the study's simulator; the cycle must complete a level step
+    (``require_walkable_cycle``: PointFailure otherwise).
+
+    Returns
+    -------
+    g : Gait
+    sim : Simulator
+        ``make_simulator(g, options)``.
+    """
+    g = prepare(robot, gait, options.calibrate_xi, calibrate_speed=options.calibrate_speed)
+    require_walkable_cycle(g)
+    sim = make_simulator(g, options)
+    require_walkable_cycle(g, sim)
+    return g, sim
+
+
+def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
+    """Table ``step_height``: one row per point."""
+    try:
+        g, sim = prepare_cycle(robot, gait, options)
+    except PointFailure as f:
+        return failure_rows("step_height", robot, gait, f)
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    runs: dict = {}
+    fate = single_step_fate(sim, q0, dq0, options.survive_steps, runs)
+    level = fate(0.0)
+    if level != "ok":
+        return failure_rows("step_height", robot, gait, PointFailure(
+            level, f"the cycle does not survive {1 + options.survive_steps} steps on level ground"))
+    down, down_failure = bisect_limit(fate, -1.0, options.max_height, options.tolerance)
+    depth, duration = _scuff_of(_fall_beyond(runs, -down))
+    up, up_failure = bisect_limit(fate, +1.0, options.max_height, options.tolerance)
+    # With the allowance, a run ends only where a strict one ended by something else than a graze,
+    # or later: a limit whose fall beyond is not a scuff is the same limit (the same bisection,
+    # the same runs), and one that is, is bisected on from the strict limit, which survives.
+    allowed = make_simulator(g, options, scuff_tolerance=max(options.scuff_allowance, options.scuff_tolerance))
+    fate_allowed = single_step_fate(allowed, q0, dq0, options.survive_steps)
+    limits = {}
+    for name, direction, strict, failure in (("down", -1.0, down, down_failure), ("up", +1.0, up, up_failure)):
+        limits[name] = (bisect_limit(fate_allowed, direction, options.max_height, options.tolerance, low=strict)
+                        if failure == "scuff" else (strict, failure))
+    return {"step_height": [{**base_row(g), "step_down_max": down, "step_down_failure": down_failure,
+                             "step_up_max": up, "step_up_failure": up_failure,
+                             "step_down_scuff_depth": depth, "step_down_scuff_duration": duration,
+                             "scuff_allowance": options.scuff_allowance,
+                             "step_down_max_allowed": limits["down"][0], "step_down_failure_allowed": limits["down"][1],
+                             "step_up_max_allowed": limits["up"][0], "step_up_failure_allowed": limits["up"][1],
+                             "xi_c": g.map.xi_c,
+                             "delta2": g.map.delta2, "xi_min": g.map.xi_min, "engine": options.engine,
+                             "status": "ok", "reason": ""}]}
+
+
+def _fall_beyond(runs: dict, limit: float):
+    """The run of the bracket's failing end just beyond a step-down limit: the closest failing
+    height below it among the runs made."""
+    failing = [h for h, r in runs.items() if h < limit and r.status != "ok"]
+    return runs[max(failing)] if failing else None

@@ -145,7 +145,7 @@ def _cyclic_gait():
     from .model.params import GaitParams, RobotParams
     from .sim.hybrid import cycle_start_state
     from .studies.common import prepare
-    from .studies.options import SimulationOptions
+    from .studies.simulation.options import SimulationOptions
 
     robot = RobotParams(radius=RADIUS)
     gait = GaitParams()
@@ -478,7 +478,7 @@ def optimize_front_figures(quick: bool) -> dict:
     mu = 0.6, sigma = 1 cm, the study's defaults, Monte Carlo checks included, one core [s]."""
     from .model.params import GaitParams, RobotParams
     from .studies.optimize import point as study
-    from .studies.options import OptimizeOptions, RequireOptions
+    from .studies.optimize.options import OptimizeOptions, RequireOptions
 
     required = (10.0, 100.0) if quick else (10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0)
     options = OptimizeOptions(starts=1, steps=3, require=RequireOptions(mfpt=required, height_std=0.01))

@@ -217,7 +217,7 @@ def monte_carlo_steps(quick: bool) -> dict:
     from .sim.hybrid import cycle_start_state
     from .studies.terrain import point as terrain
     from .studies.step_height.point import prepare_cycle
-    from .studies.options import TerrainOptions
+    from .studies.terrain.options import TerrainOptions
 
     walks = 50 if quick else MC_WALKS
     figures, details = {}, {"radius": MC_RADIUS, "height_std": MC_STD, "walks": walks, "max_steps": MC_STEPS}

@@ -19,7 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from arcstudy.declare import table_of
 from arcstudy.studies.tables import STABILITY
-from arcstudy.sweep.registry import StudySpec
+from arcstudy.studies.spec import StudySpec
 
 #: The point of this radius raises (a failed point must become an error row).
 FAIL_RADIUS = 0.3

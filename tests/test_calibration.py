@@ -6,7 +6,7 @@ from arcstudy.analysis.calibration import CalibrationError, calibrate_torso_angl
 from arcstudy.model.biped import Biped
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.studies.calibration import point as calibration
-from arcstudy.studies.options import CalibrationOptions
+from arcstudy.studies.calibration.options import CalibrationOptions
 
 #: At R = 0.8 delta2 crosses 1 between torso angles 0.15 and 0.2 rad (delta2 - 1 = -1.7e-4, then
 #: +7.2e-5): V/(1 - delta2) jumps from about -4e4 to +1.3e5. Over [0.1, 0.3] rad it never equals

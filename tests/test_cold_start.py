@@ -55,7 +55,20 @@ def test_compilation_is_logged_as_each_kernel_starts(monkeypatch, caplog):
     assert messages[-1].startswith("  run_steps ready in")
 
 
-def test_a_study_compiles_only_run_steps_unless_it_names_more():
+def test_a_study_compiles_only_the_kernels_its_spec_names():
+    """The analytic studies compile nothing; a simulating study the compiled step loop only, and
+    only with engine: fast (the rest of the entry points compile on first call)."""
     from arcstudy.sim.compile import ENTRY_POINTS, STUDY_KERNELS
+    from arcstudy.studies.spec import SIMULATOR_KERNELS
+    from arcstudy.sweep.registry import STUDIES
 
-    assert STUDY_KERNELS == ("run_steps",) and set(STUDY_KERNELS) < set(ENTRY_POINTS)
+    assert SIMULATOR_KERNELS == STUDY_KERNELS == ("run_steps",) and set(STUDY_KERNELS) < set(ENTRY_POINTS)
+    simulating = {name for name, spec in STUDIES.items() if spec.kernels}
+    assert simulating == {"basin", "simulation", "floquet", "optimize", "step_height", "terrain", "soft_contact"}
+    for name, spec in STUDIES.items():
+        assert set(spec.kernels) <= set(ENTRY_POINTS), name
+        defaults = spec.options_model() if name != "soft_contact" else None
+        if defaults is not None:
+            assert spec.needed_kernels(defaults) == spec.kernels, name
+    reference = STUDIES["simulation"].options_model(engine="reference")
+    assert STUDIES["simulation"].needed_kernels(reference) == ()

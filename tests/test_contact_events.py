@@ -19,7 +19,7 @@ from arcstudy.sim.ground import GroundLevels
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
 from arcstudy.studies.step_height import point as step_height
 from arcstudy.studies.common import prepare
-from arcstudy.studies.options import StepHeightOptions
+from arcstudy.studies.step_height.options import StepHeightOptions
 
 #: Kp 400 / Kd 40 on every output (the issue's low gains) [s^-2, s^-1].
 SOFT = Gains(kp=(400.0,) * 4, kd=(40.0,) * 4)

@@ -121,7 +121,7 @@ def test_level_ground_lists_give_the_flat_results_bitwise(gaits, engine):
 def test_the_simulation_study_takes_a_ground_profile():
     """``simulation.ground: [-0.01]``: one step down of 1 cm, recorded per step."""
     from arcstudy.studies.simulation import point as simulation
-    from arcstudy.studies.options import SimulationOptions
+    from arcstudy.studies.simulation.options import SimulationOptions
 
     opts = SimulationOptions(steps=3, sample_rate=0.0, ground=(-0.01,))
     rows = as_rows(simulation.run_point(RobotParams(radius=0.5), GaitParams(), opts)["simulation"])

@@ -116,4 +116,18 @@ def test_the_model_layer_reads_no_simulator_files():
 def test_the_walk_sees_imports_inside_functions():
     """The lazy import of the compiled integrator (sim.hybrid, inside a function) is an edge."""
     assert "arcstudy.sim.fast" in GRAPH["arcstudy.sim.hybrid"]
-    assert "arcstudy.sim.compile" in GRAPH["arcstudy.sweep.runner"]
+    assert "arcstudy.sim.compile" in GRAPH["arcstudy.studies.spec"]
+
+
+#: Layers the sweep may not import, however far below: it runs studies through their specs
+#: (``arcstudy.studies.spec``: the point function by name, the kernels' warm-up), never the physics.
+SWEEP_NEVER_IMPORTS = ("analysis", "sim", "control")
+
+
+def test_the_sweep_reaches_the_physics_only_through_a_study_spec():
+    wrong = sorted(f"{module} -> {target}" for module, targets in GRAPH.items() if _layer(module) == "sweep"
+                   for target in targets if _layer(target) in SWEEP_NEVER_IMPORTS)
+    assert not wrong, "the sweep imports the physics: " + ", ".join(wrong)
+    # the rule sees what it forbids: the spec's warm-up imports the compiler, a study's point the physics
+    assert "arcstudy.sim.compile" in GRAPH["arcstudy.studies.spec"]
+    assert any(_layer(t) == "analysis" for t in GRAPH["arcstudy.studies.stability.point"])

@@ -61,7 +61,7 @@ def test_stability_rows_carry_the_limit_columns(radius, torso):
     from arcstudy.studies.stability.point import run_point
     from arcstudy.studies.tables import STABILITY
 
-    from arcstudy.studies.options import StabilityOptions
+    from arcstudy.studies.stability.options import StabilityOptions
 
     row = run_point(RobotParams(radius=radius), GaitParams(torso_angle=torso),
                     StabilityOptions(limits=True))["stability"][0]

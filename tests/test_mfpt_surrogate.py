@@ -40,7 +40,7 @@ def test_agrees_with_monte_carlo_of_the_full_simulation():
     """The paper's path at R = 0 on sigma = 2 cm (it rocks back, trips, lifts off: MFPT ~4): the
     surrogate lies in the Monte Carlo's 95 % interval widened by 25 % (the front's own check)."""
     from arcstudy.studies.optimize.front import MC_WIDEN, monte_carlo
-    from arcstudy.studies.options import RequireOptions
+    from arcstudy.studies.optimize.options import RequireOptions
 
     g = prepare(RobotParams(radius=0.0), GaitParams(), calibrate_xi=16.27)
     mc = monte_carlo(g, 0.02, 200, 100, seed=3, terrain=RequireOptions(mfpt=10.0, height_std=0.02).terrain())

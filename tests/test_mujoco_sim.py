@@ -15,7 +15,7 @@ from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
 from arcstudy.sim.outcomes import OUTCOMES
 from arcstudy.studies.common import prepare
-from arcstudy.studies.options import SimulationOptions
+from arcstudy.studies.simulation.options import SimulationOptions
 
 mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (pip install 'arcstudy[mujoco]')")
 

@@ -28,8 +28,10 @@ from arcstudy.studies.simulation import point as simulation
 from arcstudy.studies.step_height import point as step_height
 from arcstudy.studies.terrain import point as terrain
 from arcstudy.studies.common import PointFailure, prepare
-from arcstudy.studies.options import (BasinOptions, SimulationOptions, StepHeightOptions,
-                                    TerrainOptions)
+from arcstudy.studies.basin.options import BasinOptions
+from arcstudy.studies.simulation.options import SimulationOptions
+from arcstudy.studies.step_height.options import StepHeightOptions
+from arcstudy.studies.terrain.options import TerrainOptions
 from conftest import REPO_ROOT, subprocess_env
 
 #: The robot of the issue: 1.0 m legs, a 12 kg torso.

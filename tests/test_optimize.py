@@ -11,7 +11,7 @@ from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.studies.optimize import point as study
 from arcstudy.studies.common import prepare
 from arcstudy.studies.optimize.tables import OPTIMIZE, OPTIMIZE_PATH
-from arcstudy.studies.options import OptimizeOptions
+from arcstudy.studies.optimize.options import OptimizeOptions
 
 FREE = ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle")
 #: Limits the paper's path meets (its clearance is ~2.6 mm, its delta2 0.946 at R = 0.5).

@@ -9,7 +9,8 @@ from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.studies.optimize import point as study
 from arcstudy.studies.common import prepare
 from arcstudy.studies.optimize.tables import OPTIMIZE
-from arcstudy.studies.options import ActuatorOptions, OptimizeOptions
+from arcstudy.studies.optimize.options import OptimizeOptions
+from arcstudy.studies.options import ActuatorOptions
 
 FREE = ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle")
 

@@ -10,7 +10,7 @@ from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.studies.optimize import point as study
 from arcstudy.studies.optimize.front import FRONT_TOL, MC_WIDEN, summarize
 from arcstudy.studies.optimize.tables import DECISION, OPTIMIZE_FRONT, RADIUS_SCORES
-from arcstudy.studies.options import OptimizeOptions, RequireOptions
+from arcstudy.studies.optimize.options import OptimizeOptions, RequireOptions
 
 
 @pytest.mark.slow

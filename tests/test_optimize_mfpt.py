@@ -15,7 +15,7 @@ from arcstudy.studies.optimize import point as study
 from arcstudy.studies.terrain import point as terrain
 from arcstudy.studies.common import prepare
 from arcstudy.studies.optimize.tables import OPTIMIZE, gait_overrides
-from arcstudy.studies.options import OptimizeOptions
+from arcstudy.studies.optimize.options import OptimizeOptions
 
 
 #: The chain against Monte Carlo: inside the 95 % interval widened by 25 % (the terrain study's

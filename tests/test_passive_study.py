@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from arcstudy.studies.passive.point import PASSIVE, TABLES, run_point
+from arcstudy.studies.passive.point import run_point
+from arcstudy.studies.passive.tables import PASSIVE, TABLES
 from arcstudy.sweep.config import ConfigError, expand, parse_config
 
 

@@ -250,7 +250,7 @@ def test_degree_6_optimum_passes_the_full_order_check_and_round_trips():
     """The study's check (20 simulated steps, map to 1e-6, every limit at every sample) on the
     degree-6 optimum, and ``gait_overrides`` of its row designs the same path."""
     from arcstudy.studies.optimize import point as study
-    from arcstudy.studies.options import OptimizeOptions
+    from arcstudy.studies.optimize.options import OptimizeOptions
 
     options = OptimizeOptions(free=("final_slopes", "extra_coefficients"), degree=6, friction=None,
                               delta2_max=0.999, clearance=0.002, starts=2)

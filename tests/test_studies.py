@@ -9,8 +9,11 @@ from arcstudy.studies.calibration import point as calibration
 from arcstudy.studies.com import point as com
 from arcstudy.studies.energy import point as energy
 from arcstudy.studies.profile import point as profile
-from arcstudy.studies.options import (BasinOptions, CalibrationOptions, ComOptions, EnergyOptions,
-                                    ProfileOptions)
+from arcstudy.studies.basin.options import BasinOptions
+from arcstudy.studies.calibration.options import CalibrationOptions
+from arcstudy.studies.com.options import ComOptions
+from arcstudy.studies.energy.options import EnergyOptions
+from arcstudy.studies.profile.options import ProfileOptions
 
 XI_TABLE2 = 16.27
 #: Paper Table 2: torso angle at impact [rad] giving xi_c = 16.27 for each foot radius [m].

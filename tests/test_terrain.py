@@ -21,7 +21,9 @@ from arcstudy.studies.step_height import point as step_height
 from arcstudy.studies.terrain import point as terrain
 from arcstudy.studies.terrain.tables import STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL
 from arcstudy.studies.terrain.mesh import build_mesh
-from arcstudy.studies.options import SimulationOptions, StepHeightOptions, TerrainOptions
+from arcstudy.studies.simulation.options import SimulationOptions
+from arcstudy.studies.step_height.options import StepHeightOptions
+from arcstudy.studies.terrain.options import TerrainOptions
 
 
 

@@ -18,7 +18,7 @@ from arcstudy.sim.hybrid import Simulator, cycle_start_state
 from arcstudy.studies.terrain import point as terrain
 from arcstudy.studies.simulation.point import gains_from
 from arcstudy.studies.step_height.point import make_simulator, prepare_cycle
-from arcstudy.studies.options import TerrainOptions
+from arcstudy.studies.terrain.options import TerrainOptions
 
 
 @pytest.fixture(scope="module")

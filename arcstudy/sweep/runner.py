@@ -744,23 +744,9 @@ def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: 
 
 
 def _warm_up(spec: StudySpec, options: Any, workers: int = 1) -> None:
-    """Compile (or load) the numba kernels a study uses, once here rather than in every cold worker:
-    ``STUDY_KERNELS``, or the study module's ``KERNELS`` when it names them.
-
-    With several workers and those kernels compiled in the cache already, this process (which runs
-    no point) does not load them: each worker loads them anyway, and loading them here too cost ~2 s
-    of CPU before the workers could start, at every sweep and every resume (issue 26).
-    """
-    if getattr(options, "engine", None) == "fast":
-        from arcstudy.sim.compile import STUDY_KERNELS, is_compiled, warm_up  # numba: only for studies that use it
-
-        module = importlib.import_module(spec.solver_module) if spec.solver_module else None
-        kernels = getattr(module, "KERNELS", STUDY_KERNELS)
-        if workers == 1 or not is_compiled(kernels):
-            warm_up(kernels)
-    if spec.warm_up:
-        module, _, function = spec.warm_up.partition(":")
-        getattr(importlib.import_module(module), function)()
+    """Compile (or load) the numba kernels the study's points need, once here rather than in every
+    cold worker: what its spec names (``StudySpec.warm``)."""
+    spec.warm(options, workers)
 
 
 @contextmanager

@@ -7,13 +7,13 @@ from typing import Annotated
 from pydantic import AllowInfNan, Field, Strict, model_validator
 
 from ..mujoco_options import MujocoOptions, mujoco_missing
-from ..options import SimulatedSection
+from ..options import Simulated
 
 Real = Annotated[float, Strict(), AllowInfNan(False)]
 Count = Annotated[int, Strict()]
 
 
-class SoftContactOptions(SimulatedSection):
+class SoftContactOptions(Simulated):
     """``soft_contact:`` section: for each MuJoCo setting, a nominal run from the map's cycle and a
     perturbed one on MuJoCo's plant and on the rigid model; the cycle, period, speed and the decay
     of the perturbation (delta2) of each."""

@@ -1,0 +1,10 @@
+"""The step-height study (rough ground): the largest single step down and up the cycle survives."""
+
+from __future__ import annotations
+
+from ..spec import SIMULATOR_KERNELS, study
+from ..terrain.tables import STEP_HEIGHT
+from .options import StepHeightOptions
+
+SPEC = study("step_height", StepHeightOptions, [STEP_HEIGHT],
+             "Largest single step down and up that the cycle survives (rough ground).", kernels=SIMULATOR_KERNELS)

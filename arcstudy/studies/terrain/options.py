@@ -1,0 +1,48 @@
+"""The ``terrain:`` config section: the study's options model (``arcstudy schema`` documents it)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import AfterValidator, AllowInfNan, Field, Strict
+
+from ..options import Count, Real, Rough
+
+Roughness = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.1)]
+
+
+def _not_empty(values: tuple) -> tuple:
+    if not values:
+        raise ValueError("empty list: give at least one value")
+    return values
+
+
+class TerrainOptions(Rough):
+    """``terrain:`` section: Monte Carlo walks on random ground, the Markov chain, the GSN."""
+
+    height_std: Roughness | Annotated[tuple[Roughness, ...], AfterValidator(_not_empty)] = Field(
+        (0.0, 0.008, 0.012), description="standard deviation of each step's landing height; a list gives "
+                                          "one row per value on the same mesh [m]")
+    distribution: Literal["normal", "uniform"] = Field(
+        "normal", description="distribution of the heights (uniform: on +-sqrt(3) height_std) [-]")
+    runs: Count = Field(100, ge=1, le=1000000, description="Monte Carlo walks per roughness [-]")
+    max_steps: Count = Field(300, ge=1, le=1000000, description="a walk that reaches this many steps is censored [-]")
+    seed: Count = Field(0, ge=0, description="seed of the random streams; run r draws from (seed, point, roughness, r) [-]")
+    markov: bool = Field(True, description="build the Markov chain of the step map (mfpt_markov, lambda2) [-]")
+    mesh_xi: Count = Field(13, ge=2, le=200, description="xi nodes of the mesh [-]")
+    mesh_heights: Count = Field(9, ge=2, le=200, description="landing-height nodes of the mesh [-]")
+    mesh_xi_span_sigmas: Real = Field(
+        4.0, gt=0, description="half-width of the mesh's xi range in stationary standard deviations of "
+                               "xi (GSN's xi part x the largest height_std) [-]")
+    mesh_tolerance: Real = Field(5e-4, gt=0, lt=0.05, description="bisection tolerance of the mesh's fall boundaries [m]")
+    cache_mesh: bool = Field(True, description="keep the mesh's one-step simulations in the cache directory "
+                                               "($ARCSTUDY_CACHE_DIR/terrain-mesh) and reuse them [-]")
+    gsn_eps: Real = Field(1e-3, gt=0, lt=0.05, description="height of the +- single steps of the GSN's central difference [m]")
+    gsn_steps: Count = Field(30, ge=1, le=10000, description="steps of the GSN's impulse responses (a geometric tail follows) [-]")
+    mc_rtol: Real | None = Field(
+        None, gt=0, lt=1e-3, description="integration tolerance (relative and absolute) of the Monte Carlo walks "
+                                         "alone (not the mesh's); 1e-6 keeps the MFPT inside its Monte Carlo "
+                                         "interval at ~60 % of the cost of 1e-8 (docs/decisions/D170); null: rtol "
+                                         "and atol [-]")
+    record: bool = Field(False, description="also keep every step of every walk (landing height, pre-impact xi, "
+                                            "duration) in the table terrain_steps; off, a walk leaves one row [-]")

@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from arcstudy.declare import table_of
-from arcstudy.studies.tables import STABILITY
+from arcstudy.studies.stability.tables import STABILITY
 from arcstudy.studies.spec import StudySpec
 
 #: The point of this radius raises (a failed point must become an error row).

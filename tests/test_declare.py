@@ -17,6 +17,8 @@ from pydantic import ValidationError
 from arcstudy.declare import Column, Param, RowSchemaError, Table
 from arcstudy.model.params import GAIT, ROBOT, GaitParams, RobotParams
 from arcstudy.studies import tables
+from arcstudy.studies.simulation.tables import TRAJECTORY
+from arcstudy.studies.stability.tables import STABILITY
 from arcstudy.sweep.config import SWEEP_KEYS, GaitConfig, RobotConfig, parse_config
 from arcstudy.sweep.registry import STUDIES, StudySpec
 from arcstudy.sweep.runner import run_sweep
@@ -64,11 +66,12 @@ def test_a_swept_coordinate_column_carries_its_unit(tmp_path):
 
 
 def test_every_study_declares_its_tables():
+    seen: dict[str, Table] = {}
     for spec in STUDIES.values():
         for name in spec.table_names():
             declared = spec.declaration(name)
             assert declared is not None and declared.name == name, (spec.name, name)
-            assert name not in tables.TABLES or declared is tables.TABLES[name]
+            assert seen.setdefault(name, declared) is declared, f"two declarations of table {name}"
 
 
 def test_same_column_name_means_the_same_unit_in_every_table():
@@ -83,7 +86,7 @@ def test_same_column_name_means_the_same_unit_in_every_table():
 def test_trajectory_declaration_matches_the_simulator_samples():
     from arcstudy.sim.hybrid import TRAJECTORY_COLUMNS
 
-    declared = [c.name for c in tables.TRAJECTORY.columns]
+    declared = [c.name for c in TRAJECTORY.columns]
     assert declared == [c.name for c in tables.BASE] + list(TRAJECTORY_COLUMNS) + ["x_origin"]
 
 
@@ -127,8 +130,8 @@ def test_a_row_that_breaks_its_table_is_an_error_not_a_result(tmp_path, broken_s
 
 def test_conform_refuses_what_the_declaration_does_not_allow():
     with pytest.raises(RowSchemaError):
-        tables.STABILITY.conform({"radius": 0.5})
+        STABILITY.conform({"radius": 0.5})
     with pytest.raises(RowSchemaError):
-        tables.STABILITY.conform({"cycle_completes": 1.0, "status": "ok"})
-    row = tables.STABILITY.conform({"radius": 1, "status": "ok"})
+        STABILITY.conform({"cycle_completes": 1.0, "status": "ok"})
+    row = STABILITY.conform({"radius": 1, "status": "ok"})
     assert row["radius"] == 1.0 and isinstance(row["radius"], float) and row["xi_c"] is None

@@ -59,7 +59,7 @@ def test_stability_rows_carry_the_limit_columns(radius, torso):
     from arcstudy.declare import Table
     from arcstudy.studies.tables import STABILITY_LIMIT_COLUMNS
     from arcstudy.studies.stability.point import run_point
-    from arcstudy.studies.tables import STABILITY
+    from arcstudy.studies.stability.tables import STABILITY
 
     from arcstudy.studies.stability.options import StabilityOptions
 

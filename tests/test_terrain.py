@@ -19,7 +19,8 @@ from arcstudy.sim.hybrid import cycle_start_state
 from arcstudy.studies.simulation import point as simulation
 from arcstudy.studies.step_height import point as step_height
 from arcstudy.studies.terrain import point as terrain
-from arcstudy.studies.terrain.tables import STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL
+from arcstudy.studies.step_height.tables import STEP_HEIGHT
+from arcstudy.studies.terrain.tables import TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL
 from arcstudy.studies.terrain.mesh import build_mesh
 from arcstudy.studies.simulation.options import SimulationOptions
 from arcstudy.studies.step_height.options import StepHeightOptions

@@ -37,14 +37,11 @@ def _catalog_for(extra_studies: str) -> dict[str, Column]:
     """Every declared column by name: the parameters (by sweep key), then every study's tables.
 
     A name declared by several tables keeps its first declaration (the parameters', then the
-    built-in studies' in ``arcstudy.studies.tables`` order, then any registered study's).
+    built-in studies' in the registry's order, then any registered study's).
     """
     columns: dict[str, Column] = {}
     for param in (*ROBOT, *GAIT):
         columns.setdefault(param.key, param.column())
-    for table in declared.TABLES.values():
-        for column in table.columns:
-            columns.setdefault(column.name, column)
     for spec in available_studies().values():
         for name in spec.table_names():
             table = spec.declaration(name)

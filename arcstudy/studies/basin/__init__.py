@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..spec import SIMULATOR_KERNELS, study
-from ..tables import BASIN, BASIN_CHECKS, BASIN_GRID
+from .tables import BASIN, BASIN_CHECKS, BASIN_GRID
 from .options import BasinOptions
 
 SPEC = study("basin", BasinOptions, [BASIN, BASIN_GRID, BASIN_CHECKS],

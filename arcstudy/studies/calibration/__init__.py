@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..spec import study
-from ..tables import CALIBRATION
+from .tables import CALIBRATION
 from .options import CalibrationOptions
 
 SPEC = study("calibration", CalibrationOptions, [CALIBRATION],

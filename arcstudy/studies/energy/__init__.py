@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..spec import study
-from ..tables import ENERGY
+from .tables import ENERGY
 from .options import EnergyOptions
 
 SPEC = study("energy", EnergyOptions, [ENERGY],

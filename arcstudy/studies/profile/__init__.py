@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..spec import study
-from ..tables import PROFILE
+from .tables import PROFILE
 from .options import ProfileOptions
 
 SPEC = study("profile", ProfileOptions, [PROFILE], "delta_ss, V, I_sigma and xi over one step (Fig 7).")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..spec import SIMULATOR_KERNELS, study
-from ..tables import SIMULATION, TRAJECTORY
+from .tables import SIMULATION, TRAJECTORY
 from .options import SimulationOptions
 
 SPEC = study("simulation", SimulationOptions, [SIMULATION, TRAJECTORY],

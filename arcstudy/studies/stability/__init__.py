@@ -6,7 +6,7 @@ import math
 
 from ...model.params import GaitParams, RobotParams
 from ..spec import LazyBatch, study
-from ..tables import STABILITY
+from .tables import STABILITY
 from .options import StabilityOptions
 
 

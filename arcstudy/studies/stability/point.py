@@ -86,7 +86,7 @@ def run_batch(pairs, options=None) -> dict:
     import pyarrow as pa
 
     from .batch import MAP_COLUMNS, stability_columns
-    from ..tables import STABILITY
+    from .tables import STABILITY
 
     values, admissible = stability_columns(pairs)
     columns = {column.name: pa.array(values[column.name], type=column.arrow_field().type, from_pandas=True,

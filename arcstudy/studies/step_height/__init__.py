@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from ..spec import SIMULATOR_KERNELS, study
-from ..terrain.tables import STEP_HEIGHT
 from .options import StepHeightOptions
+from .tables import STEP_HEIGHT
 
 SPEC = study("step_height", StepHeightOptions, [STEP_HEIGHT],
              "Largest single step down and up that the cycle survives (rough ground).", kernels=SIMULATOR_KERNELS)

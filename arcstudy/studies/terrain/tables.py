@@ -1,4 +1,4 @@
-"""The tables of the rough-ground studies (``step_height``, ``terrain``), declared once.
+"""The terrain study's tables, declared once (the rough-ground point columns are step_height's).
 
 Imports nothing of the physics, so ``arcstudy --help`` and ``validate`` stay fast.
 """
@@ -7,33 +7,10 @@ from __future__ import annotations
 
 from ...declare import Column, Table
 from ..quantities import XI, quantity
+from ..step_height.tables import POINT as _POINT
+from ..step_height.tables import REASON as _REASON
 
-_POINT = (quantity("radius"), quantity("step_angle", "angle between the legs at impact"),
-          quantity("torso_angle", "absolute torso angle at impact (calibrated)"),
-          quantity("leg_length", "leg length at impact"))
-_REASON = quantity("reason", "why the status is not ok, in words")
 _HEIGHT_STD = quantity("height_std")
-
-STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cycle survives, per point", (
-    *_POINT,
-    Column("step_down_max", "float64", "m", "largest single step down followed by survive_steps level steps"),
-    Column("step_down_failure", "string", "-", "the fall just beyond the step-down limit, ok if max_height survives"),
-    Column("step_up_max", "float64", "m", "largest single step up followed by survive_steps level steps"),
-    Column("step_up_failure", "string", "-", "the fall just beyond the step-up limit, ok if max_height survives"),
-    Column("step_down_scuff_depth", "float64", "m", "deepest graze of the swing foot in the fall just beyond "
-                                                     "the step-down limit, when it is a scuff (NaN otherwise)"),
-    Column("step_down_scuff_duration", "float64", "s", "how long that graze lasted (NaN when the fall is not a scuff)"),
-    Column("scuff_allowance", "float64", "m", "the scuff_tolerance of the *_allowed limits"),
-    Column("step_down_max_allowed", "float64", "m", "largest single step down, a graze up to scuff_allowance deep allowed"),
-    Column("step_down_failure_allowed", "string", "-", "the fall just beyond step_down_max_allowed"),
-    Column("step_up_max_allowed", "float64", "m", "largest single step up, a graze up to scuff_allowance deep allowed"),
-    Column("step_up_failure_allowed", "string", "-", "the fall just beyond step_up_max_allowed"),
-    quantity("xi_c", "pre-impact xi of the cycle"),
-    quantity("delta2", "slope of the analytic Poincaré map"),
-    quantity("xi_min", "lower basin edge (pre-impact)"),
-    quantity("engine", "simulator engine"),
-    _REASON,
-))
 
 #: The falls a walk can end with, counted per point in ``terrain`` (``other``: anything else).
 FALLS = ("rocked_back", "lift_off", "fell_forward", "slip", "trip", "scuff", "no_touchdown", "impact_inadmissible",
@@ -128,4 +105,4 @@ POLICY = Table("policy", "One state of a gait library's controlled Markov chain 
     _REASON,
 ))
 
-TABLES: tuple[Table, ...] = (STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL, TERRAIN_STEPS, POLICY)
+TABLES: tuple[Table, ...] = (TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL, TERRAIN_STEPS, POLICY)

@@ -147,3 +147,34 @@ def test_a_toy_study_in_its_own_folder_runs_through_sweep_and_report(tmp_path):
     assert "Toy: contact distance against the foot radius" in page  # its figure's title
     assert "<svg" in page and "contact distance d [m]" in page       # drawn, with its axis
     assert f"falls from {max(expected):.3f} m to {min(expected):.3f} m" in page  # its caption, from its table
+
+
+def test_every_built_in_study_is_one_package_exporting_its_spec():
+    """Each name of the registry's list is a package holding the study's parts: its options model
+    in its options.py, its tables in its tables.py, its point function and solver settings inside
+    it; the registry's studies are those specs, in that order."""
+    import importlib
+
+    from arcstudy.studies.spec import LazyStudy
+    from arcstudy.sweep.registry import STUDIES, STUDY_PACKAGES
+
+    assert list(STUDIES) == list(STUDY_PACKAGES)
+    for package in STUDY_PACKAGES:
+        spec = importlib.import_module(f"arcstudy.studies.{package}").SPEC
+        assert STUDIES[package] is spec and spec.name == package
+        assert spec.options_model.__module__ == f"arcstudy.studies.{package}.options", package
+        declared = vars(importlib.import_module(f"arcstudy.studies.{package}.tables")).values()
+        assert all(any(table is d for d in declared) for table in spec.tables), package
+        assert isinstance(spec.run, LazyStudy) and spec.run.module.startswith(f"{package}."), package
+        assert spec.solver_module.startswith(f"arcstudy.studies.{package}."), package
+
+
+def test_the_registry_imports_no_physics():
+    """Listing the studies (``arcstudy --help``, ``validate``, ``schema``) reads their specs only."""
+    code = ("import sys, arcstudy.sweep.registry as r; r.available_studies(); "
+            "print(sorted(m for m in sys.modules if m.startswith(('arcstudy.analysis', 'arcstudy.sim', "
+            "'arcstudy.control', 'numba', 'scipy', 'sympy'))))")
+    found = subprocess.run([sys.executable, "-c", code], env=subprocess_env(), cwd=REPO_ROOT,
+                           capture_output=True, text=True)
+    assert found.returncode == 0, found.stderr
+    assert found.stdout.strip() == "[]"

@@ -1,5 +1,5 @@
-"""The batched stability rows (``studies.stability_batch``) against the per-point route
-(``studies.stability.run_point``), which is the study's: the same design and quadrature, summed in
+"""The batched stability rows (``studies.stability.batch``) against the per-point route
+(``studies.stability.point.run_point``), which is the study's: the same design and quadrature, summed in
 another order, so equal to round-off. Tolerance 1e-9 relative (measured ~1e-13 on the map's
 coefficients; xi_c = V / (1 - delta2) amplifies it near delta2 = 1, hence the looser bound there),
 and the same status, case and impact case everywhere, on a grid that crosses the stable, unstable,

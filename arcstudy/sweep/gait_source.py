@@ -1,6 +1,6 @@
 """A config's gait taken from an optimum: ``gait: {path: {from: OUT/NAME/optimize.parquet, point: K}}``.
 
-The optimize study's row K becomes the ``gait:`` section (``studies.optimize_tables.gait_overrides``),
+The optimize study's row K becomes the ``gait:`` section (``studies.optimize.tables.gait_overrides``),
 before validation, so the composed config is validated, hashed and recorded like one whose gait was
 written out by hand (the values are in the config; where they came from is in the manifest's
 ``composed_from.gait``). Keys written beside ``path`` win, as keys beside a robot file's ``from``

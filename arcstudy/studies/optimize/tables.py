@@ -120,7 +120,7 @@ OPTIMIZE_PATH = Table("optimize_path", "h_d(th3) of the optimum and of the paper
 ))
 
 _BY_NAME = {c.name: c for c in _METRICS}
-#: The front's metric columns (``studies.optimize_front.FRONT_METRICS``, in that order).
+#: The front's metric columns (``studies.optimize.front.FRONT_METRICS``, in that order).
 _FRONT_METRICS = ("cost_of_transport", "energy_measure", "work_total_power", "work_actuator_abs", "work_positive",
                   "work_negative", "work_electrical", "cot_total_power", "cot_actuator_abs", "cot_positive_work",
                   "cot_electrical", "delta2", "xi_c", "basin_width", "friction_landing", "friction_trailing",
@@ -148,7 +148,7 @@ OPTIMIZE_FRONT = Table("optimize_front", "Per radius and required MFPT: the chea
     Column("reason", "string", "-", "why the point is not ok, or what its checks found"),
 ))
 
-#: Written once per sweep from ``optimize_front`` (``studies.optimize_front.decision``), not per point.
+#: Written once per sweep from ``optimize_front`` (``studies.optimize.front.decision``), not per point.
 DECISION = Table("decision", "Per required MFPT and roughness: the cheapest foot radius whose gait meets it", (
     REQUIRED_MFPT, ROUGHNESS,
     Column("energy_measure", "string", "-", "the measure of cost_of_transport"),
@@ -162,7 +162,7 @@ DECISION = Table("decision", "Per required MFPT and roughness: the cheapest foot
     Column("costs", "string", "-", "every radius's cost of transport at this requirement (or why it has none)"),
 ))
 
-#: Written once per sweep from ``optimize`` (``studies.optimize_front.radius_scores``).
+#: Written once per sweep from ``optimize`` (``studies.optimize.front.radius_scores``).
 RADIUS_SCORES = Table("radius_scores", "The weighted score of each radius (an option: weights nobody chose)", (
     RADIUS,
     Column("score", "float64", "-", "sum of weight x criterion normalised to [0, 1] over the radii (0 = best)"),

@@ -1,6 +1,6 @@
 """The stability study's rows for many points at once (issue 13 item 3), vectorised over the batch.
 
-``stability_batch(points)`` gives, for a list of (robot, gait), the rows ``studies.stability.run_point``
+``stability_batch(points)`` gives, for a list of (robot, gait), the rows ``studies.stability.point.run_point``
 gives one by one: the same path design (the impact map through the designed pre-impact state, the
 20 conditions), the same Chebyshev quadrature of the zero dynamics, the same crest refinement, each
 step done for the whole batch with numpy (the generated ``*_vec`` functions broadcast over a
@@ -154,7 +154,7 @@ MAP_COLUMNS = ("delta_ss", "delta_sigma", "delta2", "V", "xi_c", "case", "xi_min
 
 
 def stability_batch(points, nodes: int = DEFAULT_NODES) -> list:
-    """Stability rows of many points at once, as ``studies.stability.run_point`` gives them.
+    """Stability rows of many points at once, as ``studies.stability.point.run_point`` gives them.
 
     Parameters
     ----------
@@ -198,7 +198,7 @@ def stability_columns(points, nodes: int = DEFAULT_NODES) -> tuple[dict, np.ndar
     finite = [i for i, (_, g) in enumerate(points) if np.isfinite(g.friction)]
     if finite:
         raise ValueError(f"stability_batch covers the no-slip impact only (gait.friction = inf); "
-                         f"points {finite[:5]} have a finite friction: use studies.stability.run_point")
+                         f"points {finite[:5]} have a finite friction: use studies.stability.point.run_point")
     gen, _ = load_generated()
     robots = [r for r, _ in points]
     gaits = [g for _, g in points]

@@ -21,7 +21,7 @@ SOLVER_SETTINGS = {"quadrature": "Chebyshev interpolation + exact integration",
 def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
     """One stability point: reference-path design + analytic Poincaré map -> ``{"stability": [row]}``.
 
-    The columns are declared in ``arcstudy.studies.tables.STABILITY`` (units there). ``options``
+    The columns are declared in ``arcstudy.studies.stability.tables.STABILITY`` (units there). ``options``
     (``StabilityOptions``, optional): ``limits`` adds the limits along the cycle's stance.
     """
     biped = Biped(robot)
@@ -77,7 +77,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options=None) -> dict:
 def run_batch(pairs, options=None) -> dict:
     """The stability table of many points at once (``stability: {batched: true}``), as columns.
 
-    ``studies.stability_batch`` evaluates the map for the whole chunk (equal to ``run_point`` to
+    ``studies.stability.batch`` evaluates the map for the whole chunk (equal to ``run_point`` to
     round-off, not bitwise); each declared column comes as one Arrow array (the map's null where
     the impact is inadmissible, as ``run_point`` leaves them), with ``batch_index`` naming each
     row's point (one row per point).

@@ -1,8 +1,8 @@
 """The terrain study's entry point: a list of controllers, a gait library, or ``terrain.run_point``.
 
 ``control:`` as a list compares its controllers on the same ground (``control.compare_controllers``);
-``control.library`` switches gaits by the controlled chain's policy (``terrain_policy``); anything
-else (no control, a re-timed path, event feedback) is the terrain study itself (``terrain``).
+``control.library`` switches gaits by the controlled chain's policy (``terrain.policy``); anything
+else (no control, a re-timed path, event feedback) is the terrain study itself (``terrain.point``).
 """
 
 from __future__ import annotations

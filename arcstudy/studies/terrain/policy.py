@@ -6,7 +6,7 @@ over it. The chain's state is (the gait of the step that led to it, pre-impact x
 landed on); the action is the next step's gait, whose path is re-timed from the post-impact state
 (a switch starts the step off the new gait's designed path). ``meshes[a][b]`` is the one-step map
 from gait a's states with gait b's step, filled by the full simulation and cached like the terrain
-mesh (``terrain_mesh``); ``analysis.policy`` turns them into the controlled chain and finds the
+mesh (``terrain.mesh``); ``analysis.policy`` turns them into the controlled chain and finds the
 policy. Per roughness the ``terrain`` table gets two rows: the fixed gait alone (``controller``
 ``renormalised``: its path re-timed, as every library step is) and the policy (``library``), each
 with its Monte Carlo MFPT and interval beside the chain's; ``policy`` holds the policy.

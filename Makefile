@@ -13,8 +13,9 @@ ROBOT   ?=
 # holds another config's results (an edited config, a new option) is replaced (--replace) and says so.
 SWEEP_ARGS ?=
 
-PAPER_CONFIGS := $(wildcard configs/paper/*.yaml)
-PAPER_OUT     ?= out/paper
+# The report's studies: the paper's figures and tables, then the studies that go past the paper.
+REPORT_CONFIGS := $(wildcard configs/paper/*.yaml) $(wildcard configs/beyond-paper/*.yaml)
+RESULTS        ?= out/report
 
 .DEFAULT_GOAL := help
 .PHONY: help setup test test-fast lint report sweep docs bench clean distclean
@@ -40,7 +41,7 @@ lint: $(STAMP) ## check the code with ruff (rules in pyproject.toml)
 
 # With ROBOT=robots/NAME.yaml every paper study runs for that robot into out/NAME/ -> reports/NAME.html.
 ifeq ($(strip $(ROBOT)),)
-REPORT_OUT  := $(PAPER_OUT)
+REPORT_OUT  := $(RESULTS)
 REPORT_HTML := reports/index.html
 REPORT_ARGS := --bench reports/bench.json
 ROBOT_ARGS  :=
@@ -56,12 +57,12 @@ endif
 # reported. 2 (a bad config) and 3 (a point raised: a bug) stop the report.
 # A sweep whose config, robot, code and libraries are unchanged is reused and leaves its manifest
 # alone (D162); the page is then rebuilt only if a manifest, the package or bench.json is newer.
-REPORT_DIRS      := $(foreach config,$(PAPER_CONFIGS),$(REPORT_OUT)/$(basename $(notdir $(config))))
+REPORT_DIRS      := $(foreach config,$(REPORT_CONFIGS),$(REPORT_OUT)/$(basename $(notdir $(config))))
 REPORT_MANIFESTS := $(addsuffix /manifest.json,$(REPORT_DIRS))
 REPORT_INPUTS    := $(shell find arcstudy -name '*.py' -o -name '*.html') $(filter reports/bench.json,$(REPORT_ARGS))
 
-report: $(STAMP) ## run the paper sweeps into out/paper/ and build reports/index.html [ROBOT=robots/NAME.yaml] [SWEEP_ARGS=--force]
-	$(BIN)/arcstudy sweep $(PAPER_CONFIGS) $(ROBOT_ARGS) --out $(REPORT_OUT) --workers $(WORKERS) --replace $(SWEEP_ARGS) || test $$? -eq 1
+report: $(STAMP) ## run the report's sweeps (configs/paper, configs/beyond-paper) into out/report/ and build reports/index.html [ROBOT=robots/NAME.yaml] [SWEEP_ARGS=--force]
+	$(BIN)/arcstudy sweep $(REPORT_CONFIGS) $(ROBOT_ARGS) --out $(REPORT_OUT) --workers $(WORKERS) --replace $(SWEEP_ARGS) || test $$? -eq 1
 	@$(MAKE) --no-print-directory $(REPORT_HTML)
 
 $(REPORT_HTML): $(REPORT_MANIFESTS) $(REPORT_INPUTS)
@@ -70,7 +71,7 @@ $(REPORT_HTML): $(REPORT_MANIFESTS) $(REPORT_INPUTS)
 # written by the sweep above; a missing one is the report's error to name, not make's
 $(REPORT_MANIFESTS): ;
 
-sweep: $(STAMP) ## run one config: make sweep CONFIG=configs/examples/heavy-torso.yaml [OUT=out] [WORKERS=2]
+sweep: $(STAMP) ## run one config: make sweep CONFIG=configs/examples/torso-mass-and-leg-length.yaml [OUT=out] [WORKERS=2]
 	@test -n "$(CONFIG)" || { echo "usage: make sweep CONFIG=path/to/config.yaml [OUT=out] [WORKERS=2]"; exit 2; }
 	$(BIN)/arcstudy sweep $(CONFIG) --out $(OUT) --workers $(WORKERS)
 

@@ -164,8 +164,8 @@ def main() -> None:
     Example:
 
     \b
-        arcstudy sweep configs/paper/*.yaml --out out/paper --workers 2
-        arcstudy report out/paper/* --html reports/index.html
+        arcstudy sweep configs/paper/*.yaml configs/beyond-paper/*.yaml --out out/report --workers 2
+        arcstudy report out/report/* --html reports/index.html
     """
 
 
@@ -234,7 +234,7 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
     Example:
 
     \b
-        arcstudy sweep configs/paper/fig09-stability.yaml --out out/paper --workers 2
+        arcstudy sweep configs/paper/fig09-stability.yaml --out out/report --workers 2
         arcstudy sweep configs/paper/*.yaml --robot robots/heavy-torso.yaml --out out/heavy-torso
         arcstudy sweep configs/paper/fig12-energy.yaml --set robot.torso.mass=20 --set gait.step_angle=0.2
     """
@@ -400,7 +400,7 @@ def info(directory: Path, as_json: bool) -> None:
     Example:
 
     \b
-        arcstudy info out/paper/fig08-stability
+        arcstudy info out/report/fig08-stability
     """
     from arcstudy.sweep.store import MANIFEST_FILE, PartStore
 
@@ -443,7 +443,7 @@ def report(directories: tuple[Path, ...], html_path: Path, bench_path: Path | No
     Example:
 
     \b
-        arcstudy report out/paper/* --html reports/index.html --bench reports/bench.json
+        arcstudy report out/report/* --html reports/index.html --bench reports/bench.json
     """
     import arcstudy.report as report_module
 
@@ -536,7 +536,7 @@ def gait(table: Path, point: int, study: str | None) -> None:
     another study simulates or sweeps the optimised gait (or name it in a config:
     `gait: {path: {from: TABLE, point: K}}`).
 
-    Example: arcstudy gait out/paper/radius-choice-paper/optimize.parquet --point 2 --study simulation
+    Example: arcstudy gait out/report/radius-choice-paper/optimize.parquet --point 2 --study simulation
     """
     import yaml
 

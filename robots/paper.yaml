@@ -2,7 +2,7 @@
 # paper, read from a scan in which some entries are illegible. Two identical legs; each leg is a
 # thigh hinged at the hip and a shank sliding in it (prismatic knee) that carries the arc foot.
 #
-# Use:  arcstudy sweep configs/paper/*.yaml --robot robots/paper.yaml --out out/paper-robot
+# Use:  arcstudy sweep configs/paper/*.yaml configs/beyond-paper/*.yaml --robot robots/paper.yaml --out out/paper-robot
 #       arcstudy robot robots/paper.yaml
 # Every key is optional (a missing one takes the same default as here); see docs/config.md.
 #

@@ -13,7 +13,8 @@ from arcstudy.cli import main
 from arcstudy.sweep.schema import schema_markdown
 
 COMMANDS = ["sweep", "validate", "schema", "info", "report", "robot"]
-PAPER_CONFIGS = sorted((REPO_ROOT / "configs" / "paper").glob("*.yaml"))
+PAPER_CONFIGS = sorted((REPO_ROOT / "configs" / "paper").glob("*.yaml")) + sorted(
+    (REPO_ROOT / "configs" / "beyond-paper").glob("*.yaml"))
 EXAMPLE_CONFIGS = sorted((REPO_ROOT / "configs" / "examples").glob("*.yaml"))
 
 

@@ -169,7 +169,7 @@ def test_robot_file_actuators_reach_the_energy_studies(tmp_path):
     robot = tmp_path / "r.yaml"
     robot.write_text("torso: {mass: 18.0}\nactuators:\n  knee: {torque_constant: 0.05, resistance: 1.0, "
                      "efficiency: 0.9, lead: 0.005}\n  regeneration: 0.5\n")
-    config = load_composed(REPO_ROOT / "configs" / "paper" / "radius-choice-paper.yaml", robot_file=robot)
+    config = load_composed(REPO_ROOT / "configs" / "beyond-paper" / "radius-choice-paper.yaml", robot_file=robot)
     assert config.options.actuators.knee.lead == 0.005 and config.options.actuators.regeneration == 0.5
     assert config.options.actuators.hip.gear_ratio == 100.0  # the hip keeps its default
     stability = load_composed(REPO_ROOT / "configs" / "paper" / "fig08-stability.yaml", robot_file=robot)

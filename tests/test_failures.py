@@ -58,7 +58,7 @@ def _make_report_sweep_command(config: Path, out: Path) -> str:
     """The sweep line of `make report`, as make expands it for these configs (make -n: nothing runs)."""
     bin_dir = Path(sys.executable).parent
     shown = subprocess.run(
-        ["make", "-n", "-s", "report", f"PAPER_CONFIGS={config}", f"PAPER_OUT={out}", f"BIN={bin_dir}"],
+        ["make", "-n", "-s", "report", f"REPORT_CONFIGS={config}", f"RESULTS={out}", f"BIN={bin_dir}"],
         cwd=REPO_ROOT, capture_output=True, text=True, check=True, timeout=60,
     ).stdout
     lines = [line for line in shown.splitlines() if line.split()[1:2] == ["sweep"]]

@@ -151,7 +151,7 @@ def test_the_issues_reproduction_finishes_with_named_outcomes(tmp_path):
     robot = tmp_path / "long-legs.yaml"
     robot.write_text(LONG_LEGS_FILE)
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "arcstudy.cli", "sweep", str(REPO_ROOT / "configs/paper/rough-ground-terrain.yaml"),
+    command = [sys.executable, "-m", "arcstudy.cli", "sweep", str(REPO_ROOT / "configs/beyond-paper/rough-ground-terrain.yaml"),
                "--robot", str(robot), "--workers", "1", "--quiet", "--out", str(out),
                "--set", "sweep.radius=[0.0, 0.2]", "--set", "terrain.runs=4", "--set", "terrain.max_steps=30",
                "--set", "terrain.mesh_xi=5", "--set", "terrain.mesh_heights=4", "--set", "terrain.cache_mesh=false",
@@ -179,7 +179,7 @@ def heavy_configs():
     """The rough-ground configs composed with robots/heavy-torso.yaml (which states no speed)."""
     from arcstudy.sweep.compose import load_composed
 
-    return {name: load_composed(REPO_ROOT / "configs/paper" / f"{name}.yaml", robot_file=HEAVY)
+    return {name: load_composed(REPO_ROOT / "configs/beyond-paper" / f"{name}.yaml", robot_file=HEAVY)
             for name in ("rough-ground-step-height", "rough-ground-terrain")}
 
 

@@ -1,6 +1,6 @@
 """The report as a reader meets it: figures and phrases that say what the data say.
 
-- The generic stability figure of a sweep over several coordinates (``configs/examples/heavy-torso.yaml``:
+- The generic stability figure of a sweep over several coordinates (``configs/examples/torso-mass-and-leg-length.yaml``:
   leg length x torso mass x radius) draws one line per combination of the other coordinates against
   the radius, and its finding gives the crossing of each line, not artefacts of joining lines. The
   table is synthetic: delta2 = 1 + (R - l) / 2 crosses 1 exactly at R = l for every line, the mass
@@ -107,7 +107,7 @@ def _manifest(name, study, **config):
     return {"name": name, "study": study, "config": {"name": name, "study": study, **config}}
 
 
-PAPER_REPORT = [  # make report's folders, in the alphabetical order `out/paper/*` gives them
+PAPER_REPORT = [  # make report's folders, in the alphabetical order `out/report/*` gives them
     _manifest("fig03-04-simulation", "simulation"), _manifest("fig05-06-com", "com"),
     _manifest("fig07-profile", "profile"), _manifest("fig08-stability", "stability"),
     _manifest("fig09-stability", "stability"), _manifest("fig10-basin", "basin"),

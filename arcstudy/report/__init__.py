@@ -2,7 +2,7 @@
 state) and one self-contained HTML page over result directories.
 
 >>> from arcstudy.report import build_report
->>> build_report(["out/paper/fig08-stability"], "out/report.html")  # doctest: +SKIP
+>>> build_report(["out/report/fig08-stability"], "out/report.html")  # doctest: +SKIP
 """
 
 from .build import ReportError, build_report, figure_to_svg, read_manifest, read_tables

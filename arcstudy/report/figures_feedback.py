@@ -1,6 +1,6 @@
 """The report's section "Does the foot still matter under feedback?" (issue 21).
 
-One terrain study (``configs/paper/feedback-foot-radius.yaml``) compares, on the same random
+One terrain study (``configs/beyond-paper/feedback-foot-radius.yaml``) compares, on the same random
 ground, the fixed path, the re-timed path, event feedback (proprioceptive and preview) and a gait
 library (proprioceptive and preview), per foot radius and roughness: each MFPT by the Markov chain
 with its Monte Carlo estimate and 95 % interval beside it, and the walks' actuator work.

@@ -1,7 +1,7 @@
 """Figures of "Walking on rough ground": step-height limits, MFPT, survival curves, failure modes.
 
 Generic figures of the ``step_height`` and ``terrain`` studies (any result directory of those kinds
-gets them; ``configs/paper/rough-ground-*.yaml`` make the report's section). Each caption computes
+gets them; ``configs/beyond-paper/rough-ground-*.yaml`` make the report's section). Each caption computes
 its finding from the tables.
 """
 

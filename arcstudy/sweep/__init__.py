@@ -4,7 +4,7 @@
 >>> config = load_config("configs/paper/fig09-stability.yaml")   # doctest: +SKIP
 >>> len(expand(config))                                           # doctest: +SKIP
 71
->>> result = run_sweep(config, "out/paper", workers=2)            # doctest: +SKIP
+>>> result = run_sweep(config, "out/report", workers=2)            # doctest: +SKIP
 """
 
 from importlib import import_module

@@ -7,9 +7,9 @@ the interruptions on the way.
 Example
 -------
 >>> from arcstudy.sweep import load_config, run_sweep
->>> result = run_sweep(load_config("configs/paper/fig09-stability.yaml"), "out/paper", workers=2)  # doctest: +SKIP
+>>> result = run_sweep(load_config("configs/paper/fig09-stability.yaml"), "out/report", workers=2)  # doctest: +SKIP
 >>> result.table_path, result.status_counts                                                       # doctest: +SKIP
-(PosixPath('out/paper/fig09-stability/stability.parquet'), {'ok': 71})
+(PosixPath('out/report/fig09-stability/stability.parquet'), {'ok': 71})
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-# The large run of configs/paper/feedback-foot-radius.yaml (hours on 2 cores).
+# The large run of configs/beyond-paper/feedback-foot-radius.yaml (hours on 2 cores).
 # Does the foot still matter under feedback? (issue 21): on the same random ground, per foot radius
 # and roughness, the fixed path, the re-timed path, deadbeat event feedback on the middle torso angle
 # (proprioceptive and with preview of the next step's height) and a library of two gaits switched by

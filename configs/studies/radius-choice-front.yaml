@@ -1,4 +1,4 @@
-# The foot-radius decision of configs/paper/radius-choice-paper.yaml on a finer front: six required
+# The foot-radius decision of configs/beyond-paper/radius-choice-paper.yaml on a finer front: six required
 # MFPTs and two roughnesses' worth of Monte Carlo per point. Not run by `make report` (several
 # minutes on 2 cores):
 #   arcstudy sweep configs/studies/radius-choice-front.yaml --out out/studies

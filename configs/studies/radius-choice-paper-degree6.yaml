@@ -1,4 +1,4 @@
-# The foot-radius choice of configs/paper/radius-choice-paper.yaml with a path of degree 6: two
+# The foot-radius choice of configs/beyond-paper/radius-choice-paper.yaml with a path of degree 6: two
 # extra terms per output that keep the impact and mid-step conditions (docs/decisions.md D100-D104),
 # free with the paper's five groups. Not run by `make report` (74 s for the 4 radii on one core):
 #   arcstudy sweep configs/studies/radius-choice-paper-degree6.yaml --out out/studies

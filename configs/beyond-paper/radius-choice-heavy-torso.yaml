@@ -1,4 +1,4 @@
-# Choosing the foot radius for the heavy-torso example robot (configs/examples/heavy-torso.yaml:
+# Choosing the foot radius for a robot with a heavier torso (the 25 kg point of configs/examples/torso-mass-and-leg-length.yaml:
 # a 25 kg torso) on real ground, mu = 0.6. The paper's path is calibrated to the same xi_c.
 name: radius-choice-heavy-torso
 study: optimize

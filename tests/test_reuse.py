@@ -158,7 +158,7 @@ def test_make_report_rebuilds_the_page_only_when_a_manifest_or_the_code_is_newer
     manifest.write_text("{}")
     page = tmp_path / "index.html"
     page.write_text("<html></html>")  # newer than the package and the manifest
-    args = ["make", "-q", str(page), f"PAPER_CONFIGS={config}", f"PAPER_OUT={tmp_path / 'out'}",
+    args = ["make", "-q", str(page), f"REPORT_CONFIGS={config}", f"REPORT_OUT={tmp_path / 'out'}",
             f"REPORT_HTML={page}"]
 
     def up_to_date():

@@ -1,9 +1,9 @@
-# Choosing the foot radius for a robot with a heavier torso (the 25 kg point of configs/examples/torso-mass-and-leg-length.yaml:
-# a 25 kg torso) on real ground, mu = 0.6. The paper's path is calibrated to the same xi_c.
+# Choosing the foot radius for robots/heavy-torso.yaml (a 22 kg torso, 0.9 m legs) on real ground,
+# mu = 0.6. The paper's path is calibrated to the same xi_c.
 name: radius-choice-heavy-torso
 study: optimize
 robot:
-  torso: {mass: 25.0}        # [kg]
+  from: ../../robots/heavy-torso.yaml   # the same robot `make report ROBOT=robots/heavy-torso.yaml` runs
 optimize:
   objective: positive_work    # sum_j int max(P_j, 0) dt per (M g step length); total_power is the paper's eq. 61
   friction: 0.6              # [-]

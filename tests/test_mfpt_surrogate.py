@@ -98,7 +98,7 @@ def test_decision_picks_the_cheapest_radius_that_meets_it():
 
 
 def test_decision_sentence_names_the_choice_and_where_it_changes():
-    from arcstudy.report.figures_optimize import decision_sentence
+    from arcstudy.report.figures.optimize import decision_sentence
 
     table = pd.DataFrame({"required_mfpt": [10.0, 100.0, 1000.0], "height_std": 0.01,
                           "radius": [0.5, 0.5, 0.75], "cost_of_transport": [0.03, 0.04, 0.08]})

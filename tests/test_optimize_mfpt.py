@@ -9,7 +9,7 @@ import pytest
 
 from arcstudy.analysis.first_passage import geometric_mfpt
 from arcstudy.model.params import GaitParams, RobotParams
-from arcstudy.report.figures_optimize import decision_weights, pareto_radii, recommend_radius
+from arcstudy.report.figures.optimize import decision_weights, pareto_radii, recommend_radius
 from arcstudy.sim.hybrid import cycle_start_state
 from arcstudy.studies import optimize as study
 from arcstudy.studies import terrain

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 from matplotlib.figure import Figure
 
-from arcstudy.report import figures_passive as fp
+from arcstudy.report.figures import passive as fp
 from arcstudy.report.registry import report_data, reporting
 
 

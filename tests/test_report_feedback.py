@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from arcstudy.report.figures_feedback import feedback_finding, feedback_mfpt, feedback_numbers
+from arcstudy.report.figures.feedback import feedback_finding, feedback_mfpt, feedback_numbers
 from arcstudy.report.registry import figures_for
 
 

@@ -68,7 +68,7 @@ def test_a_range_whose_ends_print_alike_is_one_value():
 def test_the_floquet_study_has_a_figure_and_its_finding_quotes_the_match():
     from matplotlib.figure import Figure
 
-    from arcstudy.report.figures_floquet import floquet_finding, floquet_multipliers
+    from arcstudy.report.figures.floquet import floquet_finding, floquet_multipliers
     from arcstudy.report.registry import figures_for
 
     rows = []

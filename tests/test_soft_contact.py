@@ -14,7 +14,7 @@ from arcstudy.model.params import GaitParams, RobotParams
 
 pytest.importorskip("mujoco", reason="mujoco is not installed (pip install 'arcstudy[mujoco]')")
 
-from arcstudy.report.figures_soft_contact import (  # noqa: E402
+from arcstudy.report.figures.soft_contact import (  # noqa: E402
     soft_contact_comparison,
     soft_contact_table,
     soft_contact_text,

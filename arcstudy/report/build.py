@@ -24,12 +24,6 @@ from matplotlib.figure import Figure
 
 from .. import __version__
 from . import figures as _figures  # noqa: F401  (registers the figure functions)
-from . import figures_passive as _figures_passive  # noqa: F401  (registers the passive walker's)
-from . import figures_optimize as _figures_optimize  # noqa: F401  (issue 11: choosing the foot radius)
-from . import figures_terrain as _figures_terrain  # noqa: F401  (rough-ground figures)
-from . import figures_feedback as _figures_feedback  # noqa: F401  (issue 21: feedback and the foot)
-from . import figures_floquet as _figures_floquet  # noqa: F401  (the Floquet multipliers)
-from . import figures_soft_contact as _figures_soft_contact  # noqa: F401  (the soft-contact engine)
 from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style

@@ -306,7 +306,7 @@ def _floquet(data: Data):
 def _passive_check(name: str):
     """The passive-walking check ``name`` of ``figures_passive`` (imported when it runs)."""
     def check(data: Data):
-        from . import figures_passive
+        from .figures import passive as figures_passive
 
         return getattr(figures_passive, name)(data)
     check.__name__ = name
@@ -314,7 +314,7 @@ def _passive_check(name: str):
 # --- issue 11: the foot-radius decision with optimised gaits -------------------------------------
 def _radius_choice(data: Data):
     """Recommended radius of the paper's robot with optimised gaits, against l/2 .. 3l/4."""
-    from .figures_optimize import PAPER_BAND
+    from .figures.optimize import PAPER_BAND
     from .tables import ok_rows  # local: the module's import lines are rewritten by other branches
 
     candidates = [(m, t) for m, t in data if str(m.get("study", "")) == "optimize"

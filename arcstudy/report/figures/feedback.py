@@ -15,9 +15,9 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from .plotting import no_data
-from .registry import caption, named_figure
-from .tables import ok_rows
+from ..plotting import no_data
+from ..registry import caption, named_figure
+from ..tables import ok_rows
 
 #: Controllers in the order shown, with their labels and colours.
 CONTROLLERS = (

@@ -15,10 +15,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from .findings import join_words, value_span
-from .plotting import line_colours, mark_leg_length, no_data, reference_line
-from .registry import caption, generic_figure
-from .tables import axis_label, leg_length, ok_rows
+from ..findings import join_words, value_span
+from ..plotting import line_colours, mark_leg_length, no_data, reference_line
+from ..registry import caption, generic_figure
+from ..tables import axis_label, leg_length, ok_rows
 
 #: Moduli below this are drawn at it (an exact 0 has no place on a log axis) [-].
 MODULUS_FLOOR = 1e-16

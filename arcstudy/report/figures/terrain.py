@@ -15,10 +15,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..studies.rough_ground_tables import FALLS
-from .plotting import line_colours, mark_leg_length, no_data, radius_colour, radius_norm
-from .registry import caption, generic_figure
-from .tables import leg_length, ok_rows
+from ...studies.rough_ground_tables import FALLS
+from ..plotting import line_colours, mark_leg_length, no_data, radius_colour, radius_norm
+from ..registry import caption, generic_figure
+from ..tables import leg_length, ok_rows
 
 #: Colours of the falls (``FALLS``, in the order the failure-mode bars stack them).
 FALL_COLOURS = ("#4575b4", "#d73027", "#f46d43", "#fdae61", "#1a9850", "#66bd63", "#762a83", "#8c510a", "0.6")

@@ -15,11 +15,11 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter
 
-from .lookup import find_table
-from .findings import crossings, monotone_share
-from .plotting import no_data
-from .registry import caption, generic_figure, report_data
-from .tables import leg_length, ok_rows
+from ..lookup import find_table
+from ..findings import crossings, monotone_share
+from ..plotting import no_data
+from ..registry import caption, generic_figure, report_data
+from ..tables import leg_length, ok_rows
 
 #: The controlled biped's step angle drawn beside the passive walker: the paper's gait [rad].
 BIPED_STEP_ANGLE = 0.24

@@ -21,11 +21,11 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..analysis.simple_model import simple_model_step
-from ..model.drawing import stick_segments
-from ..model.paper import PAPER_XI_C
-from ..model.params import RobotParams, robot_from_config
-from .findings import (
+from ...analysis.simple_model import simple_model_step
+from ...model.drawing import stick_segments
+from ...model.paper import PAPER_XI_C
+from ...model.params import RobotParams, robot_from_config
+from ..findings import (
     CASE_WORDS,
     NEUTRAL_RATIO_TOL,
     case_counts,
@@ -39,7 +39,7 @@ from .findings import (
     value_near,
     value_span,
 )
-from .plotting import (
+from ..plotting import (
     FAILED_COLOUR,
     FATE_COLOURS,
     arrow,
@@ -61,8 +61,8 @@ from .plotting import (
     stick_legend_handles,
     symmetric_limits,
 )
-from .registry import caption, expected_outcome, generic_figure, paper_figure
-from .tables import (
+from ..registry import caption, expected_outcome, generic_figure, paper_figure
+from ..tables import (
     LABELS,
     SYMBOLS,
     XI_UNIT,
@@ -1166,7 +1166,7 @@ def fig07_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     sentences = []
     xi_f = finals["xi"].astype(float) if "xi" in finals else pd.Series(dtype=float)
     if xi_f.notna().any():
-        from .robots import calibrated_speed, calibrated_to_paper_speed
+        from ..robots import calibrated_speed, calibrated_to_paper_speed
 
         speed = calibrated_speed(manifest)
         target = (f"calibrated to a walking speed of {speed:.4g} m/s, not to the paper's ξ_c" if speed is not None
@@ -1434,7 +1434,7 @@ def calibration_comparison(calibration: pd.DataFrame) -> pd.DataFrame:
 )
 def table02_calibration(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> pd.DataFrame:
     """Table 2: the calibrated torso angles against the paper's (for the paper's robot only)."""
-    from .robots import is_paper_robot
+    from ..robots import is_paper_robot
 
     calibration = table_named(tables, "calibration")
     frame = calibration_comparison(calibration)
@@ -1448,7 +1448,7 @@ def table02_calibration(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -
 @caption("table02")
 def table02_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """Largest difference from the paper's torso angles, the target and the xi_c reached."""
-    from .robots import is_paper_robot
+    from ..robots import is_paper_robot
 
     calibration = table_named(tables, "calibration")
     frame = calibration_comparison(calibration)

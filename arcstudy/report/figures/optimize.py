@@ -13,10 +13,10 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ..model.params import RobotParams
-from .findings import value_span
-from .plotting import line_colours
-from .registry import caption, generic_figure
+from ...model.params import RobotParams
+from ..findings import value_span
+from ..plotting import line_colours
+from ..registry import caption, generic_figure
 
 #: McGeer's radius for a passive walker: a third of the leg length [-, times l].
 MCGEER_FRACTION = 1.0 / 3.0
@@ -24,7 +24,7 @@ MCGEER_FRACTION = 1.0 / 3.0
 PAPER_BAND = (0.5, 0.75)
 #: The weighted score and the decision are the study's (``studies.optimize_front``): the report
 #: reads the tables ``radius_scores`` and ``decision``; these names stay importable from here.
-from ..studies.optimize_front import CRITERIA, TIE, criteria_of, pareto_radii, recommend_radius  # noqa: E402,F401
+from ...studies.optimize_front import CRITERIA, TIE, criteria_of, pareto_radii, recommend_radius  # noqa: E402,F401
 
 
 def _optimum_rows(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:

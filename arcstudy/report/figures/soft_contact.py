@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from .plotting import no_data
-from .registry import caption, generic_figure
+from ..plotting import no_data
+from ..registry import caption, generic_figure
 
 TITLE = "The same gait on a soft-contact engine"
 

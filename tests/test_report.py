@@ -19,7 +19,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from arcstudy.report import build_report, figures_for, paper_key
-from arcstudy.report.figures import fig08_poincare_slope, fig09_stability_property, stability_overview
+from arcstudy.report.figures.stability import fig08_poincare_slope, fig09_stability_property, stability_overview
 from arcstudy.report.findings import case_intervals, crossings
 
 LEG = 0.8

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from arcstudy.report.figures.feedback import feedback_finding, feedback_mfpt, feedback_numbers
-from arcstudy.report.registry import figures_for
+from arcstudy.report.figures import figures_for
 
 
 def _table():
@@ -24,7 +24,7 @@ def _table():
 
 def test_the_feedback_section_draws_and_says_what_feedback_changes():
     tables = {"terrain": _table()}
-    manifest = {"name": "feedback-foot-radius", "study": "terrain"}
+    manifest = {"name": "feedback-foot-radius", "study": "terrain", "config": {"control": [{"phase": "fixed"}]}}
     assert [spec.draw for spec in figures_for(manifest)] == [feedback_mfpt, feedback_numbers]
     fig = feedback_mfpt(tables, manifest)
     assert len(fig.axes) == 2 and all(ax.get_yscale() == "log" for ax in fig.axes)

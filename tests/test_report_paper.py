@@ -27,10 +27,10 @@ from arcstudy.model.drawing import foot_half_angle, stick_segments
 from arcstudy.model.params import RobotParams
 from arcstudy.report import build_report, figures_for
 from arcstudy.report.claims import NOT_MEASURED, claims_table
-from arcstudy.report.figures import PAPER_TABLE2
+from arcstudy.report.figures.calibration import PAPER_TABLE2
 from arcstudy.report.findings import ratio_word, step_ratio
 from arcstudy.report.plotting import figure_style
-from arcstudy.report.registry import _PAPER
+from arcstudy.report.figures import paper_specs
 
 from test_report import stability_table
 
@@ -261,7 +261,7 @@ def test_each_new_figure_renders_one_svg_or_table_with_a_finding(paper_report):
     html = paper_report["html"]
     assert "could not be drawn" not in html and "could not be computed" not in html
     for key in ("fig03", "fig04", "fig05", "fig06", "fig07", "fig10", "fig11", "fig12", "table01", "table02"):
-        (spec,) = _PAPER[key]
+        (spec,) = paper_specs(key)
         block = _figure_block(html, spec.title.split(" — ")[0])
         assert block.count("<svg") == (0 if key.startswith("table") else 1), key
         if key.startswith("table"):
@@ -323,7 +323,7 @@ def test_claims_section_near_the_top(paper_report):
 ])
 @pytest.mark.slow
 def test_new_figures_have_units_on_every_axis(key, study, make, tmp_path):
-    (spec,) = _PAPER[key]
+    (spec,) = paper_specs(key)
     with figure_style():
         fig = spec.draw(make(), manifest_for(key, study))
         assert isinstance(fig, Figure)
@@ -337,7 +337,7 @@ def test_new_figures_have_units_on_every_axis(key, study, make, tmp_path):
 
 
 def test_table01_lists_the_config_robot():
-    (spec,) = _PAPER["table01"]
+    (spec,) = paper_specs("table01")
     manifest = manifest_for("table01", "any")
     manifest["config"]["robot"] = {**ROBOT_CONFIG, "torso": {"mass": 22.0, "inertia": 0.3, "com": 0.25}}
     frame = spec.draw({}, manifest)

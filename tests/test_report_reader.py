@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from arcstudy.report.figures import stability_overview, stability_overview_finding
+from arcstudy.report.figures.stability import stability_overview, stability_overview_finding
 from arcstudy.report.findings import value_span
 
 LEGS = (0.7, 0.8, 0.9)
@@ -69,7 +69,7 @@ def test_the_floquet_study_has_a_figure_and_its_finding_quotes_the_match():
     from matplotlib.figure import Figure
 
     from arcstudy.report.figures.floquet import floquet_finding, floquet_multipliers
-    from arcstudy.report.registry import figures_for
+    from arcstudy.report.figures import figures_for
 
     rows = []
     for point, (radius, d2) in enumerate(((0.0, 0.83), (0.5, 0.95))):

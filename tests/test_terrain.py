@@ -174,7 +174,7 @@ def test_sweeps_write_the_tables_and_the_report_draws_them(tmp_path):
     # End to end on a tiny scale: both studies through the sweep runner (parquet with inf, NaN and
     # bool columns), then the report's generic figures and captions for both result directories.
     from arcstudy.report.build import build_report
-    from arcstudy.report.registry import figures_for
+    from arcstudy.report.figures import figures_for
     from arcstudy.sweep import parse_config, run_sweep
 
     configs = [

@@ -6,26 +6,17 @@ state) and one self-contained HTML page over result directories.
 """
 
 from .build import ReportError, build_report, figure_to_svg, read_manifest, read_tables
-from .registry import (
-    FigureSpec,
-    caption,
-    figures_for,
-    generic_figure,
-    paper_figure,
-    paper_key,
-    paper_keys,
-    registered,
-)
+from .figures import FIGURE_SETS, figures_for, registered
+from .registry import FigureSet, FigureSpec, paper_key, paper_keys
 
 __all__ = [
+    "FIGURE_SETS",
+    "FigureSet",
     "FigureSpec",
     "ReportError",
     "build_report",
-    "caption",
     "figure_to_svg",
     "figures_for",
-    "generic_figure",
-    "paper_figure",
     "paper_key",
     "paper_keys",
     "read_manifest",

@@ -23,11 +23,12 @@ from markupsafe import Markup, escape
 from matplotlib.figure import Figure
 
 from .. import __version__
-from . import figures as _figures  # noqa: F401  (registers the figure functions)
 from .claims import claims_table
 from .findings import failure_sentence
 from .plotting import figure_style
-from .registry import FigureSpec, figures_for, reporting
+from .figures import figures_for
+from .figures.robot import table01_parameters
+from .registry import FigureSpec, reporting
 from .sections import PARTS, placement, unique_titles
 from .tables import NoValidPoints
 
@@ -84,8 +85,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
 
     Notes
     -----
-    Figures are chosen by :func:`arcstudy.report.registry.figures_for`: the paper figure registered
-    for the config name's prefix (``fig08-…`` -> Fig. 8), else the generic figures of the study kind.
+    Figures are chosen by :func:`arcstudy.report.figures.figures_for`: among the figures of the folder's
+    study kind, the paper figures its config name lists (``fig08-…`` -> Fig. 8), else the kind's generic ones.
     Near the top, a "Paper vs arcstudy" table (:func:`arcstudy.report.claims.claims_table`) grades
     each of the paper's claims against the directories given; claims none of them measures say so.
     """
@@ -131,7 +132,7 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         performance_commit=perf.get("commit", ""),
         title=title,
         robot_note=robot.note(),
-        robot_table=dataframe_html(_figures.table01_parameters({}, manifests[0])) if robot.note() else None,
+        robot_table=dataframe_html(table01_parameters({}, manifests[0])) if robot.note() else None,
         sections=sections,
         claims=dataframe_html(claims),
         claims_id=_unique_id("paper-vs-arcstudy", used_ids),

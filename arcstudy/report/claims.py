@@ -94,7 +94,7 @@ def _table2(data: Data):
     found = find_table(data, "calibration", keys=("table02",), studies=("calibration",))
     if found is None:
         return None
-    from .figures import calibration_comparison
+    from .figures.calibration import calibration_comparison
 
     frame = calibration_comparison(found[0])
     diff = frame["difference [rad]"].abs().dropna()
@@ -211,7 +211,7 @@ def _simulated_convergence(data: Data):
     if found is None:
         return None
     frame, _ = found
-    from .figures import FIG11_RADII
+    from .figures.simulation import FIG11_RADII
 
     words = []
     radius = find_column(frame, "radius")
@@ -247,7 +247,7 @@ def _basin(data: Data):
     found = find_table(data, "basin", keys=("fig10",), studies=("basin",))
     if found is None:
         return None
-    from .figures import basin_widths
+    from .figures.basin import basin_widths
 
     basin = basin_widths(found[0])
     if (trend := _trend(basin["radius"], basin["width"], 0.7, rising=True)) is None:

@@ -1,18 +1,20 @@
 """Which figure functions a result directory gets.
 
-A result directory's manifest names its config (``"fig08-stability"``) and its study kind
-(``"stability"``). Paper figures are registered by the config name prefix (``fig08``, ``table02``);
-a directory whose name matches no paper figure gets the generic figures of its study kind, so a
-user's own sweep still gets a plot.
+Figures are keyed by study kind: each module of ``report/figures/`` holds the figures of one kind
+in a :class:`FigureSet` (``FIGURES = FigureSet("basin")``), and ``report/figures/__init__.py``
+lists every set explicitly (``FIGURE_SETS``). A result folder gets the figures of its manifest's
+``study``: the paper figures its config name lists (``"fig08-stability"`` -> Fig. 8), else the
+kind's generic figures, so a user's own sweep still gets a plot. A paper key is looked up only
+among its kind's figures: a ``fig08-…`` folder of another study does not get Fig. 8.
 
-Adding a figure::
+Adding a figure, in the module of its study kind::
 
-    @paper_figure("fig10", study="basin", title="Fig. 10 — Basin of attraction",
-                  shows="xi_min, xi_max and xi_c against R.",
-                  paper="The basin widens as R grows.")
+    @FIGURES.paper_figure("fig10", title="Fig. 10 — Basin of attraction",
+                          shows="xi_min, xi_max and xi_c against R.",
+                          paper="The basin widens as R grows.")
     def fig10_basin(tables, manifest) -> Figure: ...
 
-    @caption("fig10")
+    @FIGURES.caption("fig10")
     def fig10_finding(tables, manifest) -> str: ...
 
 One result directory may serve several paper figures: a name that lists further numbers after the
@@ -86,9 +88,6 @@ class FigureSpec:
         return re.sub(r"[^a-z0-9]+", "-", self.draw.__name__.lower()).strip("-")
 
 
-_PAPER: dict[str, list[FigureSpec]] = {}
-_GENERIC: dict[str, list[FigureSpec]] = {}
-
 _PAPER_KEY = re.compile(r"^(?P<kind>fig|table)[-_ ]?0*(?P<number>\d+)", re.IGNORECASE)
 
 
@@ -127,92 +126,112 @@ def paper_keys(name: str) -> list[str]:
     return keys
 
 
-def _register(store: dict[str, list[FigureSpec]], key: str, **fields) -> Callable[[DrawFunction], DrawFunction]:
-    def decorator(draw: DrawFunction) -> DrawFunction:
-        specs = store.setdefault(key, [])
-        # Re-registering the same function (module reload) replaces it instead of duplicating it.
-        specs[:] = [s for s in specs if s.draw.__qualname__ != draw.__qualname__]
-        specs.append(FigureSpec(key=key, draw=draw, **fields))
-        return draw
-    return decorator
+class FigureSet:
+    """The figures of one study kind, registered explicitly: one ``FigureSet`` per module of
+    ``report/figures/``, listed in ``report/figures/__init__.py`` (``FIGURE_SETS``).
 
+    Parameters
+    ----------
+    study : str or None
+        The study kind whose result folders get these figures; None for a paper table any study's
+        folder may list (Table 1, read from the manifest alone).
+    applies : callable, optional
+        ``manifest -> bool``: a variant of the kind (the terrain study with a ``control:`` section,
+        whose folders get these figures instead of the kind's plain set).
 
-def paper_figure(key: str, *, title: str, shows: str, paper: str, study: str | None = None):
-    """Register a paper figure (or table) function under a config name prefix such as ``"fig08"``."""
-    normal = paper_key(key)
-    if normal is None:
-        raise ValueError(f"paper figure key {key!r} must look like 'fig08' or 'table02'")
-    return _register(_PAPER, normal, title=title, shows=shows, paper=paper, study=study)
-
-
-_NAMED: dict[str, list[FigureSpec]] = {}
-
-
-def named_figure(prefix: str, *, title: str, shows: str, study: str | None = None):
-    """Register a figure for the result directories whose config name starts with ``prefix`` (a
-    section of the report that is not one of the paper's figures, ``"feedback"``); they get these
-    instead of their study's generic figures."""
-    return _register(_NAMED, prefix, title=title, shows=shows, paper="", study=study)
-
-
-def generic_figure(study: str, *, title: str, shows: str):
-    """Register a figure drawn for any result directory of this study kind with no paper figure."""
-    return _register(_GENERIC, study, title=title, shows=shows, paper="", study=study)
-
-
-def caption(key: str, *, generic: bool = False) -> Callable[[CaptionFunction], CaptionFunction]:
-    """Attach a caption (finding) function to the figures already registered under ``key``.
-
-    With several figures under one key, the caption goes to the last one registered.
+    A module writes ``FIGURES = FigureSet("basin")`` and decorates its functions with
+    ``@FIGURES.paper_figure("fig10", ...)``, ``@FIGURES.generic_figure("basin", ...)``,
+    ``@FIGURES.caption(...)`` and ``@FIGURES.expected_outcome(...)`` (or local names bound to them).
+    Decorating only records the function in this set; nothing global changes.
     """
-    store = _GENERIC if generic else (_NAMED if key in _NAMED else _PAPER)
-    normal = key if generic or key in _NAMED else paper_key(key)
 
-    def decorator(function: CaptionFunction) -> CaptionFunction:
-        specs = store.get(normal or "")
+    def __init__(self, study: str | None, *, applies: Callable[[Manifest], bool] | None = None):
+        self.study = study
+        self.applies = applies
+        self.paper: dict[str, list[FigureSpec]] = {}
+        self.generic: list[FigureSpec] = []
+
+    def __repr__(self) -> str:
+        variant = " (a variant)" if self.applies is not None else ""
+        return f"FigureSet({self.study!r}{variant}: {sorted(self.paper)}, {len(self.generic)} generic)"
+
+    def _check_study(self, study: str | None) -> None:
+        if study is not None and study != self.study:
+            raise ValueError(f"a figure of study {study!r} registered in the figure set of {self.study!r}")
+
+    @staticmethod
+    def _add(specs: list[FigureSpec], spec: FigureSpec) -> None:
+        # re-registering the same function (a module reload) replaces it instead of duplicating it
+        specs[:] = [s for s in specs if s.draw.__qualname__ != spec.draw.__qualname__]
+        specs.append(spec)
+
+    def paper_figure(self, key: str, *, title: str, shows: str, paper: str, study: str | None = None):
+        """Register a paper figure (or table) under its key (``"fig08"``, ``"table02"``): the folders
+        of this kind whose config name lists that key get it (see :func:`paper_keys`)."""
+        self._check_study(study)
+        normal = paper_key(key)
+        if normal is None:
+            raise ValueError(f"paper figure key {key!r} must look like 'fig08' or 'table02'")
+
+        def decorator(draw: DrawFunction) -> DrawFunction:
+            self._add(self.paper.setdefault(normal, []), FigureSpec(
+                key=normal, title=title, shows=shows, paper=paper, draw=draw, study=self.study))
+            return draw
+        return decorator
+
+    def generic_figure(self, study: str | None = None, *, title: str, shows: str):
+        """Register a figure for every folder of this kind that lists no paper figure of it."""
+        self._check_study(study)
+
+        def decorator(draw: DrawFunction) -> DrawFunction:
+            self._add(self.generic, FigureSpec(key=str(self.study), title=title, shows=shows, paper="",
+                                               draw=draw, study=self.study))
+            return draw
+        return decorator
+
+    def _last(self, key: str, generic: bool) -> list[FigureSpec]:
+        specs = self.generic if generic else self.paper.get(paper_key(key) or "", [])
         if not specs:
-            raise KeyError(f"no figure registered under {key!r} to attach a caption to")
-        specs[-1] = replace(specs[-1], caption=function)
-        return function
-    return decorator
+            raise KeyError(f"no figure registered under {key!r} in {self!r}")
+        return specs
+
+    def caption(self, key: str | None = None, *, generic: bool = False):
+        """Attach a caption (finding) function to the last figure registered under ``key`` (a paper
+        key), or with ``generic=True`` to the last generic figure."""
+        def decorator(function: CaptionFunction) -> CaptionFunction:
+            specs = self._last(str(key), generic)
+            specs[-1] = replace(specs[-1], caption=function)
+            return function
+        return decorator
+
+    def expected_outcome(self, key: str):
+        """Attach an ``expected`` function (see ``FigureSpec``) to the last paper figure under ``key``."""
+        def decorator(function: Callable) -> Callable:
+            specs = self._last(key, False)
+            specs[-1] = replace(specs[-1], expected=function)
+            return function
+        return decorator
+
+    def specs(self) -> list[FigureSpec]:
+        """Every figure of the set: the paper figures by key, then the generic ones."""
+        return [spec for key in sorted(self.paper) for spec in self.paper[key]] + list(self.generic)
 
 
-def expected_outcome(key: str) -> Callable[[Callable], Callable]:
-    """Attach an ``expected`` function (see ``FigureSpec``) to the last paper figure under ``key``."""
-    normal = paper_key(key)
-
-    def decorator(function: Callable) -> Callable:
-        specs = _PAPER.get(normal or "")
-        if not specs:
-            raise KeyError(f"no figure registered under {key!r} to attach expected outcomes to")
-        specs[-1] = replace(specs[-1], expected=function)
-        return function
-    return decorator
-
-
-def figures_for(manifest: Manifest) -> list[FigureSpec]:
-    """The figures of a result directory: its paper figures, else its study's generic figures.
-
-    A name listing several keys (``"fig05-06-com"``) gets the figures of each registered key, in
-    the order listed.
-    """
-    name = str(manifest.get("name", ""))
-    specs = [spec for key in paper_keys(name) for spec in _PAPER.get(key, [])]
+def select(sets: Iterable[FigureSet], manifest: Manifest) -> list[FigureSpec]:
+    """The figures of a result folder from ``sets``: the sets of its study kind (a variant whose
+    ``applies`` holds replaces the plain set), then the paper figures of every key its config name
+    lists, in that order (also from the sets of no study, Table 1), else the kind's generic figures."""
+    sets = list(sets)
+    study = str(manifest.get("study", ""))
+    kind = [s for s in sets if s.study == study]
+    variants = [s for s in kind if s.applies is not None and s.applies(manifest)]
+    own = variants or [s for s in kind if s.applies is None]
+    anywhere = [s for s in sets if s.study is None]
+    specs = [spec for key in paper_keys(str(manifest.get("name", ""))) for s in own + anywhere
+             for spec in s.paper.get(key, [])]
     if specs:
         return specs
-    named = [spec for prefix, found in _NAMED.items() if name.startswith(prefix) for spec in found]
-    if named:
-        return named
-    return list(_GENERIC.get(str(manifest.get("study", "")), []))
-
-
-def registered() -> dict[str, list[str]]:
-    """Registered keys -> function names, paper figures first (for docs and debugging)."""
-    return {
-        **{k: [s.draw.__name__ for s in v] for k, v in sorted(_PAPER.items())},
-        **{f"named:{k}": [s.draw.__name__ for s in v] for k, v in sorted(_NAMED.items())},
-        **{f"generic:{k}": [s.draw.__name__ for s in v] for k, v in sorted(_GENERIC.items())},
-    }
+    return [spec for s in own for spec in s.generic]
 
 
 # --- the other result directories of the report being built ----------------------------------------

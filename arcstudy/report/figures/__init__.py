@@ -1,5 +1,84 @@
-"""The report's figure modules (being split into one module per study kind)."""
+"""The report's figures, one module per study kind, each holding its kind's ``FigureSet``.
 
-from . import feedback, floquet, optimize, passive, soft_contact, terrain  # noqa: F401  (register their figures)
-from .paper import *  # noqa: F401,F403
-from .paper import FIG11_RADII, PAPER_TABLE2, basin_widths, calibration_comparison, table01_parameters  # noqa: F401
+Registration is this list: a module's figures reach the report only through ``FIGURE_SETS``
+below (importing a module registers nothing anywhere else). A new study kind's figures are a
+module ``report/figures/<kind>.py`` with ``FIGURES = FigureSet("<kind>")`` and one line here.
+
+A plugin study (``ARCSTUDY_EXTRA_STUDIES=module:attr``) gets figures by defining ``FIGURES``, a
+``FigureSet`` of its kind, in that same module.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from collections.abc import Mapping
+
+from ...sweep.registry import EXTRA_STUDIES_ENV
+from ..registry import FigureSet, FigureSpec, select
+from . import (
+    basin,
+    calibration,
+    com,
+    energy,
+    feedback,
+    floquet,
+    optimize,
+    passive,
+    profile,
+    robot,
+    simulation,
+    soft_contact,
+    stability,
+    step_height,
+    terrain,
+)
+
+#: Every figure set of the package, by study kind (the order is the page's within a section).
+FIGURE_SETS: tuple[FigureSet, ...] = (
+    calibration.FIGURES,    # Table 2
+    simulation.FIGURES,     # Figs 3, 4, 11
+    com.FIGURES,            # Figs 5, 6
+    profile.FIGURES,        # Fig. 7
+    stability.FIGURES,      # Figs 8, 9, and any stability sweep
+    basin.FIGURES,          # Fig. 10
+    energy.FIGURES,         # Fig. 12
+    robot.FIGURES,          # Table 1, any study
+    floquet.FIGURES,
+    soft_contact.FIGURES,
+    optimize.FIGURES,
+    step_height.FIGURES,
+    terrain.FIGURES,
+    feedback.FIGURES,       # the terrain study with a control: section
+    passive.FIGURES,
+)
+
+
+def plugin_figure_sets() -> tuple[FigureSet, ...]:
+    """The ``FIGURES`` of the modules named by ``ARCSTUDY_EXTRA_STUDIES`` (those that define one)."""
+    found = []
+    for reference in filter(None, (part.strip() for part in os.environ.get(EXTRA_STUDIES_ENV, "").split(","))):
+        module = importlib.import_module(reference.partition(":")[0])
+        figures = getattr(module, "FIGURES", None)
+        if isinstance(figures, FigureSet):
+            found.append(figures)
+    return tuple(found)
+
+
+def figures_for(manifest: Mapping) -> list[FigureSpec]:
+    """The figures of a result folder (see :func:`arcstudy.report.registry.select`)."""
+    return select(FIGURE_SETS + plugin_figure_sets(), manifest)
+
+
+def registered() -> dict[str, list[str]]:
+    """Study kind -> its figure functions' names, paper figures first (for docs and debugging)."""
+    out: dict[str, list[str]] = {}
+    for figures in FIGURE_SETS + plugin_figure_sets():
+        key = str(figures.study or "any study") + (" (variant)" if figures.applies is not None else "")
+        out.setdefault(key, []).extend(spec.draw.__name__ for spec in figures.specs())
+    return out
+
+
+def paper_specs(key: str) -> list[FigureSpec]:
+    """The figures registered under a paper key (``"fig10"``), whichever study kind holds them."""
+    return [spec for figures in FIGURE_SETS for spec in figures.paper.get(key, [])]

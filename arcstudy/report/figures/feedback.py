@@ -16,8 +16,18 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ..plotting import no_data
-from ..registry import caption, named_figure
+from ..registry import FigureSet
 from ..tables import ok_rows
+
+
+def has_control(manifest: Mapping) -> bool:
+    """A terrain folder whose config has a ``control:`` section: the controllers compared."""
+    config = manifest.get("config")
+    return isinstance(config, Mapping) and bool(config.get("control"))
+
+
+FIGURES = FigureSet("terrain", applies=has_control)
+
 
 #: Controllers in the order shown, with their labels and colours.
 CONTROLLERS = (
@@ -47,8 +57,8 @@ def _label(controller: str, information: str) -> str:
     return f"{controller} ({information})"
 
 
-@named_figure(
-    "feedback", study="terrain",
+@FIGURES.generic_figure(
+    "terrain",
     title="Does the foot still matter under feedback? — MFPT against the foot radius",
     shows=("Mean first passage time (expected steps to a fall) against the foot radius R, one panel per "
            "roughness σ, one colour per controller: the Markov chain's MFPT (line) and the Monte Carlo "
@@ -97,8 +107,8 @@ def feedback_mfpt(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figu
     return fig
 
 
-@named_figure(
-    "feedback", study="terrain",
+@FIGURES.generic_figure(
+    "terrain",
     title="Does the foot still matter under feedback? — the numbers",
     shows=("Per foot radius, roughness and controller: the Markov chain's MFPT, the Monte Carlo MFPT with its "
            "95 % interval, and the walks' absolute actuator work per step and cost of transport."),
@@ -128,7 +138,7 @@ def _best_radius(rows: pd.DataFrame) -> tuple[float, float]:
     return float(best["radius"]), float(best["mfpt_markov"])
 
 
-@caption("feedback")
+@FIGURES.caption(generic=True)
 def feedback_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     table = feedback_table(tables)
     if table.empty:

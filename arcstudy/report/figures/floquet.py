@@ -17,8 +17,10 @@ from matplotlib.lines import Line2D
 
 from ..findings import join_words, value_span
 from ..plotting import line_colours, mark_leg_length, no_data, reference_line
-from ..registry import caption, generic_figure
+from ..registry import FigureSet
 from ..tables import axis_label, leg_length, ok_rows
+
+FIGURES = FigureSet("floquet")
 
 #: Moduli below this are drawn at it (an exact 0 has no place on a log axis) [-].
 MODULUS_FLOOR = 1e-16
@@ -45,7 +47,7 @@ def _per_point(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values("radius")
 
 
-@generic_figure(
+@FIGURES.generic_figure(
     "floquet",
     title="Floquet multipliers of the full-order step map against δ²",
     shows=("(a) δ² of the analytic Poincaré map (line) and the zero-dynamics multiplier of the full-order "
@@ -91,7 +93,7 @@ def floquet_multipliers(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -
     return fig
 
 
-@caption("floquet", generic=True)
+@FIGURES.caption("floquet", generic=True)
 def floquet_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """How closely the slow multiplier matches δ², and how small the others are."""
     table = _floquet(tables)

@@ -16,7 +16,9 @@ from matplotlib.figure import Figure
 from ...model.params import RobotParams
 from ..findings import value_span
 from ..plotting import line_colours
-from ..registry import caption, generic_figure
+from ..registry import FigureSet
+
+FIGURES = FigureSet("optimize")
 
 #: McGeer's radius for a passive walker: a third of the leg length [-, times l].
 MCGEER_FRACTION = 1.0 / 3.0
@@ -111,7 +113,7 @@ def _friction_text(rows: pd.DataFrame) -> str:
     return "μ = ∞ (no limit)" if not math.isfinite(mu) else f"μ = {mu:g}"
 
 
-@generic_figure(
+@FIGURES.generic_figure(
     "optimize",
     title="Choosing the foot radius — cost against the steps it must walk",
     shows=("Per foot radius R: the cost of transport of the cheapest gait whose mean first passage time on "
@@ -178,7 +180,7 @@ def decision_sentence(decision: pd.DataFrame, robot: str = "this kind") -> str:
     return text + "."
 
 
-@caption("optimize", generic=True)
+@FIGURES.caption("optimize", generic=True)
 def radius_fronts_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     decision = tables.get("decision", pd.DataFrame())
     front = tables.get("optimize_front", pd.DataFrame())
@@ -199,7 +201,7 @@ def radius_fronts_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
     return " ".join(text)
 
 
-@generic_figure(
+@FIGURES.generic_figure(
     "optimize",
     title="Choosing the foot radius — the decision",
     shows=("Table decision: per required MFPT and roughness, the cheapest radius whose gait meets the "
@@ -211,7 +213,7 @@ def radius_decision_table(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
     return decision.sort_values("required_mfpt") if len(decision) else pd.DataFrame({"decision": ["none"]})
 
 
-@generic_figure(
+@FIGURES.generic_figure(
     "optimize",
     title="Choosing the foot radius — the paper's path against the optimised path",
     shows=("Per foot radius R: (a) cost of transport (log scale), (b) δ², (c) relative basin width "
@@ -265,7 +267,7 @@ def radius_choice(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figu
     return fig
 
 
-@caption("optimize", generic=True)
+@FIGURES.caption("optimize", generic=True)
 def radius_choice_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     table = tables.get("optimize", pd.DataFrame()).sort_values("radius")
     ok = _optimum_rows(tables)
@@ -321,7 +323,7 @@ def radius_choice_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
     return " ".join(text)
 
 
-@generic_figure(
+@FIGURES.generic_figure(
     "optimize",
     title="Choosing the foot radius — the reference paths",
     shows=("h_d(θ3) over the step at each radius: interlink angle, torso angle, stance and swing leg "
@@ -356,7 +358,7 @@ def radius_choice_paths(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -
     return fig
 
 
-@generic_figure(
+@FIGURES.generic_figure(
     "optimize",
     title="Choosing the foot radius — per-actuator work, the paper's path beside the optimum",
     shows=("Per radius, the positive and the negative work [J] over one cyclic step of each actuator "

@@ -18,8 +18,10 @@ from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter
 from ..lookup import find_table
 from ..findings import crossings, monotone_share
 from ..plotting import no_data
-from ..registry import caption, generic_figure, report_data
+from ..registry import FigureSet, report_data
 from ..tables import leg_length, ok_rows
+
+FIGURES = FigureSet("passive")
 
 #: The controlled biped's step angle drawn beside the passive walker: the paper's gait [rad].
 BIPED_STEP_ANGLE = 0.24
@@ -106,7 +108,7 @@ def controlled_basin():
     return frame["radius"].to_numpy(float) / leg_length(manifest), low, high
 
 
-@generic_figure(
+@FIGURES.generic_figure(
     "passive",
     title="Passive walking, side by side",
     shows=("Top: eigenvalue moduli of the passive compass gait's step map against R/l, one colour per "
@@ -206,7 +208,7 @@ def _describe(entry: dict) -> str:
     return f"slope {entry['slope']:g} rad: {crossing}; speed mode {speeds}; {end}"
 
 
-@caption("passive", generic=True)
+@FIGURES.caption("passive", generic=True)
 def passive_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """Caption: crossing radius, speed mode at R/l = 0, 0.5, 0.8 and the branch end, per slope."""
     parts = [_describe(e) for e in passive_summary(_passive(tables))]

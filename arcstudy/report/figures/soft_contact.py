@@ -15,7 +15,9 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from ..plotting import no_data
-from ..registry import caption, generic_figure
+from ..registry import FigureSet
+
+FIGURES = FigureSet("soft_contact")
 
 TITLE = "The same gait on a soft-contact engine"
 
@@ -38,7 +40,7 @@ def _setting_label(row) -> str:
             f"z {row['solref_damping']:g}, d0 {row['solimp_d0']:g}")
 
 
-@generic_figure(
+@FIGURES.generic_figure(
     "soft_contact",
     title=f"{TITLE} — cycle, period and δ² against the rigid model",
     shows=("Left to right: the mean pre-impact ξ, the mean step period and δ² (the decay per step of a 10 % "
@@ -83,7 +85,7 @@ def soft_contact_comparison(tables: Mapping[str, pd.DataFrame], manifest: Mappin
     return fig
 
 
-@caption("soft_contact", generic=True)
+@FIGURES.caption("soft_contact", generic=True)
 def soft_contact_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     return soft_contact_text(_table(tables))
 
@@ -141,7 +143,7 @@ def soft_contact_text(table: pd.DataFrame) -> str:
     return " ".join(parts)
 
 
-@generic_figure(
+@FIGURES.generic_figure(
     "soft_contact",
     title=f"{TITLE} — the comparison table",
     shows=("One row per gait and MuJoCo setting: differences of MuJoCo's mean pre-impact ξ and step period "

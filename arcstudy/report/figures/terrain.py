@@ -1,8 +1,8 @@
-"""Figures of "Walking on rough ground": step-height limits, MFPT, survival curves, failure modes.
+"""The terrain study's figures (walking on random ground): MFPT, survival curves, failure modes.
 
-Generic figures of the ``step_height`` and ``terrain`` studies (any result directory of those kinds
-gets them; ``configs/paper/rough-ground-*.yaml`` make the report's section). Each caption computes
-its finding from the tables.
+Generic figures of the ``terrain`` study (any result directory of that kind without a ``control:``
+section gets them; ``configs/paper/rough-ground-terrain.yaml`` makes the report's section). Each
+caption computes its finding from the tables.
 """
 
 from __future__ import annotations
@@ -16,9 +16,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ...studies.rough_ground_tables import FALLS
-from ..plotting import line_colours, mark_leg_length, no_data, radius_colour, radius_norm
-from ..registry import caption, generic_figure
-from ..tables import leg_length, ok_rows
+from ..plotting import line_colours, no_data, radius_colour, radius_norm
+from ..registry import FigureSet
+from ..tables import ok_rows
+
+FIGURES = FigureSet("terrain")
 
 #: Colours of the falls (``FALLS``, in the order the failure-mode bars stack them).
 FALL_COLOURS = ("#4575b4", "#d73027", "#f46d43", "#fdae61", "#1a9850", "#66bd63", "#762a83", "#8c510a", "0.6")
@@ -26,89 +28,8 @@ FALL_MARKERS = {"ok": "*", "rocked_back": "v", "lift_off": "^", "fell_forward": 
                 "scuff": "d", "no_touchdown": "X", "impact_inadmissible": "P"}
 
 
-def _radius_label(radius: float) -> str:
+def radius_label(radius: float) -> str:
     return f"R = {radius:.2g} m"
-
-
-# --- step height ----------------------------------------------------------------------------------
-
-@generic_figure(
-    "step_height",
-    title="Walking on rough ground — the largest single step the gait survives",
-    shows=("The largest step down and step up (one step onto a new level, then 30 level steps without "
-           "a fall, starting on the cycle) against the foot radius R; the marker names the fall just "
-           "beyond each limit. Solid: any graze of the swing foot is a fall (scuff); dashed: a graze up "
-           "to the scuff allowance is not."),
-)
-def step_height_limits(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
-    table = ok_rows(tables.get("step_height", pd.DataFrame())).sort_values("radius") \
-        if "step_height" in tables else pd.DataFrame()
-    fig = Figure(figsize=(6.4, 3.3), layout="constrained")
-    ax = fig.subplots()
-    ax.set_xlabel(r"foot radius $R$ [m]")
-    ax.set_ylabel("largest single step [cm]")
-    if table.empty:
-        no_data(ax)
-        return fig
-    for key, fail_key, colour, label in (("step_down_max", "step_down_failure", "#2166ac", "step down |h|"),
-                                         ("step_up_max", "step_up_failure", "#b2182b", "step up h")):
-        ax.plot(table["radius"], 100 * table[key], color=colour, label=label, zorder=2)
-        for failure, rows in table.groupby(fail_key):
-            ax.plot(rows["radius"], 100 * rows[key], linestyle="none", color=colour,
-                    marker=FALL_MARKERS.get(failure, "o"), markersize=6, zorder=3)
-        allowed = f"{key}_allowed"
-        if allowed in table and not np.allclose(table[allowed], table[key], rtol=0, atol=1e-9):
-            mm = 1000 * float(table["scuff_allowance"].iloc[0])
-            ax.plot(table["radius"], 100 * table[allowed], color=colour, linestyle="--", zorder=2,
-                    label=f"{label}, grazes <= {mm:.3g} mm allowed")
-            for failure, rows in table.groupby(f"{fail_key}_allowed"):
-                ax.plot(rows["radius"], 100 * rows[allowed], linestyle="none", color=colour, markerfacecolor="none",
-                        marker=FALL_MARKERS.get(failure, "o"), markersize=6, zorder=3)
-    mark_leg_length(ax, leg_length(manifest))
-    ax.set_ylim(bottom=0)
-    failures = sorted(set(table["step_down_failure"]) | set(table["step_up_failure"])
-                      | set(table.get("step_down_failure_allowed", ())) | set(table.get("step_up_failure_allowed", ())))
-    handles = ax.get_legend_handles_labels()[0] + [
-        Line2D([], [], linestyle="none", marker=FALL_MARKERS.get(f, "o"), color="0.3", label=f"fails by {f}"
-               if f != "ok" else "max_height survived") for f in failures]
-    fig.legend(handles=handles, loc="outside right upper")
-    return fig
-
-
-@caption("step_height", generic=True)
-def step_height_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
-    table = ok_rows(tables.get("step_height", pd.DataFrame()))
-    if table.empty:
-        return "No valid points."
-    table = table.sort_values("radius")
-    first, last = table.iloc[0], table.iloc[-1]
-    sentences = [f"The largest single step down grows from {100 * first['step_down_max']:.2f} cm at "
-                 f"R = {first['radius']:.2g} m ({first['step_down_failure']} beyond it) to "
-                 f"{100 * last['step_down_max']:.2f} cm at R = {last['radius']:.2g} m ({last['step_down_failure']})."]
-    up = table["step_up_max"]
-    if up.max() - up.min() <= 2e-3 * max(up.max(), 1e-9) + 4e-4:
-        sentences.append(f"The largest step up is {100 * up.mean():.2f} cm at every radius, beyond it the robot "
-                         f"{' / '.join(sorted(set(table['step_up_failure'])))}s: that is the swing foot's clearance at "
-                         "mid-step, set by the path design, not by the foot.")
-    else:
-        best = table.loc[up.idxmax()]
-        sentences.append(f"The largest step up ranges over {100 * up.min():.2f}-{100 * up.max():.2f} cm, "
-                         f"largest at R = {best['radius']:.2g} m.")
-    tighter = table[table["step_down_max"] < table["step_up_max"]]["radius"]
-    if len(tighter):
-        sentences.append(f"Stepping down is the tighter limit for R <= {tighter.max():.2g} m.")
-    if "step_down_max_allowed" in table:
-        moved = table[table["step_down_max_allowed"] > table["step_down_max"] + 1e-9]
-        mm = 1000 * float(table["scuff_allowance"].iloc[0])
-        if len(moved):
-            sentences.append(
-                f"A graze of the swing foot sets the step-down limit at R = {', '.join(f'{r:.2g}' for r in moved['radius'])} m: "
-                f"allowing grazes up to {mm:.3g} mm deep moves it to "
-                + ", ".join(f"{100 * v:.2f} cm" for v in moved["step_down_max_allowed"])
-                + f" ({' / '.join(sorted(set(moved['step_down_failure_allowed'])))} beyond).")
-        else:
-            sentences.append(f"No step-down limit is set by a graze: allowing grazes up to {mm:.3g} mm deep moves none.")
-    return " ".join(sentences)
 
 
 # --- terrain --------------------------------------------------------------------------------------
@@ -120,7 +41,7 @@ def _terrain(tables) -> pd.DataFrame:
     return ok_rows(table).sort_values(["height_std", "radius"])
 
 
-@generic_figure(
+@FIGURES.generic_figure(
     "terrain",
     title="Walking on rough ground — mean first passage time against the foot radius",
     shows=("(a) Expected steps before a fall (MFPT, log axis) against R, one colour per roughness "
@@ -201,7 +122,7 @@ def agreement(table: pd.DataFrame, widen: float = 0.25, low: float = 20.0, high:
     return rows
 
 
-@caption("terrain", generic=True)
+@FIGURES.caption("terrain", generic=True)
 def terrain_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     table = _terrain(tables)
     if table.empty:
@@ -257,7 +178,7 @@ def terrain_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
     return " ".join(sentences)
 
 
-@generic_figure(
+@FIGURES.generic_figure(
     "terrain",
     title="Walking on rough ground — survival curves",
     shows=("P(no fall in the first k steps) against k for each foot radius at the roughest ground that "
@@ -282,7 +203,7 @@ def terrain_survival(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> F
     for radius, curve in rows.groupby("radius"):
         curve = curve.sort_values("step")
         colour = radius_colour(norm, radius)
-        ax.plot(curve["step"], curve["survival_mc"], color=colour, label=_radius_label(radius), drawstyle="steps-post")
+        ax.plot(curve["step"], curve["survival_mc"], color=colour, label=radius_label(radius), drawstyle="steps-post")
         if curve["survival_markov"].notna().any():
             ax.plot(curve["step"], curve["survival_markov"], color=colour, linestyle="--", linewidth=1.0)
     ax.set_ylim(-0.02, 1.02)

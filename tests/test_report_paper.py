@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 from arcstudy.analysis.simple_model import hip_velocity_direction, simple_model_step
 from arcstudy.control.reference import configuration
 from arcstudy.model.drawing import foot_half_angle, stick_segments
-from arcstudy.model.params import RobotParams
+from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.report import build_report, figures_for
 from arcstudy.report.claims import NOT_MEASURED, claims_table
 from arcstudy.report.figures.calibration import PAPER_TABLE2
@@ -129,7 +129,11 @@ def com_tables(downward=True):
         vy_pre = -0.05 * (1.1 - r) if downward else 0.05 * (r - 0.5)
         com.append({"point": point, "radius": r, "step_angle": STEP, "vx_pre": 0.55 - 0.1 * r,
                     "vy_pre": vy_pre, "vx_post": 0.5 - 0.1 * r, "vy_post": 0.03 + 0.02 * r})
-    return {"com_path": _ok(pd.concat(path, ignore_index=True)), "com": _ok(pd.DataFrame(com))}
+    from arcstudy.studies.com import simple_model_rows
+
+    simple = pd.DataFrame([{"point": point, **row} for point, r in enumerate(RADII)
+                           for row in simple_model_rows(RobotParams(radius=r, leg_length=LEG), GaitParams(step_angle=STEP))])
+    return {"com_path": _ok(pd.concat(path, ignore_index=True)), "com": _ok(pd.DataFrame(com)), "simple_model": simple}
 
 
 def profile_table():

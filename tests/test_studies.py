@@ -76,6 +76,33 @@ def test_paper_trends_energy_falls_and_basin_widens_with_radius():
     assert np.all(np.diff(width) > 0), width
 
 
+@pytest.mark.parametrize("radius", [0.0, 0.5, 0.8, 1.1])
+def test_the_com_study_writes_the_simple_model_of_fig5(radius):
+    """The simple model (rigid legs of the robot's leg length l rolling on arc feet): the hip
+    height is R + (l - R) cos(th3) (the arc's centre sits R above the ground, the hip l - R above
+    that); rolling without slip advances the contact by R a, so the hip moves R a + 2 (l - R) sin(a/2)
+    over the step; the hip comes down into the impact for R < l, is level at R = l and goes up for
+    R > l (the paper's contradiction). Written even where the biped has no cycle (R > l)."""
+    robot, gait = RobotParams(radius=radius), GaitParams()
+    rows = com.run_point(robot, gait, ComOptions(calibrate_xi=XI_TABLE2, xi=XI_TABLE2, points=11))["simple_model"]
+    th3 = np.array([r["th3"] for r in rows])
+    x, y = np.array([r["x_H"] for r in rows]), np.array([r["y_H"] for r in rows])
+    leg, a = robot.leg_length, gait.step_angle
+    assert th3[0] == pytest.approx(a / 2) and th3[-1] == pytest.approx(-a / 2)
+    np.testing.assert_allclose(y, radius + (leg - radius) * np.cos(th3), rtol=0, atol=1e-12)
+    assert x[-1] - x[0] == pytest.approx(radius * a + 2 * (leg - radius) * np.sin(a / 2), abs=1e-12)
+    pre = np.array([rows[0]["pre_impact_x"], rows[0]["pre_impact_y"]])
+    post = np.array([rows[0]["post_impact_x"], rows[0]["post_impact_y"]])
+    assert np.hypot(*pre) == pytest.approx(1.0) and np.hypot(*post) == pytest.approx(1.0)
+    assert pre[0] > 0 and post[0] > 0  # walking towards +x
+    slope = np.sign(round(leg - radius, 12))
+    assert np.sign(round(pre[1], 12)) == -slope and np.sign(round(post[1], 12)) == slope
+    # the direction at each end is the path's own tangent there
+    np.testing.assert_allclose(pre, (np.array([x[-1] - x[-2], y[-1] - y[-2]]) / np.hypot(x[-1] - x[-2], y[-1] - y[-2])),
+                               atol=a / (len(rows) - 1))  # the last chord turns at most one th3 step from it
+    assert all(r["status"] == "ok" and r["radius"] == radius for r in rows)
+
+
 def test_com_and_profile_studies():
     opts = ComOptions(calibrate_xi=XI_TABLE2, xi=XI_TABLE2, points=41)
     for r in (0.0, 0.5, 0.8):

@@ -137,6 +137,20 @@ COM_PATH = _table("com_path", "One th3 sample of the CoM path over a step", BASE
     y_G | float64 | m   | CoM height
     """, REASON, symbols={"th3": r"$\theta_3$", "x_G": "$x_G$", "y_G": "$y_G$"})
 
+#: The paper's simple model beside the biped (Fig. 5 right): the com study computes it for the
+#: report, which runs no physics (D211).
+SIMPLE_MODEL = _table(
+    "simple_model", "One sample of the paper's simple model over a step: rigid legs of the robot's leg length, "
+    "arc feet, all the mass at the hip", BASE, """
+    th3           | float64 | rad | stance-leg angle, from +a/2 down to -a/2 (a the step angle)
+    x_H           | float64 | m   | hip (= CoM) horizontal position in the step frame
+    y_H           | float64 | m   | hip (= CoM) height
+    pre_impact_x  | float64 | -   | unit hip velocity just before impact (th3 = -a/2), horizontal component
+    pre_impact_y  | float64 | -   | unit hip velocity just before impact, vertical component (> 0: moving up)
+    post_impact_x | float64 | -   | unit hip velocity just after impact (th3 = +a/2 of the next step), horizontal
+    post_impact_y | float64 | -   | unit hip velocity just after impact, vertical component
+    """, REASON, symbols={"th3": r"$\theta_3$", "x_H": "$x_H$", "y_H": "$y_H$"})
+
 BASIN = _table("basin", "One gait: the basin of attraction's edges from the analytic map", BASE, _S["xi_min"], """
     xi_max        | float64 | XI | upper basin edge, pre-impact xi (above it the feet lift off)
     """, _S["xi_c"], """
@@ -235,5 +249,5 @@ FLOQUET = _table("floquet", "One eigenvalue of the full-order step map at the cy
 
 #: Every table of every built-in study, by name.
 TABLES: dict[str, Table] = {t.name: t for t in (
-    STABILITY, CALIBRATION, PROFILE, ENERGY, COM, COM_PATH, BASIN, BASIN_GRID, BASIN_CHECKS,
+    STABILITY, CALIBRATION, PROFILE, ENERGY, COM, COM_PATH, SIMPLE_MODEL, BASIN, BASIN_GRID, BASIN_CHECKS,
     SIMULATION, TRAJECTORY, FLOQUET)}

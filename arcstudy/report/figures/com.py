@@ -10,7 +10,6 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ...analysis.simple_model import simple_model_step
 from ..plotting import (
     arrow,
     no_data,
@@ -21,7 +20,6 @@ from ..plotting import (
 )
 from ..registry import FigureSet
 from ..tables import (
-    config_value,
     leg_length,
     ok_rows,
     valid_rows,
@@ -34,12 +32,13 @@ FIGURES = FigureSet("com")
 # --------------------------------------------------------------------------------------------------
 # Figs 5 and 6
 
-def _com_step_angle(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> float:
-    com = tables.get("com")
-    if com is not None and "step_angle" in com and com["step_angle"].notna().any():
-        return float(com["step_angle"].dropna().iloc[0])
-    value = config_value(manifest, "gait", "step_angle")
-    return float(value) if isinstance(value, (int, float)) else 0.24
+def simple_models(tables: Mapping[str, pd.DataFrame]) -> dict[float, pd.DataFrame]:
+    """The com study's ``simple_model`` rows by radius (rounded), each in path order; {} without the table."""
+    table = tables.get("simple_model")
+    if table is None:
+        return {}
+    table = ok_rows(table)
+    return {float(r): rows for r, rows in table.groupby(table["radius"].astype(float).round(9), sort=True)}
 
 
 @FIGURES.paper_figure(
@@ -61,7 +60,7 @@ def fig05_com_paths(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Fi
     radii = np.unique(path["radius"].astype(float).round(9))
     norm = radius_norm(radii)
     leg = leg_length(manifest)
-    step_angle = _com_step_angle(tables, manifest)
+    models = simple_models(tables)
     fig = Figure(figsize=(11, 3.6), layout="constrained")
     left, right = fig.subplots(1, 2)
     left.set_title("(a) the biped: CoM path, post-impact velocity", loc="left")
@@ -79,13 +78,21 @@ def fig05_com_paths(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Fi
                 end = rows.iloc[-1]
                 arrow(left, (end["x_G"], end["y_G"]), (tau * post["vx_post"].iloc[0], tau * post["vy_post"].iloc[0]),
                       colour, width=0.9, head=5)
-        model = simple_model_step(r, leg, step_angle)
-        right.plot(model.x, model.y, color=colour)
-        length = 0.12 * (model.x.max() - model.x.min())
-        arrow(right, (model.x[-1], model.y[-1]), length * model.pre_impact, colour, width=0.9, head=5)
-        arrow(right, (model.x[0], model.y[0]), length * model.post_impact, colour, width=0.9, head=5)
+        model = models.get(float(np.round(r, 9)))
+        if model is None or model.empty:
+            continue
+        x, y = model["x_H"].to_numpy(float), model["y_H"].to_numpy(float)
+        right.plot(x, y, color=colour)
+        length = 0.12 * (x.max() - x.min())
+        first = model.iloc[0]
+        arrow(right, (x[-1], y[-1]), length * np.array([first["pre_impact_x"], first["pre_impact_y"]]), colour,
+              width=0.9, head=5)
+        arrow(right, (x[0], y[0]), length * np.array([first["post_impact_x"], first["post_impact_y"]]), colour,
+              width=0.9, head=5)
     if path.empty:
         no_data(left)
+    if not models:
+        no_data(right, "no simple_model table (a sweep of before it: rerun the sweep)")
     for ax in (left, right):
         ax.set_xlabel("x (step frame) [m]")
         ax.margins(x=0.12, y=0.12)
@@ -100,7 +107,6 @@ def fig05_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """CoM height variation per R, and the simple model's sign of the impact vertical velocities."""
     path = ok_rows(table_named(tables, "com_path"))
     leg = leg_length(manifest)
-    step_angle = _com_step_angle(tables, manifest)
     radii = np.unique(path["radius"].astype(float).round(9))
     if not len(radii):
         return "No CoM paths."
@@ -108,8 +114,10 @@ def fig05_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     sentences = [f"The biped's CoM height varies by {drops.iloc[0] * 1000:.1f} mm over the step at "
                  f"R = {drops.index[0]:.2f} m and {drops.iloc[-1] * 1000:.1f} mm at R = {drops.index[-1]:.2f} m "
                  f"(peak height from {path['y_G'].max():.3f} m)."]
-    models = [simple_model_step(r, leg, step_angle) for r in radii]
-    up_pre = [m.radius for m in models if m.pre_vertical > 1e-12]
+    models = simple_models(tables)
+    if not models:
+        return " ".join(sentences)
+    up_pre = [r for r, rows in models.items() if float(rows["pre_impact_y"].iloc[0]) > 1e-12]
     if up_pre:
         sentences.append(f"In the simple model the hip moves up just before impact for R > l: at "
                          f"{len(up_pre)} of {len(models)} radii, from R = {min(up_pre):.2f} m "

@@ -4,7 +4,8 @@ Walks every module of ``arcstudy`` with ``ast``, imports inside functions includ
 is still a dependency). Layers, lowest first: declare (and the package's ``__init__``) < model, export
 (the robot as MJCF/URDF text, beside the model it describes: it imports neither) <
 control < sim, analysis < studies < sweep < report < cli, bench (bench_scale, its scale figures, one level below). sim and analysis sit at the same
-level; analysis may use sim (the Floquet map runs the simulator), sim never uses analysis.
+level; analysis may use sim (the Floquet map runs the simulator), sim never uses analysis. The
+report, though above them, imports no analysis, sim or control module: it reads results.
 """
 
 from __future__ import annotations
@@ -17,6 +18,9 @@ LEVELS = {"": 0, "declare": 0, "model": 1, "export": 1, "control": 2, "sim": 3, 
           "sweep": 5, "report": 6, "cli": 7, "bench": 7, "bench_scale": 6}
 #: Imports between packages of one level, allowed in this direction only.
 SIDEWAYS = {("analysis", "sim")}
+#: Layers below a layer that it may still not import: the report only reads what the studies wrote
+#: (tables and manifests) and runs no physics (issue 18).
+FORBIDDEN = {"report": {"analysis", "sim", "control"}}
 
 
 def _modules() -> dict[str, Path]:
@@ -74,6 +78,21 @@ def test_layers_only_point_down():
             if not LEVELS[a] > LEVELS[b]:
                 wrong.append(f"{module} -> {target}")
     assert not wrong, "imports that point up or sideways: " + ", ".join(sorted(wrong))
+
+
+def test_the_report_runs_no_physics():
+    wrong = sorted(f"{module} -> {target}" for module, targets in GRAPH.items()
+                   for target in targets if _layer(target) in FORBIDDEN.get(_layer(module), ()))
+    assert not wrong, "imports of physics by a layer that only reads results: " + ", ".join(wrong)
+
+
+def test_the_forbidden_rule_sees_a_report_import_of_physics(tmp_path):
+    """The rule is not vacuous: a report module importing the simple model is caught by the same walk."""
+    path = tmp_path / "figure.py"
+    path.write_text("from ...analysis.simple_model import simple_model_step\n")
+    name = "arcstudy.report.figures.figure"
+    found = {t for t in _imports(name, path) if _layer(t) in FORBIDDEN["report"]}
+    assert found == {"arcstudy.analysis.simple_model"}
 
 
 def test_no_import_circles():

@@ -159,7 +159,7 @@ def test_robot_file_without_speed_calibrates_to_the_paper_robots_speed(tmp_path)
     by_number = run_point(robot_params, gait, config.options.model_copy(
         update={"calibrate_speed": paper_speed()}))["energy"][0]
     assert by_symbol == by_number and by_symbol["status"] == "ok"
-    manifest = {"config": {"robot": config.robot.model_dump()}, "composed_from": config.origin}
+    manifest = {"study": config.study, "config": {"robot": config.robot.model_dump()}, "composed_from": config.origin}
     note = report_robot([manifest]).note()  # the report says where the speed came from
     assert "the paper robot's speed on its calibrated cycle" in note and "states none" in note
 

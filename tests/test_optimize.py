@@ -120,7 +120,7 @@ def test_pareto_and_recommendation_on_a_made_up_table():
     decide; equal weights pick the radius best on the other two."""
     import pandas as pd
 
-    from arcstudy.report.figures.optimize import pareto_radii, recommend_radius
+    from arcstudy.studies.optimize_front import pareto_radii, recommend_radius
 
     rows = pd.DataFrame({"radius": [0.0, 0.25, 0.5, 0.75],
                          "cost_of_transport": [0.006, 0.004, 0.005, 0.002],

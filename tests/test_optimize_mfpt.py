@@ -9,7 +9,7 @@ import pytest
 
 from arcstudy.analysis.first_passage import geometric_mfpt
 from arcstudy.model.params import GaitParams, RobotParams
-from arcstudy.report.figures.optimize import decision_weights, pareto_radii, recommend_radius
+from arcstudy.studies.optimize_front import pareto_radii, recommend_radius, weights_of
 from arcstudy.sim.hybrid import cycle_start_state
 from arcstudy.studies import optimize as study
 from arcstudy.studies import terrain
@@ -64,9 +64,8 @@ def test_mfpt_criterion_on_a_made_up_table():
     assert recommend_radius(rows, (1.0, 1.0, 1.0, 2.0))[0] == 0.5
     missing = rows.assign(mfpt=[2.0, np.nan, 8.0, 2500.0])
     assert recommend_radius(missing, (1.0, 1.0, 1.0, 3.0))[0] == 0.25  # judged without the MFPT
-    manifest = {"config": {"optimize": {"weights": [1, 2, 3], "mfpt": {"height_std": 0.01}}}}
-    assert decision_weights(manifest) == (1.0, 2.0, 3.0, 1.0)
-    assert decision_weights({"config": {"optimize": {}}}) == (1.0, 1.0, 1.0)
+    assert weights_of(OptimizeOptions(weights=(1, 2, 3), mfpt={"height_std": 0.01})) == (1.0, 2.0, 3.0, 1.0)
+    assert weights_of(OptimizeOptions()) == (1.0, 1.0, 1.0)
 
 
 def test_objective_mfpt_needs_a_roughness():

@@ -68,7 +68,7 @@ def write_result_dir(root: Path, name: str, table: pd.DataFrame, *, study: str =
     failed = table.loc[table["status"] != "ok", "status"].value_counts().to_dict()
     manifest = {
         "name": name, "study": study,
-        "config": {"name": name, "study": study, "robot": {"leg_length": LEG, "torso": {"mass": 15.0}},
+        "config": {"name": re.sub(r"[^A-Za-z0-9._-]", "", name), "study": study, "robot": {"leg_length": LEG, "torso": {"mass": 15.0}},
                    "sweep": sweep or {"radius": list(RADII), "step_angle": list(STEP_ANGLES)}},
         "config_hash": config_hash, "arcstudy_version": "0.1.0", "git_commit": "614286d",
         "versions": {"numpy": np.__version__, "pandas": pd.__version__},
@@ -253,7 +253,7 @@ def test_unknown_study_gets_tables_and_provenance_only(tmp_path):
 
 @pytest.mark.parametrize("draw", [fig08_poincare_slope, fig09_stability_property, stability_overview])
 def test_figures_are_figure_objects_with_units_on_every_axis(draw):
-    manifest = {"config": {"robot": {"leg_length": LEG}}}
+    manifest = {"study": "stability", "config": {"robot": {"leg_length": LEG}}}
     fig = draw({"stability": stability_table()}, manifest)
     assert isinstance(fig, Figure)
     for ax in fig.axes:
@@ -310,7 +310,7 @@ def test_registry_prefers_paper_figure_and_falls_back_to_study():
 def test_svg_is_reproducible_and_has_no_prolog_or_metadata():
     from arcstudy.report import figure_to_svg
 
-    tables, manifest = {"stability": stability_table()}, {"config": {}}
+    tables, manifest = {"stability": stability_table()}, {"study": "stability", "config": {}}
     first = figure_to_svg(fig09_stability_property(tables, manifest), id_prefix="f")
     second = figure_to_svg(fig09_stability_property(tables, manifest), id_prefix="f")
     assert first == second

@@ -342,7 +342,7 @@ def test_new_figures_have_units_on_every_axis(key, study, make, tmp_path):
 
 def test_table01_lists_the_config_robot():
     (spec,) = paper_specs("table01")
-    manifest = manifest_for("table01", "any")
+    manifest = manifest_for("table01", "stability")
     manifest["config"]["robot"] = {**ROBOT_CONFIG, "torso": {"mass": 22.0, "inertia": 0.3, "com": 0.25}}
     frame = spec.draw({}, manifest)
     torso = frame[frame["link"] == "torso"].iloc[0]

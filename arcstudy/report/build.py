@@ -28,6 +28,7 @@ from .findings import failure_sentence
 from .plotting import figure_style
 from .figures import figures_for
 from .figures.robot import table01_parameters
+from .manifest import ManifestConfigError, typed_config
 from .registry import FigureSpec, reporting
 from .sections import PARTS, placement, unique_titles
 from .tables import NoValidPoints
@@ -315,8 +316,14 @@ class _Item:
 
 
 def _read_dir(result_dir: Path) -> tuple[dict, dict, dict]:
-    """(manifest, tables, table errors) of one result directory."""
+    """(manifest, tables, table errors) of one result directory; ReportError if its config does not
+    validate (the figures read it typed, :mod:`.manifest`)."""
     manifest = read_manifest(result_dir)
+    try:
+        typed_config(manifest)
+    except ManifestConfigError as error:
+        raise ReportError(f"{result_dir / 'manifest.json'}: its config does not validate ({error}); "
+                          "rerun the sweep") from None
     return (manifest, *read_tables(result_dir, manifest))
 
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from ..model.paper import PAPER_SPEED
 from ..model.params import RobotParams
+from .manifest import robot_of, typed_config
 from .registry import paper_keys
 
 #: The robot keys compared with Table 1's (the foot radius is what the studies sweep).
@@ -24,17 +25,9 @@ PAPER_SPEED_SOURCE = "the paper robot's speed on its calibrated cycle (R = 0.5 m
 
 
 def robot_values(manifest: Mapping) -> dict[str, float]:
-    """The manifest's robot as flat ``RobotParams`` names (``torso_mass``); defaults where absent."""
-    section = (manifest.get("config") or {}).get("robot") or {}
-    values = {name: getattr(RobotParams(), name) for name in COMPARED}
-    for key in ("leg_length", "gravity"):
-        if isinstance(section.get(key), (int, float)):
-            values[key] = float(section[key])
-    for link in ("torso", "thigh", "shank"):
-        for field, value in (section.get(link) or {}).items():
-            if f"{link}_{field}" in values and isinstance(value, (int, float)):
-                values[f"{link}_{field}"] = float(value)
-    return values
+    """The manifest's robot as flat ``RobotParams`` names (``torso_mass``), the compared ones."""
+    robot = robot_of(manifest)
+    return {name: float(getattr(robot, name)) for name in COMPARED}
 
 
 def is_paper_robot(manifest: Mapping) -> bool:
@@ -90,18 +83,14 @@ class ReportRobot:
 
 
 def calibrated_speed(manifest: Mapping) -> float | None:
-    """The ``calibrate_speed`` [m/s] of the study's options in the resolved config, if any."""
-    config = manifest.get("config") or {}
-    section = config.get(str(manifest.get("study", ""))) if isinstance(config, Mapping) else None
-    value = section.get("calibrate_speed") if isinstance(section, Mapping) else None
+    """The ``calibrate_speed`` [m/s] of the study's options, if it calibrates to a number."""
+    value = typed_config(manifest).option("calibrate_speed")
     return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
 
 
 def calibrated_to_paper_speed(manifest: Mapping) -> bool:
     """Whether the study's options say ``calibrate_speed: paper`` (the paper robot's speed)."""
-    config = manifest.get("config") or {}
-    section = config.get(str(manifest.get("study", ""))) if isinstance(config, Mapping) else None
-    return isinstance(section, Mapping) and section.get("calibrate_speed") == PAPER_SPEED
+    return typed_config(manifest).option("calibrate_speed") == PAPER_SPEED
 
 
 def composed_robot(manifest: Mapping) -> Mapping:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from .registry import paper_keys
 from .robots import COMPARED, is_paper_robot, robot_values
-from .tables import config_value
+from .manifest import options_of, sweep_of
 
 #: The parts of the report, in reading order.
 PARTS = ("The paper reproduced", "Which foot radius?", "Rough ground", "Passive walking", "Other result folders")
@@ -77,7 +77,7 @@ def _paper_label(keys: Sequence[str]) -> str:
 
 
 def _sweep_words(manifest: Mapping) -> str:
-    sweep = (manifest.get("config") or {}).get("sweep") or {}
+    sweep = sweep_of(manifest)
     names = [re.sub(r"[._]", " ", str(key)).replace("radius", "foot radius") for key in sweep]
     if not names:
         return "one point"
@@ -104,12 +104,13 @@ def _robot_words(manifest: Mapping) -> str:
 def _optimize_words(manifest: Mapping) -> str:
     """What distinguishes one radius choice from another: robot, friction, δ² bound, clearance."""
     parts = [_robot_words(manifest)]
-    friction = config_value(manifest, "optimize", "friction")
-    parts.append("no slip (μ = ∞)" if friction is None else f"μ = {friction:g}")
-    delta2 = config_value(manifest, "optimize", "delta2_max")
+    options = options_of(manifest)
+    friction = getattr(options, "friction", None)
+    parts.append("no slip (μ = ∞)" if friction is None or friction == float("inf") else f"μ = {friction:g}")
+    delta2 = getattr(options, "delta2_max", None)
     if isinstance(delta2, (int, float)):
         parts.append(f"δ² ≤ {delta2:g}")
-    clearance = config_value(manifest, "optimize", "clearance")
+    clearance = getattr(options, "clearance", None)
     if isinstance(clearance, (int, float)):
         parts.append(f"{clearance * 1e3:g} mm clearance")
     return ", ".join(parts)
@@ -119,8 +120,7 @@ def placement(manifest: Mapping) -> Placement:
     """The part, the order within it and the question-title of a result folder's section."""
     name = str(manifest.get("name", ""))
     study = str(manifest.get("study", ""))
-    config = manifest.get("config")
-    if study == "terrain" and isinstance(config, Mapping) and config.get("control"):
+    if study == "terrain" and getattr(options_of(manifest), "control", None):
         study = "terrain_controlled"  # the controllers compared: its own question
     keys = [k for k in paper_keys(name) if k in PAPER_QUESTIONS]
     if keys:

@@ -16,7 +16,8 @@ import numpy as np
 import pandas as pd
 
 from ..declare import Column, pretty_unit
-from ..model.params import GAIT, ROBOT, robot_from_config
+from .manifest import robot_of, sweep_of
+from ..model.params import GAIT, ROBOT
 from ..studies import tables as declared
 from ..sweep.registry import EXTRA_STUDIES_ENV, available_studies
 
@@ -147,26 +148,15 @@ def first_error(table: pd.DataFrame, status: str) -> str | None:
     return None
 
 
-def sweep_axes(table: pd.DataFrame, config: Mapping | None = None) -> list[str]:
-    """The sweep's coordinates that vary in ``table``, outermost first.
-
-    ``config`` is the resolved config the sweep stored in its manifest, whose ``sweep`` maps each
-    swept key (also the coordinate's column name) to its values.
-    """
-    sweep = (config or {}).get("sweep") or {}
-    return [key for key in sweep if key in table.columns and table[key].nunique(dropna=True) > 1]
-
-
-def config_value(manifest: Mapping, section: str, key: str):
-    """``manifest["config"][section][key]``, or None where any level is missing."""
-    config = manifest.get("config")
-    part = config.get(section) if isinstance(config, Mapping) else None
-    return part.get(key) if isinstance(part, Mapping) else None
+def sweep_axes(table: pd.DataFrame, manifest: Mapping) -> list[str]:
+    """The sweep's coordinates that vary in ``table``, outermost first (the typed manifest's
+    ``sweep`` maps each swept key, also the coordinate's column name, to its values)."""
+    return [key for key in sweep_of(manifest) if key in table.columns and table[key].nunique(dropna=True) > 1]
 
 
 def leg_length(manifest: Mapping) -> float:
-    """Leg length at impact [m] of the resolved config's robot (its declared default if absent)."""
-    return robot_from_config((manifest.get("config") or {}).get("robot")).leg_length
+    """Leg length at impact [m] of the folder's robot (the config's)."""
+    return robot_of(manifest).leg_length
 
 
 def sorted_valid(x: pd.Series, y: pd.Series) -> tuple[np.ndarray, np.ndarray]:

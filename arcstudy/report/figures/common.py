@@ -8,7 +8,6 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
-from ...model.params import RobotParams, robot_from_config
 from ..findings import join_words
 from ..plotting import failed_handle, mark_failed
 from ..tables import find_column, ok_rows, sweep_axes, unit_of
@@ -55,7 +54,7 @@ def generic_axes(table: pd.DataFrame, manifest: Mapping) -> tuple[str, list[str]
     x is the foot radius when it is swept (what every study here is about), else the coordinate
     with the most values; the others, outermost first, label the lines.
     """
-    axes = sweep_axes(table, manifest.get("config"))
+    axes = sweep_axes(table, manifest)
     if not axes:
         return find_column(table, "radius") or table.columns[0], []
     x = "radius" if "radius" in axes else max(axes, key=lambda a: table[a].nunique(dropna=True))
@@ -107,15 +106,6 @@ def table_named(tables: Mapping[str, pd.DataFrame], name: str) -> pd.DataFrame:
     if name in tables:
         return tables[name]
     raise KeyError(f"no {name!r} table among {sorted(tables)}")
-
-
-def robot_for(manifest: Mapping, radius: float | None = None) -> RobotParams:
-    """The robot of a result directory, from its resolved config's ``robot`` section.
-
-    Missing keys keep their declared defaults; ``radius`` [m] overrides the config's.
-    """
-    section = (manifest.get("config") or {}).get("robot")
-    return robot_from_config(section) if radius is None else robot_from_config(section, radius=float(radius))
 
 
 def points_near(frame: pd.DataFrame, targets) -> list[tuple[int, float]]:

@@ -16,14 +16,14 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ..plotting import no_data
+from ..manifest import options_of
 from ..registry import FigureSet
 from ..tables import ok_rows
 
 
 def has_control(manifest: Mapping) -> bool:
     """A terrain folder whose config has a ``control:`` section: the controllers compared."""
-    config = manifest.get("config")
-    return isinstance(config, Mapping) and bool(config.get("control"))
+    return bool(getattr(options_of(manifest), "control", None))
 
 
 FIGURES = FigureSet("terrain", applies=has_control)

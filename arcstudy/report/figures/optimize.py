@@ -13,10 +13,12 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ...model.params import RobotParams
 from ..findings import value_span
 from ..plotting import line_colours
+from ..manifest import options_of
 from ..registry import FigureSet
+from ..robots import composed_robot
+from ..tables import leg_length
 
 FIGURES = FigureSet("optimize")
 
@@ -25,8 +27,7 @@ MCGEER_FRACTION = 1.0 / 3.0
 #: The paper's recommendation (§6.5): between a half and three quarters of the leg length.
 PAPER_BAND = (0.5, 0.75)
 #: The weighted score and the decision are the study's (``studies.optimize_front``): the report
-#: reads the tables ``radius_scores`` and ``decision``; these names stay importable from here.
-from ...studies.optimize_front import CRITERIA, TIE, criteria_of, pareto_radii, recommend_radius  # noqa: E402,F401
+#: reads the tables ``radius_scores`` and ``decision`` it writes, and recommends nothing itself.
 
 
 def _optimum_rows(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
@@ -34,33 +35,6 @@ def _optimum_rows(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
     if table is None or table.empty:
         return pd.DataFrame()
     return table[table["status"] == "ok"].sort_values("radius")
-
-
-def _config(manifest: Mapping) -> dict:
-    config = manifest.get("config") or {}
-    return config if isinstance(config, dict) else {}
-
-
-def _leg(manifest: Mapping) -> float:
-    robot = _config(manifest).get("robot") or {}
-    default = RobotParams().leg_length  # a config that states none has the default robot's
-    return float(robot.get("leg_length", default)) if isinstance(robot, dict) else default
-
-
-def _weights(manifest: Mapping) -> tuple:
-    options = _config(manifest).get("optimize") or {}
-    weights = options.get("weights") if isinstance(options, dict) else None
-    return tuple(float(w) for w in weights) if weights else (1.0, 1.0, 1.0)
-
-
-def decision_weights(manifest: Mapping) -> tuple:
-    """The config's weights of the criteria: ``optimize.weights`` (three), then ``optimize.mfpt.weight``
-    (default 1) when the config computes the MFPT."""
-    options = _config(manifest).get("optimize") or {}
-    mfpt = options.get("mfpt") if isinstance(options, dict) else None
-    if not isinstance(mfpt, dict):
-        return _weights(manifest)
-    return _weights(manifest) + (float(mfpt.get("weight", 1.0)),)
 
 
 #: What each energy measure is, in words.
@@ -81,7 +55,7 @@ _PAPER_LIMITS = {
 
 def paper_infeasibility(table: pd.DataFrame, manifest: Mapping) -> str:
     """In words: at which radii the paper's own path breaks the limits, which limit, by how much."""
-    options = _config(manifest).get("optimize") or {}
+    options = options_of(manifest)
     if "paper_feasible" not in table or not len(table):
         return ""
     bad = table[~table["paper_feasible"].astype(bool)]
@@ -96,7 +70,7 @@ def paper_infeasibility(table: pd.DataFrame, manifest: Mapping) -> str:
                     items.append(name)
                 continue
             column, option, sense, unit, words = _PAPER_LIMITS[name]
-            limit = options.get(option)
+            limit = getattr(options, option, None)
             value = row.get(column, math.nan)
             if limit is None or not math.isfinite(float(value)):
                 items.append(words)
@@ -186,8 +160,7 @@ def radius_fronts_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
     front = tables.get("optimize_front", pd.DataFrame())
     if decision.empty:
         return "No decision: the config sets no optimize.require."
-    name = str((manifest.get("origin") or {}).get("robot", {}).get("name", "")) if isinstance(
-        manifest.get("origin"), dict) else ""
+    name = str(composed_robot(manifest).get("name") or "")
     text = [decision_sentence(decision, f"this kind ({name or manifest.get('name', '')})")]
     text.append("Per requirement, the cost of every radius: " + " | ".join(
         f"N = {float(r['required_mfpt']):g}: {r['costs']}" for _, r in decision.sort_values("required_mfpt").iterrows())
@@ -227,7 +200,7 @@ def radius_decision_table(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
 def radius_choice(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
     table = tables.get("optimize", pd.DataFrame()).sort_values("radius")
     ok = _optimum_rows(tables)
-    leg = _leg(manifest)
+    leg = leg_length(manifest)
     labels = [("cost_of_transport", "(a) cost of transport [-]"), ("delta2", "(b) δ² [-]"),
               ("basin_width", "(c) basin width (ξ_max − ξ_min)/ξ_c [-]")]
     if "mfpt" in table and table["mfpt"].notna().any():

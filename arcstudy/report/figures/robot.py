@@ -10,8 +10,8 @@ import pandas as pd
 
 from ...model.params import RobotParams
 from ..findings import join_words
+from ..manifest import robot_of
 from ..registry import FigureSet
-from .common import robot_for
 
 FIGURES = FigureSet(None)
 
@@ -28,7 +28,7 @@ FIGURES = FigureSet(None)
 )
 def table01_parameters(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> pd.DataFrame:
     """Table 1: link masses, inertias, CoM positions (and from where), leg length and g."""
-    robot = robot_for(manifest)
+    robot = robot_of(manifest)
     rows = [
         ("torso", robot.torso_mass, robot.torso_inertia, robot.torso_com, "hip, up the torso (S)"),
         ("thigh (each leg)", robot.thigh_mass, robot.thigh_inertia, robot.thigh_com, "hip, down the leg (f)"),
@@ -45,7 +45,7 @@ def table01_parameters(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
 @FIGURES.caption("table01")
 def table01_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     """Which values differ from the paper's legible Table 1 entries and the readings of docs/model.md §1."""
-    robot = robot_for(manifest)
+    robot = robot_of(manifest)
     default = RobotParams()
     changed = [name for name in ("torso_mass", "torso_inertia", "torso_com", "thigh_mass", "thigh_inertia",
                                  "thigh_com", "shank_mass", "shank_inertia", "shank_com", "leg_length", "gravity")

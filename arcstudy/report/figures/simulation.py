@@ -24,6 +24,7 @@ from ..plotting import (
     no_data,
     stick_legend_handles,
 )
+from ..manifest import robot_of
 from ..registry import FigureSet
 from ..tables import XI_UNIT_TEX, leg_length
 from .common import (
@@ -31,7 +32,6 @@ from .common import (
     frame_rows,
     MAX_LINE_SAMPLES,
     points_near,
-    robot_for,
     status_of,
     step_of,
     step_words,
@@ -79,7 +79,7 @@ def fig03_stick_diagrams(tables: Mapping[str, pd.DataFrame], manifest: Mapping) 
         rows = trajectory[trajectory["point"] == point]
         step = step_of(rows)
         rows = rows[rows["step"] == step].sort_values("t")
-        robot = robot_for(manifest, r)
+        robot = robot_of(manifest, r)
         frames = frame_rows(rows)
         xs = []
         for i, (_, row) in enumerate(frames.iterrows()):

@@ -33,13 +33,13 @@ from ..plotting import (
     shade_cases,
     symmetric_limits,
 )
+from ..manifest import gait_of
 from ..registry import FigureSet
 from ..tables import (
     LABELS,
     SYMBOLS,
     axis_label,
     column,
-    config_value,
     find_column,
     leg_length,
     ok_rows,
@@ -228,8 +228,7 @@ def _fig09_rows(table: pd.DataFrame, manifest: Mapping) -> tuple[pd.DataFrame, f
     step = find_column(table, "step_angle")
     value = fig09_step_angle(table)
     if step is None or value is None:
-        fixed = config_value(manifest, "gait", "step_angle")
-        return table, float(fixed) if isinstance(fixed, (int, float)) else None
+        return table, gait_of(manifest).step_angle
     return table[np.isclose(table[step].astype(float), value)], value
 
 

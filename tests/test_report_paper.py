@@ -129,7 +129,7 @@ def com_tables(downward=True):
         vy_pre = -0.05 * (1.1 - r) if downward else 0.05 * (r - 0.5)
         com.append({"point": point, "radius": r, "step_angle": STEP, "vx_pre": 0.55 - 0.1 * r,
                     "vy_pre": vy_pre, "vx_post": 0.5 - 0.1 * r, "vy_post": 0.03 + 0.02 * r})
-    from arcstudy.studies.com import simple_model_rows
+    from arcstudy.studies.com.point import simple_model_rows
 
     simple = pd.DataFrame([{"point": point, **row} for point, r in enumerate(RADII)
                            for row in simple_model_rows(RobotParams(radius=r, leg_length=LEG), GaitParams(step_angle=STEP))])

@@ -16,10 +16,10 @@ import numpy as np
 import pandas as pd
 
 from ..declare import Column, pretty_unit
-from .manifest import robot_of, sweep_of
 from ..model.params import GAIT, ROBOT
 from ..studies import tables as declared
 from ..sweep.registry import EXTRA_STUDIES_ENV, available_studies
+from .manifest import robot_of, sweep_of
 
 #: Pseudo-potential V, xi = sigma^2 / 2 and its fixed point share this unit (sigma in kg m^2 s^-1).
 XI_UNIT = pretty_unit(declared.XI)
@@ -38,14 +38,11 @@ def _catalog_for(extra_studies: str) -> dict[str, Column]:
     """Every declared column by name: the parameters (by sweep key), then every study's tables.
 
     A name declared by several tables keeps its first declaration (the parameters', then the
-    built-in studies' in ``arcstudy.studies.tables`` order, then any registered study's).
+    built-in studies' in the registry's order, then any registered study's).
     """
     columns: dict[str, Column] = {}
     for param in (*ROBOT, *GAIT):
         columns.setdefault(param.key, param.column())
-    for table in declared.TABLES.values():
-        for column in table.columns:
-            columns.setdefault(column.name, column)
     for spec in available_studies().values():
         for name in spec.table_names():
             table = spec.declaration(name)

@@ -4,13 +4,15 @@ Registration is this list: a module's figures reach the report only through ``FI
 below (importing a module registers nothing anywhere else). A new study kind's figures are a
 module ``report/figures/<kind>.py`` with ``FIGURES = FigureSet("<kind>")`` and one line here.
 
-A plugin study (``ARCSTUDY_EXTRA_STUDIES=module:attr``) gets figures by defining ``FIGURES``, a
-``FigureSet`` of its kind, in that same module.
+A plugin study (``ARCSTUDY_EXTRA_STUDIES=package`` or ``module:attr``) gets figures by defining
+``FIGURES``, a ``FigureSet`` of its kind, in that module or, for a study package, in its
+``figures`` module (imported by the report only, so a sweep never imports matplotlib for it).
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import os
 from collections.abc import Mapping
 
@@ -55,11 +57,15 @@ FIGURE_SETS: tuple[FigureSet, ...] = (
 
 
 def plugin_figure_sets() -> tuple[FigureSet, ...]:
-    """The ``FIGURES`` of the modules named by ``ARCSTUDY_EXTRA_STUDIES`` (those that define one)."""
+    """The ``FIGURES`` of the plug-in studies named by ``ARCSTUDY_EXTRA_STUDIES``: the module's own,
+    else its package's ``figures`` module's (those that define one)."""
     found = []
     for reference in filter(None, (part.strip() for part in os.environ.get(EXTRA_STUDIES_ENV, "").split(","))):
-        module = importlib.import_module(reference.partition(":")[0])
+        name = reference.partition(":")[0]
+        module = importlib.import_module(name)
         figures = getattr(module, "FIGURES", None)
+        if figures is None and hasattr(module, "__path__") and importlib.util.find_spec(f"{name}.figures"):
+            figures = getattr(importlib.import_module(f"{name}.figures"), "FIGURES", None)
         if isinstance(figures, FigureSet):
             found.append(figures)
     return tuple(found)

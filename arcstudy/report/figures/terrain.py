@@ -15,7 +15,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ...studies.rough_ground_tables import FALLS
+from ...studies.terrain.tables import FALLS
 from ..plotting import line_colours, no_data, radius_colour, radius_norm
 from ..registry import FigureSet
 from ..tables import ok_rows

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from ..spec import study
-from .tables import COM, COM_PATH
+from .tables import COM, COM_PATH, SIMPLE_MODEL
 from .options import ComOptions
 
-SPEC = study("com", ComOptions, [COM, COM_PATH], "CoM path over a step and CoM velocity across the impact (Figs 5-6).")
+SPEC = study("com", ComOptions, [COM, COM_PATH, SIMPLE_MODEL],
+             "CoM path over a step and CoM velocity across the impact, the simple model beside (Figs 5-6).")

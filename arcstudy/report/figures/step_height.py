@@ -1,5 +1,5 @@
 """The step-height study's figure: how high a single step up or down each foot radius survives
-(``configs/paper/rough-ground-step-height.yaml`` makes the report's section)."""
+(``configs/beyond-paper/rough-ground-step-height.yaml`` makes the report's section)."""
 
 from __future__ import annotations
 

@@ -37,8 +37,6 @@ TOY = {
                          options_section="toy_contact", options_model=ToyOptions,
                          solver_module=point.__name__, description="toy: contact distance at impact",
                          tables=(TOY,))
-
-        from . import figures  # noqa: E402,F401  (registers its figure with the report)
         ''',
     "options.py": '''
         from pydantic import Field
@@ -80,11 +78,13 @@ TOY = {
     "figures.py": '''
         from matplotlib.figure import Figure
 
-        from arcstudy.report.registry import caption, generic_figure
+        from arcstudy.report.registry import FigureSet
+
+        FIGURES = FigureSet("toy_contact")  # the report finds it here: <study package>.figures.FIGURES
 
 
-        @generic_figure("toy_contact", title="Toy: contact distance against the foot radius",
-                        shows="The distance between the contact points at impact against R.")
+        @FIGURES.generic_figure("toy_contact", title="Toy: contact distance against the foot radius",
+                                shows="The distance between the contact points at impact against R.")
         def toy_figure(tables, manifest):
             table = tables["toy_contact"]
             fig = Figure(figsize=(4, 3))
@@ -95,7 +95,7 @@ TOY = {
             return fig
 
 
-        @caption("toy_contact", generic=True)
+        @FIGURES.caption(generic=True)
         def toy_caption(tables, manifest):
             d = tables["toy_contact"]["contact_distance"]
             return f"The toy's contact distance falls from {d.max():.3f} m to {d.min():.3f} m as R grows."

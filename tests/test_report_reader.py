@@ -46,6 +46,15 @@ def test_one_line_per_combination_of_the_other_coordinates_against_the_radius():
             x = np.asarray(line.get_xdata(), float)
             assert len(x) == len(RADII) and np.all(np.diff(x) > 0)  # one pass along R: no zig-zag
     assert "radius" in fig.axes[0].get_xlabel()
+    # colour by leg length, line style by torso mass: lines of one leg length look alike
+    drawn = [line for line in fig.axes[1].get_lines() if len(line.get_xdata()) == len(RADII)
+             and line.get_linestyle() not in ("None", "", " ")]
+    looks = {line.get_label(): (line.get_color(), line.get_linestyle()) for line in drawn}
+    for leg in LEGS:
+        assert looks[f"{leg:g} m, 10 kg"][0] == looks[f"{leg:g} m, 25 kg"][0]
+        assert looks[f"{leg:g} m, 10 kg"][1] != looks[f"{leg:g} m, 25 kg"][1]
+    assert len({looks[f"{leg:g} m, 10 kg"][0] for leg in LEGS}) == len(LEGS)
+    assert len({style for _, style in looks.values()}) == len(MASSES)
     legend = [text.get_text() for text in fig.legends[0].get_texts()]
     assert "leg length, torso mass:" in legend and "0.7 m, 10 kg" in legend and "0.9 m, 25 kg" in legend
 
@@ -57,6 +66,7 @@ def test_the_finding_gives_each_lines_crossing():
             assert f"at R = {leg:.2f} m for leg length {leg:g} m, torso mass {mass:g} kg" in found, found
     assert "δ² crosses 1 at l =" not in found
     assert "The first crossing lies 0 mm above the leg length of its line." in found
+    assert "At R = l itself δ² is 1, as the paper has it." in found  # delta2 = 1 + (R - l) / 2
 
 
 def test_a_range_whose_ends_print_alike_is_one_value():

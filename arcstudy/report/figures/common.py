@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ..findings import join_words
-from ..plotting import failed_handle, mark_failed
+from ..plotting import failed_handle, line_colours, mark_failed
 from ..tables import find_column, ok_rows, sweep_axes, unit_of
 
 
@@ -93,6 +93,24 @@ def line_groups(table: pd.DataFrame, others: list[str], limit: int | None = MAX_
     if limit is not None and total > limit:
         groups = [groups[i] for i in np.linspace(0, total - 1, limit).round().astype(int)]
     return groups, total
+
+
+#: Line styles of a second coordinate's values (with colour for the first).
+LINE_STYLES = ("-", "--", ":", "-.")
+
+
+def line_styles(groups: list[pd.DataFrame], others: list[str]) -> list[tuple]:
+    """(colour, line style) per line: with two other coordinates, the second of at most four values,
+    the colour says the first coordinate's value and the style the second's, so that the lines of
+    one leg length look alike; else one colour per line, solid."""
+    if len(others) == 2:
+        first = sorted({round(float(rows[others[0]].iloc[0]), 9) for rows in groups})
+        second = sorted({round(float(rows[others[1]].iloc[0]), 9) for rows in groups})
+        if len(second) <= len(LINE_STYLES):
+            colours = line_colours(len(first))
+            return [(colours[first.index(round(float(rows[others[0]].iloc[0]), 9))],
+                     LINE_STYLES[second.index(round(float(rows[others[1]].iloc[0]), 9))]) for rows in groups]
+    return [(colour, "-") for colour in line_colours(len(groups))]
 
 
 STICK_FRAMES = 8

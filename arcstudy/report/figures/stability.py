@@ -48,6 +48,7 @@ from ..tables import (
 )
 from .common import (
     coordinate_name,
+    line_styles,
     crossing_text,
     generic_axes,
     groups_by,
@@ -334,7 +335,7 @@ def stability_overview(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
     x, others = generic_axes(table, manifest)
     case = find_column(table, "case")
     groups, _ = line_groups(valid, others, names=False)
-    colours = line_colours(len(groups))
+    styles = line_styles([rows for _, rows in groups], others)
     fig = Figure(figsize=(8.6 if others else 8.0, 3.3), layout="constrained")
     axes = fig.subplots(1, 2, sharex=True)
     legs = sorted({round(float(v), 9) for v in valid["leg_length"]}) if "leg_length" in valid else []
@@ -347,9 +348,9 @@ def stability_overview(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
         if quantity is None or valid.empty:
             no_data(ax)
             continue
-        for colour, (label, rows) in zip(colours, groups):
+        for (colour, style), (label, rows) in zip(styles, groups):
             rows = rows.sort_values(x)
-            ax.plot(rows[x], rows[quantity], color=colour, label=label, zorder=2)
+            ax.plot(rows[x], rows[quantity], color=colour, linestyle=style, label=label, zorder=2)
             if case is not None:
                 mark_cases(ax, rows[x], rows[quantity], rows[case], colour)
         reference_line(ax, level)
@@ -393,6 +394,15 @@ def stability_overview_finding(tables: Mapping[str, pd.DataFrame], manifest: Map
         group = f" for {label}" if label else ""
         clauses.append(f"at {name} = {crossing_text(where, unit or '')}{group}" if where else f"nowhere{group}")
     sentences = ["δ² crosses 1 " + "; ".join(clauses) + "."]
+    at_leg = [float(row[d2]) for _, rows in groups for _, row in rows.iterrows()
+              if x == "radius" and "leg_length" in rows and abs(float(row[x]) - float(row["leg_length"])) < 1e-9]
+    if at_leg:
+        if max(abs(v - 1.0) for v in at_leg) < 5e-5:
+            sentences.append("At R = l itself δ² is 1, as the paper has it.")
+        else:
+            side = "below" if max(at_leg) < 1 else "above" if min(at_leg) > 1 else "on either side of"
+            sentences.append(f"At R = l itself δ² is {value_span(min(at_leg), max(at_leg), '.4f')}, {side} 1 "
+                             "(the paper has δ² = 1 there).")
     if x == "radius" and "leg_length" in others:
         edge = [(float(rows["leg_length"].iloc[0]), crossings(rows[x], rows[d2], level=1.0)) for _, rows in groups]
         above = [where[0] - leg for leg, where in edge if where]

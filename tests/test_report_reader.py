@@ -177,3 +177,15 @@ def test_the_page_reads_in_that_order_with_the_provenance_in_one_appendix(tmp_pa
     appendix = html.index('<h2>Appendix: provenance</h2>')
     assert html.count("<dt>config hash</dt>") == 3 and html.index("<dt>config hash</dt>") > appendix
     assert "All 3 were computed by arcstudy 0.1.0 at commit 614286d." in html
+
+
+def test_every_study_kind_has_a_figure_for_a_folder_of_any_name():
+    """A folder of any built-in study kind, named as a user names a sweep, gets at least one figure
+    (the paper figures of the kinds that only had those, Floquet's and the passive walker's own)."""
+    from arcstudy.report.figures import FIGURE_SETS, figures_for
+    from arcstudy.sweep.registry import STUDIES
+
+    kinds = {figures.study for figures in FIGURE_SETS if figures.study is not None}
+    assert kinds <= set(STUDIES), kinds - set(STUDIES)  # no figure set for a study that does not exist
+    for kind in STUDIES:
+        assert figures_for({"name": "my-own-sweep", "study": kind}), kind

@@ -212,6 +212,14 @@ class FigureSet:
             return function
         return decorator
 
+    def also_generic(self, *keys: str) -> None:
+        """Make the paper figures under ``keys`` (captions and expected outcomes included) this
+        kind's generic figures as well, so that a folder of the kind whose name lists no paper
+        figure (a user's own basin sweep) still gets them. Call it after their captions."""
+        for key in keys:
+            for spec in self._last(key, False):
+                self._add(self.generic, replace(spec, key=str(self.study)))
+
     def specs(self) -> list[FigureSpec]:
         """Every figure of the set: the paper figures by key, then the generic ones."""
         return [spec for key in sorted(self.paper) for spec in self.paper[key]] + list(self.generic)

@@ -125,3 +125,7 @@ def fig10_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
         agree = int(checks["agrees"].astype(bool).sum())
         sentences.append(f"The full-order simulation agrees with the predicted edge at {agree} of {len(checks)} checks.")
     return " ".join(sentences)
+
+
+#: A basin folder whose name lists no paper figure (a user's own sweep) gets these.
+FIGURES.also_generic("fig10")

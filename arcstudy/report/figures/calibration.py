@@ -91,3 +91,7 @@ def table02_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
     if len(target):
         sentences.append(f"Target ξ_c = {target.iloc[0]:.4g}; reached {value_span(xi.min(), xi.max(), '.4g')}.")
     return " ".join(sentences)
+
+
+#: A calibration folder whose name lists no paper figure (a user's own sweep) gets these.
+FIGURES.also_generic("table02")

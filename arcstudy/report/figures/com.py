@@ -177,3 +177,7 @@ def fig06_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     sentence += (f". After impact it is {post.min():.3f} to {post.max():.3f} m/s; the horizontal velocity "
                  f"drops from {com['vx_pre'].mean():.3f} to {com['vx_post'].mean():.3f} m/s on average.")
     return sentence
+
+
+#: A com folder whose name lists no paper figure (a user's own sweep) gets these.
+FIGURES.also_generic("fig05", "fig06")

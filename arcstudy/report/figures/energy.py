@@ -88,3 +88,7 @@ def fig12_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
         sentences[-1] += f"; cost of transport {value_span(cot.min(), cot.max(), '.3g')}"
     sentences[-1] += "."
     return " ".join(sentences)
+
+
+#: A energy folder whose name lists no paper figure (a user's own sweep) gets these.
+FIGURES.also_generic("fig12")

@@ -92,3 +92,7 @@ def fig07_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
                          f"({'always positive' if (i_sigma > 0).all() else 'NOT always positive'}); "
                          f"it varies by at most {spread.max() * 100:.1f} % over a step.")
     return " ".join(sentences)
+
+
+#: A profile folder whose name lists no paper figure (a user's own sweep) gets these.
+FIGURES.also_generic("fig07")

@@ -425,3 +425,7 @@ def fig11_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
         sentences.append(f"The analytic map predicts each step's ξ from the previous one to within "
                          f"{max(worst_map) * 100:.2g} % (largest relative difference).")
     return " ".join(sentences)
+
+
+#: A simulation folder whose name lists no paper figure (a user's own sweep) gets these.
+FIGURES.also_generic("fig11")

@@ -1,7 +1,7 @@
 """The terrain study's figures (walking on random ground): MFPT, survival curves, failure modes.
 
 Generic figures of the ``terrain`` study (any result directory of that kind without a ``control:``
-section gets them; ``configs/paper/rough-ground-terrain.yaml`` makes the report's section). Each
+section gets them; ``configs/beyond-paper/rough-ground-terrain.yaml`` makes the report's section). Each
 caption computes its finding from the tables.
 """
 

@@ -149,7 +149,7 @@ def _make_report(tmp_path: Path, config: Path, out: Path, **env) -> subprocess.C
     bin_dir = Path(sys.executable).parent
     html = tmp_path / "report.html"
     return subprocess.run(
-        ["make", "--no-print-directory", "-s", str(html), f"PAPER_CONFIGS={config}", f"PAPER_OUT={out}",
+        ["make", "--no-print-directory", "-s", str(html), f"REPORT_CONFIGS={config}", f"RESULTS={out}",
          f"REPORT_HTML={html}", f"BIN={bin_dir}"],
         cwd=REPO_ROOT, env=subprocess_env(**env), capture_output=True, text=True, timeout=600)
 

@@ -295,10 +295,12 @@ def _zoom_to(ax, pieces: list[np.ndarray], axis: str = "y", margin: float = 0.08
 @FIGURES.paper_figure(
     "fig11", study="simulation",
     title="Fig. 11 — Convergence of the full-order simulation from a perturbed start",
-    shows=("For the radii nearest 0, 0.5, 0.8 and 1.3 m (one colour each): (a) θ3 against time, "
-           "(b) the phase portrait θ3' against θ3, (c) pre-impact ξ per step from the simulation "
-           "(line) and the analytic map's one-step prediction (open markers), (d) |ξ_k − ξ_c| (or "
-           "|ξ_k+1 − ξ_k| where there is no cycle) on a log scale: a straight line of slope log δ²."),
+    shows=("For the radii nearest 0, 0.5, 0.8 and 1.3 m (one colour each): (a) θ3' just before each "
+           "impact against the time of that impact, (b) the phase portrait θ3' against θ3, (c) pre-impact "
+           "ξ per step from the simulation (line) and the analytic map's one-step prediction (open "
+           "markers), (d) |ξ_k − ξ_c| (or |ξ_k+1 − ξ_k| where there is no cycle) on a log scale: a "
+           "straight line of slope log δ². Panels (a)–(c) are scaled to the runs that do not diverge; a "
+           "diverging run (above the leg length) leaves them and is followed in (d)."),
     paper=("Over 100 steps R = 0 and 0.5 m converge (0.5 m more slowly), R = 0.8 m is neutral (the "
            "motion stays where it starts) and R = 1.3 m diverges."),
 )

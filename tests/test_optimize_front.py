@@ -43,3 +43,77 @@ def test_front_is_monotone_meets_each_requirement_and_is_checked_by_monte_carlo(
     assert set(made["radius_scores"].columns) <= {c.name for c in RADIUS_SCORES.columns}
     met = decision[decision["radius"].notna()]
     assert (met["radius"] == 0.5).all() and len(met) >= 1
+
+
+class _Problem:
+    """Stands in for GaitProblem: one scaled variable, the requirement read from the limits."""
+
+    def __init__(self, robot, start, limits, **_):
+        self.required, self.z0 = limits.mfpt, None
+
+    def scale(self, values):
+        return list(values)
+
+
+def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
+    """A solver that stops short at N = 10 from the unconstrained start (a dearer design) and finds
+    nothing at N = 30 from it, but finds the N = 100 optimum: the backward pass solves N = 30 and
+    N = 10 again from their neighbour's optimum, so the front's cost rises with N; a cost that
+    still falls as N rises is the row's status, not a note."""
+    from types import SimpleNamespace
+
+    from arcstudy.studies import optimize_front as front
+
+    costs = {10.0: 0.05, 30.0: None, 100.0: 0.04}  # (cost, or None: infeasible) from a cold start
+    calls = []
+
+    def solve(problem, **_):
+        calls.append((problem.required, problem.z0))
+        if problem.z0 is None or problem.z0[0] > 0.045 or problem.required == 100.0:
+            cost = costs[problem.required]
+        else:  # from a good start: that design, or a cheaper one
+            cost = min(problem.z0[0], 0.035 + problem.required * 1e-5)
+        feasible = cost is not None
+        return SimpleNamespace(feasible=feasible, objective=cost if feasible else math.nan,
+                               values={"c": cost} if feasible else {}, gait=cost, converged=feasible,
+                               iterations=3, max_violation=0.0 if feasible else 1.0, active=(), seconds=0.1,
+                               reason="" if feasible else "no feasible design found")
+
+    monkeypatch.setattr(front, "GaitProblem", _Problem)
+    monkeypatch.setattr(front, "optimize_gait", solve)
+    monkeypatch.setattr(front, "prepare", lambda robot, gait, **_: SimpleNamespace(
+        gait=gait, biped=None, path=None, map=SimpleNamespace(xi_c=1.0)))
+    monkeypatch.setattr(front, "surrogate_mfpt", lambda *a, **k: SimpleNamespace(mfpt=1e4))
+    monkeypatch.setattr(front, "monte_carlo", lambda *a, **k: {"mfpt_mc_low": 5e3, "mfpt_mc_high": 2e4})
+    options = OptimizeOptions(starts=1, require=RequireOptions(mfpt=(100.0, 10.0, 30.0), runs=1))
+    from arcstudy.analysis.optimize import Limits
+    rows = front.front_rows(RobotParams(), GaitParams(), {"limits": Limits(friction=0.6)}, options,
+                            lambda g, xi, mu, o: {"cost_of_transport": g.gait}, lambda m, lim: [], {"radius": 0.5})
+    assert [r["required_mfpt"] for r in rows] == [10.0, 30.0, 100.0]
+    assert [r["status"] for r in rows] == ["ok", "ok", "ok"]
+    cost = [r["cost_of_transport"] for r in rows]
+    assert cost == sorted(cost) and cost[-1] == 0.04
+    assert cost[0] < 0.05  # the repair found a cheaper design than the point the solver stopped at
+    assert all("solved again from the optimum of N" in r["reason"] for r in rows[:2])
+    # N = 30 solved again from N = 100's design, then N = 10 from N = 30's
+    assert calls[3:] == [(30.0, [0.04]), (10.0, [min(0.04, 0.035 + 30e-5)])]
+
+    # a front that the solver cannot repair is named in the status
+    monkeypatch.setattr(front, "FRONT_TOL", -1.0)  # every later point counts as cheaper
+    rows = front.front_rows(RobotParams(), GaitParams(), {"limits": Limits(friction=0.6)}, options,
+                            lambda g, xi, mu, o: {"cost_of_transport": g.gait}, lambda m, lim: [], {"radius": 0.5})
+    assert [r["status"] for r in rows][1:] == ["not_monotone", "not_monotone"]
+
+
+@pytest.mark.slow
+def test_front_is_monotone_at_the_paper_robots_small_radius():
+    """R = 0.25 m, the paper's robot at mu = 0.6: the radius where 30 iterations left the N = 10
+    point dearer than N = 100's. Every point that meets its N costs no less than the one before."""
+    options = OptimizeOptions(friction=0.6, clearance=0.01, xi_c=16.27, starts=1, simulate=False,
+                              require=RequireOptions(mfpt=(10.0, 100.0), height_std=0.01, runs=3, max_steps=40,
+                                                     max_iterations=30))
+    front = study.run_point(RobotParams(radius=0.25), GaitParams(), options)["optimize_front"]
+    ok = [r for r in front if r["status"] == "ok"]
+    assert len(ok) == 2, [(r["status"], r["reason"]) for r in front]
+    assert ok[0]["cost_of_transport"] <= ok[1]["cost_of_transport"] * (1 + FRONT_TOL)
+    assert all(r["mfpt_markov"] >= r["required_mfpt"] * (1 - 1e-2) for r in ok)

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -49,6 +50,7 @@ from scipy.special import ndtr
 
 from ..control.reference import ReferencePath
 from ..model.biped import Biped
+from .cycle import ground_reaction_coefficients
 from .poincare import path_quantities
 
 #: th3 samples of the zero dynamics over the extended step [-].
@@ -112,6 +114,7 @@ class StepModel:
         self._W = lambda x: W(x) - W(path.th3_i)
         self._t, self._g_values = ascending, g_values
         self._I = CubicSpline(ascending, I_sigma[::-1])
+        self._stance = self._stance_constraints(along, ascending, friction)
         height = np.asarray(gen.swing_foot_vec(q, p)[1], float)[::-1]   # ascending th3
         self.trip_height = float(CubicSpline(ascending, height)(0.0))
         # the descending branch: from the highest point before th3 = 0 down to the lowest point past
@@ -124,6 +127,24 @@ class StepModel:
         h_branch, t_branch = h_branch[keep], t_branch[keep]
         self._touchdown = CubicSpline(h_branch, t_branch)
         self.lowest_landing = float(h_branch[0])
+
+    def _stance_constraints(self, along: dict, ascending: np.ndarray, friction: float):
+        """The stance foot's limits along the extended step as ``alpha(th3) + beta(th3) xi >= 0``:
+        R_y >= 0 (lift-off) and, with finite friction, mu R_y -+ R_x >= 0 (slip), R = a + b xi the
+        ground reaction on the path (eq. 60, ``analysis.cycle.ground_reaction_coefficients``).
+        Returns a spline of the (constraints, 2) coefficients over ascending th3."""
+        def spline(name):
+            return CubicSpline(ascending, along[name][::-1])
+        x_g, y_g, i_s = spline("x_G"), spline("y_G"), spline("I_sigma")
+        prof = SimpleNamespace(I_sigma=i_s(ascending), dI_sigma=i_s.derivative()(ascending),
+                               dx_g=x_g.derivative()(ascending), d2x_g=x_g.derivative(2)(ascending),
+                               dy_g=along["dy_G"][::-1], d2y_g=CubicSpline(ascending, along["dy_G"][::-1]).derivative()(ascending),
+                               K1=along["K1"][::-1], K2=along["K2"][::-1])
+        (ax, bx), (ay, by) = ground_reaction_coefficients(prof, self.biped.total_mass, self.biped.robot.gravity)
+        rows = [(ay, by)]
+        if math.isfinite(friction):
+            rows += [(friction * ay - ax, friction * by - bx), (friction * ay + ax, friction * by + bx)]
+        return CubicSpline(ascending, np.stack([np.stack(r, axis=-1) for r in rows], axis=1))  # (N, c, 2)
 
     # --- pieces --------------------------------------------------------------------------------
     def touchdown(self, g):
@@ -155,18 +176,53 @@ class StepModel:
     def critical_start(self, t0: np.ndarray, t_end: np.ndarray) -> np.ndarray:
         """Smallest xi at th3 = t0 that reaches th3 = t_end without xi reaching 0 (broadcasting
         arrays of starts and ends) [(kg m^2/s)^2]."""
+        return self.start_bounds(t0, t_end, stance=False)[0]
+
+    def start_bounds(self, t0, t_end, stance: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """The xi at th3 = t0 from which the stance reaches th3 = t_end: (lowest, highest)
+        (broadcasting arrays of starts and ends) [(kg m^2/s)^2].
+
+        Along the zero dynamics xi(t) = A(t) xi0 + B(t), so every limit alpha + beta xi(t) >= 0 is
+        affine in the start xi0 at each th3: a lower bound where its slope is positive, an upper
+        one where it is negative. The lowest start is the largest lower bound over the step of xi
+        >= 0 (rocking back) and, with ``stance``, of the stance foot's limits (``_stance_
+        constraints``: lift-off, slip); the highest the smallest upper bound (inf: none). Each
+        extreme over the step's samples is refined by the parabola through the best sample and its
+        neighbours, so that it moves smoothly with the gait."""
         t0, t_end = np.broadcast_arrays(np.asarray(t0, float), np.asarray(t_end, float))
         u = np.linspace(0.0, 1.0, CREST_POINTS)
         t = t_end[..., None] + (t0 - t_end)[..., None] * u
-        gap = self._W(t0)[..., None] - self._W(t)
-        k = np.clip(np.argmax(gap, axis=-1), 1, CREST_POINTS - 2)
-        y0, y1, y2 = (np.take_along_axis(gap, (k + d)[..., None], axis=-1)[..., 0] for d in (-1, 0, 1))
+        G0 = self._G(t0)[..., None]
+        with np.errstate(over="ignore", invalid="ignore"):
+            A = np.exp(2.0 * (self._G(t) - G0))             # d xi(t) / d xi0
+            B = np.exp(2.0 * self._G(t)) * (self._W(t) - self._W(t0)[..., None])
+            lower = _crest(-B / A)                         # xi(t) >= 0
+            upper = np.full(t0.shape, np.inf)
+            if stance:
+                coeffs = self._stance(t)                    # (..., CREST_POINTS, c, 2)
+                alpha, beta = coeffs[..., 0], coeffs[..., 1]
+                slope = beta * A[..., None]
+                offset = alpha + beta * B[..., None]
+                bound = -offset / np.where(slope != 0.0, slope, 1.0)
+                for c in range(alpha.shape[-1]):
+                    rising = slope[..., c] > 0
+                    lower = np.maximum(lower, _crest(np.where(rising, bound[..., c], -np.inf)))
+                    upper = np.minimum(upper, -_crest(np.where(slope[..., c] < 0, -bound[..., c], -np.inf)))
+        return np.maximum(lower, 0.0), upper
+
+
+def _crest(values: np.ndarray) -> np.ndarray:
+    """The largest of samples along the last axis, refined by the parabola through the best sample
+    and its neighbours (-inf samples: no bound there)."""
+    n = values.shape[-1]
+    k = np.clip(np.argmax(values, axis=-1), 1, n - 2)
+    y0, y1, y2 = (np.take_along_axis(values, (k + d)[..., None], axis=-1)[..., 0] for d in (-1, 0, 1))
+    best = np.max(values, axis=-1)
+    with np.errstate(invalid="ignore"):
         curvature = y0 - 2.0 * y1 + y2
-        # the crest refined by the parabola through the best sample and its neighbours, so that it
-        # moves smoothly with the gait rather than in steps of the samples
-        refined = np.where(curvature < 0, y1 - 0.125 * (y0 - y2) ** 2 / np.where(curvature < 0, curvature, -1.0), y1)
-        best = np.maximum(np.max(gap, axis=-1), refined)
-        return np.exp(2.0 * self._G(t0)) * np.maximum(best, 0.0)
+        finite = np.isfinite(y0) & np.isfinite(y2) & (curvature < 0)
+        refined = np.where(finite, y1 - 0.125 * (y0 - y2) ** 2 / np.where(finite, curvature, -1.0), -np.inf)
+    return np.maximum(best, refined)
 
 
 def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -233,7 +289,7 @@ def _admissible_range(nodes: np.ndarray, ratio: np.ndarray, friction: float, lo:
 
 def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, friction: float = math.inf,
                    xi_nodes: int = XI_NODES, height_nodes: int = HEIGHT_NODES,
-                   model: StepModel | None = None) -> SurrogateResult:
+                   model: StepModel | None = None, stance: bool = True) -> SurrogateResult:
     """The surrogate chain's MFPT of a gait's cycle on normal landing heights of deviation ``std`` [m].
 
     Parameters
@@ -248,6 +304,9 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
         Coulomb coefficient at the impacts (inf: none) [-].
     xi_nodes, height_nodes : int
         The chain's grid [-].
+    stance : bool
+        Whether a step whose stance foot lifts off or slips along the stance falls (``StepModel.
+        start_bounds``); False: rocking back only, as before the stance limits were modelled.
     """
     if not std > 0:
         raise ValueError(f"std must be > 0, got {std}")
@@ -284,11 +343,13 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
     edges = np.concatenate([[xi[0] - 0.5 * (xi[1] - xi[0])], 0.5 * (xi[1:] + xi[:-1]),
                             [xi[-1] + 0.5 * (xi[-1] - xi[-2])]])
     # (j: height landed on, k: next height) -> the next step from th3_new[j] to t_td[k]
-    crit = m.critical_start(th3_new[:, None], t_td[None, :])                      # (n_h, n_h)
+    lowest_start, highest_start = m.start_bounds(th3_new[:, None], t_td[None, :], stance=stance)  # (n_h, n_h)
     start_edges = D[:, None] * edges[None, :]                                      # (n_h, n_xi + 1)
-    survive = np.clip((start_edges[:, 1:, None] - crit[:, None, :])
-                      / (start_edges[:, 1:] - start_edges[:, :-1])[:, :, None], 0.0, 1.0)  # (n_h, n_xi, n_h)
-    survive = survive * survive * (3.0 - 2.0 * survive)  # smoothstep: C1 where the crest crosses a cell's edge
+    width = (start_edges[:, 1:] - start_edges[:, :-1])[:, :, None]
+    above = np.clip((start_edges[:, 1:, None] - lowest_start[:, None, :]) / width, 0.0, 1.0)  # (n_h, n_xi, n_h)
+    below = np.clip((highest_start[:, None, :] - start_edges[:, :-1, None]) / width, 0.0, 1.0)
+    # smoothstep: C1 where a bound crosses a cell's edge; the cell's share between both bounds
+    survive = above * above * (3.0 - 2.0 * above) * below * below * (3.0 - 2.0 * below)
     nxt = m.propagate(th3_new[:, None, None], (D[:, None] * xi[None, :])[:, :, None], t_td[None, None, :])
     clamped = float(np.mean((nxt[n_h // 2] < xi[0]) | (nxt[n_h // 2] > xi[-1])))
     # each next xi shared between three xi nodes by quadratic B-spline weights (C1 in xi, so the

@@ -31,7 +31,7 @@ from . import figures_feedback as _figures_feedback  # noqa: F401  (issue 21: fe
 from . import figures_floquet as _figures_floquet  # noqa: F401  (the Floquet multipliers)
 from . import figures_soft_contact as _figures_soft_contact  # noqa: F401  (the soft-contact engine)
 from .claims import claims_table
-from .findings import failure_sentence
+from .findings import RESULT_STATUSES, failure_sentence
 from .plotting import figure_style
 from .registry import FigureSpec, figures_for, reporting
 from .sections import PARTS, placement, unique_titles
@@ -359,9 +359,12 @@ def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | N
 
 
 def _failures(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
-    """The failed points of the tables, less those whose outcome the figure expects (``spec.expected``)."""
+    """The failed points of the tables, less those whose outcome the figure expects (``spec.expected``)
+    and the rows whose status is the table's result (``findings.RESULT_STATUSES``)."""
     expected = set(spec.expected(tables, manifest)) if spec.expected is not None else set()
     shown = {name: t[~t["point"].isin(expected)] if expected and "point" in t else t for name, t in tables.items()}
+    shown = {name: t[~t["status"].astype(str).isin(RESULT_STATUSES[name])]
+             if name in RESULT_STATUSES and "status" in t else t for name, t in shown.items()}
     return " ".join(s for s in (failure_sentence(t) for t in shown.values()) if s)
 
 

@@ -111,6 +111,11 @@ def join_words(items: Sequence[str]) -> str:
     return ", ".join(items[:-1]) + " and " + items[-1]
 
 
+#: Per table, statuses that are a result, not a failure: a required MFPT that no gait of a radius
+#: reaches is the front's answer at that radius (``optimize_front``), not a point that broke.
+RESULT_STATUSES = {"optimize_front": frozenset({"infeasible"})}
+
+
 def failure_sentence(table: pd.DataFrame, what: str = "points") -> str:
     """How many rows failed and why, e.g. ``"1 of 84 points failed (impact_inadmissible: ...)."``.
 

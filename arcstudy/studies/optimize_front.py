@@ -5,8 +5,8 @@ decision: per required N, the cheapest radius whose gait meets it.
 
 The requirement is imposed with the smooth surrogate chain (``analysis.mfpt_surrogate``) inside the
 optimiser (``Limits.mfpt``). The N are solved in increasing order, each from the previous
-optimum (a continuation: the cost can only rise with N, so the front stays monotone unless the
-solver stops short).
+optimum (a continuation), then once more backwards wherever the solver stopped short: the cost
+rises with N (``front_rows``).
 """
 
 from __future__ import annotations
@@ -74,29 +74,62 @@ def agreement(row: dict) -> str:
 
 def front_rows(robot: RobotParams, start: GaitParams, problem_args: dict, options, measure, violations,
                base: dict) -> list:
-    """One ``optimize_front`` row per required MFPT (increasing), the first from ``start`` (the
-    optimum without the requirement), each later one from the optimum before it.
+    """One ``optimize_front`` row per required MFPT (increasing).
 
     ``problem_args`` are ``GaitProblem``'s (free, objective, limits, degree, actuators, regeneration);
-    ``measure`` and ``violations`` are the optimize study's."""
+    ``measure`` and ``violations`` are the optimize study's.
+
+    Two passes make the front monotone: forward, in increasing N, the first from ``start`` (the
+    optimum without the requirement), each later one from the optimum before it; then backward, a
+    point whose cost is above the next's (the solver stopped short) or that found no feasible design
+    where a larger N did, is solved again from the next point's optimum. That design meets the
+    smaller N too (its MFPT is above the larger one), and the solver keeps a feasible start unless
+    it finds a cheaper design: the cost can then only rise with N. Each point is measured once, at
+    the end; a cost that still falls as N rises (re-measured on the fine grid, beyond FRONT_TOL) is
+    the row's status, ``not_monotone``.
+    """
     req = options.require
     limits0 = problem_args["limits"]
-    rows, z_previous, previous_cost = [], None, -math.inf
-    for required in req.required():
-        limits = replace(limits0, mfpt=required, height_std=req.height_std)
+    required = list(req.required())
+
+    def solve(n, z0):
+        limits = replace(limits0, mfpt=n, height_std=req.height_std)
         problem = GaitProblem(robot, start, **{**problem_args, "limits": limits})
-        if z_previous is not None:
-            problem.z0 = z_previous
+        if z0 is not None:
+            problem.z0 = z0
         res = optimize_gait(problem, starts=1, seed=options.seed, perturbation=options.perturbation,
                             method=options.method, max_iterations=req.max_iterations)
-        row = {**base, "required_mfpt": required, "height_std": req.height_std, "converged": res.converged,
-               "iterations": res.iterations, "max_violation": res.max_violation,
-               "active_constraints": ",".join(res.active), "seconds": res.seconds}
+        z = problem.scale(list(res.values.values())) if res.feasible else None
+        return {"res": res, "z": z, "limits": limits, "from": "", "seconds": res.seconds,
+                "iterations": res.iterations}
+
+    points, z_previous = [], None
+    for n in required:
+        point = solve(n, z_previous)
+        points.append(point)
+        if point["z"] is not None:
+            z_previous = point["z"]
+    for i in range(len(points) - 2, -1, -1):
+        here, after = points[i], points[i + 1]
+        if after["z"] is None:
+            continue
+        if here["z"] is None or here["res"].objective > after["res"].objective * (1.0 + FRONT_TOL):
+            again = solve(required[i], after["z"])
+            again["seconds"] += here["seconds"]
+            again["iterations"] += here["iterations"]
+            again["from"] = f"solved again from the optimum of N = {required[i + 1]:g}"
+            points[i] = again
+
+    rows, previous_cost = [], -math.inf
+    for n, point in zip(required, points):
+        res, limits = point["res"], point["limits"]
+        row = {**base, "required_mfpt": n, "height_std": req.height_std, "converged": res.converged,
+               "iterations": point["iterations"], "max_violation": res.max_violation,
+               "active_constraints": ",".join(res.active), "seconds": point["seconds"]}
         if not res.feasible:
             row.update(status="infeasible", reason=res.reason, mfpt_markov=math.nan)
             rows.append(row)
             continue
-        z_previous = problem.scale(list(res.values.values()))
         try:
             opt = prepare(robot, res.gait, require_admissible=False)
         except PointFailure as f:
@@ -108,7 +141,7 @@ def front_rows(robot: RobotParams, start: GaitParams, problem_args: dict, option
         row["mfpt_markov"] = surrogate_mfpt(opt.biped, opt.path, opt.map.xi_c, req.height_std,
                                             friction=limits.friction).mfpt
         row.update(monte_carlo(opt, req.height_std, req.runs, req.max_steps, req.seed, req.terrain(options.engine)))
-        reasons = []
+        reasons = [point["from"]] if point["from"] else []
         bad = violations(m, limits)
         if bad:
             reasons.append("re-measured on 4001 points, violates " + ",".join(bad))
@@ -116,11 +149,13 @@ def front_rows(robot: RobotParams, start: GaitParams, problem_args: dict, option
         if why:
             reasons.append(why)
         cost = row.get("cost_of_transport", math.nan)
+        status = "ok"
         if cost < previous_cost * (1.0 - FRONT_TOL):
-            reasons.append(f"cheaper than the front point before it ({cost:.4g} < {previous_cost:.4g}): the "
-                           "solver stopped short there")
+            status = "not_monotone"
+            reasons.append(f"cheaper than the front point of a smaller N ({cost:.4g} < {previous_cost:.4g}, beyond "
+                           f"the tolerance {FRONT_TOL:g})")
         previous_cost = max(previous_cost, cost)
-        row.update(status="ok", reason="; ".join(reasons))
+        row.update(status=status, reason="; ".join(reasons))
         rows.append(row)
     return rows
 

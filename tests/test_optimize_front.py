@@ -117,3 +117,21 @@ def test_front_is_monotone_at_the_paper_robots_small_radius():
     assert len(ok) == 2, [(r["status"], r["reason"]) for r in front]
     assert ok[0]["cost_of_transport"] <= ok[1]["cost_of_transport"] * (1 + FRONT_TOL)
     assert all(r["mfpt_markov"] >= r["required_mfpt"] * (1 - 1e-2) for r in ok)
+
+
+def test_infeasible_front_rows_are_a_result_not_failed_points():
+    """A required MFPT no gait of a radius reaches is the front's answer there: the report's
+    'Failed points' leaves it out, and still names a front row that broke."""
+    from types import SimpleNamespace
+
+    from arcstudy.report.build import _failures
+
+    front = pd.DataFrame({"point": [0, 0, 1], "radius": [0.25, 0.25, 0.5], "required_mfpt": [10.0, 1000.0, 10.0],
+                          "status": ["ok", "infeasible", "ok"], "reason": ["", "no feasible design found", ""]})
+    spec = SimpleNamespace(expected=None)
+    assert _failures(spec, {"optimize_front": front}, {}) == ""
+    front.loc[2, ["status", "reason"]] = ["not_monotone", "cheaper than the front point of a smaller N"]
+    text = _failures(spec, {"optimize_front": front}, {})
+    assert "not_monotone" in text and "infeasible" not in text
+    # elsewhere an infeasible row is still a failure
+    assert "infeasible" in _failures(spec, {"optimize": front.iloc[1:2]}, {})

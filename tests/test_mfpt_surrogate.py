@@ -114,3 +114,55 @@ def test_design_path_with_stick_landing_is_what_the_optimiser_sees():
     a = surrogate_mfpt(g.biped, path, g.map.xi_c, 0.015).mfpt
     b = surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.015).mfpt
     assert a == pytest.approx(b, rel=1e-6)
+
+
+def test_transient_reaction_after_an_off_nominal_impact_is_the_full_simulations():
+    """Landing off the level the path was designed for leaves tracking errors whose decay pushes
+    the ground reaction far from the path's (the lift-offs and slips Monte Carlo sees). The
+    surrogate's reaction (the path's plus the closed-loop outputs' accelerations through the
+    reaction's gain) against the full-order simulation from the same impact, sampled at 2 kHz over
+    the first 0.1 s."""
+    from arcstudy.sim.hybrid import simulator_class
+
+    g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+    m = StepModel(g.biped, g.path)
+    sim = simulator_class("fast")(g.biped, g.path, sample_rate=2000.0)
+    weight = g.biped.total_mass * g.biped.robot.gravity
+    swing = 0.0
+    for h in (-0.012, 0.012):
+        t_td = float(m.touchdown(h))
+        rate = math.sqrt(2.0 * g.map.xi_c) / abs(float(m._I(t_td)))  # th3' before the impact
+        imp = g.biped.impact(g.path.q(t_td), -rate * g.path.dq_dth3(t_td), landing=("stick",))
+        traj = sim.run(imp.q, imp.dq, 1, record=True, ground=[0.0]).trajectory
+        t = traj["t"] - traj["t"][0]
+        window = t <= 0.1
+        pieces = np.array([m.landing(h)])
+        predicted = m.transient_reaction(pieces, np.array([g.map.xi_c]), t[window])[0, 0]
+        simulated = np.stack([traj["reaction_x"][window], traj["reaction_y"][window]], axis=1)
+        # to 6 % of M g (the terms of the errors' own size that the surrogate leaves out), where
+        # the reaction swings by more than half of it
+        assert np.max(np.abs(predicted - simulated)) < 0.06 * weight
+        swing = max(swing, float(np.ptp(simulated[:, 1])))
+    assert swing > 0.5 * weight  # the transient is large: the test can tell it from the path's
+
+
+@pytest.mark.slow
+def test_smooth_where_the_transient_decides():
+    """At R = 0.5 on sigma = 12 mm the transient's lift-offs cut the MFPT (what the stance=False
+    chain does not see); the MFPT stays smooth there: forward differences agree with central ones
+    at two step sizes."""
+    robot = RobotParams(radius=0.5)
+    base = prepare(robot, GaitParams(), calibrate_xi=16.27)
+
+    def log_mfpt(extension, stance=True):
+        g = prepare(robot, base.gait.replace(stance_extension=extension))
+        return math.log(surrogate_mfpt(g.biped, g.path, base.map.xi_c, 0.012, stance=stance).mfpt)
+
+    x0 = base.gait.stance_extension
+    f0 = log_mfpt(x0)
+    assert f0 < log_mfpt(x0, stance=False) - 0.2  # the transient is active here
+    for h in (1e-5, 1e-6):
+        forward = (log_mfpt(x0 + h) - f0) / h
+        central = (log_mfpt(x0 + h) - log_mfpt(x0 - h)) / (2 * h)
+        assert forward == pytest.approx(central, rel=2e-2, abs=1e-3)
+        assert abs(central) > 0.1

@@ -22,18 +22,27 @@ out within the step):
   §5) on a fine th3 grid spanning every touchdown, in closed form: xi(t) = exp(2 (G(t) - G(t0)))
   xi0 + exp(2 G(t)) (W(t) - W(t0)), G = int K2, W = int K1 exp(-2 G). The step rocks back (a
   fall) when xi reaches 0 before th3_td: xi_start below exp(2 G(t0)) max_t (W(t0) - W(t)).
+- **Stance limits.** Along the zero dynamics every limit of the stance foot (R_y >= 0; with finite
+  friction |R_x| <= mu R_y; R = a + b xi on the path, eq. 60) is affine in the start xi at each
+  th3: with xi >= 0 they bound the start from below and above (``start_bounds``). After an
+  off-nominal impact the state is off the path: the outputs' errors decay by the closed loop's
+  exact e'' + Kd e' + Kp e = 0, and their accelerations move the reaction by P e''(t) (P from the
+  mass matrix and the CoM Jacobian at the post-impact state). Over the transient the reaction is
+  the path's plus that (``transient_reaction``); a margin that falls through zero is a lift-off or a
+  slip, as the simulator sees it (``transient_margins``): the failure modes Monte Carlo finds
+  along the stance, most of them within 0.1 s of a step up.
 - **Chain.** States (xi_pre, h): the pre-impact xi and the height just landed on, on a fixed grid
   (xi around xi_c, h on +-4 sigma). The next height's probability is shared between the height
   nodes by hat functions (``analysis.markov``'s rule), cut at the trip height; the next xi by hat
   functions in xi; rocking back removes, per state cell, the fraction of the cell below its
-  critical xi (a continuous fraction, not a node's all-or-nothing). MFPT = (I - Q)^-1 1 from
-  (xi_c, 0).
+  critical xi (a continuous fraction, not a node's all-or-nothing), and the transient's lift-off
+  or slip the share of the state's cell (xi_pre, h) where its margin is below zero. MFPT = (I - Q)^-1 1 from (xi_c, 0).
 
 Every piece is a smooth function of the gait's parameters at a fixed grid, so the MFPT is
 continuous in them and differentiable between the grid's hat-function kinks, and it costs a few
-milliseconds. What it leaves out (tested against the landed chain and Monte Carlo, D140s): the
-tracking transients after an off-nominal impact, lift-off and slipping along the stance, scuffing
-at mid-swing.
+milliseconds. What it leaves out (tested against the landed chain and Monte Carlo, D143, D240): the
+transient's effect on xi (the chain still restarts each step on the path at the impact's
+momentum) and on th3(t), scuffing at mid-swing.
 """
 
 from __future__ import annotations
@@ -48,7 +57,8 @@ from scipy import sparse
 from scipy.sparse.linalg import spsolve
 from scipy.special import ndtr
 
-from ..control.reference import ReferencePath
+from ..control.reference import Q_H, Q_TH3, ReferencePath
+from ..control.tracking import Gains, TrackingController
 from ..model.biped import Biped
 from .cycle import ground_reaction_coefficients
 from .poincare import path_quantities
@@ -67,6 +77,14 @@ CREST_POINTS = 41
 #: Landing heights at which the impact map is evaluated (Chebyshev points over the height grid;
 #: D(h) and th3_new(h) are smooth, a polynomial through them serves every height) [-].
 IMPACT_NODES = 5
+#: The tracking transient after an impact is followed over this many 1 / omega (omega = sqrt(Kp),
+#: the slowest output; its error is then below 0.3 % of the impact's) on this many samples [-].
+TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 33
+#: The simulator's "a margin that starts below zero is not seen" is blurred over this fraction of
+#: M g of the margin just after the impact [-].
+TRANSIENT_BLUR = 0.02
+#: Numbers per landing height of ``StepModel.landing`` [-].
+LANDING_PIECES = 22
 #: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
 #: causes (checked: the stationary distribution's mass at the grid's ends is reported).
 XI_SPAN = 0.5
@@ -97,8 +115,10 @@ class SurrogateResult:
 class StepModel:
     """The analytic step-to-step map of one designed gait on ground of any height."""
 
-    def __init__(self, biped: Biped, path: ReferencePath, friction: float = math.inf):
+    def __init__(self, biped: Biped, path: ReferencePath, friction: float = math.inf, gains: Gains = Gains()):
         self.biped, self.path, self.friction = biped, path, friction
+        self.kp, self.kd = np.asarray(gains.kp, float), np.asarray(gains.kd, float)
+        self._controller = TrackingController(biped, path, gains)
         step = path.th3_i - path.th3_f
         t = np.linspace(path.th3_i + EXTENSION * step, path.th3_f - EXTENSION * step, GRID_POINTS)  # descending
         q = path.q(t)
@@ -133,18 +153,17 @@ class StepModel:
         R_y >= 0 (lift-off) and, with finite friction, mu R_y -+ R_x >= 0 (slip), R = a + b xi the
         ground reaction on the path (eq. 60, ``analysis.cycle.ground_reaction_coefficients``).
         Returns a spline of the (constraints, 2) coefficients over ascending th3."""
-        def spline(name):
-            return CubicSpline(ascending, along[name][::-1])
-        x_g, y_g, i_s = spline("x_G"), spline("y_G"), spline("I_sigma")
-        prof = SimpleNamespace(I_sigma=i_s(ascending), dI_sigma=i_s.derivative()(ascending),
-                               dx_g=x_g.derivative()(ascending), d2x_g=x_g.derivative(2)(ascending),
-                               dy_g=along["dy_G"][::-1], d2y_g=CubicSpline(ascending, along["dy_G"][::-1]).derivative()(ascending),
-                               K1=along["K1"][::-1], K2=along["K2"][::-1])
+        # x_G, I_sigma and dy_G/dth3 in one spline: their first and x_G's second derivative
+        fit = CubicSpline(ascending, np.stack([along[k][::-1] for k in ("x_G", "I_sigma", "dy_G")], axis=1))
+        d1, d2 = fit(ascending, 1), fit(ascending, 2)
+        prof = SimpleNamespace(I_sigma=along["I_sigma"][::-1], dI_sigma=d1[:, 1], dx_g=d1[:, 0], d2x_g=d2[:, 0],
+                               dy_g=along["dy_G"][::-1], d2y_g=d1[:, 2], K1=along["K1"][::-1], K2=along["K2"][::-1])
         (ax, bx), (ay, by) = ground_reaction_coefficients(prof, self.biped.total_mass, self.biped.robot.gravity)
-        rows = [(ay, by)]
-        if math.isfinite(friction):
-            rows += [(friction * ay - ax, friction * by - bx), (friction * ay + ax, friction * by + bx)]
-        return CubicSpline(ascending, np.stack([np.stack(r, axis=-1) for r in rows], axis=1))  # (N, c, 2)
+        self._reaction = CubicSpline(ascending, np.stack([np.stack([ax, bx], -1), np.stack([ay, by], -1)], 1))  # (N, 2, 2)
+        #: (constraints, 2): each limit's weights on (R_x, R_y): R_y, mu R_y - R_x, mu R_y + R_x >= 0
+        self._load = np.array([[0.0, 1.0]] + ([[-1.0, friction], [1.0, friction]] if math.isfinite(friction) else []))
+        coeffs = np.einsum("cr,nrk->nck", self._load, self._reaction(ascending))
+        return CubicSpline(ascending, coeffs)  # (N, c, 2): alpha, beta of each limit
 
     # --- pieces --------------------------------------------------------------------------------
     def touchdown(self, g):
@@ -154,18 +173,98 @@ class StepModel:
     def impact(self, g: float) -> tuple[float, float, bool, float]:
         """(D, th3_new, admissible, friction ratio needed at the landing foot) of the held impact
         landing on ``g``: xi_start = D xi_pre."""
+        return self.landing(g)[:4]
+
+    def landing(self, g: float) -> tuple:
+        """``impact``'s four numbers, then what the tracking transient after it needs
+        (``transient_margins``), all at a unit rate th3' = -1 before the impact: the output errors e0
+        (4,) and their rates de0 (4,) just after it, the post-impact th3', the reaction's gain on
+        the outputs' accelerations P (2, 4) [N per m/s^2 or rad/s^2] and the pre-impact rate per
+        sqrt(2 xi_pre), 1 / |sigma-| at the unit rate."""
+        nan4, nan8 = (math.nan,) * 4, (math.nan,) * 8
         t = float(self.touchdown(g))
         q = self.path.q(t)
         dq = -self.path.dq_dth3(t)  # th3' = -1 (the impact is linear in the rate)
         try:
             imp = self.biped.impact(q, dq, friction=self.friction, landing=("stick",))
         except (TypeError, ValueError, np.linalg.LinAlgError):  # no mode pair solves: not admissible
-            return math.nan, math.nan, False, math.nan
+            return (math.nan, math.nan, False, math.nan, *nan8, math.nan, *nan8, math.nan)
         if not imp.admissible:
-            return math.nan, math.nan, False, math.nan
+            return (math.nan, math.nan, False, math.nan, *nan8, math.nan, *nan8, math.nan)
         sigma_minus = -float(self._I(t))
-        sigma_plus = float(self.biped.momentum_row(imp.q) @ imp.dq)
-        return (sigma_plus / sigma_minus) ** 2, float(imp.q[4]), bool(imp.admissible), float(imp.friction_landing)
+        qp, dqp = np.asarray(imp.q, float), np.asarray(imp.dq, float)
+        sigma_plus = float(self.biped.momentum_row(qp) @ dqp)
+        e0, de0 = self._controller.errors(qp, dqp)
+        P = self.reaction_gain(qp)
+        return ((sigma_plus / sigma_minus) ** 2, float(qp[4]), bool(imp.admissible), float(imp.friction_landing),
+                *e0, *de0, float(dqp[4]), *P.ravel(), 1.0 / abs(sigma_minus))
+
+    def reaction_gain(self, q) -> np.ndarray:
+        """d(R_x, R_y) / d(e'') at q: the ground reaction's response to the outputs' accelerations
+        e'' (the tracking's -Kp e - Kd e'), through q'' = c th3'' + Q_H e'' with th3'' from the
+        unactuated row, D_5 q'' + H_5 = 0 (``control.tracking``) [N / (m/s^2 or rad/s^2)]."""
+        D = self.biped.mass_matrix(q)
+        c = Q_H @ self.path.h(float(q[4]), 1) + Q_TH3
+        J = self.biped.com_jacobian(q)
+        return self.biped.total_mass * (J @ Q_H - np.outer(J @ c, D[4] @ Q_H) / (D[4] @ c))
+
+    def output_accelerations(self, e0, de0, t):
+        """e''(t) of the closed loop's outputs from (e0, de0) at t = 0: e'' + Kd e' + Kp e = 0 per
+        output, exactly (computed torque), broadcasting e0, de0 (..., 4) against t (T,) -> (..., T, 4)."""
+        e0, de0 = np.asarray(e0, float)[..., None, :], np.asarray(de0, float)[..., None, :]
+        t = np.asarray(t, float)[:, None]
+        disc = self.kd * self.kd - 4.0 * self.kp
+        if np.allclose(disc, 0.0, atol=1e-9 * np.max(self.kd) ** 2):  # critically damped: (e0 + b t) e^{-w t}
+            w = 0.5 * self.kd
+            b = de0 + w * e0
+            return np.exp(-w * t) * (w * w * e0 - 2.0 * w * b + w * w * b * t)
+        root = np.sqrt(disc.astype(complex))
+        r1, r2 = 0.5 * (-self.kd + root), 0.5 * (-self.kd - root)
+        c2 = (de0 - r1 * e0) / (r2 - r1)
+        c1 = e0 - c2
+        return np.real(r1 * r1 * c1 * np.exp(r1 * t) + r2 * r2 * c2 * np.exp(r2 * t))
+
+    def transient_reaction(self, pieces: np.ndarray, xi_pre: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The stance foot's ground reaction (R_x, R_y) at the times ``t`` (T,) after the impact,
+        per landing and pre-impact xi: (n_h, n_e, T, 2) [N].
+
+        ``pieces`` (n_h, LANDING_PIECES) are ``landing``'s numbers at each landing height, ``xi_pre``
+        (n_e,) the pre-impact xi [(kg m^2/s)^2]. The reaction is the path's, R = a + b xi at
+        th3(t) ~ th3+ + th3'+ t (eq. 60), plus P e''(t): the outputs' exact closed-loop accelerations
+        (``output_accelerations``) from the impact's errors e0 and e0' (the latter proportional to
+        the rate), through the reaction's gain P. Left out: the errors' own, smaller, effect on
+        the CoM's velocity terms and on th3(t)."""
+        j = pieces
+        e0, de0u, w0u = j[:, 4:8], j[:, 8:12], j[:, 12]
+        P, inv_sigma = j[:, 13:21].reshape(-1, 2, 4), j[:, 21]
+        th3_new, D = j[:, 1], j[:, 0]
+        rate = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] * inv_sigma[:, None]      # (n_h, n_e)
+        edd = self.output_accelerations(e0[:, None, :], de0u[:, None, :] * rate[..., None], t)  # (n_h, n_e, T, 4)
+        th3 = th3_new[:, None, None] + (w0u[:, None] * rate)[..., None] * t               # (n_h, n_e, T)
+        xi = self.propagate(th3_new[:, None, None], (D[:, None] * xi_pre[None, :])[..., None], th3)
+        ab = self._reaction(th3)                                                          # (n_h, n_e, T, 2, 2)
+        return ab[..., 0] + ab[..., 1] * xi[..., None] + np.einsum("jab,jetb->jeta", P, edd)
+
+    def transient_margins(self, pieces: np.ndarray, xi_pre: np.ndarray) -> np.ndarray:
+        """How far the stance foot's limits stay from failing while the tracking transient after
+        an off-nominal impact dies out (``transient_reaction``, over TRANSIENT_TIME / omega, omega
+        = sqrt(Kp) of the slowest output), per landing and pre-impact xi: (n_h, n_e); <= 0 is a
+        lift-off or a slip [N].
+
+        The simulator ends a step where a margin (R_y, and mu R_y -+ R_x with finite friction)
+        crosses zero from above: one already below zero just after the impact, which only rises,
+        is not seen (a landing whose foot would physically lift off at once; left as the simulator
+        has it, since its walks are what the MFPT predicts). So a margin counts by its lowest value
+        when it starts above zero, and cannot fail when it starts below (blurred over
+        TRANSIENT_BLUR M g of its starting value, so that the share stays continuous in the gait).
+        """
+        t = np.linspace(0.0, TRANSIENT_TIME / float(np.min(np.sqrt(self.kp))), TRANSIENT_POINTS)
+        margin = self.transient_reaction(pieces, xi_pre, t) @ self._load.T                # (n_h, n_e, T, c)
+        lowest = -_crest(-np.moveaxis(margin, 2, -1))                                      # (n_h, n_e, c)
+        scale = TRANSIENT_BLUR * self.biped.total_mass * self.biped.robot.gravity
+        u = np.clip(0.5 + 0.5 * margin[:, :, 0, :] / scale, 0.0, 1.0)
+        seen = u * u * (3.0 - 2.0 * u)
+        return np.min(lowest + (1.0 - seen) * (np.maximum(-lowest, 0.0) + scale), axis=-1)
 
     def propagate(self, t0, xi0, t):
         """xi at th3 = t from xi0 at th3 = t0 along the zero dynamics (broadcasting)."""
@@ -215,14 +314,39 @@ def _crest(values: np.ndarray) -> np.ndarray:
     """The largest of samples along the last axis, refined by the parabola through the best sample
     and its neighbours (-inf samples: no bound there)."""
     n = values.shape[-1]
-    k = np.clip(np.argmax(values, axis=-1), 1, n - 2)
+    raw = np.argmax(values, axis=-1)
+    k = np.clip(raw, 1, n - 2)
     y0, y1, y2 = (np.take_along_axis(values, (k + d)[..., None], axis=-1)[..., 0] for d in (-1, 0, 1))
     best = np.max(values, axis=-1)
     with np.errstate(invalid="ignore"):
         curvature = y0 - 2.0 * y1 + y2
-        finite = np.isfinite(y0) & np.isfinite(y2) & (curvature < 0)
+        # only an interior best sample: at an end the parabola's vertex lies outside the samples
+        finite = np.isfinite(y0) & np.isfinite(y2) & (curvature < 0) & (raw == k)
         refined = np.where(finite, y1 - 0.125 * (y0 - y2) ** 2 / np.where(finite, curvature, -1.0), -np.inf)
     return np.maximum(best, refined)
+
+
+def _share_positive(values: np.ndarray) -> np.ndarray:
+    """Per cell between consecutive entries along the last axis, the share where the linear
+    interpolant of ``values`` is > 0, smooth-stepped (C1 where the zero crosses a cell's edge)."""
+    a, b = values[..., :-1], values[..., 1:]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        root = np.clip(a / (a - b), 0.0, 1.0)
+    share = np.where((a > 0) & (b > 0), 1.0, np.where((a <= 0) & (b <= 0), 0.0, np.where(a > 0, root, 1.0 - root)))
+    share = np.nan_to_num(share, nan=0.0)
+    return share * share * (3.0 - 2.0 * share)
+
+
+def _lagrange_basis(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(len(x), len(nodes)): row k gives the polynomial through the nodes at x[k] as weights of
+    the node values (``_lagrange`` for many value sets at once)."""
+    x = np.asarray(x, float)
+    out = np.ones((x.size, nodes.size))
+    for i, xi_ in enumerate(nodes):
+        for j, xj in enumerate(nodes):
+            if j != i:
+                out[:, i] *= (x - xj) / (xi_ - xj)
+    return out
 
 
 def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -324,7 +448,7 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
     if not hi > lo:
         return SurrogateResult(1.0, 1.0, top, 0.0)
     cheb = 0.5 * (lo + hi) + 0.5 * (hi - lo) * np.cos(np.pi * (np.arange(IMPACT_NODES) + 0.5) / IMPACT_NODES)
-    impacts = np.array([m.impact(float(h)) for h in cheb], dtype=float)
+    impacts = np.array([m.landing(float(h)) for h in cheb], dtype=float)
     if not np.all(impacts[:, 2] > 0):  # a held impact that cannot be solved: its side of the grid falls
         keep = impacts[:, 2] > 0
         if keep.sum() < 2:
@@ -336,8 +460,8 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
     masses = _hat_masses(heights, std, bottom, top_cut)    # P(next height at node m, no fall at landing)
     alive = (heights >= lo - 1e-12) & (heights <= hi + 1e-12) | (masses > 0)
     landing = np.clip(heights, lo, hi)
-    D = _lagrange(cheb, impacts[:, 0], landing)
-    th3_new = _lagrange(cheb, impacts[:, 1], landing)
+    pieces = _lagrange_basis(cheb, landing) @ impacts                                 # (n_h, LANDING_PIECES)
+    D, th3_new = pieces[:, 0], pieces[:, 1]
     t_td = m.touchdown(landing)
     # cell edges of the xi nodes: a node stands for its cell
     edges = np.concatenate([[xi[0] - 0.5 * (xi[1] - xi[0])], 0.5 * (xi[1:] + xi[:-1]),
@@ -350,6 +474,9 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
     below = np.clip((highest_start[:, None, :] - start_edges[:, :-1, None]) / width, 0.0, 1.0)
     # smoothstep: C1 where a bound crosses a cell's edge; the cell's share between both bounds
     survive = above * above * (3.0 - 2.0 * above) * below * below * (3.0 - 2.0 * below)
+    if stance:  # the transient after the impact on h_j, by state cell: the share of the cell it survives
+        held = _share_positive(m.transient_margins(pieces, edges))                     # (n_h, n_xi)
+        survive = survive * held[:, :, None]
     nxt = m.propagate(th3_new[:, None, None], (D[:, None] * xi[None, :])[:, :, None], t_td[None, None, :])
     clamped = float(np.mean((nxt[n_h // 2] < xi[0]) | (nxt[n_h // 2] > xi[-1])))
     # each next xi shared between three xi nodes by quadratic B-spline weights (C1 in xi, so the

@@ -69,7 +69,8 @@ def agreement(row: dict) -> str:
     side = "above" if chain > high else "below"
     return (f"the surrogate chain's MFPT {chain:.3g} is {side} the Monte Carlo interval [{low:.3g}, {high:.3g}] "
             f"widened by {MC_WIDEN:.0%} (falls seen: {row.get('mc_failures') or 'none'}; the surrogate models "
-            "trips, rocking back and impacts, not slips or lift-off along the stance)")
+            "trips, rocking back, impacts and the stance foot's lift-off and slip, on the path and in the "
+            "tracking transient after an impact, not the transient's effect on the next step's xi)")
 
 
 def front_rows(robot: RobotParams, start: GaitParams, problem_args: dict, options, measure, violations,

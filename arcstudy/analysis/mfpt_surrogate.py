@@ -84,7 +84,7 @@ TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 33
 #: M g of the margin just after the impact [-].
 TRANSIENT_BLUR = 0.02
 #: Numbers per landing height of ``StepModel.landing`` [-].
-LANDING_PIECES = 22
+LANDING_PIECES = 27
 #: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
 #: causes (checked: the stationary distribution's mass at the grid's ends is reported).
 XI_SPAN = 0.5
@@ -118,6 +118,7 @@ class StepModel:
     def __init__(self, biped: Biped, path: ReferencePath, friction: float = math.inf, gains: Gains = Gains()):
         self.biped, self.path, self.friction = biped, path, friction
         self.kp, self.kd = np.asarray(gains.kp, float), np.asarray(gains.kd, float)
+        self.momentum = True  # the transient's momentum in the start xi (start_xi)
         self._controller = TrackingController(biped, path, gains)
         step = path.th3_i - path.th3_f
         t = np.linspace(path.th3_i + EXTENSION * step, path.th3_f - EXTENSION * step, GRID_POINTS)  # descending
@@ -179,25 +180,28 @@ class StepModel:
         """``impact``'s four numbers, then what the tracking transient after it needs
         (``transient_margins``), all at a unit rate th3' = -1 before the impact: the output errors e0
         (4,) and their rates de0 (4,) just after it, the post-impact th3', the reaction's gain on
-        the outputs' accelerations P (2, 4) [N per m/s^2 or rad/s^2] and the pre-impact rate per
-        sqrt(2 xi_pre), 1 / |sigma-| at the unit rate."""
-        nan4, nan8 = (math.nan,) * 4, (math.nan,) * 8
+        the outputs' accelerations P (2, 4) [N per m/s^2 or rad/s^2], the pre-impact rate per
+        sqrt(2 xi_pre), 1 / |sigma-| at the unit rate, sigma+ at that rate per |sigma-| [-] and
+        the momentum's gain on the outputs' errors, -M g dx_G/de (4,) [N per m or rad]."""
         t = float(self.touchdown(g))
         q = self.path.q(t)
         dq = -self.path.dq_dth3(t)  # th3' = -1 (the impact is linear in the rate)
         try:
             imp = self.biped.impact(q, dq, friction=self.friction, landing=("stick",))
         except (TypeError, ValueError, np.linalg.LinAlgError):  # no mode pair solves: not admissible
-            return (math.nan, math.nan, False, math.nan, *nan8, math.nan, *nan8, math.nan)
+            return (math.nan, math.nan, False, math.nan) + (math.nan,) * (LANDING_PIECES - 4)
         if not imp.admissible:
-            return (math.nan, math.nan, False, math.nan, *nan8, math.nan, *nan8, math.nan)
+            return (math.nan, math.nan, False, math.nan) + (math.nan,) * (LANDING_PIECES - 4)
         sigma_minus = -float(self._I(t))
         qp, dqp = np.asarray(imp.q, float), np.asarray(imp.dq, float)
         sigma_plus = float(self.biped.momentum_row(qp) @ dqp)
         e0, de0 = self._controller.errors(qp, dqp)
         P = self.reaction_gain(qp)
+        # the momentum the transient adds: d sigma / dt = -M g x_G + ..., x_G moved by J_x Q_H e(t)
+        k_sigma = -self.biped.total_mass * self.biped.robot.gravity * (self.biped.com_jacobian(qp)[0] @ Q_H)
         return ((sigma_plus / sigma_minus) ** 2, float(qp[4]), bool(imp.admissible), float(imp.friction_landing),
-                *e0, *de0, float(dqp[4]), *P.ravel(), 1.0 / abs(sigma_minus))
+                *e0, *de0, float(dqp[4]), *P.ravel(), 1.0 / abs(sigma_minus), sigma_plus / abs(sigma_minus),
+                *k_sigma)
 
     def reaction_gain(self, q) -> np.ndarray:
         """d(R_x, R_y) / d(e'') at q: the ground reaction's response to the outputs' accelerations
@@ -224,6 +228,22 @@ class StepModel:
         c1 = e0 - c2
         return np.real(r1 * r1 * c1 * np.exp(r1 * t) + r2 * r2 * c2 * np.exp(r2 * t))
 
+    def start_xi(self, pieces: np.ndarray, xi_pre: np.ndarray, transient: bool = True) -> np.ndarray:
+        """xi where the stance starts, per landing (rows of ``pieces``) and pre-impact xi: (n_h, n_e).
+
+        The impact gives sigma+ = sqrt(D) sigma-; with ``transient`` the decay of the outputs' errors
+        adds -M g dx_G/de . int_0^inf e dt to the momentum (int e dt = (e0' + Kd e0) / Kp exactly,
+        from e'' + Kd e' + Kp e = 0), counted at th3+ [(kg m^2/s)^2]."""
+        D = pieces[:, 0]
+        if not transient:
+            return D[:, None] * xi_pre[None, :]
+        e0, de0u, inv_sigma, unit_plus, k_sigma = (pieces[:, 4:8], pieces[:, 8:12], pieces[:, 21], pieces[:, 22],
+                                                   pieces[:, 23:27])
+        rate = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] * inv_sigma[:, None]      # th3' before [rad/s]
+        area = (de0u[:, None, :] * rate[..., None] + self.kd * e0[:, None, :]) / self.kp    # (n_h, n_e, 4)
+        sigma = unit_plus[:, None] * np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] + np.einsum("jek,jk->je", area, k_sigma)
+        return 0.5 * sigma * sigma
+
     def transient_reaction(self, pieces: np.ndarray, xi_pre: np.ndarray, t: np.ndarray) -> np.ndarray:
         """The stance foot's ground reaction (R_x, R_y) at the times ``t`` (T,) after the impact,
         per landing and pre-impact xi: (n_h, n_e, T, 2) [N].
@@ -241,7 +261,7 @@ class StepModel:
         rate = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] * inv_sigma[:, None]      # (n_h, n_e)
         edd = self.output_accelerations(e0[:, None, :], de0u[:, None, :] * rate[..., None], t)  # (n_h, n_e, T, 4)
         th3 = th3_new[:, None, None] + (w0u[:, None] * rate)[..., None] * t               # (n_h, n_e, T)
-        xi = self.propagate(th3_new[:, None, None], (D[:, None] * xi_pre[None, :])[..., None], th3)
+        xi = self.propagate(th3_new[:, None, None], self.start_xi(pieces, xi_pre, self.momentum)[..., None], th3)
         ab = self._reaction(th3)                                                          # (n_h, n_e, T, 2, 2)
         return ab[..., 0] + ab[..., 1] * xi[..., None] + np.einsum("jab,jetb->jeta", P, edd)
 
@@ -414,6 +434,16 @@ def _admissible_range(nodes: np.ndarray, ratio: np.ndarray, friction: float, lo:
 def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, friction: float = math.inf,
                    xi_nodes: int = XI_NODES, height_nodes: int = HEIGHT_NODES,
                    model: StepModel | None = None, stance: bool = True) -> SurrogateResult:
+    """The surrogate chain's MFPT of a gait's cycle on normal landing heights of deviation ``std`` [m]
+    (``_surrogate_mfpt``'s parameters). A design the optimiser tries far from any gait can overflow
+    the closed forms: its non-finite margins and masses count as falls, without warnings."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _surrogate_mfpt(biped, path, xi_c, std, friction, xi_nodes, height_nodes, model, stance)
+
+
+def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, friction: float = math.inf,
+                   xi_nodes: int = XI_NODES, height_nodes: int = HEIGHT_NODES,
+                   model: StepModel | None = None, stance: bool = True) -> SurrogateResult:
     """The surrogate chain's MFPT of a gait's cycle on normal landing heights of deviation ``std`` [m].
 
     Parameters
@@ -468,7 +498,7 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
                             [xi[-1] + 0.5 * (xi[-1] - xi[-2])]])
     # (j: height landed on, k: next height) -> the next step from th3_new[j] to t_td[k]
     lowest_start, highest_start = m.start_bounds(th3_new[:, None], t_td[None, :], stance=stance)  # (n_h, n_h)
-    start_edges = D[:, None] * edges[None, :]                                      # (n_h, n_xi + 1)
+    start_edges = m.start_xi(pieces, edges, m.momentum)                             # (n_h, n_xi + 1)
     width = (start_edges[:, 1:] - start_edges[:, :-1])[:, :, None]
     above = np.clip((start_edges[:, 1:, None] - lowest_start[:, None, :]) / width, 0.0, 1.0)  # (n_h, n_xi, n_h)
     below = np.clip((highest_start[:, None, :] - start_edges[:, :-1, None]) / width, 0.0, 1.0)
@@ -477,11 +507,13 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
     if stance:  # the transient after the impact on h_j, by state cell: the share of the cell it survives
         held = _share_positive(m.transient_margins(pieces, edges))                     # (n_h, n_xi)
         survive = survive * held[:, :, None]
-    nxt = m.propagate(th3_new[:, None, None], (D[:, None] * xi[None, :])[:, :, None], t_td[None, None, :])
+    nxt = m.propagate(th3_new[:, None, None], m.start_xi(pieces, xi, m.momentum)[:, :, None], t_td[None, None, :])
     clamped = float(np.mean((nxt[n_h // 2] < xi[0]) | (nxt[n_h // 2] > xi[-1])))
     # each next xi shared between three xi nodes by quadratic B-spline weights (C1 in xi, so the
     # MFPT has a continuous gradient; hat functions would kink it wherever a next xi crosses a node)
     spacing = xi[1] - xi[0]
+    broken = ~(np.isfinite(nxt) & np.isfinite(survive))  # overflowed closed forms: falls
+    nxt, survive = np.where(broken, xi[0], nxt), np.where(broken, 0.0, survive)
     u = np.clip((nxt - xi[0]) / spacing, 0.0, n_xi - 1.0)
     centre = np.clip(np.floor(u + 0.5).astype(int), 0, n_xi - 1)
     f = u + 0.5 - np.floor(u + 0.5)
@@ -499,4 +531,6 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
     pi0 = start_weights.ravel()
     mfpt = float(pi0 @ steps)
     fall = float(1.0 - pi0 @ np.asarray(Q.sum(axis=1)).ravel())
+    if not math.isfinite(mfpt) and not mfpt == math.inf:  # a singular I - Q: never falls; a NaN: not a gait
+        mfpt = 1.0
     return SurrogateResult(mfpt if mfpt > 0 else math.inf, fall, top, clamped)

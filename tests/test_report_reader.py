@@ -1,6 +1,6 @@
 """The report as a reader meets it: figures and phrases that say what the data say.
 
-- The generic stability figure of a sweep over several coordinates (``configs/examples/heavy-torso.yaml``:
+- The generic stability figure of a sweep over several coordinates (``configs/examples/torso-mass-and-leg-length.yaml``:
   leg length x torso mass x radius) draws one line per combination of the other coordinates against
   the radius, and its finding gives the crossing of each line, not artefacts of joining lines. The
   table is synthetic: delta2 = 1 + (R - l) / 2 crosses 1 exactly at R = l for every line, the mass
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from arcstudy.report.figures import stability_overview, stability_overview_finding
+from arcstudy.report.figures.stability import stability_overview, stability_overview_finding
 from arcstudy.report.findings import value_span
 
 LEGS = (0.7, 0.8, 0.9)
@@ -68,8 +68,8 @@ def test_a_range_whose_ends_print_alike_is_one_value():
 def test_the_floquet_study_has_a_figure_and_its_finding_quotes_the_match():
     from matplotlib.figure import Figure
 
-    from arcstudy.report.figures_floquet import floquet_finding, floquet_multipliers
-    from arcstudy.report.registry import figures_for
+    from arcstudy.report.figures.floquet import floquet_finding, floquet_multipliers
+    from arcstudy.report.figures import figures_for
 
     rows = []
     for point, (radius, d2) in enumerate(((0.0, 0.83), (0.5, 0.95))):
@@ -107,7 +107,7 @@ def _manifest(name, study, **config):
     return {"name": name, "study": study, "config": {"name": name, "study": study, **config}}
 
 
-PAPER_REPORT = [  # make report's folders, in the alphabetical order `out/paper/*` gives them
+PAPER_REPORT = [  # make report's folders, in the alphabetical order `out/report/*` gives them
     _manifest("fig03-04-simulation", "simulation"), _manifest("fig05-06-com", "com"),
     _manifest("fig07-profile", "profile"), _manifest("fig08-stability", "stability"),
     _manifest("fig09-stability", "stability"), _manifest("fig10-basin", "basin"),

@@ -23,17 +23,13 @@ from markupsafe import Markup, escape
 from matplotlib.figure import Figure
 
 from .. import __version__
-from . import figures as _figures  # noqa: F401  (registers the figure functions)
-from . import figures_passive as _figures_passive  # noqa: F401  (registers the passive walker's)
-from . import figures_optimize as _figures_optimize  # noqa: F401  (issue 11: choosing the foot radius)
-from . import figures_terrain as _figures_terrain  # noqa: F401  (rough-ground figures)
-from . import figures_feedback as _figures_feedback  # noqa: F401  (issue 21: feedback and the foot)
-from . import figures_floquet as _figures_floquet  # noqa: F401  (the Floquet multipliers)
-from . import figures_soft_contact as _figures_soft_contact  # noqa: F401  (the soft-contact engine)
 from .claims import claims_table
 from .findings import RESULT_STATUSES, failure_sentence
 from .plotting import figure_style
-from .registry import FigureSpec, figures_for, reporting
+from .figures import figures_for
+from .figures.robot import table01_parameters
+from .manifest import ManifestConfigError, typed_config
+from .registry import FigureSpec, reporting
 from .sections import PARTS, placement, unique_titles
 from .tables import NoValidPoints
 
@@ -90,8 +86,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
 
     Notes
     -----
-    Figures are chosen by :func:`arcstudy.report.registry.figures_for`: the paper figure registered
-    for the config name's prefix (``fig08-…`` -> Fig. 8), else the generic figures of the study kind.
+    Figures are chosen by :func:`arcstudy.report.figures.figures_for`: among the figures of the folder's
+    study kind, the paper figures its config name lists (``fig08-…`` -> Fig. 8), else the kind's generic ones.
     Near the top, a "Paper vs arcstudy" table (:func:`arcstudy.report.claims.claims_table`) grades
     each of the paper's claims against the directories given; claims none of them measures say so.
     """
@@ -137,7 +133,7 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
         performance_commit=perf.get("commit", ""),
         title=title,
         robot_note=robot.note(),
-        robot_table=dataframe_html(_figures.table01_parameters({}, manifests[0])) if robot.note() else None,
+        robot_table=dataframe_html(table01_parameters({}, manifests[0])) if robot.note() else None,
         sections=sections,
         claims=dataframe_html(claims),
         claims_id=_unique_id("paper-vs-arcstudy", used_ids),
@@ -320,8 +316,14 @@ class _Item:
 
 
 def _read_dir(result_dir: Path) -> tuple[dict, dict, dict]:
-    """(manifest, tables, table errors) of one result directory."""
+    """(manifest, tables, table errors) of one result directory; ReportError if its config does not
+    validate (the figures read it typed, :mod:`.manifest`)."""
     manifest = read_manifest(result_dir)
+    try:
+        typed_config(manifest)
+    except ManifestConfigError as error:
+        raise ReportError(f"{result_dir / 'manifest.json'}: its config does not validate ({error}); "
+                          "rerun the sweep") from None
     return (manifest, *read_tables(result_dir, manifest))
 
 

@@ -1,6 +1,6 @@
 """A config's gait taken from an optimum: ``gait: {path: {from: OUT/NAME/optimize.parquet, point: K}}``.
 
-The optimize study's row K becomes the ``gait:`` section (``studies.optimize_tables.gait_overrides``),
+The optimize study's row K becomes the ``gait:`` section (``studies.optimize.tables.gait_overrides``),
 before validation, so the composed config is validated, hashed and recorded like one whose gait was
 written out by hand (the values are in the config; where they came from is in the manifest's
 ``composed_from.gait``). Keys written beside ``path`` win, as keys beside a robot file's ``from``
@@ -141,7 +141,7 @@ def pasted_optimum(path: Path, point: Any, study: str | None = None, shown: str 
         sections composes what ``gait: {path: {from: path, point: point}}`` does (for a robot that
         differs from the default, it also carries the optimize config's robot).
     """
-    from ..studies.optimize_tables import gait_overrides
+    from ..studies.optimize.tables import gait_overrides
     from .config import study_reads
     from .registry import available_studies
 
@@ -187,7 +187,7 @@ def compose_gait_path(data: dict, file: str | Path | None, raw_section: Mapping 
     gait = data.get("gait")
     if not (isinstance(gait, Mapping) and PATH_KEY in gait):
         return None
-    from ..studies.optimize_tables import gait_overrides
+    from ..studies.optimize.tables import gait_overrides
 
     shown = str(file) if file is not None else "config"
     spec = gait[PATH_KEY]

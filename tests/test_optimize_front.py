@@ -62,7 +62,7 @@ def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
     still falls as N rises is the row's status, not a note."""
     from types import SimpleNamespace
 
-    from arcstudy.studies import optimize_front as front
+    from arcstudy.studies.optimize import front
 
     costs = {10.0: 0.05, 30.0: None, 100.0: 0.04}  # (cost, or None: infeasible) from a cold start
     calls = []

@@ -57,8 +57,8 @@ from scipy import sparse
 from scipy.sparse.linalg import spsolve
 from scipy.special import ndtr
 
-from ..control.reference import Q_H, Q_TH3, ReferencePath
-from ..control.tracking import Gains, TrackingController
+from ..control.reference import H_0, H_Q, Q_H, Q_TH3, ReferencePath
+from ..control.tracking import Gains
 from ..model.biped import Biped
 from .cycle import ground_reaction_coefficients
 from .poincare import path_quantities
@@ -79,7 +79,7 @@ CREST_POINTS = 41
 IMPACT_NODES = 5
 #: The tracking transient after an impact is followed over this many 1 / omega (omega = sqrt(Kp),
 #: the slowest output; its error is then below 0.3 % of the impact's) on this many samples [-].
-TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 33
+TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 21
 #: The simulator's "a margin that starts below zero is not seen" is blurred over this fraction of
 #: M g of the margin just after the impact [-].
 TRANSIENT_BLUR = 0.02
@@ -119,7 +119,6 @@ class StepModel:
         self.biped, self.path, self.friction = biped, path, friction
         self.kp, self.kd = np.asarray(gains.kp, float), np.asarray(gains.kd, float)
         self.momentum = True  # the transient's momentum in the start xi (start_xi)
-        self._controller = TrackingController(biped, path, gains)
         step = path.th3_i - path.th3_f
         t = np.linspace(path.th3_i + EXTENSION * step, path.th3_f - EXTENSION * step, GRID_POINTS)  # descending
         q = path.q(t)
@@ -153,7 +152,7 @@ class StepModel:
         """The stance foot's limits along the extended step as ``alpha(th3) + beta(th3) xi >= 0``:
         R_y >= 0 (lift-off) and, with finite friction, mu R_y -+ R_x >= 0 (slip), R = a + b xi the
         ground reaction on the path (eq. 60, ``analysis.cycle.ground_reaction_coefficients``).
-        Returns a spline of the (constraints, 2) coefficients over ascending th3."""
+        Returns th3 -> the (constraints, 2) coefficients."""
         # x_G, I_sigma and dy_G/dth3 in one spline: their first and x_G's second derivative
         fit = CubicSpline(ascending, np.stack([along[k][::-1] for k in ("x_G", "I_sigma", "dy_G")], axis=1))
         d1, d2 = fit(ascending, 1), fit(ascending, 2)
@@ -163,8 +162,7 @@ class StepModel:
         self._reaction = CubicSpline(ascending, np.stack([np.stack([ax, bx], -1), np.stack([ay, by], -1)], 1))  # (N, 2, 2)
         #: (constraints, 2): each limit's weights on (R_x, R_y): R_y, mu R_y - R_x, mu R_y + R_x >= 0
         self._load = np.array([[0.0, 1.0]] + ([[-1.0, friction], [1.0, friction]] if math.isfinite(friction) else []))
-        coeffs = np.einsum("cr,nrk->nck", self._load, self._reaction(ascending))
-        return CubicSpline(ascending, coeffs)  # (N, c, 2): alpha, beta of each limit
+        return lambda th3: np.einsum("cr,...rk->...ck", self._load, self._reaction(th3))  # (..., c, 2): alpha, beta
 
     # --- pieces --------------------------------------------------------------------------------
     def touchdown(self, g):
@@ -195,21 +193,24 @@ class StepModel:
         sigma_minus = -float(self._I(t))
         qp, dqp = np.asarray(imp.q, float), np.asarray(imp.dq, float)
         sigma_plus = float(self.biped.momentum_row(qp) @ dqp)
-        e0, de0 = self._controller.errors(qp, dqp)
-        P = self.reaction_gain(qp)
+        slope = self.path.h(float(qp[4]), 1)
+        e0 = H_Q @ qp + H_0 - self.path.h(float(qp[4]))  # the tracking controller's errors (control.tracking)
+        de0 = H_Q @ dqp - slope * dqp[4]
+        J = self.biped.com_jacobian(qp)
+        P = self.reaction_gain(qp, J, slope)
         # the momentum the transient adds: d sigma / dt = -M g x_G + ..., x_G moved by J_x Q_H e(t)
-        k_sigma = -self.biped.total_mass * self.biped.robot.gravity * (self.biped.com_jacobian(qp)[0] @ Q_H)
+        k_sigma = -self.biped.total_mass * self.biped.robot.gravity * (J[0] @ Q_H)
         return ((sigma_plus / sigma_minus) ** 2, float(qp[4]), bool(imp.admissible), float(imp.friction_landing),
                 *e0, *de0, float(dqp[4]), *P.ravel(), 1.0 / abs(sigma_minus), sigma_plus / abs(sigma_minus),
                 *k_sigma)
 
-    def reaction_gain(self, q) -> np.ndarray:
+    def reaction_gain(self, q, J=None, slope=None) -> np.ndarray:
         """d(R_x, R_y) / d(e'') at q: the ground reaction's response to the outputs' accelerations
         e'' (the tracking's -Kp e - Kd e'), through q'' = c th3'' + Q_H e'' with th3'' from the
         unactuated row, D_5 q'' + H_5 = 0 (``control.tracking``) [N / (m/s^2 or rad/s^2)]."""
         D = self.biped.mass_matrix(q)
-        c = Q_H @ self.path.h(float(q[4]), 1) + Q_TH3
-        J = self.biped.com_jacobian(q)
+        c = Q_H @ (self.path.h(float(q[4]), 1) if slope is None else slope) + Q_TH3
+        J = self.biped.com_jacobian(q) if J is None else J
         return self.biped.total_mass * (J @ Q_H - np.outer(J @ c, D[4] @ Q_H) / (D[4] @ c))
 
     def output_accelerations(self, e0, de0, t):
@@ -317,11 +318,11 @@ class StepModel:
             B = np.exp(2.0 * self._G(t)) * (self._W(t) - self._W(t0)[..., None])
             lower = _crest(-B / A)                         # xi(t) >= 0
             upper = np.full(t0.shape, np.inf)
-            if stance:
-                coeffs = self._stance(t)                    # (..., CREST_POINTS, c, 2)
+            if stance:  # on every other sample: the path's reaction varies slowly along the step
+                coeffs = self._stance(t[..., ::2])          # (..., CREST_POINTS // 2 + 1, c, 2)
                 alpha, beta = coeffs[..., 0], coeffs[..., 1]
-                slope = beta * A[..., None]
-                offset = alpha + beta * B[..., None]
+                slope = beta * A[..., ::2, None]
+                offset = alpha + beta * B[..., ::2, None]
                 bound = -offset / np.where(slope != 0.0, slope, 1.0)
                 for c in range(alpha.shape[-1]):
                     rising = slope[..., c] > 0

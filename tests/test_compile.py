@@ -64,3 +64,28 @@ def test_two_cold_processes_compile_once(tmp_path):
     logs = list((tmp_path / "cache").glob("fast_*.compiled"))
     assert len(logs) == 1
     assert len(logs[0].read_text().splitlines()) == 1  # one line per compilation
+
+
+def test_the_cache_lock_is_reentrant_in_its_process_and_exclusive_across_processes(tmp_path):
+    """A nested lock on the same file in one process re-enters (flock would wait on itself); another
+    process still cannot take it while it is held."""
+    import fcntl
+    import subprocess
+    import sys
+
+    from arcstudy.sim import compile as compile_module
+
+    lock = tmp_path / "fast_x.lock"
+    probe = ("import fcntl, sys\nfh = open(sys.argv[1], 'a')\n"
+             "try:\n    fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)\nexcept BlockingIOError:\n"
+             "    sys.exit(7)\n")
+    with compile_module._locked(lock):
+        with compile_module._locked(lock):  # returns at once instead of blocking forever
+            held = subprocess.run([sys.executable, "-c", probe, str(lock)], timeout=60)
+        still = subprocess.run([sys.executable, "-c", probe, str(lock)], timeout=60)
+    assert held.returncode == 7 and still.returncode == 7  # the outer lock is held throughout
+    free = subprocess.run([sys.executable, "-c", probe, str(lock)], timeout=60)
+    assert free.returncode == 0
+    with open(lock, "a") as fh:  # and released: this process can take it again
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fcntl.flock(fh.fileno(), fcntl.LOCK_UN)

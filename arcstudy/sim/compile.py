@@ -115,14 +115,31 @@ def _numba_version() -> str:
     return version("numba")
 
 
+#: Lock files this process holds, with their depth: a nested ``_locked`` on the same file (a kernel
+#: whose warm-up loads kernels again) re-enters instead of waiting on its own lock. flock locks
+#: belong to an open file description, so a second ``open`` + ``flock`` in the holder would block.
+_HELD: dict[str, int] = {}
+
+
 @contextmanager
 def _locked(path: Path):
-    """An exclusive advisory lock on ``path`` (created if absent), held for the block."""
-    with open(path, "a") as fh:
-        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+    """An exclusive advisory lock on ``path`` (created if absent), held for the block; re-entrant
+    within one process."""
+    name = str(Path(path).resolve())
+    if _HELD.get(name):
+        _HELD[name] += 1
         try:
             yield
         finally:
+            _HELD[name] -= 1
+        return
+    with open(path, "a") as fh:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+        _HELD[name] = 1
+        try:
+            yield
+        finally:
+            _HELD.pop(name, None)
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 

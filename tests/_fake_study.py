@@ -18,8 +18,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from arcstudy.declare import table_of
-from arcstudy.studies.tables import STABILITY
-from arcstudy.sweep.registry import StudySpec
+from arcstudy.studies.stability.tables import STABILITY
+from arcstudy.studies.spec import StudySpec
 
 #: The point of this radius raises (a failed point must become an error row).
 FAIL_RADIUS = 0.3
@@ -97,7 +97,7 @@ TYPO_RADIUS = 0.5
 
 def typo_point(robot, gait, options=None) -> dict:
     """The real stability study with a bug injected above TYPO_RADIUS (a float plus a str)."""
-    from arcstudy.studies import stability
+    from arcstudy.studies.stability import point as stability
 
     result = stability.run_point(robot, gait)
     row = result["stability"][0]

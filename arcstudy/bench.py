@@ -530,39 +530,87 @@ def test_suite_figures(tmp: Path, quick: bool) -> dict:
 CLUSTER_CONFIG = "configs/studies/terrain-cluster.yaml"
 
 
-def cluster_figures(tmp: Path, quick: bool) -> dict:
-    """``cluster_efficiency_2_workers``: the terrain sweep of ``CLUSTER_CONFIG`` (10^5 walks; with
-    ``--quick`` a tenth of the runs) through ``run_sweep`` on a dask LocalCluster of 1, then 2
-    single-threaded worker processes; efficiency = t1 / (2 t2), and whether the two tables are equal.
-    Tens of minutes: measured only when asked (``--only cluster``), on an idle machine to mean anything."""
+def _load_study_kernels() -> float:
+    """On a dask worker: load (or compile) the kernels a simulating study needs [s]."""
+    from .sim.compile import STUDY_KERNELS, load_kernels
+
+    return load_kernels(STUDY_KERNELS)[1]["seconds"]
+
+
+def cluster_run(config, out: Path, workers: int) -> dict:
+    """``run_sweep`` of ``config`` on a fresh dask LocalCluster of ``workers`` single-threaded worker
+    processes, the kernels loaded in every worker (and in this process) before the clock starts.
+
+    Returns ``{"sweep_s", "start_s", "load_average_1min", "tables"}``: the sweep's wall time
+    (``run_sweep`` given the running cluster's address: points, batches, parts and the final tables),
+    the cluster's start (processes, imports, kernels), the load average [before, after] the sweep and
+    every table of the result (name -> DataFrame).
+    """
+    import distributed
     import pandas as pd
 
+    from .sim.compile import STUDY_KERNELS, warm_up
+    from .sweep.runner import run_sweep
+
+    warm_up(STUDY_KERNELS)  # here too: run_sweep loads them in its own process with 1 worker only
+    began = time.perf_counter()
+    with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        client.run(_load_study_kernels)
+        start_s = time.perf_counter() - began
+        before = load_average()
+        result = run_sweep(config, out, workers=workers, backend="dask", scheduler=cluster.scheduler_address,
+                           progress=False, force=True)
+        load = [before, load_average()]
+    tables = {name: pd.read_parquet(result.out_dir / file) for name, file in result.manifest["tables"].items()}
+    return {"sweep_s": result.wall_time, "start_s": start_s, "load_average_1min": load, "tables": tables}
+
+
+def tables_equal(first: dict, second: dict) -> dict:
+    """Per table name of either, whether both runs have it and it is equal value for value (columns,
+    dtypes, order, NaN where NaN)."""
+    return {name: name in first and name in second and bool(first[name].equals(second[name]))
+            for name in sorted(set(first) | set(second))}
+
+
+def cluster_figures(tmp: Path, quick: bool, config=None) -> dict:
+    """``cluster_efficiency_2_workers``: the terrain sweep of ``CLUSTER_CONFIG`` (10^5 walks; with
+    ``--quick`` a tenth of the runs; ``config``: another parsed config) on a dask LocalCluster of 1,
+    then of 2 single-threaded worker processes (``cluster_run``); efficiency = t1 / (2 t2) of the
+    sweeps' wall times, the clusters' starts reported beside them; and whether every table of the two
+    runs is equal, value for value. A few minutes: measured only when asked (``--only cluster``), on
+    an idle machine to mean anything."""
     import yaml
 
     from .sweep.config import parse_config
-    from .sweep.runner import run_sweep
 
-    path = Path(__file__).resolve().parent.parent / CLUSTER_CONFIG
-    data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    if quick:
-        data["terrain"]["runs"] //= 10
-    config = parse_config(data, file=str(path))
-    walls, tables, loads = {}, {}, {}
-    for workers in (1, 2):
-        before = load_average()
-        result = run_sweep(config, tmp / f"cluster-{workers}", workers=workers, backend="dask", progress=False,
-                           force=True)
-        loads[workers] = [before, load_average()]
-        walls[workers] = result.wall_time
-        tables[workers] = pd.read_parquet(result.table_path)
-    runs = pd.read_parquet(result.table_path.with_name("terrain_runs.parquet"))
-    equal = bool(tables[1].equals(tables[2]))
-    return {"cluster_efficiency_2_workers": round(walls[1] / walls[2] / 2.0, 3),
-            "cluster_details": {"config": CLUSTER_CONFIG, "quick": quick, "points": int(len(tables[1])),
-                                "walks": int(len(runs)), "steps": int(runs["steps"].sum()),
-                                "wall_1_worker_s": round(walls[1], 1), "wall_2_workers_s": round(walls[2], 1),
-                                "tables_equal": equal, "load_average_1min": loads,
-                                "note": "run_sweep's wall time, LocalCluster start included"}}
+    label = CLUSTER_CONFIG if config is None else config.name
+    if config is None:
+        path = Path(__file__).resolve().parent.parent / CLUSTER_CONFIG
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        if quick:
+            data["terrain"]["runs"] //= 10
+        config = parse_config(data, file=str(path))
+    runs = {workers: cluster_run(config, tmp / f"cluster-{workers}", workers) for workers in (1, 2)}
+    one, two = runs[1], runs[2]
+    equal = tables_equal(one["tables"], two["tables"])
+    walks = one["tables"]["terrain_runs"]
+    steps = int(walks["steps"].sum()) + int((~walks["censored"]).sum())  # each fall's step is simulated too
+    return {"cluster_efficiency_2_workers": round(one["sweep_s"] / (2.0 * two["sweep_s"]), 3),
+            "cluster_details": {
+                "config": label, "quick": quick,
+                "points": int(one["tables"]["terrain"]["point"].nunique()), "walks": int(len(walks)),
+                "steps": steps,
+                "wall_1_worker_s": round(one["sweep_s"], 3), "wall_2_workers_s": round(two["sweep_s"], 3),
+                "steps_per_s_1_worker": round(steps / one["sweep_s"], 1),
+                "steps_per_s_2_workers": round(steps / two["sweep_s"], 1),
+                "cluster_start_s": [round(one["start_s"], 1), round(two["start_s"], 1)],
+                "efficiency_with_start": round((one["sweep_s"] + one["start_s"])
+                                               / (2.0 * (two["sweep_s"] + two["start_s"])), 3),
+                "tables_equal": all(equal.values()), "tables_compared": equal,
+                "load_average_1min": {1: one["load_average_1min"], 2: two["load_average_1min"]},
+                "note": "efficiency = t1 / (2 t2) of run_sweep's wall times on a running LocalCluster whose "
+                        "workers have loaded the kernels (cluster_start_s: that start, per run, not in t)"}}
 
 
 #: Figures measured only when asked (``--only NAME``), and the groups ``--only`` can re-measure

@@ -26,8 +26,8 @@ import sys
 import time
 from pathlib import Path
 
-#: The Monte Carlo tolerance of the large terrain configs (docs/decisions/D170).
-MC_RTOL = 1e-6
+#: The Monte Carlo tolerance of the large terrain configs (docs/decisions/D231).
+MC_RTOL = 1e-4
 #: The simulation sweep of the efficiency and resume figures: the paper's calibrated gaits.
 SIM_RADII = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 

@@ -11,6 +11,7 @@ import time
 import pandas as pd
 import pytest
 
+from arcstudy import bench
 from arcstudy.sweep import parse_config, run_sweep, runner
 
 RADII = [round(0.02 * i, 3) for i in range(40)]
@@ -81,3 +82,35 @@ def test_dask_runs_the_monte_carlo_and_gives_the_loky_table(tmp_path):
     for file in local.manifest["tables"].values():
         pd.testing.assert_frame_equal(pd.read_parquet(dask.out_dir / file), pd.read_parquet(local.out_dir / file),
                                       check_exact=True)
+
+
+def test_the_cluster_bench_tells_equal_tables_from_different_ones():
+    """``bench.tables_equal``: equal frames are equal; a changed value, a changed dtype or a table
+    missing from one run is not."""
+    table = pd.DataFrame({"radius": [0.2, 0.5], "steps": [12, 40], "censored": [False, True]})
+    assert bench.tables_equal({"terrain_runs": table}, {"terrain_runs": table.copy()}) == {"terrain_runs": True}
+    changed = table.copy()
+    changed.loc[1, "steps"] = 41
+    assert bench.tables_equal({"terrain_runs": table}, {"terrain_runs": changed}) == {"terrain_runs": False}
+    assert not bench.tables_equal({"t": table}, {"t": table.astype({"steps": float})})["t"]
+    assert bench.tables_equal({"a": table, "b": table}, {"a": table}) == {"a": True, "b": False}
+
+
+@pytest.mark.slow
+def test_the_cluster_bench_runs_a_small_sweep_on_one_and_two_workers(tmp_path):
+    """``bench.cluster_figures`` on a small terrain sweep (3 radii x 6 walks): each run on its own
+    LocalCluster, every table equal between 1 and 2 workers, the walks and steps counted from the
+    runs table, and the efficiency t1 / (2 t2) of the two sweeps' wall times."""
+    pytest.importorskip("distributed")
+    config = parse_config({"study": "terrain", "terrain": {"height_std": 0.012, "runs": 6, "max_steps": 10,
+                                                           "markov": False, "mc_rtol": 1e-6, "seed": 3},
+                           "sweep": {"radius": [0.2, 0.5, 0.8]}}, default_name="bench-cluster-small")
+    figures = bench.cluster_figures(tmp_path, False, config)
+    details = figures["cluster_details"]
+    assert details["tables_equal"] and details["tables_compared"] == {"terrain": True, "terrain_runs": True}
+    assert details["points"] == 3 and details["walks"] == 18
+    one = run_sweep(config, tmp_path / "loky", workers=1, progress=False, force=True)
+    runs = pd.read_parquet(one.out_dir / "terrain_runs.parquet")
+    assert details["steps"] == int(runs["steps"].sum() + (~runs["censored"]).sum()) > 0
+    expected = details["wall_1_worker_s"] / (2 * details["wall_2_workers_s"])
+    assert figures["cluster_efficiency_2_workers"] == pytest.approx(expected, rel=1e-2)

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from arcstudy.analysis.first_passage import geometric_mfpt
+from arcstudy.bench_scale import MC_RTOL
 from arcstudy.declare import as_rows
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
@@ -66,14 +67,15 @@ def test_monte_carlo_does_not_depend_on_how_walks_are_grouped(monkeypatch):
 
 @pytest.mark.slow
 def test_mfpt_at_the_monte_carlo_tolerance_lies_in_the_interval_at_rtol_1e10(cycle):
-    """D170's tolerance: on the same 120 walks (R = 0.5, height_std 12 mm, up to 60 steps), the
-    MFPT at mc_rtol = 1e-6 lies inside the 95 % interval of the MFPT at rtol = atol = 1e-10, and
-    nearly every walk ends the same (the tolerance moves a fall only where a walk grazes a limit)."""
+    """D231's tolerance (the bench's and the large configs'): on the same 120 walks (R = 0.5,
+    height_std 12 mm, up to 60 steps), the MFPT at mc_rtol = 1e-4 lies inside the 95 % interval of
+    the MFPT at rtol = atol = 1e-10, and nearly every walk ends the same (the tolerance moves a
+    fall only where a walk grazes a limit)."""
     g, options, (q0, dq0) = cycle
     heights = _heights(g, 0.012, 120, 60, seed=2)
     precise = make_simulator(g, options.model_copy(update={"rtol": 1e-10, "atol": 1e-10}))
-    loose = terrain.walk_simulator(g, options.model_copy(update={"mc_rtol": 1e-6}))
-    assert loose.rtol == loose.atol == 1e-6
+    loose = terrain.walk_simulator(g, options.model_copy(update={"mc_rtol": MC_RTOL}))
+    assert loose.rtol == loose.atol == MC_RTOL == 1e-4
     estimates, ends = [], []
     for sim in (precise, loose):
         completed, status = sim.walks(q0, dq0, heights)

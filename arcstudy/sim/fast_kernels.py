@@ -638,17 +638,35 @@ def bracket_root(k, phase, t, y, f, t_new, y_new, f_new, a, b, g_lo, g_hi, p, co
     return tau, slope
 
 
+#: How close to zero ``refine_event`` takes an event function, relative to its bracket's scale:
+#: EVENT_TOLERANCE, or EVENT_PER_RTOL x rtol at an integration tolerance looser than
+#: EVENT_TIGHT_RTOL (the Monte Carlo's, docs/decisions/D231). At rtol <= 1e-8 (every paper config)
+#: it is 1e-12 exactly, as it always was.
+EVENT_TOLERANCE = 1e-12
+EVENT_PER_RTOL = 1e-2
+EVENT_TIGHT_RTOL = 1e-8
+
+
+@kernel
+def event_tolerance(rtol):
+    """``refine_event``'s stopping tolerance on |g| relative to its bracket's scale, at rtol."""
+    if rtol <= EVENT_TIGHT_RTOL:
+        return EVENT_TOLERANCE
+    return max(EVENT_TOLERANCE, EVENT_PER_RTOL * rtol)
+
+
 @kernel
 def refine_event(k, phase, t, y, f, h, g_lo, g_hi, tau0, slope, A, B, C, K, y_e, ytmp, f_e,
                  p, coeffs, kp, kd, settings, work, g):
     """The event time to full accuracy: redo the step from (t, y) with size tau, secant on tau.
 
     ``g(tau) = g_k(RK(y, tau))`` is a smooth function of the step size, with g(0) = g_lo and
-    g(h) = g_hi of opposite signs; iterate until |g| <= 1e-12 of the bracket's scale. Leaves the
-    state at the event in y_e and its derivative in f_e. Returns (tau, evaluations).
+    g(h) = g_hi of opposite signs; iterate until |g| <= ``event_tolerance(rtol)`` of the bracket's
+    scale (1e-12 at rtol <= 1e-8). Leaves the state at the event in y_e and its derivative in f_e.
+    Returns (tau, evaluations).
     """
     torque_free = settings[S_TORQUE_FREE] != 0.0
-    gtol = 1e-12 * max(abs(g_lo), abs(g_hi))
+    gtol = event_tolerance(settings[S_RTOL]) * max(abs(g_lo), abs(g_hi))
     lo, hi = 0.0, h
     g_lo_b, g_hi_b = g_lo, g_hi
     tau = tau0

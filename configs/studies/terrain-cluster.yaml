@@ -1,16 +1,17 @@
-# Scale (docs/cluster.md): 10^5 Monte Carlo walks, 40 foot radii x 2500 walks of up to 60 steps on
-# 12 mm roughness, at the Monte Carlo tolerance (docs/decisions/D170), no Markov chain. About
-# 4 x 10^6 simulated steps: ~15-20 CPU-minutes, a cluster job, not run by `make report`. Measured
-# on 1 and 2 dask workers by `python -m arcstudy.bench --only cluster`; on a cluster:
+# Scale (docs/cluster.md): 10^5 Monte Carlo walks, 40 foot radii x 2500 walks of up to 10 steps on
+# 12 mm roughness, at the Monte Carlo tolerance (docs/decisions/D231), no Markov chain. About
+# 9 x 10^5 simulated steps: ~2 CPU-minutes, sized so that the bench's 1- and 2-worker runs take
+# ~3 minutes together; not run by `make report`. Measured on 1 and 2 dask workers by
+# `python -m arcstudy.bench --only cluster`; on a cluster:
 #   arcstudy sweep configs/studies/terrain-cluster.yaml --out out/studies --backend dask --scheduler ADDR
 name: terrain-cluster
 study: terrain
 terrain:
   height_std: 0.012        # [m]
   runs: 2500
-  max_steps: 60
+  max_steps: 10
   markov: false
-  mc_rtol: 1.0e-6
+  mc_rtol: 1.0e-4
   seed: 2026
 sweep:
   radius: {start: 0.0, stop: 0.78, num: 40}   # foot radius R [m]

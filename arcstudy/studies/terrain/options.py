@@ -41,8 +41,8 @@ class TerrainOptions(Rough):
     gsn_steps: Count = Field(30, ge=1, le=10000, description="steps of the GSN's impulse responses (a geometric tail follows) [-]")
     mc_rtol: Real | None = Field(
         None, gt=0, lt=1e-3, description="integration tolerance (relative and absolute) of the Monte Carlo walks "
-                                         "alone (not the mesh's); 1e-6 keeps the MFPT inside its Monte Carlo "
-                                         "interval at ~60 % of the cost of 1e-8 (docs/decisions/D170); null: rtol "
+                                         "alone (not the mesh's); 1e-4 keeps the MFPT inside its Monte Carlo "
+                                         "interval at ~40 % of the cost of 1e-8 (docs/decisions/D231); null: rtol "
                                          "and atol [-]")
     record: bool = Field(False, description="also keep every step of every walk (landing height, pre-impact xi, "
                                             "duration) in the table terrain_steps; off, a walk leaves one row [-]")

@@ -107,7 +107,8 @@ def test_the_cluster_bench_runs_a_small_sweep_on_one_and_two_workers(tmp_path):
                            "sweep": {"radius": [0.2, 0.5, 0.8]}}, default_name="bench-cluster-small")
     figures = bench.cluster_figures(tmp_path, False, config)
     details = figures["cluster_details"]
-    assert details["tables_equal"] and details["tables_compared"] == {"terrain": True, "terrain_runs": True}
+    assert details["tables_equal"]
+    assert details["tables_compared"] == {"terrain": True, "terrain_runs": True, "terrain_survival": True}
     assert details["points"] == 3 and details["walks"] == 18
     one = run_sweep(config, tmp_path / "loky", workers=1, progress=False, force=True)
     runs = pd.read_parquet(one.out_dir / "terrain_runs.parquet")

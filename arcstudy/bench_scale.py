@@ -207,11 +207,14 @@ def resume_overhead(tmp: Path, quick: bool) -> dict:
 
 #: The terrain Monte Carlo of ``mc_steps_per_s``: R = 0.5, roughness, walks, steps per walk.
 MC_RADIUS, MC_STD, MC_WALKS, MC_STEPS = 0.5, 0.010, 200, 100
+#: Runs of those walks timed; the figures are the fastest (this shared host's speed drifts by tens of
+#: per cent from one run to the next: 6400-9300 steps/s in three runs in a row at load 3).
+MC_REPEATS = 3
 
 
 def monte_carlo_steps(quick: bool) -> dict:
     """Steps per second of the terrain study's Monte Carlo on one core (``terrain.monte_carlo``:
-    walks from the cycle, many per compiled call) at the Monte Carlo tolerance of the large
+    walks from the cycle, one compiled call each) at the Monte Carlo tolerance of the large
     configs (``MC_RTOL``) and at the study's default tolerance, wall and CPU time."""
     from .model.params import GaitParams, RobotParams
     from .sim.hybrid import cycle_start_state
@@ -229,17 +232,22 @@ def monte_carlo_steps(quick: bool) -> dict:
         walker = terrain.walk_simulator(g, options)
         key = terrain.point_key(g.robot, g.gait)
         terrain.monte_carlo(walker, q0, dq0, options.model_copy(update={"runs": 2}), key, 0, MC_STD)  # warm
-        wall, cpu = time.perf_counter(), time.process_time()
-        steps, failures = terrain.monte_carlo(walker, q0, dq0, options, key, 0, MC_STD)
-        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+        wall = cpu = float("inf")
+        for _ in range(1 if quick else MC_REPEATS):  # the best of a few, as the bench's other timings
+            started, cpu_started = time.perf_counter(), time.process_time()
+            steps, failures = terrain.monte_carlo(walker, q0, dq0, options, key, 0, MC_STD)
+            wall = min(wall, time.perf_counter() - started)
+            cpu = min(cpu, time.process_time() - cpu_started)
         simulated = int(steps.sum()) + sum(f != "ok" for f in failures)  # the falling step is simulated too
         figures[f"mc_steps_per_s{name}"] = round(simulated / wall, 1)
         details[f"rtol{name}"] = walker.rtol
         details[f"steps{name}"] = simulated
         details[f"falls{name}"] = sum(f != "ok" for f in failures)
         details[f"steps_per_cpu_s{name}"] = round(simulated / cpu, 1)
-    details["note"] = ("one process, terrain.monte_carlo (the study's Monte Carlo loop: heights drawn per walk in "
-                       "blocks of 512, one run_steps call per walk, no step records); steps include each walk's "
+    details["repeats"] = 1 if quick else MC_REPEATS
+    details["note"] = ("one process, the fastest of `repeats` runs of terrain.monte_carlo (the study's Monte Carlo "
+                       "loop: heights drawn per walk in blocks of 512, one run_steps call per walk, no step "
+                       "records); steps include each walk's "
                        "falling step; steps_per_cpu_s is the same over the process's CPU time (a loaded host's "
                        "wall time measures the other processes)")
     return {**figures, "mc_steps_details": details}

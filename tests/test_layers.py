@@ -5,7 +5,8 @@ is still a dependency). Layers, lowest first: declare (and the package's ``__ini
 (the robot as MJCF/URDF text, beside the model it describes: it imports neither) <
 control < sim, analysis < studies < sweep < report < cli, bench (bench_scale, its scale figures, one level below). sim and analysis sit at the same
 level; analysis may use sim (the Floquet map runs the simulator), sim never uses analysis. The
-report, though above them, imports no analysis, sim or control module: it reads results.
+report and the sweep, though above them, import no analysis, sim or control module: the report
+reads results, the sweep runs the studies, which call the physics.
 """
 
 from __future__ import annotations
@@ -18,9 +19,10 @@ LEVELS = {"": 0, "declare": 0, "model": 1, "export": 1, "control": 2, "sim": 3, 
           "sweep": 5, "report": 6, "cli": 7, "bench": 7, "bench_scale": 6}
 #: Imports between packages of one level, allowed in this direction only.
 SIDEWAYS = {("analysis", "sim")}
-#: Layers below a layer that it may still not import: the report only reads what the studies wrote
-#: (tables and manifests) and runs no physics (issue 18).
-FORBIDDEN = {"report": {"analysis", "sim", "control"}}
+#: Layers below a layer that it may still not import (issue 18): the report only reads what the
+#: studies wrote (tables and manifests) and runs no physics; the sweep composes, expands, runs and
+#: stores points through the studies' specs and never calls the physics itself.
+FORBIDDEN = {"report": {"analysis", "sim", "control"}, "sweep": {"analysis", "sim", "control"}}
 
 
 def _modules() -> dict[str, Path]:
@@ -80,7 +82,7 @@ def test_layers_only_point_down():
     assert not wrong, "imports that point up or sideways: " + ", ".join(sorted(wrong))
 
 
-def test_the_report_runs_no_physics():
+def test_the_report_and_the_sweep_run_no_physics():
     wrong = sorted(f"{module} -> {target}" for module, targets in GRAPH.items()
                    for target in targets if _layer(target) in FORBIDDEN.get(_layer(module), ()))
     assert not wrong, "imports of physics by a layer that only reads results: " + ", ".join(wrong)

@@ -9,7 +9,6 @@ import pytest
 from matplotlib.figure import Figure
 
 from arcstudy.report.figures import passive as fp
-from arcstudy.report.registry import report_data, reporting
 
 
 def _rows(x, rising, falling, slope=0.01):
@@ -50,16 +49,37 @@ def test_figure_reads_the_controlled_biped_from_another_directory():
     passive = {"passive": pd.DataFrame(_rows(x, 0.2 + 0.8 * x, 0.6 - 0.5 * x))}
     manifest = {"name": "passive-walking", "study": "passive"}
     alone = fp.passive_side_by_side(passive, manifest)
-    assert isinstance(alone, Figure) and report_data() == ()
+    assert isinstance(alone, Figure) and fp.controlled_delta2() is None
     radius = np.linspace(0.0, 0.8, 5)
     stability = pd.DataFrame({"radius": radius, "step_angle": 0.24, "delta2": 0.8 + 0.25 * radius, "status": "ok"})
     other = ({"name": "fig08-stability", "study": "stability", "config": {"robot": {"leg_length": 0.8}}},
              {"stability": stability})
-    with reporting([(manifest, passive), other]):
-        together = fp.passive_side_by_side(passive, manifest)
-        x_d2, d2, leg = fp.controlled_delta2()
+    together = fp.passive_side_by_side(passive, manifest, others=[other])
+    x_d2, d2, leg = fp.controlled_delta2([other])
     assert leg == 0.8
     np.testing.assert_allclose(x_d2, radius / 0.8)
     labels = [line.get_label() for line in together.axes[0].lines]
     assert any(label.startswith("controlled biped") for label in labels)
-    assert report_data() == ()
+
+
+def test_the_report_build_hands_the_passive_figure_the_stability_folder(tmp_path):
+    """Through build_report: the passive section's caption quotes the controlled δ² of the
+    stability folder beside it (and only of a study kind the figure reads), with no other channel."""
+    import json
+
+    from test_report import stability_table, write_result_dir
+
+    from arcstudy.report import build_report
+
+    x = np.linspace(0.0, 0.8, 9)
+    passive = tmp_path / "passive-walking"
+    passive.mkdir()
+    pd.DataFrame(_rows(x, 0.2 + 0.8 * x, 0.6 - 0.5 * x)).to_parquet(passive / "passive.parquet", index=False)
+    (passive / "manifest.json").write_text(json.dumps({
+        "name": "passive-walking", "study": "passive", "config": {"name": "passive-walking", "study": "passive"},
+        "tables": {"passive": "passive.parquet"}, "points": 9}))
+    alone = build_report([passive], tmp_path / "alone.html").read_text(encoding="utf-8")
+    assert "controlled δ² rises" not in alone
+    stability = write_result_dir(tmp_path, "fig08-stability", stability_table(fail=False))
+    both = build_report([passive, stability], tmp_path / "both.html").read_text(encoding="utf-8")
+    assert "controlled δ² rises at" in both

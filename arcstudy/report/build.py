@@ -29,7 +29,7 @@ from .plotting import figure_style
 from .figures import figures_for
 from .figures.robot import table01_parameters
 from .manifest import ManifestConfigError, typed_config
-from .registry import FigureSpec, reporting
+from .registry import FigureSpec
 from .sections import PARTS, placement, unique_titles
 from .tables import NoValidPoints
 
@@ -105,8 +105,8 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     order = sorted(range(len(loaded)), key=lambda i: (places[i].part, places[i].order, i))
     result_dirs, loaded, places = ([result_dirs[i] for i in order], [loaded[i] for i in order],
                                    [places[i] for i in order])
-    with reporting((manifest, tables) for manifest, tables, _ in loaded):
-        sections = [_section(d, i, used_ids, loaded[i - 1]) for i, d in enumerate(result_dirs, start=1)]
+    data = [(manifest, tables) for manifest, tables, _ in loaded]
+    sections = [_section(d, i, used_ids, loaded[i - 1], data) for i, d in enumerate(result_dirs, start=1)]
     titles = unique_titles([p.title for p in places], [s["name"] for s in sections])
     present = sorted({p.part for p in places})
     for section, place, heading in zip(sections, places, titles):
@@ -327,7 +327,10 @@ def _read_dir(result_dir: Path) -> tuple[dict, dict, dict]:
     return (manifest, *read_tables(result_dir, manifest))
 
 
-def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | None = None) -> dict:
+def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | None = None,
+             data: Sequence = ()) -> dict:
+    """One folder's section; ``data``: every folder's ``(manifest, tables)``, for the figures that
+    read other folders (``FigureSpec.reads``)."""
     manifest, tables, table_errors = loaded if loaded is not None else _read_dir(result_dir)
     name = str(manifest.get("name") or result_dir.name)
     section_id = _unique_id(f"d{index}-{_slug(name)}", used_ids)
@@ -336,7 +339,8 @@ def _section(result_dir: Path, index: int, used_ids: set[str], loaded: tuple | N
     if not specs:
         notes.append(f"No figure is registered for config “{name}” or study “{manifest.get('study')}”; "
                      "the tables and provenance follow.")
-    items = [_figure_item(spec, tables, manifest, f"{section_id}-{spec.slug}", used_ids, _failures(spec, tables, manifest))
+    items = [_figure_item(spec, tables, manifest, f"{section_id}-{spec.slug}", used_ids, _failures(spec, tables, manifest),
+                          [(m, t) for m, t in data if m is not manifest and str(m.get("study", "")) in spec.reads])
              for spec in specs]
     table_sections = [_table_section(t, tables.get(t), manifest, table_errors.get(t),
                                      _unique_id(f"{section_id}-table-{_slug(t)}", used_ids))
@@ -368,12 +372,13 @@ def _failures(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest: Ma
 
 
 def _figure_item(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest: Mapping,
-                 item_id: str, used_ids: set[str], failures: str) -> _Item:
+                 item_id: str, used_ids: set[str], failures: str, others: Sequence = ()) -> _Item:
     item = _Item(id=_unique_id(item_id, used_ids), title=spec.title, shows=spec.shows,
                  paper=spec.paper, failures=failures)
+    extra = {"others": others} if spec.reads else {}
     try:
         with figure_style():
-            drawn = spec.draw(tables, manifest)
+            drawn = spec.draw(tables, manifest, **extra)
             if isinstance(drawn, Figure):
                 item.svg = figure_to_svg(drawn, id_prefix=item.id, label=spec.title)
             elif isinstance(drawn, pd.DataFrame):
@@ -386,7 +391,7 @@ def _figure_item(spec: FigureSpec, tables: Mapping[str, pd.DataFrame], manifest:
         item.error_traceback = traceback.format_exc()
     if spec.caption is not None:
         try:
-            item.finding = spec.caption(tables, manifest)
+            item.finding = spec.caption(tables, manifest, **extra)
         except NoValidPoints:
             item.finding = "No valid points."
         except Exception as error:  # noqa: BLE001 -- collected, as a figure's

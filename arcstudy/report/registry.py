@@ -33,9 +33,7 @@ be registered under one key; they appear in registration order.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Iterable, Iterator, Mapping
-from contextlib import contextmanager
-from contextvars import ContextVar
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, replace
 
 import pandas as pd
@@ -71,6 +69,11 @@ class FigureSpec:
         ``(tables, manifest) -> points``: the points whose status other than "ok" is the outcome
         the figure is about (Fig. 11's run above the leg length diverges until its stance foot
         lifts off); the caption reports them, and they are not listed as failed points.
+    reads : tuple of str
+        Study kinds of the report's other folders the figure sets beside its own (the passive
+        walker beside the controlled biped's stability and basin): the figure and its caption are
+        then called with ``others=`` those folders' ``(manifest, tables)`` pairs, given by the
+        report build explicitly.
     """
 
     key: str
@@ -81,6 +84,7 @@ class FigureSpec:
     caption: CaptionFunction | None = None
     study: str | None = None
     expected: Callable[[Tables, Manifest], Iterable[int]] | None = None
+    reads: tuple[str, ...] = ()
 
     @property
     def slug(self) -> str:
@@ -179,13 +183,14 @@ class FigureSet:
             return draw
         return decorator
 
-    def generic_figure(self, study: str | None = None, *, title: str, shows: str):
-        """Register a figure for every folder of this kind that lists no paper figure of it."""
+    def generic_figure(self, study: str | None = None, *, title: str, shows: str, reads: tuple[str, ...] = ()):
+        """Register a figure for every folder of this kind that lists no paper figure of it;
+        ``reads``: see ``FigureSpec``."""
         self._check_study(study)
 
         def decorator(draw: DrawFunction) -> DrawFunction:
             self._add(self.generic, FigureSpec(key=str(self.study), title=title, shows=shows, paper="",
-                                               draw=draw, study=self.study))
+                                               draw=draw, study=self.study, reads=tuple(reads)))
             return draw
         return decorator
 
@@ -240,26 +245,3 @@ def select(sets: Iterable[FigureSet], manifest: Manifest) -> list[FigureSpec]:
     if specs:
         return specs
     return [spec for s in own for spec in s.generic]
-
-
-# --- the other result directories of the report being built ----------------------------------------
-
-_REPORT_DATA: ContextVar[tuple] = ContextVar("arcstudy_report_data", default=())
-
-
-def report_data() -> tuple:
-    """Every result directory of the report being built, as ``(manifest, tables)`` pairs (empty
-    outside ``build_report``): a figure that sets its study beside another one (the passive walker
-    beside the controlled biped) finds that one's tables here, e.g. with ``claims.find_table``."""
-    return _REPORT_DATA.get()
-
-
-@contextmanager
-def reporting(data) -> Iterator[None]:
-    """Make ``data`` (``(manifest, tables)`` pairs) what ``report_data()`` returns inside the block."""
-    token = _REPORT_DATA.set(tuple(data))
-    try:
-        yield
-    finally:
-        _REPORT_DATA.reset(token)
-

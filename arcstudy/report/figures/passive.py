@@ -2,8 +2,9 @@
 
 The passive walker's speed and totter modes (``study: passive``) are drawn against R/l with, on the
 same axis, the controlled biped's delta^2 (its stability study, Fig. 8's or Fig. 9's directory) and
-both basins. Each curve comes from its own model's table in the same report build
-(``registry.report_data``); nothing is taken from the paper.
+both basins. Each curve comes from its own model's table in the same report build, which hands the
+figure those folders explicitly (``reads=("stability", "basin")``: the ``others`` argument);
+nothing is taken from the paper.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter
 from ..lookup import find_table
 from ..findings import crossings, monotone_share
 from ..plotting import no_data
-from ..registry import FigureSet, report_data
+from ..registry import FigureSet
 from ..tables import leg_length, ok_rows
 
 FIGURES = FigureSet("passive")
@@ -78,10 +79,10 @@ def branch_end(part: pd.DataFrame) -> tuple[float | None, float | None]:
     return float(x[last]), (float(x[last + 1]) if last + 1 < len(x) else None)
 
 
-def controlled_delta2():
+def controlled_delta2(others: Sequence = ()):
     """(R/l, delta^2, leg length) of the controlled biped at the paper's step angle, from the
-    report's stability directory (Fig. 8's, else Fig. 9's), or None."""
-    found = find_table(report_data(), "stability", keys=("fig08", "fig09"), studies=("stability",))
+    report's stability directory among ``others`` (Fig. 8's, else Fig. 9's), or None."""
+    found = find_table(others, "stability", keys=("fig08", "fig09"), studies=("stability",))
     if found is None:
         return None
     frame, manifest = found
@@ -93,11 +94,11 @@ def controlled_delta2():
     return frame["radius"].to_numpy(float) / leg, frame["delta2"].to_numpy(float), leg
 
 
-def controlled_basin():
+def controlled_basin(others: Sequence = ()):
     """(R/l, lowest and highest speed scale sqrt(xi / xi_c)) of the controlled biped's basin
     (Fig. 10's directory), or None: xi is the square of the angular momentum about the contact
     point, so sqrt(xi / xi_c) scales the speed as s scales the passive walker's stance rate."""
-    found = find_table(report_data(), "basin", keys=("fig10",), studies=("basin",))
+    found = find_table(others, "basin", keys=("fig10",), studies=("basin",))
     if found is None:
         return None
     frame, manifest = found
@@ -117,8 +118,9 @@ def controlled_basin():
            "the gait branch by ×. Black: the controlled biped's δ² at step angle 0.24 rad from its "
            "stability study. Bottom: basin widths in the scale s of the initial speed (passive: s·θ̇* "
            "surviving 50 steps; controlled: √(ξ/ξ_c) between ξ_min and ξ_max)."),
+    reads=("stability", "basin"),
 )
-def passive_side_by_side(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
+def passive_side_by_side(tables: Mapping[str, pd.DataFrame], manifest: Mapping, others: Sequence = ()) -> Figure:
     """Speed and totter modes vs R/l beside the controlled delta^2; both basins vs R/l."""
     frame = _passive(tables)
     fig = Figure(figsize=(10.0, 7.0), layout="constrained")
@@ -148,13 +150,13 @@ def passive_side_by_side(tables: Mapping[str, pd.DataFrame], manifest: Mapping) 
         if len(rows) and rows["basin_low"].notna().any():
             width = rows["basin_high"].to_numpy(float) - rows["basin_low"].to_numpy(float)
             bottom.plot(x, width, "o-", color=colour, markersize=3.5, label=f"passive walker, slope {slope:g} rad")
-    controlled = controlled_delta2()
+    controlled = controlled_delta2(others)
     if controlled is not None:
         x, d2, leg = controlled
         keep = x <= 1.0
         top.plot(x[keep], d2[keep], "-", color="black", linewidth=1.8,
                  label=f"controlled biped δ²\n(step 0.24 rad, l = {leg:g} m)")
-    basin = controlled_basin()
+    basin = controlled_basin(others)
     if basin is not None:
         x, low, high = basin
         keep = np.isfinite(high - low)
@@ -209,10 +211,10 @@ def _describe(entry: dict) -> str:
 
 
 @FIGURES.caption("passive", generic=True)
-def passive_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
+def passive_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping, others: Sequence = ()) -> str:
     """Caption: crossing radius, speed mode at R/l = 0, 0.5, 0.8 and the branch end, per slope."""
     parts = [_describe(e) for e in passive_summary(_passive(tables))]
-    controlled = controlled_delta2()
+    controlled = controlled_delta2(others)
     if controlled is not None:
         x, d2, _ = controlled
         up, n = monotone_share(x, d2, lo=0.0, hi=1.0, rising=True)

@@ -18,7 +18,7 @@ from functools import lru_cache
 from typing import Any
 
 from ..model.params import GaitParams, RobotParams
-from ..sweep.config import ConfigError, ExperimentConfig, GaitConfig, RobotConfig, parse_config
+from ..sweep.config import ConfigError, ExperimentConfig, GaitConfig, RobotConfig, parse_config, study_reads
 from ..sweep.registry import available_studies
 
 
@@ -73,14 +73,35 @@ def _config_data(manifest: Mapping) -> dict:
 @lru_cache(maxsize=64)
 def _typed(text: str, known: bool) -> TypedConfig:
     data = json.loads(text)
+    if not known:
+        return _sections_only(data)
+    reads = study_reads(available_studies()[data["study"]])
     try:
-        if not known:
-            return _sections_only(data)
-        config = parse_config(data)
+        if reads is None:
+            config = parse_config(data)
+            return TypedConfig(config=config, robot=config.robot.to_params(), gait=config.gait.to_params(),
+                               options=config.options)
+        # A resolved config holds every robot and gait key; a study that reads only some (the passive
+        # walker: radius, gravity) refuses the others in a config file, not in its own record.
+        pruned = {**data, **{section: _only(data.get(section), section, reads) for section in ("robot", "gait")}}
+        config = parse_config(pruned)
     except ConfigError as error:
         raise ManifestConfigError(str(error).replace("\n", "; ")) from None
-    return TypedConfig(config=config, robot=config.robot.to_params(), gait=config.gait.to_params(),
-                       options=config.options)
+    sections = _sections_only(data)
+    return TypedConfig(config=config, robot=sections.robot, gait=sections.gait, options=config.options)
+
+
+def _only(section, prefix: str, keys) -> dict:
+    """The entries of a (nested) config section whose dotted key (``robot.radius``) is in ``keys``."""
+    out: dict = {}
+    for name, value in (section or {}).items():
+        if isinstance(value, Mapping):
+            inner = _only(value, f"{prefix}.{name}", keys)
+            if inner:
+                out[name] = inner
+        elif f"{prefix}.{name}" in keys:
+            out[name] = value
+    return out
 
 
 def _sections_only(data: Mapping) -> TypedConfig:

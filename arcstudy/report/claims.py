@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .findings import crossings, monotone_share, run_convergence, value_near
+from .findings import crossings, monotone_share, run_convergence, value_near, value_span
 from .lookup import Data, find_table
 from .tables import find_column, leg_length
 
@@ -158,7 +158,7 @@ def _delta2_edge(data: Data):
     if not first:
         return f"δ² does not cross 1 for any of {len(missing)} step angles", "no"
     offsets = [c - leg for _, c in first]
-    text = (f"δ² crosses 1 at R − l = {min(offsets):+.3f} to {max(offsets):+.3f} m for {len(first)} of "
+    text = (f"δ² crosses 1 at R − l = {value_span(min(offsets), max(offsets), '+.3f', 'm')} for {len(first)} of "
             f"{len(first) + len(missing)} step angles (l = {leg:.2f} m)")
     near = all(abs(o) <= EDGE_TOLERANCE for o in offsets)
     holds = "yes" if near and not missing else "partly" if first else "no"
@@ -186,7 +186,7 @@ def _above_edge(data: Data):
     negative = int((v < 0).sum())
     counts = pd.Series(cases).value_counts() if cases else pd.Series(dtype=int)
     case_text = ", ".join(f"{k.replace('_', ' ')} {n}" for k, n in counts.items())
-    text = (f"above the edge V < 0 at {negative} of {len(v)} points (V from {v.min():.3g} to {v.max():.3g})"
+    text = (f"above the edge V < 0 at {negative} of {len(v)} points (V: {value_span(v.min(), v.max())})"
             + (f"; cases: {case_text}" if case_text else ""))
     holds = "yes" if negative == len(v) else "no" if negative == 0 else "partly"
     return text, holds
@@ -276,7 +276,7 @@ def _com_down(data: Data):
     frame, _ = found
     vy = _col(frame, "vy_pre")
     down = int((vy < 0).sum())
-    text = f"downward at {down} of {len(vy)} radii (ẏ_G⁻ from {vy.min():.3f} to {vy.max():.3f} m/s)"
+    text = f"downward at {down} of {len(vy)} radii (ẏ_G⁻: {value_span(vy.min(), vy.max(), '.3f', 'm/s')})"
     return text, "yes" if down == len(vy) else "no" if down == 0 else "partly"
 
 

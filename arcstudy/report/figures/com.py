@@ -10,6 +10,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from ..findings import value_span
 from ..plotting import (
     arrow,
     no_data,
@@ -170,11 +171,11 @@ def fig06_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     r = com["radius"].astype(float)
     down = int((vy < 0).sum())
     sentence = (f"The pre-impact vertical CoM velocity is downward at {down} of {len(com)} radii "
-                f"(R = {r.min():.2f}–{r.max():.2f} m; from {vy.min():.3f} to {vy.max():.3f} m/s)")
+                f"(R = {value_span(r.min(), r.max(), '.2f', 'm')}; {value_span(vy.min(), vy.max(), '.3f', 'm/s')})")
     if down < len(com):
         sentence += f"; upward at R = {fmt_list(r[vy >= 0], 2, 'm')}"
     post = com["vy_post"].astype(float)
-    sentence += (f". After impact it is {post.min():.3f} to {post.max():.3f} m/s; the horizontal velocity "
+    sentence += (f". After impact it is {value_span(post.min(), post.max(), '.3f', 'm/s')}; the horizontal velocity "
                  f"drops from {com['vx_pre'].mean():.3f} to {com['vx_post'].mean():.3f} m/s on average.")
     return sentence
 

@@ -170,7 +170,7 @@ def _edge_sentence(valid: pd.DataFrame, radius: str, step: str | None, name: str
         else:
             y = rows[quantity].astype(float)
             group = f"step angle {value:.2f} rad" if value is not None else "the sweep"
-            missing.append(f"{group} ({symbol} from {y.min():.4g} to {y.max():.4g})")
+            missing.append(f"{group} ({symbol}: {value_span(y.min(), y.max(), '.4g')})")
     parts = []
     if crossing:
         sentence = f"{symbol} crosses 1 at R = " + join_words(crossing)
@@ -307,8 +307,8 @@ def fig09_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
         sentences.append(f"δ² − 1 changes sign at R = {crossing_text(edge)} "
                          f"(leg length at impact l = {leg_length(manifest):.2f} m).")
     else:
-        sentences.append(f"δ² − 1 keeps one sign over R = {r.min():.2f}–{r.max():.2f} m "
-                         f"(from {d.min():.3g} to {d.max():.3g}).")
+        sentences.append(f"δ² − 1 keeps one sign over R = {value_span(r.min(), r.max(), '.2f', 'm')} "
+                         f"({value_span(d.min(), d.max())}).")
     both = np.isfinite(v) & np.isfinite(d) & (v != 0) & (d != 0)
     opposite = int((np.sign(v[both]) != np.sign(d[both])).sum())
     sentences.append(f"V and δ² − 1 have opposite signs at {opposite} of {int(both.sum())} valid "

@@ -189,3 +189,32 @@ def test_every_study_kind_has_a_figure_for_a_folder_of_any_name():
     assert kinds <= set(STUDIES), kinds - set(STUDIES)  # no figure set for a study that does not exist
     for kind in STUDIES:
         assert figures_for({"name": "my-own-sweep", "study": kind}), kind
+
+
+def test_a_figure_against_the_radius_alone_is_faceted_by_the_other_swept_coordinates():
+    """A user's energy sweep over radius x step angle: Fig. 12's figure, which draws against the
+    radius only, comes once per step angle, each line one pass along R (no zig-zag), each caption
+    from its own rows (work 6 - 4R at 0.2 rad, 8 - 4R at 0.3 rad)."""
+    from arcstudy.report.figures import figures_for
+
+    radii = np.linspace(0.0, 0.75, 16)
+    rows = [{"point": k, "radius": r, "step_angle": a, "torso_angle": -0.018, "work_abs": base - 4.0 * r,
+             "work_net": 0.1, "cost_of_transport": 0.1, "step_length": 0.19, "duration": 0.5, "speed": 0.38,
+             "status": "ok"}
+            for k, (a, base, r) in enumerate((a, base, r) for a, base in ((0.2, 6.0), (0.3, 8.0)) for r in radii)]
+    tables = {"energy": pd.DataFrame(rows)}
+    manifest = {"name": "my-energy", "study": "energy",
+                "config": {"sweep": {"step_angle": [0.2, 0.3], "radius": list(radii)}}}
+    specs = figures_for(manifest)
+    assert [s.title.split(" — ")[-1] for s in specs] == ["step angle 0.2 rad", "step angle 0.3 rad"]
+    for spec, base in zip(specs, (6.0, 8.0)):
+        fig = spec.draw(tables, manifest)
+        for line in fig.axes[0].get_lines():
+            x = np.asarray(line.get_xdata(), float)
+            if len(x) > 2:
+                assert np.all(np.diff(x) > 0), spec.title
+        assert f"{base:g} J at R = 0.00 m" in spec.caption(tables, manifest), spec.caption(tables, manifest)
+    # a folder sweeping the radius alone keeps the one figure
+    alone = {"name": "my-energy", "study": "energy", "config": {"sweep": {"radius": list(radii)}}}
+    (one,) = figures_for(alone)
+    assert "step angle" not in one.title and one.draw is specs[0].draw.__wrapped__

@@ -69,6 +69,11 @@ class FigureSpec:
         ``(tables, manifest) -> points``: the points whose status other than "ok" is the outcome
         the figure is about (Fig. 11's run above the leg length diverges until its stance foot
         lifts off); the caption reports them, and they are not listed as failed points.
+    facets : bool
+        The figure draws one line against the foot radius (a paper figure used as its kind's
+        generic one): a folder that sweeps other coordinates as well gets one such figure per
+        combination of them, each drawn from the rows of that combination (see
+        ``report.figures.facets``), instead of lines that zig-zag between them.
     reads : tuple of str
         Study kinds of the report's other folders the figure sets beside its own (the passive
         walker beside the controlled biped's stability and basin): the figure and its caption are
@@ -85,6 +90,7 @@ class FigureSpec:
     study: str | None = None
     expected: Callable[[Tables, Manifest], Iterable[int]] | None = None
     reads: tuple[str, ...] = ()
+    facets: bool = False
 
     @property
     def slug(self) -> str:
@@ -223,7 +229,7 @@ class FigureSet:
         figure (a user's own basin sweep) still gets them. Call it after their captions."""
         for key in keys:
             for spec in self._last(key, False):
-                self._add(self.generic, replace(spec, key=str(self.study)))
+                self._add(self.generic, replace(spec, key=str(self.study), facets=True))
 
     def specs(self) -> list[FigureSpec]:
         """Every figure of the set: the paper figures by key, then the generic ones."""

@@ -135,11 +135,14 @@ def _on_rows(function, where: Mapping[str, float]):
 
 
 def registered() -> dict[str, list[str]]:
-    """Study kind -> its figure functions' names, paper figures first (for docs and debugging)."""
+    """Study kind -> its figures, ``"fig10: fig10_basin"`` (a paper key) or ``"generic: ..."`` (for docs
+    and debugging)."""
     out: dict[str, list[str]] = {}
     for figures in FIGURE_SETS + plugin_figure_sets():
         key = str(figures.study or "any study") + (" (variant)" if figures.applies is not None else "")
-        out.setdefault(key, []).extend(spec.draw.__name__ for spec in figures.specs())
+        out.setdefault(key, []).extend([f"{k}: {spec.draw.__name__}" for k in sorted(figures.paper)
+                                        for spec in figures.paper[k]]
+                                       + [f"generic: {spec.draw.__name__}" for spec in figures.generic])
     return out
 
 

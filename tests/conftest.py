@@ -53,6 +53,19 @@ def pytest_terminal_summary(terminalreporter):
         terminalreporter.write_line(f"warm-up before the first test (in its setup time): {parts}")
 
 
+def write_sweep_table(frame, path, config_hash: str) -> None:
+    """A parquet table as a sweep writes it for the report: the rows, and the provenance record in
+    the file's metadata naming the config hash the manifest records."""
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    metadata = {**(table.schema.metadata or {}), b"arcstudy": json.dumps({"config_hash": config_hash}).encode()}
+    pq.write_table(table.replace_schema_metadata(metadata), path)
+
+
 def subprocess_env(**extra: str) -> dict[str, str]:
     """The environment for a ``python -m arcstudy.cli`` child that sees the fake studies."""
     env = dict(os.environ)

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import write_sweep_table
 from matplotlib.figure import Figure
 
 from arcstudy.report import build_report, figures_for, paper_key
@@ -64,7 +65,7 @@ def write_result_dir(root: Path, name: str, table: pd.DataFrame, *, study: str =
                      config_hash: str = CONFIG_HASH, sweep: dict | None = None) -> Path:
     result_dir = root / name.replace("<", "").replace(">", "").replace("/", "")
     result_dir.mkdir(parents=True)
-    table.to_parquet(result_dir / "stability.parquet", index=False)
+    write_sweep_table(table, result_dir / "stability.parquet", config_hash)
     failed = table.loc[table["status"] != "ok", "status"].value_counts().to_dict()
     manifest = {
         "name": name, "study": study,

@@ -110,6 +110,10 @@ def _foreign(folder: Path, other: Path) -> None:
     shutil.copy(other / "stability.parquet", folder / "stability.parquet")  # another config's table
 
 
+def _no_provenance(folder: Path, other: Path) -> None:
+    pd.read_parquet(folder / "stability.parquet").to_parquet(folder / "stability.parquet", index=False)  # same rows
+
+
 def _row_count(folder: Path, other: Path) -> None:
     manifest = json.loads((folder / "manifest.json").read_text())
     manifest["rows"]["stability"] += 1
@@ -118,7 +122,7 @@ def _row_count(folder: Path, other: Path) -> None:
 
 @pytest.mark.parametrize(("damage", "words"), [
     (_missing, "missing"), (_empty, "empty file"), (_unreadable, "cannot read it"),
-    (_foreign, "written for another config"), (_row_count, "3 rows, the manifest records 4"),
+    (_foreign, "written for another config"), (_no_provenance, "no arcstudy provenance"), (_row_count, "3 rows, the manifest records 4"),
 ])
 def test_a_broken_table_is_exit_2_naming_the_file(sweeps, tmp_path, damage, words):
     folder = _copy(sweeps["small"], tmp_path)

@@ -32,6 +32,7 @@ from arcstudy.report.findings import ratio_word, step_ratio
 from arcstudy.report.plotting import figure_style
 from arcstudy.report.figures import paper_specs
 
+from conftest import write_sweep_table
 from test_report import stability_table
 
 LEG = 0.8
@@ -201,7 +202,7 @@ def write_dir(root: Path, name: str, study: str, tables: dict) -> Path:
     result_dir = root / name
     result_dir.mkdir(parents=True)
     for table_name, frame in tables.items():
-        frame.to_parquet(result_dir / f"{table_name}.parquet", index=False)
+        write_sweep_table(frame, result_dir / f"{table_name}.parquet", "abc123")
     manifest = {
         "name": name, "study": study,
         "config": {"name": name, "study": study, "robot": ROBOT_CONFIG,

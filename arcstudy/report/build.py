@@ -282,6 +282,9 @@ def read_tables(result_dir: Path, manifest: Mapping) -> tuple[dict[str, pd.DataF
         except Exception as error:  # noqa: BLE001 -- whatever pyarrow raises for a corrupt file
             raise ReportError(f"{path}: cannot read it ({type(error).__name__}: {error}); rerun the sweep") from None
         provenance = metadata.get(b"arcstudy")
+        if provenance is None and manifest.get("config_hash") is not None:
+            raise ReportError(f"{path}: no arcstudy provenance in its metadata, so no sweep of this config wrote "
+                              "it (a foreign file); rerun the sweep")
         if provenance is not None and manifest.get("config_hash") is not None:
             try:
                 digest = json.loads(provenance).get("config_hash")

@@ -245,7 +245,7 @@ def _call(kern, name: str, a: dict) -> None:
     p, coeffs, gains, settings, x0, dop = a["p"], a["coeffs"], a["gains"], a["settings"], a["x0"], a["dop"]
     model = (p, coeffs, gains, gains, settings)
     if name == "run_steps":
-        kern.run_steps(x0, 1, np.zeros(0), 1e-3, 200.0, 1, 1e-6, -1.0, *model, *dop)
+        kern.run_steps(x0, 1, np.zeros(0), 1e-3, 200.0, 1, 1e-6, -1.0, *model, *dop, np.zeros((0, 7)))
     elif name == "impact_coulomb":
         pair = np.empty((2, 2))
         kern.impact_coulomb(x0, p, 1.0, 1.0, np.empty(5), np.empty(5), np.empty(7), pair, pair.copy(),

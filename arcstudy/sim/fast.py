@@ -144,17 +144,50 @@ class CompiledIntegrator:
         """xi = sigma^2 / 2 at the state x, from the compiled kernel (as ``run_steps`` computes it)."""
         return self.kernels.momentum_xi(np.ascontiguousarray(x, float), self.arguments[0], np.empty(5))
 
-    def run_steps(self, x0, steps, ground, max_step_time, check_rate, stride, ground_tolerance):
+    def run_steps(self, x0, steps, ground, max_step_time, check_rate, stride, ground_tolerance, disturb=None,
+                  plant=None, control=None):
         """``fast_kernels.run_steps`` from x0 (step frame): every step of a run in one call.
 
+        ``disturb`` (rows per step: a push at the hip at the step's start [N s] and six sensor
+        offsets), ``plant`` (the plant's parameter vector, its total mass) and ``control`` (the
+        disturbed controller vector, ``disturbed_gains``) are the disturbances (none by default).
         Returns the kernel's (n, floats, ints, x_end, x, rows); adds its evaluations to ``nfev``.
         """
         ground = np.zeros(0) if ground is None else np.ascontiguousarray(ground, float).ravel()
+        disturb = np.zeros((0, 7)) if disturb is None else np.ascontiguousarray(disturb, float).reshape(-1, 7)
+        p, coeffs, kp, kd, settings = self.arguments
+        if plant is not None:
+            p, mass = plant
+            settings = settings.copy()
+            settings[self.kernels.S_MASS] = mass
+        if control is not None:
+            kp = control
         n, floats, ints, x_end, x, rows, nfev = self.kernels.run_steps(
             np.ascontiguousarray(x0, float), int(steps), ground, float(max_step_time), float(check_rate),
-            int(stride), float(ground_tolerance), FLAT.th3_arm(self.path), *self.arguments, *self.dop)
+            int(stride), float(ground_tolerance), FLAT.th3_arm(self.path), p, coeffs, kp, kd, settings, *self.dop,
+            disturb)
         self.nfev += nfev
         return n, floats, ints, x_end, x, rows
+
+    def disturbed_gains(self, torque_limit=None, model=None):
+        """The controller vector of a disturbed closed loop (``fast_kernels``' K_* layout): the gains,
+        the mode (1: torque limits alone, 2: the controller's own model at measured states), the four
+        torque limits (inf: none), room for the sensor offsets, the controller's model (default: the
+        plant's, ``biped.p``)."""
+        k = self.kernels
+        kp = self.arguments[2]
+        limits = np.full(4, np.inf) if torque_limit is None else np.broadcast_to(np.asarray(torque_limit, float), 4)
+        mode = 1.0 if model is None else 2.0
+        model = self.arguments[0] if model is None else np.asarray(model, float)
+        vector = np.concatenate([kp, [mode], limits, np.zeros(6), model])
+        assert vector.size == k.K_MODEL + model.size
+        return np.ascontiguousarray(vector)
+
+    def set_edge(self, mode: int, distance: float = 0.0) -> None:
+        """Where a drop's lower level begins (``fast_kernels.EDGE_*``; ``distance`` for EDGE_DISTANCE) [m]."""
+        settings = self.arguments[4]
+        settings[self.kernels.S_EDGE_MODE] = float(mode)
+        settings[self.kernels.S_EDGE_DISTANCE] = float(distance)
 
     def closed_loop(self, q, dq):
         """(torques, q'', ground reaction) at a state, from the compiled kernel."""

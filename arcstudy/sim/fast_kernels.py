@@ -41,7 +41,9 @@ W_SJ = 86      # swing-foot Jacobian, 2x5
 W_Z = 96       # the unactuated row of the dynamics: D[4, :], H[4]
 W_CQ = 102     # q'' = cq th3'' + vq under the tracking law: cq, 5
 W_VQ = 107     # and vq, 5
-W_SIZE = 112
+W_XM = 112     # the state the controller measures (disturbed loop), 10
+W_FM = 122     # the controller's own [q', q''] there, 10
+W_SIZE = 132
 
 # --- settings vector ---------------------------------------------------------------------------------
 S_TORQUE_FREE = 0   # 1.0: apply no torques
@@ -54,7 +56,22 @@ S_RTOL = 6
 S_ATOL = 7
 S_BEHIND = 8        # height of the ground under the swing foot while th3 > 0 [m]
 S_TRIP_CHECK = 9    # 1.0: at the guard the swing foot must be above S_LANDING (else OUTCOME_TRIP)
-S_SIZE = 10
+S_EDGE_MODE = 10    # where a drop's lower level begins (run_steps): EDGE_SWING_CROSSING, EDGE_TRAILING_CONTACT, EDGE_DISTANCE
+S_EDGE_DISTANCE = 11  # EDGE_DISTANCE: the edge's distance ahead of the stance foot's foothold [m]
+S_SIZE = 12
+
+# --- the step edge of a drop (S_EDGE_MODE) ------------------------------------------------------------
+EDGE_SWING_CROSSING = 0    # th3 = 0 (D30): the swing foot is over the upper level while th3 > 0
+EDGE_TRAILING_CONTACT = 1  # the stance foot's contact at the impact: the upper tread ends under the trailing foot
+EDGE_DISTANCE = 2          # S_EDGE_DISTANCE ahead of the foothold the stance foot landed on
+
+# --- disturbances, carried in ``kp`` after its four gains (a 4-vector kp: none) ---------------------
+# The disturbed closed loop (``disturbed_accelerations``): the controller computes its torques with its
+# own model, at the state it measures; the torques saturate; the plant (``p``) integrates them.
+K_MODE = 4        # 1.0: torque limits only (the controller's model is the plant's, exact sensors); 2.0: full
+K_LIMIT = 5       # torque limits, 4 [N, N, N m, N m] (inf: none)
+K_NOISE = 9       # sensor offsets of th3 and the five rates, 6 [rad; m/s, m/s, rad/s, rad/s, rad/s]
+K_MODEL = 15      # the controller's model parameters (its ``p``), to the end of kp
 
 # --- events of integrate_step --------------------------------------------------------------------------
 EV_ROCKED_BACK = 0
@@ -183,6 +200,9 @@ def accelerations(x, p, coeffs, kp, kd, torque_free, work, f):
     if torque_free:
         closed_loop(x, p, coeffs, kp, kd, True, work, f)
         return
+    if kp.shape[0] > K_MODE:
+        disturbed_accelerations(x, p, coeffs, kp, kd, work, f)
+        return
     zero_dynamics_row_at(x, p, work, W_Z)  # noqa: F821 -- supplied by the compiled module
     tracking_terms(x, coeffs, kp, kd, work)
     tracked_accelerations(work, W_Z, W_Z + 5, f)
@@ -212,12 +232,20 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
                 tau += work[W_D + 5 * i + j] * f[5 + j]
             work[W_TAU + i] = tau
         return
-    # plant: D q'' = -H (Cholesky, D = L L^T), indexing the work vector by offset (no slices:
-    # a slice anywhere in this function was measured to double the cost of ``accelerations``)
+    # plant: D q'' = -H
     for i in range(4):
         work[W_TAU + i] = 0.0
     for i in range(5):
         work[W_RHS + i] = -work[W_H + i]
+    plant_solve(work, f)
+
+
+@kernel
+def plant_solve(work, f):
+    """q'' of the plant D q'' = rhs into f[5:], D from ``work[W_D:]`` and rhs from ``work[W_RHS:]``,
+    by a Cholesky factorisation (D = L L^T, symmetric positive definite), indexing the work vector
+    by offset (no slices: a slice in ``closed_loop`` was measured to double the cost of
+    ``accelerations``)."""
     for j in range(5):
         s = work[W_D + 5 * j + j]
         for k in range(j):
@@ -239,6 +267,74 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
         for k in range(i + 1, 5):
             s -= work[W_L + 5 * k + i] * f[5 + k]
         f[5 + i] = s / work[W_L + 5 * i + i]
+
+
+@kernel
+def disturbed_accelerations(x, p, coeffs, kp, kd, work, f):
+    """f = [q', q''] of the disturbed closed loop (``kp`` carries the disturbances, K_*).
+
+    K_MODE 1 (torque limits alone): the tracked closed loop (``accelerations``' operations, so
+    bitwise its q'') and its torques Gamma = D q'' + H; where none exceeds its limit that is the
+    answer, else the torques are clipped and the plant D q'' = B Gamma - H is solved. K_MODE 2:
+    the controller evaluates the tracking law (``closed_loop``) with its own model ``kp[K_MODEL:]``
+    at the state it measures (th3 and the rates plus the sensor offsets ``kp[K_NOISE:]``), its
+    torques are clipped, and the plant ``p`` at the true state integrates them. Leaves the applied
+    torques in ``work[W_TAU:]``.
+    """
+    for i in range(5):
+        f[i] = x[5 + i]
+    if kp[K_MODE] == 1.0:
+        zero_dynamics_row_at(x, p, work, W_Z)  # noqa: F821
+        tracking_terms(x, coeffs, kp, kd, work)
+        tracked_accelerations(work, W_Z, W_Z + 5, f)
+        mass_matrix_at(x, p, work, W_D)  # noqa: F821
+        bias_at(x, p, work, W_H)  # noqa: F821
+        saturated = False
+        for i in range(4):
+            tau = work[W_H + i]
+            for j in range(5):
+                tau += work[W_D + 5 * i + j] * f[5 + j]
+            limit = kp[K_LIMIT + i]
+            if tau > limit:
+                tau = limit
+                saturated = True
+            elif tau < -limit:
+                tau = -limit
+                saturated = True
+            work[W_TAU + i] = tau
+        if not saturated:
+            return
+    else:
+        for i in range(10):
+            work[W_XM + i] = x[i]
+        work[W_XM + 4] += kp[K_NOISE]
+        for i in range(5):
+            work[W_XM + 5 + i] += kp[K_NOISE + 1 + i]
+        closed_loop(work[W_XM:W_XM + 10], kp[K_MODEL:], coeffs, kp, kd, False, work, work[W_FM:W_FM + 10])
+        for i in range(4):
+            limit = kp[K_LIMIT + i]
+            work[W_TAU + i] = min(max(work[W_TAU + i], -limit), limit)
+        mass_matrix_at(x, p, work, W_D)  # noqa: F821
+        bias_at(x, p, work, W_H)  # noqa: F821
+    for i in range(4):
+        work[W_RHS + i] = work[W_TAU + i] - work[W_H + i]
+    work[W_RHS + 4] = -work[W_H + 4]
+    plant_solve(work, f)
+
+
+@kernel
+def apply_push(x, p, impulse, work, dv):
+    """A horizontal impulse ``impulse`` [N s] at the hip, applied to the state x in place:
+    q' += D^-1 J_x^T P, J_x the hip's horizontal row of its Jacobian. The stance foot's rolling
+    contact is built into the coordinates, so it holds through the push (its impulse is the one the
+    constraint takes); ``dv`` is scratch (10)."""
+    mass_matrix_at(x, p, work, W_D)  # noqa: F821
+    hip_jacobian_at(x, p, work, W_SJ)  # noqa: F821
+    for i in range(5):
+        work[W_RHS + i] = work[W_SJ + i] * impulse
+    plant_solve(work, dv)
+    for i in range(5):
+        x[5 + i] += dv[5 + i]
 
 
 @kernel
@@ -921,7 +1017,7 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
             terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef)
         dense_value(z, coef, terms, ti, xs)
         is_row = stride > 0 and (j % stride == 0 or j == n_grid)
-        if is_row:  # the torques are only recorded: D and H in full only where a row is written
+        if is_row and kp.shape[0] <= K_MODE:  # the torques are only recorded: D and H in full only where a row is written
             closed_loop(xs, p, coeffs, kp, kd, torque_free, work, fs)
         else:
             accelerations(xs, p, coeffs, kp, kd, torque_free, work, fs)
@@ -1302,7 +1398,9 @@ R_LANDING = 10
 R_Y_ORIGIN = 11
 R_CLEARANCE = 12
 R_BELOW = 13      # time the swing foot spent below the ground under it [s]
-R_SIZE = 14
+R_TREAD = 14      # lowest swing-foot height above the upper tread it leaves after a drop (inf: none) [m]
+R_EDGE = 15       # x of the edge of the drop the step lands on, step frame (NaN: none or th3 = 0) [m]
+R_SIZE = 16
 #: Columns of its integer records: the integration's outcome code, how the step ended (below), the
 #: impact's (landing, trailing) mode codes and whether its mode pair was consistent.
 I_OUTCOME = 0
@@ -1314,6 +1412,8 @@ END_NEXT = 0      # touchdown and an admissible impact: the run goes on
 END_OUTCOME = 1   # the integration ended the step otherwise (the outcome code says how)
 END_SCUFF = 2     # touchdown, but the swing foot went below the ground during the step (scuff)
 END_IMPACT = 3    # the impact is not admissible
+END_DIG = 4       # the swing foot, leaving the upper tread after a drop, went into it (dig)
+END_OFF_EDGE = 5  # the stance foot rolled past the edge of the upper tread before the impact (off_edge)
 
 
 @kernel
@@ -1341,7 +1441,7 @@ def _append_rows(buf, n_buf, rows):
 
 @kernel
 def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_tolerance, th3_guard,
-              p, coeffs, kp, kd, settings, A, B, C, E3, E5):
+              p, coeffs, kp, kd, settings, A, B, C, E3, E5, disturb):
     """``Simulator.run``'s step loop in one call: for each step its ground levels
     (``sim.ground.ground_levels``: step k lands on ``ground[k]``, 0 past the array), xi at its start,
     ``integrate_step``, ``sample_step`` (on ``max(int(duration check_rate), 20)`` instants, every
@@ -1349,6 +1449,15 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
     ``step_clearance``, and no rows), the scuff test, xi before the impact,
     ``impact_coulomb`` with ``settings[S_FRICTION]`` at both feet, and the new frame; until
     ``steps`` steps or the first that ends the run. ``settings``' ground levels are overwritten.
+
+    A drop's edge (``settings[S_EDGE_MODE]``): at th3 = 0 as the levels say, or at an x (the
+    stance contact at the impact, or S_EDGE_DISTANCE ahead of the foothold), where the swing foot
+    is over the stance level until it passes that x (a graze there is a ``scuff``), the stance
+    foot's contact at the impact must not be past it (``END_OFF_EDGE``), and in the next step the
+    foot leaving the upper tread must stay above it until it passes the edge (``END_DIG``).
+    ``disturb`` (rows per step, none past its rows): a horizontal impulse at the hip at the step's
+    start [N s] (``apply_push``), and the six sensor offsets (K_NOISE) held through the step, when
+    ``kp`` carries disturbances.
 
     Returns
     -------
@@ -1381,6 +1490,12 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
     consistent = np.empty((MAX_MODE_PAIRS, 2), np.int64)
     buf = np.empty((256 if stride > 0 else 0, N_COLUMNS))
     n_buf = 0
+    dv = np.empty(10)
+    disturbed = kp.shape[0] > K_MODE
+    if disturbed:
+        kp = kp.copy()  # the sensor offsets change per step
+    edge_mode = settings[S_EDGE_MODE]
+    tread_x = -math.inf  # the upper tread the swing foot leaves: it ends at this x (step frame)
     t = 0.0
     x_origin = 0.0
     y_origin = 0.0
@@ -1397,9 +1512,16 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
         settings[S_LANDING] = landing
         settings[S_BEHIND] = behind
         settings[S_TRIP_CHECK] = 1.0 if trip_checked else 0.0
+        if k < disturb.shape[0]:
+            if disturb[k, 0] != 0.0:
+                apply_push(x, p, disturb[k, 0], work, dv)
+            if disturbed:
+                for i in range(6):
+                    kp[K_NOISE + i] = disturb[k, 1 + i]
         rec = floats[k]
         rec[R_T_START] = t
         rec[R_XI_START] = momentum_xi(x, p, work)
+        foothold = -radius * x[4]
         rec[R_X_ORIGIN] = x_origin
         rec[R_LANDING] = landing
         rec[R_Y_ORIGIN] = y_origin
@@ -1431,11 +1553,28 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
         rec[R_CLEARANCE] = stats[3]
         rec[R_BELOW] = stats[4]
         ints[k, I_OUTCOME] = code
+        # the drop's edge at an x: the swing foot over the stance level until it passes it
+        edge_x = math.nan
+        if landing < 0.0 and edge_mode != EDGE_SWING_CROSSING:
+            edge_x = -radius * x_end[4] if edge_mode == EDGE_TRAILING_CONTACT else foothold + settings[S_EDGE_DISTANCE]
+            over_stance = window_clearance(node_t, node_x, node_f, nn, t_lo, t_hi, n_grid, p, edge_x, 0.0, 0.0)
+            rec[R_CLEARANCE] = min(rec[R_CLEARANCE], over_stance)
+        rec[R_EDGE] = edge_x
+        rec[R_TREAD] = math.inf
+        if tread_x > -math.inf:
+            rec[R_TREAD] = window_clearance(node_t, node_x, node_f, nn, t_lo, t_hi, n_grid, p, tread_x, takeoff,
+                                            math.inf)
         if code != OUTCOME_TOUCHDOWN:  # noqa: F821
             ints[k, I_END] = END_OUTCOME
             break
-        if stats[3] < -ground_tolerance:
+        if rec[R_TREAD] < -ground_tolerance:
+            ints[k, I_END] = END_DIG
+            break
+        if rec[R_CLEARANCE] < -ground_tolerance:
             ints[k, I_END] = END_SCUFF
+            break
+        if edge_x < -radius * x_end[4]:
+            ints[k, I_END] = END_OFF_EDGE
             break
         rec[R_XI_PRE] = momentum_xi(x_end, p, work)
         # the first consistent mode pair is the impact (the others are only listed: not needed here)
@@ -1448,7 +1587,10 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
             break
         # new frame: the new contact point sits at -R th3_new, on the level just landed on
         swing_foot_at(x_end, p, work, W_FOOT)  # noqa: F821
-        x_origin += work[W_FOOT] + radius * q_plus[4]
+        shift = work[W_FOOT] + radius * q_plus[4]
+        x_origin += shift
+        # an edge ahead of the trailing foot's contact: the next swing foot leaves over the upper tread
+        tread_x = edge_x - shift if edge_x > -radius * x_end[4] else -math.inf
         y_origin += landing
         landing_before = landing
         for i in range(5):
@@ -1456,6 +1598,36 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
             x[5 + i] = dq_plus[i]
         t = t_hi
     return n, floats[:n], ints[:n], x_end, x, buf[:n_buf], nfev
+
+
+@kernel
+def window_clearance(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, x_limit, level, th3_max):
+    """The lowest swing-foot height above ``level`` at the statistics' interior instants (those of
+    ``step_clearance``) where the foot's lowest point is behind ``x_limit`` and th3 <= ``th3_max``
+    (inf where there are none) [m]: the clearance over a tread that ends at ``x_limit``."""
+    work = np.empty(W_SIZE)
+    xs = np.zeros(10)
+    low = math.inf
+    z = np.empty(2 * DENSE_NODES)
+    coef = np.empty((2 * DENSE_NODES, 10))
+    seg = 0
+    terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, 5)
+    step = (t_hi - t_lo) / n_grid
+    for j in range(1, n_grid):
+        ti = t_lo + j * step
+        moved = False
+        while seg < n - 2 and node_t[seg + 1] < ti:
+            seg += 1
+            moved = True
+        if moved:
+            terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, 5)
+        dense_value(z, coef, terms, ti, xs, 5)
+        if xs[4] > th3_max:
+            continue
+        swing_foot_at(xs, p, work, W_FOOT)  # noqa: F821
+        if work[W_FOOT] < x_limit:
+            low = min(low, work[W_FOOT + 1] - level)
+    return low
 
 
 # --- Monte Carlo: a walk's step without statistics ----------------------------------------------------------

@@ -19,7 +19,14 @@ below the level it is about to land on at th3 = 0: it strikes the riser ahead), 
 swing foot below the ground under or behind it during the step, deeper than ``ground_tolerance``,
 the studies' ``scuff_tolerance``), ``no_touchdown`` (none within ``max_step_time``,
 |th3| past pi/2, or the swing foot turning upward above its level), ``impact_inadmissible``, and
-``integration_failed`` (the model broke down).
+``integration_failed`` (the model broke down). With a drop's edge at an x (``edge``, fast engine):
+``off_edge`` (the stance foot rolled past the upper tread's edge before the impact) and ``dig`` (the
+foot leaving the upper tread went into it before passing its edge).
+
+Disturbances (``run``'s and ``walks``' ``push``, ``noise``, ``plant``; ``torque_limit``): a horizontal
+impulse at the hip at each step's start, sensor offsets on the measured th3 and rates held through
+each step, a plant whose parameters differ from the controller's model, and saturated torques. The
+push works in both loops; the others need the compiled one (fast engine, no step controller).
 """
 
 from __future__ import annotations
@@ -154,11 +161,59 @@ class Simulator:
     engine: str = "reference"
     python_loop: bool = False
     step_control: object = None
+    #: Where a drop's lower level begins: "swing_crossing" (th3 = 0, D30), "trailing_contact" (the
+    #: stance foot's contact at the impact) or a distance ahead of the stance foot's foothold [m].
+    edge: object = "swing_crossing"
+    #: Saturation of the plant's torques: None, one limit, or four [N, N, N m, N m] (knees, hips).
+    torque_limit: object = None
 
     def __post_init__(self):
         self.controller = TrackingController(self.biped, self.path, self.gains)
         self.integrator = _integrator(self.engine)(self.biped, self.path, self.controller, self.friction,
                                                    self.rtol, self.atol, self.torque_free)
+        if self.edge != "swing_crossing" or self.torque_limit is not None:
+            if not hasattr(self.integrator, "set_edge"):
+                raise ValueError("an edge other than swing_crossing and torque_limit need the fast engine")
+        if self.edge != "swing_crossing":
+            k = self.integrator.kernels
+            if self.edge == "trailing_contact":
+                self.integrator.set_edge(k.EDGE_TRAILING_CONTACT)
+            else:
+                self.integrator.set_edge(k.EDGE_DISTANCE, float(self.edge))
+
+    def _compiled_only(self, noise, plant) -> bool:
+        """Whether the run needs the compiled loop (an edge, a torque limit, sensor noise, another
+        plant); raises where it cannot have it."""
+        needed = (self.edge != "swing_crossing" or self.torque_limit is not None or noise is not None
+                  or plant is not None)
+        if needed and (self.python_loop or self.step_control is not None or not hasattr(self.integrator, "run_steps")):
+            raise ValueError("an edge other than swing_crossing, torque_limit, sensor noise and another plant "
+                             "need the compiled step loop (fast engine, no step controller)")
+        return needed
+
+    def _disturbance(self, steps, push, noise, plant):
+        """The compiled loop's (disturb rows, plant, controller vector) of one run."""
+        disturb = None
+        if push is not None or noise is not None:
+            disturb = np.zeros((steps, 7))
+            if push is not None:
+                disturb[:len(push), 0] = np.asarray(push, float)[:steps]
+            if noise is not None:
+                disturb[:len(noise), 1:] = np.asarray(noise, float)[:steps]
+        control = None
+        if self.torque_limit is not None or noise is not None or plant is not None:
+            control = self.integrator.disturbed_gains(
+                self.torque_limit, None if (plant is None and noise is None) else self.biped.p)
+        plant_args = None
+        if plant is not None:
+            plant_args = (np.ascontiguousarray(plant.vector(), float), plant.total_mass)
+        return disturb, plant_args, control
+
+    def _push(self, x, impulse: float) -> None:
+        """``fast_kernels.apply_push`` in Python: q' += D^-1 J_x^T P at the state x (in place)."""
+        q = x[:5]
+        jx = np.array(self.biped.gen.hip_jacobian(q, self.biped.p)).reshape(2, 5)[0]
+        x[5:] += np.linalg.solve(self.biped.mass_matrix(q), jx * impulse)
 
     @property
     def nfev(self) -> int:
@@ -235,7 +290,7 @@ class Simulator:
         return outcome, why
 
     # --- many steps ----------------------------------------------------------------------------
-    def run(self, q0, dq0, steps: int, record=True, ground=None) -> SimulationResult:
+    def run(self, q0, dq0, steps: int, record=True, ground=None, push=None, noise=None, plant=None) -> SimulationResult:
         """Simulate up to ``steps`` steps from a state just after an impact (step frame).
 
         Parameters
@@ -249,13 +304,20 @@ class Simulator:
         ground : sequence of float, optional
             Step k lands on flat ground at height ``ground[k]`` above its stance foot's ground [m]
             (> 0 a step up); steps after the list land on level ground.
+        push : sequence of float, optional
+            A horizontal impulse at the hip at step k's start [N s] (0 past the list).
+        noise : array_like (steps, 6), optional
+            Step k's sensor offsets on the measured th3 and the five rates, held through the step.
+        plant : RobotParams, optional
+            The plant, when it is not the controller's model (``biped``).
         """
         x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
         if not np.all(np.isfinite(x)):
             return self._refused(x)
         control = self.step_control
+        self._compiled_only(noise, plant)
         if control is None and not self.python_loop and hasattr(self.integrator, "run_steps"):
-            return self._run_compiled(x, steps, record, ground)
+            return self._run_compiled(x, steps, record, ground, self._disturbance(steps, push, noise, plant))
         if control is not None:
             self.use_path(control.start(x[:5], x[5:], _height(ground, 0)))
         t, x_origin, y_origin = 0.0, 0.0, 0.0
@@ -265,6 +327,8 @@ class Simulator:
         R = self.biped.robot.radius
         for k in range(steps):
             levels = ground_levels(ground, k, levels)
+            if push is not None and k < len(push) and push[k] != 0.0:
+                self._push(x, float(push[k]))
             xi_start = self.integrator.xi(x)
             outcome, message, x_end, pieces = self.step(x, t, levels)
             stats, rows = self._statistics(pieces, k, x_origin, record, levels)
@@ -309,7 +373,7 @@ class Simulator:
         return SimulationResult(records, trajectory, status, why, (x[:5], x[5:]), self.nfev,
                                 list(control.log) if control is not None else [])
 
-    def walks(self, q0, dq0, ground) -> tuple[np.ndarray, list]:
+    def walks(self, q0, dq0, ground, push=None, noise=None, plants=None) -> tuple[np.ndarray, list]:
         """Walks from one state, each ending as ``run(q0, dq0, steps, record=False,
         ground=ground[w])`` ends, ``steps = ground.shape[1]``: the Monte Carlo's walks.
 
@@ -323,6 +387,12 @@ class Simulator:
             State just after an impact (step frame) [m, m, rad, rad, rad] and its rates.
         ground : array_like (n_walks, steps)
             Walk w's step k lands on flat ground at height ``ground[w, k]`` above its stance foot [m].
+        push : array_like (n_walks, steps), optional
+            Walk w's impulse at the hip at step k's start [N s].
+        noise : array_like (n_walks, steps, 6), optional
+            Walk w's sensor offsets per step (th3 and the five rates).
+        plants : sequence of RobotParams, optional
+            Walk w's plant (the controller keeps ``biped``).
 
         Returns
         -------
@@ -334,9 +404,11 @@ class Simulator:
         ground = np.atleast_2d(np.asarray(ground, float))
         steps = ground.shape[1]
         completed, status = np.empty(len(ground), int), []
+        self._compiled_only(noise, plants)
         if self.python_loop or self.step_control is not None or not hasattr(self.integrator, "run_steps"):
             for w, heights in enumerate(ground):
-                result = self.run(q0, dq0, steps, record=False, ground=list(heights))
+                result = self.run(q0, dq0, steps, record=False, ground=list(heights),
+                                  push=None if push is None else push[w])
                 ok = sum(1 for rec in result.steps if rec.status == OK)
                 completed[w] = steps if result.status == OK else ok
                 status.append(result.status)
@@ -344,10 +416,15 @@ class Simulator:
         x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
         check_rate, _ = self._stride(False)
         k_ = self.integrator.kernels
-        ends = {k_.END_IMPACT: "impact_inadmissible", k_.END_SCUFF: "scuff"}
+        ends = {k_.END_IMPACT: "impact_inadmissible", k_.END_SCUFF: "scuff", k_.END_DIG: "dig",
+                k_.END_OFF_EDGE: "off_edge"}
         for w, heights in enumerate(ground):
+            disturb, plant, control = self._disturbance(
+                steps, None if push is None else push[w], None if noise is None else noise[w],
+                None if plants is None else plants[w])
             n, floats, ints, x_end, _, _ = self.integrator.run_steps(x, steps, heights, self.max_step_time, check_rate,
-                                                                     NO_STATISTICS, self.ground_tolerance)
+                                                                     NO_STATISTICS, self.ground_tolerance, disturb,
+                                                                     plant, control)
             end = ints[n - 1, k_.I_END]
             completed[w] = steps if end == k_.END_NEXT else n - 1
             name = OK if end == k_.END_NEXT else ends.get(end) or OUTCOMES[ints[n - 1, k_.I_OUTCOME]]
@@ -370,13 +447,13 @@ class Simulator:
         stride = max(1, int(round(check_rate / self.sample_rate))) if (record and self.sample_rate > 0) else 0
         return check_rate, stride
 
-    def _run_compiled(self, x, steps, record, ground) -> SimulationResult:
+    def _run_compiled(self, x, steps, record, ground, disturbance=(None, None, None)) -> SimulationResult:
         """``run`` by the integrator's compiled step loop: the same steps, records and outcomes as
         the Python loop below; only the reasons in words are made here, for the step that ended
         the run."""
         check_rate, stride = self._stride(record)
         n, floats, ints, x_end, x_last, rows = self.integrator.run_steps(
-            x, steps, ground, self.max_step_time, check_rate, stride, self.ground_tolerance)
+            x, steps, ground, self.max_step_time, check_rate, stride, self.ground_tolerance, *disturbance)
         k_ = self.integrator.kernels
         records = []
         status, why = OK, ""
@@ -394,6 +471,14 @@ class Simulator:
                 case, step_status, step_reason = imp.case, "impact_inadmissible", imp.reason
             elif end == k_.END_SCUFF:
                 step_status, step_reason = "scuff", scuff_reason(f[k_.R_CLEARANCE], f[k_.R_BELOW], self.ground_tolerance)
+            elif end == k_.END_DIG:
+                step_status, step_reason = "dig", (
+                    f"the swing foot went {-f[k_.R_TREAD]:.2e} m into the upper tread it leaves before passing "
+                    f"its edge (scuff_tolerance {self.ground_tolerance:.2g} m)")
+            elif end == k_.END_OFF_EDGE:
+                step_status, step_reason = "off_edge", (
+                    f"the stance foot's contact at the impact (x = {-self.biped.robot.radius * f[k_.R_TH3_PRE]:.4f} m) "
+                    f"is past the upper tread's edge (x = {f[k_.R_EDGE]:.4f} m): it rolled off the tread")
             else:
                 step_status, step_reason = self._named(OUTCOMES[i[k_.I_OUTCOME]], x_end, f[k_.R_DURATION], levels)
             if end != k_.END_NEXT:

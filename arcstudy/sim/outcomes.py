@@ -25,6 +25,8 @@ OUTCOMES = (
                             # step size underflowed or every try rejected): not a fall
     "scuff",                # the swing foot grazed the ground under or behind it deeper than allowed
     "fell_forward",         # lift-off or |th3| past pi/2 with the stance leg past the cycle's end
+    "dig",                  # after a drop, the foot leaving the upper tread went into it before its edge
+    "off_edge",             # the stance foot rolled past the upper tread's edge before the impact
 )
 CODES = {name: code for code, name in enumerate(OUTCOMES)}
 #: The run's status when every step ended in touchdown and an admissible impact.

@@ -24,7 +24,7 @@ left falls. Then
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.stats import norm
@@ -67,6 +67,9 @@ class StepMesh:
         fall boundaries beyond the end nodes (+-inf when none was found up to the search limit) [m].
     failure : ndarray (n_xi, n_h, n_h) of str
         "ok" or the named fall of each one-step simulation.
+    pushes : dict
+        push_std [N s] -> (meshes, weights): the same map with a push at each meshed step's start, at
+        the push's quadrature nodes (``analyse_chain_mixture``); empty without pushes.
     """
 
     xi: np.ndarray
@@ -74,6 +77,7 @@ class StepMesh:
     next_xi: np.ndarray
     edges: np.ndarray
     failure: np.ndarray
+    pushes: dict = field(default_factory=dict)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -219,8 +223,20 @@ def analyse_chain(mesh: StepMesh, std: float, distribution: str, xi0: float, hor
     horizon : int
         Last step of the survival curve.
     """
-    Q = transition_matrix(mesh, std, distribution)
-    pi0 = start_distribution(mesh, xi0)
+    return chain_result(transition_matrix(mesh, std, distribution), start_distribution(mesh, xi0), horizon)
+
+
+def analyse_chain_mixture(meshes, weights, std: float, distribution: str, xi0: float, horizon: int) -> ChainResult:
+    """``analyse_chain`` for a step map that also depends on a random disturbance drawn per step
+    (a push): ``meshes[k]`` is the map at the disturbance's quadrature node k, ``weights[k]`` its
+    weight (summing to 1), all on the same states (the same xi nodes), so the transition is the
+    weighted sum of the nodes' transitions."""
+    Q = sum(w * transition_matrix(mesh, std, distribution) for mesh, w in zip(meshes, weights))
+    return chain_result(Q, start_distribution(meshes[0], xi0), horizon)
+
+
+def chain_result(Q: np.ndarray, pi0: np.ndarray, horizon: int) -> ChainResult:
+    """MFPT, lambda2, survival curve and first-step fall probability of the transient block Q from pi0."""
     leak = 1.0 - Q.sum(axis=1)
     fall_per_step = float(pi0 @ leak)
     if np.all(leak <= 1e-15):

@@ -21,9 +21,11 @@ from .registry import caption, generic_figure
 from .tables import leg_length, ok_rows
 
 #: Colours of the falls (``FALLS``, in the order the failure-mode bars stack them).
-FALL_COLOURS = ("#4575b4", "#d73027", "#f46d43", "#fdae61", "#1a9850", "#66bd63", "#762a83", "#8c510a", "0.6")
+FALL_COLOURS = ("#4575b4", "#d73027", "#f46d43", "#fdae61", "#1a9850", "#66bd63", "#35978f", "#bf812d", "#762a83",
+                "#8c510a", "0.6")
 FALL_MARKERS = {"ok": "*", "rocked_back": "v", "lift_off": "^", "fell_forward": ">", "slip": "s", "trip": "D",
-                "scuff": "d", "no_touchdown": "X", "impact_inadmissible": "P"}
+                "scuff": "d", "dig": "h", "off_edge": "p", "no_touchdown": "X", "impact_inadmissible": "P"}
+assert len(FALL_COLOURS) == len(FALLS)
 
 
 def _radius_label(radius: float) -> str:
@@ -35,16 +37,22 @@ def _radius_label(radius: float) -> str:
 @generic_figure(
     "step_height",
     title="Walking on rough ground — the largest single step the gait survives",
-    shows=("The largest step down and step up (one step onto a new level, then 30 level steps without "
+    shows=("(a) The largest step down and step up (one step onto a new level, then 30 level steps without "
            "a fall, starting on the cycle) against the foot radius R; the marker names the fall just "
            "beyond each limit. Solid: any graze of the swing foot is a fall (scuff); dashed: a graze up "
-           "to the scuff allowance is not."),
+           "to the scuff allowance is not. (b), with step_height.edge_sensitivity: the step-down limit "
+           "for each place of the step's edge (log axis): at the swing foot's crossing of the stance leg "
+           "(th3 = 0, the idealisation of (a)), at the trailing foot's contact, or further ahead."),
 )
 def step_height_limits(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
     table = ok_rows(tables.get("step_height", pd.DataFrame())).sort_values("radius") \
         if "step_height" in tables else pd.DataFrame()
-    fig = Figure(figsize=(6.4, 3.3), layout="constrained")
-    ax = fig.subplots()
+    edges = tables.get("step_height_edges")
+    edges = ok_rows(edges) if edges is not None and not edges.empty else pd.DataFrame()
+    fig = Figure(figsize=(6.4 if edges.empty else 10.5, 3.3), layout="constrained")
+    ax = fig.subplots() if edges.empty else fig.subplots(1, 2, width_ratios=(1.0, 1.0))[0]
+    if not edges.empty:
+        _edge_panel(fig.axes[1], edges)
     ax.set_xlabel(r"foot radius $R$ [m]")
     ax.set_ylabel("largest single step [cm]")
     if table.empty:
@@ -72,7 +80,59 @@ def step_height_limits(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
         Line2D([], [], linestyle="none", marker=FALL_MARKERS.get(f, "o"), color="0.3", label=f"fails by {f}"
                if f != "ok" else "max_height survived") for f in failures]
     fig.legend(handles=handles, loc="outside right upper")
+    if not edges.empty:
+        ax.set_title("(a) edge at th3 = 0", loc="left")
     return fig
+
+
+def _edge_order(edges: pd.DataFrame) -> list[str]:
+    """The edge choices in the order of the table's rows (named ones first, then by distance)."""
+    named = [e for e in ("swing_crossing", "trailing_contact") if e in set(edges["edge"])]
+    distances = edges[~edges["edge"].isin(named)].sort_values("edge_offset")["edge"].drop_duplicates().tolist()
+    return named + distances
+
+
+def _edge_panel(ax, edges: pd.DataFrame) -> None:
+    """Panel (b): the step-down limit against R for each edge choice, markers naming the fall beyond."""
+    ax.set_xlabel(r"foot radius $R$ [m]")
+    ax.set_ylabel("largest single step down [cm]")
+    ax.set_yscale("log")
+    order = _edge_order(edges)
+    colours = line_colours(len(order))
+    for colour, edge in zip(colours, order):
+        rows = edges[edges["edge"] == edge].sort_values("radius")
+        label = {"swing_crossing": "at th3 = 0 (swing crossing)", "trailing_contact": "at the trailing foot's contact"}.get(
+            edge, f"{1000 * float(rows['edge_offset'].iloc[0]):+.3g} mm beyond the cycle's trailing contact")
+        limit = 100 * rows["step_down_max"].clip(lower=1e-5)
+        ax.plot(rows["radius"], limit, color=colour, label=label, zorder=2)
+        for failure, sub_rows in rows.groupby("step_down_failure"):
+            ax.plot(sub_rows["radius"], 100 * sub_rows["step_down_max"].clip(lower=1e-5), linestyle="none",
+                    color=colour, marker=FALL_MARKERS.get(failure, "o"), markersize=6, zorder=3)
+    ax.set_title("(b) the step-down limit against where the edge is", loc="left")
+    ax.legend(fontsize=7, loc="lower left")
+
+
+def edge_sentences(edges: pd.DataFrame) -> list[str]:
+    """What the edge sensitivity says (``step_height_edges``), for the step-height caption."""
+    if edges is None or edges.empty:
+        return []
+    edges = ok_rows(edges)
+    sentences = ["Where the lower level begins is an idealisation: the limits of the solid lines put it where "
+                 "the swing foot passes the stance leg (th3 = 0), although for R > 0 the stance foot rolls on "
+                 "the upper tread past that point until the impact (by "
+                 + ", ".join(f"{100 * r:.1f}" for r in sorted(edges["cycle_roll"].unique()) if r > 0)
+                 + " cm in the cycle's step): they are upper bounds for that edge."]
+    for edge in _edge_order(edges):
+        if edge == "swing_crossing":
+            continue
+        rows = edges[edges["edge"] == edge].sort_values("radius")
+        what = ("With the edge at the trailing foot's contact (the upper tread ends where the stance foot is at "
+                "the impact)" if edge == "trailing_contact" else
+                f"With the edge {1000 * float(rows['edge_offset'].iloc[0]):.3g} mm beyond the cycle's trailing contact")
+        sentences.append(what + " the step-down limit is "
+                         + ", ".join(f"{100 * h:.2f} cm at R = {r:.2g} m ({f})" for r, h, f in
+                                     zip(rows["radius"], rows["step_down_max"], rows["step_down_failure"])) + ".")
+    return sentences
 
 
 @caption("step_height", generic=True)
@@ -108,16 +168,22 @@ def step_height_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -
                 + f" ({' / '.join(sorted(set(moved['step_down_failure_allowed'])))} beyond).")
         else:
             sentences.append(f"No step-down limit is set by a graze: allowing grazes up to {mm:.3g} mm deep moves none.")
+    sentences += edge_sentences(tables.get("step_height_edges"))
     return " ".join(sentences)
 
 
 # --- terrain --------------------------------------------------------------------------------------
 
-def _terrain(tables) -> pd.DataFrame:
-    table = tables.get("terrain")
+def _terrain(tables, name: str = "terrain") -> pd.DataFrame:
+    """The table's ok rows without a push (with a push_std list, the smallest push's rows: the
+    figures of the roughness; ``terrain_pushes`` draws the pushes)."""
+    table = tables.get(name)
     if table is None or table.empty:
         return pd.DataFrame()
-    return ok_rows(table).sort_values(["height_std", "radius"])
+    table = ok_rows(table)
+    if "push_std" in table and table["push_std"].notna().any():
+        table = table[table["push_std"] == table["push_std"].min()]
+    return table.sort_values(["height_std", "radius"] if "radius" in table else ["height_std"])
 
 
 @generic_figure(
@@ -127,12 +193,20 @@ def _terrain(tables) -> pd.DataFrame:
            "(standard deviation of the landing heights): Monte Carlo MLE with its 95 % interval (dots "
            "and bars; censored walks included), the Markov chain of the meshed step map (dashed, open "
            "squares). A triangle at the top marks no fall at all (the Monte Carlo lower bound). "
-           "(b) How the walks fell at each R, at the largest roughness."),
+           "(b) How the walks fell at each R, at the largest roughness. (c), with a list of push_std: the "
+           "MFPT against the standard deviation of a horizontal push at the hip at each step's start, one "
+           "colour per R, at the smallest roughness."),
 )
 def terrain_mfpt(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
     table = _terrain(tables)
-    fig = Figure(figsize=(8.6, 3.5), layout="constrained")
-    ax, bar_ax = fig.subplots(1, 2, width_ratios=(1.5, 1.0))
+    full = ok_rows(tables["terrain"]) if "terrain" in tables and not tables["terrain"].empty else pd.DataFrame()
+    pushes = "push_std" in full and full["push_std"].nunique() > 1
+    fig = Figure(figsize=(8.6 if not pushes else 12.5, 3.5), layout="constrained")
+    if pushes:
+        ax, bar_ax, push_ax = fig.subplots(1, 3, width_ratios=(1.5, 1.0, 1.2))
+        _push_panel(push_ax, full)
+    else:
+        ax, bar_ax = fig.subplots(1, 2, width_ratios=(1.5, 1.0))
     ax.set_xlabel(r"foot radius $R$ [m]")
     ax.set_ylabel("MFPT [steps]")
     bar_ax.set_xlabel(r"foot radius $R$ [m]")
@@ -184,6 +258,66 @@ def terrain_mfpt(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figur
     ax.set_title("(a) MFPT, Monte Carlo and Markov chain", loc="left")
     fig.legend(handles=handles + bar_ax.get_legend_handles_labels()[0], loc="outside right upper", fontsize=7)
     return fig
+
+
+def _push_panel(ax, full: pd.DataFrame) -> None:
+    """Panel (c): MFPT (Monte Carlo with its interval, chain dashed) against push_std, per radius."""
+    std = float(full["height_std"].min())
+    rows_all = full[full["height_std"] == std]
+    ax.set_xlabel("push_std [N s]")
+    ax.set_ylabel("MFPT [steps]")
+    ax.set_yscale("log")
+    norm = radius_norm(rows_all["radius"].unique())
+    finite = rows_all[["mfpt_mc", "mfpt_mc_low", "mfpt_markov"]].to_numpy(float)
+    finite = finite[np.isfinite(finite)]
+    ceiling = 10 ** math.ceil(math.log10(max(finite.max() if finite.size else 10.0, 10.0)) + 0.2)
+    for radius, rows in rows_all.groupby("radius"):
+        rows = rows.sort_values("push_std")
+        colour = radius_colour(norm, radius)
+        p = rows["push_std"].to_numpy(float)
+        mc, low, high = (rows[k].to_numpy(float) for k in ("mfpt_mc", "mfpt_mc_low", "mfpt_mc_high"))
+        fell = np.isfinite(mc)
+        if fell.any():
+            ax.errorbar(p[fell], mc[fell], yerr=[mc[fell] - low[fell], np.minimum(high[fell], ceiling) - mc[fell]],
+                        fmt="o-", color=colour, capsize=2.5, label=_radius_label(radius))
+        if (~fell).any():
+            ax.plot(p[~fell], low[~fell], linestyle="none", marker="^", color=colour)
+        markov = rows["mfpt_markov"].to_numpy(float)
+        if np.isfinite(markov).any():
+            ax.plot(p, markov, linestyle="--", marker="s", markerfacecolor="none", color=colour)
+    ax.set_ylim(top=ceiling)
+    ax.set_title(f"(c) against the push, σ = {1000 * std:.3g} mm", loc="left")
+    ax.legend(fontsize=7, loc="lower left")
+
+
+def push_sentences(tables) -> list[str]:
+    """What the terrain table says about its disturbances beyond the ground, for the caption."""
+    table = tables.get("terrain")
+    if table is None or table.empty or "push_std" not in table:
+        return []
+    table = ok_rows(table)
+    sentences = []
+    if table["push_std"].nunique() > 1:
+        monotone, chain_monotone, settings = 0, 0, 0
+        for _, rows in table.groupby(["radius", "height_std"]):
+            rows = rows.sort_values("push_std")
+            settings += 1
+            monotone += bool(np.all(np.diff(rows["mfpt_mc"].replace(np.inf, 1e300).to_numpy()) <= 0))
+            chain = rows["mfpt_markov"].replace(np.inf, 1e300).to_numpy(float)
+            chain_monotone += bool(np.all(np.isfinite(chain)) and np.all(np.diff(chain) <= 0))
+        sentences.append(f"The MFPT falls with push_std (a horizontal impulse at the hip at each step's start) in "
+                         f"{monotone} of {settings} (radius, roughness) settings by Monte Carlo and in {chain_monotone} "
+                         "by the chain.")
+    notes = sorted(set(n for n in table.get("markov_note", pd.Series(dtype=str)).fillna("") if n))
+    if notes:
+        sentences.append("No chain for some rows: " + "; ".join(notes) + ".")
+    others = [f"{name} {table[name].max():.3g}" for name in ("mass_std", "sensor_std") if name in table
+              and table[name].max() > 0]
+    if "torque_limit" in table and (table["torque_limit"].fillna("") != "").any():
+        others.append(f"torques saturated at {table['torque_limit'].iloc[0]}")
+    if others:
+        sentences.append("The walks also carry " + ", ".join(others) + " (docs/config.md, terrain).")
+    return sentences
 
 
 def _spacing(values) -> float:
@@ -254,6 +388,7 @@ def terrain_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
     if len(agree):
         sentences.append(f"Markov chain and Monte Carlo agree (chain within the MC 95 % interval widened by 25 %) "
                          f"at {int(agree['agrees'].sum())} of the {len(agree)} settings with an MFPT of 20-2000 steps.")
+    sentences += push_sentences(tables)
     return " ".join(sentences)
 
 
@@ -265,15 +400,14 @@ def terrain_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
            "chain's (dashed)."),
 )
 def terrain_survival(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
-    table = tables.get("terrain_survival")
+    table = _terrain(tables, "terrain_survival")
     fig = Figure(figsize=(6.4, 3.3), layout="constrained")
     ax = fig.subplots()
     ax.set_xlabel("step k [-]")
     ax.set_ylabel("P(no fall in the first k steps) [-]")
-    if table is None or table.empty:
+    if table.empty:
         no_data(ax)
         return fig
-    table = ok_rows(table)
     falling = table.groupby("height_std")["survival_mc"].min()
     falling = falling[falling < 1.0]
     std = float(falling.index.max()) if len(falling) else float(table["height_std"].max())

@@ -35,15 +35,40 @@ STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cyc
     _REASON,
 ))
 
+STEP_HEIGHT_EDGES = Table("step_height_edges", "The step-down limit per place of the step's edge "
+                                               "(step_height.edge_sensitivity), per point", (
+    *_POINT,
+    Column("edge", "string", "-", "swing_crossing, trailing_contact, or the edge's distance beyond the cycle's "
+                                  "trailing contact"),
+    Column("edge_offset", "float64", "m", "the edge's distance beyond the cycle's trailing contact (NaN for the "
+                                          "named edges)"),
+    Column("edge_distance", "float64", "m", "the edge's distance ahead of the stance foot's foothold (NaN for the "
+                                            "named edges)"),
+    Column("cycle_roll", "float64", "m", "how far the stance foot's contact rolls in the cycle's step, R (th3_i - th3_f)"),
+    Column("step_down_max", "float64", "m", "largest single step down followed by survive_steps level steps, with "
+                                            "this edge"),
+    Column("step_down_failure", "string", "-", "the fall just beyond that limit, ok if max_height survives"),
+    _REASON,
+))
+
 #: The falls a walk can end with, counted per point in ``terrain`` (``other``: anything else).
-FALLS = ("rocked_back", "lift_off", "fell_forward", "slip", "trip", "scuff", "no_touchdown", "impact_inadmissible",
-         "other")
+FALLS = ("rocked_back", "lift_off", "fell_forward", "slip", "trip", "scuff", "dig", "off_edge", "no_touchdown",
+         "impact_inadmissible", "other")
+_PUSH_STD = Column("push_std", "float64", "N s", "standard deviation of the horizontal impulse at the hip at each "
+                                                 "step's start (0: none)")
 
 _FALL_COUNTS = tuple(Column(f"falls_{name}", "int64", "-", f"runs that ended with {name}") for name in FALLS)
 
 TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roughness", (
     *_POINT,
     _HEIGHT_STD,
+    _PUSH_STD,
+    Column("mass_std", "float64", "-", "relative standard deviation of the plant's masses, drawn per walk (the "
+                                       "controller keeps the nominal model)"),
+    Column("sensor_std", "float64", "-", "standard deviation of the offsets on the measured th3 [rad] and rates "
+                                         "[m/s, rad/s], drawn per step"),
+    Column("torque_limit", "string", "-", "saturation of the plant's actuators: one limit, or knees [N], hips [N m] "
+                                          "(empty: none)"),
     Column("distribution", "string", "-", "normal or uniform"),
     Column("runs", "int64", "-", "Monte Carlo walks"),
     Column("max_steps", "int64", "-", "steps after which a walk is censored"),
@@ -55,6 +80,8 @@ TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roug
     Column("mfpt_markov", "float64", "steps", "expected steps to the fall of the meshed Markov chain"),
     quantity("lambda2", "largest eigenvalue of the chain's transient block"),
     Column("fall_per_step_markov", "float64", "-", "the chain's fall probability of the first step"),
+    Column("markov_note", "string", "-", "why the chain's columns are null although markov is on: a disturbance "
+                                         "the chain cannot include (empty otherwise)"),
     Column("gsn", "float64", "1/m", "gait sensitivity norm, indicators xi/xi_c and duration/T_c"),
     Column("gsn_xi", "float64", "1/m", "the GSN's xi part"),
     Column("step_time", "float64", "s", "duration of the cycle's step T_c"),
@@ -83,18 +110,23 @@ TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roug
 TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
     *_POINT,
     _HEIGHT_STD,
+    _PUSH_STD,
     Column("controller", "string", "-", "with a list of controllers in control:, the one of this row (else null)"),
     Column("information", "string", "-", "with a list of controllers in control:, what it knows (else null)"),
     quantity("run", "index of the walk (its random stream is (seed, point, roughness, run))"),
     quantity("steps", "steps completed without a fall"),
     Column("failure", "string", "-", "the fall that ended the walk, ok if censored"),
     Column("censored", "bool", "-", "the walk reached max_steps"),
+    Column("scuff_depth", "float64", "m", "deepest graze of the swing foot in the step that ended the walk, when "
+                                          "it is a scuff (0 otherwise)"),
+    Column("scuff_duration", "float64", "s", "how long that graze lasted (0 when the fall is not a scuff)"),
     _REASON,
 ))
 
 TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", (
     *_POINT,
     _HEIGHT_STD,
+    _PUSH_STD,
     Column("controller", "string", "-", "with a list of controllers in control:, the one of this row (else null)"),
     Column("information", "string", "-", "with a list of controllers in control:, what it knows (else null)"),
     quantity("step", "k"),
@@ -105,6 +137,7 @@ TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", 
 TERRAIN_STEPS = Table("terrain_steps", "One step of a Monte Carlo walk (written with terrain.record: true)", (
     *_POINT,
     _HEIGHT_STD,
+    _PUSH_STD,
     quantity("run", "index of the walk"),
     quantity("step", "index of the step in the walk"),
     quantity("ground_height", "height of the level the step lands on, relative to its stance ground"),
@@ -128,4 +161,4 @@ POLICY = Table("policy", "One state of a gait library's controlled Markov chain 
     _REASON,
 ))
 
-TABLES: tuple[Table, ...] = (STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL, TERRAIN_STEPS, POLICY)
+TABLES: tuple[Table, ...] = (STEP_HEIGHT, STEP_HEIGHT_EDGES, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL, TERRAIN_STEPS, POLICY)

@@ -27,7 +27,18 @@ def make_simulator(g, options, scuff_tolerance: float | None = None):
     return simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
                                            rtol=options.rtol, atol=options.atol, sample_rate=0.0,
                                            max_step_time=options.max_step_time, ground_tolerance=tolerance,
-                                           step_control=step_controller(g, getattr(options, "control", None)))
+                                           step_control=step_controller(g, getattr(options, "control", None)),
+                                           edge=getattr(options, "edge", "swing_crossing"),
+                                           torque_limit=torque_limits(getattr(options, "torque_limit", None)))
+
+
+def torque_limits(limit):
+    """The four actuators' limits (knee, knee, hip, hip) [N, N, N m, N m] of a ``torque_limit`` option
+    (one number for all, or [knees, hips]), None for none."""
+    if limit is None:
+        return None
+    knee, hip = (limit, limit) if not isinstance(limit, (tuple, list)) else limit
+    return (float(knee), float(knee), float(hip), float(hip))
 
 
 def bisect_limit(fate: Callable[[float], str], direction: float, max_height: float,
@@ -130,7 +141,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     for name, direction, strict, failure in (("down", -1.0, down, down_failure), ("up", +1.0, up, up_failure)):
         limits[name] = (bisect_limit(fate_allowed, direction, options.max_height, options.tolerance, low=strict)
                         if failure == "scuff" else (strict, failure))
-    return {"step_height": [{**base_row(g), "step_down_max": down, "step_down_failure": down_failure,
+    tables = {"step_height": [{**base_row(g), "step_down_max": down, "step_down_failure": down_failure,
                              "step_up_max": up, "step_up_failure": up_failure,
                              "step_down_scuff_depth": depth, "step_down_scuff_duration": duration,
                              "scuff_allowance": options.scuff_allowance,
@@ -139,6 +150,28 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
                              "xi_c": g.map.xi_c,
                              "delta2": g.map.delta2, "xi_min": g.map.xi_min, "engine": options.engine,
                              "status": "ok", "reason": ""}]}
+    if options.edge_sensitivity:
+        roll = g.robot.radius * (q0[4] - runs[0.0].steps[0].th3_pre)
+        tables["step_height_edges"] = [_edge_row(g, options, q0, dq0, edge, roll, (down, down_failure))
+                                       for edge in options.edge_sensitivity]
+    return tables
+
+
+def _edge_row(g, options, q0, dq0, edge, roll: float, same: tuple) -> dict:
+    """The step-down limit with the edge ``edge`` (a name, or a distance beyond the cycle's trailing
+    contact, ``roll`` ahead of the foothold) [m]; ``same``: the study's own (limit, failure), reused
+    where the edge is the study's."""
+    distance = math.nan if isinstance(edge, str) else roll + float(edge)
+    chosen = edge if isinstance(edge, str) else distance
+    if chosen == options.edge:
+        limit, failure = same
+    else:
+        sim = make_simulator(g, options.model_copy(update={"edge": chosen}))
+        limit, failure = bisect_limit(single_step_fate(sim, q0, dq0, options.survive_steps), -1.0,
+                                      options.max_height, options.tolerance)
+    return {**base_row(g), "edge": edge if isinstance(edge, str) else f"{float(edge):+.3f} m",
+            "edge_offset": math.nan if isinstance(edge, str) else float(edge), "edge_distance": distance,
+            "cycle_roll": roll, "step_down_max": limit, "step_down_failure": failure, "status": "ok", "reason": ""}
 
 
 def _fall_beyond(runs: dict, limit: float):

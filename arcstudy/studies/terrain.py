@@ -22,11 +22,12 @@ from __future__ import annotations
 import hashlib
 import math
 from collections import Counter
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..analysis.first_passage import geometric_mfpt, survival_curve
-from ..analysis.markov import ChainResult, StepMesh, analyse_chain
+from ..analysis.markov import ChainResult, StepMesh, analyse_chain, analyse_chain_mixture
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state
 from .common import PointFailure, base_row, failure_rows, require_walkable_cycle
@@ -51,6 +52,66 @@ def roughnesses(options) -> tuple[float, ...]:
     """``height_std`` as a tuple (a number or a list in the config) [m]."""
     value = options.height_std
     return tuple(value) if isinstance(value, (tuple, list)) else (float(value),)
+
+
+def push_levels(options) -> tuple[float, ...]:
+    """``push_std`` as a tuple (a number or a list in the config) [N s]."""
+    value = getattr(options, "push_std", 0.0)
+    return tuple(value) if isinstance(value, (tuple, list)) else (float(value),)
+
+
+#: The random streams of a run besides its heights: spawn_key (point, roughness, run, stream).
+PUSH_STREAM, MASS_STREAM, SENSOR_STREAM = 1, 2, 3
+
+
+def disturbance_stream(seed: int, key: int, roughness_index: int, run: int, stream: int) -> np.random.Generator:
+    """Run r's stream of one disturbance: independent of its heights' (``run_stream``) and of the
+    other disturbances', and the same for every push_std (a larger push_std scales the same draws)."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(key, roughness_index, run, stream)))
+
+
+@dataclass(frozen=True)
+class Disturbances:
+    """One row's disturbances (the terrain options' push_std, mass_std, sensor_std)."""
+
+    push_std: float = 0.0
+    mass_std: float = 0.0
+    sensor_std: float = 0.0
+
+    @property
+    def any(self) -> bool:
+        return self.push_std > 0 or self.mass_std > 0 or self.sensor_std > 0
+
+    def draw(self, seed: int, key: int, s_index: int, run: int, steps: int, robot: RobotParams) -> dict:
+        """Run r's ``Simulator.run`` / ``walks`` keywords: its pushes [N s], sensor offsets
+        (steps, 6) and plant (masses and inertias scaled per body by 1 + mass_std z, z normal,
+        at least 0.1)."""
+        out = {}
+        if self.push_std > 0:
+            out["push"] = self.push_std * disturbance_stream(seed, key, s_index, run, PUSH_STREAM).normal(size=steps)
+        if self.sensor_std > 0:
+            out["noise"] = self.sensor_std * disturbance_stream(seed, key, s_index, run, SENSOR_STREAM).normal(
+                size=(steps, 6))
+        if self.mass_std > 0:
+            z = disturbance_stream(seed, key, s_index, run, MASS_STREAM).normal(size=3)
+            scale = np.maximum(1.0 + self.mass_std * z, 0.1)
+            changes = {}
+            for body, c in zip(("torso", "thigh", "shank"), scale):
+                changes[f"{body}_mass"] = getattr(robot, f"{body}_mass") * float(c)
+                changes[f"{body}_inertia"] = getattr(robot, f"{body}_inertia") * float(c)
+            out["plant"] = robot.replace(**changes)
+        return out
+
+
+def chain_unavailable(d: Disturbances) -> str:
+    """Why the Markov chain cannot include a row's disturbances ("" when it can)."""
+    reasons = []
+    if d.mass_std > 0:
+        reasons.append("mass_std (a plant drawn per walk: not a step-to-step Markov chain on (xi, h))")
+    if d.sensor_std > 0:
+        reasons.append("sensor_std (offsets of six measured quantities per step: the chain's state and "
+                       "mesh would need them as dimensions)")
+    return "the chain is not available for " + " and ".join(reasons) if reasons else ""
 
 
 def point_key(robot: RobotParams, gait: GaitParams) -> int:
@@ -83,9 +144,9 @@ def walk(sim, q0, dq0, heights) -> tuple[int, str]:
     return completed, failure
 
 
-def _walk(sim, q0, dq0, heights) -> tuple[int, str, list]:
-    """``walk``'s answer and the walk's step records."""
-    result = sim.run(q0, dq0, len(heights), record=False, ground=list(heights))
+def _walk(sim, q0, dq0, heights, **disturbances) -> tuple[int, str, list]:
+    """``walk``'s answer and the walk's step records (``disturbances``: ``Simulator.run``'s push, noise, plant)."""
+    result = sim.run(q0, dq0, len(heights), record=False, ground=list(heights), **disturbances)
     completed = sum(1 for rec in result.steps if rec.status == "ok")
     if result.status == "ok":
         completed = len(heights)
@@ -106,20 +167,66 @@ def walk_simulator(g, options, sim=None):
 
 def monte_carlo(walker, q0, dq0, options, key: int, s_index: int, std: float) -> tuple[np.ndarray, list]:
     """Steps completed and outcome of each of ``options.runs`` walks from (q0, dq0) on roughness
-    ``std``, run r on the heights of ``run_stream(options.seed, key, s_index, r)``, by
-    ``Simulator.walks`` (no step records). With no disturbance every run is the same walk: one is run."""
-    if std == 0.0:
+    ``std`` without other disturbances (``monte_carlo_walks``' first two answers)."""
+    steps, failures, _ = monte_carlo_walks(walker, q0, dq0, options, key, s_index, std)
+    return steps, failures
+
+
+def monte_carlo_walks(walker, q0, dq0, options, key: int, s_index: int, std: float,
+                      disturbances: Disturbances = Disturbances(), robot: RobotParams | None = None):
+    """Steps completed and outcome of each of ``options.runs`` walks from (q0, dq0) on roughness
+    ``std``, run r on the heights of ``run_stream(options.seed, key, s_index, r)`` and the
+    disturbances of ``Disturbances.draw``, by ``Simulator.walks`` (no step records). With no
+    disturbance every run is the same walk: one is run.
+
+    Returns
+    -------
+    steps : ndarray (runs,), failures : list of str
+    grazes : ndarray (runs, 2)
+        A scuff's depth [m] and duration [s] (0 where the walk did not end in a scuff), from the
+        walk run again with its statistics (``Simulator.run``, the same steps).
+    """
+    if std == 0.0 and not disturbances.any:
         completed, status = walker.walks(q0, dq0, np.zeros((1, options.max_steps)))
-        return np.full(options.runs, completed[0]), status * options.runs
+        grazes = _grazes(walker, q0, dq0, status[:1], lambda r: (np.zeros(options.max_steps), {}))
+        return np.full(options.runs, completed[0]), status * options.runs, np.repeat(grazes, options.runs, axis=0)
     steps, failures = np.zeros(options.runs, int), []
+    grazes = np.zeros((options.runs, 2))
+
+    def draws(r):
+        heights = draw_heights(run_stream(options.seed, key, s_index, r), std, options.distribution, options.max_steps)
+        return heights, disturbances.draw(options.seed, key, s_index, r, options.max_steps, robot)
+
     for first in range(0, options.runs, WALK_CHUNK):
         block = range(first, min(first + WALK_CHUNK, options.runs))
-        heights = np.array([draw_heights(run_stream(options.seed, key, s_index, r), std, options.distribution,
-                                         options.max_steps) for r in block])
-        completed, status = walker.walks(q0, dq0, heights)
+        drawn = [draws(r) for r in block]
+        heights = np.array([h for h, _ in drawn])
+        extra = {}
+        if disturbances.push_std > 0:
+            extra["push"] = np.array([d["push"] for _, d in drawn])
+        if disturbances.sensor_std > 0:
+            extra["noise"] = np.array([d["noise"] for _, d in drawn])
+        if disturbances.mass_std > 0:
+            extra["plants"] = [d["plant"] for _, d in drawn]
+        completed, status = walker.walks(q0, dq0, heights, **extra)
         steps[block.start:block.stop] = completed
         failures.extend(status)
-    return steps, failures
+        grazes[block.start:block.stop] = _grazes(walker, q0, dq0, status, lambda i: drawn[i])
+    return steps, failures, grazes
+
+
+def _grazes(sim, q0, dq0, status, drawn) -> np.ndarray:
+    """(depth, duration) of each walk that ended in a scuff (0 for the others), from its run with
+    statistics: ``drawn(i)`` gives walk i's heights and disturbance keywords."""
+    out = np.zeros((len(status), 2))
+    for i, name in enumerate(status):
+        if name != "scuff":
+            continue
+        heights, extra = drawn(i)
+        result = sim.run(q0, dq0, len(heights), record=False, ground=list(heights), **extra)
+        last = result.steps[-1]
+        out[i] = last.scuff_depth, last.scuff_duration
+    return out
 
 
 def walk_measured(sim, q0, dq0, heights, tally) -> tuple[int, str, list]:
@@ -250,14 +357,33 @@ def cycle_mesh(sim, g, options, q0, dq0, stds) -> tuple[dict, StepMesh | None]:
         Why the mesh cannot be built (``mesh_grids``'s checks), None when it was or was not asked for.
     """
     sens = gait_sensitivity(sim, q0, dq0, g.map.xi_c, g.map.delta2, options.gsn_eps, options.gsn_steps)
-    if not (options.markov and any(s > 0 for s in stds)):
+    pushes = tuple(p for p in push_levels(options) if p > 0)
+    if not (options.markov and (any(s > 0 for s in stds) or pushes)):
         return sens, None, None
     spread = (sens["gsn_xi"] if math.isfinite(sens["gsn_xi"]) else 10.0) * max(stds)
+    if pushes:  # the pushes' share of xi's spread: one push of the largest push_std, its stationary echo
+        pushed = sim.run(q0, dq0, 1, record=False, push=[max(pushes)])
+        shift = abs(pushed.steps[0].xi_pre - g.map.xi_c) / g.map.xi_c if pushed.success else 0.5
+        rho = min(g.map.delta2 ** 2, 0.99)
+        spread = math.hypot(spread, shift / math.sqrt(1.0 - rho * rho))
     try:
         xi_starts, heights = mesh_grids(sim, g, options, q0, dq0, spread)
     except PointFailure as failure:
         return sens, None, failure
-    return sens, build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh), None
+    mesh = build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh)
+    mesh.pushes.update({p: push_meshes(sim, g, options, xi_starts, heights, p, mesh) for p in pushes})
+    return sens, mesh, None
+
+
+def push_meshes(sim, g, options, xi_starts, heights, push_std: float, level_mesh) -> tuple[list, np.ndarray]:
+    """The meshes of the step map at the Gauss-Hermite nodes of a normal push of ``push_std`` [N s]
+    (``options.push_nodes`` of them; the node at 0 is ``level_mesh``), and their weights (sum 1)."""
+    nodes, weights = np.polynomial.hermite_e.hermegauss(options.push_nodes)
+    weights = weights / weights.sum()
+    meshes = [level_mesh if z == 0.0 else build_mesh(sim, g, options, xi_starts, heights,
+                                                     use_cache=options.cache_mesh, push=float(push_std * z))
+              for z in nodes]
+    return meshes, weights
 
 
 def cycle_chain(g, options, std: float) -> ChainResult:
@@ -283,7 +409,7 @@ def cycle_chain(g, options, std: float) -> ChainResult:
 
 
 def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
-    """Tables ``terrain`` (one row per roughness), ``terrain_runs`` (one per run) and
+    """Tables ``terrain`` (one row per roughness and push_std), ``terrain_runs`` (one per run) and
     ``terrain_survival`` (P(no fall by step k), Monte Carlo and chain)."""
     try:
         g, sim = prepare_cycle(robot, gait, options)
@@ -298,60 +424,18 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
 
     key = point_key(g.robot, g.gait)
     walker = walk_simulator(g, options, sim)
-    rows, runs, survival, walks = [], [], [], []  # runs, survival, walks: columns, one dict per roughness
+    rows, runs, survival, walks = [], [], [], []  # runs, survival, walks: columns, one dict per row
     control = getattr(options, "control", None)
+    mass_std, sensor_std = getattr(options, "mass_std", 0.0), getattr(options, "sensor_std", 0.0)
     for s_index, std in enumerate(stds):
-        chosen = ControlTally(g.biped.total_mass * g.robot.gravity)
-        if control is not None and not options.record:  # issue 21: the walks' actuator work measured too
-            steps, failures = np.zeros(options.runs, int), []
-            for r in range(options.runs):
-                heights_r = draw_heights(run_stream(options.seed, key, s_index, r), std, options.distribution,
-                                         options.max_steps)
-                steps[r], failure, _ = walk_measured(walker, q0, dq0, heights_r, chosen)
-                chosen.add(walker.step_control)
-                failures.append(failure)
-        elif options.record:
-            steps, failures = np.zeros(options.runs, int), []
-            degenerate = None  # with no disturbance every run is the same deterministic walk
-            for r in range(options.runs):
-                if degenerate is None:
-                    heights_r = draw_heights(run_stream(options.seed, key, s_index, r), std,
-                                             options.distribution, options.max_steps)
-                    walk_r = _walk(walker, q0, dq0, heights_r)
-                    degenerate = walk_r if std == 0.0 else None
-                steps[r], failure, records = degenerate or walk_r
-                failures.append(failure)
-                walks.append(_step_columns(std, r, records))
-        else:
-            steps, failures = monte_carlo(walker, q0, dq0, options, key, s_index, std)
-        runs.append({"height_std": np.full(options.runs, std), "run": np.arange(options.runs),
-                     "steps": steps.copy(), "failure": failures})
-        fell = np.array([f != "ok" for f in failures])
-        estimate = geometric_mfpt(int(fell.sum()), int(steps.sum()))
-        counts = Counter(f for f in failures if f != "ok")
-        chain = None
-        if mesh is not None and std > 0:  # level ground: no chain, the cycle never falls
-            chain = analyse_chain(mesh, std, options.distribution, g.map.xi_c, options.max_steps)
-        rows.append({**base, "height_std": std, "distribution": options.distribution, "runs": options.runs,
-                     "max_steps": options.max_steps, "falls": int(fell.sum()),
-                     "steps_total": int(steps.sum()),
-                     "mfpt_mc": estimate.mfpt, "mfpt_mc_low": estimate.low, "mfpt_mc_high": estimate.high,
-                     "mfpt_markov": chain.mfpt if chain else (math.inf if std == 0 and options.markov else math.nan),
-                     "lambda2": chain.lambda2 if chain else (1.0 if std == 0 and options.markov else math.nan),
-                     "fall_per_step_markov": chain.fall_per_step if chain else math.nan,
-                     "gsn": sens["gsn"], "gsn_xi": sens["gsn_xi"], "step_time": sens["step_time"],
-                     "xi_c": g.map.xi_c, "delta2": g.map.delta2, "xi_min": g.map.xi_min,
-                     **{f"falls_{name}": int(counts.get(name, 0)) for name in FAILURES},
-                     "falls_other": int(sum(c for f, c in counts.items() if f not in FAILURES)),
-                     "mesh_states": int(np.isfinite(mesh.xi).sum()) if mesh is not None else 0,
-                     "engine": options.engine, **chosen.columns(control), "status": status if std > 0 else "ok",
-                     "reason": reason if std > 0 else ""})
-        mc_survival = survival_curve(steps, fell, options.max_steps)
-        stride = max(1, options.max_steps // 100)
-        ks = np.arange(0, options.max_steps + 1, stride)
-        survival.append({"height_std": np.full(ks.size, std), "step": ks,
-                         "survival_mc": np.asarray(mc_survival, float)[ks],
-                         "survival_markov": np.asarray(chain.survival, float)[ks] if chain else np.full(ks.size, math.nan)})
+        for push_std in push_levels(options):
+            d = Disturbances(push_std, mass_std, sensor_std)
+            rows_, runs_, survival_, walks_ = _row(g, sim, walker, options, base, sens, mesh, (status, reason), key,
+                                                   s_index, std, d, q0, dq0, control)
+            rows.append(rows_)
+            runs.append(runs_)
+            survival.append(survival_)
+            walks.extend(walks_)
     tables = {"terrain": rows,
               "terrain_runs": {**base, **_joined(runs), "censored": np.array([f == "ok" for r in runs for f in r["failure"]]),
                                "status": "ok", "reason": ""},
@@ -359,6 +443,87 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     if options.record:
         tables["terrain_steps"] = {**base, **_joined(walks), "status": "ok"}
     return tables
+
+
+def _row(g, sim, walker, options, base, sens, mesh, mesh_status, key, s_index, std, d, q0, dq0, control):
+    """One (height_std, push_std) row of ``terrain``, its runs, survival curve and (``record``) steps."""
+    status, reason = mesh_status
+    walks = []
+    chosen = ControlTally(g.biped.total_mass * g.robot.gravity)
+    grazes = np.zeros((options.runs, 2))
+    if control is not None and not options.record:  # issue 21: the walks' actuator work measured too
+        steps, failures = np.zeros(options.runs, int), []
+        for r in range(options.runs):
+            heights_r = draw_heights(run_stream(options.seed, key, s_index, r), std, options.distribution,
+                                     options.max_steps)
+            steps[r], failure, records = walk_measured(walker, q0, dq0, heights_r, chosen)
+            chosen.add(walker.step_control)
+            failures.append(failure)
+            if failure == "scuff":
+                grazes[r] = records[-1].scuff_depth, records[-1].scuff_duration
+    elif options.record:
+        steps, failures = np.zeros(options.runs, int), []
+        degenerate = None  # with no disturbance every run is the same deterministic walk
+        for r in range(options.runs):
+            if degenerate is None:
+                heights_r = draw_heights(run_stream(options.seed, key, s_index, r), std,
+                                         options.distribution, options.max_steps)
+                extra = d.draw(options.seed, key, s_index, r, options.max_steps, g.robot)
+                walk_r = _walk(walker, q0, dq0, heights_r, **extra)
+                degenerate = walk_r if (std == 0.0 and not d.any) else None
+            steps[r], failure, records = degenerate or walk_r
+            failures.append(failure)
+            if failure == "scuff":
+                grazes[r] = records[-1].scuff_depth, records[-1].scuff_duration
+            walks.append({"push_std": np.full(len(records), d.push_std), **_step_columns(std, r, records)})
+    else:
+        steps, failures, grazes = monte_carlo_walks(walker, q0, dq0, options, key, s_index, std, d, g.robot)
+    runs = {"height_std": np.full(options.runs, std), "push_std": np.full(options.runs, d.push_std),
+            "run": np.arange(options.runs), "steps": steps.copy(), "failure": failures,
+            "scuff_depth": grazes[:, 0], "scuff_duration": grazes[:, 1]}
+    fell = np.array([f != "ok" for f in failures])
+    estimate = geometric_mfpt(int(fell.sum()), int(steps.sum()))
+    counts = Counter(f for f in failures if f != "ok")
+    chain, unavailable = None, chain_unavailable(d)
+    if mesh is not None and (std > 0 or d.push_std > 0) and not unavailable:  # level ground: the cycle never falls
+        if d.push_std > 0:
+            meshes, weights = mesh.pushes[d.push_std]
+            chain = analyse_chain_mixture(meshes, weights, std, options.distribution, g.map.xi_c, options.max_steps)
+        else:
+            chain = analyse_chain(mesh, std, options.distribution, g.map.xi_c, options.max_steps)
+    disturbed = std > 0 or d.any
+    no_fall = std == 0 and d.push_std == 0 and options.markov and not unavailable
+    row = {**base, "height_std": std, "push_std": d.push_std, "mass_std": d.mass_std, "sensor_std": d.sensor_std,
+           "torque_limit": _limit_text(getattr(options, "torque_limit", None)),
+           "distribution": options.distribution, "runs": options.runs,
+           "max_steps": options.max_steps, "falls": int(fell.sum()),
+           "steps_total": int(steps.sum()),
+           "mfpt_mc": estimate.mfpt, "mfpt_mc_low": estimate.low, "mfpt_mc_high": estimate.high,
+           "mfpt_markov": chain.mfpt if chain else (math.inf if no_fall else math.nan),
+           "lambda2": chain.lambda2 if chain else (1.0 if no_fall else math.nan),
+           "fall_per_step_markov": chain.fall_per_step if chain else math.nan,
+           "markov_note": unavailable if (options.markov and unavailable) else "",
+           "gsn": sens["gsn"], "gsn_xi": sens["gsn_xi"], "step_time": sens["step_time"],
+           "xi_c": g.map.xi_c, "delta2": g.map.delta2, "xi_min": g.map.xi_min,
+           **{f"falls_{name}": int(counts.get(name, 0)) for name in FAILURES},
+           "falls_other": int(sum(c for f, c in counts.items() if f not in FAILURES)),
+           "mesh_states": int(np.isfinite(mesh.xi).sum()) if mesh is not None else 0,
+           "engine": options.engine, **chosen.columns(control), "status": status if disturbed else "ok",
+           "reason": reason if disturbed else ""}
+    mc_survival = survival_curve(steps, fell, options.max_steps)
+    stride = max(1, options.max_steps // 100)
+    ks = np.arange(0, options.max_steps + 1, stride)
+    survival = {"height_std": np.full(ks.size, std), "push_std": np.full(ks.size, d.push_std), "step": ks,
+                "survival_mc": np.asarray(mc_survival, float)[ks],
+                "survival_markov": np.asarray(chain.survival, float)[ks] if chain else np.full(ks.size, math.nan)}
+    return row, runs, survival, walks
+
+
+def _limit_text(limit) -> str:
+    """``torque_limit`` as the table writes it ("" for none)."""
+    if limit is None:
+        return ""
+    return ", ".join(f"{v:g}" for v in (limit if isinstance(limit, (tuple, list)) else (limit,)))
 
 
 def _joined(parts: list[dict]) -> dict:

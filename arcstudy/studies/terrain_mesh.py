@@ -65,6 +65,10 @@ def mesh_key(g, options, xi_starts, heights, extra=None) -> str:
         "xi_starts": [float(x) for x in xi_starts], "heights": [float(h) for h in heights],
         "code": _source_fingerprint(),
     }
+    for name, default in (("edge", "swing_crossing"), ("torque_limit", None)):
+        value = getattr(options, name, default)
+        if value != default:  # absent at the default: the key (and the cached meshes) as before
+            what[name] = value
     control = getattr(options, "control", None)
     if control is not None and control.active:  # absent: the key (and the cached meshes) as before
         # what the steps simulated depend on: not the library policy's information, which only reads them
@@ -87,15 +91,17 @@ def _save(path: Path, **arrays) -> None:
         raise
 
 
-def _state_row(sim, q0, dq0, h_prev, heights, tolerance, max_height):
-    """One state's results: (state xi, next xi per next height, cell edges, failures)."""
+def _state_row(sim, q0, dq0, h_prev, heights, tolerance, max_height, push=0.0):
+    """One state's results: (state xi, next xi per next height, cell edges, failures); ``push``: the
+    impulse at the hip at the start of the step onto the next height [N s]."""
     n = len(heights)
+    pushes = {} if push == 0.0 else {"push": [0.0, push, 0.0]}
 
     def fate(g):
         # the state's landing, the step onto g, and one level step that only checks that the state
         # it leads to is not doomed (rocking back or lifting off does not depend on where the step
         # lands): so the fall boundary cuts the heights that fall one step later too
-        result = sim.run(q0, dq0, 3, record=False, ground=[h_prev, g, 0.0])
+        result = sim.run(q0, dq0, 3, record=False, ground=[h_prev, g, 0.0], **pushes)
         steps = result.steps
         if len(steps) < 1 or steps[0].status != "ok":
             return "state_unreachable", math.nan
@@ -144,7 +150,8 @@ def _state_row(sim, q0, dq0, h_prev, heights, tolerance, max_height):
     return xi_state, next_xi, edges, failure
 
 
-def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True, key_extra=None) -> StepMesh:
+def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True, key_extra=None,
+               push: float = 0.0) -> StepMesh:
     """Fill the mesh: states (xi start i, height j) x next heights, from the cache where present.
 
     Parameters
@@ -160,7 +167,12 @@ def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True, key_
         Read and write the cache folder.
     key_extra : JSON-able, optional
         What else the simulator depends on, for the cache key (a gait library's next gait).
+    push : float
+        A horizontal impulse at the hip at the start of every meshed step [N s] (the states' own
+        step, which puts the robot in the state, has none).
     """
+    if push != 0.0:
+        key_extra = {"push": float(push), "extra": key_extra}
     n_xi, n_h = len(xi_starts), len(heights)
     folder = cache_dir() / "terrain-mesh" / mesh_key(g, options, xi_starts, heights, key_extra)
     xi = np.full((n_xi, n_h), math.nan)
@@ -179,7 +191,7 @@ def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True, key_
                     row = (float(data["xi"]), data["next_xi"], data["edges"], data["failure"])
             else:
                 row = _state_row(sim, q0, dq0, float(h_prev), heights, options.mesh_tolerance,
-                                 options.max_height)
+                                 options.max_height, push)
                 if use_cache:
                     _save(path, xi=np.array(row[0]), next_xi=row[1], edges=row[2],
                           failure=np.asarray(row[3], dtype=str))

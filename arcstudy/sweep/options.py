@@ -533,6 +533,22 @@ class _Rough(_Simulated):
     max_step_time: Real = Field(10.0, gt=0, description="a step lasting longer ends the run as no_touchdown [s]")
     max_height: Real = Field(0.08, gt=0, le=0.5, description="largest step height searched, up or down [m]")
     scuff_tolerance: Real = _scuff_tolerance()
+    edge: Literal["swing_crossing", "trailing_contact"] | Annotated[Real, Field(gt=-0.5, lt=2.0)] = Field(
+        "swing_crossing",
+        description="where the lower level of a step down begins: swing_crossing (where the swing foot passes "
+                    "the stance leg, th3 = 0, docs/decisions D30; the stance foot of R > 0 rolls on past it "
+                    "as if the tread went on), trailing_contact (the stance foot's contact at the impact: the "
+                    "upper tread ends under the trailing foot), or a distance ahead of the stance foot's "
+                    "foothold, where the swing foot must pass it above the upper level, the stance foot must "
+                    "not roll past it (off_edge) and the trailing foot must leave without going into the "
+                    "tread (dig); other than swing_crossing needs engine: fast and no control: [m]")
+
+    @model_validator(mode="after")
+    def _edge_needs_the_compiled_loop(self):
+        if self.edge != "swing_crossing" and (self.engine != "fast" or self.control is not None):
+            raise ValueError(f"edge: {self.edge!r} needs engine: fast and no control: section (the compiled "
+                             "step loop); swing_crossing works everywhere")
+        return self
 
 
 class StepHeightOptions(_Rough):
@@ -544,6 +560,18 @@ class StepHeightOptions(_Rough):
         1e-3, gt=0, lt=0.05,
         description="the second pair of limits (step_down_max_allowed, step_up_max_allowed) is found with "
                     "this scuff_tolerance: a graze up to this deep is not a fall [m]")
+    edge_sensitivity: tuple[Literal["swing_crossing", "trailing_contact"] | Annotated[Real, Field(gt=-0.5, lt=1.0)], ...] = Field(
+        (), max_length=20,
+        description="edges whose step-down limit is found too, one row each in the table step_height_edges: "
+                    "swing_crossing, trailing_contact, or a distance beyond the cycle's own trailing contact (its "
+                    "stance foot's contact at the impact on level ground), e.g. 0.01 for an edge 1 cm further "
+                    "ahead; needs engine: fast and no control: [m]")
+
+    @model_validator(mode="after")
+    def _edges_need_the_compiled_loop(self) -> "StepHeightOptions":
+        if any(e != "swing_crossing" for e in self.edge_sensitivity) and (self.engine != "fast" or self.control is not None):
+            raise ValueError("edge_sensitivity: edges other than swing_crossing need engine: fast and no control: section")
+        return self
 
 
 Roughness = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.1)]
@@ -584,4 +612,32 @@ class TerrainOptions(_Rough):
                                          "and atol [-]")
     record: bool = Field(False, description="also keep every step of every walk (landing height, pre-impact xi, "
                                             "duration) in the table terrain_steps; off, a walk leaves one row [-]")
+    push_std: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=50)] | Annotated[
+        tuple[Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=50)], ...], AfterValidator(_not_empty)] = Field(
+        0.0, description="standard deviation of a horizontal impulse at the hip at the start of each step (just "
+                         "after the impact), normal, drawn per step; a list gives one row per value and "
+                         "height_std [N s]")
+    push_nodes: Count = Field(5, ge=1, le=21, description="Gauss-Hermite nodes of the push in the Markov chain "
+                                                          "(one mesh of the step map per node) [-]")
+    mass_std: Real = Field(0.0, ge=0, lt=0.5, description="relative standard deviation of the plant's torso, "
+                                                          "thigh and shank masses (and inertias with them), "
+                                                          "drawn per walk; the controller keeps the nominal "
+                                                          "model; no Markov chain [-]")
+    sensor_std: Real = Field(0.0, ge=0, lt=1.0, description="standard deviation of an offset on the measured th3 "
+                                                            "[rad] and on each measured rate [m/s, rad/s], drawn "
+                                                            "per step and held through it; no Markov chain")
+    torque_limit: Annotated[Real, Field(gt=0)] | tuple[Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)]] | None = Field(
+        None, description="saturation of the plant's actuators: one limit for all, or [knees N, hips N m]; "
+                          "null: none (needs engine: fast and no control:)")
+
+    @model_validator(mode="after")
+    def _disturbances_need_the_compiled_loop(self) -> "TerrainOptions":
+        pushes = self.push_std if isinstance(self.push_std, tuple) else (self.push_std,)
+        if max(pushes) > 0 and self.control is not None:
+            raise ValueError("push_std needs the designed path: it is not combined with a control: section")
+        compiled = self.mass_std > 0 or self.sensor_std > 0 or self.torque_limit is not None
+        if compiled and (self.engine != "fast" or self.control is not None):
+            raise ValueError("mass_std, sensor_std and torque_limit need engine: fast and no control: section "
+                             "(the compiled step loop)")
+        return self
 

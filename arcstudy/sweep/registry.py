@@ -198,7 +198,8 @@ STUDIES: dict[str, StudySpec] = {
                       "limits, checked by the full simulation (issue 11); with require: the front of cost "
                       "against MFPT and the decision (issue 20).",
                       summarize="arcstudy.studies.optimize_front:summarize"),
-    "step_height": _spec("step_height", options.StepHeightOptions, [rough_ground_tables.STEP_HEIGHT],
+    "step_height": _spec("step_height", options.StepHeightOptions, [rough_ground_tables.STEP_HEIGHT,
+                                                                     rough_ground_tables.STEP_HEIGHT_EDGES],
                          "Largest single step down and up that the cycle survives (rough ground)."),
     "terrain": _spec("terrain", options.TerrainOptions,
                      [rough_ground_tables.TERRAIN, rough_ground_tables.TERRAIN_RUNS, rough_ground_tables.TERRAIN_SURVIVAL,

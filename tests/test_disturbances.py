@@ -18,9 +18,9 @@ import pytest
 
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
-from arcstudy.studies import terrain
+from arcstudy.studies.terrain import point as terrain
 from arcstudy.studies.common import prepare
-from arcstudy.sweep.options import TerrainOptions
+from arcstudy.studies.terrain.options import TerrainOptions
 
 #: One fixed ground of a few steps: a drop, a step up, level.
 GROUND = [-0.01, 0.005, 0.0, -0.004]

@@ -1,7 +1,7 @@
 """Figures of "Walking on rough ground": step-height limits, MFPT, survival curves, failure modes.
 
 Generic figures of the ``step_height`` and ``terrain`` studies (any result directory of those kinds
-gets them; ``configs/paper/rough-ground-*.yaml`` make the report's section). Each caption computes
+gets them; ``configs/beyond-paper/rough-ground-*.yaml`` make the report's section). Each caption computes
 its finding from the tables.
 """
 
@@ -15,7 +15,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..studies.rough_ground_tables import FALLS
+from ..studies.terrain.tables import FALLS
 from .plotting import line_colours, mark_leg_length, no_data, radius_colour, radius_norm
 from .registry import caption, generic_figure
 from .tables import leg_length, ok_rows

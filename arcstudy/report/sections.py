@@ -44,6 +44,7 @@ STUDY_QUESTIONS = {
     "step_height": (2, "How high a step up or down does each foot radius survive?"),
     "terrain": (2, "Which foot radius walks longest on random ground?"),
     "terrain_controlled": (2, "Does the foot still matter under feedback?"),
+    "terrain_disturbed": (2, "How much pushing, model error and sensor noise does each foot radius take?"),
     "passive": (3, "What do arc feet do for a passive walker on a slope?"),
 }
 _PAPER_ORDER = tuple(PAPER_QUESTIONS)
@@ -115,6 +116,17 @@ def _optimize_words(manifest: Mapping) -> str:
     return ", ".join(parts)
 
 
+def _disturbed(section) -> bool:
+    """Whether a terrain section asks for disturbances besides the ground (push_std, mass_std,
+    sensor_std, torque_limit)."""
+    if not isinstance(section, Mapping):
+        return False
+    push = section.get("push_std", 0.0)
+    pushes = push if isinstance(push, (list, tuple)) else [push]
+    return (any(p for p in pushes) or bool(section.get("mass_std")) or bool(section.get("sensor_std"))
+            or section.get("torque_limit") is not None)
+
+
 def placement(manifest: Mapping) -> Placement:
     """The part, the order within it and the question-title of a result folder's section."""
     name = str(manifest.get("name", ""))
@@ -122,6 +134,8 @@ def placement(manifest: Mapping) -> Placement:
     config = manifest.get("config")
     if study == "terrain" and isinstance(config, Mapping) and config.get("control"):
         study = "terrain_controlled"  # the controllers compared: its own question
+    elif study == "terrain" and isinstance(config, Mapping) and _disturbed(config.get("terrain")):
+        study = "terrain_disturbed"  # pushes, a plant unlike the model, noise, saturation: its own question
     keys = [k for k in paper_keys(name) if k in PAPER_QUESTIONS]
     if keys:
         question = PAPER_QUESTIONS[keys[0]]

@@ -17,9 +17,9 @@ from arcstudy.control.tracking import Gains
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.ground import GroundLevels
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
-from arcstudy.studies import step_height
+from arcstudy.studies.step_height import point as step_height
 from arcstudy.studies.common import prepare
-from arcstudy.sweep.options import StepHeightOptions
+from arcstudy.studies.step_height.options import StepHeightOptions
 
 #: Kp 400 / Kd 40 on every output (the issue's low gains) [s^-2, s^-1].
 SOFT = Gains(kp=(400.0,) * 4, kd=(40.0,) * 4)
@@ -132,3 +132,40 @@ def test_with_a_scuff_allowance_the_step_down_limit_is_the_one_without_the_graze
     assert row["step_down_max_allowed"] > row["step_down_max"] + 5e-3
     # the step up ends at the riser (trip), which no allowance changes
     assert row["step_up_failure"] == "trip" and row["step_up_max_allowed"] == row["step_up_max"]
+
+
+def _min_normal_force(sim, x0, th3_end: float, rate: float = 10000.0) -> float:
+    """The lowest normal force of one single-support phase from x0 until th3 falls to ``th3_end``,
+    integrated by scipy's DOP853 without any contact event and sampled densely (``rate`` [Hz])."""
+    def end(_t, x):
+        return x[4] - th3_end
+    end.terminal, end.direction = True, -1
+    sol = solve_ivp(sim.rhs, (0.0, 2.0), x0, method="DOP853", rtol=1e-10, atol=1e-10, events=[end], dense_output=True)
+    ts = np.linspace(0.0, sol.t[-1], max(int(sol.t[-1] * rate), 2))
+    return min(sim.closed_loop(x[:5], x[5:])[2][1] for x in sol.sol(ts).T)
+
+
+def test_at_the_papers_gains_the_step_down_limit_is_the_dense_scans_edge_of_the_normal_force():
+    """R = 0.8, the paper's gains: the step-down limit (lift-off beyond it) lies within 0.5 mm of the
+    smallest drop after which a dense scan of the normal force, with no event at all, finds it
+    below zero in the drop's step or the next one (about 3.72 cm; 3.73 cm was an ok run whose force
+    dipped to -1.1 N)."""
+    options = StepHeightOptions(survive_steps=3, tolerance=1e-4, max_height=0.05)
+    robot = RobotParams(radius=0.8)
+    row = step_height.run_point(robot, GaitParams(), options)["step_height"][0]
+    assert row["status"] == "ok" and row["step_down_failure"] == "lift_off", row
+    g = prepare(robot, GaitParams(), calibrate_xi=16.27)
+    sim = step_height.make_simulator(g, options)
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    x0 = np.concatenate([q0, dq0])
+
+    def dips(drop: float) -> bool:
+        first = sim.run(q0, dq0, 1, record=False, ground=[-drop])
+        if first.status != "ok" or _min_normal_force(sim, x0, first.steps[0].th3_pre) <= 0:
+            return True
+        return _min_normal_force(sim, np.concatenate(first.final_state), g.path.th3_f) <= 0
+
+    grid = np.arange(row["step_down_max"] - 1e-3, row["step_down_max"] + 1.05e-3, 2.5e-4)
+    edge = next(h for h in grid if dips(h))
+    assert not dips(grid[0])
+    assert abs(edge - row["step_down_max"]) <= 5e-4, (edge, row["step_down_max"])

@@ -363,23 +363,30 @@ def cycle_mesh(sim, g, options, q0, dq0, stds) -> tuple[dict, StepMesh | None]:
     if chain_unavailable(Disturbances(0.0, getattr(options, "mass_std", 0.0), getattr(options, "sensor_std", 0.0))):
         return sens, None, None  # no row could use the mesh (each says why in markov_note)
     spread = (sens["gsn_xi"] if math.isfinite(sens["gsn_xi"]) else 10.0) * max(stds)
-    if pushes:  # the pushes' share of xi's spread: one push of the largest push_std, its stationary echo
-        pushed = sim.run(q0, dq0, 1, record=False, push=[max(pushes)])
-        shift = abs(pushed.steps[0].xi_pre - g.map.xi_c) / g.map.xi_c if pushed.success else 0.5
-        rho = min(g.map.delta2 ** 2, 0.99)
-        spread = math.hypot(spread, shift / math.sqrt(1.0 - rho * rho))
+    mesh = None
     try:
-        xi_starts, heights = mesh_grids(sim, g, options, q0, dq0, spread)
+        if any(s > 0 for s in stds) and (not pushes or 0.0 in push_levels(options)):
+            # the rows without a push: the mesh sized for the heights alone, as without pushes (bitwise)
+            xi_starts, heights = mesh_grids(sim, g, options, q0, dq0, spread)
+            mesh = build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh)
+        if pushes:  # the pushes' share of xi's spread: one push of the largest push_std, its stationary echo
+            pushed = sim.run(q0, dq0, 1, record=False, push=[max(pushes)])
+            shift = abs(pushed.steps[0].xi_pre - g.map.xi_c) / g.map.xi_c if pushed.success else 0.5
+            rho = min(g.map.delta2 ** 2, 0.99)
+            xi_starts, heights = mesh_grids(sim, g, options, q0, dq0,
+                                            math.hypot(spread, shift / math.sqrt(1.0 - rho * rho)))
+            centre = build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh)
+            mesh = centre if mesh is None else mesh
+            mesh.pushes.update({p: push_meshes(sim, g, options, xi_starts, heights, p, centre) for p in pushes})
     except PointFailure as failure:
         return sens, None, failure
-    mesh = build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh)
-    mesh.pushes.update({p: push_meshes(sim, g, options, xi_starts, heights, p, mesh) for p in pushes})
     return sens, mesh, None
 
 
 def push_meshes(sim, g, options, xi_starts, heights, push_std: float, level_mesh) -> tuple[list, np.ndarray]:
     """The meshes of the step map at the Gauss-Hermite nodes of a normal push of ``push_std`` [N s]
-    (``options.push_nodes`` of them; the node at 0 is ``level_mesh``), and their weights (sum 1)."""
+    (``options.push_nodes`` of them; the node at 0 is ``level_mesh``, on the same grids), and their
+    weights (sum 1)."""
     nodes, weights = np.polynomial.hermite_e.hermegauss(options.push_nodes)
     weights = weights / weights.sum()
     meshes = [level_mesh if z == 0.0 else build_mesh(sim, g, options, xi_starts, heights,

@@ -75,7 +75,8 @@ def step_height_limits(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
     mark_leg_length(ax, leg_length(manifest))
     ax.set_ylim(bottom=0)
     failures = sorted(set(table["step_down_failure"]) | set(table["step_up_failure"])
-                      | set(table.get("step_down_failure_allowed", ())) | set(table.get("step_up_failure_allowed", ())))
+                      | set(table.get("step_down_failure_allowed", ())) | set(table.get("step_up_failure_allowed", ()))
+                      | set(edges.get("step_down_failure", ())))
     handles = ax.get_legend_handles_labels()[0] + [
         Line2D([], [], linestyle="none", marker=FALL_MARKERS.get(f, "o"), color="0.3", label=f"fails by {f}"
                if f != "ok" else "max_height survived") for f in failures]
@@ -108,8 +109,8 @@ def _edge_panel(ax, edges: pd.DataFrame) -> None:
         for failure, sub_rows in rows.groupby("step_down_failure"):
             ax.plot(sub_rows["radius"], 100 * sub_rows["step_down_max"].clip(lower=1e-5), linestyle="none",
                     color=colour, marker=FALL_MARKERS.get(failure, "o"), markersize=6, zorder=3)
-    ax.set_title("(b) the step-down limit against where the edge is", loc="left")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title("(b) step down, by where the edge is", loc="left")
+    ax.legend(fontsize=7, loc="center left", title="edge of the upper tread", title_fontsize=7)
 
 
 def edge_sentences(edges: pd.DataFrame) -> list[str]:
@@ -286,7 +287,7 @@ def _push_panel(ax, full: pd.DataFrame) -> None:
         if np.isfinite(markov).any():
             ax.plot(p, markov, linestyle="--", marker="s", markerfacecolor="none", color=colour)
     ax.set_ylim(top=ceiling)
-    ax.set_title(f"(c) against the push, σ = {1000 * std:.3g} mm", loc="left")
+    ax.set_title(f"(c) pushed, σ = {1000 * std:.3g} mm", loc="right")
     ax.legend(fontsize=7, loc="lower left")
 
 

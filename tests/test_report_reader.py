@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from arcstudy.report.figures import stability_overview, stability_overview_finding
+from arcstudy.report.figures.stability import stability_overview, stability_overview_finding
 from arcstudy.report.findings import value_span
 
 LEGS = (0.7, 0.8, 0.9)
@@ -46,6 +46,15 @@ def test_one_line_per_combination_of_the_other_coordinates_against_the_radius():
             x = np.asarray(line.get_xdata(), float)
             assert len(x) == len(RADII) and np.all(np.diff(x) > 0)  # one pass along R: no zig-zag
     assert "radius" in fig.axes[0].get_xlabel()
+    # colour by leg length, line style by torso mass: lines of one leg length look alike
+    drawn = [line for line in fig.axes[1].get_lines() if len(line.get_xdata()) == len(RADII)
+             and line.get_linestyle() not in ("None", "", " ")]
+    looks = {line.get_label(): (line.get_color(), line.get_linestyle()) for line in drawn}
+    for leg in LEGS:
+        assert looks[f"{leg:g} m, 10 kg"][0] == looks[f"{leg:g} m, 25 kg"][0]
+        assert looks[f"{leg:g} m, 10 kg"][1] != looks[f"{leg:g} m, 25 kg"][1]
+    assert len({looks[f"{leg:g} m, 10 kg"][0] for leg in LEGS}) == len(LEGS)
+    assert len({style for _, style in looks.values()}) == len(MASSES)
     legend = [text.get_text() for text in fig.legends[0].get_texts()]
     assert "leg length, torso mass:" in legend and "0.7 m, 10 kg" in legend and "0.9 m, 25 kg" in legend
 
@@ -57,6 +66,7 @@ def test_the_finding_gives_each_lines_crossing():
             assert f"at R = {leg:.2f} m for leg length {leg:g} m, torso mass {mass:g} kg" in found, found
     assert "δ² crosses 1 at l =" not in found
     assert "The first crossing lies 0 mm above the leg length of its line." in found
+    assert "At R = l itself δ² is 1, as the paper has it." in found  # delta2 = 1 + (R - l) / 2
 
 
 def test_a_range_whose_ends_print_alike_is_one_value():
@@ -68,8 +78,8 @@ def test_a_range_whose_ends_print_alike_is_one_value():
 def test_the_floquet_study_has_a_figure_and_its_finding_quotes_the_match():
     from matplotlib.figure import Figure
 
-    from arcstudy.report.figures_floquet import floquet_finding, floquet_multipliers
-    from arcstudy.report.registry import figures_for
+    from arcstudy.report.figures.floquet import floquet_finding, floquet_multipliers
+    from arcstudy.report.figures import figures_for
 
     rows = []
     for point, (radius, d2) in enumerate(((0.0, 0.83), (0.5, 0.95))):
@@ -167,3 +177,15 @@ def test_the_page_reads_in_that_order_with_the_provenance_in_one_appendix(tmp_pa
     appendix = html.index('<h2>Appendix: provenance</h2>')
     assert html.count("<dt>config hash</dt>") == 3 and html.index("<dt>config hash</dt>") > appendix
     assert "All 3 were computed by arcstudy 0.1.0 at commit 614286d." in html
+
+
+def test_every_study_kind_has_a_figure_for_a_folder_of_any_name():
+    """A folder of any built-in study kind, named as a user names a sweep, gets at least one figure
+    (the paper figures of the kinds that only had those, Floquet's and the passive walker's own)."""
+    from arcstudy.report.figures import FIGURE_SETS, figures_for
+    from arcstudy.sweep.registry import STUDIES
+
+    kinds = {figures.study for figures in FIGURE_SETS if figures.study is not None}
+    assert kinds <= set(STUDIES), kinds - set(STUDIES)  # no figure set for a study that does not exist
+    for kind in STUDIES:
+        assert figures_for({"name": "my-own-sweep", "study": kind}), kind

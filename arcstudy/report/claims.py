@@ -94,7 +94,7 @@ def _table2(data: Data):
     found = find_table(data, "calibration", keys=("table02",), studies=("calibration",))
     if found is None:
         return None
-    from .figures import calibration_comparison
+    from .figures.calibration import calibration_comparison
 
     frame = calibration_comparison(found[0])
     diff = frame["difference [rad]"].abs().dropna()
@@ -211,7 +211,7 @@ def _simulated_convergence(data: Data):
     if found is None:
         return None
     frame, _ = found
-    from .figures import FIG11_RADII
+    from .figures.simulation import FIG11_RADII
 
     words = []
     radius = find_column(frame, "radius")
@@ -247,7 +247,7 @@ def _basin(data: Data):
     found = find_table(data, "basin", keys=("fig10",), studies=("basin",))
     if found is None:
         return None
-    from .figures import basin_widths
+    from .figures.basin import basin_widths
 
     basin = basin_widths(found[0])
     if (trend := _trend(basin["radius"], basin["width"], 0.7, rising=True)) is None:
@@ -306,7 +306,7 @@ def _floquet(data: Data):
 def _passive_check(name: str):
     """The passive-walking check ``name`` of ``figures_passive`` (imported when it runs)."""
     def check(data: Data):
-        from . import figures_passive
+        from .figures import passive as figures_passive
 
         return getattr(figures_passive, name)(data)
     check.__name__ = name
@@ -314,7 +314,7 @@ def _passive_check(name: str):
 # --- issue 11: the foot-radius decision with optimised gaits -------------------------------------
 def _radius_choice(data: Data):
     """Recommended radius of the paper's robot with optimised gaits, against l/2 .. 3l/4."""
-    from .figures_optimize import PAPER_BAND
+    from .figures.optimize import PAPER_BAND
     from .tables import ok_rows  # local: the module's import lines are rewritten by other branches
 
     candidates = [(m, t) for m, t in data if str(m.get("study", "")) == "optimize"

@@ -211,7 +211,7 @@ def monte_carlo_walks(walker, q0, dq0, options, key: int, s_index: int, std: flo
         completed, status = walker.walks(q0, dq0, heights, **extra)
         steps[block.start:block.stop] = completed
         failures.extend(status)
-        grazes[block.start:block.stop] = _grazes(walker, q0, dq0, status, lambda i: drawn[i])
+        grazes[block.start:block.stop] = _grazes(walker, q0, dq0, status, drawn.__getitem__)
     return steps, failures, grazes
 
 

@@ -170,6 +170,15 @@ def push_sentences(tables) -> list[str]:
         sentences.append(f"The MFPT falls with push_std (a horizontal impulse at the hip at each step's start) in "
                          f"{monotone} of {settings} (radius, roughness) settings by Monte Carlo and in {chain_monotone} "
                          "by the chain.")
+        pushed = agreement(table[table["push_std"] > 0])
+        if len(pushed):
+            off = pushed[~pushed["agrees"]]
+            sentences.append(f"With pushes the chain agrees with the Monte Carlo (within its interval widened by 25 %) at "
+                             f"{int(pushed['agrees'].sum())} of {len(pushed)} settings with an MFPT of 20-2000 steps"
+                             + (": not at " + ", ".join(f"R = {r:.2g} m, {p:g} N s (chain {c:.3g}, Monte Carlo {m:.3g})"
+                                                        for r, p, c, m in zip(off["radius"], off["push_std"],
+                                                                              off["mfpt_markov"], off["mfpt_mc"]))
+                                if len(off) else "") + ".")
     notes = sorted(set(n for n in table.get("markov_note", pd.Series(dtype=str)).fillna("") if n))
     if notes:
         sentences.append("No chain for some rows: " + "; ".join(notes) + ".")

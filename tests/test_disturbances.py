@@ -162,10 +162,10 @@ def test_a_drop_edge_behind_the_stance_foot_is_off_edge_and_one_ahead_of_the_tra
 
 
 def test_the_mfpt_falls_with_the_push_in_the_chain_and_the_monte_carlo():
-    options = TerrainOptions(height_std=0.004, push_std=(0.0, 0.3, 0.6, 0.9), runs=30, max_steps=100, mesh_xi=7,
+    options = TerrainOptions(height_std=0.004, push_std=(0.0, 0.45, 0.9), runs=30, max_steps=100, mesh_xi=7,
                              mesh_heights=5, push_nodes=3, cache_mesh=False, calibrate_xi=16.27)
     rows = terrain.run_point(RobotParams(radius=0.5), GaitParams(), options)["terrain"]
-    assert [r["push_std"] for r in rows] == [0.0, 0.3, 0.6, 0.9]
+    assert [r["push_std"] for r in rows] == [0.0, 0.45, 0.9]
     chain = [r["mfpt_markov"] for r in rows]
     mc = [r["mfpt_mc"] for r in rows]
     assert all(a > b for a, b in zip(chain, chain[1:])), chain

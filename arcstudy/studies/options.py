@@ -227,3 +227,20 @@ class Rough(Simulated):
     max_step_time: Real = Field(10.0, gt=0, description="a step lasting longer ends the run as no_touchdown [s]")
     max_height: Real = Field(0.08, gt=0, le=0.5, description="largest step height searched, up or down [m]")
     scuff_tolerance: Real = scuff_tolerance()
+    edge: Literal["swing_crossing", "trailing_contact"] | Annotated[Real, Field(gt=-0.5, lt=2.0)] = Field(
+        "swing_crossing",
+        description="where the lower level of a step down begins: swing_crossing (where the swing foot passes "
+                    "the stance leg, th3 = 0, docs/decisions D30; the stance foot of R > 0 rolls on past it "
+                    "as if the tread went on), trailing_contact (the stance foot's contact at the impact: the "
+                    "upper tread ends under the trailing foot), or a distance ahead of the stance foot's "
+                    "foothold, where the swing foot must pass it above the upper level, the stance foot must "
+                    "not roll past it (off_edge) and the trailing foot must leave without going into the "
+                    "tread (dig); other than swing_crossing needs engine: fast and no control: [m]")
+
+    @model_validator(mode="after")
+    def _edge_needs_the_compiled_loop(self):
+        if self.edge != "swing_crossing" and (self.engine != "fast" or self.control is not None):
+            raise ValueError(f"edge: {self.edge!r} needs engine: fast and no control: section (the compiled "
+                             "step loop); swing_crossing works everywhere")
+        return self
+

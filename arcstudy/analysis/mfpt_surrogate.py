@@ -162,7 +162,7 @@ class StepModel:
         self._reaction = CubicSpline(ascending, np.stack([np.stack([ax, bx], -1), np.stack([ay, by], -1)], 1))  # (N, 2, 2)
         #: (constraints, 2): each limit's weights on (R_x, R_y): R_y, mu R_y - R_x, mu R_y + R_x >= 0
         self._load = np.array([[0.0, 1.0]] + ([[-1.0, friction], [1.0, friction]] if math.isfinite(friction) else []))
-        return lambda th3: np.einsum("cr,...rk->...ck", self._load, self._reaction(th3))  # (..., c, 2): alpha, beta
+        return lambda th3: np.matmul(self._load, self._reaction(th3))  # (..., c, 2): alpha, beta
 
     # --- pieces --------------------------------------------------------------------------------
     def touchdown(self, g):
@@ -242,7 +242,7 @@ class StepModel:
                                                    pieces[:, 23:27])
         rate = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] * inv_sigma[:, None]      # th3' before [rad/s]
         area = (de0u[:, None, :] * rate[..., None] + self.kd * e0[:, None, :]) / self.kp    # (n_h, n_e, 4)
-        sigma = unit_plus[:, None] * np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] + np.einsum("jek,jk->je", area, k_sigma)
+        sigma = unit_plus[:, None] * np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] + (area * k_sigma[:, None, :]).sum(axis=-1)
         return 0.5 * sigma * sigma
 
     def transient_reaction(self, pieces: np.ndarray, xi_pre: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -264,7 +264,7 @@ class StepModel:
         th3 = th3_new[:, None, None] + (w0u[:, None] * rate)[..., None] * t               # (n_h, n_e, T)
         xi = self.propagate(th3_new[:, None, None], self.start_xi(pieces, xi_pre, self.momentum)[..., None], th3)
         ab = self._reaction(th3)                                                          # (n_h, n_e, T, 2, 2)
-        return ab[..., 0] + ab[..., 1] * xi[..., None] + np.einsum("jab,jetb->jeta", P, edd)
+        return ab[..., 0] + ab[..., 1] * xi[..., None] + np.matmul(edd, np.swapaxes(P, 1, 2)[:, None])
 
     def transient_margins(self, pieces: np.ndarray, xi_pre: np.ndarray) -> np.ndarray:
         """How far the stance foot's limits stay from failing while the tracking transient after

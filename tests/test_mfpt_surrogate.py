@@ -161,7 +161,7 @@ def test_smooth_where_the_transient_decides():
     x0 = base.gait.stance_extension
     f0 = log_mfpt(x0)
     assert f0 < log_mfpt(x0, stance=False) - 0.2  # the transient is active here
-    for h in (1e-5, 1e-6):
+    for h in (1e-6, 1e-7):  # the optimiser steps 1e-7 of a range; its curvature is large here
         forward = (log_mfpt(x0 + h) - f0) / h
         central = (log_mfpt(x0 + h) - log_mfpt(x0 - h)) / (2 * h)
         assert forward == pytest.approx(central, rel=2e-2, abs=1e-3)

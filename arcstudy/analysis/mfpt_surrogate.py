@@ -83,6 +83,8 @@ TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 21
 #: The simulator's "a margin that starts below zero is not seen" is blurred over this fraction of
 #: M g of the margin just after the impact [-].
 TRANSIENT_BLUR = 0.02
+#: The transient is evaluated on this many landing heights per height cell of the chain [-].
+TRANSIENT_REFINE = 3
 #: Numbers per landing height of ``StepModel.landing`` [-].
 LANDING_PIECES = 27
 #: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
@@ -347,6 +349,23 @@ def _crest(values: np.ndarray) -> np.ndarray:
     return np.maximum(best, refined)
 
 
+def _transient_share(m: StepModel, cheb, impacts, heights, std, lo, hi, edges) -> np.ndarray:
+    """Per state (height node j, xi cell i): the share that survives the tracking transient after
+    landing (``StepModel.transient_margins``). A state at node j stands for the landing heights its
+    hat function gathers, weighted by the normal density: the transient is evaluated on
+    TRANSIENT_REFINE points per height cell and averaged with those weights, so that a failing
+    height between two nodes cuts the MFPT in proportion (continuously in the gait), not by
+    whichever node it has crossed."""
+    n_h = heights.size
+    fine = np.linspace(heights[0], heights[-1], TRANSIENT_REFINE * (n_h - 1) + 1)
+    pieces = _lagrange_basis(cheb, np.clip(fine, lo, hi)) @ impacts
+    share = _share_positive(m.transient_margins(pieces, edges))                     # (n_f, n_xi)
+    spacing = heights[1] - heights[0]
+    hats = np.clip(1.0 - np.abs(fine[None, :] - heights[:, None]) / spacing, 0.0, 1.0)   # (n_h, n_f)
+    weights = hats * np.exp(-0.5 * (fine / std) ** 2)[None, :]
+    return (weights @ share) / weights.sum(axis=1, keepdims=True)
+
+
 def _share_positive(values: np.ndarray) -> np.ndarray:
     """Per cell between consecutive entries along the last axis, the share where the linear
     interpolant of ``values`` is > 0, smooth-stepped (C1 where the zero crosses a cell's edge)."""
@@ -506,8 +525,7 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     # smoothstep: C1 where a bound crosses a cell's edge; the cell's share between both bounds
     survive = above * above * (3.0 - 2.0 * above) * below * below * (3.0 - 2.0 * below)
     if stance:  # the transient after the impact on h_j, by state cell: the share of the cell it survives
-        held = _share_positive(m.transient_margins(pieces, edges))                     # (n_h, n_xi)
-        survive = survive * held[:, :, None]
+        survive = survive * _transient_share(m, cheb, impacts, heights, std, lo, hi, edges)[:, :, None]
     nxt = m.propagate(th3_new[:, None, None], m.start_xi(pieces, xi, m.momentum)[:, :, None], t_td[None, None, :])
     clamped = float(np.mean((nxt[n_h // 2] < xi[0]) | (nxt[n_h // 2] > xi[-1])))
     # each next xi shared between three xi nodes by quadratic B-spline weights (C1 in xi, so the

@@ -83,6 +83,8 @@ TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 21
 #: The simulator's "a margin that starts below zero is not seen" is blurred over this fraction of
 #: M g of the margin just after the impact [-].
 TRANSIENT_BLUR = 0.02
+#: The transient is evaluated on this many landing heights per height cell of the chain [-].
+TRANSIENT_REFINE = 3
 #: Numbers per landing height of ``StepModel.landing`` [-].
 LANDING_PIECES = 27
 #: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
@@ -162,7 +164,7 @@ class StepModel:
         self._reaction = CubicSpline(ascending, np.stack([np.stack([ax, bx], -1), np.stack([ay, by], -1)], 1))  # (N, 2, 2)
         #: (constraints, 2): each limit's weights on (R_x, R_y): R_y, mu R_y - R_x, mu R_y + R_x >= 0
         self._load = np.array([[0.0, 1.0]] + ([[-1.0, friction], [1.0, friction]] if math.isfinite(friction) else []))
-        return lambda th3: np.einsum("cr,...rk->...ck", self._load, self._reaction(th3))  # (..., c, 2): alpha, beta
+        return lambda th3: np.matmul(self._load, self._reaction(th3))  # (..., c, 2): alpha, beta
 
     # --- pieces --------------------------------------------------------------------------------
     def touchdown(self, g):
@@ -242,7 +244,7 @@ class StepModel:
                                                    pieces[:, 23:27])
         rate = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] * inv_sigma[:, None]      # th3' before [rad/s]
         area = (de0u[:, None, :] * rate[..., None] + self.kd * e0[:, None, :]) / self.kp    # (n_h, n_e, 4)
-        sigma = unit_plus[:, None] * np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] + np.einsum("jek,jk->je", area, k_sigma)
+        sigma = unit_plus[:, None] * np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] + (area * k_sigma[:, None, :]).sum(axis=-1)
         return 0.5 * sigma * sigma
 
     def transient_reaction(self, pieces: np.ndarray, xi_pre: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -264,7 +266,7 @@ class StepModel:
         th3 = th3_new[:, None, None] + (w0u[:, None] * rate)[..., None] * t               # (n_h, n_e, T)
         xi = self.propagate(th3_new[:, None, None], self.start_xi(pieces, xi_pre, self.momentum)[..., None], th3)
         ab = self._reaction(th3)                                                          # (n_h, n_e, T, 2, 2)
-        return ab[..., 0] + ab[..., 1] * xi[..., None] + np.einsum("jab,jetb->jeta", P, edd)
+        return ab[..., 0] + ab[..., 1] * xi[..., None] + np.matmul(edd, np.swapaxes(P, 1, 2)[:, None])
 
     def transient_margins(self, pieces: np.ndarray, xi_pre: np.ndarray) -> np.ndarray:
         """How far the stance foot's limits stay from failing while the tracking transient after
@@ -345,6 +347,23 @@ def _crest(values: np.ndarray) -> np.ndarray:
         finite = np.isfinite(y0) & np.isfinite(y2) & (curvature < 0) & (raw == k)
         refined = np.where(finite, y1 - 0.125 * (y0 - y2) ** 2 / np.where(finite, curvature, -1.0), -np.inf)
     return np.maximum(best, refined)
+
+
+def _transient_share(m: StepModel, cheb, impacts, heights, std, lo, hi, edges) -> np.ndarray:
+    """Per state (height node j, xi cell i): the share that survives the tracking transient after
+    landing (``StepModel.transient_margins``). A state at node j stands for the landing heights its
+    hat function gathers, weighted by the normal density: the transient is evaluated on
+    TRANSIENT_REFINE points per height cell and averaged with those weights, so that a failing
+    height between two nodes cuts the MFPT in proportion (continuously in the gait), not by
+    whichever node it has crossed."""
+    n_h = heights.size
+    fine = np.linspace(heights[0], heights[-1], TRANSIENT_REFINE * (n_h - 1) + 1)
+    pieces = _lagrange_basis(cheb, np.clip(fine, lo, hi)) @ impacts
+    share = _share_positive(m.transient_margins(pieces, edges))                     # (n_f, n_xi)
+    spacing = heights[1] - heights[0]
+    hats = np.clip(1.0 - np.abs(fine[None, :] - heights[:, None]) / spacing, 0.0, 1.0)   # (n_h, n_f)
+    weights = hats * np.exp(-0.5 * (fine / std) ** 2)[None, :]
+    return (weights @ share) / weights.sum(axis=1, keepdims=True)
 
 
 def _share_positive(values: np.ndarray) -> np.ndarray:
@@ -506,8 +525,7 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     # smoothstep: C1 where a bound crosses a cell's edge; the cell's share between both bounds
     survive = above * above * (3.0 - 2.0 * above) * below * below * (3.0 - 2.0 * below)
     if stance:  # the transient after the impact on h_j, by state cell: the share of the cell it survives
-        held = _share_positive(m.transient_margins(pieces, edges))                     # (n_h, n_xi)
-        survive = survive * held[:, :, None]
+        survive = survive * _transient_share(m, cheb, impacts, heights, std, lo, hi, edges)[:, :, None]
     nxt = m.propagate(th3_new[:, None, None], m.start_xi(pieces, xi, m.momentum)[:, :, None], t_td[None, None, :])
     clamped = float(np.mean((nxt[n_h // 2] < xi[0]) | (nxt[n_h // 2] > xi[-1])))
     # each next xi shared between three xi nodes by quadratic B-spline weights (C1 in xi, so the

@@ -91,3 +91,81 @@ def test_monte_carlo_with_the_policy_agrees_with_the_chain(library_runs):
             low = row["mfpt_mc"] - 1.25 * (row["mfpt_mc"] - row["mfpt_mc_low"])
             high = row["mfpt_mc"] + 1.25 * (row["mfpt_mc_high"] - row["mfpt_mc"])
             assert low <= row["mfpt_markov"] <= high, row
+
+
+# --- a library gait from an optimize result folder (control.library[k].path) -------------------------
+
+@pytest.fixture(scope="module")
+def optimum_folder(tmp_path_factory):
+    """One optimised point at R = 0.5 (the torso angle and stance extension free), run by the CLI."""
+    from click.testing import CliRunner
+
+    import yaml
+    from arcstudy.cli import main
+
+    folder = tmp_path_factory.mktemp("library-optimum")
+    (folder / "opt.yaml").write_text(yaml.safe_dump({
+        "name": "opt", "study": "optimize", "robot": {"radius": 0.5},
+        "optimize": {"free": ["stance_extension", "torso_angle"], "friction": None, "clearance": 0.002,
+                     "delta2_max": 0.999, "starts": 1, "simulate": False}}))
+    result = CliRunner().invoke(main, ["sweep", str(folder / "opt.yaml"), "--out", str(folder / "out"), "--quiet",
+                                       "--workers", "1"])
+    assert result.exit_code == 0, result.output
+    import pandas as pd
+
+    row = pd.read_parquet(folder / "out" / "opt" / "optimize.parquet").iloc[0]
+    assert row["status"] == "ok"
+    return folder, row
+
+
+@pytest.mark.slow
+def test_a_library_gait_from_an_optimize_folder_runs(optimum_folder):
+    """``library: [{path: {from: OUT/NAME, point: K}}]``: the entry is the optimum's gait (its torso angle
+    kept, so the library's cycle is the optimum's: xi_c and delta2 of the library gait's analytic map
+    equal the optimize study's to round-off), the study runs, and the policy over it is never worse than the
+    fixed gait on the chain."""
+    import yaml
+
+    from arcstudy.studies.terrain_policy import library_gaits
+    from arcstudy.sweep.compose import load_config
+
+    folder, row = optimum_folder
+    (folder / "lib.yaml").write_text(yaml.safe_dump({
+        "name": "lib", "study": "terrain", "robot": {"radius": 0.5},
+        "control": {"phase": "renormalised", "library": [{"path": {"from": "out/opt", "point": 0}}]},
+        "terrain": {"height_std": 0.015, "runs": 4, "max_steps": 20, "mesh_xi": 3, "mesh_heights": 3,
+                    "gsn_steps": 3, "cache_mesh": False}}))
+    config = load_config(folder / "lib.yaml")
+    (name, entry), = config.options.control.library_gaits()
+    assert name == "optimum 0 of opt" and entry["torso_angle"] == row["torso_angle"]
+    point = expand(config)[0]
+    gaits, names = library_gaits(point.robot, point.gait, config.options)
+    assert names == ["fixed", "optimum 0 of opt"]
+    assert gaits[1].map.xi_c == pytest.approx(row["xi_c"], rel=1e-9)
+    assert gaits[1].map.delta2 == pytest.approx(row["delta2"], rel=1e-9)
+    assert gaits[1].gait.stance_extension == row["stance_extension"]
+    assert abs(gaits[0].gait.stance_extension - row["stance_extension"]) > 1e-4  # not the fixed gait
+    tables = config.spec.run(point.robot, point.gait, config.options)
+    rows = {r["controller"]: r for r in as_rows(tables["terrain"])}
+    assert rows["library"]["status"] == "ok"
+    assert rows["library"]["mfpt_markov"] >= rows["renormalised"]["mfpt_markov"] * (1 - 1e-12)
+    assert {r["gait"] for r in as_rows(tables["policy"])} <= {"fixed", "optimum 0 of opt"}
+
+
+def test_bad_library_paths_are_config_errors(tmp_path):
+    from arcstudy.sweep.compose import load_config
+    from arcstudy.sweep.config import ConfigError
+    import yaml
+
+    for spec, key, words in (({"from": "nowhere", "point": 0}, "control.library[0].path.from", "no such file"),
+                             ({"from": "x"}, "control.library[0].path", "expected {from:")):
+        (tmp_path / "c.yaml").write_text(yaml.safe_dump({
+            "study": "terrain", "control": {"phase": "renormalised", "library": [{"path": spec}]}}))
+        with pytest.raises(ConfigError, match=key.replace("[", r"\[").replace("]", r"\]")) as err:
+            load_config(tmp_path / "c.yaml")
+        assert words in str(err.value)
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump({
+        "study": "terrain", "control": [{"phase": "fixed"}, {"phase": "renormalised",
+                                                             "library": [{"path": {"from": "x", "point": 0}}]}]}))
+    with pytest.raises(ConfigError, match=r"control\[1\]\.library\[0\]\.path\.from"):
+        load_config(tmp_path / "c.yaml")

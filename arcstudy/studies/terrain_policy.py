@@ -89,10 +89,12 @@ def _entry_gait(gait, entry: dict):
     return gait.replace(**changes)
 
 
-def gait_name(entry: dict | None) -> str:
-    """``fixed`` for the point's gait, else the entry's keys (``step_angle=0.2``)."""
+def gait_name(entry: dict | None, name: str | None = None) -> str:
+    """``fixed`` for the point's gait, else ``name`` or the entry's keys (``step_angle=0.2``)."""
     if entry is None:
         return "fixed"
+    if name:
+        return name
     return ",".join(f"{k}={v}" for k, v in entry.items())
 
 
@@ -100,12 +102,12 @@ def library_gaits(robot, gait, options) -> tuple[list, list]:
     """The designed gaits of the library (the point's first) and their names."""
     control = options.control
     gaits, names = [prepare_cycle(robot, gait, options)[0]], [gait_name(None)]
-    for entry in control.library:
+    for name, entry in control.library_gaits():
         opts = options
         if "torso_angle" in entry:
             opts = options.model_copy(update={"calibrate_xi": None, "calibrate_speed": None})
         gaits.append(prepare_cycle(robot, _entry_gait(gait, entry), opts)[0])
-        names.append(gait_name(entry))
+        names.append(gait_name(entry, name))
     return gaits, names
 
 

@@ -53,7 +53,7 @@ from .config import (
     study_reads,
 )
 from ..model.paper import PAPER_SPEED
-from .gait_source import PATH_KEY, compose_gait_path
+from .gait_source import PATH_KEY, compose_gait_path, compose_library_paths
 from .registry import available_studies
 
 #: The key of a config's robot section that names a robot file.
@@ -285,6 +285,9 @@ def compose(data: Any, file: str | Path | None = None, *, robot_file: str | Path
         raise ConfigError("--set", exc.key, exc.message) from None  # the path was given on the command line
     if gait_origin is not None:
         origin["gait"] = gait_origin
+    library_origin = compose_library_paths(data, file)  # control: {library: [{path: {from, point}}]}
+    if library_origin:
+        origin["library"] = library_origin
     applied = list(gait_overrides)
     for text in overrides:
         if text in gait_overrides:

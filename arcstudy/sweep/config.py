@@ -54,7 +54,7 @@ from arcstudy.model.params import (
     gait_from_config,
     robot_from_config,
 )
-from arcstudy.sweep.options import CONTROL_FIELD, ControlOptions
+from arcstudy.sweep.options import CONTROL_FIELD, LIBRARY_NAME, ControlOptions
 from arcstudy.sweep.registry import StudySpec, available_studies
 
 #: A finite real number; YAML strings and booleans are refused rather than coerced.
@@ -718,10 +718,14 @@ def _one_control(raw: Any, file: str | None, spec: StudySpec, prefix: tuple) -> 
                                                     f"chain, not in study {spec.name!r}")
     for k, entry in enumerate(control.library or ()):
         if "path" in entry:
-            raise ConfigError(file, f"{where}.library[{k}].path", "an optimize row as a library gait is not "
-                                                                  "supported yet: give its gait keys")
+            raise ConfigError(file, f"{where}.library[{k}].path", "an optimize row as a library gait is read "
+                                                                  "when the config file is composed "
+                                                                  "(arcstudy.sweep.compose.compose / load_config)")
+        if "name" in entry and not (isinstance(entry["name"], str) and entry["name"]):
+            raise ConfigError(file, f"{where}.library[{k}].name", f"expected a non-empty string naming the gait, "
+                                                                  f"got {entry['name']!r}")
         try:
-            GaitConfig.model_validate(entry)
+            GaitConfig.model_validate({key: value for key, value in entry.items() if key != LIBRARY_NAME})
         except ValidationError as exc:
             _raise_validation(exc, GaitConfig, file, prefix=(*prefix, "library", k))
     return control

@@ -25,8 +25,15 @@ from .config import ConfigError, canonical_sweep_key
 
 #: The key of a config's gait section that names an optimum.
 PATH_KEY = "path"
+#: The table an optimize study's result folder holds its optima in.
+OPTIMIZE_TABLE = "optimize.parquet"
 #: The columns an optimize table has and a gait needs (besides the design variables).
 _NEEDED = ("point", "status", "radius", "leg_length", "friction", "step_angle", "torso_angle", "final_slope_h1")
+
+
+def optimize_table(path: Path) -> Path:
+    """``path``, or the optimize table inside it when it is an optimize study's result folder."""
+    return path / OPTIMIZE_TABLE if path.is_dir() and (path / OPTIMIZE_TABLE).is_file() else path
 
 
 def optimum_row(path: Path, point: Any, shown: str, from_key: str = "gait.path.from",
@@ -54,8 +61,10 @@ def optimum_row(path: Path, point: Any, shown: str, from_key: str = "gait.path.f
     if isinstance(point, bool) or not isinstance(point, int) or point < 0:
         raise ConfigError(shown, point_key, f"expected the sweep point of the optimum (an integer >= 0), "
                                             f"got {point!r}")
+    path = optimize_table(path)
     if not path.is_file():
-        raise ConfigError(shown, from_key, f"no such file: {path} (an optimize study's optimize.parquet)")
+        raise ConfigError(shown, from_key, f"no such file: {path} (an optimize study's optimize.parquet, or its "
+                                           f"result folder)")
     import pandas as pd
 
     try:
@@ -223,3 +232,55 @@ def compose_gait_path(data: dict, file: str | Path | None, raw_section: Mapping 
             "objective": str(row.get("objective", "")), "xi_c": float(row.get("xi_c", math.nan)),
             "friction": mu if math.isfinite(mu) else None, "sim_checked": bool(row.get("sim_checked", False)),
             "robot_adopted": adopted}
+
+
+def _resolved_table(named: Any, file: str | Path | None, shown: str, key: str) -> Path:
+    if not isinstance(named, str) or not named:
+        raise ConfigError(shown, key, f"expected the path of an optimize.parquet (or its folder), got {named!r}")
+    table = Path(named)
+    if not table.is_absolute() and file is not None:
+        table = Path(file).parent / table
+    return table
+
+
+def compose_library_paths(data: dict, file: str | Path | None) -> list[dict]:
+    """Replace each ``control.library`` entry's ``path`` in ``data`` (in place) by the optimum's gait
+    keys (keys written beside ``path`` win); returns one provenance entry per replaced entry.
+
+    The entry keeps the optimum's torso angle (it states ``torso_angle``, so the terrain study does
+    not calibrate it: the optimum's cycle is part of its design), and its gait is walked on the
+    point's robot (the library switches gaits of one robot, so the optimum's radius is not adopted)."""
+    from ..studies.optimize_tables import gait_overrides
+
+    shown = str(file) if file is not None else "config"
+    control = data.get("control")
+    sections = [(("control",), control)] if isinstance(control, Mapping) else \
+        [(("control", k), c) for k, c in enumerate(control)] if isinstance(control, list) else []
+    origins = []
+    for prefix, section in sections:
+        if not isinstance(section, Mapping) or not isinstance(section.get("library"), list):
+            continue
+        where = "".join(f"[{p}]" if isinstance(p, int) else (("." if i else "") + p) for i, p in enumerate(prefix))
+        library = list(section["library"])
+        for k, entry in enumerate(library):
+            if not (isinstance(entry, Mapping) and PATH_KEY in entry):
+                continue
+            key = f"{where}.library[{k}].{PATH_KEY}"
+            spec = entry[PATH_KEY]
+            if not isinstance(spec, Mapping) or set(spec) != {"from", "point"}:
+                raise ConfigError(shown, key, "expected {from: OUT/NAME/optimize.parquet, point: K}, "
+                                              f"got {spec!r}")
+            table = optimize_table(_resolved_table(spec["from"], file, shown, f"{key}.from"))
+            row = optimum_row(table, spec["point"], shown, f"{key}.from", f"{key}.point")
+            name = f"optimum {int(row['point'])} of {table.parent.name or table.name}"
+            library[k] = {"name": name, **gait_overrides(row), **{n: v for n, v in entry.items() if n != PATH_KEY}}
+            origins.append({"entry": f"{where}.library[{k}]", "file": str(table), "point": int(row["point"]),
+                            "radius": float(row["radius"]), "objective": str(row.get("objective", ""))})
+        target = data["control"] if len(prefix) == 1 else data["control"][prefix[1]]
+        data_section = dict(target)
+        data_section["library"] = library
+        if len(prefix) == 1:
+            data["control"] = data_section
+        else:
+            data["control"][prefix[1]] = data_section
+    return origins

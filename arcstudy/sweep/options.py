@@ -76,6 +76,11 @@ class EventOptions(_Options):
         return self
 
 
+#: The key of a ``control.library`` entry that names its gait (the ``gait`` column of ``policy``), not a
+#: gait key.
+LIBRARY_NAME = "name"
+
+
 class ControlOptions(_Options):
     """The top-level ``control:`` section: how each step's path is chosen, for every study that walks
     (simulation, step_height, terrain, basin; stability reports the closed loop's multipliers).
@@ -91,8 +96,9 @@ class ControlOptions(_Options):
         None, min_length=1, max_length=3,
         description="terrain study: gaits the next step may switch to, each a partial gait: section over the "
                     "point's gait (which is the library's first, fixed gait; an entry without torso_angle is "
-                    "calibrated as the study calibrates), chosen at each impact by a policy on the controlled "
-                    "Markov chain; null = none [-]")
+                    "calibrated as the study calibrates; {path: {from: OUT/NAME/optimize.parquet, point: K}} takes an "
+                    "optimum's gait, its own torso angle; name: a label), chosen at each impact by a policy on the "
+                    "controlled Markov chain; null = none [-]")
     policy: Literal["value_iteration"] = Field(
         "value_iteration", description="how the library's policy is found: value iteration for the largest MFPT on "
                                        "the chain, from the fixed gait's MFPT, then exact policy evaluation [-]")
@@ -111,6 +117,11 @@ class ControlOptions(_Options):
         if self.library is not None and self.event is not None:
             raise ValueError("library and event are two controllers: give one of them")
         return self
+
+    def library_gaits(self) -> tuple[tuple[str | None, dict], ...]:
+        """(its ``name`` or None, its gait keys) of each ``library`` entry."""
+        return tuple((entry.get(LIBRARY_NAME), {k: v for k, v in entry.items() if k != LIBRARY_NAME})
+                     for entry in self.library or ())
 
     @property
     def active(self) -> bool:

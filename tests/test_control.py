@@ -188,7 +188,9 @@ def test_flat_ground_tables_are_those_without_control(study, section):
     plain = _tables(parse_config(base))
     retimed = _tables(parse_config({**base, "control": {"phase": "renormalised"}}))
     added = {"controller", "retimed", "parameter", "saturated", "xi_predicted", "information",
-             "parameter_low", "parameter_high", "saturated_share", "work_per_step", "cost_of_transport",
+             "parameter_low", "parameter_high", "saturated_share", "cost_of_transport", "energy_measure",
+             "work_total_power", "work_actuator_abs", "work_positive", "work_negative", "work_electrical",
+             "cot_total_power", "cot_actuator_abs", "cot_positive_work", "cot_electrical",
              "gsn", "gsn_xi"}  # the GSN steps +-1 mm: not flat ground, so the re-timing acts there
     for name, table in plain.items():
         from arcstudy.declare import as_rows
@@ -239,17 +241,100 @@ def test_a_list_of_controllers_is_the_terrain_study_s_only():
 
 
 def test_walk_work_is_the_energy_study_s_on_the_cycle(gait05):
-    """The actuator work the terrain study measures along a walk, on level ground from the cycle,
+    """Every energy measure the terrain study measures along a walk, on level ground from the cycle,
     against the energy study's integral along the path (an independent route: the simulated
-    trajectory against the analytic cycle)."""
+    trajectory at 200 Hz against the analytic cycle on 4001 points)."""
+    from arcstudy.analysis.energy import cost_columns
     from arcstudy.analysis.limits import stance_limits
-    from arcstudy.studies.control import walk_work
+    from arcstudy.studies.control import ControlTally, walk_work
+    from arcstudy.sweep.options import TerrainOptions
 
     g = gait05
+    actuators = TerrainOptions().actuator_model()
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
     sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0)
-    _, work, distance, steps = walk_work(sim, q0, dq0, np.zeros(4))
+    _, works, distance, steps = walk_work(sim, q0, dq0, np.zeros(4), actuators)
     cycle = stance_limits(g.biped, g.path, g.map, g.map.xi_c, points=4001)
+    expected = cycle.works(actuators)
     assert steps == 3
-    assert work / steps == pytest.approx(cycle.work_abs, rel=0.02)
+    for name in ("work_total_power", "work_actuator_abs", "work_positive", "work_negative", "work_electrical"):
+        assert works[name] / steps == pytest.approx(expected[name], rel=0.02), name
+    assert works["work_total_power"] / steps == pytest.approx(cycle.work_abs, rel=0.02)
     assert distance / steps == pytest.approx(cycle.step_length, rel=1e-6)
+    # the table's columns: per step, and each cost of transport over M g times the distance walked
+    tally = ControlTally(cycle.weight, actuators)
+    tally.add_work(works, distance, steps)
+    columns = tally.energy_columns()
+    analytic = cost_columns(expected, cycle.weight, cycle.step_length, "positive_work")
+    for name in ("cot_total_power", "cot_actuator_abs", "cot_positive_work", "cot_electrical"):
+        assert columns[name] == pytest.approx(analytic[name], rel=0.02), name
+    assert columns["cost_of_transport"] == columns["cot_positive_work"]
+    assert columns["energy_measure"] == "positive_work"
+
+
+# --- several parameters: the minimum-norm deadbeat update (D251) ---------------------------------------
+
+def test_deadbeat_on_two_parameters_recovers_in_two_steps(gait05):
+    """The acceptance of part 2 with two parameters (the middle torso angle and the torso's final
+    slope): back within 1e-3 of xi_c after at most 2 steps of the full simulation from +-20 %, the
+    closed loop's multipliers below 0.05 on the map and in the simulation."""
+    g = gait05
+    controller = _deadbeat(g, ("torso_mid", "final_slope_torso"))
+    assert controller.many and len(controller.law.bounds) == 2
+    sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0, step_control=controller)
+    for scale in (1.2, 0.8):
+        q0, dq0 = cycle_start_state(g.biped, g.path, scale * g.map.xi_c)
+        run = sim.run(q0, dq0, 4, record=False)
+        assert run.status == "ok"
+        errors = [abs(s.xi_pre - g.map.xi_c) / g.map.xi_c for s in run.steps]
+        assert max(errors[1:]) < 1e-3, errors
+        assert all(len(entry["parameters"]) == 2 for entry in run.control)
+        assert [entry["parameter"] for entry in run.control] == [entry["parameters"][0] for entry in run.control]
+    m = closed_loop_multipliers(controller, g.map.xi_c)
+    assert abs(m["closed_loop_map"]) < 0.05 and abs(m["closed_loop_parameter"]) < 0.05
+    assert abs(simulated_multiplier(sim, controller, g.path, g.map.xi_c)) < 0.05
+
+
+@pytest.mark.parametrize("scale", [1.003, 0.997])
+def test_two_parameters_take_the_minimum_norm_change(gait05, scale):
+    """One equation (xi_pred = xi_c) in two unknowns: the change, in each parameter's half-width w_k,
+    is the minimum-norm one. Independent route: each parameter alone solves the same equation by its
+    own secant iteration (changes n_1, n_2 in the same units); to first order the minimum-norm
+    solution has 1 / |d|^2 = 1 / n_1^2 + 1 / n_2^2 and points along the normalised gradient."""
+    g = gait05
+    p0 = float(g.path.conditions["h_m"][1])
+    bounds = ((p0 - 0.03, p0 + 0.03), (-1.0, 1.0))  # no limit binds: none of the three saturates
+    limits = {"span": 2.0, "friction": None, "min_normal_force": 0.0, "clearance": 0.0}
+    both = _deadbeat(g, ("torso_mid", "final_slope_torso"), bounds=bounds, **limits)
+    alone = [_deadbeat(g, name, bounds=b, **limits) for name, b in zip(("torso_mid", "final_slope_torso"), bounds)]
+    q, dq = cycle_start_state(g.biped, g.path, scale * g.map.xi_c)
+    chosen, saturated, residual = both.choose(q, dq, 0.0)
+    assert not saturated and abs(residual) < 1e-9
+    width = np.array([0.5 * (hi - lo) for lo, hi in both.law.bounds])
+    d = (np.array(chosen) - np.array(both.nominal_value)) / width
+    n = []
+    for k, single in enumerate(alone):
+        value, sat, r = single.choose(q, dq, 0.0)
+        assert not sat and abs(r) < 1e-9
+        n.append(abs(value - single.nominal_value) / width[k])
+    assert np.linalg.norm(d) < min(n)  # smaller than either parameter alone
+    assert 1.0 / np.linalg.norm(d) ** 2 == pytest.approx(sum(1.0 / v ** 2 for v in n), rel=5e-3)
+    # parallel to the gradient in normalised units (d_1 / d_2 = n_2 / n_1 for a linear residual; to
+    # first order only: the final slope alone moves 0.6 of its half-width, where the residual bends by ~1 %)
+    assert d[0] / d[1] == pytest.approx(n[1] / n[0], rel=3e-2)
+
+
+def test_several_parameters_are_validated():
+    base = {**CONFIG, "control": {"phase": "renormalised"}}
+    ok = parse_config({**base, "control": {"phase": "renormalised",
+                                           "event": {"parameter": ["torso_mid", "step_angle"],
+                                                     "bounds": [[-0.1, 0.1], [0.1, 0.3]]}}})
+    assert ok.options.control.event.names == ("torso_mid", "step_angle")
+    for event, words in (({"parameter": ["torso_mid", "torso_mid"]}, "each parameter once"),
+                         ({"parameter": ["torso_mid", "torso_mid_ratio"]}, "the same middle torso angle"),
+                         ({"parameter": ["torso_mid", "step_angle"], "bounds": [-0.1, 0.1]}, "one [low, high] per"),
+                         ({"parameter": "torso_mid", "bounds": [[-0.1, 0.1]]}, "for the one parameter"),
+                         ({"parameter": ["torso_mid", "step_angel"]}, "control.event.parameter")):
+        with pytest.raises(ConfigError, match="control.event") as err:
+            parse_config({**base, "control": {"phase": "renormalised", "event": event}}, file="c.yaml")
+        assert words in str(err.value), (event, str(err.value))

@@ -18,7 +18,8 @@ def _table():
                 m = base * scale * gain * (1.5 if controller == "library" and radius == 0.0 else 1.0)
                 rows.append({"radius": radius, "height_std": std, "controller": controller, "information": information,
                              "mfpt_markov": m, "mfpt_mc": 1.1 * m, "mfpt_mc_low": 0.7 * m, "mfpt_mc_high": 1.8 * m,
-                             "work_per_step": 6.0 - radius, "cost_of_transport": 0.2, "status": "ok"})
+                             "work_positive": 6.0 - radius, "cot_positive_work": 0.2 + 0.1 * radius * gain,
+                             "cot_actuator_abs": 0.3, "cot_electrical": 0.9, "status": "ok"})
     return pd.DataFrame(rows)
 
 
@@ -30,12 +31,19 @@ def test_the_feedback_section_draws_and_says_what_feedback_changes():
     assert len(fig.axes) == 2 and all(ax.get_yscale() == "log" for ax in fig.axes)
     numbers = feedback_numbers(tables, manifest)
     assert len(numbers) == 24 and "MFPT Monte Carlo [steps]" in numbers
+    assert {"CoT positive work [-]", "CoT electrical [-]", "positive work per step [J]"} <= set(numbers)
+    # every MFPT with its Monte Carlo interval: the chain's 30 at R = 0.5, sigma = 15 mm, fixed path
+    row = numbers[(numbers["R [m]"] == 0.5) & (numbers["σ [mm]"] == 15) & (numbers["controller"] == "fixed path")]
+    assert row["MFPT chain [steps]"].item() == "30" and row["MFPT Monte Carlo [steps]"].item() == "33 [21, 54]"
     text = feedback_finding(tables, manifest)
     # the best controller at the roughest ground is the library with preview, longest at R = 0.5
     assert text.startswith("Under feedback the choice of radius stays")
     assert "gait library + preview" in text.split(".")[0] + text.split(".")[1]
     assert "R = 0.5 m" in text.split(";")[0] + text
     assert "at 24 of 24 settings" in text
+    # the MFPTs the finding names carry their Monte Carlo intervals, and the energy is positive work's
+    assert "chain MFPT 60 steps, Monte Carlo 66 [42, 108]" in text
+    assert "cost of transport (positive work)" in text
 
 
 def test_the_other_terrain_results_keep_their_generic_figures():

@@ -35,11 +35,14 @@ from ..control.retiming import StepEnd, retime, step_end
 #: Parameters the event law may set: those of the gait that move only the middle condition (the
 #: impact that ends the step is the designed one), then those that move the final conditions.
 MIDDLE_PARAMETERS = ("torso_mid", "torso_mid_ratio", "stance_extension", "swing_retraction")
-FINAL_PARAMETERS = ("torso_angle", "step_angle")
+#: The final slopes dh/dth3 of the outputs (h1, torso, l1, l2), in ``gait.final_slopes``' order.
+FINAL_SLOPES = ("final_slope_h1", "final_slope_torso", "final_slope_l1", "final_slope_l2")
+FINAL_PARAMETERS = ("torso_angle", "step_angle", *FINAL_SLOPES)
 PARAMETERS = MIDDLE_PARAMETERS + FINAL_PARAMETERS
 #: Units of the parameters.
 UNITS = {"torso_mid": "rad", "torso_mid_ratio": "-", "stance_extension": "m", "swing_retraction": "m",
-         "torso_angle": "rad", "step_angle": "rad"}
+         "torso_angle": "rad", "step_angle": "rad", "final_slope_h1": "rad/rad", "final_slope_torso": "rad/rad",
+         "final_slope_l1": "m/rad", "final_slope_l2": "m/rad"}
 #: Chebyshev nodes of the controller's zero dynamics (24 reach ~1e-12 relative on these paths).
 CONTROL_NODES = 24
 #: Relative residual |xi_pred - xi_c| / xi_c at which the deadbeat iteration stops [-].
@@ -52,14 +55,15 @@ class EventLaw:
 
     Attributes
     ----------
-    parameter : str
-        One of ``PARAMETERS``.
+    parameter : str or tuple of str
+        One of ``PARAMETERS``, or several (the update is then the minimum-norm one, each parameter's
+        change measured in its feasible half-width: ``StepController``).
     law : {"deadbeat", "linear"}
     gain : float
         Linear law: the fraction of the linearised deadbeat correction [-].
     preview : bool
         Whether the law knows the height of the ground the step lands on.
-    bounds : (float, float)
+    bounds : (float, float), or one pair per parameter
         Values the parameter may take [its unit].
     xi_target : float
         The pre-impact xi the law aims at [(kg m^2/s)^2].
@@ -72,11 +76,18 @@ class EventLaw:
     bounds: tuple = (-math.inf, math.inf)
     xi_target: float = math.nan
 
+    @property
+    def names(self) -> tuple:
+        """The parameters, as a tuple (one name for a single parameter)."""
+        return (self.parameter,) if isinstance(self.parameter, str) else tuple(self.parameter)
+
 
 def parameter_value(gait: GaitParams, path: ReferencePath, name: str) -> float:
     """The designed value of a controller parameter [its unit]."""
     if name == "torso_mid":
         return float(path.conditions["h_m"][1])
+    if name in FINAL_SLOPES:
+        return float(gait.final_slopes[FINAL_SLOPES.index(name)])
     return float(getattr(gait, name))
 
 
@@ -113,21 +124,33 @@ class StepController:
 
     def __post_init__(self):
         self.nominal_end = step_end(self.path, self.gait.extra_coefficients)
-        self._ends: dict[float, StepEnd] = {}
+        self._ends: dict = {}
         if self.law is not None:
-            if self.law.parameter not in PARAMETERS:
-                raise ValueError(f"unknown controller parameter {self.law.parameter!r}; expected one of "
+            unknown = [name for name in self.law.names if name not in PARAMETERS]
+            if unknown:
+                raise ValueError(f"unknown controller parameter {unknown[0]!r}; expected one of "
                                  f"{', '.join(PARAMETERS)}")
-            self.nominal_value = parameter_value(self.gait, self.path, self.law.parameter)
+            #: One parameter: a float (the value itself); several: a tuple of floats.
+            self.many = len(self.law.names) > 1
+            values = tuple(parameter_value(self.gait, self.path, name) for name in self.law.names)
+            self.nominal_value = values if self.many else values[0]
             self._ends[self.nominal_value] = self.nominal_end
+            self._slope = self._gradient = None
             self.sensitivity = self._sensitivity() if self.law.law == "linear" else None
-            self._slope = None
 
     # --- the parameter -> the step's end -------------------------------------------------------
-    def end(self, value: float) -> StepEnd:
-        """The final and middle conditions with the parameter at ``value`` (cached per value)."""
+    def end(self, value) -> StepEnd:
+        """The final and middle conditions with the parameter at ``value`` (a tuple with several
+        parameters; cached per value)."""
         found = self._ends.get(value)
         if found is not None:
+            return found
+        if self.many:
+            found = self._end_of_many(tuple(float(v) for v in value))
+            if len(self._ends) > 64:
+                self._ends.clear()
+                self._ends[self.nominal_value] = self.nominal_end
+            self._ends[value] = found
             return found
         name = self.law.parameter
         if name in MIDDLE_PARAMETERS:
@@ -143,13 +166,49 @@ class StepController:
                 h_m[3] = L - value
             found = step_end(self.path, self.gait.extra_coefficients, h_m=h_m)
         else:
-            gait = self.gait.replace(**{name: value})
+            gait = self._final_gait({name: value})
             found = step_end(design_reference(self.biped, gait), gait.extra_coefficients)
         if len(self._ends) > 64:
             self._ends.clear()
             self._ends[self.nominal_value] = self.nominal_end
         self._ends[value] = found
         return found
+
+    def _final_gait(self, values: dict) -> GaitParams:
+        """The gait with final-condition parameters set (``values``: name -> value)."""
+        changes = {name: v for name, v in values.items() if name not in FINAL_SLOPES}
+        if any(name in FINAL_SLOPES for name in values):
+            slopes = list(self.gait.final_slopes)
+            for name, v in values.items():
+                if name in FINAL_SLOPES:
+                    slopes[FINAL_SLOPES.index(name)] = v
+            changes["final_slopes"] = tuple(slopes)
+        return self.gait.replace(**changes)
+
+    def _end_of_many(self, values: tuple) -> StepEnd:
+        """The step's end with several parameters set: the final ones re-design the path (its
+        impact), then the middle ones replace that path's middle values."""
+        named = dict(zip(self.law.names, values))
+        final = {n: v for n, v in named.items() if n in FINAL_PARAMETERS}
+        gait, path = self.gait, self.path
+        if final:
+            gait = self._final_gait(final)
+            path = design_reference(self.biped, gait)
+        middle = {n: v for n, v in named.items() if n in MIDDLE_PARAMETERS}
+        if not middle:
+            return step_end(path, gait.extra_coefficients)
+        h_m = np.array(path.conditions["h_m"], float)
+        L = self.biped.robot.leg_length
+        for name, v in middle.items():
+            if name == "torso_mid":
+                h_m[1] = v
+            elif name == "torso_mid_ratio":
+                h_m[1] = v * gait.torso_angle
+            elif name == "stance_extension":
+                h_m[2] = L + v
+            else:
+                h_m[3] = L - v
+        return step_end(path, gait.extra_coefficients, h_m=h_m)
 
     # --- predictions by the analytic map ----------------------------------------------------------
     def predict(self, end: StepEnd, q, dq) -> float:
@@ -215,8 +274,11 @@ class StepController:
         pm_xi = self.law.xi_target
         q, dq = cycle_start_state(self.biped, self.path, pm_xi)
         p0 = self.nominal_value
-        dp = 1e-4 * max(1.0, abs(p0))
-        out = {"p": (self._residual(p0 + dp, q, dq, 0.0) - self._residual(p0 - dp, q, dq, 0.0)) / (2 * dp)}
+        if self.many:
+            out = {"p": self._gradient_at(np.array(p0), q, dq, 0.0, central=True)}
+        else:
+            dp = 1e-4 * max(1.0, abs(p0))
+            out = {"p": (self._residual(p0 + dp, q, dq, 0.0) - self._residual(p0 - dp, q, dq, 0.0)) / (2 * dp)}
         e = 1e-4
         qa, dqa = cycle_start_state(self.biped, self.path, pm_xi, xi_scale=1 + e)
         qb, dqb = cycle_start_state(self.biped, self.path, pm_xi, xi_scale=1 - e)
@@ -234,6 +296,8 @@ class StepController:
         """(parameter value, saturated, predicted residual) for the step from (q, dq) landing on
         ``height`` (used only with preview)."""
         law = self.law
+        if self.many:
+            return self._linear_many(q, dq, height) if law.law == "linear" else self._deadbeat_many(q, dq, height)
         lo, hi = law.bounds
         if law.law == "linear":
             s = self.sensitivity
@@ -295,6 +359,97 @@ class StepController:
         saturated = (p in (lo, hi)) and abs(r) > tol
         return p, saturated, r
 
+    # --- several parameters: the minimum-norm update ------------------------------------------------
+    def _box(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(low, high, half-widths) of the parameters' bounds; a half-width is the scale a change is
+        measured in (1 where a bound is infinite)."""
+        bounds = np.array(self.law.bounds, float).reshape(len(self.law.names), 2)
+        lo, hi = bounds[:, 0], bounds[:, 1]
+        width = np.where(np.isfinite(hi - lo), 0.5 * (hi - lo), 1.0)
+        return lo, hi, width
+
+    def _gradient_at(self, p: np.ndarray, q, dq, height: float, central: bool = False) -> np.ndarray:
+        """d residual / d p_k by finite differences of each parameter [(kg m^2/s)^2 per unit]."""
+        _, _, width = self._box()
+        out = np.zeros(p.size)
+        base = None if central else self._residual(tuple(p), q, dq, height)
+        for k in range(p.size):
+            step = 1e-4 * max(1.0, abs(p[k])) if central else 1e-3 * max(width[k], 1e-6)
+            up = p.copy()
+            up[k] += step
+            if central:
+                down = p.copy()
+                down[k] -= step
+                out[k] = (self._residual(tuple(up), q, dq, height) - self._residual(tuple(down), q, dq, height)) / (2 * step)
+            else:
+                out[k] = (self._residual(tuple(up), q, dq, height) - base) / step
+        return out
+
+    def _linear_many(self, q, dq, height: float) -> tuple[tuple, bool, float]:
+        """The linear law with several parameters: the minimum-norm (in the half-widths) change that
+        cancels the linearised residual, times ``gain``, clipped to the bounds."""
+        s = self.sensitivity
+        lo, hi, width = self._box()
+        g = np.asarray(s["p"], float)
+        direction = width ** 2 * g
+        residual = s["xi"] * (xi_of(self.biped, q, dq) - self._xi_plus_cycle()) + (
+            s["g"] * height if self.law.preview else 0.0)
+        raw = np.array(self.nominal_value) - self.law.gain * residual * direction / float(g @ direction)
+        value = np.clip(raw, lo, hi)
+        return tuple(float(v) for v in value), bool(np.any(value != raw)), math.nan
+
+    def _deadbeat_many(self, q, dq, height: float) -> tuple[tuple, bool, float]:
+        """Deadbeat with several parameters (one equation, xi_pred = xi_c, in n unknowns): the
+        minimum-norm change, each parameter's measured in its half-width w_k. The change is sought
+        along w^2 grad r (the minimum-norm solution of the residual linearised at the designed
+        value; the gradient is measured once and kept, as the one-parameter secant keeps its slope)
+        by a secant iteration in the step along it; a parameter that reaches its bound is held
+        there and the rest go on from that point (at most n rounds)."""
+        lo, hi, width = self._box()
+        tol = DEADBEAT_TOLERANCE * self.law.xi_target
+        p = np.array(self.nominal_value, float)
+        r = self._residual(tuple(p), q, dq, height)
+        if not math.isfinite(r) or abs(r) <= tol:
+            return tuple(float(v) for v in p), False, r
+        if self._gradient is None:
+            gradient = self._gradient_at(p, q, dq, height)
+            if np.all(np.isfinite(gradient)):
+                self._gradient = gradient
+        else:
+            gradient = self._gradient
+        free = width > 0
+        best = (abs(r), p.copy(), r)
+        for _ in range(len(p)):
+            direction = np.where(free, width ** 2 * gradient, 0.0)
+            slope = float(gradient @ direction)  # d r / d t along p + t direction
+            if not (math.isfinite(slope) and slope != 0.0):
+                break
+            base, t, r_t = p.copy(), 0.0, r
+            for _ in range(12):
+                t_new = t - r_t / slope
+                p_new = np.clip(base + t_new * direction, lo, hi)
+                r_new = self._residual(tuple(p_new), q, dq, height)
+                if not math.isfinite(r_new):
+                    t_new = 0.5 * (t + t_new)
+                    p_new = np.clip(base + t_new * direction, lo, hi)
+                    r_new = self._residual(tuple(p_new), q, dq, height)
+                    if not math.isfinite(r_new):
+                        break
+                slope = (r_new - r_t) / (t_new - t) if t_new != t else slope
+                t, r_t, p = t_new, r_new, p_new
+                if abs(r_t) < best[0]:
+                    best = (abs(r_t), p.copy(), r_t)
+                if abs(r_t) <= tol or not (math.isfinite(slope) and slope != 0.0):
+                    break
+            r = r_t
+            held = free & ((p <= lo) | (p >= hi))
+            if abs(r) <= tol or not held.any() or not (free & ~held).any():
+                break
+            free = free & ~held
+        _, p, r = best
+        saturated = bool(np.any((p <= lo) | (p >= hi))) and abs(r) > tol
+        return tuple(float(v) for v in p), saturated, r
+
     # --- the simulator's interface ----------------------------------------------------------------
     def start(self, q, dq, height: float = 0.0) -> ReferencePath:
         """The path of a run's first step from its start state (the log is cleared); the designed
@@ -319,7 +474,8 @@ class StepController:
         if self.law is not None:
             value, saturated, residual = self.choose(q, dq, height)
             end = self.end(value)
-            entry.update(parameter=value, saturated=bool(saturated),
+            # the tables' parameter column holds the first parameter; every value is in ``parameters``
+            entry.update(parameter=value[0] if self.many else value, parameters=value, saturated=bool(saturated),
                          xi_predicted=self.law.xi_target + residual if math.isfinite(residual) else math.nan)
         path, retimed = retime(end, q, dq)
         entry["retimed"] = retimed

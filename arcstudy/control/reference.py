@@ -16,6 +16,8 @@ coefficients, ``a`` of shape (4, degree + 1).
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,14 +59,23 @@ def configuration(h, th3):
     return Q_H @ h + np.outer(Q_TH3, th3) + Q_0[:, None]
 
 
-def _basis(th3, derivative=0, degree=4):
-    """[1, t, ..., t^degree] or its derivatives, as (degree+1,) for a scalar or (degree+1, N)."""
-    t = np.asarray(th3, float)
+@functools.lru_cache(maxsize=64)
+def _basis_factors(derivative: int, degree: int) -> tuple[np.ndarray, np.ndarray]:
+    """(the derivative's factors k (k-1) ..., the exponents) of ``_basis`` (read-only; cached: the
+    path is evaluated ~10^5 times a terrain point, and building these dominated it)."""
     powers = np.arange(degree + 1)
     coeff = np.ones(degree + 1)
     for k in range(derivative):
         coeff = coeff * np.clip(powers - k, 0, None)
     exps = np.clip(powers - derivative, 0, None)
+    coeff.flags.writeable = exps.flags.writeable = False
+    return coeff, exps
+
+
+def _basis(th3, derivative=0, degree=4):
+    """[1, t, ..., t^degree] or its derivatives, as (degree+1,) for a scalar or (degree+1, N)."""
+    t = np.asarray(th3, float)
+    coeff, exps = _basis_factors(int(derivative), int(degree))
     if t.ndim == 0:
         return coeff * t ** exps
     return coeff[:, None] * t[None, :] ** exps[:, None]

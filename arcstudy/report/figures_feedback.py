@@ -3,7 +3,8 @@
 One terrain study (``configs/paper/feedback-foot-radius.yaml``) compares, on the same random
 ground, the fixed path, the re-timed path, event feedback (proprioceptive and preview) and a gait
 library (proprioceptive and preview), per foot radius and roughness: each MFPT by the Markov chain
-with its Monte Carlo estimate and 95 % interval beside it, and the walks' actuator work.
+with its Monte Carlo estimate and 95 % interval beside it, and the walks' energy in the energy
+study's measures (positive work, per actuator, electrical).
 """
 
 from __future__ import annotations
@@ -101,7 +102,9 @@ def feedback_mfpt(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figu
     "feedback", study="terrain",
     title="Does the foot still matter under feedback? — the numbers",
     shows=("Per foot radius, roughness and controller: the Markov chain's MFPT, the Monte Carlo MFPT with its "
-           "95 % interval, and the walks' absolute actuator work per step and cost of transport."),
+           "95 % interval, and the walks' energy in the measures of the energy study: positive actuator work "
+           "per step, and the cost of transport (work over M g times the distance walked) of positive work, of "
+           "every actuator's |P| and of the default motors' electrical energy."),
 )
 def feedback_numbers(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> pd.DataFrame:
     table = feedback_table(tables)
@@ -111,21 +114,29 @@ def feedback_numbers(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> p
         "R [m]": table["radius"], "σ [mm]": 1000 * table["height_std"],
         "controller": [_label(c, i) for c, i in zip(table["controller"], table["information"])],
         "MFPT chain [steps]": table["mfpt_markov"].map(lambda v: f"{v:.3g}"),
-        "MFPT Monte Carlo [steps]": [f"{m:.3g} [{lo:.3g}, {hi:.3g}]" for m, lo, hi in
-                                     zip(table["mfpt_mc"], table["mfpt_mc_low"], table["mfpt_mc_high"])],
-        "work per step [J]": table["work_per_step"].map(lambda v: f"{v:.3g}"),
-        "cost of transport [-]": table["cost_of_transport"].map(lambda v: f"{v:.3g}"),
+        "MFPT Monte Carlo [steps]": [_mc_text(r) for _, r in table.iterrows()],
+        **{label: table[name].map(lambda v: f"{v:.3g}") if name in table else "n/a" for name, label in ENERGY},
     })
     order = {label: n for n, (_, label, _) in enumerate(CONTROLLERS)}
     out["_order"] = out["controller"].map(order).fillna(99)
     return out.sort_values(["σ [mm]", "R [m]", "_order"]).drop(columns="_order").reset_index(drop=True)
 
 
-def _best_radius(rows: pd.DataFrame) -> tuple[float, float]:
-    """(radius of the longest chain MFPT, that MFPT)."""
+#: The walks' energy columns the table shows (D140's measures; positive work is the one in use, D142).
+ENERGY = (("work_positive", "positive work per step [J]"), ("cot_positive_work", "CoT positive work [-]"),
+          ("cot_actuator_abs", "CoT Σ|P_j| [-]"), ("cot_electrical", "CoT electrical [-]"))
+
+
+def _mc_text(row) -> str:
+    """``mfpt_mc [low, high]`` of a row."""
+    return f"{row['mfpt_mc']:.3g} [{row['mfpt_mc_low']:.3g}, {row['mfpt_mc_high']:.3g}]"
+
+
+def _best_radius(rows: pd.DataFrame) -> tuple[float, float, str]:
+    """(radius of the longest chain MFPT, that MFPT, its Monte Carlo estimate and interval)."""
     key = rows["mfpt_markov"].replace(np.inf, 1e300)
     best = rows.loc[key.idxmax()]
-    return float(best["radius"]), float(best["mfpt_markov"])
+    return float(best["radius"]), float(best["mfpt_markov"]), _mc_text(best)
 
 
 @caption("feedback")
@@ -139,25 +150,30 @@ def feedback_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> s
               for key, _, _ in CONTROLLERS}
     groups = {k: v for k, v in groups.items() if len(v)}
     best_key = max(groups, key=lambda k: groups[k]["mfpt_markov"].replace(np.inf, 1e300).max())
-    r_fixed, m_fixed = _best_radius(fixed) if len(fixed) else (float("nan"), float("nan"))
-    r_best, m_best = _best_radius(groups[best_key])
+    r_fixed, m_fixed, mc_fixed = _best_radius(fixed) if len(fixed) else (float("nan"), float("nan"), "n/a")
+    r_best, m_best, mc_best = _best_radius(groups[best_key])
     std = 1000 * float(roughest["height_std"].iloc[0])
     spread = groups[best_key]["mfpt_markov"].replace(np.inf, 1e300)
     ratio = float(spread.max() / max(spread.min(), 1e-300))
     same = np.isclose(r_best, r_fixed)
     first = (f"Under feedback the choice of radius {'stays' if same else 'moves'}: at σ = {std:.3g} mm the best "
              f"controller here ({_label(*best_key)}) walks longest at R = {r_best:.2g} m (chain MFPT {m_best:.3g} "
-             f"steps) against R = {r_fixed:.2g} m for the fixed path ({m_fixed:.3g}), and across the radii its MFPT "
-             f"varies by a factor {ratio:.3g}, so the foot {'still matters' if ratio > 1.5 else 'matters little'}.")
+             f"steps, Monte Carlo {mc_best}) against R = {r_fixed:.2g} m for the fixed path ({m_fixed:.3g}, Monte "
+             f"Carlo {mc_fixed}), and across the radii its MFPT varies by a factor {ratio:.3g}, so the foot "
+             f"{'still matters' if ratio > 1.5 else 'matters little'}.")
     sentences = [first]
+    energy = "cot_positive_work" in table
     for key, rows in groups.items():
         if key == ("fixed", "none") or not len(fixed):
             continue
         merged = rows.merge(fixed, on="radius", suffixes=("", "_fixed"))
         gain = merged["mfpt_markov"] / merged["mfpt_markov_fixed"]
-        sentences.append(f"{_label(*key).capitalize()}: chain MFPT {gain.min():.2g}-{gain.max():.2g} × the fixed "
-                         f"path's over the radii, work per step {merged['work_per_step'].mean():.3g} J "
-                         f"(fixed {merged['work_per_step_fixed'].mean():.3g} J).")
+        gain_mc = merged["mfpt_mc"] / merged["mfpt_mc_fixed"]
+        cost = (f", cost of transport (positive work) {merged['cot_positive_work'].mean():.3g} against "
+                f"{merged['cot_positive_work_fixed'].mean():.3g}" if energy else "")
+        sentences.append(f"{_label(*key).capitalize()}: MFPT {gain.min():.2g}-{gain.max():.2g} × the fixed path's "
+                         f"over the radii by the chain ({gain_mc.min():.2g}-{gain_mc.max():.2g} × by Monte Carlo)"
+                         f"{cost}.")
     lows = table["mfpt_mc"] - 1.25 * (table["mfpt_mc"] - table["mfpt_mc_low"])
     highs = table["mfpt_mc"] + 1.25 * (table["mfpt_mc_high"] - table["mfpt_mc"])
     agree = (table["mfpt_markov"] >= lows) & (table["mfpt_markov"] <= highs)

@@ -53,17 +53,19 @@ def _cycle_path(controller: StepController, value: float):
     return retimed_path(end, designed.th3_i, designed.conditions["h_i"], designed.conditions["s_i"])
 
 
-def feasible_range(controller: StepController, event, xi_c: float) -> tuple[float, float]:
-    """The values of the parameter whose cyclic path keeps ``event``'s limits (each no tighter than
-    the designed path's own value), the contiguous run of ``RANGE_SAMPLES`` values across
-    ``event.span`` around the designed value that contains it, intersected with ``event.bounds``."""
+def feasible_range(controller: StepController, event, xi_c: float, given=None) -> tuple[float, float]:
+    """The values of the (one) parameter whose cyclic path keeps ``event``'s limits (each no tighter
+    than the designed path's own value), the contiguous run of ``RANGE_SAMPLES`` values across
+    ``event.span`` around the designed value that contains it, intersected with ``given`` (default
+    ``event.bounds``)."""
     p0 = controller.nominal_value
     biped = controller.biped
+    given = event.bounds if given is None else given
     lo, hi = p0 - event.span, p0 + event.span
-    if event.bounds is not None:
-        lo, hi = max(lo, event.bounds[0]), min(hi, event.bounds[1])
+    if given is not None:
+        lo, hi = max(lo, given[0]), min(hi, given[1])
     if not lo < p0 < hi:
-        return (min(lo, p0), max(hi, p0)) if event.bounds is None else (event.bounds[0], event.bounds[1])
+        return (min(lo, p0), max(hi, p0)) if given is None else (given[0], given[1])
 
     def demands(value):
         try:
@@ -112,9 +114,17 @@ def step_controller(g, control, friction: float | None = None) -> StepController
     if control.event is None:
         return StepController(g.biped, g.gait, g.path, None, mu)
     event = control.event
-    law = EventLaw(event.parameter, event.law, event.gain, event.preview, (-math.inf, math.inf), g.map.xi_c)
-    unbounded = StepController(g.biped, g.gait, g.path, law, mu)
-    bounds = feasible_range(unbounded, event, g.map.xi_c)
+    if isinstance(event.parameter, str):
+        law = EventLaw(event.parameter, event.law, event.gain, event.preview, (-math.inf, math.inf), g.map.xi_c)
+        unbounded = StepController(g.biped, g.gait, g.path, law, mu)
+        bounds = feasible_range(unbounded, event, g.map.xi_c)
+    else:  # each parameter's range with the others at their designed values: a box (D251)
+        bounds = []
+        for k, name in enumerate(event.names):
+            law = EventLaw(name, "deadbeat", 1.0, False, (-math.inf, math.inf), g.map.xi_c)
+            bounds.append(feasible_range(StepController(g.biped, g.gait, g.path, law, mu), event, g.map.xi_c,
+                                         event.bounds_of(k)))
+        bounds = tuple(bounds)
     law = EventLaw(event.parameter, event.law, event.gain, event.preview, bounds, g.map.xi_c)
     return StepController(g.biped, g.gait, g.path, law, mu)
 
@@ -131,14 +141,23 @@ def log_columns(log: list, n: int) -> dict:
 #: Trajectory rate of a walk whose actuator work is measured [Hz] (the rate of the step statistics'
 #: instants, so the walk is the same run as without recording).
 WORK_RATE = 200.0
+#: The energy measure a walk's ``cost_of_transport`` is (D142: the mechanical cost of transport of
+#: the walking literature, the optimiser's default objective).
+WALK_MEASURE = "positive_work"
+#: The works a walk sums over its completed steps (``analysis.energy.work_measures``' keys) [J].
+WALK_WORKS = ("work_total_power", "work_actuator_abs", "work_positive", "work_negative", "work_positive_credited",
+              "work_electrical")
 
 
-def walk_work(sim, q0, dq0, heights) -> tuple[object, float, float, int]:
-    """One walk, its actuator work measured: (result, absolute work over its completed steps [J],
-    distance the stance foot advanced over them [m], steps measured).
+def walk_work(sim, q0, dq0, heights, actuators=None) -> tuple[object, dict, float, int]:
+    """One walk, its actuator work measured: (result, every energy measure's work summed over its
+    completed steps [J], distance the stance foot advanced over them [m], steps measured).
 
-    The work is int |q'^T B Gamma| dt (the energy study's ``work_abs`` along the walk), from the
-    trajectory sampled at ``WORK_RATE`` (trapezoids within each step)."""
+    The works are the energy study's measures (``analysis.energy.sampled_works``: total power,
+    per-actuator absolute, positive and negative work, electrical with ``actuators``' motors, NaN
+    without), integrated by trapezoids within each step of the trajectory sampled at ``WORK_RATE``;
+    no regeneration credited."""
+    from ..analysis.energy import sampled_works
     rate = sim.sample_rate
     sim.sample_rate = WORK_RATE
     try:
@@ -147,34 +166,37 @@ def walk_work(sim, q0, dq0, heights) -> tuple[object, float, float, int]:
         sim.sample_rate = rate
     tr = result.trajectory
     done = [rec.step for rec in result.steps if rec.status == "ok"]
+    works = dict.fromkeys(WALK_WORKS, 0.0)
     if len(done) < 2 or not tr:
-        return result, math.nan, math.nan, 0
-    power = np.abs(sum(tr[f"torque_{j}"] * tr[f"dq_{c}"] for j, c in (
-        ("knee1", "l1"), ("knee2", "l2"), ("hip1", "th1"), ("hip2", "th2"))))
-    work = 0.0
+        return result, {k: math.nan for k in WALK_WORKS}, math.nan, 0
+    rates = np.array([tr[f"dq_{c}"] for c in ("l1", "l2", "th1", "th2")])
+    torques = np.array([tr[f"torque_{j}"] for j in ("knee1", "knee2", "hip1", "hip2")])
     measured = done[:-1]  # the step lengths: between the origins of consecutive steps
     for k in measured:
-        sel = tr["step"] == k
-        t, p = tr["t"][sel], power[sel]
-        if t.size > 1:
-            work += float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t)))
+        sel = np.flatnonzero(tr["step"] == k)
+        if sel.size > 1:
+            step = sampled_works(tr["t"][sel], rates[:, sel], torques[:, sel], actuators)
+            for name in WALK_WORKS:
+                works[name] += float(step[name])
     origins = {rec.step: rec.x_origin for rec in result.steps}
     distance = origins[measured[-1] + 1] - origins[measured[0]]
-    return result, work, float(distance), len(measured)
+    return result, works, float(distance), len(measured)
 
 
 class ControlTally:
     """The event law's values and the actuator work over many walks: the ``terrain`` table's
     control and energy columns."""
 
-    def __init__(self, weight: float = math.nan):
+    def __init__(self, weight: float = math.nan, actuators=None):
         self.values, self.saturated = [], 0
-        self.work, self.distance, self.steps = 0.0, 0.0, 0
+        self.works, self.distance, self.steps = dict.fromkeys(WALK_WORKS, 0.0), 0.0, 0
         self.weight = weight  # M g [N]
+        self.actuators = actuators  # the electrical measure's motors (None: work_electrical NaN)
 
-    def add_work(self, work: float, distance: float, steps: int) -> None:
-        if steps and math.isfinite(work):
-            self.work += work
+    def add_work(self, works: dict, distance: float, steps: int) -> None:
+        if steps and all(math.isfinite(works[k]) for k in WALK_WORKS if k != "work_electrical"):
+            for name in WALK_WORKS:
+                self.works[name] += works[name]
             self.distance += distance
             self.steps += steps
 
@@ -185,17 +207,31 @@ class ControlTally:
         self.values += [entry["parameter"] for entry in controller.log]
         self.saturated += sum(1 for entry in controller.log if entry["saturated"])
 
+    def energy_columns(self) -> dict:
+        """Every measure's work per completed step [J], its cost of transport over the distance walked
+        [-], ``cost_of_transport`` (``WALK_MEASURE``'s) and ``energy_measure``; NaN without a step."""
+        from ..analysis.energy import cost_columns
+
+        if not (self.steps and self.distance > 0):
+            nan = {name: math.nan for name in ENERGY_COLUMNS}
+            return {**nan, "energy_measure": WALK_MEASURE}
+        per_step = {name: value / self.steps for name, value in self.works.items()}
+        return cost_columns(per_step, self.weight, self.distance / self.steps, WALK_MEASURE)
+
     def columns(self, control) -> dict:
         values = np.asarray(self.values, float)
         values = values[np.isfinite(values)]
         event = control is not None and control.event is not None
         return {"controller": controller_name(control), "information": information(control),
-                "work_per_step": self.work / self.steps if self.steps else math.nan,
-                "cost_of_transport": self.work / (self.weight * self.distance) if self.steps and self.distance > 0
-                else math.nan,
+                **self.energy_columns(),
                 "parameter_low": float(values.min()) if event and values.size else math.nan,
                 "parameter_high": float(values.max()) if event and values.size else math.nan,
                 "saturated_share": self.saturated / len(self.values) if event and self.values else math.nan}
+
+
+#: The walks' energy columns of the ``terrain`` table (``ControlTally.energy_columns``).
+ENERGY_COLUMNS = ("work_total_power", "work_actuator_abs", "work_positive", "work_negative", "work_electrical",
+                  "cot_total_power", "cot_actuator_abs", "cot_positive_work", "cot_electrical", "cost_of_transport")
 
 
 def compare_controllers(run_point, robot, gait, options) -> dict:
@@ -216,7 +252,8 @@ def compare_controllers(run_point, robot, gait, options) -> dict:
 
 
 def parameter_unit(control) -> str:
-    return UNITS[control.event.parameter] if control is not None and control.event is not None else "-"
+    """The unit of the (first) event parameter, the one the tables' parameter columns hold."""
+    return UNITS[control.event.names[0]] if control is not None and control.event is not None else "-"
 
 
 __all__ = ["ControlTally", "walk_work", "controller_name", "feasible_range", "information", "log_columns", "parameter_value", "step_controller"]
@@ -240,8 +277,8 @@ def _closed_step(controller: StepController, xi_pre: float, value: float | None 
 def closed_loop_multipliers(controller: StepController, xi_c: float, eps: float = 1e-4) -> dict:
     """Eigenvalues of the closed loop's step-to-step map at the cycle, by the analytic map.
 
-    The state is the pre-impact xi and, for a parameter of the final conditions (which moves the
-    impact that starts the next step), the last step's parameter p: the map (xi_k, p_k) ->
+    The state is the pre-impact xi and, for parameters of the final conditions (which move the
+    impact that starts the next step), the last step's parameters p: the map (xi_k, p_k) ->
     (xi_k+1, p_k+1) is differentiated by central differences. For a middle parameter p_k does not
     act on the next step and the second eigenvalue is 0.
 
@@ -249,7 +286,8 @@ def closed_loop_multipliers(controller: StepController, xi_c: float, eps: float 
     -------
     dict
         ``closed_loop_map`` (the multiplier of xi, d xi_k+1 / d xi_k) and ``closed_loop_parameter``
-        (the other eigenvalue of the 2 x 2 map; NaN without an event law) [-].
+        (the largest other eigenvalue of the (1 + n) x (1 + n) map, n parameters; NaN without an
+        event law) [-].
     """
     h = eps * xi_c
     up, p_up = _closed_step(controller, xi_c + h)
@@ -257,16 +295,31 @@ def closed_loop_multipliers(controller: StepController, xi_c: float, eps: float 
     d_xi = (up - down) / (2 * h)
     if controller.law is None:
         return {"closed_loop_map": d_xi, "closed_loop_parameter": math.nan}
-    p0 = controller.nominal_value
-    dp = 1e-4 * max(1.0, abs(p0))
-    xi_a, p_a = _closed_step(controller, xi_c, p0 + dp)
-    xi_b, p_b = _closed_step(controller, xi_c, p0 - dp)
-    J = np.array([[d_xi, (xi_a - xi_b) / (2 * dp)],
-                  [(p_up - p_down) / (2 * h), (p_a - p_b) / (2 * dp)]])
+    p0 = np.atleast_1d(np.asarray(controller.nominal_value, float))
+    n = p0.size
+    J = np.zeros((1 + n, 1 + n))
+    J[0, 0] = d_xi
+    J[1:, 0] = (np.atleast_1d(p_up) - np.atleast_1d(p_down)) / (2 * h)
+    for k in range(n):
+        dp = 1e-4 * max(1.0, abs(p0[k]))
+        a, b = p0.copy(), p0.copy()
+        a[k] += dp
+        b[k] -= dp
+        xi_a, p_a = _closed_step(controller, xi_c, _as_value(controller, a))
+        xi_b, p_b = _closed_step(controller, xi_c, _as_value(controller, b))
+        J[0, 1 + k] = (xi_a - xi_b) / (2 * dp)
+        J[1:, 1 + k] = (np.atleast_1d(p_a) - np.atleast_1d(p_b)) / (2 * dp)
     eig = np.linalg.eigvals(J)
     eig = eig[np.argsort(-np.abs(eig))]
     k = int(np.argmin(np.abs(eig - d_xi)))  # the eigenvalue that is xi's (J is near triangular)
-    return {"closed_loop_map": float(np.real(eig[k])), "closed_loop_parameter": float(np.real(eig[1 - k]))}
+    others = np.delete(eig, k)
+    return {"closed_loop_map": float(np.real(eig[k])),
+            "closed_loop_parameter": float(np.real(others[int(np.argmax(np.abs(others)))]))}
+
+
+def _as_value(controller: StepController, values: np.ndarray):
+    """A parameter vector as the controller takes it: a float for one parameter, a tuple for several."""
+    return tuple(float(v) for v in values) if controller.many else float(values[0])
 
 
 def simulated_multiplier(sim, controller: StepController, path, xi_c: float, eps: float = 1e-3) -> float:
@@ -294,7 +347,7 @@ def basin_parameter_range(controller: StepController, pm, samples: int = 15) -> 
     for xi in np.linspace(low, 2.0 * pm.xi_c, samples):
         q, dq = cycle_start_state(controller.biped, controller.path, float(xi))
         p, sat, _ = controller.choose(q, dq, 0.0)
-        values.append(p)
+        values.append(p[0] if controller.many else p)  # the first parameter, as the tables' columns
         saturated += bool(sat)
     return {"parameter_low": float(min(values)), "parameter_high": float(max(values)),
             "saturated_share": saturated / samples}
@@ -313,7 +366,7 @@ def stability_columns(g, control) -> dict:
            "closed_loop_sim": simulated_multiplier(sim, controller, g.path, g.map.xi_c),
            **basin_parameter_range(controller, g.map)}
     if controller.law is not None:
-        out["feasible_low"], out["feasible_high"] = controller.law.bounds
+        out["feasible_low"], out["feasible_high"] = controller.law.bounds[0] if controller.many else controller.law.bounds
     return out
 
 

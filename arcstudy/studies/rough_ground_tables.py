@@ -73,10 +73,19 @@ TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roug
     Column("parameter_high", "float64", "-", "largest value of the event law's parameter over the walks, in its unit"),
     Column("saturated_share", "float64", "-", "share of the walks' steps whose parameter was clipped to its "
                                               "feasible range"),
-    Column("work_per_step", "float64", "J", "with a control: section, the walks' absolute actuator work "
-                                            "int |q'^T B Gamma| dt per completed step (else null)"),
-    Column("cost_of_transport", "float64", "-", "with a control: section, the walks' absolute actuator work over "
-                                                "M g times the distance walked (else null)"),
+    *(quantity(name, f"with a control: section, the walks' {what} per completed step (else null)")
+      for name, what in (("work_total_power", "int |sum_j P_j| dt (eq. 61)"),
+                         ("work_actuator_abs", "sum_j int |P_j| dt"),
+                         ("work_positive", "positive actuator work sum_j int max(P_j, 0) dt"),
+                         ("work_negative", "negative actuator work sum_j int max(-P_j, 0) dt"),
+                         ("work_electrical", "electrical energy (the default motors of actuators:)"))),
+    *(quantity(name, f"with a control: section, the walks' {what} over M g times the distance walked (else null)")
+      for name, what in (("cot_total_power", "work_total_power"), ("cot_actuator_abs", "work_actuator_abs"),
+                         ("cot_positive_work", "positive work (no regeneration)"),
+                         ("cot_electrical", "electrical energy"))),
+    quantity("cost_of_transport", "with a control: section, the walks' cost of transport of energy_measure "
+                                  "(positive_work) (else null)"),
+    quantity("energy_measure", "with a control: section, the measure cost_of_transport is (else null)"),
     _REASON,
 ))
 

@@ -124,8 +124,8 @@ def monte_carlo(walker, q0, dq0, options, key: int, s_index: int, std: float) ->
 
 def walk_measured(sim, q0, dq0, heights, tally) -> tuple[int, str, list]:
     """``_walk``, with the walk's actuator work added to ``tally`` (``control.walk_work``)."""
-    result, work, distance, steps = walk_work(sim, q0, dq0, heights)
-    tally.add_work(work, distance, steps)
+    result, works, distance, steps = walk_work(sim, q0, dq0, heights, tally.actuators)
+    tally.add_work(works, distance, steps)
     completed = len(heights) if result.status == "ok" else sum(1 for rec in result.steps if rec.status == "ok")
     return completed, result.status, result.steps
 
@@ -301,7 +301,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     rows, runs, survival, walks = [], [], [], []  # runs, survival, walks: columns, one dict per roughness
     control = getattr(options, "control", None)
     for s_index, std in enumerate(stds):
-        chosen = ControlTally(g.biped.total_mass * g.robot.gravity)
+        chosen = ControlTally(g.biped.total_mass * g.robot.gravity, options.actuator_model())
         if control is not None and not options.record:  # issue 21: the walks' actuator work measured too
             steps, failures = np.zeros(options.runs, int), []
             for r in range(options.runs):

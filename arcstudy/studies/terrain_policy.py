@@ -175,9 +175,8 @@ def run_library_point(robot, gait, options) -> dict:
         for name, sim, information, values in (
                 ("renormalised", fixed_sim, "none", chain.fixed_values if chain else None),
                 ("library", policy_sim, control.information, chain.values if chain else None)):
-            tally = ControlTally(g0.biped.total_mass * g0.robot.gravity)
+            tally = ControlTally(g0.biped.total_mass * g0.robot.gravity, options.actuator_model())
             steps, failures = _mc(sim, q0, dq0, options, key, s_index, std, tally)
-            energy = tally.columns(None)
             fell = np.array([f != "ok" for f in failures])
             estimate = geometric_mfpt(int(fell.sum()), int(steps.sum()))
             counts = Counter(f for f in failures if f != "ok")
@@ -194,7 +193,7 @@ def run_library_point(robot, gait, options) -> dict:
                          "mesh_states": int(sum(np.isfinite(meshes[a][a].xi).sum() for a in range(len(gaits)))),
                          "engine": options.engine, "controller": name, "information": information,
                          "parameter_low": math.nan, "parameter_high": math.nan, "saturated_share": math.nan,
-                         "work_per_step": energy["work_per_step"], "cost_of_transport": energy["cost_of_transport"],
+                         **tally.energy_columns(),
                          "status": "ok", "reason": ""})
             if name == "library":
                 runs.append({"height_std": np.full(options.runs, std), "run": np.arange(options.runs),

@@ -36,17 +36,20 @@ class _Options(BaseModel):
 
 # --- issue 21: step-to-step control ------------------------------------------------------------------
 ControlParameter = Literal["torso_mid", "torso_mid_ratio", "stance_extension", "swing_retraction",
-                           "torso_angle", "step_angle"]
+                           "torso_angle", "step_angle", "final_slope_h1", "final_slope_torso", "final_slope_l1",
+                           "final_slope_l2"]
 
 
 class EventOptions(_Options):
     """``control.event:`` one path parameter of each step chosen at the impact that starts it."""
 
-    parameter: ControlParameter = Field(
+    parameter: ControlParameter | Annotated[tuple[ControlParameter, ...], Field(min_length=1, max_length=6)] = Field(
         "torso_mid", description="the path parameter the law sets: torso_mid (absolute torso angle at the "
                                  "middle condition, rad), torso_mid_ratio, stance_extension, swing_retraction "
                                  "(the middle condition: the impact that ends the step stays the designed one), "
-                                 "torso_angle or step_angle (the final conditions) [-]")
+                                 "torso_angle, step_angle or final_slope_h1 / _torso / _l1 / _l2 (the final "
+                                 "conditions); a list sets several, by the minimum-norm update (each change in "
+                                 "its feasible half-width) [-]")
     law: Literal["deadbeat", "linear"] = Field(
         "deadbeat", description="deadbeat: the value whose re-timed path the analytic map says ends the step at "
                                 "xi_c; linear: that law linearised at the cycle, times gain [-]")
@@ -54,9 +57,10 @@ class EventOptions(_Options):
                                                     "(closed-loop multiplier (1 - gain) delta2) [-]")
     preview: bool = Field(False, description="the law also knows the height the step lands on and aims the step "
                                              "after it at xi_c [-]")
-    bounds: tuple[Real, Real] | None = Field(
-        None, description="[low, high] the parameter may take, intersected with the values whose cyclic path keeps "
-                          "the limits below; null: the designed value +- span [unit of the parameter]")
+    bounds: tuple[Real, Real] | tuple[tuple[Real, Real], ...] | None = Field(
+        None, description="[low, high] the parameter may take (a list of parameters: one [low, high] each), "
+                          "intersected with the values whose cyclic path keeps the limits below; null: the designed "
+                          "value +- span [unit of the parameter]")
     span: Real = Field(0.25, gt=0, le=2, description="half-width of the values searched for feasibility around "
                                                      "the designed one [unit of the parameter]")
     friction: Real | None = Field(0.6, ge=0, description="largest friction ratio |R_x|/R_y along the stance a "
@@ -71,9 +75,35 @@ class EventOptions(_Options):
 
     @model_validator(mode="after")
     def _ordered(self) -> "EventOptions":
-        if self.bounds is not None and not self.bounds[0] < self.bounds[1]:
-            raise ValueError(f"bounds: expected [low, high] with low < high, got {list(self.bounds)}")
+        names = self.names
+        if len(set(names)) < len(names):
+            raise ValueError(f"parameter: each parameter once, got {list(names)}")
+        if {"torso_mid", "torso_mid_ratio"} <= set(names):
+            raise ValueError("parameter: torso_mid and torso_mid_ratio set the same middle torso angle: give one")
+        if self.bounds is None:
+            return self
+        several = isinstance(self.parameter, tuple)
+        pairs = self.bounds if several else (self.bounds,)
+        if several and not (all(isinstance(b, tuple) for b in pairs) and len(pairs) == len(names)):
+            raise ValueError(f"bounds: expected one [low, high] per parameter ({len(names)}), got "
+                             f"{[list(b) if isinstance(b, tuple) else b for b in pairs]}")
+        if not several and not all(isinstance(b, float) for b in self.bounds):
+            raise ValueError(f"bounds: expected [low, high] for the one parameter, got {list(self.bounds)}")
+        for b in pairs:
+            if not b[0] < b[1]:
+                raise ValueError(f"bounds: expected [low, high] with low < high, got {list(b)}")
         return self
+
+    @property
+    def names(self) -> tuple:
+        """The parameters, as a tuple."""
+        return (self.parameter,) if isinstance(self.parameter, str) else tuple(self.parameter)
+
+    def bounds_of(self, k: int) -> tuple[float, float] | None:
+        """The given bounds of the k-th parameter (None: none given)."""
+        if self.bounds is None:
+            return None
+        return self.bounds[k] if isinstance(self.parameter, tuple) else self.bounds
 
 
 #: The key of a ``control.library`` entry that names its gait (the ``gait`` column of ``policy``), not a
@@ -568,6 +598,12 @@ def _not_empty(values: tuple) -> tuple:
 
 class TerrainOptions(_Rough):
     """``terrain:`` section: Monte Carlo walks on random ground, the Markov chain, the GSN."""
+
+    def actuator_model(self):
+        """The motors of the walks' electrical measure (with a ``control:`` section): the
+        ``ActuatorOptions`` defaults (the section has no ``actuators`` field, so its hash, and every
+        terrain table without control, is unchanged)."""
+        return ActuatorOptions().to_model()
 
     height_std: Roughness | Annotated[tuple[Roughness, ...], AfterValidator(_not_empty)] = Field(
         (0.0, 0.008, 0.012), description="standard deviation of each step's landing height; a list gives "

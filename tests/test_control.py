@@ -23,7 +23,7 @@ from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
 from arcstudy.studies.common import prepare
 from arcstudy.studies.control import closed_loop_multipliers, simulated_multiplier, step_controller
-from arcstudy.sweep.config import ConfigError, config_hash, parse_config, resolved_config
+from arcstudy.sweep.config import ConfigError, config_hash, expand, parse_config, resolved_config
 from arcstudy.sweep.options import ControlOptions, EventOptions
 
 
@@ -225,6 +225,46 @@ def test_feedback_lowers_the_basin_edge_and_the_simulation_agrees(gait05):
         assert sim.run(q0, dq0, 1, record=False).status == expected
 
 
+def test_the_basin_s_upper_edge_under_feedback_and_the_simulation_agrees(gait05):
+    """The upper edge of the controlled loop (the ground reaction along each feedback-chosen path):
+    the full simulation keeps contact just inside it and lifts off just outside; without an event
+    law the same search gives the open loop's closed-form edges (an independent route: bisection of
+    the reaction along the re-timed path against the affine bound of analysis.cycle.upper_edge)."""
+    from arcstudy.analysis.cycle import path_profile, upper_edge
+    from arcstudy.studies.control import closed_loop_basin, closed_loop_upper_edge
+
+    g = gait05
+    xi_max, why = upper_edge(g.biped, g.map, path_profile(g.biped, g.path, g.map), friction=g.gait.friction)
+    plain = StepController(g.biped, g.gait, g.path)
+    low, high, reason = closed_loop_basin(plain, g)
+    assert reason == why == "lift_off"
+    assert high == pytest.approx(xi_max, rel=2e-4) and low == pytest.approx(g.map.xi_min, rel=2e-3)
+    controller = _deadbeat(g)
+    edge, reason = closed_loop_upper_edge(controller, g.map, xi_max, g.gait.friction)
+    assert reason == "lift_off" and abs(edge / xi_max - 1) > 1e-2  # the feedback moves it
+    sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0, step_control=controller)
+    for factor, expected in ((0.98, "ok"), (1.02, "lift_off")):
+        q0, dq0 = cycle_start_state(g.biped, g.path, factor * edge)
+        assert sim.run(q0, dq0, 1, record=False).status == expected, factor
+
+
+def test_the_stability_study_reports_the_closed_loop(gait05):
+    """The stability table with control.event: the multipliers on the map and in the full simulation,
+    the closed loop's basin, and the law's values over it within the feasible range."""
+    from arcstudy.declare import as_rows
+
+    config = parse_config({"study": "stability", "robot": {"radius": 0.5},
+                           "gait": {"torso_angle": float(gait05.gait.torso_angle)},
+                           "control": {"phase": "renormalised", "event": {"parameter": "torso_mid"}}})
+    point = expand(config)[0]
+    row = as_rows(config.spec.run(point.robot, point.gait, config.options)["stability"])[0]
+    assert row["controller"] == "event"
+    assert abs(row["closed_loop_map"]) < 0.05 and abs(row["closed_loop_sim"]) < 0.05
+    assert row["closed_loop_parameter"] == 0.0 and row["closed_loop_sim_parameter"] == 0.0  # a middle parameter
+    assert row["xi_min_closed"] < row["xi_min"] < row["xi_c"] < row["xi_max_closed"]
+    assert row["feasible_low"] <= row["parameter_low"] < row["parameter_high"] <= row["feasible_high"]
+
+
 def test_a_list_of_controllers_is_the_terrain_study_s_only():
     terrain = {"study": "terrain", "terrain": {"runs": 2}}
     config = parse_config({**terrain, "control": [{"phase": "fixed"}, {"phase": "renormalised"}]})
@@ -338,3 +378,22 @@ def test_several_parameters_are_validated():
         with pytest.raises(ConfigError, match="control.event") as err:
             parse_config({**base, "control": {"phase": "renormalised", "event": event}}, file="c.yaml")
         assert words in str(err.value), (event, str(err.value))
+
+
+def test_the_basin_study_under_feedback_checks_both_of_its_edges():
+    """The basin study with control.event reports the closed loop's two edges, and its full-simulation
+    checks on both sides of both agree with them."""
+    from arcstudy.declare import as_rows
+
+    config = parse_config({"study": "basin", "robot": {"radius": 0.5}, "basin": {"grid": 6},
+                           "control": {"phase": "renormalised", "event": {"parameter": "torso_mid"}}})
+    point = expand(config)[0]
+    tables = config.spec.run(point.robot, point.gait, config.options)
+    basin = as_rows(tables["basin"])[0]
+    assert basin["xi_min_closed"] < basin["xi_min"] and basin["xi_max_closed_reason"] == "lift_off"
+    checks = as_rows(tables["basin_checks"])
+    assert {(c["edge"], c["side"]) for c in checks} == {("lower", "inside"), ("lower", "outside"),
+                                                        ("upper", "inside"), ("upper", "outside")}
+    assert all(c["agrees"] for c in checks), checks
+    fates = {r["fate"] for r in as_rows(tables["basin_grid"])}
+    assert "converges" in fates and "lifts_off" in fates

@@ -11,7 +11,7 @@ from ..analysis.cycle import path_profile, upper_edge
 from ..model.params import GaitParams, RobotParams
 from ..sim.hybrid import cycle_start_state, simulator_class
 from .common import PointFailure, base_row, failure_rows, prepare, require_walkable_cycle
-from .control import closed_loop_fate, closed_loop_lower_edge, step_controller
+from .control import closed_loop_fate, closed_loop_lower_edge, closed_loop_upper_edge, step_controller
 
 SOLVER_SETTINGS = {"upper_edge": "min over 401 th3 points of the affine ground-reaction bound"}
 
@@ -55,11 +55,14 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     control = options.control if options.control is not None and options.control.event is not None else None
     controller = step_controller(g, control) if control is not None else None
     if controller is not None:  # issue 21: the basin under feedback (a re-timed path alone is the map's)
-        basin.update(controller="event", xi_min_closed=closed_loop_lower_edge(controller, pm))
+        xi_max_closed, why_closed = closed_loop_upper_edge(controller, pm, xi_max, g.gait.friction)
+        basin.update(controller="event", xi_min_closed=closed_loop_lower_edge(controller, pm),
+                     xi_max_closed=xi_max_closed, xi_max_closed_reason=why_closed)
         sim.step_control = controller  # the checks below: the controlled loop's
     for xi0 in grid:
         if controller is not None:
-            fate, steps, final = closed_loop_fate(controller, float(xi0), pm.xi_c, xi_max, options.max_steps)
+            fate, steps, final = closed_loop_fate(controller, float(xi0), pm.xi_c, basin["xi_max_closed"],
+                                                  options.max_steps)
         else:
             fate, steps, final = iterate_map(pm, float(xi0), xi_max, options.max_steps)
         grid_rows.append({**base, "xi0": float(xi0), "fate": fate, "map_iterations": steps, "xi_final": final,
@@ -68,10 +71,8 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     if options.check:
         margin = options.check_margin
         lower = pm.xi_min if controller is None else basin["xi_min_closed"]
-        # under feedback the upper edge is not re-derived (the lift-off bound of each chosen path):
-        # only the lower edge, the controlled loop's, is checked
-        upper = math.isfinite(xi_max) and controller is None
-        edges = [("lower", lower)] + ([("upper", xi_max)] if upper else [])
+        upper = xi_max if controller is None else basin["xi_max_closed"]  # under feedback: the controlled loop's
+        edges = [("lower", lower)] + ([("upper", upper)] if math.isfinite(upper) else [])
         for edge, value in edges:
             if value <= 0:
                 continue

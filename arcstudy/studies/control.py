@@ -335,16 +335,42 @@ def simulated_multiplier(sim, controller: StepController, path, xi_c: float, eps
     return (out[0] - out[1]) / (2 * eps * xi_c)
 
 
-def basin_parameter_range(controller: StepController, pm, samples: int = 15) -> dict:
-    """The event law's values over the open-loop basin: pre-impact xi from just above xi_min (or
-    0.2 xi_c) to 2 xi_c, each from the designed cycle's post-impact state."""
+def simulated_parameter_multiplier(sim, controller: StepController, path, xi_c: float, eps: float = 1e-2,
+                                   steps: int = 6) -> float:
+    """The parameter's closed-loop eigenvalue in the full simulation [-]: the median ratio of
+    successive deviations of the (first) parameter from its designed value along a run from pre-impact
+    xi_c (1 + eps), over the steps after the first (xi is then on the cycle, so the deviations follow
+    the parameter's own mode). 0 for a middle parameter (the deviations vanish after one step: no
+    mode); NaN without an event law or if the run falls."""
+    from ..analysis.stepping import MIDDLE_PARAMETERS
+    from ..sim.hybrid import cycle_start_state
+
+    if controller.law is None:
+        return math.nan
+    q, dq = cycle_start_state(controller.biped, path, xi_c * (1 + eps))
+    run = sim.run(q, dq, steps, record=False)
+    if not run.success:
+        return math.nan
+    p0 = np.atleast_1d(np.asarray(controller.nominal_value, float))[0]
+    deviation = np.array([entry["parameter"] for entry in run.control], float) - p0
+    first = abs(deviation[1]) if deviation.size > 1 else 0.0
+    if all(name in MIDDLE_PARAMETERS for name in controller.law.names) or not first > 0:
+        return 0.0
+    ratios = [deviation[k + 1] / deviation[k] for k in range(1, deviation.size - 1)
+              if abs(deviation[k]) > 1e-6 * first and abs(deviation[k]) > 1e-12]
+    return float(np.median(ratios)) if ratios else 0.0
+
+
+def basin_parameter_range(controller: StepController, low: float, high: float, samples: int = 15) -> dict:
+    """The event law's values over the basin [low, high] of pre-impact xi (the closed loop's:
+    ``closed_loop_lower_edge``, ``closed_loop_upper_edge``), each from the designed cycle's
+    post-impact state; the first parameter's, with several."""
     from ..sim.hybrid import cycle_start_state
 
     if controller.law is None:
         return {"parameter_low": math.nan, "parameter_high": math.nan, "saturated_share": math.nan}
-    low = max(1.001 * pm.xi_min, 0.2 * pm.xi_c) if math.isfinite(pm.xi_min) else 0.2 * pm.xi_c
     values, saturated = [], 0
-    for xi in np.linspace(low, 2.0 * pm.xi_c, samples):
+    for xi in np.geomspace(low, high, samples):  # as dense in log xi on both sides of xi_c
         q, dq = cycle_start_state(controller.biped, controller.path, float(xi))
         p, sat, _ = controller.choose(q, dq, 0.0)
         values.append(p[0] if controller.many else p)  # the first parameter, as the tables' columns
@@ -353,18 +379,35 @@ def basin_parameter_range(controller: StepController, pm, samples: int = 15) -> 
             "saturated_share": saturated / samples}
 
 
+def closed_loop_basin(controller: StepController, g) -> tuple[float, float, str]:
+    """(lower edge, upper edge, what sets the upper) of the basin of the loop closed by ``controller``
+    (pre-impact xi) [(kg m^2/s)^2]; the upper edge starts from the open loop's."""
+    from ..analysis.cycle import path_profile, upper_edge
+
+    xi_max, _ = upper_edge(g.biped, g.map, path_profile(g.biped, g.path, g.map), friction=g.gait.friction)
+    high, why = closed_loop_upper_edge(controller, g.map, xi_max, g.gait.friction)
+    return closed_loop_lower_edge(controller, g.map), high, why
+
+
 def stability_columns(g, control) -> dict:
-    """The stability table's closed-loop columns of the designed gait ``g`` under ``control``."""
+    """The stability table's closed-loop columns of the designed gait ``g`` under ``control``: the
+    multipliers on the map and in the full simulation, the basin of the closed loop and the event
+    law's values over it."""
     from ..sim.hybrid import Simulator
 
     controller = step_controller(g, control)
     if controller is None or not math.isfinite(g.map.xi_c):
         return {}
     sim = Simulator(g.biped, g.path, friction=g.gait.friction, sample_rate=0.0, engine="fast",
-                    step_control=controller)
+                    step_control=controller, max_step_time=60.0)
+    low, high, _ = closed_loop_basin(controller, g)
+    # the law's values just inside the edges (at an edge the step barely completes or keeps contact)
+    inside = (low * 1.001 if low > 0 else 1e-3 * g.map.xi_c,
+              high * 0.999 if math.isfinite(high) else 2.0 * g.map.xi_c)
     out = {"controller": controller_name(control), **closed_loop_multipliers(controller, g.map.xi_c),
            "closed_loop_sim": simulated_multiplier(sim, controller, g.path, g.map.xi_c),
-           **basin_parameter_range(controller, g.map)}
+           "closed_loop_sim_parameter": simulated_parameter_multiplier(sim, controller, g.path, g.map.xi_c),
+           "xi_min_closed": low, "xi_max_closed": high, **basin_parameter_range(controller, *inside)}
     if controller.law is not None:
         out["feasible_low"], out["feasible_high"] = controller.law.bounds[0] if controller.many else controller.law.bounds
     return out
@@ -372,11 +415,9 @@ def stability_columns(g, control) -> dict:
 
 # --- the basin under feedback (the basin study) ----------------------------------------------------------
 
-def completes_step(controller: StepController, xi_pre: float) -> tuple[bool, float]:
-    """(whether the step after pre-impact ``xi_pre`` completes, its pre-impact xi) under the
-    controller, by the analytic map of the step's re-timed, feedback-chosen path: xi(th3) must stay
-    positive over the whole step (the lower edge of docs/model.md §5, for that path)."""
-    from ..analysis.poincare import zero_dynamics
+def _controlled_step(controller: StepController, xi_pre: float):
+    """(the path, post-impact state q, dq) of the step after pre-impact ``xi_pre`` under the
+    controller: re-timed from the designed cycle's post-impact state, its parameter feedback-chosen."""
     from ..control.retiming import retime
     from ..sim.hybrid import cycle_start_state
 
@@ -385,22 +426,86 @@ def completes_step(controller: StepController, xi_pre: float) -> tuple[bool, flo
     if controller.law is not None:
         end = controller.end(controller.choose(q, dq, 0.0)[0])
     path, _ = retime(end, q, dq)
+    return path, q, dq
+
+
+def completes_step(controller: StepController, xi_pre: float) -> tuple[bool, float]:
+    """(whether the step after pre-impact ``xi_pre`` completes, its pre-impact xi) under the
+    controller, by the analytic map of the step's re-timed, feedback-chosen path: xi(th3) must stay
+    positive over the whole step (the lower edge of docs/model.md §5, for that path)."""
+    from ..analysis.poincare import zero_dynamics
+
+    path, q, dq = _controlled_step(controller, xi_pre)
     zd = zero_dynamics(controller.biped, path)
     xi_plus = 0.5 * float(controller.biped.momentum_row(q) @ dq) ** 2
     along = zd.xi(np.linspace(path.th3_i, path.th3_f, 241), xi_plus)
     return bool(np.all(along > 0)), float(along[-1])
 
 
+def keeps_contact(controller: StepController, xi_pre: float, friction: float = math.inf) -> tuple[bool, str]:
+    """(whether the step after pre-impact ``xi_pre`` keeps the stance foot on the ground, what it
+    breaks: ``lift_off`` or ``slip``) under the controller: the ground reaction along the step's
+    re-timed, feedback-chosen path, R = a + b xi(th3) with xi(th3) that path's from the measured
+    post-impact xi (the upper edge of docs/model.md §5, ``analysis.cycle.upper_edge``, for that path)."""
+    from ..analysis.cycle import ground_reaction_coefficients, path_profile
+
+    path, q, dq = _controlled_step(controller, xi_pre)
+    biped = controller.biped
+    try:
+        pm = poincare_map(biped, path)
+    except (ValueError, np.linalg.LinAlgError):
+        return False, "lift_off"
+    prof = path_profile(biped, path, pm)
+    (ax, bx), (ay, by) = ground_reaction_coefficients(prof, biped.total_mass, biped.robot.gravity)
+    xi_plus = 0.5 * float(biped.momentum_row(q) @ dq) ** 2
+    xi = pm.zd.xi(prof.th3, xi_plus)
+    normal, tangential = ay + by * xi, ax + bx * xi
+    if np.any(normal <= 0):
+        return False, "lift_off"
+    if math.isfinite(friction) and np.any(np.abs(tangential) > friction * normal):
+        return False, "slip"
+    return True, ""
+
+
+def closed_loop_upper_edge(controller: StepController, pm, xi_max_open: float, friction: float = math.inf,
+                           tolerance: float = 1e-4) -> tuple[float, str]:
+    """The largest pre-impact xi whose next step keeps contact under the controller (``keeps_contact``,
+    bisected to relative ``tolerance`` from xi_c up) [(kg m^2/s)^2], and what breaks above it; (inf, "")
+    when nothing breaks below 20 times the open loop's edge (or 20 xi_c)."""
+    low = pm.xi_c
+    ok, why = keeps_contact(controller, low, friction)
+    if not ok:
+        return low, why
+    high = xi_max_open if math.isfinite(xi_max_open) else 2.0 * pm.xi_c
+    limit = 20.0 * high
+    while True:
+        ok, why = keeps_contact(controller, high, friction)
+        if not ok:
+            break
+        low, high = high, 1.5 * high
+        if high > limit:
+            return math.inf, ""
+    reason = why
+    while high - low > tolerance * high:
+        mid = 0.5 * (low + high)
+        ok, why = keeps_contact(controller, mid, friction)
+        if ok:
+            low = mid
+        else:
+            high, reason = mid, why
+    return low, reason
+
+
 def closed_loop_lower_edge(controller: StepController, pm, tolerance: float = 1e-4) -> float:
     """The smallest pre-impact xi whose next step completes under the controller (bisected between
-    a small xi and the open loop's edge, relative ``tolerance``) [(kg m^2/s)^2]; the open loop's
-    ``xi_min`` when the controller does not lower it."""
+    1e-6 xi_c and the open loop's edge, relative ``tolerance``) [(kg m^2/s)^2]; the open loop's
+    ``xi_min`` when the controller does not lower it, 0 when even 1e-6 xi_c completes."""
     high = max(pm.xi_min, 1e-6) * (1 + 1e-3)
     if not completes_step(controller, high)[0]:
         return pm.xi_min
-    low = 1e-3 * max(pm.xi_c, 1.0)
+    low = 1e-6 * max(pm.xi_c, 1.0)
     if completes_step(controller, low)[0]:
-        return low
+        return 0.0  # no edge: every step from a pre-impact xi down to 1e-6 xi_c completes
     while high - low > tolerance * high:
         mid = 0.5 * (low + high)
         low, high = (low, mid) if completes_step(controller, mid)[0] else (mid, high)

@@ -81,7 +81,10 @@ STABILITY = _table(
     closed_loop_map       | float64 | -   | d xi_k+1 / d xi_k of the controlled loop at the cycle, analytic map (control: only)
     closed_loop_parameter | float64 | -   | the closed loop's other eigenvalue, of the event law's parameter (control.event only)
     closed_loop_sim       | float64 | -   | d xi_1 / d xi_0 of the controlled full simulation (control: only)
-    parameter_low         | float64 | -   | smallest value the event law chooses over the basin (pre-impact xi_min ... 2 xi_c), in its unit
+    closed_loop_sim_parameter | float64 | - | the parameter's eigenvalue in the full simulation: ratio of its successive deviations along a run (0 for a middle parameter; control.event only)
+    xi_min_closed         | float64 | XI  | lower basin edge of the controlled loop, pre-impact xi (0: none down to 1e-6 xi_c; control: only)
+    xi_max_closed         | float64 | XI  | upper basin edge of the controlled loop: above it the next step lifts off or slips (control: only)
+    parameter_low         | float64 | -   | smallest value the event law chooses over the controlled loop's basin (xi_min_closed ... xi_max_closed, or 2 xi_c), in its unit
     parameter_high        | float64 | -   | largest value the event law chooses over the basin, in its unit
     saturated_share       | float64 | -   | share of those xi whose value is clipped to the feasible range
     feasible_low          | float64 | -   | low end of the parameter's feasible range (the limits along the cyclic stance), in its unit
@@ -142,8 +145,10 @@ BASIN = _table("basin", "One gait: the basin of attraction's edges from the anal
     """, _S["xi_c"], """
     xi_max_reason | string  | -  | what sets the upper edge
     """, _S["case"], _S["delta2"], REASON, """
-    controller    | string  | -  | with control.event: event (the basin_grid fates and the lower edge's checks are then the controlled loop's); else null
+    controller    | string  | -  | with control.event: event (the basin_grid fates and the edges' checks are then the controlled loop's); else null
     xi_min_closed | float64 | XI | lower basin edge under the event feedback: the smallest pre-impact xi whose next (feedback-chosen) step completes (control.event only)
+    xi_max_closed | float64 | XI | upper basin edge under the event feedback: the largest pre-impact xi whose next (feedback-chosen) step keeps the stance foot on the ground (control.event only)
+    xi_max_closed_reason | string | - | what sets xi_max_closed: lift_off or slip (control.event only)
     """, symbols={"xi_max": r"$\xi_{max}$"})
 
 BASIN_GRID = _table("basin_grid", "One initial pre-impact xi iterated with the analytic map", BASE, """

@@ -169,3 +169,32 @@ def test_bad_library_paths_are_config_errors(tmp_path):
                                                              "library": [{"path": {"from": "x", "point": 0}}]}]}))
     with pytest.raises(ConfigError, match=r"control\[1\]\.library\[0\]\.path\.from"):
         load_config(tmp_path / "c.yaml")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("radius", [0.0, 0.5, 0.8])
+def test_a_library_on_the_designed_paths_contains_the_fixed_controller(radius):
+    """With ``phase: fixed`` the library's first gait is the fixed controller itself: its row in the
+    library run is the plain terrain study's (the same chain to round-off, the same walks). At each
+    radius, on the chain, the policy is never worse than the fixed gait and preview never worse than
+    proprioceptive, and Monte Carlo agrees with every chain MFPT within its widened interval."""
+    library = {"phase": "fixed", "library": [{"swing_retraction": 0.04}]}
+    config = parse_config({
+        "study": "terrain", "robot": {"radius": radius},
+        "control": [{"phase": "fixed"}, {**library, "information": "proprioceptive"},
+                    {**library, "information": "preview"}],
+        "terrain": {"height_std": 0.015, "runs": 16, "max_steps": 60, "mesh_xi": 3, "mesh_heights": 4,
+                    "gsn_steps": 3, "cache_mesh": False}})
+    point = expand(config)[0]
+    rows = as_rows(config.spec.run(point.robot, point.gait, config.options)["terrain"])
+    plain, alone, blind, _, seeing = rows
+    assert [r["controller"] for r in rows] == ["fixed", "fixed", "library", "fixed", "library"]
+    assert (blind["information"], seeing["information"]) == ("proprioceptive", "preview")
+    assert alone["mfpt_markov"] == pytest.approx(plain["mfpt_markov"], rel=1e-9)
+    assert (alone["falls"], alone["steps_total"]) == (plain["falls"], plain["steps_total"])
+    assert blind["mfpt_markov"] >= plain["mfpt_markov"] * (1 - 1e-12)
+    assert seeing["mfpt_markov"] >= blind["mfpt_markov"] * (1 - 1e-12)
+    for row in (plain, blind, seeing):
+        low = row["mfpt_mc"] - 1.25 * (row["mfpt_mc"] - row["mfpt_mc_low"])
+        high = row["mfpt_mc"] + 1.25 * (row["mfpt_mc_high"] - row["mfpt_mc"])
+        assert low <= row["mfpt_markov"] <= high, row

@@ -108,8 +108,8 @@ def feasible_range(controller: StepController, event, xi_c: float, given=None) -
 
 def step_controller(g, control, friction: float | None = None) -> StepController | None:
     """The step controller of the designed gait ``g`` for the ``control:`` section (None: none)."""
-    if control is None or not control.active:
-        return None
+    if control is None or not control.active or (control.phase == "fixed" and control.event is None):
+        return None  # a library on the designed paths: its walks' simulator switches paths itself
     mu = g.gait.friction if friction is None else friction
     if control.event is None:
         return StepController(g.biped, g.gait, g.path, None, mu)

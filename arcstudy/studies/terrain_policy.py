@@ -3,13 +3,15 @@ policy that maximises its MFPT, and Monte Carlo walks with that policy in the lo
 
 The library is the point's own gait (its first, *fixed* gait) and the ``control.library`` entries
 over it. The chain's state is (the gait of the step that led to it, pre-impact xi, the level it
-landed on); the action is the next step's gait, whose path is re-timed from the post-impact state
-(a switch starts the step off the new gait's designed path). ``meshes[a][b]`` is the one-step map
-from gait a's states with gait b's step, filled by the full simulation and cached like the terrain
-mesh (``terrain_mesh``); ``analysis.policy`` turns them into the controlled chain and finds the
-policy. Per roughness the ``terrain`` table gets two rows: the fixed gait alone (``controller``
-``renormalised``: its path re-timed, as every library step is) and the policy (``library``), each
-with its Monte Carlo MFPT and interval beside the chain's; ``policy`` holds the policy.
+landed on); the action is the next step's gait. With ``phase: fixed`` each step tracks its gait's
+designed path (a switch starts the step off it, as a drop does, and the tracking controller removes
+the error); with ``phase: renormalised`` the path is re-timed from the post-impact state.
+``meshes[a][b]`` is the one-step map from gait a's states with gait b's step, filled by the full
+simulation and cached like the terrain mesh (``terrain_mesh``); ``analysis.policy`` turns them into
+the controlled chain and finds the policy. Per roughness the ``terrain`` table gets two rows: the
+fixed gait alone (``controller`` ``fixed`` or ``renormalised``, the library's phase) and the policy
+(``library``), each with its Monte Carlo MFPT and interval beside the chain's; ``policy`` holds the
+policy.
 """
 
 from __future__ import annotations
@@ -31,21 +33,30 @@ from .terrain_mesh import build_mesh
 _EMPTY_LOG = {"retimed": False, "parameter": math.nan, "saturated": False, "xi_predicted": math.nan}
 
 
+def next_path(end, path, retimed: bool, q, dq):
+    """(the path of a step of the gait with designed ``path`` and conditions ``end`` from the
+    post-impact (q, dq), whether it is re-timed): re-timed from the state (``phase: renormalised``),
+    or the designed path itself (``phase: fixed``: the step after a switch starts off it)."""
+    return retime(end, q, dq) if retimed else (path, False)
+
+
 class GaitSchedule:
-    """A mesh row's step controller: the first step on gait a's designed path, the later ones
-    re-timed onto gait b."""
+    """A mesh row's step controller: the first step on gait a's designed path, the later ones on
+    gait b's (re-timed when ``retimed``)."""
 
     hold_first = False
 
-    def __init__(self, first, then):
+    def __init__(self, first, then, then_path=None, retimed: bool = True):
         self.first, self.then, self.log = first, then, []
+        self.then_path = then.designed if then_path is None else then_path
+        self.retimed = retimed
 
     def start(self, q, dq, height: float = 0.0):
         self.log = [dict(_EMPTY_LOG)]
         return self.first
 
     def after_impact(self, q, dq, height: float = 0.0, **_):
-        path, retimed = retime(self.then, q, dq)
+        path, retimed = next_path(self.then, self.then_path, self.retimed, q, dq)
         self.log.append({**_EMPTY_LOG, "retimed": retimed})
         return path
 
@@ -56,8 +67,9 @@ class PolicyController:
 
     hold_first = False
 
-    def __init__(self, paths, ends, meshes, policy: np.ndarray, heights: np.ndarray):
+    def __init__(self, paths, ends, meshes, policy: np.ndarray, heights: np.ndarray, retimed: bool = True):
         self.paths, self.ends, self.meshes, self.policy, self.heights = paths, ends, meshes, policy, heights
+        self.retimed = retimed
         self.current, self.log = 0, []
 
     def start(self, q, dq, height: float = 0.0):
@@ -73,7 +85,7 @@ class PolicyController:
             b = int(self.policy[s])
         else:
             b = int(self.policy[s, int(np.argmin(np.abs(self.heights - height)))])
-        path, retimed = retime(self.ends[b], q, dq)
+        path, retimed = next_path(self.ends[b], self.paths[b], self.retimed, q, dq)
         self.current = b
         self.log.append({**_EMPTY_LOG, "retimed": retimed, "gait": b})
         return path
@@ -114,24 +126,36 @@ def library_gaits(robot, gait, options) -> tuple[list, list]:
 def _simulator(g, options, controller):
     return simulator_class(options.engine)(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction,
                                            rtol=options.rtol, atol=options.atol, sample_rate=0.0,
-                                           max_step_time=options.max_step_time, step_control=controller)
+                                           max_step_time=options.max_step_time, ground_tolerance=options.scuff_tolerance,
+                                           step_control=controller)
 
 
 def library_meshes(gaits, options, stds):
     """meshes[a][b] on a common height grid (the fixed gait's), each gait's own xi nodes."""
     ends = [step_end(g.path, g.gait.extra_coefficients) for g in gaits]
+    retimed = options.control.phase == "renormalised"
     grids = []
     for a, g in enumerate(gaits):
-        sim = _simulator(g, options, GaitSchedule(g.path, ends[a]))
+        sim = _simulator(g, options, GaitSchedule(g.path, ends[a], g.path, retimed))
         q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
         sens = gait_sensitivity(sim, q0, dq0, g.map.xi_c, g.map.delta2, options.gsn_eps, options.gsn_steps)
         spread = (sens["gsn_xi"] if math.isfinite(sens["gsn_xi"]) else 10.0) * max(stds)
         grids.append((mesh_grids(sim, g, options, q0, dq0, spread), sens))
     heights = grids[0][0][1]
-    meshes = [[build_mesh(_simulator(ga, options, GaitSchedule(ga.path, ends[b])), ga, options, grids[a][0][0],
-                          heights, use_cache=options.cache_mesh,
+
+    def mesh(a, b):
+        ga = gaits[a]
+        if a == b == 0 and not retimed:
+            # the fixed gait on its designed path is the terrain study's own cycle mesh: the same
+            # simulations under the same key, so one cached mesh serves both
+            plain = options.model_copy(update={"control": None})
+            return build_mesh(make_simulator(ga, plain), ga, plain, grids[0][0][0], heights,
+                              use_cache=options.cache_mesh)
+        return build_mesh(_simulator(ga, options, GaitSchedule(ga.path, ends[b], gaits[b].path, retimed)), ga, options,
+                          grids[a][0][0], heights, use_cache=options.cache_mesh,
                           key_extra={"library_next": repr(sorted(vars(gaits[b].gait).items()))})
-               for b in range(len(gaits))] for a, ga in enumerate(gaits)]
+
+    meshes = [[mesh(a, b) for b in range(len(gaits))] for a in range(len(gaits))]
     return meshes, heights, ends, grids[0][1]
 
 
@@ -160,7 +184,9 @@ def run_library_point(robot, gait, options) -> dict:
     positive = [s for s in stds if s > 0] or [0.0]
     meshes, heights, ends, sens = library_meshes(gaits, options, positive)
     q0, dq0 = cycle_start_state(g0.biped, g0.path, g0.map.xi_c)
-    fixed_sim = make_simulator(g0, options)  # the fixed gait, its path re-timed (phase: renormalised)
+    fixed_sim = make_simulator(g0, options)  # the fixed gait (re-timed with phase: renormalised)
+    retimed = control.phase == "renormalised"
+    alone = "renormalised" if retimed else "fixed"
     key = point_key(g0.robot, g0.gait)
     rows, runs, survival, policy_rows = [], [], [], []
     for s_index, std in enumerate(stds):
@@ -170,10 +196,10 @@ def run_library_point(robot, gait, options) -> dict:
             chain = value_iteration(T, 0, control.information)
             pi0 = start_weights(meshes, 0, g0.map.xi_c)
         policy = chain.policy if chain is not None else np.zeros(1, int)
-        controller = PolicyController([g.path for g in gaits], ends, meshes, policy, heights)
+        controller = PolicyController([g.path for g in gaits], ends, meshes, policy, heights, retimed)
         policy_sim = _simulator(g0, options, controller)
         for name, sim, information, values in (
-                ("renormalised", fixed_sim, "none", chain.fixed_values if chain else None),
+                (alone, fixed_sim, "none", chain.fixed_values if chain else None),
                 ("library", policy_sim, control.information, chain.values if chain else None)):
             tally = ControlTally(g0.biped.total_mass * g0.robot.gravity, options.actuator_model())
             steps, failures = _mc(sim, q0, dq0, options, key, s_index, std, tally)

@@ -124,7 +124,9 @@ class ControlOptions(_Options):
                                                          "null = none [-]")
     library: tuple[dict, ...] | None = Field(
         None, min_length=1, max_length=3,
-        description="terrain study: gaits the next step may switch to, each a partial gait: section over the "
+        description="terrain study: gaits the next step may switch to (with phase: fixed each step tracks its "
+                    "gait's designed path, a switch starting off it; renormalised: re-timed), each a partial "
+                    "gait: section over the "
                     "point's gait (which is the library's first, fixed gait; an entry without torso_angle is "
                     "calibrated as the study calibrates; {path: {from: OUT/NAME/optimize.parquet, point: K}} takes an "
                     "optimum's gait, its own torso angle; name: a label), chosen at each impact by a policy on the "
@@ -141,9 +143,6 @@ class ControlOptions(_Options):
         if self.event is not None and self.phase != "renormalised":
             raise ValueError("event feedback changes the next step's path, which then starts off the designed "
                              "one: it needs phase: renormalised")
-        if self.library is not None and self.phase != "renormalised":
-            raise ValueError("switching gaits starts a step off the new gait's designed path: a library needs "
-                             "phase: renormalised")
         if self.library is not None and self.event is not None:
             raise ValueError("library and event are two controllers: give one of them")
         return self

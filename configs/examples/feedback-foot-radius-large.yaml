@@ -12,8 +12,8 @@ control:
   - {phase: renormalised}
   - {phase: renormalised, event: {parameter: torso_mid, law: deadbeat}}
   - {phase: renormalised, event: {parameter: torso_mid, law: deadbeat, preview: true}}
-  - {phase: renormalised, library: [{swing_retraction: 0.04}], information: proprioceptive}
-  - {phase: renormalised, library: [{swing_retraction: 0.04}], information: preview}
+  - {phase: fixed, library: [{swing_retraction: 0.04}], information: proprioceptive}
+  - {phase: fixed, library: [{swing_retraction: 0.04}], information: preview}
 terrain:
   height_std: [0.010, 0.015]   # [m]
   runs: 100

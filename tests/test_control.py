@@ -24,7 +24,7 @@ from arcstudy.sim.hybrid import Simulator, cycle_start_state
 from arcstudy.studies.common import prepare
 from arcstudy.studies.control import closed_loop_multipliers, simulated_multiplier, step_controller
 from arcstudy.sweep.config import ConfigError, config_hash, expand, parse_config, resolved_config
-from arcstudy.sweep.options import ControlOptions, EventOptions
+from arcstudy.studies.options import ControlOptions, EventOptions
 
 
 @pytest.fixture(scope="module")
@@ -287,7 +287,7 @@ def test_walk_work_is_the_energy_study_s_on_the_cycle(gait05):
     from arcstudy.analysis.energy import cost_columns
     from arcstudy.analysis.limits import stance_limits
     from arcstudy.studies.control import ControlTally, walk_work
-    from arcstudy.sweep.options import TerrainOptions
+    from arcstudy.studies.terrain.options import TerrainOptions
 
     g = gait05
     actuators = TerrainOptions().actuator_model()

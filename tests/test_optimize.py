@@ -8,10 +8,10 @@ import pytest
 
 from arcstudy.analysis.optimize import GaitProblem, Limits, optimize_gait, violation
 from arcstudy.model.params import GaitParams, RobotParams
-from arcstudy.studies import optimize as study
+from arcstudy.studies.optimize import point as study
 from arcstudy.studies.common import prepare
-from arcstudy.studies.optimize_tables import OPTIMIZE, OPTIMIZE_PATH
-from arcstudy.sweep.options import OptimizeOptions
+from arcstudy.studies.optimize.tables import OPTIMIZE, OPTIMIZE_PATH
+from arcstudy.studies.optimize.options import OptimizeOptions
 
 FREE = ("final_slopes", "stance_extension", "swing_retraction", "torso_mid_ratio", "torso_angle")
 #: Limits the paper's path meets (its clearance is ~2.6 mm, its delta2 0.946 at R = 0.5).
@@ -120,7 +120,7 @@ def test_pareto_and_recommendation_on_a_made_up_table():
     decide; equal weights pick the radius best on the other two."""
     import pandas as pd
 
-    from arcstudy.report.figures_optimize import pareto_radii, recommend_radius
+    from arcstudy.studies.optimize.front import pareto_radii, recommend_radius
 
     rows = pd.DataFrame({"radius": [0.0, 0.25, 0.5, 0.75],
                          "cost_of_transport": [0.006, 0.004, 0.005, 0.002],

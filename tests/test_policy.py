@@ -126,7 +126,7 @@ def test_a_library_gait_from_an_optimize_folder_runs(optimum_folder):
     fixed gait on the chain."""
     import yaml
 
-    from arcstudy.studies.terrain_policy import library_gaits
+    from arcstudy.studies.terrain.policy import library_gaits
     from arcstudy.sweep.compose import load_config
 
     folder, row = optimum_folder

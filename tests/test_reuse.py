@@ -60,9 +60,9 @@ def test_a_study_source_change_reruns_a_report_change_does_not(finished):
     config, result = finished
     identity = code_identity(with_files=True)
     files = identity["source_files"]
-    assert "studies/stability.py" in files and "report/build.py" in files
+    assert "studies/stability/point.py" in files and "report/build.py" in files
     for edited, expected in (("report/build.py", None), ("cli.py", None),
-                             ("studies/stability.py", "code changed: studies/stability.py edited"),
+                             ("studies/stability/point.py", "code changed: studies/stability/point.py edited"),
                              ("model/biped.py", "code changed: model/biped.py edited")):
         changed = copy.deepcopy(identity)
         changed["source_files"][edited] = "0" * 16
@@ -158,7 +158,7 @@ def test_make_report_rebuilds_the_page_only_when_a_manifest_or_the_code_is_newer
     manifest.write_text("{}")
     page = tmp_path / "index.html"
     page.write_text("<html></html>")  # newer than the package and the manifest
-    args = ["make", "-q", str(page), f"PAPER_CONFIGS={config}", f"PAPER_OUT={tmp_path / 'out'}",
+    args = ["make", "-q", str(page), f"REPORT_CONFIGS={config}", f"REPORT_OUT={tmp_path / 'out'}",
             f"REPORT_HTML={page}"]
 
     def up_to_date():

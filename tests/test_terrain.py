@@ -16,10 +16,15 @@ import pytest
 from arcstudy.declare import as_rows
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import cycle_start_state
-from arcstudy.studies import simulation, step_height, terrain
-from arcstudy.studies.rough_ground_tables import STEP_HEIGHT, TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL
-from arcstudy.studies.terrain_mesh import build_mesh
-from arcstudy.sweep.options import SimulationOptions, StepHeightOptions, TerrainOptions
+from arcstudy.studies.simulation import point as simulation
+from arcstudy.studies.step_height import point as step_height
+from arcstudy.studies.terrain import point as terrain
+from arcstudy.studies.step_height.tables import STEP_HEIGHT
+from arcstudy.studies.terrain.tables import TERRAIN, TERRAIN_RUNS, TERRAIN_SURVIVAL
+from arcstudy.studies.terrain.mesh import build_mesh
+from arcstudy.studies.simulation.options import SimulationOptions
+from arcstudy.studies.step_height.options import StepHeightOptions
+from arcstudy.studies.terrain.options import TerrainOptions
 
 
 
@@ -174,7 +179,7 @@ def test_sweeps_write_the_tables_and_the_report_draws_them(tmp_path):
     # End to end on a tiny scale: both studies through the sweep runner (parquet with inf, NaN and
     # bool columns), then the report's generic figures and captions for both result directories.
     from arcstudy.report.build import build_report
-    from arcstudy.report.registry import figures_for
+    from arcstudy.report.figures import figures_for
     from arcstudy.sweep import parse_config, run_sweep
 
     configs = [

@@ -10,8 +10,10 @@ BASIN = table("basin", "One gait: the basin of attraction's edges from the analy
     """, SHARED["xi_c"], """
     xi_max_reason | string  | -  | what sets the upper edge
     """, SHARED["case"], SHARED["delta2"], REASON, """
-    controller    | string  | -  | with control.event: event (the basin_grid fates and the lower edge's checks are then the controlled loop's); else null
+    controller    | string  | -  | with control.event: event (the basin_grid fates and the edges' checks are then the controlled loop's); else null
     xi_min_closed | float64 | XI | lower basin edge under the event feedback: the smallest pre-impact xi whose next (feedback-chosen) step completes (control.event only)
+    xi_max_closed | float64 | XI | upper basin edge under the event feedback: the largest pre-impact xi whose next (feedback-chosen) step keeps the stance foot on the ground (control.event only)
+    xi_max_closed_reason | string | - | what sets xi_max_closed: lift_off or slip (control.event only)
     """, symbols={"xi_max": r"$\xi_{max}$"})
 
 BASIN_GRID = table("basin_grid", "One initial pre-impact xi iterated with the analytic map", BASE, """

@@ -26,7 +26,10 @@ STABILITY = table(
     closed_loop_map       | float64 | -   | d xi_k+1 / d xi_k of the controlled loop at the cycle, analytic map (control: only)
     closed_loop_parameter | float64 | -   | the closed loop's other eigenvalue, of the event law's parameter (control.event only)
     closed_loop_sim       | float64 | -   | d xi_1 / d xi_0 of the controlled full simulation (control: only)
-    parameter_low         | float64 | -   | smallest value the event law chooses over the basin (pre-impact xi_min ... 2 xi_c), in its unit
+    closed_loop_sim_parameter | float64 | - | the parameter's eigenvalue in the full simulation: ratio of its successive deviations along a run (0 for a middle parameter; control.event only)
+    xi_min_closed         | float64 | XI  | lower basin edge of the controlled loop, pre-impact xi (0: none down to 1e-6 xi_c; control: only)
+    xi_max_closed         | float64 | XI  | upper basin edge of the controlled loop: above it the next step lifts off or slips (control: only)
+    parameter_low         | float64 | -   | smallest value the event law chooses over the controlled loop's basin (xi_min_closed ... xi_max_closed, or 2 xi_c), in its unit
     parameter_high        | float64 | -   | largest value the event law chooses over the basin, in its unit
     saturated_share       | float64 | -   | share of those xi whose value is clipped to the feasible range
     feasible_low          | float64 | -   | low end of the parameter's feasible range (the limits along the cyclic stance), in its unit

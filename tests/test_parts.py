@@ -31,7 +31,7 @@ def test_a_long_batch_is_committed_every_few_seconds_of_work(tmp_path, fake_stud
     index_files = sorted(parts_dir.glob("part-*.json"))
     # points 0..5 precede radius 0.4; 0.15 s each -> a commit every 3 points
     assert caught.value.done == 6 and len(index_files) >= 2
-    assert {p.name.split(".")[1] for p in parts_dir.glob("part-*.parquet")} == {"fake"}
+    assert {p.name.split(".")[1] for p in parts_dir.glob("part-*.arrow")} == {"fake"}
 
     monkeypatch.delenv("ARCSTUDY_FAKE_INTERRUPT")
     monkeypatch.delenv("ARCSTUDY_FAKE_SLEEP")

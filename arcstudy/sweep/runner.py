@@ -15,6 +15,7 @@ Example
 from __future__ import annotations
 
 import functools
+import gc
 import hashlib
 import importlib
 import json
@@ -743,6 +744,52 @@ def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: 
             client.cancel(futures)
 
 
+def _ready_worker(spec: StudySpec, options: Any, parent: int | None = None) -> int:
+    """In a worker, before its first batch: import the study and load its kernels (``_warm_up`` as
+    in a process of its own), find the BLAS libraries (``one_blas_thread``), then freeze what is
+    loaded out of the garbage collector's reach. Returns the worker's process id.
+
+    The freeze keeps the collector from walking numba's and the study's long-lived objects at each
+    full collection and, above all, when the worker ends: tearing down a worker that had loaded the
+    kernels took ~1 s per worker (loaded 2-core machine; ~0.1 s frozen), and the sweep waits for
+    its workers to end (issue 26). A failure here is left for the points to report.
+    """
+    watch_parent(parent)
+    try:
+        _warm_up(spec, options, workers=1)
+        if spec.solver_module:
+            importlib.import_module(spec.solver_module)
+        one_blas_thread()
+    except Exception:  # noqa: BLE001,S110 -- the first point raises it again, as an error row
+        pass
+    gc.collect()
+    gc.freeze()
+    return os.getpid()
+
+
+def _start_workers(spec: StudySpec, options: Any, workers: int, backend: str) -> Iterator[int] | None:
+    """Start the loky workers now, each loading the study (``_ready_worker``), so that their start-up
+    overlaps what the sweep process still does before the first batch (the provenance, the
+    schemas); ``_results`` then runs on the same workers (joblib reuses the executor of the same
+    size). None with one worker (points run in this process) or on dask."""
+    if backend != "loky" or workers < 2:
+        return None
+    parallel = Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered")
+    return parallel(delayed(_ready_worker)(spec, options, os.getpid()) for _ in range(workers))
+
+
+def _workers_ready(starting: Iterator[int] | None, abort: bool = False) -> None:
+    """Wait for the workers ``_start_workers`` started (or, ``abort``, stop waiting: on Ctrl-C)."""
+    if starting is None:
+        return
+    if abort:
+        starting.close()
+        return
+    with closing(starting):
+        for _ in starting:
+            pass
+
+
 def _warm_up(spec: StudySpec, options: Any, workers: int = 1) -> None:
     """Compile (or load) the numba kernels a study uses, once here rather than in every cold worker:
     ``STUDY_KERNELS``, or the study module's ``KERNELS`` when it names them.
@@ -914,6 +961,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
     manifest_path = folder / MANIFEST_FILE
     table_names = spec.table_names()
     table_path = folder / f"{table_names[0]}.parquet"
+    starting = None  # the workers, while they start (``_start_workers``)
     try:
         _check_output(store, manifest_path, digest, force, current)  # again: it may have changed while we waited
         stale = why_not_current(config, folder, current, library_versions()) if reuse and not force else None
@@ -947,6 +995,13 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         accepted = {part.index_path for part in scan.parts}  # the parts found now, and this run's own
         resumed = len(scan.index())
         computed = 0
+        warmed = resumed >= len(points)  # nothing left to compute: no kernels, no workers
+        if not warmed:
+            with cold_start_messages(progress):  # a cold cache compiles here, saying so, before any worker starts
+                _warm_up(spec, config.options, workers)
+            warmed = True
+            # the workers start now and load their study while this process does its own part
+            starting = _start_workers(spec, config.options, workers, backend)
         info = provenance(config, current)  # git and the source hashes once a sweep, not again at its end
         prefetch_pandas_metadata([spec.declaration(name).arrow_schema(coords) for name in table_names
                                   if spec.declaration(name) is not None])
@@ -962,8 +1017,12 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                 cap = 8 * BATCH_CHUNK if spec.batched(config.options) else 256
                 size = size or batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers, cap)
                 if missing:
-                    with cold_start_messages(progress):
-                        _warm_up(spec, config.options, workers)
+                    if not warmed:  # a round of repair after a resume that had nothing left
+                        with cold_start_messages(progress):
+                            _warm_up(spec, config.options, workers)
+                        warmed = True
+                    _workers_ready(starting)
+                    starting = None
                     results = _results(_batches(missing, size), spec, config.options, folder, coords, workers,
                                        backend, client, task)
                     with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
@@ -989,6 +1048,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                                        "and rerun")
         finished = scan.index()
     except KeyboardInterrupt as exc:
+        _workers_ready(starting, abort=True)
         done = len(store.scan(accept=None).index()) if store.parts_dir.exists() else 0
         raise SweepInterrupted(folder, min(done, len(points)), len(points), signal_number(exc)) from None
 

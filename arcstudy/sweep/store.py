@@ -4,7 +4,8 @@ Layout of one sweep, ``OUT/<name>/``::
 
     .lock                                   one writer at a time (``FolderLock``: flock, pid, run token)
     .parts/config.json                      identity of the run in progress (config hash, code, resolved config)
-    .parts/part-A-B-<tok>.<table>.parquet   rows of points A..B of one declared table (Arrow, explicit schema)
+    .parts/part-A-B-<tok>.<table>.arrow     rows of points A..B of one declared table (Arrow IPC file, LZ4,
+                                            explicit schema)
     .parts/part-A-B-<tok>.json              index of those points: config hash, run token, each point's
                                             status (traceback), each data file's rows, bytes and CRC-32;
                                             written last, it is what makes the part count
@@ -274,12 +275,19 @@ class Scan:
         return entries
 
 
-#: Compression of the parts (temporary files, read once by the final table): LZ4 is as small as
-#: snappy on these tables and decodes in about half the CPU time (the final tables keep snappy).
+#: Compression of the parts' Arrow IPC buffers. A part is a temporary file that the final table reads
+#: once: Arrow's own IPC format is read without decoding (the buffers are the columns), where a
+#: parquet part had to be decoded page by page and its values rebuilt. For the trajectories of
+#: issue 26's resume (80 parts, 174 MB of columns): written in 0.38 s of CPU instead of 0.61 s
+#: (parquet, LZ4), read and checked in 0.14 s instead of 0.70 s, the same size (117 MB; the final
+#: tables stay parquet, snappy).
 PART_COMPRESSION = "lz4"
+#: Suffix of a part's data files.
+PART_SUFFIX = ".arrow"
 #: Version of the part index layout (an index of another version is discarded, its points rerun).
-PART_FORMAT = 2
-#: Key of a data part's own description in its parquet schema metadata.
+#: 3: data files in Arrow IPC (2: parquet).
+PART_FORMAT = 3
+#: Key of a data part's own description in its schema metadata.
 PART_METADATA_KEY = b"arcstudy_part"
 
 
@@ -399,8 +407,8 @@ class PartStore:
     def remove_orphans(self, parts: Sequence[Part]) -> None:
         """Delete data files no usable index names (a commit interrupted between data and index)."""
         named = {described["file"] for part in parts for described in part.files.values()}
-        for path in self.parts_dir.glob("part-*.parquet") if self.parts_dir.exists() else []:
-            if path.name not in named:
+        for path in self.parts_dir.glob("part-*") if self.parts_dir.exists() else []:
+            if path.suffix != ".json" and path.name not in named:  # a parquet part of format 2 too
                 path.unlink(missing_ok=True)
 
     def load_index(self) -> dict[int, dict]:
@@ -418,7 +426,7 @@ class PartStore:
 
     def write_part(self, records: Sequence[Mapping[str, Any]], tables: Sequence[tuple[str, Table | None]],
                    coords: Sequence[Column] = ()) -> Path:
-        """Commit finished points: each declared table's rows as a parquet part, then the index.
+        """Commit finished points: each declared table's rows as an Arrow IPC part, then the index.
 
         Parameters
         ----------
@@ -451,10 +459,8 @@ class PartStore:
             data = part_table(chunks, table, coords)
             data = data.replace_schema_metadata({**(data.schema.metadata or {}),
                                                  PART_METADATA_KEY: json.dumps(described).encode()})
-            sink = pa.BufferOutputStream()
-            pq.write_table(data, sink, **parquet_options(data.schema), compression=PART_COMPRESSION)
-            payload = sink.getvalue().to_pybytes()
-            file_name = f"{stem}.{name}.parquet"
+            payload = _ipc_bytes(data)
+            file_name = f"{stem}.{name}{PART_SUFFIX}"
             atomic_write_bytes(self.parts_dir / file_name, payload, make_parents=False)
             files[name] = {"file": file_name, "rows": data.num_rows, "bytes": len(payload),
                            "crc32": zlib.crc32(payload)}
@@ -492,7 +498,7 @@ class PartStore:
         if len(payload) != described["bytes"] or zlib.crc32(payload) != described["crc32"]:
             raise CorruptPart(part, f"its {name} data file {described['file']} does not match its checksum")
         try:
-            data = pq.read_table(pa.BufferReader(payload), use_threads=False)  # threads: more CPU, no faster
+            data = pa.ipc.open_file(pa.BufferReader(payload)).read_all()
         except (pa.ArrowException, OSError) as exc:
             raise CorruptPart(part, f"its {name} data file {described['file']} cannot be decoded: {exc}") from None
         if data.num_rows != described["rows"]:
@@ -545,6 +551,15 @@ class PartStore:
     def clear(self) -> None:
         """Remove the parts folder (after the table is written, or on ``force``)."""
         shutil.rmtree(self.parts_dir, ignore_errors=True)
+
+
+def _ipc_bytes(data: pa.Table) -> bytes:
+    """``data`` as the bytes of an Arrow IPC file, its buffers compressed (``PART_COMPRESSION``)."""
+    sink = pa.BufferOutputStream()
+    options = pa.ipc.IpcWriteOptions(compression=PART_COMPRESSION, use_threads=False)
+    with pa.ipc.new_file(sink, data.schema, options=options) as writer:
+        writer.write_table(data)
+    return sink.getvalue().to_pybytes()
 
 
 def _first_copies(parts: Sequence[pa.Table]) -> list[pa.Table]:

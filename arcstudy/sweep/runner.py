@@ -767,6 +767,19 @@ def _ready_worker(spec: StudySpec, options: Any, parent: int | None = None) -> i
     return os.getpid()
 
 
+def _loads_without_compiling(spec: StudySpec, options: Any) -> bool:
+    """Whether a worker would only load this study's kernels (the cache holds them compiled: ~0.05 s
+    to tell, where the parent's ``_warm_up`` imports the study first), so that the workers may start
+    before it. A study with a warm-up function of its own is warmed up first, as before."""
+    if spec.warm_up:
+        return False
+    if getattr(options, "engine", None) != "fast":
+        return True
+    from arcstudy.sim.compile import is_compiled
+
+    return is_compiled()
+
+
 def _start_workers(spec: StudySpec, options: Any, workers: int, backend: str) -> Iterator[int] | None:
     """Start the loky workers now, each loading the study (``_ready_worker``), so that their start-up
     overlaps what the sweep process still does before the first batch (the provenance, the
@@ -997,11 +1010,16 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         computed = 0
         warmed = resumed >= len(points)  # nothing left to compute: no kernels, no workers
         if not warmed:
-            with cold_start_messages(progress):  # a cold cache compiles here, saying so, before any worker starts
+            # The workers start first, and load their study while this process does its own part,
+            # unless a cold cache must compile: then it does so here, saying so, before any worker starts.
+            early = _loads_without_compiling(spec, config.options)
+            if early:
+                starting = _start_workers(spec, config.options, workers, backend)
+            with cold_start_messages(progress):
                 _warm_up(spec, config.options, workers)
             warmed = True
-            # the workers start now and load their study while this process does its own part
-            starting = _start_workers(spec, config.options, workers, backend)
+            if not early:
+                starting = _start_workers(spec, config.options, workers, backend)
         info = provenance(config, current)  # git and the source hashes once a sweep, not again at its end
         prefetch_pandas_metadata([spec.declaration(name).arrow_schema(coords) for name in table_names
                                   if spec.declaration(name) is not None])

@@ -64,3 +64,28 @@ def test_two_cold_processes_compile_once(tmp_path):
     logs = list((tmp_path / "cache").glob("fast_*.compiled"))
     assert len(logs) == 1
     assert len(logs[0].read_text().splitlines()) == 1  # one line per compilation
+
+
+def test_compiled_kernels_load_without_the_cache_lock(monkeypatch):
+    """Kernels the cache holds compiled load without taking the cache's lock (which orders only
+    the writers), so the workers of a sweep load them at once; the loaded kernel is the cached
+    one (the same results as the process's own)."""
+    from arcstudy.sim import compile as compile_module
+
+    compile_module.load_kernels()  # compiled (the session's warm-up), and loaded here
+    loaded = compile_module._LOADED
+
+    def no_lock(path):
+        raise AssertionError(f"took the lock {path}")
+
+    monkeypatch.setattr(compile_module, "_LOADED", {})  # as in a fresh worker
+    monkeypatch.setattr(compile_module, "_locked", no_lock)
+    module, info = compile_module.load_kernels()
+    assert info["compiled"] == [] and "run_steps" in info["ready"]
+    assert info["key"] in loaded and module is not loaded[info["key"]][0]  # loaded again, from the cache
+    g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+    x0 = cycle_start_state(g.biped, g.path, 1.1 * g.map.xi_c)
+    fresh = simulator_class("fast")(g.biped, g.path, sample_rate=0.0).run(*x0, 2, record=False)
+    monkeypatch.setattr(compile_module, "_LOADED", loaded)
+    before = simulator_class("fast")(g.biped, g.path, sample_rate=0.0).run(*x0, 2, record=False)
+    assert [s.xi_pre for s in fresh.steps] == [s.xi_pre for s in before.steps]

@@ -1,6 +1,7 @@
-"""Columnar parts: each worker commits Arrow/Parquet parts at least every COMMIT_SECONDS of work,
+"""Columnar parts: each worker commits Arrow IPC parts at least every COMMIT_SECONDS of work,
 whatever the batch size, and the final table is streamed from them in point order, the same table
-as a clean run's whatever the parts' order or interleaving."""
+as a clean run's whatever the parts' order or interleaving, whether it is written as the parts come
+(``TableStream``) or after the sweep."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import pytest
 from arcstudy.sweep import runner
 from arcstudy.sweep.config import coordinate_columns, expand, parse_config
 from arcstudy.sweep.runner import SweepInterrupted, run_point_tables, run_sweep
-from arcstudy.sweep.store import PARTS_DIR, PartStore
+from arcstudy.sweep.store import PARTS_DIR, PartStore, TableStream
 
 
 def _config(radii, name="parts"):
@@ -73,3 +74,47 @@ def test_a_part_without_its_index_does_not_count(tmp_path, fake_studies):
     result = run_sweep(config, tmp_path, progress=False)
     assert (result.resumed, result.computed) == (0, 4)
     assert result.read_table()["point"].tolist() == [0, 1, 2, 3]
+
+
+def _manual_parts(tmp_path, chunks, config):
+    spec, points = config.spec, expand(config)
+    coords = coordinate_columns(config)
+    records = [run_point_tables(spec, None, point) for point in points]
+    store = PartStore(tmp_path / "manual")
+    tables = [(name, spec.declaration(name)) for name in spec.table_names()]
+    for chunk in chunks:
+        store.write_part([records[i] for i in chunk], tables, coords)
+    return store, tables, coords
+
+
+def test_a_table_streamed_as_the_parts_come_is_the_one_written_after_the_sweep(tmp_path, fake_studies):
+    """Parts committed out of order (as two workers do): the stream appends each once the points
+    before it are in, and gives the file stream_table writes from the same parts, row groups included."""
+    config = _config([0.0, 0.1, 0.2, 0.4])
+    store, tables, coords = _manual_parts(tmp_path, [[2, 3]], config)
+    stream = TableStream(store, tables, coords, {"x": 1})
+    stream.advance()
+    assert stream.frontier == 0 and not stream.abandoned  # points 0-1 are missing: nothing written yet
+    for chunk in ([0, 1], [6, 7], [4, 5]):
+        store.write_part([run_point_tables(config.spec, None, expand(config)[i]) for i in chunk], tables, coords)
+        stream.advance()
+    assert stream.frontier == 8
+    done = stream.finish(store.scan().parts, 8)
+    streamed_file, rows = done["fake"]
+    after, after_rows = store.stream_table(tmp_path / "after.parquet", "fake", config.spec.declaration("fake"),
+                                           coords, {"x": 1})
+    assert rows == after_rows == 8
+    pd.testing.assert_frame_equal(pd.read_parquet(streamed_file), pd.read_parquet(after))
+    assert pq.ParquetFile(streamed_file).metadata.num_row_groups == pq.ParquetFile(after).metadata.num_row_groups == 4
+    assert pq.read_schema(streamed_file).metadata == pq.read_schema(after).metadata  # provenance, pandas' key
+
+
+def test_parts_that_interleave_abandon_the_stream_and_leave_no_file(tmp_path, fake_studies):
+    """Interleaved point ranges cannot be appended in order: the stream gives up, removes what it had
+    written, and the table is then written after the sweep as before."""
+    config = _config([0.0, 0.1, 0.2, 0.4])
+    store, tables, coords = _manual_parts(tmp_path, [[0, 1], [2, 4], [3, 5]], config)
+    stream = TableStream(store, tables, coords, {"x": 1})
+    stream.advance()
+    assert stream.abandoned and stream.finish(store.scan().parts, 6) is None
+    assert not list((tmp_path / "manual").glob(".fake.parquet.*"))

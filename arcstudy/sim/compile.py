@@ -192,6 +192,15 @@ def load_kernels(kernels=STUDY_KERNELS):
     directory.mkdir(parents=True, exist_ok=True)
     log_path = directory / f"fast_{key}.compiled"
     compiled = []
+    if key not in _LOADED and (directory / f"fast_{key}.py").exists() and set(wanted) <= compiled_kernels(log_path):
+        # All compiled already: load without the lock, which only orders writers. Two workers of a
+        # sweep that start together then load at once instead of one after the other (~0.5 s of
+        # CPU each; numba's cache files are written by atomic renames, safe to read meanwhile).
+        module = _module(key, source)[0]
+        result = (module, {"path": str(directory / f"fast_{key}.py"), "key": key,
+                           "seconds": time.perf_counter() - start, "compiled": [], "ready": set(wanted)})
+        _LOADED[key] = result
+        return result
     with _locked(directory / f"fast_{key}.lock"):
         module = _LOADED[key][0] if key in _LOADED else _module(key, source)[0]
         cold = [name for name in wanted if name not in compiled_kernels(log_path)]

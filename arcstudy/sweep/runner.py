@@ -63,6 +63,7 @@ from arcstudy.sweep.store import (
     FolderLock,
     FolderLocked,
     PartStore,
+    TableStream,
     prefetch_pandas_metadata,
     read_json,
     scalar,
@@ -762,7 +763,6 @@ def _ready_worker(spec: StudySpec, options: Any, parent: int | None = None) -> i
         one_blas_thread()
     except Exception:  # noqa: BLE001,S110 -- the first point raises it again, as an error row
         pass
-    gc.collect()
     gc.freeze()
     return os.getpid()
 
@@ -975,6 +975,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
     table_names = spec.table_names()
     table_path = folder / f"{table_names[0]}.parquet"
     starting = None  # the workers, while they start (``_start_workers``)
+    stream = None  # the final tables, written as the parts come (``TableStream``)
     try:
         _check_output(store, manifest_path, digest, force, current)  # again: it may have changed while we waited
         stale = why_not_current(config, folder, current, library_versions()) if reuse and not force else None
@@ -1023,6 +1024,9 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         info = provenance(config, current)  # git and the source hashes once a sweep, not again at its end
         prefetch_pandas_metadata([spec.declaration(name).arrow_schema(coords) for name in table_names
                                   if spec.declaration(name) is not None])
+        stream = TableStream(store, [(name, spec.declaration(name)) for name in table_names], coords, info,
+                             accepted, {token})
+        stream.advance()  # the saved parts up to the first missing point, while the workers start
         task = {"owner": (digest, token), "parent": os.getpid(), "timeout": point_timeout}
         bar = tqdm(total=len(points), initial=resumed, desc=config.name, unit="pt", file=sys.stderr,
                    disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
@@ -1046,10 +1050,13 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                     with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
                         for summaries in results:
                             bar.update(len(summaries))
+                            stream.advance()
                 scan = store.scan(accept=accepted, tokens={token})
                 _discard(store, scan.discarded, say)  # written by an orphan of an ended sweep
+                streamed = stream.finish(scan.parts, len(points))
                 try:
-                    staged_tables, rows = _stage_tables(store, scan, folder, spec, coords, info, config.options)
+                    staged_tables, rows = _stage_tables(store, scan, folder, spec, coords, info, config.options,
+                                                        streamed)
                     break
                 except CorruptPart as exc:
                     say(f"{exc.part.index_path}: {exc.reason}: discarded; its points "
@@ -1067,8 +1074,14 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         finished = scan.index()
     except KeyboardInterrupt as exc:
         _workers_ready(starting, abort=True)
+        if stream is not None:
+            stream.abandon()
         done = len(store.scan(accept=None).index()) if store.parts_dir.exists() else 0
         raise SweepInterrupted(folder, min(done, len(points)), len(points), signal_number(exc)) from None
+    except BaseException:
+        if stream is not None:
+            stream.abandon()
+        raise
 
     counts = Counter(record["status"] for record in finished.values())
     status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}
@@ -1112,17 +1125,24 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
 
 
 def _stage_tables(store: PartStore, scan, folder: Path, spec: StudySpec, coords: Sequence[Column],
-                  info: Mapping[str, Any], options: Any = None) -> tuple[dict[str, str], dict[str, int]]:
+                  info: Mapping[str, Any], options: Any = None,
+                  streamed: Mapping[str, tuple[str, int]] | None = None) -> tuple[dict[str, str], dict[str, int]]:
     """Every final table written under a temporary name beside its place: ({table: temporary
-    file}, {table: rows}). On any exception (a corrupt part, Ctrl-C) the temporary files are removed."""
+    file}, {table: rows}). ``streamed``: the declared tables a ``TableStream`` wrote already
+    (``{table: (temporary file, rows)}``). On any exception (a corrupt part, Ctrl-C) the temporary
+    files are removed."""
     table_names = spec.table_names()
     finished = scan.index()
     staged_tables: dict[str, str] = {}
     rows: dict[str, int] = {}
+    streamed = dict(streamed or {})
     try:
         for name in table_names:
             declared = spec.declaration(name)
             target = folder / f"{name}.parquet"
+            if declared is not None and name in streamed:
+                staged_tables[name], rows[name] = streamed.pop(name)
+                continue
             if declared is not None:
                 if name == table_names[0] or store.table_parts(name, scan.parts):
                     staged_tables[name], rows[name] = store.stream_table(target, name, declared, coords, info,
@@ -1142,7 +1162,7 @@ def _stage_tables(store: PartStore, scan, folder: Path, spec: StudySpec, coords:
                     write_table(Path(tmp), frame, info)
                 staged_tables[name], rows[name] = tmp, len(frame)
     except BaseException:
-        for tmp in staged_tables.values():
+        for tmp in [*staged_tables.values(), *(tmp for tmp, _ in streamed.values())]:
             Path(tmp).unlink(missing_ok=True)
         raise
     return staged_tables, rows

@@ -344,7 +344,8 @@ class PartStore:
         """The index files of the committed parts."""
         return sorted(self.parts_dir.glob("part-*.json")) if self.parts_dir.exists() else []
 
-    def scan(self, accept: set[Path] | None = None, tokens: set[str] | None = None) -> Scan:
+    def scan(self, accept: set[Path] | None = None, tokens: set[str] | None = None,
+             skip: set[Path] | frozenset = frozenset()) -> Scan:
         """The usable parts, each index checked against its files by a stat (no data is read: the
         CRC is checked as the final table streams them, ``stream_table``).
 
@@ -352,10 +353,12 @@ class PartStore:
         another config (``config_hash``), or if one of its data files is missing or of another size.
         ``accept``/``tokens``: only those index files, or the parts of those runs, count (the
         parts found when a sweep started, and its own); others are discarded as written by a
-        sweep that had ended.
+        sweep that had ended. ``skip``: index files not read again (known already, ``TableStream``).
         """
         parts, discarded = [], []
         for path in self.part_files():
+            if path in skip:
+                continue
             try:
                 data = read_json(path)
                 if not isinstance(data, dict) or data.get("format") != PART_FORMAT:
@@ -532,10 +535,7 @@ class PartStore:
                 groups.append([])
             groups[-1].append(part)
             reach = max(reach, part.last)
-        schema = table.arrow_schema(coords)
-        # pandas' key (how to restore its dtypes), for the schema rather than for one part's data
-        metadata = {**(pandas_metadata(schema) or {}), METADATA_KEY: json.dumps(provenance).encode()}
-        schema = schema.with_metadata(metadata)
+        schema, metadata = final_schema(table, coords, provenance)
         rows = 0
         with staged(path, replace) as tmp, pq.ParquetWriter(tmp, schema, **parquet_options(schema)) as writer:
             for group in groups:
@@ -551,6 +551,119 @@ class PartStore:
     def clear(self) -> None:
         """Remove the parts folder (after the table is written, or on ``force``)."""
         shutil.rmtree(self.parts_dir, ignore_errors=True)
+
+
+def final_schema(table: Table, coords: Sequence[Column], provenance: Mapping[str, Any]) -> tuple[pa.Schema, dict]:
+    """(schema, its metadata) of a final table: the declaration's columns, pandas' key (how to
+    restore its dtypes, for the schema rather than for one part's data) and the provenance."""
+    schema = table.arrow_schema(coords)
+    metadata = {**(pandas_metadata(schema) or {}), METADATA_KEY: json.dumps(provenance).encode()}
+    return schema.with_metadata(metadata), metadata
+
+
+class TableStream:
+    """The final tables of the declared tables, written while the sweep still runs.
+
+    A part is appended as soon as every point before it is in the table (the *frontier*): the
+    saved parts of a resume up to its first missing point at once, the others as the batches
+    that precede them finish. At the end only what the last batches committed is left to write,
+    so the final assembly, which decodes and encodes every row, overlaps the computation instead
+    of following it (issue 26). The file is what ``PartStore.stream_table`` writes from the same
+    parts: the same schema, rows and row groups (one per part).
+
+    Only parts of consecutive points that follow each other without overlap are streamed. Anything
+    else (parts that interleave or repeat points, as a dask rerun may leave; a part that fails its
+    checksum) abandons the stream: ``finish`` then returns None and the caller writes the tables
+    from the parts as before, where a corrupt part is discarded and its points run again.
+    ``accept``, ``tokens``: which parts count, as for ``PartStore.scan``.
+    """
+
+    def __init__(self, store: PartStore, tables: Sequence[tuple[str, Table | None]], coords: Sequence[Column],
+                 provenance: Mapping[str, Any], accept: set[Path] | None = None, tokens: set[str] | None = None):
+        self.store, self.coords, self.provenance = store, coords, provenance
+        self.tables = [(name, table) for name, table in tables if table is not None]
+        self.accept, self.tokens = accept, tokens
+        self.frontier = 0
+        self.known: dict[Path, Part] = {}
+        self.written: set[Path] = set()
+        self.writers: dict[str, tuple[str, pq.ParquetWriter, dict, list[int]]] = {}
+        self.abandoned = False
+
+    def _writer(self, name: str, table: Table):
+        if name not in self.writers:
+            path = self.store.out_dir / f"{name}.parquet"
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            os.close(fd)
+            try:
+                os.chmod(tmp, _FILE_MODE)
+                schema, metadata = final_schema(table, self.coords, self.provenance)
+                writer = pq.ParquetWriter(tmp, schema, **parquet_options(schema))
+            except BaseException:
+                Path(tmp).unlink(missing_ok=True)
+                raise
+            self.writers[name] = (tmp, writer, metadata, [0])
+        return self.writers[name]
+
+    def advance(self) -> None:
+        """Append every part now on disk that continues the tables from the frontier."""
+        if self.abandoned:
+            return
+        try:
+            for part in self.store.scan(accept=self.accept, tokens=self.tokens, skip=set(self.known)).parts:
+                self.known[part.index_path] = part
+            waiting = {}
+            for part in self.known.values():
+                if part.index_path not in self.written:
+                    if part.first < self.frontier or part.first in waiting:  # overlaps what is written
+                        raise _NotStreamable()
+                    waiting[part.first] = part
+            while self.frontier in waiting:
+                part = waiting.pop(self.frontier)
+                if len(part.points) != part.last - part.first + 1 or len(set(part.points)) != len(part.points):
+                    raise _NotStreamable()
+                for name, table in self.tables:
+                    if name in part.files:
+                        data = self.store.read_part(part, name)
+                        _, writer, metadata, rows = self._writer(name, table)
+                        writer.write_table(data.replace_schema_metadata(metadata))
+                        rows[0] += data.num_rows
+                self.written.add(part.index_path)
+                self.frontier = part.last + 1
+        except (_NotStreamable, CorruptPart):
+            self.abandon()
+
+    def finish(self, parts: Sequence[Part], total: int) -> dict[str, tuple[str, int]] | None:
+        """The streamed tables, ``{table: (temporary file, rows)}``, once ``parts`` (the final scan)
+        are all written and hold the ``total`` points; None (the stream abandoned) otherwise."""
+        self.advance()
+        if self.abandoned or self.frontier != total or {part.index_path for part in parts} != self.written:
+            self.abandon()
+            return None
+        done = {}
+        try:
+            for name, (tmp, writer, _, rows) in self.writers.items():
+                writer.close()
+                done[name] = (tmp, rows[0])
+        except BaseException:
+            self.abandon()
+            raise
+        self.writers = {}
+        return done
+
+    def abandon(self) -> None:
+        """Stop streaming and remove what was written (also on Ctrl-C)."""
+        self.abandoned = True
+        for tmp, writer, _, _ in self.writers.values():
+            try:
+                writer.close()
+            except Exception:  # noqa: BLE001,S110 -- the file is removed anyway
+                pass
+            Path(tmp).unlink(missing_ok=True)
+        self.writers = {}
+
+
+class _NotStreamable(Exception):
+    """Parts that a ``TableStream`` cannot append in order (it is abandoned)."""
 
 
 def _ipc_bytes(data: pa.Table) -> bytes:

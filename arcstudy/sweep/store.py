@@ -587,6 +587,7 @@ class TableStream:
         self.known: dict[Path, Part] = {}
         self.written: set[Path] = set()
         self.writers: dict[str, tuple[str, pq.ParquetWriter, dict, list[int]]] = {}
+        self.finished: list[str] = []  # the files ``finish`` handed over (removed by ``abandon`` until renamed)
         self.abandoned = False
 
     def _writer(self, name: str, table: Table):
@@ -644,6 +645,7 @@ class TableStream:
             for name, (tmp, writer, _, rows) in self.writers.items():
                 writer.close()
                 done[name] = (tmp, rows[0])
+                self.finished.append(tmp)
         except BaseException:
             self.abandon()
             raise
@@ -651,8 +653,12 @@ class TableStream:
         return done
 
     def abandon(self) -> None:
-        """Stop streaming and remove what was written (also on Ctrl-C)."""
+        """Stop streaming and remove what was written, including the files ``finish`` handed over and
+        that are not yet in place (also on Ctrl-C)."""
         self.abandoned = True
+        for tmp in self.finished:
+            Path(tmp).unlink(missing_ok=True)
+        self.finished = []
         for tmp, writer, _, _ in self.writers.values():
             try:
                 writer.close()

@@ -23,10 +23,15 @@ from arcstudy.declare import as_rows
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.ground import FLAT
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
-from arcstudy.studies import basin, simulation, step_height, terrain
+from arcstudy.studies.basin import point as basin
+from arcstudy.studies.simulation import point as simulation
+from arcstudy.studies.step_height import point as step_height
+from arcstudy.studies.terrain import point as terrain
 from arcstudy.studies.common import PointFailure, prepare
-from arcstudy.sweep.options import (BasinOptions, SimulationOptions, StepHeightOptions,
-                                    TerrainOptions)
+from arcstudy.studies.basin.options import BasinOptions
+from arcstudy.studies.simulation.options import SimulationOptions
+from arcstudy.studies.step_height.options import StepHeightOptions
+from arcstudy.studies.terrain.options import TerrainOptions
 from conftest import REPO_ROOT, subprocess_env
 
 #: The robot of the issue: 1.0 m legs, a 12 kg torso.
@@ -146,7 +151,7 @@ def test_the_issues_reproduction_finishes_with_named_outcomes(tmp_path):
     robot = tmp_path / "long-legs.yaml"
     robot.write_text(LONG_LEGS_FILE)
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "arcstudy.cli", "sweep", str(REPO_ROOT / "configs/paper/rough-ground-terrain.yaml"),
+    command = [sys.executable, "-m", "arcstudy.cli", "sweep", str(REPO_ROOT / "configs/beyond-paper/rough-ground-terrain.yaml"),
                "--robot", str(robot), "--workers", "1", "--quiet", "--out", str(out),
                "--set", "sweep.radius=[0.0, 0.2]", "--set", "terrain.runs=4", "--set", "terrain.max_steps=30",
                "--set", "terrain.mesh_xi=5", "--set", "terrain.mesh_heights=4", "--set", "terrain.cache_mesh=false",
@@ -174,7 +179,7 @@ def heavy_configs():
     """The rough-ground configs composed with robots/heavy-torso.yaml (which states no speed)."""
     from arcstudy.sweep.compose import load_composed
 
-    return {name: load_composed(REPO_ROOT / "configs/paper" / f"{name}.yaml", robot_file=HEAVY)
+    return {name: load_composed(REPO_ROOT / "configs/beyond-paper" / f"{name}.yaml", robot_file=HEAVY)
             for name in ("rough-ground-step-height", "rough-ground-terrain")}
 
 

@@ -22,24 +22,34 @@ out within the step):
   §5) on a fine th3 grid spanning every touchdown, in closed form: xi(t) = exp(2 (G(t) - G(t0)))
   xi0 + exp(2 G(t)) (W(t) - W(t0)), G = int K2, W = int K1 exp(-2 G). The step rocks back (a
   fall) when xi reaches 0 before th3_td: xi_start below exp(2 G(t0)) max_t (W(t0) - W(t)).
+- **Stance limits.** Along the zero dynamics every limit of the stance foot (R_y >= 0; with finite
+  friction |R_x| <= mu R_y; R = a + b xi on the path, eq. 60) is affine in the start xi at each
+  th3: with xi >= 0 they bound the start from below and above (``start_bounds``). After an
+  off-nominal impact the state is off the path: the outputs' errors decay by the closed loop's
+  exact e'' + Kd e' + Kp e = 0, and their accelerations move the reaction by P e''(t) (P from the
+  mass matrix and the CoM Jacobian at the post-impact state). Over the transient the reaction is
+  the path's plus that (``transient_reaction``); a margin that falls through zero is a lift-off or a
+  slip, as the simulator sees it (``transient_margins``): the failure modes Monte Carlo finds
+  along the stance, most of them within 0.1 s of a step up.
 - **Chain.** States (xi_pre, h): the pre-impact xi and the height just landed on, on a fixed grid
   (xi around xi_c, h on +-4 sigma). The next height's probability is shared between the height
   nodes by hat functions (``analysis.markov``'s rule), cut at the trip height; the next xi by hat
   functions in xi; rocking back removes, per state cell, the fraction of the cell below its
-  critical xi (a continuous fraction, not a node's all-or-nothing). MFPT = (I - Q)^-1 1 from
-  (xi_c, 0).
+  critical xi (a continuous fraction, not a node's all-or-nothing), and the transient's lift-off
+  or slip the share of the state's cell (xi_pre, h) where its margin is below zero. MFPT = (I - Q)^-1 1 from (xi_c, 0).
 
 Every piece is a smooth function of the gait's parameters at a fixed grid, so the MFPT is
 continuous in them and differentiable between the grid's hat-function kinks, and it costs a few
-milliseconds. What it leaves out (tested against the landed chain and Monte Carlo, D140s): the
-tracking transients after an off-nominal impact, lift-off and slipping along the stance, scuffing
-at mid-swing.
+milliseconds. What it leaves out (tested against the landed chain and Monte Carlo, D143, D240): the
+transient's effect on xi (the chain still restarts each step on the path at the impact's
+momentum) and on th3(t), scuffing at mid-swing.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -47,8 +57,10 @@ from scipy import sparse
 from scipy.sparse.linalg import spsolve
 from scipy.special import ndtr
 
-from ..control.reference import ReferencePath
+from ..control.reference import H_0, H_Q, Q_H, Q_TH3, ReferencePath
+from ..control.tracking import Gains
 from ..model.biped import Biped
+from .cycle import ground_reaction_coefficients
 from .poincare import path_quantities
 
 #: th3 samples of the zero dynamics over the extended step [-].
@@ -65,6 +77,14 @@ CREST_POINTS = 41
 #: Landing heights at which the impact map is evaluated (Chebyshev points over the height grid;
 #: D(h) and th3_new(h) are smooth, a polynomial through them serves every height) [-].
 IMPACT_NODES = 5
+#: The tracking transient after an impact is followed over this many 1 / omega (omega = sqrt(Kp),
+#: the slowest output; its error is then below 0.3 % of the impact's) on this many samples [-].
+TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 21
+#: The simulator's "a margin that starts below zero is not seen" is blurred over this fraction of
+#: M g of the margin just after the impact [-].
+TRANSIENT_BLUR = 0.02
+#: Numbers per landing height of ``StepModel.landing`` [-].
+LANDING_PIECES = 27
 #: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
 #: causes (checked: the stationary distribution's mass at the grid's ends is reported).
 XI_SPAN = 0.5
@@ -95,8 +115,10 @@ class SurrogateResult:
 class StepModel:
     """The analytic step-to-step map of one designed gait on ground of any height."""
 
-    def __init__(self, biped: Biped, path: ReferencePath, friction: float = math.inf):
+    def __init__(self, biped: Biped, path: ReferencePath, friction: float = math.inf, gains: Gains = Gains()):
         self.biped, self.path, self.friction = biped, path, friction
+        self.kp, self.kd = np.asarray(gains.kp, float), np.asarray(gains.kd, float)
+        self.momentum = True  # the transient's momentum in the start xi (start_xi)
         step = path.th3_i - path.th3_f
         t = np.linspace(path.th3_i + EXTENSION * step, path.th3_f - EXTENSION * step, GRID_POINTS)  # descending
         q = path.q(t)
@@ -112,6 +134,7 @@ class StepModel:
         self._W = lambda x: W(x) - W(path.th3_i)
         self._t, self._g_values = ascending, g_values
         self._I = CubicSpline(ascending, I_sigma[::-1])
+        self._stance = self._stance_constraints(along, ascending, friction)
         height = np.asarray(gen.swing_foot_vec(q, p)[1], float)[::-1]   # ascending th3
         self.trip_height = float(CubicSpline(ascending, height)(0.0))
         # the descending branch: from the highest point before th3 = 0 down to the lowest point past
@@ -125,6 +148,22 @@ class StepModel:
         self._touchdown = CubicSpline(h_branch, t_branch)
         self.lowest_landing = float(h_branch[0])
 
+    def _stance_constraints(self, along: dict, ascending: np.ndarray, friction: float):
+        """The stance foot's limits along the extended step as ``alpha(th3) + beta(th3) xi >= 0``:
+        R_y >= 0 (lift-off) and, with finite friction, mu R_y -+ R_x >= 0 (slip), R = a + b xi the
+        ground reaction on the path (eq. 60, ``analysis.cycle.ground_reaction_coefficients``).
+        Returns th3 -> the (constraints, 2) coefficients."""
+        # x_G, I_sigma and dy_G/dth3 in one spline: their first and x_G's second derivative
+        fit = CubicSpline(ascending, np.stack([along[k][::-1] for k in ("x_G", "I_sigma", "dy_G")], axis=1))
+        d1, d2 = fit(ascending, 1), fit(ascending, 2)
+        prof = SimpleNamespace(I_sigma=along["I_sigma"][::-1], dI_sigma=d1[:, 1], dx_g=d1[:, 0], d2x_g=d2[:, 0],
+                               dy_g=along["dy_G"][::-1], d2y_g=d1[:, 2], K1=along["K1"][::-1], K2=along["K2"][::-1])
+        (ax, bx), (ay, by) = ground_reaction_coefficients(prof, self.biped.total_mass, self.biped.robot.gravity)
+        self._reaction = CubicSpline(ascending, np.stack([np.stack([ax, bx], -1), np.stack([ay, by], -1)], 1))  # (N, 2, 2)
+        #: (constraints, 2): each limit's weights on (R_x, R_y): R_y, mu R_y - R_x, mu R_y + R_x >= 0
+        self._load = np.array([[0.0, 1.0]] + ([[-1.0, friction], [1.0, friction]] if math.isfinite(friction) else []))
+        return lambda th3: np.einsum("cr,...rk->...ck", self._load, self._reaction(th3))  # (..., c, 2): alpha, beta
+
     # --- pieces --------------------------------------------------------------------------------
     def touchdown(self, g):
         """th3 where the swing foot comes down to ground ``g`` [m] (array) [rad]."""
@@ -133,18 +172,120 @@ class StepModel:
     def impact(self, g: float) -> tuple[float, float, bool, float]:
         """(D, th3_new, admissible, friction ratio needed at the landing foot) of the held impact
         landing on ``g``: xi_start = D xi_pre."""
+        return self.landing(g)[:4]
+
+    def landing(self, g: float) -> tuple:
+        """``impact``'s four numbers, then what the tracking transient after it needs
+        (``transient_margins``), all at a unit rate th3' = -1 before the impact: the output errors e0
+        (4,) and their rates de0 (4,) just after it, the post-impact th3', the reaction's gain on
+        the outputs' accelerations P (2, 4) [N per m/s^2 or rad/s^2], the pre-impact rate per
+        sqrt(2 xi_pre), 1 / |sigma-| at the unit rate, sigma+ at that rate per |sigma-| [-] and
+        the momentum's gain on the outputs' errors, -M g dx_G/de (4,) [N per m or rad]."""
         t = float(self.touchdown(g))
         q = self.path.q(t)
         dq = -self.path.dq_dth3(t)  # th3' = -1 (the impact is linear in the rate)
         try:
             imp = self.biped.impact(q, dq, friction=self.friction, landing=("stick",))
         except (TypeError, ValueError, np.linalg.LinAlgError):  # no mode pair solves: not admissible
-            return math.nan, math.nan, False, math.nan
+            return (math.nan, math.nan, False, math.nan) + (math.nan,) * (LANDING_PIECES - 4)
         if not imp.admissible:
-            return math.nan, math.nan, False, math.nan
+            return (math.nan, math.nan, False, math.nan) + (math.nan,) * (LANDING_PIECES - 4)
         sigma_minus = -float(self._I(t))
-        sigma_plus = float(self.biped.momentum_row(imp.q) @ imp.dq)
-        return (sigma_plus / sigma_minus) ** 2, float(imp.q[4]), bool(imp.admissible), float(imp.friction_landing)
+        qp, dqp = np.asarray(imp.q, float), np.asarray(imp.dq, float)
+        sigma_plus = float(self.biped.momentum_row(qp) @ dqp)
+        slope = self.path.h(float(qp[4]), 1)
+        e0 = H_Q @ qp + H_0 - self.path.h(float(qp[4]))  # the tracking controller's errors (control.tracking)
+        de0 = H_Q @ dqp - slope * dqp[4]
+        J = self.biped.com_jacobian(qp)
+        P = self.reaction_gain(qp, J, slope)
+        # the momentum the transient adds: d sigma / dt = -M g x_G + ..., x_G moved by J_x Q_H e(t)
+        k_sigma = -self.biped.total_mass * self.biped.robot.gravity * (J[0] @ Q_H)
+        return ((sigma_plus / sigma_minus) ** 2, float(qp[4]), bool(imp.admissible), float(imp.friction_landing),
+                *e0, *de0, float(dqp[4]), *P.ravel(), 1.0 / abs(sigma_minus), sigma_plus / abs(sigma_minus),
+                *k_sigma)
+
+    def reaction_gain(self, q, J=None, slope=None) -> np.ndarray:
+        """d(R_x, R_y) / d(e'') at q: the ground reaction's response to the outputs' accelerations
+        e'' (the tracking's -Kp e - Kd e'), through q'' = c th3'' + Q_H e'' with th3'' from the
+        unactuated row, D_5 q'' + H_5 = 0 (``control.tracking``) [N / (m/s^2 or rad/s^2)]."""
+        D = self.biped.mass_matrix(q)
+        c = Q_H @ (self.path.h(float(q[4]), 1) if slope is None else slope) + Q_TH3
+        J = self.biped.com_jacobian(q) if J is None else J
+        return self.biped.total_mass * (J @ Q_H - np.outer(J @ c, D[4] @ Q_H) / (D[4] @ c))
+
+    def output_accelerations(self, e0, de0, t):
+        """e''(t) of the closed loop's outputs from (e0, de0) at t = 0: e'' + Kd e' + Kp e = 0 per
+        output, exactly (computed torque), broadcasting e0, de0 (..., 4) against t (T,) -> (..., T, 4)."""
+        e0, de0 = np.asarray(e0, float)[..., None, :], np.asarray(de0, float)[..., None, :]
+        t = np.asarray(t, float)[:, None]
+        disc = self.kd * self.kd - 4.0 * self.kp
+        if np.allclose(disc, 0.0, atol=1e-9 * np.max(self.kd) ** 2):  # critically damped: (e0 + b t) e^{-w t}
+            w = 0.5 * self.kd
+            b = de0 + w * e0
+            return np.exp(-w * t) * (w * w * e0 - 2.0 * w * b + w * w * b * t)
+        root = np.sqrt(disc.astype(complex))
+        r1, r2 = 0.5 * (-self.kd + root), 0.5 * (-self.kd - root)
+        c2 = (de0 - r1 * e0) / (r2 - r1)
+        c1 = e0 - c2
+        return np.real(r1 * r1 * c1 * np.exp(r1 * t) + r2 * r2 * c2 * np.exp(r2 * t))
+
+    def start_xi(self, pieces: np.ndarray, xi_pre: np.ndarray, transient: bool = True) -> np.ndarray:
+        """xi where the stance starts, per landing (rows of ``pieces``) and pre-impact xi: (n_h, n_e).
+
+        The impact gives sigma+ = sqrt(D) sigma-; with ``transient`` the decay of the outputs' errors
+        adds -M g dx_G/de . int_0^inf e dt to the momentum (int e dt = (e0' + Kd e0) / Kp exactly,
+        from e'' + Kd e' + Kp e = 0), counted at th3+ [(kg m^2/s)^2]."""
+        D = pieces[:, 0]
+        if not transient:
+            return D[:, None] * xi_pre[None, :]
+        e0, de0u, inv_sigma, unit_plus, k_sigma = (pieces[:, 4:8], pieces[:, 8:12], pieces[:, 21], pieces[:, 22],
+                                                   pieces[:, 23:27])
+        rate = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] * inv_sigma[:, None]      # th3' before [rad/s]
+        area = (de0u[:, None, :] * rate[..., None] + self.kd * e0[:, None, :]) / self.kp    # (n_h, n_e, 4)
+        sigma = unit_plus[:, None] * np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] + np.einsum("jek,jk->je", area, k_sigma)
+        return 0.5 * sigma * sigma
+
+    def transient_reaction(self, pieces: np.ndarray, xi_pre: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The stance foot's ground reaction (R_x, R_y) at the times ``t`` (T,) after the impact,
+        per landing and pre-impact xi: (n_h, n_e, T, 2) [N].
+
+        ``pieces`` (n_h, LANDING_PIECES) are ``landing``'s numbers at each landing height, ``xi_pre``
+        (n_e,) the pre-impact xi [(kg m^2/s)^2]. The reaction is the path's, R = a + b xi at
+        th3(t) ~ th3+ + th3'+ t (eq. 60), plus P e''(t): the outputs' exact closed-loop accelerations
+        (``output_accelerations``) from the impact's errors e0 and e0' (the latter proportional to
+        the rate), through the reaction's gain P. Left out: the errors' own, smaller, effect on
+        the CoM's velocity terms and on th3(t)."""
+        j = pieces
+        e0, de0u, w0u = j[:, 4:8], j[:, 8:12], j[:, 12]
+        P, inv_sigma = j[:, 13:21].reshape(-1, 2, 4), j[:, 21]
+        th3_new, D = j[:, 1], j[:, 0]
+        rate = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] * inv_sigma[:, None]      # (n_h, n_e)
+        edd = self.output_accelerations(e0[:, None, :], de0u[:, None, :] * rate[..., None], t)  # (n_h, n_e, T, 4)
+        th3 = th3_new[:, None, None] + (w0u[:, None] * rate)[..., None] * t               # (n_h, n_e, T)
+        xi = self.propagate(th3_new[:, None, None], self.start_xi(pieces, xi_pre, self.momentum)[..., None], th3)
+        ab = self._reaction(th3)                                                          # (n_h, n_e, T, 2, 2)
+        return ab[..., 0] + ab[..., 1] * xi[..., None] + np.einsum("jab,jetb->jeta", P, edd)
+
+    def transient_margins(self, pieces: np.ndarray, xi_pre: np.ndarray) -> np.ndarray:
+        """How far the stance foot's limits stay from failing while the tracking transient after
+        an off-nominal impact dies out (``transient_reaction``, over TRANSIENT_TIME / omega, omega
+        = sqrt(Kp) of the slowest output), per landing and pre-impact xi: (n_h, n_e); <= 0 is a
+        lift-off or a slip [N].
+
+        The simulator ends a step where a margin (R_y, and mu R_y -+ R_x with finite friction)
+        crosses zero from above: one already below zero just after the impact, which only rises,
+        is not seen (a landing whose foot would physically lift off at once; left as the simulator
+        has it, since its walks are what the MFPT predicts). So a margin counts by its lowest value
+        when it starts above zero, and cannot fail when it starts below (blurred over
+        TRANSIENT_BLUR M g of its starting value, so that the share stays continuous in the gait).
+        """
+        t = np.linspace(0.0, TRANSIENT_TIME / float(np.min(np.sqrt(self.kp))), TRANSIENT_POINTS)
+        margin = self.transient_reaction(pieces, xi_pre, t) @ self._load.T                # (n_h, n_e, T, c)
+        lowest = -_crest(-np.moveaxis(margin, 2, -1))                                      # (n_h, n_e, c)
+        scale = TRANSIENT_BLUR * self.biped.total_mass * self.biped.robot.gravity
+        u = np.clip(0.5 + 0.5 * margin[:, :, 0, :] / scale, 0.0, 1.0)
+        seen = u * u * (3.0 - 2.0 * u)
+        return np.min(lowest + (1.0 - seen) * (np.maximum(-lowest, 0.0) + scale), axis=-1)
 
     def propagate(self, t0, xi0, t):
         """xi at th3 = t from xi0 at th3 = t0 along the zero dynamics (broadcasting)."""
@@ -155,18 +296,78 @@ class StepModel:
     def critical_start(self, t0: np.ndarray, t_end: np.ndarray) -> np.ndarray:
         """Smallest xi at th3 = t0 that reaches th3 = t_end without xi reaching 0 (broadcasting
         arrays of starts and ends) [(kg m^2/s)^2]."""
+        return self.start_bounds(t0, t_end, stance=False)[0]
+
+    def start_bounds(self, t0, t_end, stance: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """The xi at th3 = t0 from which the stance reaches th3 = t_end: (lowest, highest)
+        (broadcasting arrays of starts and ends) [(kg m^2/s)^2].
+
+        Along the zero dynamics xi(t) = A(t) xi0 + B(t), so every limit alpha + beta xi(t) >= 0 is
+        affine in the start xi0 at each th3: a lower bound where its slope is positive, an upper
+        one where it is negative. The lowest start is the largest lower bound over the step of xi
+        >= 0 (rocking back) and, with ``stance``, of the stance foot's limits (``_stance_
+        constraints``: lift-off, slip); the highest the smallest upper bound (inf: none). Each
+        extreme over the step's samples is refined by the parabola through the best sample and its
+        neighbours, so that it moves smoothly with the gait."""
         t0, t_end = np.broadcast_arrays(np.asarray(t0, float), np.asarray(t_end, float))
         u = np.linspace(0.0, 1.0, CREST_POINTS)
         t = t_end[..., None] + (t0 - t_end)[..., None] * u
-        gap = self._W(t0)[..., None] - self._W(t)
-        k = np.clip(np.argmax(gap, axis=-1), 1, CREST_POINTS - 2)
-        y0, y1, y2 = (np.take_along_axis(gap, (k + d)[..., None], axis=-1)[..., 0] for d in (-1, 0, 1))
+        G0 = self._G(t0)[..., None]
+        with np.errstate(over="ignore", invalid="ignore"):
+            A = np.exp(2.0 * (self._G(t) - G0))             # d xi(t) / d xi0
+            B = np.exp(2.0 * self._G(t)) * (self._W(t) - self._W(t0)[..., None])
+            lower = _crest(-B / A)                         # xi(t) >= 0
+            upper = np.full(t0.shape, np.inf)
+            if stance:  # on every other sample: the path's reaction varies slowly along the step
+                coeffs = self._stance(t[..., ::2])          # (..., CREST_POINTS // 2 + 1, c, 2)
+                alpha, beta = coeffs[..., 0], coeffs[..., 1]
+                slope = beta * A[..., ::2, None]
+                offset = alpha + beta * B[..., ::2, None]
+                bound = -offset / np.where(slope != 0.0, slope, 1.0)
+                for c in range(alpha.shape[-1]):
+                    rising = slope[..., c] > 0
+                    lower = np.maximum(lower, _crest(np.where(rising, bound[..., c], -np.inf)))
+                    upper = np.minimum(upper, -_crest(np.where(slope[..., c] < 0, -bound[..., c], -np.inf)))
+        return np.maximum(lower, 0.0), upper
+
+
+def _crest(values: np.ndarray) -> np.ndarray:
+    """The largest of samples along the last axis, refined by the parabola through the best sample
+    and its neighbours (-inf samples: no bound there)."""
+    n = values.shape[-1]
+    raw = np.argmax(values, axis=-1)
+    k = np.clip(raw, 1, n - 2)
+    y0, y1, y2 = (np.take_along_axis(values, (k + d)[..., None], axis=-1)[..., 0] for d in (-1, 0, 1))
+    best = np.max(values, axis=-1)
+    with np.errstate(invalid="ignore"):
         curvature = y0 - 2.0 * y1 + y2
-        # the crest refined by the parabola through the best sample and its neighbours, so that it
-        # moves smoothly with the gait rather than in steps of the samples
-        refined = np.where(curvature < 0, y1 - 0.125 * (y0 - y2) ** 2 / np.where(curvature < 0, curvature, -1.0), y1)
-        best = np.maximum(np.max(gap, axis=-1), refined)
-        return np.exp(2.0 * self._G(t0)) * np.maximum(best, 0.0)
+        # only an interior best sample: at an end the parabola's vertex lies outside the samples
+        finite = np.isfinite(y0) & np.isfinite(y2) & (curvature < 0) & (raw == k)
+        refined = np.where(finite, y1 - 0.125 * (y0 - y2) ** 2 / np.where(finite, curvature, -1.0), -np.inf)
+    return np.maximum(best, refined)
+
+
+def _share_positive(values: np.ndarray) -> np.ndarray:
+    """Per cell between consecutive entries along the last axis, the share where the linear
+    interpolant of ``values`` is > 0, smooth-stepped (C1 where the zero crosses a cell's edge)."""
+    a, b = values[..., :-1], values[..., 1:]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        root = np.clip(a / (a - b), 0.0, 1.0)
+    share = np.where((a > 0) & (b > 0), 1.0, np.where((a <= 0) & (b <= 0), 0.0, np.where(a > 0, root, 1.0 - root)))
+    share = np.nan_to_num(share, nan=0.0)
+    return share * share * (3.0 - 2.0 * share)
+
+
+def _lagrange_basis(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(len(x), len(nodes)): row k gives the polynomial through the nodes at x[k] as weights of
+    the node values (``_lagrange`` for many value sets at once)."""
+    x = np.asarray(x, float)
+    out = np.ones((x.size, nodes.size))
+    for i, xi_ in enumerate(nodes):
+        for j, xj in enumerate(nodes):
+            if j != i:
+                out[:, i] *= (x - xj) / (xi_ - xj)
+    return out
 
 
 def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -233,7 +434,17 @@ def _admissible_range(nodes: np.ndarray, ratio: np.ndarray, friction: float, lo:
 
 def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, friction: float = math.inf,
                    xi_nodes: int = XI_NODES, height_nodes: int = HEIGHT_NODES,
-                   model: StepModel | None = None) -> SurrogateResult:
+                   model: StepModel | None = None, stance: bool = True) -> SurrogateResult:
+    """The surrogate chain's MFPT of a gait's cycle on normal landing heights of deviation ``std`` [m]
+    (``_surrogate_mfpt``'s parameters). A design the optimiser tries far from any gait can overflow
+    the closed forms: its non-finite margins and masses count as falls, without warnings."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _surrogate_mfpt(biped, path, xi_c, std, friction, xi_nodes, height_nodes, model, stance)
+
+
+def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, friction: float = math.inf,
+                   xi_nodes: int = XI_NODES, height_nodes: int = HEIGHT_NODES,
+                   model: StepModel | None = None, stance: bool = True) -> SurrogateResult:
     """The surrogate chain's MFPT of a gait's cycle on normal landing heights of deviation ``std`` [m].
 
     Parameters
@@ -248,6 +459,9 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
         Coulomb coefficient at the impacts (inf: none) [-].
     xi_nodes, height_nodes : int
         The chain's grid [-].
+    stance : bool
+        Whether a step whose stance foot lifts off or slips along the stance falls (``StepModel.
+        start_bounds``); False: rocking back only, as before the stance limits were modelled.
     """
     if not std > 0:
         raise ValueError(f"std must be > 0, got {std}")
@@ -265,7 +479,7 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
     if not hi > lo:
         return SurrogateResult(1.0, 1.0, top, 0.0)
     cheb = 0.5 * (lo + hi) + 0.5 * (hi - lo) * np.cos(np.pi * (np.arange(IMPACT_NODES) + 0.5) / IMPACT_NODES)
-    impacts = np.array([m.impact(float(h)) for h in cheb], dtype=float)
+    impacts = np.array([m.landing(float(h)) for h in cheb], dtype=float)
     if not np.all(impacts[:, 2] > 0):  # a held impact that cannot be solved: its side of the grid falls
         keep = impacts[:, 2] > 0
         if keep.sum() < 2:
@@ -277,23 +491,30 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
     masses = _hat_masses(heights, std, bottom, top_cut)    # P(next height at node m, no fall at landing)
     alive = (heights >= lo - 1e-12) & (heights <= hi + 1e-12) | (masses > 0)
     landing = np.clip(heights, lo, hi)
-    D = _lagrange(cheb, impacts[:, 0], landing)
-    th3_new = _lagrange(cheb, impacts[:, 1], landing)
+    pieces = _lagrange_basis(cheb, landing) @ impacts                                 # (n_h, LANDING_PIECES)
+    D, th3_new = pieces[:, 0], pieces[:, 1]
     t_td = m.touchdown(landing)
     # cell edges of the xi nodes: a node stands for its cell
     edges = np.concatenate([[xi[0] - 0.5 * (xi[1] - xi[0])], 0.5 * (xi[1:] + xi[:-1]),
                             [xi[-1] + 0.5 * (xi[-1] - xi[-2])]])
     # (j: height landed on, k: next height) -> the next step from th3_new[j] to t_td[k]
-    crit = m.critical_start(th3_new[:, None], t_td[None, :])                      # (n_h, n_h)
-    start_edges = D[:, None] * edges[None, :]                                      # (n_h, n_xi + 1)
-    survive = np.clip((start_edges[:, 1:, None] - crit[:, None, :])
-                      / (start_edges[:, 1:] - start_edges[:, :-1])[:, :, None], 0.0, 1.0)  # (n_h, n_xi, n_h)
-    survive = survive * survive * (3.0 - 2.0 * survive)  # smoothstep: C1 where the crest crosses a cell's edge
-    nxt = m.propagate(th3_new[:, None, None], (D[:, None] * xi[None, :])[:, :, None], t_td[None, None, :])
+    lowest_start, highest_start = m.start_bounds(th3_new[:, None], t_td[None, :], stance=stance)  # (n_h, n_h)
+    start_edges = m.start_xi(pieces, edges, m.momentum)                             # (n_h, n_xi + 1)
+    width = (start_edges[:, 1:] - start_edges[:, :-1])[:, :, None]
+    above = np.clip((start_edges[:, 1:, None] - lowest_start[:, None, :]) / width, 0.0, 1.0)  # (n_h, n_xi, n_h)
+    below = np.clip((highest_start[:, None, :] - start_edges[:, :-1, None]) / width, 0.0, 1.0)
+    # smoothstep: C1 where a bound crosses a cell's edge; the cell's share between both bounds
+    survive = above * above * (3.0 - 2.0 * above) * below * below * (3.0 - 2.0 * below)
+    if stance:  # the transient after the impact on h_j, by state cell: the share of the cell it survives
+        held = _share_positive(m.transient_margins(pieces, edges))                     # (n_h, n_xi)
+        survive = survive * held[:, :, None]
+    nxt = m.propagate(th3_new[:, None, None], m.start_xi(pieces, xi, m.momentum)[:, :, None], t_td[None, None, :])
     clamped = float(np.mean((nxt[n_h // 2] < xi[0]) | (nxt[n_h // 2] > xi[-1])))
     # each next xi shared between three xi nodes by quadratic B-spline weights (C1 in xi, so the
     # MFPT has a continuous gradient; hat functions would kink it wherever a next xi crosses a node)
     spacing = xi[1] - xi[0]
+    broken = ~(np.isfinite(nxt) & np.isfinite(survive))  # overflowed closed forms: falls
+    nxt, survive = np.where(broken, xi[0], nxt), np.where(broken, 0.0, survive)
     u = np.clip((nxt - xi[0]) / spacing, 0.0, n_xi - 1.0)
     centre = np.clip(np.floor(u + 0.5).astype(int), 0, n_xi - 1)
     f = u + 0.5 - np.floor(u + 0.5)
@@ -311,4 +532,6 @@ def surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, f
     pi0 = start_weights.ravel()
     mfpt = float(pi0 @ steps)
     fall = float(1.0 - pi0 @ np.asarray(Q.sum(axis=1)).ravel())
+    if not math.isfinite(mfpt) and not mfpt == math.inf:  # a singular I - Q: never falls; a NaN: not a gait
+        mfpt = 1.0
     return SurrogateResult(mfpt if mfpt > 0 else math.inf, fall, top, clamped)

@@ -7,9 +7,9 @@ the interruptions on the way.
 Example
 -------
 >>> from arcstudy.sweep import load_config, run_sweep
->>> result = run_sweep(load_config("configs/paper/fig09-stability.yaml"), "out/paper", workers=2)  # doctest: +SKIP
+>>> result = run_sweep(load_config("configs/paper/fig09-stability.yaml"), "out/report", workers=2)  # doctest: +SKIP
 >>> result.table_path, result.status_counts                                                       # doctest: +SKIP
-(PosixPath('out/paper/fig09-stability/stability.parquet'), {'ok': 71})
+(PosixPath('out/report/fig09-stability/stability.parquet'), {'ok': 71})
 """
 
 from __future__ import annotations
@@ -804,23 +804,9 @@ def _workers_ready(starting: Iterator[int] | None, abort: bool = False) -> None:
 
 
 def _warm_up(spec: StudySpec, options: Any, workers: int = 1) -> None:
-    """Compile (or load) the numba kernels a study uses, once here rather than in every cold worker:
-    ``STUDY_KERNELS``, or the study module's ``KERNELS`` when it names them.
-
-    With several workers and those kernels compiled in the cache already, this process (which runs
-    no point) does not load them: each worker loads them anyway, and loading them here too cost ~2 s
-    of CPU before the workers could start, at every sweep and every resume (issue 26).
-    """
-    if getattr(options, "engine", None) == "fast":
-        from arcstudy.sim.compile import STUDY_KERNELS, is_compiled, warm_up  # numba: only for studies that use it
-
-        module = importlib.import_module(spec.solver_module) if spec.solver_module else None
-        kernels = getattr(module, "KERNELS", STUDY_KERNELS)
-        if workers == 1 or not is_compiled(kernels):
-            warm_up(kernels)
-    if spec.warm_up:
-        module, _, function = spec.warm_up.partition(":")
-        getattr(importlib.import_module(module), function)()
+    """Compile (or load) the numba kernels the study's points need, once here rather than in every
+    cold worker: what its spec names (``StudySpec.warm``)."""
+    spec.warm(options, workers)
 
 
 @contextmanager

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import AfterValidator, AllowInfNan, Field, Strict
+from pydantic import AfterValidator, AllowInfNan, Field, Strict, model_validator
 
-from ..options import Count, Real, Rough
+from ..options import ActuatorOptions, Count, Real, Rough
 
 Roughness = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.1)]
 
@@ -46,3 +46,37 @@ class TerrainOptions(Rough):
                                          "and atol [-]")
     record: bool = Field(False, description="also keep every step of every walk (landing height, pre-impact xi, "
                                             "duration) in the table terrain_steps; off, a walk leaves one row [-]")
+    push_std: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=50)] | Annotated[
+        tuple[Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=50)], ...], AfterValidator(_not_empty)] = Field(
+        0.0, description="standard deviation of a horizontal impulse at the hip at the start of each step (just "
+                         "after the impact), normal, drawn per step; a list gives one row per value and "
+                         "height_std [N s]")
+    push_nodes: Count = Field(5, ge=1, le=21, description="Gauss-Hermite nodes of the push in the Markov chain "
+                                                          "(one mesh of the step map per node) [-]")
+    mass_std: Real = Field(0.0, ge=0, lt=0.5, description="relative standard deviation of the plant's torso, "
+                                                          "thigh and shank masses (and inertias with them), "
+                                                          "drawn per walk; the controller keeps the nominal "
+                                                          "model; no Markov chain [-]")
+    sensor_std: Real = Field(0.0, ge=0, lt=1.0, description="standard deviation of an offset on the measured th3 "
+                                                            "[rad] and on each measured rate [m/s, rad/s], drawn "
+                                                            "per step and held through it; no Markov chain")
+    torque_limit: Annotated[Real, Field(gt=0)] | tuple[Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)]] | None = Field(
+        None, description="saturation of the plant's actuators: one limit for all, or [knees N, hips N m]; "
+                          "null: none (needs engine: fast and no control:)")
+
+    @model_validator(mode="after")
+    def _disturbances_need_the_compiled_loop(self) -> "TerrainOptions":
+        pushes = self.push_std if isinstance(self.push_std, tuple) else (self.push_std,)
+        if max(pushes) > 0 and self.control is not None:
+            raise ValueError("push_std needs the designed path: it is not combined with a control: section")
+        compiled = self.mass_std > 0 or self.sensor_std > 0 or self.torque_limit is not None
+        if compiled and (self.engine != "fast" or self.control is not None):
+            raise ValueError("mass_std, sensor_std and torque_limit need engine: fast and no control: section "
+                             "(the compiled step loop)")
+        return self
+
+    def actuator_model(self):
+        """The motors of the walks' electrical measure (with a ``control:`` section): the
+        ``ActuatorOptions`` defaults (the section has no ``actuators`` field, so its hash, and every
+        terrain table without control, is unchanged)."""
+        return ActuatorOptions().to_model()

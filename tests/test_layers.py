@@ -20,9 +20,9 @@ LEVELS = {"": 0, "declare": 0, "model": 1, "export": 1, "control": 2, "sim": 3, 
 #: Imports between packages of one level, allowed in this direction only.
 SIDEWAYS = {("analysis", "sim")}
 #: Layers below a layer that it may still not import (issue 18): the report only reads what the
-#: studies wrote (tables and manifests) and runs no physics; the sweep composes, expands, runs and
-#: stores points through the studies' specs and never calls the physics itself.
-FORBIDDEN = {"report": {"analysis", "sim", "control"}, "sweep": {"analysis", "sim", "control"}}
+#: studies wrote (tables and manifests) and runs no physics (the sweep's rule is
+#: ``test_the_sweep_reaches_the_physics_only_through_a_study_spec``).
+FORBIDDEN = {"report": {"analysis", "sim", "control"}}
 
 
 def _modules() -> dict[str, Path]:
@@ -82,7 +82,7 @@ def test_layers_only_point_down():
     assert not wrong, "imports that point up or sideways: " + ", ".join(sorted(wrong))
 
 
-def test_the_report_and_the_sweep_run_no_physics():
+def test_the_report_runs_no_physics():
     wrong = sorted(f"{module} -> {target}" for module, targets in GRAPH.items()
                    for target in targets if _layer(target) in FORBIDDEN.get(_layer(module), ()))
     assert not wrong, "imports of physics by a layer that only reads results: " + ", ".join(wrong)

@@ -114,6 +114,16 @@ class StudySpec:
         module = importlib.import_module(self.solver_module)
         return dict(getattr(module, "SOLVER_SETTINGS", {}) or {})
 
+    def kernels_compiled(self, options: Any) -> bool:
+        """Whether the compiled simulator's entry points these options need are in the cache already
+        (a process would load, not compile them; ~0.05 s to tell); True when they need none."""
+        kernels = self.needed_kernels(options)
+        if not kernels:
+            return True
+        from ..sim.compile import is_compiled  # numba: only for a study that simulates
+
+        return is_compiled(kernels)
+
     def needed_kernels(self, options: Any) -> tuple[str, ...]:
         """The compiled simulator's entry points that points of these options call: ``kernels``
         when the options choose the fast engine, else none."""

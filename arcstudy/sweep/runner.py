@@ -773,11 +773,7 @@ def _loads_without_compiling(spec: StudySpec, options: Any) -> bool:
     before it. A study with a warm-up function of its own is warmed up first, as before."""
     if spec.warm_up:
         return False
-    if getattr(options, "engine", None) != "fast":
-        return True
-    from arcstudy.sim.compile import is_compiled
-
-    return is_compiled()
+    return spec.kernels_compiled(options)
 
 
 def _start_workers(spec: StudySpec, options: Any, workers: int, backend: str) -> Iterator[int] | None:

@@ -83,3 +83,13 @@ def test_the_report_build_hands_the_passive_figure_the_stability_folder(tmp_path
     stability = write_result_dir(tmp_path, "fig08-stability", stability_table(fail=False))
     both = build_report([passive, stability], tmp_path / "both.html").read_text(encoding="utf-8")
     assert "controlled δ² rises at" in both
+
+
+def test_the_points_past_the_branch_end_are_its_outcome_not_failures():
+    x = np.linspace(0.0, 0.8, 9)
+    rows = _rows(x, 0.2 + 0.8 * x, 0.6 - 0.5 * x)
+    rows += [{"radius": r, "radius_ratio": r, "slope": 0.01, "gait_found": False, "status": "no_gait"} for r in (0.9, 1.0)]
+    frame = pd.DataFrame(rows).assign(point=range(len(rows)))
+    assert fp.passive_expected({"passive": frame}, {}) == {9, 10}
+    frame.loc[3, ["gait_found", "status"]] = [False, "no_gait"]  # a hole inside the branch stays a failure
+    assert fp.passive_expected({"passive": frame}, {}) == {9, 10}

@@ -215,10 +215,11 @@ class FigureSet:
             return function
         return decorator
 
-    def expected_outcome(self, key: str):
-        """Attach an ``expected`` function (see ``FigureSpec``) to the last paper figure under ``key``."""
+    def expected_outcome(self, key: str | None = None, *, generic: bool = False):
+        """Attach an ``expected`` function (see ``FigureSpec``) to the last paper figure under ``key``
+        (with ``generic=True``, to the last generic figure)."""
         def decorator(function: Callable) -> Callable:
-            specs = self._last(key, False)
+            specs = self._last(str(key), generic)
             specs[-1] = replace(specs[-1], expected=function)
             return function
         return decorator

@@ -205,9 +205,25 @@ def _describe(entry: dict) -> str:
     speeds = ", ".join(f"{v:.3f} at R/l = {r:.2f}" + (
         f" (a complex pair's modulus; the third, real eigenvalue {third:.3f})" if third is not None else "")
         for r, v, third in entry["speed"].values())
-    end = (f"the gait branch ends between R/l = {entry['last']:.2f} and {entry['beyond']:.2f} (rows beyond: no_gait)"
+    end = (f"the gait branch ends between R/l = {entry['last']:.2f} and {entry['beyond']:.2f} (the rows beyond have no passive gait: the branch's end, not failed points)"
            if entry["beyond"] is not None else "the branch reaches the last radius swept")
     return f"slope {entry['slope']:g} rad: {crossing}; speed mode {speeds}; {end}"
+
+
+@FIGURES.expected_outcome(generic=True)
+def passive_expected(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> set[int]:
+    """The points past the end of a slope's gait branch (``no_gait``): where the passive gait stops
+    existing, the branch end the figure marks and the caption states, not failed points."""
+    frame = _passive(tables)
+    if "point" not in frame or "status" not in frame:
+        return set()
+    out: set[int] = set()
+    for _, part in _by_slope(frame):
+        last, _ = branch_end(part)
+        beyond = part[(part["status"].astype(str) == "no_gait")
+                      & (part["radius_ratio"].astype(float) > (last if last is not None else -np.inf))]
+        out |= {int(p) for p in beyond["point"]}
+    return out
 
 
 @FIGURES.caption("passive", generic=True)

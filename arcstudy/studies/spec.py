@@ -119,6 +119,19 @@ class StudySpec:
         when the options choose the fast engine, else none."""
         return self.kernels if getattr(options, "engine", None) == "fast" else ()
 
+    def loads_without_compiling(self, options: Any) -> bool:
+        """Whether a worker would only load this study's kernels: the cache holds
+        ``needed_kernels(options)`` compiled (~0.05 s to tell, without importing the study), and the
+        study has no warm-up function of its own."""
+        if self.warm_up:
+            return False
+        kernels = self.needed_kernels(options)
+        if not kernels:
+            return True
+        from ..sim.compile import is_compiled  # numba: only for a study that simulates
+
+        return is_compiled(kernels)
+
     def warm(self, options: Any, workers: int = 1) -> None:
         """Compile (or load) the numba kernels the study's points will call, once in this process
         rather than in every cold worker: ``needed_kernels(options)``, then ``warm_up``.

@@ -768,16 +768,10 @@ def _ready_worker(spec: StudySpec, options: Any, parent: int | None = None) -> i
 
 
 def _loads_without_compiling(spec: StudySpec, options: Any) -> bool:
-    """Whether a worker would only load this study's kernels (the cache holds them compiled: ~0.05 s
-    to tell, where the parent's ``_warm_up`` imports the study first), so that the workers may start
-    before it. A study with a warm-up function of its own is warmed up first, as before."""
-    if spec.warm_up:
-        return False
-    if getattr(options, "engine", None) != "fast":
-        return True
-    from arcstudy.sim.compile import is_compiled
-
-    return is_compiled()
+    """Whether a worker would only load this study's kernels (``StudySpec.loads_without_compiling``),
+    so that the workers may start before the parent's ``_warm_up`` imports the study. A study with a
+    warm-up function of its own is warmed up first, as before."""
+    return spec.loads_without_compiling(options)
 
 
 def _start_workers(spec: StudySpec, options: Any, workers: int, backend: str) -> Iterator[int] | None:

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from arcstudy.control.retiming import post_impact_outputs, retimed_path, step_end
-from arcstudy.analysis.stepping import StepController
+from arcstudy.analysis.stepping import DEADBEAT_TOLERANCE, StepController
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
 from arcstudy.studies.common import prepare
@@ -348,14 +348,15 @@ def test_two_parameters_take_the_minimum_norm_change(gait05, scale):
     both = _deadbeat(g, ("torso_mid", "final_slope_torso"), bounds=bounds, **limits)
     alone = [_deadbeat(g, name, bounds=b, **limits) for name, b in zip(("torso_mid", "final_slope_torso"), bounds)]
     q, dq = cycle_start_state(g.biped, g.path, scale * g.map.xi_c)
+    tol = DEADBEAT_TOLERANCE * g.map.xi_c
     chosen, saturated, residual = both.choose(q, dq, 0.0)
-    assert not saturated and abs(residual) < 1e-9
+    assert not saturated and abs(residual) <= tol
     width = np.array([0.5 * (hi - lo) for lo, hi in both.law.bounds])
     d = (np.array(chosen) - np.array(both.nominal_value)) / width
     n = []
     for k, single in enumerate(alone):
         value, sat, r = single.choose(q, dq, 0.0)
-        assert not sat and abs(r) < 1e-9
+        assert not sat and abs(r) <= tol
         n.append(abs(value - single.nominal_value) / width[k])
     assert np.linalg.norm(d) < min(n)  # smaller than either parameter alone
     assert 1.0 / np.linalg.norm(d) ** 2 == pytest.approx(sum(1.0 / v ** 2 for v in n), rel=5e-3)

@@ -49,3 +49,18 @@ def test_the_feedback_section_draws_and_says_what_feedback_changes():
 def test_the_other_terrain_results_keep_their_generic_figures():
     names = [spec.draw.__name__ for spec in figures_for({"name": "rough-ground-terrain", "study": "terrain"})]
     assert "feedback_mfpt" not in names and names
+
+
+def test_a_setting_without_falls_agrees_when_the_chain_clears_the_interval_s_low_end():
+    """No walk fell: the Monte Carlo interval is [low, inf); the chain agrees with it when it is at
+    least 0.75 low (the interval widened by 25 %), and the table shows the open interval."""
+    table = _table()
+    inf = float("inf")
+    first = table.index[0]
+    table.loc[first, ["mfpt_mc", "mfpt_mc_low", "mfpt_mc_high"]] = [inf, 80.0, inf]
+    for chain, agreeing in ((100.0, 24), (61.0, 24), (59.0, 23)):
+        table.loc[first, "mfpt_markov"] = chain
+        text = feedback_finding({"terrain": table}, {})
+        assert f"at {agreeing} of 24 settings" in text, (chain, text)
+    numbers = feedback_numbers({"terrain": table}, {})
+    assert "inf [80, inf]" in set(numbers["MFPT Monte Carlo [steps]"])

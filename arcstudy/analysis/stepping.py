@@ -46,7 +46,7 @@ UNITS = {"torso_mid": "rad", "torso_mid_ratio": "-", "stance_extension": "m", "s
 #: Chebyshev nodes of the controller's zero dynamics (24 reach ~1e-12 relative on these paths).
 CONTROL_NODES = 24
 #: Relative residual |xi_pred - xi_c| / xi_c at which the deadbeat iteration stops [-].
-DEADBEAT_TOLERANCE = 1e-11
+DEADBEAT_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 from ..analysis.calibration import CalibrationError, calibrate_torso_design
@@ -34,6 +35,24 @@ class Gait:
     calibrated: bool
 
 
+#: While ``reusing_designs`` is active: the designed gaits ``prepare`` made, by its arguments.
+_DESIGNS: dict | None = None
+
+
+@contextmanager
+def reusing_designs():
+    """Within the block ``prepare`` designs (and calibrates) each (robot, gait, calibration) once and
+    returns the same ``Gait`` again: for a point that runs the same study several times (the terrain
+    study's controllers compared), whose calibration is otherwise repeated per run."""
+    global _DESIGNS
+    outer = _DESIGNS
+    _DESIGNS = {} if outer is None else outer
+    try:
+        yield
+    finally:
+        _DESIGNS = outer
+
+
 def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = None,
             require_admissible: bool = True, calibrate_speed: float | str | None = None) -> Gait:
     """Design the gait; with ``calibrate_xi`` the torso angle is chosen so that xi_c equals it.
@@ -47,6 +66,23 @@ def prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = N
     PointFailure
         ``calibration_failed`` or ``impact_inadmissible``.
     """
+    if _DESIGNS is None:
+        return _prepare(robot, gait, calibrate_xi, require_admissible, calibrate_speed)
+    key = repr((robot, gait, calibrate_xi, require_admissible, calibrate_speed))
+    if key not in _DESIGNS:
+        try:
+            _DESIGNS[key] = _prepare(robot, gait, calibrate_xi, require_admissible, calibrate_speed)
+        except PointFailure as failure:
+            _DESIGNS[key] = failure
+    found = _DESIGNS[key]
+    if isinstance(found, PointFailure):
+        raise found
+    return found
+
+
+def _prepare(robot: RobotParams, gait: GaitParams, calibrate_xi: float | None = None,
+             require_admissible: bool = True, calibrate_speed: float | str | None = None) -> Gait:
+    """``prepare`` itself (no reuse)."""
     calibrated = False
     biped = path = pm = None
     calibrate_speed = speed_target(calibrate_speed)

@@ -20,7 +20,7 @@ from ..analysis.stepping import UNITS, EventLaw, StepController, parameter_value
 SOLVER_SETTINGS = {
     "retiming": "quartic (or the gait's degree) in the phase s from the actual post-impact th3 to th3_f; "
                 "kept as designed within 1e-7 of the designed start",
-    "deadbeat": "secant iteration on the re-timed path's analytic map, 24 Chebyshev nodes, to 1e-11 of xi_c",
+    "deadbeat": "secant iteration on the re-timed path's analytic map, 24 Chebyshev nodes, to 1e-9 of xi_c",
     "feasible_range": "21 values across +-span; the contiguous run around the designed value whose cyclic "
                       "path keeps the friction, normal-force, clearance and torque limits",
 }
@@ -238,10 +238,13 @@ def compare_controllers(run_point, robot, gait, options) -> dict:
     """The terrain study for each controller of a ``control:`` list, its tables concatenated, every
     row naming its ``controller`` and ``information``."""
     from ..declare import as_rows
+    from .common import reusing_designs
 
     merged: dict = {}
-    for control in options.control:
-        tables = run_point(robot, gait, options.model_copy(update={"control": control}))
+    with reusing_designs():  # the point's gait (and a library's) calibrated once for all the controllers
+        runs = [(control, run_point(robot, gait, options.model_copy(update={"control": control})))
+                for control in options.control]
+    for control, tables in runs:
         label = {"controller": controller_name(control), "information": information(control)}
         if control.library is not None:
             label = {}  # the library's rows name their controllers themselves

@@ -1,10 +1,9 @@
-# The large run of configs/beyond-paper/feedback-foot-radius.yaml (hours on 2 cores).
-# Does the foot still matter under feedback? (issue 21): on the same random ground, per foot radius
-# and roughness, the fixed path, the re-timed path, deadbeat event feedback on the middle torso angle
-# (proprioceptive and with preview of the next step's height) and a library of two gaits switched by
-# the Markov chain's optimal policy (proprioceptive and preview). Sized for `make report` (a few
-# minutes cold on 2 cores, the meshes cached after); configs/examples/feedback-foot-radius-large.yaml
-# is the same comparison with more radii, walks and mesh nodes.
+# The large run of configs/beyond-paper/feedback-foot-radius.yaml (hours on 2 cores): does the foot
+# still matter under feedback? (issue 21) On the same random ground, per foot radius and roughness,
+# the fixed path, the re-timed path, deadbeat event feedback on the middle torso angle
+# (proprioceptive and with preview of the next step's height) and a library of two gaits on their
+# designed paths switched by the Markov chain's optimal policy (proprioceptive and preview), with
+# six radii, 100 walks of up to 300 steps and a 9 x 7 mesh.
 name: feedback-foot-radius-large
 study: terrain
 control:

@@ -184,9 +184,14 @@ def feedback_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> s
         sentences.append(f"{_label(*key).capitalize()}: MFPT {gain.min():.2g}-{gain.max():.2g} × the fixed path's "
                          f"over the radii by the chain ({gain_mc.min():.2g}-{gain_mc.max():.2g} × by Monte Carlo)"
                          f"{cost}.")
-    lows = table["mfpt_mc"] - 1.25 * (table["mfpt_mc"] - table["mfpt_mc_low"])
-    highs = table["mfpt_mc"] + 1.25 * (table["mfpt_mc_high"] - table["mfpt_mc"])
-    agree = (table["mfpt_markov"] >= lows) & (table["mfpt_markov"] <= highs)
+    mc, low, high = (table[c].to_numpy(float) for c in ("mfpt_mc", "mfpt_mc_low", "mfpt_mc_high"))
+    fell = np.isfinite(mc)
+    with np.errstate(invalid="ignore"):
+        # no walk fell: the interval is [low, inf), widened by 25 % of its low end
+        lows = np.where(fell, mc - 1.25 * (mc - low), 0.75 * low)
+        highs = np.where(fell, mc + 1.25 * (high - mc), np.inf)
+    chain = table["mfpt_markov"].to_numpy(float)
+    agree = (chain >= lows) & (chain <= highs)
     sentences.append(f"The chain lies within the Monte Carlo interval widened by 25 % at {int(agree.sum())} of "
                      f"{len(table)} settings.")
     return " ".join(sentences)

@@ -23,9 +23,11 @@ from ..tables import ok_rows
 FIGURES = FigureSet("terrain")
 
 #: Colours of the falls (``FALLS``, in the order the failure-mode bars stack them).
-FALL_COLOURS = ("#4575b4", "#d73027", "#f46d43", "#fdae61", "#1a9850", "#66bd63", "#762a83", "#8c510a", "0.6")
+FALL_COLOURS = ("#4575b4", "#d73027", "#f46d43", "#fdae61", "#1a9850", "#66bd63", "#35978f", "#bf812d", "#762a83",
+                "#8c510a", "0.6")
 FALL_MARKERS = {"ok": "*", "rocked_back": "v", "lift_off": "^", "fell_forward": ">", "slip": "s", "trip": "D",
-                "scuff": "d", "no_touchdown": "X", "impact_inadmissible": "P"}
+                "scuff": "d", "dig": "h", "off_edge": "p", "no_touchdown": "X", "impact_inadmissible": "P"}
+assert len(FALL_COLOURS) == len(FALLS)
 
 
 def radius_label(radius: float) -> str:
@@ -34,11 +36,16 @@ def radius_label(radius: float) -> str:
 
 # --- terrain --------------------------------------------------------------------------------------
 
-def _terrain(tables) -> pd.DataFrame:
-    table = tables.get("terrain")
+def _terrain(tables, name: str = "terrain") -> pd.DataFrame:
+    """The table's ok rows without a push (with a push_std list, the smallest push's rows: the
+    figures of the roughness; ``terrain_pushes`` draws the pushes)."""
+    table = tables.get(name)
     if table is None or table.empty:
         return pd.DataFrame()
-    return ok_rows(table).sort_values(["height_std", "radius"])
+    table = ok_rows(table)
+    if "push_std" in table and table["push_std"].notna().any():
+        table = table[table["push_std"] == table["push_std"].min()]
+    return table.sort_values(["height_std", "radius"] if "radius" in table else ["height_std"])
 
 
 @FIGURES.generic_figure(
@@ -48,12 +55,20 @@ def _terrain(tables) -> pd.DataFrame:
            "(standard deviation of the landing heights): Monte Carlo MLE with its 95 % interval (dots "
            "and bars; censored walks included), the Markov chain of the meshed step map (dashed, open "
            "squares). A triangle at the top marks no fall at all (the Monte Carlo lower bound). "
-           "(b) How the walks fell at each R, at the largest roughness."),
+           "(b) How the walks fell at each R, at the largest roughness. (c), with a list of push_std: the "
+           "MFPT against the standard deviation of a horizontal push at the hip at each step's start, one "
+           "colour per R, at the smallest roughness."),
 )
 def terrain_mfpt(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
     table = _terrain(tables)
-    fig = Figure(figsize=(8.6, 3.5), layout="constrained")
-    ax, bar_ax = fig.subplots(1, 2, width_ratios=(1.5, 1.0))
+    full = ok_rows(tables["terrain"]) if "terrain" in tables and not tables["terrain"].empty else pd.DataFrame()
+    pushes = "push_std" in full and full["push_std"].nunique() > 1
+    fig = Figure(figsize=(8.6 if not pushes else 12.5, 3.5), layout="constrained")
+    if pushes:
+        ax, bar_ax, push_ax = fig.subplots(1, 3, width_ratios=(1.5, 1.0, 1.2))
+        _push_panel(push_ax, full)
+    else:
+        ax, bar_ax = fig.subplots(1, 2, width_ratios=(1.5, 1.0))
     ax.set_xlabel(r"foot radius $R$ [m]")
     ax.set_ylabel("MFPT [steps]")
     bar_ax.set_xlabel(r"foot radius $R$ [m]")
@@ -105,6 +120,75 @@ def terrain_mfpt(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figur
     ax.set_title("(a) MFPT, Monte Carlo and Markov chain", loc="left")
     fig.legend(handles=handles + bar_ax.get_legend_handles_labels()[0], loc="outside right upper", fontsize=7)
     return fig
+
+
+def _push_panel(ax, full: pd.DataFrame) -> None:
+    """Panel (c): MFPT (Monte Carlo with its interval, chain dashed) against push_std, per radius."""
+    std = float(full["height_std"].min())
+    rows_all = full[full["height_std"] == std]
+    ax.set_xlabel("push_std [N s]")
+    ax.set_ylabel("MFPT [steps]")
+    ax.set_yscale("log")
+    norm = radius_norm(rows_all["radius"].unique())
+    finite = rows_all[["mfpt_mc", "mfpt_mc_low", "mfpt_markov"]].to_numpy(float)
+    finite = finite[np.isfinite(finite)]
+    ceiling = 10 ** math.ceil(math.log10(max(finite.max() if finite.size else 10.0, 10.0)) + 0.2)
+    for radius, rows in rows_all.groupby("radius"):
+        rows = rows.sort_values("push_std")
+        colour = radius_colour(norm, radius)
+        p = rows["push_std"].to_numpy(float)
+        mc, low, high = (rows[k].to_numpy(float) for k in ("mfpt_mc", "mfpt_mc_low", "mfpt_mc_high"))
+        fell = np.isfinite(mc)
+        if fell.any():
+            ax.errorbar(p[fell], mc[fell], yerr=[mc[fell] - low[fell], np.minimum(high[fell], ceiling) - mc[fell]],
+                        fmt="o-", color=colour, capsize=2.5, label=radius_label(radius))
+        if (~fell).any():
+            ax.plot(p[~fell], low[~fell], linestyle="none", marker="^", color=colour)
+        markov = rows["mfpt_markov"].to_numpy(float)
+        if np.isfinite(markov).any():
+            ax.plot(p, markov, linestyle="--", marker="s", markerfacecolor="none", color=colour)
+    ax.set_ylim(top=ceiling)
+    ax.set_title(f"(c) pushed, σ = {1000 * std:.3g} mm", loc="right")
+    ax.legend(fontsize=7, loc="lower left")
+
+
+def push_sentences(tables) -> list[str]:
+    """What the terrain table says about its disturbances beyond the ground, for the caption."""
+    table = tables.get("terrain")
+    if table is None or table.empty or "push_std" not in table:
+        return []
+    table = ok_rows(table)
+    sentences = []
+    if table["push_std"].nunique() > 1:
+        monotone, chain_monotone, settings = 0, 0, 0
+        for _, rows in table.groupby(["radius", "height_std"]):
+            rows = rows.sort_values("push_std")
+            settings += 1
+            monotone += bool(np.all(np.diff(rows["mfpt_mc"].replace(np.inf, 1e300).to_numpy()) <= 0))
+            chain = rows["mfpt_markov"].replace(np.inf, 1e300).to_numpy(float)
+            chain_monotone += bool(np.all(np.isfinite(chain)) and np.all(np.diff(chain) <= 0))
+        sentences.append(f"The MFPT falls with push_std (a horizontal impulse at the hip at each step's start) in "
+                         f"{monotone} of {settings} (radius, roughness) settings by Monte Carlo and in {chain_monotone} "
+                         "by the chain.")
+        pushed = agreement(table[table["push_std"] > 0])
+        if len(pushed):
+            off = pushed[~pushed["agrees"]]
+            sentences.append(f"With pushes the chain agrees with the Monte Carlo (within its interval widened by 25 %) at "
+                             f"{int(pushed['agrees'].sum())} of {len(pushed)} settings with an MFPT of 20-2000 steps"
+                             + (": not at " + ", ".join(f"R = {r:.2g} m, {p:g} N s (chain {c:.3g}, Monte Carlo {m:.3g})"
+                                                        for r, p, c, m in zip(off["radius"], off["push_std"],
+                                                                              off["mfpt_markov"], off["mfpt_mc"]))
+                                if len(off) else "") + ".")
+    notes = sorted(set(n for n in table.get("markov_note", pd.Series(dtype=str)).fillna("") if n))
+    if notes:
+        sentences.append("No chain for some rows: " + "; ".join(notes) + ".")
+    others = [f"{name} {table[name].max():.3g}" for name in ("mass_std", "sensor_std") if name in table
+              and table[name].max() > 0]
+    if "torque_limit" in table and (table["torque_limit"].fillna("") != "").any():
+        others.append(f"torques saturated at {table['torque_limit'].iloc[0]}")
+    if others:
+        sentences.append("The walks also carry " + ", ".join(others) + " (docs/config.md, terrain).")
+    return sentences
 
 
 def _spacing(values) -> float:
@@ -175,6 +259,7 @@ def terrain_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
     if len(agree):
         sentences.append(f"Markov chain and Monte Carlo agree (chain within the MC 95 % interval widened by 25 %) "
                          f"at {int(agree['agrees'].sum())} of the {len(agree)} settings with an MFPT of 20-2000 steps.")
+    sentences += push_sentences(tables)
     return " ".join(sentences)
 
 
@@ -186,15 +271,14 @@ def terrain_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
            "chain's (dashed)."),
 )
 def terrain_survival(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> Figure:
-    table = tables.get("terrain_survival")
+    table = _terrain(tables, "terrain_survival")
     fig = Figure(figsize=(6.4, 3.3), layout="constrained")
     ax = fig.subplots()
     ax.set_xlabel("step k [-]")
     ax.set_ylabel("P(no fall in the first k steps) [-]")
-    if table is None or table.empty:
+    if table.empty:
         no_data(ax)
         return fig
-    table = ok_rows(table)
     falling = table.groupby("height_std")["survival_mc"].min()
     falling = falling[falling < 1.0]
     std = float(falling.index.max()) if len(falling) else float(table["height_std"].max())

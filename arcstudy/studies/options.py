@@ -39,7 +39,7 @@ ControlParameter = Literal["torso_mid", "torso_mid_ratio", "stance_extension", "
 
 
 class EventOptions(StudyOptions):
-    """``control.event:`` one path parameter of each step chosen at the impact that starts it."""
+    """``control.event:`` one or more path parameters of each step chosen at the impact that starts it."""
 
     parameter: ControlParameter | Annotated[tuple[ControlParameter, ...], Field(min_length=1, max_length=6)] = Field(
         "torso_mid", description="the path parameter the law sets: torso_mid (absolute torso angle at the "
@@ -118,7 +118,7 @@ class ControlOptions(StudyOptions):
         "fixed", description="fixed: the designed path in th3; renormalised: at each impact the path is "
                              "re-designed in the normalised phase from the actual post-impact th3 to th3_f, "
                              "starting on the actual outputs and their slopes [-]")
-    event: EventOptions | None = Field(None, description="step-to-step feedback on one path parameter; "
+    event: EventOptions | None = Field(None, description="step-to-step feedback on one or more path parameters; "
                                                          "null = none [-]")
     library: tuple[dict, ...] | None = Field(
         None, min_length=1, max_length=3,

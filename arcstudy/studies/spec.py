@@ -114,20 +114,23 @@ class StudySpec:
         module = importlib.import_module(self.solver_module)
         return dict(getattr(module, "SOLVER_SETTINGS", {}) or {})
 
-    def kernels_compiled(self, options: Any) -> bool:
-        """Whether the compiled simulator's entry points these options need are in the cache already
-        (a process would load, not compile them; ~0.05 s to tell); True when they need none."""
+    def needed_kernels(self, options: Any) -> tuple[str, ...]:
+        """The compiled simulator's entry points that points of these options call: ``kernels``
+        when the options choose the fast engine, else none."""
+        return self.kernels if getattr(options, "engine", None) == "fast" else ()
+
+    def loads_without_compiling(self, options: Any) -> bool:
+        """Whether a worker would only load this study's kernels: the cache holds
+        ``needed_kernels(options)`` compiled (~0.05 s to tell, without importing the study), and the
+        study has no warm-up function of its own."""
+        if self.warm_up:
+            return False
         kernels = self.needed_kernels(options)
         if not kernels:
             return True
         from ..sim.compile import is_compiled  # numba: only for a study that simulates
 
         return is_compiled(kernels)
-
-    def needed_kernels(self, options: Any) -> tuple[str, ...]:
-        """The compiled simulator's entry points that points of these options call: ``kernels``
-        when the options choose the fast engine, else none."""
-        return self.kernels if getattr(options, "engine", None) == "fast" else ()
 
     def warm(self, options: Any, workers: int = 1) -> None:
         """Compile (or load) the numba kernels the study's points will call, once in this process

@@ -23,7 +23,7 @@ from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import Simulator, cycle_start_state
 from arcstudy.studies.common import prepare
 from arcstudy.studies.control import closed_loop_multipliers, simulated_multiplier, step_controller
-from arcstudy.sweep.config import ConfigError, config_hash, parse_config, resolved_config
+from arcstudy.sweep.config import ConfigError, config_hash, expand, parse_config, resolved_config
 from arcstudy.studies.options import ControlOptions, EventOptions
 
 
@@ -188,7 +188,9 @@ def test_flat_ground_tables_are_those_without_control(study, section):
     plain = _tables(parse_config(base))
     retimed = _tables(parse_config({**base, "control": {"phase": "renormalised"}}))
     added = {"controller", "retimed", "parameter", "saturated", "xi_predicted", "information",
-             "parameter_low", "parameter_high", "saturated_share", "work_per_step", "cost_of_transport",
+             "parameter_low", "parameter_high", "saturated_share", "cost_of_transport", "energy_measure",
+             "work_total_power", "work_actuator_abs", "work_positive", "work_negative", "work_electrical",
+             "cot_total_power", "cot_actuator_abs", "cot_positive_work", "cot_electrical",
              "gsn", "gsn_xi"}  # the GSN steps +-1 mm: not flat ground, so the re-timing acts there
     for name, table in plain.items():
         from arcstudy.declare import as_rows
@@ -223,6 +225,46 @@ def test_feedback_lowers_the_basin_edge_and_the_simulation_agrees(gait05):
         assert sim.run(q0, dq0, 1, record=False).status == expected
 
 
+def test_the_basin_s_upper_edge_under_feedback_and_the_simulation_agrees(gait05):
+    """The upper edge of the controlled loop (the ground reaction along each feedback-chosen path):
+    the full simulation keeps contact just inside it and lifts off just outside; without an event
+    law the same search gives the open loop's closed-form edges (an independent route: bisection of
+    the reaction along the re-timed path against the affine bound of analysis.cycle.upper_edge)."""
+    from arcstudy.analysis.cycle import path_profile, upper_edge
+    from arcstudy.studies.control import closed_loop_basin, closed_loop_upper_edge
+
+    g = gait05
+    xi_max, why = upper_edge(g.biped, g.map, path_profile(g.biped, g.path, g.map), friction=g.gait.friction)
+    plain = StepController(g.biped, g.gait, g.path)
+    low, high, reason = closed_loop_basin(plain, g)
+    assert reason == why == "lift_off"
+    assert high == pytest.approx(xi_max, rel=2e-4) and low == pytest.approx(g.map.xi_min, rel=2e-3)
+    controller = _deadbeat(g)
+    edge, reason = closed_loop_upper_edge(controller, g.map, xi_max, g.gait.friction)
+    assert reason == "lift_off" and abs(edge / xi_max - 1) > 1e-2  # the feedback moves it
+    sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0, step_control=controller)
+    for factor, expected in ((0.98, "ok"), (1.02, "lift_off")):
+        q0, dq0 = cycle_start_state(g.biped, g.path, factor * edge)
+        assert sim.run(q0, dq0, 1, record=False).status == expected, factor
+
+
+def test_the_stability_study_reports_the_closed_loop(gait05):
+    """The stability table with control.event: the multipliers on the map and in the full simulation,
+    the closed loop's basin, and the law's values over it within the feasible range."""
+    from arcstudy.declare import as_rows
+
+    config = parse_config({"study": "stability", "robot": {"radius": 0.5},
+                           "gait": {"torso_angle": float(gait05.gait.torso_angle)},
+                           "control": {"phase": "renormalised", "event": {"parameter": "torso_mid"}}})
+    point = expand(config)[0]
+    row = as_rows(config.spec.run(point.robot, point.gait, config.options)["stability"])[0]
+    assert row["controller"] == "event"
+    assert abs(row["closed_loop_map"]) < 0.05 and abs(row["closed_loop_sim"]) < 0.05
+    assert row["closed_loop_parameter"] == 0.0 and row["closed_loop_sim_parameter"] == 0.0  # a middle parameter
+    assert row["xi_min_closed"] < row["xi_min"] < row["xi_c"] < row["xi_max_closed"]
+    assert row["feasible_low"] <= row["parameter_low"] < row["parameter_high"] <= row["feasible_high"]
+
+
 def test_a_list_of_controllers_is_the_terrain_study_s_only():
     terrain = {"study": "terrain", "terrain": {"runs": 2}}
     config = parse_config({**terrain, "control": [{"phase": "fixed"}, {"phase": "renormalised"}]})
@@ -239,17 +281,119 @@ def test_a_list_of_controllers_is_the_terrain_study_s_only():
 
 
 def test_walk_work_is_the_energy_study_s_on_the_cycle(gait05):
-    """The actuator work the terrain study measures along a walk, on level ground from the cycle,
+    """Every energy measure the terrain study measures along a walk, on level ground from the cycle,
     against the energy study's integral along the path (an independent route: the simulated
-    trajectory against the analytic cycle)."""
+    trajectory at 200 Hz against the analytic cycle on 4001 points)."""
+    from arcstudy.analysis.energy import cost_columns
     from arcstudy.analysis.limits import stance_limits
-    from arcstudy.studies.control import walk_work
+    from arcstudy.studies.control import ControlTally, walk_work
+    from arcstudy.studies.terrain.options import TerrainOptions
 
     g = gait05
+    actuators = TerrainOptions().actuator_model()
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
     sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0)
-    _, work, distance, steps = walk_work(sim, q0, dq0, np.zeros(4))
+    _, works, distance, steps = walk_work(sim, q0, dq0, np.zeros(4), actuators)
     cycle = stance_limits(g.biped, g.path, g.map, g.map.xi_c, points=4001)
+    expected = cycle.works(actuators)
     assert steps == 3
-    assert work / steps == pytest.approx(cycle.work_abs, rel=0.02)
+    for name in ("work_total_power", "work_actuator_abs", "work_positive", "work_negative", "work_electrical"):
+        assert works[name] / steps == pytest.approx(expected[name], rel=0.02), name
+    assert works["work_total_power"] / steps == pytest.approx(cycle.work_abs, rel=0.02)
     assert distance / steps == pytest.approx(cycle.step_length, rel=1e-6)
+    # the table's columns: per step, and each cost of transport over M g times the distance walked
+    tally = ControlTally(cycle.weight, actuators)
+    tally.add_work(works, distance, steps)
+    columns = tally.energy_columns()
+    analytic = cost_columns(expected, cycle.weight, cycle.step_length, "positive_work")
+    for name in ("cot_total_power", "cot_actuator_abs", "cot_positive_work", "cot_electrical"):
+        assert columns[name] == pytest.approx(analytic[name], rel=0.02), name
+    assert columns["cost_of_transport"] == columns["cot_positive_work"]
+    assert columns["energy_measure"] == "positive_work"
+
+
+# --- several parameters: the minimum-norm deadbeat update (D251) ---------------------------------------
+
+def test_deadbeat_on_two_parameters_recovers_in_two_steps(gait05):
+    """The acceptance of part 2 with two parameters (the middle torso angle and the torso's final
+    slope): back within 1e-3 of xi_c after at most 2 steps of the full simulation from +-20 %, the
+    closed loop's multipliers below 0.05 on the map and in the simulation."""
+    g = gait05
+    controller = _deadbeat(g, ("torso_mid", "final_slope_torso"))
+    assert controller.many and len(controller.law.bounds) == 2
+    sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0, step_control=controller)
+    for scale in (1.2, 0.8):
+        q0, dq0 = cycle_start_state(g.biped, g.path, scale * g.map.xi_c)
+        run = sim.run(q0, dq0, 4, record=False)
+        assert run.status == "ok"
+        errors = [abs(s.xi_pre - g.map.xi_c) / g.map.xi_c for s in run.steps]
+        assert max(errors[1:]) < 1e-3, errors
+        assert all(len(entry["parameters"]) == 2 for entry in run.control)
+        assert [entry["parameter"] for entry in run.control] == [entry["parameters"][0] for entry in run.control]
+    m = closed_loop_multipliers(controller, g.map.xi_c)
+    assert abs(m["closed_loop_map"]) < 0.05 and abs(m["closed_loop_parameter"]) < 0.05
+    assert abs(simulated_multiplier(sim, controller, g.path, g.map.xi_c)) < 0.05
+
+
+@pytest.mark.parametrize("scale", [1.003, 0.997])
+def test_two_parameters_take_the_minimum_norm_change(gait05, scale):
+    """One equation (xi_pred = xi_c) in two unknowns: the change, in each parameter's half-width w_k,
+    is the minimum-norm one. Independent route: each parameter alone solves the same equation by its
+    own secant iteration (changes n_1, n_2 in the same units); to first order the minimum-norm
+    solution has 1 / |d|^2 = 1 / n_1^2 + 1 / n_2^2 and points along the normalised gradient."""
+    g = gait05
+    p0 = float(g.path.conditions["h_m"][1])
+    bounds = ((p0 - 0.03, p0 + 0.03), (-1.0, 1.0))  # no limit binds: none of the three saturates
+    limits = {"span": 2.0, "friction": None, "min_normal_force": 0.0, "clearance": 0.0}
+    both = _deadbeat(g, ("torso_mid", "final_slope_torso"), bounds=bounds, **limits)
+    alone = [_deadbeat(g, name, bounds=b, **limits) for name, b in zip(("torso_mid", "final_slope_torso"), bounds)]
+    q, dq = cycle_start_state(g.biped, g.path, scale * g.map.xi_c)
+    chosen, saturated, residual = both.choose(q, dq, 0.0)
+    assert not saturated and abs(residual) < 1e-9
+    width = np.array([0.5 * (hi - lo) for lo, hi in both.law.bounds])
+    d = (np.array(chosen) - np.array(both.nominal_value)) / width
+    n = []
+    for k, single in enumerate(alone):
+        value, sat, r = single.choose(q, dq, 0.0)
+        assert not sat and abs(r) < 1e-9
+        n.append(abs(value - single.nominal_value) / width[k])
+    assert np.linalg.norm(d) < min(n)  # smaller than either parameter alone
+    assert 1.0 / np.linalg.norm(d) ** 2 == pytest.approx(sum(1.0 / v ** 2 for v in n), rel=5e-3)
+    # parallel to the gradient in normalised units (d_1 / d_2 = n_2 / n_1 for a linear residual; to
+    # first order only: the final slope alone moves 0.6 of its half-width, where the residual bends by ~1 %)
+    assert d[0] / d[1] == pytest.approx(n[1] / n[0], rel=3e-2)
+
+
+def test_several_parameters_are_validated():
+    base = {**CONFIG, "control": {"phase": "renormalised"}}
+    ok = parse_config({**base, "control": {"phase": "renormalised",
+                                           "event": {"parameter": ["torso_mid", "step_angle"],
+                                                     "bounds": [[-0.1, 0.1], [0.1, 0.3]]}}})
+    assert ok.options.control.event.names == ("torso_mid", "step_angle")
+    for event, words in (({"parameter": ["torso_mid", "torso_mid"]}, "each parameter once"),
+                         ({"parameter": ["torso_mid", "torso_mid_ratio"]}, "the same middle torso angle"),
+                         ({"parameter": ["torso_mid", "step_angle"], "bounds": [-0.1, 0.1]}, "one [low, high] per"),
+                         ({"parameter": "torso_mid", "bounds": [[-0.1, 0.1]]}, "for the one parameter"),
+                         ({"parameter": ["torso_mid", "step_angel"]}, "control.event.parameter")):
+        with pytest.raises(ConfigError, match="control.event") as err:
+            parse_config({**base, "control": {"phase": "renormalised", "event": event}}, file="c.yaml")
+        assert words in str(err.value), (event, str(err.value))
+
+
+def test_the_basin_study_under_feedback_checks_both_of_its_edges():
+    """The basin study with control.event reports the closed loop's two edges, and its full-simulation
+    checks on both sides of both agree with them."""
+    from arcstudy.declare import as_rows
+
+    config = parse_config({"study": "basin", "robot": {"radius": 0.5}, "basin": {"grid": 6},
+                           "control": {"phase": "renormalised", "event": {"parameter": "torso_mid"}}})
+    point = expand(config)[0]
+    tables = config.spec.run(point.robot, point.gait, config.options)
+    basin = as_rows(tables["basin"])[0]
+    assert basin["xi_min_closed"] < basin["xi_min"] and basin["xi_max_closed_reason"] == "lift_off"
+    checks = as_rows(tables["basin_checks"])
+    assert {(c["edge"], c["side"]) for c in checks} == {("lower", "inside"), ("lower", "outside"),
+                                                        ("upper", "inside"), ("upper", "outside")}
+    assert all(c["agrees"] for c in checks), checks
+    fates = {r["fate"] for r in as_rows(tables["basin_grid"])}
+    assert "converges" in fates and "lifts_off" in fates

@@ -115,14 +115,31 @@ def _numba_version() -> str:
     return version("numba")
 
 
+#: Lock files this process holds, with their depth: a nested ``_locked`` on the same file (a kernel
+#: whose warm-up loads kernels again) re-enters instead of waiting on its own lock. flock locks
+#: belong to an open file description, so a second ``open`` + ``flock`` in the holder would block.
+_HELD: dict[str, int] = {}
+
+
 @contextmanager
 def _locked(path: Path):
-    """An exclusive advisory lock on ``path`` (created if absent), held for the block."""
-    with open(path, "a") as fh:
-        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+    """An exclusive advisory lock on ``path`` (created if absent), held for the block; re-entrant
+    within one process."""
+    name = str(Path(path).resolve())
+    if _HELD.get(name):
+        _HELD[name] += 1
         try:
             yield
         finally:
+            _HELD[name] -= 1
+        return
+    with open(path, "a") as fh:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+        _HELD[name] = 1
+        try:
+            yield
+        finally:
+            _HELD.pop(name, None)
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
@@ -192,6 +209,15 @@ def load_kernels(kernels=STUDY_KERNELS):
     directory.mkdir(parents=True, exist_ok=True)
     log_path = directory / f"fast_{key}.compiled"
     compiled = []
+    if key not in _LOADED and (directory / f"fast_{key}.py").exists() and set(wanted) <= compiled_kernels(log_path):
+        # All compiled already: load without the lock, which only orders writers. Two workers of a
+        # sweep that start together then load at once instead of one after the other (~0.5 s of
+        # CPU each; numba's cache files are written by atomic renames, safe to read meanwhile).
+        module = _module(key, source)[0]
+        result = (module, {"path": str(directory / f"fast_{key}.py"), "key": key,
+                           "seconds": time.perf_counter() - start, "compiled": [], "ready": set(wanted)})
+        _LOADED[key] = result
+        return result
     with _locked(directory / f"fast_{key}.lock"):
         module = _LOADED[key][0] if key in _LOADED else _module(key, source)[0]
         cold = [name for name in wanted if name not in compiled_kernels(log_path)]
@@ -245,7 +271,7 @@ def _call(kern, name: str, a: dict) -> None:
     p, coeffs, gains, settings, x0, dop = a["p"], a["coeffs"], a["gains"], a["settings"], a["x0"], a["dop"]
     model = (p, coeffs, gains, gains, settings)
     if name == "run_steps":
-        kern.run_steps(x0, 1, np.zeros(0), 1e-3, 200.0, 1, 1e-6, -1.0, *model, *dop)
+        kern.run_steps(x0, 1, np.zeros(0), 1e-3, 200.0, 1, 1e-6, -1.0, *model, *dop, np.zeros((0, 7)))
     elif name == "impact_coulomb":
         pair = np.empty((2, 2))
         kern.impact_coulomb(x0, p, 1.0, 1.0, np.empty(5), np.empty(5), np.empty(7), pair, pair.copy(),

@@ -117,7 +117,8 @@ class SurrogateResult:
 class StepModel:
     """The analytic step-to-step map of one designed gait on ground of any height."""
 
-    def __init__(self, biped: Biped, path: ReferencePath, friction: float = math.inf, gains: Gains = Gains()):
+    def __init__(self, biped: Biped, path: ReferencePath, friction: float = math.inf, gains: Gains | None = None):
+        gains = Gains() if gains is None else gains  # the tracking law's default gains
         self.biped, self.path, self.friction = biped, path, friction
         self.kp, self.kd = np.asarray(gains.kp, float), np.asarray(gains.kd, float)
         self.momentum = True  # the transient's momentum in the start xi (start_xi)
@@ -260,7 +261,7 @@ class StepModel:
         j = pieces
         e0, de0u, w0u = j[:, 4:8], j[:, 8:12], j[:, 12]
         P, inv_sigma = j[:, 13:21].reshape(-1, 2, 4), j[:, 21]
-        th3_new, D = j[:, 1], j[:, 0]
+        th3_new = j[:, 1]
         rate = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] * inv_sigma[:, None]      # (n_h, n_e)
         edd = self.output_accelerations(e0[:, None, :], de0u[:, None, :] * rate[..., None], t)  # (n_h, n_e, T, 4)
         th3 = th3_new[:, None, None] + (w0u[:, None] * rate)[..., None] * t               # (n_h, n_e, T)
@@ -511,7 +512,7 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     alive = (heights >= lo - 1e-12) & (heights <= hi + 1e-12) | (masses > 0)
     landing = np.clip(heights, lo, hi)
     pieces = _lagrange_basis(cheb, landing) @ impacts                                 # (n_h, LANDING_PIECES)
-    D, th3_new = pieces[:, 0], pieces[:, 1]
+    th3_new = pieces[:, 1]
     t_td = m.touchdown(landing)
     # cell edges of the xi nodes: a node stands for its cell
     edges = np.concatenate([[xi[0] - 0.5 * (xi[1] - xi[0])], 0.5 * (xi[1:] + xi[:-1]),

@@ -5,7 +5,8 @@ is still a dependency). Layers, lowest first: declare (and the package's ``__ini
 (the robot as MJCF/URDF text, beside the model it describes: it imports neither) <
 control < sim, analysis < studies < sweep < report < cli, bench (bench_scale, its scale figures, one level below). sim and analysis sit at the same
 level; analysis may use sim (the Floquet map runs the simulator), sim never uses analysis. The
-report, though above them, imports no analysis, sim or control module: it reads results.
+report and the sweep, though above them, import no analysis, sim or control module: the report
+reads results, the sweep runs the studies, which call the physics.
 """
 
 from __future__ import annotations
@@ -18,8 +19,9 @@ LEVELS = {"": 0, "declare": 0, "model": 1, "export": 1, "control": 2, "sim": 3, 
           "sweep": 5, "report": 6, "cli": 7, "bench": 7, "bench_scale": 6}
 #: Imports between packages of one level, allowed in this direction only.
 SIDEWAYS = {("analysis", "sim")}
-#: Layers below a layer that it may still not import: the report only reads what the studies wrote
-#: (tables and manifests) and runs no physics (issue 18).
+#: Layers below a layer that it may still not import (issue 18): the report only reads what the
+#: studies wrote (tables and manifests) and runs no physics (the sweep's rule is
+#: ``test_the_sweep_reaches_the_physics_only_through_a_study_spec``).
 FORBIDDEN = {"report": {"analysis", "sim", "control"}}
 
 

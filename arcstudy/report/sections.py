@@ -44,6 +44,7 @@ STUDY_QUESTIONS = {
     "step_height": (2, "How high a step up or down does each foot radius survive?"),
     "terrain": (2, "Which foot radius walks longest on random ground?"),
     "terrain_controlled": (2, "Does the foot still matter under feedback?"),
+    "terrain_disturbed": (2, "How much pushing, model error and sensor noise does each foot radius take?"),
     "passive": (3, "What do arc feet do for a passive walker on a slope?"),
 }
 _PAPER_ORDER = tuple(PAPER_QUESTIONS)
@@ -116,12 +117,23 @@ def _optimize_words(manifest: Mapping) -> str:
     return ", ".join(parts)
 
 
+def _disturbed(options) -> bool:
+    """Whether a terrain study's options ask for disturbances besides the ground (push_std,
+    mass_std, sensor_std, torque_limit)."""
+    push = getattr(options, "push_std", 0.0)
+    pushes = push if isinstance(push, (list, tuple)) else [push]
+    return (any(p for p in pushes) or bool(getattr(options, "mass_std", 0.0))
+            or bool(getattr(options, "sensor_std", 0.0)) or getattr(options, "torque_limit", None) is not None)
+
+
 def placement(manifest: Mapping) -> Placement:
     """The part, the order within it and the question-title of a result folder's section."""
     name = str(manifest.get("name", ""))
     study = str(manifest.get("study", ""))
     if study == "terrain" and getattr(options_of(manifest), "control", None):
         study = "terrain_controlled"  # the controllers compared: its own question
+    elif study == "terrain" and _disturbed(options_of(manifest)):
+        study = "terrain_disturbed"  # pushes, a plant unlike the model, noise, saturation: its own question
     keys = [k for k in paper_keys(name) if k in PAPER_QUESTIONS]
     if keys:
         question = PAPER_QUESTIONS[keys[0]]

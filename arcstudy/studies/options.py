@@ -34,17 +34,20 @@ class StudyOptions(BaseModel):
 
 # --- issue 21: step-to-step control ------------------------------------------------------------------
 ControlParameter = Literal["torso_mid", "torso_mid_ratio", "stance_extension", "swing_retraction",
-                           "torso_angle", "step_angle"]
+                           "torso_angle", "step_angle", "final_slope_h1", "final_slope_torso", "final_slope_l1",
+                           "final_slope_l2"]
 
 
 class EventOptions(StudyOptions):
-    """``control.event:`` one path parameter of each step chosen at the impact that starts it."""
+    """``control.event:`` one or more path parameters of each step chosen at the impact that starts it."""
 
-    parameter: ControlParameter = Field(
+    parameter: ControlParameter | Annotated[tuple[ControlParameter, ...], Field(min_length=1, max_length=6)] = Field(
         "torso_mid", description="the path parameter the law sets: torso_mid (absolute torso angle at the "
                                  "middle condition, rad), torso_mid_ratio, stance_extension, swing_retraction "
                                  "(the middle condition: the impact that ends the step stays the designed one), "
-                                 "torso_angle or step_angle (the final conditions) [-]")
+                                 "torso_angle, step_angle or final_slope_h1 / _torso / _l1 / _l2 (the final "
+                                 "conditions); a list sets several, by the minimum-norm update (each change in "
+                                 "its feasible half-width) [-]")
     law: Literal["deadbeat", "linear"] = Field(
         "deadbeat", description="deadbeat: the value whose re-timed path the analytic map says ends the step at "
                                 "xi_c; linear: that law linearised at the cycle, times gain [-]")
@@ -52,9 +55,10 @@ class EventOptions(StudyOptions):
                                                     "(closed-loop multiplier (1 - gain) delta2) [-]")
     preview: bool = Field(False, description="the law also knows the height the step lands on and aims the step "
                                              "after it at xi_c [-]")
-    bounds: tuple[Real, Real] | None = Field(
-        None, description="[low, high] the parameter may take, intersected with the values whose cyclic path keeps "
-                          "the limits below; null: the designed value +- span [unit of the parameter]")
+    bounds: tuple[Real, Real] | tuple[tuple[Real, Real], ...] | None = Field(
+        None, description="[low, high] the parameter may take (a list of parameters: one [low, high] each), "
+                          "intersected with the values whose cyclic path keeps the limits below; null: the designed "
+                          "value +- span [unit of the parameter]")
     span: Real = Field(0.25, gt=0, le=2, description="half-width of the values searched for feasibility around "
                                                      "the designed one [unit of the parameter]")
     friction: Real | None = Field(0.6, ge=0, description="largest friction ratio |R_x|/R_y along the stance a "
@@ -69,9 +73,40 @@ class EventOptions(StudyOptions):
 
     @model_validator(mode="after")
     def _ordered(self) -> "EventOptions":
-        if self.bounds is not None and not self.bounds[0] < self.bounds[1]:
-            raise ValueError(f"bounds: expected [low, high] with low < high, got {list(self.bounds)}")
+        names = self.names
+        if len(set(names)) < len(names):
+            raise ValueError(f"parameter: each parameter once, got {list(names)}")
+        if {"torso_mid", "torso_mid_ratio"} <= set(names):
+            raise ValueError("parameter: torso_mid and torso_mid_ratio set the same middle torso angle: give one")
+        if self.bounds is None:
+            return self
+        several = isinstance(self.parameter, tuple)
+        pairs = self.bounds if several else (self.bounds,)
+        if several and not (all(isinstance(b, tuple) for b in pairs) and len(pairs) == len(names)):
+            raise ValueError(f"bounds: expected one [low, high] per parameter ({len(names)}), got "
+                             f"{[list(b) if isinstance(b, tuple) else b for b in pairs]}")
+        if not several and not all(isinstance(b, float) for b in self.bounds):
+            raise ValueError(f"bounds: expected [low, high] for the one parameter, got {list(self.bounds)}")
+        for b in pairs:
+            if not b[0] < b[1]:
+                raise ValueError(f"bounds: expected [low, high] with low < high, got {list(b)}")
         return self
+
+    @property
+    def names(self) -> tuple:
+        """The parameters, as a tuple."""
+        return (self.parameter,) if isinstance(self.parameter, str) else tuple(self.parameter)
+
+    def bounds_of(self, k: int) -> tuple[float, float] | None:
+        """The given bounds of the k-th parameter (None: none given)."""
+        if self.bounds is None:
+            return None
+        return self.bounds[k] if isinstance(self.parameter, tuple) else self.bounds
+
+
+#: The key of a ``control.library`` entry that names its gait (the ``gait`` column of ``policy``), not a
+#: gait key.
+LIBRARY_NAME = "name"
 
 
 class ControlOptions(StudyOptions):
@@ -83,14 +118,17 @@ class ControlOptions(StudyOptions):
         "fixed", description="fixed: the designed path in th3; renormalised: at each impact the path is "
                              "re-designed in the normalised phase from the actual post-impact th3 to th3_f, "
                              "starting on the actual outputs and their slopes [-]")
-    event: EventOptions | None = Field(None, description="step-to-step feedback on one path parameter; "
+    event: EventOptions | None = Field(None, description="step-to-step feedback on one or more path parameters; "
                                                          "null = none [-]")
     library: tuple[dict, ...] | None = Field(
         None, min_length=1, max_length=3,
-        description="terrain study: gaits the next step may switch to, each a partial gait: section over the "
+        description="terrain study: gaits the next step may switch to (with phase: fixed each step tracks its "
+                    "gait's designed path, a switch starting off it; renormalised: re-timed), each a partial "
+                    "gait: section over the "
                     "point's gait (which is the library's first, fixed gait; an entry without torso_angle is "
-                    "calibrated as the study calibrates), chosen at each impact by a policy on the controlled "
-                    "Markov chain; null = none [-]")
+                    "calibrated as the study calibrates; {path: {from: OUT/NAME/optimize.parquet, point: K}} takes an "
+                    "optimum's gait, its own torso angle; name: a label), chosen at each impact by a policy on the "
+                    "controlled Markov chain; null = none [-]")
     policy: Literal["value_iteration"] = Field(
         "value_iteration", description="how the library's policy is found: value iteration for the largest MFPT on "
                                        "the chain, from the fixed gait's MFPT, then exact policy evaluation [-]")
@@ -103,12 +141,14 @@ class ControlOptions(StudyOptions):
         if self.event is not None and self.phase != "renormalised":
             raise ValueError("event feedback changes the next step's path, which then starts off the designed "
                              "one: it needs phase: renormalised")
-        if self.library is not None and self.phase != "renormalised":
-            raise ValueError("switching gaits starts a step off the new gait's designed path: a library needs "
-                             "phase: renormalised")
         if self.library is not None and self.event is not None:
             raise ValueError("library and event are two controllers: give one of them")
         return self
+
+    def library_gaits(self) -> tuple[tuple[str | None, dict], ...]:
+        """(its ``name`` or None, its gait keys) of each ``library`` entry."""
+        return tuple((entry.get(LIBRARY_NAME), {k: v for k, v in entry.items() if k != LIBRARY_NAME})
+                     for entry in self.library or ())
 
     @property
     def active(self) -> bool:
@@ -227,3 +267,20 @@ class Rough(Simulated):
     max_step_time: Real = Field(10.0, gt=0, description="a step lasting longer ends the run as no_touchdown [s]")
     max_height: Real = Field(0.08, gt=0, le=0.5, description="largest step height searched, up or down [m]")
     scuff_tolerance: Real = scuff_tolerance()
+    edge: Literal["swing_crossing", "trailing_contact"] | Annotated[Real, Field(gt=-0.5, lt=2.0)] = Field(
+        "swing_crossing",
+        description="where the lower level of a step down begins: swing_crossing (where the swing foot passes "
+                    "the stance leg, th3 = 0, docs/decisions D30; the stance foot of R > 0 rolls on past it "
+                    "as if the tread went on), trailing_contact (the stance foot's contact at the impact: the "
+                    "upper tread ends under the trailing foot), or a distance ahead of the stance foot's "
+                    "foothold, where the swing foot must pass it above the upper level, the stance foot must "
+                    "not roll past it (off_edge) and the trailing foot must leave without going into the "
+                    "tread (dig); other than swing_crossing needs engine: fast and no control: [m]")
+
+    @model_validator(mode="after")
+    def _edge_needs_the_compiled_loop(self):
+        if self.edge != "swing_crossing" and (self.engine != "fast" or self.control is not None):
+            raise ValueError(f"edge: {self.edge!r} needs engine: fast and no control: section (the compiled "
+                             "step loop); swing_crossing works everywhere")
+        return self
+

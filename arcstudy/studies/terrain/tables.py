@@ -13,14 +13,23 @@ from ..step_height.tables import REASON as _REASON
 _HEIGHT_STD = quantity("height_std")
 
 #: The falls a walk can end with, counted per point in ``terrain`` (``other``: anything else).
-FALLS = ("rocked_back", "lift_off", "fell_forward", "slip", "trip", "scuff", "no_touchdown", "impact_inadmissible",
-         "other")
+FALLS = ("rocked_back", "lift_off", "fell_forward", "slip", "trip", "scuff", "dig", "off_edge", "no_touchdown",
+         "impact_inadmissible", "other")
+_PUSH_STD = Column("push_std", "float64", "N s", "standard deviation of the horizontal impulse at the hip at each "
+                                                 "step's start (0: none)")
 
 _FALL_COUNTS = tuple(Column(f"falls_{name}", "int64", "-", f"runs that ended with {name}") for name in FALLS)
 
 TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roughness", (
     *_POINT,
     _HEIGHT_STD,
+    _PUSH_STD,
+    Column("mass_std", "float64", "-", "relative standard deviation of the plant's masses, drawn per walk (the "
+                                       "controller keeps the nominal model)"),
+    Column("sensor_std", "float64", "-", "standard deviation of the offsets on the measured th3 [rad] and rates "
+                                         "[m/s, rad/s], drawn per step"),
+    Column("torque_limit", "string", "-", "saturation of the plant's actuators: one limit, or knees [N], hips [N m] "
+                                          "(empty: none)"),
     Column("distribution", "string", "-", "normal or uniform"),
     Column("runs", "int64", "-", "Monte Carlo walks"),
     Column("max_steps", "int64", "-", "steps after which a walk is censored"),
@@ -32,6 +41,8 @@ TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roug
     Column("mfpt_markov", "float64", "steps", "expected steps to the fall of the meshed Markov chain"),
     quantity("lambda2", "largest eigenvalue of the chain's transient block"),
     Column("fall_per_step_markov", "float64", "-", "the chain's fall probability of the first step"),
+    Column("markov_note", "string", "-", "why the chain's columns are null although markov is on: a disturbance "
+                                         "the chain cannot include (empty otherwise)"),
     Column("gsn", "float64", "1/m", "gait sensitivity norm, indicators xi/xi_c and duration/T_c"),
     Column("gsn_xi", "float64", "1/m", "the GSN's xi part"),
     Column("step_time", "float64", "s", "duration of the cycle's step T_c"),
@@ -50,28 +61,42 @@ TERRAIN = Table("terrain", "Steps to a fall on random ground, per point and roug
     Column("parameter_high", "float64", "-", "largest value of the event law's parameter over the walks, in its unit"),
     Column("saturated_share", "float64", "-", "share of the walks' steps whose parameter was clipped to its "
                                               "feasible range"),
-    Column("work_per_step", "float64", "J", "with a control: section, the walks' absolute actuator work "
-                                            "int |q'^T B Gamma| dt per completed step (else null)"),
-    Column("cost_of_transport", "float64", "-", "with a control: section, the walks' absolute actuator work over "
-                                                "M g times the distance walked (else null)"),
+    *(quantity(name, f"with a control: section, the walks' {what} per completed step (else null)")
+      for name, what in (("work_total_power", "int |sum_j P_j| dt (eq. 61)"),
+                         ("work_actuator_abs", "sum_j int |P_j| dt"),
+                         ("work_positive", "positive actuator work sum_j int max(P_j, 0) dt"),
+                         ("work_negative", "negative actuator work sum_j int max(-P_j, 0) dt"),
+                         ("work_electrical", "electrical energy (the default motors of actuators:)"))),
+    *(quantity(name, f"with a control: section, the walks' {what} over M g times the distance walked (else null)")
+      for name, what in (("cot_total_power", "work_total_power"), ("cot_actuator_abs", "work_actuator_abs"),
+                         ("cot_positive_work", "positive work (no regeneration)"),
+                         ("cot_electrical", "electrical energy"))),
+    quantity("cost_of_transport", "with a control: section, the walks' cost of transport of energy_measure "
+                                  "(positive_work) (else null)"),
+    quantity("energy_measure", "with a control: section, the measure cost_of_transport is (else null)"),
     _REASON,
 ))
 
 TERRAIN_RUNS = Table("terrain_runs", "One Monte Carlo walk on random ground", (
     *_POINT,
     _HEIGHT_STD,
+    _PUSH_STD,
     Column("controller", "string", "-", "with a list of controllers in control:, the one of this row (else null)"),
     Column("information", "string", "-", "with a list of controllers in control:, what it knows (else null)"),
     quantity("run", "index of the walk (its random stream is (seed, point, roughness, run))"),
     quantity("steps", "steps completed without a fall"),
     Column("failure", "string", "-", "the fall that ended the walk, ok if censored"),
     Column("censored", "bool", "-", "the walk reached max_steps"),
+    Column("scuff_depth", "float64", "m", "deepest graze of the swing foot in the step that ended the walk, when "
+                                          "it is a scuff (0 otherwise)"),
+    Column("scuff_duration", "float64", "s", "how long that graze lasted (0 when the fall is not a scuff)"),
     _REASON,
 ))
 
 TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", (
     *_POINT,
     _HEIGHT_STD,
+    _PUSH_STD,
     Column("controller", "string", "-", "with a list of controllers in control:, the one of this row (else null)"),
     Column("information", "string", "-", "with a list of controllers in control:, what it knows (else null)"),
     quantity("step", "k"),
@@ -82,6 +107,7 @@ TERRAIN_SURVIVAL = Table("terrain_survival", "P(no fall in the first k steps)", 
 TERRAIN_STEPS = Table("terrain_steps", "One step of a Monte Carlo walk (written with terrain.record: true)", (
     *_POINT,
     _HEIGHT_STD,
+    _PUSH_STD,
     quantity("run", "index of the walk"),
     quantity("step", "index of the step in the walk"),
     quantity("ground_height", "height of the level the step lands on, relative to its stance ground"),

@@ -183,3 +183,34 @@ def test_a_disturbance_the_chain_cannot_hold_says_so_in_its_row():
     assert math.isnan(row["mfpt_markov"])
     assert "mass_std" in row["markov_note"] and "sensor_std" in row["markov_note"]
     assert len(out["terrain_runs"]["scuff_depth"]) == 4
+
+
+def test_an_event_just_after_an_accepted_step_leaves_the_step_statistics_physical():
+    """The walk of rough-ground-terrain (R = 0.2, sigma = 10 mm, run 3) whose step 11 ended as a
+    scuff 1.87 m deep: its guard event came 3.6e-8 s after an accepted step's end (3e-6 of a step),
+    and the degree-11 Hermite through the two nodes swung by metres between them (D112, D227). Now
+    the fast engine's statistics of that step match the reference engine's (scipy's dense output)."""
+    from arcstudy.sim.ground import FLAT, ground_levels
+    from arcstudy.studies.step_height.point import prepare_cycle
+
+    options = TerrainOptions(height_std=(0.0, 0.008, 0.010, 0.012), runs=50, max_steps=200, seed=2009)
+    g, sim = prepare_cycle(RobotParams(radius=0.2), GaitParams(), options)
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    heights = terrain.draw_heights(terrain.run_stream(options.seed, terrain.point_key(g.robot, g.gait), 2, 3),
+                                   0.010, "normal", 12)
+    before = sim.run(q0, dq0, 11, record=False, ground=list(heights))
+    assert before.status == "ok"
+    x = np.concatenate(before.final_state)
+    levels = FLAT
+    for k in range(12):
+        levels = ground_levels(list(heights), k, levels)
+    stats = {}
+    for engine in ("fast", "reference"):
+        s = Simulator(g.biped, g.path, gains=sim.gains, engine=engine, rtol=1e-8, atol=1e-8, sample_rate=0.0)
+        outcome, _, _, pieces = s.step(x, 0.0, levels)
+        assert outcome == "touchdown"
+        stats[engine] = s._statistics(pieces, 11, 0.0, False, levels)
+    tracking, min_ry, _, clearance, _ = stats["fast"]
+    assert clearance == pytest.approx(stats["reference"][3], abs=1e-6) and clearance > -1e-6
+    assert tracking == pytest.approx(stats["reference"][0], abs=1e-6) and tracking < 0.1
+    assert min_ry == pytest.approx(stats["reference"][1], rel=1e-4) and min_ry > 0

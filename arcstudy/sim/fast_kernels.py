@@ -596,6 +596,11 @@ def contact_dip(k, t, y, f, t_new, y_new, f_new, g_lo, g_hi, p, settings, work, 
     return -1.0, -1.0
 
 
+#: An event closer than this share of the previous accepted step after that step's end replaces
+#: the end's node (``integrate_step``): two nodes 3e-6 steps apart made the degree-11 Hermite through
+#: them swing by metres between its nodes (D227).
+NEAR_NODE = 1e-3
+
 #: Nodes per dense interpolant: Hermite on 6 neighbouring nodes (values and derivatives), degree 11.
 #: Measured against a 1e-13 solution: ~2e-12 in the tracking transient (DOP853's own dense output
 #: ~1e-11; a 4-node Hermite ~4e-10, a one-interval quintic ~1e-7), and energy kept to ~4e-9 J where a
@@ -929,8 +934,11 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
                                       first_tau, first_slope, A, B, C, K, y_e, ytmp, f_e, p,
                                       coeffs, kp, kd, settings, work, g)
             nfev += evals
-            if t + tau == node_t[n - 1]:
-                n -= 1  # an event at the step's start instant replaces that node
+            if t + tau == node_t[n - 1] or (n >= 2 and n - 1 != guard_node
+                                            and tau <= NEAR_NODE * (node_t[n - 1] - node_t[n - 2])):
+                # an event at the step's start instant, or so close after it that the two nodes would
+                # make the dense interpolant ill-conditioned (D112, D227), replaces that node
+                n -= 1
             node_t, node_x, node_f = _store(n, node_t, node_x, node_f, t + tau, y_e, f_e)
             n += 1
             if phase == 0 and first == EV_TOUCHDOWN:

@@ -15,6 +15,7 @@ Example
 from __future__ import annotations
 
 import functools
+import gc
 import hashlib
 import importlib
 import json
@@ -62,6 +63,7 @@ from arcstudy.sweep.store import (
     FolderLock,
     FolderLocked,
     PartStore,
+    TableStream,
     prefetch_pandas_metadata,
     read_json,
     scalar,
@@ -743,6 +745,58 @@ def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: 
             client.cancel(futures)
 
 
+def _ready_worker(spec: StudySpec, options: Any, parent: int | None = None) -> int:
+    """In a worker, before its first batch: import the study and load its kernels (``_warm_up`` as
+    in a process of its own), find the BLAS libraries (``one_blas_thread``), then freeze what is
+    loaded out of the garbage collector's reach. Returns the worker's process id.
+
+    The freeze keeps the collector from walking numba's and the study's long-lived objects at each
+    full collection and, above all, when the worker ends: tearing down a worker that had loaded the
+    kernels took ~1 s per worker (loaded 2-core machine; ~0.1 s frozen), and the sweep waits for
+    its workers to end (issue 26). A failure here is left for the points to report.
+    """
+    watch_parent(parent)
+    try:
+        _warm_up(spec, options, workers=1)
+        if spec.solver_module:
+            importlib.import_module(spec.solver_module)
+        one_blas_thread()
+    except Exception:  # noqa: BLE001,S110 -- the first point raises it again, as an error row
+        pass
+    gc.freeze()
+    return os.getpid()
+
+
+def _loads_without_compiling(spec: StudySpec, options: Any) -> bool:
+    """Whether a worker would only load this study's kernels (``StudySpec.loads_without_compiling``),
+    so that the workers may start before the parent's ``_warm_up`` imports the study. A study with a
+    warm-up function of its own is warmed up first, as before."""
+    return spec.loads_without_compiling(options)
+
+
+def _start_workers(spec: StudySpec, options: Any, workers: int, backend: str) -> Iterator[int] | None:
+    """Start the loky workers now, each loading the study (``_ready_worker``), so that their start-up
+    overlaps what the sweep process still does before the first batch (the provenance, the
+    schemas); ``_results`` then runs on the same workers (joblib reuses the executor of the same
+    size). None with one worker (points run in this process) or on dask."""
+    if backend != "loky" or workers < 2:
+        return None
+    parallel = Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered")
+    return parallel(delayed(_ready_worker)(spec, options, os.getpid()) for _ in range(workers))
+
+
+def _workers_ready(starting: Iterator[int] | None, abort: bool = False) -> None:
+    """Wait for the workers ``_start_workers`` started (or, ``abort``, stop waiting: on Ctrl-C)."""
+    if starting is None:
+        return
+    if abort:
+        starting.close()
+        return
+    with closing(starting):
+        for _ in starting:
+            pass
+
+
 def _warm_up(spec: StudySpec, options: Any, workers: int = 1) -> None:
     """Compile (or load) the numba kernels the study's points need, once here rather than in every
     cold worker: what its spec names (``StudySpec.warm``)."""
@@ -900,6 +954,8 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
     manifest_path = folder / MANIFEST_FILE
     table_names = spec.table_names()
     table_path = folder / f"{table_names[0]}.parquet"
+    starting = None  # the workers, while they start (``_start_workers``)
+    stream = None  # the final tables, written as the parts come (``TableStream``)
     try:
         _check_output(store, manifest_path, digest, force, current)  # again: it may have changed while we waited
         stale = why_not_current(config, folder, current, library_versions()) if reuse and not force else None
@@ -933,9 +989,24 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         accepted = {part.index_path for part in scan.parts}  # the parts found now, and this run's own
         resumed = len(scan.index())
         computed = 0
+        warmed = resumed >= len(points)  # nothing left to compute: no kernels, no workers
+        if not warmed:
+            # The workers start first, and load their study while this process does its own part,
+            # unless a cold cache must compile: then it does so here, saying so, before any worker starts.
+            early = _loads_without_compiling(spec, config.options)
+            if early:
+                starting = _start_workers(spec, config.options, workers, backend)
+            with cold_start_messages(progress):
+                _warm_up(spec, config.options, workers)
+            warmed = True
+            if not early:
+                starting = _start_workers(spec, config.options, workers, backend)
         info = provenance(config, current)  # git and the source hashes once a sweep, not again at its end
         prefetch_pandas_metadata([spec.declaration(name).arrow_schema(coords) for name in table_names
                                   if spec.declaration(name) is not None])
+        stream = TableStream(store, [(name, spec.declaration(name)) for name in table_names], coords, info,
+                             accepted, {token})
+        stream.advance()  # the saved parts up to the first missing point, while the workers start
         task = {"owner": (digest, token), "parent": os.getpid(), "timeout": point_timeout}
         bar = tqdm(total=len(points), initial=resumed, desc=config.name, unit="pt", file=sys.stderr,
                    disable=not (progress and sys.stderr.isatty()), dynamic_ncols=True)
@@ -948,17 +1019,24 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                 cap = 8 * BATCH_CHUNK if spec.batched(config.options) else 256
                 size = size or batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers, cap)
                 if missing:
-                    with cold_start_messages(progress):
-                        _warm_up(spec, config.options, workers)
+                    if not warmed:  # a round of repair after a resume that had nothing left
+                        with cold_start_messages(progress):
+                            _warm_up(spec, config.options, workers)
+                        warmed = True
+                    _workers_ready(starting)
+                    starting = None
                     results = _results(_batches(missing, size), spec, config.options, folder, coords, workers,
                                        backend, client, task)
                     with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
                         for summaries in results:
                             bar.update(len(summaries))
+                            stream.advance()
                 scan = store.scan(accept=accepted, tokens={token})
                 _discard(store, scan.discarded, say)  # written by an orphan of an ended sweep
+                streamed = stream.finish(scan.parts, len(points))
                 try:
-                    staged_tables, rows = _stage_tables(store, scan, folder, spec, coords, info, config.options)
+                    staged_tables, rows = _stage_tables(store, scan, folder, spec, coords, info, config.options,
+                                                        streamed)
                     break
                 except CorruptPart as exc:
                     say(f"{exc.part.index_path}: {exc.reason}: discarded; its points "
@@ -975,8 +1053,15 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                                        "and rerun")
         finished = scan.index()
     except KeyboardInterrupt as exc:
+        _workers_ready(starting, abort=True)
+        if stream is not None:
+            stream.abandon()
         done = len(store.scan(accept=None).index()) if store.parts_dir.exists() else 0
         raise SweepInterrupted(folder, min(done, len(points)), len(points), signal_number(exc)) from None
+    except BaseException:
+        if stream is not None:
+            stream.abandon()
+        raise
 
     counts = Counter(record["status"] for record in finished.values())
     status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}
@@ -1020,17 +1105,24 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
 
 
 def _stage_tables(store: PartStore, scan, folder: Path, spec: StudySpec, coords: Sequence[Column],
-                  info: Mapping[str, Any], options: Any = None) -> tuple[dict[str, str], dict[str, int]]:
+                  info: Mapping[str, Any], options: Any = None,
+                  streamed: Mapping[str, tuple[str, int]] | None = None) -> tuple[dict[str, str], dict[str, int]]:
     """Every final table written under a temporary name beside its place: ({table: temporary
-    file}, {table: rows}). On any exception (a corrupt part, Ctrl-C) the temporary files are removed."""
+    file}, {table: rows}). ``streamed``: the declared tables a ``TableStream`` wrote already
+    (``{table: (temporary file, rows)}``). On any exception (a corrupt part, Ctrl-C) the temporary
+    files are removed."""
     table_names = spec.table_names()
     finished = scan.index()
     staged_tables: dict[str, str] = {}
     rows: dict[str, int] = {}
+    streamed = dict(streamed or {})
     try:
         for name in table_names:
             declared = spec.declaration(name)
             target = folder / f"{name}.parquet"
+            if declared is not None and name in streamed:
+                staged_tables[name], rows[name] = streamed.pop(name)
+                continue
             if declared is not None:
                 if name == table_names[0] or store.table_parts(name, scan.parts):
                     staged_tables[name], rows[name] = store.stream_table(target, name, declared, coords, info,
@@ -1050,7 +1142,7 @@ def _stage_tables(store: PartStore, scan, folder: Path, spec: StudySpec, coords:
                     write_table(Path(tmp), frame, info)
                 staged_tables[name], rows[name] = tmp, len(frame)
     except BaseException:
-        for tmp in staged_tables.values():
+        for tmp in [*staged_tables.values(), *(tmp for tmp, _ in streamed.values())]:
             Path(tmp).unlink(missing_ok=True)
         raise
     return staged_tables, rows

@@ -1,10 +1,9 @@
-# The large run of configs/beyond-paper/feedback-foot-radius.yaml (hours on 2 cores).
-# Does the foot still matter under feedback? (issue 21): on the same random ground, per foot radius
-# and roughness, the fixed path, the re-timed path, deadbeat event feedback on the middle torso angle
-# (proprioceptive and with preview of the next step's height) and a library of two gaits switched by
-# the Markov chain's optimal policy (proprioceptive and preview). Sized for `make report` (a few
-# minutes cold on 2 cores, the meshes cached after); configs/examples/feedback-foot-radius-large.yaml
-# is the same comparison with more radii, walks and mesh nodes.
+# The large run of configs/beyond-paper/feedback-foot-radius.yaml (hours on 2 cores): does the foot
+# still matter under feedback? (issue 21) On the same random ground, per foot radius and roughness,
+# the fixed path, the re-timed path, deadbeat event feedback on the middle torso angle
+# (proprioceptive and with preview of the next step's height) and a library of two gaits on their
+# designed paths switched by the Markov chain's optimal policy (proprioceptive and preview), with
+# six radii, 100 walks of up to 300 steps and a 9 x 7 mesh.
 name: feedback-foot-radius-large
 study: terrain
 control:
@@ -12,8 +11,8 @@ control:
   - {phase: renormalised}
   - {phase: renormalised, event: {parameter: torso_mid, law: deadbeat}}
   - {phase: renormalised, event: {parameter: torso_mid, law: deadbeat, preview: true}}
-  - {phase: renormalised, library: [{swing_retraction: 0.04}], information: proprioceptive}
-  - {phase: renormalised, library: [{swing_retraction: 0.04}], information: preview}
+  - {phase: fixed, library: [{swing_retraction: 0.04}], information: proprioceptive}
+  - {phase: fixed, library: [{swing_retraction: 0.04}], information: preview}
 terrain:
   height_std: [0.010, 0.015]   # [m]
   runs: 100

@@ -6,7 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import AfterValidator, AllowInfNan, Field, Strict, model_validator
 
-from ..options import Count, Real, Rough
+from ..options import ActuatorOptions, Count, Real, Rough
 
 Roughness = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.1)]
 
@@ -74,3 +74,9 @@ class TerrainOptions(Rough):
             raise ValueError("mass_std, sensor_std and torque_limit need engine: fast and no control: section "
                              "(the compiled step loop)")
         return self
+
+    def actuator_model(self):
+        """The motors of the walks' electrical measure (with a ``control:`` section): the
+        ``ActuatorOptions`` defaults (the section has no ``actuators`` field, so its hash, and every
+        terrain table without control, is unchanged)."""
+        return ActuatorOptions().to_model()

@@ -231,8 +231,8 @@ def _grazes(sim, q0, dq0, status, drawn) -> np.ndarray:
 
 def walk_measured(sim, q0, dq0, heights, tally) -> tuple[int, str, list]:
     """``_walk``, with the walk's actuator work added to ``tally`` (``control.walk_work``)."""
-    result, work, distance, steps = walk_work(sim, q0, dq0, heights)
-    tally.add_work(work, distance, steps)
+    result, works, distance, steps = walk_work(sim, q0, dq0, heights, tally.actuators)
+    tally.add_work(works, distance, steps)
     completed = len(heights) if result.status == "ok" else sum(1 for rec in result.steps if rec.status == "ok")
     return completed, result.status, result.steps
 
@@ -458,7 +458,7 @@ def _row(g, sim, walker, options, base, sens, mesh, mesh_status, key, s_index, s
     """One (height_std, push_std) row of ``terrain``, its runs, survival curve and (``record``) steps."""
     status, reason = mesh_status
     walks = []
-    chosen = ControlTally(g.biped.total_mass * g.robot.gravity)
+    chosen = ControlTally(g.biped.total_mass * g.robot.gravity, options.actuator_model())
     grazes = np.zeros((options.runs, 2))
     if control is not None and not options.record:  # issue 21: the walks' actuator work measured too
         steps, failures = np.zeros(options.runs, int), []

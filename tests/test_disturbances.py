@@ -209,7 +209,7 @@ def test_an_event_just_after_an_accepted_step_leaves_the_step_statistics_physica
         s = Simulator(g.biped, g.path, gains=sim.gains, engine=engine, rtol=1e-8, atol=1e-8, sample_rate=0.0)
         outcome, _, _, pieces = s.step(x, 0.0, levels)
         assert outcome == "touchdown"
-        stats[engine] = s._statistics(pieces, 11, 0.0, False, levels)
+        stats[engine] = s._statistics(pieces, 11, 0.0, False, levels)[0]
     tracking, min_ry, _, clearance, _ = stats["fast"]
     assert clearance == pytest.approx(stats["reference"][3], abs=1e-6) and clearance > -1e-6
     assert tracking == pytest.approx(stats["reference"][0], abs=1e-6) and tracking < 0.1

@@ -55,6 +55,9 @@ QUANTITIES: dict[str, Column] = {
     V                   | float64 | XI       | V(th3_f), the map's offset
     xi_c                | float64 | XI       | fixed point of the map: pre-impact xi of the cycle
     xi_min              | float64 | XI       | lower basin edge, pre-impact xi (below it the step is not finished)
+    push_std            | float64 | N s      | standard deviation of the horizontal impulse at the hip at each step's start (0: none)
+    step_down_max       | float64 | m        | largest single step down followed by survive_steps level steps
+    step_down_failure   | string  | -        | the fall just beyond the step-down limit, ok if max_height survives
     xi_min_closed       | float64 | XI       | lower basin edge under the control: section's event feedback, pre-impact xi (0: none down to 1e-6 xi_c)
     xi_max_closed       | float64 | XI       | upper basin edge under the event feedback, pre-impact xi: above it the next, feedback-chosen step lifts off or slips
     xi                  | float64 | XI       | xi = sigma^2 / 2, pre-impact unless said otherwise

@@ -74,8 +74,8 @@ def step_height_limits(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
 
 def _edge_order(edges: pd.DataFrame) -> list[str]:
     """The edge choices in the order of the table's rows (named ones first, then by distance)."""
-    named = [e for e in ("swing_crossing", "trailing_contact") if e in set(edges["edge"])]
-    distances = edges[~edges["edge"].isin(named)].sort_values("edge_offset")["edge"].drop_duplicates().tolist()
+    named = [e for e in ("swing_crossing", "trailing_contact") if e in set(edges["step_edge"])]
+    distances = edges[~edges["step_edge"].isin(named)].sort_values("edge_offset")["step_edge"].drop_duplicates().tolist()
     return named + distances
 
 
@@ -87,7 +87,7 @@ def _edge_panel(ax, edges: pd.DataFrame) -> None:
     order = _edge_order(edges)
     colours = line_colours(len(order))
     for colour, edge in zip(colours, order):
-        rows = edges[edges["edge"] == edge].sort_values("radius")
+        rows = edges[edges["step_edge"] == edge].sort_values("radius")
         label = {"swing_crossing": "at th3 = 0 (swing crossing)", "trailing_contact": "at the trailing foot's contact"}.get(
             edge, f"{1000 * float(rows['edge_offset'].iloc[0]):+.3g} mm beyond the cycle's trailing contact")
         limit = 100 * rows["step_down_max"].clip(lower=1e-5)
@@ -112,7 +112,7 @@ def edge_sentences(edges: pd.DataFrame) -> list[str]:
     for edge in _edge_order(edges):
         if edge == "swing_crossing":
             continue
-        rows = edges[edges["edge"] == edge].sort_values("radius")
+        rows = edges[edges["step_edge"] == edge].sort_values("radius")
         what = ("With the edge at the trailing foot's contact (the upper tread ends where the stance foot is at "
                 "the impact)" if edge == "trailing_contact" else
                 f"With the edge {1000 * float(rows['edge_offset'].iloc[0]):.3g} mm beyond the cycle's trailing contact")

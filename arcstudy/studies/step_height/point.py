@@ -197,7 +197,7 @@ def _edge_row(g, options, q0, dq0, edge, roll: float, same: tuple) -> dict:
         sim = make_simulator(g, options.model_copy(update={"edge": chosen}))
         limit, failure = scan_limit(single_step_fate(sim, q0, dq0, options.survive_steps), -1.0,
                                     options.max_height, options.tolerance)
-    return {**base_row(g), "edge": edge if isinstance(edge, str) else f"{float(edge):+.3f} m",
+    return {**base_row(g), "step_edge": edge if isinstance(edge, str) else f"{float(edge):+.3f} m",
             "edge_offset": math.nan if isinstance(edge, str) else float(edge), "edge_distance": distance,
             "cycle_roll": roll, "step_down_max": limit, "step_down_failure": failure, "status": "ok", "reason": ""}
 

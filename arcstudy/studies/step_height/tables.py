@@ -13,8 +13,8 @@ REASON = quantity("reason", "why the status is not ok, in words")
 
 STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cycle survives, per point", (
     *POINT,
-    Column("step_down_max", "float64", "m", "largest single step down followed by survive_steps level steps"),
-    Column("step_down_failure", "string", "-", "the fall just beyond the step-down limit, ok if max_height survives"),
+    quantity("step_down_max"),
+    quantity("step_down_failure"),
     Column("step_up_max", "float64", "m", "largest single step up followed by survive_steps level steps"),
     Column("step_up_failure", "string", "-", "the fall just beyond the step-up limit, ok if max_height survives"),
     Column("step_down_scuff_depth", "float64", "m", "deepest graze of the swing foot in the fall just beyond "
@@ -35,16 +35,16 @@ STEP_HEIGHT = Table("step_height", "Largest single step down and up that the cyc
 STEP_HEIGHT_EDGES = Table("step_height_edges", "The step-down limit per place of the step's edge "
                                                "(step_height.edge_sensitivity), per point", (
     *POINT,
-    Column("edge", "string", "-", "swing_crossing, trailing_contact, or the edge's distance beyond the cycle's "
-                                  "trailing contact"),
+    Column("step_edge", "string", "-", "where the lower level begins (the edge option): swing_crossing, "
+                                       "trailing_contact, or the edge's distance beyond the cycle's trailing contact"),
     Column("edge_offset", "float64", "m", "the edge's distance beyond the cycle's trailing contact (NaN for the "
                                           "named edges)"),
     Column("edge_distance", "float64", "m", "the edge's distance ahead of the stance foot's foothold (NaN for the "
                                             "named edges)"),
     Column("cycle_roll", "float64", "m", "how far the stance foot's contact rolls in the cycle's step, R (th3_i - th3_f)"),
-    Column("step_down_max", "float64", "m", "largest single step down followed by survive_steps level steps, with "
+    quantity("step_down_max", "largest single step down followed by survive_steps level steps, with "
                                             "this edge: the drops scanned up in 1 mm steps to the first that falls, "
                                             "then bisected (the study's own edge: step_down_max)"),
-    Column("step_down_failure", "string", "-", "the fall just beyond that limit, ok if max_height survives"),
+    quantity("step_down_failure", "the fall just beyond that limit, ok if max_height survives"),
     REASON,
 ))

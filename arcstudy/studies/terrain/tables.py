@@ -15,8 +15,7 @@ _HEIGHT_STD = quantity("height_std")
 #: The falls a walk can end with, counted per point in ``terrain`` (``other``: anything else).
 FALLS = ("rocked_back", "lift_off", "fell_forward", "slip", "trip", "scuff", "dig", "off_edge", "no_touchdown",
          "impact_inadmissible", "other")
-_PUSH_STD = Column("push_std", "float64", "N s", "standard deviation of the horizontal impulse at the hip at each "
-                                                 "step's start (0: none)")
+_PUSH_STD = quantity("push_std")
 
 _FALL_COUNTS = tuple(Column(f"falls_{name}", "int64", "-", f"runs that ended with {name}") for name in FALLS)
 

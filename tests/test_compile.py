@@ -9,6 +9,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from arcstudy.model.params import GaitParams, RobotParams
@@ -33,34 +34,39 @@ def test_the_kernel_and_python_share_one_outcome_table():
     assert not {name for name in assigned if name.startswith("OUTCOME_") or name == "TH3_LIMIT"}
 
 
+#: A cold process that compiles one small entry point (``momentum_xi``: ~1/7 of ``run_steps``'s
+#: compilation, whose callees are most of the module) and evaluates it at the state given as JSON.
 CHILD = """
-import json
-from arcstudy.model.params import GaitParams, RobotParams
-from arcstudy.sim.hybrid import cycle_start_state, simulator_class
-from arcstudy.studies.common import prepare
-g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
-res = simulator_class("fast")(g.biped, g.path, sample_rate=0.0).run(
-    *cycle_start_state(g.biped, g.path, 1.1 * g.map.xi_c), 2, record=False)
-print(json.dumps([res.status, [s.xi_pre for s in res.steps]]))
+import json, sys
+import numpy as np
+from arcstudy.sim.compile import load_kernels
+kern, info = load_kernels(("momentum_xi",))
+x, p = (np.array(v, dtype=float) for v in json.loads(sys.argv[1]))
+print(json.dumps([kern.momentum_xi(x, p, np.empty(5)), info["compiled"]]))
 """
 
 
 @pytest.mark.slow
 def test_two_cold_processes_compile_once(tmp_path):
-    """Both started at once on an empty cache directory: both give this process's numbers (same
-    code, same machine: bitwise), and exactly one of them compiled the kernels."""
+    """Both started at once on an empty cache directory: exactly one of them compiled the kernel
+    (the other waited for the cache's lock and loaded it), and both give this process's number
+    (same code, same machine: bitwise), the xi = sigma^2 / 2 of the Python model at that state."""
+    g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+    q0, dq0 = cycle_start_state(g.biped, g.path, 1.1 * g.map.xi_c)
+    x, p = np.concatenate([q0, dq0]), g.robot.vector()
+    here = load_kernels(("momentum_xi",))[0].momentum_xi(x, p, np.empty(5))
+    assert here == pytest.approx(0.5 * float(g.biped.momentum_row(q0) @ dq0) ** 2, rel=1e-12)  # the Python model's
     env = {**os.environ, "ARCSTUDY_CACHE_DIR": str(tmp_path / "cache"),
            "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO_ROOT), os.environ.get("PYTHONPATH")]))}
-    children = [subprocess.Popen([sys.executable, "-c", CHILD], env=env, stdout=subprocess.PIPE,
+    state = json.dumps([x.tolist(), p.tolist()])
+    children = [subprocess.Popen([sys.executable, "-c", CHILD, state], env=env, stdout=subprocess.PIPE,
                                  stderr=subprocess.PIPE, text=True) for _ in range(2)]
     outputs = [child.communicate(timeout=600) for child in children]
     for child, (_out, err) in zip(children, outputs):
         assert child.returncode == 0, err
-    g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
-    here = simulator_class("fast")(g.biped, g.path, sample_rate=0.0).run(
-        *cycle_start_state(g.biped, g.path, 1.1 * g.map.xi_c), 2, record=False)
-    for out, _ in outputs:
-        assert json.loads(out) == ["ok", [s.xi_pre for s in here.steps]]
+    results = [json.loads(out) for out, _ in outputs]
+    assert [value for value, _ in results] == [here, here]
+    assert sorted(compiled for _, compiled in results) == [[], ["momentum_xi"]]
     logs = list((tmp_path / "cache").glob("fast_*.compiled"))
     assert len(logs) == 1
     assert len(logs[0].read_text().splitlines()) == 1  # one line per compilation

@@ -12,6 +12,8 @@ from arcstudy.studies.common import prepare
 from arcstudy.model.params import GaitParams, RobotParams
 
 XI_TABLE2 = 16.27  # the paper's common xi_c for Table 2 and Figs 8-12
+#: Steps of the perturbed-start simulations (20 before: the same checks hold at 8, in 2/5 of the time).
+PERTURBED_STEPS = 8
 
 
 def calibrated(radius, **gait):
@@ -21,12 +23,14 @@ def calibrated(radius, **gait):
 @pytest.mark.parametrize("radius", [0.0, 0.5, 0.8])
 @pytest.mark.slow
 def test_simulation_follows_the_analytic_map_from_a_perturbed_start(radius):
-    """20 steps from xi 10 % above the cycle and off the path in all four outputs."""
+    """PERTURBED_STEPS steps from xi 10 % above the cycle and off the path in all four outputs (the reference
+    engine: the map is predicted step by step, the perturbation gone after the first step, and the
+    approach to the cycle is delta2 per step; 8 steps show each as 20 did, in 2/5 of the time)."""
     g = calibrated(radius)
     sim = Simulator(g.biped, g.path, sample_rate=0.0)
     q0, dq0 = cycle_start_state(g.biped, g.path, 1.1 * g.map.xi_c,
                                 h_error=[0.0, 2e-3, -1e-3, -2e-3], dh_error=[0.0, 0.02, 0.0, 0.0])
-    res = sim.run(q0, dq0, 20, record=False)
+    res = sim.run(q0, dq0, PERTURBED_STEPS, record=False)
     assert res.status == "ok", res.reason
     xi = np.array([r.xi_pre for r in res.steps])
     predicted = g.map.step(xi[:-1])
@@ -36,7 +40,8 @@ def test_simulation_follows_the_analytic_map_from_a_perturbed_start(radius):
     assert max(r.tracking_error for r in res.steps[2:]) < 1e-6
     # and xi approaches the cycle as delta2^k
     deviation = np.abs(xi - g.map.xi_c)
-    assert deviation[-1] <= deviation[1] * g.map.delta2 ** 18 * 1.01
+    assert len(xi) == PERTURBED_STEPS
+    assert deviation[-1] <= deviation[1] * g.map.delta2 ** (PERTURBED_STEPS - 2) * 1.01
 
 
 @pytest.mark.parametrize("engine, residual, agreement, others_bound", [

@@ -176,6 +176,7 @@ def resume_overhead(tmp: Path, quick: bool) -> dict:
     ``resume_fixed_cost_s`` = resume s - clean s x fraction left, what a resume costs beyond its
     share of the work."""
     num = 40 if quick else 160
+    load_before = os.getloadavg()
     config = tmp / "bench-resume.yaml"
     config.write_text(RESUME_CONFIG.replace("NUM", str(num)))
     clean_s, status, stderr, clean_cpu = _cli_sweep(config, tmp / "resume-clean")
@@ -200,6 +201,8 @@ def resume_overhead(tmp: Path, quick: bool) -> dict:
                                    "clean_cpu_s": round(clean_cpu, 2), "resume_cpu_s": round(resume_cpu, 2),
                                    "cpu_overhead": round(resume_cpu / (clean_cpu * left), 3),
                                    "cpu_fixed_cost_s": round(resume_cpu - clean_cpu * left, 2),
+                                   # the wall-time figures need an idle host: the load beside them
+                                   "load_average_1min": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
                                    "note": "arcstudy sweep in a fresh process, 2 workers, trajectories recorded; "
                                            "wall times include start-up"}}
     return {"resume_details": {"note": "no interruption landed before the sweep finished"}}

@@ -68,7 +68,10 @@ def test_deterministic_for_a_seed(paper_gait):
     assert a.starts[1] != c.starts[1]  # another seed, another perturbed start
 
 
-@pytest.mark.parametrize("radius", [0.0, 0.25, 0.5, 0.75])
+# The same rule at each radius: make test-fast checks it at the point foot and at 0.5 m (the two
+# quickest, ~17 s together on a loaded host), the full suite at all four (0.25 and 0.75: ~32 s more).
+@pytest.mark.parametrize("radius", [0.0, pytest.param(0.25, marks=pytest.mark.slow), 0.5,
+                                    pytest.param(0.75, marks=pytest.mark.slow)])
 def test_paper_path_is_a_feasible_start_and_the_optimum_is_no_worse(radius):
     """mu = inf and limits the paper's path meets (D54): the optimum cannot cost more."""
     paper_gait = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)

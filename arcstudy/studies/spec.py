@@ -137,6 +137,19 @@ class StudySpec:
             module, _, function = self.warm_up.partition(":")
             getattr(importlib.import_module(module), function)()
 
+    def loads_without_compiling(self, options: Any) -> bool:
+        """Whether a process would only load the kernels these options need (the cache holds them
+        compiled; ~0.05 s to tell, without importing the study), so that the sweep may start its
+        workers before ``warm``. False for a study with a ``warm_up`` function of its own."""
+        if self.warm_up:
+            return False
+        kernels = self.needed_kernels(options)
+        if not kernels:
+            return True
+        from ..sim.compile import is_compiled
+
+        return is_compiled(kernels)
+
 
 @dataclass(frozen=True)
 class LazyStudy:

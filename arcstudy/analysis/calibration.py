@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from .roots import brentq  # scipy.optimize.brentq, bitwise, without importing scipy.optimize (D262)
+from scipy.optimize import brentq
 
 from ..control.reference import design_reference
 from ..model.biped import Biped

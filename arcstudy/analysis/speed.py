@@ -20,7 +20,7 @@ import math
 from functools import lru_cache
 
 import numpy as np
-from .roots import brentq  # scipy.optimize.brentq, bitwise, without importing scipy.optimize (D262)
+from scipy.optimize import brentq
 
 from ..control.reference import ReferencePath, design_reference
 from ..model.biped import Biped

@@ -17,7 +17,7 @@ from ..findings import value_span
 from ..plotting import line_colours
 from ..manifest import options_of
 from ..registry import FigureSet
-from ..robots import composed_robot
+from ..robots import composed_robot, is_paper_robot
 from ..tables import leg_length
 
 FIGURES = FigureSet("optimize")
@@ -161,7 +161,9 @@ def radius_fronts_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
     if decision.empty:
         return "No decision: the config sets no optimize.require."
     name = str(composed_robot(manifest).get("name") or "")
-    text = [decision_sentence(decision, f"this kind ({name or manifest.get('name', '')})")]
+    if not name:  # no robot file: the paper's robot (Table 1) or the config's own values
+        name = "the paper's robot" if is_paper_robot(manifest) else f"the robot of {manifest.get('name', '')}"
+    text = [decision_sentence(decision, f"this kind ({name})")]
     text.append("Per requirement, the cost of every radius: " + " | ".join(
         f"N = {float(r['required_mfpt']):g}: {r['costs']}" for _, r in decision.sort_values("required_mfpt").iterrows())
         + ".")

@@ -67,7 +67,13 @@ def bisect_limit(fate: Callable[[float], str], direction: float, max_height: flo
     failure = fate(direction * max_height)
     if failure == "ok":
         return max_height, "ok"
-    high = max_height
+    return _bisect(fate, direction, low, max_height, failure, tolerance)
+
+
+def _bisect(fate: Callable[[float], str], direction: float, low: float, high: float, failure: str,
+            tolerance: float) -> tuple[float, str]:
+    """The bracket [low (survives), high (falls with ``failure``)] of |h| halved to ``tolerance``:
+    (the surviving end, the fall at the failing end)."""
     while high - low > tolerance:
         middle = 0.5 * (low + high)
         outcome = fate(direction * middle)
@@ -94,14 +100,7 @@ def scan_limit(fate: Callable[[float], str], direction: float, max_height: float
         high = min(low + step, max_height)
         failure = fate(direction * high)
         if failure != "ok":
-            while high - low > tolerance:
-                middle = 0.5 * (low + high)
-                outcome = fate(direction * middle)
-                if outcome == "ok":
-                    low = middle
-                else:
-                    high, failure = middle, outcome
-            return low, failure
+            return _bisect(fate, direction, low, high, failure, tolerance)
         low = high
     return max_height, "ok"
 

@@ -767,13 +767,6 @@ def _ready_worker(spec: StudySpec, options: Any, parent: int | None = None) -> i
     return os.getpid()
 
 
-def _loads_without_compiling(spec: StudySpec, options: Any) -> bool:
-    """Whether a worker would only load this study's kernels (``StudySpec.loads_without_compiling``),
-    so that the workers may start before the parent's ``_warm_up`` imports the study. A study with a
-    warm-up function of its own is warmed up first, as before."""
-    return spec.loads_without_compiling(options)
-
-
 def _start_workers(spec: StudySpec, options: Any, workers: int, backend: str) -> Iterator[int] | None:
     """Start the loky workers now, each loading the study (``_ready_worker``), so that their start-up
     overlaps what the sweep process still does before the first batch (the provenance, the
@@ -993,7 +986,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         if not warmed:
             # The workers start first, and load their study while this process does its own part,
             # unless a cold cache must compile: then it does so here, saying so, before any worker starts.
-            early = _loads_without_compiling(spec, config.options)
+            early = spec.loads_without_compiling(config.options)  # the cache holds its kernels compiled
             if early:
                 starting = _start_workers(spec, config.options, workers, backend)
             with cold_start_messages(progress):

@@ -28,9 +28,9 @@ out within the step):
   off-nominal impact the state is off the path: the outputs' errors decay by the closed loop's
   exact e'' + Kd e' + Kp e = 0, and their accelerations move the reaction by P e''(t) (P from the
   mass matrix and the CoM Jacobian at the post-impact state). Over the transient the reaction is
-  the path's plus that (``transient_reaction``); a margin that falls through zero is a lift-off or a
-  slip, as the simulator sees it (``transient_margins``): the failure modes Monte Carlo finds
-  along the stance, most of them within 0.1 s of a step up.
+  the path's plus that (``transient_reaction``); a margin that is below zero anywhere in it, just
+  after the impact included, is a lift-off or a slip, as the simulator sees it (``transient_margins``):
+  the failure modes Monte Carlo finds along the stance, most of them within 0.1 s of a step up.
 - **Chain.** States (xi_pre, h): the pre-impact xi and the height just landed on, on a fixed grid
   (xi around xi_c, h on +-4 sigma). The next height's probability is shared between the height
   nodes by hat functions (``analysis.markov``'s rule), cut at the trip height; the next xi by hat
@@ -80,9 +80,6 @@ IMPACT_NODES = 5
 #: The tracking transient after an impact is followed over this many 1 / omega (omega = sqrt(Kp),
 #: the slowest output; its error is then below 0.3 % of the impact's) on this many samples [-].
 TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 21
-#: The simulator's "a margin that starts below zero is not seen" is blurred over this fraction of
-#: M g of the margin just after the impact [-].
-TRANSIENT_BLUR = 0.02
 #: The transient is evaluated on this many landing heights per height cell of the chain [-].
 TRANSIENT_REFINE = 3
 #: Numbers per landing height of ``StepModel.landing`` [-].
@@ -275,20 +272,14 @@ class StepModel:
         = sqrt(Kp) of the slowest output), per landing and pre-impact xi: (n_h, n_e); <= 0 is a
         lift-off or a slip [N].
 
-        The simulator ends a step where a margin (R_y, and mu R_y -+ R_x with finite friction)
-        crosses zero from above: one already below zero just after the impact, which only rises,
-        is not seen (a landing whose foot would physically lift off at once; left as the simulator
-        has it, since its walks are what the MFPT predicts). So a margin counts by its lowest value
-        when it starts above zero, and cannot fail when it starts below (blurred over
-        TRANSIENT_BLUR M g of its starting value, so that the share stays continuous in the gait).
+        A margin counts by its lowest value over the transient, the instant just after the impact
+        included: the simulator ends a step whose margin is below zero at its start as it ends one
+        whose margin crosses zero later (D330).
         """
         t = np.linspace(0.0, TRANSIENT_TIME / float(np.min(np.sqrt(self.kp))), TRANSIENT_POINTS)
         margin = self.transient_reaction(pieces, xi_pre, t) @ self._load.T                # (n_h, n_e, T, c)
         lowest = -_crest(-np.moveaxis(margin, 2, -1))                                      # (n_h, n_e, c)
-        scale = TRANSIENT_BLUR * self.biped.total_mass * self.biped.robot.gravity
-        u = np.clip(0.5 + 0.5 * margin[:, :, 0, :] / scale, 0.0, 1.0)
-        seen = u * u * (3.0 - 2.0 * u)
-        return np.min(lowest + (1.0 - seen) * (np.maximum(-lowest, 0.0) + scale), axis=-1)
+        return np.min(lowest, axis=-1)
 
     def propagate(self, t0, xi0, t):
         """xi at th3 = t from xi0 at th3 = t0 along the zero dynamics (broadcasting)."""

@@ -86,6 +86,9 @@ EVENT_DIRECTIONS = (1.0, -1.0, -1.0, -1.0, -1.0, 1.0)
 #: The outcome (code of ``sim.outcomes.OUTCOMES``) of a step that event k ends.
 EVENT_OUTCOMES = (OUTCOME_ROCKED_BACK, OUTCOME_LIFT_OFF, OUTCOME_SLIP,  # noqa: F821
                   OUTCOME_TOUCHDOWN, OUTCOME_NO_TOUCHDOWN, OUTCOME_NO_TOUCHDOWN)  # noqa: F821
+#: The events whose failure can already hold where a step starts, in the order they are named
+#: there: an event k fails at t0 when EVENT_DIRECTIONS[k] g_k(t0) > 0 (the side a crossing leads to).
+START_CHECKS = (EV_LIFT_OFF, EV_SLIP, EV_ROCKED_BACK, EV_BEYOND_RANGE)
 
 # scipy's step-size control (scipy.integrate._ivp.rk)
 SAFETY = 0.9
@@ -897,6 +900,11 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
         return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev  # noqa: F821
     phase = 0
     event_values(phase, y, f, p, settings, work, g_old)
+    # the step must start inside its admissible set (D330): a limit that already fails at t0 (a
+    # normal force below zero just after the impact) never crosses zero, so it ends the step here
+    for k in START_CHECKS:
+        if EVENT_DIRECTIONS[k] * g_old[k] > 0.0:
+            return EVENT_OUTCOMES[k], n, node_t, node_x, node_f, guard_node, nfev
     while True:
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
         if h_abs < min_step:

@@ -36,6 +36,19 @@ OK = "ok"
 TH3_LIMIT = 0.5 * math.pi
 
 
+#: Reasons of a step that fails at its first instant, just after the impact (or at the run's start):
+#: a limit no crossing test sees, because it never held in the step (D330).
+START_REASONS = {
+    "lift_off": "the vertical ground reaction is below zero at the step's start, just after the impact: "
+                "the stance foot lifts off at once",
+    "slip": "the ground reaction is outside the friction cone at the step's start, just after the impact: "
+            "the stance foot slips at once",
+    "rocked_back": "th3' > 0 at the step's start (th3 = {th3:.4f} rad), just after the impact: the robot "
+                   "rolls back at once",
+    "no_touchdown": "|th3| is past pi/2 at the step's start (th3 = {th3:.4f} rad)",
+}
+
+
 def constants_source() -> str:
     """``OUTCOME_<NAME> = <code>`` lines for the compiled module (and ``TH3_LIMIT``)."""
     lines = [f"OUTCOME_{name.upper()} = {code}" for code, name in enumerate(OUTCOMES)]
@@ -63,6 +76,9 @@ def reason(outcome: str, x_end, duration: float, max_step_time: float, swing_hei
         The step's ground.
     """
     th3 = float(x_end[4])
+    if duration == 0.0 and outcome in START_REASONS:
+        # a limit that already failed at the step's first instant (the integrators' start checks)
+        return START_REASONS[outcome].format(th3=th3)
     if outcome == "rocked_back":
         return f"th3' reversed at th3 = {th3:.4f} rad: the step is not completed"
     if outcome == "lift_off":

@@ -256,6 +256,24 @@ class ScipyIntegrator:
         fired = [n for n, te in zip(names, sol.t_events) if len(te)]
         return sol, "no_touchdown" if fired[0] == "no_touchdown_rising" else fired[0]
 
+    def _start_failure(self, x0):
+        """The outcome of a limit that already fails at the step's first instant (D330), or None.
+
+        ``solve_ivp``'s events see crossings only: a normal force below zero just after the impact,
+        a ground reaction outside the friction cone, th3' > 0 or |th3| past pi/2 would never cross,
+        and the step would go on. Checked in the order lift_off, slip, rocked_back, no_touchdown.
+        """
+        lift, slip = self._margins(x0)
+        if lift < 0.0:
+            return "lift_off"
+        if slip < 0.0:
+            return "slip"
+        if x0[9] > 0.0:
+            return "rocked_back"
+        if TH3_LIMIT - abs(x0[4]) < 0.0:
+            return "no_touchdown"
+        return None
+
     def integrate(self, x0, t0, t_bound, levels):
         """One single-support phase from x0 at t0 until its outcome or t_bound.
 
@@ -270,6 +288,9 @@ class ScipyIntegrator:
         x0 = np.asarray(x0, float)
         if not np.all(np.isfinite(x0)):  # solve_ivp would raise: a state that is not finite ends the step
             return "integration_failed", x0.copy(), [_Constant(t0, x0)]
+        failed = self._start_failure(x0)
+        if failed is not None:  # the step ends where it starts, as the compiled kernel's START_CHECKS
+            return failed, x0.copy(), [_Constant(t0, x0)]
         pieces = []
         sol, outcome = self._phase(t0, x0, "guard", t_bound, levels)
         pieces.append(sol)

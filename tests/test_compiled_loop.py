@@ -135,6 +135,7 @@ def test_compiled_loop_is_the_python_loop_on_the_cycle(gaits, radius):
     ("short_budget", "no_touchdown"),
     ("step_up", "trip"),
     ("steps", "ok"),
+    ("lifts_off_at_start", "lift_off"),
     ("deep_step_down", "fell_forward"),
     ("torque_free", None),
 ])
@@ -158,6 +159,9 @@ def test_compiled_loop_ends_every_run_as_the_python_loop(gaits, case, expected):
     elif case == "step_up":
         ground = [0.1]
     elif case == "steps":
+        # a 1 cm drop here (ground -0.01) starts the next stance at R_y = -19 N: a lift-off at once (D330)
+        ground = [0.01, -0.005, 0.0, 0.005]
+    elif case == "lifts_off_at_start":
         ground = [0.01, -0.01, 0.0, 0.005]
     elif case == "deep_step_down":
         ground = [-0.2]

@@ -9,6 +9,7 @@ GSN's decay against the analytic map's delta2.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -219,3 +220,19 @@ def test_record_keeps_every_step_of_every_walk_and_they_add_up_to_the_runs():
         assert walk[-1]["step_status"] == run["failure"]
         assert len({row["ground_height"] for row in walk}) > 1  # the landing heights were drawn
     assert any(not run["censored"] for run in as_rows(tables["terrain_runs"]))
+
+
+def test_the_mesh_cache_key_covers_the_simulators_code():
+    """A cached mesh is the full simulation's: its key hashes the simulator, model, control and
+    analysis code (the kernels included), not only the mesh module. Since the studies became
+    packages, ``Path(__file__).parent.parent`` was ``arcstudy/studies``, whose ``sim`` etc. do not
+    exist: every mesh cached before a kernel change was reused after it (D331)."""
+    from arcstudy.studies.terrain import mesh
+
+    package = Path(mesh.__file__).resolve().parents[2]
+    names = {path.relative_to(package).as_posix() for path in mesh.source_files()}
+    for folder in ("sim", "model", "control", "analysis"):
+        assert any(n.startswith(folder + "/") for n in names), folder
+    kernels = {p.relative_to(package).as_posix() for p in (package / "sim").rglob("*.py") if "kernel" in p.name}
+    assert kernels and kernels <= names
+    assert "studies/terrain/mesh.py" in names

@@ -42,14 +42,20 @@ DOOMED = ("rocked_back", "lift_off")
 _SOURCES = ("sim", "model", "control", "analysis")
 
 
+def source_files() -> list[Path]:
+    """The files whose code decides a mesh: every module under ``_SOURCES`` of the arcstudy package
+    (subpackages included), then this one."""
+    root = Path(__file__).resolve().parents[2]  # the arcstudy package (this file: studies/terrain/mesh.py)
+    files = [path for folder in _SOURCES for path in sorted((root / folder).rglob("*.py"))]
+    return files + [Path(__file__).resolve()]
+
+
 def _source_fingerprint() -> str:
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]
     digest = hashlib.sha256()
-    for folder in _SOURCES:
-        for path in sorted((root / folder).glob("*.py")):
-            digest.update(path.name.encode())
-            digest.update(path.read_bytes())
-    digest.update(Path(__file__).read_bytes())
+    for path in source_files():
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
     return digest.hexdigest()
 
 

@@ -145,27 +145,39 @@ def _min_normal_force(sim, x0, th3_end: float, rate: float = 10000.0) -> float:
     return min(sim.closed_loop(x[:5], x[5:])[2][1] for x in sol.sol(ts).T)
 
 
-def test_at_the_papers_gains_the_step_down_limit_is_the_dense_scans_edge_of_the_normal_force():
-    """R = 0.8, the paper's gains: the step-down limit (lift-off beyond it) lies within 0.5 mm of the
+@pytest.mark.parametrize("radius", [0.5, 0.8])
+def test_at_the_papers_gains_the_step_down_limit_is_the_dense_scans_edge_of_the_normal_force(radius):
+    """The paper's gains: the step-down limit (lift-off beyond it) lies within 0.5 mm of the
     smallest drop after which a dense scan of the normal force, with no event at all, finds it
-    below zero in the drop's step or the next one (about 3.72 cm; 3.73 cm was an ok run whose force
-    dipped to -1.1 N)."""
+    below zero in the drop's step or the next one, the first instant of the next one included
+    (D330). Every drop below that edge is scanned (1 mm apart, 0.25 mm near the limit), since the
+    fate is not monotone: at R = 0.8, drops of about 0.8-2.5 cm start the next stance with R_y < 0
+    while 3 cm does not (3.72 cm was the limit when only crossings were seen, issue 22)."""
     options = StepHeightOptions(survive_steps=3, tolerance=1e-4, max_height=0.05)
-    robot = RobotParams(radius=0.8)
+    robot = RobotParams(radius=radius)
     row = step_height.run_point(robot, GaitParams(), options)["step_height"][0]
     assert row["status"] == "ok" and row["step_down_failure"] == "lift_off", row
     g = prepare(robot, GaitParams(), calibrate_xi=16.27)
     sim = step_height.make_simulator(g, options)
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
     x0 = np.concatenate([q0, dq0])
+    at_start = {}
 
     def dips(drop: float) -> bool:
         first = sim.run(q0, dq0, 1, record=False, ground=[-drop])
         if first.status != "ok" or _min_normal_force(sim, x0, first.steps[0].th3_pre) <= 0:
             return True
-        return _min_normal_force(sim, np.concatenate(first.final_state), g.path.th3_f) <= 0
+        x_plus = np.concatenate(first.final_state)
+        at_start[drop] = sim.closed_loop(x_plus[:5], x_plus[5:])[2][1]
+        return _min_normal_force(sim, x_plus, g.path.th3_f) <= 0
 
-    grid = np.arange(row["step_down_max"] - 1e-3, row["step_down_max"] + 1.05e-3, 2.5e-4)
-    edge = next(h for h in grid if dips(h))
-    assert not dips(grid[0])
-    assert abs(edge - row["step_down_max"]) <= 5e-4, (edge, row["step_down_max"])
+    limit = row["step_down_max"]
+    coarse = np.arange(1e-3, limit - 1e-3, 1e-3)
+    fine = np.arange(max(limit - 1e-3, 2.5e-4), limit + 1.05e-3, 2.5e-4)
+    assert not any(dips(h) for h in coarse)
+    edge = next(h for h in fine if dips(h))
+    assert not dips(fine[0])
+    assert abs(edge - limit) <= 5e-4, (edge, limit)
+    # the edge is set by the first instant of the step after the drop: its normal force is the
+    # lowest there (a lift-off at once, which a crossing test never saw)
+    assert at_start[edge] <= 0 < at_start[fine[0]], (at_start[edge], at_start[fine[0]])

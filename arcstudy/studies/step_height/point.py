@@ -2,8 +2,10 @@
 
 One step lands on level ground at height h relative to its stance foot (h > 0 a step up), every
 later step on level ground; the gait survives h when the full simulation then completes
-``survive_steps`` more steps. Each limit is bracketed by bisection between 0 (level ground, which
-the cycle survives) and ``max_height``; the fall just beyond it is named.
+``survive_steps`` more steps. Each limit is the first failing height of a scan up from 0 (level
+ground, which the cycle survives) in SCAN_STEP steps, bisected to ``tolerance`` below it: the fate
+is not monotone in the height (D330), so a bisection between 0 and ``max_height`` could find a
+boundary above heights that fall. The fall just beyond it is named.
 """
 
 from __future__ import annotations
@@ -16,7 +18,8 @@ from ...sim.hybrid import cycle_start_state, simulator_class
 from ..common import PointFailure, base_row, failure_rows, gains_from, prepare, require_walkable_cycle
 from ..control import step_controller
 
-SOLVER_SETTINGS = {"limits": "bisection on the single step's height between 0 and max_height, to tolerance"}
+SOLVER_SETTINGS = {"limits": "scan of the single step's height up from 0 in 1 mm steps to the first fall, "
+                              "then bisection below it to tolerance"}
 
 
 def make_simulator(g, options, scuff_tolerance: float | None = None):
@@ -89,13 +92,13 @@ SCAN_STEP = 1e-3
 
 
 def scan_limit(fate: Callable[[float], str], direction: float, max_height: float, tolerance: float,
-               step: float = SCAN_STEP) -> tuple[float, str]:
-    """``bisect_limit`` for a fate that need not be monotone in |h|: |h| scanned up from ``step`` in
-    ``step``s to the first that falls, then bisected below it, so the limit is the first failing
-    height's (every drop below it that the scan tried survives). With an edge ahead of the trailing
-    contact a small drop can dig while a larger one rolls off the edge: a plain bisection from
-    ``max_height`` would find either boundary."""
-    low = 0.0
+               step: float = SCAN_STEP, low: float = 0.0) -> tuple[float, str]:
+    """``bisect_limit`` for a fate that need not be monotone in |h|: |h| scanned up from ``low +
+    step`` in ``step``s to the first that falls, then bisected below it, so the limit is the first
+    failing height's (every height below it that the scan tried survives). With an edge ahead of
+    the trailing contact a small drop can dig while a larger one rolls off the edge; a drop of
+    0.8-2.5 cm at R = 0.8 lifts the new stance foot off at once while 3 cm does not (D330): a plain
+    bisection from ``max_height`` would find either boundary."""
     while low < max_height:
         high = min(low + step, max_height)
         failure = fate(direction * high)
@@ -156,9 +159,10 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     if level != "ok":
         return failure_rows("step_height", robot, gait, PointFailure(
             level, f"the cycle does not survive {1 + options.survive_steps} steps on level ground"))
-    down, down_failure = bisect_limit(fate, -1.0, options.max_height, options.tolerance)
+    # scanned, not bisected from max_height: the fate is not monotone in the height (D330)
+    down, down_failure = scan_limit(fate, -1.0, options.max_height, options.tolerance)
     depth, duration = _scuff_of(_fall_beyond(runs, -down))
-    up, up_failure = bisect_limit(fate, +1.0, options.max_height, options.tolerance)
+    up, up_failure = scan_limit(fate, +1.0, options.max_height, options.tolerance)
     # With the allowance, a run ends only where a strict one ended by something else than a graze,
     # or later: a limit whose fall beyond is not a scuff is the same limit (the same bisection,
     # the same runs), and one that is, is bisected on from the strict limit, which survives.
@@ -166,7 +170,7 @@ def run_point(robot: RobotParams, gait: GaitParams, options) -> dict:
     fate_allowed = single_step_fate(allowed, q0, dq0, options.survive_steps)
     limits = {}
     for name, direction, strict, failure in (("down", -1.0, down, down_failure), ("up", +1.0, up, up_failure)):
-        limits[name] = (bisect_limit(fate_allowed, direction, options.max_height, options.tolerance, low=strict)
+        limits[name] = (scan_limit(fate_allowed, direction, options.max_height, options.tolerance, low=strict)
                         if failure == "scuff" else (strict, failure))
     tables = {"step_height": [{**base_row(g), "step_down_max": down, "step_down_failure": down_failure,
                              "step_up_max": up, "step_up_failure": up_failure,

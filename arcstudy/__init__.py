@@ -5,8 +5,8 @@ import sys as _sys
 
 __version__ = "0.1.0"
 
-#: The logger of a cold cache's one-off work: the model's derivation (``model.codegen``) and each
-#: kernel's compilation (``sim.compile``), logged as each starts.
+#: The logger of a cold cache's one-off work: each kernel's compilation (``sim.compile``), logged as
+#: it starts.
 COLD_START_LOGGER = "arcstudy.cold_start"
 
 

@@ -117,13 +117,16 @@ def machine_info() -> dict:
 
 
 def startup_figures(tmp: Path) -> dict:
-    """Derivation (cold cache), warm import, numba compile (cold) and cache load (warm), each in a
-    fresh subprocess with a cache directory of its own."""
+    """Derivation (sympy, as after a change of the derivation), model import, numba compile (cold)
+    and cache load (warm), each in a fresh subprocess with a cache directory of its own."""
     cold = tmp / "cache-cold"
     cold.mkdir()
-    derive = "from arcstudy.model.codegen import load_generated; load_generated()"
+    # the derivation runs only after a change of it (``python -m arcstudy.model.codegen``); the
+    # model a run imports is the committed module
+    derive = "from arcstudy.model.codegen import generate_source; generate_source()"
     derivation_cold, _ = _subprocess_seconds(derive, cold)
-    warm_import, _ = _subprocess_seconds("import arcstudy.model.biped; " + derive, cold)
+    load = "from arcstudy.model.codegen import load_generated; load_generated()"
+    warm_import, _ = _subprocess_seconds("import arcstudy.model.biped; " + load, cold)
     # numba: the same derived model, no compiled kernels yet; then a second process loads them
     jit_code = "from arcstudy.sim.compile import warm_up; print(warm_up())"
     jit_cold_wall, jit_cold = _subprocess_seconds(jit_code, cold)
@@ -206,8 +209,8 @@ def _cold_sweep(config: str, cache: Path, out: Path) -> tuple[float, float | Non
 
 def cold_start_figures(tmp: Path) -> dict:
     """``cold_start_s``: the stability sweep of Fig. 8 from the CLI on an empty cache directory
-    (derivation included; it compiles no kernel); and a one-point simulation sweep on another
-    empty cache (derivation and ``run_steps``), for what a simulating study waits for once."""
+    (it compiles no kernel; the model is the committed generated module); and a one-point simulation
+    sweep on another empty cache (``run_steps``), for what a simulating study waits for once."""
     stability_s, first, lines = _cold_sweep("configs/paper/fig08-stability.yaml", tmp / "cold-stability", tmp / "o1")
     sim_config = tmp / "cold-simulation.yaml"
     sim_config.write_text("name: cold-simulation\nstudy: simulation\nsimulation: {steps: 2, sample_rate: 0.0}\n")

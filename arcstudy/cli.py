@@ -169,21 +169,6 @@ def main() -> None:
     """
 
 
-def _announce_cold_cache() -> None:
-    """Say at once when the cache holds no derived model: the first run derives it and, for a
-    simulating study, compiles the kernels (before the imports and the validation that come first)."""
-    import logging
-
-    from arcstudy import COLD_START_LOGGER
-    from arcstudy.model.codegen import cache_dir, generated_path
-
-    if not generated_path().exists():
-        logging.getLogger(COLD_START_LOGGER).info(
-            "empty cache %s: this first run derives the model's equations (seconds) and, for a study that "
-            "simulates, compiles the simulator's kernels (about half a minute); once, later runs load them",
-            cache_dir())
-
-
 @main.command(epilog=EXIT_CODES_HELP)
 @click.argument("configs", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("out"),
@@ -239,8 +224,7 @@ def sweep(configs: tuple[Path, ...], out_dir: Path, workers: int | None, batch_s
         arcstudy sweep configs/paper/fig12-energy.yaml --set robot.torso.mass=20 --set gait.step_angle=0.2
     """
     if not quiet:
-        print_cold_start()  # first: a cold cache's derivation and compilation say so as they start
-        _announce_cold_cache()
+        print_cold_start()  # first: a cold cache's compilation says so as it starts
     from arcstudy.sweep.runner import (
         CodeChangedError,
         EnvironmentFault,

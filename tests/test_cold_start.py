@@ -17,7 +17,9 @@ sweep:
 
 
 @pytest.mark.slow
-def test_a_stability_sweep_on_an_empty_cache_says_it_derives_once_and_compiles_nothing(tmp_path):
+def test_a_stability_sweep_on_an_empty_cache_derives_and_compiles_nothing(tmp_path):
+    """The model is the committed generated module (no sympy at run time) and the analytic map
+    needs no kernel: nothing to wait for, nothing said, nothing written to the cache."""
     config = tmp_path / "cold.yaml"
     config.write_text(STABILITY)
     cache = tmp_path / "cache"
@@ -26,12 +28,8 @@ def test_a_stability_sweep_on_an_empty_cache_says_it_derives_once_and_compiles_n
     cold = subprocess.run(command, env=env, cwd=REPO_ROOT, capture_output=True, text=True)
     assert cold.returncode == 0, cold.stderr
     said = [line for line in cold.stderr.splitlines() if line.startswith("arcstudy:")]
-    # first of all (before the imports and the validation), then as the derivation starts and ends
-    assert said[0].startswith(f"arcstudy: empty cache {cache}: this first run derives")
-    assert said[1].startswith("arcstudy: deriving the biped model's equations") and str(cache) in said[1]
-    assert "derived in" in said[2]
-    assert not any("compiling" in line for line in said)  # the analytic map needs no kernel
-    assert not list(cache.glob("fast_*"))
+    assert not any("deriv" in line or "compiling" in line for line in said), said
+    assert not list(cache.glob("fast_*")) and not list(cache.glob("model_*"))
     warm = subprocess.run(command + ["--force"], env=env, cwd=REPO_ROOT, capture_output=True, text=True)
     assert warm.returncode == 0, warm.stderr
     assert not [line for line in warm.stderr.splitlines() if line.startswith("arcstudy:")]  # once

@@ -1,5 +1,6 @@
-"""Building and caching the compiled kernels (``sim.compile``): one outcome table shared with
-Python, and concurrent cold processes that compile once."""
+"""Loading and caching the compiled kernels (``sim.compile``, ``sim.kernels``): one outcome table
+shared with Python, a cache directory keyed by every source the machine code depends on, and
+concurrent cold processes that compile once."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ import numpy as np
 import pytest
 
 from arcstudy.model.params import GaitParams, RobotParams
-from arcstudy.sim.compile import KERNELS_SOURCE, load_kernels
+from arcstudy.sim import compile as compile_module
+from arcstudy.sim.compile import KERNELS_DIR, load_kernels
 from arcstudy.sim.hybrid import cycle_start_state, simulator_class
 from arcstudy.sim.outcomes import CODES, OUTCOMES
 from arcstudy.studies.common import prepare
@@ -22,16 +24,66 @@ from conftest import REPO_ROOT
 
 
 def test_the_kernel_and_python_share_one_outcome_table():
-    """The compiled module's OUTCOME_* constants are written from ``sim.outcomes.OUTCOMES``; the
-    kernel source defines none of its own, and maps each event to a name of the table."""
-    kern, _ = load_kernels()
-    constants = {name: getattr(kern, name) for name in dir(kern) if name.startswith("OUTCOME_")}
+    """``sim.outcomes`` names every code of its table once (``OUTCOME_<NAME>``); the kernels import
+    them, define none of their own, and map each event to a name of the table."""
+    from arcstudy.sim import outcomes
+
+    constants = {name: getattr(outcomes, name) for name in dir(outcomes) if name.startswith("OUTCOME_")}
     assert constants == {f"OUTCOME_{name.upper()}": code for name, code in CODES.items()}
+    kern, _ = load_kernels()
+    assert {name: getattr(kern, name) for name in dir(kern) if name.startswith("OUTCOME_")}.items() <= constants.items()
+    assert kern.TH3_LIMIT == outcomes.TH3_LIMIT
     assert [OUTCOMES[code] for code in kern.EVENT_OUTCOMES] == [
         "rocked_back", "lift_off", "slip", "touchdown", "no_touchdown", "no_touchdown"]
-    assigned = {target.id for node in ast.walk(ast.parse(KERNELS_SOURCE.read_text()))
-                if isinstance(node, ast.Assign) for target in node.targets if isinstance(target, ast.Name)}
-    assert not {name for name in assigned if name.startswith("OUTCOME_") or name == "TH3_LIMIT"}
+    for path in KERNELS_DIR.glob("*.py"):
+        assigned = {target.id for node in ast.walk(ast.parse(path.read_text()))
+                    if isinstance(node, ast.Assign) for target in node.targets if isinstance(target, ast.Name)}
+        assert not {name for name in assigned if name.startswith("OUTCOME_") or name == "TH3_LIMIT"}, path.name
+
+
+def test_the_kernels_take_values_from_outside_the_engine_only_through_the_layout():
+    """numba freezes a global's value into the machine code, and the cache key hashes the kernels'
+    files and the values of ``kernels.layout``: so a kernel module imports from outside the
+    package only numpy, numba, math and (``model``) the generated model, and everything else
+    through ``layout``, which the key covers."""
+    allowed = {"math", "numpy", "numba"}
+    for path in KERNELS_DIR.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                assert {alias.name.split(".")[0] for alias in node.names} <= allowed, path.name
+            elif isinstance(node, ast.ImportFrom):
+                outside = node.level > 1 or (node.level == 0 and node.module.split(".")[0] not in allowed)
+                if not outside:
+                    continue
+                where = (path.stem, "." * node.level + (node.module or ""))
+                assert where in {("layout", "...model.biped"), ("layout", "...model.params"), ("layout", "..outcomes"),
+                                 ("model", "...model.generated"), ("jit", "..compile")}, where
+
+
+def test_a_changed_kernel_source_or_constant_gives_another_cache_directory(tmp_path, monkeypatch):
+    """numba's cache does not see a changed callee in another file: the engine's key does. A byte
+    changed in any kernel module, or a value of the layout (here the code of a contact mode), gives
+    another key, so numba never loads machine code built from other sources."""
+    import shutil
+
+    from arcstudy.sim.kernels import layout
+
+    copy = tmp_path / "kernels"
+    shutil.copytree(KERNELS_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    base = compile_module.sources_key(copy)
+    assert base == compile_module.sources_key(KERNELS_DIR) == compile_module.cache_key()
+    assert compile_module.numba_cache_dir().name == f"fast_{base}"
+    keys = {base}
+    for name in ("dop853.py", "impact.py", "layout.py"):
+        path = copy / name
+        original = path.read_text()
+        path.write_text(original.replace("\n\n", "\n\n# another comment\n", 1))
+        keys.add(compile_module.sources_key(copy))
+        path.write_text(original)
+    assert compile_module.sources_key(copy) == base
+    monkeypatch.setattr(layout, "MODE_STICK", layout.MODE_LIFT)
+    keys.add(compile_module.sources_key(copy))
+    assert len(keys) == 5
 
 
 #: A cold process that compiles one small entry point (``momentum_xi``: ~1/7 of ``run_steps``'s
@@ -99,10 +151,7 @@ def test_the_cache_lock_is_reentrant_in_its_process_and_exclusive_across_process
 
 def test_compiled_kernels_load_without_the_cache_lock(monkeypatch):
     """Kernels the cache holds compiled load without taking the cache's lock (which orders only
-    the writers), so the workers of a sweep load them at once; the loaded kernel is the cached
-    one (the same results as the process's own)."""
-    from arcstudy.sim import compile as compile_module
-
+    the writers), so the workers of a sweep load them at once, and give the same results."""
     compile_module.load_kernels()  # compiled (the session's warm-up), and loaded here
     loaded = compile_module._LOADED
 
@@ -113,7 +162,7 @@ def test_compiled_kernels_load_without_the_cache_lock(monkeypatch):
     monkeypatch.setattr(compile_module, "_locked", no_lock)
     module, info = compile_module.load_kernels()
     assert info["compiled"] == [] and "run_steps" in info["ready"]
-    assert info["key"] in loaded and module is not loaded[info["key"]][0]  # loaded again, from the cache
+    assert info["key"] in loaded and info["path"] == loaded[info["key"]][1]["path"]
     g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
     x0 = cycle_start_state(g.biped, g.path, 1.1 * g.map.xi_c)
     fresh = simulator_class("fast")(g.biped, g.path, sample_rate=0.0).run(*x0, 2, record=False)

@@ -112,11 +112,17 @@ def test_fast_rhs_is_the_reference_closed_loop(gaits):
     np.testing.assert_allclose(fast.rhs(0.0, x), ref.rhs(0.0, x), rtol=1e-11, atol=1e-9)
 
 
-def test_compiled_kernels_are_cached_beside_the_generated_model(gaits):
-    """numba's cache index files sit in the cache directory's __pycache__, one per kernel."""
+def test_compiled_kernels_are_cached_in_the_directory_of_their_key(gaits):
+    """numba's cache index files, one per kernel and generated model function, sit in the cache
+    directory keyed by the kernels' sources (``sim.compile.numba_cache_dir``), not beside the sources."""
+    from arcstudy.model.codegen import cache_dir
+    from arcstudy.sim.compile import numba_cache_dir
+
     g = gaits(0.5)
     sim = FastSimulator(g.biped, g.path, sample_rate=0.0)
     sim.run(*cycle_start_state(g.biped, g.path, g.map.xi_c), 1, record=False)
-    module = Path(sim.integrator.kernel_info["path"])
-    index = {p.name.split(".")[1].split("-")[0] for p in (module.parent / "__pycache__").glob(module.stem + ".*.nbi")}
-    assert {"integrate_step", "sample_step", "closed_loop", "mass_matrix", "bias"} <= index
+    directory = Path(sim.integrator.kernel_info["path"])
+    assert directory == numba_cache_dir() and directory.parent == cache_dir()
+    index = {p.name.split("-")[0] for p in directory.glob("*/*.nbi")}
+    assert {"step.integrate_step", "run.sample_step", "biped.closed_loop", "biped.mass_matrix_at",
+            "biped.bias_at", "run.run_steps"} <= index

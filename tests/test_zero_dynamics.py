@@ -1,7 +1,7 @@
 """The compiled integrator's right-hand side by the zero dynamics equals the full plant's solution.
 
 Under the computed-torque law (eqs. 21-22) the compiled integrator finds q'' from the unactuated
-row of the dynamics alone (``fast_kernels.accelerations``), without D's other rows or a solve. The
+row of the dynamics alone (``sim.kernels.biped.accelerations``), without D's other rows or a solve. The
 independent route is the plant itself: the torques the controller applies (``closed_loop_outputs``),
 then ``D q'' = B Gamma - H`` solved by numpy with D and H of the Python-generated model. They agree
 to round-off (tolerance 1e-11 relative to the largest |q''|: a 5x5 solve with D's condition number

@@ -31,7 +31,7 @@ LEG_SWAP = np.array([
 #: Tolerance of the impact's mode checks (a held foot's separating velocity, a normal impulse, the
 #: friction cone), relative to the largest |q'e| and the largest momentum |De q'e| [-]; the floor
 #: keeps those scales positive at rest. The batched map (studies.stability_batch) and the compiled
-#: impact (sim/fast_kernels.py, given them by sim.compile) use the same.
+#: impact (``sim.kernels.impact``, through ``sim.kernels.layout``) use the same.
 IMPACT_TOLERANCE = 1e-10
 IMPACT_SCALE_FLOOR = 1e-12
 

@@ -1,16 +1,21 @@
-"""Generate, cache and load the numeric model functions.
+"""Generate and load the numeric model functions.
 
 A derivation (a module of ``arcstudy.model`` with ``derive()`` and ``ARG_NAMES``: the biped's
 ``derivation``, the passive walker's ``passive``) is turned into plain Python source after
-``sympy.cse``, once, and written to a cache directory keyed by a hash of the derivation's source
-and the sympy version.
-Two flavours of every function are emitted from the same expressions:
+``sympy.cse``. The source is committed as ``arcstudy/model/generated/<name>.py`` (``GENERATED``):
+``python -m arcstudy.model.codegen`` rewrites it after a change of the derivation, and a test checks
+that ``generate_source`` reproduces it byte for byte; so no run needs sympy, and the compiled
+kernels (``arcstudy.sim.kernels``) import the model as an ordinary module.
+Flavours of every function, emitted from the same expressions:
 
-* ``<name>`` takes scalars and uses ``math`` (the hot path of the simulator);
-* ``<name>_vec`` takes numpy arrays (evaluation along a whole reference path at once).
+* ``<name>`` takes scalars and uses ``math`` (the Python model);
+* ``<name>_vec`` takes numpy arrays (evaluation along a whole reference path at once);
+* ``<name>_into(args..., out)`` (derivations with ``EMIT_INTO``) and ``<name>_at(state, p, out,
+  offset)`` (with ``EMIT_AT``) fill a flat float array, for the numba kernels.
 
-Cache directory: ``$ARCSTUDY_CACHE_DIR`` if set, else ``~/.cache/arcstudy``. Writes are atomic
-(temp file + rename), so parallel workers can race safely.
+``cache_dir()`` (``$ARCSTUDY_CACHE_DIR`` if set, else ``~/.cache/arcstudy``) is where the compiled
+kernels and the other caches of the package live. Writes are atomic (temp file + rename), so
+parallel workers can race safely.
 """
 
 from __future__ import annotations
@@ -51,15 +56,26 @@ def derivation_hash(derivation: str = BIPED) -> str:
     return h.hexdigest()[:16]
 
 
-def _emit_function(name, arg_groups, exprs, printer, vector, arg_names, into=False):
+def _emit_function(name, arg_groups, exprs, printer, vector, arg_names, into=False, at=None):
     """One function's source; ``into``: ``<name>(args..., out)`` fills a flat float array instead
-    of returning a tuple (for numba kernels: no tuples mixing floats and integer zeros)."""
+    of returning a tuple (for numba kernels: no tuples mixing floats and integer zeros). ``at``
+    (``{group: offset}``, the derivation's ``EMIT_AT``): ``<name>(state, <other groups>, out,
+    offset)`` reads those groups from the one state vector at their offsets and fills
+    ``out[offset:offset + size]`` (the compiled kernels' hot path: scalars and an offset, no slices)."""
     import sympy as sp
 
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
-    lines = [f"def {name}({', '.join((*arg_groups, 'out') if into else arg_groups)}):"]
+    if at is not None:
+        others = [group for group in arg_groups if group not in at]
+        lines = [f"def {name}({', '.join(('state', *others, 'out', 'offset'))}):"]
+    else:
+        lines = [f"def {name}({', '.join((*arg_groups, 'out') if into else arg_groups)}):"]
     for group in arg_groups:
         names = arg_names[group]
+        if at is not None and group in at:
+            values = ", ".join(f"state[{at[group] + i}]" for i in range(len(names)))
+            lines.append(f"    {', '.join(names)}{',' if len(names) == 1 else ''} = {values}")
+            continue
         lines.append(f"    {', '.join(names)}{',' if len(names) == 1 else ''} = {group}")
     for sym, expr in replacements:
         lines.append(f"    {sym} = {printer.doprint(expr)}")
@@ -72,7 +88,9 @@ def _emit_function(name, arg_groups, exprs, printer, vector, arg_names, into=Fal
     if vector:
         first = arg_names[arg_groups[0]][-1]
         lines.insert(1 + len(arg_groups), f"    _zero = 0.0 * {first}")
-    if into:
+    if at is not None:
+        lines += [f"    out[offset + {i}] = {text}" for i, text in enumerate(outs)]
+    elif into:
         lines += [f"    out[{i}] = {text}" for i, text in enumerate(outs)]
     else:
         lines.append(f"    return ({', '.join(outs)},)")
@@ -114,11 +132,11 @@ def generate_source(derivation: str = BIPED) -> str:
         if getattr(module, "EMIT_INTO", False):
             parts.append(_emit_function(name + "_into", args, exprs, scalar_printer, False, module.ARG_NAMES, into=True))
             parts.append("")
+        at = getattr(module, "EMIT_AT", None)
+        if at is not None and any(group in at for group in args):
+            parts.append(_emit_function(name + "_at", args, exprs, scalar_printer, False, module.ARG_NAMES, at=at))
+            parts.append("")
     return "\n".join(parts) + "\n"
-
-
-def _load(path: Path, key: str):
-    return import_file(path, f"arcstudy_model_{key}")
 
 
 def import_file(path: Path, name: str, register: bool = False):
@@ -145,45 +163,50 @@ _LOADED = {}
 #: Logger of the one-off work of a cold cache (``run_sweep`` and the CLI print it).
 log = logging.getLogger(COLD_START_LOGGER)
 
+#: The committed module of each derivation, ``arcstudy/model/generated/<name>.py``: the output of
+#: ``generate_source`` (``python -m arcstudy.model.codegen`` rewrites them; a test checks them byte
+#: for byte), so that no run derives with sympy and the compiled kernels import the model as a module.
+GENERATED = {BIPED: "biped", "passive": "passive"}
+
 
 def generated_path(derivation: str = BIPED) -> Path:
-    """Where the cache keeps a derivation's generated module (it exists once derived)."""
-    stem = "model" if derivation == BIPED else derivation
-    return cache_dir() / f"{stem}_{derivation_hash(derivation)}.py"
+    """The committed generated module of a derivation."""
+    return _HERE / "generated" / f"{GENERATED[derivation]}.py"
 
 
-def load_generated(force: bool = False, derivation: str = BIPED):
-    """The generated module of a derivation, from the disk cache (derived and written there on a miss).
+def write_generated(derivation: str = BIPED) -> Path:
+    """Derive a model again and rewrite its committed module (after a change of the derivation)."""
+    path = generated_path(derivation)
+    write_atomic(path, generate_source(derivation))
+    return path
+
+
+def load_generated(derivation: str = BIPED):
+    """The generated module of a derivation (``arcstudy.model.generated.<name>``, committed).
 
     Parameters
     ----------
-    force : bool
-        Derive again even when the cache holds the module.
     derivation : str
         Module of ``arcstudy.model`` holding the derivation (default: the biped's).
 
     Returns
     -------
     module, dict
-        The module and timing info ``{"cold": bool, "seconds": float, "path": str}``.
+        The module and ``{"cold": False, "seconds": float, "path": str, "hash": str}`` (``hash``: the
+        derivation's, ``derivation_hash``).
     """
-    key = derivation_hash(derivation)
-    if key in _LOADED and not force:
-        return _LOADED[key]
+    if derivation in _LOADED:
+        return _LOADED[derivation]
+    import importlib
+
     start = time.perf_counter()
-    path = generated_path(derivation)
-    cold = force or not path.exists()
-    if cold:
-        log.info("deriving the %s model's equations with sympy (once per cache directory, %s)",
-                 "biped" if derivation == BIPED else derivation, cache_dir())
-        write_atomic(path, generate_source(derivation))
-        log.info("  derived in %.1f s", time.perf_counter() - start)
-    module = _load(path, key)
-    info = {"cold": cold, "seconds": time.perf_counter() - start, "path": str(path), "hash": key}
-    _LOADED[key] = (module, info)
+    module = importlib.import_module(f"{__package__}.generated.{GENERATED[derivation]}")
+    info = {"cold": False, "seconds": time.perf_counter() - start, "path": str(generated_path(derivation)),
+            "hash": derivation_hash(derivation)}
+    _LOADED[derivation] = (module, info)
     return module, info
 
 
-if __name__ == "__main__":  # pragma: no cover - a convenience for inspecting the generated code
-    module, info = load_generated(force="--force" in sys.argv)
-    print(info)
+if __name__ == "__main__":  # pragma: no cover - rewrites the committed modules after a derivation change
+    for name in GENERATED:
+        print(write_generated(name))

@@ -156,6 +156,10 @@ def derive():
     }
 
 
+#: Also generate ``<name>_at(state, p, out, offset)`` for the compiled kernels: q, q' (and qe, whose
+#: first five coordinates are q) read from the state x = [q, q'] at these offsets (``codegen``).
+EMIT_AT = {"q": 0, "dq": 5, "qe": 0}
+
 ARG_NAMES = {
     "q": ("l1", "l2", "th1", "th2", "th3"),
     "dq": ("dl1", "dl2", "dth1", "dth2", "dth3"),

@@ -1,111 +1,79 @@
-"""Build, cache and load the compiled kernels of the fast integrator (numba).
+"""Load the compiled kernels of the fast integrator (numba) and keep their cache right.
 
-The generated model (``model.codegen``) is plain Python with ``math``; numba compiles it as it
-stands. One module is written to the cache directory: the generated model source, an
-``njit(cache=True)`` for each scalar function, a ``<name>_into(args..., out)`` wrapper per function
-that fills a flat float array (the generated functions return tuples that mix floats and integer
-zeros), the outcome codes of ``sim.outcomes`` and the kernels of ``sim/fast_kernels.py``. Its name
-is a hash of that whole source and the numba version, so numba's own cache (``__pycache__/`` beside
-it) can never hand back machine code built from another model, kernel or outcome table.
+The kernels are ordinary modules (``arcstudy.sim.kernels``) over the committed generated model
+(``arcstudy.model.generated.biped``). numba's own cache keys machine code on one source file's time
+stamp and does not notice a changed callee in another file, so every kernel caches in a directory
+keyed by a hash of all the kernels' sources, the generated model, the values of
+``kernels.layout`` (the outcome and contact-mode codes, the impact's tolerances: every value the
+kernels take from outside the engine) and the numba version: ``numba_cache_dir()``,
+``cache_dir()/fast_<key>/`` (so ``ARCSTUDY_CACHE_DIR`` moves it too). A change of any of them gives a
+new directory, and numba never hands back machine code built from other sources.
 
-Concurrent cold processes compile once: the first to take the cache's file lock writes the module
-(never rewriting one that exists: numba keys its cache on the source file's time stamp) and
-compiles the entry points it needs (``load_kernels(kernels)``: a study's simulations need
-``run_steps`` alone, which compiles most of the others as its callees); the others wait for the
-lock and load the machine code from the cache. Each compilation appends a line naming its entry
-points to ``fast_<key>.compiled``, and is logged (logger ``arcstudy.cold_start``: ``run_sweep``
-prints it, so a cold cache's first sweep says what it is waiting for). Importing this module does
-not import numba; loading the kernels does (the reference integrator and the analytic map never do).
+Concurrent cold processes compile once: the first to take the cache's file lock
+(``fast_<key>.lock``) compiles the entry points it needs (``load_kernels(kernels)``: a study's
+simulations need ``run_steps`` alone, which compiles most of the others as its callees); the others
+wait for the lock and load the machine code from the cache. Each compilation appends a line naming
+its entry points to ``fast_<key>.compiled``, and is logged (logger ``arcstudy.cold_start``:
+``run_sweep`` prints it, so a cold cache's first sweep says what it is waiting for). Importing this
+module does not import numba; loading the kernels does (the reference integrator and the analytic
+map never do).
 """
 
 from __future__ import annotations
 
 import fcntl
 import hashlib
-import importlib.util
-import inspect
+import importlib
 import logging
 import os
-import sys
-import tempfile
 import threading
 import time
 from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
+from types import SimpleNamespace
 
 from .. import COLD_START_LOGGER
-from ..model.codegen import cache_dir, load_generated
-from .outcomes import constants_source
+from ..model.codegen import cache_dir, generated_path
 
-#: numba options of the model functions, as source text. numpy's error model: a division by zero
-#: gives inf/NaN (and the integration then fails as data) instead of raising. No fast-math: it was
-#: measured to gain 3 % and would change results at round-off; nor inline='always' (no gain).
-MODEL_JIT_OPTIONS = "cache=True, error_model='numpy'"
-
-KERNELS_SOURCE = Path(__file__).resolve().with_name("fast_kernels.py")
+#: The package of the kernels, and its modules in the order of their imports.
+KERNELS_DIR = Path(__file__).resolve().with_name("kernels")
+KERNEL_MODULES = ("layout", "jit", "model", "biped", "dop853", "step", "impact", "run")
 
 
-def _into_source(name: str, args: tuple, size: int) -> str:
-    lines = [f"def {name}_into({', '.join(args)}, out):", f"    r = {name}({', '.join(args)})"]
-    lines += [f"    out[{i}] = r[{i}]" for i in range(size)]
-    lines.append(f"{name}_into = njit({MODEL_JIT_OPTIONS})({name}_into)")
-    return "\n".join(lines)
+def kernel_sources(directory: Path = KERNELS_DIR) -> list[Path]:
+    """The files whose text the compiled machine code depends on: the kernels' modules and the
+    generated model they compile."""
+    return [*sorted(Path(directory).glob("*.py")), generated_path()]
 
 
-#: How an ``_at`` wrapper passes each argument group of a generated function, from a state x.
-_AT_ARGUMENTS = {"q": "(x[0], x[1], x[2], x[3], x[4])", "dq": "(x[5], x[6], x[7], x[8], x[9])", "p": "p",
-                 "qe": "(x[0], x[1], x[2], x[3], x[4], x[5], x[6])"}
+def _layout_values() -> str:
+    """The values of ``kernels.layout`` (constants numba freezes into the machine code), as text."""
+    from .kernels import layout
+
+    return repr(sorted((name, repr(value)) for name, value in vars(layout).items() if name.isupper()))
 
 
-def _at_source(name: str, args: tuple, size: int) -> str:
-    """``<name>_at(x, p, out, offset)``: the function at the state x (q = x[:5], q' = x[5:]) into
-    ``out[offset:offset + size]``. The kernels' hot path calls these: passing scalars and an offset
-    instead of array slices (``x[:5]``, ``work[a:b]``) was measured to cut a generated row's call
-    from 0.20 to 0.06 us (slices cost numba a view and its reference counting per call)."""
-    lines = [f"def {name}_at(x, p, out, offset):",
-             f"    r = {name}({', '.join(_AT_ARGUMENTS[a] for a in args)})"]
-    lines += [f"    out[offset + {i}] = r[{i}]" for i in range(size)]
-    lines.append(f"{name}_at = njit({MODEL_JIT_OPTIONS})({name}_at)")
-    return "\n".join(lines)
+def sources_key(directory: Path = KERNELS_DIR) -> str:
+    """A hash of ``kernel_sources(directory)``, the layout's values and the numba version."""
+    h = hashlib.sha256()
+    for path in kernel_sources(directory):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    h.update(_layout_values().encode())
+    h.update(_numba_version().encode())
+    return h.hexdigest()[:16]
 
 
-def compose_source(model_source: str, model) -> str:
-    """The compiled module's source: generated model + njit + ``_into`` wrappers + outcome codes
-    + kernels."""
-    parts = [model_source, "", "# --- added by arcstudy.sim.compile -------------------------------------",
-             "from numba import njit", ""]
-    for name, shape in model.SHAPES.items():
-        args = tuple(inspect.signature(getattr(model, name)).parameters)
-        size = 1
-        for n in shape:
-            size *= n
-        parts.append(f"{name} = njit({MODEL_JIT_OPTIONS})({name})")
-        parts.append(_into_source(name, args, size))
-        if set(args) <= set(_AT_ARGUMENTS):
-            parts.append(_at_source(name, args, size))
-        parts.append("")
-    parts.append("# --- arcstudy.sim.outcomes ------------------------------------------------------")
-    parts.append(constants_source())
-    parts.append(impact_constants_source())
-    parts.append("")
-    parts.append("# --- arcstudy/sim/fast_kernels.py ---------------------------------------------")
-    parts.append(KERNELS_SOURCE.read_text())
-    return "\n".join(parts)
+@lru_cache(maxsize=1)
+def cache_key() -> str:
+    """The key of this process's kernels (``sources_key``, computed once: ~ms, no numba)."""
+    return sources_key()
 
 
-def impact_constants_source() -> str:
-    """``MODE_<NAME> = <code>`` for ``model.biped.CONTACT_MODES`` and the orders the compiled impact
-    tries them in (``LANDING_ORDER``, ``TRAILING_ORDER_CODES``), and the tolerance of its mode checks
-    (``IMPACT_TOLERANCE``, ``IMPACT_SCALE_FLOOR``), from the model's own tables."""
-    from ..model.biped import CONTACT_MODES, IMPACT_SCALE_FLOOR, IMPACT_TOLERANCE, TRAILING_ORDER
-
-    lines = [f"MODE_{name.upper()} = {code}" for code, name in enumerate(CONTACT_MODES)]
-    lines.append(f"LANDING_ORDER = {tuple(range(len(CONTACT_MODES)))!r}")
-    lines.append(f"TRAILING_ORDER_CODES = {tuple(CONTACT_MODES.index(m) for m in TRAILING_ORDER)!r}")
-    lines.append(f"IMPACT_TOLERANCE = {IMPACT_TOLERANCE!r}")
-    lines.append(f"IMPACT_SCALE_FLOOR = {IMPACT_SCALE_FLOOR!r}")
-    return "\n".join(lines)
+def numba_cache_dir() -> Path:
+    """The directory numba caches the kernels' machine code in: ``cache_dir()/fast_<key>``."""
+    return cache_dir() / f"fast_{cache_key()}"
 
 
 @lru_cache(maxsize=1)
@@ -159,21 +127,15 @@ STUDY_KERNELS = ("run_steps",)
 HEARTBEAT_SECONDS = 10.0
 
 
-def _module(key: str, source: str):
-    """Write (once) and import the compiled module of ``key``; no kernel is compiled yet."""
-    directory = cache_dir()
-    path = directory / f"fast_{key}.py"
-    if not path.exists():
-        fd, tmp = tempfile.mkstemp(dir=directory, prefix=path.name, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(source)
-        os.replace(tmp, path)  # under the lock: nobody else writes it
-    name = f"arcstudy_fast_{key}"
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module  # numba's cache looks functions up by module
-    spec.loader.exec_module(module)
-    return module, path
+def _import_kernels():
+    """The kernels' modules imported (nothing compiles yet), as one namespace of their public names:
+    the entry points and the layout's constants (``kern.run_steps``, ``kern.S_SIZE``)."""
+    names = {}
+    for name in KERNEL_MODULES:
+        module = importlib.import_module(f"{__package__}.kernels.{name}")
+        names.update({key: value for key, value in vars(module).items()
+                      if not key.startswith("_") and not isinstance(value, type(os))})
+    return SimpleNamespace(**names)
 
 
 def compiled_kernels(log_path: Path) -> set:
@@ -186,7 +148,7 @@ def compiled_kernels(log_path: Path) -> set:
 
 
 def load_kernels(kernels=STUDY_KERNELS):
-    """The compiled module, with the entry points ``kernels`` compiled (or loaded from numba's cache).
+    """The compiled kernels, with the entry points ``kernels`` compiled (or loaded from numba's cache).
 
     Under the cache's file lock: an entry point the log (``fast_<key>.compiled``) does not list is
     compiled here (``exercise``), and the log gets a line; concurrent cold processes wait and load
@@ -194,13 +156,12 @@ def load_kernels(kernels=STUDY_KERNELS):
 
     Returns
     -------
-    module, dict
-        The module, and ``{"path", "key", "seconds", "compiled"}``: seconds to write, import and
-        compile or load ``kernels``; ``compiled``: the entry points this process compiled.
+    namespace, dict
+        The kernels (``_import_kernels``), and ``{"path", "key", "seconds", "compiled"}``: ``path``
+        numba's cache directory; seconds to import and compile or load ``kernels``; ``compiled``:
+        the entry points this process compiled.
     """
-    model, info = load_generated()
-    source = compose_source(Path(info["path"]).read_text(), model)
-    key = hashlib.sha256((source + _numba_version()).encode()).hexdigest()[:16]
+    key = cache_key()
     wanted = tuple(kernels)
     if key in _LOADED and set(wanted) <= _LOADED[key][1]["ready"]:
         return _LOADED[key]
@@ -208,18 +169,19 @@ def load_kernels(kernels=STUDY_KERNELS):
     directory = cache_dir()
     directory.mkdir(parents=True, exist_ok=True)
     log_path = directory / f"fast_{key}.compiled"
+    path = str(numba_cache_dir())
     compiled = []
-    if key not in _LOADED and (directory / f"fast_{key}.py").exists() and set(wanted) <= compiled_kernels(log_path):
+    if key not in _LOADED and set(wanted) <= compiled_kernels(log_path):
         # All compiled already: load without the lock, which only orders writers. Two workers of a
         # sweep that start together then load at once instead of one after the other (~0.5 s of
         # CPU each; numba's cache files are written by atomic renames, safe to read meanwhile).
-        module = _module(key, source)[0]
-        result = (module, {"path": str(directory / f"fast_{key}.py"), "key": key,
-                           "seconds": time.perf_counter() - start, "compiled": [], "ready": set(wanted)})
+        module = _import_kernels()
+        result = (module, {"path": path, "key": key, "seconds": time.perf_counter() - start, "compiled": [],
+                           "ready": set(wanted)})
         _LOADED[key] = result
         return result
     with _locked(directory / f"fast_{key}.lock"):
-        module = _LOADED[key][0] if key in _LOADED else _module(key, source)[0]
+        module = _LOADED[key][0] if key in _LOADED else _import_kernels()
         cold = [name for name in wanted if name not in compiled_kernels(log_path)]
         for i, name in enumerate(cold, 1):
             seconds = exercise(module, [name], announce=(i, len(cold)))
@@ -227,18 +189,16 @@ def load_kernels(kernels=STUDY_KERNELS):
                 fh.write(f"pid {os.getpid()} compiled in {seconds:.1f} s: {name}\n")
             compiled.append(name)
     ready = set(wanted) | (_LOADED[key][1]["ready"] if key in _LOADED else set())
-    result = (module, {"path": str(directory / f"fast_{key}.py"), "key": key,
-                       "seconds": time.perf_counter() - start, "compiled": compiled, "ready": ready})
+    result = (module, {"path": path, "key": key, "seconds": time.perf_counter() - start, "compiled": compiled,
+                       "ready": ready})
     _LOADED[key] = result
     return result
 
 
 def is_compiled(kernels=STUDY_KERNELS) -> bool:
-    """Whether the entry points ``kernels`` of the current model and numba are compiled in the cache
-    already, so that a process would load rather than compile them (~0.05 s: the key, not the kernels)."""
-    model, info = load_generated()
-    source = compose_source(Path(info["path"]).read_text(), model)
-    key = hashlib.sha256((source + _numba_version()).encode()).hexdigest()[:16]
+    """Whether the entry points ``kernels`` of the current sources and numba are compiled in the
+    cache already, so that a process would load rather than compile them (~ms: the key, not the kernels)."""
+    key = cache_key()
     if key in _LOADED and set(kernels) <= _LOADED[key][1]["ready"]:
         return True
     return set(kernels) <= compiled_kernels(cache_dir() / f"fast_{key}.compiled")

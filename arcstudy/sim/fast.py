@@ -2,7 +2,7 @@
 numba kernels.
 
 The closed loop and a DOP853 integrator with scipy's coefficients and step-size control run as
-numba kernels (``sim/fast_kernels.py``, compiled and cached by ``sim.compile``), about a hundred
+numba kernels (``arcstudy.sim.kernels``, loaded and cached by ``sim.compile``), about a hundred
 times faster than ``solve_ivp`` calling Python.
 
 Events are those of the reference: a guard phase until th3 reaches the arming angle, then touchdown
@@ -80,8 +80,7 @@ def compiled_impact(biped, q, dq, friction=float("inf"), kernels=None):
     friction : float or (float, float)
         Coulomb coefficient of both feet, or (landing, trailing) [-]; every landing mode is allowed.
     kernels : module, optional
-        The compiled module (``load_kernels()``, which hashes the kernels' source on every call,
-        when not given).
+        The compiled kernels (``load_kernels()`` when not given).
     """
     k = load_kernels()[0] if kernels is None else kernels
     mu_landing, mu_trailing = (float(friction),) * 2 if np.ndim(friction) == 0 else map(float, friction)
@@ -146,7 +145,7 @@ class CompiledIntegrator:
 
     def run_steps(self, x0, steps, ground, max_step_time, check_rate, stride, ground_tolerance, disturb=None,
                   plant=None, control=None):
-        """``fast_kernels.run_steps`` from x0 (step frame): every step of a run in one call.
+        """``kernels.run.run_steps`` from x0 (step frame): every step of a run in one call.
 
         ``disturb`` (rows per step: a push at the hip at the step's start [N s] and six sensor
         offsets), ``plant`` (the plant's parameter vector, its total mass) and ``control`` (the
@@ -170,7 +169,7 @@ class CompiledIntegrator:
         return n, floats, ints, x_end, x, rows
 
     def disturbed_gains(self, torque_limit=None, model=None):
-        """The controller vector of a disturbed closed loop (``fast_kernels``' K_* layout): the gains,
+        """The controller vector of a disturbed closed loop (``kernels.layout``' K_* offsets): the gains,
         the mode (1: torque limits alone, 2: the controller's own model at measured states), the four
         torque limits (inf: none), room for the sensor offsets, the controller's model (default: the
         plant's, ``biped.p``)."""
@@ -184,7 +183,7 @@ class CompiledIntegrator:
         return np.ascontiguousarray(vector)
 
     def set_edge(self, mode: int, distance: float = 0.0) -> None:
-        """Where a drop's lower level begins (``fast_kernels.EDGE_*``; ``distance`` for EDGE_DISTANCE) [m]."""
+        """Where a drop's lower level begins (``kernels.layout.EDGE_*``; ``distance`` for EDGE_DISTANCE) [m]."""
         settings = self.arguments[4]
         settings[self.kernels.S_EDGE_MODE] = float(mode)
         settings[self.kernels.S_EDGE_DISTANCE] = float(distance)
@@ -221,7 +220,7 @@ class CompiledIntegrator:
         return OUTCOMES[code], node_x[n - 1].copy(), [piece]
 
     def statistics(self, pieces, grid, stride, step_index, x_origin, levels):
-        """As ``ScipyIntegrator.statistics``, by ``fast_kernels.sample_step`` (the levels are those
+        """As ``ScipyIntegrator.statistics``, by ``kernels.run.sample_step`` (the levels are those
         of the last ``integrate``)."""
         piece = pieces[0]
         t_lo, t_hi, n_grid = grid

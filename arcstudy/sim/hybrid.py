@@ -210,7 +210,7 @@ class Simulator:
         return disturb, plant_args, control
 
     def _push(self, x, impulse: float) -> None:
-        """``fast_kernels.apply_push`` in Python: q' += D^-1 J_x^T P at the state x (in place)."""
+        """``kernels.biped.apply_push`` in Python: q' += D^-1 J_x^T P at the state x (in place)."""
         q = x[:5]
         jx = np.array(self.biped.gen.hip_jacobian(q, self.biped.p)).reshape(2, 5)[0]
         x[5:] += np.linalg.solve(self.biped.mass_matrix(q), jx * impulse)

@@ -1,9 +1,8 @@
 """How a simulated step can end: the one vocabulary of both engines.
 
-``OUTCOMES`` is the single table of names and integer codes. The compiled kernel does not spell
-the codes itself: ``sim.compile`` writes ``OUTCOME_<NAME> = <code>`` from this table into the
-compiled module's source, and the kernel returns those constants; Python turns them back into names
-with ``OUTCOMES[code]``. ``touchdown`` is the normal end of a step; every other name ends the run
+``OUTCOMES`` is the single table of names and integer codes. The compiled kernels do not spell
+the codes themselves: they import ``OUTCOME_<NAME>`` (each ``CODES[name]``) from here and return
+them; Python turns them back into names with ``OUTCOMES[code]``. ``touchdown`` is the normal end of a step; every other name ends the run
 and becomes its ``status``. The reasons in words are made here too, from the state where the step
 ended, so both engines say the same thing.
 """
@@ -32,15 +31,22 @@ CODES = {name: code for code, name in enumerate(OUTCOMES)}
 #: The run's status when every step ended in touchdown and an admissible impact.
 OK = "ok"
 
+#: The codes by name, for the compiled kernels (``arcstudy.sim.kernels``), which return them.
+OUTCOME_TOUCHDOWN = CODES["touchdown"]
+OUTCOME_ROCKED_BACK = CODES["rocked_back"]
+OUTCOME_LIFT_OFF = CODES["lift_off"]
+OUTCOME_SLIP = CODES["slip"]
+OUTCOME_TRIP = CODES["trip"]
+OUTCOME_NO_TOUCHDOWN = CODES["no_touchdown"]
+OUTCOME_IMPACT_INADMISSIBLE = CODES["impact_inadmissible"]
+OUTCOME_INTEGRATION_FAILED = CODES["integration_failed"]
+OUTCOME_SCUFF = CODES["scuff"]
+OUTCOME_FELL_FORWARD = CODES["fell_forward"]
+OUTCOME_DIG = CODES["dig"]
+OUTCOME_OFF_EDGE = CODES["off_edge"]
+
 #: |th3| past which a step without touchdown is given up as ``no_touchdown`` [rad].
 TH3_LIMIT = 0.5 * math.pi
-
-
-def constants_source() -> str:
-    """``OUTCOME_<NAME> = <code>`` lines for the compiled module (and ``TH3_LIMIT``)."""
-    lines = [f"OUTCOME_{name.upper()} = {code}" for code, name in enumerate(OUTCOMES)]
-    lines.append(f"TH3_LIMIT = {TH3_LIMIT!r}")
-    return "\n".join(lines)
 
 
 def reason(outcome: str, x_end, duration: float, max_step_time: float, swing_height: float,

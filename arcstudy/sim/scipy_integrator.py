@@ -19,13 +19,13 @@ from ..model.biped import B
 from .outcomes import TH3_LIMIT
 
 #: Interior instants of each accepted step at which the contact inequalities are sampled between its
-#: ends, as the compiled kernel's ``N_DIP`` (``fast_kernels.contact_dips``).
+#: ends, as the compiled kernel's ``N_DIP`` (``kernels.step.contact_dips``).
 N_DIP = 4
 
 
 def hermite_state(t0, x0, f0, t1, x1, f1, t):
     """The quintic Hermite of q through (q, q', q'') at both ends, at t: the state [q, q'] and its
-    derivative [q', q''] (``fast_kernels.hermite_accelerations``)."""
+    derivative [q', q''] (``kernels.dop853.hermite_accelerations``)."""
     h = t1 - t0
     s = (t - t0) / h
     s2, s3 = s * s, s * s * s
@@ -52,7 +52,7 @@ def hermite_state(t0, x0, f0, t1, x1, f1, t):
 def dip_bracket(margin, t0, t1, g0, g1):
     """The earliest bracket of [t0, t1] where ``margin(t)`` (sampled on the step's quintic Hermite)
     goes to or below zero, positive at both ends: N_DIP interior samples, then the parabola through
-    the lowest one and its neighbours (``fast_kernels.contact_dips``). (a, b) or None."""
+    the lowest one and its neighbours (``kernels.step.contact_dips``). (a, b) or None."""
     step = (t1 - t0) / (N_DIP + 1)
     vals = [g0]
     for j in range(1, N_DIP + 1):
@@ -143,7 +143,7 @@ class ScipyIntegrator:
         out = np.concatenate([dq, ddq])
         if not np.all(np.isfinite(out)):
             # solve_ivp would shrink the step on a NaN error estimate forever when its step size is
-            # NaN too: end the step, as the compiled integrator does (``fast_kernels.integrate_step``)
+            # NaN too: end the step, as the compiled integrator does (``kernels.step.integrate_step``)
             raise _NotFinite
         return out
 
@@ -157,7 +157,7 @@ class ScipyIntegrator:
     def _first_dip(self, sol):
         """(time, outcome) of the earliest root of a contact inequality (lift_off, slip) between two
         accepted steps of ``sol`` that a sign change at their ends does not show, or None; the
-        root is found on the dense output (``fast_kernels.integrate_step`` does the same)."""
+        root is found on the dense output (``kernels.step.integrate_step`` does the same)."""
         kinds = ((0, "lift_off"),) + (((1, "slip"),) if math.isfinite(self.friction) else ())
         ts, ys = sol.t, sol.y
         fs = [np.concatenate([y[5:], self.closed_loop(y[:5], y[5:])[1]]) for y in ys.T]
@@ -282,7 +282,7 @@ class ScipyIntegrator:
 
     def statistics(self, pieces, grid, stride, step_index, x_origin, levels):
         """Per-step statistics on the instants of ``grid`` and trajectory rows (every ``stride``-th
-        instant and the last; ``stride`` 0: none), as ``fast_kernels.sample_step``.
+        instant and the last; ``stride`` 0: none), as ``kernels.run.sample_step``.
 
         Returns
         -------
@@ -312,7 +312,7 @@ class ScipyIntegrator:
             if 0 < j < n:
                 over = float(height) - levels.under(q[4])
                 min_height = min(min_height, over)
-                if j > 1 and (over < 0.0 or previous < 0.0):  # as fast_kernels.sample_step
+                if j > 1 and (over < 0.0 or previous < 0.0):  # as kernels.run.sample_step
                     if over < 0.0 and previous < 0.0:
                         below += step
                     elif over < 0.0:

@@ -43,11 +43,11 @@ _SOURCES = ("sim", "model", "control", "analysis")
 
 
 def _source_fingerprint() -> str:
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]  # arcstudy/: the folders and their subpackages
     digest = hashlib.sha256()
     for folder in _SOURCES:
-        for path in sorted((root / folder).glob("*.py")):
-            digest.update(path.name.encode())
+        for path in sorted((root / folder).rglob("*.py")):
+            digest.update(str(path.relative_to(root)).encode())
             digest.update(path.read_bytes())
     digest.update(Path(__file__).read_bytes())
     return digest.hexdigest()

@@ -1,0 +1,392 @@
+"""The biped's closed loop under the tracking law (eqs. 17, 21, 22), the stance foot's ground
+reaction and the event functions of a single-support phase, as compiled kernels."""
+
+import math
+
+import numpy as np
+
+from .layout import (
+    K_LIMIT,
+    K_MODE,
+    K_MODEL,
+    K_NOISE,
+    S_FRICTION,
+    S_GRAVITY,
+    S_LANDING,
+    S_MASS,
+    S_TH3_GUARD,
+    S_TORQUE_FREE,
+    TH3_LIMIT,
+    W_A,
+    W_CQ,
+    W_D,
+    W_E,
+    W_FM,
+    W_FOOT,
+    W_H,
+    W_J,
+    W_L,
+    W_R,
+    W_RHS,
+    W_SIZE,
+    W_SJ,
+    W_TAU,
+    W_VQ,
+    W_XM,
+    W_Z,
+)
+from .model import (
+    bias_at,
+    com_accel_bias_at,
+    com_jacobian_at,
+    hip_jacobian_at,
+    mass_matrix_at,
+    momentum_row_at,
+    swing_foot_at,
+    swing_foot_jacobian_at,
+    zero_dynamics_row_at,
+)
+from .jit import kernel
+
+
+@kernel
+def tracking_terms(x, coeffs, kp, kd, work):
+    """The tracking law's part of the closed loop at x, which does not involve the dynamics.
+
+    Writes the output errors e (eq. 17) to ``work[W_E:]`` and, for the torques of eqs. 21-22
+    (the outputs' accelerations e'' = v = -Kp e - Kd e'), the affine map q'' = cq th3'' + vq to
+    ``work[W_CQ:]`` and ``work[W_VQ:]`` (q = [l1, l2, th1, th2, th3], h = [th2 - th1,
+    th3 - th1 + pi, l1, l2], h_d(th3) the path polynomials).
+    """
+    l1, l2, th1, th2, th3 = x[0], x[1], x[2], x[3], x[4]
+    dl1, dl2, dth1, dth2, w = x[5], x[6], x[7], x[8], x[9]
+    # h_d and its th3-derivatives by Horner at any degree n >= 3 (coeffs (4, n + 1)). The top two
+    # terms are taken in the order of the quartic's a0 + t (a1 + t (2 a2 + t (3 a3 + (t 4) a4)))...,
+    # so that degree 4 rounds exactly as it always did (docs/decisions.md D101).
+    n = coeffs.shape[1] - 1
+    hd0 = hd1 = hd2 = hd3 = 0.0
+    s0 = s1 = s2 = s3 = 0.0
+    c0 = c1 = c2 = c3 = 0.0
+    for i in range(4):
+        top, below = coeffs[i, n], coeffs[i, n - 1]
+        v = below + th3 * top
+        s = (n - 1) * below + (th3 * n) * top
+        c = ((n - 1) * (n - 2)) * below + (th3 * (n * (n - 1))) * top
+        for k in range(n - 2, 1, -1):
+            a = coeffs[i, k]
+            v = a + th3 * v
+            s = k * a + th3 * s
+            c = (k * (k - 1)) * a + th3 * c
+        a = coeffs[i, 1]  # the last two terms without branches in the loop
+        v = coeffs[i, 0] + th3 * (a + th3 * v)
+        s = a + th3 * s
+        if i == 0:
+            hd0, s0, c0 = v, s, c
+        elif i == 1:
+            hd1, s1, c1 = v, s, c
+        elif i == 2:
+            hd2, s2, c2 = v, s, c
+        else:
+            hd3, s3, c3 = v, s, c
+    # e = h - h_d, e' = h' - h_d' th3'  with h = [th2 - th1, th3 - th1 + pi, l1, l2]
+    e0 = th2 - th1 - hd0
+    e1 = th3 - th1 + math.pi - hd1
+    e2 = l1 - hd2
+    e3 = l2 - hd3
+    work[W_E + 0] = e0
+    work[W_E + 1] = e1
+    work[W_E + 2] = e2
+    work[W_E + 3] = e3
+    de0 = dth2 - dth1 - s0 * w
+    de1 = w - dth1 - s1 * w
+    de2 = dl1 - s2 * w
+    de3 = dl2 - s3 * w
+    ww = w * w
+    v0 = c0 * ww - kp[0] * e0 - kd[0] * de0
+    v1 = c1 * ww - kp[1] * e1 - kd[1] * de1
+    v2 = c2 * ww - kp[2] * e2 - kd[2] * de2
+    v3 = c3 * ww - kp[3] * e3 - kd[3] * de3
+    # c = Q_H dh_d/dth3 + Q_TH3 and Q_H v, for q = [l1, l2, th1, th2, th3]
+    work[W_CQ + 0] = s2
+    work[W_CQ + 1] = s3
+    work[W_CQ + 2] = 1.0 - s1
+    work[W_CQ + 3] = 1.0 + s0 - s1
+    work[W_CQ + 4] = 1.0
+    work[W_VQ + 0] = v2
+    work[W_VQ + 1] = v3
+    work[W_VQ + 2] = -v1
+    work[W_VQ + 3] = v0 - v1
+    work[W_VQ + 4] = 0.0
+
+
+@kernel
+def tracked_accelerations(work, row, h4, f):
+    """q'' of the tracked closed loop into f[5:], from the unactuated row of the dynamics.
+
+    With the outputs' accelerations imposed (q'' = cq th3'' + vq, ``tracking_terms``) the four
+    actuated rows of D q'' + H = B Gamma only define the torques; the unactuated one,
+    row . q'' + h4 = 0, gives th3'' = -(row . vq + h4) / (row . cq). So q'' needs neither the
+    rest of D nor a solve: it is the full plant's solution, exactly (to round-off). The row is
+    ``work[row:row + 5]`` and h4 ``work[h4]`` (offsets, not slices: see ``sim.compile._at_source``).
+    """
+    num = work[h4]
+    den = 0.0
+    for j in range(5):
+        num += work[row + j] * work[W_VQ + j]
+        den += work[row + j] * work[W_CQ + j]
+    ddth3 = -num / den
+    for i in range(5):
+        f[5 + i] = work[W_CQ + i] * ddth3 + work[W_VQ + i]
+
+
+@kernel
+def accelerations(x, p, coeffs, kp, kd, torque_free, work, f):
+    """f = [q', q''] of the closed loop at x, the integrator's right-hand side.
+
+    With torques, by the zero dynamics (``tracked_accelerations``: one generated row of the
+    dynamics, ``zero_dynamics_row``, instead of all of D and H and a Cholesky solve); torque-free,
+    by ``closed_loop``. Leaves e in ``work`` (not the torques).
+    """
+    if torque_free:
+        closed_loop(x, p, coeffs, kp, kd, True, work, f)
+        return
+    if kp.shape[0] > K_MODE:
+        disturbed_accelerations(x, p, coeffs, kp, kd, work, f)
+        return
+    zero_dynamics_row_at(x, p, work, W_Z)
+    tracking_terms(x, coeffs, kp, kd, work)
+    tracked_accelerations(work, W_Z, W_Z + 5, f)
+    for i in range(5):
+        f[i] = x[5 + i]
+
+
+@kernel
+def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
+    """f = [q', q''] of the closed loop at x; leaves D, H, the torques and e in ``work``.
+
+    The controller is ``TrackingController.torques`` (eqs. 17, 21, 22). With torques, q'' is the
+    one the tracking law imposes (``tracked_accelerations``, with D's last row) and the torques are
+    Gamma_i = D_i q'' + H_i; torque-free, the plant ``D q'' = -H`` is solved by a Cholesky
+    factorisation (D is symmetric positive definite).
+    """
+    mass_matrix_at(x, p, work, W_D)
+    bias_at(x, p, work, W_H)
+    tracking_terms(x, coeffs, kp, kd, work)
+    for i in range(5):
+        f[i] = x[5 + i]
+    if not torque_free:
+        tracked_accelerations(work, W_D + 20, W_H + 4, f)  # D's last row, H[4]
+        for i in range(4):
+            tau = work[W_H + i]
+            for j in range(5):
+                tau += work[W_D + 5 * i + j] * f[5 + j]
+            work[W_TAU + i] = tau
+        return
+    # plant: D q'' = -H
+    for i in range(4):
+        work[W_TAU + i] = 0.0
+    for i in range(5):
+        work[W_RHS + i] = -work[W_H + i]
+    plant_solve(work, f)
+
+
+@kernel
+def plant_solve(work, f):
+    """q'' of the plant D q'' = rhs into f[5:], D from ``work[W_D:]`` and rhs from ``work[W_RHS:]``,
+    by a Cholesky factorisation (D = L L^T, symmetric positive definite), indexing the work vector
+    by offset (no slices: a slice in ``closed_loop`` was measured to double the cost of
+    ``accelerations``)."""
+    for j in range(5):
+        s = work[W_D + 5 * j + j]
+        for k in range(j):
+            s -= work[W_L + 5 * j + k] * work[W_L + 5 * j + k]
+        d = math.sqrt(s)
+        work[W_L + 5 * j + j] = d
+        for i in range(j + 1, 5):
+            s = work[W_D + 5 * i + j]
+            for k in range(j):
+                s -= work[W_L + 5 * i + k] * work[W_L + 5 * j + k]
+            work[W_L + 5 * i + j] = s / d
+    for i in range(5):  # L z = rhs
+        s = work[W_RHS + i]
+        for k in range(i):
+            s -= work[W_L + 5 * i + k] * f[5 + k]
+        f[5 + i] = s / work[W_L + 5 * i + i]
+    for i in range(4, -1, -1):  # L^T q'' = z
+        s = f[5 + i]
+        for k in range(i + 1, 5):
+            s -= work[W_L + 5 * k + i] * f[5 + k]
+        f[5 + i] = s / work[W_L + 5 * i + i]
+
+
+@kernel
+def disturbed_accelerations(x, p, coeffs, kp, kd, work, f):
+    """f = [q', q''] of the disturbed closed loop (``kp`` carries the disturbances, K_*).
+
+    K_MODE 1 (torque limits alone): the tracked closed loop (``accelerations``' operations, so
+    bitwise its q'') and its torques Gamma = D q'' + H; where none exceeds its limit that is the
+    answer, else the torques are clipped and the plant D q'' = B Gamma - H is solved. K_MODE 2:
+    the controller evaluates the tracking law (``closed_loop``) with its own model ``kp[K_MODEL:]``
+    at the state it measures (th3 and the rates plus the sensor offsets ``kp[K_NOISE:]``), its
+    torques are clipped, and the plant ``p`` at the true state integrates them. Leaves the applied
+    torques in ``work[W_TAU:]``.
+    """
+    for i in range(5):
+        f[i] = x[5 + i]
+    if kp[K_MODE] == 1.0:
+        zero_dynamics_row_at(x, p, work, W_Z)
+        tracking_terms(x, coeffs, kp, kd, work)
+        tracked_accelerations(work, W_Z, W_Z + 5, f)
+        mass_matrix_at(x, p, work, W_D)
+        bias_at(x, p, work, W_H)
+        saturated = False
+        for i in range(4):
+            tau = work[W_H + i]
+            for j in range(5):
+                tau += work[W_D + 5 * i + j] * f[5 + j]
+            limit = kp[K_LIMIT + i]
+            if tau > limit:
+                tau = limit
+                saturated = True
+            elif tau < -limit:
+                tau = -limit
+                saturated = True
+            work[W_TAU + i] = tau
+        if not saturated:
+            return
+    else:
+        for i in range(10):
+            work[W_XM + i] = x[i]
+        work[W_XM + 4] += kp[K_NOISE]
+        for i in range(5):
+            work[W_XM + 5 + i] += kp[K_NOISE + 1 + i]
+        closed_loop(work[W_XM:W_XM + 10], kp[K_MODEL:], coeffs, kp, kd, False, work, work[W_FM:W_FM + 10])
+        for i in range(4):
+            limit = kp[K_LIMIT + i]
+            work[W_TAU + i] = min(max(work[W_TAU + i], -limit), limit)
+        mass_matrix_at(x, p, work, W_D)
+        bias_at(x, p, work, W_H)
+    for i in range(4):
+        work[W_RHS + i] = work[W_TAU + i] - work[W_H + i]
+    work[W_RHS + 4] = -work[W_H + 4]
+    plant_solve(work, f)
+
+
+@kernel
+def apply_push(x, p, impulse, work, dv):
+    """A horizontal impulse ``impulse`` [N s] at the hip, applied to the state x in place:
+    q' += D^-1 J_x^T P, J_x the hip's horizontal row of its Jacobian. The stance foot's rolling
+    contact is built into the coordinates, so it holds through the push (its impulse is the one the
+    constraint takes); ``dv`` is scratch (10)."""
+    mass_matrix_at(x, p, work, W_D)
+    hip_jacobian_at(x, p, work, W_SJ)
+    for i in range(5):
+        work[W_RHS + i] = work[W_SJ + i] * impulse
+    plant_solve(work, dv)
+    for i in range(5):
+        x[5 + i] += dv[5 + i]
+
+
+@kernel
+def ground_reaction(x, f, p, mass, gravity, work):
+    """Stance-foot reaction (R_x, R_y) = M (x_G'', y_G'' + g) [N] into work[W_R:W_R+2] (eq. 60)."""
+    com_jacobian_at(x, p, work, W_J)
+    com_accel_bias_at(x, p, work, W_A)
+    ax = work[W_A]
+    ay = work[W_A + 1]
+    for k in range(5):
+        ax += work[W_J + k] * f[5 + k]
+        ay += work[W_J + 5 + k] * f[5 + k]
+    work[W_R] = mass * ax
+    work[W_R + 1] = mass * (ay + gravity)
+
+
+@kernel
+def event_values(phase, x, f, p, settings, work, g):
+    """The five event functions at (x, f) into g (disabled ones are held at +1).
+
+    0 th3' (rocked_back, upward), 1 R_y (lift_off), 2 mu R_y - |R_x| (slip), 3 phase 0: th3 minus
+    the guard angle / phase 1: swing-foot height above the landing level (touchdown),
+    4 TH3_LIMIT - |th3| (beyond the range), 5 phase 1: the swing foot's vertical speed (upward:
+    a lowest point above the landing level).
+    """
+    ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+    rx = work[W_R]
+    ry = work[W_R + 1]
+    g[0] = x[9]
+    g[1] = ry
+    mu = settings[S_FRICTION]
+    g[2] = mu * ry - abs(rx) if math.isfinite(mu) else 1.0
+    if phase == 0:
+        g[3] = x[4] - settings[S_TH3_GUARD]
+        g[5] = 1.0
+    else:
+        swing_foot_at(x, p, work, W_FOOT)
+        g[3] = work[W_FOOT + 1] - settings[S_LANDING]
+        swing_foot_jacobian_at(x, p, work, W_SJ)
+        vy = 0.0
+        for k in range(5):
+            vy += work[W_SJ + 5 + k] * x[5 + k]
+        g[5] = vy
+    g[4] = TH3_LIMIT - abs(x[4])
+
+
+@kernel
+def event_value(k, phase, x, f, p, settings, work, g):
+    event_values(phase, x, f, p, settings, work, g)
+    return g[k]
+
+
+@kernel
+def contact_margins(x, f, p, settings, work):
+    """(R_y, mu R_y - |R_x|) at (x, f) [N]: the normal force and the friction cone's margin (+1
+    with infinite friction), event functions 1 and 2 of ``event_values``."""
+    ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+    rx = work[W_R]
+    ry = work[W_R + 1]
+    mu = settings[S_FRICTION]
+    return ry, (mu * ry - abs(rx) if math.isfinite(mu) else 1.0)
+
+
+@kernel
+def momentum_xi(x, p, work):
+    """xi = sigma^2 / 2 at x, sigma = S(q) q' the angular momentum about the contact point."""
+    momentum_row_at(x, p, work, 0)
+    s = 0.0
+    for i in range(5):
+        s += work[i] * x[5 + i]
+    return 0.5 * s * s
+
+
+@kernel
+def closed_loop_outputs(x, p, coeffs, kp, kd, settings):
+    """(torques, q'', (R_x, R_y)) at one state, for Python callers."""
+    work = np.empty(W_SIZE)
+    f = np.empty(10)
+    closed_loop(x, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, f)
+    ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+    return work[W_TAU:W_TAU + 4].copy(), f[5:].copy(), work[W_R:W_R + 2].copy()
+
+
+@kernel
+def repeat_closed_loop(x, p, coeffs, kp, kd, settings, repeats):
+    """Evaluate the closed loop ``repeats`` times at slightly different states (for timing)."""
+    work = np.empty(W_SIZE)
+    f = np.empty(10)
+    xs = x.copy()
+    total = 0.0
+    torque_free = settings[S_TORQUE_FREE] != 0.0
+    for r in range(repeats):
+        xs[9] = x[9] * (1.0 + 1e-9 * r)
+        accelerations(xs, p, coeffs, kp, kd, torque_free, work, f)
+        total += f[9]
+    return total
+
+
+@kernel
+def integrator_rhs(x, p, coeffs, kp, kd, settings):
+    """[q', q''] at one state as the integrator computes it (``accelerations``), for Python callers."""
+    work = np.empty(W_SIZE)
+    f = np.empty(10)
+    accelerations(x, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, f)
+    return f

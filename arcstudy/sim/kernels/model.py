@@ -1,0 +1,23 @@
+"""The generated model functions the kernels call, compiled: ``<name>_at(x, p, out, offset)``
+writes the function at the state x (q = x[:5], q' = x[5:]; qe = x[:7]) into ``out[offset:offset +
+size]`` (``arcstudy.model.generated.biped``, emitted by ``model.codegen`` from the derivation).
+Scalars and an offset instead of array slices (``x[:5]``, ``work[a:b]``) were measured to cut a
+generated row's call from 0.20 to 0.06 us (slices cost numba a view and its reference counting).
+"""
+
+from ...model.generated import biped as generated
+from .jit import kernel
+
+mass_matrix_at = kernel(generated.mass_matrix_at)
+bias_at = kernel(generated.bias_at)
+zero_dynamics_row_at = kernel(generated.zero_dynamics_row_at)
+com_at = kernel(generated.com_at)
+com_jacobian_at = kernel(generated.com_jacobian_at)
+com_accel_bias_at = kernel(generated.com_accel_bias_at)
+momentum_row_at = kernel(generated.momentum_row_at)
+swing_foot_at = kernel(generated.swing_foot_at)
+swing_foot_jacobian_at = kernel(generated.swing_foot_jacobian_at)
+hip_at = kernel(generated.hip_at)
+hip_jacobian_at = kernel(generated.hip_jacobian_at)
+mass_matrix_ext_at = kernel(generated.mass_matrix_ext_at)
+contact_jacobians_ext_at = kernel(generated.contact_jacobians_ext_at)

@@ -161,6 +161,20 @@ class FigureSet:
         self.paper: dict[str, list[FigureSpec]] = {}
         self.generic: list[FigureSpec] = []
 
+    @classmethod
+    def joined(cls, *sets: "FigureSet") -> "FigureSet":
+        """One kind's figures from the modules that draw them (a kind's package of figure modules,
+        ``report/figures/stability/``): every set's paper figures and generic figures, in the order
+        given. The sets must be of one study kind, none a variant."""
+        if not sets or any(s.study != sets[0].study or s.applies is not None for s in sets):
+            raise ValueError(f"joined() takes plain figure sets of one study kind, got {sets!r}")
+        out = cls(sets[0].study)
+        for figures in sets:
+            for key, specs in figures.paper.items():
+                out.paper.setdefault(key, []).extend(specs)
+            out.generic.extend(figures.generic)
+        return out
+
     def __repr__(self) -> str:
         variant = " (a variant)" if self.applies is not None else ""
         return f"FigureSet({self.study!r}{variant}: {sorted(self.paper)}, {len(self.generic)} generic)"

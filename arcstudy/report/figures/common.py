@@ -33,6 +33,13 @@ def groups_by(table: pd.DataFrame, by: str | None) -> list[tuple[float | None, p
     return [(float(k), rows) for k, rows in table.groupby(keys, sort=True)]
 
 
+def radius_limits(radii: pd.Series) -> tuple[float, float]:
+    """The x limits of a figure against the foot radius: the swept range with 2 % to spare [m]."""
+    lo, hi = float(np.nanmin(radii)), float(np.nanmax(radii))
+    pad = 0.02 * (hi - lo if hi > lo else 1.0)
+    return lo - pad, hi + pad
+
+
 def crossing_text(values: list[float], unit: str = "m") -> str:
     return join_words([f"{v:.2f}" for v in values]) + f" {unit}"
 

@@ -52,6 +52,12 @@ BAD_CONFIGS = [
     ("sweep-value-out-of-range", GOOD + "sweep:\n  radius: [0.2, -0.1, 0.5]\n", "sweep.radius[1]", "robot.radius"),
     ("sweep-range-out-of-range", GOOD + "sweep:\n  torso.mass: {start: -1.0, stop: 1.0, num: 3}\n", "sweep.torso.mass[0]", "robot.torso.mass"),
     ("sweep-twice", GOOD + "sweep:\n  radius: [0.1]\n  robot.radius: [0.2]\n", "sweep.robot.radius", "twice"),
+    # the paper figures a config reproduces (which the report draws for its folder) are data, checked
+    ("reproduces-typo", GOOD + "reproduces: [fig08, fig9]\n", "reproduces[1]", "(did you mean 'fig09'?)"),
+    ("reproduces-other-study", GOOD + "reproduces: fig05\n", "reproduces[0]", "fig05 is reproduced by study com"),
+    ("reproduces-unknown", GOOD + "reproduces: [fig13]\n", "reproduces[0]", "expected one of: fig08, fig09, table01"),
+    ("reproduces-twice", GOOD + "reproduces: [fig08, fig08]\n", "reproduces[1]", "listed twice"),
+    ("reproduces-not-a-list", GOOD + "reproduces: {fig: 8}\n", "reproduces", "expected a list of the paper's figures"),
 ]
 
 

@@ -538,7 +538,8 @@ def test_a_broken_report_figure_is_exit_3_naming_it_and_debug_shows_the_tracebac
     HTML; with --debug, the traceback as well."""
     from test_report import stability_table, write_result_dir
 
-    folder = write_result_dir(tmp_path, "fig08-broken", stability_table().drop(columns=["radius"]))
+    folder = write_result_dir(tmp_path, "fig08-broken", stability_table().drop(columns=["radius"]),
+                              reproduces=("fig08",))
     html = tmp_path / "r.html"
     plain = CliRunner().invoke(main, ["report", str(folder), "--html", str(html)])
     assert plain.exit_code == 3, plain.output

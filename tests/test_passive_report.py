@@ -80,7 +80,7 @@ def test_the_report_build_hands_the_passive_figure_the_stability_folder(tmp_path
         "tables": {"passive": "passive.parquet"}, "points": 9}))
     alone = build_report([passive], tmp_path / "alone.html").read_text(encoding="utf-8")
     assert "controlled δ² rises" not in alone
-    stability = write_result_dir(tmp_path, "fig08-stability", stability_table(fail=False))
+    stability = write_result_dir(tmp_path, "fig08-stability", stability_table(fail=False), reproduces=("fig08",))
     both = build_report([passive, stability], tmp_path / "both.html").read_text(encoding="utf-8")
     assert "controlled δ² rises at" in both
 

@@ -62,7 +62,7 @@ def stability_table(step_angles=STEP_ANGLES, radii=RADII, torso_angles=(-0.018,)
 
 
 def write_result_dir(root: Path, name: str, table: pd.DataFrame, *, study: str = "stability",
-                     config_hash: str = CONFIG_HASH, sweep: dict | None = None) -> Path:
+                     config_hash: str = CONFIG_HASH, sweep: dict | None = None, reproduces: tuple = ()) -> Path:
     result_dir = root / name.replace("<", "").replace(">", "").replace("/", "")
     result_dir.mkdir(parents=True)
     write_sweep_table(table, result_dir / "stability.parquet", config_hash)
@@ -70,7 +70,8 @@ def write_result_dir(root: Path, name: str, table: pd.DataFrame, *, study: str =
     manifest = {
         "name": name, "study": study,
         "config": {"name": re.sub(r"[^A-Za-z0-9._-]", "", name), "study": study, "robot": {"leg_length": LEG, "torso": {"mass": 15.0}},
-                   "sweep": sweep or {"radius": list(RADII), "step_angle": list(STEP_ANGLES)}},
+                   "sweep": sweep or {"radius": list(RADII), "step_angle": list(STEP_ANGLES)},
+                   **({"reproduces": list(reproduces)} if reproduces else {})},
         "config_hash": config_hash, "arcstudy_version": "0.1.0", "git_commit": "614286d",
         "versions": {"numpy": np.__version__, "pandas": pd.__version__},
         "tables": {"stability": "stability.parquet"},
@@ -122,8 +123,9 @@ def report(tmp_path_factory):
     root = tmp_path_factory.mktemp("results")
     fig08_table = stability_table()
     dirs = [
-        write_result_dir(root, "fig08-stability", fig08_table),
-        write_result_dir(root, "fig09-stability-property", stability_table(step_angles=(0.24,), fail=False)),
+        write_result_dir(root, "fig08-stability", fig08_table, reproduces=("fig08",)),
+        write_result_dir(root, "fig09-stability-property", stability_table(step_angles=(0.24,), fail=False),
+                         reproduces=("fig09",)),
         write_result_dir(root, "my-sweep", stability_table(step_angles=(0.12, 0.24), fail=False)),
     ]
     html_path = build_report(dirs, root / "report" / "report.html")
@@ -221,7 +223,7 @@ def test_small_table_shown_whole_and_manifest_text_escaped(tmp_path):
     name = "fig08 <script>alert('x')</script>"
     table = stability_table(step_angles=(0.24,), radii=np.linspace(0.0, 1.0, 6), fail=False)
     table.loc[0, "error"] = "<b>not bold</b>"
-    result_dir = write_result_dir(tmp_path, name, table, config_hash="<hash&>")
+    result_dir = write_result_dir(tmp_path, name, table, config_hash="<hash&>", reproduces=("fig08",))
     html = build_report([result_dir], tmp_path / "r.html").read_text()
     assert "<script>" not in html
     assert "&lt;script&gt;alert(" in html
@@ -236,7 +238,7 @@ def test_broken_figure_stops_the_report_naming_it(tmp_path):
     from arcstudy.report.build import FigureError
 
     table = stability_table().drop(columns=["radius"])
-    result_dir = write_result_dir(tmp_path, "fig08-broken", table)
+    result_dir = write_result_dir(tmp_path, "fig08-broken", table, reproduces=("fig08",))
     with pytest.raises(FigureError) as caught:
         build_report([result_dir], tmp_path / "r.html")
     assert all(line.startswith(f"{result_dir}: ") for line in caught.value.lines)
@@ -295,16 +297,23 @@ def test_case_intervals():
 
 @pytest.mark.parametrize(
     ("name", "key"),
-    [("fig08-stability", "fig08"), ("fig8", "fig08"), ("paper/fig09_x", "fig09"),
+    [("fig08", "fig08"), ("fig8", "fig08"), ("paper/fig09_x", "fig09"),
      ("Table2-calibration", "table02"), ("my-sweep", None), ("figure", None)],
 )
 def test_paper_key(name, key):
     assert paper_key(name) == key
 
 
-def test_registry_prefers_paper_figure_and_falls_back_to_study():
-    assert [s.key for s in figures_for({"name": "fig08-stability", "study": "stability"})] == ["fig08"]
-    assert [s.key for s in figures_for({"name": "fig99-new", "study": "stability"})] == ["stability"]
+def test_registry_gives_the_declared_paper_figures_and_falls_back_to_study():
+    """The paper figures come from the config's ``reproduces:``, in its order, never from the name."""
+    def keys(name, study, reproduces=None):
+        config = {"reproduces": list(reproduces)} if reproduces is not None else {}
+        return [s.key for s in figures_for({"name": name, "study": study, "config": config})]
+
+    assert keys("my-sweep", "stability", ["fig08"]) == ["fig08"]
+    assert keys("x", "stability", ["fig09", "fig08"]) == ["fig09", "fig08"]
+    assert keys("fig08-stability", "stability") == ["stability"]  # a name alone declares nothing
+    assert keys("x", "stability", ["fig08", "table01"]) == ["fig08", "table01"]
     assert figures_for({"name": "x", "study": "unknown"}) == []
 
 
@@ -322,7 +331,8 @@ def test_columns_as_the_sweep_writes_them(tmp_path):
     """The step angle may be fixed in the config's gait section instead of swept (and its column absent)."""
     table = stability_table(step_angles=(0.24,), fail=False)
     table = table.drop(columns=["step_angle"])
-    result_dir = write_result_dir(tmp_path, "fig09-stability", table, sweep={"radius": list(RADII)})
+    result_dir = write_result_dir(tmp_path, "fig09-stability", table, sweep={"radius": list(RADII)},
+                                  reproduces=("fig09",))
     manifest_path = result_dir / "manifest.json"
     manifest = json.loads(manifest_path.read_text())
     manifest["config"]["gait"] = {"step_angle": 0.24}

@@ -37,10 +37,10 @@ def small_results(tmp_path):
     """Two real sweeps: a stability sweep (figures) and a calibration (Table 2, a table)."""
     dirs = []
     for data in (
-        {"name": "fig08-small", "study": "stability",
+        {"name": "fig08-small", "study": "stability", "reproduces": ["fig08"],
          "sweep": {"step_angle": [0.12, 0.24], "radius": [0.0, 0.4, 0.8, 1.0]}},
-        {"name": "fig09-small", "study": "stability", "sweep": {"radius": [0.0, 0.5, 0.8, 1.0, 1.2]}},
-        {"name": "table02-small", "study": "calibration", "sweep": {"radius": [0.0, 0.4, 0.8]}},
+        {"name": "fig09-small", "study": "stability", "reproduces": ["fig09"], "sweep": {"radius": [0.0, 0.5, 0.8, 1.0, 1.2]}},
+        {"name": "table02-small", "study": "calibration", "reproduces": ["table02"], "sweep": {"radius": [0.0, 0.4, 0.8]}},
     ):
         result = run_sweep(parse_config(data), tmp_path / "out", workers=1, progress=False)
         dirs.append(result.out_dir)

@@ -198,7 +198,7 @@ def floquet_table(match=True):
     return {"floquet": _ok(pd.DataFrame(rows))}
 
 
-def write_dir(root: Path, name: str, study: str, tables: dict) -> Path:
+def write_dir(root: Path, name: str, study: str, tables: dict, reproduces=()) -> Path:
     result_dir = root / name
     result_dir.mkdir(parents=True)
     for table_name, frame in tables.items():
@@ -206,7 +206,7 @@ def write_dir(root: Path, name: str, study: str, tables: dict) -> Path:
     manifest = {
         "name": name, "study": study,
         "config": {"name": name, "study": study, "robot": ROBOT_CONFIG,
-                   "gait": {"step_angle": STEP, "torso_angle": -0.018}},
+                   "gait": {"step_angle": STEP, "torso_angle": -0.018}, "reproduces": list(reproduces)},
         "config_hash": "abc123", "tables": {t: f"{t}.parquet" for t in tables},
         "points": int(max(len(f) for f in tables.values())), "failed": {},
     }
@@ -214,9 +214,10 @@ def write_dir(root: Path, name: str, study: str, tables: dict) -> Path:
     return result_dir
 
 
-def manifest_for(name: str, study: str) -> dict:
+def manifest_for(name: str, study: str, reproduces=()) -> dict:
     return {"name": name, "study": study,
-            "config": {"robot": ROBOT_CONFIG, "gait": {"step_angle": STEP, "torso_angle": -0.018}}}
+            "config": {"robot": ROBOT_CONFIG, "gait": {"step_angle": STEP, "torso_angle": -0.018},
+                       "reproduces": list(reproduces)}}
 
 
 SIM_34 = dict(radii=(0.0, 0.2, 0.5, 0.7), steps=3)
@@ -239,11 +240,11 @@ CASES = {
 def paper_report(tmp_path_factory):
     root = tmp_path_factory.mktemp("paper")
     dirs, data = [], {}
-    for name, (study, make, _) in CASES.items():
+    for name, (study, make, keys) in CASES.items():
         tables = make()
         data[name] = tables
-        dirs.append(write_dir(root, name, study, tables))
-    dirs.append(write_dir(root, "fig08-stability", "stability", {"stability": stability_table(fail=False)}))
+        dirs.append(write_dir(root, name, study, tables, keys))
+    dirs.append(write_dir(root, "fig08-stability", "stability", {"stability": stability_table(fail=False)}, ["fig08"]))
     dirs.append(write_dir(root, "floquet-multipliers", "floquet", floquet_table()))
     html = build_report(dirs, root / "report.html").read_text(encoding="utf-8")
     return {"html": html, "data": data}
@@ -258,7 +259,7 @@ def _figure_block(html: str, title_start: str) -> str:
 @pytest.mark.parametrize("name", list(CASES))
 def test_directories_get_their_paper_figures(name):
     study, _, keys = CASES[name]
-    assert [s.key for s in figures_for({"name": name, "study": study})] == keys
+    assert [s.key for s in figures_for(manifest_for(name, study, keys))] == keys
 
 
 @pytest.mark.slow
@@ -357,6 +358,11 @@ def test_table01_lists_the_config_robot():
 # --------------------------------------------------------------------------------------------------
 # the claims table
 
+#: The paper figures each claims test's folder reproduces.
+PAPER_KEYS = {"fig10-basin": ["fig10"], "fig12-energy": ["fig12"], "fig05-06-com": ["fig05", "fig06"],
+              "table02-calibration": ["table02"], "fig08-stability": ["fig08"]}
+
+
 def _claim(table: pd.DataFrame, start: str) -> pd.Series:
     rows = table[table["claim"].str.startswith(start)]
     assert len(rows) == 1, start
@@ -364,7 +370,7 @@ def _claim(table: pd.DataFrame, start: str) -> pd.Series:
 
 
 def test_claims_hold_on_data_made_to_agree():
-    data = [(manifest_for(n, s), t) for n, s, t in (
+    data = [(manifest_for(n, s, PAPER_KEYS.get(n, ())), t) for n, s, t in (
         ("fig10-basin", "basin", basin_tables(widening=True)),
         ("fig12-energy", "energy", energy_table(falling=True)),
         ("fig05-06-com", "com", com_tables(downward=True)),
@@ -390,7 +396,7 @@ def test_claims_hold_on_data_made_to_agree():
 
 
 def test_claims_fail_on_data_made_to_disagree():
-    data = [(manifest_for(n, s), t) for n, s, t in (
+    data = [(manifest_for(n, s, PAPER_KEYS.get(n, ())), t) for n, s, t in (
         ("fig10-basin", "basin", basin_tables(widening=False)),
         ("fig12-energy", "energy", energy_table(falling=False)),
         ("fig05-06-com", "com", com_tables(downward=False)),
@@ -408,13 +414,13 @@ def test_claims_not_measured_without_directories():
     table = claims_table([])
     assert (table["holds"] == NOT_MEASURED).all()
     # a directory of another study measures none of the basin / energy claims
-    table = claims_table([(manifest_for("fig12-energy", "energy"), energy_table())])
+    table = claims_table([(manifest_for("fig12-energy", "energy", ["fig12"]), energy_table())])
     assert _claim(table, "The basin")["holds"] == NOT_MEASURED
     assert _claim(table, "Energy")["holds"] == "yes"
 
 
 def test_simulated_convergence_claim_from_fig11_runs():
-    table = claims_table([(manifest_for("fig11-convergence", "simulation"), simulation_tables(**SIM_11))])
+    table = claims_table([(manifest_for("fig11-convergence", "simulation", ["fig11"]), simulation_tables(**SIM_11))])
     row = _claim(table, "Simulated runs")
     assert "R = 0.80 m: neutral (ξ stays where it starts)" in row["arcstudy"]
     assert "R = 1.30 m: ×1.0625/step (diverging)" in row["arcstudy"]

@@ -117,11 +117,15 @@ def _manifest(name, study, **config):
     return {"name": name, "study": study, "config": {"name": name, "study": study, **config}}
 
 
+def _paper(name, study, *reproduces):
+    return _manifest(name, study, reproduces=list(reproduces))
+
+
 PAPER_REPORT = [  # make report's folders, in the alphabetical order `out/report/*` gives them
-    _manifest("fig03-04-simulation", "simulation"), _manifest("fig05-06-com", "com"),
-    _manifest("fig07-profile", "profile"), _manifest("fig08-stability", "stability"),
-    _manifest("fig09-stability", "stability"), _manifest("fig10-basin", "basin"),
-    _manifest("fig11-simulation", "simulation"), _manifest("fig12-energy", "energy"),
+    _paper("fig03-04-simulation", "simulation", "fig03", "fig04"), _paper("fig05-06-com", "com", "fig05", "fig06"),
+    _paper("fig07-profile", "profile", "fig07"), _paper("fig08-stability", "stability", "fig08"),
+    _paper("fig09-stability", "stability", "fig09"), _paper("fig10-basin", "basin", "fig10"),
+    _paper("fig11-simulation", "simulation", "fig11"), _paper("fig12-energy", "energy", "fig12"),
     _manifest("floquet-multipliers", "floquet"), _manifest("passive-walking", "passive"),
     _manifest("radius-choice-heavy-torso", "optimize", robot={"torso": {"mass": 25.0}},
               optimize={"friction": 0.6, "delta2_max": 0.99, "clearance": 0.01}),
@@ -129,7 +133,7 @@ PAPER_REPORT = [  # make report's folders, in the alphabetical order `out/report
               optimize={"friction": None, "delta2_max": 0.999, "clearance": 0.002}),
     _manifest("radius-choice-paper", "optimize", optimize={"friction": 0.6, "delta2_max": 0.99, "clearance": 0.01}),
     _manifest("rough-ground-step-height", "step_height"), _manifest("rough-ground-terrain", "terrain"),
-    _manifest("table02-calibration", "calibration"),
+    _paper("table02-calibration", "calibration", "table02"),
 ]
 
 
@@ -165,9 +169,9 @@ def test_the_page_reads_in_that_order_with_the_provenance_in_one_appendix(tmp_pa
 
     from arcstudy.report import build_report
 
-    dirs = [write_result_dir(tmp_path, name, stability_table(fail=False), study=study)
-            for name, study in (("my-sweep", "stability"), ("fig09-stability", "stability"),
-                                ("fig08-stability", "stability"))]
+    dirs = [write_result_dir(tmp_path, name, stability_table(fail=False), study=study, reproduces=keys)
+            for name, study, keys in (("my-sweep", "stability", ()), ("fig09-stability", "stability", ("fig09",)),
+                                      ("fig08-stability", "stability", ("fig08",)))]
     html = build_report(dirs, tmp_path / "report.html").read_text(encoding="utf-8")
     headings = re.findall(r'<section id="d\d+-[a-z0-9-]+">\s*<h2>(.*?)</h2>', html)
     assert [h.split(" (")[-1] for h in headings] == ["Fig. 8)", "Fig. 9)", "my-sweep)"]

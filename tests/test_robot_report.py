@@ -76,7 +76,8 @@ def test_an_extra_study_of_another_robot_does_not_make_the_report_another_robots
     figures: the report stays the paper robot's, and its paper-only claims stay graded."""
     from arcstudy.report.robots import report_robot
 
-    paper = {"name": "fig08-stability", "study": "stability", "config": {"robot": {"torso": {"mass": 15.0}}}}
+    paper = {"name": "fig08-stability", "study": "stability",
+             "config": {"robot": {"torso": {"mass": 15.0}}, "reproduces": ["fig08"]}}
     extra = {"name": "radius-choice-heavy-torso", "study": "optimize", "config": {"robot": {"torso": {"mass": 25.0}}}}
     assert report_robot([paper, extra]).is_paper
     assert not report_robot([{**paper, "config": extra["config"]}, extra]).is_paper

@@ -7,7 +7,8 @@ state) and one self-contained HTML page over result directories.
 
 from .build import ReportError, build_report, figure_to_svg, read_manifest, read_tables
 from .figures import FIGURE_SETS, figures_for, registered
-from .registry import FigureSet, FigureSpec, paper_key, paper_keys
+from .manifest import reproduces_of
+from .registry import FigureSet, FigureSpec, paper_key
 
 __all__ = [
     "FIGURE_SETS",
@@ -18,8 +19,8 @@ __all__ = [
     "figure_to_svg",
     "figures_for",
     "paper_key",
-    "paper_keys",
     "read_manifest",
     "read_tables",
     "registered",
+    "reproduces_of",
 ]

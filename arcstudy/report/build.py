@@ -87,7 +87,7 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     Notes
     -----
     Figures are chosen by :func:`arcstudy.report.figures.figures_for`: among the figures of the folder's
-    study kind, the paper figures its config name lists (``fig08-…`` -> Fig. 8), else the kind's generic ones.
+    study kind, the paper figures its config reproduces (``reproduces: [fig08]``), else the kind's generic ones.
     Near the top, a "Paper vs arcstudy" table (:func:`arcstudy.report.claims.claims_table`) grades
     each of the paper's claims against the directories given; claims none of them measures say so.
     """

@@ -1,7 +1,7 @@
 """The "paper vs arcstudy" table: each of the paper's claims, what the tool measures, and whether it holds.
 
-Each claim looks up the table it needs among the result directories present, by the paper key of
-the directory's name (``fig08-…``, ``fig05-06-…``) or else by its study kind, computes one number
+Each claim looks up the table it needs among the result directories present, by the paper figures
+a directory's config reproduces (``reproduces: [fig08]``) or else by its study kind, computes one number
 or a short statement from it, and grades the claim:
 
 * ``yes`` — the measurement agrees with the claim;
@@ -24,6 +24,7 @@ import pandas as pd
 
 from .findings import crossings, monotone_share, run_convergence, value_near, value_span
 from .lookup import Data, find_table
+from .robots import is_paper_robot
 from .tables import find_column, leg_length
 
 NOT_MEASURED = "not measured"
@@ -319,8 +320,8 @@ def _radius_choice(data: Data):
 
     candidates = [(m, t) for m, t in data if str(m.get("study", "")) == "optimize"
                   and "optimize" in t and len(ok_rows(t["optimize"])) >= 2]
-    # the paper's robot on real ground first: a name saying "paper", a finite friction
-    candidates.sort(key=lambda mt: ("paper" not in str(mt[0].get("name", "")),
+    # the paper's robot on real ground first: the paper's robot, a finite friction
+    candidates.sort(key=lambda mt: (not is_paper_robot(mt[0]),
                                     not np.isfinite(mt[1]["optimize"]["friction"].astype(float)).all()))
     if not candidates:
         return None

@@ -48,6 +48,13 @@ class TypedConfig:
     gait: GaitParams
     options: Any
     swept: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    unknown_reproduces: tuple[str, ...] = ()
+
+    @property
+    def reproduces(self) -> tuple[str, ...]:
+        """The paper's figures and tables the config says it reproduces (``("fig05", "fig06")``),
+        validated against its study's; ``()``: none."""
+        return tuple(self.config.reproduces) if self.config is not None else self.unknown_reproduces
 
     @property
     def sweep(self) -> dict[str, tuple[float, ...]]:
@@ -115,7 +122,10 @@ def _sections_only(data: Mapping) -> TypedConfig:
         raise ManifestConfigError(str(error).replace("\n", "; ")) from None
     sweep = data.get("sweep") if isinstance(data.get("sweep"), Mapping) else {}
     swept = tuple((str(k), tuple(v)) for k, v in sweep.items() if isinstance(v, (list, tuple)))
-    return TypedConfig(config=None, robot=robot, gait=gait, options=None, swept=swept)
+    reproduces = data.get("reproduces")
+    reproduces = tuple(str(key) for key in reproduces) if isinstance(reproduces, (list, tuple)) else ()
+    return TypedConfig(config=None, robot=robot, gait=gait, options=None, swept=swept,
+                       unknown_reproduces=reproduces)
 
 
 def typed_config(manifest: Mapping) -> TypedConfig:
@@ -146,6 +156,12 @@ def gait_of(manifest: Mapping) -> GaitParams:
 def options_of(manifest: Mapping) -> Any:
     """The study's options model, defaults filled in (None for a study without options)."""
     return typed_config(manifest).options
+
+
+def reproduces_of(manifest: Mapping) -> tuple[str, ...]:
+    """The paper's figures and tables the folder's config reproduces, in its order (``()``: none):
+    which paper figures the report draws for it, and where its section goes."""
+    return typed_config(manifest).reproduces
 
 
 def sweep_of(manifest: Mapping) -> dict[str, tuple[float, ...]]:

@@ -3,9 +3,10 @@
 Figures are keyed by study kind: each module of ``report/figures/`` holds the figures of one kind
 in a :class:`FigureSet` (``FIGURES = FigureSet("basin")``), and ``report/figures/__init__.py``
 lists every set explicitly (``FIGURE_SETS``). A result folder gets the figures of its manifest's
-``study``: the paper figures its config name lists (``"fig08-stability"`` -> Fig. 8), else the
-kind's generic figures, so a user's own sweep still gets a plot. A paper key is looked up only
-among its kind's figures: a ``fig08-…`` folder of another study does not get Fig. 8.
+``study``: the paper figures its config declares it reproduces (``reproduces: [fig08]``, validated
+by the sweep against the items its study can reproduce, ``StudySpec.reproduces``; read here from
+the typed manifest), else the kind's generic figures, so a user's own sweep still gets a plot. The
+folder's name plays no part: a ``fig08-…`` folder that declares nothing gets the generic figures.
 
 Adding a figure, in the module of its study kind::
 
@@ -17,11 +18,8 @@ Adding a figure, in the module of its study kind::
     @FIGURES.caption("fig10")
     def fig10_finding(tables, manifest) -> str: ...
 
-One result directory may serve several paper figures: a name that lists further numbers after the
-first key (``"fig05-06-com"`` -> Figs 5 and 6; ``"fig03-04-simulation"`` -> Figs 3 and 4;
-``"fig03-table01-sim"`` -> Fig. 3 and Table 1) gets the figures of every key it lists, in that order
-(see :func:`paper_keys`). A bare follow-up number keeps the kind of the key before it, and has at most
-two digits, so ``"fig09-2024"`` is Fig. 9 only.
+One result directory may serve several paper figures: ``reproduces: [fig05, fig06]`` gets the
+figures of every key it lists, in that order (``[fig03, table01]``: Fig. 3 and Table 1).
 
 A figure function takes ``(tables: dict[str, DataFrame], manifest: dict)`` and returns a
 ``matplotlib.figure.Figure`` (build it with ``Figure()``, never pyplot), or a ``DataFrame`` for a
@@ -38,6 +36,8 @@ from dataclasses import dataclass, replace
 
 import pandas as pd
 from matplotlib.figure import Figure
+
+from .manifest import reproduces_of
 
 Tables = Mapping[str, pd.DataFrame]
 Manifest = Mapping
@@ -102,38 +102,13 @@ _PAPER_KEY = re.compile(r"^(?P<kind>fig|table)[-_ ]?0*(?P<number>\d+)", re.IGNOR
 
 
 def paper_key(name: str) -> str | None:
-    """``"fig08-stability"`` / ``"paper/fig8_x"`` -> ``"fig08"``; ``"table2"`` -> ``"table02"``."""
+    """A registration key in the form configs give it: ``"fig8"`` / ``"fig08-x"`` -> ``"fig08"``;
+    ``"table2"`` -> ``"table02"``."""
     base = re.split(r"[\\/]", str(name).strip())[-1]
     match = _PAPER_KEY.match(base)
     if not match:
         return None
     return f"{match['kind'].lower()}{int(match['number']):02d}"
-
-
-_FOLLOW_KEY = re.compile(r"^[-_ ](?:(?P<kind>fig|table)[-_ ]?)?0*(?P<number>\d{1,2})(?=$|[^0-9])",
-                         re.IGNORECASE)
-
-
-def paper_keys(name: str) -> list[str]:
-    """Every paper key a config name lists: ``"fig05-06-com"`` -> ``["fig05", "fig06"]``.
-
-    The first key is :func:`paper_key`'s; it may be followed by ``-NN`` (same kind) or
-    ``-figNN`` / ``-tableNN`` keys. A name with no paper key gives ``[]``.
-    """
-    base = re.split(r"[\\/]", str(name).strip())[-1]
-    match = _PAPER_KEY.match(base)
-    if not match:
-        return []
-    kind = match["kind"].lower()
-    keys = [f"{kind}{int(match['number']):02d}"]
-    rest = base[match.end():]
-    while (follow := _FOLLOW_KEY.match(rest)) is not None:
-        kind = (follow["kind"] or kind).lower()
-        key = f"{kind}{int(follow['number']):02d}"
-        if key not in keys:
-            keys.append(key)
-        rest = rest[follow.end():]
-    return keys
 
 
 class FigureSet:
@@ -191,7 +166,7 @@ class FigureSet:
 
     def paper_figure(self, key: str, *, title: str, shows: str, paper: str, study: str | None = None):
         """Register a paper figure (or table) under its key (``"fig08"``, ``"table02"``): the folders
-        of this kind whose config name lists that key get it (see :func:`paper_keys`)."""
+        of this kind whose config lists that key in ``reproduces:`` get it."""
         self._check_study(study)
         normal = paper_key(key)
         if normal is None:
@@ -240,7 +215,7 @@ class FigureSet:
 
     def also_generic(self, *keys: str) -> None:
         """Make the paper figures under ``keys`` (captions and expected outcomes included) this
-        kind's generic figures as well, so that a folder of the kind whose name lists no paper
+        kind's generic figures as well, so that a folder of the kind that reproduces no paper
         figure (a user's own basin sweep) still gets them. Call it after their captions."""
         for key in keys:
             for spec in self._last(key, False):
@@ -253,15 +228,22 @@ class FigureSet:
 
 def select(sets: Iterable[FigureSet], manifest: Manifest) -> list[FigureSpec]:
     """The figures of a result folder from ``sets``: the sets of its study kind (a variant whose
-    ``applies`` holds replaces the plain set), then the paper figures of every key its config name
-    lists, in that order (also from the sets of no study, Table 1), else the kind's generic figures."""
+    ``applies`` holds replaces the plain set), then the paper figures of every key its config lists
+    in ``reproduces:``, in that order (also from the sets of no study, Table 1), else the kind's
+    generic figures.
+
+    Raises
+    ------
+    arcstudy.report.manifest.ManifestConfigError
+        The manifest's config does not validate.
+    """
     sets = list(sets)
     study = str(manifest.get("study", ""))
     kind = [s for s in sets if s.study == study]
     variants = [s for s in kind if s.applies is not None and s.applies(manifest)]
     own = variants or [s for s in kind if s.applies is None]
     anywhere = [s for s in sets if s.study is None]
-    specs = [spec for key in paper_keys(str(manifest.get("name", ""))) for s in own + anywhere
+    specs = [spec for key in reproduces_of(manifest) for s in own + anywhere
              for spec in s.paper.get(key, [])]
     if specs:
         return specs

@@ -14,8 +14,7 @@ from dataclasses import dataclass
 
 from ..model.paper import PAPER_SPEED
 from ..model.params import RobotParams
-from .manifest import robot_of, typed_config
-from .registry import paper_keys
+from .manifest import reproduces_of, robot_of, typed_config
 
 #: The robot keys compared with Table 1's (the foot radius is what the studies sweep).
 COMPARED = ("leg_length", "gravity", "torso_mass", "torso_inertia", "torso_com", "thigh_mass", "thigh_inertia",
@@ -108,7 +107,7 @@ def deciding_manifests(manifests: Iterable[Mapping]) -> list[Mapping]:
     no paper figure among them, every directory decides.
     """
     manifests = list(manifests)
-    paper = [m for m in manifests if paper_keys(str(m.get("name", "")))]
+    paper = [m for m in manifests if reproduces_of(m)]
     return paper or manifests
 
 

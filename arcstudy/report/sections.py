@@ -14,14 +14,14 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from .registry import paper_keys
 from .robots import COMPARED, is_paper_robot, robot_values
-from .manifest import options_of, sweep_of
+from .manifest import options_of, reproduces_of, sweep_of
 
 #: The parts of the report, in reading order.
 PARTS = ("The paper reproduced", "Which foot radius?", "Rough ground", "Passive walking", "Other result folders")
 
-#: A paper figure's (or table's) question, by its first key, in the paper's order.
+#: A paper figure's (or table's) question, by the first key a folder's config reproduces, in the
+#: paper's order.
 PAPER_QUESTIONS = {
     "table01": "Which robot is simulated?",
     "table02": "Which torso angle gives every foot radius the paper's cycle?",
@@ -36,7 +36,7 @@ PAPER_QUESTIONS = {
     "fig11": "Does the full model converge as the map predicts, more slowly as R grows?",
     "fig12": "Do larger feet walk on less energy?",
 }
-#: A study's question (its part, its question) when its folder names no paper figure.
+#: A study's question (its part, its question) when its folder reproduces no paper figure.
 STUDY_QUESTIONS = {
     "floquet": (0, "Is the map's δ² the full model's slow multiplier?"),
     "soft_contact": (0, "Does the same gait walk alike on a soft-contact engine (MuJoCo)?"),
@@ -134,7 +134,7 @@ def placement(manifest: Mapping) -> Placement:
         study = "terrain_controlled"  # the controllers compared: its own question
     elif study == "terrain" and _disturbed(options_of(manifest)):
         study = "terrain_disturbed"  # pushes, a plant unlike the model, noise, saturation: its own question
-    keys = [k for k in paper_keys(name) if k in PAPER_QUESTIONS]
+    keys = [k for k in reproduces_of(manifest) if k in PAPER_QUESTIONS]
     if keys:
         question = PAPER_QUESTIONS[keys[0]]
         return Placement(0, (_PAPER_ORDER.index(keys[0]), name), f"{question} ({_paper_label(keys)})")

@@ -29,6 +29,10 @@ RunPoint = Callable[[RobotParams, GaitParams, Any], Mapping[str, Any]]
 #: is the compiled step loop; every other entry point compiles on its first call).
 SIMULATOR_KERNELS = ("run_steps",)
 
+#: The paper's items any study's folder may reproduce: Table 1, the robot's parameters, read from the
+#: config alone.
+REPRODUCED_BY_ANY_STUDY = ("table01",)
+
 
 @dataclass(frozen=True)
 class StudySpec:
@@ -79,6 +83,11 @@ class StudySpec:
         the derived tables, over the whole sweep (the optimize study's decision), made from the
         staged tables after the sweep and published with them; each is declared in ``tables`` and
         no point returns it.
+    reproduces : tuple of str
+        The paper's figures and tables this study's tables can reproduce (``("fig08", "fig09")``,
+        numbered with two digits); a config says which of them it does in its ``reproduces:`` key,
+        which is validated against these (and ``REPRODUCED_BY_ANY_STUDY``). The report draws a
+        paper figure for a folder only when its config names it.
     """
 
     name: str
@@ -94,6 +103,7 @@ class StudySpec:
     run_batch: Callable[..., Mapping[str, Any]] | None = None
     batch_refusal: Callable[[RobotParams, GaitParams], str | None] | None = None
     summarize: str | None = None
+    reproduces: tuple[str, ...] = ()
 
     def batched(self, options: Any) -> bool:
         """Whether the runner evaluates chunks of points with ``run_batch`` (``batched: true``)."""

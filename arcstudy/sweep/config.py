@@ -55,6 +55,7 @@ from arcstudy.model.params import (
     robot_from_config,
 )
 from arcstudy.studies.options import CONTROL_FIELD, LIBRARY_NAME, ControlOptions
+from arcstudy.studies.spec import REPRODUCED_BY_ANY_STUDY
 from arcstudy.sweep.registry import StudySpec, available_studies
 
 #: A finite real number; YAML strings and booleans are refused rather than coerced.
@@ -194,6 +195,10 @@ class ExperimentConfig(_Section):
 
     name: Name = Field(description="output folder OUT/<name>/ [-]; default: the config file's stem")
     study: str = Field(description="study kind, one of the registry's (`stability`) [-]")
+    reproduces: tuple[str, ...] = Field(
+        (), description="the paper's figures and tables this config reproduces (`[fig05, fig06]`), of those "
+                        "its study can: the report draws them for its folder and places its section with "
+                        "the paper's; none: the study's own figures [-]")
     robot: RobotConfig = Field(default_factory=RobotConfig, description="the machine")
     gait: GaitConfig = Field(default_factory=GaitConfig, description="the gait and contact model")
     sweep: dict[str, tuple[Real, ...]] = Field(
@@ -625,6 +630,7 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
         sweep = _parse_sweep(data.pop("sweep", None), file, spec)
     except ConfigError as exc:
         errors, sweep = exc.errors, {}
+    errors += _parse_reproduces(data, file, spec)
     data.setdefault("name", default_name or study)
     for key in ("robot", "gait", "run"):
         if data.get(key, ...) is None:  # an empty section in YAML (`robot:`) means all defaults
@@ -641,6 +647,46 @@ def parse_config(data: Any, file: str | None = None, default_name: str | None = 
     _validate_sweep_values(config, file)
     expand(config, file=file)
     return config
+
+
+_PAPER_ITEM = re.compile(r"^(?P<kind>fig|table)[-_ ]?0*(?P<number>\d+)$", re.IGNORECASE)
+
+
+def _parse_reproduces(data: dict, file: str | None, spec: StudySpec) -> list[tuple[str, str]]:
+    """Check ``reproduces:`` in ``data`` (a bare key is a list of one) against the paper items
+    ``spec`` can reproduce; leaves the tuple of keys in ``data``. Returns the errors, each naming
+    its entry (``reproduces[1]``) and what was expected."""
+    value = data.pop("reproduces", None)
+    if value is None:
+        return []
+    allowed = tuple(spec.reproduces) + REPRODUCED_BY_ANY_STUDY
+    expected = ("expected a list of the paper's figures and tables that study "
+                f"{spec.name!r} reproduces, of: {', '.join(allowed)}")
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, (list, tuple)):
+        return [("reproduces", f"{expected}; got {value!r}")]
+    errors = []
+    for index, key in enumerate(value):
+        where = f"reproduces[{index}]"
+        if isinstance(key, str) and key in allowed:
+            if key in value[:index]:
+                errors.append((where, f"{key!r} is listed twice"))
+            continue
+        hint = ""
+        match = _PAPER_ITEM.match(key) if isinstance(key, str) else None
+        if match:
+            normal = f"{match['kind'].lower()}{int(match['number']):02d}"
+            others = sorted(name for name, other in available_studies().items() if normal in other.reproduces)
+            if normal in allowed:
+                hint = f" (did you mean {normal!r}?)"
+            elif others:
+                hint = f" ({normal} is reproduced by study {' or '.join(others)})"
+        errors.append((where, f"{key!r} is not one of the paper's items study {spec.name!r} reproduces{hint}; "
+                              f"expected one of: {', '.join(allowed)}"))
+    if not errors:
+        data["reproduces"] = tuple(value)
+    return errors
 
 
 #: Fields of ``ExperimentConfig`` that parsing and composition fill in; never read from a config.
@@ -859,6 +905,7 @@ def resolved_config(config: ExperimentConfig) -> dict:
     resolved = {
         "name": config.name,
         "study": config.study,
+        **({"reproduces": list(config.reproduces)} if config.reproduces else {}),  # absent: the hash as before
         "robot": config.robot.model_dump(),
         "gait": _lists(config.gait.model_dump()),
         "sweep": {key: list(values) for key, values in config.sweep.items()},

@@ -27,6 +27,7 @@ from arcstudy.sweep.config import (
     option_sweep_keys,
 )
 from arcstudy.studies.options import ControlOptions
+from arcstudy.studies.spec import REPRODUCED_BY_ANY_STUDY
 from arcstudy.sweep.registry import available_studies
 
 _BOUNDS = ((annotated_types.Gt, "gt", ">"), (annotated_types.Ge, "ge", ">="),
@@ -145,6 +146,8 @@ def schema_markdown(studies: dict | None = None) -> str:
             ("`name`", "string", "the file's stem", _range(top["name"]), top["name"].description),
             ("`study`", "string", "required", "one of: " + ", ".join(f"`{s}`" for s in sorted(studies)),
              top["study"].description),
+            ("`reproduces`", "list of string", "[] (none)", "its study's paper items (Studies, below)",
+             top["reproduces"].description),
             ("`robot`", "mapping", "", "", "the machine (below)"),
             ("`gait`", "mapping", "", "", "the gait and contact model (below)"),
             ("`sweep`", "mapping", "{} (one point)", "", "swept keys (below)"),
@@ -195,10 +198,13 @@ def schema_markdown(studies: dict | None = None) -> str:
         "",
         "## Studies",
         "",
-        "| study | table | options section | description |",
-        "|---|---|---|---|",
+        "| study | table | options section | reproduces | description |",
+        "|---|---|---|---|---|",
         *[f"| `{spec.name}` | {', '.join(f'`{t}.parquet`' for t in spec.table_names())} | {f'`{spec.options_section}`' if spec.options_section else '—'} "
+          f"| {', '.join(f'`{key}`' for key in spec.reproduces) or '—'} "
           f"| {spec.description} |" for spec in sorted(studies.values(), key=lambda s: s.name)],
+        "",
+        f"Any study may also reproduce {', '.join(f'`{key}`' for key in REPRODUCED_BY_ANY_STUDY)} (the robot's parameters).",
     ]
     for spec in sorted(studies.values(), key=lambda s: s.name):
         if spec.options_section and spec.options_model is not None:

@@ -2,6 +2,7 @@
 # at R = 0.5. Torso angle calibrated so that every cycle has xi_c = 16.27 (Table 2).
 name: fig03-04-simulation
 study: simulation
+reproduces: [fig03, fig04]
 gait:
   step_angle: 0.24
 simulation:

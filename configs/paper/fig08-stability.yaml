@@ -2,6 +2,7 @@
 # step angle. Gait and robot are the paper's (docs/model.md §1, §4); torso angle of Table 2 at R = 0.5.
 name: fig08-stability
 study: stability
+reproduces: [fig08]
 gait:
   torso_angle: -0.018          # absolute torso angle at impact [rad]
 sweep:

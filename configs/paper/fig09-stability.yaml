@@ -3,6 +3,7 @@
 # that side is visible.
 name: fig09-stability
 study: stability
+reproduces: [fig09]
 gait:
   step_angle: 0.24             # angle between the legs at impact [rad]
   torso_angle: -0.018          # absolute torso angle at impact [rad]

@@ -2,6 +2,7 @@
 # with both sides of each edge re-checked by the full simulation.
 name: fig10-basin
 study: basin
+reproduces: [fig10]
 basin:
   calibrate_xi: 16.27
   grid: 40

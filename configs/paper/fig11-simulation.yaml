@@ -2,6 +2,7 @@
 # 0.8 (= leg length: neutral) and 1.3 (beyond it: diverging).
 name: fig11-simulation
 study: simulation
+reproduces: [fig11]
 simulation:
   calibrate_xi: 16.27
   steps: 100

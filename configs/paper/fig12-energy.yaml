@@ -1,6 +1,7 @@
 # Fig 12: actuator work per cyclic step (absolute = "consumed", and net) and cost of transport.
 name: fig12-energy
 study: energy
+reproduces: [fig12]
 energy:
   calibrate_xi: 16.27
 sweep:

@@ -127,5 +127,5 @@ def fig10_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     return " ".join(sentences)
 
 
-#: A basin folder whose name lists no paper figure (a user's own sweep) gets these.
+#: A basin folder that reproduces no paper figure (a user's own sweep) gets these.
 FIGURES.also_generic("fig10")

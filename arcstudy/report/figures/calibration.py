@@ -93,5 +93,5 @@ def table02_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
     return " ".join(sentences)
 
 
-#: A calibration folder whose name lists no paper figure (a user's own sweep) gets these.
+#: A calibration folder that reproduces no paper figure (a user's own sweep) gets these.
 FIGURES.also_generic("table02")

@@ -180,5 +180,5 @@ def fig06_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     return sentence
 
 
-#: A com folder whose name lists no paper figure (a user's own sweep) gets these.
+#: A com folder that reproduces no paper figure (a user's own sweep) gets these.
 FIGURES.also_generic("fig05", "fig06")

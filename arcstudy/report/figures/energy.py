@@ -90,5 +90,5 @@ def fig12_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     return " ".join(sentences)
 
 
-#: A energy folder whose name lists no paper figure (a user's own sweep) gets these.
+#: An energy folder that reproduces no paper figure (a user's own sweep) gets these.
 FIGURES.also_generic("fig12")

@@ -94,5 +94,5 @@ def fig07_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     return " ".join(sentences)
 
 
-#: A profile folder whose name lists no paper figure (a user's own sweep) gets these.
+#: A profile folder that reproduces no paper figure (a user's own sweep) gets these.
 FIGURES.also_generic("fig07")

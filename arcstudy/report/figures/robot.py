@@ -1,5 +1,5 @@
 """Table 1 (the robot's physical parameters): read from the manifest alone, so a folder of any
-study kind whose config name lists ``table01`` gets it."""
+study kind whose config lists ``table01`` in ``reproduces:`` gets it."""
 
 from __future__ import annotations
 

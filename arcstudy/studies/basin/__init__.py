@@ -8,4 +8,5 @@ from .options import BasinOptions
 
 SPEC = study("basin", BasinOptions, [BASIN, BASIN_GRID, BASIN_CHECKS],
              "Basin of attraction: xi_min, xi_max, map iterations, simulation checks (Fig 10).",
-             kernels=SIMULATOR_KERNELS)
+             kernels=SIMULATOR_KERNELS,
+             reproduces=("fig10",))

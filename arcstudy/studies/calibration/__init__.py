@@ -7,4 +7,5 @@ from .tables import CALIBRATION
 from .options import CalibrationOptions
 
 SPEC = study("calibration", CalibrationOptions, [CALIBRATION],
-             "Torso angle at impact that gives the cycle a target xi_c (Table 2).")
+             "Torso angle at impact that gives the cycle a target xi_c (Table 2).",
+             reproduces=("table02",))

@@ -7,4 +7,5 @@ from .tables import COM, COM_PATH, SIMPLE_MODEL
 from .options import ComOptions
 
 SPEC = study("com", ComOptions, [COM, COM_PATH, SIMPLE_MODEL],
-             "CoM path over a step and CoM velocity across the impact, the simple model beside (Figs 5-6).")
+             "CoM path over a step and CoM velocity across the impact, the simple model beside (Figs 5-6).",
+             reproduces=("fig05", "fig06"))

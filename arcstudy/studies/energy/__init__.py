@@ -7,4 +7,5 @@ from .tables import ENERGY
 from .options import EnergyOptions
 
 SPEC = study("energy", EnergyOptions, [ENERGY],
-             "Actuator work per cyclic step, net and absolute, cost of transport (Fig 12).")
+             "Actuator work per cyclic step, net and absolute, cost of transport (Fig 12).",
+             reproduces=("fig12",))

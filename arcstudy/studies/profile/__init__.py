@@ -6,4 +6,5 @@ from ..spec import study
 from .tables import PROFILE
 from .options import ProfileOptions
 
-SPEC = study("profile", ProfileOptions, [PROFILE], "delta_ss, V, I_sigma and xi over one step (Fig 7).")
+SPEC = study("profile", ProfileOptions, [PROFILE], "delta_ss, V, I_sigma and xi over one step (Fig 7).",
+             reproduces=("fig07",))

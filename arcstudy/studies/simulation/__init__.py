@@ -8,4 +8,5 @@ from .options import SimulationOptions
 
 SPEC = study("simulation", SimulationOptions, [SIMULATION, TRAJECTORY],
              "Full-order hybrid simulation, step by step against the analytic map (Figs 3, 4, 11).",
-             kernels=SIMULATOR_KERNELS)
+             kernels=SIMULATOR_KERNELS,
+             reproduces=("fig03", "fig04", "fig11"))

@@ -20,4 +20,5 @@ def no_slip_only(robot: RobotParams, gait: GaitParams) -> str | None:
 
 SPEC = study("stability", StabilityOptions, [STABILITY],
              "Analytic Poincaré map: delta_ss, delta_sigma, delta^2, V, xi_c, case, basin edge.",
-             run_batch=LazyBatch("stability.point"), batch_refusal=no_slip_only)
+             run_batch=LazyBatch("stability.point"), batch_refusal=no_slip_only,
+             reproduces=("fig08", "fig09"))

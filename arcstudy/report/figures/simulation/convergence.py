@@ -211,5 +211,5 @@ def fig11_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> str:
     return " ".join(sentences)
 
 
-#: A simulation folder whose name lists no paper figure (a user's own sweep) gets these.
+#: A simulation folder that reproduces no paper figure (a user's own sweep) gets these.
 FIGURES.also_generic("fig11")

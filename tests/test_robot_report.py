@@ -82,3 +82,32 @@ def test_an_extra_study_of_another_robot_does_not_make_the_report_another_robots
     assert report_robot([paper, extra]).is_paper
     assert not report_robot([{**paper, "config": extra["config"]}, extra]).is_paper
     assert not report_robot([extra]).is_paper  # no paper figure: every directory decides
+
+
+def test_every_declared_robot_parameter_but_the_radius_tells_another_robot_apart():
+    """The report's robot views come from the declarations (``model.params.ROBOT``): a robot that
+    differs from Table 1's in any one parameter is not called the paper's, and Table 1's finding names
+    that parameter with both values; the foot radius, which the studies sweep, changes neither."""
+    from arcstudy.model.params import ROBOT, RobotParams
+    from arcstudy.report.figures.robot import table01_finding, table01_parameters
+    from arcstudy.report.robots import is_paper_robot
+
+    default = RobotParams()
+    for param in ROBOT:
+        value = 1.5 * getattr(default, param.attr) + 0.1
+        section: dict = {}
+        *path, last = param.key.split(".")
+        inner = section
+        for part in path:
+            inner = inner.setdefault(part, {})
+        inner[last] = value
+        manifest = {"name": "x", "study": "stability", "config": {"robot": section}}
+        finding = table01_finding({}, manifest)
+        if param.attr == "radius":
+            assert is_paper_robot(manifest) and "Changed" not in finding
+            continue
+        assert not is_paper_robot(manifest), param.key
+        assert f"{param.attr.replace('_', ' ')} = {value:.3g} (paper {getattr(default, param.attr):.3g})" in finding, finding
+        shown = table01_parameters({}, manifest).to_numpy().ravel()
+        assert any(f"{value:.3g}" in cell if isinstance(cell, str) else abs(float(cell) - value) < 1e-12
+                   for cell in shown), (param.key, shown)

@@ -13,12 +13,12 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 from ..model.paper import PAPER_SPEED
-from ..model.params import RobotParams
+from ..model.params import ROBOT, RobotParams
 from .manifest import reproduces_of, robot_of, typed_config
 
-#: The robot keys compared with Table 1's (the foot radius is what the studies sweep).
-COMPARED = ("leg_length", "gravity", "torso_mass", "torso_inertia", "torso_com", "thigh_mass", "thigh_inertia",
-            "thigh_com", "shank_mass", "shank_inertia", "shank_com")
+#: The robot parameters compared with Table 1's: every declared one (``model.params.ROBOT``) but the
+#: foot radius, which the studies sweep; a new parameter is compared without an edit here.
+COMPARED = tuple(param.attr for param in ROBOT if param.attr != "radius")
 #: Where the paper robot's reference speed is taken (``calibrate_speed: paper``, ``analysis.speed.paper_speed``).
 PAPER_SPEED_SOURCE = "the paper robot's speed on its calibrated cycle (R = 0.5 m, ξ_c = 16.27)"
 

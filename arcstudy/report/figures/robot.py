@@ -8,12 +8,17 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
-from ...model.params import RobotParams
+from ...model.params import ROBOT, RobotParams
 from ..findings import join_words
 from ..manifest import robot_of
+from ..robots import COMPARED
 from ..registry import FigureSet
 
 FIGURES = FigureSet(None)
+
+#: The robot parameters Table 1's rows show by link; any other declared one gets a row of its own.
+LINK_ROWS = ("torso_mass", "torso_inertia", "torso_com", "thigh_mass", "thigh_inertia", "thigh_com",
+             "shank_mass", "shank_inertia", "shank_com", "leg_length", "gravity")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -38,6 +43,8 @@ def table01_parameters(tables: Mapping[str, pd.DataFrame], manifest: Mapping) ->
         (f"leg length at impact l = {robot.leg_length:.3g} m", np.nan, np.nan, np.nan, "hip to leg tip"),
         (f"gravity g = {robot.gravity:.3g} m s⁻²", np.nan, np.nan, np.nan, ""),
     ]
+    rows += [(f"{param.description} = {getattr(robot, param.attr):.3g} {param.unit}", np.nan, np.nan, np.nan, "")
+             for param in ROBOT if param.attr in COMPARED and param.attr not in LINK_ROWS]
     return pd.DataFrame(rows, columns=["link", "mass [kg]", "inertia [kg m²]", "CoM position [m]",
                                        "CoM measured from"])
 
@@ -47,9 +54,8 @@ def table01_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping) -> st
     """Which values differ from the paper's legible Table 1 entries and the readings of docs/model.md §1."""
     robot = robot_of(manifest)
     default = RobotParams()
-    changed = [name for name in ("torso_mass", "torso_inertia", "torso_com", "thigh_mass", "thigh_inertia",
-                                 "thigh_com", "shank_mass", "shank_inertia", "shank_com", "leg_length", "gravity")
-               if not np.isclose(getattr(robot, name), getattr(default, name))]
+    order = sorted(COMPARED, key=lambda name: name in ("leg_length", "gravity"))  # the table's: links first
+    changed = [name for name in order if not np.isclose(getattr(robot, name), getattr(default, name))]
     text = f"Total mass M = {robot.total_mass:.3g} kg."
     if changed:
         text += " Changed from the paper's values: " + join_words(

@@ -226,7 +226,7 @@ def test_the_mesh_cache_key_covers_the_simulators_code():
     """A cached mesh is the full simulation's: its key hashes the simulator, model, control and
     analysis code (the kernels included), not only the mesh module. Since the studies became
     packages, ``Path(__file__).parent.parent`` was ``arcstudy/studies``, whose ``sim`` etc. do not
-    exist: every mesh cached before a kernel change was reused after it (D331)."""
+    exist: every mesh cached before a kernel change was reused after it (D303)."""
     from arcstudy.studies.terrain import mesh
 
     package = Path(mesh.__file__).resolve().parents[2]

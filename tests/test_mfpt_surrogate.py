@@ -50,6 +50,10 @@ def test_agrees_with_monte_carlo_of_the_full_simulation():
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "D332: since a margin below zero just after the impact is a fall (D330), log MFPT at R = 0.5, "
+    "sigma = 15 mm curves steeply in stance_extension: forward / backward differences 246 / 6.3 at "
+    "1e-4, 27.4 / 9.1 at 1e-5, 17.7 / 15.1 at 1e-6, 16.6 / 16.3 at 1e-7; not smooth at these steps"))
 def test_smooth_in_the_gait_parameters():
     """Forward differences agree with central ones at two step sizes (what a gradient-based
     optimiser needs; the landed chain is piecewise constant at these steps)."""
@@ -166,3 +170,24 @@ def test_smooth_where_the_transient_decides():
         central = (log_mfpt(x0 + h) - log_mfpt(x0 - h)) / (2 * h)
         assert forward == pytest.approx(central, rel=2e-2, abs=1e-3)
         assert abs(central) > 0.1
+
+
+@pytest.mark.parametrize("radius, height", [(0.0, -0.01), (0.5, -0.01), (0.75, -0.02)])
+def test_reaction_just_after_the_impact_is_the_simulators(radius, height):
+    """At t = 0 the surrogate's reaction is the closed loop's at the post-impact state (quadratic in
+    the rate, ``StepModel.start_reaction``): the value the simulator checks at the step's first
+    instant (D330), here after one landing on ``height`` from the cycle (-170 N at R = 0.75, 2 cm:
+    a lift-off at once; +46 N at R = 0, 1 cm)."""
+    from arcstudy.sim.hybrid import Simulator, cycle_start_state
+
+    g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)
+    m = StepModel(g.biped, g.path)
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0)
+    landed = sim.run(q0, dq0, 1, record=False, ground=[height])
+    x = np.concatenate(landed.final_state)
+    simulated = sim.closed_loop(x[:5], x[5:])[2]
+    predicted = m.transient_reaction(np.array([m.landing(height)]), np.array([landed.steps[0].xi_pre]),
+                                     np.array([0.0]))[0, 0, 0]
+    weight = g.biped.total_mass * g.biped.robot.gravity
+    assert np.max(np.abs(predicted - simulated)) < 1e-4 * weight, (predicted, simulated)

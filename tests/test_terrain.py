@@ -103,8 +103,9 @@ def test_gsn_responses_decay_at_the_analytic_maps_delta2(gaits):
 
 @pytest.fixture(scope="module")
 def rough_point():
-    """R = 0.5 on level ground and two roughnesses whose MFPT lies between 20 and 2000 steps."""
-    options = TerrainOptions(height_std=(0.0, 0.012, 0.014), runs=40, max_steps=300, seed=7, mesh_xi=11,
+    """R = 0.5 on level ground and two roughnesses whose MFPT lies between 20 and 2000 steps (a
+    drop of 9 mm lifts the next stance foot off at once, D330: 3 and 4 mm are 3 and 2.25 sigma)."""
+    options = TerrainOptions(height_std=(0.0, 0.003, 0.004), runs=40, max_steps=300, seed=7, mesh_xi=11,
                              mesh_heights=9, cache_mesh=False)
     return options, terrain.run_point(RobotParams(radius=0.5), GaitParams(), options)
 
@@ -121,7 +122,7 @@ def test_level_ground_never_falls(rough_point):
 def test_markov_chain_agrees_with_monte_carlo_and_mfpt_falls_with_roughness(rough_point):
     options, tables = rough_point
     rows = {r["height_std"]: r for r in tables["terrain"]}
-    for std in (0.012, 0.014):
+    for std in (0.003, 0.004):
         row = rows[std]
         assert 20 <= row["mfpt_mc"] <= 2000
         widened_low = row["mfpt_mc"] - 1.25 * (row["mfpt_mc"] - row["mfpt_mc_low"])
@@ -130,8 +131,8 @@ def test_markov_chain_agrees_with_monte_carlo_and_mfpt_falls_with_roughness(roug
         # the quasi-stationary relation of Byl & Tedrake, within the chain's own transient
         assert row["mfpt_markov"] == pytest.approx(1 / (1 - row["lambda2"]), rel=0.05)
     assert math.isinf(rows[0.0]["mfpt_mc"]) and rows[0.0]["falls"] == 0
-    assert rows[0.0]["mfpt_mc"] > rows[0.012]["mfpt_mc"] > rows[0.014]["mfpt_mc"]
-    assert rows[0.012]["mfpt_markov"] > rows[0.014]["mfpt_markov"]
+    assert rows[0.0]["mfpt_mc"] > rows[0.003]["mfpt_mc"] > rows[0.004]["mfpt_mc"]
+    assert rows[0.003]["mfpt_markov"] > rows[0.004]["mfpt_markov"]
 
 
 @pytest.mark.slow

@@ -76,14 +76,14 @@ XI_NODES, HEIGHT_NODES = 15, 9
 CREST_POINTS = 41
 #: Landing heights at which the impact map is evaluated (Chebyshev points over the height grid;
 #: D(h) and th3_new(h) are smooth, a polynomial through them serves every height) [-].
-IMPACT_NODES = 5
+IMPACT_NODES = 9
 #: The tracking transient after an impact is followed over this many 1 / omega (omega = sqrt(Kp),
 #: the slowest output; its error is then below 0.3 % of the impact's) on this many samples [-].
 TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 21
 #: The transient is evaluated on this many landing heights per height cell of the chain [-].
 TRANSIENT_REFINE = 3
 #: Numbers per landing height of ``StepModel.landing`` [-].
-LANDING_PIECES = 27
+LANDING_PIECES = 33
 #: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
 #: causes (checked: the stationary distribution's mass at the grid's ends is reported).
 XI_SPAN = 0.5
@@ -200,9 +200,38 @@ class StepModel:
         P = self.reaction_gain(qp, J, slope)
         # the momentum the transient adds: d sigma / dt = -M g x_G + ..., x_G moved by J_x Q_H e(t)
         k_sigma = -self.biped.total_mass * self.biped.robot.gravity * (J[0] @ Q_H)
+        start = self.start_reaction(qp, dqp)
         return ((sigma_plus / sigma_minus) ** 2, float(qp[4]), bool(imp.admissible), float(imp.friction_landing),
                 *e0, *de0, float(dqp[4]), *P.ravel(), 1.0 / abs(sigma_minus), sigma_plus / abs(sigma_minus),
-                *k_sigma)
+                *k_sigma, *start.ravel())
+
+    def start_reaction(self, q, dq_unit) -> np.ndarray:
+        """The closed loop's ground reaction just after the impact, at the post-impact state (q,
+        r dq_unit), as R0 + R1 r + R2 r^2 in the rate r: (3, 2) [N, N s, N s^2].
+
+        The tracking law's q'' at a state (``control.tracking``: outputs' accelerations h'' th3'^2
+        - Kp e - Kd e', th3'' from the unactuated row) and R = M (J q'' + J' q' + (0, g)) (eq. 60)
+        are a quadratic in the rate: e is fixed, e' and J' q' scale with r and r^2, H with r^2 plus
+        gravity. Three rates give it exactly: the reaction the simulator checks at the step's
+        first instant (D330), which the path's reaction plus P e''(0) only approximates."""
+        biped, path = self.biped, self.path
+        q = np.asarray(q, float)
+        th3 = float(q[4])
+        D = biped.mass_matrix(q)
+        slope, curve = path.h(th3, 1), path.h(th3, 2)
+        e = H_Q @ q + H_0 - path.h(th3)
+        c = Q_H @ slope + Q_TH3
+        values = []
+        for r in (0.0, 1.0, 2.0):
+            dq = r * np.asarray(dq_unit, float)
+            w = dq[4]
+            de = H_Q @ dq - slope * w
+            qv = Q_H @ (curve * w * w - self.kp * e - self.kd * de)
+            H = biped.bias(q, dq)
+            ddq = c * (-(D[4] @ qv + H[4]) / (D[4] @ c)) + qv
+            values.append(biped.ground_reaction(q, dq, ddq))
+        f0, f1, f2 = values
+        return np.array([f0, 0.5 * (4.0 * f1 - f2 - 3.0 * f0), 0.5 * (f2 - 2.0 * f1 + f0)])
 
     def reaction_gain(self, q, J=None, slope=None) -> np.ndarray:
         """d(R_x, R_y) / d(e'') at q: the ground reaction's response to the outputs' accelerations
@@ -264,7 +293,16 @@ class StepModel:
         th3 = th3_new[:, None, None] + (w0u[:, None] * rate)[..., None] * t               # (n_h, n_e, T)
         xi = self.propagate(th3_new[:, None, None], self.start_xi(pieces, xi_pre, self.momentum)[..., None], th3)
         ab = self._reaction(th3)                                                          # (n_h, n_e, T, 2, 2)
-        return ab[..., 0] + ab[..., 1] * xi[..., None] + np.matmul(edd, np.swapaxes(P, 1, 2)[:, None])
+        reaction = ab[..., 0] + ab[..., 1] * xi[..., None] + np.matmul(edd, np.swapaxes(P, 1, 2)[:, None])
+        # at t = 0 the reaction is known exactly (``start_reaction``, quadratic in the post-impact
+        # rate); the approximation's error there, from the errors' own effect on the velocity terms,
+        # fades as the errors do: critically damped at the slowest output's omega = sqrt(Kp)
+        rate_plus = rate[..., None]                                                        # (n_h, n_e, 1)
+        R0, R1, R2 = (j[:, 27 + 2 * k:29 + 2 * k][:, None, :] for k in range(3))          # (n_h, 1, 2)
+        exact = R0 + R1 * rate_plus + R2 * rate_plus * rate_plus                           # (n_h, n_e, 2)
+        omega = float(np.min(np.sqrt(self.kp)))
+        fade = (1.0 + omega * np.asarray(t, float)) * np.exp(-omega * np.asarray(t, float))  # (T,)
+        return reaction + (exact - reaction[:, :, 0, :])[:, :, None, :] * fade[:, None]
 
     def transient_margins(self, pieces: np.ndarray, xi_pre: np.ndarray) -> np.ndarray:
         """How far the stance foot's limits stay from failing while the tracking transient after

@@ -23,7 +23,8 @@ def on_cycle(g):
 
 
 @pytest.mark.parametrize("radius", [0.0, 0.5])
-@pytest.mark.parametrize("ground", [[0.01], [-0.01], [0.0, 0.01, -0.01]])
+# a drop of 1 cm at R = 0.5 lifts the next stance foot off at once (D330): the drops here are 6 mm
+@pytest.mark.parametrize("ground", [[0.01], [-0.006], [0.0, 0.01, -0.006]])
 @pytest.mark.slow
 def test_both_engines_agree_on_steps_up_and_down(gaits, radius, ground):
     """The tolerance of the flat-ground agreement test (tests/test_fast_sim.py): 1e-8; measured
@@ -59,7 +60,8 @@ def test_a_step_down_releases_m_g_h(gaits):
     actuators' work (trapezoid of q'ᵀ B Γ over 4 kHz samples) taken off, exceeds the flat-ground
     value by M g |h|: the robot ends both runs in the same configuration relative to its stance
     foot, |h| lower. Measured: 4e-6 to 1.2e-5 relative for |h| = 5 mm to 2 cm (at 16 kHz 8e-7,
-    so the residual is the quadrature's); asserted 1e-4.
+    so the residual is the quadrature's); asserted 1e-4. Drops of 5 and 8 mm: from 9 mm to 2.5 cm the
+    next stance foot lifts off at once (D330).
     """
     g = gaits(0.5)
     biped = g.biped
@@ -85,7 +87,7 @@ def test_a_step_down_releases_m_g_h(gaits):
         return kinetic(last[2]) + impact_loss - work[1] - work[2] - kinetic(first[1])
 
     flat = gain([0.0])
-    for h in (-0.005, -0.02):
+    for h in (-0.005, -0.008):
         released = biped.total_mass * biped.robot.gravity * abs(h)
         assert gain([0.0, h]) - flat == pytest.approx(released, rel=1e-4)
 
@@ -119,13 +121,14 @@ def test_level_ground_lists_give_the_flat_results_bitwise(gaits, engine):
 
 
 def test_the_simulation_study_takes_a_ground_profile():
-    """``simulation.ground: [-0.01]``: one step down of 1 cm, recorded per step."""
+    """``simulation.ground: [-0.006]``: one step down of 6 mm (1 cm lifts off at once at R = 0.5, D330),
+    recorded per step."""
     from arcstudy.studies.simulation import point as simulation
     from arcstudy.studies.simulation.options import SimulationOptions
 
-    opts = SimulationOptions(steps=3, sample_rate=0.0, ground=(-0.01,))
+    opts = SimulationOptions(steps=3, sample_rate=0.0, ground=(-0.006,))
     rows = as_rows(simulation.run_point(RobotParams(radius=0.5), GaitParams(), opts)["simulation"])
     assert [r["status"] for r in rows] == ["ok"] * 3
-    assert [r["ground_height"] for r in rows] == [-0.01, 0.0, 0.0]
-    assert [r["y_origin"] for r in rows] == [0.0, -0.01, -0.01]
+    assert [r["ground_height"] for r in rows] == [-0.006, 0.0, 0.0]
+    assert [r["y_origin"] for r in rows] == [0.0, -0.006, -0.006]
     assert rows[0]["th3_pre"] < rows[1]["th3_pre"] - 1e-3  # the foot came down later in the step

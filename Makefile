@@ -7,6 +7,9 @@ BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.stamp
 WORKERS ?= 2
 OUT     ?= out
+# Test processes of `make test` / `make test-fast` (pytest-xdist; `auto`: one per core). 0 runs the
+# suite in this process, as plain `pytest` does.
+TEST_WORKERS ?= auto
 CONFIG  ?=
 ROBOT   ?=
 # Extra options for the report's sweeps, e.g. SWEEP_ARGS=--force to recompute everything. A folder that
@@ -30,11 +33,15 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev]'
 	touch $@
 
-test: $(STAMP) ## run the test suite
-	$(BIN)/python -m pytest -q
+# One test file per worker process (--dist loadfile): a module's fixtures (a sweep, an optimisation
+# shared by its tests) are computed once, not once per worker (D340).
+PYTEST := $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
-test-fast: $(STAMP) ## run the tests not marked slow (the development loop)
-	$(BIN)/python -m pytest -q -m "not slow"
+test: $(STAMP) ## run the test suite [TEST_WORKERS=auto]
+	$(PYTEST)
+
+test-fast: $(STAMP) ## run the tests not marked slow (the development loop) [TEST_WORKERS=auto]
+	$(PYTEST) -m "not slow"
 
 lint: $(STAMP) ## check the code with ruff (rules in pyproject.toml)
 	$(BIN)/ruff check .

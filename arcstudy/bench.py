@@ -508,22 +508,28 @@ def check_targets(report: dict) -> dict:
     return met
 
 
+#: How ``make test`` runs pytest (its ``PYTEST`` line, with ``TEST_WORKERS=auto``; a test keeps
+#: the two equal): one process per core, one test file per process at a time (D340).
+TEST_SUITE_ARGS = ("-n", "auto", "--dist", "loadfile")
+
+
 def test_suite_figures(tmp: Path, quick: bool) -> dict:
-    """Wall time of the whole test suite (``pytest tests``) in a fresh process whose kernel cache is
-    an empty directory (cold: the derivation and every kernel compiled inside the run). Minutes:
-    measured only when asked (``--only test_suite``)."""
+    """Wall time of the whole test suite (``pytest tests``, run as ``make test`` runs it) in a fresh
+    process whose kernel cache is an empty directory (cold: the derivation and every kernel compiled
+    inside the run). Minutes: measured only when asked (``--only test_suite``)."""
     cache = tmp / "cache-tests"
     cache.mkdir()
     root = Path(__file__).resolve().parent.parent
     env = dict(os.environ, ARCSTUDY_CACHE_DIR=str(cache))
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root), env.get("PYTHONPATH")]))
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "tests"],
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", *TEST_SUITE_ARGS, "-p", "no:cacheprovider", "tests"],
                           cwd=root, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - start
     summary = (done.stdout.strip().splitlines() or [""])[-1]
     return {"test_suite_s": round(wall, 1),
             "test_suite_details": {"exit_status": done.returncode, "summary": summary,
+                                   "command": " ".join(["pytest", "-q", *TEST_SUITE_ARGS, "tests"]),
                                    "cache": "cold: an empty ARCSTUDY_CACHE_DIR (derivation and kernels compiled in the run)"}}
 
 

@@ -30,27 +30,62 @@ if str(TESTS_DIR) not in sys.path:
 
 
 _WARM_UP = {}
+#: Per xdist worker, the warm-up seconds it sent back (``pytest_testnodedown``), for the summary.
+_WORKER_WARM_UPS = {}
+
+
+def _warm_up_steps():
+    """(name, callable) of the warm-up, in the order this process runs them. Without xdist, or on
+    its first worker: the biped's derivation, its kernels (the long compilation, under the cache's
+    file lock), then the passive walker's. A second worker starts with the passive walker (its own
+    derivation and kernels, compiled meanwhile on the other core) and then loads the biped's
+    kernels, waiting on the lock while the first worker compiles them: a cold cache compiles each
+    kernel once, not once per worker."""
+    from arcstudy.analysis.passive import warm_up as warm_passive
+    from arcstudy.model.codegen import load_generated
+    from arcstudy.sim.compile import warm_up as warm_fast
+
+    steps = [("model_s", load_generated), ("fast_kernels_s", warm_fast), ("passive_kernels_s", warm_passive)]
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")  # "gw0", "gw1", ... under pytest -n
+    index = int(worker[2:]) if worker[2:].isdigit() else 0
+    shift = -(index % len(steps))
+    return steps[shift:] + steps[:shift] if shift else steps
 
 
 @pytest.fixture(scope="session", autouse=True)
 def warm_kernels():
     """Derive the models and compile (or load from the cache) every numba kernel once, before the
     first test: the biped's and the passive walker's (seconds, in the summary)."""
-    from arcstudy.analysis.passive import warm_up as warm_passive
-    from arcstudy.model.codegen import load_generated
-    from arcstudy.sim.compile import warm_up as warm_fast
+    for name, step in _warm_up_steps():
+        start = time.perf_counter()
+        step()
+        _WARM_UP[name] = time.perf_counter() - start
 
-    start = time.perf_counter()
-    load_generated()
-    _WARM_UP["model_s"] = time.perf_counter() - start
-    _WARM_UP["fast_kernels_s"] = warm_fast()
-    _WARM_UP["passive_kernels_s"] = warm_passive()
+
+def _summary(seconds: dict) -> str:
+    return ", ".join(f"{name[:-2].replace('_', ' ')} {value:.1f} s" for name, value in seconds.items())
+
+
+def pytest_sessionfinish(session):
+    workeroutput = getattr(session.config, "workeroutput", None)  # set on an xdist worker only
+    if workeroutput is not None and _WARM_UP:
+        workeroutput["arcstudy_warm_up"] = dict(_WARM_UP)
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error):
+    """xdist, in the controller: a worker finished; keep the warm-up seconds it sent."""
+    seconds = getattr(node, "workeroutput", {}).get("arcstudy_warm_up")
+    if seconds:
+        _WORKER_WARM_UPS[node.gateway.id] = seconds
 
 
 def pytest_terminal_summary(terminalreporter):
     if _WARM_UP:
-        parts = ", ".join(f"{name[:-2].replace('_', ' ')} {seconds:.1f} s" for name, seconds in _WARM_UP.items())
-        terminalreporter.write_line(f"warm-up before the first test (in its setup time): {parts}")
+        terminalreporter.write_line(f"warm-up before the first test (in its setup time): {_summary(_WARM_UP)}")
+    for worker, seconds in sorted(_WORKER_WARM_UPS.items()):
+        terminalreporter.write_line(f"warm-up of {worker} before its first test (in its setup time; a worker that "
+                                    f"waited for the other's compilation counts the wait): {_summary(seconds)}")
 
 
 def write_sweep_table(frame, path, config_hash: str) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 from arcstudy import bench
 
@@ -28,3 +29,12 @@ def test_metadata_names_the_machine_and_the_commit():
     info = bench.machine_info()
     assert info["cpu_model"] and info["cpu_count"] >= 1
     assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", bench.commit_of(info)), bench.commit_of(info)
+
+
+def test_the_suite_is_timed_as_make_test_runs_it():
+    """``test_suite_s`` times what CI runs: the bench's pytest arguments are ``make test``'s."""
+    makefile = (Path(__file__).resolve().parent.parent / "Makefile").read_text()
+    workers = re.search(r"^TEST_WORKERS \?= (\S+)$", makefile, re.M).group(1)
+    line = re.search(r"^PYTEST := (.*)$", makefile, re.M).group(1).replace("$(TEST_WORKERS)", workers)
+    assert line.split()[1:] == ["-m", "pytest", "-q", *bench.TEST_SUITE_ARGS]
+    assert re.search(r"^test: .*\n\t\$\(PYTEST\)$", makefile, re.M)

@@ -4,7 +4,9 @@ user's ``~/.cache/arcstudy``, and made ready once before the first test (``warm_
 ``--durations`` charges each test its own time, not the compilation of whichever came first.
 
 Tests of many seconds (about 10 s or more on a loaded 2-core host, measured with ``--durations``)
-are marked ``slow``; ``make test-fast`` (``pytest -m "not slow"``) leaves them out.
+are marked ``slow``; ``make test-fast`` (``pytest -m "not slow"``) leaves them out. ``make test``
+runs the files on every core (pytest-xdist, ``--dist loadfile``, D340); each worker warms up once,
+and the summary gives each worker's warm-up.
 """
 
 from __future__ import annotations

@@ -82,12 +82,35 @@ def pytest_testnodedown(node, error):
         _WORKER_WARM_UPS[node.gateway.id] = seconds
 
 
+#: How many fast tests a ``slow`` one stands for when the workers' queue is ordered (slow tests take
+#: ~2-30 s, the others ~0.01-1 s; measured with ``--durations``).
+SLOW_WEIGHT = 30
+
+
+def pytest_configure(config):
+    if getattr(config.option, "numprocesses", None):
+        # xdist's queue in the order pytest_collection_modifyitems gives (not by test count)
+        config.option.loadscopereorder = False
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under xdist: the files with the most work first (slow tests weigh ``SLOW_WEIGHT``, others 1),
+    each file's tests in their order. A worker takes the next file as it finishes one, so the long
+    files start early and the short ones fill in at the end, instead of a long file starting last."""
+    if not getattr(config.option, "numprocesses", None):
+        return
+    weight = {}
+    for item in items:
+        weight[item.path] = weight.get(item.path, 0) + (SLOW_WEIGHT if item.get_closest_marker("slow") else 1)
+    items.sort(key=lambda item: -weight[item.path])  # stable: a file's tests keep their order
+
+
 def pytest_terminal_summary(terminalreporter):
     if _WARM_UP:
         terminalreporter.write_line(f"warm-up before the first test (in its setup time): {_summary(_WARM_UP)}")
     for worker, seconds in sorted(_WORKER_WARM_UPS.items()):
-        terminalreporter.write_line(f"warm-up of {worker} before its first test (in its setup time; a worker that "
-                                    f"waited for the other's compilation counts the wait): {_summary(seconds)}")
+        terminalreporter.write_line(f"warm-up of {worker} (in its first test's setup time, with any wait for "
+                                    f"another worker's compilation): {_summary(seconds)}")
 
 
 def write_sweep_table(frame, path, config_hash: str) -> None:

@@ -63,7 +63,9 @@ def test_compiled_impact_is_biped_impact_in_every_mode_pair():
         np.testing.assert_allclose(got.impulses, ref.impulses, rtol=0, atol=ROUND_OFF * scale_i)
         np.testing.assert_allclose(got.contact_velocities, ref.contact_velocities, rtol=0,
                                    atol=ROUND_OFF * scale_v)
-        assert got.kinetic_after == pytest.approx(ref.kinetic_after, rel=ROUND_OFF)
+        # at the impact's energy scale: an impact that leaves little energy has little to compare
+        assert got.kinetic_after == pytest.approx(ref.kinetic_after, rel=ROUND_OFF,
+                                                  abs=ROUND_OFF * ref.kinetic_before)
         if got.consistent:
             # an inelastic impact never creates energy
             assert got.kinetic_after <= got.kinetic_before * (1 + 1e-12)

@@ -87,7 +87,7 @@ def build_report(result_dirs: Iterable[Path | str] | Path | str, html_path: Path
     Notes
     -----
     Figures are chosen by :func:`arcstudy.report.figures.figures_for`: among the figures of the folder's
-    study kind, the paper figures its config name lists (``fig08-…`` -> Fig. 8), else the kind's generic ones.
+    study kind, the paper figures its config reproduces (``reproduces: [fig08]``), else the kind's generic ones.
     Near the top, a "Paper vs arcstudy" table (:func:`arcstudy.report.claims.claims_table`) grades
     each of the paper's claims against the directories given; claims none of them measures say so.
     """
@@ -175,8 +175,8 @@ BENCH_FIGURES = (
     ("parallel_efficiency_2_workers", "2-worker sweep speed-up / 2", "-"),
     ("sweep_points_per_s", "stability sweep throughput, 1 worker", "points/s"),
     ("grid_4x_time_ratio", "wall time of a 4x grid / base grid", "-"),
-    ("derivation_cold_s", "symbolic derivation, empty cache, fresh process", "s"),
-    ("import_warm_s", "loading the model, warm cache, fresh process", "s"),
+    ("derivation_cold_s", "symbolic derivation (after a change of it: python -m arcstudy.model.codegen), fresh process", "s"),
+    ("import_warm_s", "loading the model (the committed generated module), fresh process", "s"),
     ("jit_compile_s", "numba compilation of the fast simulator, cold", "s"),
     ("optimize_point_s", "one gait optimisation (R = 0.5, mu = 0.6, one SLSQP start)", "s"),
     ("sweep_simulation_efficiency", "simulation sweep steps/s (1 worker, no recording) / bare simulator's", "-"),

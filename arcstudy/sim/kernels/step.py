@@ -30,6 +30,7 @@ from .layout import (
     OUTCOME_INTEGRATION_FAILED,
     OUTCOME_NO_TOUCHDOWN,
     OUTCOME_TRIP,
+    START_CHECKS,
     S_ATOL,
     S_FRICTION,
     S_LANDING,
@@ -330,6 +331,11 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
         return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev
     phase = 0
     event_values(phase, y, f, p, settings, work, g_old)
+    # the step must start inside its admissible set (D330): a limit that already fails at t0 (a
+    # normal force below zero just after the impact) never crosses zero, so it ends the step here
+    for k in START_CHECKS:
+        if EVENT_DIRECTIONS[k] * g_old[k] > 0.0:
+            return EVENT_OUTCOMES[k], n, node_t, node_x, node_f, guard_node, nfev
     while True:
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
         if h_abs < min_step:

@@ -374,6 +374,7 @@ def _info_lines(folder: Path, manifest: dict) -> list[str]:
         ("folder", str(folder)),
         ("name", manifest.get("name")),
         ("study", manifest.get("study")),
+        ("reproduces", ", ".join(map(str, (manifest.get("config") or {}).get("reproduces") or [])) or "no paper figure"),
         ("points", f"{manifest.get('points')} ({', '.join(f'{k}: {v}' for k, v in counts.items())})"),
         ("failed", f"{n_failed}" + (f" ({', '.join(f'{k}: {v}' for k, v in failed.items())})" if n_failed else "")),
         ("tables", ", ".join(str(v) for v in (manifest.get("tables") or {}).values())),

@@ -78,7 +78,7 @@ def test_info(runner, tmp_path, fake_studies):
     runner.invoke(main, ["sweep", str(path), "--out", str(tmp_path), "-q"])
     result = runner.invoke(main, ["info", str(tmp_path / "cfg")])
     assert result.exit_code == 0, result.output
-    for expected in ("name:        cfg", "study:       fake", "points:      2 (ok: 1, error: 1)",
+    for expected in ("name:        cfg", "study:       fake", "reproduces:  no paper figure", "points:      2 (ok: 1, error: 1)",
                      "failed:      1 (error: 1)", "config hash:", "commit:", "numpy", 'solver:      {"nodes": 7}'):
         assert expected in result.stdout
     as_json = runner.invoke(main, ["info", str(tmp_path / "cfg"), "--json"])

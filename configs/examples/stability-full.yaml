@@ -1,6 +1,7 @@
 # Every key of a stability config, at its default (see docs/config.md for types, ranges, units).
 # Run:  arcstudy sweep configs/examples/stability-full.yaml --out out/examples
 study: stability
+reproduces: []                 # the paper figures it reproduces, e.g. [fig08] (the report draws those)
 robot:
   radius: 0.5                  # foot radius R [m], >= 0
   leg_length: 0.8              # leg length at impact [m]

@@ -38,7 +38,7 @@ from ..model.codegen import cache_dir, generated_path
 
 #: The package of the kernels, and its modules in the order of their imports.
 KERNELS_DIR = Path(__file__).resolve().with_name("kernels")
-KERNEL_MODULES = ("layout", "jit", "model", "biped", "dop853", "step", "impact", "run")
+KERNEL_MODULES = ("layout", "jit", "model", "biped", "dop853", "step", "impact", "run", "probe")
 
 
 def kernel_sources(directory: Path = KERNELS_DIR) -> list[Path]:

@@ -3,9 +3,9 @@ reaction and the event functions of a single-support phase, as compiled kernels.
 
 import math
 
-import numpy as np
-
 from .layout import (
+    EV_LIFT_OFF,
+    EV_SLIP,
     K_LIMIT,
     K_MODE,
     K_MODEL,
@@ -15,7 +15,6 @@ from .layout import (
     S_LANDING,
     S_MASS,
     S_TH3_GUARD,
-    S_TORQUE_FREE,
     TH3_LIMIT,
     W_A,
     W_CQ,
@@ -28,7 +27,6 @@ from .layout import (
     W_L,
     W_R,
     W_RHS,
-    W_SIZE,
     W_SJ,
     W_TAU,
     W_VQ,
@@ -338,6 +336,25 @@ def event_value(k, phase, x, f, p, settings, work, g):
 
 
 @kernel
+def closed_loop_rhs(t, x, args, f):
+    """The closed loop as ``dop853.integrator``'s right-hand side: ``accelerations`` at x, with
+    ``args = (p, coeffs, kp, kd, torque_free, settings, work)`` (autonomous: t unused)."""
+    accelerations(x, args[0], args[1], args[2], args[3], args[4], args[6], f)
+
+
+@kernel
+def closed_loop_event(k, phase, t, x, f, args, g):
+    """``event_value`` as ``dop853.integrator``'s event function (``args`` as ``closed_loop_rhs``)."""
+    return event_value(k, phase, x, f, args[0], args[5], args[6], g)
+
+
+@kernel
+def event_uses_derivative(k):
+    """Whether event k reads q'' (the contact forces: lift-off and slip)."""
+    return k == EV_LIFT_OFF or k == EV_SLIP
+
+
+@kernel
 def contact_margins(x, f, p, settings, work):
     """(R_y, mu R_y - |R_x|) at (x, f) [N]: the normal force and the friction cone's margin (+1
     with infinite friction), event functions 1 and 2 of ``event_values``."""
@@ -356,37 +373,3 @@ def momentum_xi(x, p, work):
     for i in range(5):
         s += work[i] * x[5 + i]
     return 0.5 * s * s
-
-
-@kernel
-def closed_loop_outputs(x, p, coeffs, kp, kd, settings):
-    """(torques, q'', (R_x, R_y)) at one state, for Python callers."""
-    work = np.empty(W_SIZE)
-    f = np.empty(10)
-    closed_loop(x, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, f)
-    ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
-    return work[W_TAU:W_TAU + 4].copy(), f[5:].copy(), work[W_R:W_R + 2].copy()
-
-
-@kernel
-def repeat_closed_loop(x, p, coeffs, kp, kd, settings, repeats):
-    """Evaluate the closed loop ``repeats`` times at slightly different states (for timing)."""
-    work = np.empty(W_SIZE)
-    f = np.empty(10)
-    xs = x.copy()
-    total = 0.0
-    torque_free = settings[S_TORQUE_FREE] != 0.0
-    for r in range(repeats):
-        xs[9] = x[9] * (1.0 + 1e-9 * r)
-        accelerations(xs, p, coeffs, kp, kd, torque_free, work, f)
-        total += f[9]
-    return total
-
-
-@kernel
-def integrator_rhs(x, p, coeffs, kp, kd, settings):
-    """[q', q''] at one state as the integrator computes it (``accelerations``), for Python callers."""
-    work = np.empty(W_SIZE)
-    f = np.empty(10)
-    accelerations(x, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, f)
-    return f

@@ -5,21 +5,8 @@ import math
 
 import numpy as np
 
-from .biped import accelerations, contact_margins, event_value, event_values
-from .dop853 import (
-    ERROR_EXPONENT,
-    MAX_FACTOR,
-    MAX_REJECTED,
-    MIN_FACTOR,
-    N_STAGES,
-    SAFETY,
-    error_norm,
-    hermite,
-    hermite_accelerations,
-    initial_step,
-    rk_step,
-    store_node,
-)
+from .biped import closed_loop_event, closed_loop_rhs, contact_margins, event_uses_derivative, event_values
+from .dop853 import N_STAGES, STEP_BOUND, STEP_FAILED, hermite_accelerations, integrator, store_node
 from .layout import (
     EVENT_DIRECTIONS,
     EVENT_OUTCOMES,
@@ -128,131 +115,10 @@ def contact_dips(lift, slip, t, y, f, t_new, y_new, f_new, g_old, g_new, p, sett
 NEAR_NODE = 1e-3
 
 
-@kernel
-def _interp_event(k, phase, t, y, f, t_new, y_new, f_new, tau, p, coeffs, kp, kd, settings, work,
-                  xs, fs, g):
-    hermite(t, y, f, t_new, y_new, f_new, t + tau, xs)
-    if k == EV_LIFT_OFF or k == EV_SLIP:
-        accelerations(xs, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, fs)
-    else:
-        for i in range(10):
-            fs[i] = 0.0
-    return event_value(k, phase, xs, fs, p, settings, work, g)
-
-
-@kernel
-def interpolant_root(k, phase, t, y, f, t_new, y_new, f_new, g_lo, g_hi, p, coeffs, kp, kd,
-                     settings, work, xs, fs, g):
-    """Root in [0, h] of event k along the Hermite interpolant (Illinois false position).
-
-    Returns (tau, slope): the root's offset from t and dg/dt there (a secant of the last bracket).
-    """
-    return bracket_root(k, phase, t, y, f, t_new, y_new, f_new, 0.0, t_new - t, g_lo, g_hi, p, coeffs,
-                        kp, kd, settings, work, xs, fs, g)
-
-
-@kernel
-def bracket_root(k, phase, t, y, f, t_new, y_new, f_new, a, b, g_lo, g_hi, p, coeffs, kp, kd,
-                 settings, work, xs, fs, g):
-    """Root in [a, b] (offsets from t, g_lo and g_hi the event's values there, of opposite signs)
-    of event k along the Hermite interpolant of the step [t, t_new] (Illinois false position).
-
-    Returns (tau, slope): the root's offset from t and dg/dt there (a secant of the last bracket).
-    """
-    h = b - a
-    fa, fb = g_lo, g_hi
-    side = 0
-    tau = 0.5 * h
-    for _ in range(60):
-        if fb == fa:
-            tau = 0.5 * (a + b)
-        else:
-            tau = (a * fb - b * fa) / (fb - fa)
-        if not (a < tau < b):
-            tau = 0.5 * (a + b)
-        ft = _interp_event(k, phase, t, y, f, t_new, y_new, f_new, tau, p, coeffs, kp, kd,
-                           settings, work, xs, fs, g)
-        if ft == 0.0:
-            a = b = tau
-            break
-        if (ft > 0.0) == (fb > 0.0):
-            b, fb = tau, ft
-            if side == -1:
-                fa *= 0.5
-            side = -1
-        else:
-            a, fa = tau, ft
-            if side == 1:
-                fb *= 0.5
-            side = 1
-        if b - a <= 1e-10 * h:
-            break
-    slope = (fb - fa) / (b - a) if b > a else (g_hi - g_lo) / h
-    return tau, slope
-
-
-#: How close to zero ``refine_event`` takes an event function, relative to its bracket's scale:
-#: EVENT_TOLERANCE, or EVENT_PER_RTOL x rtol at an integration tolerance looser than
-#: EVENT_TIGHT_RTOL (the Monte Carlo's, docs/decisions/D231). At rtol <= 1e-8 (every paper config)
-#: it is 1e-12 exactly, as it always was.
-EVENT_TOLERANCE = 1e-12
-EVENT_PER_RTOL = 1e-2
-EVENT_TIGHT_RTOL = 1e-8
-
-
-@kernel
-def event_tolerance(rtol):
-    """``refine_event``'s stopping tolerance on |g| relative to its bracket's scale, at rtol."""
-    if rtol <= EVENT_TIGHT_RTOL:
-        return EVENT_TOLERANCE
-    return max(EVENT_TOLERANCE, EVENT_PER_RTOL * rtol)
-
-
-@kernel
-def refine_event(k, phase, t, y, f, h, g_lo, g_hi, tau0, slope, A, B, C, K, y_e, ytmp, f_e,
-                 p, coeffs, kp, kd, settings, work, g):
-    """The event time to full accuracy: redo the step from (t, y) with size tau, secant on tau.
-
-    ``g(tau) = g_k(RK(y, tau))`` is a smooth function of the step size, with g(0) = g_lo and
-    g(h) = g_hi of opposite signs; iterate until |g| <= ``event_tolerance(rtol)`` of the bracket's
-    scale (1e-12 at rtol <= 1e-8). Leaves the state at the event in y_e and its derivative in f_e.
-    Returns (tau, evaluations).
-    """
-    torque_free = settings[S_TORQUE_FREE] != 0.0
-    gtol = event_tolerance(settings[S_RTOL]) * max(abs(g_lo), abs(g_hi))
-    lo, hi = 0.0, h
-    g_lo_b, g_hi_b = g_lo, g_hi
-    tau = tau0
-    if not (lo < tau < hi):
-        tau = 0.5 * (lo + hi)
-    prev_tau = math.nan
-    prev_g = math.nan
-    nfev = 0
-    for it in range(16):
-        rk_step(t, y, f, tau, A, B, C, K, y_e, ytmp, p, coeffs, kp, kd, torque_free, work)
-        nfev += N_STAGES
-        for i in range(10):
-            f_e[i] = K[N_STAGES, i]
-        gt = event_value(k, phase, y_e, f_e, p, settings, work, g)
-        if abs(gt) <= gtol:
-            break
-        if (gt > 0.0) == (g_hi_b > 0.0):
-            hi, g_hi_b = tau, gt
-        else:
-            lo, g_lo_b = tau, gt
-        if it == 0 or prev_g == gt:
-            new = tau - gt / slope if slope != 0.0 else 0.5 * (lo + hi)
-        else:
-            new = tau - gt * (tau - prev_tau) / (gt - prev_g)
-        if not (lo < new < hi):
-            new = (lo * g_hi_b - hi * g_lo_b) / (g_hi_b - g_lo_b)
-            if not (lo < new < hi):
-                new = 0.5 * (lo + hi)
-        if abs(new - tau) <= 4e-16 * (abs(t) + abs(tau)):
-            break
-        prev_tau, prev_g = tau, gt
-        tau = new
-    return tau, nfev
+#: The DOP853 kernels of the biped's closed loop (``dop853.integrator``): the stepping and the event
+#: location of ``integrate_step``.
+(rk_step, initial_step, advance, first_crossing, interpolated_event, bracket_root, refine_event,
+ integrate) = integrator(closed_loop_rhs, closed_loop_event, event_uses_derivative)
 
 
 @kernel
@@ -283,6 +149,7 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
     rtol = settings[S_RTOL]
     atol = settings[S_ATOL]
     work = np.empty(W_SIZE)
+    args = (p, coeffs, kp, kd, torque_free, settings, work)
     K = np.empty((N_STAGES + 1, 10))
     y = np.empty(10)
     f = np.empty(10)
@@ -311,81 +178,40 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
     guard_node = -1
     # Every test below that lets the integration go on is written so that NaN fails it: a state,
     # step size or error estimate that is not a number ends the step as OUTCOME_INTEGRATION_FAILED
-    # instead of trying again forever (a NaN step never falls below min_step).
+    # instead of trying again forever (``advance``).
     finite = math.isfinite(t0) and math.isfinite(t_bound)
     for i in range(10):
         finite = finite and math.isfinite(x0[i])
     if not finite:
         return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, 0
-    accelerations(y, p, coeffs, kp, kd, torque_free, work, f)
+    closed_loop_rhs(t, y, args, f)
     nfev = 1
     for i in range(10):
         node_f[0, i] = f[i]
         finite = finite and math.isfinite(f[i])
     if not finite:
         return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev
-    h_abs = initial_step(t, y, f, t_bound, rtol, atol, p, coeffs, kp, kd, torque_free, work, ytmp, ftmp)
+    h_abs = initial_step(t, y, f, t_bound, rtol, atol, args, ytmp, ftmp)
     nfev += 1
     if not (h_abs >= 0.0 and h_abs < math.inf):
         return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev
     phase = 0
     event_values(phase, y, f, p, settings, work, g_old)
     while True:
-        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
-        if h_abs < min_step:
-            h_abs = min_step
-        accepted = False
-        rejected = 0
-        h = 0.0
-        t_new = t
-        while not accepted:
-            if not (h_abs >= min_step and rejected < MAX_REJECTED):
-                return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev
-            if not (t < t_bound):  # the step-time budget, inside the retries too
-                return OUTCOME_NO_TOUCHDOWN, n, node_t, node_x, node_f, guard_node, nfev
-            t_new = t + h_abs
-            if t_new > t_bound:
-                t_new = t_bound
-            h = t_new - t
-            h_abs = abs(h)
-            rk_step(t, y, f, h, A, B, C, K, y_new, ytmp, p, coeffs, kp, kd, torque_free, work)
-            nfev += N_STAGES
-            err = error_norm(K, h, y, y_new, rtol, atol, E3, E5)
-            if not (err >= 0.0 and err < math.inf):
-                # an estimate that is not a number: the closed loop broke down within the try
-                return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev
-            if err < 1.0:
-                if err == 0.0:
-                    factor = MAX_FACTOR
-                else:
-                    factor = min(MAX_FACTOR, SAFETY * err ** ERROR_EXPONENT)
-                if rejected > 0:
-                    factor = min(1.0, factor)
-                h_abs *= factor
-                accepted = True
-            else:
-                shrink = SAFETY * err ** ERROR_EXPONENT
-                h_abs *= shrink if shrink > MIN_FACTOR else MIN_FACTOR
-                rejected += 1
+        status, t_new, h, h_abs, evals = advance(t, y, f, t_bound, h_abs, rtol, atol, A, B, C, E3, E5, K, y_new,
+                                                 ytmp, args)
+        nfev += evals
+        if status == STEP_FAILED:
+            return OUTCOME_INTEGRATION_FAILED, n, node_t, node_x, node_f, guard_node, nfev
+        if status == STEP_BOUND:  # the step-time budget
+            return OUTCOME_NO_TOUCHDOWN, n, node_t, node_x, node_f, guard_node, nfev
         for i in range(10):
             f_new[i] = K[N_STAGES, i]
         event_values(phase, y_new, f_new, p, settings, work, g_new)
-        # scipy's find_active_events, then the earliest root along the interpolant
-        first = -1
-        first_tau = math.inf
-        first_slope = 0.0
+        first, first_tau, first_slope = first_crossing(phase, t, y, f, t_new, y_new, f_new, g_old, g_new,
+                                                       EVENT_DIRECTIONS, args, ytmp, ftmp, g)
         first_end = h          # the bracket of the event's root: [0, first_end] from t
-        first_g_end = 0.0
-        for k in range(N_EVENTS):
-            up = g_old[k] <= 0.0 and g_new[k] >= 0.0
-            down = g_old[k] >= 0.0 and g_new[k] <= 0.0
-            direction = EVENT_DIRECTIONS[k]
-            if (up and direction > 0.0) or (down and direction < 0.0):
-                tau, slope = interpolant_root(k, phase, t, y, f, t_new, y_new, f_new, g_old[k],
-                                              g_new[k], p, coeffs, kp, kd, settings, work, ytmp,
-                                              ftmp, g)
-                if tau < first_tau:
-                    first, first_tau, first_slope, first_end, first_g_end = k, tau, slope, h, g_new[k]
+        first_g_end = g_new[first] if first >= 0 else 0.0
         # the contact inequalities between the ends: a dip below zero within the step (a
         # crossing at the ends is found above); both sampled at once, each then as on its own
         slip_checked = math.isfinite(settings[S_FRICTION])
@@ -402,22 +228,18 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
                 continue
             fa = g_old[k]
             if a > 0.0:
-                fa = _interp_event(k, phase, t, y, f, t_new, y_new, f_new, a, p, coeffs, kp, kd,
-                                   settings, work, ytmp, ftmp, g)
-            fb = _interp_event(k, phase, t, y, f, t_new, y_new, f_new, b, p, coeffs, kp, kd,
-                               settings, work, ytmp, ftmp, g)
+                fa = interpolated_event(k, phase, t, y, f, t_new, y_new, f_new, a, args, ytmp, ftmp, g)
+            fb = interpolated_event(k, phase, t, y, f, t_new, y_new, f_new, b, args, ytmp, ftmp, g)
             if not (fa > 0.0):  # the closed loop's value is below zero already at a
                 a, b, fa, fb = 0.0, a, g_old[k], fa
             elif not (fb <= 0.0):
                 continue  # a dip of the interpolant's q'' only, not of the closed loop's
-            tau, slope = bracket_root(k, phase, t, y, f, t_new, y_new, f_new, a, b, fa, fb, p, coeffs,
-                                      kp, kd, settings, work, ytmp, ftmp, g)
+            tau, slope = bracket_root(k, phase, t, y, f, t_new, y_new, f_new, a, b, fa, fb, args, ytmp, ftmp, g)
             if tau < first_tau:
                 first, first_tau, first_slope, first_end, first_g_end = k, tau, slope, b, fb
         if first >= 0:
             tau, evals = refine_event(first, phase, t, y, f, first_end, g_old[first], first_g_end,
-                                      first_tau, first_slope, A, B, C, K, y_e, ytmp, f_e, p,
-                                      coeffs, kp, kd, settings, work, g)
+                                      first_tau, first_slope, rtol, A, B, C, K, y_e, ytmp, f_e, args, g)
             nfev += evals
             if t + tau == node_t[n - 1] or (n >= 2 and n - 1 != guard_node
                                             and tau <= NEAR_NODE * (node_t[n - 1] - node_t[n - 2])):

@@ -1,0 +1,131 @@
+"""The generic DOP853 kernels (``sim.kernels.dop853``) on textbook problems with exact solutions,
+run through the compiled integrator the biped's single-support phase uses (``integrator``):
+event times, the state at an event, and the dense output.
+
+The problems' kernels use the engine's ``kernel`` decorator, so they cache in the directory keyed
+by the engine's sources (a change of ``dop853`` recompiles them), and the entry points Python calls
+are module-level kernels over ``integrator``'s closures (whose own cache entries are per process).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from arcstudy.sim.compile import dop853_arrays
+from arcstudy.sim.kernels.dop853 import STEP_BOUND, STEP_EVENT, dense_coefficients, dense_value, integrator
+from arcstudy.sim.kernels.jit import kernel
+
+OMEGA = 2.0      # [rad/s]
+GRAVITY = 9.81   # [m/s^2]
+
+
+@kernel
+def oscillator(t, y, args, f):
+    """x'' = -omega^2 x, y = [x, x']; args = (omega^2,)."""
+    f[0] = y[1]
+    f[1] = -args[0] * y[0]
+
+
+@kernel
+def ball(t, y, args, f):
+    """A ball in flight, y = [height, vertical velocity]; args = (g,)."""
+    f[0] = y[1]
+    f[1] = -args[0]
+
+
+@kernel
+def height_crossings(k, phase, t, y, f, args, g):
+    """Event 0: y[0] (downward crossings, phase 0), event 1: y[0] (upward, phase 1); the event of
+    the other phase is held at +1 (off)."""
+    g[0] = y[0] if phase == 0 else 1.0
+    g[1] = y[0] if phase == 1 else 1.0
+    return g[k]
+
+
+@kernel
+def no_derivative(k):
+    return False
+
+
+DIRECTIONS = np.array([-1.0, 1.0])
+
+_oscillator_integrate = integrator(oscillator, height_crossings, no_derivative)[-1]
+_ball_integrate = integrator(ball, height_crossings, no_derivative)[-1]
+
+
+@kernel
+def solve_oscillator(y0, t0, t_bound, phase, directions, rtol, atol, A, B, C, E3, E5, args):
+    return _oscillator_integrate(y0, t0, t_bound, phase, directions, rtol, atol, A, B, C, E3, E5, args)
+
+
+@kernel
+def solve_ball(y0, t0, t_bound, phase, directions, rtol, atol, A, B, C, E3, E5, args):
+    return _ball_integrate(y0, t0, t_bound, phase, directions, rtol, atol, A, B, C, E3, E5, args)
+
+
+@pytest.fixture(scope="module")
+def tableau():
+    return dop853_arrays()
+
+
+def test_an_oscillator_crosses_zero_at_multiples_of_pi_over_omega(tableau):
+    """x = sin(omega t): the zero crossings, alternately downward and upward, at k pi / omega, each
+    found as a genuine step of the integrator (x at the event ~0, x' = +-omega: energy kept)."""
+    y, t, phase = np.array([0.0, OMEGA]), 0.0, 0
+    times = []
+    for k in range(1, 9):
+        status, event, n, node_t, node_y, _, nfev = solve_oscillator(
+            y, t, 100.0, phase, DIRECTIONS, 1e-10, 1e-12, *tableau, (OMEGA ** 2,))
+        assert status == STEP_EVENT and event == phase and nfev > 0
+        t, y = node_t[n - 1], node_y[n - 1].copy()
+        times.append(t)
+        assert abs(y[0]) <= 1e-11
+        assert y[1] == pytest.approx(OMEGA * (-1.0) ** k, rel=1e-9)
+        phase = 1 - phase
+    np.testing.assert_allclose(times, np.arange(1, 9) * math.pi / OMEGA, rtol=0.0, atol=1e-9)
+
+
+def test_the_dense_output_follows_the_exact_solution(tableau):
+    """Between its accepted steps the degree-11 Hermite interpolant of the nodes is the exact
+    solution sin(omega t), omega cos(omega t) to the integration's tolerance, and at the nodes the
+    nodes themselves."""
+    t_bound = 0.99 * math.pi / OMEGA  # before the first event
+    status, event, n, node_t, node_y, node_f, _ = solve_oscillator(
+        np.array([0.0, OMEGA]), 0.0, t_bound, 0, DIRECTIONS, 1e-10, 1e-12, *tableau, (OMEGA ** 2,))
+    assert status == STEP_BOUND and event == -1 and n >= 8 and node_t[n - 1] == t_bound
+    z, coef = np.empty(12), np.empty((12, 2))
+    out = np.empty(2)
+    worst = 0.0
+    seg = 0
+    for t in np.linspace(0.0, t_bound, 401):
+        while seg < n - 2 and node_t[seg + 1] < t:
+            seg += 1
+        terms = dense_coefficients(node_t, node_y, node_f, n, seg, z, coef)
+        dense_value(z, coef, terms, t, out)
+        worst = max(worst, abs(out[0] - math.sin(OMEGA * t)), abs(out[1] - OMEGA * math.cos(OMEGA * t)) / OMEGA)
+    assert worst < 1e-8
+    terms = dense_coefficients(node_t, node_y, node_f, n, 3, z, coef)
+    dense_value(z, coef, terms, node_t[3], out)
+    np.testing.assert_allclose(out, node_y[3], rtol=1e-13, atol=1e-15)
+
+
+def test_a_bouncing_ball_lands_when_its_flights_say(tableau):
+    """Dropped from 1 m with a restitution of 0.8: the first impact at t1 = sqrt(2 h / g), each
+    flight after it 2 e^k t1 long; the impact speed falls by e each bounce."""
+    restitution, h0 = 0.8, 1.0
+    t1 = math.sqrt(2.0 * h0 / GRAVITY)
+    expected = t1 + 2.0 * t1 * np.cumsum([0.0] + [restitution ** k for k in range(1, 6)])
+    y, t = np.array([h0, 0.0]), 0.0
+    times, speeds = [], []
+    for _ in expected:
+        status, event, n, node_t, node_y, _, _ = solve_ball(y, t, 100.0, 0, DIRECTIONS, 1e-10, 1e-12, *tableau,
+                                                            (GRAVITY,))
+        assert status == STEP_EVENT and event == 0
+        t, y = node_t[n - 1], node_y[n - 1].copy()
+        times.append(t)
+        speeds.append(-y[1])
+        y[1] = -restitution * y[1]  # the impact: the velocity reversed, scaled by e
+    np.testing.assert_allclose(times, expected, rtol=0.0, atol=1e-10)
+    np.testing.assert_allclose(speeds, GRAVITY * t1 * restitution ** np.arange(len(expected)), rtol=1e-10)

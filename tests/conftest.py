@@ -38,11 +38,11 @@ _WORKER_WARM_UPS = {}
 
 def _warm_up_steps():
     """(name, callable) of the warm-up, in the order this process runs them. Without xdist, or on
-    its first worker: the biped's derivation, its kernels (the long compilation, under the cache's
-    file lock), then the passive walker's. A second worker starts with the passive walker (its own
-    derivation and kernels, compiled meanwhile on the other core) and then loads the biped's
-    kernels, waiting on the lock while the first worker compiles them: a cold cache compiles each
-    kernel once, not once per worker."""
+    its first worker: the biped's generated model, its kernels (the long compilation, under the
+    cache's file lock), then the passive walker's. A second worker starts with the passive walker
+    (its kernels compiled meanwhile on the other core) and then loads the biped's kernels, waiting
+    on the lock while the first worker compiles them: a cold cache compiles each kernel once, not
+    once per worker."""
     from arcstudy.analysis.passive import warm_up as warm_passive
     from arcstudy.model.codegen import load_generated
     from arcstudy.sim.compile import warm_up as warm_fast
@@ -56,7 +56,7 @@ def _warm_up_steps():
 
 @pytest.fixture(scope="session", autouse=True)
 def warm_kernels():
-    """Derive the models and compile (or load from the cache) every numba kernel once, before the
+    """Load the models and compile (or load from the cache) every numba kernel once, before the
     first test: the biped's and the passive walker's (seconds, in the summary)."""
     for name, step in _warm_up_steps():
         start = time.perf_counter()

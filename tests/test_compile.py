@@ -169,3 +169,17 @@ def test_compiled_kernels_load_without_the_cache_lock(monkeypatch):
     monkeypatch.setattr(compile_module, "_LOADED", loaded)
     before = simulator_class("fast")(g.biped, g.path, sample_rate=0.0).run(*x0, 2, record=False)
     assert [s.xi_pre for s in fresh.steps] == [s.xi_pre for s in before.steps]
+
+
+def test_loading_the_engine_s_key_and_layout_imports_no_numba():
+    """``sim.compile`` (the key, whether the kernels are compiled), the kernels' package and their
+    layout, and the passive walker's loader are importable without numba (the reference engine and
+    the analytic map never import it)."""
+    code = ("import sys\nfrom arcstudy.sim import compile as c, passive_compile as pc\n"
+            "import arcstudy.sim.kernels, arcstudy.sim.kernels.layout\n"
+            "c.cache_key(); c.is_compiled(); c.numba_cache_dir(); pc.passive_cache_dir()\n"
+            "print('numba' in sys.modules)")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO_ROOT), os.environ.get("PYTHONPATH")]))}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False"

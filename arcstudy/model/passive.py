@@ -48,7 +48,7 @@ _GRAVITY = next(param.default for param in ROBOT if param.attr == "gravity")
 
 #: Bump when the derivation changes meaning without its source text changing (it is hashed too).
 DERIVATION_VERSION = 1
-#: Also generate ``<name>_into(args..., out)`` for the numba kernels (``sim/passive_compile.py``).
+#: Also generate ``<name>_into(args..., out)`` for the numba kernels (``sim/passive_kernels.py``).
 EMIT_INTO = True
 
 #: Order of the parameters in the compiled functions.

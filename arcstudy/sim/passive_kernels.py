@@ -1,9 +1,8 @@
 """Compiled kernels of the passive walker: single support (RK4, heel-strike event) and the impact.
 
-Source text, not a module to import on its own: ``arcstudy.sim.passive_compile`` compiles
-it with the generated functions of ``arcstudy.model.passive`` (``mass_matrix_into``, ``bias_into``,
-``com_jacobian_into``, ``com_accel_bias_into``, ``hip_jacobian_into``, ``mass_matrix_ext_into``,
-``contact_jacobians_ext_into``) into one module in the cache directory.
+The generated functions of ``arcstudy.model.passive`` (``arcstudy/model/generated/passive.py``,
+their ``<name>_into(args..., out)`` flavour) are compiled here; every kernel caches in the directory
+keyed by this file, the generated model and numba (``sim.passive_compile.passive_cache_dir``).
 
 State ``x = [th1, th2, dth1, dth2]`` [rad, rad, rad/s, rad/s], ``p`` the parameter vector
 (``PassiveParams.vector()``). A classical RK4 with a fixed step: the map it defines is a smooth
@@ -15,9 +14,20 @@ the size of the last step, so it is on the event surface to round-off.
 import math
 
 import numpy as np
-from numba import njit
 
-kernel = njit(cache=True, error_model="numpy")
+from ..model.generated import passive as generated
+from .compile import njit_cached_in
+from .passive_compile import passive_cache_dir
+
+kernel = njit_cached_in(passive_cache_dir())
+
+mass_matrix_into = kernel(generated.mass_matrix_into)
+bias_into = kernel(generated.bias_into)
+com_jacobian_into = kernel(generated.com_jacobian_into)
+com_accel_bias_into = kernel(generated.com_accel_bias_into)
+hip_jacobian_into = kernel(generated.hip_jacobian_into)
+mass_matrix_ext_into = kernel(generated.mass_matrix_ext_into)
+contact_jacobians_ext_into = kernel(generated.contact_jacobians_ext_into)
 
 # --- outcomes of integrate_step --------------------------------------------------------------------
 OUT_HEEL_STRIKE = 0
@@ -52,8 +62,8 @@ def accelerations(x, p, work, f):
     """f = [dth1, dth2, ddth1, ddth2] at x (the 2x2 mass matrix solved in closed form)."""
     D = work[W_D:W_D + 4]
     H = work[W_H:W_H + 2]
-    mass_matrix_into(x[:2], p, D)  # noqa: F821 -- supplied by the compiled module
-    bias_into(x[:2], x[2:], p, H)  # noqa: F821
+    mass_matrix_into(x[:2], p, D)
+    bias_into(x[:2], x[2:], p, H)
     det = D[0] * D[3] - D[1] * D[2]
     f[0] = x[2]
     f[1] = x[3]
@@ -68,8 +78,8 @@ def normal_force(x, p, work):
     accelerations(x, p, work, f)
     J = work[W_J:W_J + 4]
     a = work[W_A:W_A + 2]
-    com_jacobian_into(x[:2], p, J)  # noqa: F821
-    com_accel_bias_into(x[:2], x[2:], p, a)  # noqa: F821
+    com_jacobian_into(x[:2], p, J)
+    com_accel_bias_into(x[:2], x[2:], p, a)
     mass = p[P_HIP_MASS] + 2.0 * p[P_LEG_MASS]
     accel_y = J[2] * f[2] + J[3] * f[3] + a[1]
     return mass * (accel_y + p[P_GRAVITY] * math.cos(p[P_SLOPE]))
@@ -180,14 +190,14 @@ def impact(x, p, out):
     """
     q = x[:2]
     Jh = np.empty(4)
-    hip_jacobian_into(q, p, Jh)  # noqa: F821
+    hip_jacobian_into(q, p, Jh)
     hip = np.zeros(2)  # the impact does not depend on where the hip is, only on the angles
     qe = np.array([hip[0], hip[1], x[0], x[1]])
     dqe = np.array([Jh[0] * x[2] + Jh[1] * x[3], Jh[2] * x[2] + Jh[3] * x[3], x[2], x[3]])
     De = np.empty(16)
     Jc = np.empty(16)
-    mass_matrix_ext_into(qe, p, De)  # noqa: F821
-    contact_jacobians_ext_into(qe, p, Jc)  # noqa: F821
+    mass_matrix_ext_into(qe, p, De)
+    contact_jacobians_ext_into(qe, p, Jc)
     A = np.zeros((6, 6))
     b = np.zeros(6)
     for i in range(4):

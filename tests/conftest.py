@@ -93,6 +93,7 @@ def pytest_configure(config):
         config.option.loadscopereorder = False
 
 
+@pytest.hookimpl(trylast=True)  # after -m has deselected: weigh only the tests that run
 def pytest_collection_modifyitems(config, items):
     """Under xdist: the files with the most work first (slow tests weigh ``SLOW_WEIGHT``, others 1),
     each file's tests in their order. A worker takes the next file as it finishes one, so the long

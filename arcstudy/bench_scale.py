@@ -7,7 +7,8 @@ library runner (``run_sweep``) exactly as ``arcstudy sweep`` runs a config.
 - ``sweep_simulation_efficiency``: steps per second of a ``simulation`` sweep (1 worker, no
   trajectory recording) over those of the bare simulator on the same gaits (target >= 0.85).
 - ``peak_rss_mb_mc_1k`` / ``peak_rss_mb_mc_10k``: peak resident memory of a child process running
-  a ``terrain`` Monte Carlo sweep of 10^3 / 10^4 short walks (target <= 400 MB, flat in the runs).
+  a ``terrain`` Monte Carlo sweep of 10^3 / 10^4 short walks, as the child reads it of itself
+  (target <= 400 MB, flat in the runs).
 - ``resume_overhead``: wall time of resuming a >= 20 s sweep interrupted (SIGINT) half-way, over
   the clean run's time for the points that were left (target <= 1.2), with
   ``resume_fixed_cost_s``, the resume's time beyond its share of the work.
@@ -82,24 +83,42 @@ config = parse_config({"name": "bench-mc", "study": "terrain",
                        "terrain": {"height_std": 0.008, "runs": runs, "max_steps": steps,
                                    "markov": False, "seed": 1},
                        "sweep": {"radius": [0.5]}})
+from arcstudy.bench_scale import own_peak_mb
 result = run_sweep(config, out, progress=False, force=True)
-print(result.wall_time)
+print(result.wall_time, own_peak_mb())
 """
 
 
+def own_peak_mb() -> float:
+    """This process's own peak resident memory [MB]: the high-water mark of its address space
+    (``VmHWM``, Linux), else ``getrusage``'s figure for it."""
+    try:
+        with open("/proc/self/status") as fh:
+            return next(int(line.split()[1]) for line in fh if line.startswith("VmHWM:")) / 1024.0
+    except (OSError, StopIteration):
+        import resource
+
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def _child_peak_rss_mb(args: list[str]) -> tuple[float, float]:
-    """(peak RSS [MB], stdout as float) of ``python -c _MC_CHILD args`` in its own process."""
+    """(peak RSS [MB], wall time [s]) of ``python -c _MC_CHILD args`` in its own process.
+
+    The peak is the one the child reads of itself at its end (``VmHWM``, the high-water mark of its
+    own address space), not ``wait4``'s ``ru_maxrss``: on Linux that one counts the parent's
+    resident memory at the spawn too (the child starts as a copy of it, and exec keeps the larger
+    figure), so it measured the bench process, ~650 MB after compiling the kernels in it, instead of
+    the Monte Carlo (docs/decisions/D320)."""
     env = dict(os.environ)
     root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
     child = subprocess.Popen([sys.executable, "-c", _MC_CHILD, *args], env=env,
                              stdout=subprocess.PIPE, text=True)
-    out = child.stdout.read()
-    _, status, usage = os.wait4(child.pid, 0)
-    child.returncode = os.waitstatus_to_exitcode(status)
+    out, _ = child.communicate()
     if child.returncode != 0:
         raise RuntimeError(f"Monte Carlo bench child failed with exit status {child.returncode}")
-    return usage.ru_maxrss / 1024.0, float(out.strip().splitlines()[-1])
+    wall, peak = out.strip().splitlines()[-1].split()
+    return float(peak), float(wall)
 
 
 def monte_carlo_figures(tmp: Path, quick: bool) -> dict:
@@ -117,7 +136,9 @@ def monte_carlo_figures(tmp: Path, quick: bool) -> dict:
                                       **({"mc_10k_s": round(t_10k, 2)} if not quick else {}),
                                       "walks_of_100_steps": runs, "walks_of_100_steps_s": round(t_100, 2),
                                       "note": "height_std 0.008 m at R = 0.5 m, no Markov chain; the "
-                                              "sweep's time includes loading the kernels (~1 s)"}
+                                              "sweep's time includes loading the kernels (~1 s); the peak is "
+                                              "the child's own (VmHWM at its end), not wait4's ru_maxrss, which "
+                                              "counts the bench process's memory at the spawn (D320)"}
     return figures
 
 

@@ -28,3 +28,27 @@ def test_metadata_names_the_machine_and_the_commit():
     info = bench.machine_info()
     assert info["cpu_model"] and info["cpu_count"] >= 1
     assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", bench.commit_of(info)), bench.commit_of(info)
+
+
+def test_a_childs_peak_memory_is_its_own_not_the_parents_at_the_spawn():
+    """The Monte Carlo figures' peak (``own_peak_mb`` read by the child) is the child's: wait4's
+    ru_maxrss of the same child counts the parent's resident memory at the spawn (D320)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import numpy as np
+
+    from arcstudy.bench_scale import own_peak_mb
+
+    held = np.ones(300 * 2**20 // 8)  # 300 MB resident in this process
+    env = dict(os.environ, PYTHONPATH=str(Path(bench.__file__).resolve().parent.parent))
+    child = subprocess.Popen([sys.executable, "-c", "from arcstudy.bench_scale import own_peak_mb; print(own_peak_mb())"],
+                             stdout=subprocess.PIPE, text=True, env=env)
+    out = child.stdout.read()
+    _, status, usage = os.wait4(child.pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0
+    assert usage.ru_maxrss / 1024 > 300  # the figure that measured the parent
+    assert float(out) < 100  # a bare interpreter and arcstudy.bench_scale
+    assert own_peak_mb() > 300 and held[-1] == 1.0

@@ -9,6 +9,9 @@ Two flavours of every function are emitted from the same expressions:
 * ``<name>`` takes scalars and uses ``math`` (the hot path of the simulator);
 * ``<name>_vec`` takes numpy arrays (evaluation along a whole reference path at once).
 
+A derivation's ``MERGED`` functions (scalar only) return several functions' outputs from one call,
+computing the sines and cosines they share once: each output bitwise its own function's.
+
 Cache directory: ``$ARCSTUDY_CACHE_DIR`` if set, else ``~/.cache/arcstudy``. Writes are atomic
 (temp file + rename), so parallel workers can race safely.
 """
@@ -16,9 +19,11 @@ Cache directory: ``$ARCSTUDY_CACHE_DIR`` if set, else ``~/.cache/arcstudy``. Wri
 from __future__ import annotations
 
 import hashlib
+import math
 import importlib.util
 import logging
 import os
+import re
 import sys
 import tempfile
 import time
@@ -49,6 +54,47 @@ def derivation_hash(derivation: str = BIPED) -> str:
         h.update((_HERE / name).read_bytes())
     h.update(version("sympy").encode())
     return h.hexdigest()[:16]
+
+
+#: A name that ``sympy.cse`` gives a subexpression (``x0``, ``x1``...): no argument is named so.
+_CSE_NAME = re.compile(r"\bx\d+\b")
+
+
+def _cse_text(exprs, printer):
+    """``sympy.cse`` of ``exprs``, printed: ([(symbol, text)], [output text])."""
+    import sympy as sp
+
+    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
+    return [(str(sym), printer.doprint(expr)) for sym, expr in replacements], [printer.doprint(e) for e in reduced]
+
+
+def _emit_merged(name, parts, printer, arg_names):
+    """One scalar function returning the outputs of several functions in turn (``parts``: their
+    (argument groups, expressions)), each cse'd on its own exactly as ``_emit_function`` does, so
+    that every output is bitwise the one its own function returns; a subexpression whose text
+    (its operands renamed to the merged function's) an earlier one already computes is reused
+    instead of computed again: the sines and cosines of the angles the functions share, once."""
+    groups = [g for g in arg_names if any(g in args for args, _ in parts)]
+    lines = [f"def {name}({', '.join(groups)}):"]
+    for group in groups:
+        names = arg_names[group]
+        lines.append(f"    {', '.join(names)}{',' if len(names) == 1 else ''} = {group}")
+    seen, outs = {}, []
+    for _args, exprs in parts:
+        replacements, reduced = _cse_text(exprs, printer)
+        rename = {}
+
+        def renamed(text):
+            return _CSE_NAME.sub(lambda m: rename[m.group(0)], text)
+        for sym, text in replacements:
+            text = renamed(text)
+            if text not in seen:
+                seen[text] = f"x{len(seen)}"
+                lines.append(f"    {seen[text]} = {text}")
+            rename[sym] = seen[text]
+        outs += [renamed(text) for text in reduced]
+    lines.append(f"    return ({', '.join(outs)},)")
+    return "\n".join(lines)
 
 
 def _emit_function(name, arg_groups, exprs, printer, vector, arg_names, into=False):
@@ -86,7 +132,9 @@ def generate_source(derivation: str = BIPED) -> str:
     ----------
     derivation : str
         Module of ``arcstudy.model`` with ``derive()`` and ``ARG_NAMES`` (default: the biped's);
-        with ``EMIT_INTO = True`` it also gets an ``<name>_into(args..., out)`` flavour.
+        with ``EMIT_INTO = True`` it also gets an ``<name>_into(args..., out)`` flavour; each
+        entry ``name: (function, ...)`` of its ``MERGED`` becomes one scalar function ``name``
+        returning those functions' outputs in turn, bitwise theirs (``_emit_merged``).
     """
     import importlib
 
@@ -95,6 +143,9 @@ def generate_source(derivation: str = BIPED) -> str:
 
     module = importlib.import_module(f"{__package__}.{derivation}")
     functions = module.derive()
+    merged = getattr(module, "MERGED", {})
+    shapes = {n: spec[2] for n, spec in functions.items()}
+    shapes.update({n: (sum(math.prod(shapes[m]) for m in members),) for n, members in merged.items()})
     scalar_printer = PythonCodePrinter({"fully_qualified_modules": False, "standard": "python3"})
     vector_printer = NumPyPrinter()
     parts = [
@@ -102,7 +153,7 @@ def generate_source(derivation: str = BIPED) -> str:
         "from math import sin, cos, pi, sqrt",
         "import numpy",
         "",
-        f"SHAPES = {{{', '.join(f'{n!r}: {spec[2]!r}' for n, spec in functions.items())}}}",
+        f"SHAPES = {{{', '.join(f'{n!r}: {shape!r}' for n, shape in shapes.items())}}}",
         "",
     ]
     for name, (args, exprs, _shape) in functions.items():
@@ -114,6 +165,9 @@ def generate_source(derivation: str = BIPED) -> str:
         if getattr(module, "EMIT_INTO", False):
             parts.append(_emit_function(name + "_into", args, exprs, scalar_printer, False, module.ARG_NAMES, into=True))
             parts.append("")
+    for name, members in merged.items():
+        parts.append(_emit_merged(name, [functions[m][:2] for m in members], scalar_printer, module.ARG_NAMES))
+        parts.append("")
     return "\n".join(parts) + "\n"
 
 

@@ -156,6 +156,18 @@ def derive():
     }
 
 
+#: Functions the kernels always evaluate together, emitted also as one function each
+#: (``codegen._emit_merged``: every output bitwise its own function's, the shared sines and
+#: cosines computed once): the ground reaction's terms (the contact inequalities, at every
+#: accepted step and along it), those and the swing foot's (the events of the touchdown phase),
+#: and the plant's D and H (the torques, a torque-free or disturbed closed loop).
+MERGED = {
+    "com_terms": ("com_jacobian", "com_accel_bias"),
+    "event_terms": ("com_jacobian", "com_accel_bias", "swing_foot", "swing_foot_jacobian"),
+    "plant_terms": ("mass_matrix", "bias"),
+}
+
+
 ARG_NAMES = {
     "q": ("l1", "l2", "th1", "th2", "th3"),
     "dq": ("dl1", "dl2", "dth1", "dth2", "dth3"),

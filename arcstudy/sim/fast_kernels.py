@@ -32,12 +32,14 @@ W_TAU = 30     # torques Gamma, 4 [N, N, N m, N m]
 W_E = 34       # output errors e, 4
 W_L = 38       # Cholesky factor of D, 5x5
 W_RHS = 63     # B Gamma - H, 5
+# W_J, W_A, W_FOOT, W_SJ in a row, the order of the generated ``event_terms`` (and W_J, W_A of
+# ``com_terms``), which fill them in one call; W_D, W_H likewise for ``plant_terms``.
 W_J = 68       # CoM Jacobian, 2x5
 W_A = 78       # CoM acceleration bias, 2
-W_R = 80       # ground reaction (R_x, R_y) [N]
-W_FOOT = 82    # swing foot (x, height) [m]
-W_COM = 84     # CoM (x_G, y_G) [m]
-W_SJ = 86      # swing-foot Jacobian, 2x5
+W_FOOT = 80    # swing foot (x, height) [m]
+W_SJ = 82      # swing-foot Jacobian, 2x5
+W_R = 92       # ground reaction (R_x, R_y) [N]
+W_COM = 94     # CoM (x_G, y_G) [m]
 W_Z = 96       # the unactuated row of the dynamics: D[4, :], H[4]
 W_CQ = 102     # q'' = cq th3'' + vq under the tracking law: cq, 5
 W_VQ = 107     # and vq, 5
@@ -219,8 +221,7 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
     Gamma_i = D_i q'' + H_i; torque-free, the plant ``D q'' = -H`` is solved by a Cholesky
     factorisation (D is symmetric positive definite).
     """
-    mass_matrix_at(x, p, work, W_D)  # noqa: F821 -- supplied by the compiled module
-    bias_at(x, p, work, W_H)  # noqa: F821
+    plant_terms_at(x, p, work, W_D)  # noqa: F821 -- D and H (W_H = W_D + 25), supplied by the compiled module
     tracking_terms(x, coeffs, kp, kd, work)
     for i in range(5):
         f[i] = x[5 + i]
@@ -287,8 +288,7 @@ def disturbed_accelerations(x, p, coeffs, kp, kd, work, f):
         zero_dynamics_row_at(x, p, work, W_Z)  # noqa: F821
         tracking_terms(x, coeffs, kp, kd, work)
         tracked_accelerations(work, W_Z, W_Z + 5, f)
-        mass_matrix_at(x, p, work, W_D)  # noqa: F821
-        bias_at(x, p, work, W_H)  # noqa: F821
+        plant_terms_at(x, p, work, W_D)  # noqa: F821
         saturated = False
         for i in range(4):
             tau = work[W_H + i]
@@ -314,8 +314,7 @@ def disturbed_accelerations(x, p, coeffs, kp, kd, work, f):
         for i in range(4):
             limit = kp[K_LIMIT + i]
             work[W_TAU + i] = min(max(work[W_TAU + i], -limit), limit)
-        mass_matrix_at(x, p, work, W_D)  # noqa: F821
-        bias_at(x, p, work, W_H)  # noqa: F821
+        plant_terms_at(x, p, work, W_D)  # noqa: F821
     for i in range(4):
         work[W_RHS + i] = work[W_TAU + i] - work[W_H + i]
     work[W_RHS + 4] = -work[W_H + 4]
@@ -340,8 +339,13 @@ def apply_push(x, p, impulse, work, dv):
 @kernel
 def ground_reaction(x, f, p, mass, gravity, work):
     """Stance-foot reaction (R_x, R_y) = M (x_G'', y_G'' + g) [N] into work[W_R:W_R+2] (eq. 60)."""
-    com_jacobian_at(x, p, work, W_J)  # noqa: F821
-    com_accel_bias_at(x, p, work, W_A)  # noqa: F821
+    com_terms_at(x, p, work, W_J)  # noqa: F821 -- the CoM's Jacobian and acceleration bias at once
+    reaction_from_terms(f, mass, gravity, work)
+
+
+@kernel
+def reaction_from_terms(f, mass, gravity, work):
+    """``ground_reaction`` from the CoM's Jacobian and acceleration bias already in ``work``."""
     ax = work[W_A]
     ay = work[W_A + 1]
     for k in range(5):
@@ -360,7 +364,11 @@ def event_values(phase, x, f, p, settings, work, g):
     4 TH3_LIMIT - |th3| (beyond the range), 5 phase 1: the swing foot's vertical speed (upward:
     a lowest point above the landing level).
     """
-    ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+    if phase == 0:
+        ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+    else:  # the swing foot's terms too, from one generated call (shared sines and cosines)
+        event_terms_at(x, p, work, W_J)  # noqa: F821
+        reaction_from_terms(f, settings[S_MASS], settings[S_GRAVITY], work)
     rx = work[W_R]
     ry = work[W_R + 1]
     g[0] = x[9]
@@ -371,9 +379,7 @@ def event_values(phase, x, f, p, settings, work, g):
         g[3] = x[4] - settings[S_TH3_GUARD]
         g[5] = 1.0
     else:
-        swing_foot_at(x, p, work, W_FOOT)  # noqa: F821
         g[3] = work[W_FOOT + 1] - settings[S_LANDING]
-        swing_foot_jacobian_at(x, p, work, W_SJ)  # noqa: F821
         vy = 0.0
         for k in range(5):
             vy += work[W_SJ + 5 + k] * x[5 + k]
@@ -383,8 +389,32 @@ def event_values(phase, x, f, p, settings, work, g):
 
 @kernel
 def event_value(k, phase, x, f, p, settings, work, g):
-    event_values(phase, x, f, p, settings, work, g)
-    return g[k]
+    """Event k alone at (x, f): ``event_values``' g[k], bitwise, from only the terms it needs
+    (the root searches evaluate one event many times: touchdown needs the swing foot alone).
+    ``g`` is not used."""
+    if k == EV_ROCKED_BACK:
+        return x[9]
+    if k == EV_LIFT_OFF or k == EV_SLIP:
+        ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+        ry = work[W_R + 1]
+        if k == EV_LIFT_OFF:
+            return ry
+        mu = settings[S_FRICTION]
+        return mu * ry - abs(work[W_R]) if math.isfinite(mu) else 1.0
+    if k == EV_BEYOND_RANGE:
+        return TH3_LIMIT - abs(x[4])  # noqa: F821
+    if k == EV_TOUCHDOWN:
+        if phase == 0:
+            return x[4] - settings[S_TH3_GUARD]
+        swing_foot_at(x, p, work, W_FOOT)  # noqa: F821
+        return work[W_FOOT + 1] - settings[S_LANDING]
+    if phase == 0:  # EV_FOOT_RISES
+        return 1.0
+    swing_foot_jacobian_at(x, p, work, W_SJ)  # noqa: F821
+    vy = 0.0
+    for j in range(5):
+        vy += work[W_SJ + 5 + j] * x[5 + j]
+    return vy
 
 
 @kernel
@@ -1081,7 +1111,8 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
             closed_loop(xs, p, coeffs, kp, kd, torque_free, work, fs)
         else:
             accelerations(xs, p, coeffs, kp, kd, torque_free, work, fs)
-        ground_reaction(xs, fs, p, mass, gravity, work)
+        event_terms_at(xs, p, work, W_J)  # noqa: F821 -- the ground reaction's and the swing foot's terms
+        reaction_from_terms(fs, mass, gravity, work)
         rx = work[W_R]
         ry = work[W_R + 1]
         for i in range(4):
@@ -1089,7 +1120,6 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
         min_ry = min(min_ry, ry)
         if ry > 0.0:
             max_ratio = max(max_ratio, abs(rx) / ry)
-        swing_foot_at(xs, p, work, W_FOOT)  # noqa: F821
         height = work[W_FOOT + 1]
         if 0 < j < n_grid:
             under = settings[S_BEHIND] if xs[4] > 0.0 else settings[S_LANDING]

@@ -156,6 +156,10 @@ def derive():
     }
 
 
+#: Also generate ``<name>_at(state, p, out, offset)`` for the compiled kernels: q, q' (and qe, whose
+#: first five coordinates are q) read from the state x = [q, q'] at these offsets (``codegen``).
+EMIT_AT = {"q": 0, "dq": 5, "qe": 0}
+
 #: Functions the kernels always evaluate together, emitted also as one function each
 #: (``codegen._emit_merged``: every output bitwise its own function's, the shared sines and
 #: cosines computed once): the ground reaction's terms (the contact inequalities, at every

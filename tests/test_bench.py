@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 from arcstudy import bench
 
@@ -36,7 +37,6 @@ def test_a_childs_peak_memory_is_its_own_not_the_parents_at_the_spawn():
     import os
     import subprocess
     import sys
-    from pathlib import Path
 
     import numpy as np
 
@@ -52,3 +52,12 @@ def test_a_childs_peak_memory_is_its_own_not_the_parents_at_the_spawn():
     assert usage.ru_maxrss / 1024 > 300  # the figure that measured the parent
     assert float(out) < 100  # a bare interpreter and arcstudy.bench_scale
     assert own_peak_mb() > 300 and held[-1] == 1.0
+
+
+def test_the_suite_is_timed_as_make_test_runs_it():
+    """``test_suite_s`` times what CI runs: the bench's pytest arguments are ``make test``'s."""
+    makefile = (Path(__file__).resolve().parent.parent / "Makefile").read_text()
+    workers = re.search(r"^TEST_WORKERS \?= (\S+)$", makefile, re.M).group(1)
+    line = re.search(r"^PYTEST := (.*)$", makefile, re.M).group(1).replace("$(TEST_WORKERS)", workers)
+    assert line.split()[1:] == ["-m", "pytest", "-q", *bench.TEST_SUITE_ARGS]
+    assert re.search(r"^test: .*\n\t\$\(PYTEST\)$", makefile, re.M)

@@ -63,7 +63,9 @@ def test_compiled_impact_is_biped_impact_in_every_mode_pair():
         np.testing.assert_allclose(got.impulses, ref.impulses, rtol=0, atol=ROUND_OFF * scale_i)
         np.testing.assert_allclose(got.contact_velocities, ref.contact_velocities, rtol=0,
                                    atol=ROUND_OFF * scale_v)
-        assert got.kinetic_after == pytest.approx(ref.kinetic_after, rel=ROUND_OFF)
+        # at the impact's energy scale: an impact that leaves little energy has little to compare
+        assert got.kinetic_after == pytest.approx(ref.kinetic_after, rel=ROUND_OFF,
+                                                  abs=ROUND_OFF * ref.kinetic_before)
         if got.consistent:
             # an inelastic impact never creates energy
             assert got.kinetic_after <= got.kinetic_before * (1 + 1e-12)
@@ -135,6 +137,7 @@ def test_compiled_loop_is_the_python_loop_on_the_cycle(gaits, radius):
     ("short_budget", "no_touchdown"),
     ("step_up", "trip"),
     ("steps", "ok"),
+    ("lifts_off_at_start", "lift_off"),
     ("deep_step_down", "fell_forward"),
     ("torque_free", None),
 ])
@@ -158,6 +161,9 @@ def test_compiled_loop_ends_every_run_as_the_python_loop(gaits, case, expected):
     elif case == "step_up":
         ground = [0.1]
     elif case == "steps":
+        # a 1 cm drop here (ground -0.01) starts the next stance at R_y = -19 N: a lift-off at once (D330)
+        ground = [0.01, -0.005, 0.0, 0.005]
+    elif case == "lifts_off_at_start":
         ground = [0.01, -0.01, 0.0, 0.005]
     elif case == "deep_step_down":
         ground = [-0.2]

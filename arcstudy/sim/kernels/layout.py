@@ -36,12 +36,14 @@ W_TAU = 30     # torques Gamma, 4 [N, N, N m, N m]
 W_E = 34       # output errors e, 4
 W_L = 38       # Cholesky factor of D, 5x5
 W_RHS = 63     # B Gamma - H, 5
+# W_J, W_A, W_FOOT, W_SJ in a row, the order of the generated ``event_terms`` (and W_J, W_A of
+# ``com_terms``), which fill them in one call; W_D, W_H likewise for ``plant_terms``.
 W_J = 68       # CoM Jacobian, 2x5
 W_A = 78       # CoM acceleration bias, 2
-W_R = 80       # ground reaction (R_x, R_y) [N]
-W_FOOT = 82    # swing foot (x, height) [m]
-W_COM = 84     # CoM (x_G, y_G) [m]
-W_SJ = 86      # swing-foot Jacobian, 2x5
+W_FOOT = 80    # swing foot (x, height) [m]
+W_SJ = 82      # swing-foot Jacobian, 2x5
+W_R = 92       # ground reaction (R_x, R_y) [N]
+W_COM = 94     # CoM (x_G, y_G) [m]
 W_Z = 96       # the unactuated row of the dynamics: D[4, :], H[4]
 W_CQ = 102     # q'' = cq th3'' + vq under the tracking law: cq, 5
 W_VQ = 107     # and vq, 5

@@ -44,9 +44,9 @@ def test_the_kernel_and_python_share_one_outcome_table():
 def test_the_kernels_take_values_from_outside_the_engine_only_through_the_layout():
     """numba freezes a global's value into the machine code, and the cache key hashes the kernels'
     files and the values of ``kernels.layout``: so a kernel module imports from outside the
-    package only numpy, numba, math and (``model``) the generated model, and everything else
+    package only numpy, numba, math, types and (``model``) the generated model, and everything else
     through ``layout``, which the key covers."""
-    allowed = {"math", "numpy", "numba"}
+    allowed = {"math", "numpy", "numba", "types"}
     for path in KERNELS_DIR.glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):

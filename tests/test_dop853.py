@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 from arcstudy.sim.compile import dop853_arrays
-from arcstudy.sim.kernels.dop853 import STEP_BOUND, STEP_EVENT, dense_coefficients, dense_value, integrator
+from arcstudy.sim.kernels.dop853 import STEP_BOUND, STEP_EVENT, integrator
 from arcstudy.sim.kernels.jit import kernel
 
 OMEGA = 2.0      # [rad/s]
@@ -51,8 +51,11 @@ def no_derivative(k):
 
 DIRECTIONS = np.array([-1.0, 1.0])
 
-_oscillator_integrate = integrator(oscillator, height_crossings, no_derivative)[-1]
-_ball_integrate = integrator(ball, height_crossings, no_derivative)[-1]
+_OSCILLATOR = integrator(oscillator, height_crossings, no_derivative, 2)
+_oscillator_integrate = _OSCILLATOR.integrate
+_oscillator_dense_coefficients = _OSCILLATOR.dense_coefficients
+_oscillator_dense_value = _OSCILLATOR.dense_value
+_ball_integrate = integrator(ball, height_crossings, no_derivative, 2).integrate
 
 
 @kernel
@@ -63,6 +66,19 @@ def solve_oscillator(y0, t0, t_bound, phase, directions, rtol, atol, A, B, C, E3
 @kernel
 def solve_ball(y0, t0, t_bound, phase, directions, rtol, atol, A, B, C, E3, E5, args):
     return _ball_integrate(y0, t0, t_bound, phase, directions, rtol, atol, A, B, C, E3, E5, args)
+
+
+@kernel
+def oscillator_dense(node_t, node_y, node_f, n, ts, out):
+    """The dense output of the nodes at the sorted times ts into out (len(ts), 2)."""
+    z = np.empty(12)
+    coef = np.empty((12, 2))
+    seg = 0
+    for j in range(ts.shape[0]):
+        while seg < n - 2 and node_t[seg + 1] < ts[j]:
+            seg += 1
+        terms = _oscillator_dense_coefficients(node_t, node_y, node_f, n, seg, z, coef)
+        _oscillator_dense_value(z, coef, terms, ts[j], out[j])
 
 
 @pytest.fixture(scope="module")
@@ -95,20 +111,14 @@ def test_the_dense_output_follows_the_exact_solution(tableau):
     status, event, n, node_t, node_y, node_f, _ = solve_oscillator(
         np.array([0.0, OMEGA]), 0.0, t_bound, 0, DIRECTIONS, 1e-10, 1e-12, *tableau, (OMEGA ** 2,))
     assert status == STEP_BOUND and event == -1 and n >= 8 and node_t[n - 1] == t_bound
-    z, coef = np.empty(12), np.empty((12, 2))
-    out = np.empty(2)
-    worst = 0.0
-    seg = 0
-    for t in np.linspace(0.0, t_bound, 401):
-        while seg < n - 2 and node_t[seg + 1] < t:
-            seg += 1
-        terms = dense_coefficients(node_t, node_y, node_f, n, seg, z, coef)
-        dense_value(z, coef, terms, t, out)
-        worst = max(worst, abs(out[0] - math.sin(OMEGA * t)), abs(out[1] - OMEGA * math.cos(OMEGA * t)) / OMEGA)
-    assert worst < 1e-8
-    terms = dense_coefficients(node_t, node_y, node_f, n, 3, z, coef)
-    dense_value(z, coef, terms, node_t[3], out)
-    np.testing.assert_allclose(out, node_y[3], rtol=1e-13, atol=1e-15)
+    ts = np.linspace(0.0, t_bound, 401)
+    out = np.empty((ts.size, 2))
+    oscillator_dense(node_t, node_y, node_f, n, ts, out)
+    np.testing.assert_allclose(out[:, 0], np.sin(OMEGA * ts), rtol=0.0, atol=1e-8)
+    np.testing.assert_allclose(out[:, 1], OMEGA * np.cos(OMEGA * ts), rtol=0.0, atol=OMEGA * 1e-8)
+    at_nodes = np.empty((n, 2))
+    oscillator_dense(node_t, node_y, node_f, n, node_t[:n].copy(), at_nodes)
+    np.testing.assert_allclose(at_nodes, node_y[:n], rtol=1e-13, atol=1e-15)
 
 
 def test_a_bouncing_ball_lands_when_its_flights_say(tableau):

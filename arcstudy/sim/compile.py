@@ -127,19 +127,18 @@ STUDY_KERNELS = ("run_steps",)
 HEARTBEAT_SECONDS = 10.0
 
 
-def njit_cached_in(directory: Path):
-    """A decorator: numba's nopython mode with numpy's error model (a division by zero gives
-    inf/NaN, and the integration then fails as data, instead of raising; no fast-math: it was
-    measured to gain 3 % and would change results at round-off), compiled on first call and cached
-    in ``directory``. numba's locator reads ``numba.config.CACHE_DIR`` when a function is decorated:
-    it is set for the decoration only, so other numba users keep their cache. Imports numba."""
+def njit_cached_in(directory: Path, **options):
+    """A decorator: numba's nopython mode with ``options``, compiled on first call and cached in
+    ``directory``. numba's locator reads ``numba.config.CACHE_DIR`` when a function is decorated:
+    it is set for the decoration only, so other numba users keep their cache. The options live with
+    the kernels (``kernels.jit``, ``passive_kernels``), whose files the cache keys hash. Imports numba."""
     import numba
 
     def decorate(function):
         previous = numba.config.CACHE_DIR
         numba.config.CACHE_DIR = str(directory)
         try:
-            return numba.njit(cache=True, error_model="numpy")(function)
+            return numba.njit(cache=True, **options)(function)
         finally:
             numba.config.CACHE_DIR = previous
     return decorate

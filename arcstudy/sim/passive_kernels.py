@@ -19,7 +19,8 @@ from ..model.generated import passive as generated
 from .compile import njit_cached_in
 from .passive_compile import passive_cache_dir
 
-kernel = njit_cached_in(passive_cache_dir())
+#: numpy's error model: a division by zero gives inf/NaN (the step then fails as data) instead of raising.
+kernel = njit_cached_in(passive_cache_dir(), error_model="numpy")
 
 mass_matrix_into = kernel(generated.mass_matrix_into)
 bias_into = kernel(generated.bias_into)

@@ -44,7 +44,7 @@ from .model import (
     swing_foot_jacobian_at,
     zero_dynamics_row_at,
 )
-from .jit import kernel
+from .jit import adapter, kernel
 
 
 @kernel
@@ -335,20 +335,20 @@ def event_value(k, phase, x, f, p, settings, work, g):
     return g[k]
 
 
-@kernel
+@adapter
 def closed_loop_rhs(t, x, args, f):
     """The closed loop as ``dop853.integrator``'s right-hand side: ``accelerations`` at x, with
     ``args = (p, coeffs, kp, kd, torque_free, settings, work)`` (autonomous: t unused)."""
     accelerations(x, args[0], args[1], args[2], args[3], args[4], args[6], f)
 
 
-@kernel
+@adapter
 def closed_loop_event(k, phase, t, x, f, args, g):
     """``event_value`` as ``dop853.integrator``'s event function (``args`` as ``closed_loop_rhs``)."""
     return event_value(k, phase, x, f, args[0], args[5], args[6], g)
 
 
-@kernel
+@adapter
 def event_uses_derivative(k):
     """Whether event k reads q'' (the contact forces: lift-off and slip)."""
     return k == EV_LIFT_OFF or k == EV_SLIP

@@ -10,7 +10,7 @@ event location, as compiled kernels written against a right-hand side passed in.
 * ``event_uses_derivative(k)``: whether event k reads ``f`` (else a state on the interpolant is
   given no derivative, which saves a right-hand side per root-finding iteration).
 
-It returns the kernels of that problem: ``rk_step``, ``initial_step``, ``advance`` (one accepted
+For states of ``dim`` components it returns the kernels of that problem: ``rk_step``, ``initial_step``, ``advance`` (one accepted
 step under scipy's step-size control), ``first_crossing`` (scipy's ``find_active_events`` and the
 earliest root on the interpolant), ``interpolated_event``, ``bracket_root``, ``refine_event`` (the
 event time to full accuracy, by redoing the step) and ``integrate`` (a whole integration to the
@@ -23,10 +23,12 @@ Python calls must be a module-level kernel calling them (its own entry is found 
 
 States are [q, q'] of a second-order system for the quintic Hermite (``hermite``: q, q', q'' at
 both ends of a step) that locates events; the dense output of many steps (``dense_coefficients``,
-``dense_value``) interpolates any state.
+``dense_value``) interpolates any state. These and the error norm are made by ``integrator`` too,
+so that the state's size is a constant of their machine code.
 """
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -67,163 +69,6 @@ DENSE_NODES = 6
 
 
 @kernel
-def error_norm(K, h, y, y_new, rtol, atol, E3, E5):
-    """scipy's DOP853 ``_estimate_error_norm``."""
-    n = y.shape[0]
-    e5 = 0.0
-    e3 = 0.0
-    for i in range(n):
-        scale = atol + max(abs(y[i]), abs(y_new[i])) * rtol
-        a5 = 0.0
-        a3 = 0.0
-        for j in range(N_STAGES + 1):
-            a5 += K[j, i] * E5[j]
-            a3 += K[j, i] * E3[j]
-        a5 /= scale
-        a3 /= scale
-        e5 += a5 * a5
-        e3 += a3 * a3
-    if e5 == 0.0 and e3 == 0.0:
-        return 0.0
-    denom = e5 + 0.01 * e3
-    return abs(h) * e5 / math.sqrt(denom * n)
-
-
-@kernel
-def hermite(t0, x0, f0, t1, x1, f1, t, out):
-    """Quintic Hermite interpolation of q (from q, q', q'' at both ends) and its derivative for q'.
-
-    Exact at the nodes; error O(h^6) in q and O(h^5) in q' between them. Only the first guess of an
-    event's time comes from it (``refine_event`` does the rest).
-    """
-    h = t1 - t0
-    s = (t - t0) / h if h != 0.0 else 0.0
-    s2 = s * s
-    s3 = s2 * s
-    s4 = s3 * s
-    s5 = s4 * s
-    b0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5
-    b1 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5
-    b2 = 0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5
-    b3 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5
-    b4 = -4.0 * s3 + 7.0 * s4 - 3.0 * s5
-    b5 = 0.5 * s3 - s4 + 0.5 * s5
-    d0 = -30.0 * s2 + 60.0 * s3 - 30.0 * s4
-    d1 = 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4
-    d2 = s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4
-    d3 = -d0
-    d4 = -12.0 * s2 + 28.0 * s3 - 15.0 * s4
-    d5 = 1.5 * s2 - 4.0 * s3 + 2.5 * s4
-    hh = h * h
-    m = x0.shape[0] // 2
-    for i in range(m):
-        out[i] = (b0 * x0[i] + h * b1 * x0[m + i] + hh * b2 * f0[m + i]
-                  + b3 * x1[i] + h * b4 * x1[m + i] + hh * b5 * f1[m + i])
-        if h != 0.0:
-            out[m + i] = (d0 * x0[i] + h * d1 * x0[m + i] + hh * d2 * f0[m + i]
-                          + d3 * x1[i] + h * d4 * x1[m + i] + hh * d5 * f1[m + i]) / h
-        else:
-            out[m + i] = x0[m + i]
-
-
-@kernel
-def hermite_accelerations(t0, x0, f0, t1, x1, f1, t, out, fout):
-    """``hermite``'s state at t into ``out`` and its time derivative [q', q''] into ``fout``, q''
-    from the quintic's second derivative (error O(h^4) between the nodes): the contact forces
-    along a step without evaluating the closed loop."""
-    hermite(t0, x0, f0, t1, x1, f1, t, out)
-    h = t1 - t0
-    if h == 0.0:
-        for i in range(fout.shape[0]):
-            fout[i] = f0[i]
-        return
-    s = (t - t0) / h
-    s2 = s * s
-    s3 = s2 * s
-    a0 = -60.0 * s + 180.0 * s2 - 120.0 * s3
-    a1 = -36.0 * s + 96.0 * s2 - 60.0 * s3
-    a2 = 1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3
-    a3 = -a0
-    a4 = -24.0 * s + 84.0 * s2 - 60.0 * s3
-    a5 = 3.0 * s - 12.0 * s2 + 10.0 * s3
-    hh = h * h
-    m = x0.shape[0] // 2
-    for i in range(m):
-        fout[i] = out[m + i]
-        fout[m + i] = (a0 * x0[i] + h * a1 * x0[m + i] + hh * a2 * f0[m + i]
-                       + a3 * x1[i] + h * a4 * x1[m + i] + hh * a5 * f1[m + i]) / hh
-
-
-#: Nodes per dense interpolant: Hermite on 6 neighbouring nodes (values and derivatives), degree 11.
-#: Measured against a 1e-13 solution: ~2e-12 in the tracking transient (DOP853's own dense output
-#: ~1e-11; a 4-node Hermite ~4e-10, a one-interval quintic ~1e-7), and energy kept to ~4e-9 J where a
-#: torque-free robot collapses (4 nodes: 5e-7 J).
-DENSE_NODES = 6
-
-
-@kernel
-def dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, width=-1):
-    """Newton coefficients of the Hermite interpolant of x (values x, derivatives f) on the nodes
-    around segment ``seg`` (up to DENSE_NODES of them); returns the number of terms. ``width``:
-    only the first components of x (each is computed on its own: the same values); -1: all."""
-    if width < 0:
-        width = node_x.shape[1]
-    m = min(DENSE_NODES, n)
-    first = min(max(seg - (m - 2) // 2, 0), n - m)
-    terms = 2 * m
-    for a in range(m):
-        z[2 * a] = node_t[first + a]
-        z[2 * a + 1] = node_t[first + a]
-    for a in range(m):
-        for i in range(width):
-            coef[2 * a, i] = node_x[first + a, i]
-            coef[2 * a + 1, i] = node_x[first + a, i]
-    for j in range(1, terms):
-        for r in range(terms - 1, j - 1, -1):
-            if j == 1 and r % 2 == 1:
-                for i in range(width):
-                    coef[r, i] = node_f[first + r // 2, i]
-            else:
-                inv = 1.0 / (z[r] - z[r - j])
-                for i in range(width):
-                    coef[r, i] = (coef[r, i] - coef[r - 1, i]) * inv
-    return terms
-
-
-@kernel
-def dense_value(z, coef, terms, t, out, width=-1):
-    """The Hermite interpolant (Newton form) at t (its first ``width`` components), by Horner's
-    rule with the components innermost (vectorised; each the same operations as on its own); -1: all."""
-    if width < 0:
-        width = out.shape[0]
-    for i in range(width):
-        out[i] = coef[terms - 1, i]
-    for r in range(terms - 2, -1, -1):
-        d = t - z[r]
-        for i in range(width):
-            out[i] = out[i] * d + coef[r, i]
-
-
-@kernel
-def store_node(n, node_t, node_x, node_f, t, x, f):
-    """Append a node, doubling the buffers when full; returns the (possibly new) buffers."""
-    if n == node_t.shape[0]:
-        cap = 2 * n
-        nt = np.empty(cap)
-        nx = np.empty((cap, node_x.shape[1]))
-        nf = np.empty((cap, node_x.shape[1]))
-        nt[:n] = node_t[:n]
-        nx[:n] = node_x[:n]
-        nf[:n] = node_f[:n]
-        node_t, node_x, node_f = nt, nx, nf
-    node_t[n] = t
-    for i in range(node_x.shape[1]):
-        node_x[n, i] = x[i]
-        node_f[n, i] = f[i]
-    return node_t, node_x, node_f
-
-
-@kernel
 def event_tolerance(rtol):
     """``refine_event``'s stopping tolerance on |g| relative to its bracket's scale, at rtol."""
     if rtol <= EVENT_TIGHT_RTOL:
@@ -231,15 +76,173 @@ def event_tolerance(rtol):
     return max(EVENT_TOLERANCE, EVENT_PER_RTOL * rtol)
 
 
-def integrator(rhs, event, event_uses_derivative):
-    """The kernels of DOP853 for one problem (the module's docstring): a tuple ``(rk_step,
-    initial_step, advance, first_crossing, interpolated_event, bracket_root, refine_event,
-    integrate)``."""
+def integrator(rhs, event, event_uses_derivative, dim):
+    """The kernels of DOP853 for one problem (the module's docstring) with states of ``dim``
+    components, as a namespace: ``error_norm``, ``hermite``, ``hermite_accelerations``,
+    ``dense_coefficients``, ``dense_value``, ``store_node`` (which need no right-hand side) and
+    ``rk_step``, ``initial_step``, ``advance``, ``interpolated_event``, ``bracket_root``,
+    ``first_crossing``, ``refine_event``, ``integrate``. ``dim`` is a constant of the compiled code:
+    loops over the components have a constant trip count, which the compiler unrolls and vectorises
+    (with a run-time ``y.shape[0]`` the biped's walk ran ~40 % slower)."""
+    half = dim // 2
+
+    @kernel
+    def error_norm(K, h, y, y_new, rtol, atol, E3, E5):
+        """scipy's DOP853 ``_estimate_error_norm``."""
+        n = dim
+        e5 = 0.0
+        e3 = 0.0
+        for i in range(n):
+            scale = atol + max(abs(y[i]), abs(y_new[i])) * rtol
+            a5 = 0.0
+            a3 = 0.0
+            for j in range(N_STAGES + 1):
+                a5 += K[j, i] * E5[j]
+                a3 += K[j, i] * E3[j]
+            a5 /= scale
+            a3 /= scale
+            e5 += a5 * a5
+            e3 += a3 * a3
+        if e5 == 0.0 and e3 == 0.0:
+            return 0.0
+        denom = e5 + 0.01 * e3
+        return abs(h) * e5 / math.sqrt(denom * n)
+
+
+    @kernel
+    def hermite(t0, x0, f0, t1, x1, f1, t, out):
+        """Quintic Hermite interpolation of q (from q, q', q'' at both ends) and its derivative for q'.
+
+        Exact at the nodes; error O(h^6) in q and O(h^5) in q' between them. Only the first guess of an
+        event's time comes from it (``refine_event`` does the rest).
+        """
+        h = t1 - t0
+        s = (t - t0) / h if h != 0.0 else 0.0
+        s2 = s * s
+        s3 = s2 * s
+        s4 = s3 * s
+        s5 = s4 * s
+        b0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5
+        b1 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5
+        b2 = 0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5
+        b3 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5
+        b4 = -4.0 * s3 + 7.0 * s4 - 3.0 * s5
+        b5 = 0.5 * s3 - s4 + 0.5 * s5
+        d0 = -30.0 * s2 + 60.0 * s3 - 30.0 * s4
+        d1 = 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4
+        d2 = s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4
+        d3 = -d0
+        d4 = -12.0 * s2 + 28.0 * s3 - 15.0 * s4
+        d5 = 1.5 * s2 - 4.0 * s3 + 2.5 * s4
+        hh = h * h
+        m = half
+        for i in range(m):
+            out[i] = (b0 * x0[i] + h * b1 * x0[m + i] + hh * b2 * f0[m + i]
+                      + b3 * x1[i] + h * b4 * x1[m + i] + hh * b5 * f1[m + i])
+            if h != 0.0:
+                out[m + i] = (d0 * x0[i] + h * d1 * x0[m + i] + hh * d2 * f0[m + i]
+                              + d3 * x1[i] + h * d4 * x1[m + i] + hh * d5 * f1[m + i]) / h
+            else:
+                out[m + i] = x0[m + i]
+
+
+    @kernel
+    def hermite_accelerations(t0, x0, f0, t1, x1, f1, t, out, fout):
+        """``hermite``'s state at t into ``out`` and its time derivative [q', q''] into ``fout``, q''
+        from the quintic's second derivative (error O(h^4) between the nodes): the contact forces
+        along a step without evaluating the closed loop."""
+        hermite(t0, x0, f0, t1, x1, f1, t, out)
+        h = t1 - t0
+        if h == 0.0:
+            for i in range(dim):
+                fout[i] = f0[i]
+            return
+        s = (t - t0) / h
+        s2 = s * s
+        s3 = s2 * s
+        a0 = -60.0 * s + 180.0 * s2 - 120.0 * s3
+        a1 = -36.0 * s + 96.0 * s2 - 60.0 * s3
+        a2 = 1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3
+        a3 = -a0
+        a4 = -24.0 * s + 84.0 * s2 - 60.0 * s3
+        a5 = 3.0 * s - 12.0 * s2 + 10.0 * s3
+        hh = h * h
+        m = half
+        for i in range(m):
+            fout[i] = out[m + i]
+            fout[m + i] = (a0 * x0[i] + h * a1 * x0[m + i] + hh * a2 * f0[m + i]
+                           + a3 * x1[i] + h * a4 * x1[m + i] + hh * a5 * f1[m + i]) / hh
+
+
+    #: Nodes per dense interpolant: Hermite on 6 neighbouring nodes (values and derivatives), degree 11.
+    #: Measured against a 1e-13 solution: ~2e-12 in the tracking transient (DOP853's own dense output
+    #: ~1e-11; a 4-node Hermite ~4e-10, a one-interval quintic ~1e-7), and energy kept to ~4e-9 J where a
+    #: torque-free robot collapses (4 nodes: 5e-7 J).
+    DENSE_NODES = 6
+
+
+    @kernel
+    def dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, width=dim):
+        """Newton coefficients of the Hermite interpolant of x (values x, derivatives f) on the nodes
+        around segment ``seg`` (up to DENSE_NODES of them); returns the number of terms. ``width``:
+        only the first components of x (each is computed on its own: the same values)."""
+        m = min(DENSE_NODES, n)
+        first = min(max(seg - (m - 2) // 2, 0), n - m)
+        terms = 2 * m
+        for a in range(m):
+            z[2 * a] = node_t[first + a]
+            z[2 * a + 1] = node_t[first + a]
+        for a in range(m):
+            for i in range(width):
+                coef[2 * a, i] = node_x[first + a, i]
+                coef[2 * a + 1, i] = node_x[first + a, i]
+        for j in range(1, terms):
+            for r in range(terms - 1, j - 1, -1):
+                if j == 1 and r % 2 == 1:
+                    for i in range(width):
+                        coef[r, i] = node_f[first + r // 2, i]
+                else:
+                    inv = 1.0 / (z[r] - z[r - j])
+                    for i in range(width):
+                        coef[r, i] = (coef[r, i] - coef[r - 1, i]) * inv
+        return terms
+
+
+    @kernel
+    def dense_value(z, coef, terms, t, out, width=dim):
+        """The Hermite interpolant (Newton form) at t (its first ``width`` components), by Horner's
+        rule with the components innermost (vectorised; each the same operations as on its own)."""
+        for i in range(width):
+            out[i] = coef[terms - 1, i]
+        for r in range(terms - 2, -1, -1):
+            d = t - z[r]
+            for i in range(width):
+                out[i] = out[i] * d + coef[r, i]
+
+
+    @kernel
+    def store_node(n, node_t, node_x, node_f, t, x, f):
+        """Append a node, doubling the buffers when full; returns the (possibly new) buffers."""
+        if n == node_t.shape[0]:
+            cap = 2 * n
+            nt = np.empty(cap)
+            nx = np.empty((cap, dim))
+            nf = np.empty((cap, dim))
+            nt[:n] = node_t[:n]
+            nx[:n] = node_x[:n]
+            nf[:n] = node_f[:n]
+            node_t, node_x, node_f = nt, nx, nf
+        node_t[n] = t
+        for i in range(dim):
+            node_x[n, i] = x[i]
+            node_f[n, i] = f[i]
+        return node_t, node_x, node_f
+
 
     @kernel
     def rk_step(t, y, f, h, A, B, C, K, y_new, ytmp, args):
         """One DOP853 step of size h (scipy's ``rk_step``): y_new, and K[12] = f(y_new)."""
-        n = y.shape[0]
+        n = dim
         for i in range(n):
             K[0, i] = f[i]
         # Each component's sum over the stages runs in the stages' order (so every value is the
@@ -268,7 +271,7 @@ def integrator(rhs, event, event_uses_derivative):
     @kernel
     def initial_step(t0, y0, f0, t_bound, rtol, atol, args, ytmp, ftmp):
         """scipy's ``select_initial_step`` for an error estimator of order 7."""
-        n = y0.shape[0]
+        n = dim
         interval = abs(t_bound - t0)
         if interval == 0.0:
             return 0.0
@@ -352,7 +355,7 @@ def integrator(rhs, event, event_uses_derivative):
         if event_uses_derivative(k):
             rhs(t + tau, xs, args, fs)
         else:
-            for i in range(fs.shape[0]):
+            for i in range(dim):
                 fs[i] = 0.0
         return event(k, phase, t + tau, xs, fs, args, g)
 
@@ -438,7 +441,7 @@ def integrator(rhs, event, event_uses_derivative):
         for it in range(16):
             rk_step(t, y, f, tau, A, B, C, K, y_e, ytmp, args)
             nfev += N_STAGES
-            for i in range(f_e.shape[0]):
+            for i in range(dim):
                 f_e[i] = K[N_STAGES, i]
             gt = event(k, phase, t + tau, y_e, f_e, args, g)
             if abs(gt) <= gtol:
@@ -470,7 +473,6 @@ def integrator(rhs, event, event_uses_derivative):
         Returns (status, event, n, node_t, node_y, node_f, nfev): ``STEP_EVENT`` (``event``: which),
         ``STEP_BOUND`` or ``STEP_FAILED``; the first n nodes are valid.
         """
-        dim = y0.shape[0]
         n_events = len(directions)
         K = np.empty((N_STAGES + 1, dim))
         y = y0.copy()
@@ -525,5 +527,8 @@ def integrator(rhs, event, event_uses_derivative):
             if t == t_bound:
                 return STEP_BOUND, -1, n, node_t, node_y, node_f, nfev
 
-    return (rk_step, initial_step, advance, first_crossing, interpolated_event, bracket_root, refine_event,
-            integrate)
+    return SimpleNamespace(
+        error_norm=error_norm, hermite=hermite, hermite_accelerations=hermite_accelerations,
+        dense_coefficients=dense_coefficients, dense_value=dense_value, store_node=store_node,
+        rk_step=rk_step, initial_step=initial_step, advance=advance, interpolated_event=interpolated_event,
+        bracket_root=bracket_root, first_crossing=first_crossing, refine_event=refine_event, integrate=integrate)

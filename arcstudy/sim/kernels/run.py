@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from .biped import accelerations, apply_push, closed_loop, ground_reaction, momentum_xi
-from .dop853 import DENSE_NODES, dense_coefficients, dense_value
+from .dop853 import DENSE_NODES
 from .impact import impact_modes
 from .layout import (
     EDGE_SWING_CROSSING,
@@ -63,7 +63,7 @@ from .layout import (
     W_TAU,
 )
 from .model import com_at, swing_foot_at
-from .step import integrate_step
+from .step import dense_coefficients, dense_value, integrate_step
 from .jit import kernel
 
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from .biped import closed_loop_event, closed_loop_rhs, contact_margins, event_uses_derivative, event_values
-from .dop853 import N_STAGES, STEP_BOUND, STEP_FAILED, hermite_accelerations, integrator, store_node
+from .dop853 import N_STAGES, STEP_BOUND, STEP_FAILED, integrator
 from .layout import (
     EVENT_DIRECTIONS,
     EVENT_OUTCOMES,
@@ -116,10 +116,19 @@ def contact_dips(lift, slip, t, y, f, t_new, y_new, f_new, g_old, g_new, p, sett
 NEAR_NODE = 1e-3
 
 
-#: The DOP853 kernels of the biped's closed loop (``dop853.integrator``): the stepping and the event
-#: location of ``integrate_step``.
-(rk_step, initial_step, advance, first_crossing, interpolated_event, bracket_root, refine_event,
- integrate) = integrator(closed_loop_rhs, closed_loop_event, event_uses_derivative)
+#: The DOP853 kernels of the biped's closed loop (``dop853.integrator``, states of 10): the stepping,
+#: the event location and the dense output of ``integrate_step`` and ``run``.
+_DOP853 = integrator(closed_loop_rhs, closed_loop_event, event_uses_derivative, 10)
+hermite_accelerations = _DOP853.hermite_accelerations
+dense_coefficients = _DOP853.dense_coefficients
+dense_value = _DOP853.dense_value
+store_node = _DOP853.store_node
+initial_step = _DOP853.initial_step
+advance = _DOP853.advance
+interpolated_event = _DOP853.interpolated_event
+bracket_root = _DOP853.bracket_root
+first_crossing = _DOP853.first_crossing
+refine_event = _DOP853.refine_event
 
 
 @kernel

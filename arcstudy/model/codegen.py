@@ -13,6 +13,10 @@ Flavours of every function, emitted from the same expressions:
 * ``<name>_into(args..., out)`` (derivations with ``EMIT_INTO``) and ``<name>_at(state, p, out,
   offset)`` (with ``EMIT_AT``) fill a flat float array, for the numba kernels.
 
+A derivation's ``MERGED`` functions return several functions' outputs from one call (``<name>``
+and, with ``EMIT_AT``, ``<name>_at``), computing the sines and cosines they share once: each
+output bitwise its own function's.
+
 ``cache_dir()`` (``$ARCSTUDY_CACHE_DIR`` if set, else ``~/.cache/arcstudy``) is where the compiled
 kernels and the other caches of the package live. Writes are atomic (temp file + rename), so
 parallel workers can race safely.
@@ -23,7 +27,9 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import logging
+import math
 import os
+import re
 import sys
 import tempfile
 import time
@@ -56,20 +62,13 @@ def derivation_hash(derivation: str = BIPED) -> str:
     return h.hexdigest()[:16]
 
 
-def _emit_function(name, arg_groups, exprs, printer, vector, arg_names, into=False, at=None):
-    """One function's source; ``into``: ``<name>(args..., out)`` fills a flat float array instead
-    of returning a tuple (for numba kernels: no tuples mixing floats and integer zeros). ``at``
-    (``{group: offset}``, the derivation's ``EMIT_AT``): ``<name>(state, <other groups>, out,
-    offset)`` reads those groups from the one state vector at their offsets and fills
-    ``out[offset:offset + size]`` (the compiled kernels' hot path: scalars and an offset, no slices)."""
-    import sympy as sp
+#: A name that ``sympy.cse`` gives a subexpression (``x0``, ``x1``...): no argument is named so.
+_CSE_NAME = re.compile(r"\bx\d+\b")
 
-    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
-    if at is not None:
-        others = [group for group in arg_groups if group not in at]
-        lines = [f"def {name}({', '.join(('state', *others, 'out', 'offset'))}):"]
-    else:
-        lines = [f"def {name}({', '.join((*arg_groups, 'out') if into else arg_groups)}):"]
+
+def _unpack_lines(arg_groups, arg_names, at):
+    """The lines that bind each argument group's names (from the state at ``at``'s offsets)."""
+    lines = []
     for group in arg_groups:
         names = arg_names[group]
         if at is not None and group in at:
@@ -77,6 +76,64 @@ def _emit_function(name, arg_groups, exprs, printer, vector, arg_names, into=Fal
             lines.append(f"    {', '.join(names)}{',' if len(names) == 1 else ''} = {values}")
             continue
         lines.append(f"    {', '.join(names)}{',' if len(names) == 1 else ''} = {group}")
+    return lines
+
+
+def _emit_merged(name, parts, printer, arg_names, at=None):
+    """One scalar function returning the outputs of several functions in turn (``parts``: their
+    (argument groups, expressions)); with ``at``, ``<name>(state, <other groups>, out, offset)``
+    filling ``out[offset:]`` with them, as ``_emit_function``'s ``at`` flavour. Each function is
+    cse'd on its own exactly as ``_emit_function`` does, so that every output is bitwise the one
+    its own function gives; a subexpression whose text (its operands renamed to the merged
+    function's) an earlier one already computes is reused instead of computed again: the sines
+    and cosines of the angles the functions share, once."""
+    groups = [g for g in arg_names if any(g in args for args, _ in parts)]
+    if at is not None:
+        lines = [f"def {name}({', '.join(('state', *(g for g in groups if g not in at), 'out', 'offset'))}):"]
+    else:
+        lines = [f"def {name}({', '.join(groups)}):"]
+    lines += _unpack_lines(groups, arg_names, at)
+    seen, outs = {}, []
+    for _args, exprs in parts:
+        replacements, reduced = _cse(exprs)
+        rename = {}
+
+        def renamed(text, rename=rename):  # this part's renaming (bound now: B023)
+            return _CSE_NAME.sub(lambda m: rename[m.group(0)], text)
+        for sym, expr in replacements:
+            text = renamed(printer.doprint(expr))
+            if text not in seen:
+                seen[text] = f"x{len(seen)}"
+                lines.append(f"    {seen[text]} = {text}")
+            rename[str(sym)] = seen[text]
+        outs += [renamed(printer.doprint(expr)) for expr in reduced]
+    if at is not None:
+        lines += [f"    out[offset + {i}] = {text}" for i, text in enumerate(outs)]
+    else:
+        lines.append(f"    return ({', '.join(outs)},)")
+    return "\n".join(lines)
+
+
+def _cse(exprs):
+    """``sympy.cse`` as every emitted function applies it."""
+    import sympy as sp
+
+    return sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
+
+
+def _emit_function(name, arg_groups, exprs, printer, vector, arg_names, into=False, at=None):
+    """One function's source; ``into``: ``<name>(args..., out)`` fills a flat float array instead
+    of returning a tuple (for numba kernels: no tuples mixing floats and integer zeros). ``at``
+    (``{group: offset}``, the derivation's ``EMIT_AT``): ``<name>(state, <other groups>, out,
+    offset)`` reads those groups from the one state vector at their offsets and fills
+    ``out[offset:offset + size]`` (the compiled kernels' hot path: scalars and an offset, no slices)."""
+    replacements, reduced = _cse(exprs)
+    if at is not None:
+        others = [group for group in arg_groups if group not in at]
+        lines = [f"def {name}({', '.join(('state', *others, 'out', 'offset'))}):"]
+    else:
+        lines = [f"def {name}({', '.join((*arg_groups, 'out') if into else arg_groups)}):"]
+    lines += _unpack_lines(arg_groups, arg_names, at)
     for sym, expr in replacements:
         lines.append(f"    {sym} = {printer.doprint(expr)}")
     outs = []
@@ -104,7 +161,9 @@ def generate_source(derivation: str = BIPED) -> str:
     ----------
     derivation : str
         Module of ``arcstudy.model`` with ``derive()`` and ``ARG_NAMES`` (default: the biped's);
-        with ``EMIT_INTO = True`` it also gets an ``<name>_into(args..., out)`` flavour.
+        with ``EMIT_INTO = True`` it also gets an ``<name>_into(args..., out)`` flavour; each
+        entry ``name: (function, ...)`` of its ``MERGED`` becomes one function ``name`` (and
+        ``name_at`` with ``EMIT_AT``) giving those functions' outputs in turn, bitwise theirs.
     """
     import importlib
 
@@ -113,6 +172,9 @@ def generate_source(derivation: str = BIPED) -> str:
 
     module = importlib.import_module(f"{__package__}.{derivation}")
     functions = module.derive()
+    merged = getattr(module, "MERGED", {})
+    shapes = {n: spec[2] for n, spec in functions.items()}
+    shapes.update({n: (sum(math.prod(shapes[m]) for m in members),) for n, members in merged.items()})
     scalar_printer = PythonCodePrinter({"fully_qualified_modules": False, "standard": "python3"})
     vector_printer = NumPyPrinter()
     parts = [
@@ -120,7 +182,7 @@ def generate_source(derivation: str = BIPED) -> str:
         "from math import sin, cos, pi, sqrt",
         "import numpy",
         "",
-        f"SHAPES = {{{', '.join(f'{n!r}: {spec[2]!r}' for n, spec in functions.items())}}}",
+        f"SHAPES = {{{', '.join(f'{n!r}: {shape!r}' for n, shape in shapes.items())}}}",
         "",
     ]
     for name, (args, exprs, _shape) in functions.items():
@@ -135,6 +197,14 @@ def generate_source(derivation: str = BIPED) -> str:
         at = getattr(module, "EMIT_AT", None)
         if at is not None and any(group in at for group in args):
             parts.append(_emit_function(name + "_at", args, exprs, scalar_printer, False, module.ARG_NAMES, at=at))
+            parts.append("")
+    at = getattr(module, "EMIT_AT", None)
+    for name, members in merged.items():
+        pieces = [functions[m][:2] for m in members]
+        parts.append(_emit_merged(name, pieces, scalar_printer, module.ARG_NAMES))
+        parts.append("")
+        if at is not None:
+            parts.append(_emit_merged(name + "_at", pieces, scalar_printer, module.ARG_NAMES, at=at))
             parts.append("")
     return "\n".join(parts) + "\n"
 

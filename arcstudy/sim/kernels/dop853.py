@@ -5,8 +5,9 @@ event location, as compiled kernels written against a right-hand side passed in.
 
 * ``rhs(t, y, args, f)`` writes dy/dt at (t, y) into ``f``; ``args`` is the problem's own tuple
   (parameters, scratch), handed through untouched;
-* ``event(k, phase, t, y, f, args, g)`` writes the value of every event function at (t, y, f) into
-  ``g`` and returns ``g[k]``; ``phase`` is the caller's, e.g. to switch events on and off;
+* ``event(k, phase, t, y, f, args, g)`` returns the value of event function k at (t, y, f) (``g``:
+  scratch of one value per event it may use); ``phase`` is the caller's, e.g. to switch events on
+  and off;
 * ``event_uses_derivative(k)``: whether event k reads ``f`` (else a state on the interpolant is
   given no derivative, which saves a right-hand side per root-finding iteration).
 
@@ -496,7 +497,8 @@ def integrator(rhs, event, event_uses_derivative, dim):
         n = 1
         h_abs = initial_step(t, y, f, t_bound, rtol, atol, args, ytmp, ftmp)
         nfev += 1
-        event(0, phase, t, y, f, args, g_old)
+        for k in range(n_events):
+            g_old[k] = event(k, phase, t, y, f, args, g)
         while True:
             status, t_new, h, h_abs, evals = advance(t, y, f, t_bound, h_abs, rtol, atol, A, B, C, E3, E5, K,
                                                      y_new, ytmp, args)
@@ -505,7 +507,8 @@ def integrator(rhs, event, event_uses_derivative, dim):
                 return status, -1, n, node_t, node_y, node_f, nfev
             for i in range(dim):
                 f_new[i] = K[N_STAGES, i]
-            event(0, phase, t_new, y_new, f_new, args, g_new)
+            for k in range(n_events):
+                g_new[k] = event(k, phase, t_new, y_new, f_new, args, g)
             first, tau, slope = first_crossing(phase, t, y, f, t_new, y_new, f_new, g_old, g_new, directions, args,
                                                ytmp, ftmp, g)
             if first >= 0:

@@ -21,3 +21,7 @@ hip_at = kernel(generated.hip_at)
 hip_jacobian_at = kernel(generated.hip_jacobian_at)
 mass_matrix_ext_at = kernel(generated.mass_matrix_ext_at)
 contact_jacobians_ext_at = kernel(generated.contact_jacobians_ext_at)
+# several functions from one call, each output bitwise its own function's (``derivation.MERGED``)
+com_terms_at = kernel(generated.com_terms_at)        # com_jacobian, com_accel_bias
+event_terms_at = kernel(generated.event_terms_at)    # those, swing_foot, swing_foot_jacobian
+plant_terms_at = kernel(generated.plant_terms_at)    # mass_matrix, bias

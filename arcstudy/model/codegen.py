@@ -98,7 +98,7 @@ def _emit_merged(name, parts, printer, arg_names, at=None):
         replacements, reduced = _cse(exprs)
         rename = {}
 
-        def renamed(text):
+        def renamed(text, rename=rename):  # this part's renaming (bound now: B023)
             return _CSE_NAME.sub(lambda m: rename[m.group(0)], text)
         for sym, expr in replacements:
             text = renamed(printer.doprint(expr))

@@ -229,8 +229,10 @@ def resume_overhead(tmp: Path, quick: bool) -> dict:
     return {"resume_details": {"note": "no interruption landed before the sweep finished"}}
 
 
-#: The terrain Monte Carlo of ``mc_steps_per_s``: R = 0.5, roughness, walks, steps per walk.
-MC_RADIUS, MC_STD, MC_WALKS, MC_STEPS = 0.5, 0.010, 200, 100
+#: The terrain Monte Carlo of ``mc_steps_per_s``: R = 0.5, roughness, walks, steps per walk. The
+#: roughness keeps most walks walking (D360): the figure is a cost per simulated step, and at 1 cm,
+#: where nearly every walk now lifts off within ~7 steps (D330), it measured the cost per walk.
+MC_RADIUS, MC_STD, MC_WALKS, MC_STEPS = 0.5, 0.002, 200, 100
 #: Runs of those walks timed; the figures are the fastest (this shared host's speed drifts by tens of
 #: per cent from one run to the next: 6400-9300 steps/s in three runs in a row at load 3).
 MC_REPEATS = 3

@@ -111,6 +111,16 @@ def test_decision_sentence_names_the_choice_and_where_it_changes():
     assert "choose R = 0.5 m (cost of transport 0.04)" in text and "above (at 1000 steps: R = 0.75 m" in text
 
 
+def test_decision_sentence_says_when_no_radius_meets_any_requirement():
+    from arcstudy.report.figures.optimize import decision_sentence
+
+    table = pd.DataFrame({"required_mfpt": [10.0, 100.0], "height_std": 0.01, "radius": [np.nan, np.nan],
+                          "cost_of_transport": [np.nan, np.nan]})
+    text = decision_sentence(table, "this kind")
+    assert text.startswith("For a robot of this kind, no foot radius meets any requirement from 10 to 100 steps")
+    assert "nan" not in text and "choose" not in text
+
+
 def test_design_path_with_stick_landing_is_what_the_optimiser_sees():
     """The optimiser designs with a held landing; the surrogate at mu = inf agrees on such a path."""
     g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)

@@ -128,6 +128,12 @@ def decision_sentence(decision: pd.DataFrame, robot: str = "this kind") -> str:
     if rows.empty:
         return ""
     sigma = 1e3 * float(rows["height_std"].iloc[0])
+    if not np.isfinite(rows["radius"].to_numpy(float)).any():
+        low, high = float(rows["required_mfpt"].min()), float(rows["required_mfpt"].max())
+        span = f"{low:g} steps" if low == high else f"any requirement from {low:g} to {high:g} steps"
+        return (f"For a robot of {robot}, no foot radius meets {span} on ground of σ = {sigma:g} mm "
+                f"roughness: at no radius did the optimiser find a gait inside the limits that walks "
+                f"{low:g} steps on average before it falls.")
     middle = rows.iloc[len(rows) // 2]
 
     def choice(row):

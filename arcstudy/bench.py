@@ -323,13 +323,13 @@ def _step_profile(sim, q0, dq0, steps: int) -> dict:
     ``total`` is the run as the studies make it: the compiled step loop, one ``run_steps`` kernel
     call (``run_steps_kernel``) and the Python that turns its arrays into records
     (``records``). Inside the kernel, the split comes from the same run by the Python step loop
-    (``python_loop=True``: the same kernels one step at a time, bitwise the same run), timing each
+    (``Simulator.reference_run``: the same kernels one step at a time, bitwise the same run), timing each
     kernel call: ``integration_kernel``, ``statistics_kernel``, ``impact_kernel``;
     ``python_loop_total`` is that run's own total (what the compiled loop saves)."""
     from .sim.hybrid import Simulator
 
     py = Simulator(sim.biped, sim.path, engine="fast", rtol=sim.rtol, atol=sim.atol,
-                   sample_rate=sim.sample_rate, python_loop=True)
+                   sample_rate=sim.sample_rate)
     spent = {"integrate": 0.0, "statistics": 0.0, "impact": 0.0, "run_steps": 0.0}
 
     def timed(name, fn):
@@ -344,22 +344,22 @@ def _step_profile(sim, q0, dq0, steps: int) -> dict:
     original = sim.integrator.run_steps
     sim.integrator.run_steps = timed("run_steps", original)
 
-    def best_total(simulator):
+    def best_total(run):
         best = None
         for _ in range(5):
             for name in spent:
                 spent[name] = 0.0
             start = time.process_time()
-            simulator.run(q0, dq0, steps, record=True)
+            run(q0, dq0, steps, record=True)
             total = time.process_time() - start
             if best is None or total < best[0]:
                 best = (total, dict(spent))
         return best
     try:
-        compiled_total, compiled_parts = best_total(sim)
+        compiled_total, compiled_parts = best_total(sim.run)
     finally:
         sim.integrator.run_steps = original
-    python_total, parts = best_total(py)
+    python_total, parts = best_total(py.reference_run)
     per = 1e3 / steps
     return {"total": round(compiled_total * per, 4),
             "run_steps_kernel": round(compiled_parts["run_steps"] * per, 4),

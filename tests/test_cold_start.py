@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import pytest
-
 from conftest import REPO_ROOT, subprocess_env
 
 STABILITY = """name: cold
@@ -68,5 +68,7 @@ def test_a_study_compiles_only_the_kernels_its_spec_names():
         defaults = spec.options_model() if name != "soft_contact" else None
         if defaults is not None:
             assert spec.needed_kernels(defaults) == spec.kernels, name
-    reference = STUDIES["simulation"].options_model(engine="reference")
-    assert STUDIES["simulation"].needed_kernels(reference) == ()
+    # the scipy reference engine is the tests' (D311), not a study option; MuJoCo needs no kernels
+    with pytest.raises(ValueError, match="engine"):
+        STUDIES["simulation"].options_model(engine="reference")
+    assert STUDIES["simulation"].needed_kernels(SimpleNamespace(engine="mujoco")) == ()

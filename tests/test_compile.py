@@ -44,8 +44,9 @@ def test_the_kernel_and_python_share_one_outcome_table():
 def test_the_kernels_take_values_from_outside_the_engine_only_through_the_layout():
     """numba freezes a global's value into the machine code, and the cache key hashes the kernels'
     files and the values of ``kernels.layout``: so a kernel module imports from outside the
-    package only numpy, numba, math and (``model``) the generated model, and everything else
-    through ``layout``, which the key covers."""
+    package only numpy, numba, math, (``model``) the generated model and (``impact``) the impact
+    rule whose functions it compiles (``model.impact_rule``, a file the key hashes), and everything
+    else through ``layout``, which the key covers."""
     allowed = {"math", "numpy", "numba"}
     for path in KERNELS_DIR.glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
@@ -56,8 +57,11 @@ def test_the_kernels_take_values_from_outside_the_engine_only_through_the_layout
                 if not outside:
                     continue
                 where = (path.stem, "." * node.level + (node.module or ""))
-                assert where in {("layout", "...model.biped"), ("layout", "...model.params"), ("layout", "..outcomes"),
-                                 ("model", "...model.generated"), ("jit", "..compile")}, where
+                assert where in {("layout", "...model.impact_rule"), ("layout", "...model.params"),
+                                 ("layout", "..outcomes"), ("model", "...model.generated"), ("jit", "..compile"),
+                                 ("impact", "...model")}, where
+                if where == ("impact", "...model"):
+                    assert [alias.name for alias in node.names] == ["impact_rule"]
 
 
 def test_a_changed_kernel_source_or_constant_gives_another_cache_directory(tmp_path, monkeypatch):
@@ -83,7 +87,13 @@ def test_a_changed_kernel_source_or_constant_gives_another_cache_directory(tmp_p
     assert compile_module.sources_key(copy) == base
     monkeypatch.setattr(layout, "MODE_STICK", layout.MODE_LIFT)
     keys.add(compile_module.sources_key(copy))
-    assert len(keys) == 5
+    monkeypatch.undo()
+    # the impact rule the kernels compile (model/impact_rule.py) is hashed too
+    rule = tmp_path / "impact_rule.py"
+    rule.write_text(compile_module.IMPACT_RULE.read_text().replace("\n\n", "\n\n# another comment\n", 1))
+    monkeypatch.setattr(compile_module, "IMPACT_RULE", rule)
+    keys.add(compile_module.sources_key(copy))
+    assert len(keys) == 6
 
 
 #: A cold process that compiles one small entry point (``momentum_xi``: ~1/7 of ``run_steps``'s

@@ -1,10 +1,11 @@
-"""The fast engine's compiled step loop and compiled impact, against the Python step loop and
+"""The fast engine's compiled step loop and compiled impact, against the reference step loop and
 ``Biped.impact``.
 
 ``Simulator.run`` with the fast engine runs every step in one kernel call (``run_steps``: the
-integration, the statistics, the Coulomb impact and the new frame). The Python loop
-(``python_loop=True``) calls the same kernels one step at a time: the two must give the same run
-bit for bit, outcome, reason and statistics included, whichever way the run ends. The compiled
+integration, the statistics, the Coulomb impact and the new frame), or one step per call with the
+run's carry (a step controller's runs, ``step_at_a_time``). The reference step loop
+(``Simulator.reference_run``) sequences the same kernels in Python: all three must give the same
+run bit for bit, outcome, reason and statistics included, whichever way the run ends. The compiled
 impact (``sim.fast.compiled_impact``) solves the same KKT systems as ``Biped.impact`` by its own
 Gaussian elimination: the same mode pairs and verdicts, numbers equal to round-off. The reference
 engine's agreement with the fast one is tested in ``tests/test_fast_sim.py`` and
@@ -91,9 +92,15 @@ def test_compiled_impact_at_the_gaits_impacts(gaits, mu):
 
 
 def both_loops(g, q0, dq0, steps, record=True, ground=None, **kwargs):
-    runs = [Simulator(g.biped, g.path, engine="fast", python_loop=python, **kwargs).run(
-        q0, dq0, steps, record=record, ground=ground) for python in (False, True)]
-    return runs
+    """(run_steps in one call, the reference loop over the same kernels); run_steps one step per
+    call is checked against the first on the way."""
+    compiled = Simulator(g.biped, g.path, engine="fast", **kwargs).run(q0, dq0, steps, record=record, ground=ground)
+    stepwise = Simulator(g.biped, g.path, engine="fast", step_at_a_time=True, **kwargs).run(
+        q0, dq0, steps, record=record, ground=ground)
+    assert_same_run(compiled, stepwise)
+    python = Simulator(g.biped, g.path, engine="fast", **kwargs).reference_run(q0, dq0, steps, record=record,
+                                                                                ground=ground)
+    return compiled, python
 
 
 def assert_same_run(compiled, python):
@@ -185,3 +192,23 @@ def test_compiled_loop_without_recording_has_the_recorded_runs_steps(gaits):
         assert a.min_normal_force == pytest.approx(b.min_normal_force, rel=1e-12)
         assert a.max_friction_ratio == pytest.approx(b.max_friction_ratio, rel=1e-12)
         assert a.tracking_error == pytest.approx(b.tracking_error, rel=1e-6, abs=1e-14)
+
+
+@pytest.mark.parametrize("ground", [[-0.02, 0.01, 0.0], [0.015, -0.01, -0.005, 0.0]])
+def test_a_step_controlled_run_through_run_steps_is_the_reference_loop_s(gaits, ground):
+    """A step controller re-times each step after a change of level: its run takes ``run_steps``
+    one step per call, the controller choosing the path between calls; the reference loop, with
+    a controller of its own, makes the same choices and the same run, bit for bit."""
+    from arcstudy.analysis.stepping import StepController
+
+    g = gaits(0.5)
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    runs = []
+    for reference in (False, True):
+        sim = Simulator(g.biped, g.path, engine="fast", sample_rate=100.0,
+                        step_control=StepController(g.biped, g.gait, g.path))
+        runs.append((sim.reference_run if reference else sim.run)(q0, dq0, len(ground) + 1, ground=ground))
+    compiled, python = runs
+    assert compiled.status == "ok" and any(entry["retimed"] for entry in compiled.control)
+    assert_same_run(compiled, python)
+    assert compiled.control == python.control

@@ -41,7 +41,7 @@ def test_a_push_changes_the_velocities_as_the_impulse_momentum_balance_of_the_co
     g, q0, dq0 = gait
     biped, impulse = g.biped, 0.7
     x = np.concatenate([q0, dq0])
-    _sim(g, python_loop=True)._push(x, impulse)
+    _sim(g)._push(x, impulse)
     dq_jump = x[5:] - dq0
     # seven coordinates (q, x_H, y_H): De dqe = e_xH P + Jc^T Lambda, Jc dqe = 0 (the stance foot rolls)
     qe, _ = biped.extended_state(q0, dq0)
@@ -72,7 +72,7 @@ def test_the_compiled_push_is_the_python_push_and_a_forward_push_speeds_the_walk
     g, q0, dq0 = gait
     pushes = [0.0, 0.4, -0.3]
     compiled = _sim(g).run(q0, dq0, 4, record=False, ground=GROUND, push=pushes)
-    python = _sim(g, python_loop=True).run(q0, dq0, 4, record=False, ground=GROUND, push=pushes)
+    python = _sim(g).reference_run(q0, dq0, 4, record=False, ground=GROUND, push=pushes)
     nominal = _sim(g).run(q0, dq0, 4, record=False, ground=GROUND)
     assert compiled.status == python.status == nominal.status == "ok"
     for a, b in zip(compiled.steps, python.steps):

@@ -37,19 +37,22 @@ def _jacobians(biped, q):
 def assert_complementarity(biped, q, dq, imp, mus):
     """Each foot's impulse and post-impact contact velocity fit its mode, to TOL."""
     J1, J2 = _jacobians(biped, q)
-    scale = max(np.max(np.abs(biped.extended_state(q, dq)[1])), 1.0)
+    qe, dqe = biped.extended_state(q, dq)
+    scale = max(np.max(np.abs(dqe)), 1.0)
+    # impulses at the impulse scale: the largest momentum of the pre-impact state [N s]
+    tol_i = TOL * max(np.max(np.abs(biped.mass_matrix_ext(qe) @ dqe)), 1.0)
     for leg, J, mode, mu in ((1, J2, imp.modes[0], mus[0]), (0, J1, imp.modes[1], mus[1])):
         v = J @ imp.dqe_plus
         ix, iy = imp.impulses[leg]
         assert abs(iy * v[1]) <= TOL * scale * max(abs(iy), 1.0)  # normal complementarity
         if mode == "stick":
             np.testing.assert_allclose(v, 0.0, atol=TOL * scale)
-            assert iy >= -TOL and abs(ix) <= mu * iy + TOL
+            assert iy >= -tol_i and abs(ix) <= mu * iy + tol_i
         elif mode == "slide":
-            assert abs(v[1]) <= TOL * scale and iy >= -TOL
+            assert abs(v[1]) <= TOL * scale and iy >= -tol_i
             # tangential impulse on the cone's edge, opposing the slip (maximal dissipation)
-            assert ix == pytest.approx(-np.sign(v[0]) * mu * iy, abs=TOL)
-            assert ix * v[0] <= TOL
+            assert ix == pytest.approx(-np.sign(v[0]) * mu * iy, abs=tol_i)
+            assert ix * v[0] <= tol_i * scale
         else:
             np.testing.assert_allclose(imp.impulses[leg], 0.0, atol=0)
             assert v[1] >= -TOL * scale

@@ -45,6 +45,7 @@ thigh: {mass: 2.0, inertia: 0.03, com: 0.25}
 shank: {mass: 1.2, inertia: 0.06, com: 0.45}
 """
 
+#: (engine, run by the reference step loop)
 ENGINES = [("fast", False), ("fast", True), ("reference", True)]
 
 
@@ -55,13 +56,13 @@ def long_legs_at_paper_xi():
 
 
 # --- the integrators ---------------------------------------------------------------------------------
-@pytest.mark.parametrize(("engine", "python_loop"), ENGINES)
-def test_a_start_state_that_is_not_finite_is_integration_failed_in_both_engines(gaits, engine, python_loop):
+@pytest.mark.parametrize(("engine", "reference_loop"), ENGINES)
+def test_a_start_state_that_is_not_finite_is_integration_failed_in_both_engines(gaits, engine, reference_loop):
     g = gaits(0.5)
-    sim = Simulator(g.biped, g.path, engine=engine, python_loop=python_loop, sample_rate=0.0)
+    sim = Simulator(g.biped, g.path, engine=engine, sample_rate=0.0)
     q0, dq0 = cycle_start_state(g.biped, g.path, math.nan)  # sqrt(2 NaN): th3' is NaN
     assert math.isnan(dq0[4])
-    result = sim.run(q0, dq0, 3, record=False)
+    result = (sim.reference_run if reference_loop else sim.run)(q0, dq0, 3, record=False)
     assert result.status == "integration_failed"
     assert "not finite" in result.reason and "dth3" in result.reason
     assert [rec.status for rec in result.steps] == ["integration_failed"]
@@ -72,15 +73,15 @@ def test_a_start_state_that_is_not_finite_is_integration_failed_in_both_engines(
     assert len(pieces[-1].t) == 1 and math.isnan(x_end[9])
 
 
-@pytest.mark.parametrize(("engine", "python_loop"), ENGINES)
-def test_a_closed_loop_that_is_not_finite_ends_the_step_in_both_engines(gaits, engine, python_loop):
+@pytest.mark.parametrize(("engine", "reference_loop"), ENGINES)
+def test_a_closed_loop_that_is_not_finite_ends_the_step_in_both_engines(gaits, engine, reference_loop):
     # A finite start state on the path, but a gain that is NaN: every right-hand side is NaN, so the
     # first step size and every error estimate are too. Neither engine may try again forever.
     g = gaits(0.5)
     gains = Gains(kp=(math.nan, 2500.0, 2500.0, 2500.0), kd=(100.0,) * 4)
-    sim = Simulator(g.biped, g.path, gains=gains, engine=engine, python_loop=python_loop, sample_rate=0.0)
+    sim = Simulator(g.biped, g.path, gains=gains, engine=engine, sample_rate=0.0)
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c, h_error=(0.01, 0.0, 0.0, 0.0))
-    result = sim.run(q0, dq0, 3, record=False)
+    result = (sim.reference_run if reference_loop else sim.run)(q0, dq0, 3, record=False)
     assert result.status == "integration_failed", result.reason
     assert len(result.steps) == 1
     assert result.rhs_evaluations < 1000

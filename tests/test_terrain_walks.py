@@ -46,10 +46,13 @@ def test_walks_end_as_each_walk_run_with_its_records(cycle):
     alone = [terrain.walk(sim, q0, dq0, list(h)) for h in heights]
     assert list(zip(completed.tolist(), status)) == alone
     assert len({s for s in status if s != "ok"}) >= 2 and status[-1] == "ok" and completed[-1] == 40
-    # the Python step loop over the same kernels (no compiled loop): the same walks
+    # the reference step loop over the same kernels (no compiled loop): the same walks
     python = Simulator(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction, rtol=options.rtol,
-                       atol=options.atol, sample_rate=0.0, max_step_time=options.max_step_time, python_loop=True)
-    assert list(zip(*python.walks(q0, dq0, heights[:4]))) == alone[:4]
+                       atol=options.atol, sample_rate=0.0, max_step_time=options.max_step_time)
+    for h, walk in zip(heights[:4], alone[:4]):
+        result = python.reference_run(q0, dq0, len(h), record=False, ground=list(h))
+        ok = sum(1 for rec in result.steps if rec.status == "ok")
+        assert (len(h) if result.status == "ok" else ok, result.status) == walk
 
 
 def test_monte_carlo_does_not_depend_on_how_walks_are_grouped(monkeypatch):

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import impact_rule
 from .codegen import load_generated
 from .params import RobotParams
 
@@ -28,25 +29,12 @@ LEG_SWAP = np.array([
 ])
 
 
-#: Tolerance of the impact's mode checks (a held foot's separating velocity, a normal impulse, the
-#: friction cone), relative to the largest |q'e| and the largest momentum |De q'e| [-]; the floor
-#: keeps those scales positive at rest. The batched map (studies.stability_batch) and the compiled
-#: impact (``sim.kernels.impact``, through ``sim.kernels.layout``) use the same.
-IMPACT_TOLERANCE = 1e-10
-IMPACT_SCALE_FLOOR = 1e-12
-
-#: Contact modes of one foot at impact: held (no slip), sliding (the tangential impulse is
-#: -mu Iy sign(v_x+)), or lifting (no impulse, the foot moves up).
-CONTACT_MODES = ("stick", "slide", "lift")
-
-#: Order of preference when several mode pairs are consistent. The trailing foot lifting (no
-#: impulse) comes before sliding: as mu -> inf a slide with a vanishing normal impulse and a finite
-#: tangential one becomes consistent next to the lift-off, and the no-slip model's choice is the lift.
-TRAILING_ORDER = ("stick", "lift", "slide")
-
-#: Legacy names of the two cases the frictionless-limit model had (landing foot held, trailing foot
-#: held or lifting); every other mode pair is named "landing/trailing" (``"stick/slide"``).
-LEGACY_CASES = {("stick", "stick"): "both_stay", ("stick", "lift"): "lift_off"}
+#: The impact's rule (contact modes, their order, the consistency test and its tolerances, the
+#: verdicts) lives in ``model.impact_rule``; its names are re-exported here, by name.
+CONTACT_MODES = impact_rule.CONTACT_MODES
+IMPACT_TOLERANCE = impact_rule.IMPACT_TOLERANCE
+IMPACT_SCALE_FLOOR = impact_rule.IMPACT_SCALE_FLOOR
+LEGACY_CASES = impact_rule.LEGACY_CASES
 
 
 @dataclass
@@ -246,45 +234,34 @@ class Biped:
         J1, J2 = self.contact_jacobians_ext(qe)
         kinetic_before = 0.5 * dqe @ De @ dqe
         mu_landing, mu_trailing = _friction_pair(friction)
-        if "slide" not in landing:
-            mu_landing = np.inf  # a landing that may not slide is held whatever impulse it needs
+        mask = impact_rule.landing_mask(landing)
+        mu_landing = impact_rule.landing_friction(mu_landing, mask)
         mus = (mu_trailing, mu_landing)  # by leg: 0 = old stance (trailing), 1 = landing
-        scale_v = max(float(np.max(np.abs(dqe))), IMPACT_SCALE_FLOOR)
-        scale_i = max(float(np.max(np.abs(De @ dqe))), IMPACT_SCALE_FLOOR)
-        tol_v, tol_i = IMPACT_TOLERANCE * scale_v, IMPACT_TOLERANCE * scale_i
-
-        def options(mode, mu):
-            if mode != "slide":
-                return [(mode, 0.0)]
-            return [(mode, 1.0), (mode, -1.0)] if np.isfinite(mu) else []
-
+        tol_v, tol_i = impact_rule.mode_tolerances(float(np.max(np.abs(dqe))), float(np.max(np.abs(De @ dqe))))
         solutions = []
-        for mode2 in (m for m in CONTACT_MODES if m in landing):
-            for mode1 in TRAILING_ORDER:
-                for opt2 in options(mode2, mu_landing):
-                    for opt1 in options(mode1, mu_trailing):
-                        sol = _solve_modes(De, dqe, ((J1, opt1), (J2, opt2)), mus)
-                        if sol is None:
-                            continue
-                        dqe_plus, impulses = sol
-                        v = np.array([J1 @ dqe_plus, J2 @ dqe_plus])
-                        if all(_consistent(opt, impulses[leg], v[leg], mus[leg], tol_v, tol_i)
-                               for leg, opt in ((0, opt1), (1, opt2))):
-                            solutions.append(((mode2, mode1), dqe_plus, impulses, v))
+        for mode2, dir2, mode1, dir1 in impact_rule.mode_attempts(mu_landing, mu_trailing, mask):
+            mode1, mode2 = int(mode1), int(mode2)
+            feet = ((J1, (CONTACT_MODES[mode1], dir1)), (J2, (CONTACT_MODES[mode2], dir2)))
+            sol = _solve_modes(De, dqe, feet, mus)
+            if sol is None:
+                continue
+            dqe_plus, impulses = sol
+            v = np.array([J1 @ dqe_plus, J2 @ dqe_plus])
+            if (impact_rule.mode_consistent(mode1, dir1, *impulses[0], *v[0], mu_trailing, tol_v, tol_i)
+                    and impact_rule.mode_consistent(mode2, dir2, *impulses[1], *v[1], mu_landing, tol_v, tol_i)):
+                solutions.append(((CONTACT_MODES[mode2], CONTACT_MODES[mode1]), dqe_plus, impulses, v))
         consistent = tuple(s[0] for s in solutions)
         held_impulses = None
         if solutions:
             modes, dqe_plus, impulses, v = solutions[0]
         else:
-            # no consistent pair: report the held impact (the released one when held pulls the old
-            # stance foot down), as the frictionless-limit model did
             held = ((J1, ("stick", 0.0)), (J2, ("stick", 0.0)))
             dqe_plus, held_impulses = _solve_modes(De, dqe, held, mus)
             impulses = held_impulses
-            modes = ("stick", "stick")
-            if held_impulses[0, 1] < 0.0:
-                modes = ("stick", "lift")
-                dqe_plus, impulses = _solve_modes(De, dqe, ((J1, ("lift", 0.0)), held[1]), mus)
+            trailing = impact_rule.fallback_trailing_mode(held_impulses[0, 1])
+            modes = ("stick", CONTACT_MODES[trailing])
+            if trailing != impact_rule.MODE_STICK:
+                dqe_plus, impulses = _solve_modes(De, dqe, ((J1, (modes[1], 0.0)), held[1]), mus)
             v = np.array([J1 @ dqe_plus, J2 @ dqe_plus])
         return impact_result(LEG_SWAP @ np.asarray(q, float), LEG_SWAP @ dqe_plus[:5], dqe_plus, impulses, v,
                              modes, consistent, held_impulses, mus, kinetic_before,
@@ -315,18 +292,8 @@ def impact_result(q_plus, dq_plus, dqe_plus, impulses, velocities, modes, consis
     kinetic_before, kinetic_after : float
         Kinetic energy [J].
     """
-    failure, reason = "", ""
-    mu_landing = mus[1]
-    if not consistent:
-        reason = _no_mode_reason(held_impulses, max(mus))
-        failure = "impact_inadmissible"
-    elif modes[0] == "slide":
-        failure = "slip"
-        reason = (f"impact: the landing foot slides (it needs |Ix|/Iy > {mu_landing:g}): the new "
-                  "stance foot slips")
-    elif modes[0] == "lift":
-        failure = "impact_inadmissible"
-        reason = "impact: the landing foot bounces off (no impulse, moving up)"
+    failure, reason = impact_rule.failure_reason(bool(consistent), CONTACT_MODES.index(modes[0]), held_impulses,
+                                                 mus[1], mus[0])
     velocities = np.asarray(velocities, float)
     dqe_plus = np.asarray(dqe_plus, float)
     return ImpactResult(
@@ -334,7 +301,7 @@ def impact_result(q_plus, dq_plus, dqe_plus, impulses, velocities, modes, consis
         dq=np.asarray(dq_plus, float),
         dq_unswapped=dqe_plus[:5],
         dqe_plus=dqe_plus,
-        case=LEGACY_CASES.get(tuple(modes), "/".join(modes)),
+        case=impact_rule.case_name(*modes),
         impulses=np.asarray(impulses, float),
         admissible=not failure,
         reason=reason,
@@ -395,25 +362,3 @@ def _solve_modes(De, dqe, feet, mus):
             iy = lam[item[1]]
             impulses[leg] = (-item[2] * iy, iy)
     return sol[:7], impulses
-
-
-def _consistent(option, impulse, velocity, mu, tol_v, tol_i) -> bool:
-    """Whether one foot's impulse and post-impact contact velocity fit its mode (Coulomb, inelastic)."""
-    mode, direction = option
-    ix, iy = impulse
-    if mode == "stick":
-        if np.isinf(mu):
-            return iy >= -tol_i
-        return iy >= -tol_i and abs(ix) <= mu * iy + tol_i
-    if mode == "slide":
-        return iy >= -tol_i and direction * velocity[0] > tol_v
-    return velocity[1] > tol_v
-
-
-def _no_mode_reason(held_impulses, mu) -> str:
-    (ix1, iy1), (ix2, iy2) = held_impulses
-    if np.isinf(mu):
-        return ("impact: neither case is consistent (held, the old stance foot would be pulled down; "
-                "released, it would move into the ground)")
-    return (f"impact: no consistent combination of stick, slide and lift at mu = {mu:g} (held: Iy1 = "
-            f"{iy1:.3g}, Iy2 = {iy2:.3g} N s)")

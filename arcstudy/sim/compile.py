@@ -41,10 +41,14 @@ KERNELS_DIR = Path(__file__).resolve().with_name("kernels")
 KERNEL_MODULES = ("layout", "jit", "model", "biped", "dop853", "step", "impact", "run")
 
 
+#: The impact's rule, whose functions the kernels compile as they are (``kernels.impact``, D310).
+IMPACT_RULE = Path(__file__).resolve().parents[1] / "model" / "impact_rule.py"
+
+
 def kernel_sources(directory: Path = KERNELS_DIR) -> list[Path]:
-    """The files whose text the compiled machine code depends on: the kernels' modules and the
-    generated model they compile."""
-    return [*sorted(Path(directory).glob("*.py")), generated_path()]
+    """The files whose text the compiled machine code depends on: the kernels' modules, the impact
+    rule they compile and the generated model."""
+    return [*sorted(Path(directory).glob("*.py")), IMPACT_RULE, generated_path()]
 
 
 def _layout_values() -> str:
@@ -231,7 +235,9 @@ def _call(kern, name: str, a: dict) -> None:
     p, coeffs, gains, settings, x0, dop = a["p"], a["coeffs"], a["gains"], a["settings"], a["x0"], a["dop"]
     model = (p, coeffs, gains, gains, settings)
     if name == "run_steps":
-        kern.run_steps(x0, 1, np.zeros(0), 1e-3, 200.0, 1, 1e-6, -1.0, *model, *dop, np.zeros((0, 7)))
+        carry = np.zeros(kern.C_SIZE)
+        carry[kern.C_TREAD_X] = -np.inf
+        kern.run_steps(x0, 1, np.zeros(0), 1e-3, 200.0, 1, 1e-6, -1.0, *model, *dop, np.zeros((0, 7)), carry)
     elif name == "impact_coulomb":
         pair = np.empty((2, 2))
         kern.impact_coulomb(x0, p, 1.0, 1.0, np.empty(5), np.empty(5), np.empty(7), pair, pair.copy(),

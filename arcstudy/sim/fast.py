@@ -143,9 +143,18 @@ class CompiledIntegrator:
         """xi = sigma^2 / 2 at the state x, from the compiled kernel (as ``run_steps`` computes it)."""
         return self.kernels.momentum_xi(np.ascontiguousarray(x, float), self.arguments[0], np.empty(5))
 
+    def new_carry(self):
+        """Where a run stands before its first step (``kernels.layout.C_*``): step 0, t = 0, the frame
+        at the origin, level ground behind, no upper tread to leave."""
+        carry = np.zeros(self.kernels.C_SIZE)
+        carry[self.kernels.C_TREAD_X] = -np.inf
+        return carry
+
     def run_steps(self, x0, steps, ground, max_step_time, check_rate, stride, ground_tolerance, disturb=None,
-                  plant=None, control=None):
-        """``kernels.run.run_steps`` from x0 (step frame): every step of a run in one call.
+                  plant=None, control=None, carry=None):
+        """``kernels.run.run_steps`` from x0 (step frame): ``steps`` steps of a run in one call,
+        from where ``carry`` says the run stands (``new_carry()``, a run's start, by default; updated
+        in place).
 
         ``disturb`` (rows per step: a push at the hip at the step's start [N s] and six sensor
         offsets), ``plant`` (the plant's parameter vector, its total mass) and ``control`` (the
@@ -164,7 +173,7 @@ class CompiledIntegrator:
         n, floats, ints, x_end, x, rows, nfev = self.kernels.run_steps(
             np.ascontiguousarray(x0, float), int(steps), ground, float(max_step_time), float(check_rate),
             int(stride), float(ground_tolerance), FLAT.th3_arm(self.path), p, coeffs, kp, kd, settings, *self.dop,
-            disturb)
+            disturb, self.new_carry() if carry is None else carry)
         self.nfev += nfev
         return n, floats, ints, x_end, x, rows
 

@@ -1,10 +1,14 @@
 """Full-order hybrid simulation of the controlled biped (five DoF, impacts, leg swap).
 
-``Simulator`` is the one step loop of both engines: it integrates a single-support phase with its
-integrator (``engine``: ``"reference"``, scipy's ``solve_ivp`` calling the closed loop in Python,
-``sim.scipy_integrator``; or ``"fast"``, the same closed loop and DOP853 compiled with numba,
-``sim.fast``), checks the swing foot's clearance, applies the impact map and moves the frame to the
-new stance foot. Each step is integrated in two phases: until th3 reaches the arming angle
+``Simulator`` runs the hybrid loop: it integrates a single-support phase, checks the swing foot's
+clearance, applies the impact map and moves the frame to the new stance foot, step after step. The
+loop lives once, in the compiled kernel ``run_steps`` (``sim/kernels/run.py``; docs/decisions
+D311): every run of the fast engine, the studies' engine, goes through it, in one call, or one
+step per call where a step controller chooses each step's path (``analysis.stepping``).
+``Simulator.reference_run`` is the independent reference: the same sequence written in Python over
+an integrator's single-step calls, which the scipy reference engine (``engine="reference"``,
+``sim.scipy_integrator``: ``solve_ivp`` calling the closed loop in Python) runs on, and which the
+tests run against ``run_steps``. Each step is integrated in two phases: until th3 reaches the arming angle
 (``GUARD_FRACTION`` of the step, or th3 = 0 on a step up), with no touchdown test (the swing foot
 leaves the ground at the start of a step and grazes it); then until the swing foot's lowest point
 comes down to the level it lands on. Step k may land on ground ``h_k`` above its stance foot's
@@ -137,15 +141,16 @@ class Simulator:
         ``scuff`` [m]; the studies' ``scuff_tolerance``.
     torque_free : bool
         Apply no torques (the unforced robot: for checking conservation of energy).
-    engine : {"reference", "fast"}
-        The integrator: scipy's ``solve_ivp`` on the Python closed loop, or the compiled kernels.
-    python_loop : bool
-        Run the step loop in Python even where the integrator has a compiled one (the fast
-        engine's ``run_steps``, which runs every step of ``run`` in one call); the two give the
-        same run (``tests/test_compiled_loop.py``). Only for checking one against the other.
+    engine : {"fast", "reference"}
+        The integrator: the compiled kernels (the studies'), or scipy's ``solve_ivp`` on the Python
+        closed loop, the independent reference engine of the tests (its runs take
+        ``reference_run``).
+    step_at_a_time : bool
+        Run the compiled loop one step per ``run_steps`` call even without a step controller (as a
+        controlled run does); the same run bit for bit (``tests/test_compiled_loop.py``).
     step_control : StepController, optional
         Chooses the path of each step at the start and after each impact (``analysis.stepping``:
-        re-timed paths, event feedback); the run then takes the Python step loop.
+        re-timed paths, event feedback); the compiled loop then runs one step per call.
     """
 
     biped: Biped
@@ -159,7 +164,7 @@ class Simulator:
     ground_tolerance: float = GROUND_TOLERANCE
     torque_free: bool = False
     engine: str = "reference"
-    python_loop: bool = False
+    step_at_a_time: bool = False
     step_control: object = None
     #: Where a drop's lower level begins: "swing_crossing" (th3 = 0, D30), "trailing_contact" (the
     #: stance foot's contact at the impact) or a distance ahead of the stance foot's foothold [m].
@@ -186,7 +191,7 @@ class Simulator:
         plant); raises where it cannot have it."""
         needed = (self.edge != "swing_crossing" or self.torque_limit is not None or noise is not None
                   or plant is not None)
-        if needed and (self.python_loop or self.step_control is not None or not hasattr(self.integrator, "run_steps")):
+        if needed and (self.step_control is not None or not hasattr(self.integrator, "run_steps")):
             raise ValueError("an edge other than swing_crossing, torque_limit, sensor noise and another plant "
                              "need the compiled step loop (fast engine, no step controller)")
         return needed
@@ -314,10 +319,26 @@ class Simulator:
         x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
         if not np.all(np.isfinite(x)):
             return self._refused(x)
-        control = self.step_control
         self._compiled_only(noise, plant)
-        if control is None and not self.python_loop and hasattr(self.integrator, "run_steps"):
-            return self._run_compiled(x, steps, record, ground, self._disturbance(steps, push, noise, plant))
+        if not hasattr(self.integrator, "run_steps"):  # the scipy reference engine has no compiled loop
+            return self.reference_run(q0, dq0, steps, record, ground, push)
+        return self._run_compiled(x, steps, record, ground, self._disturbance(steps, push, noise, plant))
+
+    def reference_run(self, q0, dq0, steps: int, record=True, ground=None, push=None) -> SimulationResult:
+        """``run`` by the reference step loop: the hybrid loop written in Python over the
+        integrator's single-step calls (``integrate``, ``statistics``, ``impact``), the step
+        controller's choices between them. The scipy reference engine's runs take it; with the fast
+        engine it is the independent check of ``run_steps`` (the same kernels sequenced in Python:
+        the same run bit for bit, ``tests/test_compiled_loop.py``) and the bench's split of a step
+        into its kernels. No study calls it. Sensor noise, another plant, torque limits and an edge
+        other than ``swing_crossing`` exist in the compiled loop only.
+        """
+        x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
+        if not np.all(np.isfinite(x)):
+            return self._refused(x)
+        if self.edge != "swing_crossing" or self.torque_limit is not None:
+            raise ValueError("an edge other than swing_crossing and torque_limit need the compiled step loop")
+        control = self.step_control
         if control is not None:
             self.use_path(control.start(x[:5], x[5:], _height(ground, 0)))
         t, x_origin, y_origin = 0.0, 0.0, 0.0
@@ -405,7 +426,7 @@ class Simulator:
         steps = ground.shape[1]
         completed, status = np.empty(len(ground), int), []
         self._compiled_only(noise, plants)
-        if self.python_loop or self.step_control is not None or not hasattr(self.integrator, "run_steps"):
+        if self.step_control is not None or not hasattr(self.integrator, "run_steps"):
             for w, heights in enumerate(ground):
                 result = self.run(q0, dq0, steps, record=False, ground=list(heights),
                                   push=None if push is None else push[w])
@@ -448,12 +469,32 @@ class Simulator:
         return check_rate, stride
 
     def _run_compiled(self, x, steps, record, ground, disturbance=(None, None, None)) -> SimulationResult:
-        """``run`` by the integrator's compiled step loop: the same steps, records and outcomes as
-        the Python loop below; only the reasons in words are made here, for the step that ended
-        the run."""
+        """``run`` by the compiled step loop ``run_steps``: in one call, or one step per call (a
+        step controller's choices between them, ``step_at_a_time``), the carry passing where the
+        run stands from one call to the next; only the reasons in words are made here, for the
+        step that ended the run."""
         check_rate, stride = self._stride(record)
-        n, floats, ints, x_end, x_last, rows = self.integrator.run_steps(
-            x, steps, ground, self.max_step_time, check_rate, stride, self.ground_tolerance, *disturbance)
+        control = self.step_control
+        k_ = self.integrator.kernels
+        carry = self.integrator.new_carry()
+        settings = (ground, self.max_step_time, check_rate, stride, self.ground_tolerance, *disturbance)
+        if control is None and not self.step_at_a_time:
+            n, floats, ints, x_end, x_last, rows = self.integrator.run_steps(x, steps, *settings, carry=carry)
+        else:
+            if control is not None:
+                self.use_path(control.start(x[:5], x[5:], _height(ground, 0)))
+            parts, x_last = [], x
+            for k in range(steps):
+                part = self.integrator.run_steps(x_last, 1, *settings, carry=carry)
+                parts.append(part)
+                if part[2][0, k_.I_END] != k_.END_NEXT:
+                    break
+                x_last = part[4]
+                if control is not None and k + 1 < steps:
+                    self.use_path(control.after_impact(x_last[:5], x_last[5:], _height(ground, k + 1),
+                                                       xi_pre=part[1][0, k_.R_XI_PRE], landed=_height(ground, k)))
+            n, x_end = len(parts), parts[-1][3]
+            floats, ints, rows = (np.concatenate([part[c] for part in parts]) for c in (1, 2, 5))
         k_ = self.integrator.kernels
         records = []
         status, why = OK, ""
@@ -490,7 +531,8 @@ class Simulator:
                                       max(0.0, -f[k_.R_CLEARANCE]) if math.isfinite(f[k_.R_CLEARANCE]) else 0.0,
                                       f[k_.R_BELOW]))
         trajectory = _trajectory(rows) if record else {}
-        return SimulationResult(records, trajectory, status, why, (x_last[:5], x_last[5:]), self.nfev)
+        return SimulationResult(records, trajectory, status, why, (x_last[:5], x_last[5:]), self.nfev,
+                                list(control.log) if control is not None else [])
 
     def _statistics(self, pieces, k, x_origin, record, levels):
         """Tracking error, ground reaction extremes and swing-foot clearance over a step (on

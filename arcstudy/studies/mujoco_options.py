@@ -13,9 +13,9 @@ from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, model_va
 Real = Annotated[float, Strict(), AllowInfNan(False)]
 Count = Annotated[int, Strict()]
 
-SimulationEngine = Literal["fast", "reference", "mujoco"]
-SIMULATION_ENGINE_HELP = ("simulator: 'fast' (numba-compiled DOP853, events refined on the step size), "
-                          "'reference' (scipy solve_ivp DOP853; they agree to ~1e-12), or 'mujoco' (the same "
+SimulationEngine = Literal["fast", "mujoco"]
+SIMULATION_ENGINE_HELP = ("simulator: 'fast' (numba-compiled DOP853, events refined on the step size; the tests "
+                          "check it against an independent scipy engine, to ~1e-12), or 'mujoco' (the same "
                           "controller on MuJoCo's soft-contact plant, settings in simulation.mujoco; needs "
                           "pip install 'arcstudy[mujoco]') [-]")
 

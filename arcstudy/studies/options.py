@@ -23,9 +23,11 @@ SPEED_HELP = (f"or {PAPER_SPEED}: the paper robot's speed on its calibrated cycl
               f"{PAPER_XI_C:g}), what a robot file that states no speed gives; a robot file sets it [m/s]")
 
 
-Engine = Literal["fast", "reference"]
-ENGINE_HELP = ("simulator: 'fast' (numba-compiled DOP853, events refined on the step size) or "
-               "'reference' (scipy solve_ivp DOP853); they agree to ~1e-12 [-]")
+#: The studies' simulator. The scipy reference engine (``Simulator(engine="reference")``) is the tests'
+#: independent check of it, not a study option (docs/decisions D311).
+Engine = Literal["fast"]
+ENGINE_HELP = ("simulator: 'fast' (numba-compiled DOP853, events refined on the step size; the tests check "
+               "it against an independent scipy solve_ivp engine, to ~1e-12) [-]")
 
 
 class StudyOptions(BaseModel):

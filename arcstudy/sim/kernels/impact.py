@@ -1,28 +1,17 @@
 """The impact map with Coulomb friction at both feet, every mode pair (``model.biped.Biped.impact``),
 as compiled kernels."""
 
-import math
-
 import numpy as np
 
-from .layout import (
-    IMPACT_SCALE_FLOOR,
-    IMPACT_TOLERANCE,
-    IMPACT_WORK,
-    LANDING_ORDER,
-    MODE_LIFT,
-    MODE_SLIDE,
-    MODE_STICK,
-    TRAILING_ORDER_CODES,
-)
-from .model import contact_jacobians_ext_at, hip_at, hip_jacobian_at, mass_matrix_ext_at
+from ...model import impact_rule
 from .jit import kernel
-
+from .layout import ALL_MODES, IMPACT_WORK, MODE_SLIDE, MODE_STICK
+from .model import contact_jacobians_ext_at, hip_at, hip_jacobian_at, mass_matrix_ext_at
 
 # --- the impact map: Coulomb friction at both feet, every mode pair ---------------------------------
-# Mode codes and orders (``MODE_STICK``, ``MODE_SLIDE``, ``MODE_LIFT``, ``LANDING_ORDER``,
-# ``TRAILING_ORDER_CODES``) are written into the compiled module by ``sim.compile`` from
-# ``model.biped.CONTACT_MODES`` and ``TRAILING_ORDER``: one table for both engines.
+# Which mode pairs are tried, in what order, when a pair is consistent and what the verdict is: the
+# rule of ``model.impact_rule``, compiled below from its own functions (D310). What is written here
+# is the linear algebra of one mode pair, by Gaussian elimination.
 
 
 @kernel
@@ -128,16 +117,13 @@ def _contact_velocities(J, dqe, v):
         v[r // 2, r % 2] = s
 
 
-@kernel
-def _mode_consistent(mode, direction, ix, iy, vx, vy, mu, tol_v, tol_i):
-    """``model.biped._consistent``: one foot's impulse and post-impact contact velocity fit its mode."""
-    if mode == MODE_STICK:
-        if math.isinf(mu):
-            return iy >= -tol_i
-        return iy >= -tol_i and abs(ix) <= mu * iy + tol_i
-    if mode == MODE_SLIDE:
-        return iy >= -tol_i and direction * vx > tol_v
-    return vy > tol_v
+#: The impact's rule (``model.impact_rule``, D310), compiled as it is: the same function objects
+#: ``Biped.impact`` and the stability batch call, not a copy of them.
+mode_attempts = kernel(impact_rule.mode_attempts)
+mode_tolerances = kernel(impact_rule.mode_tolerances)
+mode_consistent = kernel(impact_rule.mode_consistent)
+fallback_trailing_mode = kernel(impact_rule.fallback_trailing_mode)
+impact_failure = kernel(impact_rule.failure)
 
 
 @kernel
@@ -151,9 +137,9 @@ def impact_coulomb(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp
 def impact_modes(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp, v, held, consistent,
                  first_only):
     """``Biped.impact`` at the pre-impact state x (10), every landing mode allowed: each mode pair
-    in the order of preference (landing stick, slide, lift; trailing stick, lift, slide; a sliding
-    foot +1 then -1) solved and checked, the first consistent one used; with none, the held impact
-    (released when it pulls the old stance foot down).
+    of the rule's ``mode_attempts`` (its order of preference) solved and checked by its
+    ``mode_consistent``, the first consistent one used; with none, the held impact with the rule's
+    ``fallback_trailing_mode`` (released when held pulls the old stance foot down).
 
     Fills the swapped post-impact state ``q_plus``, ``dq_plus`` (5 each, the leg swap of
     ``model.biped.LEG_SWAP``), ``dqe_plus`` (7), ``imp`` and ``v`` (2, 2: impulses [N s] and contact
@@ -192,8 +178,8 @@ def impact_modes(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp, 
             J[a, b] = work[61 + 7 * a + b]
     momentum = np.empty(7)
     kinetic_before = 0.0
-    scale_v = IMPACT_SCALE_FLOOR
-    scale_i = IMPACT_SCALE_FLOOR
+    scale_v = 0.0
+    scale_i = 0.0
     for a in range(7):
         s = 0.0
         for b in range(7):
@@ -203,8 +189,7 @@ def impact_modes(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp, 
         scale_v = max(scale_v, abs(dqe[a]))
         scale_i = max(scale_i, abs(s))
     kinetic_before *= 0.5
-    tol_v = IMPACT_TOLERANCE * scale_v
-    tol_i = IMPACT_TOLERANCE * scale_i
+    tol_v, tol_i = mode_tolerances(scale_v, scale_i)
     cols = np.empty((4, 7))
     rws = np.empty((4, 7))
     kkt = np.empty((11, 11))
@@ -214,50 +199,44 @@ def impact_modes(x, p, mu_landing, mu_trailing, q_plus, dq_plus, dqe_plus, imp, 
     n_found = 0
     first2 = -1
     first1 = -1
-    for a2 in range(3):
-        mode2 = LANDING_ORDER[a2]
-        for a1 in range(3):
-            mode1 = TRAILING_ORDER_CODES[a1]
-            n2 = 1 if mode2 != MODE_SLIDE else (2 if math.isfinite(mu_landing) else 0)
-            n1 = 1 if mode1 != MODE_SLIDE else (2 if math.isfinite(mu_trailing) else 0)
-            if first_only and n_found > 0:
-                n2 = 0
-            for o2 in range(n2):
-                dir2 = 0.0 if mode2 != MODE_SLIDE else (1.0 if o2 == 0 else -1.0)
-                for o1 in range(n1):
-                    if first_only and n_found > 0:
-                        break
-                    dir1 = 0.0 if mode1 != MODE_SLIDE else (1.0 if o1 == 0 else -1.0)
-                    if not impact_modes_solve(De, momentum, J, mode1, dir1, mode2, dir2, mu_trailing,
-                                              mu_landing, cols, rws, kkt, sol, imp_try):
-                        continue
-                    _contact_velocities(J, sol, v_try)
-                    if (_mode_consistent(mode1, dir1, imp_try[0, 0], imp_try[0, 1], v_try[0, 0],
-                                         v_try[0, 1], mu_trailing, tol_v, tol_i)
-                            and _mode_consistent(mode2, dir2, imp_try[1, 0], imp_try[1, 1], v_try[1, 0],
-                                                 v_try[1, 1], mu_landing, tol_v, tol_i)):
-                        consistent[n_found, 0] = mode2
-                        consistent[n_found, 1] = mode1
-                        if n_found == 0:
-                            first2, first1 = mode2, mode1
-                            for b in range(7):
-                                dqe_plus[b] = sol[b]
-                            for leg in range(2):
-                                for c in range(2):
-                                    imp[leg, c] = imp_try[leg, c]
-                        n_found += 1
+    attempts = mode_attempts(mu_landing, mu_trailing, ALL_MODES)
+    for a in range(attempts.shape[0]):
+        if first_only and n_found > 0:
+            break
+        mode2 = int(attempts[a, 0])
+        dir2 = attempts[a, 1]
+        mode1 = int(attempts[a, 2])
+        dir1 = attempts[a, 3]
+        if not impact_modes_solve(De, momentum, J, mode1, dir1, mode2, dir2, mu_trailing,
+                                  mu_landing, cols, rws, kkt, sol, imp_try):
+            continue
+        _contact_velocities(J, sol, v_try)
+        if (mode_consistent(mode1, dir1, imp_try[0, 0], imp_try[0, 1], v_try[0, 0], v_try[0, 1], mu_trailing,
+                            tol_v, tol_i)
+                and mode_consistent(mode2, dir2, imp_try[1, 0], imp_try[1, 1], v_try[1, 0], v_try[1, 1],
+                                    mu_landing, tol_v, tol_i)):
+            consistent[n_found, 0] = mode2
+            consistent[n_found, 1] = mode1
+            if n_found == 0:
+                first2, first1 = mode2, mode1
+                for b in range(7):
+                    dqe_plus[b] = sol[b]
+                for leg in range(2):
+                    for c in range(2):
+                        imp[leg, c] = imp_try[leg, c]
+            n_found += 1
     found = n_found > 0
     if not found:
-        # the held impact, released when held pulls the old stance foot down (Biped.impact)
+        # the held impact, with the rule's fallback for the trailing foot (Biped.impact)
         impact_modes_solve(De, momentum, J, MODE_STICK, 0.0, MODE_STICK, 0.0, mu_trailing,
                            mu_landing, cols, rws, kkt, sol, imp)
         for leg in range(2):
             for c in range(2):
                 held[leg, c] = imp[leg, c]
-        first2, first1 = MODE_STICK, MODE_STICK
-        if imp[0, 1] < 0.0:
-            first1 = MODE_LIFT
-            impact_modes_solve(De, momentum, J, MODE_LIFT, 0.0, MODE_STICK, 0.0, mu_trailing,
+        first2 = MODE_STICK
+        first1 = fallback_trailing_mode(imp[0, 1])
+        if first1 != MODE_STICK:
+            impact_modes_solve(De, momentum, J, first1, 0.0, MODE_STICK, 0.0, mu_trailing,
                                mu_landing, cols, rws, kkt, sol, imp)
         for b in range(7):
             dqe_plus[b] = sol[b]

@@ -9,7 +9,7 @@ the PD gains [s^-2, s^-1] (``kp`` may carry disturbances after them, ``K_*``). E
 allocation-free inside the integration loop: scratch arrays live in a ``work`` vector (``W_*``).
 """
 
-from ...model.biped import CONTACT_MODES, IMPACT_SCALE_FLOOR, IMPACT_TOLERANCE, TRAILING_ORDER
+from ...model.impact_rule import ALL_MODES, FAILURE_NONE, MAX_MODE_PAIRS, MODE_LIFT, MODE_SLIDE, MODE_STICK
 from ...model.params import MODEL_PARAMETERS
 from ..outcomes import (
     OUTCOME_INTEGRATION_FAILED,
@@ -24,7 +24,8 @@ from ..outcomes import (
 
 #: Re-exported for the kernels, which take every value from outside the engine through this module
 #: (so that the cache key, which hashes this module's values, covers them).
-__all__ = ["IMPACT_SCALE_FLOOR", "IMPACT_TOLERANCE", "OUTCOME_INTEGRATION_FAILED", "OUTCOME_TRIP", "TH3_LIMIT"]
+__all__ = ["ALL_MODES", "FAILURE_NONE", "MAX_MODE_PAIRS", "MODE_LIFT", "MODE_SLIDE", "MODE_STICK",
+           "OUTCOME_INTEGRATION_FAILED", "OUTCOME_TRIP", "TH3_LIMIT"]
 
 # --- the model parameter vector p (``MODEL_PARAMETERS``) --------------------------------------------
 P_RADIUS = MODEL_PARAMETERS.index("radius")   # foot radius R [m]
@@ -91,22 +92,24 @@ EVENT_DIRECTIONS = (1.0, -1.0, -1.0, -1.0, -1.0, 1.0)
 EVENT_OUTCOMES = (OUTCOME_ROCKED_BACK, OUTCOME_LIFT_OFF, OUTCOME_SLIP,
                   OUTCOME_TOUCHDOWN, OUTCOME_NO_TOUCHDOWN, OUTCOME_NO_TOUCHDOWN)
 
-# --- contact modes of the impact (``model.biped.CONTACT_MODES``, one table for both engines) ----------
-MODE_STICK = CONTACT_MODES.index("stick")
-MODE_SLIDE = CONTACT_MODES.index("slide")
-MODE_LIFT = CONTACT_MODES.index("lift")
-#: The orders the compiled impact tries the modes in: landing foot stick, slide, lift; trailing foot
-#: as ``model.biped.TRAILING_ORDER``.
-LANDING_ORDER = tuple(range(len(CONTACT_MODES)))
-TRAILING_ORDER_CODES = tuple(CONTACT_MODES.index(mode) for mode in TRAILING_ORDER)
-#: At most this many consistent mode pairs (3 x 3 pairs, a sliding foot in either direction).
-MAX_MODE_PAIRS = 16
+# --- the impact: its contact modes, their orders and tolerances are ``model.impact_rule``'s (imported
+# above: MODE_*, ALL_MODES, MAX_MODE_PAIRS, FAILURE_NONE), which the kernels compile (D310).
 #: Floats of the impact's scratch vector: hip 0-1, its Jacobian 2-11, De 12-60, contact Jacobians 61-88.
 IMPACT_WORK = 89
 
 # --- run_steps' records ---------------------------------------------------------------------------------
 #: Columns of sample_step's rows (hybrid.TRAJECTORY_COLUMNS, with com_x and contact_x shifted).
 N_COLUMNS = 26
+#: Where a run stands between two ``run_steps`` calls (its ``carry``, read at the start and written at
+#: the end): the index of the next step, the time, the frame's origin (x, y), the height the last step
+#: landed on, and the x where the upper tread the next swing foot leaves ends (-inf: none).
+C_STEP = 0
+C_T = 1
+C_X_ORIGIN = 2
+C_Y_ORIGIN = 3
+C_LANDING_BEFORE = 4
+C_TREAD_X = 5
+C_SIZE = 6
 #: Columns of run_steps' per-step float records.
 R_T_START = 0
 R_DURATION = 1

@@ -7,8 +7,14 @@ import numpy as np
 
 from .biped import accelerations, apply_push, closed_loop, ground_reaction, momentum_xi
 from .dop853 import DENSE_NODES, dense_coefficients, dense_value
-from .impact import impact_modes
+from .impact import impact_failure, impact_modes
 from .layout import (
+    C_LANDING_BEFORE,
+    C_STEP,
+    C_T,
+    C_TREAD_X,
+    C_X_ORIGIN,
+    C_Y_ORIGIN,
     EDGE_SWING_CROSSING,
     EDGE_TRAILING_CONTACT,
     END_DIG,
@@ -23,8 +29,8 @@ from .layout import (
     I_TRAILING_MODE,
     K_MODE,
     K_NOISE,
+    FAILURE_NONE,
     MAX_MODE_PAIRS,
-    MODE_STICK,
     N_COLUMNS,
     OUTCOME_TOUCHDOWN,
     P_RADIUS,
@@ -202,7 +208,7 @@ def _append_rows(buf, n_buf, rows):
 
 @kernel
 def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_tolerance, th3_guard,
-              p, coeffs, kp, kd, settings, A, B, C, E3, E5, disturb):
+              p, coeffs, kp, kd, settings, A, B, C, E3, E5, disturb, carry):
     """``Simulator.run``'s step loop in one call: for each step its ground levels
     (``sim.ground.ground_levels``: step k lands on ``ground[k]``, 0 past the array), xi at its start,
     ``integrate_step``, ``sample_step`` (on ``max(int(duration check_rate), 20)`` instants, every
@@ -218,7 +224,10 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
     foot leaving the upper tread must stay above it until it passes the edge (``END_DIG``).
     ``disturb`` (rows per step, none past its rows): a horizontal impulse at the hip at the step's
     start [N s] (``apply_push``), and the six sensor offsets (K_NOISE) held through the step, when
-    ``kp`` carries disturbances.
+    ``kp`` carries disturbances. ``carry`` (C_SIZE, in and out: ``C_*``) is where the run stands:
+    steps ``carry[C_STEP]`` to ``carry[C_STEP] + steps - 1`` of a run are taken, so a run taken a
+    step per call (a step controller choosing each step's path between calls) is the run taken in
+    one call, bit for bit.
 
     Returns
     -------
@@ -256,14 +265,16 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
     if disturbed:
         kp = kp.copy()  # the sensor offsets change per step
     edge_mode = settings[S_EDGE_MODE]
-    tread_x = -math.inf  # the upper tread the swing foot leaves: it ends at this x (step frame)
-    t = 0.0
-    x_origin = 0.0
-    y_origin = 0.0
-    landing_before = 0.0
+    first = int(carry[C_STEP])
+    tread_x = carry[C_TREAD_X]  # the upper tread the swing foot leaves: it ends at this x (step frame)
+    t = carry[C_T]
+    x_origin = carry[C_X_ORIGIN]
+    y_origin = carry[C_Y_ORIGIN]
+    landing_before = carry[C_LANDING_BEFORE]
     nfev = 0
     n = 0
-    for k in range(steps):
+    for j in range(steps):
+        k = first + j
         # sim.ground.ground_levels and GroundLevels' properties
         landing = ground[k] if k < ground.shape[0] else 0.0
         takeoff = -landing_before if k > 0 else 0.0
@@ -279,7 +290,7 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
             if disturbed:
                 for i in range(6):
                     kp[K_NOISE + i] = disturb[k, 1 + i]
-        rec = floats[k]
+        rec = floats[j]
         rec[R_T_START] = t
         rec[R_XI_START] = momentum_xi(x, p, work)
         foothold = -radius * x[4]
@@ -289,7 +300,7 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
         code, nn, node_t, node_x, node_f, _, evals = integrate_step(
             x, t, t + max_step_time, p, coeffs, kp, kd, settings, A, B, C, E3, E5)
         nfev += evals
-        n = k + 1
+        n = j + 1
         t_lo = node_t[0]
         t_hi = node_t[nn - 1]
         n_grid = max(int((t_hi - t_lo) * check_rate), 20)
@@ -313,7 +324,7 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
         rec[R_MAX_RATIO] = stats[2]
         rec[R_CLEARANCE] = stats[3]
         rec[R_BELOW] = stats[4]
-        ints[k, I_OUTCOME] = code
+        ints[j, I_OUTCOME] = code
         # the drop's edge at an x: the swing foot over the stance level until it passes it
         edge_x = math.nan
         if landing < 0.0 and edge_mode != EDGE_SWING_CROSSING:
@@ -326,25 +337,25 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
             rec[R_TREAD] = window_clearance(node_t, node_x, node_f, nn, t_lo, t_hi, n_grid, p, tread_x, takeoff,
                                             math.inf)
         if code != OUTCOME_TOUCHDOWN:
-            ints[k, I_END] = END_OUTCOME
+            ints[j, I_END] = END_OUTCOME
             break
         if rec[R_TREAD] < -ground_tolerance:
-            ints[k, I_END] = END_DIG
+            ints[j, I_END] = END_DIG
             break
         if rec[R_CLEARANCE] < -ground_tolerance:
-            ints[k, I_END] = END_SCUFF
+            ints[j, I_END] = END_SCUFF
             break
         if edge_x < -radius * x_end[4]:
-            ints[k, I_END] = END_OFF_EDGE
+            ints[j, I_END] = END_OFF_EDGE
             break
         rec[R_XI_PRE] = momentum_xi(x_end, p, work)
         # the first consistent mode pair is the impact (the others are only listed: not needed here)
         _, mode2, mode1, found, _, _ = impact_modes(x_end, p, mu, mu, q_plus, dq_plus, dqe_plus,
                                                     imp, v, held, consistent, True)
-        ints[k, I_LANDING_MODE] = mode2
-        ints[k, I_TRAILING_MODE] = mode1
-        if not found or mode2 != MODE_STICK:
-            ints[k, I_END] = END_IMPACT
+        ints[j, I_LANDING_MODE] = mode2
+        ints[j, I_TRAILING_MODE] = mode1
+        if impact_failure(found, mode2) != FAILURE_NONE:  # the rule's verdict: slides or lifts
+            ints[j, I_END] = END_IMPACT
             break
         # new frame: the new contact point sits at -R th3_new, on the level just landed on
         swing_foot_at(x_end, p, work, W_FOOT)
@@ -358,6 +369,12 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
             x[i] = q_plus[i]
             x[5 + i] = dq_plus[i]
         t = t_hi
+        carry[C_STEP] = k + 1
+    carry[C_T] = t
+    carry[C_X_ORIGIN] = x_origin
+    carry[C_Y_ORIGIN] = y_origin
+    carry[C_LANDING_BEFORE] = landing_before
+    carry[C_TREAD_X] = tread_x
     return n, floats[:n], ints[:n], x_end, x, buf[:n_buf], nfev
 
 

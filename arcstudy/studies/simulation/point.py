@@ -16,7 +16,7 @@ from ..common import (PointFailure, base_row, failure_rows, gains_from, prepare,
 from ..control import controller_name, log_columns, step_controller
 
 SOLVER_SETTINGS = {"integrator": "DOP853: numba-compiled with scipy's tableau and step control (engine "
-                                 "'fast', default) or scipy solve_ivp (engine 'reference')",
+                                 "'fast', default)",
                    "events": "terminal, direction-aware; refined to |g| <= 1e-12 of its scale",
                    "default_rtol": DEFAULT_RTOL, "default_atol": DEFAULT_ATOL}
 

@@ -14,11 +14,14 @@ this is an opt-in for large sweeps; the sweep runner can hand it a chunk of poin
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ...analysis.poincare import DEFAULT_NODES, classify, spectral_operators
 from ...control.reference import H_0, H_Q, Q_0, Q_H, Q_TH3, extra_path_terms
-from ...model.biped import IMPACT_SCALE_FLOOR, IMPACT_TOLERANCE, LEGACY_CASES, LEG_SWAP
+from ...model import impact_rule as rule
+from ...model.biped import LEG_SWAP
 from ...model.codegen import load_generated
 
 __all__ = ["stability_batch"]
@@ -55,20 +58,17 @@ def _rows(values, shape):
     return out.reshape(out.shape[:-1] + shape)
 
 
-#: Mode pairs (landing, trailing) of ``Biped.impact`` at friction = inf, in its order of preference
-#: (no foot slides without a finite coefficient).
-_PAIRS = (("stick", "stick"), ("stick", "lift"), ("lift", "stick"), ("lift", "lift"))
-_BOUNCE = "impact: the landing foot bounces off (no impulse, moving up)"
-_NO_MODE = ("impact: neither case is consistent (held, the old stance foot would be pulled down; "
-            "released, it would move into the ground)")
+#: The mode pairs ``Biped.impact`` tries at friction = inf (no foot slides without a finite
+#: coefficient), in its order of preference: rows (landing mode, direction, trailing mode, direction).
+_ATTEMPTS = rule.mode_attempts(math.inf, math.inf, rule.ALL_MODES)
 
 
 def _impacts(gen, P, q, dq):
     """``Biped.impact`` at friction = inf for a batch: q, dq (N, 5) pre-impact; P (11, N) parameters.
 
-    Every mode pair is solved for the whole batch and checked as ``Biped.impact`` checks it (the
-    same tolerances), and the first consistent pair in its order of preference is used; with none,
-    the held impact is reported (released when held pulls the old stance foot down).
+    Every mode pair of the rule (``model.impact_rule``) is solved for the whole batch and checked
+    by the rule's consistency test, the first consistent pair is used; with none, the rule's
+    fallback (the held impact, released when held pulls the old stance foot down).
     """
     n = q.shape[0]
     qT = q.T
@@ -80,10 +80,17 @@ def _impacts(gen, P, q, dq):
     J = _rows(gen.contact_jacobians_ext_vec(qe.T, P), (4, 7))
     J1, J2 = J[:, :2], J[:, 2:]
     momentum = np.einsum("nij,nj->ni", De, dqe)
-    tol_v = IMPACT_TOLERANCE * np.maximum(np.max(np.abs(dqe), axis=1), IMPACT_SCALE_FLOOR)
-    tol_i = IMPACT_TOLERANCE * np.maximum(np.max(np.abs(momentum), axis=1), IMPACT_SCALE_FLOOR)
+    tol_v, tol_i = rule.mode_tolerances(np.max(np.abs(dqe), axis=1), np.max(np.abs(momentum), axis=1))
 
-    def solve(Jc):
+    def solve(landing, trailing):
+        """(dqe+, impulses (N, 2, 2) by leg: 0 trailing, 1 landing) of a pair of held or lifting
+        feet: a held foot's two contact rows in the KKT system, nothing for a lifting one."""
+        if rule.MODE_SLIDE in (landing, trailing):
+            raise ValueError("the batch solves held and lifting feet only (friction = inf)")
+        held = [leg for leg, mode in ((0, trailing), (1, landing)) if mode == rule.MODE_STICK]
+        if not held:
+            return dqe, np.zeros((n, 2, 2))
+        Jc = J if len(held) == 2 else (J1, J2)[held[0]]
         m = Jc.shape[1]
         kkt = np.zeros((n, 7 + m, 7 + m))
         kkt[:, :7, :7] = De
@@ -91,46 +98,45 @@ def _impacts(gen, P, q, dq):
         kkt[:, 7:, :7] = Jc
         rhs = np.concatenate([momentum, np.zeros((n, m))], axis=1)
         sol = np.linalg.solve(kkt, rhs[..., None])[..., 0]
-        return sol[:, :7], sol[:, 7:]
+        impulses = np.zeros((n, 2, 2))
+        for k, leg in enumerate(held):
+            impulses[:, leg] = sol[:, 7 + 2 * k:9 + 2 * k]
+        return sol[:, :7], impulses
 
-    zero = np.zeros((n, 2))
-    dqe_ss, imp_ss = solve(J)
-    dqe_sl, imp_sl = solve(J2)   # landing held, trailing released
-    dqe_ls, imp_ls = solve(J1)   # trailing held, landing released
-    solutions = {                # (dqe+, impulses (N, 2, 2) by leg: 0 trailing, 1 landing)
-        ("stick", "stick"): (dqe_ss, imp_ss.reshape(n, 2, 2)),
-        ("stick", "lift"): (dqe_sl, np.stack([zero, imp_sl], axis=1)),
-        ("lift", "stick"): (dqe_ls, np.stack([imp_ls, zero], axis=1)),
-        ("lift", "lift"): (dqe, np.zeros((n, 2, 2))),
-    }
-    velocity = {pair: np.stack([np.einsum("nj,nj->n", J1[:, k], v) for k in (0, 1)] +
-                               [np.einsum("nj,nj->n", J2[:, k], v) for k in (0, 1)], axis=1).reshape(n, 2, 2)
-                for pair, (v, _) in solutions.items()}
-
-    def fits(mode, leg, pair):  # Biped's _consistent at mu = inf
-        if mode == "stick":
-            return solutions[pair][1][:, leg, 1] >= -tol_i
-        return velocity[pair][:, leg, 1] > tol_v
-
-    consistent = np.stack([fits(pair[1], 0, pair) & fits(pair[0], 1, pair) for pair in _PAIRS], axis=1)  # (N, 4)
+    pairs = [(int(landing), int(trailing)) for landing, _, trailing, _ in _ATTEMPTS]
+    solutions = [solve(*pair) for pair in pairs]
+    velocity = [np.stack([np.einsum("nj,nj->n", J1[:, k], v) for k in (0, 1)] +
+                         [np.einsum("nj,nj->n", J2[:, k], v) for k in (0, 1)], axis=1).reshape(n, 2, 2)
+                for v, _ in solutions]
+    consistent = np.stack([
+        rule.mode_consistent(trailing, d1, imp[:, 0, 0], imp[:, 0, 1], vel[:, 0, 0], vel[:, 0, 1], math.inf,
+                             tol_v, tol_i)
+        & rule.mode_consistent(landing, d2, imp[:, 1, 0], imp[:, 1, 1], vel[:, 1, 0], vel[:, 1, 1], math.inf,
+                               tol_v, tol_i)
+        for (landing, d2, trailing, d1), (_, imp), vel in zip(_ATTEMPTS, solutions, velocity)], axis=1)  # (N, pairs)
     found = consistent.any(axis=1)
-    # the first consistent pair; with none, the held impact (released when held pulls the old
-    # stance foot down), which is inadmissible
-    chosen = np.where(found, np.argmax(consistent, axis=1), np.where(imp_ss[:, 1] < 0.0, 1, 0))
+    # the first consistent pair; with none, the rule's fallback from the held impact
+    held_impulses = solutions[pairs.index((rule.MODE_STICK, rule.MODE_STICK))][1]
+    fallback = rule.fallback_trailing_mode(held_impulses[:, 0, 1])
+    fallback_index = np.array([pairs.index((rule.MODE_STICK, mode)) for mode in fallback.tolist()], dtype=np.int64)
+    chosen = np.where(found, np.argmax(consistent, axis=1), fallback_index)
     rows = np.arange(n)
-    dqe_plus = np.stack([solutions[pair][0] for pair in _PAIRS])[chosen, rows]
-    impulses = np.stack([solutions[pair][1] for pair in _PAIRS])[chosen, rows]
-    v = np.stack([velocity[pair] for pair in _PAIRS])[chosen, rows]
-    bounce = found & (chosen >= 2)  # the landing foot lifts
-    modes = np.array(["/".join(pair) for pair in _PAIRS], dtype=object)[chosen]
+    dqe_plus = np.stack([s[0] for s in solutions])[chosen, rows]
+    impulses = np.stack([s[1] for s in solutions])[chosen, rows]
+    v = np.stack(velocity)[chosen, rows]
+    names = [(rule.CONTACT_MODES[landing], rule.CONTACT_MODES[trailing]) for landing, trailing in pairs]
+    verdicts = [rule.failure_reason(f, pairs[c][0], held_impulses[k], math.inf, math.inf)
+                for k, (f, c) in enumerate(zip(found.tolist(), chosen.tolist()))]
     trailing, landing = _ratio(impulses[:, 0]), _ratio(impulses[:, 1])
-    held_trailing, held_landing = np.isin(chosen, (0, 2)), np.isin(chosen, (0, 1))
+    held_trailing = np.array([pairs[c][1] == rule.MODE_STICK for c in chosen.tolist()], dtype=bool)
+    held_landing = np.array([pairs[c][0] == rule.MODE_STICK for c in chosen.tolist()], dtype=bool)
     return {
         "q": q @ LEG_SWAP.T, "dq": dqe_plus[:, :5] @ LEG_SWAP.T, "impulses": impulses,
-        "admissible": found & ~bounce,
-        "reason": np.where(found, np.where(bounce, _BOUNCE, ""), _NO_MODE).astype(object),
-        "case": np.array([LEGACY_CASES.get(pair, "/".join(pair)) for pair in _PAIRS], dtype=object)[chosen],
-        "impact_modes": modes, "impact_solutions": consistent.sum(axis=1).astype(np.int64),
+        "admissible": np.array([not failure for failure, _ in verdicts], dtype=bool),
+        "reason": np.array([reason for _, reason in verdicts], dtype=object),
+        "case": np.array([rule.case_name(*pair) for pair in names], dtype=object)[chosen],
+        "impact_modes": np.array(["/".join(pair) for pair in names], dtype=object)[chosen],
+        "impact_solutions": consistent.sum(axis=1).astype(np.int64),
         "friction_landing": landing, "friction_trailing": trailing,
         # ImpactResult.friction_required: the largest ratio of the held feet, 0 with none held
         "friction_required": np.where(held_trailing & held_landing, np.maximum(trailing, landing),

@@ -58,7 +58,7 @@ def assert_complementarity(biped, q, dq, imp, mus):
             assert v[1] >= -TOL * scale
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=80, deadline=None, derandomize=True)
 @given(**states, mu_landing=st.floats(0.0, 2.0), mu_trailing=st.floats(0.0, 2.0))
 def test_friction_impact_never_creates_energy_and_each_mode_is_complementary(
         radius, step, torso, dq, dth3, mu_landing, mu_trailing):
@@ -76,7 +76,7 @@ def test_friction_impact_never_creates_energy_and_each_mode_is_complementary(
         assert imp.failure == "slip"
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(**states)
 def test_large_friction_gives_the_held_impact(radius, step, torso, dq, dth3):
     """mu -> inf: the consistent mode pair and the impulses are those of the no-slip model."""

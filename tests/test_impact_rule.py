@@ -1,5 +1,5 @@
 """The impact's one rule (``model.impact_rule``) and the three routes that apply it: ``Biped.impact``
-(Python, LAPACK), the stability batch's ``_impacts`` (numpy over a batch, friction = inf) and the
+(Python, LAPACK), the stability batch's ``no_slip_impacts`` (numpy over a batch, friction = inf) and the
 fast engine's compiled impact (``sim.fast.compiled_impact``, numba, Gaussian elimination).
 
 The routes solve their KKT systems each in their own way, so they agree on the mode pair, the
@@ -25,7 +25,7 @@ from arcstudy.model.biped import Biped
 from arcstudy.model.codegen import load_generated
 from arcstudy.model.params import RobotParams
 from arcstudy.sim.fast import compiled_impact
-from arcstudy.studies.stability.batch import _impacts
+from arcstudy.studies.stability.batch import no_slip_impacts
 
 #: Round-off between the routes' solves, relative to the velocity and impulse scales (measured
 #: <= 6e-14 between LAPACK and the kernel's elimination; the batch stacks LAPACK's solves).
@@ -51,7 +51,7 @@ def _batch(bipeds, states):
     P = np.array([b.p for b in bipeds]).T
     q = np.array([s[0] for s in states])
     dq = np.array([s[1] for s in states])
-    return _impacts(gen, P, q, dq)
+    return no_slip_impacts(gen, P, q, dq)
 
 
 def assert_same_impact(got, ref, biped, q, dq, listed=True):

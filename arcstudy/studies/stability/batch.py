@@ -24,7 +24,7 @@ from ...model import impact_rule as rule
 from ...model.biped import LEG_SWAP
 from ...model.codegen import load_generated
 
-__all__ = ["stability_batch"]
+__all__ = ["no_slip_impacts", "stability_batch"]
 
 #: Equispaced samples of the crest search (``poincare_map``'s default ``dense``).
 DENSE = 241
@@ -63,7 +63,7 @@ def _rows(values, shape):
 _ATTEMPTS = rule.mode_attempts(math.inf, math.inf, rule.ALL_MODES)
 
 
-def _impacts(gen, P, q, dq):
+def no_slip_impacts(gen, P, q, dq):
     """``Biped.impact`` at friction = inf for a batch: q, dq (N, 5) pre-impact; P (11, N) parameters.
 
     Every mode pair of the rule (``model.impact_rule``) is solved for the whole batch and checked
@@ -226,7 +226,7 @@ def stability_columns(points, nodes: int = DEFAULT_NODES) -> tuple[dict, np.ndar
     h_f = np.stack([step, torso, L, L], axis=1)
     q_f = _configuration(h_f, th3_f)
     dq_f = -(s_f @ Q_H.T + Q_TH3)
-    imp = _impacts(gen, P, q_f, dq_f)
+    imp = no_slip_impacts(gen, P, q_f, dq_f)
     q_i, dq_i = imp["q"], imp["dq"]
     th3_i = q_i[:, 4]
     h_i = q_i @ H_Q.T + H_0

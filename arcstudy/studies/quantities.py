@@ -48,7 +48,7 @@ QUANTITIES: dict[str, Column] = {
     reason              | string  | -        | why the status is not ok, in words; empty when it is
     case                | string  | -        | stable | neutral | unstable | no_cycle
     impact_case         | string  | -        | both_stay | lift_off (held landing foot; trailing foot held or lifting), else the landing/trailing mode pair
-    engine              | string  | -        | simulator: fast (compiled) or reference (scipy)
+    engine              | string  | -        | simulator: fast (compiled) or mujoco (soft contact)
     delta_ss            | float64 | -        | single-support factor of the map delta_ss(th3_f)
     delta_sigma         | float64 | -        | angular-momentum ratio across the impact
     delta2              | float64 | -        | slope of the Poincaré map, delta_ss^2 delta_sigma^2

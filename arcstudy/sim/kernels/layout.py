@@ -91,6 +91,9 @@ EVENT_DIRECTIONS = (1.0, -1.0, -1.0, -1.0, -1.0, 1.0)
 #: The outcome (code of ``sim.outcomes.OUTCOMES``) of a step that event k ends.
 EVENT_OUTCOMES = (OUTCOME_ROCKED_BACK, OUTCOME_LIFT_OFF, OUTCOME_SLIP,
                   OUTCOME_TOUCHDOWN, OUTCOME_NO_TOUCHDOWN, OUTCOME_NO_TOUCHDOWN)
+#: The events whose failure can already hold where a step starts, in the order they are named
+#: there: an event k fails at t0 when EVENT_DIRECTIONS[k] g_k(t0) > 0 (the side a crossing leads to).
+START_CHECKS = (EV_LIFT_OFF, EV_SLIP, EV_ROCKED_BACK, EV_BEYOND_RANGE)
 
 # --- the impact: its contact modes, their orders and tolerances are ``model.impact_rule``'s (imported
 # above: MODE_*, ALL_MODES, MAX_MODE_PAIRS, FAILURE_NONE), which the kernels compile (D310).

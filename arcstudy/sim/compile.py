@@ -38,7 +38,7 @@ from ..model.codegen import cache_dir, generated_path
 
 #: The package of the kernels, and its modules in the order of their imports.
 KERNELS_DIR = Path(__file__).resolve().with_name("kernels")
-KERNEL_MODULES = ("layout", "jit", "model", "biped", "dop853", "step", "impact", "run")
+KERNEL_MODULES = ("layout", "jit", "model", "biped", "dop853", "step", "impact", "run", "probe")
 
 
 #: The impact's rule, whose functions the kernels compile as they are (``kernels.impact``, D310).
@@ -129,6 +129,24 @@ ENTRY_POINTS = ("run_steps", "impact_coulomb", "momentum_xi", "integrate_step", 
 STUDY_KERNELS = ("run_steps",)
 #: Seconds between the "still compiling" lines of a long compilation.
 HEARTBEAT_SECONDS = 10.0
+
+
+def njit_cached_in(directory: Path):
+    """A decorator: numba's nopython mode with numpy's error model (a division by zero gives
+    inf/NaN, and the integration then fails as data, instead of raising; no fast-math: it was
+    measured to gain 3 % and would change results at round-off), compiled on first call and cached
+    in ``directory``. numba's locator reads ``numba.config.CACHE_DIR`` when a function is decorated:
+    it is set for the decoration only, so other numba users keep their cache. Imports numba."""
+    import numba
+
+    def decorate(function):
+        previous = numba.config.CACHE_DIR
+        numba.config.CACHE_DIR = str(directory)
+        try:
+            return numba.njit(cache=True, error_model="numpy")(function)
+        finally:
+            numba.config.CACHE_DIR = previous
+    return decorate
 
 
 def _import_kernels():

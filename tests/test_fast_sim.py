@@ -125,4 +125,4 @@ def test_compiled_kernels_are_cached_in_the_directory_of_their_key(gaits):
     assert directory == numba_cache_dir() and directory.parent == cache_dir()
     index = {p.name.split("-")[0] for p in directory.glob("*/*.nbi")}
     assert {"step.integrate_step", "run.sample_step", "biped.closed_loop", "biped.mass_matrix_at",
-            "biped.bias_at", "run.run_steps"} <= index
+            "biped.plant_terms_at", "biped.event_terms_at", "run.run_steps"} <= index

@@ -4,8 +4,11 @@ reaction and the event functions of a single-support phase, as compiled kernels.
 import math
 
 from .layout import (
+    EV_BEYOND_RANGE,
     EV_LIFT_OFF,
+    EV_ROCKED_BACK,
     EV_SLIP,
+    EV_TOUCHDOWN,
     K_LIMIT,
     K_MODE,
     K_MODEL,
@@ -34,12 +37,12 @@ from .layout import (
     W_Z,
 )
 from .model import (
-    bias_at,
-    com_accel_bias_at,
-    com_jacobian_at,
+    com_terms_at,
+    event_terms_at,
     hip_jacobian_at,
     mass_matrix_at,
     momentum_row_at,
+    plant_terms_at,
     swing_foot_at,
     swing_foot_jacobian_at,
     zero_dynamics_row_at,
@@ -167,8 +170,7 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
     Gamma_i = D_i q'' + H_i; torque-free, the plant ``D q'' = -H`` is solved by a Cholesky
     factorisation (D is symmetric positive definite).
     """
-    mass_matrix_at(x, p, work, W_D)
-    bias_at(x, p, work, W_H)
+    plant_terms_at(x, p, work, W_D)  # D and H in one call (W_H = W_D + 25), their shared sines and cosines once
     tracking_terms(x, coeffs, kp, kd, work)
     for i in range(5):
         f[i] = x[5 + i]
@@ -235,8 +237,7 @@ def disturbed_accelerations(x, p, coeffs, kp, kd, work, f):
         zero_dynamics_row_at(x, p, work, W_Z)
         tracking_terms(x, coeffs, kp, kd, work)
         tracked_accelerations(work, W_Z, W_Z + 5, f)
-        mass_matrix_at(x, p, work, W_D)
-        bias_at(x, p, work, W_H)
+        plant_terms_at(x, p, work, W_D)
         saturated = False
         for i in range(4):
             tau = work[W_H + i]
@@ -262,8 +263,7 @@ def disturbed_accelerations(x, p, coeffs, kp, kd, work, f):
         for i in range(4):
             limit = kp[K_LIMIT + i]
             work[W_TAU + i] = min(max(work[W_TAU + i], -limit), limit)
-        mass_matrix_at(x, p, work, W_D)
-        bias_at(x, p, work, W_H)
+        plant_terms_at(x, p, work, W_D)
     for i in range(4):
         work[W_RHS + i] = work[W_TAU + i] - work[W_H + i]
     work[W_RHS + 4] = -work[W_H + 4]
@@ -288,8 +288,13 @@ def apply_push(x, p, impulse, work, dv):
 @kernel
 def ground_reaction(x, f, p, mass, gravity, work):
     """Stance-foot reaction (R_x, R_y) = M (x_G'', y_G'' + g) [N] into work[W_R:W_R+2] (eq. 60)."""
-    com_jacobian_at(x, p, work, W_J)
-    com_accel_bias_at(x, p, work, W_A)
+    com_terms_at(x, p, work, W_J)  # the CoM's Jacobian and acceleration bias (W_A = W_J + 10) at once
+    reaction_from_terms(f, mass, gravity, work)
+
+
+@kernel
+def reaction_from_terms(f, mass, gravity, work):
+    """``ground_reaction`` from the CoM's Jacobian and acceleration bias already in ``work``."""
     ax = work[W_A]
     ay = work[W_A + 1]
     for k in range(5):
@@ -308,7 +313,11 @@ def event_values(phase, x, f, p, settings, work, g):
     4 TH3_LIMIT - |th3| (beyond the range), 5 phase 1: the swing foot's vertical speed (upward:
     a lowest point above the landing level).
     """
-    ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+    if phase == 0:
+        ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+    else:  # the swing foot's terms too, from one generated call (W_J, W_A, W_FOOT, W_SJ in a row)
+        event_terms_at(x, p, work, W_J)
+        reaction_from_terms(f, settings[S_MASS], settings[S_GRAVITY], work)
     rx = work[W_R]
     ry = work[W_R + 1]
     g[0] = x[9]
@@ -319,9 +328,7 @@ def event_values(phase, x, f, p, settings, work, g):
         g[3] = x[4] - settings[S_TH3_GUARD]
         g[5] = 1.0
     else:
-        swing_foot_at(x, p, work, W_FOOT)
         g[3] = work[W_FOOT + 1] - settings[S_LANDING]
-        swing_foot_jacobian_at(x, p, work, W_SJ)
         vy = 0.0
         for k in range(5):
             vy += work[W_SJ + 5 + k] * x[5 + k]
@@ -331,8 +338,32 @@ def event_values(phase, x, f, p, settings, work, g):
 
 @kernel
 def event_value(k, phase, x, f, p, settings, work, g):
-    event_values(phase, x, f, p, settings, work, g)
-    return g[k]
+    """Event k alone at (x, f): ``event_values``' g[k], bitwise, from only the terms it needs
+    (the root searches evaluate one event many times: touchdown needs the swing foot alone).
+    ``g`` is not used."""
+    if k == EV_ROCKED_BACK:
+        return x[9]
+    if k == EV_LIFT_OFF or k == EV_SLIP:
+        ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
+        ry = work[W_R + 1]
+        if k == EV_LIFT_OFF:
+            return ry
+        mu = settings[S_FRICTION]
+        return mu * ry - abs(work[W_R]) if math.isfinite(mu) else 1.0
+    if k == EV_BEYOND_RANGE:
+        return TH3_LIMIT - abs(x[4])
+    if k == EV_TOUCHDOWN:
+        if phase == 0:
+            return x[4] - settings[S_TH3_GUARD]
+        swing_foot_at(x, p, work, W_FOOT)
+        return work[W_FOOT + 1] - settings[S_LANDING]
+    if phase == 0:  # EV_FOOT_RISES
+        return 1.0
+    swing_foot_jacobian_at(x, p, work, W_SJ)
+    vy = 0.0
+    for j in range(5):
+        vy += work[W_SJ + 5 + j] * x[5 + j]
+    return vy
 
 
 @kernel

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from .biped import accelerations, apply_push, closed_loop, ground_reaction, momentum_xi
+from .biped import accelerations, apply_push, closed_loop, momentum_xi, reaction_from_terms
 from .dop853 import DENSE_NODES, dense_coefficients, dense_value
 from .impact import impact_failure, impact_modes
 from .layout import (
@@ -64,11 +64,12 @@ from .layout import (
     W_COM,
     W_E,
     W_FOOT,
+    W_J,
     W_R,
     W_SIZE,
     W_TAU,
 )
-from .model import com_at, swing_foot_at
+from .model import com_at, event_terms_at, swing_foot_at
 from .step import integrate_step
 from .jit import kernel
 
@@ -130,7 +131,8 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
             closed_loop(xs, p, coeffs, kp, kd, torque_free, work, fs)
         else:
             accelerations(xs, p, coeffs, kp, kd, torque_free, work, fs)
-        ground_reaction(xs, fs, p, mass, gravity, work)
+        event_terms_at(xs, p, work, W_J)  # the ground reaction's and the swing foot's terms at once
+        reaction_from_terms(fs, mass, gravity, work)
         rx = work[W_R]
         ry = work[W_R + 1]
         for i in range(4):
@@ -138,7 +140,6 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
         min_ry = min(min_ry, ry)
         if ry > 0.0:
             max_ratio = max(max_ratio, abs(rx) / ry)
-        swing_foot_at(xs, p, work, W_FOOT)
         height = work[W_FOOT + 1]
         if 0 < j < n_grid:
             under = settings[S_BEHIND] if xs[4] > 0.0 else settings[S_LANDING]

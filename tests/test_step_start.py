@@ -63,18 +63,19 @@ def _sim(g, engine, **kwargs):
     return Simulator(g.biped, g.path, engine=engine, rtol=1e-8, atol=1e-8, sample_rate=0.0, **kwargs)
 
 
-@pytest.mark.parametrize("python_loop", [False, True])
-def test_a_normal_force_below_zero_just_after_a_step_down_is_a_lift_off_at_once(gait, python_loop):
+@pytest.mark.parametrize("reference_loop", [False, True])
+def test_a_normal_force_below_zero_just_after_a_step_down_is_a_lift_off_at_once(gait, reference_loop):
     g = gait
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
     for engine in ENGINES:
-        sim = _sim(g, engine, python_loop=python_loop)
-        landed = sim.run(q0, dq0, 1, record=False, ground=[DROP])
+        sim = _sim(g, engine)
+        run_ = sim.reference_run if reference_loop else sim.run  # the compiled loop, or the reference loop
+        landed = run_(q0, dq0, 1, record=False, ground=[DROP])
         assert landed.status == "ok"
         x_plus = np.concatenate(landed.final_state)
         reaction = independent_reaction(g, sim.gains, x_plus)
         assert reaction[1] < -0.05 * g.biped.total_mass * g.biped.robot.gravity  # clearly below zero
-        run = sim.run(q0, dq0, 5, record=False, ground=[DROP])
+        run = run_(q0, dq0, 5, record=False, ground=[DROP])
         assert run.status == "lift_off" and len(run.steps) == 2, (engine, run.status, run.reason)
         last = run.steps[-1]
         assert last.duration == 0.0 and "at the step's start" in run.reason

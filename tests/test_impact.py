@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 from arcstudy.control.reference import configuration
 from arcstudy.model.biped import LEG_SWAP, Biped
+from arcstudy.model.impact_rule import IMPACT_SCALE_FLOOR, IMPACT_TOLERANCE
 from arcstudy.model.params import RobotParams
 
 
@@ -33,8 +34,11 @@ def test_impact_never_creates_energy_and_stops_the_new_stance_foot(radius, step,
     np.testing.assert_allclose(J2 @ imp.dqe_plus, 0.0, atol=1e-10)
     if imp.case == "both_stay":
         np.testing.assert_allclose(J1 @ imp.dqe_plus, 0.0, atol=1e-10)
-        # zero to round-off counts as held (R = l, zero dq: both contact points coincide)
-        assert imp.impulses[0, 1] >= -1e-12 * max(1.0, np.abs(imp.impulses).max())
+        # zero to round-off counts as held (R = l, zero dq: both contact points coincide): the round-off
+        # of an impulse is the impact's tolerance at the momentum scale, IMPACT_TOLERANCE |De q'e|
+        qe_, dqe_ = biped.extended_state(q, dq)
+        momentum = np.abs(biped.mass_matrix_ext(qe_) @ dqe_).max()
+        assert imp.impulses[0, 1] >= -IMPACT_TOLERANCE * max(IMPACT_SCALE_FLOOR, momentum)
     else:
         np.testing.assert_allclose(imp.impulses[0], 0.0)
     # after the leg swap, the new single-support model sees the same hip velocity: the new stance

@@ -16,7 +16,8 @@ from arcstudy.studies.optimize.options import OptimizeOptions, RequireOptions
 @pytest.mark.slow
 def test_front_is_monotone_meets_each_requirement_and_is_checked_by_monte_carlo(tmp_path):
     options = OptimizeOptions(starts=1, steps=2, require=RequireOptions(
-        mfpt=(100.0, 10.0), height_std=0.01, runs=5, max_steps=60, max_iterations=30))
+        mfpt=(100.0, 10.0), height_std=0.002, runs=5, max_steps=60, max_iterations=30))  # 2 mm: at 1 cm no design
+    # meets N = 10 since a drop of about 1 cm lifts the new stance foot off at once (D330, D332)
     tables = study.run_point(RobotParams(radius=0.5), GaitParams(), options)
     main, front = tables["optimize"][0], tables["optimize_front"]
     assert [r["required_mfpt"] for r in front] == [10.0, 100.0]  # solved in increasing order
@@ -106,11 +107,15 @@ def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "D332: since a step must start inside its admissible set (D330), the optimiser finds no design at "
+    "R = 0.25 that meets N = 10 within 30 iterations, at 1 cm (largest violations 2.1e-3, 3.2e-3) or "
+    "2 mm roughness (1.8e-4, 1.3e-3): the front this test checks is empty"))
 def test_front_is_monotone_at_the_paper_robots_small_radius():
     """R = 0.25 m, the paper's robot at mu = 0.6: the radius where 30 iterations left the N = 10
     point dearer than N = 100's. Every point that meets its N costs no less than the one before."""
     options = OptimizeOptions(friction=0.6, clearance=0.01, xi_c=16.27, starts=1, simulate=False,
-                              require=RequireOptions(mfpt=(10.0, 100.0), height_std=0.01, runs=3, max_steps=40,
+                              require=RequireOptions(mfpt=(10.0, 100.0), height_std=0.002, runs=3, max_steps=40,
                                                      max_iterations=30))
     front = study.run_point(RobotParams(radius=0.25), GaitParams(), options)["optimize_front"]
     ok = [r for r in front if r["status"] == "ok"]

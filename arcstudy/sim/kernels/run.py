@@ -380,44 +380,14 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
 
 
 @kernel
-def window_clearance(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, x_limit, level, th3_max):
-    """The lowest swing-foot height above ``level`` at the statistics' interior instants (those of
-    ``step_clearance``) where the foot's lowest point is behind ``x_limit`` and th3 <= ``th3_max``
-    (inf where there are none) [m]: the clearance over a tread that ends at ``x_limit``."""
+def lowest_swing_height(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, x_limit, th3_max, behind, landing):
+    """The lowest swing-foot height above the ground under it at the statistics' interior instants
+    (``sample_step``'s, from the same interpolant): the ground is ``behind`` while th3 > 0 and
+    ``landing`` after; only instants where the foot's lowest point is behind ``x_limit`` and
+    th3 <= ``th3_max`` count (inf where there are none) [m]."""
     work = np.empty(W_SIZE)
     xs = np.zeros(10)
     low = math.inf
-    z = np.empty(2 * DENSE_NODES)
-    coef = np.empty((2 * DENSE_NODES, 10))
-    seg = 0
-    terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, 5)
-    step = (t_hi - t_lo) / n_grid
-    for j in range(1, n_grid):
-        ti = t_lo + j * step
-        moved = False
-        while seg < n - 2 and node_t[seg + 1] < ti:
-            seg += 1
-            moved = True
-        if moved:
-            terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, 5)
-        dense_value(z, coef, terms, ti, xs, 5)
-        if xs[4] > th3_max:
-            continue
-        swing_foot_at(xs, p, work, W_FOOT)
-        if work[W_FOOT] < x_limit:
-            low = min(low, work[W_FOOT + 1] - level)
-    return low
-
-
-# --- Monte Carlo: a walk's step without statistics ----------------------------------------------------------
-@kernel
-def step_clearance(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, settings):
-    """``sample_step``'s lowest swing-foot height above the ground under it (its ``min_height``, on
-    the same instants from the same interpolant, so equal to it bitwise), without the other
-    statistics: the one a walk's outcome needs (the scuff test) [m]."""
-    work = np.empty(W_SIZE)
-    xs = np.zeros(10)
-    min_height = math.inf
     z = np.empty(2 * DENSE_NODES)
     coef = np.empty((2 * DENSE_NODES, 10))
     seg = 0
@@ -432,7 +402,28 @@ def step_clearance(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, settings):
         if moved:
             terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, 5)
         dense_value(z, coef, terms, ti, xs, 5)  # the swing foot's position needs q alone
+        if xs[4] > th3_max:
+            continue
         swing_foot_at(xs, p, work, W_FOOT)
-        under = settings[S_BEHIND] if xs[4] > 0.0 else settings[S_LANDING]
-        min_height = min(min_height, work[W_FOOT + 1] - under)
-    return min_height
+        if work[W_FOOT] < x_limit:
+            under = behind if xs[4] > 0.0 else landing
+            low = min(low, work[W_FOOT + 1] - under)
+    return low
+
+
+@kernel
+def window_clearance(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, x_limit, level, th3_max):
+    """The lowest swing-foot height above ``level`` at the statistics' interior instants where the
+    foot's lowest point is behind ``x_limit`` and th3 <= ``th3_max`` (inf where there are none) [m]:
+    the clearance over a tread that ends at ``x_limit``."""
+    return lowest_swing_height(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, x_limit, th3_max, level, level)
+
+
+# --- Monte Carlo: a walk's step without statistics ----------------------------------------------------------
+@kernel
+def step_clearance(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, settings):
+    """``sample_step``'s lowest swing-foot height above the ground under it (its ``min_height``, on
+    the same instants from the same interpolant, so equal to it bitwise), without the other
+    statistics: the one a walk's outcome needs (the scuff test) [m]."""
+    return lowest_swing_height(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, math.inf, math.inf,
+                               settings[S_BEHIND], settings[S_LANDING])

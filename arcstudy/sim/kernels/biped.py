@@ -47,10 +47,10 @@ from .model import (
     swing_foot_jacobian_at,
     zero_dynamics_row_at,
 )
-from .jit import adapter, kernel
+from .jit import adapter, leaf
 
 
-@kernel
+@adapter
 def tracking_terms(x, coeffs, kp, kd, work):
     """The tracking law's part of the closed loop at x, which does not involve the dynamics.
 
@@ -120,7 +120,7 @@ def tracking_terms(x, coeffs, kp, kd, work):
     work[W_VQ + 4] = 0.0
 
 
-@kernel
+@adapter
 def tracked_accelerations(work, row, h4, f):
     """q'' of the tracked closed loop into f[5:], from the unactuated row of the dynamics.
 
@@ -140,7 +140,7 @@ def tracked_accelerations(work, row, h4, f):
         f[5 + i] = work[W_CQ + i] * ddth3 + work[W_VQ + i]
 
 
-@kernel
+@leaf
 def accelerations(x, p, coeffs, kp, kd, torque_free, work, f):
     """f = [q', q''] of the closed loop at x, the integrator's right-hand side.
 
@@ -161,7 +161,7 @@ def accelerations(x, p, coeffs, kp, kd, torque_free, work, f):
         f[i] = x[5 + i]
 
 
-@kernel
+@leaf
 def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
     """f = [q', q''] of the closed loop at x; leaves D, H, the torques and e in ``work``.
 
@@ -190,7 +190,7 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
     plant_solve(work, f)
 
 
-@kernel
+@leaf
 def plant_solve(work, f):
     """q'' of the plant D q'' = rhs into f[5:], D from ``work[W_D:]`` and rhs from ``work[W_RHS:]``,
     by a Cholesky factorisation (D = L L^T, symmetric positive definite), indexing the work vector
@@ -219,7 +219,7 @@ def plant_solve(work, f):
         f[5 + i] = s / work[W_L + 5 * i + i]
 
 
-@kernel
+@leaf
 def disturbed_accelerations(x, p, coeffs, kp, kd, work, f):
     """f = [q', q''] of the disturbed closed loop (``kp`` carries the disturbances, K_*).
 
@@ -270,7 +270,7 @@ def disturbed_accelerations(x, p, coeffs, kp, kd, work, f):
     plant_solve(work, f)
 
 
-@kernel
+@leaf
 def apply_push(x, p, impulse, work, dv):
     """A horizontal impulse ``impulse`` [N s] at the hip, applied to the state x in place:
     q' += D^-1 J_x^T P, J_x the hip's horizontal row of its Jacobian. The stance foot's rolling
@@ -285,14 +285,14 @@ def apply_push(x, p, impulse, work, dv):
         x[5 + i] += dv[5 + i]
 
 
-@kernel
+@adapter
 def ground_reaction(x, f, p, mass, gravity, work):
     """Stance-foot reaction (R_x, R_y) = M (x_G'', y_G'' + g) [N] into work[W_R:W_R+2] (eq. 60)."""
     com_terms_at(x, p, work, W_J)  # the CoM's Jacobian and acceleration bias (W_A = W_J + 10) at once
     reaction_from_terms(f, mass, gravity, work)
 
 
-@kernel
+@adapter
 def reaction_from_terms(f, mass, gravity, work):
     """``ground_reaction`` from the CoM's Jacobian and acceleration bias already in ``work``."""
     ax = work[W_A]
@@ -304,7 +304,7 @@ def reaction_from_terms(f, mass, gravity, work):
     work[W_R + 1] = mass * (ay + gravity)
 
 
-@kernel
+@leaf
 def event_values(phase, x, f, p, settings, work, g):
     """The five event functions at (x, f) into g (disabled ones are held at +1).
 
@@ -336,7 +336,7 @@ def event_values(phase, x, f, p, settings, work, g):
     g[4] = TH3_LIMIT - abs(x[4])
 
 
-@kernel
+@leaf
 def event_value(k, phase, x, f, p, settings, work, g):
     """Event k alone at (x, f): ``event_values``' g[k], bitwise, from only the terms it needs
     (the root searches evaluate one event many times: touchdown needs the swing foot alone).
@@ -385,7 +385,7 @@ def event_uses_derivative(k):
     return k == EV_LIFT_OFF or k == EV_SLIP
 
 
-@kernel
+@leaf
 def contact_margins(x, f, p, settings, work):
     """(R_y, mu R_y - |R_x|) at (x, f) [N]: the normal force and the friction cone's margin (+1
     with infinite friction), event functions 1 and 2 of ``event_values``."""
@@ -396,7 +396,7 @@ def contact_margins(x, f, p, settings, work):
     return ry, (mu * ry - abs(rx) if math.isfinite(mu) else 1.0)
 
 
-@kernel
+@leaf
 def momentum_xi(x, p, work):
     """xi = sigma^2 / 2 at x, sigma = S(q) q' the angular momentum about the contact point."""
     momentum_row_at(x, p, work, 0)

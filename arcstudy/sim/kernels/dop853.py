@@ -33,7 +33,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .jit import kernel
+from .jit import kernel, leaf
 
 # scipy's step-size control (scipy.integrate._ivp.rk)
 SAFETY = 0.9
@@ -69,7 +69,7 @@ EVENT_TIGHT_RTOL = 1e-8
 DENSE_NODES = 6
 
 
-@kernel
+@leaf
 def event_tolerance(rtol):
     """``refine_event``'s stopping tolerance on |g| relative to its bracket's scale, at rtol."""
     if rtol <= EVENT_TIGHT_RTOL:
@@ -87,7 +87,7 @@ def integrator(rhs, event, event_uses_derivative, dim):
     (with a run-time ``y.shape[0]`` the biped's walk ran ~40 % slower)."""
     half = dim // 2
 
-    @kernel
+    @leaf
     def error_norm(K, h, y, y_new, rtol, atol, E3, E5):
         """scipy's DOP853 ``_estimate_error_norm``."""
         n = dim
@@ -110,7 +110,7 @@ def integrator(rhs, event, event_uses_derivative, dim):
         return abs(h) * e5 / math.sqrt(denom * n)
 
 
-    @kernel
+    @leaf
     def hermite(t0, x0, f0, t1, x1, f1, t, out):
         """Quintic Hermite interpolation of q (from q, q', q'' at both ends) and its derivative for q'.
 
@@ -147,32 +147,54 @@ def integrator(rhs, event, event_uses_derivative, dim):
                 out[m + i] = x0[m + i]
 
 
-    @kernel
+    @leaf
     def hermite_accelerations(t0, x0, f0, t1, x1, f1, t, out, fout):
         """``hermite``'s state at t into ``out`` and its time derivative [q', q''] into ``fout``, q''
         from the quintic's second derivative (error O(h^4) between the nodes): the contact forces
-        along a step without evaluating the closed loop."""
-        hermite(t0, x0, f0, t1, x1, f1, t, out)
+        along a step without evaluating the closed loop.
+
+        One pass over the components with the basis' products by h hoisted: each value is
+        ``hermite``'s expression term for term (``h * b1 * x`` is ``(h * b1) * x``), so bitwise
+        the same, at ~2/3 of the cost of ``hermite`` and a second loop (D370)."""
         h = t1 - t0
         if h == 0.0:
+            hermite(t0, x0, f0, t1, x1, f1, t, out)
             for i in range(dim):
                 fout[i] = f0[i]
             return
         s = (t - t0) / h
         s2 = s * s
         s3 = s2 * s
-        a0 = -60.0 * s + 180.0 * s2 - 120.0 * s3
-        a1 = -36.0 * s + 96.0 * s2 - 60.0 * s3
-        a2 = 1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3
-        a3 = -a0
-        a4 = -24.0 * s + 84.0 * s2 - 60.0 * s3
-        a5 = 3.0 * s - 12.0 * s2 + 10.0 * s3
+        s4 = s3 * s
+        s5 = s4 * s
         hh = h * h
+        b0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5
+        b1 = h * (s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5)
+        b2 = hh * (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5)
+        b3 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5
+        b4 = h * (-4.0 * s3 + 7.0 * s4 - 3.0 * s5)
+        b5 = hh * (0.5 * s3 - s4 + 0.5 * s5)
+        d0 = -30.0 * s2 + 60.0 * s3 - 30.0 * s4
+        d1 = h * (1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4)
+        d2 = hh * (s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4)
+        d3 = -d0
+        d4 = h * (-12.0 * s2 + 28.0 * s3 - 15.0 * s4)
+        d5 = hh * (1.5 * s2 - 4.0 * s3 + 2.5 * s4)
+        a0 = -60.0 * s + 180.0 * s2 - 120.0 * s3
+        a1 = h * (-36.0 * s + 96.0 * s2 - 60.0 * s3)
+        a2 = hh * (1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3)
+        a3 = -a0
+        a4 = h * (-24.0 * s + 84.0 * s2 - 60.0 * s3)
+        a5 = hh * (3.0 * s - 12.0 * s2 + 10.0 * s3)
         m = half
         for i in range(m):
-            fout[i] = out[m + i]
-            fout[m + i] = (a0 * x0[i] + h * a1 * x0[m + i] + hh * a2 * f0[m + i]
-                           + a3 * x1[i] + h * a4 * x1[m + i] + hh * a5 * f1[m + i]) / hh
+            q0, v0, c0 = x0[i], x0[m + i], f0[m + i]
+            q1, v1, c1 = x1[i], x1[m + i], f1[m + i]
+            out[i] = b0 * q0 + b1 * v0 + b2 * c0 + b3 * q1 + b4 * v1 + b5 * c1
+            v = (d0 * q0 + d1 * v0 + d2 * c0 + d3 * q1 + d4 * v1 + d5 * c1) / h
+            out[m + i] = v
+            fout[i] = v
+            fout[m + i] = (a0 * q0 + a1 * v0 + a2 * c0 + a3 * q1 + a4 * v1 + a5 * c1) / hh
 
 
     #: Nodes per dense interpolant: Hermite on 6 neighbouring nodes (values and derivatives), degree 11.
@@ -182,7 +204,7 @@ def integrator(rhs, event, event_uses_derivative, dim):
     DENSE_NODES = 6
 
 
-    @kernel
+    @leaf
     def dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, width=dim):
         """Newton coefficients of the Hermite interpolant of x (values x, derivatives f) on the nodes
         around segment ``seg`` (up to DENSE_NODES of them); returns the number of terms. ``width``:
@@ -209,7 +231,7 @@ def integrator(rhs, event, event_uses_derivative, dim):
         return terms
 
 
-    @kernel
+    @leaf
     def dense_value(z, coef, terms, t, out, width=dim):
         """The Hermite interpolant (Newton form) at t (its first ``width`` components), by Horner's
         rule with the components innermost (vectorised; each the same operations as on its own)."""
@@ -240,7 +262,7 @@ def integrator(rhs, event, event_uses_derivative, dim):
         return node_t, node_x, node_f
 
 
-    @kernel
+    @leaf
     def rk_step(t, y, f, h, A, B, C, K, y_new, ytmp, args):
         """One DOP853 step of size h (scipy's ``rk_step``): y_new, and K[12] = f(y_new)."""
         n = dim
@@ -249,13 +271,17 @@ def integrator(rhs, event, event_uses_derivative, dim):
         # Each component's sum over the stages runs in the stages' order (so every value is the
         # plain loop's, bitwise), but with the components innermost: independent sums that the
         # compiler vectorises, instead of one chain of dependent additions per component.
+        # A zero coefficient's term is skipped (16 of A's 66, 4 of B's 12): adding its product, +-0,
+        # leaves a sum that starts at +0.0 unchanged bitwise (such a sum is never -0.0), so only a
+        # stage that is not finite could tell (D370).
         for s in range(1, N_STAGES):
             for i in range(n):
                 ytmp[i] = 0.0
             for j in range(s):
                 a = A[s, j]
-                for i in range(n):
-                    ytmp[i] += K[j, i] * a
+                if a != 0.0:
+                    for i in range(n):
+                        ytmp[i] += K[j, i] * a
             for i in range(n):
                 ytmp[i] = y[i] + ytmp[i] * h
             rhs(t + C[s] * h, ytmp, args, K[s])
@@ -263,13 +289,14 @@ def integrator(rhs, event, event_uses_derivative, dim):
             y_new[i] = 0.0
         for j in range(N_STAGES):
             b = B[j]
-            for i in range(n):
-                y_new[i] += K[j, i] * b
+            if b != 0.0:
+                for i in range(n):
+                    y_new[i] += K[j, i] * b
         for i in range(n):
             y_new[i] = y[i] + h * y_new[i]
         rhs(t + h, y_new, args, K[N_STAGES])
 
-    @kernel
+    @leaf
     def initial_step(t0, y0, f0, t_bound, rtol, atol, args, ytmp, ftmp):
         """scipy's ``select_initial_step`` for an error estimator of order 7."""
         n = dim
@@ -300,7 +327,7 @@ def integrator(rhs, event, event_uses_derivative, dim):
             h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
         return min(100.0 * h0, h1, interval)
 
-    @kernel
+    @leaf
     def advance(t, y, f, t_bound, h_abs, rtol, atol, A, B, C, E3, E5, K, y_new, ytmp, args):
         """One accepted step from (t, y) under scipy's step-size control, starting with the size
         h_abs: y_new at t_new, its derivative in K[N_STAGES].
@@ -348,7 +375,7 @@ def integrator(rhs, event, event_uses_derivative, dim):
             h_abs *= shrink if shrink > MIN_FACTOR else MIN_FACTOR
             rejected += 1
 
-    @kernel
+    @leaf
     def interpolated_event(k, phase, t, y, f, t_new, y_new, f_new, tau, args, xs, fs, g):
         """Event k at t + tau on the quintic Hermite of the step [t, t_new] (and the right-hand
         side there when the event reads it)."""
@@ -360,7 +387,7 @@ def integrator(rhs, event, event_uses_derivative, dim):
                 fs[i] = 0.0
         return event(k, phase, t + tau, xs, fs, args, g)
 
-    @kernel
+    @leaf
     def bracket_root(k, phase, t, y, f, t_new, y_new, f_new, a, b, g_lo, g_hi, args, xs, fs, g):
         """Root in [a, b] (offsets from t, g_lo and g_hi the event's values there, of opposite signs)
         of event k along the Hermite interpolant of the step [t, t_new] (Illinois false position).
@@ -397,7 +424,7 @@ def integrator(rhs, event, event_uses_derivative, dim):
         slope = (fb - fa) / (b - a) if b > a else (g_hi - g_lo) / h
         return tau, slope
 
-    @kernel
+    @leaf
     def first_crossing(phase, t, y, f, t_new, y_new, f_new, g_old, g_new, directions, args, xs, fs, g):
         """scipy's ``find_active_events`` over the step [t, t_new] (event k's values ``g_old[k]``
         and ``g_new[k]`` at its ends, crossing in its direction: +1 upward only, -1 downward only),
@@ -419,7 +446,7 @@ def integrator(rhs, event, event_uses_derivative, dim):
                     first, first_tau, first_slope = k, tau, slope
         return first, first_tau, first_slope
 
-    @kernel
+    @leaf
     def refine_event(k, phase, t, y, f, h, g_lo, g_hi, tau0, slope, rtol, A, B, C, K, y_e, ytmp, f_e,
                      args, g):
         """The event time to full accuracy: redo the step from (t, y) with size tau, secant on tau.

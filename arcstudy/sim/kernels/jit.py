@@ -19,5 +19,13 @@ JIT_OPTIONS = {"error_model": "numpy"}
 kernel = njit_cached_in(numba_cache_dir(), **JIT_OPTIONS)
 #: ``@adapter``: the same, inlined into its callers by numba (``inline="always"``): the one-line
 #: adapters of the biped's closed loop and events to ``dop853.integrator``'s signatures, so that
-#: they add no call per right-hand side.
+#: they add no call per right-hand side, and the few-line pieces of the closed loop and the ground
+#: reaction that run at every evaluation (a call that passes arrays costs them ~10 %, D370).
 adapter = njit_cached_in(numba_cache_dir(), inline="always", **JIT_OPTIONS)
+#: ``@leaf``: a kernel that allocates nothing and returns no array (it reads and writes the arrays
+#: it is handed), compiled without numba's reference counting (``_nrt=False``). With it, every
+#: array argument bound and every row view taken (``K[s]``) costs an out-of-line atomic increment
+#: and decrement: 18 % of a simulated step's time in a profile, more than the step's sines and
+#: cosines (D370). A leaf calls only leaves, adapters and kernels that return no array; numba
+#: refuses to compile one that allocates.
+leaf = njit_cached_in(numba_cache_dir(), _nrt=False, **JIT_OPTIONS)

@@ -28,7 +28,7 @@ from .layout import (
     W_SIZE,
 )
 from .model import swing_foot_at
-from .jit import kernel
+from .jit import kernel, leaf
 
 
 #: Interior instants of each accepted step at which the contact inequalities are sampled on the
@@ -36,7 +36,7 @@ from .jit import kernel
 N_DIP = 4
 
 
-@kernel
+@leaf
 def contact_dips(lift, slip, t, y, f, t_new, y_new, f_new, g_old, g_new, p, settings, work, xs, fs, vals,
                  dips):
     """For each contact inequality asked (``lift``: EV_LIFT_OFF, ``slip``: EV_SLIP), positive at

@@ -55,6 +55,7 @@ _OSCILLATOR = integrator(oscillator, height_crossings, no_derivative, 2)
 _oscillator_integrate = _OSCILLATOR.integrate
 _oscillator_dense_coefficients = _OSCILLATOR.dense_coefficients
 _oscillator_dense_value = _OSCILLATOR.dense_value
+_oscillator_dense_rolling = _OSCILLATOR.dense_rolling
 _ball_integrate = integrator(ball, height_crossings, no_derivative, 2).integrate
 
 
@@ -79,6 +80,27 @@ def oscillator_dense(node_t, node_y, node_f, n, ts, out):
             seg += 1
         terms = _oscillator_dense_coefficients(node_t, node_y, node_f, n, seg, z, coef)
         _oscillator_dense_value(z, coef, terms, ts[j], out[j])
+
+
+@kernel
+def rolling_against_direct(node_t, node_y, node_f, n, segments, direct_y):
+    """For each segment of ``segments`` in turn (a forward walk), the Newton coefficients of the
+    rolling table (``dense_rolling``, on the nodes ``node_y``) and of the window computed afresh
+    (``dense_coefficients``, on ``direct_y``): the number of segments whose terms, nodes or
+    coefficients differ in any bit."""
+    z, coef = np.empty(12), np.empty((12, 2))
+    z_ref, coef_ref = np.empty(12), np.empty((12, 2))
+    table = np.empty((12, 12, 2))
+    first = -1
+    differ = 0
+    for seg in segments:
+        terms, first = _oscillator_dense_rolling(node_t, node_y, node_f, n, seg, z, coef, table, first)
+        terms_ref = _oscillator_dense_coefficients(node_t, direct_y, node_f, n, seg, z_ref, coef_ref)
+        same = terms == terms_ref
+        for r in range(terms_ref):
+            same = same and z[r] == z_ref[r] and coef[r, 0] == coef_ref[r, 0] and coef[r, 1] == coef_ref[r, 1]
+        differ += 0 if same else 1
+    return differ
 
 
 @pytest.fixture(scope="module")
@@ -139,3 +161,28 @@ def test_a_bouncing_ball_lands_when_its_flights_say(tableau):
         y[1] = -restitution * y[1]  # the impact: the velocity reversed, scaled by e
     np.testing.assert_allclose(times, expected, rtol=0.0, atol=1e-10)
     np.testing.assert_allclose(speeds, GRAVITY * t1 * restitution ** np.arange(len(expected)), rtol=1e-10)
+
+
+@pytest.mark.parametrize("walk", ["every segment", "strides of 1 to 7", "repeats"])
+def test_the_rolling_divided_differences_are_the_windows_own_bitwise(tableau, walk):
+    """The samplers walk the segments forward and keep the divided differences between windows
+    (``dense_rolling``): a window moved by k nodes computes only its new rows. Every coefficient
+    must be the one the window's own triangle gives (``dense_coefficients``), bit for bit, whether
+    the walk moves one node at a time, jumps past a whole window, or stays."""
+    t_bound = 0.99 * math.pi / OMEGA  # a tight tolerance for ~30 nodes: windows that move many times
+    _, _, n, node_t, node_y, node_f, _ = solve_oscillator(
+        np.array([0.0, OMEGA]), 0.0, t_bound, 0, DIRECTIONS, 1e-13, 1e-15, *tableau, (OMEGA ** 2,))
+    assert n >= 20
+    if walk == "every segment":
+        segments = np.arange(n - 1)
+    elif walk == "strides of 1 to 7":
+        segments = np.cumsum(np.resize(np.arange(1, 8), n))
+        segments = segments[segments < n - 1]
+    else:
+        segments = np.repeat(np.arange(0, n - 1, 3), 2)
+    segments = segments.astype(np.int64)
+    assert rolling_against_direct(node_t, node_y, node_f, n, segments, node_y) == 0
+    # the comparison sees a change in the last bit of one node's value
+    nudged = node_y.copy()
+    nudged[n // 2, 0] = np.nextafter(nudged[n // 2, 0], np.inf)
+    assert rolling_against_direct(node_t, node_y, node_f, n, segments, nudged) > 0

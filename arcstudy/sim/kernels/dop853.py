@@ -80,7 +80,8 @@ def event_tolerance(rtol):
 def integrator(rhs, event, event_uses_derivative, dim):
     """The kernels of DOP853 for one problem (the module's docstring) with states of ``dim``
     components, as a namespace: ``error_norm``, ``hermite``, ``hermite_accelerations``,
-    ``dense_coefficients``, ``dense_value``, ``store_node`` (which need no right-hand side) and
+    ``dense_coefficients``, ``dense_rolling``, ``dense_value``, ``store_node`` (which need no
+    right-hand side) and
     ``rk_step``, ``initial_step``, ``advance``, ``interpolated_event``, ``bracket_root``,
     ``first_crossing``, ``refine_event``, ``integrate``. ``dim`` is a constant of the compiled code:
     loops over the components have a constant trip count, which the compiler unrolls and vectorises
@@ -229,6 +230,51 @@ def integrator(rhs, event, event_uses_derivative, dim):
                     for i in range(width):
                         coef[r, i] = (coef[r, i] - coef[r - 1, i]) * inv
         return terms
+
+
+    @leaf
+    def dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first_prev, width=dim):
+        """``dense_coefficients`` of segment ``seg`` for a caller that walks the segments forward,
+        from a table of divided differences kept between its calls: (terms, first), ``first`` the
+        window's first node, to pass back as ``first_prev`` next time (-1 the first time).
+
+        A divided difference over the doubled node times z_a..z_b is computed from the same two
+        entries and the same 1 / (z_b - z_a) whichever window it is a part of, so a window moved
+        by k nodes needs only the 2k new rows of the table (``table``: (2 DENSE_NODES,
+        2 DENSE_NODES, width), row b of z_b at b mod 2 DENSE_NODES, entry j the difference over
+        z_(b-j)..z_b), not the whole triangle: every coefficient is ``dense_coefficients``', bitwise,
+        at a third of the cost per segment (D371). ``z`` and ``coef`` are the window's when
+        ``first`` is ``first_prev`` (the window did not move: nothing is done)."""
+        m = min(DENSE_NODES, n)
+        first = min(max(seg - (m - 2) // 2, 0), n - m)
+        terms = 2 * m
+        if first == first_prev:
+            return terms, first
+        ring = 2 * DENSE_NODES
+        start = 2 * first
+        lo = start if (first_prev < 0 or first < first_prev or first - first_prev >= m) else 2 * (first_prev + m)
+        for b in range(lo, start + terms):
+            row = b % ring
+            prev = (b - 1) % ring
+            a = b // 2
+            for i in range(width):
+                table[row, 0, i] = node_x[a, i]
+            for j in range(1, b - start + 1):
+                if j == 1 and b % 2 == 1:
+                    for i in range(width):
+                        table[row, 1, i] = node_f[a, i]
+                else:
+                    inv = 1.0 / (node_t[a] - node_t[(b - j) // 2])
+                    for i in range(width):
+                        table[row, j, i] = (table[row, j - 1, i] - table[prev, j - 1, i]) * inv
+        for a in range(m):
+            z[2 * a] = node_t[first + a]
+            z[2 * a + 1] = node_t[first + a]
+        for r in range(terms):
+            row = (start + r) % ring
+            for i in range(width):
+                coef[r, i] = table[row, r, i]
+        return terms, first
 
 
     @leaf
@@ -559,6 +605,7 @@ def integrator(rhs, event, event_uses_derivative, dim):
 
     return SimpleNamespace(
         error_norm=error_norm, hermite=hermite, hermite_accelerations=hermite_accelerations,
-        dense_coefficients=dense_coefficients, dense_value=dense_value, store_node=store_node,
+        dense_coefficients=dense_coefficients, dense_rolling=dense_rolling, dense_value=dense_value,
+        store_node=store_node,
         rk_step=rk_step, initial_step=initial_step, advance=advance, interpolated_event=interpolated_event,
         bracket_root=bracket_root, first_crossing=first_crossing, refine_event=refine_event, integrate=integrate)

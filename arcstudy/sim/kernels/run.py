@@ -70,7 +70,7 @@ from .layout import (
     W_TAU,
 )
 from .model import com_at, event_terms_at, swing_foot_at
-from .step import dense_coefficients, dense_value, integrate_step
+from .step import dense_rolling, dense_value, integrate_step
 from .jit import kernel
 
 
@@ -113,8 +113,9 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
     previous = math.nan  # the height over the ground at the last instant inside the step
     z = np.empty(2 * DENSE_NODES)
     coef = np.empty((2 * DENSE_NODES, 10))
+    table = np.empty((2 * DENSE_NODES, 2 * DENSE_NODES, 10))  # dense_rolling's divided differences
     seg = 0
-    terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef)
+    terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, -1)
     step = (t_hi - t_lo) / n_grid
     r = 0
     for j in range(n_grid + 1):
@@ -124,7 +125,7 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
             seg += 1
             moved = True
         if moved:
-            terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef)
+            terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first)
         dense_value(z, coef, terms, ti, xs)
         is_row = stride > 0 and (j % stride == 0 or j == n_grid)
         if is_row and kp.shape[0] <= K_MODE:  # the torques are only recorded: D and H in full only where a row is written
@@ -181,15 +182,16 @@ def interpolate(node_t, node_x, node_f, n, ts):
     out = np.empty((ts.shape[0], 10))
     z = np.empty(2 * DENSE_NODES)
     coef = np.empty((2 * DENSE_NODES, 10))
+    table = np.empty((2 * DENSE_NODES, 2 * DENSE_NODES, 10))  # dense_rolling's divided differences
     seg = 0
-    terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef)
+    terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, -1)
     for j in range(ts.shape[0]):
         moved = False
         while seg < n - 2 and node_t[seg + 1] < ts[j]:
             seg += 1
             moved = True
         if moved:
-            terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef)
+            terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first)
         dense_value(z, coef, terms, ts[j], out[j])
     return out
 
@@ -390,8 +392,9 @@ def lowest_swing_height(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, x_limi
     low = math.inf
     z = np.empty(2 * DENSE_NODES)
     coef = np.empty((2 * DENSE_NODES, 10))
+    table = np.empty((2 * DENSE_NODES, 2 * DENSE_NODES, 5))  # dense_rolling's divided differences
     seg = 0
-    terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, 5)
+    terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, -1, 5)
     step = (t_hi - t_lo) / n_grid
     for j in range(1, n_grid):  # sample_step skips both ends of the step for the clearance
         ti = t_lo + j * step
@@ -400,7 +403,7 @@ def lowest_swing_height(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, x_limi
             seg += 1
             moved = True
         if moved:
-            terms = dense_coefficients(node_t, node_x, node_f, n, seg, z, coef, 5)
+            terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first, 5)
         dense_value(z, coef, terms, ti, xs, 5)  # the swing foot's position needs q alone
         if xs[4] > th3_max:
             continue

@@ -50,10 +50,6 @@ def test_agrees_with_monte_carlo_of_the_full_simulation():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "D332: since a margin below zero just after the impact is a fall (D330), log MFPT at R = 0.5, "
-    "sigma = 15 mm curves steeply in stance_extension: forward / backward differences 246 / 6.3 at "
-    "1e-4, 27.4 / 9.1 at 1e-5, 17.7 / 15.1 at 1e-6, 16.6 / 16.3 at 1e-7; not smooth at these steps"))
 def test_smooth_in_the_gait_parameters():
     """Forward differences agree with central ones at two step sizes (what a gradient-based
     optimiser needs; the landed chain is piecewise constant at these steps)."""

@@ -82,6 +82,8 @@ IMPACT_NODES = 9
 TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 21
 #: The transient is evaluated on this many landing heights per height cell of the chain [-].
 TRANSIENT_REFINE = 3
+#: Newton steps of the touchdown's th3 from the sampled branch (quadratic: to round-off) [-].
+TOUCHDOWN_NEWTON = 5
 #: Numbers per landing height of ``StepModel.landing`` [-].
 LANDING_PIECES = 33
 #: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
@@ -145,8 +147,20 @@ class StepModel:
         h_branch, t_branch = height[low:top + 1], ascending[low:top + 1]
         keep = np.concatenate([[True], np.diff(h_branch) > 0])  # strictly increasing for the inverse
         h_branch, t_branch = h_branch[keep], t_branch[keep]
-        self._touchdown = CubicSpline(h_branch, t_branch)
-        self.lowest_landing = float(h_branch[0])
+        # the foot's height as a spline in th3 (smooth in the gait on the fixed grid), inverted by
+        # Newton's method from the samples (an inverse spline through them is not: which samples
+        # the branch keeps changes with the gait, and near the apex two almost equal heights make
+        # it swing far off); the lowest landing is the spline's own minimum, not the lowest sample
+        self._height = CubicSpline(ascending, height)
+        t_low = np.asarray(t_branch[0], float)
+        for _ in range(TOUCHDOWN_NEWTON):
+            curve = self._height(t_low, 2)
+            t_low = t_low - self._height(t_low, 1) / np.where(curve > 0, curve, np.inf)
+        t_low = float(np.clip(t_low, ascending[max(low - 1, 0)], ascending[min(low + 1, ascending.size - 1)]))
+        self.lowest_landing = min(float(self._height(t_low)), float(h_branch[0]))
+        if self.lowest_landing < h_branch[0]:
+            h_branch, t_branch = np.concatenate([[self.lowest_landing], h_branch]), np.concatenate([[t_low], t_branch])
+        self._branch = (h_branch, t_branch)
 
     def _stance_constraints(self, along: dict, ascending: np.ndarray, friction: float):
         """The stance foot's limits along the extended step as ``alpha(th3) + beta(th3) xi >= 0``:
@@ -167,7 +181,13 @@ class StepModel:
     # --- pieces --------------------------------------------------------------------------------
     def touchdown(self, g):
         """th3 where the swing foot comes down to ground ``g`` [m] (array) [rad]."""
-        return self._touchdown(np.asarray(g, float))
+        h_branch, t_branch = self._branch
+        g = np.asarray(g, float)
+        t = np.interp(g, h_branch, t_branch)
+        for _ in range(TOUCHDOWN_NEWTON):  # the branch rises with th3 (ascending): slope > 0
+            slope = self._height(t, 1)
+            t = np.clip(t - (self._height(t) - g) / np.where(slope > 0, slope, np.inf), t_branch[0], t_branch[-1])
+        return t
 
     def impact(self, g: float) -> tuple[float, float, bool, float]:
         """(D, th3_new, admissible, friction ratio needed at the landing foot) of the held impact
@@ -364,47 +384,86 @@ class StepModel:
 
 
 def _crest(values: np.ndarray) -> np.ndarray:
-    """The largest of samples along the last axis, refined by the parabola through the best sample
-    and its neighbours (-inf samples: no bound there)."""
-    n = values.shape[-1]
-    raw = np.argmax(values, axis=-1)
-    k = np.clip(raw, 1, n - 2)
-    y0, y1, y2 = (np.take_along_axis(values, (k + d)[..., None], axis=-1)[..., 0] for d in (-1, 0, 1))
-    best = np.max(values, axis=-1)
+    """The largest value along the last axis of the C1 cubic through the samples (Hermite with
+    central-difference slopes, one-sided at the ends: Catmull-Rom) (-inf samples: no bound there).
+
+    The interpolant is fixed by the samples, so its maximum, found in closed form on the
+    intervals next to the best sample, moves continuously with them, and smoothly while it is an
+    interior maximum or an end sample. (A parabola through the best sample and its neighbours
+    would jump when the best sample changes: its vertex is not the next one's.) An interval next
+    to a -inf sample counts by its finite end only. Only the two intervals next to the best
+    sample are searched: further off, a steep neighbour's slope (a bound near its singularity)
+    can make the cubic overshoot where the samples have no crest."""
+    y = np.asarray(values, float)
+    n = y.shape[-1]
+    best = np.max(y, axis=-1)
+    if n < 2:
+        return best
+    m = np.empty_like(y)
     with np.errstate(invalid="ignore"):
-        curvature = y0 - 2.0 * y1 + y2
-        # only an interior best sample: at an end the parabola's vertex lies outside the samples
-        finite = np.isfinite(y0) & np.isfinite(y2) & (curvature < 0) & (raw == k)
-        refined = np.where(finite, y1 - 0.125 * (y0 - y2) ** 2 / np.where(finite, curvature, -1.0), -np.inf)
-    return np.maximum(best, refined)
+        m[..., 1:-1] = 0.5 * (y[..., 2:] - y[..., :-2])
+        m[..., 0], m[..., -1] = y[..., 1] - y[..., 0], y[..., -1] - y[..., -2]
+    k = np.argmax(y, axis=-1)[..., None]
+    out = best
+    for d in (-1, 0):
+        i = np.clip(k + d, 0, n - 2)
+        p0, p1 = np.take_along_axis(y, i, -1)[..., 0], np.take_along_axis(y, i + 1, -1)[..., 0]
+        m0, m1 = np.take_along_axis(m, i, -1)[..., 0], np.take_along_axis(m, i + 1, -1)[..., 0]
+        usable = np.isfinite(p0) & np.isfinite(p1) & np.isfinite(m0) & np.isfinite(m1)
+        p0, p1, m0, m1 = (np.where(usable, v, 0.0) for v in (p0, p1, m0, m1))
+        # h'(s) = qa s^2 + qb s + qc on s in [0, 1]
+        qa, qb, qc = 6.0 * (p0 - p1) + 3.0 * (m0 + m1), 6.0 * (p1 - p0) - 4.0 * m0 - 2.0 * m1, m0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            root = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
+            q = -0.5 * (qb + np.where(qb >= 0, root, -root))
+            for sv in (q / qa, qc / q):
+                ok = usable & np.isfinite(sv) & (sv > 0.0) & (sv < 1.0)
+                sv = np.where(ok, sv, 0.0)
+                h = (p0 * (1.0 + sv * sv * (2.0 * sv - 3.0)) + m0 * sv * (1.0 - sv) ** 2
+                     + p1 * sv * sv * (3.0 - 2.0 * sv) + m1 * sv * sv * (sv - 1.0))
+                out = np.maximum(out, np.where(ok, h, -np.inf))
+    return out
 
 
 def _transient_share(m: StepModel, cheb, impacts, heights, std, lo, hi, edges) -> np.ndarray:
     """Per state (height node j, xi cell i): the share that survives the tracking transient after
     landing (``StepModel.transient_margins``). A state at node j stands for the landing heights its
-    hat function gathers, weighted by the normal density: the transient is evaluated on
-    TRANSIENT_REFINE points per height cell and averaged with those weights, so that a failing
-    height between two nodes cuts the MFPT in proportion (continuously in the gait), not by
-    whichever node it has crossed."""
+    hat function gathers, weighted by the normal density: the margin is evaluated on
+    TRANSIENT_REFINE heights per height cell at the xi cells' edges, and the share of each
+    (height, xi) rectangle where its piecewise-linear interpolant is > 0 (``_area_positive``) is
+    averaged with the rectangle's hat-and-density weight. An area in the (h, xi) plane moves
+    with the gait at the rate the margin moves against its slopes in both h and xi; a share per
+    sampled height would jump from 0 to 1 within a cell where the margin is nearly flat in xi."""
     n_h = heights.size
     fine = np.linspace(heights[0], heights[-1], TRANSIENT_REFINE * (n_h - 1) + 1)
     pieces = _lagrange_basis(cheb, np.clip(fine, lo, hi)) @ impacts
-    share = _share_positive(m.transient_margins(pieces, edges))                     # (n_f, n_xi)
+    share = _area_positive(m.transient_margins(pieces, edges))                      # (n_f - 1, n_xi)
     spacing = heights[1] - heights[0]
-    hats = np.clip(1.0 - np.abs(fine[None, :] - heights[:, None]) / spacing, 0.0, 1.0)   # (n_h, n_f)
-    weights = hats * np.exp(-0.5 * (fine / std) ** 2)[None, :]
+    point = np.clip(1.0 - np.abs(fine[None, :] - heights[:, None]) / spacing, 0.0, 1.0) \
+        * np.exp(-0.5 * (fine / std) ** 2)[None, :]                                    # (n_h, n_f)
+    weights = 0.5 * (point[:, :-1] + point[:, 1:])  # trapezoid over each fine interval
     return (weights @ share) / weights.sum(axis=1, keepdims=True)
 
 
-def _share_positive(values: np.ndarray) -> np.ndarray:
-    """Per cell between consecutive entries along the last axis, the share where the linear
-    interpolant of ``values`` is > 0, smooth-stepped (C1 where the zero crosses a cell's edge)."""
-    a, b = values[..., :-1], values[..., 1:]
+def _area_positive(values: np.ndarray) -> np.ndarray:
+    """Per rectangle between consecutive entries along both last axes, the share of its area where
+    the piecewise-linear interpolant of ``values`` (two triangles per rectangle) is > 0:
+    (..., n - 1, m - 1). On a triangle with vertex values s0 <= s1 <= s2 it is s2^2 / ((s2 - s0)
+    (s2 - s1)) when only s2 is positive and 1 - s0^2 / ((s1 - s0) (s2 - s0)) when only s0 is not;
+    C1 in the values (its derivative, the zero line's length inside, vanishes as the line leaves
+    through a vertex), so no smoothstep is needed. NaN values count as failing."""
+    v = np.where(np.isfinite(values), values, -1.0)
+    a, b, c, d = v[..., :-1, :-1], v[..., 1:, :-1], v[..., :-1, 1:], v[..., 1:, 1:]
+    return 0.5 * (_triangle_positive(np.stack([a, b, c], -1)) + _triangle_positive(np.stack([d, b, c], -1)))
+
+
+def _triangle_positive(corners: np.ndarray) -> np.ndarray:
+    """Share of a triangle where the linear interpolant of its corner values (last axis, 3) is > 0."""
+    s0, s1, s2 = np.moveaxis(np.sort(corners, axis=-1), -1, 0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        root = np.clip(a / (a - b), 0.0, 1.0)
-    share = np.where((a > 0) & (b > 0), 1.0, np.where((a <= 0) & (b <= 0), 0.0, np.where(a > 0, root, 1.0 - root)))
-    share = np.nan_to_num(share, nan=0.0)
-    return share * share * (3.0 - 2.0 * share)
+        one = s2 * s2 / ((s2 - s0) * (s2 - s1))           # only s2 > 0
+        two = 1.0 - s0 * s0 / ((s1 - s0) * (s2 - s0))     # only s0 <= 0
+    return np.where(s0 > 0, 1.0, np.where(s2 <= 0, 0.0, np.where(s1 <= 0, one, two)))
 
 
 def _lagrange_basis(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -184,9 +184,13 @@ class StepModel:
         h_branch, t_branch = self._branch
         g = np.asarray(g, float)
         t = np.interp(g, h_branch, t_branch)
+        knots, c = self._height.x, self._height.c  # the spline's own pieces: one lookup per step
         for _ in range(TOUCHDOWN_NEWTON):  # the branch rises with th3 (ascending): slope > 0
-            slope = self._height(t, 1)
-            t = np.clip(t - (self._height(t) - g) / np.where(slope > 0, slope, np.inf), t_branch[0], t_branch[-1])
+            i = np.clip(np.searchsorted(knots, t) - 1, 0, knots.size - 2)
+            d = t - knots[i]
+            value = ((c[0, i] * d + c[1, i]) * d + c[2, i]) * d + c[3, i]
+            slope = (3.0 * c[0, i] * d + 2.0 * c[1, i]) * d + c[2, i]
+            t = np.clip(t - (value - g) / np.where(slope > 0, slope, np.inf), t_branch[0], t_branch[-1])
         return t
 
     def impact(self, g: float) -> tuple[float, float, bool, float]:
@@ -397,31 +401,31 @@ def _crest(values: np.ndarray) -> np.ndarray:
     y = np.asarray(values, float)
     n = y.shape[-1]
     best = np.max(y, axis=-1)
-    if n < 2:
+    if n < 3:
         return best
     m = np.empty_like(y)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):
         m[..., 1:-1] = 0.5 * (y[..., 2:] - y[..., :-2])
         m[..., 0], m[..., -1] = y[..., 1] - y[..., 0], y[..., -1] - y[..., -2]
-    k = np.argmax(y, axis=-1)[..., None]
-    out = best
-    for d in (-1, 0):
-        i = np.clip(k + d, 0, n - 2)
-        p0, p1 = np.take_along_axis(y, i, -1)[..., 0], np.take_along_axis(y, i + 1, -1)[..., 0]
-        m0, m1 = np.take_along_axis(m, i, -1)[..., 0], np.take_along_axis(m, i + 1, -1)[..., 0]
-        usable = np.isfinite(p0) & np.isfinite(p1) & np.isfinite(m0) & np.isfinite(m1)
+        raw = np.argmax(y, axis=-1)[..., None]
+        k = np.clip(raw, 1, n - 2)
+        p, s = np.take_along_axis(y, k + np.arange(-1, 2), -1), np.take_along_axis(m, k + np.arange(-1, 2), -1)
+        # the intervals [k-1, k] and [k, k+1] side by side; at an end sample (k clipped off it)
+        # only the one that touches it
+        p0, p1, m0, m1 = p[..., :2], p[..., 1:], s[..., :2], s[..., 1:]
+        touches = (raw - k >= np.array([-1, 0])) & (raw - k <= np.array([0, 1]))
+        usable = touches & np.isfinite(p0) & np.isfinite(p1) & np.isfinite(m0) & np.isfinite(m1)
         p0, p1, m0, m1 = (np.where(usable, v, 0.0) for v in (p0, p1, m0, m1))
         # h'(s) = qa s^2 + qb s + qc on s in [0, 1]
         qa, qb, qc = 6.0 * (p0 - p1) + 3.0 * (m0 + m1), 6.0 * (p1 - p0) - 4.0 * m0 - 2.0 * m1, m0
-        with np.errstate(invalid="ignore", divide="ignore"):
-            root = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
-            q = -0.5 * (qb + np.where(qb >= 0, root, -root))
-            for sv in (q / qa, qc / q):
-                ok = usable & np.isfinite(sv) & (sv > 0.0) & (sv < 1.0)
-                sv = np.where(ok, sv, 0.0)
-                h = (p0 * (1.0 + sv * sv * (2.0 * sv - 3.0)) + m0 * sv * (1.0 - sv) ** 2
-                     + p1 * sv * sv * (3.0 - 2.0 * sv) + m1 * sv * sv * (sv - 1.0))
-                out = np.maximum(out, np.where(ok, h, -np.inf))
+        root = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
+        q = -0.5 * (qb + np.where(qb >= 0, root, -root))
+        out = best
+        for sv in (q / qa, qc / q):
+            ok = usable & (sv > 0.0) & (sv < 1.0)
+            sv = np.where(ok, sv, 0.0)
+            h = p0 + sv * (m0 + sv * (3.0 * (p1 - p0) - 2.0 * m0 - m1 + sv * (2.0 * (p0 - p1) + m0 + m1)))
+            out = np.maximum(out, np.max(np.where(ok, h, -np.inf), axis=-1))
     return out
 
 

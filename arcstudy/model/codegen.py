@@ -24,6 +24,7 @@ parallel workers can race safely.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import logging
@@ -115,10 +116,19 @@ def _emit_merged(name, parts, printer, arg_names, at=None):
 
 
 def _cse(exprs):
-    """``sympy.cse`` as every emitted function applies it."""
+    """``sympy.cse`` as every emitted function applies it. Each function's expressions are emitted
+    in up to five flavours (scalar, ``_vec``, ``_into``, ``_at``, merged), all from the same cse:
+    it is computed once per expression list (14 lists, 58 emissions for the biped; the cse is
+    ~85 % of the derivation's time) and the flavours read it."""
+    return _cse_of(tuple(exprs))
+
+
+@functools.lru_cache(maxsize=None)
+def _cse_of(exprs: tuple):
     import sympy as sp
 
-    return sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
+    replacements, reduced = sp.cse(list(exprs), symbols=sp.numbered_symbols("x"), optimizations="basic")
+    return tuple(replacements), tuple(reduced)
 
 
 def _emit_function(name, arg_groups, exprs, printer, vector, arg_names, into=False, at=None):

@@ -116,7 +116,7 @@ def test_paper_measure_unchanged_and_columns_consistent(gait):
 @pytest.mark.slow
 def test_simulated_step_has_the_analytic_works():
     g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
-    sim = Simulator(g.biped, g.path, sample_rate=5000.0)
+    sim = Simulator(g.biped, g.path, engine="reference", sample_rate=5000.0)
     result = sim.run(*cycle_start_state(g.biped, g.path, g.map.xi_c), steps=1, record=True)
     traj = result.trajectory
     rates = np.array([traj[f"dq_{n}"] for n in ("l1", "l2", "th1", "th2")])

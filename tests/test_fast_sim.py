@@ -29,7 +29,7 @@ def test_fast_simulator_agrees_with_the_reference_step_by_step(gaits, radius):
     g = gaits(radius)
     q0, dq0 = perturbed_start(g)
     fast = FastSimulator(g.biped, g.path, sample_rate=0.0).run(q0, dq0, 5, record=False)
-    ref = Simulator(g.biped, g.path, sample_rate=0.0).run(q0, dq0, 5, record=False)
+    ref = Simulator(g.biped, g.path, engine="reference", sample_rate=0.0).run(q0, dq0, 5, record=False)
     assert fast.status == ref.status == "ok", (fast.reason, ref.reason)
     assert [s.status for s in fast.steps] == [s.status for s in ref.steps]
     assert [s.impact_case for s in fast.steps] == [s.impact_case for s in ref.steps]
@@ -51,7 +51,7 @@ def test_fast_trajectory_matches_the_reference_sample_by_sample(gaits):
     g = gaits(0.5)
     q0, dq0 = perturbed_start(g)
     fast = FastSimulator(g.biped, g.path, sample_rate=100.0).run(q0, dq0, 1)
-    ref = Simulator(g.biped, g.path, sample_rate=100.0).run(q0, dq0, 1)
+    ref = Simulator(g.biped, g.path, engine="reference", sample_rate=100.0).run(q0, dq0, 1)
     assert list(fast.trajectory) == list(TRAJECTORY_COLUMNS) == list(ref.trajectory)
     assert len(fast.trajectory["t"]) == len(ref.trajectory["t"]) > 50
     for column in TRAJECTORY_COLUMNS:
@@ -105,7 +105,7 @@ def test_fast_rhs_is_the_reference_closed_loop(gaits):
     g = gaits(0.5)
     q0, dq0 = perturbed_start(g)
     fast = FastSimulator(g.biped, g.path, sample_rate=0.0)
-    ref = Simulator(g.biped, g.path, sample_rate=0.0)
+    ref = Simulator(g.biped, g.path, engine="reference", sample_rate=0.0)
     for a, b in zip(fast.closed_loop(q0, dq0), ref.closed_loop(q0, dq0)):
         np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-9)
     x = np.concatenate([q0, dq0])

@@ -111,7 +111,7 @@ def test_compiled_closed_loop_is_the_reference_one_at_any_degree(degree):
     q0, dq0 = perturbed_start(g)
     x = np.concatenate([q0, dq0])
     fast = FastSimulator(g.biped, g.path)
-    ref = Simulator(g.biped, g.path)
+    ref = Simulator(g.biped, g.path, engine="reference")
     np.testing.assert_allclose(fast.rhs(0.0, x), ref.rhs(0.0, x), rtol=1e-11, atol=1e-9)
 
 
@@ -121,7 +121,7 @@ def test_compiled_and_reference_engines_agree_step_by_step_at_degree_6():
     g = calibrated(0.5, random_extra(1))
     q0, dq0 = perturbed_start(g)
     fast = FastSimulator(g.biped, g.path, sample_rate=0.0).run(q0, dq0, 5, record=False)
-    ref = Simulator(g.biped, g.path, sample_rate=0.0).run(q0, dq0, 5, record=False)
+    ref = Simulator(g.biped, g.path, engine="reference", sample_rate=0.0).run(q0, dq0, 5, record=False)
     assert fast.status == ref.status == "ok", (fast.reason, ref.reason)
     assert [s.impact_case for s in fast.steps] == [s.impact_case for s in ref.steps]
     np.testing.assert_allclose([s.xi_pre for s in fast.steps], [s.xi_pre for s in ref.steps], rtol=1e-8)

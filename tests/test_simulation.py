@@ -27,7 +27,7 @@ def test_simulation_follows_the_analytic_map_from_a_perturbed_start(radius):
     engine: the map is predicted step by step, the perturbation gone after the first step, and the
     approach to the cycle is delta2 per step; 8 steps show each as 20 did, in 2/5 of the time)."""
     g = calibrated(radius)
-    sim = Simulator(g.biped, g.path, sample_rate=0.0)
+    sim = Simulator(g.biped, g.path, engine="reference", sample_rate=0.0)
     q0, dq0 = cycle_start_state(g.biped, g.path, 1.1 * g.map.xi_c,
                                 h_error=[0.0, 2e-3, -1e-3, -2e-3], dh_error=[0.0, 0.02, 0.0, 0.0])
     res = sim.run(q0, dq0, PERTURBED_STEPS, record=False)
@@ -67,7 +67,7 @@ def test_zero_dynamics_floquet_multiplier_is_delta2_and_the_others_vanish(engine
 def test_torque_free_simulator_conserves_energy():
     """No torques and no impacts: the simulator's own integration keeps T + V constant."""
     g = calibrated(0.5)
-    sim = Simulator(g.biped, g.path, sample_rate=0.0, torque_free=True, rtol=1e-11, atol=1e-11)
+    sim = Simulator(g.biped, g.path, engine="reference", sample_rate=0.0, torque_free=True, rtol=1e-11, atol=1e-11)
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
     outcome, _, _, pieces = sim.step(np.concatenate([q0, dq0]))
     energies = []
@@ -130,7 +130,7 @@ def test_energy_along_the_path_matches_simulated_power_and_impact_loss():
     I_f = g.biped.momentum_row(q_f) @ c_f
     imp = g.biped.impact(q_f, c_f * (-math.sqrt(2 * g.map.xi_c) / I_f))
     assert e["work_net"] == pytest.approx(imp.kinetic_before - imp.kinetic_after, rel=1e-4)
-    sim = Simulator(g.biped, g.path, sample_rate=4000.0)
+    sim = Simulator(g.biped, g.path, engine="reference", sample_rate=4000.0)
     res = sim.run(*start(g, g.map.xi_c), 1)
     tr = res.trajectory
     power = sum(tr[f"dq_{n}"] * tr[f"torque_{m}"] for n, m in

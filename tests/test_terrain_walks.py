@@ -47,7 +47,7 @@ def test_walks_end_as_each_walk_run_with_its_records(cycle):
     assert list(zip(completed.tolist(), status)) == alone
     assert len({s for s in status if s != "ok"}) >= 2 and status[-1] == "ok" and completed[-1] == 40
     # the reference step loop over the same kernels (no compiled loop): the same walks
-    python = Simulator(g.biped, g.path, gains=gains_from(options), friction=g.gait.friction, rtol=options.rtol,
+    python = Simulator(g.biped, g.path, engine="reference", gains=gains_from(options), friction=g.gait.friction, rtol=options.rtol,
                        atol=options.atol, sample_rate=0.0, max_step_time=options.max_step_time)
     for h, walk in zip(heights[:4], alone[:4]):
         result = python.reference_run(q0, dq0, len(h), record=False, ground=list(h))

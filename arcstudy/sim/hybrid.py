@@ -142,9 +142,9 @@ class Simulator:
     torque_free : bool
         Apply no torques (the unforced robot: for checking conservation of energy).
     engine : {"fast", "reference"}
-        The integrator: the compiled kernels (the studies'), or scipy's ``solve_ivp`` on the Python
-        closed loop, the independent reference engine of the tests (its runs take
-        ``reference_run``).
+        The integrator: the compiled kernels (the default, the studies'), or scipy's ``solve_ivp``
+        on the Python closed loop, the independent reference engine of the tests, ~600 times
+        slower (its runs take ``reference_run``).
     step_at_a_time : bool
         Run the compiled loop one step per ``run_steps`` call even without a step controller (as a
         controlled run does); the same run bit for bit (``tests/test_compiled_loop.py``).
@@ -163,7 +163,7 @@ class Simulator:
     max_step_time: float = 10.0
     ground_tolerance: float = GROUND_TOLERANCE
     torque_free: bool = False
-    engine: str = "reference"
+    engine: str = "fast"
     step_at_a_time: bool = False
     step_control: object = None
     #: Where a drop's lower level begins: "swing_crossing" (th3 = 0, D30), "trailing_contact" (the

@@ -197,3 +197,53 @@ def test_reaction_just_after_the_impact_is_the_simulators(radius, height):
                                      np.array([0.0]))[0, 0, 0]
     weight = g.biped.total_mass * g.biped.robot.gravity
     assert np.max(np.abs(predicted - simulated)) < 1e-4 * weight, (predicted, simulated)
+
+
+def test_touchdown_is_where_the_foot_comes_down_to_the_ground():
+    """The touchdown's th3 (Newton's method on the foot-height spline) puts the model's own swing
+    foot at the landing height, across the landable range, trip height and lowest landing included."""
+    g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+    m = StepModel(g.biped, g.path)
+    heights = np.linspace(m.lowest_landing + 1e-4, m.trip_height, 9)
+    th3 = np.asarray(m.touchdown(heights))
+    foot = np.array([float(g.biped.swing_foot(g.path.q(float(t)))[1]) for t in th3])
+    # the spline's own error on 121 samples (~2e-8 m); the inverse spline it replaces was 0.19 mm off
+    assert np.max(np.abs(foot - heights)) < 1e-6
+    assert np.all(np.diff(th3) > 0)  # higher ground is met earlier in the step (th3 falls along it)
+
+
+def test_area_share_is_the_interpolants_area():
+    """The share of a rectangle where the piecewise-linear interpolant (two triangles) is positive,
+    in closed form, against counting a fine grid of points in it; and it moves continuously as the
+    values cross zero (no 0/1 switch)."""
+    from arcstudy.analysis.mfpt_surrogate import _area_positive
+
+    rng = np.random.default_rng(4)
+    s, t = np.meshgrid(np.linspace(0, 1, 801), np.linspace(0, 1, 801), indexing="ij")
+    for _ in range(20):
+        a, b, c, d = rng.standard_normal(4)
+        lower = s + t <= 1  # triangle (a at 0,0; b at 1,0; c at 0,1) and (d at 1,1; b; c)
+        f = np.where(lower, a + (b - a) * s + (c - a) * t, d + (c - d) * (1 - s) + (b - d) * (1 - t))
+        closed = float(_area_positive(np.array([[a, c], [b, d]]))[0, 0])
+        assert closed == pytest.approx(np.mean(f > 0), abs=3e-3)
+    shifts = np.linspace(-1.0, 1.0, 401)
+    shares = np.array([float(_area_positive(np.array([[0.3, -0.2], [0.1, -0.4]]) + x)[0, 0]) for x in shifts])
+    assert shares[0] == 0.0 and shares[-1] == 1.0
+    assert np.max(np.abs(np.diff(shares))) < 0.02  # continuous: no step as a corner crosses zero
+
+
+def test_crest_is_the_maximum_of_a_smooth_function_and_continuous():
+    """The crest of samples of a smooth curve is its maximum to the interpolation's accuracy,
+    and as the curve slides past the samples it moves without the jumps of a parabola's vertex."""
+    from arcstudy.analysis.mfpt_surrogate import _crest
+
+    u = np.linspace(0.0, 1.0, 21)
+    shifts = np.linspace(0.3, 0.7, 801)
+    values = np.array([-np.cosh(4.0 * (u - c)) for c in shifts])  # maximum -1 at u = c
+    crest = _crest(values)
+    assert np.max(np.abs(crest + 1.0)) < 1e-4
+    # smooth as the curve slides: second differences 1.2e-7 (a parabola's vertex: steps of 2e-6)
+    assert np.max(np.abs(np.diff(crest, 2))) < 5e-7
+    # an end sample that is the best: the end value (nothing to refine outside the samples)
+    assert float(_crest(np.array([3.0, 2.0, 0.5, -1.0]))) == 3.0
+    assert float(_crest(np.array([-np.inf, -np.inf, 1.0, 0.5]))) == 1.0

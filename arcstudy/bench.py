@@ -476,6 +476,70 @@ def mfpt_eval_figures(quick: bool) -> dict:
     return {"mfpt_eval_ms": round(seconds * 1e3, 3)}
 
 
+#: Issue 23's accuracy cases (D240): the paper's robot and path, radius [m] -> roughnesses [m].
+SURROGATE_CASES = {0.0: (0.008, 0.010, 0.012, 0.015, 0.020), 0.2: (0.008, 0.010, 0.012),
+                   0.5: (0.008, 0.010, 0.012, 0.015, 0.020), 0.8: (0.008, 0.010, 0.012)}
+#: The landed chain the surrogate is measured against: this config's terrain options (its mesh).
+SURROGATE_REFERENCE = "configs/beyond-paper/rough-ground-terrain.yaml"
+#: A surrogate within this fraction of the chain's MFPT counts in ``surrogate_within_10pct`` [-].
+SURROGATE_TOLERANCE = 0.10
+
+
+def surrogate_case(radius: float, std: float, options, runs: int) -> dict:
+    """One case of ``surrogate_accuracy_figures``: the surrogate MFPT of the paper's path at
+    ``radius`` on roughness ``std``, the landed chain's (``terrain.point.cycle_chain`` with the
+    terrain ``options``, its mesh sized for this roughness) and ``runs`` Monte Carlo walks of the
+    terrain study's simulator (``optimize.front.monte_carlo``: the options' max_steps and seed)."""
+    from .analysis.mfpt_surrogate import surrogate_mfpt
+    from .model.params import GaitParams, RobotParams
+    from .studies.common import prepare
+    from .studies.optimize.front import MC_WIDEN, monte_carlo
+    from .studies.terrain.point import cycle_chain
+
+    g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=options.calibrate_xi)
+    terrain = options.model_copy(update={"height_std": std})
+    surrogate = surrogate_mfpt(g.biped, g.path, g.map.xi_c, std, friction=g.gait.friction).mfpt
+    chain = cycle_chain(g, terrain, std).mfpt
+    mc = monte_carlo(g, std, runs, options.max_steps, options.seed, terrain)
+    low, high = (1.0 - MC_WIDEN) * mc["mfpt_mc_low"], (1.0 + MC_WIDEN) * mc["mfpt_mc_high"]
+    return {"radius": radius, "height_std": std, "surrogate": round(surrogate, 4), "chain": round(chain, 4),
+            "mc": round(mc["mfpt_mc"], 4), "mc_low": round(mc["mfpt_mc_low"], 4),
+            "mc_high": round(mc["mfpt_mc_high"], 4), "mc_falls": mc["mc_falls"], "mc_failures": mc["mc_failures"],
+            "surrogate_chain": round(surrogate / chain, 4), "surrogate_mc": round(surrogate / mc["mfpt_mc"], 4),
+            "chain_mc": round(chain / mc["mfpt_mc"], 4),
+            "surrogate_in_mc": bool(low <= surrogate <= high), "chain_in_mc": bool(low <= chain <= high)}
+
+
+def surrogate_accuracy_figures(quick: bool) -> dict:
+    """The surrogate MFPT against the landed chain (issue 23: "within 10 % of the landed chain at its
+    default mesh, on the paper's configs"), on D240's 16 cases (``SURROGATE_CASES``): the chain of
+    ``SURROGATE_REFERENCE``'s terrain options (mesh_xi x mesh_heights), and its Monte Carlo (runs,
+    max_steps, seed: ``--quick`` a fifth of the runs), since the chain is not the truth either
+    (D332: at R = 0.2 it misses a start lift-off window between its height nodes).
+
+    ``surrogate_chain_ratio``: per case ("R=0.5 sigma=10mm") surrogate / chain; ``surrogate_within_
+    10pct``: how many of the cases are within SURROGATE_TOLERANCE (target: all); ``surrogate_in_mc``
+    and ``chain_in_mc``: how many lie in Monte Carlo's 95 % interval widened by MC_WIDEN; every number
+    per case in ``surrogate_accuracy_details``. A measurement, not a speed: the load does not move it
+    (meshes are cached on disk; a cold cache costs about a minute per radius)."""
+    from .sweep.compose import load_config
+
+    options = load_config(Path(__file__).resolve().parent.parent / SURROGATE_REFERENCE).options
+    runs = max(options.runs // 5, 5) if quick else options.runs
+    cases = [surrogate_case(r, s, options, runs) for r, stds in SURROGATE_CASES.items() for s in stds]
+    ratios = {f"R={c['radius']:g} sigma={c['height_std'] * 1e3:g}mm": c["surrogate_chain"] for c in cases}
+    return {"surrogate_chain_ratio": ratios,
+            "surrogate_within_10pct": sum(abs(r - 1.0) <= SURROGATE_TOLERANCE for r in ratios.values()),
+            "surrogate_cases": len(cases),
+            "surrogate_in_mc": sum(c["surrogate_in_mc"] for c in cases),
+            "chain_in_mc": sum(c["chain_in_mc"] for c in cases),
+            "surrogate_accuracy_details": {
+                "reference": SURROGATE_REFERENCE, "mesh": [options.mesh_xi, options.mesh_heights],
+                "monte_carlo": {"runs": runs, "max_steps": options.max_steps, "seed": options.seed,
+                                "interval": "95 % profile likelihood, widened by 25 % each way"},
+                "cases": cases}}
+
+
 def optimize_front_figures(quick: bool) -> dict:
     """A 6-point front of cost against MFPT at one radius (issue 20): the paper's robot, R = 0.5,
     mu = 0.6, sigma = 1 cm, the study's defaults, Monte Carlo checks included, one core [s]."""
@@ -493,6 +557,7 @@ def optimize_front_figures(quick: bool) -> dict:
 
 TARGETS["mfpt_eval_ms"] = ("<=", 20.0)       # issue 23
 TARGETS["optimize_front_s"] = ("<=", 60.0)   # issue 23, a 6-point front at one radius
+TARGETS["surrogate_within_10pct"] = (">=", float(sum(len(s) for s in SURROGATE_CASES.values())))  # issue 23
 TARGETS.update(SCALE_TARGETS)
 #: Issue 23's targets ("fast enough to design for robustness").
 TARGETS.update({
@@ -641,7 +706,8 @@ GROUPS = {"sweeps": _sweeps_only, "startup": lambda tmp, quick: startup_figures(
           "simulation": lambda tmp, quick: simulation_figures(quick), "scale": scale_figures,
           "optimize": lambda tmp, quick: optimize_figures(quick),
           "mfpt_eval": lambda tmp, quick: mfpt_eval_figures(quick),
-          "optimize_front": lambda tmp, quick: optimize_front_figures(quick), **ON_REQUEST}
+          "optimize_front": lambda tmp, quick: optimize_front_figures(quick),
+          "surrogate_accuracy": lambda tmp, quick: surrogate_accuracy_figures(quick), **ON_REQUEST}
 
 
 def _measure(report: dict, loads: dict, group, tmp: Path, quick: bool) -> dict:
@@ -668,7 +734,8 @@ def _record_real_time_factor(report: dict, loads: dict) -> None:
 #: Figures printed without a target, for context.
 SHOWN = ("mc_steps_per_s_default_tolerance", "map_speedup_vs_simulation", "jit_compile_s", "jit_load_warm_s",
          "sweep_points_per_s",
-         "reference_real_time_factor", "reference_rhs_us", "peak_rss_mb_mc_1k", "mc_runs_per_s")
+         "reference_real_time_factor", "reference_rhs_us", "peak_rss_mb_mc_1k", "mc_runs_per_s",
+         "surrogate_in_mc", "chain_in_mc")
 
 
 def summary_lines(report: dict) -> list[str]:
@@ -726,7 +793,7 @@ def main(argv=None) -> int:
                       "load_average_1min": {}}
             loads = report["load_average_1min"]
             for name in ("startup", "cold_start", "simulation", "sweeps", "scale", "optimize", "mfpt_eval",
-                         "optimize_front"):
+                         "optimize_front", "surrogate_accuracy"):
                 group = (lambda tmp, quick: sweep_figures(tmp, quick)) if name == "sweeps" else GROUPS[name]
                 _measure(report, loads, group, tmp, args.quick)
                 if name in ("sweeps", "optimize"):  # the 2nd and 3rd real-time factor, minutes apart

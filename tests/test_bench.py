@@ -21,7 +21,8 @@ def test_summary_prints_each_target_and_marks_a_missed_one():
 
 
 def test_every_issue_23_figure_has_a_target():
-    for key in ("real_time_factor", "mc_steps_per_s", "cold_start_s", "test_suite_s"):
+    for key in ("real_time_factor", "mc_steps_per_s", "cold_start_s", "test_suite_s", "mfpt_eval_ms",
+                "surrogate_within_10pct"):
         assert key in bench.TARGETS
 
 

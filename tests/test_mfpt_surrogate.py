@@ -50,13 +50,11 @@ def test_agrees_with_monte_carlo_of_the_full_simulation():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "D332: since a margin below zero just after the impact is a fall (D330), log MFPT at R = 0.5, "
-    "sigma = 15 mm curves steeply in stance_extension: forward / backward differences 246 / 6.3 at "
-    "1e-4, 27.4 / 9.1 at 1e-5, 17.7 / 15.1 at 1e-6, 16.6 / 16.3 at 1e-7; not smooth at these steps"))
 def test_smooth_in_the_gait_parameters():
     """Forward differences agree with central ones at two step sizes (what a gradient-based
-    optimiser needs; the landed chain is piecewise constant at these steps)."""
+    optimiser needs; the landed chain is piecewise constant at these steps). With the landing's
+    pieces through 9 Chebyshev heights they did not (D332: forward / backward 27.4 / 9.1 at 1e-5):
+    the start reaction turns within millimetres; evaluated exactly at each height (D400) they do."""
     robot = RobotParams(radius=0.5)
     base = prepare(robot, GaitParams(), calibrate_xi=16.27)
 
@@ -182,12 +180,13 @@ def test_smooth_where_the_transient_decides():
         assert abs(central) > 0.1
 
 
-@pytest.mark.parametrize("radius, height", [(0.0, -0.01), (0.5, -0.01), (0.75, -0.02)])
+@pytest.mark.parametrize("radius, height", [(0.0, -0.01), (0.5, -0.01), (0.75, -0.02), (0.2, -0.015), (0.2, -0.01)])
 def test_reaction_just_after_the_impact_is_the_simulators(radius, height):
     """At t = 0 the surrogate's reaction is the closed loop's at the post-impact state (quadratic in
     the rate, ``StepModel.start_reaction``): the value the simulator checks at the step's first
     instant (D330), here after one landing on ``height`` from the cycle (-170 N at R = 0.75, 2 cm:
-    a lift-off at once; +46 N at R = 0, 1 cm)."""
+    a lift-off at once; +46 N at R = 0, 1 cm; at R = 0.2 the narrow window of drops that lift off,
+    D332: -34 N at 1.5 cm, +19 N at 1 cm), by the batched route the chain uses (``landings``)."""
     from arcstudy.sim.hybrid import Simulator, cycle_start_state
 
     g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)
@@ -197,7 +196,24 @@ def test_reaction_just_after_the_impact_is_the_simulators(radius, height):
     landed = sim.run(q0, dq0, 1, record=False, ground=[height])
     x = np.concatenate(landed.final_state)
     simulated = sim.closed_loop(x[:5], x[5:])[2]
-    predicted = m.transient_reaction(np.array([m.landing(height)]), np.array([landed.steps[0].xi_pre]),
+    predicted = m.transient_reaction(m.landings([height]), np.array([landed.steps[0].xi_pre]),
                                      np.array([0.0]))[0, 0, 0]
     weight = g.biped.total_mass * g.biped.robot.gravity
     assert np.max(np.abs(predicted - simulated)) < 1e-4 * weight, (predicted, simulated)
+
+
+@pytest.mark.parametrize("radius, friction", [(0.0, math.inf), (0.2, math.inf), (0.75, 0.4)])
+def test_landings_at_once_are_the_landing_at_each_height(radius, friction):
+    """``StepModel.landings`` (the batched impact map and single-support terms over many heights,
+    what the chain uses at each of its heights) is ``landing`` height by height, to round-off, over
+    every height a step can land on, NaN rows where the held impact has no admissible mode."""
+    g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)
+    m = StepModel(g.biped, g.path, friction)
+    heights = np.linspace(max(m.lowest_landing, -0.04), m.trip_height, 31)
+    batch = m.landings(heights)
+    for h, row in zip(heights, batch):
+        one = np.array(m.landing(float(h)), float)
+        assert (row[2] > 0) == (one[2] > 0)
+        scale = np.maximum(np.abs(np.nan_to_num(one)), 1.0)
+        np.testing.assert_array_less(np.abs(np.nan_to_num(row - one)), 1e-11 * scale)
+        assert np.array_equal(np.isnan(row), np.isnan(one))

@@ -59,6 +59,7 @@ from scipy.special import ndtr
 
 from ..control.reference import H_0, H_Q, Q_H, Q_TH3, ReferencePath
 from ..control.tracking import Gains
+from ..model import impact_batch as batch
 from ..model.biped import Biped
 from .cycle import ground_reaction_coefficients
 from .poincare import path_quantities
@@ -204,6 +205,68 @@ class StepModel:
         return ((sigma_plus / sigma_minus) ** 2, float(qp[4]), bool(imp.admissible), float(imp.friction_landing),
                 *e0, *de0, float(dqp[4]), *P.ravel(), 1.0 / abs(sigma_minus), sigma_plus / abs(sigma_minus),
                 *k_sigma, *start.ravel())
+
+    def landings(self, g) -> np.ndarray:
+        """``landing``'s numbers at many landing heights ``g`` (K,) [m] at once: (K, LANDING_PIECES),
+        NaN rows (admissible 0) where the held impact finds no admissible mode. The same physics
+        as ``landing`` height by height (equal to round-off), vectorised: the batched impact map
+        (``model.impact_batch``) and the generated functions over the batch, so that the chain can
+        have every landing piece exactly at every height it uses."""
+        g = np.atleast_1d(np.asarray(g, float))
+        biped, path, k = self.biped, self.path, g.size
+        t = np.asarray(self.touchdown(g), float).reshape(k)
+        q, dq = path.q(t).T, -path.dq_dth3(t).T  # th3' = -1 (the impact is linear in the rate)
+        imp = batch.impacts(biped, q, dq, friction=self.friction, landing=("stick",))
+        sigma_minus = -self._I(t)
+        qp, dqp = imp["q"], imp["dq"]
+        sigma_plus = np.sum(batch.momentum_rows(biped, qp) * dqp, axis=1)
+        th3 = qp[:, 4]
+        slope = path.h(th3, 1).T                                                        # (K, 4)
+        e0 = qp @ H_Q.T + H_0 - path.h(th3).T     # the tracking controller's errors (control.tracking)
+        de0 = dqp @ H_Q.T - slope * dqp[:, 4:5]
+        J = batch.com_jacobians(biped, qp)                                              # (K, 2, 5)
+        D = batch.mass_matrices(biped, qp)
+        P = self.reaction_gains(D, J, slope)                                            # (K, 2, 4)
+        k_sigma = -biped.total_mass * biped.robot.gravity * (J[:, 0] @ Q_H)
+        start = self.start_reactions(qp, dqp, D, slope)                                 # (K, 3, 2)
+        out = np.concatenate([((sigma_plus / sigma_minus) ** 2)[:, None], th3[:, None],
+                              imp["admissible"][:, None].astype(float), imp["friction_landing"][:, None],
+                              e0, de0, dqp[:, 4:5], P.reshape(k, 8), (1.0 / np.abs(sigma_minus))[:, None],
+                              (sigma_plus / np.abs(sigma_minus))[:, None], k_sigma, start.reshape(k, 6)], axis=1)
+        out[~imp["admissible"]] = np.nan
+        out[~imp["admissible"], 2] = 0.0
+        return out
+
+    def reaction_gains(self, D, J, slope) -> np.ndarray:
+        """``reaction_gain`` for a batch: mass matrices D (K, 5, 5), CoM Jacobians J (K, 2, 5) and
+        the path's slopes dh/dth3 (K, 4) at the states -> (K, 2, 4)."""
+        c = slope @ Q_H.T + Q_TH3                                                       # (K, 5)
+        D5 = D[:, 4, :]
+        Jc = np.einsum("kij,kj->ki", J, c)
+        return self.biped.total_mass * (J @ Q_H - Jc[:, :, None] * (D5 @ Q_H)[:, None, :]
+                                        / np.sum(D5 * c, axis=1)[:, None, None])
+
+    def start_reactions(self, q, dq_unit, D, slope) -> np.ndarray:
+        """``start_reaction`` for a batch of post-impact states q, dq_unit (K, 5), their mass
+        matrices D (K, 5, 5) and path slopes (K, 4): (K, 3, 2) [N, N s, N s^2]."""
+        path = self.path
+        th3 = q[:, 4]
+        curve = path.h(th3, 2).T
+        e = q @ H_Q.T + H_0 - path.h(th3).T
+        c = slope @ Q_H.T + Q_TH3
+        D5 = D[:, 4, :]
+        D5c = np.sum(D5 * c, axis=1)
+        values = []
+        for r in (0.0, 1.0, 2.0):
+            dq = r * dq_unit
+            w = dq[:, 4:5]
+            de = dq @ H_Q.T - slope * w
+            qv = (curve * w * w - self.kp * e - self.kd * de) @ Q_H.T
+            H = batch.biases(self.biped, q, dq)
+            ddq = c * (-(np.sum(D5 * qv, axis=1) + H[:, 4]) / D5c)[:, None] + qv
+            values.append(batch.ground_reactions(self.biped, q, dq, ddq))
+        f0, f1, f2 = values
+        return np.stack([f0, 0.5 * (4.0 * f1 - f2 - 3.0 * f0), 0.5 * (f2 - 2.0 * f1 + f0)], axis=1)
 
     def start_reaction(self, q, dq_unit) -> np.ndarray:
         """The closed loop's ground reaction just after the impact, at the post-impact state (q,
@@ -379,16 +442,20 @@ def _crest(values: np.ndarray) -> np.ndarray:
     return np.maximum(best, refined)
 
 
-def _transient_share(m: StepModel, cheb, impacts, heights, std, lo, hi, edges) -> np.ndarray:
+def _transient_heights(heights: np.ndarray) -> np.ndarray:
+    """The landing heights the transient is evaluated on: TRANSIENT_REFINE per height cell, the
+    nodes included (``_transient_share``) [m]."""
+    return np.linspace(heights[0], heights[-1], TRANSIENT_REFINE * (heights.size - 1) + 1)
+
+
+def _transient_share(m: StepModel, fine, pieces, heights, std, edges) -> np.ndarray:
     """Per state (height node j, xi cell i): the share that survives the tracking transient after
     landing (``StepModel.transient_margins``). A state at node j stands for the landing heights its
     hat function gathers, weighted by the normal density: the transient is evaluated on
-    TRANSIENT_REFINE points per height cell and averaged with those weights, so that a failing
-    height between two nodes cuts the MFPT in proportion (continuously in the gait), not by
-    whichever node it has crossed."""
-    n_h = heights.size
-    fine = np.linspace(heights[0], heights[-1], TRANSIENT_REFINE * (n_h - 1) + 1)
-    pieces = _lagrange_basis(cheb, np.clip(fine, lo, hi)) @ impacts
+    TRANSIENT_REFINE points per height cell (``fine``, ``_transient_heights``; ``pieces`` the
+    landing's numbers there) and averaged with those weights, so that a failing height between two
+    nodes cuts the MFPT in proportion (continuously in the gait), not by whichever node it has
+    crossed."""
     share = _share_positive(m.transient_margins(pieces, edges))                     # (n_f, n_xi)
     spacing = heights[1] - heights[0]
     hats = np.clip(1.0 - np.abs(fine[None, :] - heights[:, None]) / spacing, 0.0, 1.0)   # (n_h, n_f)
@@ -405,18 +472,6 @@ def _share_positive(values: np.ndarray) -> np.ndarray:
     share = np.where((a > 0) & (b > 0), 1.0, np.where((a <= 0) & (b <= 0), 0.0, np.where(a > 0, root, 1.0 - root)))
     share = np.nan_to_num(share, nan=0.0)
     return share * share * (3.0 - 2.0 * share)
-
-
-def _lagrange_basis(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """(len(x), len(nodes)): row k gives the polynomial through the nodes at x[k] as weights of
-    the node values (``_lagrange`` for many value sets at once)."""
-    x = np.asarray(x, float)
-    out = np.ones((x.size, nodes.size))
-    for i, xi_ in enumerate(nodes):
-        for j, xj in enumerate(nodes):
-            if j != i:
-                out[:, i] *= (x - xj) / (xi_ - xj)
-    return out
 
 
 def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -528,19 +583,27 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     if not hi > lo:
         return SurrogateResult(1.0, 1.0, top, 0.0)
     cheb = 0.5 * (lo + hi) + 0.5 * (hi - lo) * np.cos(np.pi * (np.arange(IMPACT_NODES) + 0.5) / IMPACT_NODES)
-    impacts = np.array([m.landing(float(h)) for h in cheb], dtype=float)
+    # the landing's pieces exactly at every height the chain uses (its nodes, the transient's finer
+    # heights; a polynomial through the Chebyshev nodes misses the start reaction, which turns
+    # within a few mm, D400), in one batched call with the Chebyshev nodes that bound the range
+    fine = _transient_heights(heights)
+    n_c = cheb.size
+    every = m.landings(np.concatenate([cheb, np.clip(heights, lo, hi), np.clip(fine, lo, hi)]))
+    impacts = every[:n_c]
     if not np.all(impacts[:, 2] > 0):  # a held impact that cannot be solved: its side of the grid falls
         keep = impacts[:, 2] > 0
         if keep.sum() < 2:
             return SurrogateResult(1.0, 1.0, top, 0.0)
         lo, hi = float(cheb[keep].min()), float(cheb[keep].max())
         cheb, impacts = cheb[keep], impacts[keep]
+        every = np.concatenate([impacts, m.landings(np.concatenate([np.clip(heights, lo, hi), np.clip(fine, lo, hi)]))])
+        n_c = cheb.size
+    pieces, fine_pieces = every[n_c:n_c + n_h], every[n_c + n_h:]                     # (n_h | n_f, LANDING_PIECES)
     bottom, top_cut = _admissible_range(cheb, impacts[:, 3], m.friction, min(lo, 0.0), max(hi, 0.0))
     bottom, top_cut = max(bottom, lowest), min(top_cut, top)
     masses = _hat_masses(heights, std, bottom, top_cut)    # P(next height at node m, no fall at landing)
     alive = (heights >= lo - 1e-12) & (heights <= hi + 1e-12) | (masses > 0)
     landing = np.clip(heights, lo, hi)
-    pieces = _lagrange_basis(cheb, landing) @ impacts                                 # (n_h, LANDING_PIECES)
     th3_new = pieces[:, 1]
     t_td = m.touchdown(landing)
     # cell edges of the xi nodes: a node stands for its cell
@@ -555,7 +618,7 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     # smoothstep: C1 where a bound crosses a cell's edge; the cell's share between both bounds
     survive = above * above * (3.0 - 2.0 * above) * below * below * (3.0 - 2.0 * below)
     if stance:  # the transient after the impact on h_j, by state cell: the share of the cell it survives
-        survive = survive * _transient_share(m, cheb, impacts, heights, std, lo, hi, edges)[:, :, None]
+        survive = survive * _transient_share(m, fine, fine_pieces, heights, std, edges)[:, :, None]
     nxt = m.propagate(th3_new[:, None, None], m.start_xi(pieces, xi, m.momentum)[:, :, None], t_td[None, None, :])
     clamped = float(np.mean((nxt[n_h // 2] < xi[0]) | (nxt[n_h // 2] > xi[-1])))
     # each next xi shared between three xi nodes by quadratic B-spline weights (C1 in xi, so the

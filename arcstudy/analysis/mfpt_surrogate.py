@@ -75,8 +75,9 @@ HEIGHT_SIGMAS = 4.0
 XI_NODES, HEIGHT_NODES = 15, 9
 #: Samples of the stance over which the crest (where xi is lowest) is found [-].
 CREST_POINTS = 41
-#: Landing heights at which the impact map is evaluated (Chebyshev points over the height grid;
-#: D(h) and th3_new(h) are smooth, a polynomial through them serves every height) [-].
+#: Chebyshev heights over the height grid whose impacts bound the range that can be landed on and
+#: give the friction ratio the landing needs (smooth in the height: a polynomial through them finds
+#: where it reaches mu). Every other landing piece is evaluated at each height the chain uses (D400) [-].
 IMPACT_NODES = 9
 #: The tracking transient after an impact is followed over this many 1 / omega (omega = sqrt(Kp),
 #: the slowest output; its error is then below 0.3 % of the impact's) on this many samples [-].
@@ -84,7 +85,7 @@ TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 21
 #: The transient is evaluated on this many landing heights per height cell of the chain [-].
 TRANSIENT_REFINE = 3
 #: Numbers per landing height of ``StepModel.landing`` [-].
-LANDING_PIECES = 33
+LANDING_PIECES = 42
 #: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
 #: causes (checked: the stationary distribution's mass at the grid's ends is reported).
 XI_SPAN = 0.5
@@ -135,6 +136,7 @@ class StepModel:
         self._W = lambda x: W(x) - W(path.th3_i)
         self._t, self._g_values = ascending, g_values
         self._I = CubicSpline(ascending, I_sigma[::-1])
+        self._K = CubicSpline(ascending, np.stack([K1[::-1], K2[::-1]], axis=1))  # the zero dynamics' K1, K2
         self._stance = self._stance_constraints(along, ascending, friction)
         height = np.asarray(gen.swing_foot_vec(q, p)[1], float)[::-1]   # ascending th3
         self.trip_height = float(CubicSpline(ascending, height)(0.0))
@@ -180,8 +182,11 @@ class StepModel:
         (``transient_margins``), all at a unit rate th3' = -1 before the impact: the output errors e0
         (4,) and their rates de0 (4,) just after it, the post-impact th3', the reaction's gain on
         the outputs' accelerations P (2, 4) [N per m/s^2 or rad/s^2], the pre-impact rate per
-        sqrt(2 xi_pre), 1 / |sigma-| at the unit rate, sigma+ at that rate per |sigma-| [-] and
-        the momentum's gain on the outputs' errors, -M g dx_G/de (4,) [N per m or rad]."""
+        sqrt(2 xi_pre), 1 / |sigma-| at the unit rate, sigma+ at that rate per |sigma-| [-],
+        the momentum's gain on the outputs' errors, -M g dx_G/de (4,) [N per m or rad], the start
+        reaction (3, 2) (``start_reaction``), and at the post-impact configuration the inertia
+        I = S c about the contact point (S the momentum row, c = dq/dth3 of the path), its
+        derivative along the outputs dI/de (4,) and S Q_H (4,) (``start_xi``) [kg m^2, per m or rad]."""
         t = float(self.touchdown(g))
         q = self.path.q(t)
         dq = -self.path.dq_dth3(t)  # th3' = -1 (the impact is linear in the rate)
@@ -202,9 +207,23 @@ class StepModel:
         # the momentum the transient adds: d sigma / dt = -M g x_G + ..., x_G moved by J_x Q_H e(t)
         k_sigma = -self.biped.total_mass * self.biped.robot.gravity * (J[0] @ Q_H)
         start = self.start_reaction(qp, dqp)
+        inertia = self.inertia_terms(qp[None, :], slope[None, :])[0]
         return ((sigma_plus / sigma_minus) ** 2, float(qp[4]), bool(imp.admissible), float(imp.friction_landing),
                 *e0, *de0, float(dqp[4]), *P.ravel(), 1.0 / abs(sigma_minus), sigma_plus / abs(sigma_minus),
-                *k_sigma, *start.ravel())
+                *k_sigma, *start.ravel(), *inertia)
+
+    def inertia_terms(self, q, slope) -> np.ndarray:
+        """At configurations q (K, 5) off the path, with the path's slopes dh/dth3 (K, 4) there: the
+        inertia about the contact point I = S(q) c (S the momentum row, c = Q_H dh/dth3 + Q_TH3, so
+        sigma = I th3' + S Q_H e'), its derivative along the outputs dI/de and S Q_H: (K, 9)
+        [kg m^2, kg m^2 per m or rad]. dI/de by complex steps through the generated S (analytic:
+        sines, cosines and products), exact to round-off."""
+        c = slope @ Q_H.T + Q_TH3
+        S = batch.momentum_rows(self.biped, q)
+        step = 1e-20
+        dI = np.stack([np.sum(batch.momentum_rows(self.biped, q + 1j * step * Q_H[:, j]).imag * c, axis=1) / step
+                       for j in range(4)], axis=1)
+        return np.concatenate([np.sum(S * c, axis=1)[:, None], dI, S @ Q_H], axis=1)
 
     def landings(self, g) -> np.ndarray:
         """``landing``'s numbers at many landing heights ``g`` (K,) [m] at once: (K, LANDING_PIECES),
@@ -232,7 +251,8 @@ class StepModel:
         out = np.concatenate([((sigma_plus / sigma_minus) ** 2)[:, None], th3[:, None],
                               imp["admissible"][:, None].astype(float), imp["friction_landing"][:, None],
                               e0, de0, dqp[:, 4:5], P.reshape(k, 8), (1.0 / np.abs(sigma_minus))[:, None],
-                              (sigma_plus / np.abs(sigma_minus))[:, None], k_sigma, start.reshape(k, 6)], axis=1)
+                              (sigma_plus / np.abs(sigma_minus))[:, None], k_sigma, start.reshape(k, 6),
+                              self.inertia_terms(qp, slope)], axis=1)
         out[~imp["admissible"]] = np.nan
         out[~imp["admissible"], 2] = 0.0
         return out
@@ -324,17 +344,38 @@ class StepModel:
     def start_xi(self, pieces: np.ndarray, xi_pre: np.ndarray, transient: bool = True) -> np.ndarray:
         """xi where the stance starts, per landing (rows of ``pieces``) and pre-impact xi: (n_h, n_e).
 
-        The impact gives sigma+ = sqrt(D) sigma-; with ``transient`` the decay of the outputs' errors
-        adds -M g dx_G/de . int_0^inf e dt to the momentum (int e dt = (e0' + Kd e0) / Kp exactly,
-        from e'' + Kd e' + Kp e = 0), counted at th3+ [(kg m^2/s)^2]."""
+        The impact gives sigma+ = sqrt(D) sigma-. With ``transient``, what the decay of the outputs'
+        errors e(t) does to the momentum, to first order in them, with the coefficients of the
+        post-impact state (the transient is short), counted at th3+ (D400):
+
+        - gravity's moment arm: x_G moves by dx_G/de e(t), which adds -M g dx_G/de . int e dt
+          (int_0^inf e dt = (e0' + Kd e0) / Kp exactly, from e'' + Kd e' + Kp e = 0);
+        - the time per th3: sigma = I(q) th3' + S Q_H e', so while e' decays (and I(q) differs by
+          dI/de e) th3 moves at another rate for the same sigma, and the path's torque tau =
+          d sigma/dt = (K1 + 2 K2 xi) / I acts for another time per th3: at a given th3 this adds
+          tau (dI/de . int e dt) / I - tau S Q_H e0 / sigma+.
+
+        Against the full simulation's stance after landings of -16 to +15 mm at R = 0 (its xi
+        well after the transient, taken back along the zero dynamics to th3+) the first term alone
+        is 3-4 times too small; with the second within ~10 % of the transient's effect (test)
+        [(kg m^2/s)^2]."""
         D = pieces[:, 0]
         if not transient:
             return D[:, None] * xi_pre[None, :]
         e0, de0u, inv_sigma, unit_plus, k_sigma = (pieces[:, 4:8], pieces[:, 8:12], pieces[:, 21], pieces[:, 22],
                                                    pieces[:, 23:27])
-        rate = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] * inv_sigma[:, None]      # th3' before [rad/s]
+        inertia, dI, SQ = pieces[:, 33], pieces[:, 34:38], pieces[:, 38:42]
+        root = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :]
+        rate = root * inv_sigma[:, None]                                                  # th3' before [rad/s]
         area = (de0u[:, None, :] * rate[..., None] + self.kd * e0[:, None, :]) / self.kp    # (n_h, n_e, 4)
-        sigma = unit_plus[:, None] * np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] + (area * k_sigma[:, None, :]).sum(axis=-1)
+        sigma0 = unit_plus[:, None] * root                                                # sigma+ [kg m^2/s]
+        K1, K2 = np.moveaxis(self._K(pieces[:, 1]), -1, 0)                                # at th3+
+        torque = (K1[:, None] + K2[:, None] * sigma0 * sigma0) / inertia[:, None]          # the path's d sigma/dt
+        with np.errstate(divide="ignore", invalid="ignore"):
+            timing = np.where(sigma0 != 0.0, -torque * (SQ * e0).sum(-1)[:, None]
+                              / np.where(sigma0 != 0.0, sigma0, 1.0), 0.0)
+        sigma = (sigma0 + (area * k_sigma[:, None, :]).sum(axis=-1)
+                 + torque * (area * dI[:, None, :]).sum(axis=-1) / inertia[:, None] + timing)
         return 0.5 * sigma * sigma
 
     def transient_reaction(self, pieces: np.ndarray, xi_pre: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -578,7 +619,7 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     top = m.trip_height
     lowest = m.lowest_landing
     # the impact at IMPACT_NODES Chebyshev points over the heights that can be landed on (held:
-    # whether the landing foot holds is the friction's cut below), a polynomial through them
+    # whether the landing foot holds is the friction's cut below, a polynomial through them)
     lo, hi = max(lowest, float(heights[0])), min(top, float(heights[-1]))
     if not hi > lo:
         return SurrogateResult(1.0, 1.0, top, 0.0)

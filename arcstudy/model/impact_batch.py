@@ -37,8 +37,10 @@ def com_jacobians(biped, q) -> np.ndarray:
 
 
 def momentum_rows(biped, q) -> np.ndarray:
-    """S(q) (``Biped.momentum_row``) for a batch q (N, 5): (N, 5)."""
-    return rows(biped.gen.momentum_row_vec(np.asarray(q, float).T, biped.p), (5,))
+    """S(q) (``Biped.momentum_row``) for a batch q (N, 5): (N, 5); a complex q gives a complex S
+    (the generated expression is analytic: complex-step derivatives)."""
+    q = np.asarray(q)
+    return rows(biped.gen.momentum_row_vec(q.astype(complex if np.iscomplexobj(q) else float).T, biped.p), (5,))
 
 
 def ground_reactions(biped, q, dq, ddq) -> np.ndarray:

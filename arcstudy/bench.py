@@ -483,6 +483,9 @@ SURROGATE_CASES = {0.0: (0.008, 0.010, 0.012, 0.015, 0.020), 0.2: (0.008, 0.010,
 SURROGATE_REFERENCE = "configs/beyond-paper/rough-ground-terrain.yaml"
 #: A surrogate within this fraction of the chain's MFPT counts in ``surrogate_within_10pct`` [-].
 SURROGATE_TOLERANCE = 0.10
+#: The surrogate's grid (xi nodes, height nodes) at which its discretisation no longer matters to
+#: these cases (D400: 241 x 33 moves R = 0, 8 mm by 2 % more), to tell the model's error from the grid's.
+SURROGATE_FINE_GRID = (121, 17)
 
 
 def surrogate_case(radius: float, std: float, options, runs: int) -> dict:
@@ -499,10 +502,13 @@ def surrogate_case(radius: float, std: float, options, runs: int) -> dict:
     g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=options.calibrate_xi)
     terrain = options.model_copy(update={"height_std": std})
     surrogate = surrogate_mfpt(g.biped, g.path, g.map.xi_c, std, friction=g.gait.friction).mfpt
+    fine = surrogate_mfpt(g.biped, g.path, g.map.xi_c, std, friction=g.gait.friction,
+                          xi_nodes=SURROGATE_FINE_GRID[0], height_nodes=SURROGATE_FINE_GRID[1]).mfpt
     chain = cycle_chain(g, terrain, std).mfpt
     mc = monte_carlo(g, std, runs, options.max_steps, options.seed, terrain)
     low, high = (1.0 - MC_WIDEN) * mc["mfpt_mc_low"], (1.0 + MC_WIDEN) * mc["mfpt_mc_high"]
     return {"radius": radius, "height_std": std, "surrogate": round(surrogate, 4), "chain": round(chain, 4),
+            "surrogate_fine": round(fine, 4), "surrogate_fine_mc": round(fine / mc["mfpt_mc"], 4),
             "mc": round(mc["mfpt_mc"], 4), "mc_low": round(mc["mfpt_mc_low"], 4),
             "mc_high": round(mc["mfpt_mc_high"], 4), "mc_falls": mc["mc_falls"], "mc_failures": mc["mc_failures"],
             "surrogate_chain": round(surrogate / chain, 4), "surrogate_mc": round(surrogate / mc["mfpt_mc"], 4),
@@ -518,23 +524,36 @@ def surrogate_accuracy_figures(quick: bool) -> dict:
     (D332: at R = 0.2 it misses a start lift-off window between its height nodes).
 
     ``surrogate_chain_ratio``: per case ("R=0.5 sigma=10mm") surrogate / chain; ``surrogate_within_
-    10pct``: how many of the cases are within SURROGATE_TOLERANCE (target: all); ``surrogate_in_mc``
-    and ``chain_in_mc``: how many lie in Monte Carlo's 95 % interval widened by MC_WIDEN; every number
-    per case in ``surrogate_accuracy_details``. A measurement, not a speed: the load does not move it
-    (meshes are cached on disk; a cold cache costs about a minute per radius)."""
+    10pct``: how many of the cases are within SURROGATE_TOLERANCE (target: all); ``surrogate_mc_ratio``
+    and ``surrogate_within_10pct_of_mc`` the same against Monte Carlo, ``chain_within_10pct_of_mc``
+    the chain's; ``surrogate_in_mc`` and ``chain_in_mc``: how many lie in Monte Carlo's 95 % interval
+    widened by MC_WIDEN. Every number per case in ``surrogate_accuracy_details``, with the surrogate on
+    SURROGATE_FINE_GRID (``surrogate_fine``: its model without its default grid's error). A
+    measurement, not a speed: the load does not move it (meshes are cached on disk; a cold cache
+    costs about a minute per radius)."""
     from .sweep.compose import load_config
 
     options = load_config(Path(__file__).resolve().parent.parent / SURROGATE_REFERENCE).options
     runs = max(options.runs // 5, 5) if quick else options.runs
     cases = [surrogate_case(r, s, options, runs) for r, stds in SURROGATE_CASES.items() for s in stds]
-    ratios = {f"R={c['radius']:g} sigma={c['height_std'] * 1e3:g}mm": c["surrogate_chain"] for c in cases}
-    return {"surrogate_chain_ratio": ratios,
-            "surrogate_within_10pct": sum(abs(r - 1.0) <= SURROGATE_TOLERANCE for r in ratios.values()),
+    names = [f"R={c['radius']:g} sigma={c['height_std'] * 1e3:g}mm" for c in cases]
+    ratios = dict(zip(names, (c["surrogate_chain"] for c in cases)))
+    against_mc = dict(zip(names, (c["surrogate_mc"] for c in cases)))
+
+    def within(values):
+        return sum(abs(r - 1.0) <= SURROGATE_TOLERANCE for r in values)
+
+    return {"surrogate_chain_ratio": ratios, "surrogate_mc_ratio": against_mc,
+            "surrogate_within_10pct": within(ratios.values()),
+            "surrogate_within_10pct_of_mc": within(against_mc.values()),
+            "chain_within_10pct_of_mc": within(c["chain_mc"] for c in cases),
+            "surrogate_fine_within_10pct_of_mc": within(c["surrogate_fine_mc"] for c in cases),
             "surrogate_cases": len(cases),
             "surrogate_in_mc": sum(c["surrogate_in_mc"] for c in cases),
             "chain_in_mc": sum(c["chain_in_mc"] for c in cases),
             "surrogate_accuracy_details": {
                 "reference": SURROGATE_REFERENCE, "mesh": [options.mesh_xi, options.mesh_heights],
+                "surrogate_fine_grid": list(SURROGATE_FINE_GRID),
                 "monte_carlo": {"runs": runs, "max_steps": options.max_steps, "seed": options.seed,
                                 "interval": "95 % profile likelihood, widened by 25 % each way"},
                 "cases": cases}}
@@ -735,7 +754,8 @@ def _record_real_time_factor(report: dict, loads: dict) -> None:
 SHOWN = ("mc_steps_per_s_default_tolerance", "map_speedup_vs_simulation", "jit_compile_s", "jit_load_warm_s",
          "sweep_points_per_s",
          "reference_real_time_factor", "reference_rhs_us", "peak_rss_mb_mc_1k", "mc_runs_per_s",
-         "surrogate_in_mc", "chain_in_mc")
+         "surrogate_in_mc", "chain_in_mc", "surrogate_within_10pct_of_mc", "chain_within_10pct_of_mc",
+         "surrogate_fine_within_10pct_of_mc")
 
 
 def summary_lines(report: dict) -> list[str]:

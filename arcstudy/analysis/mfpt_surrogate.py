@@ -40,9 +40,9 @@ out within the step):
 
 Every piece is a smooth function of the gait's parameters at a fixed grid, so the MFPT is
 continuous in them and differentiable between the grid's hat-function kinks, and it costs a few
-milliseconds. What it leaves out (tested against the landed chain and Monte Carlo, D143, D240): the
-transient's effect on xi (the chain still restarts each step on the path at the impact's
-momentum) and on th3(t), scuffing at mid-swing.
+milliseconds. What it leaves out (tested against the landed chain and Monte Carlo, D143, D240,
+D401): the transient's effect on xi beyond first order in the errors (``start_xi``), on the
+reaction through th3(t), scuffing at mid-swing.
 """
 
 from __future__ import annotations
@@ -357,7 +357,8 @@ class StepModel:
 
         Against the full simulation's stance after landings of -16 to +15 mm at R = 0 (its xi
         well after the transient, taken back along the zero dynamics to th3+) the first term alone
-        is 3-4 times too small; with the second within ~10 % of the transient's effect (test)
+        is 3-6 times too small; with the second it is within 8-19 % of the transient's effect
+        (test; 4-45 % at R = 0.5, where the rolling contact's own terms are left out)
         [(kg m^2/s)^2]."""
         D = pieces[:, 0]
         if not transient:

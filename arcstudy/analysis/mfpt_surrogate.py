@@ -40,9 +40,9 @@ out within the step):
 
 Every piece is a smooth function of the gait's parameters at a fixed grid, so the MFPT is
 continuous in them and differentiable between the grid's hat-function kinks, and it costs a few
-milliseconds. What it leaves out (tested against the landed chain and Monte Carlo, D143, D240): the
-transient's effect on xi (the chain still restarts each step on the path at the impact's
-momentum) and on th3(t), scuffing at mid-swing.
+milliseconds. What it leaves out (tested against the landed chain and Monte Carlo, D143, D240,
+D401): the transient's effect on xi beyond first order in the errors (``start_xi``), on the
+reaction through th3(t), scuffing at mid-swing.
 """
 
 from __future__ import annotations
@@ -59,6 +59,7 @@ from scipy.special import ndtr
 
 from ..control.reference import H_0, H_Q, Q_H, Q_TH3, ReferencePath
 from ..control.tracking import Gains
+from ..model import impact_batch as batch
 from ..model.biped import Biped
 from .cycle import ground_reaction_coefficients
 from .poincare import path_quantities
@@ -74,8 +75,9 @@ HEIGHT_SIGMAS = 4.0
 XI_NODES, HEIGHT_NODES = 15, 9
 #: Samples of the stance over which the crest (where xi is lowest) is found [-].
 CREST_POINTS = 41
-#: Landing heights at which the impact map is evaluated (Chebyshev points over the height grid;
-#: D(h) and th3_new(h) are smooth, a polynomial through them serves every height) [-].
+#: Chebyshev heights over the height grid whose impacts bound the range that can be landed on and
+#: give the friction ratio the landing needs (smooth in the height: a polynomial through them finds
+#: where it reaches mu). Every other landing piece is evaluated at each height the chain uses (D400) [-].
 IMPACT_NODES = 9
 #: The tracking transient after an impact is followed over this many 1 / omega (omega = sqrt(Kp),
 #: the slowest output; its error is then below 0.3 % of the impact's) on this many samples [-].
@@ -85,7 +87,7 @@ TRANSIENT_REFINE = 3
 #: Newton steps of the touchdown's th3 from the sampled branch (quadratic: to round-off) [-].
 TOUCHDOWN_NEWTON = 5
 #: Numbers per landing height of ``StepModel.landing`` [-].
-LANDING_PIECES = 33
+LANDING_PIECES = 42
 #: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
 #: causes (checked: the stationary distribution's mass at the grid's ends is reported).
 XI_SPAN = 0.5
@@ -136,6 +138,7 @@ class StepModel:
         self._W = lambda x: W(x) - W(path.th3_i)
         self._t, self._g_values = ascending, g_values
         self._I = CubicSpline(ascending, I_sigma[::-1])
+        self._K = CubicSpline(ascending, np.stack([K1[::-1], K2[::-1]], axis=1))  # the zero dynamics' K1, K2
         self._stance = self._stance_constraints(along, ascending, friction)
         height = np.asarray(gen.swing_foot_vec(q, p)[1], float)[::-1]   # ascending th3
         self.trip_height = float(CubicSpline(ascending, height)(0.0))
@@ -203,8 +206,11 @@ class StepModel:
         (``transient_margins``), all at a unit rate th3' = -1 before the impact: the output errors e0
         (4,) and their rates de0 (4,) just after it, the post-impact th3', the reaction's gain on
         the outputs' accelerations P (2, 4) [N per m/s^2 or rad/s^2], the pre-impact rate per
-        sqrt(2 xi_pre), 1 / |sigma-| at the unit rate, sigma+ at that rate per |sigma-| [-] and
-        the momentum's gain on the outputs' errors, -M g dx_G/de (4,) [N per m or rad]."""
+        sqrt(2 xi_pre), 1 / |sigma-| at the unit rate, sigma+ at that rate per |sigma-| [-],
+        the momentum's gain on the outputs' errors, -M g dx_G/de (4,) [N per m or rad], the start
+        reaction (3, 2) (``start_reaction``), and at the post-impact configuration the inertia
+        I = S c about the contact point (S the momentum row, c = dq/dth3 of the path), its
+        derivative along the outputs dI/de (4,) and S Q_H (4,) (``start_xi``) [kg m^2, per m or rad]."""
         t = float(self.touchdown(g))
         q = self.path.q(t)
         dq = -self.path.dq_dth3(t)  # th3' = -1 (the impact is linear in the rate)
@@ -225,9 +231,86 @@ class StepModel:
         # the momentum the transient adds: d sigma / dt = -M g x_G + ..., x_G moved by J_x Q_H e(t)
         k_sigma = -self.biped.total_mass * self.biped.robot.gravity * (J[0] @ Q_H)
         start = self.start_reaction(qp, dqp)
+        inertia = self.inertia_terms(qp[None, :], slope[None, :])[0]
         return ((sigma_plus / sigma_minus) ** 2, float(qp[4]), bool(imp.admissible), float(imp.friction_landing),
                 *e0, *de0, float(dqp[4]), *P.ravel(), 1.0 / abs(sigma_minus), sigma_plus / abs(sigma_minus),
-                *k_sigma, *start.ravel())
+                *k_sigma, *start.ravel(), *inertia)
+
+    def inertia_terms(self, q, slope) -> np.ndarray:
+        """At configurations q (K, 5) off the path, with the path's slopes dh/dth3 (K, 4) there: the
+        inertia about the contact point I = S(q) c (S the momentum row, c = Q_H dh/dth3 + Q_TH3, so
+        sigma = I th3' + S Q_H e'), its derivative along the outputs dI/de and S Q_H: (K, 9)
+        [kg m^2, kg m^2 per m or rad]. dI/de by complex steps through the generated S (analytic:
+        sines, cosines and products), exact to round-off."""
+        c = slope @ Q_H.T + Q_TH3
+        S = batch.momentum_rows(self.biped, q)
+        step = 1e-20
+        dI = np.stack([np.sum(batch.momentum_rows(self.biped, q + 1j * step * Q_H[:, j]).imag * c, axis=1) / step
+                       for j in range(4)], axis=1)
+        return np.concatenate([np.sum(S * c, axis=1)[:, None], dI, S @ Q_H], axis=1)
+
+    def landings(self, g) -> np.ndarray:
+        """``landing``'s numbers at many landing heights ``g`` (K,) [m] at once: (K, LANDING_PIECES),
+        NaN rows (admissible 0) where the held impact finds no admissible mode. The same physics
+        as ``landing`` height by height (equal to round-off), vectorised: the batched impact map
+        (``model.impact_batch``) and the generated functions over the batch, so that the chain can
+        have every landing piece exactly at every height it uses."""
+        g = np.atleast_1d(np.asarray(g, float))
+        biped, path, k = self.biped, self.path, g.size
+        t = np.asarray(self.touchdown(g), float).reshape(k)
+        q, dq = path.q(t).T, -path.dq_dth3(t).T  # th3' = -1 (the impact is linear in the rate)
+        imp = batch.impacts(biped, q, dq, friction=self.friction, landing=("stick",))
+        sigma_minus = -self._I(t)
+        qp, dqp = imp["q"], imp["dq"]
+        sigma_plus = np.sum(batch.momentum_rows(biped, qp) * dqp, axis=1)
+        th3 = qp[:, 4]
+        slope = path.h(th3, 1).T                                                        # (K, 4)
+        e0 = qp @ H_Q.T + H_0 - path.h(th3).T     # the tracking controller's errors (control.tracking)
+        de0 = dqp @ H_Q.T - slope * dqp[:, 4:5]
+        J = batch.com_jacobians(biped, qp)                                              # (K, 2, 5)
+        D = batch.mass_matrices(biped, qp)
+        P = self.reaction_gains(D, J, slope)                                            # (K, 2, 4)
+        k_sigma = -biped.total_mass * biped.robot.gravity * (J[:, 0] @ Q_H)
+        start = self.start_reactions(qp, dqp, D, slope)                                 # (K, 3, 2)
+        out = np.concatenate([((sigma_plus / sigma_minus) ** 2)[:, None], th3[:, None],
+                              imp["admissible"][:, None].astype(float), imp["friction_landing"][:, None],
+                              e0, de0, dqp[:, 4:5], P.reshape(k, 8), (1.0 / np.abs(sigma_minus))[:, None],
+                              (sigma_plus / np.abs(sigma_minus))[:, None], k_sigma, start.reshape(k, 6),
+                              self.inertia_terms(qp, slope)], axis=1)
+        out[~imp["admissible"]] = np.nan
+        out[~imp["admissible"], 2] = 0.0
+        return out
+
+    def reaction_gains(self, D, J, slope) -> np.ndarray:
+        """``reaction_gain`` for a batch: mass matrices D (K, 5, 5), CoM Jacobians J (K, 2, 5) and
+        the path's slopes dh/dth3 (K, 4) at the states -> (K, 2, 4)."""
+        c = slope @ Q_H.T + Q_TH3                                                       # (K, 5)
+        D5 = D[:, 4, :]
+        Jc = np.einsum("kij,kj->ki", J, c)
+        return self.biped.total_mass * (J @ Q_H - Jc[:, :, None] * (D5 @ Q_H)[:, None, :]
+                                        / np.sum(D5 * c, axis=1)[:, None, None])
+
+    def start_reactions(self, q, dq_unit, D, slope) -> np.ndarray:
+        """``start_reaction`` for a batch of post-impact states q, dq_unit (K, 5), their mass
+        matrices D (K, 5, 5) and path slopes (K, 4): (K, 3, 2) [N, N s, N s^2]."""
+        path = self.path
+        th3 = q[:, 4]
+        curve = path.h(th3, 2).T
+        e = q @ H_Q.T + H_0 - path.h(th3).T
+        c = slope @ Q_H.T + Q_TH3
+        D5 = D[:, 4, :]
+        D5c = np.sum(D5 * c, axis=1)
+        values = []
+        for r in (0.0, 1.0, 2.0):
+            dq = r * dq_unit
+            w = dq[:, 4:5]
+            de = dq @ H_Q.T - slope * w
+            qv = (curve * w * w - self.kp * e - self.kd * de) @ Q_H.T
+            H = batch.biases(self.biped, q, dq)
+            ddq = c * (-(np.sum(D5 * qv, axis=1) + H[:, 4]) / D5c)[:, None] + qv
+            values.append(batch.ground_reactions(self.biped, q, dq, ddq))
+        f0, f1, f2 = values
+        return np.stack([f0, 0.5 * (4.0 * f1 - f2 - 3.0 * f0), 0.5 * (f2 - 2.0 * f1 + f0)], axis=1)
 
     def start_reaction(self, q, dq_unit) -> np.ndarray:
         """The closed loop's ground reaction just after the impact, at the post-impact state (q,
@@ -285,17 +368,39 @@ class StepModel:
     def start_xi(self, pieces: np.ndarray, xi_pre: np.ndarray, transient: bool = True) -> np.ndarray:
         """xi where the stance starts, per landing (rows of ``pieces``) and pre-impact xi: (n_h, n_e).
 
-        The impact gives sigma+ = sqrt(D) sigma-; with ``transient`` the decay of the outputs' errors
-        adds -M g dx_G/de . int_0^inf e dt to the momentum (int e dt = (e0' + Kd e0) / Kp exactly,
-        from e'' + Kd e' + Kp e = 0), counted at th3+ [(kg m^2/s)^2]."""
+        The impact gives sigma+ = sqrt(D) sigma-. With ``transient``, what the decay of the outputs'
+        errors e(t) does to the momentum, to first order in them, with the coefficients of the
+        post-impact state (the transient is short), counted at th3+ (D400):
+
+        - gravity's moment arm: x_G moves by dx_G/de e(t), which adds -M g dx_G/de . int e dt
+          (int_0^inf e dt = (e0' + Kd e0) / Kp exactly, from e'' + Kd e' + Kp e = 0);
+        - the time per th3: sigma = I(q) th3' + S Q_H e', so while e' decays (and I(q) differs by
+          dI/de e) th3 moves at another rate for the same sigma, and the path's torque tau =
+          d sigma/dt = (K1 + 2 K2 xi) / I acts for another time per th3: at a given th3 this adds
+          tau (dI/de . int e dt) / I - tau S Q_H e0 / sigma+.
+
+        Against the full simulation's stance after landings of -16 to +15 mm at R = 0 (its xi
+        well after the transient, taken back along the zero dynamics to th3+) the first term alone
+        is 3-6 times too small; with the second it is within 8-19 % of the transient's effect
+        (test; 4-45 % at R = 0.5, where the rolling contact's own terms are left out)
+        [(kg m^2/s)^2]."""
         D = pieces[:, 0]
         if not transient:
             return D[:, None] * xi_pre[None, :]
         e0, de0u, inv_sigma, unit_plus, k_sigma = (pieces[:, 4:8], pieces[:, 8:12], pieces[:, 21], pieces[:, 22],
                                                    pieces[:, 23:27])
-        rate = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] * inv_sigma[:, None]      # th3' before [rad/s]
+        inertia, dI, SQ = pieces[:, 33], pieces[:, 34:38], pieces[:, 38:42]
+        root = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :]
+        rate = root * inv_sigma[:, None]                                                  # th3' before [rad/s]
         area = (de0u[:, None, :] * rate[..., None] + self.kd * e0[:, None, :]) / self.kp    # (n_h, n_e, 4)
-        sigma = unit_plus[:, None] * np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] + (area * k_sigma[:, None, :]).sum(axis=-1)
+        sigma0 = unit_plus[:, None] * root                                                # sigma+ [kg m^2/s]
+        K1, K2 = np.moveaxis(self._K(pieces[:, 1]), -1, 0)                                # at th3+
+        torque = (K1[:, None] + K2[:, None] * sigma0 * sigma0) / inertia[:, None]          # the path's d sigma/dt
+        with np.errstate(divide="ignore", invalid="ignore"):
+            timing = np.where(sigma0 != 0.0, -torque * (SQ * e0).sum(-1)[:, None]
+                              / np.where(sigma0 != 0.0, sigma0, 1.0), 0.0)
+        sigma = (sigma0 + (area * k_sigma[:, None, :]).sum(axis=-1)
+                 + torque * (area * dI[:, None, :]).sum(axis=-1) / inertia[:, None] + timing)
         return 0.5 * sigma * sigma
 
     def transient_reaction(self, pieces: np.ndarray, xi_pre: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -429,18 +534,22 @@ def _crest(values: np.ndarray) -> np.ndarray:
     return out
 
 
-def _transient_share(m: StepModel, cheb, impacts, heights, std, lo, hi, edges) -> np.ndarray:
+def _transient_heights(heights: np.ndarray) -> np.ndarray:
+    """The landing heights the transient is evaluated on: TRANSIENT_REFINE per height cell, the
+    nodes included (``_transient_share``) [m]."""
+    return np.linspace(heights[0], heights[-1], TRANSIENT_REFINE * (heights.size - 1) + 1)
+
+
+def _transient_share(m: StepModel, fine, pieces, heights, std, edges) -> np.ndarray:
     """Per state (height node j, xi cell i): the share that survives the tracking transient after
     landing (``StepModel.transient_margins``). A state at node j stands for the landing heights its
     hat function gathers, weighted by the normal density: the margin is evaluated on
-    TRANSIENT_REFINE heights per height cell at the xi cells' edges, and the share of each
-    (height, xi) rectangle where its piecewise-linear interpolant is > 0 (``_area_positive``) is
-    averaged with the rectangle's hat-and-density weight. An area in the (h, xi) plane moves
-    with the gait at the rate the margin moves against its slopes in both h and xi; a share per
-    sampled height would jump from 0 to 1 within a cell where the margin is nearly flat in xi."""
-    n_h = heights.size
-    fine = np.linspace(heights[0], heights[-1], TRANSIENT_REFINE * (n_h - 1) + 1)
-    pieces = _lagrange_basis(cheb, np.clip(fine, lo, hi)) @ impacts
+    TRANSIENT_REFINE heights per height cell (``fine``, ``_transient_heights``; ``pieces`` the
+    landing's numbers there) at the xi cells' edges, and the share of each (height, xi) rectangle
+    where its piecewise-linear interpolant is > 0 (``_area_positive``) is averaged with the
+    rectangle's hat-and-density weight. An area in the (h, xi) plane moves with the gait at the
+    rate the margin moves against its slopes in both h and xi; a share per sampled height would
+    jump from 0 to 1 within a cell where the margin is nearly flat in xi."""
     share = _area_positive(m.transient_margins(pieces, edges))                      # (n_f - 1, n_xi)
     spacing = heights[1] - heights[0]
     point = np.clip(1.0 - np.abs(fine[None, :] - heights[:, None]) / spacing, 0.0, 1.0) \
@@ -468,18 +577,6 @@ def _triangle_positive(corners: np.ndarray) -> np.ndarray:
         one = s2 * s2 / ((s2 - s0) * (s2 - s1))           # only s2 > 0
         two = 1.0 - s0 * s0 / ((s1 - s0) * (s2 - s0))     # only s0 <= 0
     return np.where(s0 > 0, 1.0, np.where(s2 <= 0, 0.0, np.where(s1 <= 0, one, two)))
-
-
-def _lagrange_basis(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """(len(x), len(nodes)): row k gives the polynomial through the nodes at x[k] as weights of
-    the node values (``_lagrange`` for many value sets at once)."""
-    x = np.asarray(x, float)
-    out = np.ones((x.size, nodes.size))
-    for i, xi_ in enumerate(nodes):
-        for j, xj in enumerate(nodes):
-            if j != i:
-                out[:, i] *= (x - xj) / (xi_ - xj)
-    return out
 
 
 def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -586,24 +683,32 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     top = m.trip_height
     lowest = m.lowest_landing
     # the impact at IMPACT_NODES Chebyshev points over the heights that can be landed on (held:
-    # whether the landing foot holds is the friction's cut below), a polynomial through them
+    # whether the landing foot holds is the friction's cut below, a polynomial through them)
     lo, hi = max(lowest, float(heights[0])), min(top, float(heights[-1]))
     if not hi > lo:
         return SurrogateResult(1.0, 1.0, top, 0.0)
     cheb = 0.5 * (lo + hi) + 0.5 * (hi - lo) * np.cos(np.pi * (np.arange(IMPACT_NODES) + 0.5) / IMPACT_NODES)
-    impacts = np.array([m.landing(float(h)) for h in cheb], dtype=float)
+    # the landing's pieces exactly at every height the chain uses (its nodes, the transient's finer
+    # heights; a polynomial through the Chebyshev nodes misses the start reaction, which turns
+    # within a few mm, D400), in one batched call with the Chebyshev nodes that bound the range
+    fine = _transient_heights(heights)
+    n_c = cheb.size
+    every = m.landings(np.concatenate([cheb, np.clip(heights, lo, hi), np.clip(fine, lo, hi)]))
+    impacts = every[:n_c]
     if not np.all(impacts[:, 2] > 0):  # a held impact that cannot be solved: its side of the grid falls
         keep = impacts[:, 2] > 0
         if keep.sum() < 2:
             return SurrogateResult(1.0, 1.0, top, 0.0)
         lo, hi = float(cheb[keep].min()), float(cheb[keep].max())
         cheb, impacts = cheb[keep], impacts[keep]
+        every = np.concatenate([impacts, m.landings(np.concatenate([np.clip(heights, lo, hi), np.clip(fine, lo, hi)]))])
+        n_c = cheb.size
+    pieces, fine_pieces = every[n_c:n_c + n_h], every[n_c + n_h:]                     # (n_h | n_f, LANDING_PIECES)
     bottom, top_cut = _admissible_range(cheb, impacts[:, 3], m.friction, min(lo, 0.0), max(hi, 0.0))
     bottom, top_cut = max(bottom, lowest), min(top_cut, top)
     masses = _hat_masses(heights, std, bottom, top_cut)    # P(next height at node m, no fall at landing)
     alive = (heights >= lo - 1e-12) & (heights <= hi + 1e-12) | (masses > 0)
     landing = np.clip(heights, lo, hi)
-    pieces = _lagrange_basis(cheb, landing) @ impacts                                 # (n_h, LANDING_PIECES)
     th3_new = pieces[:, 1]
     t_td = m.touchdown(landing)
     # cell edges of the xi nodes: a node stands for its cell
@@ -618,7 +723,7 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     # smoothstep: C1 where a bound crosses a cell's edge; the cell's share between both bounds
     survive = above * above * (3.0 - 2.0 * above) * below * below * (3.0 - 2.0 * below)
     if stance:  # the transient after the impact on h_j, by state cell: the share of the cell it survives
-        survive = survive * _transient_share(m, cheb, impacts, heights, std, lo, hi, edges)[:, :, None]
+        survive = survive * _transient_share(m, fine, fine_pieces, heights, std, edges)[:, :, None]
     nxt = m.propagate(th3_new[:, None, None], m.start_xi(pieces, xi, m.momentum)[:, :, None], t_td[None, None, :])
     clamped = float(np.mean((nxt[n_h // 2] < xi[0]) | (nxt[n_h // 2] > xi[-1])))
     # each next xi shared between three xi nodes by quadratic B-spline weights (C1 in xi, so the

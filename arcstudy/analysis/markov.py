@@ -7,11 +7,15 @@ the next step starts slower. The rest of the state is on the path at touchdown b
 tracking errors the impact causes die out within the step.
 
 A mesh holds, for every state (xi_i, h_j) and every next height g_m of a fixed grid, the next
-pre-impact xi after one step of the full simulation landing on g_m (or NaN for a fall), and the
-bisected fall boundaries between nodes that survive and nodes that fall. The probability of the
+pre-impact xi after one step of the full simulation landing on g_m (or NaN for a fall), the
+bisected fall boundaries between nodes that survive and nodes that fall, and the windows of next
+heights, found by a finer scan, where the step after starts outside its admissible set (a
+window may lie between two surviving nodes: a drop of 1.5 cm lifts the stance foot off at once
+where 1 and 2 cm do not). The probability of the
 next height is shared between the surviving nodes linearly in g (hat functions: a height between
 two nodes is interpolated, not rounded to one, which matters because the fall risk of the step
-after grows steeply with the height just landed on); a node's share goes to the state
+after grows steeply with the height just landed on), less the heights in the windows; a node's
+share goes to the state
 (xi'(g_m), g_m), spread linearly between the two xi nodes of that column around xi'. What is
 left falls. Then
 
@@ -70,6 +74,10 @@ class StepMesh:
     pushes : dict
         push_std [N s] -> (meshes, weights): the same map with a push at each meshed step's start, at
         the push's quadrature nodes (``analyse_chain_mixture``); empty without pushes.
+    windows : ndarray (n_xi, n_h, n_w, 2), optional
+        windows[i, j, k] = (a, b): next heights a < h < b from state (i, j) that fall although the
+        node logic above lets them survive (the step after starts outside its admissible set),
+        increasing and disjoint, NaN-padded [m]; None: none.
     """
 
     xi: np.ndarray
@@ -78,6 +86,7 @@ class StepMesh:
     edges: np.ndarray
     failure: np.ndarray
     pushes: dict = field(default_factory=dict)
+    windows: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -90,36 +99,72 @@ class StepMesh:
         order = np.argsort(values[index])
         return index[order], values[index][order]
 
-    def landing_weights(self, std: float, distribution: str) -> np.ndarray:
+    def falling_windows(self, i: int, j: int) -> np.ndarray:
+        """(k, 2) the windows of next heights that fall from state (i, j) (``windows``) [m]."""
+        if self.windows is None:
+            return np.empty((0, 2))
+        w = self.windows[i, j]
+        return w[np.isfinite(w[:, 0])]
+
+    def landing_weights(self, std: float, distribution: str, lo: float = -math.inf,
+                        hi: float = math.inf) -> np.ndarray:
         """(n_xi, n_h, n_h) probability that state (i, j) survives its next step and lands "at" node m.
 
         A next height g between two surviving nodes is shared between them linearly (the hat
         functions of the height grid), so the next state's height is interpolated, not rounded;
         between a surviving and a falling node, the heights up to the bisected boundary go to the
-        surviving one, and so do the heights beyond a surviving end node up to its boundary.
+        surviving one, and so do the heights beyond a surviving end node up to its boundary. The
+        heights in the state's falling windows fall. ``lo``, ``hi``: only the next heights in
+        [lo, hi] count [m].
         """
         n_xi, n_h = self.shape
         G = self.heights
         weights = np.zeros((n_xi, n_h, n_h))
         alive = np.isfinite(self.next_xi)
+
+        def mass(a, b, falls):
+            # (P, E[h; .]) of the heights in [a, b] and [lo, hi] outside the falling windows
+            total, first = 0.0, 0.0
+            for u, v in surviving_pieces(max(a, lo), min(b, hi), falls):
+                p, e = height_moments(u, v, std, distribution)
+                total, first = total + p, first + e
+            return total, first
+
         for i in range(n_xi):
             for j in range(n_h):
                 e, ok, w = self.edges[i, j], alive[i, j], weights[i, j]
+                falls = self.falling_windows(i, j)
                 if ok[0]:
-                    w[0] += height_moments(e[0], G[0], std, distribution)[0]
+                    w[0] += mass(e[0], G[0], falls)[0]
                 if ok[-1]:
-                    w[-1] += height_moments(G[-1], e[-1], std, distribution)[0]
+                    w[-1] += mass(G[-1], e[-1], falls)[0]
                 for m in range(n_h - 1):
                     if ok[m] and ok[m + 1]:
-                        mass, first = height_moments(G[m], G[m + 1], std, distribution)
+                        p, first = mass(G[m], G[m + 1], falls)
                         width = G[m + 1] - G[m]
-                        w[m] += (G[m + 1] * mass - first) / width
-                        w[m + 1] += (first - G[m] * mass) / width
+                        w[m] += (G[m + 1] * p - first) / width
+                        w[m + 1] += (first - G[m] * p) / width
                     elif ok[m]:
-                        w[m] += height_moments(G[m], e[m + 1], std, distribution)[0]
+                        w[m] += mass(G[m], e[m + 1], falls)[0]
                     elif ok[m + 1]:
-                        w[m + 1] += height_moments(e[m + 1], G[m + 1], std, distribution)[0]
+                        w[m + 1] += mass(e[m + 1], G[m + 1], falls)[0]
         return np.clip(weights, 0.0, 1.0)
+
+
+def surviving_pieces(a: float, b: float, falls: np.ndarray) -> list[tuple[float, float]]:
+    """The parts of [a, b] outside the increasing, disjoint intervals ``falls`` (k, 2)."""
+    pieces, start = [], a
+    for u, v in falls:
+        if v <= start or u >= b:
+            continue
+        if u > start:
+            pieces.append((start, float(u)))
+        start = max(start, float(v))
+        if start >= b:
+            break
+    if start < b:
+        pieces.append((start, b))
+    return pieces
 
 
 def height_moments(a: float, b: float, std: float, distribution: str) -> tuple[float, float]:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .markov import StepMesh, height_moments, interpolation_weights, start_distribution
+from .markov import StepMesh, interpolation_weights, start_distribution
 
 INFORMATION = ("proprioceptive", "preview")
 #: Relative change of the values at which value iteration stops [-].
@@ -37,32 +37,7 @@ MFPT_INFINITE = 1e12
 def interval_weights(mesh: StepMesh, std: float, distribution: str, lo: float, hi: float) -> np.ndarray:
     """``StepMesh.landing_weights`` for the next heights in [lo, hi] only: (n_xi, n_h, n_h), the
     probability that the next height is in [lo, hi], the step survives it and lands "at" node m."""
-    n_xi, n_h = mesh.shape
-    G = mesh.heights
-    weights = np.zeros((n_xi, n_h, n_h))
-    alive = np.isfinite(mesh.next_xi)
-
-    def moments(a, b):
-        return height_moments(max(a, lo), min(b, hi), std, distribution)
-
-    for i in range(n_xi):
-        for j in range(n_h):
-            e, ok, w = mesh.edges[i, j], alive[i, j], weights[i, j]
-            if ok[0]:
-                w[0] += moments(e[0], G[0])[0]
-            if ok[-1]:
-                w[-1] += moments(G[-1], e[-1])[0]
-            for m in range(n_h - 1):
-                if ok[m] and ok[m + 1]:
-                    mass, first = moments(G[m], G[m + 1])
-                    width = G[m + 1] - G[m]
-                    w[m] += (G[m + 1] * mass - first) / width
-                    w[m + 1] += (first - G[m] * mass) / width
-                elif ok[m]:
-                    w[m] += moments(G[m], e[m + 1])[0]
-                elif ok[m + 1]:
-                    w[m + 1] += moments(e[m + 1], G[m + 1])[0]
-    return np.clip(weights, 0.0, 1.0)
+    return mesh.landing_weights(std, distribution, lo, hi)
 
 
 def height_intervals(heights: np.ndarray) -> list[tuple[float, float]]:

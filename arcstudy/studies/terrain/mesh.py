@@ -12,6 +12,16 @@ step's pre-impact xi, so each height column has its own xi nodes (close to the s
 shifted by the landing). Between two next heights with different fates the fall boundary is
 bisected; beyond the grid's ends it is searched up to ``max_height``.
 
+A fall boundary between nodes is not all there is: the step after can start outside its admissible
+set (D330: a normal force below zero, a reaction outside the friction cone, th3' > 0 just after the
+impact) in a window of landing heights between two nodes that survive. That test needs no
+simulation of its own: the step onto g is the same motion for every g until its swing foot comes
+down to g, so one integration of that step onto a level below every height gives, for any g, the
+pre-impact state where the foot reaches g, then the impact and the closed loop's reaction at the
+next step's first instant. ``start_windows`` scans this margin on a sub-grid of landing heights
+(``mesh_start_scan`` apart) and refines each sign change with Brent's method; the mesh keeps the
+windows and the chain counts their heights as falls (``StepMesh.windows``).
+
 These simulations are the expensive part of the terrain study. Each state's row of results is a
 file ``<cache>/terrain-mesh/<key>/state-<i>-<j>.npz``, ``key`` a hash of everything the mesh
 depends on (robot, gait, simulator settings, mesh settings, the simulator's source code), so an
@@ -30,13 +40,17 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ...analysis.markov import StepMesh
 from ...model.codegen import cache_dir
+from ...sim.ground import GroundLevels
 from ...sim.hybrid import cycle_start_state
 
 #: Falls of the step after that happen wherever that step lands (before it reaches the new level).
-DOOMED = ("rocked_back", "lift_off")
+DOOMED = ("rocked_back", "lift_off", "slip")
+#: The window edges' tolerance in the landing height [m].
+WINDOW_TOLERANCE = 1e-5
 
 #: Source folders whose code decides a mesh (a change invalidates cached meshes).
 _SOURCES = ("sim", "model", "control", "analysis")
@@ -68,6 +82,7 @@ def mesh_key(g, options, xi_starts, heights, extra=None) -> str:
         "rtol": options.rtol, "atol": options.atol, "max_step_time": options.max_step_time,
         "scuff_tolerance": options.scuff_tolerance,
         "tolerance": options.mesh_tolerance, "max_height": options.max_height,
+        "start_scan": getattr(options, "mesh_start_scan", 0.0),
         "xi_starts": [float(x) for x in xi_starts], "heights": [float(h) for h in heights],
         "code": _source_fingerprint(),
     }
@@ -97,9 +112,123 @@ def _save(path: Path, **arrays) -> None:
         raise
 
 
-def _state_row(sim, q0, dq0, h_prev, heights, tolerance, max_height, push=0.0):
-    """One state's results: (state xi, next xi per next height, cell edges, failures); ``push``: the
-    impulse at the hip at the start of the step onto the next height [N s]."""
+def scan_available(sim) -> bool:
+    """Whether ``start_windows`` can see the simulator's steps: the step onto g is one motion for
+    every g only without a step controller (which may choose its path from the height ahead) and
+    without torque limits (which ``Simulator.step`` does not apply)."""
+    return getattr(sim, "step_control", None) is None and getattr(sim, "torque_limit", None) is None
+
+
+class StepFlight:
+    """One step integrated onto a level below every height it is asked about: the pre-impact state
+    where its swing foot comes down to any level g, and the margin of the next step's start there.
+
+    Parameters
+    ----------
+    sim : Simulator
+    x0 : array_like (10,)
+        The state just after the impact that starts the step (step frame), a push included.
+    takeoff : float
+        The level the swing foot leaves, seen from the stance foot (minus the last landing) [m].
+    low : float
+        The level the step is integrated onto (below every g asked about) [m].
+    """
+
+    def __init__(self, sim, x0, takeoff: float, low: float):
+        self.sim, self.takeoff = sim, takeoff
+        _, _, _, self.pieces = sim.step(np.asarray(x0, float), 0.0, GroundLevels(takeoff, low))
+        # the compiled pieces' interpolant called directly, on arrays laid out once (FastStep.sol
+        # lays them out on every call)
+        self._nodes = [(piece.t, np.ascontiguousarray(piece.y.T), np.ascontiguousarray(piece.f.T))
+                       if getattr(piece, "kernels", None) is not None else None for piece in self.pieces]
+        # the integrator's own nodes: the foot's height is monotone between neighbouring steps
+        self.times = np.concatenate([np.asarray(piece.t, float) for piece in self.pieces])
+        states = np.concatenate([np.asarray(piece.y, float).T for piece in self.pieces])
+        self.th3 = states[:, 4]
+        self.height = np.array([self.foot(x) for x in states])
+
+    def state(self, t: float) -> np.ndarray:
+        """The state at time t of the step (from the integrator's dense output)."""
+        for piece, nodes in zip(self.pieces, self._nodes):
+            if t <= piece.t[-1] or piece is self.pieces[-1]:
+                t = min(t, piece.t[-1])
+                if nodes is None:
+                    return np.asarray(piece.sol(t), float)
+                times, y, f = nodes
+                return piece.kernels.interpolate(times, y, f, times.size, np.array([t]))[0]
+
+    def foot(self, x) -> float:
+        """The swing foot's lowest point above the stance ground [m]."""
+        return float(self.sim.biped.swing_foot(x[:5])[1])
+
+    def pre_impact(self, g: float):
+        """The state where the swing foot first comes down to g with the touchdown test armed (as
+        the integrators arm it for a step onto g), or None where it does not within the step."""
+        arm = GroundLevels(self.takeoff, g).th3_arm(self.sim.path)
+        h, armed = self.height, self.th3 <= arm
+        down = np.nonzero(armed[1:] & (h[:-1] > g) & (h[1:] <= g))[0]
+        if not len(down):
+            return None
+        k = down[0]
+        a, b = self.times[k], self.times[k + 1]
+        if a == b:
+            return self.state(a)
+        t = brentq(lambda t: self.foot(self.state(t)) - g, a, b, xtol=1e-12)
+        return self.state(t)
+
+    def start_margin(self, g: float) -> float:
+        """The next step's start margin after landing on g: the smallest of R_y [N], mu R_y - |R_x|
+        [N] (finite friction), -th3' [rad/s] and pi/2 - |th3| [rad] just after the impact (each
+        below zero fails the start, D330; -1 for an inadmissible impact); NaN where the foot does
+        not come down to g."""
+        x = self.pre_impact(g)
+        if x is None:
+            return math.nan
+        imp = self.sim.integrator.impact(x[:5], x[5:])
+        if not imp.admissible:
+            return -1.0
+        _, _, reaction = self.sim.closed_loop(imp.q, imp.dq)
+        rx, ry = float(reaction[0]), float(reaction[1])
+        margins = [ry, -float(imp.dq[4]), 0.5 * math.pi - abs(float(imp.q[4]))]
+        if math.isfinite(self.sim.friction):
+            margins.append(self.sim.friction * ry - abs(rx))
+        return min(margins)
+
+
+def start_windows(flight: StepFlight, lo: float, hi: float, spacing: float) -> np.ndarray:
+    """(k, 2) the windows of landing heights in [lo, hi] after which the next step starts outside
+    its admissible set: ``flight.start_margin`` on a grid ``spacing`` apart (at least every
+    ``spacing``), each sign change refined by Brent's method to ``WINDOW_TOLERANCE`` [m]."""
+    if not (spacing > 0 and hi > lo):
+        return np.empty((0, 2))
+    n = max(2, int(math.ceil((hi - lo) / spacing)) + 1)
+    grid = np.linspace(lo, hi, n)
+    margin = np.array([flight.start_margin(g) for g in grid])
+    fails = margin < 0.0  # NaN (no landing there): not a window; the nodes' fates decide
+
+    def edge(k):
+        # between grid[k - 1] and grid[k], one failing and the other not
+        if math.isfinite(margin[k - 1]) and math.isfinite(margin[k]):
+            # a height between them with no landing (NaN) counts as not failing, as on the grid
+            return brentq(lambda g: np.nan_to_num(flight.start_margin(g), nan=1.0), grid[k - 1], grid[k],
+                          xtol=WINDOW_TOLERANCE)
+        return 0.5 * (grid[k - 1] + grid[k])  # no landing at one end: the nodes' fates decide there
+
+    windows, start = [], None
+    for k in range(n):
+        if fails[k] and start is None:
+            start = lo if k == 0 else edge(k)
+        if start is not None and (not fails[k] or k == n - 1):
+            end = hi if fails[k] else edge(k)
+            windows.append((start, end))
+            start = None
+    return np.array(windows, float).reshape(-1, 2)
+
+
+def _state_row(sim, q0, dq0, h_prev, heights, tolerance, max_height, push=0.0, scan=0.0):
+    """One state's results: (state xi, next xi per next height, cell edges, failures, falling
+    windows); ``push``: the impulse at the hip at the start of the step onto the next height [N s];
+    ``scan``: the start check's sub-grid spacing (0: no windows) [m]."""
     n = len(heights)
     pushes = {} if push == 0.0 else {"push": [0.0, push, 0.0]}
 
@@ -120,7 +249,7 @@ def _state_row(sim, q0, dq0, h_prev, heights, tolerance, max_height, push=0.0):
     first = sim.run(q0, dq0, 1, record=False, ground=[h_prev])
     if first.status != "ok":
         return (math.nan, np.full(n, math.nan), np.full(n + 1, math.nan),
-                np.array(["state_unreachable"] * n))
+                np.array(["state_unreachable"] * n), np.empty((0, 2)))
     xi_state = float(first.steps[0].xi_pre)
     outcomes = [fate(g) for g in heights]
     failure = np.array([o[0] for o in outcomes])
@@ -153,7 +282,16 @@ def _state_row(sim, q0, dq0, h_prev, heights, tolerance, max_height, push=0.0):
             edges[slot] = -math.inf if slot == 0 else math.inf
             if fate(limit)[0] != "ok":
                 edges[slot] = boundary(heights[end], limit)
-    return xi_state, next_xi, edges, failure
+    windows = np.empty((0, 2))
+    if scan > 0 and alive.any() and scan_available(sim):
+        x = np.concatenate([np.asarray(v, float) for v in first.final_state])
+        if push != 0.0:
+            sim._push(x, push)
+        lo = max(edges[0], -max_height) if alive[0] else heights[0]
+        hi = min(edges[n], max_height) if alive[-1] else heights[-1]
+        flight = StepFlight(sim, x, -h_prev, -max_height - 0.01)
+        windows = start_windows(flight, float(lo), float(hi), scan)
+    return xi_state, next_xi, edges, failure, windows
 
 
 def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True, key_extra=None,
@@ -185,6 +323,7 @@ def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True, key_
     next_xi = np.full((n_xi, n_h, n_h), math.nan)
     edges = np.full((n_xi, n_h, n_h + 1), math.nan)
     failure = np.empty((n_xi, n_h, n_h), dtype=object)
+    windows = {}
     control = getattr(sim, "step_control", None)
     if control is not None:  # the states' own step on the designed path: they keep their spread in xi
         control.hold_first = True
@@ -194,15 +333,20 @@ def build_mesh(sim, g, options, xi_starts, heights, use_cache: bool = True, key_
             path = folder / f"state-{i}-{j}.npz"
             if use_cache and path.exists():
                 with np.load(path, allow_pickle=False) as data:
-                    row = (float(data["xi"]), data["next_xi"], data["edges"], data["failure"])
+                    row = (float(data["xi"]), data["next_xi"], data["edges"], data["failure"], data["windows"])
             else:
                 row = _state_row(sim, q0, dq0, float(h_prev), heights, options.mesh_tolerance,
-                                 options.max_height, push)
+                                 options.max_height, push, getattr(options, "mesh_start_scan", 0.0))
                 if use_cache:
                     _save(path, xi=np.array(row[0]), next_xi=row[1], edges=row[2],
-                          failure=np.asarray(row[3], dtype=str))
+                          failure=np.asarray(row[3], dtype=str), windows=row[4])
             xi[i, j], next_xi[i, j], edges[i, j], failure[i, j] = row[0], row[1], row[2], row[3]
+            windows[(i, j)] = row[4]
     if control is not None:
         control.hold_first = False
+    most = max((len(w) for w in windows.values()), default=0)
+    falls = np.full((n_xi, n_h, most, 2), math.nan)
+    for (i, j), w in windows.items():
+        falls[i, j, :len(w)] = w
     return StepMesh(xi=xi, heights=np.asarray(heights, float), next_xi=next_xi, edges=edges,
-                    failure=failure.astype(str))
+                    failure=failure.astype(str), windows=falls if most else None)

@@ -35,6 +35,11 @@ class TerrainOptions(Rough):
         4.0, gt=0, description="half-width of the mesh's xi range in stationary standard deviations of "
                                "xi (GSN's xi part x the largest height_std) [-]")
     mesh_tolerance: Real = Field(5e-4, gt=0, lt=0.05, description="bisection tolerance of the mesh's fall boundaries [m]")
+    mesh_start_scan: Real = Field(
+        1e-3, ge=0, le=0.01, description="spacing of the landing heights at which the mesh checks that the step "
+                                         "after starts inside its admissible set (normal force, friction cone, "
+                                         "th3' just after the impact; no simulation of its own), to find the "
+                                         "windows of heights that fall between surviving nodes; 0: no scan [m]")
     cache_mesh: bool = Field(True, description="keep the mesh's one-step simulations in the cache directory "
                                                "($ARCSTUDY_CACHE_DIR/terrain-mesh) and reuse them [-]")
     gsn_eps: Real = Field(1e-3, gt=0, lt=0.05, description="height of the +- single steps of the GSN's central difference [m]")

@@ -119,6 +119,51 @@ def test_the_start_margin_is_the_reaction_just_after_the_impact(drop_window):
     assert flight.start_margin(g + 0.01) > 0.0
 
 
+def _schedule_simulator(radius: float):
+    """A gait library's mesh simulator (``terrain.policy``): the state's step on the paper's path,
+    the next ones on a second gait's, re-timed from each post-impact state."""
+    from arcstudy.analysis.stepping import step_end
+    from arcstudy.studies.terrain import policy
+
+    options = TerrainOptions(height_std=(0.008,), cache_mesh=False)
+    ga, _ = prepare_cycle(RobotParams(radius=radius), GaitParams(), options)
+    gb, _ = prepare_cycle(RobotParams(radius=radius), GaitParams(swing_retraction=0.04), options)
+    schedule = policy.GaitSchedule(ga.path, step_end(gb.path, gb.gait.extra_coefficients), gb.path, True)
+    return ga, policy._simulator(ga, options, schedule)
+
+
+@pytest.mark.parametrize("case", ["R=0.8", "R=0.5 library schedule"])
+def test_the_scan_and_the_full_simulation_agree_on_a_grid_of_landings(case):
+    """After landings on h = -5, 0, +5 mm (the state) and then on g every 2.5 mm from -3 to
+    +2.5 cm: the next step starts outside its set in the full simulation exactly where g lies in a
+    scanned window. With a step controller that does not look ahead (a gait library's schedule),
+    the step onto g and the next one are on the paths the controller gives them."""
+    if case == "R=0.8":
+        g, sim = prepare_cycle(RobotParams(radius=0.8), GaitParams(), TerrainOptions(height_std=(0.008,)))
+    else:
+        g, sim = _schedule_simulator(0.5)
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    control, found = sim.step_control, 0
+    for h in (-0.005, 0.0, 0.005):
+        x = np.concatenate(sim.run(q0, dq0, 1, record=False, ground=[h]).final_state)
+        next_path = None
+        if control is not None:
+            sim.use_path(control.after_impact(x[:5], x[5:], 0.0))
+
+            def next_path(q, dq):
+                return control.after_impact(q, dq, 0.0)
+        windows = start_windows(StepFlight(sim, x, -h, -0.09, next_path), -0.03, 0.025, 1e-3)
+        found += len(windows)
+        for landing in np.arange(-0.03, 0.025, 0.0025):
+            result = sim.run(q0, dq0, 3, record=False, ground=[h, landing, 0.0])
+            if result.steps[1].status != "ok":
+                continue  # the landing itself falls: the nodes' fates, not the scan's
+            starts_outside = len(result.steps) > 2 and result.steps[2].duration == 0.0
+            assert starts_outside == any(a < landing < b for a, b in windows), (h, landing, windows)
+    if case == "R=0.8":  # D330: drops of about 0.8-2.5 cm start the next stance with R_y < 0
+        assert found == 3
+
+
 @pytest.mark.slow
 def test_the_chain_sees_the_lift_off_window_at_the_default_mesh():
     """R = 0.2, sigma = 8 mm, the config's mesh (13 x 9 nodes): the chain against Monte Carlo of the

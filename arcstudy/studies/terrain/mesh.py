@@ -114,9 +114,12 @@ def _save(path: Path, **arrays) -> None:
 
 def scan_available(sim) -> bool:
     """Whether ``start_windows`` can see the simulator's steps: the step onto g is one motion for
-    every g only without a step controller (which may choose its path from the height ahead) and
-    without torque limits (which ``Simulator.step`` does not apply)."""
-    return getattr(sim, "step_control", None) is None and getattr(sim, "torque_limit", None) is None
+    every g only when no step controller chooses its path from the height ahead (none, or one that
+    says ``height_blind``: a gait library's schedule) and without torque limits (which
+    ``Simulator.step`` does not apply)."""
+    control = getattr(sim, "step_control", None)
+    blind = control is None or getattr(control, "height_blind", False)
+    return blind and getattr(sim, "torque_limit", None) is None
 
 
 class StepFlight:
@@ -132,10 +135,14 @@ class StepFlight:
         The level the swing foot leaves, seen from the stance foot (minus the last landing) [m].
     low : float
         The level the step is integrated onto (below every g asked about) [m].
+    next_path : callable, optional
+        (q, dq) just after the impact -> the path the next step tracks (a height-blind step
+        controller's choice); None: the simulator's current path, tracked by both steps.
     """
 
-    def __init__(self, sim, x0, takeoff: float, low: float):
-        self.sim, self.takeoff = sim, takeoff
+    def __init__(self, sim, x0, takeoff: float, low: float, next_path=None):
+        self.sim, self.takeoff, self.next_path = sim, takeoff, next_path
+        self.path = sim.controller.path
         _, _, _, self.pieces = sim.step(np.asarray(x0, float), 0.0, GroundLevels(takeoff, low))
         # the compiled pieces' interpolant called directly, on arrays laid out once (FastStep.sol
         # lays them out on every call)
@@ -187,7 +194,10 @@ class StepFlight:
         imp = self.sim.integrator.impact(x[:5], x[5:])
         if not imp.admissible:
             return -1.0
+        if self.next_path is not None:  # the next step's path, as the step loop chooses it after the impact
+            self.sim.use_path(self.next_path(imp.q, imp.dq))
         _, _, reaction = self.sim.closed_loop(imp.q, imp.dq)
+        self.sim.use_path(self.path)
         rx, ry = float(reaction[0]), float(reaction[1])
         margins = [ry, -float(imp.dq[4]), 0.5 * math.pi - abs(float(imp.q[4]))]
         if math.isfinite(self.sim.friction):
@@ -289,7 +299,13 @@ def _state_row(sim, q0, dq0, h_prev, heights, tolerance, max_height, push=0.0, s
             sim._push(x, push)
         lo = max(edges[0], -max_height) if alive[0] else heights[0]
         hi = min(edges[n], max_height) if alive[-1] else heights[-1]
-        flight = StepFlight(sim, x, -h_prev, -max_height - 0.01)
+        control, next_path = sim.step_control, None
+        if control is not None:  # the step onto g on the path the controller gives it after the state's landing
+            sim.use_path(control.after_impact(x[:5], x[5:], 0.0, xi_pre=xi_state, landed=h_prev))
+
+            def next_path(q, dq):
+                return control.after_impact(q, dq, 0.0)
+        flight = StepFlight(sim, x, -h_prev, -max_height - 0.01, next_path)
         windows = start_windows(flight, float(lo), float(hi), scan)
     return xi_state, next_xi, edges, failure, windows
 

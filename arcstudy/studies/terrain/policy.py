@@ -45,6 +45,8 @@ class GaitSchedule:
     gait b's (re-timed when ``retimed``)."""
 
     hold_first = False
+    #: Its choices do not depend on the height ahead (``terrain.mesh.scan_available``).
+    height_blind = True
 
     def __init__(self, first, then, then_path=None, retimed: bool = True):
         self.first, self.then, self.log = first, then, []

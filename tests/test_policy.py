@@ -179,14 +179,14 @@ def test_a_library_on_the_designed_paths_contains_the_fixed_controller(radius):
     radius, on the chain, the policy is never worse than the fixed gait and preview never worse than
     proprioceptive, and Monte Carlo agrees with every chain MFPT within its widened interval."""
     library = {"phase": "fixed", "library": [{"swing_retraction": 0.04}]}
-    # 25 height nodes: at R = 0.5 and 0.8 a drop of about 1 cm lifts the new stance foot off at once
-    # (D330), a window of heights a coarse mesh steps over (4 nodes: the chain 26-35 steps against
-    # Monte Carlo's <= 7; 13 nodes: 8.5 against <= 7.2 at R = 0.8; D332)
+    # at R = 0.5 and 0.8 a drop of about 1 cm lifts the new stance foot off at once (D330), a window
+    # of heights the mesh's start scan finds between its nodes (D410; before it, this test needed 25
+    # height nodes: with 4 the chain said 26-35 steps against Monte Carlo's <= 7, D332)
     config = parse_config({
         "study": "terrain", "robot": {"radius": radius},
         "control": [{"phase": "fixed"}, {**library, "information": "proprioceptive"},
                     {**library, "information": "preview"}],
-        "terrain": {"height_std": 0.015, "runs": 16, "max_steps": 60, "mesh_xi": 3, "mesh_heights": 25,
+        "terrain": {"height_std": 0.015, "runs": 16, "max_steps": 60, "mesh_xi": 3, "mesh_heights": 9,
                     "gsn_steps": 3, "cache_mesh": False}})
     point = expand(config)[0]
     rows = as_rows(config.spec.run(point.robot, point.gait, config.options)["terrain"])

@@ -4,7 +4,7 @@ A state is the pre-impact pair (xi, h): xi just before touchdown and the height 
 foot lands on. The mesh simulates, for each state and each next height g of the grid, the *next*
 step with the full simulator: a run of three steps, the first landing on h (which puts the robot in
 the state exactly as a Monte Carlo walk would), the second on g, the third on level ground only to
-see whether the state the second leads to is doomed (it rocks back or lifts off in its next step,
+see whether the state the second leads to is doomed (it rocks back, lifts off or slips in its next step,
 which does not depend on where that step lands): such a g counts as a fall. Without this the fall
 risk, which jumps from 0 to 1 across a curve in (xi, h), would be smeared over a mesh cell by the
 interpolation and the chain would fall too early. The state's xi is the first
@@ -244,7 +244,7 @@ def _state_row(sim, q0, dq0, h_prev, heights, tolerance, max_height, push=0.0, s
 
     def fate(g):
         # the state's landing, the step onto g, and one level step that only checks that the state
-        # it leads to is not doomed (rocking back or lifting off does not depend on where the step
+        # it leads to is not doomed (rocking back, lifting off or slipping does not depend on where the step
         # lands): so the fall boundary cuts the heights that fall one step later too
         result = sim.run(q0, dq0, 3, record=False, ground=[h_prev, g, 0.0], **pushes)
         steps = result.steps

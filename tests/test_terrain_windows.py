@@ -176,3 +176,28 @@ def test_the_chain_sees_the_lift_off_window_at_the_default_mesh():
     high = row["mfpt_mc"] + 1.25 * (row["mfpt_mc_high"] - row["mfpt_mc"])
     assert 5 < row["mfpt_mc"] < 100
     assert low <= row["mfpt_markov"] <= high, row
+
+
+def test_a_start_slip_is_a_fall_of_the_landing_that_causes_it():
+    """Finite friction (mu = 2, where the paper's gait at R = 0.2 still has admissible impacts):
+    after a 2 cm drop the next stance foot slips at its first instant. The mesh counts that
+    landing as a fall (``slip_next``, not a state that falls one step later), and the scanned window
+    holds the frictionless one: R_y < 0 implies mu R_y - |R_x| < 0, so the friction cone fails
+    first, on both sides."""
+    from arcstudy.studies.terrain.mesh import _state_row
+
+    options = TerrainOptions(height_std=(0.008,))
+    windows = {}
+    for mu in (math.inf, 2.0):
+        g, sim = prepare_cycle(RobotParams(radius=0.2), GaitParams(friction=mu), options)
+        q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+        x = np.concatenate(sim.run(q0, dq0, 1, record=False, ground=[0.0]).final_state)
+        windows[mu] = start_windows(StepFlight(sim, x, 0.0, -0.09), -0.03, 0.025, 1e-3)
+    steps = sim.run(q0, dq0, 3, record=False, ground=[0.0, -0.02, 0.0]).steps
+    assert (steps[1].status, steps[2].status, steps[2].duration) == ("ok", "slip", 0.0)
+    row = _state_row(sim, q0, dq0, 0.0, np.array([-0.02, 0.0, 0.01]), 5e-4, 0.08)
+    assert list(row[3][:2]) == ["slip_next", "ok"]
+    (a, b), = [w for w in windows[math.inf] if w[0] < -0.015 < w[1]]
+    (c, d), = [w for w in windows[2.0] if w[0] < -0.015 < w[1]]
+    assert c < a - 5e-4 and b + 5e-4 < d
+    assert c < -0.02 < d

@@ -50,15 +50,11 @@ def test_agrees_with_monte_carlo_of_the_full_simulation():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "D400: with the landing's pieces exact at each height the steep kink is gone (forward / backward "
-    "differences of log MFPT at R = 0.5, sigma = 15 mm: 12.08 / 9.53 at 1e-4, 12.26 / 11.75 at 1e-5, "
-    "12.05 / 11.95 at 1e-6, 12.02 / 11.98 at 1e-7; were 27.4 / 9.1 at 1e-5), but a derivative jump "
-    "of ~0.05 remains (0.5 of 110 with stance=False: the rock-back pieces), so forward and central "
-    "differ by 2.1 % at 1e-5"))
 def test_smooth_in_the_gait_parameters():
     """Forward differences agree with central ones at two step sizes (what a gradient-based
-    optimiser needs; the landed chain is piecewise constant at these steps)."""
+    optimiser needs; the landed chain is piecewise constant at these steps). With the landing's
+    pieces a polynomial through 9 Chebyshev heights they did not (D332: forward / backward 27.4 /
+    9.1 at 1e-5); exact at each height (D400): 12.62 / 12.53 at 1e-5, 12.59 / 12.55 at 1e-6."""
     robot = RobotParams(radius=0.5)
     base = prepare(robot, GaitParams(), calibrate_xi=16.27)
 
@@ -162,18 +158,19 @@ def test_transient_reaction_after_an_off_nominal_impact_is_the_full_simulations(
     assert swing > 0.5 * weight  # the transient is large: the test can tell it from the path's
 
 
-@pytest.mark.parametrize("height", [-0.016, -0.008, 0.008, 0.015])
-def test_start_xi_after_an_off_nominal_impact_is_the_full_simulations(height):
+@pytest.mark.parametrize("radius, height", [(0.0, -0.016), (0.0, -0.008), (0.0, 0.008), (0.0, 0.015),
+                                            (0.5, -0.008), (0.5, 0.008), (0.5, 0.015)])
+def test_start_xi_after_an_off_nominal_impact_is_the_full_simulations(radius, height):
     """After a landing off the level the tracking transient moves the stance's xi (a step down
     lowers it: the rocking back Monte Carlo sees at R = 0). The surrogate's start xi (``start_xi``:
-    the errors' first-order effect on gravity's moment arm and on the time per th3) against the
-    full-order simulation from the same impact: its xi 0.2 s later (the transient is over, 8 /
-    omega = 0.16 s) taken back along the zero dynamics to th3+, the start that the chain should
-    use. Within 25 % of the transient's effect, which is 1-4 % of xi (the moment arm alone, before
-    D400, was 72-83 % short)."""
+    the errors' first-order effect on gravity's moment arm, on the time per th3 and, with R > 0,
+    through the rolling contact) against the full-order simulation from the same impact: its xi
+    0.2 s later (the transient is over, 8 / omega = 0.16 s) taken back along the zero dynamics to
+    th3+, the start that the chain should use. Within 25 % of the transient's effect, which is
+    0.5-4 % of xi (the moment arm alone, before D400, was 72-83 % short)."""
     from arcstudy.sim.hybrid import simulator_class
 
-    g = prepare(RobotParams(radius=0.0), GaitParams(), calibrate_xi=16.27)
+    g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)
     m = StepModel(g.biped, g.path)
     sim = simulator_class("fast")(g.biped, g.path, sample_rate=2000.0)
     pieces = m.landings([height])

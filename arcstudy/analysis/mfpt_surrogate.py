@@ -85,7 +85,7 @@ TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 21
 #: The transient is evaluated on this many landing heights per height cell of the chain [-].
 TRANSIENT_REFINE = 3
 #: Numbers per landing height of ``StepModel.landing`` [-].
-LANDING_PIECES = 42
+LANDING_PIECES = 51
 #: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
 #: causes (checked: the stationary distribution's mass at the grid's ends is reported).
 XI_SPAN = 0.5
@@ -184,9 +184,8 @@ class StepModel:
         the outputs' accelerations P (2, 4) [N per m/s^2 or rad/s^2], the pre-impact rate per
         sqrt(2 xi_pre), 1 / |sigma-| at the unit rate, sigma+ at that rate per |sigma-| [-],
         the momentum's gain on the outputs' errors, -M g dx_G/de (4,) [N per m or rad], the start
-        reaction (3, 2) (``start_reaction``), and at the post-impact configuration the inertia
-        I = S c about the contact point (S the momentum row, c = dq/dth3 of the path), its
-        derivative along the outputs dI/de (4,) and S Q_H (4,) (``start_xi``) [kg m^2, per m or rad]."""
+        reaction (3, 2) (``start_reaction``), and at the post-impact configuration what
+        ``start_xi`` needs of the transient (``transient_terms``: 18 numbers)."""
         t = float(self.touchdown(g))
         q = self.path.q(t)
         dq = -self.path.dq_dth3(t)  # th3' = -1 (the impact is linear in the rate)
@@ -207,23 +206,27 @@ class StepModel:
         # the momentum the transient adds: d sigma / dt = -M g x_G + ..., x_G moved by J_x Q_H e(t)
         k_sigma = -self.biped.total_mass * self.biped.robot.gravity * (J[0] @ Q_H)
         start = self.start_reaction(qp, dqp)
-        inertia = self.inertia_terms(qp[None, :], slope[None, :])[0]
+        inertia = self.transient_terms(qp[None, :], slope[None, :])[0]
         return ((sigma_plus / sigma_minus) ** 2, float(qp[4]), bool(imp.admissible), float(imp.friction_landing),
                 *e0, *de0, float(dqp[4]), *P.ravel(), 1.0 / abs(sigma_minus), sigma_plus / abs(sigma_minus),
                 *k_sigma, *start.ravel(), *inertia)
 
-    def inertia_terms(self, q, slope) -> np.ndarray:
-        """At configurations q (K, 5) off the path, with the path's slopes dh/dth3 (K, 4) there: the
-        inertia about the contact point I = S(q) c (S the momentum row, c = Q_H dh/dth3 + Q_TH3, so
-        sigma = I th3' + S Q_H e'), its derivative along the outputs dI/de and S Q_H: (K, 9)
-        [kg m^2, kg m^2 per m or rad]. dI/de by complex steps through the generated S (analytic:
+    def transient_terms(self, q, slope) -> np.ndarray:
+        """At configurations q (K, 5) off the path, with the path's slopes dh/dth3 (K, 4) there, what
+        the transient's first-order effect on the momentum needs (``start_xi``): the inertia about
+        the contact point I = S(q) c (S the momentum row, c = Q_H dh/dth3 + Q_TH3, so sigma = I th3'
+        + S Q_H e'), dI/de (4,), S Q_H (4,), and of the CoM's vertical velocity J_y q' (the rolling
+        contact's term): J_y Q_H (4,), d(J_y c)/de (4,) and J_y c: (K, 18) [kg m^2, m]. The
+        derivatives along the outputs by complex steps through the generated S and J (analytic:
         sines, cosines and products), exact to round-off."""
         c = slope @ Q_H.T + Q_TH3
-        S = batch.momentum_rows(self.biped, q)
+        S, J = batch.momentum_rows(self.biped, q), batch.com_jacobians(self.biped, q)
         step = 1e-20
-        dI = np.stack([np.sum(batch.momentum_rows(self.biped, q + 1j * step * Q_H[:, j]).imag * c, axis=1) / step
-                       for j in range(4)], axis=1)
-        return np.concatenate([np.sum(S * c, axis=1)[:, None], dI, S @ Q_H], axis=1)
+        along = [q + 1j * step * Q_H[:, j] for j in range(4)]
+        dI = np.stack([np.sum(batch.momentum_rows(self.biped, x).imag * c, axis=1) for x in along], axis=1) / step
+        dJc = np.stack([np.sum(batch.com_jacobians(self.biped, x)[:, 1].imag * c, axis=1) for x in along], axis=1) / step
+        return np.concatenate([np.sum(S * c, axis=1)[:, None], dI, S @ Q_H, J[:, 1] @ Q_H, dJc,
+                               np.sum(J[:, 1] * c, axis=1)[:, None]], axis=1)
 
     def landings(self, g) -> np.ndarray:
         """``landing``'s numbers at many landing heights ``g`` (K,) [m] at once: (K, LANDING_PIECES),
@@ -252,7 +255,7 @@ class StepModel:
                               imp["admissible"][:, None].astype(float), imp["friction_landing"][:, None],
                               e0, de0, dqp[:, 4:5], P.reshape(k, 8), (1.0 / np.abs(sigma_minus))[:, None],
                               (sigma_plus / np.abs(sigma_minus))[:, None], k_sigma, start.reshape(k, 6),
-                              self.inertia_terms(qp, slope)], axis=1)
+                              self.transient_terms(qp, slope)], axis=1)
         out[~imp["admissible"]] = np.nan
         out[~imp["admissible"], 2] = 0.0
         return out
@@ -353,19 +356,23 @@ class StepModel:
         - the time per th3: sigma = I(q) th3' + S Q_H e', so while e' decays (and I(q) differs by
           dI/de e) th3 moves at another rate for the same sigma, and the path's torque tau =
           d sigma/dt = (K1 + 2 K2 xi) / I acts for another time per th3: at a given th3 this adds
-          tau (dI/de . int e dt) / I - tau S Q_H e0 / sigma+.
+          tau (dI/de . int e dt) / I - tau S Q_H e0 / sigma+;
+        - the rolling contact (R > 0): the contact point moves at -R th3', so d sigma/dt has
+          + M R th3' y_G' besides gravity's moment; y_G' = J_y (c th3' + Q_H e') moves with e',
+          with e (d(J_y c)/de) and with th3' (above): -M R th3'+ J_y Q_H e0 + M R th3'+^2
+          d(J_y c)/de . int e dt + 2 M R th3'+ (J_y c) (S Q_H e0 - th3'+ dI/de . int e dt) / I.
 
-        Against the full simulation's stance after landings of -16 to +15 mm at R = 0 (its xi
-        well after the transient, taken back along the zero dynamics to th3+) the first term alone
-        is 3-6 times too small; with the second it is within 8-19 % of the transient's effect
-        (test; 4-45 % at R = 0.5, where the rolling contact's own terms are left out)
-        [(kg m^2/s)^2]."""
+        Against the full simulation's stance after landings of -16 to +15 mm (its xi well after the
+        transient, taken back along the zero dynamics to th3+) the moment arm alone gives 17-28 %
+        of the transient's effect at R = 0 and 0.5; all three 108-119 % at R = 0 and 109-114 % at
+        R = 0.5 (test) [(kg m^2/s)^2]."""
         D = pieces[:, 0]
         if not transient:
             return D[:, None] * xi_pre[None, :]
         e0, de0u, inv_sigma, unit_plus, k_sigma = (pieces[:, 4:8], pieces[:, 8:12], pieces[:, 21], pieces[:, 22],
                                                    pieces[:, 23:27])
         inertia, dI, SQ = pieces[:, 33], pieces[:, 34:38], pieces[:, 38:42]
+        JyQ, dJc, Jyc = pieces[:, 42:46], pieces[:, 46:50], pieces[:, 50]
         root = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :]
         rate = root * inv_sigma[:, None]                                                  # th3' before [rad/s]
         area = (de0u[:, None, :] * rate[..., None] + self.kd * e0[:, None, :]) / self.kp    # (n_h, n_e, 4)
@@ -375,8 +382,13 @@ class StepModel:
         with np.errstate(divide="ignore", invalid="ignore"):
             timing = np.where(sigma0 != 0.0, -torque * (SQ * e0).sum(-1)[:, None]
                               / np.where(sigma0 != 0.0, sigma0, 1.0), 0.0)
-        sigma = (sigma0 + (area * k_sigma[:, None, :]).sum(axis=-1)
-                 + torque * (area * dI[:, None, :]).sum(axis=-1) / inertia[:, None] + timing)
+        w = pieces[:, 12][:, None] * rate                                                 # th3'+ [rad/s]
+        dI_area = (area * dI[:, None, :]).sum(axis=-1)
+        MR = self.biped.total_mass * self.biped.robot.radius
+        rolling = MR * (-w * (JyQ * e0).sum(-1)[:, None] + w * w * (area * dJc[:, None, :]).sum(axis=-1)
+                        + 2.0 * w * (Jyc / inertia)[:, None] * ((SQ * e0).sum(-1)[:, None] - w * dI_area))
+        sigma = (sigma0 + (area * k_sigma[:, None, :]).sum(axis=-1) + torque * dI_area / inertia[:, None]
+                 + timing + rolling)
         return 0.5 * sigma * sigma
 
     def transient_reaction(self, pieces: np.ndarray, xi_pre: np.ndarray, t: np.ndarray) -> np.ndarray:

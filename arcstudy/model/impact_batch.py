@@ -32,8 +32,9 @@ def biases(biped, q, dq) -> np.ndarray:
 
 
 def com_jacobians(biped, q) -> np.ndarray:
-    """The CoM Jacobian for a batch q (N, 5): (N, 2, 5)."""
-    return rows(biped.gen.com_jacobian_vec(np.asarray(q, float).T, biped.p), (2, 5))
+    """The CoM Jacobian for a batch q (N, 5): (N, 2, 5) (complex for a complex q, as ``momentum_rows``)."""
+    q = np.asarray(q)
+    return rows(biped.gen.com_jacobian_vec(q.astype(complex if np.iscomplexobj(q) else float).T, biped.p), (2, 5))
 
 
 def momentum_rows(biped, q) -> np.ndarray:

@@ -52,9 +52,7 @@ def test_agrees_with_monte_carlo_of_the_full_simulation():
 @pytest.mark.slow
 def test_smooth_in_the_gait_parameters():
     """Forward differences agree with central ones at two step sizes (what a gradient-based
-    optimiser needs; the landed chain is piecewise constant at these steps). With the landing's
-    pieces a polynomial through 9 Chebyshev heights they did not (D332: forward / backward 27.4 /
-    9.1 at 1e-5); exact at each height (D400): 12.62 / 12.53 at 1e-5, 12.59 / 12.55 at 1e-6."""
+    optimiser needs; the landed chain is piecewise constant at these steps)."""
     robot = RobotParams(radius=0.5)
     base = prepare(robot, GaitParams(), calibrate_xi=16.27)
 

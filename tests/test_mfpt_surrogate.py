@@ -156,18 +156,19 @@ def test_transient_reaction_after_an_off_nominal_impact_is_the_full_simulations(
     assert swing > 0.5 * weight  # the transient is large: the test can tell it from the path's
 
 
-@pytest.mark.parametrize("height", [-0.016, -0.008, 0.008, 0.015])
-def test_start_xi_after_an_off_nominal_impact_is_the_full_simulations(height):
+@pytest.mark.parametrize("radius, height", [(0.0, -0.016), (0.0, -0.008), (0.0, 0.008), (0.0, 0.015),
+                                            (0.5, -0.008), (0.5, 0.008), (0.5, 0.015)])
+def test_start_xi_after_an_off_nominal_impact_is_the_full_simulations(radius, height):
     """After a landing off the level the tracking transient moves the stance's xi (a step down
     lowers it: the rocking back Monte Carlo sees at R = 0). The surrogate's start xi (``start_xi``:
-    the errors' first-order effect on gravity's moment arm and on the time per th3) against the
-    full-order simulation from the same impact: its xi 0.2 s later (the transient is over, 8 /
-    omega = 0.16 s) taken back along the zero dynamics to th3+, the start that the chain should
-    use. Within 25 % of the transient's effect, which is 1-4 % of xi (the moment arm alone, before
-    D400, was 72-83 % short)."""
+    the errors' first-order effect on gravity's moment arm, on the time per th3 and, with R > 0,
+    through the rolling contact) against the full-order simulation from the same impact: its xi
+    0.2 s later (the transient is over, 8 / omega = 0.16 s) taken back along the zero dynamics to
+    th3+, the start that the chain should use. Within 25 % of the transient's effect, which is
+    0.5-4 % of xi (the moment arm alone, before D400, was 72-83 % short)."""
     from arcstudy.sim.hybrid import simulator_class
 
-    g = prepare(RobotParams(radius=0.0), GaitParams(), calibrate_xi=16.27)
+    g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)
     m = StepModel(g.biped, g.path)
     sim = simulator_class("fast")(g.biped, g.path, sample_rate=2000.0)
     pieces = m.landings([height])

@@ -107,10 +107,6 @@ def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "D332: since a step must start inside its admissible set (D330), the optimiser finds no design at "
-    "R = 0.25 that meets N = 10 within 30 iterations, at 1 cm (largest violations 2.1e-3, 3.2e-3) or "
-    "2 mm roughness (1.8e-4, 1.3e-3): the front this test checks is empty"))
 def test_front_is_monotone_at_the_paper_robots_small_radius():
     """R = 0.25 m, the paper's robot at mu = 0.6: the radius where 30 iterations left the N = 10
     point dearer than N = 100's. Every point that meets its N costs no less than the one before."""

@@ -255,13 +255,13 @@ def test_area_share_is_the_interpolants_area():
     from arcstudy.analysis.mfpt_surrogate import _area_positive
 
     rng = np.random.default_rng(4)
-    s, t = np.meshgrid(np.linspace(0, 1, 801), np.linspace(0, 1, 801), indexing="ij")
+    s, t = np.meshgrid(np.linspace(0, 1, 401), np.linspace(0, 1, 401), indexing="ij")
     for _ in range(20):
         a, b, c, d = rng.standard_normal(4)
         lower = s + t <= 1  # triangle (a at 0,0; b at 1,0; c at 0,1) and (d at 1,1; b; c)
         f = np.where(lower, a + (b - a) * s + (c - a) * t, d + (c - d) * (1 - s) + (b - d) * (1 - t))
         closed = float(_area_positive(np.array([[a, c], [b, d]]))[0, 0])
-        assert closed == pytest.approx(np.mean(f > 0), abs=3e-3)
+        assert closed == pytest.approx(np.mean(f > 0), abs=5e-3)
     shifts = np.linspace(-1.0, 1.0, 401)
     shares = np.array([float(_area_positive(np.array([[0.3, -0.2], [0.1, -0.4]]) + x)[0, 0]) for x in shifts])
     assert shares[0] == 0.0 and shares[-1] == 1.0

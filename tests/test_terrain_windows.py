@@ -132,7 +132,7 @@ def _schedule_simulator(radius: float):
     return ga, policy._simulator(ga, options, schedule)
 
 
-@pytest.mark.parametrize("case", ["R=0.8", "R=0.5 library schedule"])
+@pytest.mark.parametrize("case", ["R=0.8", "R=0.5 library schedule", "R=0.8 re-timed path"])
 def test_the_scan_and_the_full_simulation_agree_on_a_grid_of_landings(case):
     """After landings on h = -5, 0, +5 mm (the state) and then on g every 2.5 mm from -3 to
     +2.5 cm: the next step starts outside its set in the full simulation exactly where g lies in a
@@ -140,6 +140,13 @@ def test_the_scan_and_the_full_simulation_agree_on_a_grid_of_landings(case):
     the step onto g and the next one are on the paths the controller gives them."""
     if case == "R=0.8":
         g, sim = prepare_cycle(RobotParams(radius=0.8), GaitParams(), TerrainOptions(height_std=(0.008,)))
+    elif case == "R=0.8 re-timed path":
+        from arcstudy.studies.step_height.point import make_simulator
+
+        options = TerrainOptions(height_std=(0.008,), control={"phase": "renormalised"})
+        g, _ = prepare_cycle(RobotParams(radius=0.8), GaitParams(), options)
+        sim = make_simulator(g, options)
+        assert sim.step_control is not None and sim.step_control.height_blind
     else:
         g, sim = _schedule_simulator(0.5)
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)

@@ -122,6 +122,12 @@ class StepController:
     #: Give a run's first step the designed path (``start``).
     hold_first: bool = False
 
+    @property
+    def height_blind(self) -> bool:
+        """Its choices do not depend on the height ahead (no event law, or one without preview):
+        a terrain mesh can scan the next step's start (``terrain.mesh.scan_available``)."""
+        return self.law is None or not self.law.preview
+
     def __post_init__(self):
         self.nominal_end = step_end(self.path, self.gait.extra_coefficients)
         self._ends: dict = {}

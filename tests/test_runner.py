@@ -291,8 +291,38 @@ def test_dask_backend_matches_local_run(tmp_path, fake_studies):
                                   dashboard_address=None) as cluster:
         result = run_sweep(config, tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address,
                            progress=False)
+        with distributed.Client(cluster) as client:  # each worker ran _ready_worker before its batches
+            frozen = client.run(lambda: __import__("gc").get_freeze_count())
     pd.testing.assert_frame_equal(result.read_table(), local)
     assert result.manifest["backend"] == "dask"
+    assert len(frozen) == 2 and all(count > 0 for count in frozen.values()), frozen
+
+
+def _points(indices):
+    from arcstudy.sweep.config import Point
+
+    return [Point(index=i, coords={"radius": 0.0}, robot=None, gait=None) for i in indices]
+
+
+def test_guided_batches_shrink_to_the_end_and_keep_each_point_once_in_order():
+    """Automatic batches (``guided_size``) start at the size ``_auto_batch_size`` chooses for the
+    whole sweep and shrink as it nears its end, down to the smallest allowed; each batch is a run of
+    consecutive points, every missing point is in exactly one, in order; a size asked for is kept."""
+    from arcstudy.sweep.runner import _auto_batch_size, _batches, guided_size
+
+    missing = [i for i in range(200) if not 50 <= i < 60]  # a resume: points 50-59 are saved
+    batches = _batches(_points(missing), guided_size(2, 256, 1))
+    assert [p.index for batch in batches for p in batch] == missing
+    assert all(batch[-1].index - batch[0].index == len(batch) - 1 for batch in batches)
+    sizes = [len(batch) for batch in batches]
+    assert sizes[0] == _auto_batch_size(len(missing), 2) == 12
+    assert sizes[4] == 5 and batches[5][0].index == 60  # the gap cuts a batch short
+    after_gap = sizes[5:]
+    assert after_gap == sorted(after_gap, reverse=True) and after_gap[-16:] == [1] * 16
+    # fast points: never below the smallest size but for the last batch (what is left)
+    fast = [len(b) for b in _batches(_points(range(1000)), guided_size(2, 256, 16))]
+    assert sum(fast) == 1000 and fast[0] == 63 and min(fast[:-1]) == 16 and fast[-1] <= 16
+    assert [len(b) for b in _batches(_points(range(10)), 3)] == [3, 3, 3, 1]
 
 
 @pytest.mark.slow

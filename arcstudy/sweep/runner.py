@@ -590,18 +590,20 @@ def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point], folder: P
     done, pending = [], []
     started = time.monotonic()
     chunk = BATCH_CHUNK if spec.batched(options) else 1
-    try:
-        for first in range(0, len(points), chunk):
-            with one_blas_thread():  # the same results in-process and in any worker (sweep.threads)
+    # one BLAS thread: the same results in-process and in any worker (sweep.threads); entered once
+    # a batch, not once a point (~0.1 ms each, a fifth of a stability point)
+    with one_blas_thread():
+        try:
+            for first in range(0, len(points), chunk):
                 pending += run_chunk(spec, options, points[first:first + chunk], timeout)
-            if time.monotonic() - started >= commit_seconds:
+                if time.monotonic() - started >= commit_seconds:
+                    store.write_part(pending, tables, coords)
+                    done += pending
+                    pending, started = [], time.monotonic()
+        finally:  # also on Ctrl-C in this process: what is finished is kept
+            if pending:
                 store.write_part(pending, tables, coords)
                 done += pending
-                pending, started = [], time.monotonic()
-    finally:  # also on Ctrl-C in this process: what is finished is kept
-        if pending:
-            store.write_part(pending, tables, coords)
-            done += pending
     return [{"point": record["point"], "status": record["status"]} for record in done]
 
 
@@ -610,15 +612,20 @@ def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point], folder: P
 BATCH_CHUNK = 512
 
 
-def _batches(points: Sequence[Point], size: int) -> list[list[Point]]:
+def _batches(points: Sequence[Point], size: int | Callable[[int], int]) -> list[list[Point]]:
     """Batches of at most ``size`` points, each a run of consecutive point indices: after a resume
     the missing points have gaps, and a batch across a gap would write a part whose range
-    interleaves with saved parts, which the final table must then merge and sort, not stream."""
+    interleaves with saved parts, which the final table must then merge and sort, not stream.
+
+    ``size`` may be a function of the points not yet in a batch (``guided_size``): the batches then
+    shrink towards the end of the sweep."""
     batches: list[list[Point]] = []
-    for point in points:
-        if batches and len(batches[-1]) < size and batches[-1][-1].index + 1 == point.index:
+    limit = size(len(points)) if callable(size) else size
+    for left, point in zip(range(len(points), 0, -1), points):
+        if batches and len(batches[-1]) < limit and batches[-1][-1].index + 1 == point.index:
             batches[-1].append(point)
         else:
+            limit = size(left) if callable(size) else size
             batches.append([point])
     return batches
 
@@ -630,6 +637,25 @@ def _auto_batch_size(missing: int, workers: int, cap: int = 256) -> int:
     # (256 x 0.5 ms), and slow studies have few points, hence small tasks anyway. A batched study
     # (~0.05 ms a point) takes ``cap`` = 8 chunks per task, for the same reasons.
     return max(1, min(cap, math.ceil(missing / (workers * 8))))
+
+
+def guided_size(workers: int, cap: int, smallest: int = 1) -> Callable[[int], int]:
+    """The size of the next batch when ``left`` points are not yet in one: ``_auto_batch_size`` of
+    what is left (an eighth of a worker's share of it, at most ``cap``), at least ``smallest``.
+
+    The first batch is the size one would choose for the whole sweep; the later ones shrink as the
+    sweep nears its end (guided self-scheduling), so that the last batches are short and the
+    workers finish together instead of one waiting for another's last long batch (40 terrain points
+    of 1-3 s on 2 workers in batches of 3: the last batch alone was up to ~9 s). ``smallest`` keeps
+    batches of fast points long enough to amortise their dispatch and part file."""
+    return lambda left: max(smallest, _auto_batch_size(left, workers, cap))
+
+
+def smallest_batch(spec: StudySpec, options: Any, cap: int) -> int:
+    """The smallest batch the guided sizes go down to: one point for a study that simulates (its
+    points take tenths of a second and more, a part file milliseconds), ``cap // 16`` otherwise
+    (stability points of ~0.5 ms: 16 in a batch, ~10 ms, against a part file's few ms)."""
+    return 1 if spec.needed_kernels(options) else max(1, cap // 16)
 
 
 class CodeChangedError(OutputConflictError):
@@ -767,19 +793,33 @@ def _ready_worker(spec: StudySpec, options: Any, parent: int | None = None) -> i
     return os.getpid()
 
 
-def _start_workers(spec: StudySpec, options: Any, workers: int, backend: str) -> Iterator[int] | None:
+def _start_workers(spec: StudySpec, options: Any, workers: int, backend: str, client: Any = None,
+                   parent: int | None = None) -> Iterator[int] | list | None:
     """Start the loky workers now, each loading the study (``_ready_worker``), so that their start-up
     overlaps what the sweep process still does before the first batch (the provenance, the
     schemas); ``_results`` then runs on the same workers (joblib reuses the executor of the same
-    size). None with one worker (points run in this process) or on dask."""
-    if backend != "loky" or workers < 2:
+    size). None with one loky worker (points run in this process).
+
+    On dask (``client``): one ``_ready_worker`` task pinned to each worker the scheduler knows now
+    (the study imported, its kernels loaded, the garbage collector's view frozen), ahead of any
+    batch (a higher priority), instead of the first batch of each worker paying the imports. Its
+    futures are returned, to be held until the batches are done (a released future's task may be
+    forgotten before it runs) and never waited for (a worker lost before it ran its task would hold
+    it forever). A worker that joins later imports with its first batch."""
+    if backend == "dask":
+        if client is None:
+            return None
+        return [client.submit(_ready_worker, spec, options, parent, workers=[address], allow_other_workers=False,
+                              pure=False, priority=1, key=f"arcstudy-ready-{uuid.uuid4().hex[:12]}")
+                for address in client.scheduler_info().get("workers", {})]
+    if workers < 2:
         return None
     parallel = Parallel(n_jobs=workers, backend="loky", return_as="generator_unordered")
     return parallel(delayed(_ready_worker)(spec, options, os.getpid()) for _ in range(workers))
 
 
 def _workers_ready(starting: Iterator[int] | None, abort: bool = False) -> None:
-    """Wait for the workers ``_start_workers`` started (or, ``abort``, stop waiting: on Ctrl-C)."""
+    """Wait for the loky workers ``_start_workers`` started (or, ``abort``, stop waiting: on Ctrl-C)."""
     if starting is None:
         return
     if abort:
@@ -788,6 +828,16 @@ def _workers_ready(starting: Iterator[int] | None, abort: bool = False) -> None:
     with closing(starting):
         for _ in starting:
             pass
+
+
+def _release(client: Any, futures: list) -> None:
+    """Cancel dask futures (the workers' readying tasks: done by now, or never to run)."""
+    if client is not None and futures:
+        try:
+            client.cancel(futures)
+        except Exception:  # noqa: BLE001,S110 -- a closed client has nothing left to cancel
+            pass
+        futures.clear()
 
 
 def _warm_up(spec: StudySpec, options: Any, workers: int = 1) -> None:
@@ -948,6 +998,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
     table_names = spec.table_names()
     table_path = folder / f"{table_names[0]}.parquet"
     starting = None  # the workers, while they start (``_start_workers``)
+    readying: list = []  # on dask, the futures of the workers' readying tasks, held until the end
     stream = None  # the final tables, written as the parts come (``TableStream``)
     try:
         _check_output(store, manifest_path, digest, force, current)  # again: it may have changed while we waited
@@ -988,12 +1039,14 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
             # unless a cold cache must compile: then it does so here, saying so, before any worker starts.
             early = spec.loads_without_compiling(config.options)  # the cache holds its kernels compiled
             if early:
-                starting = _start_workers(spec, config.options, workers, backend)
+                starting = _start_workers(spec, config.options, workers, backend, client, os.getpid())
             with cold_start_messages(progress):
                 _warm_up(spec, config.options, workers)
             warmed = True
             if not early:
-                starting = _start_workers(spec, config.options, workers, backend)
+                starting = _start_workers(spec, config.options, workers, backend, client, os.getpid())
+            if isinstance(starting, list):  # dask's readying tasks: held until the batches are done
+                readying, starting = starting, None
         info = provenance(config, current)  # git and the source hashes once a sweep, not again at its end
         prefetch_pandas_metadata([spec.declaration(name).arrow_schema(coords) for name in table_names
                                   if spec.declaration(name) is not None])
@@ -1010,7 +1063,9 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                 missing = [point for point in points if point.index not in finished]
                 computed += len(missing)
                 cap = 8 * BATCH_CHUNK if spec.batched(config.options) else 256
-                size = size or batch_size or config.run.batch_size or _auto_batch_size(len(missing), workers, cap)
+                chosen = batch_size or config.run.batch_size  # a size asked for is every batch's size
+                size = size or chosen or _auto_batch_size(len(missing), workers, cap)
+                sizes = chosen or guided_size(workers, cap, smallest_batch(spec, config.options, cap))
                 if missing:
                     if not warmed:  # a round of repair after a resume that had nothing left
                         with cold_start_messages(progress):
@@ -1018,7 +1073,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                         warmed = True
                     _workers_ready(starting)
                     starting = None
-                    results = _results(_batches(missing, size), spec, config.options, folder, coords, workers,
+                    results = _results(_batches(missing, sizes), spec, config.options, folder, coords, workers,
                                        backend, client, task)
                     with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
                         for summaries in results:
@@ -1047,14 +1102,17 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
         finished = scan.index()
     except KeyboardInterrupt as exc:
         _workers_ready(starting, abort=True)
+        _release(client, readying)
         if stream is not None:
             stream.abandon()
         done = len(store.scan(accept=None).index()) if store.parts_dir.exists() else 0
         raise SweepInterrupted(folder, min(done, len(points)), len(points), signal_number(exc)) from None
     except BaseException:
+        _release(client, readying)
         if stream is not None:
             stream.abandon()
         raise
+    _release(client, readying)
 
     counts = Counter(record["status"] for record in finished.values())
     status_counts = {status: counts[status] for status in sorted(counts, key=lambda s: (s != "ok", s))}

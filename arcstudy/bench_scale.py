@@ -5,7 +5,8 @@ Called by ``python -m arcstudy.bench`` (``make bench``); every figure is measure
 library runner (``run_sweep``) exactly as ``arcstudy sweep`` runs a config.
 
 - ``sweep_simulation_efficiency``: steps per second of a ``simulation`` sweep (1 worker, no
-  trajectory recording) over those of the bare simulator on the same gaits (target >= 0.85).
+  trajectory recording) over those of the same points' study function called without the sweep
+  (design, calibration and simulation, D380; target >= 0.85).
 - ``peak_rss_mb_mc_1k`` / ``peak_rss_mb_mc_10k``: peak resident memory of a child process running
   a ``terrain`` Monte Carlo sweep of 10^3 / 10^4 short walks, as the child reads it of itself
   (target <= 400 MB, flat in the runs).
@@ -20,6 +21,7 @@ library runner (``run_sweep``) exactly as ``arcstudy sweep`` runs a config.
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -41,37 +43,64 @@ def _simulation_config(name: str, steps: int, radii=SIM_RADII):
                          "sweep": {"radius": list(radii)}})
 
 
+def _rows(table) -> int:
+    """Rows of a study's table: a list of rows, or columns (``step`` one per row)."""
+    return len(table) if isinstance(table, list) else len(table["step"])
+
+
 def sweep_simulation_efficiency(tmp: Path, quick: bool) -> dict:
-    """Steps/s of a simulation sweep (1 worker, no recording) over the bare simulator's."""
+    """Steps/s of a simulation sweep (1 worker, no recording) over those of the same points' work
+    without the sweep layer (D380): each point's study function called directly, which designs and
+    calibrates its gait (``prepare``) and simulates it, as the sweep's point does. What is left is the
+    runner's own cost: checking the rows, the part files, the final table, the manifest.
+
+    Also reported: the simulator alone (the designed gait's run, without its design) and the
+    design's share of the bare work, and the former measure (sweep against the simulator alone),
+    which counted the per-point design, physics the sweep cannot skip, as the sweep's overhead."""
+    from .model.paper import PAPER_XI_C
     from .sim.hybrid import Simulator, cycle_start_state
     from .studies.common import prepare
     from .sweep.config import expand
-    from .model.paper import PAPER_XI_C
     from .sweep.runner import run_sweep
 
     steps = 20 if quick else 100
     config = _simulation_config("bench-sim-eff", steps)
     run_sweep(config, tmp / "eff-warm", progress=False, force=True)  # kernels loaded, caches warm
-    result = run_sweep(config, tmp / "eff", progress=False, force=True)
-    table = result.read_table()
-    sweep_steps = int(len(table))
-    sweep_rate = sweep_steps / result.wall_time
+    points = expand(config)
+    repeats = 1 if quick else 3  # the best of each: the host is shared, its load drifts
+    sweep_time, bare_time = math.inf, math.inf
+    for _ in range(repeats):
+        result = run_sweep(config, tmp / "eff", progress=False, force=True)
+        sweep_time = min(sweep_time, result.wall_time)
+        start = time.perf_counter()
+        bare_steps = sum(_rows(config.spec.run(point.robot, point.gait, config.options)["simulation"])
+                         for point in points)
+        bare_time = min(bare_time, time.perf_counter() - start)
+    sweep_steps = int(len(result.read_table()))
 
-    bare_time, bare_steps = 0.0, 0
-    for point in expand(config):
+    design_time, sim_time, sim_steps = 0.0, 0.0, 0
+    for point in points:
+        began = time.perf_counter()
         g = prepare(point.robot, point.gait, PAPER_XI_C)
+        design_time += time.perf_counter() - began
         sim = Simulator(g.biped, g.path, engine="fast", sample_rate=0.0)
         q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
-        start = time.perf_counter()
-        run = sim.run(q0, dq0, steps, record=False)
-        bare_time += time.perf_counter() - start
-        bare_steps += len(run.steps)
-    bare_rate = bare_steps / bare_time
-    return {"sweep_simulation_efficiency": round(sweep_rate / bare_rate, 3),
-            "sweep_simulation_details": {"points": result.points, "steps": sweep_steps,
-                                         "sweep_s": round(result.wall_time, 3),
-                                         "bare_simulator_s": round(bare_time, 3),
-                                         "note": "the sweep includes each point's path design and calibration"}}
+        began = time.perf_counter()
+        sim_steps += len(sim.run(q0, dq0, steps, record=False).steps)
+        sim_time += time.perf_counter() - began
+    efficiency = (sweep_steps / sweep_time) / (bare_steps / bare_time)
+    return {"sweep_simulation_efficiency": round(efficiency, 3),
+            "sweep_simulation_details": {
+                "points": result.points, "steps": sweep_steps, "sweep_s": round(sweep_time, 3),
+                "bare_points_s": round(bare_time, 3), "bare_steps": bare_steps,
+                "simulator_alone_s": round(sim_time, 3), "design_s": round(design_time, 3),
+                "vs_simulator_alone": round((sweep_steps / sweep_time) / (sim_steps / sim_time), 3),
+                "repeats": repeats,
+                "note": "best of `repeats` each; efficiency: the sweep's steps/s over those of its points' study function called "
+                        "directly (design, calibration and simulation: the same work without the runner, "
+                        "D380); vs_simulator_alone: over the designed gaits' runs alone (the measure before "
+                        "D380, the design counted as the sweep's overhead); design_s: prepare() of the "
+                        "points, outside the simulator's time"}}
 
 
 _MC_CHILD = """

@@ -651,12 +651,67 @@ def cluster_run(config, out: Path, workers: int) -> dict:
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         client.run(_load_study_kernels)
         start_s = time.perf_counter() - began
-        before = load_average()
+        before, cpu_before, own_before = load_average(), client.run(time.process_time), time.process_time()
         result = run_sweep(config, out, workers=workers, backend="dask", scheduler=cluster.scheduler_address,
                            progress=False, force=True)
+        own, cpu = time.process_time() - own_before, client.run(time.process_time)
         load = [before, load_average()]
     tables = {name: pd.read_parquet(result.out_dir / file) for name, file in result.manifest["tables"].items()}
-    return {"sweep_s": result.wall_time, "start_s": start_s, "load_average_1min": load, "tables": tables}
+    return {"sweep_s": result.wall_time, "start_s": start_s, "load_average_1min": load, "tables": tables,
+            "workers_cpu_s": sorted(round(cpu[w] - cpu_before[w], 2) for w in cpu if w in cpu_before),
+            "driver_cpu_s": round(own, 2)}
+
+
+def _scaling_job(walks: int, ready, go, out) -> None:
+    """In a process of its own: load the kernels, design one gait (R = 0.5 m), then, once ``go`` is
+    set, run ``walks`` Monte Carlo walks of up to 10 steps on 12 mm; ``out`` gets (CPU s, wall s)."""
+    from .model.params import GaitParams, RobotParams
+    from .sim.compile import STUDY_KERNELS, load_kernels
+    from .sim.hybrid import cycle_start_state
+    from .studies.step_height.point import prepare_cycle
+    from .studies.terrain.options import TerrainOptions
+    from .studies.terrain.point import walk_simulator
+    from .sweep.threads import one_blas_thread
+
+    load_kernels(STUDY_KERNELS)
+    options = TerrainOptions(height_std=0.012, runs=walks, max_steps=10, markov=False, mc_rtol=1e-4)
+    with one_blas_thread():
+        g, sim = prepare_cycle(RobotParams(radius=RADIUS), GaitParams(), options)
+        walker = walk_simulator(g, options, sim)
+        q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+        heights = np.random.default_rng(1).normal(0.0, 0.012, (walks, 10))
+        walker.walks(q0, dq0, heights[:2])
+        ready.release()
+        go.wait()
+        cpu, wall = time.process_time(), time.perf_counter()
+        walker.walks(q0, dq0, heights)
+        out.put((time.process_time() - cpu, time.perf_counter() - wall))
+
+
+def machine_scaling(walks: int = 10000) -> dict:
+    """What two cores of this host give the walks, outside any sweep: ``walks`` walks in one
+    process alone, then in each of two processes at once (spawned, kernels loaded before the clock
+    starts). ``scaling`` = 2 t1 / t2 (2: two full cores); the cluster's efficiency cannot exceed
+    ``scaling / 2`` by much. Also each process's CPU time over its wall time."""
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    result = {}
+    for n in (1, 2):
+        ready, go, out = context.Semaphore(0), context.Event(), context.Queue()
+        procs = [context.Process(target=_scaling_job, args=(walks, ready, go, out)) for _ in range(n)]
+        for proc in procs:
+            proc.start()
+        for _ in procs:
+            ready.acquire()
+        go.set()
+        runs = [out.get() for _ in procs]
+        for proc in procs:
+            proc.join()
+        result[n] = {"wall_s": [round(w, 3) for _, w in runs], "cpu_s": [round(c, 3) for c, _ in runs]}
+    t1, t2 = result[1]["wall_s"][0], max(result[2]["wall_s"])
+    return {"scaling": round(2.0 * t1 / t2, 3), "walks_per_process": walks, **{f"{n}_process": v for n, v in result.items()},
+            "load_average_1min": load_average()}
 
 
 def tables_equal(first: dict, second: dict) -> dict:
@@ -684,6 +739,7 @@ def cluster_figures(tmp: Path, quick: bool, config=None) -> dict:
         if quick:
             data["terrain"]["runs"] //= 10
         config = parse_config(data, file=str(path))
+    scaling = machine_scaling(10000 if config is None and not quick else 2000)
     runs = {workers: cluster_run(config, tmp / f"cluster-{workers}", workers) for workers in (1, 2)}
     one, two = runs[1], runs[2]
     equal = tables_equal(one["tables"], two["tables"])
@@ -702,8 +758,15 @@ def cluster_figures(tmp: Path, quick: bool, config=None) -> dict:
                                                / (2.0 * (two["sweep_s"] + two["start_s"])), 3),
                 "tables_equal": all(equal.values()), "tables_compared": equal,
                 "load_average_1min": {1: one["load_average_1min"], 2: two["load_average_1min"]},
+                "workers_cpu_s": {1: one["workers_cpu_s"], 2: two["workers_cpu_s"]},
+                "driver_cpu_s": {1: one["driver_cpu_s"], 2: two["driver_cpu_s"]},
+                "machine_scaling": scaling,
                 "note": "efficiency = t1 / (2 t2) of run_sweep's wall times on a running LocalCluster whose "
-                        "workers have loaded the kernels (cluster_start_s: that start, per run, not in t)"}}
+                        "workers have loaded the kernels (cluster_start_s: that start, per run, not in t); "
+                        "workers_cpu_s: each worker's CPU time over the sweep (the same work: equal sums "
+                        "mean no CPU lost to running two at once); driver_cpu_s: this process's (the "
+                        "LocalCluster's scheduler and nannies included); machine_scaling: the same walks "
+                        "outside any sweep, 1 process then 2 at once (scaling 2: two full cores)"}}
 
 
 #: Figures measured only when asked (``--only NAME``), and the groups ``--only`` can re-measure

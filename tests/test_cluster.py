@@ -115,3 +115,9 @@ def test_the_cluster_bench_runs_a_small_sweep_on_one_and_two_workers(tmp_path):
     assert details["steps"] == int(runs["steps"].sum() + (~runs["censored"]).sum()) > 0
     expected = details["wall_1_worker_s"] / (2 * details["wall_2_workers_s"])
     assert figures["cluster_efficiency_2_workers"] == pytest.approx(expected, rel=1e-2)
+    # the components beside the figure: one CPU time per worker, the submitting process's, and the
+    # host's own 1- against 2-process scaling on the same walks (positive times, a ratio in (0, 4))
+    assert [len(details["workers_cpu_s"][n]) for n in (1, 2)] == [1, 2]
+    assert all(t > 0 for n in (1, 2) for t in details["workers_cpu_s"][n]) and details["driver_cpu_s"][2] > 0
+    scaling = details["machine_scaling"]
+    assert len(scaling["2_process"]["wall_s"]) == 2 and 0 < scaling["scaling"] < 4

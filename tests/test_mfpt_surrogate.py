@@ -247,6 +247,11 @@ def test_touchdown_is_where_the_foot_comes_down_to_the_ground():
     # the spline's own error on 121 samples (~2e-8 m); the inverse spline it replaces was 0.19 mm off
     assert np.max(np.abs(foot - heights)) < 1e-6
     assert np.all(np.diff(th3) > 0)  # higher ground is met earlier in the step (th3 falls along it)
+    # at the lowest landing the slope is 0: every height at or below it lands at its th3, and one
+    # just above lands next to it (a Newton step unguarded there went anywhere on the branch)
+    low = np.asarray(m.touchdown(np.array([m.lowest_landing - 0.01, m.lowest_landing, m.lowest_landing + 1e-9])))
+    assert low[0] == low[1] and 0.0 <= low[2] - low[1] < 1e-3
+    assert float(g.biped.swing_foot(g.path.q(float(low[1])))[1]) == pytest.approx(m.lowest_landing, abs=1e-6)
 
 
 def test_area_share_is_the_interpolants_area():

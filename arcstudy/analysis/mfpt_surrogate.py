@@ -161,8 +161,10 @@ class StepModel:
             t_low = t_low - self._height(t_low, 1) / np.where(curve > 0, curve, np.inf)
         t_low = float(np.clip(t_low, ascending[max(low - 1, 0)], ascending[min(low + 1, ascending.size - 1)]))
         self.lowest_landing = min(float(self._height(t_low)), float(h_branch[0]))
-        if self.lowest_landing < h_branch[0]:
-            h_branch, t_branch = np.concatenate([[self.lowest_landing], h_branch]), np.concatenate([[t_low], t_branch])
+        if self.lowest_landing < h_branch[0]:  # the branch starts at the minimum (a sample before it is past it)
+            after = t_branch > t_low
+            h_branch = np.concatenate([[self.lowest_landing], h_branch[after]])
+            t_branch = np.concatenate([[t_low], t_branch[after]])
         self._branch = (h_branch, t_branch)
 
     def _stance_constraints(self, along: dict, ascending: np.ndarray, friction: float):
@@ -187,14 +189,19 @@ class StepModel:
         h_branch, t_branch = self._branch
         g = np.asarray(g, float)
         t = np.interp(g, h_branch, t_branch)
+        # each step stays inside the samples' interval that holds g: next to the lowest point the
+        # slope is near 0 and an unguarded step would land anywhere on the branch
+        k = np.clip(np.searchsorted(h_branch, g) - 1, 0, h_branch.size - 2)
+        below, above = t_branch[k], t_branch[k + 1]
         knots, c = self._height.x, self._height.c  # the spline's own pieces: one lookup per step
         for _ in range(TOUCHDOWN_NEWTON):  # the branch rises with th3 (ascending): slope > 0
             i = np.clip(np.searchsorted(knots, t) - 1, 0, knots.size - 2)
             d = t - knots[i]
             value = ((c[0, i] * d + c[1, i]) * d + c[2, i]) * d + c[3, i]
             slope = (3.0 * c[0, i] * d + 2.0 * c[1, i]) * d + c[2, i]
-            t = np.clip(t - (value - g) / np.where(slope > 0, slope, np.inf), t_branch[0], t_branch[-1])
-        return t
+            t = np.clip(t - (value - g) / np.where(slope > 0, slope, np.inf), below, above)
+        # at (or below) the lowest landing: its own th3, exactly (Newton has no slope there)
+        return np.where(g <= self.lowest_landing, t_branch[0], t)
 
     def impact(self, g: float) -> tuple[float, float, bool, float]:
         """(D, th3_new, admissible, friction ratio needed at the landing foot) of the held impact

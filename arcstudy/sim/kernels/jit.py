@@ -25,7 +25,7 @@ adapter = njit_cached_in(numba_cache_dir(), inline="always", **JIT_OPTIONS)
 #: ``@leaf``: a kernel that allocates nothing and returns no array (it reads and writes the arrays
 #: it is handed), compiled without numba's reference counting (``_nrt=False``). With it, every
 #: array argument bound and every row view taken (``K[s]``) costs an out-of-line atomic increment
-#: and decrement: 18 % of a simulated step's time in a profile, more than the step's sines and
+#: and decrement: 24 % of a simulated step's compiled time in a profile, more than the step's sines and
 #: cosines (D370). A leaf calls only leaves, adapters and kernels that return no array; numba
 #: refuses to compile one that allocates.
 leaf = njit_cached_in(numba_cache_dir(), _nrt=False, **JIT_OPTIONS)

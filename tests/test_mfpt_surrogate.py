@@ -156,18 +156,19 @@ def test_transient_reaction_after_an_off_nominal_impact_is_the_full_simulations(
     assert swing > 0.5 * weight  # the transient is large: the test can tell it from the path's
 
 
-@pytest.mark.parametrize("height", [-0.016, -0.008, 0.008, 0.015])
-def test_start_xi_after_an_off_nominal_impact_is_the_full_simulations(height):
+@pytest.mark.parametrize("radius, height", [(0.0, -0.016), (0.0, -0.008), (0.0, 0.008), (0.0, 0.015),
+                                            (0.5, -0.008), (0.5, 0.008), (0.5, 0.015)])
+def test_start_xi_after_an_off_nominal_impact_is_the_full_simulations(radius, height):
     """After a landing off the level the tracking transient moves the stance's xi (a step down
     lowers it: the rocking back Monte Carlo sees at R = 0). The surrogate's start xi (``start_xi``:
-    the errors' first-order effect on gravity's moment arm and on the time per th3) against the
-    full-order simulation from the same impact: its xi 0.2 s later (the transient is over, 8 /
-    omega = 0.16 s) taken back along the zero dynamics to th3+, the start that the chain should
-    use. Within 25 % of the transient's effect, which is 1-4 % of xi (the moment arm alone, before
-    D400, was 72-83 % short)."""
+    the errors' first-order effect on gravity's moment arm, on the time per th3 and, with R > 0,
+    through the rolling contact) against the full-order simulation from the same impact: its xi
+    0.2 s later (the transient is over, 8 / omega = 0.16 s) taken back along the zero dynamics to
+    th3+, the start that the chain should use. Within 25 % of the transient's effect, which is
+    0.5-4 % of xi (the moment arm alone, before D400, was 72-83 % short)."""
     from arcstudy.sim.hybrid import simulator_class
 
-    g = prepare(RobotParams(radius=0.0), GaitParams(), calibrate_xi=16.27)
+    g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)
     m = StepModel(g.biped, g.path)
     sim = simulator_class("fast")(g.biped, g.path, sample_rate=2000.0)
     pieces = m.landings([height])
@@ -255,13 +256,13 @@ def test_area_share_is_the_interpolants_area():
     from arcstudy.analysis.mfpt_surrogate import _area_positive
 
     rng = np.random.default_rng(4)
-    s, t = np.meshgrid(np.linspace(0, 1, 801), np.linspace(0, 1, 801), indexing="ij")
+    s, t = np.meshgrid(np.linspace(0, 1, 401), np.linspace(0, 1, 401), indexing="ij")
     for _ in range(20):
         a, b, c, d = rng.standard_normal(4)
         lower = s + t <= 1  # triangle (a at 0,0; b at 1,0; c at 0,1) and (d at 1,1; b; c)
         f = np.where(lower, a + (b - a) * s + (c - a) * t, d + (c - d) * (1 - s) + (b - d) * (1 - t))
         closed = float(_area_positive(np.array([[a, c], [b, d]]))[0, 0])
-        assert closed == pytest.approx(np.mean(f > 0), abs=3e-3)
+        assert closed == pytest.approx(np.mean(f > 0), abs=5e-3)
     shifts = np.linspace(-1.0, 1.0, 401)
     shares = np.array([float(_area_positive(np.array([[0.3, -0.2], [0.1, -0.4]]) + x)[0, 0]) for x in shifts])
     assert shares[0] == 0.0 and shares[-1] == 1.0

@@ -646,8 +646,9 @@ def guided_size(workers: int, cap: int, smallest: int = 1) -> Callable[[int], in
     The first batch is the size one would choose for the whole sweep; the later ones shrink as the
     sweep nears its end (guided self-scheduling), so that the last batches are short and the
     workers finish together instead of one waiting for another's last long batch (40 terrain points
-    of 1-3 s on 2 workers in batches of 3: the last batch alone was up to ~9 s). ``smallest`` keeps
-    batches of fast points long enough to amortise their dispatch and part file."""
+    of 0.9-3 CPU-s on 2 workers in batches of 3: a batch was 3-9 s, now the last ones are single
+    points). ``smallest`` keeps batches of fast points long enough to amortise their dispatch and
+    part file."""
     return lambda left: max(smallest, _auto_batch_size(left, workers, cap))
 
 

@@ -639,16 +639,19 @@ def cluster_run(config, out: Path, workers: int) -> dict:
     the cluster's start (processes, imports, kernels), the load average [before, after] the sweep and
     every table of the result (name -> DataFrame).
     """
+    import dask
     import distributed
     import pandas as pd
 
     from .sim.compile import STUDY_KERNELS, warm_up
-    from .sweep.runner import run_sweep
+    from .sweep.runner import DASK_WORKER_CONFIG, run_sweep
 
     warm_up(STUDY_KERNELS)  # here too: run_sweep loads them in its own process with 1 worker only
     began = time.perf_counter()
-    with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+    # the workers' settings docs/cluster.md gives for a cluster's workers (no profiler, slow monitors)
+    with dask.config.set(DASK_WORKER_CONFIG), distributed.LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
         client.run(_load_study_kernels)
         start_s = time.perf_counter() - began
         before, cpu_before, own_before = load_average(), client.run(time.process_time), time.process_time()

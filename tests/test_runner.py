@@ -298,6 +298,24 @@ def test_dask_backend_matches_local_run(tmp_path, fake_studies):
     assert len(frozen) == 2 and all(count > 0 for count in frozen.values()), frozen
 
 
+def test_the_local_dask_cluster_of_a_sweep_runs_light_workers():
+    """The local cluster ``run_sweep`` starts itself (no ``--scheduler``) gives its workers
+    ``DASK_WORKER_CONFIG``: no statistical profiler, slow tick and system monitor (D383)."""
+    pytest.importorskip("distributed")
+    from arcstudy.sweep.runner import DASK_WORKER_CONFIG, _dask_client
+
+    client = _dask_client(None, 1)
+    try:
+        seen = client.run(lambda keys: {key: __import__("dask").config.get(key) for key in keys},
+                          list(DASK_WORKER_CONFIG))
+    finally:
+        cluster = client.cluster
+        client.close()
+        cluster.close()
+    assert list(seen.values()) == [DASK_WORKER_CONFIG]
+    assert DASK_WORKER_CONFIG["distributed.worker.profile.enabled"] is False
+
+
 def _points(indices):
     from arcstudy.sweep.config import Point
 

@@ -731,12 +731,27 @@ def _distributed():
     return distributed
 
 
+#: The dask settings of the workers of a local cluster (``_dask_client``; docs/cluster.md gives them
+#: as environment variables for ``dask worker``, D383): without the statistical profiler (a sample
+#: of the running task's stack every 10 ms) and with the event loop's tick and the system monitor
+#: slowed from 20 ms and 0.5 s, an idle worker's own CPU falls from ~5 % of a core to ~1 %, and a
+#: worker running a task from ~8 % to ~3 %: CPU its neighbour on the same cores gets back.
+#: They feed only the dashboard, which a sweep's cluster does not start.
+DASK_WORKER_CONFIG = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+                      "distributed.admin.system-monitor.interval": "5s"}
+
+
 def _dask_client(scheduler: str | None, workers: int):
     """A dask client: of the scheduler at ``scheduler``, or of a local cluster of ``workers``
-    processes. EnvironmentFault if the scheduler cannot be reached (before anything is written)."""
+    processes (``DASK_WORKER_CONFIG``). EnvironmentFault if the scheduler cannot be reached (before
+    anything is written)."""
     distributed = _distributed()
     if not scheduler:
-        return distributed.Client(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        import dask
+
+        with dask.config.set(DASK_WORKER_CONFIG):
+            return distributed.Client(n_workers=workers, threads_per_worker=1, processes=True,
+                                      dashboard_address=None)
     try:
         return distributed.Client(scheduler)
     except (OSError, TimeoutError) as exc:

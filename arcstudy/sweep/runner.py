@@ -646,8 +646,9 @@ def guided_size(workers: int, cap: int, smallest: int = 1) -> Callable[[int], in
     The first batch is the size one would choose for the whole sweep; the later ones shrink as the
     sweep nears its end (guided self-scheduling), so that the last batches are short and the
     workers finish together instead of one waiting for another's last long batch (40 terrain points
-    of 1-3 s on 2 workers in batches of 3: the last batch alone was up to ~9 s). ``smallest`` keeps
-    batches of fast points long enough to amortise their dispatch and part file."""
+    of 0.9-3 CPU-s on 2 workers in batches of 3: a batch was 3-9 s, now the last ones are single
+    points). ``smallest`` keeps batches of fast points long enough to amortise their dispatch and
+    part file."""
     return lambda left: max(smallest, _auto_batch_size(left, workers, cap))
 
 
@@ -730,12 +731,27 @@ def _distributed():
     return distributed
 
 
+#: The dask settings of the workers of a local cluster (``_dask_client``; docs/cluster.md gives them
+#: as environment variables for ``dask worker``, D383): without the statistical profiler (a sample
+#: of the running task's stack every 10 ms) and with the event loop's tick and the system monitor
+#: slowed from 20 ms and 0.5 s, an idle worker's own CPU falls from ~5 % of a core to ~1 %, and a
+#: worker running a task from ~8 % to ~3 %: CPU its neighbour on the same cores gets back.
+#: They feed only the dashboard, which a sweep's cluster does not start.
+DASK_WORKER_CONFIG = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+                      "distributed.admin.system-monitor.interval": "5s"}
+
+
 def _dask_client(scheduler: str | None, workers: int):
     """A dask client: of the scheduler at ``scheduler``, or of a local cluster of ``workers``
-    processes. EnvironmentFault if the scheduler cannot be reached (before anything is written)."""
+    processes (``DASK_WORKER_CONFIG``). EnvironmentFault if the scheduler cannot be reached (before
+    anything is written)."""
     distributed = _distributed()
     if not scheduler:
-        return distributed.Client(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        import dask
+
+        with dask.config.set(DASK_WORKER_CONFIG):
+            return distributed.Client(n_workers=workers, threads_per_worker=1, processes=True,
+                                      dashboard_address=None)
     try:
         return distributed.Client(scheduler)
     except (OSError, TimeoutError) as exc:

@@ -233,7 +233,7 @@ class Biped:
         De = self.mass_matrix_ext(qe)
         J1, J2 = self.contact_jacobians_ext(qe)
         kinetic_before = 0.5 * dqe @ De @ dqe
-        mu_landing, mu_trailing = _friction_pair(friction)
+        mu_landing, mu_trailing = friction_pair(friction)
         mask = impact_rule.landing_mask(landing)
         mu_landing = impact_rule.landing_friction(mu_landing, mask)
         mus = (mu_trailing, mu_landing)  # by leg: 0 = old stance (trailing), 1 = landing
@@ -315,7 +315,7 @@ def impact_result(q_plus, dq_plus, dqe_plus, impulses, velocities, modes, consis
     )
 
 
-def _friction_pair(friction):
+def friction_pair(friction):
     """(landing, trailing) Coulomb coefficients from one number or a pair [-]."""
     if np.ndim(friction) == 0:
         return float(friction), float(friction)

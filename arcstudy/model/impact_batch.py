@@ -110,7 +110,7 @@ def impacts(biped, q, dq, friction: float = float("inf"), landing: tuple = rule.
     the landing foot (``ImpactResult.friction_landing``) and ``landing_mode`` (N,) the landing
     foot's mode used (``impact_rule.MODE_*``).
     """
-    from .biped import LEG_SWAP, _friction_pair
+    from .biped import LEG_SWAP, friction_pair
 
     q, dq = np.atleast_2d(np.asarray(q, float)), np.atleast_2d(np.asarray(dq, float))
     n = q.shape[0]
@@ -122,7 +122,7 @@ def impacts(biped, q, dq, friction: float = float("inf"), landing: tuple = rule.
     J = rows(biped.gen.contact_jacobians_ext_vec(qe.T, p), (4, 7))
     J1, J2 = J[:, :2], J[:, 2:]
     momentum = np.einsum("nij,nj->ni", De, dqe)
-    mu_landing, mu_trailing = _friction_pair(friction)
+    mu_landing, mu_trailing = friction_pair(friction)
     mask = rule.landing_mask(landing)
     mu_landing = rule.landing_friction(mu_landing, mask)
     mus = (mu_trailing, mu_landing)

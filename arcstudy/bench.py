@@ -521,7 +521,8 @@ def surrogate_accuracy_figures(quick: bool) -> dict:
     default mesh, on the paper's configs"), on D240's 16 cases (``SURROGATE_CASES``): the chain of
     ``SURROGATE_REFERENCE``'s terrain options (mesh_xi x mesh_heights), and its Monte Carlo (runs,
     max_steps, seed: ``--quick`` a fifth of the runs), since the chain is not the truth either
-    (D332: at R = 0.2 it misses a start lift-off window between its height nodes).
+    (D332: at R = 0.2 it missed a start lift-off window between its height nodes, which its mesh
+    now scans for, D410).
 
     ``surrogate_chain_ratio``: per case ("R=0.5 sigma=10mm") surrogate / chain; ``surrogate_within_
     10pct``: how many of the cases are within SURROGATE_TOLERANCE (target: all); ``surrogate_mc_ratio``

@@ -521,7 +521,8 @@ def surrogate_accuracy_figures(quick: bool) -> dict:
     default mesh, on the paper's configs"), on D240's 16 cases (``SURROGATE_CASES``): the chain of
     ``SURROGATE_REFERENCE``'s terrain options (mesh_xi x mesh_heights), and its Monte Carlo (runs,
     max_steps, seed: ``--quick`` a fifth of the runs), since the chain is not the truth either
-    (D332: at R = 0.2 it misses a start lift-off window between its height nodes).
+    (D332: at R = 0.2 it missed a start lift-off window between its height nodes, which its mesh
+    now scans for, D410).
 
     ``surrogate_chain_ratio``: per case ("R=0.5 sigma=10mm") surrogate / chain; ``surrogate_within_
     10pct``: how many of the cases are within SURROGATE_TOLERANCE (target: all); ``surrogate_mc_ratio``
@@ -639,16 +640,19 @@ def cluster_run(config, out: Path, workers: int) -> dict:
     the cluster's start (processes, imports, kernels), the load average [before, after] the sweep and
     every table of the result (name -> DataFrame).
     """
+    import dask
     import distributed
     import pandas as pd
 
     from .sim.compile import STUDY_KERNELS, warm_up
-    from .sweep.runner import run_sweep
+    from .sweep.runner import DASK_WORKER_CONFIG, run_sweep
 
     warm_up(STUDY_KERNELS)  # here too: run_sweep loads them in its own process with 1 worker only
     began = time.perf_counter()
-    with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+    # the workers' settings docs/cluster.md gives for a cluster's workers (no profiler, slow monitors)
+    with dask.config.set(DASK_WORKER_CONFIG), distributed.LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
         client.run(_load_study_kernels)
         start_s = time.perf_counter() - began
         before, cpu_before, own_before = load_average(), client.run(time.process_time), time.process_time()

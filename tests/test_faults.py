@@ -313,10 +313,17 @@ def test_a_signal_in_any_phase_stops_cleanly_and_resumably(tmp_path, fake_studie
     config = _write_config(tmp_path, "phase", radii="[0.1, 0.2, 0.4]")
     out = tmp_path / "out"
     target, name = PHASES[phase]
-    with pytest.MonkeyPatch.context() as patch:
-        _signal_during(patch, importlib.import_module(target) if isinstance(target, str) else target, name, signum,
-                       wait=0.3 if phase == "publishing" else 5.0)
-        stopped = _cli("sweep", config, "--out", out, "-q")
+    # a process started in the background by a shell without job control (nohup ... &) inherits
+    # SIGINT ignored, and Python then raises no KeyboardInterrupt: the test is of the CLI's handling
+    # of an interrupt, so it runs with Python's own handler whatever it inherited
+    held = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.MonkeyPatch.context() as patch:
+            _signal_during(patch, importlib.import_module(target) if isinstance(target, str) else target, name,
+                           signum, wait=0.3 if phase == "publishing" else 5.0)
+            stopped = _cli("sweep", config, "--out", out, "-q")
+    finally:
+        signal.signal(signal.SIGINT, held)
     assert stopped.exit_code == (143 if signum == signal.SIGTERM else 130), stopped.output
     assert "Traceback" not in stopped.output and "Aborted" not in stopped.output
     [line] = [line for line in stopped.stderr.splitlines() if line.startswith("interrupted: ")]

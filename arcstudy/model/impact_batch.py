@@ -15,10 +15,19 @@ import numpy as np
 from . import impact_rule as rule
 
 def rows(values, shape) -> np.ndarray:
-    """A generated ``*_vec`` function's tuple of outputs as an array (N, *shape) (constant entries
+    """A generated ``*_vec`` function's tuple of outputs as an array (..., *shape) (constant entries
     broadcast over the batch)."""
     out = np.stack(np.broadcast_arrays(*values), axis=-1)
     return out.reshape(out.shape[:-1] + shape)
+
+
+def friction_ratios(impulse) -> np.ndarray:
+    """``model.biped._ratio`` for (N, 2) impulses [Ix, Iy]: |Ix|/Iy, 0 for a zero impulse, inf
+    when Iy is not positive."""
+    ix, iy = impulse[:, 0], impulse[:, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(iy > 0, np.abs(ix) / np.where(iy > 0, iy, 1.0), np.inf)
+    return np.where((ix == 0.0) & (iy == 0.0), 0.0, out)
 
 
 def mass_matrices(biped, q) -> np.ndarray:
@@ -150,9 +159,5 @@ def impacts(biped, q, dq, friction: float = float("inf"), landing: tuple = rule.
         dqe_plus[rest] = np.where(lifts[:, None], lift_v, held_v)[rest]
         impulses[rest] = np.where(lifts[:, None, None], lift_imp, held_imp)[rest]
     admissible = found & (mode_used == rule.MODE_STICK)  # rule.failure: none only for a held landing found
-    ix, iy = impulses[:, 1, 0], impulses[:, 1, 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(iy > 0, np.abs(ix) / np.where(iy > 0, iy, 1.0), np.inf)
-    ratio = np.where((ix == 0.0) & (iy == 0.0), 0.0, ratio)
     return {"q": q @ LEG_SWAP.T, "dq": dqe_plus[:, :5] @ LEG_SWAP.T, "impulses": impulses,
-            "admissible": admissible, "friction_landing": ratio, "landing_mode": mode_used}
+            "admissible": admissible, "friction_landing": friction_ratios(impulses[:, 1]), "landing_mode": mode_used}

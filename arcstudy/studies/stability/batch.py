@@ -23,6 +23,8 @@ from ...control.reference import H_0, H_Q, Q_0, Q_H, Q_TH3, extra_path_terms
 from ...model import impact_rule as rule
 from ...model.biped import LEG_SWAP
 from ...model.codegen import load_generated
+from ...model.impact_batch import friction_ratios
+from ...model.impact_batch import rows as _rows  # a local name here is ``rows``
 
 __all__ = ["no_slip_impacts", "stability_batch"]
 
@@ -50,12 +52,6 @@ def _basis(th3, derivative=0, degree=4):
 def _configuration(h, th3):
     """q (..., 5) from outputs h (..., 4) and th3 (...,) (eq. 10)."""
     return h @ Q_H.T + th3[..., None] * Q_TH3 + Q_0
-
-
-def _rows(values, shape):
-    """A generated ``*_vec`` function's tuple of outputs as an array (..., *shape)."""
-    out = np.stack(np.broadcast_arrays(*values), axis=-1)
-    return out.reshape(out.shape[:-1] + shape)
 
 
 #: The mode pairs ``Biped.impact`` tries at friction = inf (no foot slides without a finite
@@ -127,7 +123,7 @@ def no_slip_impacts(gen, P, q, dq):
     names = [(rule.CONTACT_MODES[landing], rule.CONTACT_MODES[trailing]) for landing, trailing in pairs]
     verdicts = [rule.failure_reason(f, pairs[c][0], held_impulses[k], math.inf, math.inf)
                 for k, (f, c) in enumerate(zip(found.tolist(), chosen.tolist()))]
-    trailing, landing = _ratio(impulses[:, 0]), _ratio(impulses[:, 1])
+    trailing, landing = friction_ratios(impulses[:, 0]), friction_ratios(impulses[:, 1])
     held_trailing = np.array([pairs[c][1] == rule.MODE_STICK for c in chosen.tolist()], dtype=bool)
     held_landing = np.array([pairs[c][0] == rule.MODE_STICK for c in chosen.tolist()], dtype=bool)
     return {
@@ -143,15 +139,6 @@ def no_slip_impacts(gen, P, q, dq):
                                       np.where(held_landing, landing, np.where(held_trailing, trailing, 0.0))),
         "lift_speed": v[:, 0, 1],
     }
-
-
-def _ratio(impulse):
-    """``model.biped._ratio`` for (N, 2) impulses [Ix, Iy]: |Ix|/Iy, 0 for a zero impulse, inf
-    when Iy is not positive."""
-    ix, iy = impulse[:, 0], impulse[:, 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out = np.where(iy > 0, np.abs(ix) / np.where(iy > 0, iy, 1.0), np.inf)
-    return np.where((ix == 0.0) & (iy == 0.0), 0.0, out)
 
 
 #: The map's columns, null where the impact is inadmissible (``run_point`` stops before the map).

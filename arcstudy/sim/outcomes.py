@@ -62,6 +62,20 @@ START_REASONS = {
 }
 
 
+def start_margins(q, dq, reaction, friction: float) -> dict:
+    """The limits a step must start inside (D330), in the order the start check tries them: outcome
+    -> margin, each below zero failing the step at its first instant. R_y [N], mu R_y - |R_x| [N]
+    (only with finite friction), -th3' [rad/s] and TH3_LIMIT - |th3| [rad] at the state (q, q') with
+    its closed-loop ground reaction (R_x, R_y). The compiled kernels' START_CHECKS test the same."""
+    rx, ry = float(reaction[0]), float(reaction[1])
+    margins = {"lift_off": ry}
+    if math.isfinite(friction):
+        margins["slip"] = friction * ry - abs(rx)
+    margins["rocked_back"] = -float(dq[4])
+    margins["no_touchdown"] = TH3_LIMIT - abs(float(q[4]))
+    return margins
+
+
 def reason(outcome: str, x_end, duration: float, max_step_time: float, swing_height: float,
            levels) -> str:
     """Why a step ended without touchdown, in words.

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ..model.biped import B
-from .outcomes import TH3_LIMIT
+from .outcomes import TH3_LIMIT, start_margins
 
 #: Interior instants of each accepted step at which the contact inequalities are sampled between its
 #: ends, as the compiled kernel's ``N_DIP`` (``kernels.step.contact_dips``).
@@ -263,16 +263,9 @@ class ScipyIntegrator:
         a ground reaction outside the friction cone, th3' > 0 or |th3| past pi/2 would never cross,
         and the step would go on. Checked in the order lift_off, slip, rocked_back, no_touchdown.
         """
-        lift, slip = self._margins(x0)
-        if lift < 0.0:
-            return "lift_off"
-        if slip < 0.0:
-            return "slip"
-        if x0[9] > 0.0:
-            return "rocked_back"
-        if TH3_LIMIT - abs(x0[4]) < 0.0:
-            return "no_touchdown"
-        return None
+        q, dq = x0[:5], x0[5:]
+        margins = start_margins(q, dq, self.closed_loop(q, dq)[2], self.friction)
+        return next((outcome for outcome, margin in margins.items() if margin < 0.0), None)
 
     def integrate(self, x0, t0, t_bound, levels):
         """One single-support phase from x0 at t0 until its outcome or t_bound.

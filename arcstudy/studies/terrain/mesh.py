@@ -46,6 +46,7 @@ from ...analysis.markov import StepMesh
 from ...model.codegen import cache_dir
 from ...sim.ground import GroundLevels
 from ...sim.hybrid import cycle_start_state
+from ...sim.outcomes import start_margins
 
 #: Falls of the step after that happen wherever that step lands (before it reaches the new level).
 DOOMED = ("rocked_back", "lift_off", "slip")
@@ -198,11 +199,7 @@ class StepFlight:
             self.sim.use_path(self.next_path(imp.q, imp.dq))
         _, _, reaction = self.sim.closed_loop(imp.q, imp.dq)
         self.sim.use_path(self.path)
-        rx, ry = float(reaction[0]), float(reaction[1])
-        margins = [ry, -float(imp.dq[4]), 0.5 * math.pi - abs(float(imp.q[4]))]
-        if math.isfinite(self.sim.friction):
-            margins.append(self.sim.friction * ry - abs(rx))
-        return min(margins)
+        return min(start_margins(imp.q, imp.dq, reaction, self.sim.friction).values())
 
 
 def start_windows(flight: StepFlight, lo: float, hi: float, spacing: float) -> np.ndarray:

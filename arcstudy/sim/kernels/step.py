@@ -120,7 +120,6 @@ NEAR_NODE = 1e-3
 #: the event location and the dense output of ``integrate_step`` and ``run``.
 _DOP853 = integrator(closed_loop_rhs, closed_loop_event, event_uses_derivative, 10)
 hermite_accelerations = _DOP853.hermite_accelerations
-dense_coefficients = _DOP853.dense_coefficients
 dense_rolling = _DOP853.dense_rolling
 dense_value = _DOP853.dense_value
 store_node = _DOP853.store_node

@@ -357,3 +357,55 @@ def test_run_sweep_warms_a_studys_kernels_once_before_its_workers(tmp_path, fake
     run_sweep(config, tmp_path, workers=2, progress=False)
     assert calls == ["warm"]  # once, in this process, whatever the workers
 
+
+
+def _part_ranges(folder: Path) -> list[list[int]]:
+    return sorted(json.loads(p.read_text())["points"] for p in (folder / PARTS_DIR).glob("part-*.json"))
+
+
+def test_one_worker_commits_consecutive_batches_together(tmp_path, fake_studies):
+    """One worker, automatic batches (``_run_here``): the points of consecutive batches go into one
+    part, a part is cut where the batches are not consecutive (a resume's gap), and what is not
+    committed yet is committed when the caller stops between two batches (closing, as on Ctrl-C)."""
+    from arcstudy.sweep.config import coordinate_columns, expand
+    from arcstudy.sweep.runner import _run_here
+
+    config = fake_config()
+    points = expand(config)
+    batches = [points[0:3], points[3:5], points[8:10], points[10:11], points[14:16]]
+    folder = tmp_path / "here"
+    run = _run_here(batches, config.spec, config.options, folder, coordinate_columns(config), 3600.0)
+    assert [p["point"] for p in next(run)] == [0, 1, 2]
+    assert not (folder / PARTS_DIR).exists() or _part_ranges(folder) == []  # nothing committed yet
+    assert [p["point"] for p in next(run)] == [3, 4]
+    assert [p["point"] for p in next(run)] == [8, 9]  # the gap before 8 commits 0-4
+    assert _part_ranges(folder) == [[0, 1, 2, 3, 4]]
+    assert [p["point"] for p in next(run)] == [10]
+    run.close()  # the caller stops here: 8-10 are kept, 14-15 never ran
+    assert _part_ranges(folder) == [[0, 1, 2, 3, 4], [8, 9, 10]]
+
+    every = tmp_path / "every"  # no time between commits: a part after each point (chunk)
+    assert sum(len(b) for b in _run_here(batches[:2], config.spec, config.options, every,
+                                          coordinate_columns(config), 0.0)) == 5
+    assert _part_ranges(every) == [[0], [1], [2], [3], [4]]
+
+
+def test_one_worker_interrupted_keeps_its_uncommitted_points_and_resumes(tmp_path, fake_studies, monkeypatch):
+    """Ctrl-C in a one-worker sweep of automatic batches: the points finished in earlier batches and
+    not yet committed (no COMMIT_SECONDS had passed) are committed, in one part; the resume computes
+    only the rest and its table equals a clean run's. With a batch size asked for, each batch is a part."""
+    config = fake_config()
+    clean = run_sweep(config, tmp_path / "clean", progress=False).read_table()
+    monkeypatch.setenv("ARCSTUDY_FAKE_INTERRUPT", "0.5")
+    with pytest.raises(SweepInterrupted) as caught:
+        run_sweep(config, tmp_path / "out", progress=False)
+    folder = tmp_path / "out" / config.name
+    assert caught.value.done == 10 and _part_ranges(folder) == [list(range(10))]
+    with pytest.raises(SweepInterrupted):
+        run_sweep(config, tmp_path / "asked", batch_size=4, progress=False)
+    assert _part_ranges(tmp_path / "asked" / config.name) == [[0, 1, 2, 3], [4, 5, 6, 7], [8, 9]]
+
+    monkeypatch.delenv("ARCSTUDY_FAKE_INTERRUPT")
+    result = run_sweep(config, tmp_path / "out", progress=False)
+    assert (result.resumed, result.computed) == (10, 10)
+    pd.testing.assert_frame_equal(result.read_table(), clean)

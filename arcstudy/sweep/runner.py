@@ -607,6 +607,47 @@ def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point], folder: P
     return [{"point": record["point"], "status": record["status"]} for record in done]
 
 
+def _run_here(batches: Sequence[Sequence[Point]], spec: StudySpec, options: Any, folder: Path,
+              coords: Sequence[Column], commit_seconds: float, owner: tuple[str | None, str | None] = (None, None),
+              parent: int | None = None, timeout: float | None = None) -> Iterator[list[dict[str, Any]]]:
+    """One worker, automatic batches: the batches run in this process one after another, and their
+    points are committed together, a part every ``commit_seconds`` of work (``_run_batch``'s bound on
+    what an interruption loses), where two batches are not consecutive (a resume's gap: a part is a
+    run of consecutive points) and at the end, instead of a part at the end of every batch.
+
+    With one worker the batches balance nothing; they pace the progress bar and the streaming of
+    the final table. Their guided sizes (D381) made ~20 more batches of a sweep's tail, each a part
+    of four fsyncs, a checksum and a parquet row group: ~8 ms a part, more than a simulation point's
+    runner overhead (D460). Yields each batch's ``{"point", "status"}`` as it finishes, committed or
+    not; what is not committed yet is committed when the generator is closed or raises (Ctrl-C
+    here or in the caller between two batches)."""
+    del parent  # this process is the sweep's own: nothing to watch
+    store = PartStore(folder, *owner)
+    tables = [(name, spec.declaration(name)) for name in spec.table_names()]
+    chunk = BATCH_CHUNK if spec.batched(options) else 1
+    pending: list[dict[str, Any]] = []
+    started, last = time.monotonic(), None
+    try:
+        for points in batches:
+            if pending and points[0].index != last + 1:
+                store.write_part(pending, tables, coords)
+                pending, started = [], time.monotonic()
+            ran: list[dict[str, Any]] = []
+            with one_blas_thread():  # once a batch, as in a worker (sweep.threads)
+                for first in range(0, len(points), chunk):
+                    records = run_chunk(spec, options, points[first:first + chunk], timeout)
+                    pending += records
+                    ran += records
+                    if time.monotonic() - started >= commit_seconds:
+                        store.write_part(pending, tables, coords)
+                        pending, started = [], time.monotonic()
+            last = points[-1].index
+            yield [{"point": record["point"], "status": record["status"]} for record in ran]
+    finally:  # the end, Ctrl-C, or the caller closing the generator: what is finished is kept
+        if pending:
+            store.write_part(pending, tables, coords)
+
+
 #: Points per ``run_batch`` call of a batched study (~25 ms of vectorised work for the stability
 #: map: long enough to amortise the call, short against ``COMMIT_SECONDS``).
 BATCH_CHUNK = 512
@@ -760,11 +801,17 @@ def _dask_client(scheduler: str | None, workers: int):
 
 
 def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: Path, coords: Sequence[Column],
-             workers: int, backend: str, client: Any, task: Mapping[str, Any]) -> Iterator[list[dict[str, Any]]]:
+             workers: int, backend: str, client: Any, task: Mapping[str, Any],
+             part_per_batch: bool = False) -> Iterator[list[dict[str, Any]]]:
     """``{"point", "status"}`` of each batch's points as the batch finishes (in no particular order);
     the workers commit the parts themselves. ``task``: the keyword arguments of ``_run_batch``
-    beyond the batch (owner, parent, timeout)."""
+    beyond the batch (owner, parent, timeout). One loky worker runs the batches here
+    (``_run_here``: a part every ``COMMIT_SECONDS``, not one a batch) unless ``part_per_batch``
+    (a batch size asked for: points per task and per part file)."""
     if not batches:
+        return
+    if backend == "loky" and workers == 1 and not part_per_batch:
+        yield from _run_here(batches, spec, options, folder, coords, COMMIT_SECONDS, **task)
         return
     if backend == "loky":
         tasks = (delayed(_run_batch)(spec, options, batch, folder, coords, COMMIT_SECONDS, **task) for batch in batches)
@@ -950,7 +997,8 @@ def run_sweep(config: ExperimentConfig, out_dir: str | Path, workers: int | None
     -----
     Each worker commits its finished points as a part (data files, then the index that describes
     them: config hash, run token, points, row counts, CRC-32; atomic renames) at the end of each
-    batch and at least every ``COMMIT_SECONDS`` of work. A rerun with the same config and the same
+    batch and at least every ``COMMIT_SECONDS`` of work; one worker with automatic batches runs
+    them in this process and commits a part every ``COMMIT_SECONDS`` (``_run_here``). A rerun with the same config and the same
     code checks the parts it finds (a stat each; the CRC when the table streams them), discards
     foreign, torn or incomplete ones with one line each, and runs only the points missing. The
     final tables are streamed from the parts in point order and are the same as those of an
@@ -1090,7 +1138,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                     _workers_ready(starting)
                     starting = None
                     results = _results(_batches(missing, sizes), spec, config.options, folder, coords, workers,
-                                       backend, client, task)
+                                       backend, client, task, part_per_batch=bool(chosen))
                     with closing(results):  # on Ctrl-C, stop the workers (and a local dask cluster) now
                         for summaries in results:
                             bar.update(len(summaries))

@@ -90,13 +90,16 @@ def replacing(path: Path, make_parents: bool = True):
     return staged(path, True, make_parents)
 
 
-def atomic_write_bytes(path: Path, data: bytes, make_parents: bool = True) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
+def atomic_write_bytes(path: Path, data: bytes, make_parents: bool = True, sync_dir: bool = True) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``;
+    ``sync_dir=False`` leaves the folder's fsync (what makes the rename durable) to the caller's
+    next write in the same folder."""
     with replacing(path, make_parents) as tmp, open(tmp, "wb") as handle:
         handle.write(data)
         handle.flush()
         os.fsync(handle.fileno())
-    _fsync_dir(Path(path).parent)
+    if sync_dir:
+        _fsync_dir(Path(path).parent)
 
 
 def _fsync_dir(folder: Path) -> None:
@@ -464,7 +467,10 @@ class PartStore:
                                                  PART_METADATA_KEY: json.dumps(described).encode()})
             payload = _ipc_bytes(data)
             file_name = f"{stem}.{name}{PART_SUFFIX}"
-            atomic_write_bytes(self.parts_dir / file_name, payload, make_parents=False)
+            # the folder is synced once, after the index's rename: it makes every rename of the
+            # commit durable (a crash before it may keep an index without its data file, which
+            # ``scan`` discards: its points run again)
+            atomic_write_bytes(self.parts_dir / file_name, payload, make_parents=False, sync_dir=False)
             files[name] = {"file": file_name, "rows": data.num_rows, "bytes": len(payload),
                            "crc32": zlib.crc32(payload)}
         main = tables[0][0]

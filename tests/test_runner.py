@@ -409,3 +409,25 @@ def test_one_worker_interrupted_keeps_its_uncommitted_points_and_resumes(tmp_pat
     result = run_sweep(config, tmp_path / "out", progress=False)
     assert (result.resumed, result.computed) == (10, 10)
     pd.testing.assert_frame_equal(result.read_table(), clean)
+
+
+def test_several_workers_take_the_solver_settings_from_a_worker(tmp_path, fake_studies, monkeypatch):
+    """With two loky workers the provenance's solver settings are those a worker read as it was
+    readied (``_ready_worker``): the sweep process never imports the study for them, and the table
+    and its provenance are those of a one-worker run, which reads them itself."""
+    config = fake_config()
+    one = run_sweep(config, tmp_path / "one", workers=1, progress=False)
+    spec_type = type(config.spec)
+    original = spec_type.solver_settings
+
+    def not_here(self):
+        raise AssertionError("the sweep process imported the study for its solver settings")
+
+    monkeypatch.setattr(spec_type, "solver_settings", not_here)  # this process only: workers are spawned
+    two = run_sweep(config, tmp_path / "two", workers=2, progress=False)
+    monkeypatch.setattr(spec_type, "solver_settings", original)
+    stored = json.loads(pq.read_schema(two.table_path).metadata[b"arcstudy"])
+    assert stored["solver"] == json.loads(pq.read_schema(one.table_path).metadata[b"arcstudy"])["solver"]
+    assert stored["solver"] == original(config.spec) == {"nodes": 7}
+    assert two.manifest["solver"] == stored["solver"]
+    pd.testing.assert_frame_equal(two.read_table(), one.read_table())

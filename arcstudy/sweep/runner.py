@@ -301,11 +301,13 @@ def _library_versions() -> dict[str, str]:
     return versions
 
 
-def provenance(config: ExperimentConfig, identity: Mapping[str, Any] | None = None) -> dict[str, Any]:
+def provenance(config: ExperimentConfig, identity: Mapping[str, Any] | None = None,
+               solver: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """What made a table: resolved config and its hash, code, library versions, solver settings.
 
     ``identity`` is the ``code_identity`` taken when the sweep started (the code its workers ran);
-    taken now when None.
+    taken now when None. ``solver``: the study's ``SOLVER_SETTINGS`` as a worker read them
+    (``_ready_worker``); read here (importing the study) when None.
     """
     code = {key: value for key, value in (identity or code_identity()).items() if key != "source_files"}
     return {
@@ -315,7 +317,7 @@ def provenance(config: ExperimentConfig, identity: Mapping[str, Any] | None = No
         **({"composed_from": config.origin} if config.origin else {}),
         **code,
         "versions": library_versions(),
-        "solver": config.spec.solver_settings(),
+        "solver": dict(solver) if solver is not None else config.spec.solver_settings(),
     }
 
 
@@ -834,10 +836,12 @@ def _results(batches: list[list[Point]], spec: StudySpec, options: Any, folder: 
             client.cancel(futures)
 
 
-def _ready_worker(spec: StudySpec, options: Any, parent: int | None = None) -> int:
+def _ready_worker(spec: StudySpec, options: Any, parent: int | None = None) -> tuple[int, dict | None]:
     """In a worker, before its first batch: import the study and load its kernels (``_warm_up`` as
     in a process of its own), find the BLAS libraries (``one_blas_thread``), then freeze what is
-    loaded out of the garbage collector's reach. Returns the worker's process id.
+    loaded out of the garbage collector's reach. Returns the worker's process id and the study's
+    ``SOLVER_SETTINGS`` (None if its import failed), which the sweep's provenance takes from here
+    rather than importing the study itself (``_first_ready``).
 
     The freeze keeps the collector from walking numba's and the study's long-lived objects at each
     full collection and, above all, when the worker ends: tearing down a worker that had loaded the
@@ -845,19 +849,33 @@ def _ready_worker(spec: StudySpec, options: Any, parent: int | None = None) -> i
     its workers to end (issue 26). A failure here is left for the points to report.
     """
     watch_parent(parent)
+    settings = None
     try:
         _warm_up(spec, options, workers=1)
-        if spec.solver_module:
-            importlib.import_module(spec.solver_module)
+        settings = spec.solver_settings()  # imports the study's module
         one_blas_thread()
     except Exception:  # noqa: BLE001,S110 -- the first point raises it again, as an error row
         pass
     gc.freeze()
-    return os.getpid()
+    return os.getpid(), settings
+
+
+def _first_ready(starting: Iterator[tuple[int, dict | None]] | None) -> dict | None:
+    """The solver settings the first loky worker to be ready read (``_ready_worker``), or None
+    (no loky workers, or its import failed: the sweep process then imports the study itself).
+
+    A sweep of several workers runs no point in its own process: importing the study there only for
+    its settings (the simulation study: scipy.optimize, ~0.5 CPU-s) took CPU from the workers as they
+    started, at every sweep and every resume (D461)."""
+    if starting is None:
+        return None
+    for _, settings in starting:
+        return settings
+    return None
 
 
 def _start_workers(spec: StudySpec, options: Any, workers: int, backend: str, client: Any = None,
-                   parent: int | None = None) -> Iterator[int] | list | None:
+                   parent: int | None = None) -> Iterator[tuple[int, dict | None]] | list | None:
     """Start the loky workers now, each loading the study (``_ready_worker``), so that their start-up
     overlaps what the sweep process still does before the first batch (the provenance, the
     schemas); ``_results`` then runs on the same workers (joblib reuses the executor of the same
@@ -881,7 +899,7 @@ def _start_workers(spec: StudySpec, options: Any, workers: int, backend: str, cl
     return parallel(delayed(_ready_worker)(spec, options, os.getpid()) for _ in range(workers))
 
 
-def _workers_ready(starting: Iterator[int] | None, abort: bool = False) -> None:
+def _workers_ready(starting: Iterator[tuple[int, dict | None]] | None, abort: bool = False) -> None:
     """Wait for the loky workers ``_start_workers`` started (or, ``abort``, stop waiting: on Ctrl-C)."""
     if starting is None:
         return
@@ -1111,7 +1129,8 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                 starting = _start_workers(spec, config.options, workers, backend, client, os.getpid())
             if isinstance(starting, list):  # dask's readying tasks: held until the batches are done
                 readying, starting = starting, None
-        info = provenance(config, current)  # git and the source hashes once a sweep, not again at its end
+        # git and the source hashes once a sweep, not again at its end; the solver settings from a worker
+        info = provenance(config, current, _first_ready(starting))
         prefetch_pandas_metadata([spec.declaration(name).arrow_schema(coords) for name in table_names
                                   if spec.declaration(name) is not None])
         stream = TableStream(store, [(name, spec.declaration(name)) for name in table_names], coords, info,

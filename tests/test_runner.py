@@ -431,16 +431,3 @@ def test_several_workers_take_the_solver_settings_from_a_worker(tmp_path, fake_s
     assert stored["solver"] == original(config.spec) == {"nodes": 7}
     assert two.manifest["solver"] == stored["solver"]
     pd.testing.assert_frame_equal(two.read_table(), one.read_table())
-
-
-def test_analytic_points_run_in_batches_of_up_to_1024_that_shrink_to_16():
-    """The automatic batches of a large sweep of analytic points (D462): at most POINT_BATCH_CAP
-    points, shrinking to 16 at the end; every point once, in order (70 000 points on 2 workers:
-    the bench's long stability sweep)."""
-    from arcstudy.sweep.runner import POINT_BATCH_CAP, _batches, guided_size
-
-    batches = _batches(_points(range(70000)), guided_size(2, POINT_BATCH_CAP, 16))
-    sizes = [len(batch) for batch in batches]
-    assert [p.index for batch in batches for p in batch] == list(range(70000))
-    assert sizes[0] == POINT_BATCH_CAP == 1024 and sizes == sorted(sizes, reverse=True)
-    assert min(sizes[:-1]) == 16 and len(batches) < 140

@@ -674,11 +674,11 @@ def _batches(points: Sequence[Point], size: int | Callable[[int], int]) -> list[
 
 
 def _auto_batch_size(missing: int, workers: int, cap: int = 256) -> int:
-    # ~8 tasks per worker balances the load. At most ``cap`` points per task (the sweep passes
-    # POINT_BATCH_CAP): a stability point takes ~0.5 ms, so smaller tasks spend their time on
-    # dispatch and on committing part files (16 per task gave a 2-worker efficiency of 0.75-0.78);
-    # what an interruption loses is bounded by COMMIT_SECONDS, and slow studies have few points,
-    # hence small tasks anyway. A batched study (~0.05 ms a point) takes ``cap`` = 8 chunks per task.
+    # ~8 tasks per worker balances the load. At most 256 points per task: a stability point takes
+    # ~0.5 ms, so smaller tasks spend their time on dispatch and on committing part files (16 per
+    # task gave a 2-worker efficiency of 0.75-0.78); what an interruption loses stays small
+    # (256 x 0.5 ms), and slow studies have few points, hence small tasks anyway. A batched study
+    # (~0.05 ms a point) takes ``cap`` = 8 chunks per task, for the same reasons.
     return max(1, min(cap, math.ceil(missing / (workers * 8))))
 
 
@@ -695,23 +695,11 @@ def guided_size(workers: int, cap: int, smallest: int = 1) -> Callable[[int], in
     return lambda left: max(smallest, _auto_batch_size(left, workers, cap))
 
 
-#: The largest automatic batch of points run one by one (``_auto_batch_size``'s cap; a batched study
-#: takes ``8 * BATCH_CHUNK``). 256 bounded what an interruption lost before a batch committed every
-#: ``COMMIT_SECONDS``; now it bounds only a task's length (~0.5-1 s of stability points) and a rerun
-#: on dask. Each batch is at least a part (four, now three fsyncs, the final table's read of it) and
-#: a dispatch: a 70 000-point stability sweep on 2 workers ran ~320 batches at 256, ~130 at 1024
-#: (D462). The guided sizes still shrink the tail to ``smallest_batch``.
-POINT_BATCH_CAP = 1024
-
-
 def smallest_batch(spec: StudySpec, options: Any, cap: int) -> int:
     """The smallest batch the guided sizes go down to: one point for a study that simulates (its
-    points take tenths of a second and more, a part file milliseconds), 16 stability points (~0.5 ms
-    each: ~10 ms, against a part file's few ms), ``cap // 16`` for a batched study (``cap`` =
-    ``8 * BATCH_CHUNK``: 256 points of ~0.05 ms)."""
-    if spec.needed_kernels(options):
-        return 1
-    return max(1, cap // 16) if spec.batched(options) else 16
+    points take tenths of a second and more, a part file milliseconds), ``cap // 16`` otherwise
+    (stability points of ~0.5 ms: 16 in a batch, ~10 ms, against a part file's few ms)."""
+    return 1 if spec.needed_kernels(options) else max(1, cap // 16)
 
 
 class CodeChangedError(OutputConflictError):
@@ -1157,7 +1145,7 @@ def _run_locked(config: ExperimentConfig, folder: Path, digest: str, token: str,
                 finished = scan.index()
                 missing = [point for point in points if point.index not in finished]
                 computed += len(missing)
-                cap = 8 * BATCH_CHUNK if spec.batched(config.options) else POINT_BATCH_CAP
+                cap = 8 * BATCH_CHUNK if spec.batched(config.options) else 256
                 chosen = batch_size or config.run.batch_size  # a size asked for is every batch's size
                 size = size or chosen or _auto_batch_size(len(missing), workers, cap)
                 sizes = chosen or guided_size(workers, cap, smallest_batch(spec, config.options, cap))

@@ -13,6 +13,7 @@ from .layout import (
     K_MODE,
     K_MODEL,
     K_NOISE,
+    P_RADIUS,
     S_FRICTION,
     S_GRAVITY,
     S_LANDING,
@@ -47,6 +48,7 @@ from .model import (
     swing_foot_jacobian_at,
     zero_dynamics_row_at,
 )
+from .dop853 import hermite_bounds
 from .jit import adapter, leaf
 
 
@@ -394,6 +396,61 @@ def contact_margins(x, f, p, settings, work):
     ry = work[W_R + 1]
     mu = settings[S_FRICTION]
     return ry, (mu * ry - abs(rx) if math.isfinite(mu) else 1.0)
+
+
+@leaf
+def com_lengths(l1, l2, p):
+    """The CoM in its trigonometric form: (La, dLa/dl1, Lb, dLb/dl2, Lc) [m] at the knee lengths
+    l1, l2, with x_G = -R th3 - La sin th3 + Lb sin phi2 - Lc sin phi1 and
+    y_G = R + La cos th3 - Lb cos phi2 - Lc cos phi1 (phi1 = th1 - th3, the torso; phi2 =
+    th2 - th1 + th3, the swing leg): the generated ``com`` collected by angle, which a test checks.
+    The lengths are M-weighted: La the stance leg's (affine in l1), Lb the swing leg's (affine in
+    l2), Lc the torso's."""
+    radius, torso_mass, _, torso_com, thigh_mass, _, thigh_com, shank_mass, _, shank_com, _ = p
+    m = 2.0 * shank_mass + 2.0 * thigh_mass + torso_mass
+    ka = (m - shank_mass) / m
+    kb = shank_mass / m
+    la = ka * l1 + (shank_mass * shank_com - thigh_mass * thigh_com) / m - radius
+    lb = kb * l2 + (thigh_mass * thigh_com - shank_mass * shank_com) / m
+    return la, ka, lb, kb, torso_mass * torso_com / m
+
+
+@leaf
+def _term_jerk(size, l1, l2, l3, p1, p2, p3):
+    """A bound on the third time derivative of L u(phi), u a sine or a cosine, from bounds on |L|
+    (``size``), on its derivatives (``l1``..``l3``) and on phi's (``p1``..``p3``): Leibniz's rule
+    and the chain rule with |u^(k)| <= 1."""
+    return (l3 + 3.0 * l2 * p1 + 3.0 * l1 * (p2 + p1 * p1)
+            + size * (p3 + 3.0 * p1 * p2 + p1 * p1 * p1))
+
+
+@leaf
+def com_jerk_bounds(y, f, y_new, f_new, h, p):
+    """Bounds on |d3 x_G / dt3| and |d3 y_G / dt3| [m s^-3] along the quintic Hermite of a step
+    of length h (``dop853.hermite``: q, q', q'' at its ends from y, f and y_new, f_new). The
+    contact forces on the interpolant, M (x_G'', y_G'' + g) (``contact_dips``' samples: q'' there
+    is the quintic's own), change by at most M times these per second along the step.
+
+    From the CoM in its trigonometric form (``com_lengths``), each term bounded by ``_term_jerk``
+    from ``hermite_bounds`` of its length and its angle."""
+    la, ka, lb, kb, lc = com_lengths(y[0], y[1], p)
+    la = abs(la)
+    lb = abs(lb)
+    lc = abs(lc)
+    ka = abs(ka)
+    kb = abs(kb)
+    dl1, vl1, al1, jl1 = hermite_bounds(y[0], y_new[0], y[5], y_new[5], f[5], f_new[5], h)
+    dl2, vl2, al2, jl2 = hermite_bounds(y[1], y_new[1], y[6], y_new[6], f[6], f_new[6], h)
+    _, v3, a3, j3 = hermite_bounds(y[4], y_new[4], y[9], y_new[9], f[9], f_new[9], h)
+    _, v1, a1, j1 = hermite_bounds(y[2] - y[4], y_new[2] - y_new[4], y[7] - y[9], y_new[7] - y_new[9],
+                                   f[7] - f[9], f_new[7] - f_new[9], h)
+    _, v2, a2, j2 = hermite_bounds(y[3] - y[2] + y[4], y_new[3] - y_new[2] + y_new[4],
+                                   y[8] - y[7] + y[9], y_new[8] - y_new[7] + y_new[9],
+                                   f[8] - f[7] + f[9], f_new[8] - f_new[7] + f_new[9], h)
+    trig = (_term_jerk(la + ka * dl1, ka * vl1, ka * al1, ka * jl1, v3, a3, j3)
+            + _term_jerk(lb + kb * dl2, kb * vl2, kb * al2, kb * jl2, v2, a2, j2)
+            + _term_jerk(lc, 0.0, 0.0, 0.0, v1, a1, j1))
+    return abs(p[P_RADIUS]) * j3 + trig, trig
 
 
 @leaf

@@ -77,6 +77,32 @@ def event_tolerance(rtol):
     return max(EVENT_TOLERANCE, EVENT_PER_RTOL * rtol)
 
 
+@leaf
+def hermite_bounds(q0, q1, v0, v1, a0, a1, h):
+    """Upper bounds over a step of length h of one component of ``hermite``'s quintic through
+    (q0, v0, a0) and (q1, v1, a1) (value, first and second time derivatives at the step's ends):
+    (max |q - q0|, max |dq/dt|, max |d2q/dt2|, max |d3q/dt3|).
+
+    In s = tau / h the quintic is the sum of c_k s^k, c_0 = q0, c_1 = h v0, c_2 = h^2 a0 / 2 and
+    c_3..c_5 from ``hermite``'s basis; on 0 <= s <= 1 each derivative is at most the sum of its
+    terms' magnitudes. Not a number where h is zero or a datum is not a number."""
+    d = q1 - q0
+    w0 = h * v0
+    w1 = h * v1
+    b0 = h * h * a0
+    b1 = h * h * a1
+    c1 = abs(w0)
+    c2 = abs(0.5 * b0)
+    c3 = abs(10.0 * d - 6.0 * w0 - 4.0 * w1 - 1.5 * b0 + 0.5 * b1)
+    c4 = abs(-15.0 * d + 8.0 * w0 + 7.0 * w1 + 1.5 * b0 - b1)
+    c5 = abs(6.0 * d - 3.0 * w0 - 3.0 * w1 - 0.5 * b0 + 0.5 * b1)
+    inv = 1.0 / h
+    return (c1 + c2 + c3 + c4 + c5,
+            (c1 + 2.0 * c2 + 3.0 * c3 + 4.0 * c4 + 5.0 * c5) * inv,
+            (2.0 * c2 + 6.0 * c3 + 12.0 * c4 + 20.0 * c5) * inv * inv,
+            (6.0 * c3 + 24.0 * c4 + 60.0 * c5) * inv * inv * inv)
+
+
 def integrator(rhs, event, event_uses_derivative, dim):
     """The kernels of DOP853 for one problem (the module's docstring) with states of ``dim``
     components, as a namespace: ``error_norm``, ``hermite``, ``hermite_accelerations``,

@@ -71,7 +71,24 @@ from .layout import (
 )
 from .model import com_at, event_terms_at, swing_foot_at
 from .step import dense_rolling, dense_value, integrate_step
-from .jit import kernel
+from .jit import kernel, leaf
+
+
+@leaf
+def dense_walk(node_t, node_x, node_f, n, ti, seg, first, z, coef, table, out, width):
+    """The nodes' dense interpolant at ti (its first ``width`` components) into ``out``, for a
+    caller that walks forward in time: the segment is found from ``seg`` on, and the window's
+    coefficients are updated (``dense_rolling``, ``z``, ``coef``, ``table`` kept between calls)
+    only where it moved. Returns (seg, first) to pass back next time; (0, -1) the first time.
+    The samplers' one loop: ``sample_step``, ``interpolate`` and ``lowest_swing_height``."""
+    moved = first < 0
+    while seg < n - 2 and node_t[seg + 1] < ti:
+        seg += 1
+        moved = True
+    if moved:
+        _, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first, width)
+    dense_value(z, coef, 2 * min(DENSE_NODES, n), ti, out, width)
+    return seg, first
 
 
 @kernel
@@ -114,19 +131,12 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
     z = np.empty(2 * DENSE_NODES)
     coef = np.empty((2 * DENSE_NODES, 10))
     table = np.empty((2 * DENSE_NODES, 2 * DENSE_NODES, 10))  # dense_rolling's divided differences
-    seg = 0
-    terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, -1)
+    seg, first = 0, -1
     step = (t_hi - t_lo) / n_grid
     r = 0
     for j in range(n_grid + 1):
         ti = t_lo + j * step if j < n_grid else t_hi
-        moved = False
-        while seg < n - 2 and node_t[seg + 1] < ti:
-            seg += 1
-            moved = True
-        if moved:
-            terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first)
-        dense_value(z, coef, terms, ti, xs)
+        seg, first = dense_walk(node_t, node_x, node_f, n, ti, seg, first, z, coef, table, xs, 10)
         is_row = stride > 0 and (j % stride == 0 or j == n_grid)
         if is_row and kp.shape[0] <= K_MODE:  # the torques are only recorded: D and H in full only where a row is written
             closed_loop(xs, p, coeffs, kp, kd, torque_free, work, fs)
@@ -183,16 +193,9 @@ def interpolate(node_t, node_x, node_f, n, ts):
     z = np.empty(2 * DENSE_NODES)
     coef = np.empty((2 * DENSE_NODES, 10))
     table = np.empty((2 * DENSE_NODES, 2 * DENSE_NODES, 10))  # dense_rolling's divided differences
-    seg = 0
-    terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, -1)
+    seg, first = 0, -1
     for j in range(ts.shape[0]):
-        moved = False
-        while seg < n - 2 and node_t[seg + 1] < ts[j]:
-            seg += 1
-            moved = True
-        if moved:
-            terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first)
-        dense_value(z, coef, terms, ts[j], out[j])
+        seg, first = dense_walk(node_t, node_x, node_f, n, ts[j], seg, first, z, coef, table, out[j], 10)
     return out
 
 
@@ -393,18 +396,12 @@ def lowest_swing_height(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, x_limi
     z = np.empty(2 * DENSE_NODES)
     coef = np.empty((2 * DENSE_NODES, 10))
     table = np.empty((2 * DENSE_NODES, 2 * DENSE_NODES, 5))  # dense_rolling's divided differences
-    seg = 0
-    terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, -1, 5)
+    seg, first = 0, -1
     step = (t_hi - t_lo) / n_grid
     for j in range(1, n_grid):  # sample_step skips both ends of the step for the clearance
         ti = t_lo + j * step
-        moved = False
-        while seg < n - 2 and node_t[seg + 1] < ti:
-            seg += 1
-            moved = True
-        if moved:
-            terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first, 5)
-        dense_value(z, coef, terms, ti, xs, 5)  # the swing foot's position needs q alone
+        # the swing foot's position needs q alone
+        seg, first = dense_walk(node_t, node_x, node_f, n, ti, seg, first, z, coef, table, xs, 5)
         if xs[4] > th3_max:
             continue
         swing_foot_at(xs, p, work, W_FOOT)

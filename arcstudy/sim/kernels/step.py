@@ -5,7 +5,14 @@ import math
 
 import numpy as np
 
-from .biped import closed_loop_event, closed_loop_rhs, contact_margins, event_uses_derivative, event_values
+from .biped import (
+    closed_loop_event,
+    closed_loop_rhs,
+    com_jerk_bounds,
+    contact_margins,
+    event_uses_derivative,
+    event_values,
+)
 from .dop853 import N_STAGES, STEP_BOUND, STEP_FAILED, integrator
 from .layout import (
     EVENT_DIRECTIONS,
@@ -20,7 +27,9 @@ from .layout import (
     START_CHECKS,
     S_ATOL,
     S_FRICTION,
+    S_GRAVITY,
     S_LANDING,
+    S_MASS,
     S_RTOL,
     S_TORQUE_FREE,
     S_TRIP_CHECK,
@@ -108,6 +117,40 @@ def contact_dips(lift, slip, t, y, f, t_new, y_new, f_new, g_old, g_new, p, sett
         if not (v > 0.0):
             dips[2 * c] = (j_low - 1) * step
             dips[2 * c + 1] = at
+
+
+#: ``contact_dips_possible``'s allowance for round-off, relative to the forces' scale: the samples
+#: and the bound are each computed to ~1e-15 of it.
+DIP_BOUND_SLACK = 1e-8
+
+
+@leaf
+def contact_dips_possible(lift, slip, t, y, f, t_new, y_new, f_new, g_old, g_new, p, settings):
+    """Which of the contact inequalities asked (``lift``, ``slip``: as ``contact_dips``) may dip
+    below zero on the step's interpolant: (lift, slip), False where a bound proves they cannot.
+
+    Along the step each inequality changes by at most its Lipschitz constant times the time from
+    either end: M |y_G'''| for R_y, M (|mu| |y_G'''| + |x_G'''|) for mu R_y - |R_x|
+    (``com_jerk_bounds``). So its lowest value on [t, t_new] is at least
+    (g_old + g_new - constant (t_new - t)) / 2; where that is above zero by more than round-off,
+    every sample ``contact_dips`` would take, and the vertex it would refine, is above zero too and
+    it would report no dip: skipping it changes nothing, bitwise. A bound that is not a number
+    (a zero-length step) proves nothing."""
+    h = t_new - t
+    bx, by = com_jerk_bounds(y, f, y_new, f_new, h, p)
+    mass = settings[S_MASS]
+    scale = mass * (abs(settings[S_GRAVITY]) + (bx + by) * h)
+    if lift:
+        lo, hi = g_old[EV_LIFT_OFF], g_new[EV_LIFT_OFF]
+        low = 0.5 * (lo + hi - mass * by * h)
+        if low > DIP_BOUND_SLACK * (abs(lo) + abs(hi) + scale):
+            lift = False
+    if slip:
+        lo, hi = g_old[EV_SLIP], g_new[EV_SLIP]
+        low = 0.5 * (lo + hi - mass * (abs(settings[S_FRICTION]) * by + bx) * h)
+        if low > DIP_BOUND_SLACK * (abs(lo) + abs(hi) + abs(settings[S_FRICTION]) * scale + scale):
+            slip = False
+    return lift, slip
 
 
 #: An event closer than this share of the previous accepted step after that step's end replaces
@@ -232,6 +275,9 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
         slip_checked = math.isfinite(settings[S_FRICTION])
         lift_open = g_old[EV_LIFT_OFF] > 0.0 and g_new[EV_LIFT_OFF] > 0.0
         slip_open = slip_checked and g_old[EV_SLIP] > 0.0 and g_new[EV_SLIP] > 0.0
+        if lift_open or slip_open:  # a cheap bound first: most steps cannot dip
+            lift_open, slip_open = contact_dips_possible(lift_open, slip_open, t, y, f, t_new, y_new, f_new,
+                                                         g_old, g_new, p, settings)
         if lift_open or slip_open:
             contact_dips(lift_open, slip_open, t, y, f, t_new, y_new, f_new, g_old, g_new, p, settings,
                          work, ytmp, ftmp, dip_vals, dips)

@@ -80,34 +80,35 @@ def _unpack_lines(arg_groups, arg_names, at):
     return lines
 
 
-def _emit_merged(name, parts, printer, arg_names, at=None):
+def _emit_merged(name, parts, printer, arg_names, at=None, trig=None):
     """One scalar function returning the outputs of several functions in turn (``parts``: their
     (argument groups, expressions)); with ``at``, ``<name>(state, <other groups>, out, offset)``
     filling ``out[offset:]`` with them, as ``_emit_function``'s ``at`` flavour. Each function is
     cse'd on its own exactly as ``_emit_function`` does, so that every output is bitwise the one
     its own function gives; a subexpression whose text (its operands renamed to the merged
     function's) an earlier one already computes is reused instead of computed again: the sines
-    and cosines of the angles the functions share, once."""
+    and cosines of the angles the functions share, once. ``trig``: as ``_emit_function``'s."""
     groups = [g for g in arg_names if any(g in args for args, _ in parts)]
     if at is not None:
-        lines = [f"def {name}({', '.join(('state', *(g for g in groups if g not in at), 'out', 'offset'))}):"]
+        tail = ("out", "offset", *(("trig", "toff") if trig else ()))
+        lines = [f"def {name}({', '.join(('state', *(g for g in groups if g not in at), *tail))}):"]
     else:
         lines = [f"def {name}({', '.join(groups)}):"]
     lines += _unpack_lines(groups, arg_names, at)
     seen, outs = {}, []
     for _args, exprs in parts:
-        replacements, reduced = _cse(exprs)
+        replacements, reduced = _trig_slots(exprs, trig, printer) if trig else _cse(exprs)
         rename = {}
 
         def renamed(text, rename=rename):  # this part's renaming (bound now: B023)
             return _CSE_NAME.sub(lambda m: rename[m.group(0)], text)
         for sym, expr in replacements:
-            text = renamed(printer.doprint(expr))
+            text = _trig_text(renamed(printer.doprint(expr)))
             if text not in seen:
                 seen[text] = f"x{len(seen)}"
                 lines.append(f"    {seen[text]} = {text}")
             rename[str(sym)] = seen[text]
-        outs += [renamed(printer.doprint(expr)) for expr in reduced]
+        outs += [_trig_text(renamed(printer.doprint(expr))) for expr in reduced]
     if at is not None:
         lines += [f"    out[offset + {i}] = {text}" for i, text in enumerate(outs)]
     else:
@@ -131,24 +132,58 @@ def _cse_of(exprs: tuple):
     return tuple(replacements), tuple(reduced)
 
 
-def _emit_function(name, arg_groups, exprs, printer, vector, arg_names, into=False, at=None):
+#: The placeholder of trig slot k in a ``trig`` flavour's expressions, printed then as ``trig[toff + k]``.
+_TRIG_SLOT = re.compile(r"\btrigslot(\d+)\b")
+
+
+def _trig_text(text):
+    """A printed expression with ``_trig_slots``' placeholders as reads of ``trig``."""
+    return _TRIG_SLOT.sub(lambda m: f"trig[toff + {m.group(1)}]", text)
+
+
+def _trig_slots(exprs, angles, printer):
+    """For the ``trig`` flavour: (cse replacements, outputs) of ``exprs`` with each sine and cosine
+    replaced by the placeholder of its slot in ``trig`` (``_trig_text``): the sine of
+    ``angles[k]`` (printed) at 2 k, its cosine at 2 k + 1. Every one must be of one of ``angles``."""
+    import sympy as sp
+
+    replacements, reduced = _cse(exprs)
+    full = {}
+
+    def placeholders(expr):
+        def slot(node):
+            angle = printer.doprint(node.args[0].xreplace(full))
+            if angle not in angles:
+                raise ValueError(f"a sine or cosine of {angle}, not of one of {angles}")
+            return sp.Symbol(f"trigslot{2 * angles.index(angle) + (1 if node.func is sp.cos else 0)}")
+        return expr.xreplace({node: slot(node) for node in expr.atoms(sp.sin, sp.cos)})
+    out = []
+    for sym, expr in replacements:
+        out.append((sym, placeholders(expr)))
+        full[sym] = expr.xreplace(full)
+    return tuple(out), tuple(placeholders(expr) for expr in reduced)
+
+
+def _emit_function(name, arg_groups, exprs, printer, vector, arg_names, into=False, at=None, trig=None):
     """One function's source; ``into``: ``<name>(args..., out)`` fills a flat float array instead
     of returning a tuple (for numba kernels: no tuples mixing floats and integer zeros). ``at``
     (``{group: offset}``, the derivation's ``EMIT_AT``): ``<name>(state, <other groups>, out,
     offset)`` reads those groups from the one state vector at their offsets and fills
-    ``out[offset:offset + size]`` (the compiled kernels' hot path: scalars and an offset, no slices)."""
-    replacements, reduced = _cse(exprs)
+    ``out[offset:offset + size]`` (the compiled kernels' hot path: scalars and an offset, no slices).
+    ``trig`` (the angles, with ``at``): ``<name>(state, <other groups>, out, offset, trig, toff)``
+    reads each sine and cosine from ``trig`` (``_trig_slots``) instead of computing it."""
+    replacements, reduced = _trig_slots(exprs, trig, printer) if trig else _cse(exprs)
     if at is not None:
         others = [group for group in arg_groups if group not in at]
-        lines = [f"def {name}({', '.join(('state', *others, 'out', 'offset'))}):"]
+        lines = [f"def {name}({', '.join(('state', *others, 'out', 'offset', *(('trig', 'toff') if trig else ())))}):"]
     else:
         lines = [f"def {name}({', '.join((*arg_groups, 'out') if into else arg_groups)}):"]
     lines += _unpack_lines(arg_groups, arg_names, at)
     for sym, expr in replacements:
-        lines.append(f"    {sym} = {printer.doprint(expr)}")
+        lines.append(f"    {sym} = {_trig_text(printer.doprint(expr))}")
     outs = []
     for expr in reduced:
-        text = printer.doprint(expr)
+        text = _trig_text(printer.doprint(expr))
         if vector and not expr.free_symbols:
             text = f"({text}) + _zero"
         outs.append(text)
@@ -187,6 +222,8 @@ def generate_source(derivation: str = BIPED) -> str:
     shapes.update({n: (sum(math.prod(shapes[m]) for m in members),) for n, members in merged.items()})
     scalar_printer = PythonCodePrinter({"fully_qualified_modules": False, "standard": "python3"})
     vector_printer = NumPyPrinter()
+    emit_trig = getattr(module, "EMIT_TRIG", ())
+    trig_angles = getattr(module, "TRIG_ANGLES", None)
     parts = [
         f'"""Generated by arcstudy.model.codegen from arcstudy.model.{derivation}; do not edit."""',
         "from math import sin, cos, pi, sqrt",
@@ -195,6 +232,8 @@ def generate_source(derivation: str = BIPED) -> str:
         f"SHAPES = {{{', '.join(f'{n!r}: {shape!r}' for n, shape in shapes.items())}}}",
         "",
     ]
+    if emit_trig:
+        parts += [f"TRIG_ANGLES = {tuple(trig_angles)!r}", ""]
     for name, (args, exprs, _shape) in functions.items():
         parts.append(_emit_function(name, args, exprs, scalar_printer, False, module.ARG_NAMES))
         parts.append("")
@@ -208,6 +247,10 @@ def generate_source(derivation: str = BIPED) -> str:
         if at is not None and any(group in at for group in args):
             parts.append(_emit_function(name + "_at", args, exprs, scalar_printer, False, module.ARG_NAMES, at=at))
             parts.append("")
+            if name in emit_trig:
+                parts.append(_emit_function(name + "_trig_at", args, exprs, scalar_printer, False, module.ARG_NAMES,
+                                            at=at, trig=trig_angles))
+                parts.append("")
     at = getattr(module, "EMIT_AT", None)
     for name, members in merged.items():
         pieces = [functions[m][:2] for m in members]
@@ -216,6 +259,10 @@ def generate_source(derivation: str = BIPED) -> str:
         if at is not None:
             parts.append(_emit_merged(name + "_at", pieces, scalar_printer, module.ARG_NAMES, at=at))
             parts.append("")
+            if name in emit_trig:
+                parts.append(_emit_merged(name + "_trig_at", pieces, scalar_printer, module.ARG_NAMES, at=at,
+                                          trig=trig_angles))
+                parts.append("")
     return "\n".join(parts) + "\n"
 
 

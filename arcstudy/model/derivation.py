@@ -160,6 +160,16 @@ def derive():
 #: first five coordinates are q) read from the state x = [q, q'] at these offsets (``codegen``).
 EMIT_AT = {"q": 0, "dq": 5, "qe": 0}
 
+#: Functions (or ``MERGED`` ones) also emitted as ``<name>_trig_at(state, p, out, offset, trig,
+#: toff)``: the ``_at`` flavour with the sine and cosine of the k-th angle of ``TRIG_ANGLES`` read
+#: from ``trig[toff + 2 k]`` and ``trig[toff + 2 k + 1]`` instead of computed (``codegen``): the
+#: closed loop's right-hand side and the per-instant terms of a step's statistics, whose callers
+#: take them from a cache of the last angles (``kernels.biped.cached_sincos``).
+EMIT_TRIG = ("zero_dynamics_row", "com", "event_terms", "plant_terms")
+#: The angles every sine and cosine of the ``EMIT_TRIG`` functions is of, as printed: th3, the
+#: torso's th1 - th3 and the swing leg's th2 - th1 + th3.
+TRIG_ANGLES = ("th3", "th1 - th3", "-th1 + th2 + th3")
+
 #: Functions the kernels always evaluate together, emitted also as one function each
 #: (``codegen._emit_merged``: every output bitwise its own function's, the shared sines and
 #: cosines computed once): the ground reaction's terms (the contact inequalities, at every

@@ -3,6 +3,8 @@ reaction and the event functions of a single-support phase, as compiled kernels.
 
 import math
 
+import numpy as np
+
 from .layout import (
     EV_BEYOND_RANGE,
     EV_LIFT_OFF,
@@ -33,6 +35,9 @@ from .layout import (
     W_RHS,
     W_SJ,
     W_TAU,
+    W_TRIG,
+    W_TRIG_BASE,
+    W_SIZE,
     W_VQ,
     W_XM,
     W_Z,
@@ -46,10 +51,12 @@ from .model import (
     plant_terms_at,
     swing_foot_at,
     swing_foot_jacobian_at,
-    zero_dynamics_row_at,
+    TRIG_ANGLES,
+    plant_terms_trig_at,
+    zero_dynamics_row_trig_at,
 )
 from .dop853 import hermite_bounds
-from .jit import adapter, leaf
+from .jit import adapter, kernel, leaf
 
 
 @adapter
@@ -142,6 +149,83 @@ def tracked_accelerations(work, row, h4, f):
         f[5 + i] = work[W_CQ + i] * ddth3 + work[W_VQ + i]
 
 
+#: ``cached_sincos``: how far an angle may be from the cached one [rad] for its sine and cosine to
+#: come from the cached pair and the Taylor series of the difference (to degree 9 and 10 here: the
+#: next terms are below 1e-20), instead of from ``math.sin`` and ``math.cos``.
+TRIG_STEP = 0.0625
+
+if TRIG_ANGLES != ("th3", "th1 - th3", "-th1 + th2 + th3"):  # pragma: no cover - a derivation change
+    raise ImportError(f"the generated *_trig_at functions take sines and cosines of {TRIG_ANGLES}, "
+                      "not of the angles cached_trig computes")
+
+
+@adapter
+def cached_sincos(a, work, k):
+    """The sine and cosine of the angle a into ``work[W_TRIG + 2 k:]``, from the cache of angle
+    k (``work[W_TRIG_BASE + 3 k:]``: the angle b last computed, sin b, cos b).
+
+    Within TRIG_STEP of b, by the angle-sum formulae with d = a - b, sin d and cos d - 1 from
+    their Taylor series: a few products instead of ~25 ns of ``math.sin`` and ``math.cos``, which
+    were half of a right-hand side (the stages of one integration step are a few milliradians
+    apart). Else (or without a cache: NaN) they are computed and become the cache. Each value is
+    within ~2 ulp of sin a, cos a (the libm's within 1), so results move at round-off (D451);
+    a ``new_work`` vector starts without a cache, so a kernel's results do not depend on what
+    ran before it."""
+    base = W_TRIG_BASE + 3 * k
+    d = a - work[base]
+    if abs(d) <= TRIG_STEP:
+        sb = work[base + 1]
+        cb = work[base + 2]
+        d2 = d * d
+        sd = d + d * d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 + d2 * (-1.0 / 5040.0 + d2 * (1.0 / 362880.0))))
+        cm = d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0 + d2 * (1.0 / 40320.0 - d2 * (1.0 / 3628800.0)))))
+        work[W_TRIG + 2 * k] = sb + (sb * cm + cb * sd)
+        work[W_TRIG + 2 * k + 1] = cb + (cb * cm - sb * sd)
+        return
+    sa = math.sin(a)
+    ca = math.cos(a)
+    work[base] = a
+    work[base + 1] = sa
+    work[base + 2] = ca
+    work[W_TRIG + 2 * k] = sa
+    work[W_TRIG + 2 * k + 1] = ca
+
+
+@adapter
+def cached_trig(x, work):
+    """The sines and cosines of the generated model's angles at x (``model.TRIG_ANGLES``: th3,
+    th1 - th3, th2 - th1 + th3) into ``work[W_TRIG:]``, by ``cached_sincos``: what the generated
+    ``*_trig_at`` functions read."""
+    cached_sincos(x[4], work, 0)
+    cached_sincos(x[2] - x[4], work, 1)
+    cached_sincos(-x[2] + x[3] + x[4], work, 2)
+
+
+@adapter
+def zero_dynamics_row_cached(x, p, work):
+    """``zero_dynamics_row_at(x, p, work, W_Z)`` with its sines and cosines from ``cached_trig``
+    (the generated ``zero_dynamics_row_trig_at``: the same expressions, the same order)."""
+    cached_trig(x, work)
+    zero_dynamics_row_trig_at(x, p, work, W_Z, work, W_TRIG)
+
+
+@adapter
+def plant_terms_cached(x, p, work):
+    """``plant_terms_at(x, p, work, W_D)`` (D and H) with its sines and cosines from
+    ``cached_trig``."""
+    cached_trig(x, work)
+    plant_terms_trig_at(x, p, work, W_D, work, W_TRIG)
+
+
+@kernel
+def new_work():
+    """A work vector for the kernels (``W_*``), its sine and cosine cache empty (NaN)."""
+    work = np.empty(W_SIZE)
+    for i in range(9):
+        work[W_TRIG_BASE + i] = math.nan
+    return work
+
+
 @leaf
 def accelerations(x, p, coeffs, kp, kd, torque_free, work, f):
     """f = [q', q''] of the closed loop at x, the integrator's right-hand side.
@@ -156,7 +240,7 @@ def accelerations(x, p, coeffs, kp, kd, torque_free, work, f):
     if kp.shape[0] > K_MODE:
         disturbed_accelerations(x, p, coeffs, kp, kd, work, f)
         return
-    zero_dynamics_row_at(x, p, work, W_Z)
+    zero_dynamics_row_cached(x, p, work)
     tracking_terms(x, coeffs, kp, kd, work)
     tracked_accelerations(work, W_Z, W_Z + 5, f)
     for i in range(5):
@@ -172,7 +256,7 @@ def closed_loop(x, p, coeffs, kp, kd, torque_free, work, f):
     Gamma_i = D_i q'' + H_i; torque-free, the plant ``D q'' = -H`` is solved by a Cholesky
     factorisation (D is symmetric positive definite).
     """
-    plant_terms_at(x, p, work, W_D)  # D and H in one call (W_H = W_D + 25), their shared sines and cosines once
+    plant_terms_cached(x, p, work)  # D and H in one call (W_H = W_D + 25), their shared sines and cosines once
     tracking_terms(x, coeffs, kp, kd, work)
     for i in range(5):
         f[i] = x[5 + i]
@@ -236,7 +320,7 @@ def disturbed_accelerations(x, p, coeffs, kp, kd, work, f):
     for i in range(5):
         f[i] = x[5 + i]
     if kp[K_MODE] == 1.0:
-        zero_dynamics_row_at(x, p, work, W_Z)
+        zero_dynamics_row_cached(x, p, work)
         tracking_terms(x, coeffs, kp, kd, work)
         tracked_accelerations(work, W_Z, W_Z + 5, f)
         plant_terms_at(x, p, work, W_D)

@@ -50,7 +50,9 @@ W_CQ = 102     # q'' = cq th3'' + vq under the tracking law: cq, 5
 W_VQ = 107     # and vq, 5
 W_XM = 112     # the state the controller measures (disturbed loop), 10
 W_FM = 122     # the controller's own [q', q''] there, 10
-W_SIZE = 132
+W_TRIG = 132   # sines and cosines of the right-hand side's angles (``biped.cached_sincos``), 2x3
+W_TRIG_BASE = 138  # their cache: per angle the last one computed, its sine and its cosine, 3x3 (NaN: none)
+W_SIZE = 147
 
 # --- settings vector ---------------------------------------------------------------------------------
 S_TORQUE_FREE = 0   # 1.0: apply no torques

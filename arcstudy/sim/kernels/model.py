@@ -12,6 +12,12 @@ from .jit import leaf
 mass_matrix_at = leaf(generated.mass_matrix_at)
 bias_at = leaf(generated.bias_at)
 zero_dynamics_row_at = leaf(generated.zero_dynamics_row_at)
+# with their sines and cosines handed in (``derivation.EMIT_TRIG``), those of TRIG_ANGLES in turn
+TRIG_ANGLES = generated.TRIG_ANGLES
+zero_dynamics_row_trig_at = leaf(generated.zero_dynamics_row_trig_at)
+com_trig_at = leaf(generated.com_trig_at)
+event_terms_trig_at = leaf(generated.event_terms_trig_at)
+plant_terms_trig_at = leaf(generated.plant_terms_trig_at)
 com_at = leaf(generated.com_at)
 com_jacobian_at = leaf(generated.com_jacobian_at)
 com_accel_bias_at = leaf(generated.com_accel_bias_at)

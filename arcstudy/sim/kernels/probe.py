@@ -3,15 +3,15 @@ and the benchmark's repeated evaluation (``bench.py``'s ``rhs_us``)."""
 
 import numpy as np
 
-from .biped import accelerations, closed_loop, ground_reaction
-from .layout import S_GRAVITY, S_MASS, S_TORQUE_FREE, W_R, W_SIZE, W_TAU
+from .biped import accelerations, closed_loop, ground_reaction, new_work
+from .layout import S_GRAVITY, S_MASS, S_TORQUE_FREE, W_R, W_TAU
 from .jit import kernel
 
 
 @kernel
 def closed_loop_outputs(x, p, coeffs, kp, kd, settings):
     """(torques, q'', (R_x, R_y)) at one state, for Python callers."""
-    work = np.empty(W_SIZE)
+    work = new_work()
     f = np.empty(10)
     closed_loop(x, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, f)
     ground_reaction(x, f, p, settings[S_MASS], settings[S_GRAVITY], work)
@@ -21,7 +21,7 @@ def closed_loop_outputs(x, p, coeffs, kp, kd, settings):
 @kernel
 def repeat_closed_loop(x, p, coeffs, kp, kd, settings, repeats):
     """Evaluate the closed loop ``repeats`` times at slightly different states (for timing)."""
-    work = np.empty(W_SIZE)
+    work = new_work()
     f = np.empty(10)
     xs = x.copy()
     total = 0.0
@@ -36,7 +36,7 @@ def repeat_closed_loop(x, p, coeffs, kp, kd, settings, repeats):
 @kernel
 def integrator_rhs(x, p, coeffs, kp, kd, settings):
     """[q', q''] at one state as the integrator computes it (``accelerations``), for Python callers."""
-    work = np.empty(W_SIZE)
+    work = new_work()
     f = np.empty(10)
     accelerations(x, p, coeffs, kp, kd, settings[S_TORQUE_FREE] != 0.0, work, f)
     return f

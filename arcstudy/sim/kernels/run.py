@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from .biped import accelerations, apply_push, closed_loop, momentum_xi, reaction_from_terms
+from .biped import accelerations, apply_push, cached_trig, closed_loop, momentum_xi, new_work, reaction_from_terms
 from .dop853 import DENSE_NODES
 from .impact import impact_failure, impact_modes
 from .layout import (
@@ -66,10 +66,10 @@ from .layout import (
     W_FOOT,
     W_J,
     W_R,
-    W_SIZE,
     W_TAU,
+    W_TRIG,
 )
-from .model import com_at, event_terms_at, swing_foot_at
+from .model import com_trig_at, event_terms_trig_at, swing_foot_at
 from .step import dense_rolling, dense_value, integrate_step
 from .jit import kernel, leaf
 
@@ -113,7 +113,7 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
     mass = settings[S_MASS]
     gravity = settings[S_GRAVITY]
     radius = p[P_RADIUS]
-    work = np.empty(W_SIZE)
+    work = new_work()
     xs = np.empty(10)
     fs = np.empty(10)
     n_rows = 0
@@ -142,7 +142,8 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
             closed_loop(xs, p, coeffs, kp, kd, torque_free, work, fs)
         else:
             accelerations(xs, p, coeffs, kp, kd, torque_free, work, fs)
-        event_terms_at(xs, p, work, W_J)  # the ground reaction's and the swing foot's terms at once
+        cached_trig(xs, work)  # the ground reaction's and the swing foot's terms at once, the sines cached
+        event_terms_trig_at(xs, p, work, W_J, work, W_TRIG)
         reaction_from_terms(fs, mass, gravity, work)
         rx = work[W_R]
         ry = work[W_R + 1]
@@ -165,7 +166,7 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
                     below += step * previous / (previous - over)
             previous = over
         if is_row:
-            com_at(xs, p, work, W_COM)
+            com_trig_at(xs, p, work, W_COM, work, W_TRIG)
             com = work[W_COM:W_COM + 2]
             row = rows[r]
             row[0] = ti
@@ -254,7 +255,7 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
     mu = settings[S_FRICTION]
     floats = np.full((steps, R_SIZE), np.nan)
     ints = np.zeros((steps, I_SIZE), np.int64)
-    work = np.empty(W_SIZE)
+    work = new_work()
     x = x0.copy()
     x_end = x0.copy()
     q_plus = np.empty(5)
@@ -390,7 +391,7 @@ def lowest_swing_height(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, x_limi
     (``sample_step``'s, from the same interpolant): the ground is ``behind`` while th3 > 0 and
     ``landing`` after; only instants where the foot's lowest point is behind ``x_limit`` and
     th3 <= ``th3_max`` count (inf where there are none) [m]."""
-    work = np.empty(W_SIZE)
+    work = new_work()
     xs = np.zeros(10)
     low = math.inf
     z = np.empty(2 * DENSE_NODES)

@@ -12,6 +12,7 @@ from .biped import (
     contact_margins,
     event_uses_derivative,
     event_values,
+    new_work,
 )
 from .dop853 import N_STAGES, STEP_BOUND, STEP_FAILED, integrator
 from .layout import (
@@ -34,7 +35,6 @@ from .layout import (
     S_TORQUE_FREE,
     S_TRIP_CHECK,
     W_FOOT,
-    W_SIZE,
 )
 from .model import swing_foot_at
 from .jit import kernel, leaf
@@ -201,7 +201,7 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
     torque_free = settings[S_TORQUE_FREE] != 0.0
     rtol = settings[S_RTOL]
     atol = settings[S_ATOL]
-    work = np.empty(W_SIZE)
+    work = new_work()
     args = (p, coeffs, kp, kd, torque_free, settings, work)
     K = np.empty((N_STAGES + 1, 10))
     y = np.empty(10)
@@ -266,8 +266,17 @@ def integrate_step(x0, t0, t_bound, p, coeffs, kp, kd, settings, A, B, C, E3, E5
         for i in range(10):
             f_new[i] = K[N_STAGES, i]
         event_values(phase, y_new, f_new, p, settings, work, g_new)
-        first, first_tau, first_slope = first_crossing(phase, t, y, f, t_new, y_new, f_new, g_old, g_new,
-                                                       EVENT_DIRECTIONS, args, ytmp, ftmp, g)
+        # first_crossing's own test of the ends first, inline: most steps cross nothing, and the
+        # call (its arrays passed) cost more than the test
+        crossed = False
+        for k in range(N_EVENTS):
+            up = g_old[k] <= 0.0 and g_new[k] >= 0.0
+            down = g_old[k] >= 0.0 and g_new[k] <= 0.0
+            crossed = crossed or (up and EVENT_DIRECTIONS[k] > 0.0) or (down and EVENT_DIRECTIONS[k] < 0.0)
+        first, first_tau, first_slope = -1, math.inf, 0.0
+        if crossed:
+            first, first_tau, first_slope = first_crossing(phase, t, y, f, t_new, y_new, f_new, g_old, g_new,
+                                                           EVENT_DIRECTIONS, args, ytmp, ftmp, g)
         first_end = h          # the bracket of the event's root: [0, first_end] from t
         first_g_end = g_new[first] if first >= 0 else 0.0
         # the contact inequalities between the ends: a dip below zero within the step (a

@@ -73,3 +73,30 @@ def test_the_cached_right_hand_side_is_the_plants_solution_to_round_off(kernels,
         biped.closed_loop(xs, p, coeffs, kp, kd, False, biped.new_work(), ref)
         np.testing.assert_allclose(f, ref, rtol=1e-11, atol=1e-11 * np.abs(ref).max())
     assert served > 150  # the cache served most states
+
+
+def test_each_trig_flavour_is_its_function_given_the_sines_and_cosines():
+    """The generated ``<name>_trig_at`` (``derivation.EMIT_TRIG``) fed the libm's sines and
+    cosines of ``TRIG_ANGLES`` gives ``<name>_at``'s outputs (the same expressions; a product's
+    factors may be taken in another order, so to round-off)."""
+    from arcstudy.model import derivation
+    from arcstudy.model.codegen import load_generated
+    from arcstudy.model.params import RobotParams
+
+    model, _ = load_generated()
+    assert model.TRIG_ANGLES == derivation.TRIG_ANGLES == ("th3", "th1 - th3", "-th1 + th2 + th3")
+    rng = np.random.default_rng(5)
+    for robot in (RobotParams(radius=0.0), RobotParams(radius=0.7)):
+        p = tuple(robot.vector())
+        for _ in range(20):
+            x = np.concatenate([rng.uniform(0.6, 1.0, 2), np.pi + rng.uniform(-0.7, 0.7, 2),
+                                rng.uniform(-0.6, 0.6, 1), rng.normal(0.0, 1.5, 5)])
+            th1, th2, th3 = x[2:5]
+            angles = [th3, th1 - th3, -th1 + th2 + th3]
+            trig = np.array([f(a) for a in angles for f in (math.sin, math.cos)])
+            for name in derivation.EMIT_TRIG:
+                size = int(np.prod(model.SHAPES[name]))
+                want, got = np.empty(size), np.empty(size)
+                getattr(model, name + "_at")(x, p, want, 0)
+                getattr(model, name + "_trig_at")(x, p, got, 0, trig, 0)
+                np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13 * np.abs(want).max(), err_msg=name)

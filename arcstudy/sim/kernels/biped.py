@@ -165,9 +165,9 @@ def cached_sincos(a, work, k):
     k (``work[W_TRIG_BASE + 3 k:]``: the angle b last computed, sin b, cos b).
 
     Within TRIG_STEP of b, by the angle-sum formulae with d = a - b, sin d and cos d - 1 from
-    their Taylor series: a few products instead of ~25 ns of ``math.sin`` and ``math.cos``, which
-    were half of a right-hand side (the stages of one integration step are a few milliradians
-    apart). Else (or without a cache: NaN) they are computed and become the cache. Each value is
+    their Taylor series: a few products instead of ``math.sin`` and ``math.cos`` (~10 ns an angle,
+    together a quarter of a right-hand side; the stages of one integration step are a few
+    milliradians apart). Else (or without a cache: NaN) they are computed and become the cache. Each value is
     within ~2 ulp of sin a, cos a (the libm's within 1), so results move at round-off (D451);
     a ``new_work`` vector starts without a cache, so a kernel's results do not depend on what
     ran before it."""

@@ -32,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from datetime import datetime, timezone
 from importlib import metadata
 from pathlib import Path
@@ -488,54 +489,67 @@ SURROGATE_TOLERANCE = 0.10
 SURROGATE_FINE_GRID = (121, 17)
 
 
+#: Monte Carlo walks per accuracy case: enough to resolve 10 % (the 95 % interval of ~1000 falls
+#: is +-6 %), ~1-3 s a case on the compiled walks (D441); ``--quick``: a fifth.
+SURROGATE_MC_RUNS = 1000
+
+
 def surrogate_case(radius: float, std: float, options, runs: int) -> dict:
     """One case of ``surrogate_accuracy_figures``: the surrogate MFPT of the paper's path at
     ``radius`` on roughness ``std``, the landed chain's (``terrain.point.cycle_chain`` with the
     terrain ``options``, its mesh sized for this roughness) and ``runs`` Monte Carlo walks of the
-    terrain study's simulator (``optimize.front.monte_carlo``: the options' max_steps and seed)."""
+    terrain study's simulator and walks (``terrain.point.monte_carlo_walks``: the options'
+    max_steps and seed). Each roughness draws its own streams (roughness key: std in 10 um), so
+    the cases' Monte Carlo errors are independent across sigma (D441)."""
+    from .analysis.first_passage import geometric_mfpt
     from .analysis.mfpt_surrogate import surrogate_mfpt
     from .model.params import GaitParams, RobotParams
+    from .sim.hybrid import cycle_start_state
     from .studies.common import prepare
-    from .studies.optimize.front import MC_WIDEN, monte_carlo
-    from .studies.terrain.point import cycle_chain
+    from .studies.terrain.point import cycle_chain, make_simulator, monte_carlo_walks, point_key, walk_simulator
 
     g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=options.calibrate_xi)
-    terrain = options.model_copy(update={"height_std": std})
+    terrain = options.model_copy(update={"height_std": std, "runs": runs})
     surrogate = surrogate_mfpt(g.biped, g.path, g.map.xi_c, std, friction=g.gait.friction).mfpt
     fine = surrogate_mfpt(g.biped, g.path, g.map.xi_c, std, friction=g.gait.friction,
                           xi_nodes=SURROGATE_FINE_GRID[0], height_nodes=SURROGATE_FINE_GRID[1]).mfpt
     chain = cycle_chain(g, terrain, std).mfpt
-    mc = monte_carlo(g, std, runs, options.max_steps, options.seed, terrain)
-    low, high = (1.0 - MC_WIDEN) * mc["mfpt_mc_low"], (1.0 + MC_WIDEN) * mc["mfpt_mc_high"]
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    steps, failures, _ = monte_carlo_walks(walk_simulator(g, terrain, make_simulator(g, terrain)), q0, dq0, terrain,
+                                           point_key(g.robot, g.gait), int(round(std * 1e5)), std)
+    fell = [f for f in failures if f != "ok"]
+    mc = geometric_mfpt(len(fell), int(np.sum(steps)))
+    counts = ",".join(f"{k}:{v}" for k, v in sorted(Counter(fell).items(), key=lambda kv: -kv[1]))
     return {"radius": radius, "height_std": std, "surrogate": round(surrogate, 4), "chain": round(chain, 4),
-            "surrogate_fine": round(fine, 4), "surrogate_fine_mc": round(fine / mc["mfpt_mc"], 4),
-            "mc": round(mc["mfpt_mc"], 4), "mc_low": round(mc["mfpt_mc_low"], 4),
-            "mc_high": round(mc["mfpt_mc_high"], 4), "mc_falls": mc["mc_falls"], "mc_failures": mc["mc_failures"],
-            "surrogate_chain": round(surrogate / chain, 4), "surrogate_mc": round(surrogate / mc["mfpt_mc"], 4),
-            "chain_mc": round(chain / mc["mfpt_mc"], 4),
-            "surrogate_in_mc": bool(low <= surrogate <= high), "chain_in_mc": bool(low <= chain <= high)}
+            "surrogate_fine": round(fine, 4), "surrogate_fine_mc": round(fine / mc.mfpt, 4),
+            "mc": round(mc.mfpt, 4), "mc_low": round(mc.low, 4), "mc_high": round(mc.high, 4),
+            "mc_falls": len(fell), "mc_failures": counts,
+            "surrogate_chain": round(surrogate / chain, 4), "surrogate_mc": round(surrogate / mc.mfpt, 4),
+            "chain_mc": round(chain / mc.mfpt, 4),
+            "surrogate_in_mc": bool(mc.low <= surrogate <= mc.high), "chain_in_mc": bool(mc.low <= chain <= mc.high)}
 
 
 def surrogate_accuracy_figures(quick: bool) -> dict:
     """The surrogate MFPT against the landed chain (issue 23: "within 10 % of the landed chain at its
     default mesh, on the paper's configs"), on D240's 16 cases (``SURROGATE_CASES``): the chain of
-    ``SURROGATE_REFERENCE``'s terrain options (mesh_xi x mesh_heights), and its Monte Carlo (runs,
-    max_steps, seed: ``--quick`` a fifth of the runs), since the chain is not the truth either
-    (D332: at R = 0.2 it missed a start lift-off window between its height nodes, which its mesh
-    now scans for, D410).
+    ``SURROGATE_REFERENCE``'s terrain options (mesh_xi x mesh_heights), and Monte Carlo walks
+    (SURROGATE_MC_RUNS of them, the config's max_steps and seed; ``--quick`` a fifth), since the
+    chain is not the truth either (D332: at R = 0.2 it missed a start lift-off window between its
+    height nodes, which its mesh now scans for, D410; until D440 it counted a doomed step's fall
+    one step early).
 
     ``surrogate_chain_ratio``: per case ("R=0.5 sigma=10mm") surrogate / chain; ``surrogate_within_
     10pct``: how many of the cases are within SURROGATE_TOLERANCE (target: all); ``surrogate_mc_ratio``
     and ``surrogate_within_10pct_of_mc`` the same against Monte Carlo, ``chain_within_10pct_of_mc``
     the chain's; ``surrogate_in_mc`` and ``chain_in_mc``: how many lie in Monte Carlo's 95 % interval
-    widened by MC_WIDEN. Every number per case in ``surrogate_accuracy_details``, with the surrogate on
-    SURROGATE_FINE_GRID (``surrogate_fine``: its model without its default grid's error). A
+    (resolving 10 %, so not widened, D441). Every number per case in ``surrogate_accuracy_details``,
+    with the surrogate on SURROGATE_FINE_GRID (``surrogate_fine``: its model without its default grid's error). A
     measurement, not a speed: the load does not move it (meshes are cached on disk; a cold cache
     costs about a minute per radius)."""
     from .sweep.compose import load_config
 
     options = load_config(Path(__file__).resolve().parent.parent / SURROGATE_REFERENCE).options
-    runs = max(options.runs // 5, 5) if quick else options.runs
+    runs = SURROGATE_MC_RUNS // 5 if quick else SURROGATE_MC_RUNS
     cases = [surrogate_case(r, s, options, runs) for r, stds in SURROGATE_CASES.items() for s in stds]
     names = [f"R={c['radius']:g} sigma={c['height_std'] * 1e3:g}mm" for c in cases]
     ratios = dict(zip(names, (c["surrogate_chain"] for c in cases)))
@@ -556,7 +570,8 @@ def surrogate_accuracy_figures(quick: bool) -> dict:
                 "reference": SURROGATE_REFERENCE, "mesh": [options.mesh_xi, options.mesh_heights],
                 "surrogate_fine_grid": list(SURROGATE_FINE_GRID),
                 "monte_carlo": {"runs": runs, "max_steps": options.max_steps, "seed": options.seed,
-                                "interval": "95 % profile likelihood, widened by 25 % each way"},
+                                "streams": "roughness key round(height_std * 1e5): each sigma its own",
+                                "interval": "95 % profile likelihood"},
                 "cases": cases}}
 
 

@@ -95,3 +95,36 @@ def test_interpolation_weights_are_linear_and_clamped():
     assert interpolation_weights(grid, 3.0) == [(1, 0.5), (2, 0.5)]
     assert interpolation_weights(grid, 0.0) == [(0, 1.0)]
     assert interpolation_weights(grid, 9.0) == [(2, 1.0)]
+
+
+def test_a_doomed_landing_falls_one_step_later():
+    """One state; next heights below -c are survived but doom the step after (a ``*_next`` node:
+    it lifts off wherever it lands), those above +c fall in the step itself (a trip). Per step:
+    survive s, fall now f, doomed d. The doomed walk takes one more step, the falling one (as the
+    Monte Carlo counts it), so m = 1 + s m + d: m = (1 + d) / (f + d); P(no fall in 1 step) = 1 - f,
+    in 2 steps s (1 - f); the quasi-stationary survival per step is s."""
+    std, c = 0.004, 0.005
+    heights = np.array([-0.008, -0.004, 0.0, 0.004, 0.008])
+    n = len(heights)
+    xi = np.full((1, n), 10.0)
+    next_xi = np.full((1, n, n), 10.0)
+    next_xi[:, :, 0] = next_xi[:, :, -1] = np.nan
+    edges = np.empty((1, n, n + 1))
+    edges[..., 1:-1] = 0.5 * (heights[1:] + heights[:-1])
+    edges[..., 1], edges[..., -2] = -c, c  # the bisected fall boundaries beside the end nodes
+    edges[..., 0], edges[..., -1] = -np.inf, np.inf
+    failure = np.full((1, n, n), "ok", dtype=object)
+    failure[:, :, 0], failure[:, :, -1] = "lift_off_next", "trip"
+    mesh = StepMesh(xi, heights, next_xi, edges, failure.astype(str))
+    d, f = norm.cdf(-c / std), norm.sf(c / std)
+    s = 1.0 - d - f
+    result = analyse_chain(mesh, std, "normal", 10.0, horizon=2)
+    assert result.mfpt == pytest.approx((1.0 + d) / (f + d), rel=1e-12)
+    assert result.survival[1] == pytest.approx(1.0 - f, rel=1e-12)
+    assert result.survival[2] == pytest.approx(s * (1.0 - f), rel=1e-12)
+    assert result.lambda2 == pytest.approx(s, rel=1e-12)
+    assert result.fall_per_step == pytest.approx(f + d, rel=1e-12)
+    # named as a fall of the step itself, the same heights give the chain before D440: m = 1 / (f + d)
+    failure[:, :, 0] = "lift_off"
+    direct = analyse_chain(StepMesh(xi, heights, next_xi, edges, failure.astype(str)), std, "normal", 10.0, horizon=2)
+    assert direct.mfpt == pytest.approx(1.0 / (f + d), rel=1e-12)

@@ -34,6 +34,9 @@ import numpy as np
 from scipy.stats import norm
 
 DISTRIBUTIONS = ("normal", "uniform")
+#: A mesh failure named ``<fall>_next``: the step onto that height survives, the step after falls
+#: wherever it lands (``terrain.mesh.DOOMED``).
+DOOMED_SUFFIX = "_next"
 
 
 def height_cdf(x: np.ndarray, std: float, distribution: str) -> np.ndarray:
@@ -106,6 +109,11 @@ class StepMesh:
         w = self.windows[i, j]
         return w[np.isfinite(w[:, 0])]
 
+    def doomed_nodes(self) -> np.ndarray:
+        """(n_xi, n_h, n_h) bool: the next heights whose step survives but whose step after falls
+        wherever it lands (the mesh's ``*_next`` failures: it rocks back, lifts off or slips)."""
+        return np.char.endswith(np.asarray(self.failure, dtype=str), DOOMED_SUFFIX)
+
     def landing_weights(self, std: float, distribution: str, lo: float = -math.inf,
                         hi: float = math.inf) -> np.ndarray:
         """(n_xi, n_h, n_h) probability that state (i, j) survives its next step and lands "at" node m.
@@ -117,10 +125,23 @@ class StepMesh:
         heights in the state's falling windows fall. ``lo``, ``hi``: only the next heights in
         [lo, hi] count [m].
         """
+        return self.landing_masses(std, distribution, lo, hi)[0]
+
+    def landing_masses(self, std: float, distribution: str, lo: float = -math.inf,
+                       hi: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
+        """``landing_weights`` and (n_xi, n_h) the probability that state (i, j)'s next step
+        survives but the step after it falls wherever it lands: a doomed node's share of its cells
+        (``doomed_nodes``: up to the bisected boundary beside a surviving node, half the cell
+        beside another falling one) and the falling windows' heights (the step after starts
+        outside its admissible set). That fall happens one step later than the rest of what the
+        weights leave (D440). The falls beyond a surviving end node's boundary count as falls of
+        the next step itself (the height grid ends where a single step from the cycle falls)."""
         n_xi, n_h = self.shape
         G = self.heights
         weights = np.zeros((n_xi, n_h, n_h))
+        later = np.zeros((n_xi, n_h))
         alive = np.isfinite(self.next_xi)
+        doomed = self.doomed_nodes()
 
         def mass(a, b, falls):
             # (P, E[h; .]) of the heights in [a, b] and [lo, hi] outside the falling windows
@@ -130,25 +151,52 @@ class StepMesh:
                 total, first = total + p, first + e
             return total, first
 
+        def plain(a, b):
+            return height_moments(max(a, lo), min(b, hi), std, distribution)[0]
+
+        def survive(a, b, falls):
+            # (P, E[h]) of the surviving heights in [a, b], and the falling windows' share of [a, b]
+            p, first = mass(a, b, falls)
+            return p, first, (plain(a, b) - p if len(falls) else 0.0)
+
         for i in range(n_xi):
             for j in range(n_h):
-                e, ok, w = self.edges[i, j], alive[i, j], weights[i, j]
+                e, ok, w, dm = self.edges[i, j], alive[i, j], weights[i, j], doomed[i, j]
                 falls = self.falling_windows(i, j)
+                late = 0.0
                 if ok[0]:
-                    w[0] += mass(e[0], G[0], falls)[0]
+                    p, _, windows = survive(e[0], G[0], falls)
+                    w[0] += p
+                    late += windows
+                elif dm[0]:
+                    late += plain(-math.inf, G[0])
                 if ok[-1]:
-                    w[-1] += mass(G[-1], e[-1], falls)[0]
+                    p, _, windows = survive(G[-1], e[-1], falls)
+                    w[-1] += p
+                    late += windows
+                elif dm[-1]:
+                    late += plain(G[-1], math.inf)
                 for m in range(n_h - 1):
                     if ok[m] and ok[m + 1]:
-                        p, first = mass(G[m], G[m + 1], falls)
+                        p, first, windows = survive(G[m], G[m + 1], falls)
                         width = G[m + 1] - G[m]
                         w[m] += (G[m + 1] * p - first) / width
                         w[m + 1] += (first - G[m] * p) / width
                     elif ok[m]:
-                        w[m] += mass(G[m], e[m + 1], falls)[0]
+                        p, _, windows = survive(G[m], e[m + 1], falls)
+                        w[m] += p
+                        windows += plain(e[m + 1], G[m + 1]) if dm[m + 1] else 0.0
                     elif ok[m + 1]:
-                        w[m + 1] += mass(e[m + 1], G[m + 1], falls)[0]
-        return np.clip(weights, 0.0, 1.0)
+                        p, _, windows = survive(e[m + 1], G[m + 1], falls)
+                        w[m + 1] += p
+                        windows += plain(G[m], e[m + 1]) if dm[m] else 0.0
+                    else:
+                        middle = 0.5 * (G[m] + G[m + 1])
+                        windows = (plain(G[m], middle) if dm[m] else 0.0) + (plain(middle, G[m + 1]) if dm[m + 1] else 0.0)
+                    late += windows
+                later[i, j] = late
+        weights = np.clip(weights, 0.0, 1.0)
+        return weights, np.clip(later, 0.0, np.maximum(1.0 - weights.sum(axis=2), 0.0))
 
 
 def surviving_pieces(a: float, b: float, falls: np.ndarray) -> list[tuple[float, float]]:
@@ -223,22 +271,30 @@ class ChainResult:
 
 def transition_matrix(mesh: StepMesh, std: float, distribution: str) -> np.ndarray:
     """Q[s, s'] between transient states s = i * n_h + j (the fall is what each row lacks of 1)."""
+    return transition_parts(mesh, std, distribution)[0]
+
+
+def transition_parts(mesh: StepMesh, std: float, distribution: str) -> tuple[np.ndarray, np.ndarray]:
+    """``transition_matrix`` and, per state s, the part of its fall that happens one step later
+    (``StepMesh.landing_masses``: the next step survives, the step after falls wherever it lands)."""
     n_xi, n_h = mesh.shape
-    masses = mesh.landing_weights(std, distribution)
+    masses, later = mesh.landing_masses(std, distribution)
     columns = [mesh.column(m) for m in range(n_h)]
     Q = np.zeros((n_xi * n_h, n_xi * n_h))
+    late = np.zeros(n_xi * n_h)
     for i in range(n_xi):
         for j in range(n_h):
             if not math.isfinite(mesh.xi[i, j]):
                 continue
             row = i * n_h + j
+            late[row] = later[i, j]
             for m in range(n_h):
                 index, values = columns[m]
                 if masses[i, j, m] <= 0.0 or not len(index):
                     continue
                 for k, w in interpolation_weights(values, float(mesh.next_xi[i, j, m])):
                     Q[row, index[k] * n_h + m] += w * masses[i, j, m]
-    return Q
+    return Q, late
 
 
 def start_distribution(mesh: StepMesh, xi0: float, h0: float = 0.0) -> np.ndarray:
@@ -268,7 +324,8 @@ def analyse_chain(mesh: StepMesh, std: float, distribution: str, xi0: float, hor
     horizon : int
         Last step of the survival curve.
     """
-    return chain_result(transition_matrix(mesh, std, distribution), start_distribution(mesh, xi0), horizon)
+    Q, later = transition_parts(mesh, std, distribution)
+    return chain_result(Q, start_distribution(mesh, xi0), horizon, later)
 
 
 def analyse_chain_mixture(meshes, weights, std: float, distribution: str, xi0: float, horizon: int) -> ChainResult:
@@ -276,14 +333,30 @@ def analyse_chain_mixture(meshes, weights, std: float, distribution: str, xi0: f
     (a push): ``meshes[k]`` is the map at the disturbance's quadrature node k, ``weights[k]`` its
     weight (summing to 1), all on the same states (the same xi nodes), so the transition is the
     weighted sum of the nodes' transitions."""
-    Q = sum(w * transition_matrix(mesh, std, distribution) for mesh, w in zip(meshes, weights))
-    return chain_result(Q, start_distribution(meshes[0], xi0), horizon)
+    parts = [transition_parts(mesh, std, distribution) for mesh in meshes]
+    Q = sum(w * part[0] for part, w in zip(parts, weights))
+    later = sum(w * part[1] for part, w in zip(parts, weights))
+    return chain_result(Q, start_distribution(meshes[0], xi0), horizon, later)
 
 
-def chain_result(Q: np.ndarray, pi0: np.ndarray, horizon: int) -> ChainResult:
-    """MFPT, lambda2, survival curve and first-step fall probability of the transient block Q from pi0."""
+def chain_result(Q: np.ndarray, pi0: np.ndarray, horizon: int, later: np.ndarray | None = None) -> ChainResult:
+    """MFPT, lambda2, survival curve and first-step fall probability of the transient block Q from pi0.
+
+    ``later`` (per state, optional): the part of each row's fall that happens one step later, in
+    the step after the next (``transition_parts``). Those walks take one more step, the falling
+    one, so they pass through a state that falls with certainty at its next step: Q gains that
+    state (row 0, column ``later``) for the MFPT and the survival curve (its eigenvalue is 0, so
+    lambda2 is Q's). ``fall_per_step`` is what the start's row lacks of 1 in Q, the later falls
+    included (the probability that its next landing ends the walk).
+    """
     leak = 1.0 - Q.sum(axis=1)
     fall_per_step = float(pi0 @ leak)
+    lambda2 = float(np.max(np.abs(np.linalg.eigvals(Q)))) if Q.size else 0.0
+    if later is not None and np.any(later > 0.0):
+        n = len(Q)
+        Q = np.block([[Q, np.asarray(later, float)[:, None]], [np.zeros((1, n + 1))]])
+        pi0 = np.append(pi0, 0.0)
+        leak = 1.0 - Q.sum(axis=1)
     if np.all(leak <= 1e-15):
         mfpt = math.inf
     else:
@@ -295,7 +368,6 @@ def chain_result(Q: np.ndarray, pi0: np.ndarray, horizon: int) -> ChainResult:
                 mfpt = math.inf
         except np.linalg.LinAlgError:
             mfpt = math.inf
-    lambda2 = float(np.max(np.abs(np.linalg.eigvals(Q)))) if Q.size else 0.0
     survival = np.empty(horizon + 1)
     dist = pi0.copy()
     for k in range(horizon + 1):

@@ -6,7 +6,10 @@ pre-impact xi_i on a level h_j. ``meshes[a][b]`` is the one-step map of the full
 the states of gait a with the next step taken by gait b (a ``StepMesh``, its states a's), so
 action b moves s to (b, i', m) with the probability that the next height lands "at" node m
 (``StepMesh.landing_weights``) shared linearly between the two xi nodes of gait b's column m around
-the next xi. What is left of a row falls.
+the next xi. What is left of a row falls; the part of it whose fall comes one step later (the next
+step survives, the step after falls wherever it lands: ``StepMesh.landing_masses``) goes to a last
+state ``doomed`` that falls at its next step, so that walk's falling step is counted as the Monte
+Carlo counts it (D440).
 
 The policy maximises the MFPT (expected steps to the fall, the falling step included):
 
@@ -40,6 +43,11 @@ def interval_weights(mesh: StepMesh, std: float, distribution: str, lo: float, h
     return mesh.landing_weights(std, distribution, lo, hi)
 
 
+def doomed_state(T: np.ndarray) -> int:
+    """The index of ``action_transitions``' last state, which falls at its next step."""
+    return T.shape[1] - 1
+
+
 def height_intervals(heights: np.ndarray) -> list[tuple[float, float]]:
     """The next heights nearest to each node: (-inf, mid_0), (mid_0, mid_1), ..., (mid_last, inf) [m]."""
     mids = 0.5 * (heights[1:] + heights[:-1])
@@ -60,27 +68,30 @@ def action_transitions(meshes, std: float, distribution: str) -> tuple[np.ndarra
 
     Returns
     -------
-    T : ndarray (n_gaits, n_states, n_h, n_states)
-        States are s = (a * n_xi + i) * n_h + j. Summed over k it is the chain of each gait.
-    valid : ndarray (n_states,) of bool
-        Whether each state is reachable (its mesh state was reached).
+    T : ndarray (n_gaits, n_states + 1, n_h, n_states + 1)
+        States are s = (a * n_xi + i) * n_h + j, and last the doomed state (``doomed_state``),
+        whose row is 0. Summed over k it is the chain of each gait.
+    valid : ndarray (n_states + 1,) of bool
+        Whether each state is reachable (its mesh state was reached; the doomed state is not a
+        mesh state: False).
     """
     n = len(meshes)
     n_xi, n_h = meshes[0][0].shape
     size = n * n_xi * n_h
-    T = np.zeros((n, size, n_h, size))
+    T = np.zeros((n, size + 1, n_h, size + 1))
     columns = [[meshes[b][b].column(m) for m in range(n_h)] for b in range(n)]
     intervals = height_intervals(meshes[0][0].heights)
     for a in range(n):
         for b in range(n):
             mesh: StepMesh = meshes[a][b]
             for k, (lo, hi) in enumerate(intervals):
-                masses = interval_weights(mesh, std, distribution, lo, hi)
+                masses, later = mesh.landing_masses(std, distribution, lo, hi)
                 for i in range(n_xi):
                     for j in range(n_h):
                         if not math.isfinite(meshes[a][a].xi[i, j]):
                             continue
                         row = (a * n_xi + i) * n_h + j
+                        T[b, row, k, size] += later[i, j]
                         for m in range(n_h):
                             index, values = columns[b][m]
                             if masses[i, j, m] <= 0.0 or not len(index):
@@ -88,7 +99,7 @@ def action_transitions(meshes, std: float, distribution: str) -> tuple[np.ndarra
                             for q, w in interpolation_weights(values, float(mesh.next_xi[i, j, m])):
                                 T[b, row, k, (b * n_xi + index[q]) * n_h + m] += w * masses[i, j, m]
     valid = np.array([math.isfinite(meshes[a][a].xi[i, j]) for a in range(n) for i in range(n_xi)
-                      for j in range(n_h)])
+                      for j in range(n_h)] + [False])
     return T, valid
 
 
@@ -211,10 +222,11 @@ def _greedy(T: np.ndarray, V: np.ndarray, keep, information: str) -> np.ndarray:
 
 
 def start_weights(meshes, gait: int, xi0: float) -> np.ndarray:
-    """The start state (gait ``gait`` at pre-impact xi0 on level ground) as weights on the states."""
+    """The start state (gait ``gait`` at pre-impact xi0 on level ground) as weights on the states
+    of ``action_transitions`` (the doomed state last)."""
     n = len(meshes)
     n_xi, n_h = meshes[0][0].shape
-    pi0 = np.zeros(n * n_xi * n_h)
+    pi0 = np.zeros(n * n_xi * n_h + 1)
     pi0[gait * n_xi * n_h:(gait + 1) * n_xi * n_h] = start_distribution(meshes[gait][gait], xi0)
     return pi0
 

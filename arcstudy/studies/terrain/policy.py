@@ -21,7 +21,8 @@ import math
 import numpy as np
 
 from ...analysis.first_passage import geometric_mfpt, survival_curve
-from ...analysis.policy import action_transitions, nearest_state, policy_matrix, start_weights, value_iteration
+from ...analysis.policy import (action_transitions, doomed_state, nearest_state, policy_matrix, start_weights,
+                               value_iteration)
 from ...control.retiming import retime, step_end
 from ...sim.hybrid import cycle_start_state, simulator_class
 from ..common import PointFailure, base_row, failure_rows, gains_from
@@ -247,7 +248,9 @@ def _chain_numbers(T, chain, pi0, values, controlled: bool) -> tuple[float, floa
     live = pi0 > 0
     mfpt = float(pi0[live] @ values[live]) if np.all(np.isfinite(values[live])) else math.inf
     lam = float(np.max(np.abs(np.linalg.eigvals(Q)))) if Q.size else 0.0
-    return mfpt, lam, float(pi0 @ (1.0 - Q.sum(axis=1)))
+    # the first step's fall as the terrain chain's fall_per_step: a doomed step after it included
+    mesh_states = slice(0, doomed_state(T))
+    return mfpt, lam, float(pi0[mesh_states] @ (1.0 - Q[mesh_states, mesh_states].sum(axis=1)))
 
 
 def _policy_rows(base, std, information, meshes, heights, names, chain) -> list:

@@ -152,12 +152,13 @@ class StepMesh:
             return total, first
 
         def plain(a, b):
-            return height_moments(max(a, lo), min(b, hi), std, distribution)[0]
+            return height_probability(max(a, lo), min(b, hi), std, distribution)
 
         def survive(a, b, falls):
             # (P, E[h]) of the surviving heights in [a, b], and the falling windows' share of [a, b]
             p, first = mass(a, b, falls)
-            return p, first, (plain(a, b) - p if len(falls) else 0.0)
+            cut = any(u < min(b, hi) and v > max(a, lo) for u, v in falls)
+            return p, first, (plain(a, b) - p if cut else 0.0)
 
         for i in range(n_xi):
             for j in range(n_h):
@@ -213,6 +214,19 @@ def surviving_pieces(a: float, b: float, falls: np.ndarray) -> list[tuple[float,
     if start < b:
         pieces.append((start, b))
     return pieces
+
+
+def height_probability(a: float, b: float, std: float, distribution: str) -> float:
+    """P(a < h < b) for a step height of zero mean and deviation ``std`` [m] (``height_moments``'
+    first answer, by ``math.erfc`` for the normal: the same to round-off, a tenth of the cost)."""
+    if not b > a:
+        return 0.0
+    if distribution != "normal" or std == 0.0:
+        return height_moments(a, b, std, distribution)[0]
+    scale = 1.0 / (std * math.sqrt(2.0))
+    if b <= 0.0:  # both in the lower half: the upper tail of -h, without cancellation near 1
+        return 0.5 * (math.erfc(-b * scale) - math.erfc(-a * scale))
+    return 0.5 * (math.erfc(a * scale) - math.erfc(b * scale))
 
 
 def height_moments(a: float, b: float, std: float, distribution: str) -> tuple[float, float]:

@@ -162,13 +162,13 @@ def test_a_drop_edge_behind_the_stance_foot_is_off_edge_and_one_ahead_of_the_tra
     assert 1e-4 < depth <= dense_depth * (1 + 1e-9) < 1e-2
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "D332: since a normal force below zero just after the impact is a fall (D330), R = 0.5 at 4 mm "
-    "falls by lift-off after drops of 9 mm or more, and the chain's MFPT is no longer monotone in the "
-    "push: 71.3, 88.5, 28.0 steps at push_std 0, 0.45, 0.9 N s (rough-ground-disturbances: 84.5, "
-    "89.6, 58.6, 34.6 at 0, 0.3, 0.6, 0.9; Monte Carlo 64.5, 73.5, 40.7, 22.4)"))
+@pytest.mark.slow
 def test_the_mfpt_falls_with_the_push_in_the_chain_and_the_monte_carlo():
-    options = TerrainOptions(height_std=0.004, push_std=(0.0, 0.45, 0.9), runs=30, max_steps=100, mesh_xi=7,
+    """R = 0.5, sigma = 4 mm, push_std 0, 0.45, 0.9 N s: the MFPT falls with the push, by the chain
+    and by 400 walks. (A strict xfail from D332 to D442: with 30 walks the Monte Carlo read 71.3,
+    88.5, 28.0 (intervals -30 % to +55 %), which the reason took for the chain; the chain was monotone
+    throughout. 400 walks: 88.9, 79.1, 36.9; the chain 85.2, 66.4, 31.9 after D440.)"""
+    options = TerrainOptions(height_std=0.004, push_std=(0.0, 0.45, 0.9), runs=400, max_steps=300, mesh_xi=7,
                              mesh_heights=5, push_nodes=3, cache_mesh=False, calibrate_xi=16.27)
     rows = terrain.run_point(RobotParams(radius=0.5), GaitParams(), options)["terrain"]
     assert [r["push_std"] for r in rows] == [0.0, 0.45, 0.9]

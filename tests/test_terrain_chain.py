@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from arcstudy.analysis.first_passage import geometric_mfpt
+from arcstudy.analysis.first_passage import geometric_mfpt, survival_curve
+from arcstudy.analysis.markov import analyse_chain
 from arcstudy.model.params import GaitParams, RobotParams
 from arcstudy.sim.hybrid import cycle_start_state
 from arcstudy.studies.step_height.point import prepare_cycle
@@ -23,12 +24,16 @@ from arcstudy.studies.terrain.options import TerrainOptions
 def test_chain_counts_the_doomed_step_as_monte_carlo_does():
     """R = 0.5 m, sigma = 1 cm, the default 13 x 9 mesh: the chain's MFPT inside the 95 %
     interval of 1000 walks (not widened: the walks resolve 6 %, the chain's mesh error is < 0.5 %
-    by its convergence to 41 x 33, D440)."""
+    by its convergence to 41 x 33, D440), and its survival curve within 3 binomial standard
+    errors of the walks' over the first 6 steps (the doomed walks fall at step 2 and later, not 1:
+    P(no fall in 1 step) is 1.00 by both, 0.82 in 2)."""
     std = 0.010
     options = TerrainOptions(height_std=(std,), runs=1000, max_steps=200, seed=2009, cache_mesh=False)
     g, sim = prepare_cycle(RobotParams(radius=0.5), GaitParams(), options)
-    chain = terrain.cycle_chain(g, options, std)
     q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    _, mesh, failure = terrain.cycle_mesh(sim, g, options, q0, dq0, (std,))
+    assert failure is None
+    chain = analyse_chain(mesh, std, "normal", g.map.xi_c, 6)
     steps, failures, _ = terrain.monte_carlo_walks(sim, q0, dq0, options, terrain.point_key(g.robot, g.gait), 0, std)
     fell = np.array([f != "ok" for f in failures])
     assert fell.sum() > 900  # nearly every walk falls: the estimate is not the censoring's
@@ -36,3 +41,6 @@ def test_chain_counts_the_doomed_step_as_monte_carlo_does():
     mc = geometric_mfpt(int(fell.sum()), int(steps.sum()))
     assert mc.high - mc.low < 0.15 * mc.mfpt  # the interval resolves the 15 % the chain was off
     assert mc.low <= chain.mfpt <= mc.high, (chain.mfpt, mc)
+    walks = np.asarray(survival_curve(steps, fell, options.max_steps), float)[:7]
+    error = np.sqrt(chain.survival * (1.0 - chain.survival) / options.runs)  # binomial, at the chain's p
+    assert np.all(np.abs(chain.survival - walks) <= 3.0 * error), (chain.survival, walks)

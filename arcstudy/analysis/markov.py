@@ -17,7 +17,10 @@ two nodes is interpolated, not rounded to one, which matters because the fall ri
 after grows steeply with the height just landed on), less the heights in the windows; a node's
 share goes to the state
 (xi'(g_m), g_m), spread linearly between the two xi nodes of that column around xi'. What is
-left falls. Then
+left falls: in the next step, or, for the heights whose next step survives but dooms the step
+after (it falls wherever it lands: a mesh node named ``*_next``, a window), in the step after,
+through one more state that falls at its next step (``landing_masses``; the walk takes that
+step, and Monte Carlo counts it, D440). Then
 
 - ``mfpt = (I - Q)^-1 1`` at the starting state: the expected number of steps until the fall, the
   falling step included (the MFPT of Byl & Tedrake's metastable walkers);

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from .biped import accelerations, apply_push, closed_loop, momentum_xi, reaction_from_terms
+from .biped import accelerations, apply_push, cached_trig, closed_loop, momentum_xi, new_work, reaction_from_terms
 from .dop853 import DENSE_NODES
 from .impact import impact_failure, impact_modes
 from .layout import (
@@ -66,12 +66,29 @@ from .layout import (
     W_FOOT,
     W_J,
     W_R,
-    W_SIZE,
     W_TAU,
+    W_TRIG,
 )
-from .model import com_at, event_terms_at, swing_foot_at
+from .model import com_trig_at, event_terms_trig_at, swing_foot_at
 from .step import dense_rolling, dense_value, integrate_step
-from .jit import kernel
+from .jit import kernel, leaf
+
+
+@leaf
+def dense_walk(node_t, node_x, node_f, n, ti, seg, first, z, coef, table, out, width):
+    """The nodes' dense interpolant at ti (its first ``width`` components) into ``out``, for a
+    caller that walks forward in time: the segment is found from ``seg`` on, and the window's
+    coefficients are updated (``dense_rolling``, ``z``, ``coef``, ``table`` kept between calls)
+    only where it moved. Returns (seg, first) to pass back next time; (0, -1) the first time.
+    The samplers' one loop: ``sample_step``, ``interpolate`` and ``lowest_swing_height``."""
+    moved = first < 0
+    while seg < n - 2 and node_t[seg + 1] < ti:
+        seg += 1
+        moved = True
+    if moved:
+        _, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first, width)
+    dense_value(z, coef, 2 * min(DENSE_NODES, n), ti, out, width)
+    return seg, first
 
 
 @kernel
@@ -96,7 +113,7 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
     mass = settings[S_MASS]
     gravity = settings[S_GRAVITY]
     radius = p[P_RADIUS]
-    work = np.empty(W_SIZE)
+    work = new_work()
     xs = np.empty(10)
     fs = np.empty(10)
     n_rows = 0
@@ -114,25 +131,19 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
     z = np.empty(2 * DENSE_NODES)
     coef = np.empty((2 * DENSE_NODES, 10))
     table = np.empty((2 * DENSE_NODES, 2 * DENSE_NODES, 10))  # dense_rolling's divided differences
-    seg = 0
-    terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, -1)
+    seg, first = 0, -1
     step = (t_hi - t_lo) / n_grid
     r = 0
     for j in range(n_grid + 1):
         ti = t_lo + j * step if j < n_grid else t_hi
-        moved = False
-        while seg < n - 2 and node_t[seg + 1] < ti:
-            seg += 1
-            moved = True
-        if moved:
-            terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first)
-        dense_value(z, coef, terms, ti, xs)
+        seg, first = dense_walk(node_t, node_x, node_f, n, ti, seg, first, z, coef, table, xs, 10)
         is_row = stride > 0 and (j % stride == 0 or j == n_grid)
         if is_row and kp.shape[0] <= K_MODE:  # the torques are only recorded: D and H in full only where a row is written
             closed_loop(xs, p, coeffs, kp, kd, torque_free, work, fs)
         else:
             accelerations(xs, p, coeffs, kp, kd, torque_free, work, fs)
-        event_terms_at(xs, p, work, W_J)  # the ground reaction's and the swing foot's terms at once
+        cached_trig(xs, work)  # the ground reaction's and the swing foot's terms at once, the sines cached
+        event_terms_trig_at(xs, p, work, W_J, work, W_TRIG)
         reaction_from_terms(fs, mass, gravity, work)
         rx = work[W_R]
         ry = work[W_R + 1]
@@ -155,7 +166,7 @@ def sample_step(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, stride, step_inde
                     below += step * previous / (previous - over)
             previous = over
         if is_row:
-            com_at(xs, p, work, W_COM)
+            com_trig_at(xs, p, work, W_COM, work, W_TRIG)
             com = work[W_COM:W_COM + 2]
             row = rows[r]
             row[0] = ti
@@ -183,16 +194,9 @@ def interpolate(node_t, node_x, node_f, n, ts):
     z = np.empty(2 * DENSE_NODES)
     coef = np.empty((2 * DENSE_NODES, 10))
     table = np.empty((2 * DENSE_NODES, 2 * DENSE_NODES, 10))  # dense_rolling's divided differences
-    seg = 0
-    terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, -1)
+    seg, first = 0, -1
     for j in range(ts.shape[0]):
-        moved = False
-        while seg < n - 2 and node_t[seg + 1] < ts[j]:
-            seg += 1
-            moved = True
-        if moved:
-            terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first)
-        dense_value(z, coef, terms, ts[j], out[j])
+        seg, first = dense_walk(node_t, node_x, node_f, n, ts[j], seg, first, z, coef, table, out[j], 10)
     return out
 
 
@@ -251,7 +255,7 @@ def run_steps(x0, steps, ground, max_step_time, check_rate, stride, ground_toler
     mu = settings[S_FRICTION]
     floats = np.full((steps, R_SIZE), np.nan)
     ints = np.zeros((steps, I_SIZE), np.int64)
-    work = np.empty(W_SIZE)
+    work = new_work()
     x = x0.copy()
     x_end = x0.copy()
     q_plus = np.empty(5)
@@ -387,24 +391,18 @@ def lowest_swing_height(node_t, node_x, node_f, n, t_lo, t_hi, n_grid, p, x_limi
     (``sample_step``'s, from the same interpolant): the ground is ``behind`` while th3 > 0 and
     ``landing`` after; only instants where the foot's lowest point is behind ``x_limit`` and
     th3 <= ``th3_max`` count (inf where there are none) [m]."""
-    work = np.empty(W_SIZE)
+    work = new_work()
     xs = np.zeros(10)
     low = math.inf
     z = np.empty(2 * DENSE_NODES)
     coef = np.empty((2 * DENSE_NODES, 10))
     table = np.empty((2 * DENSE_NODES, 2 * DENSE_NODES, 5))  # dense_rolling's divided differences
-    seg = 0
-    terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, -1, 5)
+    seg, first = 0, -1
     step = (t_hi - t_lo) / n_grid
     for j in range(1, n_grid):  # sample_step skips both ends of the step for the clearance
         ti = t_lo + j * step
-        moved = False
-        while seg < n - 2 and node_t[seg + 1] < ti:
-            seg += 1
-            moved = True
-        if moved:
-            terms, first = dense_rolling(node_t, node_x, node_f, n, seg, z, coef, table, first, 5)
-        dense_value(z, coef, terms, ti, xs, 5)  # the swing foot's position needs q alone
+        # the swing foot's position needs q alone
+        seg, first = dense_walk(node_t, node_x, node_f, n, ti, seg, first, z, coef, table, xs, 5)
         if xs[4] > th3_max:
             continue
         swing_foot_at(xs, p, work, W_FOOT)

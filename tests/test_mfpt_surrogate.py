@@ -306,3 +306,48 @@ def test_landings_at_once_are_the_landing_at_each_height(radius, friction):
         scale = np.maximum(np.abs(np.nan_to_num(one)), 1.0)
         np.testing.assert_array_less(np.abs(np.nan_to_num(row - one)), 1e-11 * scale)
         assert np.array_equal(np.isnan(row), np.isnan(one))
+
+
+def test_hat_weights_are_the_hats_probability_per_interval():
+    """A state at height node j stands for the landing heights its hat function gathers: the weight
+    of each finer interval is the integral of hat x normal density over it (closed form), here
+    against adaptive quadrature, normalised per node, and zero outside the admissible window."""
+    from scipy.integrate import quad
+    from scipy.stats import norm
+
+    from arcstudy.analysis.mfpt_surrogate import TRANSIENT_REFINE, _hat_weights, _transient_heights
+
+    std = 0.01
+    heights = std * np.linspace(-4.0, 4.0, 9)
+    fine = _transient_heights(heights)
+    bottom, top = -0.025, 0.03  # a cut inside the grid on the low side, the grid's top edge above
+    weights = _hat_weights(fine, heights, std, bottom, top)
+    spacing = heights[1] - heights[0]
+    for j in (0, 1, 2, 4, 7):
+        def integrand(h, node=heights[j]):
+            return max(0.0, 1.0 - abs(h - node) / spacing) * norm.pdf(h, scale=std)
+        pieces = np.array([quad(integrand, max(a, bottom), min(b, top))[0] if min(b, top) > max(a, bottom) else 0.0
+                           for a, b in zip(fine[:-1], fine[1:])])
+        expected = pieces / pieces.sum() if pieces.sum() > 0 else pieces  # node 0: wholly below the cut
+        np.testing.assert_allclose(weights[j], expected, atol=1e-9)
+    assert np.all(weights[:, fine[1:] <= bottom] == 0.0) and np.all(weights[0] == 0.0)
+    assert np.sum(weights[4] > 0) == 2 * TRANSIENT_REFINE  # the hat's support: two cells
+
+
+def test_default_grid_converges_where_the_tail_decides():
+    """R = 0 on sigma = 8 mm: rare rock-backs after deep landings decide the MFPT (~37 steps; Monte
+    Carlo 34 [26, 45] in 50 walks, bench.json). The default grid is measured against the same model
+    on a grid 8 x finer in xi, 2 x in height and 5/3 x in the landing heights per cell (the
+    model's own limit there to 2 %: 241 x 17 and 121 x 33 nodes move it by < 1 %). A grid fixed in
+    xi around xi_c gave 0.36 of it (13.5, D401); R = 0.5 on sigma = 1 cm stays where it was."""
+    from arcstudy.analysis import mfpt_surrogate as ms
+
+    for radius, std, lowest in ((0.0, 0.008, 0.80), (0.5, 0.010, 0.95)):
+        g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)
+        default = surrogate_mfpt(g.biped, g.path, g.map.xi_c, std).mfpt
+        refine, ms.TRANSIENT_REFINE = ms.TRANSIENT_REFINE, 5
+        try:
+            fine = surrogate_mfpt(g.biped, g.path, g.map.xi_c, std, xi_nodes=121, height_nodes=17).mfpt
+        finally:
+            ms.TRANSIENT_REFINE = refine
+        assert lowest * fine <= default <= 1.05 * fine, (radius, default, fine)

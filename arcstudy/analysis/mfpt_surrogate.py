@@ -31,12 +31,18 @@ out within the step):
   the path's plus that (``transient_reaction``); a margin that is below zero anywhere in it, just
   after the impact included, is a lift-off or a slip, as the simulator sees it (``transient_margins``):
   the failure modes Monte Carlo finds along the stance, most of them within 0.1 s of a step up.
-- **Chain.** States (xi_pre, h): the pre-impact xi and the height just landed on, on a fixed grid
-  (xi around xi_c, h on +-4 sigma). The next height's probability is shared between the height
-  nodes by hat functions (``analysis.markov``'s rule), cut at the trip height; the next xi by hat
-  functions in xi; rocking back removes, per state cell, the fraction of the cell below its
-  critical xi (a continuous fraction, not a node's all-or-nothing), and the transient's lift-off
-  or slip the share of the state's cell (xi_pre, h) where its margin is below zero. MFPT = (I - Q)^-1 1 from (xi_c, 0).
+- **Chain.** States (xi_pre, h): the pre-impact xi and the height about to be landed on, on a grid
+  that follows the ridge (h on +-4 sigma; at each height xi on the ridge, the pre-impact xi of one
+  step from the cycle down or up to h, +- XI_SPAN xi_c: the state's xi is mostly set by the height
+  it lands on, and a grid fixed in xi smeared it across the rock-back edge and clamped it at the
+  grid's ends, D430). The next height's probability is shared between the height nodes by hat
+  functions (``analysis.markov``'s rule), cut at the trip height; the next xi by quadratic B-spline
+  weights in xi. A state at height node j stands for the heights its hat function gathers,
+  weighted by the normal density: everything of its step (impact, start xi, the stance's bounds,
+  the transient, the next xi) is evaluated on TRANSIENT_REFINE heights per height cell, and each
+  (fine height interval, xi cell) rectangle counts by the share of its area that survives, with
+  the exact probability of that interval under the hat (``_hat_weights``). MFPT = (I - Q)^-1 1
+  from (xi_c, 0).
 
 Every piece is a smooth function of the gait's parameters at a fixed grid, so the MFPT is
 continuous in them and differentiable between the grid's hat-function kinks, and it costs a few
@@ -48,11 +54,12 @@ reaction through th3(t), scuffing at mid-swing.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PPoly
 from scipy import sparse
 from scipy.sparse.linalg import spsolve
 from scipy.special import ndtr
@@ -82,15 +89,19 @@ IMPACT_NODES = 9
 #: The tracking transient after an impact is followed over this many 1 / omega (omega = sqrt(Kp),
 #: the slowest output; its error is then below 0.3 % of the impact's) on this many samples [-].
 TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 21
-#: The transient is evaluated on this many landing heights per height cell of the chain [-].
+#: A state's landing (its impact, start xi, stance bounds, transient and next xi) is evaluated on
+#: this many landing heights per height cell of the chain (D430) [-].
 TRANSIENT_REFINE = 3
 #: Newton steps of the touchdown's th3 from the sampled branch (quadratic: to round-off) [-].
 TOUCHDOWN_NEWTON = 5
 #: Numbers per landing height of ``StepModel.landing`` [-].
 LANDING_PIECES = 51
-#: Half-width of the xi grid, relative to xi_c [-]: wide enough for the spread 4 sigma of ground
-#: causes (checked: the stationary distribution's mass at the grid's ends is reported).
-XI_SPAN = 0.5
+#: Half-width of the xi grid about the ridge (the pre-impact xi of one step from the cycle to each
+#: height), relative to xi_c [-]. Off the ridge xi moves only by what an earlier landing off the
+#: level leaves (a few % of xi_c at 2 sigma); the grid reaches past the level's rock-back edge at R = 0
+#: (-0.1 xi_c at these gaits' 8-20 mm; 0.12 and 0.25 give the same MFPT on a fine grid, D430);
+#: the mass the ends clamp is reported (``edge_mass``).
+XI_SPAN = 0.1
 
 
 @dataclass(frozen=True)
@@ -128,20 +139,36 @@ class StepModel:
         q = path.q(t)
         gen, p = biped.gen, biped.p
         along = path_quantities(biped, path, t)  # the analytic map's own K1, K2 (eq. of poincare_map)
-        I_sigma, K1, K2 = along["I_sigma"], along["K1"], along["K2"]
         ascending = t[::-1]
-        G = CubicSpline(ascending, K2[::-1]).antiderivative()
-        G0 = G(path.th3_i)
-        g_values = G(ascending) - G0
-        W = CubicSpline(ascending, (K1 * np.exp(-2.0 * (G(t) - G0)))[::-1]).antiderivative()
-        self._G = lambda x: G(x) - G0
-        self._W = lambda x: W(x) - W(path.th3_i)
-        self._t, self._g_values = ascending, g_values
-        self._I = CubicSpline(ascending, I_sigma[::-1])
-        self._K = CubicSpline(ascending, np.stack([K1[::-1], K2[::-1]], axis=1))  # the zero dynamics' K1, K2
-        self._stance = self._stance_constraints(along, ascending, friction)
         height = np.asarray(gen.swing_foot_vec(q, p)[1], float)[::-1]   # ascending th3
-        self.trip_height = float(CubicSpline(ascending, height)(0.0))
+        # every profile along the step in one spline (one solve for all its columns; each column is
+        # the cubic spline of that profile alone): K1, K2, I_sigma, x_G, dy_G/dth3, the foot's height
+        names = ("K1", "K2", "I_sigma", "x_G", "dy_G")
+        profiles = CubicSpline(ascending, np.stack([along[k][::-1] for k in names] + [height], axis=1))
+
+        def column(*index):
+            return PPoly.construct_fast(profiles.c[..., list(index) if len(index) > 1 else index[0]], profiles.x)
+
+        G = column(1).antiderivative()
+        G0 = G(path.th3_i)
+        self._I = column(2)
+        self._K = column(0, 1)  # the zero dynamics' K1, K2
+        # W's integrand and the path's reaction coefficients in a second spline
+        integrand = along["K1"][::-1] * np.exp(-2.0 * (G(ascending) - G0))
+        reaction = self._reaction_coefficients(along, ascending, column(3, 2, 4))       # (N, 2, 2)
+        second = CubicSpline(ascending, np.concatenate([integrand[:, None], reaction.reshape(-1, 4)], axis=1))
+        W = PPoly.construct_fast(second.c[..., 0], second.x).antiderivative()
+        W_i = W(path.th3_i)
+        self._G = lambda x: G(x) - G0
+        self._W = lambda x: W(x) - W_i
+        self._reaction = PPoly.construct_fast(second.c[..., 1:].reshape(second.c.shape[:2] + (2, 2)), second.x)
+        #: (constraints, 2): each limit's weights on (R_x, R_y): R_y, mu R_y - R_x, mu R_y + R_x >= 0
+        self._load = np.array([[0.0, 1.0]] + ([[-1.0, friction], [1.0, friction]] if math.isfinite(friction) else []))
+        # the stance foot's limits along the extended step as alpha(th3) + beta(th3) xi >= 0: R_y >= 0
+        # (lift-off) and, with finite friction, mu R_y -+ R_x >= 0 (slip): (..., c, 2) alpha, beta
+        self._stance = lambda th3: np.matmul(self._load, self._reaction(th3))
+        self._height = column(5)
+        self.trip_height = float(self._height(0.0))
         # the descending branch: from the highest point before th3 = 0 down to the lowest point past
         # th3_f (beyond it the continued polynomial turns up again: a deeper step is never reached)
         past = ascending <= path.th3_f
@@ -154,7 +181,6 @@ class StepModel:
         # Newton's method from the samples (an inverse spline through them is not: which samples
         # the branch keeps changes with the gait, and near the apex two almost equal heights make
         # it swing far off); the lowest landing is the spline's own minimum, not the lowest sample
-        self._height = CubicSpline(ascending, height)
         t_low = np.asarray(t_branch[0], float)
         for _ in range(TOUCHDOWN_NEWTON):
             curve = self._height(t_low, 2)
@@ -167,21 +193,15 @@ class StepModel:
             t_branch = np.concatenate([[t_low], t_branch[after]])
         self._branch = (h_branch, t_branch)
 
-    def _stance_constraints(self, along: dict, ascending: np.ndarray, friction: float):
-        """The stance foot's limits along the extended step as ``alpha(th3) + beta(th3) xi >= 0``:
-        R_y >= 0 (lift-off) and, with finite friction, mu R_y -+ R_x >= 0 (slip), R = a + b xi the
-        ground reaction on the path (eq. 60, ``analysis.cycle.ground_reaction_coefficients``).
-        Returns th3 -> the (constraints, 2) coefficients."""
-        # x_G, I_sigma and dy_G/dth3 in one spline: their first and x_G's second derivative
-        fit = CubicSpline(ascending, np.stack([along[k][::-1] for k in ("x_G", "I_sigma", "dy_G")], axis=1))
+    def _reaction_coefficients(self, along: dict, ascending: np.ndarray, fit: PPoly) -> np.ndarray:
+        """The ground reaction on the path, R = a + b xi (eq. 60, ``analysis.cycle.ground_reaction_
+        coefficients``), at the ascending samples: (N, 2, 2) [(R_x, R_y), (a, b)]. ``fit`` is the
+        spline of x_G, I_sigma and dy_G/dth3: their first and x_G's second derivative."""
         d1, d2 = fit(ascending, 1), fit(ascending, 2)
         prof = SimpleNamespace(I_sigma=along["I_sigma"][::-1], dI_sigma=d1[:, 1], dx_g=d1[:, 0], d2x_g=d2[:, 0],
                                dy_g=along["dy_G"][::-1], d2y_g=d1[:, 2], K1=along["K1"][::-1], K2=along["K2"][::-1])
         (ax, bx), (ay, by) = ground_reaction_coefficients(prof, self.biped.total_mass, self.biped.robot.gravity)
-        self._reaction = CubicSpline(ascending, np.stack([np.stack([ax, bx], -1), np.stack([ay, by], -1)], 1))  # (N, 2, 2)
-        #: (constraints, 2): each limit's weights on (R_x, R_y): R_y, mu R_y - R_x, mu R_y + R_x >= 0
-        self._load = np.array([[0.0, 1.0]] + ([[-1.0, friction], [1.0, friction]] if math.isfinite(friction) else []))
-        return lambda th3: np.matmul(self._load, self._reaction(th3))  # (..., c, 2): alpha, beta
+        return np.stack([np.stack([ax, bx], -1), np.stack([ay, by], -1)], 1)
 
     # --- pieces --------------------------------------------------------------------------------
     def touchdown(self, g):
@@ -259,7 +279,7 @@ class StepModel:
         return np.concatenate([np.sum(S * c, axis=1)[:, None], dI, S @ Q_H, J[:, 1] @ Q_H, dJc,
                                np.sum(J[:, 1] * c, axis=1)[:, None]], axis=1)
 
-    def landings(self, g) -> np.ndarray:
+    def landings(self, g, touchdown=None) -> np.ndarray:
         """``landing``'s numbers at many landing heights ``g`` (K,) [m] at once: (K, LANDING_PIECES),
         NaN rows (admissible 0) where the held impact finds no admissible mode. The same physics
         as ``landing`` height by height (equal to round-off), vectorised: the batched impact map
@@ -267,7 +287,7 @@ class StepModel:
         have every landing piece exactly at every height it uses."""
         g = np.atleast_1d(np.asarray(g, float))
         biped, path, k = self.biped, self.path, g.size
-        t = np.asarray(self.touchdown(g), float).reshape(k)
+        t = np.asarray(self.touchdown(g) if touchdown is None else touchdown, float).reshape(k)
         q, dq = path.q(t).T, -path.dq_dth3(t).T  # th3' = -1 (the impact is linear in the rate)
         imp = batch.impacts(biped, q, dq, friction=self.friction, landing=("stick",))
         sigma_minus = -self._I(t)
@@ -398,13 +418,14 @@ class StepModel:
         of the transient's effect at R = 0 and 0.5; all three 108-119 % at R = 0 and 109-114 % at
         R = 0.5 (test) [(kg m^2/s)^2]."""
         D = pieces[:, 0]
+        xi_pre = np.atleast_2d(xi_pre)  # (n_e,): the same for every landing; (n_h, n_e): one row each
         if not transient:
-            return D[:, None] * xi_pre[None, :]
+            return D[:, None] * xi_pre
         e0, de0u, inv_sigma, unit_plus, k_sigma = (pieces[:, 4:8], pieces[:, 8:12], pieces[:, 21], pieces[:, 22],
                                                    pieces[:, 23:27])
         inertia, dI, SQ = pieces[:, 33], pieces[:, 34:38], pieces[:, 38:42]
         JyQ, dJc, Jyc = pieces[:, 42:46], pieces[:, 46:50], pieces[:, 50]
-        root = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :]
+        root = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))
         rate = root * inv_sigma[:, None]                                                  # th3' before [rad/s]
         area = (de0u[:, None, :] * rate[..., None] + self.kd * e0[:, None, :]) / self.kp    # (n_h, n_e, 4)
         sigma0 = unit_plus[:, None] * root                                                # sigma+ [kg m^2/s]
@@ -436,7 +457,7 @@ class StepModel:
         e0, de0u, w0u = j[:, 4:8], j[:, 8:12], j[:, 12]
         P, inv_sigma = j[:, 13:21].reshape(-1, 2, 4), j[:, 21]
         th3_new = j[:, 1]
-        rate = np.sqrt(2.0 * np.maximum(xi_pre, 0.0))[None, :] * inv_sigma[:, None]      # (n_h, n_e)
+        rate = np.sqrt(2.0 * np.maximum(np.atleast_2d(xi_pre), 0.0)) * inv_sigma[:, None]  # (n_h, n_e)
         edd = self.output_accelerations(e0[:, None, :], de0u[:, None, :] * rate[..., None], t)  # (n_h, n_e, T, 4)
         th3 = th3_new[:, None, None] + (w0u[:, None] * rate)[..., None] * t               # (n_h, n_e, T)
         xi = self.propagate(th3_new[:, None, None], self.start_xi(pieces, xi_pre, self.momentum)[..., None], th3)
@@ -511,6 +532,27 @@ class StepModel:
         return np.maximum(lower, 0.0), upper
 
 
+#: The last few gaits' step models (``step_model``): what depends only on the gait, not on the roughness.
+_MODELS: OrderedDict = OrderedDict()
+MODEL_CACHE = 8
+
+
+def step_model(biped: Biped, path: ReferencePath, friction: float = math.inf) -> StepModel:
+    """The ``StepModel`` of a gait (default gains), reused while the gait is the same: the same robot
+    parameters, path coefficients and impact angles, and friction, compared by value (a front's
+    rows, or one gait on several roughnesses, build it once). A fresh model on a miss."""
+    key = (np.asarray(biped.p, float).tobytes(), float(biped.total_mass), float(biped.robot.gravity),
+           float(biped.robot.radius), np.asarray(path.coeffs, float).tobytes(), float(path.th3_i),
+           float(path.th3_f), float(friction))
+    model = _MODELS.pop(key, None)
+    if model is None or model.biped is not biped:
+        model = StepModel(biped, path, friction)
+    _MODELS[key] = model
+    while len(_MODELS) > MODEL_CACHE:
+        _MODELS.popitem(last=False)
+    return model
+
+
 def _crest(values: np.ndarray) -> np.ndarray:
     """The largest value along the last axis of the C1 cubic through the samples (Hermite with
     central-difference slopes, one-sided at the ends: Catmull-Rom) (-inf samples: no bound there).
@@ -555,26 +597,30 @@ def _crest(values: np.ndarray) -> np.ndarray:
 
 def _transient_heights(heights: np.ndarray) -> np.ndarray:
     """The landing heights the transient is evaluated on: TRANSIENT_REFINE per height cell, the
-    nodes included (``_transient_share``) [m]."""
+    nodes among them (every TRANSIENT_REFINE-th) [m]."""
     return np.linspace(heights[0], heights[-1], TRANSIENT_REFINE * (heights.size - 1) + 1)
 
 
-def _transient_share(m: StepModel, fine, pieces, heights, std, edges) -> np.ndarray:
-    """Per state (height node j, xi cell i): the share that survives the tracking transient after
-    landing (``StepModel.transient_margins``). A state at node j stands for the landing heights its
-    hat function gathers, weighted by the normal density: the margin is evaluated on
-    TRANSIENT_REFINE heights per height cell (``fine``, ``_transient_heights``; ``pieces`` the
-    landing's numbers there) at the xi cells' edges, and the share of each (height, xi) rectangle
-    where its piecewise-linear interpolant is > 0 (``_area_positive``) is averaged with the
-    rectangle's hat-and-density weight. An area in the (h, xi) plane moves with the gait at the
-    rate the margin moves against its slopes in both h and xi; a share per sampled height would
-    jump from 0 to 1 within a cell where the margin is nearly flat in xi."""
-    share = _area_positive(m.transient_margins(pieces, edges))                      # (n_f - 1, n_xi)
+def _hat_weights(fine: np.ndarray, heights: np.ndarray, std: float, bottom: float, top: float) -> np.ndarray:
+    """Per height node j and interval of the finer heights ``fine`` (``_transient_heights``: the
+    nodes among them), the probability that a landing height node j stands for lies in that
+    interval: the integral of its hat function times the normal density over the interval (cut to
+    the window (bottom, top): outside it the landing falls), exactly (the hat is linear there),
+    normalised per node: (n_h, n_f - 1) [-]."""
+    a, b = np.clip(fine[:-1], bottom, top), np.clip(fine[1:], bottom, top)   # (n_f - 1,)
+    za, zb = a / std, b / std
+    mass = ndtr(zb) - ndtr(za)                                                # int pdf
+    first = std * (np.exp(-0.5 * za * za) - np.exp(-0.5 * zb * zb)) / math.sqrt(2.0 * math.pi)  # int h pdf
     spacing = heights[1] - heights[0]
-    point = np.clip(1.0 - np.abs(fine[None, :] - heights[:, None]) / spacing, 0.0, 1.0) \
-        * np.exp(-0.5 * (fine / std) ** 2)[None, :]                                    # (n_h, n_f)
-    weights = 0.5 * (point[:, :-1] + point[:, 1:])  # trapezoid over each fine interval
-    return (weights @ share) / weights.sum(axis=1, keepdims=True)
+    mid = 0.5 * (fine[:-1] + fine[1:])
+    side = np.sign(mid[None, :] - heights[:, None])                           # the hat's slope's sign
+    near = np.abs(mid[None, :] - heights[:, None]) < spacing                  # inside the hat's support
+    # hat_j(h) = 1 - side (h - h_j) / spacing on the interval
+    weights = np.where(near, (1.0 + side * heights[:, None] / spacing) * mass[None, :]
+                       - side / spacing * first[None, :], 0.0)
+    weights = np.maximum(weights, 0.0)
+    total = weights.sum(axis=1, keepdims=True)
+    return weights / np.where(total > 0, total, 1.0)
 
 
 def _area_positive(values: np.ndarray) -> np.ndarray:
@@ -693,12 +739,11 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     """
     if not std > 0:
         raise ValueError(f"std must be > 0, got {std}")
-    m = model if model is not None else StepModel(biped, path, friction)
+    m = model if model is not None else step_model(biped, path, friction)
     heights = std * np.linspace(-HEIGHT_SIGMAS, HEIGHT_SIGMAS, height_nodes)
     if xi_nodes % 2 == 0 or height_nodes % 2 == 0:
         raise ValueError("xi_nodes and height_nodes must be odd (xi_c and level ground are nodes)")
-    xi = xi_c * (1.0 + XI_SPAN * np.linspace(-1.0, 1.0, xi_nodes))
-    n_xi, n_h = xi.size, heights.size
+    n_xi, n_h = xi_nodes, heights.size
     top = m.trip_height
     lowest = m.lowest_landing
     # the impact at IMPACT_NODES Chebyshev points over the heights that can be landed on (held:
@@ -710,9 +755,11 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     # the landing's pieces exactly at every height the chain uses (its nodes, the transient's finer
     # heights; a polynomial through the Chebyshev nodes misses the start reaction, which turns
     # within a few mm, D400), in one batched call with the Chebyshev nodes that bound the range
-    fine = _transient_heights(heights)
-    n_c = cheb.size
-    every = m.landings(np.concatenate([cheb, np.clip(heights, lo, hi), np.clip(fine, lo, hi)]))
+    fine = _transient_heights(heights)                                            # the nodes among them
+    n_c, r = cheb.size, TRANSIENT_REFINE
+    t_fine = m.touchdown(np.clip(fine, lo, hi))
+    every = m.landings(np.concatenate([cheb, np.clip(fine, lo, hi)]),
+                       touchdown=np.concatenate([m.touchdown(cheb), t_fine]))
     impacts = every[:n_c]
     if not np.all(impacts[:, 2] > 0):  # a held impact that cannot be solved: its side of the grid falls
         keep = impacts[:, 2] > 0
@@ -720,45 +767,72 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
             return SurrogateResult(1.0, 1.0, top, 0.0)
         lo, hi = float(cheb[keep].min()), float(cheb[keep].max())
         cheb, impacts = cheb[keep], impacts[keep]
-        every = np.concatenate([impacts, m.landings(np.concatenate([np.clip(heights, lo, hi), np.clip(fine, lo, hi)]))])
+        t_fine = m.touchdown(np.clip(fine, lo, hi))
+        every = np.concatenate([impacts, m.landings(np.clip(fine, lo, hi), touchdown=t_fine)])
         n_c = cheb.size
-    pieces, fine_pieces = every[n_c:n_c + n_h], every[n_c + n_h:]                     # (n_h | n_f, LANDING_PIECES)
+    fine_pieces = every[n_c:]                                                          # (n_f, LANDING_PIECES)
     bottom, top_cut = _admissible_range(cheb, impacts[:, 3], m.friction, min(lo, 0.0), max(hi, 0.0))
     bottom, top_cut = max(bottom, lowest), min(top_cut, top)
     masses = _hat_masses(heights, std, bottom, top_cut)    # P(next height at node m, no fall at landing)
     alive = (heights >= lo - 1e-12) & (heights <= hi + 1e-12) | (masses > 0)
-    landing = np.clip(heights, lo, hi)
-    th3_new = pieces[:, 1]
-    t_td = m.touchdown(landing)
+    t_td = t_fine[::r]                                                               # at the nodes
+    # the xi grid follows the ridge: the pre-impact xi of a step from the cycle's level landing to
+    # each height, shifted so that (xi_c, 0) is a node
+    level = fine_pieces[r * (n_h // 2)]
+    start_c = m.start_xi(level[None], np.array([xi_c]), m.momentum)[0, 0]
+    row_fine = m.propagate(level[1], start_c, t_fine)
+    row_fine = row_fine + (xi_c - row_fine[r * (n_h // 2)])
+    row = row_fine[::r]
+    zeta = XI_SPAN * xi_c * np.linspace(-1.0, 1.0, n_xi)                           # offsets from the ridge
+    xi = row[:, None] + zeta[None, :]                                                # (n_h, n_xi)
     # cell edges of the xi nodes: a node stands for its cell
-    edges = np.concatenate([[xi[0] - 0.5 * (xi[1] - xi[0])], 0.5 * (xi[1:] + xi[:-1]),
-                            [xi[-1] + 0.5 * (xi[-1] - xi[-2])]])
-    # (j: height landed on, k: next height) -> the next step from th3_new[j] to t_td[k]
-    lowest_start, highest_start = m.start_bounds(th3_new[:, None], t_td[None, :], stance=stance)  # (n_h, n_h)
-    start_edges = m.start_xi(pieces, edges, m.momentum)                             # (n_h, n_xi + 1)
-    width = (start_edges[:, 1:] - start_edges[:, :-1])[:, :, None]
-    above = np.clip((start_edges[:, 1:, None] - lowest_start[:, None, :]) / width, 0.0, 1.0)  # (n_h, n_xi, n_h)
-    below = np.clip((highest_start[:, None, :] - start_edges[:, :-1, None]) / width, 0.0, 1.0)
-    # smoothstep: C1 where a bound crosses a cell's edge; the cell's share between both bounds
-    survive = above * above * (3.0 - 2.0 * above) * below * below * (3.0 - 2.0 * below)
-    if stance:  # the transient after the impact on h_j, by state cell: the share of the cell it survives
-        survive = survive * _transient_share(m, fine, fine_pieces, heights, std, edges)[:, :, None]
-    nxt = m.propagate(th3_new[:, None, None], m.start_xi(pieces, xi, m.momentum)[:, :, None], t_td[None, None, :])
-    clamped = float(np.mean((nxt[n_h // 2] < xi[0]) | (nxt[n_h // 2] > xi[-1])))
+    dz = zeta[1] - zeta[0]
+    cuts = np.concatenate([zeta - 0.5 * dz, [zeta[-1] + 0.5 * dz]])
+    edges_fine = row_fine[:, None] + cuts                                             # (n_f, n_xi + 1)
+    # (f: a height landed on, k: next height) -> the next step from th3_new(f) to t_td[k]. A state at
+    # height node j stands for the heights its hat function gathers, weighted by the density: each
+    # of the finer heights f has its own impact, start xi and bounds, and its cells' shares are
+    # averaged with those weights (at the node alone, a fall boundary between nodes moves the
+    # tail's probability by the density's change across a cell, a factor e^2 at 2-3 sigma)
+    lowest_start, highest_start = m.start_bounds(fine_pieces[:, 1][:, None], t_td[None, :], stance=stance)  # (n_f, n_h)
+    start_edges = m.start_xi(fine_pieces, edges_fine, m.momentum)                     # (n_f, n_xi + 1)
+    xi_fine = row_fine[:, None] + zeta[None, :]                                       # (n_f, n_xi)
+    # the share of each (fine interval, xi cell) rectangle where the stance reaches t_td[k]: the
+    # area where the piecewise-linear interpolants of both margins (start xi above the lowest start,
+    # below the highest) are positive (``_area_positive``; a share per sampled height would make a
+    # fall boundary between the finer heights a step of one interval's probability)
+    large = 1e3 * xi_c  # an absent upper bound (inf): a margin as good as any
+    low = _area_positive(np.moveaxis(start_edges[:, :, None] - lowest_start[:, None, :], 2, 0))      # (n_h, n_f - 1, n_xi)
+    high = _area_positive(np.moveaxis(np.minimum(highest_start[:, None, :] - start_edges[:, :, None], large), 2, 0))
+    share = np.moveaxis(low * high, 0, 2) * ((xi_fine[:-1] > 0) & (xi_fine[1:] > 0))[:, :, None]  # (n_f - 1, n_xi, n_h)
+    if stance:  # the transient after the impact: the share of each (height, xi) rectangle it survives
+        share = share * _area_positive(m.transient_margins(fine_pieces, edges_fine))[:, :, None]
+    # per (node j, fine interval): its weight among the heights node j stands for
+    weight_j = _hat_weights(fine, heights, std, bottom, top_cut) * alive[:, None]     # (n_h, n_f - 1)
+    # the next pre-impact xi from each finer height: where its mass goes depends on it, not only on
+    # whether it survives (after a deep landing the next step starts further back); an interval's
+    # surviving mass goes half from each of its ends
+    nxt = m.propagate(fine_pieces[:, 1][:, None, None], m.start_xi(fine_pieces, xi_fine, m.momentum)[:, :, None],
+                      t_td[None, None, :])                                              # (n_f, n_xi, n_h)
+    first, last = xi[:, 0][None, :], xi[:, -1][None, :]
+    clamped = float(np.mean((nxt[r * (n_h // 2)] < first) | (nxt[r * (n_h // 2)] > last)))
     # each next xi shared between three xi nodes by quadratic B-spline weights (C1 in xi, so the
     # MFPT has a continuous gradient; hat functions would kink it wherever a next xi crosses a node)
-    spacing = xi[1] - xi[0]
-    broken = ~(np.isfinite(nxt) & np.isfinite(survive))  # overflowed closed forms: falls
-    nxt, survive = np.where(broken, xi[0], nxt), np.where(broken, 0.0, survive)
-    u = np.clip((nxt - xi[0]) / spacing, 0.0, n_xi - 1.0)
+    broken = ~np.isfinite(nxt)  # overflowed closed forms: falls
+    nxt = np.where(broken, first[None], nxt)
+    share = np.where(np.isfinite(share) & ~broken[:-1] & ~broken[1:], share, 0.0)
+    u = np.clip((nxt - first[None]) / dz, 0.0, n_xi - 1.0)
     centre = np.clip(np.floor(u + 0.5).astype(int), 0, n_xi - 1)
     f = u + 0.5 - np.floor(u + 0.5)
     spline = ((centre - 1, 0.5 * (1.0 - f) ** 2), (centre, 0.5 * (1.0 + 2.0 * f * (1.0 - f))), (centre + 1, 0.5 * f * f))
-    mass = masses[None, None, :] * survive * alive[:, None, None]                  # (n_h, n_xi, n_h)
-    jj, ii, kk = np.meshgrid(np.arange(n_h), np.arange(n_xi), np.arange(n_h), indexing="ij")
-    rows = np.concatenate([(ii * n_h + jj).ravel()] * 3)
-    cols = np.concatenate([(np.clip(node, 0, n_xi - 1) * n_h + kk).ravel() for node, _ in spline])
-    data = np.concatenate([(mass * weight).ravel() for _, weight in spline])
+    jj, ff = np.nonzero(weight_j)                                                     # (node, interval) pairs
+    mass = 0.5 * weight_j[jj, ff][:, None, None] * share[ff] * masses[None, None, :]  # (pairs, n_xi, n_h)
+    ii, kk = np.meshgrid(np.arange(n_xi), np.arange(n_h), indexing="ij")
+    rows = np.broadcast_to(ii[None] * n_h + jj[:, None, None], mass.shape).ravel()
+    rows = np.concatenate([rows] * 6)
+    cols = np.concatenate([(np.clip(node[ff + end], 0, n_xi - 1) * n_h + kk[None]).ravel()
+                           for end in (0, 1) for node, _ in spline])
+    data = np.concatenate([(mass * weight[ff + end]).ravel() for end in (0, 1) for _, weight in spline])
     n = n_xi * n_h
     Q = sparse.csc_matrix((data, (rows, cols)), shape=(n, n))  # duplicates are summed
     steps = spsolve(sparse.identity(n, format="csc") - Q, np.ones(n))

@@ -256,8 +256,8 @@ def test_touchdown_is_where_the_foot_comes_down_to_the_ground():
 
 def test_area_share_is_the_interpolants_area():
     """The share of a rectangle where the piecewise-linear interpolant (two triangles) is positive,
-    in closed form, against counting a fine grid of points in it; and it moves continuously as the
-    values cross zero (no 0/1 switch)."""
+    in closed form, against counting a fine grid of points in it (also with a weight linear across
+    it); and it moves continuously as the values cross zero (no 0/1 switch)."""
     from arcstudy.analysis.mfpt_surrogate import _area_positive
 
     rng = np.random.default_rng(4)
@@ -268,6 +268,11 @@ def test_area_share_is_the_interpolants_area():
         f = np.where(lower, a + (b - a) * s + (c - a) * t, d + (c - d) * (1 - s) + (b - d) * (1 - t))
         closed = float(_area_positive(np.array([[a, c], [b, d]]))[0, 0])
         assert closed == pytest.approx(np.mean(f > 0), abs=5e-3)
+        # weighted along the first axis by 1 + kappa (2 s - 1): a density that changes across it
+        kappa = rng.uniform(-1.0, 1.0)
+        weight = 1.0 + kappa * (2.0 * s - 1.0)
+        weighted = float(_area_positive(np.array([[a, c], [b, d]]), kappa)[0, 0])
+        assert weighted == pytest.approx(np.sum(weight * (f > 0)) / np.sum(weight), abs=5e-3)
     shifts = np.linspace(-1.0, 1.0, 401)
     shares = np.array([float(_area_positive(np.array([[0.3, -0.2], [0.1, -0.4]]) + x)[0, 0]) for x in shifts])
     assert shares[0] == 0.0 and shares[-1] == 1.0
@@ -337,12 +342,12 @@ def test_hat_weights_are_the_hats_probability_per_interval():
 def test_default_grid_converges_where_the_tail_decides():
     """R = 0 on sigma = 8 mm: rare rock-backs after deep landings decide the MFPT (~37 steps; Monte
     Carlo 34 [26, 45] in 50 walks, bench.json). The default grid is measured against the same model
-    on a grid 8 x finer in xi, 2 x in height and 5/3 x in the landing heights per cell (the
-    model's own limit there to 2 %: 241 x 17 and 121 x 33 nodes move it by < 1 %). A grid fixed in
-    xi around xi_c gave 0.36 of it (13.5, D401); R = 0.5 on sigma = 1 cm stays where it was."""
+    on a grid 7 x finer in xi, 2 x in height and 5/4 x in the landing heights per cell (the model's
+    own limit there to 1 %: 121 x 33 nodes move it by < 1 %). A grid fixed in xi around xi_c gave
+    0.36 of it (13.5, D401); the default now 0.91 (D430). R = 0.5 on sigma = 1 cm: 1.00."""
     from arcstudy.analysis import mfpt_surrogate as ms
 
-    for radius, std, lowest in ((0.0, 0.008, 0.80), (0.5, 0.010, 0.95)):
+    for radius, std, lowest in ((0.0, 0.008, 0.85), (0.5, 0.010, 0.95)):
         g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)
         default = surrogate_mfpt(g.biped, g.path, g.map.xi_c, std).mfpt
         refine, ms.TRANSIENT_REFINE = ms.TRANSIENT_REFINE, 5

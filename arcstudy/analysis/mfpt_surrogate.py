@@ -79,7 +79,7 @@ EXTENSION = 0.6
 #: State heights on +-HEIGHT_SIGMAS standard deviations [-].
 HEIGHT_SIGMAS = 4.0
 #: Defaults of the grid: xi nodes (around xi_c) and height nodes (odd: 0 is one) [-].
-XI_NODES, HEIGHT_NODES = 15, 9
+XI_NODES, HEIGHT_NODES = 17, 9
 #: Samples of the stance over which the crest (where xi is lowest) is found [-].
 CREST_POINTS = 41
 #: Chebyshev heights over the height grid whose impacts bound the range that can be landed on and
@@ -91,7 +91,7 @@ IMPACT_NODES = 9
 TRANSIENT_TIME, TRANSIENT_POINTS = 8.0, 21
 #: A state's landing (its impact, start xi, stance bounds, transient and next xi) is evaluated on
 #: this many landing heights per height cell of the chain (D430) [-].
-TRANSIENT_REFINE = 3
+TRANSIENT_REFINE = 4
 #: Newton steps of the touchdown's th3 from the sampled branch (quadratic: to round-off) [-].
 TOUCHDOWN_NEWTON = 5
 #: Numbers per landing height of ``StepModel.landing`` [-].
@@ -159,8 +159,11 @@ class StepModel:
         second = CubicSpline(ascending, np.concatenate([integrand[:, None], reaction.reshape(-1, 4)], axis=1))
         W = PPoly.construct_fast(second.c[..., 0], second.x).antiderivative()
         W_i = W(path.th3_i)
-        self._G = lambda x: G(x) - G0
-        self._W = lambda x: W(x) - W_i
+        # G and W in one piecewise polynomial (the same knots), both from 0 at th3_i
+        self._GW = PPoly.construct_fast(np.stack([G.c, W.c], axis=-1), G.x)
+        self._GW.c[-1] -= np.array([G0, W_i])
+        self._G = lambda x: self._GW(x)[..., 0]
+        self._W = lambda x: self._GW(x)[..., 1]
         self._reaction = PPoly.construct_fast(second.c[..., 1:].reshape(second.c.shape[:2] + (2, 2)), second.x)
         #: (constraints, 2): each limit's weights on (R_x, R_y): R_y, mu R_y - R_x, mu R_y + R_x >= 0
         self._load = np.array([[0.0, 1.0]] + ([[-1.0, friction], [1.0, friction]] if math.isfinite(friction) else []))
@@ -490,9 +493,9 @@ class StepModel:
 
     def propagate(self, t0, xi0, t):
         """xi at th3 = t from xi0 at th3 = t0 along the zero dynamics (broadcasting)."""
-        G0, Gt = self._G(t0), self._G(t)
+        (G0, W0), (Gt, Wt) = np.moveaxis(self._GW(t0), -1, 0), np.moveaxis(self._GW(t), -1, 0)
         with np.errstate(over="ignore", invalid="ignore"):  # far outside the step: a fall anyway
-            return np.exp(2.0 * (Gt - G0)) * xi0 + np.exp(2.0 * Gt) * (self._W(t) - self._W(t0))
+            return np.exp(2.0 * (Gt - G0)) * xi0 + np.exp(2.0 * Gt) * (Wt - W0)
 
     def critical_start(self, t0: np.ndarray, t_end: np.ndarray) -> np.ndarray:
         """Smallest xi at th3 = t0 that reaches th3 = t_end without xi reaching 0 (broadcasting
@@ -513,10 +516,11 @@ class StepModel:
         t0, t_end = np.broadcast_arrays(np.asarray(t0, float), np.asarray(t_end, float))
         u = np.linspace(0.0, 1.0, CREST_POINTS)
         t = t_end[..., None] + (t0 - t_end)[..., None] * u
-        G0 = self._G(t0)[..., None]
+        start, along = self._GW(t0)[..., None, :], self._GW(t)
+        G0, W0, Gt, Wt = start[..., 0], start[..., 1], along[..., 0], along[..., 1]
         with np.errstate(over="ignore", invalid="ignore"):
-            A = np.exp(2.0 * (self._G(t) - G0))             # d xi(t) / d xi0
-            B = np.exp(2.0 * self._G(t)) * (self._W(t) - self._W(t0)[..., None])
+            A = np.exp(2.0 * (Gt - G0))                      # d xi(t) / d xi0
+            B = np.exp(2.0 * Gt) * (Wt - W0)
             lower = _crest(-B / A)                         # xi(t) >= 0
             upper = np.full(t0.shape, np.inf)
             if stance:  # on every other sample: the path's reaction varies slowly along the step
@@ -605,43 +609,100 @@ def _hat_weights(fine: np.ndarray, heights: np.ndarray, std: float, bottom: floa
     """Per height node j and interval of the finer heights ``fine`` (``_transient_heights``: the
     nodes among them), the probability that a landing height node j stands for lies in that
     interval: the integral of its hat function times the normal density over the interval (cut to
-    the window (bottom, top): outside it the landing falls), exactly (the hat is linear there),
-    normalised per node: (n_h, n_f - 1) [-]."""
-    a, b = np.clip(fine[:-1], bottom, top), np.clip(fine[1:], bottom, top)   # (n_f - 1,)
+    the window (bottom, top): outside it the landing falls), exactly, normalised per node:
+    (n_h, n_f - 1) [-] (``_hat_moments`` summed over the interval's ends)."""
+    return _hat_moments(fine, heights, std, bottom, top).sum(axis=-1)
+
+
+def _hat_moments(fine: np.ndarray, heights: np.ndarray, std: float, bottom: float, top: float) -> np.ndarray:
+    """``_hat_weights`` split between each interval's two ends by the linear interpolation weights
+    (1 - s, s), s the position in the interval: the integrals of hat x density x (1 - s) and x s,
+    exactly (a quadratic in h times the normal density: its moments 0, 1, 2 in closed form),
+    normalised per node: (n_h, n_f - 1, 2) [-]. What goes to each end is the mass of a quantity
+    interpolated linearly between the ends; their difference is the density's slope across it."""
+    x0, x1 = fine[:-1], fine[1:]
+    a, b = np.clip(x0, bottom, top), np.clip(x1, bottom, top)                 # (n_f - 1,)
     za, zb = a / std, b / std
-    mass = ndtr(zb) - ndtr(za)                                                # int pdf
-    first = std * (np.exp(-0.5 * za * za) - np.exp(-0.5 * zb * zb)) / math.sqrt(2.0 * math.pi)  # int h pdf
+    pa, pb = np.exp(-0.5 * za * za) / math.sqrt(2.0 * math.pi), np.exp(-0.5 * zb * zb) / math.sqrt(2.0 * math.pi)
+    m0 = ndtr(zb) - ndtr(za)                                                  # int pdf
+    m1 = std * (pa - pb)                                                      # int h pdf
+    m2 = std * std * (m0 - (zb * pb - za * pa))                               # int h^2 pdf
     spacing = heights[1] - heights[0]
-    mid = 0.5 * (fine[:-1] + fine[1:])
+    mid = 0.5 * (x0 + x1)
     side = np.sign(mid[None, :] - heights[:, None])                           # the hat's slope's sign
     near = np.abs(mid[None, :] - heights[:, None]) < spacing                  # inside the hat's support
-    # hat_j(h) = 1 - side (h - h_j) / spacing on the interval
-    weights = np.where(near, (1.0 + side * heights[:, None] / spacing) * mass[None, :]
-                       - side / spacing * first[None, :], 0.0)
-    weights = np.maximum(weights, 0.0)
-    total = weights.sum(axis=1, keepdims=True)
-    return weights / np.where(total > 0, total, 1.0)
+    # hat_j(h) = c0 + c1 h on the interval; the ends' weights (x1 - h) / w and (h - x0) / w
+    c0, c1 = 1.0 + side * heights[:, None] / spacing, -side / spacing         # (n_h, n_f - 1)
+    w = x1 - x0
+
+    def moment(e0, e1):  # int (c0 + c1 h)(e0 + e1 h) pdf dh
+        return c0 * e0 * m0 + (c0 * e1 + c1 * e0) * m1 + c1 * e1 * m2
+
+    ends = np.stack([moment(x1 / w, -1.0 / w), moment(-x0 / w, 1.0 / w)], axis=-1)  # (n_h, n_f - 1, 2)
+    ends = np.where(near[..., None], np.maximum(ends, 0.0), 0.0)
+    total = ends.sum(axis=(1, 2))[:, None, None]
+    return ends / np.where(total > 0, total, 1.0)
 
 
-def _area_positive(values: np.ndarray) -> np.ndarray:
+def _area_positive(values: np.ndarray, kappa=None) -> np.ndarray:
     """Per rectangle between consecutive entries along both last axes, the share of its area where
     the piecewise-linear interpolant of ``values`` (two triangles per rectangle) is > 0:
     (..., n - 1, m - 1). On a triangle with vertex values s0 <= s1 <= s2 it is s2^2 / ((s2 - s0)
     (s2 - s1)) when only s2 is positive and 1 - s0^2 / ((s1 - s0) (s2 - s0)) when only s0 is not;
     C1 in the values (its derivative, the zero line's length inside, vanishes as the line leaves
-    through a vertex), so no smoothstep is needed. NaN values count as failing."""
+    through a vertex), so no smoothstep is needed. NaN values count as failing.
+
+    With ``kappa`` (broadcasting against the result) the share is weighted by 1 + kappa (2 s - 1)
+    along the first of the two axes (s in [0, 1] across the rectangle; |kappa| <= 1): a density
+    that changes across it. A linear weight integrates over each piece as its area times the
+    weight at its centroid, so this stays closed-form."""
     v = np.where(np.isfinite(values), values, -1.0)
     a, b, c, d = v[..., :-1, :-1], v[..., 1:, :-1], v[..., :-1, 1:], v[..., 1:, 1:]
-    return 0.5 * (_triangle_positive(np.stack([a, b, c], -1)) + _triangle_positive(np.stack([d, b, c], -1)))
+    lowest = np.minimum(np.minimum(a, b), np.minimum(c, d))
+    highest = np.maximum(np.maximum(a, b), np.maximum(c, d))
+    out = (lowest > 0).astype(float)  # wholly positive: 1 (the weight's mean), wholly not: 0
+    mixed = np.nonzero((lowest <= 0) & (highest > 0))  # only these need the triangles
+    if mixed[0].size == 0:
+        return out
+    a, b, c, d = a[mixed], b[mixed], c[mixed], d[mixed]
+    if kappa is None:
+        out[mixed] = 0.5 * (_triangle_positive(a, b, c) + _triangle_positive(d, b, c))
+        return out
+    k = np.broadcast_to(kappa, out.shape)[mixed]
+    # corners' positions along the weighted axis: (a, b, c) at s = 0, 1, 0 and (d, b, c) at 1, 1, 0
+    zero, one = np.zeros_like(a), np.ones_like(a)
+    out[mixed] = 0.5 * (_triangle_positive(a, b, c, (zero, one, zero), k)
+                        + _triangle_positive(d, b, c, (one, one, zero), k))
+    return out
 
 
-def _triangle_positive(corners: np.ndarray) -> np.ndarray:
-    """Share of a triangle where the linear interpolant of its corner values (last axis, 3) is > 0."""
-    s0, s1, s2 = np.moveaxis(np.sort(corners, axis=-1), -1, 0)
+def _triangle_positive(x, y, z, position=None, kappa=None) -> np.ndarray:
+    """Share of a triangle where the linear interpolant of its corner values x, y, z is > 0; with
+    the corners' ``position`` s and ``kappa``, weighted by 1 + kappa (2 s - 1) (``_area_positive``),
+    per the triangle's area. The corners are sorted by a three-element network (values and
+    positions together)."""
+    p = position if position is not None else (x, y, z)  # positions ride along (unused without kappa)
+    s0, s1, s2, p0, p1, p2 = x, y, z, *p
+
+    def swap(u, v, pu, pv):
+        keep = u <= v
+        return np.where(keep, u, v), np.where(keep, v, u), np.where(keep, pu, pv), np.where(keep, pv, pu)
+
+    s0, s1, p0, p1 = swap(s0, s1, p0, p1)
+    s1, s2, p1, p2 = swap(s1, s2, p1, p2)
+    s0, s1, p0, p1 = swap(s0, s1, p0, p1)
     with np.errstate(invalid="ignore", divide="ignore"):
         one = s2 * s2 / ((s2 - s0) * (s2 - s1))           # only s2 > 0
-        two = 1.0 - s0 * s0 / ((s1 - s0) * (s2 - s0))     # only s0 <= 0
-    return np.where(s0 > 0, 1.0, np.where(s2 <= 0, 0.0, np.where(s1 <= 0, one, two)))
+        gone = s0 * s0 / ((s1 - s0) * (s2 - s0))          # only s0 <= 0: the negative corner's triangle
+        if position is None:
+            return np.where(s0 > 0, 1.0, np.where(s2 <= 0, 0.0, np.where(s1 <= 0, one, 1.0 - gone)))
+        whole = 1.0 + kappa * (2.0 * (p0 + p1 + p2) / 3.0 - 1.0)
+        # the positive corner's triangle: s2's corner and the zeros on its two edges; the negative one's
+        top = p2 + ((p0 - p2) * s2 / (s2 - s0) + (p1 - p2) * s2 / (s2 - s1)) / 3.0
+        low = p0 + ((p1 - p0) * s0 / (s0 - s1) + (p2 - p0) * s0 / (s0 - s2)) / 3.0
+        one = one * (1.0 + kappa * (2.0 * top - 1.0))
+        two = whole - gone * (1.0 + kappa * (2.0 * low - 1.0))
+    return np.where(s0 > 0, whole, np.where(s2 <= 0, 0.0, np.where(s1 <= 0, one, two)))
 
 
 def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -802,16 +863,25 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     # below the highest) are positive (``_area_positive``; a share per sampled height would make a
     # fall boundary between the finer heights a step of one interval's probability)
     large = 1e3 * xi_c  # an absent upper bound (inf): a margin as good as any
-    low = _area_positive(np.moveaxis(start_edges[:, :, None] - lowest_start[:, None, :], 2, 0))      # (n_h, n_f - 1, n_xi)
-    high = _area_positive(np.moveaxis(np.minimum(highest_start[:, None, :] - start_edges[:, :, None], large), 2, 0))
-    share = np.moveaxis(low * high, 0, 2) * ((xi_fine[:-1] > 0) & (xi_fine[1:] > 0))[:, :, None]  # (n_f - 1, n_xi, n_h)
+    # per (node j, fine interval) pair: the interval's probability among the heights node j stands
+    # for, and how it leans across the interval (the density and the hat change across it: kappa
+    # weights the area shares, and the ends' split where the surviving mass goes from)
+    moments = _hat_moments(fine, heights, std, bottom, top_cut) * alive[:, None, None]    # (n_h, n_f - 1, 2)
+    jj, ff = np.nonzero(moments.sum(axis=-1) > 0)                                    # (node, interval) pairs
+    ends = moments[jj, ff]                                                            # (pairs, 2)
+    weight = ends.sum(axis=-1)
+    kappa = np.clip(3.0 * (ends[:, 1] - ends[:, 0]) / weight, -1.0, 1.0)[:, None, None, None]
+    pair = np.stack([ff, ff + 1], axis=1)                                             # (pairs, 2) fine heights
+    low_margin = np.moveaxis((start_edges[:, :, None] - lowest_start[:, None, :])[pair], 3, 1)  # (pairs, n_h, 2, n_xi + 1)
+    high_margin = np.moveaxis(np.minimum(highest_start[:, None, :] - start_edges[:, :, None], large)[pair], 3, 1)
+    share = (_area_positive(low_margin, kappa) * _area_positive(high_margin, kappa))[:, :, 0, :]  # (pairs, n_h, n_xi)
+    share = np.swapaxes(share, 1, 2) * ((xi_fine[ff] > 0) & (xi_fine[ff + 1] > 0))[:, :, None]   # (pairs, n_xi, n_h)
     if stance:  # the transient after the impact: the share of each (height, xi) rectangle it survives
-        share = share * _area_positive(m.transient_margins(fine_pieces, edges_fine))[:, :, None]
-    # per (node j, fine interval): its weight among the heights node j stands for
-    weight_j = _hat_weights(fine, heights, std, bottom, top_cut) * alive[:, None]     # (n_h, n_f - 1)
+        margins = m.transient_margins(fine_pieces, edges_fine)                        # (n_f, n_xi + 1)
+        share = share * _area_positive(margins[pair], kappa[:, 0])[:, 0, :, None]
     # the next pre-impact xi from each finer height: where its mass goes depends on it, not only on
     # whether it survives (after a deep landing the next step starts further back); an interval's
-    # surviving mass goes half from each of its ends
+    # surviving mass goes from its two ends in the proportions of ``ends``
     nxt = m.propagate(fine_pieces[:, 1][:, None, None], m.start_xi(fine_pieces, xi_fine, m.momentum)[:, :, None],
                       t_td[None, None, :])                                              # (n_f, n_xi, n_h)
     first, last = xi[:, 0][None, :], xi[:, -1][None, :]
@@ -820,19 +890,19 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     # MFPT has a continuous gradient; hat functions would kink it wherever a next xi crosses a node)
     broken = ~np.isfinite(nxt)  # overflowed closed forms: falls
     nxt = np.where(broken, first[None], nxt)
-    share = np.where(np.isfinite(share) & ~broken[:-1] & ~broken[1:], share, 0.0)
+    share = np.where(np.isfinite(share) & ~broken[ff] & ~broken[ff + 1], share, 0.0)
     u = np.clip((nxt - first[None]) / dz, 0.0, n_xi - 1.0)
     centre = np.clip(np.floor(u + 0.5).astype(int), 0, n_xi - 1)
     f = u + 0.5 - np.floor(u + 0.5)
     spline = ((centre - 1, 0.5 * (1.0 - f) ** 2), (centre, 0.5 * (1.0 + 2.0 * f * (1.0 - f))), (centre + 1, 0.5 * f * f))
-    jj, ff = np.nonzero(weight_j)                                                     # (node, interval) pairs
-    mass = 0.5 * weight_j[jj, ff][:, None, None] * share[ff] * masses[None, None, :]  # (pairs, n_xi, n_h)
+    mass = share * masses[None, None, :]                                              # (pairs, n_xi, n_h)
     ii, kk = np.meshgrid(np.arange(n_xi), np.arange(n_h), indexing="ij")
     rows = np.broadcast_to(ii[None] * n_h + jj[:, None, None], mass.shape).ravel()
     rows = np.concatenate([rows] * 6)
     cols = np.concatenate([(np.clip(node[ff + end], 0, n_xi - 1) * n_h + kk[None]).ravel()
                            for end in (0, 1) for node, _ in spline])
-    data = np.concatenate([(mass * weight[ff + end]).ravel() for end in (0, 1) for _, weight in spline])
+    data = np.concatenate([(mass * ends[:, end, None, None] * spline_weight[ff + end]).ravel()
+                           for end in (0, 1) for _, spline_weight in spline])
     n = n_xi * n_h
     Q = sparse.csc_matrix((data, (rows, cols)), shape=(n, n))  # duplicates are summed
     steps = spsolve(sparse.identity(n, format="csc") - Q, np.ones(n))

@@ -32,7 +32,7 @@ out within the step):
   after the impact included, is a lift-off or a slip, as the simulator sees it (``transient_margins``):
   the failure modes Monte Carlo finds along the stance, most of them within 0.1 s of a step up.
 - **Chain.** States (xi_pre, h): the pre-impact xi and the height about to be landed on, on a grid
-  that follows the ridge (h on +-4 sigma; at each height xi on the ridge, the pre-impact xi of one
+  that follows the ridge (h on +-4 sigma cut to the landable heights; at each height xi on the ridge, the pre-impact xi of one
   step from the cycle down or up to h, +- XI_SPAN xi_c: the state's xi is mostly set by the height
   it lands on, and a grid fixed in xi smeared it across the rock-back edge and clamped it at the
   grid's ends, D430). The next height's probability is shared between the height nodes by hat
@@ -602,7 +602,9 @@ def _crest(values: np.ndarray) -> np.ndarray:
 def _transient_heights(heights: np.ndarray) -> np.ndarray:
     """The landing heights the transient is evaluated on: TRANSIENT_REFINE per height cell, the
     nodes among them (every TRANSIENT_REFINE-th) [m]."""
-    return np.linspace(heights[0], heights[-1], TRANSIENT_REFINE * (heights.size - 1) + 1)
+    steps = np.arange(TRANSIENT_REFINE) / TRANSIENT_REFINE
+    inner = heights[:-1, None] + np.diff(heights)[:, None] * steps[None, :]
+    return np.concatenate([inner.ravel(), heights[-1:]])
 
 
 def _hat_weights(fine: np.ndarray, heights: np.ndarray, std: float, bottom: float, top: float) -> np.ndarray:
@@ -627,9 +629,11 @@ def _hat_moments(fine: np.ndarray, heights: np.ndarray, std: float, bottom: floa
     m0 = ndtr(zb) - ndtr(za)                                                  # int pdf
     m1 = std * (pa - pb)                                                      # int h pdf
     m2 = std * std * (m0 - (zb * pb - za * pa))                               # int h^2 pdf
-    spacing = heights[1] - heights[0]
+    gaps = np.diff(heights)
+    left, right = np.concatenate([[np.inf], gaps]), np.concatenate([gaps, [np.inf]])   # each hat's half-widths
     mid = 0.5 * (x0 + x1)
     side = np.sign(mid[None, :] - heights[:, None])                           # the hat's slope's sign
+    spacing = np.where(side > 0, right[:, None], left[:, None])
     near = np.abs(mid[None, :] - heights[:, None]) < spacing                  # inside the hat's support
     # hat_j(h) = c0 + c1 h on the interval; the ends' weights (x1 - h) / w and (h - x0) / w
     c0, c1 = 1.0 + side * heights[:, None] / spacing, -side / spacing         # (n_h, n_f - 1)
@@ -801,7 +805,16 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     if not std > 0:
         raise ValueError(f"std must be > 0, got {std}")
     m = model if model is not None else step_model(biped, path, friction)
-    heights = std * np.linspace(-HEIGHT_SIGMAS, HEIGHT_SIGMAS, height_nodes)
+    # heights on +-HEIGHT_SIGMAS sigma, but not past the lowest landing and the trip height, beyond
+    # which every landing falls (at sigma = 2 cm 4 sigma is 8 cm, and 6 of 9 nodes lay there): the
+    # nodes uniform on each side of 0 (a node)
+    half = np.linspace(0.0, 1.0, height_nodes // 2 + 1)
+    below = min(HEIGHT_SIGMAS * std, -m.lowest_landing)
+    above = min(HEIGHT_SIGMAS * std, m.trip_height)
+    if below > 0 and above > 0:
+        heights = np.concatenate([-below * half[::-1], above * half[1:]])
+    else:  # level ground cannot be landed on: nothing walks (below)
+        heights = std * np.linspace(-HEIGHT_SIGMAS, HEIGHT_SIGMAS, height_nodes)
     if xi_nodes % 2 == 0 or height_nodes % 2 == 0:
         raise ValueError("xi_nodes and height_nodes must be odd (xi_c and level ground are nodes)")
     n_xi, n_h = xi_nodes, heights.size

@@ -917,7 +917,10 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     data = np.concatenate([(mass * ends[:, end, None, None] * spline_weight[ff + end]).ravel()
                            for end in (0, 1) for _, spline_weight in spline])
     n = n_xi * n_h
-    Q = sparse.csc_matrix((data, (rows, cols)), shape=(n, n))  # duplicates are summed
+    if n <= 1000:  # duplicates summed first (one bincount; the sparse constructor sorts every one)
+        Q = sparse.csc_matrix(np.bincount(rows * n + cols, weights=data, minlength=n * n).reshape(n, n))
+    else:  # a fine grid: a dense n x n would not fit
+        Q = sparse.csc_matrix((data, (rows, cols)), shape=(n, n))  # duplicates are summed
     steps = spsolve(sparse.identity(n, format="csc") - Q, np.ones(n))
     start_weights = np.zeros((n_xi, n_h))
     start_weights[(xi_nodes - 1) // 2, n_h // 2] = 1.0  # xi_c is the middle node

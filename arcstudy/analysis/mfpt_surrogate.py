@@ -44,8 +44,9 @@ out within the step):
   the exact probability of that interval under the hat (``_hat_weights``). MFPT = (I - Q)^-1 1
   from (xi_c, 0).
 
-Every piece is a smooth function of the gait's parameters at a fixed grid, so the MFPT is
-continuous in them and differentiable between the grid's hat-function kinks, and it costs a few
+Every piece is a smooth function of the gait's parameters, and so is the grid (the ridge, the
+landable range: it moves with the gait, D430), so the MFPT is continuous in them and
+differentiable but where 4 sigma equals the trip or lowest landing height, and it costs a few
 milliseconds. What it leaves out (tested against the landed chain and Monte Carlo, D143, D240,
 D401): the transient's effect on xi beyond first order in the errors (``start_xi``), on the
 reaction through th3(t), scuffing at mid-swing.

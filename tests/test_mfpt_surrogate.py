@@ -356,3 +356,19 @@ def test_default_grid_converges_where_the_tail_decides():
         finally:
             ms.TRANSIENT_REFINE = refine
         assert lowest * fine <= default <= 1.05 * fine, (radius, default, fine)
+
+
+def test_step_model_is_reused_only_for_the_same_gait():
+    """``step_model`` reuses a gait's model (the same robot, path and friction, by value) and builds
+    another when any of them changes; the MFPT from a reused model is the fresh model's, exactly."""
+    from arcstudy.analysis.mfpt_surrogate import step_model
+
+    g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+    first = step_model(g.biped, g.path)
+    assert step_model(g.biped, g.path) is first
+    assert step_model(g.biped, g.path, 0.6) is not first
+    other = prepare(RobotParams(radius=0.5), GaitParams().replace(stance_extension=GaitParams().stance_extension + 1e-3))
+    assert step_model(other.biped, other.path) is not first
+    reused = surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.01).mfpt
+    fresh = surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.01, model=StepModel(g.biped, g.path)).mfpt
+    assert reused == fresh

@@ -107,13 +107,12 @@ def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "D390, D401: with the smooth surrogate and the rolling contact's term in the transient's start "
-    "xi (D400) the optimiser does not meet every N at R = 0.25 on 2 mm within 30 iterations (the "
-    "measured violations are in D390 and D401): the front this test checks has points missing"))
 def test_front_is_monotone_at_the_paper_robots_small_radius():
     """R = 0.25 m, the paper's robot at mu = 0.6: the radius where 30 iterations left the N = 10
-    point dearer than N = 100's. Every point that meets its N costs no less than the one before."""
+    point dearer than N = 100's. Every point that meets its N costs no less than the one before.
+    (A strict xfail from D390 to D431: 30 iterations did not meet every N; with D430's surrogate on
+    main's D440-D451 both points are met. Which points 30 iterations meet moves with round-off,
+    D431.)"""
     options = OptimizeOptions(friction=0.6, clearance=0.01, xi_c=16.27, starts=1, simulate=False,
                               require=RequireOptions(mfpt=(10.0, 100.0), height_std=0.002, runs=3, max_steps=40,
                                                      max_iterations=30))

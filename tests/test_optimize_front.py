@@ -140,3 +140,41 @@ def test_infeasible_front_rows_are_a_result_not_failed_points():
     assert "not_monotone" in text and "infeasible" not in text
     # elsewhere an infeasible row is still a failure
     assert "infeasible" in _failures(spec, {"optimize": front.iloc[1:2]}, {})
+
+
+def test_front_points_share_each_designs_mfpt(monkeypatch):
+    """Two front points (N = 10 and N = 1000) see the same designs: each design's surrogate chain is
+    solved once, and what they see differs only in the MFPT row, by the required MFPTs' ratio in
+    decades; a problem with the cache gives the same evaluation as one without it."""
+    import numpy as np
+
+    from arcstudy.analysis import optimize as opt
+    from arcstudy.analysis.optimize import MFPT_SCALE, GaitProblem, Limits
+
+    calls = []
+    real = opt.surrogate_mfpt
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(opt, "surrogate_mfpt", counted)
+    free = ("stance_extension", "swing_retraction")
+    shared: dict = {}
+    low, high = (GaitProblem(RobotParams(radius=0.5), GaitParams(), free, "positive_work",
+                             Limits(friction=0.6, mfpt=n, height_std=0.01), mfpt_cache=shared)
+                 for n in (10.0, 1000.0))
+    z = np.array([0.6, 0.4])
+    a, b = low.evaluate(z), high.evaluate(z)
+    assert len(calls) == 2  # the start design (once for both problems) and z
+    row = a.groups.index("mfpt")
+    assert b.ineq[row] == pytest.approx(a.ineq[row] - 2.0 / MFPT_SCALE, abs=1e-12)
+    others = np.arange(a.ineq.size) != row
+    assert np.array_equal(a.ineq[others], b.ineq[others]) and np.array_equal(a.eq, b.eq)
+    alone = GaitProblem(RobotParams(radius=0.5), GaitParams(), free, "positive_work",
+                        Limits(friction=0.6, mfpt=1000.0, height_std=0.01)).evaluate(z)
+    assert np.array_equal(alone.ineq, b.ineq) and alone.objective == b.objective
+    # another roughness is another MFPT: not taken from the cache
+    GaitProblem(RobotParams(radius=0.5), GaitParams(), free, "positive_work",
+                Limits(friction=0.6, mfpt=10.0, height_std=0.02), mfpt_cache=shared).evaluate(z)
+    assert len(calls) == 2 + 2 + 2

@@ -211,10 +211,16 @@ class GaitProblem:
         The motors of the ``electrical`` objective (required for it).
     regeneration : float
         Efficiency crediting negative work in the ``positive_work`` objective [-].
+    mfpt_cache : dict, optional
+        The surrogate MFPT of each design evaluated, shared by problems that differ only in the
+        required MFPT (a front's points: a design's MFPT does not depend on what is required of it,
+        and each point starts where its neighbour ended, at a design and difference steps already
+        evaluated). Keyed by the design and everything else the MFPT depends on.
     """
 
     def __init__(self, robot: RobotParams, gait: GaitParams, free, objective: str, limits: Limits,
-                 degree: int = 4, external_objective=None, actuators=None, regeneration: float = 0.0):
+                 degree: int = 4, external_objective=None, actuators=None, regeneration: float = 0.0,
+                 mfpt_cache: dict | None = None):
         if objective not in OBJECTIVES:
             raise ValueError(f"unknown objective {objective!r}; expected one of {OBJECTIVES}")
         if (objective in EXTERNAL_OBJECTIVES) != (external_objective is not None):
@@ -243,6 +249,10 @@ class GaitProblem:
         self.upper = np.array([v[4] for v in self.variables] + ([hi] if self.xi_free else []))
         self.names = [v[0] for v in self.variables] + (["xi_pre"] if self.xi_free else [])
         self._cache: dict = {}
+        self._mfpt_cache = mfpt_cache if mfpt_cache is not None else {}
+        # what a design's surrogate MFPT depends on besides the scaled design vector
+        self._mfpt_key = (repr(robot), repr(gait), tuple(self.names), self.lower.tobytes(), self.upper.tobytes(),
+                          float(limits.friction), float(limits.height_std), float(limits.xi_c[0]))
         self.evaluations = 0
         x0 = np.array([self._value(gait, v) for v in self.variables] + ([0.5 * (lo + hi)] if self.xi_free else []))
         self.z0 = np.clip(self.scale(x0), 0.0, 1.0)
@@ -358,7 +368,10 @@ class GaitProblem:
             add("speed", [(stance.speed - lo) / max(lo, 1e-3), (hi - stance.speed) / hi])
         mfpt = math.nan
         if lim.mfpt is not None:
-            mfpt = surrogate_mfpt(biped, path, xi_pre, lim.height_std, friction=mu).mfpt
+            key = (self._mfpt_key, z.tobytes())
+            if key not in self._mfpt_cache:
+                self._mfpt_cache[key] = surrogate_mfpt(biped, path, xi_pre, lim.height_std, friction=mu).mfpt
+            mfpt = self._mfpt_cache[key]
             add("mfpt", math.log10(min(max(mfpt, 1.0), MFPT_CEILING) / lim.mfpt) / MFPT_SCALE)
         ineq = np.concatenate(ineq)
         self._n_ineq, self._groups = ineq.size, groups

@@ -92,10 +92,11 @@ def front_rows(robot: RobotParams, start: GaitParams, problem_args: dict, option
     req = options.require
     limits0 = problem_args["limits"]
     required = list(req.required())
+    mfpt_cache: dict = {}  # every point's designs' surrogate MFPT, whatever N is required of them
 
     def solve(n, z0):
         limits = replace(limits0, mfpt=n, height_std=req.height_std)
-        problem = GaitProblem(robot, start, **{**problem_args, "limits": limits})
+        problem = GaitProblem(robot, start, **{**problem_args, "limits": limits}, mfpt_cache=mfpt_cache)
         if z0 is not None:
             problem.z0 = z0
         res = optimize_gait(problem, starts=1, seed=options.seed, perturbation=options.perturbation,

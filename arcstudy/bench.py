@@ -581,11 +581,13 @@ def optimize_front_figures(quick: bool) -> dict:
     from .model.params import GaitParams, RobotParams
     from .studies.optimize import point as study
     from .studies.optimize.options import OptimizeOptions, RequireOptions
+    from .sweep.threads import one_blas_thread
 
     required = (10.0, 100.0) if quick else (10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0)
     options = OptimizeOptions(starts=1, steps=3, require=RequireOptions(mfpt=required, height_std=0.01))
     start = time.perf_counter()
-    rows = study.run_point(RobotParams(radius=RADIUS), GaitParams(), options)["optimize_front"]
+    with one_blas_thread():  # the floating-point path of a sweep's point (D470)
+        rows = study.run_point(RobotParams(radius=RADIUS), GaitParams(), options)["optimize_front"]
     return {"optimize_front_s": round(time.perf_counter() - start, 2), "optimize_front_points": len(rows),
             "optimize_front_ok": sum(r["status"] == "ok" for r in rows)}
 

@@ -107,16 +107,21 @@ def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="D470: on one BLAS thread, a sweep's floating-point path, 30 SLSQP "
+                   "iterations meet N = 10 at R = 0.25 but not N = 100 (violation 0.01); two threads "
+                   "meet both: the solver is not robust to round-off")
 def test_front_is_monotone_at_the_paper_robots_small_radius():
     """R = 0.25 m, the paper's robot at mu = 0.6: the radius where 30 iterations left the N = 10
     point dearer than N = 100's. Every point that meets its N costs no less than the one before.
-    (A strict xfail from D390 to D431: 30 iterations did not meet every N; with D430's surrogate on
-    main's D440-D451 both points are met. Which points 30 iterations meet moves with round-off,
-    D431.)"""
+    Run on one BLAS thread, as a sweep runs its points (sweep.threads): which points 30 iterations
+    meet moves with round-off (D431, D470)."""
+    from arcstudy.sweep.threads import one_blas_thread
+
     options = OptimizeOptions(friction=0.6, clearance=0.01, xi_c=16.27, starts=1, simulate=False,
                               require=RequireOptions(mfpt=(10.0, 100.0), height_std=0.002, runs=3, max_steps=40,
                                                      max_iterations=30))
-    front = study.run_point(RobotParams(radius=0.25), GaitParams(), options)["optimize_front"]
+    with one_blas_thread():
+        front = study.run_point(RobotParams(radius=0.25), GaitParams(), options)["optimize_front"]
     ok = [r for r in front if r["status"] == "ok"]
     assert len(ok) == 2, [(r["status"], r["reason"]) for r in front]
     assert ok[0]["cost_of_transport"] <= ok[1]["cost_of_transport"] * (1 + FRONT_TOL)

@@ -256,8 +256,8 @@ def test_touchdown_is_where_the_foot_comes_down_to_the_ground():
 
 def test_area_share_is_the_interpolants_area():
     """The share of a rectangle where the piecewise-linear interpolant (two triangles) is positive,
-    in closed form, against counting a fine grid of points in it; and it moves continuously as the
-    values cross zero (no 0/1 switch)."""
+    in closed form, against counting a fine grid of points in it (also with a weight linear across
+    it); and it moves continuously as the values cross zero (no 0/1 switch)."""
     from arcstudy.analysis.mfpt_surrogate import _area_positive
 
     rng = np.random.default_rng(4)
@@ -268,6 +268,11 @@ def test_area_share_is_the_interpolants_area():
         f = np.where(lower, a + (b - a) * s + (c - a) * t, d + (c - d) * (1 - s) + (b - d) * (1 - t))
         closed = float(_area_positive(np.array([[a, c], [b, d]]))[0, 0])
         assert closed == pytest.approx(np.mean(f > 0), abs=5e-3)
+        # weighted along the first axis by 1 + kappa (2 s - 1): a density that changes across it
+        kappa = rng.uniform(-1.0, 1.0)
+        weight = 1.0 + kappa * (2.0 * s - 1.0)
+        weighted = float(_area_positive(np.array([[a, c], [b, d]]), kappa)[0, 0])
+        assert weighted == pytest.approx(np.sum(weight * (f > 0)) / np.sum(weight), abs=5e-3)
     shifts = np.linspace(-1.0, 1.0, 401)
     shares = np.array([float(_area_positive(np.array([[0.3, -0.2], [0.1, -0.4]]) + x)[0, 0]) for x in shifts])
     assert shares[0] == 0.0 and shares[-1] == 1.0
@@ -306,3 +311,64 @@ def test_landings_at_once_are_the_landing_at_each_height(radius, friction):
         scale = np.maximum(np.abs(np.nan_to_num(one)), 1.0)
         np.testing.assert_array_less(np.abs(np.nan_to_num(row - one)), 1e-11 * scale)
         assert np.array_equal(np.isnan(row), np.isnan(one))
+
+
+def test_hat_weights_are_the_hats_probability_per_interval():
+    """A state at height node j stands for the landing heights its hat function gathers: the weight
+    of each finer interval is the integral of hat x normal density over it (closed form), here
+    against adaptive quadrature, normalised per node, and zero outside the admissible window."""
+    from scipy.integrate import quad
+    from scipy.stats import norm
+
+    from arcstudy.analysis.mfpt_surrogate import TRANSIENT_REFINE, _hat_weights, _transient_heights
+
+    std = 0.01
+    heights = std * np.linspace(-4.0, 4.0, 9)
+    fine = _transient_heights(heights)
+    bottom, top = -0.025, 0.03  # a cut inside the grid on the low side, the grid's top edge above
+    weights = _hat_weights(fine, heights, std, bottom, top)
+    spacing = heights[1] - heights[0]
+    for j in (0, 1, 2, 4, 7):
+        def integrand(h, node=heights[j]):
+            return max(0.0, 1.0 - abs(h - node) / spacing) * norm.pdf(h, scale=std)
+        pieces = np.array([quad(integrand, max(a, bottom), min(b, top))[0] if min(b, top) > max(a, bottom) else 0.0
+                           for a, b in zip(fine[:-1], fine[1:])])
+        expected = pieces / pieces.sum() if pieces.sum() > 0 else pieces  # node 0: wholly below the cut
+        np.testing.assert_allclose(weights[j], expected, atol=1e-9)
+    assert np.all(weights[:, fine[1:] <= bottom] == 0.0) and np.all(weights[0] == 0.0)
+    assert np.sum(weights[4] > 0) == 2 * TRANSIENT_REFINE  # the hat's support: two cells
+
+
+def test_default_grid_converges_where_the_tail_decides():
+    """R = 0 on sigma = 8 mm: rare rock-backs after deep landings decide the MFPT (~37 steps; Monte
+    Carlo 34 [26, 45] in 50 walks, bench.json). The default grid is measured against the same model
+    on a grid 7 x finer in xi, 2 x in height and 5/4 x in the landing heights per cell (the model's
+    own limit there to 1 %: 121 x 33 nodes move it by < 1 %). A grid fixed in xi around xi_c gave
+    0.36 of it (13.5, D401); the default now 0.91 (D430). R = 0.5 on sigma = 1 cm: 1.00."""
+    from arcstudy.analysis import mfpt_surrogate as ms
+
+    for radius, std, lowest in ((0.0, 0.008, 0.85), (0.5, 0.010, 0.95)):
+        g = prepare(RobotParams(radius=radius), GaitParams(), calibrate_xi=16.27)
+        default = surrogate_mfpt(g.biped, g.path, g.map.xi_c, std).mfpt
+        refine, ms.TRANSIENT_REFINE = ms.TRANSIENT_REFINE, 5
+        try:
+            fine = surrogate_mfpt(g.biped, g.path, g.map.xi_c, std, xi_nodes=121, height_nodes=17).mfpt
+        finally:
+            ms.TRANSIENT_REFINE = refine
+        assert lowest * fine <= default <= 1.05 * fine, (radius, default, fine)
+
+
+def test_step_model_is_reused_only_for_the_same_gait():
+    """``step_model`` reuses a gait's model (the same robot, path and friction, by value) and builds
+    another when any of them changes; the MFPT from a reused model is the fresh model's, exactly."""
+    from arcstudy.analysis.mfpt_surrogate import step_model
+
+    g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+    first = step_model(g.biped, g.path)
+    assert step_model(g.biped, g.path) is first
+    assert step_model(g.biped, g.path, 0.6) is not first
+    other = prepare(RobotParams(radius=0.5), GaitParams().replace(stance_extension=GaitParams().stance_extension + 1e-3))
+    assert step_model(other.biped, other.path) is not first
+    reused = surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.01).mfpt
+    fresh = surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.01, model=StepModel(g.biped, g.path)).mfpt
+    assert reused == fresh

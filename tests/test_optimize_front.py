@@ -107,17 +107,21 @@ def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "D390, D401: with the smooth surrogate and the rolling contact's term in the transient's start "
-    "xi (D400) the optimiser does not meet every N at R = 0.25 on 2 mm within 30 iterations (the "
-    "measured violations are in D390 and D401): the front this test checks has points missing"))
+@pytest.mark.xfail(strict=True, reason="D470: on one BLAS thread, a sweep's floating-point path, 30 SLSQP "
+                   "iterations meet N = 10 at R = 0.25 but not N = 100 (violation 0.01); two threads "
+                   "meet both: the solver is not robust to round-off")
 def test_front_is_monotone_at_the_paper_robots_small_radius():
     """R = 0.25 m, the paper's robot at mu = 0.6: the radius where 30 iterations left the N = 10
-    point dearer than N = 100's. Every point that meets its N costs no less than the one before."""
+    point dearer than N = 100's. Every point that meets its N costs no less than the one before.
+    Run on one BLAS thread, as a sweep runs its points (sweep.threads): which points 30 iterations
+    meet moves with round-off (D431, D470)."""
+    from arcstudy.sweep.threads import one_blas_thread
+
     options = OptimizeOptions(friction=0.6, clearance=0.01, xi_c=16.27, starts=1, simulate=False,
                               require=RequireOptions(mfpt=(10.0, 100.0), height_std=0.002, runs=3, max_steps=40,
                                                      max_iterations=30))
-    front = study.run_point(RobotParams(radius=0.25), GaitParams(), options)["optimize_front"]
+    with one_blas_thread():
+        front = study.run_point(RobotParams(radius=0.25), GaitParams(), options)["optimize_front"]
     ok = [r for r in front if r["status"] == "ok"]
     assert len(ok) == 2, [(r["status"], r["reason"]) for r in front]
     assert ok[0]["cost_of_transport"] <= ok[1]["cost_of_transport"] * (1 + FRONT_TOL)
@@ -140,3 +144,41 @@ def test_infeasible_front_rows_are_a_result_not_failed_points():
     assert "not_monotone" in text and "infeasible" not in text
     # elsewhere an infeasible row is still a failure
     assert "infeasible" in _failures(spec, {"optimize": front.iloc[1:2]}, {})
+
+
+def test_front_points_share_each_designs_mfpt(monkeypatch):
+    """Two front points (N = 10 and N = 1000) see the same designs: each design's surrogate chain is
+    solved once, and what they see differs only in the MFPT row, by the required MFPTs' ratio in
+    decades; a problem with the cache gives the same evaluation as one without it."""
+    import numpy as np
+
+    from arcstudy.analysis import optimize as opt
+    from arcstudy.analysis.optimize import MFPT_SCALE, GaitProblem, Limits
+
+    calls = []
+    real = opt.surrogate_mfpt
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(opt, "surrogate_mfpt", counted)
+    free = ("stance_extension", "swing_retraction")
+    shared: dict = {}
+    low, high = (GaitProblem(RobotParams(radius=0.5), GaitParams(), free, "positive_work",
+                             Limits(friction=0.6, mfpt=n, height_std=0.01), mfpt_cache=shared)
+                 for n in (10.0, 1000.0))
+    z = np.array([0.6, 0.4])
+    a, b = low.evaluate(z), high.evaluate(z)
+    assert len(calls) == 2  # the start design (once for both problems) and z
+    row = a.groups.index("mfpt")
+    assert b.ineq[row] == pytest.approx(a.ineq[row] - 2.0 / MFPT_SCALE, abs=1e-12)
+    others = np.arange(a.ineq.size) != row
+    assert np.array_equal(a.ineq[others], b.ineq[others]) and np.array_equal(a.eq, b.eq)
+    alone = GaitProblem(RobotParams(radius=0.5), GaitParams(), free, "positive_work",
+                        Limits(friction=0.6, mfpt=1000.0, height_std=0.01)).evaluate(z)
+    assert np.array_equal(alone.ineq, b.ineq) and alone.objective == b.objective
+    # another roughness is another MFPT: not taken from the cache
+    GaitProblem(RobotParams(radius=0.5), GaitParams(), free, "positive_work",
+                Limits(friction=0.6, mfpt=10.0, height_std=0.02), mfpt_cache=shared).evaluate(z)
+    assert len(calls) == 2 + 2 + 2

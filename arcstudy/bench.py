@@ -605,11 +605,19 @@ TARGETS.update({
 })
 
 
+#: A time that counts only when its work succeeded: key -> (count of successes, count asked for).
+#: A front that meets none of its required MFPTs in 55 s is not a front in 55 s (D470).
+MET_ONLY_IF = {"optimize_front_s": ("optimize_front_ok", "optimize_front_points")}
+
+
 def check_targets(report: dict) -> dict:
     met = {}
     for key, (op, bound) in TARGETS.items():
         value = report.get(key)
         met[key] = None if value is None else bool(value >= bound if op == ">=" else value <= bound)
+        if met[key] and key in MET_ONLY_IF:
+            done, asked = (report.get(k) for k in MET_ONLY_IF[key])
+            met[key] = done is not None and done == asked
     return met
 
 

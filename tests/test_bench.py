@@ -20,6 +20,15 @@ def test_summary_prints_each_target_and_marks_a_missed_one():
     assert printed[-1] == "real_time_factor in each run: 812.5 (load 1.5-1.75)"
 
 
+def test_a_front_in_time_counts_only_when_it_meets_every_point():
+    report = {"optimize_front_s": 55.0, "optimize_front_points": 6, "optimize_front_ok": 0}
+    assert bench.check_targets(report)["optimize_front_s"] is False
+    report["optimize_front_ok"] = 6
+    assert bench.check_targets(report)["optimize_front_s"] is True
+    report["optimize_front_s"] = 61.0
+    assert bench.check_targets(report)["optimize_front_s"] is False
+
+
 def test_every_issue_23_figure_has_a_target():
     for key in ("real_time_factor", "mc_steps_per_s", "cold_start_s", "test_suite_s", "mfpt_eval_ms",
                 "surrogate_within_10pct"):

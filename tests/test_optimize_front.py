@@ -106,6 +106,31 @@ def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
     assert [r["status"] for r in rows][1:] == ["not_monotone", "not_monotone"]
 
 
+def test_a_point_left_short_at_the_iteration_cap_is_not_converged_not_infeasible(monkeypatch):
+    """A solver that ends infeasible at its iteration cap has not shown that no design meets N: the
+    row says not_converged (a failure the report lists); one that ends infeasible before its cap
+    keeps infeasible, the front's answer (D471)."""
+    from types import SimpleNamespace
+
+    from arcstudy.analysis.optimize import Limits
+    from arcstudy.studies.optimize import front
+
+    options = OptimizeOptions(starts=1, require=RequireOptions(mfpt=(10.0, 100.0), runs=1, max_iterations=30))
+    used = {10.0: 30, 100.0: 7}  # iterations each N's solve ends after, infeasible
+
+    def solve(problem, **_):
+        return SimpleNamespace(feasible=False, objective=math.nan, values={}, gait=None, converged=False,
+                               iterations=used[problem.required], max_violation=0.01, active=(), seconds=0.1,
+                               reason="no feasible design found (largest violation 0.01)")
+
+    monkeypatch.setattr(front, "GaitProblem", _Problem)
+    monkeypatch.setattr(front, "optimize_gait", solve)
+    rows = front.front_rows(RobotParams(), GaitParams(), {"limits": Limits(friction=0.6)}, options,
+                            lambda g, xi, mu, o: {}, lambda m, lim: [], {"radius": 0.5})
+    assert [r["status"] for r in rows] == ["not_converged", "infeasible"]
+    assert "30-iteration cap" in rows[0]["reason"] and "0.01" in rows[0]["reason"]
+
+
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="D470: on one BLAS thread, a sweep's floating-point path, 30 SLSQP "
                    "iterations meet N = 10 at R = 0.25 but not N = 100 (violation 0.01); two threads "

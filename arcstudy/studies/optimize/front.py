@@ -128,6 +128,13 @@ def front_rows(robot: RobotParams, start: GaitParams, problem_args: dict, option
         row = {**base, "required_mfpt": n, "height_std": req.height_std, "converged": res.converged,
                "iterations": point["iterations"], "max_violation": res.max_violation,
                "active_constraints": ",".join(res.active), "seconds": point["seconds"]}
+        if not res.feasible and res.iterations >= req.max_iterations:
+            # the solver ran out of iterations short of the requirement: not the front's answer (D471)
+            row.update(status="not_converged", mfpt_markov=math.nan,
+                       reason=f"the solver stopped at its {req.max_iterations}-iteration cap before meeting "
+                              f"the limits ({res.reason or 'infeasible'})")
+            rows.append(row)
+            continue
         if not res.feasible:
             row.update(status="infeasible", reason=res.reason, mfpt_markov=math.nan)
             rows.append(row)

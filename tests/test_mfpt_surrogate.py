@@ -372,3 +372,21 @@ def test_step_model_is_reused_only_for_the_same_gait():
     reused = surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.01).mfpt
     fresh = surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.01, model=StepModel(g.biped, g.path)).mfpt
     assert reused == fresh
+
+
+def test_the_finding_says_a_front_the_optimiser_left_short_is_not_settled():
+    """Front rows that ran out of iterations (D471) are named in the decision's finding, with their
+    violations, so "no radius meets it" does not read as a result; a front without them says nothing."""
+    from arcstudy.report.figures.optimize import radius_fronts_finding
+
+    decision_table = pd.DataFrame({"required_mfpt": [10.0], "height_std": 0.01, "radius": [np.nan],
+                                   "cost_of_transport": [np.nan], "costs": ["R=0.5: not_converged"]})
+    front = pd.DataFrame({"radius": [0.25, 0.5], "required_mfpt": [10.0, 10.0],
+                          "status": ["infeasible", "not_converged"], "max_violation": [0.5, 0.004],
+                          "reason": ["no feasible design found", "the solver stopped at its 30-iteration cap"]})
+    manifest = {"name": "made-up", "study": "optimize"}
+    text = radius_fronts_finding({"decision": decision_table, "optimize_front": front}, manifest)
+    assert "This is not settled: at 1 of 2 front points the optimiser stopped at its iteration cap" in text
+    assert "0.004" in text
+    front["status"] = "infeasible"
+    assert "not settled" not in radius_fronts_finding({"decision": decision_table, "optimize_front": front}, manifest)

@@ -170,6 +170,12 @@ def radius_fronts_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
     if not name:  # no robot file: the paper's robot (Table 1) or the config's own values
         name = "the paper's robot" if is_paper_robot(manifest) else f"the robot of {manifest.get('name', '')}"
     text = [decision_sentence(decision, f"this kind ({name})")]
+    if "status" in front.columns and (front["status"] == "not_converged").any():
+        short = front[front["status"] == "not_converged"]
+        text.append(f"This is not settled: at {len(short)} of {len(front)} front points the optimiser stopped at "
+                    f"its iteration cap short of the limits (largest violation "
+                    f"{value_span(short['max_violation'].min(), short['max_violation'].max())}), so a radius "
+                    "missing there has not been shown to fail.")
     text.append("Per requirement, the cost of every radius: " + " | ".join(
         f"N = {float(r['required_mfpt']):g}: {r['costs']}" for _, r in decision.sort_values("required_mfpt").iterrows())
         + ".")

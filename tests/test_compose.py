@@ -40,6 +40,19 @@ def test_bad_set_exits_2_naming_the_key(runner, tmp_path, override, key):
     assert not (tmp_path / "out").exists()  # nothing ran
 
 
+def test_set_reaches_into_an_optional_section():
+    """``optimize.require`` is optional (``RequireOptions | None``): --set reaches its keys, and a
+    typo in one is named with the section's keys, not refused as a value."""
+    from arcstudy.sweep.compose import check_override_key
+
+    check_override_key("optimize.require.max_iterations", "optimize")
+    with pytest.raises(ConfigError, match=r"unknown key 'max_iterationz' in optimize.require \(did you mean "
+                                          r"'max_iterations'\?\)"):
+        check_override_key("optimize.require.max_iterationz", "optimize")
+    with pytest.raises(ConfigError, match="is a value, not a section"):
+        check_override_key("optimize.friction.x", "optimize")
+
+
 def test_set_and_file_give_the_same_hash_and_tables(runner, tmp_path):
     """An override is part of the resolved config: same hash, same provenance config, same table."""
     in_file = tmp_path / "in-file" / "c.yaml"

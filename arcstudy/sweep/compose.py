@@ -32,6 +32,8 @@ from __future__ import annotations
 
 import copy
 import difflib
+import types
+import typing
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -156,6 +158,15 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
+def _section_model(annotation: Any) -> Any:
+    """The model of an optional section (``RequireOptions | None`` -> ``RequireOptions``), else the
+    annotation itself."""
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType) and len(args) == 1:
+        return args[0]
+    return annotation
+
+
 def _model_at(model: type[BaseModel], parts: Sequence[str], prefix: Sequence[str] = ()) -> str | None:
     """None if ``parts`` is a key path of ``model``, else what is wrong with it."""
     current: Any = model
@@ -163,6 +174,7 @@ def _model_at(model: type[BaseModel], parts: Sequence[str], prefix: Sequence[str
     for depth, part in enumerate(parts):
         if depth < len(prefix):
             continue
+        current = _section_model(current)
         if not (isinstance(current, type) and issubclass(current, BaseModel)):
             return f"{'.'.join(parts[:depth])} is a value, not a section: it has no key {part!r}"
         fields = [name for name in current.model_fields if name not in INTERNAL_FIELDS]

@@ -286,14 +286,10 @@ class ChainResult:
     fall_per_step: float
 
 
-def transition_matrix(mesh: StepMesh, std: float, distribution: str) -> np.ndarray:
-    """Q[s, s'] between transient states s = i * n_h + j (the fall is what each row lacks of 1)."""
-    return transition_parts(mesh, std, distribution)[0]
-
-
 def transition_parts(mesh: StepMesh, std: float, distribution: str) -> tuple[np.ndarray, np.ndarray]:
-    """``transition_matrix`` and, per state s, the part of its fall that happens one step later
-    (``StepMesh.landing_masses``: the next step survives, the step after falls wherever it lands)."""
+    """Q[s, s'] between transient states s = i * n_h + j (the fall is what each row lacks of 1) and,
+    per state s, the part of its fall that happens one step later (``StepMesh.landing_masses``: the
+    next step survives, the step after falls wherever it lands)."""
     n_xi, n_h = mesh.shape
     masses, later = mesh.landing_masses(std, distribution)
     columns = [mesh.column(m) for m in range(n_h)]

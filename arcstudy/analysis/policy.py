@@ -37,12 +37,6 @@ VALUE_TOLERANCE = 1e-10
 MFPT_INFINITE = 1e12
 
 
-def interval_weights(mesh: StepMesh, std: float, distribution: str, lo: float, hi: float) -> np.ndarray:
-    """``StepMesh.landing_weights`` for the next heights in [lo, hi] only: (n_xi, n_h, n_h), the
-    probability that the next height is in [lo, hi], the step survives it and lands "at" node m."""
-    return mesh.landing_weights(std, distribution, lo, hi)
-
-
 def doomed_state(T: np.ndarray) -> int:
     """The index of ``action_transitions``' last state, which falls at its next step."""
     return T.shape[1] - 1

@@ -587,26 +587,10 @@ def _run_batch(spec: StudySpec, options: Any, points: Sequence[Point], folder: P
     Returns the ``{"point", "status"}`` of each point (the rows are in the part files).
     """
     watch_parent(parent)
-    store = PartStore(folder, *owner)
-    tables = [(name, spec.declaration(name)) for name in spec.table_names()]
-    done, pending = [], []
-    started = time.monotonic()
-    chunk = BATCH_CHUNK if spec.batched(options) else 1
-    # one BLAS thread: the same results in-process and in any worker (sweep.threads); entered once
-    # a batch, not once a point (~0.1 ms each, a fifth of a stability point)
-    with one_blas_thread():
-        try:
-            for first in range(0, len(points), chunk):
-                pending += run_chunk(spec, options, points[first:first + chunk], timeout)
-                if time.monotonic() - started >= commit_seconds:
-                    store.write_part(pending, tables, coords)
-                    done += pending
-                    pending, started = [], time.monotonic()
-        finally:  # also on Ctrl-C in this process: what is finished is kept
-            if pending:
-                store.write_part(pending, tables, coords)
-                done += pending
-    return [{"point": record["point"], "status": record["status"]} for record in done]
+    # a batch is _run_here's one batch: a part every commit_seconds, the rest at its end (also on
+    # Ctrl-C in this process: what is finished is kept)
+    ran = _run_here([points], spec, options, folder, coords, commit_seconds, owner, timeout=timeout)
+    return [status for batch in ran for status in batch]
 
 
 def _run_here(batches: Sequence[Sequence[Point]], spec: StudySpec, options: Any, folder: Path,
@@ -631,6 +615,8 @@ def _run_here(batches: Sequence[Sequence[Point]], spec: StudySpec, options: Any,
     started, last = time.monotonic(), None
     try:
         for points in batches:
+            if not points:
+                continue
             if pending and points[0].index != last + 1:
                 store.write_part(pending, tables, coords)
                 pending, started = [], time.monotonic()

@@ -390,3 +390,32 @@ def test_the_finding_says_a_front_the_optimiser_left_short_is_not_settled():
     assert "0.004" in text
     front["status"] = "infeasible"
     assert "not settled" not in radius_fronts_finding({"decision": decision_table, "optimize_front": front}, manifest)
+
+
+def test_holding_heights_need_not_hold_level_ground():
+    """The landing heights whose impact holds are where the friction ratio stays below mu (D490):
+    for a ratio linear in the height, the edge is (mu - a) / b in closed form, on either side of
+    level ground; where level ground itself slips the interval is still there, not empty."""
+    from arcstudy.analysis.mfpt_surrogate import _admissible_range
+
+    nodes = np.linspace(-0.02, 0.02, 7)
+    for a in (0.55, 0.6 + 1e-4, 0.62):  # level ground holds, just slips, slips
+        edge = (0.6 - a) / 4.0  # ratio a + 4 h: heights below the edge hold
+        bottom, top = _admissible_range(nodes, a + 4.0 * nodes, 0.6, -0.02, 0.02)
+        assert bottom == -0.02 and top == pytest.approx(edge, abs=1e-12)
+    assert _admissible_range(nodes, 0.7 + 0 * nodes, 0.6, -0.02, 0.02) == (0.0, 0.0)  # no height holds
+
+
+def test_mfpt_is_continuous_where_level_ground_reaches_the_friction_cone():
+    """Lowering the friction coefficient through the value where the cycle's own landing reaches the
+    cone: fewer landings hold, so the MFPT falls (monotone), and smoothly, down to 1 step where no
+    height holds. Before D490 it dropped from 1.27 to 1 at once (0.6 % below that value): an empty
+    range of holding heights, a plateau without a gradient that the optimiser sat on (R = 0.25)."""
+    from arcstudy.analysis.mfpt_surrogate import step_model
+
+    g = prepare(RobotParams(radius=0.5), GaitParams(), calibrate_xi=16.27)
+    ratio = step_model(g.biped, g.path).landing(0.0)[3]  # |Ix| / Iy of the level landing
+    mfpt = np.array([surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.01, friction=ratio * f).mfpt
+                     for f in np.linspace(1.004, 0.98, 13)])
+    assert np.all(np.diff(mfpt) <= 1e-12) and mfpt[0] > 1.4
+    assert np.max(-np.diff(mfpt)) < 0.1, mfpt  # steps of 0.2 % in mu: no jump

@@ -751,15 +751,19 @@ def _hat_masses(nodes: np.ndarray, std: float, bottom: float, top: float) -> np.
 
 
 def _admissible_range(nodes: np.ndarray, ratio: np.ndarray, friction: float, lo: float, hi: float) -> tuple:
-    """The interval around 0 of landing heights whose impact needs at most ``friction`` (the ratio
-    |Ix| / Iy of the landing foot, interpolated through its values at ``nodes``), within [lo, hi]."""
+    """The interval of landing heights whose impact needs at most ``friction`` (the ratio |Ix| / Iy
+    of the landing foot, interpolated through its values at ``nodes``), within [lo, hi]: the one
+    around 0, or where level ground slips, the one nearest 0 (D490: the heights that hold need not
+    hold level ground; an empty range there was a cliff of MFPT = 1 in the design space). (0, 0)
+    when no height holds."""
     if not math.isfinite(friction):
         return lo, hi
     h = np.linspace(lo, hi, 201)
     margin = friction - _lagrange(nodes, ratio, h)
-    k0 = int(np.argmin(np.abs(h)))
-    if margin[k0] <= 0:
+    holds = np.flatnonzero(margin > 0)
+    if holds.size == 0:
         return 0.0, 0.0
+    k0 = int(holds[np.argmin(np.abs(h[holds]))])
     bottom, top = lo, hi
     for k in range(k0, 0, -1):
         if margin[k - 1] <= 0:

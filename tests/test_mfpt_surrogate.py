@@ -95,6 +95,11 @@ def test_decision_picks_the_cheapest_radius_that_meets_it():
     assert table.loc[100.0, "radius"] == 0.25 and table.loc[100.0, "feasible_radii"] == 1
     assert np.isnan(table.loc[1000.0, "radius"]) and table.loc[1000.0, "feasible_radii"] == 0
     assert "R=0.25: infeasible" in table.loc[1000.0, "costs"]
+    # an optimum within the optimiser's own feasibility tolerance (0.23 % of N) meets N; 1 % short does not
+    rows[3]["mfpt_markov"] = 9.988  # R = 0.5, N = 10
+    assert decision(pd.DataFrame(rows)).set_index("required_mfpt").loc[10.0, "radius"] == 0.5
+    rows[3]["mfpt_markov"] = 9.9
+    assert decision(pd.DataFrame(rows)).set_index("required_mfpt").loc[10.0, "radius"] == 0.25
 
 
 def test_decision_sentence_names_the_choice_and_where_it_changes():
@@ -390,6 +395,12 @@ def test_the_finding_says_a_front_the_optimiser_left_short_is_not_settled():
     assert "0.004" in text
     front["status"] = "infeasible"
     assert "not settled" not in radius_fronts_finding({"decision": decision_table, "optimize_front": front}, manifest)
+    # met points whose trust region did not converge (D491): their costs are upper bounds, and it says so
+    front["status"], front["converged"] = "ok", [True, False]
+    text = radius_fronts_finding({"decision": decision_table, "optimize_front": front}, manifest)
+    assert "At 1 of 2 met front points the optimiser's trust region had not converged" in text
+    front["converged"] = True
+    assert "trust region" not in radius_fronts_finding({"decision": decision_table, "optimize_front": front}, manifest)
 
 
 def test_holding_heights_need_not_hold_level_ground():

@@ -81,7 +81,7 @@ def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
                                reason="" if feasible else "no feasible design found")
 
     monkeypatch.setattr(front, "GaitProblem", _Problem)
-    monkeypatch.setattr(front, "optimize_gait", solve)
+    monkeypatch.setattr(front, "optimize_from", solve)
     monkeypatch.setattr(front, "prepare", lambda robot, gait, **_: SimpleNamespace(
         gait=gait, biped=None, path=None, map=SimpleNamespace(xi_c=1.0)))
     monkeypatch.setattr(front, "surrogate_mfpt", lambda *a, **k: SimpleNamespace(mfpt=1e4))
@@ -116,7 +116,7 @@ def test_a_point_left_short_at_the_iteration_cap_is_not_converged_not_infeasible
     from arcstudy.studies.optimize import front
 
     options = OptimizeOptions(starts=1, require=RequireOptions(mfpt=(10.0, 100.0), runs=1, max_iterations=30))
-    used = {10.0: 30, 100.0: 7}  # iterations each N's solve ends after, infeasible
+    used = {10.0: 60, 100.0: 7}  # iterations each N's solve ends after, infeasible (its restoration: 2 x 30)
 
     def solve(problem, **_):
         return SimpleNamespace(feasible=False, objective=math.nan, values={}, gait=None, converged=False,
@@ -124,22 +124,19 @@ def test_a_point_left_short_at_the_iteration_cap_is_not_converged_not_infeasible
                                reason="no feasible design found (largest violation 0.01)")
 
     monkeypatch.setattr(front, "GaitProblem", _Problem)
-    monkeypatch.setattr(front, "optimize_gait", solve)
+    monkeypatch.setattr(front, "optimize_from", solve)
     rows = front.front_rows(RobotParams(), GaitParams(), {"limits": Limits(friction=0.6)}, options,
                             lambda g, xi, mu, o: {}, lambda m, lim: [], {"radius": 0.5})
     assert [r["status"] for r in rows] == ["not_converged", "infeasible"]
-    assert "30-iteration cap" in rows[0]["reason"] and "0.01" in rows[0]["reason"]
+    assert "60-iteration cap" in rows[0]["reason"] and "0.01" in rows[0]["reason"]
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="D470: on one BLAS thread, a sweep's floating-point path, 30 SLSQP "
-                   "iterations meet N = 10 at R = 0.25 but not N = 100 (violation 0.01); two threads "
-                   "meet both: the solver is not robust to round-off")
 def test_front_is_monotone_at_the_paper_robots_small_radius():
-    """R = 0.25 m, the paper's robot at mu = 0.6: the radius where 30 iterations left the N = 10
-    point dearer than N = 100's. Every point that meets its N costs no less than the one before.
-    Run on one BLAS thread, as a sweep runs its points (sweep.threads): which points 30 iterations
-    meet moves with round-off (D431, D470)."""
+    """R = 0.25 m, the paper's robot at mu = 0.6: the radius where 30 SLSQP iterations left the
+    N = 10 point dearer than N = 100's, and on one BLAS thread met N = 10 only (D470). With the
+    restoration and the trust region (D491) both points are met, and the cost rises with N. Run on
+    one BLAS thread, as a sweep runs its points (sweep.threads)."""
     from arcstudy.sweep.threads import one_blas_thread
 
     options = OptimizeOptions(friction=0.6, clearance=0.01, xi_c=16.27, starts=1, simulate=False,

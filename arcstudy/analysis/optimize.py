@@ -519,7 +519,7 @@ def violation(ev: Evaluation) -> float:
     """Largest violation of an evaluation's constraints (inf when it could not be evaluated)."""
     if not ev.ok:
         return math.inf
-    return float(max(np.max(np.abs(ev.eq)), np.max(-ev.ineq, initial=0.0), 0.0))
+    return float(max(np.max(np.abs(ev.eq), initial=0.0), np.max(-ev.ineq, initial=0.0), 0.0))
 
 
 def kkt(problem: GaitProblem, z) -> tuple[float, list]:
@@ -625,14 +625,141 @@ def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturba
         return OptimizationResult(gait, xi_pre, {}, math.nan, False, False, 0, problem.evaluations, [],
                                   math.nan, math.inf, -1, summaries, time.perf_counter() - t0,
                                   start_ev.reason or "no start could be evaluated")
-    best = min(runs, key=rank)
-    k, z, converged, iterations = best
+    k, z, converged, iterations = min(runs, key=rank)
+    return _result(problem, z, converged, iterations, k, summaries, t0)
+
+
+def _result(problem: GaitProblem, z, converged: bool, iterations: int, start: int, summaries: list, t0: float,
+            reason: str = "") -> OptimizationResult:
+    """The OptimizationResult of a design ``z`` a solver ended at (``t0``: when it began)."""
     ev = problem.evaluate(z)
     residual, active = kkt(problem, z)
     gait, xi_pre = problem.gait_at(z)
     values = dict(zip(problem.names, problem.unscale(z).tolist()))
     v = violation(ev)
-    reason = "" if v <= ACTIVE_TOL else f"no feasible design found (largest violation {v:.3g})"
+    if v > ACTIVE_TOL:
+        reason = f"no feasible design found (largest violation {v:.3g}{'; ' + reason if reason else ''})"
     return OptimizationResult(gait, xi_pre, values, problem.objective(z), v <= ACTIVE_TOL, converged, iterations,
-                              problem.evaluations, active, residual, v, k, summaries,
-                              time.perf_counter() - t0, reason)
+                              problem.evaluations, active, residual, v, start, summaries,
+                              time.perf_counter() - t0, "" if v <= ACTIVE_TOL else reason)
+
+
+# --- the front's solver: restoration, then a trust region that keeps feasibility (D491) -----------
+#: The box of the trust region, half-widths in the scaled variables (each spans [0, 1]): the first,
+#: the smallest (below it the descent has converged) and the largest. SLSQP alone steps by half
+#: the range from its identity Hessian, onto designs where the MFPT is a plateau of 1 step (D470).
+TRUST_RADIUS = (0.1, 1e-3, 0.5)
+#: SLSQP iterations per box [-].
+TRUST_INNER = 6
+#: The restoration may take this many times the descent's iterations: from the optimum without
+#: the requirement, the nearest design that meets N = 10 can be a third of the range away, through
+#: designs whose MFPT is nearly flat (R = 0, paper robot: 31 iterations) [-].
+RESTORE_BUDGET = 2
+#: A box's best design must be cheaper by this (relative) to be a step; a smaller gain ends the
+#: descent (converged) [-].
+TRUST_GAIN = 1e-4
+
+
+class _Reached(Exception):
+    """Raised from SLSQP's callback to end it at an iterate (the first feasible one)."""
+
+
+def feasible(problem: GaitProblem, z) -> bool:
+    """Whether a scaled design meets every constraint (to ACTIVE_TOL)."""
+    return violation(problem.evaluate(z)) <= ACTIVE_TOL
+
+
+def _slsqp(problem: GaitProblem, fun, jac, z0, bounds, max_iterations: int, stop=None) -> tuple[int, list, str]:
+    """SLSQP from ``z0`` on ``problem``'s constraints with objective ``fun`` / ``jac``, within
+    ``bounds``: (iterations, every iterate from z0 to the last, its message). ``stop(z)`` true at an
+    iterate ends it there."""
+    iterates = [np.asarray(z0, float)]
+
+    def record(zk):
+        iterates.append(np.clip(np.asarray(zk, float), 0.0, 1.0))
+        if stop is not None and stop(iterates[-1]):
+            raise _Reached
+
+    constraints = [
+        {"type": "eq", "fun": lambda z: problem.evaluate(z).eq, "jac": lambda z: problem.derivatives(z)[1]},
+        {"type": "ineq", "fun": lambda z: problem.evaluate(z).ineq, "jac": lambda z: problem.derivatives(z)[2]},
+    ][0 if problem.evaluate(z0).eq.size else 1:]
+    try:
+        res = minimize(fun, z0, jac=jac, method="SLSQP", bounds=bounds, constraints=constraints,
+                       options={"maxiter": max_iterations, "ftol": 1e-10}, callback=record)
+    except _Reached:
+        return len(iterates) - 1, iterates, "reached a feasible design"
+    iterates.append(np.clip(res.x, 0.0, 1.0))
+    return int(res.nit), iterates, str(res.message)
+
+
+def restore(problem: GaitProblem, z, max_iterations: int, bounds=None) -> tuple:
+    """The nearest design to ``z`` that meets every constraint, as SLSQP finds it: it minimises the
+    squared distance to ``z`` (scaled variables) under the constraints, within ``bounds`` (default:
+    the variables' ranges), and stops at its first feasible iterate. (design or None, iterations,
+    SLSQP's message)."""
+    anchor = np.asarray(z, float)
+    iterations, iterates, message = _slsqp(
+        problem, lambda x: float(np.sum((x - anchor) ** 2)), lambda x: 2.0 * (x - anchor), anchor,
+        bounds if bounds is not None else [(0.0, 1.0)] * anchor.size, max_iterations,
+        stop=lambda x: feasible(problem, x))
+    met = [x for x in iterates if feasible(problem, x)]
+    return (min(met, key=lambda x: float(np.sum((x - anchor) ** 2))) if met else None), iterations, message
+
+
+def descend(problem: GaitProblem, z, max_iterations: int) -> tuple:
+    """A cheaper feasible design from a feasible ``z``, by SLSQP inside a box around the design (a
+    trust region): the box's cheapest feasible iterate, or failing one, its last iterate restored
+    to feasibility within the box, is the next design when it is cheaper by TRUST_GAIN; the box
+    doubles when that step reaches its edge and halves when there is none. Every design it passes
+    through meets the constraints, so the cost only falls. (design, iterations, converged: the box
+    shrank below TRUST_RADIUS[1] or the gain below TRUST_GAIN within ``max_iterations``)."""
+    z = np.asarray(z, float)
+    fs = problem.f_scale
+    radius, smallest, largest = TRUST_RADIUS
+    used = 0
+    while used < max_iterations:
+        if radius < smallest:
+            return z, used, True
+        cost = problem.objective(z)
+        box = list(zip(np.maximum(z - radius, 0.0), np.minimum(z + radius, 1.0)))
+        k, iterates, _ = _slsqp(problem, lambda x: problem.objective(x) / fs, lambda x: problem.derivatives(x)[0] / fs,
+                                z, box, min(TRUST_INNER, max_iterations - used))
+        used += max(k, 1)
+        better = [x for x in iterates if feasible(problem, x) and problem.objective(x) < cost]
+        last = iterates[-1]
+        if not better and used < max_iterations and problem.evaluate(last).ok and problem.objective(last) < cost:
+            fixed, k, _ = restore(problem, last, min(TRUST_INNER, max_iterations - used), bounds=box)
+            used += max(k, 1)
+            if fixed is not None and problem.objective(fixed) < cost:
+                better = [fixed]
+        if not better:
+            radius *= 0.5
+            continue
+        step = min(better, key=problem.objective)
+        gain = (cost - problem.objective(step)) / abs(cost)
+        if np.max(np.abs(step - z)) > 0.9 * radius:
+            radius = min(2.0 * radius, largest)
+        z = step
+        if gain < TRUST_GAIN:
+            return z, used, True
+    return z, used, False
+
+
+def optimize_from(problem: GaitProblem, max_iterations: int = 40) -> OptimizationResult:
+    """The front's solver (D491), from the problem's start ``z0``: restored to feasibility when it
+    is not (``restore``, in at most RESTORE_BUDGET * ``max_iterations`` SLSQP iterations), then made
+    cheaper without leaving it (``descend``, in at most ``max_iterations``). Its answer meets every constraint whenever the restoration
+    found a design that does. Deterministic."""
+    t0 = time.perf_counter()
+    z = np.clip(problem.z0, 0.0, 1.0)
+    if not problem.evaluate(z).ok:
+        return _result(problem, z, False, 0, 0, [], t0, problem.evaluate(z).reason)
+    used, message = 0, ""
+    if not feasible(problem, z):
+        found, used, message = restore(problem, z, RESTORE_BUDGET * max_iterations)
+        if found is None:
+            return _result(problem, z, False, used, 0, [], t0, f"the nearest-design restoration: {message}")
+        z = found
+    z, k, converged = descend(problem, z, max_iterations)
+    return _result(problem, z, converged, used + k, 0, [], t0)

@@ -176,6 +176,14 @@ def radius_fronts_finding(tables: Mapping[str, pd.DataFrame], manifest: Mapping)
                     f"its iteration cap short of the limits (largest violation "
                     f"{value_span(short['max_violation'].min(), short['max_violation'].max())}), so a radius "
                     "missing there has not been shown to fail.")
+    if {"status", "converged"} <= set(front.columns):
+        met = front[front["status"] == "ok"]
+        open_ = met[~met["converged"].astype(bool)]
+        if len(open_):
+            text.append(f"At {len(open_)} of {len(met)} met front points the optimiser's trust region had not "
+                        "converged when its iteration budget ran out (D491): each is a gait inside every limit, "
+                        "so its cost is an upper bound on that radius's cheapest, and a radius that wins by a "
+                        "few per cent may not win with a larger budget.")
     text.append("Per requirement, the cost of every radius: " + " | ".join(
         f"N = {float(r['required_mfpt']):g}: {r['costs']}" for _, r in decision.sort_values("required_mfpt").iterrows())
         + ".")

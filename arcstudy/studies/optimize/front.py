@@ -18,7 +18,7 @@ import pandas as pd
 
 from ...analysis.first_passage import geometric_mfpt
 from ...analysis.mfpt_surrogate import surrogate_mfpt
-from ...analysis.optimize import GaitProblem, optimize_gait
+from ...analysis.optimize import ACTIVE_TOL, MFPT_SCALE, RESTORE_BUDGET, GaitProblem, optimize_from
 from ...model.params import GaitParams, RobotParams
 from ...sim.hybrid import cycle_start_state
 from ..common import Gait, PointFailure, prepare
@@ -26,6 +26,10 @@ from ..common import Gait, PointFailure, prepare
 #: The Monte Carlo interval is widened by this fraction each way before the chain's MFPT is
 #: compared with it (the issue's acceptance: the chain is a model of the walk, not the walk).
 MC_WIDEN = 0.25
+#: A front point's surrogate MFPT meets N when it is at least MET * N: the optimiser's feasibility
+#: tolerance on its constraint log10(MFPT / N) / MFPT_SCALE (0.23 %). The decision had 0.1 %, so an
+#: optimum the optimiser counted as meeting N = 10 (9.988) was left out of it (D491).
+MET = 10.0 ** (-ACTIVE_TOL * MFPT_SCALE)
 #: A front point costs more than the one before it by at least -this (relative): the optimiser's
 #: tolerance on the cost.
 FRONT_TOL = 1e-3
@@ -99,8 +103,7 @@ def front_rows(robot: RobotParams, start: GaitParams, problem_args: dict, option
         problem = GaitProblem(robot, start, **{**problem_args, "limits": limits}, mfpt_cache=mfpt_cache)
         if z0 is not None:
             problem.z0 = z0
-        res = optimize_gait(problem, starts=1, seed=options.seed, perturbation=options.perturbation,
-                            method=options.method, max_iterations=req.max_iterations)
+        res = optimize_from(problem, max_iterations=req.max_iterations)
         z = problem.scale(list(res.values.values())) if res.feasible else None
         return {"res": res, "z": z, "limits": limits, "from": "", "seconds": res.seconds,
                 "iterations": res.iterations}
@@ -128,10 +131,11 @@ def front_rows(robot: RobotParams, start: GaitParams, problem_args: dict, option
         row = {**base, "required_mfpt": n, "height_std": req.height_std, "converged": res.converged,
                "iterations": point["iterations"], "max_violation": res.max_violation,
                "active_constraints": ",".join(res.active), "seconds": point["seconds"]}
-        if not res.feasible and res.iterations >= req.max_iterations:
+        cap = RESTORE_BUDGET * req.max_iterations  # a point is infeasible only when its restoration fails
+        if not res.feasible and res.iterations >= cap:
             # the solver ran out of iterations short of the requirement: not the front's answer (D471)
             row.update(status="not_converged", mfpt_markov=math.nan,
-                       reason=f"the solver stopped at its {req.max_iterations}-iteration cap before meeting "
+                       reason=f"the solver stopped at its {cap}-iteration cap before meeting "
                               f"the limits ({res.reason or 'infeasible'})")
             rows.append(row)
             continue
@@ -183,15 +187,15 @@ def decision(front: pd.DataFrame) -> pd.DataFrame:
     requirement by Monte Carlo's upper bound as well as by the chain, with its cost; the runner-up
     and how much dearer it is; every radius's cost in ``costs``.
 
-    A front point counts as meeting N when the chain's MFPT is >= N (to the optimiser's tolerance)
-    and Monte Carlo does not contradict it (its interval's upper end, widened by MC_WIDEN, is >= N).
+    A front point counts as meeting N when the chain's MFPT is >= N to the optimiser's own
+    tolerance (MET) and Monte Carlo does not contradict it (its interval's upper end, widened by MC_WIDEN, is >= N).
     """
     rows = []
     if front.empty:
         return pd.DataFrame(rows)
     for (required, std), group in front.groupby(["required_mfpt", "height_std"], sort=True):
         ok = group[(group["status"] == "ok")
-                   & (group["mfpt_markov"] >= required * (1.0 - 1e-3))
+                   & (group["mfpt_markov"] >= required * MET)
                    & ~(group["mfpt_mc_high"] * (1.0 + MC_WIDEN) < required)].sort_values("cost_of_transport")
         costs = "; ".join(f"R={r:g}: {c:.4g}" if s == "ok" else f"R={r:g}: {s}"
                           for r, c, s in zip(group["radius"], group["cost_of_transport"], group["status"]))

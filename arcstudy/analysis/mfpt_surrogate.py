@@ -530,10 +530,13 @@ class StepModel:
                 slope = beta * A[..., ::2, None]
                 offset = alpha + beta * B[..., ::2, None]
                 bound = -offset / np.where(slope != 0.0, slope, 1.0)
-                for c in range(alpha.shape[-1]):
-                    rising = slope[..., c] > 0
-                    lower = np.maximum(lower, _crest(np.where(rising, bound[..., c], -np.inf)))
-                    upper = np.minimum(upper, -_crest(np.where(slope[..., c] < 0, -bound[..., c], -np.inf)))
+                # every limit's lower and upper crests in one call (constraint-major), as the loop
+                # over them was: the crest is per sample row, so the values are the same bit for bit
+                n_c = alpha.shape[-1]
+                crests = _crest(np.moveaxis(np.concatenate([np.where(slope > 0, bound, -np.inf),
+                                                            np.where(slope < 0, -bound, -np.inf)], axis=-1), -1, 0))
+                lower = np.maximum(lower, np.max(crests[:n_c], axis=0))
+                upper = np.minimum(upper, np.min(-crests[n_c:], axis=0))
         return np.maximum(lower, 0.0), upper
 
 

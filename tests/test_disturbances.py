@@ -38,35 +38,62 @@ def _sim(g, **kwargs):
     return Simulator(g.biped, g.path, engine="fast", rtol=1e-8, atol=1e-8, sample_rate=0.0, **kwargs)
 
 
-def test_a_push_changes_the_velocities_as_the_impulse_momentum_balance_of_the_constrained_robot(gait):
-    g, q0, dq0 = gait
-    biped, impulse = g.biped, 0.7
-    x = np.concatenate([q0, dq0])
-    _sim(g)._push(x, impulse)
-    dq_jump = x[5:] - dq0
-    # seven coordinates (q, x_H, y_H): De dqe = e_xH P + Jc^T Lambda, Jc dqe = 0 (the stance foot rolls)
-    qe, _ = biped.extended_state(q0, dq0)
+def _push_balance(biped, q0, dq0, impulse, trailing_contact):
+    """The push's velocity jump in seven coordinates (q, x_H, y_H), independently of ``_push``'s five:
+    De dqe = e_xH P + J1^T L1 (+ J2n^T lam), J1 dqe = 0 (the stance foot rolls) and, with the trailing
+    foot's normal impulse, J2n (qe' + dqe) = 0 (it stops vertically). Returns (dqe, L1, lam)."""
+    qe, dqe0 = biped.extended_state(q0, dq0)
     De = biped.mass_matrix_ext(qe)
-    Jc = biped.contact_jacobians_ext(qe)[0]
-    kkt = np.block([[De, -Jc.T], [Jc, np.zeros((2, 2))]])
-    rhs = np.zeros(9)
+    J1, J2 = biped.contact_jacobians_ext(qe)
+    rows = np.vstack([J1, J2[1:]]) if trailing_contact else J1
+    k = len(rows)
+    kkt = np.block([[De, -rows.T], [rows, np.zeros((k, k))]])
+    rhs = np.zeros(7 + k)
     rhs[5] = impulse
+    if trailing_contact:
+        rhs[-1] = -J2[1] @ dqe0
     solution = np.linalg.solve(kkt, rhs)
-    dqe, ground_impulse = solution[:7], solution[7:]
-    np.testing.assert_allclose(dq_jump, dqe[:5], rtol=1e-10, atol=1e-12)
+    return solution[:7], solution[7:9], (solution[9] if trailing_contact else 0.0)
+
+
+@pytest.mark.parametrize("impulse", [0.7, -0.7])
+def test_a_push_changes_the_velocities_as_the_impulse_momentum_balance_of_the_constrained_robot(gait, impulse):
+    """A push forward drives the trailing foot, which touches the ground at the step's start, into the
+    ground: the ground takes a normal impulse there (lam > 0) and the foot stops vertically. A push
+    backward lifts it: no impulse there (the complementarity of a unilateral contact, both cases)."""
+    g, q0, dq0 = gait
+    biped = g.biped
+    x = np.concatenate([q0, dq0])
+    lam_five = _sim(g)._push(x, impulse)
+    dq_jump = x[5:] - dq0
+    free, _, _ = _push_balance(biped, q0, dq0, impulse, trailing_contact=False)
+    qe, dqe0 = biped.extended_state(q0, dq0)
+    foot_rises = biped.contact_jacobians_ext(qe)[1][1] @ (dqe0 + free) >= 0.0
+    assert foot_rises == (impulse < 0)  # the case each sign is meant to test
+    dqe, ground_impulse, lam = _push_balance(biped, q0, dq0, impulse, trailing_contact=not foot_rises)
+    assert lam > 0.0 or foot_rises  # the ground pushes, never pulls
+    assert lam_five == pytest.approx(lam, rel=1e-8, abs=1e-14)
+    np.testing.assert_allclose(dq_jump, dqe[:5], rtol=1e-9, atol=1e-12)
     # the hip's own velocity jump, through the hip's Jacobian of the five coordinates
     hip_jacobian = np.array(biped.gen.hip_jacobian(q0, biped.p)).reshape(2, 5)
-    np.testing.assert_allclose(hip_jacobian @ dq_jump, dqe[5:], rtol=1e-10, atol=1e-12)
-    # the whole robot's momentum takes the push plus the ground's impulse at the stance foot
+    np.testing.assert_allclose(hip_jacobian @ dq_jump, dqe[5:], rtol=1e-9, atol=1e-12)
+    # the whole robot's momentum takes the push plus the ground's impulses (the stance foot's, and
+    # the trailing foot's, vertical)
     momentum = biped.total_mass * biped.com_jacobian(q0) @ dq_jump
-    np.testing.assert_allclose(momentum, [impulse + ground_impulse[0], ground_impulse[1]], rtol=1e-9, atol=1e-10)
-    # the ground's impulse acts at the contact point: the angular momentum about it takes the push's moment
-    # alone, (r_H - r_c) x (P, 0) (counter-clockwise positive)
-    hip, contact = biped.hip(q0), biped.contact_point(q0)
+    np.testing.assert_allclose(momentum, [impulse + ground_impulse[0], ground_impulse[1] + lam], rtol=1e-9,
+                               atol=1e-10)
+    # the stance foot's impulse acts at its contact point: the angular momentum about it takes the
+    # push's moment, (r_H - r_c) x (P, 0), and the trailing foot's, (x_t - x_c) lam (counter-clockwise positive)
+    hip, contact, trailing = biped.hip(q0), biped.contact_point(q0), biped.swing_foot(q0)
     jump = biped.momentum_row(q0) @ dq_jump
-    assert jump == pytest.approx(-(hip[1] - contact[1]) * impulse, rel=1e-10)
-    # and the stance foot's contact point does not move
-    np.testing.assert_allclose(Jc @ np.concatenate([dq_jump, hip_jacobian @ dq_jump]), 0.0, atol=1e-12)
+    assert jump == pytest.approx(-(hip[1] - contact[1]) * impulse + (trailing[0] - contact[0]) * lam, rel=1e-9)
+    # the stance foot's contact point does not move, and the trailing foot does not move into the ground
+    extended = np.concatenate([dq0 + dq_jump, hip_jacobian @ (dq0 + dq_jump)])
+    J1, J2 = biped.contact_jacobians_ext(qe)
+    np.testing.assert_allclose(J1 @ np.concatenate([dq_jump, hip_jacobian @ dq_jump]), 0.0, atol=1e-12)
+    assert J2[1] @ extended >= -1e-12
+    if not foot_rises:
+        assert J2[1] @ extended == pytest.approx(0.0, abs=1e-12)
 
 
 def test_the_compiled_push_is_the_python_push_and_a_forward_push_speeds_the_walk(gait):

@@ -28,7 +28,8 @@ the studies' ``scuff_tolerance``), ``no_touchdown`` (none within ``max_step_time
 foot leaving the upper tread went into it before passing its edge).
 
 Disturbances (``run``'s and ``walks``' ``push``, ``noise``, ``plant``; ``torque_limit``): a horizontal
-impulse at the hip at each step's start, sensor offsets on the measured th3 and rates held through
+impulse at the hip at each step's start (the trailing foot, still at the ground then, takes a normal
+impulse where the push would drive it into the ground), sensor offsets on the measured th3 and rates held through
 each step, a plant whose parameters differ from the controller's model, and saturated torques. The
 push works in both loops; the others need the compiled one (fast engine, no step controller).
 """
@@ -214,11 +215,23 @@ class Simulator:
             plant_args = (np.ascontiguousarray(plant.vector(), float), plant.total_mass)
         return disturb, plant_args, control
 
-    def _push(self, x, impulse: float) -> None:
-        """``kernels.biped.apply_push`` in Python: q' += D^-1 J_x^T P at the state x (in place)."""
+    def _push(self, x, impulse: float) -> float:
+        """``kernels.biped.apply_push`` in Python: q' += D^-1 J_x^T P at the state x (in place), then,
+        where that drives the trailing foot into the ground (J_n q' < 0), the ground's normal
+        impulse there, q' += D^-1 J_n^T lambda with lambda = -J_n q' / (J_n D^-1 J_n^T); returns
+        lambda [N s] (0 where the foot rises)."""
         q = x[:5]
+        mass = self.biped.mass_matrix(q)
         jx = np.array(self.biped.gen.hip_jacobian(q, self.biped.p)).reshape(2, 5)[0]
-        x[5:] += np.linalg.solve(self.biped.mass_matrix(q), jx * impulse)
+        x[5:] += np.linalg.solve(mass, jx * impulse)
+        jn = np.array(self.biped.gen.swing_foot_jacobian(q, self.biped.p)).reshape(2, 5)[1]
+        vn = float(jn @ x[5:])
+        if not vn < 0.0:
+            return 0.0
+        response = np.linalg.solve(mass, jn)
+        lam = -vn / float(jn @ response)
+        x[5:] += lam * response
+        return lam
 
     @property
     def nfev(self) -> int:

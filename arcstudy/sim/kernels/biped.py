@@ -361,7 +361,11 @@ def apply_push(x, p, impulse, work, dv):
     """A horizontal impulse ``impulse`` [N s] at the hip, applied to the state x in place:
     q' += D^-1 J_x^T P, J_x the hip's horizontal row of its Jacobian. The stance foot's rolling
     contact is built into the coordinates, so it holds through the push (its impulse is the one the
-    constraint takes); ``dv`` is scratch (10)."""
+    constraint takes). The trailing foot touches the ground at the step's start: where the push
+    would drive it into the ground (J_n q' < 0, J_n the vertical row of the swing foot's Jacobian),
+    the ground takes a normal impulse there too, lambda = -J_n q' / (J_n D^-1 J_n^T) >= 0, which
+    stops it vertically (a unilateral, frictionless contact: q' += D^-1 J_n^T lambda); where it
+    rises it takes none. ``dv`` is scratch (10)."""
     mass_matrix_at(x, p, work, W_D)
     hip_jacobian_at(x, p, work, W_SJ)
     for i in range(5):
@@ -369,6 +373,20 @@ def apply_push(x, p, impulse, work, dv):
     plant_solve(work, dv)
     for i in range(5):
         x[5 + i] += dv[5 + i]
+    swing_foot_jacobian_at(x, p, work, W_SJ)
+    vn = 0.0
+    for i in range(5):
+        vn += work[W_SJ + 5 + i] * x[5 + i]
+    if vn < 0.0:
+        for i in range(5):
+            work[W_RHS + i] = work[W_SJ + 5 + i]
+        plant_solve(work, dv)
+        s = 0.0
+        for i in range(5):
+            s += work[W_SJ + 5 + i] * dv[5 + i]
+        lam = -vn / s
+        for i in range(5):
+            x[5 + i] += lam * dv[5 + i]
 
 
 @adapter

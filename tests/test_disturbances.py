@@ -208,6 +208,40 @@ def test_the_mfpt_falls_with_the_push_in_the_chain_and_the_monte_carlo():
             assert r["mfpt_mc_low"] / 1.25 <= r["mfpt_markov"] <= r["mfpt_mc_high"] * 1.25, r
 
 
+def test_after_a_forward_push_the_trailing_foot_stays_above_the_ground_it_leaves():
+    """R = L = 0.8, level ground, the cycle's state pushed forward by 1.5 N s: without the trailing
+    foot's normal impulse the push drove that foot about 20 um into the ground for 6 ms, which the
+    loop's 5 ms check instants caught only within ~0.3 mm of level ground (D480). Checked on a dense
+    grid of the step's first 30 ms (not the loop's instants), from the state the push leaves."""
+    g = prepare(RobotParams(radius=0.8), GaitParams(), calibrate_xi=16.27)
+    q0, dq0 = cycle_start_state(g.biped, g.path, g.map.xi_c)
+    sim = _sim(g)
+    x = np.concatenate([q0, dq0])
+    lam = sim._push(x, 1.5)
+    _, _, _, pieces = sim.step(x, 0.0)
+    heights = []
+    for t in np.linspace(0.0, 0.03, 601)[1:]:
+        piece = next(pc for pc in pieces if t <= pc.t[-1])
+        heights.append(g.biped.swing_foot(np.asarray(piece.sol(t))[:5])[1])
+    assert min(heights) > -1e-9
+    assert lam > 0.0  # the ground took an impulse at the trailing foot
+    assert sim.run(q0, dq0, 2, record=False, push=[1.5, 0.0]).status == "ok"
+
+
+@pytest.mark.slow
+def test_the_chain_follows_the_monte_carlo_under_pushes_at_a_foot_radius_of_the_leg_length():
+    """R = 0.8, sigma = 4 mm, push_std 0.6 N s (rough-ground-disturbances' row): the chain lies
+    inside the 95 % interval of 400 walks. Before D480 it was 13.8 against 33.1 [30.1, 36.6]: the
+    mesh's level node h = 0 scuffed after every forward push beyond ~1.2 N s (the trailing foot
+    driven into the ground it leaves), a fate of a 0.3 mm window of heights that the walks land in
+    about 3 % of the time, and the chain's hat functions gave it to nearly every step."""
+    options = TerrainOptions(height_std=0.004, push_std=0.6, push_nodes=3, runs=400, max_steps=150, seed=2022,
+                             mesh_xi=9, mesh_heights=5, cache_mesh=False, calibrate_xi=16.27)
+    row = terrain.run_point(RobotParams(radius=0.8), GaitParams(), options)["terrain"][0]
+    assert row["mfpt_mc_low"] <= row["mfpt_markov"] <= row["mfpt_mc_high"], row
+    assert row["falls"] >= 300 and row["falls_scuff"] == 0
+
+
 def test_a_disturbance_the_chain_cannot_hold_says_so_in_its_row():
     options = TerrainOptions(height_std=0.004, mass_std=0.05, sensor_std=0.002, runs=4, max_steps=20, mesh_xi=5,
                              mesh_heights=3, cache_mesh=False, calibrate_xi=16.27)

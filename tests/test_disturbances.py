@@ -194,7 +194,8 @@ def test_the_mfpt_falls_with_the_push_in_the_chain_and_the_monte_carlo():
     """R = 0.5, sigma = 4 mm, push_std 0, 0.45, 0.9 N s: the MFPT falls with the push, by the chain
     and by 400 walks. (A strict xfail from D332 to D442: with 30 walks the Monte Carlo read 71.3,
     88.5, 28.0 (intervals -30 % to +55 %), which the reason took for the chain; the chain was monotone
-    throughout. 400 walks: 88.9, 79.1, 36.9; the chain 85.2, 66.4, 31.9 after D440.)"""
+    throughout. 400 walks: 88.9, 79.1, 36.9; the chain 85.2, 66.4, 31.9 after D440. After D480 and
+    D482: 88.8, 78.9, 36.7; the chain 85.2, 75.0, 33.8.)"""
     options = TerrainOptions(height_std=0.004, push_std=(0.0, 0.45, 0.9), runs=400, max_steps=300, mesh_xi=7,
                              mesh_heights=5, push_nodes=3, cache_mesh=False, calibrate_xi=16.27)
     rows = terrain.run_point(RobotParams(radius=0.5), GaitParams(), options)["terrain"]
@@ -230,16 +231,20 @@ def test_after_a_forward_push_the_trailing_foot_stays_above_the_ground_it_leaves
 
 @pytest.mark.slow
 def test_the_chain_follows_the_monte_carlo_under_pushes_at_a_foot_radius_of_the_leg_length():
-    """R = 0.8, sigma = 4 mm, push_std 0.6 N s (rough-ground-disturbances' row): the chain lies
-    inside the 95 % interval of 400 walks. Before D480 it was 13.8 against 33.1 [30.1, 36.6]: the
-    mesh's level node h = 0 scuffed after every forward push beyond ~1.2 N s (the trailing foot
-    driven into the ground it leaves), a fate of a 0.3 mm window of heights that the walks land in
-    about 3 % of the time, and the chain's hat functions gave it to nearly every step."""
-    options = TerrainOptions(height_std=0.004, push_std=0.6, push_nodes=3, runs=400, max_steps=150, seed=2022,
-                             mesh_xi=9, mesh_heights=5, cache_mesh=False, calibrate_xi=16.27)
-    row = terrain.run_point(RobotParams(radius=0.8), GaitParams(), options)["terrain"][0]
-    assert row["mfpt_mc_low"] <= row["mfpt_markov"] <= row["mfpt_mc_high"], row
-    assert row["falls"] >= 300 and row["falls_scuff"] == 0
+    """R = 0.8, sigma = 4 mm, push_std 0.6 and 0.9 N s (rough-ground-disturbances' rows): the chain
+    lies inside the 95 % interval of 400 walks. Before D480 it was 13.8 and 5.7 against 33.1
+    [30.1, 36.6] and 25.7 [23.3, 28.3]: the mesh's level node h = 0 scuffed after every forward push
+    beyond ~1.2 N s (the trailing foot driven into the ground it leaves), a fate of a 0.3 mm window of
+    heights that the walks land in about 3 % of the time, and the chain's hat functions gave it to
+    nearly every step. Between D480 and D482, 0.9 N s was 39.9 against 33.3 [30.3, 36.8]: the push
+    meshes stopped at 0.4 xi_c, above the basin's edge where a quarter of the pushed walks rock back."""
+    options = TerrainOptions(height_std=0.004, push_std=(0.6, 0.9), push_nodes=3, runs=400, max_steps=150,
+                             seed=2022, mesh_xi=9, mesh_heights=5, cache_mesh=False, calibrate_xi=16.27)
+    rows = terrain.run_point(RobotParams(radius=0.8), GaitParams(), options)["terrain"]
+    assert [r["push_std"] for r in rows] == [0.6, 0.9]
+    for row in rows:
+        assert row["mfpt_mc_low"] <= row["mfpt_markov"] <= row["mfpt_mc_high"], row
+        assert row["falls"] >= 300 and row["falls_scuff"] == 0
 
 
 def test_a_disturbance_the_chain_cannot_hold_says_so_in_its_row():

@@ -56,6 +56,9 @@ class TerrainOptions(Rough):
         0.0, description="standard deviation of a horizontal impulse at the hip at the start of each step (just "
                          "after the impact), normal, drawn per step; a list gives one row per value and "
                          "height_std [N s]")
+    push_mesh_xi: Count = Field(25, ge=3, le=200, description="xi nodes of the meshes of the chain under pushes (push_std > 0); "
+                                                           "they span xi from the basin's lower edge where the "
+                                                           "pushes' xi spread reaches it [-]")
     push_nodes: Count = Field(5, ge=1, le=21, description="Gauss-Hermite nodes of the push in the Markov chain "
                                                           "(one mesh of the step map per node) [-]")
     mass_std: Real = Field(0.0, ge=0, lt=0.5, description="relative standard deviation of the plant's torso, "

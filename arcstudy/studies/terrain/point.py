@@ -292,15 +292,18 @@ def _inverse(spacing, value: float, low: float, high: float) -> float:
     return 0.5 * (a + b)
 
 
-def mesh_grids(sim, g, options, q0, dq0, spread: float) -> tuple[np.ndarray, np.ndarray]:
-    """The mesh's xi starts and height grid.
+def mesh_grids(sim, g, options, q0, dq0, spread: float, n_xi: int | None = None,
+               cap_low: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh's xi starts and height grid (``n_xi`` xi nodes, default ``options.mesh_xi``).
 
     Heights: from the largest single step down to the largest step up that the cycle survives
     *for one step* (the states the walk can be in), with 0 a node. xi: from the basin's lower edge
     (or ``mesh_xi_span_sigmas`` stationary standard deviations of xi below xi_c, the GSN's xi part
     times the largest roughness, if that is higher) to as many above, with xi_c a node, spaced
     geometrically in the distance from just below the lower edge: the risk of rocking back grows
-    steeply towards that edge, so that is where the mesh needs its nodes.
+    steeply towards that edge, so that is where the mesh needs its nodes. The half-width is at most
+    0.6 xi_c; ``cap_low=False`` lifts that limit below xi_c where the basin has an edge (the push
+    meshes: at delta2 -> 1 pushes drive xi down to it, D482).
 
     The grids are checked before anything is meshed on them (PointFailure ``no_mesh`` with the
     reason otherwise): the level step from the cycle completes (the height grid's bisections start
@@ -318,13 +321,16 @@ def mesh_grids(sim, g, options, q0, dq0, spread: float) -> tuple[np.ndarray, np.
     half = min(max(0.02, options.mesh_xi_span_sigmas * spread), 0.6)
     xi_c, xi_min = g.map.xi_c, g.map.xi_min
     edge = 1.001 * xi_min if math.isfinite(xi_min) and xi_min > 0 else 0.0
-    low, high = max(xi_c * (1.0 - half), edge), xi_c * (1.0 + half)
+    # uncapped only down to a basin edge (without one, xi = 0 is no state to start a step from)
+    below = half if (cap_low or edge == 0.0) else max(0.02, options.mesh_xi_span_sigmas * spread)
+    low, high = max(xi_c * (1.0 - below), edge), xi_c * (1.0 + half)
     if not low < xi_c < high:
         raise PointFailure("no_mesh", f"the mesh's xi range [{low:.4g}, {high:.4g}] (its low end above the "
                                       f"lower basin edge {xi_min:.4g}) does not contain xi_c = {xi_c:.4g}")
     origin = low - 0.1 * (xi_c - low) if low == edge else low - (xi_c - low)
     ratio = (high - origin) / (low - origin)
-    xi_starts = _with_node(low, xi_c, high, options.mesh_xi, lambda t: origin + (low - origin) * ratio ** t)
+    xi_starts = _with_node(low, xi_c, high, options.mesh_xi if n_xi is None else n_xi,
+                           lambda t: origin + (low - origin) * ratio ** t)
     for name, grid in (("xi", xi_starts), ("height", heights)):
         if not (np.all(np.isfinite(grid)) and np.all(np.diff(grid) > 0)):
             raise PointFailure("no_mesh", f"the mesh's {name} grid is not finite and increasing: "
@@ -373,8 +379,11 @@ def cycle_mesh(sim, g, options, q0, dq0, stds) -> tuple[dict, StepMesh | None]:
             pushed = sim.run(q0, dq0, 1, record=False, push=[max(pushes)])
             shift = abs(pushed.steps[0].xi_pre - g.map.xi_c) / g.map.xi_c if pushed.success else 0.5
             rho = min(g.map.delta2 ** 2, 0.99)
+            # below xi_c down to the basin's edge where the spread reaches it (pushed walks end there
+            # when delta2 -> 1), on push_mesh_xi nodes (D482)
             xi_starts, heights = mesh_grids(sim, g, options, q0, dq0,
-                                            math.hypot(spread, shift / math.sqrt(1.0 - rho * rho)))
+                                            math.hypot(spread, shift / math.sqrt(1.0 - rho * rho)),
+                                            n_xi=getattr(options, "push_mesh_xi", None), cap_low=False)
             centre = build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh)
             mesh = centre if mesh is None else mesh
             mesh.pushes.update({p: push_meshes(sim, g, options, xi_starts, heights, p, centre) for p in pushes})

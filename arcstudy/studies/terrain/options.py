@@ -54,8 +54,9 @@ class TerrainOptions(Rough):
     push_std: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=50)] | Annotated[
         tuple[Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=50)], ...], AfterValidator(_not_empty)] = Field(
         0.0, description="standard deviation of a horizontal impulse at the hip at the start of each step (just "
-                         "after the impact), normal, drawn per step; a list gives one row per value and "
-                         "height_std [N s]")
+                         "after the impact; the trailing foot, still at the ground, takes the ground's "
+                         "normal impulse where the push would drive it in), normal, drawn per step; a list "
+                         "gives one row per value and height_std [N s]")
     push_mesh_xi: Count = Field(25, ge=3, le=200, description="xi nodes of the meshes of the chain under pushes (push_std > 0); "
                                                            "they span xi from the basin's lower edge where the "
                                                            "pushes' xi spread reaches it [-]")

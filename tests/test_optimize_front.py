@@ -204,3 +204,38 @@ def test_front_points_share_each_designs_mfpt(monkeypatch):
     GaitProblem(RobotParams(radius=0.5), GaitParams(), free, "positive_work",
                 Limits(friction=0.6, mfpt=10.0, height_std=0.02), mfpt_cache=shared).evaluate(z)
     assert len(calls) == 2 + 2 + 2
+
+
+def test_a_point_the_restoration_misses_from_the_optimum_before_is_tried_from_earlier_ones(monkeypatch):
+    """The solver finds nothing at N = 100 from N = 30's optimum, but does from N = 10's: the point is
+    met, says where it was restored from, and counts the iterations of both tries (D491)."""
+    from types import SimpleNamespace
+
+    from arcstudy.analysis.optimize import Limits
+    from arcstudy.studies.optimize import front
+
+    optimum = {10.0: 0.03, 30.0: 0.035, 100.0: 0.04}
+    calls = []
+
+    def solve(problem, **_):
+        start = None if problem.z0 is None else problem.z0[0]
+        calls.append((problem.required, start))
+        feasible = not (problem.required == 100.0 and start == optimum[30.0])
+        cost = optimum[problem.required]
+        return SimpleNamespace(feasible=feasible, objective=cost if feasible else math.nan,
+                               values={"c": cost} if feasible else {}, gait=cost, converged=feasible,
+                               iterations=5, max_violation=0.0 if feasible else 0.01, active=(), seconds=0.1,
+                               reason="" if feasible else "no feasible design found (stalled)")
+
+    monkeypatch.setattr(front, "GaitProblem", _Problem)
+    monkeypatch.setattr(front, "optimize_from", solve)
+    monkeypatch.setattr(front, "prepare", lambda robot, gait, **_: SimpleNamespace(
+        gait=gait, biped=None, path=None, map=SimpleNamespace(xi_c=1.0)))
+    monkeypatch.setattr(front, "surrogate_mfpt", lambda *a, **k: SimpleNamespace(mfpt=1e4))
+    monkeypatch.setattr(front, "monte_carlo", lambda *a, **k: {"mfpt_mc_low": 5e3, "mfpt_mc_high": 2e4})
+    options = OptimizeOptions(starts=1, require=RequireOptions(mfpt=(10.0, 30.0, 100.0), runs=1))
+    rows = front.front_rows(RobotParams(), GaitParams(), {"limits": Limits(friction=0.6)}, options,
+                            lambda g, xi, mu, o: {"cost_of_transport": g.gait}, lambda m, lim: [], {"radius": 0.5})
+    assert [r["status"] for r in rows] == ["ok", "ok", "ok"]
+    assert calls[2:4] == [(100.0, optimum[30.0]), (100.0, optimum[10.0])]
+    assert "restored from the optimum of N = 10" in rows[2]["reason"] and rows[2]["iterations"] == 10

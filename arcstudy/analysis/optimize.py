@@ -656,8 +656,9 @@ TRUST_INNER = 6
 #: designs whose MFPT is nearly flat (R = 0, paper robot: 31 iterations) [-].
 RESTORE_BUDGET = 2
 #: A box's best design must be cheaper by this (relative) to be a step; a smaller gain ends the
-#: descent (converged) [-].
-TRUST_GAIN = 1e-4
+#: descent (converged): the front's own tolerance on a cost (``front.FRONT_TOL``). At 1e-4 the
+#: descent crept on by 3e-4 a box to the end of its budget (the bench's front: 64 s, not 58) [-].
+TRUST_GAIN = 1e-3
 
 
 class _Reached(Exception):

@@ -30,6 +30,9 @@ MC_WIDEN = 0.25
 #: tolerance on its constraint log10(MFPT / N) / MFPT_SCALE (0.23 %). The decision had 0.1 %, so an
 #: optimum the optimiser counted as meeting N = 10 (9.988) was left out of it (D491).
 MET = 10.0 ** (-ACTIVE_TOL * MFPT_SCALE)
+#: A point whose restoration from the optimum before stalls is tried from up to this many optima
+#: of smaller N, the nearest N first (D491).
+RETRIES = 2
 #: A front point costs more than the one before it by at least -this (relative): the optimiser's
 #: tolerance on the cost.
 FRONT_TOL = 1e-3
@@ -108,12 +111,24 @@ def front_rows(robot: RobotParams, start: GaitParams, problem_args: dict, option
         return {"res": res, "z": z, "limits": limits, "from": "", "seconds": res.seconds,
                 "iterations": res.iterations}
 
-    points, z_previous = [], None
+    points, optima = [], []  # optima: (N, design) of every point met so far, in increasing N
     for n in required:
-        point = solve(n, z_previous)
+        point = solve(n, optima[-1][1] if optima else None)
+        for n_alt, z_alt in optima[-2::-1][:RETRIES]:
+            if point["z"] is not None:
+                break
+            # the restoration from the optimum before stalled: the optimum of a smaller N is
+            # another start, further from N but perhaps nearer a design that meets it (D491)
+            again = solve(n, z_alt)
+            again["seconds"] += point["seconds"]
+            again["iterations"] += point["iterations"]
+            if again["z"] is not None:
+                again["from"] = f"restored from the optimum of N = {n_alt:g}"
+            point = again if again["z"] is not None else {**point, "seconds": again["seconds"],
+                                                          "iterations": again["iterations"]}
         points.append(point)
         if point["z"] is not None:
-            z_previous = point["z"]
+            optima.append((n, point["z"]))
     for i in range(len(points) - 2, -1, -1):
         here, after = points[i], points[i + 1]
         if after["z"] is None:

@@ -657,7 +657,7 @@ TRUST_INNER = 6
 RESTORE_BUDGET = 2
 #: A box's best design must be cheaper by this (relative) to be a step; a smaller gain ends the
 #: descent (converged): the front's own tolerance on a cost (``front.FRONT_TOL``). At 1e-4 the
-#: descent crept on by 3e-4 a box to the end of its budget (the bench's front: 64 s, not 58) [-].
+#: descent crept on by 3e-4 a box to the end of its budget [-].
 TRUST_GAIN = 1e-3
 
 
@@ -697,30 +697,15 @@ def _slsqp(problem: GaitProblem, fun, jac, z0, bounds, max_iterations: int, stop
 def restore(problem: GaitProblem, z, max_iterations: int, bounds=None) -> tuple:
     """The nearest design to ``z`` that meets every constraint, as SLSQP finds it: it minimises the
     squared distance to ``z`` (scaled variables) under the constraints, within ``bounds`` (default:
-    the variables' ranges), and stops at its first feasible iterate. It runs in rounds of n + 2
-    iterations (n variables), each from the least infeasible design so far, and ends when a round
-    finds none less infeasible: SLSQP's quasi-Newton matrix, built far from the feasible set, can
-    hold it at a design that only nearly meets the limits (R = 0.5 at N = 100: 40 iterations at a
-    violation of 1.6e-3), and a restart, as quasi-Newton methods restart every n or so steps, frees
-    it. (design or None, iterations, SLSQP's last message)."""
+    the variables' ranges), and stops at its first feasible iterate. (design or None, iterations,
+    SLSQP's message)."""
     anchor = np.asarray(z, float)
-    box = bounds if bounds is not None else [(0.0, 1.0)] * anchor.size
-    current, worst = anchor, violation(problem.evaluate(anchor))
-    used, message = 0, "no iterations"
-    while used < max_iterations:
-        k, iterates, message = _slsqp(
-            problem, lambda x: float(np.sum((x - anchor) ** 2)), lambda x: 2.0 * (x - anchor), current, box,
-            min(anchor.size + 2, max_iterations - used), stop=lambda x: feasible(problem, x))
-        used += max(k, 1)
-        met = [x for x in iterates if feasible(problem, x)]
-        if met:
-            return min(met, key=lambda x: float(np.sum((x - anchor) ** 2))), used, message
-        best = min(iterates, key=lambda x: violation(problem.evaluate(x)))
-        if not violation(problem.evaluate(best)) < worst:  # the next round would repeat this one
-            message = f"{message}; no less infeasible design in a round"
-            break
-        current, worst = best, violation(problem.evaluate(best))
-    return None, used, message
+    iterations, iterates, message = _slsqp(
+        problem, lambda x: float(np.sum((x - anchor) ** 2)), lambda x: 2.0 * (x - anchor), anchor,
+        bounds if bounds is not None else [(0.0, 1.0)] * anchor.size, max_iterations,
+        stop=lambda x: feasible(problem, x))
+    met = [x for x in iterates if feasible(problem, x)]
+    return (min(met, key=lambda x: float(np.sum((x - anchor) ** 2))) if met else None), iterations, message
 
 
 def descend(problem: GaitProblem, z, max_iterations: int) -> tuple:

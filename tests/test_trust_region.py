@@ -88,3 +88,16 @@ def test_optimize_from_an_infeasible_start_restores_then_descends():
     path = design_reference(biped, res.gait, landing=("stick",))
     again = surrogate_mfpt(biped, path, res.xi_pre, 0.01).mfpt
     assert again >= 10.0 * 10 ** (-opt.ACTIVE_TOL * opt.MFPT_SCALE) and math.isfinite(res.objective)
+
+
+def test_a_start_that_cannot_be_evaluated_is_an_infeasible_result_not_an_error():
+    """optimize_from from a design whose impact has no solution (a front point whose start is such a
+    gait): an infeasible result with the evaluation's reason, not an exception."""
+    from arcstudy.model.params import GaitParams, RobotParams
+
+    problem = opt.GaitProblem(RobotParams(radius=0.5), GaitParams(), ("stance_extension", "swing_retraction"),
+                              "positive_work", opt.Limits(friction=0.6, mfpt=10.0))
+    problem.z0 = np.array([0.5, 0.5])
+    problem._cache[problem.z0.tobytes()] = problem._invalid("impact: neither case is consistent")
+    res = opt.optimize_from(problem, max_iterations=5)
+    assert not res.feasible and "neither case is consistent" in res.reason and math.isnan(res.kkt_residual)

@@ -633,7 +633,7 @@ def _result(problem: GaitProblem, z, converged: bool, iterations: int, start: in
             reason: str = "") -> OptimizationResult:
     """The OptimizationResult of a design ``z`` a solver ended at (``t0``: when it began)."""
     ev = problem.evaluate(z)
-    residual, active = kkt(problem, z)
+    residual, active = kkt(problem, z) if ev.ok else (math.nan, [])  # a design it could not evaluate
     gait, xi_pre = problem.gait_at(z)
     values = dict(zip(problem.names, problem.unscale(z).tolist()))
     v = violation(ev)

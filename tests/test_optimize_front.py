@@ -56,6 +56,25 @@ class _Problem:
         return list(values)
 
 
+def _front_with(monkeypatch, solve, required):
+    """front_rows over ``required`` with ``solve`` as the solver, and the gait's checks stubbed: a
+    prepared gait is its cost, the chain and Monte Carlo say it walks (rows: cost_of_transport)."""
+    from types import SimpleNamespace
+
+    from arcstudy.analysis.optimize import Limits
+    from arcstudy.studies.optimize import front
+
+    monkeypatch.setattr(front, "GaitProblem", _Problem)
+    monkeypatch.setattr(front, "optimize_from", solve)
+    monkeypatch.setattr(front, "prepare", lambda robot, gait, **_: SimpleNamespace(
+        gait=gait, biped=None, path=None, map=SimpleNamespace(xi_c=1.0)))
+    monkeypatch.setattr(front, "surrogate_mfpt", lambda *a, **k: SimpleNamespace(mfpt=1e4))
+    monkeypatch.setattr(front, "monte_carlo", lambda *a, **k: {"mfpt_mc_low": 5e3, "mfpt_mc_high": 2e4})
+    options = OptimizeOptions(starts=1, require=RequireOptions(mfpt=required, runs=1))
+    return front.front_rows(RobotParams(), GaitParams(), {"limits": Limits(friction=0.6)}, options,
+                            lambda g, xi, mu, o: {"cost_of_transport": g.gait}, lambda m, lim: [], {"radius": 0.5})
+
+
 def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
     """A solver that stops short at N = 10 from the unconstrained start (a dearer design) and finds
     nothing at N = 30 from it, but finds the N = 100 optimum: the backward pass solves N = 30 and
@@ -80,16 +99,7 @@ def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
                                iterations=3, max_violation=0.0 if feasible else 1.0, active=(), seconds=0.1,
                                reason="" if feasible else "no feasible design found")
 
-    monkeypatch.setattr(front, "GaitProblem", _Problem)
-    monkeypatch.setattr(front, "optimize_from", solve)
-    monkeypatch.setattr(front, "prepare", lambda robot, gait, **_: SimpleNamespace(
-        gait=gait, biped=None, path=None, map=SimpleNamespace(xi_c=1.0)))
-    monkeypatch.setattr(front, "surrogate_mfpt", lambda *a, **k: SimpleNamespace(mfpt=1e4))
-    monkeypatch.setattr(front, "monte_carlo", lambda *a, **k: {"mfpt_mc_low": 5e3, "mfpt_mc_high": 2e4})
-    options = OptimizeOptions(starts=1, require=RequireOptions(mfpt=(100.0, 10.0, 30.0), runs=1))
-    from arcstudy.analysis.optimize import Limits
-    rows = front.front_rows(RobotParams(), GaitParams(), {"limits": Limits(friction=0.6)}, options,
-                            lambda g, xi, mu, o: {"cost_of_transport": g.gait}, lambda m, lim: [], {"radius": 0.5})
+    rows = _front_with(monkeypatch, solve, (100.0, 10.0, 30.0))
     assert [r["required_mfpt"] for r in rows] == [10.0, 30.0, 100.0]
     assert [r["status"] for r in rows] == ["ok", "ok", "ok"]
     cost = [r["cost_of_transport"] for r in rows]
@@ -101,8 +111,7 @@ def test_backward_pass_repairs_a_point_the_solver_left_short(monkeypatch):
 
     # a front that the solver cannot repair is named in the status
     monkeypatch.setattr(front, "FRONT_TOL", -1.0)  # every later point counts as cheaper
-    rows = front.front_rows(RobotParams(), GaitParams(), {"limits": Limits(friction=0.6)}, options,
-                            lambda g, xi, mu, o: {"cost_of_transport": g.gait}, lambda m, lim: [], {"radius": 0.5})
+    rows = _front_with(monkeypatch, solve, (100.0, 10.0, 30.0))
     assert [r["status"] for r in rows][1:] == ["not_monotone", "not_monotone"]
 
 
@@ -211,8 +220,6 @@ def test_a_point_the_restoration_misses_from_the_optimum_before_is_tried_from_ea
     met, says where it was restored from, and counts the iterations of both tries (D491)."""
     from types import SimpleNamespace
 
-    from arcstudy.analysis.optimize import Limits
-    from arcstudy.studies.optimize import front
 
     optimum = {10.0: 0.03, 30.0: 0.035, 100.0: 0.04}
     calls = []
@@ -227,15 +234,7 @@ def test_a_point_the_restoration_misses_from_the_optimum_before_is_tried_from_ea
                                iterations=5, max_violation=0.0 if feasible else 0.01, active=(), seconds=0.1,
                                reason="" if feasible else "no feasible design found (stalled)")
 
-    monkeypatch.setattr(front, "GaitProblem", _Problem)
-    monkeypatch.setattr(front, "optimize_from", solve)
-    monkeypatch.setattr(front, "prepare", lambda robot, gait, **_: SimpleNamespace(
-        gait=gait, biped=None, path=None, map=SimpleNamespace(xi_c=1.0)))
-    monkeypatch.setattr(front, "surrogate_mfpt", lambda *a, **k: SimpleNamespace(mfpt=1e4))
-    monkeypatch.setattr(front, "monte_carlo", lambda *a, **k: {"mfpt_mc_low": 5e3, "mfpt_mc_high": 2e4})
-    options = OptimizeOptions(starts=1, require=RequireOptions(mfpt=(10.0, 30.0, 100.0), runs=1))
-    rows = front.front_rows(RobotParams(), GaitParams(), {"limits": Limits(friction=0.6)}, options,
-                            lambda g, xi, mu, o: {"cost_of_transport": g.gait}, lambda m, lim: [], {"radius": 0.5})
+    rows = _front_with(monkeypatch, solve, (10.0, 30.0, 100.0))
     assert [r["status"] for r in rows] == ["ok", "ok", "ok"]
     assert calls[2:4] == [(100.0, optimum[30.0]), (100.0, optimum[10.0])]
     assert "restored from the optimum of N = 10" in rows[2]["reason"] and rows[2]["iterations"] == 10

@@ -544,6 +544,14 @@ def kkt(problem: GaitProblem, z) -> tuple[float, list]:
     return residual, names
 
 
+def slsqp_constraints(problem: GaitProblem) -> list:
+    """The problem's equality and inequality constraints, with their Jacobians, as SLSQP takes them."""
+    return [
+        {"type": "eq", "fun": lambda z: problem.evaluate(z).eq, "jac": lambda z: problem.derivatives(z)[1]},
+        {"type": "ineq", "fun": lambda z: problem.evaluate(z).ineq, "jac": lambda z: problem.derivatives(z)[2]},
+    ]
+
+
 def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturbation: float = 0.1,
                   method: str = "SLSQP", max_iterations: int = 100) -> OptimizationResult:
     """Run the solver from ``starts`` designs: the problem's start, then ``starts - 1`` seeded
@@ -562,10 +570,7 @@ def optimize_gait(problem: GaitProblem, starts: int = 3, seed: int = 0, perturba
     def jac(z):
         return problem.derivatives(z)[0] / fs
 
-    constraints = [
-        {"type": "eq", "fun": lambda z: problem.evaluate(z).eq, "jac": lambda z: problem.derivatives(z)[1]},
-        {"type": "ineq", "fun": lambda z: problem.evaluate(z).ineq, "jac": lambda z: problem.derivatives(z)[2]},
-    ]
+    constraints = slsqp_constraints(problem)
     bounds = [(0.0, 1.0)] * n
     runs = []
     start_ev = problem.evaluate(problem.z0)
@@ -681,10 +686,7 @@ def _slsqp(problem: GaitProblem, fun, jac, z0, bounds, max_iterations: int, stop
         if stop is not None and stop(iterates[-1]):
             raise _Reached
 
-    constraints = [
-        {"type": "eq", "fun": lambda z: problem.evaluate(z).eq, "jac": lambda z: problem.derivatives(z)[1]},
-        {"type": "ineq", "fun": lambda z: problem.evaluate(z).ineq, "jac": lambda z: problem.derivatives(z)[2]},
-    ][0 if problem.evaluate(z0).eq.size else 1:]
+    constraints = slsqp_constraints(problem)[0 if problem.evaluate(z0).eq.size else 1:]
     try:
         res = minimize(fun, z0, jac=jac, method="SLSQP", bounds=bounds, constraints=constraints,
                        options={"maxiter": max_iterations, "ftol": 1e-10}, callback=record)
@@ -750,8 +752,8 @@ def descend(problem: GaitProblem, z, max_iterations: int) -> tuple:
 def optimize_from(problem: GaitProblem, max_iterations: int = 40) -> OptimizationResult:
     """The front's solver (D491), from the problem's start ``z0``: restored to feasibility when it
     is not (``restore``, in at most RESTORE_BUDGET * ``max_iterations`` SLSQP iterations), then made
-    cheaper without leaving it (``descend``, in at most ``max_iterations``). Its answer meets every constraint whenever the restoration
-    found a design that does. Deterministic."""
+    cheaper without leaving it (``descend``, in at most ``max_iterations``). Its answer meets every
+    constraint whenever the restoration found a design that does. Deterministic."""
     t0 = time.perf_counter()
     z = np.clip(problem.z0, 0.0, 1.0)
     if not problem.evaluate(z).ok:

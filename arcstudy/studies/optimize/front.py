@@ -120,12 +120,11 @@ def front_rows(robot: RobotParams, start: GaitParams, problem_args: dict, option
             # the restoration from the optimum before stalled: the optimum of a smaller N is
             # another start, further from N but perhaps nearer a design that meets it (D491)
             again = solve(n, z_alt)
-            again["seconds"] += point["seconds"]
-            again["iterations"] += point["iterations"]
-            if again["z"] is not None:
-                again["from"] = f"restored from the optimum of N = {n_alt:g}"
-            point = again if again["z"] is not None else {**point, "seconds": again["seconds"],
-                                                          "iterations": again["iterations"]}
+            spent = {"seconds": point["seconds"] + again["seconds"],
+                     "iterations": point["iterations"] + again["iterations"]}
+            # a failed retry keeps the first try's result (from the nearest optimum), with both costs
+            point = ({**again, **spent, "from": f"restored from the optimum of N = {n_alt:g}"}
+                     if again["z"] is not None else {**point, **spent})
         points.append(point)
         if point["z"] is not None:
             optima.append((n, point["z"]))

@@ -166,11 +166,17 @@ class StepModel:
         self._G = lambda x: self._GW(x)[..., 0]
         self._W = lambda x: self._GW(x)[..., 1]
         self._reaction = PPoly.construct_fast(second.c[..., 1:].reshape(second.c.shape[:2] + (2, 2)), second.x)
+        # G, W and the reaction's (a, b) of R_x, R_y in one piecewise polynomial (the same knots; the
+        # cubic's leading coefficient 0, which adds exactly nothing): one lookup where all are needed
+        cubic = second.c[..., 1:]
+        self._GWR = PPoly.construct_fast(np.concatenate(
+            [self._GW.c, np.concatenate([np.zeros((1,) + cubic.shape[1:]), cubic])], axis=-1), G.x)
         #: (constraints, 2): each limit's weights on (R_x, R_y): R_y, mu R_y - R_x, mu R_y + R_x >= 0
         self._load = np.array([[0.0, 1.0]] + ([[-1.0, friction], [1.0, friction]] if math.isfinite(friction) else []))
         # the stance foot's limits along the extended step as alpha(th3) + beta(th3) xi >= 0: R_y >= 0
         # (lift-off) and, with finite friction, mu R_y -+ R_x >= 0 (slip): (..., c, 2) alpha, beta
-        self._stance = lambda th3: np.matmul(self._load, self._reaction(th3))
+        # (the weights folded into the spline's coefficients: one evaluation gives every limit)
+        self._stance = PPoly.construct_fast(np.einsum("cr,kirj->kicj", self._load, self._reaction.c), self._reaction.x)
         self._height = column(5)
         self.trip_height = float(self._height(0.0))
         # the descending branch: from the highest point before th3 = 0 down to the lowest point past
@@ -277,9 +283,11 @@ class StepModel:
         c = slope @ Q_H.T + Q_TH3
         S, J = batch.momentum_rows(self.biped, q), batch.com_jacobians(self.biped, q)
         step = 1e-20
-        along = [q + 1j * step * Q_H[:, j] for j in range(4)]
-        dI = np.stack([np.sum(batch.momentum_rows(self.biped, x).imag * c, axis=1) for x in along], axis=1) / step
-        dJc = np.stack([np.sum(batch.com_jacobians(self.biped, x)[:, 1].imag * c, axis=1) for x in along], axis=1) / step
+        # the four output directions' complex steps in one batch (4, K, 5): one call per function
+        along = (q[None] + 1j * step * Q_H.T[:, None, :]).reshape(-1, q.shape[1])
+        k = q.shape[0]
+        dI = np.sum(batch.momentum_rows(self.biped, along).imag.reshape(4, k, -1) * c, axis=2).T / step
+        dJc = np.sum(batch.com_jacobians(self.biped, along)[:, 1].imag.reshape(4, k, -1) * c, axis=2).T / step
         return np.concatenate([np.sum(S * c, axis=1)[:, None], dI, S @ Q_H, J[:, 1] @ Q_H, dJc,
                                np.sum(J[:, 1] * c, axis=1)[:, None]], axis=1)
 
@@ -334,16 +342,16 @@ class StepModel:
         c = slope @ Q_H.T + Q_TH3
         D5 = D[:, 4, :]
         D5c = np.sum(D5 * c, axis=1)
-        values = []
-        for r in (0.0, 1.0, 2.0):
-            dq = r * dq_unit
-            w = dq[:, 4:5]
-            de = dq @ H_Q.T - slope * w
-            qv = (curve * w * w - self.kp * e - self.kd * de) @ Q_H.T
-            H = batch.biases(self.biped, q, dq)
-            ddq = c * (-(np.sum(D5 * qv, axis=1) + H[:, 4]) / D5c)[:, None] + qv
-            values.append(batch.ground_reactions(self.biped, q, dq, ddq))
-        f0, f1, f2 = values
+        # the three rates in one batch (3, K, ...): one call per generated function
+        dq = np.array([0.0, 1.0, 2.0])[:, None, None] * dq_unit[None]
+        w = dq[..., 4:5]
+        de = dq @ H_Q.T - slope * w
+        qv = (curve * w * w - self.kp * e - self.kd * de) @ Q_H.T
+        k = q.shape[0]
+        q3, dq3 = np.broadcast_to(q, dq.shape).reshape(3 * k, -1), dq.reshape(3 * k, -1)
+        H = batch.biases(self.biped, q3, dq3).reshape(3, k, -1)
+        ddq = c * (-(np.sum(D5 * qv, axis=2) + H[..., 4]) / D5c)[..., None] + qv
+        f0, f1, f2 = batch.ground_reactions(self.biped, q3, dq3, ddq.reshape(3 * k, -1)).reshape(3, k, -1)
         return np.stack([f0, 0.5 * (4.0 * f1 - f2 - 3.0 * f0), 0.5 * (f2 - 2.0 * f1 + f0)], axis=1)
 
     def start_reaction(self, q, dq_unit) -> np.ndarray:
@@ -464,8 +472,10 @@ class StepModel:
         rate = np.sqrt(2.0 * np.maximum(np.atleast_2d(xi_pre), 0.0)) * inv_sigma[:, None]  # (n_h, n_e)
         edd = self.output_accelerations(e0[:, None, :], de0u[:, None, :] * rate[..., None], t)  # (n_h, n_e, T, 4)
         th3 = th3_new[:, None, None] + (w0u[:, None] * rate)[..., None] * t               # (n_h, n_e, T)
-        xi = self.propagate(th3_new[:, None, None], self.start_xi(pieces, xi_pre, self.momentum)[..., None], th3)
-        ab = self._reaction(th3)                                                          # (n_h, n_e, T, 2, 2)
+        along = self._GWR(th3)                                                            # (n_h, n_e, T, 6)
+        xi = self._propagate(self._GW(th3_new[:, None, None]), self.start_xi(pieces, xi_pre, self.momentum)[..., None],
+                             along[..., :2])
+        ab = along[..., 2:].reshape(along.shape[:-1] + (2, 2))                            # (n_h, n_e, T, 2, 2)
         reaction = ab[..., 0] + ab[..., 1] * xi[..., None] + np.matmul(edd, np.swapaxes(P, 1, 2)[:, None])
         # at t = 0 the reaction is known exactly (``start_reaction``, quadratic in the post-impact
         # rate); the approximation's error there, from the errors' own effect on the velocity terms,
@@ -494,7 +504,12 @@ class StepModel:
 
     def propagate(self, t0, xi0, t):
         """xi at th3 = t from xi0 at th3 = t0 along the zero dynamics (broadcasting)."""
-        (G0, W0), (Gt, Wt) = np.moveaxis(self._GW(t0), -1, 0), np.moveaxis(self._GW(t), -1, 0)
+        return self._propagate(self._GW(t0), xi0, self._GW(t))
+
+    @staticmethod
+    def _propagate(GW0, xi0, GWt):
+        """``propagate`` from (G, W) at the start and at the ends, (..., 2) each."""
+        (G0, W0), (Gt, Wt) = np.moveaxis(GW0, -1, 0), np.moveaxis(GWt, -1, 0)
         with np.errstate(over="ignore", invalid="ignore"):  # far outside the step: a fall anyway
             return np.exp(2.0 * (Gt - G0)) * xi0 + np.exp(2.0 * Gt) * (Wt - W0)
 
@@ -574,16 +589,18 @@ def _crest(values: np.ndarray) -> np.ndarray:
     can make the cubic overshoot where the samples have no crest."""
     y = np.asarray(values, float)
     n = y.shape[-1]
-    best = np.max(y, axis=-1)
     if n < 3:
-        return best
-    m = np.empty_like(y)
+        return np.max(y, axis=-1)
+    raw = np.argmax(y, axis=-1)[..., None]
+    best = np.take_along_axis(y, raw, -1)[..., 0]  # the max (a NaN where one is: argmax finds it first)
     with np.errstate(invalid="ignore", divide="ignore"):
-        m[..., 1:-1] = 0.5 * (y[..., 2:] - y[..., :-2])
-        m[..., 0], m[..., -1] = y[..., 1] - y[..., 0], y[..., -1] - y[..., -2]
-        raw = np.argmax(y, axis=-1)[..., None]
         k = np.clip(raw, 1, n - 2)
-        p, s = np.take_along_axis(y, k + np.arange(-1, 2), -1), np.take_along_axis(m, k + np.arange(-1, 2), -1)
+        # the samples k-2 .. k+2 (clipped at the ends), from which the three values and their slopes
+        near = np.take_along_axis(y, np.clip(k + np.arange(-2, 3), 0, n - 1), -1)
+        p = near[..., 1:4]
+        j = k + np.arange(-1, 2)  # the slopes' samples: central differences, one-sided at the ends
+        s = np.where(j == 0, near[..., 2:5] - near[..., 1:4],
+                     np.where(j == n - 1, near[..., 1:4] - near[..., 0:3], 0.5 * (near[..., 2:5] - near[..., 0:3])))
         # the intervals [k-1, k] and [k, k+1] side by side; at an end sample (k clipped off it)
         # only the one that touches it
         p0, p1, m0, m1 = p[..., :2], p[..., 1:], s[..., :2], s[..., 1:]
@@ -925,16 +942,23 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     data = np.concatenate([(mass * ends[:, end, None, None] * spline_weight[ff + end]).ravel()
                            for end in (0, 1) for _, spline_weight in spline])
     n = n_xi * n_h
-    if n <= 1000:  # duplicates summed first (one bincount; the sparse constructor sorts every one)
-        Q = sparse.csc_matrix(np.bincount(rows * n + cols, weights=data, minlength=n * n).reshape(n, n))
+    if n <= 1000:  # the default grid (153 states): duplicates summed by one bincount, a dense LU
+        Q = np.bincount(rows * n + cols, weights=data, minlength=n * n).reshape(n, n)
+        with np.errstate(all="ignore"):
+            try:
+                steps = np.linalg.solve(np.eye(n) - Q, np.ones(n))
+            except np.linalg.LinAlgError:  # singular: never falls (as spsolve's inf below)
+                steps = np.full(n, np.inf)
+        leaving = Q.sum(axis=1)
     else:  # a fine grid: a dense n x n would not fit
         Q = sparse.csc_matrix((data, (rows, cols)), shape=(n, n))  # duplicates are summed
-    steps = spsolve(sparse.identity(n, format="csc") - Q, np.ones(n))
+        steps = spsolve(sparse.identity(n, format="csc") - Q, np.ones(n))
+        leaving = np.asarray(Q.sum(axis=1)).ravel()
     start_weights = np.zeros((n_xi, n_h))
     start_weights[(xi_nodes - 1) // 2, n_h // 2] = 1.0  # xi_c is the middle node
     pi0 = start_weights.ravel()
     mfpt = float(pi0 @ steps)
-    fall = float(1.0 - pi0 @ np.asarray(Q.sum(axis=1)).ravel())
+    fall = float(1.0 - pi0 @ leaving)
     if not math.isfinite(mfpt) and not mfpt == math.inf:  # a singular I - Q: never falls; a NaN: not a gait
         mfpt = 1.0
     return SurrogateResult(mfpt if mfpt > 0 else math.inf, fall, top, clamped)

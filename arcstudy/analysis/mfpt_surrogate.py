@@ -591,33 +591,36 @@ def _crest(values: np.ndarray) -> np.ndarray:
     n = y.shape[-1]
     if n < 3:
         return np.max(y, axis=-1)
-    raw = np.argmax(y, axis=-1)[..., None]
-    best = np.take_along_axis(y, raw, -1)[..., 0]  # the max (a NaN where one is: argmax finds it first)
+    # one flat array per quantity (a row each): numpy's loops then run over the rows, not over
+    # a trailing axis of two intervals
+    flat = np.ascontiguousarray(y).reshape(-1)
+    raw = np.argmax(y.reshape(-1, n), axis=-1)
+    base = np.arange(raw.size) * n
+    best = flat[base + raw]  # the max (a NaN where one is: argmax finds it first)
+    k = np.clip(raw, 1, n - 2)
+    # the samples k-2 .. k+2 (clipped at the ends): the values at k-1, k, k+1 and their slopes,
+    # central differences, one-sided at the ends (k-1 can be the first sample, k+1 the last)
+    y_2, y_1, y0, y1, y2 = (flat[base + np.clip(k + d, 0, n - 1)] for d in (-2, -1, 0, 1, 2))
     with np.errstate(invalid="ignore", divide="ignore"):
-        k = np.clip(raw, 1, n - 2)
-        # the samples k-2 .. k+2 (clipped at the ends), from which the three values and their slopes
-        near = np.take_along_axis(y, np.clip(k + np.arange(-2, 3), 0, n - 1), -1)
-        p = near[..., 1:4]
-        j = k + np.arange(-1, 2)  # the slopes' samples: central differences, one-sided at the ends
-        s = np.where(j == 0, near[..., 2:5] - near[..., 1:4],
-                     np.where(j == n - 1, near[..., 1:4] - near[..., 0:3], 0.5 * (near[..., 2:5] - near[..., 0:3])))
-        # the intervals [k-1, k] and [k, k+1] side by side; at an end sample (k clipped off it)
-        # only the one that touches it
-        p0, p1, m0, m1 = p[..., :2], p[..., 1:], s[..., :2], s[..., 1:]
-        touches = (raw - k >= np.array([-1, 0])) & (raw - k <= np.array([0, 1]))
-        usable = touches & np.isfinite(p0) & np.isfinite(p1) & np.isfinite(m0) & np.isfinite(m1)
-        p0, p1, m0, m1 = (np.where(usable, v, 0.0) for v in (p0, p1, m0, m1))
-        # h'(s) = qa s^2 + qb s + qc on s in [0, 1]
-        qa, qb, qc = 6.0 * (p0 - p1) + 3.0 * (m0 + m1), 6.0 * (p1 - p0) - 4.0 * m0 - 2.0 * m1, m0
-        root = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
-        q = -0.5 * (qb + np.where(qb >= 0, root, -root))
+        s_1 = np.where(k == 1, y0 - y_1, 0.5 * (y0 - y_2))
+        s0 = 0.5 * (y1 - y_1)
+        s1 = np.where(k == n - 2, y1 - y0, 0.5 * (y2 - y0))
         out = best
-        for sv in (q / qa, qc / q):
-            ok = usable & (sv > 0.0) & (sv < 1.0)
-            sv = np.where(ok, sv, 0.0)
-            h = p0 + sv * (m0 + sv * (3.0 * (p1 - p0) - 2.0 * m0 - m1 + sv * (2.0 * (p0 - p1) + m0 + m1)))
-            out = np.maximum(out, np.max(np.where(ok, h, -np.inf), axis=-1))
-    return out
+        # the intervals [k-1, k] and [k, k+1]; at an end sample (k clipped off it) only the one
+        # that touches it
+        for p0, p1, m0, m1, touches in ((y_1, y0, s_1, s0, raw <= k), (y0, y1, s0, s1, raw >= k)):
+            usable = touches & np.isfinite(p0) & np.isfinite(p1) & np.isfinite(m0) & np.isfinite(m1)
+            p0, p1, m0, m1 = (np.where(usable, v, 0.0) for v in (p0, p1, m0, m1))
+            # h'(s) = qa s^2 + qb s + qc on s in [0, 1]
+            qa, qb, qc = 6.0 * (p0 - p1) + 3.0 * (m0 + m1), 6.0 * (p1 - p0) - 4.0 * m0 - 2.0 * m1, m0
+            root = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
+            q = -0.5 * (qb + np.where(qb >= 0, root, -root))
+            for sv in (q / qa, qc / q):
+                ok = usable & (sv > 0.0) & (sv < 1.0)
+                sv = np.where(ok, sv, 0.0)
+                h = p0 + sv * (m0 + sv * (3.0 * (p1 - p0) - 2.0 * m0 - m1 + sv * (2.0 * (p0 - p1) + m0 + m1)))
+                out = np.maximum(out, np.where(ok, h, -np.inf))
+    return out.reshape(y.shape[:-1])
 
 
 def _transient_heights(heights: np.ndarray) -> np.ndarray:

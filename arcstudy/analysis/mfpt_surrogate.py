@@ -175,8 +175,7 @@ class StepModel:
         self._load = np.array([[0.0, 1.0]] + ([[-1.0, friction], [1.0, friction]] if math.isfinite(friction) else []))
         # the stance foot's limits along the extended step as alpha(th3) + beta(th3) xi >= 0: R_y >= 0
         # (lift-off) and, with finite friction, mu R_y -+ R_x >= 0 (slip): (..., c, 2) alpha, beta
-        # (the weights folded into the spline's coefficients: one evaluation gives every limit)
-        self._stance = PPoly.construct_fast(np.einsum("cr,kirj->kicj", self._load, self._reaction.c), self._reaction.x)
+        self._stance = lambda th3: np.matmul(self._load, self._reaction(th3))
         self._height = column(5)
         self.trip_height = float(self._height(0.0))
         # the descending branch: from the highest point before th3 = 0 down to the lowest point past
@@ -455,12 +454,13 @@ class StepModel:
                  + timing + rolling)
         return 0.5 * sigma * sigma
 
-    def transient_reaction(self, pieces: np.ndarray, xi_pre: np.ndarray, t: np.ndarray) -> np.ndarray:
+    def transient_reaction(self, pieces: np.ndarray, xi_pre: np.ndarray, t: np.ndarray, start=None) -> np.ndarray:
         """The stance foot's ground reaction (R_x, R_y) at the times ``t`` (T,) after the impact,
         per landing and pre-impact xi: (n_h, n_e, T, 2) [N].
 
         ``pieces`` (n_h, LANDING_PIECES) are ``landing``'s numbers at each landing height, ``xi_pre``
-        (n_e,) the pre-impact xi [(kg m^2/s)^2]. The reaction is the path's, R = a + b xi at
+        (n_e,) the pre-impact xi [(kg m^2/s)^2], ``start`` their ``start_xi`` (computed when None).
+        The reaction is the path's, R = a + b xi at
         th3(t) ~ th3+ + th3'+ t (eq. 60), plus P e''(t): the outputs' exact closed-loop accelerations
         (``output_accelerations``) from the impact's errors e0 and e0' (the latter proportional to
         the rate), through the reaction's gain P. Left out: the errors' own, smaller, effect on
@@ -473,8 +473,8 @@ class StepModel:
         edd = self.output_accelerations(e0[:, None, :], de0u[:, None, :] * rate[..., None], t)  # (n_h, n_e, T, 4)
         th3 = th3_new[:, None, None] + (w0u[:, None] * rate)[..., None] * t               # (n_h, n_e, T)
         along = self._GWR(th3)                                                            # (n_h, n_e, T, 6)
-        xi = self._propagate(self._GW(th3_new[:, None, None]), self.start_xi(pieces, xi_pre, self.momentum)[..., None],
-                             along[..., :2])
+        start = self.start_xi(pieces, xi_pre, self.momentum) if start is None else start
+        xi = self._propagate(self._GW(th3_new[:, None, None]), start[..., None], along[..., :2])
         ab = along[..., 2:].reshape(along.shape[:-1] + (2, 2))                            # (n_h, n_e, T, 2, 2)
         reaction = ab[..., 0] + ab[..., 1] * xi[..., None] + np.matmul(edd, np.swapaxes(P, 1, 2)[:, None])
         # at t = 0 the reaction is known exactly (``start_reaction``, quadratic in the post-impact
@@ -487,7 +487,7 @@ class StepModel:
         fade = (1.0 + omega * np.asarray(t, float)) * np.exp(-omega * np.asarray(t, float))  # (T,)
         return reaction + (exact - reaction[:, :, 0, :])[:, :, None, :] * fade[:, None]
 
-    def transient_margins(self, pieces: np.ndarray, xi_pre: np.ndarray) -> np.ndarray:
+    def transient_margins(self, pieces: np.ndarray, xi_pre: np.ndarray, start=None) -> np.ndarray:
         """How far the stance foot's limits stay from failing while the tracking transient after
         an off-nominal impact dies out (``transient_reaction``, over TRANSIENT_TIME / omega, omega
         = sqrt(Kp) of the slowest output), per landing and pre-impact xi: (n_h, n_e); <= 0 is a
@@ -498,7 +498,7 @@ class StepModel:
         whose margin crosses zero later (D330).
         """
         t = np.linspace(0.0, TRANSIENT_TIME / float(np.min(np.sqrt(self.kp))), TRANSIENT_POINTS)
-        margin = self.transient_reaction(pieces, xi_pre, t) @ self._load.T                # (n_h, n_e, T, c)
+        margin = self.transient_reaction(pieces, xi_pre, t, start) @ self._load.T                # (n_h, n_e, T, c)
         lowest = -_crest(-np.moveaxis(margin, 2, -1))                                      # (n_h, n_e, c)
         return np.min(lowest, axis=-1)
 
@@ -859,9 +859,10 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     # within a few mm, D400), in one batched call with the Chebyshev nodes that bound the range
     fine = _transient_heights(heights)                                            # the nodes among them
     n_c, r = cheb.size, TRANSIENT_REFINE
-    t_fine = m.touchdown(np.clip(fine, lo, hi))
-    every = m.landings(np.concatenate([cheb, np.clip(fine, lo, hi)]),
-                       touchdown=np.concatenate([m.touchdown(cheb), t_fine]))
+    landed = np.concatenate([cheb, np.clip(fine, lo, hi)])
+    t_every = m.touchdown(landed)  # (elementwise: one call for both)
+    t_fine = t_every[n_c:]
+    every = m.landings(landed, touchdown=t_every)
     impacts = every[:n_c]
     if not np.all(impacts[:, 2] > 0):  # a held impact that cannot be solved: its side of the grid falls
         keep = impacts[:, 2] > 0
@@ -897,8 +898,10 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     # averaged with those weights (at the node alone, a fall boundary between nodes moves the
     # tail's probability by the density's change across a cell, a factor e^2 at 2-3 sigma)
     lowest_start, highest_start = m.start_bounds(fine_pieces[:, 1][:, None], t_td[None, :], stance=stance)  # (n_f, n_h)
-    start_edges = m.start_xi(fine_pieces, edges_fine, m.momentum)                     # (n_f, n_xi + 1)
     xi_fine = row_fine[:, None] + zeta[None, :]                                       # (n_f, n_xi)
+    # the start xi after each landing from the cells' edges and from their nodes (elementwise: one call)
+    starts = m.start_xi(fine_pieces, np.concatenate([edges_fine, xi_fine], axis=1), m.momentum)
+    start_edges, start_nodes = starts[:, :n_xi + 1], starts[:, n_xi + 1:]              # (n_f, n_xi + 1), (n_f, n_xi)
     # the share of each (fine interval, xi cell) rectangle where the stance reaches t_td[k]: the
     # area where the piecewise-linear interpolants of both margins (start xi above the lowest start,
     # below the highest) are positive (``_area_positive``; a share per sampled height would make a
@@ -918,12 +921,12 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     share = (_area_positive(low_margin, kappa) * _area_positive(high_margin, kappa))[:, :, 0, :]  # (pairs, n_h, n_xi)
     share = np.swapaxes(share, 1, 2) * ((xi_fine[ff] > 0) & (xi_fine[ff + 1] > 0))[:, :, None]   # (pairs, n_xi, n_h)
     if stance:  # the transient after the impact: the share of each (height, xi) rectangle it survives
-        margins = m.transient_margins(fine_pieces, edges_fine)                        # (n_f, n_xi + 1)
+        margins = m.transient_margins(fine_pieces, edges_fine, start_edges)           # (n_f, n_xi + 1)
         share = share * _area_positive(margins[pair], kappa[:, 0])[:, 0, :, None]
     # the next pre-impact xi from each finer height: where its mass goes depends on it, not only on
     # whether it survives (after a deep landing the next step starts further back); an interval's
     # surviving mass goes from its two ends in the proportions of ``ends``
-    nxt = m.propagate(fine_pieces[:, 1][:, None, None], m.start_xi(fine_pieces, xi_fine, m.momentum)[:, :, None],
+    nxt = m.propagate(fine_pieces[:, 1][:, None, None], start_nodes[:, :, None],
                       t_td[None, None, :])                                              # (n_f, n_xi, n_h)
     first, last = xi[:, 0][None, :], xi[:, -1][None, :]
     clamped = float(np.mean((nxt[r * (n_h // 2)] < first) | (nxt[r * (n_h // 2)] > last)))
@@ -945,18 +948,13 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     data = np.concatenate([(mass * ends[:, end, None, None] * spline_weight[ff + end]).ravel()
                            for end in (0, 1) for _, spline_weight in spline])
     n = n_xi * n_h
-    if n <= 1000:  # the default grid (153 states): duplicates summed by one bincount, a dense LU
+    if n <= 1000:  # duplicates summed first (one bincount; the sparse constructor sorts every one)
         Q = np.bincount(rows * n + cols, weights=data, minlength=n * n).reshape(n, n)
-        with np.errstate(all="ignore"):
-            try:
-                steps = np.linalg.solve(np.eye(n) - Q, np.ones(n))
-            except np.linalg.LinAlgError:  # singular: never falls (as spsolve's inf below)
-                steps = np.full(n, np.inf)
-        leaving = Q.sum(axis=1)
+        system, leaving = sparse.csc_matrix(np.eye(n) - Q), Q.sum(axis=1)
     else:  # a fine grid: a dense n x n would not fit
         Q = sparse.csc_matrix((data, (rows, cols)), shape=(n, n))  # duplicates are summed
-        steps = spsolve(sparse.identity(n, format="csc") - Q, np.ones(n))
-        leaving = np.asarray(Q.sum(axis=1)).ravel()
+        system, leaving = sparse.identity(n, format="csc") - Q, np.asarray(Q.sum(axis=1)).ravel()
+    steps = spsolve(system, np.ones(n))
     start_weights = np.zeros((n_xi, n_h))
     start_weights[(xi_nodes - 1) // 2, n_h // 2] = 1.0  # xi_c is the middle node
     pi0 = start_weights.ravel()

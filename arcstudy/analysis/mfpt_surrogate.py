@@ -271,16 +271,17 @@ class StepModel:
                 *e0, *de0, float(dqp[4]), *P.ravel(), 1.0 / abs(sigma_minus), sigma_plus / abs(sigma_minus),
                 *k_sigma, *start.ravel(), *inertia)
 
-    def transient_terms(self, q, slope) -> np.ndarray:
+    def transient_terms(self, q, slope, S=None, J=None) -> np.ndarray:
         """At configurations q (K, 5) off the path, with the path's slopes dh/dth3 (K, 4) there, what
         the transient's first-order effect on the momentum needs (``start_xi``): the inertia about
         the contact point I = S(q) c (S the momentum row, c = Q_H dh/dth3 + Q_TH3, so sigma = I th3'
         + S Q_H e'), dI/de (4,), S Q_H (4,), and of the CoM's vertical velocity J_y q' (the rolling
         contact's term): J_y Q_H (4,), d(J_y c)/de (4,) and J_y c: (K, 18) [kg m^2, m]. The
         derivatives along the outputs by complex steps through the generated S and J (analytic:
-        sines, cosines and products), exact to round-off."""
+        sines, cosines and products), exact to round-off. ``S`` and ``J`` at q when the caller has them."""
         c = slope @ Q_H.T + Q_TH3
-        S, J = batch.momentum_rows(self.biped, q), batch.com_jacobians(self.biped, q)
+        S = batch.momentum_rows(self.biped, q) if S is None else S
+        J = batch.com_jacobians(self.biped, q) if J is None else J
         step = 1e-20
         # the four output directions' complex steps in one batch (4, K, 5): one call per function
         along = (q[None] + 1j * step * Q_H.T[:, None, :]).reshape(-1, q.shape[1])
@@ -303,7 +304,8 @@ class StepModel:
         imp = batch.impacts(biped, q, dq, friction=self.friction, landing=("stick",))
         sigma_minus = -self._I(t)
         qp, dqp = imp["q"], imp["dq"]
-        sigma_plus = np.sum(batch.momentum_rows(biped, qp) * dqp, axis=1)
+        S = batch.momentum_rows(biped, qp)
+        sigma_plus = np.sum(S * dqp, axis=1)
         th3 = qp[:, 4]
         slope = path.h(th3, 1).T                                                        # (K, 4)
         e0 = qp @ H_Q.T + H_0 - path.h(th3).T     # the tracking controller's errors (control.tracking)
@@ -317,7 +319,7 @@ class StepModel:
                               imp["admissible"][:, None].astype(float), imp["friction_landing"][:, None],
                               e0, de0, dqp[:, 4:5], P.reshape(k, 8), (1.0 / np.abs(sigma_minus))[:, None],
                               (sigma_plus / np.abs(sigma_minus))[:, None], k_sigma, start.reshape(k, 6),
-                              self.transient_terms(qp, slope)], axis=1)
+                              self.transient_terms(qp, slope, S, J)], axis=1)
         out[~imp["admissible"]] = np.nan
         out[~imp["admissible"], 2] = 0.0
         return out

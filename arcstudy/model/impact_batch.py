@@ -152,12 +152,13 @@ def impacts(biped, q, dq, friction: float = float("inf"), landing: tuple = rule.
         found |= good
     if not found.all():  # the rule's fallback: held, the trailing foot released when held pulls it down
         stick = (rule.MODE_STICK, 0.0)
-        held_v, held_imp, _ = _solve_pair(De, momentum, J1, J2, (stick, stick), mus)
-        lift_v, lift_imp, _ = _solve_pair(De, momentum, J1, J2, ((rule.MODE_LIFT, 0.0), stick), mus)
+        rest = ~found  # (each state's system is solved on its own: the others' rows change nothing)
+        pieces = De[rest], momentum[rest], J1[rest], J2[rest]
+        held_v, held_imp, _ = _solve_pair(*pieces, (stick, stick), mus)
+        lift_v, lift_imp, _ = _solve_pair(*pieces, ((rule.MODE_LIFT, 0.0), stick), mus)
         lifts = rule.fallback_trailing_mode(held_imp[:, 0, 1]) != rule.MODE_STICK
-        rest = ~found
-        dqe_plus[rest] = np.where(lifts[:, None], lift_v, held_v)[rest]
-        impulses[rest] = np.where(lifts[:, None, None], lift_imp, held_imp)[rest]
+        dqe_plus[rest] = np.where(lifts[:, None], lift_v, held_v)
+        impulses[rest] = np.where(lifts[:, None, None], lift_imp, held_imp)
     admissible = found & (mode_used == rule.MODE_STICK)  # rule.failure: none only for a held landing found
     return {"q": q @ LEG_SWAP.T, "dq": dqe_plus[:, :5] @ LEG_SWAP.T, "impulses": impulses,
             "admissible": admissible, "friction_landing": friction_ratios(impulses[:, 1]), "landing_mode": mode_used}

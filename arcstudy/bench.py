@@ -467,13 +467,19 @@ def optimize_figures(quick: bool) -> dict:
 
 def mfpt_eval_figures(quick: bool) -> dict:
     """One gait's MFPT by the smooth surrogate chain (issues 20, 23): the paper's robot and path at
-    R = 0.5, sigma = 1 cm, best of several calls [ms]."""
-    from .analysis.mfpt_surrogate import surrogate_mfpt
+    R = 0.5, sigma = 1 cm, best of several calls, each from an empty model cache (its step model
+    built, as for every new design an optimiser tries) [ms]."""
+    from .analysis.mfpt_surrogate import clear_models, surrogate_mfpt
     from .model.params import GaitParams, RobotParams
     from .studies.common import prepare
 
     g = prepare(RobotParams(radius=RADIUS), GaitParams(), calibrate_xi=16.27)
-    seconds = _best(lambda: surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.01), 3 if quick else 20)
+
+    def fresh():  # a gait the surrogate has not seen: its step model built, nothing kept from the last call
+        clear_models()
+        return surrogate_mfpt(g.biped, g.path, g.map.xi_c, 0.01)
+
+    seconds = _best(fresh, 3 if quick else 20)
     return {"mfpt_eval_ms": round(seconds * 1e3, 3)}
 
 

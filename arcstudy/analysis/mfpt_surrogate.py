@@ -103,6 +103,8 @@ LANDING_PIECES = 51
 #: (-0.1 xi_c at these gaits' 8-20 mm; 0.12 and 0.25 give the same MFPT on a fine grid, D430);
 #: the mass the ends clamp is reported (``edge_mass``).
 XI_SPAN = 0.1
+#: Results a step model keeps (``StepModel.memo``): a landings array and a pair of bounds per roughness [-].
+MEMOS = 4
 
 
 @dataclass(frozen=True)
@@ -135,6 +137,7 @@ class StepModel:
         self.biped, self.path, self.friction = biped, path, friction
         self.kp, self.kd = np.asarray(gains.kp, float), np.asarray(gains.kd, float)
         self.momentum = True  # the transient's momentum in the start xi (start_xi)
+        self._memos: OrderedDict = OrderedDict()  # ``memo``
         step = path.th3_i - path.th3_f
         t = np.linspace(path.th3_i + EXTENSION * step, path.th3_f - EXTENSION * step, GRID_POINTS)  # descending
         q = path.q(t)
@@ -211,6 +214,21 @@ class StepModel:
                                dy_g=along["dy_G"][::-1], d2y_g=d1[:, 2], K1=along["K1"][::-1], K2=along["K2"][::-1])
         (ax, bx), (ay, by) = ground_reaction_coefficients(prof, self.biped.total_mass, self.biped.robot.gravity)
         return np.stack([np.stack([ax, bx], -1), np.stack([ay, by], -1)], 1)
+
+    def memo(self, key: tuple, compute):
+        """``compute()`` (an array or a tuple of arrays, made read-only), kept for ``key``: what the
+        chain needs of the gait alone (its landings, the stance's bounds) is the same for another
+        cycle xi on the same roughness (a finite-difference step in xi_pre). The last MEMOS keys."""
+        if key in self._memos:
+            self._memos.move_to_end(key)
+            return self._memos[key]
+        value = compute()
+        for a in (value if isinstance(value, tuple) else (value,)):
+            a.flags.writeable = False
+        self._memos[key] = value
+        while len(self._memos) > MEMOS:
+            self._memos.popitem(last=False)
+        return value
 
     # --- pieces --------------------------------------------------------------------------------
     def touchdown(self, g):
@@ -562,6 +580,12 @@ _MODELS: OrderedDict = OrderedDict()
 MODEL_CACHE = 8
 
 
+def clear_models() -> None:
+    """Forget every kept step model (and what each keeps, ``StepModel.memo``): the next call of a
+    gait builds its model again, as for a design never seen (the benchmarks time that)."""
+    _MODELS.clear()
+
+
 def step_model(biped: Biped, path: ReferencePath, friction: float = math.inf) -> StepModel:
     """The ``StepModel`` of a gait (default gains), reused while the gait is the same: the same robot
     parameters, path coefficients and impact angles, and friction, compared by value (a front's
@@ -864,7 +888,7 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     landed = np.concatenate([cheb, np.clip(fine, lo, hi)])
     t_every = m.touchdown(landed)  # (elementwise: one call for both)
     t_fine = t_every[n_c:]
-    every = m.landings(landed, touchdown=t_every)
+    every = m.memo(("landings", landed.tobytes()), lambda: m.landings(landed, touchdown=t_every))
     impacts = every[:n_c]
     if not np.all(impacts[:, 2] > 0):  # a held impact that cannot be solved: its side of the grid falls
         keep = impacts[:, 2] > 0
@@ -899,7 +923,8 @@ def _surrogate_mfpt(biped: Biped, path: ReferencePath, xi_c: float, std: float, 
     # of the finer heights f has its own impact, start xi and bounds, and its cells' shares are
     # averaged with those weights (at the node alone, a fall boundary between nodes moves the
     # tail's probability by the density's change across a cell, a factor e^2 at 2-3 sigma)
-    lowest_start, highest_start = m.start_bounds(fine_pieces[:, 1][:, None], t_td[None, :], stance=stance)  # (n_f, n_h)
+    lowest_start, highest_start = m.memo(("bounds", fine_pieces[:, 1].tobytes(), t_td.tobytes(), stance), lambda: m.start_bounds(
+        fine_pieces[:, 1][:, None], t_td[None, :], stance=stance))                    # (n_f, n_h) each
     xi_fine = row_fine[:, None] + zeta[None, :]                                       # (n_f, n_xi)
     # the start xi after each landing from the cells' edges and from their nodes (elementwise: one call)
     starts = m.start_xi(fine_pieces, np.concatenate([edges_fine, xi_fine], axis=1), m.momentum)

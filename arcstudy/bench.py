@@ -581,9 +581,17 @@ def surrogate_accuracy_figures(quick: bool) -> dict:
                 "cases": cases}}
 
 
+#: Runs of the front benchmark; its figure is the fastest (D500: the host's speed drifts by 20-30 %
+#: within minutes, and a deterministic run can only be slowed by it) [-].
+FRONT_RUNS = 2
+
+
 def optimize_front_figures(quick: bool) -> dict:
     """A 6-point front of cost against MFPT at one radius (issue 20): the paper's robot, R = 0.5,
-    mu = 0.6, sigma = 1 cm, the study's defaults, Monte Carlo checks included, one core [s]."""
+    mu = 0.6, sigma = 1 cm, the study's defaults, Monte Carlo checks included, one core: the
+    fastest of FRONT_RUNS runs, each from an empty surrogate cache, every run's time and points
+    met recorded [s]."""
+    from .analysis.mfpt_surrogate import clear_models
     from .model.params import GaitParams, RobotParams
     from .studies.optimize import point as study
     from .studies.optimize.options import OptimizeOptions, RequireOptions
@@ -591,11 +599,18 @@ def optimize_front_figures(quick: bool) -> dict:
 
     required = (10.0, 100.0) if quick else (10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0)
     options = OptimizeOptions(starts=1, steps=3, require=RequireOptions(mfpt=required, height_std=0.01))
-    start = time.perf_counter()
-    with one_blas_thread():  # the floating-point path of a sweep's point (D470)
-        rows = study.run_point(RobotParams(radius=RADIUS), GaitParams(), options)["optimize_front"]
-    return {"optimize_front_s": round(time.perf_counter() - start, 2), "optimize_front_points": len(rows),
-            "optimize_front_ok": sum(r["status"] == "ok" for r in rows)}
+    runs = []
+    for _ in range(1 if quick else FRONT_RUNS):
+        clear_models()
+        start = time.perf_counter()
+        with one_blas_thread():  # the floating-point path of a sweep's point (D470)
+            rows = study.run_point(RobotParams(radius=RADIUS), GaitParams(), options)["optimize_front"]
+        runs.append((round(time.perf_counter() - start, 2), sum(r["status"] == "ok" for r in rows)))
+    seconds, _ = min(runs)
+    return {"optimize_front_s": seconds, "optimize_front_points": len(rows),
+            # a time counts only if every run met every point (MET_ONLY_IF): the fewest met
+            "optimize_front_ok": min(ok for _, ok in runs),
+            "optimize_front_runs_s": [s for s, _ in runs]}
 
 
 TARGETS["mfpt_eval_ms"] = ("<=", 20.0)       # issue 23
@@ -873,6 +888,8 @@ def summary_lines(report: dict) -> list[str]:
         lines.append("real_time_factor in each run: " + ", ".join(
             f"{r['real_time_factor']:g} (load {'-'.join(map(str, r['load_average_1min']))})"
             for r in report["real_time_factor_runs"]))
+    if report.get("optimize_front_runs_s"):
+        lines.append("optimize_front_s in each run: " + ", ".join(f"{s:g}" for s in report["optimize_front_runs_s"]))
     return lines
 
 

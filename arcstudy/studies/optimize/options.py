@@ -53,9 +53,10 @@ class RequireOptions(StudyOptions):
     max_steps: Count = Field(300, ge=1, le=1000000, description="a Monte Carlo walk that reaches this many "
                                                                 "steps is censored [-]")
     seed: Count = Field(0, ge=0, description="seed of the Monte Carlo's random streams [-]")
-    max_iterations: Count = Field(30, ge=1, le=10000, description="SLSQP iterations per front point, in all: "
-                                  "from the point before, to the nearest design that meets N, then cheaper "
-                                  "designs in a trust region (D491) [-]")
+    max_iterations: Count = Field(30, ge=1, le=10000, description="SLSQP iterations per front point of the "
+                                  "descent to cheaper designs in a trust region; the restoration before it, from "
+                                  "the point before to the nearest design that meets N, may take twice as many "
+                                  "(D491) [-]")
 
     def terrain(self, engine: str = "fast") -> "TerrainOptions":
         """The terrain study's options whose simulator walks the Monte Carlo (its defaults)."""

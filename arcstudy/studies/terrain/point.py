@@ -383,7 +383,7 @@ def cycle_mesh(sim, g, options, q0, dq0, stds) -> tuple[dict, StepMesh | None]:
             # when delta2 -> 1), on push_mesh_xi nodes (D482)
             xi_starts, heights = mesh_grids(sim, g, options, q0, dq0,
                                             math.hypot(spread, shift / math.sqrt(1.0 - rho * rho)),
-                                            n_xi=getattr(options, "push_mesh_xi", None), cap_low=False)
+                                            n_xi=options.push_mesh_xi, cap_low=False)
             centre = build_mesh(sim, g, options, xi_starts, heights, use_cache=options.cache_mesh)
             mesh = centre if mesh is None else mesh
             mesh.pushes.update({p: push_meshes(sim, g, options, xi_starts, heights, p, centre) for p in pushes})
